@@ -1,0 +1,51 @@
+# The two README commands. Both install the missing Debian packages (as root, via
+# apt-get), configure and build; `make test` then runs every test, `make demo`
+# validates the shipped campaign into out/demo/.
+BUILD    ?= build
+ASAN     ?= build-asan
+JOBS     ?= $(shell nproc)
+GEARBENCH = $(BUILD)/gearbench
+
+# Everything the build, the tests and the benchmarks' cross-checks need.
+DEB_PACKAGES = build-essential cmake pkg-config libfftw3-dev libsndfile1-dev libhdf5-dev \
+               libcmocka-dev libgsl-dev libsundials-dev liblapacke-dev liblapack-dev \
+               libjansson-dev libinih-dev python3 python3-numpy python3-scipy python3-h5py \
+               chromium fonts-dejavu-core
+
+.PHONY: all deps build test test-asan demo bench clean
+all: build
+
+deps:
+	@missing=$$(for p in $(DEB_PACKAGES); do \
+	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:" $$missing; \
+	  if [ "$$(id -u)" -eq 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+$(BUILD)/CMakeCache.txt:
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+
+build: deps $(BUILD)/CMakeCache.txt
+	cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+
+# The same tests built with AddressSanitizer and UBSan (the second CI tier).
+test-asan: deps
+	cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=Debug -DGB_SANITIZE=ON
+	cmake --build $(ASAN) -j $(JOBS)
+	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  ctest --test-dir $(ASAN) --output-on-failure -j $(JOBS) -LE slow
+
+demo: build
+	$(GEARBENCH) validate datasets/campaign/campaign.ini -o out/demo
+
+bench: build
+	@for b in $(BUILD)/bench_*; do echo "== $$b"; $$b || exit 1; done
+
+clean:
+	rm -rf $(BUILD) $(ASAN) out
