@@ -24,7 +24,7 @@ if(GB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
-add_compile_definitions(_POSIX_C_SOURCE=200809L GB_VERSION="${PROJECT_VERSION}"
+add_compile_definitions(_GNU_SOURCE GB_VERSION="${PROJECT_VERSION}"
                         GB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 find_package(PkgConfig REQUIRED)

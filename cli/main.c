@@ -1,0 +1,65 @@
+/* gearbench: one subcommand per processing step (SPEC section 7). This file only
+ * dispatches: --help, --version, `help SUB`, `SUB --help`, then SUB's own parser. */
+#include "cli.h"
+
+#include <stdio.h>
+#include <string.h>
+
+static void print_overview(FILE *out)
+{
+    fprintf(out, "usage: gearbench SUBCOMMAND [options]\n"
+                 "       gearbench help SUBCOMMAND | --help | --version\n\n"
+                 "Gear test-bench processing and worm gear LP model validation.\n\n"
+                 "subcommands:\n");
+    for (size_t i = 0; i < gb_command_count; i++)
+        fprintf(out, "  %-14s %s\n", gb_commands[i]->name, gb_commands[i]->summary);
+    fprintf(out, "\nexit codes: 0 ok, 1 validation failed its tolerances, 64 usage, 65 bad data,\n"
+                 "66 cannot open input, 73 cannot create output, 74 I/O error, 78 bad configuration\n");
+}
+
+static int print_usage(const gb_command *cmd)
+{
+    fputs(cmd->usage, stdout);
+    return cli_finish_stdout(cmd->name);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        print_overview(stderr);
+        return 64;
+    }
+    const char *sub = argv[1];
+    if (strcmp(sub, "--help") == 0 || strcmp(sub, "-h") == 0) {
+        print_overview(stdout);
+        return cli_finish_stdout("--help");
+    }
+    if (strcmp(sub, "--version") == 0) {
+        printf("gearbench %s\n", GB_VERSION);
+        return cli_finish_stdout("--version");
+    }
+    if (strcmp(sub, "help") == 0) {
+        if (argc < 3) {
+            print_overview(stdout);
+            return cli_finish_stdout("help");
+        }
+        const gb_command *cmd = cli_find_command(argv[2]);
+        if (cmd == NULL) {
+            fprintf(stderr, "gearbench: unknown subcommand '%s'; see 'gearbench --help'\n", argv[2]);
+            return 64;
+        }
+        return print_usage(cmd);
+    }
+    const gb_command *cmd = cli_find_command(sub);
+    if (cmd == NULL) {
+        fprintf(stderr, "gearbench: unknown subcommand '%s'; see 'gearbench --help'\n", sub);
+        return 64;
+    }
+    for (int i = 2; i < argc; i++) {
+        if (strcmp(argv[i], "--") == 0)
+            break;
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0)
+            return print_usage(cmd);
+    }
+    return cmd->run(argc - 1, argv + 1);
+}

@@ -1,0 +1,158 @@
+/* Shared plumbing of the subcommands: errors and exit codes, strict number parsing,
+ * reading inputs, JSON on stdout, the progress bar. */
+#include "cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <unistd.h>
+
+int cli_fail(const char *cmd, int code, const char *fmt, ...)
+{
+    fprintf(stderr, "gearbench %s: ", cmd);
+    if (fmt != NULL) {
+        va_list ap;
+        va_start(ap, fmt);
+        vfprintf(stderr, fmt, ap);
+        va_end(ap);
+    } else {
+        fputs(gb_error_message(), stderr);
+    }
+    fputc('\n', stderr);
+    return gb_exit_code(code);
+}
+
+int cli_usage(const char *cmd, const char *fmt, ...)
+{
+    fprintf(stderr, "gearbench %s: ", cmd);
+    va_list ap;
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "\ntry 'gearbench %s --help'\n", cmd);
+    return 64;
+}
+
+int cli_parse_int(const char *opt, const char *s, long lo, long hi, long *out)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (s[0] == '\0' || *end != '\0' || errno != 0 || v < lo || v > hi)
+        return gb_error_set(GB_EINVAL, "%s: '%s' is not an integer in [%ld, %ld]", opt, s, lo, hi);
+    *out = v;
+    return GB_OK;
+}
+
+int cli_parse_double(const char *opt, const char *s, double lo, double hi, double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (s[0] == '\0' || *end != '\0' || errno != 0 || !isfinite(v) || v < lo || v > hi)
+        return gb_error_set(GB_EINVAL, "%s: '%s' is not a number in [%g, %g]", opt, s, lo, hi);
+    *out = v;
+    return GB_OK;
+}
+
+int cli_split_list(const char *opt, const char *s, char ***items, size_t *n)
+{
+    size_t cap = 1;
+    for (const char *p = s; *p; p++)
+        cap += *p == ',';
+    char **list = calloc(cap + 1, sizeof *list);
+    if (list == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    size_t k = 0;
+    const char *start = s;
+    for (;;) {
+        const char *comma = strchr(start, ',');
+        size_t len = comma ? (size_t)(comma - start) : strlen(start);
+        if (len == 0) {
+            cli_free_list(list);
+            return gb_error_set(GB_EINVAL, "%s: empty item in '%s'", opt, s);
+        }
+        list[k] = strndup(start, len);
+        if (list[k] == NULL) {
+            cli_free_list(list);
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        }
+        k++;
+        if (comma == NULL)
+            break;
+        start = comma + 1;
+    }
+    *items = list;
+    *n = k;
+    return GB_OK;
+}
+
+void cli_free_list(char **items)
+{
+    if (items == NULL)
+        return;
+    for (char **p = items; *p; p++)
+        free(*p);
+    free(items);
+}
+
+gb_recording *cli_read_recording(const char *cmd, const char *path, const char *names,
+                                 const char *const *channels, size_t n_channels, int *exit_code)
+{
+    gb_read_options opt = { .format = GB_FORMAT_AUTO, .names = names,
+                            .channels = channels, .n_channels = n_channels };
+    gb_recording *rec = gb_recording_read(path, &opt);
+    if (rec == NULL)
+        *exit_code = cli_fail(cmd, gb_error_code(), NULL);
+    return rec;
+}
+
+int cli_finish_stdout(const char *cmd)
+{
+    if (fflush(stdout) != 0 || ferror(stdout))
+        return cli_fail(cmd, GB_EIO, "cannot write to standard output: %s", strerror(errno));
+    return 0;
+}
+
+int cli_print_json(const char *cmd, json_t *doc)
+{
+    if (doc == NULL)
+        return cli_fail(cmd, GB_ENOMEM, "out of memory");
+    int rc = json_dumpf(doc, stdout, JSON_COMPACT | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(17));
+    json_decref(doc);
+    if (rc != 0)
+        return cli_fail(cmd, GB_EIO, "cannot write to standard output");
+    fputc('\n', stdout);
+    return cli_finish_stdout(cmd);
+}
+
+gb_format cli_output_format(const char *path)
+{
+    size_t len = strlen(path);
+    if (len >= 4 && strcasecmp(path + len - 4, ".csv") == 0)
+        return GB_FORMAT_CSV;
+    return GB_FORMAT_HDF5;
+}
+
+int cli_progress(double fraction, void *user)
+{
+    static int tty = -1;
+    if (tty < 0)
+        tty = isatty(STDERR_FILENO) && getenv("GB_NO_PROGRESS") == NULL;
+    if (!tty)
+        return 0;
+    const char *label = user ? (const char *)user : "";
+    int width = 40, done = (int)(fraction * width + 0.5);
+    if (done < 0) done = 0;
+    if (done > width) done = width;
+    fprintf(stderr, "\r%-12.12s [%.*s%*s] %3.0f%%", label, done,
+            "########################################", width - done, "", fraction * 100.0);
+    if (fraction >= 1.0)
+        fputs("\r\033[K", stderr);
+    fflush(stderr);
+    return 0;
+}

@@ -1,0 +1,42 @@
+/* gearbench/output.h — writing output files safely, and JSON helpers shared by the
+ * library's writers and the CLI. Every output is written to a temporary file beside
+ * the target and renamed into place on success, so a failed run never leaves a
+ * half-written file nor clobbers an existing one. */
+#ifndef GEARBENCH_OUTPUT_H
+#define GEARBENCH_OUTPUT_H
+
+#include <stdio.h>
+#include <stddef.h>
+#include <jansson.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct gb_atomic_file gb_atomic_file;
+
+/* Open "<dir>/.<name>.tmp.XXXXXX" for writing (mode 0644 after commit). NULL and
+ * GB_ECANTCREAT when the folder does not exist or is not writable. */
+gb_atomic_file *gb_atomic_open(const char *path);
+/* The stream to write to (owned by the handle). */
+FILE *gb_atomic_stream(gb_atomic_file *f);
+/* The temporary file's path, for libraries that open files by name (HDF5). */
+const char *gb_atomic_temp_path(const gb_atomic_file *f);
+/* Flush, fsync-free close, check for write errors (GB_EIO) and rename into place.
+ * The handle is freed whatever the outcome. */
+int gb_atomic_commit(gb_atomic_file *f);
+/* Close and delete the temporary file; NULL is a no-op. */
+void gb_atomic_abort(gb_atomic_file *f);
+
+/* A JSON array of the values; NaN/Inf become null. NULL when out of memory. */
+json_t *gb_json_doubles(const double *x, size_t n);
+/* Write `doc` (indented, keys in insertion order, 17 significant digits) atomically. */
+int gb_json_write_file(const json_t *doc, const char *path);
+
+/* Create a directory and its parents (like mkdir -p); GB_ECANTCREAT on failure. */
+int gb_mkdir_p(const char *path);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

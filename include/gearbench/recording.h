@@ -1,0 +1,116 @@
+/* gearbench/recording.h — a recording is a set of named 1-D channels, each with its
+ * own sample rate (SPEC section 2). Read from the HDF5 `gearbench-recording` layout,
+ * from anything libsndfile reads (WAV, RF64, W64, FLAC, ...; channel names from a
+ * NAME.channels sidecar or a --names list), or from CSV; written as HDF5 or CSV.
+ * The format of an input is detected from its content, not its extension.
+ *
+ * Ownership: a gb_recording owns its channels; every pointer handed out by an
+ * accessor stays valid until the recording is destroyed or the channel removed.
+ * Thread safety: a recording may be read from several threads at once; modifying
+ * calls need exclusive access. */
+#ifndef GEARBENCH_RECORDING_H
+#define GEARBENCH_RECORDING_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct gb_recording gb_recording;
+
+/* A read-only view of one channel; all pointers are owned by the recording. */
+typedef struct gb_channel {
+    const char *name;      /* unique within the recording, non-empty */
+    const char *unit;      /* "" when unknown */
+    double sample_rate;    /* Hz, > 0 */
+    int ppr;               /* pulses per revolution for pulse channels, 0 if none */
+    size_t length;         /* number of samples */
+    const double *data;    /* [length] values in engineering units */
+} gb_channel;
+
+typedef enum gb_format {
+    GB_FORMAT_AUTO = 0,    /* reading: detect from content; writing: .csv -> CSV, else HDF5 */
+    GB_FORMAT_HDF5,
+    GB_FORMAT_SNDFILE,     /* read only */
+    GB_FORMAT_CSV
+} gb_format;
+
+/* An empty recording; NULL when out of memory. */
+gb_recording *gb_recording_create(void);
+/* Frees everything; NULL is a no-op. */
+void gb_recording_destroy(gb_recording *rec);
+
+/* Add a channel, copying `data[n]`. Fails with GB_EINVAL on an empty or duplicate
+ * name, a rate <= 0 or not finite; `unit` may be NULL. */
+int gb_recording_add(gb_recording *rec, const char *name, const char *unit,
+                     double sample_rate_hz, const double *data, size_t n);
+/* Same, but takes ownership of malloc'd `data` (freed by the recording, also when
+ * the call fails). */
+int gb_recording_add_owned(gb_recording *rec, const char *name, const char *unit,
+                           double sample_rate_hz, double *data, size_t n);
+/* Remove a channel by index (later indices shift down). */
+int gb_recording_remove(gb_recording *rec, size_t index);
+
+size_t gb_recording_count(const gb_recording *rec);
+/* Index of the channel called `name`, or -1 (no error recorded). */
+int gb_recording_find(const gb_recording *rec, const char *name);
+/* Fill `out` with a view of channel `index`; GB_EINVAL when out of range. */
+int gb_recording_channel(const gb_recording *rec, size_t index, gb_channel *out);
+/* View by name; GB_ENOTFOUND (with a message naming the channel and listing the
+ * available ones) when absent. */
+int gb_recording_get(const gb_recording *rec, const char *name, gb_channel *out);
+/* Pulses per revolution of a pulse channel (>= 0). */
+int gb_recording_set_ppr(gb_recording *rec, size_t index, int ppr);
+int gb_recording_set_unit(gb_recording *rec, size_t index, const char *unit);
+
+/* Metadata (HDF5 group /meta): numbers and strings keyed by name. Setting an
+ * existing key replaces it. get_* return GB_ENOTFOUND when the key is absent. */
+int gb_recording_set_meta_number(gb_recording *rec, const char *key, double value);
+int gb_recording_set_meta_string(gb_recording *rec, const char *key, const char *value);
+int gb_recording_get_meta_number(const gb_recording *rec, const char *key, double *value);
+/* `*value` is owned by the recording. */
+int gb_recording_get_meta_string(const gb_recording *rec, const char *key, const char **value);
+size_t gb_recording_meta_count(const gb_recording *rec);
+/* Key of meta entry `index`; `*is_number` tells which getter applies. NULL if out of range. */
+const char *gb_recording_meta_key(const gb_recording *rec, size_t index, int *is_number);
+
+typedef struct gb_read_options {
+    gb_format format;             /* GB_FORMAT_AUTO to detect from content */
+    const char *names;            /* audio files: "a,b,c" names the channels (overrides
+                                     the sidecar); NULL: sidecar, else ch0, ch1, ... */
+    const char *const *channels;  /* load only these channels (NULL: all); a name that
+                                     is absent fails with GB_ENOTFOUND */
+    size_t n_channels;
+} gb_read_options;
+
+/* Read a recording. `opt` may be NULL (all channels, auto format). Each channel is
+ * read straight into its own double buffer (block-wise for interleaved audio), so
+ * the file's content is never held in memory twice. Returns NULL and records
+ * GB_ENOINPUT (missing, unreadable, empty or foreign file), GB_EDATA (malformed
+ * layout, truncated data, bad sidecar), GB_ENOTFOUND or GB_ENOMEM. */
+gb_recording *gb_recording_read(const char *path, const gb_read_options *opt);
+
+/* Detect the format of a file from its first bytes: GB_FORMAT_HDF5 / _SNDFILE /
+ * _CSV into *format, or GB_ENOINPUT when it is none of them. */
+int gb_recording_detect(const char *path, gb_format *format);
+
+typedef struct gb_write_options {
+    gb_format format;   /* GB_FORMAT_AUTO: .csv -> CSV, anything else -> HDF5 */
+    int float32;        /* HDF5: store float32 instead of float64 (halves the size) */
+    int deflate_level;  /* HDF5: 0..9, -1 for the default (4); shuffle is always on */
+} gb_write_options;
+
+/* Write all channels and metadata. `opt` may be NULL (format from the extension,
+ * float64). HDF5: the gearbench-recording v1 layout, chunked, shuffled and
+ * deflate-compressed, ppr/unit attributes, /meta. CSV: `time_s` plus one column per
+ * channel (%.17g); needs every channel at one rate and length (GB_EINVAL otherwise).
+ * The file is written to a temporary name beside `path` and renamed into place, so
+ * a failure leaves no partial file and never clobbers an existing one.
+ * GB_ECANTCREAT / GB_EIO on failure. */
+int gb_recording_write(const gb_recording *rec, const char *path, const gb_write_options *opt);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,81 @@
+/* Every error code has a message and a sysexits code; messages are per thread. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "test_support.h"
+#include "gearbench/error.h"
+#include "gearbench/output.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+static void every_code_has_a_message(void **state)
+{
+    (void)state;
+    for (int c = GB_ENOTIMPL; c <= GB_OK; c++) {
+        assert_non_null(gb_strerror(c));
+        assert_string_not_equal(gb_strerror(c), "unknown error");
+        assert_true(gb_exit_code(c) >= 0);
+    }
+    assert_string_equal(gb_strerror(-999), "unknown error");
+    assert_int_equal(gb_exit_code(GB_EINVAL), 64);
+    assert_int_equal(gb_exit_code(GB_EDATA), 65);
+    assert_int_equal(gb_exit_code(GB_ENOINPUT), 66);
+    assert_int_equal(gb_exit_code(GB_ECANTCREAT), 73);
+    assert_int_equal(gb_exit_code(GB_EIO), 74);
+    assert_int_equal(gb_exit_code(GB_ECONFIG), 78);
+    assert_int_equal(gb_exit_code(GB_ECHECK), 1);
+}
+
+static void set_and_prefix(void **state)
+{
+    (void)state;
+    gb_error_clear();
+    assert_string_equal(gb_error_message(), "");
+    assert_int_equal(gb_error_set(GB_EDATA, "channel '%s' has NaN", "a"), GB_EDATA);
+    assert_int_equal(gb_error_code(), GB_EDATA);
+    gb_error_prefix("reading '%s': ", "x.h5");
+    assert_string_equal(gb_error_message(), "reading 'x.h5': channel 'a' has NaN");
+}
+
+static void atomic_file_commits_or_leaves_nothing(void **state)
+{
+    (void)state;
+    char *dir = gb_test_tmpdir();
+    assert_non_null(dir);
+    const char *path = gb_test_path(dir, "out.txt");
+    gb_atomic_file *f = gb_atomic_open(path);
+    assert_non_null(f);
+    fputs("hello\n", gb_atomic_stream(f));
+    struct stat st;
+    assert_int_not_equal(stat(path, &st), 0); /* not there before commit */
+    assert_int_equal(gb_atomic_commit(f), GB_OK);
+    assert_int_equal(stat(path, &st), 0);
+    assert_int_equal((int)st.st_size, 6);
+
+    f = gb_atomic_open(path);
+    fputs("half", gb_atomic_stream(f));
+    gb_atomic_abort(f);
+    assert_int_equal(stat(path, &st), 0);
+    assert_int_equal((int)st.st_size, 6); /* the old file survives */
+
+    assert_null(gb_atomic_open(gb_test_path(dir, "no/such/dir/x")));
+    assert_int_equal(gb_error_code(), GB_ECANTCREAT);
+    assert_int_equal(gb_mkdir_p(gb_test_path(dir, "a/b/c")), GB_OK);
+    gb_test_rmtree(dir);
+    free(dir);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(every_code_has_a_message),
+        cmocka_unit_test(set_and_prefix),
+        cmocka_unit_test(atomic_file_commits_or_leaves_nothing),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
