@@ -1,0 +1,311 @@
+/* gearbench/model.h — the 8-DOF worm gear lumped-parameter model (paper section 2, as
+ * corrected by SPEC section 4), its parameter file (SPEC section 5), the numerical bench
+ * that turns a simulation into a recording, modes, the RK4 stability check and statics.
+ *
+ * Coordinates q = [x_w y_w z_w theta_w x_g y_g z_g theta_g] (m, m, m, rad, m, m, m, rad):
+ * worm axis along y, gear axis along x, centre distance along z. Each rotation is the
+ * nominal rigid motion plus a vibration: theta_w = Omega t + u_w with Omega = C_R * speed,
+ * theta_g = Omega_g t + u_g with Omega_g chosen so that v . q_nominal = 0
+ * (Omega_g = -C_H (Z_w / Z_g) Omega). Translations have no nominal part. The integrated
+ * state is y[16] = [u[8], w[8]]: u = q - q_nominal (the "vibration"), w = du/dt.
+ *
+ * Sign conventions (all four hand/rotation cases):
+ * - delta = v . q = v . u > 0 is mesh compression (the transmission error of paper Eq. 12,
+ *   SPEC 3.8's te sign: positive when the worm leads the gear);
+ * - bearing forces are the forces the body applies to its bearing (spring + damper),
+ *   positive along +x, +y, +z: in statics bearing = -(mesh + friction) force on the body;
+ * - torque_worm is the input-shaft torque, positive when it drives the worm forward;
+ * - theta_worm / theta_gear channels are the total angles in the q frame (signed);
+ *   the tach channels are synthesised from C_R theta_w and -C_H C_R theta_g, which grow
+ *   positively in each shaft's direction of rotation.
+ *
+ * Thread safety: a gb_params is plain data; a gb_model is read-only after creation and
+ * may be shared by threads (the rhs and jacobian callbacks allocate nothing and write
+ * only their outputs); a gb_stepper belongs to one thread. */
+#ifndef GEARBENCH_MODEL_H
+#define GEARBENCH_MODEL_H
+
+#include <stddef.h>
+
+#include "gearbench/progress.h"
+#include "gearbench/recording.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- parameters (SPEC section 5) --------------------------------------------------- */
+
+#define GB_NDOF 8
+#define GB_NSTATE 16
+#define GB_PATH_MAX 4096
+
+typedef enum gb_normal_force {
+    GB_NORMAL_TOTAL = 0,    /* elastic k_m delta + the mesh's viscous force (default) */
+    GB_NORMAL_ELASTIC = 1   /* k_m delta alone (the paper's printed f_f = mu K_f q) */
+} gb_normal_force;
+
+typedef enum gb_integrator_kind {
+    GB_INTEGRATOR_CVODE = 0, /* SUNDIALS CVODE, BDF, dense analytic Jacobian (default) */
+    GB_INTEGRATOR_RK4 = 1    /* classical fixed-step Runge-Kutta, stability-checked */
+} gb_integrator_kind;
+
+/* Every key of the parameter file, in SI units (field names carry the unit). The file
+ * and --set use the SPEC's units (mm, deg, rpm); gb_params_set/format convert. A
+ * gb_params is self-contained (no pointers), so it can be copied by assignment. */
+typedef struct gb_params {
+    /* [gearbox] */
+    int hand;                    /* C_H: +1 right (key hand = right), -1 left */
+    int rotation;                /* C_R: +1 cw (key rotation = cw), -1 ccw */
+    int worm_starts;             /* Z_w >= 1 */
+    int gear_teeth;              /* Z_g >= 1 */
+    double module_m;             /* key module_mm; informative (the radii are used) */
+    double pressure_angle_rad;   /* phi_n, key pressure_angle_deg, (0, pi/2) */
+    double lead_angle_rad;       /* key lead_angle_deg; NAN when absent. The model always
+                                    derives lambda from the radii and only warns (see
+                                    gb_params_warnings) when this one disagrees > 0.1 % */
+    double worm_radius_m;        /* R_w, key worm_radius_mm (paper: base radius 16 mm) */
+    double gear_radius_m;        /* R_g, key gear_radius_mm (45.2 mm) */
+    /* [inertia] */
+    double worm_mass_kg, worm_inertia_kgm2, gear_mass_kg, gear_inertia_kgm2;
+    /* [stiffness] */
+    double bearing_N_per_m;      /* k_b on all six translations unless overridden below */
+    double bearing_worm_N_per_m[3]; /* keys bearing_worm_x|y|z_N_per_m; NAN = k_b */
+    double bearing_gear_N_per_m[3]; /* keys bearing_gear_x|y|z_N_per_m; NAN = k_b */
+    double shaft_torsional_Nm_per_rad; /* k_t, motor to worm */
+    char mesh_surface[GB_PATH_MAX];    /* surface CSV, resolved against the parameter
+                                          file's folder by gb_params_load; "" = none */
+    double mesh_constant_N_per_m;      /* > 0 overrides the surface; 0 = not set */
+    /* [damping] */
+    double alpha_per_s;          /* Rayleigh mass coefficient (1/s), >= 0 */
+    double beta_s;               /* Rayleigh stiffness coefficient (s), >= 0 */
+    /* [friction] */
+    double mu;                   /* >= 0 */
+    gb_normal_force normal_force;
+    /* [operation] */
+    double worm_speed_rad_s;     /* key worm_speed_rpm (magnitude, >= 0) */
+    double gear_torque_Nm;       /* resistant torque on the gear, against its rotation */
+    /* [simulation] */
+    gb_integrator_kind integrator;
+    double step_s;               /* rk4 step request; the step used is the largest
+                                    divisor of 1/sample_rate_Hz not above it */
+    double rtol, atol;           /* cvode tolerances (atol applies to u in m or rad, and
+                                    is scaled by the sample rate for w) */
+    double duration_s;           /* recorded length after settling, > 0 */
+    double settle_s;             /* simulated and discarded first, >= 0 */
+    double sample_rate_Hz;       /* output rate, > 0 */
+    int worm_ppr, gear_ppr;      /* tach tapes, >= 1 */
+} gb_params;
+
+/* The paper's gearbox: Tables 3 and 7 (RH CW, Z 1/30, m 3 mm, phi_n 20 deg, R_w 16 mm,
+ * R_g 45.2 mm, mu 0.05, alpha 1 1/s, beta 5e-4 s, k_b 1e8 N/m, k_t 5.5e5 N m/rad), the
+ * SPEC's mass and inertia estimates, lead angle absent (derived), no mesh stiffness
+ * source (mesh_surface "" and mesh_constant 0: set one before gb_model_create),
+ * 1200 rpm, 8 N m, cvode rtol 1e-6 atol 1e-10, duration 1 s, settle 0.1 s, 25600 Hz,
+ * 25/215 ppr, step 1e-5 s. Always GB_OK. */
+int gb_params_init(gb_params *p);
+
+/* Read an INI file (libinih) over the current values of *p (call gb_params_init
+ * first). mesh_surface is resolved relative to the file's folder. Fails with
+ * GB_ENOINPUT when the file cannot be opened, GB_ECONFIG with "FILE:LINE: ..." naming
+ * the key for an unknown section/key, a malformed or out-of-range value or a syntax
+ * error. On failure *p may be partly updated. */
+int gb_params_load(gb_params *p, const char *path);
+
+/* Apply one "section.key=value" (file units, spaces around '=' allowed). Unknown key:
+ * GB_ECONFIG "unknown parameter 'x.y'"; bad value: GB_ECONFIG naming the key. A
+ * relative mesh_surface is taken relative to the current directory. */
+int gb_params_set(gb_params *p, const char *assignment);
+
+/* Check ranges and consistency: positive masses, inertias, radii, stiffnesses, rate,
+ * duration; a mesh stiffness source; 1 <= ppr; rk4 needs step_s > 0; rtol/atol > 0.
+ * GB_ECONFIG naming the key on the first violation; GB_OK otherwise. */
+int gb_params_validate(const gb_params *p);
+
+/* Non-fatal remarks (the lead angle disagreeing with tan(lambda) = Z_w R_g / (Z_g R_w)
+ * by more than 0.1 %), one per line, into buf[n] (always NUL-terminated when n > 0).
+ * Returns the number of warnings. */
+size_t gb_params_warnings(const gb_params *p, char *buf, size_t n);
+
+/* The keys, "section.key", in file order: i < gb_params_key_count(). NULL beyond. */
+size_t gb_params_key_count(void);
+const char *gb_params_key_name(size_t i);
+/* Format the value of `key` in file units ("right", "1200", "0.0005", "" for an absent
+ * optional value) into buf[n]; gb_params_set(key=buf) restores it exactly (%.17g).
+ * GB_ECONFIG for an unknown key, GB_EINVAL when buf is too small. */
+int gb_params_format(const gb_params *p, const char *key, char *buf, size_t n);
+
+/* Where the shipped datasets/worm-gear.ini lives: $GEARBENCH_PARAMS if set, else the
+ * source tree (GB_SOURCE_DIR), else /usr/local/share/gearbench and /usr/share/gearbench.
+ * The first readable candidate goes into buf[n]; GB_ENOINPUT naming the candidates
+ * when none is. Every model command without --params uses this. */
+int gb_params_default_path(char *buf, size_t n);
+
+/* ---- the model ------------------------------------------------------------------------ */
+typedef struct gb_model gb_model;
+
+/* Validate the parameters and build the model: geometry, matrices, and the mesh
+ * stiffness (the constant when mesh_constant_N_per_m > 0, else the surface file,
+ * loaded here). NULL with GB_ECONFIG / GB_ENOINPUT / GB_EDATA / GB_ENOMEM. */
+gb_model *gb_model_create(const gb_params *p);
+void gb_model_destroy(gb_model *m);
+
+/* The parameters the model was built from (a copy owned by the model). */
+const gb_params *gb_model_params(const gb_model *m);
+
+/* Geometry: lambda (rad) derived from the radii; C1 = cos(phi_n) sin(lambda),
+ * C2 = cos(phi_n) cos(lambda), C3 = sin(phi_n); C_H, C_R. */
+double gb_model_lead_angle(const gb_model *m);
+void gb_model_coefficients(const gb_model *m, double *c1, double *c2, double *c3,
+                           int *c_h, int *c_r);
+/* v[8] = [n, R_w n_x, -n, -R_g n_y] with n = [C1 C_R, -C2 C_H C_R, C3]: delta = v . q. */
+void gb_model_mesh_vector(const gb_model *m, double v[GB_NDOF]);
+/* t[8] = [s, R_w s_x, -s, -R_g s_y], s = C_R [cos lambda, C_H sin lambda, 0]:
+ * the friction generalised force is f_f = mu N t (on the left-hand side of Eq. 1). */
+void gb_model_friction_vector(const gb_model *m, double t[GB_NDOF]);
+/* Nominal speeds (rad/s, signed in the q frame): Omega = C_R speed and Omega_g. */
+void gb_model_nominal_speeds(const gb_model *m, double *omega_w, double *omega_g);
+
+/* M[64] row-major: diag(m_w, m_w, m_w, J_w, m_g, m_g, m_g, J_g). */
+void gb_model_mass(const gb_model *m, double M[GB_NDOF * GB_NDOF]);
+/* K[64] row-major for a mesh stiffness k_mesh (N/m): k_mesh v v^T + the supports
+ * (bearing springs on the six translations, k_t on theta_w). Symmetric, PSD. */
+void gb_model_stiffness(const gb_model *m, double k_mesh, double K[GB_NDOF * GB_NDOF]);
+/* Only the mesh part, k_mesh v v^T (paper Eqs. 7-11). */
+void gb_model_mesh_stiffness(const gb_model *m, double k_mesh, double K[GB_NDOF * GB_NDOF]);
+
+/* k_m(p, delta) (N/m): p = fraction of the angular pitch, delta compression (m); 0 for
+ * delta <= 0 (contact loss). Optional derivatives (NULL to skip). */
+double gb_model_mesh_k(const gb_model *m, double p, double delta, double *dk_dp,
+                       double *dk_ddelta);
+/* The pitch fraction for a total worm angle theta_w: frac(Z_w C_R theta_w / 2 pi). */
+double gb_model_pitch_fraction(const gb_model *m, double theta_w);
+
+/* The first-order system y' = f(t, y), y = [u, w] as described at the top, in the GSL
+ * odeiv2 calling convention (params = the gb_model). Returns GB_OK (= GSL_SUCCESS). */
+int gb_model_rhs(double t, const double y[GB_NSTATE], double dydt[GB_NSTATE], void *model);
+/* Its Jacobian dfdy[256] (row-major, d f_i / d y_j) and df/dt[16], analytic. */
+int gb_model_jacobian(double t, const double y[GB_NSTATE], double *dfdy, double dfdt[GB_NSTATE],
+                      void *model);
+
+/* Everything the model knows at one instant; filled by gb_model_evaluate and passed to
+ * observers. Generalised forces act on the left-hand side of M q'' + ... = f_e, so
+ * M q'' = external - mesh - viscous - friction - bearing (paper Table 8):
+ *   mesh     = k_m delta v            (elastic mesh force, K_mesh q)
+ *   viscous  = alpha M w + beta K_mesh w   (Rayleigh, on the vibration only)
+ *   friction = mu N t                  (f_f)
+ *   bearing  = K_s u + beta K_s w     (bearing springs/dampers, input shaft k_t)
+ *   external = the load torque on theta_g (and nothing else). */
+typedef struct gb_model_state {
+    double t;                           /* s, simulation time (from 0, settling included) */
+    double q[GB_NDOF], qdot[GB_NDOF];   /* total coordinates and velocities */
+    double u[GB_NDOF], w[GB_NDOF];      /* vibration part and its velocity */
+    double qddot[GB_NDOF];              /* accelerations */
+    double pitch_fraction;              /* p */
+    double delta;                       /* m, v . q */
+    double k_mesh;                      /* N/m, k_m(p, delta) */
+    double mesh_force;                  /* N, k_m delta + beta k_m v.w (elastic + viscous) */
+    double normal_force;                /* N, the N friction uses (>= 0) */
+    double input_torque;                /* N m, shaft torque, positive driving */
+    double bearing_worm[3], bearing_gear[3]; /* N, force on each bearing (x, y, z) */
+    double mesh[GB_NDOF], viscous[GB_NDOF], friction[GB_NDOF], bearing[GB_NDOF],
+           external[GB_NDOF];
+} gb_model_state;
+
+/* Fill *s from (t, y). Never allocates. */
+int gb_model_evaluate(const gb_model *m, double t, const double y[GB_NSTATE], gb_model_state *s);
+
+/* Mechanical energy of the vibration (J): 1/2 w.M.w + 1/2 u.K_s.u + the mesh potential
+ * (1/2 k delta^2 for delta > 0 with a constant stiffness; integral of the surface force
+ * at the given p otherwise). Conserved without damping, friction, motor and load. */
+double gb_model_energy(const gb_model *m, double t, const double y[GB_NSTATE]);
+
+/* ---- statics, modes, RK4 stability ---------------------------------------------------- */
+
+/* The mean operating point: the equilibrium of the vibration under the load, with the
+ * mesh stiffness averaged over the pitch, k(delta) = mean_p k_m(p, delta), and the mean
+ * friction. q[8] = u (translations in m, rotation offsets in rad), *mesh_force =
+ * k delta (N), *input_torque (N m, positive driving). Any output may be NULL.
+ * GB_ESOLVER when the fixed point does not converge; GB_EDATA for contact loss under
+ * a load that needs contact. */
+int gb_statics(const gb_params *p, double q[GB_NDOF], double *mesh_force, double *input_torque);
+/* Same on an existing model. */
+int gb_model_statics(const gb_model *m, double q[GB_NDOF], double *mesh_force,
+                     double *input_torque);
+
+typedef struct gb_mode {
+    double frequency_hz;     /* undamped natural frequency */
+    double damping_ratio;    /* alpha / (2 omega) + beta omega / 2 (> 1: overdamped) */
+    char dof[8];             /* dominant DOF by kinetic energy share: "x_w", "theta_w", ... */
+    double shape[GB_NDOF];   /* mass-normalised mode shape (phi^T M phi = 1), largest
+                                component positive */
+} gb_mode;
+
+/* Modes of K phi = omega^2 M phi (LAPACKE_dsygv) with K = gb_model_stiffness at the
+ * tangent mesh stiffness d(k delta)/d delta of the mean operating point (pitch
+ * averaged). modes[8] ascending in frequency; *n = 8. */
+int gb_modes(const gb_params *p, gb_mode modes[GB_NDOF], size_t *n);
+int gb_model_modes(const gb_model *m, gb_mode modes[GB_NDOF], size_t *n);
+
+/* Is the classical RK4 step `step_s` stable for the linearised first-order system at
+ * the mean operating point (eigenvalues by LAPACKE_dgeev, including damping and the
+ * friction coupling, worst case over the pitch)? *max_stable_step (may be NULL) gets
+ * the largest stable step (|1 + z + z^2/2 + z^3/6 + z^4/24| <= 1 for every z = h lambda,
+ * by bisection). GB_OK when stable; GB_EUNSTABLE when not, with a message (also
+ * copied into msg[n] when msg != NULL) naming the mode: its dominant DOF, natural
+ * frequency, eigenvalue and the largest stable step. */
+int gb_rk4_check(const gb_params *p, double step_s, double *max_stable_step, char *msg,
+                 size_t n);
+int gb_model_rk4_check(const gb_model *m, double step_s, double *max_stable_step, char *msg,
+                       size_t n);
+
+/* ---- time integration ------------------------------------------------------------------- */
+typedef struct gb_stepper gb_stepper;
+
+typedef struct gb_stepper_options {
+    gb_integrator_kind integrator;
+    double step_s;        /* rk4: the fixed step */
+    double rtol, atol;    /* cvode */
+    int skip_rk4_check;   /* non-zero: do not refuse an unstable rk4 step (tests) */
+} gb_stepper_options;
+
+/* Options from the model's parameters (integrator, step_s, rtol, atol). */
+void gb_stepper_options_from_params(gb_stepper_options *opt, const gb_params *p);
+
+/* Plan an integrator for the model (borrowed; must outlive the stepper). rk4 runs
+ * gb_model_rk4_check first unless told not to (GB_EUNSTABLE). NULL on error. */
+gb_stepper *gb_stepper_create(const gb_model *m, const gb_stepper_options *opt);
+/* Set the state y[16] at time t0. */
+int gb_stepper_reset(gb_stepper *st, double t0, const double y0[GB_NSTATE]);
+/* Advance to t_out (> current time) and return y(t_out) (cvode: interpolated output;
+ * rk4: fixed steps, the last one shortened to land on t_out). GB_ESOLVER with CVODE's
+ * flag name on failure. Never allocates. */
+int gb_stepper_advance(gb_stepper *st, double t_out, double y[GB_NSTATE]);
+/* Steps taken and right-hand-side evaluations so far. */
+void gb_stepper_stats(const gb_stepper *st, long *steps, long *rhs_evals);
+void gb_stepper_destroy(gb_stepper *st);
+
+/* ---- the numerical bench (SPEC section 4) ----------------------------------------------- */
+
+/* Called at every recorded sample (after settling), t counted from the start of the
+ * simulation. Return non-zero to stop (the simulation then fails with GB_EINVAL). */
+typedef int (*gb_sim_observer)(const gb_model_state *s, void *user);
+
+/* Simulate from the statics for settle_s + duration_s and record, at sample_rate_Hz
+ * after settle_s, the channels bearing_worm_x|y|z, bearing_gear_x|y|z (N), theta_worm,
+ * theta_gear (rad, total), te (m, delta), mesh_force (N), torque_worm (N m) and the
+ * band-limited pulse trains tach_worm, tach_gear (V, ppr attributes), with /meta
+ * (speed_rpm, torque_Nm, integrator, mu, alpha_per_s, beta_s, duration_s, settle_s,
+ * lead_angle_deg, description). *out is a new recording (caller destroys). progress
+ * may be NULL. rk4 refuses an unstable step (GB_EUNSTABLE). */
+int gb_simulate(const gb_params *p, gb_recording **out, gb_progress_fn progress, void *user);
+
+/* The same with an observer called at every recorded sample; out may be NULL to
+ * skip building the recording; fn may be NULL. */
+int gb_simulate_observe(const gb_params *p, gb_sim_observer fn, void *fn_user,
+                        gb_recording **out, gb_progress_fn progress, void *user);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
