@@ -20,56 +20,86 @@ extern "C" {
 /* ---- angle-domain resampler ------------------------------------------------------ */
 typedef struct gb_resampler gb_resampler;
 
-/* Plan the resampling of signals of n_in samples at fs (from t = 0) at the times
- * t_query[n_out] (ascending, within the record; usually from gb_tach_angle_grid).
- * cutoff_hz > 0 low-passes the signal first (linear-phase FIR, zero delay) so that no
- * order above S/2 aliases at the lowest instantaneous speed; <= 0 or >= fs/2: none.
- * The interpolation is band-limited (order amplitudes within 0.1 % up to 0.8 of
- * Nyquist). t_query is copied. */
+/* Plan the resampling of signals of n_in (>= 4) samples at fs (Hz, from t = 0) at the
+ * times t_query[n_out] (s, ascending, within [0, (n_in - 1) / fs]; usually from
+ * gb_tach_angle_grid). t_query is not kept: create precomputes from it everything
+ * execute needs (kernel positions and phases, 16 bytes per query).
+ * cutoff_hz > 0 low-passes the signal first with a linear-phase Kaiser FIR applied
+ * with zero delay: flat (ripple 1e-5) to cutoff_hz, 100 dB down from cutoff_hz / 0.9
+ * (S/2 orders at the lowest speed for the cut-off of gb_resampler_cutoff), so that no
+ * order above S/2 aliases. cutoff_hz <= 0 or >= 0.45 fs: no anti-alias filter (nothing
+ * in the sampled band can alias then).
+ * The interpolation is band-limited (y upsampled by 2 through the same FFT pass, then
+ * a 12-tap windowed sinc): order amplitudes within 1e-4 (measured: see
+ * docs/readme/angle.md) up to min(cutoff_hz, 0.45 fs), i.e. 0.9 of Nyquist.
+ * Near the ends (within gb_resampler_margin) the signal is extended by reflection and
+ * the output is less accurate. NULL on error (GB_EINVAL: bad rate, n_in, cut-off or
+ * a time out of range / not ascending; GB_ENOMEM). Create from one thread at a time
+ * (FFTW planning). */
 gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query, size_t n_out,
                                   double cutoff_hz);
-/* y[n_out] from x[n_in]; GB_EDATA on NaN/Inf in x. Never allocates. */
+/* y[n_out] from x[n_in] (x, y must not overlap); GB_EDATA on NaN/Inf in x (message
+ * names the sample). Never allocates; concurrent calls need different resamplers. */
 int gb_resampler_execute(gb_resampler *rs, const double *x, double *y);
 void gb_resampler_destroy(gb_resampler *rs);
 
-/* The anti-alias cut-off for S samples per revolution at the lowest speed seen
- * (rev/s): 0.45 * S * min_rev_per_s, i.e. a margin below S/2 orders. */
+/* The anti-alias cut-off (Hz) for S samples per revolution at the lowest speed seen
+ * (rev/s): 0.45 * S * min_rev_per_s, i.e. a margin below S/2 orders. 0 when
+ * min_rev_per_s is not positive and finite (no filter). */
 double gb_resampler_cutoff(size_t samples_per_rev, double min_rev_per_s);
 
+/* Seconds of signal the resampler needs on each side of a query time for full
+ * accuracy at fs with this cut-off (filter + interpolator support): the margin to
+ * give gb_tach_angle_grid. NAN (and a message) for a bad fs or cut-off. */
+double gb_resampler_margin(double fs, double cutoff_hz);
+
 /* ---- TSA and orders ----------------------------------------------------------------- */
-/* tsa[S] = mean over revolutions of y[r*S + j]. */
+/* tsa[S] = mean over revolutions of y[r*S + j], y[revolutions * S], S >= 1; tsa must
+ * not overlap y. GB_EINVAL for 0 sizes or an overflowing product, GB_EDATA when the
+ * result is not finite (NaN/Inf in y). Never allocates; thread-safe. */
 int gb_tsa_compute(const double *y, size_t revolutions, size_t samples_per_rev, double *tsa);
 
 typedef struct gb_orders gb_orders;
-/* FFTW r2c plan for S-sample TSAs (S even, >= 4); FFTW_ESTIMATE, so results are
- * reproducible bit for bit. Create from one thread at a time. */
+/* FFTW r2c plan for S-sample TSAs (S even, in [4, 2^30]; GB_EINVAL otherwise);
+ * FFTW_ESTIMATE, so results are reproducible bit for bit. Create from one thread at
+ * a time. */
 gb_orders *gb_orders_create(size_t samples_per_rev);
-/* amplitude[S/2]: single-sided peak amplitudes, amplitude[0] = mean, amplitude[k] = A
- * for A cos(k theta + phi). phase[S/2] (rad, may be NULL). */
+/* amplitude[S/2]: single-sided peak amplitudes, amplitude[0] = mean (signed),
+ * amplitude[k] = A for A cos(k theta + phi), 1 <= k < S/2 (the Nyquist order S/2 is
+ * not reported). phase[S/2] (rad, (-pi, pi], phase[k] = phi; phase[0] = 0; may be
+ * NULL). GB_EDATA on NaN/Inf in tsa. Never allocates. */
 int gb_orders_execute(gb_orders *o, const double *tsa, double *amplitude, double *phase);
 void gb_orders_destroy(gb_orders *o);
 
 /* ---- normalisation and comparisons ------------------------------------------------ */
-/* out[i] = x[i] / max_i |x[i]|; GB_EDATA when all are zero or any is not finite. */
+/* out[i] = x[i] / max_i |x[i]| (SPEC 3.9; out may be x); GB_EINVAL for n = 0, GB_EDATA
+ * when all are zero or any is not finite. */
 int gb_normalize_max(const double *x, size_t n, double *out);
 
-/* Check 1: shape of two TSAs of one length. Each is made zero-mean and scaled to unit
- * peak; the circular shift of `num` maximising their cross-correlation aligns them. */
+/* Check 1: shape of two TSAs of one length n >= 2. Each is made zero-mean and scaled
+ * to unit peak (max |x| = 1); the circular shift of `num` maximising their circular
+ * cross-correlation (by FFT) aligns them: aligned[j] = num_n[(j - shift) mod n].
+ * Among equal maxima (a shape periodic within the revolution) the smallest |shift|. */
 typedef struct gb_shape_metrics {
     double correlation;   /* Pearson coefficient after alignment, [-1, 1] */
     double nrmse;         /* rms(exp_n - num_n) / (max(exp_n) - min(exp_n)) after alignment */
     double shift_deg;     /* shift applied to num, (-180, 180] degrees of the reference shaft */
-    size_t shift_samples;
+    size_t shift_samples; /* the same in samples, [0, n) */
 } gb_shape_metrics;
-/* aligned_num[n] (may be NULL) receives num normalised and shifted. */
+/* aligned_num[n] (may be NULL) receives num normalised and shifted. GB_EDATA when a
+ * TSA is constant or not finite, GB_EINVAL for n < 2. Allocates and plans FFTW
+ * (FFTW_ESTIMATE): not to be called concurrently with other FFTW planning. */
 int gb_shape_compare(const double *exp, const double *num, size_t n, gb_shape_metrics *m,
                      double *aligned_num);
 
-/* Check 2: two series of indices (over speed or torque), each normalised by its max. */
+/* Check 2: two series of n >= 1 indices (over speed or torque, in test order), each
+ * normalised by its max |x| (gb_normalize_max; its errors, prefixed). A change
+ * smaller than 1e-12 (normalised) counts as flat, sign 0. */
 typedef struct gb_trend_metrics {
-    double agreement;        /* fraction of successive changes with the same sign, [0, 1] */
+    double agreement;        /* fraction of successive changes with the same sign
+                                (-1, 0, +1), [0, 1]; NAN when n = 1 */
     double max_difference;   /* max |exp_n - num_n| */
-    int exp_rising, num_rising; /* 1 if the series rises monotonically */
+    int exp_rising, num_rising; /* 1 if every successive change is > 0 (0 when n = 1) */
 } gb_trend_metrics;
 int gb_trend_compare(const double *exp, const double *num, size_t n, gb_trend_metrics *m);
 
@@ -105,8 +135,18 @@ typedef struct gb_chain_result {
 } gb_chain_result;
 
 /* IAS, angle grid, anti-aliased resampling, TSA, orders and index for every selected
- * channel against the reference tach. Channels at another sample rate than the tach
- * are resampled on their own time base. NULL on error. */
+ * channel against the reference tach:
+ * - the tach from channel opt->tach (gb_tach_from_pulses with opt->tach_opt; ppr 0
+ *   takes the channel's ppr attribute, GB_EINVAL when it has none);
+ * - cut-off gb_resampler_cutoff(S, lowest IAS), angle grid with the margin of the
+ *   longest filter (gb_resampler_margin), trailing revolutions that a shorter
+ *   channel does not cover dropped;
+ * - every selected channel (default: ppr 0 and not the tach; explicit names must
+ *   exist, GB_ENOTFOUND, and be unique) resampled on its own time base (one
+ *   resampler per distinct rate and length), TSA, orders, index = orders[mesh_order].
+ * mean_rpm is the mean speed over the analysed revolutions. NaN/Inf in a selected
+ * channel fails with GB_EDATA naming it. S even in [4, 2^24], 1 <= mesh_order < S/2
+ * (GB_EINVAL). NULL on error. Not thread-safe (plans FFTW). */
 gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *opt);
 void gb_chain_result_destroy(gb_chain_result *res);
 

@@ -1,0 +1,277 @@
+/* The measurement chain on a recording (SPEC 3.1-3.7, paper Fig. 13): reference tach
+ * -> edges -> IAS and theta(t) -> uniform angle grid -> anti-aliased resampling of
+ * every selected channel -> TSA -> order spectrum -> mesh-order index. The same code
+ * runs on bench and model recordings, which is what makes checks 1 and 2 fair. */
+#include "gearbench/dsp.h"
+#include "gearbench/error.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+void gb_chain_options_init(gb_chain_options *opt)
+{
+    if (opt == NULL)
+        return;
+    memset(opt, 0, sizeof *opt);
+    gb_tach_options_init(&opt->tach_opt, 0);
+    opt->samples_per_rev = 1024;
+    opt->mesh_order = 1;
+}
+
+void gb_chain_result_destroy(gb_chain_result *res)
+{
+    if (res == NULL)
+        return;
+    gb_tach_destroy(res->tach);
+    free(res->t_query);
+    if (res->channels != NULL) {
+        for (size_t i = 0; i < res->n_channels; i++) {
+            free(res->channels[i].name);
+            free(res->channels[i].tsa);
+            free(res->channels[i].orders);
+            free(res->channels[i].angle);
+        }
+    }
+    free(res->channels);
+    free(res);
+}
+
+/* One resampler per distinct (rate, length): channels of one DAQ share it. */
+typedef struct rs_slot {
+    double fs;
+    size_t n;
+    gb_resampler *rs;
+} rs_slot;
+
+/* The channel indices to process: the requested ones (each must exist, once), or
+ * every channel with ppr 0 that is not the tach. */
+static int select_channels(const gb_recording *rec, const gb_chain_options *opt, int tach_index,
+                           size_t **out, size_t *count)
+{
+    size_t total = gb_recording_count(rec);
+    size_t cap = opt->channels != NULL ? opt->n_channels : total;
+    size_t *idx = malloc((cap > 0 ? cap : 1) * sizeof *idx);
+    if (idx == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    size_t k = 0;
+    if (opt->channels != NULL) {
+        for (size_t i = 0; i < opt->n_channels; i++) {
+            gb_channel ch;
+            int rc = opt->channels[i] == NULL ? gb_error_set(GB_EINVAL, "chain: NULL channel name")
+                                               : gb_recording_get(rec, opt->channels[i], &ch);
+            if (rc != GB_OK) {
+                free(idx);
+                return rc;
+            }
+            int j = gb_recording_find(rec, opt->channels[i]);
+            for (size_t p = 0; p < k; p++) {
+                if (idx[p] == (size_t)j) {
+                    free(idx);
+                    return gb_error_set(GB_EINVAL, "channel '%s' is listed twice", opt->channels[i]);
+                }
+            }
+            idx[k++] = (size_t)j;
+        }
+    } else {
+        for (size_t i = 0; i < total; i++) {
+            gb_channel ch;
+            if (gb_recording_channel(rec, i, &ch) != GB_OK) {
+                free(idx);
+                return gb_error_code();
+            }
+            if ((int)i != tach_index && ch.ppr == 0)
+                idx[k++] = i;
+        }
+    }
+    *out = idx;
+    *count = k;
+    return GB_OK;
+}
+
+static int check_finite(const gb_channel *ch)
+{
+    for (size_t i = 0; i < ch->length; i++)
+        if (!isfinite(ch->data[i]))
+            return gb_error_set(GB_EDATA, "channel '%s' has %s at sample %zu (t = %.9g s)", ch->name,
+                                isnan(ch->data[i]) ? "NaN" : "Inf", i, (double)i / ch->sample_rate);
+    return GB_OK;
+}
+
+gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *opt)
+{
+    if (rec == NULL || opt == NULL) {
+        gb_error_set(GB_EINVAL, "chain: NULL argument");
+        return NULL;
+    }
+    if (opt->tach == NULL || opt->tach[0] == '\0') {
+        gb_error_set(GB_EINVAL, "chain: no reference tach channel given");
+        return NULL;
+    }
+    const size_t S = opt->samples_per_rev;
+    if (S < 4 || S % 2 != 0 || S > (1u << 24)) {
+        gb_error_set(GB_EINVAL, "samples per revolution must be even and in [4, 2^24], not %zu", S);
+        return NULL;
+    }
+    if (opt->mesh_order < 1 || opt->mesh_order >= S / 2) {
+        gb_error_set(GB_EINVAL, "mesh order %zu is not in [1, %zu) for %zu samples per revolution",
+                     opt->mesh_order, S / 2, S);
+        return NULL;
+    }
+    gb_channel tch;
+    if (gb_recording_get(rec, opt->tach, &tch) != GB_OK)
+        return NULL;
+    int tach_index = gb_recording_find(rec, opt->tach);
+    gb_tach_options topt = opt->tach_opt;
+    if (topt.ppr <= 0)
+        topt.ppr = tch.ppr;
+    if (topt.ppr <= 0) {
+        gb_error_set(GB_EINVAL, "tach channel '%s' has no ppr attribute: give the pulses per revolution",
+                     tch.name);
+        return NULL;
+    }
+
+    size_t *sel = NULL, nsel = 0;
+    if (select_channels(rec, opt, tach_index, &sel, &nsel) != GB_OK)
+        return NULL;
+    gb_chain_result *res = calloc(1, sizeof *res);
+    rs_slot *slots = calloc(nsel > 0 ? nsel : 1, sizeof *slots);
+    double *work = NULL, *t_mid = NULL, *rpm = NULL;
+    gb_orders *orders = NULL;
+    size_t nslots = 0;
+    int ok = 0;
+    if (res == NULL || slots == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    res->samples_per_rev = S;
+    res->mesh_order = opt->mesh_order;
+    /* reject bad data before the expensive stages */
+    for (size_t i = 0; i < nsel; i++) {
+        gb_channel ch;
+        gb_recording_channel(rec, sel[i], &ch);
+        if (check_finite(&ch) != GB_OK)
+            goto done;
+    }
+
+    res->tach = gb_tach_from_pulses(tch.data, tch.length, tch.sample_rate, &topt);
+    if (res->tach == NULL) {
+        gb_error_prefix("tach channel '%s': ", tch.name);
+        goto done;
+    }
+    /* the anti-alias cut-off protects S/2 orders at the lowest speed seen */
+    size_t n_ias = 0;
+    if (gb_tach_ias(res->tach, &t_mid, &rpm, &n_ias) != GB_OK) {
+        gb_error_prefix("tach channel '%s': ", tch.name);
+        goto done;
+    }
+    double min_rpm = INFINITY;
+    for (size_t i = 0; i < n_ias; i++)
+        if (rpm[i] < min_rpm)
+            min_rpm = rpm[i];
+    if (!(min_rpm > 0.0) || !isfinite(min_rpm)) {
+        gb_error_set(GB_EDATA, "tach channel '%s': the shaft does not turn steadily forward (min %g rpm)",
+                     tch.name, min_rpm);
+        goto done;
+    }
+    double cutoff = gb_resampler_cutoff(S, min_rpm / 60.0);
+    /* margin: the longest filter + interpolator support of any selected rate, and
+     * the common end of every selected channel */
+    double margin = 0.0, t_end = INFINITY;
+    for (size_t i = 0; i < nsel; i++) {
+        gb_channel ch;
+        gb_recording_channel(rec, sel[i], &ch);
+        double mg = gb_resampler_margin(ch.sample_rate, cutoff);
+        if (isnan(mg))
+            goto done;
+        if (mg > margin)
+            margin = mg;
+        double te = ch.length > 0 ? (double)(ch.length - 1) / ch.sample_rate : 0.0;
+        if (te < t_end)
+            t_end = te;
+    }
+    size_t revs = 0;
+    if (gb_tach_angle_grid(res->tach, S, margin, &res->theta_start, &revs, &res->t_query) != GB_OK) {
+        gb_error_prefix("tach channel '%s': ", tch.name);
+        goto done;
+    }
+    /* drop trailing revolutions that a shorter channel does not cover */
+    while (revs > 0 && res->t_query[revs * S - 1] > t_end - margin)
+        revs--;
+    if (revs == 0) {
+        gb_error_set(GB_EDATA, "the selected channels are too short for one whole revolution of '%s'",
+                     tch.name);
+        goto done;
+    }
+    res->revolutions = revs;
+    const size_t n_out = revs * S;
+    if (n_out > 1)
+        res->mean_rpm = 60.0 * ((double)(n_out - 1) / (double)S) /
+                        (res->t_query[n_out - 1] - res->t_query[0]);
+    else
+        res->mean_rpm = gb_tach_mean_rpm(res->tach);
+
+    orders = gb_orders_create(S);
+    if (orders == NULL)
+        goto done;
+    res->channels = calloc(nsel > 0 ? nsel : 1, sizeof *res->channels);
+    if (res->channels == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    if (!opt->keep_angle_signals && nsel > 0 && (work = malloc(n_out * sizeof *work)) == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    for (size_t i = 0; i < nsel; i++) {
+        gb_channel ch;
+        gb_recording_channel(rec, sel[i], &ch);
+        gb_chain_channel *cc = &res->channels[i];
+        res->n_channels = i + 1;
+        cc->name = strdup(ch.name);
+        cc->tsa = malloc(S * sizeof *cc->tsa);
+        cc->orders = malloc(S / 2 * sizeof *cc->orders);
+        double *y = work;
+        if (opt->keep_angle_signals)
+            y = cc->angle = malloc(n_out * sizeof *cc->angle);
+        if (cc->name == NULL || cc->tsa == NULL || cc->orders == NULL || y == NULL) {
+            gb_error_set(GB_ENOMEM, "out of memory");
+            goto done;
+        }
+        gb_resampler *rs = NULL;
+        for (size_t k = 0; k < nslots; k++)
+            if (slots[k].fs == ch.sample_rate && slots[k].n == ch.length)
+                rs = slots[k].rs;
+        if (rs == NULL) {
+            rs = gb_resampler_create(ch.sample_rate, ch.length, res->t_query, n_out, cutoff);
+            if (rs == NULL) {
+                gb_error_prefix("channel '%s': ", ch.name);
+                goto done;
+            }
+            slots[nslots++] = (rs_slot){ ch.sample_rate, ch.length, rs };
+        }
+        if (gb_resampler_execute(rs, ch.data, y) != GB_OK ||
+            gb_tsa_compute(y, revs, S, cc->tsa) != GB_OK ||
+            gb_orders_execute(orders, cc->tsa, cc->orders, NULL) != GB_OK) {
+            gb_error_prefix("channel '%s': ", ch.name);
+            goto done;
+        }
+        cc->index = cc->orders[opt->mesh_order];
+    }
+    ok = 1;
+done:
+    for (size_t k = 0; k < nslots; k++)
+        gb_resampler_destroy(slots[k].rs);
+    free(slots);
+    free(sel);
+    free(work);
+    free(t_mid);
+    free(rpm);
+    gb_orders_destroy(orders);
+    if (!ok) {
+        gb_chain_result_destroy(res);
+        return NULL;
+    }
+    return res;
+}

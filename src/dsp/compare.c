@@ -1,0 +1,205 @@
+/* Normalisation and the two validation checks of the paper (SPEC 3.9-3.11, paper
+ * Fig. 13): check 1 compares the shapes of an experimental and a numerical TSA after
+ * normalising each and aligning them by the circular shift of maximum correlation;
+ * check 2 compares two series of mesh-order indices, each normalised by its maximum. */
+#include "gearbench/dsp.h"
+#include "gearbench/error.h"
+
+#include <fftw3.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+int gb_normalize_max(const double *x, size_t n, double *out)
+{
+    if (x == NULL || out == NULL)
+        return gb_error_set(GB_EINVAL, "normalize: NULL argument");
+    if (n == 0)
+        return gb_error_set(GB_EINVAL, "normalize: no values");
+    double peak = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(x[i]))
+            return gb_error_set(GB_EDATA, "normalize: value %zu is not finite", i);
+        if (fabs(x[i]) > peak)
+            peak = fabs(x[i]);
+    }
+    if (peak == 0.0)
+        return gb_error_set(GB_EDATA, "normalize: every value is zero");
+    for (size_t i = 0; i < n; i++)
+        out[i] = x[i] / peak;
+    return GB_OK;
+}
+
+/* zero mean, unit peak |.|; GB_EDATA for a constant or non-finite series */
+static int zero_mean_unit_peak(const double *x, size_t n, double *out, const char *what)
+{
+    double mean = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(x[i]))
+            return gb_error_set(GB_EDATA, "shape compare: the %s TSA has %s at sample %zu", what,
+                                isnan(x[i]) ? "NaN" : "Inf", i);
+        mean += x[i];
+    }
+    mean /= (double)n;
+    double peak = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        out[i] = x[i] - mean;
+        if (fabs(out[i]) > peak)
+            peak = fabs(out[i]);
+    }
+    /* a constant within rounding has no shape to compare */
+    if (!(peak > 1e-14 * fabs(mean)) || peak == 0.0)
+        return gb_error_set(GB_EDATA, "shape compare: the %s TSA is constant", what);
+    for (size_t i = 0; i < n; i++)
+        out[i] /= peak;
+    return GB_OK;
+}
+
+int gb_shape_compare(const double *exp, const double *num, size_t n, gb_shape_metrics *m,
+                     double *aligned_num)
+{
+    if (exp == NULL || num == NULL || m == NULL)
+        return gb_error_set(GB_EINVAL, "shape compare: NULL argument");
+    if (n < 2 || n > (size_t)INT32_MAX)
+        return gb_error_set(GB_EINVAL, "shape compare: length %zu is not in [2, 2^31)", n);
+    size_t nc = n / 2 + 1;
+    double *e = fftw_malloc(n * sizeof *e);
+    double *u = fftw_malloc(n * sizeof *u);
+    double *c = fftw_malloc(n * sizeof *c);
+    fftw_complex *E = fftw_malloc(nc * sizeof *E);
+    fftw_complex *U = fftw_malloc(nc * sizeof *U);
+    fftw_plan fwd = NULL, inv = NULL;
+    int rc = GB_OK;
+    if (e == NULL || u == NULL || c == NULL || E == NULL || U == NULL) {
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    if ((rc = zero_mean_unit_peak(exp, n, e, "experimental")) != GB_OK ||
+        (rc = zero_mean_unit_peak(num, n, u, "numerical")) != GB_OK)
+        goto done;
+    fwd = fftw_plan_dft_r2c_1d((int)n, c, E, FFTW_ESTIMATE);
+    inv = fftw_plan_dft_c2r_1d((int)n, U, c, FFTW_ESTIMATE);
+    if (fwd == NULL || inv == NULL) {
+        rc = gb_error_set(GB_ENOMEM, "shape compare: cannot plan an FFT of %zu points", n);
+        goto done;
+    }
+    fftw_execute_dft_r2c(fwd, e, E);
+    fftw_execute_dft_r2c(fwd, u, U);
+    /* c[s] = sum_j e[j] u[(j - s) mod n]: the DFT of e correlated with u is E conj(U) */
+    for (size_t k = 0; k < nc; k++) {
+        double re = E[k][0] * U[k][0] + E[k][1] * U[k][1];
+        double im = E[k][1] * U[k][0] - E[k][0] * U[k][1];
+        U[k][0] = re;
+        U[k][1] = im;
+    }
+    fftw_execute_dft_c2r(inv, U, c);
+    /* the maximum; among equal maxima (a signal periodic within the revolution)
+     * the smallest shift in magnitude, so that the answer does not hang on rounding */
+    double cmax = c[0];
+    for (size_t s = 1; s < n; s++)
+        if (c[s] > cmax)
+            cmax = c[s];
+    size_t best = 0, best_mag = SIZE_MAX;
+    for (size_t s = 0; s < n; s++) {
+        if (c[s] < cmax - 1e-9 * fabs(cmax))
+            continue;
+        size_t mag = s <= n / 2 ? s : n - s;
+        if (mag < best_mag) {
+            best = s;
+            best_mag = mag;
+        }
+    }
+
+    /* Pearson and normalised RMS difference on the aligned pair */
+    double se = 0.0, sa = 0.0;
+    for (size_t j = 0; j < n; j++) {
+        double a = u[(j + n - best) % n];
+        c[j] = a;
+        se += e[j];
+        sa += a;
+    }
+    double me = se / (double)n, ma = sa / (double)n;
+    double sxy = 0.0, sxx = 0.0, syy = 0.0, sd = 0.0, emax = -INFINITY, emin = INFINITY;
+    for (size_t j = 0; j < n; j++) {
+        double de = e[j] - me, da = c[j] - ma, diff = e[j] - c[j];
+        sxy += de * da;
+        sxx += de * de;
+        syy += da * da;
+        sd += diff * diff;
+        if (e[j] > emax) emax = e[j];
+        if (e[j] < emin) emin = e[j];
+    }
+    m->correlation = sxy / sqrt(sxx * syy);
+    m->nrmse = sqrt(sd / (double)n) / (emax - emin);
+    m->shift_samples = best;
+    double deg = 360.0 * (double)best / (double)n;
+    if (deg > 180.0)
+        deg -= 360.0;
+    m->shift_deg = deg;
+    if (aligned_num != NULL)
+        memcpy(aligned_num, c, n * sizeof *c);
+done:
+    if (fwd != NULL)
+        fftw_destroy_plan(fwd);
+    if (inv != NULL)
+        fftw_destroy_plan(inv);
+    fftw_free(e);
+    fftw_free(u);
+    fftw_free(c);
+    fftw_free(E);
+    fftw_free(U);
+    return rc;
+}
+
+/* successive changes smaller than this (normalised units) count as no change */
+#define TREND_FLAT 1e-12
+
+static int sign_of(double d)
+{
+    return d > TREND_FLAT ? 1 : (d < -TREND_FLAT ? -1 : 0);
+}
+
+int gb_trend_compare(const double *exp, const double *num, size_t n, gb_trend_metrics *m)
+{
+    if (exp == NULL || num == NULL || m == NULL)
+        return gb_error_set(GB_EINVAL, "trend compare: NULL argument");
+    if (n == 0 || n > SIZE_MAX / (2 * sizeof(double)))
+        return gb_error_set(GB_EINVAL, "trend compare: no values");
+    double *en = malloc(2 * n * sizeof *en);
+    if (en == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    double *nn = en + n;
+    int rc = gb_normalize_max(exp, n, en);
+    if (rc != GB_OK) {
+        gb_error_prefix("trend compare, experimental series: ");
+        free(en);
+        return rc;
+    }
+    rc = gb_normalize_max(num, n, nn);
+    if (rc != GB_OK) {
+        gb_error_prefix("trend compare, numerical series: ");
+        free(en);
+        return rc;
+    }
+    size_t same = 0;
+    int er = n > 1, nr = n > 1;
+    double maxd = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        double d = fabs(en[i] - nn[i]);
+        if (d > maxd)
+            maxd = d;
+        if (i == 0)
+            continue;
+        int se = sign_of(en[i] - en[i - 1]), sn = sign_of(nn[i] - nn[i - 1]);
+        same += se == sn;
+        er = er && se > 0;
+        nr = nr && sn > 0;
+    }
+    m->agreement = n > 1 ? (double)same / (double)(n - 1) : NAN;
+    m->max_difference = maxd;
+    m->exp_rising = er;
+    m->num_rising = nr;
+    free(en);
+    return GB_OK;
+}

@@ -1,0 +1,401 @@
+/* The angle-domain resampler (SPEC 3.4): a channel sampled uniformly in time is
+ * low-passed (linear-phase Kaiser FIR, zero delay) and read at the times of uniform
+ * shaft angles. Both steps are band-limited, so order amplitudes keep to 1e-4 where
+ * linear interpolation loses 0.4 % and more at high orders.
+ *
+ * How: one FFT overlap-save pass evaluates the filtered signal y at the samples AND
+ * halfway between them (two polyphase branches of one continuous kernel, sharing the
+ * forward FFT), i.e. y upsampled by 2. On that 2x grid the signal occupies at most a
+ * quarter of the rate, so a short 12-tap Kaiser-windowed sinc (weights from a table
+ * with linear interpolation between 512 phases) reconstructs y at any time to 1e-5.
+ * The pass streams block by block: memory is O(FFT size), not O(record). */
+#include "gearbench/dsp.h"
+#include "gearbench/error.h"
+
+#include <fftw3.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum {
+    INTERP_HALF = 6,              /* taps each side of the 2x-grid interpolator */
+    INTERP_TAPS = 2 * INTERP_HALF,
+    INTERP_PHASES = 512,          /* table rows between two 2x-grid samples */
+    MAX_RADIUS = 16384            /* longest anti-alias filter: 2 * 16384 taps */
+};
+
+#define AA_ATTEN_DB 100.0         /* stop-band attenuation of the anti-alias filter */
+#define INTERP_BETA 8.6           /* Kaiser beta of the 2x-grid interpolator (~88 dB) */
+#define NOFILTER_PASS 0.45        /* without anti-aliasing: flat to 0.45 fs ...     */
+#define NOFILTER_STOP 0.55        /* ... and the 2x images above 0.55 fs rejected    */
+
+typedef struct query {
+    int64_t base;   /* first 2x-grid sample of the interpolation kernel */
+    uint32_t row;   /* table phase */
+    float mu;       /* position between rows `row` and `row + 1`, [0, 1) */
+} query;
+
+struct gb_resampler {
+    double fs;
+    size_t n_in, n_out;
+    query *q;
+    int identity0;         /* the 0-phase branch is the identity (no anti-aliasing) */
+    size_t radius;         /* filter support radius R (input samples) */
+    size_t nfft, hop;      /* FFT size N and valid outputs per block M = N - 2R */
+    int64_t s_first;       /* first input sample of the first block's output */
+    double *xin, *y0, *y1; /* [N] */
+    fftw_complex *X, *Y, *H0, *H1; /* [N/2 + 1] */
+    fftw_plan fwd, inv;
+    double *ubuf;          /* [2 * INTERP_TAPS + 2M]: the 2x grid, carry + block */
+    double *table;         /* [(INTERP_PHASES) rows][2 * INTERP_TAPS]: weights, deltas */
+};
+
+/* Modified Bessel function I0 by its power series; converges fast for x <= 30. */
+static double bessel_i0(double x)
+{
+    double sum = 1.0, term = 1.0, q = 0.25 * x * x;
+    for (int k = 1; k < 200; k++) {
+        term *= q / ((double)k * k);
+        sum += term;
+        if (term < 1e-17 * sum)
+            break;
+    }
+    return sum;
+}
+
+static double kaiser(double tau, double half_width, double beta)
+{
+    double r = tau / half_width;
+    if (r <= -1.0 || r >= 1.0)
+        return 0.0;
+    return bessel_i0(beta * sqrt(1.0 - r * r)) / bessel_i0(beta);
+}
+
+static double sinc(double x)
+{
+    if (fabs(x) < 1e-12)
+        return 1.0;
+    return sin(M_PI * x) / (M_PI * x);
+}
+
+double gb_resampler_cutoff(size_t samples_per_rev, double min_rev_per_s)
+{
+    if (!(min_rev_per_s > 0.0) || !isfinite(min_rev_per_s))
+        return 0.0;
+    return 0.45 * (double)samples_per_rev * min_rev_per_s;
+}
+
+/* The filter design for a cut-off: pass/stop edges as fractions of fs and the
+ * Kaiser support radius (input samples). Shared by create and margin so that the
+ * chain's margin always matches the filter that will be built. */
+typedef struct design {
+    int antialias;     /* 0: the band-limited interpolation alone */
+    double pass, stop; /* fractions of fs */
+    double beta;
+    size_t radius;     /* R: kernel nonzero for |tau| < R */
+} design;
+
+static int design_filter(double fs, double cutoff_hz, design *d)
+{
+    if (!(fs > 0.0) || !isfinite(fs))
+        return gb_error_set(GB_EINVAL, "resampler: sample rate %g Hz is not positive", fs);
+    if (isnan(cutoff_hz))
+        return gb_error_set(GB_EINVAL, "resampler: cut-off is NaN");
+    double fc = cutoff_hz / fs;
+    double atten;
+    /* A cut-off at or above 0.45 fs puts S/2 orders at or above Nyquist: nothing in the
+     * sampled signal can alias, so only the interpolation is band-limited. */
+    if (!(cutoff_hz > 0.0) || fc >= NOFILTER_PASS) {
+        d->antialias = 0;
+        d->pass = NOFILTER_PASS;
+        d->stop = NOFILTER_STOP;
+        atten = AA_ATTEN_DB;
+    } else {
+        /* stop edge = cut-off / 0.9: S/2 orders at the lowest speed for the
+         * cut-off of gb_resampler_cutoff. */
+        d->antialias = 1;
+        d->pass = fc;
+        d->stop = fc / 0.9;
+        atten = AA_ATTEN_DB;
+    }
+    d->beta = 0.1102 * (atten - 8.7);
+    double width = d->stop - d->pass;
+    double taps = (atten - 7.95) / (2.285 * 2.0 * M_PI * width);
+    double radius = ceil(0.5 * taps) + 1.0;
+    if (radius > MAX_RADIUS) {
+        /* Keep the stop edge (no aliasing), give up pass band at the top instead. */
+        radius = MAX_RADIUS;
+        width = (atten - 7.95) / (2.285 * 2.0 * M_PI * (2.0 * (radius - 1.0)));
+        d->pass = d->stop - width;
+        if (d->pass <= 0.1 * d->stop)
+            return gb_error_set(GB_EINVAL,
+                                "resampler: cut-off %g Hz is too low for a sample rate of %g Hz",
+                                cutoff_hz, fs);
+    }
+    d->radius = (size_t)radius;
+    return GB_OK;
+}
+
+double gb_resampler_margin(double fs, double cutoff_hz)
+{
+    design d = { 0 };
+    if (design_filter(fs, cutoff_hz, &d) != GB_OK)
+        return NAN;
+    /* filter support plus the interpolator's, plus one sample for rounding */
+    return ((double)d.radius + 0.5 * INTERP_HALF + 1.0) / fs;
+}
+
+static size_t next_pow2(size_t n)
+{
+    size_t p = 1;
+    while (p < n)
+        p <<= 1;
+    return p;
+}
+
+/* The continuous prototype: a low-pass centred between the pass and stop edges. */
+static double prototype(const design *d, double tau)
+{
+    double fc = 0.5 * (d->pass + d->stop);
+    return 2.0 * fc * sinc(2.0 * fc * tau) * kaiser(tau, (double)d->radius, d->beta);
+}
+
+/* Fill H with the spectrum (scaled by 1/N for FFTW's unnormalised c2r) of the branch
+ * kernel h[j] = prototype(j + offset), placed at zero phase (j mod N). */
+static void branch_spectrum(const design *d, double offset, size_t nfft, double *tmp,
+                            fftw_complex *H, fftw_plan fwd)
+{
+    memset(tmp, 0, nfft * sizeof *tmp);
+    long r = (long)d->radius;
+    double sum = 0.0;
+    for (long j = -r; j <= r; j++) {
+        double v = prototype(d, (double)j + offset);
+        tmp[(size_t)((j + (long)nfft) % (long)nfft)] += v;
+        sum += v;
+    }
+    /* unit DC gain exactly, whatever the window did */
+    double scale = 1.0 / (sum * (double)nfft);
+    for (size_t i = 0; i < nfft; i++)
+        tmp[i] *= scale;
+    fftw_execute_dft_r2c(fwd, tmp, H);
+}
+
+static void build_table(double *table)
+{
+    for (size_t r = 0; r <= INTERP_PHASES; r++) {
+        double frac = (double)r / INTERP_PHASES;
+        double w[INTERP_TAPS], sum = 0.0;
+        for (int j = 0; j < INTERP_TAPS; j++) {
+            double tau = (double)(j - (INTERP_HALF - 1)) - frac;
+            w[j] = sinc(tau) * kaiser(tau, (double)INTERP_HALF, INTERP_BETA);
+            sum += w[j];
+        }
+        for (int j = 0; j < INTERP_TAPS; j++) {
+            w[j] /= sum;
+            if (r < INTERP_PHASES)
+                table[r * 2 * INTERP_TAPS + (size_t)j] = w[j];
+            if (r > 0)
+                table[(r - 1) * 2 * INTERP_TAPS + INTERP_TAPS + (size_t)j] =
+                    w[j] - table[(r - 1) * 2 * INTERP_TAPS + (size_t)j];
+        }
+    }
+}
+
+void gb_resampler_destroy(gb_resampler *rs)
+{
+    if (rs == NULL)
+        return;
+    if (rs->fwd != NULL)
+        fftw_destroy_plan(rs->fwd);
+    if (rs->inv != NULL)
+        fftw_destroy_plan(rs->inv);
+    fftw_free(rs->xin);
+    fftw_free(rs->y0);
+    fftw_free(rs->y1);
+    fftw_free(rs->X);
+    fftw_free(rs->Y);
+    fftw_free(rs->H0);
+    fftw_free(rs->H1);
+    free(rs->ubuf);
+    free(rs->table);
+    free(rs->q);
+    free(rs);
+}
+
+gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query, size_t n_out,
+                                  double cutoff_hz)
+{
+    design d = { 0 };
+    if (design_filter(fs, cutoff_hz, &d) != GB_OK)
+        return NULL;
+    if (n_in < 4) {
+        gb_error_set(GB_EINVAL, "resampler: a signal of %zu samples is too short (need 4)", n_in);
+        return NULL;
+    }
+    if (n_in > (size_t)INT64_MAX / 4) {
+        gb_error_set(GB_ENOMEM, "resampler: %zu samples is too many", n_in);
+        return NULL;
+    }
+    if (n_out == 0 || t_query == NULL) {
+        gb_error_set(GB_EINVAL, "resampler: no query times");
+        return NULL;
+    }
+    double t_end = (double)(n_in - 1) / fs;
+    for (size_t i = 0; i < n_out; i++) {
+        double t = t_query[i];
+        if (!isfinite(t) || t < 0.0 || t > t_end * (1.0 + 1e-12)) {
+            gb_error_set(GB_EINVAL, "resampler: t_query[%zu] = %.9g s is outside the record [0, %.9g] s",
+                         i, t, t_end);
+            return NULL;
+        }
+        if (i > 0 && t < t_query[i - 1]) {
+            gb_error_set(GB_EINVAL, "resampler: t_query is not ascending at index %zu", i);
+            return NULL;
+        }
+    }
+    if (n_out > SIZE_MAX / sizeof(query)) {
+        gb_error_set(GB_ENOMEM, "resampler: %zu query times is too many", n_out);
+        return NULL;
+    }
+
+    gb_resampler *rs = calloc(1, sizeof *rs);
+    if (rs == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    rs->fs = fs;
+    rs->n_in = n_in;
+    rs->n_out = n_out;
+    rs->identity0 = !d.antialias;
+    rs->radius = d.radius;
+    size_t nfft = next_pow2(8 * d.radius);
+    if (nfft < 4096)
+        nfft = 4096;
+    rs->nfft = nfft;
+    rs->hop = nfft - 2 * d.radius;
+    size_t nc = nfft / 2 + 1;
+    rs->q = malloc(n_out * sizeof *rs->q);
+    rs->xin = fftw_malloc(nfft * sizeof(double));
+    rs->y0 = fftw_malloc(nfft * sizeof(double));
+    rs->y1 = fftw_malloc(nfft * sizeof(double));
+    rs->X = fftw_malloc(nc * sizeof(fftw_complex));
+    rs->Y = fftw_malloc(nc * sizeof(fftw_complex));
+    rs->H0 = fftw_malloc(nc * sizeof(fftw_complex));
+    rs->H1 = fftw_malloc(nc * sizeof(fftw_complex));
+    rs->ubuf = calloc(2 * INTERP_TAPS + 2 * rs->hop, sizeof(double));
+    rs->table = malloc(INTERP_PHASES * 2 * INTERP_TAPS * sizeof(double));
+    if (rs->q == NULL || rs->xin == NULL || rs->y0 == NULL || rs->y1 == NULL || rs->X == NULL ||
+        rs->Y == NULL || rs->H0 == NULL || rs->H1 == NULL || rs->ubuf == NULL || rs->table == NULL) {
+        gb_resampler_destroy(rs);
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    rs->fwd = fftw_plan_dft_r2c_1d((int)nfft, rs->xin, rs->X, FFTW_ESTIMATE);
+    rs->inv = fftw_plan_dft_c2r_1d((int)nfft, rs->Y, rs->y0, FFTW_ESTIMATE);
+    if (rs->fwd == NULL || rs->inv == NULL) {
+        gb_resampler_destroy(rs);
+        gb_error_set(GB_ENOMEM, "resampler: cannot plan an FFT of %zu points", nfft);
+        return NULL;
+    }
+    branch_spectrum(&d, 0.0, nfft, rs->xin, rs->H0, rs->fwd);
+    branch_spectrum(&d, 0.5, nfft, rs->xin, rs->H1, rs->fwd);
+    build_table(rs->table);
+
+    /* Everything that depends on t_query alone: kernel position and phase row. */
+    double rate2 = 2.0 * fs;
+    for (size_t i = 0; i < n_out; i++) {
+        double p = t_query[i] * rate2;
+        double fl = floor(p);
+        double pos = (p - fl) * INTERP_PHASES;
+        uint32_t row = (uint32_t)pos;
+        if (row >= INTERP_PHASES)
+            row = INTERP_PHASES - 1;
+        rs->q[i].base = (int64_t)fl - (INTERP_HALF - 1);
+        rs->q[i].row = row;
+        rs->q[i].mu = (float)(pos - row);
+    }
+    /* floor division: the first block's 2x grid starts at or before the first tap */
+    int64_t b = rs->q[0].base;
+    rs->s_first = b >= 0 ? b / 2 : -((-b + 1) / 2);
+    return rs;
+}
+
+/* x extended beyond its ends by even reflection about the end samples, which keeps
+ * the filter's start-up transient small for slowly varying signals. */
+static double x_ext(const double *x, int64_t n, int64_t m)
+{
+    int64_t period = 2 * (n - 1);
+    m %= period;
+    if (m < 0)
+        m += period;
+    if (m >= n)
+        m = period - m;
+    return x[m];
+}
+
+int gb_resampler_execute(gb_resampler *rs, const double *x, double *y)
+{
+    if (rs == NULL || x == NULL || y == NULL)
+        return gb_error_set(GB_EINVAL, "resampler: NULL argument");
+    for (size_t i = 0; i < rs->n_in; i++)
+        if (!isfinite(x[i]))
+            return gb_error_set(GB_EDATA, "signal has %s at sample %zu (t = %.9g s)",
+                                isnan(x[i]) ? "NaN" : "Inf", i, (double)i / rs->fs);
+
+    const int64_t n = (int64_t)rs->n_in, R = (int64_t)rs->radius, M = (int64_t)rs->hop;
+    const size_t nfft = rs->nfft, nc = nfft / 2 + 1;
+    const int64_t C = 2 * INTERP_TAPS; /* carried 2x-grid samples */
+    const double *table = rs->table;
+    double *ubuf = rs->ubuf;
+    size_t qi = 0;
+    for (int64_t s = rs->s_first; qi < rs->n_out; s += M) {
+        /* input segment x[s - R, s - R + N) */
+        int64_t m0 = s - R;
+        if (m0 >= 0 && m0 + (int64_t)nfft <= n) {
+            memcpy(rs->xin, x + m0, nfft * sizeof(double));
+        } else {
+            for (size_t i = 0; i < nfft; i++)
+                rs->xin[i] = x_ext(x, n, m0 + (int64_t)i);
+        }
+        fftw_execute_dft_r2c(rs->fwd, rs->xin, rs->X);
+        /* carry the last C samples of the previous 2x block */
+        memmove(ubuf, ubuf + 2 * M, (size_t)C * sizeof(double));
+        double *u = ubuf + C;
+        if (rs->identity0) {
+            for (int64_t j = 0; j < M; j++)
+                u[2 * j] = rs->xin[R + j];
+        } else {
+            for (size_t k = 0; k < nc; k++) {
+                double a = rs->X[k][0], bb = rs->X[k][1];
+                rs->Y[k][0] = a * rs->H0[k][0] - bb * rs->H0[k][1];
+                rs->Y[k][1] = a * rs->H0[k][1] + bb * rs->H0[k][0];
+            }
+            fftw_execute_dft_c2r(rs->inv, rs->Y, rs->y0);
+            for (int64_t j = 0; j < M; j++)
+                u[2 * j] = rs->y0[R + j];
+        }
+        for (size_t k = 0; k < nc; k++) {
+            double a = rs->X[k][0], bb = rs->X[k][1];
+            rs->Y[k][0] = a * rs->H1[k][0] - bb * rs->H1[k][1];
+            rs->Y[k][1] = a * rs->H1[k][1] + bb * rs->H1[k][0];
+        }
+        fftw_execute_dft_c2r(rs->inv, rs->Y, rs->y1);
+        for (int64_t j = 0; j < M; j++)
+            u[2 * j + 1] = rs->y1[R + j];
+
+        /* every query whose kernel ends inside this block; ubuf[0] is grid 2s - C */
+        const int64_t grid0 = 2 * s - C, grid_end = 2 * (s + M);
+        while (qi < rs->n_out && rs->q[qi].base + INTERP_TAPS <= grid_end) {
+            const query *qq = &rs->q[qi];
+            const double *src = ubuf + (qq->base - grid0);
+            const double *w = table + (size_t)qq->row * 2 * INTERP_TAPS;
+            const double mu = qq->mu;
+            double acc = 0.0;
+            for (int j = 0; j < INTERP_TAPS; j++)
+                acc += (w[j] + mu * w[INTERP_TAPS + j]) * src[j];
+            y[qi++] = acc;
+        }
+    }
+    return GB_OK;
+}

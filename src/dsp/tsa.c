@@ -1,0 +1,36 @@
+/* The time synchronous average (SPEC 3.5): the mean over N whole revolutions of a
+ * signal sampled at S uniform angles per revolution of the reference shaft. Every
+ * component not synchronous with the shaft averages down as 1/sqrt(N) (noise) or
+ * faster (a tone at a non-integer order). */
+#include "gearbench/dsp.h"
+#include "gearbench/error.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+int gb_tsa_compute(const double *y, size_t revolutions, size_t samples_per_rev, double *tsa)
+{
+    if (y == NULL || tsa == NULL)
+        return gb_error_set(GB_EINVAL, "tsa: NULL argument");
+    if (revolutions == 0 || samples_per_rev == 0)
+        return gb_error_set(GB_EINVAL, "tsa: needs at least one revolution of at least one sample");
+    if (revolutions > SIZE_MAX / samples_per_rev)
+        return gb_error_set(GB_EINVAL, "tsa: %zu revolutions of %zu samples overflow", revolutions,
+                            samples_per_rev);
+    const size_t S = samples_per_rev;
+    /* revolution by revolution: contiguous reads */
+    memcpy(tsa, y, S * sizeof *tsa);
+    for (size_t r = 1; r < revolutions; r++) {
+        const double *row = y + r * S;
+        for (size_t j = 0; j < S; j++)
+            tsa[j] += row[j];
+    }
+    const double inv = 1.0 / (double)revolutions;
+    for (size_t j = 0; j < S; j++) {
+        tsa[j] *= inv;
+        if (!isfinite(tsa[j]))
+            return gb_error_set(GB_EDATA, "tsa: the signal is not finite (angle sample %zu)", j);
+    }
+    return GB_OK;
+}
