@@ -1,0 +1,35 @@
+/* Internals shared by the buffer, axis, chart and report code (include/gearbench/report.h):
+ * the counted allocator behind gb_report_debug_fail_alloc, and locale-independent
+ * number formatting so that the SVG/HTML bytes never depend on the C locale. */
+#ifndef GB_REPORT_INTERNAL_H
+#define GB_REPORT_INTERNAL_H
+
+#include <stddef.h>
+
+#include "gearbench/report.h"
+
+/* malloc/calloc/realloc/strdup that count, and fail on request (debug hook). Each
+ * records GB_ENOMEM "out of memory" on failure. strdup(NULL) returns NULL without
+ * failing; callers tell the cases apart by their argument. */
+void *gbr_malloc(size_t n);
+void *gbr_calloc(size_t n, size_t size);
+void *gbr_realloc(void *p, size_t n);
+char *gbr_strdup(const char *s);
+
+/* v with `decimals` (0..15) digits after the point, rounded half away from zero,
+ * trailing zeros kept unless trim != 0; minus as U+2212 when unicode_minus != 0, else
+ * '-'. Negative zero prints as 0. Returns the number of bytes written (< cap). Falls
+ * back to gb_format_number when |v| * 10^decimals does not fit in 53 bits. */
+size_t gbr_fmt_fixed(double v, int decimals, int trim, int unicode_minus, char *out, size_t cap);
+/* An SVG coordinate: two decimals, trailing zeros trimmed, ASCII minus, clamped to
+ * +-1e6 so that huge or infinite values cannot produce "inf". */
+int gbr_coord(gb_buf *b, double v);
+/* Append " name=\"v\"" with v as a coordinate. */
+int gbr_attr(gb_buf *b, const char *name, double v);
+
+/* 1..64 characters of [A-Za-z0-9_-]. */
+int gbr_valid_id(const char *id);
+/* Number of UTF-8 code points (for text-width estimates). */
+size_t gbr_utf8_len(const char *s);
+
+#endif

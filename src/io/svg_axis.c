@@ -1,0 +1,375 @@
+/* Axis ticks for the SVG charts: "nice" linear steps (1, 2 or 5 times a power of ten,
+ * the count closest to the target), log decades, and tick labels formatted by this
+ * code, not printf's %g, so that chart bytes never depend on the C locale. */
+#include "report_internal.h"
+#include "gearbench/error.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#define MINUS "\xE2\x88\x92"   /* U+2212, the typographic minus */
+
+static const double pow10_tab[16] = {
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15
+};
+
+/* Copy src into out[cap] (truncating), return the length written. */
+static size_t put(char *out, size_t cap, const char *src)
+{
+    if (cap == 0)
+        return 0;
+    size_t n = strlen(src);
+    if (n >= cap)
+        n = cap - 1;
+    memcpy(out, src, n);
+    out[n] = '\0';
+    return n;
+}
+
+size_t gbr_fmt_fixed(double v, int decimals, int trim, int unicode_minus, char *out, size_t cap)
+{
+    if (decimals < 0)
+        decimals = 0;
+    if (decimals > 15)
+        decimals = 15;
+    double scaled = v * pow10_tab[decimals];
+    if (!isfinite(scaled) || fabs(scaled) >= 9007199254740992.0) {
+        gb_format_number(v, 15, out, cap);
+        return strlen(out);
+    }
+    long long q = llround(scaled);
+    int neg = q < 0;
+    unsigned long long a = neg ? (unsigned long long)(-q) : (unsigned long long)q;
+    unsigned long long scale = (unsigned long long)pow10_tab[decimals];
+    char tmp[80];
+    size_t k = 0;
+    if (neg)
+        k += (size_t)snprintf(tmp + k, sizeof tmp - k, "%s", unicode_minus ? MINUS : "-");
+    k += (size_t)snprintf(tmp + k, sizeof tmp - k, "%llu", a / scale);
+    if (decimals > 0) {
+        char frac[24];
+        snprintf(frac, sizeof frac, "%0*llu", decimals, a % scale);
+        size_t fl = (size_t)decimals;
+        if (trim)
+            while (fl > 0 && frac[fl - 1] == '0')
+                fl--;
+        if (fl > 0)
+            k += (size_t)snprintf(tmp + k, sizeof tmp - k, ".%.*s", (int)fl, frac);
+    }
+    return put(out, cap, tmp);
+}
+
+char *gb_format_number(double v, int sig, char *out, size_t cap)
+{
+    if (cap == 0)
+        return out;
+    if (sig < 1)
+        sig = 1;
+    if (sig > 15)
+        sig = 15;
+    if (isnan(v)) {
+        put(out, cap, "NaN");
+        return out;
+    }
+    if (isinf(v)) {
+        put(out, cap, v > 0 ? "\xE2\x88\x9E" : MINUS "\xE2\x88\x9E");
+        return out;
+    }
+    if (v == 0) {
+        put(out, cap, "0");
+        return out;
+    }
+    double a = fabs(v);
+    int e = (int)floor(log10(a));
+    if (a >= 1e-3 && a < 1e6) {
+        int d = sig - 1 - e;
+        gbr_fmt_fixed(v, d < 0 ? 0 : d, 1, 1, out, cap);
+        return out;
+    }
+    double m = v / pow(10.0, e);
+    /* Rounding may carry into the next decade: 9.9996e-5 with 4 digits is 1.000e-4. */
+    double r = round(fabs(m) * pow10_tab[sig - 1]) / pow10_tab[sig - 1];
+    if (r >= 10.0) {
+        e += 1;
+        m /= 10.0;
+    }
+    char mant[48], tmp[80];
+    gbr_fmt_fixed(m, sig - 1, 1, 1, mant, sizeof mant);
+    snprintf(tmp, sizeof tmp, "%se%s%d", mant, e < 0 ? MINUS : "", e < 0 ? -e : e);
+    put(out, cap, tmp);
+    return out;
+}
+
+/* Decimals needed to write multiples of step exactly (up to 10). */
+static int decimals_for(double step)
+{
+    step = fabs(step);
+    if (step == 0 || !isfinite(step))
+        return 0;
+    for (int d = 0; d < 10; d++) {
+        double x = step * pow10_tab[d];
+        if (fabs(x - round(x)) <= 1e-6 * x)
+            return d;
+    }
+    return 10;
+}
+
+static const char *si_prefix(int e3)
+{
+    static const char *const p[] = { "y", "z", "a", "f", "p", "n", "\xC2\xB5", "m", "",
+                                     "k", "M", "G", "T", "P", "E", "Z", "Y" };
+    return p[(e3 + 24) / 3];
+}
+
+static void with_unit(char *out, size_t cap, const char *num, const char *prefix, const char *unit)
+{
+    int has_unit = unit != NULL && unit[0] != '\0';
+    if (prefix[0] == '\0' && !has_unit)
+        put(out, cap, num);
+    else
+        snprintf(out, cap, "%s %s%s", num, prefix, has_unit ? unit : "");
+}
+
+/* Label every tick with one common scale (so an axis reads 0, 0.5 n, 1 n, ... not a
+ * mixture of prefixes); `step` is the tick spacing, 0 for log axes (each tick alone). */
+static void label_one(double v, double step, double maxabs, gb_tick_format fmt,
+                      const char *unit, char *out, size_t cap)
+{
+    char num[96];
+    double ref = step > 0 ? maxabs : fabs(v);
+    if (fmt == GB_TICKS_AUTO)
+        fmt = (ref == 0 || (ref >= 1e-2 && ref < 1e5)) ? GB_TICKS_PLAIN : GB_TICKS_SI;
+    if (v == 0) {
+        with_unit(out, cap, "0", "", unit);
+        return;
+    }
+    int e = ref > 0 ? (int)floor(log10(ref) + 1e-12) : 0;
+    if (fmt == GB_TICKS_SI) {
+        int e3 = (int)floor(e / 3.0) * 3;
+        if (e3 < -24 || e3 > 24) {
+            fmt = GB_TICKS_SCI;
+        } else {
+            double sc = pow(10.0, e3);
+            int d = step > 0 ? decimals_for(step / sc) : decimals_for(v / sc);
+            gbr_fmt_fixed(v / sc, d, step > 0 ? 0 : 1, 1, num, sizeof num);
+            with_unit(out, cap, num, si_prefix(e3), unit);
+            return;
+        }
+    }
+    if (fmt == GB_TICKS_SCI) {
+        double sc = pow(10.0, e);
+        int d = step > 0 ? decimals_for(step / sc) : decimals_for(v / sc);
+        char mant[48];
+        gbr_fmt_fixed(v / sc, d, step > 0 ? 0 : 1, 1, mant, sizeof mant);
+        snprintf(num, sizeof num, "%se%s%d", mant, e < 0 ? MINUS : "", e < 0 ? -e : e);
+        with_unit(out, cap, num, "", unit);
+        return;
+    }
+    int d = step > 0 ? decimals_for(step) : decimals_for(v);
+    gbr_fmt_fixed(v, d, step > 0 ? 0 : 1, 1, num, sizeof num);
+    with_unit(out, cap, num, "", unit);
+}
+
+static void label_all(gb_ticks *t, gb_tick_format fmt, const char *unit)
+{
+    double maxabs = 0;
+    for (size_t i = 0; i < t->n; i++)
+        if (fabs(t->value[i]) > maxabs)
+            maxabs = fabs(t->value[i]);
+    for (size_t i = 0; i < t->n; i++)
+        label_one(t->value[i], t->step, maxabs, fmt, unit, t->label[i], sizeof t->label[i]);
+}
+
+static int check_format(gb_tick_format fmt)
+{
+    if ((int)fmt < GB_TICKS_AUTO || fmt > GB_TICKS_SCI)
+        return gb_error_set(GB_EINVAL, "unknown tick format %d", (int)fmt);
+    return GB_OK;
+}
+
+/* Tick index range [k0, k1] of the multiples of step in [lo, hi] (or covering it). */
+static void tick_span(double lo, double hi, double step, int extend, double *k0, double *k1)
+{
+    const double eps = 1e-9;
+    if (extend) {
+        *k0 = floor(lo / step + eps);
+        *k1 = ceil(hi / step - eps);
+    } else {
+        *k0 = ceil(lo / step - eps);
+        *k1 = floor(hi / step + eps);
+    }
+}
+
+int gb_ticks_linear(double lo, double hi, double step, size_t target, int extend,
+                    gb_tick_format fmt, const char *unit, gb_ticks *out)
+{
+    if (out == NULL)
+        return gb_error_set(GB_EINVAL, "no output for the ticks");
+    if (!isfinite(lo) || !isfinite(hi) || lo > hi)
+        return gb_error_set(GB_EINVAL, "bad axis range [%g, %g]", lo, hi);
+    if (!isfinite(step) || step < 0)
+        return gb_error_set(GB_EINVAL, "bad tick step %g", step);
+    if (target == 0)
+        target = 6;
+    if (target < 2 || target > 20)
+        return gb_error_set(GB_EINVAL, "tick target %zu is not in [2, 20]", target);
+    if (check_format(fmt) != GB_OK)
+        return GB_EINVAL;
+    double mag = fmax(fabs(lo), fabs(hi));
+    if (hi - lo <= mag * 1e-12) {
+        double mid = 0.5 * (lo + hi);
+        double d = mid == 0 ? 1.0 : fabs(mid) / 10.0;
+        lo = mid - d;
+        hi = mid + d;
+    }
+    double span = hi - lo;
+    if (!isfinite(span) || span < mag * 1e-12)
+        return gb_error_set(GB_EINVAL, "axis range [%g, %g] cannot be ticked", lo, hi);
+    double k0, k1;
+    if (step == 0) {
+        double raw = span / (double)(target - 1);
+        int e = (int)floor(log10(raw));
+        static const double mult[3] = { 1, 2, 5 };
+        double best = 0, best_dist = INFINITY;
+        for (int ex = e - 1; ex <= e + 1; ex++) {
+            for (int m = 0; m < 3; m++) {
+                double s = mult[m] * pow(10.0, ex);
+                double a, b;
+                tick_span(lo, hi, s, extend, &a, &b);
+                double count = b - a + 1;
+                if (count < 2 || count > GB_TICKS_MAX)
+                    continue;
+                double dist = fabs(count - (double)target);
+                if (dist < best_dist || (dist == best_dist && s > best)) {
+                    best = s;
+                    best_dist = dist;
+                }
+            }
+        }
+        if (best == 0)
+            return gb_error_set(GB_EINVAL, "axis range [%g, %g] cannot be ticked", lo, hi);
+        step = best;
+    }
+    tick_span(lo, hi, step, extend, &k0, &k1);
+    if (!(k1 - k0 + 1 <= GB_TICKS_MAX))
+        return gb_error_set(GB_EINVAL, "tick step %g gives more than %d ticks on [%g, %g]",
+                            step, GB_TICKS_MAX, lo, hi);
+    if (k1 < k0)
+        return gb_error_set(GB_EINVAL, "tick step %g leaves no tick on [%g, %g]", step, lo, hi);
+    memset(out, 0, sizeof *out);
+    out->step = step;
+    out->lo = extend ? k0 * step : lo;
+    out->hi = extend ? k1 * step : hi;
+    out->n = (size_t)(k1 - k0 + 1);
+    for (size_t i = 0; i < out->n; i++) {
+        double v = (k0 + (double)i) * step;
+        if (fabs(v) < step * 1e-9)
+            v = 0;
+        out->value[i] = v;
+    }
+    label_all(out, fmt, unit);
+    return GB_OK;
+}
+
+int gb_ticks_log(double lo, double hi, int extend, gb_tick_format fmt, const char *unit,
+                 gb_ticks *out)
+{
+    if (out == NULL)
+        return gb_error_set(GB_EINVAL, "no output for the ticks");
+    if (!isfinite(lo) || !isfinite(hi) || !(lo > 0) || lo > hi)
+        return gb_error_set(GB_EINVAL, "bad log axis range [%g, %g]", lo, hi);
+    if (check_format(fmt) != GB_OK)
+        return GB_EINVAL;
+    if (hi / lo < 1.0001) {
+        lo /= 2;
+        hi *= 2;
+    }
+    int d0 = (int)floor(log10(lo) + 1e-9);
+    int d1 = (int)ceil(log10(hi) - 1e-9);
+    if (d0 < -320 || d1 > 310)
+        return gb_error_set(GB_EINVAL, "bad log axis range [%g, %g]", lo, hi);
+    if (extend) {
+        lo = pow(10.0, d0);
+        hi = pow(10.0, d1);
+        if (d1 == d0)
+            hi = pow(10.0, d1 + 1);
+    }
+    memset(out, 0, sizeof *out);
+    out->lo = lo;
+    out->hi = hi;
+    static const double sets[3][9] = { { 1 }, { 1, 2, 5 }, { 1, 2, 3, 4, 5, 6, 7, 8, 9 } };
+    static const int set_n[3] = { 1, 3, 9 };
+    int first = log10(hi / lo) <= 2.0001 ? 1 : 0;
+    for (int s = first; s < 3; s++) {
+        /* Thin whole decades (every k-th) so that at most 12 labels remain. */
+        int decades = d1 - d0 + 1;
+        int k = 1;
+        if (s == 0)
+            while ((decades + k - 1) / k > 12)
+                k++;
+        out->n = 0;
+        for (int d = d0 - 1; d <= d1 && out->n < GB_TICKS_MAX; d++) {
+            if (s == 0 && ((d % k) + k) % k != 0)
+                continue;
+            for (int m = 0; m < set_n[s] && out->n < GB_TICKS_MAX; m++) {
+                double v = sets[s][m] * pow(10.0, d);
+                if (v >= lo * (1 - 1e-9) && v <= hi * (1 + 1e-9))
+                    out->value[out->n++] = v;
+            }
+        }
+        if (out->n >= 2)
+            break;
+    }
+    if (out->n < 2) {
+        out->n = 2;
+        out->value[0] = lo;
+        out->value[1] = hi;
+    }
+    out->step = 0;
+    label_all(out, fmt, unit);
+    return GB_OK;
+}
+
+int gbr_coord(gb_buf *b, double v)
+{
+    if (!(v > -1e6))
+        v = -1e6;
+    if (!(v < 1e6))
+        v = 1e6;
+    char num[48];
+    gbr_fmt_fixed(v, 2, 1, 0, num, sizeof num);
+    return gb_buf_append(b, num);
+}
+
+int gbr_attr(gb_buf *b, const char *name, double v)
+{
+    gb_buf_printf(b, " %s=\"", name);
+    gbr_coord(b, v);
+    return gb_buf_append(b, "\"");
+}
+
+int gbr_valid_id(const char *id)
+{
+    if (id == NULL)
+        return 0;
+    size_t n = 0;
+    for (const char *p = id; *p; p++, n++) {
+        char c = *p;
+        int ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9')
+                 || c == '_' || c == '-';
+        if (!ok || n >= 64)
+            return 0;
+    }
+    return n >= 1;
+}
+
+size_t gbr_utf8_len(const char *s)
+{
+    size_t n = 0;
+    if (s == NULL)
+        return 0;
+    for (; *s; s++)
+        n += ((unsigned char)*s & 0xC0) != 0x80;
+    return n;
+}
