@@ -7,7 +7,11 @@
  * Ownership: a gb_recording owns its channels; every pointer handed out by an
  * accessor stays valid until the recording is destroyed or the channel removed.
  * Thread safety: a recording may be read from several threads at once; modifying
- * calls need exclusive access. */
+ * calls need exclusive access. gb_recording_read/write may be called from several
+ * threads at once (on different recordings/paths): every HDF5 call inside the
+ * library is serialised by one internal mutex, because HDF5 1.10 is not thread-safe
+ * on every build. Code outside the library that calls HDF5 itself while other
+ * threads read or write recordings must not do so concurrently. */
 #ifndef GEARBENCH_RECORDING_H
 #define GEARBENCH_RECORDING_H
 
@@ -26,7 +30,9 @@ typedef struct gb_channel {
     double sample_rate;    /* Hz, > 0 */
     int ppr;               /* pulses per revolution for pulse channels, 0 if none */
     size_t length;         /* number of samples */
-    const double *data;    /* [length] values in engineering units */
+    const double *data;    /* [length] values in engineering units (NaN/Inf allowed:
+                              a recording stores what was measured); may be NULL
+                              when length is 0 */
 } gb_channel;
 
 typedef enum gb_format {
@@ -88,23 +94,51 @@ typedef struct gb_read_options {
  * read straight into its own double buffer (block-wise for interleaved audio), so
  * the file's content is never held in memory twice. Returns NULL and records
  * GB_ENOINPUT (missing, unreadable, empty or foreign file), GB_EDATA (malformed
- * layout, truncated data, bad sidecar), GB_ENOTFOUND or GB_ENOMEM. */
+ * layout, truncated data, bad sidecar), GB_ENOTFOUND or GB_ENOMEM; GB_EINVAL for a
+ * bad `opt` (`names` with the wrong count, empty or repeated items, or given for a
+ * file that is not audio; a repeated name in `channels`).
+ * HDF5: the gearbench-recording v1 layout; datasets float32/float64 (integer types
+ * are converted too), 1-D; `sample_rate` finite > 0 required; fixed- or
+ * variable-length strings; channels in creation order when tracked, else by name;
+ * /meta attributes that are not single numbers or strings are left out. A dataset
+ * that claims more samples than the file can hold is refused (GB_EDATA).
+ * Audio: values as libsndfile returns doubles (integer PCM normalised to [-1, 1)),
+ * times the sidecar's scale. Sidecar `PATH.channels`, else `PATH` with its extension
+ * replaced by `.channels`; one line per channel of the file, in order:
+ * `name [unit [scale [ppr]]]` (unit `-` for none, scale finite and non-zero,
+ * default 1), `#` starts a comment. With `names`, the sidecar is not read (units
+ * "", scale 1). CSV: see gb_recording_write; the first row's time is taken as 0,
+ * the rate is `# sample_rate_hz` or (rows - 1) / (last - first time), and every
+ * time must sit within 5 % of a sample interval of its uniform grid point. */
 gb_recording *gb_recording_read(const char *path, const gb_read_options *opt);
 
-/* Detect the format of a file from its first bytes: GB_FORMAT_HDF5 / _SNDFILE /
- * _CSV into *format, or GB_ENOINPUT when it is none of them. */
+/* Detect the format of a file from its content: the HDF5 signature at offset 0,
+ * 512, 1024, ...; a text header whose first field is `time_s` (after '#' lines);
+ * else whatever libsndfile opens. GB_FORMAT_HDF5 / _SNDFILE / _CSV into *format, or
+ * GB_ENOINPUT when the file is missing, empty or none of them. */
 int gb_recording_detect(const char *path, gb_format *format);
+
+/* The format a recording was read from; GB_FORMAT_AUTO for one built in memory. */
+gb_format gb_recording_format(const gb_recording *rec);
+/* "hdf5", "sndfile", "csv" or "auto" (never NULL). */
+const char *gb_format_name(gb_format format);
 
 typedef struct gb_write_options {
     gb_format format;   /* GB_FORMAT_AUTO: .csv -> CSV, anything else -> HDF5 */
     int float32;        /* HDF5: store float32 instead of float64 (halves the size) */
-    int deflate_level;  /* HDF5: 0..9, -1 for the default (4); shuffle is always on */
+    int deflate_level;  /* HDF5: 1..9, -1 for the default (4); 0 = no compression
+                           (then no shuffle either); a zeroed struct gives 0 */
 } gb_write_options;
 
 /* Write all channels and metadata. `opt` may be NULL (format from the extension,
- * float64). HDF5: the gearbench-recording v1 layout, chunked, shuffled and
- * deflate-compressed, ppr/unit attributes, /meta. CSV: `time_s` plus one column per
- * channel (%.17g); needs every channel at one rate and length (GB_EINVAL otherwise).
+ * float64, deflate 4). HDF5: the gearbench-recording v1 layout, chunked (64 Ki
+ * samples), shuffled and deflate-compressed, ppr/unit attributes (variable-length
+ * UTF-8 strings), /meta; channel order is kept; names must not contain '/'.
+ * float32 rounds each value to the nearest float (relative error <= 6e-8; NaN and
+ * Inf kept). CSV: `# sample_rate_hz = R`, `# unit NAME = U`, `# ppr NAME = P` and
+ * `# meta KEY = 1.5` / `# meta KEY = "text"` comment lines, then `time_s` plus one
+ * column per channel (%.17g: exact round trip); needs every channel at one rate and
+ * length and names without , " = or line breaks (GB_EINVAL otherwise).
  * The file is written to a temporary name beside `path` and renamed into place, so
  * a failure leaves no partial file and never clobbers an existing one.
  * GB_ECANTCREAT / GB_EIO on failure. */

@@ -1,0 +1,691 @@
+/* The native recording format, HDF5 `gearbench-recording` version 1 (SPEC section 2):
+ * root attributes format/version, /channels with one 1-D float dataset per channel
+ * (sample_rate, unit, ppr attributes), optional /meta attributes. Each channel is read
+ * by H5Dread straight into its double buffer; writes are chunked, shuffled, deflated.
+ * Every HDF5 call runs under one static mutex: HDF5 1.10 is not thread-safe on every
+ * build, and its error stack is global state. */
+#include "gearbench/recording.h"
+#include "gearbench/error.h"
+#include "gearbench/output.h"
+#include "recording_internal.h"
+
+#include <hdf5.h>
+#include <limits.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static pthread_mutex_t hdf5_mutex = PTHREAD_MUTEX_INITIALIZER;
+
+void gb_io_hdf5_lock(void)
+{
+    pthread_mutex_lock(&hdf5_mutex);
+    /* Per thread on thread-safe builds, global otherwise: set it every time. The
+     * library never prints, and HDF5 would print its whole error stack. */
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+}
+
+void gb_io_hdf5_unlock(void)
+{
+    pthread_mutex_unlock(&hdf5_mutex);
+}
+
+/* Deflate cannot compress better than about 1032:1; allow a little more for the
+ * shuffle filter's headers. Bounds what a chunked dataset may claim to hold. */
+enum { MAX_COMPRESSION_RATIO = 1100 };
+/* 64 Ki samples per chunk: 256 KiB as float32, inside HDF5's 1 MiB chunk cache. */
+enum { CHUNK_SAMPLES = 65536 };
+
+static const char FORMAT_NAME[] = "gearbench-recording";
+
+/* ---- error text from the HDF5 stack ---- */
+
+typedef struct h5_msg {
+    char text[256];
+} h5_msg;
+
+static herr_t walk_cb(unsigned n, const H5E_error2_t *err, void *data)
+{
+    h5_msg *m = data;
+    if (n == 0 && err->desc != NULL)
+        snprintf(m->text, sizeof m->text, "%s", err->desc);
+    return 0;
+}
+
+/* The innermost HDF5 message ("truncated file: eof = ..."), or "" when none. */
+static const char *h5_last_error(h5_msg *m)
+{
+    m->text[0] = '\0';
+    H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, walk_cb, m);
+    return m->text;
+}
+
+/* ---- reading attributes ---- */
+
+/* A scalar or one-element attribute. */
+static int attr_is_single(hid_t attr)
+{
+    hid_t space = H5Aget_space(attr);
+    if (space < 0)
+        return 0;
+    H5S_class_t cls = H5Sget_simple_extent_type(space);
+    hssize_t npoints = H5Sget_simple_extent_npoints(space);
+    H5Sclose(space);
+    return cls == H5S_SCALAR || (cls == H5S_SIMPLE && npoints == 1);
+}
+
+/* Read a numeric (integer or float) single attribute as double. GB_EDATA on a
+ * non-numeric or array attribute; `what` names it for the message. */
+static int attr_read_double(hid_t attr, double *value, int *is_integer, const char *what,
+                            const char *path)
+{
+    hid_t type = H5Aget_type(attr);
+    H5T_class_t cls = type >= 0 ? H5Tget_class(type) : H5T_NO_CLASS;
+    if (type >= 0)
+        H5Tclose(type);
+    if ((cls != H5T_INTEGER && cls != H5T_FLOAT) || !attr_is_single(attr))
+        return gb_error_set(GB_EDATA, "'%s': %s is not a single number", path, what);
+    if (cls == H5T_INTEGER) {
+        long long v;
+        if (H5Aread(attr, H5T_NATIVE_LLONG, &v) < 0)
+            return gb_error_set(GB_EDATA, "'%s': cannot read %s", path, what);
+        *value = (double)v;
+    } else if (H5Aread(attr, H5T_NATIVE_DOUBLE, value) < 0) {
+        return gb_error_set(GB_EDATA, "'%s': cannot read %s", path, what);
+    }
+    if (is_integer != NULL)
+        *is_integer = cls == H5T_INTEGER;
+    return GB_OK;
+}
+
+/* Read a single string attribute, fixed- or variable-length, into a malloc'd copy
+ * (trailing blanks of space-padded strings removed). */
+static int attr_read_string(hid_t attr, char **out, const char *what, const char *path)
+{
+    *out = NULL;
+    hid_t type = H5Aget_type(attr);
+    if (type < 0)
+        return gb_error_set(GB_EDATA, "'%s': cannot read %s", path, what);
+    int rc = GB_OK;
+    if (H5Tget_class(type) != H5T_STRING || !attr_is_single(attr)) {
+        rc = gb_error_set(GB_EDATA, "'%s': %s is not a single string", path, what);
+    } else if (H5Tis_variable_str(type) > 0) {
+        hid_t mem = H5Tcopy(H5T_C_S1);
+        char *s = NULL;
+        H5Tset_size(mem, H5T_VARIABLE);
+        H5Tset_cset(mem, H5Tget_cset(type));
+        if (H5Aread(attr, mem, &s) < 0) {
+            rc = gb_error_set(GB_EDATA, "'%s': cannot read %s", path, what);
+        } else {
+            *out = strdup(s ? s : "");
+            if (*out == NULL)
+                rc = gb_error_set(GB_ENOMEM, "out of memory");
+        }
+        if (s != NULL)
+            H5free_memory(s);
+        H5Tclose(mem);
+    } else {
+        size_t size = H5Tget_size(type);
+        if (size == 0 || size > (1u << 24)) {
+            rc = gb_error_set(GB_EDATA, "'%s': %s has an implausible size (%zu bytes)", path, what, size);
+        } else {
+            hid_t mem = H5Tcopy(H5T_C_S1);
+            H5Tset_size(mem, size + 1);
+            H5Tset_strpad(mem, H5T_STR_NULLTERM);
+            H5Tset_cset(mem, H5Tget_cset(type));
+            char *s = calloc(size + 1, 1);
+            if (s == NULL) {
+                rc = gb_error_set(GB_ENOMEM, "out of memory");
+            } else if (H5Aread(attr, mem, s) < 0) {
+                rc = gb_error_set(GB_EDATA, "'%s': cannot read %s", path, what);
+                free(s);
+            } else {
+                s[size] = '\0';
+                size_t len = strlen(s);
+                while (len > 0 && s[len - 1] == ' ')
+                    s[--len] = '\0';
+                *out = s;
+            }
+            H5Tclose(mem);
+        }
+    }
+    H5Tclose(type);
+    return rc;
+}
+
+/* Open attribute `name` of `obj` if present: *attr < 0 when absent. */
+static int attr_open(hid_t obj, const char *name, hid_t *attr, const char *path)
+{
+    *attr = -1;
+    htri_t exists = H5Aexists(obj, name);
+    if (exists < 0)
+        return gb_error_set(GB_EDATA, "'%s': cannot read attribute '%s'", path, name);
+    if (exists == 0)
+        return GB_OK;
+    *attr = H5Aopen(obj, name, H5P_DEFAULT);
+    if (*attr < 0)
+        return gb_error_set(GB_EDATA, "'%s': cannot open attribute '%s'", path, name);
+    return GB_OK;
+}
+
+/* ---- reading ---- */
+
+typedef struct reader {
+    const char *path;
+    off_t file_size;
+    hid_t file, channels;
+    char **names;        /* every dataset name under /channels, in storage order */
+    size_t n_names;
+    H5_index_t order;    /* creation order when the writer tracked it, else by name */
+} reader;
+
+static int check_root(reader *r)
+{
+    hid_t attr;
+    int rc = attr_open(r->file, "format", &attr, r->path);
+    if (rc != GB_OK)
+        return rc;
+    if (attr < 0)
+        return gb_error_set(GB_EDATA, "'%s' is HDF5 but not a gearbench-recording "
+                            "(no 'format' attribute on the root group)", r->path);
+    char *format = NULL;
+    rc = attr_read_string(attr, &format, "the 'format' attribute", r->path);
+    H5Aclose(attr);
+    if (rc == GB_OK && strcmp(format, FORMAT_NAME) != 0)
+        rc = gb_error_set(GB_EDATA, "'%s' is HDF5 but not a gearbench-recording (format '%.64s')",
+                          r->path, format);
+    free(format);
+    if (rc != GB_OK)
+        return rc;
+
+    if ((rc = attr_open(r->file, "version", &attr, r->path)) != GB_OK)
+        return rc;
+    if (attr < 0)
+        return gb_error_set(GB_EDATA, "'%s': gearbench-recording without a 'version' attribute", r->path);
+    double version;
+    int is_int;
+    rc = attr_read_double(attr, &version, &is_int, "the 'version' attribute", r->path);
+    H5Aclose(attr);
+    if (rc == GB_OK && version != 1.0)
+        rc = gb_error_set(GB_EDATA, "'%s': gearbench-recording version %g is not supported "
+                          "(this reader knows version 1)", r->path, version);
+    return rc;
+}
+
+static int list_channels(reader *r)
+{
+    htri_t exists = H5Lexists(r->file, "channels", H5P_DEFAULT);
+    if (exists <= 0)
+        return gb_error_set(GB_EDATA, "'%s': gearbench-recording without a /channels group", r->path);
+    H5O_info_t oinfo;
+    if (H5Oget_info_by_name(r->file, "channels", &oinfo, H5P_DEFAULT) < 0 || oinfo.type != H5O_TYPE_GROUP)
+        return gb_error_set(GB_EDATA, "'%s': /channels is not a group", r->path);
+    r->channels = H5Gopen2(r->file, "channels", H5P_DEFAULT);
+    if (r->channels < 0)
+        return gb_error_set(GB_EDATA, "'%s': cannot open /channels", r->path);
+    H5G_info_t ginfo;
+    if (H5Gget_info(r->channels, &ginfo) < 0)
+        return gb_error_set(GB_EDATA, "'%s': cannot list /channels", r->path);
+    /* A group's link count is file data: bound it by what the file could hold. */
+    if (ginfo.nlinks > (hsize_t)r->file_size || ginfo.nlinks > SIZE_MAX / sizeof(char *))
+        return gb_error_set(GB_EDATA, "'%s': /channels claims %llu entries", r->path,
+                            (unsigned long long)ginfo.nlinks);
+    r->order = H5_INDEX_CRT_ORDER;
+    hid_t gcpl = H5Gget_create_plist(r->channels);
+    unsigned flags = 0;
+    if (gcpl < 0 || H5Pget_link_creation_order(gcpl, &flags) < 0 || !(flags & H5P_CRT_ORDER_INDEXED))
+        r->order = H5_INDEX_NAME;
+    if (gcpl >= 0)
+        H5Pclose(gcpl);
+    r->n_names = (size_t)ginfo.nlinks;
+    r->names = calloc(r->n_names ? r->n_names : 1, sizeof *r->names);
+    if (r->names == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    for (size_t i = 0; i < r->n_names; i++) {
+        ssize_t len = H5Lget_name_by_idx(r->channels, ".", r->order, H5_ITER_INC, i, NULL, 0, H5P_DEFAULT);
+        if (len <= 0 || len > 4096)
+            return gb_error_set(GB_EDATA, "'%s': cannot read the name of channel %zu", r->path, i);
+        r->names[i] = malloc((size_t)len + 1);
+        if (r->names[i] == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        if (H5Lget_name_by_idx(r->channels, ".", r->order, H5_ITER_INC, i, r->names[i],
+                               (size_t)len + 1, H5P_DEFAULT) != len)
+            return gb_error_set(GB_EDATA, "'%s': cannot read the name of channel %zu", r->path, i);
+        /* Soft and external links could point anywhere, even into other files. */
+        H5L_info_t linfo;
+        if (H5Lget_info(r->channels, r->names[i], &linfo, H5P_DEFAULT) < 0 || linfo.type != H5L_TYPE_HARD)
+            return gb_error_set(GB_EDATA, "'%s': /channels/%s is a link, not a dataset", r->path, r->names[i]);
+    }
+    return GB_OK;
+}
+
+/* The dataset's size and whether the file can plausibly hold it: a crafted header
+ * must not make us allocate gigabytes for a few bytes of file. */
+static int check_extent(reader *r, hid_t dset, const char *name, size_t *n_out)
+{
+    hid_t space = H5Dget_space(dset);
+    if (space < 0)
+        return gb_error_set(GB_EDATA, "'%s': cannot read the shape of channel '%s'", r->path, name);
+    int rank = H5Sget_simple_extent_ndims(space);
+    hsize_t dims[1] = { 0 };
+    int ok = rank == 1 && H5Sget_simple_extent_dims(space, dims, NULL) == 1;
+    H5Sclose(space);
+    if (!ok)
+        return gb_error_set(GB_EDATA, "'%s': channel '%s' is not a 1-D dataset (rank %d)",
+                            r->path, name, rank);
+    hid_t type = H5Dget_type(dset);
+    H5T_class_t cls = type >= 0 ? H5Tget_class(type) : H5T_NO_CLASS;
+    size_t elem = type >= 0 ? H5Tget_size(type) : 0;
+    if (type >= 0)
+        H5Tclose(type);
+    if ((cls != H5T_FLOAT && cls != H5T_INTEGER) || elem == 0 || elem > 16)
+        return gb_error_set(GB_EDATA, "'%s': channel '%s' is not numeric (float32 or float64 expected)",
+                            r->path, name);
+    if (dims[0] > SIZE_MAX / sizeof(double))
+        return gb_error_set(GB_EDATA, "'%s': channel '%s' claims %llu samples", r->path, name,
+                            (unsigned long long)dims[0]);
+    size_t n = (size_t)dims[0];
+    if (n > 0) {
+        hsize_t storage = H5Dget_storage_size(dset);
+        hid_t dcpl = H5Dget_create_plist(dset);
+        H5D_layout_t layout = dcpl >= 0 ? H5Pget_layout(dcpl) : H5D_LAYOUT_ERROR;
+        if (dcpl >= 0)
+            H5Pclose(dcpl);
+        double need = (double)n * (double)elem;
+        double have = (double)(storage < (hsize_t)r->file_size ? storage : (hsize_t)r->file_size);
+        if (storage == 0)
+            return gb_error_set(GB_EDATA, "'%s': channel '%s' has %zu samples but no stored data",
+                                r->path, name, n);
+        if (layout == H5D_CHUNKED ? need > have * MAX_COMPRESSION_RATIO : need > have)
+            return gb_error_set(GB_EDATA, "'%s': channel '%s' claims %zu samples but the file "
+                                "holds %.0f bytes of them (truncated?)", r->path, name, n, have);
+    }
+    *n_out = n;
+    return GB_OK;
+}
+
+static int read_channel_attrs(reader *r, hid_t dset, const char *name, double *rate,
+                              char **unit, int *ppr)
+{
+    char what[320];
+    hid_t attr;
+    int rc = attr_open(dset, "sample_rate", &attr, r->path);
+    if (rc != GB_OK)
+        return rc;
+    if (attr < 0)
+        return gb_error_set(GB_EDATA, "'%s': channel '%s' has no sample_rate attribute", r->path, name);
+    snprintf(what, sizeof what, "sample_rate of channel '%.256s'", name);
+    rc = attr_read_double(attr, rate, NULL, what, r->path);
+    H5Aclose(attr);
+    if (rc != GB_OK)
+        return rc;
+    if (!isfinite(*rate) || *rate <= 0.0)
+        return gb_error_set(GB_EDATA, "'%s': channel '%s' has sample_rate %g (must be finite and > 0)",
+                            r->path, name, *rate);
+
+    if ((rc = attr_open(dset, "unit", &attr, r->path)) != GB_OK)
+        return rc;
+    if (attr >= 0) {
+        snprintf(what, sizeof what, "unit of channel '%.256s'", name);
+        rc = attr_read_string(attr, unit, what, r->path);
+        H5Aclose(attr);
+        if (rc != GB_OK)
+            return rc;
+    }
+
+    *ppr = 0;
+    if ((rc = attr_open(dset, "ppr", &attr, r->path)) != GB_OK)
+        return rc;
+    if (attr >= 0) {
+        double v;
+        snprintf(what, sizeof what, "ppr of channel '%.256s'", name);
+        rc = attr_read_double(attr, &v, NULL, what, r->path);
+        H5Aclose(attr);
+        if (rc != GB_OK)
+            return rc;
+        if (!(v >= 0.0 && v <= INT_MAX) || v != floor(v))
+            return gb_error_set(GB_EDATA, "'%s': channel '%s' has ppr %g (must be an integer >= 0)",
+                                r->path, name, v);
+        *ppr = (int)v;
+    }
+    return GB_OK;
+}
+
+static int read_channel(reader *r, gb_recording *rec, const char *name)
+{
+    H5O_info_t oinfo;
+    if (H5Oget_info_by_name(r->channels, name, &oinfo, H5P_DEFAULT) < 0 || oinfo.type != H5O_TYPE_DATASET)
+        return gb_error_set(GB_EDATA, "'%s': /channels/%s is not a dataset", r->path, name);
+    hid_t dset = H5Dopen2(r->channels, name, H5P_DEFAULT);
+    if (dset < 0)
+        return gb_error_set(GB_EDATA, "'%s': cannot open channel '%s'", r->path, name);
+    size_t n = 0;
+    double rate = 0.0;
+    char *unit = NULL;
+    int ppr = 0;
+    double *data = NULL;
+    int rc = check_extent(r, dset, name, &n);
+    if (rc == GB_OK)
+        rc = read_channel_attrs(r, dset, name, &rate, &unit, &ppr);
+    if (rc == GB_OK && n > 0) {
+        data = malloc(n * sizeof *data);
+        if (data == NULL)
+            rc = gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu samples)", name, n);
+    }
+    /* HDF5 converts float32 (or integers) to double chunk by chunk through its own
+     * small conversion buffer: the file's data lands once, in `data`. */
+    if (rc == GB_OK && n > 0 && H5Dread(dset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) {
+        h5_msg m;
+        rc = gb_error_set(GB_EDATA, "'%s': cannot read channel '%s': %s", r->path, name,
+                          h5_last_error(&m)[0] ? m.text : "corrupt or truncated data");
+    }
+    H5Dclose(dset);
+    if (rc == GB_OK) {
+        rc = gb_recording_add_owned(rec, name, unit, rate, data, n);
+        data = NULL;
+        if (rc == GB_OK)
+            rc = gb_recording_set_ppr(rec, gb_recording_count(rec) - 1, ppr);
+        if (rc != GB_OK)
+            gb_error_prefix("'%s': ", r->path);
+    }
+    free(data);
+    free(unit);
+    return rc;
+}
+
+static int read_meta(reader *r, gb_recording *rec)
+{
+    htri_t exists = H5Lexists(r->file, "meta", H5P_DEFAULT);
+    if (exists < 0)
+        return gb_error_set(GB_EDATA, "'%s': cannot look for /meta", r->path);
+    if (exists == 0)
+        return GB_OK;
+    H5O_info_t oinfo;
+    if (H5Oget_info_by_name(r->file, "meta", &oinfo, H5P_DEFAULT) < 0 || oinfo.type != H5O_TYPE_GROUP)
+        return gb_error_set(GB_EDATA, "'%s': /meta is not a group", r->path);
+    hid_t meta = H5Gopen2(r->file, "meta", H5P_DEFAULT);
+    if (meta < 0)
+        return gb_error_set(GB_EDATA, "'%s': cannot open /meta", r->path);
+    H5_index_t order = H5_INDEX_CRT_ORDER;
+    hid_t gcpl = H5Gget_create_plist(meta);
+    unsigned flags = 0;
+    if (gcpl < 0 || H5Pget_attr_creation_order(gcpl, &flags) < 0 || !(flags & H5P_CRT_ORDER_INDEXED))
+        order = H5_INDEX_NAME;
+    if (gcpl >= 0)
+        H5Pclose(gcpl);
+    int rc = GB_OK;
+    for (hsize_t i = 0; rc == GB_OK && i < oinfo.num_attrs; i++) {
+        hid_t attr = H5Aopen_by_idx(meta, ".", order, H5_ITER_INC, i, H5P_DEFAULT, H5P_DEFAULT);
+        if (attr < 0) {
+            rc = gb_error_set(GB_EDATA, "'%s': cannot read /meta attribute %llu", r->path,
+                              (unsigned long long)i);
+            break;
+        }
+        char key[1024];
+        ssize_t klen = H5Aget_name(attr, sizeof key, key);
+        hid_t type = H5Aget_type(attr);
+        H5T_class_t cls = type >= 0 ? H5Tget_class(type) : H5T_NO_CLASS;
+        if (type >= 0)
+            H5Tclose(type);
+        if (klen <= 0 || (size_t)klen >= sizeof key) {
+            rc = gb_error_set(GB_EDATA, "'%s': a /meta attribute has an unreadable name", r->path);
+        } else if (!attr_is_single(attr)) {
+            /* Arrays and compounds have no place in our key -> value metadata: they
+             * are left out rather than refusing an otherwise good recording. */
+        } else if (cls == H5T_STRING) {
+            char *s = NULL;
+            char what[1100];
+            snprintf(what, sizeof what, "/meta attribute '%s'", key);
+            rc = attr_read_string(attr, &s, what, r->path);
+            if (rc == GB_OK)
+                rc = gb_recording_set_meta_string(rec, key, s);
+            free(s);
+        } else if (cls == H5T_INTEGER || cls == H5T_FLOAT) {
+            double v;
+            char what[1100];
+            snprintf(what, sizeof what, "/meta attribute '%s'", key);
+            rc = attr_read_double(attr, &v, NULL, what, r->path);
+            if (rc == GB_OK)
+                rc = gb_recording_set_meta_number(rec, key, v);
+        }
+        H5Aclose(attr);
+    }
+    H5Gclose(meta);
+    return rc;
+}
+
+gb_recording *gb_io_read_hdf5(const char *path, off_t file_size, const gb_read_options *opt)
+{
+    reader r = { .path = path, .file_size = file_size, .file = -1, .channels = -1 };
+    gb_recording *rec = gb_recording_create();
+    if (rec == NULL)
+        return NULL;
+    gb_io_hdf5_lock();
+    int rc = GB_OK;
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    /* Strong close: whatever a failed read left open goes with the file. */
+    if (fapl >= 0)
+        H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG);
+    r.file = H5Fopen(path, H5F_ACC_RDONLY, fapl);
+    if (fapl >= 0)
+        H5Pclose(fapl);
+    if (r.file < 0) {
+        h5_msg m;
+        rc = gb_error_set(GB_EDATA, "cannot read '%s' as HDF5 (truncated or corrupt): %s", path,
+                          h5_last_error(&m)[0] ? m.text : "unknown error");
+    }
+    if (rc == GB_OK)
+        rc = check_root(&r);
+    if (rc == GB_OK)
+        rc = list_channels(&r);
+    if (rc == GB_OK)
+        rc = gb_io_selection_missing(opt, path, (const char *const *)r.names, r.n_names);
+    for (size_t i = 0; rc == GB_OK && i < r.n_names; i++)
+        if (gb_io_selected(opt, r.names[i]))
+            rc = read_channel(&r, rec, r.names[i]);
+    if (rc == GB_OK)
+        rc = read_meta(&r, rec);
+    if (r.channels >= 0)
+        H5Gclose(r.channels);
+    if (r.file >= 0 && H5Fclose(r.file) < 0 && rc == GB_OK)
+        rc = gb_error_set(GB_EIO, "cannot close '%s'", path);
+    H5Eclear2(H5E_DEFAULT);
+    gb_io_hdf5_unlock();
+    for (size_t i = 0; r.names != NULL && i < r.n_names; i++)
+        free(r.names[i]);
+    free(r.names);
+    if (rc != GB_OK) {
+        gb_recording_destroy(rec);
+        return NULL;
+    }
+    return rec;
+}
+
+/* ---- writing ---- */
+
+static int write_string_attr(hid_t obj, const char *name, const char *value)
+{
+    /* Variable-length UTF-8: what h5py reads back as a str. */
+    hid_t type = H5Tcopy(H5T_C_S1);
+    hid_t space = H5Screate(H5S_SCALAR);
+    int ok = type >= 0 && space >= 0 && H5Tset_size(type, H5T_VARIABLE) >= 0 &&
+             H5Tset_cset(type, H5T_CSET_UTF8) >= 0;
+    hid_t attr = ok ? H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT) : -1;
+    ok = attr >= 0 && H5Awrite(attr, type, &value) >= 0;
+    if (attr >= 0)
+        H5Aclose(attr);
+    if (space >= 0)
+        H5Sclose(space);
+    if (type >= 0)
+        H5Tclose(type);
+    return ok ? GB_OK : GB_EIO;
+}
+
+static int write_scalar_attr(hid_t obj, const char *name, hid_t file_type, hid_t mem_type,
+                             const void *value)
+{
+    hid_t space = H5Screate(H5S_SCALAR);
+    hid_t attr = space >= 0 ? H5Acreate2(obj, name, file_type, space, H5P_DEFAULT, H5P_DEFAULT) : -1;
+    int ok = attr >= 0 && H5Awrite(attr, mem_type, value) >= 0;
+    if (attr >= 0)
+        H5Aclose(attr);
+    if (space >= 0)
+        H5Sclose(space);
+    return ok ? GB_OK : GB_EIO;
+}
+
+static int write_channel(hid_t group, const gb_channel *c, int float32, int level, const char *path)
+{
+    hsize_t dims[1] = { c->length };
+    hid_t space = H5Screate_simple(1, dims, NULL);
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    if (space < 0 || dcpl < 0) {
+        if (space >= 0) H5Sclose(space);
+        if (dcpl >= 0) H5Pclose(dcpl);
+        return gb_error_set(GB_EIO, "cannot write '%s': channel '%s'", path, c->name);
+    }
+    /* A zero-length dataset cannot be chunked with a fixed extent; small ones gain
+     * nothing from compression. */
+    if (c->length > 0) {
+        hsize_t chunk[1] = { c->length < CHUNK_SAMPLES ? c->length : CHUNK_SAMPLES };
+        H5Pset_chunk(dcpl, 1, chunk);
+        if (level > 0) {
+            H5Pset_shuffle(dcpl);
+            H5Pset_deflate(dcpl, (unsigned)level);
+        }
+    }
+    hid_t ftype = float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE;
+    hid_t dset = H5Dcreate2(group, c->name, ftype, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    int rc = GB_OK;
+    if (dset < 0) {
+        h5_msg m;
+        rc = gb_error_set(GB_EIO, "cannot write '%s': cannot create channel '%s': %s", path, c->name,
+                          h5_last_error(&m));
+    } else if (c->length > 0 && H5Dwrite(dset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, c->data) < 0) {
+        h5_msg m;
+        rc = gb_error_set(GB_EIO, "cannot write '%s': channel '%s': %s", path, c->name, h5_last_error(&m));
+    } else if (write_scalar_attr(dset, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &c->sample_rate) != GB_OK ||
+               (c->unit[0] != '\0' && write_string_attr(dset, "unit", c->unit) != GB_OK) ||
+               (c->ppr > 0 && write_scalar_attr(dset, "ppr", H5T_STD_I32LE, H5T_NATIVE_INT, &c->ppr) != GB_OK)) {
+        rc = gb_error_set(GB_EIO, "cannot write '%s': attributes of channel '%s'", path, c->name);
+    }
+    if (dset >= 0)
+        H5Dclose(dset);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    return rc;
+}
+
+static int write_meta(hid_t file, const gb_recording *rec, const char *path)
+{
+    size_t n = gb_recording_meta_count(rec);
+    if (n == 0)
+        return GB_OK;
+    hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+    if (gcpl >= 0)
+        H5Pset_attr_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
+    hid_t meta = H5Gcreate2(file, "meta", H5P_DEFAULT, gcpl, H5P_DEFAULT);
+    if (gcpl >= 0)
+        H5Pclose(gcpl);
+    if (meta < 0)
+        return gb_error_set(GB_EIO, "cannot write '%s': cannot create /meta", path);
+    int rc = GB_OK;
+    for (size_t i = 0; rc == GB_OK && i < n; i++) {
+        int is_number;
+        const char *key = gb_recording_meta_key(rec, i, &is_number);
+        if (is_number) {
+            double v;
+            gb_recording_get_meta_number(rec, key, &v);
+            rc = write_scalar_attr(meta, key, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &v);
+        } else {
+            const char *s;
+            gb_recording_get_meta_string(rec, key, &s);
+            rc = write_string_attr(meta, key, s);
+        }
+        if (rc != GB_OK)
+            rc = gb_error_set(GB_EIO, "cannot write '%s': metadata '%s'", path, key);
+    }
+    H5Gclose(meta);
+    return rc;
+}
+
+/* Names HDF5 would take as paths (or refuse) are refused before anything is written. */
+static int check_names(const gb_recording *rec, const char *path)
+{
+    for (size_t i = 0; i < gb_recording_count(rec); i++) {
+        gb_channel c;
+        gb_recording_channel(rec, i, &c);
+        if (strchr(c.name, '/') != NULL || strcmp(c.name, ".") == 0)
+            return gb_error_set(GB_EINVAL, "cannot write '%s': channel name '%s' is not a valid "
+                                "HDF5 dataset name (no '/', not '.')", path, c.name);
+        if (c.length > 0 && c.data == NULL)
+            return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' has no data", path, c.name);
+    }
+    for (size_t i = 0; i < gb_recording_meta_count(rec); i++)
+        if (strcmp(gb_recording_meta_key(rec, i, NULL), ".") == 0)
+            return gb_error_set(GB_EINVAL, "cannot write '%s': metadata key '.' is not valid", path);
+    return GB_OK;
+}
+
+int gb_io_write_hdf5(const gb_recording *rec, const char *path, int float32, int level)
+{
+    int rc = check_names(rec, path);
+    if (rc != GB_OK)
+        return rc;
+    gb_atomic_file *af = gb_atomic_open(path);
+    if (af == NULL)
+        return gb_error_code();
+    gb_io_hdf5_lock();
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    if (fapl >= 0)
+        H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG);
+    /* HDF5 opens files by name: it truncates and fills the temporary file that
+     * gb_atomic_open made, and the commit renames it into place. */
+    hid_t file = H5Fcreate(gb_atomic_temp_path(af), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+    if (fapl >= 0)
+        H5Pclose(fapl);
+    if (file < 0) {
+        h5_msg m;
+        rc = gb_error_set(GB_ECANTCREAT, "cannot create '%s': %s", path, h5_last_error(&m));
+    }
+    int version = 1;
+    if (rc == GB_OK && (write_string_attr(file, "format", FORMAT_NAME) != GB_OK ||
+                        write_scalar_attr(file, "version", H5T_STD_I32LE, H5T_NATIVE_INT, &version) != GB_OK))
+        rc = gb_error_set(GB_EIO, "cannot write '%s': root attributes", path);
+    hid_t group = -1;
+    if (rc == GB_OK) {
+        /* Creation order keeps the channels in the order they were added. */
+        hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+        if (gcpl >= 0)
+            H5Pset_link_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
+        group = H5Gcreate2(file, "channels", H5P_DEFAULT, gcpl, H5P_DEFAULT);
+        if (gcpl >= 0)
+            H5Pclose(gcpl);
+        if (group < 0)
+            rc = gb_error_set(GB_EIO, "cannot write '%s': cannot create /channels", path);
+    }
+    for (size_t i = 0; rc == GB_OK && i < gb_recording_count(rec); i++) {
+        gb_channel c;
+        gb_recording_channel(rec, i, &c);
+        rc = write_channel(group, &c, float32, level, path);
+    }
+    if (group >= 0)
+        H5Gclose(group);
+    if (rc == GB_OK)
+        rc = write_meta(file, rec, path);
+    /* Closing flushes: a full disk shows up here. */
+    if (file >= 0 && H5Fclose(file) < 0 && rc == GB_OK) {
+        h5_msg m;
+        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, h5_last_error(&m));
+    }
+    H5Eclear2(H5E_DEFAULT);
+    gb_io_hdf5_unlock();
+    if (rc != GB_OK) {
+        gb_atomic_abort(af);
+        return rc;
+    }
+    return gb_atomic_commit(af);
+}

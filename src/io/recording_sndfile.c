@@ -1,0 +1,336 @@
+/* Audio-style recordings (SPEC section 2): anything libsndfile reads (WAV, RF64, W64,
+ * FLAC, ...). Channels are named by `--names a,b,c`, else by the sidecar NAME.channels
+ * (one line per channel: `name [unit [scale [ppr]]]`, `#` comments), else ch0, ch1...
+ * The interleaved frames are read block-wise into a small buffer and de-interleaved
+ * straight into each selected channel's double buffer. */
+#include "gearbench/recording.h"
+#include "gearbench/error.h"
+#include "recording_internal.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sndfile.h>
+
+/* A block of ~64 Ki samples (512 KiB of doubles) whatever the channel count. */
+enum { BLOCK_SAMPLES = 65536 };
+/* libsndfile's own limit. */
+enum { MAX_CHANNELS = 1024 };
+
+typedef struct chan_desc {
+    char *name;
+    char *unit;
+    double scale;
+    int ppr;
+} chan_desc;
+
+static void descs_free(chan_desc *d, size_t n)
+{
+    for (size_t i = 0; d != NULL && i < n; i++) {
+        free(d[i].name);
+        free(d[i].unit);
+    }
+    free(d);
+}
+
+static int names_unique(const chan_desc *d, size_t n, size_t *dup)
+{
+    for (size_t i = 0; i < n; i++)
+        for (size_t j = 0; j < i; j++)
+            if (strcmp(d[i].name, d[j].name) == 0) {
+                *dup = i;
+                return 0;
+            }
+    return 1;
+}
+
+/* --names "a,b,c": exactly one per channel, no empties or duplicates (GB_EINVAL:
+ * the caller's option is wrong, not the file). */
+static int descs_from_names(const char *names, const char *path, int channels, chan_desc *d)
+{
+    const char *p = names;
+    size_t count = 1;
+    for (const char *q = names; *q; q++)
+        count += *q == ',';
+    if (count != (size_t)channels)
+        return gb_error_set(GB_EINVAL, "%zu channel name%s given for '%s', which has %d channel%s",
+                            count, count == 1 ? "" : "s", path, channels, channels == 1 ? "" : "s");
+    for (int i = 0; i < channels; i++) {
+        const char *comma = strchr(p, ',');
+        size_t len = comma ? (size_t)(comma - p) : strlen(p);
+        while (len > 0 && isspace((unsigned char)*p)) { p++; len--; }
+        while (len > 0 && isspace((unsigned char)p[len - 1])) len--;
+        if (len == 0)
+            return gb_error_set(GB_EINVAL, "empty channel name in '%s'", names);
+        d[i].name = strndup(p, len);
+        d[i].unit = strdup("");
+        d[i].scale = 1.0;
+        if (d[i].name == NULL || d[i].unit == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        p = comma ? comma + 1 : p + len;
+    }
+    size_t dup;
+    if (!names_unique(d, (size_t)channels, &dup))
+        return gb_error_set(GB_EINVAL, "channel name '%s' given twice in '%s'", d[dup].name, names);
+    return GB_OK;
+}
+
+/* "run.wav.channels" first, then "run.channels". */
+static FILE *open_sidecar(const char *path, char *sidecar, size_t size)
+{
+    snprintf(sidecar, size, "%s.channels", path);
+    FILE *fp = fopen(sidecar, "r");
+    if (fp != NULL)
+        return fp;
+    const char *slash = strrchr(path, '/');
+    const char *dot = strrchr(path, '.');
+    if (dot == NULL || (slash != NULL && dot < slash) || dot == path || dot[-1] == '/')
+        return NULL;
+    snprintf(sidecar, size, "%.*s.channels", (int)(dot - path), path);
+    return fopen(sidecar, "r");
+}
+
+static int parse_sidecar_line(char *line, const char *sidecar, size_t lineno, chan_desc *d)
+{
+    char *fields[5] = { NULL };
+    int nf = 0;
+    for (char *save = NULL, *tok = strtok_r(line, " \t\r\n", &save); tok != NULL;
+         tok = strtok_r(NULL, " \t\r\n", &save)) {
+        if (nf == 5)
+            break;
+        fields[nf++] = tok;
+    }
+    if (nf == 0)
+        return gb_error_set(GB_EDATA, "sidecar '%s' line %zu: empty", sidecar, lineno);
+    if (nf > 4)
+        return gb_error_set(GB_EDATA, "sidecar '%s' line %zu: more than 4 fields "
+                            "(expected 'name unit scale [ppr]')", sidecar, lineno);
+    d->scale = 1.0;
+    d->ppr = 0;
+    d->name = strdup(fields[0]);
+    d->unit = strdup(nf >= 2 && strcmp(fields[1], "-") != 0 ? fields[1] : "");
+    if (d->name == NULL || d->unit == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    if (nf >= 3) {
+        char *end;
+        errno = 0;
+        d->scale = strtod(fields[2], &end);
+        if (*end != '\0' || errno != 0 || !isfinite(d->scale) || d->scale == 0.0)
+            return gb_error_set(GB_EDATA, "sidecar '%s' line %zu: scale '%s' is not a finite, "
+                                "non-zero number", sidecar, lineno, fields[2]);
+    }
+    if (nf == 4) {
+        char *end;
+        errno = 0;
+        long v = strtol(fields[3], &end, 10);
+        if (*end != '\0' || errno != 0 || v < 0 || v > INT_MAX)
+            return gb_error_set(GB_EDATA, "sidecar '%s' line %zu: ppr '%s' is not an integer >= 0",
+                                sidecar, lineno, fields[3]);
+        d->ppr = (int)v;
+    }
+    return GB_OK;
+}
+
+/* The sidecar, if there is one: *found = 0 when none. Its lines must describe every
+ * channel of the file, in order. */
+static int descs_from_sidecar(const char *path, int channels, chan_desc *d, int *found)
+{
+    char sidecar[4200];
+    *found = 0;
+    FILE *fp = open_sidecar(path, sidecar, sizeof sidecar);
+    if (fp == NULL)
+        return GB_OK;
+    *found = 1;
+    char *line = NULL;
+    size_t cap = 0, lineno = 0, count = 0;
+    int rc = GB_OK;
+    ssize_t len;
+    while (rc == GB_OK && (len = getline(&line, &cap, fp)) >= 0) {
+        lineno++;
+        if ((size_t)len != strlen(line)) {
+            rc = gb_error_set(GB_EDATA, "sidecar '%s' line %zu: not text (a NUL byte)", sidecar, lineno);
+            break;
+        }
+        char *hash = strchr(line, '#');
+        if (hash != NULL)
+            *hash = '\0';
+        char *p = line;
+        while (isspace((unsigned char)*p))
+            p++;
+        if (*p == '\0')
+            continue;
+        if (count < (size_t)channels)
+            rc = parse_sidecar_line(p, sidecar, lineno, &d[count]);
+        count++;
+    }
+    if (rc == GB_OK && ferror(fp))
+        rc = gb_error_set(GB_EIO, "cannot read sidecar '%s': %s", sidecar, strerror(errno));
+    free(line);
+    fclose(fp);
+    if (rc == GB_OK && count != (size_t)channels)
+        rc = gb_error_set(GB_EDATA, "sidecar '%s' describes %zu channel%s but '%s' has %d",
+                          sidecar, count, count == 1 ? "" : "s", path, channels);
+    size_t dup;
+    if (rc == GB_OK && !names_unique(d, (size_t)channels, &dup))
+        rc = gb_error_set(GB_EDATA, "sidecar '%s': channel name '%s' appears twice", sidecar, d[dup].name);
+    return rc;
+}
+
+static int descs_default(int channels, chan_desc *d)
+{
+    for (int i = 0; i < channels; i++) {
+        char name[32];
+        snprintf(name, sizeof name, "ch%d", i);
+        d[i].name = strdup(name);
+        d[i].unit = strdup("");
+        d[i].scale = 1.0;
+        if (d[i].name == NULL || d[i].unit == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    return GB_OK;
+}
+
+/* Grow one channel's buffer; glibc moves large blocks with mremap, so this does not
+ * copy the data already read. */
+static int reserve(double **buf, size_t *cap, size_t need, const char *name)
+{
+    if (need <= *cap)
+        return GB_OK;
+    size_t new_cap = *cap + *cap / 2;
+    if (new_cap < need)
+        new_cap = need;
+    size_t bytes;
+    if (gb_io_mul_size(new_cap, sizeof **buf, &bytes, "channel") != GB_OK)
+        return GB_ENOMEM;
+    double *p = realloc(*buf, bytes);
+    if (p == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu samples)", name, new_cap);
+    *buf = p;
+    *cap = new_cap;
+    return GB_OK;
+}
+
+gb_recording *gb_io_read_sndfile(const char *path, off_t file_size, const gb_read_options *opt)
+{
+    SF_INFO info;
+    memset(&info, 0, sizeof info);
+    SNDFILE *sf = sf_open(path, SFM_READ, &info);
+    if (sf == NULL) {
+        gb_error_set(GB_ENOINPUT, "cannot read '%s' as audio: %s", path, sf_strerror(NULL));
+        return NULL;
+    }
+    int rc = GB_OK;
+    if (info.channels <= 0 || info.channels > MAX_CHANNELS)
+        rc = gb_error_set(GB_EDATA, "'%s': %d channels (expected 1 to %d)", path, info.channels, MAX_CHANNELS);
+    else if (info.samplerate <= 0)
+        rc = gb_error_set(GB_EDATA, "'%s': sample rate %d Hz", path, info.samplerate);
+    else if (info.frames < 0)
+        rc = gb_error_set(GB_EDATA, "'%s': %lld frames", path, (long long)info.frames);
+    int nch = rc == GB_OK ? info.channels : 0;
+    chan_desc *d = nch ? calloc((size_t)nch, sizeof *d) : NULL;
+    if (rc == GB_OK && d == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    if (rc == GB_OK) {
+        int found = 0;
+        if (opt != NULL && opt->names != NULL)
+            rc = descs_from_names(opt->names, path, nch, d);
+        else if ((rc = descs_from_sidecar(path, nch, d, &found)) == GB_OK && !found)
+            rc = descs_default(nch, d);
+    }
+    if (rc == GB_OK) {
+        const char **names = malloc((size_t)nch * sizeof *names);
+        if (names == NULL) {
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+        } else {
+            for (int i = 0; i < nch; i++)
+                names[i] = d[i].name;
+            rc = gb_io_selection_missing(opt, path, names, (size_t)nch);
+            free(names);
+        }
+    }
+
+    /* Per selected channel: its buffer and where it sits in a frame. */
+    double **out = rc == GB_OK ? calloc((size_t)nch, sizeof *out) : NULL;
+    size_t *cap = rc == GB_OK ? calloc((size_t)nch, sizeof *cap) : NULL;
+    double *block = NULL;
+    size_t block_frames = BLOCK_SAMPLES / (size_t)(nch ? nch : 1);
+    if (block_frames == 0)
+        block_frames = 1;
+    if (rc == GB_OK && (out == NULL || cap == NULL ||
+                        (block = malloc(block_frames * (size_t)nch * sizeof *block)) == NULL))
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+
+    /* The header's frame count is a claim; for compressed formats the file may hold
+     * far fewer. Reserve what the file could plausibly hold, grow if it holds more. */
+    size_t initial = 0;
+    if (rc == GB_OK) {
+        int major = info.format & SF_FORMAT_TYPEMASK, sub = info.format & SF_FORMAT_SUBMASK;
+        int is_pcm = sub >= SF_FORMAT_PCM_S8 && sub <= SF_FORMAT_DOUBLE && major != SF_FORMAT_FLAC &&
+                     major != SF_FORMAT_OGG && major != SF_FORMAT_MPEG;
+        double bound = (double)file_size / (double)nch * (is_pcm ? 1.0 : 64.0) + 4096.0;
+        initial = (double)info.frames < bound ? (size_t)info.frames : (size_t)bound;
+        for (int i = 0; rc == GB_OK && i < nch; i++)
+            if (gb_io_selected(opt, d[i].name) && initial > 0)
+                rc = reserve(&out[i], &cap[i], initial, d[i].name);
+    }
+
+    size_t total = 0;
+    while (rc == GB_OK) {
+        sf_count_t got = sf_readf_double(sf, block, (sf_count_t)block_frames);
+        if (got <= 0)
+            break;
+        for (int i = 0; rc == GB_OK && i < nch; i++) {
+            if (!gb_io_selected(opt, d[i].name))
+                continue;
+            if ((rc = reserve(&out[i], &cap[i], total + (size_t)got, d[i].name)) != GB_OK)
+                break;
+            double *dst = out[i] + total, s = d[i].scale;
+            const double *src = block + i;
+            for (sf_count_t k = 0; k < got; k++)
+                dst[k] = src[k * nch] * s;
+        }
+        total += (size_t)got;
+    }
+    if (rc == GB_OK && sf_error(sf) != SF_ERR_NO_ERROR)
+        rc = gb_error_set(GB_EDATA, "'%s': cannot read the audio data: %s", path, sf_strerror(sf));
+    if (rc == GB_OK && info.frames < SF_COUNT_MAX && total < (size_t)info.frames)
+        rc = gb_error_set(GB_EDATA, "'%s' is truncated: its header announces %lld frames, "
+                          "only %zu could be read", path, (long long)info.frames, total);
+    free(block);
+    sf_close(sf);
+
+    gb_recording *rec = rc == GB_OK ? gb_recording_create() : NULL;
+    if (rc == GB_OK && rec == NULL)
+        rc = GB_ENOMEM;
+    for (int i = 0; rc == GB_OK && i < nch; i++) {
+        if (!gb_io_selected(opt, d[i].name))
+            continue;
+        /* Give back what a generous reservation did not use. */
+        if (total > 0 && cap[i] > total) {
+            double *p = realloc(out[i], total * sizeof *p);
+            if (p != NULL)
+                out[i] = p;
+        }
+        rc = gb_recording_add_owned(rec, d[i].name, d[i].unit, (double)info.samplerate,
+                                    total > 0 ? out[i] : NULL, total);
+        if (total == 0)
+            free(out[i]);
+        out[i] = NULL;
+        if (rc == GB_OK && d[i].ppr > 0)
+            rc = gb_recording_set_ppr(rec, gb_recording_count(rec) - 1, d[i].ppr);
+    }
+    for (int i = 0; out != NULL && i < nch; i++)
+        free(out[i]);
+    free(out);
+    free(cap);
+    descs_free(d, (size_t)nch);
+    if (rc != GB_OK) {
+        gb_recording_destroy(rec);
+        return NULL;
+    }
+    return rec;
+}
