@@ -1,0 +1,54 @@
+/* Internals of the LP model shared by the src/model sources: the model struct and the
+ * right-hand side / Jacobian at a given pitch fraction (so that statics, modes and
+ * the stability check can pick p without going through time). Not installed. */
+#ifndef GB_MODEL_INTERNAL_H
+#define GB_MODEL_INTERNAL_H
+
+#include "gearbench/mesh.h"
+#include "gearbench/model.h"
+
+struct gb_model {
+    gb_params p;
+    double lambda, c1, c2, c3;
+    int ch, cr;
+    double v[GB_NDOF];      /* delta = v . q */
+    double t[GB_NDOF];      /* friction generalised direction */
+    double mass[GB_NDOF];   /* diagonal of M */
+    double ks[GB_NDOF];     /* diagonal support stiffness: bearings, k_t on theta_w */
+    double ext[GB_NDOF];    /* constant external generalised force (load torque) */
+    double omega_w, omega_g;/* nominal speeds, signed, rad/s */
+    double pz;              /* dp/du_w = Z_w C_R / 2 pi */
+    double dp_dt;           /* nominal dp/dt = Z_w speed / 2 pi */
+    double k_const;         /* > 0: constant mesh stiffness, surf unused */
+    gb_mesh_surface *surf;
+};
+
+/* k_m with derivatives (any may be NULL). */
+double gb_model_k_internal(const gb_model *m, double p, double delta, double *dk_dp,
+                           double *dk_dd);
+
+/* Accelerations dydt (may be NULL) and, when s != NULL, the full state report,
+ * at pitch fraction p. */
+void gb_model_core(const gb_model *m, double p, const double y[GB_NSTATE],
+                   double dydt[GB_NSTATE], gb_model_state *s);
+
+/* Jacobian (row-major 16 x 16) at pitch fraction p; dfdt (may be NULL) is the explicit
+ * time derivative through p at the nominal speed. force_contact: evaluate the mesh
+ * stiffness at max(delta, 0+) so that a linearisation about delta = 0 keeps the mesh. */
+void gb_model_jacobian_core(const gb_model *m, double p, const double y[GB_NSTATE],
+                            double *dfdy, double *dfdt, int force_contact);
+
+/* Pitch fraction at time t for vibration angle u_w. */
+double gb_model_pitch_at(const gb_model *m, double t, double u_w);
+
+/* Pitch-averaged secant stiffness at compression delta (clamped to > 0) and its
+ * derivative d kbar / d delta (may be NULL). */
+double gb_model_mean_k(const gb_model *m, double delta, double *dk_dd);
+
+/* Statics in model terms: u[8], delta (m) and the pitch-averaged secant k. */
+int gb_model_statics_core(const gb_model *m, double u[GB_NDOF], double *delta, double *k);
+
+/* Names of the DOFs, "x_w" ... "theta_g". */
+extern const char *const gb_model_dof_names[GB_NDOF];
+
+#endif

@@ -1,0 +1,601 @@
+/* The model's parameter file (SPEC section 5): defaults for the paper's gearbox (Tables 3
+ * and 7 plus the SPEC's mass/inertia estimates), the INI reader (libinih), --set
+ * assignments, validation, warnings, and listing/formatting keys for the sweep. One
+ * table drives all of them, so a key exists in every path or in none. */
+#include "gearbench/model.h"
+
+#include "gearbench/error.h"
+
+#include <errno.h>
+#include <ini.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <unistd.h>
+
+typedef enum key_type {
+    T_DOUBLE,     /* finite number, file value * scale = SI */
+    T_OPTDOUBLE,  /* same, or empty = NAN (absent) */
+    T_INT,
+    T_HAND,
+    T_ROTATION,
+    T_NORMAL,
+    T_INTEGRATOR,
+    T_PATH
+} key_type;
+
+typedef struct key_def {
+    const char *section, *name;
+    key_type type;
+    size_t offset;
+    double scale;
+} key_def;
+
+#define OFF(f) offsetof(gb_params, f)
+#define DEG (M_PI / 180.0)
+#define RPM (2.0 * M_PI / 60.0)
+
+static const key_def keys[] = {
+    {"gearbox", "hand", T_HAND, OFF(hand), 1},
+    {"gearbox", "rotation", T_ROTATION, OFF(rotation), 1},
+    {"gearbox", "worm_starts", T_INT, OFF(worm_starts), 1},
+    {"gearbox", "gear_teeth", T_INT, OFF(gear_teeth), 1},
+    {"gearbox", "module_mm", T_DOUBLE, OFF(module_m), 1e-3},
+    {"gearbox", "pressure_angle_deg", T_DOUBLE, OFF(pressure_angle_rad), DEG},
+    {"gearbox", "lead_angle_deg", T_OPTDOUBLE, OFF(lead_angle_rad), DEG},
+    {"gearbox", "worm_radius_mm", T_DOUBLE, OFF(worm_radius_m), 1e-3},
+    {"gearbox", "gear_radius_mm", T_DOUBLE, OFF(gear_radius_m), 1e-3},
+    {"inertia", "worm_mass_kg", T_DOUBLE, OFF(worm_mass_kg), 1},
+    {"inertia", "worm_inertia_kgm2", T_DOUBLE, OFF(worm_inertia_kgm2), 1},
+    {"inertia", "gear_mass_kg", T_DOUBLE, OFF(gear_mass_kg), 1},
+    {"inertia", "gear_inertia_kgm2", T_DOUBLE, OFF(gear_inertia_kgm2), 1},
+    {"stiffness", "bearing_N_per_m", T_DOUBLE, OFF(bearing_N_per_m), 1},
+    {"stiffness", "bearing_worm_x_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[0]), 1},
+    {"stiffness", "bearing_worm_y_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[1]), 1},
+    {"stiffness", "bearing_worm_z_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[2]), 1},
+    {"stiffness", "bearing_gear_x_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[0]), 1},
+    {"stiffness", "bearing_gear_y_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[1]), 1},
+    {"stiffness", "bearing_gear_z_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[2]), 1},
+    {"stiffness", "shaft_torsional_Nm_per_rad", T_DOUBLE, OFF(shaft_torsional_Nm_per_rad), 1},
+    {"stiffness", "mesh_surface", T_PATH, OFF(mesh_surface), 1},
+    {"stiffness", "mesh_constant_N_per_m", T_DOUBLE, OFF(mesh_constant_N_per_m), 1},
+    {"damping", "alpha_per_s", T_DOUBLE, OFF(alpha_per_s), 1},
+    {"damping", "beta_s", T_DOUBLE, OFF(beta_s), 1},
+    {"friction", "mu", T_DOUBLE, OFF(mu), 1},
+    {"friction", "normal_force", T_NORMAL, OFF(normal_force), 1},
+    {"operation", "worm_speed_rpm", T_DOUBLE, OFF(worm_speed_rad_s), RPM},
+    {"operation", "gear_torque_Nm", T_DOUBLE, OFF(gear_torque_Nm), 1},
+    {"simulation", "integrator", T_INTEGRATOR, OFF(integrator), 1},
+    {"simulation", "step_s", T_DOUBLE, OFF(step_s), 1},
+    {"simulation", "rtol", T_DOUBLE, OFF(rtol), 1},
+    {"simulation", "atol", T_DOUBLE, OFF(atol), 1},
+    {"simulation", "duration_s", T_DOUBLE, OFF(duration_s), 1},
+    {"simulation", "settle_s", T_DOUBLE, OFF(settle_s), 1},
+    {"simulation", "sample_rate_Hz", T_DOUBLE, OFF(sample_rate_Hz), 1},
+    {"simulation", "worm_ppr", T_INT, OFF(worm_ppr), 1},
+    {"simulation", "gear_ppr", T_INT, OFF(gear_ppr), 1},
+};
+enum { NKEYS = sizeof keys / sizeof keys[0] };
+
+int gb_params_init(gb_params *p)
+{
+    memset(p, 0, sizeof *p);
+    p->hand = 1;
+    p->rotation = 1;
+    p->worm_starts = 1;
+    p->gear_teeth = 30;
+    p->module_m = 3e-3;
+    p->pressure_angle_rad = 20.0 * DEG;
+    p->lead_angle_rad = NAN;
+    p->worm_radius_m = 16e-3;
+    p->gear_radius_m = 45.2e-3;
+    p->worm_mass_kg = 0.8;
+    p->worm_inertia_kgm2 = 6e-5;
+    p->gear_mass_kg = 0.9;
+    p->gear_inertia_kgm2 = 9e-4;
+    p->bearing_N_per_m = 1e8;
+    for (int i = 0; i < 3; i++)
+        p->bearing_worm_N_per_m[i] = p->bearing_gear_N_per_m[i] = NAN;
+    p->shaft_torsional_Nm_per_rad = 5.5e5;
+    p->mesh_surface[0] = '\0';
+    p->mesh_constant_N_per_m = 0.0;
+    p->alpha_per_s = 1.0;
+    p->beta_s = 5e-4;
+    p->mu = 0.05;
+    p->normal_force = GB_NORMAL_TOTAL;
+    p->worm_speed_rad_s = 1200.0 * RPM;
+    p->gear_torque_Nm = 8.0;
+    p->integrator = GB_INTEGRATOR_CVODE;
+    p->step_s = 1e-5;
+    p->rtol = 1e-7;
+    p->atol = 1e-15;
+    p->duration_s = 1.0;
+    p->settle_s = 0.1;
+    p->sample_rate_Hz = 25600.0;
+    p->worm_ppr = 25;
+    p->gear_ppr = 215;
+    return GB_OK;
+}
+
+static const key_def *find_key(const char *section, const char *name)
+{
+    for (size_t i = 0; i < NKEYS; i++)
+        if (strcmp(keys[i].section, section) == 0 && strcmp(keys[i].name, name) == 0)
+            return &keys[i];
+    return NULL;
+}
+
+static int section_known(const char *section)
+{
+    for (size_t i = 0; i < NKEYS; i++)
+        if (strcmp(keys[i].section, section) == 0)
+            return 1;
+    return 0;
+}
+
+/* Strict number: the whole (trimmed) value, finite. */
+static int parse_number(const char *s, double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    while (*end == ' ' || *end == '\t')
+        end++;
+    if (s[0] == '\0' || *end != '\0' || errno == ERANGE || !isfinite(v))
+        return -1;
+    *out = v;
+    return 0;
+}
+
+/* Set one key from its file-unit text; `base` is the folder relative paths are
+ * resolved against (NULL: as given). Messages name "section.key"; the caller adds
+ * the file:line context. */
+static int apply(gb_params *p, const key_def *k, const char *value, const char *base)
+{
+    char *field = (char *)p + k->offset;
+    double d;
+    switch (k->type) {
+    case T_DOUBLE:
+    case T_OPTDOUBLE:
+        if (k->type == T_OPTDOUBLE && (value[0] == '\0' || strcasecmp(value, "none") == 0)) {
+            *(double *)field = NAN;
+            return GB_OK;
+        }
+        if (parse_number(value, &d) != 0)
+            return gb_error_set(GB_ECONFIG, "%s.%s: '%s' is not a number", k->section, k->name,
+                                value);
+        *(double *)field = d * k->scale;
+        return GB_OK;
+    case T_INT: {
+        if (parse_number(value, &d) != 0 || d != floor(d) || d < 1 || d > 1e6)
+            return gb_error_set(GB_ECONFIG, "%s.%s: '%s' is not an integer in [1, 1000000]",
+                                k->section, k->name, value);
+        *(int *)field = (int)d;
+        return GB_OK;
+    }
+    case T_HAND:
+        if (strcasecmp(value, "right") == 0)
+            *(int *)field = 1;
+        else if (strcasecmp(value, "left") == 0)
+            *(int *)field = -1;
+        else
+            return gb_error_set(GB_ECONFIG, "%s.%s: '%s' is not 'right' or 'left'", k->section,
+                                k->name, value);
+        return GB_OK;
+    case T_ROTATION:
+        if (strcasecmp(value, "cw") == 0)
+            *(int *)field = 1;
+        else if (strcasecmp(value, "ccw") == 0)
+            *(int *)field = -1;
+        else
+            return gb_error_set(GB_ECONFIG, "%s.%s: '%s' is not 'cw' or 'ccw'", k->section,
+                                k->name, value);
+        return GB_OK;
+    case T_NORMAL:
+        if (strcasecmp(value, "total") == 0)
+            *(gb_normal_force *)field = GB_NORMAL_TOTAL;
+        else if (strcasecmp(value, "elastic") == 0)
+            *(gb_normal_force *)field = GB_NORMAL_ELASTIC;
+        else
+            return gb_error_set(GB_ECONFIG, "%s.%s: '%s' is not 'total' or 'elastic'",
+                                k->section, k->name, value);
+        return GB_OK;
+    case T_INTEGRATOR:
+        if (strcasecmp(value, "cvode") == 0)
+            *(gb_integrator_kind *)field = GB_INTEGRATOR_CVODE;
+        else if (strcasecmp(value, "rk4") == 0)
+            *(gb_integrator_kind *)field = GB_INTEGRATOR_RK4;
+        else
+            return gb_error_set(GB_ECONFIG, "%s.%s: '%s' is not 'cvode' or 'rk4'", k->section,
+                                k->name, value);
+        return GB_OK;
+    case T_PATH: {
+        int n;
+        if (value[0] == '\0' || value[0] == '/' || base == NULL || base[0] == '\0')
+            n = snprintf(field, GB_PATH_MAX, "%s", value);
+        else
+            n = snprintf(field, GB_PATH_MAX, "%s/%s", base, value);
+        if (n < 0 || n >= GB_PATH_MAX) {
+            field[0] = '\0';
+            return gb_error_set(GB_ECONFIG, "%s.%s: path too long", k->section, k->name);
+        }
+        return GB_OK;
+    }
+    }
+    return gb_error_set(GB_ECONFIG, "%s.%s: unsupported key type", k->section, k->name);
+}
+
+typedef struct load_ctx {
+    gb_params *p;
+    const char *path;
+    char base[GB_PATH_MAX];
+    FILE *f;
+    int line;         /* lines read so far (the reader counts them) */
+    int failed;       /* line of the first handler failure, 0 if none */
+    int too_long;     /* line that did not fit inih's buffer, 0 if none */
+    int max_line;
+    char msg[1024];
+} load_ctx;
+
+/* inih's reader, counting lines so that handler failures know theirs and refusing
+ * lines longer than inih's buffer instead of letting it split them. */
+static char *load_reader(char *str, int num, void *stream)
+{
+    load_ctx *c = stream;
+    if (fgets(str, num, c->f) == NULL)
+        return NULL;
+    c->line++;
+    size_t len = strlen(str);
+    if (len > 0 && str[len - 1] != '\n' && !feof(c->f)) {
+        c->too_long = c->line;
+        c->max_line = num - 2;
+        return NULL;
+    }
+    return str;
+}
+
+static int load_handler(void *user, const char *section, const char *name, const char *value)
+{
+    load_ctx *c = user;
+    if (c->failed)
+        return 1; /* keep inih's count; the first failure is reported */
+    int rc;
+    const key_def *k = find_key(section, name);
+    if (k == NULL) {
+        if (!section_known(section))
+            rc = gb_error_set(GB_ECONFIG, "unknown section '[%s]' (key '%s')", section, name);
+        else
+            rc = gb_error_set(GB_ECONFIG, "unknown parameter '%s.%s'", section, name);
+    } else {
+        rc = apply(c->p, k, value, c->base);
+    }
+    if (rc != GB_OK) {
+        c->failed = c->line;
+        snprintf(c->msg, sizeof c->msg, "%s", gb_error_message());
+        return 0;
+    }
+    return 1;
+}
+
+int gb_params_load(gb_params *p, const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (f == NULL)
+        return gb_error_set(GB_ENOINPUT, "cannot open '%s': %s", path, strerror(errno));
+    load_ctx *c = calloc(1, sizeof *c);
+    if (c == NULL) {
+        fclose(f);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    c->p = p;
+    c->path = path;
+    c->f = f;
+    const char *slash = strrchr(path, '/');
+    if (slash != NULL) {
+        size_t len = (size_t)(slash - path);
+        if (len == 0)
+            len = 1; /* "/x.ini" -> "/" */
+        if (len >= sizeof c->base) {
+            fclose(f);
+            free(c);
+            return gb_error_set(GB_ECONFIG, "cannot use '%s': path too long", path);
+        }
+        memcpy(c->base, path, len);
+        c->base[len] = '\0';
+    }
+    int line = ini_parse_stream(load_reader, c, load_handler, c);
+    int read_error = ferror(f);
+    fclose(f);
+    int rc = GB_OK;
+    if (line == -2)
+        rc = gb_error_set(GB_ENOMEM, "out of memory reading '%s'", path);
+    else if (read_error)
+        rc = gb_error_set(GB_ENOINPUT, "cannot read '%s'", path);
+    else if (line > 0 && (c->failed == 0 || line < c->failed))
+        rc = gb_error_set(GB_ECONFIG, "%s:%d: syntax error (expected '[section]' or 'key = value')",
+                          path, line);
+    else if (c->failed)
+        rc = gb_error_set(GB_ECONFIG, "%s:%d: %s", path, c->failed, c->msg);
+    else if (c->too_long)
+        rc = gb_error_set(GB_ECONFIG, "%s:%d: line longer than %d characters", path,
+                          c->too_long, c->max_line);
+    free(c);
+    return rc;
+}
+
+static void trim(char *s)
+{
+    size_t n = strlen(s);
+    while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t' || s[n - 1] == '\n' || s[n - 1] == '\r'))
+        s[--n] = '\0';
+    size_t i = 0;
+    while (s[i] == ' ' || s[i] == '\t')
+        i++;
+    if (i > 0)
+        memmove(s, s + i, n - i + 1);
+}
+
+int gb_params_set(gb_params *p, const char *assignment)
+{
+    char buf[GB_PATH_MAX + 256];
+    if (strlen(assignment) >= sizeof buf)
+        return gb_error_set(GB_ECONFIG, "parameter assignment too long");
+    strcpy(buf, assignment);
+    char *eq = strchr(buf, '=');
+    if (eq == NULL)
+        return gb_error_set(GB_ECONFIG, "'%s' is not 'section.key=value'", assignment);
+    *eq = '\0';
+    char *key = buf, *value = eq + 1;
+    trim(key);
+    trim(value);
+    char *dot = strchr(key, '.');
+    if (dot == NULL)
+        return gb_error_set(GB_ECONFIG, "unknown parameter '%s' (expected 'section.key')", key);
+    *dot = '\0';
+    const key_def *k = find_key(key, dot + 1);
+    if (k == NULL) {
+        *dot = '.';
+        return gb_error_set(GB_ECONFIG, "unknown parameter '%s'", key);
+    }
+    return apply(p, k, value, NULL);
+}
+
+size_t gb_params_key_count(void)
+{
+    return NKEYS;
+}
+
+const char *gb_params_key_name(size_t i)
+{
+    static char names[NKEYS][64];
+    static int ready;
+    if (i >= NKEYS)
+        return NULL;
+    /* Built once; the table is constant, so concurrent first calls write the same bytes. */
+    if (!ready) {
+        for (size_t j = 0; j < NKEYS; j++)
+            snprintf(names[j], sizeof names[j], "%s.%s", keys[j].section, keys[j].name);
+        ready = 1;
+    }
+    return names[i];
+}
+
+/* %.17g of x / scale, nudged by an ulp when needed so that parsing and scaling
+ * gives back exactly x. */
+static void format_scaled(double x, double scale, char *tmp, size_t n)
+{
+    double y = x / scale;
+    double cand[3] = {y, nextafter(y, INFINITY), nextafter(y, -INFINITY)};
+    for (int i = 0; i < 3; i++) {
+        snprintf(tmp, n, "%.17g", cand[i]);
+        if (strtod(tmp, NULL) * scale == x)
+            return;
+    }
+    snprintf(tmp, n, "%.17g", y);
+}
+
+int gb_params_format(const gb_params *p, const char *key, char *buf, size_t n)
+{
+    const char *dot = strchr(key, '.');
+    const key_def *k = NULL;
+    if (dot != NULL) {
+        char section[64];
+        size_t len = (size_t)(dot - key);
+        if (len < sizeof section) {
+            memcpy(section, key, len);
+            section[len] = '\0';
+            k = find_key(section, dot + 1);
+        }
+    }
+    if (k == NULL)
+        return gb_error_set(GB_ECONFIG, "unknown parameter '%s'", key);
+    const char *field = (const char *)p + k->offset;
+    char tmp[64] = "";
+    const char *out = tmp;
+    switch (k->type) {
+    case T_DOUBLE:
+    case T_OPTDOUBLE: {
+        double x = *(const double *)field;
+        if (isnan(x))
+            tmp[0] = '\0';
+        else
+            format_scaled(x, k->scale, tmp, sizeof tmp);
+        break;
+    }
+    case T_INT:
+        snprintf(tmp, sizeof tmp, "%d", *(const int *)field);
+        break;
+    case T_HAND:
+        out = *(const int *)field < 0 ? "left" : "right";
+        break;
+    case T_ROTATION:
+        out = *(const int *)field < 0 ? "ccw" : "cw";
+        break;
+    case T_NORMAL:
+        out = *(const gb_normal_force *)field == GB_NORMAL_ELASTIC ? "elastic" : "total";
+        break;
+    case T_INTEGRATOR:
+        out = *(const gb_integrator_kind *)field == GB_INTEGRATOR_RK4 ? "rk4" : "cvode";
+        break;
+    case T_PATH:
+        out = field;
+        break;
+    }
+    size_t len = strlen(out);
+    if (len >= n)
+        return gb_error_set(GB_EINVAL, "buffer too small for '%s'", key);
+    memcpy(buf, out, len + 1);
+    return GB_OK;
+}
+
+static int need_positive(double x, const char *key)
+{
+    if (!(x > 0.0) || !isfinite(x))
+        return gb_error_set(GB_ECONFIG, "%s must be positive and finite (got %g)", key, x);
+    return GB_OK;
+}
+
+static int need_nonneg(double x, const char *key)
+{
+    if (!(x >= 0.0) || !isfinite(x))
+        return gb_error_set(GB_ECONFIG, "%s must be >= 0 and finite (got %g)", key, x);
+    return GB_OK;
+}
+
+int gb_params_validate(const gb_params *p)
+{
+    int rc;
+    if (p->hand != 1 && p->hand != -1)
+        return gb_error_set(GB_ECONFIG, "gearbox.hand must be right or left");
+    if (p->rotation != 1 && p->rotation != -1)
+        return gb_error_set(GB_ECONFIG, "gearbox.rotation must be cw or ccw");
+    if (p->worm_starts < 1 || p->gear_teeth < 1)
+        return gb_error_set(GB_ECONFIG, "gearbox.worm_starts and gear_teeth must be >= 1");
+#define POS(field, key) if ((rc = need_positive(p->field, key)) != GB_OK) return rc
+#define NONNEG(field, key) if ((rc = need_nonneg(p->field, key)) != GB_OK) return rc
+    POS(module_m, "gearbox.module_mm");
+    if (!(p->pressure_angle_rad > 0.0 && p->pressure_angle_rad < M_PI / 2))
+        return gb_error_set(GB_ECONFIG, "gearbox.pressure_angle_deg must be in (0, 90) (got %g)",
+                            p->pressure_angle_rad / DEG);
+    if (!isnan(p->lead_angle_rad) && !(p->lead_angle_rad > 0.0 && p->lead_angle_rad < M_PI / 2))
+        return gb_error_set(GB_ECONFIG, "gearbox.lead_angle_deg must be in (0, 90) (got %g)",
+                            p->lead_angle_rad / DEG);
+    POS(worm_radius_m, "gearbox.worm_radius_mm");
+    POS(gear_radius_m, "gearbox.gear_radius_mm");
+    POS(worm_mass_kg, "inertia.worm_mass_kg");
+    POS(worm_inertia_kgm2, "inertia.worm_inertia_kgm2");
+    POS(gear_mass_kg, "inertia.gear_mass_kg");
+    POS(gear_inertia_kgm2, "inertia.gear_inertia_kgm2");
+    POS(bearing_N_per_m, "stiffness.bearing_N_per_m");
+    static const char *const bw[3] = {"stiffness.bearing_worm_x_N_per_m",
+                                      "stiffness.bearing_worm_y_N_per_m",
+                                      "stiffness.bearing_worm_z_N_per_m"};
+    static const char *const bg[3] = {"stiffness.bearing_gear_x_N_per_m",
+                                      "stiffness.bearing_gear_y_N_per_m",
+                                      "stiffness.bearing_gear_z_N_per_m"};
+    for (int i = 0; i < 3; i++) {
+        if (!isnan(p->bearing_worm_N_per_m[i]) &&
+            (rc = need_positive(p->bearing_worm_N_per_m[i], bw[i])) != GB_OK)
+            return rc;
+        if (!isnan(p->bearing_gear_N_per_m[i]) &&
+            (rc = need_positive(p->bearing_gear_N_per_m[i], bg[i])) != GB_OK)
+            return rc;
+    }
+    POS(shaft_torsional_Nm_per_rad, "stiffness.shaft_torsional_Nm_per_rad");
+    NONNEG(mesh_constant_N_per_m, "stiffness.mesh_constant_N_per_m");
+    if (p->mesh_constant_N_per_m == 0.0 && p->mesh_surface[0] == '\0')
+        return gb_error_set(GB_ECONFIG, "no mesh stiffness: set stiffness.mesh_surface or "
+                                        "stiffness.mesh_constant_N_per_m");
+    NONNEG(alpha_per_s, "damping.alpha_per_s");
+    NONNEG(beta_s, "damping.beta_s");
+    NONNEG(mu, "friction.mu");
+    if (p->mu > 1.0)
+        return gb_error_set(GB_ECONFIG, "friction.mu must be in [0, 1] (got %g)", p->mu);
+    if (p->normal_force != GB_NORMAL_TOTAL && p->normal_force != GB_NORMAL_ELASTIC)
+        return gb_error_set(GB_ECONFIG, "friction.normal_force must be total or elastic");
+    NONNEG(worm_speed_rad_s, "operation.worm_speed_rpm");
+    if (!isfinite(p->gear_torque_Nm))
+        return gb_error_set(GB_ECONFIG, "operation.gear_torque_Nm must be finite");
+    if (p->integrator != GB_INTEGRATOR_CVODE && p->integrator != GB_INTEGRATOR_RK4)
+        return gb_error_set(GB_ECONFIG, "simulation.integrator must be cvode or rk4");
+    POS(step_s, "simulation.step_s");
+    POS(rtol, "simulation.rtol");
+    POS(atol, "simulation.atol");
+    POS(duration_s, "simulation.duration_s");
+    NONNEG(settle_s, "simulation.settle_s");
+    POS(sample_rate_Hz, "simulation.sample_rate_Hz");
+    if (p->worm_ppr < 1 || p->gear_ppr < 1)
+        return gb_error_set(GB_ECONFIG, "simulation.worm_ppr and gear_ppr must be >= 1");
+    /* Untrusted sizes: the recording holds 13 channels of this many doubles. */
+    double samples = (p->settle_s + p->duration_s) * p->sample_rate_Hz;
+    if (samples > 2e8)
+        return gb_error_set(GB_ECONFIG, "simulation: (settle_s + duration_s) * sample_rate_Hz = "
+                                        "%.3g samples is more than 2e8", samples);
+    if (p->duration_s * p->sample_rate_Hz < 2.0)
+        return gb_error_set(GB_ECONFIG, "simulation.duration_s gives fewer than 2 samples at "
+                                        "%g Hz", p->sample_rate_Hz);
+#undef POS
+#undef NONNEG
+    return GB_OK;
+}
+
+size_t gb_params_warnings(const gb_params *p, char *buf, size_t n)
+{
+    size_t count = 0;
+    if (buf != NULL && n > 0)
+        buf[0] = '\0';
+    if (!isnan(p->lead_angle_rad) && p->worm_radius_m > 0 && p->gear_radius_m > 0 &&
+        p->gear_teeth > 0) {
+        double derived = atan((double)p->worm_starts * p->gear_radius_m /
+                              ((double)p->gear_teeth * p->worm_radius_m));
+        double rel = fabs(p->lead_angle_rad - derived) / derived;
+        if (rel > 1e-3) {
+            count++;
+            if (buf != NULL && n > 0) {
+                size_t len = strlen(buf);
+                snprintf(buf + len, n - len,
+                         "gearbox.lead_angle_deg = %.6g differs by %.2g %% from the %.6g deg "
+                         "the radii and tooth counts give (tan lambda = Z_w R_g / (Z_g R_w)); "
+                         "the model uses %.6g deg\n",
+                         p->lead_angle_rad / DEG, rel * 100.0, derived / DEG, derived / DEG);
+            }
+        }
+    }
+    return count;
+}
+
+int gb_params_default_path(char *buf, size_t n)
+{
+    const char *env = getenv("GEARBENCH_PARAMS");
+    char cand[4][GB_PATH_MAX];
+    int nc = 0;
+    if (env != NULL && env[0] != '\0')
+        snprintf(cand[nc++], GB_PATH_MAX, "%s", env);
+#ifdef GB_SOURCE_DIR
+    snprintf(cand[nc++], GB_PATH_MAX, "%s/datasets/worm-gear.ini", GB_SOURCE_DIR);
+#endif
+    snprintf(cand[nc++], GB_PATH_MAX, "/usr/local/share/gearbench/worm-gear.ini");
+    snprintf(cand[nc++], GB_PATH_MAX, "/usr/share/gearbench/worm-gear.ini");
+    for (int i = 0; i < nc; i++) {
+        if (access(cand[i], R_OK) == 0) {
+            if (strlen(cand[i]) >= n)
+                return gb_error_set(GB_EINVAL, "buffer too small for '%s'", cand[i]);
+            strcpy(buf, cand[i]);
+            return GB_OK;
+        }
+        if (i == 0 && env != NULL && env[0] != '\0')
+            return gb_error_set(GB_ENOINPUT, "cannot open '%s' (GEARBENCH_PARAMS): %s", cand[0],
+                                strerror(errno));
+    }
+    char list[4 * GB_PATH_MAX + 16] = "";
+    for (int i = 0; i < nc; i++) {
+        strcat(list, i ? ", '" : "'");
+        strcat(list, cand[i]);
+        strcat(list, "'");
+    }
+    return gb_error_set(GB_ENOINPUT, "cannot find the default parameter file (tried %s); "
+                                     "use --params FILE", list);
+}

@@ -1,0 +1,277 @@
+/* Time integration of the LP model (SPEC section 4, "Integrators"): SUNDIALS CVODE (BDF,
+ * dense direct solver with the analytic Jacobian, interpolated output) and the paper's
+ * fixed-step classical RK4, which is refused when its step is outside the stability
+ * region of the linearised system. Both integrate the deviation z = y - y_ref from the
+ * state given to gb_stepper_reset: the tolerances then apply to the vibration about
+ * the operating point, whose bearing-force ripple is 1e-5 of the mean. */
+#include "model/model_internal.h"
+
+#include "gearbench/error.h"
+
+#include <cvode/cvode.h>
+#include <math.h>
+#include <nvector/nvector_serial.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+struct gb_stepper {
+    const gb_model *m;
+    gb_stepper_options opt;
+    double t;
+    double ref[GB_NSTATE];
+    double z[GB_NSTATE];                      /* rk4 state (deviation) */
+    double k1[GB_NSTATE], k2[GB_NSTATE], k3[GB_NSTATE], k4[GB_NSTATE], tmp[GB_NSTATE];
+    double J[GB_NSTATE * GB_NSTATE];
+    long steps, nfe;
+    /* cvode */
+    SUNContext ctx;
+    N_Vector nz, natol;
+    SUNMatrix A;
+    SUNLinearSolver LS;
+    void *cv;
+    int cv_ready;
+    char cv_msg[512];
+};
+
+void gb_stepper_options_from_params(gb_stepper_options *opt, const gb_params *p)
+{
+    memset(opt, 0, sizeof *opt);
+    opt->integrator = p->integrator;
+    opt->step_s = p->step_s;
+    opt->rtol = p->rtol;
+    opt->atol = p->atol;
+    opt->skip_rk4_check = 0;
+}
+
+static int cv_rhs(sunrealtype t, N_Vector z, N_Vector zdot, void *user)
+{
+    gb_stepper *st = user;
+    const double *zz = N_VGetArrayPointer(z);
+    double y[GB_NSTATE];
+    for (int i = 0; i < GB_NSTATE; i++)
+        y[i] = st->ref[i] + zz[i];
+    gb_model_rhs(t, y, N_VGetArrayPointer(zdot), (void *)st->m);
+    return 0;
+}
+
+static int cv_jac(sunrealtype t, N_Vector z, N_Vector fz, SUNMatrix Jm, void *user,
+                  N_Vector t1, N_Vector t2, N_Vector t3)
+{
+    gb_stepper *st = user;
+    const double *zz = N_VGetArrayPointer(z);
+    double y[GB_NSTATE];
+    for (int i = 0; i < GB_NSTATE; i++)
+        y[i] = st->ref[i] + zz[i];
+    gb_model_jacobian(t, y, st->J, NULL, (void *)st->m);
+    for (int j = 0; j < GB_NSTATE; j++) {
+        sunrealtype *col = SUNDenseMatrix_Column(Jm, j);
+        for (int i = 0; i < GB_NSTATE; i++)
+            col[i] = st->J[i * GB_NSTATE + j];
+    }
+    return 0;
+}
+
+/* CVODE would print its errors on stderr; the library never prints, so keep the
+ * message for the GB_ESOLVER report instead. */
+static void cv_err(int code, const char *module, const char *function, char *msg, void *user)
+{
+    gb_stepper *st = user;
+    snprintf(st->cv_msg, sizeof st->cv_msg, "%s: %s", function, msg);
+}
+
+gb_stepper *gb_stepper_create(const gb_model *m, const gb_stepper_options *opt)
+{
+    if (m == NULL || opt == NULL) {
+        gb_error_set(GB_EINVAL, "stepper: no model or options");
+        return NULL;
+    }
+    if (opt->integrator == GB_INTEGRATOR_RK4) {
+        if (!(opt->step_s > 0.0) || !isfinite(opt->step_s)) {
+            gb_error_set(GB_ECONFIG, "simulation.step_s must be positive for rk4 (got %g)",
+                         opt->step_s);
+            return NULL;
+        }
+        if (!opt->skip_rk4_check && gb_model_rk4_check(m, opt->step_s, NULL, NULL, 0) != GB_OK)
+            return NULL;
+    } else if (opt->integrator == GB_INTEGRATOR_CVODE) {
+        if (!(opt->rtol > 0.0) || !(opt->atol > 0.0)) {
+            gb_error_set(GB_ECONFIG, "simulation.rtol and atol must be positive");
+            return NULL;
+        }
+    } else {
+        gb_error_set(GB_ECONFIG, "unknown integrator %d", (int)opt->integrator);
+        return NULL;
+    }
+    gb_stepper *st = calloc(1, sizeof *st);
+    if (st == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    st->m = m;
+    st->opt = *opt;
+    if (opt->integrator == GB_INTEGRATOR_RK4)
+        return st;
+
+    if (SUNContext_Create(NULL, &st->ctx) != 0)
+        goto fail;
+    st->nz = N_VNew_Serial(GB_NSTATE, st->ctx);
+    st->natol = N_VNew_Serial(GB_NSTATE, st->ctx);
+    if (st->nz == NULL || st->natol == NULL)
+        goto fail;
+    double *at = N_VGetArrayPointer(st->natol);
+    for (int i = 0; i < GB_NDOF; i++) {
+        at[i] = opt->atol;
+        /* velocities: a vibration at the output bandwidth moves ~ 2 pi f times faster */
+        at[GB_NDOF + i] = opt->atol * m->p.sample_rate_Hz;
+    }
+    N_VConst(0.0, st->nz);
+    st->cv = CVodeCreate(CV_BDF, st->ctx);
+    if (st->cv == NULL)
+        goto fail;
+    CVodeSetErrHandlerFn(st->cv, cv_err, st);
+    if (CVodeInit(st->cv, cv_rhs, 0.0, st->nz) != CV_SUCCESS)
+        goto fail;
+    if (CVodeSVtolerances(st->cv, opt->rtol, st->natol) != CV_SUCCESS)
+        goto fail;
+    CVodeSetUserData(st->cv, st);
+    st->A = SUNDenseMatrix(GB_NSTATE, GB_NSTATE, st->ctx);
+    if (st->A == NULL)
+        goto fail;
+    st->LS = SUNLinSol_Dense(st->nz, st->A, st->ctx);
+    if (st->LS == NULL)
+        goto fail;
+    if (CVodeSetLinearSolver(st->cv, st->LS, st->A) != CV_SUCCESS)
+        goto fail;
+    if (CVodeSetJacFn(st->cv, cv_jac) != CV_SUCCESS)
+        goto fail;
+    CVodeSetMaxNumSteps(st->cv, 1000000);
+    return st;
+fail:
+    gb_error_set(GB_ESOLVER, "cannot set up CVODE%s%s", st->cv_msg[0] ? ": " : "", st->cv_msg);
+    gb_stepper_destroy(st);
+    return NULL;
+}
+
+void gb_stepper_destroy(gb_stepper *st)
+{
+    if (st == NULL)
+        return;
+    if (st->cv != NULL)
+        CVodeFree(&st->cv);
+    if (st->LS != NULL)
+        SUNLinSolFree(st->LS);
+    if (st->A != NULL)
+        SUNMatDestroy(st->A);
+    if (st->nz != NULL)
+        N_VDestroy(st->nz);
+    if (st->natol != NULL)
+        N_VDestroy(st->natol);
+    if (st->ctx != NULL)
+        SUNContext_Free(&st->ctx);
+    free(st);
+}
+
+int gb_stepper_reset(gb_stepper *st, double t0, const double y0[GB_NSTATE])
+{
+    for (int i = 0; i < GB_NSTATE; i++)
+        if (!isfinite(y0[i]))
+            return gb_error_set(GB_EINVAL, "stepper: initial state %d is not finite", i);
+    memcpy(st->ref, y0, sizeof st->ref);
+    memset(st->z, 0, sizeof st->z);
+    st->t = t0;
+    st->steps = st->nfe = 0;
+    if (st->cv != NULL) {
+        N_VConst(0.0, st->nz);
+        if (CVodeReInit(st->cv, t0, st->nz) != CV_SUCCESS)
+            return gb_error_set(GB_ESOLVER, "CVodeReInit failed: %s", st->cv_msg);
+        st->cv_ready = 1;
+    }
+    return GB_OK;
+}
+
+static void rk4_step(gb_stepper *st, double h)
+{
+    const gb_model *m = st->m;
+    double y[GB_NSTATE];
+    double t = st->t;
+#define EVAL(tt, zz, out)                                   \
+    do {                                                    \
+        for (int i = 0; i < GB_NSTATE; i++)                 \
+            y[i] = st->ref[i] + (zz)[i];                    \
+        gb_model_rhs((tt), y, (out), (void *)m);            \
+    } while (0)
+    EVAL(t, st->z, st->k1);
+    for (int i = 0; i < GB_NSTATE; i++)
+        st->tmp[i] = st->z[i] + 0.5 * h * st->k1[i];
+    EVAL(t + 0.5 * h, st->tmp, st->k2);
+    for (int i = 0; i < GB_NSTATE; i++)
+        st->tmp[i] = st->z[i] + 0.5 * h * st->k2[i];
+    EVAL(t + 0.5 * h, st->tmp, st->k3);
+    for (int i = 0; i < GB_NSTATE; i++)
+        st->tmp[i] = st->z[i] + h * st->k3[i];
+    EVAL(t + h, st->tmp, st->k4);
+#undef EVAL
+    for (int i = 0; i < GB_NSTATE; i++)
+        st->z[i] += h / 6.0 * (st->k1[i] + 2.0 * st->k2[i] + 2.0 * st->k3[i] + st->k4[i]);
+    st->steps++;
+    st->nfe += 4;
+}
+
+int gb_stepper_advance(gb_stepper *st, double t_out, double y[GB_NSTATE])
+{
+    if (!(t_out >= st->t))
+        return gb_error_set(GB_EINVAL, "stepper: output time %g s is before the current %g s",
+                            t_out, st->t);
+    if (st->opt.integrator == GB_INTEGRATOR_RK4) {
+        double span = t_out - st->t;
+        if (span > 0.0) {
+            /* Equal steps landing on t_out: the requested step when it divides the span. */
+            double ns = ceil(span / st->opt.step_s * (1.0 - 1e-12));
+            long n = ns < 1.0 ? 1 : (long)ns;
+            double h = span / (double)n, t0 = st->t;
+            for (long i = 0; i < n; i++) {
+                rk4_step(st, h);
+                st->t = t0 + (double)(i + 1) * h;
+            }
+            st->t = t_out;
+        }
+        for (int i = 0; i < GB_NSTATE; i++) {
+            y[i] = st->ref[i] + st->z[i];
+            if (!isfinite(y[i]))
+                return gb_error_set(GB_ESOLVER, "rk4 diverged at t = %g s", t_out);
+        }
+        return GB_OK;
+    }
+    if (!st->cv_ready)
+        return gb_error_set(GB_EINVAL, "stepper: not reset");
+    if (t_out > st->t) {
+        sunrealtype tret;
+        int flag = CVode(st->cv, t_out, st->nz, &tret, CV_NORMAL);
+        if (flag < 0) {
+            char *name = CVodeGetReturnFlagName(flag); /* malloc'd by SUNDIALS */
+            int rc = gb_error_set(GB_ESOLVER, "CVODE failed at t = %g s: %s (%s)", tret,
+                                  name ? name : "?", st->cv_msg);
+            free(name);
+            return rc;
+        }
+        st->t = t_out;
+    }
+    const double *zz = N_VGetArrayPointer(st->nz);
+    for (int i = 0; i < GB_NSTATE; i++)
+        y[i] = st->ref[i] + zz[i];
+    long ns = 0, nf = 0;
+    CVodeGetNumSteps(st->cv, &ns);
+    CVodeGetNumRhsEvals(st->cv, &nf);
+    st->steps = ns;
+    st->nfe = nf;
+    return GB_OK;
+}
+
+void gb_stepper_stats(const gb_stepper *st, long *steps, long *rhs_evals)
+{
+    if (steps) *steps = st->steps;
+    if (rhs_evals) *rhs_evals = st->nfe;
+}
