@@ -78,15 +78,61 @@ int gb_mesh_surface_zones(const gb_mesh_surface *s, gb_mesh_zone *zones, size_t 
 
 /* Geometry the FE reduction needs. */
 typedef struct gb_fe_geometry {
-    double pressure_angle_rad, lead_angle_rad;
-    double worm_radius_m, gear_radius_m;     /* R_w, R_g */
-    double r_fe_worm_m, r_fe_gear_m;         /* radii of the FE result nodes (Eq. 21) */
+    double pressure_angle_rad, lead_angle_rad;   /* phi_n, lambda: (0, pi/2) */
+    double worm_radius_m, gear_radius_m;     /* R_w, R_g (> 0) */
+    double r_fe_worm_m, r_fe_gear_m;         /* radii of the FE result nodes (Eq. 21; paper
+                                                Table 6: 1.0e-4 and 3.5e-4 m) */
 } gb_fe_geometry;
 
-/* From a CSV of averaged nodal results, one row per (pitch fraction, worm torque):
- * `pitch_fraction,torque_Nm,xw,yw,zw,uthw,xg,yg,zg,uthg` (m): theta_i = u_theta,i /
- * r_FE,i (Eq. 21), x_r by Eq. 20, k_m = T / (R_w x_r) (Eq. 19); then resampled on a
- * rectangular grid of n_pitch x n_delta points (the paper's Fig. 12). */
+/* The FE file: a CSV of averaged nodal results, one row per (pitch fraction, worm
+ * torque), header `pitch_fraction,torque_Nm,xw,yw,zw,uthw,xg,yg,zg,uthg`, '#' comment
+ * and blank lines allowed, any row order. pitch_fraction in [0, 1] (1 is the same mesh
+ * state as 0, one pitch later), torque_Nm > 0 is the magnitude of the torque applied
+ * to the worm, the eight displacements in m (uthw, uthg: the mean tangential
+ * deflections u_theta at the radii r_FE).
+ *
+ * Sign convention: Eq. 20 exactly as printed,
+ *   x_r = C1 (xw - xg - R_w uthw / r_FE,w) + C2 (-yw + yg - R_g uthg / r_FE,g) + C3 (zw - zg),
+ * C1 = cos(phi_n) sin(lambda), C2 = cos(phi_n) cos(lambda), C3 = sin(phi_n), with the
+ * FE model's axes and circumferential directions oriented so that x_r > 0 is the mesh
+ * compression the applied worm torque causes: the loaded worm turns by a negative
+ * u_theta,w against the held gear hub, so that its term -C1 R_w theta_w, the largest
+ * (paper Fig. 8), is positive. A file from a model with the other orientation gives
+ * x_r <= 0 and is refused: flip the signs of its uthw/uthg (and of the translations
+ * whose axes differ) first. This FE frame is the paper's Eq. 20; it is not the LP model's
+ * q frame of gearbench/model.h, where delta = v . q has +R_w C1 theta_w. */
+
+/* x_r (m) of Eqs. 20-21 for d = {xw, yw, zw, uthw, xg, yg, zg, uthg} (m). */
+double gb_fe_compression(const gb_fe_geometry *g, const double d[8]);
+
+/* One reduced FE row: k_N_per_m = torque_Nm / (R_w x_r_m) (Eq. 19); line is its line
+ * in the file. */
+typedef struct gb_fe_point {
+    double pitch_fraction, torque_Nm, x_r_m, k_N_per_m;
+    size_t line;
+} gb_fe_point;
+
+/* Read and reduce an FE file: *points (malloc'd, free() it) gets the *n rows sorted by
+ * (pitch fraction, torque); *n_pitch positions x *n_torque torques (either may be
+ * NULL). Refused with GB_EDATA naming the file and line: a wrong header, a
+ * non-numeric or non-finite field, a pitch fraction outside [0, 1], a torque <= 0,
+ * x_r <= 0 (the sign convention above), a duplicate (pitch, torque), a missing one
+ * (the rows must form a full pitch x torque grid), fewer than 2 torques, or a torque
+ * that does not increase along x_r at some position (a stiffer mesh under more load
+ * must still compress more). GB_ENOINPUT if unreadable; GB_EINVAL for bad geometry. */
+int gb_fe_read(const char *csv_path, const gb_fe_geometry *g, gb_fe_point **points,
+               size_t *n, size_t *n_pitch, size_t *n_torque);
+
+/* The surface from an FE file (read as gb_fe_read): per pitch position, the torque as
+ * a monotone (Steffen) cubic function of x_r gives k(delta) = T(delta) / (R_w delta),
+ * exact at the FE points, on n_delta (>= 2) log-spaced compressions spanning the range
+ * all positions cover (from the largest smallest x_r to the smallest largest x_r: no
+ * extrapolation); then periodic interpolation in p (as gb_mesh_surface_eval) onto
+ * n_pitch (>= 1) uniform pitch fractions i / n_pitch, exact where they meet an FE
+ * position (the paper's Fig. 12). A position at p = 1 is folded onto p = 0 (averaged
+ * with it when both exist). Errors as gb_fe_read, plus GB_EDATA when the positions'
+ * compression ranges do not overlap, GB_EINVAL for n_pitch/n_delta out of
+ * [1 | 2, 100000] or a grid above 1e6 points. */
 gb_mesh_surface *gb_mesh_surface_from_fe(const char *csv_path, const gb_fe_geometry *g,
                                          size_t n_pitch, size_t n_delta);
 
