@@ -138,7 +138,7 @@ void gb_model_mesh_stiffness(const gb_model *m, double k_mesh, double K[GB_NDOF 
 {
     for (int i = 0; i < GB_NDOF; i++)
         for (int j = 0; j < GB_NDOF; j++)
-            K[i * GB_NDOF + j] = k_mesh * m->v[i] * m->v[j];
+            K[i * GB_NDOF + j] = k_mesh * (m->v[i] * m->v[j]); /* exactly symmetric */
 }
 
 void gb_model_stiffness(const gb_model *m, double k_mesh, double K[GB_NDOF * GB_NDOF])
