@@ -3,7 +3,11 @@
  * geometry, instantaneous angular speed, theta(t) and its inverse, the transmission
  * error from two encoders, and the band-limited synthesis of pulse trains (used by
  * the numerical bench and by the test generators).
- * Angles in rad, times in s, speeds in rad/s unless a name says rpm. */
+ * Angles in rad, times in s, speeds in rad/s unless a name says rpm. Times are counted
+ * from the first sample of the channel (t = 0). Every function validates its
+ * arguments, returns a gb_status code (constructors: NULL) and records a message with
+ * gb_error_set; none prints. Thread safety: functions that take const objects may run
+ * concurrently on one object; nothing keeps global state. */
 #ifndef GEARBENCH_TACH_H
 #define GEARBENCH_TACH_H
 
@@ -13,7 +17,7 @@
 extern "C" {
 #endif
 
-/* ---- pulse edges ------------------------------------------------------------ */
+/* ---- pulse edges (SPEC 3.1) --------------------------------------------------------- */
 typedef enum gb_edge_polarity { GB_EDGE_RISING = 0, GB_EDGE_FALLING = 1 } gb_edge_polarity;
 typedef enum gb_edge_method {
     GB_EDGE_SINC = 0,   /* windowed-sinc reconstruction of the band-limited edge + Newton */
@@ -21,23 +25,46 @@ typedef enum gb_edge_method {
 } gb_edge_method;
 
 typedef struct gb_edge_options {
-    double threshold;           /* volts; NAN: automatic, midway between the two levels */
-    double hysteresis;          /* fraction of the low-high span, [0, 0.5); default 0.1 */
+    double threshold;           /* channel units; NAN: automatic, midway between the two
+                                   levels (the median of each of the two sample clusters) */
+    double hysteresis;          /* fraction of the low-high span, [0, 0.5); default 0.1: a
+                                   rising crossing of the threshold counts only after the
+                                   signal was below threshold - hysteresis * span (falling:
+                                   above threshold + hysteresis * span) */
     gb_edge_polarity polarity;  /* default rising */
     gb_edge_method method;      /* default GB_EDGE_SINC */
-    int sinc_half_width;        /* taps on each side, [4, 64]; default 16 */
+    int sinc_half_width;        /* taps on each side, [4, 64]; default 32. Kaiser window with
+                                   beta = 2.5 + 0.165 * half_width. Measured on the default
+                                   synthesised train (anti-alias cut-off 0.9 Nyquist) the
+                                   sub-sample-phase error is ~1e-5 sample rms at 32 taps and
+                                   ~1e-4 at 16; a linear crossing is ~3e-2 */
 } gb_edge_options;
 
 /* Defaults as documented above. */
 void gb_edge_options_init(gb_edge_options *opt);
 
+/* The two levels of a pulse train (channel units): the medians of the samples below
+ * and above the two-cluster split (histogram based, robust to rare spikes). GB_EDATA
+ * on NaN/Inf, a constant channel, or no two distinct levels (the clusters are not
+ * separated by more than 6 times their spread: noise, not pulses). */
+int gb_edges_levels(const double *x, size_t n, double *low, double *high);
+
 /* Edge times (s, from the first sample at t = 0) of the pulse train x[n] sampled at
- * fs. `*times` is malloc'd (caller frees), ascending. GB_EDATA when x holds NaN/Inf
- * or has no two distinct levels (no pulses). */
+ * fs. `*times` is malloc'd (caller frees), ascending. The crossing of the threshold
+ * is located between two samples, then (GB_EDGE_SINC) refined to the crossing of the
+ * band-limited signal reconstructed from 2 sinc_half_width samples around it, by
+ * Newton steps on the windowed-sinc interpolant and its derivative, bracketed by the
+ * two samples so that it cannot run away. Edges closer than sinc_half_width samples
+ * to either end of the record are not reported (they cannot be reconstructed).
+ * Note: the crossing of a band-limited pulse is shifted by the filter ringing of
+ * neighbouring edges closer than the anti-alias filter's length; at steady speed
+ * that is the same delay for every edge and cancels in every interval.
+ * GB_EINVAL for bad options or fs; GB_EDATA when x holds NaN/Inf, has no two
+ * distinct levels (no pulses), or no edge of the polarity is found. */
 int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options *opt,
                     double **times, size_t *count);
 
-/* ---- pulse irregularities ------------------------------------------------------- */
+/* ---- pulse irregularities (SPEC 3.1) ------------------------------------------------ */
 typedef enum gb_pulse_policy {
     GB_PULSES_REFUSE = 0,  /* any missing/extra pulse fails with GB_EDATA */
     GB_PULSES_REPAIR = 1   /* insert missing edges, drop extra ones; report both */
@@ -46,44 +73,66 @@ typedef enum gb_pulse_policy {
 typedef struct gb_pulse_report {
     size_t missing;          /* edges inserted (or that would be) */
     size_t extra;            /* edges removed (or that would be) */
-    double first_bad_time;   /* s, time of the first irregular interval; NAN if none */
+    double first_bad_time;   /* s, start of the first irregular interval; NAN if none */
 } gb_pulse_report;
 
-/* An interval is irregular when it is far (tolerance, default 0.35 as a fraction)
- * from the median of its neighbours: about k times longer -> k-1 missing pulses, a
- * short pair summing to one interval -> one extra pulse. `*times` may be
- * reallocated, `*count` changes with REPAIR. */
+/* An interval is irregular when its ratio r to the median of its 16 neighbours (8 on
+ * each side) is off 1 by more than `tolerance` (a fraction in (0, 0.5); 0.35 is the
+ * usual value). r within tolerance of an integer k >= 2: k - 1 missing pulses (REPAIR
+ * inserts k - 1 evenly spaced edges); short intervals whose sum is within tolerance of
+ * one median interval: the edges inside are extra (REPAIR removes them; short
+ * intervals at the very end of the record are dropped). Anything else (r = 1.5, ...)
+ * cannot be repaired: GB_EDATA with both policies. REFUSE fails with GB_EDATA naming
+ * the time of the first irregular interval, after filling *report with the counts.
+ * `*times` may be reallocated and `*count` changes with REPAIR; report may be NULL.
+ * Fewer than 3 edges: nothing to check. */
 int gb_pulses_check(double **times, size_t *count, gb_pulse_policy policy,
                     double tolerance, gb_pulse_report *report);
 
-/* ---- zebra tape geometry (Resor et al. 2005) ---------------------------------- */
+/* ---- zebra tape geometry (SPEC 3.2, Resor et al. 2005) ------------------------------ */
 /* Estimate the angular position of each stripe edge from `count` consecutive edge
- * times of a tape with `ppr` edges per revolution, by averaging each stripe's share
- * of the revolution time over every whole revolution. stripe_angles[ppr]: angle of
- * edge k relative to edge 0 of the first revolution, stripe_angles[0] = 0,
- * increasing, < 2 pi. Needs at least 2 whole revolutions (GB_EDATA). */
+ * times of a tape with `ppr` edges per revolution, by averaging each stripe's share of
+ * the revolution time over every whole revolution (each interval is divided by the
+ * time of the ppr intervals centred on it, so a steady speed drift does not bias the
+ * shares). stripe_angles[ppr]: angle of edge k relative to edge 0 (the first edge of
+ * `times`), stripe_angles[0] = 0, increasing, < 2 pi. Needs at least 2 ppr + 1 edges
+ * (2 whole revolutions; GB_EDATA), ppr >= 2 (GB_EINVAL).
+ * What it removes: everything synchronous with the shaft is taken for tape geometry.
+ * On the worm that includes the whole transmission error (the mesh order is a worm
+ * order) and any once-per-revolution speed fluctuation; so for the TE the worm tape's
+ * geometry must come from a calibration recording (coast-down or unloaded run, see
+ * gb_tape_match) or be left uncorrected. The gear tape can be corrected over gear
+ * revolutions. */
 int gb_tape_estimate(const double *times, size_t count, int ppr, double *stripe_angles);
 
-/* Find which stripe the first edge of `times` is, given stripe angles from a
- * calibration recording: the cyclic offset whose interval pattern best matches. */
+/* Find which stripe the first edge of `times` is, given stripe_angles[ppr] from a
+ * calibration recording (as from gb_tape_estimate): the cyclic offset o in [0, ppr)
+ * whose stripe widths best match (least squares) the interval shares measured in
+ * `times` (at least 2 ppr + 1 edges). Edge 0 of `times` is then stripe o. For a nearly
+ * ideal tape the offset is arbitrary and harmless (every offset corrects nearly
+ * nothing). GB_EINVAL for bad angles (not increasing from 0, span >= 2 pi). */
 int gb_tape_match(const double *stripe_angles, int ppr, const double *times, size_t count,
                   int *offset);
 
-/* ---- shaft angle theta(t) ------------------------------------------------------- */
+/* ---- shaft angle theta(t) (SPEC 3.3) ------------------------------------------------ */
 typedef struct gb_shaft_angle gb_shaft_angle;
 
-/* Smooth cubic spline through (t[k], theta[k]), both strictly increasing, n >= 4.
- * Fails with GB_EDATA when the spline is not monotone (checked at its extrema). */
+/* Not-a-knot cubic spline through (t[k], theta[k]), both strictly increasing, n >= 4
+ * (arrays copied). Fails with GB_EDATA when the spline is not monotone (checked
+ * exactly, at each piece's derivative minimum), GB_EINVAL for n < 4 or data that are
+ * not finite and strictly increasing. */
 gb_shaft_angle *gb_shaft_angle_create(const double *t, const double *theta, size_t n);
 void gb_shaft_angle_destroy(gb_shaft_angle *sa);
-/* theta(t) and dtheta/dt; t is clamped to the knot range. Thread-safe. */
+/* theta(t) (rad) and dtheta/dt (rad/s); t is clamped to the knot range. Thread-safe
+ * (binary search, no cached state). */
 double gb_shaft_angle_at(const gb_shaft_angle *sa, double t);
 double gb_shaft_angle_speed(const gb_shaft_angle *sa, double t);
-/* The knot range. */
+/* The knot range. Any pointer may be NULL. */
 void gb_shaft_angle_range(const gb_shaft_angle *sa, double *t0, double *t1,
                           double *theta0, double *theta1);
-/* Inverse: t_out[i] = t with theta(t) = theta[i], for theta ascending within the
- * range (GB_EINVAL otherwise); Newton on the spline, O(m + n). Thread-safe. */
+/* Inverse: t_out[i] = t with theta(t) = theta[i], for theta ascending (non-decreasing)
+ * within the knot range (GB_EINVAL otherwise); walks the knots and solves each piece by
+ * bracketed Newton, O(m + n). t_out may not alias theta. Thread-safe. */
 int gb_shaft_angle_times(const gb_shaft_angle *sa, const double *theta, size_t m, double *t_out);
 
 /* ---- the tachometer: pulses -> checked edges -> angles -> theta(t), IAS -------- */
@@ -92,68 +141,99 @@ typedef struct gb_tach_options {
     gb_edge_options edges;
     gb_pulse_policy policy;       /* default REFUSE */
     double tolerance;             /* pulse check tolerance, default 0.35 */
-    int tape_correction;          /* estimate the stripe geometry from this signal */
-    const double *tape_angles;    /* [ppr] stripe angles from a calibration, or NULL */
+    int tape_correction;          /* estimate the stripe geometry from this signal (see
+                                     gb_tape_estimate for what that removes); stripe 0 is
+                                     then the edge after the stripe that deviates most from
+                                     2 pi / ppr (the butt joint), so that revolution phase
+                                     is repeatable across recordings of one tape */
+    const double *tape_angles;    /* [ppr] stripe angles from a calibration, or NULL;
+                                     matched with gb_tape_match; exclusive with
+                                     tape_correction (GB_EINVAL). Not kept by the tach. */
 } gb_tach_options;
 
+/* Defaults as documented above; ppr is stored as given (0 allowed for callers that fill
+ * it in later). */
 void gb_tach_options_init(gb_tach_options *opt, int ppr);
 
 typedef struct gb_tach gb_tach;
 
-/* From a sampled pulse train. */
+/* From a sampled pulse train: gb_edges_detect, then as gb_tach_from_edges. */
 gb_tach *gb_tach_from_pulses(const double *x, size_t n, double fs, const gb_tach_options *opt);
-/* From a list of edge times (s, ascending). */
+/* From a list of edge times (s, strictly ascending, copied; GB_EDATA otherwise): the
+ * pulse check with opt->policy, the tape geometry, the edge angles and the spline.
+ * GB_EDATA with fewer than ppr + 1 edges (not one whole revolution) or fewer than 4. */
 gb_tach *gb_tach_from_edges(const double *times, size_t n, const gb_tach_options *opt);
 /* From a cumulative angle channel (rad, or encoder counts when counts_per_rev > 0),
- * sampled at fs; opt->ppr sets the number of knots per revolution of the spline. */
+ * sampled at fs; opt->ppr sets the number of knots per revolution of the spline: the
+ * knots are where the angle crosses 2 pi k / ppr (absolute, found by cubic Hermite
+ * inversion of the samples), so stripe 0 is the channel's angle 0 mod 2 pi. A channel
+ * that decreases overall (a shaft turning the negative way) is negated: angles are
+ * positive in the direction of rotation. The pulse check and tape options are not
+ * used (the channel is taken as exact). GB_EDATA for NaN or an angle that goes back. */
 gb_tach *gb_tach_from_angle(const double *angle, size_t n, double fs, double counts_per_rev,
                             const gb_tach_options *opt);
 void gb_tach_destroy(gb_tach *tach);
 
-/* Views owned by the tach. */
+/* Views owned by the tach (valid until gb_tach_destroy). */
 size_t gb_tach_edge_count(const gb_tach *tach);
 const double *gb_tach_edge_times(const gb_tach *tach);   /* [count] s */
 const double *gb_tach_edge_angles(const gb_tach *tach);  /* [count] rad, from 0 */
 const gb_shaft_angle *gb_tach_shaft_angle(const gb_tach *tach);
 const gb_pulse_report *gb_tach_report(const gb_tach *tach);
-/* Stripe angles used ([ppr]), or NULL when the tape was taken as ideal. */
+/* Stripe angles used ([ppr], stripe 0 at 0), or NULL when the tape was taken as ideal. */
 const double *gb_tach_stripe_angles(const gb_tach *tach);
+/* The stripe of the first edge, [0, ppr): edge k is stripe (first + k) mod ppr. */
+int gb_tach_first_stripe(const gb_tach *tach);
 int gb_tach_ppr(const gb_tach *tach);
-/* Mean speed over the whole record, rpm. */
+/* Mean speed over the whole record (first to last edge), rpm. */
 double gb_tach_mean_rpm(const gb_tach *tach);
 
 /* Elapsed-time IAS, one value per pulse interval: t_mid[i] (s) the interval's
- * midpoint, rpm[i]. Arrays malloc'd, caller frees; *n = edges - 1. */
+ * midpoint, rpm[i] = (angle[i+1] - angle[i]) / (t[i+1] - t[i]) in rpm, with the stripe
+ * angles when the tape is corrected. Arrays malloc'd, caller frees; *n = edges - 1. */
 int gb_tach_ias(const gb_tach *tach, double **t_mid, double **rpm, size_t *n);
 
 /* The uniform angle grid of whole revolutions the angle domain uses: theta_j =
  * theta_start + 2 pi j / S, j < revolutions * S, starting at the first edge of
  * stripe 0 that leaves `margin_s` seconds of signal before it, ending `margin_s`
  * before the last edge. `*t_query` (malloc'd) holds the time of each grid angle.
- * GB_EDATA when not even one whole revolution fits. */
+ * S >= 2, margin_s >= 0 (GB_EINVAL). GB_EDATA when not even one whole revolution fits. */
 int gb_tach_angle_grid(const gb_tach *tach, size_t samples_per_rev, double margin_s,
                        double *theta_start, size_t *revolutions, double **t_query);
 
 /* ---- transmission error from two encoders (paper Eq. 22, SPEC 3.8) -------------- */
 typedef struct gb_te_geometry {
-    double pressure_angle_rad, lead_angle_rad;
-    double worm_radius_m, gear_radius_m;
-    int worm_starts, gear_teeth;
+    double pressure_angle_rad;    /* phi_n, (0, pi/2) */
+    double lead_angle_rad;        /* lambda, (0, pi/2); NAN or 0: derived from the radii,
+                                     tan(lambda) = Z_w R_g / (Z_g R_w) */
+    double worm_radius_m, gear_radius_m;   /* R_w, R_g > 0 */
+    int worm_starts, gear_teeth;           /* Z_w, Z_g >= 1 */
 } gb_te_geometry;
 
 /* te(t_j) = cos(phi_n) sin(lambda) R_w theta_w(t_j) - cos(phi_n) cos(lambda) R_g theta_g(t_j)
  * at the times t_query[m] (from gb_tach_angle_grid of the worm), both angles measured
- * positive in their direction of rotation, the kinematic part and the mean removed
- * (a least-squares line in t). Sign: positive when the worm leads the gear, i.e. the
- * mesh compression delta of the model (SPEC section 4) in all four hand/rotation
- * cases. te[m] in m. */
+ * positive in their direction of rotation (as every tach is), the kinematic part
+ * removed: te = cos(phi_n) cos(lambda) R_g (theta_w Z_w / Z_g - theta_g), which is Eq. 22
+ * exactly when the lead angle agrees with the radii, then a least-squares line in t
+ * removed (the tapes' arbitrary zeros). Sign: positive when the worm leads the gear,
+ * i.e. the mesh compression delta = v . q of the model (SPEC section 4) in all four
+ * hand/rotation cases (with theta_w = C_R phi_w, theta_g = -C_H C_R phi_g the rotational
+ * part of v . q is C1 R_w phi_w - C2 R_g phi_g for the positive angles phi). te[m] in m.
+ * GB_EDATA when a t_query lies outside either tach's edge range. */
 int gb_te_compute(const gb_tach *worm, const gb_tach *gear, const gb_te_geometry *geom,
                   const double *t_query, size_t m, double *te);
 
 /* ---- synthesis of band-limited pulse trains ---------------------------------------- */
+/* The anti-alias filter of the synthesis: a Kaiser-windowed sinc (beta 8) of half-length
+ * 32 output samples, cut-off bandwidth * fs / 2, unit DC gain. With bandwidth 0.9 its
+ * response is below -80 dB from 0.493 fs on, so the sampled signal is band-limited. */
+#define GB_PULSE_SYNTH_HALF_LENGTH 32
+#define GB_PULSE_SYNTH_KAISER_BETA 8.0
+
 typedef struct gb_pulse_synth_options {
-    int ppr;                      /* edges of one polarity per revolution */
-    const double *stripe_angles;  /* [ppr] rising-edge angles (rad), NULL: ideal 2 pi k/ppr */
+    int ppr;                      /* edges of one polarity per revolution, [1, 1e6] */
+    const double *stripe_angles;  /* [ppr] rising-edge angles (rad), increasing, spanning
+                                     < 2 pi (taken relative to [0]); NULL: ideal 2 pi k/ppr */
     double duty;                  /* high fraction of each stripe, (0, 1); default 0.5 */
     double low, high;             /* levels, V; default 0 and 5 */
     double bandwidth;             /* anti-alias cut-off as a fraction of Nyquist, (0, 1]; 0.9 */
@@ -164,11 +244,17 @@ void gb_pulse_synth_options_init(gb_pulse_synth_options *opt, int ppr);
 
 /* Synthesise what a DAQ with an ideal anti-alias filter records from a tape on a
  * shaft turning by theta(t): theta[k] sampled at theta_rate (Hz) from t = 0, out[n]
- * sampled at fs from t = 0 (n/fs must lie within the theta record). The ideal square
- * wave is formed with exact edge times (theta interpolated by cubic Hermite), then
- * filtered by a windowed-sinc low-pass and sampled, edge by edge. If `edge_times`
- * is not NULL it receives the exact rising-edge times (malloc'd, caller frees): the
- * truth the tests compare against. */
+ * sampled at fs from t = 0 ((n-1)/fs must lie within the theta record). The ideal
+ * square wave is formed with exact edge times (theta interpolated by cubic Hermite with
+ * fourth-order slopes, extended linearly beyond the record so that the first and last
+ * samples see every edge within the filter's reach), then filtered and sampled: out =
+ * low + (high - low) * sum over edges of +-S(t_n - t_edge), S the filter's step
+ * response (tabulated, 512 points per sample, Hermite-interpolated: ~1e-13 of the
+ * span). A theta that decreases overall is negated (read in the direction of
+ * rotation); one that goes back anywhere fails with GB_EDATA. If `edge_times` is not
+ * NULL it receives the exact rising-edge times within [0, (n-1)/fs] (malloc'd, caller
+ * frees; *n_edges their number, n_edges may be NULL): the truth the tests compare
+ * against. Cost O(n + edges * 64). Thread-safe. */
 int gb_pulse_synthesize(const double *theta, size_t n_theta, double theta_rate,
                         double *out, size_t n, double fs, const gb_pulse_synth_options *opt,
                         double **edge_times, size_t *n_edges);

@@ -1,0 +1,334 @@
+/* Pulse edges with sub-sample timing (SPEC 3.1): automatic levels from a two-cluster
+ * split of the sample histogram, threshold midway, hysteresis, then the crossing of the
+ * band-limited signal reconstructed by Kaiser-windowed sinc interpolation, refined by
+ * bracketed Newton steps. A linear crossing is biased by the edge's sub-sample phase;
+ * the reconstruction is not (to ~1e-5 sample with 32 taps each side). */
+#include "gearbench/tach.h"
+#include "gearbench/error.h"
+#include "tach_internal.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum {
+    HIST_BINS = 8192,
+    KERNEL_TABLE = 256   /* kernel table points per sample */
+};
+
+void gb_edge_options_init(gb_edge_options *opt)
+{
+    memset(opt, 0, sizeof *opt);
+    opt->threshold = NAN;
+    opt->hysteresis = 0.1;
+    opt->polarity = GB_EDGE_RISING;
+    opt->method = GB_EDGE_SINC;
+    opt->sinc_half_width = 32;
+}
+
+/* ---- levels --------------------------------------------------------------------------- */
+
+/* the q-quantile (q in [0, 1]) of the samples in bins [b0, b1), linear inside a bin */
+static double hist_quantile(const size_t *h, size_t b0, size_t b1, double lo, double width, double q)
+{
+    size_t total = 0;
+    for (size_t b = b0; b < b1; b++)
+        total += h[b];
+    if (total == 0)
+        return lo + width * (double)b0;
+    double goal = q * (double)total, acc = 0.0;
+    for (size_t b = b0; b < b1; b++) {
+        if (acc + (double)h[b] >= goal && h[b] > 0) {
+            double f = (goal - acc) / (double)h[b];
+            return lo + width * ((double)b + f);
+        }
+        acc += (double)h[b];
+    }
+    return lo + width * (double)b1;
+}
+
+static void fill_hist(size_t *h, const double *x, size_t n, double lo, double width)
+{
+    memset(h, 0, HIST_BINS * sizeof *h);
+    for (size_t i = 0; i < n; i++) {
+        double p = (x[i] - lo) / width;
+        size_t b = p <= 0.0 ? 0 : p >= HIST_BINS - 1 ? HIST_BINS - 1 : (size_t)p;
+        h[b]++;
+    }
+}
+
+typedef struct levels {
+    double low, high, spread;
+} levels;
+
+static int estimate_levels(const double *x, size_t n, levels *lv)
+{
+    if (x == NULL || n < 2)
+        return gb_error_set(GB_EDATA, "pulse channel has %zu samples: no pulses", n);
+    double mn = INFINITY, mx = -INFINITY;
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(x[i]))
+            return gb_error_set(GB_EDATA, "pulse channel is not finite at sample %zu (%g)", i, x[i]);
+        if (x[i] < mn) mn = x[i];
+        if (x[i] > mx) mx = x[i];
+    }
+    if (!(mx > mn) || (mx - mn) <= 1e-12 * fmax(fabs(mx), fabs(mn)))
+        return gb_error_set(GB_EDATA, "pulse channel is constant (%g): no pulses", mn);
+    size_t *h = malloc(HIST_BINS * sizeof *h);
+    if (h == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    /* a coarse pass over the full range finds a robust range (rare spikes excluded),
+     * a second histogram over that range gives the levels */
+    double width = (mx - mn) / HIST_BINS;
+    fill_hist(h, x, n, mn, width);
+    double r0 = hist_quantile(h, 0, HIST_BINS, mn, width, 0.001);
+    double r1 = hist_quantile(h, 0, HIST_BINS, mn, width, 0.999);
+    double pad = 0.05 * (r1 - r0) + 2.0 * width;
+    double lo = fmax(mn, r0 - pad), hi = fmin(mx, r1 + pad);
+    width = (hi - lo) / HIST_BINS;
+    fill_hist(h, x, n, lo, width);
+    /* two-cluster split: the threshold midway between the medians of both sides */
+    size_t split = HIST_BINS / 2;
+    double low = lo, high = hi;
+    for (int it = 0; it < 100; it++) {
+        low = hist_quantile(h, 0, split, lo, width, 0.5);
+        high = hist_quantile(h, split, HIST_BINS, lo, width, 0.5);
+        double mid = 0.5 * (low + high);
+        size_t s2 = (size_t)fmax(1.0, fmin(HIST_BINS - 1.0, floor((mid - lo) / width + 0.5)));
+        if (s2 == split)
+            break;
+        split = s2;
+    }
+    /* spread of each cluster: interquartile range / 1.349 (sigma for Gaussian noise) */
+    double s_lo = (hist_quantile(h, 0, split, lo, width, 0.75) -
+                   hist_quantile(h, 0, split, lo, width, 0.25)) / 1.349;
+    double s_hi = (hist_quantile(h, split, HIST_BINS, lo, width, 0.75) -
+                   hist_quantile(h, split, HIST_BINS, lo, width, 0.25)) / 1.349;
+    free(h);
+    double spread = fmax(s_lo, s_hi);
+    if (!(high - low > 6.0 * spread))
+        return gb_error_set(GB_EDATA, "pulse channel has no two distinct levels (%g and %g are "
+                            "only %.2g times the noise apart): no pulses", low, high,
+                            spread > 0.0 ? (high - low) / spread : 0.0);
+    lv->low = low;
+    lv->high = high;
+    lv->spread = spread;
+    return GB_OK;
+}
+
+int gb_edges_levels(const double *x, size_t n, double *low, double *high)
+{
+    levels lv;
+    int rc = estimate_levels(x, n, &lv);
+    if (rc != GB_OK)
+        return rc;
+    if (low != NULL)
+        *low = lv.low;
+    if (high != NULL)
+        *high = lv.high;
+    return GB_OK;
+}
+
+/* ---- the reconstruction kernel: sinc(u) * Kaiser(u / N), tabulated with its slope ---- */
+
+typedef struct kernel {
+    int half;          /* N */
+    double *k, *dk;    /* on u = i / KERNEL_TABLE, i <= half * KERNEL_TABLE */
+    size_t len;
+} kernel;
+
+static int kernel_build(kernel *kn, int half)
+{
+    kn->half = half;
+    kn->len = (size_t)half * KERNEL_TABLE + 1;
+    kn->k = malloc(kn->len * sizeof *kn->k);
+    kn->dk = malloc(kn->len * sizeof *kn->dk);
+    if (kn->k == NULL || kn->dk == NULL) {
+        free(kn->k);
+        free(kn->dk);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    /* beta grows with the length: the main lobe stays narrow enough for signal content
+     * up to ~0.49 fs while the side lobes fall (chosen by scanning beta per length) */
+    double beta = 2.5 + 0.165 * half;
+    double i0b = gb_bessel_i0(beta);
+    for (size_t i = 0; i < kn->len; i++) {
+        double u = (double)i / KERNEL_TABLE, r = u / half;
+        double s2 = 1.0 - r * r;
+        double s = s2 > 0.0 ? sqrt(s2) : 0.0;
+        double w = gb_bessel_i0(beta * s) / i0b;
+        /* dw/du = beta I1(beta s) / I0(beta) * ds/du, ds/du = -u / (N^2 s) */
+        double dw = -beta * beta * gb_bessel_i1_over_x(beta * s) / i0b * u / ((double)half * half);
+        double sinc, dsinc;
+        if (u == 0.0) {
+            sinc = 1.0;
+            dsinc = 0.0;
+        } else {
+            double pu = M_PI * u;
+            sinc = sin(pu) / pu;
+            dsinc = (cos(pu) - sinc) / u;
+        }
+        kn->k[i] = sinc * w;
+        kn->dk[i] = dsinc * w + sinc * dw;
+    }
+    kn->k[kn->len - 1] = 0.0;   /* sinc(N) = 0 exactly */
+    return GB_OK;
+}
+
+static void kernel_free(kernel *kn)
+{
+    free(kn->k);
+    free(kn->dk);
+}
+
+/* K(v) and K'(v), even and odd; cubic Hermite between table points */
+static inline double kernel_eval(const kernel *kn, double v, double *dv)
+{
+    double a = fabs(v);
+    double x = a * KERNEL_TABLE;
+    size_t i = (size_t)x;
+    if (i >= kn->len - 1) {
+        *dv = 0.0;
+        return 0.0;
+    }
+    double u = x - (double)i, u2 = u * u, u3 = u2 * u;
+    double y0 = kn->k[i], y1 = kn->k[i + 1];
+    double m0 = kn->dk[i] / KERNEL_TABLE, m1 = kn->dk[i + 1] / KERNEL_TABLE;
+    double val = y0 * (2.0 * u3 - 3.0 * u2 + 1.0) + m0 * (u3 - 2.0 * u2 + u) +
+                 y1 * (3.0 * u2 - 2.0 * u3) + m1 * (u3 - u2);
+    double d = (y0 * (6.0 * u2 - 6.0 * u) + m0 * (3.0 * u2 - 4.0 * u + 1.0) +
+                y1 * (6.0 * u - 6.0 * u2) + m1 * (3.0 * u2 - 2.0 * u)) * KERNEL_TABLE;
+    *dv = v >= 0.0 ? d : -d;
+    return val;
+}
+
+/* the reconstructed signal minus thr at k + u, u in [0, 1], and its slope */
+static double recon(const kernel *kn, const double *x, size_t k, double u, double thr, double *slope)
+{
+    double f = 0.0, df = 0.0;
+    const int N = kn->half;
+    for (int m = -N + 1; m <= N; m++) {
+        double d, w = kernel_eval(kn, u - m, &d);
+        double xv = x[(ptrdiff_t)k + m];
+        f += xv * w;
+        df += xv * d;
+    }
+    *slope = df;
+    return f - thr;
+}
+
+/* crossing in (0, 1] of the interval [k, k+1], where f(0) and f(1) bracket zero */
+static double refine_sinc(const kernel *kn, const double *x, size_t k, double thr, double u0)
+{
+    double lo = 0.0, hi = 1.0;
+    double flo = x[k] - thr;   /* the interpolant passes through the samples */
+    double u = u0;
+    for (int it = 0; it < 50; it++) {
+        double df, f = recon(kn, x, k, u, thr, &df);
+        if (f == 0.0)
+            return u;
+        if ((f < 0.0) == (flo < 0.0))
+            lo = u;
+        else
+            hi = u;
+        double next = df != 0.0 ? u - f / df : -1.0;
+        if (!(next > lo && next < hi))
+            next = 0.5 * (lo + hi);
+        if (fabs(next - u) < 1e-13)
+            return next;
+        u = next;
+        if (hi - lo < 1e-13)
+            break;
+    }
+    return u;
+}
+
+int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options *opt,
+                    double **times, size_t *count)
+{
+    if (times == NULL || count == NULL || opt == NULL)
+        return gb_error_set(GB_EINVAL, "gb_edges_detect: NULL argument");
+    *times = NULL;
+    *count = 0;
+    if (!(fs > 0.0) || !isfinite(fs))
+        return gb_error_set(GB_EINVAL, "sample rate must be finite and > 0, not %g", fs);
+    if (!(opt->hysteresis >= 0.0 && opt->hysteresis < 0.5))
+        return gb_error_set(GB_EINVAL, "hysteresis must be in [0, 0.5) of the pulse span, not %g",
+                            opt->hysteresis);
+    if (opt->polarity != GB_EDGE_RISING && opt->polarity != GB_EDGE_FALLING)
+        return gb_error_set(GB_EINVAL, "unknown edge polarity %d", (int)opt->polarity);
+    if (opt->method != GB_EDGE_SINC && opt->method != GB_EDGE_LINEAR)
+        return gb_error_set(GB_EINVAL, "unknown edge method %d", (int)opt->method);
+    if (opt->method == GB_EDGE_SINC && (opt->sinc_half_width < 4 || opt->sinc_half_width > 64))
+        return gb_error_set(GB_EINVAL, "sinc half-width must be in [4, 64] taps, not %d",
+                            opt->sinc_half_width);
+    if (!isnan(opt->threshold) && !isfinite(opt->threshold))
+        return gb_error_set(GB_EINVAL, "threshold must be finite or NAN (automatic)");
+    levels lv;
+    int rc = estimate_levels(x, n, &lv);
+    if (rc != GB_OK)
+        return rc;
+    const double thr = isnan(opt->threshold) ? 0.5 * (lv.low + lv.high) : opt->threshold;
+    const double hs = opt->hysteresis * (lv.high - lv.low);
+    /* work on the rising edges of s * x: a falling edge of x is a rising edge of -x */
+    const double s = opt->polarity == GB_EDGE_RISING ? 1.0 : -1.0;
+    const double sthr = s * thr, arm = sthr - hs;
+
+    kernel kn = { 0, NULL, NULL, 0 };
+    const int sinc = opt->method == GB_EDGE_SINC;
+    if (sinc && (rc = kernel_build(&kn, opt->sinc_half_width)) != GB_OK)
+        return rc;
+    const size_t N = sinc ? (size_t)opt->sinc_half_width : 0;
+    double *out = NULL, *neg = NULL;
+    size_t cap = 0, cnt = 0;
+    const double *xs = x;
+    if (s < 0.0) {
+        if ((neg = malloc(n * sizeof *neg)) == NULL) {
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+            goto done;
+        }
+        for (size_t i = 0; i < n; i++)
+            neg[i] = -x[i];
+        xs = neg;
+    }
+    int armed = 0;
+    for (size_t k = 0; k + 1 < n; k++) {
+        if (xs[k] < arm)
+            armed = 1;
+        if (!(armed && xs[k] < sthr && xs[k + 1] >= sthr))
+            continue;
+        armed = 0;
+        double u = (sthr - xs[k]) / (xs[k + 1] - xs[k]);
+        if (sinc) {
+            if (k + 1 < N || k + N >= n)
+                continue;   /* the kernel does not fit: no band-limited reconstruction */
+            u = refine_sinc(&kn, xs, k, sthr, u);
+        }
+        if (cnt == cap) {
+            size_t nc = cap ? 2 * cap : 1024;
+            double *p = realloc(out, nc * sizeof *p);
+            if (p == NULL) {
+                rc = gb_error_set(GB_ENOMEM, "out of memory");
+                goto done;
+            }
+            out = p;
+            cap = nc;
+        }
+        out[cnt++] = ((double)k + u) / fs;
+    }
+    if (cnt == 0) {
+        rc = gb_error_set(GB_EDATA, "no %s edge crosses the threshold %g",
+                          s > 0.0 ? "rising" : "falling", thr);
+        goto done;
+    }
+    *times = out;
+    *count = cnt;
+    out = NULL;
+    rc = GB_OK;
+done:
+    free(out);
+    free(neg);
+    kernel_free(&kn);
+    return rc;
+}

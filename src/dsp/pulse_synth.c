@@ -1,0 +1,280 @@
+/* Band-limited synthesis of a zebra-tape pulse train (SPEC section 4, numerical bench;
+ * the truth of the SPEC 3.1 edge tests): exact edge times from theta(t) by cubic Hermite
+ * inversion, then the ideal square wave seen through a DAQ anti-alias filter (a
+ * Kaiser-windowed sinc low-pass), built as a sum of filter step responses, one per edge:
+ * O(n + edges * filter length). */
+#include "gearbench/tach.h"
+#include "gearbench/error.h"
+#include "tach_internal.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum {
+    SYNTH_HALF = GB_PULSE_SYNTH_HALF_LENGTH, /* filter half-length, output samples */
+    SYNTH_TABLE = 512                       /* step-response table points per sample */
+};
+#define SYNTH_BETA GB_PULSE_SYNTH_KAISER_BETA
+
+void gb_pulse_synth_options_init(gb_pulse_synth_options *opt, int ppr)
+{
+    memset(opt, 0, sizeof *opt);
+    opt->ppr = ppr;
+    opt->stripe_angles = NULL;
+    opt->duty = 0.5;
+    opt->low = 0.0;
+    opt->high = 5.0;
+    opt->bandwidth = 0.9;
+    opt->phase = 0.0;
+}
+
+/* h(tau) of the anti-alias filter, tau in output samples, unnormalised */
+static double aa_impulse(double tau, double fc)
+{
+    double r = tau / SYNTH_HALF;
+    if (fabs(r) >= 1.0)
+        return 0.0;
+    double x = 2.0 * fc * tau;
+    double sinc = fabs(x) < 1e-12 ? 1.0 : sin(M_PI * x) / (M_PI * x);
+    return 2.0 * fc * sinc * gb_bessel_i0(SYNTH_BETA * sqrt(1.0 - r * r)) / gb_bessel_i0(SYNTH_BETA);
+}
+
+typedef struct step_table {
+    double *s, *ds;   /* S(tau) and dS/dtau on tau = i / SYNTH_TABLE, i <= len - 1 */
+    size_t len;
+} step_table;
+
+static int step_table_build(step_table *st, double fc)
+{
+    static const double gx[5] = { -0.9061798459386640, -0.5384693101056831, 0.0,
+                                  0.5384693101056831, 0.9061798459386640 };
+    static const double gw[5] = { 0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
+                                  0.4786286704993665, 0.2369268850561891 };
+    st->len = (size_t)SYNTH_HALF * SYNTH_TABLE + 1;
+    st->s = malloc(st->len * sizeof *st->s);
+    st->ds = malloc(st->len * sizeof *st->ds);
+    if (st->s == NULL || st->ds == NULL) {
+        free(st->s);
+        free(st->ds);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    /* cumulative integral from 0: five-point Gauss-Legendre per cell is exact to
+     * rounding for a kernel this smooth on 1/512-sample cells */
+    const double dt = 1.0 / SYNTH_TABLE;
+    double acc = 0.0;
+    st->s[0] = 0.0;
+    for (size_t i = 0; i + 1 < st->len; i++) {
+        double a = (double)i * dt, sum = 0.0;
+        for (int g = 0; g < 5; g++)
+            sum += gw[g] * aa_impulse(a + 0.5 * dt * (1.0 + gx[g]), fc);
+        acc += 0.5 * dt * sum;
+        st->s[i + 1] = acc;
+    }
+    double norm = 2.0 * acc;   /* unit DC gain: the step ends exactly at 1 */
+    for (size_t i = 0; i < st->len; i++) {
+        st->ds[i] = aa_impulse((double)i * dt, fc) / norm;
+        st->s[i] = 0.5 + st->s[i] / norm;
+    }
+    st->s[st->len - 1] = 1.0;
+    return GB_OK;
+}
+
+static double step_eval(const step_table *st, double tau)
+{
+    double a = fabs(tau);
+    if (a >= SYNTH_HALF)
+        return tau > 0.0 ? 1.0 : 0.0;
+    double x = a * SYNTH_TABLE;
+    size_t i = (size_t)x;
+    if (i > st->len - 2)
+        i = st->len - 2;
+    double u = x - (double)i, u2 = u * u, u3 = u2 * u;
+    double m0 = st->ds[i] / SYNTH_TABLE, m1 = st->ds[i + 1] / SYNTH_TABLE;
+    double v = st->s[i] * (2.0 * u3 - 3.0 * u2 + 1.0) + m0 * (u3 - 2.0 * u2 + u) +
+               st->s[i + 1] * (3.0 * u2 - 2.0 * u3) + m1 * (u3 - u2);
+    return tau >= 0.0 ? v : 1.0 - v;
+}
+
+static int check_options(const gb_pulse_synth_options *opt)
+{
+    if (opt == NULL)
+        return gb_error_set(GB_EINVAL, "pulse synthesis options are NULL");
+    if (opt->ppr <= 0 || opt->ppr > 1000000)
+        return gb_error_set(GB_EINVAL, "ppr must be in [1, 1000000], not %d", opt->ppr);
+    if (!(opt->duty > 0.0 && opt->duty < 1.0))
+        return gb_error_set(GB_EINVAL, "duty must be in (0, 1), not %g", opt->duty);
+    if (!isfinite(opt->low) || !isfinite(opt->high) || opt->low == opt->high)
+        return gb_error_set(GB_EINVAL, "pulse levels must be finite and distinct (low %g, high %g)",
+                            opt->low, opt->high);
+    if (!(opt->bandwidth > 0.0 && opt->bandwidth <= 1.0))
+        return gb_error_set(GB_EINVAL, "bandwidth must be in (0, 1] of Nyquist, not %g", opt->bandwidth);
+    if (!isfinite(opt->phase))
+        return gb_error_set(GB_EINVAL, "phase is not finite");
+    if (opt->stripe_angles != NULL) {
+        const double *a = opt->stripe_angles;
+        for (int j = 0; j < opt->ppr; j++)
+            if (!isfinite(a[j]) || (j > 0 && !(a[j] > a[j - 1])))
+                return gb_error_set(GB_EINVAL, "stripe angles must be finite and increasing (stripe %d)", j);
+        if (!(a[opt->ppr - 1] < a[0] + 2.0 * M_PI))
+            return gb_error_set(GB_EINVAL, "stripe angles must span less than one revolution");
+    }
+    return GB_OK;
+}
+
+int gb_pulse_synthesize(const double *theta, size_t n_theta, double theta_rate,
+                        double *out, size_t n, double fs, const gb_pulse_synth_options *opt,
+                        double **edge_times, size_t *n_edges)
+{
+    if (edge_times != NULL)
+        *edge_times = NULL;
+    if (n_edges != NULL)
+        *n_edges = 0;
+    int rc = check_options(opt);
+    if (rc != GB_OK)
+        return rc;
+    if (theta == NULL || out == NULL || n == 0 || n_theta < 2)
+        return gb_error_set(GB_EINVAL, "pulse synthesis needs >= 2 angle samples and an output buffer");
+    if (!(theta_rate > 0.0) || !isfinite(theta_rate) || !(fs > 0.0) || !isfinite(fs))
+        return gb_error_set(GB_EINVAL, "sample rates must be finite and > 0 (theta %g Hz, output %g Hz)",
+                            theta_rate, fs);
+    double t_theta_end = (double)(n_theta - 1) / theta_rate, t_out_end = (double)(n - 1) / fs;
+    if (t_out_end > t_theta_end * (1.0 + 1e-12) + 1e-15)
+        return gb_error_set(GB_EINVAL, "output (%.9g s) is longer than the angle record (%.9g s)",
+                            t_out_end, t_theta_end);
+
+    /* a shaft turning the negative way is read in its direction of rotation */
+    double *neg = NULL;
+    const double *th = theta;
+    if (theta[n_theta - 1] < theta[0]) {
+        neg = malloc(n_theta * sizeof *neg);
+        if (neg == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        for (size_t i = 0; i < n_theta; i++)
+            neg[i] = -theta[i];
+        th = neg;
+    }
+    gb_theta_curve curve;
+    step_table st = { NULL, NULL, 0 };
+    double *pattern = NULL, *times = NULL, *rising = NULL;
+    if ((rc = gb_theta_curve_init(&curve, th, n_theta, theta_rate)) != GB_OK)
+        goto done;
+    if ((rc = step_table_build(&st, 0.5 * opt->bandwidth)) != GB_OK)
+        goto done;
+
+    /* one revolution of edges relative to the rising edge of stripe 0: rising at even
+     * indices, falling at odd ones */
+    const int ppr = opt->ppr;
+    const size_t np = 2 * (size_t)ppr;
+    if ((pattern = malloc(np * sizeof *pattern)) == NULL) {
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    for (int j = 0; j < ppr; j++) {
+        double a0, a1;
+        if (opt->stripe_angles != NULL) {
+            a0 = opt->stripe_angles[j] - opt->stripe_angles[0];
+            a1 = j + 1 < ppr ? opt->stripe_angles[j + 1] - opt->stripe_angles[0] : 2.0 * M_PI;
+        } else {
+            a0 = 2.0 * M_PI * j / ppr;
+            a1 = 2.0 * M_PI * (j + 1) / ppr;
+        }
+        pattern[2 * j] = a0;
+        pattern[2 * j + 1] = a0 + opt->duty * (a1 - a0);
+    }
+
+    /* edges within the filter's reach of the output, on theta extended linearly */
+    const double ext = (SYNTH_HALF + 2.0) / fs;
+    double th_start = gb_theta_curve_eval(&curve, -ext);
+    double th_end = gb_theta_curve_eval(&curve, t_out_end + ext);
+    double x0 = th_start - opt->phase;
+    double rev0 = floor(x0 / (2.0 * M_PI));
+    double frac = x0 - 2.0 * M_PI * rev0;
+    size_t m = 0;
+    while (m < np && pattern[m] <= frac)
+        m++;
+    /* the level before the next edge: high after a rising (even) edge */
+    int level = (m % 2) == 1;
+    int first_level = level;
+    double revs = (th_end - th_start) / (2.0 * M_PI) + 2.0;
+    if (!(revs * (double)np < 4e9)) {
+        rc = gb_error_set(GB_ENOMEM, "too many edges to synthesise (%.3g)", revs * (double)np);
+        goto done;
+    }
+    size_t cap = (size_t)revs * np + np;
+    if ((times = malloc(cap * sizeof *times)) == NULL) {
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    size_t ne = 0, cursor = 0;
+    double rev = rev0;
+    for (;;) {
+        if (m == np) {
+            m = 0;
+            rev += 1.0;
+        }
+        double ang = opt->phase + 2.0 * M_PI * rev + pattern[m];
+        if (ang > th_end || ne == cap)
+            break;
+        times[ne++] = gb_theta_curve_invert(&curve, ang, &cursor) * fs;   /* in samples */
+        m++;
+    }
+
+    /* the ideal square wave at every sample, then each edge's band-limited correction */
+    const double span = opt->high - opt->low;
+    size_t e = 0;
+    level = first_level;
+    for (size_t k = 0; k < n; k++) {
+        while (e < ne && times[e] <= (double)k) {
+            level = !level;
+            e++;
+        }
+        out[k] = opt->low + span * level;
+    }
+    size_t n_rising = 0;
+    for (size_t q = 0; q < ne; q++) {
+        /* the sign of edge q: edges alternate, starting with a rise if the wave was low */
+        int rises = ((q % 2) == 0) == (first_level == 0);
+        double sign = rises ? span : -span;
+        double te = times[q];
+        double lo = ceil(te - SYNTH_HALF), hi = floor(te + SYNTH_HALF);
+        if (lo < 0.0)
+            lo = 0.0;
+        if (hi > (double)(n - 1))
+            hi = (double)(n - 1);
+        for (double kk = lo; kk <= hi; kk += 1.0) {
+            double tau = kk - te;
+            out[(size_t)kk] += sign * (step_eval(&st, tau) - (tau >= 0.0 ? 1.0 : 0.0));
+        }
+        if (rises && te >= 0.0 && te <= (double)(n - 1))
+            n_rising++;
+    }
+    if (edge_times != NULL) {
+        if ((rising = malloc((n_rising > 0 ? n_rising : 1) * sizeof *rising)) == NULL) {
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+            goto done;
+        }
+        size_t r = 0;
+        for (size_t q = 0; q < ne; q++) {
+            int rises = ((q % 2) == 0) == (first_level == 0);
+            if (rises && times[q] >= 0.0 && times[q] <= (double)(n - 1))
+                rising[r++] = times[q] / fs;
+        }
+        *edge_times = rising;
+        rising = NULL;
+        if (n_edges != NULL)
+            *n_edges = n_rising;
+    } else if (n_edges != NULL) {
+        *n_edges = n_rising;
+    }
+    rc = GB_OK;
+done:
+    free(neg);
+    free(st.s);
+    free(st.ds);
+    free(pattern);
+    free(times);
+    free(rising);
+    return rc;
+}

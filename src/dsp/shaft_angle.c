@@ -1,0 +1,219 @@
+/* The shaft angle theta(t) through the edge times (SPEC 3.3): a not-a-knot cubic spline
+ * (smooth, fourth-order accurate between pulses, no end-condition artefact), its
+ * monotonicity checked exactly, and the fast inverse t(theta) the angle domain needs. The
+ * transmission error lives in this spline's accuracy between pulses. */
+#include "gearbench/tach.h"
+#include "gearbench/error.h"
+
+#include <lapacke.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+struct gb_shaft_angle {
+    size_t n;
+    double *t, *y, *s;   /* knots, angles, slopes dtheta/dt at the knots */
+};
+
+void gb_shaft_angle_destroy(gb_shaft_angle *sa)
+{
+    if (sa == NULL)
+        return;
+    free(sa->t);
+    free(sa->y);
+    free(sa->s);
+    free(sa);
+}
+
+/* slopes of the not-a-knot spline (the first-derivative form of de Boor / MATLAB's
+ * spline): a tridiagonal system, solved with partial pivoting since the end rows are
+ * not diagonally dominant */
+static int spline_slopes(const double *x, const double *y, size_t n, double *s)
+{
+    double *dl = malloc((n - 1) * sizeof *dl), *d = malloc(n * sizeof *d);
+    double *du = malloc((n - 1) * sizeof *du);
+    if (dl == NULL || d == NULL || du == NULL) {
+        free(dl); free(d); free(du);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+#define H(i) (x[(i) + 1] - x[(i)])
+#define DEL(i) ((y[(i) + 1] - y[(i)]) / H(i))
+    for (size_t i = 1; i + 1 < n; i++) {
+        dl[i - 1] = H(i);
+        d[i] = 2.0 * (H(i - 1) + H(i));
+        du[i] = H(i - 1);
+        s[i] = 3.0 * (H(i) * DEL(i - 1) + H(i - 1) * DEL(i));
+    }
+    double h0 = H(0), h1 = H(1);
+    d[0] = h1;
+    du[0] = h0 + h1;
+    s[0] = (h1 * (3.0 * h0 + 2.0 * h1) * DEL(0) + h0 * h0 * DEL(1)) / (h0 + h1);
+    double ha = H(n - 3), hb = H(n - 2);
+    dl[n - 2] = ha + hb;
+    d[n - 1] = ha;
+    s[n - 1] = (hb * hb * DEL(n - 3) + ha * (2.0 * ha + 3.0 * hb) * DEL(n - 2)) / (ha + hb);
+#undef H
+#undef DEL
+    lapack_int info = LAPACKE_dgtsv(LAPACK_COL_MAJOR, (lapack_int)n, 1, dl, d, du, s, (lapack_int)n);
+    free(dl); free(d); free(du);
+    if (info != 0)
+        return gb_error_set(GB_EDATA, "shaft angle spline system is singular (LAPACK info %d)", (int)info);
+    return GB_OK;
+}
+
+/* cubic coefficients of piece i in u = t - t_i: y_i + s_i u + c2 u^2 + c3 u^3 */
+static inline void piece(const gb_shaft_angle *sa, size_t i, double *c2, double *c3)
+{
+    double h = sa->t[i + 1] - sa->t[i];
+    double del = (sa->y[i + 1] - sa->y[i]) / h;
+    *c2 = (3.0 * del - 2.0 * sa->s[i] - sa->s[i + 1]) / h;
+    *c3 = (sa->s[i] + sa->s[i + 1] - 2.0 * del) / (h * h);
+}
+
+gb_shaft_angle *gb_shaft_angle_create(const double *t, const double *theta, size_t n)
+{
+    if (t == NULL || theta == NULL || n < 4) {
+        gb_error_set(GB_EINVAL, "a shaft angle spline needs at least 4 knots, not %zu", n);
+        return NULL;
+    }
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(t[i]) || !isfinite(theta[i])) {
+            gb_error_set(GB_EINVAL, "shaft angle knot %zu is not finite", i);
+            return NULL;
+        }
+        if (i > 0 && (!(t[i] > t[i - 1]) || !(theta[i] > theta[i - 1]))) {
+            gb_error_set(GB_EINVAL, "shaft angle knots are not strictly increasing at knot %zu "
+                         "(t = %.9g s)", i, t[i]);
+            return NULL;
+        }
+    }
+    gb_shaft_angle *sa = calloc(1, sizeof *sa);
+    if (sa == NULL || (sa->t = malloc(n * sizeof *sa->t)) == NULL ||
+        (sa->y = malloc(n * sizeof *sa->y)) == NULL || (sa->s = malloc(n * sizeof *sa->s)) == NULL) {
+        gb_shaft_angle_destroy(sa);
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    sa->n = n;
+    memcpy(sa->t, t, n * sizeof *t);
+    memcpy(sa->y, theta, n * sizeof *theta);
+    if (spline_slopes(sa->t, sa->y, n, sa->s) != GB_OK) {
+        gb_shaft_angle_destroy(sa);
+        return NULL;
+    }
+    /* monotone: the derivative s + 2 c2 u + 3 c3 u^2 stays > 0 on every piece */
+    for (size_t i = 0; i + 1 < n; i++) {
+        double c2, c3, h = sa->t[i + 1] - sa->t[i];
+        piece(sa, i, &c2, &c3);
+        double dmin = fmin(sa->s[i], sa->s[i + 1]);
+        if (c3 > 0.0) {
+            double u = -c2 / (3.0 * c3);
+            if (u > 0.0 && u < h)
+                dmin = fmin(dmin, sa->s[i] + u * (2.0 * c2 + 3.0 * c3 * u));
+        }
+        if (!(dmin > 0.0)) {
+            gb_error_set(GB_EDATA, "the shaft angle spline is not monotone between t = %.6f and "
+                         "%.6f s (speed %.3g rad/s): edge times are inconsistent", sa->t[i],
+                         sa->t[i + 1], dmin);
+            gb_shaft_angle_destroy(sa);
+            return NULL;
+        }
+    }
+    return sa;
+}
+
+static size_t find_piece(const gb_shaft_angle *sa, double t)
+{
+    size_t lo = 0, hi = sa->n - 1;   /* t_lo <= t < t_hi */
+    while (hi - lo > 1) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (sa->t[mid] <= t)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
+static double clamp_t(const gb_shaft_angle *sa, double t)
+{
+    if (!(t > sa->t[0]))
+        return sa->t[0];
+    if (t > sa->t[sa->n - 1])
+        return sa->t[sa->n - 1];
+    return t;
+}
+
+double gb_shaft_angle_at(const gb_shaft_angle *sa, double t)
+{
+    t = clamp_t(sa, t);
+    size_t i = find_piece(sa, t);
+    double c2, c3, u = t - sa->t[i];
+    piece(sa, i, &c2, &c3);
+    return sa->y[i] + u * (sa->s[i] + u * (c2 + u * c3));
+}
+
+double gb_shaft_angle_speed(const gb_shaft_angle *sa, double t)
+{
+    t = clamp_t(sa, t);
+    size_t i = find_piece(sa, t);
+    double c2, c3, u = t - sa->t[i];
+    piece(sa, i, &c2, &c3);
+    return sa->s[i] + u * (2.0 * c2 + 3.0 * c3 * u);
+}
+
+void gb_shaft_angle_range(const gb_shaft_angle *sa, double *t0, double *t1,
+                          double *theta0, double *theta1)
+{
+    if (t0) *t0 = sa->t[0];
+    if (t1) *t1 = sa->t[sa->n - 1];
+    if (theta0) *theta0 = sa->y[0];
+    if (theta1) *theta1 = sa->y[sa->n - 1];
+}
+
+int gb_shaft_angle_times(const gb_shaft_angle *sa, const double *theta, size_t m, double *t_out)
+{
+    if (sa == NULL || (m > 0 && (theta == NULL || t_out == NULL)))
+        return gb_error_set(GB_EINVAL, "gb_shaft_angle_times: NULL argument");
+    const double y0 = sa->y[0], y1 = sa->y[sa->n - 1];
+    for (size_t j = 0; j < m; j++) {
+        if (!(theta[j] >= y0 && theta[j] <= y1))
+            return gb_error_set(GB_EINVAL, "angle %.9g rad is outside the shaft angle range "
+                                "[%.9g, %.9g]", theta[j], y0, y1);
+        if (j > 0 && theta[j] < theta[j - 1])
+            return gb_error_set(GB_EINVAL, "angles to invert are not ascending at %zu", j);
+    }
+    size_t i = 0;
+    for (size_t j = 0; j < m; j++) {
+        double target = theta[j];
+        while (i + 2 < sa->n && sa->y[i + 1] < target)
+            i++;
+        double h = sa->t[i + 1] - sa->t[i], d = target - sa->y[i];
+        double c2, c3;
+        piece(sa, i, &c2, &c3);
+        /* bracketed Newton on y_i + s u + c2 u^2 + c3 u^3 = target, u in [0, h] */
+        double lo = 0.0, hi = h, u = h * d / (sa->y[i + 1] - sa->y[i]);
+        for (int it = 0; it < 60; it++) {
+            double f = u * (sa->s[i] + u * (c2 + u * c3)) - d;
+            if (f == 0.0)
+                break;
+            if (f < 0.0)
+                lo = u;
+            else
+                hi = u;
+            double df = sa->s[i] + u * (2.0 * c2 + 3.0 * c3 * u);
+            double next = df > 0.0 ? u - f / df : -1.0;
+            if (!(next > lo && next < hi))
+                next = 0.5 * (lo + hi);
+            if (fabs(next - u) <= 1e-15 * h) {
+                u = next;
+                break;
+            }
+            u = next;
+            if (hi - lo <= 1e-15 * h)
+                break;
+        }
+        t_out[j] = sa->t[i] + u;
+    }
+    return GB_OK;
+}

@@ -1,0 +1,44 @@
+/* src/dsp/tach_internal.h — numerics shared by the tachometer files (not public):
+ * the Kaiser window's Bessel functions, cubic Hermite interpolation and inversion of a
+ * uniformly sampled angle theta[k] (pulse synthesis, angle channels), and the
+ * tape-share estimator behind gb_tape_estimate / gb_tape_match (Resor et al. 2005). */
+#ifndef GB_TACH_INTERNAL_H
+#define GB_TACH_INTERNAL_H
+
+#include <stddef.h>
+
+/* Modified Bessel I0(x) and I1(x)/x by their power series (|x| <= 40 used). */
+double gb_bessel_i0(double x);
+double gb_bessel_i1_over_x(double x);
+
+/* A uniformly sampled, non-decreasing angle y[n] (n >= 2) at `rate` Hz from t = 0,
+ * read as a C1 piecewise cubic Hermite curve whose slopes come from fourth-order
+ * central differences (second order near the ends), extended linearly beyond both
+ * ends with the end slopes. */
+typedef struct gb_theta_curve {
+    const double *y;
+    size_t n;
+    double rate;
+    double slope0, slope1;   /* rad/s at the ends, for the linear extensions */
+} gb_theta_curve;
+
+/* Fills the end slopes; GB_EDATA when y is not finite or decreases anywhere (the
+ * message names the sample), or when an end slope is not positive. */
+int gb_theta_curve_init(gb_theta_curve *c, const double *y, size_t n, double rate);
+/* Slope (rad/s) at sample i. */
+double gb_theta_curve_slope(const gb_theta_curve *c, size_t i);
+/* theta(t), t in s, any t (linear extension outside the record). */
+double gb_theta_curve_eval(const gb_theta_curve *c, double t);
+/* t (s) with theta(t) = target, the first such t for a flat stretch. `*cursor` is the
+ * sample interval the walk starts from and ends on, so that ascending targets cost
+ * O(n + targets) in total (any order works). Targets below y[0] or above y[n-1] are
+ * solved on the linear extensions. */
+double gb_theta_curve_invert(const gb_theta_curve *c, double target, size_t *cursor);
+
+/* Average share of the revolution (fraction, sums to 1 over the tape) of each of the
+ * `ppr` intervals that start at edge i (i mod ppr, i = 0 the first edge), from the
+ * interval times divided by the time of the ppr intervals centred on them, over a
+ * whole number of revolutions. GB_EDATA with fewer than 2 ppr + 1 edges. */
+int gb_tape_shares(const double *times, size_t count, int ppr, double *share);
+
+#endif
