@@ -6,7 +6,7 @@
  * How: one FFT overlap-save pass evaluates the filtered signal y at the samples AND
  * halfway between them (two polyphase branches of one continuous kernel, sharing the
  * forward FFT), i.e. y upsampled by 2. On that 2x grid the signal occupies at most a
- * quarter of the rate, so a short 12-tap Kaiser-windowed sinc (weights from a table
+ * quarter of the rate, so a short 16-tap Kaiser-windowed sinc (weights from a table
  * with linear interpolation between 512 phases) reconstructs y at any time to 1e-5.
  * The pass streams block by block: memory is O(FFT size), not O(record). */
 #include "gearbench/dsp.h"
@@ -19,21 +19,23 @@
 #include <string.h>
 
 enum {
-    INTERP_HALF = 6,              /* taps each side of the 2x-grid interpolator */
+    INTERP_HALF = 8,              /* taps each side of the 2x-grid interpolator */
     INTERP_TAPS = 2 * INTERP_HALF,
-    INTERP_PHASES = 512,          /* table rows between two 2x-grid samples */
+    PHASE_BITS = 9,
+    INTERP_PHASES = 1 << PHASE_BITS, /* table rows between two 2x-grid samples */
     MAX_RADIUS = 16384            /* longest anti-alias filter: 2 * 16384 taps */
 };
 
 #define AA_ATTEN_DB 100.0         /* stop-band attenuation of the anti-alias filter */
-#define INTERP_BETA 8.6           /* Kaiser beta of the 2x-grid interpolator (~88 dB) */
+#define INTERP_BETA 10.5          /* Kaiser beta of the 2x-grid interpolator */
 #define NOFILTER_PASS 0.45        /* without anti-aliasing: flat to 0.45 fs ...     */
 #define NOFILTER_STOP 0.55        /* ... and the 2x images above 0.55 fs rejected    */
 
+/* 8 bytes per query: the page faults of a larger array cost more than its use */
 typedef struct query {
-    int64_t base;   /* first 2x-grid sample of the interpolation kernel */
-    uint32_t row;   /* table phase */
-    float mu;       /* position between rows `row` and `row + 1`, [0, 1) */
+    uint32_t base;  /* first 2x-grid sample of the kernel, from gb_resampler.base0 */
+    uint32_t frac;  /* position between 2x-grid samples in units of 2^-32: the top
+                       PHASE_BITS bits are the table row, the rest the lerp weight */
 } query;
 
 struct gb_resampler {
@@ -44,11 +46,14 @@ struct gb_resampler {
     size_t radius;         /* filter support radius R (input samples) */
     size_t nfft, hop;      /* FFT size N and valid outputs per block M = N - 2R */
     int64_t s_first;       /* first input sample of the first block's output */
+    int64_t base0;         /* 2x-grid origin of query.base */
     double *xin, *y0, *y1; /* [N] */
     fftw_complex *X, *Y, *H0, *H1; /* [N/2 + 1] */
     fftw_plan fwd, inv;
     double *ubuf;          /* [2 * INTERP_TAPS + 2M]: the 2x grid, carry + block */
     double *table;         /* [(INTERP_PHASES) rows][2 * INTERP_TAPS]: weights, deltas */
+    size_t (*interp)(const query *, size_t, size_t, int64_t, int64_t, const double *,
+                     const double *, double *);
 };
 
 /* Modified Bessel function I0 by its power series; converges fast for x <= 30. */
@@ -202,6 +207,54 @@ static void build_table(double *table)
     }
 }
 
+/* The 16-tap interpolation of every query whose kernel ends before grid_end, from
+ * the 2x grid ubuf (ubuf[0] is grid sample grid0). Explicit vectors, because the
+ * compiler may not reorder one scalar sum by itself; the AVX2 twin computes every
+ * lane exactly as the SSE2 one (same pairing, no FMA contraction in ISO C), so both
+ * give the same bits. */
+#define INTERP_BODY(VEC, WIDTH)                                                          \
+    while (qi < n_out && (int64_t)q[qi].base + INTERP_TAPS <= grid_end) {                 \
+        const double *src = ubuf + ((int64_t)q[qi].base - grid0);                        \
+        const double *w = table + (size_t)(q[qi].frac >> (32 - PHASE_BITS)) * 2 * INTERP_TAPS; \
+        const double m = (double)(q[qi].frac & ((1u << (32 - PHASE_BITS)) - 1)) *         \
+                         (1.0 / (double)(1u << (32 - PHASE_BITS)));                      \
+        VEC mu, acc[4 / WIDTH];                                                          \
+        for (int l = 0; l < WIDTH; l++)                                                  \
+            mu[l] = m;                                                                   \
+        memset(acc, 0, sizeof acc);                                                      \
+        for (int j = 0; j < INTERP_TAPS; j += 4) {                                       \
+            for (int h = 0; h < 4 / WIDTH; h++) {                                        \
+                VEC wj, dj, sj;                                                          \
+                memcpy(&wj, w + j + h * WIDTH, sizeof wj);                               \
+                memcpy(&dj, w + INTERP_TAPS + j + h * WIDTH, sizeof dj);                 \
+                memcpy(&sj, src + j + h * WIDTH, sizeof sj);                             \
+                acc[h] += (wj + mu * dj) * sj;                                           \
+            }                                                                            \
+        }                                                                                \
+        double lane[4];                                                                  \
+        memcpy(lane, acc, sizeof lane);                                                  \
+        y[qi++] = (lane[0] + lane[2]) + (lane[1] + lane[3]);                             \
+    }                                                                                    \
+    return qi;
+
+typedef double v2d __attribute__((vector_size(16)));
+typedef double v4d __attribute__((vector_size(32)));
+
+static size_t interp_sse2(const query *q, size_t qi, size_t n_out, int64_t grid0,
+                          int64_t grid_end, const double *ubuf, const double *table, double *y)
+{
+    INTERP_BODY(v2d, 2)
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2")))
+static size_t interp_avx2(const query *q, size_t qi, size_t n_out, int64_t grid0,
+                          int64_t grid_end, const double *ubuf, const double *table, double *y)
+{
+    INTERP_BODY(v4d, 4)
+}
+#endif
+
 void gb_resampler_destroy(gb_resampler *rs)
 {
     if (rs == NULL)
@@ -254,6 +307,10 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
             return NULL;
         }
     }
+    if ((t_query[n_out - 1] - t_query[0]) * fs > 2.0e9) {
+        gb_error_set(GB_EINVAL, "resampler: the query times span more than 2e9 samples");
+        return NULL;
+    }
     if (n_out > SIZE_MAX / sizeof(query)) {
         gb_error_set(GB_ENOMEM, "resampler: %zu query times is too many", n_out);
         return NULL;
@@ -301,22 +358,24 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
     branch_spectrum(&d, 0.0, nfft, rs->xin, rs->H0, rs->fwd);
     branch_spectrum(&d, 0.5, nfft, rs->xin, rs->H1, rs->fwd);
     build_table(rs->table);
+    rs->interp = interp_sse2;
+#if defined(__x86_64__) && defined(__GNUC__)
+    if (__builtin_cpu_supports("avx2"))
+        rs->interp = interp_avx2;
+#endif
 
-    /* Everything that depends on t_query alone: kernel position and phase row. */
-    double rate2 = 2.0 * fs;
+    /* Everything that depends on t_query alone: kernel position and phase. */
+    const double rate2 = 2.0 * fs;
+    rs->base0 = (int64_t)floor(t_query[0] * rate2) - (INTERP_HALF - 1);
     for (size_t i = 0; i < n_out; i++) {
         double p = t_query[i] * rate2;
         double fl = floor(p);
-        double pos = (p - fl) * INTERP_PHASES;
-        uint32_t row = (uint32_t)pos;
-        if (row >= INTERP_PHASES)
-            row = INTERP_PHASES - 1;
-        rs->q[i].base = (int64_t)fl - (INTERP_HALF - 1);
-        rs->q[i].row = row;
-        rs->q[i].mu = (float)(pos - row);
+        double f = (p - fl) * 4294967296.0;
+        rs->q[i].base = (uint32_t)((int64_t)fl - (INTERP_HALF - 1) - rs->base0);
+        rs->q[i].frac = f >= 4294967295.0 ? UINT32_MAX : (uint32_t)f;
     }
     /* floor division: the first block's 2x grid starts at or before the first tap */
-    int64_t b = rs->q[0].base;
+    int64_t b = rs->base0;
     rs->s_first = b >= 0 ? b / 2 : -((-b + 1) / 2);
     return rs;
 }
@@ -338,10 +397,16 @@ int gb_resampler_execute(gb_resampler *rs, const double *x, double *y)
 {
     if (rs == NULL || x == NULL || y == NULL)
         return gb_error_set(GB_EINVAL, "resampler: NULL argument");
+    /* 0 * x is NaN exactly for NaN and Inf: one vectorisable pass, then find it */
+    double probe = 0.0;
     for (size_t i = 0; i < rs->n_in; i++)
-        if (!isfinite(x[i]))
-            return gb_error_set(GB_EDATA, "signal has %s at sample %zu (t = %.9g s)",
-                                isnan(x[i]) ? "NaN" : "Inf", i, (double)i / rs->fs);
+        probe += 0.0 * x[i];
+    if (probe != 0.0) {
+        for (size_t i = 0; i < rs->n_in; i++)
+            if (!isfinite(x[i]))
+                return gb_error_set(GB_EDATA, "signal has %s at sample %zu (t = %.9g s)",
+                                    isnan(x[i]) ? "NaN" : "Inf", i, (double)i / rs->fs);
+    }
 
     const int64_t n = (int64_t)rs->n_in, R = (int64_t)rs->radius, M = (int64_t)rs->hop;
     const size_t nfft = rs->nfft, nc = nfft / 2 + 1;
@@ -385,17 +450,8 @@ int gb_resampler_execute(gb_resampler *rs, const double *x, double *y)
             u[2 * j + 1] = rs->y1[R + j];
 
         /* every query whose kernel ends inside this block; ubuf[0] is grid 2s - C */
-        const int64_t grid0 = 2 * s - C, grid_end = 2 * (s + M);
-        while (qi < rs->n_out && rs->q[qi].base + INTERP_TAPS <= grid_end) {
-            const query *qq = &rs->q[qi];
-            const double *src = ubuf + (qq->base - grid0);
-            const double *w = table + (size_t)qq->row * 2 * INTERP_TAPS;
-            const double mu = qq->mu;
-            double acc = 0.0;
-            for (int j = 0; j < INTERP_TAPS; j++)
-                acc += (w[j] + mu * w[INTERP_TAPS + j]) * src[j];
-            y[qi++] = acc;
-        }
+        qi = rs->interp(rs->q, qi, rs->n_out, 2 * s - C - rs->base0, 2 * (s + M) - rs->base0, ubuf,
+                        table, y);
     }
     return GB_OK;
 }

@@ -1,0 +1,444 @@
+/* The angle-domain resampler against known answers (SPEC 3.4): a signal made of known
+ * orders, sampled in time under a fluctuating speed, with non-synchronous tones and
+ * noise, resampled at the exact t(theta) of a uniform angle grid (so the resampler is
+ * tested alone), then TSA and orders. Also: pass-band accuracy against analytic
+ * tones, anti-aliasing, what linear interpolation loses, and the failure paths. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "test_support.h"
+#include "gearbench/dsp.h"
+#include "gearbench/error.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define FS 25600.0
+
+/* theta(t) = 2 pi f0 (t + eps / (2 pi ff) sin(2 pi ff t)): speed f0 (1 + eps cos(2 pi ff t)) */
+typedef struct speed { double f0, eps, ff; } speed;
+
+static double theta_of(const speed *sp, double t)
+{
+    return 2.0 * M_PI * sp->f0 * (t + sp->eps / (2.0 * M_PI * sp->ff) * sin(2.0 * M_PI * sp->ff * t));
+}
+
+static double omega_of(const speed *sp, double t)
+{
+    return 2.0 * M_PI * sp->f0 * (1.0 + sp->eps * cos(2.0 * M_PI * sp->ff * t));
+}
+
+/* exact t(theta) by Newton: the truth the angle grid would come from */
+static double time_of(const speed *sp, double theta, double guess)
+{
+    double t = guess;
+    for (int it = 0; it < 50; it++) {
+        double dt = (theta_of(sp, t) - theta) / omega_of(sp, t);
+        t -= dt;
+        if (fabs(dt) < 1e-15)
+            break;
+    }
+    return t;
+}
+
+static double *angle_grid(const speed *sp, double t0, size_t revs, size_t S, double *theta0)
+{
+    double *tq = malloc(revs * S * sizeof *tq);
+    assert_non_null(tq);
+    *theta0 = theta_of(sp, t0);
+    double t = t0;
+    for (size_t j = 0; j < revs * S; j++) {
+        t = time_of(sp, *theta0 + 2.0 * M_PI * (double)j / (double)S, t);
+        tq[j] = t;
+    }
+    return tq;
+}
+
+/* naive linear interpolation, for comparison */
+static void linear_resample(const double *x, size_t n, const double *tq, size_t m, double *y)
+{
+    for (size_t i = 0; i < m; i++) {
+        double p = tq[i] * FS;
+        size_t k = (size_t)p;
+        if (k >= n - 1)
+            k = n - 2;
+        double f = p - (double)k;
+        y[i] = (1.0 - f) * x[k] + f * x[k + 1];
+    }
+}
+
+static void tsa_orders(const double *y, size_t revs, size_t S, double *amp, double *ph)
+{
+    double *tsa = malloc(S * sizeof *tsa);
+    assert_non_null(tsa);
+    assert_int_equal(gb_tsa_compute(y, revs, S, tsa), GB_OK);
+    gb_orders *o = gb_orders_create(S);
+    assert_non_null(o);
+    assert_int_equal(gb_orders_execute(o, tsa, amp, ph), GB_OK);
+    gb_orders_destroy(o);
+    free(tsa);
+}
+
+/* A few percent of speed fluctuation, orders 1, 2, 3, 200 and 400 (0.78 of S/2), and
+ * optionally a 50 Hz line, a 0.37-order tone and white noise. S = 1024, 200
+ * revolutions at about 20 rev/s. Fills amp[S/2] and ph[S/2] (linear: NULL skips). */
+static const int KO[] = { 1, 2, 3, 200, 400 };
+static const double KA[] = { 1.0, 0.3, 0.2, 0.5, 0.25 }, KPHI[] = { 0.3, -1.0, 2.0, 0.7, -2.5 };
+#define ORDERS_S 1024
+#define ORDERS_REVS 200
+
+static void run_known_orders(double line, double tone, double sigma, double *amp, double *ph,
+                             double *amp_linear, double *theta0)
+{
+    const speed sp = { 20.0, 0.03, 1.3 };
+    const size_t S = ORDERS_S, revs = ORDERS_REVS;
+    const size_t n = (size_t)(10.6 * FS);
+    double *x = malloc(n * sizeof *x);
+    assert_non_null(x);
+    gb_test_rng rng;
+    gb_test_rng_seed(&rng, 11);
+    for (size_t i = 0; i < n; i++) {
+        double t = (double)i / FS, th = theta_of(&sp, t), v = 0.0;
+        for (int k = 0; k < 5; k++)
+            v += KA[k] * cos(KO[k] * th + KPHI[k]);
+        v += line * cos(2.0 * M_PI * 50.0 * t + 0.4) + tone * cos(0.37 * th) +
+             sigma * gb_test_rng_normal(&rng);
+        x[i] = v;
+    }
+    double *tq = angle_grid(&sp, 0.2, revs, S, theta0);
+    double cutoff = gb_resampler_cutoff(S, sp.f0 * (1.0 - sp.eps));
+    gb_resampler *rs = gb_resampler_create(FS, n, tq, revs * S, cutoff);
+    assert_non_null(rs);
+    double *y = malloc(revs * S * sizeof *y);
+    assert_non_null(y);
+    assert_int_equal(gb_resampler_execute(rs, x, y), GB_OK);
+    tsa_orders(y, revs, S, amp, ph);
+    if (amp_linear != NULL) {
+        linear_resample(x, n, tq, revs * S, y);
+        tsa_orders(y, revs, S, amp_linear, NULL);
+    }
+    gb_resampler_destroy(rs);
+    free(y);
+    free(tq);
+    free(x);
+}
+
+static void known_orders_under_fluctuating_speed(void **state)
+{
+    (void)state;
+    double amp[ORDERS_S / 2], ph[ORDERS_S / 2], ampl[ORDERS_S / 2], theta0;
+    /* the orders alone: only the resampler's error is left */
+    run_known_orders(0.0, 0.0, 0.0, amp, ph, ampl, &theta0);
+    for (int k = 0; k < 5; k++) {
+        printf("clean, order %3d: %.8f (true %.3f, error %.1e; linear interpolation %.6f, error %.1e)\n",
+               KO[k], amp[KO[k]], KA[k], fabs(amp[KO[k]] / KA[k] - 1.0), ampl[KO[k]],
+               fabs(ampl[KO[k]] / KA[k] - 1.0));
+        assert_close(amp[KO[k]], KA[k], 0, 1e-4);
+        /* the grid starts at theta0, so phases are relative to it */
+        double want = remainder(KPHI[k] + KO[k] * theta0, 2.0 * M_PI);
+        assert_close(remainder(ph[KO[k]] - want, 2.0 * M_PI), 0.0, 1e-4, 0);
+    }
+    /* what linear interpolation of the same samples loses: (1 - cos w) / 6 on
+     * average, 7 % at order 200 (4 kHz at 25.6 kHz), 0.4 % already at order 45 */
+    double w = 2.0 * M_PI * 200.0 * 20.0 / FS;
+    assert_close(ampl[200] / KA[3], 1.0 - (1.0 - cos(w)) / 6.0, 0.01, 0);
+    assert_true(ampl[200] < 0.95 * KA[3]);
+
+    /* with a 50 Hz line, a 0.37-order tone and noise: the issue's targets, first
+     * order within 0.3 % and order 200 within 0.5 %; every order within 0.1 % plus
+     * four standard deviations of the noise left after the TSA, sigma sqrt(2 / (N S)) */
+    const double sigma = 0.1;
+    run_known_orders(0.3, 0.1, sigma, amp, ph, NULL, &theta0);
+    double noise = sigma * sqrt(2.0 / (ORDERS_REVS * ORDERS_S));
+    for (int k = 0; k < 5; k++)
+        printf("noisy, order %3d: %.7f (true %.3f, error %.1e, noise sd %.1e)\n", KO[k], amp[KO[k]],
+               KA[k], fabs(amp[KO[k]] / KA[k] - 1.0), noise / KA[k]);
+    assert_close(amp[1], KA[0], 0, 3e-3);
+    assert_close(amp[200], KA[3], 0, 5e-3);
+    for (int k = 0; k < 5; k++)
+        assert_close(amp[KO[k]], KA[k], 4.0 * noise, 1e-3);
+}
+
+/* Non-synchronous components alone (the chain is linear): the TSA leaves at most
+ * amplitude / sqrt(N) of them at any order. */
+static double residual_max(const speed *sp, int which, size_t revs, double amp_in)
+{
+    const size_t S = 512;
+    double dur = (double)revs / sp->f0 * 1.1 + 0.4;
+    size_t n = (size_t)(dur * FS);
+    double *x = malloc(n * sizeof *x);
+    assert_non_null(x);
+    gb_test_rng rng;
+    gb_test_rng_seed(&rng, 5 + (unsigned)which);
+    for (size_t i = 0; i < n; i++) {
+        double t = (double)i / FS;
+        x[i] = which == 0 ? amp_in * cos(2.0 * M_PI * 50.0 * t)
+             : which == 1 ? amp_in * cos(0.37 * theta_of(sp, t))
+                          : amp_in * gb_test_rng_normal(&rng);
+    }
+    double theta0;
+    double *tq = angle_grid(sp, 0.2, revs, S, &theta0);
+    gb_resampler *rs = gb_resampler_create(FS, n, tq, revs * S, gb_resampler_cutoff(S, sp->f0 * 0.9));
+    assert_non_null(rs);
+    double *y = malloc(revs * S * sizeof *y), amp[256];
+    assert_non_null(y);
+    assert_int_equal(gb_resampler_execute(rs, x, y), GB_OK);
+    tsa_orders(y, revs, S, amp, NULL);
+    double mx = 0.0;
+    for (size_t k = 0; k < S / 2; k++)
+        mx = fmax(mx, amp[k]);
+    gb_resampler_destroy(rs);
+    free(y);
+    free(tq);
+    free(x);
+    return mx;
+}
+
+static void non_synchronous_components_average_out(void **state)
+{
+    (void)state;
+    const speed sp = { 20.0, 0.03, 1.3 };
+    const char *what[] = { "50 Hz line", "0.37-order tone", "white noise" };
+    for (int which = 0; which < 3; which++) {
+        for (size_t revs = 25; revs < 400; revs = 4 * revs - 1) {
+            double r = residual_max(&sp, which, revs, 1.0);
+            printf("%-16s N = %3zu: largest order left %.2e (1/sqrt(N) = %.2e)\n", what[which], revs,
+                   r, 1.0 / sqrt((double)revs));
+            assert_true(r <= 1.0 / sqrt((double)revs));
+        }
+    }
+}
+
+/* Pass band: tones at known frequencies read at irregular times against the analytic
+ * value; errors within 1e-4 of the amplitude up to 0.45 fs without anti-aliasing and
+ * up to the cut-off with it. */
+static double tone_error(double f_rel, double cutoff_hz, double *linear_err, double *peak)
+{
+    const size_t n = 40000, m = 20000;
+    double *x = malloc(n * sizeof *x), *tq = malloc(m * sizeof *tq), *y = malloc(m * sizeof *y);
+    assert_non_null(x);
+    assert_non_null(tq);
+    assert_non_null(y);
+    double w = 2.0 * M_PI * f_rel * FS;
+    for (size_t i = 0; i < n; i++)
+        x[i] = cos(w * (double)i / FS + 0.3);
+    gb_test_rng rng;
+    gb_test_rng_seed(&rng, 3);
+    double t0 = 0.1 * (double)n / FS, t1 = 0.9 * (double)n / FS;
+    for (size_t i = 0; i < m; i++)
+        tq[i] = t0 + (t1 - t0) * ((double)i + gb_test_rng_uniform(&rng)) / (double)m;
+    gb_resampler *rs = gb_resampler_create(FS, n, tq, m, cutoff_hz);
+    assert_non_null(rs);
+    assert_int_equal(gb_resampler_execute(rs, x, y), GB_OK);
+    double err = 0.0, pk = 0.0;
+    for (size_t i = 0; i < m; i++) {
+        err = fmax(err, fabs(y[i] - cos(w * tq[i] + 0.3)));
+        pk = fmax(pk, fabs(y[i]));
+    }
+    if (peak != NULL)
+        *peak = pk;
+    if (linear_err != NULL) {
+        linear_resample(x, n, tq, m, y);
+        double e = 0.0;
+        for (size_t i = 0; i < m; i++)
+            e = fmax(e, fabs(y[i] - cos(w * tq[i] + 0.3)));
+        *linear_err = e;
+    }
+    gb_resampler_destroy(rs);
+    free(x);
+    free(tq);
+    free(y);
+    return err;
+}
+
+static void pass_band_is_flat(void **state)
+{
+    (void)state;
+    double worst = 0.0;
+    for (double f = 0.0; f <= 0.4501; f += 0.025) {
+        double lin;
+        double e = tone_error(f, 0.0, &lin, NULL);
+        printf("no anti-alias, f = %.3f fs: max error %.2e (linear interpolation %.2e)\n", f, e, lin);
+        worst = fmax(worst, e);
+    }
+    assert_true(worst < 1e-4);
+    /* with the anti-alias filter at 0.3 fs: flat to the cut-off ... */
+    double cut = 0.3 * FS;
+    worst = 0.0;
+    for (double f = 0.0; f <= 0.3001; f += 0.025) {
+        double e = tone_error(f, cut, NULL, NULL);
+        printf("cut-off 0.3 fs, f = %.3f fs: max error %.2e\n", f, e);
+        worst = fmax(worst, e);
+    }
+    assert_true(worst < 1e-4);
+    /* ... and 100 dB down beyond cut-off / 0.9 (the output is then just the error) */
+    for (double f = 0.34; f <= 0.5; f += 0.04) {
+        double pk;
+        tone_error(f, cut, NULL, &pk);
+        printf("cut-off 0.3 fs, f = %.3f fs (stop band): output %.2e of the amplitude\n", f, pk);
+        assert_true(pk < 1e-5);
+    }
+}
+
+/* An order above S/2 must not fold into the spectrum: order 560 at S = 1024 folds
+ * onto order 464 when nothing filters it (as the unfiltered run shows), and stays
+ * below 1 % of its amplitude with the cut-off of gb_resampler_cutoff. */
+static void no_order_above_half_s_aliases(void **state)
+{
+    (void)state;
+    const speed sp = { 20.0, 0.03, 1.3 };
+    const size_t S = 1024, revs = 40;
+    const size_t n = (size_t)(2.6 * FS);
+    double *x = malloc(n * sizeof *x);
+    assert_non_null(x);
+    for (size_t i = 0; i < n; i++)
+        x[i] = cos(560.0 * theta_of(&sp, (double)i / FS)) + 0.5 * cos(3.0 * theta_of(&sp, (double)i / FS));
+    double theta0;
+    double *tq = angle_grid(&sp, 0.2, revs, S, &theta0);
+    double *y = malloc(revs * S * sizeof *y), amp[512];
+    assert_non_null(y);
+    for (int filtered = 0; filtered < 2; filtered++) {
+        double cutoff = filtered ? gb_resampler_cutoff(S, sp.f0 * (1.0 - sp.eps)) : 0.0;
+        gb_resampler *rs = gb_resampler_create(FS, n, tq, revs * S, cutoff);
+        assert_non_null(rs);
+        assert_int_equal(gb_resampler_execute(rs, x, y), GB_OK);
+        tsa_orders(y, revs, S, amp, NULL);
+        double worst = 0.0;
+        for (size_t k = 1; k < S / 2; k++)
+            if (k != 3)
+                worst = fmax(worst, amp[k]);
+        printf("%s: order 464 = %.2e, largest other = %.2e, order 3 = %.6f\n",
+               filtered ? "anti-aliased" : "unfiltered", amp[464], worst, amp[3]);
+        if (filtered)
+            assert_true(worst < 0.01);
+        else
+            assert_close(amp[464], 1.0, 0.01, 0);
+        assert_close(amp[3], 0.5, 0, 1e-4);
+        gb_resampler_destroy(rs);
+    }
+    free(y);
+    free(tq);
+    free(x);
+}
+
+/* A constant stays exactly constant up to both ends (unit DC gain, even reflection);
+ * running twice, or another signal in between, gives the same bits. */
+static void ends_and_repeatability(void **state)
+{
+    (void)state;
+    const size_t n = 5000, m = 3001;
+    double *x = malloc(n * sizeof *x), *z = malloc(n * sizeof *z), *tq = malloc(m * sizeof *tq);
+    double *y1 = malloc(m * sizeof *y1), *y2 = malloc(m * sizeof *y2);
+    assert_non_null(x);
+    assert_non_null(z);
+    assert_non_null(tq);
+    assert_non_null(y1);
+    assert_non_null(y2);
+    double t_end = (double)(n - 1) / FS;
+    for (size_t i = 0; i < m; i++)
+        tq[i] = t_end * (double)i / (double)(m - 1);
+    for (size_t i = 0; i < n; i++) {
+        x[i] = 2.5;
+        z[i] = sin(0.01 * (double)i) + (double)(i % 7);
+    }
+    gb_resampler *rs = gb_resampler_create(FS, n, tq, m, 0.2 * FS);
+    assert_non_null(rs);
+    assert_int_equal(gb_resampler_execute(rs, x, y1), GB_OK);
+    for (size_t i = 0; i < m; i++)
+        assert_close(y1[i], 2.5, 1e-12, 0);
+    assert_int_equal(gb_resampler_execute(rs, z, y1), GB_OK);
+    assert_int_equal(gb_resampler_execute(rs, x, y2), GB_OK);
+    assert_int_equal(gb_resampler_execute(rs, z, y2), GB_OK);
+    assert_memory_equal(y1, y2, m * sizeof *y1);
+    gb_resampler_destroy(rs);
+    gb_resampler_destroy(NULL);
+    free(x);
+    free(z);
+    free(tq);
+    free(y1);
+    free(y2);
+}
+
+static void cutoff_and_margin(void **state)
+{
+    (void)state;
+    assert_close(gb_resampler_cutoff(1024, 20.0), 0.45 * 1024 * 20.0, 0, 1e-15);
+    assert_close(gb_resampler_cutoff(1024, 0.0), 0.0, 0, 0);
+    assert_close(gb_resampler_cutoff(1024, NAN), 0.0, 0, 0);
+    double m_none = gb_resampler_margin(FS, 0.0), m_aa = gb_resampler_margin(FS, 9000.0);
+    assert_true(m_none > 0.0 && m_none < 0.01);
+    assert_true(m_aa > m_none && m_aa < 0.05);
+    assert_true(isnan(gb_resampler_margin(-1.0, 0.0)));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+}
+
+static void bad_arguments_are_refused(void **state)
+{
+    (void)state;
+    double x[100], tq[3] = { 0.0, 1e-3, 2e-3 }, y[3];
+    for (int i = 0; i < 100; i++)
+        x[i] = (double)i;
+    assert_null(gb_resampler_create(0.0, 100, tq, 3, 0.0));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_null(gb_resampler_create(NAN, 100, tq, 3, 0.0));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_null(gb_resampler_create(FS, 3, tq, 3, 0.0));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_null(gb_resampler_create(FS, 100, tq, 3, NAN));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_null(gb_resampler_create(FS, 100, NULL, 3, 0.0));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_null(gb_resampler_create(FS, 100, tq, 0, 0.0));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    /* t_query out of range: past the last sample, before the first, NaN */
+    double late[2] = { 0.0, 100.0 / FS };
+    assert_null(gb_resampler_create(FS, 100, late, 2, 0.0));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_non_null(strstr(gb_error_message(), "outside the record"));
+    double early[2] = { -1e-6, 0.0 };
+    assert_null(gb_resampler_create(FS, 100, early, 2, 0.0));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    double nan_t[2] = { 0.0, NAN };
+    assert_null(gb_resampler_create(FS, 100, nan_t, 2, 0.0));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    double back[3] = { 1e-3, 0.5e-3, 2e-3 };
+    assert_null(gb_resampler_create(FS, 100, back, 3, 0.0));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_non_null(strstr(gb_error_message(), "ascending"));
+    /* the last sample itself is in range */
+    double last[1] = { 99.0 / FS };
+    gb_resampler *rs = gb_resampler_create(FS, 100, last, 1, 0.0);
+    assert_non_null(rs);
+    assert_int_equal(gb_resampler_execute(rs, x, y), GB_OK);
+    assert_close(y[0], 99.0, 0.5, 0); /* the reflected ramp bends at the end */
+    gb_resampler_destroy(rs);
+
+    rs = gb_resampler_create(FS, 100, tq, 3, 0.0);
+    assert_non_null(rs);
+    x[57] = NAN;
+    assert_int_equal(gb_resampler_execute(rs, x, y), GB_EDATA);
+    assert_non_null(strstr(gb_error_message(), "sample 57"));
+    x[57] = INFINITY;
+    assert_int_equal(gb_resampler_execute(rs, x, y), GB_EDATA);
+    assert_int_equal(gb_resampler_execute(rs, NULL, y), GB_EINVAL);
+    assert_int_equal(gb_resampler_execute(NULL, x, y), GB_EINVAL);
+    gb_resampler_destroy(rs);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(known_orders_under_fluctuating_speed),
+        cmocka_unit_test(non_synchronous_components_average_out),
+        cmocka_unit_test(pass_band_is_flat),
+        cmocka_unit_test(no_order_above_half_s_aliases),
+        cmocka_unit_test(ends_and_repeatability),
+        cmocka_unit_test(cutoff_and_margin),
+        cmocka_unit_test(bad_arguments_are_refused),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
