@@ -470,13 +470,14 @@ gb_recording *gb_io_read_hdf5(const char *path, off_t file_size, const gb_read_o
     if (fapl >= 0)
         H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG);
     r.file = H5Fopen(path, H5F_ACC_RDONLY, fapl);
-    if (fapl >= 0)
-        H5Pclose(fapl);
+    /* Taken before any other call: a successful call clears the error stack. */
     if (r.file < 0) {
         h5_msg m;
         rc = gb_error_set(GB_EDATA, "cannot read '%s' as HDF5 (truncated or corrupt): %s", path,
                           h5_last_error(&m)[0] ? m.text : "unknown error");
     }
+    if (fapl >= 0)
+        H5Pclose(fapl);
     if (rc == GB_OK)
         rc = check_root(&r);
     if (rc == GB_OK)
@@ -645,12 +646,12 @@ int gb_io_write_hdf5(const gb_recording *rec, const char *path, int float32, int
     /* HDF5 opens files by name: it truncates and fills the temporary file that
      * gb_atomic_open made, and the commit renames it into place. */
     hid_t file = H5Fcreate(gb_atomic_temp_path(af), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
-    if (fapl >= 0)
-        H5Pclose(fapl);
     if (file < 0) {
         h5_msg m;
         rc = gb_error_set(GB_ECANTCREAT, "cannot create '%s': %s", path, h5_last_error(&m));
     }
+    if (fapl >= 0)
+        H5Pclose(fapl);
     int version = 1;
     if (rc == GB_OK && (write_string_attr(file, "format", FORMAT_NAME) != GB_OK ||
                         write_scalar_attr(file, "version", H5T_STD_I32LE, H5T_NATIVE_INT, &version) != GB_OK))
