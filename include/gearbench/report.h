@@ -213,8 +213,8 @@ int gb_report_set_subtitle(gb_report *r, const char *text);
 int gb_report_set_footer(gb_report *r, const char *tool_version, const char *date);
 
 /* A section heading (h2, id required) or a subsection (h3, id may be NULL for no
- * anchor); both are listed in the table of contents, which is drawn after the title
- * when the page has at least two headings. */
+ * anchor). Headings with an id are listed in the table of contents, which is drawn
+ * after the title when the page has at least two of them. */
 int gb_report_section(gb_report *r, const char *id, const char *heading);
 int gb_report_subsection(gb_report *r, const char *id, const char *heading);
 /* A paragraph of plain text. */

@@ -141,7 +141,12 @@ static void label_one(double v, double step, double maxabs, gb_tick_format fmt,
     if (fmt == GB_TICKS_AUTO)
         fmt = (ref == 0 || (ref >= 1e-2 && ref < 1e5)) ? GB_TICKS_PLAIN : GB_TICKS_SI;
     if (v == 0) {
-        with_unit(out, cap, "0", "", unit);
+        /* plain axes keep their decimals (0.0, 0.2, ...); scaled ones read "0" */
+        if (fmt == GB_TICKS_PLAIN && step > 0)
+            gbr_fmt_fixed(0, decimals_for(step), 0, 1, num, sizeof num);
+        else
+            snprintf(num, sizeof num, "0");
+        with_unit(out, cap, num, "", unit);
         return;
     }
     int e = ref > 0 ? (int)floor(log10(ref) + 1e-12) : 0;
