@@ -9,6 +9,7 @@
 #include "gearbench/output.h"
 #include "model/mesh_csv.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -29,8 +30,8 @@ typedef struct axis {
 struct gb_mesh_surface {
     axis ap, ad;
     double *k;         /* np * nd node values, copied */
-    double *coef;      /* ap.ncell * ad.ncell * 16 bicubic coefficients a[i][j] u^i v^j */
-    double *top;       /* ap.ncell * 4: the edge delta = delta_max (1-D Hermite in u), exact at nodes */
+    double *coef;      /* ap.ncell * ad.ncell * 16 bicubic coefficients: a[4 j + i] of
+                          u^i v^j, so that the four u-rows evaluate side by side */
 };
 
 enum { MAX_BUCKETS = 1 << 16 };
@@ -84,19 +85,27 @@ static void axis_free(axis *a)
 }
 
 /* The cell holding x (already within [x[0], x[n]] for this axis) and the local
- * coordinate in [0, 1]. */
+ * coordinate in [0, 1]. Branch-free but for the (rarely taken) bucket walk. */
 static inline size_t axis_locate(const axis *a, double x, double *t)
 {
     double fb = (x - a->lo) * a->scale;
-    size_t b = fb > 0.0 ? (size_t)fb : 0;
-    if (b >= a->nbucket)
-        b = a->nbucket - 1;
+    /* a signed conversion is one instruction; fb is in [0, nbucket] here */
+    long b = (long)(fb > 0.0 ? fb : 0.0);
+    b = b < (long)a->nbucket ? b : (long)a->nbucket - 1;
     size_t c = a->bucket[b];
     while (c + 1 < a->ncell && a->x[c + 1] <= x)
         c++;
     double u = (x - a->x[c]) * a->inv_h[c];
-    *t = u < 0.0 ? 0.0 : (u > 1.0 ? 1.0 : u);
+    u = u < 0.0 ? 0.0 : u;
+    *t = u > 1.0 ? 1.0 : u;
     return c;
+}
+
+/* The u^i row of a cell's coefficients at v: the same expression at create time
+ * (node exactness) and in eval. */
+static inline double row_value(const double *a, int i, double v, double v2, double v3)
+{
+    return (a[i] + a[4 + i] * v) + (a[8 + i] * v2 + a[12 + i] * v3);
 }
 
 /* Steffen (1990) slope at a node from the neighbouring widths and secants: monotone
@@ -207,12 +216,11 @@ gb_mesh_surface *gb_mesh_surface_create(const double *p, size_t np, const double
     size_t nn = np * nd, ncp = s->ap.ncell, ncd = s->ad.ncell;
     s->k = malloc(nn * sizeof *s->k);
     s->coef = malloc(ncp * ncd * 16 * sizeof *s->coef);
-    s->top = malloc(ncp * 4 * sizeof *s->top);
     fp = malloc(nn * sizeof *fp);
     fd = malloc(nn * sizeof *fd);
     fpd = malloc(nn * sizeof *fpd);
     tmp = malloc(nn * sizeof *tmp);
-    if (s->k == NULL || s->coef == NULL || s->top == NULL || !fp || !fd || !fpd || !tmp) {
+    if (s->k == NULL || s->coef == NULL || !fp || !fd || !fpd || !tmp) {
         gb_error_set(GB_ENOMEM, "out of memory");
         goto fail;
     }
@@ -257,10 +265,26 @@ gb_mesh_surface *gb_mesh_surface_create(const double *p, size_t np, const double
                 double c[4];
                 hermite(G[r][0], G[r][1], G[r][2], G[r][3], c);
                 for (int q = 0; q < 4; q++)
-                    a[r * 4 + q] = c[q];
+                    a[4 * q + r] = c[q];
             }
-            if (cj + 1 == ncd)
-                hermite(F[0][1], F[1][1], F[2][1], F[3][1], s->top + ci * 4);
+            if (nd > 1 && cj + 1 == ncd) {
+                /* delta = delta_max is evaluated at v = h * (1 / h), which need not
+                 * round to 1, and the four terms need not add up exactly: nudge the
+                 * cubic coefficient of the u^0 row until the node value comes out
+                 * bit for bit (a change of a few ulps, invisible to C1). */
+                double vt = (delta[nd - 1] - delta[nd - 2]) * s->ad.inv_h[cj];
+                vt = vt > 1.0 ? 1.0 : vt;
+                double target = F[0][1], vt2 = vt * vt, vt3 = vt2 * vt;
+                for (int it = 0; it < 16; it++) {
+                    double got = row_value(a, 0, vt, vt2, vt3);
+                    if (got == target)
+                        break;
+                    double step = (target - got) / vt3;
+                    if (step == 0.0)
+                        step = copysign(nextafter(fabs(a[12]), INFINITY) - fabs(a[12]), target - got);
+                    a[12] += step;
+                }
+            }
         }
     }
     free(fp); free(fd); free(fpd); free(tmp);
@@ -289,14 +313,13 @@ void gb_mesh_surface_destroy(gb_mesh_surface *s)
     axis_free(&s->ad);
     free(s->k);
     free(s->coef);
-    free(s->top);
     free(s);
 }
 
 double gb_mesh_surface_eval(const gb_mesh_surface *s, double p, double delta,
                             double *dk_dp, double *dk_ddelta)
 {
-    if (!(delta > 0.0) || !isfinite(p)) {
+    if (!(delta > 0.0) || !(fabs(p) <= DBL_MAX)) {
         /* contact loss; NaN in gives NaN out rather than an arbitrary cell */
         double r = (isnan(delta) || !isfinite(p)) ? NAN : 0.0;
         if (dk_dp) *dk_dp = r;
@@ -304,51 +327,43 @@ double gb_mesh_surface_eval(const gb_mesh_surface *s, double p, double delta,
         return r;
     }
     const axis *ap = &s->ap, *ad = &s->ad;
-    double pw = p - floor(p);
-    if (pw < ap->x[0])
-        pw += 1.0;
+    double pw;
+    if (fabs(p) < 4e15) {
+        /* frac(p) without a libm call: exact, |p| < 2^52 converts exactly */
+        pw = p - (double)(long long)p;
+        pw += pw < 0.0 ? 1.0 : 0.0;
+    } else {
+        pw = p - floor(p);
+    }
+    pw += pw < ap->x[0] ? 1.0 : 0.0;
     double u, v;
     size_t ci = axis_locate(ap, pw, &u);
-    double hu = ap->inv_h[ci];
-    const double *a;
-    if (delta >= ad->x[ad->n - 1]) {
-        /* clamped above: the top edge (exact at the nodes), flat in delta beyond it;
-         * on the edge itself dk/ddelta is the one-sided value from inside */
-        a = s->top + ci * 4;
-        if (dk_dp) *dk_dp = ((3.0 * a[3] * u + 2.0 * a[2]) * u + a[1]) * hu;
-        if (dk_ddelta) {
-            *dk_ddelta = 0.0;
-            if (delta == ad->x[ad->n - 1] && ad->n > 1) {
-                size_t cj = ad->ncell - 1;
-                const double *q = s->coef + (ci * ad->ncell + cj) * 16;
-                double dr[4];
-                for (int i = 0; i < 4; i++)
-                    dr[i] = 3.0 * q[4 * i + 3] + 2.0 * q[4 * i + 2] + q[4 * i + 1];
-                *dk_ddelta = (((dr[3] * u + dr[2]) * u + dr[1]) * u + dr[0]) * ad->inv_h[cj];
-            }
-        }
-        return ((a[3] * u + a[2]) * u + a[1]) * u + a[0];
+    /* clamp delta into the grid; outside it the surface is flat in delta */
+    double dlo = ad->x[0], dhi = ad->x[ad->n - 1];
+    double dc = delta < dlo ? dlo : delta;
+    dc = dc > dhi ? dhi : dc;
+    double inside = (double)((delta >= dlo) & (delta <= dhi));
+    size_t cj = axis_locate(ad, dc, &v);
+    const double *a = s->coef + (ci * ad->ncell + cj) * 16;
+    double v2 = v * v, v3 = v2 * v;
+    double r[4];
+    for (int i = 0; i < 4; i++)
+        r[i] = row_value(a, i, v, v2, v3);
+    double k = ((r[3] * u + r[2]) * u + r[1]) * u + r[0];
+    /* derivatives into locals first: a store through dk_dp could alias the
+     * coefficients as far as the compiler knows */
+    double gp = 0.0, gd = 0.0;
+    if (dk_dp)
+        gp = ((3.0 * r[3] * u + 2.0 * r[2]) * u + r[1]) * ap->inv_h[ci];
+    if (dk_ddelta) {
+        double w1 = 2.0 * v, w2 = 3.0 * v2, dr[4];
+        for (int i = 0; i < 4; i++)
+            dr[i] = a[4 + i] + (a[8 + i] * w1 + a[12 + i] * w2);
+        gd = inside * (((dr[3] * u + dr[2]) * u + dr[1]) * u + dr[0]) * ad->inv_h[cj];
     }
-    size_t cj;
-    double dflat = 1.0;
-    if (delta < ad->x[0]) {
-        cj = 0;
-        v = 0.0;
-        dflat = 0.0;
-    } else {
-        cj = axis_locate(ad, delta, &v);
-    }
-    a = s->coef + (ci * ad->ncell + cj) * 16;
-    double r[4], dr[4];
-    for (int i = 0; i < 4; i++) {
-        const double *q = a + 4 * i;
-        r[i] = ((q[3] * v + q[2]) * v + q[1]) * v + q[0];
-        dr[i] = (3.0 * q[3] * v + 2.0 * q[2]) * v + q[1];
-    }
-    if (dk_dp) *dk_dp = ((3.0 * r[3] * u + 2.0 * r[2]) * u + r[1]) * hu;
-    if (dk_ddelta)
-        *dk_ddelta = dflat * (((dr[3] * u + dr[2]) * u + dr[1]) * u + dr[0]) * ad->inv_h[cj];
-    return ((r[3] * u + r[2]) * u + r[1]) * u + r[0];
+    if (dk_dp) *dk_dp = gp;
+    if (dk_ddelta) *dk_ddelta = gd;
+    return k;
 }
 
 void gb_mesh_surface_grid(const gb_mesh_surface *s, size_t *np, size_t *nd,
