@@ -1,0 +1,234 @@
+/* gearbench/insights.h — studying the model (paper section 5.3, Table 8, Figs. 24-29,
+ * Table 9; SPEC section 7): the force contributions of the equation of motion per body
+ * and direction (meshing K q, viscous alpha M qdot + beta K qdot, friction K_f q = mu N t),
+ * their means and mesh harmonics computed through the same measurement chain as the
+ * validation's Index_TSA, and parameter sweeps over a grid (OpenMP, shardable across
+ * machines, mergeable) with JSON, CSV and an HTML page of plots.
+ *
+ * Sign convention: a contribution is the generalised force as it stands on the
+ * left-hand side of M q'' + C q' + K q + f_f = f_e (gb_model_state's mesh[], viscous[],
+ * friction[]), i.e. the force the body applies to the mesh / damper / sliding contact,
+ * the same sense as the bearing forces (force of the body on its bearing). On average
+ * over whole revolutions mesh + viscous + friction = -bearing for every translation.
+ * Units: N for forces, m for the TE, W for powers, rpm for speeds.
+ *
+ * Thread safety: everything here may run on distinct objects from distinct threads
+ * except gb_contributions_analyse / _compute, which run gb_chain_run (FFTW planning)
+ * and so must not run concurrently with other FFTW planning; gb_sweep_run handles
+ * that itself (simulations in parallel, analyses serialised). */
+#ifndef GEARBENCH_INSIGHTS_H
+#define GEARBENCH_INSIGHTS_H
+
+#include <stddef.h>
+#include <jansson.h>
+
+#include "gearbench/model.h"
+#include "gearbench/progress.h"
+#include "gearbench/recording.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- force contributions (paper Table 8, Figs. 24-27) -------------------------------- */
+
+#define GB_CONTRIB_BODIES 2     /* worm, gear */
+#define GB_CONTRIB_DIRS 3       /* x, y, z */
+#define GB_CONTRIB_KINDS 3      /* mesh, viscous, friction */
+#define GB_CONTRIB_HARMONICS 3  /* orders Z_w, 2 Z_w, 3 Z_w of the worm revolution */
+
+enum { GB_BODY_WORM = 0, GB_BODY_GEAR = 1 };
+enum { GB_DIR_X = 0, GB_DIR_Y = 1, GB_DIR_Z = 2 };
+enum { GB_CONTRIB_MESH = 0, GB_CONTRIB_VISCOUS = 1, GB_CONTRIB_FRICTION = 2 };
+
+/* "worm"/"gear", "x"/"y"/"z", "mesh"/"viscous"/"friction"; NULL out of range. */
+const char *gb_contrib_body_name(int body);
+const char *gb_contrib_dir_name(int dir);
+const char *gb_contrib_kind_name(int kind);
+/* The series channel of one contribution, "<kind>_<body>_<dir>" ("friction_worm_x"),
+ * into buf[n]. GB_EINVAL out of range or when buf is too small. */
+int gb_contrib_channel_name(int body, int dir, int kind, char *buf, size_t n);
+
+/* One contribution in one direction of one body. */
+typedef struct gb_contrib_value {
+    double mean;                            /* N, orders[0] of the TSA (paper Fig. 26) */
+    double harmonic[GB_CONTRIB_HARMONICS];  /* N, amplitudes at orders Z_w, 2 Z_w, 3 Z_w */
+    double harmonics;                       /* N, their sum (paper Fig. 27) */
+} gb_contrib_value;
+
+/* Everything one operating point gives: the contributions and what a sweep reports. */
+typedef struct gb_contributions {
+    gb_contrib_value value[GB_CONTRIB_BODIES][GB_CONTRIB_DIRS][GB_CONTRIB_KINDS];
+    double bearing_mean[GB_CONTRIB_BODIES][GB_CONTRIB_DIRS];  /* N, bearing_<body>_<dir> */
+    double bearing_index[GB_CONTRIB_BODIES][GB_CONTRIB_DIRS]; /* N, its Index_TSA */
+    double te_index;          /* m, Index_TSA of te (delta) */
+    double mean_rpm;          /* worm speed over the analysed revolutions (tach_worm) */
+    double power_in_W;        /* mean input power: shaft torque x motor speed */
+    double power_out_W;       /* mean output power: load torque x gear speed */
+    double efficiency;        /* power_out_W / power_in_W; NAN when power_in_W <= 0 */
+    size_t revolutions;       /* whole worm revolutions averaged */
+    size_t samples_per_rev;   /* S */
+    size_t mesh_order;        /* Z_w: the index order of a TSA over worm revolutions */
+} gb_contributions;
+
+typedef struct gb_contrib_options {
+    size_t samples_per_rev;   /* S, even, default 1024; 3 Z_w < S/2 */
+    size_t mesh_order;        /* 0 (default): Z_w from the recording's meta worm_starts */
+} gb_contrib_options;
+
+void gb_contrib_options_init(gb_contrib_options *opt);
+
+/* Simulate p (gb_simulate_observe) and return the numerical bench recording of SPEC
+ * section 4 with, in addition, one channel per contribution (18: kind x body x
+ * direction, named by gb_contrib_channel_name, N) and power_in, power_out (W), all at
+ * the output sample rate. *series is new (caller destroys). Errors of gb_simulate;
+ * GB_EDATA when the worm does not turn (no tach to average over). */
+int gb_contributions_simulate(const gb_params *p, gb_recording **series,
+                              gb_progress_fn progress, void *user);
+
+/* The measurement chain (gb_chain_run: tach_worm, TSA over worm revolutions, orders)
+ * on such a recording: means (orders[0]) and the first three mesh harmonics of every
+ * contribution, Index_TSA (order Z_w) and mean of each bearing force, Index_TSA of te,
+ * mean powers and the efficiency. Missing channels: GB_ENOTFOUND; chain errors as
+ * gb_chain_run. opt may be NULL (defaults). Not concurrent with FFTW planning. */
+int gb_contributions_analyse(const gb_recording *series, const gb_contrib_options *opt,
+                             gb_contributions *out);
+
+/* Both: simulate and analyse. series (may be NULL) receives the recording. */
+int gb_contributions_compute(const gb_params *p, const gb_contrib_options *opt,
+                             gb_contributions *out, gb_recording **series,
+                             gb_progress_fn progress, void *user);
+
+/* The SPEC section 7 document, exactly: {"gear": {"x": {"mesh": {"mean": m,
+ * "harmonics": h}, "viscous": {..}, "friction": {..}}, "y": {..}, "z": {..}},
+ * "worm": {..}} (N). NULL when out of memory. */
+json_t *gb_contributions_json(const gb_contributions *c);
+/* Write the JSON document (path ending ".json") or a CSV (".csv": header
+ * body,direction,contribution,mean_N,harmonics_N,h1_N,h2_N,h3_N, one row per body,
+ * direction and contribution) atomically. GB_EINVAL for another extension,
+ * GB_ECANTCREAT / GB_EIO. */
+int gb_contributions_write(const gb_contributions *c, const char *path);
+
+/* ---- parameter sweeps (paper Table 9, Figs. 28-29) ----------------------------------- */
+
+/* A grid: base parameters and up to GB_SWEEP_MAX_AXES axes, each a parameter key with
+ * a list of values (strings in file units, applied with gb_params_set). The points are
+ * the Cartesian product in row-major order: the last axis varies fastest, i.e. point
+ * k has index i_a = (k / stride_a) mod n_a with stride_a the product of the lengths of
+ * the axes after a (as nested loops in the order the axes were added). */
+#define GB_SWEEP_MAX_AXES 8
+#define GB_SWEEP_MAX_POINTS 1000000
+
+typedef struct gb_sweep gb_sweep;
+
+/* A grid over `base` (copied) with no axes (one point: the base). NULL on ENOMEM. */
+gb_sweep *gb_sweep_create(const gb_params *base);
+void gb_sweep_destroy(gb_sweep *s);
+
+/* Add an axis from "section.key=v1,v2,..." (spaces around items allowed). Every value
+ * is checked now by gb_params_set on a copy of the base: GB_ECONFIG naming the key for
+ * an unknown key or a bad value; GB_EINVAL for an empty list or item, a key varied
+ * twice, more than GB_SWEEP_MAX_AXES axes or more than GB_SWEEP_MAX_POINTS points. */
+int gb_sweep_add_axis(gb_sweep *s, const char *spec);
+/* The same with the key and the values given separately (copied). */
+int gb_sweep_add_axis_values(gb_sweep *s, const char *key, const char *const *values,
+                             size_t n);
+
+const gb_params *gb_sweep_base(const gb_sweep *s);
+size_t gb_sweep_axis_count(const gb_sweep *s);
+const char *gb_sweep_axis_key(const gb_sweep *s, size_t axis);          /* NULL beyond */
+size_t gb_sweep_axis_length(const gb_sweep *s, size_t axis);            /* 0 beyond */
+const char *gb_sweep_axis_value(const gb_sweep *s, size_t axis, size_t i); /* NULL beyond */
+/* Number of points: the product of the axis lengths (1 without axes). */
+size_t gb_sweep_point_count(const gb_sweep *s);
+/* idx[axis_count] for point k (GB_EINVAL for k out of range). */
+int gb_sweep_point_indices(const gb_sweep *s, size_t k, size_t *idx);
+/* The base with point k's values applied (GB_EINVAL for k out of range, then the
+ * errors of gb_params_set). */
+int gb_sweep_point_params(const gb_sweep *s, size_t k, gb_params *out);
+
+/* Shards for a cluster's job array: point k (0-based) belongs to shard
+ * (k mod n_shards) + 1, shards numbered 1..n_shards. 1 when it does, 0 when not or for
+ * a bad shard (shard == 0, shard > n_shards). */
+int gb_sweep_shard_contains(size_t k, size_t shard, size_t n_shards);
+
+typedef struct gb_sweep_options {
+    gb_contrib_options analysis;
+    int jobs;                 /* threads (OpenMP), >= 1; 0 = one per core */
+    size_t shard, shards;     /* run shard `shard` of `shards` (1-based); 1 of 1 = all */
+} gb_sweep_options;
+
+void gb_sweep_options_init(gb_sweep_options *opt);
+
+typedef struct gb_sweep_point {
+    size_t index;             /* k in the whole grid */
+    int status;               /* GB_OK, or the error that stopped this point */
+    char message[256];        /* its message ("" when ok) */
+    gb_contributions result;  /* valid when status == GB_OK */
+} gb_sweep_point;
+
+typedef struct gb_sweep_result gb_sweep_result;
+
+/* Run the points of the shard (all of them for 1 of 1): each point simulated on its
+ * own thread (gb_contributions_simulate), the analyses serialised. The outcome does
+ * not depend on jobs: every point is computed the same way, bit for bit. A point that
+ * fails is recorded with its status and message and the others go on; the run itself
+ * fails (NULL *out) only for bad options (GB_EINVAL: shard 0 or > shards, jobs < 0),
+ * out of memory or cancellation through progress (called from one thread at a time
+ * with the fraction of points done). */
+int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result **out,
+                 gb_progress_fn progress, void *user);
+void gb_sweep_result_destroy(gb_sweep_result *r);
+
+/* The grid the result belongs to (owned by the result). */
+const gb_sweep *gb_sweep_result_grid(const gb_sweep_result *r);
+/* The shard it holds: 1 of 1 for a whole grid (also a merged one). */
+void gb_sweep_result_shard(const gb_sweep_result *r, size_t *shard, size_t *shards);
+/* Points held, ascending in index; i < gb_sweep_result_count. */
+size_t gb_sweep_result_count(const gb_sweep_result *r);
+const gb_sweep_point *gb_sweep_result_point(const gb_sweep_result *r, size_t i);
+/* GB_OK when every point succeeded, else the status of the first failed point (its
+ * message recorded with gb_error_set, prefixed with the point's values). */
+int gb_sweep_result_status(const gb_sweep_result *r);
+
+/* sweep.json: {"schema_version": 1, "format": "gearbench-sweep", "grid": {"axes":
+ * [{"key": k, "values": ["v1", ...]}], "points": P, "order": "..."}, "shard":
+ * {"index": I, "count": N}, "base": {"section.key": "value", ...}, "analysis":
+ * {"samples_per_rev": S, "mesh_order": Z}, "points": [{"index": k, "values":
+ * {"key": v}, "status": "ok", "mean_rpm", "efficiency", "power_in_W", "power_out_W",
+ * "revolutions", "index_tsa": {"bearing_worm_x": .., .., "te": ..}, "bearing_mean":
+ * {..}, "contributions": <gb_contributions_json>}, ...]}. A failed point has
+ * "status": "error" and "error": message instead of the numbers. Values that parse
+ * as numbers are JSON numbers, others strings. NULL when out of memory. */
+json_t *gb_sweep_result_json(const gb_sweep_result *r);
+/* Back from that document (numbers round-trip exactly). GB_EDATA naming what is wrong
+ * for anything malformed. */
+gb_sweep_result *gb_sweep_result_from_json(const json_t *doc);
+/* DIR/sweep.json read and parsed: GB_ENOINPUT when missing, GB_EDATA when malformed. */
+gb_sweep_result *gb_sweep_result_read(const char *dir);
+
+/* Join the shards' results into one whole grid: the grids must be identical (same
+ * base, axes, values, analysis options and shard count; GB_EDATA naming the first
+ * difference), no point may appear twice (GB_EDATA) and together they must hold every
+ * point (GB_EDATA naming the count and the first missing point). The merge of every
+ * shard of a grid equals the unsharded run bit for bit. */
+gb_sweep_result *gb_sweep_merge(const gb_sweep_result *const *parts, size_t n);
+
+/* DIR (created with its parents) gets sweep.json, sweep.csv (one row per point: index,
+ * the varied values, status, mean_rpm, efficiency, powers, bearing means and indices,
+ * te index, then mean and harmonics of every contribution) and sweep.html (the
+ * report below); each file written atomically. GB_ECANTCREAT / GB_EIO. */
+int gb_sweep_write(const gb_sweep_result *r, const char *dir);
+int gb_sweep_write_json(const gb_sweep_result *r, const char *path);
+int gb_sweep_write_csv(const gb_sweep_result *r, const char *path);
+/* sweep.html (src/validate/sweep_report.c): for each varied parameter (the others at
+ * their first value), per direction, the mean and the harmonics of each contribution
+ * vs the parameter (paper Figs. 28-29 for a friction sweep), Index_TSA of the bearing
+ * forces per direction, efficiency and TE index vs the parameter, and a table of all
+ * points. Deterministic (no clock). */
+int gb_sweep_report_write(const gb_sweep_result *r, const char *path);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
