@@ -1,0 +1,256 @@
+/* gb_chain_run end to end (SPEC 3.1-3.7): a recording built in memory, with a 25 ppr
+ * tach synthesised by gb_pulse_synthesize under a fluctuating speed and
+ * accelerometer channels made of known worm orders (one at another sample rate),
+ * must give the first-order index within 0.3 % (the issue's target), the other
+ * orders and the mean speed; and every bad input must fail with its code. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "test_support.h"
+#include "gearbench/dsp.h"
+#include "gearbench/error.h"
+#include "gearbench/recording.h"
+#include "gearbench/tach.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define FS 25600.0
+#define DUR 6.0
+#define F0 20.0    /* rev/s: 1200 rpm */
+#define EPS 0.03   /* speed fluctuation */
+#define FF 1.3     /* Hz */
+
+static double theta_true(double t)
+{
+    return 2.0 * M_PI * F0 * (t + EPS / (2.0 * M_PI * FF) * sin(2.0 * M_PI * FF * t));
+}
+
+static const int KO[] = { 1, 2, 3, 30 };
+static const double KA[] = { 1.0, 0.4, 0.25, 0.1 }, KPHI[] = { 0.5, -1.2, 2.2, 0.1 };
+
+static double signal_at(double t)
+{
+    double th = theta_true(t), v = 0.0;
+    for (int k = 0; k < 4; k++)
+        v += KA[k] * cos(KO[k] * th + KPHI[k]);
+    return v;
+}
+
+/* tach_worm (25 ppr, ppr attribute set), tach_gear (215 ppr pulse channel), acc
+ * (25.6 kHz, with a 50 Hz line and noise) and acc_slow (12.8 kHz, clean). */
+static gb_recording *make_recording(int set_ppr)
+{
+    gb_recording *rec = gb_recording_create();
+    assert_non_null(rec);
+    const size_t n = (size_t)(DUR * FS);
+    const double theta_rate = 5000.0;
+    const size_t nth = (size_t)(DUR * theta_rate) + 10;
+    double *th = malloc(nth * sizeof *th), *x = malloc(n * sizeof *x);
+    assert_non_null(th);
+    assert_non_null(x);
+    for (size_t k = 0; k < nth; k++)
+        th[k] = theta_true((double)k / theta_rate);
+    gb_pulse_synth_options so;
+    gb_pulse_synth_options_init(&so, 25);
+    assert_int_equal(gb_pulse_synthesize(th, nth, theta_rate, x, n, FS, &so, NULL, NULL), GB_OK);
+    assert_int_equal(gb_recording_add(rec, "tach_worm", "V", FS, x, n), GB_OK);
+    if (set_ppr)
+        assert_int_equal(gb_recording_set_ppr(rec, 0, 25), GB_OK);
+    for (size_t k = 0; k < nth; k++)
+        th[k] /= 30.0; /* the gear: 30 teeth, 1-start worm */
+    gb_pulse_synth_options_init(&so, 215);
+    assert_int_equal(gb_pulse_synthesize(th, nth, theta_rate, x, n, FS, &so, NULL, NULL), GB_OK);
+    assert_int_equal(gb_recording_add(rec, "tach_gear", "V", FS, x, n), GB_OK);
+    assert_int_equal(gb_recording_set_ppr(rec, 1, 215), GB_OK);
+    gb_test_rng rng;
+    gb_test_rng_seed(&rng, 3);
+    for (size_t i = 0; i < n; i++) {
+        double t = (double)i / FS;
+        x[i] = signal_at(t) + 0.2 * cos(2.0 * M_PI * 50.0 * t) + 0.05 * gb_test_rng_normal(&rng);
+    }
+    assert_int_equal(gb_recording_add(rec, "acc", "m/s2", FS, x, n), GB_OK);
+    for (size_t i = 0; i < n / 2; i++)
+        x[i] = signal_at(2.0 * (double)i / FS);
+    assert_int_equal(gb_recording_add(rec, "acc_slow", "m/s2", FS / 2.0, x, n / 2), GB_OK);
+    free(th);
+    free(x);
+    return rec;
+}
+
+static int setup(void **state)
+{
+    *state = make_recording(1);
+    return *state == NULL;
+}
+
+static int teardown(void **state)
+{
+    gb_recording_destroy(*state);
+    return 0;
+}
+
+static void index_within_target(void **state)
+{
+    gb_recording *rec = *state;
+    gb_chain_options opt;
+    gb_chain_options_init(&opt);
+    assert_int_equal(opt.samples_per_rev, 1024);
+    assert_int_equal(opt.mesh_order, 1);
+    opt.tach = "tach_worm";
+    gb_chain_result *res = gb_chain_run(rec, &opt);
+    if (res == NULL)
+        fail_msg("%s", gb_error_message());
+    /* default selection: the two accelerometers, not the pulse channels */
+    assert_int_equal(res->n_channels, 2);
+    assert_string_equal(res->channels[0].name, "acc");
+    assert_string_equal(res->channels[1].name, "acc_slow");
+    assert_int_equal(res->samples_per_rev, 1024);
+    assert_true(res->revolutions >= 110 && res->revolutions <= 120);
+    assert_non_null(res->t_query);
+    assert_null(res->channels[0].angle);
+    /* mean speed over the analysed revolutions: 1200 rpm within the fluctuation's
+     * residue over a non-integer number of its periods */
+    assert_close(res->mean_rpm, 1200.0, 0, 0.005);
+    for (size_t c = 0; c < 2; c++) {
+        const gb_chain_channel *ch = &res->channels[c];
+        printf("%s: index %.6f (true %.3f)", ch->name, ch->index, KA[0]);
+        for (int k = 1; k < 4; k++)
+            printf(", order %d %.6f (%.3f)", KO[k], ch->orders[KO[k]], KA[k]);
+        printf("\n");
+        assert_close(ch->index, KA[0], 0, 3e-3);
+        assert_close(ch->index, ch->orders[1], 0, 0);
+        for (int k = 1; k < 4; k++)
+            assert_close(ch->orders[KO[k]], KA[k], 0, 5e-3);
+    }
+    gb_chain_result_destroy(res);
+}
+
+/* Explicit channels, mesh order, S and keep_angle_signals: the angle-domain signal
+ * is the TSA repeated (up to the noise and the non-synchronous line). */
+static void options_are_honoured(void **state)
+{
+    gb_recording *rec = *state;
+    gb_chain_options opt;
+    gb_chain_options_init(&opt);
+    opt.tach = "tach_worm";
+    const char *chans[] = { "acc_slow" };
+    opt.channels = chans;
+    opt.n_channels = 1;
+    opt.samples_per_rev = 256;
+    opt.mesh_order = 3;
+    opt.keep_angle_signals = 1;
+    opt.tach_opt.ppr = 25;
+    gb_chain_result *res = gb_chain_run(rec, &opt);
+    if (res == NULL)
+        fail_msg("%s", gb_error_message());
+    assert_int_equal(res->n_channels, 1);
+    assert_int_equal(res->mesh_order, 3);
+    const gb_chain_channel *ch = &res->channels[0];
+    assert_close(ch->index, KA[2], 0, 5e-3);
+    assert_non_null(ch->angle);
+    for (size_t r = 0; r < res->revolutions; r += 7)
+        for (size_t j = 0; j < 256; j += 13)
+            assert_close(ch->angle[r * 256 + j], ch->tsa[j], 2e-3, 0);
+    gb_chain_result_destroy(res);
+}
+
+static void bad_inputs_fail_with_their_code(void **state)
+{
+    gb_recording *rec = *state;
+    gb_chain_options opt;
+    gb_chain_options_init(&opt);
+    assert_null(gb_chain_run(rec, &opt)); /* no tach named */
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    opt.tach = "tach_nope";
+    assert_null(gb_chain_run(rec, &opt));
+    assert_int_equal(gb_error_code(), GB_ENOTFOUND);
+    opt.tach = "tach_worm";
+    const char *unknown[] = { "acc", "acc_q" };
+    opt.channels = unknown;
+    opt.n_channels = 2;
+    assert_null(gb_chain_run(rec, &opt));
+    assert_int_equal(gb_error_code(), GB_ENOTFOUND);
+    assert_non_null(strstr(gb_error_message(), "acc_q"));
+    const char *twice[] = { "acc", "acc" };
+    opt.channels = twice;
+    assert_null(gb_chain_run(rec, &opt));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    opt.channels = NULL;
+    opt.n_channels = 0;
+    opt.samples_per_rev = 1023;
+    assert_null(gb_chain_run(rec, &opt));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    opt.samples_per_rev = 2;
+    assert_null(gb_chain_run(rec, &opt));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    opt.samples_per_rev = 64;
+    opt.mesh_order = 32;
+    assert_null(gb_chain_run(rec, &opt));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    opt.mesh_order = 0;
+    assert_null(gb_chain_run(rec, &opt));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_null(gb_chain_run(NULL, &opt));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    gb_chain_result_destroy(NULL);
+}
+
+static void tach_without_ppr_is_refused(void **state)
+{
+    (void)state;
+    gb_recording *rec = make_recording(0);
+    gb_chain_options opt;
+    gb_chain_options_init(&opt);
+    opt.tach = "tach_worm";
+    assert_null(gb_chain_run(rec, &opt));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_non_null(strstr(gb_error_message(), "tach_worm"));
+    assert_non_null(strstr(gb_error_message(), "ppr"));
+    gb_recording_destroy(rec);
+}
+
+static void nan_in_a_channel_is_named(void **state)
+{
+    (void)state;
+    gb_recording *rec = make_recording(1);
+    gb_channel ch;
+    assert_int_equal(gb_recording_get(rec, "acc_slow", &ch), GB_OK);
+    double *x = malloc(ch.length * sizeof *x);
+    assert_non_null(x);
+    memcpy(x, ch.data, ch.length * sizeof *x);
+    x[1234] = NAN;
+    assert_int_equal(gb_recording_remove(rec, (size_t)gb_recording_find(rec, "acc_slow")), GB_OK);
+    assert_int_equal(gb_recording_add_owned(rec, "acc_bad", "m/s2", FS / 2.0, x, ch.length), GB_OK);
+    gb_chain_options opt;
+    gb_chain_options_init(&opt);
+    opt.tach = "tach_worm";
+    assert_null(gb_chain_run(rec, &opt));
+    assert_int_equal(gb_error_code(), GB_EDATA);
+    assert_non_null(strstr(gb_error_message(), "acc_bad"));
+    assert_non_null(strstr(gb_error_message(), "1234"));
+    /* the other channel alone still works */
+    const char *good[] = { "acc" };
+    opt.channels = good;
+    opt.n_channels = 1;
+    gb_chain_result *res = gb_chain_run(rec, &opt);
+    assert_non_null(res);
+    gb_chain_result_destroy(res);
+    gb_recording_destroy(rec);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(index_within_target),
+        cmocka_unit_test(options_are_honoured),
+        cmocka_unit_test(bad_inputs_fail_with_their_code),
+        cmocka_unit_test(tach_without_ppr_is_refused),
+        cmocka_unit_test(nan_in_a_channel_is_named),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
