@@ -1,0 +1,299 @@
+/* gearbench/validate.h — validation campaigns (SPEC section 6, paper section 5.2 and
+ * Fig. 13): a campaign file ties bench recordings to model runs; every bench recording
+ * and the simulation of its operating point go through the same measurement chain
+ * (IAS, angle domain, TSA, orders, Index_TSA, TE from the two encoders), then
+ *   check 1 compares TSA shapes (TE and paired channels: correlation, normalised RMS
+ *          difference, circular shift) and
+ *   check 2 compares the Index_TSA series over speed (at each torque) and over torque
+ *          (at each speed) of the paired channels, each normalised by its maximum;
+ * and the paper's findings are tested on experiment and model. Results go to
+ * results.json, CSV tables and one self-contained report.html.
+ *
+ * Objects: gb_campaign (the parsed file, plain read-only data once loaded),
+ * gb_validation (every number of a run, read-only), gb_output_dir (a folder written
+ * in a temporary place and moved into place at the end).
+ * Errors: GB_ENOINPUT (a file cannot be opened), GB_ECONFIG (the campaign is wrong:
+ * messages read "FILE:LINE: ..."), GB_EDATA (a recording cannot be processed: the
+ * message names the test and the file), GB_ECANTCREAT / GB_EIO (outputs), GB_ECHECK
+ * (everything ran, some check failed its tolerance). Nothing here prints.
+ * Thread safety: a loaded campaign and a finished validation may be read from any
+ * thread; gb_validate_run uses OpenMP itself and must not be called concurrently
+ * with other code that plans FFTW (it serialises its own planning with
+ * `#pragma omp critical(gb_fftw_plan)`). */
+#ifndef GEARBENCH_VALIDATE_H
+#define GEARBENCH_VALIDATE_H
+
+#include <stddef.h>
+#include <jansson.h>
+
+#include "gearbench/dsp.h"
+#include "gearbench/model.h"
+#include "gearbench/progress.h"
+#include "gearbench/tach.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* results.json "schema_version" */
+#define GB_RESULTS_SCHEMA_VERSION 1
+/* orders 0..GB_RESULTS_MAX_ORDER of every TSA go to results.json and the report */
+#define GB_RESULTS_MAX_ORDER 40
+
+/* ---- tolerances ([tolerances] section) ------------------------------------------ */
+/* A NAN tolerance is not judged: the metric is reported only (key value "none"). */
+typedef struct gb_tolerances {
+    double te_correlation_min;        /* check 1, TE: pass when correlation >= this (0.8) */
+    double te_nrmse_max;              /* check 1, TE: pass when nrmse <= this (0.2) */
+    double channel_correlation_min;   /* check 1, paired channels (NAN: not judged) */
+    double channel_nrmse_max;         /* check 1, paired channels (NAN: not judged) */
+    double trend_agreement_min;       /* check 2: fraction of successive changes of
+                                         the same sign >= this (0.5) */
+    double normalized_difference_max; /* check 2: max |exp_n - num_n| <= this (0.4) */
+} gb_tolerances;
+
+/* The documented defaults above. */
+void gb_tolerances_init(gb_tolerances *tol);
+
+/* ---- the campaign file ------------------------------------------------------------ */
+typedef struct gb_campaign_test {
+    char *name;             /* from the section header [test NAME], unique */
+    char *recording;        /* the bench recording, resolved against the campaign folder */
+    double worm_speed_rpm;  /* > 0 */
+    double gear_torque_Nm;  /* >= 0, resistant torque on the gear */
+    int line;               /* line of the [test NAME] header */
+    int recording_line, speed_line, torque_line;   /* line of each key */
+} gb_campaign_test;
+
+typedef struct gb_campaign_pair {
+    char *bench;            /* channel of the bench recordings (the key) */
+    char *model;            /* channel of the simulated recording (the value) */
+    int line;
+    char direction;         /* 'x', 'y', 'z' from the model channel bearing_BODY_D,
+                               0 when it is not a bearing force */
+    int body;               /* 0 worm, 1 gear, -1 not a bearing force */
+} gb_campaign_pair;
+
+/* Everything a campaign file says. Keys (values in the file's units):
+ * [campaign] name, description, params (default: gb_params_default_path), tach_worm
+ * (default "tach_worm"), tach_gear ("tach_gear"), worm_ppr / gear_ppr (default: the
+ * bench channel's ppr attribute, else the params' [simulation]; when given they also
+ * set the model's tapes), samples_per_rev (1024, even, [16, 65536]), tape_calibration
+ * (a recording: coast-down or unloaded run whose worm tape geometry corrects the bench
+ * worm tape, SPEC 3.2), gear_tape_correction (yes/no, default no: needs two gear
+ * revolutions per recording), sim_duration_s (default the params' duration_s),
+ * pulses (repair | refuse, default repair).
+ * [tolerances] the fields of gb_tolerances by name ("none" disables one).
+ * [pairs] BENCH_CHANNEL = MODEL_CHANNEL, at least one; model channels are those of
+ * gb_simulate (bearing_worm_x ... torque_worm, not the tach channels).
+ * [test NAME] recording, worm_speed_rpm, gear_torque_Nm (all three required).
+ * Paths are relative to the campaign file's folder. */
+typedef struct gb_campaign {
+    char *path;               /* the campaign file as given */
+    char *name;               /* default: the file name without extension */
+    char *description;        /* "" when absent */
+    char *params_path;        /* resolved parameter file */
+    int params_line;          /* 0 when the default was used */
+    gb_params params;         /* loaded from params_path, then --set (gb_campaign_set) */
+    char *tach_worm, *tach_gear;
+    int tach_worm_line, tach_gear_line;   /* 0: default name */
+    int worm_ppr, gear_ppr;   /* 0 = not given */
+    size_t samples_per_rev;
+    char *tape_calibration;   /* resolved path, or NULL */
+    int tape_calibration_line;
+    int gear_tape_correction;
+    double sim_duration_s;    /* > 0, or NAN: the params' duration_s */
+    gb_pulse_policy pulses;   /* key pulses = repair (default: missing/extra pulses are
+                                 repaired and reported) | refuse */
+    gb_tolerances tol;
+    int tolerance_line[6];    /* line of each tolerance key in gb_tolerances order, 0 = default */
+    size_t n_pairs;
+    gb_campaign_pair *pairs;
+    size_t n_tests;
+    gb_campaign_test *tests;  /* in file order */
+} gb_campaign;
+
+/* Parse a campaign (libinih, line numbers kept per key) and load its parameter file.
+ * Checks every key's value, required keys, duplicate tests and pairs, unknown
+ * sections and keys, model channel names; GB_ECONFIG "FILE:LINE: problem" for each,
+ * GB_ENOINPUT when the file (or the parameter file) cannot be opened. Recordings are
+ * not opened here (see gb_campaign_check_inputs). NULL on error. */
+gb_campaign *gb_campaign_load(const char *path);
+void gb_campaign_destroy(gb_campaign *c);   /* NULL is a no-op */
+
+/* Apply a model parameter override "section.key=value" (gb_params_set) to the
+ * campaign's parameters; GB_ECONFIG naming the assignment. Operation keys are
+ * overridden per test anyway. */
+int gb_campaign_set(gb_campaign *c, const char *assignment);
+
+/* Keep only the tests named (in the campaign's order); GB_ENOTFOUND naming the first
+ * unknown name and listing the tests; GB_EINVAL for n == 0 or a repeated name. */
+int gb_campaign_select(gb_campaign *c, const char *const *names, size_t n);
+
+/* Every recording (and the tape calibration) exists and is readable: GB_ENOINPUT
+ * "FILE:LINE: test 'x': cannot open 'bench/x.h5': No such file or directory". */
+int gb_campaign_check_inputs(const gb_campaign *c);
+
+/* ---- results ------------------------------------------------------------------------ */
+/* One recording through the chain (same code for bench and model). */
+typedef struct gb_run_result {
+    gb_chain_result *chain;   /* owned: worm tach, angle grid, TSA/orders/index of the
+                                 paired channels in [pairs] order */
+    gb_tach *gear_tach;       /* owned */
+    int worm_ppr, gear_ppr;   /* tapes used */
+    size_t te_revolutions;    /* worm revolutions inside both tachs' edge range */
+    double *te_tsa;           /* [S] m, TSA of the TE (SPEC 3.8 sign: + when the worm leads) */
+    double *te_orders;        /* [S/2] m */
+    double te_index;          /* te_orders[mesh_order] */
+    double *ias_t, *ias_rpm;  /* [n_ias] worm IAS: interval midpoints (s) and rpm */
+    size_t n_ias;
+    double gear_mean_rpm;
+} gb_run_result;
+
+typedef struct gb_pair_result {
+    double index_exp, index_num;  /* Index_TSA: bench unit (m/s^2), model unit (N) */
+    gb_shape_metrics shape;       /* check 1 on the two TSAs */
+    int shape_pass;               /* 1 pass, 0 fail, -1 not judged (tolerance NAN or
+                                     a constant TSA) */
+} gb_pair_result;
+
+typedef struct gb_test_result {
+    const gb_campaign_test *test; /* borrowed from the campaign */
+    gb_run_result exp, num;       /* bench and model */
+    gb_shape_metrics te;          /* check 1 on the TE */
+    double *te_exp_n, *te_num_n;  /* [S] exp TE zero-mean unit-peak, num the same and
+                                     aligned by te.shift_samples (what Fig. 23 plots) */
+    int te_correlation_pass, te_nrmse_pass;   /* 1, 0, or -1 when not judged */
+    int pass;                     /* every judged check 1 metric of this test passed */
+    gb_pair_result *pairs;        /* [campaign->n_pairs] */
+    double seconds_bench, seconds_sim, seconds_model;   /* wall time per phase */
+} gb_test_result;
+
+typedef enum gb_series_kind {
+    GB_SERIES_SPEED = 0,   /* over worm speed at one torque (paper Figs. 15-18) */
+    GB_SERIES_TORQUE = 1   /* over torque at one speed (Figs. 20-22) */
+} gb_series_kind;
+
+typedef struct gb_series_pair {
+    double *exp, *num;         /* [n] Index_TSA of the pair along the series */
+    double *exp_n, *num_n;     /* [n] each divided by its maximum */
+    gb_trend_metrics trend;
+    int agreement_pass, difference_pass, pass;   /* 1, 0, -1 not judged */
+} gb_series_pair;
+
+typedef struct gb_series_result {
+    gb_series_kind kind;
+    double fixed;              /* the torque (N m) of a speed series, the speed (rpm)
+                                  of a torque series */
+    size_t n;                  /* >= 2 tests */
+    size_t *tests;             /* [n] indices into gb_validation.tests, ascending x */
+    double *x;                 /* [n] speeds (rpm) or torques (N m) */
+    gb_series_pair *pairs;     /* [campaign->n_pairs] */
+} gb_series_result;
+
+typedef enum gb_finding_verdict {
+    GB_FINDING_UNKNOWN = -1,   /* cannot be told from this campaign */
+    GB_FINDING_FAILS = 0,
+    GB_FINDING_HOLDS = 1
+} gb_finding_verdict;
+
+typedef struct gb_finding {
+    const char *id;            /* "index_rises_with_speed", "y_largest", "friction_x_not_z" */
+    const char *statement;     /* the paper's claim, one sentence */
+    gb_finding_verdict exp, num;
+    char exp_detail[1024];     /* the numbers behind each verdict */
+    char num_detail[1024];
+} gb_finding;
+
+#define GB_FINDINGS 3
+
+typedef struct gb_validation {
+    const gb_campaign *campaign;     /* borrowed: must outlive the validation */
+    size_t samples_per_rev, mesh_order;
+    gb_te_geometry te_geometry;      /* from the parameters, lead angle from the radii */
+    double *tape_angles;             /* [tape_ppr] calibrated worm stripes, or NULL */
+    int tape_ppr;
+    size_t n_tests;
+    gb_test_result *tests;           /* campaign order */
+    size_t n_series;
+    gb_series_result *series;        /* speed series by torque, then torque series by speed */
+    gb_finding findings[GB_FINDINGS];
+    size_t checks, failed;           /* judged metrics and how many failed */
+    int pass;                        /* failed == 0 */
+    int jobs;                        /* threads used */
+    double seconds_setup, seconds_tests, seconds_checks;   /* wall times */
+} gb_validation;
+
+typedef struct gb_validate_options {
+    int jobs;                  /* worker threads, 0 = OpenMP's default (all cores) */
+    gb_progress_fn progress;   /* fraction of tests done; called from one thread at a
+                                  time (inside a critical section); may be NULL */
+    void *progress_user;
+    int write_report;          /* gb_validate_to_dir: write report.html (default 1) */
+    const char *tool_version;  /* report footer and results.json; NULL: "gearbench " GB_VERSION */
+    const char *date;          /* report footer; NULL: left out (reproducible output) */
+} gb_validate_options;
+
+void gb_validate_options_init(gb_validate_options *opt);
+
+/* Run the campaign: check the inputs, calibrate the worm tape when asked, then for
+ * every test (in parallel over `jobs` threads, OpenMP) read the bench recording
+ * (tach channels and the bench channels of [pairs]), run the chain, simulate the
+ * operating point (the campaign's parameters with worm_speed_rpm, gear_torque_Nm and
+ * sim_duration_s of the test), run the same chain on the simulation, and compute
+ * check 1; then the check-2 series and the findings. Results do not depend on the
+ * number of threads (bit for bit). NULL on error, with the error of the first failing
+ * test in campaign order. */
+gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *opt);
+void gb_validation_destroy(gb_validation *v);   /* NULL is a no-op */
+
+/* results.json as a JSON document (caller decrefs): schema_version, tool, campaign,
+ * tolerances, settings, tests[] (name, worm_speed_rpm, gear_torque_Nm, check1.te
+ * {correlation, nrmse, shift_deg, pass...}, check2.BENCH_CHANNEL {index_exp,
+ * index_num, ...}, experiment/model {mean_rpm, revolutions, pulses, tsa, orders ...}),
+ * series[], findings[], summary. `full` = 0 leaves out the arrays (TSAs, orders, IAS):
+ * the summary `gearbench validate --json` prints. NULL when out of memory. */
+json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_version);
+
+/* CSV tables into folder `dir` (each file through gb_atomic_open/commit):
+ * tests.csv (one row per test: metrics, indices, pass/fail), check2.csv (one row per
+ * series, point and pair), trends.csv (one row per series and pair), te_tsa.csv
+ * (angle and the normalised exp/num TE of every test). */
+int gb_validation_write_csv(const gb_validation *v, const char *dir);
+
+/* report.html at `path` (through gb_report_write): summary and verdict, findings,
+ * check 1 (TE grid as the paper's Fig. 23, channel TSA overlays), IAS, order spectra,
+ * check 2 (Index_TSA bars per direction over speed and torque, normalised
+ * comparisons), method notes. tool_version/date go to the footer (may be NULL). */
+int gb_validation_write_report(const gb_validation *v, const char *path, const char *tool_version,
+                               const char *date);
+
+/* ---- an output folder written in one piece ----------------------------------------- */
+typedef struct gb_output_dir gb_output_dir;
+
+/* Create the temporary folder "DIR.tmp.XXXXXX" beside DIR (DIR may exist: it must be a
+ * folder). GB_ECANTCREAT when it cannot be created (parent missing or not writable,
+ * DIR is a file). Fails early, before any work is done. */
+gb_output_dir *gb_output_dir_begin(const char *dir);
+/* The temporary folder to write into (owned by the handle). */
+const char *gb_output_dir_temp(const gb_output_dir *d);
+/* Move the outputs into place: the temporary folder is renamed to DIR when DIR does not
+ * exist; otherwise each file is renamed into DIR (replacing files of the same name,
+ * leaving other files alone) and the temporary folder removed. The handle is freed.
+ * GB_ECANTCREAT on failure. */
+int gb_output_dir_commit(gb_output_dir *d);
+/* Remove the temporary folder and its files; NULL is a no-op. */
+void gb_output_dir_abort(gb_output_dir *d);
+
+/* The whole job: begin DIR, gb_validate_run, results.json, the CSV tables, report.html
+ * (unless opt->write_report is 0), commit. Returns GB_OK when every judged check
+ * passed, GB_ECHECK (after writing everything) when one failed, another code (and no
+ * output) on error. *out (may be NULL) receives the validation (caller destroys) when
+ * the outputs were written. */
+int gb_validate_to_dir(const gb_campaign *c, const char *dir, const gb_validate_options *opt,
+                       gb_validation **out);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
