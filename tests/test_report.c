@@ -497,7 +497,7 @@ static void test_chart_degenerate_data(void **state)
         assert_true(no_bad_numbers(b.data));
         if (strstr(b.data, cases[i].expect) == NULL)
             fail_msg("case %zu: no '%s' in the axis labels", i, cases[i].expect);
-        assert_int_equal(count_str(b.data, "<circle"), cases[i].n);
+        assert_int_equal(count_str(b.data, "<circle"), cases[i].n + 1);   /* and the legend swatch */
         gb_chart_destroy(c);
     }
     gb_buf_free(&b);

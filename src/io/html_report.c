@@ -616,8 +616,9 @@ static const char css[] =
     ".gb-toc a{text-decoration:none}\n"
     ".gb-toc a:hover{text-decoration:underline}\n"
     "figure{margin:16px 0 26px}\n"
-    "svg.gb-chart{display:block;width:100%;height:auto}\n"
-    ".gb-figure svg.gb-chart{max-width:1008px;margin:0 auto}\n"
+    /* a figure keeps its drawn size (shrinking on narrow screens); a grid cell fills its column */
+    ".gb-figure svg.gb-chart{display:block;max-width:100%;height:auto;margin:0 auto}\n"
+    ".gb-cell svg.gb-chart{display:block;width:100%;height:auto}\n"
     "figcaption{font-size:13.5px;line-height:1.45;color:#333;margin-top:6px}\n"
     ".gb-fignum{font-weight:700;color:var(--ink)}\n"
     ".gb-grid-cells{display:grid;gap:12px 16px}\n"
@@ -662,7 +663,7 @@ static const char css[] =
     "h1{font-size:20pt}h2{font-size:14pt;margin-top:18pt}h3{font-size:11.5pt}"
     "h2,h3{break-after:avoid}figure,.gb-cell,.gb-note,.gb-toc,.gb-facts,tr{break-inside:avoid}"
     "h2{break-before:auto}a{color:inherit;text-decoration:none}"
-    ".gb-figure svg.gb-chart{max-width:100%}.gb-table{font-size:9pt}"
+    ".gb-table{font-size:9pt}"
     "*{-webkit-print-color-adjust:exact;print-color-adjust:exact}}\n";
 
 static void render_toc(const gb_report *r, gb_buf *b)

@@ -245,8 +245,12 @@ int gb_ticks_linear(double lo, double hi, double step, size_t target, int extend
                 double count = b - a + 1;
                 if (count < 2 || count > GB_TICKS_MAX)
                     continue;
+                /* the count nearest the target, and for a widened axis little
+                 * wasted room (0..4 for data at 2 +- 0.2 is a bad axis) */
                 double dist = fabs(count - (double)target);
-                if (dist < best_dist || (dist == best_dist && s > best)) {
+                if (extend)
+                    dist += 2.0 * (1.0 - span / ((b - a) * s));
+                if (dist < best_dist - 1e-12 || (fabs(dist - best_dist) <= 1e-12 && s < best)) {
                     best = s;
                     best_dist = dist;
                 }

@@ -950,6 +950,15 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
             int rc = make_scale(ax, rx, 0, pad, xtarget, 0, &sx);
             if (rc != GB_OK)
                 return rc;
+            /* round the ends out to whole ticks when that costs little room (a 0..9.998 s
+             * record reads better as 0..10) */
+            if (!sx.log && isnan(ax->lo) && isnan(ax->hi) && rx.any) {
+                scale wide;
+                memset(&wide, 0, sizeof wide);
+                if (make_scale(ax, rx, 1, pad, xtarget, 0, &wide) == GB_OK
+                    && wide.hi - wide.lo <= 1.06 * (sx.hi - sx.lo))
+                    sx = wide;
+            }
             if (sx.log || ax->step > 0 || xtarget <= 2 || sx.t.n < 2)
                 break;
             /* fewer ticks until neighbouring labels do not collide */
@@ -1226,10 +1235,13 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
         }
         gb_buf_append(b, "</path>");
         if (m->label) {
+            /* a white halo keeps the label readable over the data */
+            const char *attrs = "font-size=\"10.5\" fill=\"#B2182B\" stroke=\"#ffffff\" "
+                                "stroke-width=\"3\" stroke-linejoin=\"round\" paint-order=\"stroke\"";
             if (vert)
-                text_el(b, p + 4, L.y0 + 12, "start", "font-size=\"10.5\" fill=\"#B2182B\"", m->label);
+                text_el(b, p + 4, L.y0 + 12, "start", attrs, m->label);
             else
-                text_el(b, L.x1 - 4, p - 4, "end", "font-size=\"10.5\" fill=\"#B2182B\"", m->label);
+                text_el(b, L.x1 - 4, p - 4, "end", attrs, m->label);
         }
         gb_buf_append(b, "</g>");
     }
