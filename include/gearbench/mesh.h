@@ -7,6 +7,7 @@
 #define GEARBENCH_MESH_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -43,6 +44,8 @@ int gb_mesh_surface_write(const gb_mesh_surface *s, const char *path);
  * as '#' lines: provenance for shipped surfaces. */
 int gb_mesh_surface_write_comment(const gb_mesh_surface *s, const char *path,
                                   const char *comment);
+/* The same text on an open stream (e.g. stdout); GB_EIO if the stream reports an error. */
+int gb_mesh_surface_print(const gb_mesh_surface *s, FILE *out, const char *comment);
 void gb_mesh_surface_destroy(gb_mesh_surface *s);
 
 /* k_m (N/m) at (p, delta): p (any finite value) wrapped into [0, 1) and interpolated

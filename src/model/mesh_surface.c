@@ -496,14 +496,10 @@ done:
     return s;
 }
 
-int gb_mesh_surface_write_comment(const gb_mesh_surface *s, const char *path, const char *comment)
+int gb_mesh_surface_print(const gb_mesh_surface *s, FILE *out, const char *comment)
 {
-    if (s == NULL)
-        return gb_error_set(GB_EINVAL, "no mesh surface to write");
-    gb_atomic_file *f = gb_atomic_open(path);
-    if (f == NULL)
-        return gb_error_code();
-    FILE *out = gb_atomic_stream(f);
+    if (s == NULL || out == NULL)
+        return gb_error_set(GB_EINVAL, "no mesh surface or stream to write");
     if (comment != NULL) {
         const char *c = comment;
         while (*c) {
@@ -518,6 +514,22 @@ int gb_mesh_surface_write_comment(const gb_mesh_surface *s, const char *path, co
     for (size_t i = 0; i < s->ap.n; i++)
         for (size_t j = 0; j < s->ad.n; j++)
             fprintf(out, "%.17g,%.17g,%.17g\n", s->ap.x[i], s->ad.x[j], s->k[i * s->ad.n + j]);
+    if (ferror(out))
+        return gb_error_set(GB_EIO, "cannot write the mesh surface");
+    return GB_OK;
+}
+
+int gb_mesh_surface_write_comment(const gb_mesh_surface *s, const char *path, const char *comment)
+{
+    if (s == NULL)
+        return gb_error_set(GB_EINVAL, "no mesh surface to write");
+    gb_atomic_file *f = gb_atomic_open(path);
+    if (f == NULL)
+        return gb_error_code();
+    if (gb_mesh_surface_print(s, gb_atomic_stream(f), comment) != GB_OK) {
+        gb_atomic_abort(f);
+        return gb_error_set(GB_EIO, "cannot write '%s'", path);
+    }
     return gb_atomic_commit(f);
 }
 

@@ -1,0 +1,352 @@
+/* gearbench stiffness: the mesh stiffness surface from averaged FE displacements
+ * (paper section 3, Eqs. 19-21, Fig. 12; SPEC section 4), and a summary of a surface
+ * file (grid, stiffness per pitch fraction, the low/high stiffness zones). */
+#include "cli.h"
+
+#include "gearbench/mesh.h"
+#include "gearbench/model.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+static const char usage[] =
+    "usage: gearbench stiffness FE.csv [-o SURFACE.csv] [options]\n"
+    "       gearbench stiffness --surface SURFACE.csv [--json]\n"
+    "\n"
+    "Turn averaged FE displacements into the mesh stiffness surface k_m(p, delta) the\n"
+    "model uses (paper Eqs. 19-21, Fig. 12), or summarise a surface file.\n"
+    "\n"
+    "FE.csv has one row per (pitch fraction, worm torque), a full pitch x torque grid:\n"
+    "  pitch_fraction,torque_Nm,xw,yw,zw,uthw,xg,yg,zg,uthg   (displacements in m)\n"
+    "theta = u_theta / r_FE (Eq. 21), x_r by Eq. 20 as printed (x_r > 0 is compression\n"
+    "under the applied worm torque: the worm turns by a negative uthw), k_m = T / (R_w x_r)\n"
+    "(Eq. 19). Per pitch position the torque is a monotone cubic of x_r, resampled on\n"
+    "log-spaced compressions spanning the range every position covers; then periodic\n"
+    "interpolation onto uniform pitch fractions i / N. Without -o the surface CSV goes\n"
+    "to stdout; with -o a summary is printed (text, or JSON with --json).\n"
+    "\n"
+    "options:\n"
+    "  -o, --output FILE        write the surface (long-form CSV\n"
+    "                           pitch_fraction,delta_m,stiffness_N_per_m), atomically\n"
+    "  --params FILE            geometry from FILE's [gearbox] (default: the shipped\n"
+    "                           datasets/worm-gear.ini, else the paper's gearbox)\n"
+    "  --r-fe-worm M            radius of the worm's result nodes, m (default 1.0e-4, Table 6)\n"
+    "  --r-fe-gear M            radius of the gear's result nodes, m (default 3.5e-4, Table 6)\n"
+    "  --pitch-points N         pitch fractions in the surface (default 48)\n"
+    "  --delta-points N         compressions in the surface (default 16)\n"
+    "  --pressure-angle-deg D   override phi_n (paper: 20)\n"
+    "  --lead-angle-deg D       override lambda (default: from the radii,\n"
+    "                           tan(lambda) = Z_w R_g / (Z_g R_w), 5.379 deg for the paper)\n"
+    "  --worm-radius-mm R       override R_w (paper: 16)\n"
+    "  --gear-radius-mm R       override R_g (paper: 45.2)\n"
+    "  --surface FILE           summarise a surface file instead\n"
+    "  --json                   print the summary as one JSON document\n"
+    "\n"
+    "exit codes: 0 ok, 64 usage, 65 bad data (with the file and line), 66 cannot open\n"
+    "input, 73 cannot create output, 74 I/O error, 78 bad parameter file\n"
+    "\n"
+    "examples:\n"
+    "  gearbench stiffness datasets/fe-displacements-estimate.csv -o datasets/mesh-stiffness.csv\n"
+    "  gearbench stiffness --surface datasets/mesh-stiffness.csv\n";
+
+enum {
+    OPT_PARAMS = 256, OPT_RFEW, OPT_RFEG, OPT_NP, OPT_ND, OPT_PHI, OPT_LAMBDA, OPT_RW, OPT_RG,
+    OPT_SURFACE, OPT_JSON
+};
+
+static const struct option long_opts[] = {
+    { "output", required_argument, NULL, 'o' },
+    { "params", required_argument, NULL, OPT_PARAMS },
+    { "r-fe-worm", required_argument, NULL, OPT_RFEW },
+    { "r-fe-gear", required_argument, NULL, OPT_RFEG },
+    { "pitch-points", required_argument, NULL, OPT_NP },
+    { "delta-points", required_argument, NULL, OPT_ND },
+    { "pressure-angle-deg", required_argument, NULL, OPT_PHI },
+    { "lead-angle-deg", required_argument, NULL, OPT_LAMBDA },
+    { "worm-radius-mm", required_argument, NULL, OPT_RW },
+    { "gear-radius-mm", required_argument, NULL, OPT_RG },
+    { "surface", required_argument, NULL, OPT_SURFACE },
+    { "json", no_argument, NULL, OPT_JSON },
+    { NULL, 0, NULL, 0 },
+};
+
+static const char *base_name(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    return slash ? slash + 1 : path;
+}
+
+/* The per-pitch statistics of the grid and the zones, as JSON. */
+static json_t *surface_json(const gb_mesh_surface *s)
+{
+    size_t np, nd;
+    const double *p, *d, *k;
+    gb_mesh_surface_grid(s, &np, &nd, &p, &d, &k);
+    double kmin = INFINITY, kmax = -INFINITY, ksum = 0.0;
+    json_t *rows = json_array();
+    for (size_t i = 0; i < np; i++) {
+        double lo = INFINITY, hi = -INFINITY, sum = 0.0;
+        for (size_t j = 0; j < nd; j++) {
+            double v = k[i * nd + j];
+            lo = fmin(lo, v);
+            hi = fmax(hi, v);
+            sum += v;
+        }
+        kmin = fmin(kmin, lo);
+        kmax = fmax(kmax, hi);
+        ksum += sum;
+        json_array_append_new(rows, json_pack("{s:f, s:f, s:f, s:f}", "pitch_fraction", p[i],
+                                              "min_N_per_m", lo, "max_N_per_m", hi,
+                                              "mean_N_per_m", sum / (double)nd));
+    }
+    gb_mesh_zone zones[64];
+    size_t nz = 0;
+    json_t *zj = json_array();
+    if (gb_mesh_surface_zones(s, zones, 64, &nz) == GB_OK)
+        for (size_t z = 0; z < nz && z < 64; z++)
+            json_array_append_new(zj, json_pack("{s:s, s:f, s:f, s:f}", "kind",
+                                                zones[z].high ? "high" : "low", "p_start",
+                                                zones[z].p_start, "p_end", zones[z].p_end,
+                                                "mean_N_per_m", zones[z].mean_N_per_m));
+    return json_pack("{s:I, s:I, s:f, s:f, s:f, s:f, s:f, s:o, s:o}", "pitch_points",
+                     (json_int_t)np, "delta_points", (json_int_t)nd, "delta_min_m", d[0],
+                     "delta_max_m", d[nd - 1], "stiffness_min_N_per_m", kmin,
+                     "stiffness_max_N_per_m", kmax, "stiffness_mean_N_per_m",
+                     ksum / (double)(np * nd), "pitch", rows, "zones", zj);
+}
+
+static void print_text(const char *label, const gb_mesh_surface *s)
+{
+    json_t *j = surface_json(s);
+    printf("mesh stiffness surface %s: %lld pitch x %lld delta points\n", label,
+           (long long)json_integer_value(json_object_get(j, "pitch_points")),
+           (long long)json_integer_value(json_object_get(j, "delta_points")));
+    printf("delta %.4g .. %.4g um; stiffness %.4g .. %.4g N/m, mean %.4g N/m\n",
+           1e6 * json_real_value(json_object_get(j, "delta_min_m")),
+           1e6 * json_real_value(json_object_get(j, "delta_max_m")),
+           json_real_value(json_object_get(j, "stiffness_min_N_per_m")),
+           json_real_value(json_object_get(j, "stiffness_max_N_per_m")),
+           json_real_value(json_object_get(j, "stiffness_mean_N_per_m")));
+    json_t *zones = json_object_get(j, "zones");
+    printf("zones of the mean stiffness over delta, split at its mid level:\n");
+    for (size_t z = 0; z < json_array_size(zones); z++) {
+        json_t *e = json_array_get(zones, z);
+        int high = strcmp(json_string_value(json_object_get(e, "kind")), "high") == 0;
+        printf("  %-4s p %.3f .. %.3f  mean %.4g N/m  (%s)\n", high ? "high" : "low",
+               json_real_value(json_object_get(e, "p_start")),
+               json_real_value(json_object_get(e, "p_end")),
+               json_real_value(json_object_get(e, "mean_N_per_m")),
+               json_array_size(zones) == 1 ? "uniform"
+               : high ? "more teeth in contact: triple contact in the paper's gearbox"
+                      : "fewer teeth in contact: double contact in the paper's gearbox");
+    }
+    printf("pitch_fraction  min_N_per_m  max_N_per_m  mean_N_per_m\n");
+    json_t *rows = json_object_get(j, "pitch");
+    for (size_t i = 0; i < json_array_size(rows); i++) {
+        json_t *e = json_array_get(rows, i);
+        printf("%14.6f  %11.4e  %11.4e  %12.4e\n",
+               json_real_value(json_object_get(e, "pitch_fraction")),
+               json_real_value(json_object_get(e, "min_N_per_m")),
+               json_real_value(json_object_get(e, "max_N_per_m")),
+               json_real_value(json_object_get(e, "mean_N_per_m")));
+    }
+    json_decref(j);
+}
+
+/* The '#' lines that open the FE file (its provenance), joined with '\n'. */
+static char *leading_comments(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (f == NULL)
+        return NULL;
+    char *out = NULL, *line = NULL;
+    size_t size = 0, cap = 0;
+    FILE *mem = open_memstream(&out, &size);
+    if (mem == NULL) {
+        fclose(f);
+        return NULL;
+    }
+    while (getline(&line, &cap, f) > 0 && line[0] == '#') {
+        const char *t = line + 1;
+        if (*t == ' ')
+            t++;
+        fputs("  ", mem);
+        fwrite(t, 1, strcspn(t, "\r\n"), mem);
+        fputc('\n', mem);
+    }
+    free(line);
+    fclose(f);
+    fclose(mem);
+    return out;
+}
+
+static int same_file(const char *a, const char *b)
+{
+    struct stat sa, sb;
+    return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+static int run_summary(const char *cmd, const char *path, int json)
+{
+    gb_mesh_surface *s = gb_mesh_surface_load(path);
+    if (s == NULL)
+        return cli_fail(cmd, gb_error_code(), NULL);
+    int rc;
+    if (json) {
+        json_t *doc = json_pack("{s:s, s:o}", "surface", path, "summary", surface_json(s));
+        rc = cli_print_json(cmd, doc);
+    } else {
+        char label[4200];
+        snprintf(label, sizeof label, "'%s'", path);
+        print_text(label, s);
+        rc = cli_finish_stdout(cmd);
+    }
+    gb_mesh_surface_destroy(s);
+    return rc;
+}
+
+static int run(int argc, char **argv)
+{
+    const char *cmd = "stiffness";
+    const char *out = NULL, *params = NULL, *surface = NULL;
+    int json = 0;
+    long np = 48, nd = 16;
+    double r_few = 1.0e-4, r_feg = 3.5e-4;
+    double phi = NAN, lambda = NAN, rw = NAN, rg = NAN;
+    int c;
+    optind = 1;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, ":o:", long_opts, NULL)) != -1) {
+        int rc = GB_OK;
+        switch (c) {
+        case 'o': out = optarg; break;
+        case OPT_PARAMS: params = optarg; break;
+        case OPT_RFEW: rc = cli_parse_double("--r-fe-worm", optarg, 1e-9, 10.0, &r_few); break;
+        case OPT_RFEG: rc = cli_parse_double("--r-fe-gear", optarg, 1e-9, 10.0, &r_feg); break;
+        case OPT_NP: rc = cli_parse_int("--pitch-points", optarg, 1, 100000, &np); break;
+        case OPT_ND: rc = cli_parse_int("--delta-points", optarg, 2, 100000, &nd); break;
+        case OPT_PHI: rc = cli_parse_double("--pressure-angle-deg", optarg, 0.001, 89.999, &phi); break;
+        case OPT_LAMBDA: rc = cli_parse_double("--lead-angle-deg", optarg, 0.001, 89.999, &lambda); break;
+        case OPT_RW: rc = cli_parse_double("--worm-radius-mm", optarg, 1e-6, 1e5, &rw); break;
+        case OPT_RG: rc = cli_parse_double("--gear-radius-mm", optarg, 1e-6, 1e5, &rg); break;
+        case OPT_SURFACE: surface = optarg; break;
+        case OPT_JSON: json = 1; break;
+        case ':': return cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
+        default: return cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
+        }
+        if (rc != GB_OK)
+            return cli_usage(cmd, "%s", gb_error_message());
+    }
+    int npos = argc - optind;
+    if (surface != NULL) {
+        if (npos > 0)
+            return cli_usage(cmd, "--surface takes no FE file ('%s')", argv[optind]);
+        if (out != NULL)
+            return cli_usage(cmd, "--surface only summarises; -o is for an FE input");
+        return run_summary(cmd, surface, json);
+    }
+    if (npos == 0)
+        return cli_usage(cmd, "no FE file given");
+    if (npos > 1)
+        return cli_usage(cmd, "one FE file only ('%s' is extra)", argv[optind + 1]);
+    const char *fe = argv[optind];
+    if (json && out == NULL)
+        return cli_usage(cmd, "--json needs -o (without -o the surface itself goes to stdout)");
+    if (out != NULL && same_file(fe, out))
+        return cli_usage(cmd, "refusing to overwrite the input '%s'", fe);
+
+    /* geometry: the parameter file's [gearbox], then the explicit overrides */
+    gb_params prm;
+    gb_params_init(&prm);
+    char def[GB_PATH_MAX];
+    if (params == NULL && gb_params_default_path(def, sizeof def) == GB_OK)
+        params = def;
+    if (params != NULL && gb_params_load(&prm, params) != GB_OK)
+        return cli_fail(cmd, gb_error_code(), NULL);
+    gb_fe_geometry g = {
+        .pressure_angle_rad = isnan(phi) ? prm.pressure_angle_rad : phi * M_PI / 180.0,
+        .worm_radius_m = isnan(rw) ? prm.worm_radius_m : rw * 1e-3,
+        .gear_radius_m = isnan(rg) ? prm.gear_radius_m : rg * 1e-3,
+        .r_fe_worm_m = r_few, .r_fe_gear_m = r_feg,
+    };
+    /* like the model: lambda from the radii unless given on the command line */
+    double derived = atan((double)prm.worm_starts * g.gear_radius_m /
+                          ((double)prm.gear_teeth * g.worm_radius_m));
+    g.lead_angle_rad = isnan(lambda) ? derived : lambda * M_PI / 180.0;
+    if (!isnan(lambda) && fabs(g.lead_angle_rad / derived - 1.0) > 1e-3)
+        fprintf(stderr, "gearbench %s: warning: --lead-angle-deg %g disagrees with "
+                "tan(lambda) = Z_w R_g / (Z_g R_w) = %.4f deg by more than 0.1 %%\n", cmd,
+                lambda, derived * 180.0 / M_PI);
+
+    gb_mesh_surface *s = gb_mesh_surface_from_fe(fe, &g, (size_t)np, (size_t)nd);
+    if (s == NULL)
+        return cli_fail(cmd, gb_error_code(), NULL);
+    char *fe_comments = leading_comments(fe);
+    char *comment = NULL;
+    size_t clen = 0;
+    FILE *cm = open_memstream(&comment, &clen);
+    if (cm == NULL) {
+        gb_mesh_surface_destroy(s);
+        free(fe_comments);
+        return cli_fail(cmd, GB_ENOMEM, "out of memory");
+    }
+    fprintf(cm, "mesh stiffness surface k_m(p, delta) made by 'gearbench stiffness' from '%s'\n"
+                "(paper Eqs. 19-21: theta = u_theta / r_FE, x_r by Eq. 20, k_m = T / (R_w x_r);\n"
+                "monotone in delta per pitch position, periodic in p; paper Fig. 12)\n"
+                "geometry: phi_n %.6g deg, lambda %.6g deg, R_w %.6g mm, R_g %.6g mm, "
+                "r_FE,w %.6g m, r_FE,g %.6g m; grid %ld pitch x %ld delta\n",
+            base_name(fe), g.pressure_angle_rad * 180.0 / M_PI, g.lead_angle_rad * 180.0 / M_PI,
+            g.worm_radius_m * 1e3, g.gear_radius_m * 1e3, g.r_fe_worm_m, g.r_fe_gear_m, np, nd);
+    if (fe_comments != NULL && fe_comments[0] != '\0')
+        fprintf(cm, "the FE file says:\n%s", fe_comments);
+    fclose(cm);
+    free(fe_comments);
+    /* no trailing newline: it would become an empty '#' line */
+    if (clen > 0 && comment[clen - 1] == '\n')
+        comment[clen - 1] = '\0';
+
+    int rc;
+    if (out == NULL) {
+        rc = gb_mesh_surface_print(s, stdout, comment);
+        rc = rc == GB_OK ? cli_finish_stdout(cmd) : cli_fail(cmd, rc, NULL);
+    } else if ((rc = gb_mesh_surface_write_comment(s, out, comment)) != GB_OK) {
+        rc = cli_fail(cmd, rc, NULL);
+    } else if (json) {
+        gb_fe_point *pt = NULL;
+        size_t n = 0, npos_fe = 0, nt = 0;
+        json_t *fej = json_array();
+        if (gb_fe_read(fe, &g, &pt, &n, &npos_fe, &nt) == GB_OK)
+            for (size_t i = 0; i < n; i++)
+                json_array_append_new(fej, json_pack("{s:f, s:f, s:f, s:f}", "pitch_fraction",
+                                                     pt[i].pitch_fraction, "torque_Nm", pt[i].torque_Nm,
+                                                     "x_r_m", pt[i].x_r_m, "k_N_per_m", pt[i].k_N_per_m));
+        free(pt);
+        json_t *doc = json_pack("{s:s, s:s, s:{s:f, s:f, s:f, s:f, s:f, s:f}, s:{s:I, s:I, s:o}, s:o}",
+                                "input", fe, "output", out, "geometry",
+                                "pressure_angle_deg", g.pressure_angle_rad * 180.0 / M_PI,
+                                "lead_angle_deg", g.lead_angle_rad * 180.0 / M_PI,
+                                "worm_radius_mm", g.worm_radius_m * 1e3,
+                                "gear_radius_mm", g.gear_radius_m * 1e3,
+                                "r_fe_worm_m", g.r_fe_worm_m, "r_fe_gear_m", g.r_fe_gear_m,
+                                "fe", "positions", (json_int_t)npos_fe, "torques", (json_int_t)nt,
+                                "points", fej, "summary", surface_json(s));
+        rc = cli_print_json(cmd, doc);
+    } else {
+        char label[4200];
+        snprintf(label, sizeof label, "'%s' (from '%s')", out, fe);
+        print_text(label, s);
+        rc = cli_finish_stdout(cmd);
+    }
+    free(comment);
+    gb_mesh_surface_destroy(s);
+    return rc;
+}
+
+const gb_command gb_cmd_stiffness = {
+    "stiffness", "mesh stiffness surface from FE displacements (Eqs. 19-21); surface summary",
+    usage, run
+};
