@@ -267,6 +267,21 @@ static int run(int argc, char **argv)
         params = def;
     if (params != NULL && gb_params_load(&prm, params) != GB_OK)
         return cli_fail(cmd, gb_error_code(), NULL);
+    /* the [gearbox] keys this command uses, checked here: gb_params_validate would
+     * also demand a usable mesh stiffness source, which this command makes */
+    const char *src = params ? params : "the built-in gearbox";
+    if (isnan(phi) && !(prm.pressure_angle_rad > 0.0 && prm.pressure_angle_rad < M_PI / 2))
+        return cli_fail(cmd, GB_ECONFIG, "%s: gearbox.pressure_angle_deg = %g is not in (0, 90)", src,
+                        prm.pressure_angle_rad * 180.0 / M_PI);
+    if (isnan(rw) && !(prm.worm_radius_m > 0.0))
+        return cli_fail(cmd, GB_ECONFIG, "%s: gearbox.worm_radius_mm = %g is not positive", src,
+                        prm.worm_radius_m * 1e3);
+    if (isnan(rg) && !(prm.gear_radius_m > 0.0))
+        return cli_fail(cmd, GB_ECONFIG, "%s: gearbox.gear_radius_mm = %g is not positive", src,
+                        prm.gear_radius_m * 1e3);
+    if (isnan(lambda) && !(prm.worm_starts >= 1 && prm.gear_teeth >= 1))
+        return cli_fail(cmd, GB_ECONFIG, "%s: gearbox.worm_starts = %d and gear_teeth = %d must be >= 1",
+                        src, prm.worm_starts, prm.gear_teeth);
     gb_fe_geometry g = {
         .pressure_angle_rad = isnan(phi) ? prm.pressure_angle_rad : phi * M_PI / 180.0,
         .worm_radius_m = isnan(rw) ? prm.worm_radius_m : rw * 1e-3,
