@@ -592,19 +592,27 @@ static void text_el(gb_buf *b, double x, double y, const char *anchor, const cha
     gb_buf_append(b, "</text>");
 }
 
-/* "name: x = 1200, y = 0.8532" (or the category label in place of x). */
-static void tooltip(char *out, size_t cap, const gb_chart *c, const series *s, double x, double y)
+/* "name: x = 1200, y = 0.8532" (or the category label in place of x) into the scratch
+ * buffer `tip` (plain text: marker_svg escapes it). Names of any length, no truncation. */
+static const char *tooltip(gb_buf *tip, const gb_chart *c, const series *s, double x, double y)
 {
     char xs[48], ys[48];
+    if (tip->status != GB_OK)
+        return "";   /* keep the failure for the caller: reset would clear it */
     gb_format_number(y, 4, ys, sizeof ys);
-    const char *name = s->name ? s->name : "value";
+    gb_buf_reset(tip);
+    gb_buf_append(tip, s->name ? s->name : "value");
     long ci = (long)llround(x);
     if (c->ncat > 0 && fabs(x - (double)ci) < 1e-9 && ci >= 0 && (size_t)ci < c->ncat) {
-        snprintf(out, cap, "%s, %s: %s", name, c->cats[ci], ys);
+        gb_buf_append(tip, ", ");
+        gb_buf_append(tip, c->cats[ci]);
+        gb_buf_append(tip, ": ");
+        gb_buf_append(tip, ys);
     } else {
         gb_format_number(x, 5, xs, sizeof xs);
-        snprintf(out, cap, "%s: x = %s, y = %s", name, xs, ys);
+        gb_buf_printf(tip, ": x = %s, y = %s", xs, ys);
     }
+    return tip->status == GB_OK ? tip->data : "";
 }
 
 /* Does the x sequence never decrease (so per-pixel reduction keeps the shape)? */
@@ -749,9 +757,11 @@ static void legend_swatch(gb_buf *b, const gb_chart *c, const series *s, double 
         marker_svg(b, s->st.marker, x + 11, y, 3 + s->st.line_width / 4, s->color, NULL);
 }
 
-static void legend_name(char *out, size_t cap, const series *s, int two_axes)
+#define RIGHT_AXIS " (right axis)"
+
+static double legend_text_w(const series *s, int two_axes)
 {
-    snprintf(out, cap, "%s%s", s->name, two_axes && s->st.y2 ? " (right axis)" : "");
+    return text_w(s->name, 11.5) + (two_axes && s->st.y2 ? text_w(RIGHT_AXIS, 11.5) : 0);
 }
 
 /* The plot-area outline, gridlines, ticks and labels of one axis. */
@@ -900,10 +910,8 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
         for (size_t i = 0; i < c->ns && nitems < 64; i++) {
             if (c->s[i].name == NULL)
                 continue;
-            char name[300];
-            legend_name(name, sizeof name, &c->s[i], two_axes);
             items[nitems].s = &c->s[i];
-            items[nitems].w = 28 + text_w(name, 11.5) + 16;
+            items[nitems].w = 28 + legend_text_w(&c->s[i], two_axes) + 16;
             nitems++;
         }
         double row_w = 0;
@@ -1064,7 +1072,7 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
     }
 
     int has_data = any_finite(c);
-    char tip[512];
+    gb_buf tip = GB_BUF_INIT;   /* scratch for tooltips */
     size_t nb = 0;   /* bar series index */
     size_t nbars = 0, nstems = 0;
     for (size_t i = 0; i < c->ns; i++) {
@@ -1098,8 +1106,7 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
                 gbr_attr(b, "width", fmax(bw - 1, 0.5));
                 gbr_attr(b, "height", fabs(base - py));
                 gb_buf_printf(b, " fill=\"%s\"><title>", s->color);
-                tooltip(tip, sizeof tip, c, s, (double)j, s->y[j]);
-                gb_buf_append_html(b, tip);
+                gb_buf_append_html(b, tooltip(&tip, c, s, (double)j, s->y[j]));
                 gb_buf_append(b, "</title></rect>");
             }
             nb++;
@@ -1126,9 +1133,8 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
                 px += dx;
                 py = fmax(L.y0 - 4, fmin(L.y1 + 4, py));
                 gb_buf_append(b, "<g>");
-                tooltip(tip, sizeof tip, c, s, series_x(s, j), s->y[j]);
                 gb_buf_append(b, "<title>");
-                gb_buf_append_html(b, tip);
+                gb_buf_append_html(b, tooltip(&tip, c, s, series_x(s, j), s->y[j]));
                 gb_buf_append(b, "</title>");
                 if (s->st.dash != GB_DASH_NONE) {
                     gb_buf_append(b, "<path d=\"M");
@@ -1152,6 +1158,7 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
                 pt *p = gbr_realloc(pts, need * sizeof *p);
                 if (p == NULL) {
                     free(pts);
+                    gb_buf_free(&tip);
                     return GB_ENOMEM;
                 }
                 pts = p;
@@ -1183,9 +1190,8 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
                         if (isnan(pts[k].x)) continue;
                         int alone = (k == 0 || isnan(pts[k - 1].x)) && (k + 1 == np || isnan(pts[k + 1].x));
                         if (!alone) continue;
-                        tooltip(tip, sizeof tip, c, s, series_x(s, pts[k].i), s->y[pts[k].i]);
                         marker_svg(b, GB_MARKER_CIRCLE, pts[k].x, pts[k].y, fmax(2, s->st.line_width),
-                                   s->color, tip);
+                                   s->color, tooltip(&tip, c, s, series_x(s, pts[k].i), s->y[pts[k].i]));
                     }
             }
             if (s->st.marker != GB_MARKER_NONE) {
@@ -1196,15 +1202,18 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
                     if (pts[k].x < L.x0 - 0.5 || pts[k].x > L.x1 + 0.5 || pts[k].y < L.y0 - 0.5 ||
                         pts[k].y > L.y1 + 0.5)
                         continue;
-                    tooltip(tip, sizeof tip, c, s, series_x(s, pts[k].i), s->y[pts[k].i]);
                     marker_svg(b, s->st.marker, pts[k].x, pts[k].y, 3 + s->st.line_width / 4,
-                               s->color, tip);
+                               s->color, tooltip(&tip, c, s, series_x(s, pts[k].i), s->y[pts[k].i]));
                 }
             }
         }
         gb_buf_append(b, "</g>");
     }
     free(pts);
+    int tip_status = tip.status;
+    gb_buf_free(&tip);
+    if (tip_status != GB_OK)
+        return tip_status;
 
     /* reference lines over the data */
     for (size_t i = 0; i < c->nref; i++) {
@@ -1310,10 +1319,15 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
                 lx = L.x0;
                 ly += 17;
             }
-            char name[300];
-            legend_name(name, sizeof name, items[i].s, two_axes);
             legend_swatch(b, c, items[i].s, lx, ly);
-            text_el(b, lx + 28, ly + 4, NULL, NULL, name);
+            gb_buf_append(b, "<text");
+            gbr_attr(b, "x", lx + 28);
+            gbr_attr(b, "y", ly + 4);
+            gb_buf_append(b, ">");
+            gb_buf_append_html(b, items[i].s->name);
+            if (two_axes && items[i].s->st.y2)
+                gb_buf_append(b, RIGHT_AXIS);
+            gb_buf_append(b, "</text>");
             lx += items[i].w;
         }
         gb_buf_append(b, "</g>");
