@@ -950,8 +950,10 @@ static int torture_scenario(gb_report **out)
             return rc;
         }
         if (k == 0) {
-            if ((rc = gb_report_grid_begin(r, "g", 2, 0, 0, "grid caption")))
+            if ((rc = gb_report_grid_begin(r, "g", 2, 0, 0, "grid caption"))) {
+                gb_chart_destroy(c);
                 return rc;
+            }
             if ((rc = gb_report_add_chart(r, c, "cell")))
                 return rc;
             if ((rc = gb_report_grid_end(r)))
