@@ -212,6 +212,9 @@ static void constant_surface(void **state)
     assert_int_equal(np, 1);
     assert_int_equal(nd, 1);
     gb_mesh_surface_destroy(s);
+    const double *gp = P7;
+    gb_mesh_surface_grid(NULL, &np, &nd, &gp, NULL, NULL);
+    assert_true(np == 0 && nd == 0 && gp == NULL);
     /* a grid constant in one direction is constant in that direction */
     const double p1 = 0.4, d3[3] = { 1e-7, 2e-7, 4e-7 }, k3[3] = { 1e8, 2e8, 3e8 };
     s = gb_mesh_surface_create(&p1, 1, d3, 3, k3);
@@ -246,6 +249,34 @@ static void linear_in_delta_is_exact(void **state)
             assert_close(v, a * (1.0 + d / 1e-7), 0.0, 1e-13);
             assert_close(dd, a / 1e-7, 0.0, 1e-11);
         }
+    gb_mesh_surface_destroy(s);
+}
+
+/* A strongly uneven grid (cells from 1e-9 m to 1e-4 m: many cells share a lookup
+ * bucket) still finds every cell: exact at the nodes, and exact everywhere for data
+ * linear in delta and p-independent. */
+static void uneven_grid_lookup(void **state)
+{
+    (void)state;
+    enum { ND = 60 };
+    double d[ND], k[3 * ND];
+    const double p[3] = { 0.0, 0.2, 0.7 };
+    for (size_t j = 0; j < ND; j++)
+        d[j] = 1e-9 * pow(1e6, (double)j / (ND - 1));
+    for (size_t i = 0; i < 3; i++)
+        for (size_t j = 0; j < ND; j++)
+            k[i * ND + j] = 1e8 + 1e14 * d[j];
+    gb_mesh_surface *s = gb_mesh_surface_create(p, 3, d, ND, k);
+    assert_non_null(s);
+    for (size_t i = 0; i < 3; i++)
+        for (size_t j = 0; j < ND; j++)
+            assert_true(gb_mesh_surface_eval(s, p[i], d[j], NULL, NULL) == k[i * ND + j]);
+    for (int n = 0; n < 2000; n++) {
+        double dd = 1e-9 * pow(1e6, (n + 0.5) / 2000.0), g;
+        double v = gb_mesh_surface_eval(s, n / 2000.0, dd, NULL, &g);
+        assert_close(v, 1e8 + 1e14 * dd, 0.0, 1e-12);
+        assert_close(g, 1e14, 0.0, 1e-7);
+    }
     gb_mesh_surface_destroy(s);
 }
 
@@ -540,6 +571,7 @@ int main(void)
         cmocka_unit_test(c1_across_cell_boundaries),
         cmocka_unit_test(constant_surface),
         cmocka_unit_test(linear_in_delta_is_exact),
+        cmocka_unit_test(uneven_grid_lookup),
         cmocka_unit_test(no_overshoot_at_a_step),
         cmocka_unit_test(converges_on_a_smooth_surface),
         cmocka_unit_test(bad_grids_are_refused),

@@ -54,13 +54,15 @@ void gb_mesh_surface_destroy(gb_mesh_surface *s);
  * stays continuous). C1 in both arguments inside the grid (the integrator's Newton
  * iteration relies on it). Optional derivatives dk/dp (N/m per unit pitch fraction)
  * and dk/ddelta (N/m^2) (NULL to skip); both 0 for delta <= 0. A NaN delta or a
- * non-finite p gives NaN (and NaN derivatives). Thread-safe, no allocation; about
- * 10 ns per call (bench/bench_mesh_eval). */
+ * non-finite p gives NaN (and NaN derivatives). s must be a valid surface (not
+ * checked: this is the integrator's inner loop). Thread-safe, no allocation; 15 to
+ * 25 ns per call with both derivatives (bench/bench_mesh_eval). */
 double gb_mesh_surface_eval(const gb_mesh_surface *s, double p, double delta,
                             double *dk_dp, double *dk_ddelta);
 
 /* The grid (views owned by the surface, valid until destroy; any pointer may be NULL
- * to skip it): p[np], delta[nd], k[np * nd] with k[i * nd + j] at (p[i], delta[j]). */
+ * to skip it): p[np], delta[nd], k[np * nd] with k[i * nd + j] at (p[i], delta[j]).
+ * A NULL surface gives np = nd = 0 and NULL views. */
 void gb_mesh_surface_grid(const gb_mesh_surface *s, size_t *np, size_t *nd,
                           const double **p, const double **delta, const double **k);
 

@@ -95,6 +95,9 @@ static inline size_t axis_locate(const axis *a, double x, double *t)
     size_t c = a->bucket[b];
     while (c + 1 < a->ncell && a->x[c + 1] <= x)
         c++;
+    /* fb may have rounded up into the next bucket, whose first cell starts after x */
+    while (c > 0 && x < a->x[c])
+        c--;
     double u = (x - a->x[c]) * a->inv_h[c];
     u = u < 0.0 ? 0.0 : u;
     *t = u > 1.0 ? 1.0 : u;
@@ -120,7 +123,8 @@ static double steffen(double h0, double s0, double h1, double s1)
     return copysign(2.0 * m, s0);
 }
 
-/* Steffen's one-sided end slope (his Eq. 26-27). */
+/* Steffen's one-sided end slope: the end derivative of the parabola through the first
+ * three nodes, limited to the same sign as and at most twice the first secant. */
 static double steffen_end(double h0, double s0, double h1, double s1)
 {
     double pe = s0 * (1.0 + h0 / (h0 + h1)) - s1 * h0 / (h0 + h1);
@@ -151,8 +155,8 @@ static void slopes(const double *x, size_t n, int periodic, const double *f, siz
             out[i * ostride] = (f[stride] - f[0]) / (x[1] - x[0]);
         } else if (i == 0 || i + 1 == n) {
             size_t a = i == 0 ? 0 : n - 1, b = i == 0 ? 1 : n - 2, c = i == 0 ? 2 : n - 3;
+            /* widths counted away from the end; secants do not depend on the direction */
             double h0 = fabs(x[b] - x[a]), h1 = fabs(x[c] - x[b]);
-            /* secants in the direction away from the end, then the sign of x restores */
             double s0 = (f[b * stride] - f[a * stride]) / (x[b] - x[a]);
             double s1 = (f[c * stride] - f[b * stride]) / (x[c] - x[b]);
             out[i * ostride] = steffen_end(h0, s0, h1, s1);
@@ -369,6 +373,14 @@ double gb_mesh_surface_eval(const gb_mesh_surface *s, double p, double delta,
 void gb_mesh_surface_grid(const gb_mesh_surface *s, size_t *np, size_t *nd,
                           const double **p, const double **delta, const double **k)
 {
+    if (s == NULL) {
+        if (np) *np = 0;
+        if (nd) *nd = 0;
+        if (p) *p = NULL;
+        if (delta) *delta = NULL;
+        if (k) *k = NULL;
+        return;
+    }
     if (np) *np = s->ap.n;
     if (nd) *nd = s->ad.n;
     if (p) *p = s->ap.x;
