@@ -1,0 +1,172 @@
+/* `gearbench contributions`: the force contributions of the LP model at one operating
+ * point (paper section 5.3, Table 8, Figs. 26-27; SPEC section 7): per body and
+ * direction, the mean and the sum of the first three mesh harmonics of the meshing,
+ * viscous and friction forces, through the same chain as the validation's Index_TSA. */
+#include "cli.h"
+#include "model_options.h"
+
+#include "gearbench/insights.h"
+#include "gearbench/output.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+static const char usage_text[] =
+    "usage: gearbench contributions [--params FILE] [--set SECTION.KEY=VALUE]...\n"
+    "                               [--speed-rpm R] [--torque-nm T] [--duration S]\n"
+    "                               [--samples-per-rev S] [--json] [-o FILE.json|FILE.csv]\n"
+    "\n"
+    "Simulate the worm gear LP model at one operating point and split the force on each\n"
+    "body into the contributions of the equation of motion (paper Table 8):\n"
+    "  mesh      K q                       elastic mesh force k_m delta v\n"
+    "  viscous   alpha M qdot + beta K qdot   Rayleigh damping of the vibration\n"
+    "  friction  K_f q = mu N t            sliding friction (SPEC 4: no z component)\n"
+    "for the worm (x_w, y_w, z_w) and the gear (x_g, y_g, z_g). Each contribution is put\n"
+    "through the measurement chain with the simulated tach_worm (TSA over whole worm\n"
+    "revolutions, order spectrum), like the validation's Index_TSA: 'mean' is order 0\n"
+    "(paper Fig. 26), 'harmonics' the sum of the amplitudes at orders Z_w, 2 Z_w, 3 Z_w\n"
+    "(Fig. 27). Forces in N, as the body applies them to the mesh, damper and contact (the\n"
+    "sense of the bearing forces): on average mesh + viscous + friction = -bearing.\n"
+    "\n"
+    "options:\n" CLI_MODEL_USAGE
+    "  --samples-per-rev S    angle-domain samples per worm revolution (even, default 1024)\n"
+    "  --json                 print {\"gear\": {\"x\": {\"mesh\": {\"mean\": m, \"harmonics\": h},\n"
+    "                         \"viscous\": {..}, \"friction\": {..}}, \"y\": .., \"z\": ..},\n"
+    "                         \"worm\": {..}} on stdout\n"
+    "  -o, --output FILE      write FILE.json (the same document) or FILE.csv (body,\n"
+    "                         direction,contribution,mean_N,harmonics_N,h1_N,h2_N,h3_N)\n"
+    "                         instead of the table\n"
+    "  -h, --help             this text\n"
+    "\n"
+    "Without --json or -o, a table like the paper's Figs. 26-27 goes to stdout.\n"
+    "Example (shipped parameters, 1800 rpm as in the paper's Fig. 24):\n"
+    "  $ gearbench contributions --speed-rpm 1800 --duration 0.5\n"
+    "  contributions at 1800 rpm, 8 N m, mu 0.05 (normal force total): TSA over 14 worm\n"
+    "  revolutions, 1024 samples/rev, harmonics at orders 1, 2, 3\n"
+    "               mean (N, Fig. 26)                 sum of 3 mesh harmonics (N, Fig. 27)\n"
+    "  body dir       mesh    viscous   friction        mesh    viscous   friction\n"
+    "  worm x        ...\n"
+    "  (see docs/readme/insights.md for the real numbers)\n"
+    "\n"
+    "exit codes: 0 ok, 64 bad option, 65 solver or data failure, 66 parameter or\n"
+    "surface file missing, 73 cannot create the output, 74 I/O error, 78 bad parameters\n";
+
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    return n >= m && strcasecmp(s + n - m, suffix) == 0;
+}
+
+static void print_table(const gb_params *p, const gb_contributions *c)
+{
+    printf("contributions at %.6g rpm, %.6g N m, mu %.6g (normal force %s): TSA over %zu worm "
+           "revolutions, %zu samples/rev, harmonics at orders %zu, %zu, %zu\n",
+           p->worm_speed_rad_s * 60.0 / (2.0 * M_PI), p->gear_torque_Nm, p->mu,
+           p->normal_force == GB_NORMAL_ELASTIC ? "elastic" : "total", c->revolutions,
+           c->samples_per_rev, c->mesh_order, 2 * c->mesh_order, 3 * c->mesh_order);
+    printf("%-9s %-33s | %-33s | %s\n", "", "mean (N, paper Fig. 26)",
+           "sum of 3 mesh harmonics (N, Fig. 27)", "bearing (N)");
+    printf("%-4s %-4s %10s %11s %10s | %10s %11s %10s | %10s %10s\n", "body", "dir", "mesh",
+           "viscous", "friction", "mesh", "viscous", "friction", "mean", "Index_TSA");
+    for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+        for (int d = 0; d < GB_CONTRIB_DIRS; d++) {
+            const gb_contrib_value *v = c->value[b][d];
+            printf("%-4s %-4s %10.5g %11.5g %10.5g | %10.4g %11.4g %10.4g | %10.5g %10.4g\n",
+                   gb_contrib_body_name(b), gb_contrib_dir_name(d), v[0].mean, v[1].mean,
+                   v[2].mean, v[0].harmonics, v[1].harmonics, v[2].harmonics,
+                   c->bearing_mean[b][d], c->bearing_index[b][d]);
+        }
+    printf("mean speed %.6g rpm; efficiency %.5g (mean output / input power %.5g / %.5g W); "
+           "TE index %.4g m\n",
+           c->mean_rpm, c->efficiency, c->power_out_W, c->power_in_W, c->te_index);
+}
+
+static int run(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        CLI_MODEL_LONG_OPTIONS,
+        {"samples-per-rev", required_argument, NULL, 'S'},
+        {"json", no_argument, NULL, 'j'},
+        {"output", required_argument, NULL, 'o'},
+        {NULL, 0, NULL, 0}};
+    const char *cmd = "contributions", *output = NULL;
+    int json = 0, c, rc;
+    long spr = 1024;
+    cli_model_options mo;
+    cli_model_options_init(&mo);
+    optind = 1;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, ":o:", longopts, NULL)) != -1) {
+        int r = cli_model_options_parse(&mo, cmd, c, optarg);
+        if (r > 0) {
+            cli_model_options_free(&mo);
+            return r;
+        }
+        if (r == 0)
+            continue;
+        switch (c) {
+        case 'S':
+            if (cli_parse_int("--samples-per-rev", optarg, 8, 1L << 20, &spr) != GB_OK ||
+                spr % 2 != 0) {
+                cli_model_options_free(&mo);
+                return cli_usage(cmd, "--samples-per-rev: '%s' is not an even integer in "
+                                 "[8, 1048576]", optarg);
+            }
+            break;
+        case 'j':
+            json = 1;
+            break;
+        case 'o':
+            output = optarg;
+            break;
+        case ':':
+            cli_model_options_free(&mo);
+            return cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
+        default:
+            cli_model_options_free(&mo);
+            return cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
+        }
+    }
+    if (optind < argc) {
+        cli_model_options_free(&mo);
+        return cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
+    }
+    if (output != NULL && !ends_with(output, ".json") && !ends_with(output, ".csv")) {
+        cli_model_options_free(&mo);
+        return cli_usage(cmd, "-o '%s': the output is FILE.json or FILE.csv", output);
+    }
+    gb_params p;
+    rc = cli_model_params(cmd, &mo, &p);
+    cli_model_options_free(&mo);
+    if (rc != 0)
+        return rc;
+    if (output != NULL) {
+        /* Refuse an uncreatable output before spending the simulation on it. */
+        gb_atomic_file *probe = gb_atomic_open(output);
+        if (probe == NULL)
+            return cli_fail(cmd, gb_error_code(), NULL);
+        gb_atomic_abort(probe);
+    }
+    gb_contrib_options opt;
+    gb_contrib_options_init(&opt);
+    opt.samples_per_rev = (size_t)spr;
+    gb_contributions res;
+    rc = gb_contributions_compute(&p, &opt, &res, NULL, cli_progress, (void *)cmd);
+    if (rc != GB_OK)
+        return cli_fail(cmd, rc, NULL);
+    if (output != NULL && (rc = gb_contributions_write(&res, output)) != GB_OK)
+        return cli_fail(cmd, rc, NULL);
+    if (json)
+        return cli_print_json(cmd, gb_contributions_json(&res));
+    if (output == NULL)
+        print_table(&p, &res);
+    return cli_finish_stdout(cmd);
+}
+
+const gb_command gb_cmd_contributions = {
+    "contributions", "mesh / viscous / friction force contributions (paper Table 8)",
+    usage_text, run};

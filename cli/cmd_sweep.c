@@ -1,0 +1,294 @@
+/* `gearbench sweep`: parameter sweeps of the LP model (paper section 5.3, Table 9,
+ * Figs. 28-29; SPEC section 7) over a grid of --vary values, in parallel, in shards for
+ * a cluster's job array, and `--merge` to join the shards' folders into one. */
+#include "cli.h"
+#include "model_options.h"
+
+#include "gearbench/insights.h"
+#include "gearbench/output.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static const char usage_text[] =
+    "usage: gearbench sweep [--params FILE] [--set SECTION.KEY=VALUE]...\n"
+    "                       [--speed-rpm R] [--torque-nm T] [--duration S]\n"
+    "                       --vary SECTION.KEY=V1,V2,... [--vary ...]\n"
+    "                       [--jobs N] [--shard I/N] [--samples-per-rev S] [--json]\n"
+    "                       -o DIR\n"
+    "       gearbench sweep --merge DIR1 DIR2 ... [--json] -o DIR\n"
+    "\n"
+    "Run the worm gear LP model over a grid of parameter values and report, per point,\n"
+    "the force contributions (mean and sum of the first three mesh harmonics of the\n"
+    "mesh, viscous and friction forces per body and direction, as `gearbench\n"
+    "contributions`), the Index_TSA of each bearing force and of the TE, the mean\n"
+    "bearing forces, the mean speed and the efficiency (mean output / input power).\n"
+    "\n"
+    "Grid: each --vary names any parameter of the file (in file units, applied like\n"
+    "--set after the model options) and its values; several --vary make the full\n"
+    "Cartesian grid. Points are numbered k = 0, 1, ... in row-major order: the LAST\n"
+    "--vary varies fastest (nested loops in command-line order).\n"
+    "Shards: --shard I/N (1 <= I <= N) runs only the points with (k mod N) + 1 = I, so\n"
+    "a job array of N tasks (e.g. SLURM: --shard $SLURM_ARRAY_TASK_ID/N) covers the grid\n"
+    "exactly once; `--merge` joins the shards' folders, checks they come from the same\n"
+    "grid (base parameters, axes, values, analysis), that no point is twice and none is\n"
+    "missing, and writes the same files the unsharded run writes, bit for bit.\n"
+    "Points run in parallel (OpenMP); the results do not depend on --jobs.\n"
+    "\n"
+    "options:\n" CLI_MODEL_USAGE
+    "  --vary KEY=V1,V2,...   a grid axis (repeatable, up to 8)\n"
+    "  --jobs N               threads (default: one per core)\n"
+    "  --shard I/N            run shard I of N (default 1/1: every point)\n"
+    "  --samples-per-rev S    angle-domain samples per worm revolution (even, 1024)\n"
+    "  --merge                the arguments are sweep folders to join (no model options)\n"
+    "  --json                 also print the sweep.json document on stdout\n"
+    "  -o, --output DIR       write DIR/sweep.json, DIR/sweep.csv and DIR/sweep.html (a\n"
+    "                         page of plots: the paper's Figs. 28-29 for a friction sweep)\n"
+    "  -h, --help             this text\n"
+    "\n"
+    "A progress bar goes to stderr on a terminal, then a summary line. A point that\n"
+    "fails (e.g. the solver) is kept in the outputs with its error, and the exit code is\n"
+    "then that of its error. Example (the paper's Table 9 friction sweep):\n"
+    "  $ gearbench sweep --speed-rpm 1800 --vary friction.mu=0,0.02,0.05,0.07,0.1 -o mu\n"
+    "  gearbench sweep: 5 points (shard 1/1, 2 threads) in 6.1 s -> mu/sweep.json,\n"
+    "  mu/sweep.csv, mu/sweep.html\n"
+    "  $ gearbench sweep --vary friction.mu=0,0.05 --vary operation.gear_torque_Nm=4,8,12 \\\n"
+    "        --shard 2/3 -o part2      # ... parts 1 and 3 likewise, then:\n"
+    "  $ gearbench sweep --merge part1 part2 part3 -o grid\n"
+    "\n"
+    "exit codes: 0 ok, 64 bad option (e.g. --shard 0/2), 65 a point failed or the parts\n"
+    "do not merge, 66 parameter file or sweep folder missing, 73 cannot create DIR,\n"
+    "74 I/O error, 78 bad parameters (unknown key or bad value in --vary or --set)\n";
+
+static int parse_shard(const char *s, size_t *shard, size_t *shards)
+{
+    const char *slash = strchr(s, '/');
+    long i, n;
+    if (slash == NULL || slash == s) {
+        gb_error_set(GB_EINVAL, "--shard: '%s' is not I/N", s);
+        return GB_EINVAL;
+    }
+    char first[32];
+    size_t len = (size_t)(slash - s);
+    if (len >= sizeof first)
+        return gb_error_set(GB_EINVAL, "--shard: '%s' is not I/N", s);
+    memcpy(first, s, len);
+    first[len] = '\0';
+    if (cli_parse_int("--shard", slash + 1, 1, 1000000, &n) != GB_OK ||
+        cli_parse_int("--shard", first, 1, 1000000, &i) != GB_OK)
+        return gb_error_set(GB_EINVAL, "--shard: '%s' is not I/N with 1 <= I <= N", s);
+    if (i > n)
+        return gb_error_set(GB_EINVAL, "--shard: '%s': shard %ld of %ld does not exist "
+                            "(1 <= I <= N)", s, i, n);
+    *shard = (size_t)i;
+    *shards = (size_t)n;
+    return GB_OK;
+}
+
+/* Create DIR and check that a file can be written in it, before any work. */
+static int probe_dir(const char *cmd, const char *dir)
+{
+    if (gb_mkdir_p(dir) != GB_OK)
+        return cli_fail(cmd, gb_error_code(), NULL);
+    size_t len = strlen(dir) + 16;
+    char *path = malloc(len);
+    if (path == NULL)
+        return cli_fail(cmd, GB_ENOMEM, "out of memory");
+    snprintf(path, len, "%s/sweep.json", dir);
+    gb_atomic_file *f = gb_atomic_open(path);
+    free(path);
+    if (f == NULL)
+        return cli_fail(cmd, gb_error_code(), NULL);
+    gb_atomic_abort(f);
+    return 0;
+}
+
+static int finish(const char *cmd, const gb_sweep_result *r, const char *output, int json,
+                  const char *what)
+{
+    int rc = gb_sweep_write(r, output);
+    if (rc != GB_OK)
+        return cli_fail(cmd, rc, NULL);
+    fprintf(stderr, "gearbench %s: %s -> %s/sweep.json, %s/sweep.csv, %s/sweep.html\n", cmd,
+            what, output, output, output);
+    int out = 0;
+    if (json)
+        out = cli_print_json(cmd, gb_sweep_result_json(r));
+    else
+        out = cli_finish_stdout(cmd);
+    int st = gb_sweep_result_status(r);
+    if (st != GB_OK)
+        return cli_fail(cmd, st, NULL);
+    return out;
+}
+
+static int merge(const char *cmd, int argc, char **argv, const char *output, int json)
+{
+    size_t n = (size_t)argc;
+    gb_sweep_result **parts = calloc(n, sizeof *parts);
+    if (parts == NULL)
+        return cli_fail(cmd, GB_ENOMEM, "out of memory");
+    int rc = 0;
+    for (size_t i = 0; i < n && rc == 0; i++)
+        if ((parts[i] = gb_sweep_result_read(argv[i])) == NULL)
+            rc = cli_fail(cmd, gb_error_code(), NULL);
+    gb_sweep_result *m = NULL;
+    if (rc == 0 && (m = gb_sweep_merge((const gb_sweep_result *const *)parts, n)) == NULL)
+        rc = cli_fail(cmd, gb_error_code(), "--merge: %s", gb_error_message());
+    for (size_t i = 0; i < n; i++)
+        gb_sweep_result_destroy(parts[i]);
+    free(parts);
+    if (rc == 0 && (rc = probe_dir(cmd, output)) == 0) {
+        char what[96];
+        snprintf(what, sizeof what, "%zu parts merged, %zu points", n,
+                 gb_sweep_result_count(m));
+        rc = finish(cmd, m, output, json, what);
+    }
+    gb_sweep_result_destroy(m);
+    return rc;
+}
+
+static int run(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        CLI_MODEL_LONG_OPTIONS,
+        {"vary", required_argument, NULL, 'v'},
+        {"jobs", required_argument, NULL, 'J'},
+        {"shard", required_argument, NULL, 's'},
+        {"samples-per-rev", required_argument, NULL, 'S'},
+        {"merge", no_argument, NULL, 'M'},
+        {"json", no_argument, NULL, 'j'},
+        {"output", required_argument, NULL, 'o'},
+        {NULL, 0, NULL, 0}};
+    const char *cmd = "sweep", *output = NULL;
+    int json = 0, do_merge = 0, c, rc = 0;
+    long jobs = 0, spr = 1024;
+    size_t shard = 1, shards = 1;
+    const char **vary = calloc((size_t)argc + 1, sizeof *vary);
+    size_t n_vary = 0;
+    cli_model_options mo;
+    cli_model_options_init(&mo);
+    if (vary == NULL)
+        return cli_fail(cmd, GB_ENOMEM, "out of memory");
+    optind = 1;
+    opterr = 0;
+    while (rc == 0 && (c = getopt_long(argc, argv, ":o:", longopts, NULL)) != -1) {
+        int r = cli_model_options_parse(&mo, cmd, c, optarg);
+        if (r > 0) {
+            rc = r;
+            break;
+        }
+        if (r == 0)
+            continue;
+        switch (c) {
+        case 'v':
+            vary[n_vary++] = optarg;
+            break;
+        case 'J':
+            if (cli_parse_int("--jobs", optarg, 1, 1024, &jobs) != GB_OK)
+                rc = cli_usage(cmd, "%s", gb_error_message());
+            break;
+        case 's':
+            if (parse_shard(optarg, &shard, &shards) != GB_OK)
+                rc = cli_usage(cmd, "%s", gb_error_message());
+            break;
+        case 'S':
+            if (cli_parse_int("--samples-per-rev", optarg, 8, 1L << 20, &spr) != GB_OK ||
+                spr % 2 != 0)
+                rc = cli_usage(cmd, "--samples-per-rev: '%s' is not an even integer in "
+                               "[8, 1048576]", optarg);
+            break;
+        case 'M':
+            do_merge = 1;
+            break;
+        case 'j':
+            json = 1;
+            break;
+        case 'o':
+            output = optarg;
+            break;
+        case ':':
+            rc = cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
+            break;
+        default:
+            rc = cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
+            break;
+        }
+    }
+    if (rc == 0 && output == NULL)
+        rc = cli_usage(cmd, "no output: give -o DIR");
+    if (rc == 0 && do_merge) {
+        if (mo.params != NULL || mo.n_sets > 0 || !isnan(mo.speed_rpm) || !isnan(mo.torque_nm) ||
+            !isnan(mo.duration_s) || n_vary > 0 || shards != 1)
+            rc = cli_usage(cmd, "--merge joins finished sweeps: it takes no model options, "
+                           "--vary or --shard");
+        else if (optind >= argc)
+            rc = cli_usage(cmd, "--merge: give the sweep folders to join");
+        else
+            rc = merge(cmd, argc - optind, argv + optind, output, json);
+        goto done;
+    }
+    if (rc == 0 && optind < argc)
+        rc = cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
+    if (rc == 0 && n_vary == 0)
+        rc = cli_usage(cmd, "nothing to vary: give --vary SECTION.KEY=V1,V2,...");
+    if (rc != 0)
+        goto done;
+
+    gb_params p;
+    if ((rc = cli_model_params(cmd, &mo, &p)) != 0)
+        goto done;
+    gb_sweep *grid = gb_sweep_create(&p);
+    if (grid == NULL) {
+        rc = cli_fail(cmd, gb_error_code(), NULL);
+        goto done;
+    }
+    for (size_t i = 0; i < n_vary && rc == 0; i++) {
+        int e = gb_sweep_add_axis(grid, vary[i]);
+        if (e == GB_EINVAL)
+            rc = cli_usage(cmd, "%s", gb_error_message());
+        else if (e != GB_OK)
+            rc = cli_fail(cmd, e, NULL);
+    }
+    if (rc == 0)
+        rc = probe_dir(cmd, output);
+    if (rc == 0) {
+        gb_sweep_options so;
+        gb_sweep_options_init(&so);
+        so.jobs = (int)jobs;
+        so.shard = shard;
+        so.shards = shards;
+        so.analysis.samples_per_rev = (size_t)spr;
+        struct timespec t0, t1;
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        gb_sweep_result *r = NULL;
+        int e = gb_sweep_run(grid, &so, &r, cli_progress, (void *)cmd);
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        if (e != GB_OK) {
+            rc = cli_fail(cmd, e, NULL);
+        } else {
+            double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+            char what[160];
+            int threads = jobs > 0 ? (int)jobs : omp_get_num_procs();
+            snprintf(what, sizeof what, "%zu of %zu points (shard %zu/%zu, %d thread%s) in %.1f s",
+                     gb_sweep_result_count(r), gb_sweep_point_count(grid), shard, shards,
+                     threads, threads == 1 ? "" : "s", secs);
+            rc = finish(cmd, r, output, json, what);
+        }
+        gb_sweep_result_destroy(r);
+    }
+    gb_sweep_destroy(grid);
+done:
+    cli_model_options_free(&mo);
+    free(vary);
+    return rc;
+}
+
+const gb_command gb_cmd_sweep = {"sweep", "parameter sweeps of the LP model (shardable, mergeable)",
+                                 usage_text, run};

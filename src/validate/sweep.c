@@ -1,0 +1,1184 @@
+/* Parameter sweeps of the LP model (paper section 5.3, Table 9, Figs. 28-29): a
+ * Cartesian grid of parameter values over a base parameter set, run point by point in
+ * parallel (OpenMP) through gb_contributions, split into shards for a cluster's job
+ * array ((k mod N) + 1), written as sweep.json / sweep.csv / sweep.html, read back and
+ * merged so that the shards of a grid join into the unsharded result bit for bit. */
+#include "gearbench/insights.h"
+
+#include "gearbench/error.h"
+#include "gearbench/output.h"
+
+#include <errno.h>
+#include <math.h>
+#include <omp.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct sweep_axis {
+    char *key;
+    char **values;
+    size_t n;
+} sweep_axis;
+
+struct gb_sweep {
+    gb_params base;
+    size_t n_axes;
+    sweep_axis axis[GB_SWEEP_MAX_AXES];
+};
+
+struct gb_sweep_result {
+    gb_sweep *grid;
+    gb_contrib_options analysis;
+    size_t shard, shards;
+    size_t n;
+    gb_sweep_point *points;
+};
+
+static const char *const ORDER_TEXT =
+    "row-major: the last axis varies fastest; point k has index (k / stride_a) mod n_a on "
+    "axis a, stride_a the product of the lengths of the later axes";
+
+/* ---- the grid ---------------------------------------------------------------------- */
+
+gb_sweep *gb_sweep_create(const gb_params *base)
+{
+    if (base == NULL) {
+        gb_error_set(GB_EINVAL, "sweep: no base parameters");
+        return NULL;
+    }
+    gb_sweep *s = calloc(1, sizeof *s);
+    if (s == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    s->base = *base;
+    return s;
+}
+
+static void axis_free(sweep_axis *a)
+{
+    if (a->values != NULL)
+        for (size_t i = 0; i < a->n; i++)
+            free(a->values[i]);
+    free(a->values);
+    free(a->key);
+    memset(a, 0, sizeof *a);
+}
+
+void gb_sweep_destroy(gb_sweep *s)
+{
+    if (s == NULL)
+        return;
+    for (size_t a = 0; a < s->n_axes; a++)
+        axis_free(&s->axis[a]);
+    free(s);
+}
+
+/* A copy of s[0, n) without surrounding blanks; NULL when out of memory. */
+static char *trimmed_copy(const char *s, size_t n)
+{
+    while (n > 0 && (*s == ' ' || *s == '\t')) {
+        s++;
+        n--;
+    }
+    while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t' || s[n - 1] == '\n' || s[n - 1] == '\r'))
+        n--;
+    char *out = malloc(n + 1);
+    if (out != NULL) {
+        memcpy(out, s, n);
+        out[n] = '\0';
+    }
+    return out;
+}
+
+/* gb_params_set(p, "key=value") without a size limit of our own. */
+static int apply_value(gb_params *p, const char *key, const char *value)
+{
+    size_t len = strlen(key) + strlen(value) + 2;
+    char *buf = malloc(len);
+    if (buf == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    snprintf(buf, len, "%s=%s", key, value);
+    int rc = gb_params_set(p, buf);
+    free(buf);
+    return rc;
+}
+
+int gb_sweep_add_axis_values(gb_sweep *s, const char *key, const char *const *values, size_t n)
+{
+    if (s == NULL || key == NULL || (values == NULL && n > 0))
+        return gb_error_set(GB_EINVAL, "sweep: NULL argument");
+    if (n == 0)
+        return gb_error_set(GB_EINVAL, "--vary %s: no values", key);
+    if (s->n_axes >= GB_SWEEP_MAX_AXES)
+        return gb_error_set(GB_EINVAL, "--vary %s: at most %d parameters can be varied", key,
+                            GB_SWEEP_MAX_AXES);
+    size_t total = gb_sweep_point_count(s);
+    if (n > GB_SWEEP_MAX_POINTS / total)
+        return gb_error_set(GB_EINVAL, "--vary %s: the grid would exceed %d points", key,
+                            GB_SWEEP_MAX_POINTS);
+    sweep_axis a = {0};
+    a.key = trimmed_copy(key, strlen(key));
+    a.values = calloc(n, sizeof *a.values);
+    if (a.key == NULL || a.values == NULL) {
+        axis_free(&a);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    a.n = n;
+    int rc = GB_OK;
+    if (a.key[0] == '\0') {
+        rc = gb_error_set(GB_EINVAL, "--vary: empty parameter name");
+        goto fail;
+    }
+    for (size_t i = 0; i < s->n_axes; i++)
+        if (strcmp(s->axis[i].key, a.key) == 0) {
+            rc = gb_error_set(GB_EINVAL, "--vary %s: the parameter is varied twice", a.key);
+            goto fail;
+        }
+    for (size_t i = 0; i < n; i++) {
+        if (values[i] == NULL) {
+            rc = gb_error_set(GB_EINVAL, "--vary %s: NULL value", a.key);
+            goto fail;
+        }
+        if ((a.values[i] = trimmed_copy(values[i], strlen(values[i]))) == NULL) {
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+            goto fail;
+        }
+        if (a.values[i][0] == '\0') {
+            rc = gb_error_set(GB_EINVAL, "--vary %s: empty value (item %zu)", a.key, i + 1);
+            goto fail;
+        }
+        /* Unknown key and bad value are found now, not half-way through a grid. */
+        gb_params trial = s->base;
+        if ((rc = apply_value(&trial, a.key, a.values[i])) != GB_OK) {
+            gb_error_prefix("--vary: ");
+            goto fail;
+        }
+        for (size_t j = 0; j < i; j++)
+            if (strcmp(a.values[j], a.values[i]) == 0) {
+                rc = gb_error_set(GB_EINVAL, "--vary %s: value '%s' is listed twice", a.key,
+                                  a.values[i]);
+                goto fail;
+            }
+    }
+    s->axis[s->n_axes++] = a;
+    return GB_OK;
+fail:
+    axis_free(&a);
+    return rc;
+}
+
+int gb_sweep_add_axis(gb_sweep *s, const char *spec)
+{
+    if (s == NULL || spec == NULL)
+        return gb_error_set(GB_EINVAL, "sweep: NULL argument");
+    const char *eq = strchr(spec, '=');
+    if (eq == NULL)
+        return gb_error_set(GB_EINVAL, "--vary: '%s' is not 'section.key=v1,v2,...'", spec);
+    char *key = trimmed_copy(spec, (size_t)(eq - spec));
+    if (key == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    const char *list = eq + 1;
+    size_t cap = 1;
+    for (const char *p = list; *p; p++)
+        cap += *p == ',';
+    char **items = calloc(cap, sizeof *items);
+    int rc = GB_OK;
+    size_t n = 0;
+    if (items == NULL) {
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    for (const char *start = list;;) {
+        const char *comma = strchr(start, ',');
+        size_t len = comma != NULL ? (size_t)(comma - start) : strlen(start);
+        if ((items[n] = trimmed_copy(start, len)) == NULL) {
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+            goto done;
+        }
+        n++;
+        if (comma == NULL)
+            break;
+        start = comma + 1;
+    }
+    if (n == 1 && items[0][0] == '\0')
+        rc = gb_error_set(GB_EINVAL, "--vary %s: no values", key);
+    else
+        rc = gb_sweep_add_axis_values(s, key, (const char *const *)items, n);
+done:
+    if (items != NULL)
+        for (size_t i = 0; i < n; i++)
+            free(items[i]);
+    free(items);
+    free(key);
+    return rc;
+}
+
+const gb_params *gb_sweep_base(const gb_sweep *s)
+{
+    return s != NULL ? &s->base : NULL;
+}
+
+size_t gb_sweep_axis_count(const gb_sweep *s)
+{
+    return s != NULL ? s->n_axes : 0;
+}
+
+const char *gb_sweep_axis_key(const gb_sweep *s, size_t axis)
+{
+    return s != NULL && axis < s->n_axes ? s->axis[axis].key : NULL;
+}
+
+size_t gb_sweep_axis_length(const gb_sweep *s, size_t axis)
+{
+    return s != NULL && axis < s->n_axes ? s->axis[axis].n : 0;
+}
+
+const char *gb_sweep_axis_value(const gb_sweep *s, size_t axis, size_t i)
+{
+    if (s == NULL || axis >= s->n_axes || i >= s->axis[axis].n)
+        return NULL;
+    return s->axis[axis].values[i];
+}
+
+size_t gb_sweep_point_count(const gb_sweep *s)
+{
+    if (s == NULL)
+        return 0;
+    size_t n = 1;
+    for (size_t a = 0; a < s->n_axes; a++)
+        n *= s->axis[a].n; /* bounded by GB_SWEEP_MAX_POINTS when the axis was added */
+    return n;
+}
+
+int gb_sweep_point_indices(const gb_sweep *s, size_t k, size_t *idx)
+{
+    if (s == NULL || (idx == NULL && s->n_axes > 0))
+        return gb_error_set(GB_EINVAL, "sweep: NULL argument");
+    if (k >= gb_sweep_point_count(s))
+        return gb_error_set(GB_EINVAL, "sweep: point %zu is not in the grid of %zu", k,
+                            gb_sweep_point_count(s));
+    for (size_t a = s->n_axes; a-- > 0;) {
+        idx[a] = k % s->axis[a].n;
+        k /= s->axis[a].n;
+    }
+    return GB_OK;
+}
+
+int gb_sweep_point_params(const gb_sweep *s, size_t k, gb_params *out)
+{
+    size_t idx[GB_SWEEP_MAX_AXES];
+    if (out == NULL)
+        return gb_error_set(GB_EINVAL, "sweep: NULL argument");
+    int rc = gb_sweep_point_indices(s, k, idx);
+    if (rc != GB_OK)
+        return rc;
+    *out = s->base;
+    for (size_t a = 0; a < s->n_axes; a++)
+        if ((rc = apply_value(out, s->axis[a].key, s->axis[a].values[idx[a]])) != GB_OK)
+            return rc;
+    return GB_OK;
+}
+
+int gb_sweep_shard_contains(size_t k, size_t shard, size_t n_shards)
+{
+    if (shard == 0 || shard > n_shards)
+        return 0;
+    return k % n_shards + 1 == shard;
+}
+
+void gb_sweep_options_init(gb_sweep_options *opt)
+{
+    if (opt == NULL)
+        return;
+    gb_contrib_options_init(&opt->analysis);
+    opt->jobs = 1;
+    opt->shard = 1;
+    opt->shards = 1;
+}
+
+/* A deep copy of the grid (a result owns its own). */
+static gb_sweep *sweep_copy(const gb_sweep *s)
+{
+    gb_sweep *c = gb_sweep_create(&s->base);
+    if (c == NULL)
+        return NULL;
+    for (size_t a = 0; a < s->n_axes; a++) {
+        sweep_axis *d = &c->axis[a];
+        d->key = strdup(s->axis[a].key);
+        d->values = calloc(s->axis[a].n, sizeof *d->values);
+        c->n_axes = a + 1;
+        if (d->key == NULL || d->values == NULL)
+            goto fail;
+        d->n = s->axis[a].n;
+        for (size_t i = 0; i < d->n; i++)
+            if ((d->values[i] = strdup(s->axis[a].values[i])) == NULL)
+                goto fail;
+    }
+    return c;
+fail:
+    gb_sweep_destroy(c);
+    gb_error_set(GB_ENOMEM, "out of memory");
+    return NULL;
+}
+
+/* "friction.mu=0.05, operation.worm_speed_rpm=1800" for messages. */
+static void point_label(const gb_sweep *s, size_t k, char *buf, size_t n)
+{
+    size_t idx[GB_SWEEP_MAX_AXES];
+    buf[0] = '\0';
+    if (gb_sweep_point_indices(s, k, idx) != GB_OK)
+        return;
+    size_t used = 0;
+    for (size_t a = 0; a < s->n_axes && used < n; a++) {
+        int w = snprintf(buf + used, n - used, "%s%s=%s", a ? ", " : "", s->axis[a].key,
+                         s->axis[a].values[idx[a]]);
+        if (w < 0)
+            return;
+        used += (size_t)w;
+    }
+    if (s->n_axes == 0)
+        snprintf(buf, n, "base");
+}
+
+/* ---- running ----------------------------------------------------------------------- */
+
+static gb_sweep_result *result_new(const gb_sweep *grid, const gb_contrib_options *analysis,
+                                   size_t shard, size_t shards, size_t n)
+{
+    gb_sweep_result *r = calloc(1, sizeof *r);
+    if (r == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    r->grid = sweep_copy(grid);
+    r->points = calloc(n > 0 ? n : 1, sizeof *r->points);
+    if (r->grid == NULL || r->points == NULL) {
+        gb_sweep_result_destroy(r);
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    r->analysis = *analysis;
+    r->shard = shard;
+    r->shards = shards;
+    r->n = n;
+    return r;
+}
+
+void gb_sweep_result_destroy(gb_sweep_result *r)
+{
+    if (r == NULL)
+        return;
+    gb_sweep_destroy(r->grid);
+    free(r->points);
+    free(r);
+}
+
+/* One point from start to end, on the calling thread. The chain plans FFTW, which is
+ * not thread-safe, so analyses take turns; the simulations (the cost) overlap. */
+static void run_point(const gb_sweep *s, const gb_contrib_options *analysis, gb_sweep_point *pt)
+{
+    gb_params p;
+    gb_recording *rec = NULL;
+    int rc = gb_sweep_point_params(s, pt->index, &p);
+    if (rc == GB_OK)
+        rc = gb_contributions_simulate(&p, &rec, NULL, NULL);
+    if (rc == GB_OK) {
+#pragma omp critical(gb_insights_fftw)
+        rc = gb_contributions_analyse(rec, analysis, &pt->result);
+    }
+    gb_recording_destroy(rec);
+    pt->status = rc;
+    if (rc != GB_OK) {
+        snprintf(pt->message, sizeof pt->message, "%s", gb_error_message());
+        memset(&pt->result, 0, sizeof pt->result);
+    } else {
+        pt->message[0] = '\0';
+    }
+}
+
+int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result **out,
+                 gb_progress_fn progress, void *user)
+{
+    if (out == NULL)
+        return gb_error_set(GB_EINVAL, "sweep: no output");
+    *out = NULL;
+    if (s == NULL)
+        return gb_error_set(GB_EINVAL, "sweep: no grid");
+    gb_sweep_options o;
+    gb_sweep_options_init(&o);
+    if (opt != NULL)
+        o = *opt;
+    if (o.shards < 1 || o.shard < 1 || o.shard > o.shards)
+        return gb_error_set(GB_EINVAL, "--shard %zu/%zu: the shard must be in 1..%zu", o.shard,
+                            o.shards, o.shards);
+    if (o.jobs < 0)
+        return gb_error_set(GB_EINVAL, "--jobs %d: not a thread count", o.jobs);
+    int jobs = o.jobs > 0 ? o.jobs : omp_get_num_procs();
+    /* Fail bad analysis options before any simulation. */
+    size_t S = o.analysis.samples_per_rev;
+    if (S < 4 || S % 2 != 0 || S > (1u << 24))
+        return gb_error_set(GB_EINVAL, "samples per revolution must be even and in [4, 2^24], "
+                            "not %zu", S);
+
+    size_t total = gb_sweep_point_count(s), n = 0;
+    for (size_t k = 0; k < total; k++)
+        n += (size_t)gb_sweep_shard_contains(k, o.shard, o.shards);
+    gb_sweep_result *r = result_new(s, &o.analysis, o.shard, o.shards, n);
+    if (r == NULL)
+        return gb_error_code();
+    for (size_t k = 0, i = 0; k < total; k++)
+        if (gb_sweep_shard_contains(k, o.shard, o.shards))
+            r->points[i++].index = k;
+
+    int cancelled = 0;
+    size_t done = 0;
+    if (progress != NULL && progress(0.0, user))
+        cancelled = 1;
+    if (jobs > 1 && n > 1) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(jobs)
+        for (size_t i = 0; i < n; i++) {
+            int stop;
+#pragma omp atomic read
+            stop = cancelled;
+            if (stop)
+                continue;
+            run_point(r->grid, &r->analysis, &r->points[i]);
+#pragma omp critical(gb_insights_progress)
+            {
+                done++;
+                if (progress != NULL && !cancelled && progress((double)done / (double)n, user)) {
+#pragma omp atomic write
+                    cancelled = 1;
+                }
+            }
+        }
+    } else {
+        for (size_t i = 0; i < n && !cancelled; i++) {
+            run_point(r->grid, &r->analysis, &r->points[i]);
+            done++;
+            if (progress != NULL && progress((double)done / (double)n, user))
+                cancelled = 1;
+        }
+    }
+    if (cancelled) {
+        gb_sweep_result_destroy(r);
+        return gb_error_set(GB_EINVAL, "cancelled");
+    }
+    *out = r;
+    return GB_OK;
+}
+
+/* ---- accessors ------------------------------------------------------------------------ */
+
+const gb_sweep *gb_sweep_result_grid(const gb_sweep_result *r)
+{
+    return r != NULL ? r->grid : NULL;
+}
+
+void gb_sweep_result_shard(const gb_sweep_result *r, size_t *shard, size_t *shards)
+{
+    if (shard != NULL)
+        *shard = r != NULL ? r->shard : 0;
+    if (shards != NULL)
+        *shards = r != NULL ? r->shards : 0;
+}
+
+size_t gb_sweep_result_count(const gb_sweep_result *r)
+{
+    return r != NULL ? r->n : 0;
+}
+
+const gb_sweep_point *gb_sweep_result_point(const gb_sweep_result *r, size_t i)
+{
+    return r != NULL && i < r->n ? &r->points[i] : NULL;
+}
+
+int gb_sweep_result_status(const gb_sweep_result *r)
+{
+    if (r == NULL)
+        return gb_error_set(GB_EINVAL, "sweep: no result");
+    for (size_t i = 0; i < r->n; i++) {
+        const gb_sweep_point *pt = &r->points[i];
+        if (pt->status != GB_OK) {
+            char label[512];
+            point_label(r->grid, pt->index, label, sizeof label);
+            return gb_error_set(pt->status, "point %zu (%s): %s", pt->index, label, pt->message);
+        }
+    }
+    return GB_OK;
+}
+
+/* ---- JSON ---------------------------------------------------------------------------- */
+
+static json_t *jnum(double x)
+{
+    return isfinite(x) ? json_real(x) : json_null();
+}
+
+/* A value that is a number in its entirety is written as one. */
+static json_t *jvalue(const char *s)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (s[0] != '\0' && *end == '\0' && errno == 0 && isfinite(v))
+        return json_real(v);
+    return json_string(s);
+}
+
+static const char *bearing_key(int b, int d, char *buf, size_t n)
+{
+    snprintf(buf, n, "bearing_%s_%s", gb_contrib_body_name(b), gb_contrib_dir_name(d));
+    return buf;
+}
+
+/* set and steal; returns non-zero on failure (value NULL or jansson refusing). */
+static int jset(json_t *o, const char *key, json_t *v)
+{
+    return v == NULL || json_object_set_new(o, key, v) != 0;
+}
+
+static json_t *contributions_json_full(const gb_contributions *c)
+{
+    json_t *doc = json_object();
+    if (doc == NULL)
+        return NULL;
+    static const int body_order[GB_CONTRIB_BODIES] = {GB_BODY_GEAR, GB_BODY_WORM};
+    for (int bi = 0; bi < GB_CONTRIB_BODIES; bi++) {
+        int b = body_order[bi];
+        json_t *body = json_object();
+        if (jset(doc, gb_contrib_body_name(b), body))
+            goto fail;
+        for (int d = 0; d < GB_CONTRIB_DIRS; d++) {
+            json_t *dir = json_object();
+            if (jset(body, gb_contrib_dir_name(d), dir))
+                goto fail;
+            for (int k = 0; k < GB_CONTRIB_KINDS; k++) {
+                const gb_contrib_value *v = &c->value[b][d][k];
+                json_t *o = json_object();
+                if (jset(dir, gb_contrib_kind_name(k), o) || jset(o, "mean", jnum(v->mean)) ||
+                    jset(o, "harmonics", jnum(v->harmonics)))
+                    goto fail;
+                json_t *h = json_array();
+                if (jset(o, "harmonic", h))
+                    goto fail;
+                for (int j = 0; j < GB_CONTRIB_HARMONICS; j++)
+                    if (json_array_append_new(h, jnum(v->harmonic[j])) != 0)
+                        goto fail;
+            }
+        }
+    }
+    return doc;
+fail:
+    json_decref(doc);
+    return NULL;
+}
+
+static json_t *point_json(const gb_sweep *g, const gb_sweep_point *pt)
+{
+    json_t *o = json_object();
+    if (o == NULL)
+        return NULL;
+    size_t idx[GB_SWEEP_MAX_AXES];
+    if (jset(o, "index", json_integer((json_int_t)pt->index)) ||
+        gb_sweep_point_indices(g, pt->index, idx) != GB_OK)
+        goto fail;
+    json_t *values = json_object();
+    if (jset(o, "values", values))
+        goto fail;
+    for (size_t a = 0; a < g->n_axes; a++)
+        if (jset(values, g->axis[a].key, jvalue(g->axis[a].values[idx[a]])))
+            goto fail;
+    if (pt->status != GB_OK) {
+        if (jset(o, "status", json_string("error")) ||
+            jset(o, "code", json_integer(pt->status)) ||
+            jset(o, "error", json_string(pt->message)))
+            goto fail;
+        return o;
+    }
+    const gb_contributions *c = &pt->result;
+    char key[48];
+    if (jset(o, "status", json_string("ok")) || jset(o, "mean_rpm", jnum(c->mean_rpm)) ||
+        jset(o, "efficiency", jnum(c->efficiency)) ||
+        jset(o, "power_in_W", jnum(c->power_in_W)) ||
+        jset(o, "power_out_W", jnum(c->power_out_W)) ||
+        jset(o, "revolutions", json_integer((json_int_t)c->revolutions)) ||
+        jset(o, "samples_per_rev", json_integer((json_int_t)c->samples_per_rev)) ||
+        jset(o, "mesh_order", json_integer((json_int_t)c->mesh_order)))
+        goto fail;
+    json_t *index = json_object(), *mean = json_object();
+    if (jset(o, "index_tsa", index) || jset(o, "bearing_mean", mean))
+        goto fail;
+    for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+        for (int d = 0; d < GB_CONTRIB_DIRS; d++) {
+            bearing_key(b, d, key, sizeof key);
+            if (jset(index, key, jnum(c->bearing_index[b][d])) ||
+                jset(mean, key, jnum(c->bearing_mean[b][d])))
+                goto fail;
+        }
+    if (jset(index, "te", jnum(c->te_index)) ||
+        jset(o, "contributions", contributions_json_full(c)))
+        goto fail;
+    return o;
+fail:
+    json_decref(o);
+    return NULL;
+}
+
+json_t *gb_sweep_result_json(const gb_sweep_result *r)
+{
+    if (r == NULL)
+        return NULL;
+    const gb_sweep *g = r->grid;
+    json_t *doc = json_object();
+    if (doc == NULL)
+        return NULL;
+    if (jset(doc, "schema_version", json_integer(1)) ||
+        jset(doc, "format", json_string("gearbench-sweep")))
+        goto fail;
+    json_t *grid = json_object(), *axes = json_array();
+    if (jset(doc, "grid", grid) || jset(grid, "axes", axes))
+        goto fail;
+    for (size_t a = 0; a < g->n_axes; a++) {
+        json_t *ax = json_object(), *vals = json_array();
+        if (ax == NULL || json_array_append_new(axes, ax) != 0 ||
+            jset(ax, "key", json_string(g->axis[a].key)) || jset(ax, "values", vals))
+            goto fail;
+        for (size_t i = 0; i < g->axis[a].n; i++)
+            if (json_array_append_new(vals, json_string(g->axis[a].values[i])) != 0)
+                goto fail;
+    }
+    if (jset(grid, "points", json_integer((json_int_t)gb_sweep_point_count(g))) ||
+        jset(grid, "order", json_string(ORDER_TEXT)))
+        goto fail;
+    json_t *shard = json_object();
+    if (jset(doc, "shard", shard) || jset(shard, "index", json_integer((json_int_t)r->shard)) ||
+        jset(shard, "count", json_integer((json_int_t)r->shards)) ||
+        jset(shard, "rule", json_string("point k belongs to shard (k mod count) + 1")))
+        goto fail;
+    json_t *base = json_object();
+    if (jset(doc, "base", base))
+        goto fail;
+    for (size_t i = 0; i < gb_params_key_count(); i++) {
+        char buf[GB_PATH_MAX];
+        const char *key = gb_params_key_name(i);
+        if (gb_params_format(&g->base, key, buf, sizeof buf) != GB_OK ||
+            jset(base, key, json_string(buf)))
+            goto fail;
+    }
+    json_t *an = json_object();
+    if (jset(doc, "analysis", an) ||
+        jset(an, "samples_per_rev", json_integer((json_int_t)r->analysis.samples_per_rev)) ||
+        jset(an, "mesh_order", json_integer((json_int_t)r->analysis.mesh_order)) ||
+        jset(an, "chain", json_string("tach_worm, TSA over worm revolutions, orders; "
+                                      "harmonics = orders Z_w, 2 Z_w, 3 Z_w")))
+        goto fail;
+    json_t *points = json_array();
+    if (jset(doc, "points", points))
+        goto fail;
+    for (size_t i = 0; i < r->n; i++) {
+        json_t *p = point_json(g, &r->points[i]);
+        if (p == NULL || json_array_append_new(points, p) != 0)
+            goto fail;
+    }
+    return doc;
+fail:
+    json_decref(doc);
+    return NULL;
+}
+
+/* ---- reading it back ------------------------------------------------------------------ */
+
+/* A number, or null for a value that was not finite. */
+static int get_num(const json_t *o, const char *key, double *out, const char *where)
+{
+    const json_t *v = json_object_get(o, key);
+    if (v != NULL && json_is_null(v)) {
+        *out = NAN;
+        return GB_OK;
+    }
+    if (v == NULL || !json_is_number(v))
+        return gb_error_set(GB_EDATA, "%s: '%s' is missing or not a number", where, key);
+    *out = json_number_value(v);
+    return GB_OK;
+}
+
+static int get_size(const json_t *o, const char *key, size_t *out, const char *where)
+{
+    const json_t *v = json_object_get(o, key);
+    if (v == NULL || !json_is_integer(v) || json_integer_value(v) < 0)
+        return gb_error_set(GB_EDATA, "%s: '%s' is missing or not a non-negative integer",
+                            where, key);
+    *out = (size_t)json_integer_value(v);
+    return GB_OK;
+}
+
+static int contributions_from_json(const json_t *doc, gb_contributions *c, const char *where)
+{
+    for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+        for (int d = 0; d < GB_CONTRIB_DIRS; d++)
+            for (int k = 0; k < GB_CONTRIB_KINDS; k++) {
+                const json_t *body = json_object_get(doc, gb_contrib_body_name(b));
+                const json_t *dir = body ? json_object_get(body, gb_contrib_dir_name(d)) : NULL;
+                const json_t *o = dir ? json_object_get(dir, gb_contrib_kind_name(k)) : NULL;
+                const json_t *h = o ? json_object_get(o, "harmonic") : NULL;
+                if (!json_is_object(o) || !json_is_array(h) ||
+                    json_array_size(h) != GB_CONTRIB_HARMONICS)
+                    return gb_error_set(GB_EDATA, "%s: contributions.%s.%s.%s is missing or "
+                                        "malformed", where, gb_contrib_body_name(b),
+                                        gb_contrib_dir_name(d), gb_contrib_kind_name(k));
+                gb_contrib_value *v = &c->value[b][d][k];
+                if (get_num(o, "mean", &v->mean, where) != GB_OK ||
+                    get_num(o, "harmonics", &v->harmonics, where) != GB_OK)
+                    return GB_EDATA;
+                for (int j = 0; j < GB_CONTRIB_HARMONICS; j++) {
+                    const json_t *e = json_array_get(h, (size_t)j);
+                    if (json_is_null(e))
+                        v->harmonic[j] = NAN;
+                    else if (json_is_number(e))
+                        v->harmonic[j] = json_number_value(e);
+                    else
+                        return gb_error_set(GB_EDATA, "%s: a harmonic is not a number", where);
+                }
+            }
+    return GB_OK;
+}
+
+static int point_from_json(const json_t *o, const gb_sweep *g, gb_sweep_point *pt, size_t i)
+{
+    char where[64];
+    snprintf(where, sizeof where, "points[%zu]", i);
+    if (!json_is_object(o))
+        return gb_error_set(GB_EDATA, "%s is not an object", where);
+    if (get_size(o, "index", &pt->index, where) != GB_OK)
+        return GB_EDATA;
+    if (pt->index >= gb_sweep_point_count(g))
+        return gb_error_set(GB_EDATA, "%s: index %zu is not in the grid of %zu points", where,
+                            pt->index, gb_sweep_point_count(g));
+    const char *status = json_string_value(json_object_get(o, "status"));
+    if (status != NULL && strcmp(status, "error") == 0) {
+        const json_t *code = json_object_get(o, "code");
+        const char *msg = json_string_value(json_object_get(o, "error"));
+        if (!json_is_integer(code) || json_integer_value(code) >= 0 ||
+            json_integer_value(code) < -100 || msg == NULL)
+            return gb_error_set(GB_EDATA, "%s: a failed point needs 'code' and 'error'", where);
+        pt->status = (int)json_integer_value(code);
+        snprintf(pt->message, sizeof pt->message, "%s", msg);
+        return GB_OK;
+    }
+    if (status == NULL || strcmp(status, "ok") != 0)
+        return gb_error_set(GB_EDATA, "%s: 'status' is not \"ok\" or \"error\"", where);
+    pt->status = GB_OK;
+    pt->message[0] = '\0';
+    gb_contributions *c = &pt->result;
+    const json_t *index = json_object_get(o, "index_tsa"), *mean = json_object_get(o, "bearing_mean");
+    if (!json_is_object(index) || !json_is_object(mean))
+        return gb_error_set(GB_EDATA, "%s: 'index_tsa' or 'bearing_mean' is missing", where);
+    if (get_num(o, "mean_rpm", &c->mean_rpm, where) || get_num(o, "efficiency", &c->efficiency, where) ||
+        get_num(o, "power_in_W", &c->power_in_W, where) ||
+        get_num(o, "power_out_W", &c->power_out_W, where) ||
+        get_size(o, "revolutions", &c->revolutions, where) ||
+        get_size(o, "samples_per_rev", &c->samples_per_rev, where) ||
+        get_size(o, "mesh_order", &c->mesh_order, where) ||
+        get_num(index, "te", &c->te_index, where))
+        return GB_EDATA;
+    for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+        for (int d = 0; d < GB_CONTRIB_DIRS; d++) {
+            char key[48];
+            bearing_key(b, d, key, sizeof key);
+            if (get_num(index, key, &c->bearing_index[b][d], where) ||
+                get_num(mean, key, &c->bearing_mean[b][d], where))
+                return GB_EDATA;
+        }
+    const json_t *contrib = json_object_get(o, "contributions");
+    if (!json_is_object(contrib))
+        return gb_error_set(GB_EDATA, "%s: 'contributions' is missing", where);
+    return contributions_from_json(contrib, c, where);
+}
+
+gb_sweep_result *gb_sweep_result_from_json(const json_t *doc)
+{
+    gb_sweep *g = NULL;
+    gb_sweep_result *r = NULL;
+    const char *fmt = json_string_value(json_object_get(doc, "format"));
+    const json_t *ver = json_object_get(doc, "schema_version");
+    if (!json_is_object(doc) || fmt == NULL || strcmp(fmt, "gearbench-sweep") != 0) {
+        gb_error_set(GB_EDATA, "not a gearbench sweep document (no \"format\": "
+                               "\"gearbench-sweep\")");
+        return NULL;
+    }
+    if (!json_is_integer(ver) || json_integer_value(ver) != 1) {
+        gb_error_set(GB_EDATA, "sweep document: schema_version is not 1");
+        return NULL;
+    }
+    gb_params base;
+    gb_params_init(&base);
+    const json_t *jb = json_object_get(doc, "base");
+    if (!json_is_object(jb)) {
+        gb_error_set(GB_EDATA, "sweep document: 'base' is missing");
+        return NULL;
+    }
+    for (size_t i = 0; i < gb_params_key_count(); i++) {
+        const char *key = gb_params_key_name(i);
+        const char *v = json_string_value(json_object_get(jb, key));
+        if (v == NULL) {
+            gb_error_set(GB_EDATA, "sweep document: base parameter '%s' is missing", key);
+            return NULL;
+        }
+        if (apply_value(&base, key, v) != GB_OK) {
+            gb_error_set(GB_EDATA, "sweep document: base parameter: %s", gb_error_message());
+            return NULL;
+        }
+    }
+    if ((g = gb_sweep_create(&base)) == NULL)
+        return NULL;
+    const json_t *grid = json_object_get(doc, "grid");
+    const json_t *axes = grid ? json_object_get(grid, "axes") : NULL;
+    if (!json_is_array(axes)) {
+        gb_error_set(GB_EDATA, "sweep document: 'grid.axes' is missing");
+        goto fail;
+    }
+    for (size_t a = 0; a < json_array_size(axes); a++) {
+        const json_t *ax = json_array_get(axes, a);
+        const char *key = json_string_value(json_object_get(ax, "key"));
+        const json_t *vals = json_object_get(ax, "values");
+        size_t n = json_array_size(vals);
+        if (key == NULL || !json_is_array(vals) || n == 0) {
+            gb_error_set(GB_EDATA, "sweep document: grid axis %zu is malformed", a);
+            goto fail;
+        }
+        const char **list = calloc(n, sizeof *list);
+        if (list == NULL) {
+            gb_error_set(GB_ENOMEM, "out of memory");
+            goto fail;
+        }
+        int bad = 0;
+        for (size_t i = 0; i < n; i++)
+            if ((list[i] = json_string_value(json_array_get(vals, i))) == NULL)
+                bad = 1;
+        int rc = bad ? gb_error_set(GB_EDATA, "sweep document: axis '%s': values are not strings",
+                                    key)
+                     : gb_sweep_add_axis_values(g, key, list, n);
+        free(list);
+        if (rc != GB_OK) {
+            gb_error_set(GB_EDATA, "sweep document: %s", gb_error_message());
+            goto fail;
+        }
+    }
+    size_t total = 0, shard = 0, shards = 0, S = 0, order = 0;
+    const json_t *js = json_object_get(doc, "shard"), *an = json_object_get(doc, "analysis");
+    if (get_size(grid, "points", &total, "sweep document: grid") ||
+        !json_is_object(js) || get_size(js, "index", &shard, "sweep document: shard") ||
+        get_size(js, "count", &shards, "sweep document: shard") || !json_is_object(an) ||
+        get_size(an, "samples_per_rev", &S, "sweep document: analysis") ||
+        get_size(an, "mesh_order", &order, "sweep document: analysis")) {
+        if (gb_error_code() == GB_OK || !json_is_object(js) || !json_is_object(an))
+            gb_error_set(GB_EDATA, "sweep document: 'shard' or 'analysis' is missing");
+        goto fail;
+    }
+    if (total != gb_sweep_point_count(g)) {
+        gb_error_set(GB_EDATA, "sweep document: grid.points %zu does not match the axes (%zu)",
+                     total, gb_sweep_point_count(g));
+        goto fail;
+    }
+    if (shards < 1 || shard < 1 || shard > shards) {
+        gb_error_set(GB_EDATA, "sweep document: shard %zu/%zu is not valid", shard, shards);
+        goto fail;
+    }
+    const json_t *pts = json_object_get(doc, "points");
+    if (!json_is_array(pts)) {
+        gb_error_set(GB_EDATA, "sweep document: 'points' is missing");
+        goto fail;
+    }
+    gb_contrib_options analysis = {.samples_per_rev = S, .mesh_order = order};
+    r = result_new(g, &analysis, shard, shards, json_array_size(pts));
+    if (r == NULL)
+        goto fail;
+    for (size_t i = 0; i < r->n; i++) {
+        if (point_from_json(json_array_get(pts, i), r->grid, &r->points[i], i) != GB_OK)
+            goto fail;
+        if (!gb_sweep_shard_contains(r->points[i].index, shard, shards)) {
+            gb_error_set(GB_EDATA, "sweep document: point %zu does not belong to shard %zu/%zu",
+                         r->points[i].index, shard, shards);
+            goto fail;
+        }
+        if (i > 0 && r->points[i].index <= r->points[i - 1].index) {
+            gb_error_set(GB_EDATA, "sweep document: points are not in ascending order of index "
+                                   "(at %zu)", r->points[i].index);
+            goto fail;
+        }
+    }
+    gb_sweep_destroy(g);
+    return r;
+fail:
+    gb_sweep_result_destroy(r);
+    gb_sweep_destroy(g);
+    return NULL;
+}
+
+gb_sweep_result *gb_sweep_result_read(const char *dir)
+{
+    if (dir == NULL) {
+        gb_error_set(GB_EINVAL, "sweep: no folder");
+        return NULL;
+    }
+    size_t len = strlen(dir) + sizeof "/sweep.json";
+    char *path = malloc(len);
+    if (path == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    snprintf(path, len, "%s/sweep.json", dir);
+    FILE *f = fopen(path, "rb");
+    if (f == NULL) {
+        gb_error_set(GB_ENOINPUT, "cannot open '%s': %s", path, strerror(errno));
+        free(path);
+        return NULL;
+    }
+    json_error_t err;
+    json_t *doc = json_loadf(f, JSON_REJECT_DUPLICATES, &err);
+    fclose(f);
+    gb_sweep_result *r = NULL;
+    if (doc == NULL) {
+        gb_error_set(GB_EDATA, "'%s' line %d: %s", path, err.line, err.text);
+    } else {
+        r = gb_sweep_result_from_json(doc);
+        if (r == NULL)
+            gb_error_prefix("'%s': ", path);
+        json_decref(doc);
+    }
+    free(path);
+    return r;
+}
+
+/* ---- merging ------------------------------------------------------------------------- */
+
+/* The first difference between two grids (and analyses), or GB_OK. */
+static int same_grid(const gb_sweep_result *a, const gb_sweep_result *b, size_t ib)
+{
+    for (size_t i = 0; i < gb_params_key_count(); i++) {
+        const char *key = gb_params_key_name(i);
+        char va[GB_PATH_MAX], vb[GB_PATH_MAX];
+        if (gb_params_format(&a->grid->base, key, va, sizeof va) != GB_OK ||
+            gb_params_format(&b->grid->base, key, vb, sizeof vb) != GB_OK)
+            return gb_error_code();
+        if (strcmp(va, vb) != 0)
+            return gb_error_set(GB_EDATA, "part %zu comes from another grid: base parameter "
+                                "%s is '%s', not '%s'", ib + 1, key, vb, va);
+    }
+    if (a->grid->n_axes != b->grid->n_axes)
+        return gb_error_set(GB_EDATA, "part %zu comes from another grid: %zu varied "
+                            "parameters, not %zu", ib + 1, b->grid->n_axes, a->grid->n_axes);
+    for (size_t x = 0; x < a->grid->n_axes; x++) {
+        const sweep_axis *p = &a->grid->axis[x], *q = &b->grid->axis[x];
+        if (strcmp(p->key, q->key) != 0)
+            return gb_error_set(GB_EDATA, "part %zu comes from another grid: axis %zu varies "
+                                "'%s', not '%s'", ib + 1, x + 1, q->key, p->key);
+        if (p->n != q->n)
+            return gb_error_set(GB_EDATA, "part %zu comes from another grid: '%s' has %zu "
+                                "values, not %zu", ib + 1, p->key, q->n, p->n);
+        for (size_t i = 0; i < p->n; i++)
+            if (strcmp(p->values[i], q->values[i]) != 0)
+                return gb_error_set(GB_EDATA, "part %zu comes from another grid: value %zu of "
+                                    "'%s' is '%s', not '%s'", ib + 1, i + 1, p->key,
+                                    q->values[i], p->values[i]);
+    }
+    if (a->analysis.samples_per_rev != b->analysis.samples_per_rev ||
+        a->analysis.mesh_order != b->analysis.mesh_order)
+        return gb_error_set(GB_EDATA, "part %zu was analysed differently (samples per "
+                            "revolution %zu, mesh order %zu; not %zu, %zu)", ib + 1,
+                            b->analysis.samples_per_rev, b->analysis.mesh_order,
+                            a->analysis.samples_per_rev, a->analysis.mesh_order);
+    return GB_OK;
+}
+
+gb_sweep_result *gb_sweep_merge(const gb_sweep_result *const *parts, size_t n)
+{
+    if (parts == NULL || n == 0) {
+        gb_error_set(GB_EINVAL, "sweep merge: no parts");
+        return NULL;
+    }
+    for (size_t i = 0; i < n; i++)
+        if (parts[i] == NULL) {
+            gb_error_set(GB_EINVAL, "sweep merge: part %zu is NULL", i + 1);
+            return NULL;
+        }
+    for (size_t i = 1; i < n; i++)
+        if (same_grid(parts[0], parts[i], i) != GB_OK)
+            return NULL;
+    size_t total = gb_sweep_point_count(parts[0]->grid);
+    /* owner[k]: 1 + the part holding point k, 0 while none does */
+    size_t *owner = calloc(total, sizeof *owner);
+    const gb_sweep_point **at = calloc(total, sizeof *at);
+    gb_sweep_result *r = NULL;
+    if (owner == NULL || at == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    for (size_t i = 0; i < n; i++)
+        for (size_t j = 0; j < parts[i]->n; j++) {
+            size_t k = parts[i]->points[j].index;
+            if (owner[k] != 0) {
+                gb_error_set(GB_EDATA, "point %zu is in part %zu and in part %zu: the parts "
+                             "overlap", k, owner[k], i + 1);
+                goto done;
+            }
+            owner[k] = i + 1;
+            at[k] = &parts[i]->points[j];
+        }
+    size_t missing = 0, first = 0;
+    for (size_t k = 0; k < total; k++)
+        if (owner[k] == 0 && missing++ == 0)
+            first = k;
+    if (missing > 0) {
+        gb_error_set(GB_EDATA, "the parts hold %zu of the grid's %zu points: %zu missing, the "
+                     "first is point %zu (shard %zu of %zu)", total - missing, total, missing,
+                     first, parts[0]->shards > 0 ? first % parts[0]->shards + 1 : 1,
+                     parts[0]->shards);
+        goto done;
+    }
+    r = result_new(parts[0]->grid, &parts[0]->analysis, 1, 1, total);
+    if (r == NULL)
+        goto done;
+    for (size_t k = 0; k < total; k++)
+        r->points[k] = *at[k];
+done:
+    free(owner);
+    free(at);
+    return r;
+}
+
+/* ---- writing ------------------------------------------------------------------------- */
+
+int gb_sweep_write_json(const gb_sweep_result *r, const char *path)
+{
+    json_t *doc = gb_sweep_result_json(r);
+    if (doc == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    int rc = gb_json_write_file(doc, path);
+    json_decref(doc);
+    return rc;
+}
+
+static void csv_text(FILE *f, const char *s)
+{
+    if (strpbrk(s, ",\"\n\r") == NULL) {
+        fputs(s, f);
+        return;
+    }
+    fputc('"', f);
+    for (; *s; s++) {
+        if (*s == '"')
+            fputc('"', f);
+        fputc(*s, f);
+    }
+    fputc('"', f);
+}
+
+static void csv_num(FILE *f, double x)
+{
+    if (isfinite(x))
+        fprintf(f, ",%.17g", x);
+    else
+        fputc(',', f);
+}
+
+int gb_sweep_write_csv(const gb_sweep_result *r, const char *path)
+{
+    if (r == NULL || path == NULL)
+        return gb_error_set(GB_EINVAL, "sweep: NULL argument");
+    gb_atomic_file *af = gb_atomic_open(path);
+    if (af == NULL)
+        return gb_error_code();
+    FILE *f = gb_atomic_stream(af);
+    const gb_sweep *g = r->grid;
+    fputs("index", f);
+    for (size_t a = 0; a < g->n_axes; a++) {
+        fputc(',', f);
+        csv_text(f, g->axis[a].key);
+    }
+    fputs(",status,mean_rpm,efficiency,power_in_W,power_out_W,revolutions", f);
+    for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+        for (int d = 0; d < GB_CONTRIB_DIRS; d++)
+            fprintf(f, ",bearing_%s_%s_mean_N", gb_contrib_body_name(b), gb_contrib_dir_name(d));
+    for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+        for (int d = 0; d < GB_CONTRIB_DIRS; d++)
+            fprintf(f, ",bearing_%s_%s_index_N", gb_contrib_body_name(b), gb_contrib_dir_name(d));
+    fputs(",te_index_m", f);
+    for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+        for (int d = 0; d < GB_CONTRIB_DIRS; d++)
+            for (int k = 0; k < GB_CONTRIB_KINDS; k++) {
+                const char *kn = gb_contrib_kind_name(k), *bn = gb_contrib_body_name(b),
+                           *dn = gb_contrib_dir_name(d);
+                fprintf(f, ",%s_%s_%s_mean_N,%s_%s_%s_harmonics_N", kn, bn, dn, kn, bn, dn);
+            }
+    fputs(",error\n", f);
+    for (size_t i = 0; i < r->n; i++) {
+        const gb_sweep_point *pt = &r->points[i];
+        size_t idx[GB_SWEEP_MAX_AXES];
+        gb_sweep_point_indices(g, pt->index, idx);
+        fprintf(f, "%zu", pt->index);
+        for (size_t a = 0; a < g->n_axes; a++) {
+            fputc(',', f);
+            csv_text(f, g->axis[a].values[idx[a]]);
+        }
+        const gb_contributions *c = &pt->result;
+        int ok = pt->status == GB_OK;
+        fputs(ok ? ",ok" : ",error", f);
+        double nan = NAN;
+        csv_num(f, ok ? c->mean_rpm : nan);
+        csv_num(f, ok ? c->efficiency : nan);
+        csv_num(f, ok ? c->power_in_W : nan);
+        csv_num(f, ok ? c->power_out_W : nan);
+        if (ok)
+            fprintf(f, ",%zu", c->revolutions);
+        else
+            fputc(',', f);
+        for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+            for (int d = 0; d < GB_CONTRIB_DIRS; d++)
+                csv_num(f, ok ? c->bearing_mean[b][d] : nan);
+        for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+            for (int d = 0; d < GB_CONTRIB_DIRS; d++)
+                csv_num(f, ok ? c->bearing_index[b][d] : nan);
+        csv_num(f, ok ? c->te_index : nan);
+        for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+            for (int d = 0; d < GB_CONTRIB_DIRS; d++)
+                for (int k = 0; k < GB_CONTRIB_KINDS; k++) {
+                    csv_num(f, ok ? c->value[b][d][k].mean : nan);
+                    csv_num(f, ok ? c->value[b][d][k].harmonics : nan);
+                }
+        fputc(',', f);
+        if (!ok)
+            csv_text(f, pt->message);
+        fputc('\n', f);
+    }
+    return gb_atomic_commit(af);
+}
+
+int gb_sweep_write(const gb_sweep_result *r, const char *dir)
+{
+    if (r == NULL || dir == NULL || dir[0] == '\0')
+        return gb_error_set(GB_EINVAL, "sweep: no result or folder");
+    int rc = gb_mkdir_p(dir);
+    if (rc != GB_OK)
+        return rc;
+    size_t len = strlen(dir) + 16;
+    char *path = malloc(len);
+    if (path == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    snprintf(path, len, "%s/sweep.json", dir);
+    rc = gb_sweep_write_json(r, path);
+    if (rc == GB_OK) {
+        snprintf(path, len, "%s/sweep.csv", dir);
+        rc = gb_sweep_write_csv(r, path);
+    }
+    if (rc == GB_OK) {
+        snprintf(path, len, "%s/sweep.html", dir);
+        rc = gb_sweep_report_write(r, path);
+    }
+    free(path);
+    return rc;
+}
