@@ -94,15 +94,18 @@ int gb_pulses_check(double **times, size_t *count, gb_pulse_policy policy,
  * times of a tape with `ppr` edges per revolution, by averaging each stripe's share of
  * the revolution time over every whole revolution (each interval is divided by the
  * time of the ppr intervals centred on it, so a steady speed drift does not bias the
- * shares). stripe_angles[ppr]: angle of edge k relative to edge 0 (the first edge of
- * `times`), stripe_angles[0] = 0, increasing, < 2 pi. Needs at least 2 ppr + 1 edges
- * (2 whole revolutions; GB_EDATA), ppr >= 2 (GB_EINVAL).
- * What it removes: everything synchronous with the shaft is taken for tape geometry.
- * On the worm that includes the whole transmission error (the mesh order is a worm
- * order) and any once-per-revolution speed fluctuation; so for the TE the worm tape's
- * geometry must come from a calibration recording (coast-down or unloaded run, see
- * gb_tape_match) or be left uncorrected. The gear tape can be corrected over gear
- * revolutions. */
+ * shares; a speed modulation whose period is close to one revolution does).
+ * stripe_angles[ppr]: angle of edge k relative to edge 0 (the first edge of `times`),
+ * stripe_angles[0] = 0, increasing, < 2 pi. Needs at least 2 ppr + 1 edges (2 whole
+ * revolutions; GB_EDATA), ppr >= 2 (GB_EINVAL).
+ * What it removes: everything synchronous with that shaft is taken for tape geometry.
+ * The mesh order is an order of both shafts (Z_w on the worm, Z_g on the gear) and so is
+ * a once-per-worm-revolution speed fluctuation, so correcting either tape over its own
+ * revolutions removes the mesh-order transmission error (SPEC 3.2 says so for the worm;
+ * it holds for the gear too, see tests/test_te.c). For the TE, take the tapes' geometry
+ * from a calibration recording (a coast-down or unloaded run: no TE, no synchronous
+ * speed fluctuation; see gb_tape_match) or leave them uncorrected and say so. For the
+ * IAS and the non-mesh orders the correction is what it should be. */
 int gb_tape_estimate(const double *times, size_t count, int ppr, double *stripe_angles);
 
 /* Find which stripe the first edge of `times` is, given stripe_angles[ppr] from a

@@ -1,0 +1,447 @@
+/* Transmission error from two encoders (paper Eq. 22, SPEC 3.8): a known synthetic TE on
+ * the gear angle through 25 ppr and 215 ppr band-limited trains, recovered in the TSA over
+ * worm revolutions with the model's sign (the mesh compression delta of SPEC 4) in all
+ * four hand/rotation cases; the linear-crossing artefact; what tape corrections do to the
+ * TE (SPEC 3.2); failure paths. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "test_support.h"
+#include "synth_signals.h"
+
+#include "gearbench/error.h"
+#include "gearbench/tach.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const double FS = 25600.0;
+enum { WPPR = 25, GPPR = 215, ZW = 1, ZG = 30, S = 256 };
+static const double PHI_N = 20.0 * M_PI / 180.0, RW = 0.016, RG = 0.0452;
+
+/* the synthetic TE: how far the gear lags its kinematic angle (rad), a function of the
+ * worm angle */
+static const double TE1 = 1e-5, TE2 = 3e-6, TE2_PHASE = 0.5;
+static double te_gear_rad(double phw) { return TE1 * cos(phw) + TE2 * cos(2.0 * phw + TE2_PHASE); }
+
+static gb_te_geometry geometry(void)
+{
+    gb_te_geometry g = { PHI_N, NAN, RW, RG, ZW, ZG };
+    return g;
+}
+
+static double lead(void) { return atan((double)ZW / ZG * RG / RW); }
+static double c2rg(void) { return cos(PHI_N) * cos(lead()) * RG; }
+
+typedef struct bench {
+    gb_speed_profile worm;
+    double amp;               /* scale of the synthetic TE (0: rigid pair) */
+    int hand, rotation;       /* C_H, C_R */
+    const double *worm_tape, *gear_tape;
+    double seconds;
+    unsigned long long seed;
+} bench;
+
+/* model coordinates theta_w = C_R phi_w, theta_g = -C_H C_R phi_g (SPEC 4), with the gear
+ * lagging its kinematic position by amp * te_gear_rad */
+static void angles(const bench *b, double t, double *thw, double *thg)
+{
+    double phw = gb_profile_theta(&b->worm, t);
+    double phg = phw * ZW / ZG - b->amp * te_gear_rad(phw);
+    *thw = b->rotation * phw;
+    *thg = -b->hand * b->rotation * phg;
+}
+
+typedef struct run {
+    gb_tach *worm, *gear;
+    double *tq;
+    size_t revs;
+    double tsa[S];       /* measured TE TSA, m */
+    double truth[S];     /* the model's delta (rotational part) on the same grid, TSA */
+    double phi_start;    /* true worm angle at the grid start, mod 2 pi */
+} run;
+
+static void tsa_of(const double *x, size_t revs, double *out)
+{
+    for (int j = 0; j < S; j++) {
+        double s = 0.0;
+        for (size_t r = 0; r < revs; r++)
+            s += x[r * S + j];
+        out[j] = s / (double)revs;
+    }
+}
+
+/* order k of a TSA: A cos(k theta + phi) */
+static void order(const double *x, int k, double *amp, double *phase)
+{
+    double re = 0.0, im = 0.0;
+    for (int j = 0; j < S; j++) {
+        re += x[j] * cos(2.0 * M_PI * k * j / S);
+        im -= x[j] * sin(2.0 * M_PI * k * j / S);
+    }
+    *amp = 2.0 * hypot(re, im) / S;
+    *phase = atan2(im, re);
+}
+
+static void remove_line(const double *t, double *y, size_t m)
+{
+    double st = 0, stt = 0, sy = 0, sty = 0;
+    for (size_t j = 0; j < m; j++) {
+        double u = t[j] - t[0];
+        st += u; stt += u * u; sy += y[j]; sty += u * y[j];
+    }
+    double b = (m * sty - st * sy) / (m * stt - st * st), a = (sy - b * st) / m;
+    for (size_t j = 0; j < m; j++)
+        y[j] -= a + b * (t[j] - t[0]);
+}
+
+static void run_bench(const bench *b, const gb_tach_options *wopt, const gb_tach_options *gopt, run *r)
+{
+    size_t n = (size_t)(b->seconds * FS) + 1;
+    double *thw = malloc(n * sizeof *thw), *thg = malloc(n * sizeof *thg);
+    for (size_t i = 0; i < n; i++)
+        angles(b, (double)i / FS, &thw[i], &thg[i]);
+    gb_pulse_synth_options so;
+    gb_test_train tw, tg;
+    gb_pulse_synth_options_init(&so, WPPR);
+    so.stripe_angles = b->worm_tape;
+    assert_int_equal(gb_test_pulse_train_theta(thw, n, FS, &so, 0.02, b->seed, &tw), GB_OK);
+    gb_pulse_synth_options_init(&so, GPPR);
+    so.stripe_angles = b->gear_tape;
+    assert_int_equal(gb_test_pulse_train_theta(thg, n, FS, &so, 0.02, b->seed + 1, &tg), GB_OK);
+    r->worm = gb_tach_from_pulses(tw.x, tw.n, FS, wopt);
+    assert_non_null(r->worm);
+    r->gear = gb_tach_from_pulses(tg.x, tg.n, FS, gopt);
+    assert_non_null(r->gear);
+    double th0;
+    assert_int_equal(gb_tach_angle_grid(r->worm, S, 0.02, &th0, &r->revs, &r->tq), GB_OK);
+    size_t m = r->revs * S;
+    double *te = malloc(m * sizeof *te), *tr = malloc(m * sizeof *tr);
+    gb_te_geometry g = geometry();
+    assert_int_equal(gb_te_compute(r->worm, r->gear, &g, r->tq, m, te), GB_OK);
+    /* the model's compression, rotational part: R_w n_x theta_w - R_g n_y theta_g with
+     * n = [C1 C_R, -C2 C_H C_R, C3] */
+    const double C1 = cos(PHI_N) * sin(lead()), C2 = cos(PHI_N) * cos(lead());
+    for (size_t j = 0; j < m; j++) {
+        double w, gg;
+        angles(b, r->tq[j], &w, &gg);
+        tr[j] = RW * C1 * b->rotation * w + RG * C2 * b->hand * b->rotation * gg;
+    }
+    remove_line(r->tq, tr, m);
+    double ph = gb_profile_theta(&b->worm, r->tq[0]);
+    r->phi_start = ph - 2.0 * M_PI * floor(ph / (2.0 * M_PI));
+    tsa_of(te, r->revs, r->tsa);
+    tsa_of(tr, r->revs, r->truth);
+    free(te);
+    free(tr);
+    free(thw);
+    free(thg);
+    gb_test_train_free(&tw);
+    gb_test_train_free(&tg);
+}
+
+static void run_free(run *r)
+{
+    gb_tach_destroy(r->worm);
+    gb_tach_destroy(r->gear);
+    free(r->tq);
+}
+
+static double rms_diff(const double *a, const double *b)
+{
+    double s = 0.0;
+    for (int j = 0; j < S; j++)
+        s += (a[j] - b[j]) * (a[j] - b[j]);
+    return sqrt(s / S);
+}
+
+static bench default_bench(void)
+{
+    bench b;
+    memset(&b, 0, sizeof b);
+    gb_speed_profile p = { 1800.0, 0.03, 0.7, 0.01, 1, 0.3 };
+    b.worm = p;
+    b.amp = 1.0;
+    b.hand = b.rotation = 1;
+    b.seconds = 6.0;
+    b.seed = 5;
+    return b;
+}
+
+/* a known TE through the whole chain: amplitude within a few percent at order 1, its
+ * phase, and the sign: the gear lags its kinematic position by te_gear_rad, so the worm
+ * leads and te = +C2 R_g te_gear_rad (the model's compression) */
+static void test_te_known_synthetic(void **state)
+{
+    (void)state;
+    bench b = default_bench();
+    gb_tach_options wo, go;
+    gb_tach_options_init(&wo, WPPR);
+    gb_tach_options_init(&go, GPPR);
+    run r;
+    run_bench(&b, &wo, &go, &r);
+    double a1, p1, a2, p2, e1, q1, e2, q2;
+    order(r.tsa, 1, &a1, &p1);
+    order(r.tsa, 2, &a2, &p2);
+    order(r.truth, 1, &e1, &q1);
+    order(r.truth, 2, &e2, &q2);
+    print_message("TE order 1: %.4g m (truth %.4g), phase %.4f (truth %.4f); order 2: %.4g m "
+                  "(truth %.4g), phase %.4f (truth %.4f); rms diff %.3g m; %zu revolutions\n",
+                  a1, e1, p1, q1, a2, e2, p2, q2, rms_diff(r.tsa, r.truth), r.revs);
+    /* the grid starts on a stripe edge (the first one detected: stripe 0 of an ideal tape
+     * is arbitrary), at phi_start: cos(phi_start + 2 pi j / S) */
+    assert_close(fmod(r.phi_start * WPPR / (2.0 * M_PI) + 0.5, 1.0), 0.5, 1e-3, 0.0);
+    assert_close(e1, c2rg() * TE1, 0.0, 1e-3);
+    assert_close(remainder(q1 - r.phi_start, 2.0 * M_PI), 0.0, 1e-3, 0.0);
+    assert_close(e2, c2rg() * TE2, 0.0, 1e-3);
+    assert_close(remainder(q2 - 2.0 * r.phi_start - TE2_PHASE, 2.0 * M_PI), 0.0, 1e-3, 0.0);
+    assert_close(a1, e1, 0.0, 0.03);
+    assert_close(remainder(p1 - q1, 2.0 * M_PI), 0.0, 0.03, 0.0);
+    assert_close(a2, e2, 0.0, 0.10);
+    assert_close(remainder(p2 - q2, 2.0 * M_PI), 0.0, 0.10, 0.0);
+    assert_true(rms_diff(r.tsa, r.truth) < 0.05 * c2rg() * TE1);
+    run_free(&r);
+}
+
+
+/* SPEC 4's four hand/rotation cases: the model's coordinates turn each way; every tach
+ * reads its shaft in its direction of rotation, and the TE keeps the model's sign */
+static void test_te_four_cases_same_sign(void **state)
+{
+    (void)state;
+    const int hands[4] = { 1, 1, -1, -1 }, rots[4] = { 1, -1, 1, -1 };
+    double first = NAN;
+    for (int c = 0; c < 4; c++) {
+        bench b = default_bench();
+        b.hand = hands[c];
+        b.rotation = rots[c];
+        b.seconds = 3.0;
+        b.seed = 50 + c;
+        gb_tach_options wo, go;
+        gb_tach_options_init(&wo, WPPR);
+        gb_tach_options_init(&go, GPPR);
+        run r;
+        run_bench(&b, &wo, &go, &r);
+        double a1, p1, e1, q1;
+        order(r.tsa, 1, &a1, &p1);
+        order(r.truth, 1, &e1, &q1);
+        print_message("C_H %+d C_R %+d: order 1 %.4g m, phase %.4f (model delta %.4g m, %.4f)\n",
+                      b.hand, b.rotation, a1, p1, e1, q1);
+        assert_close(e1, c2rg() * TE1, 0.0, 1e-3);
+        assert_close(a1, e1, 0.0, 0.03);
+        assert_close(remainder(p1 - q1, 2.0 * M_PI), 0.0, 0.03, 0.0);
+        /* the same physical TE, the same signed TSA relative to the worm angle */
+        double rel = remainder(p1 - r.phi_start, 2.0 * M_PI);
+        if (c == 0)
+            first = rel;
+        assert_close(rel, first, 0.03, 0.0);
+        assert_true(rms_diff(r.tsa, r.truth) < 0.05 * c2rg() * TE1);
+        run_free(&r);
+    }
+}
+
+/* SPEC 3.1: at 1800 rpm and 25.6 kHz the linear crossing's phase bias repeats with the
+ * revolutions and survives the TSA; a rigid pair (no TE at all) shows it */
+static void test_te_linear_crossing_artefact(void **state)
+{
+    (void)state;
+    bench b = default_bench();
+    b.amp = 0.0;
+    b.worm.slow_amp = 0.0;
+    b.worm.order_amp = 0.0;
+    double rms[2];
+    for (int k = 0; k < 2; k++) {
+        gb_tach_options wo, go;
+        gb_tach_options_init(&wo, WPPR);
+        gb_tach_options_init(&go, GPPR);
+        wo.edges.method = go.edges.method = k == 0 ? GB_EDGE_SINC : GB_EDGE_LINEAR;
+        run r;
+        run_bench(&b, &wo, &go, &r);
+        double zero[S] = { 0 };
+        rms[k] = rms_diff(r.tsa, zero);
+        run_free(&r);
+    }
+    double ref = c2rg() * TE1 / sqrt(2.0);   /* rms of the synthetic TE's order 1 */
+    print_message("rigid pair TE TSA rms: sinc %.3g m, linear %.3g m (a 1e-5 rad TE is %.3g m rms)\n",
+                  rms[0], rms[1], ref);
+    assert_true(rms[1] > 0.1 * ref);
+    assert_true(rms[0] < 0.02 * ref);
+    assert_true(rms[1] > 10.0 * rms[0]);
+}
+
+static void calibrate(const double *wtape, const double *gtape, double *wcal, double *gcal)
+{
+    /* an unloaded run: no TE, no synchronous speed fluctuation, a slow drift */
+    bench c = default_bench();
+    c.amp = 0.0;
+    c.worm.order_amp = 0.0;
+    c.worm.slow_amp = 0.005;
+    c.worm.phase0 = 2.0;
+    c.worm_tape = wtape;
+    c.gear_tape = gtape;
+    c.seconds = 6.0;
+    c.seed = 77;
+    gb_tach_options wo, go;
+    gb_tach_options_init(&wo, WPPR);
+    gb_tach_options_init(&go, GPPR);
+    wo.tape_correction = wcal != NULL;
+    go.tape_correction = gcal != NULL;
+    run r;
+    run_bench(&c, &wo, &go, &r);
+    if (wcal != NULL)
+        memcpy(wcal, gb_tach_stripe_angles(r.worm), WPPR * sizeof *wcal);
+    if (gcal != NULL)
+        memcpy(gcal, gb_tach_stripe_angles(r.gear), GPPR * sizeof *gcal);
+    run_free(&r);
+}
+
+/* SPEC 3.2: a real worm tape's errors swamp the TE; correcting the worm tape over worm
+ * revolutions takes the worm-synchronous speed fluctuation for geometry and ruins the TE;
+ * a calibration from an unloaded run restores it */
+static void test_te_worm_tape(void **state)
+{
+    (void)state;
+    double wtape[WPPR], wcal[WPPR];
+    gb_test_tape(WPPR, 7, -0.03, 0.003, 42, wtape);
+    calibrate(wtape, NULL, wcal, NULL);
+    bench b = default_bench();
+    b.worm_tape = wtape;
+    double err[3], amp[3];
+    for (int k = 0; k < 3; k++) {
+        gb_tach_options wo, go;
+        gb_tach_options_init(&wo, WPPR);
+        gb_tach_options_init(&go, GPPR);
+        wo.tape_correction = k == 1;
+        wo.tape_angles = k == 2 ? wcal : NULL;
+        run r;
+        run_bench(&b, &wo, &go, &r);
+        double p1, q1, e1;
+        order(r.tsa, 1, &amp[k], &p1);
+        order(r.truth, 1, &e1, &q1);
+        err[k] = rms_diff(r.tsa, r.truth) / e1;
+        run_free(&r);
+    }
+    print_message("worm tape: TE rms error / order-1 truth = %.3g uncorrected, %.3g corrected over "
+                  "worm revolutions, %.3g calibrated\n", err[0], err[1], err[2]);
+    assert_true(err[0] > 1.0);
+    assert_true(err[1] > 1.0);
+    assert_true(err[2] < 0.06);
+    assert_close(amp[2], c2rg() * TE1, 0.0, 0.03);
+}
+
+/* the gear tape: its errors sit at gear orders, 30 of which make worm order 1 (Z_g = 30),
+ * so they land on the TE. Correcting it over gear revolutions takes everything
+ * gear-synchronous for geometry: the worm's once-per-revolution speed fluctuation (gear
+ * order 30) and the mesh-order TE itself. A calibration from an unloaded run keeps it. */
+static void test_te_gear_tape(void **state)
+{
+    (void)state;
+    double gtape[GPPR], gcal[GPPR];
+    gb_test_tape(GPPR, 100, 0.0, 0.003, 43, gtape);
+    calibrate(NULL, gtape, NULL, gcal);
+    double err[4], amp[4];
+    for (int k = 0; k < 4; k++) {
+        bench b = default_bench();
+        b.gear_tape = gtape;
+        if (k == 3) {
+            /* no kinematic order 1, so only the TE is gear-synchronous; and a speed that
+             * is steady over a gear revolution (1 s here: the 0.7 Hz, 3 % modulation of the
+             * other runs biases the stripe shares, see gb_tape_estimate) */
+            b.worm.order_amp = 0.0;
+            b.worm.slow_amp = 0.005;
+        }
+        gb_tach_options wo, go;
+        gb_tach_options_init(&wo, WPPR);
+        gb_tach_options_init(&go, GPPR);
+        go.tape_correction = k == 1 || k == 3;
+        go.tape_angles = k == 2 ? gcal : NULL;
+        run r;
+        run_bench(&b, &wo, &go, &r);
+        double p1, q1, e1;
+        order(r.tsa, 1, &amp[k], &p1);
+        order(r.truth, 1, &e1, &q1);
+        err[k] = rms_diff(r.tsa, r.truth) / e1;
+        run_free(&r);
+    }
+    const double a = c2rg() * TE1;
+    print_message("gear tape: TE rms error / order-1 truth = %.3g uncorrected, %.3g corrected over "
+                  "gear revolutions, %.3g calibrated; corrected without a kinematic order 1: "
+                  "order 1 left %.3g of the truth\n", err[0], err[1], err[2], amp[3] / a);
+    assert_true(err[0] > 0.2);
+    assert_true(err[1] > 1.0);
+    assert_true(err[2] < 0.06);
+    assert_close(amp[2], a, 0.0, 0.03);
+    assert_true(amp[3] < 0.1 * a);
+}
+
+static void test_te_failures(void **state)
+{
+    (void)state;
+    double tw[200], tg[2000], aw[200], ag[2000];
+    for (int i = 0; i < 200; i++)
+        tw[i] = 0.001 * i;
+    for (int i = 0; i < 2000; i++)
+        tg[i] = 0.0005 * i + 0.01;   /* the gear edges start later */
+    (void)aw;
+    (void)ag;
+    gb_tach_options o;
+    gb_tach_options_init(&o, 10);
+    gb_tach *w = gb_tach_from_edges(tw, 200, &o);
+    gb_tach_options_init(&o, 300);
+    gb_tach *g = gb_tach_from_edges(tg, 2000, &o);
+    assert_non_null(w);
+    assert_non_null(g);
+    double tq[10], te[10];
+    for (int j = 0; j < 10; j++)
+        tq[j] = 0.02 + 0.01 * j;
+    gb_te_geometry geo = geometry();
+    assert_int_equal(gb_te_compute(w, g, &geo, tq, 10, te), GB_OK);
+    tq[0] = 0.005;   /* before the gear's first edge */
+    assert_int_equal(gb_te_compute(w, g, &geo, tq, 10, te), GB_EDATA);
+    assert_non_null(strstr(gb_error_message(), "gear"));
+    tq[0] = 0.02;
+    tq[9] = 0.5;     /* after the worm's last edge */
+    assert_int_equal(gb_te_compute(w, g, &geo, tq, 10, te), GB_EDATA);
+    assert_non_null(strstr(gb_error_message(), "worm"));
+    tq[9] = 0.11;
+    geo.pressure_angle_rad = 0.0;
+    assert_int_equal(gb_te_compute(w, g, &geo, tq, 10, te), GB_EINVAL);
+    geo = geometry();
+    geo.gear_radius_m = -1.0;
+    assert_int_equal(gb_te_compute(w, g, &geo, tq, 10, te), GB_EINVAL);
+    geo = geometry();
+    geo.gear_teeth = 0;
+    assert_int_equal(gb_te_compute(w, g, &geo, tq, 10, te), GB_EINVAL);
+    geo = geometry();
+    geo.lead_angle_rad = 2.0;
+    assert_int_equal(gb_te_compute(w, g, &geo, tq, 10, te), GB_EINVAL);
+    geo = geometry();
+    assert_int_equal(gb_te_compute(w, g, &geo, tq, 1, te), GB_EINVAL);
+    assert_int_equal(gb_te_compute(NULL, g, &geo, tq, 10, te), GB_EINVAL);
+    /* a given lead angle only scales the result by cos(lambda) */
+    double te2[10];
+    assert_int_equal(gb_te_compute(w, g, &geo, tq, 10, te), GB_OK);
+    geo.lead_angle_rad = 0.2;
+    assert_int_equal(gb_te_compute(w, g, &geo, tq, 10, te2), GB_OK);
+    for (int j = 0; j < 10; j++)
+        assert_close(te2[j], te[j] * cos(0.2) / cos(lead()), 1e-15, 1e-12);
+    gb_tach_destroy(w);
+    gb_tach_destroy(g);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_te_known_synthetic),
+        cmocka_unit_test(test_te_four_cases_same_sign),
+        cmocka_unit_test(test_te_linear_crossing_artefact),
+        cmocka_unit_test(test_te_worm_tape),
+        cmocka_unit_test(test_te_gear_tape),
+        cmocka_unit_test(test_te_failures),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
