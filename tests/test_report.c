@@ -548,6 +548,26 @@ static void test_chart_grouped_bars_two_axes(void **state)
     gb_chart_destroy(c);
 }
 
+static void test_chart_long_category_labels(void **state)
+{
+    (void)state;
+    const char *cats[4] = { "1200rpm_4Nm_long_campaign_test_name", "b", "\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5", "d" };
+    double y[4] = { 1, 2, 3, 4 };
+    gb_chart *c = gb_chart_create(GB_CHART_BARS, "slanted", NULL, NULL);
+    assert_int_equal(gb_chart_set_categories(c, cats, 4), GB_OK);
+    assert_int_equal(gb_chart_add_series(c, "s", NULL, y, 4, NULL), GB_OK);
+    gb_buf b = GB_BUF_INIT;
+    assert_int_equal(gb_chart_render_svg(c, 300, 260, &b), GB_OK);
+    assert_non_null(strstr(b.data, "rotate(-30"));
+    /* the label is cut to 17 characters and an ellipsis; the tooltip keeps it whole */
+    assert_non_null(strstr(b.data, ">1200rpm_4Nm_long_\xE2\x80\xA6</text>"));
+    assert_non_null(strstr(b.data, "<title>s, 1200rpm_4Nm_long_campaign_test_name: 1</title>"));
+    assert_non_null(strstr(b.data, ">\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xC2\xB5\xE2\x80\xA6</text>"));
+    assert_true(balanced(b.data));
+    gb_buf_free(&b);
+    gb_chart_destroy(c);
+}
+
 static void test_chart_stems_and_log(void **state)
 {
     (void)state;
@@ -1251,6 +1271,7 @@ int main(void)
         cmocka_unit_test(test_chart_nan_makes_gaps),
         cmocka_unit_test(test_chart_degenerate_data),
         cmocka_unit_test(test_chart_grouped_bars_two_axes),
+        cmocka_unit_test(test_chart_long_category_labels),
         cmocka_unit_test(test_chart_stems_and_log),
         cmocka_unit_test(test_chart_long_series_keep_their_envelope),
         cmocka_unit_test(test_chart_references_and_ranges),

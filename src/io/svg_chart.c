@@ -1289,7 +1289,23 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
                 gbr_fmt_fixed(px, 2, 1, 0, n1, sizeof n1);
                 gbr_fmt_fixed(L.y1 + 14, 2, 1, 0, n2, sizeof n2);
                 snprintf(attrs, sizeof attrs, "transform=\"rotate(-30 %s %s)\"", n1, n2);
-                text_el(b, px, L.y1 + 14, "end", attrs, c->cats[i]);
+                /* at most about 120 px of slanted text; the tooltips keep the full name */
+                const char *label = c->cats[i];
+                char cut[96];
+                if (text_w(label, 11) > 120) {
+                    size_t keep = (size_t)(120 / (CHAR_W * 11)) - 1, k = 0, cp = 0;
+                    while (label[k] && k < sizeof cut - 4) {
+                        if (((unsigned char)label[k] & 0xC0) != 0x80 && cp++ == keep)
+                            break;
+                        k++;
+                    }
+                    while (k > 0 && ((unsigned char)label[k] & 0xC0) == 0x80)
+                        k--;   /* never cut a UTF-8 sequence */
+                    memcpy(cut, label, k);
+                    memcpy(cut + k, "\xE2\x80\xA6", 4);   /* ellipsis and NUL */
+                    label = cut;
+                }
+                text_el(b, px, L.y1 + 14, "end", attrs, label);
             } else {
                 text_el(b, px, L.y1 + 16, "middle", NULL, c->cats[i]);
             }
