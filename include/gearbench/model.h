@@ -89,8 +89,9 @@ typedef struct gb_params {
     gb_integrator_kind integrator;
     double step_s;               /* rk4 step request; the step used is the largest
                                     divisor of 1/sample_rate_Hz not above it */
-    double rtol, atol;           /* cvode tolerances (atol applies to u in m or rad, and
-                                    is scaled by the sample rate for w) */
+    double rtol, atol;           /* cvode tolerances on the deviation from the operating
+                                    point: atol for u (m or rad), atol * sample_rate_Hz
+                                    for w */
     double duration_s;           /* recorded length after settling, > 0 */
     double settle_s;             /* simulated and discarded first, >= 0 */
     double sample_rate_Hz;       /* output rate, > 0 */
@@ -101,8 +102,8 @@ typedef struct gb_params {
  * R_g 45.2 mm, mu 0.05, alpha 1 1/s, beta 5e-4 s, k_b 1e8 N/m, k_t 5.5e5 N m/rad), the
  * SPEC's mass and inertia estimates, lead angle absent (derived), no mesh stiffness
  * source (mesh_surface "" and mesh_constant 0: set one before gb_model_create),
- * 1200 rpm, 8 N m, cvode rtol 1e-6 atol 1e-10, duration 1 s, settle 0.1 s, 25600 Hz,
- * 25/215 ppr, step 1e-5 s. Always GB_OK. */
+ * 1200 rpm, 8 N m, cvode rtol 1e-6 atol 1e-12, duration 1 s, settle 0.1 s, 25600 Hz,
+ * 25/215 ppr, rk4 step 1e-5 s. Always GB_OK. */
 int gb_params_init(gb_params *p);
 
 /* Read an INI file (libinih) over the current values of *p (call gb_params_init
@@ -215,9 +216,10 @@ typedef struct gb_model_state {
 /* Fill *s from (t, y). Never allocates. */
 int gb_model_evaluate(const gb_model *m, double t, const double y[GB_NSTATE], gb_model_state *s);
 
-/* Mechanical energy of the vibration (J): 1/2 w.M.w + 1/2 u.K_s.u + the mesh potential
- * (1/2 k delta^2 for delta > 0 with a constant stiffness; integral of the surface force
- * at the given p otherwise). Conserved without damping, friction, motor and load. */
+/* Mechanical energy of the vibration (J): 1/2 w.M.w + 1/2 u.K_s.u - f_e.u (the constant
+ * load's potential) + the mesh potential (1/2 k delta^2 for delta > 0 with a constant
+ * stiffness; the integral of the surface force at the current p otherwise). Conserved
+ * without damping, friction and motor (speed 0), with or without the constant load. */
 double gb_model_energy(const gb_model *m, double t, const double y[GB_NSTATE]);
 
 /* ---- statics, modes, RK4 stability ---------------------------------------------------- */
@@ -273,13 +275,16 @@ typedef struct gb_stepper_options {
 void gb_stepper_options_from_params(gb_stepper_options *opt, const gb_params *p);
 
 /* Plan an integrator for the model (borrowed; must outlive the stepper). rk4 runs
- * gb_model_rk4_check first unless told not to (GB_EUNSTABLE). NULL on error. */
+ * gb_model_rk4_check first unless told not to (GB_EUNSTABLE). Both integrate the
+ * deviation from the state given to gb_stepper_reset, so that the tolerances (and the
+ * rounding) apply to the vibration about the operating point. NULL on error. */
 gb_stepper *gb_stepper_create(const gb_model *m, const gb_stepper_options *opt);
 /* Set the state y[16] at time t0. */
 int gb_stepper_reset(gb_stepper *st, double t0, const double y0[GB_NSTATE]);
-/* Advance to t_out (> current time) and return y(t_out) (cvode: interpolated output;
- * rk4: fixed steps, the last one shortened to land on t_out). GB_ESOLVER with CVODE's
- * flag name on failure. Never allocates. */
+/* Advance to t_out (>= current time) and return y(t_out) (cvode: CV_NORMAL, i.e. its
+ * own steps and interpolated output; rk4: ceil((t_out - t) / step) equal steps, which is
+ * the requested step when it divides the interval). GB_ESOLVER with CVODE's flag name
+ * (or rk4 divergence) on failure. Never allocates. */
 int gb_stepper_advance(gb_stepper *st, double t_out, double y[GB_NSTATE]);
 /* Steps taken and right-hand-side evaluations so far. */
 void gb_stepper_stats(const gb_stepper *st, long *steps, long *rhs_evals);

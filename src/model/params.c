@@ -110,8 +110,8 @@ int gb_params_init(gb_params *p)
     p->gear_torque_Nm = 8.0;
     p->integrator = GB_INTEGRATOR_CVODE;
     p->step_s = 1e-5;
-    p->rtol = 1e-7;
-    p->atol = 1e-15;
+    p->rtol = 1e-6;
+    p->atol = 1e-12;
     p->duration_s = 1.0;
     p->settle_s = 0.1;
     p->sample_rate_Hz = 25600.0;

@@ -1,0 +1,159 @@
+/* `gearbench modes`: natural frequencies, Rayleigh damping ratios and dominant DOFs of the
+ * LP model linearised at its mean operating point (SPEC sections 4 and 7), and the largest
+ * stable step of the paper's RK4 integrator for the same linearisation. */
+#include "cli.h"
+#include "model_options.h"
+
+#include "gearbench/model.h"
+#include "gearbench/output.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+static const char usage_text[] =
+    "usage: gearbench modes [--params FILE] [--set SECTION.KEY=VALUE]... [--speed-rpm R]\n"
+    "                       [--torque-nm T] [--shapes] [--json]\n"
+    "\n"
+    "Solve K phi = omega^2 M phi (LAPACK dsygv) for the 8-DOF worm gear model at its mean\n"
+    "operating point: the statics under the load, with the tangent mesh stiffness\n"
+    "d(k_m delta)/d delta averaged over the pitch. For each mode: the undamped natural\n"
+    "frequency, the Rayleigh damping ratio alpha/(2 omega) + beta omega/2 (above 1: an\n"
+    "overdamped mode) and the DOF with the largest kinetic-energy share (x_w, y_w, z_w,\n"
+    "theta_w, x_g, y_g, z_g, theta_g). Also the largest stable step of the classical RK4\n"
+    "integrator on the linearised, damped system with friction (eigenvalues by dgeev).\n"
+    "\n"
+    "options:\n" CLI_MODEL_USAGE
+    "  --shapes               also print the mass-normalised mode shapes\n"
+    "  --json                 print {\"modes\": [{\"frequency_hz\", \"damping_ratio\", \"dof\",\n"
+    "                         \"shape\": [8]}], \"mesh_force_N\", \"rk4_max_step_s\"}\n"
+    "  -h, --help             this text\n"
+    "\n"
+    "example (the shipped parameters, paper Tables 3 and 7):\n"
+    "  $ gearbench modes\n"
+    "  mode  frequency_hz  damping_ratio  dof\n"
+    "     1        1122.3          1.763  theta_g\n"
+    "   ...\n"
+    "     8       15244.0         23.945  theta_w\n"
+    "  at 1200 rpm, 8 N m: mesh force 190.1 N, tangent mesh stiffness 1.6e+08 N/m\n"
+    "  largest stable rk4 step: 6.07e-07 s\n"
+    "\n"
+    "exit codes: 0 ok, 64 bad option, 65 no operating point or solver failure,\n"
+    "66 parameter or surface file missing, 74 I/O error, 78 bad parameters\n";
+
+static json_t *number_or_null(double x)
+{
+    return isfinite(x) ? json_real(x) : json_null();
+}
+
+static int run(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        CLI_MODEL_LONG_OPTIONS,
+        {"json", no_argument, NULL, 'j'},
+        {"shapes", no_argument, NULL, 's'},
+        {NULL, 0, NULL, 0}};
+    const char *cmd = "modes";
+    int json = 0, shapes = 0, c, rc;
+    cli_model_options mo;
+    cli_model_options_init(&mo);
+    optind = 1;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, ":", longopts, NULL)) != -1) {
+        int r = cli_model_options_parse(&mo, cmd, c, optarg);
+        if (r > 0) {
+            cli_model_options_free(&mo);
+            return r;
+        }
+        if (r == 0)
+            continue;
+        switch (c) {
+        case 'j':
+            json = 1;
+            break;
+        case 's':
+            shapes = 1;
+            break;
+        case ':':
+            cli_model_options_free(&mo);
+            return cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
+        default:
+            cli_model_options_free(&mo);
+            return cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
+        }
+    }
+    if (optind < argc) {
+        cli_model_options_free(&mo);
+        return cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
+    }
+    gb_params p;
+    rc = cli_model_params(cmd, &mo, &p);
+    cli_model_options_free(&mo);
+    if (rc != 0)
+        return rc;
+    gb_model *m = gb_model_create(&p);
+    if (m == NULL)
+        return cli_fail(cmd, gb_error_code(), NULL);
+    gb_mode modes[GB_NDOF];
+    size_t n = 0;
+    double force = 0.0, hmax = NAN;
+    double q[GB_NDOF];
+    if ((rc = gb_model_modes(m, modes, &n)) != GB_OK ||
+        (rc = gb_model_statics(m, q, &force, NULL)) != GB_OK ||
+        (rc = gb_model_rk4_check(m, 1e-300, &hmax, NULL, 0)) != GB_OK) {
+        gb_model_destroy(m);
+        return cli_fail(cmd, rc, NULL);
+    }
+    double v[GB_NDOF], delta = 0.0;
+    gb_model_mesh_vector(m, v);
+    for (int i = 0; i < GB_NDOF; i++)
+        delta += v[i] * q[i];
+    /* tangent mesh stiffness, pitch averaged, as the modes use it */
+    double ktan = 0.0;
+    for (int i = 0; i < 64; i++) {
+        double kp = 0.0, kd = 0.0, pp = (i + 0.5) / 64.0;
+        double k = gb_model_mesh_k(m, pp, delta > 0.0 ? delta : 1e-300, &kp, &kd);
+        ktan += (k + (delta > 0.0 ? delta : 0.0) * kd) / 64.0;
+    }
+    gb_model_destroy(m);
+    double rpm = p.worm_speed_rad_s * 60.0 / (2.0 * M_PI);
+    if (json) {
+        json_t *doc = json_object(), *arr = json_array();
+        for (size_t k = 0; k < n; k++) {
+            json_t *o = json_object();
+            json_object_set_new(o, "frequency_hz", number_or_null(modes[k].frequency_hz));
+            json_object_set_new(o, "damping_ratio", number_or_null(modes[k].damping_ratio));
+            json_object_set_new(o, "dof", json_string(modes[k].dof));
+            json_object_set_new(o, "shape", gb_json_doubles(modes[k].shape, GB_NDOF));
+            json_array_append_new(arr, o);
+        }
+        json_object_set_new(doc, "modes", arr);
+        json_object_set_new(doc, "speed_rpm", json_real(rpm));
+        json_object_set_new(doc, "torque_Nm", json_real(p.gear_torque_Nm));
+        json_object_set_new(doc, "mesh_force_N", json_real(force));
+        json_object_set_new(doc, "mesh_stiffness_N_per_m", json_real(ktan));
+        json_object_set_new(doc, "rk4_max_step_s", number_or_null(hmax));
+        return cli_print_json(cmd, doc);
+    }
+    printf("mode  frequency_hz  damping_ratio  dof\n");
+    for (size_t k = 0; k < n; k++)
+        printf("%5zu  %12.1f  %13.3f  %s\n", k + 1, modes[k].frequency_hz, modes[k].damping_ratio,
+               modes[k].dof);
+    if (shapes) {
+        printf("\nmass-normalised shapes (columns x_w y_w z_w theta_w x_g y_g z_g theta_g)\n");
+        for (size_t k = 0; k < n; k++) {
+            printf("%5zu ", k + 1);
+            for (int i = 0; i < GB_NDOF; i++)
+                printf(" %10.3e", modes[k].shape[i]);
+            printf("\n");
+        }
+    }
+    printf("at %g rpm, %g N m: mesh force %.4g N, tangent mesh stiffness %.3g N/m\n", rpm,
+           p.gear_torque_Nm, force, ktan);
+    printf("largest stable rk4 step: %.3g s\n", hmax);
+    return cli_finish_stdout(cmd);
+}
+
+const gb_command gb_cmd_modes = {"modes", "natural frequencies and damping of the LP model",
+                                 usage_text, run};

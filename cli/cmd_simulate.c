@@ -1,0 +1,187 @@
+/* `gearbench simulate`: the numerical bench (SPEC sections 4 and 7) — run the 8-DOF worm
+ * gear LP model at an operating point and write a recording (HDF5 or CSV) with the
+ * channels the measurement chain processes, like a bench recording. */
+#include "cli.h"
+#include "model_options.h"
+
+#include "gearbench/model.h"
+#include "gearbench/output.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static const char usage_text[] =
+    "usage: gearbench simulate [--params FILE] [--set SECTION.KEY=VALUE]...\n"
+    "                          [--speed-rpm R] [--torque-nm T] [--duration S]\n"
+    "                          [--integrator cvode|rk4] [--step S] [--float32] [--quiet]\n"
+    "                          -o OUT.h5|OUT.csv\n"
+    "\n"
+    "Simulate the 8-DOF worm gear lumped-parameter model (paper section 2, SPEC 4) from\n"
+    "its static operating point, discard simulation.settle_s, and write a recording at\n"
+    "simulation.sample_rate_Hz (25600 Hz) with the channels\n"
+    "  bearing_worm_x|y|z, bearing_gear_x|y|z  force of each body on its bearing, N\n"
+    "  theta_worm, theta_gear                  total shaft angles (q frame), rad\n"
+    "  te                                      mesh compression delta = v.q, m\n"
+    "                                          (positive when the worm leads the gear)\n"
+    "  mesh_force                              normal mesh force (elastic + viscous), N\n"
+    "  torque_worm                             input-shaft torque, positive driving, N m\n"
+    "  tach_worm, tach_gear                    band-limited tape pulse trains, V, with\n"
+    "                                          ppr = simulation.worm_ppr / gear_ppr\n"
+    "and /meta (speed_rpm, torque_Nm, integrator, solver_steps, ...). The recording goes\n"
+    "through the same chain as a bench recording (gearbench ias / tsa / te).\n"
+    "\n"
+    "options:\n" CLI_MODEL_USAGE
+    "  --integrator NAME      cvode (default: BDF, stable for any damping) or rk4 (the\n"
+    "                         paper's fixed step; refused with exit 78 when the step is\n"
+    "                         unstable, naming the mode and the largest stable step)\n"
+    "  --step S               rk4 step, s (simulation.step_s); rounded down to divide\n"
+    "                         the output interval\n"
+    "  -o, --output FILE      the recording: .csv as CSV, anything else as HDF5\n"
+    "  --float32              HDF5 float32 storage (halves the size; the bearing-force\n"
+    "                         ripple of 1e-3 N on 200 N then keeps ~3 digits)\n"
+    "  --quiet                no summary line on stderr\n"
+    "  -h, --help             this text\n"
+    "\n"
+    "A one-line summary goes to stderr. Example:\n"
+    "  $ gearbench simulate --speed-rpm 1800 --torque-nm 12 -o sim.h5\n"
+    "  gearbench simulate: 1 s at 1800 rpm, 12 N m (cvode, 1650 steps, 0.08 s): 25600\n"
+    "  samples x 13 channels -> sim.h5; mean mesh force 285.2 N, input torque 0.629 N m,\n"
+    "  efficiency 0.6358\n"
+    "  $ gearbench simulate --set damping.beta_s=1e-5 --integrator rk4 -o sim.csv\n"
+    "\n"
+    "exit codes: 0 ok, 64 bad option, 65 solver failure, 66 parameter or surface file\n"
+    "missing, 73 cannot create the output, 74 I/O error, 78 bad parameters or unstable\n"
+    "rk4 step\n";
+
+static double channel_mean(const gb_recording *rec, const char *name)
+{
+    gb_channel c;
+    if (gb_recording_get(rec, name, &c) != GB_OK || c.length == 0)
+        return NAN;
+    double s = 0.0;
+    for (size_t i = 0; i < c.length; i++)
+        s += c.data[i];
+    return s / (double)c.length;
+}
+
+static int run(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        CLI_MODEL_LONG_OPTIONS,
+        {"integrator", required_argument, NULL, 'I'},
+        {"step", required_argument, NULL, 'S'},
+        {"output", required_argument, NULL, 'o'},
+        {"float32", no_argument, NULL, 'F'},
+        {"quiet", no_argument, NULL, 'q'},
+        {NULL, 0, NULL, 0}};
+    const char *cmd = "simulate", *output = NULL, *integrator = NULL;
+    double step = NAN;
+    int float32 = 0, quiet = 0, c, rc;
+    cli_model_options mo;
+    cli_model_options_init(&mo);
+    optind = 1;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, ":o:", longopts, NULL)) != -1) {
+        int r = cli_model_options_parse(&mo, cmd, c, optarg);
+        if (r > 0) {
+            cli_model_options_free(&mo);
+            return r;
+        }
+        if (r == 0)
+            continue;
+        switch (c) {
+        case 'I':
+            if (strcmp(optarg, "cvode") != 0 && strcmp(optarg, "rk4") != 0) {
+                cli_model_options_free(&mo);
+                return cli_usage(cmd, "--integrator: '%s' is not cvode or rk4", optarg);
+            }
+            integrator = optarg;
+            break;
+        case 'S':
+            if (cli_parse_double("--step", optarg, 1e-12, 1.0, &step) != GB_OK) {
+                cli_model_options_free(&mo);
+                return cli_usage(cmd, "%s", gb_error_message());
+            }
+            break;
+        case 'o':
+            output = optarg;
+            break;
+        case 'F':
+            float32 = 1;
+            break;
+        case 'q':
+            quiet = 1;
+            break;
+        case ':':
+            cli_model_options_free(&mo);
+            return cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
+        default:
+            cli_model_options_free(&mo);
+            return cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
+        }
+    }
+    if (optind < argc) {
+        cli_model_options_free(&mo);
+        return cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
+    }
+    if (output == NULL) {
+        cli_model_options_free(&mo);
+        return cli_usage(cmd, "no output: give -o OUT.h5 or -o OUT.csv");
+    }
+    gb_params p;
+    rc = cli_model_params(cmd, &mo, &p);
+    cli_model_options_free(&mo);
+    if (rc != 0)
+        return rc;
+    if (integrator != NULL)
+        p.integrator = strcmp(integrator, "rk4") == 0 ? GB_INTEGRATOR_RK4 : GB_INTEGRATOR_CVODE;
+    if (!isnan(step))
+        p.step_s = step;
+
+    /* Refuse an uncreatable output before spending the simulation on it. */
+    gb_atomic_file *probe = gb_atomic_open(output);
+    if (probe == NULL)
+        return cli_fail(cmd, gb_error_code(), NULL);
+    gb_atomic_abort(probe);
+
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    gb_recording *rec = NULL;
+    rc = gb_simulate(&p, &rec, cli_progress, (void *)"simulate");
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    if (rc != GB_OK)
+        return cli_fail(cmd, rc, NULL);
+    gb_write_options wo = {.format = cli_output_format(output), .float32 = float32,
+                           .deflate_level = -1};
+    rc = gb_recording_write(rec, output, &wo);
+    if (rc != GB_OK) {
+        gb_recording_destroy(rec);
+        return cli_fail(cmd, rc, NULL);
+    }
+    if (!quiet) {
+        double steps = 0, secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+        gb_recording_get_meta_number(rec, "solver_steps", &steps);
+        gb_channel ch;
+        size_t n = gb_recording_channel(rec, 0, &ch) == GB_OK ? ch.length : 0;
+        double fm = channel_mean(rec, "mesh_force"), tq = channel_mean(rec, "torque_worm");
+        double eta = p.gear_torque_Nm * p.worm_starts / (p.gear_teeth * tq);
+        fprintf(stderr,
+                "gearbench %s: %g s at %g rpm, %g N m (%s, %.0f steps, %.2f s): %zu samples x "
+                "%zu channels -> %s; mean mesh force %.4g N, input torque %.4g N m",
+                cmd, p.duration_s, p.worm_speed_rad_s * 60.0 / (2.0 * M_PI), p.gear_torque_Nm,
+                p.integrator == GB_INTEGRATOR_RK4 ? "rk4" : "cvode", steps, secs, n,
+                gb_recording_count(rec), output, fm, tq);
+        if (tq > 0.0 && p.gear_torque_Nm > 0.0)
+            fprintf(stderr, ", efficiency %.4f", eta);
+        fputc('\n', stderr);
+    }
+    gb_recording_destroy(rec);
+    return 0;
+}
+
+const gb_command gb_cmd_simulate = {"simulate", "simulate the worm gear LP model (numerical bench)",
+                                    usage_text, run};
