@@ -14,6 +14,8 @@
 
 #include <stddef.h>
 
+#include "gearbench/error.h"   /* the gb_status codes every call returns */
+
 #ifdef __cplusplus
 extern "C" {
 #endif
