@@ -1003,6 +1003,7 @@ static void test_every_allocation_failure_is_reported(void **state)
     long n = gb_report_debug_fail_alloc(-1);
     gb_report_destroy(r);
     assert_true(n > 30);
+    print_message("failing each of %ld allocations in turn\n", n);
     for (long k = 0; k < n; k++) {
         gb_report_debug_fail_alloc(k);
         int rc = torture_scenario(&r);
