@@ -49,36 +49,44 @@ typedef struct stats {
 } stats;
 
 /* Over the finite samples; NaN statistics when there are none. Sums go block by
- * block so that hours of samples do not lose digits to one long running sum. */
+ * block so that hours of samples do not lose digits to one long running sum, and
+ * the squares are taken of x / max|x| so that 1e300 does not overflow the rms. */
 static stats channel_stats(const gb_channel *c)
 {
     stats s = { INFINITY, -INFINITY, 0.0, 0.0, 0 };
-    double sum = 0.0, sum2 = 0.0;
     size_t finite = 0;
+    for (size_t i = 0; i < c->length; i++) {
+        double x = c->data[i];
+        if (!isfinite(x)) {
+            s.non_finite++;
+            continue;
+        }
+        if (x < s.min) s.min = x;
+        if (x > s.max) s.max = x;
+        finite++;
+    }
+    if (finite == 0) {
+        s.min = s.max = s.mean = s.rms = NAN;
+        return s;
+    }
+    double scale = fmax(fabs(s.min), fabs(s.max));
+    double inv = scale > 0.0 ? 1.0 / scale : 0.0;
+    double sum = 0.0, sum2 = 0.0;
     for (size_t start = 0; start < c->length; start += 4096) {
         size_t end = start + 4096 < c->length ? start + 4096 : c->length;
         double bs = 0.0, bs2 = 0.0;
         for (size_t i = start; i < end; i++) {
             double x = c->data[i];
-            if (!isfinite(x)) {
-                s.non_finite++;
-                continue;
+            if (isfinite(x)) {
+                bs += x * inv;
+                bs2 += (x * inv) * (x * inv);
             }
-            if (x < s.min) s.min = x;
-            if (x > s.max) s.max = x;
-            bs += x;
-            bs2 += x * x;
-            finite++;
         }
         sum += bs;
         sum2 += bs2;
     }
-    if (finite == 0) {
-        s.min = s.max = s.mean = s.rms = NAN;
-    } else {
-        s.mean = sum / (double)finite;
-        s.rms = sqrt(sum2 / (double)finite);
-    }
+    s.mean = scale * (sum / (double)finite);
+    s.rms = scale * sqrt(sum2 / (double)finite);
     return s;
 }
 

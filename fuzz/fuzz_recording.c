@@ -1,0 +1,65 @@
+/* libFuzzer harness for the recording readers (SPEC section 2): the input bytes
+ * become a file that gb_recording_read opens with detection by content, then once
+ * more forced through the CSV parser (whose detection would otherwise keep most
+ * inputs away from it). Any result is fine except a crash, a leak, a hang or an
+ * allocation the file's size cannot justify, and every HDF5 object must be closed
+ * after each read. Built only with clang and -DGB_FUZZ=ON; seeds in
+ * fuzz/corpus/recording/. HDF5 1.10.8 itself leaks a few hundred bytes on some
+ * corrupt object headers (reproduced without gearbench): run with
+ * LSAN_OPTIONS=suppressions=fuzz/lsan_hdf5.supp, see docs/readme/io.md. */
+#include "gearbench/error.h"
+#include "gearbench/recording.h"
+
+/* Only for H5Fget_obj_count: the library keeps HDF5's include folder private. */
+#include <hdf5/serial/hdf5.h>
+
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static char path[64];
+
+static int write_input(const uint8_t *data, size_t size)
+{
+    if (path[0] == '\0') {
+        snprintf(path, sizeof path, "/tmp/gbfuzz.%ld.XXXXXX", (long)getpid());
+        int fd = mkstemp(path);
+        if (fd < 0)
+            return -1;
+        close(fd);
+    }
+    FILE *fp = fopen(path, "wb");
+    if (fp == NULL)
+        return -1;
+    size_t w = size ? fwrite(data, 1, size, fp) : 0;
+    return fclose(fp) == 0 && w == size ? 0 : -1;
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    if (write_input(data, size) != 0)
+        return 0;
+    gb_recording *rec = gb_recording_read(path, NULL);
+    if (rec != NULL) {
+        /* Touch every sample: a channel must really hold `length` values. */
+        double sum = 0.0;
+        for (size_t i = 0; i < gb_recording_count(rec); i++) {
+            gb_channel c;
+            gb_recording_channel(rec, i, &c);
+            for (size_t k = 0; k < c.length; k++)
+                sum += c.data[k];
+        }
+        (void)sum;
+        gb_recording_destroy(rec);
+    } else if (gb_error_code() == 0 || gb_error_message()[0] == '\0') {
+        abort();   /* a failure must come with a code and a message */
+    }
+    /* Whatever failed, the reader closed what it opened. */
+    if (H5Fget_obj_count((hid_t)H5F_OBJ_ALL, H5F_OBJ_ALL) != 0)
+        abort();
+    gb_read_options csv = { .format = GB_FORMAT_CSV };
+    gb_recording_destroy(gb_recording_read(path, &csv));
+    return 0;
+}
