@@ -109,13 +109,8 @@ static int run(int argc, char **argv)
     gb_model_mesh_vector(m, v);
     for (int i = 0; i < GB_NDOF; i++)
         delta += v[i] * q[i];
-    /* tangent mesh stiffness, pitch averaged, as the modes use it */
-    double ktan = 0.0;
-    for (int i = 0; i < 64; i++) {
-        double kp = 0.0, kd = 0.0, pp = (i + 0.5) / 64.0;
-        double k = gb_model_mesh_k(m, pp, delta > 0.0 ? delta : 1e-300, &kp, &kd);
-        ktan += (k + (delta > 0.0 ? delta : 0.0) * kd) / 64.0;
-    }
+    double ktan;
+    gb_model_mean_stiffness(m, delta, &ktan); /* what the modes linearise with */
     gb_model_destroy(m);
     double rpm = p.worm_speed_rad_s * 60.0 / (2.0 * M_PI);
     if (json) {

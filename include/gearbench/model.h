@@ -235,6 +235,11 @@ int gb_statics(const gb_params *p, double q[GB_NDOF], double *mesh_force, double
 int gb_model_statics(const gb_model *m, double q[GB_NDOF], double *mesh_force,
                      double *input_torque);
 
+/* The pitch-averaged secant mesh stiffness kbar(delta) (N/m, mean over 128 pitch
+ * positions; delta <= 0 is taken as 0+, the teeth just touching) and, when tangent is not
+ * NULL, the tangent d(kbar delta)/d delta: the stiffness gb_model_modes linearises with. */
+double gb_model_mean_stiffness(const gb_model *m, double delta, double *tangent);
+
 typedef struct gb_mode {
     double frequency_hz;     /* undamped natural frequency */
     double damping_ratio;    /* alpha / (2 omega) + beta omega / 2 (> 1: overdamped) */

@@ -20,9 +20,8 @@ int gb_model_modes(const gb_model *m, gb_mode modes[GB_NDOF], size_t *n)
     if (rc != GB_OK)
         return rc;
     /* The tangent stiffness d(k delta)/d delta linearises the secant mesh force. */
-    double dk;
-    double kbar = gb_model_mean_k(m, delta, &dk);
-    double ktan = kbar + (delta > 0.0 ? delta : 0.0) * dk;
+    double ktan;
+    gb_model_mean_stiffness(m, delta, &ktan);
     double K[GB_NDOF * GB_NDOF], M[GB_NDOF * GB_NDOF], w2[GB_NDOF];
     gb_model_stiffness(m, ktan, K);
     gb_model_mass(m, M);

@@ -30,6 +30,15 @@ double gb_model_mean_k(const gb_model *m, double delta, double *dk_dd)
     return sum / NP_MEAN;
 }
 
+double gb_model_mean_stiffness(const gb_model *m, double delta, double *tangent)
+{
+    double dk;
+    double k = gb_model_mean_k(m, delta, &dk);
+    if (tangent != NULL)
+        *tangent = k + (delta > 0.0 ? delta : 0.0) * dk;
+    return k;
+}
+
 /* Solve A x = b (8 x 8, row-major, destroyed) by Gaussian elimination with partial
  * pivoting; -1 when singular. */
 static int solve8(double *A, double *b)
