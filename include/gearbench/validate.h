@@ -27,6 +27,7 @@
 #include <jansson.h>
 
 #include "gearbench/dsp.h"
+#include "gearbench/insights.h"
 #include "gearbench/model.h"
 #include "gearbench/progress.h"
 #include "gearbench/tach.h"
@@ -81,7 +82,8 @@ typedef struct gb_campaign_pair {
  * set the model's tapes), samples_per_rev (1024, even, [16, 65536]), tape_calibration
  * (a recording: coast-down or unloaded run whose worm tape geometry corrects the bench
  * worm tape, SPEC 3.2), gear_tape_correction (yes/no, default no: needs two gear
- * revolutions per recording), sim_duration_s (default the params' duration_s),
+ * revolutions per recording), sim_duration_s (default the params' duration_s; see
+ * gb_test_result.sim_duration_s),
  * pulses (repair | refuse, default repair).
  * [tolerances] the fields of gb_tolerances by name ("none" disables one).
  * [pairs] BENCH_CHANNEL = MODEL_CHANNEL, at least one; model channels are those of
@@ -166,6 +168,12 @@ typedef struct gb_test_result {
     int te_correlation_pass, te_nrmse_pass;   /* 1, 0, or -1 when not judged */
     int pass;                     /* every judged check 1 metric of this test passed */
     gb_pair_result *pairs;        /* [campaign->n_pairs] */
+    gb_contributions contrib;     /* the model's force contributions at this point (paper
+                                     Table 8; gb_contributions_analyse of the simulation) */
+    double sim_duration_s;        /* recorded simulation length: sim_duration_s (or the
+                                     params' duration_s), lengthened when shorter than 1.1
+                                     gear revolutions + 2 worm revolutions + 0.05 s (the
+                                     gear tach needs a whole revolution of its tape) */
     double seconds_bench, seconds_sim, seconds_model;   /* wall time per phase */
 } gb_test_result;
 
@@ -239,9 +247,10 @@ void gb_validate_options_init(gb_validate_options *opt);
 /* Run the campaign: check the inputs, calibrate the worm tape when asked, then for
  * every test (in parallel over `jobs` threads, OpenMP) read the bench recording
  * (tach channels and the bench channels of [pairs]), run the chain, simulate the
- * operating point (the campaign's parameters with worm_speed_rpm, gear_torque_Nm and
- * sim_duration_s of the test), run the same chain on the simulation, and compute
- * check 1; then the check-2 series and the findings. Results do not depend on the
+ * operating point (gb_contributions_simulate: the campaign's parameters with
+ * worm_speed_rpm, gear_torque_Nm and sim_duration_s of the test), run the same chain
+ * on the simulation, analyse its force contributions, and compute check 1; then the
+ * check-2 series and the findings. Results do not depend on the
  * number of threads (bit for bit). NULL on error, with the error of the first failing
  * test in campaign order. */
 gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *opt);

@@ -1,0 +1,253 @@
+/* `gearbench validate CAMPAIGN -o DIR` (SPEC sections 6 and 7): parse the options, run
+ * the campaign through the library (gb_validate_to_dir), print a summary table (or the
+ * JSON summary). The science is in src/validate. */
+#include "cli.h"
+
+#include "gearbench/validate.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static const char usage_text[] =
+    "usage: gearbench validate CAMPAIGN -o DIR [--jobs N] [--tests a,b] [--set section.key=value]...\n"
+    "                          [--no-report] [--json] [--quiet]\n"
+    "\n"
+    "Validate the worm gear LP model against a bench campaign (SPEC section 6, the paper's\n"
+    "checks 1 and 2). For every [test NAME] of the campaign file: process the bench\n"
+    "recording (IAS, angle domain, TSA, orders, Index_TSA, TE from the two encoders),\n"
+    "simulate the same operating point with the campaign's parameters, process the\n"
+    "simulation through the same chain, compare the TSA shapes (check 1: correlation,\n"
+    "normalised RMS difference, shift) and the Index_TSA series over speed and torque of\n"
+    "the channel pairs (check 2: trend agreement, largest normalised difference); then\n"
+    "test the paper's findings on experiment and model. Tests run in parallel.\n"
+    "\n"
+    "DIR receives results.json, tests.csv, check2.csv, trends.csv, te_tsa.csv and\n"
+    "report.html, written in DIR.tmp.XXXXXX beside DIR and moved into place at the end:\n"
+    "a failed run leaves nothing half-written (other files in DIR are left alone).\n"
+    "\n"
+    "campaign file (paths relative to it):\n"
+    "  [campaign]  name, params = worm-gear.ini, tach_worm = tach_worm, tach_gear = tach_gear,\n"
+    "              optional: worm_ppr, gear_ppr, samples_per_rev (1024), tape_calibration = REC,\n"
+    "              gear_tape_correction = no, sim_duration_s, pulses = repair|refuse, description\n"
+    "  [tolerances] te_correlation_min (0.8), te_nrmse_max (0.2), channel_correlation_min\n"
+    "              (none), channel_nrmse_max (none), trend_agreement_min (0.5),\n"
+    "              normalized_difference_max (0.4); 'none' disables one\n"
+    "  [pairs]     bench_channel = model_channel, e.g. acc_worm_y = bearing_worm_y\n"
+    "  [test NAME] recording = bench/NAME.h5, worm_speed_rpm = 1200, gear_torque_Nm = 4\n"
+    "\n"
+    "options:\n"
+    "  -o, --output DIR    output folder (created with its parents)\n"
+    "  -j, --jobs N        worker threads (default: all cores)\n"
+    "  --tests a,b         validate only these tests\n"
+    "  --set s.k=v         override a model parameter (repeatable), e.g. --set friction.mu=0.07\n"
+    "  --no-report         skip report.html\n"
+    "  --json              print a summary of results.json (no arrays) on stdout\n"
+    "  --quiet             no progress bar and no summary table\n"
+    "  -h, --help          this text\n"
+    "\n"
+    "example:\n"
+    "  gearbench validate datasets/campaign/campaign.ini -o out/demo\n"
+    "\n"
+    "exit codes: 0 every check passed, 1 a check failed its tolerance (the outputs are\n"
+    "complete), 64 bad option or unknown test, 65 a recording cannot be processed, 66 a\n"
+    "file cannot be opened, 73 the output folder cannot be created, 74 I/O error,\n"
+    "78 bad campaign or parameters\n";
+
+enum { OPT_TESTS = 256, OPT_SET, OPT_NO_REPORT, OPT_JSON, OPT_QUIET };
+
+static void print_summary(const gb_validation *v, const char *dir, double seconds)
+{
+    const gb_campaign *c = v->campaign;
+    printf("campaign '%s' (%s): %zu tests, %zu pairs -> %s\n\n", c->name, c->path, v->n_tests,
+           c->n_pairs, dir);
+    printf("%-20s %8s %7s %9s %9s %10s  %s\n", "test", "rpm", "N m", "TE corr", "TE nrmse",
+           "shift deg", "check 1");
+    for (size_t i = 0; i < v->n_tests; i++) {
+        const gb_test_result *t = &v->tests[i];
+        printf("%-20s %8.6g %7.4g %9.4f %9.4f %10.2f  %s\n", t->test->name, t->test->worm_speed_rpm,
+               t->test->gear_torque_Nm, t->te.correlation, t->te.nrmse, t->te.shift_deg,
+               t->pass ? "pass" : "FAIL");
+    }
+    if (v->n_series > 0) {
+        printf("\n%-24s %-16s %9s %9s  %s\n", "check 2 series", "bench channel", "agreement",
+               "max diff", "check 2");
+        for (size_t s = 0; s < v->n_series; s++) {
+            const gb_series_result *sr = &v->series[s];
+            char lab[64];
+            snprintf(lab, sizeof lab, "%s at %g %s", sr->kind == GB_SERIES_SPEED ? "speed" : "torque",
+                     sr->fixed, sr->kind == GB_SERIES_SPEED ? "N m" : "rpm");
+            for (size_t k = 0; k < c->n_pairs; k++) {
+                const gb_series_pair *sp = &sr->pairs[k];
+                printf("%-24s %-16s %9.3f %9.3f  %s\n", k == 0 ? lab : "", c->pairs[k].bench,
+                       sp->trend.agreement, sp->trend.max_difference,
+                       sp->pass < 0 ? "-" : sp->pass ? "pass" : "FAIL");
+            }
+        }
+    }
+    printf("\nfindings (experiment / model):\n");
+    for (size_t i = 0; i < GB_FINDINGS; i++) {
+        const gb_finding *f = &v->findings[i];
+        const char *e = f->exp == GB_FINDING_HOLDS ? "holds" : f->exp == GB_FINDING_FAILS ? "does not hold" : "cannot tell";
+        const char *m = f->num == GB_FINDING_HOLDS ? "holds" : f->num == GB_FINDING_FAILS ? "does not hold" : "cannot tell";
+        printf("  %-24s %s / %s\n", f->id, e, m);
+    }
+    if (v->pass)
+        printf("\nresult: PASS (%zu checks)\n", v->checks);
+    else
+        printf("\nresult: FAIL (%zu of %zu checks outside their tolerances)\n", v->failed, v->checks);
+    printf("time: %.2f s (set-up %.2f, tests %.2f on %d threads, checks %.3f)\n", seconds,
+           v->seconds_setup, v->seconds_tests, v->jobs, v->seconds_checks);
+}
+
+/* the footer date: SOURCE_DATE_EPOCH (reproducible builds) or today, UTC */
+static void footer_date(char *buf, size_t n)
+{
+    const char *sde = getenv("SOURCE_DATE_EPOCH");
+    time_t t = sde != NULL ? (time_t)strtoll(sde, NULL, 10) : time(NULL);
+    struct tm tm;
+    if (gmtime_r(&t, &tm) == NULL || strftime(buf, n, "%Y-%m-%d", &tm) == 0)
+        buf[0] = '\0';
+}
+
+static int run(int argc, char **argv)
+{
+    static const struct option longs[] = {
+        {"output", required_argument, NULL, 'o'}, {"jobs", required_argument, NULL, 'j'},
+        {"tests", required_argument, NULL, OPT_TESTS}, {"set", required_argument, NULL, OPT_SET},
+        {"no-report", no_argument, NULL, OPT_NO_REPORT}, {"json", no_argument, NULL, OPT_JSON},
+        {"quiet", no_argument, NULL, OPT_QUIET}, {NULL, 0, NULL, 0}};
+    const char *cmd = "validate";
+    const char *out = NULL, *tests = NULL;
+    const char **sets = NULL;
+    size_t n_sets = 0;
+    long jobs = 0;
+    int json = 0, quiet = 0, report = 1, rc = 0;
+    sets = calloc((size_t)argc + 1, sizeof *sets);
+    if (sets == NULL)
+        return cli_fail(cmd, GB_ENOMEM, "out of memory");
+    optind = 1;
+    opterr = 0;
+    int ch;
+    while ((ch = getopt_long(argc, argv, ":o:j:", longs, NULL)) != -1) {
+        switch (ch) {
+        case 'o':
+            out = optarg;
+            break;
+        case 'j':
+            if (cli_parse_int("--jobs", optarg, 1, 1024, &jobs) != GB_OK) {
+                rc = cli_usage(cmd, "%s", gb_error_message());
+                goto done;
+            }
+            break;
+        case OPT_TESTS:
+            tests = optarg;
+            break;
+        case OPT_SET:
+            sets[n_sets++] = optarg;
+            break;
+        case OPT_NO_REPORT:
+            report = 0;
+            break;
+        case OPT_JSON:
+            json = 1;
+            break;
+        case OPT_QUIET:
+            quiet = 1;
+            break;
+        case ':':
+            rc = cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
+            goto done;
+        default:
+            rc = cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
+            goto done;
+        }
+    }
+    if (optind >= argc) {
+        rc = cli_usage(cmd, "no campaign file given");
+        goto done;
+    }
+    if (optind + 1 < argc) {
+        rc = cli_usage(cmd, "one campaign file expected, got '%s' too", argv[optind + 1]);
+        goto done;
+    }
+    if (out == NULL) {
+        rc = cli_usage(cmd, "no output folder given (-o DIR)");
+        goto done;
+    }
+    const char *path = argv[optind];
+    gb_campaign *c = gb_campaign_load(path);
+    if (c == NULL) {
+        rc = cli_fail(cmd, gb_error_code(), NULL);
+        goto done;
+    }
+    for (size_t i = 0; i < n_sets; i++) {
+        if (gb_campaign_set(c, sets[i]) != GB_OK) {
+            rc = cli_fail(cmd, gb_error_code(), NULL);
+            gb_campaign_destroy(c);
+            goto done;
+        }
+    }
+    if (tests != NULL) {
+        char **names = NULL;
+        size_t n = 0;
+        if (cli_split_list("--tests", tests, &names, &n) != GB_OK) {
+            rc = cli_usage(cmd, "%s", gb_error_message());
+            gb_campaign_destroy(c);
+            goto done;
+        }
+        int sr = gb_campaign_select(c, (const char *const *)names, n);
+        cli_free_list(names);
+        if (sr != GB_OK) {
+            rc = cli_usage(cmd, "%s", gb_error_message());
+            gb_campaign_destroy(c);
+            goto done;
+        }
+    }
+    char date[32];
+    footer_date(date, sizeof date);
+    gb_validate_options opt;
+    gb_validate_options_init(&opt);
+    opt.jobs = (int)jobs;
+    opt.write_report = report;
+    opt.date = date[0] ? date : NULL;
+    if (!quiet) {
+        opt.progress = cli_progress;
+        opt.progress_user = (void *)"validate";
+    }
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    gb_validation *v = NULL;
+    int status = gb_validate_to_dir(c, out, &opt, &v);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    double seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    if (v == NULL) {
+        rc = cli_fail(cmd, status, NULL);
+        gb_campaign_destroy(c);
+        goto done;
+    }
+    char msg[1100];
+    snprintf(msg, sizeof msg, "%s", gb_error_message());
+    if (json) {
+        json_t *doc = gb_validation_json(v, 0, NULL);
+        if (doc != NULL)
+            json_object_set_new(doc, "output", json_string(out));
+        rc = cli_print_json(cmd, doc);
+    } else if (!quiet) {
+        print_summary(v, out, seconds);
+        rc = cli_finish_stdout(cmd);
+    }
+    if (rc == 0 && status != GB_OK)
+        rc = cli_fail(cmd, status, "%s", msg);
+    gb_validation_destroy(v);
+    gb_campaign_destroy(c);
+done:
+    free(sets);
+    return rc;
+}
+
+const gb_command gb_cmd_validate = {"validate", "validate the model against a bench campaign (checks 1 and 2, report)",
+                                    usage_text, run};

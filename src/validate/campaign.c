@@ -1,0 +1,731 @@
+/* The campaign file (SPEC section 6): which bench recordings, which model parameters,
+ * which channels to pair, which tolerances. Parsed with libinih through a line-counting
+ * reader so that every key keeps its line and every message reads "FILE:LINE: ...". */
+#include "gearbench/validate.h"
+#include "gearbench/error.h"
+
+#include <errno.h>
+#include <stdarg.h>
+#include <ini.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <unistd.h>
+
+void gb_tolerances_init(gb_tolerances *tol)
+{
+    if (tol == NULL)
+        return;
+    tol->te_correlation_min = 0.8;
+    tol->te_nrmse_max = 0.2;
+    tol->channel_correlation_min = NAN;
+    tol->channel_nrmse_max = NAN;
+    tol->trend_agreement_min = 0.5;
+    tol->normalized_difference_max = 0.4;
+}
+
+/* the tolerance keys, in gb_tolerances field order */
+static const char *const tol_keys[6] = {
+    "te_correlation_min", "te_nrmse_max", "channel_correlation_min", "channel_nrmse_max",
+    "trend_agreement_min", "normalized_difference_max"};
+
+static double *tol_field(gb_tolerances *t, size_t i)
+{
+    double *f[6] = {&t->te_correlation_min, &t->te_nrmse_max, &t->channel_correlation_min,
+                    &t->channel_nrmse_max, &t->trend_agreement_min,
+                    &t->normalized_difference_max};
+    return f[i];
+}
+
+/* The channels gb_simulate records that a pair may name (SPEC section 4). */
+static const char *const model_channels[] = {
+    "bearing_worm_x", "bearing_worm_y", "bearing_worm_z", "bearing_gear_x", "bearing_gear_y",
+    "bearing_gear_z", "theta_worm", "theta_gear", "te", "mesh_force", "torque_worm"};
+#define N_MODEL_CHANNELS (sizeof model_channels / sizeof model_channels[0])
+
+/* [campaign] keys */
+enum {
+    K_NAME, K_DESCRIPTION, K_PARAMS, K_TACH_WORM, K_TACH_GEAR, K_WORM_PPR, K_GEAR_PPR, K_SPR,
+    K_TAPE_CAL, K_GEAR_TAPE, K_SIM_DURATION, K_PULSES, N_CKEYS
+};
+static const char *const campaign_keys[N_CKEYS] = {
+    "name", "description", "params", "tach_worm", "tach_gear", "worm_ppr", "gear_ppr",
+    "samples_per_rev", "tape_calibration", "gear_tape_correction", "sim_duration_s", "pulses"};
+
+typedef struct parse_ctx {
+    gb_campaign *c;
+    const char *path;
+    FILE *f;
+    int line;                 /* lines read so far */
+    int failed;               /* line of the first failure, 0 if none */
+    int failed_code;
+    char msg[1024];
+    int ckey_line[N_CKEYS];
+    char *raw_params, *raw_tape;
+    size_t cap_tests, cap_pairs;
+    int campaign_line, tolerances_line, pairs_line;
+    int in_test;              /* the reader's current section is a test section */
+} parse_ctx;
+
+static int fail_at(parse_ctx *p, int line, int code, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+static int fail_at(parse_ctx *p, int line, int code, const char *fmt, ...)
+{
+    if (p->failed)
+        return 0;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(p->msg, sizeof p->msg, fmt, ap);
+    va_end(ap);
+    p->failed = line;
+    p->failed_code = code;
+    return 0;
+}
+
+static int oom(parse_ctx *p)
+{
+    return fail_at(p, p->line, GB_ENOMEM, "out of memory");
+}
+
+static const char *skip_space(const char *s)
+{
+    while (*s == ' ' || *s == '\t')
+        s++;
+    return s;
+}
+
+/* "test NAME" -> NAME (trimmed), or NULL when the section is not a test section */
+static int test_section_name(const char *section, char *out, size_t cap)
+{
+    if (strncmp(section, "test", 4) != 0 || (section[4] != ' ' && section[4] != '\t'))
+        return 0;
+    const char *s = skip_space(section + 4);
+    size_t n = strlen(s);
+    while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t'))
+        n--;
+    if (n >= cap)
+        n = cap - 1;
+    memcpy(out, s, n);
+    out[n] = '\0';
+    return 1;
+}
+
+static gb_campaign_test *find_test(gb_campaign *c, const char *name)
+{
+    for (size_t i = 0; i < c->n_tests; i++)
+        if (strcmp(c->tests[i].name, name) == 0)
+            return &c->tests[i];
+    return NULL;
+}
+
+/* A section header, seen by the reader before inih: tests are registered here so
+ * that a test section without keys is still known, and a repeated one refused. */
+static void section_header(parse_ctx *p, const char *line)
+{
+    const char *s = skip_space(line);
+    if (*s != '[')
+        return;
+    const char *end = strchr(s, ']');
+    if (end == NULL)
+        return; /* inih reports the syntax error */
+    char sec[256];
+    size_t n = (size_t)(end - s - 1);
+    if (n >= sizeof sec)
+        n = sizeof sec - 1;
+    memcpy(sec, s + 1, n);
+    sec[n] = '\0';
+    /* inih trims the section name; so do we */
+    char *t = sec;
+    while (*t == ' ' || *t == '\t')
+        t++;
+    size_t len = strlen(t);
+    while (len > 0 && (t[len - 1] == ' ' || t[len - 1] == '\t'))
+        t[--len] = '\0';
+    gb_campaign *c = p->c;
+    char name[256];
+    p->in_test = 0;
+    if (test_section_name(t, name, sizeof name)) {
+        p->in_test = 1;
+        if (name[0] == '\0') {
+            fail_at(p, p->line, GB_ECONFIG, "test section '[%s]' has no name (write [test NAME])", t);
+            return;
+        }
+        gb_campaign_test *old = find_test(c, name);
+        if (old != NULL) {
+            fail_at(p, p->line, GB_ECONFIG, "test '%s' is defined twice (first on line %d)", name,
+                    old->line);
+            return;
+        }
+        if (c->n_tests == p->cap_tests) {
+            size_t cap = p->cap_tests ? 2 * p->cap_tests : 16;
+            gb_campaign_test *nt = realloc(c->tests, cap * sizeof *nt);
+            if (nt == NULL) {
+                oom(p);
+                return;
+            }
+            c->tests = nt;
+            p->cap_tests = cap;
+        }
+        gb_campaign_test *tt = &c->tests[c->n_tests];
+        memset(tt, 0, sizeof *tt);
+        tt->worm_speed_rpm = NAN;
+        tt->gear_torque_Nm = NAN;
+        tt->line = p->line;
+        tt->name = strdup(name);
+        if (tt->name == NULL) {
+            oom(p);
+            return;
+        }
+        c->n_tests++;
+        return;
+    }
+    int *seen = NULL;
+    if (strcmp(t, "campaign") == 0)
+        seen = &p->campaign_line;
+    else if (strcmp(t, "tolerances") == 0)
+        seen = &p->tolerances_line;
+    else if (strcmp(t, "pairs") == 0)
+        seen = &p->pairs_line;
+    else {
+        fail_at(p, p->line, GB_ECONFIG,
+                "unknown section '[%s]' (expected [campaign], [tolerances], [pairs] or [test NAME])", t);
+        return;
+    }
+    if (*seen) {
+        fail_at(p, p->line, GB_ECONFIG, "section '[%s]' appears twice (first on line %d)", t, *seen);
+        return;
+    }
+    *seen = p->line;
+}
+
+/* inih's reader: counts lines, sees section headers, refuses lines longer than inih's
+ * buffer instead of letting it split them. */
+static char *reader(char *str, int num, void *stream)
+{
+    parse_ctx *p = stream;
+    if (p->failed)
+        return NULL; /* stop at the first failure */
+    if (fgets(str, num, p->f) == NULL)
+        return NULL;
+    p->line++;
+    size_t len = strlen(str);
+    if (len > 0 && str[len - 1] != '\n' && !feof(p->f)) {
+        fail_at(p, p->line, GB_ECONFIG, "line longer than %d characters", num - 2);
+        return NULL;
+    }
+    const char *s = str;
+    if (p->line == 1 && (unsigned char)s[0] == 0xEF && (unsigned char)s[1] == 0xBB &&
+        (unsigned char)s[2] == 0xBF)
+        s += 3;
+    section_header(p, s);
+    return p->failed ? NULL : str;
+}
+
+static int parse_number(const char *v, double *out)
+{
+    char *end;
+    errno = 0;
+    double d = strtod(v, &end);
+    if (v[0] == '\0' || *end != '\0' || errno != 0 || !isfinite(d))
+        return 0;
+    *out = d;
+    return 1;
+}
+
+static int parse_int(const char *v, long lo, long hi, long *out)
+{
+    char *end;
+    errno = 0;
+    long d = strtol(v, &end, 10);
+    if (v[0] == '\0' || *end != '\0' || errno != 0 || d < lo || d > hi)
+        return 0;
+    *out = d;
+    return 1;
+}
+
+static int parse_bool(const char *v, int *out)
+{
+    if (!strcasecmp(v, "yes") || !strcasecmp(v, "true") || !strcasecmp(v, "on") || !strcmp(v, "1")) {
+        *out = 1;
+        return 1;
+    }
+    if (!strcasecmp(v, "no") || !strcasecmp(v, "false") || !strcasecmp(v, "off") || !strcmp(v, "0")) {
+        *out = 0;
+        return 1;
+    }
+    return 0;
+}
+
+static int set_string(parse_ctx *p, char **dst, const char *v)
+{
+    char *s = strdup(v);
+    if (s == NULL)
+        return oom(p);
+    free(*dst);
+    *dst = s;
+    return 1;
+}
+
+static int campaign_key(parse_ctx *p, const char *name, const char *v)
+{
+    gb_campaign *c = p->c;
+    int k = -1;
+    for (int i = 0; i < N_CKEYS; i++)
+        if (strcmp(name, campaign_keys[i]) == 0)
+            k = i;
+    if (k < 0)
+        return fail_at(p, p->line, GB_ECONFIG,
+                       "unknown key '%s' in [campaign] (known: name, description, params, tach_worm, "
+                       "tach_gear, worm_ppr, gear_ppr, samples_per_rev, tape_calibration, "
+                       "gear_tape_correction, sim_duration_s, pulses)", name);
+    if (p->ckey_line[k])
+        return fail_at(p, p->line, GB_ECONFIG, "key '%s' is given twice (first on line %d)", name,
+                       p->ckey_line[k]);
+    p->ckey_line[k] = p->line;
+    long l;
+    double d;
+    switch (k) {
+    case K_NAME:
+        if (v[0] == '\0')
+            return fail_at(p, p->line, GB_ECONFIG, "name: empty value");
+        return set_string(p, &c->name, v);
+    case K_DESCRIPTION:
+        return set_string(p, &c->description, v);
+    case K_PARAMS:
+        if (v[0] == '\0')
+            return fail_at(p, p->line, GB_ECONFIG, "params: empty path");
+        return set_string(p, &p->raw_params, v);
+    case K_TACH_WORM:
+    case K_TACH_GEAR:
+        if (v[0] == '\0')
+            return fail_at(p, p->line, GB_ECONFIG, "%s: empty channel name", name);
+        if (k == K_TACH_WORM)
+            c->tach_worm_line = p->line;
+        else
+            c->tach_gear_line = p->line;
+        return set_string(p, k == K_TACH_WORM ? &c->tach_worm : &c->tach_gear, v);
+    case K_WORM_PPR:
+    case K_GEAR_PPR:
+        if (!parse_int(v, 1, 1000000, &l))
+            return fail_at(p, p->line, GB_ECONFIG, "%s: '%s' is not an integer in [1, 1000000]",
+                           name, v);
+        *(k == K_WORM_PPR ? &c->worm_ppr : &c->gear_ppr) = (int)l;
+        return 1;
+    case K_SPR:
+        if (!parse_int(v, 16, 65536, &l) || l % 2 != 0)
+            return fail_at(p, p->line, GB_ECONFIG,
+                           "samples_per_rev: '%s' is not an even integer in [16, 65536]", v);
+        c->samples_per_rev = (size_t)l;
+        return 1;
+    case K_TAPE_CAL:
+        if (v[0] == '\0')
+            return fail_at(p, p->line, GB_ECONFIG, "tape_calibration: empty path");
+        c->tape_calibration_line = p->line;
+        return set_string(p, &p->raw_tape, v);
+    case K_GEAR_TAPE:
+        if (!parse_bool(v, &c->gear_tape_correction))
+            return fail_at(p, p->line, GB_ECONFIG, "gear_tape_correction: '%s' is not yes or no", v);
+        return 1;
+    case K_SIM_DURATION:
+        if (!parse_number(v, &d) || !(d > 0.0) || d > 3600.0)
+            return fail_at(p, p->line, GB_ECONFIG,
+                           "sim_duration_s: '%s' is not a number of seconds in (0, 3600]", v);
+        c->sim_duration_s = d;
+        return 1;
+    case K_PULSES:
+        if (strcmp(v, "repair") == 0)
+            c->pulses = GB_PULSES_REPAIR;
+        else if (strcmp(v, "refuse") == 0)
+            c->pulses = GB_PULSES_REFUSE;
+        else
+            return fail_at(p, p->line, GB_ECONFIG, "pulses: '%s' is not repair or refuse", v);
+        return 1;
+    }
+    return 1;
+}
+
+static int tolerance_key(parse_ctx *p, const char *name, const char *v)
+{
+    gb_campaign *c = p->c;
+    for (size_t i = 0; i < 6; i++) {
+        if (strcmp(name, tol_keys[i]) != 0)
+            continue;
+        if (c->tolerance_line[i])
+            return fail_at(p, p->line, GB_ECONFIG, "tolerance '%s' is given twice (first on line %d)",
+                           name, c->tolerance_line[i]);
+        c->tolerance_line[i] = p->line;
+        double d;
+        if (strcasecmp(v, "none") == 0) {
+            *tol_field(&c->tol, i) = NAN;
+            return 1;
+        }
+        /* correlations live in [-1, 1], the others are non-negative fractions */
+        int is_corr = (i == 0 || i == 2);
+        double lo = is_corr ? -1.0 : 0.0, hi = is_corr ? 1.0 : (i == 4 ? 1.0 : 1e6);
+        if (!parse_number(v, &d) || d < lo || d > hi)
+            return fail_at(p, p->line, GB_ECONFIG, "%s: '%s' is not 'none' or a number in [%g, %g]",
+                           name, v, lo, hi);
+        *tol_field(&c->tol, i) = d;
+        return 1;
+    }
+    return fail_at(p, p->line, GB_ECONFIG,
+                   "unknown tolerance '%s' (known: te_correlation_min, te_nrmse_max, "
+                   "channel_correlation_min, channel_nrmse_max, trend_agreement_min, "
+                   "normalized_difference_max)", name);
+}
+
+static int pair_key(parse_ctx *p, const char *name, const char *v)
+{
+    gb_campaign *c = p->c;
+    for (size_t i = 0; i < c->n_pairs; i++)
+        if (strcmp(c->pairs[i].bench, name) == 0)
+            return fail_at(p, p->line, GB_ECONFIG, "bench channel '%s' is paired twice (first on line %d)",
+                           name, c->pairs[i].line);
+    int known = 0;
+    for (size_t i = 0; i < N_MODEL_CHANNELS; i++)
+        known |= strcmp(v, model_channels[i]) == 0;
+    if (!known)
+        return fail_at(p, p->line, GB_ECONFIG,
+                       "pair '%s = %s': the model has no channel '%s' (it records bearing_worm_x|y|z, "
+                       "bearing_gear_x|y|z, theta_worm, theta_gear, te, mesh_force, torque_worm)",
+                       name, v, v);
+    if (c->n_pairs == p->cap_pairs) {
+        size_t cap = p->cap_pairs ? 2 * p->cap_pairs : 8;
+        gb_campaign_pair *np = realloc(c->pairs, cap * sizeof *np);
+        if (np == NULL)
+            return oom(p);
+        c->pairs = np;
+        p->cap_pairs = cap;
+    }
+    gb_campaign_pair *pp = &c->pairs[c->n_pairs];
+    memset(pp, 0, sizeof *pp);
+    pp->line = p->line;
+    pp->body = -1;
+    pp->bench = strdup(name);
+    pp->model = strdup(v);
+    if (pp->bench == NULL || pp->model == NULL) {
+        free(pp->bench);
+        free(pp->model);
+        return oom(p);
+    }
+    /* bearing_worm_x -> body 0, 'x' */
+    if (strncmp(v, "bearing_", 8) == 0 && strlen(v) == 14) {
+        pp->body = strncmp(v + 8, "worm", 4) == 0 ? 0 : 1;
+        pp->direction = v[13];
+    }
+    c->n_pairs++;
+    return 1;
+}
+
+static int test_key(parse_ctx *p, const char *tname, const char *name, const char *v)
+{
+    gb_campaign_test *t = find_test(p->c, tname);
+    if (t == NULL)
+        return fail_at(p, p->line, GB_ECONFIG, "internal: test '%s' not registered", tname);
+    double d;
+    if (strcmp(name, "recording") == 0) {
+        if (t->recording_line)
+            return fail_at(p, p->line, GB_ECONFIG, "test '%s': recording is given twice (first on line %d)",
+                           tname, t->recording_line);
+        if (v[0] == '\0')
+            return fail_at(p, p->line, GB_ECONFIG, "test '%s': recording: empty path", tname);
+        t->recording_line = p->line;
+        return set_string(p, &t->recording, v);
+    }
+    if (strcmp(name, "worm_speed_rpm") == 0) {
+        if (t->speed_line)
+            return fail_at(p, p->line, GB_ECONFIG,
+                           "test '%s': worm_speed_rpm is given twice (first on line %d)", tname,
+                           t->speed_line);
+        if (!parse_number(v, &d) || !(d > 0.0) || d > 1e6)
+            return fail_at(p, p->line, GB_ECONFIG,
+                           "test '%s': worm_speed_rpm: '%s' is not a speed in (0, 1e6] rpm", tname, v);
+        t->speed_line = p->line;
+        t->worm_speed_rpm = d;
+        return 1;
+    }
+    if (strcmp(name, "gear_torque_Nm") == 0) {
+        if (t->torque_line)
+            return fail_at(p, p->line, GB_ECONFIG,
+                           "test '%s': gear_torque_Nm is given twice (first on line %d)", tname,
+                           t->torque_line);
+        if (!parse_number(v, &d) || d < 0.0 || d > 1e7)
+            return fail_at(p, p->line, GB_ECONFIG,
+                           "test '%s': gear_torque_Nm: '%s' is not a torque in [0, 1e7] N m", tname, v);
+        t->torque_line = p->line;
+        t->gear_torque_Nm = d;
+        return 1;
+    }
+    return fail_at(p, p->line, GB_ECONFIG,
+                   "test '%s': unknown key '%s' (known: recording, worm_speed_rpm, gear_torque_Nm)",
+                   tname, name);
+}
+
+static int handler(void *user, const char *section, const char *name, const char *value)
+{
+    parse_ctx *p = user;
+    if (p->failed)
+        return 1;
+    char tname[256];
+    if (strcmp(section, "campaign") == 0)
+        return campaign_key(p, name, value);
+    if (strcmp(section, "tolerances") == 0)
+        return tolerance_key(p, name, value);
+    if (strcmp(section, "pairs") == 0)
+        return pair_key(p, name, value);
+    if (test_section_name(section, tname, sizeof tname))
+        return test_key(p, tname, name, value);
+    if (section[0] == '\0')
+        return fail_at(p, p->line, GB_ECONFIG, "key '%s' before any section", name);
+    return fail_at(p, p->line, GB_ECONFIG, "unknown section '[%s]'", section);
+}
+
+/* dir + "/" + rel, or rel when it is absolute; malloc'd */
+static char *resolve(const char *dir, const char *rel)
+{
+    if (rel[0] == '/' || dir[0] == '\0') {
+        return strdup(rel);
+    }
+    size_t n = strlen(dir) + strlen(rel) + 2;
+    char *s = malloc(n);
+    if (s != NULL)
+        snprintf(s, n, "%s/%s", dir, rel);
+    return s;
+}
+
+void gb_campaign_destroy(gb_campaign *c)
+{
+    if (c == NULL)
+        return;
+    free(c->path);
+    free(c->name);
+    free(c->description);
+    free(c->params_path);
+    free(c->tach_worm);
+    free(c->tach_gear);
+    free(c->tape_calibration);
+    for (size_t i = 0; i < c->n_pairs; i++) {
+        free(c->pairs[i].bench);
+        free(c->pairs[i].model);
+    }
+    free(c->pairs);
+    for (size_t i = 0; i < c->n_tests; i++) {
+        free(c->tests[i].name);
+        free(c->tests[i].recording);
+    }
+    free(c->tests);
+    free(c);
+}
+
+/* what the whole file says, checked once it is read */
+static int finish(parse_ctx *p, const char *dir)
+{
+    gb_campaign *c = p->c;
+    const char *path = p->path;
+    if (c->n_pairs == 0)
+        return gb_error_set(GB_ECONFIG, "%s:%d: no [pairs]: name at least one 'bench_channel = "
+                            "model_channel' pair (e.g. acc_worm_y = bearing_worm_y)", path,
+                            p->pairs_line ? p->pairs_line : p->line);
+    if (c->n_tests == 0)
+        return gb_error_set(GB_ECONFIG, "%s: no [test NAME] section: a campaign needs at least one test",
+                            path);
+    for (size_t i = 0; i < c->n_pairs; i++) {
+        if (strcmp(c->pairs[i].bench, c->tach_worm) == 0 || strcmp(c->pairs[i].bench, c->tach_gear) == 0)
+            return gb_error_set(GB_ECONFIG, "%s:%d: pair '%s = %s': '%s' is a tach channel", path,
+                                c->pairs[i].line, c->pairs[i].bench, c->pairs[i].model,
+                                c->pairs[i].bench);
+    }
+    if (strcmp(c->tach_worm, c->tach_gear) == 0)
+        return gb_error_set(GB_ECONFIG, "%s:%d: tach_worm and tach_gear are both '%s'", path,
+                            c->tach_gear_line ? c->tach_gear_line : c->tach_worm_line, c->tach_worm);
+    for (size_t i = 0; i < c->n_tests; i++) {
+        gb_campaign_test *t = &c->tests[i];
+        const char *missing = t->recording == NULL ? "recording" :
+                              !t->speed_line ? "worm_speed_rpm" :
+                              !t->torque_line ? "gear_torque_Nm" : NULL;
+        if (missing != NULL)
+            return gb_error_set(GB_ECONFIG, "%s:%d: test '%s' has no %s", path, t->line, t->name,
+                                missing);
+        char *r = resolve(dir, t->recording);
+        if (r == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        free(t->recording);
+        t->recording = r;
+    }
+    if (p->raw_tape != NULL && (c->tape_calibration = resolve(dir, p->raw_tape)) == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    /* the model's parameters */
+    gb_params_init(&c->params);
+    char def[GB_PATH_MAX];
+    if (p->raw_params != NULL) {
+        c->params_path = resolve(dir, p->raw_params);
+        c->params_line = p->ckey_line[K_PARAMS];
+    } else {
+        if (gb_params_default_path(def, sizeof def) != GB_OK)
+            return gb_error_prefix("%s: no 'params' key and no default parameter file: ", path);
+        c->params_path = strdup(def);
+    }
+    if (c->params_path == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    int rc = gb_params_load(&c->params, c->params_path);
+    if (rc != GB_OK) {
+        if (c->params_line)
+            return gb_error_prefix("%s:%d: params: ", path, c->params_line);
+        return gb_error_prefix("%s: default parameters: ", path);
+    }
+    /* the tapes of the model follow the campaign's when it names them */
+    if (c->worm_ppr > 0)
+        c->params.worm_ppr = c->worm_ppr;
+    if (c->gear_ppr > 0)
+        c->params.gear_ppr = c->gear_ppr;
+    if (c->name == NULL) {
+        const char *base = strrchr(path, '/');
+        base = base ? base + 1 : path;
+        const char *dot = strrchr(base, '.');
+        size_t n = dot && dot != base ? (size_t)(dot - base) : strlen(base);
+        c->name = strndup(base, n);
+    }
+    if (c->description == NULL)
+        c->description = strdup("");
+    if (c->name == NULL || c->description == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    return GB_OK;
+}
+
+gb_campaign *gb_campaign_load(const char *path)
+{
+    if (path == NULL || path[0] == '\0') {
+        gb_error_set(GB_EINVAL, "no campaign file given");
+        return NULL;
+    }
+    FILE *f = fopen(path, "r");
+    if (f == NULL) {
+        gb_error_set(GB_ENOINPUT, "cannot open '%s': %s", path, strerror(errno));
+        return NULL;
+    }
+    gb_campaign *c = calloc(1, sizeof *c);
+    parse_ctx *p = calloc(1, sizeof *p);
+    char *dir = NULL;
+    int rc = GB_OK;
+    if (c == NULL || p == NULL) {
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    c->samples_per_rev = 1024;
+    c->sim_duration_s = NAN;
+    c->pulses = GB_PULSES_REPAIR;
+    gb_tolerances_init(&c->tol);
+    c->path = strdup(path);
+    c->tach_worm = strdup("tach_worm");
+    c->tach_gear = strdup("tach_gear");
+    const char *slash = strrchr(path, '/');
+    dir = slash ? strndup(path, slash == path ? 1 : (size_t)(slash - path)) : strdup("");
+    if (c->path == NULL || c->tach_worm == NULL || c->tach_gear == NULL || dir == NULL) {
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    p->c = c;
+    p->path = path;
+    p->f = f;
+    int line = ini_parse_stream(reader, p, handler, p);
+    int read_error = ferror(f);
+    if (line == -2)
+        rc = gb_error_set(GB_ENOMEM, "out of memory reading '%s'", path);
+    else if (read_error)
+        rc = gb_error_set(GB_ENOINPUT, "cannot read '%s': %s", path, strerror(errno));
+    else if (line > 0 && (p->failed == 0 || line < p->failed))
+        rc = gb_error_set(GB_ECONFIG, "%s:%d: syntax error (expected '[section]' or 'key = value')",
+                          path, line);
+    else if (p->failed)
+        rc = gb_error_set(p->failed_code, "%s:%d: %s", path, p->failed, p->msg);
+    else
+        rc = finish(p, dir);
+done:
+    fclose(f);
+    free(dir);
+    if (p != NULL) {
+        free(p->raw_params);
+        free(p->raw_tape);
+        free(p);
+    }
+    if (rc != GB_OK) {
+        gb_campaign_destroy(c);
+        return NULL;
+    }
+    return c;
+}
+
+int gb_campaign_set(gb_campaign *c, const char *assignment)
+{
+    if (c == NULL || assignment == NULL)
+        return gb_error_set(GB_EINVAL, "campaign set: NULL argument");
+    int rc = gb_params_set(&c->params, assignment);
+    if (rc != GB_OK)
+        return gb_error_prefix("--set '%s': ", assignment);
+    return GB_OK;
+}
+
+int gb_campaign_select(gb_campaign *c, const char *const *names, size_t n)
+{
+    if (c == NULL || (n > 0 && names == NULL))
+        return gb_error_set(GB_EINVAL, "campaign select: NULL argument");
+    if (n == 0)
+        return gb_error_set(GB_EINVAL, "no test selected");
+    for (size_t i = 0; i < n; i++) {
+        for (size_t j = 0; j < i; j++)
+            if (strcmp(names[i], names[j]) == 0)
+                return gb_error_set(GB_EINVAL, "test '%s' is selected twice", names[i]);
+        if (find_test(c, names[i]) == NULL) {
+            char list[768] = "";
+            size_t used = 0;
+            for (size_t k = 0; k < c->n_tests && used + 1 < sizeof list; k++)
+                used += (size_t)snprintf(list + used, sizeof list - used, "%s%s", k ? ", " : "",
+                                         c->tests[k].name);
+            return gb_error_set(GB_ENOTFOUND, "%s: no test '%s' (tests: %s)", c->path, names[i], list);
+        }
+    }
+    size_t k = 0;
+    for (size_t i = 0; i < c->n_tests; i++) {
+        int keep = 0;
+        for (size_t j = 0; j < n; j++)
+            keep |= strcmp(c->tests[i].name, names[j]) == 0;
+        if (keep) {
+            c->tests[k++] = c->tests[i];
+        } else {
+            free(c->tests[i].name);
+            free(c->tests[i].recording);
+        }
+    }
+    c->n_tests = k;
+    return GB_OK;
+}
+
+static int readable(const char *path, char *why, size_t n)
+{
+    FILE *f = fopen(path, "rb");
+    if (f == NULL) {
+        snprintf(why, n, "%s", strerror(errno));
+        return 0;
+    }
+    fclose(f);
+    return 1;
+}
+
+int gb_campaign_check_inputs(const gb_campaign *c)
+{
+    if (c == NULL)
+        return gb_error_set(GB_EINVAL, "campaign: NULL argument");
+    char why[256];
+    for (size_t i = 0; i < c->n_tests; i++) {
+        const gb_campaign_test *t = &c->tests[i];
+        if (!readable(t->recording, why, sizeof why))
+            return gb_error_set(GB_ENOINPUT, "%s:%d: test '%s': cannot open '%s': %s", c->path,
+                                t->recording_line, t->name, t->recording, why);
+    }
+    if (c->tape_calibration != NULL && !readable(c->tape_calibration, why, sizeof why))
+        return gb_error_set(GB_ENOINPUT, "%s:%d: tape_calibration: cannot open '%s': %s", c->path,
+                            c->tape_calibration_line, c->tape_calibration, why);
+    return GB_OK;
+}

@@ -1,0 +1,696 @@
+/* report.html of a validation (SPEC section 6), through the report builder of report.h:
+ * the verdict and summary tables, the paper's findings, check 1 (TE overlays per test
+ * as in the paper's Fig. 23, channel TSA overlays), IAS, order spectra, check 2
+ * (Index_TSA bars per direction over speed and torque as in Figs. 15, 16, 20, the
+ * normalised comparisons of Figs. 17, 18, 21, 22) and the method notes. Deterministic:
+ * the page depends only on the validation (no clock, no thread count). */
+#include "gearbench/validate.h"
+#include "gearbench/error.h"
+#include "gearbench/report.h"
+#include "validate_internal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* TSA overlays plot at most this many points per series (the small multiples are about
+ * 300 px wide: more points add bytes, not detail) */
+#define PLOT_POINTS 256
+/* orders shown in the spectra */
+#define SPECTRUM_ORDERS 20
+
+typedef struct page {
+    gb_report *r;
+    const gb_validation *v;
+    int rc;
+} page;
+
+static void keep(page *pg, int rc)
+{
+    if (pg->rc == GB_OK && rc != GB_OK)
+        pg->rc = rc;
+}
+
+/* the report owns the chart from here on, also when something failed before */
+static void add_chart(page *pg, gb_chart *ch, const char *caption)
+{
+    if (ch == NULL) {
+        keep(pg, gb_error_code() != GB_OK ? gb_error_code() : GB_ENOMEM);
+        return;
+    }
+    if (pg->rc != GB_OK) {
+        gb_chart_destroy(ch);
+        return;
+    }
+    keep(pg, gb_report_add_chart(pg->r, ch, caption));
+}
+
+static const char *fmt(double x, int sig, char *buf, size_t n)
+{
+    return gb_format_number(x, sig, buf, n);
+}
+
+static const char *pass_class(int p)
+{
+    return p < 0 ? "muted" : p ? "pass" : "fail";
+}
+
+static const char *pass_text(int p)
+{
+    return p < 0 ? "not judged" : p ? "pass" : "fail";
+}
+
+/* chart building with one failure path */
+#define TRY(call)                      \
+    do {                               \
+        if ((call) != GB_OK) {         \
+            gb_chart_destroy(ch);      \
+            return NULL;               \
+        }                              \
+    } while (0)
+
+static gb_chart *new_chart(gb_chart_kind kind, const char *id, const char *title, const char *xl,
+                           const char *yl)
+{
+    gb_chart *ch = gb_chart_create(kind, title, xl, yl);
+    if (ch == NULL)
+        return NULL;
+    if (gb_chart_set_id(ch, id) != GB_OK) {
+        gb_chart_destroy(ch);
+        return NULL;
+    }
+    return ch;
+}
+
+/* zero-mean unit-peak TSA, shifted by `shift` samples as check 1 aligned it */
+static void shape_aligned(const double *x, size_t n, size_t shift, double *out)
+{
+    double mean = 0.0, peak = 0.0;
+    for (size_t i = 0; i < n; i++)
+        mean += x[i];
+    mean /= (double)n;
+    for (size_t i = 0; i < n; i++)
+        if (fabs(x[i] - mean) > peak)
+            peak = fabs(x[i] - mean);
+    for (size_t j = 0; j < n; j++) {
+        double a = x[(j + n - shift % n) % n];
+        out[j] = peak > 0.0 ? (a - mean) / peak : NAN;
+    }
+}
+
+/* An overlay of two shapes over one worm revolution (Fig. 23 style). */
+static gb_chart *overlay_chart(const char *id, const char *title, const char *subtitle,
+                               const double *exp, const double *num, size_t S, double *xbuf,
+                               double *ebuf, double *nbuf)
+{
+    size_t stride = (S + PLOT_POINTS - 1) / PLOT_POINTS, m = 0;
+    for (size_t j = 0; j < S; j += stride, m++) {
+        xbuf[m] = 360.0 * (double)j / (double)S;
+        ebuf[m] = exp[j];
+        nbuf[m] = num[j];
+    }
+    gb_chart *ch = new_chart(GB_CHART_LINE, id, title, "worm angle (deg)", "normalised");
+    if (ch == NULL)
+        return NULL;
+    gb_series_style se = gb_style_experiment(), sn = gb_style_model();
+    TRY(gb_chart_add_series(ch, "experiment", xbuf, ebuf, m, &se));
+    TRY(gb_chart_add_series(ch, "model", xbuf, nbuf, m, &sn));
+    TRY(gb_chart_set_range(ch, GB_AXIS_X, 0.0, 360.0, 90.0));
+    TRY(gb_chart_set_range(ch, GB_AXIS_Y, -1.1, 1.1, 0.5));
+    TRY(gb_chart_set_subtitle(ch, subtitle));
+    return ch;
+}
+
+/* tests ordered by torque, then speed: with a full grid each row is one torque */
+static void test_order(const gb_validation *v, size_t *order)
+{
+    size_t n = v->n_tests;
+    for (size_t i = 0; i < n; i++)
+        order[i] = i;
+    for (size_t i = 1; i < n; i++) {
+        size_t k = order[i], j = i;
+        const gb_campaign_test *t = v->tests[k].test;
+        while (j > 0) {
+            const gb_campaign_test *u = v->tests[order[j - 1]].test;
+            if (u->gear_torque_Nm < t->gear_torque_Nm ||
+                (u->gear_torque_Nm == t->gear_torque_Nm && u->worm_speed_rpm <= t->worm_speed_rpm))
+                break;
+            order[j] = order[j - 1];
+            j--;
+        }
+        order[j] = k;
+    }
+}
+
+static size_t grid_columns(const gb_validation *v)
+{
+    double speeds[64];
+    size_t n = 0;
+    for (size_t i = 0; i < v->n_tests && n < 64; i++) {
+        int seen = 0;
+        for (size_t j = 0; j < n; j++)
+            seen |= speeds[j] == v->tests[i].test->worm_speed_rpm;
+        if (!seen)
+            speeds[n++] = v->tests[i].test->worm_speed_rpm;
+    }
+    if (n >= 2 && n <= 6)
+        return n;
+    return v->n_tests < 3 ? (v->n_tests ? v->n_tests : 1) : 3;
+}
+
+static void test_title(const gb_test_result *t, char *out, size_t n)
+{
+    char s[48], q[48];
+    gb_validate_label_speed(t->test->worm_speed_rpm, s, sizeof s);
+    gb_validate_label_torque(t->test->gear_torque_Nm, q, sizeof q);
+    snprintf(out, n, "%s, %s", s, q);
+}
+
+static void summary_section(page *pg)
+{
+    const gb_validation *v = pg->v;
+    const gb_campaign *c = v->campaign;
+    char buf[1024], a[32], b[32];
+    keep(pg, gb_report_section(pg->r, "summary", "Summary"));
+    if (v->pass)
+        snprintf(buf, sizeof buf, "PASS: all %zu judged checks are within their tolerances (%zu tests).",
+                 v->checks, v->n_tests);
+    else
+        snprintf(buf, sizeof buf, "FAIL: %zu of %zu judged checks are outside their tolerances (%zu tests).",
+                 v->failed, v->checks, v->n_tests);
+    keep(pg, gb_report_note(pg->r, v->pass ? "pass" : "fail", buf));
+    if (v->tape_angles == NULL)
+        keep(pg, gb_report_note(pg->r, "warn",
+                                "The worm tape was left uncorrected (no tape_calibration in the "
+                                "campaign): its stripe spacing errors are part of the experimental "
+                                "TE. Correcting it over the bench run itself would remove the TE "
+                                "too, since the mesh order is a worm order (SPEC 3.2)."));
+    else {
+        snprintf(buf, sizeof buf, "The worm tape geometry (%d stripes) was calibrated on '%s' and "
+                 "matched to every bench recording (SPEC 3.2).", v->tape_ppr, c->tape_calibration);
+        keep(pg, gb_report_note(pg->r, "info", buf));
+    }
+    keep(pg, gb_report_note(pg->r, "info",
+                            "Accelerations (bench) and bearing forces (model) are compared after "
+                            "normalisation: as in the paper, the housing's frequency response near "
+                            "the bearings is assumed flat in the band of the mesh orders, so the "
+                            "shapes and trends are comparable but not the magnitudes."));
+    keep(pg, gb_report_fact(pg->r, "Campaign", c->name));
+    if (c->description[0])
+        keep(pg, gb_report_fact(pg->r, "Description", c->description));
+    keep(pg, gb_report_fact(pg->r, "Campaign file", c->path));
+    keep(pg, gb_report_fact(pg->r, "Model parameters", c->params_path));
+    snprintf(buf, sizeof buf, "%zu tests, %zu channel pairs, %zu check-2 series", v->n_tests,
+             c->n_pairs, v->n_series);
+    keep(pg, gb_report_fact(pg->r, "Scope", buf));
+    snprintf(buf, sizeof buf, "%zu samples per worm revolution, Index_TSA at order %zu, tach '%s' / '%s'",
+             v->samples_per_rev, v->mesh_order, c->tach_worm, c->tach_gear);
+    keep(pg, gb_report_fact(pg->r, "Angle domain", buf));
+    {
+        char t1[32], t2[32], t3[32], t4[32], t5[32], t6[32];
+        (void)a;
+        (void)b;
+        snprintf(buf, sizeof buf,
+                 "check 1 TE: correlation >= %s, nrmse <= %s; check 1 channels: correlation >= %s, "
+                 "nrmse <= %s; check 2: trend agreement >= %s, largest normalised difference <= %s",
+                 isnan(c->tol.te_correlation_min) ? "-" : fmt(c->tol.te_correlation_min, 3, t1, sizeof t1),
+                 isnan(c->tol.te_nrmse_max) ? "-" : fmt(c->tol.te_nrmse_max, 3, t2, sizeof t2),
+                 isnan(c->tol.channel_correlation_min) ? "- (not judged)"
+                     : fmt(c->tol.channel_correlation_min, 3, t3, sizeof t3),
+                 isnan(c->tol.channel_nrmse_max) ? "- (not judged)" : fmt(c->tol.channel_nrmse_max, 3, t4, sizeof t4),
+                 isnan(c->tol.trend_agreement_min) ? "-" : fmt(c->tol.trend_agreement_min, 3, t5, sizeof t5),
+                 isnan(c->tol.normalized_difference_max) ? "-"
+                     : fmt(c->tol.normalized_difference_max, 3, t6, sizeof t6));
+    }
+    keep(pg, gb_report_fact(pg->r, "Tolerances", buf));
+
+    /* check 1 per test */
+    static const char *const h1[] = {"Test", "Speed (rpm)", "Torque (N m)", "Mean rpm exp / model",
+                                     "Revolutions exp / model", "Pulses repaired", "TE correlation",
+                                     "TE nrmse", "TE shift (deg)", "Check 1"};
+    keep(pg, gb_report_table_begin(pg->r, "summary-check1", "Check 1 per test: TE shapes (and the "
+                                   "paired channels when their tolerances are set)", h1, 10));
+    for (size_t i = 0; i < v->n_tests && pg->rc == GB_OK; i++) {
+        const gb_test_result *t = &v->tests[i];
+        char sp[32], tq[32], rpm[64], rev[64], pul[64], co[32], nr[32], sh[32], r1[32], r2[32];
+        fmt(t->test->worm_speed_rpm, 6, sp, sizeof sp);
+        fmt(t->test->gear_torque_Nm, 6, tq, sizeof tq);
+        snprintf(rpm, sizeof rpm, "%s / %s", fmt(t->exp.chain->mean_rpm, 6, r1, sizeof r1),
+                 fmt(t->num.chain->mean_rpm, 6, r2, sizeof r2));
+        snprintf(rev, sizeof rev, "%zu / %zu", t->exp.chain->revolutions, t->num.chain->revolutions);
+        const gb_pulse_report *rw = gb_tach_report(t->exp.chain->tach), *rg = gb_tach_report(t->exp.gear_tach);
+        snprintf(pul, sizeof pul, "worm %zu+%zu, gear %zu+%zu", rw->missing, rw->extra, rg->missing,
+                 rg->extra);
+        fmt(t->te.correlation, 4, co, sizeof co);
+        fmt(t->te.nrmse, 3, nr, sizeof nr);
+        fmt(t->te.shift_deg, 4, sh, sizeof sh);
+        const char *cells[10] = {t->test->name, sp, tq, rpm, rev, pul, co, nr, sh, pass_text(t->pass)};
+        const char *cls[10] = {NULL, "num", "num", "num", "num", rw->missing + rw->extra + rg->missing + rg->extra ? "warn" : "muted",
+                               pass_class(t->te_correlation_pass), pass_class(t->te_nrmse_pass), "num",
+                               t->pass ? "pass" : "fail"};
+        keep(pg, gb_report_table_row(pg->r, cells, cls));
+    }
+    keep(pg, gb_report_table_end(pg->r));
+
+    /* check 2 per series and pair */
+    static const char *const h2[] = {"Series", "Bench channel", "Model channel", "Points",
+                                     "Trend agreement", "Largest normalised difference",
+                                     "Experiment rises", "Model rises", "Check 2"};
+    keep(pg, gb_report_table_begin(pg->r, "summary-check2", "Check 2 per series and channel pair",
+                                   h2, 9));
+    for (size_t s = 0; s < v->n_series && pg->rc == GB_OK; s++) {
+        const gb_series_result *sr = &v->series[s];
+        char name[96], fix[48];
+        if (sr->kind == GB_SERIES_SPEED) {
+            gb_validate_label_torque(sr->fixed, fix, sizeof fix);
+            snprintf(name, sizeof name, "over speed at %s", fix);
+        } else {
+            gb_validate_label_speed(sr->fixed, fix, sizeof fix);
+            snprintf(name, sizeof name, "over torque at %s", fix);
+        }
+        for (size_t k = 0; k < c->n_pairs && pg->rc == GB_OK; k++) {
+            const gb_series_pair *sp = &sr->pairs[k];
+            char pts[16], ag[32], md[32];
+            snprintf(pts, sizeof pts, "%zu", sr->n);
+            fmt(sp->trend.agreement, 3, ag, sizeof ag);
+            fmt(sp->trend.max_difference, 3, md, sizeof md);
+            const char *cells[9] = {name, c->pairs[k].bench, c->pairs[k].model, pts, ag, md,
+                                    sp->trend.exp_rising ? "yes" : "no",
+                                    sp->trend.num_rising ? "yes" : "no", pass_text(sp->pass)};
+            const char *cls[9] = {NULL, NULL, "muted", "num", pass_class(sp->agreement_pass),
+                                  pass_class(sp->difference_pass), NULL, NULL, pass_class(sp->pass)};
+            keep(pg, gb_report_table_row(pg->r, cells, cls));
+        }
+    }
+    keep(pg, gb_report_table_end(pg->r));
+}
+
+static void findings_section(page *pg)
+{
+    const gb_validation *v = pg->v;
+    keep(pg, gb_report_section(pg->r, "findings", "Do the paper's findings hold?"));
+    keep(pg, gb_report_paragraph(pg->r,
+                                 "Each finding of the paper is tested on the experiment (the bench "
+                                 "recordings) and on the model (the simulations of the same "
+                                 "operating points), with the numbers behind the verdict."));
+    static const char *const h[] = {"Finding", "Experiment", "Model"};
+    keep(pg, gb_report_table_begin(pg->r, "findings-table", "The paper's findings on this campaign",
+                                   h, 3));
+    for (size_t i = 0; i < GB_FINDINGS && pg->rc == GB_OK; i++) {
+        const gb_finding *f = &v->findings[i];
+        char e[1200], m[1200];
+        snprintf(e, sizeof e, "%s: %s", gb_validate_verdict_name(f->exp), f->exp_detail);
+        snprintf(m, sizeof m, "%s: %s", gb_validate_verdict_name(f->num), f->num_detail);
+        const char *cells[3] = {f->statement, e, m};
+        const char *ce = f->exp == GB_FINDING_HOLDS ? "pass" : f->exp == GB_FINDING_FAILS ? "fail" : "warn";
+        const char *cm = f->num == GB_FINDING_HOLDS ? "pass" : f->num == GB_FINDING_FAILS ? "fail" : "warn";
+        const char *cls[3] = {NULL, ce, cm};
+        keep(pg, gb_report_table_row(pg->r, cells, cls));
+    }
+    keep(pg, gb_report_table_end(pg->r));
+    keep(pg, gb_report_paragraph(pg->r,
+                                 "On friction (SPEC section 4): with friction.normal_force = total "
+                                 "(elastic plus viscous normal force) the friction force barely "
+                                 "fluctuates and y stays the largest direction, as the paper reports; "
+                                 "with 'elastic' (the paper's printed f_f = mu K_f q) the fluctuation "
+                                 "of the elastic part is carried into x, which can then become the "
+                                 "largest. Friction never acts in z: the sliding direction has no z "
+                                 "component."));
+}
+
+static void check1_section(page *pg, const size_t *order, size_t cols, double *xb, double *eb,
+                           double *nb, double *s1, double *s2)
+{
+    const gb_validation *v = pg->v;
+    const gb_campaign *c = v->campaign;
+    const size_t S = v->samples_per_rev;
+    char id[64], title[128], sub[160], a[32], b[32], d[32];
+    int cw = (int)(960 / cols), chh = cw * 3 / 4;
+    if (cw < 240) {
+        cw = 240;
+        chh = 180;
+    }
+    keep(pg, gb_report_section(pg->r, "check1", "Check 1: TSA shapes in the angle domain"));
+    keep(pg, gb_report_paragraph(pg->r,
+                                 "The transmission error of each test, from the two encoders of the "
+                                 "bench and of the numerical bench through the same chain (paper "
+                                 "Eq. 22, kinematic part and a linear trend removed), averaged over "
+                                 "worm revolutions. Each TSA is made zero-mean with unit peak; the "
+                                 "model is shifted circularly to the best correlation (the tapes' "
+                                 "zero angles are arbitrary). Experiment solid black, model dotted "
+                                 "grey, as in the paper's Fig. 23."));
+    keep(pg, gb_report_grid_begin(pg->r, "grid-te", cols, cw, chh,
+                                  "Transmission error TSA per test, experiment vs model (Fig. 23)"));
+    for (size_t o = 0; o < v->n_tests && pg->rc == GB_OK; o++) {
+        size_t i = order[o];
+        const gb_test_result *t = &v->tests[i];
+        snprintf(id, sizeof id, "te-%zu", i);
+        test_title(t, title, sizeof title);
+        snprintf(sub, sizeof sub, "%s: r = %s, nrmse %s, shift %s deg", t->test->name,
+                 fmt(t->te.correlation, 3, a, sizeof a), fmt(t->te.nrmse, 2, b, sizeof b),
+                 fmt(t->te.shift_deg, 4, d, sizeof d));
+        add_chart(pg, overlay_chart(id, title, sub, t->te_exp_n, t->te_num_n, S, xb, eb, nb), NULL);
+    }
+    keep(pg, gb_report_grid_end(pg->r));
+
+    for (size_t k = 0; k < c->n_pairs && pg->rc == GB_OK; k++) {
+        char cap[256];
+        snprintf(cap, sizeof cap, "TSA of %s (experiment) vs %s (model), each zero-mean with unit peak, "
+                 "aligned", c->pairs[k].bench, c->pairs[k].model);
+        snprintf(id, sizeof id, "grid-tsa-%zu", k);
+        keep(pg, gb_report_subsection(pg->r, NULL, cap));
+        keep(pg, gb_report_grid_begin(pg->r, id, cols, cw, chh, cap));
+        for (size_t o = 0; o < v->n_tests && pg->rc == GB_OK; o++) {
+            size_t i = order[o];
+            const gb_test_result *t = &v->tests[i];
+            const gb_pair_result *p = &t->pairs[k];
+            shape_aligned(t->exp.chain->channels[k].tsa, S, 0, s1);
+            shape_aligned(t->num.chain->channels[k].tsa, S, p->shape.shift_samples, s2);
+            snprintf(id, sizeof id, "tsa-%zu-%zu", k, i);
+            test_title(t, title, sizeof title);
+            snprintf(sub, sizeof sub, "%s: r = %s, nrmse %s", c->pairs[k].bench,
+                     fmt(p->shape.correlation, 3, a, sizeof a), fmt(p->shape.nrmse, 2, b, sizeof b));
+            add_chart(pg, overlay_chart(id, title, sub, s1, s2, S, xb, eb, nb), NULL);
+        }
+        keep(pg, gb_report_grid_end(pg->r));
+    }
+}
+
+static void ias_section(page *pg, const size_t *order, size_t cols)
+{
+    const gb_validation *v = pg->v;
+    char id[64], title[128], sub[160], a[32], b[32];
+    int cw = (int)(960 / cols), chh = cw * 3 / 4;
+    if (cw < 240) {
+        cw = 240;
+        chh = 180;
+    }
+    keep(pg, gb_report_section(pg->r, "ias", "Instantaneous angular speed"));
+    keep(pg, gb_report_paragraph(pg->r,
+                                 "Elapsed-time IAS of the worm at every tape interval, bench and "
+                                 "model. A bench whose motor control lets the speed wander shows it "
+                                 "here; the model turns the motor at a constant speed."));
+    keep(pg, gb_report_grid_begin(pg->r, "grid-ias", cols, cw, chh, "Worm IAS per test"));
+    for (size_t o = 0; o < v->n_tests && pg->rc == GB_OK; o++) {
+        size_t i = order[o];
+        const gb_test_result *t = &v->tests[i];
+        snprintf(id, sizeof id, "ias-%zu", i);
+        test_title(t, title, sizeof title);
+        snprintf(sub, sizeof sub, "%s: mean %s rpm (model %s)", t->test->name,
+                 fmt(t->exp.chain->mean_rpm, 6, a, sizeof a), fmt(t->num.chain->mean_rpm, 6, b, sizeof b));
+        gb_chart *ch = new_chart(GB_CHART_LINE, id, title, "time (s)", "worm speed (rpm)");
+        if (ch != NULL) {
+            gb_series_style se = gb_style_experiment(), sn = gb_style_model();
+            if (gb_chart_add_series(ch, "experiment", t->exp.ias_t, t->exp.ias_rpm, t->exp.n_ias, &se) != GB_OK ||
+                gb_chart_add_series(ch, "model", t->num.ias_t, t->num.ias_rpm, t->num.n_ias, &sn) != GB_OK ||
+                gb_chart_set_subtitle(ch, sub) != GB_OK) {
+                gb_chart_destroy(ch);
+                ch = NULL;
+            }
+        }
+        add_chart(pg, ch, NULL);
+    }
+    keep(pg, gb_report_grid_end(pg->r));
+}
+
+/* stems of orders 1..K of two spectra, each divided by its largest of those orders */
+static gb_chart *spectrum_chart(const char *id, const char *title, const char *sub,
+                                const double *oe, const double *on, size_t K)
+{
+    double x1[SPECTRUM_ORDERS], x2[SPECTRUM_ORDERS], y1[SPECTRUM_ORDERS], y2[SPECTRUM_ORDERS];
+    double me = 0.0, mn = 0.0;
+    for (size_t k = 1; k <= K; k++) {
+        me = fmax(me, oe[k]);
+        mn = fmax(mn, on[k]);
+    }
+    for (size_t k = 1; k <= K; k++) {
+        x1[k - 1] = (double)k - 0.15;
+        x2[k - 1] = (double)k + 0.15;
+        y1[k - 1] = me > 0.0 ? oe[k] / me : NAN;
+        y2[k - 1] = mn > 0.0 ? on[k] / mn : NAN;
+    }
+    gb_chart *ch = new_chart(GB_CHART_STEMS, id, title, "order (per worm revolution)", "normalised amplitude");
+    if (ch == NULL)
+        return NULL;
+    gb_series_style se = gb_style_experiment(), sn = gb_style_model();
+    se.marker = GB_MARKER_CIRCLE;
+    sn.marker = GB_MARKER_SQUARE;
+    sn.dash = GB_DASH_SOLID;
+    TRY(gb_chart_add_series(ch, "experiment", x1, y1, K, &se));
+    TRY(gb_chart_add_series(ch, "model", x2, y2, K, &sn));
+    TRY(gb_chart_set_range(ch, GB_AXIS_X, 0.0, (double)K + 1.0, K > 10 ? 5.0 : 1.0));
+    TRY(gb_chart_set_range(ch, GB_AXIS_Y, 0.0, 1.05, 0.25));
+    TRY(gb_chart_set_subtitle(ch, sub));
+    return ch;
+}
+
+static void orders_section(page *pg, const size_t *order, size_t cols)
+{
+    const gb_validation *v = pg->v;
+    const gb_campaign *c = v->campaign;
+    size_t K = v->samples_per_rev / 2 - 1;
+    if (K > SPECTRUM_ORDERS)
+        K = SPECTRUM_ORDERS;
+    char id[64], title[128], sub[160], cap[256];
+    int cw = (int)(960 / cols), chh = cw * 3 / 4;
+    if (cw < 240) {
+        cw = 240;
+        chh = 180;
+    }
+    keep(pg, gb_report_section(pg->r, "orders", "Order spectra of the TSAs"));
+    snprintf(cap, sizeof cap, "Orders 1 to %zu of each TSA (single-sided peak amplitudes), each "
+             "spectrum divided by its largest; the mesh order is %zu. Experiment left, model right "
+             "of each order.", K, v->mesh_order);
+    keep(pg, gb_report_paragraph(pg->r, cap));
+    keep(pg, gb_report_grid_begin(pg->r, "grid-orders-te", cols, cw, chh, "Transmission error orders"));
+    for (size_t o = 0; o < v->n_tests && pg->rc == GB_OK; o++) {
+        size_t i = order[o];
+        const gb_test_result *t = &v->tests[i];
+        snprintf(id, sizeof id, "orders-te-%zu", i);
+        test_title(t, title, sizeof title);
+        snprintf(sub, sizeof sub, "%s: TE", t->test->name);
+        add_chart(pg, spectrum_chart(id, title, sub, t->exp.te_orders, t->num.te_orders, K), NULL);
+    }
+    keep(pg, gb_report_grid_end(pg->r));
+    for (size_t k = 0; k < c->n_pairs && pg->rc == GB_OK; k++) {
+        snprintf(cap, sizeof cap, "Orders of %s (experiment) and %s (model)", c->pairs[k].bench,
+                 c->pairs[k].model);
+        snprintf(id, sizeof id, "grid-orders-%zu", k);
+        keep(pg, gb_report_grid_begin(pg->r, id, cols, cw, chh, cap));
+        for (size_t o = 0; o < v->n_tests && pg->rc == GB_OK; o++) {
+            size_t i = order[o];
+            const gb_test_result *t = &v->tests[i];
+            snprintf(id, sizeof id, "orders-%zu-%zu", k, i);
+            test_title(t, title, sizeof title);
+            snprintf(sub, sizeof sub, "%s: %s", t->test->name, c->pairs[k].bench);
+            add_chart(pg, spectrum_chart(id, title, sub, t->exp.chain->channels[k].orders,
+                                         t->num.chain->channels[k].orders, K), NULL);
+        }
+        keep(pg, gb_report_grid_end(pg->r));
+    }
+}
+
+static void series_label(const gb_series_result *sr, char *out, size_t n)
+{
+    char fix[48];
+    if (sr->kind == GB_SERIES_SPEED) {
+        gb_validate_label_torque(sr->fixed, fix, sizeof fix);
+        snprintf(out, n, "over speed at %s", fix);
+    } else {
+        gb_validate_label_speed(sr->fixed, fix, sizeof fix);
+        snprintf(out, n, "over torque at %s", fix);
+    }
+}
+
+static void check2_section(page *pg)
+{
+    const gb_validation *v = pg->v;
+    const gb_campaign *c = v->campaign;
+    char id[64], title[160], sub[160], lab[96], cap[256], a[32], b[32];
+    keep(pg, gb_report_section(pg->r, "check2", "Check 2: Index_TSA over speed and torque"));
+    keep(pg, gb_report_paragraph(pg->r,
+                                 "Index_TSA is the amplitude of the first mesh order of each TSA. For "
+                                 "every torque tested at several speeds (paper Figs. 15, 16) and every "
+                                 "speed tested at several torques (Fig. 20), the bars show the "
+                                 "experimental index (left axis, the bench channel's unit) and the "
+                                 "model's (right axis, N); the line charts show both normalised by "
+                                 "the maximum of their series (Figs. 17, 18, 21, 22), which is what "
+                                 "the trend agreement and the normalised difference compare."));
+    if (v->n_series == 0)
+        keep(pg, gb_report_note(pg->r, "warn", "No torque was tested at two speeds and no speed at "
+                                "two torques: check 2 has no series."));
+    static const char dirs[3] = {'x', 'y', 'z'};
+    for (size_t s = 0; s < v->n_series && pg->rc == GB_OK; s++) {
+        const gb_series_result *sr = &v->series[s];
+        int speed = sr->kind == GB_SERIES_SPEED;
+        series_label(sr, lab, sizeof lab);
+        snprintf(id, sizeof id, "series-%zu", s);
+        snprintf(title, sizeof title, "Index_TSA %s", lab);
+        keep(pg, gb_report_subsection(pg->r, id, title));
+        /* categories: the speeds or torques of the series */
+        char catbuf[64][48];
+        const char *cats[64];
+        size_t ncat = sr->n < 64 ? sr->n : 64;
+        for (size_t i = 0; i < ncat; i++) {
+            if (speed)
+                gb_validate_label_speed(sr->x[i], catbuf[i], sizeof catbuf[i]);
+            else
+                gb_validate_label_torque(sr->x[i], catbuf[i], sizeof catbuf[i]);
+            cats[i] = catbuf[i];
+        }
+        snprintf(cap, sizeof cap, "Index_TSA per channel pair %s (%s)", lab,
+                 speed ? "paper Figs. 15, 16" : "paper Fig. 20");
+        snprintf(id, sizeof id, "grid-bars-%zu", s);
+        keep(pg, gb_report_grid_begin(pg->r, id, 3, 320, 240, cap));
+        for (size_t k = 0; k < c->n_pairs && pg->rc == GB_OK; k++) {
+            const gb_series_pair *sp = &sr->pairs[k];
+            snprintf(id, sizeof id, "bars-%zu-%zu", s, k);
+            snprintf(sub, sizeof sub, "agreement %s, largest difference %s",
+                     fmt(sp->trend.agreement, 3, a, sizeof a), fmt(sp->trend.max_difference, 2, b, sizeof b));
+            gb_chart *ch = new_chart(GB_CHART_BARS, id, c->pairs[k].bench, NULL, "experiment");
+            if (ch != NULL) {
+                gb_series_style se = gb_style_palette(0), sn = gb_style_palette(1);
+                sn.y2 = 1;
+                char nname[80];
+                snprintf(nname, sizeof nname, "model %s (N)", c->pairs[k].model);
+                if (gb_chart_set_categories(ch, cats, ncat) != GB_OK ||
+                    gb_chart_add_series(ch, "experiment", NULL, sp->exp, ncat, &se) != GB_OK ||
+                    gb_chart_add_series(ch, nname, NULL, sp->num, ncat, &sn) != GB_OK ||
+                    gb_chart_set_label(ch, GB_AXIS_Y2, "model (N)") != GB_OK ||
+                    gb_chart_set_subtitle(ch, sub) != GB_OK) {
+                    gb_chart_destroy(ch);
+                    ch = NULL;
+                }
+            }
+            add_chart(pg, ch, NULL);
+        }
+        keep(pg, gb_report_grid_end(pg->r));
+
+        /* normalised comparison: one chart per direction, the pairs without one last */
+        snprintf(cap, sizeof cap, "Normalised Index_TSA %s, experiment solid, model dashed (%s)", lab,
+                 speed ? "paper Figs. 17, 18" : "paper Figs. 21, 22");
+        snprintf(id, sizeof id, "grid-norm-%zu", s);
+        keep(pg, gb_report_grid_begin(pg->r, id, 3, 320, 240, cap));
+        for (int d = 0; d < 4 && pg->rc == GB_OK; d++) {
+            int any = 0;
+            for (size_t k = 0; k < c->n_pairs; k++)
+                any |= d < 3 ? c->pairs[k].direction == dirs[d] : c->pairs[k].direction == 0;
+            if (!any)
+                continue;
+            snprintf(id, sizeof id, "norm-%zu-%c", s, d < 3 ? dirs[d] : 'o');
+            if (d < 3)
+                snprintf(title, sizeof title, "%c direction", dirs[d]);
+            else
+                snprintf(title, sizeof title, "other channels");
+            gb_chart *ch = new_chart(GB_CHART_LINE, id, title, speed ? "worm speed (rpm)" : "gear torque (N m)",
+                                     "normalised Index_TSA");
+            size_t color = 0;
+            for (size_t k = 0; k < c->n_pairs && ch != NULL; k++) {
+                if (d < 3 ? c->pairs[k].direction != dirs[d] : c->pairs[k].direction != 0)
+                    continue;
+                const gb_series_pair *sp = &sr->pairs[k];
+                gb_series_style se = gb_style_palette(color), sn = gb_style_palette(color);
+                color++;
+                se.marker = GB_MARKER_CIRCLE;
+                sn.marker = GB_MARKER_SQUARE;
+                sn.dash = GB_DASH_DASHED;
+                if (gb_chart_add_series(ch, c->pairs[k].bench, sr->x, sp->exp_n, sr->n, &se) != GB_OK ||
+                    gb_chart_add_series(ch, c->pairs[k].model, sr->x, sp->num_n, sr->n, &sn) != GB_OK) {
+                    gb_chart_destroy(ch);
+                    ch = NULL;
+                }
+            }
+            if (ch != NULL && gb_chart_set_range(ch, GB_AXIS_Y, 0.0, 1.05, 0.25) != GB_OK) {
+                gb_chart_destroy(ch);
+                ch = NULL;
+            }
+            add_chart(pg, ch, NULL);
+        }
+        keep(pg, gb_report_grid_end(pg->r));
+    }
+}
+
+static void method_section(page *pg)
+{
+    const gb_validation *v = pg->v;
+    const gb_campaign *c = v->campaign;
+    char buf[1024], a[32], b[32];
+    keep(pg, gb_report_section(pg->r, "method", "Method"));
+    snprintf(buf, sizeof buf,
+             "Both recordings of a test go through the same code (paper Fig. 13): pulse edges of "
+             "'%s' with sub-sample timing, the missing/extra pulse check (policy: %s), IAS and a "
+             "monotone cubic spline theta(t), %zu uniform samples per worm revolution after an "
+             "anti-alias low-pass, the TSA over the whole worm revolutions, its order spectrum "
+             "and the amplitude at the mesh order %zu (Index_TSA).",
+             c->tach_worm, c->pulses == GB_PULSES_REFUSE ? "refuse" : "repair and report",
+             v->samples_per_rev, v->mesh_order);
+    keep(pg, gb_report_paragraph(pg->r, buf));
+    snprintf(buf, sizeof buf,
+             "Transmission error: te = cos(phi_n) cos(lambda) R_g (theta_w Z_w / Z_g - theta_g) on "
+             "the worm's angle grid (paper Eq. 22 without its kinematic part; phi_n = %s deg, "
+             "lambda from the radii, R_g = %s m), a least-squares line removed; positive when the "
+             "worm leads the gear, i.e. the model's mesh compression (SPEC 3.8). The gear tape is %s.",
+             fmt(v->te_geometry.pressure_angle_rad * 180.0 / M_PI, 4, a, sizeof a),
+             fmt(v->te_geometry.gear_radius_m, 4, b, sizeof b),
+             c->gear_tape_correction ? "corrected over gear revolutions" : "taken as ideal");
+    keep(pg, gb_report_paragraph(pg->r, buf));
+    snprintf(buf, sizeof buf,
+             "Model: the campaign's parameters ('%s', %s integrator, mu = %s, normal force %s) at "
+             "each test's speed and torque, %s s recorded after the settling time, with ideal "
+             "tapes synthesised as the DAQ records them.",
+             c->params_path, c->params.integrator == GB_INTEGRATOR_RK4 ? "rk4" : "cvode",
+             fmt(c->params.mu, 3, a, sizeof a),
+             c->params.normal_force == GB_NORMAL_ELASTIC ? "elastic" : "total",
+             fmt(isfinite(c->sim_duration_s) ? c->sim_duration_s : c->params.duration_s, 4, b, sizeof b));
+    keep(pg, gb_report_paragraph(pg->r, buf));
+    keep(pg, gb_report_paragraph(pg->r,
+                                 "Check 1 normalises each TSA to zero mean and unit peak and aligns "
+                                 "the model by the circular shift of maximum cross-correlation; "
+                                 "nrmse is the RMS difference over the experiment's peak-to-peak. "
+                                 "Check 2 divides each index series by its maximum; the trend "
+                                 "agreement is the fraction of successive changes with the same "
+                                 "sign. A metric is judged only where its tolerance is set."));
+}
+
+int gb_validation_write_report(const gb_validation *v, const char *path, const char *tool_version,
+                               const char *date)
+{
+    if (v == NULL || path == NULL)
+        return gb_error_set(GB_EINVAL, "validation report: NULL argument");
+    const gb_campaign *c = v->campaign;
+    const size_t S = v->samples_per_rev;
+    char title[300];
+    snprintf(title, sizeof title, "Validation of the worm gear LP model: %s", c->name);
+    page pg = { gb_report_create(title), v, GB_OK };
+    size_t *order = malloc((v->n_tests ? v->n_tests : 1) * sizeof *order);
+    double *work = malloc(5 * S * sizeof *work);
+    if (pg.r == NULL || order == NULL || work == NULL) {
+        gb_report_destroy(pg.r);
+        free(order);
+        free(work);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    test_order(v, order);
+    size_t cols = grid_columns(v);
+    char sub[600];
+    snprintf(sub, sizeof sub, "Campaign '%s' (%s), %zu tests: bench recordings vs the model's "
+             "numerical bench, checks 1 and 2 of the paper's validation protocol", c->name, c->path,
+             v->n_tests);
+    keep(&pg, gb_report_set_subtitle(pg.r, sub));
+    keep(&pg, gb_report_set_footer(pg.r, tool_version, date));
+    summary_section(&pg);
+    findings_section(&pg);
+    check1_section(&pg, order, cols, work, work + S, work + 2 * S, work + 3 * S, work + 4 * S);
+    ias_section(&pg, order, cols);
+    orders_section(&pg, order, cols);
+    check2_section(&pg);
+    method_section(&pg);
+    int rc = pg.rc;
+    if (rc == GB_OK)
+        rc = gb_report_write(pg.r, path);
+    gb_report_destroy(pg.r);
+    free(order);
+    free(work);
+    return rc;
+}

@@ -1,0 +1,652 @@
+/* Running a validation campaign (SPEC section 6, paper section 5.2.1 and Fig. 13): each
+ * bench recording and the simulation of its operating point go through the very same
+ * chain (gb_chain_run, the gear tach, the TE of Eq. 22, its TSA and orders); then check
+ * 1 (TSA shapes) per test and check 2 (Index_TSA series over speed and torque).
+ * Tests run in parallel (OpenMP); FFTW planning is serialised by the named critical
+ * section gb_fftw_plan, since only fftw_execute is thread-safe. */
+#include "gearbench/validate.h"
+#include "gearbench/error.h"
+#include "gearbench/output.h"
+#include "validate_internal.h"
+
+#include <math.h>
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+double gb_validate_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void gb_validate_options_init(gb_validate_options *opt)
+{
+    if (opt == NULL)
+        return;
+    memset(opt, 0, sizeof *opt);
+    opt->write_report = 1;
+}
+
+/* What processing one recording needs; the same for bench and model except for the
+ * channel names, the tape calibration (bench only) and where the ppr comes from. */
+typedef struct proc_setup {
+    const char *tach_worm, *tach_gear;
+    const char *const *channels;
+    size_t n_channels;
+    int worm_ppr, gear_ppr;     /* 0: the channel's attribute, else the fallback */
+    int worm_ppr_fallback, gear_ppr_fallback;
+    const double *tape_angles;  /* worm stripes, or NULL */
+    int gear_tape_correction;
+    gb_pulse_policy policy;
+    size_t samples_per_rev, mesh_order;
+    gb_te_geometry geom;
+} proc_setup;
+
+static void run_result_free(gb_run_result *r)
+{
+    gb_chain_result_destroy(r->chain);
+    gb_tach_destroy(r->gear_tach);
+    free(r->te_tsa);
+    free(r->te_orders);
+    free(r->ias_t);
+    free(r->ias_rpm);
+    memset(r, 0, sizeof *r);
+}
+
+static int resolve_ppr(int given, const gb_channel *ch, int fallback)
+{
+    if (given > 0)
+        return given;
+    if (ch->ppr > 0)
+        return ch->ppr;
+    return fallback;
+}
+
+/* orders of one TSA; the plan is made, used and destroyed under the planning lock */
+static int orders_of(const double *tsa, size_t S, double *amp)
+{
+    int rc = GB_OK;
+#pragma omp critical(gb_fftw_plan)
+    {
+        gb_orders *o = gb_orders_create(S);
+        if (o == NULL)
+            rc = gb_error_code();
+        else
+            rc = gb_orders_execute(o, tsa, amp, NULL);
+        gb_orders_destroy(o);
+    }
+    return rc;
+}
+
+static int process_recording(const gb_recording *rec, const proc_setup *ps, gb_run_result *out)
+{
+    memset(out, 0, sizeof *out);
+    const size_t S = ps->samples_per_rev;
+    gb_channel tw, tg;
+    if (gb_recording_get(rec, ps->tach_worm, &tw) != GB_OK ||
+        gb_recording_get(rec, ps->tach_gear, &tg) != GB_OK)
+        return gb_error_code();
+    out->worm_ppr = resolve_ppr(ps->worm_ppr, &tw, ps->worm_ppr_fallback);
+    out->gear_ppr = resolve_ppr(ps->gear_ppr, &tg, ps->gear_ppr_fallback);
+    if (ps->tape_angles != NULL && ps->worm_ppr_fallback != out->worm_ppr)
+        return gb_error_set(GB_EDATA, "the worm tape has %d ppr here but %d in the tape calibration",
+                            out->worm_ppr, ps->worm_ppr_fallback);
+
+    gb_chain_options co;
+    gb_chain_options_init(&co);
+    co.tach = ps->tach_worm;
+    gb_tach_options_init(&co.tach_opt, out->worm_ppr);
+    co.tach_opt.policy = ps->policy;
+    co.tach_opt.tape_angles = ps->tape_angles;
+    co.samples_per_rev = S;
+    co.mesh_order = ps->mesh_order;
+    co.channels = ps->channels;
+    co.n_channels = ps->n_channels;
+    int rc = GB_OK;
+#pragma omp critical(gb_fftw_plan)
+    {
+        out->chain = gb_chain_run(rec, &co);
+        if (out->chain == NULL)
+            rc = gb_error_code();
+    }
+    if (rc != GB_OK)
+        return rc;
+
+    gb_tach_options go;
+    gb_tach_options_init(&go, out->gear_ppr);
+    go.policy = ps->policy;
+    go.tape_correction = ps->gear_tape_correction;
+    out->gear_tach = gb_tach_from_pulses(tg.data, tg.length, tg.sample_rate, &go);
+    if (out->gear_tach == NULL)
+        return gb_error_prefix("tach channel '%s': ", tg.name);
+    out->gear_mean_rpm = gb_tach_mean_rpm(out->gear_tach);
+
+    /* the TE over the worm revolutions that both tachs cover */
+    const gb_chain_result *cr = out->chain;
+    double g0, g1, w0, w1;
+    gb_shaft_angle_range(gb_tach_shaft_angle(out->gear_tach), &g0, &g1, NULL, NULL);
+    gb_shaft_angle_range(gb_tach_shaft_angle(cr->tach), &w0, &w1, NULL, NULL);
+    const double lo = g0 > w0 ? g0 : w0, hi = g1 < w1 ? g1 : w1;
+    size_t r0 = 0, r1 = cr->revolutions;
+    while (r0 < r1 && cr->t_query[r0 * S] < lo)
+        r0++;
+    while (r1 > r0 && cr->t_query[r1 * S - 1] > hi)
+        r1--;
+    if (r1 == r0)
+        return gb_error_set(GB_EDATA, "no whole worm revolution lies within the edges of both "
+                            "tach channels ('%s' %.6f..%.6f s, '%s' %.6f..%.6f s)", tw.name, w0, w1,
+                            tg.name, g0, g1);
+    out->te_revolutions = r1 - r0;
+    const size_t m = out->te_revolutions * S;
+    double *te = malloc(m * sizeof *te);
+    out->te_tsa = malloc(S * sizeof *out->te_tsa);
+    out->te_orders = malloc(S / 2 * sizeof *out->te_orders);
+    if (te == NULL || out->te_tsa == NULL || out->te_orders == NULL) {
+        free(te);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    rc = gb_te_compute(cr->tach, out->gear_tach, &ps->geom, cr->t_query + r0 * S, m, te);
+    if (rc == GB_OK)
+        rc = gb_tsa_compute(te, out->te_revolutions, S, out->te_tsa);
+    free(te);
+    if (rc != GB_OK)
+        return gb_error_prefix("transmission error: ");
+    if ((rc = orders_of(out->te_tsa, S, out->te_orders)) != GB_OK)
+        return gb_error_prefix("transmission error: ");
+    out->te_index = out->te_orders[ps->mesh_order];
+    if (gb_tach_ias(cr->tach, &out->ias_t, &out->ias_rpm, &out->n_ias) != GB_OK)
+        return gb_error_prefix("tach channel '%s': ", tw.name);
+    return GB_OK;
+}
+
+/* zero mean, unit peak (what check 1 compares); all NAN when constant */
+static void unit_shape(const double *x, size_t n, double *out)
+{
+    double mean = 0.0, peak = 0.0;
+    for (size_t i = 0; i < n; i++)
+        mean += x[i];
+    mean /= (double)n;
+    for (size_t i = 0; i < n; i++)
+        if (fabs(x[i] - mean) > peak)
+            peak = fabs(x[i] - mean);
+    for (size_t i = 0; i < n; i++)
+        out[i] = peak > 0.0 ? (x[i] - mean) / peak : NAN;
+}
+
+static int shape_of(const double *exp, const double *num, size_t n, gb_shape_metrics *m,
+                    double *aligned)
+{
+    int rc;
+#pragma omp critical(gb_fftw_plan)
+    rc = gb_shape_compare(exp, num, n, m, aligned);
+    if (rc != GB_OK) {
+        m->correlation = m->nrmse = m->shift_deg = NAN;
+        m->shift_samples = 0;
+    }
+    return rc;
+}
+
+/* 1 pass, 0 fail, -1 not judged; a NaN metric fails a judged tolerance */
+int gb_validate_judge_min(double value, double min)
+{
+    if (isnan(min))
+        return -1;
+    return value >= min ? 1 : 0;
+}
+
+int gb_validate_judge_max(double value, double max)
+{
+    if (isnan(max))
+        return -1;
+    return value <= max ? 1 : 0;
+}
+
+typedef struct shared_setup {
+    const gb_campaign *c;
+    proc_setup bench, model;
+    const char **read_names;   /* tach_worm, tach_gear, the bench channels */
+    size_t n_read;
+} shared_setup;
+
+/* A bench recording that lacks a channel is a campaign error: name the line. */
+static int missing_channel(const gb_campaign *c, const gb_campaign_test *t, const shared_setup *ss)
+{
+    char libmsg[512];
+    for (size_t i = 0; i < ss->n_read; i++) {
+        gb_read_options ro = { GB_FORMAT_AUTO, NULL, &ss->read_names[i], 1 };
+        gb_recording *r = gb_recording_read(t->recording, &ro);
+        if (r != NULL) {
+            gb_recording_destroy(r);
+            continue;
+        }
+        if (gb_error_code() != GB_ENOTFOUND)
+            return gb_error_code();
+        snprintf(libmsg, sizeof libmsg, "%s", gb_error_message());
+        int line;
+        const char *what;
+        if (i == 0) {
+            line = c->tach_worm_line ? c->tach_worm_line : t->recording_line;
+            what = "tach_worm";
+        } else if (i == 1) {
+            line = c->tach_gear_line ? c->tach_gear_line : t->recording_line;
+            what = "tach_gear";
+        } else {
+            line = c->pairs[i - 2].line;
+            what = "[pairs]";
+        }
+        return gb_error_set(GB_ECONFIG, "%s:%d: test '%s': channel '%s' (%s) is not in the recording: %s",
+                            c->path, line, t->name, ss->read_names[i], what, libmsg);
+    }
+    return gb_error_set(GB_ECONFIG, "%s:%d: test '%s': a channel is missing from '%s'", c->path,
+                        t->recording_line, t->name, t->recording);
+}
+
+static void test_result_free(gb_test_result *t)
+{
+    run_result_free(&t->exp);
+    run_result_free(&t->num);
+    free(t->te_exp_n);
+    free(t->te_num_n);
+    free(t->pairs);
+    memset(t, 0, sizeof *t);
+}
+
+/* One test: bench, simulation, model, check 1. Returns a code; the message is this
+ * thread's. */
+static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
+{
+    const gb_campaign *c = ss->c;
+    const gb_campaign_test *t = &c->tests[index];
+    const size_t S = c->samples_per_rev, np = c->n_pairs;
+    tr->test = t;
+    tr->pairs = calloc(np, sizeof *tr->pairs);
+    tr->te_exp_n = malloc(S * sizeof *tr->te_exp_n);
+    tr->te_num_n = malloc(S * sizeof *tr->te_num_n);
+    if (tr->pairs == NULL || tr->te_exp_n == NULL || tr->te_num_n == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+
+    double t0 = gb_validate_now();
+    gb_read_options ro = { GB_FORMAT_AUTO, NULL, ss->read_names, ss->n_read };
+    gb_recording *bench = gb_recording_read(t->recording, &ro);
+    if (bench == NULL) {
+        if (gb_error_code() == GB_ENOTFOUND)
+            return missing_channel(c, t, ss);
+        return gb_error_prefix("%s:%d: test '%s': ", c->path, t->recording_line, t->name);
+    }
+    int rc = process_recording(bench, &ss->bench, &tr->exp);
+    gb_recording_destroy(bench);
+    if (rc != GB_OK)
+        return gb_error_prefix("test '%s': bench recording '%s': ", t->name, t->recording);
+    double t1 = gb_validate_now();
+
+    gb_params p = c->params;
+    p.worm_speed_rad_s = t->worm_speed_rpm * 2.0 * M_PI / 60.0;
+    p.gear_torque_Nm = t->gear_torque_Nm;
+    if (isfinite(c->sim_duration_s))
+        p.duration_s = c->sim_duration_s;
+    /* the gear tach needs one whole gear revolution of pulses, plus the filter margins
+     * and a worm revolution for the angle grid: lengthen a shorter simulation */
+    double worm_rev_s = 60.0 / t->worm_speed_rpm;
+    double gear_rev_s = worm_rev_s * (double)p.gear_teeth / (double)p.worm_starts;
+    double need = 1.1 * gear_rev_s + 2.0 * worm_rev_s + 0.05;
+    if (p.duration_s < need)
+        p.duration_s = need;
+    tr->sim_duration_s = p.duration_s;
+    /* the numerical bench with the force contributions beside it (paper Table 8) */
+    gb_recording *sim = NULL;
+    rc = gb_contributions_simulate(&p, &sim, NULL, NULL);
+    if (rc != GB_OK)
+        return gb_error_prefix("test '%s': simulation at %g rpm, %g N m: ", t->name, t->worm_speed_rpm,
+                               t->gear_torque_Nm);
+    double t2 = gb_validate_now();
+    rc = process_recording(sim, &ss->model, &tr->num);
+    if (rc == GB_OK) {
+        gb_contrib_options cop;
+        gb_contrib_options_init(&cop);
+        cop.samples_per_rev = S;
+        cop.mesh_order = ss->model.mesh_order;
+#pragma omp critical(gb_fftw_plan)
+        rc = gb_contributions_analyse(sim, &cop, &tr->contrib);
+        if (rc != GB_OK)
+            gb_error_prefix("force contributions: ");
+    }
+    gb_recording_destroy(sim);
+    if (rc != GB_OK)
+        return gb_error_prefix("test '%s': simulated recording: ", t->name);
+
+    /* check 1: the TE, then the paired channels */
+    unit_shape(tr->exp.te_tsa, S, tr->te_exp_n);
+    if (shape_of(tr->exp.te_tsa, tr->num.te_tsa, S, &tr->te, tr->te_num_n) != GB_OK) {
+        if (gb_error_code() != GB_EDATA)
+            return gb_error_prefix("test '%s': check 1, TE: ", t->name);
+        for (size_t j = 0; j < S; j++)
+            tr->te_num_n[j] = NAN;
+    }
+    tr->te_correlation_pass = gb_validate_judge_min(tr->te.correlation, c->tol.te_correlation_min);
+    tr->te_nrmse_pass = gb_validate_judge_max(tr->te.nrmse, c->tol.te_nrmse_max);
+    tr->pass = tr->te_correlation_pass != 0 && tr->te_nrmse_pass != 0;
+    for (size_t k = 0; k < np; k++) {
+        gb_pair_result *pr = &tr->pairs[k];
+        const gb_chain_channel *ce = &tr->exp.chain->channels[k], *cn = &tr->num.chain->channels[k];
+        pr->index_exp = ce->index;
+        pr->index_num = cn->index;
+        rc = shape_of(ce->tsa, cn->tsa, S, &pr->shape, NULL);
+        if (rc != GB_OK && gb_error_code() != GB_EDATA)
+            return gb_error_prefix("test '%s': check 1, '%s': ", t->name, c->pairs[k].bench);
+        int a = gb_validate_judge_min(pr->shape.correlation, c->tol.channel_correlation_min);
+        int b = gb_validate_judge_max(pr->shape.nrmse, c->tol.channel_nrmse_max);
+        pr->shape_pass = (a < 0 && b < 0) ? -1 : (a != 0 && b != 0);
+        if (pr->shape_pass == 0)
+            tr->pass = 0;
+    }
+    gb_error_clear();
+    double t3 = gb_validate_now();
+    tr->seconds_bench = t1 - t0;
+    tr->seconds_sim = t2 - t1;
+    tr->seconds_model = t3 - t2;
+    return GB_OK;
+}
+
+/* The worm tape geometry from the calibration recording (SPEC 3.2). */
+static int calibrate_tape(const gb_campaign *c, gb_validation *v)
+{
+    const char *names[1] = { c->tach_worm };
+    gb_read_options ro = { GB_FORMAT_AUTO, NULL, names, 1 };
+    gb_recording *rec = gb_recording_read(c->tape_calibration, &ro);
+    if (rec == NULL) {
+        int code = gb_error_code() == GB_ENOTFOUND ? GB_ECONFIG : gb_error_code();
+        char msg[768];
+        snprintf(msg, sizeof msg, "%s", gb_error_message());
+        return gb_error_set(code, "%s:%d: tape_calibration: %s", c->path, c->tape_calibration_line, msg);
+    }
+    gb_channel ch;
+    gb_recording_get(rec, c->tach_worm, &ch);
+    int ppr = resolve_ppr(c->worm_ppr, &ch, c->params.worm_ppr);
+    gb_edge_options eo;
+    gb_edge_options_init(&eo);
+    double *times = NULL;
+    size_t count = 0;
+    gb_pulse_report rep;
+    int rc = gb_edges_detect(ch.data, ch.length, ch.sample_rate, &eo, &times, &count);
+    if (rc == GB_OK)
+        rc = gb_pulses_check(&times, &count, c->pulses, 0.35, &rep);
+    if (rc == GB_OK) {
+        v->tape_angles = malloc((size_t)ppr * sizeof *v->tape_angles);
+        if (v->tape_angles == NULL)
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+        else
+            rc = gb_tape_estimate(times, count, ppr, v->tape_angles);
+    }
+    free(times);
+    gb_recording_destroy(rec);
+    if (rc != GB_OK)
+        return gb_error_prefix("%s:%d: tape_calibration '%s': ", c->path, c->tape_calibration_line,
+                               c->tape_calibration);
+    v->tape_ppr = ppr;
+    return GB_OK;
+}
+
+void gb_validation_destroy(gb_validation *v)
+{
+    if (v == NULL)
+        return;
+    for (size_t i = 0; i < v->n_tests; i++)
+        test_result_free(&v->tests[i]);
+    free(v->tests);
+    gb_validate_series_free(v);
+    free(v->tape_angles);
+    free(v);
+}
+
+gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *opt)
+{
+    if (c == NULL) {
+        gb_error_set(GB_EINVAL, "validate: NULL campaign");
+        return NULL;
+    }
+    gb_validate_options defaults;
+    if (opt == NULL) {
+        gb_validate_options_init(&defaults);
+        opt = &defaults;
+    }
+    double t_start = gb_validate_now();
+    if (gb_campaign_check_inputs(c) != GB_OK)
+        return NULL;
+    if (gb_params_validate(&c->params) != GB_OK) {
+        gb_error_prefix("%s: parameters '%s': ", c->path, c->params_path);
+        return NULL;
+    }
+    /* build the model once here so that a bad surface file fails before any work */
+    gb_model *probe = gb_model_create(&c->params);
+    if (probe == NULL) {
+        gb_error_prefix("%s: parameters '%s': ", c->path, c->params_path);
+        return NULL;
+    }
+    gb_model_destroy(probe);
+    const gb_params *pp = &c->params;
+    const size_t S = c->samples_per_rev, mesh_order = (size_t)pp->worm_starts;
+    if (mesh_order >= S / 2) {
+        gb_error_set(GB_ECONFIG, "%s: samples_per_rev %zu is too small for mesh order %zu", c->path, S,
+                     mesh_order);
+        return NULL;
+    }
+
+    gb_validation *v = calloc(1, sizeof *v);
+    shared_setup ss;
+    memset(&ss, 0, sizeof ss);
+    const char **model_names = NULL;
+    int *codes = NULL;
+    char (*msgs)[1024] = NULL;
+    if (v == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    v->campaign = c;
+    v->samples_per_rev = S;
+    v->mesh_order = mesh_order;
+    v->te_geometry = (gb_te_geometry){ .pressure_angle_rad = pp->pressure_angle_rad,
+                                       .lead_angle_rad = NAN,
+                                       .worm_radius_m = pp->worm_radius_m,
+                                       .gear_radius_m = pp->gear_radius_m,
+                                       .worm_starts = pp->worm_starts,
+                                       .gear_teeth = pp->gear_teeth };
+    if (c->tape_calibration != NULL && calibrate_tape(c, v) != GB_OK)
+        goto fail;
+
+    ss.c = c;
+    ss.n_read = 2 + c->n_pairs;
+    ss.read_names = malloc(ss.n_read * sizeof *ss.read_names);
+    model_names = malloc(c->n_pairs * sizeof *model_names);
+    v->tests = calloc(c->n_tests, sizeof *v->tests);
+    codes = calloc(c->n_tests, sizeof *codes);
+    msgs = calloc(c->n_tests, sizeof *msgs);
+    if (ss.read_names == NULL || model_names == NULL || v->tests == NULL || codes == NULL ||
+        msgs == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        goto fail;
+    }
+    v->n_tests = c->n_tests;
+    ss.read_names[0] = c->tach_worm;
+    ss.read_names[1] = c->tach_gear;
+    for (size_t k = 0; k < c->n_pairs; k++) {
+        ss.read_names[2 + k] = c->pairs[k].bench;
+        model_names[k] = c->pairs[k].model;
+    }
+    proc_setup base = { .samples_per_rev = S, .mesh_order = mesh_order, .policy = c->pulses,
+                        .geom = v->te_geometry, .gear_tape_correction = c->gear_tape_correction,
+                        .n_channels = c->n_pairs };
+    ss.bench = base;
+    ss.bench.tach_worm = c->tach_worm;
+    ss.bench.tach_gear = c->tach_gear;
+    ss.bench.channels = ss.read_names + 2;
+    ss.bench.worm_ppr = c->worm_ppr;
+    ss.bench.gear_ppr = c->gear_ppr;
+    ss.bench.worm_ppr_fallback = v->tape_angles ? v->tape_ppr : pp->worm_ppr;
+    ss.bench.gear_ppr_fallback = pp->gear_ppr;
+    ss.bench.tape_angles = v->tape_angles;
+    /* the numerical bench: ideal tapes with the model's ppr attributes */
+    ss.model = base;
+    ss.model.tach_worm = "tach_worm";
+    ss.model.tach_gear = "tach_gear";
+    ss.model.channels = model_names;
+    ss.model.worm_ppr_fallback = pp->worm_ppr;
+    ss.model.gear_ppr_fallback = pp->gear_ppr;
+
+    int jobs = opt->jobs > 0 ? opt->jobs : omp_get_max_threads();
+    if ((size_t)jobs > c->n_tests)
+        jobs = (int)c->n_tests;
+    if (jobs < 1)
+        jobs = 1;
+    v->jobs = jobs;
+    v->seconds_setup = gb_validate_now() - t_start;
+    double t_tests = gb_validate_now();
+    const long n = (long)c->n_tests;
+    int stop = 0;
+    size_t done = 0;
+    if (opt->progress != NULL && opt->progress(0.0, opt->progress_user) != 0) {
+        gb_error_set(GB_EINVAL, "cancelled");
+        goto fail;
+    }
+#pragma omp parallel for schedule(dynamic, 1) num_threads(jobs)
+    for (long i = 0; i < n; i++) {
+        int skip;
+#pragma omp atomic read
+        skip = stop;
+        if (skip)
+            continue;
+        int rc = run_test(&ss, (size_t)i, &v->tests[i]);
+        if (rc != GB_OK) {
+            codes[i] = rc;
+            snprintf(msgs[i], sizeof msgs[i], "%s", gb_error_message());
+#pragma omp atomic write
+            stop = 1;
+        }
+#pragma omp critical(gb_validate_progress)
+        {
+            done++;
+            if (opt->progress != NULL && rc == GB_OK &&
+                opt->progress((double)done / (double)n, opt->progress_user) != 0) {
+                if (!codes[i]) {
+                    codes[i] = GB_EINVAL;
+                    snprintf(msgs[i], sizeof msgs[i], "cancelled");
+                }
+#pragma omp atomic write
+                stop = 1;
+            }
+        }
+    }
+    v->seconds_tests = gb_validate_now() - t_tests;
+    for (long i = 0; i < n; i++) {
+        if (codes[i] != GB_OK) {
+            /* the first failing test in campaign order, whatever the thread count */
+            gb_error_set(codes[i], "%s", msgs[i]);
+            goto fail;
+        }
+    }
+    double t_checks = gb_validate_now();
+    if (gb_validate_series(v) != GB_OK || gb_validate_findings(v) != GB_OK)
+        goto fail;
+    gb_validate_count_checks(v);
+    v->seconds_checks = gb_validate_now() - t_checks;
+    free(ss.read_names);
+    free(model_names);
+    free(codes);
+    free(msgs);
+    return v;
+fail:
+    free(ss.read_names);
+    free(model_names);
+    free(codes);
+    free(msgs);
+    gb_validation_destroy(v);
+    return NULL;
+}
+
+void gb_validate_count_checks(gb_validation *v)
+{
+    size_t checks = 0, failed = 0;
+#define COUNT(p) do { if ((p) >= 0) { checks++; failed += (p) == 0; } } while (0)
+    for (size_t i = 0; i < v->n_tests; i++) {
+        const gb_test_result *t = &v->tests[i];
+        COUNT(t->te_correlation_pass);
+        COUNT(t->te_nrmse_pass);
+        for (size_t k = 0; k < v->campaign->n_pairs; k++) {
+            const gb_pair_result *pr = &t->pairs[k];
+            int a = gb_validate_judge_min(pr->shape.correlation, v->campaign->tol.channel_correlation_min);
+            int b = gb_validate_judge_max(pr->shape.nrmse, v->campaign->tol.channel_nrmse_max);
+            COUNT(a);
+            COUNT(b);
+        }
+    }
+    for (size_t s = 0; s < v->n_series; s++) {
+        for (size_t k = 0; k < v->campaign->n_pairs; k++) {
+            COUNT(v->series[s].pairs[k].agreement_pass);
+            COUNT(v->series[s].pairs[k].difference_pass);
+        }
+    }
+#undef COUNT
+    v->checks = checks;
+    v->failed = failed;
+    v->pass = failed == 0;
+}
+
+int gb_validate_to_dir(const gb_campaign *c, const char *dir, const gb_validate_options *opt,
+                       gb_validation **out)
+{
+    if (out != NULL)
+        *out = NULL;
+    gb_validate_options defaults;
+    if (opt == NULL) {
+        gb_validate_options_init(&defaults);
+        opt = &defaults;
+    }
+    /* fail on an unwritable output before any work */
+    gb_output_dir *od = gb_output_dir_begin(dir);
+    if (od == NULL)
+        return gb_error_code();
+    gb_validation *v = gb_validate_run(c, opt);
+    if (v == NULL) {
+        int rc = gb_error_code();
+        gb_output_dir_abort(od);
+        return rc;
+    }
+    const char *version = opt->tool_version ? opt->tool_version : "gearbench " GB_VERSION;
+    char path[GB_PATH_MAX];
+    const char *tmp = gb_output_dir_temp(od);
+    int rc = GB_OK;
+    json_t *doc = gb_validation_json(v, 1, version);
+    if (doc == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    if (rc == GB_OK) {
+        snprintf(path, sizeof path, "%s/results.json", tmp);
+        rc = gb_json_write_file(doc, path);
+    }
+    json_decref(doc);
+    if (rc == GB_OK)
+        rc = gb_validation_write_csv(v, tmp);
+    if (rc == GB_OK && opt->write_report) {
+        snprintf(path, sizeof path, "%s/report.html", tmp);
+        rc = gb_validation_write_report(v, path, version, opt->date);
+    }
+    if (rc == GB_OK)
+        rc = gb_output_dir_commit(od);
+    else
+        gb_output_dir_abort(od);
+    if (rc != GB_OK) {
+        gb_validation_destroy(v);
+        return rc;
+    }
+    rc = GB_OK;
+    if (!v->pass)
+        rc = gb_error_set(GB_ECHECK, "%zu of %zu checks failed their tolerances (see '%s/%s')",
+                          v->failed, v->checks, dir, opt->write_report ? "report.html" : "results.json");
+    if (out != NULL)
+        *out = v;
+    else
+        gb_validation_destroy(v);
+    return rc;
+}
