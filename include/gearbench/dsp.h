@@ -41,6 +41,12 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
 /* y[n_out] from x[n_in] (x, y must not overlap); GB_EDATA on NaN/Inf in x (message
  * names the sample). Never allocates; concurrent calls need different resamplers. */
 int gb_resampler_execute(gb_resampler *rs, const double *x, double *y);
+/* The TSA of the resampled signal without storing it: tsa[S] as gb_tsa_compute would
+ * give from gb_resampler_execute's y (the same bits), for n_out a whole number of
+ * revolutions of S samples (GB_EINVAL otherwise). Saves the n_out-sample buffer.
+ * GB_EDATA on NaN/Inf in x. Never allocates. */
+int gb_resampler_execute_tsa(gb_resampler *rs, const double *x, size_t samples_per_rev,
+                             double *tsa);
 void gb_resampler_destroy(gb_resampler *rs);
 
 /* The anti-alias cut-off (Hz) for S samples per revolution at the lowest speed seen

@@ -4,6 +4,7 @@
  * runs on bench and model recordings, which is what makes checks 1 and 2 fair. */
 #include "gearbench/dsp.h"
 #include "gearbench/error.h"
+#include "dsp_internal.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -92,10 +93,10 @@ static int select_channels(const gb_recording *rec, const gb_chain_options *opt,
 
 static int check_finite(const gb_channel *ch)
 {
-    for (size_t i = 0; i < ch->length; i++)
-        if (!isfinite(ch->data[i]))
-            return gb_error_set(GB_EDATA, "channel '%s' has %s at sample %zu (t = %.9g s)", ch->name,
-                                isnan(ch->data[i]) ? "NaN" : "Inf", i, (double)i / ch->sample_rate);
+    size_t i = gb_first_nonfinite(ch->data, ch->length);
+    if (i < ch->length)
+        return gb_error_set(GB_EDATA, "channel '%s' has %s at sample %zu (t = %.9g s)", ch->name,
+                            isnan(ch->data[i]) ? "NaN" : "Inf", i, (double)i / ch->sample_rate);
     return GB_OK;
 }
 
@@ -137,7 +138,7 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
         return NULL;
     gb_chain_result *res = calloc(1, sizeof *res);
     rs_slot *slots = calloc(nsel > 0 ? nsel : 1, sizeof *slots);
-    double *work = NULL, *t_mid = NULL, *rpm = NULL;
+    double *t_mid = NULL, *rpm = NULL;
     gb_orders *orders = NULL;
     size_t nslots = 0;
     int ok = 0;
@@ -220,10 +221,6 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
         gb_error_set(GB_ENOMEM, "out of memory");
         goto done;
     }
-    if (!opt->keep_angle_signals && nsel > 0 && (work = malloc(n_out * sizeof *work)) == NULL) {
-        gb_error_set(GB_ENOMEM, "out of memory");
-        goto done;
-    }
     for (size_t i = 0; i < nsel; i++) {
         gb_channel ch;
         gb_recording_channel(rec, sel[i], &ch);
@@ -232,10 +229,10 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
         cc->name = strdup(ch.name);
         cc->tsa = malloc(S * sizeof *cc->tsa);
         cc->orders = malloc(S / 2 * sizeof *cc->orders);
-        double *y = work;
         if (opt->keep_angle_signals)
-            y = cc->angle = malloc(n_out * sizeof *cc->angle);
-        if (cc->name == NULL || cc->tsa == NULL || cc->orders == NULL || y == NULL) {
+            cc->angle = malloc(n_out * sizeof *cc->angle);
+        if (cc->name == NULL || cc->tsa == NULL || cc->orders == NULL ||
+            (opt->keep_angle_signals && cc->angle == NULL)) {
             gb_error_set(GB_ENOMEM, "out of memory");
             goto done;
         }
@@ -251,9 +248,12 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
             }
             slots[nslots++] = (rs_slot){ ch.sample_rate, ch.length, rs };
         }
-        if (gb_resampler_execute(rs, ch.data, y) != GB_OK ||
-            gb_tsa_compute(y, revs, S, cc->tsa) != GB_OK ||
-            gb_orders_execute(orders, cc->tsa, cc->orders, NULL) != GB_OK) {
+        /* without the angle-domain signal, the TSA is summed as it is resampled */
+        int rc = opt->keep_angle_signals
+                     ? gb_resampler_execute(rs, ch.data, cc->angle) != GB_OK ||
+                           gb_tsa_compute(cc->angle, revs, S, cc->tsa) != GB_OK
+                     : gb_resampler_execute_tsa(rs, ch.data, S, cc->tsa) != GB_OK;
+        if (rc || gb_orders_execute(orders, cc->tsa, cc->orders, NULL) != GB_OK) {
             gb_error_prefix("channel '%s': ", ch.name);
             goto done;
         }
@@ -265,7 +265,6 @@ done:
         gb_resampler_destroy(slots[k].rs);
     free(slots);
     free(sel);
-    free(work);
     free(t_mid);
     free(rpm);
     gb_orders_destroy(orders);

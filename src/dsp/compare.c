@@ -14,18 +14,18 @@
 int gb_normalize_max(const double *x, size_t n, double *out)
 {
     if (x == NULL || out == NULL)
-        return gb_error_set(GB_EINVAL, "normalize: NULL argument");
+        return gb_error_set(GB_EINVAL, "cannot normalise: NULL argument");
     if (n == 0)
-        return gb_error_set(GB_EINVAL, "normalize: no values");
+        return gb_error_set(GB_EINVAL, "cannot normalise: no values");
     double peak = 0.0;
     for (size_t i = 0; i < n; i++) {
         if (!isfinite(x[i]))
-            return gb_error_set(GB_EDATA, "normalize: value %zu is not finite", i);
+            return gb_error_set(GB_EDATA, "cannot normalise: value %zu is not finite", i);
         if (fabs(x[i]) > peak)
             peak = fabs(x[i]);
     }
     if (peak == 0.0)
-        return gb_error_set(GB_EDATA, "normalize: every value is zero");
+        return gb_error_set(GB_EDATA, "cannot normalise: every value is zero");
     for (size_t i = 0; i < n; i++)
         out[i] = x[i] / peak;
     return GB_OK;

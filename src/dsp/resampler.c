@@ -11,6 +11,7 @@
  * The pass streams block by block: memory is O(FFT size), not O(record). */
 #include "gearbench/dsp.h"
 #include "gearbench/error.h"
+#include "dsp_internal.h"
 
 #include <fftw3.h>
 #include <math.h>
@@ -53,7 +54,7 @@ struct gb_resampler {
     double *ubuf;          /* [2 * INTERP_TAPS + 2M]: the 2x grid, carry + block */
     double *table;         /* [(INTERP_PHASES) rows][2 * INTERP_TAPS]: weights, deltas */
     size_t (*interp)(const query *, size_t, size_t, int64_t, int64_t, const double *,
-                     const double *, double *);
+                     const double *, double *, size_t);
 };
 
 /* Modified Bessel function I0 by its power series; converges fast for x <= 30. */
@@ -211,8 +212,10 @@ static void build_table(double *table)
  * the 2x grid ubuf (ubuf[0] is grid sample grid0). Explicit vectors, because the
  * compiler may not reorder one scalar sum by itself; the AVX2 twin computes every
  * lane exactly as the SSE2 one (same pairing, no FMA contraction in ISO C), so both
- * give the same bits. */
+ * give the same bits. With S > 0 the values are summed into y[qi mod S] (the TSA's
+ * sum, in the order gb_tsa_compute adds them) instead of stored. */
 #define INTERP_BODY(VEC, WIDTH)                                                          \
+    size_t jj = S > 0 ? qi % S : 0;                                                      \
     while (qi < n_out && (int64_t)q[qi].base + INTERP_TAPS <= grid_end) {                 \
         const double *src = ubuf + ((int64_t)q[qi].base - grid0);                        \
         const double *w = table + (size_t)(q[qi].frac >> (32 - PHASE_BITS)) * 2 * INTERP_TAPS; \
@@ -233,7 +236,15 @@ static void build_table(double *table)
         }                                                                                \
         double lane[4];                                                                  \
         memcpy(lane, acc, sizeof lane);                                                  \
-        y[qi++] = (lane[0] + lane[2]) + (lane[1] + lane[3]);                             \
+        const double v = (lane[0] + lane[2]) + (lane[1] + lane[3]);                      \
+        if (S == 0) {                                                                    \
+            y[qi] = v;                                                                   \
+        } else {                                                                         \
+            y[jj] += v;                                                                  \
+            if (++jj == S)                                                               \
+                jj = 0;                                                                  \
+        }                                                                                \
+        qi++;                                                                            \
     }                                                                                    \
     return qi;
 
@@ -241,7 +252,8 @@ typedef double v2d __attribute__((vector_size(16)));
 typedef double v4d __attribute__((vector_size(32)));
 
 static size_t interp_sse2(const query *q, size_t qi, size_t n_out, int64_t grid0,
-                          int64_t grid_end, const double *ubuf, const double *table, double *y)
+                          int64_t grid_end, const double *ubuf, const double *table, double *y,
+                          size_t S)
 {
     INTERP_BODY(v2d, 2)
 }
@@ -249,7 +261,8 @@ static size_t interp_sse2(const query *q, size_t qi, size_t n_out, int64_t grid0
 #if defined(__x86_64__) && defined(__GNUC__)
 __attribute__((target("avx2")))
 static size_t interp_avx2(const query *q, size_t qi, size_t n_out, int64_t grid0,
-                          int64_t grid_end, const double *ubuf, const double *table, double *y)
+                          int64_t grid_end, const double *ubuf, const double *table, double *y,
+                          size_t S)
 {
     INTERP_BODY(v4d, 4)
 }
@@ -393,20 +406,36 @@ static double x_ext(const double *x, int64_t n, int64_t m)
     return x[m];
 }
 
-int gb_resampler_execute(gb_resampler *rs, const double *x, double *y)
+size_t gb_first_nonfinite(const double *x, size_t n)
 {
-    if (rs == NULL || x == NULL || y == NULL)
-        return gb_error_set(GB_EINVAL, "resampler: NULL argument");
-    /* 0 * x is NaN exactly for NaN and Inf: one vectorisable pass, then find it */
-    double probe = 0.0;
-    for (size_t i = 0; i < rs->n_in; i++)
-        probe += 0.0 * x[i];
-    if (probe != 0.0) {
-        for (size_t i = 0; i < rs->n_in; i++)
-            if (!isfinite(x[i]))
-                return gb_error_set(GB_EDATA, "signal has %s at sample %zu (t = %.9g s)",
-                                    isnan(x[i]) ? "NaN" : "Inf", i, (double)i / rs->fs);
+    /* an OR over the exponent test vectorises (unlike an early exit); then find it */
+    const uint64_t expo = 0x7ff0000000000000ull;
+    size_t i = 0;
+    while (i < n) {
+        size_t end = n - i > 4096 ? i + 4096 : n;
+        int bad = 0;
+        for (size_t k = i; k < end; k++) {
+            uint64_t u;
+            memcpy(&u, x + k, sizeof u);
+            bad |= (u & expo) == expo;
+        }
+        if (bad) {
+            for (size_t k = i; k < end; k++)
+                if (!isfinite(x[k]))
+                    return k;
+        }
+        i = end;
     }
+    return n;
+}
+
+/* y[n_out] (S = 0) or the TSA sum into y[S] (S > 0, zeroed by the caller) */
+static int run(gb_resampler *rs, const double *x, double *y, size_t S)
+{
+    size_t bad = gb_first_nonfinite(x, rs->n_in);
+    if (bad < rs->n_in)
+        return gb_error_set(GB_EDATA, "signal has %s at sample %zu (t = %.9g s)",
+                            isnan(x[bad]) ? "NaN" : "Inf", bad, (double)bad / rs->fs);
 
     const int64_t n = (int64_t)rs->n_in, R = (int64_t)rs->radius, M = (int64_t)rs->hop;
     const size_t nfft = rs->nfft, nc = nfft / 2 + 1;
@@ -451,7 +480,33 @@ int gb_resampler_execute(gb_resampler *rs, const double *x, double *y)
 
         /* every query whose kernel ends inside this block; ubuf[0] is grid 2s - C */
         qi = rs->interp(rs->q, qi, rs->n_out, 2 * s - C - rs->base0, 2 * (s + M) - rs->base0, ubuf,
-                        table, y);
+                        table, y, S);
     }
+    return GB_OK;
+}
+
+int gb_resampler_execute(gb_resampler *rs, const double *x, double *y)
+{
+    if (rs == NULL || x == NULL || y == NULL)
+        return gb_error_set(GB_EINVAL, "resampler: NULL argument");
+    return run(rs, x, y, 0);
+}
+
+int gb_resampler_execute_tsa(gb_resampler *rs, const double *x, size_t samples_per_rev,
+                             double *tsa)
+{
+    if (rs == NULL || x == NULL || tsa == NULL)
+        return gb_error_set(GB_EINVAL, "resampler: NULL argument");
+    const size_t S = samples_per_rev;
+    if (S == 0 || rs->n_out % S != 0)
+        return gb_error_set(GB_EINVAL, "resampler: %zu query times are not whole revolutions of %zu",
+                            rs->n_out, S);
+    memset(tsa, 0, S * sizeof *tsa);
+    int rc = run(rs, x, tsa, S);
+    if (rc != GB_OK)
+        return rc;
+    const double inv = 1.0 / (double)(rs->n_out / S);
+    for (size_t j = 0; j < S; j++)
+        tsa[j] *= inv;
     return GB_OK;
 }

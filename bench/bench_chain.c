@@ -1,0 +1,336 @@
+/* bench_chain: the measurement chain's throughput against the issue's targets — a
+ * 60 s, 8-channel, 25.6 kHz recording (tach_worm 25 ppr, tach_gear 215 ppr, six
+ * accelerometers of known worm orders + a 50 Hz line + noise) is synthesised into
+ * an HDF5 file, then read and processed (edges, IAS, angle domain, TSA, orders) on
+ * one core: seconds per stage, total, samples/s and peak RSS, and the same chain in
+ * numpy/scipy (bench/chain_numpy.py, cubic splines) for the speed ratio.
+ * usage: bench_chain [--seconds S] [--samples-per-rev N] [--float64] [--keep DIR]
+ *                    [--no-python] */
+#include "gearbench/dsp.h"
+#include "gearbench/error.h"
+#include "gearbench/recording.h"
+#include "gearbench/tach.h"
+
+#include <math.h>
+#include <sched.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#define FS 25600.0
+#define RPM 1200.0
+#define TARGET_TOTAL_S 1.0
+#define TARGET_RATIO 20.0
+
+static const char *const ACC[6] = { "acc_worm_x", "acc_worm_y", "acc_worm_z",
+                                    "acc_gear_x", "acc_gear_y", "acc_gear_z" };
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* worm angle under a 2 % speed fluctuation at 1.3 Hz */
+static double theta_worm(double t)
+{
+    const double f0 = RPM / 60.0, eps = 0.02, ff = 1.3;
+    return 2.0 * M_PI * f0 * (t + eps / (2.0 * M_PI * ff) * sin(2.0 * M_PI * ff * t));
+}
+
+static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
+static double rng_normal(void)
+{
+    double u[2];
+    for (int i = 0; i < 2; i++) {
+        rng_state ^= rng_state << 13;
+        rng_state ^= rng_state >> 7;
+        rng_state ^= rng_state << 17;
+        u[i] = ((double)(rng_state >> 11) + 0.5) / 9007199254740992.0;
+    }
+    return sqrt(-2.0 * log(u[0])) * cos(2.0 * M_PI * u[1]);
+}
+
+/* mesh order 1 of amplitude (c + 1) / 2, its harmonics, and a gear order */
+static double amp1(int c)
+{
+    return 0.5 * (double)(c + 1);
+}
+
+static int synthesise(const char *path, double seconds, int float32)
+{
+    const size_t n = (size_t)(seconds * FS);
+    const double theta_rate = 5000.0;
+    const size_t nth = (size_t)(seconds * theta_rate) + 16;
+    double *th = malloc(nth * sizeof *th), *x = malloc(n * sizeof *x);
+    gb_recording *rec = gb_recording_create();
+    if (th == NULL || x == NULL || rec == NULL) {
+        fprintf(stderr, "bench_chain: out of memory\n");
+        return 1;
+    }
+    for (size_t k = 0; k < nth; k++)
+        th[k] = theta_worm((double)k / theta_rate);
+    gb_pulse_synth_options so;
+    gb_pulse_synth_options_init(&so, 25);
+    if (gb_pulse_synthesize(th, nth, theta_rate, x, n, FS, &so, NULL, NULL) != GB_OK ||
+        gb_recording_add(rec, "tach_worm", "V", FS, x, n) != GB_OK ||
+        gb_recording_set_ppr(rec, 0, 25) != GB_OK)
+        goto fail;
+    for (size_t k = 0; k < nth; k++)
+        th[k] /= 30.0;
+    gb_pulse_synth_options_init(&so, 215);
+    if (gb_pulse_synthesize(th, nth, theta_rate, x, n, FS, &so, NULL, NULL) != GB_OK ||
+        gb_recording_add(rec, "tach_gear", "V", FS, x, n) != GB_OK ||
+        gb_recording_set_ppr(rec, 1, 215) != GB_OK)
+        goto fail;
+    for (int c = 0; c < 6; c++) {
+        for (size_t i = 0; i < n; i++) {
+            double t = (double)i / FS, w = theta_worm(t);
+            x[i] = amp1(c) * cos(w + 0.3 * c) + 0.3 * cos(2.0 * w - 1.0) + 0.2 * cos(3.0 * w + 0.5) +
+                   0.1 * cos(60.0 * w) + 0.2 * cos(w / 30.0 * 2.0) +
+                   0.3 * cos(2.0 * M_PI * 50.0 * t) + 0.5 * rng_normal();
+        }
+        if (gb_recording_add(rec, ACC[c], "m/s2", FS, x, n) != GB_OK)
+            goto fail;
+    }
+    gb_recording_set_meta_number(rec, "speed_rpm", RPM);
+    gb_write_options wo = { GB_FORMAT_HDF5, float32, -1 };
+    if (gb_recording_write(rec, path, &wo) != GB_OK)
+        goto fail;
+    gb_recording_destroy(rec);
+    free(th);
+    free(x);
+    return 0;
+fail:
+    fprintf(stderr, "bench_chain: synthesis failed: %s\n", gb_error_message());
+    return 1;
+}
+
+static double peak_rss_mb(void)
+{
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    return (double)ru.ru_maxrss / 1024.0;
+}
+
+/* The chain stage by stage through the public API (what gb_chain_run does), for
+ * the per-stage times. */
+static int staged(const gb_recording *rec, size_t S, double *st, double *index)
+{
+    gb_channel tch;
+    if (gb_recording_get(rec, "tach_worm", &tch) != GB_OK)
+        return 1;
+    gb_tach_options topt;
+    gb_tach_options_init(&topt, 25);
+    double t0 = now();
+    gb_tach *tach = gb_tach_from_pulses(tch.data, tch.length, tch.sample_rate, &topt);
+    if (tach == NULL)
+        return 1;
+    double t1 = now();
+    double *tm = NULL, *rpm = NULL;
+    size_t ni = 0;
+    if (gb_tach_ias(tach, &tm, &rpm, &ni) != GB_OK)
+        return 1;
+    double mn = INFINITY;
+    for (size_t i = 0; i < ni; i++)
+        mn = fmin(mn, rpm[i]);
+    double cutoff = gb_resampler_cutoff(S, mn / 60.0);
+    double t2 = now();
+    double th0, *tq = NULL;
+    size_t revs = 0;
+    if (gb_tach_angle_grid(tach, S, gb_resampler_margin(FS, cutoff), &th0, &revs, &tq) != GB_OK)
+        return 1;
+    double t3 = now();
+    size_t m = revs * S;
+    gb_resampler *rs = gb_resampler_create(FS, tch.length, tq, m, cutoff);
+    if (getenv("BENCH_VERBOSE")) fprintf(stderr, "create %.4f\n", now() - t3);
+    double *y = malloc(m * sizeof *y), tsa_t = 0.0, rs_t = now() - t3;
+    double *tsa = malloc(S * sizeof *tsa), *amp = malloc(S / 2 * sizeof *amp);
+    gb_orders *o = gb_orders_create(S);
+    if (rs == NULL || y == NULL || tsa == NULL || amp == NULL || o == NULL)
+        return 1;
+    for (int c = 0; c < 6; c++) {
+        gb_channel ch;
+        gb_recording_get(rec, ACC[c], &ch);
+        double a = now();
+        if (gb_resampler_execute(rs, ch.data, y) != GB_OK)
+            return 1;
+        double b = now();
+        if (getenv("BENCH_VERBOSE")) fprintf(stderr, "execute %.4f\n", b - a);
+        gb_tsa_compute(y, revs, S, tsa);
+        gb_orders_execute(o, tsa, amp, NULL);
+        tsa_t += now() - b;
+        rs_t += b - a;
+        index[c] = amp[1];
+    }
+    st[0] = t1 - t0;
+    st[1] = t2 - t1;
+    st[2] = t3 - t2;
+    st[3] = rs_t;
+    st[4] = tsa_t;
+    gb_orders_destroy(o);
+    gb_resampler_destroy(rs);
+    gb_tach_destroy(tach);
+    free(tm);
+    free(rpm);
+    free(tq);
+    free(y);
+    free(tsa);
+    free(amp);
+    return 0;
+}
+
+/* Runs python; returns its "total" and "chain" seconds, or NAN. */
+static void run_python(const char *h5, size_t S, double *total, double *chain)
+{
+    *total = *chain = NAN;
+    if (system("/usr/bin/python3 -c 'import numpy, scipy, h5py' >/dev/null 2>&1") != 0) {
+        printf("python: /usr/bin/python3 with numpy, scipy and h5py not found; ratio skipped\n");
+        return;
+    }
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "/usr/bin/python3 '%s/bench/chain_numpy.py' '%s' %zu", GB_SOURCE_DIR, h5, S);
+    FILE *p = popen(cmd, "r");
+    if (p == NULL)
+        return;
+    char line[1024];
+    while (fgets(line, sizeof line, p) != NULL) {
+        fputs("  numpy| ", stdout);
+        fputs(line, stdout);
+        sscanf(line, "total_s %lf", total);
+        sscanf(line, "chain_s %lf", chain);
+    }
+    pclose(p);
+}
+
+int main(int argc, char **argv)
+{
+    double seconds = 60.0;
+    size_t S = 1024;
+    int float32 = 1, python = 1;
+    const char *keep = NULL;
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--seconds") == 0 && i + 1 < argc)
+            seconds = atof(argv[++i]);
+        else if (strcmp(argv[i], "--samples-per-rev") == 0 && i + 1 < argc)
+            S = (size_t)atol(argv[++i]);
+        else if (strcmp(argv[i], "--float64") == 0)
+            float32 = 0;
+        else if (strcmp(argv[i], "--keep") == 0 && i + 1 < argc)
+            keep = argv[++i];
+        else if (strcmp(argv[i], "--no-python") == 0)
+            python = 0;
+        else {
+            fprintf(stderr, "usage: bench_chain [--seconds S] [--samples-per-rev N] [--float64] "
+                            "[--keep DIR] [--no-python]\n");
+            return 64;
+        }
+    }
+    if (!(seconds >= 2.0) || S < 4 || S % 2) {
+        fprintf(stderr, "bench_chain: need --seconds >= 2 and an even --samples-per-rev >= 4\n");
+        return 64;
+    }
+    /* one core, for this process and the python it runs */
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    int cpu = sched_getcpu();
+    CPU_SET(cpu >= 0 ? cpu : 0, &set);
+    sched_setaffinity(0, sizeof set, &set);
+    setenv("OMP_NUM_THREADS", "1", 1);
+    setenv("OPENBLAS_NUM_THREADS", "1", 1);
+
+    char dir[4096], h5[4200];
+    if (keep != NULL) {
+        snprintf(dir, sizeof dir, "%s", keep);
+    } else {
+        const char *tmp = getenv("TMPDIR");
+        snprintf(dir, sizeof dir, "%s/bench_chain.XXXXXX", tmp && tmp[0] ? tmp : "/tmp");
+        if (mkdtemp(dir) == NULL) {
+            perror("bench_chain: mkdtemp");
+            return 73;
+        }
+    }
+    snprintf(h5, sizeof h5, "%s/bench_%gs.h5", dir, seconds);
+    const size_t n = (size_t)(seconds * FS);
+    printf("bench_chain: %g s, 8 channels at %g Hz (%zu samples each, %s in HDF5), S = %zu, cpu %d\n",
+           seconds, FS, n, float32 ? "float32" : "float64", S, cpu);
+    /* synthesise in a child so that its memory does not count in our peak RSS */
+    double ts = now();
+    pid_t pid = fork();
+    if (pid == 0)
+        _exit(synthesise(h5, seconds, float32));
+    int status = 0;
+    if (pid < 0 || waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+        fprintf(stderr, "bench_chain: synthesis failed\n");
+        return 70;
+    }
+    printf("synthesis + write: %.2f s (not timed below) -> %s\n", now() - ts, h5);
+
+    /* 1. read + gb_chain_run, the user's path */
+    double t0 = now();
+    gb_recording *rec = gb_recording_read(h5, NULL);
+    if (rec == NULL) {
+        fprintf(stderr, "bench_chain: %s\n", gb_error_message());
+        return 66;
+    }
+    double t1 = now();
+    gb_chain_options opt;
+    gb_chain_options_init(&opt);
+    opt.tach = "tach_worm";
+    opt.samples_per_rev = S;
+    gb_chain_result *res = gb_chain_run(rec, &opt);
+    if (res == NULL) {
+        fprintf(stderr, "bench_chain: %s\n", gb_error_message());
+        return 65;
+    }
+    double t2 = now();
+    double rss = peak_rss_mb();
+    printf("C chain (one core):\n");
+    printf("  read HDF5            %8.4f s\n", t1 - t0);
+    printf("  gb_chain_run         %8.4f s  (%zu revolutions, %.1f rpm, %zu channels)\n", t2 - t1,
+           res->revolutions, res->mean_rpm, res->n_channels);
+    double total = t2 - t0;
+    printf("  total read + chain   %8.4f s  target < %.1f s: %s\n", total, TARGET_TOTAL_S,
+           total < TARGET_TOTAL_S ? "met" : "NOT met");
+    printf("  throughput           %8.1f Msamples/s (8 x %zu samples)\n", 8.0 * (double)n / total / 1e6, n);
+    printf("  peak RSS             %8.1f MB (the recording alone: %.1f MB)\n", rss,
+           8.0 * (double)n * sizeof(double) / 1048576.0);
+
+    /* 2. stage by stage (the same work through the public functions) */
+    double st[5], idx[6];
+    if (staged(rec, S, st, idx) != 0) {
+        fprintf(stderr, "bench_chain: %s\n", gb_error_message());
+        return 65;
+    }
+    printf("  stages: edges + pulse check + theta spline %.4f s, IAS + cut-off %.4f s, angle grid %.4f s,\n"
+           "          resample 6 channels %.4f s, TSA + orders %.4f s\n", st[0], st[1], st[2], st[3], st[4]);
+    printf("  index (order 1):");
+    for (size_t c = 0; c < res->n_channels; c++)
+        printf(" %s %.5f (true %.3f)", res->channels[c].name, res->channels[c].index, amp1((int)c));
+    printf("\n");
+    gb_chain_result_destroy(res);
+    gb_recording_destroy(rec);
+
+    if (python) {
+        double pt, pc;
+        run_python(h5, S, &pt, &pc);
+        if (isfinite(pt)) {
+            double ratio = pt / total;
+            printf("ratio numpy / C, read + chain: %.1fx (target >= %.0fx: %s)\n", ratio, TARGET_RATIO,
+                   ratio >= TARGET_RATIO ? "met" : "NOT met");
+            if (isfinite(pc))
+                printf("ratio numpy / C, chain only:   %.1fx\n", pc / (t2 - t1));
+        }
+    }
+    if (keep == NULL) {
+        unlink(h5);
+        rmdir(dir);
+    }
+    return 0;
+}

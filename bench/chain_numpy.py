@@ -1,0 +1,69 @@
+#!/usr/bin/python3
+"""The measurement chain of bench_chain in numpy/scipy, for the speed ratio (SPEC 3.1-3.7):
+read the gearbench-recording HDF5 with h5py, tach edges by threshold crossing with
+linear interpolation, IAS, scipy CubicSpline for theta(t) (inverted as a spline of
+t(theta)), CubicSpline resampling of every accelerometer at the angle grid, TSA, rfft.
+No anti-alias filter: this is the plain way, and still slower than the C chain that
+filters. usage: chain_numpy.py FILE.h5 [SAMPLES_PER_REV] [TACH] -> lines "name value"."""
+import sys
+import time
+
+import h5py
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+
+def main():
+    path = sys.argv[1]
+    S = int(sys.argv[2]) if len(sys.argv) > 2 else 1024
+    tach_name = sys.argv[3] if len(sys.argv) > 3 else "tach_worm"
+    t0 = time.perf_counter()
+    chans = {}
+    with h5py.File(path, "r") as f:
+        for name, ds in f["channels"].items():
+            chans[name] = (np.asarray(ds[()], dtype=np.float64), float(ds.attrs["sample_rate"]),
+                           int(ds.attrs.get("ppr", 0)))
+    t1 = time.perf_counter()
+
+    x, fs, ppr = chans[tach_name]
+    thr = 0.5 * (x.min() + x.max())
+    i = np.nonzero((x[:-1] < thr) & (x[1:] >= thr))[0]
+    edges = (i + (thr - x[i]) / (x[i + 1] - x[i])) / fs
+    t2 = time.perf_counter()
+
+    rpm = 60.0 / (ppr * np.diff(edges))
+    theta = 2.0 * np.pi * np.arange(edges.size) / ppr
+    theta_of_t = CubicSpline(edges, theta)      # theta(t), as the C chain
+    t_of_theta = CubicSpline(theta, edges)      # and its inverse for the grid
+    margin = 0.05
+    k0 = int(np.searchsorted(edges, margin))
+    k0 += (-k0) % ppr                           # first edge of stripe 0 after the margin
+    th_end = float(theta_of_t(edges[-1] - margin))
+    revs = int((th_end - theta[k0]) // (2.0 * np.pi))
+    grid = theta[k0] + 2.0 * np.pi * np.arange(revs * S) / S
+    tq = t_of_theta(grid)
+    t3 = time.perf_counter()
+
+    index = {}
+    for name, (y, fsy, p) in chans.items():
+        if p != 0 or name == tach_name:
+            continue
+        ty = np.arange(y.size) / fsy
+        ya = CubicSpline(ty, y)(tq)
+        tsa = ya.reshape(revs, S).mean(axis=0)
+        amp = 2.0 * np.abs(np.fft.rfft(tsa)) / S
+        index[name] = amp[1]
+    t4 = time.perf_counter()
+
+    print("read_s %.4f" % (t1 - t0))
+    print("edges_s %.4f" % (t2 - t1))
+    print("ias_theta_grid_s %.4f (%d edges, mean %.1f rpm, %d revolutions)" %
+          (t3 - t2, edges.size, rpm.mean(), revs))
+    print("resample_tsa_orders_s %.4f (%d channels)" % (t4 - t3, len(index)))
+    print("chain_s %.4f" % (t4 - t1))
+    print("total_s %.4f" % (t4 - t0))
+    print("index " + " ".join("%s %.5f" % kv for kv in index.items()))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,54 @@
+/* cli/angle_cli.h — what `tsa`, `resample` and `orders` share: one option parser for
+ * the measurement-chain options (tach, ppr, samples per revolution, channels, ...),
+ * reading the recording with just the channels needed, running gb_chain_run, and
+ * writing angle-domain results as a recording whose "sample rate" is samples per
+ * revolution. Errors are printed here; functions return the exit code. */
+#ifndef GEARBENCH_ANGLE_CLI_H
+#define GEARBENCH_ANGLE_CLI_H
+
+#include <stddef.h>
+
+#include "gearbench/dsp.h"
+#include "gearbench/recording.h"
+
+/* which options a command accepts */
+enum {
+    ANGLE_OPT_OUTPUT = 1u << 0,     /* -o FILE */
+    ANGLE_OPT_MESH = 1u << 1,       /* --mesh-order K */
+    ANGLE_OPT_MAX_ORDER = 1u << 2,  /* --max-order K */
+    ANGLE_OPT_FLOAT32 = 1u << 3,    /* --float32 (HDF5 output) */
+    ANGLE_OPT_TACH_REQUIRED = 1u << 4
+};
+
+typedef struct angle_args {
+    const char *rec, *tach, *names, *output;
+    long ppr, samples_per_rev, mesh_order, max_order;
+    char **channels;          /* NULL-terminated, from --channels, or NULL */
+    size_t n_channels;
+    int tape_correction, repair, falling, json, float32;
+    int have_spr;             /* --samples-per-rev given */
+    double threshold;         /* NAN: automatic */
+} angle_args;
+
+/* Parse argv (argv[0] = cmd). 0 on success, else the usage exit code (printed).
+ * Free with angle_args_free. */
+int angle_parse(const char *cmd, int argc, char **argv, unsigned allowed, angle_args *a);
+void angle_args_free(angle_args *a);
+
+/* Read a->rec (only the tach and the --channels when given) and run the chain.
+ * 0 and *rec, *res on success; else the exit code (printed). */
+int angle_run_chain(const char *cmd, const angle_args *a, int keep_angle_signals,
+                    gb_recording **rec, gb_chain_result **res);
+
+/* Refuse an -o that names the input file itself (64, printed), else 0. */
+int angle_check_output(const char *cmd, const angle_args *a);
+
+/* Write a recording to a->output (.csv -> CSV, else HDF5, float32 on request);
+ * 0 or the exit code (printed). */
+int angle_write(const char *cmd, const angle_args *a, const gb_recording *out);
+
+/* Metadata every angle-domain output carries: domain = "angle", samples_per_rev,
+ * revolutions, mean_rpm, reference_tach, theta_start_rad. */
+int angle_set_meta(gb_recording *out, const gb_chain_result *res, const char *tach);
+
+#endif

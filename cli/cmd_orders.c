@@ -1,0 +1,263 @@
+/* `gearbench orders`: order spectrum (amplitude and phase) of angle-domain signals —
+ * a TSA or resampled recording written by `tsa -o` / `resample -o`, or straight from
+ * a time recording through the chain with --tach (SPEC 3.6-3.7). */
+#include "angle_cli.h"
+#include "cli.h"
+
+#include "gearbench/output.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char usage_text[] =
+    "usage: gearbench orders REC [--channels a,b] [--max-order K] [--mesh-order K] [--json]\n"
+    "       gearbench orders REC --tach CH [--ppr N] [--samples-per-rev S] [chain options]\n"
+    "\n"
+    "Order spectrum of each channel: single-sided peak amplitude and phase of every\n"
+    "order of its TSA, so that A cos(k theta + phi) gives amplitude A and phase phi at\n"
+    "order k (order 0: the mean); the index is the amplitude at the mesh order.\n"
+    "\n"
+    "Without --tach, REC is an angle-domain recording (`gearbench tsa -o` or\n"
+    "`gearbench resample -o`): a channel's 'sample_rate' is its samples per\n"
+    "revolution S (even, >= 4) and its length a whole number of revolutions, which\n"
+    "are averaged first. With --tach, REC is a time recording and goes through the\n"
+    "chain of `gearbench tsa` (same options).\n"
+    "\n"
+    "options:\n"
+    "  --channels a,b       channels (default: all but pulse channels and\n"
+    "                       'time_at_angle_s')\n"
+    "  --max-order K        list orders 0..K (default and at most S/2 - 1)\n"
+    "  --mesh-order K       order of the index (default 1)\n"
+    "  --json               print {\"channels\": {\"NAME\": {\"orders\": [..], \"phase_deg\":\n"
+    "                       [..], \"index\": A, \"samples_per_rev\": S, \"revolutions\": R}}}\n"
+    "  --tach CH, --ppr N, --samples-per-rev S, --tape-correction, --repair-pulses,\n"
+    "  --falling, --threshold V\n"
+    "                       process a time recording: see `gearbench tsa --help`\n"
+    "  --names a,b,c        channel names of an audio-file recording\n"
+    "  -h, --help           this text\n"
+    "\n"
+    "Without --json, prints one table per channel: order, amplitude, phase_deg.\n"
+    "\n"
+    "examples:\n"
+    "  gearbench tsa run.h5 --tach tach_worm --ppr 25 -o tsa.h5\n"
+    "  gearbench orders tsa.h5 --max-order 5\n"
+    "  gearbench orders run.h5 --tach tach_worm --ppr 25 --channels acc_worm_y --json\n"
+    "\n"
+    "exit codes: 0 ok, 64 bad option, unknown channel or a channel that is not in the\n"
+    "angle domain, 65 bad data (NaN, partial revolution), 66 missing input, 74 I/O error\n";
+
+typedef struct spectrum {
+    const char *name;
+    size_t S, revolutions;
+    double *amp, *phase; /* [S/2] */
+    double index;
+} spectrum;
+
+static void free_spectra(spectrum *sp, size_t n)
+{
+    for (size_t i = 0; sp != NULL && i < n; i++) {
+        free(sp[i].amp);
+        free(sp[i].phase);
+    }
+    free(sp);
+}
+
+/* orders (and phases) of a TSA of S samples */
+static int spectrum_of(const double *tsa, size_t S, spectrum *sp)
+{
+    sp->S = S;
+    sp->amp = malloc(S / 2 * sizeof *sp->amp);
+    sp->phase = malloc(S / 2 * sizeof *sp->phase);
+    if (sp->amp == NULL || sp->phase == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    gb_orders *o = gb_orders_create(S);
+    if (o == NULL)
+        return gb_error_code();
+    int rc = gb_orders_execute(o, tsa, sp->amp, sp->phase);
+    gb_orders_destroy(o);
+    return rc;
+}
+
+static int is_selected(const angle_args *a, const gb_channel *ch)
+{
+    if (a->channels != NULL) {
+        for (size_t i = 0; i < a->n_channels; i++)
+            if (strcmp(a->channels[i], ch->name) == 0)
+                return 1;
+        return 0;
+    }
+    return ch->ppr == 0 && strcmp(ch->name, "time_at_angle_s") != 0;
+}
+
+/* angle-domain recording: TSA over its revolutions, then orders */
+static int from_angle_domain(const angle_args *a, gb_recording **rec_out, spectrum **out, size_t *n_out)
+{
+    int rc = 0;
+    gb_recording *rec = cli_read_recording("orders", a->rec, a->names, (const char *const *)a->channels,
+                                           a->n_channels, &rc);
+    if (rec == NULL)
+        return rc;
+    *rec_out = rec;
+    size_t total = gb_recording_count(rec), n = 0;
+    spectrum *sp = calloc(total > 0 ? total : 1, sizeof *sp);
+    double *tsa = NULL;
+    if (sp == NULL)
+        return cli_fail("orders", GB_ENOMEM, "out of memory");
+    for (size_t i = 0; i < total; i++) {
+        gb_channel ch;
+        gb_recording_channel(rec, i, &ch);
+        if (!is_selected(a, &ch))
+            continue;
+        double r = ch.sample_rate;
+        if (!(r >= 4.0 && r <= (double)(1 << 24) && r == floor(r) && fmod(r, 2.0) == 0.0)) {
+            rc = cli_usage("orders", "channel '%s' is not in the angle domain: its sample rate %g is "
+                                     "not an even number of samples per revolution; give --tach to "
+                                     "process a time recording", ch.name, r);
+            break;
+        }
+        size_t S = (size_t)r;
+        if (ch.length < S || ch.length % S != 0) {
+            rc = cli_fail("orders", GB_EDATA, "channel '%s': %zu samples are not whole revolutions of %zu",
+                          ch.name, ch.length, S);
+            break;
+        }
+        if ((size_t)a->mesh_order >= S / 2) {
+            rc = cli_usage("orders", "--mesh-order %ld is not below S/2 = %zu of channel '%s'",
+                           a->mesh_order, S / 2, ch.name);
+            break;
+        }
+        spectrum *s = &sp[n++];
+        s->name = ch.name;
+        s->revolutions = ch.length / S;
+        free(tsa);
+        tsa = malloc(S * sizeof *tsa);
+        int lr = tsa == NULL ? gb_error_set(GB_ENOMEM, "out of memory")
+                             : gb_tsa_compute(ch.data, s->revolutions, S, tsa);
+        if (lr == GB_OK)
+            lr = spectrum_of(tsa, S, s);
+        if (lr != GB_OK) {
+            gb_error_prefix("channel '%s': ", ch.name);
+            rc = cli_fail("orders", lr, NULL);
+            break;
+        }
+        s->index = s->amp[a->mesh_order];
+    }
+    free(tsa);
+    if (rc != 0) {
+        free_spectra(sp, n);
+        return rc;
+    }
+    *out = sp;
+    *n_out = n;
+    return 0;
+}
+
+static int from_time_domain(const angle_args *a, gb_recording **rec_out, gb_chain_result **res_out,
+                            spectrum **out, size_t *n_out)
+{
+    int rc = angle_run_chain("orders", a, 0, rec_out, res_out);
+    if (rc != 0)
+        return rc;
+    const gb_chain_result *res = *res_out;
+    spectrum *sp = calloc(res->n_channels > 0 ? res->n_channels : 1, sizeof *sp);
+    if (sp == NULL)
+        return cli_fail("orders", GB_ENOMEM, "out of memory");
+    for (size_t i = 0; i < res->n_channels; i++) {
+        sp[i].name = res->channels[i].name;
+        sp[i].revolutions = res->revolutions;
+        if (spectrum_of(res->channels[i].tsa, res->samples_per_rev, &sp[i]) != GB_OK) {
+            free_spectra(sp, i + 1);
+            return cli_fail("orders", gb_error_code(), NULL);
+        }
+        sp[i].index = sp[i].amp[res->mesh_order];
+    }
+    *out = sp;
+    *n_out = res->n_channels;
+    return 0;
+}
+
+static size_t last_order(const angle_args *a, size_t S)
+{
+    size_t top = S / 2 - 1;
+    return a->max_order >= 0 && (size_t)a->max_order < top ? (size_t)a->max_order : top;
+}
+
+static json_t *orders_json(const angle_args *a, const spectrum *sp, size_t n)
+{
+    json_t *doc = json_object(), *chans = json_object();
+    if (doc == NULL || chans == NULL) {
+        json_decref(doc);
+        json_decref(chans);
+        return NULL;
+    }
+    for (size_t i = 0; i < n; i++) {
+        size_t m = last_order(a, sp[i].S) + 1;
+        double *deg = malloc(m * sizeof *deg);
+        json_t *o = json_object(), *amp = gb_json_doubles(sp[i].amp, m);
+        if (deg != NULL)
+            for (size_t k = 0; k < m; k++)
+                deg[k] = sp[i].phase[k] * 180.0 / M_PI;
+        json_t *ph = deg != NULL ? gb_json_doubles(deg, m) : NULL;
+        free(deg);
+        if (o == NULL || amp == NULL || ph == NULL) {
+            json_decref(o);
+            json_decref(amp);
+            json_decref(ph);
+            json_decref(chans);
+            json_decref(doc);
+            return NULL;
+        }
+        json_object_set_new(o, "orders", amp);
+        json_object_set_new(o, "phase_deg", ph);
+        json_object_set_new(o, "index", json_real(sp[i].index));
+        json_object_set_new(o, "samples_per_rev", json_integer((json_int_t)sp[i].S));
+        json_object_set_new(o, "revolutions", json_integer((json_int_t)sp[i].revolutions));
+        json_object_set_new(chans, sp[i].name, o);
+    }
+    json_object_set_new(doc, "channels", chans);
+    return doc;
+}
+
+static void orders_text(const angle_args *a, const spectrum *sp, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        printf("%schannel '%s': %zu revolutions of %zu samples, index (order %ld) %.9g\n",
+               i > 0 ? "\n" : "", sp[i].name, sp[i].revolutions, sp[i].S, a->mesh_order, sp[i].index);
+        printf("%7s  %16s  %10s\n", "order", "amplitude", "phase_deg");
+        for (size_t k = 0; k <= last_order(a, sp[i].S); k++)
+            printf("%7zu  %16.9g  %10.4f\n", k, sp[i].amp[k], sp[i].phase[k] * 180.0 / M_PI);
+    }
+}
+
+static int run_orders(int argc, char **argv)
+{
+    angle_args a;
+    int rc = angle_parse("orders", argc, argv, ANGLE_OPT_MESH | ANGLE_OPT_MAX_ORDER, &a);
+    if (rc != 0) {
+        angle_args_free(&a);
+        return rc;
+    }
+    gb_recording *rec = NULL;
+    gb_chain_result *res = NULL;
+    spectrum *sp = NULL;
+    size_t n = 0;
+    rc = a.tach != NULL ? from_time_domain(&a, &rec, &res, &sp, &n) : from_angle_domain(&a, &rec, &sp, &n);
+    if (rc == 0) {
+        if (a.json) {
+            rc = cli_print_json("orders", orders_json(&a, sp, n));
+        } else {
+            orders_text(&a, sp, n);
+            rc = cli_finish_stdout("orders");
+        }
+    }
+    free_spectra(sp, n);
+    gb_chain_result_destroy(res);
+    gb_recording_destroy(rec);
+    angle_args_free(&a);
+    return rc;
+}
+
+const gb_command gb_cmd_orders = { "orders", "order spectrum (amplitude, phase) of angle-domain signals",
+                                   usage_text, run_orders };

@@ -1,0 +1,115 @@
+/* `gearbench resample`: channels resampled at uniform angles of a reference shaft
+ * (SPEC 3.4: anti-aliased, band-limited), written as an angle-domain recording. */
+#include "angle_cli.h"
+#include "cli.h"
+
+#include "gearbench/output.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char usage_text[] =
+    "usage: gearbench resample REC --tach CH [--ppr N] [--samples-per-rev S]\n"
+    "                          [--channels a,b] [--tape-correction] [--repair-pulses]\n"
+    "                          [--falling] [--threshold V] [--names a,b,c] [--json]\n"
+    "                          -o OUT.h5|OUT.csv [--float32]\n"
+    "\n"
+    "Resample channels at S uniform angles per revolution of the shaft of tach\n"
+    "channel CH, over the whole revolutions the recording holds (from the first edge\n"
+    "of stripe 0 of the tape): low-passed first at 0.45 S orders of the lowest speed\n"
+    "seen, so that nothing above S/2 orders aliases, then interpolated band-limited\n"
+    "(order amplitudes within 1e-4).\n"
+    "\n"
+    "The output recording holds, for each processed channel, R * S samples in its own\n"
+    "unit whose 'sample_rate' is S samples per REVOLUTION (CSV: the time_s column is in\n"
+    "revolutions), plus a channel 'time_at_angle_s' (s) with the time of each angle\n"
+    "sample; meta: domain = \"angle\", samples_per_rev, revolutions, mean_rpm,\n"
+    "reference_tach, theta_start_rad. `gearbench orders OUT` takes it as input.\n"
+    "\n"
+    "options:\n"
+    "  --tach CH            reference tach channel (pulse train)\n"
+    "  --ppr N              edges per revolution (default: the channel's ppr attribute)\n"
+    "  --samples-per-rev S  angle samples per revolution, even, >= 4 (default 1024)\n"
+    "  --channels a,b       channels to resample (default: every channel without a ppr\n"
+    "                       attribute, other than the tach)\n"
+    "  --tape-correction    estimate the tape's stripe positions from this recording\n"
+    "  --repair-pulses      insert missing / drop extra pulses (default: refuse them)\n"
+    "  --falling            use falling edges (default rising)\n"
+    "  --threshold V        edge threshold (default: midway between the two levels)\n"
+    "  --names a,b,c        channel names of an audio-file recording\n"
+    "  -o, --output FILE    the output recording (required)\n"
+    "  --float32            store float32 in HDF5\n"
+    "  --json               print {\"output\", \"revolutions\", \"samples_per_rev\",\n"
+    "                       \"mean_rpm\", \"channels\": [names]} instead of the summary\n"
+    "  -h, --help           this text\n"
+    "\n"
+    "example:\n"
+    "  gearbench resample bench/1200rpm_4Nm.h5 --tach tach_worm --ppr 25 -o angle.h5\n"
+    "\n"
+    "exit codes: 0 ok, 64 bad option or unknown channel, 65 bad data, 66 missing\n"
+    "input, 73 cannot create the output, 74 I/O error\n";
+
+static int run_resample(int argc, char **argv)
+{
+    angle_args a;
+    int rc = angle_parse("resample", argc, argv,
+                         ANGLE_OPT_OUTPUT | ANGLE_OPT_FLOAT32 | ANGLE_OPT_TACH_REQUIRED, &a);
+    if (rc == 0 && a.output == NULL)
+        rc = cli_usage("resample", "no output: give -o OUT.h5 or OUT.csv");
+    if (rc == 0)
+        rc = angle_check_output("resample", &a);
+    if (rc != 0) {
+        angle_args_free(&a);
+        return rc;
+    }
+    gb_recording *rec = NULL;
+    gb_chain_result *res = NULL;
+    rc = angle_run_chain("resample", &a, 1, &rec, &res);
+    if (rc == 0) {
+        const size_t n = res->revolutions * res->samples_per_rev;
+        const double rate = (double)res->samples_per_rev;
+        gb_recording *out = gb_recording_create();
+        int lr = out == NULL ? GB_ENOMEM : angle_set_meta(out, res, a.tach);
+        for (size_t i = 0; lr == GB_OK && i < res->n_channels; i++) {
+            gb_channel ch;
+            gb_recording_get(rec, res->channels[i].name, &ch);
+            lr = gb_recording_add(out, res->channels[i].name, ch.unit, rate, res->channels[i].angle, n);
+        }
+        if (lr == GB_OK && gb_recording_find(out, "time_at_angle_s") < 0)
+            lr = gb_recording_add(out, "time_at_angle_s", "s", rate, res->t_query, n);
+        rc = lr != GB_OK ? cli_fail("resample", lr, NULL) : angle_write("resample", &a, out);
+        gb_recording_destroy(out);
+    }
+    if (rc == 0) {
+        if (a.json) {
+            json_t *doc = json_object(), *names = json_array();
+            if (doc != NULL && names != NULL) {
+                json_object_set_new(doc, "output", json_string(a.output));
+                json_object_set_new(doc, "revolutions", json_integer((json_int_t)res->revolutions));
+                json_object_set_new(doc, "samples_per_rev", json_integer((json_int_t)res->samples_per_rev));
+                json_object_set_new(doc, "mean_rpm", json_real(res->mean_rpm));
+                for (size_t i = 0; i < res->n_channels; i++)
+                    json_array_append_new(names, json_string(res->channels[i].name));
+                json_object_set_new(doc, "channels", names);
+            } else {
+                json_decref(doc);
+                json_decref(names);
+                doc = NULL;
+            }
+            rc = cli_print_json("resample", doc);
+        } else {
+            printf("resampled %zu channel%s over %zu revolutions of %zu samples (mean %.2f rpm) -> '%s'\n",
+                   res->n_channels, res->n_channels == 1 ? "" : "s", res->revolutions,
+                   res->samples_per_rev, res->mean_rpm, a.output);
+            rc = cli_finish_stdout("resample");
+        }
+    }
+    gb_chain_result_destroy(res);
+    gb_recording_destroy(rec);
+    angle_args_free(&a);
+    return rc;
+}
+
+const gb_command gb_cmd_resample = { "resample", "resample channels at uniform shaft angles (angle domain)",
+                                     usage_text, run_resample };

@@ -1,0 +1,176 @@
+/* `gearbench tsa`: the time synchronous average of every channel over the
+ * revolutions of a reference tach, its order spectrum and the mesh-order index
+ * (SPEC 3.4-3.7, section 7 fixes the JSON), optionally written as a recording. */
+#include "angle_cli.h"
+#include "cli.h"
+
+#include "gearbench/output.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char usage_text[] =
+    "usage: gearbench tsa REC --tach CH [--ppr N] [--samples-per-rev S] [--mesh-order K]\n"
+    "                     [--channels a,b] [--tape-correction] [--repair-pulses]\n"
+    "                     [--falling] [--threshold V] [--names a,b,c] [--json]\n"
+    "                     [-o OUT.h5|OUT.csv [--float32]]\n"
+    "\n"
+    "Time synchronous average (TSA) of each channel over the whole revolutions of the\n"
+    "shaft of tach channel CH: pulse edges -> shaft angle theta(t) -> anti-aliased,\n"
+    "band-limited resampling at S uniform angles per revolution -> mean over the\n"
+    "revolutions -> order spectrum (single-sided peak amplitudes) -> index, the\n"
+    "amplitude at the mesh order K (1 for the worm of a 1-start worm gear; Z_g over\n"
+    "gear revolutions). The anti-alias cut-off is 0.45 S orders at the lowest speed\n"
+    "seen. The TSA starts at the first edge of stripe 0 of the tape.\n"
+    "\n"
+    "options:\n"
+    "  --tach CH            reference tach channel (pulse train)\n"
+    "  --ppr N              edges per revolution of the tape (default: the channel's\n"
+    "                       ppr attribute)\n"
+    "  --samples-per-rev S  angle samples per revolution, even, >= 4 (default 1024)\n"
+    "  --mesh-order K       order of the index, 1 <= K < S/2 (default 1)\n"
+    "  --channels a,b       channels to process (default: every channel without a ppr\n"
+    "                       attribute, other than the tach)\n"
+    "  --tape-correction    estimate the zebra tape's stripe positions from this\n"
+    "                       recording (removes everything synchronous with this shaft\n"
+    "                       from its own angle; see SPEC 3.2)\n"
+    "  --repair-pulses      insert missing / drop extra pulses (default: refuse them)\n"
+    "  --falling            use falling edges (default rising)\n"
+    "  --threshold V        edge threshold in the channel's unit (default: midway\n"
+    "                       between its two levels)\n"
+    "  --names a,b,c        channel names of an audio-file recording\n"
+    "  --json               print {\"revolutions\": R, \"samples_per_rev\": S,\n"
+    "                       \"mean_rpm\": r, \"mesh_order\": K, \"tach\": CH,\n"
+    "                       \"channels\": {\"NAME\": {\"tsa\": [S values], \"orders\": [S/2\n"
+    "                       values: order 0 = mean .. S/2 - 1], \"index\": A}}}\n"
+    "  -o, --output FILE    write the TSAs as a recording (.csv: CSV, else HDF5): one\n"
+    "                       channel of S samples per processed channel, same unit, whose\n"
+    "                       'sample_rate' is S samples per REVOLUTION (so CSV's time_s\n"
+    "                       column is in revolutions); meta: domain = \"angle\",\n"
+    "                       samples_per_rev, revolutions, mean_rpm, reference_tach,\n"
+    "                       theta_start_rad\n"
+    "  --float32            with -o to HDF5: store float32\n"
+    "  -h, --help           this text\n"
+    "\n"
+    "Without --json, prints a table: channel, index and its three largest orders.\n"
+    "mean_rpm is the mean speed over the analysed revolutions.\n"
+    "\n"
+    "example:\n"
+    "  gearbench tsa bench/1200rpm_4Nm.h5 --tach tach_worm --ppr 25 \\\n"
+    "      --channels acc_worm_x,acc_worm_y --json\n"
+    "\n"
+    "exit codes: 0 ok, 64 bad option or unknown channel, 65 bad data (NaN, no pulses,\n"
+    "irregular pulses, too short), 66 missing or unreadable input, 73 cannot create\n"
+    "the output, 74 I/O error\n";
+
+static json_t *tsa_json(const gb_chain_result *res, const char *tach)
+{
+    json_t *doc = json_object(), *chans = json_object();
+    if (doc == NULL || chans == NULL) {
+        json_decref(doc);
+        json_decref(chans);
+        return NULL;
+    }
+    json_object_set_new(doc, "revolutions", json_integer((json_int_t)res->revolutions));
+    json_object_set_new(doc, "samples_per_rev", json_integer((json_int_t)res->samples_per_rev));
+    json_object_set_new(doc, "mean_rpm", json_real(res->mean_rpm));
+    json_object_set_new(doc, "mesh_order", json_integer((json_int_t)res->mesh_order));
+    json_object_set_new(doc, "tach", json_string(tach));
+    for (size_t i = 0; i < res->n_channels; i++) {
+        const gb_chain_channel *c = &res->channels[i];
+        json_t *o = json_object();
+        json_t *t = gb_json_doubles(c->tsa, res->samples_per_rev);
+        json_t *a = gb_json_doubles(c->orders, res->samples_per_rev / 2);
+        if (o == NULL || t == NULL || a == NULL) {
+            json_decref(o);
+            json_decref(t);
+            json_decref(a);
+            json_decref(chans);
+            json_decref(doc);
+            return NULL;
+        }
+        json_object_set_new(o, "tsa", t);
+        json_object_set_new(o, "orders", a);
+        json_object_set_new(o, "index", json_real(c->index));
+        json_object_set_new(chans, c->name, o);
+    }
+    json_object_set_new(doc, "channels", chans);
+    return doc;
+}
+
+static void tsa_text(const gb_chain_result *res, const char *tach)
+{
+    printf("tach '%s': %zu revolutions of %zu samples, mean %.2f rpm, mesh order %zu\n", tach,
+           res->revolutions, res->samples_per_rev, res->mean_rpm, res->mesh_order);
+    int w = 7;
+    for (size_t i = 0; i < res->n_channels; i++)
+        if ((int)strlen(res->channels[i].name) > w)
+            w = (int)strlen(res->channels[i].name);
+    printf("%-*s  %14s  %s\n", w, "channel", "index", "largest orders (order: amplitude)");
+    const size_t half = res->samples_per_rev / 2;
+    for (size_t i = 0; i < res->n_channels; i++) {
+        const gb_chain_channel *c = &res->channels[i];
+        printf("%-*s  %14.6g", w, c->name, c->index);
+        size_t top[3] = { 0, 0, 0 };
+        for (int r = 0; r < 3; r++) {
+            for (size_t k = 1; k < half; k++) {
+                int used = 0;
+                for (int q = 0; q < r; q++)
+                    used |= top[q] == k;
+                if (!used && (top[r] == 0 || c->orders[k] > c->orders[top[r]]))
+                    top[r] = k;
+            }
+            if (top[r] == 0)
+                continue;
+            char cell[64];
+            snprintf(cell, sizeof cell, "%zu: %.6g", top[r], c->orders[top[r]]);
+            printf(r < 2 ? "  %-20s" : "  %s", cell);
+        }
+        printf("\n");
+    }
+}
+
+static int run_tsa(int argc, char **argv)
+{
+    angle_args a;
+    int rc = angle_parse("tsa", argc, argv, ANGLE_OPT_OUTPUT | ANGLE_OPT_MESH | ANGLE_OPT_FLOAT32 |
+                                                ANGLE_OPT_TACH_REQUIRED, &a);
+    if (rc == 0)
+        rc = angle_check_output("tsa", &a);
+    if (rc != 0) {
+        angle_args_free(&a);
+        return rc;
+    }
+    gb_recording *rec = NULL;
+    gb_chain_result *res = NULL;
+    rc = angle_run_chain("tsa", &a, 0, &rec, &res);
+    if (rc == 0 && a.output != NULL) {
+        gb_recording *out = gb_recording_create();
+        int lr = out == NULL ? GB_ENOMEM : angle_set_meta(out, res, a.tach);
+        for (size_t i = 0; lr == GB_OK && i < res->n_channels; i++) {
+            gb_channel ch;
+            gb_recording_get(rec, res->channels[i].name, &ch);
+            lr = gb_recording_add(out, res->channels[i].name, ch.unit, (double)res->samples_per_rev,
+                                  res->channels[i].tsa, res->samples_per_rev);
+        }
+        rc = lr != GB_OK ? cli_fail("tsa", lr, NULL) : angle_write("tsa", &a, out);
+        gb_recording_destroy(out);
+    }
+    if (rc == 0) {
+        if (a.json) {
+            rc = cli_print_json("tsa", tsa_json(res, a.tach));
+        } else {
+            tsa_text(res, a.tach);
+            rc = cli_finish_stdout("tsa");
+        }
+    }
+    gb_chain_result_destroy(res);
+    gb_recording_destroy(rec);
+    angle_args_free(&a);
+    return rc;
+}
+
+const gb_command gb_cmd_tsa = { "tsa", "time synchronous average, order spectrum and mesh-order index",
+                                usage_text, run_tsa };

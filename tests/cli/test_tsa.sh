@@ -1,0 +1,128 @@
+#!/usr/bin/env bash
+# End-to-end `gearbench tsa` (SPEC section 7): the fixed JSON form on a recording of
+# known worm orders (tests/cli/angle_make_data.py), the index within 0.3 % of the
+# true amplitude, ppr from the attribute, channel selection, mesh order, text
+# output, -o as HDF5 and CSV (an angle-domain recording: rate = samples per
+# revolution), and the exit codes of bad input (64, 65, 66, 73).
+set -u
+G="${1:-${GEARBENCH:-}}"
+PY=/usr/bin/python3
+[ -x "$G" ] || { echo "usage: test_tsa.sh /path/to/gearbench" >&2; exit 2; }
+G=$(readlink -f "$G")
+HERE=$(cd "$(dirname "$0")" && pwd)
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+cd "$T"
+failures=0
+fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+pass() { echo "ok: $*"; }
+# expect CODE DESCRIPTION -- command...: run, keep stdout/stderr in out/err.
+expect() {
+    local want=$1 what=$2
+    shift 3
+    "$@" >out 2>err
+    local rc=$?
+    if [ "$rc" -ne "$want" ]; then
+        fail "$what: exit $rc, expected $want; stderr: $(cat err)"
+        return 1
+    fi
+    pass "$what (exit $rc)"
+}
+stderr_has() { grep -qF -- "$1" err || fail "stderr lacks '$1': $(cat err)"; }
+# check DESCRIPTION PYTHON: run python on the JSON in `out` (as d); it must print ok.
+check() {
+    local what=$1 r
+    r=$("$PY" -c "import json,sys,math
+d=json.load(open('out'))
+$2
+print('ok')" 2>&1) || true
+    [ "$r" = ok ] && pass "$what" || fail "$what: $r"
+}
+
+"$PY" "$HERE/angle_make_data.py" . || { echo "FAIL: cannot make the inputs" >&2; exit 1; }
+
+expect 0 "tsa --json" -- "$G" tsa rec.h5 --tach tach_worm --ppr 25 --json
+check "JSON form, lengths, index within 0.3 %, mean speed" "
+assert set(d) >= {'revolutions','samples_per_rev','mean_rpm','channels'}, d.keys()
+assert d['samples_per_rev'] == 1024 and 70 <= d['revolutions'] <= 80, (d['samples_per_rev'], d['revolutions'])
+assert abs(d['mean_rpm'] / 1200 - 1) < 5e-3, d['mean_rpm']
+assert sorted(d['channels']) == ['acc_worm_x', 'acc_worm_y'], sorted(d['channels'])
+x, y = d['channels']['acc_worm_x'], d['channels']['acc_worm_y']
+assert len(x['tsa']) == 1024 and len(x['orders']) == 512
+assert abs(x['index'] / 1.5 - 1) < 3e-3, x['index']
+assert abs(y['index'] / 0.7 - 1) < 3e-3, y['index']
+assert x['index'] == x['orders'][1]
+assert abs(x['orders'][2] / 0.4 - 1) < 5e-3 and abs(y['orders'][2] / 0.4 - 1) < 5e-3
+assert abs(sum(x['tsa']) / 1024 - x['orders'][0]) < 1e-12"
+cp out full.json
+
+expect 0 "ppr from the channel attribute" -- "$G" tsa rec.h5 --tach tach_worm --json
+check "same result without --ppr" "
+f = json.load(open('full.json'))
+assert d['channels']['acc_worm_y']['index'] == f['channels']['acc_worm_y']['index']"
+
+expect 0 "--channels, --samples-per-rev, --mesh-order" -- \
+    "$G" tsa rec.h5 --tach tach_worm --channels acc_worm_y --samples-per-rev 256 --mesh-order 2 --json
+check "one channel, S = 256, index at order 2" "
+assert list(d['channels']) == ['acc_worm_y'] and d['samples_per_rev'] == 256
+c = d['channels']['acc_worm_y']
+assert len(c['tsa']) == 256 and len(c['orders']) == 128
+assert c['index'] == c['orders'][2] and abs(c['index'] / 0.4 - 1) < 3e-3, c['index']"
+
+expect 0 "text output" -- "$G" tsa rec.h5 --tach tach_worm
+grep -q "^channel .*index" out && grep -q "^acc_worm_x " out && grep -q "revolutions of 1024 samples" out \
+    && pass "text table" || fail "text table: $(cat out)"
+
+expect 0 "-o HDF5" -- "$G" tsa rec.h5 --tach tach_worm -o tsa.h5
+"$PY" - <<'PYEOF' && pass "TSA recording: rate = samples per revolution, meta" || fail "TSA recording content"
+import h5py, json
+f = h5py.File('tsa.h5', 'r')
+d = json.load(open('full.json'))
+assert sorted(f['channels']) == ['acc_worm_x', 'acc_worm_y'], list(f['channels'])
+for name in ('acc_worm_x', 'acc_worm_y'):
+    ds = f['channels'][name]
+    assert ds.shape == (1024,) and ds.attrs['sample_rate'] == 1024.0
+    assert max(abs(a - b) for a, b in zip(ds[()], d['channels'][name]['tsa'])) == 0.0
+m = f['meta'].attrs
+dom = m['domain']
+assert (dom.decode() if isinstance(dom, bytes) else dom) == 'angle'
+assert m['samples_per_rev'] == 1024 and m['revolutions'] == d['revolutions']
+PYEOF
+expect 0 "-o CSV" -- "$G" tsa rec.h5 --tach tach_worm -o tsa.csv
+grep -v '^#' tsa.csv > tsa_rows.csv
+[ "$(head -1 tsa_rows.csv)" = "time_s,acc_worm_x,acc_worm_y" ] && [ "$(wc -l < tsa_rows.csv)" -eq 1025 ] \
+    && grep -q "^# sample_rate_hz = 1024" tsa.csv \
+    && pass "CSV: header, rate and 1024 rows" || fail "CSV: $(head -3 tsa.csv); $(wc -l < tsa_rows.csv) lines"
+
+# --- failures
+expect 64 "no --tach" -- "$G" tsa rec.h5 --json
+stderr_has "--tach"
+expect 64 "odd --samples-per-rev" -- "$G" tsa rec.h5 --tach tach_worm --samples-per-rev 1023
+stderr_has "odd"
+expect 64 "--samples-per-rev below 4" -- "$G" tsa rec.h5 --tach tach_worm --samples-per-rev 2
+expect 64 "--mesh-order above S/2" -- "$G" tsa rec.h5 --tach tach_worm --mesh-order 512
+expect 64 "bad --ppr" -- "$G" tsa rec.h5 --tach tach_worm --ppr 0
+expect 64 "unknown option" -- "$G" tsa rec.h5 --tach tach_worm --frobnicate
+expect 64 "two recordings" -- "$G" tsa rec.h5 rec.h5 --tach tach_worm
+expect 64 "unknown channel" -- "$G" tsa rec.h5 --tach tach_worm --channels acc_worm_q
+stderr_has "acc_worm_q"
+expect 64 "unknown tach" -- "$G" tsa rec.h5 --tach tach_nope
+stderr_has "tach_nope"
+expect 64 "tach without ppr" -- "$G" tsa noppr.h5 --tach tach_worm
+stderr_has "--ppr"
+expect 0 "tach without ppr, --ppr given" -- "$G" tsa noppr.h5 --tach tach_worm --ppr 25
+expect 65 "NaN in a channel" -- "$G" tsa nan.h5 --tach tach_worm
+stderr_has "acc_worm_y"
+stderr_has "NaN"
+expect 65 "too short for one revolution" -- "$G" tsa short.h5 --tach tach_worm
+expect 66 "missing file" -- "$G" tsa nothere.h5 --tach tach_worm
+expect 73 "unwritable -o" -- "$G" tsa rec.h5 --tach tach_worm -o "$T/no/such/dir/x.h5"
+[ ! -e "$T/no" ] && pass "no partial output" || fail "partial output left"
+expect 64 "-o onto the input" -- "$G" tsa rec.h5 --tach tach_worm -o rec.h5
+"$PY" -c "import h5py; h5py.File('rec.h5','r')['channels']['acc_worm_x']" && pass "input untouched" \
+    || fail "input damaged"
+expect 0 "--help" -- "$G" tsa --help
+grep -q "^usage: gearbench tsa" out && grep -q "example" out && pass "usage text" || fail "usage text"
+
+echo "$failures failure(s)"
+[ "$failures" -eq 0 ]
