@@ -126,9 +126,10 @@ gb_sweep *gb_sweep_create(const gb_params *base);
 void gb_sweep_destroy(gb_sweep *s);
 
 /* Add an axis from "section.key=v1,v2,..." (spaces around items allowed). Every value
- * is checked now by gb_params_set on a copy of the base: GB_ECONFIG naming the key for
- * an unknown key or a bad value; GB_EINVAL for an empty list or item, a key varied
- * twice, more than GB_SWEEP_MAX_AXES axes or more than GB_SWEEP_MAX_POINTS points. */
+ * is checked now, on a copy of the base, by gb_params_set and gb_params_validate:
+ * GB_ECONFIG naming the key for an unknown key, a malformed value or one out of range
+ * (e.g. friction.mu=-1); GB_EINVAL for an empty list or item, a value listed twice, a
+ * key varied twice, more than GB_SWEEP_MAX_AXES axes or GB_SWEEP_MAX_POINTS points. */
 int gb_sweep_add_axis(gb_sweep *s, const char *spec);
 /* The same with the key and the values given separately (copied). */
 int gb_sweep_add_axis_values(gb_sweep *s, const char *key, const char *const *values,

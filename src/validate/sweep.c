@@ -152,8 +152,9 @@ int gb_sweep_add_axis_values(gb_sweep *s, const char *key, const char *const *va
         }
         /* Unknown key and bad value are found now, not half-way through a grid. */
         gb_params trial = s->base;
-        if ((rc = apply_value(&trial, a.key, a.values[i])) != GB_OK) {
-            gb_error_prefix("--vary: ");
+        if ((rc = apply_value(&trial, a.key, a.values[i])) != GB_OK ||
+            (rc = gb_params_validate(&trial)) != GB_OK) {
+            gb_error_prefix("--vary %s=%s: ", a.key, a.values[i]);
             goto fail;
         }
         for (size_t j = 0; j < i; j++)

@@ -145,9 +145,7 @@ static int contribution_grid(gb_report *rep, const gb_sweep_result *r, size_t a,
                 gb_chart_destroy(c);
                 break;
             }
-            char cell[32];
-            snprintf(cell, sizeof cell, "%s %s", gb_contrib_body_name(b), gb_contrib_dir_name(d));
-            rc = gb_report_add_chart(rep, c, cell);
+            rc = gb_report_add_chart(rep, c, NULL);
         }
     if (rc == GB_OK)
         rc = gb_report_grid_end(rep);
@@ -196,11 +194,10 @@ static int index_grid(gb_report *rep, const gb_sweep_result *r, size_t a,
             gb_chart_destroy(c);
             break;
         }
-        rc = gb_report_add_chart(rep, c, title);
+        rc = gb_report_add_chart(rep, c, NULL);
     }
     for (int which = 0; which < 2 && rc == GB_OK; which++) {
-        const char *title = which == 0 ? "Efficiency (mean output / input power)"
-                                       : "Index_TSA of the transmission error";
+        const char *title = which == 0 ? "Efficiency (P_out / P_in)" : "Index_TSA, te";
         int numeric;
         gb_chart *c = axis_chart(g, a, title, which == 0 ? "efficiency" : "te (m)", x, &numeric);
         if (c == NULL) {
@@ -218,7 +215,7 @@ static int index_grid(gb_report *rep, const gb_sweep_result *r, size_t a,
             gb_chart_destroy(c);
             break;
         }
-        rc = gb_report_add_chart(rep, c, which == 0 ? "efficiency" : "TE index");
+        rc = gb_report_add_chart(rep, c, NULL);
     }
     if (rc == GB_OK)
         rc = gb_report_grid_end(rep);
@@ -365,7 +362,13 @@ static int build(gb_report *rep, const gb_sweep_result *r)
     for (size_t i = 0; i < sizeof shown / sizeof shown[0] && rc == GB_OK; i++) {
         if (gb_params_format(gb_sweep_base(g), shown[i], val, sizeof val) != GB_OK)
             continue;
-        snprintf(text, sizeof text, "%.900s (base)", val);
+        double v;
+        if (is_number(val, &v)) {
+            char nb[48];
+            snprintf(text, sizeof text, "%s (base)", gb_format_number(v, 6, nb, sizeof nb));
+        } else {
+            snprintf(text, sizeof text, "%.900s (base)", val);
+        }
         rc = gb_report_fact(rep, shown[i], text);
     }
     if (rc == GB_OK)
