@@ -296,6 +296,73 @@ static void rk4_recording_and_zero_speed(void **state)
     assert_null(rec);
 }
 
+typedef struct mean_acc {
+    double torque, bearing[6];
+    size_t n;
+} mean_acc;
+
+static int mean_observer(const gb_model_state *s, void *user)
+{
+    mean_acc *a = user;
+    a->torque += s->input_torque;
+    for (int i = 0; i < 3; i++) {
+        a->bearing[i] += s->bearing_worm[i];
+        a->bearing[3 + i] += s->bearing_gear[i];
+    }
+    a->n++;
+    return 0;
+}
+
+/* The shipped parameters with the shipped FE-derived surface (datasets/). */
+static void shipped_gearbox(void **state)
+{
+    (void)state;
+    char path[GB_PATH_MAX];
+    assert_int_equal(gb_params_default_path(path, sizeof path), GB_OK);
+    gb_params p;
+    gb_params_init(&p);
+    assert_int_equal(gb_params_load(&p, path), GB_OK);
+    p.duration_s = 0.25;
+    p.settle_s = 0.05;
+    mean_acc a = {0};
+    assert_int_equal(gb_simulate_observe(&p, mean_observer, &a, NULL, NULL, NULL), GB_OK);
+    double lam = atan(45.2 / 480.0), c = cos(20.0 * M_PI / 180.0);
+    double eta = (c - 0.05 * tan(lam)) / (c + 0.05 / tan(lam));
+    assert_close(8.0 / 30.0 / (a.torque / (double)a.n), eta, 1e-6, 0);
+    double q[8];
+    assert_int_equal(gb_statics(&p, q, NULL, NULL), GB_OK);
+    for (int i = 0; i < 3; i++) {
+        assert_close(a.bearing[i] / (double)a.n, 1e8 * q[i], 1e-3, 1e-5);
+        assert_close(a.bearing[3 + i] / (double)a.n, 1e8 * q[4 + i], 1e-3, 1e-5);
+    }
+    /* the surface's analytic derivatives agree with the model's finite differences */
+    gb_model *m = gb_model_create(&p);
+    assert_non_null(m);
+    double y[16] = {0}, J[256], dfdt[16];
+    memcpy(y, q, sizeof q);
+    y[8 + 3] = 0.2;
+    y[8 + 7] = -0.01;
+    for (int k = 0; k < 5; k++) {
+        double t = 0.0123 + 0.0071 * k;
+        gb_model_jacobian(t, y, J, dfdt, m);
+        for (int j = 0; j < 8; j++) {
+            double h = j == 3 || j == 7 ? 1e-9 : 1e-11, yp[16], ym[16], fp[16], fm[16];
+            memcpy(yp, y, sizeof yp);
+            memcpy(ym, y, sizeof ym);
+            yp[j] += h;
+            ym[j] -= h;
+            gb_model_rhs(t, yp, fp, m);
+            gb_model_rhs(t, ym, fm, m);
+            for (int i = 8; i < 16; i++)
+                assert_close(J[i * 16 + j], (fp[i] - fm[i]) / (2 * h),
+                             1e-6 * fabs(J[i * 16 + i - 8]) + 1e-9, 1e-4);
+        }
+    }
+    gb_model_destroy(m);
+    /* the paper's rk4 step is refused here too */
+    assert_int_equal(gb_rk4_check(&p, 1e-5, NULL, NULL, 0), GB_EUNSTABLE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -304,6 +371,7 @@ int main(void)
         cmocka_unit_test(tach_counts_ppr_per_revolution_in_all_cases),
         cmocka_unit_test(chain_on_the_simulation_finds_the_models_amplitude),
         cmocka_unit_test(rk4_recording_and_zero_speed),
+        cmocka_unit_test(shipped_gearbox),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
