@@ -1,6 +1,6 @@
 /* Benchmark: mesh stiffness surface evaluations per second on one core (target
  * > 50 M/s), for the shipped surface (or a synthetic 48 x 16 one), with and without
- * derivatives (best of 7 runs each), at random points and along a slowly moving trajectory like the
+ * derivatives (thread CPU time, best of 7 runs each), at random points and along a slowly moving trajectory like the
  * integrator's (p advancing with the worm angle, delta oscillating).
  * usage: bench_mesh_eval [SURFACE.csv] */
 #include "gearbench/error.h"
@@ -13,10 +13,12 @@
 
 enum { N = 1 << 16, REPS = 100, TRIALS = 7 };
 
+/* CPU time of this thread: the rate on one core, not diluted by the other processes
+ * that share the machine (wall time would count the time the scheduler gives them). */
 static double now(void)
 {
     struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 

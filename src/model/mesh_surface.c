@@ -25,16 +25,19 @@ typedef struct axis {
     uint32_t *bucket;  /* nbucket first-cell indices */
     size_t nbucket;
     double lo, scale;  /* bucket = (x - lo) * scale */
+    int single;        /* buckets narrower than every cell: one step at most */
 } axis;
 
 struct gb_mesh_surface {
     axis ap, ad;
     double *k;         /* np * nd node values, copied */
-    double *coef;      /* ap.ncell * ad.ncell * 16 bicubic coefficients: a[4 j + i] of
-                          u^i v^j, so that the four u-rows evaluate side by side */
+    double *coef;      /* ap.ncell * ad.ncell * CELL doubles: 16 bicubic coefficients
+                          a[4 j + i] of u^i v^j (the four u-rows evaluate side by
+                          side), then 12 of d/ddelta, b[4 j + i] of u^i v^j, already
+                          divided by the cell width */
 };
 
-enum { MAX_BUCKETS = 1 << 16 };
+enum { MAX_BUCKETS = 1 << 16, CELL = 28 };
 
 static int axis_init(axis *a, const double *x, size_t n, int periodic)
 {
@@ -62,7 +65,8 @@ static int axis_init(axis *a, const double *x, size_t n, int periodic)
     if (nb > MAX_BUCKETS)
         nb = MAX_BUCKETS;
     a->nbucket = nb;
-    a->bucket = malloc(nb * sizeof *a->bucket);
+    a->single = span > 0.0 && span / (double)nb < hmin * (1.0 - 1e-9);
+    a->bucket = malloc((nb + 1) * sizeof *a->bucket);   /* + 1: x at the very top */
     if (a->bucket == NULL)
         return gb_error_set(GB_ENOMEM, "out of memory");
     a->lo = x[0];
@@ -74,6 +78,7 @@ static int axis_init(axis *a, const double *x, size_t n, int periodic)
             c++;
         a->bucket[b] = (uint32_t)c;
     }
+    a->bucket[nb] = (uint32_t)(a->ncell - 1);
     return GB_OK;
 }
 
@@ -84,20 +89,28 @@ static void axis_free(axis *a)
     free(a->bucket);
 }
 
-/* The cell holding x (already within [x[0], x[n]] for this axis) and the local
- * coordinate in [0, 1]. Branch-free but for the (rarely taken) bucket walk. */
+/* The cell holding x and the local coordinate in [0, 1]. x must lie in
+ * [x[0], x[ncell]] (the callers clamp or wrap it first), so fb is in [0, nbucket].
+ * Branch-free but for the walk on grids too uneven for the bucket table. */
 static inline size_t axis_locate(const axis *a, double x, double *t)
 {
     double fb = (x - a->lo) * a->scale;
-    /* a signed conversion is one instruction; fb is in [0, nbucket] here */
-    long b = (long)(fb > 0.0 ? fb : 0.0);
-    b = b < (long)a->nbucket ? b : (long)a->nbucket - 1;
+    long b = (long)fb;   /* a signed conversion is one instruction */
+    b = b < (long)a->nbucket ? b : (long)a->nbucket;
     size_t c = a->bucket[b];
-    while (c + 1 < a->ncell && a->x[c + 1] <= x)
-        c++;
-    /* fb may have rounded up into the next bucket, whose first cell starts after x */
-    while (c > 0 && x < a->x[c])
-        c--;
+    if (a->single) {
+        /* a bucket holds at most one node: one step forward, or one back when fb
+         * rounded up into the next bucket (x has n + 1 entries: x[c + 1] exists;
+         * x >= x[0], so no step back from cell 0) */
+        c += (size_t)(a->x[c + 1] <= x);
+        c = c < a->ncell ? c : a->ncell - 1;
+        c -= (size_t)(x < a->x[c]);
+    } else {
+        while (c + 1 < a->ncell && a->x[c + 1] <= x)
+            c++;
+        while (c > 0 && x < a->x[c])
+            c--;
+    }
     double u = (x - a->x[c]) * a->inv_h[c];
     u = u < 0.0 ? 0.0 : u;
     *t = u > 1.0 ? 1.0 : u;
@@ -219,7 +232,7 @@ gb_mesh_surface *gb_mesh_surface_create(const double *p, size_t np, const double
         goto fail;
     size_t nn = np * nd, ncp = s->ap.ncell, ncd = s->ad.ncell;
     s->k = malloc(nn * sizeof *s->k);
-    s->coef = malloc(ncp * ncd * 16 * sizeof *s->coef);
+    s->coef = malloc(ncp * ncd * CELL * sizeof *s->coef);
     fp = malloc(nn * sizeof *fp);
     fd = malloc(nn * sizeof *fd);
     fpd = malloc(nn * sizeof *fpd);
@@ -258,7 +271,7 @@ gb_mesh_surface *gb_mesh_surface_create(const double *p, size_t np, const double
                 { fp[N(i1, j0)] * hp, fp[N(i1, j1)] * hp, fpd[N(i1, j0)] * hp * hd, fpd[N(i1, j1)] * hp * hd },
             };
 #undef N
-            double G[4][4], *a = s->coef + (ci * ncd + cj) * 16;
+            double G[4][4], *a = s->coef + (ci * ncd + cj) * CELL;
             for (int col = 0; col < 4; col++) {
                 double c[4];
                 hermite(F[0][col], F[1][col], F[2][col], F[3][col], c);
@@ -289,6 +302,10 @@ gb_mesh_surface *gb_mesh_surface_create(const double *p, size_t np, const double
                     a[12] += step;
                 }
             }
+            double idd = nd > 1 ? s->ad.inv_h[cj] : 0.0;
+            for (int i = 0; i < 4; i++)
+                for (int j = 0; j < 3; j++)
+                    a[16 + 4 * j + i] = (double)(j + 1) * a[4 * (j + 1) + i] * idd;
         }
     }
     free(fp); free(fd); free(fpd); free(tmp);
@@ -323,7 +340,14 @@ void gb_mesh_surface_destroy(gb_mesh_surface *s)
 double gb_mesh_surface_eval(const gb_mesh_surface *s, double p, double delta,
                             double *dk_dp, double *dk_ddelta)
 {
-    if (!(delta > 0.0) || !(fabs(p) <= DBL_MAX)) {
+    double pw;
+    if (delta > 0.0 && fabs(p) < 4e15) {
+        /* frac(p) without a libm call: exact, |p| < 2^52 converts exactly */
+        pw = p - (double)(long long)p;
+        pw += pw < 0.0 ? 1.0 : 0.0;
+    } else if (delta > 0.0 && isfinite(p)) {
+        pw = p - floor(p);
+    } else {
         /* contact loss; NaN in gives NaN out rather than an arbitrary cell */
         double r = (isnan(delta) || !isfinite(p)) ? NAN : 0.0;
         if (dk_dp) *dk_dp = r;
@@ -331,14 +355,6 @@ double gb_mesh_surface_eval(const gb_mesh_surface *s, double p, double delta,
         return r;
     }
     const axis *ap = &s->ap, *ad = &s->ad;
-    double pw;
-    if (fabs(p) < 4e15) {
-        /* frac(p) without a libm call: exact, |p| < 2^52 converts exactly */
-        pw = p - (double)(long long)p;
-        pw += pw < 0.0 ? 1.0 : 0.0;
-    } else {
-        pw = p - floor(p);
-    }
     pw += pw < ap->x[0] ? 1.0 : 0.0;
     double u, v;
     size_t ci = axis_locate(ap, pw, &u);
@@ -346,9 +362,8 @@ double gb_mesh_surface_eval(const gb_mesh_surface *s, double p, double delta,
     double dlo = ad->x[0], dhi = ad->x[ad->n - 1];
     double dc = delta < dlo ? dlo : delta;
     dc = dc > dhi ? dhi : dc;
-    double inside = (double)((delta >= dlo) & (delta <= dhi));
     size_t cj = axis_locate(ad, dc, &v);
-    const double *a = s->coef + (ci * ad->ncell + cj) * 16;
+    const double *a = s->coef + (ci * ad->ncell + cj) * CELL;
     double v2 = v * v, v3 = v2 * v;
     double r[4];
     for (int i = 0; i < 4; i++)
@@ -360,10 +375,13 @@ double gb_mesh_surface_eval(const gb_mesh_surface *s, double p, double delta,
     if (dk_dp)
         gp = ((3.0 * r[3] * u + 2.0 * r[2]) * u + r[1]) * ap->inv_h[ci];
     if (dk_ddelta) {
-        double w1 = 2.0 * v, w2 = 3.0 * v2, dr[4];
+        const double *b = a + 16;
+        double dr[4];
         for (int i = 0; i < 4; i++)
-            dr[i] = a[4 + i] + (a[8 + i] * w1 + a[12 + i] * w2);
-        gd = inside * (((dr[3] * u + dr[2]) * u + dr[1]) * u + dr[0]) * ad->inv_h[cj];
+            dr[i] = b[i] + (b[4 + i] * v + b[8 + i] * v2);
+        gd = ((dr[3] * u + dr[2]) * u + dr[1]) * u + dr[0];
+        if (delta != dc)
+            gd = 0.0;   /* clamped: flat in delta */
     }
     if (dk_dp) *dk_dp = gp;
     if (dk_ddelta) *dk_ddelta = gd;
