@@ -69,7 +69,7 @@ static void print_table(const gb_params *p, const gb_contributions *c)
            p->normal_force == GB_NORMAL_ELASTIC ? "elastic" : "total", c->revolutions,
            c->samples_per_rev, c->mesh_order, 2 * c->mesh_order, 3 * c->mesh_order);
     printf("%-9s %-33s | %-33s | %s\n", "", "mean (N, paper Fig. 26)",
-           "sum of 3 mesh harmonics (N, Fig. 27)", "bearing (N)");
+           "sum of 3 harmonics (N, Fig. 27)", "bearing (N)");
     printf("%-4s %-4s %10s %11s %10s | %10s %11s %10s | %10s %10s\n", "body", "dir", "mesh",
            "viscous", "friction", "mesh", "viscous", "friction", "mean", "Index_TSA");
     for (int b = 0; b < GB_CONTRIB_BODIES; b++)
