@@ -20,10 +20,10 @@ static const char usage_text[] =
     "order k (order 0: the mean); the index is the amplitude at the mesh order.\n"
     "\n"
     "Without --tach, REC is an angle-domain recording (`gearbench tsa -o` or\n"
-    "`gearbench resample -o`): a channel's 'sample_rate' is its samples per\n"
-    "revolution S (even, >= 4) and its length a whole number of revolutions, which\n"
-    "are averaged first. With --tach, REC is a time recording and goes through the\n"
-    "chain of `gearbench tsa` (same options).\n"
+    "`gearbench resample -o`; any recording with meta domain = \"angle\"): a channel's\n"
+    "'sample_rate' is its samples per revolution S (even, >= 4) and its length a\n"
+    "whole number of revolutions, which are averaged first. With --tach, REC is a\n"
+    "time recording and goes through the chain of `gearbench tsa` (same options).\n"
     "\n"
     "options:\n"
     "  --channels a,b       channels (default: all but pulse channels and\n"
@@ -100,6 +100,11 @@ static int from_angle_domain(const angle_args *a, gb_recording **rec_out, spectr
     if (rec == NULL)
         return rc;
     *rec_out = rec;
+    const char *domain = NULL;
+    if (gb_recording_get_meta_string(rec, "domain", &domain) != GB_OK || strcmp(domain, "angle") != 0)
+        return cli_usage("orders", "'%s' is not an angle-domain recording (it has no meta domain = "
+                                   "\"angle\", as `tsa -o` and `resample -o` write); give --tach to "
+                                   "process a time recording", a->rec);
     size_t total = gb_recording_count(rec), n = 0;
     spectrum *sp = calloc(total > 0 ? total : 1, sizeof *sp);
     double *tsa = NULL;

@@ -27,10 +27,18 @@ int gb_tsa_compute(const double *y, size_t revolutions, size_t samples_per_rev, 
             tsa[j] += row[j];
     }
     const double inv = 1.0 / (double)revolutions;
+    int bad = 0;
     for (size_t j = 0; j < S; j++) {
         tsa[j] *= inv;
-        if (!isfinite(tsa[j]))
-            return gb_error_set(GB_EDATA, "tsa: the signal is not finite (angle sample %zu)", j);
+        bad |= !isfinite(tsa[j]);
+    }
+    if (bad) {
+        /* name the first culprit (a sum of finite values can overflow, too) */
+        for (size_t i = 0; i < revolutions * S; i++)
+            if (!isfinite(y[i]))
+                return gb_error_set(GB_EDATA, "signal has %s at sample %zu (revolution %zu)",
+                                    isnan(y[i]) ? "NaN" : "Inf", i, i / S);
+        return gb_error_set(GB_EDATA, "the TSA overflows (values near the largest double)");
     }
     return GB_OK;
 }

@@ -10,7 +10,8 @@ The worm turns at 1200 rpm with a 2 % speed fluctuation at 1.3 Hz, from angle 0.
   acc_worm_y  0.7 cos(theta - 1.0) + 0.4 cos(2 theta + 0.5)                   (float64)
 Files: rec.h5 (all of the above), noppr.h5 (tach_worm without ppr), nan.h5 (a NaN in
 acc_worm_y), short.h5 (0.02 s), angle_bad.h5 (an angle-domain channel of 100 samples at
-64 per revolution: not whole revolutions), angle_nan.h5 (64 per rev, 2 revolutions, a NaN).
+64 per revolution: not whole revolutions), angle_nan.h5 (64 per rev, 2 revolutions, a NaN);
+both with meta domain = "angle".
 usage: angle_make_data.py DIR"""
 import os
 import sys
@@ -68,10 +69,12 @@ def main():
     write(os.path.join(out, "nan.h5"), bad)
     m = int(0.02 * FS)
     write(os.path.join(out, "short.h5"), {k: (v[0][:m], v[1], v[2], v[3]) for k, v in base.items()})
-    write(os.path.join(out, "angle_bad.h5"), {"a": (np.cos(2 * np.pi * np.arange(100) / 64), 64.0, 0, "")})
+    angle = {"domain": "angle", "samples_per_rev": 64.0}
+    write(os.path.join(out, "angle_bad.h5"), {"a": (np.cos(2 * np.pi * np.arange(100) / 64), 64.0, 0, "")},
+          angle)
     an = np.cos(2 * np.pi * np.arange(128) / 64)
     an[70] = np.nan
-    write(os.path.join(out, "angle_nan.h5"), {"a": (an, 64.0, 0, "")})
+    write(os.path.join(out, "angle_nan.h5"), {"a": (an, 64.0, 0, "")}, angle)
 
 
 if __name__ == "__main__":

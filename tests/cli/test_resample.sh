@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# End-to-end `gearbench resample`: angle-domain recording of the known-order inputs
+# (tests/cli/angle_make_data.py): R * S samples per channel, rate = samples per
+# revolution, time_at_angle_s ascending, its TSA identical to `gearbench tsa`'s (the
+# same summation), CSV output, and the exit codes of bad input (64, 65, 66, 73).
+set -u
+G="${1:-${GEARBENCH:-}}"
+PY=/usr/bin/python3
+[ -x "$G" ] || { echo "usage: test_resample.sh /path/to/gearbench" >&2; exit 2; }
+G=$(readlink -f "$G")
+HERE=$(cd "$(dirname "$0")" && pwd)
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+cd "$T"
+failures=0
+fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+pass() { echo "ok: $*"; }
+# expect CODE DESCRIPTION -- command...: run, keep stdout/stderr in out/err.
+expect() {
+    local want=$1 what=$2
+    shift 3
+    "$@" >out 2>err
+    local rc=$?
+    if [ "$rc" -ne "$want" ]; then
+        fail "$what: exit $rc, expected $want; stderr: $(cat err)"
+        return 1
+    fi
+    pass "$what (exit $rc)"
+}
+stderr_has() { grep -qF -- "$1" err || fail "stderr lacks '$1': $(cat err)"; }
+# check DESCRIPTION PYTHON: run python on the JSON in `out` (as d); it must print ok.
+check() {
+    local what=$1 r
+    r=$("$PY" -c "import json,sys,math
+d=json.load(open('out'))
+$2
+print('ok')" 2>&1) || true
+    [ "$r" = ok ] && pass "$what" || fail "$what: $r"
+}
+
+"$PY" "$HERE/angle_make_data.py" . || { echo "FAIL: cannot make the inputs" >&2; exit 1; }
+
+expect 0 "tsa for reference" -- "$G" tsa rec.h5 --tach tach_worm --samples-per-rev 256 --json
+cp out tsa.json
+expect 0 "resample -o HDF5 --json" -- "$G" resample rec.h5 --tach tach_worm --samples-per-rev 256 -o angle.h5 --json
+check "summary JSON" "
+t = json.load(open('tsa.json'))
+assert d['output'] == 'angle.h5' and d['samples_per_rev'] == 256
+assert d['revolutions'] == t['revolutions'] and d['channels'] == ['acc_worm_x', 'acc_worm_y'], d"
+"$PY" - <<'PYEOF' && pass "angle-domain recording: lengths, rates, times, TSA equals tsa's" || fail "angle recording content"
+import h5py, json
+import numpy as np
+t = json.load(open('tsa.json'))
+f = h5py.File('angle.h5', 'r')
+R, S = t['revolutions'], 256
+assert sorted(f['channels']) == ['acc_worm_x', 'acc_worm_y', 'time_at_angle_s'], list(f['channels'])
+for name in f['channels']:
+    ds = f['channels'][name]
+    assert ds.shape == (R * S,), (name, ds.shape)
+    assert ds.attrs['sample_rate'] == 256.0
+tq = f['channels']['time_at_angle_s'][()]
+assert np.all(np.diff(tq) > 0) and 0 < tq[0] < tq[-1] < 4.0
+# 1200 rpm: 256 samples per 50 ms
+assert abs((tq[-1] - tq[0]) / (R * S - 1) * 256 - 0.05) < 0.05 * 0.01
+for name in ('acc_worm_x', 'acc_worm_y'):
+    y = f['channels'][name][()].reshape(R, S)
+    tsa = y[0].copy()
+    for r in range(1, R):
+        tsa += y[r]
+    tsa *= 1.0 / R
+    assert np.max(np.abs(tsa - np.array(t['channels'][name]['tsa']))) == 0.0, name
+m = f['meta'].attrs
+assert m['samples_per_rev'] == 256 and m['revolutions'] == R
+PYEOF
+expect 0 "orders of the resampled recording" -- "$G" orders angle.h5 --json
+check "orders of the angle recording equal tsa's" "
+t = json.load(open('tsa.json'))
+assert sorted(d['channels']) == ['acc_worm_x', 'acc_worm_y'], sorted(d['channels'])
+for n in d['channels']:
+    assert d['channels'][n]['index'] == t['channels'][n]['index'], n
+    assert d['channels'][n]['revolutions'] == t['revolutions']"
+expect 0 "resample -o CSV, one channel" -- "$G" resample rec.h5 --tach tach_worm --channels acc_worm_y --samples-per-rev 64 -o angle.csv
+grep -v '^#' angle.csv > rows.csv
+[ "$(head -1 rows.csv)" = "time_s,acc_worm_y,time_at_angle_s" ] && pass "CSV header" || fail "CSV header: $(head -1 rows.csv)"
+grep -q "^resampled 1 channel over" out && pass "text summary" || fail "text summary: $(cat out)"
+
+# --- failures
+expect 64 "no -o" -- "$G" resample rec.h5 --tach tach_worm
+stderr_has "-o"
+expect 64 "no --tach" -- "$G" resample rec.h5 -o x.h5
+expect 64 "odd --samples-per-rev" -- "$G" resample rec.h5 --tach tach_worm --samples-per-rev 7 -o x.h5
+expect 64 "--mesh-order does not apply" -- "$G" resample rec.h5 --tach tach_worm --mesh-order 2 -o x.h5
+expect 64 "unknown channel" -- "$G" resample rec.h5 --tach tach_worm --channels nope -o x.h5
+stderr_has "nope"
+expect 65 "NaN in a channel" -- "$G" resample nan.h5 --tach tach_worm -o x.h5
+stderr_has "acc_worm_y"
+expect 66 "missing file" -- "$G" resample nothere.h5 --tach tach_worm -o x.h5
+expect 73 "unwritable -o" -- "$G" resample rec.h5 --tach tach_worm -o /proc/no/such/x.h5
+[ ! -e x.h5 ] && pass "no output left by the failures" || fail "x.h5 left behind"
+expect 0 "--help" -- "$G" resample --help
+grep -q "^usage: gearbench resample" out && pass "usage text" || fail "usage text"
+
+echo "$failures failure(s)"
+[ "$failures" -eq 0 ]
