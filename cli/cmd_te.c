@@ -51,9 +51,10 @@ static const char usage_text[] =
     "                         gearbox) when it is found\n"
     "  --set SECTION.KEY=VAL  override a parameter, e.g. --set gearbox.gear_teeth=31\n"
     "  --pressure-angle-deg A, --lead-angle-deg L, --worm-radius-mm R, --gear-radius-mm R,\n"
-    "  --worm-starts Z, --gear-teeth Z   override single geometry values (the lead angle\n"
-    "                         is derived from the radii, tan = Z_w R_g / (Z_g R_w), unless\n"
-    "                         given)\n"
+    "  --worm-starts Z, --gear-teeth Z   override single geometry values; the lead angle\n"
+    "                         is derived from the radii, tan = Z_w R_g / (Z_g R_w), as the\n"
+    "                         model does (a file's lead_angle_deg is not used), unless\n"
+    "                         --lead-angle-deg is given\n"
     "  --samples-per-rev S    worm angle samples per revolution, even, >= 4 (default 1024)\n"
     "  --tape-calibration CALREC   worm tape geometry estimated from channel --worm-tach\n"
     "                         of the calibration recording CALREC\n"
@@ -206,7 +207,9 @@ static int geometry(const te_args *a, gb_te_geometry *g)
         if (gb_params_set(&p, a->sets[i]) != GB_OK)
             return cli_fail("te", gb_error_code(), NULL);
     g->pressure_angle_rad = isnan(a->pa_deg) ? p.pressure_angle_rad : a->pa_deg * M_PI / 180.0;
-    g->lead_angle_rad = isnan(a->la_deg) ? p.lead_angle_rad : a->la_deg * M_PI / 180.0;
+    /* like the model: lambda from the radii (a file's lead_angle_deg is only checked
+     * there), unless given here */
+    g->lead_angle_rad = isnan(a->la_deg) ? NAN : a->la_deg * M_PI / 180.0;
     g->worm_radius_m = isnan(a->rw_mm) ? p.worm_radius_m : a->rw_mm * 1e-3;
     g->gear_radius_m = isnan(a->rg_mm) ? p.gear_radius_m : a->rg_mm * 1e-3;
     g->worm_starts = a->zw > 0 ? (int)a->zw : p.worm_starts;
