@@ -126,11 +126,11 @@ typedef struct gb_shaft_angle gb_shaft_angle;
  * not finite and strictly increasing. */
 gb_shaft_angle *gb_shaft_angle_create(const double *t, const double *theta, size_t n);
 void gb_shaft_angle_destroy(gb_shaft_angle *sa);
-/* theta(t) (rad) and dtheta/dt (rad/s); t is clamped to the knot range. Thread-safe
- * (binary search, no cached state). */
+/* theta(t) (rad) and dtheta/dt (rad/s); t is clamped to the knot range; NAN for a NAN
+ * t or a NULL sa. Thread-safe (binary search, no cached state). */
 double gb_shaft_angle_at(const gb_shaft_angle *sa, double t);
 double gb_shaft_angle_speed(const gb_shaft_angle *sa, double t);
-/* The knot range. Any pointer may be NULL. */
+/* The knot range (NAN for a NULL sa). Any output pointer may be NULL. */
 void gb_shaft_angle_range(const gb_shaft_angle *sa, double *t0, double *t1,
                           double *theta0, double *theta1);
 /* Inverse: t_out[i] = t with theta(t) = theta[i], for theta ascending (non-decreasing)
@@ -177,7 +177,8 @@ gb_tach *gb_tach_from_angle(const double *angle, size_t n, double fs, double cou
                             const gb_tach_options *opt);
 void gb_tach_destroy(gb_tach *tach);
 
-/* Views owned by the tach (valid until gb_tach_destroy). */
+/* Views owned by the tach (valid until gb_tach_destroy). A NULL tach gives 0, NULL or
+ * NAN rather than a crash. */
 size_t gb_tach_edge_count(const gb_tach *tach);
 const double *gb_tach_edge_times(const gb_tach *tach);   /* [count] s */
 const double *gb_tach_edge_angles(const gb_tach *tach);  /* [count] rad, from 0 */

@@ -253,6 +253,8 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
     *count = 0;
     if (!(fs > 0.0) || !isfinite(fs))
         return gb_error_set(GB_EINVAL, "sample rate must be finite and > 0, not %g", fs);
+    if (x == NULL && n > 0)
+        return gb_error_set(GB_EINVAL, "gb_edges_detect: NULL samples");
     if (!(opt->hysteresis >= 0.0 && opt->hysteresis < 0.5))
         return gb_error_set(GB_EINVAL, "hysteresis must be in [0, 0.5) of the pulse span, not %g",
                             opt->hysteresis);

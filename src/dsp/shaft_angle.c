@@ -146,6 +146,8 @@ static double clamp_t(const gb_shaft_angle *sa, double t)
 
 double gb_shaft_angle_at(const gb_shaft_angle *sa, double t)
 {
+    if (sa == NULL || isnan(t))
+        return NAN;
     t = clamp_t(sa, t);
     size_t i = find_piece(sa, t);
     double c2, c3, u = t - sa->t[i];
@@ -155,6 +157,8 @@ double gb_shaft_angle_at(const gb_shaft_angle *sa, double t)
 
 double gb_shaft_angle_speed(const gb_shaft_angle *sa, double t)
 {
+    if (sa == NULL || isnan(t))
+        return NAN;
     t = clamp_t(sa, t);
     size_t i = find_piece(sa, t);
     double c2, c3, u = t - sa->t[i];
@@ -165,6 +169,13 @@ double gb_shaft_angle_speed(const gb_shaft_angle *sa, double t)
 void gb_shaft_angle_range(const gb_shaft_angle *sa, double *t0, double *t1,
                           double *theta0, double *theta1)
 {
+    if (sa == NULL) {
+        if (t0) *t0 = NAN;
+        if (t1) *t1 = NAN;
+        if (theta0) *theta0 = NAN;
+        if (theta1) *theta1 = NAN;
+        return;
+    }
     if (t0) *t0 = sa->t[0];
     if (t1) *t1 = sa->t[sa->n - 1];
     if (theta0) *theta0 = sa->y[0];

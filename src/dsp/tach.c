@@ -256,9 +256,9 @@ gb_tach *gb_tach_from_angle(const double *angle, size_t n, double fs, double cou
     /* a flat stretch can give two knots one time apart of zero: the channel stalls */
     for (size_t j = 1; j < m; j++) {
         if (!(times[j] > times[j - 1])) {
+            gb_error_set(GB_EDATA, "the angle channel stands still near t = %.6f s", times[j]);
             free(times);
             gb_tach_destroy(t);
-            gb_error_set(GB_EDATA, "the angle channel stands still near t = %.6f s", times[j]);
             return NULL;
         }
     }
@@ -277,17 +277,20 @@ gb_tach *gb_tach_from_angle(const double *angle, size_t n, double fs, double cou
     return t;
 }
 
-size_t gb_tach_edge_count(const gb_tach *tach) { return tach->count; }
-const double *gb_tach_edge_times(const gb_tach *tach) { return tach->times; }
-const double *gb_tach_edge_angles(const gb_tach *tach) { return tach->angles; }
-const gb_shaft_angle *gb_tach_shaft_angle(const gb_tach *tach) { return tach->sa; }
-const gb_pulse_report *gb_tach_report(const gb_tach *tach) { return &tach->report; }
-const double *gb_tach_stripe_angles(const gb_tach *tach) { return tach->stripes; }
-int gb_tach_first_stripe(const gb_tach *tach) { return tach->first_stripe; }
-int gb_tach_ppr(const gb_tach *tach) { return tach->ppr; }
+/* accessors tolerate NULL (a failed constructor's result) instead of crashing */
+size_t gb_tach_edge_count(const gb_tach *tach) { return tach ? tach->count : 0; }
+const double *gb_tach_edge_times(const gb_tach *tach) { return tach ? tach->times : NULL; }
+const double *gb_tach_edge_angles(const gb_tach *tach) { return tach ? tach->angles : NULL; }
+const gb_shaft_angle *gb_tach_shaft_angle(const gb_tach *tach) { return tach ? tach->sa : NULL; }
+const gb_pulse_report *gb_tach_report(const gb_tach *tach) { return tach ? &tach->report : NULL; }
+const double *gb_tach_stripe_angles(const gb_tach *tach) { return tach ? tach->stripes : NULL; }
+int gb_tach_first_stripe(const gb_tach *tach) { return tach ? tach->first_stripe : 0; }
+int gb_tach_ppr(const gb_tach *tach) { return tach ? tach->ppr : 0; }
 
 double gb_tach_mean_rpm(const gb_tach *tach)
 {
+    if (tach == NULL)
+        return NAN;
     size_t n = tach->count;
     return 60.0 / (2.0 * M_PI) * (tach->angles[n - 1] - tach->angles[0]) /
            (tach->times[n - 1] - tach->times[0]);
