@@ -105,6 +105,12 @@ static int add_series(gb_chart *c, const char *name, const double *x, int numeri
 {
     gb_series_style st = gb_style_palette(style_index);
     st.marker = (gb_marker)(GB_MARKER_CIRCLE + style_index % 4);
+    /* the mesh and viscous harmonics often coincide (the total normal force barely
+     * fluctuates): a wide solid line under a dashed one keeps both visible */
+    if (style_index == 0)
+        st.line_width = 4.0;
+    else if (style_index == 1)
+        st.dash = GB_DASH_DASHED;
     return gb_chart_add_series(c, name, numeric ? x : NULL, y, n, &st);
 }
 
@@ -362,6 +368,13 @@ static int build(gb_report *rep, const gb_sweep_result *r)
     for (size_t i = 0; i < sizeof shown / sizeof shown[0] && rc == GB_OK; i++) {
         if (gb_params_format(gb_sweep_base(g), shown[i], val, sizeof val) != GB_OK)
             continue;
+        int varied = 0;
+        for (size_t a = 0; a < na; a++)
+            varied |= strcmp(gb_sweep_axis_key(g, a), shown[i]) == 0;
+        if (varied) {
+            rc = gb_report_fact(rep, shown[i], "varied (below)");
+            continue;
+        }
         double v;
         if (is_number(val, &v)) {
             char nb[48];
