@@ -10,6 +10,7 @@
 #include "recording_internal.h"
 
 #include <hdf5.h>
+#include <errno.h>
 #include <limits.h>
 #include <math.h>
 #include <pthread.h>
@@ -631,6 +632,54 @@ static int check_names(const gb_recording *rec, const char *path)
     return GB_OK;
 }
 
+/* The file is built in memory by HDF5's core driver and written out by us. With the
+ * sec2 driver a failed write (disk full) makes H5Fclose fail, and HDF5 1.10 then
+ * leaves a dangling file id that crashes the process at exit; in memory, closing
+ * cannot fail on I/O, and our own fwrite reports the error cleanly. The image
+ * callbacks hand us the driver's buffer at close, so the image is not copied. */
+typedef struct image {
+    void *buf;     /* the core driver's buffer, kept when the file closes */
+    size_t size;
+    int kept;
+} image;
+
+static void *image_realloc(void *ptr, size_t size, H5FD_file_image_op_t op, void *udata)
+{
+    (void)op;
+    image *im = udata;
+    void *p = realloc(ptr, size);
+    if (p != NULL && (ptr == NULL || ptr == im->buf)) {
+        im->buf = p;
+        im->size = size;
+    }
+    return p;
+}
+
+static void *image_malloc(size_t size, H5FD_file_image_op_t op, void *udata)
+{
+    return image_realloc(NULL, size, op, udata);
+}
+
+static void *image_memcpy(void *dest, const void *src, size_t size, H5FD_file_image_op_t op, void *udata)
+{
+    (void)op;
+    (void)udata;
+    return memcpy(dest, src, size);
+}
+
+static herr_t image_free(void *ptr, H5FD_file_image_op_t op, void *udata)
+{
+    image *im = udata;
+    if (ptr != NULL && ptr == im->buf && op == H5FD_FILE_IMAGE_OP_FILE_CLOSE)
+        im->kept = 1;
+    else
+        free(ptr);
+    return 0;
+}
+
+static void *image_udata_copy(void *udata) { return udata; }
+static herr_t image_udata_free(void *udata) { (void)udata; return 0; }
+
 int gb_io_write_hdf5(const gb_recording *rec, const char *path, int float32, int level)
 {
     int rc = check_names(rec, path);
@@ -639,14 +688,18 @@ int gb_io_write_hdf5(const gb_recording *rec, const char *path, int float32, int
     gb_atomic_file *af = gb_atomic_open(path);
     if (af == NULL)
         return gb_error_code();
+    image im = { NULL, 0, 0 };
+    H5FD_file_image_callbacks_t callbacks = { image_malloc, image_memcpy, image_realloc, image_free,
+                                              image_udata_copy, image_udata_free, &im };
     gb_io_hdf5_lock();
     hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
-    if (fapl >= 0)
-        H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG);
-    /* HDF5 opens files by name: it truncates and fills the temporary file that
-     * gb_atomic_open made, and the commit renames it into place. */
-    hid_t file = H5Fcreate(gb_atomic_temp_path(af), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
-    if (file < 0) {
+    /* Grow the image 4 MiB at a time (glibc's realloc moves big blocks by mremap). */
+    if (fapl < 0 || H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0 ||
+        H5Pset_fapl_core(fapl, (size_t)4 << 20, 0) < 0 || H5Pset_file_image_callbacks(fapl, &callbacks) < 0)
+        rc = gb_error_set(GB_ENOMEM, "cannot set up the HDF5 writer for '%s'", path);
+    /* The name only identifies the in-memory file; nothing is written under it. */
+    hid_t file = rc == GB_OK ? H5Fcreate(gb_atomic_temp_path(af), H5F_ACC_TRUNC, H5P_DEFAULT, fapl) : -1;
+    if (rc == GB_OK && file < 0) {
         h5_msg m;
         rc = gb_error_set(GB_ECANTCREAT, "cannot create '%s': %s", path, h5_last_error(&m));
     }
@@ -677,13 +730,24 @@ int gb_io_write_hdf5(const gb_recording *rec, const char *path, int float32, int
         H5Gclose(group);
     if (rc == GB_OK)
         rc = write_meta(file, rec, path);
-    /* Closing flushes: a full disk shows up here. */
+    /* After a flush the first `eoa` bytes of the buffer are the complete file. */
+    ssize_t image_size = -1;
+    if (rc == GB_OK && (H5Fflush(file, H5F_SCOPE_LOCAL) < 0 || (image_size = H5Fget_file_image(file, NULL, 0)) <= 0)) {
+        h5_msg m;
+        rc = gb_error_set(GB_ENOMEM, "cannot write '%s': %s", path, h5_last_error(&m));
+    }
     if (file >= 0 && H5Fclose(file) < 0 && rc == GB_OK) {
         h5_msg m;
         rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, h5_last_error(&m));
     }
     H5Eclear2(H5E_DEFAULT);
     gb_io_hdf5_unlock();
+    if (rc == GB_OK && (!im.kept || im.size < (size_t)image_size))
+        rc = gb_error_set(GB_EIO, "cannot write '%s': the HDF5 file image was not handed back", path);
+    if (rc == GB_OK && fwrite(im.buf, 1, (size_t)image_size, gb_atomic_stream(af)) != (size_t)image_size)
+        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
+    if (im.kept)
+        free(im.buf);
     if (rc != GB_OK) {
         gb_atomic_abort(af);
         return rc;
