@@ -46,6 +46,7 @@ int gb_mesh_surface_write_comment(const gb_mesh_surface *s, const char *path,
                                   const char *comment);
 /* The same text on an open stream (e.g. stdout); GB_EIO if the stream reports an error. */
 int gb_mesh_surface_print(const gb_mesh_surface *s, FILE *out, const char *comment);
+/* Free the surface; NULL is a no-op. */
 void gb_mesh_surface_destroy(gb_mesh_surface *s);
 
 /* k_m (N/m) at (p, delta): p (any finite value) wrapped into [0, 1) and interpolated
@@ -55,8 +56,8 @@ void gb_mesh_surface_destroy(gb_mesh_surface *s);
  * iteration relies on it). Optional derivatives dk/dp (N/m per unit pitch fraction)
  * and dk/ddelta (N/m^2) (NULL to skip); both 0 for delta <= 0. A NaN delta or a
  * non-finite p gives NaN (and NaN derivatives). s must be a valid surface (not
- * checked: this is the integrator's inner loop). Thread-safe, no allocation; 15 to
- * 25 ns per call with both derivatives (bench/bench_mesh_eval). */
+ * checked: this is the integrator's inner loop). Thread-safe, no allocation; about
+ * 15 ns for the value, 23 ns with both derivatives (bench/bench_mesh_eval). */
 double gb_mesh_surface_eval(const gb_mesh_surface *s, double p, double delta,
                             double *dk_dp, double *dk_ddelta);
 
@@ -77,7 +78,8 @@ typedef struct gb_mesh_zone {
 } gb_mesh_zone;
 /* Fill up to max_zones zones (in order of p_start; only the last may wrap past
  * p = 1) and their count in *n_zones (which may exceed max_zones:
- * only the first max_zones are written). A single zone is [0, 1). GB_OK or GB_EINVAL. */
+ * only the first max_zones are written). A single zone has p_start = 0, p_end = 1.
+ * GB_OK or GB_EINVAL. */
 int gb_mesh_surface_zones(const gb_mesh_surface *s, gb_mesh_zone *zones, size_t max_zones,
                           size_t *n_zones);
 
