@@ -27,6 +27,14 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+static double cpu_seconds(void)
+{
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    return (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec +
+           (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
+}
+
 static double peak_rss_mb(void)
 {
     struct rusage ru;
@@ -79,9 +87,9 @@ static int phase_write(const char *path, size_t n)
         return 1;
     }
     gb_write_options opt = { .format = GB_FORMAT_HDF5, .float32 = 1, .deflate_level = -1 };
-    double t0 = now();
+    double t0 = now(), c0 = cpu_seconds();
     int rc = gb_recording_write(rec, path, &opt);
-    double dt = now() - t0;
+    double dt = now() - t0, cpu = cpu_seconds() - c0;
     gb_recording_destroy(rec);
     if (rc != GB_OK) {
         fprintf(stderr, "bench_recording: %s\n", gb_error_message());
@@ -90,8 +98,9 @@ static int phase_write(const char *path, size_t n)
     struct stat st;
     stat(path, &st);
     double payload = (double)n * N_CHANNELS * 4.0 / 1e6;
-    printf("write: %.1f MB of float32 samples in %.2f s = %.1f MB/s; file %.1f MB (%.0f %%); "
-           "peak RSS %.1f MB (data as doubles %.1f MB)\n", payload, dt, payload / dt,
+    printf("write: %.1f MB of float32 samples in %.2f s = %.1f MB/s (CPU %.2f s = %.1f MB/s); "
+           "file %.1f MB (%.0f %%); peak RSS %.1f MB (data as doubles %.1f MB)\n", payload, dt,
+           payload / dt, cpu, payload / cpu,
            (double)st.st_size / 1e6, 100.0 * (double)st.st_size / 1e6 / payload, peak_rss_mb(),
            2.0 * payload * 1e6 / 1048576.0);
     return 0;
@@ -102,9 +111,9 @@ static int phase_read(const char *path, size_t n, size_t n_select)
     static const char *subset[] = { "acc_worm_y", "tach_worm" };
     gb_read_options opt = { .channels = n_select ? subset : NULL, .n_channels = n_select };
     double before = peak_rss_mb();
-    double t0 = now();
+    double t0 = now(), c0 = cpu_seconds();
     gb_recording *rec = gb_recording_read(path, &opt);
-    double dt = now() - t0;
+    double dt = now() - t0, cpu = cpu_seconds() - c0;
     if (rec == NULL) {
         fprintf(stderr, "bench_recording: %s\n", gb_error_message());
         return 1;
@@ -125,9 +134,10 @@ static int phase_read(const char *path, size_t n, size_t n_select)
     double ideal = (double)n * (double)channels * 8.0 / 1048576.0;
     double target = 1.1 * ideal + 20.0;
     double payload = (double)n * (double)channels * 4.0 / 1e6;
-    printf("read %zu channel%s: %.1f MB of float32 samples in %.2f s = %.1f MB/s (%.1f MB/s as doubles); "
-           "peak RSS %.1f MB (%.1f before), ideal %.1f MB, target <= %.1f MB: %s [check %.6g]\n",
-           channels, channels == 1 ? "" : "s", payload, dt, payload / dt, 2.0 * payload / dt, peak, before,
+    printf("read %zu channel%s: %.1f MB of float32 samples in %.2f s = %.1f MB/s (CPU %.2f s = %.1f MB/s; "
+           "%.1f MB/s as doubles); peak RSS %.1f MB (%.1f before), ideal %.1f MB, target <= %.1f MB: %s "
+           "[check %.6g]\n", channels, channels == 1 ? "" : "s", payload, dt, payload / dt, cpu,
+           payload / cpu, 2.0 * payload / cpu, peak, before,
            ideal, target, peak <= target ? "PASS" : "FAIL", check);
     return peak <= target ? 0 : 1;
 }

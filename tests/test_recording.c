@@ -16,6 +16,7 @@
 #include <sndfile.h>
 
 #include <dirent.h>
+#include <pthread.h>
 #include <float.h>
 #include <math.h>
 #include <signal.h>
@@ -1060,6 +1061,56 @@ static void failed_writes_leave_nothing(void **state)
     gb_recording_destroy(ref);
 }
 
+/* Several threads reading and writing HDF5 at once (as OpenMP callers do): the
+ * library serialises HDF5 internally, so every thread gets its own data back. */
+typedef struct worker {
+    int id;
+    int failures;
+} worker;
+
+static void *worker_run(void *arg)
+{
+    worker *w = arg;
+    for (int round = 0; round < 6; round++) {
+        gb_recording *rec = gb_recording_create();
+        double x[2000];
+        for (int i = 0; i < 2000; i++)
+            x[i] = w->id * 1e6 + round * 1e3 + i;
+        char name[64];
+        snprintf(name, sizeof name, "thread%d_round%d.h5", w->id, round);
+        char *path = malloc(strlen(tmp) + sizeof name + 2);
+        sprintf(path, "%s/%s", tmp, name);
+        if (gb_recording_add(rec, "x", "V", 1000.0 + w->id, x, 2000) != GB_OK ||
+            gb_recording_write(rec, path, NULL) != GB_OK)
+            w->failures++;
+        gb_recording *back = gb_recording_read(path, NULL);
+        gb_channel c;
+        if (back == NULL || gb_recording_get(back, "x", &c) != GB_OK || c.length != 2000 ||
+            c.sample_rate != 1000.0 + w->id || memcmp(c.data, x, sizeof x) != 0)
+            w->failures++;
+        gb_recording_destroy(back);
+        gb_recording_destroy(rec);
+        free(path);
+    }
+    return NULL;
+}
+
+static void concurrent_reads_and_writes(void **state)
+{
+    (void)state;
+    enum { N = 4 };
+    pthread_t th[N];
+    worker w[N];
+    for (int i = 0; i < N; i++) {
+        w[i] = (worker){ i, 0 };
+        assert_int_equal(pthread_create(&th[i], NULL, worker_run, &w[i]), 0);
+    }
+    for (int i = 0; i < N; i++) {
+        assert_int_equal(pthread_join(th[i], NULL), 0);
+        assert_int_equal(w[i].failures, 0);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1078,6 +1129,7 @@ int main(void)
         cmocka_unit_test(detection_by_content),
         cmocka_unit_test(unreadable_inputs),
         cmocka_unit_test(failed_writes_leave_nothing),
+        cmocka_unit_test(concurrent_reads_and_writes),
     };
     return cmocka_run_group_tests_name("recording", tests, setup, teardown);
 }
