@@ -4,8 +4,9 @@
  * an HDF5 file, then read and processed (edges, IAS, angle domain, TSA, orders) on
  * one core: seconds per stage, total, samples/s and peak RSS, and the same chain in
  * numpy/scipy (bench/chain_numpy.py, cubic splines) for the speed ratio.
+ * Each measurement is the best of --repeat runs (default 3): the machine is shared.
  * usage: bench_chain [--seconds S] [--samples-per-rev N] [--float64] [--keep DIR]
- *                    [--no-python] */
+ *                    [--repeat N] [--no-python] */
 #include "gearbench/dsp.h"
 #include "gearbench/error.h"
 #include "gearbench/recording.h"
@@ -149,7 +150,6 @@ static int staged(const gb_recording *rec, size_t S, double *st, double *index)
     double t3 = now();
     size_t m = revs * S;
     gb_resampler *rs = gb_resampler_create(FS, tch.length, tq, m, cutoff);
-    if (getenv("BENCH_VERBOSE")) fprintf(stderr, "create %.4f\n", now() - t3);
     double *y = malloc(m * sizeof *y), tsa_t = 0.0, rs_t = now() - t3;
     double *tsa = malloc(S * sizeof *tsa), *amp = malloc(S / 2 * sizeof *amp);
     gb_orders *o = gb_orders_create(S);
@@ -162,7 +162,6 @@ static int staged(const gb_recording *rec, size_t S, double *st, double *index)
         if (gb_resampler_execute(rs, ch.data, y) != GB_OK)
             return 1;
         double b = now();
-        if (getenv("BENCH_VERBOSE")) fprintf(stderr, "execute %.4f\n", b - a);
         gb_tsa_compute(y, revs, S, tsa);
         gb_orders_execute(o, tsa, amp, NULL);
         tsa_t += now() - b;
@@ -187,7 +186,7 @@ static int staged(const gb_recording *rec, size_t S, double *st, double *index)
 }
 
 /* Runs python; returns its "total" and "chain" seconds, or NAN. */
-static void run_python(const char *h5, size_t S, double *total, double *chain)
+static void run_python(const char *h5, size_t S, int repeat, double *total, double *chain)
 {
     *total = *chain = NAN;
     if (system("/usr/bin/python3 -c 'import numpy, scipy, h5py' >/dev/null 2>&1") != 0) {
@@ -195,7 +194,8 @@ static void run_python(const char *h5, size_t S, double *total, double *chain)
         return;
     }
     char cmd[8192];
-    snprintf(cmd, sizeof cmd, "/usr/bin/python3 '%s/bench/chain_numpy.py' '%s' %zu", GB_SOURCE_DIR, h5, S);
+    snprintf(cmd, sizeof cmd, "/usr/bin/python3 '%s/bench/chain_numpy.py' '%s' %zu tach_worm %d",
+             GB_SOURCE_DIR, h5, S, repeat);
     FILE *p = popen(cmd, "r");
     if (p == NULL)
         return;
@@ -213,7 +213,7 @@ int main(int argc, char **argv)
 {
     double seconds = 60.0;
     size_t S = 1024;
-    int float32 = 1, python = 1;
+    int float32 = 1, python = 1, repeat = 3;
     const char *keep = NULL;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--seconds") == 0 && i + 1 < argc)
@@ -224,16 +224,18 @@ int main(int argc, char **argv)
             float32 = 0;
         else if (strcmp(argv[i], "--keep") == 0 && i + 1 < argc)
             keep = argv[++i];
+        else if (strcmp(argv[i], "--repeat") == 0 && i + 1 < argc)
+            repeat = atoi(argv[++i]);
         else if (strcmp(argv[i], "--no-python") == 0)
             python = 0;
         else {
             fprintf(stderr, "usage: bench_chain [--seconds S] [--samples-per-rev N] [--float64] "
-                            "[--keep DIR] [--no-python]\n");
+                            "[--keep DIR] [--repeat N] [--no-python]\n");
             return 64;
         }
     }
-    if (!(seconds >= 2.0) || S < 4 || S % 2) {
-        fprintf(stderr, "bench_chain: need --seconds >= 2 and an even --samples-per-rev >= 4\n");
+    if (!(seconds >= 2.0) || S < 4 || S % 2 || repeat < 1) {
+        fprintf(stderr, "bench_chain: need --seconds >= 2, an even --samples-per-rev >= 4, --repeat >= 1\n");
         return 64;
     }
     /* one core, for this process and the python it runs */
@@ -272,30 +274,39 @@ int main(int argc, char **argv)
     }
     printf("synthesis + write: %.2f s (not timed below) -> %s\n", now() - ts, h5);
 
-    /* 1. read + gb_chain_run, the user's path */
-    double t0 = now();
-    gb_recording *rec = gb_recording_read(h5, NULL);
-    if (rec == NULL) {
-        fprintf(stderr, "bench_chain: %s\n", gb_error_message());
-        return 66;
+    /* 1. read + gb_chain_run, the user's path: best of `repeat` */
+    double t_read = INFINITY, t_chain = INFINITY;
+    gb_recording *rec = NULL;
+    gb_chain_result *res = NULL;
+    for (int r = 0; r < repeat; r++) {
+        gb_chain_result_destroy(res);
+        gb_recording_destroy(rec);
+        double t0 = now();
+        rec = gb_recording_read(h5, NULL);
+        if (rec == NULL) {
+            fprintf(stderr, "bench_chain: %s\n", gb_error_message());
+            return 66;
+        }
+        double t1 = now();
+        gb_chain_options opt;
+        gb_chain_options_init(&opt);
+        opt.tach = "tach_worm";
+        opt.samples_per_rev = S;
+        res = gb_chain_run(rec, &opt);
+        if (res == NULL) {
+            fprintf(stderr, "bench_chain: %s\n", gb_error_message());
+            return 65;
+        }
+        double t2 = now();
+        t_read = fmin(t_read, t1 - t0);
+        t_chain = fmin(t_chain, t2 - t1);
     }
-    double t1 = now();
-    gb_chain_options opt;
-    gb_chain_options_init(&opt);
-    opt.tach = "tach_worm";
-    opt.samples_per_rev = S;
-    gb_chain_result *res = gb_chain_run(rec, &opt);
-    if (res == NULL) {
-        fprintf(stderr, "bench_chain: %s\n", gb_error_message());
-        return 65;
-    }
-    double t2 = now();
     double rss = peak_rss_mb();
-    printf("C chain (one core):\n");
-    printf("  read HDF5            %8.4f s\n", t1 - t0);
-    printf("  gb_chain_run         %8.4f s  (%zu revolutions, %.1f rpm, %zu channels)\n", t2 - t1,
+    printf("C chain (one core, best of %d):\n", repeat);
+    printf("  read HDF5            %8.4f s\n", t_read);
+    printf("  gb_chain_run         %8.4f s  (%zu revolutions, %.1f rpm, %zu channels)\n", t_chain,
            res->revolutions, res->mean_rpm, res->n_channels);
-    double total = t2 - t0;
+    double total = t_read + t_chain;
     printf("  total read + chain   %8.4f s  target < %.1f s: %s\n", total, TARGET_TOTAL_S,
            total < TARGET_TOTAL_S ? "met" : "NOT met");
     printf("  throughput           %8.1f Msamples/s (8 x %zu samples)\n", 8.0 * (double)n / total / 1e6, n);
@@ -303,10 +314,15 @@ int main(int argc, char **argv)
            8.0 * (double)n * sizeof(double) / 1048576.0);
 
     /* 2. stage by stage (the same work through the public functions) */
-    double st[5], idx[6];
-    if (staged(rec, S, st, idx) != 0) {
-        fprintf(stderr, "bench_chain: %s\n", gb_error_message());
-        return 65;
+    double st[5] = { INFINITY, INFINITY, INFINITY, INFINITY, INFINITY }, idx[6];
+    for (int r = 0; r < repeat; r++) {
+        double one[5];
+        if (staged(rec, S, one, idx) != 0) {
+            fprintf(stderr, "bench_chain: %s\n", gb_error_message());
+            return 65;
+        }
+        for (int k = 0; k < 5; k++)
+            st[k] = fmin(st[k], one[k]);
     }
     printf("  stages: edges + pulse check + theta spline %.4f s, IAS + cut-off %.4f s, angle grid %.4f s,\n"
            "          resample 6 channels %.4f s, TSA + orders %.4f s\n", st[0], st[1], st[2], st[3], st[4]);
@@ -319,13 +335,13 @@ int main(int argc, char **argv)
 
     if (python) {
         double pt, pc;
-        run_python(h5, S, &pt, &pc);
+        run_python(h5, S, repeat, &pt, &pc);
         if (isfinite(pt)) {
             double ratio = pt / total;
             printf("ratio numpy / C, read + chain: %.1fx (target >= %.0fx: %s)\n", ratio, TARGET_RATIO,
                    ratio >= TARGET_RATIO ? "met" : "NOT met");
             if (isfinite(pc))
-                printf("ratio numpy / C, chain only:   %.1fx\n", pc / (t2 - t1));
+                printf("ratio numpy / C, chain only:   %.1fx\n", pc / t_chain);
         }
     }
     if (keep == NULL) {

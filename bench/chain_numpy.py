@@ -4,7 +4,8 @@ read the gearbench-recording HDF5 with h5py, tach edges by threshold crossing wi
 linear interpolation, IAS, scipy CubicSpline for theta(t) (inverted as a spline of
 t(theta)), CubicSpline resampling of every accelerometer at the angle grid, TSA, rfft.
 No anti-alias filter: this is the plain way, and still slower than the C chain that
-filters. usage: chain_numpy.py FILE.h5 [SAMPLES_PER_REV] [TACH] -> lines "name value"."""
+filters. usage: chain_numpy.py FILE.h5 [SAMPLES_PER_REV] [TACH] [REPEAT] -> lines "name value", each
+time the best of REPEAT runs (default 1)."""
 import sys
 import time
 
@@ -13,10 +14,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 
-def main():
-    path = sys.argv[1]
-    S = int(sys.argv[2]) if len(sys.argv) > 2 else 1024
-    tach_name = sys.argv[3] if len(sys.argv) > 3 else "tach_worm"
+def run(path, S, tach_name):
     t0 = time.perf_counter()
     chans = {}
     with h5py.File(path, "r") as f:
@@ -55,14 +53,27 @@ def main():
         index[name] = amp[1]
     t4 = time.perf_counter()
 
-    print("read_s %.4f" % (t1 - t0))
-    print("edges_s %.4f" % (t2 - t1))
+    return {"read_s": t1 - t0, "edges_s": t2 - t1, "ias_theta_grid_s": t3 - t2,
+            "resample_tsa_orders_s": t4 - t3, "chain_s": t4 - t1, "total_s": t4 - t0,
+            "info": (edges.size, rpm.mean(), revs, len(index)), "index": index}
+
+
+def main():
+    path = sys.argv[1]
+    S = int(sys.argv[2]) if len(sys.argv) > 2 else 1024
+    tach_name = sys.argv[3] if len(sys.argv) > 3 else "tach_worm"
+    repeat = int(sys.argv[4]) if len(sys.argv) > 4 else 1
+    runs = [run(path, S, tach_name) for _ in range(repeat)]
+    best = {k: min(r[k] for r in runs) for k in runs[0] if k.endswith("_s")}
+    edges, rpm, revs, nch = runs[0]["info"]
+    print("read_s %.4f" % best["read_s"])
+    print("edges_s %.4f" % best["edges_s"])
     print("ias_theta_grid_s %.4f (%d edges, mean %.1f rpm, %d revolutions)" %
-          (t3 - t2, edges.size, rpm.mean(), revs))
-    print("resample_tsa_orders_s %.4f (%d channels)" % (t4 - t3, len(index)))
-    print("chain_s %.4f" % (t4 - t1))
-    print("total_s %.4f" % (t4 - t0))
-    print("index " + " ".join("%s %.5f" % kv for kv in index.items()))
+          (best["ias_theta_grid_s"], edges, rpm, revs))
+    print("resample_tsa_orders_s %.4f (%d channels)" % (best["resample_tsa_orders_s"], nch))
+    print("chain_s %.4f" % best["chain_s"])
+    print("total_s %.4f" % best["total_s"])
+    print("index " + " ".join("%s %.5f" % kv for kv in runs[0]["index"].items()))
 
 
 if __name__ == "__main__":

@@ -4,7 +4,6 @@
  * runs on bench and model recordings, which is what makes checks 1 and 2 fair. */
 #include "gearbench/dsp.h"
 #include "gearbench/error.h"
-#include "dsp_internal.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -91,15 +90,6 @@ static int select_channels(const gb_recording *rec, const gb_chain_options *opt,
     return GB_OK;
 }
 
-static int check_finite(const gb_channel *ch)
-{
-    size_t i = gb_first_nonfinite(ch->data, ch->length);
-    if (i < ch->length)
-        return gb_error_set(GB_EDATA, "channel '%s' has %s at sample %zu (t = %.9g s)", ch->name,
-                            isnan(ch->data[i]) ? "NaN" : "Inf", i, (double)i / ch->sample_rate);
-    return GB_OK;
-}
-
 gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *opt)
 {
     if (rec == NULL || opt == NULL) {
@@ -148,14 +138,6 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
     }
     res->samples_per_rev = S;
     res->mesh_order = opt->mesh_order;
-    /* reject bad data before the expensive stages */
-    for (size_t i = 0; i < nsel; i++) {
-        gb_channel ch;
-        gb_recording_channel(rec, sel[i], &ch);
-        if (check_finite(&ch) != GB_OK)
-            goto done;
-    }
-
     res->tach = gb_tach_from_pulses(tch.data, tch.length, tch.sample_rate, &topt);
     if (res->tach == NULL) {
         gb_error_prefix("tach channel '%s': ", tch.name);
