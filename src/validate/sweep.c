@@ -387,7 +387,7 @@ static void run_point(const gb_sweep *s, const gb_contrib_options *analysis, gb_
     if (rc == GB_OK)
         rc = gb_contributions_simulate(&p, &rec, NULL, NULL);
     if (rc == GB_OK) {
-#pragma omp critical(gb_insights_fftw)
+#pragma omp critical(gb_fftw_plan)
         rc = gb_contributions_analyse(rec, analysis, &pt->result);
     }
     gb_recording_destroy(rec);
