@@ -56,7 +56,7 @@ static const char usage_text[] =
     "fails (e.g. the solver) is kept in the outputs with its error, and the exit code is\n"
     "then that of its error. Example (the paper's Table 9 friction sweep):\n"
     "  $ gearbench sweep --speed-rpm 1800 --vary friction.mu=0,0.02,0.05,0.07,0.1 -o mu\n"
-    "  gearbench sweep: 5 points (shard 1/1, 2 threads) in 6.1 s -> mu/sweep.json,\n"
+    "  gearbench sweep: 5 of 5 points (shard 1/1, 2 threads) in 1.8 s -> mu/sweep.json,\n"
     "  mu/sweep.csv, mu/sweep.html\n"
     "  $ gearbench sweep --vary friction.mu=0,0.05 --vary operation.gear_torque_Nm=4,8,12 \\\n"
     "        --shard 2/3 -o part2      # ... parts 1 and 3 likewise, then:\n"

@@ -30,9 +30,7 @@ static int is_number(const char *s, double *out)
 static void slice(const gb_sweep_result *r, size_t a, const gb_sweep_point **pt, size_t n)
 {
     const gb_sweep *g = gb_sweep_result_grid(r);
-    size_t na = gb_sweep_axis_count(g), stride = 1;
-    for (size_t b = a + 1; b < na; b++)
-        stride *= gb_sweep_axis_length(g, b);
+    size_t na = gb_sweep_axis_count(g);
     for (size_t i = 0; i < n; i++)
         pt[i] = NULL;
     for (size_t j = 0; j < gb_sweep_result_count(r); j++) {
@@ -47,7 +45,6 @@ static void slice(const gb_sweep_result *r, size_t a, const gb_sweep_point **pt,
         if (others_first && idx[a] < n)
             pt[idx[a]] = p;
     }
-    (void)stride;
 }
 
 typedef double (*getter)(const gb_contributions *c, int b, int d, int k);
