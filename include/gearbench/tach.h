@@ -36,8 +36,8 @@ typedef struct gb_edge_options {
     int sinc_half_width;        /* taps on each side, [4, 64]; default 32. Kaiser window with
                                    beta = 2.5 + 0.165 * half_width. Measured on the default
                                    synthesised train (anti-alias cut-off 0.9 Nyquist) the
-                                   sub-sample-phase error is ~1e-5 sample rms at 32 taps and
-                                   ~1e-4 at 16; a linear crossing is ~3e-2 */
+                                   sub-sample-phase error is ~5e-6 sample rms at 32 taps and
+                                   ~2e-4 at 16; a linear crossing is ~3e-2 */
 } gb_edge_options;
 
 /* Defaults as documented above. */
