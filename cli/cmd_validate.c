@@ -33,9 +33,9 @@ static const char usage_text[] =
     "  [campaign]  name, params = worm-gear.ini, tach_worm = tach_worm, tach_gear = tach_gear,\n"
     "              optional: worm_ppr, gear_ppr, samples_per_rev (1024), tape_calibration = REC,\n"
     "              gear_tape_correction = no, sim_duration_s, pulses = repair|refuse, description\n"
-    "  [tolerances] te_correlation_min (0.8), te_nrmse_max (0.2), channel_correlation_min\n"
-    "              (none), channel_nrmse_max (none), trend_agreement_min (0.5),\n"
-    "              normalized_difference_max (0.4); 'none' disables one\n"
+    "  [tolerances] te_correlation_min (0.8), te_nrmse_max (0.2), te_magnitude_ratio_max (2),\n"
+    "              channel_correlation_min (none), channel_nrmse_max (none),\n"
+    "              trend_agreement_min (0.5), normalized_difference_max (0.4); 'none' disables one\n"
     "  [pairs]     bench_channel = model_channel, e.g. acc_worm_y = bearing_worm_y\n"
     "  [test NAME] recording = bench/NAME.h5, worm_speed_rpm = 1200, gear_torque_Nm = 4\n"
     "\n"
@@ -64,13 +64,13 @@ static void print_summary(const gb_validation *v, const char *dir, double second
     const gb_campaign *c = v->campaign;
     printf("campaign '%s' (%s): %zu tests, %zu pairs -> %s\n\n", c->name, c->path, v->n_tests,
            c->n_pairs, dir);
-    printf("%-20s %8s %7s %9s %9s %10s  %s\n", "test", "rpm", "N m", "TE corr", "TE nrmse",
-           "shift deg", "check 1");
+    printf("%-20s %8s %7s %9s %9s %9s %10s  %s\n", "test", "rpm", "N m", "TE corr", "TE nrmse",
+           "TE ratio", "shift deg", "check 1");
     for (size_t i = 0; i < v->n_tests; i++) {
         const gb_test_result *t = &v->tests[i];
-        printf("%-20s %8.6g %7.4g %9.4f %9.4f %10.2f  %s\n", t->test->name, t->test->worm_speed_rpm,
-               t->test->gear_torque_Nm, t->te.correlation, t->te.nrmse, t->te.shift_deg,
-               t->pass ? "pass" : "FAIL");
+        printf("%-20s %8.6g %7.4g %9.4f %9.4f %9.3g %10.2f  %s\n", t->test->name, t->test->worm_speed_rpm,
+               t->test->gear_torque_Nm, t->te.correlation, t->te.nrmse, t->te_magnitude_ratio,
+               t->te.shift_deg, t->pass ? "pass" : "FAIL");
     }
     if (v->n_series > 0) {
         printf("\n%-24s %-16s %9s %9s  %s\n", "check 2 series", "bench channel", "agreement",

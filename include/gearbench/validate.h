@@ -51,6 +51,10 @@ typedef struct gb_tolerances {
     double trend_agreement_min;       /* check 2: fraction of successive changes of
                                          the same sign >= this (0.5) */
     double normalized_difference_max; /* check 2: max |exp_n - num_n| <= this (0.4) */
+    double te_magnitude_ratio_max;    /* check 1, TE: the rms of the two TE TSAs within this
+                                         factor of each other, max(r, 1/r) <= this (2): the
+                                         TE is the one quantity bench and model share in
+                                         metres; an uncalibrated worm tape fails it */
 } gb_tolerances;
 
 /* The documented defaults above. */
@@ -108,7 +112,7 @@ typedef struct gb_campaign {
     gb_pulse_policy pulses;   /* key pulses = repair (default: missing/extra pulses are
                                  repaired and reported) | refuse */
     gb_tolerances tol;
-    int tolerance_line[6];    /* line of each tolerance key in gb_tolerances order, 0 = default */
+    int tolerance_line[7];    /* line of each tolerance key in gb_tolerances order, 0 = default */
     size_t n_pairs;
     gb_campaign_pair *pairs;
     size_t n_tests;
@@ -165,7 +169,8 @@ typedef struct gb_test_result {
     gb_shape_metrics te;          /* check 1 on the TE */
     double *te_exp_n, *te_num_n;  /* [S] exp TE zero-mean unit-peak, num the same and
                                      aligned by te.shift_samples (what Fig. 23 plots) */
-    int te_correlation_pass, te_nrmse_pass;   /* 1, 0, or -1 when not judged */
+    double te_magnitude_ratio;    /* rms(exp TE TSA) / rms(num TE TSA), both zero-mean */
+    int te_correlation_pass, te_nrmse_pass, te_magnitude_pass;   /* 1, 0, -1 not judged */
     int pass;                     /* every judged check 1 metric of this test passed */
     gb_pair_result *pairs;        /* [campaign->n_pairs] */
     gb_contributions contrib;     /* the model's force contributions at this point (paper

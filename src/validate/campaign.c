@@ -24,18 +24,20 @@ void gb_tolerances_init(gb_tolerances *tol)
     tol->channel_nrmse_max = NAN;
     tol->trend_agreement_min = 0.5;
     tol->normalized_difference_max = 0.4;
+    tol->te_magnitude_ratio_max = 2.0;
 }
 
 /* the tolerance keys, in gb_tolerances field order */
-static const char *const tol_keys[6] = {
+#define N_TOL 7
+static const char *const tol_keys[N_TOL] = {
     "te_correlation_min", "te_nrmse_max", "channel_correlation_min", "channel_nrmse_max",
-    "trend_agreement_min", "normalized_difference_max"};
+    "trend_agreement_min", "normalized_difference_max", "te_magnitude_ratio_max"};
 
 static double *tol_field(gb_tolerances *t, size_t i)
 {
-    double *f[6] = {&t->te_correlation_min, &t->te_nrmse_max, &t->channel_correlation_min,
-                    &t->channel_nrmse_max, &t->trend_agreement_min,
-                    &t->normalized_difference_max};
+    double *f[N_TOL] = {&t->te_correlation_min, &t->te_nrmse_max, &t->channel_correlation_min,
+                        &t->channel_nrmse_max, &t->trend_agreement_min,
+                        &t->normalized_difference_max, &t->te_magnitude_ratio_max};
     return f[i];
 }
 
@@ -146,6 +148,10 @@ static void section_header(parse_ctx *p, const char *line)
     gb_campaign *c = p->c;
     char name[256];
     p->in_test = 0;
+    if (strcmp(t, "test") == 0) {
+        fail_at(p, p->line, GB_ECONFIG, "test section '[%s]' has no name (write [test NAME])", t);
+        return;
+    }
     if (test_section_name(t, name, sizeof name)) {
         p->in_test = 1;
         if (name[0] == '\0') {
@@ -349,7 +355,7 @@ static int campaign_key(parse_ctx *p, const char *name, const char *v)
 static int tolerance_key(parse_ctx *p, const char *name, const char *v)
 {
     gb_campaign *c = p->c;
-    for (size_t i = 0; i < 6; i++) {
+    for (size_t i = 0; i < N_TOL; i++) {
         if (strcmp(name, tol_keys[i]) != 0)
             continue;
         if (c->tolerance_line[i])
@@ -361,9 +367,10 @@ static int tolerance_key(parse_ctx *p, const char *name, const char *v)
             *tol_field(&c->tol, i) = NAN;
             return 1;
         }
-        /* correlations live in [-1, 1], the others are non-negative fractions */
+        /* correlations live in [-1, 1], the agreement in [0, 1], a ratio of magnitudes
+         * is >= 1, the others are non-negative */
         int is_corr = (i == 0 || i == 2);
-        double lo = is_corr ? -1.0 : 0.0, hi = is_corr ? 1.0 : (i == 4 ? 1.0 : 1e6);
+        double lo = is_corr ? -1.0 : (i == 6 ? 1.0 : 0.0), hi = is_corr ? 1.0 : (i == 4 ? 1.0 : 1e6);
         if (!parse_number(v, &d) || d < lo || d > hi)
             return fail_at(p, p->line, GB_ECONFIG, "%s: '%s' is not 'none' or a number in [%g, %g]",
                            name, v, lo, hi);
@@ -373,7 +380,7 @@ static int tolerance_key(parse_ctx *p, const char *name, const char *v)
     return fail_at(p, p->line, GB_ECONFIG,
                    "unknown tolerance '%s' (known: te_correlation_min, te_nrmse_max, "
                    "channel_correlation_min, channel_nrmse_max, trend_agreement_min, "
-                   "normalized_difference_max)", name);
+                   "normalized_difference_max, te_magnitude_ratio_max)", name);
 }
 
 static int pair_key(parse_ctx *p, const char *name, const char *v)

@@ -174,10 +174,10 @@ static void summary_section(page *pg)
     char buf[1024], a[32], b[32];
     keep(pg, gb_report_section(pg->r, "summary", "Summary"));
     if (v->pass)
-        snprintf(buf, sizeof buf, "PASS: all %zu judged checks are within their tolerances (%zu tests).",
+        snprintf(buf, sizeof buf, "All %zu judged checks are within their tolerances (%zu tests).",
                  v->checks, v->n_tests);
     else
-        snprintf(buf, sizeof buf, "FAIL: %zu of %zu judged checks are outside their tolerances (%zu tests).",
+        snprintf(buf, sizeof buf, "%zu of %zu judged checks are outside their tolerances (%zu tests): see the tables below.",
                  v->failed, v->checks, v->n_tests);
     keep(pg, gb_report_note(pg->r, v->pass ? "pass" : "fail", buf));
     if (v->tape_angles == NULL)
@@ -208,14 +208,17 @@ static void summary_section(page *pg)
              v->samples_per_rev, v->mesh_order, c->tach_worm, c->tach_gear);
     keep(pg, gb_report_fact(pg->r, "Angle domain", buf));
     {
-        char t1[32], t2[32], t3[32], t4[32], t5[32], t6[32];
+        char t1[32], t2[32], t3[32], t4[32], t5[32], t6[32], t7[32];
         (void)a;
         (void)b;
         snprintf(buf, sizeof buf,
-                 "check 1 TE: correlation >= %s, nrmse <= %s; check 1 channels: correlation >= %s, "
+                 "check 1 TE: correlation >= %s, nrmse <= %s, rms within a factor %s; "
+                 "check 1 channels: correlation >= %s, "
                  "nrmse <= %s; check 2: trend agreement >= %s, largest normalised difference <= %s",
                  isnan(c->tol.te_correlation_min) ? "-" : fmt(c->tol.te_correlation_min, 3, t1, sizeof t1),
                  isnan(c->tol.te_nrmse_max) ? "-" : fmt(c->tol.te_nrmse_max, 3, t2, sizeof t2),
+                 isnan(c->tol.te_magnitude_ratio_max) ? "- (not judged)"
+                     : fmt(c->tol.te_magnitude_ratio_max, 3, t7, sizeof t7),
                  isnan(c->tol.channel_correlation_min) ? "- (not judged)"
                      : fmt(c->tol.channel_correlation_min, 3, t3, sizeof t3),
                  isnan(c->tol.channel_nrmse_max) ? "- (not judged)" : fmt(c->tol.channel_nrmse_max, 3, t4, sizeof t4),
@@ -228,9 +231,10 @@ static void summary_section(page *pg)
     /* check 1 per test */
     static const char *const h1[] = {"Test", "Speed (rpm)", "Torque (N m)", "Mean rpm exp / model",
                                      "Revolutions exp / model", "Pulses repaired", "TE correlation",
-                                     "TE nrmse", "TE shift (deg)", "Check 1"};
-    keep(pg, gb_report_table_begin(pg->r, "summary-check1", "Check 1 per test: TE shapes (and the "
-                                   "paired channels when their tolerances are set)", h1, 10));
+                                     "TE nrmse", "TE rms exp / model", "TE shift (deg)", "Check 1"};
+    keep(pg, gb_report_table_begin(pg->r, "summary-check1", "Check 1 per test: TE shape and "
+                                   "magnitude (and the paired channels when their tolerances are set)",
+                                   h1, 11));
     for (size_t i = 0; i < v->n_tests && pg->rc == GB_OK; i++) {
         const gb_test_result *t = &v->tests[i];
         char sp[32], tq[32], rpm[64], rev[64], pul[64], co[32], nr[32], sh[32], r1[32], r2[32];
@@ -245,10 +249,13 @@ static void summary_section(page *pg)
         fmt(t->te.correlation, 4, co, sizeof co);
         fmt(t->te.nrmse, 3, nr, sizeof nr);
         fmt(t->te.shift_deg, 4, sh, sizeof sh);
-        const char *cells[10] = {t->test->name, sp, tq, rpm, rev, pul, co, nr, sh, pass_text(t->pass)};
-        const char *cls[10] = {NULL, "num", "num", "num", "num", rw->missing + rw->extra + rg->missing + rg->extra ? "warn" : "muted",
-                               pass_class(t->te_correlation_pass), pass_class(t->te_nrmse_pass), "num",
-                               t->pass ? "pass" : "fail"};
+        char mr[32];
+        fmt(t->te_magnitude_ratio, 3, mr, sizeof mr);
+        const char *cells[11] = {t->test->name, sp, tq, rpm, rev, pul, co, nr, mr, sh, pass_text(t->pass)};
+        const char *cls[11] = {NULL, "num", "num", "num", "num",
+                               rw->missing + rw->extra + rg->missing + rg->extra ? "warn" : "muted",
+                               pass_class(t->te_correlation_pass), pass_class(t->te_nrmse_pass),
+                               pass_class(t->te_magnitude_pass), "num", t->pass ? "pass" : "fail"};
         keep(pg, gb_report_table_row(pg->r, cells, cls));
     }
     keep(pg, gb_report_table_end(pg->r));
@@ -299,16 +306,23 @@ static void findings_section(page *pg)
                                    h, 3));
     for (size_t i = 0; i < GB_FINDINGS && pg->rc == GB_OK; i++) {
         const gb_finding *f = &v->findings[i];
-        char e[1200], m[1200];
-        snprintf(e, sizeof e, "%s: %s", gb_validate_verdict_name(f->exp), f->exp_detail);
-        snprintf(m, sizeof m, "%s: %s", gb_validate_verdict_name(f->num), f->num_detail);
-        const char *cells[3] = {f->statement, e, m};
+        const char *cells[3] = {f->statement, gb_validate_verdict_name(f->exp),
+                                gb_validate_verdict_name(f->num)};
         const char *ce = f->exp == GB_FINDING_HOLDS ? "pass" : f->exp == GB_FINDING_FAILS ? "fail" : "warn";
         const char *cm = f->num == GB_FINDING_HOLDS ? "pass" : f->num == GB_FINDING_FAILS ? "fail" : "warn";
         const char *cls[3] = {NULL, ce, cm};
         keep(pg, gb_report_table_row(pg->r, cells, cls));
     }
     keep(pg, gb_report_table_end(pg->r));
+    for (size_t i = 0; i < GB_FINDINGS && pg->rc == GB_OK; i++) {
+        const gb_finding *f = &v->findings[i];
+        char buf[2300];
+        keep(pg, gb_report_subsection(pg->r, NULL, f->statement));
+        snprintf(buf, sizeof buf, "Experiment (%s): %s.", gb_validate_verdict_name(f->exp), f->exp_detail);
+        keep(pg, gb_report_paragraph(pg->r, buf));
+        snprintf(buf, sizeof buf, "Model (%s): %s.", gb_validate_verdict_name(f->num), f->num_detail);
+        keep(pg, gb_report_paragraph(pg->r, buf));
+    }
     keep(pg, gb_report_paragraph(pg->r,
                                  "On friction (SPEC section 4): with friction.normal_force = total "
                                  "(elastic plus viscous normal force) the friction force barely "
@@ -358,8 +372,9 @@ static void check1_section(page *pg, const size_t *order, size_t cols, double *x
         char cap[256];
         snprintf(cap, sizeof cap, "TSA of %s (experiment) vs %s (model), each zero-mean with unit peak, "
                  "aligned", c->pairs[k].bench, c->pairs[k].model);
+        snprintf(title, sizeof title, "%s vs %s", c->pairs[k].bench, c->pairs[k].model);
         snprintf(id, sizeof id, "grid-tsa-%zu", k);
-        keep(pg, gb_report_subsection(pg->r, NULL, cap));
+        keep(pg, gb_report_subsection(pg->r, NULL, title));
         keep(pg, gb_report_grid_begin(pg->r, id, cols, cw, chh, cap));
         for (size_t o = 0; o < v->n_tests && pg->rc == GB_OK; o++) {
             size_t i = order[o];

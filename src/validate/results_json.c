@@ -136,6 +136,8 @@ static json_t *test_json(jb *b, const gb_validation *v, const gb_test_result *t,
     set(b, te, "shift_samples", json_integer((json_int_t)t->te.shift_samples));
     set(b, te, "correlation_pass", jpass(t->te_correlation_pass));
     set(b, te, "nrmse_pass", jpass(t->te_nrmse_pass));
+    set(b, te, "magnitude_ratio", jnum(t->te_magnitude_ratio));
+    set(b, te, "magnitude_pass", jpass(t->te_magnitude_pass));
     set(b, te, "index_exp_m", jnum(t->exp.te_index));
     set(b, te, "index_num_m", jnum(t->num.te_index));
     if (full) {
@@ -275,6 +277,7 @@ json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_ve
     set(&b, tol, "channel_nrmse_max", jnum(t->channel_nrmse_max));
     set(&b, tol, "trend_agreement_min", jnum(t->trend_agreement_min));
     set(&b, tol, "normalized_difference_max", jnum(t->normalized_difference_max));
+    set(&b, tol, "te_magnitude_ratio_max", jnum(t->te_magnitude_ratio_max));
     set(&b, doc, "tolerances", tol);
 
     json_t *te = json_object();

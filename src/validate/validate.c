@@ -177,6 +177,17 @@ static void unit_shape(const double *x, size_t n, double *out)
         out[i] = peak > 0.0 ? (x[i] - mean) / peak : NAN;
 }
 
+static double rms_about_mean(const double *x, size_t n)
+{
+    double mean = 0.0, ss = 0.0;
+    for (size_t i = 0; i < n; i++)
+        mean += x[i];
+    mean /= (double)n;
+    for (size_t i = 0; i < n; i++)
+        ss += (x[i] - mean) * (x[i] - mean);
+    return sqrt(ss / (double)n);
+}
+
 static int shape_of(const double *exp, const double *num, size_t n, gb_shape_metrics *m,
                     double *aligned)
 {
@@ -328,7 +339,11 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
     }
     tr->te_correlation_pass = gb_validate_judge_min(tr->te.correlation, c->tol.te_correlation_min);
     tr->te_nrmse_pass = gb_validate_judge_max(tr->te.nrmse, c->tol.te_nrmse_max);
-    tr->pass = tr->te_correlation_pass != 0 && tr->te_nrmse_pass != 0;
+    double re = rms_about_mean(tr->exp.te_tsa, S), rn = rms_about_mean(tr->num.te_tsa, S);
+    tr->te_magnitude_ratio = rn > 0.0 ? re / rn : NAN;
+    double worse = tr->te_magnitude_ratio >= 1.0 ? tr->te_magnitude_ratio : 1.0 / tr->te_magnitude_ratio;
+    tr->te_magnitude_pass = gb_validate_judge_max(worse, c->tol.te_magnitude_ratio_max);
+    tr->pass = tr->te_correlation_pass != 0 && tr->te_nrmse_pass != 0 && tr->te_magnitude_pass != 0;
     for (size_t k = 0; k < np; k++) {
         gb_pair_result *pr = &tr->pairs[k];
         const gb_chain_channel *ce = &tr->exp.chain->channels[k], *cn = &tr->num.chain->channels[k];
@@ -574,6 +589,7 @@ void gb_validate_count_checks(gb_validation *v)
         const gb_test_result *t = &v->tests[i];
         COUNT(t->te_correlation_pass);
         COUNT(t->te_nrmse_pass);
+        COUNT(t->te_magnitude_pass);
         for (size_t k = 0; k < v->campaign->n_pairs; k++) {
             const gb_pair_result *pr = &t->pairs[k];
             int a = gb_validate_judge_min(pr->shape.correlation, v->campaign->tol.channel_correlation_min);

@@ -1,0 +1,421 @@
+/* The campaign file (SPEC section 6) and the output folder of a validation: every key
+ * parsed with its line, paths resolved against the campaign's folder, defaults; every
+ * mistake refused with GB_ECONFIG "FILE:LINE: ..." (or GB_ENOINPUT for a missing file)
+ * naming the line it is on; test selection, --set; the output folder written in a
+ * temporary place and moved into place, leaving nothing behind on failure. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "test_support.h"
+
+#include "gearbench/error.h"
+#include "gearbench/validate.h"
+
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+static char *tmp;
+
+static const char params_ini[] =
+    "[gearbox]\nhand = right\nrotation = cw\nworm_starts = 1\ngear_teeth = 30\n"
+    "pressure_angle_deg = 20\nworm_radius_mm = 16\ngear_radius_mm = 45.2\n"
+    "[stiffness]\nmesh_constant_N_per_m = 2e8\n"
+    "[simulation]\nworm_ppr = 25\ngear_ppr = 215\n";
+
+static void write_file(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    tmp = gb_test_tmpdir();
+    if (tmp == NULL)
+        return -1;
+    write_file(gb_test_path(tmp, "params.ini"), params_ini);
+    mkdir(gb_test_path(tmp, "bench"), 0755);
+    write_file(gb_test_path(tmp, "bench/a.h5"), "not really hdf5, only needs to exist");
+    write_file(gb_test_path(tmp, "bench/b.h5"), "x");
+    write_file(gb_test_path(tmp, "cal.h5"), "x");
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    gb_test_rmtree(tmp);
+    free(tmp);
+    return 0;
+}
+
+static const char good[] =
+    "; a campaign\n"                                  /* 1 */
+    "[campaign]\n"                                    /* 2 */
+    "name = demo run\n"                               /* 3 */
+    "params = params.ini   ; beside the campaign\n"   /* 4 */
+    "tach_worm = tw\n"                                /* 5 */
+    "tach_gear = tg\n"                                /* 6 */
+    "samples_per_rev = 512\n"                         /* 7 */
+    "worm_ppr = 24\n"                                 /* 8 */
+    "tape_calibration = cal.h5\n"                     /* 9 */
+    "gear_tape_correction = yes\n"                    /* 10 */
+    "sim_duration_s = 2.5\n"                          /* 11 */
+    "pulses = refuse\n"                               /* 12 */
+    "[tolerances]\n"                                  /* 13 */
+    "te_correlation_min = 0.9\n"                      /* 14 */
+    "normalized_difference_max = none\n"              /* 15 */
+    "[pairs]\n"                                       /* 16 */
+    "acc_worm_x = bearing_worm_x\n"                   /* 17 */
+    "acc_worm_y = bearing_worm_y\n"                   /* 18 */
+    "acc_gear_z = bearing_gear_z\n"                   /* 19 */
+    "acc_torque = torque_worm\n"                      /* 20 */
+    "[test 1200rpm_4Nm]\n"                            /* 21 */
+    "recording = bench/a.h5\n"                        /* 22 */
+    "worm_speed_rpm = 1200\n"                         /* 23 */
+    "gear_torque_Nm = 4\n"                            /* 24 */
+    "[test   second ]\n"                              /* 25 */
+    "gear_torque_Nm = 12\n"                           /* 26 */
+    "worm_speed_rpm = 1800.5\n"                       /* 27 */
+    "recording = bench/b.h5\n";                       /* 28 */
+
+static gb_campaign *load_text(const char *name, const char *text)
+{
+    const char *path = gb_test_path(tmp, name);
+    write_file(path, text);
+    return gb_campaign_load(path);
+}
+
+static void test_parse_everything(void **state)
+{
+    (void)state;
+    gb_campaign *c = load_text("good.ini", good);
+    if (c == NULL)
+        fail_msg("%s", gb_error_message());
+    assert_string_equal(c->name, "demo run");
+    assert_string_equal(c->description, "");
+    assert_string_equal(c->params_path, gb_test_path(tmp, "params.ini"));
+    assert_int_equal(c->params_line, 4);
+    assert_string_equal(c->tach_worm, "tw");
+    assert_string_equal(c->tach_gear, "tg");
+    assert_int_equal(c->tach_worm_line, 5);
+    assert_int_equal(c->samples_per_rev, 512);
+    assert_int_equal(c->worm_ppr, 24);
+    assert_int_equal(c->gear_ppr, 0);
+    /* the model's worm tape follows the campaign's */
+    assert_int_equal(c->params.worm_ppr, 24);
+    assert_int_equal(c->params.gear_ppr, 215);
+    assert_string_equal(c->tape_calibration, gb_test_path(tmp, "cal.h5"));
+    assert_int_equal(c->tape_calibration_line, 9);
+    assert_int_equal(c->gear_tape_correction, 1);
+    assert_close(c->sim_duration_s, 2.5, 0, 0);
+    assert_int_equal(c->pulses, GB_PULSES_REFUSE);
+    assert_close(c->tol.te_correlation_min, 0.9, 0, 0);
+    assert_int_equal(c->tolerance_line[0], 14);
+    assert_true(isnan(c->tol.normalized_difference_max));
+    assert_int_equal(c->tolerance_line[5], 15);
+    /* untouched tolerances keep their defaults */
+    gb_tolerances d;
+    gb_tolerances_init(&d);
+    assert_close(c->tol.te_nrmse_max, d.te_nrmse_max, 0, 0);
+    assert_close(c->tol.trend_agreement_min, d.trend_agreement_min, 0, 0);
+    assert_true(isnan(c->tol.channel_correlation_min));
+
+    assert_int_equal(c->n_pairs, 4);
+    assert_string_equal(c->pairs[0].bench, "acc_worm_x");
+    assert_string_equal(c->pairs[0].model, "bearing_worm_x");
+    assert_int_equal(c->pairs[0].line, 17);
+    assert_int_equal(c->pairs[0].body, 0);
+    assert_int_equal(c->pairs[0].direction, 'x');
+    assert_int_equal(c->pairs[2].body, 1);
+    assert_int_equal(c->pairs[2].direction, 'z');
+    assert_int_equal(c->pairs[3].body, -1);
+    assert_int_equal(c->pairs[3].direction, 0);
+
+    assert_int_equal(c->n_tests, 2);
+    const gb_campaign_test *t = &c->tests[0];
+    assert_string_equal(t->name, "1200rpm_4Nm");
+    assert_string_equal(t->recording, gb_test_path(tmp, "bench/a.h5"));
+    assert_close(t->worm_speed_rpm, 1200, 0, 0);
+    assert_close(t->gear_torque_Nm, 4, 0, 0);
+    assert_int_equal(t->line, 21);
+    assert_int_equal(t->recording_line, 22);
+    assert_int_equal(t->speed_line, 23);
+    assert_int_equal(t->torque_line, 24);
+    t = &c->tests[1];
+    assert_string_equal(t->name, "second");
+    assert_close(t->worm_speed_rpm, 1800.5, 0, 0);
+    assert_int_equal(t->line, 25);
+    assert_int_equal(t->recording_line, 28);
+    assert_int_equal(gb_campaign_check_inputs(c), GB_OK);
+    gb_campaign_destroy(c);
+    gb_campaign_destroy(NULL);
+}
+
+static void test_defaults(void **state)
+{
+    (void)state;
+    gb_campaign *c = load_text("minimal.ini",
+                               "[campaign]\nparams = params.ini\n[pairs]\nacc_worm_y = bearing_worm_y\n"
+                               "[test t]\nrecording = bench/a.h5\nworm_speed_rpm = 1200\n"
+                               "gear_torque_Nm = 0\n");
+    if (c == NULL)
+        fail_msg("%s", gb_error_message());
+    assert_string_equal(c->name, "minimal");   /* the file name without extension */
+    assert_string_equal(c->tach_worm, "tach_worm");
+    assert_string_equal(c->tach_gear, "tach_gear");
+    assert_int_equal(c->tach_worm_line, 0);
+    assert_int_equal(c->samples_per_rev, 1024);
+    assert_null(c->tape_calibration);
+    assert_int_equal(c->gear_tape_correction, 0);
+    assert_true(isnan(c->sim_duration_s));
+    assert_int_equal(c->pulses, GB_PULSES_REPAIR);
+    gb_tolerances d;
+    gb_tolerances_init(&d);
+    assert_close(c->tol.te_correlation_min, 0.8, 0, 0);
+    assert_close(c->tol.te_nrmse_max, 0.2, 0, 0);
+    assert_close(c->tol.trend_agreement_min, 0.5, 0, 0);
+    assert_close(c->tol.normalized_difference_max, 0.4, 0, 0);
+    assert_close(c->tests[0].gear_torque_Nm, 0.0, 0, 0);
+    gb_campaign_destroy(c);
+}
+
+/* A mistake on line `line`: GB_ECONFIG, "FILE:LINE: ..." holding `what`. */
+static void expect_config(const char *text, int line, const char *what)
+{
+    gb_campaign *c = load_text("bad.ini", text);
+    if (c != NULL) {
+        gb_campaign_destroy(c);
+        fail_msg("accepted a bad campaign (expected line %d: %s)", line, what);
+    }
+    assert_int_equal(gb_error_code(), GB_ECONFIG);
+    char prefix[4200];
+    snprintf(prefix, sizeof prefix, "%s:%d: ", gb_test_path(tmp, "bad.ini"), line);
+    const char *msg = gb_error_message();
+    if (strncmp(msg, prefix, strlen(prefix)) != 0 || strstr(msg, what) == NULL)
+        fail_msg("message '%s' does not start with '%s' or lacks '%s'", msg, prefix, what);
+}
+
+#define HEAD "[campaign]\nparams = params.ini\n[pairs]\nacc_worm_y = bearing_worm_y\n"
+#define TEST "[test t]\nrecording = bench/a.h5\nworm_speed_rpm = 1200\ngear_torque_Nm = 4\n"
+
+static void test_config_errors(void **state)
+{
+    (void)state;
+    /* a test without speed: the line of its header */
+    expect_config(HEAD "[test nospeed]\nrecording = bench/a.h5\ngear_torque_Nm = 4\n", 5,
+                  "test 'nospeed' has no worm_speed_rpm");
+    expect_config(HEAD "[test notorque]\nrecording = bench/a.h5\nworm_speed_rpm = 1200\n", 5,
+                  "has no gear_torque_Nm");
+    expect_config(HEAD TEST "[test empty]\n", 9, "test 'empty' has no recording");
+    expect_config(HEAD TEST "[test t]\nrecording = bench/b.h5\n", 9, "test 't' is defined twice (first on line 5)");
+    expect_config(HEAD "[test t]\nrecording = bench/a.h5\nworm_speed_rpm = fast\n", 7,
+                  "worm_speed_rpm: 'fast' is not a speed");
+    expect_config(HEAD "[test t]\nworm_speed_rpm = 0\n", 6, "is not a speed in (0, 1e6]");
+    expect_config(HEAD "[test t]\ngear_torque_Nm = -1\n", 6, "gear_torque_Nm: '-1'");
+    expect_config(HEAD "[test t]\nworm_speed_rpm = 1200\nworm_speed_rpm = 1300\n", 7,
+                  "worm_speed_rpm is given twice (first on line 6)");
+    expect_config(HEAD "[test t]\nspeed = 1200\n", 6, "unknown key 'speed'");
+    expect_config(HEAD "[test ]\n", 5, "has no name");
+    /* [campaign] keys */
+    expect_config("[campaign]\nparams = params.ini\nsamples_per_rev = 1023\n", 3,
+                  "samples_per_rev: '1023' is not an even integer");
+    expect_config("[campaign]\nfoo = 1\n", 2, "unknown key 'foo' in [campaign]");
+    expect_config("[campaign]\nname = a\nname = b\n", 3, "key 'name' is given twice (first on line 2)");
+    expect_config("[campaign]\nworm_ppr = 0\n", 2, "worm_ppr: '0'");
+    expect_config("[campaign]\ngear_tape_correction = maybe\n", 2, "is not yes or no");
+    expect_config("[campaign]\npulses = ignore\n", 2, "pulses: 'ignore' is not repair or refuse");
+    expect_config("[campaign]\nsim_duration_s = -1\n", 2, "sim_duration_s");
+    /* tolerances */
+    expect_config(HEAD "[tolerances]\nte_correlation_min = 2\n", 6, "te_correlation_min: '2'");
+    expect_config(HEAD "[tolerances]\nte_nrmse_max = -0.1\n", 6, "te_nrmse_max");
+    expect_config(HEAD "[tolerances]\nwhatever = 1\n", 6, "unknown tolerance 'whatever'");
+    /* pairs */
+    expect_config(HEAD "acc_worm_q = bearing_worm_q\n", 5, "the model has no channel 'bearing_worm_q'");
+    expect_config(HEAD "acc_worm_y = bearing_worm_x\n", 5, "bench channel 'acc_worm_y' is paired twice (first on line 4)");
+    expect_config(HEAD "tach_worm = theta_worm\n" TEST, 5, "'tach_worm' is a tach channel");
+    /* sections and syntax */
+    expect_config(HEAD "[testing]\n", 5, "unknown section '[testing]'");
+    expect_config(HEAD "[pairs]\n", 5, "section '[pairs]' appears twice (first on line 3)");
+    expect_config("orphan = 1\n[campaign]\n", 1, "key 'orphan' before any section");
+    expect_config(HEAD "this line has no equals sign\n", 5, "syntax error");
+    /* whole-file checks: the line of the [pairs] header, or of the campaign's end */
+    expect_config("[campaign]\nparams = params.ini\n[pairs]\n" TEST, 3, "no [pairs]");
+    expect_config("[campaign]\ntach_worm = x\ntach_gear = x\n[pairs]\na = te\n" TEST, 3,
+                  "tach_worm and tach_gear are both 'x'");
+    /* the parameter file's own error, prefixed with the campaign line naming it */
+    write_file(gb_test_path(tmp, "badparams.ini"), "[gearbox]\nhand = sideways\n");
+    expect_config("[campaign]\nparams = badparams.ini\n[pairs]\na = te\n" TEST, 2, "badparams.ini:2:");
+    /* a line longer than inih's buffer */
+    char longline[600];
+    memset(longline, 'a', sizeof longline);
+    memcpy(longline, "[campaign]\nname = ", 18);
+    longline[sizeof longline - 2] = '\n';
+    longline[sizeof longline - 1] = '\0';
+    expect_config(longline, 2, "line longer than");
+}
+
+static void test_input_errors(void **state)
+{
+    (void)state;
+    gb_campaign *c = gb_campaign_load(gb_test_path(tmp, "does-not-exist.ini"));
+    assert_null(c);
+    assert_int_equal(gb_error_code(), GB_ENOINPUT);
+    assert_non_null(strstr(gb_error_message(), "does-not-exist.ini"));
+    assert_int_equal(gb_exit_code(gb_error_code()), 66);
+
+    /* a missing parameter file is missing input, named with the campaign's line */
+    c = load_text("noparams.ini", "[campaign]\nname = x\nparams = nowhere.ini\n[pairs]\na = te\n" TEST);
+    assert_null(c);
+    assert_int_equal(gb_error_code(), GB_ENOINPUT);
+    assert_non_null(strstr(gb_error_message(), "noparams.ini:3: params: cannot open"));
+
+    /* a missing recording is found before any work, with its line */
+    c = load_text("norec.ini", HEAD TEST "[test gone]\nrecording = bench/gone.h5\nworm_speed_rpm = 1\n"
+                               "gear_torque_Nm = 1\n");
+    assert_non_null(c);
+    assert_int_equal(gb_campaign_check_inputs(c), GB_ENOINPUT);
+    char want[4300];
+    snprintf(want, sizeof want, "%s:10: test 'gone': cannot open '%s'", gb_test_path(tmp, "norec.ini"),
+             gb_test_path(tmp, "bench/gone.h5"));
+    if (strstr(gb_error_message(), want) == NULL)
+        fail_msg("'%s' lacks '%s'", gb_error_message(), want);
+    /* and gb_validate_run refuses the same way */
+    assert_null(gb_validate_run(c, NULL));
+    assert_int_equal(gb_error_code(), GB_ENOINPUT);
+    gb_campaign_destroy(c);
+
+    c = load_text("nocal.ini", "[campaign]\nparams = params.ini\ntape_calibration = nocal.h5\n[pairs]\n"
+                               "a = te\n" TEST);
+    assert_non_null(c);
+    assert_int_equal(gb_campaign_check_inputs(c), GB_ENOINPUT);
+    assert_non_null(strstr(gb_error_message(), "nocal.ini:3: tape_calibration: cannot open"));
+    gb_campaign_destroy(c);
+}
+
+static void test_select_and_set(void **state)
+{
+    (void)state;
+    gb_campaign *c = load_text("good.ini", good);
+    assert_non_null(c);
+    const char *unknown[] = {"second", "third"};
+    assert_int_equal(gb_campaign_select(c, unknown, 2), GB_ENOTFOUND);
+    assert_non_null(strstr(gb_error_message(), "no test 'third' (tests: 1200rpm_4Nm, second)"));
+    assert_int_equal(gb_exit_code(GB_ENOTFOUND), 64);
+    const char *twice[] = {"second", "second"};
+    assert_int_equal(gb_campaign_select(c, twice, 2), GB_EINVAL);
+    assert_int_equal(gb_campaign_select(c, twice, 0), GB_EINVAL);
+    assert_int_equal(c->n_tests, 2);
+    const char *one[] = {"second"};
+    assert_int_equal(gb_campaign_select(c, one, 1), GB_OK);
+    assert_int_equal(c->n_tests, 1);
+    assert_string_equal(c->tests[0].name, "second");
+    assert_int_equal(c->tests[0].line, 25);
+
+    assert_int_equal(gb_campaign_set(c, "friction.mu=0.07"), GB_OK);
+    assert_close(c->params.mu, 0.07, 0, 0);
+    assert_int_equal(gb_campaign_set(c, "friction.nu=1"), GB_ECONFIG);
+    assert_non_null(strstr(gb_error_message(), "--set 'friction.nu=1': "));
+    assert_int_equal(gb_campaign_set(c, "damping.beta_s=fast"), GB_ECONFIG);
+    gb_campaign_destroy(c);
+}
+
+static int count_entries(const char *dir, const char *prefix)
+{
+    DIR *d = opendir(dir);
+    if (d == NULL)
+        return -1;
+    int n = 0;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL)
+        n += strncmp(e->d_name, prefix, strlen(prefix)) == 0;
+    closedir(d);
+    return n;
+}
+
+static void put(gb_output_dir *d, const char *name, const char *text)
+{
+    char path[4200];
+    snprintf(path, sizeof path, "%s/%s", gb_output_dir_temp(d), name);
+    write_file(path, text);
+}
+
+static void test_output_dir(void **state)
+{
+    (void)state;
+    char *base = gb_test_tmpdir();
+    assert_non_null(base);
+    /* a new folder, with parents: the temporary folder becomes it */
+    char dir[4200];
+    snprintf(dir, sizeof dir, "%s/deep/out", base);
+    gb_output_dir *d = gb_output_dir_begin(dir);
+    if (d == NULL)
+        fail_msg("%s", gb_error_message());
+    assert_non_null(strstr(gb_output_dir_temp(d), "/deep/out.tmp."));
+    put(d, "results.json", "{}\n");
+    assert_int_equal(count_entries(gb_test_path(base, "deep"), "out"), 1);   /* only the temp */
+    assert_int_equal(access(gb_test_path(dir, "results.json"), F_OK), -1);   /* not yet */
+    assert_int_equal(gb_output_dir_commit(d), GB_OK);
+    assert_int_equal(access(gb_test_path(dir, "results.json"), F_OK), 0);
+    assert_int_equal(count_entries(gb_test_path(base, "deep"), "out.tmp."), 0);
+
+    /* an existing folder: our files replaced, the user's kept */
+    write_file(gb_test_path(dir, "notes.txt"), "mine");
+    d = gb_output_dir_begin(dir);
+    assert_non_null(d);
+    put(d, "results.json", "{\"new\": 1}\n");
+    assert_int_equal(gb_output_dir_commit(d), GB_OK);
+    FILE *f = fopen(gb_test_path(dir, "results.json"), "r");
+    assert_non_null(f);
+    char buf[64] = "";
+    assert_non_null(fgets(buf, sizeof buf, f));
+    fclose(f);
+    assert_string_equal(buf, "{\"new\": 1}\n");
+    assert_int_equal(access(gb_test_path(dir, "notes.txt"), F_OK), 0);
+    assert_int_equal(count_entries(gb_test_path(base, "deep"), "out.tmp."), 0);
+
+    /* abort leaves nothing */
+    d = gb_output_dir_begin(dir);
+    assert_non_null(d);
+    put(d, "report.html", "<html>");
+    gb_output_dir_abort(d);
+    gb_output_dir_abort(NULL);
+    assert_int_equal(count_entries(gb_test_path(base, "deep"), "out.tmp."), 0);
+    assert_int_equal(access(gb_test_path(dir, "report.html"), F_OK), -1);
+
+    /* a file where the folder should be, or under a file: cannot create, nothing made */
+    write_file(gb_test_path(base, "plain"), "x");
+    assert_null(gb_output_dir_begin(gb_test_path(base, "plain")));
+    assert_int_equal(gb_error_code(), GB_ECANTCREAT);
+    assert_int_equal(gb_exit_code(GB_ECANTCREAT), 73);
+    assert_null(gb_output_dir_begin(gb_test_path(base, "plain/out")));
+    assert_int_equal(gb_error_code(), GB_ECANTCREAT);
+    assert_int_equal(count_entries(base, "plain"), 1);
+    assert_null(gb_output_dir_begin(""));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    gb_test_rmtree(base);
+    free(base);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_parse_everything),
+        cmocka_unit_test(test_defaults),
+        cmocka_unit_test(test_config_errors),
+        cmocka_unit_test(test_input_errors),
+        cmocka_unit_test(test_select_and_set),
+        cmocka_unit_test(test_output_dir),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
