@@ -1,13 +1,14 @@
 /* The angle-domain resampler (SPEC 3.4): a channel sampled uniformly in time is
  * low-passed (linear-phase Kaiser FIR, zero delay) and read at the times of uniform
- * shaft angles. Both steps are band-limited, so order amplitudes keep to 1e-4 where
+ * shaft angles. Both steps are band-limited, so order amplitudes keep to 1e-5 where
  * linear interpolation loses 0.4 % and more at high orders.
  *
  * How: one FFT overlap-save pass evaluates the filtered signal y at the samples AND
  * halfway between them (two polyphase branches of one continuous kernel, sharing the
  * forward FFT), i.e. y upsampled by 2. On that 2x grid the signal occupies at most a
  * quarter of the rate, so a short 16-tap Kaiser-windowed sinc (weights from a table
- * with linear interpolation between 512 phases) reconstructs y at any time to 1e-5.
+ * with linear interpolation between 512 phases) reconstructs y at any time to 2e-5
+ * of its amplitude.
  * The pass streams block by block: memory is O(FFT size), not O(record). */
 #include "gearbench/dsp.h"
 #include "gearbench/error.h"
@@ -32,7 +33,8 @@ enum {
 #define NOFILTER_PASS 0.45        /* without anti-aliasing: flat to 0.45 fs ...     */
 #define NOFILTER_STOP 0.55        /* ... and the 2x images above 0.55 fs rejected    */
 
-/* 8 bytes per query: the page faults of a larger array cost more than its use */
+/* 8 bytes per query: a 60 s record has a million of them, and first touching the
+ * pages of a larger array costs more than reading it */
 typedef struct query {
     uint32_t base;  /* first 2x-grid sample of the kernel, from gb_resampler.base0 */
     uint32_t frac;  /* position between 2x-grid samples in units of 2^-32: the top
@@ -109,21 +111,19 @@ static int design_filter(double fs, double cutoff_hz, design *d)
     if (isnan(cutoff_hz))
         return gb_error_set(GB_EINVAL, "resampler: cut-off is NaN");
     double fc = cutoff_hz / fs;
-    double atten;
+    const double atten = AA_ATTEN_DB;
     /* A cut-off at or above 0.45 fs puts S/2 orders at or above Nyquist: nothing in the
      * sampled signal can alias, so only the interpolation is band-limited. */
     if (!(cutoff_hz > 0.0) || fc >= NOFILTER_PASS) {
         d->antialias = 0;
         d->pass = NOFILTER_PASS;
         d->stop = NOFILTER_STOP;
-        atten = AA_ATTEN_DB;
     } else {
         /* stop edge = cut-off / 0.9: S/2 orders at the lowest speed for the
          * cut-off of gb_resampler_cutoff. */
         d->antialias = 1;
         d->pass = fc;
         d->stop = fc / 0.9;
-        atten = AA_ATTEN_DB;
     }
     d->beta = 0.1102 * (atten - 8.7);
     double width = d->stop - d->pass;
