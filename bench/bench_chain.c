@@ -38,6 +38,15 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* CPU seconds of this process: on a shared machine the wall clock also counts the
+ * time others hold the core */
+static double cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 /* worm angle under a 2 % speed fluctuation at 1.3 Hz */
 static double theta_worm(double t)
 {
@@ -129,11 +138,11 @@ static int staged(const gb_recording *rec, size_t S, double *st, double *index)
         return 1;
     gb_tach_options topt;
     gb_tach_options_init(&topt, 25);
-    double t0 = now();
+    double t0 = cpu_s();
     gb_tach *tach = gb_tach_from_pulses(tch.data, tch.length, tch.sample_rate, &topt);
     if (tach == NULL)
         return 1;
-    double t1 = now();
+    double t1 = cpu_s();
     double *tm = NULL, *rpm = NULL;
     size_t ni = 0;
     if (gb_tach_ias(tach, &tm, &rpm, &ni) != GB_OK)
@@ -142,15 +151,15 @@ static int staged(const gb_recording *rec, size_t S, double *st, double *index)
     for (size_t i = 0; i < ni; i++)
         mn = fmin(mn, rpm[i]);
     double cutoff = gb_resampler_cutoff(S, mn / 60.0);
-    double t2 = now();
+    double t2 = cpu_s();
     double th0, *tq = NULL;
     size_t revs = 0;
     if (gb_tach_angle_grid(tach, S, gb_resampler_margin(FS, cutoff), &th0, &revs, &tq) != GB_OK)
         return 1;
-    double t3 = now();
+    double t3 = cpu_s();
     size_t m = revs * S;
     gb_resampler *rs = gb_resampler_create(FS, tch.length, tq, m, cutoff);
-    double *y = malloc(m * sizeof *y), tsa_t = 0.0, rs_t = now() - t3;
+    double *y = malloc(m * sizeof *y), tsa_t = 0.0, rs_t = cpu_s() - t3;
     double *tsa = malloc(S * sizeof *tsa), *amp = malloc(S / 2 * sizeof *amp);
     gb_orders *o = gb_orders_create(S);
     if (rs == NULL || y == NULL || tsa == NULL || amp == NULL || o == NULL)
@@ -158,13 +167,13 @@ static int staged(const gb_recording *rec, size_t S, double *st, double *index)
     for (int c = 0; c < 6; c++) {
         gb_channel ch;
         gb_recording_get(rec, ACC[c], &ch);
-        double a = now();
+        double a = cpu_s();
         if (gb_resampler_execute(rs, ch.data, y) != GB_OK)
             return 1;
-        double b = now();
+        double b = cpu_s();
         gb_tsa_compute(y, revs, S, tsa);
         gb_orders_execute(o, tsa, amp, NULL);
-        tsa_t += now() - b;
+        tsa_t += cpu_s() - b;
         rs_t += b - a;
         index[c] = amp[1];
     }
@@ -186,9 +195,10 @@ static int staged(const gb_recording *rec, size_t S, double *st, double *index)
 }
 
 /* Runs python; returns its "total" and "chain" seconds, or NAN. */
-static void run_python(const char *h5, size_t S, int repeat, double *total, double *chain)
+static void run_python(const char *h5, size_t S, int repeat, double *total, double *chain,
+                       double *ctotal, double *cchain)
 {
-    *total = *chain = NAN;
+    *total = *chain = *ctotal = *cchain = NAN;
     if (system("/usr/bin/python3 -c 'import numpy, scipy, h5py' >/dev/null 2>&1") != 0) {
         printf("python: /usr/bin/python3 with numpy, scipy and h5py not found; ratio skipped\n");
         return;
@@ -205,6 +215,8 @@ static void run_python(const char *h5, size_t S, int repeat, double *total, doub
         fputs(line, stdout);
         sscanf(line, "total_s %lf", total);
         sscanf(line, "chain_s %lf", chain);
+        sscanf(line, "total_cpu_s %lf", ctotal);
+        sscanf(line, "chain_cpu_s %lf", cchain);
     }
     pclose(p);
 }
@@ -274,20 +286,20 @@ int main(int argc, char **argv)
     }
     printf("synthesis + write: %.2f s (not timed below) -> %s\n", now() - ts, h5);
 
-    /* 1. read + gb_chain_run, the user's path: best of `repeat` */
-    double t_read = INFINITY, t_chain = INFINITY;
+    /* 1. read + gb_chain_run, the user's path: best of `repeat`, wall and CPU time */
+    double t_read = INFINITY, t_chain = INFINITY, c_read = INFINITY, c_chain = INFINITY;
     gb_recording *rec = NULL;
     gb_chain_result *res = NULL;
     for (int r = 0; r < repeat; r++) {
         gb_chain_result_destroy(res);
         gb_recording_destroy(rec);
-        double t0 = now();
+        double t0 = now(), u0 = cpu_s();
         rec = gb_recording_read(h5, NULL);
         if (rec == NULL) {
             fprintf(stderr, "bench_chain: %s\n", gb_error_message());
             return 66;
         }
-        double t1 = now();
+        double t1 = now(), u1 = cpu_s();
         gb_chain_options opt;
         gb_chain_options_init(&opt);
         opt.tach = "tach_worm";
@@ -297,18 +309,20 @@ int main(int argc, char **argv)
             fprintf(stderr, "bench_chain: %s\n", gb_error_message());
             return 65;
         }
-        double t2 = now();
+        double t2 = now(), u2 = cpu_s();
         t_read = fmin(t_read, t1 - t0);
         t_chain = fmin(t_chain, t2 - t1);
+        c_read = fmin(c_read, u1 - u0);
+        c_chain = fmin(c_chain, u2 - u1);
     }
     double rss = peak_rss_mb();
-    printf("C chain (one core, best of %d):\n", repeat);
-    printf("  read HDF5            %8.4f s\n", t_read);
-    printf("  gb_chain_run         %8.4f s  (%zu revolutions, %.1f rpm, %zu channels)\n", t_chain,
-           res->revolutions, res->mean_rpm, res->n_channels);
-    double total = t_read + t_chain;
-    printf("  total read + chain   %8.4f s  target < %.1f s: %s\n", total, TARGET_TOTAL_S,
-           total < TARGET_TOTAL_S ? "met" : "NOT met");
+    printf("C chain (one core, best of %d; wall clock, CPU time):\n", repeat);
+    printf("  read HDF5            %8.4f s  %8.4f s\n", t_read, c_read);
+    printf("  gb_chain_run         %8.4f s  %8.4f s  (%zu revolutions, %.1f rpm, %zu channels)\n",
+           t_chain, c_chain, res->revolutions, res->mean_rpm, res->n_channels);
+    double total = t_read + t_chain, ctotal = c_read + c_chain;
+    printf("  total read + chain   %8.4f s  %8.4f s  target < %.1f s: %s\n", total, ctotal,
+           TARGET_TOTAL_S, total < TARGET_TOTAL_S ? "met" : "NOT met");
     printf("  throughput           %8.1f Msamples/s (8 x %zu samples)\n", 8.0 * (double)n / total / 1e6, n);
     printf("  peak RSS             %8.1f MB (the recording alone: %.1f MB)\n", rss,
            8.0 * (double)n * sizeof(double) / 1048576.0);
@@ -324,7 +338,7 @@ int main(int argc, char **argv)
         for (int k = 0; k < 5; k++)
             st[k] = fmin(st[k], one[k]);
     }
-    printf("  stages: edges + pulse check + theta spline %.4f s, IAS + cut-off %.4f s, angle grid %.4f s,\n"
+    printf("  stages (CPU time): edges + pulse check + theta spline %.4f s, IAS + cut-off %.4f s, angle grid %.4f s,\n"
            "          resample 6 channels %.4f s, TSA + orders %.4f s\n", st[0], st[1], st[2], st[3], st[4]);
     printf("  index (order 1):");
     for (size_t c = 0; c < res->n_channels; c++)
@@ -334,14 +348,14 @@ int main(int argc, char **argv)
     gb_recording_destroy(rec);
 
     if (python) {
-        double pt, pc;
-        run_python(h5, S, repeat, &pt, &pc);
+        double pt, pc, pct, pcc;
+        run_python(h5, S, repeat, &pt, &pc, &pct, &pcc);
         if (isfinite(pt)) {
             double ratio = pt / total;
-            printf("ratio numpy / C, read + chain: %.1fx (target >= %.0fx: %s)\n", ratio, TARGET_RATIO,
-                   ratio >= TARGET_RATIO ? "met" : "NOT met");
+            printf("ratio numpy / C, read + chain: %.1fx wall, %.1fx CPU (target >= %.0fx: %s)\n", ratio,
+                   pct / ctotal, TARGET_RATIO, ratio >= TARGET_RATIO ? "met" : "NOT met");
             if (isfinite(pc))
-                printf("ratio numpy / C, chain only:   %.1fx\n", pc / t_chain);
+                printf("ratio numpy / C, chain only:   %.1fx wall, %.1fx CPU\n", pc / t_chain, pcc / c_chain);
         }
     }
     if (keep == NULL) {

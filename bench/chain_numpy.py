@@ -15,6 +15,7 @@ from scipy.interpolate import CubicSpline
 
 
 def run(path, S, tach_name):
+    c0 = time.process_time()
     t0 = time.perf_counter()
     chans = {}
     with h5py.File(path, "r") as f:
@@ -22,6 +23,7 @@ def run(path, S, tach_name):
             chans[name] = (np.asarray(ds[()], dtype=np.float64), float(ds.attrs["sample_rate"]),
                            int(ds.attrs.get("ppr", 0)))
     t1 = time.perf_counter()
+    c1 = time.process_time()
 
     x, fs, ppr = chans[tach_name]
     thr = 0.5 * (x.min() + x.max())
@@ -52,9 +54,11 @@ def run(path, S, tach_name):
         amp = 2.0 * np.abs(np.fft.rfft(tsa)) / S
         index[name] = amp[1]
     t4 = time.perf_counter()
+    c4 = time.process_time()
 
     return {"read_s": t1 - t0, "edges_s": t2 - t1, "ias_theta_grid_s": t3 - t2,
             "resample_tsa_orders_s": t4 - t3, "chain_s": t4 - t1, "total_s": t4 - t0,
+            "chain_cpu_s": c4 - c1, "total_cpu_s": c4 - c0,
             "info": (edges.size, rpm.mean(), revs, len(index)), "index": index}
 
 
@@ -73,6 +77,8 @@ def main():
     print("resample_tsa_orders_s %.4f (%d channels)" % (best["resample_tsa_orders_s"], nch))
     print("chain_s %.4f" % best["chain_s"])
     print("total_s %.4f" % best["total_s"])
+    print("chain_cpu_s %.4f" % best["chain_cpu_s"])
+    print("total_cpu_s %.4f" % best["total_cpu_s"])
     print("index " + " ".join("%s %.5f" % kv for kv in runs[0]["index"].items()))
 
 
