@@ -94,6 +94,20 @@ grep -v '^#' tsa.csv > tsa_rows.csv
     && grep -q "^# sample_rate_hz = 1024" tsa.csv \
     && pass "CSV: header, rate and 1024 rows" || fail "CSV: $(head -3 tsa.csv); $(wc -l < tsa_rows.csv) lines"
 
+# the same signals as a float WAV, channels named on the command line
+"$PY" - <<'PYEOF' || fail "cannot write the WAV"
+import h5py, numpy as np
+from scipy.io import wavfile
+f = h5py.File('rec.h5', 'r')
+x = np.stack([f['channels']['tach_worm'][()], f['channels']['acc_worm_y'][()]], axis=1)
+wavfile.write('rec.wav', 25600, x.astype(np.float32))
+PYEOF
+expect 0 "WAV input with --names" -- "$G" tsa rec.wav --names tach_worm,acc --tach tach_worm --ppr 25 --json
+check "WAV: index within 0.3 %" "
+assert list(d['channels']) == ['acc'], list(d['channels'])
+assert abs(d['channels']['acc']['index'] / 0.7 - 1) < 3e-3, d['channels']['acc']['index']"
+expect 64 "WAV tach has no ppr attribute" -- "$G" tsa rec.wav --names tach_worm,acc --tach tach_worm
+
 # --- failures
 expect 64 "no --tach" -- "$G" tsa rec.h5 --json
 stderr_has "--tach"
