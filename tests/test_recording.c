@@ -650,7 +650,10 @@ static void csv_malformed(void **state)
         { "# c\ntime_s,a\n0,1\n0.1,x1\n", GB_EDATA, "line 4: 'x1' in column 'a' is not a number" },
         { "time_s,a\n0,1\n0.1,1.5.2\n", GB_EDATA, "line 3: '1.5.2'" },
         { "time_s,a\n0,1\n0.1,\n", GB_EDATA, "line 3: empty value in column 'a'" },
-        { "time_s,a\n0,1\n0.1,2\n0.3,3\n0.4,4\n", GB_EDATA, "time_s is not uniform: data row 2" },
+        { "time_s,a\n0,1\n0.3,2\n0.6,3\n0.4,4\n", GB_EDATA, "time_s is not uniform: data row 2 (line 3) is at 0.29999999999999999 s" },
+        /* 10 % of a sample interval off the grid: more than rounding of printed times. */
+        { "time_s,a\n0,1\n0.1,2\n0.21,3\n0.3,4\n0.4,5\n", GB_EDATA, "data row 3 (line 4) is at 0.20999999999999999 s" },
+        { "time_s,a\n0,1\n# pause\n0.3,2\n0.6,3\n0.4,4\n", GB_EDATA, "data row 2 is at 0.29999999999999999 s" },
         { "time_s,a\n0,1\n0,2\n", GB_EDATA, "time_s does not increase" },
         { "time_s,a\n0,1\n", GB_EDATA, "needs two rows" },
         { "time_s,a\n", GB_EDATA, "0 data rows" },

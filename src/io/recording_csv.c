@@ -49,6 +49,8 @@ typedef struct csv_reader {
     double rate;         /* from `# sample_rate_hz`, 0 if absent */
     size_t rate_line;
     size_t rows;
+    size_t first_row_line;   /* line of data row 1 */
+    int rows_contiguous;     /* no blank or comment line among the rows: row i is on line first + i */
 } csv_reader;
 
 static char *trim(char *s)
@@ -275,6 +277,12 @@ static int parse_row(csv_reader *r, char *line, size_t lineno)
                             r->path, lineno, i + 1, r->ncols);
     if (!isfinite(r->cols[0].data[row]))
         return gb_error_set(GB_EDATA, "'%s' line %zu: time_s is not finite", r->path, lineno);
+    if (r->rows == 0) {
+        r->first_row_line = lineno;
+        r->rows_contiguous = 1;
+    } else if (lineno != r->first_row_line + r->rows) {
+        r->rows_contiguous = 0;
+    }
     r->rows++;
     return GB_OK;
 }
@@ -298,10 +306,14 @@ static int check_grid(csv_reader *r)
     double dt = 1.0 / r->rate;
     for (size_t i = 0; i < n; i++) {
         double expect = t[0] + (double)i * dt;
-        if (!(fabs(t[i] - expect) <= GRID_TOLERANCE * dt + 1e-12 * fabs(expect)))
-            return gb_error_set(GB_EDATA, "'%s': time_s is not uniform: data row %zu is at %.17g s, "
-                                "expected %.17g s (sample interval %.6g s)", r->path, i + 1, t[i],
-                                expect, dt);
+        if (!(fabs(t[i] - expect) <= GRID_TOLERANCE * dt + 1e-12 * fabs(expect))) {
+            char where[64] = "";
+            if (r->rows_contiguous)
+                snprintf(where, sizeof where, " (line %zu)", r->first_row_line + i);
+            return gb_error_set(GB_EDATA, "'%s': time_s is not uniform: data row %zu%s is at %.17g s, "
+                                "expected %.17g s (sample interval %.6g s)", r->path, i + 1, where,
+                                t[i], expect, dt);
+        }
     }
     return GB_OK;
 }
