@@ -375,7 +375,8 @@ static void write_num_attr(hid_t obj, const char *name, hid_t ftype, hid_t mtype
 }
 
 typedef enum { RAW_OK, RAW_NO_FORMAT, RAW_WRONG_FORMAT, RAW_VERSION2, RAW_NO_CHANNELS, RAW_NO_RATE,
-               RAW_ZERO_RATE, RAW_2D, RAW_STRINGS, RAW_SOFT_LINK, RAW_USERBLOCK, RAW_BAD_PPR } raw_kind;
+               RAW_ZERO_RATE, RAW_2D, RAW_STRINGS, RAW_SOFT_LINK, RAW_USERBLOCK, RAW_BAD_PPR,
+               RAW_UNWRITTEN } raw_kind;
 
 static void make_raw_h5(const char *path, raw_kind kind)
 {
@@ -440,6 +441,18 @@ static void make_raw_h5(const char *path, raw_kind kind)
             H5Dclose(d);
             H5Tclose(st);
             H5Sclose(s1);
+        }
+        if (kind == RAW_UNWRITTEN) {
+            /* A billion samples announced, none stored: 8 GB for a file of a few kB. */
+            hsize_t big = 1000000000, chunk = 4096;
+            hid_t sb = H5Screate_simple(1, &big, NULL), dcpl = H5Pcreate(H5P_DATASET_CREATE);
+            H5Pset_chunk(dcpl, 1, &chunk);
+            d = H5Dcreate2(g, "c_huge", H5T_IEEE_F64LE, sb, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+            double rate = 1.0;
+            write_num_attr(d, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &rate);
+            H5Dclose(d);
+            H5Pclose(dcpl);
+            H5Sclose(sb);
         }
         if (kind == RAW_SOFT_LINK)
             H5Lcreate_soft("/channels/a_i16", g, "c_link", H5P_DEFAULT, H5P_DEFAULT);
@@ -510,6 +523,7 @@ static void hdf5_malformed(void **state)
         { RAW_STRINGS, GB_EDATA, "channel 'c_text' is not numeric" },
         { RAW_SOFT_LINK, GB_EDATA, "/channels/c_link is a link" },
         { RAW_BAD_PPR, GB_EDATA, "has ppr -3" },
+        { RAW_UNWRITTEN, GB_EDATA, "channel 'c_huge' has 1000000000 samples but no stored data" },
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         char name[32];
