@@ -140,7 +140,9 @@ typedef struct gb_write_options {
  * column per channel (%.17g: exact round trip); needs every channel at one rate and
  * length and names without , " = or line breaks (GB_EINVAL otherwise).
  * The file is written to a temporary name beside `path` and renamed into place, so
- * a failure leaves no partial file and never clobbers an existing one.
+ * a failure leaves no partial file and never clobbers an existing one. An HDF5 file
+ * is built in memory first (its compressed size on top of the data), because HDF5
+ * 1.10 cannot recover from a write that fails inside H5Fclose.
  * GB_ECANTCREAT / GB_EIO on failure. */
 int gb_recording_write(const gb_recording *rec, const char *path, const gb_write_options *opt);
 
