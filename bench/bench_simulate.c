@@ -170,38 +170,43 @@ int main(int argc, char **argv)
     unlink(csv);
     rmdir(tmpl);
 
-    char cmd[2 * GB_PATH_MAX];
     char dir[GB_PATH_MAX];
     snprintf(dir, sizeof dir, "%s", path);
     char *slash = strrchr(dir, '/');
     if (slash) *slash = '\0';
-    snprintf(cmd, sizeof cmd,
-             "/usr/bin/python3 %s/../bench/simulate_scipy.py --k0 %g --ripple %g --rpm %g "
-             "--torque %g --beta %g --duration %g --settle %g --rtol %g --atol %g --fs %g",
-             dir, k0, ripple, p.worm_speed_rad_s * 30 / M_PI, p.gear_torque_Nm, p.beta_s,
-             p.duration_s, p.settle_s, p.rtol, p.atol, p.sample_rate_Hz);
-    FILE *f = popen(cmd, "r");
-    char line[4096] = "";
-    if (f == NULL || fgets(line, sizeof line, f) == NULL) {
-        printf("  scipy comparison skipped: '%s' gave no output\n", cmd);
-        if (f) pclose(f);
-        return 0;
+    /* Only the analytic Jacobian: with a differenced one Radau did not finish in 6 min of
+     * CPU on this state (u ~ 1e-12 m, w ~ 1e-8 m/s); simulate_scipy.py --no-jac tries it. */
+    for (int nojac = 0; nojac < 1; nojac++) {
+        char cmd[2 * GB_PATH_MAX];
+        snprintf(cmd, sizeof cmd,
+                 "/usr/bin/python3 %s/../bench/simulate_scipy.py --k0 %g --ripple %g --rpm %g "
+                 "--torque %g --beta %g --duration %g --settle %g --rtol %g --atol %g --fs %g%s",
+                 dir, k0, ripple, p.worm_speed_rad_s * 30 / M_PI, p.gear_torque_Nm, p.beta_s,
+                 p.duration_s, p.settle_s, p.rtol, p.atol, p.sample_rate_Hz,
+                 nojac ? " --no-jac" : "");
+        FILE *f = popen(cmd, "r");
+        char line[4096] = "";
+        if (f == NULL || fgets(line, sizeof line, f) == NULL) {
+            printf("  scipy comparison skipped: '%s' gave no output\n", cmd);
+            if (f) pclose(f);
+            return 0;
+        }
+        pclose(f);
+        double py_s = NAN, py_tq = NAN, py_bgy = NAN, py_te = NAN;
+        char *q;
+        if ((q = strstr(line, "\"seconds\": ")) != NULL) py_s = atof(q + 11);
+        if ((q = strstr(line, "\"mean_torque\": ")) != NULL) py_tq = atof(q + 15);
+        if ((q = strstr(line, "\"bgy_index\": ")) != NULL) py_bgy = atof(q + 13);
+        if ((q = strstr(line, "\"te_index\": ")) != NULL) py_te = atof(q + 12);
+        if (!isfinite(py_s)) {
+            printf("  scipy comparison failed: %s", line);
+            return 0;
+        }
+        printf("  same model, cosine ripple 10 %%: C cvode %.4f s, scipy Radau (%s Jacobian) %.3f s:"
+               " ratio %.0fx (target >= %.0fx) %s\n", t_c, nojac ? "differenced" : "analytic",
+               py_s, py_s / t_c, TARGET_RATIO, py_s / t_c >= TARGET_RATIO ? "ok" : "MISSED");
+        printf("    agreement: mean input torque %.9g vs %.9g N m, bearing_gear_y index %.5g vs "
+               "%.5g N, te index %.5g vs %.5g m\n", c_tq, py_tq, c_bgy, py_bgy, c_te, py_te);
     }
-    pclose(f);
-    double py_s = NAN, py_tq = NAN, py_bgy = NAN, py_te = NAN;
-    char *q;
-    if ((q = strstr(line, "\"seconds\": ")) != NULL) py_s = atof(q + 11);
-    if ((q = strstr(line, "\"mean_torque\": ")) != NULL) py_tq = atof(q + 15);
-    if ((q = strstr(line, "\"bgy_index\": ")) != NULL) py_bgy = atof(q + 13);
-    if ((q = strstr(line, "\"te_index\": ")) != NULL) py_te = atof(q + 12);
-    if (!isfinite(py_s)) {
-        printf("  scipy comparison failed: %s", line);
-        return 0;
-    }
-    printf("  same model, cosine ripple 10 %%: C cvode %.4f s, scipy Radau %.3f s: ratio %.0fx "
-           "(target >= %.0fx) %s\n", t_c, py_s, py_s / t_c, TARGET_RATIO,
-           py_s / t_c >= TARGET_RATIO ? "ok" : "MISSED");
-    printf("    agreement: mean input torque %.9g vs %.9g N m, bearing_gear_y index %.5g vs %.5g N,"
-           " te index %.5g vs %.5g m\n", c_tq, py_tq, c_bgy, py_bgy, c_te, py_te);
     return 0;
 }

@@ -8,7 +8,7 @@ and the input shaft spring, the load torque against the gear's rotation; the sta
 deviation from the statics, like the C stepper. Prints one JSON line:
 {"seconds", "rhs_evals", "jac_evals", "mean_torque", "bgy_index", "te_index"}.
 usage: simulate_scipy.py [--k0 N/m] [--ripple A] [--rpm R] [--torque T] [--beta S]
-                         [--duration S] [--settle S] [--rtol R] [--atol A]"""
+                         [--duration S] [--settle S] [--rtol R] [--atol A] [--no-jac]"""
 import argparse
 import json
 import math
@@ -108,6 +108,7 @@ def main():
     ap.add_argument("--rtol", type=float, default=1e-6)
     ap.add_argument("--atol", type=float, default=1e-12)
     ap.add_argument("--fs", type=float, default=25600.0)
+    ap.add_argument("--no-jac", action="store_true", help="let Radau difference the Jacobian")
     a = ap.parse_args()
     m = model(a)
     y0 = np.concatenate([statics(m), np.zeros(8)])
@@ -117,7 +118,7 @@ def main():
     atol = np.concatenate([np.full(8, a.atol), np.full(8, a.atol * a.fs)])
     t0 = time.perf_counter()
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.zeros(16), method="Radau", t_eval=t_eval,
-                    rtol=a.rtol, atol=atol, jac=jac)
+                    rtol=a.rtol, atol=atol, jac=None if a.no_jac else jac)
     secs = time.perf_counter() - t0
     if not sol.success:
         print(json.dumps({"error": sol.message}))
