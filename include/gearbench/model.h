@@ -85,6 +85,17 @@ typedef struct gb_params {
     /* [operation] */
     double worm_speed_rad_s;     /* key worm_speed_rpm (magnitude, >= 0) */
     double gear_torque_Nm;       /* resistant torque on the gear, against its rotation */
+    /* Motor speed ripple (a bench's speed controller is not perfect, paper 5.2.2): the
+     * motor angle driving the input shaft spring is Omega t + C_R r(t) with
+     * r(t) = (a speed / w_r) sin(w_r t), i.e. a motor speed speed (1 + a cos(w_r t)).
+     * a = speed_ripple_fraction (key speed_ripple_pct, peak % of the speed, [0, 50],
+     * default 0 = none); w_r = 2 pi speed_ripple_Hz (key speed_ripple_hz), or, when
+     * speed_ripple_order > 0 (key speed_ripple_order, orders of the worm revolution),
+     * w_r = order * speed: a ripple locked to the worm. Both > 0 is refused; a > 0 needs
+     * one of them. Statics, modes and the rk4 check ignore the ripple (zero mean). */
+    double speed_ripple_fraction;
+    double speed_ripple_Hz;
+    double speed_ripple_order;
     /* [simulation] */
     gb_integrator_kind integrator;
     double step_s;               /* rk4 step request; the step used is the largest
@@ -102,7 +113,7 @@ typedef struct gb_params {
  * R_g 45.2 mm, mu 0.05, alpha 1 1/s, beta 5e-4 s, k_b 1e8 N/m, k_t 5.5e5 N m/rad), the
  * SPEC's mass and inertia estimates, lead angle absent (derived), no mesh stiffness
  * source (mesh_surface "" and mesh_constant 0: set one before gb_model_create),
- * 1200 rpm, 8 N m, cvode rtol 1e-6 atol 1e-12, duration 1 s, settle 0.1 s, 25600 Hz,
+ * 1200 rpm, 8 N m, no speed ripple, cvode rtol 1e-6 atol 1e-12, duration 1 s, settle 0.1 s, 25600 Hz,
  * 25/215 ppr, rk4 step 1e-5 s. Always GB_OK. */
 int gb_params_init(gb_params *p);
 
