@@ -28,7 +28,7 @@ typedef enum key_type {
 } key_type;
 
 typedef struct key_def {
-    const char *section, *name;
+    const char *section, *name, *full;
     key_type type;
     size_t offset;
     double scale;
@@ -39,44 +39,44 @@ typedef struct key_def {
 #define RPM (2.0 * M_PI / 60.0)
 
 static const key_def keys[] = {
-    {"gearbox", "hand", T_HAND, OFF(hand), 1},
-    {"gearbox", "rotation", T_ROTATION, OFF(rotation), 1},
-    {"gearbox", "worm_starts", T_INT, OFF(worm_starts), 1},
-    {"gearbox", "gear_teeth", T_INT, OFF(gear_teeth), 1},
-    {"gearbox", "module_mm", T_DOUBLE, OFF(module_m), 1e-3},
-    {"gearbox", "pressure_angle_deg", T_DOUBLE, OFF(pressure_angle_rad), DEG},
-    {"gearbox", "lead_angle_deg", T_OPTDOUBLE, OFF(lead_angle_rad), DEG},
-    {"gearbox", "worm_radius_mm", T_DOUBLE, OFF(worm_radius_m), 1e-3},
-    {"gearbox", "gear_radius_mm", T_DOUBLE, OFF(gear_radius_m), 1e-3},
-    {"inertia", "worm_mass_kg", T_DOUBLE, OFF(worm_mass_kg), 1},
-    {"inertia", "worm_inertia_kgm2", T_DOUBLE, OFF(worm_inertia_kgm2), 1},
-    {"inertia", "gear_mass_kg", T_DOUBLE, OFF(gear_mass_kg), 1},
-    {"inertia", "gear_inertia_kgm2", T_DOUBLE, OFF(gear_inertia_kgm2), 1},
-    {"stiffness", "bearing_N_per_m", T_DOUBLE, OFF(bearing_N_per_m), 1},
-    {"stiffness", "bearing_worm_x_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[0]), 1},
-    {"stiffness", "bearing_worm_y_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[1]), 1},
-    {"stiffness", "bearing_worm_z_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[2]), 1},
-    {"stiffness", "bearing_gear_x_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[0]), 1},
-    {"stiffness", "bearing_gear_y_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[1]), 1},
-    {"stiffness", "bearing_gear_z_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[2]), 1},
-    {"stiffness", "shaft_torsional_Nm_per_rad", T_DOUBLE, OFF(shaft_torsional_Nm_per_rad), 1},
-    {"stiffness", "mesh_surface", T_PATH, OFF(mesh_surface), 1},
-    {"stiffness", "mesh_constant_N_per_m", T_DOUBLE, OFF(mesh_constant_N_per_m), 1},
-    {"damping", "alpha_per_s", T_DOUBLE, OFF(alpha_per_s), 1},
-    {"damping", "beta_s", T_DOUBLE, OFF(beta_s), 1},
-    {"friction", "mu", T_DOUBLE, OFF(mu), 1},
-    {"friction", "normal_force", T_NORMAL, OFF(normal_force), 1},
-    {"operation", "worm_speed_rpm", T_DOUBLE, OFF(worm_speed_rad_s), RPM},
-    {"operation", "gear_torque_Nm", T_DOUBLE, OFF(gear_torque_Nm), 1},
-    {"simulation", "integrator", T_INTEGRATOR, OFF(integrator), 1},
-    {"simulation", "step_s", T_DOUBLE, OFF(step_s), 1},
-    {"simulation", "rtol", T_DOUBLE, OFF(rtol), 1},
-    {"simulation", "atol", T_DOUBLE, OFF(atol), 1},
-    {"simulation", "duration_s", T_DOUBLE, OFF(duration_s), 1},
-    {"simulation", "settle_s", T_DOUBLE, OFF(settle_s), 1},
-    {"simulation", "sample_rate_Hz", T_DOUBLE, OFF(sample_rate_Hz), 1},
-    {"simulation", "worm_ppr", T_INT, OFF(worm_ppr), 1},
-    {"simulation", "gear_ppr", T_INT, OFF(gear_ppr), 1},
+    {"gearbox", "hand", "gearbox.hand", T_HAND, OFF(hand), 1},
+    {"gearbox", "rotation", "gearbox.rotation", T_ROTATION, OFF(rotation), 1},
+    {"gearbox", "worm_starts", "gearbox.worm_starts", T_INT, OFF(worm_starts), 1},
+    {"gearbox", "gear_teeth", "gearbox.gear_teeth", T_INT, OFF(gear_teeth), 1},
+    {"gearbox", "module_mm", "gearbox.module_mm", T_DOUBLE, OFF(module_m), 1e-3},
+    {"gearbox", "pressure_angle_deg", "gearbox.pressure_angle_deg", T_DOUBLE, OFF(pressure_angle_rad), DEG},
+    {"gearbox", "lead_angle_deg", "gearbox.lead_angle_deg", T_OPTDOUBLE, OFF(lead_angle_rad), DEG},
+    {"gearbox", "worm_radius_mm", "gearbox.worm_radius_mm", T_DOUBLE, OFF(worm_radius_m), 1e-3},
+    {"gearbox", "gear_radius_mm", "gearbox.gear_radius_mm", T_DOUBLE, OFF(gear_radius_m), 1e-3},
+    {"inertia", "worm_mass_kg", "inertia.worm_mass_kg", T_DOUBLE, OFF(worm_mass_kg), 1},
+    {"inertia", "worm_inertia_kgm2", "inertia.worm_inertia_kgm2", T_DOUBLE, OFF(worm_inertia_kgm2), 1},
+    {"inertia", "gear_mass_kg", "inertia.gear_mass_kg", T_DOUBLE, OFF(gear_mass_kg), 1},
+    {"inertia", "gear_inertia_kgm2", "inertia.gear_inertia_kgm2", T_DOUBLE, OFF(gear_inertia_kgm2), 1},
+    {"stiffness", "bearing_N_per_m", "stiffness.bearing_N_per_m", T_DOUBLE, OFF(bearing_N_per_m), 1},
+    {"stiffness", "bearing_worm_x_N_per_m", "stiffness.bearing_worm_x_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[0]), 1},
+    {"stiffness", "bearing_worm_y_N_per_m", "stiffness.bearing_worm_y_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[1]), 1},
+    {"stiffness", "bearing_worm_z_N_per_m", "stiffness.bearing_worm_z_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[2]), 1},
+    {"stiffness", "bearing_gear_x_N_per_m", "stiffness.bearing_gear_x_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[0]), 1},
+    {"stiffness", "bearing_gear_y_N_per_m", "stiffness.bearing_gear_y_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[1]), 1},
+    {"stiffness", "bearing_gear_z_N_per_m", "stiffness.bearing_gear_z_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[2]), 1},
+    {"stiffness", "shaft_torsional_Nm_per_rad", "stiffness.shaft_torsional_Nm_per_rad", T_DOUBLE, OFF(shaft_torsional_Nm_per_rad), 1},
+    {"stiffness", "mesh_surface", "stiffness.mesh_surface", T_PATH, OFF(mesh_surface), 1},
+    {"stiffness", "mesh_constant_N_per_m", "stiffness.mesh_constant_N_per_m", T_DOUBLE, OFF(mesh_constant_N_per_m), 1},
+    {"damping", "alpha_per_s", "damping.alpha_per_s", T_DOUBLE, OFF(alpha_per_s), 1},
+    {"damping", "beta_s", "damping.beta_s", T_DOUBLE, OFF(beta_s), 1},
+    {"friction", "mu", "friction.mu", T_DOUBLE, OFF(mu), 1},
+    {"friction", "normal_force", "friction.normal_force", T_NORMAL, OFF(normal_force), 1},
+    {"operation", "worm_speed_rpm", "operation.worm_speed_rpm", T_DOUBLE, OFF(worm_speed_rad_s), RPM},
+    {"operation", "gear_torque_Nm", "operation.gear_torque_Nm", T_DOUBLE, OFF(gear_torque_Nm), 1},
+    {"simulation", "integrator", "simulation.integrator", T_INTEGRATOR, OFF(integrator), 1},
+    {"simulation", "step_s", "simulation.step_s", T_DOUBLE, OFF(step_s), 1},
+    {"simulation", "rtol", "simulation.rtol", T_DOUBLE, OFF(rtol), 1},
+    {"simulation", "atol", "simulation.atol", T_DOUBLE, OFF(atol), 1},
+    {"simulation", "duration_s", "simulation.duration_s", T_DOUBLE, OFF(duration_s), 1},
+    {"simulation", "settle_s", "simulation.settle_s", T_DOUBLE, OFF(settle_s), 1},
+    {"simulation", "sample_rate_Hz", "simulation.sample_rate_Hz", T_DOUBLE, OFF(sample_rate_Hz), 1},
+    {"simulation", "worm_ppr", "simulation.worm_ppr", T_INT, OFF(worm_ppr), 1},
+    {"simulation", "gear_ppr", "simulation.gear_ppr", T_INT, OFF(gear_ppr), 1},
 };
 enum { NKEYS = sizeof keys / sizeof keys[0] };
 
@@ -370,17 +370,7 @@ size_t gb_params_key_count(void)
 
 const char *gb_params_key_name(size_t i)
 {
-    static char names[NKEYS][64];
-    static int ready;
-    if (i >= NKEYS)
-        return NULL;
-    /* Built once; the table is constant, so concurrent first calls write the same bytes. */
-    if (!ready) {
-        for (size_t j = 0; j < NKEYS; j++)
-            snprintf(names[j], sizeof names[j], "%s.%s", keys[j].section, keys[j].name);
-        ready = 1;
-    }
-    return names[i];
+    return i < NKEYS ? keys[i].full : NULL;
 }
 
 /* %.17g of x / scale, nudged by an ulp when needed so that parsing and scaling
