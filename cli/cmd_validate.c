@@ -73,18 +73,32 @@ static void print_summary(const gb_validation *v, const char *dir, double second
                t->te.shift_deg, t->pass ? "pass" : "FAIL");
     }
     if (v->n_series > 0) {
-        printf("\n%-24s %-16s %9s %9s  %s\n", "check 2 series", "bench channel", "agreement",
-               "max diff", "check 2");
+        printf("\n%-24s %7s %13s %9s  %s\n", "check 2 series", "pairs", "min agreement", "max diff",
+               "check 2");
         for (size_t s = 0; s < v->n_series; s++) {
             const gb_series_result *sr = &v->series[s];
             char lab[64];
             snprintf(lab, sizeof lab, "%s at %g %s", sr->kind == GB_SERIES_SPEED ? "speed" : "torque",
                      sr->fixed, sr->kind == GB_SERIES_SPEED ? "N m" : "rpm");
+            size_t ok = 0, judged = 0;
+            double amin = INFINITY, dmax = 0.0;
             for (size_t k = 0; k < c->n_pairs; k++) {
                 const gb_series_pair *sp = &sr->pairs[k];
-                printf("%-24s %-16s %9.3f %9.3f  %s\n", k == 0 ? lab : "", c->pairs[k].bench,
-                       sp->trend.agreement, sp->trend.max_difference,
-                       sp->pass < 0 ? "-" : sp->pass ? "pass" : "FAIL");
+                judged += sp->pass >= 0;
+                ok += sp->pass == 1;
+                amin = fmin(amin, sp->trend.agreement);
+                dmax = fmax(dmax, sp->trend.max_difference);
+            }
+            char frac[32];
+            snprintf(frac, sizeof frac, "%zu/%zu", ok, judged);
+            printf("%-24s %7s %13.3f %9.3f  %s\n", lab, frac, amin, dmax,
+                   judged == 0 ? "-" : ok == judged ? "pass" : "FAIL");
+            for (size_t k = 0; k < c->n_pairs; k++) {
+                const gb_series_pair *sp = &sr->pairs[k];
+                if (sp->pass == 0)
+                    printf("    FAIL %s vs %s: agreement %.3f, max normalised difference %.3f\n",
+                           c->pairs[k].bench, c->pairs[k].model, sp->trend.agreement,
+                           sp->trend.max_difference);
             }
         }
     }

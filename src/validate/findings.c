@@ -72,7 +72,7 @@ static void finding_speed(const gb_validation *v, gb_finding *f)
         *verdict = rising == total ? GB_FINDING_HOLDS : GB_FINDING_FAILS;
         appendf(d, sizeof f->exp_detail, "%zu of %zu channel series rise with speed", rising, total);
         if (worst_ch != NULL)
-            appendf(d, sizeof f->exp_detail, "; the smallest rise, lowest to highest speed, is x%s (%s at %s N m)",
+            appendf(d, sizeof f->exp_detail, "; the smallest rise, lowest to highest speed, is a factor %s (%s at %s N m)",
                     num(worst, a, sizeof a), worst_ch, num(worst_t, b, sizeof b));
         if (rising < total) {
             appendf(d, sizeof f->exp_detail, "; not rising:");

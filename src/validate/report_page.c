@@ -568,7 +568,7 @@ static void check2_section(page *pg)
                 gb_series_style se = gb_style_palette(0), sn = gb_style_palette(1);
                 sn.y2 = 1;
                 char nname[80];
-                snprintf(nname, sizeof nname, "model %s (N)", c->pairs[k].model);
+                snprintf(nname, sizeof nname, "model, %s", c->pairs[k].model);
                 if (gb_chart_set_categories(ch, cats, ncat) != GB_OK ||
                     gb_chart_add_series(ch, "experiment", NULL, sp->exp, ncat, &se) != GB_OK ||
                     gb_chart_add_series(ch, nname, NULL, sp->num, ncat, &sn) != GB_OK ||
