@@ -68,6 +68,9 @@ static const key_def keys[] = {
     {"friction", "normal_force", "friction.normal_force", T_NORMAL, OFF(normal_force), 1},
     {"operation", "worm_speed_rpm", "operation.worm_speed_rpm", T_DOUBLE, OFF(worm_speed_rad_s), RPM},
     {"operation", "gear_torque_Nm", "operation.gear_torque_Nm", T_DOUBLE, OFF(gear_torque_Nm), 1},
+    {"operation", "speed_ripple_pct", "operation.speed_ripple_pct", T_DOUBLE, OFF(speed_ripple_fraction), 1e-2},
+    {"operation", "speed_ripple_hz", "operation.speed_ripple_hz", T_DOUBLE, OFF(speed_ripple_Hz), 1},
+    {"operation", "speed_ripple_order", "operation.speed_ripple_order", T_DOUBLE, OFF(speed_ripple_order), 1},
     {"simulation", "integrator", "simulation.integrator", T_INTEGRATOR, OFF(integrator), 1},
     {"simulation", "step_s", "simulation.step_s", T_DOUBLE, OFF(step_s), 1},
     {"simulation", "rtol", "simulation.rtol", T_DOUBLE, OFF(rtol), 1},
@@ -108,6 +111,7 @@ int gb_params_init(gb_params *p)
     p->normal_force = GB_NORMAL_TOTAL;
     p->worm_speed_rad_s = 1200.0 * RPM;
     p->gear_torque_Nm = 8.0;
+    p->speed_ripple_fraction = p->speed_ripple_Hz = p->speed_ripple_order = 0.0; /* none */
     p->integrator = GB_INTEGRATOR_CVODE;
     p->step_s = 1e-5;
     p->rtol = 1e-6;
@@ -509,6 +513,18 @@ int gb_params_validate(const gb_params *p)
     NONNEG(worm_speed_rad_s, "operation.worm_speed_rpm");
     if (!isfinite(p->gear_torque_Nm))
         return gb_error_set(GB_ECONFIG, "operation.gear_torque_Nm must be finite");
+    if (!(p->speed_ripple_fraction >= 0.0 && p->speed_ripple_fraction <= 0.5))
+        return gb_error_set(GB_ECONFIG, "operation.speed_ripple_pct must be in [0, 50] (got %g)",
+                            p->speed_ripple_fraction * 100.0);
+    NONNEG(speed_ripple_Hz, "operation.speed_ripple_hz");
+    NONNEG(speed_ripple_order, "operation.speed_ripple_order");
+    if (p->speed_ripple_Hz > 0.0 && p->speed_ripple_order > 0.0)
+        return gb_error_set(GB_ECONFIG, "operation.speed_ripple_hz and speed_ripple_order are "
+                                        "both set: give one");
+    if (p->speed_ripple_fraction > 0.0 && !(p->speed_ripple_Hz > 0.0) &&
+        !(p->speed_ripple_order > 0.0))
+        return gb_error_set(GB_ECONFIG, "operation.speed_ripple_pct needs speed_ripple_hz or "
+                                        "speed_ripple_order");
     if (p->integrator != GB_INTEGRATOR_CVODE && p->integrator != GB_INTEGRATOR_RK4)
         return gb_error_set(GB_ECONFIG, "simulation.integrator must be cvode or rk4");
     POS(step_s, "simulation.step_s");
