@@ -547,6 +547,55 @@ static void observer_sees_consistent_forces(void **state)
     gb_model_destroy(m);
 }
 
+typedef struct speed_acc {
+    double f;
+    double complex c;
+    double mean;
+    size_t n;
+} speed_acc;
+
+static int speed_observer(const gb_model_state *s, void *user)
+{
+    speed_acc *a = user;
+    a->c += s->qdot[3] * cexp(-I * 2 * M_PI * a->f * s->t);
+    a->mean += s->qdot[3];
+    a->n++;
+    return 0;
+}
+
+static void motor_speed_ripple_drives_the_worm(void **state)
+{
+    (void)state;
+    /* The shaft (15 kHz) is stiff at 7 Hz and 40 Hz: the worm follows the motor speed
+     * speed (1 + a cos(w_r t)), amplitude a speed, to well within 1e-3. */
+    for (int k = 0; k < 2; k++) {
+        gb_params p;
+        params_constant(&p, 1, -1);
+        p.duration_s = 1.0;
+        p.settle_s = 0.05;
+        assert_int_equal(gb_params_set(&p, "operation.speed_ripple_pct=1"), GB_OK);
+        assert_int_equal(gb_params_set(&p, k ? "operation.speed_ripple_order=2"
+                                             : "operation.speed_ripple_hz=7"), GB_OK);
+        speed_acc a = {.f = k ? 40.0 : 7.0};
+        assert_int_equal(gb_simulate_observe(&p, speed_observer, &a, NULL, NULL, NULL), GB_OK);
+        double speed = p.worm_speed_rad_s;
+        assert_close(2 * cabs(a.c) / (double)a.n, 0.01 * speed, 0, 1e-3);
+        assert_close(a.mean / (double)a.n, -speed, 0, 1e-6); /* CCW: Omega = -speed */
+    }
+    /* refused combinations */
+    gb_params p;
+    params_constant(&p, 1, 1);
+    assert_int_equal(gb_params_set(&p, "operation.speed_ripple_pct=1"), GB_OK);
+    assert_int_equal(gb_params_validate(&p), GB_ECONFIG); /* no frequency */
+    assert_int_equal(gb_params_set(&p, "operation.speed_ripple_hz=7"), GB_OK);
+    assert_int_equal(gb_params_validate(&p), GB_OK);
+    assert_int_equal(gb_params_set(&p, "operation.speed_ripple_order=1"), GB_OK);
+    assert_int_equal(gb_params_validate(&p), GB_ECONFIG); /* both */
+    assert_int_equal(gb_params_set(&p, "operation.speed_ripple_order=0"), GB_OK);
+    assert_int_equal(gb_params_set(&p, "operation.speed_ripple_pct=60"), GB_OK);
+    assert_int_equal(gb_params_validate(&p), GB_ECONFIG);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -561,6 +610,7 @@ int main(void)
         cmocka_unit_test(cvode_and_rk4_agree),
         cmocka_unit_test(observer_and_progress_can_stop),
         cmocka_unit_test(observer_sees_consistent_forces),
+        cmocka_unit_test(motor_speed_ripple_drives_the_worm),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -244,10 +244,33 @@ void gb_model_core(const gb_model *m, double p, const double y[GB_NSTATE],
     }
 }
 
+/* Motor speed ripple (gb_params.speed_ripple_*): the motor end of the input shaft
+ * spring leads the nominal Omega t by C_R r(t), r = (a speed / w_r) sin(w_r t), so the
+ * shaft adds the torque k_t (r + beta r') to the worm, with r' and r'' for df/dt.
+ * Returns 0 (and touches nothing) without a ripple, so that results stay bit-identical. */
+static int motor_ripple(const gb_model *m, double t, double *torque, double *dtorque_dt)
+{
+    const gb_params *p = &m->p;
+    double a = p->speed_ripple_fraction * p->worm_speed_rad_s;
+    double wr = p->speed_ripple_order > 0.0 ? p->speed_ripple_order * p->worm_speed_rad_s
+                                            : 2.0 * M_PI * p->speed_ripple_Hz;
+    if (!(a > 0.0 && wr > 0.0))
+        return 0;
+    double sn = sin(wr * t), cs = cos(wr * t), kt = m->ks[3], beta = p->beta_s;
+    double r = a / wr * sn, r1 = a * cs, r2 = -a * wr * sn;
+    *torque = m->cr * kt * (r + beta * r1);
+    if (dtorque_dt != NULL)
+        *dtorque_dt = m->cr * kt * (r1 + beta * r2);
+    return 1;
+}
+
 int gb_model_rhs(double t, const double y[GB_NSTATE], double dydt[GB_NSTATE], void *model)
 {
     const gb_model *m = model;
     gb_model_core(m, gb_model_pitch_at(m, t, y[3]), y, dydt, NULL);
+    double tr;
+    if (motor_ripple(m, t, &tr, NULL))
+        dydt[GB_NDOF + 3] += tr / m->mass[3];
     return GB_OK;
 }
 
@@ -305,6 +328,9 @@ int gb_model_jacobian(double t, const double y[GB_NSTATE], double *dfdy, double 
 {
     const gb_model *m = model;
     gb_model_jacobian_core(m, gb_model_pitch_at(m, t, y[3]), y, dfdy, dfdt, 0);
+    double tr, dtr;
+    if (dfdt != NULL && motor_ripple(m, t, &tr, &dtr))
+        dfdt[GB_NDOF + 3] += dtr / m->mass[3];
     return GB_OK;
 }
 
@@ -312,6 +338,13 @@ int gb_model_evaluate(const gb_model *m, double t, const double y[GB_NSTATE], gb
 {
     s->t = t;
     gb_model_core(m, gb_model_pitch_at(m, t, y[3]), y, NULL, s);
+    double tr;
+    if (motor_ripple(m, t, &tr, NULL)) {
+        /* the shaft's force on the worm "bearing" is its twist against the motor */
+        s->bearing[3] -= tr;
+        s->qddot[3] += tr / m->mass[3];
+        s->input_torque = -m->cr * s->bearing[3];
+    }
     return GB_OK;
 }
 
