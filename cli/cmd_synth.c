@@ -1,0 +1,215 @@
+/* `gearbench synth`: write the synthetic bench campaign (gearbench/synth.h) — the seeded
+ * generator of datasets/campaign/: the LP model's true gearbox at the paper's Table 4
+ * operating points plus what a real bench adds, the coast-down tape calibration and
+ * campaign.ini (SPEC section 6). */
+#include "cli.h"
+
+#include "gearbench/model.h"
+#include "gearbench/synth.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static const char usage_text[] =
+    "usage: gearbench synth [--params FILE] [--seed N] [--duration S] [--tests a,b,...]\n"
+    "                       [--set SECTION.KEY=VALUE]... [--json] [--quiet] -o DIR\n"
+    "\n"
+    "Generate a realistic bench campaign for `gearbench validate`, since the paper's bench\n"
+    "data are confidential: the LP model of the parameter file with a few documented\n"
+    "deviations (the \"true gearbox\": masses and inertias +5-7 %, mu 0.056, two bearing\n"
+    "stiffnesses) simulated at 1200/1800/2100 rpm x 4/8/12 N m (paper Table 4), plus what\n"
+    "a real bench adds:\n"
+    "  - a motor speed ripple locked to the worm (order 2), 0.01 % up to 0.15 % at\n"
+    "    2100 rpm and 4 N m, where the paper's controller could not hold the speed;\n"
+    "  - zebra tapes (25 and 215 ppr) with a butt joint (one stripe 3 % / 2 % short) and\n"
+    "    0.3 % rms printing errors, pulses re-synthesised from the shaft angles and\n"
+    "    band-limited like the DAQ (0.9 Nyquist), 1 mV noise and 2 mV of 50 Hz hum;\n"
+    "  - accelerometers near the bearings: bearing force through a housing path (mass\n"
+    "    line 1/m_eff, m_eff 0.75-1.1 kg, two resonances between 1.45 and 5.1 kHz, AC\n"
+    "    coupling at 1 Hz), 50 Hz line pick-up and harmonics, two bearing tones at\n"
+    "    non-integer shaft orders, a 137 Hz fan tone, 3e-4 m/s^2 rms sensor noise;\n"
+    "  - a 24-bit ADC over +-128 m/s^2 and +-8 V; float32 HDF5, deflate 9.\n"
+    "The noise is seeded (xoshiro256**, one stream per tape, test and channel), so the\n"
+    "same seed gives the same channel data bit for bit, whichever tests are selected.\n"
+    "\n"
+    "DIR receives bench/NAME.h5 (8 channels: tach_worm, tach_gear, acc_worm_x|y|z,\n"
+    "acc_gear_x|y|z, 25600 Hz), calibration.h5 (a coast-down, 1500 -> 1200 rpm, no load,\n"
+    "motor off: the tapes' geometry for the TE, SPEC 3.2) and campaign.ini (every test,\n"
+    "[pairs] acc_* = bearing_*, [tolerances], tape_calibration, params = the parameter\n"
+    "file as a path relative to DIR). Each file is written atomically; files of tests\n"
+    "not selected are left alone.\n"
+    "\n"
+    "options:\n"
+    "  --params FILE          the model's parameter file (default: the shipped\n"
+    "                         datasets/worm-gear.ini or $GEARBENCH_PARAMS)\n"
+    "  --seed N               noise and tape seed, integer >= 0 (default 1: the shipped\n"
+    "                         campaign)\n"
+    "  --duration S           recorded seconds per test, [0.5, 60] (default 3: 60 worm\n"
+    "                         revolutions at 1200 rpm)\n"
+    "  --tests a,b            generate only these recordings: test names (1200rpm_4Nm ...)\n"
+    "                         and/or 'calibration'\n"
+    "  --set SECTION.KEY=VAL  change the true gearbox (after the deviations), e.g.\n"
+    "                         --set friction.mu=0.05 (repeatable)\n"
+    "  -o, --output DIR       the campaign folder (created if missing)\n"
+    "  --json                 print {\"dir\", \"seed\", \"recordings\", \"bytes\", \"seconds\"}\n"
+    "  --quiet                no summary line on stderr\n"
+    "  -h, --help             this text\n"
+    "\n"
+    "Example (regenerates the shipped campaign, then validates it):\n"
+    "  $ gearbench synth --seed 1 -o datasets/campaign\n"
+    "  gearbench synth: 9 tests + calibration (seed 1, 3 s) -> datasets/campaign: 5.3 MB\n"
+    "  $ gearbench validate datasets/campaign/campaign.ini -o out/demo\n"
+    "  $ gearbench synth --tests 1200rpm_4Nm -o /tmp/one --json\n"
+    "\n"
+    "exit codes: 0 ok, 64 bad option or unknown test, 65 simulation failure, 66\n"
+    "parameter file missing, 73 cannot create DIR or a file in it, 74 I/O error, 78 bad\n"
+    "parameters or --set\n";
+
+static int run(int argc, char **argv)
+{
+    enum { OPT_PARAMS = 0x5300, OPT_SEED, OPT_DURATION, OPT_TESTS, OPT_SET, OPT_JSON, OPT_QUIET };
+    static const struct option longopts[] = {
+        {"params", required_argument, NULL, OPT_PARAMS},
+        {"seed", required_argument, NULL, OPT_SEED},
+        {"duration", required_argument, NULL, OPT_DURATION},
+        {"tests", required_argument, NULL, OPT_TESTS},
+        {"set", required_argument, NULL, OPT_SET},
+        {"output", required_argument, NULL, 'o'},
+        {"json", no_argument, NULL, OPT_JSON},
+        {"quiet", no_argument, NULL, OPT_QUIET},
+        {NULL, 0, NULL, 0}};
+    const char *cmd = "synth", *output = NULL, *params = NULL, *tests_arg = NULL;
+    int json = 0, quiet = 0, c, rc = 0;
+    long seed = 1;
+    double duration = NAN;
+    const char **sets = calloc((size_t)argc + 1, sizeof *sets);
+    size_t n_sets = 0;
+    char **tests = NULL;
+    size_t n_tests = 0;
+    if (sets == NULL)
+        return cli_fail(cmd, GB_ENOMEM, "out of memory");
+    optind = 1;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, ":o:", longopts, NULL)) != -1) {
+        switch (c) {
+        case OPT_PARAMS:
+            params = optarg;
+            break;
+        case OPT_SEED:
+            if (cli_parse_int("--seed", optarg, 0, INT64_MAX, &seed) != GB_OK)
+                rc = cli_usage(cmd, "%s", gb_error_message());
+            break;
+        case OPT_DURATION:
+            if (cli_parse_double("--duration", optarg, 0.5, 60.0, &duration) != GB_OK)
+                rc = cli_usage(cmd, "%s", gb_error_message());
+            break;
+        case OPT_TESTS:
+            tests_arg = optarg;
+            break;
+        case OPT_SET:
+            sets[n_sets++] = optarg;
+            break;
+        case 'o':
+            output = optarg;
+            break;
+        case OPT_JSON:
+            json = 1;
+            break;
+        case OPT_QUIET:
+            quiet = 1;
+            break;
+        case ':':
+            rc = cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
+            break;
+        default:
+            rc = cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
+            break;
+        }
+        if (rc != 0)
+            goto done;
+    }
+    if (optind < argc) {
+        rc = cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
+        goto done;
+    }
+    if (output == NULL) {
+        rc = cli_usage(cmd, "no output: give -o DIR");
+        goto done;
+    }
+    if (tests_arg != NULL && cli_split_list("--tests", tests_arg, &tests, &n_tests) != GB_OK) {
+        rc = cli_usage(cmd, "%s", gb_error_message());
+        goto done;
+    }
+
+    gb_synth_config cfg;
+    gb_synth_config_init(&cfg);
+    cfg.seed = (uint64_t)seed;
+    if (!isnan(duration))
+        cfg.duration_s = duration;
+    gb_synth_campaign_options opt;
+    gb_synth_campaign_options_init(&opt);
+    opt.params_path = params;
+    opt.sets = sets;
+    opt.n_sets = n_sets;
+    opt.tests = (const char *const *)tests;
+    opt.n_tests = n_tests;
+    opt.progress = cli_progress;
+    opt.progress_user = (void *)"synth";
+
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    size_t bytes = 0;
+    int code = gb_synth_campaign(&cfg, &opt, output, &bytes);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    if (code != GB_OK) {
+        /* an unknown or repeated test name is a usage error */
+        rc = (code == GB_ENOTFOUND || code == GB_EINVAL) ? cli_usage(cmd, "%s", gb_error_message())
+                                                         : cli_fail(cmd, code, NULL);
+        goto done;
+    }
+    double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    size_t n_rec = tests ? n_tests : cfg.n_tests + 1;
+    if (!quiet) {
+        char what[64];
+        if (tests == NULL)
+            snprintf(what, sizeof what, "%zu tests + calibration", cfg.n_tests);
+        else
+            snprintf(what, sizeof what, "%zu recording%s", n_tests, n_tests == 1 ? "" : "s");
+        fprintf(stderr, "gearbench %s: %s (seed %ld, %g s) -> %s: %.1f MB in %.1f s\n", cmd, what,
+                seed, cfg.duration_s, output, (double)bytes / 1e6, secs);
+    }
+    if (json) {
+        json_t *doc = json_object(), *list = json_array();
+        if (doc == NULL || list == NULL) {
+            json_decref(doc);
+            json_decref(list);
+            rc = cli_fail(cmd, GB_ENOMEM, "out of memory");
+            goto done;
+        }
+        for (size_t i = 0; i < n_rec; i++) {
+            const char *name = tests ? tests[i] : (i < cfg.n_tests ? cfg.tests[i].name : GB_SYNTH_CALIBRATION);
+            json_array_append_new(list, json_string(name));
+        }
+        json_object_set_new(doc, "dir", json_string(output));
+        json_object_set_new(doc, "seed", json_integer((json_int_t)seed));
+        json_object_set_new(doc, "duration_s", json_real(cfg.duration_s));
+        json_object_set_new(doc, "recordings", list);
+        json_object_set_new(doc, "bytes", json_integer((json_int_t)bytes));
+        json_object_set_new(doc, "seconds", json_real(secs));
+        rc = cli_print_json(cmd, doc);
+    } else {
+        rc = cli_finish_stdout(cmd);
+    }
+done:
+    free(sets);
+    cli_free_list(tests);
+    return rc;
+}
+
+const gb_command gb_cmd_synth = {"synth", "generate the synthetic bench campaign (datasets/campaign)",
+                                 usage_text, run};
