@@ -1,7 +1,8 @@
 /* The native recording format, HDF5 `gearbench-recording` version 1 (SPEC section 2):
  * root attributes format/version, /channels with one 1-D float dataset per channel
  * (sample_rate, unit, ppr attributes), optional /meta attributes. Each channel is read
- * by H5Dread straight into its double buffer; writes are chunked, shuffled, deflated.
+ * by one H5Dread straight into its double buffer (float32 into its upper half, then
+ * widened in place); writes are chunked, shuffled, deflated.
  * Every HDF5 call runs under one static mutex: HDF5 1.10 is not thread-safe on every
  * build, and its error stack is global state. */
 #include "gearbench/recording.h"
@@ -18,6 +19,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 
 static pthread_mutex_t hdf5_mutex = PTHREAD_MUTEX_INITIALIZER;
 
@@ -355,6 +357,51 @@ static int read_channel_attrs(reader *r, hid_t dset, const char *name, double *r
     return GB_OK;
 }
 
+/* A channel buffer that free() releases. First touching fresh pages costs more than
+ * decompressing into them (about 4 ms per MB with 4 KiB pages on a VM, 0.6 with
+ * 2 MiB ones), so big buffers are 2 MiB aligned and advised as huge pages; the advice
+ * is only a hint and its failure is harmless. (src/dsp has the same helper: the two
+ * areas share no internal header.) */
+static void *alloc_samples(size_t bytes)
+{
+    const size_t huge = (size_t)1 << 21;
+    if (bytes < huge)
+        return malloc(bytes);
+    void *p = NULL;
+    if (posix_memalign(&p, huge, bytes) != 0)
+        return NULL;
+    madvise(p, bytes & ~(huge - 1), MADV_HUGEPAGE);
+    return p;
+}
+
+/* The dataset holds IEEE binary32 (any byte order): read as float, not via HDF5's
+ * float -> double conversion, which goes through a bounce buffer chunk by chunk. */
+static int is_float32(hid_t dset)
+{
+    hid_t type = H5Dget_type(dset);
+    if (type < 0)
+        return 0;
+    int yes = H5Tequal(type, H5T_IEEE_F32LE) > 0 || H5Tequal(type, H5T_IEEE_F32BE) > 0;
+    H5Tclose(type);
+    return yes;
+}
+
+/* f[n] floats stored in the upper half of out[n] -> out[i] = f[i], front to back in
+ * blocks through a stack copy: block k writes bytes [8 b0, 8 b1) of the buffer, and
+ * the first float not yet read sits at byte 4 n + 4 b1 >= 8 b1 since b1 <= n. */
+static void widen_in_place(double *out, size_t n)
+{
+    enum { BLOCK = 1024 };
+    const float *f = (const float *)(void *)out + n;
+    float tmp[BLOCK];
+    for (size_t b0 = 0; b0 < n; b0 += BLOCK) {
+        size_t len = n - b0 < BLOCK ? n - b0 : BLOCK;
+        memcpy(tmp, f + b0, len * sizeof *tmp);
+        for (size_t i = 0; i < len; i++)
+            out[b0 + i] = (double)tmp[i];
+    }
+}
+
 static int read_channel(reader *r, gb_recording *rec, const char *name)
 {
     H5O_info_t oinfo;
@@ -372,17 +419,22 @@ static int read_channel(reader *r, gb_recording *rec, const char *name)
     if (rc == GB_OK)
         rc = read_channel_attrs(r, dset, name, &rate, &unit, &ppr);
     if (rc == GB_OK && n > 0) {
-        data = malloc(n * sizeof *data);
+        data = alloc_samples(n * sizeof *data);
         if (data == NULL)
             rc = gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu samples)", name, n);
     }
-    /* HDF5 converts float32 (or integers) to double chunk by chunk through its own
-     * small conversion buffer: the file's data lands once, in `data`. */
-    if (rc == GB_OK && n > 0 && H5Dread(dset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) {
+    /* The file's data lands once, in `data`: float32 as floats in its upper half,
+     * widened in place; float64 and integers through HDF5's conversion. */
+    const int f32 = rc == GB_OK && n > 0 && is_float32(dset);
+    if (rc == GB_OK && n > 0 &&
+        H5Dread(dset, f32 ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
+                f32 ? (void *)((float *)(void *)data + n) : (void *)data) < 0) {
         h5_msg m;
         rc = gb_error_set(GB_EDATA, "'%s': cannot read channel '%s': %s", r->path, name,
                           h5_last_error(&m)[0] ? m.text : "corrupt or truncated data");
     }
+    if (rc == GB_OK && f32)
+        widen_in_place(data, n);
     H5Dclose(dset);
     if (rc == GB_OK) {
         rc = gb_recording_add_owned(rec, name, unit, rate, data, n);
