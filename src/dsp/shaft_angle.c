@@ -4,6 +4,7 @@
  * transmission error lives in this spline's accuracy between pulses. */
 #include "gearbench/tach.h"
 #include "gearbench/error.h"
+#include "tach_internal.h"
 
 #include <lapacke.h>
 #include <math.h>
@@ -182,6 +183,56 @@ void gb_shaft_angle_range(const gb_shaft_angle *sa, double *t0, double *t1,
     if (theta1) *theta1 = sa->y[sa->n - 1];
 }
 
+/* The inversion walk: the piece holding the last target and its cubic coefficients,
+ * recomputed only when the walk moves on (about 40 grid angles per piece). */
+typedef struct inverse_walk {
+    size_t i;
+    double c2, c3;
+} inverse_walk;
+
+static void walk_init(const gb_shaft_angle *sa, inverse_walk *w)
+{
+    w->i = 0;
+    piece(sa, 0, &w->c2, &w->c3);
+}
+
+/* t with theta(t) = target, target in [y_0, y_{n-1}] and not below the last one */
+static inline double walk_invert(const gb_shaft_angle *sa, inverse_walk *w, double target)
+{
+    size_t i = w->i;
+    while (i + 2 < sa->n && sa->y[i + 1] < target)
+        i++;
+    if (i != w->i) {
+        w->i = i;
+        piece(sa, i, &w->c2, &w->c3);
+    }
+    const double c2 = w->c2, c3 = w->c3, s0 = sa->s[i];
+    double h = sa->t[i + 1] - sa->t[i], d = target - sa->y[i];
+    /* bracketed Newton on y_i + s u + c2 u^2 + c3 u^3 = target, u in [0, h] */
+    double lo = 0.0, hi = h, u = h * d / (sa->y[i + 1] - sa->y[i]);
+    for (int it = 0; it < 60; it++) {
+        double f = u * (s0 + u * (c2 + u * c3)) - d;
+        if (f == 0.0)
+            break;
+        if (f < 0.0)
+            lo = u;
+        else
+            hi = u;
+        double df = s0 + u * (2.0 * c2 + 3.0 * c3 * u);
+        double next = df > 0.0 ? u - f / df : -1.0;
+        if (!(next > lo && next < hi))
+            next = 0.5 * (lo + hi);
+        if (fabs(next - u) <= 1e-15 * h) {
+            u = next;
+            break;
+        }
+        u = next;
+        if (hi - lo <= 1e-15 * h)
+            break;
+    }
+    return sa->t[i] + u;
+}
+
 int gb_shaft_angle_times(const gb_shaft_angle *sa, const double *theta, size_t m, double *t_out)
 {
     if (sa == NULL || (m > 0 && (theta == NULL || t_out == NULL)))
@@ -194,37 +245,32 @@ int gb_shaft_angle_times(const gb_shaft_angle *sa, const double *theta, size_t m
         if (j > 0 && theta[j] < theta[j - 1])
             return gb_error_set(GB_EINVAL, "angles to invert are not ascending at %zu", j);
     }
-    size_t i = 0;
-    for (size_t j = 0; j < m; j++) {
-        double target = theta[j];
-        while (i + 2 < sa->n && sa->y[i + 1] < target)
-            i++;
-        double h = sa->t[i + 1] - sa->t[i], d = target - sa->y[i];
-        double c2, c3;
-        piece(sa, i, &c2, &c3);
-        /* bracketed Newton on y_i + s u + c2 u^2 + c3 u^3 = target, u in [0, h] */
-        double lo = 0.0, hi = h, u = h * d / (sa->y[i + 1] - sa->y[i]);
-        for (int it = 0; it < 60; it++) {
-            double f = u * (sa->s[i] + u * (c2 + u * c3)) - d;
-            if (f == 0.0)
-                break;
-            if (f < 0.0)
-                lo = u;
-            else
-                hi = u;
-            double df = sa->s[i] + u * (2.0 * c2 + 3.0 * c3 * u);
-            double next = df > 0.0 ? u - f / df : -1.0;
-            if (!(next > lo && next < hi))
-                next = 0.5 * (lo + hi);
-            if (fabs(next - u) <= 1e-15 * h) {
-                u = next;
-                break;
-            }
-            u = next;
-            if (hi - lo <= 1e-15 * h)
-                break;
-        }
-        t_out[j] = sa->t[i] + u;
-    }
+    inverse_walk w;
+    walk_init(sa, &w);
+    for (size_t j = 0; j < m; j++)
+        t_out[j] = walk_invert(sa, &w, theta[j]);
+    return GB_OK;
+}
+
+int gb_shaft_angle_times_uniform(const gb_shaft_angle *sa, double theta0, size_t per_rev,
+                                 size_t m, double *t_out)
+{
+    if (sa == NULL || per_rev == 0 || (m > 0 && t_out == NULL))
+        return gb_error_set(GB_EINVAL, "gb_shaft_angle_times_uniform: bad argument");
+    if (m == 0)
+        return GB_OK;
+    /* the angles ascend (rounding is monotone), so the ends bound them all */
+    const double y0 = sa->y[0], y1 = sa->y[sa->n - 1];
+    const double last = theta0 + 2.0 * M_PI * (double)(m - 1) / (double)per_rev;
+    if (!(theta0 >= y0 && theta0 <= y1))
+        return gb_error_set(GB_EINVAL, "angle %.9g rad is outside the shaft angle range "
+                            "[%.9g, %.9g]", theta0, y0, y1);
+    if (!(last >= y0 && last <= y1))
+        return gb_error_set(GB_EINVAL, "angle %.9g rad is outside the shaft angle range "
+                            "[%.9g, %.9g]", last, y0, y1);
+    inverse_walk w;
+    walk_init(sa, &w);
+    for (size_t j = 0; j < m; j++)
+        t_out[j] = walk_invert(sa, &w, theta0 + 2.0 * M_PI * (double)j / (double)per_rev);
     return GB_OK;
 }

@@ -3,6 +3,7 @@
  * the elapsed-time IAS and the whole-revolution angle grid that starts on stripe 0. */
 #include "gearbench/tach.h"
 #include "gearbench/error.h"
+#include "dsp_internal.h"
 #include "tach_internal.h"
 
 #include <math.h>
@@ -348,17 +349,10 @@ int gb_tach_angle_grid(const gb_tach *tach, size_t samples_per_rev, double margi
     if (revs * (double)samples_per_rev > (double)(SIZE_MAX / sizeof(double) / 2))
         return gb_error_set(GB_ENOMEM, "angle grid too large (%.3g points)", revs * (double)samples_per_rev);
     size_t R = (size_t)revs, m = R * samples_per_rev;
-    double *grid = malloc(m * sizeof *grid);
-    double *tq = malloc(m * sizeof *tq);
-    if (grid == NULL || tq == NULL) {
-        free(grid);
-        free(tq);
+    double *tq = gb_big_alloc(m * sizeof *tq);
+    if (tq == NULL)
         return gb_error_set(GB_ENOMEM, "out of memory");
-    }
-    for (size_t j = 0; j < m; j++)
-        grid[j] = th0 + 2.0 * M_PI * (double)j / (double)samples_per_rev;
-    int rc = gb_shaft_angle_times(tach->sa, grid, m, tq);
-    free(grid);
+    int rc = gb_shaft_angle_times_uniform(tach->sa, th0, samples_per_rev, m, tq);
     if (rc != GB_OK) {
         free(tq);
         return rc;

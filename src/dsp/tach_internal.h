@@ -1,9 +1,12 @@
 /* src/dsp/tach_internal.h — numerics shared by the tachometer files (not public):
  * the Kaiser window's Bessel functions, cubic Hermite interpolation and inversion of a
- * uniformly sampled angle theta[k] (pulse synthesis, angle channels), and the
- * tape-share estimator behind gb_tape_estimate / gb_tape_match (Resor et al. 2005). */
+ * uniformly sampled angle theta[k] (pulse synthesis, angle channels), the shaft angle
+ * spline's inversion on a uniform angle grid, and the tape-share estimator behind
+ * gb_tape_estimate / gb_tape_match (Resor et al. 2005). */
 #ifndef GB_TACH_INTERNAL_H
 #define GB_TACH_INTERNAL_H
+
+#include "gearbench/tach.h"
 
 #include <stddef.h>
 
@@ -34,6 +37,12 @@ double gb_theta_curve_eval(const gb_theta_curve *c, double t);
  * O(n + targets) in total (any order works). Targets below y[0] or above y[n-1] are
  * solved on the linear extensions. */
 double gb_theta_curve_invert(const gb_theta_curve *c, double target, size_t *cursor);
+
+/* gb_shaft_angle_times for the angles theta0 + 2 pi j / per_rev, j < m, computed
+ * exactly as a caller would fill them (the same bits), without the array. GB_EINVAL
+ * when an angle leaves the spline's range. */
+int gb_shaft_angle_times_uniform(const gb_shaft_angle *sa, double theta0, size_t per_rev,
+                                 size_t m, double *t_out);
 
 /* Average share of the revolution (fraction, sums to 1 over the tape) of each of the
  * `ppr` intervals that start at edge i (i mod ppr, i = 0 the first edge), from the

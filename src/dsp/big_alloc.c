@@ -1,0 +1,21 @@
+/* Large buffers of the measurement chain (angle grid, resampler queries, edge lists):
+ * first touching fresh 4 KiB pages costs more than the arithmetic that fills them
+ * (about 4 ms per MB on the VMs we run on, 0.6 ms per MB with 2 MiB pages), so big
+ * buffers are 2 MiB aligned and advised as transparent huge pages. */
+#include "dsp_internal.h"
+
+#include <stdlib.h>
+#include <sys/mman.h>
+
+void *gb_big_alloc(size_t bytes)
+{
+    const size_t huge = (size_t)1 << 21;
+    if (bytes < huge)
+        return malloc(bytes > 0 ? bytes : 1);
+    void *p = NULL;
+    if (posix_memalign(&p, huge, bytes) != 0)
+        return NULL;
+    /* a hint: without THP (or with it disabled) the pages are ordinary ones */
+    madvise(p, bytes & ~(huge - 1), MADV_HUGEPAGE);
+    return p;
+}
