@@ -184,16 +184,26 @@ void gb_shaft_angle_range(const gb_shaft_angle *sa, double *t0, double *t1,
 }
 
 /* The inversion walk: the piece holding the last target and its cubic coefficients,
- * recomputed only when the walk moves on (about 40 grid angles per piece). */
+ * recomputed only when the walk moves on (about 40 grid angles per piece). a = c2/s,
+ * b = c3/s, r = 1/s (s = the piece's start slope, > 0 on a monotone spline) serve the
+ * starting guess. */
 typedef struct inverse_walk {
     size_t i;
-    double c2, c3;
+    double c2, c3, a, b, r;
 } inverse_walk;
+
+static void walk_piece(const gb_shaft_angle *sa, inverse_walk *w, size_t i)
+{
+    w->i = i;
+    piece(sa, i, &w->c2, &w->c3);
+    w->r = 1.0 / sa->s[i];
+    w->a = w->c2 * w->r;
+    w->b = w->c3 * w->r;
+}
 
 static void walk_init(const gb_shaft_angle *sa, inverse_walk *w)
 {
-    w->i = 0;
-    piece(sa, 0, &w->c2, &w->c3);
+    walk_piece(sa, w, 0);
 }
 
 /* t with theta(t) = target, target in [y_0, y_{n-1}] and not below the last one */
@@ -202,14 +212,20 @@ static inline double walk_invert(const gb_shaft_angle *sa, inverse_walk *w, doub
     size_t i = w->i;
     while (i + 2 < sa->n && sa->y[i + 1] < target)
         i++;
-    if (i != w->i) {
-        w->i = i;
-        piece(sa, i, &w->c2, &w->c3);
-    }
+    if (i != w->i)
+        walk_piece(sa, w, i);
     const double c2 = w->c2, c3 = w->c3, s0 = sa->s[i];
     double h = sa->t[i + 1] - sa->t[i], d = target - sa->y[i];
+    /* Start from the reversed series of s u + c2 u^2 + c3 u^3 = d to third order,
+     * u = D - a D^2 + (2 a^2 - b) D^3 with D = d / s: off by about 5 (a u)^3 u, where
+     * a u is the speed's relative change over u (1e-3 on a real shaft), so one Newton
+     * step usually ends at rounding level. */
+    double D = d * w->r;
+    double u = D * (1.0 + D * (-w->a + D * (2.0 * w->a * w->a - w->b)));
+    if (!(u > 0.0 && u < h))
+        u = h * d / (sa->y[i + 1] - sa->y[i]);
     /* bracketed Newton on y_i + s u + c2 u^2 + c3 u^3 = target, u in [0, h] */
-    double lo = 0.0, hi = h, u = h * d / (sa->y[i + 1] - sa->y[i]);
+    double lo = 0.0, hi = h;
     for (int it = 0; it < 60; it++) {
         double f = u * (s0 + u * (c2 + u * c3)) - d;
         if (f == 0.0)
@@ -220,13 +236,15 @@ static inline double walk_invert(const gb_shaft_angle *sa, inverse_walk *w, doub
             hi = u;
         double df = s0 + u * (2.0 * c2 + 3.0 * c3 * u);
         double next = df > 0.0 ? u - f / df : -1.0;
-        if (!(next > lo && next < hi))
+        int newton = next > lo && next < hi;
+        if (!newton)
             next = 0.5 * (lo + hi);
-        if (fabs(next - u) <= 1e-15 * h) {
-            u = next;
-            break;
-        }
+        double step = fabs(next - u);
         u = next;
+        /* a Newton step leaves an error of about |f'' / 2 f'| step^2: stop when that
+         * is below 1e-17 h, or when the step itself is below 1e-15 h */
+        if (step <= 1e-15 * h || (newton && fabs(c2 + 3.0 * c3 * u) * step * step <= 1e-17 * h * df))
+            break;
         if (hi - lo <= 1e-15 * h)
             break;
     }
