@@ -5,6 +5,7 @@
  * the reconstruction is not (to ~1e-5 sample with 32 taps each side). */
 #include "gearbench/tach.h"
 #include "gearbench/error.h"
+#include "dsp_internal.h"
 #include "tach_internal.h"
 
 #include <math.h>
@@ -51,10 +52,13 @@ static double hist_quantile(const size_t *h, size_t b0, size_t b1, double lo, do
 static void fill_hist(size_t *h, const double *x, size_t n, double lo, double width)
 {
     memset(h, 0, HIST_BINS * sizeof *h);
+    const double scale = 1.0 / width;
     for (size_t i = 0; i < n; i++) {
-        double p = (x[i] - lo) / width;
-        size_t b = p <= 0.0 ? 0 : p >= HIST_BINS - 1 ? HIST_BINS - 1 : (size_t)p;
-        h[b]++;
+        /* clamps that compile to minsd/maxsd (x is finite here; fmin is a call) */
+        double p = (x[i] - lo) * scale;
+        p = p > 0.0 ? p : 0.0;
+        p = p < HIST_BINS - 1.0 ? p : HIST_BINS - 1.0;
+        h[(size_t)p]++;
     }
 }
 
@@ -66,12 +70,13 @@ static int estimate_levels(const double *x, size_t n, levels *lv)
 {
     if (x == NULL || n < 2)
         return gb_error_set(GB_EDATA, "pulse channel has %zu samples: no pulses", n);
+    size_t bad = gb_first_nonfinite(x, n);
+    if (bad < n)
+        return gb_error_set(GB_EDATA, "pulse channel is not finite at sample %zu (%g)", bad, x[bad]);
     double mn = INFINITY, mx = -INFINITY;
     for (size_t i = 0; i < n; i++) {
-        if (!isfinite(x[i]))
-            return gb_error_set(GB_EDATA, "pulse channel is not finite at sample %zu (%g)", i, x[i]);
-        if (x[i] < mn) mn = x[i];
-        if (x[i] > mx) mx = x[i];
+        mn = x[i] < mn ? x[i] : mn;
+        mx = x[i] > mx ? x[i] : mx;
     }
     if (!(mx > mn) || (mx - mn) <= 1e-12 * fmax(fabs(mx), fabs(mn)))
         return gb_error_set(GB_EDATA, "pulse channel is constant (%g): no pulses", mn);
@@ -132,18 +137,20 @@ int gb_edges_levels(const double *x, size_t n, double *low, double *high)
 
 /* ---- the reconstruction kernel: sinc(u) * Kaiser(u / N), tabulated with its slope ---- */
 
+/* The table is stored by phase: row r (r = 0..KERNEL_TABLE) holds K(j + r / T) and its
+ * slope per table step for the taps j = 0..N-1, so that every tap of one evaluation
+ * reads the same row pair and shares one set of Hermite weights. */
 typedef struct kernel {
     int half;          /* N */
-    double *k, *dk;    /* on u = i / KERNEL_TABLE, i <= half * KERNEL_TABLE */
-    size_t len;
+    double *k, *dk;    /* [KERNEL_TABLE + 1][N]: K and dK/du / KERNEL_TABLE */
 } kernel;
 
 static int kernel_build(kernel *kn, int half)
 {
     kn->half = half;
-    kn->len = (size_t)half * KERNEL_TABLE + 1;
-    kn->k = malloc(kn->len * sizeof *kn->k);
-    kn->dk = malloc(kn->len * sizeof *kn->dk);
+    const size_t rows = KERNEL_TABLE + 1, len = rows * (size_t)half;
+    kn->k = malloc(len * sizeof *kn->k);
+    kn->dk = malloc(len * sizeof *kn->dk);
     if (kn->k == NULL || kn->dk == NULL) {
         free(kn->k);
         free(kn->dk);
@@ -153,26 +160,31 @@ static int kernel_build(kernel *kn, int half)
      * up to ~0.49 fs while the side lobes fall (chosen by scanning beta per length) */
     double beta = 2.5 + 0.165 * half;
     double i0b = gb_bessel_i0(beta);
-    for (size_t i = 0; i < kn->len; i++) {
-        double u = (double)i / KERNEL_TABLE, r = u / half;
-        double s2 = 1.0 - r * r;
-        double s = s2 > 0.0 ? sqrt(s2) : 0.0;
-        double w = gb_bessel_i0(beta * s) / i0b;
-        /* dw/du = beta I1(beta s) / I0(beta) * ds/du, ds/du = -u / (N^2 s) */
-        double dw = -beta * beta * gb_bessel_i1_over_x(beta * s) / i0b * u / ((double)half * half);
-        double sinc, dsinc;
-        if (u == 0.0) {
-            sinc = 1.0;
-            dsinc = 0.0;
-        } else {
-            double pu = M_PI * u;
-            sinc = sin(pu) / pu;
-            dsinc = (cos(pu) - sinc) / u;
+    for (size_t r = 0; r < rows; r++) {
+        for (int j = 0; j < half; j++) {
+            size_t i = (size_t)j * KERNEL_TABLE + r;   /* u = i / KERNEL_TABLE */
+            double u = (double)i / KERNEL_TABLE, q = u / half;
+            double s2 = 1.0 - q * q;
+            double s = s2 > 0.0 ? sqrt(s2) : 0.0;
+            double w = gb_bessel_i0(beta * s) / i0b;
+            /* dw/du = beta I1(beta s) / I0(beta) * ds/du, ds/du = -u / (N^2 s) */
+            double dw = -beta * beta * gb_bessel_i1_over_x(beta * s) / i0b * u / ((double)half * half);
+            double sinc, dsinc;
+            if (u == 0.0) {
+                sinc = 1.0;
+                dsinc = 0.0;
+            } else {
+                double pu = M_PI * u;
+                sinc = sin(pu) / pu;
+                dsinc = (cos(pu) - sinc) / u;
+            }
+            double kv = sinc * w, dv = dsinc * w + sinc * dw;
+            if (i == (size_t)half * KERNEL_TABLE)
+                kv = 0.0;   /* sinc(N) = 0 exactly; the slope stays the one-sided one */
+            kn->k[r * (size_t)half + (size_t)j] = kv;
+            kn->dk[r * (size_t)half + (size_t)j] = dv / KERNEL_TABLE;
         }
-        kn->k[i] = sinc * w;
-        kn->dk[i] = dsinc * w + sinc * dw;
     }
-    kn->k[kn->len - 1] = 0.0;   /* sinc(N) = 0 exactly */
     return GB_OK;
 }
 
@@ -182,40 +194,74 @@ static void kernel_free(kernel *kn)
     free(kn->dk);
 }
 
-/* K(v) and K'(v), even and odd; cubic Hermite between table points */
-static inline double kernel_eval(const kernel *kn, double v, double *dv)
+/* Cubic Hermite weights at fraction f of a table step: value = w[0] y0 + w[1] m0 +
+ * w[2] y1 + w[3] m1, slope per table step = the same with g. */
+typedef struct hermite {
+    const double *y0, *m0, *y1, *m1;   /* the two table rows */
+    double w[4], g[4];
+} hermite;
+
+/* rows and weights for the taps K(j + v), v in [0, 1] */
+static inline void hermite_at(const kernel *kn, double v, hermite *h)
 {
-    double a = fabs(v);
-    double x = a * KERNEL_TABLE;
-    size_t i = (size_t)x;
-    if (i >= kn->len - 1) {
-        *dv = 0.0;
-        return 0.0;
-    }
-    double u = x - (double)i, u2 = u * u, u3 = u2 * u;
-    double y0 = kn->k[i], y1 = kn->k[i + 1];
-    double m0 = kn->dk[i] / KERNEL_TABLE, m1 = kn->dk[i + 1] / KERNEL_TABLE;
-    double val = y0 * (2.0 * u3 - 3.0 * u2 + 1.0) + m0 * (u3 - 2.0 * u2 + u) +
-                 y1 * (3.0 * u2 - 2.0 * u3) + m1 * (u3 - u2);
-    double d = (y0 * (6.0 * u2 - 6.0 * u) + m0 * (3.0 * u2 - 4.0 * u + 1.0) +
-                y1 * (6.0 * u - 6.0 * u2) + m1 * (3.0 * u2 - 2.0 * u)) * KERNEL_TABLE;
-    *dv = v >= 0.0 ? d : -d;
-    return val;
+    double x = v * KERNEL_TABLE;
+    size_t r = (size_t)x;
+    if (r >= KERNEL_TABLE)
+        r = KERNEL_TABLE - 1;
+    double f = x - (double)r, f2 = f * f, f3 = f2 * f;
+    const size_t N = (size_t)kn->half;
+    h->y0 = kn->k + r * N;
+    h->m0 = kn->dk + r * N;
+    h->y1 = h->y0 + N;
+    h->m1 = h->m0 + N;
+    h->w[0] = 2.0 * f3 - 3.0 * f2 + 1.0;
+    h->w[1] = f3 - 2.0 * f2 + f;
+    h->w[2] = 3.0 * f2 - 2.0 * f3;
+    h->w[3] = f3 - f2;
+    h->g[0] = 6.0 * f2 - 6.0 * f;
+    h->g[1] = 3.0 * f2 - 4.0 * f + 1.0;
+    h->g[2] = 6.0 * f - 6.0 * f2;
+    h->g[3] = 3.0 * f2 - 2.0 * f;
 }
 
-/* the reconstructed signal minus thr at k + u, u in [0, 1], and its slope */
+/* sum_j x[j] K(j + v) and sum_j x[j] K'(j + v) over j = 0..N-1, x read with stride
+ * `dir` (+1 or -1) */
+static inline void taps(const hermite *h, const double *x, ptrdiff_t dir, int N, double *val,
+                        double *slope)
+{
+    double f0 = 0.0, f1 = 0.0, d0 = 0.0, d1 = 0.0;
+    int j = 0;
+    for (; j + 1 < N; j += 2) {
+        double xa = x[dir * j], xb = x[dir * (j + 1)];
+        f0 += xa * (h->w[0] * h->y0[j] + h->w[1] * h->m0[j] + h->w[2] * h->y1[j] + h->w[3] * h->m1[j]);
+        d0 += xa * (h->g[0] * h->y0[j] + h->g[1] * h->m0[j] + h->g[2] * h->y1[j] + h->g[3] * h->m1[j]);
+        f1 += xb * (h->w[0] * h->y0[j + 1] + h->w[1] * h->m0[j + 1] + h->w[2] * h->y1[j + 1] +
+                    h->w[3] * h->m1[j + 1]);
+        d1 += xb * (h->g[0] * h->y0[j + 1] + h->g[1] * h->m0[j + 1] + h->g[2] * h->y1[j + 1] +
+                    h->g[3] * h->m1[j + 1]);
+    }
+    if (j < N) {   /* an odd half-width */
+        double xa = x[dir * j];
+        f0 += xa * (h->w[0] * h->y0[j] + h->w[1] * h->m0[j] + h->w[2] * h->y1[j] + h->w[3] * h->m1[j]);
+        d0 += xa * (h->g[0] * h->y0[j] + h->g[1] * h->m0[j] + h->g[2] * h->y1[j] + h->g[3] * h->m1[j]);
+    }
+    *val = f0 + f1;
+    *slope = (d0 + d1) * KERNEL_TABLE;
+}
+
+/* the reconstructed signal minus thr at k + u, u in [0, 1], and its slope: the taps
+ * behind (x[k - j] K(j + u)) and ahead (x[k + 1 + j] K(j + 1 - u), slope negated) */
 static double recon(const kernel *kn, const double *x, size_t k, double u, double thr, double *slope)
 {
-    double f = 0.0, df = 0.0;
     const int N = kn->half;
-    for (int m = -N + 1; m <= N; m++) {
-        double d, w = kernel_eval(kn, u - m, &d);
-        double xv = x[(ptrdiff_t)k + m];
-        f += xv * w;
-        df += xv * d;
-    }
-    *slope = df;
-    return f - thr;
+    hermite hb, ha;
+    hermite_at(kn, u, &hb);
+    hermite_at(kn, 1.0 - u, &ha);
+    double fb, db, fa, da;
+    taps(&hb, x + k, -1, N, &fb, &db);
+    taps(&ha, x + k + 1, 1, N, &fa, &da);
+    *slope = db - da;
+    return (fb + fa) - thr;
 }
 
 /* crossing in (0, 1] of the interval [k, k+1], where f(0) and f(1) bracket zero */
@@ -277,7 +323,7 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
     const double s = opt->polarity == GB_EDGE_RISING ? 1.0 : -1.0;
     const double sthr = s * thr, arm = sthr - hs;
 
-    kernel kn = { 0, NULL, NULL, 0 };
+    kernel kn = { 0, NULL, NULL };
     const int sinc = opt->method == GB_EDGE_SINC;
     if (sinc && (rc = kernel_build(&kn, opt->sinc_half_width)) != GB_OK)
         return rc;
