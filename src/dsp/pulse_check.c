@@ -12,12 +12,6 @@
 
 enum { NEIGHBOURS = 8 };   /* on each side */
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 /* median of d[j], j in [i - 8, i + 8] but i, clipped to [0, nint) */
 static double neighbour_median(const double *d, size_t nint, size_t i)
 {
@@ -30,7 +24,15 @@ static double neighbour_median(const double *d, size_t nint, size_t i)
             buf[m++] = d[j];
     if (m == 0)
         return d[i];
-    qsort(buf, m, sizeof *buf, cmp_double);
+    /* insertion sort: 16 values, 30 000 times per minute of a 25 ppr tape, where
+     * qsort's calls through a comparison function cost ten times more */
+    for (size_t a = 1; a < m; a++) {
+        double v = buf[a];
+        size_t b = a;
+        for (; b > 0 && buf[b - 1] > v; b--)
+            buf[b] = buf[b - 1];
+        buf[b] = v;
+    }
     return m % 2 ? buf[m / 2] : 0.5 * (buf[m / 2 - 1] + buf[m / 2]);
 }
 
