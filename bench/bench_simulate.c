@@ -1,19 +1,22 @@
-/* bench_simulate: the numerical bench's speed against its targets (one core).
- * 1. one simulated second (+ 0.1 s settling) of the paper's gearbox with the shipped
- *    mesh stiffness surface and beta = 5e-4 s on CVODE: the integration alone (observer,
- *    no recording) and the whole gb_simulate (channels + tach synthesis), target a few
- *    tens of milliseconds;
- * 2. the same with RK4 where it is stable (beta = 1e-5 s, h = 1e-5 s -> 9.77e-6 s), and
- *    the step RK4 would need at beta = 5e-4 s;
- * 3. the same model in numpy + scipy solve_ivp(Radau) (bench/simulate_scipy.py, with a
- *    cosine stiffness ripple both sides can evaluate exactly): the speed ratio, target
- *    >= 200x, and the agreement of the two results.
- * usage: bench_simulate [--repeat N] [--no-python] */
+/* bench_simulate: the numerical bench's speed against the LP model issue's targets (one
+ * core), every figure printed next to its target with a verdict:
+ * 1. one simulated second (+ 0.1 s settling) of the paper's gearbox (shipped mesh
+ *    stiffness surface, beta = 5e-4 s) on CVODE: the integration alone (observer, no
+ *    recording) and the whole gb_simulate; target a few tens of milliseconds (<= 50 ms);
+ * 2. RK4 with a stable step, target comparable with (1): at beta = 1e-5 s (the paper's
+ *    step 1e-5 s is stable) and at beta = 5e-4 s (h below the stability limit);
+ * 3. the same model (same surface CSV, parameters, statics start, rtol and per-component
+ *    atol) in numpy + scipy solve_ivp(Radau) (bench/simulate_scipy.py), target >= 200x:
+ *    with the analytic Jacobian on the deviation state (the strict comparison), plain
+ *    (the state itself, Radau's own differenced Jacobian) and the deviation state without
+ *    a Jacobian, each under a wall-clock cap; the agreement of the four results.
+ * usage: bench_simulate [--repeat N] [--cap S] [--no-python] */
 #include "gearbench/error.h"
 #include "gearbench/mesh.h"
 #include "gearbench/model.h"
 
 #include <complex.h>
+#include <jansson.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,8 +24,20 @@
 #include <time.h>
 #include <unistd.h>
 
-#define TARGET_CVODE_S 0.05
+#define TARGET_CVODE_S 0.05   /* "a few tens of milliseconds" */
 #define TARGET_RATIO 200.0
+#define RK4_COMPARABLE 2.0    /* "comparable": within 2x of CVODE at beta 5e-4 s */
+/* Agreement: the tolerance study in docs/readme/model.md moves the mesh-order indices by
+ * <= 1e-4 relative between rtol 1e-6 and 1e-10, so two integrators at rtol 1e-6 may differ
+ * by a few 1e-4; the mean torque is a static quantity, fixed to ~1e-9 by the statics. */
+#define AGREE_INDEX 1e-3
+#define AGREE_TORQUE 1e-6
+/* The accuracy reference (cvode far below the default tolerances) and the tighter cvode
+ * run whose mesh-order index is at least as accurate as scipy Radau's at rtol 1e-6. */
+#define REF_RTOL 1e-10
+#define REF_ATOL 1e-18
+#define EQ_RTOL 1e-8
+#define EQ_ATOL 1e-14
 
 static double now(void)
 {
@@ -48,6 +63,25 @@ static int observer(const gb_model_state *s, void *user)
     return 0;
 }
 
+/* The results compared across integrators: mean input torque (N m) and the mesh-order
+ * amplitudes (Index_TSA-like) of bearing_gear_y (N) and of te (m). */
+typedef struct result {
+    double torque, bgy, te;
+} result;
+
+static result acc_result(const acc *a)
+{
+    result r = {a->torque / (double)a->n, 2 * cabs(a->bgy) / (double)a->n,
+                2 * cabs(a->te) / (double)a->n};
+    return r;
+}
+
+static void die(void)
+{
+    fprintf(stderr, "bench_simulate: %s\n", gb_error_message());
+    exit(1);
+}
+
 /* Best of `repeat` wall times of one run; fills *a from the last. */
 static double time_observe(const gb_params *p, int repeat, acc *a, int record)
 {
@@ -60,153 +94,412 @@ static double time_observe(const gb_params *p, int repeat, acc *a, int record)
         int rc = gb_simulate_observe(p, observer, a, record ? &rec : NULL, NULL, NULL);
         double t1 = now();
         gb_recording_destroy(rec);
-        if (rc != GB_OK) {
-            fprintf(stderr, "bench_simulate: %s\n", gb_error_message());
-            exit(1);
-        }
+        if (rc != GB_OK)
+            die();
         if (t1 - t0 < best)
             best = t1 - t0;
     }
     return best;
 }
 
-static const char *find_params(char *buf, size_t n)
+/* CVODE's work over the same span and output grid as gb_simulate (untimed). */
+static void cvode_work(const gb_model *m, const gb_params *p, const double u0[GB_NDOF],
+                       long *steps, long *nfe)
 {
-    if (gb_params_default_path(buf, n) != GB_OK) {
-        fprintf(stderr, "bench_simulate: %s\n", gb_error_message());
-        exit(1);
+    gb_stepper_options opt;
+    gb_stepper_options_from_params(&opt, p);
+    gb_stepper *st = gb_stepper_create(m, &opt);
+    double y[GB_NSTATE] = {0};
+    memcpy(y, u0, GB_NDOF * sizeof *u0);
+    if (st == NULL || gb_stepper_reset(st, 0.0, y) != GB_OK)
+        die();
+    double fs = p->sample_rate_Hz;
+    long n0 = lround(p->settle_s * fs), n = lround(p->duration_s * fs);
+    if (n0 > 0 && gb_stepper_advance(st, (double)n0 / fs, y) != GB_OK)
+        die();
+    for (long j = 0; j < n; j++)
+        if (gb_stepper_advance(st, (double)(n0 + j) / fs, y) != GB_OK)
+            die();
+    gb_stepper_stats(st, steps, nfe);
+    gb_stepper_destroy(st);
+}
+
+static double rel(double a, double b)
+{
+    return fabs(a - b) / fmax(fabs(a), fabs(b));
+}
+
+/* One scipy variant's report (simulate_scipy.py's JSON line). */
+typedef struct pyrun {
+    const char *variant, *label;
+    int ok, finished, steady;
+    double seconds, t_reached, t_end, rates[4];
+    long rhs, jac;
+    double statics_rel, check[3];
+    int have_check;
+    char versions[128];
+    result r;
+} pyrun;
+
+static double jnum(json_t *o, const char *key)
+{
+    json_t *v = json_object_get(o, key);
+    return json_is_number(v) ? json_number_value(v) : NAN;
+}
+
+static int run_python(const char *args, pyrun *pr)
+{
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "/usr/bin/python3 %s/bench/simulate_scipy.py %s --variant %s",
+             GB_SOURCE_DIR, args, pr->variant);
+    fflush(stdout);
+    FILE *f = popen(cmd, "r");
+    char line[8192] = "";
+    if (f == NULL) {
+        printf("    %s: cannot run python: %s\n", pr->label, cmd);
+        return -1;
     }
-    return buf;
+    char *got = fgets(line, sizeof line, f);
+    int st = pclose(f);
+    json_error_t err;
+    json_t *o = got ? json_loads(line, 0, &err) : NULL;
+    if (o == NULL || st != 0) {
+        printf("    %s: simulate_scipy.py failed (status %d): %s\n", pr->label, st,
+               got ? line : "no output");
+        json_decref(o);
+        return -1;
+    }
+    pr->ok = 1;
+    pr->finished = json_is_true(json_object_get(o, "finished"));
+    pr->steady = json_is_true(json_object_get(o, "steady"));
+    pr->seconds = jnum(o, "seconds");
+    pr->t_reached = jnum(o, "t_reached");
+    pr->t_end = jnum(o, "t_end");
+    pr->rhs = (long)jnum(o, "rhs_evals");
+    pr->jac = (long)jnum(o, "jac_evals");
+    pr->statics_rel = jnum(o, "statics_rel");
+    json_t *w = json_object_get(o, "rate_windows");
+    for (size_t i = 0; i < 4; i++)
+        pr->rates[i] = json_is_array(w) && i < json_array_size(w)
+                           ? json_number_value(json_array_get(w, i)) : NAN;
+    json_t *c = json_object_get(o, "surface_check");
+    pr->have_check = json_is_array(c) && json_array_size(c) == 3;
+    for (size_t i = 0; i < 3; i++)
+        pr->check[i] = pr->have_check ? json_number_value(json_array_get(c, i)) : NAN;
+    json_t *ver = json_object_get(o, "versions");
+    snprintf(pr->versions, sizeof pr->versions, "%s", json_is_string(ver) ? json_string_value(ver) : "?");
+    pr->r.torque = jnum(o, "mean_torque");
+    pr->r.bgy = jnum(o, "bgy_index");
+    pr->r.te = jnum(o, "te_index");
+    json_decref(o);
+    return 0;
+}
+
+/* Surface points for the Python re-implementation to reproduce: random pitch fractions,
+ * compressions over the grid, below it and above it (clamped). */
+static int write_surface_check(const char *path, const char *surface)
+{
+    gb_mesh_surface *s = gb_mesh_surface_load(surface);
+    if (s == NULL)
+        return -1;
+    size_t nd;
+    const double *D;
+    gb_mesh_surface_grid(s, NULL, &nd, NULL, &D, NULL);
+    FILE *f = fopen(path, "w");
+    if (f == NULL) {
+        gb_mesh_surface_destroy(s);
+        return -1;
+    }
+    unsigned long long x = 88172645463325252ULL;
+    for (int i = 0; i < 400; i++) {
+        x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+        double p = (double)(x >> 11) / 9007199254740992.0;
+        x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+        double r = (double)(x >> 11) / 9007199254740992.0;
+        double d = D[0] * pow(D[nd - 1] / D[0] * 1.4, r) / 1.2;   /* 0.83 D0 .. 1.17 Dmax */
+        double kp, kd, k = gb_mesh_surface_eval(s, p, d, &kp, &kd);
+        fprintf(f, "%.17g %.17g %.17g %.17g %.17g\n", p, d, k, kp, kd);
+    }
+    gb_mesh_surface_destroy(s);
+    return fclose(f) == 0 ? 0 : -1;
+}
+
+static const char *verdict(int met)
+{
+    return met ? "MET" : "MISSED";
 }
 
 int main(int argc, char **argv)
 {
     int repeat = 5, python = 1;
+    double cap = 50.0;   /* three capped runs stay within the bench's ~3 minutes */
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--repeat") == 0 && i + 1 < argc)
             repeat = atoi(argv[++i]) > 0 ? atoi(argv[i]) : 1;
+        else if (strcmp(argv[i], "--cap") == 0 && i + 1 < argc)
+            cap = atof(argv[++i]) > 0 ? atof(argv[i]) : 50.0;
         else if (strcmp(argv[i], "--no-python") == 0)
             python = 0;
         else {
-            fprintf(stderr, "usage: bench_simulate [--repeat N] [--no-python]\n");
+            fprintf(stderr, "usage: bench_simulate [--repeat N] [--cap S] [--no-python]\n");
             return 64;
         }
     }
     char path[GB_PATH_MAX];
+    if (gb_params_default_path(path, sizeof path) != GB_OK)
+        die();
     gb_params p;
     gb_params_init(&p);
-    if (gb_params_load(&p, find_params(path, sizeof path)) != GB_OK) {
-        fprintf(stderr, "bench_simulate: %s\n", gb_error_message());
-        return 1;
-    }
-    printf("bench_simulate: 1 s simulated + %g s settling at %g rpm, %g N m, %g Hz output "
-           "(best of %d, one core)\n", p.settle_s, p.worm_speed_rad_s * 30 / M_PI,
-           p.gear_torque_Nm, p.sample_rate_Hz, repeat);
-    printf("  surface: %s\n", p.mesh_surface);
+    if (gb_params_load(&p, path) != GB_OK)
+        die();
+    double span = p.settle_s + p.duration_s;
+    printf("bench_simulate: %g s simulated (%g s settling + %g s recorded) at %g rpm, %g N m, "
+           "%g Hz output (best of %d, one core)\n", span, p.settle_s, p.duration_s,
+           p.worm_speed_rad_s * 30 / M_PI, p.gear_torque_Nm, p.sample_rate_Hz, repeat);
+    printf("  parameters: %s\n  surface: %s\n", path, p.mesh_surface);
 
+    gb_model *m = gb_model_create(&p);
+    double u0[GB_NDOF];
+    if (m == NULL || gb_model_statics(m, u0, NULL, NULL) != GB_OK)
+        die();
+    long cv_steps = 0, cv_nfe = 0;
+    cvode_work(m, &p, u0, &cv_steps, &cv_nfe);
+
+    /* 1. CVODE */
     acc a;
-    long steps = 0;
     double t_int = time_observe(&p, repeat, &a, 0);
+    result rc_c = acc_result(&a);
     double t_full = time_observe(&p, repeat, &a, 1);
-    printf("  cvode, beta %g s, rtol %g, atol %g:\n", p.beta_s, p.rtol, p.atol);
-    printf("    integration + per-sample state:  %8.4f s   (target <= %.3f s) %s\n", t_int,
-           TARGET_CVODE_S, t_int <= TARGET_CVODE_S ? "ok" : "MISSED");
-    printf("    whole gb_simulate (13 channels): %8.4f s\n", t_full);
-    printf("    Index_TSA-like amplitude at the mesh order: bearing_gear_y %.4g N, te %.4g m\n",
-           2 * cabs(a.bgy) / (double)a.n, 2 * cabs(a.te) / (double)a.n);
+    gb_params pref = p;
+    pref.rtol = REF_RTOL;
+    pref.atol = REF_ATOL;
+    double t_ref = time_observe(&pref, 1, &a, 0);
+    result res_ref = acc_result(&a);
+    printf("\n1. cvode, beta %g s, rtol %g, atol %g on u and %g on w (%ld steps, %ld rhs "
+           "evaluations):\n", p.beta_s, p.rtol, p.atol, p.atol * p.sample_rate_Hz, cv_steps,
+           cv_nfe);
+    printf("   integration + per-sample state:  %8.4f s   target <= %.3f s (a few tens of ms): "
+           "%s\n", t_int, TARGET_CVODE_S, verdict(t_int <= TARGET_CVODE_S));
+    printf("   whole gb_simulate (13 channels): %8.4f s   (no target)\n", t_full);
+    printf("   mesh-order amplitude: bearing_gear_y %.7g N, te %.7g m; mean input torque "
+           "%.10g N m\n", rc_c.bgy, rc_c.te, rc_c.torque);
+    printf("   accuracy reference, cvode at rtol %g, atol %g (%.3f s): bearing_gear_y %.7g N; "
+           "the default run's error %.1e\n", REF_RTOL, REF_ATOL, t_ref, res_ref.bgy,
+           rel(rc_c.bgy, res_ref.bgy));
 
+    /* 2. RK4 with a stable step */
+    double hmax;
+    gb_rk4_check(&p, 1e-5, &hmax, NULL, 0);   /* unstable at 1e-5 s: only the limit */
+    if (!(hmax > 0.0 && isfinite(hmax)))
+        die();
     gb_params r = p;
     r.beta_s = 1e-5;
     r.integrator = GB_INTEGRATOR_RK4;
     r.step_s = 1e-5;
-    double hmax;
-    gb_rk4_check(&p, 1e-5, &hmax, NULL, 0);
+    double dt = 1.0 / p.sample_rate_Hz;
     double t_rk4 = time_observe(&r, repeat, &a, 0);
-    double amp_rk4 = 2 * cabs(a.bgy) / (double)a.n;
+    double amp_rk4 = acc_result(&a).bgy;
     gb_params rc = r;
     rc.integrator = GB_INTEGRATOR_CVODE;
     double t_cv5 = time_observe(&rc, repeat, &a, 0);
-    double amp_cv5 = 2 * cabs(a.bgy) / (double)a.n;
-    printf("  beta 1e-5 s (the paper's step is stable): rk4 h = %.4g s %8.4f s, cvode %8.4f s; "
-           "bearing_gear_y index rk4 %.5g N, cvode %.5g N\n",
-           1.0 / p.sample_rate_Hz / ceil(1.0 / p.sample_rate_Hz / 1e-5), t_rk4, t_cv5, amp_rk4,
-           amp_cv5);
-    printf("  beta 5e-4 s: rk4 needs h <= %.3g s (%.0f steps per simulated second)\n", hmax,
-           ceil(1.0 / hmax));
-    (void)steps;
+    double amp_cv5 = acc_result(&a).bgy;
+    gb_params r2 = p;
+    r2.integrator = GB_INTEGRATOR_RK4;
+    r2.step_s = hmax;   /* the stepper rounds down to a divisor of the output interval */
+    double h2 = dt / ceil(dt / hmax * (1.0 - 1e-12));
+    double t_rk4b = time_observe(&r2, repeat < 2 ? repeat : 2, &a, 0);
+    result rr = acc_result(&a);
+    printf("\n2. rk4 with a stable step, target comparable with cvode at beta 5e-4 s "
+           "(within %.0fx of %.4f s):\n", RK4_COMPARABLE, t_int);
+    printf("   beta 1e-5 s, h = %.4g s (the paper's step, stable): %8.4f s = %.1fx: %s "
+           "(cvode at beta 1e-5 s: %.4f s; bearing_gear_y index rk4 %.5g N, cvode %.5g N)\n",
+           dt / ceil(dt / 1e-5 * (1.0 - 1e-12)), t_rk4, t_rk4 / t_int,
+           verdict(t_rk4 <= RK4_COMPARABLE * t_int), t_cv5, amp_rk4, amp_cv5);
+    printf("   beta 5e-4 s, h = %.4g s (stable limit %.4g s, %.0f steps per simulated second): "
+           "%8.4f s = %.0fx: %s (bearing_gear_y index %.7g N, error %.1e)\n",
+           h2, hmax, 1.0 / h2, t_rk4b, t_rk4b / t_int,
+           verdict(t_rk4b <= RK4_COMPARABLE * t_int), rr.bgy, rel(rr.bgy, res_ref.bgy));
 
-    if (!python)
+    if (!python) {
+        gb_model_destroy(m);
         return 0;
+    }
+    printf("\n3. the same model in numpy + scipy solve_ivp(method=\"Radau\"), the same %g s, "
+           "target >= %.0fx the cvode run of 1. (%.4f s); wall-clock cap %g s per run\n", span,
+           TARGET_RATIO, t_int, cap);
     if (access("/usr/bin/python3", X_OK) != 0) {
-        printf("  scipy comparison skipped: no /usr/bin/python3\n");
+        printf("   skipped: no /usr/bin/python3\n");
+        gb_model_destroy(m);
         return 0;
     }
-    /* The same model on both sides: k(p) = k0 (1 + 0.1 cos 2 pi p), independent of delta. */
-    const double k0 = 4.0e8, ripple = 0.1;
-    enum { NP = 256 };
-    double P[NP], D[2] = {1e-9, 1e-5}, K[NP * 2];
-    for (int i = 0; i < NP; i++) {
-        P[i] = (double)i / NP;
-        K[2 * i] = K[2 * i + 1] = k0 * (1 + ripple * cos(2 * M_PI * P[i]));
+    if (p.speed_ripple_fraction > 0.0 || strchr(p.mesh_surface, '\'') != NULL) {
+        printf("   skipped: simulate_scipy.py has no motor speed ripple / cannot quote the "
+               "surface path\n");
+        gb_model_destroy(m);
+        return 0;
     }
-    char tmpl[] = "/tmp/bench_simulate_XXXXXX";
-    if (mkdtemp(tmpl) == NULL) {
-        perror("mkdtemp");
-        return 1;
-    }
-    char csv[GB_PATH_MAX];
-    snprintf(csv, sizeof csv, "%s/cosine.csv", tmpl);
-    gb_mesh_surface *s = gb_mesh_surface_create(P, NP, D, 2, K);
-    if (s == NULL || gb_mesh_surface_write(s, csv) != GB_OK) {
-        fprintf(stderr, "bench_simulate: %s\n", gb_error_message());
-        return 1;
-    }
-    gb_mesh_surface_destroy(s);
-    gb_params c = p;
-    snprintf(c.mesh_surface, sizeof c.mesh_surface, "%s", csv);
-    double t_c = time_observe(&c, repeat, &a, 0);
-    double c_tq = a.torque / (double)a.n, c_bgy = 2 * cabs(a.bgy) / (double)a.n;
-    double c_te = 2 * cabs(a.te) / (double)a.n;
-    unlink(csv);
-    rmdir(tmpl);
 
-    char dir[GB_PATH_MAX];
-    snprintf(dir, sizeof dir, "%s", path);
-    char *slash = strrchr(dir, '/');
-    if (slash) *slash = '\0';
-    /* Only the analytic Jacobian: with a differenced one Radau did not finish in 6 min of
-     * CPU on this state (u ~ 1e-12 m, w ~ 1e-8 m/s); simulate_scipy.py --no-jac tries it. */
-    for (int nojac = 0; nojac < 1; nojac++) {
-        char cmd[2 * GB_PATH_MAX];
-        snprintf(cmd, sizeof cmd,
-                 "/usr/bin/python3 %s/../bench/simulate_scipy.py --k0 %g --ripple %g --rpm %g "
-                 "--torque %g --beta %g --duration %g --settle %g --rtol %g --atol %g --fs %g%s",
-                 dir, k0, ripple, p.worm_speed_rad_s * 30 / M_PI, p.gear_torque_Nm, p.beta_s,
-                 p.duration_s, p.settle_s, p.rtol, p.atol, p.sample_rate_Hz,
-                 nojac ? " --no-jac" : "");
-        FILE *f = popen(cmd, "r");
-        char line[4096] = "";
-        if (f == NULL || fgets(line, sizeof line, f) == NULL) {
-            printf("  scipy comparison skipped: '%s' gave no output\n", cmd);
-            if (f) pclose(f);
-            return 0;
-        }
-        pclose(f);
-        double py_s = NAN, py_tq = NAN, py_bgy = NAN, py_te = NAN;
-        char *q;
-        if ((q = strstr(line, "\"seconds\": ")) != NULL) py_s = atof(q + 11);
-        if ((q = strstr(line, "\"mean_torque\": ")) != NULL) py_tq = atof(q + 15);
-        if ((q = strstr(line, "\"bgy_index\": ")) != NULL) py_bgy = atof(q + 13);
-        if ((q = strstr(line, "\"te_index\": ")) != NULL) py_te = atof(q + 12);
-        if (!isfinite(py_s)) {
-            printf("  scipy comparison failed: %s", line);
-            return 0;
-        }
-        printf("  same model, cosine ripple 10 %%: C cvode %.4f s, scipy Radau (%s Jacobian) %.3f s:"
-               " ratio %.0fx (target >= %.0fx) %s\n", t_c, nojac ? "differenced" : "analytic",
-               py_s, py_s / t_c, TARGET_RATIO, py_s / t_c >= TARGET_RATIO ? "ok" : "MISSED");
-        printf("    agreement: mean input torque %.9g vs %.9g N m, bearing_gear_y index %.5g vs "
-               "%.5g N, te index %.5g vs %.5g m\n", c_tq, py_tq, c_bgy, py_bgy, c_te, py_te);
+    char tmpl[] = "/tmp/bench_simulate_XXXXXX", check[GB_PATH_MAX] = "";
+    if (mkdtemp(tmpl) == NULL) {
+        perror("bench_simulate: mkdtemp");
+        return 1;
     }
+    char args[6144];
+    int len;
+    if (p.mesh_constant_N_per_m > 0.0) {
+        len = snprintf(args, sizeof args, "--mesh-constant %.17g", p.mesh_constant_N_per_m);
+    } else {
+        snprintf(check, sizeof check, "%s/surface-check.txt", tmpl);
+        if (write_surface_check(check, p.mesh_surface) != 0)
+            die();
+        len = snprintf(args, sizeof args, "--surface '%s' --check-surface %s", p.mesh_surface,
+                       check);
+    }
+    double kb[6];
+    for (int i = 0; i < 3; i++) {
+        kb[i] = isnan(p.bearing_worm_N_per_m[i]) ? p.bearing_N_per_m : p.bearing_worm_N_per_m[i];
+        kb[3 + i] = isnan(p.bearing_gear_N_per_m[i]) ? p.bearing_N_per_m : p.bearing_gear_N_per_m[i];
+    }
+    len += snprintf(args + len, sizeof args - (size_t)len,
+                    " --hand %d --rotation %d --zw %d --zg %d --phi-deg %.17g --rw %.17g --rg %.17g"
+                    " --mw %.17g --jw %.17g --mg %.17g --jg %.17g"
+                    " --kb %.17g,%.17g,%.17g,%.17g,%.17g,%.17g --kt %.17g"
+                    " --alpha %.17g --beta %.17g --mu %.17g --normal %s --rpm %.17g --torque %.17g"
+                    " --duration %.17g --settle %.17g --rtol %.17g --atol %.17g --fs %.17g"
+                    " --repeat %d --cap %g --u0=",
+                    p.hand, p.rotation, p.worm_starts, p.gear_teeth, p.pressure_angle_rad * 180 / M_PI,
+                    p.worm_radius_m, p.gear_radius_m, p.worm_mass_kg, p.worm_inertia_kgm2,
+                    p.gear_mass_kg, p.gear_inertia_kgm2, kb[0], kb[1], kb[2], kb[3], kb[4], kb[5],
+                    p.shaft_torsional_Nm_per_rad, p.alpha_per_s, p.beta_s, p.mu,
+                    p.normal_force == GB_NORMAL_ELASTIC ? "elastic" : "total",
+                    p.worm_speed_rad_s * 30 / M_PI, p.gear_torque_Nm, p.duration_s, p.settle_s,
+                    p.rtol, p.atol, p.sample_rate_Hz, repeat < 3 ? repeat : 3, cap);
+    for (int i = 0; i < GB_NDOF; i++)
+        len += snprintf(args + len, sizeof args - (size_t)len, "%s%.17g", i ? "," : "", u0[i]);
+    gb_model_destroy(m);
+    if (len >= (int)sizeof args) {
+        fprintf(stderr, "bench_simulate: python command line too long\n");
+        return 1;
+    }
+
+    pyrun runs[3] = {
+        {.variant = "analytic", .label = "analytic Jacobian, deviation state (strict)"},
+        {.variant = "plain", .label = "plain: no jac, the state y itself"},
+        {.variant = "deviation-fd", .label = "no jac, deviation state"},
+    };
+    printf("   (rhs: every call of the model function, a differenced Jacobian's included; jac: "
+           "Jacobian evaluations)\n");
+    printf("   %-45s %8s %7s %5s %7s  %-8s %-7s %s\n", "variant", "wall s", "rhs", "jac", "ratio",
+           "target", "verdict", "bgy index error");
+    int nmet = 0, nok = 0;
+    double worst_err = 0.0;
+    for (int i = 0; i < 3; i++) {
+        pyrun *pr = &runs[i];
+        if (run_python(args, pr) != 0)
+            continue;
+        nok++;
+        if (pr->finished) {
+            double ratio = pr->seconds / t_int, err = rel(pr->r.bgy, res_ref.bgy);
+            worst_err = fmax(worst_err, err);
+            nmet += ratio >= TARGET_RATIO;
+            printf("   %-45s %8.3f %7ld %5ld %6.0fx  >= %.0fx  %-7s %.1e  (measured over the "
+                   "whole %.4g s, not extrapolated)\n", pr->label, pr->seconds, pr->rhs, pr->jac,
+                   ratio, TARGET_RATIO, verdict(ratio >= TARGET_RATIO), err, pr->t_end);
+            continue;
+        }
+        /* Capped: extrapolate only from a steady step rate (the last three quarters of the
+         * run within 25 %), else the cap gives a lower bound only. */
+        double rate = pr->rates[3];
+        printf("   %-45s %8s %7ld %5s", pr->label, "capped", pr->rhs, "-");
+        if (pr->steady && rate > 0) {
+            double est = pr->seconds + (pr->t_end - pr->t_reached) / rate;
+            nmet += est / t_int >= TARGET_RATIO;
+            printf(" ~%5.0fx  >= %.0fx  %-7s %-7s  (EXTRAPOLATED: stopped at t = %.4g s after "
+                   "%.3g s, steady %.3g simulated s per s -> ~%.0f s for %.4g s)\n",
+                   est / t_int, TARGET_RATIO, verdict(est / t_int >= TARGET_RATIO), "-",
+                   pr->t_reached, pr->seconds, rate, est, pr->t_end);
+        } else {
+            nmet += pr->seconds / t_int >= TARGET_RATIO;
+            printf(" >%5.0fx  >= %.0fx  %-7s %-7s  (stopped at t = %.4g s of %.4g s after "
+                   "%.3g s; step rate not steady, %.2g/%.2g/%.2g/%.2g simulated s per s: not "
+                   "extrapolated, the ratio is a lower bound)\n", pr->seconds / t_int,
+                   TARGET_RATIO, verdict(pr->seconds / t_int >= TARGET_RATIO), "-",
+                   pr->t_reached, pr->t_end, pr->seconds, pr->rates[0], pr->rates[1],
+                   pr->rates[2], pr->rates[3]);
+        }
+    }
+    if (check[0])
+        unlink(check);
+    rmdir(tmpl);
+    if (nok == 0)
+        return 0;
+
+    printf("   %-45s %8.3f %7s %5s %7s  %-8s %-7s %.1e  (rtol 1e-6 as in 1.)\n", "C cvode",
+           t_int, "", "", "", "", "", rel(rc_c.bgy, res_ref.bgy));
+    /* Equal accuracy instead of equal tolerances: scipy's Radau (order 5) lands closer to
+     * the reference at rtol 1e-6 than CVODE's BDF does, so also time cvode tightened until
+     * its index error is no larger than the worst scipy run's. */
+    int nfin = 0;
+    for (int i = 0; i < 3; i++)
+        nfin += runs[i].ok && runs[i].finished;
+    if (nfin > 0) {
+        gb_params peq = p;
+        peq.rtol = EQ_RTOL;
+        peq.atol = EQ_ATOL;
+        double t_eq = time_observe(&peq, repeat, &a, 0);
+        double err_eq = rel(acc_result(&a).bgy, res_ref.bgy);
+        printf("   equal accuracy: cvode at rtol %g, atol %g takes %.4f s, bgy index error "
+               "%.1e (%s the worst scipy run's %.1e); ratios", EQ_RTOL, EQ_ATOL, t_eq, err_eq,
+               err_eq <= worst_err ? "no larger than" : "LARGER than", worst_err);
+        for (int i = 0; i < 3; i++)
+            if (runs[i].ok && runs[i].finished)
+                printf(" %.0fx", runs[i].seconds / t_eq);
+        printf(" (target >= %.0fx: context only, the target is stated at equal settings)\n",
+               TARGET_RATIO);
+    }
+
+    /* The same model: surface, statics and results */
+    const pyrun *p0 = NULL;
+    for (int i = 0; i < 3; i++)
+        if (runs[i].ok) {
+            p0 = &runs[i];
+            break;
+        }
+    printf("   %s; the scipy time is solve_ivp alone (no imports, surface set-up or statics), "
+           "the C time includes loading the surface CSV and the statics\n", p0->versions);
+    if (p0->have_check)
+        printf("   same surface: the Python re-implementation reproduces gb_mesh_surface_eval at "
+               "400 points to %.1e (k), %.1e (dk/dp), %.1e (dk/ddelta) of the largest value\n",
+               p0->check[0], p0->check[1], p0->check[2]);
+    printf("   same start: the Python statics differ from gb_model_statics by %.1e relative "
+           "(both sides start from the C statics)\n", p0->statics_rel);
+    printf("   agreement with C cvode (bounds: %.0e mean torque, %.0e indices):\n", AGREE_TORQUE,
+           AGREE_INDEX);
+    printf("     %-45s %15s %13s %13s\n", "", "torque N m", "bgy_index N", "te_index m");
+    printf("     %-45s %15.10g %13.7g %13.7g\n", "C cvode", rc_c.torque, rc_c.bgy, rc_c.te);
+    int agree_all = 1;
+    for (int i = 0; i < 3; i++) {
+        const pyrun *pr = &runs[i];
+        if (!pr->ok || !pr->finished)
+            continue;
+        double et = rel(pr->r.torque, rc_c.torque), eb = rel(pr->r.bgy, rc_c.bgy),
+               ee = rel(pr->r.te, rc_c.te);
+        int ok = et <= AGREE_TORQUE && eb <= AGREE_INDEX && ee <= AGREE_INDEX;
+        agree_all &= ok;
+        printf("     %-45s %15.10g %13.7g %13.7g  rel. %.1e / %.1e / %.1e %s\n", pr->label,
+               pr->r.torque, pr->r.bgy, pr->r.te, et, eb, ee, ok ? "agree" : "DISAGREE");
+    }
+    int rk4a = t_rk4 <= RK4_COMPARABLE * t_int, rk4b = t_rk4b <= RK4_COMPARABLE * t_int;
+    printf("\nverdict: 1 s of the paper's gearbox on cvode %s the %.0f ms target (%.1f ms); rk4 "
+           "with a stable step is %scomparable at beta 1e-5 s (%.1f ms) and %scomparable at the "
+           "paper's beta 5e-4 s (%.0f ms); >= %.0fx over scipy solve_ivp(Radau): %s\n",
+           t_int <= TARGET_CVODE_S ? "meets" : "misses", TARGET_CVODE_S * 1e3, t_int * 1e3,
+           rk4a ? "" : "NOT ", t_rk4 * 1e3, rk4b ? "" : "NOT ", t_rk4b * 1e3, TARGET_RATIO,
+           nmet == nok  ? "MET by every comparison"
+           : nmet == 0 ? "MISSED by every comparison (ratios above)"
+                       : "met by some comparisons only (verdicts above)");
+    if (!agree_all)
+        printf("WARNING: the runs do not agree within the bounds: the ratios compare different "
+               "answers\n");
     return 0;
 }
