@@ -345,7 +345,7 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
     rs->nfft = nfft;
     rs->hop = nfft - 2 * d.radius;
     size_t nc = nfft / 2 + 1;
-    rs->q = malloc(n_out * sizeof *rs->q);
+    rs->q = gb_big_alloc(n_out * sizeof *rs->q);
     rs->xin = fftw_malloc(nfft * sizeof(double));
     rs->y0 = fftw_malloc(nfft * sizeof(double));
     rs->y1 = fftw_malloc(nfft * sizeof(double));
@@ -408,18 +408,20 @@ static double x_ext(const double *x, int64_t n, int64_t m)
 
 size_t gb_first_nonfinite(const double *x, size_t n)
 {
-    /* an OR over the exponent test vectorises (unlike an early exit); then find it */
-    const uint64_t expo = 0x7ff0000000000000ull;
+    /* Adding 2^52 to the exponent field carries into the sign bit exactly when the
+     * exponent is all ones (Inf, NaN): an AND, an add and an OR per value, which SSE2
+     * vectorises (a compare into a flag does not, nor does an early exit). Then find it. */
+    const uint64_t expo = 0x7ff0000000000000ull, one = 1ull << 52, sign = 1ull << 63;
     size_t i = 0;
     while (i < n) {
         size_t end = n - i > 4096 ? i + 4096 : n;
-        int bad = 0;
+        uint64_t acc = 0;
         for (size_t k = i; k < end; k++) {
             uint64_t u;
             memcpy(&u, x + k, sizeof u);
-            bad |= (u & expo) == expo;
+            acc |= (u & expo) + one;
         }
-        if (bad) {
+        if (acc & sign) {
             for (size_t k = i; k < end; k++)
                 if (!isfinite(x[k]))
                     return k;
