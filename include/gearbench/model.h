@@ -92,7 +92,10 @@ typedef struct gb_params {
      * default 0 = none); w_r = 2 pi speed_ripple_Hz (key speed_ripple_hz), or, when
      * speed_ripple_order > 0 (key speed_ripple_order, orders of the worm revolution),
      * w_r = order * speed: a ripple locked to the worm. Both > 0 is refused; a > 0 needs
-     * one of them. Statics, modes and the rk4 check ignore the ripple (zero mean). */
+     * one of them. The nominal rotations carry the ripple (theta_w nominal = Omega t +
+     * C_R r, the gear's by Omega_g / Omega) and u is measured from them, so the shaft
+     * twist stays u_w and the ripple acts as the nominal motion's inertial load. Statics,
+     * modes and the rk4 check ignore the ripple (zero mean). */
     double speed_ripple_fraction;
     double speed_ripple_Hz;
     double speed_ripple_order;

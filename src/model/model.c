@@ -64,6 +64,7 @@ gb_model *gb_model_create(const gb_params *p)
     m->omega_w = cr * p->worm_speed_rad_s;
     /* v . q_nominal = 0: R_w n_x Omega - R_g n_y Omega_g = 0. */
     m->omega_g = rw * n[0] * m->omega_w / (rg * n[1]);
+    m->ripple_g = rw * n[0] / (rg * n[1]);   /* Omega_g / Omega, for the ripple */
     /* The load acts on the gear against its rotation, whose sign is that of Omega_g
      * (-C_H C_R), also when the speed is zero. */
     memset(m->ext, 0, sizeof m->ext);
@@ -177,11 +178,37 @@ double gb_model_pitch_fraction(const gb_model *m, double theta_w)
     return x - floor(x);
 }
 
+/* Motor speed ripple (gb_params.speed_ripple_*): the motor angle, and with it the
+ * nominal worm angle, is Omega t + C_R rho(t) with rho = (a speed / w_r) sin(w_r t);
+ * the gear's nominal angle follows by Omega_g / Omega, so that v . q_nominal stays 0.
+ * The vibration u is measured from this nominal motion, so the shaft twist is u_w as
+ * without a ripple (and stays small: CVODE's tolerances keep their meaning), and the
+ * ripple enters as the nominal acceleration's inertial load. r[0..3] = rho and its
+ * first three derivatives. Returns 0 (and touches nothing) without a ripple, so that
+ * results stay bit-identical. */
+static int motor_ripple(const gb_model *m, double t, double r[4])
+{
+    const gb_params *p = &m->p;
+    double a = p->speed_ripple_fraction * p->worm_speed_rad_s;
+    double wr = p->speed_ripple_order > 0.0 ? p->speed_ripple_order * p->worm_speed_rad_s
+                                            : 2.0 * M_PI * p->speed_ripple_Hz;
+    if (!(a > 0.0 && wr > 0.0))
+        return 0;
+    double sn = sin(wr * t), cs = cos(wr * t);
+    r[0] = a / wr * sn;
+    r[1] = a * cs;
+    r[2] = -a * wr * sn;
+    r[3] = -a * wr * wr * cs;
+    return 1;
+}
+
 double gb_model_pitch_at(const gb_model *m, double t, double u_w)
 {
-    /* Z_w C_R (Omega t + u_w) / 2 pi, with C_R Omega = speed >= 0. */
+    /* Z_w C_R (Omega t + C_R rho + u_w) / 2 pi, with C_R Omega = speed >= 0. */
+    double r[4] = {0.0, 0.0, 0.0, 0.0};
+    motor_ripple(m, t, r);
     double x = (double)m->p.worm_starts *
-               (m->p.worm_speed_rad_s * t + m->cr * u_w) / (2.0 * M_PI);
+               (m->p.worm_speed_rad_s * t + r[0] + m->cr * u_w) / (2.0 * M_PI);
     return x - floor(x);
 }
 
@@ -244,33 +271,17 @@ void gb_model_core(const gb_model *m, double p, const double y[GB_NSTATE],
     }
 }
 
-/* Motor speed ripple (gb_params.speed_ripple_*): the motor end of the input shaft
- * spring leads the nominal Omega t by C_R r(t), r = (a speed / w_r) sin(w_r t), so the
- * shaft adds the torque k_t (r + beta r') to the worm, with r' and r'' for df/dt.
- * Returns 0 (and touches nothing) without a ripple, so that results stay bit-identical. */
-static int motor_ripple(const gb_model *m, double t, double *torque, double *dtorque_dt)
-{
-    const gb_params *p = &m->p;
-    double a = p->speed_ripple_fraction * p->worm_speed_rad_s;
-    double wr = p->speed_ripple_order > 0.0 ? p->speed_ripple_order * p->worm_speed_rad_s
-                                            : 2.0 * M_PI * p->speed_ripple_Hz;
-    if (!(a > 0.0 && wr > 0.0))
-        return 0;
-    double sn = sin(wr * t), cs = cos(wr * t), kt = m->ks[3], beta = p->beta_s;
-    double r = a / wr * sn, r1 = a * cs, r2 = -a * wr * sn;
-    *torque = m->cr * kt * (r + beta * r1);
-    if (dtorque_dt != NULL)
-        *dtorque_dt = m->cr * kt * (r1 + beta * r2);
-    return 1;
-}
-
 int gb_model_rhs(double t, const double y[GB_NSTATE], double dydt[GB_NSTATE], void *model)
 {
     const gb_model *m = model;
     gb_model_core(m, gb_model_pitch_at(m, t, y[3]), y, dydt, NULL);
-    double tr;
-    if (motor_ripple(m, t, &tr, NULL))
-        dydt[GB_NDOF + 3] += tr / m->mass[3];
+    double r[4];
+    if (motor_ripple(m, t, r)) {
+        /* u is measured from the rippling nominal motion: its acceleration is an inertial
+         * load on both rotations */
+        dydt[GB_NDOF + 3] -= m->cr * r[2];
+        dydt[GB_NDOF + 7] -= m->cr * m->ripple_g * r[2];
+    }
     return GB_OK;
 }
 
@@ -328,9 +339,16 @@ int gb_model_jacobian(double t, const double y[GB_NSTATE], double *dfdy, double 
 {
     const gb_model *m = model;
     gb_model_jacobian_core(m, gb_model_pitch_at(m, t, y[3]), y, dfdy, dfdt, 0);
-    double tr, dtr;
-    if (dfdt != NULL && motor_ripple(m, t, &tr, &dtr))
-        dfdt[GB_NDOF + 3] += dtr / m->mass[3];
+    double r[4];
+    if (dfdt != NULL && motor_ripple(m, t, r)) {
+        /* the core's df/dt is (d f / d p) dp/dt at the nominal speed; the pitch now runs
+         * at speed + r', and the nominal acceleration's derivative is the jerk */
+        double scale = 1.0 + r[1] / m->p.worm_speed_rad_s;
+        for (int i = 0; i < GB_NSTATE; i++)
+            dfdt[i] *= scale;
+        dfdt[GB_NDOF + 3] -= m->cr * r[3];
+        dfdt[GB_NDOF + 7] -= m->cr * m->ripple_g * r[3];
+    }
     return GB_OK;
 }
 
@@ -338,12 +356,14 @@ int gb_model_evaluate(const gb_model *m, double t, const double y[GB_NSTATE], gb
 {
     s->t = t;
     gb_model_core(m, gb_model_pitch_at(m, t, y[3]), y, NULL, s);
-    double tr;
-    if (motor_ripple(m, t, &tr, NULL)) {
-        /* the shaft's force on the worm "bearing" is its twist against the motor */
-        s->bearing[3] -= tr;
-        s->qddot[3] += tr / m->mass[3];
-        s->input_torque = -m->cr * s->bearing[3];
+    double r[4];
+    if (motor_ripple(m, t, r)) {
+        /* totals: the nominal motion carries the ripple. The core's qddot (forces / M)
+         * is already the total acceleration: u'' is that less the nominal's */
+        s->q[3] += m->cr * r[0];
+        s->q[7] += m->cr * m->ripple_g * r[0];
+        s->qdot[3] += m->cr * r[1];
+        s->qdot[7] += m->cr * m->ripple_g * r[1];
     }
     return GB_OK;
 }

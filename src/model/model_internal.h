@@ -17,6 +17,7 @@ struct gb_model {
     double ks[GB_NDOF];     /* diagonal support stiffness: bearings, k_t on theta_w */
     double ext[GB_NDOF];    /* constant external generalised force (load torque) */
     double omega_w, omega_g;/* nominal speeds, signed, rad/s */
+    double ripple_g;        /* Omega_g / Omega: the gear's share of the motor ripple */
     double pz;              /* dp/du_w = Z_w C_R / 2 pi */
     double dp_dt;           /* nominal dp/dt = Z_w speed / 2 pi */
     double k_const;         /* > 0: constant mesh stiffness, surf unused */
