@@ -1,6 +1,6 @@
 /* `gearbench synth`: write the synthetic bench campaign (gearbench/synth.h) — the seeded
  * generator of datasets/campaign/: the LP model's true gearbox at the paper's Table 4
- * operating points plus what a real bench adds, the coast-down tape calibration and
+ * operating points plus what a real bench adds, the unloaded tape calibration and
  * campaign.ini (SPEC section 6). */
 #include "cli.h"
 
@@ -19,52 +19,56 @@ static const char usage_text[] =
     "usage: gearbench synth [--params FILE] [--seed N] [--duration S] [--tests a,b,...]\n"
     "                       [--set SECTION.KEY=VALUE]... [--json] [--quiet] -o DIR\n"
     "\n"
-    "Generate a realistic bench campaign for `gearbench validate`, since the paper's bench\n"
-    "data are confidential: the LP model of the parameter file with a few documented\n"
-    "deviations (the \"true gearbox\": masses and inertias +5-7 %, mu 0.056, two bearing\n"
-    "stiffnesses) simulated at 1200/1800/2100 rpm x 4/8/12 N m (paper Table 4), plus what\n"
-    "a real bench adds:\n"
-    "  - a motor speed ripple locked to the worm (order 2), 0.01 % up to 0.15 % at\n"
-    "    2100 rpm and 4 N m, where the paper's controller could not hold the speed;\n"
+    "Generate a realistic bench campaign for `gearbench validate` (the paper's bench data\n"
+    "are confidential): the LP model of the parameter file with a few documented\n"
+    "deviations, the \"true gearbox\" (masses and inertias +5 to +7.5 %, mu 0.056, worm\n"
+    "axial bearing 0.85e8 and gear z bearing 1.2e8 N/m), simulated at 1200/1800/2100 rpm\n"
+    "x 4/8/12 N m (paper Table 4), plus what a real bench adds:\n"
+    "  - a motor speed ripple locked to the worm (order 2), 0.01 % of the speed, up to\n"
+    "    0.15 % at 2100 rpm and 4 N m where the paper's controller could not hold it;\n"
     "  - zebra tapes (25 and 215 ppr) with a butt joint (one stripe 3 % / 2 % short) and\n"
-    "    0.3 % rms printing errors, pulses re-synthesised from the shaft angles and\n"
-    "    band-limited like the DAQ (0.9 Nyquist), 1 mV noise and 2 mV of 50 Hz hum;\n"
-    "  - accelerometers near the bearings: bearing force through a housing path (mass\n"
-    "    line 1/m_eff, m_eff 0.75-1.1 kg, two resonances between 1.45 and 5.1 kHz, AC\n"
-    "    coupling at 1 Hz), 50 Hz line pick-up and harmonics, two bearing tones at\n"
-    "    non-integer shaft orders, a 137 Hz fan tone, 3e-4 m/s^2 rms sensor noise;\n"
-    "  - a 24-bit ADC over +-128 m/s^2 and +-8 V; float32 HDF5, deflate 9.\n"
-    "The noise is seeded (xoshiro256**, one stream per tape, test and channel), so the\n"
-    "same seed gives the same channel data bit for bit, whichever tests are selected.\n"
+    "    0.3 % rms printing errors; pulses re-synthesised from the simulated shaft angles,\n"
+    "    band-limited like the DAQ (0.9 Nyquist), 0.5 mV noise, 2 mV of 50 Hz hum;\n"
+    "  - accelerometers near the bearings: bearing force through the housing (mass line\n"
+    "    1/m_eff with m_eff 0.75-1.1 kg, two resonances between 1.45 and 5.1 kHz, AC\n"
+    "    coupling at 1 Hz), 50 Hz pick-up and harmonics (2e-3 m/s^2 at 50 Hz), a worm\n"
+    "    bearing tone at 3.57 worm orders, a 137 Hz fan, 3e-4 m/s^2 rms sensor noise;\n"
+    "  - 24-bit ADCs over +-1024 m/s^2 and +-8 V, float32 HDF5 with deflate 9.\n"
+    "The noise is seeded (xoshiro256**, one stream per tape, test and channel): the same\n"
+    "seed gives the same channel data bit for bit, whichever tests are selected.\n"
     "\n"
-    "DIR receives bench/NAME.h5 (8 channels: tach_worm, tach_gear, acc_worm_x|y|z,\n"
-    "acc_gear_x|y|z, 25600 Hz), calibration.h5 (a coast-down, 1500 -> 1200 rpm, no load,\n"
-    "motor off: the tapes' geometry for the TE, SPEC 3.2) and campaign.ini (every test,\n"
-    "[pairs] acc_* = bearing_*, [tolerances], tape_calibration, params = the parameter\n"
-    "file as a path relative to DIR). Each file is written atomically; files of tests\n"
-    "not selected are left alone.\n"
+    "DIR receives bench/NAME.h5 (tach_worm, tach_gear, acc_worm_x|y|z, acc_gear_x|y|z at\n"
+    "25600 Hz, /meta with the operating point, seed and effects), calibration.h5 (both\n"
+    "tapes in an unloaded run at 1200 rpm: their geometry for the TE, SPEC 3.2) and\n"
+    "campaign.ini (every test, [pairs] acc_* = bearing_*, [tolerances],\n"
+    "tape_calibration, params = the parameter file as a path relative to DIR). Each file\n"
+    "is written atomically; recordings not selected are left alone.\n"
     "\n"
     "options:\n"
     "  --params FILE          the model's parameter file (default: the shipped\n"
     "                         datasets/worm-gear.ini or $GEARBENCH_PARAMS)\n"
-    "  --seed N               noise and tape seed, integer >= 0 (default 1: the shipped\n"
-    "                         campaign)\n"
-    "  --duration S           recorded seconds per test, [0.5, 60] (default 3: 60 worm\n"
-    "                         revolutions at 1200 rpm)\n"
-    "  --tests a,b            generate only these recordings: test names (1200rpm_4Nm ...)\n"
-    "                         and/or 'calibration'\n"
-    "  --set SECTION.KEY=VAL  change the true gearbox (after the deviations), e.g.\n"
+    "  --seed N               tapes and noise, integer >= 0 (default 1: the shipped set)\n"
+    "  --duration S           seconds per test, [0.5, 60] (default: 68 worm revolutions,\n"
+    "                         3.4 s at 1200 rpm, 1.94 s at 2100 rpm: 2.27 gear\n"
+    "                         revolutions, as the gear tape's calibration match needs 2)\n"
+    "  --tests a,b            only these recordings: test names (1200rpm_4Nm, ...,\n"
+    "                         2100rpm_12Nm) and/or 'calibration'\n"
+    "  --set SECTION.KEY=VAL  change the true gearbox after the deviations, e.g.\n"
     "                         --set friction.mu=0.05 (repeatable)\n"
     "  -o, --output DIR       the campaign folder (created if missing)\n"
-    "  --json                 print {\"dir\", \"seed\", \"recordings\", \"bytes\", \"seconds\"}\n"
+    "  --json                 print {\"dir\", \"seed\", \"revolutions\" or \"duration_s\",\n"
+    "                         \"recordings\": [names], \"bytes\", \"seconds\"}\n"
     "  --quiet                no summary line on stderr\n"
     "  -h, --help             this text\n"
     "\n"
-    "Example (regenerates the shipped campaign, then validates it):\n"
+    "Example (regenerates the shipped campaign bit for bit, then validates it):\n"
     "  $ gearbench synth --seed 1 -o datasets/campaign\n"
-    "  gearbench synth: 9 tests + calibration (seed 1, 3 s) -> datasets/campaign: 5.3 MB\n"
+    "  gearbench synth: 9 tests + calibration (seed 1, 68 worm revolutions each) ->\n"
+    "  datasets/campaign: 6.43 MB in 4.2 s\n"
     "  $ gearbench validate datasets/campaign/campaign.ini -o out/demo\n"
-    "  $ gearbench synth --tests 1200rpm_4Nm -o /tmp/one --json\n"
+    "  $ gearbench synth --tests 1200rpm_4Nm --quiet --json -o /tmp/one\n"
+    "  {\"dir\": \"/tmp/one\", \"seed\": 1, \"revolutions\": 68.0, \"recordings\":\n"
+    "  [\"1200rpm_4Nm\"], \"bytes\": 805000, \"seconds\": 0.6}\n"
     "\n"
     "exit codes: 0 ok, 64 bad option or unknown test, 65 simulation failure, 66\n"
     "parameter file missing, 73 cannot create DIR or a file in it, 74 I/O error, 78 bad\n"
@@ -180,8 +184,13 @@ static int run(int argc, char **argv)
             snprintf(what, sizeof what, "%zu tests + calibration", cfg.n_tests);
         else
             snprintf(what, sizeof what, "%zu recording%s", n_tests, n_tests == 1 ? "" : "s");
-        fprintf(stderr, "gearbench %s: %s (seed %ld, %g s) -> %s: %.1f MB in %.1f s\n", cmd, what,
-                seed, cfg.duration_s, output, (double)bytes / 1e6, secs);
+        char len[64];
+        if (cfg.duration_s > 0.0)
+            snprintf(len, sizeof len, "%g s each", cfg.duration_s);
+        else
+            snprintf(len, sizeof len, "%g worm revolutions each", cfg.revolutions);
+        fprintf(stderr, "gearbench %s: %s (seed %ld, %s) -> %s: %.2f MB in %.1f s\n", cmd, what,
+                seed, len, output, (double)bytes / 1e6, secs);
     }
     if (json) {
         json_t *doc = json_object(), *list = json_array();
@@ -197,7 +206,10 @@ static int run(int argc, char **argv)
         }
         json_object_set_new(doc, "dir", json_string(output));
         json_object_set_new(doc, "seed", json_integer((json_int_t)seed));
-        json_object_set_new(doc, "duration_s", json_real(cfg.duration_s));
+        if (cfg.duration_s > 0.0)
+            json_object_set_new(doc, "duration_s", json_real(cfg.duration_s));
+        else
+            json_object_set_new(doc, "revolutions", json_real(cfg.revolutions));
         json_object_set_new(doc, "recordings", list);
         json_object_set_new(doc, "bytes", json_integer((json_int_t)bytes));
         json_object_set_new(doc, "seconds", json_real(secs));

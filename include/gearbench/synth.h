@@ -79,16 +79,18 @@ typedef struct gb_housing_options {
 typedef struct gb_housing gb_housing;
 
 /* Plan the digital filter at sample rate fs (Hz): each mode and the high-pass by the
- * bilinear transform pre-warped at its own frequency (resonance and corner exact; the
- * response elsewhere follows the analogue one within (pi f / fs)^2 / 3 relative in
- * frequency). NULL with GB_EINVAL for an option out of range. */
+ * bilinear transform pre-warped at its own frequency, so resonances and corner are
+ * exact; elsewhere a mode sees a warped frequency (far below f_r it sees
+ * f (pi f_r / fs) / tan(pi f_r / fs): 1.7 % low for 1850 Hz at 25.6 kHz), which moves
+ * the mass-line band's gain by the mode's small share only (2.4e-5 at 30 Hz for the
+ * shipped housings). NULL with GB_EINVAL for an option out of range. */
 gb_housing *gb_housing_create(const gb_housing_options *opt, double fs);
 void gb_housing_destroy(gb_housing *h);
 /* Filter force[n] (N) into acc[n] (m/s^2); in place allowed (acc == force). The
- * filters start settled on force[0] (as if the force had been constant before the
- * record: an AC-coupled sensor that has been on for a while), so the mean force
- * leaves no transient. Never allocates. GB_EINVAL for NULL arrays; GB_EDATA for a
- * non-finite force. */
+ * filters start settled on the record's mean force (the record is a window of a
+ * stationary signal and the AC-coupled sensor has been on for a while), so neither the
+ * mean nor the fluctuation at t = 0 starts a transient of the 1 Hz high-pass. Never
+ * allocates. GB_EINVAL for NULL arrays; GB_EDATA for a non-finite force. */
 int gb_housing_execute(gb_housing *h, const double *force, double *acc, size_t n);
 /* The planned digital filter's complex response at f (Hz, [0, fs/2]): *re, *im. */
 int gb_housing_response(const gb_housing *h, double f, double *re, double *im);
@@ -150,7 +152,12 @@ typedef struct gb_synth_tone {
  * campaign (gb_synth_config_init; the numbers are in docs/readme/synth.md). */
 typedef struct gb_synth_config {
     uint64_t seed;                              /* 1 */
-    double duration_s;                          /* recorded per test: 3 s */
+    double duration_s;                          /* recorded per test (s); 0: `revolutions`
+                                                   worm revolutions at the test's speed */
+    double revolutions;                         /* 68: 3.4 s at 1200 rpm, 1.94 s at 2100;
+                                                   2.27 gear revolutions, so that the gear
+                                                   tape can be matched to its calibration
+                                                   (gb_tape_match needs 2 revolutions) */
     double settle_s;                            /* simulated first: 0.2 s, plus a random
                                                    0..0.05 s per test (the recording does
                                                    not start at the same shaft angle) */
@@ -162,10 +169,10 @@ typedef struct gb_synth_config {
     /* tachometers */
     gb_tape_errors worm_tape, gear_tape;        /* joint 3 % / 2 %, print 0.3 % / 0.3 % */
     double tach_low_V, tach_high_V;             /* 0.4, 4.6 V */
-    double tach_noise_V;                        /* 1 mV rms white */
+    double tach_noise_V;                        /* 0.5 mV rms white */
     double tach_hum_V;                          /* 2 mV at the line frequency */
     double tach_bandwidth;                      /* 0.9 of Nyquist (the DAQ's filter) */
-    double tach_full_scale_V;                   /* 8 V, 24 bit */
+    double tach_full_scale_V;                   /* +-8 V, 24 bit */
     /* accelerometers: [body][direction] housing path */
     gb_housing_options housing[2][3];
     double acc_noise;                           /* m/s^2 rms white */
@@ -173,11 +180,12 @@ typedef struct gb_synth_config {
     double line_amplitude[GB_SYNTH_LINE_HARMONICS]; /* m/s^2 at 50, 100, ... Hz */
     size_t n_tones;
     gb_synth_tone tones[GB_SYNTH_TONES];
-    double acc_full_scale;                      /* m/s^2, 24 bit */
+    double acc_full_scale;                      /* +-1024 m/s^2, 24 bit */
     int adc_bits;                               /* 24 */
-    /* the calibration recording (SPEC 3.2): a coast-down, no load, no motor */
-    double cal_start_rpm, cal_end_rpm;          /* 1500 -> 1200 rpm */
-    double cal_duration_s;                      /* 5 s */
+    /* the calibration recording (SPEC 3.2): an unloaded run, brake released, the speed
+     * drifting slowly; no TE and no speed fluctuation synchronous with a shaft */
+    double cal_start_rpm, cal_end_rpm;          /* 1200 -> 1205 rpm */
+    double cal_duration_s;                      /* 5 s: 3.3 gear revolutions */
 } gb_synth_config;
 
 /* The shipped campaign's configuration (seed 1). Always GB_OK. */
@@ -208,10 +216,15 @@ int gb_synth_tapes(const gb_synth_config *cfg, int worm_ppr, int gear_ppr, doubl
 int gb_synth_bench_recording(const gb_synth_config *cfg, const gb_params *truth, size_t index,
                              gb_recording **out, gb_progress_fn progress, void *user);
 
-/* The calibration recording: a coast-down with no load and the motor off (no TE, no
- * synchronous speed fluctuation, SPEC 3.2), shafts decelerating from cal_start_rpm to
- * cal_end_rpm over cal_duration_s, kinematic angles theta_g = theta_w Z_w / Z_g through
- * the same tapes and DAQ as the tests: channels tach_worm and tach_gear. */
+/* The calibration recording (SPEC 3.2): an unloaded run with the brake released and
+ * the controller holding the speed (no TE, no speed fluctuation synchronous with either
+ * shaft), the speed drifting linearly from cal_start_rpm to cal_end_rpm over
+ * cal_duration_s; kinematic angles theta_g = theta_w Z_w / Z_g (what the model gives
+ * at no load: the teeth touch without force) through the same tapes and DAQ as the
+ * tests: channels tach_worm and tach_gear, for both tapes' geometry. A slow drift
+ * matters: gb_tape_estimate is exact for a constant speed and biased to second order
+ * by a speed change within a revolution (a 1500 -> 1200 rpm coast-down over 5 s leaves
+ * 4e-5 rad rms on the gear stripes, 1.5e-6 m of TE). */
 int gb_synth_calibration_recording(const gb_synth_config *cfg, const gb_params *truth,
                                    gb_recording **out);
 

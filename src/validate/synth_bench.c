@@ -3,7 +3,7 @@
  * operating point with a motor speed ripple, then what a real bench adds — zebra tapes
  * with a joint and printing errors, band-limited DAQ pulses, the housing path from
  * bearing force to acceleration, line pick-up, bearing tones, sensor noise, 24-bit ADC —
- * and a coast-down calibration recording of the same tapes (SPEC 3.2). Seeded, so that
+ * and an unloaded calibration recording of the same tapes (SPEC 3.2). Seeded, so that
  * `gearbench synth --seed 1` regenerates datasets/campaign/ bit for bit. */
 #include "gearbench/synth.h"
 
@@ -48,7 +48,8 @@ int gb_synth_config_init(gb_synth_config *cfg)
 {
     memset(cfg, 0, sizeof *cfg);
     cfg->seed = 1;
-    cfg->duration_s = 3.0;
+    cfg->duration_s = 0.0;
+    cfg->revolutions = 68.0;
     cfg->settle_s = 0.2;
     /* the paper's Table 4. The motor ripple is locked to the worm (order 2: a coupling
      * misalignment the speed controller fights); the controller holds it at low speed
@@ -76,7 +77,7 @@ int gb_synth_config_init(gb_synth_config *cfg)
     cfg->gear_tape = (gb_tape_errors){0.02, 0.003};
     cfg->tach_low_V = 0.4;
     cfg->tach_high_V = 4.6;
-    cfg->tach_noise_V = 1e-3;
+    cfg->tach_noise_V = 5e-4;
     cfg->tach_hum_V = 2e-3;
     cfg->tach_bandwidth = 0.9;
     cfg->tach_full_scale_V = 8.0;
@@ -90,17 +91,17 @@ int gb_synth_config_init(gb_synth_config *cfg)
     set_housing(&cfg->housing[1][2], 1.0, 1750, 0.7, 4100, 1.0);
     cfg->acc_noise = 3e-4;
     cfg->line_Hz = 50.0;
-    static const double line[GB_SYNTH_LINE_HARMONICS] = {3e-3, 1.5e-3, 1e-3, 3e-4, 5e-4, 2e-4};
+    static const double line[GB_SYNTH_LINE_HARMONICS] = {2e-3, 1e-3, 7e-4, 2e-4, 3e-4, 1e-4};
     memcpy(cfg->line_amplitude, line, sizeof line);
-    /* rolling-bearing defect tones (non-integer shaft orders) and the brake's fan */
-    cfg->n_tones = 3;
-    cfg->tones[0] = (gb_synth_tone){0, 3.57, 0.0, {2e-3, 4e-4}};
-    cfg->tones[1] = (gb_synth_tone){1, 5.31, 0.0, {3e-4, 1.5e-3}};
-    cfg->tones[2] = (gb_synth_tone){0, 0.0, 137.0, {6e-4, 6e-4}};
-    cfg->acc_full_scale = 128.0;
+    /* a worm bearing's outer-race defect (3.57 worm orders, heard mostly near the worm)
+     * and the brake's cooling fan at a fixed 137 Hz */
+    cfg->n_tones = 2;
+    cfg->tones[0] = (gb_synth_tone){0, 3.57, 0.0, {1e-3, 2e-4}};
+    cfg->tones[1] = (gb_synth_tone){0, 0.0, 137.0, {6e-4, 6e-4}};
+    cfg->acc_full_scale = 1024.0;
     cfg->adc_bits = 24;
-    cfg->cal_start_rpm = 1500.0;
-    cfg->cal_end_rpm = 1200.0;
+    cfg->cal_start_rpm = 1200.0;
+    cfg->cal_end_rpm = 1205.0;
     cfg->cal_duration_s = 5.0;
     return GB_OK;
 }
@@ -157,8 +158,10 @@ static int make_tach(const gb_synth_config *cfg, const double *theta, size_t n, 
 
 static int check_config(const gb_synth_config *cfg)
 {
-    if (!(cfg->duration_s > 0.0) || !isfinite(cfg->duration_s))
-        return gb_error_set(GB_EINVAL, "synth: duration %g s is not positive", cfg->duration_s);
+    if (!(cfg->duration_s >= 0.0) || !isfinite(cfg->duration_s) ||
+        (cfg->duration_s == 0.0 && !(cfg->revolutions >= 1.0 && cfg->revolutions <= 1e5)))
+        return gb_error_set(GB_EINVAL, "synth: duration %g s / %g revolutions is not a length",
+                            cfg->duration_s, cfg->revolutions);
     if (!(cfg->settle_s >= 0.0) || !isfinite(cfg->settle_s))
         return gb_error_set(GB_EINVAL, "synth: settling time %g s is negative", cfg->settle_s);
     if (cfg->n_tests > GB_SYNTH_MAX_TESTS || cfg->n_deviations > GB_SYNTH_MAX_DEVIATIONS ||
@@ -230,7 +233,8 @@ int gb_synth_bench_recording(const gb_synth_config *cfg, const gb_params *truth,
     p.speed_ripple_fraction = t->ripple_pct / 100.0;
     p.speed_ripple_order = t->ripple_order;
     p.speed_ripple_Hz = t->ripple_Hz;
-    p.duration_s = cfg->duration_s;
+    p.duration_s = cfg->duration_s > 0.0 ? cfg->duration_s
+                                         : cfg->revolutions * 60.0 / t->worm_speed_rpm;
     p.settle_s = cfg->settle_s + 0.05 * gb_rng_uniform(&r);
     if (rc != GB_OK || gb_params_validate(&p) != GB_OK)
         return gb_error_prefix("test '%s': ", t->name);
@@ -419,8 +423,8 @@ int gb_synth_calibration_recording(const gb_synth_config *cfg, const gb_params *
         goto done;
     gb_rng r;
     gb_rng_seed(&r, cfg->seed, GB_SYNTH_STREAM_TEST(GB_SYNTH_MAX_TESTS, 0));
-    /* a coast-down: constant drag deceleration, the shafts locked kinematically (no load,
-     * no TE), from a random angle */
+    /* unloaded: a slow linear speed drift, the shafts locked kinematically (no load, no
+     * TE), from a random angle */
     const double w0 = cfg->cal_start_rpm * 2.0 * M_PI / 60.0, w1 = cfg->cal_end_rpm * 2.0 * M_PI / 60.0;
     const double acc = (w1 - w0) / cfg->cal_duration_s, theta0 = 2.0 * M_PI * gb_rng_uniform(&r);
     const double ratio = (double)truth->worm_starts / (double)truth->gear_teeth;
@@ -451,10 +455,9 @@ int gb_synth_calibration_recording(const gb_synth_config *cfg, const gb_params *
     }
     char text[512];
     snprintf(text, sizeof text,
-             "gearbench synthetic tape calibration (generator version %d, seed %llu): a coast-down "
-             "from %g to %g rpm with no load and the motor off, so no transmission error and no "
-             "speed fluctuation synchronous with either shaft; the same tapes and DAQ as the tests "
-             "(SPEC 3.2)",
+             "gearbench synthetic tape calibration (generator version %d, seed %llu): an unloaded "
+             "run, brake released, %g to %g rpm, so no transmission error and no speed fluctuation "
+             "synchronous with either shaft; the same tapes and DAQ as the tests (SPEC 3.2)",
              GB_SYNTH_VERSION, (unsigned long long)cfg->seed, cfg->cal_start_rpm, cfg->cal_end_rpm);
 #define NUM(k, v) if (rc == GB_OK) rc = gb_recording_set_meta_number(rec, k, v)
 #define STR(k, v) if (rc == GB_OK) rc = gb_recording_set_meta_string(rec, k, v)
@@ -556,15 +559,22 @@ static int write_campaign_ini(const gb_synth_config *cfg, const char *dir, const
             "params = %s\n"
             "tach_worm = tach_worm\n"
             "tach_gear = tach_gear\n"
-            "; both tapes of this coast-down recording (no load, motor off): the worm tape\n"
-            "; geometry for the TE must come from a calibration, not from the test (SPEC 3.2)\n"
+            "; an unloaded run (1200 rpm) with the same tapes, worm and gear: the tapes'\n"
+            "; geometry for the TE must come from a calibration, not from the test itself\n"
+            "; (SPEC 3.2; the mesh order is synchronous with both shafts)\n"
             "tape_calibration = %s.h5\n"
             "\n[tolerances]\n"
+            "; check 1 on the TE: the tapes' residual after calibration and the motor\n"
+            "; ripple (0.15 %% at 2100 rpm, 4 N m) keep the bench TE within these\n"
             "te_correlation_min = 0.8\n"
-            "te_nrmse_max = 0.25\n"
+            "te_nrmse_max = 0.2\n"
             "te_magnitude_ratio_max = 2\n"
+            "; accelerations against bearing forces: the housing path and the bench's other\n"
+            "; sources (line pick-up on order 5 at 1200 rpm, the ripple's order 2) shape them\n"
+            "; differently, so their TSA shapes are reported, not judged\n"
             "channel_correlation_min = none\n"
             "channel_nrmse_max = none\n"
+            "; check 2: normalised Index_TSA series over speed and torque\n"
             "trend_agreement_min = 0.5\n"
             "normalized_difference_max = 0.4\n"
             "\n[pairs]\n",

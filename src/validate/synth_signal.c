@@ -122,11 +122,12 @@ static void bq_response(const biquad *q, double w, double *re, double *im)
     *im = (ni * dr - nr * di) / d;
 }
 
+/* fs = INFINITY checks the options alone (the analogue response) */
 static int check_options(const gb_housing_options *opt, double fs)
 {
     if (opt == NULL)
         return gb_error_set(GB_EINVAL, "housing: no options");
-    if (!(fs > 0.0) || !isfinite(fs))
+    if (!(fs > 0.0) || isnan(fs))
         return gb_error_set(GB_EINVAL, "housing: sample rate %g Hz is not positive", fs);
     if (!(opt->effective_mass_kg > 0.0) || !isfinite(opt->effective_mass_kg))
         return gb_error_set(GB_EINVAL, "housing: effective mass %g kg is not positive",
@@ -206,7 +207,15 @@ int gb_housing_execute(gb_housing *h, const double *force, double *acc, size_t n
             return gb_error_set(GB_EDATA, "housing: force sample %zu is not finite", i);
     if (n == 0)
         return GB_OK;
-    double x0 = force[0];
+    /* Start settled on the record's mean: the record is a window of a stationary
+     * signal, and an AC-coupled filter that has been on for a while holds the recent
+     * mean in its state. Settling on force[0] instead would start a 1 Hz high-pass
+     * transient of the fluctuation at t = 0 (0.1 N of motor ripple: 0.1 m/s^2 decaying
+     * over 0.16 s), which no TSA removes. */
+    double x0 = 0.0;
+    for (size_t i = 0; i < n; i++)
+        x0 += force[i];
+    x0 /= (double)n;
     for (size_t r = 0; r < h->n_modes; r++)
         bq_settle(&h->mode[r], x0);
     if (h->has_hp) {
