@@ -226,6 +226,11 @@ typedef struct gb_validation {
     gb_te_geometry te_geometry;      /* from the parameters, lead angle from the radii */
     double *tape_angles;             /* [tape_ppr] calibrated worm stripes, or NULL */
     int tape_ppr;
+    double *gear_tape_angles;        /* [gear_tape_ppr] calibrated gear stripes, or NULL
+                                        (the calibration recording has no gear tach, or
+                                        too short a one: gear_tape_note says why) */
+    int gear_tape_ppr;
+    char gear_tape_note[512];        /* why the gear tape was not calibrated, or "" */
     size_t n_tests;
     gb_test_result *tests;           /* campaign order */
     size_t n_series;

@@ -187,8 +187,16 @@ static void summary_section(page *pg)
                                 "TE. Correcting it over the bench run itself would remove the TE "
                                 "too, since the mesh order is a worm order (SPEC 3.2)."));
     else {
-        snprintf(buf, sizeof buf, "The worm tape geometry (%d stripes) was calibrated on '%s' and "
-                 "matched to every bench recording (SPEC 3.2).", v->tape_ppr, c->tape_calibration);
+        if (v->gear_tape_angles != NULL)
+            snprintf(buf, sizeof buf, "The tapes' geometry (worm %d, gear %d stripes) was calibrated "
+                     "on '%s' and matched to every bench recording (SPEC 3.2): both are needed for "
+                     "the TE, since the mesh order is a worm order and, as gear order Z_g, a gear "
+                     "order too.", v->tape_ppr, v->gear_tape_ppr, c->tape_calibration);
+        else
+            snprintf(buf, sizeof buf, "The worm tape geometry (%d stripes) was calibrated on '%s' and "
+                     "matched to every bench recording (SPEC 3.2); the gear tape was taken as "
+                     "ideal (%s): its stripe errors at gear order Z_g are part of the "
+                     "experimental TE.", v->tape_ppr, c->tape_calibration, v->gear_tape_note);
         keep(pg, gb_report_note(pg->r, "info", buf));
     }
     keep(pg, gb_report_note(pg->r, "info",
@@ -648,7 +656,8 @@ static void method_section(page *pg)
              "worm leads the gear, i.e. the model's mesh compression (SPEC 3.8). The gear tape is %s.",
              fmt(v->te_geometry.pressure_angle_rad * 180.0 / M_PI, 4, a, sizeof a),
              fmt(v->te_geometry.gear_radius_m, 4, b, sizeof b),
-             c->gear_tape_correction ? "corrected over gear revolutions" : "taken as ideal");
+             v->gear_tape_angles != NULL ? "calibrated on the tape calibration recording"
+             : c->gear_tape_correction ? "corrected over gear revolutions" : "taken as ideal");
     keep(pg, gb_report_paragraph(pg->r, buf));
     snprintf(buf, sizeof buf,
              "Model: the campaign's parameters ('%s', %s integrator, mu = %s, normal force %s) at "

@@ -251,6 +251,10 @@ json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_ve
     set(&b, co, "mesh_order", json_integer((json_int_t)v->mesh_order));
     set(&b, co, "tape_calibration", c->tape_calibration ? jstr(c->tape_calibration) : json_null());
     set(&b, co, "worm_tape", jstr(v->tape_angles ? "calibrated" : "uncorrected"));
+    set(&b, co, "gear_tape", jstr(v->gear_tape_angles ? "calibrated"
+                                  : c->gear_tape_correction ? "corrected" : "uncorrected"));
+    if (v->gear_tape_note[0] != '\0')
+        set(&b, co, "gear_tape_note", jstr(v->gear_tape_note));
     set(&b, co, "gear_tape_correction", json_boolean(c->gear_tape_correction));
     set(&b, co, "pulses", jstr(c->pulses == GB_PULSES_REFUSE ? "refuse" : "repair"));
     set(&b, co, "sim_duration_s", jnum(isfinite(c->sim_duration_s) ? c->sim_duration_s

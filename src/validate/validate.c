@@ -40,6 +40,7 @@ typedef struct proc_setup {
     int worm_ppr, gear_ppr;     /* 0: the channel's attribute, else the fallback */
     int worm_ppr_fallback, gear_ppr_fallback;
     const double *tape_angles;  /* worm stripes, or NULL */
+    const double *gear_tape_angles; /* gear stripes, or NULL */
     int gear_tape_correction;
     gb_pulse_policy policy;
     size_t samples_per_rev, mesh_order;
@@ -95,6 +96,9 @@ static int process_recording(const gb_recording *rec, const proc_setup *ps, gb_r
     if (ps->tape_angles != NULL && ps->worm_ppr_fallback != out->worm_ppr)
         return gb_error_set(GB_EDATA, "the worm tape has %d ppr here but %d in the tape calibration",
                             out->worm_ppr, ps->worm_ppr_fallback);
+    if (ps->gear_tape_angles != NULL && ps->gear_ppr_fallback != out->gear_ppr)
+        return gb_error_set(GB_EDATA, "the gear tape has %d ppr here but %d in the tape calibration",
+                            out->gear_ppr, ps->gear_ppr_fallback);
 
     gb_chain_options co;
     gb_chain_options_init(&co);
@@ -119,7 +123,8 @@ static int process_recording(const gb_recording *rec, const proc_setup *ps, gb_r
     gb_tach_options go;
     gb_tach_options_init(&go, out->gear_ppr);
     go.policy = ps->policy;
-    go.tape_correction = ps->gear_tape_correction;
+    go.tape_angles = ps->gear_tape_angles;
+    go.tape_correction = ps->gear_tape_angles == NULL && ps->gear_tape_correction;
     out->gear_tach = gb_tach_from_pulses(tg.data, tg.length, tg.sample_rate, &go);
     if (out->gear_tach == NULL)
         return gb_error_prefix("tach channel '%s': ", tg.name);
@@ -366,42 +371,83 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
     return GB_OK;
 }
 
-/* The worm tape geometry from the calibration recording (SPEC 3.2). */
-static int calibrate_tape(const gb_campaign *c, gb_validation *v)
+/* The stripe geometry of one tape from the calibration recording: every whole
+ * revolution of a steady run averaged (Resor et al. 2005). */
+static int estimate_stripes(const gb_channel *ch, int ppr, gb_pulse_policy policy, double **angles)
 {
-    const char *names[1] = { c->tach_worm };
-    gb_read_options ro = { GB_FORMAT_AUTO, NULL, names, 1 };
-    gb_recording *rec = gb_recording_read(c->tape_calibration, &ro);
-    if (rec == NULL) {
-        int code = gb_error_code() == GB_ENOTFOUND ? GB_ECONFIG : gb_error_code();
-        char msg[768];
-        snprintf(msg, sizeof msg, "%s", gb_error_message());
-        return gb_error_set(code, "%s:%d: tape_calibration: %s", c->path, c->tape_calibration_line, msg);
-    }
-    gb_channel ch;
-    gb_recording_get(rec, c->tach_worm, &ch);
-    int ppr = resolve_ppr(c->worm_ppr, &ch, c->params.worm_ppr);
     gb_edge_options eo;
     gb_edge_options_init(&eo);
     double *times = NULL;
     size_t count = 0;
     gb_pulse_report rep;
-    int rc = gb_edges_detect(ch.data, ch.length, ch.sample_rate, &eo, &times, &count);
+    int rc = gb_edges_detect(ch->data, ch->length, ch->sample_rate, &eo, &times, &count);
     if (rc == GB_OK)
-        rc = gb_pulses_check(&times, &count, c->pulses, 0.35, &rep);
+        rc = gb_pulses_check(&times, &count, policy, 0.35, &rep);
     if (rc == GB_OK) {
-        v->tape_angles = malloc((size_t)ppr * sizeof *v->tape_angles);
-        if (v->tape_angles == NULL)
+        *angles = malloc((size_t)ppr * sizeof **angles);
+        if (*angles == NULL)
             rc = gb_error_set(GB_ENOMEM, "out of memory");
-        else
-            rc = gb_tape_estimate(times, count, ppr, v->tape_angles);
+        else if ((rc = gb_tape_estimate(times, count, ppr, *angles)) != GB_OK) {
+            free(*angles);
+            *angles = NULL;
+        }
     }
+    if (rc != GB_OK)
+        gb_error_prefix("tach channel '%s': ", ch->name);
     free(times);
+    return rc;
+}
+
+/* Both tapes' geometry from the calibration recording (SPEC 3.2): the whole TE is
+ * synchronous with the worm and, as gear order Z_g, with the gear too, so neither tape
+ * may be corrected over the test itself. The gear tape is calibrated when the
+ * recording carries the gear tach. */
+static int calibrate_tape(const gb_campaign *c, gb_validation *v)
+{
+    gb_recording *rec = gb_recording_read(c->tape_calibration, NULL);
+    if (rec == NULL) {
+        char msg[768];
+        snprintf(msg, sizeof msg, "%s", gb_error_message());
+        return gb_error_set(gb_error_code(), "%s:%d: tape_calibration: %s", c->path,
+                            c->tape_calibration_line, msg);
+    }
+    gb_channel ch;
+    int rc = gb_recording_get(rec, c->tach_worm, &ch);
+    if (rc != GB_OK) {
+        char msg[768];
+        snprintf(msg, sizeof msg, "%s", gb_error_message());
+        gb_recording_destroy(rec);
+        return gb_error_set(GB_ECONFIG, "%s:%d: tape_calibration '%s': %s", c->path,
+                            c->tape_calibration_line, c->tape_calibration, msg);
+    }
+    int ppr = resolve_ppr(c->worm_ppr, &ch, c->params.worm_ppr);
+    rc = estimate_stripes(&ch, ppr, c->pulses, &v->tape_angles);
+    if (rc == GB_OK)
+        v->tape_ppr = ppr;
+    if (rc == GB_OK) {
+        if (gb_recording_get(rec, c->tach_gear, &ch) == GB_OK) {
+            int gppr = resolve_ppr(c->gear_ppr, &ch, c->params.gear_ppr);
+            int grc = estimate_stripes(&ch, gppr, c->pulses, &v->gear_tape_angles);
+            if (grc == GB_OK) {
+                v->gear_tape_ppr = gppr;
+            } else if (grc == GB_EDATA) {
+                /* e.g. fewer than two gear revolutions: the gear tape stays ideal, and the
+                 * report says why */
+                snprintf(v->gear_tape_note, sizeof v->gear_tape_note, "%s", gb_error_message());
+                gb_error_clear();
+            } else {
+                rc = grc;
+            }
+        } else {
+            snprintf(v->gear_tape_note, sizeof v->gear_tape_note,
+                     "the calibration recording has no gear tach '%s'", c->tach_gear);
+            gb_error_clear();
+        }
+    }
     gb_recording_destroy(rec);
     if (rc != GB_OK)
         return gb_error_prefix("%s:%d: tape_calibration '%s': ", c->path, c->tape_calibration_line,
                                c->tape_calibration);
-    v->tape_ppr = ppr;
     return GB_OK;
 }
 
@@ -414,6 +460,7 @@ void gb_validation_destroy(gb_validation *v)
     free(v->tests);
     gb_validate_series_free(v);
     free(v->tape_angles);
+    free(v->gear_tape_angles);
     free(v);
 }
 
@@ -501,8 +548,9 @@ gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *
     ss.bench.worm_ppr = c->worm_ppr;
     ss.bench.gear_ppr = c->gear_ppr;
     ss.bench.worm_ppr_fallback = v->tape_angles ? v->tape_ppr : pp->worm_ppr;
-    ss.bench.gear_ppr_fallback = pp->gear_ppr;
+    ss.bench.gear_ppr_fallback = v->gear_tape_angles ? v->gear_tape_ppr : pp->gear_ppr;
     ss.bench.tape_angles = v->tape_angles;
+    ss.bench.gear_tape_angles = v->gear_tape_angles;
     /* the numerical bench: ideal tapes with the model's ppr attributes */
     ss.model = base;
     ss.model.tach_worm = "tach_worm";
