@@ -1,8 +1,10 @@
 /* The native recording format, HDF5 `gearbench-recording` version 1 (SPEC section 2):
  * root attributes format/version, /channels with one 1-D float dataset per channel
  * (sample_rate, unit, ppr attributes), optional /meta attributes. Each channel is read
- * by one H5Dread straight into its double buffer (float32 into its upper half, then
- * widened in place); writes are chunked, shuffled, deflated.
+ * straight into its double buffer: the layout this writer produces (float32 LE chunks,
+ * shuffled and deflated) chunk by chunk through zlib, anything else by one H5Dread
+ * (float32 into the buffer's upper half, then widened in place); writes are chunked,
+ * shuffled, deflated.
  * Every HDF5 call runs under one static mutex: HDF5 1.10 is not thread-safe on every
  * build, and its error stack is global state. */
 #include "gearbench/recording.h"
@@ -11,6 +13,7 @@
 #include "recording_internal.h"
 
 #include <hdf5.h>
+#include <zlib.h>
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
@@ -183,6 +186,11 @@ typedef struct reader {
     char **names;        /* every dataset name under /channels, in storage order */
     size_t n_names;
     H5_index_t order;    /* creation order when the writer tracked it, else by name */
+    /* the direct chunk path's buffers, reused from channel to channel */
+    unsigned char *raw, *plain;
+    size_t raw_cap, plain_cap;
+    z_stream zs;
+    int zs_ready;
 } reader;
 
 static int check_root(reader *r)
@@ -374,14 +382,16 @@ static void *alloc_samples(size_t bytes)
     return p;
 }
 
-/* The dataset holds IEEE binary32 (any byte order): read as float, not via HDF5's
- * float -> double conversion, which goes through a bounce buffer chunk by chunk. */
+/* The dataset holds native floats: read as float, not via HDF5's float -> double
+ * conversion, which goes through a bounce buffer chunk by chunk. For the native type
+ * that conversion is a C cast, so widening ourselves gives the same bits (NaN payloads
+ * included); other float formats keep HDF5's conversion. */
 static int is_float32(hid_t dset)
 {
     hid_t type = H5Dget_type(dset);
     if (type < 0)
         return 0;
-    int yes = H5Tequal(type, H5T_IEEE_F32LE) > 0 || H5Tequal(type, H5T_IEEE_F32BE) > 0;
+    int yes = H5Tequal(type, H5T_NATIVE_FLOAT) > 0;
     H5Tclose(type);
     return yes;
 }
@@ -400,6 +410,143 @@ static void widen_in_place(double *out, size_t n)
         for (size_t i = 0; i < len; i++)
             out[b0 + i] = (double)tmp[i];
     }
+}
+
+/* ---- the direct chunk path ----
+ * HDF5's own deflate filter inflates each chunk into a buffer the size of the
+ * compressed data and doubles it by realloc (a copy), then copies the chunk out of its
+ * cache: for 8 channels of 1.5 M float32 samples that is 40 % more CPU than the
+ * inflate itself. For the layout gb_io_write_hdf5 produces we read the stored chunks
+ * with H5Dread_chunk and undo the filters ourselves into buffers reused across
+ * chunks. Whatever else a file holds (other filters or types, missing chunks, a chunk
+ * that does not inflate to its exact size) falls back to H5Dread, which then reads it
+ * or reports the error exactly as before. */
+
+enum { DIRECT_MAX_CHUNK = 1 << 24 };   /* elements: bounds the reused buffers */
+
+static int grow_buf(unsigned char **buf, size_t *cap, size_t need)
+{
+    if (need <= *cap)
+        return 1;
+    unsigned char *p = realloc(*buf, need);
+    if (p == NULL)
+        return 0;
+    *buf = p;
+    *cap = need;
+    return 1;
+}
+
+/* The chunk dimension and filters when the dataset is chunked, 1-D, IEEE float32 LE on
+ * a little-endian host (the native float: see is_float32), and filtered by nothing,
+ * shuffle, deflate or shuffle then deflate: *shuffle_at / *deflate_at = the filter's
+ * pipeline index or -1. */
+static int direct_layout(hid_t dset, hsize_t *chunk, int *shuffle_at, int *deflate_at)
+{
+    const uint16_t probe = 1;
+    unsigned char little;
+    memcpy(&little, &probe, 1);
+    hid_t type = H5Dget_type(dset);
+    int ok = little == 1 && type >= 0 && H5Tequal(type, H5T_IEEE_F32LE) > 0 &&
+             H5Tequal(type, H5T_NATIVE_FLOAT) > 0;
+    if (type >= 0)
+        H5Tclose(type);
+    hid_t dcpl = ok ? H5Dget_create_plist(dset) : -1;
+    ok = dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_chunk(dcpl, 1, chunk) == 1 &&
+         chunk[0] > 0 && chunk[0] <= DIRECT_MAX_CHUNK;
+    *shuffle_at = *deflate_at = -1;
+    int nf = ok ? H5Pget_nfilters(dcpl) : -1;
+    ok = ok && nf >= 0 && nf <= 2;
+    for (int i = 0; ok && i < nf; i++) {
+        unsigned flags = 0, cd[8];
+        size_t ncd = 8;
+        char fname[64];
+        H5Z_filter_t f = H5Pget_filter2(dcpl, (unsigned)i, &flags, &ncd, cd, sizeof fname, fname, NULL);
+        if (f == H5Z_FILTER_SHUFFLE && i == 0 && ncd >= 1 && cd[0] == 4)
+            *shuffle_at = i;
+        else if (f == H5Z_FILTER_DEFLATE && *deflate_at < 0)
+            *deflate_at = i;
+        else
+            ok = 0;
+    }
+    if (dcpl >= 0)
+        H5Pclose(dcpl);
+    return ok;
+}
+
+/* out[len] from a chunk of c float32 LE values, byte-shuffled (shuffle: byte plane b
+ * of value i at bytes[b * c + i]) or not */
+static void chunk_to_double(const unsigned char *bytes, size_t c, int shuffled, double *out,
+                            size_t len)
+{
+    if (shuffled) {
+        const unsigned char *b0 = bytes, *b1 = bytes + c, *b2 = bytes + 2 * c, *b3 = bytes + 3 * c;
+        for (size_t i = 0; i < len; i++) {
+            uint32_t u = (uint32_t)b0[i] | (uint32_t)b1[i] << 8 | (uint32_t)b2[i] << 16 |
+                         (uint32_t)b3[i] << 24;
+            float f;
+            memcpy(&f, &u, sizeof f);
+            out[i] = (double)f;
+        }
+    } else {
+        for (size_t i = 0; i < len; i++) {
+            float f;
+            memcpy(&f, bytes + 4 * i, sizeof f);
+            out[i] = (double)f;
+        }
+    }
+}
+
+/* 1 when data[n] was read by the direct path, 0 to fall back to H5Dread. */
+static int read_direct(reader *r, hid_t dset, size_t n, double *data)
+{
+#if H5_VERSION_GE(1, 10, 3)
+    hsize_t chunk[1];
+    int shuffle_at, deflate_at;
+    if (!direct_layout(dset, chunk, &shuffle_at, &deflate_at))
+        return 0;
+    const size_t c = (size_t)chunk[0], plain_bytes = 4 * c;
+    if (!grow_buf(&r->plain, &r->plain_cap, plain_bytes))
+        return 0;
+    if (deflate_at >= 0 && !r->zs_ready) {
+        memset(&r->zs, 0, sizeof r->zs);
+        if (inflateInit(&r->zs) != Z_OK)
+            return 0;
+        r->zs_ready = 1;
+    }
+    for (size_t o = 0; o < n; o += c) {
+        hsize_t off[1] = { (hsize_t)o }, stored = 0;
+        uint32_t mask = 0;
+        /* a stored chunk larger than the file, or than deflate could have expanded
+         * it, is not ours to trust: H5Dread will judge it */
+        if (H5Dget_chunk_storage_size(dset, off, &stored) < 0 || stored == 0 ||
+            stored > (hsize_t)r->file_size || stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024 ||
+            !grow_buf(&r->raw, &r->raw_cap, (size_t)stored) ||
+            H5Dread_chunk(dset, H5P_DEFAULT, off, &mask, r->raw) < 0)
+            return 0;
+        const unsigned char *bytes = r->raw;
+        size_t have = (size_t)stored;
+        if (deflate_at >= 0 && !(mask & (1u << deflate_at))) {
+            if (inflateReset(&r->zs) != Z_OK)
+                return 0;
+            r->zs.next_in = r->raw;
+            r->zs.avail_in = (uInt)stored;
+            r->zs.next_out = r->plain;
+            r->zs.avail_out = (uInt)plain_bytes;
+            if (inflate(&r->zs, Z_FINISH) != Z_STREAM_END)
+                return 0;
+            bytes = r->plain;
+            have = plain_bytes - r->zs.avail_out;
+        }
+        if (have != plain_bytes)
+            return 0;
+        size_t len = n - o < c ? n - o : c;
+        chunk_to_double(bytes, c, shuffle_at >= 0 && !(mask & (1u << shuffle_at)), data + o, len);
+    }
+    return 1;
+#else
+    (void)r; (void)dset; (void)n; (void)data;
+    return 0;
+#endif
 }
 
 static int read_channel(reader *r, gb_recording *rec, const char *name)
@@ -423,10 +570,12 @@ static int read_channel(reader *r, gb_recording *rec, const char *name)
         if (data == NULL)
             rc = gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu samples)", name, n);
     }
-    /* The file's data lands once, in `data`: float32 as floats in its upper half,
-     * widened in place; float64 and integers through HDF5's conversion. */
-    const int f32 = rc == GB_OK && n > 0 && is_float32(dset);
-    if (rc == GB_OK && n > 0 &&
+    /* The file's data lands once, in `data`: our own layout chunk by chunk; other
+     * float32 as floats in its upper half, widened in place; float64 and integers
+     * through HDF5's conversion. */
+    const int direct = rc == GB_OK && n > 0 && read_direct(r, dset, n, data);
+    const int f32 = rc == GB_OK && n > 0 && !direct && is_float32(dset);
+    if (rc == GB_OK && n > 0 && !direct &&
         H5Dread(dset, f32 ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
                 f32 ? (void *)((float *)(void *)data + n) : (void *)data) < 0) {
         h5_msg m;
@@ -551,6 +700,10 @@ gb_recording *gb_io_read_hdf5(const char *path, off_t file_size, const gb_read_o
     for (size_t i = 0; r.names != NULL && i < r.n_names; i++)
         free(r.names[i]);
     free(r.names);
+    free(r.raw);
+    free(r.plain);
+    if (r.zs_ready)
+        inflateEnd(&r.zs);
     if (rc != GB_OK) {
         gb_recording_destroy(rec);
         return NULL;

@@ -1,0 +1,268 @@
+/* The HDF5 reader's direct chunk path (src/io/recording_hdf5.c): float32 chunks that
+ * are shuffled and/or deflated are read with H5Dread_chunk and zlib; every other
+ * layout falls back to H5Dread. Property: whatever the layout, the channel equals, bit
+ * for bit, what HDF5's own H5Dread converts to double; a corrupt chunk is refused
+ * with GB_EDATA naming the channel, never read as garbage. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "test_support.h"
+#include "gearbench/error.h"
+#include "gearbench/recording.h"
+
+#include <hdf5/serial/hdf5.h>
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static char *tmp;
+
+static int setup(void **state)
+{
+    (void)state;
+    tmp = gb_test_tmpdir();
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    return tmp == NULL;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    gb_test_rmtree(tmp);
+    free(tmp);
+    return 0;
+}
+
+enum { N = 10000, CHUNK = 4096 };   /* 3 chunks, the last one partial */
+
+/* float32 values of every kind: smooth, noisy, negative, subnormal, huge, NaN, Inf */
+static void make_values(float *v, size_t n)
+{
+    gb_test_rng rng;
+    gb_test_rng_seed(&rng, 7);
+    for (size_t i = 0; i < n; i++)
+        v[i] = (float)(3.0 * sin(0.01 * (double)i) + 0.1 * gb_test_rng_normal(&rng));
+    v[1] = -0.0f;
+    v[2] = 1e-42f;   /* subnormal */
+    v[3] = 3.0e38f;
+    v[4] = NAN;
+    v[5] = -INFINITY;
+    v[CHUNK] = INFINITY;
+    v[n - 1] = -1e-40f;
+}
+
+typedef enum {
+    LAY_SHUFFLE_DEFLATE,   /* what gb_io_write_hdf5 produces */
+    LAY_DEFLATE,
+    LAY_SHUFFLE,
+    LAY_PLAIN_CHUNKED,
+    LAY_FLETCHER,          /* shuffle + deflate + checksum: falls back */
+    LAY_BIG_ENDIAN,        /* F32BE, shuffle + deflate: falls back */
+    LAY_FLOAT64,           /* F64LE, shuffle + deflate: falls back */
+    LAY_MISSING_CHUNK,     /* the middle chunk never written: the fill value */
+    LAY_UNFILTERED_CHUNK,  /* chunk 1 stored with deflate skipped (filter mask) */
+    LAY_CORRUPT_CHUNK      /* chunk 1's deflate stream is garbage */
+} layout;
+
+static const double FILL = -1.5;
+
+/* A gearbench-recording with one channel "x" of N samples in the given layout. */
+static void make_file(const char *path, layout lay, const float *v)
+{
+    hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    assert_true(f >= 0);
+    hid_t ts = H5Tcopy(H5T_C_S1), sc = H5Screate(H5S_SCALAR);
+    H5Tset_size(ts, H5T_VARIABLE);
+    const char *fmt = "gearbench-recording";
+    hid_t a = H5Acreate2(f, "format", ts, sc, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, ts, &fmt);
+    H5Aclose(a);
+    int version = 1;
+    a = H5Acreate2(f, "version", H5T_STD_I32LE, sc, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, H5T_NATIVE_INT, &version);
+    H5Aclose(a);
+    hid_t g = H5Gcreate2(f, "channels", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    assert_true(g >= 0);
+
+    hsize_t n = N, c = CHUNK;
+    hid_t space = H5Screate_simple(1, &n, NULL), dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, 1, &c);
+    H5Pset_fill_value(dcpl, H5T_NATIVE_DOUBLE, &FILL);
+    if (lay == LAY_FLETCHER)
+        H5Pset_fletcher32(dcpl);
+    if (lay != LAY_DEFLATE && lay != LAY_PLAIN_CHUNKED)
+        H5Pset_shuffle(dcpl);
+    if (lay != LAY_SHUFFLE && lay != LAY_PLAIN_CHUNKED)
+        H5Pset_deflate(dcpl, 4);
+    hid_t ftype = lay == LAY_BIG_ENDIAN ? H5T_IEEE_F32BE : lay == LAY_FLOAT64 ? H5T_IEEE_F64LE : H5T_IEEE_F32LE;
+    hid_t d = H5Dcreate2(g, "x", ftype, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    assert_true(d >= 0);
+    if (lay == LAY_MISSING_CHUNK) {
+        /* chunks 0 and 2 only */
+        hsize_t starts[2] = { 0, 2 * CHUNK };
+        for (int k = 0; k < 2; k++) {
+            hsize_t cnt = k == 0 ? CHUNK : N - 2 * CHUNK;
+            hid_t fs = H5Scopy(space), ms = H5Screate_simple(1, &cnt, NULL);
+            H5Sselect_hyperslab(fs, H5S_SELECT_SET, &starts[k], NULL, &cnt, NULL);
+            assert_true(H5Dwrite(d, H5T_NATIVE_FLOAT, ms, fs, H5P_DEFAULT, v + starts[k]) >= 0);
+            H5Sclose(fs);
+            H5Sclose(ms);
+        }
+    } else {
+        assert_true(H5Dwrite(d, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) >= 0);
+    }
+    if (lay == LAY_UNFILTERED_CHUNK || lay == LAY_CORRUPT_CHUNK) {
+        /* replace chunk 1 by hand: shuffled bytes with deflate (filter 1) skipped, or
+         * bytes that are no deflate stream at all */
+        unsigned char raw[4 * CHUNK];
+        const unsigned char *src = (const unsigned char *)(v + CHUNK);
+        for (size_t i = 0; i < CHUNK; i++)
+            for (int b = 0; b < 4; b++)
+                raw[(size_t)b * CHUNK + i] = src[4 * i + (size_t)b];
+        size_t bytes = sizeof raw;
+        uint32_t mask = 1u << 1;
+        if (lay == LAY_CORRUPT_CHUNK) {
+            for (size_t i = 0; i < 600; i++)
+                raw[i] = (unsigned char)(i * 37u + 11u);
+            bytes = 600;
+            mask = 0;
+        }
+        hsize_t off = CHUNK;
+        assert_true(H5Dwrite_chunk(d, H5P_DEFAULT, mask, &off, bytes, raw) >= 0);
+    }
+    double rate = 1000.0;
+    a = H5Acreate2(d, "sample_rate", H5T_IEEE_F64LE, sc, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, H5T_NATIVE_DOUBLE, &rate);
+    H5Aclose(a);
+    H5Dclose(d);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    H5Gclose(g);
+    H5Sclose(sc);
+    H5Tclose(ts);
+    assert_true(H5Fclose(f) >= 0);
+}
+
+/* What HDF5 itself converts the dataset to: the reference, read without our reader. */
+static double *hdf5_reference(const char *path)
+{
+    double *ref = malloc(N * sizeof *ref);
+    assert_non_null(ref);
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    hid_t d = H5Dopen2(f, "/channels/x", H5P_DEFAULT);
+    assert_true(d >= 0);
+    assert_true(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, ref) >= 0);
+    H5Dclose(d);
+    H5Fclose(f);
+    return ref;
+}
+
+static void check_layout(layout lay, const char *file)
+{
+    float v[N];
+    make_values(v, N);
+    const char *path = gb_test_path(tmp, file);
+    make_file(path, lay, v);
+    double *ref = hdf5_reference(path);
+    gb_recording *rec = gb_recording_read(path, NULL);
+    if (rec == NULL)
+        fail_msg("%s: %s", file, gb_error_message());
+    gb_channel ch;
+    assert_int_equal(gb_recording_get(rec, "x", &ch), GB_OK);
+    assert_int_equal(ch.length, N);
+    for (size_t i = 0; i < N; i++) {
+        if (memcmp(&ch.data[i], &ref[i], sizeof(double)) != 0)
+            fail_msg("%s: sample %zu is %.9g, HDF5 reads %.9g", file, i, ch.data[i], ref[i]);
+    }
+    /* and the reference is the data we wrote (the fill value where nothing was) */
+    for (size_t i = 0; i < N; i++) {
+        int missing = lay == LAY_MISSING_CHUNK && i >= CHUNK && i < 2 * CHUNK;
+        double want = missing ? FILL : (double)v[i];
+        if (!(isnan(want) ? isnan(ref[i]) : ref[i] == want && signbit(ref[i]) == signbit(want)))
+            fail_msg("%s: HDF5 reference sample %zu is %.9g, written %.9g", file, i, ref[i], want);
+    }
+    free(ref);
+    gb_recording_destroy(rec);
+}
+
+static void direct_layouts_read_as_hdf5_does(void **state)
+{
+    (void)state;
+    check_layout(LAY_SHUFFLE_DEFLATE, "shuffle_deflate.h5");
+    check_layout(LAY_DEFLATE, "deflate.h5");
+    check_layout(LAY_SHUFFLE, "shuffle.h5");
+    check_layout(LAY_PLAIN_CHUNKED, "plain.h5");
+    check_layout(LAY_UNFILTERED_CHUNK, "unfiltered_chunk.h5");
+}
+
+static void other_layouts_fall_back(void **state)
+{
+    (void)state;
+    check_layout(LAY_FLETCHER, "fletcher.h5");
+    check_layout(LAY_BIG_ENDIAN, "big_endian.h5");
+    check_layout(LAY_FLOAT64, "float64.h5");
+    check_layout(LAY_MISSING_CHUNK, "missing_chunk.h5");
+}
+
+static void corrupt_chunk_is_refused(void **state)
+{
+    (void)state;
+    float v[N];
+    make_values(v, N);
+    const char *path = gb_test_path(tmp, "corrupt.h5");
+    make_file(path, LAY_CORRUPT_CHUNK, v);
+    gb_error_clear();
+    gb_recording *rec = gb_recording_read(path, NULL);
+    assert_null(rec);
+    assert_int_equal(gb_error_code(), GB_EDATA);
+    if (strstr(gb_error_message(), "cannot read channel 'x'") == NULL)
+        fail_msg("message \"%s\"", gb_error_message());
+}
+
+/* Our own writer's files take the direct path; a round trip stays exact across
+ * channels of different lengths (the reused buffers) and a one-sample channel. */
+static void writer_round_trip_across_channels(void **state)
+{
+    (void)state;
+    gb_recording *rec = gb_recording_create();
+    const size_t lens[3] = { 200000, 65536, 1 };
+    for (int c = 0; c < 3; c++) {
+        double *x = malloc(lens[c] * sizeof *x);
+        assert_non_null(x);
+        for (size_t i = 0; i < lens[c]; i++)
+            x[i] = (double)(float)(cos(0.001 * (double)i * (c + 1)) * 100.0 - 3.0 * c);
+        char name[8];
+        snprintf(name, sizeof name, "c%d", c);
+        assert_int_equal(gb_recording_add_owned(rec, name, "V", 512.0, x, lens[c]), GB_OK);
+    }
+    const char *path = gb_test_path(tmp, "round.h5");
+    gb_write_options wo = { GB_FORMAT_HDF5, 1, -1 };
+    assert_int_equal(gb_recording_write(rec, path, &wo), GB_OK);
+    gb_recording *back = gb_recording_read(path, NULL);
+    assert_non_null(back);
+    for (int c = 0; c < 3; c++) {
+        gb_channel a, b;
+        assert_int_equal(gb_recording_channel(rec, (size_t)c, &a), GB_OK);
+        assert_int_equal(gb_recording_get(back, a.name, &b), GB_OK);
+        assert_int_equal(b.length, a.length);
+        assert_memory_equal(a.data, b.data, a.length * sizeof(double));
+    }
+    gb_recording_destroy(back);
+    gb_recording_destroy(rec);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(direct_layouts_read_as_hdf5_does),
+        cmocka_unit_test(other_layouts_fall_back),
+        cmocka_unit_test(corrupt_chunk_is_refused),
+        cmocka_unit_test(writer_round_trip_across_channels),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
