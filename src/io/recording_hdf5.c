@@ -375,6 +375,11 @@ static void *alloc_samples(size_t bytes)
     const size_t huge = (size_t)1 << 21;
     if (bytes < huge)
         return malloc(bytes);
+    /* Rounded up to whole huge pages when that costs at most 1/8 more, so that the
+     * tail is not left to 4 KiB pages (1.7 of the 11.7 MiB of a 60 s channel). */
+    size_t up = (bytes + huge - 1) & ~(huge - 1);
+    if (up >= bytes && up - bytes <= bytes / 8)
+        bytes = up;
     void *p = NULL;
     if (posix_memalign(&p, huge, bytes) != 0)
         return NULL;
