@@ -1,6 +1,6 @@
-/* The HDF5 reader's direct chunk path (src/io/recording_hdf5.c): float32 chunks that
- * are shuffled and/or deflated are read with H5Dread_chunk and zlib; every other
- * layout falls back to H5Dread. Property: whatever the layout, the channel equals, bit
+/* The HDF5 reader's direct chunk path (src/io/recording_hdf5.c): float32 and float64
+ * LE chunks that are shuffled and/or deflated are read with H5Dread_chunk and zlib;
+ * every other layout falls back to H5Dread. Property: whatever the layout, the channel equals, bit
  * for bit, what HDF5's own H5Dread converts to double; a corrupt chunk is refused
  * with GB_EDATA naming the channel, never read as garbage. */
 #include <setjmp.h>
@@ -63,7 +63,7 @@ typedef enum {
     LAY_PLAIN_CHUNKED,
     LAY_FLETCHER,          /* shuffle + deflate + checksum: falls back */
     LAY_BIG_ENDIAN,        /* F32BE, shuffle + deflate: falls back */
-    LAY_FLOAT64,           /* F64LE, shuffle + deflate: falls back */
+    LAY_FLOAT64,           /* F64LE, shuffle + deflate */
     LAY_MISSING_CHUNK,     /* the middle chunk never written: the fill value */
     LAY_UNFILTERED_CHUNK,  /* chunk 1 stored with deflate skipped (filter mask) */
     LAY_CORRUPT_CHUNK      /* chunk 1's deflate stream is garbage */
@@ -198,6 +198,7 @@ static void direct_layouts_read_as_hdf5_does(void **state)
     check_layout(LAY_SHUFFLE, "shuffle.h5");
     check_layout(LAY_PLAIN_CHUNKED, "plain.h5");
     check_layout(LAY_UNFILTERED_CHUNK, "unfiltered_chunk.h5");
+    check_layout(LAY_FLOAT64, "float64.h5");
 }
 
 static void other_layouts_fall_back(void **state)
@@ -205,7 +206,6 @@ static void other_layouts_fall_back(void **state)
     (void)state;
     check_layout(LAY_FLETCHER, "fletcher.h5");
     check_layout(LAY_BIG_ENDIAN, "big_endian.h5");
-    check_layout(LAY_FLOAT64, "float64.h5");
     check_layout(LAY_MISSING_CHUNK, "missing_chunk.h5");
 }
 
@@ -225,7 +225,8 @@ static void corrupt_chunk_is_refused(void **state)
 }
 
 /* Our own writer's files take the direct path; a round trip stays exact across
- * channels of different lengths (the reused buffers) and a one-sample channel. */
+ * channels of different lengths (the reused buffers) and a one-sample channel, in
+ * float32 and float64. */
 static void writer_round_trip_across_channels(void **state)
 {
     (void)state;
@@ -240,19 +241,21 @@ static void writer_round_trip_across_channels(void **state)
         snprintf(name, sizeof name, "c%d", c);
         assert_int_equal(gb_recording_add_owned(rec, name, "V", 512.0, x, lens[c]), GB_OK);
     }
-    const char *path = gb_test_path(tmp, "round.h5");
-    gb_write_options wo = { GB_FORMAT_HDF5, 1, -1 };
-    assert_int_equal(gb_recording_write(rec, path, &wo), GB_OK);
-    gb_recording *back = gb_recording_read(path, NULL);
-    assert_non_null(back);
-    for (int c = 0; c < 3; c++) {
-        gb_channel a, b;
-        assert_int_equal(gb_recording_channel(rec, (size_t)c, &a), GB_OK);
-        assert_int_equal(gb_recording_get(back, a.name, &b), GB_OK);
-        assert_int_equal(b.length, a.length);
-        assert_memory_equal(a.data, b.data, a.length * sizeof(double));
+    for (int f32 = 0; f32 <= 1; f32++) {
+        const char *path = gb_test_path(tmp, f32 ? "round32.h5" : "round64.h5");
+        gb_write_options wo = { GB_FORMAT_HDF5, f32, -1 };
+        assert_int_equal(gb_recording_write(rec, path, &wo), GB_OK);
+        gb_recording *back = gb_recording_read(path, NULL);
+        assert_non_null(back);
+        for (int c = 0; c < 3; c++) {
+            gb_channel a, b;
+            assert_int_equal(gb_recording_channel(rec, (size_t)c, &a), GB_OK);
+            assert_int_equal(gb_recording_get(back, a.name, &b), GB_OK);
+            assert_int_equal(b.length, a.length);
+            assert_memory_equal(a.data, b.data, a.length * sizeof(double));
+        }
+        gb_recording_destroy(back);
     }
-    gb_recording_destroy(back);
     gb_recording_destroy(rec);
 }
 

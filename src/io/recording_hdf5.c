@@ -1,10 +1,10 @@
 /* The native recording format, HDF5 `gearbench-recording` version 1 (SPEC section 2):
  * root attributes format/version, /channels with one 1-D float dataset per channel
- * (sample_rate, unit, ppr attributes), optional /meta attributes. Each channel is read
- * straight into its double buffer: the layout this writer produces (float32 LE chunks,
- * shuffled and deflated) chunk by chunk through zlib, anything else by one H5Dread
- * (float32 into the buffer's upper half, then widened in place); writes are chunked,
- * shuffled, deflated.
+ * (sample_rate, unit, ppr attributes), optional /meta attributes. Each channel lands
+ * straight in its double buffer: the layout this writer produces (float32 or float64
+ * LE chunks, shuffled and deflated) chunk by chunk through zlib, anything else by one
+ * H5Dread (float32 into the buffer's upper half, then widened in place); writes are
+ * chunked, shuffled, deflated.
  * Every HDF5 call runs under one static mutex: HDF5 1.10 is not thread-safe on every
  * build, and its error stack is global state. */
 #include "gearbench/recording.h"
@@ -420,8 +420,8 @@ static void widen_in_place(double *out, size_t n)
 /* ---- the direct chunk path ----
  * HDF5's own deflate filter inflates each chunk into a buffer the size of the
  * compressed data and doubles it by realloc (a copy), then copies the chunk out of its
- * cache: for 8 channels of 1.5 M float32 samples that is 40 % more CPU than the
- * inflate itself. For the layout gb_io_write_hdf5 produces we read the stored chunks
+ * cache (and converts float32 through a bounce buffer): for 8 channels of 1.5 M
+ * float32 samples that was 40 % more CPU than the inflate itself. For the layout gb_io_write_hdf5 produces we read the stored chunks
  * with H5Dread_chunk and undo the filters ourselves into buffers reused across
  * chunks. Whatever else a file holds (other filters or types, missing chunks, a chunk
  * that does not inflate to its exact size) falls back to H5Dread, which then reads it
@@ -441,20 +441,26 @@ static int grow_buf(unsigned char **buf, size_t *cap, size_t need)
     return 1;
 }
 
-/* The chunk dimension and filters when the dataset is chunked, 1-D, IEEE float32 LE on
- * a little-endian host (the native float: see is_float32), and filtered by nothing,
- * shuffle, deflate or shuffle then deflate: *shuffle_at / *deflate_at = the filter's
- * pipeline index or -1. */
-static int direct_layout(hid_t dset, hsize_t *chunk, int *shuffle_at, int *deflate_at)
+/* The chunk dimension, element size (4 or 8) and filters when the dataset is chunked,
+ * 1-D, IEEE float32 or float64 LE on a little-endian host (the native types: see
+ * is_float32), and filtered by nothing, shuffle, deflate or shuffle then deflate:
+ * *shuffle_at / *deflate_at = the filter's pipeline index or -1. */
+static int direct_layout(hid_t dset, hsize_t *chunk, size_t *elem, int *shuffle_at, int *deflate_at)
 {
     const uint16_t probe = 1;
     unsigned char little;
     memcpy(&little, &probe, 1);
     hid_t type = H5Dget_type(dset);
-    int ok = little == 1 && type >= 0 && H5Tequal(type, H5T_IEEE_F32LE) > 0 &&
-             H5Tequal(type, H5T_NATIVE_FLOAT) > 0;
+    *elem = 0;
+    if (little == 1 && type >= 0) {
+        if (H5Tequal(type, H5T_IEEE_F32LE) > 0 && H5Tequal(type, H5T_NATIVE_FLOAT) > 0)
+            *elem = 4;
+        else if (H5Tequal(type, H5T_IEEE_F64LE) > 0 && H5Tequal(type, H5T_NATIVE_DOUBLE) > 0)
+            *elem = 8;
+    }
     if (type >= 0)
         H5Tclose(type);
+    int ok = *elem != 0;
     hid_t dcpl = ok ? H5Dget_create_plist(dset) : -1;
     ok = dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_chunk(dcpl, 1, chunk) == 1 &&
          chunk[0] > 0 && chunk[0] <= DIRECT_MAX_CHUNK;
@@ -466,7 +472,7 @@ static int direct_layout(hid_t dset, hsize_t *chunk, int *shuffle_at, int *defla
         size_t ncd = 8;
         char fname[64];
         H5Z_filter_t f = H5Pget_filter2(dcpl, (unsigned)i, &flags, &ncd, cd, sizeof fname, fname, NULL);
-        if (f == H5Z_FILTER_SHUFFLE && i == 0 && ncd >= 1 && cd[0] == 4)
+        if (f == H5Z_FILTER_SHUFFLE && i == 0 && ncd >= 1 && cd[0] == *elem)
             *shuffle_at = i;
         else if (f == H5Z_FILTER_DEFLATE && *deflate_at < 0)
             *deflate_at = i;
@@ -478,12 +484,12 @@ static int direct_layout(hid_t dset, hsize_t *chunk, int *shuffle_at, int *defla
     return ok;
 }
 
-/* out[len] from a chunk of c float32 LE values, byte-shuffled (shuffle: byte plane b
- * of value i at bytes[b * c + i]) or not */
-static void chunk_to_double(const unsigned char *bytes, size_t c, int shuffled, double *out,
-                            size_t len)
+/* out[len] from a chunk of c LE values of `elem` bytes (4: float, 8: double),
+ * byte-shuffled (byte plane b of value i at bytes[b * c + i]) or not */
+static void chunk_to_double(const unsigned char *bytes, size_t c, size_t elem, int shuffled,
+                            double *out, size_t len)
 {
-    if (shuffled) {
+    if (elem == 4 && shuffled) {
         const unsigned char *b0 = bytes, *b1 = bytes + c, *b2 = bytes + 2 * c, *b3 = bytes + 3 * c;
         for (size_t i = 0; i < len; i++) {
             uint32_t u = (uint32_t)b0[i] | (uint32_t)b1[i] << 8 | (uint32_t)b2[i] << 16 |
@@ -492,12 +498,24 @@ static void chunk_to_double(const unsigned char *bytes, size_t c, int shuffled, 
             memcpy(&f, &u, sizeof f);
             out[i] = (double)f;
         }
-    } else {
+    } else if (elem == 4) {
         for (size_t i = 0; i < len; i++) {
             float f;
             memcpy(&f, bytes + 4 * i, sizeof f);
             out[i] = (double)f;
         }
+    } else if (shuffled) {
+        const unsigned char *b0 = bytes, *b1 = bytes + c, *b2 = bytes + 2 * c, *b3 = bytes + 3 * c;
+        const unsigned char *b4 = bytes + 4 * c, *b5 = bytes + 5 * c, *b6 = bytes + 6 * c,
+                            *b7 = bytes + 7 * c;
+        for (size_t i = 0; i < len; i++) {
+            uint64_t u = (uint64_t)b0[i] | (uint64_t)b1[i] << 8 | (uint64_t)b2[i] << 16 |
+                         (uint64_t)b3[i] << 24 | (uint64_t)b4[i] << 32 | (uint64_t)b5[i] << 40 |
+                         (uint64_t)b6[i] << 48 | (uint64_t)b7[i] << 56;
+            memcpy(out + i, &u, sizeof u);
+        }
+    } else {
+        memcpy(out, bytes, len * sizeof *out);
     }
 }
 
@@ -506,10 +524,11 @@ static int read_direct(reader *r, hid_t dset, size_t n, double *data)
 {
 #if H5_VERSION_GE(1, 10, 3)
     hsize_t chunk[1];
+    size_t elem;
     int shuffle_at, deflate_at;
-    if (!direct_layout(dset, chunk, &shuffle_at, &deflate_at))
+    if (!direct_layout(dset, chunk, &elem, &shuffle_at, &deflate_at))
         return 0;
-    const size_t c = (size_t)chunk[0], plain_bytes = 4 * c;
+    const size_t c = (size_t)chunk[0], plain_bytes = elem * c;
     if (!grow_buf(&r->plain, &r->plain_cap, plain_bytes))
         return 0;
     if (deflate_at >= 0 && !r->zs_ready) {
@@ -545,7 +564,7 @@ static int read_direct(reader *r, hid_t dset, size_t n, double *data)
         if (have != plain_bytes)
             return 0;
         size_t len = n - o < c ? n - o : c;
-        chunk_to_double(bytes, c, shuffle_at >= 0 && !(mask & (1u << shuffle_at)), data + o, len);
+        chunk_to_double(bytes, c, elem, shuffle_at >= 0 && !(mask & (1u << shuffle_at)), data + o, len);
     }
     return 1;
 #else
