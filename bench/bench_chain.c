@@ -3,8 +3,10 @@
  * accelerometers of known worm orders + a 50 Hz line + noise) is synthesised into
  * an HDF5 file, then read and processed (edges, IAS, angle domain, TSA, orders) on
  * one core: seconds per stage, total, samples/s and peak RSS, and the same chain in
- * numpy/scipy (bench/chain_numpy.py, cubic splines) for the speed ratio.
- * Each measurement is the best of --repeat runs (default 3): the machine is shared.
+ * numpy/scipy (bench/chain_numpy.py, cubic splines) for the speed ratio. Also timed:
+ * the C chain doing only what the numpy one does (linear edges, no anti-alias filter),
+ * for a like-for-like ratio, and the first run of the process (cold pages) beside
+ * the best of --repeat runs (default 3; the machine is shared).
  * usage: bench_chain [--seconds S] [--samples-per-rev N] [--float64] [--keep DIR]
  *                    [--repeat N] [--no-python] */
 #include "gearbench/dsp.h"
@@ -129,15 +131,20 @@ static double peak_rss_mb(void)
     return (double)ru.ru_maxrss / 1024.0;
 }
 
-/* The chain stage by stage through the public API (what gb_chain_run does), for
- * the per-stage times. */
-static int staged(const gb_recording *rec, size_t S, double *st, double *index)
+/* The chain stage by stage through the public API, as gb_chain_run does it (the TSA
+ * summed while resampling), for the per-stage CPU times st[6]: tach (edges, pulse
+ * check, theta spline), IAS + cut-off, angle grid, resampler plan, resampling + TSA
+ * of the six channels, orders. plain = 1: only what chain_numpy.py does (linear edge
+ * crossings, no anti-alias filter). index[6] = order 1 of each channel. */
+static int staged(const gb_recording *rec, size_t S, int plain, double *st, double *index)
 {
     gb_channel tch;
     if (gb_recording_get(rec, "tach_worm", &tch) != GB_OK)
         return 1;
     gb_tach_options topt;
     gb_tach_options_init(&topt, 25);
+    if (plain)
+        topt.edges.method = GB_EDGE_LINEAR;
     double t0 = cpu_s();
     gb_tach *tach = gb_tach_from_pulses(tch.data, tch.length, tch.sample_rate, &topt);
     if (tach == NULL)
@@ -150,55 +157,55 @@ static int staged(const gb_recording *rec, size_t S, double *st, double *index)
     double mn = INFINITY;
     for (size_t i = 0; i < ni; i++)
         mn = fmin(mn, rpm[i]);
-    double cutoff = gb_resampler_cutoff(S, mn / 60.0);
+    double cutoff = plain ? 0.0 : gb_resampler_cutoff(S, mn / 60.0);
     double t2 = cpu_s();
     double th0, *tq = NULL;
     size_t revs = 0;
     if (gb_tach_angle_grid(tach, S, gb_resampler_margin(FS, cutoff), &th0, &revs, &tq) != GB_OK)
         return 1;
     double t3 = cpu_s();
-    size_t m = revs * S;
-    gb_resampler *rs = gb_resampler_create(FS, tch.length, tq, m, cutoff);
-    double *y = malloc(m * sizeof *y), tsa_t = 0.0, rs_t = cpu_s() - t3;
+    gb_resampler *rs = gb_resampler_create(FS, tch.length, tq, revs * S, cutoff);
+    double t4 = cpu_s();
     double *tsa = malloc(S * sizeof *tsa), *amp = malloc(S / 2 * sizeof *amp);
     gb_orders *o = gb_orders_create(S);
-    if (rs == NULL || y == NULL || tsa == NULL || amp == NULL || o == NULL)
+    if (rs == NULL || tsa == NULL || amp == NULL || o == NULL)
         return 1;
+    double rs_t = 0.0, ord_t = 0.0;
     for (int c = 0; c < 6; c++) {
         gb_channel ch;
         gb_recording_get(rec, ACC[c], &ch);
         double a = cpu_s();
-        if (gb_resampler_execute(rs, ch.data, y) != GB_OK)
+        if (gb_resampler_execute_tsa(rs, ch.data, S, tsa) != GB_OK)
             return 1;
         double b = cpu_s();
-        gb_tsa_compute(y, revs, S, tsa);
-        gb_orders_execute(o, tsa, amp, NULL);
-        tsa_t += cpu_s() - b;
+        if (gb_orders_execute(o, tsa, amp, NULL) != GB_OK)
+            return 1;
+        ord_t += cpu_s() - b;
         rs_t += b - a;
         index[c] = amp[1];
     }
     st[0] = t1 - t0;
     st[1] = t2 - t1;
     st[2] = t3 - t2;
-    st[3] = rs_t;
-    st[4] = tsa_t;
+    st[3] = t4 - t3;
+    st[4] = rs_t;
+    st[5] = ord_t;
     gb_orders_destroy(o);
     gb_resampler_destroy(rs);
     gb_tach_destroy(tach);
     free(tm);
     free(rpm);
     free(tq);
-    free(y);
     free(tsa);
     free(amp);
     return 0;
 }
 
-/* Runs python; returns its "total" and "chain" seconds, or NAN. */
+/* Runs python; returns its "total", "chain" and "read" seconds (wall, CPU), or NAN. */
 static void run_python(const char *h5, size_t S, int repeat, double *total, double *chain,
-                       double *ctotal, double *cchain)
+                       double *ctotal, double *cchain, double *read)
 {
-    *total = *chain = *ctotal = *cchain = NAN;
+    *total = *chain = *ctotal = *cchain = *read = NAN;
     if (system("/usr/bin/python3 -c 'import numpy, scipy, h5py' >/dev/null 2>&1") != 0) {
         printf("python: /usr/bin/python3 with numpy, scipy and h5py not found; ratio skipped\n");
         return;
@@ -217,6 +224,7 @@ static void run_python(const char *h5, size_t S, int repeat, double *total, doub
         sscanf(line, "chain_s %lf", chain);
         sscanf(line, "total_cpu_s %lf", ctotal);
         sscanf(line, "chain_cpu_s %lf", cchain);
+        sscanf(line, "read_s %lf", read);
     }
     pclose(p);
 }
@@ -288,6 +296,7 @@ int main(int argc, char **argv)
 
     /* 1. read + gb_chain_run, the user's path: best of `repeat`, wall and CPU time */
     double t_read = INFINITY, t_chain = INFINITY, c_read = INFINITY, c_chain = INFINITY;
+    double first_read = 0.0, first_chain = 0.0;   /* CPU time of run 1: cold pages */
     gb_recording *rec = NULL;
     gb_chain_result *res = NULL;
     for (int r = 0; r < repeat; r++) {
@@ -310,6 +319,10 @@ int main(int argc, char **argv)
             return 65;
         }
         double t2 = now(), u2 = cpu_s();
+        if (r == 0) {
+            first_read = u1 - u0;
+            first_chain = u2 - u1;
+        }
         t_read = fmin(t_read, t1 - t0);
         t_chain = fmin(t_chain, t2 - t1);
         c_read = fmin(c_read, u1 - u0);
@@ -326,36 +339,66 @@ int main(int argc, char **argv)
     printf("  throughput           %8.1f Msamples/s (8 x %zu samples)\n", 8.0 * (double)n / total / 1e6, n);
     printf("  peak RSS             %8.1f MB (the recording alone: %.1f MB)\n", rss,
            8.0 * (double)n * sizeof(double) / 1048576.0);
+    printf("  first run (fresh process, cold pages), CPU: read %.4f s, chain %.4f s\n", first_read,
+           first_chain);
 
-    /* 2. stage by stage (the same work through the public functions) */
-    double st[5] = { INFINITY, INFINITY, INFINITY, INFINITY, INFINITY }, idx[6];
+    /* 2. stage by stage (the same work through the public functions), then the C chain
+     * reduced to what the numpy one does */
+    double st[6], idx[6], pst[6], pidx[6];
+    for (int k = 0; k < 6; k++)
+        st[k] = pst[k] = INFINITY;
     for (int r = 0; r < repeat; r++) {
-        double one[5];
-        if (staged(rec, S, one, idx) != 0) {
+        double one[6], pone[6];
+        if (staged(rec, S, 0, one, idx) != 0 || staged(rec, S, 1, pone, pidx) != 0) {
             fprintf(stderr, "bench_chain: %s\n", gb_error_message());
             return 65;
         }
-        for (int k = 0; k < 5; k++)
+        for (int k = 0; k < 6; k++) {
             st[k] = fmin(st[k], one[k]);
+            pst[k] = fmin(pst[k], pone[k]);
+        }
     }
-    printf("  stages (CPU time): edges + pulse check + theta spline %.4f s, IAS + cut-off %.4f s, angle grid %.4f s,\n"
-           "          resample 6 channels %.4f s, TSA + orders %.4f s\n", st[0], st[1], st[2], st[3], st[4]);
+    double plain_chain = 0.0;
+    for (int k = 0; k < 6; k++)
+        plain_chain += pst[k];
+    printf("  stages (CPU time): edges + pulse check + theta spline %.4f s, IAS + cut-off %.4f s,\n"
+           "          angle grid %.4f s, resampler plan %.4f s, resample + TSA 6 channels %.4f s, orders %.4f s\n",
+           st[0], st[1], st[2], st[3], st[4], st[5]);
     printf("  index (order 1):");
     for (size_t c = 0; c < res->n_channels; c++)
         printf(" %s %.5f (true %.3f)", res->channels[c].name, res->channels[c].index, amp1((int)c));
     printf("\n");
+    printf("C chain doing only what chain_numpy.py does (linear edges, no anti-alias filter), CPU:\n"
+           "  %.4f s (tach %.4f, grid %.4f, plan %.4f, resample + TSA %.4f); index:", plain_chain, pst[0],
+           pst[2], pst[3], pst[4]);
+    for (int c = 0; c < 6; c++)
+        printf(" %.5f", pidx[c]);
+    printf("\n");
+    printf("what differs: the C chain finds the pulse levels from a histogram with hysteresis and\n"
+           "  refines each edge on the band-limited signal (64-tap sinc + Newton; numpy: linear\n"
+           "  crossing of the min/max midpoint), checks for missing/extra pulses and the spline's\n"
+           "  monotonicity, inverts theta(t) exactly (numpy: a second spline t(theta)), low-passes\n"
+           "  every channel against aliasing (100 dB Kaiser FIR, by FFT) and interpolates it\n"
+           "  band-limited (numpy: cubic spline through the raw samples), and checks for NaN/Inf.\n"
+           "  Both read the same float32 chunks with zlib and build float64 channels.\n");
     gb_chain_result_destroy(res);
     gb_recording_destroy(rec);
 
     if (python) {
-        double pt, pc, pct, pcc;
-        run_python(h5, S, repeat, &pt, &pc, &pct, &pcc);
+        double pt, pc, pct, pcc, pr;
+        run_python(h5, S, repeat, &pt, &pc, &pct, &pcc, &pr);
         if (isfinite(pt)) {
             double ratio = pt / total;
             printf("ratio numpy / C, read + chain: %.1fx wall, %.1fx CPU (target >= %.0fx: %s)\n", ratio,
                    pct / ctotal, TARGET_RATIO, ratio >= TARGET_RATIO ? "met" : "NOT met");
-            if (isfinite(pc))
+            if (isfinite(pc)) {
                 printf("ratio numpy / C, chain only:   %.1fx wall, %.1fx CPU\n", pc / t_chain, pcc / c_chain);
+                printf("ratio numpy / C doing the same work, chain only: %.1fx CPU\n", pcc / plain_chain);
+            }
+            if (isfinite(pr))
+                printf("read: C %.4f s, h5py %.4f s (wall): zlib inflate of the same chunks in both, so\n"
+                       "  read + chain cannot exceed numpy total / C read = %.1fx even with a free chain\n",
+                       t_read, pr, pt / t_read);
         }
     }
     if (keep == NULL) {

@@ -3,9 +3,13 @@
 read the gearbench-recording HDF5 with h5py, tach edges by threshold crossing with
 linear interpolation, IAS, scipy CubicSpline for theta(t) (inverted as a spline of
 t(theta)), CubicSpline resampling of every accelerometer at the angle grid, TSA, rfft.
-No anti-alias filter: this is the plain way, and still slower than the C chain that
-filters. usage: chain_numpy.py FILE.h5 [SAMPLES_PER_REV] [TACH] [REPEAT] -> lines "name value", each
-time the best of REPEAT runs (default 1)."""
+This is the plain way: no anti-alias filter, linear edge crossings with a min/max
+threshold, no pulse check, t(theta) by a second spline instead of inverting theta(t);
+the C chain does all of those (bench_chain prints the differences). Every step is
+vectorised; the time base is built once per (length, rate).
+usage: chain_numpy.py FILE.h5 [SAMPLES_PER_REV] [TACH] [REPEAT] -> lines "name value", each
+time the best of REPEAT runs (default 1); peak_rss_mb is the process's peak."""
+import resource
 import sys
 import time
 
@@ -45,10 +49,13 @@ def run(path, S, tach_name):
     t3 = time.perf_counter()
 
     index = {}
+    time_base = {}
     for name, (y, fsy, p) in chans.items():
         if p != 0 or name == tach_name:
             continue
-        ty = np.arange(y.size) / fsy
+        ty = time_base.get((y.size, fsy))
+        if ty is None:
+            ty = time_base[(y.size, fsy)] = np.arange(y.size) / fsy
         ya = CubicSpline(ty, y)(tq)
         tsa = ya.reshape(revs, S).mean(axis=0)
         amp = 2.0 * np.abs(np.fft.rfft(tsa)) / S
@@ -80,6 +87,7 @@ def main():
     print("chain_cpu_s %.4f" % best["chain_cpu_s"])
     print("total_cpu_s %.4f" % best["total_cpu_s"])
     print("index " + " ".join("%s %.5f" % kv for kv in runs[0]["index"].items()))
+    print("peak_rss_mb %.1f" % (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0))
 
 
 if __name__ == "__main__":
