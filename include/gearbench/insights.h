@@ -13,11 +13,8 @@
  * Units: N for forces, m for the TE, W for powers, rpm for speeds.
  *
  * Thread safety: everything here may run on distinct objects from distinct threads
- * except gb_contributions_analyse / _compute, which run gb_chain_run (FFTW planning)
- * and so must not run concurrently with other FFTW planning: callers running them in
- * OpenMP threads wrap them in `#pragma omp critical(gb_fftw_plan)`, the section every
- * parallel caller in the library shares. gb_sweep_run does that itself (simulations
- * in parallel, analyses serialised). */
+ * (FFTW planning is serialised inside the library); gb_sweep_run runs its points in
+ * parallel itself. */
 #ifndef GEARBENCH_INSIGHTS_H
 #define GEARBENCH_INSIGHTS_H
 

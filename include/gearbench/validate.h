@@ -17,9 +17,8 @@
  * message names the test and the file), GB_ECANTCREAT / GB_EIO (outputs), GB_ECHECK
  * (everything ran, some check failed its tolerance). Nothing here prints.
  * Thread safety: a loaded campaign and a finished validation may be read from any
- * thread; gb_validate_run uses OpenMP itself and must not be called concurrently
- * with other code that plans FFTW (it serialises its own planning with
- * `#pragma omp critical(gb_fftw_plan)`). */
+ * thread; gb_validate_run uses OpenMP itself (FFTW planning is serialised inside
+ * the library, so it may run beside other library calls). */
 #ifndef GEARBENCH_VALIDATE_H
 #define GEARBENCH_VALIDATE_H
 

@@ -6,6 +6,8 @@
 #include "gearbench/error.h"
 
 #include <fftw3.h>
+
+#include "fftw_plan.h"
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -78,8 +80,8 @@ int gb_shape_compare(const double *exp, const double *num, size_t n, gb_shape_me
     if ((rc = zero_mean_unit_peak(exp, n, e, "experimental")) != GB_OK ||
         (rc = zero_mean_unit_peak(num, n, u, "numerical")) != GB_OK)
         goto done;
-    fwd = fftw_plan_dft_r2c_1d((int)n, c, E, FFTW_ESTIMATE);
-    inv = fftw_plan_dft_c2r_1d((int)n, U, c, FFTW_ESTIMATE);
+    fwd = gb_fftw_plan_r2c((int)n, c, E);
+    inv = gb_fftw_plan_c2r((int)n, U, c);
     if (fwd == NULL || inv == NULL) {
         rc = gb_error_set(GB_ENOMEM, "shape compare: cannot plan an FFT of %zu points", n);
         goto done;
@@ -141,9 +143,9 @@ int gb_shape_compare(const double *exp, const double *num, size_t n, gb_shape_me
         memcpy(aligned_num, c, n * sizeof *c);
 done:
     if (fwd != NULL)
-        fftw_destroy_plan(fwd);
+        gb_fftw_destroy(fwd);
     if (inv != NULL)
-        fftw_destroy_plan(inv);
+        gb_fftw_destroy(inv);
     fftw_free(e);
     fftw_free(u);
     fftw_free(c);

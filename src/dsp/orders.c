@@ -5,6 +5,8 @@
 #include "gearbench/error.h"
 
 #include <fftw3.h>
+
+#include "fftw_plan.h"
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,7 +23,7 @@ void gb_orders_destroy(gb_orders *o)
     if (o == NULL)
         return;
     if (o->plan != NULL)
-        fftw_destroy_plan(o->plan);
+        gb_fftw_destroy(o->plan);
     fftw_free(o->in);
     fftw_free(o->out);
     free(o);
@@ -47,7 +49,7 @@ gb_orders *gb_orders_create(size_t samples_per_rev)
         gb_error_set(GB_ENOMEM, "out of memory");
         return NULL;
     }
-    o->plan = fftw_plan_dft_r2c_1d((int)o->n, o->in, o->out, FFTW_ESTIMATE);
+    o->plan = gb_fftw_plan_r2c((int)o->n, o->in, o->out);
     if (o->plan == NULL) {
         gb_orders_destroy(o);
         gb_error_set(GB_ENOMEM, "orders: cannot plan an FFT of %zu points", samples_per_rev);

@@ -15,6 +15,8 @@
 #include "dsp_internal.h"
 
 #include <fftw3.h>
+
+#include "fftw_plan.h"
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -273,9 +275,9 @@ void gb_resampler_destroy(gb_resampler *rs)
     if (rs == NULL)
         return;
     if (rs->fwd != NULL)
-        fftw_destroy_plan(rs->fwd);
+        gb_fftw_destroy(rs->fwd);
     if (rs->inv != NULL)
-        fftw_destroy_plan(rs->inv);
+        gb_fftw_destroy(rs->inv);
     fftw_free(rs->xin);
     fftw_free(rs->y0);
     fftw_free(rs->y1);
@@ -361,8 +363,8 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
         gb_error_set(GB_ENOMEM, "out of memory");
         return NULL;
     }
-    rs->fwd = fftw_plan_dft_r2c_1d((int)nfft, rs->xin, rs->X, FFTW_ESTIMATE);
-    rs->inv = fftw_plan_dft_c2r_1d((int)nfft, rs->Y, rs->y0, FFTW_ESTIMATE);
+    rs->fwd = gb_fftw_plan_r2c((int)nfft, rs->xin, rs->X);
+    rs->inv = gb_fftw_plan_c2r((int)nfft, rs->Y, rs->y0);
     if (rs->fwd == NULL || rs->inv == NULL) {
         gb_resampler_destroy(rs);
         gb_error_set(GB_ENOMEM, "resampler: cannot plan an FFT of %zu points", nfft);

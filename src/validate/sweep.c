@@ -386,10 +386,8 @@ static void run_point(const gb_sweep *s, const gb_contrib_options *analysis, gb_
     int rc = gb_sweep_point_params(s, pt->index, &p);
     if (rc == GB_OK)
         rc = gb_contributions_simulate(&p, &rec, NULL, NULL);
-    if (rc == GB_OK) {
-#pragma omp critical(gb_fftw_plan)
+    if (rc == GB_OK)
         rc = gb_contributions_analyse(rec, analysis, &pt->result);
-    }
     gb_recording_destroy(rec);
     pt->status = rc;
     if (rc != GB_OK) {

@@ -2,8 +2,8 @@
  * bench recording and the simulation of its operating point go through the very same
  * chain (gb_chain_run, the gear tach, the TE of Eq. 22, its TSA and orders); then check
  * 1 (TSA shapes) per test and check 2 (Index_TSA series over speed and torque).
- * Tests run in parallel (OpenMP); FFTW planning is serialised by the named critical
- * section gb_fftw_plan, since only fftw_execute is thread-safe. */
+ * Tests run in parallel (OpenMP); the library serialises FFTW planning itself
+ * (src/dsp/fftw_plan.c), so whole chains run concurrently. */
 #include "gearbench/validate.h"
 #include "gearbench/error.h"
 #include "gearbench/output.h"
@@ -67,19 +67,14 @@ static int resolve_ppr(int given, const gb_channel *ch, int fallback)
     return fallback;
 }
 
-/* orders of one TSA; the plan is made, used and destroyed under the planning lock */
+/* orders of one TSA */
 static int orders_of(const double *tsa, size_t S, double *amp)
 {
-    int rc = GB_OK;
-#pragma omp critical(gb_fftw_plan)
-    {
-        gb_orders *o = gb_orders_create(S);
-        if (o == NULL)
-            rc = gb_error_code();
-        else
-            rc = gb_orders_execute(o, tsa, amp, NULL);
-        gb_orders_destroy(o);
-    }
+    gb_orders *o = gb_orders_create(S);
+    if (o == NULL)
+        return gb_error_code();
+    int rc = gb_orders_execute(o, tsa, amp, NULL);
+    gb_orders_destroy(o);
     return rc;
 }
 
@@ -110,15 +105,9 @@ static int process_recording(const gb_recording *rec, const proc_setup *ps, gb_r
     co.mesh_order = ps->mesh_order;
     co.channels = ps->channels;
     co.n_channels = ps->n_channels;
-    int rc = GB_OK;
-#pragma omp critical(gb_fftw_plan)
-    {
-        out->chain = gb_chain_run(rec, &co);
-        if (out->chain == NULL)
-            rc = gb_error_code();
-    }
-    if (rc != GB_OK)
-        return rc;
+    out->chain = gb_chain_run(rec, &co);
+    if (out->chain == NULL)
+        return gb_error_code();
 
     gb_tach_options go;
     gb_tach_options_init(&go, out->gear_ppr);
@@ -154,7 +143,7 @@ static int process_recording(const gb_recording *rec, const proc_setup *ps, gb_r
         free(te);
         return gb_error_set(GB_ENOMEM, "out of memory");
     }
-    rc = gb_te_compute(cr->tach, out->gear_tach, &ps->geom, cr->t_query + r0 * S, m, te);
+    int rc = gb_te_compute(cr->tach, out->gear_tach, &ps->geom, cr->t_query + r0 * S, m, te);
     if (rc == GB_OK)
         rc = gb_tsa_compute(te, out->te_revolutions, S, out->te_tsa);
     free(te);
@@ -196,9 +185,7 @@ static double rms_about_mean(const double *x, size_t n)
 static int shape_of(const double *exp, const double *num, size_t n, gb_shape_metrics *m,
                     double *aligned)
 {
-    int rc;
-#pragma omp critical(gb_fftw_plan)
-    rc = gb_shape_compare(exp, num, n, m, aligned);
+    int rc = gb_shape_compare(exp, num, n, m, aligned);
     if (rc != GB_OK) {
         m->correlation = m->nrmse = m->shift_deg = NAN;
         m->shift_samples = 0;
@@ -325,7 +312,6 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
         gb_contrib_options_init(&cop);
         cop.samples_per_rev = S;
         cop.mesh_order = ss->model.mesh_order;
-#pragma omp critical(gb_fftw_plan)
         rc = gb_contributions_analyse(sim, &cop, &tr->contrib);
         if (rc != GB_OK)
             gb_error_prefix("force contributions: ");
