@@ -156,6 +156,27 @@ double gb_shaft_angle_at(const gb_shaft_angle *sa, double t)
     return sa->y[i] + u * (sa->s[i] + u * (c2 + u * c3));
 }
 
+double gb_shaft_angle_at_walk(const gb_shaft_angle *sa, double t, gb_shaft_angle_walk *w)
+{
+    if (sa == NULL || isnan(t))
+        return NAN;
+    t = clamp_t(sa, t);
+    /* find_piece's answer: the largest i <= n - 2 with t_i <= t; the walk's piece or
+     * the next one when t ascends, a binary search otherwise */
+    size_t i = w->i, last = sa->n - 2;
+    if (i > last || !(sa->t[i] <= t))
+        i = find_piece(sa, t);
+    else if (i < last && !(t < sa->t[i + 1]))
+        i = i + 1 < last && !(t < sa->t[i + 2]) ? find_piece(sa, t) : i + 1;
+    if (i != w->i || !w->ready) {
+        w->i = i;
+        w->ready = 1;
+        piece(sa, i, &w->c2, &w->c3);
+    }
+    double u = t - sa->t[i];
+    return sa->y[i] + u * (sa->s[i] + u * (w->c2 + u * w->c3));
+}
+
 double gb_shaft_angle_speed(const gb_shaft_angle *sa, double t)
 {
     if (sa == NULL || isnan(t))

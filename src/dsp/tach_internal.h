@@ -38,6 +38,16 @@ double gb_theta_curve_eval(const gb_theta_curve *c, double t);
  * solved on the linear extensions. */
 double gb_theta_curve_invert(const gb_theta_curve *c, double target, size_t *cursor);
 
+/* gb_shaft_angle_at (the same bits) walking: *w (zero-initialised, one per spline)
+ * keeps the piece of the last call and its coefficients, so that ascending times cost
+ * O(1) each instead of a binary search and two divisions. Any order works. */
+typedef struct gb_shaft_angle_walk {
+    size_t i;
+    int ready;
+    double c2, c3;
+} gb_shaft_angle_walk;
+double gb_shaft_angle_at_walk(const gb_shaft_angle *sa, double t, gb_shaft_angle_walk *w);
+
 /* gb_shaft_angle_times for the angles theta0 + 2 pi j / per_rev, j < m, computed
  * exactly as a caller would fill them (the same bits), without the array. GB_EINVAL
  * when an angle leaves the spline's range. */

@@ -3,6 +3,7 @@
  * removed. Sign: the model's mesh compression delta (positive when the worm leads). */
 #include "gearbench/tach.h"
 #include "gearbench/error.h"
+#include "tach_internal.h"
 
 #include <math.h>
 
@@ -48,9 +49,12 @@ int gb_te_compute(const gb_tach *worm, const gb_tach *gear, const gb_te_geometry
     const double c2rg = cos(g->pressure_angle_rad) * cos(lambda) * g->gear_radius_m;
     const double tc = t_query[0];   /* centre the time axis for a well-conditioned fit */
     double st = 0.0, stt = 0.0, sy = 0.0, sty = 0.0;
+    /* the grid ascends: each spline walked, not searched */
+    gb_shaft_angle_walk ww = { 0, 0, 0.0, 0.0 }, wg = { 0, 0, 0.0, 0.0 };
     for (size_t j = 0; j < m; j++) {
         double t = t_query[j];
-        double v = c2rg * (ratio * gb_shaft_angle_at(sw, t) - gb_shaft_angle_at(sg, t));
+        double v = c2rg * (ratio * gb_shaft_angle_at_walk(sw, t, &ww) -
+                           gb_shaft_angle_at_walk(sg, t, &wg));
         te[j] = v;
         double u = t - tc;
         st += u;
