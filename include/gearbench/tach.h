@@ -135,7 +135,8 @@ void gb_shaft_angle_range(const gb_shaft_angle *sa, double *t0, double *t1,
                           double *theta0, double *theta1);
 /* Inverse: t_out[i] = t with theta(t) = theta[i], for theta ascending (non-decreasing)
  * within the knot range (GB_EINVAL otherwise); walks the knots and solves each piece by
- * bracketed Newton, O(m + n). t_out may not alias theta. Thread-safe. */
+ * bracketed Newton from the cubic's third-order series reversion (one step on a real
+ * shaft), to rounding level, O(m + n). t_out may not alias theta. Thread-safe. */
 int gb_shaft_angle_times(const gb_shaft_angle *sa, const double *theta, size_t m, double *t_out);
 
 /* ---- the tachometer: pulses -> checked edges -> angles -> theta(t), IAS -------- */
