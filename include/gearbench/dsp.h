@@ -36,8 +36,8 @@ typedef struct gb_resampler gb_resampler;
  * less than 1e-5.
  * Near the ends (within gb_resampler_margin) the signal is extended by reflection and
  * the output is less accurate. NULL on error (GB_EINVAL: bad rate, n_in, cut-off or
- * a time out of range / not ascending; GB_ENOMEM). Create from one thread at a time
- * (FFTW planning). */
+ * a time out of range / not ascending; GB_ENOMEM). Thread-safe: FFTW planning is
+ * serialised inside the library. */
 gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query, size_t n_out,
                                   double cutoff_hz);
 /* y[n_out] from x[n_in] (x, y must not overlap); GB_EDATA on NaN/Inf in x (message
@@ -69,8 +69,8 @@ int gb_tsa_compute(const double *y, size_t revolutions, size_t samples_per_rev, 
 
 typedef struct gb_orders gb_orders;
 /* FFTW r2c plan for S-sample TSAs (S even, in [4, 2^30]; GB_EINVAL otherwise);
- * FFTW_ESTIMATE, so results are reproducible bit for bit. Create from one thread at
- * a time. */
+ * FFTW_ESTIMATE, so results are reproducible bit for bit. Thread-safe (planning is
+ * serialised inside the library). */
 gb_orders *gb_orders_create(size_t samples_per_rev);
 /* amplitude[S/2]: single-sided peak amplitudes, amplitude[0] = mean (signed),
  * amplitude[k] = A for A cos(k theta + phi), 1 <= k < S/2 (the Nyquist order S/2 is
@@ -96,7 +96,7 @@ typedef struct gb_shape_metrics {
 } gb_shape_metrics;
 /* aligned_num[n] (may be NULL) receives num normalised and shifted. GB_EDATA when a
  * TSA is constant or not finite, GB_EINVAL for n < 2. Allocates and plans FFTW
- * (FFTW_ESTIMATE): not to be called concurrently with other FFTW planning. */
+ * (FFTW_ESTIMATE; planning is serialised inside the library): thread-safe. */
 int gb_shape_compare(const double *exp, const double *num, size_t n, gb_shape_metrics *m,
                      double *aligned_num);
 
@@ -154,7 +154,8 @@ typedef struct gb_chain_result {
  *   resampler per distinct rate and length), TSA, orders, index = orders[mesh_order].
  * mean_rpm is the mean speed over the analysed revolutions. NaN/Inf in a selected
  * channel fails with GB_EDATA naming it. S even in [4, 2^24], 1 <= mesh_order < S/2
- * (GB_EINVAL). NULL on error. Not thread-safe (plans FFTW). */
+ * (GB_EINVAL). NULL on error. Thread-safe (FFTW planning is serialised inside the
+ * library), so several chains may run at once. */
 gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *opt);
 void gb_chain_result_destroy(gb_chain_result *res);
 
