@@ -27,7 +27,7 @@
 #define TARGET_CVODE_S 0.05   /* "a few tens of milliseconds" */
 #define TARGET_RATIO 200.0
 #define RK4_COMPARABLE 2.0    /* "comparable": within 2x of CVODE at beta 5e-4 s */
-/* Agreement: the tolerance study in docs/readme/model.md moves the mesh-order indices by
+/* Agreement: the tolerance study in docs/model.md moves the mesh-order indices by
  * <= 1e-4 relative between rtol 1e-6 and 1e-10, so two integrators at rtol 1e-6 may differ
  * by a few 1e-4; the mean torque is a static quantity, fixed to ~1e-9 by the statics. */
 #define AGREE_INDEX 1e-3

@@ -32,7 +32,7 @@ typedef struct gb_resampler gb_resampler;
  * The interpolation is band-limited (y upsampled by 2 through the same FFT pass, then
  * a 16-tap windowed sinc): measured, a tone read at arbitrary times is within 2.3e-5
  * of its amplitude up to min(cutoff_hz, 0.45 fs), i.e. 0.9 of Nyquist, and order
- * amplitudes of a TSA within 1e-5 (docs/readme/angle.md); the stop band leaves
+ * amplitudes of a TSA within 1e-5 (docs/angle.md); the stop band leaves
  * less than 1e-5.
  * Near the ends (within gb_resampler_margin) the signal is extended by reflection and
  * the output is less accurate. NULL on error (GB_EINVAL: bad rate, n_in, cut-off or

@@ -149,7 +149,7 @@ typedef struct gb_synth_tone {
 } gb_synth_tone;
 
 /* Everything the synthetic bench adds, with the documented defaults of the shipped
- * campaign (gb_synth_config_init; the numbers are in docs/readme/synth.md). */
+ * campaign (gb_synth_config_init; the numbers are in docs/synth.md). */
 typedef struct gb_synth_config {
     uint64_t seed;                              /* 1 */
     double duration_s;                          /* recorded per test (s); 0: `revolutions`

@@ -37,7 +37,7 @@ stdout_has() { grep -qF -- "$1" out || fail "stdout lacks '$1'"; }
 # --- the shipped pipeline: FE estimate -> surface, bit for bit
 expect 0 "shipped FE estimate -> surface" -- "$G" stiffness "$FE" -o surf.csv
 cmp -s surf.csv "$SURF" && pass "surface identical to datasets/mesh-stiffness.csv" \
-    || fail "surface differs from datasets/mesh-stiffness.csv (regenerate it, see docs/readme/mesh.md)"
+    || fail "surface differs from datasets/mesh-stiffness.csv (regenerate it, see docs/mesh.md)"
 stdout_has "48 pitch x 16 delta points"
 expect 0 "surface to stdout" -- "$G" stiffness "$FE"
 cmp -s out "$SURF" && pass "stdout surface identical" || fail "stdout surface differs"
