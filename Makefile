@@ -10,7 +10,7 @@ GEARBENCH = $(BUILD)/gearbench
 DEB_PACKAGES = build-essential cmake pkg-config libfftw3-dev libsndfile1-dev libhdf5-dev \
                libcmocka-dev libgsl-dev zlib1g-dev libsundials-dev liblapacke-dev liblapack-dev \
                libjansson-dev libinih-dev python3 python3-numpy python3-scipy python3-h5py \
-               chromium fonts-dejavu-core
+               chromium fonts-dejavu-core fonts-liberation
 
 .PHONY: all deps build test test-asan demo bench clean
 all: build
