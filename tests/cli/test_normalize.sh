@@ -2,38 +2,7 @@
 # End-to-end `gearbench normalize` (SPEC 3.9): values on the command line (negative
 # ones too) and from a CSV column (quoted header, CRLF line ends), divided by the
 # largest magnitude; JSON form; exit codes of bad input (64, 65, 66).
-set -u
-G="${1:-${GEARBENCH:-}}"
-PY=/usr/bin/python3
-[ -x "$G" ] || { echo "usage: test_normalize.sh /path/to/gearbench" >&2; exit 2; }
-G=$(readlink -f "$G")
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-cd "$T"
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-pass() { echo "ok: $*"; }
-# expect CODE DESCRIPTION -- command...: run, keep stdout/stderr in out/err.
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" >out 2>err
-    local rc=$?
-    if [ "$rc" -ne "$want" ]; then
-        fail "$what: exit $rc, expected $want; stderr: $(cat err)"
-        return 1
-    fi
-    pass "$what (exit $rc)"
-}
-stderr_has() { grep -qF -- "$1" err || fail "stderr lacks '$1': $(cat err)"; }
-check() {
-    local what=$1 r
-    r=$("$PY" -c "import json,sys,math
-d=json.load(open('out'))
-$2
-print('ok')" 2>&1) || true
-    [ "$r" = ok ] && pass "$what" || fail "$what: $r"
-}
+source "$(dirname "$0")/lib.sh"
 
 expect 0 "values" -- "$G" normalize 1.2 3.4 5.6
 [ "$(cat out)" = "$(printf '0.2142857142857143\n0.60714285714285721\n1')" ] && pass "one per line, in order" \
