@@ -238,10 +238,11 @@ static void summary_section(page *pg)
 
     /* check 1 per test */
     static const char *const h1[] = {"Test", "Speed (rpm)", "Torque (N m)", "Mean rpm exp / model",
-                                     "Revolutions exp / model", "Pulses repaired", "TE correlation",
+                                     "Revolutions exp / model", "Pulses repaired worm / gear", "TE correlation",
                                      "TE nrmse", "TE rms exp / model", "TE shift (deg)", "Check 1"};
     keep(pg, gb_report_table_begin(pg->r, "summary-check1", "Check 1 per test: TE shape and "
-                                   "magnitude (and the paired channels when their tolerances are set)",
+                                   "magnitude (and the paired channels when their tolerances are set); pulses "
+                                   "repaired as missing+extra edges of each tach",
                                    h1, 11));
     for (size_t i = 0; i < v->n_tests && pg->rc == GB_OK; i++) {
         const gb_test_result *t = &v->tests[i];
@@ -252,8 +253,7 @@ static void summary_section(page *pg)
                  fmt(t->num.chain->mean_rpm, 6, r2, sizeof r2));
         snprintf(rev, sizeof rev, "%zu / %zu", t->exp.chain->revolutions, t->num.chain->revolutions);
         const gb_pulse_report *rw = gb_tach_report(t->exp.chain->tach), *rg = gb_tach_report(t->exp.gear_tach);
-        snprintf(pul, sizeof pul, "worm %zu+%zu, gear %zu+%zu", rw->missing, rw->extra, rg->missing,
-                 rg->extra);
+        snprintf(pul, sizeof pul, "%zu+%zu / %zu+%zu", rw->missing, rw->extra, rg->missing, rg->extra);
         fmt(t->te.correlation, 4, co, sizeof co);
         fmt(t->te.nrmse, 3, nr, sizeof nr);
         fmt(t->te.shift_deg, 4, sh, sizeof sh);
