@@ -26,7 +26,7 @@ typedef struct gb_mesh_surface gb_mesh_surface;
 gb_mesh_surface *gb_mesh_surface_create(const double *p, size_t np, const double *delta,
                                         size_t nd, const double *k);
 /* A constant stiffness k (N/m, > 0 and finite) with contact loss: a 1 x 1 grid at
- * (p = 0, delta = GB_MESH_CONSTANT_DELTA_M), the delta being only a placeholder. */
+ * (p = 0, delta = GB_MESH_CONSTANT_DELTA_M); the value does not depend on that delta. */
 #define GB_MESH_CONSTANT_DELTA_M 1e-6
 gb_mesh_surface *gb_mesh_surface_constant(double k);
 /* Load the long-form CSV `pitch_fraction,delta_m,stiffness_N_per_m` (any row order,

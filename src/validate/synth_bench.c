@@ -666,9 +666,9 @@ int gb_synth_campaign(const gb_synth_config *cfg, const gb_synth_campaign_option
     if (rel == NULL)
         return gb_error_set(GB_ECANTCREAT, "cannot resolve '%s' against '%s': %s", params_path, dir,
                             strerror(errno));
-    size_t total = 0, todo = 0, done = 0;
+    size_t total = 0, n_files = 0, done = 0;
     for (size_t i = 0; i <= cfg->n_tests; i++)
-        todo += (size_t)want[i];
+        n_files += (size_t)want[i];
     for (size_t i = 0; i <= cfg->n_tests && rc == GB_OK; i++) {
         if (!want[i])
             continue;
@@ -694,7 +694,7 @@ int gb_synth_campaign(const gb_synth_config *cfg, const gb_synth_campaign_option
         gb_recording_destroy(rec);
         done++;
         if (rc == GB_OK && opt->progress != NULL &&
-            opt->progress((double)done / (double)(todo + 1), opt->progress_user))
+            opt->progress((double)done / (double)(n_files + 1), opt->progress_user))
             rc = gb_error_set(GB_EINVAL, "cancelled");
     }
     if (rc == GB_OK)
