@@ -5,30 +5,8 @@
 # equal to --json, -o FILE.csv, the text table, --help, and the exit codes of bad input
 # (64 usage, 66 missing parameter file, 73 cannot create, 78 bad parameters), never a
 # partial output file.
-set -u
-G="${1:-${GEARBENCH:-}}"
-PY=/usr/bin/python3
-[ -x "$G" ] || { echo "usage: test_contributions.sh /path/to/gearbench" >&2; exit 2; }
-G=$(readlink -f "$G")
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-cd "$T"
+source "$(dirname "$0")/lib.sh"
 export GB_NO_PROGRESS=1
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-pass() { echo "ok: $*"; }
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" >out 2>err
-    local rc=$?
-    if [ "$rc" -ne "$want" ]; then
-        fail "$what: exit $rc, expected $want; stderr: $(cat err)"
-        return 1
-    fi
-    pass "$what (exit $rc)"
-}
-stderr_has() { grep -qF -- "$1" err || fail "stderr lacks '$1': $(cat err)"; }
 
 expect 0 "--json" -- "$G" contributions --duration 0.3 --json
 cp out c.json

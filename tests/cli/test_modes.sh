@@ -3,29 +3,7 @@
 # eigen-analysis of K = k_m v v^T + supports and M built here from the paper's values
 # at the mesh stiffness the command reports; the worm torsion mode on top, overdamped
 # at beta = 5e-4 s; Rayleigh ratios; the RK4 step limit; the text table; exit codes.
-set -u
-G="${1:-${GEARBENCH:-}}"
-PY=/usr/bin/python3
-[ -x "$G" ] || { echo "usage: test_modes.sh /path/to/gearbench" >&2; exit 2; }
-G=$(readlink -f "$G")
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-cd "$T"
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-pass() { echo "ok: $*"; }
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" >out 2>err
-    local rc=$?
-    if [ "$rc" -ne "$want" ]; then
-        fail "$what: exit $rc, expected $want; stderr: $(cat err)"
-        return 1
-    fi
-    pass "$what (exit $rc)"
-}
-stderr_has() { grep -qF -- "$1" err || fail "stderr lacks '$1': $(cat err)"; }
+source "$(dirname "$0")/lib.sh"
 
 check_json() { # $1 = beta
 "$PY" - "$1" <<'EOF'

@@ -5,32 +5,8 @@
 # commands exist); rk4 refused at the paper's beta and accepted at 1e-5 s; and every bad
 # input with its exit code (64 usage, 66 missing file, 73 cannot create, 78 bad
 # configuration), never leaving a partial output file.
-set -u
-G="${1:-${GEARBENCH:-}}"
-PY=/usr/bin/python3
-[ -x "$G" ] || { echo "usage: test_simulate.sh /path/to/gearbench" >&2; exit 2; }
-G=$(readlink -f "$G")
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-cd "$T"
+source "$(dirname "$0")/lib.sh"
 export GB_NO_PROGRESS=1
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-pass() { echo "ok: $*"; }
-
-# expect CODE DESCRIPTION -- command...: run, keep stdout/stderr in out/err.
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" >out 2>err
-    local rc=$?
-    if [ "$rc" -ne "$want" ]; then
-        fail "$what: exit $rc, expected $want; stderr: $(cat err)"
-        return 1
-    fi
-    pass "$what (exit $rc)"
-}
-stderr_has() { grep -qF -- "$1" err || fail "stderr lacks '$1': $(cat err)"; }
 no_debris() {
     local left
     left=$(ls -A | grep -v -e '^out$' -e '^err$' -e '^sim.h5$' -e '^sim.csv$' -e '^bad.ini$' -e '^rk4.h5$' -e '^env.ini$' || true)

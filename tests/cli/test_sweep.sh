@@ -5,30 +5,8 @@
 # sweep.json / sweep.csv / sweep.html byte for byte; merge refusals; the exit codes
 # of bad input (64 usage and bad shards, 65 parts that do not merge, 66 a missing
 # folder, 73 cannot create DIR, 78 unknown key or bad value in --vary).
-set -u
-G="${1:-${GEARBENCH:-}}"
-PY=/usr/bin/python3
-[ -x "$G" ] || { echo "usage: test_sweep.sh /path/to/gearbench" >&2; exit 2; }
-G=$(readlink -f "$G")
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-cd "$T"
+source "$(dirname "$0")/lib.sh"
 export GB_NO_PROGRESS=1
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-pass() { echo "ok: $*"; }
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" >out 2>err
-    local rc=$?
-    if [ "$rc" -ne "$want" ]; then
-        fail "$what: exit $rc, expected $want; stderr: $(cat err)"
-        return 1
-    fi
-    pass "$what (exit $rc)"
-}
-stderr_has() { grep -qF -- "$1" err || fail "stderr lacks '$1': $(cat err)"; }
 same_dirs() {
     for f in sweep.json sweep.csv sweep.html; do
         cmp -s "$1/$f" "$2/$f" || { fail "$3: $f differs"; return 1; }
