@@ -75,7 +75,7 @@ static double amp1(int c)
     return 0.5 * (double)(c + 1);
 }
 
-static int synthesise(const char *path, double seconds, int float32)
+static int synthesise(const char *path, double seconds, int float32, int deflate)
 {
     const size_t n = (size_t)(seconds * FS);
     const double theta_rate = 5000.0;
@@ -112,7 +112,7 @@ static int synthesise(const char *path, double seconds, int float32)
             goto fail;
     }
     gb_recording_set_meta_number(rec, "speed_rpm", RPM);
-    gb_write_options wo = { GB_FORMAT_HDF5, float32, -1 };
+    gb_write_options wo = { GB_FORMAT_HDF5, float32, deflate };
     if (gb_recording_write(rec, path, &wo) != GB_OK)
         goto fail;
     gb_recording_destroy(rec);
@@ -170,20 +170,28 @@ static int staged(const gb_recording *rec, size_t S, int plain, double *st, doub
     gb_orders *o = gb_orders_create(S);
     if (rs == NULL || tsa == NULL || amp == NULL || o == NULL)
         return 1;
-    double rs_t = 0.0, ord_t = 0.0;
+    /* the six channels resampled together, as gb_chain_run does */
+    const double *xs[6];
+    double *tsas[6];
     for (int c = 0; c < 6; c++) {
         gb_channel ch;
         gb_recording_get(rec, ACC[c], &ch);
-        double a = cpu_s();
-        if (gb_resampler_execute_tsa(rs, ch.data, S, tsa) != GB_OK)
+        xs[c] = ch.data;
+        tsas[c] = malloc(S * sizeof *tsas[c]);
+        if (tsas[c] == NULL)
             return 1;
-        double b = cpu_s();
-        if (gb_orders_execute(o, tsa, amp, NULL) != GB_OK)
-            return 1;
-        ord_t += cpu_s() - b;
-        rs_t += b - a;
-        index[c] = amp[1];
     }
+    double a = cpu_s();
+    if (gb_resampler_execute_tsa_many(rs, xs, 6, S, tsas, NULL) != GB_OK)
+        return 1;
+    double b = cpu_s();
+    for (int c = 0; c < 6; c++) {
+        if (gb_orders_execute(o, tsas[c], amp, NULL) != GB_OK)
+            return 1;
+        index[c] = amp[1];
+        free(tsas[c]);
+    }
+    double rs_t = b - a, ord_t = cpu_s() - b;
     st[0] = t1 - t0;
     st[1] = t2 - t1;
     st[2] = t3 - t2;
@@ -233,7 +241,7 @@ int main(int argc, char **argv)
 {
     double seconds = 60.0;
     size_t S = 1024;
-    int float32 = 1, python = 1, repeat = 3;
+    int float32 = 1, python = 1, repeat = 3, deflate = -1;
     const char *keep = NULL;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--seconds") == 0 && i + 1 < argc)
@@ -242,6 +250,8 @@ int main(int argc, char **argv)
             S = (size_t)atol(argv[++i]);
         else if (strcmp(argv[i], "--float64") == 0)
             float32 = 0;
+        else if (strcmp(argv[i], "--deflate") == 0 && i + 1 < argc)
+            deflate = atoi(argv[++i]);
         else if (strcmp(argv[i], "--keep") == 0 && i + 1 < argc)
             keep = argv[++i];
         else if (strcmp(argv[i], "--repeat") == 0 && i + 1 < argc)
@@ -286,7 +296,7 @@ int main(int argc, char **argv)
     double ts = now();
     pid_t pid = fork();
     if (pid == 0)
-        _exit(synthesise(h5, seconds, float32));
+        _exit(synthesise(h5, seconds, float32, deflate));
     int status = 0;
     if (pid < 0 || waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
         fprintf(stderr, "bench_chain: synthesis failed\n");

@@ -429,6 +429,55 @@ static void bad_arguments_are_refused(void **state)
     gb_resampler_destroy(rs);
 }
 
+/* Several channels resampled together give each channel's TSA exactly as alone (the
+ * shared weights change no bit), with and without the anti-alias filter; a NaN in one
+ * of them names it; bad arguments are refused. */
+static void many_channels_equal_one_at_a_time(void **state)
+{
+    (void)state;
+    const size_t n = 40000, S = 64, revs = 20, m = S * revs, nch = 3;
+    double *x[3], *tsa_many[3], one[64], *tq = malloc(m * sizeof *tq);
+    assert_non_null(tq);
+    for (size_t c = 0; c < nch; c++) {
+        x[c] = malloc(n * sizeof *x[c]);
+        tsa_many[c] = malloc(S * sizeof *tsa_many[c]);
+        assert_non_null(x[c]);
+        assert_non_null(tsa_many[c]);
+        for (size_t i = 0; i < n; i++)
+            x[c][i] = sin(0.013 * (double)((c + 1) * i)) + 0.1 * (double)((i * (c + 3)) % 11);
+    }
+    /* one revolution per 1500 samples, from 0.1 s */
+    for (size_t i = 0; i < m; i++)
+        tq[i] = 0.1 + 1500.0 / FS * (double)i / (double)S;
+    const double cutoffs[2] = { 0.0, 0.2 * FS };
+    for (int k = 0; k < 2; k++) {
+        gb_resampler *rs = gb_resampler_create(FS, n, tq, m, cutoffs[k]);
+        assert_non_null(rs);
+        const double *xc[3] = { x[0], x[1], x[2] };
+        assert_int_equal(gb_resampler_execute_tsa_many(rs, xc, nch, S, tsa_many, NULL), GB_OK);
+        for (size_t c = 0; c < nch; c++) {
+            assert_int_equal(gb_resampler_execute_tsa(rs, x[c], S, one), GB_OK);
+            assert_memory_equal(one, tsa_many[c], S * sizeof one[0]);
+        }
+        size_t failed = 99;
+        x[1][777] = NAN;
+        assert_int_equal(gb_resampler_execute_tsa_many(rs, xc, nch, S, tsa_many, &failed), GB_EDATA);
+        assert_int_equal(failed, 1);
+        assert_non_null(strstr(gb_error_message(), "sample 777"));
+        x[1][777] = 0.0;
+        assert_int_equal(gb_resampler_execute_tsa_many(rs, xc, 0, S, tsa_many, NULL), GB_EINVAL);
+        assert_int_equal(gb_resampler_execute_tsa_many(rs, xc, nch, S + 2, tsa_many, NULL), GB_EINVAL);
+        const double *holes[2] = { x[0], NULL };
+        assert_int_equal(gb_resampler_execute_tsa_many(rs, holes, 2, S, tsa_many, NULL), GB_EINVAL);
+        gb_resampler_destroy(rs);
+    }
+    for (size_t c = 0; c < nch; c++) {
+        free(x[c]);
+        free(tsa_many[c]);
+    }
+    free(tq);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -437,6 +486,7 @@ int main(void)
         cmocka_unit_test(pass_band_is_flat),
         cmocka_unit_test(no_order_above_half_s_aliases),
         cmocka_unit_test(ends_and_repeatability),
+        cmocka_unit_test(many_channels_equal_one_at_a_time),
         cmocka_unit_test(cutoff_and_margin),
         cmocka_unit_test(bad_arguments_are_refused),
     };

@@ -49,6 +49,14 @@ int gb_resampler_execute(gb_resampler *rs, const double *x, double *y);
  * GB_EDATA on NaN/Inf in x. Never allocates. */
 int gb_resampler_execute_tsa(gb_resampler *rs, const double *x, size_t samples_per_rev,
                              double *tsa);
+/* The TSAs of several channels of this rate and length at once: tsa[c][S] from x[c],
+ * c < n_channels, each the same bits as gb_resampler_execute_tsa on x[c] alone. Every
+ * query's interpolation weights are formed once for all the channels, which is what
+ * makes it faster than one channel at a time. Allocates one 2x-grid buffer per channel
+ * (about 64 KB; GB_ENOMEM). GB_EDATA on NaN/Inf, with *failed (may be NULL) set to the
+ * channel at fault; GB_EINVAL as gb_resampler_execute_tsa or for a NULL channel. */
+int gb_resampler_execute_tsa_many(gb_resampler *rs, const double *const *x, size_t n_channels,
+                                  size_t samples_per_rev, double *const *tsa, size_t *failed);
 void gb_resampler_destroy(gb_resampler *rs);
 
 /* The anti-alias cut-off (Hz) for S samples per revolution at the lowest speed seen

@@ -90,6 +90,40 @@ static int select_channels(const gb_recording *rec, const gb_chain_options *opt,
     return GB_OK;
 }
 
+/* The TSAs of the selected channels, each slot's channels resampled together (the
+ * TSA summed as it is resampled); a NaN/Inf names its channel. */
+static int resample_slots(const gb_recording *rec, const size_t *sel, size_t nsel,
+                          const rs_slot *slots, size_t nslots, const size_t *slot_of, size_t S,
+                          gb_chain_channel *out)
+{
+    const double **x = malloc((nsel > 0 ? nsel : 1) * sizeof *x);
+    double **tsa = malloc((nsel > 0 ? nsel : 1) * sizeof *tsa);
+    size_t *who = malloc((nsel > 0 ? nsel : 1) * sizeof *who);
+    int rc = GB_OK;
+    if (x == NULL || tsa == NULL || who == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    for (size_t k = 0; k < nslots && rc == GB_OK; k++) {
+        size_t m = 0;
+        for (size_t i = 0; i < nsel; i++) {
+            if (slot_of[i] != k)
+                continue;
+            gb_channel ch;
+            gb_recording_channel(rec, sel[i], &ch);
+            x[m] = ch.data;
+            tsa[m] = out[i].tsa;
+            who[m++] = i;
+        }
+        size_t failed = 0;
+        rc = gb_resampler_execute_tsa_many(slots[k].rs, x, m, S, tsa, &failed);
+        if (rc == GB_EDATA)
+            gb_error_prefix("channel '%s': ", out[who[failed]].name);
+    }
+    free(x);
+    free(tsa);
+    free(who);
+    return rc;
+}
+
 gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *opt)
 {
     if (rec == NULL || opt == NULL) {
@@ -130,7 +164,7 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
     rs_slot *slots = calloc(nsel > 0 ? nsel : 1, sizeof *slots);
     double *t_mid = NULL, *rpm = NULL;
     gb_orders *orders = NULL;
-    size_t nslots = 0;
+    size_t nslots = 0, *slot_of = NULL;
     int ok = 0;
     if (res == NULL || slots == NULL) {
         gb_error_set(GB_ENOMEM, "out of memory");
@@ -203,6 +237,11 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
         gb_error_set(GB_ENOMEM, "out of memory");
         goto done;
     }
+    slot_of = calloc(nsel > 0 ? nsel : 1, sizeof *slot_of);
+    if (slot_of == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
     for (size_t i = 0; i < nsel; i++) {
         gb_channel ch;
         gb_recording_channel(rec, sel[i], &ch);
@@ -218,25 +257,37 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
             gb_error_set(GB_ENOMEM, "out of memory");
             goto done;
         }
-        gb_resampler *rs = NULL;
-        for (size_t k = 0; k < nslots; k++)
-            if (slots[k].fs == ch.sample_rate && slots[k].n == ch.length)
-                rs = slots[k].rs;
-        if (rs == NULL) {
-            rs = gb_resampler_create(ch.sample_rate, ch.length, res->t_query, n_out, cutoff);
+        size_t k = 0;
+        while (k < nslots && !(slots[k].fs == ch.sample_rate && slots[k].n == ch.length))
+            k++;
+        if (k == nslots) {
+            gb_resampler *rs = gb_resampler_create(ch.sample_rate, ch.length, res->t_query, n_out, cutoff);
             if (rs == NULL) {
                 gb_error_prefix("channel '%s': ", ch.name);
                 goto done;
             }
             slots[nslots++] = (rs_slot){ ch.sample_rate, ch.length, rs };
         }
-        /* without the angle-domain signal, the TSA is summed as it is resampled */
-        int rc = opt->keep_angle_signals
-                     ? gb_resampler_execute(rs, ch.data, cc->angle) != GB_OK ||
-                           gb_tsa_compute(cc->angle, revs, S, cc->tsa) != GB_OK
-                     : gb_resampler_execute_tsa(rs, ch.data, S, cc->tsa) != GB_OK;
-        if (rc || gb_orders_execute(orders, cc->tsa, cc->orders, NULL) != GB_OK) {
-            gb_error_prefix("channel '%s': ", ch.name);
+        slot_of[i] = k;
+    }
+    if (opt->keep_angle_signals) {
+        for (size_t i = 0; i < nsel; i++) {
+            gb_channel ch;
+            gb_recording_channel(rec, sel[i], &ch);
+            gb_chain_channel *cc = &res->channels[i];
+            if (gb_resampler_execute(slots[slot_of[i]].rs, ch.data, cc->angle) != GB_OK ||
+                gb_tsa_compute(cc->angle, revs, S, cc->tsa) != GB_OK) {
+                gb_error_prefix("channel '%s': ", ch.name);
+                goto done;
+            }
+        }
+    } else if (resample_slots(rec, sel, nsel, slots, nslots, slot_of, S, res->channels) != GB_OK) {
+        goto done;
+    }
+    for (size_t i = 0; i < nsel; i++) {
+        gb_chain_channel *cc = &res->channels[i];
+        if (gb_orders_execute(orders, cc->tsa, cc->orders, NULL) != GB_OK) {
+            gb_error_prefix("channel '%s': ", cc->name);
             goto done;
         }
         cc->index = cc->orders[opt->mesh_order];
@@ -246,6 +297,7 @@ done:
     for (size_t k = 0; k < nslots; k++)
         gb_resampler_destroy(slots[k].rs);
     free(slots);
+    free(slot_of);
     free(sel);
     free(t_mid);
     free(rpm);

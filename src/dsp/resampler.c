@@ -57,8 +57,9 @@ struct gb_resampler {
     fftw_plan fwd, inv;
     double *ubuf;          /* [2 * INTERP_TAPS + 2M]: the 2x grid, carry + block */
     double *table;         /* [(INTERP_PHASES) rows][2 * INTERP_TAPS]: weights, deltas */
-    size_t (*interp)(const query *, size_t, size_t, int64_t, int64_t, const double *,
-                     const double *, double *, size_t);
+    struct batch *bt;      /* the interpolation's batch of lerped weights */
+    void (*weights)(const query *, size_t, int64_t, const double *, struct batch *);
+    void (*dots)(const struct batch *, size_t, const double *, double *, size_t, size_t);
 };
 
 /* Modified Bessel function I0 by its power series; converges fast for x <= 30. */
@@ -210,63 +211,91 @@ static void build_table(double *table)
     }
 }
 
-/* The 16-tap interpolation of every query whose kernel ends before grid_end, from
- * the 2x grid ubuf (ubuf[0] is grid sample grid0). Explicit vectors, because the
- * compiler may not reorder one scalar sum by itself; the AVX2 twin computes every
- * lane exactly as the SSE2 one (same pairing, no FMA contraction in ISO C), so both
- * give the same bits. With S > 0 the values are summed into y[qi mod S] (the TSA's
- * sum, in the order gb_tsa_compute adds them) instead of stored. */
-#define INTERP_BODY(VEC, WIDTH)                                                          \
-    size_t jj = S > 0 ? qi % S : 0;                                                      \
-    while (qi < n_out && (int64_t)q[qi].base + INTERP_TAPS <= grid_end) {                 \
-        const double *src = ubuf + ((int64_t)q[qi].base - grid0);                        \
-        const double *w = table + (size_t)(q[qi].frac >> (32 - PHASE_BITS)) * 2 * INTERP_TAPS; \
-        const double m = (double)(q[qi].frac & ((1u << (32 - PHASE_BITS)) - 1)) *         \
+/* The interpolation runs in batches of queries: the 16 weights of each query (table
+ * row + lerp) are formed once into a batch buffer and then applied to every channel,
+ * so that the weight work is shared when several channels are resampled together.
+ * Explicit vectors, because the compiler may not reorder one scalar sum by itself; the
+ * AVX2 twins compute every lane exactly as the SSE2 ones (same pairing, no FMA
+ * contraction in ISO C), so both give the same bits. */
+enum { BATCH = 64 };
+
+typedef struct batch {
+    double w[BATCH][INTERP_TAPS]; /* the queries' lerped weights */
+    int64_t off[BATCH];           /* first tap, relative to the block's ubuf[0] */
+} batch;
+
+#define WEIGHTS_BODY(VEC, WIDTH)                                                         \
+    for (size_t b = 0; b < nb; b++) {                                                    \
+        const double *w = table + (size_t)(q[b].frac >> (32 - PHASE_BITS)) * 2 * INTERP_TAPS; \
+        const double m = (double)(q[b].frac & ((1u << (32 - PHASE_BITS)) - 1)) *          \
                          (1.0 / (double)(1u << (32 - PHASE_BITS)));                      \
-        VEC mu, acc[4 / WIDTH];                                                          \
+        VEC mu;                                                                          \
         for (int l = 0; l < WIDTH; l++)                                                  \
             mu[l] = m;                                                                   \
+        for (int j = 0; j < INTERP_TAPS; j += WIDTH) {                                   \
+            VEC wj, dj;                                                                  \
+            memcpy(&wj, w + j, sizeof wj);                                               \
+            memcpy(&dj, w + INTERP_TAPS + j, sizeof dj);                                 \
+            wj += mu * dj;                                                               \
+            memcpy(bt->w[b] + j, &wj, sizeof wj);                                        \
+        }                                                                                \
+        bt->off[b] = (int64_t)q[b].base - grid0;                                         \
+    }
+
+/* The batch applied to one channel's 2x grid: y[qi + b] = value (S = 0), or the
+ * value summed into y[(qi + b) mod S] (the TSA's sum, in gb_tsa_compute's order). */
+#define DOTS_BODY(VEC, WIDTH)                                                            \
+    size_t jj = S > 0 ? qi % S : 0;                                                      \
+    for (size_t b = 0; b < nb; b++) {                                                    \
+        const double *src = ubuf + bt->off[b];                                           \
+        VEC acc[4 / WIDTH];                                                              \
         memset(acc, 0, sizeof acc);                                                      \
         for (int j = 0; j < INTERP_TAPS; j += 4) {                                       \
             for (int h = 0; h < 4 / WIDTH; h++) {                                        \
-                VEC wj, dj, sj;                                                          \
-                memcpy(&wj, w + j + h * WIDTH, sizeof wj);                               \
-                memcpy(&dj, w + INTERP_TAPS + j + h * WIDTH, sizeof dj);                 \
+                VEC wj, sj;                                                              \
+                memcpy(&wj, bt->w[b] + j + h * WIDTH, sizeof wj);                        \
                 memcpy(&sj, src + j + h * WIDTH, sizeof sj);                             \
-                acc[h] += (wj + mu * dj) * sj;                                           \
+                acc[h] += wj * sj;                                                       \
             }                                                                            \
         }                                                                                \
         double lane[4];                                                                  \
         memcpy(lane, acc, sizeof lane);                                                  \
         const double v = (lane[0] + lane[2]) + (lane[1] + lane[3]);                      \
         if (S == 0) {                                                                    \
-            y[qi] = v;                                                                   \
+            y[qi + b] = v;                                                               \
         } else {                                                                         \
             y[jj] += v;                                                                  \
             if (++jj == S)                                                               \
                 jj = 0;                                                                  \
         }                                                                                \
-        qi++;                                                                            \
-    }                                                                                    \
-    return qi;
+    }
 
 typedef double v2d __attribute__((vector_size(16)));
 typedef double v4d __attribute__((vector_size(32)));
 
-static size_t interp_sse2(const query *q, size_t qi, size_t n_out, int64_t grid0,
-                          int64_t grid_end, const double *ubuf, const double *table, double *y,
-                          size_t S)
+static void weights_sse2(const query *q, size_t nb, int64_t grid0, const double *table, batch *bt)
 {
-    INTERP_BODY(v2d, 2)
+    WEIGHTS_BODY(v2d, 2)
+}
+
+static void dots_sse2(const batch *bt, size_t nb, const double *ubuf, double *y, size_t qi,
+                      size_t S)
+{
+    DOTS_BODY(v2d, 2)
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
 __attribute__((target("avx2")))
-static size_t interp_avx2(const query *q, size_t qi, size_t n_out, int64_t grid0,
-                          int64_t grid_end, const double *ubuf, const double *table, double *y,
-                          size_t S)
+static void weights_avx2(const query *q, size_t nb, int64_t grid0, const double *table, batch *bt)
 {
-    INTERP_BODY(v4d, 4)
+    WEIGHTS_BODY(v4d, 4)
+}
+
+__attribute__((target("avx2")))
+static void dots_avx2(const batch *bt, size_t nb, const double *ubuf, double *y, size_t qi,
+                      size_t S)
+{
+    DOTS_BODY(v4d, 4)
 }
 #endif
 
@@ -287,6 +316,7 @@ void gb_resampler_destroy(gb_resampler *rs)
     fftw_free(rs->H1);
     free(rs->ubuf);
     free(rs->table);
+    free(rs->bt);
     free(rs->q);
     free(rs);
 }
@@ -357,7 +387,8 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
     rs->H1 = fftw_malloc(nc * sizeof(fftw_complex));
     rs->ubuf = calloc(2 * INTERP_TAPS + 2 * rs->hop, sizeof(double));
     rs->table = malloc(INTERP_PHASES * 2 * INTERP_TAPS * sizeof(double));
-    if (rs->q == NULL || rs->xin == NULL || rs->y0 == NULL || rs->y1 == NULL || rs->X == NULL ||
+    rs->bt = malloc(sizeof *rs->bt);
+    if (rs->bt == NULL || rs->q == NULL || rs->xin == NULL || rs->y0 == NULL || rs->y1 == NULL || rs->X == NULL ||
         rs->Y == NULL || rs->H0 == NULL || rs->H1 == NULL || rs->ubuf == NULL || rs->table == NULL) {
         gb_resampler_destroy(rs);
         gb_error_set(GB_ENOMEM, "out of memory");
@@ -373,10 +404,13 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
     branch_spectrum(&d, 0.0, nfft, rs->xin, rs->H0, rs->fwd);
     branch_spectrum(&d, 0.5, nfft, rs->xin, rs->H1, rs->fwd);
     build_table(rs->table);
-    rs->interp = interp_sse2;
+    rs->weights = weights_sse2;
+    rs->dots = dots_sse2;
 #if defined(__x86_64__) && defined(__GNUC__)
-    if (__builtin_cpu_supports("avx2"))
-        rs->interp = interp_avx2;
+    if (__builtin_cpu_supports("avx2")) {
+        rs->weights = weights_avx2;
+        rs->dots = dots_avx2;
+    }
 #endif
 
     /* Everything that depends on t_query alone: kernel position and phase. */
@@ -433,58 +467,82 @@ size_t gb_first_nonfinite(const double *x, size_t n)
     return n;
 }
 
-/* y[n_out] (S = 0) or the TSA sum into y[S] (S > 0, zeroed by the caller) */
-static int run(gb_resampler *rs, const double *x, double *y, size_t S)
+/* One overlap-save block of x (input segment x[m0, m0 + N), extended by reflection at
+ * the ends) low-passed onto the 2x grid: the last C samples of the previous block are
+ * carried to ubuf[0..C), the block's 2M samples follow. */
+static void filter_block(gb_resampler *rs, const double *x, int64_t m0, double *ubuf)
 {
-    size_t bad = gb_first_nonfinite(x, rs->n_in);
-    if (bad < rs->n_in)
-        return gb_error_set(GB_EDATA, "signal has %s at sample %zu (t = %.9g s)",
-                            isnan(x[bad]) ? "NaN" : "Inf", bad, (double)bad / rs->fs);
-
     const int64_t n = (int64_t)rs->n_in, R = (int64_t)rs->radius, M = (int64_t)rs->hop;
     const size_t nfft = rs->nfft, nc = nfft / 2 + 1;
-    const int64_t C = 2 * INTERP_TAPS; /* carried 2x-grid samples */
-    const double *table = rs->table;
-    double *ubuf = rs->ubuf;
-    size_t qi = 0;
-    for (int64_t s = rs->s_first; qi < rs->n_out; s += M) {
-        /* input segment x[s - R, s - R + N) */
-        int64_t m0 = s - R;
-        if (m0 >= 0 && m0 + (int64_t)nfft <= n) {
-            memcpy(rs->xin, x + m0, nfft * sizeof(double));
-        } else {
-            for (size_t i = 0; i < nfft; i++)
-                rs->xin[i] = x_ext(x, n, m0 + (int64_t)i);
-        }
-        fftw_execute_dft_r2c(rs->fwd, rs->xin, rs->X);
-        /* carry the last C samples of the previous 2x block */
-        memmove(ubuf, ubuf + 2 * M, (size_t)C * sizeof(double));
-        double *u = ubuf + C;
-        if (rs->identity0) {
-            for (int64_t j = 0; j < M; j++)
-                u[2 * j] = rs->xin[R + j];
-        } else {
-            for (size_t k = 0; k < nc; k++) {
-                double a = rs->X[k][0], bb = rs->X[k][1];
-                rs->Y[k][0] = a * rs->H0[k][0] - bb * rs->H0[k][1];
-                rs->Y[k][1] = a * rs->H0[k][1] + bb * rs->H0[k][0];
-            }
-            fftw_execute_dft_c2r(rs->inv, rs->Y, rs->y0);
-            for (int64_t j = 0; j < M; j++)
-                u[2 * j] = rs->y0[R + j];
-        }
+    const int64_t C = 2 * INTERP_TAPS;
+    if (m0 >= 0 && m0 + (int64_t)nfft <= n) {
+        memcpy(rs->xin, x + m0, nfft * sizeof(double));
+    } else {
+        for (size_t i = 0; i < nfft; i++)
+            rs->xin[i] = x_ext(x, n, m0 + (int64_t)i);
+    }
+    fftw_execute_dft_r2c(rs->fwd, rs->xin, rs->X);
+    memmove(ubuf, ubuf + 2 * M, (size_t)C * sizeof(double));
+    double *u = ubuf + C;
+    if (rs->identity0) {
+        for (int64_t j = 0; j < M; j++)
+            u[2 * j] = rs->xin[R + j];
+    } else {
         for (size_t k = 0; k < nc; k++) {
             double a = rs->X[k][0], bb = rs->X[k][1];
-            rs->Y[k][0] = a * rs->H1[k][0] - bb * rs->H1[k][1];
-            rs->Y[k][1] = a * rs->H1[k][1] + bb * rs->H1[k][0];
+            rs->Y[k][0] = a * rs->H0[k][0] - bb * rs->H0[k][1];
+            rs->Y[k][1] = a * rs->H0[k][1] + bb * rs->H0[k][0];
         }
-        fftw_execute_dft_c2r(rs->inv, rs->Y, rs->y1);
+        fftw_execute_dft_c2r(rs->inv, rs->Y, rs->y0);
         for (int64_t j = 0; j < M; j++)
-            u[2 * j + 1] = rs->y1[R + j];
+            u[2 * j] = rs->y0[R + j];
+    }
+    for (size_t k = 0; k < nc; k++) {
+        double a = rs->X[k][0], bb = rs->X[k][1];
+        rs->Y[k][0] = a * rs->H1[k][0] - bb * rs->H1[k][1];
+        rs->Y[k][1] = a * rs->H1[k][1] + bb * rs->H1[k][0];
+    }
+    fftw_execute_dft_c2r(rs->inv, rs->Y, rs->y1);
+    for (int64_t j = 0; j < M; j++)
+        u[2 * j + 1] = rs->y1[R + j];
+}
 
+/* The channels x[nch] through the resampler, block by block: each channel's block is
+ * filtered onto its own 2x grid ubufs[c], then every query of the block is
+ * interpolated in all channels with one set of weights. y[c] receives y[n_out]
+ * (S = 0) or the TSA sum y[S] (S > 0, zeroed by the caller). On NaN/Inf, *failed
+ * (when not NULL) is the channel at fault. */
+static int run(gb_resampler *rs, const double *const *x, size_t nch, double *const *ubufs,
+               double *const *y, size_t S, size_t *failed)
+{
+    for (size_t c = 0; c < nch; c++) {
+        size_t bad = gb_first_nonfinite(x[c], rs->n_in);
+        if (bad < rs->n_in) {
+            if (failed != NULL)
+                *failed = c;
+            return gb_error_set(GB_EDATA, "signal has %s at sample %zu (t = %.9g s)",
+                                isnan(x[c][bad]) ? "NaN" : "Inf", bad, (double)bad / rs->fs);
+        }
+    }
+    const int64_t R = (int64_t)rs->radius, M = (int64_t)rs->hop;
+    const int64_t C = 2 * INTERP_TAPS; /* carried 2x-grid samples */
+    const query *q = rs->q;
+    const size_t n_out = rs->n_out;
+    size_t qi = 0;
+    for (int64_t s = rs->s_first; qi < n_out; s += M) {
+        for (size_t c = 0; c < nch; c++)
+            filter_block(rs, x[c], s - R, ubufs[c]);
         /* every query whose kernel ends inside this block; ubuf[0] is grid 2s - C */
-        qi = rs->interp(rs->q, qi, rs->n_out, 2 * s - C - rs->base0, 2 * (s + M) - rs->base0, ubuf,
-                        table, y, S);
+        const int64_t grid0 = 2 * s - C - rs->base0, grid_end = 2 * (s + M) - rs->base0;
+        while (qi < n_out && (int64_t)q[qi].base + INTERP_TAPS <= grid_end) {
+            size_t nb = 1;
+            while (nb < BATCH && qi + nb < n_out && (int64_t)q[qi + nb].base + INTERP_TAPS <= grid_end)
+                nb++;
+            rs->weights(q + qi, nb, grid0, rs->table, rs->bt);
+            for (size_t c = 0; c < nch; c++)
+                rs->dots(rs->bt, nb, ubufs[c], y[c], qi, S);
+            qi += nb;
+        }
     }
     return GB_OK;
 }
@@ -493,7 +551,23 @@ int gb_resampler_execute(gb_resampler *rs, const double *x, double *y)
 {
     if (rs == NULL || x == NULL || y == NULL)
         return gb_error_set(GB_EINVAL, "resampler: NULL argument");
-    return run(rs, x, y, 0);
+    return run(rs, &x, 1, &rs->ubuf, &y, 0, NULL);
+}
+
+/* the TSA sums' checks and their final scaling, shared by one and many channels */
+static int check_revolutions(const gb_resampler *rs, size_t S)
+{
+    if (S == 0 || rs->n_out % S != 0)
+        return gb_error_set(GB_EINVAL, "resampler: %zu query times are not whole revolutions of %zu",
+                            rs->n_out, S);
+    return GB_OK;
+}
+
+static void scale_tsa(const gb_resampler *rs, size_t S, double *tsa)
+{
+    const double inv = 1.0 / (double)(rs->n_out / S);
+    for (size_t j = 0; j < S; j++)
+        tsa[j] *= inv;
 }
 
 int gb_resampler_execute_tsa(gb_resampler *rs, const double *x, size_t samples_per_rev,
@@ -502,15 +576,46 @@ int gb_resampler_execute_tsa(gb_resampler *rs, const double *x, size_t samples_p
     if (rs == NULL || x == NULL || tsa == NULL)
         return gb_error_set(GB_EINVAL, "resampler: NULL argument");
     const size_t S = samples_per_rev;
-    if (S == 0 || rs->n_out % S != 0)
-        return gb_error_set(GB_EINVAL, "resampler: %zu query times are not whole revolutions of %zu",
-                            rs->n_out, S);
+    if (check_revolutions(rs, S) != GB_OK)
+        return gb_error_code();
     memset(tsa, 0, S * sizeof *tsa);
-    int rc = run(rs, x, tsa, S);
+    int rc = run(rs, &x, 1, &rs->ubuf, &tsa, S, NULL);
     if (rc != GB_OK)
         return rc;
-    const double inv = 1.0 / (double)(rs->n_out / S);
-    for (size_t j = 0; j < S; j++)
-        tsa[j] *= inv;
+    scale_tsa(rs, S, tsa);
+    return GB_OK;
+}
+
+int gb_resampler_execute_tsa_many(gb_resampler *rs, const double *const *x, size_t n_channels,
+                                  size_t samples_per_rev, double *const *tsa, size_t *failed)
+{
+    if (rs == NULL || x == NULL || tsa == NULL || n_channels == 0)
+        return gb_error_set(GB_EINVAL, "resampler: NULL argument or no channels");
+    for (size_t c = 0; c < n_channels; c++)
+        if (x[c] == NULL || tsa[c] == NULL)
+            return gb_error_set(GB_EINVAL, "resampler: NULL channel %zu", c);
+    const size_t S = samples_per_rev;
+    if (check_revolutions(rs, S) != GB_OK)
+        return gb_error_code();
+    const size_t len = 2 * INTERP_TAPS + 2 * rs->hop;
+    double **ubufs = calloc(n_channels, sizeof *ubufs);
+    double *pool = n_channels <= SIZE_MAX / sizeof(double) / len
+                       ? calloc(n_channels * len, sizeof(double)) : NULL;
+    if (ubufs == NULL || pool == NULL) {
+        free(ubufs);
+        free(pool);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    for (size_t c = 0; c < n_channels; c++) {
+        ubufs[c] = pool + c * len;
+        memset(tsa[c], 0, S * sizeof *tsa[c]);
+    }
+    int rc = run(rs, x, n_channels, ubufs, tsa, S, failed);
+    free(ubufs);
+    free(pool);
+    if (rc != GB_OK)
+        return rc;
+    for (size_t c = 0; c < n_channels; c++)
+        scale_tsa(rs, S, tsa[c]);
     return GB_OK;
 }
