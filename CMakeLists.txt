@@ -30,6 +30,7 @@ add_compile_definitions(_GNU_SOURCE GB_VERSION="${PROJECT_VERSION}"
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
@@ -53,7 +54,7 @@ file(GLOB_RECURSE GB_LIB_SOURCES CONFIGURE_DEPENDS src/*.c)
 add_library(gearbench STATIC ${GB_LIB_SOURCES})
 target_include_directories(gearbench PUBLIC include PRIVATE src ${HDF5_INCLUDE_DIRS} ${SUNDIALS_INCLUDE_DIR})
 target_compile_definitions(gearbench PRIVATE ${HDF5_DEFINITIONS})
-target_link_libraries(gearbench PUBLIC PkgConfig::FFTW3 PkgConfig::SNDFILE PkgConfig::GSL
+target_link_libraries(gearbench PUBLIC PkgConfig::FFTW3 PkgConfig::FFTW3F PkgConfig::SNDFILE PkgConfig::GSL
   PkgConfig::JANSSON PkgConfig::INIH PkgConfig::LAPACKE ${HDF5_C_LIBRARIES} ${SUNDIALS_LIBS}
   ZLIB::ZLIB OpenMP::OpenMP_C m)
 

@@ -12,6 +12,8 @@
 
 #include "gearbench/error.h"
 #include "gearbench/tach.h"
+/* white box: the uniform-grid inverse behind gb_tach_angle_grid */
+#include "../src/dsp/tach_internal.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -399,6 +401,45 @@ static void test_shaft_angle_spline(void **state)
     assert_int_equal(gb_error_code(), GB_EINVAL);
 }
 
+/* The uniform-grid inverse (its vectorised fast path on gently varying pieces, the
+ * careful walk on strongly accelerating ones) equals the general inverse to rounding,
+ * and maps back onto the grid angles: theta(t_j) = theta0 + 2 pi j / S. */
+static void test_uniform_inverse(void **state)
+{
+    (void)state;
+    enum { NK = 400, S = 128 };
+    double t[NK], y[NK];
+    for (int shape = 0; shape < 2; shape++) {
+        for (int i = 0; i < NK; i++) {
+            t[i] = 2e-3 * i;
+            /* 0: 20 rev/s with a 2 % fluctuation (fast path); 1: speeding up from 2 to
+             * 80 rev/s over the record (|c2 / s| h up to 0.1: the careful walk) */
+            y[i] = shape == 0 ? 2.0 * M_PI * 20.0 * (t[i] + 0.02 / (2.0 * M_PI * 1.3) * sin(2.0 * M_PI * 1.3 * t[i]))
+                              : 2.0 * M_PI * (2.0 * t[i] + 48.75 * t[i] * t[i]);
+        }
+        gb_shaft_angle *sa = gb_shaft_angle_create(t, y, NK);
+        assert_non_null(sa);
+        const double theta0 = y[3] + 0.01;
+        const size_t m = (size_t)((y[NK - 4] - theta0) / (2.0 * M_PI) * S);
+        double *tu = malloc(m * sizeof *tu), *tg = malloc(m * sizeof *tg), *th = malloc(m * sizeof *th);
+        assert_non_null(tu);
+        assert_non_null(tg);
+        assert_non_null(th);
+        for (size_t j = 0; j < m; j++)
+            th[j] = theta0 + 2.0 * M_PI * (double)j / (double)S;
+        assert_int_equal(gb_shaft_angle_times_uniform(sa, theta0, S, m, tu), GB_OK);
+        assert_int_equal(gb_shaft_angle_times(sa, th, m, tg), GB_OK);
+        for (size_t j = 0; j < m; j++) {
+            assert_close(tu[j], tg[j], 0.0, 1e-16 * t[NK - 1]);
+            assert_close(gb_shaft_angle_at(sa, tu[j]), th[j], 0.0, 4e-16 * y[NK - 1]);
+        }
+        free(tu);
+        free(tg);
+        free(th);
+        gb_shaft_angle_destroy(sa);
+    }
+}
+
 static void test_angle_grid(void **state)
 {
     (void)state;
@@ -518,6 +559,7 @@ int main(void)
         cmocka_unit_test(test_pulses_check_direct),
         cmocka_unit_test(test_tach_failures),
         cmocka_unit_test(test_shaft_angle_spline),
+        cmocka_unit_test(test_uniform_inverse),
         cmocka_unit_test(test_angle_grid),
         cmocka_unit_test(test_tach_from_angle),
     };

@@ -21,6 +21,31 @@ fftw_plan gb_fftw_plan_c2r(int n, fftw_complex *in, double *out)
     return p;
 }
 
+fftwf_plan gb_fftwf_plan_r2c(int n, float *in, fftwf_complex *out)
+{
+    pthread_mutex_lock(&planner);
+    fftwf_plan p = fftwf_plan_dft_r2c_1d(n, in, out, FFTW_ESTIMATE);
+    pthread_mutex_unlock(&planner);
+    return p;
+}
+
+fftwf_plan gb_fftwf_plan_c2r(int n, fftwf_complex *in, float *out)
+{
+    pthread_mutex_lock(&planner);
+    fftwf_plan p = fftwf_plan_dft_c2r_1d(n, in, out, FFTW_ESTIMATE);
+    pthread_mutex_unlock(&planner);
+    return p;
+}
+
+void gb_fftwf_destroy(fftwf_plan p)
+{
+    if (p == NULL)
+        return;
+    pthread_mutex_lock(&planner);
+    fftwf_destroy_plan(p);
+    pthread_mutex_unlock(&planner);
+}
+
 void gb_fftw_destroy(fftw_plan p)
 {
     if (p == NULL)

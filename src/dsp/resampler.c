@@ -9,15 +9,26 @@
  * quarter of the rate, so a short 16-tap Kaiser-windowed sinc (weights from a table
  * with linear interpolation between 512 phases) reconstructs y at any time to 2e-5
  * of its amplitude.
- * The pass streams block by block: memory is O(FFT size), not O(record). */
+ * The pass streams block by block: memory is O(FFT size), not O(record).
+ *
+ * Precision: the block's FFTs, the 2x grid and the interpolation run in single
+ * precision (twice the SIMD width of double: the resampler is most of the chain's
+ * time) on the signal minus an offset, the block's first output sample taken in double
+ * and added back in double. So rounding costs 6e-8 of the signal's excursion about
+ * that offset within a block (0.16 s at 25.6 kHz), not of its absolute level: a
+ * 200 N bearing force keeps its 1e-3 N ripple to 1e-10 N, a constant stays exact, and
+ * the error stays far below the interpolation's 2e-5 of the amplitude. The TSA is
+ * summed in double. */
 #include "gearbench/dsp.h"
 #include "gearbench/error.h"
 #include "dsp_internal.h"
 
-#include <fftw3.h>
 
 #include "fftw_plan.h"
 #include <math.h>
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -52,15 +63,22 @@ struct gb_resampler {
     size_t nfft, hop;      /* FFT size N and valid outputs per block M = N - 2R */
     int64_t s_first;       /* first input sample of the first block's output */
     int64_t base0;         /* 2x-grid origin of query.base */
-    double *xin, *y0, *y1; /* [N] */
-    fftw_complex *X, *Y, *H0, *H1; /* [N/2 + 1] */
-    fftw_plan fwd, inv;
-    double *ubuf;          /* [2 * INTERP_TAPS + 2M]: the 2x grid, carry + block */
-    double *table;         /* [(INTERP_PHASES) rows][2 * INTERP_TAPS]: weights, deltas */
+    float *xin, *y0, *y1;  /* [N]: the block's input minus its offset, the branches */
+    fftwf_complex *X, *Y, *H0, *H1; /* [N/2 + 1] */
+    fftwf_plan fwd, inv;
+    struct lane *lane1;    /* the single-channel calls' 2x grid */
+    float *table;          /* [(INTERP_PHASES) rows][2 * INTERP_TAPS]: weights, deltas */
     struct batch *bt;      /* the interpolation's batch of lerped weights */
-    void (*weights)(const query *, size_t, int64_t, const double *, struct batch *);
-    void (*dots)(const struct batch *, size_t, const double *, double *, size_t, size_t);
+    void (*weights)(const query *, size_t, int64_t, const float *, struct batch *);
+    void (*dots)(const struct batch *, size_t, const struct lane *, double *, size_t, size_t);
 };
+
+/* One channel's 2x grid of the low-passed signal: u[0..C) carried from the previous
+ * block, then the block's 2M samples, all relative to `offset` (double). */
+typedef struct lane {
+    float *u;       /* [2 * INTERP_TAPS + 2M] */
+    double offset;
+} lane;
 
 /* Modified Bessel function I0 by its power series; converges fast for x <= 30. */
 static double bessel_i0(double x)
@@ -171,27 +189,26 @@ static double prototype(const design *d, double tau)
 }
 
 /* Fill H with the spectrum (scaled by 1/N for FFTW's unnormalised c2r) of the branch
- * kernel h[j] = prototype(j + offset), placed at zero phase (j mod N). */
-static void branch_spectrum(const design *d, double offset, size_t nfft, double *tmp,
-                            fftw_complex *H, fftw_plan fwd)
+ * kernel h[j] = prototype(j + offset), placed at zero phase (j mod N). The taps are
+ * summed in double and rounded once to float. */
+static void branch_spectrum(const design *d, double offset, size_t nfft, float *tmp,
+                            fftwf_complex *H, fftwf_plan fwd)
 {
     memset(tmp, 0, nfft * sizeof *tmp);
     long r = (long)d->radius;
     double sum = 0.0;
-    for (long j = -r; j <= r; j++) {
-        double v = prototype(d, (double)j + offset);
-        tmp[(size_t)((j + (long)nfft) % (long)nfft)] += v;
-        sum += v;
-    }
-    /* unit DC gain exactly, whatever the window did */
+    for (long j = -r; j <= r; j++)
+        sum += prototype(d, (double)j + offset);
+    /* unit DC gain, whatever the window did */
     double scale = 1.0 / (sum * (double)nfft);
-    for (size_t i = 0; i < nfft; i++)
-        tmp[i] *= scale;
-    fftw_execute_dft_r2c(fwd, tmp, H);
+    for (long j = -r; j <= r; j++)
+        tmp[(size_t)((j + (long)nfft) % (long)nfft)] += (float)(prototype(d, (double)j + offset) * scale);
+    fftwf_execute_dft_r2c(fwd, tmp, H);
 }
 
-static void build_table(double *table)
+static void build_table(float *table)
 {
+    double prev[INTERP_TAPS];
     for (size_t r = 0; r <= INTERP_PHASES; r++) {
         double frac = (double)r / INTERP_PHASES;
         double w[INTERP_TAPS], sum = 0.0;
@@ -203,10 +220,10 @@ static void build_table(double *table)
         for (int j = 0; j < INTERP_TAPS; j++) {
             w[j] /= sum;
             if (r < INTERP_PHASES)
-                table[r * 2 * INTERP_TAPS + (size_t)j] = w[j];
+                table[r * 2 * INTERP_TAPS + (size_t)j] = (float)w[j];
             if (r > 0)
-                table[(r - 1) * 2 * INTERP_TAPS + INTERP_TAPS + (size_t)j] =
-                    w[j] - table[(r - 1) * 2 * INTERP_TAPS + (size_t)j];
+                table[(r - 1) * 2 * INTERP_TAPS + INTERP_TAPS + (size_t)j] = (float)(w[j] - prev[j]);
+            prev[j] = w[j];
         }
     }
 }
@@ -220,15 +237,16 @@ static void build_table(double *table)
 enum { BATCH = 64 };
 
 typedef struct batch {
-    double w[BATCH][INTERP_TAPS]; /* the queries' lerped weights */
-    int64_t off[BATCH];           /* first tap, relative to the block's ubuf[0] */
+    float w[BATCH][INTERP_TAPS]; /* the queries' lerped weights */
+    int64_t off[BATCH];          /* first tap, relative to the block's u[0] */
 } batch;
 
 #define WEIGHTS_BODY(VEC, WIDTH)                                                         \
     for (size_t b = 0; b < nb; b++) {                                                    \
-        const double *w = table + (size_t)(q[b].frac >> (32 - PHASE_BITS)) * 2 * INTERP_TAPS; \
-        const double m = (double)(q[b].frac & ((1u << (32 - PHASE_BITS)) - 1)) *          \
-                         (1.0 / (double)(1u << (32 - PHASE_BITS)));                      \
+        const float *w = table + (size_t)(q[b].frac >> (32 - PHASE_BITS)) * 2 * INTERP_TAPS; \
+        /* the low 23 bits of frac, exact in a float */                                  \
+        const float m = (float)(q[b].frac & ((1u << (32 - PHASE_BITS)) - 1)) *            \
+                        (1.0f / (float)(1u << (32 - PHASE_BITS)));                       \
         VEC mu;                                                                          \
         for (int l = 0; l < WIDTH; l++)                                                  \
             mu[l] = m;                                                                   \
@@ -243,78 +261,119 @@ typedef struct batch {
     }
 
 /* The batch applied to one channel's 2x grid: y[qi + b] = value (S = 0), or the
- * value summed into y[(qi + b) mod S] (the TSA's sum, in gb_tsa_compute's order). */
-#define DOTS_BODY(VEC, WIDTH)                                                            \
-    size_t jj = S > 0 ? qi % S : 0;                                                      \
-    for (size_t b = 0; b < nb; b++) {                                                    \
-        const double *src = ubuf + bt->off[b];                                           \
-        VEC acc[4 / WIDTH];                                                              \
-        memset(acc, 0, sizeof acc);                                                      \
-        for (int j = 0; j < INTERP_TAPS; j += 4) {                                       \
-            for (int h = 0; h < 4 / WIDTH; h++) {                                        \
-                VEC wj, sj;                                                              \
-                memcpy(&wj, bt->w[b] + j + h * WIDTH, sizeof wj);                        \
-                memcpy(&sj, src + j + h * WIDTH, sizeof sj);                             \
-                acc[h] += wj * sj;                                                       \
-            }                                                                            \
-        }                                                                                \
-        double lane[4];                                                                  \
-        memcpy(lane, acc, sizeof lane);                                                  \
-        const double v = (lane[0] + lane[2]) + (lane[1] + lane[3]);                      \
-        if (S == 0) {                                                                    \
-            y[qi + b] = v;                                                               \
-        } else {                                                                         \
-            y[jj] += v;                                                                  \
-            if (++jj == S)                                                               \
-                jj = 0;                                                                  \
-        }                                                                                \
-    }
-
-typedef double v2d __attribute__((vector_size(16)));
-typedef double v4d __attribute__((vector_size(32)));
-
-static void weights_sse2(const query *q, size_t nb, int64_t grid0, const double *table, batch *bt)
+ * value summed into y[(qi + b) mod S] (the TSA's sum, in gb_tsa_compute's order).
+ * Lane l of the 8 products sums taps l and l + 8; the lanes are then added as
+ * ((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7)), in float, and the offset in
+ * double. The AVX2 twin does 8 queries at a time with horizontal adds, the same tree. */
+static inline void put(double *y, size_t S, size_t qi, size_t *jj, double v)
 {
-    WEIGHTS_BODY(v2d, 2)
+    if (S == 0) {
+        y[qi] = v;
+    } else {
+        y[*jj] += v;
+        if (++*jj == S)
+            *jj = 0;
+    }
 }
 
-static void dots_sse2(const batch *bt, size_t nb, const double *ubuf, double *y, size_t qi,
-                      size_t S)
+static inline float dot_one(const float *w, const float *src)
 {
-    DOTS_BODY(v2d, 2)
+    float l[8];
+    for (int k = 0; k < 8; k++)
+        l[k] = w[k] * src[k] + w[k + 8] * src[k + 8];
+    return ((l[0] + l[1]) + (l[2] + l[3])) + ((l[4] + l[5]) + (l[6] + l[7]));
+}
+
+static void dots_sse2(const batch *bt, size_t nb, const lane *ln, double *y, size_t qi, size_t S)
+{
+    size_t jj = S > 0 ? qi % S : 0;
+    for (size_t b = 0; b < nb; b++)
+        put(y, S, qi + b, &jj, (double)dot_one(bt->w[b], ln->u + bt->off[b]) + ln->offset);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
 __attribute__((target("avx2")))
-static void weights_avx2(const query *q, size_t nb, int64_t grid0, const double *table, batch *bt)
+static void dots_avx2(const batch *bt, size_t nb, const lane *ln, double *y, size_t qi, size_t S)
 {
-    WEIGHTS_BODY(v4d, 4)
-}
-
-__attribute__((target("avx2")))
-static void dots_avx2(const batch *bt, size_t nb, const double *ubuf, double *y, size_t qi,
-                      size_t S)
-{
-    DOTS_BODY(v4d, 4)
+    size_t jj = S > 0 ? qi % S : 0;
+    const __m256d off = _mm256_set1_pd(ln->offset);
+    size_t b = 0;
+    for (; b + 8 <= nb; b += 8) {
+        __m256 a[8];
+        for (int k = 0; k < 8; k++) {
+            const float *src = ln->u + bt->off[b + k], *w = bt->w[b + k];
+            __m256 p0 = _mm256_mul_ps(_mm256_loadu_ps(w), _mm256_loadu_ps(src));
+            __m256 p1 = _mm256_mul_ps(_mm256_loadu_ps(w + 8), _mm256_loadu_ps(src + 8));
+            a[k] = _mm256_add_ps(p0, p1);
+        }
+        __m256 s01 = _mm256_hadd_ps(a[0], a[1]), s23 = _mm256_hadd_ps(a[2], a[3]);
+        __m256 s45 = _mm256_hadd_ps(a[4], a[5]), s67 = _mm256_hadd_ps(a[6], a[7]);
+        __m256 t0 = _mm256_hadd_ps(s01, s23), t1 = _mm256_hadd_ps(s45, s67);
+        __m256 r = _mm256_add_ps(_mm256_permute2f128_ps(t0, t1, 0x20),
+                                 _mm256_permute2f128_ps(t0, t1, 0x31));
+        __m256d lo = _mm256_add_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(r)), off);
+        __m256d hi = _mm256_add_pd(_mm256_cvtps_pd(_mm256_extractf128_ps(r, 1)), off);
+        if (S == 0) {
+            _mm256_storeu_pd(y + qi + b, lo);
+            _mm256_storeu_pd(y + qi + b + 4, hi);
+        } else if (jj + 8 <= S) {
+            _mm256_storeu_pd(y + jj, _mm256_add_pd(_mm256_loadu_pd(y + jj), lo));
+            _mm256_storeu_pd(y + jj + 4, _mm256_add_pd(_mm256_loadu_pd(y + jj + 4), hi));
+            jj += 8;
+            if (jj == S)
+                jj = 0;
+        } else {
+            double v[8];
+            _mm256_storeu_pd(v, lo);
+            _mm256_storeu_pd(v + 4, hi);
+            for (int k = 0; k < 8; k++)
+                put(y, S, qi + b + (size_t)k, &jj, v[k]);
+        }
+    }
+    for (; b < nb; b++)
+        put(y, S, qi + b, &jj, (double)dot_one(bt->w[b], ln->u + bt->off[b]) + ln->offset);
 }
 #endif
+
+typedef float v4f __attribute__((vector_size(16)));
+typedef float v8f __attribute__((vector_size(32)));
+
+static void weights_sse2(const query *q, size_t nb, int64_t grid0, const float *table, batch *bt)
+{
+    WEIGHTS_BODY(v4f, 4)
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2")))
+static void weights_avx2(const query *q, size_t nb, int64_t grid0, const float *table, batch *bt)
+{
+    WEIGHTS_BODY(v8f, 8)
+}
+#endif
+
+static size_t lane_length(const gb_resampler *rs)
+{
+    return 2 * INTERP_TAPS + 2 * rs->hop;
+}
 
 void gb_resampler_destroy(gb_resampler *rs)
 {
     if (rs == NULL)
         return;
     if (rs->fwd != NULL)
-        gb_fftw_destroy(rs->fwd);
+        gb_fftwf_destroy(rs->fwd);
     if (rs->inv != NULL)
-        gb_fftw_destroy(rs->inv);
-    fftw_free(rs->xin);
-    fftw_free(rs->y0);
-    fftw_free(rs->y1);
-    fftw_free(rs->X);
-    fftw_free(rs->Y);
-    fftw_free(rs->H0);
-    fftw_free(rs->H1);
-    free(rs->ubuf);
+        gb_fftwf_destroy(rs->inv);
+    fftwf_free(rs->xin);
+    fftwf_free(rs->y0);
+    fftwf_free(rs->y1);
+    fftwf_free(rs->X);
+    fftwf_free(rs->Y);
+    fftwf_free(rs->H0);
+    fftwf_free(rs->H1);
+    if (rs->lane1 != NULL)
+        free(rs->lane1->u);
+    free(rs->lane1);
     free(rs->table);
     free(rs->bt);
     free(rs->q);
@@ -378,24 +437,27 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
     rs->hop = nfft - 2 * d.radius;
     size_t nc = nfft / 2 + 1;
     rs->q = gb_big_alloc(n_out * sizeof *rs->q);
-    rs->xin = fftw_malloc(nfft * sizeof(double));
-    rs->y0 = fftw_malloc(nfft * sizeof(double));
-    rs->y1 = fftw_malloc(nfft * sizeof(double));
-    rs->X = fftw_malloc(nc * sizeof(fftw_complex));
-    rs->Y = fftw_malloc(nc * sizeof(fftw_complex));
-    rs->H0 = fftw_malloc(nc * sizeof(fftw_complex));
-    rs->H1 = fftw_malloc(nc * sizeof(fftw_complex));
-    rs->ubuf = calloc(2 * INTERP_TAPS + 2 * rs->hop, sizeof(double));
-    rs->table = malloc(INTERP_PHASES * 2 * INTERP_TAPS * sizeof(double));
+    rs->xin = fftwf_malloc(nfft * sizeof(float));
+    rs->y0 = fftwf_malloc(nfft * sizeof(float));
+    rs->y1 = fftwf_malloc(nfft * sizeof(float));
+    rs->X = fftwf_malloc(nc * sizeof(fftwf_complex));
+    rs->Y = fftwf_malloc(nc * sizeof(fftwf_complex));
+    rs->H0 = fftwf_malloc(nc * sizeof(fftwf_complex));
+    rs->H1 = fftwf_malloc(nc * sizeof(fftwf_complex));
+    rs->lane1 = calloc(1, sizeof *rs->lane1);
+    if (rs->lane1 != NULL)
+        rs->lane1->u = calloc(lane_length(rs), sizeof(float));
+    rs->table = malloc(INTERP_PHASES * 2 * INTERP_TAPS * sizeof(float));
     rs->bt = malloc(sizeof *rs->bt);
-    if (rs->bt == NULL || rs->q == NULL || rs->xin == NULL || rs->y0 == NULL || rs->y1 == NULL || rs->X == NULL ||
-        rs->Y == NULL || rs->H0 == NULL || rs->H1 == NULL || rs->ubuf == NULL || rs->table == NULL) {
+    if (rs->bt == NULL || rs->q == NULL || rs->xin == NULL || rs->y0 == NULL || rs->y1 == NULL ||
+        rs->X == NULL || rs->Y == NULL || rs->H0 == NULL || rs->H1 == NULL || rs->lane1 == NULL ||
+        rs->lane1->u == NULL || rs->table == NULL) {
         gb_resampler_destroy(rs);
         gb_error_set(GB_ENOMEM, "out of memory");
         return NULL;
     }
-    rs->fwd = gb_fftw_plan_r2c((int)nfft, rs->xin, rs->X);
-    rs->inv = gb_fftw_plan_c2r((int)nfft, rs->Y, rs->y0);
+    rs->fwd = gb_fftwf_plan_r2c((int)nfft, rs->xin, rs->X);
+    rs->inv = gb_fftwf_plan_c2r((int)nfft, rs->Y, rs->y0);
     if (rs->fwd == NULL || rs->inv == NULL) {
         gb_resampler_destroy(rs);
         gb_error_set(GB_ENOMEM, "resampler: cannot plan an FFT of %zu points", nfft);
@@ -429,19 +491,6 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
     return rs;
 }
 
-/* x extended beyond its ends by even reflection about the end samples, which keeps
- * the filter's start-up transient small for slowly varying signals. */
-static double x_ext(const double *x, int64_t n, int64_t m)
-{
-    int64_t period = 2 * (n - 1);
-    m %= period;
-    if (m < 0)
-        m += period;
-    if (m >= n)
-        m = period - m;
-    return x[m];
-}
-
 size_t gb_first_nonfinite(const double *x, size_t n)
 {
     /* Adding 2^52 to the exponent field carries into the sign bit exactly when the
@@ -467,72 +516,136 @@ size_t gb_first_nonfinite(const double *x, size_t n)
     return n;
 }
 
+/* The first non-finite float of v[n] (Inf, NaN: the exponent all ones), or n; the
+ * same carry trick as gb_first_nonfinite, on 32 bits. */
+static size_t first_nonfinite_float(const float *v, size_t n)
+{
+    const uint32_t expo = 0x7f800000u, one = 1u << 23, sign = 1u << 31;
+    uint32_t acc = 0;
+    for (size_t k = 0; k < n; k++) {
+        uint32_t u;
+        memcpy(&u, v + k, sizeof u);
+        acc |= (u & expo) + one;
+    }
+    if (!(acc & sign))
+        return n;
+    for (size_t k = 0; k < n; k++)
+        if (!isfinite(v[k]))
+            return k;
+    return n;
+}
+
+/* The index into x[n] of extended sample m (even reflection about the end samples). */
+static int64_t ext_index(int64_t n, int64_t m)
+{
+    int64_t period = 2 * (n - 1);
+    m %= period;
+    if (m < 0)
+        m += period;
+    return m >= n ? period - m : m;
+}
+
+/* GB_EDATA for the non-finite (or, in single precision, out-of-range) input sample k */
+static int bad_sample(const gb_resampler *rs, const double *x, size_t k)
+{
+    if (!isfinite(x[k]))
+        return gb_error_set(GB_EDATA, "signal has %s at sample %zu (t = %.9g s)",
+                            isnan(x[k]) ? "NaN" : "Inf", k, (double)k / rs->fs);
+    return gb_error_set(GB_EDATA, "signal value %g at sample %zu (t = %.9g s) is beyond the "
+                        "resampler's single-precision range (3.4e38)", x[k], k, (double)k / rs->fs);
+}
+
 /* One overlap-save block of x (input segment x[m0, m0 + N), extended by reflection at
- * the ends) low-passed onto the 2x grid: the last C samples of the previous block are
- * carried to ubuf[0..C), the block's 2M samples follow. */
-static void filter_block(gb_resampler *rs, const double *x, int64_t m0, double *ubuf)
+ * the ends) low-passed onto the channel's 2x grid: the last C samples of the previous
+ * block are carried to u[0..C) and moved to this block's offset, the block's 2M
+ * samples follow. The block's input is checked for NaN/Inf as it is converted. */
+static int filter_block(gb_resampler *rs, const double *x, int64_t m0, lane *ln)
 {
     const int64_t n = (int64_t)rs->n_in, R = (int64_t)rs->radius, M = (int64_t)rs->hop;
     const size_t nfft = rs->nfft, nc = nfft / 2 + 1;
     const int64_t C = 2 * INTERP_TAPS;
-    if (m0 >= 0 && m0 + (int64_t)nfft <= n) {
-        memcpy(rs->xin, x + m0, nfft * sizeof(double));
+    const int inside = m0 >= 0 && m0 + (int64_t)nfft <= n;
+    const double offset = x[ext_index(n, m0 + R)];
+    if (inside) {
+        const double *xs = x + m0;
+        for (size_t i = 0; i < nfft; i++)
+            rs->xin[i] = (float)(xs[i] - offset);
     } else {
         for (size_t i = 0; i < nfft; i++)
-            rs->xin[i] = x_ext(x, n, m0 + (int64_t)i);
+            rs->xin[i] = (float)(x[ext_index(n, m0 + (int64_t)i)] - offset);
     }
-    fftw_execute_dft_r2c(rs->fwd, rs->xin, rs->X);
-    memmove(ubuf, ubuf + 2 * M, (size_t)C * sizeof(double));
-    double *u = ubuf + C;
+    size_t bad = first_nonfinite_float(rs->xin, nfft);
+    if (bad < nfft)
+        return bad_sample(rs, x, (size_t)ext_index(n, m0 + (int64_t)bad));
+    fftwf_execute_dft_r2c(rs->fwd, rs->xin, rs->X);
+    float *u = ln->u;
+    memmove(u, u + 2 * M, (size_t)C * sizeof *u);
+    const float shift = (float)(ln->offset - offset);
+    for (int64_t j = 0; j < C; j++)
+        u[j] += shift;
+    ln->offset = offset;
+    u += C;
     if (rs->identity0) {
         for (int64_t j = 0; j < M; j++)
             u[2 * j] = rs->xin[R + j];
     } else {
+        /* H0 is the spectrum of a kernel symmetric about 0: real up to rounding */
         for (size_t k = 0; k < nc; k++) {
-            double a = rs->X[k][0], bb = rs->X[k][1];
-            rs->Y[k][0] = a * rs->H0[k][0] - bb * rs->H0[k][1];
-            rs->Y[k][1] = a * rs->H0[k][1] + bb * rs->H0[k][0];
+            float h = rs->H0[k][0];
+            rs->Y[k][0] = rs->X[k][0] * h;
+            rs->Y[k][1] = rs->X[k][1] * h;
         }
-        fftw_execute_dft_c2r(rs->inv, rs->Y, rs->y0);
+        fftwf_execute_dft_c2r(rs->inv, rs->Y, rs->y0);
         for (int64_t j = 0; j < M; j++)
             u[2 * j] = rs->y0[R + j];
     }
     for (size_t k = 0; k < nc; k++) {
-        double a = rs->X[k][0], bb = rs->X[k][1];
+        float a = rs->X[k][0], bb = rs->X[k][1];
         rs->Y[k][0] = a * rs->H1[k][0] - bb * rs->H1[k][1];
         rs->Y[k][1] = a * rs->H1[k][1] + bb * rs->H1[k][0];
     }
-    fftw_execute_dft_c2r(rs->inv, rs->Y, rs->y1);
+    fftwf_execute_dft_c2r(rs->inv, rs->Y, rs->y1);
     for (int64_t j = 0; j < M; j++)
         u[2 * j + 1] = rs->y1[R + j];
+    return GB_OK;
 }
 
 /* The channels x[nch] through the resampler, block by block: each channel's block is
- * filtered onto its own 2x grid ubufs[c], then every query of the block is
+ * filtered onto its own 2x grid lanes[c], then every query of the block is
  * interpolated in all channels with one set of weights. y[c] receives y[n_out]
- * (S = 0) or the TSA sum y[S] (S > 0, zeroed by the caller). On NaN/Inf, *failed
- * (when not NULL) is the channel at fault. */
-static int run(gb_resampler *rs, const double *const *x, size_t nch, double *const *ubufs,
+ * (S = 0) or the TSA sum y[S] (S > 0, zeroed by the caller). Every sample of x is
+ * checked for NaN/Inf (the blocks' inputs as they are converted, the samples no block
+ * reads separately); on one, *failed (when not NULL) is the channel at fault. */
+static int run(gb_resampler *rs, const double *const *x, size_t nch, lane *lanes,
                double *const *y, size_t S, size_t *failed)
 {
-    for (size_t c = 0; c < nch; c++) {
-        size_t bad = gb_first_nonfinite(x[c], rs->n_in);
-        if (bad < rs->n_in) {
-            if (failed != NULL)
-                *failed = c;
-            return gb_error_set(GB_EDATA, "signal has %s at sample %zu (t = %.9g s)",
-                                isnan(x[c][bad]) ? "NaN" : "Inf", bad, (double)bad / rs->fs);
-        }
-    }
-    const int64_t R = (int64_t)rs->radius, M = (int64_t)rs->hop;
+    const int64_t n = (int64_t)rs->n_in, R = (int64_t)rs->radius, M = (int64_t)rs->hop;
     const int64_t C = 2 * INTERP_TAPS; /* carried 2x-grid samples */
     const query *q = rs->q;
     const size_t n_out = rs->n_out;
+    /* the samples before the first block */
+    int64_t head = rs->s_first - R;
+    for (size_t c = 0; c < nch && head > 0; c++) {
+        size_t bad = gb_first_nonfinite(x[c], (size_t)(head < n ? head : n));
+        if (bad < (size_t)head) {
+            if (failed != NULL)
+                *failed = c;
+            return bad_sample(rs, x[c], bad);
+        }
+    }
+    for (size_t c = 0; c < nch; c++)
+        lanes[c].offset = 0.0;
     size_t qi = 0;
-    for (int64_t s = rs->s_first; qi < n_out; s += M) {
-        for (size_t c = 0; c < nch; c++)
-            filter_block(rs, x[c], s - R, ubufs[c]);
-        /* every query whose kernel ends inside this block; ubuf[0] is grid 2s - C */
+    int64_t s = rs->s_first;
+    for (; qi < n_out; s += M) {
+        for (size_t c = 0; c < nch; c++) {
+            if (filter_block(rs, x[c], s - R, &lanes[c]) != GB_OK) {
+                if (failed != NULL)
+                    *failed = c;
+                return gb_error_code();
+            }
+        }
+        /* every query whose kernel ends inside this block; u[0] is grid 2s - C */
         const int64_t grid0 = 2 * s - C - rs->base0, grid_end = 2 * (s + M) - rs->base0;
         while (qi < n_out && (int64_t)q[qi].base + INTERP_TAPS <= grid_end) {
             size_t nb = 1;
@@ -540,8 +653,20 @@ static int run(gb_resampler *rs, const double *const *x, size_t nch, double *con
                 nb++;
             rs->weights(q + qi, nb, grid0, rs->table, rs->bt);
             for (size_t c = 0; c < nch; c++)
-                rs->dots(rs->bt, nb, ubufs[c], y[c], qi, S);
+                rs->dots(rs->bt, nb, &lanes[c], y[c], qi, S);
             qi += nb;
+        }
+    }
+    /* the samples after the last block: its segment ended at s - M - R + N */
+    int64_t tail = s - M - R + (int64_t)rs->nfft;
+    if (tail < 0)
+        tail = 0;
+    for (size_t c = 0; c < nch && tail < n; c++) {
+        size_t bad = gb_first_nonfinite(x[c] + tail, (size_t)(n - tail));
+        if (bad < (size_t)(n - tail)) {
+            if (failed != NULL)
+                *failed = c;
+            return bad_sample(rs, x[c], (size_t)tail + bad);
         }
     }
     return GB_OK;
@@ -551,7 +676,7 @@ int gb_resampler_execute(gb_resampler *rs, const double *x, double *y)
 {
     if (rs == NULL || x == NULL || y == NULL)
         return gb_error_set(GB_EINVAL, "resampler: NULL argument");
-    return run(rs, &x, 1, &rs->ubuf, &y, 0, NULL);
+    return run(rs, &x, 1, rs->lane1, &y, 0, NULL);
 }
 
 /* the TSA sums' checks and their final scaling, shared by one and many channels */
@@ -579,7 +704,7 @@ int gb_resampler_execute_tsa(gb_resampler *rs, const double *x, size_t samples_p
     if (check_revolutions(rs, S) != GB_OK)
         return gb_error_code();
     memset(tsa, 0, S * sizeof *tsa);
-    int rc = run(rs, &x, 1, &rs->ubuf, &tsa, S, NULL);
+    int rc = run(rs, &x, 1, rs->lane1, &tsa, S, NULL);
     if (rc != GB_OK)
         return rc;
     scale_tsa(rs, S, tsa);
@@ -597,21 +722,21 @@ int gb_resampler_execute_tsa_many(gb_resampler *rs, const double *const *x, size
     const size_t S = samples_per_rev;
     if (check_revolutions(rs, S) != GB_OK)
         return gb_error_code();
-    const size_t len = 2 * INTERP_TAPS + 2 * rs->hop;
-    double **ubufs = calloc(n_channels, sizeof *ubufs);
-    double *pool = n_channels <= SIZE_MAX / sizeof(double) / len
-                       ? calloc(n_channels * len, sizeof(double)) : NULL;
-    if (ubufs == NULL || pool == NULL) {
-        free(ubufs);
+    const size_t len = lane_length(rs);
+    lane *lanes = calloc(n_channels, sizeof *lanes);
+    float *pool = n_channels <= SIZE_MAX / sizeof(float) / len
+                      ? calloc(n_channels * len, sizeof(float)) : NULL;
+    if (lanes == NULL || pool == NULL) {
+        free(lanes);
         free(pool);
         return gb_error_set(GB_ENOMEM, "out of memory");
     }
     for (size_t c = 0; c < n_channels; c++) {
-        ubufs[c] = pool + c * len;
+        lanes[c].u = pool + c * len;
         memset(tsa[c], 0, S * sizeof *tsa[c]);
     }
-    int rc = run(rs, x, n_channels, ubufs, tsa, S, failed);
-    free(ubufs);
+    int rc = run(rs, x, n_channels, lanes, tsa, S, failed);
+    free(lanes);
     free(pool);
     if (rc != GB_OK)
         return rc;

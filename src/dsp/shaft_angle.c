@@ -8,6 +8,7 @@
 
 #include <lapacke.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -291,6 +292,53 @@ int gb_shaft_angle_times(const gb_shaft_angle *sa, const double *theta, size_t m
     return GB_OK;
 }
 
+/* The grid angle j of a uniform grid: the same expression wherever it is needed */
+static inline double grid_angle(double theta0, double j, double per_rev)
+{
+    return theta0 + 2.0 * M_PI * j / per_rev;
+}
+
+/* The times of grid points [j0, j1) of a uniform grid, all in piece i (their angles in
+ * [y_i, y_{i+1}], ascending). The fast path: walk_invert's starting series and exactly
+ * one Newton step, no branch, so that the loop vectorises. It is taken only where it
+ * is at rounding level: with a = c2/s and b = c3/s over the piece's length h,
+ * |a| h <= 1e-3 and |b| h^2 <= 1e-6 leave the series off by about 5 (a h)^3 h <= 5e-9 h
+ * at most, which the Newton step squares to below 1e-19 h. Other pieces go through
+ * walk_invert. The AVX2 clone computes
+ * the same bits (IEEE operations, no contraction in ISO C). */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+static void invert_piece(const gb_shaft_angle *sa, inverse_walk *w, size_t i, double theta0,
+                         size_t per_rev, size_t j0, size_t j1, double *t_out)
+{
+    if (i != w->i)
+        walk_piece(sa, w, i);
+    const double c2 = w->c2, c3 = w->c3, s0 = sa->s[i], r = w->r, pa = w->a, pb = w->b;
+    const double t0 = sa->t[i], y0 = sa->y[i], h = sa->t[i + 1] - t0;
+    if (fabs(pa) * h <= 1e-3 && fabs(pb) * h * h <= 1e-6 && j1 - j0 <= (size_t)INT32_MAX) {
+        /* here the slope stays within 0.3 % of s0 over the piece, so df > 0, and u is
+         * within 1e-19 h of the root in [0, h]: the clamp only removes that rounding */
+        const double pr = (double)per_rev, dj0 = (double)j0;
+        const int count = (int)(j1 - j0); /* a piece holds a few hundred points at most */
+        double *out = t_out + j0;
+        for (int k = 0; k < count; k++) {
+            /* j as a double, exactly, from an int (which vectorises) */
+            double d = grid_angle(theta0, dj0 + (double)k, pr) - y0, D = d * r;
+            double u = D * (1.0 + D * (-pa + D * (2.0 * pa * pa - pb)));
+            double f = u * (s0 + u * (c2 + u * c3)) - d;
+            double df = s0 + u * (2.0 * c2 + 3.0 * c3 * u);
+            u -= f / df;
+            u = u > 0.0 ? u : 0.0;
+            u = u < h ? u : h;
+            out[k] = t0 + u;
+        }
+        return;
+    }
+    for (size_t j = j0; j < j1; j++)
+        t_out[j] = walk_invert(sa, w, grid_angle(theta0, (double)j, (double)per_rev));
+}
+
 int gb_shaft_angle_times_uniform(const gb_shaft_angle *sa, double theta0, size_t per_rev,
                                  size_t m, double *t_out)
 {
@@ -300,7 +348,7 @@ int gb_shaft_angle_times_uniform(const gb_shaft_angle *sa, double theta0, size_t
         return GB_OK;
     /* the angles ascend (rounding is monotone), so the ends bound them all */
     const double y0 = sa->y[0], y1 = sa->y[sa->n - 1];
-    const double last = theta0 + 2.0 * M_PI * (double)(m - 1) / (double)per_rev;
+    const double pr = (double)per_rev, last = grid_angle(theta0, (double)(m - 1), pr);
     if (!(theta0 >= y0 && theta0 <= y1))
         return gb_error_set(GB_EINVAL, "angle %.9g rad is outside the shaft angle range "
                             "[%.9g, %.9g]", theta0, y0, y1);
@@ -309,7 +357,28 @@ int gb_shaft_angle_times_uniform(const gb_shaft_angle *sa, double theta0, size_t
                             "[%.9g, %.9g]", last, y0, y1);
     inverse_walk w;
     walk_init(sa, &w);
-    for (size_t j = 0; j < m; j++)
-        t_out[j] = walk_invert(sa, &w, theta0 + 2.0 * M_PI * (double)j / (double)per_rev);
+    /* piece by piece, as walk_invert assigns them: grid angle j goes to the first piece
+     * i (from the previous one on) with angle_j <= y_{i+1}, the last piece taking the
+     * rest */
+    const double per_rad = (double)per_rev / (2.0 * M_PI);
+    size_t i = 0, j = 0;
+    while (j < m) {
+        while (i + 2 < sa->n && sa->y[i + 1] < grid_angle(theta0, (double)j, pr))
+            i++;
+        size_t end = m;
+        if (i + 2 < sa->n) {
+            /* the first j' > j with angle_j' > y_{i+1}: estimated, then settled exactly */
+            double est = floor((sa->y[i + 1] - theta0) * per_rad);
+            end = est < (double)j ? j : est >= (double)m ? m : (size_t)est;
+            while (end > j && grid_angle(theta0, (double)(end - 1), pr) > sa->y[i + 1])
+                end--;
+            while (end < m && !(grid_angle(theta0, (double)end, pr) > sa->y[i + 1]))
+                end++;
+            if (end == j)
+                end = j + 1; /* cannot happen: angle_j <= y_{i+1} here */
+        }
+        invert_piece(sa, &w, i, theta0, per_rev, j, end, t_out);
+        j = end;
+    }
     return GB_OK;
 }

@@ -48,9 +48,11 @@ typedef struct gb_shaft_angle_walk {
 } gb_shaft_angle_walk;
 double gb_shaft_angle_at_walk(const gb_shaft_angle *sa, double t, gb_shaft_angle_walk *w);
 
-/* gb_shaft_angle_times for the angles theta0 + 2 pi j / per_rev, j < m, computed
- * exactly as a caller would fill them (the same bits), without the array. GB_EINVAL
- * when an angle leaves the spline's range. */
+/* gb_shaft_angle_times for the angles theta0 + 2 pi j / per_rev, j < m (computed as
+ * a caller would fill them), without the array: to rounding level (1e-16 of the time)
+ * the same times, by a vectorised series + one Newton step on the gently varying
+ * pieces of a real shaft and gb_shaft_angle_times's walk elsewhere. GB_EINVAL when an
+ * angle leaves the spline's range. */
 int gb_shaft_angle_times_uniform(const gb_shaft_angle *sa, double theta0, size_t per_rev,
                                  size_t m, double *t_out);
 
