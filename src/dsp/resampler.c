@@ -380,6 +380,28 @@ void gb_resampler_destroy(gb_resampler *rs)
     free(rs);
 }
 
+/* q[i] for t_query[i]: the first 2x-grid tap relative to base0 (origin = base0 +
+ * INTERP_HALF - 1, a whole number) and the phase in 2^-32 units. Both are whole
+ * numbers below 2^32 held exactly in doubles, converted through int32 (which
+ * vectorises) by an offset of 2^31; the AVX2 clone gives the same values. Without
+ * trapping math (nothing here can trap: every value is in range) GCC vectorises the
+ * floors and conversions. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default"), optimize("no-trapping-math")))
+#endif
+static void plan_queries(const double *t_query, size_t n_out, double rate2, double origin, query *q)
+{
+    const double two31 = 2147483648.0;
+    for (size_t i = 0; i < n_out; i++) {
+        double p = t_query[i] * rate2;
+        double fl = floor(p);
+        double f = floor((p - fl) * 4294967296.0);
+        f = f < 4294967295.0 ? f : 4294967295.0;
+        q[i].base = (uint32_t)(int32_t)(fl - origin - two31) ^ 0x80000000u;
+        q[i].frac = (uint32_t)(int32_t)(f - two31) ^ 0x80000000u;
+    }
+}
+
 gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query, size_t n_out,
                                   double cutoff_hz)
 {
@@ -464,6 +486,10 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
         return NULL;
     }
     branch_spectrum(&d, 0.0, nfft, rs->xin, rs->H0, rs->fwd);
+    /* branch 0's kernel is symmetric about 0: its spectrum is real (up to rounding),
+     * kept twice per bin for an elementwise product */
+    for (size_t k = 0; k < nc; k++)
+        rs->H0[k][1] = rs->H0[k][0];
     branch_spectrum(&d, 0.5, nfft, rs->xin, rs->H1, rs->fwd);
     build_table(rs->table);
     rs->weights = weights_sse2;
@@ -478,13 +504,7 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
     /* Everything that depends on t_query alone: kernel position and phase. */
     const double rate2 = 2.0 * fs;
     rs->base0 = (int64_t)floor(t_query[0] * rate2) - (INTERP_HALF - 1);
-    for (size_t i = 0; i < n_out; i++) {
-        double p = t_query[i] * rate2;
-        double fl = floor(p);
-        double f = (p - fl) * 4294967296.0;
-        rs->q[i].base = (uint32_t)((int64_t)fl - (INTERP_HALF - 1) - rs->base0);
-        rs->q[i].frac = f >= 4294967295.0 ? UINT32_MAX : (uint32_t)f;
-    }
+    plan_queries(t_query, n_out, rate2, (double)(rs->base0 + (INTERP_HALF - 1)), rs->q);
     /* floor division: the first block's 2x grid starts at or before the first tap */
     int64_t b = rs->base0;
     rs->s_first = b >= 0 ? b / 2 : -((-b + 1) / 2);
@@ -555,6 +575,50 @@ static int bad_sample(const gb_resampler *rs, const double *x, size_t k)
                         "resampler's single-precision range (3.4e38)", x[k], k, (double)k / rs->fs);
 }
 
+
+/* y[k] = x[k] h[k], k < n complex values, two per vector; the same bits as the
+ * scalar (a c - b d, a d + b c) */
+static void complex_multiply(const fftwf_complex *x, const fftwf_complex *h, fftwf_complex *y,
+                             size_t n)
+{
+    const v4f sign = { -1.0f, 1.0f, -1.0f, 1.0f };
+    size_t k = 0;
+    for (; k + 2 <= n; k += 2) {
+        v4f xv, hv;
+        memcpy(&xv, x + k, sizeof xv);
+        memcpy(&hv, h + k, sizeof hv);
+        v4f hre = __builtin_shufflevector(hv, hv, 0, 0, 2, 2);
+        v4f him = __builtin_shufflevector(hv, hv, 1, 1, 3, 3);
+        v4f xsw = __builtin_shufflevector(xv, xv, 1, 0, 3, 2);
+        v4f yv = xv * hre + xsw * him * sign;
+        memcpy(y + k, &yv, sizeof yv);
+    }
+    for (; k < n; k++) {
+        float a = x[k][0], b = x[k][1];
+        y[k][0] = a * h[k][0] - b * h[k][1];
+        y[k][1] = a * h[k][1] + b * h[k][0];
+    }
+}
+
+/* u[2j] = even[j], u[2j + 1] = odd[j], j < m */
+static void interleave(const float *even, const float *odd, size_t m, float *u)
+{
+    size_t j = 0;
+    for (; j + 4 <= m; j += 4) {
+        v4f a, b;
+        memcpy(&a, even + j, sizeof a);
+        memcpy(&b, odd + j, sizeof b);
+        v4f lo = __builtin_shufflevector(a, b, 0, 4, 1, 5);
+        v4f hi = __builtin_shufflevector(a, b, 2, 6, 3, 7);
+        memcpy(u + 2 * j, &lo, sizeof lo);
+        memcpy(u + 2 * j + 4, &hi, sizeof hi);
+    }
+    for (; j < m; j++) {
+        u[2 * j] = even[j];
+        u[2 * j + 1] = odd[j];
+    }
+}
+
 /* One overlap-save block of x (input segment x[m0, m0 + N), extended by reflection at
  * the ends) low-passed onto the channel's 2x grid: the last C samples of the previous
  * block are carried to u[0..C) and moved to this block's offset, the block's 2M
@@ -585,28 +649,19 @@ static int filter_block(gb_resampler *rs, const double *x, int64_t m0, lane *ln)
         u[j] += shift;
     ln->offset = offset;
     u += C;
-    if (rs->identity0) {
-        for (int64_t j = 0; j < M; j++)
-            u[2 * j] = rs->xin[R + j];
-    } else {
-        /* H0 is the spectrum of a kernel symmetric about 0: real up to rounding */
-        for (size_t k = 0; k < nc; k++) {
-            float h = rs->H0[k][0];
-            rs->Y[k][0] = rs->X[k][0] * h;
-            rs->Y[k][1] = rs->X[k][1] * h;
-        }
+    const float *b0 = rs->xin + R;
+    if (!rs->identity0) {
+        /* H0 holds the real spectrum of branch 0 twice per bin: Y = X H0 elementwise */
+        const float *xf = (const float *)rs->X, *hf = (const float *)rs->H0;
+        float *yf = (float *)rs->Y;
+        for (size_t k = 0; k < 2 * nc; k++)
+            yf[k] = xf[k] * hf[k];
         fftwf_execute_dft_c2r(rs->inv, rs->Y, rs->y0);
-        for (int64_t j = 0; j < M; j++)
-            u[2 * j] = rs->y0[R + j];
+        b0 = rs->y0 + R;
     }
-    for (size_t k = 0; k < nc; k++) {
-        float a = rs->X[k][0], bb = rs->X[k][1];
-        rs->Y[k][0] = a * rs->H1[k][0] - bb * rs->H1[k][1];
-        rs->Y[k][1] = a * rs->H1[k][1] + bb * rs->H1[k][0];
-    }
+    complex_multiply(rs->X, rs->H1, rs->Y, nc);
     fftwf_execute_dft_c2r(rs->inv, rs->Y, rs->y1);
-    for (int64_t j = 0; j < M; j++)
-        u[2 * j + 1] = rs->y1[R + j];
+    interleave(b0, rs->y1 + R, (size_t)M, u);
     return GB_OK;
 }
 
