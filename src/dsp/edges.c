@@ -49,16 +49,27 @@ static double hist_quantile(const size_t *h, size_t b0, size_t b1, double lo, do
     return lo + width * (double)b1;
 }
 
-static void fill_hist(size_t *h, const double *x, size_t n, double lo, double width)
+/* The histogram of x over [lo, lo + HIST_BINS width), the ends clamped into the end
+ * bins. A pulse train puts most samples into a few bins, so one counter would be
+ * incremented back to back through memory: four interleaved sub-histograms (32-bit,
+ * folded every 2^30 samples) keep those increments independent. */
+static void fill_hist(size_t *h, uint32_t *sub, const double *x, size_t n, double lo, double width)
 {
     memset(h, 0, HIST_BINS * sizeof *h);
     const double scale = 1.0 / width;
-    for (size_t i = 0; i < n; i++) {
-        /* clamps that compile to minsd/maxsd (x is finite here; fmin is a call) */
-        double p = (x[i] - lo) * scale;
-        p = p > 0.0 ? p : 0.0;
-        p = p < HIST_BINS - 1.0 ? p : HIST_BINS - 1.0;
-        h[(size_t)p]++;
+    for (size_t start = 0; start < n; start += (size_t)1 << 30) {
+        size_t end = n - start > ((size_t)1 << 30) ? start + ((size_t)1 << 30) : n;
+        memset(sub, 0, 4 * HIST_BINS * sizeof *sub);
+        size_t i = start;
+        for (; i < end; i++) {
+            /* clamps that compile to minsd/maxsd (x is finite here; fmin is a call) */
+            double p = (x[i] - lo) * scale;
+            p = p > 0.0 ? p : 0.0;
+            p = p < HIST_BINS - 1.0 ? p : HIST_BINS - 1.0;
+            sub[(i & 3) * HIST_BINS + (size_t)p]++;
+        }
+        for (size_t b = 0; b < HIST_BINS; b++)
+            h[b] += (size_t)sub[b] + sub[HIST_BINS + b] + sub[2 * HIST_BINS + b] + sub[3 * HIST_BINS + b];
     }
 }
 
@@ -81,18 +92,23 @@ static int estimate_levels(const double *x, size_t n, levels *lv)
     if (!(mx > mn) || (mx - mn) <= 1e-12 * fmax(fabs(mx), fabs(mn)))
         return gb_error_set(GB_EDATA, "pulse channel is constant (%g): no pulses", mn);
     size_t *h = malloc(HIST_BINS * sizeof *h);
-    if (h == NULL)
+    uint32_t *sub = malloc(4 * HIST_BINS * sizeof *sub);
+    if (h == NULL || sub == NULL) {
+        free(h);
+        free(sub);
         return gb_error_set(GB_ENOMEM, "out of memory");
+    }
     /* a coarse pass over the full range finds a robust range (rare spikes excluded),
      * a second histogram over that range gives the levels */
     double width = (mx - mn) / HIST_BINS;
-    fill_hist(h, x, n, mn, width);
+    fill_hist(h, sub, x, n, mn, width);
     double r0 = hist_quantile(h, 0, HIST_BINS, mn, width, 0.001);
     double r1 = hist_quantile(h, 0, HIST_BINS, mn, width, 0.999);
     double pad = 0.05 * (r1 - r0) + 2.0 * width;
     double lo = fmax(mn, r0 - pad), hi = fmin(mx, r1 + pad);
     width = (hi - lo) / HIST_BINS;
-    fill_hist(h, x, n, lo, width);
+    fill_hist(h, sub, x, n, lo, width);
+    free(sub);
     /* two-cluster split: the threshold midway between the medians of both sides */
     size_t split = HIST_BINS / 2;
     double low = lo, high = hi;
@@ -264,12 +280,16 @@ static double recon(const kernel *kn, const double *x, size_t k, double u, doubl
     return (fb + fa) - thr;
 }
 
-/* crossing in (0, 1] of the interval [k, k+1], where f(0) and f(1) bracket zero */
+/* crossing in (0, 1] of the interval [k, k+1], where f(0) and f(1) bracket zero.
+ * Bracketed Newton; it stops when the step falls below 1e-13 or when the error left
+ * after the step, estimated from the quadratic convergence of the last two Newton
+ * steps (e_next ~ C step^2, C ~ step / previous^2), is below 1e-14 sample: that saves
+ * the last evaluation, which would only confirm the answer. */
 static double refine_sinc(const kernel *kn, const double *x, size_t k, double thr, double u0)
 {
     double lo = 0.0, hi = 1.0;
     double flo = x[k] - thr;   /* the interpolant passes through the samples */
-    double u = u0;
+    double u = u0, prev = NAN; /* the previous Newton step, NAN after a bisection */
     for (int it = 0; it < 50; it++) {
         double df, f = recon(kn, x, k, u, thr, &df);
         if (f == 0.0)
@@ -279,10 +299,15 @@ static double refine_sinc(const kernel *kn, const double *x, size_t k, double th
         else
             hi = u;
         double next = df != 0.0 ? u - f / df : -1.0;
-        if (!(next > lo && next < hi))
+        int newton = next > lo && next < hi;
+        if (!newton)
             next = 0.5 * (lo + hi);
-        if (fabs(next - u) < 1e-13)
+        double step = fabs(next - u);
+        if (step < 1e-13)
             return next;
+        if (newton && prev > 0.0 && step < 1e-6 && step * step * step < 1e-14 * prev * prev)
+            return next;
+        prev = newton ? step : NAN;
         u = next;
         if (hi - lo < 1e-13)
             break;
