@@ -36,6 +36,54 @@ static double neighbour_median(const double *d, size_t nint, size_t i)
     return m % 2 ? buf[m / 2] : 0.5 * (buf[m / 2 - 1] + buf[m / 2]);
 }
 
+/* med[i] = neighbour_median(d, nint, i) for every i, the same values: where the window
+ * is whole, a sorted copy of the 17 intervals [i - 8, i + 8] slides along (one removal,
+ * one insertion per step) and d[i] is skipped in it, instead of sorting 16 values
+ * afresh for each interval. */
+static void neighbour_medians(const double *d, size_t nint, double *med)
+{
+    enum { W = 2 * NEIGHBOURS + 1 };
+    if (nint < W + 1) {
+        for (size_t i = 0; i < nint; i++)
+            med[i] = neighbour_median(d, nint, i);
+        return;
+    }
+    for (size_t i = 0; i < NEIGHBOURS; i++) {
+        med[i] = neighbour_median(d, nint, i);
+        med[nint - 1 - i] = neighbour_median(d, nint, nint - 1 - i);
+    }
+    double a[W];
+    for (size_t k = 0; k < W; k++) {
+        double v = d[k];
+        size_t b = k;
+        for (; b > 0 && a[b - 1] > v; b--)
+            a[b] = a[b - 1];
+        a[b] = v;
+    }
+    for (size_t i = NEIGHBOURS; i + NEIGHBOURS < nint; i++) {
+        if (i > NEIGHBOURS) {
+            /* d[i - 9] leaves, d[i + 8] enters */
+            double out = d[i - NEIGHBOURS - 1], in = d[i + NEIGHBOURS];
+            size_t q = 0;
+            while (a[q] != out)
+                q++;
+            for (; q + 1 < W; q++)
+                a[q] = a[q + 1];
+            size_t b = W - 1;
+            for (; b > 0 && a[b - 1] > in; b--)
+                a[b] = a[b - 1];
+            a[b] = in;
+        }
+        /* the 16 values without d[i] (any copy of an equal value: the same multiset) */
+        size_t p = 0;
+        while (a[p] != d[i])
+            p++;
+        const size_t h = NEIGHBOURS; /* the middle pair of the 16: a[h-1], a[h] once a[p] is gone */
+        double lo = p <= h - 1 ? a[h] : a[h - 1], hi = p <= h ? a[h + 1] : a[h];
+        med[i] = 0.5 * (lo + hi);
+    }
+}
+
 typedef enum { BAD_NONE, BAD_MISSING, BAD_EXTRA, BAD_IRREGULAR } bad_kind;
 
 int gb_pulses_check(double **times, size_t *count, gb_pulse_policy policy,
@@ -71,8 +119,7 @@ int gb_pulses_check(double **times, size_t *count, gb_pulse_policy policy,
     }
     for (size_t i = 0; i < nint; i++)
         d[i] = t[i + 1] - t[i];
-    for (size_t i = 0; i < nint; i++)
-        med[i] = neighbour_median(d, nint, i);
+    neighbour_medians(d, nint, med);
 
     /* pass 1: classify; keep[e] says whether edge e stays, ins[i] how many edges go
      * evenly into interval i (indexed by the kept interval's start edge) */
