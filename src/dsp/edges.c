@@ -158,15 +158,17 @@ int gb_edges_levels(const double *x, size_t n, double *low, double *high)
  * reads the same row pair and shares one set of Hermite weights. */
 typedef struct kernel {
     int half;          /* N */
-    double *k, *dk;    /* [KERNEL_TABLE + 1][N]: K and dK/du / KERNEL_TABLE */
+    int stride;        /* N rounded up to a multiple of 4: the rows' length, zero-padded */
+    double *k, *dk;    /* [KERNEL_TABLE + 1][stride]: K and dK/du / KERNEL_TABLE */
 } kernel;
 
 static int kernel_build(kernel *kn, int half)
 {
     kn->half = half;
-    const size_t rows = KERNEL_TABLE + 1, len = rows * (size_t)half;
-    kn->k = malloc(len * sizeof *kn->k);
-    kn->dk = malloc(len * sizeof *kn->dk);
+    kn->stride = (half + 3) / 4 * 4;
+    const size_t rows = KERNEL_TABLE + 1, len = rows * (size_t)kn->stride;
+    kn->k = calloc(len, sizeof *kn->k);
+    kn->dk = calloc(len, sizeof *kn->dk);
     if (kn->k == NULL || kn->dk == NULL) {
         free(kn->k);
         free(kn->dk);
@@ -197,8 +199,8 @@ static int kernel_build(kernel *kn, int half)
             double kv = sinc * w, dv = dsinc * w + sinc * dw;
             if (i == (size_t)half * KERNEL_TABLE)
                 kv = 0.0;   /* sinc(N) = 0 exactly; the slope stays the one-sided one */
-            kn->k[r * (size_t)half + (size_t)j] = kv;
-            kn->dk[r * (size_t)half + (size_t)j] = dv / KERNEL_TABLE;
+            kn->k[r * (size_t)kn->stride + (size_t)j] = kv;
+            kn->dk[r * (size_t)kn->stride + (size_t)j] = dv / KERNEL_TABLE;
         }
     }
     return GB_OK;
@@ -225,7 +227,7 @@ static inline void hermite_at(const kernel *kn, double v, hermite *h)
     if (r >= KERNEL_TABLE)
         r = KERNEL_TABLE - 1;
     double f = x - (double)r, f2 = f * f, f3 = f2 * f;
-    const size_t N = (size_t)kn->half;
+    const size_t N = (size_t)kn->stride;
     h->y0 = kn->k + r * N;
     h->m0 = kn->dk + r * N;
     h->y1 = h->y0 + N;
@@ -240,42 +242,37 @@ static inline void hermite_at(const kernel *kn, double v, hermite *h)
     h->g[3] = 3.0 * f2 - 2.0 * f;
 }
 
-/* sum_j x[j] K(j + v) and sum_j x[j] K'(j + v) over j = 0..N-1, x read with stride
- * `dir` (+1 or -1) */
-static inline void taps(const hermite *h, const double *x, ptrdiff_t dir, int N, double *val,
-                        double *slope)
+/* sum_j x[j] K(j + v) and sum_j x[j] K'(j + v) over j < stride (x zero-padded beyond
+ * N, like the table rows): four partial sums by j mod 4, added in a fixed order, so that
+ * the vector clones give the same bits */
+static inline void taps(const hermite *h, const double *x, int stride, double *val, double *slope)
 {
-    double f0 = 0.0, f1 = 0.0, d0 = 0.0, d1 = 0.0;
-    int j = 0;
-    for (; j + 1 < N; j += 2) {
-        double xa = x[dir * j], xb = x[dir * (j + 1)];
-        f0 += xa * (h->w[0] * h->y0[j] + h->w[1] * h->m0[j] + h->w[2] * h->y1[j] + h->w[3] * h->m1[j]);
-        d0 += xa * (h->g[0] * h->y0[j] + h->g[1] * h->m0[j] + h->g[2] * h->y1[j] + h->g[3] * h->m1[j]);
-        f1 += xb * (h->w[0] * h->y0[j + 1] + h->w[1] * h->m0[j + 1] + h->w[2] * h->y1[j + 1] +
-                    h->w[3] * h->m1[j + 1]);
-        d1 += xb * (h->g[0] * h->y0[j + 1] + h->g[1] * h->m0[j + 1] + h->g[2] * h->y1[j + 1] +
-                    h->g[3] * h->m1[j + 1]);
+    double f[4] = { 0.0, 0.0, 0.0, 0.0 }, d[4] = { 0.0, 0.0, 0.0, 0.0 };
+    for (int j = 0; j < stride; j += 4) {
+        for (int l = 0; l < 4; l++) {
+            const int i = j + l;
+            double kv = h->w[0] * h->y0[i] + h->w[1] * h->m0[i] + h->w[2] * h->y1[i] + h->w[3] * h->m1[i];
+            double dv = h->g[0] * h->y0[i] + h->g[1] * h->m0[i] + h->g[2] * h->y1[i] + h->g[3] * h->m1[i];
+            f[l] += x[i] * kv;
+            d[l] += x[i] * dv;
+        }
     }
-    if (j < N) {   /* an odd half-width */
-        double xa = x[dir * j];
-        f0 += xa * (h->w[0] * h->y0[j] + h->w[1] * h->m0[j] + h->w[2] * h->y1[j] + h->w[3] * h->m1[j]);
-        d0 += xa * (h->g[0] * h->y0[j] + h->g[1] * h->m0[j] + h->g[2] * h->y1[j] + h->g[3] * h->m1[j]);
-    }
-    *val = f0 + f1;
-    *slope = (d0 + d1) * KERNEL_TABLE;
+    *val = (f[0] + f[2]) + (f[1] + f[3]);
+    *slope = ((d[0] + d[2]) + (d[1] + d[3])) * KERNEL_TABLE;
 }
 
-/* the reconstructed signal minus thr at k + u, u in [0, 1], and its slope: the taps
- * behind (x[k - j] K(j + u)) and ahead (x[k + 1 + j] K(j + 1 - u), slope negated) */
-static double recon(const kernel *kn, const double *x, size_t k, double u, double thr, double *slope)
+/* the reconstructed signal minus thr at k + u, u in [0, 1], and its slope, from the
+ * edge's window: the taps behind (xb[j] = x[k - j], weight K(j + u)) and ahead
+ * (xa[j] = x[k + 1 + j], weight K(j + 1 - u), slope negated) */
+static inline double recon(const kernel *kn, const double *xb, const double *xa, double u,
+                           double thr, double *slope)
 {
-    const int N = kn->half;
     hermite hb, ha;
     hermite_at(kn, u, &hb);
     hermite_at(kn, 1.0 - u, &ha);
     double fb, db, fa, da;
-    taps(&hb, x + k, -1, N, &fb, &db);
-    taps(&ha, x + k + 1, 1, N, &fa, &da);
+    taps(&hb, xb, kn->stride, &fb, &db);
+    taps(&ha, xa, kn->stride, &fa, &da);
     *slope = db - da;
     return (fb + fa) - thr;
 }
@@ -284,14 +281,27 @@ static double recon(const kernel *kn, const double *x, size_t k, double u, doubl
  * Bracketed Newton; it stops when the step falls below 1e-13 or when the error left
  * after the step, estimated from the quadratic convergence of the last two Newton
  * steps (e_next ~ C step^2, C ~ step / previous^2), is below 1e-14 sample: that saves
- * the last evaluation, which would only confirm the answer. */
+ * the last evaluation, which would only confirm the answer.
+ *
+ * The window is copied once per edge (behind reversed, both zero-padded to the table's
+ * stride), so that every evaluation reads both halves forwards; the AVX2 clone gives
+ * the same bits (IEEE operations in the same order, no contraction in ISO C). */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
 static double refine_sinc(const kernel *kn, const double *x, size_t k, double thr, double u0)
 {
+    double xb[64], xa[64];
+    for (int j = 0; j < kn->stride; j++) {
+        int in = j < kn->half;
+        xb[j] = in ? x[k - (size_t)j] : 0.0;
+        xa[j] = in ? x[k + 1 + (size_t)j] : 0.0;
+    }
     double lo = 0.0, hi = 1.0;
     double flo = x[k] - thr;   /* the interpolant passes through the samples */
     double u = u0, prev = NAN; /* the previous Newton step, NAN after a bisection */
     for (int it = 0; it < 50; it++) {
-        double df, f = recon(kn, x, k, u, thr, &df);
+        double df, f = recon(kn, xb, xa, u, thr, &df);
         if (f == 0.0)
             return u;
         if ((f < 0.0) == (flo < 0.0))
@@ -348,7 +358,7 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
     const double s = opt->polarity == GB_EDGE_RISING ? 1.0 : -1.0;
     const double sthr = s * thr, arm = sthr - hs;
 
-    kernel kn = { 0, NULL, NULL };
+    kernel kn = { 0, 0, NULL, NULL };
     const int sinc = opt->method == GB_EDGE_SINC;
     if (sinc && (rc = kernel_build(&kn, opt->sinc_half_width)) != GB_OK)
         return rc;
