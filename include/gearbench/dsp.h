@@ -22,8 +22,9 @@ typedef struct gb_resampler gb_resampler;
 
 /* Plan the resampling of signals of n_in (>= 4) samples at fs (Hz, from t = 0) at the
  * times t_query[n_out] (s, ascending, within [0, (n_in - 1) / fs]; usually from
- * gb_tach_angle_grid). t_query is not kept: create precomputes from it everything
- * execute needs (kernel positions and phases, 8 bytes per query).
+ * gb_tach_angle_grid). t_query is kept, not copied: it must stay allocated and
+ * unchanged until gb_resampler_destroy (execute plans each query's kernel position
+ * and phase from it as it gets there, which is cheaper than storing a plan).
  * cutoff_hz > 0 low-passes the signal first with a linear-phase Kaiser FIR applied
  * with zero delay: flat (ripple 1e-5) to cutoff_hz, 100 dB down from cutoff_hz / 0.9
  * (S/2 orders at the lowest speed for the cut-off of gb_resampler_cutoff), so that no

@@ -38,7 +38,8 @@ enum {
     INTERP_TAPS = 2 * INTERP_HALF,
     PHASE_BITS = 9,
     INTERP_PHASES = 1 << PHASE_BITS, /* table rows between two 2x-grid samples */
-    MAX_RADIUS = 16384            /* longest anti-alias filter: 2 * 16384 taps */
+    MAX_RADIUS = 16384,           /* longest anti-alias filter: 2 * 16384 taps */
+    BATCH = 64                    /* queries interpolated together */
 };
 
 #define AA_ATTEN_DB 100.0         /* stop-band attenuation of the anti-alias filter */
@@ -57,7 +58,9 @@ typedef struct query {
 struct gb_resampler {
     double fs;
     size_t n_in, n_out;
-    query *q;
+    const double *t_query; /* the caller's, kept until destroy */
+    double rate2, origin;  /* 2 fs; the 2x-grid index of q.base = 0 (base0 + HALF - 1) */
+    query qb[BATCH];       /* one batch of queries, planned as the batch is reached */
     int identity0;         /* the 0-phase branch is the identity (no anti-aliasing) */
     size_t radius;         /* filter support radius R (input samples) */
     size_t nfft, hop;      /* FFT size N and valid outputs per block M = N - 2R */
@@ -234,7 +237,6 @@ static void build_table(float *table)
  * Explicit vectors, because the compiler may not reorder one scalar sum by itself; the
  * AVX2 twins compute every lane exactly as the SSE2 ones (same pairing, no FMA
  * contraction in ISO C), so both give the same bits. */
-enum { BATCH = 64 };
 
 typedef struct batch {
     float w[BATCH][INTERP_TAPS]; /* the queries' lerped weights */
@@ -376,7 +378,6 @@ void gb_resampler_destroy(gb_resampler *rs)
     free(rs->lane1);
     free(rs->table);
     free(rs->bt);
-    free(rs->q);
     free(rs);
 }
 
@@ -437,10 +438,6 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
         gb_error_set(GB_EINVAL, "resampler: the query times span more than 2e9 samples");
         return NULL;
     }
-    if (n_out > SIZE_MAX / sizeof(query)) {
-        gb_error_set(GB_ENOMEM, "resampler: %zu query times is too many", n_out);
-        return NULL;
-    }
 
     gb_resampler *rs = calloc(1, sizeof *rs);
     if (rs == NULL) {
@@ -458,7 +455,6 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
     rs->nfft = nfft;
     rs->hop = nfft - 2 * d.radius;
     size_t nc = nfft / 2 + 1;
-    rs->q = gb_big_alloc(n_out * sizeof *rs->q);
     rs->xin = fftwf_malloc(nfft * sizeof(float));
     rs->y0 = fftwf_malloc(nfft * sizeof(float));
     rs->y1 = fftwf_malloc(nfft * sizeof(float));
@@ -471,7 +467,7 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
         rs->lane1->u = calloc(lane_length(rs), sizeof(float));
     rs->table = malloc(INTERP_PHASES * 2 * INTERP_TAPS * sizeof(float));
     rs->bt = malloc(sizeof *rs->bt);
-    if (rs->bt == NULL || rs->q == NULL || rs->xin == NULL || rs->y0 == NULL || rs->y1 == NULL ||
+    if (rs->bt == NULL || rs->xin == NULL || rs->y0 == NULL || rs->y1 == NULL ||
         rs->X == NULL || rs->Y == NULL || rs->H0 == NULL || rs->H1 == NULL || rs->lane1 == NULL ||
         rs->lane1->u == NULL || rs->table == NULL) {
         gb_resampler_destroy(rs);
@@ -501,10 +497,13 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
     }
 #endif
 
-    /* Everything that depends on t_query alone: kernel position and phase. */
-    const double rate2 = 2.0 * fs;
-    rs->base0 = (int64_t)floor(t_query[0] * rate2) - (INTERP_HALF - 1);
-    plan_queries(t_query, n_out, rate2, (double)(rs->base0 + (INTERP_HALF - 1)), rs->q);
+    /* The queries' kernel positions and phases are planned batch by batch as run
+     * reaches them (a stored plan would be 8 bytes per query, and first touching that
+     * much fresh memory costs more than planning it again for each call). */
+    rs->t_query = t_query;
+    rs->rate2 = 2.0 * fs;
+    rs->base0 = (int64_t)floor(t_query[0] * rs->rate2) - (INTERP_HALF - 1);
+    rs->origin = (double)(rs->base0 + (INTERP_HALF - 1));
     /* floor division: the first block's 2x grid starts at or before the first tap */
     int64_t b = rs->base0;
     rs->s_first = b >= 0 ? b / 2 : -((-b + 1) / 2);
@@ -676,8 +675,8 @@ static int run(gb_resampler *rs, const double *const *x, size_t nch, lane *lanes
 {
     const int64_t n = (int64_t)rs->n_in, R = (int64_t)rs->radius, M = (int64_t)rs->hop;
     const int64_t C = 2 * INTERP_TAPS; /* carried 2x-grid samples */
-    const query *q = rs->q;
     const size_t n_out = rs->n_out;
+    const double *tq = rs->t_query;
     /* the samples before the first block */
     int64_t head = rs->s_first - R;
     for (size_t c = 0; c < nch && head > 0; c++) {
@@ -700,13 +699,17 @@ static int run(gb_resampler *rs, const double *const *x, size_t nch, lane *lanes
                 return gb_error_code();
             }
         }
-        /* every query whose kernel ends inside this block; u[0] is grid 2s - C */
+        /* every query whose kernel ends inside this block (u[0] is grid 2s - C):
+         * base + TAPS <= grid_end, i.e. floor(p) <= grid_end + origin - TAPS, i.e.
+         * p < lim, with p = t * 2 fs as plan_queries computes it */
         const int64_t grid0 = 2 * s - C - rs->base0, grid_end = 2 * (s + M) - rs->base0;
-        while (qi < n_out && (int64_t)q[qi].base + INTERP_TAPS <= grid_end) {
+        const double lim = (double)grid_end + rs->origin - (double)INTERP_TAPS + 1.0;
+        while (qi < n_out && tq[qi] * rs->rate2 < lim) {
             size_t nb = 1;
-            while (nb < BATCH && qi + nb < n_out && (int64_t)q[qi + nb].base + INTERP_TAPS <= grid_end)
+            while (nb < BATCH && qi + nb < n_out && tq[qi + nb] * rs->rate2 < lim)
                 nb++;
-            rs->weights(q + qi, nb, grid0, rs->table, rs->bt);
+            plan_queries(tq + qi, nb, rs->rate2, rs->origin, rs->qb);
+            rs->weights(rs->qb, nb, grid0, rs->table, rs->bt);
             for (size_t c = 0; c < nch; c++)
                 rs->dots(rs->bt, nb, &lanes[c], y[c], qi, S);
             qi += nb;
