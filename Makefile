@@ -8,7 +8,7 @@ GEARBENCH = $(BUILD)/gearbench
 
 # Everything the build, the tests and the benchmarks' cross-checks need.
 DEB_PACKAGES = build-essential cmake pkg-config libfftw3-dev libsndfile1-dev libhdf5-dev \
-               libcmocka-dev libgsl-dev zlib1g-dev libsundials-dev liblapacke-dev liblapack-dev \
+               libcmocka-dev libgsl-dev libdeflate-dev libsundials-dev liblapacke-dev liblapack-dev \
                libjansson-dev libinih-dev python3 python3-numpy python3-scipy python3-h5py \
                chromium fonts-dejavu-core fonts-liberation
 

@@ -7,6 +7,8 @@
  * the C chain doing only what the numpy one does (linear edges, no anti-alias filter),
  * for a like-for-like ratio, and the first run of the process (cold pages) beside
  * the best of --repeat runs (default 3; the machine is shared).
+ * Both files: the writer's default (shuffle + deflate) and the same recording
+ * uncompressed, where the read is a copy and the ratio is the chain's.
  * usage: bench_chain [--seconds S] [--samples-per-rev N] [--float64] [--keep DIR]
  *                    [--repeat N] [--no-python] */
 #include "gearbench/dsp.h"
@@ -75,7 +77,7 @@ static double amp1(int c)
     return 0.5 * (double)(c + 1);
 }
 
-static int synthesise(const char *path, double seconds, int float32, int deflate)
+static int synthesise(const char *path, const char *raw_path, double seconds, int float32)
 {
     const size_t n = (size_t)(seconds * FS);
     const double theta_rate = 5000.0;
@@ -112,8 +114,8 @@ static int synthesise(const char *path, double seconds, int float32, int deflate
             goto fail;
     }
     gb_recording_set_meta_number(rec, "speed_rpm", RPM);
-    gb_write_options wo = { GB_FORMAT_HDF5, float32, deflate };
-    if (gb_recording_write(rec, path, &wo) != GB_OK)
+    gb_write_options wo = { GB_FORMAT_HDF5, float32, -1 }, raw = { GB_FORMAT_HDF5, float32, 0 };
+    if (gb_recording_write(rec, path, &wo) != GB_OK || gb_recording_write(rec, raw_path, &raw) != GB_OK)
         goto fail;
     gb_recording_destroy(rec);
     free(th);
@@ -237,11 +239,59 @@ static void run_python(const char *h5, size_t S, int repeat, double *total, doub
     pclose(p);
 }
 
+/* Best-of-`repeat` wall and CPU seconds of gb_recording_read + gb_chain_run on `path`,
+ * and the CPU time of the first run (cold pages); the last run's recording and result
+ * are handed back (the caller destroys them). 0 on success. */
+typedef struct c_timing {
+    double t_read, t_chain, c_read, c_chain, first_read, first_chain;
+} c_timing;
+
+static int c_chain_timed(const char *path, size_t S, int repeat, c_timing *ct, gb_recording **rec_out,
+                         gb_chain_result **res_out)
+{
+    ct->t_read = ct->t_chain = ct->c_read = ct->c_chain = INFINITY;
+    gb_recording *rec = NULL;
+    gb_chain_result *res = NULL;
+    for (int r = 0; r < repeat; r++) {
+        gb_chain_result_destroy(res);
+        gb_recording_destroy(rec);
+        double t0 = now(), u0 = cpu_s();
+        rec = gb_recording_read(path, NULL);
+        if (rec == NULL) {
+            fprintf(stderr, "bench_chain: %s\n", gb_error_message());
+            return 1;
+        }
+        double t1 = now(), u1 = cpu_s();
+        gb_chain_options opt;
+        gb_chain_options_init(&opt);
+        opt.tach = "tach_worm";
+        opt.samples_per_rev = S;
+        res = gb_chain_run(rec, &opt);
+        if (res == NULL) {
+            fprintf(stderr, "bench_chain: %s\n", gb_error_message());
+            gb_recording_destroy(rec);
+            return 1;
+        }
+        double t2 = now(), u2 = cpu_s();
+        if (r == 0) {
+            ct->first_read = u1 - u0;
+            ct->first_chain = u2 - u1;
+        }
+        ct->t_read = fmin(ct->t_read, t1 - t0);
+        ct->t_chain = fmin(ct->t_chain, t2 - t1);
+        ct->c_read = fmin(ct->c_read, u1 - u0);
+        ct->c_chain = fmin(ct->c_chain, u2 - u1);
+    }
+    *rec_out = rec;
+    *res_out = res;
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     double seconds = 60.0;
     size_t S = 1024;
-    int float32 = 1, python = 1, repeat = 3, deflate = -1;
+    int float32 = 1, python = 1, repeat = 3;
     const char *keep = NULL;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--seconds") == 0 && i + 1 < argc)
@@ -250,8 +300,6 @@ int main(int argc, char **argv)
             S = (size_t)atol(argv[++i]);
         else if (strcmp(argv[i], "--float64") == 0)
             float32 = 0;
-        else if (strcmp(argv[i], "--deflate") == 0 && i + 1 < argc)
-            deflate = atoi(argv[++i]);
         else if (strcmp(argv[i], "--keep") == 0 && i + 1 < argc)
             keep = argv[++i];
         else if (strcmp(argv[i], "--repeat") == 0 && i + 1 < argc)
@@ -277,7 +325,7 @@ int main(int argc, char **argv)
     setenv("OMP_NUM_THREADS", "1", 1);
     setenv("OPENBLAS_NUM_THREADS", "1", 1);
 
-    char dir[4096], h5[4200];
+    char dir[4096], h5[4200], h5raw[4200];
     if (keep != NULL) {
         snprintf(dir, sizeof dir, "%s", keep);
     } else {
@@ -289,6 +337,7 @@ int main(int argc, char **argv)
         }
     }
     snprintf(h5, sizeof h5, "%s/bench_%gs.h5", dir, seconds);
+    snprintf(h5raw, sizeof h5raw, "%s/bench_%gs_raw.h5", dir, seconds);
     const size_t n = (size_t)(seconds * FS);
     printf("bench_chain: %g s, 8 channels at %g Hz (%zu samples each, %s in HDF5), S = %zu, cpu %d\n",
            seconds, FS, n, float32 ? "float32" : "float64", S, cpu);
@@ -296,50 +345,24 @@ int main(int argc, char **argv)
     double ts = now();
     pid_t pid = fork();
     if (pid == 0)
-        _exit(synthesise(h5, seconds, float32, deflate));
+        _exit(synthesise(h5, h5raw, seconds, float32));
     int status = 0;
     if (pid < 0 || waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
         fprintf(stderr, "bench_chain: synthesis failed\n");
         return 70;
     }
-    printf("synthesis + write: %.2f s (not timed below) -> %s\n", now() - ts, h5);
+    printf("synthesis + write: %.2f s (not timed below) -> %s (shuffle + deflate 4, the writer's\n"
+           "  default) and %s (no compression, as most DAQ exports)\n", now() - ts, h5, h5raw);
 
     /* 1. read + gb_chain_run, the user's path: best of `repeat`, wall and CPU time */
-    double t_read = INFINITY, t_chain = INFINITY, c_read = INFINITY, c_chain = INFINITY;
-    double first_read = 0.0, first_chain = 0.0;   /* CPU time of run 1: cold pages */
+    c_timing ct;
     gb_recording *rec = NULL;
     gb_chain_result *res = NULL;
-    for (int r = 0; r < repeat; r++) {
-        gb_chain_result_destroy(res);
-        gb_recording_destroy(rec);
-        double t0 = now(), u0 = cpu_s();
-        rec = gb_recording_read(h5, NULL);
-        if (rec == NULL) {
-            fprintf(stderr, "bench_chain: %s\n", gb_error_message());
-            return 66;
-        }
-        double t1 = now(), u1 = cpu_s();
-        gb_chain_options opt;
-        gb_chain_options_init(&opt);
-        opt.tach = "tach_worm";
-        opt.samples_per_rev = S;
-        res = gb_chain_run(rec, &opt);
-        if (res == NULL) {
-            fprintf(stderr, "bench_chain: %s\n", gb_error_message());
-            return 65;
-        }
-        double t2 = now(), u2 = cpu_s();
-        if (r == 0) {
-            first_read = u1 - u0;
-            first_chain = u2 - u1;
-        }
-        t_read = fmin(t_read, t1 - t0);
-        t_chain = fmin(t_chain, t2 - t1);
-        c_read = fmin(c_read, u1 - u0);
-        c_chain = fmin(c_chain, u2 - u1);
-    }
+    if (c_chain_timed(h5, S, repeat, &ct, &rec, &res) != 0)
+        return 65;
+    double t_read = ct.t_read, t_chain = ct.t_chain, c_read = ct.c_read, c_chain = ct.c_chain;
     double rss = peak_rss_mb();
-    printf("C chain (one core, best of %d; wall clock, CPU time):\n", repeat);
+    printf("C chain on the deflated file (one core, best of %d; wall clock, CPU time):\n", repeat);
     printf("  read HDF5            %8.4f s  %8.4f s\n", t_read, c_read);
     printf("  gb_chain_run         %8.4f s  %8.4f s  (%zu revolutions, %.1f rpm, %zu channels)\n",
            t_chain, c_chain, res->revolutions, res->mean_rpm, res->n_channels);
@@ -349,8 +372,8 @@ int main(int argc, char **argv)
     printf("  throughput           %8.1f Msamples/s (8 x %zu samples)\n", 8.0 * (double)n / total / 1e6, n);
     printf("  peak RSS             %8.1f MB (the recording alone: %.1f MB)\n", rss,
            8.0 * (double)n * sizeof(double) / 1048576.0);
-    printf("  first run (fresh process, cold pages), CPU: read %.4f s, chain %.4f s\n", first_read,
-           first_chain);
+    printf("  first run (fresh process, cold pages), CPU: read %.4f s, chain %.4f s\n", ct.first_read,
+           ct.first_chain);
 
     /* 2. stage by stage (the same work through the public functions), then the C chain
      * reduced to what the numpy one does */
@@ -390,29 +413,49 @@ int main(int argc, char **argv)
            "  monotonicity, inverts theta(t) exactly (numpy: a second spline t(theta)), low-passes\n"
            "  every channel against aliasing (100 dB Kaiser FIR, by FFT) and interpolates it\n"
            "  band-limited (numpy: cubic spline through the raw samples), and checks for NaN/Inf.\n"
-           "  Both read the same float32 chunks with zlib and build float64 channels.\n");
+           "  Both read the same float32 chunks (C inflates with libdeflate, h5py with zlib) and\n"
+           "  build float64 channels.\n");
     gb_chain_result_destroy(res);
     gb_recording_destroy(rec);
 
+    /* 3. the uncompressed file: the C read becomes a copy, the chain stays */
+    c_timing cr;
+    gb_recording *rec2 = NULL;
+    gb_chain_result *res2 = NULL;
+    if (c_chain_timed(h5raw, S, repeat, &cr, &rec2, &res2) != 0)
+        return 65;
+    gb_chain_result_destroy(res2);
+    gb_recording_destroy(rec2);
+    const double total_raw = cr.t_read + cr.t_chain;
+    printf("C chain on the uncompressed file: read %.4f s, gb_chain_run %.4f s, total %.4f s (wall)\n",
+           cr.t_read, cr.t_chain, total_raw);
+
     if (python) {
-        double pt, pc, pct, pcc, pr;
+        double pt, pc, pct, pcc, pr, qt, qc, qct, qcc, qr;
+        printf("numpy/scipy, deflated file:\n");
         run_python(h5, S, repeat, &pt, &pc, &pct, &pcc, &pr);
-        if (isfinite(pt)) {
-            double ratio = pt / total;
-            printf("ratio numpy / C, read + chain: %.1fx wall, %.1fx CPU (target >= %.0fx: %s)\n", ratio,
-                   pct / ctotal, TARGET_RATIO, ratio >= TARGET_RATIO ? "met" : "NOT met");
-            if (isfinite(pc)) {
-                printf("ratio numpy / C, chain only:   %.1fx wall, %.1fx CPU\n", pc / t_chain, pcc / c_chain);
-                printf("ratio numpy / C doing the same work, chain only: %.1fx CPU\n", pcc / plain_chain);
-            }
-            if (isfinite(pr))
-                printf("read: C %.4f s, h5py %.4f s (wall): zlib inflate of the same chunks in both, so\n"
-                       "  read + chain cannot exceed numpy total / C read = %.1fx even with a free chain\n",
-                       t_read, pr, pt / t_read);
+        printf("numpy/scipy, uncompressed file:\n");
+        run_python(h5raw, S, repeat, &qt, &qc, &qct, &qcc, &qr);
+        if (isfinite(pt) && isfinite(qt)) {
+            double ratio = pt / total, ratio_raw = qt / total_raw;
+            printf("ratio numpy / C, read + chain, uncompressed file: %.1fx wall, %.1fx CPU "
+                   "(target >= %.0fx: %s)\n", ratio_raw, qct / (cr.c_read + cr.c_chain), TARGET_RATIO,
+                   ratio_raw >= TARGET_RATIO ? "met" : "NOT met");
+            printf("ratio numpy / C, read + chain, deflated file:     %.1fx wall, %.1fx CPU "
+                   "(target >= %.0fx: %s)\n", ratio, pct / ctotal, TARGET_RATIO,
+                   ratio >= TARGET_RATIO ? "met" : "NOT met");
+            printf("ratio numpy / C, chain only (the same in both):   %.1fx wall, %.1fx CPU (target >= %.0fx: %s)\n",
+                   pc / t_chain, pcc / c_chain, TARGET_RATIO, pc / t_chain >= TARGET_RATIO ? "met" : "NOT met");
+            printf("ratio numpy / C doing the same work, chain only:  %.1fx CPU\n", pcc / plain_chain);
+            printf("read of the deflated file: C %.4f s (libdeflate), h5py %.4f s (zlib): the inflate is\n"
+                   "  %.0f %% of the C read + chain, so that file's ratio stops at numpy total / C read = %.1fx\n"
+                   "  even with a free chain; uncompressed: C %.4f s, h5py %.4f s\n",
+                   t_read, pr, 100.0 * t_read / total, pt / t_read, cr.t_read, qr);
         }
     }
     if (keep == NULL) {
         unlink(h5);
+        unlink(h5raw);
         rmdir(dir);
     }
     return 0;

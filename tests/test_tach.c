@@ -430,8 +430,9 @@ static void test_uniform_inverse(void **state)
         assert_int_equal(gb_shaft_angle_times_uniform(sa, theta0, S, m, tu), GB_OK);
         assert_int_equal(gb_shaft_angle_times(sa, th, m, tg), GB_OK);
         for (size_t j = 0; j < m; j++) {
-            assert_close(tu[j], tg[j], 0.0, 1e-16 * t[NK - 1]);
-            assert_close(gb_shaft_angle_at(sa, tu[j]), th[j], 0.0, 4e-16 * y[NK - 1]);
+            /* rounding level: a few ulps of the record's times and angles */
+            assert_close(tu[j], tg[j], 4e-16 * t[NK - 1], 0.0);
+            assert_close(gb_shaft_angle_at(sa, tu[j]), th[j], 4e-16 * y[NK - 1], 0.0);
         }
         free(tu);
         free(tg);

@@ -298,14 +298,39 @@ static inline double grid_angle(double theta0, double j, double per_rev)
     return theta0 + 2.0 * M_PI * j / per_rev;
 }
 
+/* The fast inversion of the points [0, count) of one piece (angles theta0 + 2 pi
+ * (j0 + k) / per_rev, k < count): walk_invert's starting series and `steps` (1 or 2, a
+ * constant after inlining) Newton steps, no branch, so that the loop vectorises. */
+static inline void invert_fast(const gb_shaft_angle *sa, const inverse_walk *w, size_t i,
+                               double theta0, double pr, double dj0, int count, int steps,
+                               double *out)
+{
+    const double c2 = w->c2, c3 = w->c3, s0 = sa->s[i], r = w->r, pa = w->a, pb = w->b;
+    const double t0 = sa->t[i], y0 = sa->y[i], h = sa->t[i + 1] - t0;
+    for (int k = 0; k < count; k++) {
+        /* j as a double, exactly, from an int (which vectorises) */
+        double d = grid_angle(theta0, dj0 + (double)k, pr) - y0, D = d * r;
+        double u = D * (1.0 + D * (-pa + D * (2.0 * pa * pa - pb)));
+        for (int it = 0; it < steps; it++) {
+            double f = u * (s0 + u * (c2 + u * c3)) - d;
+            double df = s0 + u * (2.0 * c2 + 3.0 * c3 * u);
+            u -= f / df;
+        }
+        u = u > 0.0 ? u : 0.0;
+        u = u < h ? u : h;
+        out[k] = t0 + u;
+    }
+}
+
 /* The times of grid points [j0, j1) of a uniform grid, all in piece i (their angles in
- * [y_i, y_{i+1}], ascending). The fast path: walk_invert's starting series and exactly
- * one Newton step, no branch, so that the loop vectorises. It is taken only where it
- * is at rounding level: with a = c2/s and b = c3/s over the piece's length h,
- * |a| h <= 1e-3 and |b| h^2 <= 1e-6 leave the series off by about 5 (a h)^3 h <= 5e-9 h
- * at most, which the Newton step squares to below 1e-19 h. Other pieces go through
- * walk_invert. The AVX2 clone computes
- * the same bits (IEEE operations, no contraction in ISO C). */
+ * [y_i, y_{i+1}], ascending). With a = c2/s and b = c3/s over the piece's length h,
+ * the series is off by about 5 (a h)^3 h, and a Newton step takes an error e to about
+ * |a| e^2: |a| h <= 1e-3 and |b| h^2 <= 1e-6 (5e-9 h) need one step to end below
+ * 1e-19 h, |a| h <= 3e-2 and |b| h^2 <= 1e-3 (1.4e-4 h, then 5e-10 h) two. There the
+ * slope stays within 7 % of s, so every Newton step is well defined and the root lies
+ * in [0, h]: the clamp only removes rounding. Other pieces (a shaft changing speed by
+ * more than 3 % within one pulse) go through walk_invert. The AVX2 clone computes the
+ * same bits (IEEE operations, no contraction in ISO C). */
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 __attribute__((target_clones("avx2", "default")))
 #endif
@@ -314,25 +339,14 @@ static void invert_piece(const gb_shaft_angle *sa, inverse_walk *w, size_t i, do
 {
     if (i != w->i)
         walk_piece(sa, w, i);
-    const double c2 = w->c2, c3 = w->c3, s0 = sa->s[i], r = w->r, pa = w->a, pb = w->b;
-    const double t0 = sa->t[i], y0 = sa->y[i], h = sa->t[i + 1] - t0;
-    if (fabs(pa) * h <= 1e-3 && fabs(pb) * h * h <= 1e-6 && j1 - j0 <= (size_t)INT32_MAX) {
-        /* here the slope stays within 0.3 % of s0 over the piece, so df > 0, and u is
-         * within 1e-19 h of the root in [0, h]: the clamp only removes that rounding */
-        const double pr = (double)per_rev, dj0 = (double)j0;
-        const int count = (int)(j1 - j0); /* a piece holds a few hundred points at most */
-        double *out = t_out + j0;
-        for (int k = 0; k < count; k++) {
-            /* j as a double, exactly, from an int (which vectorises) */
-            double d = grid_angle(theta0, dj0 + (double)k, pr) - y0, D = d * r;
-            double u = D * (1.0 + D * (-pa + D * (2.0 * pa * pa - pb)));
-            double f = u * (s0 + u * (c2 + u * c3)) - d;
-            double df = s0 + u * (2.0 * c2 + 3.0 * c3 * u);
-            u -= f / df;
-            u = u > 0.0 ? u : 0.0;
-            u = u < h ? u : h;
-            out[k] = t0 + u;
-        }
+    const double h = sa->t[i + 1] - sa->t[i], ah = fabs(w->a) * h, bh = fabs(w->b) * h * h;
+    if (j1 - j0 <= (size_t)INT32_MAX && ah <= 3e-2 && bh <= 1e-3) {
+        /* a piece holds a few hundred points at most */
+        const int count = (int)(j1 - j0);
+        if (ah <= 1e-3 && bh <= 1e-6)
+            invert_fast(sa, w, i, theta0, (double)per_rev, (double)j0, count, 1, t_out + j0);
+        else
+            invert_fast(sa, w, i, theta0, (double)per_rev, (double)j0, count, 2, t_out + j0);
         return;
     }
     for (size_t j = j0; j < j1; j++)

@@ -2,7 +2,7 @@
  * root attributes format/version, /channels with one 1-D float dataset per channel
  * (sample_rate, unit, ppr attributes), optional /meta attributes. Each channel lands
  * straight in its double buffer: the layout this writer produces (float32 or float64
- * LE chunks, shuffled and deflated) chunk by chunk through zlib, anything else by one
+ * LE chunks, shuffled and deflated) chunk by chunk through libdeflate, anything else by one
  * H5Dread (float32 into the buffer's upper half, then widened in place); writes are
  * chunked, shuffled, deflated.
  * Every HDF5 call runs under one static mutex: HDF5 1.10 is not thread-safe on every
@@ -13,7 +13,7 @@
 #include "recording_internal.h"
 
 #include <hdf5.h>
-#include <zlib.h>
+#include <libdeflate.h>
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
@@ -189,8 +189,7 @@ typedef struct reader {
     /* the direct chunk path's buffers, reused from channel to channel */
     unsigned char *raw, *plain;
     size_t raw_cap, plain_cap;
-    z_stream zs;
-    int zs_ready;
+    struct libdeflate_decompressor *inflater;
 } reader;
 
 static int check_root(reader *r)
@@ -531,12 +530,8 @@ static int read_direct(reader *r, hid_t dset, size_t n, double *data)
     const size_t c = (size_t)chunk[0], plain_bytes = elem * c;
     if (!grow_buf(&r->plain, &r->plain_cap, plain_bytes))
         return 0;
-    if (deflate_at >= 0 && !r->zs_ready) {
-        memset(&r->zs, 0, sizeof r->zs);
-        if (inflateInit(&r->zs) != Z_OK)
-            return 0;
-        r->zs_ready = 1;
-    }
+    if (deflate_at >= 0 && r->inflater == NULL && (r->inflater = libdeflate_alloc_decompressor()) == NULL)
+        return 0;
     for (size_t o = 0; o < n; o += c) {
         hsize_t off[1] = { (hsize_t)o }, stored = 0;
         uint32_t mask = 0;
@@ -550,16 +545,13 @@ static int read_direct(reader *r, hid_t dset, size_t n, double *data)
         const unsigned char *bytes = r->raw;
         size_t have = (size_t)stored;
         if (deflate_at >= 0 && !(mask & (1u << deflate_at))) {
-            if (inflateReset(&r->zs) != Z_OK)
-                return 0;
-            r->zs.next_in = r->raw;
-            r->zs.avail_in = (uInt)stored;
-            r->zs.next_out = r->plain;
-            r->zs.avail_out = (uInt)plain_bytes;
-            if (inflate(&r->zs, Z_FINISH) != Z_STREAM_END)
+            /* HDF5's deflate filter stores zlib streams (header, adler32 trailer) */
+            size_t got = 0;
+            if (libdeflate_zlib_decompress(r->inflater, r->raw, (size_t)stored, r->plain, plain_bytes,
+                                           &got) != LIBDEFLATE_SUCCESS)
                 return 0;
             bytes = r->plain;
-            have = plain_bytes - r->zs.avail_out;
+            have = got;
         }
         if (have != plain_bytes)
             return 0;
@@ -726,8 +718,7 @@ gb_recording *gb_io_read_hdf5(const char *path, off_t file_size, const gb_read_o
     free(r.names);
     free(r.raw);
     free(r.plain);
-    if (r.zs_ready)
-        inflateEnd(&r.zs);
+    libdeflate_free_decompressor(r.inflater);
     if (rc != GB_OK) {
         gb_recording_destroy(rec);
         return NULL;
