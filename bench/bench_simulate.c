@@ -3,6 +3,8 @@
  * 1. one simulated second (+ 0.1 s settling) of the paper's gearbox (shipped mesh
  *    stiffness surface, beta = 5e-4 s) on CVODE: the integration alone (observer, no
  *    recording) and the whole gb_simulate; target a few tens of milliseconds (<= 50 ms);
+ *    The same on radau5 (Radau IIA order 5 with steps ending on the surface's pitch-cell
+ *    edges) at the same tolerances, with its accuracy against the same reference;
  * 2. RK4 with a stable step, target comparable with (1): at beta = 1e-5 s (the paper's
  *    step 1e-5 s is stable) and at beta = 5e-4 s (h below the stability limit);
  * 3. the same model (same surface CSV, parameters, statics start, rtol and per-component
@@ -287,6 +289,20 @@ int main(int argc, char **argv)
            "the default run's error %.1e\n", REF_RTOL, REF_ATOL, t_ref, res_ref.bgy,
            rel(rc_c.bgy, res_ref.bgy));
 
+    /* 1b. radau5 at the same tolerances */
+    gb_params prad = p;
+    prad.integrator = GB_INTEGRATOR_RADAU5;
+    long rd_steps = 0, rd_nfe = 0;
+    cvode_work(m, &prad, u0, &rd_steps, &rd_nfe);
+    double t_rad = time_observe(&prad, repeat, &a, 0);
+    result rc_r = acc_result(&a);
+    double err_c = rel(rc_c.bgy, res_ref.bgy), err_r = rel(rc_r.bgy, res_ref.bgy);
+    printf("   radau5 (Radau IIA order 5, steps end on the surface's pitch-cell edges), the same "
+           "rtol and atol (%ld steps, %ld rhs evaluations):\n", rd_steps, rd_nfe);
+    printf("   integration + per-sample state:  %8.4f s   target <= %.3f s: %s (%.1fx cvode's "
+           "time); bearing_gear_y %.7g N, error %.1e (cvode's %.1e)\n", t_rad, TARGET_CVODE_S,
+           verdict(t_rad <= TARGET_CVODE_S), t_int / t_rad, rc_r.bgy, err_r, err_c);
+
     /* 2. RK4 with a stable step */
     double hmax;
     gb_rk4_check(&p, 1e-5, &hmax, NULL, 0);   /* unstable at 1e-5 s: only the limit */
@@ -458,6 +474,24 @@ int main(int argc, char **argv)
                TARGET_RATIO);
     }
 
+    /* radau5 against the same scipy runs: at the same tolerances, and only counted when
+     * its error is no larger than that scipy run's (equal or better accuracy) */
+    int rmet = 0, rcount = 0;
+    printf("   C radau5 (rtol %g as in 1.): %.4f s, bgy index error %.1e; ratios:", p.rtol, t_rad,
+           err_r);
+    for (int i = 0; i < 3; i++) {
+        const pyrun *pr = &runs[i];
+        if (!pr->ok || !pr->finished)
+            continue;
+        double ratio = pr->seconds / t_rad, err = rel(pr->r.bgy, res_ref.bgy);
+        int met = ratio >= TARGET_RATIO && err_r <= err;
+        rcount++;
+        rmet += met;
+        printf(" %s %.0fx (error %.1e vs %.1e: %s) %s;", runs[i].variant, ratio, err_r, err,
+               err_r <= err ? "as accurate or better" : "LESS ACCURATE", verdict(met));
+    }
+    printf(" target >= %.0fx\n", TARGET_RATIO);
+
     /* The same model: surface, statics and results */
     const pyrun *p0 = NULL;
     for (int i = 0; i < 3; i++)
@@ -490,7 +524,14 @@ int main(int argc, char **argv)
                pr->r.torque, pr->r.bgy, pr->r.te, et, eb, ee, ok ? "agree" : "DISAGREE");
     }
     int rk4a = t_rk4 <= RK4_COMPARABLE * t_int, rk4b = t_rk4b <= RK4_COMPARABLE * t_int;
-    printf("\nverdict: 1 s of the paper's gearbox on cvode %s the %.0f ms target (%.1f ms); rk4 "
+    printf("\nverdict (radau5): %.1f ms for the same run at %.1e error (cvode %.1f ms at %.1e); "
+           ">= %.0fx over scipy solve_ivp(Radau) at equal or better accuracy: %s\n", t_rad * 1e3,
+           err_r, t_int * 1e3, err_c, TARGET_RATIO,
+           rcount == 0        ? "no finished scipy run to compare"
+           : rmet == rcount ? "MET by every finished comparison"
+           : rmet == 0      ? "MISSED by every comparison (ratios above)"
+                            : "met by some comparisons only (ratios above)");
+    printf("verdict (cvode): 1 s of the paper's gearbox on cvode %s the %.0f ms target (%.1f ms); rk4 "
            "with a stable step is %scomparable at beta 1e-5 s (%.1f ms) and %scomparable at the "
            "paper's beta 5e-4 s (%.0f ms); >= %.0fx over scipy solve_ivp(Radau): %s\n",
            t_int <= TARGET_CVODE_S ? "meets" : "misses", TARGET_CVODE_S * 1e3, t_int * 1e3,

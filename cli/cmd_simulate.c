@@ -17,7 +17,8 @@
 static const char usage_text[] =
     "usage: gearbench simulate [--params FILE] [--set SECTION.KEY=VALUE]...\n"
     "                          [--speed-rpm R] [--torque-nm T] [--duration S]\n"
-    "                          [--integrator cvode|rk4] [--step S] [--float32] [--quiet]\n"
+    "                          [--integrator cvode|radau5|rk4] [--step S] [--float32]\n"
+    "                          [--quiet]\n"
     "                          -o OUT.h5|OUT.csv\n"
     "\n"
     "Simulate the 8-DOF worm gear lumped-parameter model (paper section 2, SPEC 4) from\n"
@@ -35,9 +36,11 @@ static const char usage_text[] =
     "through the same chain as a bench recording (gearbench ias / tsa / te).\n"
     "\n"
     "options:\n" CLI_MODEL_USAGE
-    "  --integrator NAME      cvode (default: BDF, stable for any damping) or rk4 (the\n"
-    "                         paper's fixed step; refused with exit 78 when the step is\n"
-    "                         unstable, naming the mode and the largest stable step)\n"
+    "  --integrator NAME      cvode (default: BDF, stable for any damping), radau5 (Radau\n"
+    "                         IIA order 5, L-stable, steps on the surface's pitch cells)\n"
+    "                         or rk4 (the paper's fixed step; refused with exit 78 when\n"
+    "                         the step is unstable, naming the mode and the largest\n"
+    "                         stable step)\n"
     "  --step S               rk4 step, s (simulation.step_s); rounded down to divide\n"
     "                         the output interval\n"
     "  -o, --output FILE      the recording: .csv as CSV, anything else as HDF5\n"
@@ -96,9 +99,10 @@ static int run(int argc, char **argv)
             continue;
         switch (c) {
         case 'I':
-            if (strcmp(optarg, "cvode") != 0 && strcmp(optarg, "rk4") != 0) {
+            if (strcmp(optarg, "cvode") != 0 && strcmp(optarg, "rk4") != 0 &&
+                strcmp(optarg, "radau5") != 0) {
                 cli_model_options_free(&mo);
-                return cli_usage(cmd, "--integrator: '%s' is not cvode or rk4", optarg);
+                return cli_usage(cmd, "--integrator: '%s' is not cvode, radau5 or rk4", optarg);
             }
             integrator = optarg;
             break;
@@ -139,7 +143,9 @@ static int run(int argc, char **argv)
     if (rc != 0)
         return rc;
     if (integrator != NULL)
-        p.integrator = strcmp(integrator, "rk4") == 0 ? GB_INTEGRATOR_RK4 : GB_INTEGRATOR_CVODE;
+        p.integrator = strcmp(integrator, "rk4") == 0      ? GB_INTEGRATOR_RK4
+                       : strcmp(integrator, "radau5") == 0 ? GB_INTEGRATOR_RADAU5
+                                                           : GB_INTEGRATOR_CVODE;
     if (!isnan(step))
         p.step_s = step;
 
@@ -174,7 +180,7 @@ static int run(int argc, char **argv)
                 "gearbench %s: %g s at %g rpm, %g N m (%s, %.0f steps, %.2f s): %zu samples x "
                 "%zu channels -> %s; mean mesh force %.4g N, input torque %.4g N m",
                 cmd, p.duration_s, p.worm_speed_rad_s * 60.0 / (2.0 * M_PI), p.gear_torque_Nm,
-                p.integrator == GB_INTEGRATOR_RK4 ? "rk4" : "cvode", steps, secs, n,
+                gb_integrator_name(p.integrator), steps, secs, n,
                 gb_recording_count(rec), output, fm, tq);
         if (tq > 0.0 && p.gear_torque_Nm > 0.0)
             fprintf(stderr, ", efficiency %.4f", eta);

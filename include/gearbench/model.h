@@ -47,7 +47,9 @@ typedef enum gb_normal_force {
 
 typedef enum gb_integrator_kind {
     GB_INTEGRATOR_CVODE = 0, /* SUNDIALS CVODE, BDF, dense analytic Jacobian (default) */
-    GB_INTEGRATOR_RK4 = 1    /* classical fixed-step Runge-Kutta, stability-checked */
+    GB_INTEGRATOR_RK4 = 1,   /* classical fixed-step Runge-Kutta, stability-checked */
+    GB_INTEGRATOR_RADAU5 = 2 /* Radau IIA order 5 (Hairer's RADAU5), analytic Jacobian,
+                                steps end on the mesh surface's pitch-cell edges */
 } gb_integrator_kind;
 
 /* Every key of the parameter file, in SI units (field names carry the unit). The file
@@ -155,6 +157,9 @@ int gb_params_format(const gb_params *p, const char *key, char *buf, size_t n);
  * The first readable candidate goes into buf[n]; GB_ENOINPUT naming the candidates
  * when none is. Every model command without --params uses this. */
 int gb_params_default_path(char *buf, size_t n);
+
+/* "cvode", "rk4" or "radau5" (the parameter file's spelling; "?" for anything else). */
+const char *gb_integrator_name(gb_integrator_kind k);
 
 /* ---- the model ------------------------------------------------------------------------ */
 typedef struct gb_model gb_model;

@@ -212,6 +212,29 @@ double gb_model_pitch_at(const gb_model *m, double t, double u_w)
     return x - floor(x);
 }
 
+double gb_model_next_pitch_node(const gb_model *m, double t, double u_w)
+{
+    size_t np = 0;
+    const double *pn = NULL;
+    gb_mesh_surface_grid(m->surf, &np, NULL, &pn, NULL, NULL);
+    double r[4];
+    double speed = m->p.worm_speed_rad_s, scale = (double)m->p.worm_starts / (2.0 * M_PI);
+    if (np < 2 || !(speed > 0.0) || motor_ripple(m, t, r))
+        return INFINITY;
+    /* pitch count x(t) = scale (speed t + C_R u_w), as in gb_model_pitch_at */
+    double x = scale * (speed * t + m->cr * u_w), fl = floor(x);
+    /* a step that just ended on a node may see x a rounding below it: the next node
+     * must lie at least 1e-6 / np of a pitch ahead, far below any step taken */
+    double ahead = x + 1e-6 / (double)np;
+    size_t i = 0;
+    while (i < np && fl + pn[i] <= ahead)
+        i++;
+    double node = i < np ? fl + pn[i] : fl + 1.0 + pn[0];
+    if (node <= ahead)
+        node = fl + 1.0 + pn[1];
+    return (node / scale - m->cr * u_w) / speed;
+}
+
 void gb_model_core(const gb_model *m, double p, const double y[GB_NSTATE],
                    double dydt[GB_NSTATE], gb_model_state *s)
 {

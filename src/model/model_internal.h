@@ -42,6 +42,12 @@ void gb_model_jacobian_core(const gb_model *m, double p, const double y[GB_NSTAT
 /* Pitch fraction at time t for vibration angle u_w. */
 double gb_model_pitch_at(const gb_model *m, double t, double u_w);
 
+/* The first time after t (s) at which the pitch fraction, with the vibration angle held
+ * at u_w, reaches a pitch node of the mesh surface: there k_m is only C1 in p, and a
+ * one-step integrator does best to end a step on it. INFINITY when there is none to
+ * predict (constant stiffness, a single pitch node, the shaft at rest, a speed ripple). */
+double gb_model_next_pitch_node(const gb_model *m, double t, double u_w);
+
 /* Pitch-averaged secant stiffness at compression delta (clamped to > 0) and its
  * derivative d kbar / d delta (may be NULL). */
 double gb_model_mean_k(const gb_model *m, double delta, double *dk_dd);

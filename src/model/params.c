@@ -212,9 +212,11 @@ static int apply(gb_params *p, const key_def *k, const char *value, const char *
             *(gb_integrator_kind *)field = GB_INTEGRATOR_CVODE;
         else if (strcasecmp(value, "rk4") == 0)
             *(gb_integrator_kind *)field = GB_INTEGRATOR_RK4;
+        else if (strcasecmp(value, "radau5") == 0)
+            *(gb_integrator_kind *)field = GB_INTEGRATOR_RADAU5;
         else
-            return gb_error_set(GB_ECONFIG, "%s.%s: '%s' is not 'cvode' or 'rk4'", k->section,
-                                k->name, value);
+            return gb_error_set(GB_ECONFIG, "%s.%s: '%s' is not 'cvode', 'radau5' or 'rk4'",
+                                k->section, k->name, value);
         return GB_OK;
     case T_PATH: {
         int n;
@@ -432,7 +434,7 @@ int gb_params_format(const gb_params *p, const char *key, char *buf, size_t n)
         out = *(const gb_normal_force *)field == GB_NORMAL_ELASTIC ? "elastic" : "total";
         break;
     case T_INTEGRATOR:
-        out = *(const gb_integrator_kind *)field == GB_INTEGRATOR_RK4 ? "rk4" : "cvode";
+        out = gb_integrator_name(*(const gb_integrator_kind *)field);
         break;
     case T_PATH:
         out = field;
@@ -525,8 +527,9 @@ int gb_params_validate(const gb_params *p)
         !(p->speed_ripple_order > 0.0))
         return gb_error_set(GB_ECONFIG, "operation.speed_ripple_pct needs speed_ripple_hz or "
                                         "speed_ripple_order");
-    if (p->integrator != GB_INTEGRATOR_CVODE && p->integrator != GB_INTEGRATOR_RK4)
-        return gb_error_set(GB_ECONFIG, "simulation.integrator must be cvode or rk4");
+    if (p->integrator != GB_INTEGRATOR_CVODE && p->integrator != GB_INTEGRATOR_RK4 &&
+        p->integrator != GB_INTEGRATOR_RADAU5)
+        return gb_error_set(GB_ECONFIG, "simulation.integrator must be cvode, radau5 or rk4");
     POS(step_s, "simulation.step_s");
     POS(rtol, "simulation.rtol");
     POS(atol, "simulation.atol");
@@ -604,4 +607,17 @@ int gb_params_default_path(char *buf, size_t n)
     }
     return gb_error_set(GB_ENOINPUT, "cannot find the default parameter file (tried %s); "
                                      "use --params FILE", list);
+}
+
+const char *gb_integrator_name(gb_integrator_kind k)
+{
+    switch (k) {
+    case GB_INTEGRATOR_CVODE:
+        return "cvode";
+    case GB_INTEGRATOR_RK4:
+        return "rk4";
+    case GB_INTEGRATOR_RADAU5:
+        return "radau5";
+    }
+    return "?";
 }

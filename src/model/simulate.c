@@ -33,7 +33,7 @@ static int add_meta(gb_recording *rec, const gb_model *m, long steps, long nfe, 
 #define STR(k, v) if (rc == GB_OK) rc = gb_recording_set_meta_string(rec, k, v)
     NUM("speed_rpm", p->worm_speed_rad_s * 60.0 / (2.0 * M_PI));
     NUM("torque_Nm", p->gear_torque_Nm);
-    STR("integrator", p->integrator == GB_INTEGRATOR_RK4 ? "rk4" : "cvode");
+    STR("integrator", gb_integrator_name(p->integrator));
     if (p->integrator == GB_INTEGRATOR_RK4) {
         NUM("step_s", h_rk4);
     } else {

@@ -5,6 +5,7 @@
  * state given to gb_stepper_reset: the tolerances then apply to the vibration about
  * the operating point, whose bearing-force ripple is 1e-5 of the mean. */
 #include "model/model_internal.h"
+#include "model/radau5.h"
 
 #include "gearbench/error.h"
 
@@ -34,6 +35,8 @@ struct gb_stepper {
     void *cv;
     int cv_ready;
     char cv_msg[512];
+    /* radau5 */
+    gb_radau5 rad;
 };
 
 void gb_stepper_options_from_params(gb_stepper_options *opt, const gb_params *p)
@@ -45,6 +48,9 @@ void gb_stepper_options_from_params(gb_stepper_options *opt, const gb_params *p)
     opt->atol = p->atol;
     opt->skip_rk4_check = 0;
 }
+
+/* radau5's first step guess (s); its controller cuts a bad guess tenfold per try. */
+#define RADAU5_H0 1e-6
 
 static int cv_rhs(sunrealtype t, N_Vector z, N_Vector zdot, void *user)
 {
@@ -74,6 +80,35 @@ static int cv_jac(sunrealtype t, N_Vector z, N_Vector fz, SUNMatrix Jm, void *us
     return 0;
 }
 
+static int rad_rhs(double t, const double z[GB_NSTATE], double f[GB_NSTATE], void *user)
+{
+    gb_stepper *st = user;
+    double y[GB_NSTATE];
+    for (int i = 0; i < GB_NSTATE; i++)
+        y[i] = st->ref[i] + z[i];
+    gb_model_rhs(t, y, f, (void *)st->m);
+    for (int i = 0; i < GB_NSTATE; i++)
+        if (!isfinite(f[i]))
+            return -1;
+    return 0;
+}
+
+static int rad_jac(double t, const double z[GB_NSTATE], double A[GB_NDOF * GB_NDOF],
+                   double B[GB_NDOF * GB_NDOF], void *user)
+{
+    gb_stepper *st = user;
+    double y[GB_NSTATE];
+    for (int i = 0; i < GB_NSTATE; i++)
+        y[i] = st->ref[i] + z[i];
+    gb_model_jacobian(t, y, st->J, NULL, (void *)st->m);
+    for (int i = 0; i < GB_NDOF; i++)
+        for (int j = 0; j < GB_NDOF; j++) {
+            A[i * GB_NDOF + j] = st->J[(GB_NDOF + i) * GB_NSTATE + j];
+            B[i * GB_NDOF + j] = st->J[(GB_NDOF + i) * GB_NSTATE + GB_NDOF + j];
+        }
+    return 0;
+}
+
 /* CVODE would print its errors on stderr; the library never prints, so keep the
  * message for the GB_ESOLVER report instead. */
 static void cv_err(int code, const char *module, const char *function, char *msg, void *user)
@@ -96,7 +131,7 @@ gb_stepper *gb_stepper_create(const gb_model *m, const gb_stepper_options *opt)
         }
         if (!opt->skip_rk4_check && gb_model_rk4_check(m, opt->step_s, NULL, NULL, 0) != GB_OK)
             return NULL;
-    } else if (opt->integrator == GB_INTEGRATOR_CVODE) {
+    } else if (opt->integrator == GB_INTEGRATOR_CVODE || opt->integrator == GB_INTEGRATOR_RADAU5) {
         if (!(opt->rtol > 0.0) || !(opt->atol > 0.0)) {
             gb_error_set(GB_ECONFIG, "simulation.rtol and atol must be positive");
             return NULL;
@@ -114,6 +149,15 @@ gb_stepper *gb_stepper_create(const gb_model *m, const gb_stepper_options *opt)
     st->opt = *opt;
     if (opt->integrator == GB_INTEGRATOR_RK4)
         return st;
+    if (opt->integrator == GB_INTEGRATOR_RADAU5) {
+        double atol[GB_NSTATE];
+        for (int i = 0; i < GB_NDOF; i++) {
+            atol[i] = opt->atol;
+            atol[GB_NDOF + i] = opt->atol * m->p.sample_rate_Hz;   /* as for cvode */
+        }
+        gb_radau5_init(&st->rad, rad_rhs, rad_jac, st, opt->rtol, atol);
+        return st;
+    }
 
     if (SUNContext_Create(NULL, &st->ctx) != 0)
         goto fail;
@@ -183,6 +227,11 @@ int gb_stepper_reset(gb_stepper *st, double t0, const double y0[GB_NSTATE])
     memset(st->z, 0, sizeof st->z);
     st->t = t0;
     st->steps = st->nfe = 0;
+    if (st->opt.integrator == GB_INTEGRATOR_RADAU5) {
+        int rc = gb_radau5_reset(&st->rad, t0, st->z, RADAU5_H0);
+        st->cv_ready = rc == GB_OK;
+        return rc;
+    }
     if (st->cv != NULL) {
         N_VConst(0.0, st->nz);
         if (CVodeReInit(st->cv, t0, st->nz) != CV_SUCCESS)
@@ -247,6 +296,22 @@ int gb_stepper_advance(gb_stepper *st, double t_out, double y[GB_NSTATE])
     }
     if (!st->cv_ready)
         return gb_error_set(GB_EINVAL, "stepper: not reset");
+    if (st->opt.integrator == GB_INTEGRATOR_RADAU5) {
+        gb_radau5 *r = &st->rad;
+        while (r->t < t_out) {
+            double limit = gb_model_next_pitch_node(st->m, r->t, st->ref[3] + r->y[3]);
+            int rc = gb_radau5_step(r, limit);
+            if (rc != GB_OK)
+                return rc;
+        }
+        gb_radau5_dense(r, t_out, y);
+        for (int i = 0; i < GB_NSTATE; i++)
+            y[i] += st->ref[i];
+        st->t = t_out;
+        st->steps = r->steps;
+        st->nfe = r->nfe;
+        return GB_OK;
+    }
     if (t_out > st->t) {
         sunrealtype tret;
         int flag = CVode(st->cv, t_out, st->nz, &tret, CV_NORMAL);

@@ -663,7 +663,7 @@ static void method_section(page *pg)
              "Model: the campaign's parameters ('%s', %s integrator, mu = %s, normal force %s) at "
              "each test's speed and torque, %s s recorded after the settling time, with ideal "
              "tapes synthesised as the DAQ records them.",
-             c->params_path, c->params.integrator == GB_INTEGRATOR_RK4 ? "rk4" : "cvode",
+             c->params_path, gb_integrator_name(c->params.integrator),
              fmt(c->params.mu, 3, a, sizeof a),
              c->params.normal_force == GB_NORMAL_ELASTIC ? "elastic" : "total",
              fmt(isfinite(c->sim_duration_s) ? c->sim_duration_s : c->params.duration_s, 4, b, sizeof b));

@@ -9,7 +9,7 @@ source "$(dirname "$0")/lib.sh"
 export GB_NO_PROGRESS=1
 no_debris() {
     local left
-    left=$(ls -A | grep -v -e '^out$' -e '^err$' -e '^sim.h5$' -e '^sim.csv$' -e '^bad.ini$' -e '^rk4.h5$' -e '^env.ini$' || true)
+    left=$(ls -A | grep -v -e '^out$' -e '^err$' -e '^sim.h5$' -e '^sim.csv$' -e '^bad.ini$' -e '^rk4.h5$' -e '^radau5.h5$' -e '^env.ini$' || true)
     [ -z "$left" ] || fail "files left behind: $left"
 }
 
@@ -91,6 +91,8 @@ stderr_has "needs a step <="
 [ -e rk4.h5 ] && fail "rk4.h5 written after a refusal"
 expect 0 "rk4 at beta 1e-5 s" -- "$G" simulate --integrator rk4 --step 1e-5 --set damping.beta_s=1e-5 --duration 0.02 -o rk4.h5
 stderr_has "(rk4,"
+expect 0 "radau5" -- "$G" simulate --integrator radau5 --duration 0.02 -o radau5.h5
+stderr_has "(radau5,"
 
 # --- bad input
 printf '[inertia]\nworm_mass_kg = heavy\n' > bad.ini

@@ -1,0 +1,538 @@
+/* Radau IIA, three stages, order 5 (Hairer & Wanner's RADAU5, "Solving ODEs II" IV.8 and
+ * their radau5.f), for the first-order form y = [u, w] of a second-order system whose
+ * Jacobian is [[0, I], [A, B]]: the stage systems' (gamma I - J) x = r solved through
+ * the 8 x 8 Schur complement gamma^2 I - gamma B - A (see radau5.h). The tolerances are
+ * used as given (like scipy's Radau, without RADAU5's rtol' = 0.1 rtol^(2/3)). */
+#include "model/radau5.h"
+
+#include "gearbench/error.h"
+
+#include <math.h>
+#include <string.h>
+
+enum { N = GB_NDOF, NS = GB_NSTATE, NIT = 7 };
+
+#define UROUND 1e-16
+#define SAFE 0.9
+#define FACL 5.0     /* the step shrinks at most 5x ... */
+#define FACR 0.125   /* ... and grows at most 8x per step */
+#define THET 0.001   /* Newton contraction above which the Jacobian is re-evaluated */
+#define QUOT1 1.0    /* a proposed step within [1, 1.2] of the current one keeps it, and */
+#define QUOT2 1.2    /* with it the factorisation */
+
+/* The method's constants (radau5.f, RADCOR). */
+static const double SQ6 = 2.4494897427831780982;
+#define C1 ((4.0 - SQ6) / 10.0)
+#define C2 ((4.0 + SQ6) / 10.0)
+#define C1M1 (C1 - 1.0)
+#define C2M1 (C2 - 1.0)
+#define C1MC2 (C1 - C2)
+#define DD1 (-(13.0 + 7.0 * SQ6) / 3.0)
+#define DD2 ((-13.0 + 7.0 * SQ6) / 3.0)
+#define DD3 (-1.0 / 3.0)
+static const double T11 = 9.1232394870892942792e-02, T12 = -0.14125529502095420843,
+                    T13 = -3.0029194105147424492e-02, T21 = 0.24171793270710701896,
+                    T22 = 0.20412935229379993199, T23 = 0.38294211275726193779,
+                    T31 = 0.96604818261509293619;
+static const double TI11 = 4.3255798900631553510, TI12 = 0.33919925181580986954,
+                    TI13 = 0.54177053993587487119, TI21 = -4.1787185915519047273,
+                    TI22 = -0.32768282076106238708, TI23 = 0.47662355450055045196,
+                    TI31 = -0.50287263494578687595, TI32 = 2.5719269498556054292,
+                    TI33 = -0.59603920482822492497;
+/* 1 / gamma0 (the real eigenvalue of A^-1) and alpha + i beta (the complex pair). */
+#define CBRT81 4.3267487109222250   /* 81^(1/3) */
+#define CBRT9 2.0800838230519041    /* 9^(1/3) */
+#define U1 (30.0 / (6.0 + CBRT81 - CBRT9))
+#define ALPH0 ((12.0 - CBRT81 + CBRT9) / 60.0)
+#define BETA0 ((CBRT81 + CBRT9) * 1.7320508075688772935 / 60.0)
+#define ALPH (ALPH0 / (ALPH0 * ALPH0 + BETA0 * BETA0))
+#define BETA (BETA0 / (ALPH0 * ALPH0 + BETA0 * BETA0))
+
+/* ---- 8 x 8 LU with partial pivoting, row-major; diagonals stored inverted ---------- */
+
+static int lu_real(double *a, int *piv)
+{
+    for (int k = 0; k < N; k++) {
+        int p = k;
+        double best = fabs(a[k * N + k]);
+        for (int i = k + 1; i < N; i++)
+            if (fabs(a[i * N + k]) > best) {
+                best = fabs(a[i * N + k]);
+                p = i;
+            }
+        piv[k] = p;
+        if (!(best > 0.0) || !isfinite(best))
+            return -1;
+        if (p != k)
+            for (int j = 0; j < N; j++) {
+                double t = a[k * N + j];
+                a[k * N + j] = a[p * N + j];
+                a[p * N + j] = t;
+            }
+        double inv = 1.0 / a[k * N + k];
+        a[k * N + k] = inv;
+        for (int i = k + 1; i < N; i++) {
+            double l = a[i * N + k] * inv;
+            a[i * N + k] = l;
+            for (int j = k + 1; j < N; j++)
+                a[i * N + j] -= l * a[k * N + j];
+        }
+    }
+    return 0;
+}
+
+static void sol_real(const double *a, const int *piv, double *b)
+{
+    /* the interchanges first (the stored multipliers are in the final row order) */
+    for (int k = 0; k < N; k++) {
+        int p = piv[k];
+        double t = b[p];
+        b[p] = b[k];
+        b[k] = t;
+    }
+    for (int k = 0; k < N; k++)
+        for (int i = k + 1; i < N; i++)
+            b[i] -= a[i * N + k] * b[k];
+    for (int k = N - 1; k >= 0; k--) {
+        double s = b[k];
+        for (int j = k + 1; j < N; j++)
+            s -= a[k * N + j] * b[j];
+        b[k] = s * a[k * N + k];
+    }
+}
+
+static int lu_cplx(double *ar, double *ai, int *piv)
+{
+    for (int k = 0; k < N; k++) {
+        int p = k;
+        double best = fabs(ar[k * N + k]) + fabs(ai[k * N + k]);
+        for (int i = k + 1; i < N; i++) {
+            double m = fabs(ar[i * N + k]) + fabs(ai[i * N + k]);
+            if (m > best) {
+                best = m;
+                p = i;
+            }
+        }
+        piv[k] = p;
+        if (!(best > 0.0) || !isfinite(best))
+            return -1;
+        if (p != k)
+            for (int j = 0; j < N; j++) {
+                double t = ar[k * N + j];
+                ar[k * N + j] = ar[p * N + j];
+                ar[p * N + j] = t;
+                t = ai[k * N + j];
+                ai[k * N + j] = ai[p * N + j];
+                ai[p * N + j] = t;
+            }
+        double dr = ar[k * N + k], di = ai[k * N + k], den = dr * dr + di * di;
+        double ir = dr / den, ii = -di / den;
+        ar[k * N + k] = ir;
+        ai[k * N + k] = ii;
+        for (int i = k + 1; i < N; i++) {
+            double xr = ar[i * N + k], xi = ai[i * N + k];
+            double lr = xr * ir - xi * ii, li = xr * ii + xi * ir;
+            ar[i * N + k] = lr;
+            ai[i * N + k] = li;
+            for (int j = k + 1; j < N; j++) {
+                double ur = ar[k * N + j], ui = ai[k * N + j];
+                ar[i * N + j] -= lr * ur - li * ui;
+                ai[i * N + j] -= lr * ui + li * ur;
+            }
+        }
+    }
+    return 0;
+}
+
+static void sol_cplx(const double *ar, const double *ai, const int *piv, double *br, double *bi)
+{
+    for (int k = 0; k < N; k++) {
+        int p = piv[k];
+        double tr = br[p], ti = bi[p];
+        br[p] = br[k];
+        bi[p] = bi[k];
+        br[k] = tr;
+        bi[k] = ti;
+    }
+    for (int k = 0; k < N; k++) {
+        double tr = br[k], ti = bi[k];
+        for (int i = k + 1; i < N; i++) {
+            double lr = ar[i * N + k], li = ai[i * N + k];
+            br[i] -= lr * tr - li * ti;
+            bi[i] -= lr * ti + li * tr;
+        }
+    }
+    for (int k = N - 1; k >= 0; k--) {
+        double sr = br[k], si = bi[k];
+        for (int j = k + 1; j < N; j++) {
+            double ur = ar[k * N + j], ui = ai[k * N + j];
+            sr -= ur * br[j] - ui * bi[j];
+            si -= ur * bi[j] + ui * br[j];
+        }
+        double dr = ar[k * N + k], di = ai[k * N + k];
+        br[k] = sr * dr - si * di;
+        bi[k] = sr * di + si * dr;
+    }
+}
+
+/* ---- the two stage systems through the Schur complement ----------------------------- */
+
+static int factor(gb_radau5 *r, double h)
+{
+    double g = U1 / h, gr = ALPH / h, gi = BETA / h;
+    double sr = gr * gr - gi * gi, si = 2.0 * gr * gi;
+    for (int i = 0; i < N; i++)
+        for (int j = 0; j < N; j++) {
+            double a = r->A[i * N + j], b = r->B[i * N + j], d = i == j;
+            r->lu1[i * N + j] = g * g * d - g * b - a;
+            r->lu2r[i * N + j] = sr * d - gr * b - a;
+            r->lu2i[i * N + j] = si * d - gi * b;
+        }
+    r->nlu++;
+    if (lu_real(r->lu1, r->piv1) != 0 || lu_cplx(r->lu2r, r->lu2i, r->piv2) != 0)
+        return -1;
+    r->g1 = g;
+    r->g2r = gr;
+    r->g2i = gi;
+    r->h_lu = h;
+    r->have_lu = 1;
+    return 0;
+}
+
+/* (g1 I - J) x = b in place (b[16]). */
+static void solve1(const gb_radau5 *r, double *b)
+{
+    double g = r->g1, x[N];
+    for (int i = 0; i < N; i++) {
+        double s = b[N + i] + g * b[i];
+        for (int j = 0; j < N; j++)
+            s -= r->B[i * N + j] * b[j];
+        x[i] = s;
+    }
+    sol_real(r->lu1, r->piv1, x);
+    for (int i = 0; i < N; i++) {
+        b[N + i] = g * x[i] - b[i];
+        b[i] = x[i];
+    }
+}
+
+/* ((g2r + i g2i) I - J) (br + i bi) = the same, in place. */
+static void solve2(const gb_radau5 *r, double *br, double *bi)
+{
+    double gr = r->g2r, gi = r->g2i, xr[N], xi[N];
+    for (int i = 0; i < N; i++) {
+        double sr = br[N + i] + gr * br[i] - gi * bi[i];
+        double si = bi[N + i] + gr * bi[i] + gi * br[i];
+        for (int j = 0; j < N; j++) {
+            sr -= r->B[i * N + j] * br[j];
+            si -= r->B[i * N + j] * bi[j];
+        }
+        xr[i] = sr;
+        xi[i] = si;
+    }
+    sol_cplx(r->lu2r, r->lu2i, r->piv2, xr, xi);
+    for (int i = 0; i < N; i++) {
+        br[N + i] = gr * xr[i] - gi * xi[i] - br[i];
+        bi[N + i] = gr * xi[i] + gi * xr[i] - bi[i];
+        br[i] = xr[i];
+        bi[i] = xi[i];
+    }
+}
+
+/* ---- the integrator ------------------------------------------------------------------ */
+
+void gb_radau5_init(gb_radau5 *r, gb_radau5_rhs f, gb_radau5_jac jac, void *user, double rtol,
+                    const double atol[GB_NSTATE])
+{
+    memset(r, 0, sizeof *r);
+    r->f = f;
+    r->jac = jac;
+    r->user = user;
+    r->rtol = rtol;
+    memcpy(r->atol, atol, sizeof r->atol);
+}
+
+int gb_radau5_reset(gb_radau5 *r, double t0, const double y0[GB_NSTATE], double h0)
+{
+    r->t = r->told = t0;
+    memcpy(r->y, y0, sizeof r->y);
+    memset(r->cont, 0, sizeof r->cont);
+    memcpy(r->cont[0], y0, sizeof r->y);
+    r->h = h0;
+    r->hold = h0;
+    r->first = 1;
+    r->reject = 0;
+    r->have_jac = r->jac_fresh = r->have_lu = r->started = 0;
+    r->theta = r->faccon = 1.0;
+    r->hacc = r->erracc = 0.0;
+    r->steps = r->rejected = r->nfe = r->njac = r->nlu = 0;
+    if (r->f(t0, r->y, r->f0, r->user) != 0)
+        return gb_error_set(GB_ESOLVER, "radau5: the right-hand side fails at the start");
+    r->nfe = 1;
+    return GB_OK;
+}
+
+void gb_radau5_dense(const gb_radau5 *r, double t, double y[GB_NSTATE])
+{
+    double hs = r->t - r->told;
+    double s = hs > 0.0 ? (t - r->t) / hs : 0.0;
+    for (int i = 0; i < NS; i++)
+        y[i] = r->cont[0][i] +
+               s * (r->cont[1][i] + (s - C2M1) * (r->cont[2][i] + (s - C1M1) * r->cont[3][i]));
+}
+
+static double wnorm(const double *x, const double *scal)
+{
+    double s = 0.0;
+    for (int i = 0; i < NS; i++) {
+        double q = x[i] * scal[i];
+        s += q * q;
+    }
+    return sqrt(s / NS);
+}
+
+int gb_radau5_step(gb_radau5 *r, double t_limit)
+{
+    double scal[NS];   /* 1 / (atol + rtol |y|) */
+    for (int i = 0; i < NS; i++)
+        scal[i] = 1.0 / (r->atol[i] + r->rtol * fabs(r->y[i]));
+    double fnewt = fmax(10.0 * UROUND / r->rtol, fmin(0.03, sqrt(r->rtol)));
+    int nfail = 0;
+    for (;;) {
+        if (++nfail > 60)
+            return gb_error_set(GB_ESOLVER, "radau5: too many failed attempts at t = %.17g s",
+                                r->t);
+        double h = r->h, rem = t_limit - r->t;
+        int landing = 0;
+        if (h >= rem * (1.0 - 1e-12)) {
+            h = rem;
+            landing = 1;
+        }
+        if (!(h > 1e-14 * fmax(fabs(r->t), 1e-3)) || !isfinite(h))
+            return gb_error_set(GB_ESOLVER, "radau5: step size %g s too small at t = %.17g s",
+                                h, r->t);
+        if (!r->have_jac) {
+            if (r->jac(r->t, r->y, r->A, r->B, r->user) != 0)
+                return gb_error_set(GB_ESOLVER, "radau5: the Jacobian fails at t = %.17g s",
+                                    r->t);
+            r->njac++;
+            r->have_jac = r->jac_fresh = 1;
+            r->have_lu = 0;
+        }
+        if (!r->have_lu || h != r->h_lu) {
+            if (factor(r, h) != 0) {
+                r->h = 0.5 * h;
+                r->have_lu = 0;
+                continue;
+            }
+        }
+        double fac1 = U1 / h, alphn = ALPH / h, betan = BETA / h;
+        /* starting values: zero, or the last collocation polynomial extrapolated */
+        double z1[NS], z2[NS], z3[NS], w1[NS], w2[NS], w3[NS];
+        if (r->first || !r->started) {
+            memset(z1, 0, sizeof z1);
+            memset(z2, 0, sizeof z2);
+            memset(z3, 0, sizeof z3);
+            memset(w1, 0, sizeof w1);
+            memset(w2, 0, sizeof w2);
+            memset(w3, 0, sizeof w3);
+        } else {
+            double c3q = h / r->hold, c1q = C1 * c3q, c2q = C2 * c3q;
+            for (int i = 0; i < NS; i++) {
+                double ak1 = r->cont[1][i], ak2 = r->cont[2][i], ak3 = r->cont[3][i];
+                double a = c1q * (ak1 + (c1q - C2M1) * (ak2 + (c1q - C1M1) * ak3));
+                double b = c2q * (ak1 + (c2q - C2M1) * (ak2 + (c2q - C1M1) * ak3));
+                double c = c3q * (ak1 + (c3q - C2M1) * (ak2 + (c3q - C1M1) * ak3));
+                z1[i] = a;
+                z2[i] = b;
+                z3[i] = c;
+                w1[i] = TI11 * a + TI12 * b + TI13 * c;
+                w2[i] = TI21 * a + TI22 * b + TI23 * c;
+                w3[i] = TI31 * a + TI32 * b + TI33 * c;
+            }
+        }
+        /* simplified Newton iteration */
+        int newt = 0, ok = 0, unexpected = 0;
+        double dynold = 0.0, thqold = 0.0;
+        r->faccon = pow(fmax(r->faccon, UROUND), 0.8);
+        r->theta = THET;
+        for (;;) {
+            if (newt >= NIT) {
+                unexpected = 1;
+                break;
+            }
+            double ys[NS], a1[NS], a2[NS], a3[NS];
+            int bad = 0;
+            for (int i = 0; i < NS; i++)
+                ys[i] = r->y[i] + z1[i];
+            bad |= r->f(r->t + C1 * h, ys, a1, r->user);
+            for (int i = 0; i < NS; i++)
+                ys[i] = r->y[i] + z2[i];
+            bad |= r->f(r->t + C2 * h, ys, a2, r->user);
+            for (int i = 0; i < NS; i++)
+                ys[i] = r->y[i] + z3[i];
+            bad |= r->f(r->t + h, ys, a3, r->user);
+            r->nfe += 3;
+            if (bad) {
+                unexpected = 1;
+                break;
+            }
+            double im[NS];
+            for (int i = 0; i < NS; i++) {
+                double p = TI11 * a1[i] + TI12 * a2[i] + TI13 * a3[i];
+                double q = TI21 * a1[i] + TI22 * a2[i] + TI23 * a3[i];
+                double s = TI31 * a1[i] + TI32 * a2[i] + TI33 * a3[i];
+                z1[i] = p - fac1 * w1[i];
+                z2[i] = q - alphn * w2[i] + betan * w3[i];
+                im[i] = s - alphn * w3[i] - betan * w2[i];
+            }
+            solve1(r, z1);
+            solve2(r, z2, im);
+            memcpy(z3, im, sizeof im);
+            newt++;
+            double d = 0.0;
+            for (int i = 0; i < NS; i++) {
+                double q1 = z1[i] * scal[i], q2 = z2[i] * scal[i], q3 = z3[i] * scal[i];
+                d += q1 * q1 + q2 * q2 + q3 * q3;
+            }
+            double dyno = sqrt(d / (3 * NS));
+            if (!isfinite(dyno)) {
+                unexpected = 1;
+                break;
+            }
+            if (newt > 1 && newt < NIT) {
+                double thq = dyno / dynold;
+                r->theta = newt == 2 ? thq : sqrt(thq * thqold);
+                thqold = thq;
+                if (r->theta < 0.99) {
+                    r->faccon = r->theta / (1.0 - r->theta);
+                    double dyth = r->faccon * dyno * pow(r->theta, NIT - 1 - newt) / fnewt;
+                    if (dyth >= 1.0) {
+                        /* too slow to converge in time: a smaller step, same Jacobian */
+                        double qnewt = fmax(1e-4, fmin(20.0, dyth));
+                        r->h = 0.8 * pow(qnewt, -1.0 / (4.0 + NIT - 1 - newt)) * h;
+                        r->reject = 1;
+                        break;
+                    }
+                } else {
+                    unexpected = 1;
+                    break;
+                }
+            }
+            dynold = fmax(dyno, UROUND);
+            for (int i = 0; i < NS; i++) {
+                w1[i] += z1[i];
+                w2[i] += z2[i];
+                w3[i] += z3[i];
+                z1[i] = T11 * w1[i] + T12 * w2[i] + T13 * w3[i];
+                z2[i] = T21 * w1[i] + T22 * w2[i] + T23 * w3[i];
+                z3[i] = T31 * w1[i] + w2[i];
+            }
+            if (r->faccon * dyno <= fnewt) {
+                ok = 1;
+                break;
+            }
+        }
+        if (unexpected) {
+            /* divergence or a failing f: halve the step, with a fresh Jacobian */
+            r->h = 0.5 * h;
+            r->reject = 1;
+            if (!r->jac_fresh)
+                r->have_jac = 0;
+            r->rejected++;
+            continue;
+        }
+        if (!ok) {
+            r->rejected++;
+            continue;
+        }
+        /* error estimate */
+        double e[NS], f2[NS];
+        double hee1 = DD1 / h, hee2 = DD2 / h, hee3 = DD3 / h;
+        for (int i = 0; i < NS; i++) {
+            f2[i] = hee1 * z1[i] + hee2 * z2[i] + hee3 * z3[i];
+            e[i] = f2[i] + r->f0[i];
+        }
+        solve1(r, e);
+        double err = fmax(wnorm(e, scal), 1e-10);
+        if (err >= 1.0 && (r->first || r->reject)) {
+            double ys[NS], fy[NS];
+            for (int i = 0; i < NS; i++)
+                ys[i] = r->y[i] + e[i];
+            if (r->f(r->t, ys, fy, r->user) != 0) {
+                r->h = 0.5 * h;
+                r->reject = 1;
+                r->rejected++;
+                continue;
+            }
+            r->nfe++;
+            for (int i = 0; i < NS; i++)
+                e[i] = fy[i] + f2[i];
+            solve1(r, e);
+            err = fmax(wnorm(e, scal), 1e-10);
+        }
+        /* new step size */
+        double fac = fmin(SAFE, SAFE * (1 + 2 * NIT) / (newt + 2 * NIT));
+        double quot = fmax(FACR, fmin(FACL, pow(err, 0.25) / fac));
+        double hnew = h / quot;
+        if (err < 1.0) {
+            if (!r->first) {
+                /* Gustafsson's predictive controller */
+                double facgus = (r->hacc / h) * pow(err * err / r->erracc, 0.25) / SAFE;
+                facgus = fmax(FACR, fmin(FACL, facgus));
+                quot = fmax(quot, facgus);
+                hnew = h / quot;
+            }
+            r->hacc = h;
+            r->erracc = fmax(1e-2, err);
+            r->first = 0;
+            r->told = r->t;
+            r->hold = h;
+            r->t = landing ? t_limit : r->t + h;
+            for (int i = 0; i < NS; i++) {
+                r->y[i] += z3[i];
+                double c1 = (z2[i] - z3[i]) * (1.0 / C2M1);
+                double ak = (z1[i] - z2[i]) * (1.0 / C1MC2);
+                double ac3 = (ak - z1[i] * (1.0 / C1)) * (1.0 / C2);
+                double c2 = (ak - c1) * (1.0 / C1M1);
+                r->cont[0][i] = r->y[i];
+                r->cont[1][i] = c1;
+                r->cont[2][i] = c2;
+                r->cont[3][i] = c2 - ac3;
+            }
+            memcpy(r->z[0], z1, sizeof z1);
+            memcpy(r->z[1], z2, sizeof z2);
+            memcpy(r->z[2], z3, sizeof z3);
+            r->started = 1;
+            if (r->f(r->t, r->y, r->f0, r->user) != 0)
+                return gb_error_set(GB_ESOLVER, "radau5: the right-hand side fails at t = "
+                                    "%.17g s", r->t);
+            r->nfe++;
+            r->steps++;
+            if (r->reject)
+                hnew = fmin(hnew, h);
+            r->reject = 0;
+            double qt = hnew / h;
+            /* (a step cut short to land on t_limit proposes its successor as any other:
+             * past a cell edge the solution is less smooth, and measured, keeping the
+             * longer uncut step there costs more rejections than it saves) */
+            if (!landing && r->theta <= THET && qt >= QUOT1 && qt <= QUOT2)
+                hnew = h;   /* keep the step and its factorisation */
+            r->h = hnew;
+            r->jac_fresh = 0;
+            if (r->theta > THET)
+                r->have_jac = 0;
+            return GB_OK;
+        }
+        /* rejected */
+        r->rejected++;
+        if (r->first) {
+            r->h = 0.1 * h;
+        } else {
+            r->h = hnew;
+        }
+        r->reject = 1;
+        if (!r->jac_fresh)
+            r->have_jac = 0;
+    }
+}
