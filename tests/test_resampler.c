@@ -478,6 +478,52 @@ static void many_channels_equal_one_at_a_time(void **state)
     free(tq);
 }
 
+/* The single-precision pass works on the signal minus a per-block offset: adding a
+ * large constant (a 200 N bearing force under a 1e-3 N ripple) moves the resampled
+ * values by exactly that constant, to float rounding of the ripple (1e-6 of it here),
+ * not of the 200 N (which would be 1.2e-5 N, 1e-2 of the ripple). With a slow drift
+ * too, the blocks' offsets differ and the carried samples are moved between them. */
+static void large_offset_keeps_small_ripple(void **state)
+{
+    (void)state;
+    const size_t n = 60000, m = 40000;
+    const double c = 200.0, a = 1e-3;
+    double *r = malloc(n * sizeof *r), *x = malloc(n * sizeof *x), *tq = malloc(m * sizeof *tq);
+    double *yr = malloc(m * sizeof *yr), *yx = malloc(m * sizeof *yx);
+    assert_non_null(r);
+    assert_non_null(x);
+    assert_non_null(tq);
+    assert_non_null(yr);
+    assert_non_null(yx);
+    for (int drift = 0; drift < 2; drift++) {
+        for (size_t i = 0; i < n; i++) {
+            double t = (double)i / FS;
+            r[i] = a * cos(2.0 * M_PI * 130.0 * t) + (drift ? 2e-3 * t : 0.0);
+            x[i] = c + r[i];
+        }
+        for (size_t i = 0; i < m; i++)
+            tq[i] = 0.1 + 2.0 * (double)i / (double)m * (1.0 + 0.01 * sin(1e-3 * (double)i));
+        for (int aa = 0; aa < 2; aa++) {
+            gb_resampler *rs = gb_resampler_create(FS, n, tq, m, aa ? 0.3 * FS : 0.0);
+            assert_non_null(rs);
+            assert_int_equal(gb_resampler_execute(rs, r, yr), GB_OK);
+            assert_int_equal(gb_resampler_execute(rs, x, yx), GB_OK);
+            double worst = 0.0;
+            for (size_t i = 0; i < m; i++)
+                worst = fmax(worst, fabs((yx[i] - c) - yr[i]));
+            print_message("offset %g + ripple %g (drift %d, anti-alias %d): max |y(c + r) - c - y(r)| = %.2e\n",
+                          c, a, drift, aa, worst);
+            assert_true(worst <= 1e-6 * a);
+            gb_resampler_destroy(rs);
+        }
+    }
+    free(r);
+    free(x);
+    free(tq);
+    free(yr);
+    free(yx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -487,6 +533,7 @@ int main(void)
         cmocka_unit_test(no_order_above_half_s_aliases),
         cmocka_unit_test(ends_and_repeatability),
         cmocka_unit_test(many_channels_equal_one_at_a_time),
+        cmocka_unit_test(large_offset_keeps_small_ripple),
         cmocka_unit_test(cutoff_and_margin),
         cmocka_unit_test(bad_arguments_are_refused),
     };

@@ -34,7 +34,10 @@ typedef struct gb_resampler gb_resampler;
  * a 16-tap windowed sinc): measured, a tone read at arbitrary times is within 2.3e-5
  * of its amplitude up to min(cutoff_hz, 0.45 fs), i.e. 0.9 of Nyquist, and order
  * amplitudes of a TSA within 1e-5 (docs/angle.md); the stop band leaves
- * less than 1e-5.
+ * less than 1e-5. The filtering and interpolation run in single precision on the signal
+ * minus a per-block offset (added back in double): rounding costs 6e-8 of the signal's
+ * excursion within one FFT block (4096 samples for the usual filters), not of its
+ * absolute level; the TSA is summed in double.
  * Near the ends (within gb_resampler_margin) the signal is extended by reflection and
  * the output is less accurate. NULL on error (GB_EINVAL: bad rate, n_in, cut-off or
  * a time out of range / not ascending; GB_ENOMEM). Thread-safe: FFTW planning is

@@ -16,9 +16,9 @@
  * time) on the signal minus an offset, the block's first output sample taken in double
  * and added back in double. So rounding costs 6e-8 of the signal's excursion about
  * that offset within a block (0.16 s at 25.6 kHz), not of its absolute level: a
- * 200 N bearing force keeps its 1e-3 N ripple to 1e-10 N, a constant stays exact, and
- * the error stays far below the interpolation's 2e-5 of the amplitude. The TSA is
- * summed in double. */
+ * 200 N bearing force keeps its 1e-3 N ripple to 5e-10 N (tested), a constant stays
+ * exact, and the error stays far below the interpolation's 2e-5 of the amplitude. The
+ * TSA is summed in double. */
 #include "gearbench/dsp.h"
 #include "gearbench/error.h"
 #include "dsp_internal.h"
