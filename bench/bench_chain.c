@@ -352,7 +352,7 @@ int main(int argc, char **argv)
         return 70;
     }
     printf("synthesis + write: %.2f s (not timed below) -> %s (shuffle + deflate 4, the writer's\n"
-           "  default) and %s (no compression, as most DAQ exports)\n", now() - ts, h5, h5raw);
+           "  default) and %s (no compression: reading is a copy, as for a WAV file)\n", now() - ts, h5, h5raw);
 
     /* 1. read + gb_chain_run, the user's path: best of `repeat`, wall and CPU time */
     c_timing ct;
