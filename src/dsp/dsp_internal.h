@@ -12,4 +12,10 @@ size_t gb_first_nonfinite(const double *x, size_t n);
  * first touching it several times cheaper. Thread-safe. */
 void *gb_big_alloc(size_t bytes);
 
+/* Modified Bessel I0(x) and I1(x)/x by their power series (|x| <= 40 used): the
+ * Kaiser windows of the resampler, the edge kernel and the pulse synthesis
+ * (src/dsp/theta_curve.c). */
+double gb_bessel_i0(double x);
+double gb_bessel_i1_over_x(double x);
+
 #endif

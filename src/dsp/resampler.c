@@ -47,8 +47,7 @@ enum {
 #define NOFILTER_PASS 0.45        /* without anti-aliasing: flat to 0.45 fs ...     */
 #define NOFILTER_STOP 0.55        /* ... and the 2x images above 0.55 fs rejected    */
 
-/* 8 bytes per query: a 60 s record has a million of them, and first touching the
- * pages of a larger array costs more than reading it */
+/* A query's kernel position and phase, planned for one batch at a time */
 typedef struct query {
     uint32_t base;  /* first 2x-grid sample of the kernel, from gb_resampler.base0 */
     uint32_t frac;  /* position between 2x-grid samples in units of 2^-32: the top
@@ -67,7 +66,7 @@ struct gb_resampler {
     int64_t s_first;       /* first input sample of the first block's output */
     int64_t base0;         /* 2x-grid origin of query.base */
     float *xin, *y0, *y1;  /* [N]: the block's input minus its offset, the branches */
-    fftwf_complex *X, *Y, *H0, *H1; /* [N/2 + 1] */
+    fftwf_complex *X, *Y, *H0, *H1; /* [N/2 + 1]; H0 real, each value in both slots */
     fftwf_plan fwd, inv;
     struct lane *lane1;    /* the single-channel calls' 2x grid */
     float *table;          /* [(INTERP_PHASES) rows][2 * INTERP_TAPS]: weights, deltas */
@@ -83,25 +82,12 @@ typedef struct lane {
     double offset;
 } lane;
 
-/* Modified Bessel function I0 by its power series; converges fast for x <= 30. */
-static double bessel_i0(double x)
-{
-    double sum = 1.0, term = 1.0, q = 0.25 * x * x;
-    for (int k = 1; k < 200; k++) {
-        term *= q / ((double)k * k);
-        sum += term;
-        if (term < 1e-17 * sum)
-            break;
-    }
-    return sum;
-}
-
 static double kaiser(double tau, double half_width, double beta)
 {
     double r = tau / half_width;
     if (r <= -1.0 || r >= 1.0)
         return 0.0;
-    return bessel_i0(beta * sqrt(1.0 - r * r)) / bessel_i0(beta);
+    return gb_bessel_i0(beta * sqrt(1.0 - r * r)) / gb_bessel_i0(beta);
 }
 
 static double sinc(double x)

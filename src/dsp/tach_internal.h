@@ -1,5 +1,5 @@
 /* src/dsp/tach_internal.h — numerics shared by the tachometer files (not public):
- * the Kaiser window's Bessel functions, cubic Hermite interpolation and inversion of a
+ * cubic Hermite interpolation and inversion of a
  * uniformly sampled angle theta[k] (pulse synthesis, angle channels), the shaft angle
  * spline's inversion on a uniform angle grid, and the tape-share estimator behind
  * gb_tape_estimate / gb_tape_match (Resor et al. 2005). */
@@ -7,12 +7,10 @@
 #define GB_TACH_INTERNAL_H
 
 #include "gearbench/tach.h"
+#include "dsp_internal.h"
 
 #include <stddef.h>
 
-/* Modified Bessel I0(x) and I1(x)/x by their power series (|x| <= 40 used). */
-double gb_bessel_i0(double x);
-double gb_bessel_i1_over_x(double x);
 
 /* A uniformly sampled, non-decreasing angle y[n] (n >= 2) at `rate` Hz from t = 0,
  * read as a C1 piecewise cubic Hermite curve whose slopes come from fourth-order
