@@ -1,7 +1,7 @@
 /* src/dsp/tach_internal.h — numerics shared by the tachometer files (not public):
- * cubic Hermite interpolation and inversion of a
- * uniformly sampled angle theta[k] (pulse synthesis, angle channels), the shaft angle
- * spline's inversion on a uniform angle grid, and the tape-share estimator behind
+ * cubic Hermite interpolation and inversion of a uniformly sampled angle theta[k]
+ * (pulse synthesis, angle channels), the shaft angle spline's inversion on a uniform
+ * angle grid, and the tape-share estimator behind
  * gb_tape_estimate / gb_tape_match (Resor et al. 2005). */
 #ifndef GB_TACH_INTERNAL_H
 #define GB_TACH_INTERNAL_H
