@@ -12,6 +12,19 @@
 
 enum { NEIGHBOURS = 8 };   /* on each side */
 
+/* insertion sort of a few values (the 17 of a median window), where qsort's calls
+ * through a comparison function cost ten times more */
+static void sort_small(double *buf, size_t m)
+{
+    for (size_t a = 1; a < m; a++) {
+        double v = buf[a];
+        size_t b = a;
+        for (; b > 0 && buf[b - 1] > v; b--)
+            buf[b] = buf[b - 1];
+        buf[b] = v;
+    }
+}
+
 /* median of d[j], j in [i - 8, i + 8] but i, clipped to [0, nint) */
 static double neighbour_median(const double *d, size_t nint, size_t i)
 {
@@ -24,15 +37,7 @@ static double neighbour_median(const double *d, size_t nint, size_t i)
             buf[m++] = d[j];
     if (m == 0)
         return d[i];
-    /* insertion sort: 16 values, 30 000 times per minute of a 25 ppr tape, where
-     * qsort's calls through a comparison function cost ten times more */
-    for (size_t a = 1; a < m; a++) {
-        double v = buf[a];
-        size_t b = a;
-        for (; b > 0 && buf[b - 1] > v; b--)
-            buf[b] = buf[b - 1];
-        buf[b] = v;
-    }
+    sort_small(buf, m);
     return m % 2 ? buf[m / 2] : 0.5 * (buf[m / 2 - 1] + buf[m / 2]);
 }
 
@@ -53,13 +58,8 @@ static void neighbour_medians(const double *d, size_t nint, double *med)
         med[nint - 1 - i] = neighbour_median(d, nint, nint - 1 - i);
     }
     double a[W];
-    for (size_t k = 0; k < W; k++) {
-        double v = d[k];
-        size_t b = k;
-        for (; b > 0 && a[b - 1] > v; b--)
-            a[b] = a[b - 1];
-        a[b] = v;
-    }
+    memcpy(a, d, sizeof a);
+    sort_small(a, W);
     for (size_t i = NEIGHBOURS; i + NEIGHBOURS < nint; i++) {
         if (i > NEIGHBOURS) {
             /* d[i - 9] leaves, d[i + 8] enters */
