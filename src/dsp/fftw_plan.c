@@ -29,10 +29,10 @@ fftwf_plan gb_fftwf_plan_r2c(int n, float *in, fftwf_complex *out)
     return p;
 }
 
-fftwf_plan gb_fftwf_plan_c2r(int n, fftwf_complex *in, float *out)
+fftwf_plan gb_fftwf_plan_c2c_backward(int n, fftwf_complex *in, fftwf_complex *out)
 {
     pthread_mutex_lock(&planner);
-    fftwf_plan p = fftwf_plan_dft_c2r_1d(n, in, out, FFTW_ESTIMATE);
+    fftwf_plan p = fftwf_plan_dft_1d(n, in, out, FFTW_BACKWARD, FFTW_ESTIMATE);
     pthread_mutex_unlock(&planner);
     return p;
 }

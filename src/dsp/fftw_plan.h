@@ -12,9 +12,10 @@ fftw_plan gb_fftw_plan_r2c(int n, double *in, fftw_complex *out);
 fftw_plan gb_fftw_plan_c2r(int n, fftw_complex *in, double *out);
 /* NULL is a no-op. */
 void gb_fftw_destroy(fftw_plan p);
-/* The single-precision twins (the resampler's blocks). */
+/* Single precision, for the resampler's blocks: r2c, and the c2c backward transform
+ * that takes both of its branches at once. */
 fftwf_plan gb_fftwf_plan_r2c(int n, float *in, fftwf_complex *out);
-fftwf_plan gb_fftwf_plan_c2r(int n, fftwf_complex *in, float *out);
+fftwf_plan gb_fftwf_plan_c2c_backward(int n, fftwf_complex *in, fftwf_complex *out);
 void gb_fftwf_destroy(fftwf_plan p);
 
 #endif

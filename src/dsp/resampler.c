@@ -65,9 +65,10 @@ struct gb_resampler {
     size_t nfft, hop;      /* FFT size N and valid outputs per block M = N - 2R */
     int64_t s_first;       /* first input sample of the first block's output */
     int64_t base0;         /* 2x-grid origin of query.base */
-    float *xin, *y0, *y1;  /* [N]: the block's input minus its offset, the branches */
-    fftwf_complex *X, *Y, *H0, *H1; /* [N/2 + 1]; H0 real, each value in both slots */
-    fftwf_plan fwd, inv;
+    float *xin;            /* [N]: the block's input minus its offset */
+    fftwf_complex *X, *H0, *H1; /* [N/2 + 1]: its spectrum, the branches' (H0 real) */
+    fftwf_complex *Z, *W;  /* [N]: both branches in one spectrum, their 2x grid */
+    fftwf_plan fwd, inv;   /* r2c xin -> X; c2c backward Z -> W */
     struct lane *lane1;    /* the single-channel calls' 2x grid */
     float *table;          /* [(INTERP_PHASES) rows][2 * INTERP_TAPS]: weights, deltas */
     struct batch *bt;      /* the interpolation's batch of lerped weights */
@@ -353,10 +354,9 @@ void gb_resampler_destroy(gb_resampler *rs)
     if (rs->inv != NULL)
         gb_fftwf_destroy(rs->inv);
     fftwf_free(rs->xin);
-    fftwf_free(rs->y0);
-    fftwf_free(rs->y1);
     fftwf_free(rs->X);
-    fftwf_free(rs->Y);
+    fftwf_free(rs->Z);
+    fftwf_free(rs->W);
     fftwf_free(rs->H0);
     fftwf_free(rs->H1);
     if (rs->lane1 != NULL)
@@ -435,17 +435,18 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
     rs->n_out = n_out;
     rs->identity0 = !d.antialias;
     rs->radius = d.radius;
+    /* 2048 points at the least: with the single complex inverse below, the cost per
+     * output sample is lowest there for the usual radius (81 taps) */
     size_t nfft = next_pow2(8 * d.radius);
-    if (nfft < 4096)
-        nfft = 4096;
+    if (nfft < 2048)
+        nfft = 2048;
     rs->nfft = nfft;
     rs->hop = nfft - 2 * d.radius;
     size_t nc = nfft / 2 + 1;
     rs->xin = fftwf_malloc(nfft * sizeof(float));
-    rs->y0 = fftwf_malloc(nfft * sizeof(float));
-    rs->y1 = fftwf_malloc(nfft * sizeof(float));
     rs->X = fftwf_malloc(nc * sizeof(fftwf_complex));
-    rs->Y = fftwf_malloc(nc * sizeof(fftwf_complex));
+    rs->Z = fftwf_malloc(nfft * sizeof(fftwf_complex));
+    rs->W = fftwf_malloc(nfft * sizeof(fftwf_complex));
     rs->H0 = fftwf_malloc(nc * sizeof(fftwf_complex));
     rs->H1 = fftwf_malloc(nc * sizeof(fftwf_complex));
     rs->lane1 = calloc(1, sizeof *rs->lane1);
@@ -453,25 +454,27 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
         rs->lane1->u = calloc(lane_length(rs), sizeof(float));
     rs->table = malloc(INTERP_PHASES * 2 * INTERP_TAPS * sizeof(float));
     rs->bt = malloc(sizeof *rs->bt);
-    if (rs->bt == NULL || rs->xin == NULL || rs->y0 == NULL || rs->y1 == NULL ||
-        rs->X == NULL || rs->Y == NULL || rs->H0 == NULL || rs->H1 == NULL || rs->lane1 == NULL ||
+    if (rs->bt == NULL || rs->xin == NULL || rs->Z == NULL || rs->W == NULL ||
+        rs->X == NULL || rs->H0 == NULL || rs->H1 == NULL || rs->lane1 == NULL ||
         rs->lane1->u == NULL || rs->table == NULL) {
         gb_resampler_destroy(rs);
         gb_error_set(GB_ENOMEM, "out of memory");
         return NULL;
     }
     rs->fwd = gb_fftwf_plan_r2c((int)nfft, rs->xin, rs->X);
-    rs->inv = gb_fftwf_plan_c2r((int)nfft, rs->Y, rs->y0);
+    rs->inv = gb_fftwf_plan_c2c_backward((int)nfft, rs->Z, rs->W);
     if (rs->fwd == NULL || rs->inv == NULL) {
         gb_resampler_destroy(rs);
         gb_error_set(GB_ENOMEM, "resampler: cannot plan an FFT of %zu points", nfft);
         return NULL;
     }
+    /* branch 0's kernel is symmetric about 0: its spectrum is real (up to rounding);
+     * without anti-aliasing branch 0 is the identity (1/N for the unnormalised inverse) */
     branch_spectrum(&d, 0.0, nfft, rs->xin, rs->H0, rs->fwd);
-    /* branch 0's kernel is symmetric about 0: its spectrum is real (up to rounding),
-     * kept twice per bin for an elementwise product */
-    for (size_t k = 0; k < nc; k++)
-        rs->H0[k][1] = rs->H0[k][0];
+    for (size_t k = 0; k < nc; k++) {
+        rs->H0[k][0] = rs->identity0 ? 1.0f / (float)nfft : rs->H0[k][0];
+        rs->H0[k][1] = rs->H0[k][0];   /* twice, for branch_spectra's vectors */
+    }
     branch_spectrum(&d, 0.5, nfft, rs->xin, rs->H1, rs->fwd);
     build_table(rs->table);
     rs->weights = weights_sse2;
@@ -561,46 +564,48 @@ static int bad_sample(const gb_resampler *rs, const double *x, size_t k)
 }
 
 
-/* y[k] = x[k] h[k], k < n complex values, two per vector; the same bits as the
- * scalar (a c - b d, a d + b c) */
-static void complex_multiply(const fftwf_complex *x, const fftwf_complex *h, fftwf_complex *y,
-                             size_t n)
+/* The spectrum Z[N] of y0 + i y1, where y0 and y1 are the real branch outputs with
+ * spectra Y0 = X H0 (H0 real) and Y1 = X H1, k <= N/2: Z[k] = Y0[k] + i Y1[k] and, by
+ * Hermitian symmetry, Z[N - k] = conj(Y0[k]) + i conj(Y1[k]). One complex inverse
+ * transform then gives the 2x grid already interleaved, (y0[j], y1[j]) pairs. */
+static void branch_spectra(const fftwf_complex *X, const fftwf_complex *H0,
+                           const fftwf_complex *H1, fftwf_complex *Z, size_t nfft)
 {
-    const v4f sign = { -1.0f, 1.0f, -1.0f, 1.0f };
-    size_t k = 0;
-    for (; k + 2 <= n; k += 2) {
-        v4f xv, hv;
-        memcpy(&xv, x + k, sizeof xv);
-        memcpy(&hv, h + k, sizeof hv);
-        v4f hre = __builtin_shufflevector(hv, hv, 0, 0, 2, 2);
-        v4f him = __builtin_shufflevector(hv, hv, 1, 1, 3, 3);
-        v4f xsw = __builtin_shufflevector(xv, xv, 1, 0, 3, 2);
-        v4f yv = xv * hre + xsw * him * sign;
-        memcpy(y + k, &yv, sizeof yv);
+    const size_t half = nfft / 2;
+    const v4f alt = { -1.0f, 1.0f, -1.0f, 1.0f }, conj = { 1.0f, -1.0f, 1.0f, -1.0f };
+    size_t k = 1;
+    /* two bins at a time (same operations as the scalar tail below, so the same bits):
+     * H0 holds its real value in both slots */
+    for (; k + 2 <= half; k += 2) {
+        v4f xv, h0, h1;
+        memcpy(&xv, X + k, sizeof xv);
+        memcpy(&h0, H0 + k, sizeof h0);
+        memcpy(&h1, H1 + k, sizeof h1);
+        v4f y0 = xv * h0;
+        v4f y1 = xv * __builtin_shufflevector(h1, h1, 0, 0, 2, 2) +
+                 __builtin_shufflevector(xv, xv, 1, 0, 3, 2) * __builtin_shufflevector(h1, h1, 1, 1, 3, 3) * alt;
+        v4f sy1 = __builtin_shufflevector(y1, y1, 1, 0, 3, 2);  /* (b1, a1) */
+        v4f fwd = y0 + sy1 * alt;                                /* (a0 - b1, b0 + a1) */
+        v4f bwd = y0 * conj + sy1;                               /* (a0 + b1, a1 - b0) */
+        memcpy(Z + k, &fwd, sizeof fwd);
+        bwd = __builtin_shufflevector(bwd, bwd, 2, 3, 0, 1);     /* bins N-k-1, N-k */
+        memcpy(Z + nfft - k - 1, &bwd, sizeof bwd);
     }
-    for (; k < n; k++) {
-        float a = x[k][0], b = x[k][1];
-        y[k][0] = a * h[k][0] - b * h[k][1];
-        y[k][1] = a * h[k][1] + b * h[k][0];
-    }
-}
-
-/* u[2j] = even[j], u[2j + 1] = odd[j], j < m */
-static void interleave(const float *even, const float *odd, size_t m, float *u)
-{
-    size_t j = 0;
-    for (; j + 4 <= m; j += 4) {
-        v4f a, b;
-        memcpy(&a, even + j, sizeof a);
-        memcpy(&b, odd + j, sizeof b);
-        v4f lo = __builtin_shufflevector(a, b, 0, 4, 1, 5);
-        v4f hi = __builtin_shufflevector(a, b, 2, 6, 3, 7);
-        memcpy(u + 2 * j, &lo, sizeof lo);
-        memcpy(u + 2 * j + 4, &hi, sizeof hi);
-    }
-    for (; j < m; j++) {
-        u[2 * j] = even[j];
-        u[2 * j + 1] = odd[j];
+    for (size_t j = 0; j <= half; j++) {
+        if (j > 0 && j < k)
+            j = k; /* the vector loop did [1, k) */
+        if (j > half)
+            break;
+        float xr = X[j][0], xi = X[j][1], h = H0[j][0];
+        float a0 = xr * h, b0 = xi * h;                          /* Y0 */
+        float a1 = xr * H1[j][0] + -(xi * H1[j][1]);             /* Y1, as the vector */
+        float b1 = xr * H1[j][1] + xi * H1[j][0];
+        Z[j][0] = a0 + -b1;
+        Z[j][1] = b0 + a1;
+        if (j > 0 && j < half) {
+            Z[nfft - j][0] = a0 + b1;
+            Z[nfft - j][1] = a1 + -b0;
+        }
     }
 }
 
@@ -611,7 +616,7 @@ static void interleave(const float *even, const float *odd, size_t m, float *u)
 static int filter_block(gb_resampler *rs, const double *x, int64_t m0, lane *ln)
 {
     const int64_t n = (int64_t)rs->n_in, R = (int64_t)rs->radius, M = (int64_t)rs->hop;
-    const size_t nfft = rs->nfft, nc = nfft / 2 + 1;
+    const size_t nfft = rs->nfft;
     const int64_t C = 2 * INTERP_TAPS;
     const int inside = m0 >= 0 && m0 + (int64_t)nfft <= n;
     const double offset = x[ext_index(n, m0 + R)];
@@ -634,19 +639,15 @@ static int filter_block(gb_resampler *rs, const double *x, int64_t m0, lane *ln)
         u[j] += shift;
     ln->offset = offset;
     u += C;
-    const float *b0 = rs->xin + R;
-    if (!rs->identity0) {
-        /* H0 holds the real spectrum of branch 0 twice per bin: Y = X H0 elementwise */
-        const float *xf = (const float *)rs->X, *hf = (const float *)rs->H0;
-        float *yf = (float *)rs->Y;
-        for (size_t k = 0; k < 2 * nc; k++)
-            yf[k] = xf[k] * hf[k];
-        fftwf_execute_dft_c2r(rs->inv, rs->Y, rs->y0);
-        b0 = rs->y0 + R;
+    /* both branches through one complex inverse: y0 + i y1 (both real) */
+    branch_spectra(rs->X, rs->H0, rs->H1, rs->Z, nfft);
+    fftwf_execute_dft(rs->inv, rs->Z, rs->W);
+    memcpy(u, rs->W + R, (size_t)M * sizeof *rs->W);   /* (y0, y1) pairs: the 2x grid */
+    if (rs->identity0) {
+        /* branch 0 is the input itself: keep it exact */
+        for (int64_t j = 0; j < M; j++)
+            u[2 * j] = rs->xin[R + j];
     }
-    complex_multiply(rs->X, rs->H1, rs->Y, nc);
-    fftwf_execute_dft_c2r(rs->inv, rs->Y, rs->y1);
-    interleave(b0, rs->y1 + R, (size_t)M, u);
     return GB_OK;
 }
 
