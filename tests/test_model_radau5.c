@@ -4,7 +4,8 @@
  * with a motor speed ripple (no cell edges to predict), the mesh-order amplitude agrees
  * with CVODE at a tight tolerance; on the shipped gearbox it does so in fewer steps than
  * CVODE at the same tolerances, and its 25.6 kHz samples stay close to the reference;
- * the parameter and the configuration errors. */
+ * the parameter and the configuration errors; the factored Jacobian (diagonal plus rank
+ * two) it solves with is the dense one. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -14,6 +15,8 @@
 #include "gearbench/error.h"
 #include "gearbench/mesh.h"
 #include "gearbench/model.h"
+/* the factored Jacobian radau5 solves with is internal to src/model */
+#include "../src/model/model_internal.h"
 
 #include <complex.h>
 #include <math.h>
@@ -129,6 +132,59 @@ static void energy_is_conserved_through_contact_loss(void **state)
     assert_true(separated);
     gb_stepper_destroy(st);
     gb_model_destroy(m);
+}
+
+/* ---- the factored Jacobian ------------------------------------------------------------ */
+
+/* diag(a) + U P^T and diag(b) + U Q^T against gb_model_jacobian's lower blocks, in contact
+ * (on the surface, both normal-force choices, all four cases, with and without
+ * friction) and with the teeth apart. */
+static void factored_jacobian_is_the_dense_one(void **state)
+{
+    (void)state;
+    for (int c = 0; c < 16; c++) {
+        gb_params p;
+        gb_params_init(&p);
+        p.hand = HANDS[c % 4];
+        p.rotation = ROTS[c % 4];
+        p.normal_force = (c / 4) % 2 ? GB_NORMAL_ELASTIC : GB_NORMAL_TOTAL;
+        p.mu = c >= 8 ? 0.0 : 0.05;
+        snprintf(p.mesh_surface, sizeof p.mesh_surface, "%s", surface_path);
+        gb_model *m = gb_model_create(&p);
+        assert_non_null(m);
+        double q[8], y[16];
+        assert_int_equal(gb_model_statics(m, q, NULL, NULL), GB_OK);
+        for (int apart = 0; apart < 2; apart++) {
+            for (int i = 0; i < 8; i++) {
+                y[i] = (apart ? -1.0 : 1.0) * q[i] + 1e-8 * (i + 1) * (i % 2 ? -1 : 1);
+                y[8 + i] = 1e-3 * (i - 3.5);
+            }
+            double t = 0.0137, J[256], v[8], d = 0;
+            gb_model_mesh_vector(m, v);
+            for (int i = 0; i < 8; i++)
+                d += v[i] * y[i];
+            assert_true(apart ? d < 0 : d > 0);
+            assert_int_equal(gb_model_jacobian(t, y, J, NULL, m), GB_OK);
+            gb_model_jac_factors F;
+            gb_model_jacobian_factors(m, gb_model_pitch_at(m, t, y[3]), y, &F);
+            for (int i = 0; i < 8; i++) {
+                const double *row = J + (8 + i) * 16;
+                double scale = 0;
+                for (int j = 0; j < 16; j++)
+                    scale = fmax(scale, fabs(row[j]));
+                for (int j = 0; j < 8; j++) {
+                    double a = F.U[i][0] * F.P[j][0] + F.U[i][1] * F.P[j][1] + (i == j ? F.a[i] : 0);
+                    double b = F.U[i][0] * F.Q[j][0] + F.U[i][1] * F.Q[j][1] + (i == j ? F.b[i] : 0);
+                    assert_close(a, row[j], 1e-14 * scale, 0);
+                    assert_close(b, row[8 + j], 1e-14 * scale, 0);
+                }
+                /* the upper blocks are [0, I] */
+                for (int j = 0; j < 16; j++)
+                    assert_true(J[i * 16 + j] == (j == 8 + i ? 1.0 : 0.0));
+            }
+        }
+        gb_model_destroy(m);
+    }
 }
 
 /* ---- agreement with CVODE ------------------------------------------------------------ */
@@ -298,6 +354,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(energy_is_conserved_without_dissipation),
         cmocka_unit_test(energy_is_conserved_through_contact_loss),
+        cmocka_unit_test(factored_jacobian_is_the_dense_one),
         cmocka_unit_test(agrees_with_cvode_on_pitch_cells_in_all_cases),
         cmocka_unit_test(agrees_with_cvode_under_a_speed_ripple),
         cmocka_unit_test(shipped_gearbox_in_fewer_steps_than_cvode),

@@ -226,9 +226,14 @@ double gb_model_next_pitch_node(const gb_model *m, double t, double u_w)
     /* a step that just ended on a node may see x a rounding below it: the next node
      * must lie at least 1e-6 / np of a pitch ahead, far below any step taken */
     double ahead = x + 1e-6 / (double)np;
-    size_t i = 0;
-    while (i < np && fl + pn[i] <= ahead)
-        i++;
+    size_t i = 0, hi = np;   /* the first node above `ahead`: bisection (called per step) */
+    while (i < hi) {
+        size_t mid = i + (hi - i) / 2;
+        if (fl + pn[mid] <= ahead)
+            i = mid + 1;
+        else
+            hi = mid;
+    }
     double node = i < np ? fl + pn[i] : fl + 1.0 + pn[0];
     if (node <= ahead)
         node = fl + 1.0 + pn[1];
@@ -308,8 +313,17 @@ int gb_model_rhs(double t, const double y[GB_NSTATE], double dydt[GB_NSTATE], vo
     return GB_OK;
 }
 
-void gb_model_jacobian_core(const gb_model *m, double p, const double y[GB_NSTATE],
-                            double *dfdy, double *dfdt, int force_contact)
+/* The mesh's and friction's derivatives shared by the dense and the factored Jacobian:
+ * the elastic force fe = k delta, the viscous fv = beta k v.w and the normal force's
+ * gradients in u and w (zero while the normal force is inactive). */
+typedef struct mesh_grad {
+    double delta, vw, kp;
+    int nactive;
+    double dfe_du[GB_NDOF], dfv_du[GB_NDOF], dfv_dw[GB_NDOF], dn_du[GB_NDOF], dn_dw[GB_NDOF];
+} mesh_grad;
+
+static void mesh_gradients(const gb_model *m, double p, const double y[GB_NSTATE],
+                           int force_contact, mesh_grad *g)
 {
     const double *u = y, *w = y + GB_NDOF;
     double delta = 0.0, vw = 0.0;
@@ -320,40 +334,71 @@ void gb_model_jacobian_core(const gb_model *m, double p, const double y[GB_NSTAT
     double kp, kd;
     double dk_eval = (force_contact && !(delta > 0.0)) ? 1e-300 : delta;
     double k = gb_model_k_internal(m, p, dk_eval, &kp, &kd);
-    double alpha = m->p.alpha_per_s, beta = m->p.beta_s, mu = m->p.mu;
+    double beta = m->p.beta_s;
     int elastic = m->p.normal_force == GB_NORMAL_ELASTIC;
     double fe = k * delta, fv = beta * k * vw;
     double nf = elastic ? fe : fe + fv;
     int nactive = nf > 0.0 || (force_contact && k > 0.0);
-    double dfe_du[GB_NDOF], dfv_du[GB_NDOF], dfv_dw[GB_NDOF], dn_du[GB_NDOF], dn_dw[GB_NDOF];
     for (int j = 0; j < GB_NDOF; j++) {
         double dk = kd * m->v[j] + (j == 3 ? kp * m->pz : 0.0);
-        dfe_du[j] = k * m->v[j] + delta * dk;
-        dfv_du[j] = beta * vw * dk;
-        dfv_dw[j] = beta * k * m->v[j];
-        dn_du[j] = nactive ? (elastic ? dfe_du[j] : dfe_du[j] + dfv_du[j]) : 0.0;
-        dn_dw[j] = (nactive && !elastic) ? dfv_dw[j] : 0.0;
+        g->dfe_du[j] = k * m->v[j] + delta * dk;
+        g->dfv_du[j] = beta * vw * dk;
+        g->dfv_dw[j] = beta * k * m->v[j];
+        g->dn_du[j] = nactive ? (elastic ? g->dfe_du[j] : g->dfe_du[j] + g->dfv_du[j]) : 0.0;
+        g->dn_dw[j] = (nactive && !elastic) ? g->dfv_dw[j] : 0.0;
     }
+    g->delta = delta;
+    g->vw = vw;
+    g->kp = kp;
+    g->nactive = nactive;
+}
+
+void gb_model_jacobian_core(const gb_model *m, double p, const double y[GB_NSTATE],
+                            double *dfdy, double *dfdt, int force_contact)
+{
+    mesh_grad g;
+    mesh_gradients(m, p, y, force_contact, &g);
+    double alpha = m->p.alpha_per_s, beta = m->p.beta_s, mu = m->p.mu;
     memset(dfdy, 0, GB_NSTATE * GB_NSTATE * sizeof *dfdy);
     for (int i = 0; i < GB_NDOF; i++) {
         dfdy[i * GB_NSTATE + GB_NDOF + i] = 1.0;
         double *row = dfdy + (GB_NDOF + i) * GB_NSTATE;
         double inv = 1.0 / m->mass[i];
         for (int j = 0; j < GB_NDOF; j++) {
-            row[j] = -(m->v[i] * (dfe_du[j] + dfv_du[j]) + mu * m->t[i] * dn_du[j]) * inv;
-            row[GB_NDOF + j] = -(m->v[i] * dfv_dw[j] + mu * m->t[i] * dn_dw[j]) * inv;
+            row[j] = -(m->v[i] * (g.dfe_du[j] + g.dfv_du[j]) + mu * m->t[i] * g.dn_du[j]) * inv;
+            row[GB_NDOF + j] = -(m->v[i] * g.dfv_dw[j] + mu * m->t[i] * g.dn_dw[j]) * inv;
         }
         row[i] -= m->ks[i] * inv;
         row[GB_NDOF + i] -= (alpha * m->mass[i] + beta * m->ks[i]) * inv;
     }
     if (dfdt != NULL) {
-        double dkdt = kp * m->dp_dt;
-        double dfe = delta * dkdt, dfv = beta * vw * dkdt;
-        double dn = nactive ? (elastic ? dfe : dfe + dfv) : 0.0;
+        int elastic = m->p.normal_force == GB_NORMAL_ELASTIC;
+        double dkdt = g.kp * m->dp_dt;
+        double dfe = g.delta * dkdt, dfv = beta * g.vw * dkdt;
+        double dn = g.nactive ? (elastic ? dfe : dfe + dfv) : 0.0;
         for (int i = 0; i < GB_NDOF; i++) {
             dfdt[i] = 0.0;
             dfdt[GB_NDOF + i] = -(m->v[i] * (dfe + dfv) + mu * m->t[i] * dn) / m->mass[i];
         }
+    }
+}
+
+void gb_model_jacobian_factors(const gb_model *m, double p, const double y[GB_NSTATE],
+                               gb_model_jac_factors *J)
+{
+    mesh_grad g;
+    mesh_gradients(m, p, y, 0, &g);
+    double alpha = m->p.alpha_per_s, beta = m->p.beta_s, mu = m->p.mu;
+    for (int j = 0; j < GB_NDOF; j++) {
+        double inv = 1.0 / m->mass[j];
+        J->U[j][0] = m->v[j] * inv;
+        J->U[j][1] = mu * m->t[j] * inv;
+        J->P[j][0] = -(g.dfe_du[j] + g.dfv_du[j]);
+        J->P[j][1] = -g.dn_du[j];
+        J->Q[j][0] = -g.dfv_dw[j];
+        J->Q[j][1] = -g.dn_dw[j];
+        J->a[j] = -m->ks[j] * inv;
+        J->b[j] = -(alpha * m->mass[j] + beta * m->ks[j]) * inv;
     }
 }
 

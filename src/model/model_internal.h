@@ -33,6 +33,20 @@ double gb_model_k_internal(const gb_model *m, double p, double delta, double *dk
 void gb_model_core(const gb_model *m, double p, const double y[GB_NSTATE],
                    double dydt[GB_NSTATE], gb_model_state *s);
 
+/* The Jacobian's lower blocks in factored form, A = d w'/d u = diag(a) + U P^T and
+ * B = d w'/d w = diag(b) + U Q^T: supports and Rayleigh damping on the diagonal, the
+ * mesh (U column 0 = M^-1 v) and the friction (column 1 = mu M^-1 t) of rank two;
+ * the upper blocks are [0, I]. U, P, Q are 8 x 2, row-major. */
+typedef struct gb_model_jac_factors {
+    double a[GB_NDOF], b[GB_NDOF];
+    double U[GB_NDOF][2], P[GB_NDOF][2], Q[GB_NDOF][2];
+} gb_model_jac_factors;
+
+/* The factors at pitch fraction p: the same matrix as gb_model_jacobian_core's lower
+ * blocks (force_contact 0), to rounding. */
+void gb_model_jacobian_factors(const gb_model *m, double p, const double y[GB_NSTATE],
+                               gb_model_jac_factors *J);
+
 /* Jacobian (row-major 16 x 16) at pitch fraction p; dfdt (may be NULL) is the explicit
  * time derivative through p at the nominal speed. force_contact: evaluate the mesh
  * stiffness at max(delta, 0+) so that a linearisation about delta = 0 keeps the mesh. */

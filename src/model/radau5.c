@@ -1,7 +1,8 @@
 /* Radau IIA, three stages, order 5 (Hairer & Wanner's RADAU5, "Solving ODEs II" IV.8 and
  * their radau5.f), for the first-order form y = [u, w] of a second-order system whose
  * Jacobian is [[0, I], [A, B]]: the stage systems' (gamma I - J) x = r solved through
- * the 8 x 8 Schur complement gamma^2 I - gamma B - A (see radau5.h). The tolerances are
+ * the 8 x 8 Schur complement gamma^2 I - gamma B - A, a diagonal plus rank two (see
+ * radau5.h). The tolerances are
  * used as given (like scipy's Radau, without RADAU5's rtol' = 0.1 rtol^(2/3)). */
 #include "model/radau5.h"
 
@@ -48,149 +49,70 @@ static const double TI11 = 4.3255798900631553510, TI12 = 0.33919925181580986954,
 #define ALPH (ALPH0 / (ALPH0 * ALPH0 + BETA0 * BETA0))
 #define BETA (BETA0 / (ALPH0 * ALPH0 + BETA0 * BETA0))
 
-/* ---- 8 x 8 LU with partial pivoting, row-major; diagonals stored inverted ---------- */
-
-static int lu_real(double *a, int *piv)
-{
-    for (int k = 0; k < N; k++) {
-        int p = k;
-        double best = fabs(a[k * N + k]);
-        for (int i = k + 1; i < N; i++)
-            if (fabs(a[i * N + k]) > best) {
-                best = fabs(a[i * N + k]);
-                p = i;
-            }
-        piv[k] = p;
-        if (!(best > 0.0) || !isfinite(best))
-            return -1;
-        if (p != k)
-            for (int j = 0; j < N; j++) {
-                double t = a[k * N + j];
-                a[k * N + j] = a[p * N + j];
-                a[p * N + j] = t;
-            }
-        double inv = 1.0 / a[k * N + k];
-        a[k * N + k] = inv;
-        for (int i = k + 1; i < N; i++) {
-            double l = a[i * N + k] * inv;
-            a[i * N + k] = l;
-            for (int j = k + 1; j < N; j++)
-                a[i * N + j] -= l * a[k * N + j];
-        }
-    }
-    return 0;
-}
-
-static void sol_real(const double *a, const int *piv, double *b)
-{
-    /* the interchanges first (the stored multipliers are in the final row order) */
-    for (int k = 0; k < N; k++) {
-        int p = piv[k];
-        double t = b[p];
-        b[p] = b[k];
-        b[k] = t;
-    }
-    for (int k = 0; k < N; k++)
-        for (int i = k + 1; i < N; i++)
-            b[i] -= a[i * N + k] * b[k];
-    for (int k = N - 1; k >= 0; k--) {
-        double s = b[k];
-        for (int j = k + 1; j < N; j++)
-            s -= a[k * N + j] * b[j];
-        b[k] = s * a[k * N + k];
-    }
-}
-
-static int lu_cplx(double *ar, double *ai, int *piv)
-{
-    for (int k = 0; k < N; k++) {
-        int p = k;
-        double best = fabs(ar[k * N + k]) + fabs(ai[k * N + k]);
-        for (int i = k + 1; i < N; i++) {
-            double m = fabs(ar[i * N + k]) + fabs(ai[i * N + k]);
-            if (m > best) {
-                best = m;
-                p = i;
-            }
-        }
-        piv[k] = p;
-        if (!(best > 0.0) || !isfinite(best))
-            return -1;
-        if (p != k)
-            for (int j = 0; j < N; j++) {
-                double t = ar[k * N + j];
-                ar[k * N + j] = ar[p * N + j];
-                ar[p * N + j] = t;
-                t = ai[k * N + j];
-                ai[k * N + j] = ai[p * N + j];
-                ai[p * N + j] = t;
-            }
-        double dr = ar[k * N + k], di = ai[k * N + k], den = dr * dr + di * di;
-        double ir = dr / den, ii = -di / den;
-        ar[k * N + k] = ir;
-        ai[k * N + k] = ii;
-        for (int i = k + 1; i < N; i++) {
-            double xr = ar[i * N + k], xi = ai[i * N + k];
-            double lr = xr * ir - xi * ii, li = xr * ii + xi * ir;
-            ar[i * N + k] = lr;
-            ai[i * N + k] = li;
-            for (int j = k + 1; j < N; j++) {
-                double ur = ar[k * N + j], ui = ai[k * N + j];
-                ar[i * N + j] -= lr * ur - li * ui;
-                ai[i * N + j] -= lr * ui + li * ur;
-            }
-        }
-    }
-    return 0;
-}
-
-static void sol_cplx(const double *ar, const double *ai, const int *piv, double *br, double *bi)
-{
-    for (int k = 0; k < N; k++) {
-        int p = piv[k];
-        double tr = br[p], ti = bi[p];
-        br[p] = br[k];
-        bi[p] = bi[k];
-        br[k] = tr;
-        bi[k] = ti;
-    }
-    for (int k = 0; k < N; k++) {
-        double tr = br[k], ti = bi[k];
-        for (int i = k + 1; i < N; i++) {
-            double lr = ar[i * N + k], li = ai[i * N + k];
-            br[i] -= lr * tr - li * ti;
-            bi[i] -= lr * ti + li * tr;
-        }
-    }
-    for (int k = N - 1; k >= 0; k--) {
-        double sr = br[k], si = bi[k];
-        for (int j = k + 1; j < N; j++) {
-            double ur = ar[k * N + j], ui = ai[k * N + j];
-            sr -= ur * br[j] - ui * bi[j];
-            si -= ur * bi[j] + ui * br[j];
-        }
-        double dr = ar[k * N + k], di = ai[k * N + k];
-        br[k] = sr * dr - si * di;
-        bi[k] = sr * di + si * dr;
-    }
-}
-
 /* ---- the two stage systems through the Schur complement ----------------------------- */
+
+/* With A = diag(a) + U P^T and B = diag(b) + U Q^T (radau5.h), the Schur complement
+ * S = g^2 I - g B - A is diag(d) - U W^T with d = g^2 - g b - a and W = g Q + P: a
+ * diagonal plus rank two, solved by Woodbury's identity, S^-1 s = x0 + Y C^-1 W^T x0
+ * with x0 = D^-1 s, Y = D^-1 U and the 2 x 2 capacitance C = I - W^T Y. The real
+ * system (g = gamma1) and the complex one (g = alpha + i beta, in real arithmetic). */
 
 static int factor(gb_radau5 *r, double h)
 {
+    const gb_model_jac_factors *J = &r->J;
     double g = U1 / h, gr = ALPH / h, gi = BETA / h;
     double sr = gr * gr - gi * gi, si = 2.0 * gr * gi;
-    for (int i = 0; i < N; i++)
-        for (int j = 0; j < N; j++) {
-            double a = r->A[i * N + j], b = r->B[i * N + j], d = i == j;
-            r->lu1[i * N + j] = g * g * d - g * b - a;
-            r->lu2r[i * N + j] = sr * d - gr * b - a;
-            r->lu2i[i * N + j] = si * d - gi * b;
-        }
+    double c1[2][2] = {{1.0, 0.0}, {0.0, 1.0}};
+    double c2r[2][2] = {{1.0, 0.0}, {0.0, 1.0}}, c2i[2][2] = {{0.0, 0.0}, {0.0, 0.0}};
     r->nlu++;
-    if (lu_real(r->lu1, r->piv1) != 0 || lu_cplx(r->lu2r, r->lu2i, r->piv2) != 0)
+    for (int i = 0; i < N; i++) {
+        double d1 = g * g - g * J->b[i] - J->a[i];
+        double d2r = sr - gr * J->b[i] - J->a[i], d2i = si - gi * J->b[i];
+        double den = d2r * d2r + d2i * d2i;
+        if (!(fabs(d1) > 0.0) || !(den > 0.0) || !isfinite(d1) || !isfinite(den))
+            return -1;
+        double e1 = 1.0 / d1, e2r = d2r / den, e2i = -d2i / den;
+        r->dinv1[i] = e1;
+        r->dinv2r[i] = e2r;
+        r->dinv2i[i] = e2i;
+        for (int c = 0; c < 2; c++) {
+            double u = J->U[i][c];
+            r->w1[i][c] = g * J->Q[i][c] + J->P[i][c];
+            r->w2r[i][c] = gr * J->Q[i][c] + J->P[i][c];
+            r->w2i[i][c] = gi * J->Q[i][c];
+            r->y1[i][c] = e1 * u;
+            r->y2r[i][c] = e2r * u;
+            r->y2i[i][c] = e2i * u;
+        }
+        for (int a = 0; a < 2; a++)
+            for (int c = 0; c < 2; c++) {
+                c1[a][c] -= r->w1[i][a] * r->y1[i][c];
+                c2r[a][c] -= r->w2r[i][a] * r->y2r[i][c] - r->w2i[i][a] * r->y2i[i][c];
+                c2i[a][c] -= r->w2r[i][a] * r->y2i[i][c] + r->w2i[i][a] * r->y2r[i][c];
+            }
+    }
+    /* the capacitances' inverses; det S = det D det C */
+    double det1 = c1[0][0] * c1[1][1] - c1[0][1] * c1[1][0];
+    double detr = c2r[0][0] * c2r[1][1] - c2i[0][0] * c2i[1][1] -
+                  (c2r[0][1] * c2r[1][0] - c2i[0][1] * c2i[1][0]);
+    double deti = c2r[0][0] * c2i[1][1] + c2i[0][0] * c2r[1][1] -
+                  (c2r[0][1] * c2i[1][0] + c2i[0][1] * c2r[1][0]);
+    double dd = detr * detr + deti * deti;
+    if (!(fabs(det1) > 0.0) || !(dd > 0.0) || !isfinite(det1) || !isfinite(dd))
         return -1;
+    double i1 = 1.0 / det1, ir = detr / dd, ii = -deti / dd;
+    r->ci1[0][0] = c1[1][1] * i1;
+    r->ci1[0][1] = -c1[0][1] * i1;
+    r->ci1[1][0] = -c1[1][0] * i1;
+    r->ci1[1][1] = c1[0][0] * i1;
+    /* C^-1 = adj(C) / det C, adj = [[c11, -c01], [-c10, c00]] */
+    double ar[2][2] = {{c2r[1][1], -c2r[0][1]}, {-c2r[1][0], c2r[0][0]}};
+    double ai[2][2] = {{c2i[1][1], -c2i[0][1]}, {-c2i[1][0], c2i[0][0]}};
+    for (int a = 0; a < 2; a++)
+        for (int c = 0; c < 2; c++) {
+            r->ci2r[a][c] = ar[a][c] * ir - ai[a][c] * ii;
+            r->ci2i[a][c] = ar[a][c] * ii + ai[a][c] * ir;
+        }
     r->g1 = g;
     r->g2r = gr;
     r->g2i = gi;
@@ -202,40 +124,72 @@ static int factor(gb_radau5 *r, double h)
 /* (g1 I - J) x = b in place (b[16]). */
 static void solve1(const gb_radau5 *r, double *b)
 {
-    double g = r->g1, x[N];
-    for (int i = 0; i < N; i++) {
-        double s = b[N + i] + g * b[i];
-        for (int j = 0; j < N; j++)
-            s -= r->B[i * N + j] * b[j];
-        x[i] = s;
+    const gb_model_jac_factors *J = &r->J;
+    double g = r->g1, x[N], qb0 = 0.0, qb1 = 0.0;
+    for (int j = 0; j < N; j++) {
+        qb0 += J->Q[j][0] * b[j];
+        qb1 += J->Q[j][1] * b[j];
     }
-    sol_real(r->lu1, r->piv1, x);
+    /* s = r_w + (g I - B) r_u, then x0 = D^-1 s and its projection W^T x0 */
+    double p0 = 0.0, p1 = 0.0;
     for (int i = 0; i < N; i++) {
-        b[N + i] = g * x[i] - b[i];
-        b[i] = x[i];
+        double s = b[N + i] + (g - J->b[i]) * b[i] - J->U[i][0] * qb0 - J->U[i][1] * qb1;
+        x[i] = r->dinv1[i] * s;
+        p0 += r->w1[i][0] * x[i];
+        p1 += r->w1[i][1] * x[i];
+    }
+    double e0 = r->ci1[0][0] * p0 + r->ci1[0][1] * p1;
+    double e1 = r->ci1[1][0] * p0 + r->ci1[1][1] * p1;
+    for (int i = 0; i < N; i++) {
+        double xu = x[i] + r->y1[i][0] * e0 + r->y1[i][1] * e1;
+        b[N + i] = g * xu - b[i];
+        b[i] = xu;
     }
 }
 
 /* ((g2r + i g2i) I - J) (br + i bi) = the same, in place. */
 static void solve2(const gb_radau5 *r, double *br, double *bi)
 {
+    const gb_model_jac_factors *J = &r->J;
     double gr = r->g2r, gi = r->g2i, xr[N], xi[N];
-    for (int i = 0; i < N; i++) {
-        double sr = br[N + i] + gr * br[i] - gi * bi[i];
-        double si = bi[N + i] + gr * bi[i] + gi * br[i];
-        for (int j = 0; j < N; j++) {
-            sr -= r->B[i * N + j] * br[j];
-            si -= r->B[i * N + j] * bi[j];
-        }
-        xr[i] = sr;
-        xi[i] = si;
+    double qr0 = 0.0, qr1 = 0.0, qi0 = 0.0, qi1 = 0.0;
+    for (int j = 0; j < N; j++) {
+        qr0 += J->Q[j][0] * br[j];
+        qr1 += J->Q[j][1] * br[j];
+        qi0 += J->Q[j][0] * bi[j];
+        qi1 += J->Q[j][1] * bi[j];
     }
-    sol_cplx(r->lu2r, r->lu2i, r->piv2, xr, xi);
+    double pr0 = 0.0, pr1 = 0.0, pi0 = 0.0, pi1 = 0.0;
     for (int i = 0; i < N; i++) {
-        br[N + i] = gr * xr[i] - gi * xi[i] - br[i];
-        bi[N + i] = gr * xi[i] + gi * xr[i] - bi[i];
-        br[i] = xr[i];
-        bi[i] = xi[i];
+        double sr = br[N + i] + (gr - J->b[i]) * br[i] - gi * bi[i] - J->U[i][0] * qr0 -
+                    J->U[i][1] * qr1;
+        double si = bi[N + i] + (gr - J->b[i]) * bi[i] + gi * br[i] - J->U[i][0] * qi0 -
+                    J->U[i][1] * qi1;
+        double dr = r->dinv2r[i], di = r->dinv2i[i];
+        xr[i] = dr * sr - di * si;
+        xi[i] = dr * si + di * sr;
+        pr0 += r->w2r[i][0] * xr[i] - r->w2i[i][0] * xi[i];
+        pi0 += r->w2r[i][0] * xi[i] + r->w2i[i][0] * xr[i];
+        pr1 += r->w2r[i][1] * xr[i] - r->w2i[i][1] * xi[i];
+        pi1 += r->w2r[i][1] * xi[i] + r->w2i[i][1] * xr[i];
+    }
+    double er0 = r->ci2r[0][0] * pr0 - r->ci2i[0][0] * pi0 + r->ci2r[0][1] * pr1 -
+                 r->ci2i[0][1] * pi1;
+    double ei0 = r->ci2r[0][0] * pi0 + r->ci2i[0][0] * pr0 + r->ci2r[0][1] * pi1 +
+                 r->ci2i[0][1] * pr1;
+    double er1 = r->ci2r[1][0] * pr0 - r->ci2i[1][0] * pi0 + r->ci2r[1][1] * pr1 -
+                 r->ci2i[1][1] * pi1;
+    double ei1 = r->ci2r[1][0] * pi0 + r->ci2i[1][0] * pr0 + r->ci2r[1][1] * pi1 +
+                 r->ci2i[1][1] * pr1;
+    for (int i = 0; i < N; i++) {
+        double ur = xr[i] + r->y2r[i][0] * er0 - r->y2i[i][0] * ei0 + r->y2r[i][1] * er1 -
+                    r->y2i[i][1] * ei1;
+        double ui = xi[i] + r->y2r[i][0] * ei0 + r->y2i[i][0] * er0 + r->y2r[i][1] * ei1 +
+                    r->y2i[i][1] * er1;
+        br[N + i] = gr * ur - gi * ui - br[i];
+        bi[N + i] = gr * ui + gi * ur - bi[i];
+        br[i] = ur;
+        bi[i] = ui;
     }
 }
 
@@ -312,7 +266,7 @@ int gb_radau5_step(gb_radau5 *r, double t_limit)
             return gb_error_set(GB_ESOLVER, "radau5: step size %g s too small at t = %.17g s",
                                 h, r->t);
         if (!r->have_jac) {
-            if (r->jac(r->t, r->y, r->A, r->B, r->user) != 0)
+            if (r->jac(r->t, r->y, &r->J, r->user) != 0)
                 return gb_error_set(GB_ESOLVER, "radau5: the Jacobian fails at t = %.17g s",
                                     r->t);
             r->njac++;
@@ -406,7 +360,9 @@ int gb_radau5_step(gb_radau5 *r, double t_limit)
                 thqold = thq;
                 if (r->theta < 0.99) {
                     r->faccon = r->theta / (1.0 - r->theta);
-                    double dyth = r->faccon * dyno * pow(r->theta, NIT - 1 - newt) / fnewt;
+                    double dyth = r->faccon * dyno / fnewt;
+                    for (int k = newt; k < NIT - 1; k++)
+                        dyth *= r->theta;   /* theta^(NIT - 1 - newt) */
                     if (dyth >= 1.0) {
                         /* too slow to converge in time: a smaller step, same Jacobian */
                         double qnewt = fmax(1e-4, fmin(20.0, dyth));
@@ -473,12 +429,12 @@ int gb_radau5_step(gb_radau5 *r, double t_limit)
         }
         /* new step size */
         double fac = fmin(SAFE, SAFE * (1 + 2 * NIT) / (newt + 2 * NIT));
-        double quot = fmax(FACR, fmin(FACL, pow(err, 0.25) / fac));
+        double quot = fmax(FACR, fmin(FACL, sqrt(sqrt(err)) / fac));   /* err^(1/4) */
         double hnew = h / quot;
         if (err < 1.0) {
             if (!r->first) {
                 /* Gustafsson's predictive controller */
-                double facgus = (r->hacc / h) * pow(err * err / r->erracc, 0.25) / SAFE;
+                double facgus = (r->hacc / h) * sqrt(sqrt(err * err / r->erracc)) / SAFE;
                 facgus = fmax(FACR, fmin(FACL, facgus));
                 quot = fmax(quot, facgus);
                 hnew = h / quot;

@@ -7,19 +7,22 @@
  * Jacobian is [[0, I], [A, B]] with A = d w' / d u and B = d w' / d w (8 x 8). The two
  * 16 x 16 systems (gamma I - J) x = r then reduce exactly, by block elimination, to one
  * 8 x 8 system (gamma^2 I - gamma B - A) x_u = r_w + (gamma I - B) r_u, x_w = gamma x_u
- * - r_u. Steps never cross a caller-given limit (a time where the right-hand side is
+ * - r_u; and as A and B are a diagonal plus the same rank-two column space (the mesh and
+ * the friction), that one is a diagonal plus rank two: Woodbury's identity and a 2 x 2
+ * system, O(8) per factorisation and per solve. Steps never cross a caller-given limit (a time where the right-hand side is
  * less smooth, e.g. a mesh-surface cell edge). Plan then execute: nothing allocates. */
 #ifndef GB_MODEL_RADAU5_H
 #define GB_MODEL_RADAU5_H
 
-#include "gearbench/model.h"
+#include "model/model_internal.h"
 
 /* f(t, y) into f[16]; non-zero = failure (the step is retried smaller). */
 typedef int (*gb_radau5_rhs)(double t, const double y[GB_NSTATE], double f[GB_NSTATE],
                              void *user);
-/* The Jacobian's lower blocks at (t, y), row-major 8 x 8: A = d w'/d u, B = d w'/d w. */
-typedef int (*gb_radau5_jac)(double t, const double y[GB_NSTATE], double A[GB_NDOF * GB_NDOF],
-                             double B[GB_NDOF * GB_NDOF], void *user);
+/* The Jacobian's lower blocks at (t, y) in factored form (model_internal.h): A = d w'/d u
+ * = diag(a) + U P^T, B = d w'/d w = diag(b) + U Q^T, of rank two beyond the diagonal. */
+typedef int (*gb_radau5_jac)(double t, const double y[GB_NSTATE], gb_model_jac_factors *J,
+                             void *user);
 
 typedef struct gb_radau5 {
     gb_radau5_rhs f;
@@ -30,10 +33,12 @@ typedef struct gb_radau5 {
     double y[GB_NSTATE], f0[GB_NSTATE];/* state at t and f(t, y) */
     double told;                       /* the last step spans [told, t] */
     double cont[4][GB_NSTATE];         /* its collocation polynomial (dense output) */
-    double A[GB_NDOF * GB_NDOF], B[GB_NDOF * GB_NDOF];
-    /* LU of gamma1^2 I - gamma1 B - A (real) and of the complex gamma2 one */
-    double lu1[GB_NDOF * GB_NDOF], lu2r[GB_NDOF * GB_NDOF], lu2i[GB_NDOF * GB_NDOF];
-    int piv1[GB_NDOF], piv2[GB_NDOF];
+    gb_model_jac_factors J;
+    /* The factorisations of S = g^2 I - g B - A = diag(d) - U W^T for g = gamma1 (real)
+     * and gamma2 (complex): D^-1, W = g Q + P, Y = D^-1 U and C^-1 = (I - W^T Y)^-1 */
+    double dinv1[GB_NDOF], w1[GB_NDOF][2], y1[GB_NDOF][2], ci1[2][2];
+    double dinv2r[GB_NDOF], dinv2i[GB_NDOF], w2r[GB_NDOF][2], w2i[GB_NDOF][2];
+    double y2r[GB_NDOF][2], y2i[GB_NDOF][2], ci2r[2][2], ci2i[2][2];
     double g1, g2r, g2i, h_lu;         /* the gammas and the step of the factorisation */
     double z[3][GB_NSTATE];            /* stage increments of the last step */
     double theta, faccon, hacc, erracc;

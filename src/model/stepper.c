@@ -93,19 +93,13 @@ static int rad_rhs(double t, const double z[GB_NSTATE], double f[GB_NSTATE], voi
     return 0;
 }
 
-static int rad_jac(double t, const double z[GB_NSTATE], double A[GB_NDOF * GB_NDOF],
-                   double B[GB_NDOF * GB_NDOF], void *user)
+static int rad_jac(double t, const double z[GB_NSTATE], gb_model_jac_factors *J, void *user)
 {
     gb_stepper *st = user;
     double y[GB_NSTATE];
     for (int i = 0; i < GB_NSTATE; i++)
         y[i] = st->ref[i] + z[i];
-    gb_model_jacobian(t, y, st->J, NULL, (void *)st->m);
-    for (int i = 0; i < GB_NDOF; i++)
-        for (int j = 0; j < GB_NDOF; j++) {
-            A[i * GB_NDOF + j] = st->J[(GB_NDOF + i) * GB_NSTATE + j];
-            B[i * GB_NDOF + j] = st->J[(GB_NDOF + i) * GB_NSTATE + GB_NDOF + j];
-        }
+    gb_model_jacobian_factors(st->m, gb_model_pitch_at(st->m, t, y[3]), y, J);
     return 0;
 }
 
