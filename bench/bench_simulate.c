@@ -12,6 +12,11 @@
  *    with the analytic Jacobian on the deviation state (the strict comparison), plain
  *    (the state itself, Radau's own differenced Jacobian) and the deviation state without
  *    a Jacobian, each under a wall-clock cap; the agreement of the four results.
+ *    The ratios compare like with like: scipy's timer covers solve_ivp alone (solver
+ *    set-up, integration, the state at the t_eval output times), so the C figure they are
+ *    taken against covers the stepper's set-up, the integration and the state at the same
+ *    output times (time_state), not the surface load, the statics, the output channels
+ *    or the observer, which both sides do outside their timers.
  * usage: bench_simulate [--repeat N] [--cap S] [--no-python] */
 #include "gearbench/error.h"
 #include "gearbench/mesh.h"
@@ -104,26 +109,50 @@ static double time_observe(const gb_params *p, int repeat, acc *a, int record)
     return best;
 }
 
-/* CVODE's work over the same span and output grid as gb_simulate (untimed). */
-static void cvode_work(const gb_model *m, const gb_params *p, const double u0[GB_NDOF],
-                       long *steps, long *nfe)
+/* Like-for-like with scipy's timer (solve_ivp alone): the stepper's set-up, the
+ * integration and the state at every output time into an n x 16 array, as gb_simulate
+ * steps it; the model (the surface CSV) and the statics u0 are made before the timer,
+ * the output channels after it (gb_model_evaluate into the observer), as the Python
+ * side computes its channels from sol.y after its timer. Best of `repeat`; the stats
+ * and *a from the last run. */
+static double time_state(const gb_model *m, const gb_params *p, const double u0[GB_NDOF],
+                         int repeat, acc *a, long *steps, long *nfe)
 {
     gb_stepper_options opt;
     gb_stepper_options_from_params(&opt, p);
-    gb_stepper *st = gb_stepper_create(m, &opt);
-    double y[GB_NSTATE] = {0};
-    memcpy(y, u0, GB_NDOF * sizeof *u0);
-    if (st == NULL || gb_stepper_reset(st, 0.0, y) != GB_OK)
-        die();
-    double fs = p->sample_rate_Hz;
-    long n0 = lround(p->settle_s * fs), n = lround(p->duration_s * fs);
-    if (n0 > 0 && gb_stepper_advance(st, (double)n0 / fs, y) != GB_OK)
-        die();
-    for (long j = 0; j < n; j++)
-        if (gb_stepper_advance(st, (double)(n0 + j) / fs, y) != GB_OK)
+    double fs = p->sample_rate_Hz, dt = 1.0 / fs;
+    size_t n0 = (size_t)llround(p->settle_s * fs), n = (size_t)llround(p->duration_s * fs);
+    double best = INFINITY, *Y = NULL;
+    for (int r = 0; r < repeat; r++) {
+        free(Y);
+        double t0 = now();
+        Y = malloc(n * GB_NSTATE * sizeof *Y);
+        gb_stepper *st = gb_stepper_create(m, &opt);
+        double y[GB_NSTATE] = {0};
+        memcpy(y, u0, GB_NDOF * sizeof *u0);
+        if (Y == NULL || st == NULL || gb_stepper_reset(st, 0.0, y) != GB_OK)
             die();
-    gb_stepper_stats(st, steps, nfe);
-    gb_stepper_destroy(st);
+        if (n0 > 0 && gb_stepper_advance(st, (double)n0 * dt, y) != GB_OK)
+            die();
+        for (size_t j = 0; j < n; j++)
+            if (gb_stepper_advance(st, (double)(n0 + j) * dt, Y + j * GB_NSTATE) != GB_OK)
+                die();
+        double t1 = now();
+        gb_stepper_stats(st, steps, nfe);
+        gb_stepper_destroy(st);
+        if (t1 - t0 < best)
+            best = t1 - t0;
+    }
+    memset(a, 0, sizeof *a);
+    a->f = p->worm_speed_rad_s / (2.0 * M_PI) * p->worm_starts;
+    gb_model_state s;
+    for (size_t j = 0; j < n; j++) {
+        double t = (double)(n0 + j) * dt;
+        gb_model_evaluate(m, t, Y + j * GB_NSTATE, &s);
+        observer(&s, a);
+    }
+    free(Y);
+    return best;
 }
 
 static double rel(double a, double b)
@@ -264,11 +293,14 @@ int main(int argc, char **argv)
     double u0[GB_NDOF];
     if (m == NULL || gb_model_statics(m, u0, NULL, NULL) != GB_OK)
         die();
-    long cv_steps = 0, cv_nfe = 0;
-    cvode_work(m, &p, u0, &cv_steps, &cv_nfe);
+    size_t n_out = (size_t)llround(p.duration_s * p.sample_rate_Hz);
 
-    /* 1. CVODE */
+    /* 1. CVODE. Three timers: [A] what scipy's covers, [B] what a user of
+     * gb_simulate_observe waits for, [C] the whole gb_simulate. */
     acc a;
+    long cv_steps = 0, cv_nfe = 0;
+    double t_ll = time_state(m, &p, u0, repeat, &a, &cv_steps, &cv_nfe);
+    result rc_ll = acc_result(&a);
     double t_int = time_observe(&p, repeat, &a, 0);
     result rc_c = acc_result(&a);
     double t_full = time_observe(&p, repeat, &a, 1);
@@ -277,14 +309,26 @@ int main(int argc, char **argv)
     pref.atol = REF_ATOL;
     double t_ref = time_observe(&pref, 1, &a, 0);
     result res_ref = acc_result(&a);
+    printf("\n   timers: [A] integration + the state at the %zu output times: stepper set-up, "
+           "steps, gb_stepper_advance per sample into an array (what scipy's timer covers: "
+           "solve_ivp with t_eval); no surface load, statics or output channels\n"
+           "           [B] gb_simulate_observe without a recording: [A] + loading the surface "
+           "CSV, the statics, gb_model_evaluate (13 channels) and the bench observer's cexp per "
+           "sample\n"
+           "           [C] the whole gb_simulate: [B] + the recording with band-limited tach "
+           "synthesis\n", n_out);
     printf("\n1. cvode, beta %g s, rtol %g, atol %g on u and %g on w (%ld steps, %ld rhs "
            "evaluations):\n", p.beta_s, p.rtol, p.atol, p.atol * p.sample_rate_Hz, cv_steps,
            cv_nfe);
-    printf("   integration + per-sample state:  %8.4f s   target <= %.3f s (a few tens of ms): "
-           "%s\n", t_int, TARGET_CVODE_S, verdict(t_int <= TARGET_CVODE_S));
-    printf("   whole gb_simulate (13 channels): %8.4f s   (no target)\n", t_full);
+    printf("   [A] integration + output-time states: %8.4f s   (the figure the scipy ratios "
+           "use)\n", t_ll);
+    printf("   [B] gb_simulate_observe:              %8.4f s   target <= %.3f s (a few tens "
+           "of ms): %s\n", t_int, TARGET_CVODE_S, verdict(t_int <= TARGET_CVODE_S));
+    printf("   [C] whole gb_simulate (13 channels):  %8.4f s   (no target)\n", t_full);
     printf("   mesh-order amplitude: bearing_gear_y %.7g N, te %.7g m; mean input torque "
-           "%.10g N m\n", rc_c.bgy, rc_c.te, rc_c.torque);
+           "%.10g N m ([A]'s states give %.1e / %.1e / %.1e relative)\n", rc_c.bgy, rc_c.te,
+           rc_c.torque, rel(rc_ll.bgy, rc_c.bgy), rel(rc_ll.te, rc_c.te),
+           rel(rc_ll.torque, rc_c.torque));
     printf("   accuracy reference, cvode at rtol %g, atol %g (%.3f s): bearing_gear_y %.7g N; "
            "the default run's error %.1e\n", REF_RTOL, REF_ATOL, t_ref, res_ref.bgy,
            rel(rc_c.bgy, res_ref.bgy));
@@ -293,15 +337,19 @@ int main(int argc, char **argv)
     gb_params prad = p;
     prad.integrator = GB_INTEGRATOR_RADAU5;
     long rd_steps = 0, rd_nfe = 0;
-    cvode_work(m, &prad, u0, &rd_steps, &rd_nfe);
+    double t_rad_ll = time_state(m, &prad, u0, repeat, &a, &rd_steps, &rd_nfe);
+    result rc_rll = acc_result(&a);
     double t_rad = time_observe(&prad, repeat, &a, 0);
     result rc_r = acc_result(&a);
     double err_c = rel(rc_c.bgy, res_ref.bgy), err_r = rel(rc_r.bgy, res_ref.bgy);
     printf("   radau5 (Radau IIA order 5, steps end on the surface's pitch-cell edges), the same "
            "rtol and atol (%ld steps, %ld rhs evaluations):\n", rd_steps, rd_nfe);
-    printf("   integration + per-sample state:  %8.4f s   target <= %.3f s: %s (%.1fx cvode's "
-           "time); bearing_gear_y %.7g N, error %.1e (cvode's %.1e)\n", t_rad, TARGET_CVODE_S,
-           verdict(t_rad <= TARGET_CVODE_S), t_int / t_rad, rc_r.bgy, err_r, err_c);
+    printf("   [A] integration + output-time states: %8.4f s   (%.1fx cvode's [A])\n", t_rad_ll,
+           t_ll / t_rad_ll);
+    printf("   [B] gb_simulate_observe:              %8.4f s   target <= %.3f s: %s (%.1fx "
+           "cvode's [B]); bearing_gear_y %.7g N, error %.1e (cvode's %.1e; [A]'s states %.1e)\n",
+           t_rad, TARGET_CVODE_S, verdict(t_rad <= TARGET_CVODE_S), t_int / t_rad, rc_r.bgy,
+           err_r, err_c, rel(rc_rll.bgy, res_ref.bgy));
 
     /* 2. RK4 with a stable step */
     double hmax;
@@ -341,8 +389,11 @@ int main(int argc, char **argv)
         return 0;
     }
     printf("\n3. the same model in numpy + scipy solve_ivp(method=\"Radau\"), the same %g s, "
-           "target >= %.0fx the cvode run of 1. (%.4f s); wall-clock cap %g s per run\n", span,
-           TARGET_RATIO, t_int, cap);
+           "target >= %.0fx; ratio = scipy's solve_ivp time / C's [A] (like for like: both "
+           "timers cover the solver's set-up, the integration and the state at the %zu output "
+           "times, neither the surface set-up, the statics nor the output channels); cvode's "
+           "[A] %.4f s ([B] %.4f s); wall-clock cap %g s per run\n", span, TARGET_RATIO, n_out,
+           t_ll, t_int, cap);
     if (access("/usr/bin/python3", X_OK) != 0) {
         printf("   skipped: no /usr/bin/python3\n");
         gb_model_destroy(m);
@@ -392,7 +443,6 @@ int main(int argc, char **argv)
                     p.rtol, p.atol, p.sample_rate_Hz, repeat < 3 ? repeat : 3, cap);
     for (int i = 0; i < GB_NDOF; i++)
         len += snprintf(args + len, sizeof args - (size_t)len, "%s%.17g", i ? "," : "", u0[i]);
-    gb_model_destroy(m);
     if (len >= (int)sizeof args) {
         fprintf(stderr, "bench_simulate: python command line too long\n");
         return 1;
@@ -405,8 +455,8 @@ int main(int argc, char **argv)
     };
     printf("   (rhs: every call of the model function, a differenced Jacobian's included; jac: "
            "Jacobian evaluations)\n");
-    printf("   %-45s %8s %7s %5s %7s  %-8s %-7s %s\n", "variant", "wall s", "rhs", "jac", "ratio",
-           "target", "verdict", "bgy index error");
+    printf("   %-45s %8s %7s %5s %7s  %-8s %-7s %s\n", "variant", "wall s", "rhs", "jac",
+           "/cvode", "target", "verdict", "bgy index error");
     int nmet = 0, nok = 0;
     double worst_err = 0.0;
     for (int i = 0; i < 3; i++) {
@@ -415,12 +465,13 @@ int main(int argc, char **argv)
             continue;
         nok++;
         if (pr->finished) {
-            double ratio = pr->seconds / t_int, err = rel(pr->r.bgy, res_ref.bgy);
+            double ratio = pr->seconds / t_ll, err = rel(pr->r.bgy, res_ref.bgy);
             worst_err = fmax(worst_err, err);
             nmet += ratio >= TARGET_RATIO;
             printf("   %-45s %8.3f %7ld %5ld %6.0fx  >= %.0fx  %-7s %.1e  (measured over the "
-                   "whole %.4g s, not extrapolated)\n", pr->label, pr->seconds, pr->rhs, pr->jac,
-                   ratio, TARGET_RATIO, verdict(ratio >= TARGET_RATIO), err, pr->t_end);
+                   "whole %.4g s, not extrapolated; %.0fx cvode's [B])\n", pr->label,
+                   pr->seconds, pr->rhs, pr->jac, ratio, TARGET_RATIO,
+                   verdict(ratio >= TARGET_RATIO), err, pr->t_end, pr->seconds / t_int);
             continue;
         }
         /* Capped: extrapolate only from a steady step rate (the last three quarters of the
@@ -429,17 +480,17 @@ int main(int argc, char **argv)
         printf("   %-45s %8s %7ld %5s", pr->label, "capped", pr->rhs, "-");
         if (pr->steady && rate > 0) {
             double est = pr->seconds + (pr->t_end - pr->t_reached) / rate;
-            nmet += est / t_int >= TARGET_RATIO;
+            nmet += est / t_ll >= TARGET_RATIO;
             printf(" ~%5.0fx  >= %.0fx  %-7s %-7s  (EXTRAPOLATED: stopped at t = %.4g s after "
                    "%.3g s, steady %.3g simulated s per s -> ~%.0f s for %.4g s)\n",
-                   est / t_int, TARGET_RATIO, verdict(est / t_int >= TARGET_RATIO), "-",
+                   est / t_ll, TARGET_RATIO, verdict(est / t_ll >= TARGET_RATIO), "-",
                    pr->t_reached, pr->seconds, rate, est, pr->t_end);
         } else {
-            nmet += pr->seconds / t_int >= TARGET_RATIO;
+            nmet += pr->seconds / t_ll >= TARGET_RATIO;
             printf(" >%5.0fx  >= %.0fx  %-7s %-7s  (stopped at t = %.4g s of %.4g s after "
                    "%.3g s; step rate not steady, %.2g/%.2g/%.2g/%.2g simulated s per s: not "
-                   "extrapolated, the ratio is a lower bound)\n", pr->seconds / t_int,
-                   TARGET_RATIO, verdict(pr->seconds / t_int >= TARGET_RATIO), "-",
+                   "extrapolated, the ratio is a lower bound)\n", pr->seconds / t_ll,
+                   TARGET_RATIO, verdict(pr->seconds / t_ll >= TARGET_RATIO), "-",
                    pr->t_reached, pr->t_end, pr->seconds, pr->rates[0], pr->rates[1],
                    pr->rates[2], pr->rates[3]);
         }
@@ -447,11 +498,13 @@ int main(int argc, char **argv)
     if (check[0])
         unlink(check);
     rmdir(tmpl);
-    if (nok == 0)
+    if (nok == 0) {
+        gb_model_destroy(m);
         return 0;
+    }
 
-    printf("   %-45s %8.3f %7s %5s %7s  %-8s %-7s %.1e  (rtol 1e-6 as in 1.)\n", "C cvode",
-           t_int, "", "", "", "", "", rel(rc_c.bgy, res_ref.bgy));
+    printf("   %-45s %8.4f %7s %5s %7s  %-8s %-7s %.1e  (rtol 1e-6 as in 1.)\n", "C cvode [A]",
+           t_ll, "", "", "", "", "", rel(rc_c.bgy, res_ref.bgy));
     /* Equal accuracy instead of equal tolerances: scipy's Radau (order 5) lands closer to
      * the reference at rtol 1e-6 than CVODE's BDF does, so also time cvode tightened until
      * its index error is no larger than the worst scipy run's. */
@@ -462,9 +515,10 @@ int main(int argc, char **argv)
         gb_params peq = p;
         peq.rtol = EQ_RTOL;
         peq.atol = EQ_ATOL;
-        double t_eq = time_observe(&peq, repeat, &a, 0);
+        long eq_steps, eq_nfe;
+        double t_eq = time_state(m, &peq, u0, repeat, &a, &eq_steps, &eq_nfe);
         double err_eq = rel(acc_result(&a).bgy, res_ref.bgy);
-        printf("   equal accuracy: cvode at rtol %g, atol %g takes %.4f s, bgy index error "
+        printf("   equal accuracy: cvode at rtol %g, atol %g takes %.4f s ([A]), bgy index error "
                "%.1e (%s the worst scipy run's %.1e); ratios", EQ_RTOL, EQ_ATOL, t_eq, err_eq,
                err_eq <= worst_err ? "no larger than" : "LARGER than", worst_err);
         for (int i = 0; i < 3; i++)
@@ -477,20 +531,27 @@ int main(int argc, char **argv)
     /* radau5 against the same scipy runs: at the same tolerances, and only counted when
      * its error is no larger than that scipy run's (equal or better accuracy) */
     int rmet = 0, rcount = 0;
-    printf("   C radau5 (rtol %g as in 1.): %.4f s, bgy index error %.1e; ratios:", p.rtol, t_rad,
-           err_r);
+    double err_rll = rel(rc_rll.bgy, res_ref.bgy);
+    printf("   C radau5 (rtol %g as in 1.): [A] %.4f s, bgy index error %.1e; ratios scipy / "
+           "radau5 [A]:", p.rtol, t_rad_ll, err_rll);
     for (int i = 0; i < 3; i++) {
         const pyrun *pr = &runs[i];
         if (!pr->ok || !pr->finished)
             continue;
-        double ratio = pr->seconds / t_rad, err = rel(pr->r.bgy, res_ref.bgy);
-        int met = ratio >= TARGET_RATIO && err_r <= err;
+        double ratio = pr->seconds / t_rad_ll, err = rel(pr->r.bgy, res_ref.bgy);
+        int met = ratio >= TARGET_RATIO && err_rll <= err;
         rcount++;
         rmet += met;
-        printf(" %s %.0fx (error %.1e vs %.1e: %s) %s;", runs[i].variant, ratio, err_r, err,
-               err_r <= err ? "as accurate or better" : "LESS ACCURATE", verdict(met));
+        printf(" %s %.0fx (error %.1e vs %.1e: %s) %s;", runs[i].variant, ratio, err_rll, err,
+               err_rll <= err ? "as accurate or better" : "LESS ACCURATE", verdict(met));
     }
     printf(" target >= %.0fx\n", TARGET_RATIO);
+    printf("   (against radau5's [B] %.4f s, which adds the surface load, statics and per-sample "
+           "channels that the scipy timer leaves out:", t_rad);
+    for (int i = 0; i < 3; i++)
+        if (runs[i].ok && runs[i].finished)
+            printf(" %s %.0fx", runs[i].variant, runs[i].seconds / t_rad);
+    printf(")\n");
 
     /* The same model: surface, statics and results */
     const pyrun *p0 = NULL;
@@ -499,8 +560,10 @@ int main(int argc, char **argv)
             p0 = &runs[i];
             break;
         }
-    printf("   %s; the scipy time is solve_ivp alone (no imports, surface set-up or statics), "
-           "the C time includes loading the surface CSV and the statics\n", p0->versions);
+    printf("   %s; the scipy time is solve_ivp alone (after the imports, the surface set-up "
+           "and the statics; its channels from sol.y after the timer; it does include "
+           "simulate_scipy.py's per-call wall-clock log for the cap), the C [A] time likewise "
+           "the stepper and its output-time states alone\n", p0->versions);
     if (p0->have_check)
         printf("   same surface: the Python re-implementation reproduces gb_mesh_surface_eval at "
                "400 points to %.1e (k), %.1e (dk/dp), %.1e (dk/ddelta) of the largest value\n",
@@ -524,16 +587,18 @@ int main(int argc, char **argv)
                pr->r.torque, pr->r.bgy, pr->r.te, et, eb, ee, ok ? "agree" : "DISAGREE");
     }
     int rk4a = t_rk4 <= RK4_COMPARABLE * t_int, rk4b = t_rk4b <= RK4_COMPARABLE * t_int;
-    printf("\nverdict (radau5): %.1f ms for the same run at %.1e error (cvode %.1f ms at %.1e); "
-           ">= %.0fx over scipy solve_ivp(Radau) at equal or better accuracy: %s\n", t_rad * 1e3,
-           err_r, t_int * 1e3, err_c, TARGET_RATIO,
+    printf("\nverdict (radau5): [A] %.2f ms ([B] %.2f ms) for the same run at %.1e error (cvode "
+           "[A] %.1f ms at %.1e); >= %.0fx over scipy solve_ivp(Radau) at equal or better "
+           "accuracy, like for like ([A]): %s\n", t_rad_ll * 1e3, t_rad * 1e3, err_rll,
+           t_ll * 1e3, err_c, TARGET_RATIO,
            rcount == 0        ? "no finished scipy run to compare"
            : rmet == rcount ? "MET by every finished comparison"
            : rmet == 0      ? "MISSED by every comparison (ratios above)"
                             : "met by some comparisons only (ratios above)");
     printf("verdict (cvode): 1 s of the paper's gearbox on cvode %s the %.0f ms target (%.1f ms); rk4 "
            "with a stable step is %scomparable at beta 1e-5 s (%.1f ms) and %scomparable at the "
-           "paper's beta 5e-4 s (%.0f ms); >= %.0fx over scipy solve_ivp(Radau): %s\n",
+           "paper's beta 5e-4 s (%.0f ms); >= %.0fx over scipy solve_ivp(Radau), like for "
+           "like ([A]): %s\n",
            t_int <= TARGET_CVODE_S ? "meets" : "misses", TARGET_CVODE_S * 1e3, t_int * 1e3,
            rk4a ? "" : "NOT ", t_rk4 * 1e3, rk4b ? "" : "NOT ", t_rk4b * 1e3, TARGET_RATIO,
            nmet == nok  ? "MET by every comparison"
@@ -542,5 +607,6 @@ int main(int argc, char **argv)
     if (!agree_all)
         printf("WARNING: the runs do not agree within the bounds: the ratios compare different "
                "answers\n");
+    gb_model_destroy(m);
     return 0;
 }
