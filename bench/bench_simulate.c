@@ -1,8 +1,10 @@
 /* bench_simulate: the numerical bench's speed against the LP model issue's targets (one
  * core), every figure printed next to its target with a verdict:
  * 1. one simulated second (+ 0.1 s settling) of the paper's gearbox (shipped mesh
- *    stiffness surface, beta = 5e-4 s) on CVODE: the integration alone (observer, no
- *    recording) and the whole gb_simulate; target a few tens of milliseconds (<= 50 ms);
+ *    stiffness surface, beta = 5e-4 s) on CVODE, three timers: [A] the stepper and its
+ *    states at the output times alone, [B] gb_simulate_observe without a recording (+
+ *    surface load, statics, per-sample channels and observer: the target, a few tens of
+ *    milliseconds, <= 50 ms) and [C] the whole gb_simulate;
  *    The same on radau5 (Radau IIA order 5 with steps ending on the surface's pitch-cell
  *    edges) at the same tolerances, with its accuracy against the same reference;
  * 2. RK4 with a stable step, target comparable with (1): at beta = 1e-5 s (the paper's
