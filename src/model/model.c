@@ -158,7 +158,8 @@ double gb_model_k_internal(const gb_model *m, double p, double delta, double *dk
         return delta > 0.0 ? m->k_const : 0.0;
     }
     double kp = 0.0, kd = 0.0;
-    double k = gb_mesh_surface_eval(m->surf, p, delta, &kp, &kd);
+    /* the derivatives only when asked: the right-hand side does not need them */
+    double k = gb_mesh_surface_eval(m->surf, p, delta, dk_dp ? &kp : NULL, dk_dd ? &kd : NULL);
     if (!(delta > 0.0))
         k = kp = kd = 0.0;
     if (dk_dp) *dk_dp = kp;
