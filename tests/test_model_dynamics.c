@@ -259,40 +259,44 @@ static void energy_is_conserved_without_dissipation(void **state)
     gb_model_destroy(m);
 }
 
+/* The teeth pressed together by 1 um and released separate, and the gear flies off
+ * with the energy kept, on both implicit integrators (CVODE's BDF, radau5). */
 static void energy_is_conserved_through_contact_loss(void **state)
 {
     (void)state;
-    gb_params p;
-    free_params(&p);
-    p.gear_torque_Nm = 0;
-    gb_model *m = gb_model_create(&p);
-    assert_non_null(m);
-    gb_stepper_options opt = {.integrator = GB_INTEGRATOR_CVODE, .rtol = 1e-10, .atol = 1e-20};
-    gb_stepper *st = gb_stepper_create(m, &opt);
-    assert_non_null(st);
-    /* the teeth pressed together by 1 um, released: they separate and the gear flies off */
-    double y[16] = {0};
-    y[7] = 1e-6 / (0.0452 * 0.9355);
-    double v[8];
-    gb_model_mesh_vector(m, v);
-    double d0 = 0;
-    for (int i = 0; i < 8; i++)
-        d0 += v[i] * y[i];
-    assert_true(d0 > 0);
-    double e0 = gb_model_energy(m, 0, y);
-    assert_int_equal(gb_stepper_reset(st, 0, y), GB_OK);
-    int separated = 0;
-    for (int k = 1; k <= 200; k++) {
-        assert_int_equal(gb_stepper_advance(st, 1e-5 * k, y), GB_OK);
-        double d = 0;
+    const gb_integrator_kind kinds[2] = { GB_INTEGRATOR_CVODE, GB_INTEGRATOR_RADAU5 };
+    for (int c = 0; c < 2; c++) {
+        gb_params p;
+        free_params(&p);
+        p.gear_torque_Nm = 0;
+        gb_model *m = gb_model_create(&p);
+        assert_non_null(m);
+        gb_stepper_options opt = {.integrator = kinds[c], .rtol = 1e-10, .atol = 1e-20};
+        gb_stepper *st = gb_stepper_create(m, &opt);
+        assert_non_null(st);
+        double y[16] = {0};
+        y[7] = 1e-6 / (0.0452 * 0.9355);
+        double v[8];
+        gb_model_mesh_vector(m, v);
+        double d0 = 0;
         for (int i = 0; i < 8; i++)
-            d += v[i] * y[i];
-        separated |= d < 0;
-        assert_close(gb_model_energy(m, 1e-5 * k, y), e0, 0, 1e-6);
+            d0 += v[i] * y[i];
+        assert_true(d0 > 0);
+        double e0 = gb_model_energy(m, 0, y);
+        assert_int_equal(gb_stepper_reset(st, 0, y), GB_OK);
+        int separated = 0;
+        for (int k = 1; k <= 200; k++) {
+            assert_int_equal(gb_stepper_advance(st, 1e-5 * k, y), GB_OK);
+            double d = 0;
+            for (int i = 0; i < 8; i++)
+                d += v[i] * y[i];
+            separated |= d < 0;
+            assert_close(gb_model_energy(m, 1e-5 * k, y), e0, 0, 1e-6);
+        }
+        assert_true(separated);
+        gb_stepper_destroy(st);
+        gb_model_destroy(m);
     }
-    assert_true(separated);
-    gb_stepper_destroy(st);
-    gb_model_destroy(m);
 }
 
 static void rk4_converges_at_fourth_order(void **state)

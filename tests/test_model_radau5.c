@@ -1,5 +1,6 @@
 /* The radau5 integrator (src/model/radau5.c, SPEC section 4 "Integrators"): energy is
- * conserved without dissipation and through contact loss at tight tolerances; on a
+ * conserved without dissipation at tight tolerances (through contact loss: in
+ * test_model_dynamics.c, with CVODE's); on a
  * surface with pitch cells, in all four hand/rotation cases and for a 2-start worm, and
  * with a motor speed ripple (no cell edges to predict), the mesh-order amplitude agrees
  * with CVODE at a tight tolerance; on the shipped gearbox it does so in fewer steps than
@@ -12,6 +13,7 @@
 #include <cmocka.h>
 
 #include "test_support.h"
+#include "model_fixtures.h"
 #include "gearbench/error.h"
 #include "gearbench/mesh.h"
 #include "gearbench/model.h"
@@ -29,29 +31,15 @@ static const int ROTS[4] = {1, -1, 1, -1};
 static char *tmp;
 static char surface_path[GB_PATH_MAX];
 
-/* 24 pitch cells with a first and a third harmonic, hardening with delta. */
+/* the 24-cell surface of model_fixtures.h */
 static int setup(void **state)
 {
     (void)state;
     tmp = gb_test_tmpdir();
     if (tmp == NULL)
         return 1;
-    double P[24], D[5], K[120];
-    for (int i = 0; i < 24; i++)
-        P[i] = i / 24.0;
-    for (int j = 0; j < 5; j++)
-        D[j] = (j + 1) * 1e-6;
-    for (int i = 0; i < 24; i++)
-        for (int j = 0; j < 5; j++)
-            K[i * 5 + j] = 1.5e8 * (1 + 0.15 * cos(2 * M_PI * P[i]) + 0.05 * sin(6 * M_PI * P[i])) *
-                           (1 + 0.1 * j);
-    gb_mesh_surface *s = gb_mesh_surface_create(P, 24, D, 5, K);
-    if (s == NULL)
-        return 1;
     snprintf(surface_path, sizeof surface_path, "%s", gb_test_path(tmp, "surface.csv"));
-    int rc = gb_mesh_surface_write(s, surface_path);
-    gb_mesh_surface_destroy(s);
-    return rc != GB_OK;
+    return gb_test_write_harmonic_surface(surface_path) != GB_OK;
 }
 
 static int teardown(void **state)
@@ -99,37 +87,6 @@ static void energy_is_conserved_without_dissipation(void **state)
         assert_int_equal(gb_stepper_advance(st, 1e-3 * k, y), GB_OK);
         assert_close(gb_model_energy(m, 1e-3 * k, y) - e_static, e0 - e_static, 0, 1e-6);
     }
-    gb_stepper_destroy(st);
-    gb_model_destroy(m);
-}
-
-static void energy_is_conserved_through_contact_loss(void **state)
-{
-    (void)state;
-    gb_params p;
-    free_params(&p);
-    p.gear_torque_Nm = 0;
-    gb_model *m = gb_model_create(&p);
-    assert_non_null(m);
-    gb_stepper_options opt = {.integrator = GB_INTEGRATOR_RADAU5, .rtol = 1e-10, .atol = 1e-20};
-    gb_stepper *st = gb_stepper_create(m, &opt);
-    assert_non_null(st);
-    /* the teeth pressed together by 1 um, released: they separate and the gear flies off */
-    double y[16] = {0}, v[8];
-    y[7] = 1e-6 / (0.0452 * 0.9355);
-    gb_model_mesh_vector(m, v);
-    double e0 = gb_model_energy(m, 0, y);
-    assert_int_equal(gb_stepper_reset(st, 0, y), GB_OK);
-    int separated = 0;
-    for (int k = 1; k <= 200; k++) {
-        assert_int_equal(gb_stepper_advance(st, 1e-5 * k, y), GB_OK);
-        double d = 0;
-        for (int i = 0; i < 8; i++)
-            d += v[i] * y[i];
-        separated |= d < 0;
-        assert_close(gb_model_energy(m, 1e-5 * k, y), e0, 0, 1e-6);
-    }
-    assert_true(separated);
     gb_stepper_destroy(st);
     gb_model_destroy(m);
 }
@@ -353,7 +310,6 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(energy_is_conserved_without_dissipation),
-        cmocka_unit_test(energy_is_conserved_through_contact_loss),
         cmocka_unit_test(factored_jacobian_is_the_dense_one),
         cmocka_unit_test(agrees_with_cvode_on_pitch_cells_in_all_cases),
         cmocka_unit_test(agrees_with_cvode_under_a_speed_ripple),

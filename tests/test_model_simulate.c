@@ -10,6 +10,7 @@
 #include <cmocka.h>
 
 #include "test_support.h"
+#include "model_fixtures.h"
 #include "gearbench/dsp.h"
 #include "gearbench/error.h"
 #include "gearbench/mesh.h"
@@ -31,23 +32,8 @@ static int setup(void **state)
     tmp = gb_test_tmpdir();
     if (tmp == NULL)
         return 1;
-    /* 15 % first and 5 % third pitch harmonics, hardening with delta */
-    double P[24], D[5], K[120];
-    for (int i = 0; i < 24; i++)
-        P[i] = i / 24.0;
-    for (int j = 0; j < 5; j++)
-        D[j] = (j + 1) * 1e-6;
-    for (int i = 0; i < 24; i++)
-        for (int j = 0; j < 5; j++)
-            K[i * 5 + j] = 1.5e8 * (1 + 0.15 * cos(2 * M_PI * P[i]) + 0.05 * sin(6 * M_PI * P[i])) *
-                           (1 + 0.1 * j);
-    gb_mesh_surface *s = gb_mesh_surface_create(P, 24, D, 5, K);
-    if (s == NULL)
-        return 1;
     snprintf(surface_path, sizeof surface_path, "%s", gb_test_path(tmp, "surface.csv"));
-    int rc = gb_mesh_surface_write(s, surface_path);
-    gb_mesh_surface_destroy(s);
-    return rc != GB_OK;
+    return gb_test_write_harmonic_surface(surface_path) != GB_OK;
 }
 
 static int teardown(void **state)

@@ -1,0 +1,10 @@
+/* tests/support — fixtures of the model tests. Include after test_support.h. */
+#ifndef GB_TEST_MODEL_FIXTURES_H
+#define GB_TEST_MODEL_FIXTURES_H
+
+/* Writes the model tests' mesh stiffness surface to `path` (surface CSV): 24 pitch
+ * cells with a 15 % first and a 5 % third pitch harmonic around 1.5e8 N/m, hardening by
+ * 10 % per um over delta = 1..5 um. GB_OK or the writer's error code. */
+int gb_test_write_harmonic_surface(const char *path);
+
+#endif
