@@ -82,7 +82,9 @@ static int run(int argc, char **argv)
         {"float32", no_argument, NULL, 'F'},
         {"quiet", no_argument, NULL, 'q'},
         {NULL, 0, NULL, 0}};
-    const char *cmd = "simulate", *output = NULL, *integrator = NULL;
+    const char *cmd = "simulate", *output = NULL;
+    gb_integrator_kind integrator = GB_INTEGRATOR_CVODE;
+    int have_integrator = 0;
     double step = NAN;
     int float32 = 0, quiet = 0, c, rc;
     cli_model_options mo;
@@ -99,12 +101,11 @@ static int run(int argc, char **argv)
             continue;
         switch (c) {
         case 'I':
-            if (strcmp(optarg, "cvode") != 0 && strcmp(optarg, "rk4") != 0 &&
-                strcmp(optarg, "radau5") != 0) {
+            if (gb_integrator_parse(optarg, &integrator) != GB_OK) {
                 cli_model_options_free(&mo);
                 return cli_usage(cmd, "--integrator: '%s' is not cvode, radau5 or rk4", optarg);
             }
-            integrator = optarg;
+            have_integrator = 1;
             break;
         case 'S':
             if (cli_parse_double("--step", optarg, 1e-12, 1.0, &step) != GB_OK) {
@@ -142,10 +143,8 @@ static int run(int argc, char **argv)
     cli_model_options_free(&mo);
     if (rc != 0)
         return rc;
-    if (integrator != NULL)
-        p.integrator = strcmp(integrator, "rk4") == 0      ? GB_INTEGRATOR_RK4
-                       : strcmp(integrator, "radau5") == 0 ? GB_INTEGRATOR_RADAU5
-                                                           : GB_INTEGRATOR_CVODE;
+    if (have_integrator)
+        p.integrator = integrator;
     if (!isnan(step))
         p.step_s = step;
 

@@ -160,6 +160,8 @@ int gb_params_default_path(char *buf, size_t n);
 
 /* "cvode", "rk4" or "radau5" (the parameter file's spelling; "?" for anything else). */
 const char *gb_integrator_name(gb_integrator_kind k);
+/* The integrator named `name` (any case): GB_OK, or GB_ECONFIG naming the choices. */
+int gb_integrator_parse(const char *name, gb_integrator_kind *kind);
 
 /* ---- the model ------------------------------------------------------------------------ */
 typedef struct gb_model gb_model;

@@ -208,13 +208,7 @@ static int apply(gb_params *p, const key_def *k, const char *value, const char *
                                 k->section, k->name, value);
         return GB_OK;
     case T_INTEGRATOR:
-        if (strcasecmp(value, "cvode") == 0)
-            *(gb_integrator_kind *)field = GB_INTEGRATOR_CVODE;
-        else if (strcasecmp(value, "rk4") == 0)
-            *(gb_integrator_kind *)field = GB_INTEGRATOR_RK4;
-        else if (strcasecmp(value, "radau5") == 0)
-            *(gb_integrator_kind *)field = GB_INTEGRATOR_RADAU5;
-        else
+        if (gb_integrator_parse(value, (gb_integrator_kind *)field) != GB_OK)
             return gb_error_set(GB_ECONFIG, "%s.%s: '%s' is not 'cvode', 'radau5' or 'rk4'",
                                 k->section, k->name, value);
         return GB_OK;
@@ -607,6 +601,20 @@ int gb_params_default_path(char *buf, size_t n)
     }
     return gb_error_set(GB_ENOINPUT, "cannot find the default parameter file (tried %s); "
                                      "use --params FILE", list);
+}
+
+int gb_integrator_parse(const char *name, gb_integrator_kind *kind)
+{
+    static const gb_integrator_kind kinds[3] = { GB_INTEGRATOR_CVODE, GB_INTEGRATOR_RK4,
+                                                 GB_INTEGRATOR_RADAU5 };
+    for (int i = 0; name != NULL && i < 3; i++) {
+        if (strcasecmp(name, gb_integrator_name(kinds[i])) == 0) {
+            *kind = kinds[i];
+            return GB_OK;
+        }
+    }
+    return gb_error_set(GB_ECONFIG, "'%s' is not an integrator: cvode, radau5 or rk4",
+                        name != NULL ? name : "(null)");
 }
 
 const char *gb_integrator_name(gb_integrator_kind k)
