@@ -376,6 +376,39 @@ static void cutoff_and_margin(void **state)
     assert_int_equal(gb_error_code(), GB_EINVAL);
 }
 
+/* Every sample is checked, also those no block reads (far before the first query and
+ * after the last one): a NaN there is refused, and names its sample. */
+static void nan_anywhere_is_refused(void **state)
+{
+    (void)state;
+    const size_t n = 100000, m = 100;
+    double *x = malloc(n * sizeof *x), *tq = malloc(m * sizeof *tq), *y = malloc(m * sizeof *y);
+    assert_non_null(x);
+    assert_non_null(tq);
+    assert_non_null(y);
+    for (size_t i = 0; i < n; i++)
+        x[i] = sin(1e-3 * (double)i);
+    for (size_t i = 0; i < m; i++)
+        tq[i] = 2.0 + 1e-3 * (double)i; /* a few ms in the middle of a 3.9 s record */
+    gb_resampler *rs = gb_resampler_create(FS, n, tq, m, 0.3 * FS);
+    assert_non_null(rs);
+    assert_int_equal(gb_resampler_execute(rs, x, y), GB_OK);
+    const size_t where[3] = { 0, 12345, n - 1 };
+    for (int k = 0; k < 3; k++) {
+        double keep = x[where[k]];
+        x[where[k]] = NAN;
+        assert_int_equal(gb_resampler_execute(rs, x, y), GB_EDATA);
+        char want[64];
+        snprintf(want, sizeof want, "sample %zu ", where[k]);
+        assert_non_null(strstr(gb_error_message(), want));
+        x[where[k]] = keep;
+    }
+    gb_resampler_destroy(rs);
+    free(x);
+    free(tq);
+    free(y);
+}
+
 static void bad_arguments_are_refused(void **state)
 {
     (void)state;
@@ -424,6 +457,11 @@ static void bad_arguments_are_refused(void **state)
     assert_non_null(strstr(gb_error_message(), "sample 57"));
     x[57] = INFINITY;
     assert_int_equal(gb_resampler_execute(rs, x, y), GB_EDATA);
+    /* a finite value beyond float range cannot go through the single-precision pass */
+    x[57] = 1e39;
+    assert_int_equal(gb_resampler_execute(rs, x, y), GB_EDATA);
+    assert_non_null(strstr(gb_error_message(), "single-precision range"));
+    x[57] = 57.0;
     assert_int_equal(gb_resampler_execute(rs, NULL, y), GB_EINVAL);
     assert_int_equal(gb_resampler_execute(NULL, x, y), GB_EINVAL);
     gb_resampler_destroy(rs);
@@ -535,6 +573,7 @@ int main(void)
         cmocka_unit_test(many_channels_equal_one_at_a_time),
         cmocka_unit_test(large_offset_keeps_small_ripple),
         cmocka_unit_test(cutoff_and_margin),
+        cmocka_unit_test(nan_anywhere_is_refused),
         cmocka_unit_test(bad_arguments_are_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
