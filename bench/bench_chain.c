@@ -18,6 +18,7 @@
 
 #include <math.h>
 #include <sched.h>
+#include <sndfile.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -77,7 +78,48 @@ static double amp1(int c)
     return 0.5 * (double)(c + 1);
 }
 
-static int synthesise(const char *path, const char *raw_path, double seconds, int float32)
+/* The recording as a float WAV (8 interleaved channels, the values as they are) with
+ * its NAME.wav.channels sidecar (name unit scale ppr), the usual DAQ export. 0 on success. */
+static int write_wav(const gb_recording *rec, const char *path)
+{
+    const size_t nch = gb_recording_count(rec);
+    gb_channel ch[8];
+    if (nch == 0 || nch > 8)
+        return 1;
+    for (size_t c = 0; c < nch; c++)
+        if (gb_recording_channel(rec, c, &ch[c]) != GB_OK || ch[c].length != ch[0].length)
+            return 1;
+    char side[4300];
+    snprintf(side, sizeof side, "%s.channels", path);
+    FILE *fp = fopen(side, "w");
+    if (fp == NULL)
+        return 1;
+    for (size_t c = 0; c < nch; c++)
+        fprintf(fp, "%s %s 1 %d\n", ch[c].name, ch[c].unit[0] ? ch[c].unit : "-", ch[c].ppr);
+    if (fclose(fp) != 0)
+        return 1;
+    SF_INFO info = { 0 };
+    info.samplerate = (int)ch[0].sample_rate;
+    info.channels = (int)nch;
+    info.format = SF_FORMAT_WAV | SF_FORMAT_FLOAT;
+    SNDFILE *sf = sf_open(path, SFM_WRITE, &info);
+    if (sf == NULL)
+        return 1;
+    enum { FRAMES = 4096 };
+    float buf[FRAMES * 8];
+    int ok = 1;
+    for (size_t i0 = 0; ok && i0 < ch[0].length; i0 += FRAMES) {
+        size_t nf = ch[0].length - i0 < FRAMES ? ch[0].length - i0 : FRAMES;
+        for (size_t i = 0; i < nf; i++)
+            for (size_t c = 0; c < nch; c++)
+                buf[i * nch + c] = (float)ch[c].data[i0 + i];
+        ok = sf_writef_float(sf, buf, (sf_count_t)nf) == (sf_count_t)nf;
+    }
+    return sf_close(sf) == 0 && ok ? 0 : 1;
+}
+
+static int synthesise(const char *path, const char *raw_path, const char *wav_path, double seconds,
+                      int float32)
 {
     const size_t n = (size_t)(seconds * FS);
     const double theta_rate = 5000.0;
@@ -117,6 +159,10 @@ static int synthesise(const char *path, const char *raw_path, double seconds, in
     gb_write_options wo = { GB_FORMAT_HDF5, float32, -1 }, raw = { GB_FORMAT_HDF5, float32, 0 };
     if (gb_recording_write(rec, path, &wo) != GB_OK || gb_recording_write(rec, raw_path, &raw) != GB_OK)
         goto fail;
+    if (float32 && write_wav(rec, wav_path) != 0) {
+        fprintf(stderr, "bench_chain: cannot write '%s'\n", wav_path);
+        return 1;
+    }
     gb_recording_destroy(rec);
     free(th);
     free(x);
@@ -325,7 +371,7 @@ int main(int argc, char **argv)
     setenv("OMP_NUM_THREADS", "1", 1);
     setenv("OPENBLAS_NUM_THREADS", "1", 1);
 
-    char dir[4096], h5[4200], h5raw[4200];
+    char dir[4096], h5[4200], h5raw[4200], wav[4200], wavside[4300];
     if (keep != NULL) {
         snprintf(dir, sizeof dir, "%s", keep);
     } else {
@@ -338,6 +384,8 @@ int main(int argc, char **argv)
     }
     snprintf(h5, sizeof h5, "%s/bench_%gs.h5", dir, seconds);
     snprintf(h5raw, sizeof h5raw, "%s/bench_%gs_raw.h5", dir, seconds);
+    snprintf(wav, sizeof wav, "%s/bench_%gs.wav", dir, seconds);
+    snprintf(wavside, sizeof wavside, "%s.channels", wav);
     const size_t n = (size_t)(seconds * FS);
     printf("bench_chain: %g s, 8 channels at %g Hz (%zu samples each, %s in HDF5), S = %zu, cpu %d\n",
            seconds, FS, n, float32 ? "float32" : "float64", S, cpu);
@@ -345,14 +393,15 @@ int main(int argc, char **argv)
     double ts = now();
     pid_t pid = fork();
     if (pid == 0)
-        _exit(synthesise(h5, h5raw, seconds, float32));
+        _exit(synthesise(h5, h5raw, wav, seconds, float32));
     int status = 0;
     if (pid < 0 || waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
         fprintf(stderr, "bench_chain: synthesis failed\n");
         return 70;
     }
     printf("synthesis + write: %.2f s (not timed below) -> %s (shuffle + deflate 4, the writer's\n"
-           "  default) and %s (no compression: reading is a copy, as for a WAV file)\n", now() - ts, h5, h5raw);
+           "  default), %s (no compression) and %s (float WAV + .channels sidecar)\n", now() - ts, h5,
+           h5raw, wav);
 
     /* 1. read + gb_chain_run, the user's path: best of `repeat`, wall and CPU time */
     c_timing ct;
@@ -429,6 +478,15 @@ int main(int argc, char **argv)
     const double total_raw = cr.t_read + cr.t_chain;
     printf("C chain on the uncompressed file: read %.4f s, gb_chain_run %.4f s, total %.4f s (wall)\n",
            cr.t_read, cr.t_chain, total_raw);
+    c_timing cw = { NAN, NAN, NAN, NAN, NAN, NAN };
+    if (float32) {
+        if (c_chain_timed(wav, S, repeat, &cw, &rec2, &res2) != 0)
+            return 65;
+        gb_chain_result_destroy(res2);
+        gb_recording_destroy(rec2);
+        printf("C chain on the WAV file:          read %.4f s, gb_chain_run %.4f s, total %.4f s (wall)\n",
+               cw.t_read, cw.t_chain, cw.t_read + cw.t_chain);
+    }
 
     if (python) {
         double pt, pc, pct, pcc, pr, qt, qc, qct, qcc, qr;
@@ -436,11 +494,21 @@ int main(int argc, char **argv)
         run_python(h5, S, repeat, &pt, &pc, &pct, &pcc, &pr);
         printf("numpy/scipy, uncompressed file:\n");
         run_python(h5raw, S, repeat, &qt, &qc, &qct, &qcc, &qr);
+        double wt = NAN, wc, wct, wcc, wr;
+        if (float32) {
+            printf("numpy/scipy, WAV file (scipy.io.wavfile):\n");
+            run_python(wav, S, repeat, &wt, &wc, &wct, &wcc, &wr);
+        }
         if (isfinite(pt) && isfinite(qt)) {
             double ratio = pt / total, ratio_raw = qt / total_raw;
             printf("ratio numpy / C, read + chain, uncompressed file: %.1fx wall, %.1fx CPU "
                    "(target >= %.0fx: %s)\n", ratio_raw, qct / (cr.c_read + cr.c_chain), TARGET_RATIO,
                    ratio_raw >= TARGET_RATIO ? "met" : "NOT met");
+            if (isfinite(wt))
+                printf("ratio numpy / C, read + chain, WAV file:          %.1fx wall, %.1fx CPU "
+                       "(target >= %.0fx: %s)\n", wt / (cw.t_read + cw.t_chain),
+                       wct / (cw.c_read + cw.c_chain), TARGET_RATIO,
+                       wt / (cw.t_read + cw.t_chain) >= TARGET_RATIO ? "met" : "NOT met");
             printf("ratio numpy / C, read + chain, deflated file:     %.1fx wall, %.1fx CPU "
                    "(target >= %.0fx: %s)\n", ratio, pct / ctotal, TARGET_RATIO,
                    ratio >= TARGET_RATIO ? "met" : "NOT met");
@@ -456,6 +524,8 @@ int main(int argc, char **argv)
     if (keep == NULL) {
         unlink(h5);
         unlink(h5raw);
+        unlink(wav);
+        unlink(wavside);
         rmdir(dir);
     }
     return 0;

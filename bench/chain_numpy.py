@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """The measurement chain of bench_chain in numpy/scipy, for the speed ratio (SPEC 3.1-3.7):
-read the gearbench-recording HDF5 with h5py, tach edges by threshold crossing with
+read the gearbench-recording HDF5 with h5py (or a float WAV + sidecar with
+scipy.io.wavfile), tach edges by threshold crossing with
 linear interpolation, IAS, scipy CubicSpline for theta(t) (inverted as a spline of
 t(theta)), CubicSpline resampling of every accelerometer at the angle grid, TSA, rfft.
 This is the plain way: no anti-alias filter, linear edge crossings with a min/max
@@ -16,16 +17,26 @@ import time
 import h5py
 import numpy as np
 from scipy.interpolate import CubicSpline
+from scipy.io import wavfile
 
 
 def run(path, S, tach_name):
     c0 = time.process_time()
     t0 = time.perf_counter()
     chans = {}
-    with h5py.File(path, "r") as f:
-        for name, ds in f["channels"].items():
-            chans[name] = (np.asarray(ds[()], dtype=np.float64), float(ds.attrs["sample_rate"]),
-                           int(ds.attrs.get("ppr", 0)))
+    if path.endswith(".wav"):
+        # a float WAV with its NAME.wav.channels sidecar: name unit scale ppr
+        fs, data = wavfile.read(path)
+        with open(path + ".channels") as side:
+            desc = [line.split() for line in side if line.strip()]
+        for k, d in enumerate(desc):
+            chans[d[0]] = (np.asarray(data[:, k], dtype=np.float64) * float(d[2]), float(fs),
+                           int(d[3]) if len(d) > 3 else 0)
+    else:
+        with h5py.File(path, "r") as f:
+            for name, ds in f["channels"].items():
+                chans[name] = (np.asarray(ds[()], dtype=np.float64), float(ds.attrs["sample_rate"]),
+                               int(ds.attrs.get("ppr", 0)))
     t1 = time.perf_counter()
     c1 = time.process_time()
 

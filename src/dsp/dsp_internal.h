@@ -7,11 +7,6 @@
 /* Index of the first NaN/Inf in x[n], or n when all are finite; vectorised. */
 size_t gb_first_nonfinite(const double *x, size_t n);
 
-/* malloc for big buffers: released by free(), NULL when out of memory. From 2 MiB up
- * the block is 2 MiB aligned and advised as transparent huge pages, which makes
- * first touching it several times cheaper. Thread-safe. */
-void *gb_big_alloc(size_t bytes);
-
 /* Modified Bessel I0(x) and I1(x)/x by their power series (|x| <= 40 used): the
  * Kaiser windows of the resampler, the edge kernel and the pulse synthesis
  * (src/dsp/theta_curve.c). */

@@ -2,6 +2,7 @@
  * edges -> edge angles (ideal, calibrated or corrected tape) -> the spline theta(t);
  * the elapsed-time IAS and the whole-revolution angle grid that starts on stripe 0. */
 #include "gearbench/tach.h"
+#include "common/big_alloc.h"
 #include "gearbench/error.h"
 #include "dsp_internal.h"
 #include "tach_internal.h"

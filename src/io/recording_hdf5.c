@@ -11,6 +11,7 @@
 #include "gearbench/error.h"
 #include "gearbench/output.h"
 #include "recording_internal.h"
+#include "common/big_alloc.h"
 
 #include <hdf5.h>
 #include <libdeflate.h>
@@ -22,7 +23,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/mman.h>
 
 static pthread_mutex_t hdf5_mutex = PTHREAD_MUTEX_INITIALIZER;
 
@@ -364,28 +364,6 @@ static int read_channel_attrs(reader *r, hid_t dset, const char *name, double *r
     return GB_OK;
 }
 
-/* A channel buffer that free() releases. First touching fresh pages costs more than
- * decompressing into them (about 4 ms per MB with 4 KiB pages on a VM, 0.6 with
- * 2 MiB ones), so big buffers are 2 MiB aligned and advised as huge pages; the advice
- * is only a hint and its failure is harmless. (src/dsp has the same helper: the two
- * areas share no internal header.) */
-static void *alloc_samples(size_t bytes)
-{
-    const size_t huge = (size_t)1 << 21;
-    if (bytes < huge)
-        return malloc(bytes);
-    /* Rounded up to whole huge pages when that costs at most 1/8 more, so that the
-     * tail is not left to 4 KiB pages (1.7 of the 11.7 MiB of a 60 s channel). */
-    size_t up = (bytes + huge - 1) & ~(huge - 1);
-    if (up >= bytes && up - bytes <= bytes / 8)
-        bytes = up;
-    void *p = NULL;
-    if (posix_memalign(&p, huge, bytes) != 0)
-        return NULL;
-    madvise(p, bytes & ~(huge - 1), MADV_HUGEPAGE);
-    return p;
-}
-
 /* The dataset holds native floats: read as float, not via HDF5's float -> double
  * conversion, which goes through a bounce buffer chunk by chunk. For the native type
  * that conversion is a C cast, so widening ourselves gives the same bits (NaN payloads
@@ -582,7 +560,7 @@ static int read_channel(reader *r, gb_recording *rec, const char *name)
     if (rc == GB_OK)
         rc = read_channel_attrs(r, dset, name, &rate, &unit, &ppr);
     if (rc == GB_OK && n > 0) {
-        data = alloc_samples(n * sizeof *data);
+        data = gb_big_alloc(n * sizeof *data);
         if (data == NULL)
             rc = gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu samples)", name, n);
     }

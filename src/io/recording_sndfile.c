@@ -6,6 +6,7 @@
 #include "gearbench/recording.h"
 #include "gearbench/error.h"
 #include "recording_internal.h"
+#include "common/big_alloc.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -195,7 +196,8 @@ static int descs_default(int channels, chan_desc *d)
 }
 
 /* Grow one channel's buffer; glibc moves large blocks with mremap, so this does not
- * copy the data already read. */
+ * copy the data already read. The first reservation (the header's frame count, or a
+ * bound on it) is a big allocation: huge pages, as the HDF5 reader's channels. */
 static int reserve(double **buf, size_t *cap, size_t need, const char *name)
 {
     if (need <= *cap)
@@ -206,7 +208,7 @@ static int reserve(double **buf, size_t *cap, size_t need, const char *name)
     size_t bytes;
     if (gb_io_mul_size(new_cap, sizeof **buf, &bytes, "channel") != GB_OK)
         return GB_ENOMEM;
-    double *p = realloc(*buf, bytes);
+    double *p = *buf == NULL ? gb_big_alloc(bytes) : realloc(*buf, bytes);
     if (p == NULL)
         return gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu samples)", name, new_cap);
     *buf = p;

@@ -1,8 +1,8 @@
-/* Large buffers of the measurement chain (angle grid, resampler queries, edge lists):
- * first touching fresh 4 KiB pages costs more than the arithmetic that fills them
- * (about 4 ms per MB on the VMs we run on, 0.6 ms per MB with 2 MiB pages), so big
- * buffers are 2 MiB aligned and advised as transparent huge pages. */
-#include "dsp_internal.h"
+/* Big buffers (recording channels, the angle grid): first touching fresh 4 KiB pages
+ * costs more than the arithmetic that fills them (about 4 ms per MB on the VMs we run
+ * on, 0.6 ms per MB with 2 MiB pages), so they are 2 MiB aligned and advised as
+ * transparent huge pages. */
+#include "common/big_alloc.h"
 
 #include <stdlib.h>
 #include <sys/mman.h>
