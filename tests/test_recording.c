@@ -735,8 +735,12 @@ static void sndfile_formats(void **state)
         { "run.flac", SF_FORMAT_FLAC | SF_FORMAT_PCM_16 },
         { "run.rf64", SF_FORMAT_RF64 | SF_FORMAT_PCM_16 },
         { "run.w64", SF_FORMAT_W64 | SF_FORMAT_PCM_16 },
+        /* libsndfile stores the shorts in float and double files unnormalised, and
+         * they are read back as stored (floats read as floats) */
+        { "runf.wav", SF_FORMAT_WAV | SF_FORMAT_FLOAT },
+        { "rund.w64", SF_FORMAT_W64 | SF_FORMAT_DOUBLE },
     };
-    /* More frames than one read block (65536 samples / 3 channels). */
+    /* More frames than one read block (16384 samples / 3 channels). */
     const int frames = 70001;
     for (size_t f = 0; f < sizeof formats / sizeof formats[0]; f++) {
         const char *path = gb_test_path(tmp, formats[f].name);
@@ -746,6 +750,8 @@ static void sndfile_formats(void **state)
         assert_int_equal(fmt, GB_FORMAT_SNDFILE);
 
         /* No sidecar: ch0, ch1, ch2 with the values as libsndfile normalises them. */
+        const int subtype = formats[f].format & SF_FORMAT_SUBMASK;
+        const double unit = subtype == SF_FORMAT_FLOAT || subtype == SF_FORMAT_DOUBLE ? 32768.0 : 1.0;
         gb_recording *rec = gb_recording_read(path, NULL);
         if (rec == NULL)
             fail_msg("%s: %s", path, gb_error_message());
@@ -760,8 +766,9 @@ static void sndfile_formats(void **state)
             assert_true(c.sample_rate == 25600.0);
             assert_int_equal(c.length, frames);
             for (int i = 0; i < frames; i++)
-                if (c.data[i] != audio_value(ch, i))
-                    fail_msg("%s ch%d[%d] = %.17g, expected %.17g", path, ch, i, c.data[i], audio_value(ch, i));
+                if (c.data[i] != unit * audio_value(ch, i))
+                    fail_msg("%s ch%d[%d] = %.17g, expected %.17g", path, ch, i, c.data[i],
+                             unit * audio_value(ch, i));
         }
         gb_recording_destroy(rec);
 
@@ -781,14 +788,14 @@ static void sndfile_formats(void **state)
         assert_string_equal(c.unit, "m/s^2");
         assert_int_equal(c.ppr, 0);
         for (int i = 0; i < frames; i += 97)
-            assert_true(c.data[i] == audio_value(0, i) * 9.81);
+            assert_true(c.data[i] == unit * audio_value(0, i) * 9.81);
         assert_int_equal(gb_recording_get(rec, "tach_worm", &c), GB_OK);
         assert_string_equal(c.unit, "V");
         assert_int_equal(c.ppr, 25);
-        assert_true(c.data[1] == 5.0 && c.data[2] == -5.0);
+        assert_true(c.data[1] == unit * 5.0 && c.data[2] == unit * -5.0);
         assert_int_equal(gb_recording_get(rec, "temp", &c), GB_OK);
         assert_string_equal(c.unit, "");
-        assert_true(c.data[999] == -0.5 * 999 / 32768.0);
+        assert_true(c.data[999] == unit * (-0.5 * 999 / 32768.0));
         gb_recording_destroy(rec);
 
         /* --names wins over the sidecar (units empty, scale 1). */
@@ -796,7 +803,7 @@ static void sndfile_formats(void **state)
         rec = gb_recording_read(path, &opt);
         assert_non_null(rec);
         assert_int_equal(gb_recording_get(rec, "y", &c), GB_OK);
-        assert_true(c.data[1] == 0.5);
+        assert_true(c.data[1] == unit * 0.5);
         assert_string_equal(c.unit, "");
         gb_recording_destroy(rec);
 
@@ -822,6 +829,47 @@ static void sndfile_formats(void **state)
     assert_string_equal(c.unit, "V");
     gb_recording_destroy(rec);
     remove(gb_test_path(tmp, "run.channels"));
+}
+
+/* A float WAV keeps its values as stored (no normalisation, beyond +-1, NaN kept),
+ * times the sidecar's scale. */
+static void float_wav_keeps_values(void **state)
+{
+    (void)state;
+    const char *wav = gb_test_path(tmp, "float.wav");
+    SF_INFO info = { .samplerate = 1000, .channels = 2, .format = SF_FORMAT_WAV | SF_FORMAT_FLOAT };
+    SNDFILE *sf = sf_open(wav, SFM_WRITE, &info);
+    assert_non_null(sf);
+    enum { FRAMES = 20000 };
+    float *buf = malloc(2 * FRAMES * sizeof *buf);
+    assert_non_null(buf);
+    for (int i = 0; i < FRAMES; i++) {
+        buf[2 * i] = (float)(1e3 * sin(0.01 * i));
+        buf[2 * i + 1] = i == 777 ? NAN : (float)(i - 5000) * 0.25f;
+    }
+    assert_int_equal(sf_writef_float(sf, buf, FRAMES), FRAMES);
+    assert_int_equal(sf_close(sf), 0);
+    char sidecar[4200];
+    snprintf(sidecar, sizeof sidecar, "%s.channels", wav);
+    write_text(sidecar, "big V 1\nramp m/s2 2 0\n");
+    gb_recording *rec = gb_recording_read(wav, NULL);
+    if (rec == NULL)
+        fail_msg("%s", gb_error_message());
+    gb_channel a, b;
+    assert_int_equal(gb_recording_get(rec, "big", &a), GB_OK);
+    assert_int_equal(gb_recording_get(rec, "ramp", &b), GB_OK);
+    assert_int_equal(a.length, FRAMES);
+    for (int i = 0; i < FRAMES; i++) {
+        if (a.data[i] != (double)buf[2 * i])
+            fail_msg("big[%d] = %.17g, stored %.9g", i, a.data[i], (double)buf[2 * i]);
+        if (i == 777)
+            assert_true(isnan(b.data[i]));
+        else if (b.data[i] != 2.0 * (double)buf[2 * i + 1])
+            fail_msg("ramp[%d] = %.17g, stored %.9g x 2", i, b.data[i], (double)buf[2 * i + 1]);
+    }
+    gb_recording_destroy(rec);
+    free(buf);
+    remove(sidecar);
 }
 
 static void sndfile_malformed(void **state)
@@ -1141,6 +1189,7 @@ int main(void)
         cmocka_unit_test(csv_hand_written),
         cmocka_unit_test(csv_malformed),
         cmocka_unit_test(sndfile_formats),
+        cmocka_unit_test(float_wav_keeps_values),
         cmocka_unit_test(sndfile_malformed),
         cmocka_unit_test(channel_subsets),
         cmocka_unit_test(detection_by_content),

@@ -17,8 +17,9 @@
 #include <string.h>
 #include <sndfile.h>
 
-/* A block of ~64 Ki samples (512 KiB of doubles) whatever the channel count. */
-enum { BLOCK_SAMPLES = 65536 };
+/* A block of 16 Ki samples whatever the channel count: 128 KiB of doubles, 64 KiB of
+ * floats, so that the block and the lines it spreads into stay in the cache. */
+enum { BLOCK_SAMPLES = 16384 };
 /* libsndfile's own limit. */
 enum { MAX_CHANNELS = 1024 };
 
@@ -280,23 +281,43 @@ gb_recording *gb_io_read_sndfile(const char *path, off_t file_size, const gb_rea
                 rc = reserve(&out[i], &cap[i], initial, d[i].name);
     }
 
+    /* Float files are read as floats (the values as stored, no conversion in
+     * libsndfile), everything else as doubles (integer PCM normalised to [-1, 1) by
+     * libsndfile, as before; 32-bit integers would not fit a float). Each block is
+     * spread over the selected channels in one pass over its frames. */
+    const int as_float = (info.format & SF_FORMAT_SUBMASK) == SF_FORMAT_FLOAT;
+    float *fblock = NULL;
+    if (rc == GB_OK && as_float &&
+        (fblock = malloc(block_frames * (size_t)nch * sizeof *fblock)) == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
     size_t total = 0;
     while (rc == GB_OK) {
-        sf_count_t got = sf_readf_double(sf, block, (sf_count_t)block_frames);
+        sf_count_t got = as_float ? sf_readf_float(sf, fblock, (sf_count_t)block_frames)
+                                  : sf_readf_double(sf, block, (sf_count_t)block_frames);
         if (got <= 0)
             break;
-        for (int i = 0; rc == GB_OK && i < nch; i++) {
+        for (int i = 0; rc == GB_OK && i < nch; i++)
+            if (gb_io_selected(opt, d[i].name))
+                rc = reserve(&out[i], &cap[i], total + (size_t)got, d[i].name);
+        if (rc != GB_OK)
+            break;
+        for (int i = 0; i < nch; i++) {
             if (!gb_io_selected(opt, d[i].name))
                 continue;
-            if ((rc = reserve(&out[i], &cap[i], total + (size_t)got, d[i].name)) != GB_OK)
-                break;
-            double *dst = out[i] + total, s = d[i].scale;
-            const double *src = block + i;
-            for (sf_count_t k = 0; k < got; k++)
-                dst[k] = src[k * nch] * s;
+            double *dst = out[i] + total, sc = d[i].scale;
+            if (as_float) {
+                const float *src = fblock + i;
+                for (sf_count_t k = 0; k < got; k++)
+                    dst[k] = (double)src[k * nch] * sc;
+            } else {
+                const double *src = block + i;
+                for (sf_count_t k = 0; k < got; k++)
+                    dst[k] = src[k * nch] * sc;
+            }
         }
         total += (size_t)got;
     }
+    free(fblock);
     if (rc == GB_OK && sf_error(sf) != SF_ERR_NO_ERROR)
         rc = gb_error_set(GB_EDATA, "'%s': cannot read the audio data: %s", path, sf_strerror(sf));
     if (rc == GB_OK && info.frames < SF_COUNT_MAX && total < (size_t)info.frames)
