@@ -13,6 +13,7 @@ time the best of REPEAT runs (default 1); peak_rss_mb is the process's peak."""
 import resource
 import sys
 import time
+import warnings
 
 import h5py
 import numpy as np
@@ -25,8 +26,11 @@ def run(path, S, tach_name):
     t0 = time.perf_counter()
     chans = {}
     if path.endswith(".wav"):
-        # a float WAV with its NAME.wav.channels sidecar: name unit scale ppr
-        fs, data = wavfile.read(path)
+        # a float WAV with its NAME.wav.channels sidecar: name unit scale ppr (scipy
+        # skips, with a warning, the PEAK chunk libsndfile writes)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", wavfile.WavFileWarning)
+            fs, data = wavfile.read(path)
         with open(path + ".channels") as side:
             desc = [line.split() for line in side if line.strip()]
         for k, d in enumerate(desc):
