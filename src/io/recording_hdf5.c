@@ -2,9 +2,9 @@
  * root attributes format/version, /channels with one 1-D float dataset per channel
  * (sample_rate, unit, ppr attributes), optional /meta attributes. Each channel lands
  * straight in its double buffer: the layout this writer produces (float32 or float64
- * LE chunks, shuffled and deflated) chunk by chunk through libdeflate, anything else by one
- * H5Dread (float32 into the buffer's upper half, then widened in place); writes are
- * chunked, shuffled, deflated.
+ * LE chunks, shuffled and deflated) chunk by chunk through libdeflate, anything else
+ * by one H5Dread (float32 into the buffer's upper half, then widened in place); writes
+ * are chunked, shuffled, deflated.
  * Every HDF5 call runs under one static mutex: HDF5 1.10 is not thread-safe on every
  * build, and its error stack is global state. */
 #include "gearbench/recording.h"
