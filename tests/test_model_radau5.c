@@ -28,27 +28,6 @@
 
 static const int HANDS[4] = {1, 1, -1, -1};
 static const int ROTS[4] = {1, -1, 1, -1};
-static char *tmp;
-static char surface_path[GB_PATH_MAX];
-
-/* the 24-cell surface of model_fixtures.h */
-static int setup(void **state)
-{
-    (void)state;
-    tmp = gb_test_tmpdir();
-    if (tmp == NULL)
-        return 1;
-    snprintf(surface_path, sizeof surface_path, "%s", gb_test_path(tmp, "surface.csv"));
-    return gb_test_write_harmonic_surface(surface_path) != GB_OK;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    gb_test_rmtree(tmp);
-    free(tmp);
-    return 0;
-}
 
 /* ---- energy ----------------------------------------------------------------------- */
 
@@ -106,7 +85,7 @@ static void factored_jacobian_is_the_dense_one(void **state)
         p.rotation = ROTS[c % 4];
         p.normal_force = (c / 4) % 2 ? GB_NORMAL_ELASTIC : GB_NORMAL_TOTAL;
         p.mu = c >= 8 ? 0.0 : 0.05;
-        snprintf(p.mesh_surface, sizeof p.mesh_surface, "%s", surface_path);
+        snprintf(p.mesh_surface, sizeof p.mesh_surface, "%s", gb_test_harmonic_surface_path());
         gb_model *m = gb_model_create(&p);
         assert_non_null(m);
         double q[8], y[16];
@@ -181,7 +160,7 @@ static void agrees_with_cvode_on_pitch_cells_in_all_cases(void **state)
         p.rotation = ROTS[c % 4];
         if (c == 4)
             p.worm_starts = 2;
-        snprintf(p.mesh_surface, sizeof p.mesh_surface, "%s", surface_path);
+        snprintf(p.mesh_surface, sizeof p.mesh_surface, "%s", gb_test_harmonic_surface_path());
         p.settle_s = 0.03;
         p.duration_s = 0.1;
         gb_params ref = p;
@@ -199,7 +178,7 @@ static void agrees_with_cvode_under_a_speed_ripple(void **state)
     (void)state;
     gb_params p;
     gb_params_init(&p);
-    snprintf(p.mesh_surface, sizeof p.mesh_surface, "%s", surface_path);
+    snprintf(p.mesh_surface, sizeof p.mesh_surface, "%s", gb_test_harmonic_surface_path());
     p.speed_ripple_fraction = 0.02;
     p.speed_ripple_order = 1;
     p.settle_s = 0.03;
@@ -316,5 +295,6 @@ int main(void)
         cmocka_unit_test(shipped_gearbox_in_fewer_steps_than_cvode),
         cmocka_unit_test(parameter_and_configuration_errors),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, gb_test_harmonic_surface_setup,
+                                  gb_test_harmonic_surface_teardown);
 }

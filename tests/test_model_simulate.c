@@ -23,26 +23,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static char *tmp;
-static char surface_path[GB_PATH_MAX];
-
-static int setup(void **state)
-{
-    (void)state;
-    tmp = gb_test_tmpdir();
-    if (tmp == NULL)
-        return 1;
-    snprintf(surface_path, sizeof surface_path, "%s", gb_test_path(tmp, "surface.csv"));
-    return gb_test_write_harmonic_surface(surface_path) != GB_OK;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    gb_test_rmtree(tmp);
-    free(tmp);
-    return 0;
-}
 
 static void params_surface(gb_params *p, int hand, int rot, double rpm)
 {
@@ -53,7 +33,7 @@ static void params_surface(gb_params *p, int hand, int rot, double rpm)
     p->beta_s = 1e-5;
     p->settle_s = 0.05;
     p->duration_s = 1.0;
-    snprintf(p->mesh_surface, sizeof p->mesh_surface, "%s", surface_path);
+    snprintf(p->mesh_surface, sizeof p->mesh_surface, "%s", gb_test_harmonic_surface_path());
 }
 
 static gb_channel get(const gb_recording *rec, const char *name)
@@ -360,5 +340,6 @@ int main(void)
         cmocka_unit_test(rk4_recording_and_zero_speed),
         cmocka_unit_test(shipped_gearbox),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, gb_test_harmonic_surface_setup,
+                                  gb_test_harmonic_surface_teardown);
 }

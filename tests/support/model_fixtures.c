@@ -1,10 +1,13 @@
 /* Fixtures of the model tests (model_fixtures.h). */
 #include "model_fixtures.h"
+#include "test_support.h"
 
 #include "gearbench/error.h"
 #include "gearbench/mesh.h"
 
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 
 int gb_test_write_harmonic_surface(const char *path)
 {
@@ -23,4 +26,31 @@ int gb_test_write_harmonic_surface(const char *path)
     int rc = gb_mesh_surface_write(s, path);
     gb_mesh_surface_destroy(s);
     return rc;
+}
+
+static char *surface_dir;
+static char surface_file[4096];
+
+int gb_test_harmonic_surface_setup(void **state)
+{
+    (void)state;
+    surface_dir = gb_test_tmpdir();
+    if (surface_dir == NULL)
+        return 1;
+    snprintf(surface_file, sizeof surface_file, "%s", gb_test_path(surface_dir, "surface.csv"));
+    return gb_test_write_harmonic_surface(surface_file) != GB_OK;
+}
+
+int gb_test_harmonic_surface_teardown(void **state)
+{
+    (void)state;
+    gb_test_rmtree(surface_dir);
+    free(surface_dir);
+    surface_dir = NULL;
+    return 0;
+}
+
+const char *gb_test_harmonic_surface_path(void)
+{
+    return surface_file;
 }

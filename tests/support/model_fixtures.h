@@ -7,4 +7,10 @@
  * 10 % per um over delta = 1..5 um. GB_OK or the writer's error code. */
 int gb_test_write_harmonic_surface(const char *path);
 
+/* cmocka group set-up and tear-down: that surface written into a fresh temporary
+ * folder, removed at the end; gb_test_harmonic_surface_path() is its file. */
+int gb_test_harmonic_surface_setup(void **state);
+int gb_test_harmonic_surface_teardown(void **state);
+const char *gb_test_harmonic_surface_path(void);
+
 #endif
