@@ -553,14 +553,33 @@ static int64_t ext_index(int64_t n, int64_t m)
     return m >= n ? period - m : m;
 }
 
-/* GB_EDATA for the non-finite (or, in single precision, out-of-range) input sample k */
-static int bad_sample(const gb_resampler *rs, const double *x, size_t k)
+/* GB_EDATA for the non-finite (or, in single precision, out-of-range) input sample k
+ * of value v */
+static int bad_sample(const gb_resampler *rs, double v, size_t k)
 {
-    if (!isfinite(x[k]))
+    if (!isfinite(v))
         return gb_error_set(GB_EDATA, "signal has %s at sample %zu (t = %.9g s)",
-                            isnan(x[k]) ? "NaN" : "Inf", k, (double)k / rs->fs);
+                            isnan(v) ? "NaN" : "Inf", k, (double)k / rs->fs);
     return gb_error_set(GB_EDATA, "signal value %g at sample %zu (t = %.9g s) is beyond the "
-                        "resampler's single-precision range (3.4e38)", x[k], k, (double)k / rs->fs);
+                        "resampler's single-precision range (3.4e38)", v, k, (double)k / rs->fs);
+}
+
+/* GB_EDATA on the first NaN/Inf in x[a, b) of src, read in windows of at most `span`
+ * samples (the samples no block reads are checked this way) */
+static int check_range(const gb_resampler *rs, const gb_sample_source *src, size_t a, size_t b,
+                       size_t span)
+{
+    while (a < b) {
+        size_t e = src->data != NULL || b - a <= span ? b : a + span;
+        const double *w = gb_sample_window(src, a, e);
+        if (w == NULL)
+            return gb_error_code();
+        size_t bad = gb_first_nonfinite(w, e - a);
+        if (bad < e - a)
+            return bad_sample(rs, w[bad], a + bad);
+        a = e;
+    }
+    return GB_OK;
 }
 
 
@@ -613,24 +632,39 @@ static void branch_spectra(const fftwf_complex *X, const fftwf_complex *H0,
  * the ends) low-passed onto the channel's 2x grid: the last C samples of the previous
  * block are carried to u[0..C) and moved to this block's offset, the block's 2M
  * samples follow. The block's input is checked for NaN/Inf as it is converted. */
-static int filter_block(gb_resampler *rs, const double *x, int64_t m0, lane *ln)
+static int filter_block(gb_resampler *rs, const gb_sample_source *src, int64_t m0, lane *ln)
 {
     const int64_t n = (int64_t)rs->n_in, R = (int64_t)rs->radius, M = (int64_t)rs->hop;
     const size_t nfft = rs->nfft;
     const int64_t C = 2 * INTERP_TAPS;
     const int inside = m0 >= 0 && m0 + (int64_t)nfft <= n;
-    const double offset = x[ext_index(n, m0 + R)];
+    /* the samples the block reads: x[lo, hi] */
+    int64_t lo = m0, hi = m0 + (int64_t)nfft - 1;
+    if (!inside) {
+        lo = n;
+        hi = -1;
+        for (size_t i = 0; i < nfft; i++) {
+            int64_t k = ext_index(n, m0 + (int64_t)i);
+            lo = k < lo ? k : lo;
+            hi = k > hi ? k : hi;
+        }
+    }
+    const double *xs = gb_sample_window(src, (size_t)lo, (size_t)hi + 1);
+    if (xs == NULL)
+        return gb_error_code();
+    const double offset = xs[ext_index(n, m0 + R) - lo];
     if (inside) {
-        const double *xs = x + m0;
         for (size_t i = 0; i < nfft; i++)
             rs->xin[i] = (float)(xs[i] - offset);
     } else {
         for (size_t i = 0; i < nfft; i++)
-            rs->xin[i] = (float)(x[ext_index(n, m0 + (int64_t)i)] - offset);
+            rs->xin[i] = (float)(xs[ext_index(n, m0 + (int64_t)i) - lo] - offset);
     }
     size_t bad = first_nonfinite_float(rs->xin, nfft);
-    if (bad < nfft)
-        return bad_sample(rs, x, (size_t)ext_index(n, m0 + (int64_t)bad));
+    if (bad < nfft) {
+        int64_t k = ext_index(n, m0 + (int64_t)bad);
+        return bad_sample(rs, xs[k - lo], (size_t)k);
+    }
     fftwf_execute_dft_r2c(rs->fwd, rs->xin, rs->X);
     float *u = ln->u;
     memmove(u, u + 2 * M, (size_t)C * sizeof *u);
@@ -651,27 +685,35 @@ static int filter_block(gb_resampler *rs, const double *x, int64_t m0, lane *ln)
     return GB_OK;
 }
 
-/* The channels x[nch] through the resampler, block by block: each channel's block is
- * filtered onto its own 2x grid lanes[c], then every query of the block is
+/* The channels src[nch] through the resampler, block by block: each channel's block
+ * is filtered onto its own 2x grid lanes[c], then every query of the block is
  * interpolated in all channels with one set of weights. y[c] receives y[n_out]
- * (S = 0) or the TSA sum y[S] (S > 0, zeroed by the caller). Every sample of x is
- * checked for NaN/Inf (the blocks' inputs as they are converted, the samples no block
- * reads separately); on one, *failed (when not NULL) is the channel at fault. */
-static int run(gb_resampler *rs, const double *const *x, size_t nch, lane *lanes,
+ * (S = 0) or the TSA sum y[S] (S > 0, zeroed by the caller). Every sample is checked
+ * for NaN/Inf (the blocks' inputs as they are converted, the samples no block reads
+ * separately); on one, *failed (when not NULL) is the channel at fault. Each source
+ * is read forward, block after block. */
+static int run(gb_resampler *rs, const gb_sample_source *src, size_t nch, lane *lanes,
                double *const *y, size_t S, size_t *failed)
 {
     const int64_t n = (int64_t)rs->n_in, R = (int64_t)rs->radius, M = (int64_t)rs->hop;
     const int64_t C = 2 * INTERP_TAPS; /* carried 2x-grid samples */
     const size_t n_out = rs->n_out;
     const double *tq = rs->t_query;
+    for (size_t c = 0; c < nch; c++) {
+        if (src[c].length != rs->n_in || (src[c].data == NULL && src[c].window == NULL)) {
+            if (failed != NULL)
+                *failed = c;
+            return gb_error_set(GB_EINVAL, "resampler: a channel of %zu samples for a plan of %zu",
+                                src[c].length, rs->n_in);
+        }
+    }
     /* the samples before the first block */
     int64_t head = rs->s_first - R;
     for (size_t c = 0; c < nch && head > 0; c++) {
-        size_t bad = gb_first_nonfinite(x[c], (size_t)(head < n ? head : n));
-        if (bad < (size_t)head) {
+        if (check_range(rs, &src[c], 0, (size_t)(head < n ? head : n), rs->nfft) != GB_OK) {
             if (failed != NULL)
                 *failed = c;
-            return bad_sample(rs, x[c], bad);
+            return gb_error_code();
         }
     }
     for (size_t c = 0; c < nch; c++)
@@ -680,7 +722,7 @@ static int run(gb_resampler *rs, const double *const *x, size_t nch, lane *lanes
     int64_t s = rs->s_first;
     for (; qi < n_out; s += M) {
         for (size_t c = 0; c < nch; c++) {
-            if (filter_block(rs, x[c], s - R, &lanes[c]) != GB_OK) {
+            if (filter_block(rs, &src[c], s - R, &lanes[c]) != GB_OK) {
                 if (failed != NULL)
                     *failed = c;
                 return gb_error_code();
@@ -707,21 +749,26 @@ static int run(gb_resampler *rs, const double *const *x, size_t nch, lane *lanes
     if (tail < 0)
         tail = 0;
     for (size_t c = 0; c < nch && tail < n; c++) {
-        size_t bad = gb_first_nonfinite(x[c] + tail, (size_t)(n - tail));
-        if (bad < (size_t)(n - tail)) {
+        if (check_range(rs, &src[c], (size_t)tail, (size_t)n, rs->nfft) != GB_OK) {
             if (failed != NULL)
                 *failed = c;
-            return bad_sample(rs, x[c], (size_t)tail + bad);
+            return gb_error_code();
         }
     }
     return GB_OK;
+}
+
+static gb_sample_source memory_source(const gb_resampler *rs, const double *x)
+{
+    return (gb_sample_source){ .length = rs->n_in, .data = x };
 }
 
 int gb_resampler_execute(gb_resampler *rs, const double *x, double *y)
 {
     if (rs == NULL || x == NULL || y == NULL)
         return gb_error_set(GB_EINVAL, "resampler: NULL argument");
-    return run(rs, &x, 1, rs->lane1, &y, 0, NULL);
+    const gb_sample_source src = memory_source(rs, x);
+    return run(rs, &src, 1, rs->lane1, &y, 0, NULL);
 }
 
 /* the TSA sums' checks and their final scaling, shared by one and many channels */
@@ -749,23 +796,24 @@ int gb_resampler_execute_tsa(gb_resampler *rs, const double *x, size_t samples_p
     if (check_revolutions(rs, S) != GB_OK)
         return gb_error_code();
     memset(tsa, 0, S * sizeof *tsa);
-    int rc = run(rs, &x, 1, rs->lane1, &tsa, S, NULL);
+    const gb_sample_source src = memory_source(rs, x);
+    int rc = run(rs, &src, 1, rs->lane1, &tsa, S, NULL);
     if (rc != GB_OK)
         return rc;
     scale_tsa(rs, S, tsa);
     return GB_OK;
 }
 
-int gb_resampler_execute_tsa_many(gb_resampler *rs, const double *const *x, size_t n_channels,
-                                  size_t samples_per_rev, double *const *tsa, size_t *failed)
+int gb_resampler_run_sources(gb_resampler *rs, const gb_sample_source *src, size_t n_channels,
+                             size_t samples_per_rev, double *const *y, size_t *failed)
 {
-    if (rs == NULL || x == NULL || tsa == NULL || n_channels == 0)
+    if (rs == NULL || src == NULL || y == NULL || n_channels == 0)
         return gb_error_set(GB_EINVAL, "resampler: NULL argument or no channels");
     for (size_t c = 0; c < n_channels; c++)
-        if (x[c] == NULL || tsa[c] == NULL)
-            return gb_error_set(GB_EINVAL, "resampler: NULL channel %zu", c);
+        if (y[c] == NULL)
+            return gb_error_set(GB_EINVAL, "resampler: NULL output for channel %zu", c);
     const size_t S = samples_per_rev;
-    if (check_revolutions(rs, S) != GB_OK)
+    if (S > 0 && check_revolutions(rs, S) != GB_OK)
         return gb_error_code();
     const size_t len = lane_length(rs);
     lane *lanes = calloc(n_channels, sizeof *lanes);
@@ -778,14 +826,35 @@ int gb_resampler_execute_tsa_many(gb_resampler *rs, const double *const *x, size
     }
     for (size_t c = 0; c < n_channels; c++) {
         lanes[c].u = pool + c * len;
-        memset(tsa[c], 0, S * sizeof *tsa[c]);
+        if (S > 0)
+            memset(y[c], 0, S * sizeof *y[c]);
     }
-    int rc = run(rs, x, n_channels, lanes, tsa, S, failed);
+    int rc = run(rs, src, n_channels, lanes, y, S, failed);
     free(lanes);
     free(pool);
     if (rc != GB_OK)
         return rc;
-    for (size_t c = 0; c < n_channels; c++)
-        scale_tsa(rs, S, tsa[c]);
+    for (size_t c = 0; c < n_channels && S > 0; c++)
+        scale_tsa(rs, S, y[c]);
     return GB_OK;
+}
+
+int gb_resampler_execute_tsa_many(gb_resampler *rs, const double *const *x, size_t n_channels,
+                                  size_t samples_per_rev, double *const *tsa, size_t *failed)
+{
+    if (rs == NULL || x == NULL || tsa == NULL || n_channels == 0)
+        return gb_error_set(GB_EINVAL, "resampler: NULL argument or no channels");
+    for (size_t c = 0; c < n_channels; c++)
+        if (x[c] == NULL || tsa[c] == NULL)
+            return gb_error_set(GB_EINVAL, "resampler: NULL channel %zu", c);
+    if (check_revolutions(rs, samples_per_rev) != GB_OK)
+        return gb_error_code();
+    gb_sample_source *src = malloc(n_channels * sizeof *src);
+    if (src == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    for (size_t c = 0; c < n_channels; c++)
+        src[c] = memory_source(rs, x[c]);
+    int rc = gb_resampler_run_sources(rs, src, n_channels, samples_per_rev, tsa, failed);
+    free(src);
+    return rc;
 }
