@@ -496,100 +496,270 @@ static void chunk_to_double(const unsigned char *bytes, size_t c, size_t elem, i
     }
 }
 
-/* 1 when data[n] was read by the direct path, 0 to fall back to H5Dread. */
-static int read_direct(reader *r, hid_t dset, size_t n, double *data)
+/* ---- one channel, piece by piece ----
+ * A channel is read in pieces of its chunk size (PIECE_SAMPLES when it is not chunked):
+ * our own layout chunk by chunk through libdeflate, anything else (and any chunk the
+ * direct path does not take) by an H5Dread of the piece's hyperslab, float32 as floats
+ * in the upper half of the piece's buffer, then widened in place. The whole-recording
+ * read and the chain's stream (gb_io_hdf5_stream_*) share it. */
+
+enum { PIECE_SAMPLES = 65536 };
+
+typedef struct h5_chan {
+    gb_channel info;       /* name, unit (owned), rate, ppr, length; data NULL */
+    hid_t dset;            /* open until the stream closes */
+    size_t piece;          /* samples per piece */
+    int direct;            /* chunks undone here: direct_layout */
+    size_t elem;           /* direct: 4 (float32) or 8 (float64) bytes */
+    int shuffle_at, deflate_at;
+    int f32;               /* H5Dread: native float, read as floats and widened */
+} h5_chan;
+
+struct gb_h5_stream {
+    reader r;
+    h5_chan *ch;           /* the selected channels, in storage order */
+    size_t n_ch;
+};
+
+/* 1 when chunk `o` (a multiple of c->piece) was decoded into out[len], 0 to leave it to
+ * H5Dread. */
+static int decode_chunk(reader *r, const h5_chan *c, size_t o, double *out, size_t len)
 {
 #if H5_VERSION_GE(1, 10, 3)
-    hsize_t chunk[1];
-    size_t elem;
-    int shuffle_at, deflate_at;
-    if (!direct_layout(dset, chunk, &elem, &shuffle_at, &deflate_at))
-        return 0;
-    const size_t c = (size_t)chunk[0], plain_bytes = elem * c;
+    const size_t plain_bytes = c->elem * c->piece;
     if (!grow_buf(&r->plain, &r->plain_cap, plain_bytes))
         return 0;
-    if (deflate_at >= 0 && r->inflater == NULL && (r->inflater = libdeflate_alloc_decompressor()) == NULL)
+    if (c->deflate_at >= 0 && r->inflater == NULL && (r->inflater = libdeflate_alloc_decompressor()) == NULL)
         return 0;
-    for (size_t o = 0; o < n; o += c) {
-        hsize_t off[1] = { (hsize_t)o }, stored = 0;
-        uint32_t mask = 0;
-        /* a stored chunk larger than the file, or than deflate could have expanded
-         * it, is not ours to trust: H5Dread will judge it */
-        if (H5Dget_chunk_storage_size(dset, off, &stored) < 0 || stored == 0 ||
-            stored > (hsize_t)r->file_size || stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024 ||
-            !grow_buf(&r->raw, &r->raw_cap, (size_t)stored) ||
-            H5Dread_chunk(dset, H5P_DEFAULT, off, &mask, r->raw) < 0)
+    hsize_t off[1] = { (hsize_t)o }, stored = 0;
+    uint32_t mask = 0;
+    /* a stored chunk larger than the file, or than deflate could have expanded it, is
+     * not ours to trust: H5Dread will judge it */
+    if (H5Dget_chunk_storage_size(c->dset, off, &stored) < 0 || stored == 0 ||
+        stored > (hsize_t)r->file_size || stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024 ||
+        !grow_buf(&r->raw, &r->raw_cap, (size_t)stored) ||
+        H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask, r->raw) < 0)
+        return 0;
+    const unsigned char *bytes = r->raw;
+    size_t have = (size_t)stored;
+    if (c->deflate_at >= 0 && !(mask & (1u << c->deflate_at))) {
+        /* HDF5's deflate filter stores zlib streams (header, adler32 trailer) */
+        size_t got = 0;
+        if (libdeflate_zlib_decompress(r->inflater, r->raw, (size_t)stored, r->plain, plain_bytes,
+                                       &got) != LIBDEFLATE_SUCCESS)
             return 0;
-        const unsigned char *bytes = r->raw;
-        size_t have = (size_t)stored;
-        if (deflate_at >= 0 && !(mask & (1u << deflate_at))) {
-            /* HDF5's deflate filter stores zlib streams (header, adler32 trailer) */
-            size_t got = 0;
-            if (libdeflate_zlib_decompress(r->inflater, r->raw, (size_t)stored, r->plain, plain_bytes,
-                                           &got) != LIBDEFLATE_SUCCESS)
-                return 0;
-            bytes = r->plain;
-            have = got;
-        }
-        if (have != plain_bytes)
-            return 0;
-        size_t len = n - o < c ? n - o : c;
-        chunk_to_double(bytes, c, elem, shuffle_at >= 0 && !(mask & (1u << shuffle_at)), data + o, len);
+        bytes = r->plain;
+        have = got;
     }
+    if (have != plain_bytes)
+        return 0;
+    chunk_to_double(bytes, c->piece, c->elem, c->shuffle_at >= 0 && !(mask & (1u << c->shuffle_at)),
+                    out, len);
     return 1;
 #else
-    (void)r; (void)dset; (void)n; (void)data;
+    (void)r; (void)c; (void)o; (void)out; (void)len;
     return 0;
 #endif
 }
 
-static int read_channel(reader *r, gb_recording *rec, const char *name)
+/* out[len] = samples [o, o + len) of the channel by H5Dread; GB_EDATA naming it. */
+static int read_hyperslab(reader *r, const h5_chan *c, size_t o, double *out, size_t len)
 {
+    hsize_t start[1] = { (hsize_t)o }, count[1] = { (hsize_t)len };
+    hid_t fspace = H5Dget_space(c->dset);
+    hid_t mspace = H5Screate_simple(1, count, NULL);
+    int ok = fspace >= 0 && mspace >= 0 &&
+             H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, NULL, count, NULL) >= 0 &&
+             H5Dread(c->dset, c->f32 ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE, mspace, fspace, H5P_DEFAULT,
+                     c->f32 ? (void *)((float *)(void *)out + len) : (void *)out) >= 0;
+    h5_msg m;
+    if (!ok)
+        h5_last_error(&m);
+    if (mspace >= 0)
+        H5Sclose(mspace);
+    if (fspace >= 0)
+        H5Sclose(fspace);
+    if (!ok)
+        return gb_error_set(GB_EDATA, "'%s': cannot read channel '%s': %s", r->path, c->info.name,
+                            m.text[0] ? m.text : "corrupt or truncated data");
+    if (c->f32)
+        widen_in_place(out, len);
+    return GB_OK;
+}
+
+/* Open dataset `name`, check its shape and attributes, choose how to read it. */
+static int open_chan(reader *r, const char *name, h5_chan *c)
+{
+    memset(c, 0, sizeof *c);
+    c->dset = -1;
     H5O_info_t oinfo;
     if (H5Oget_info_by_name(r->channels, name, &oinfo, H5P_DEFAULT) < 0 || oinfo.type != H5O_TYPE_DATASET)
         return gb_error_set(GB_EDATA, "'%s': /channels/%s is not a dataset", r->path, name);
-    hid_t dset = H5Dopen2(r->channels, name, H5P_DEFAULT);
-    if (dset < 0)
+    c->dset = H5Dopen2(r->channels, name, H5P_DEFAULT);
+    if (c->dset < 0)
         return gb_error_set(GB_EDATA, "'%s': cannot open channel '%s'", r->path, name);
+    c->info.name = strdup(name);
+    if (c->info.name == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
     size_t n = 0;
-    double rate = 0.0;
     char *unit = NULL;
-    int ppr = 0;
-    double *data = NULL;
-    int rc = check_extent(r, dset, name, &n);
+    int rc = check_extent(r, c->dset, name, &n);
     if (rc == GB_OK)
-        rc = read_channel_attrs(r, dset, name, &rate, &unit, &ppr);
-    if (rc == GB_OK && n > 0) {
-        data = gb_big_alloc(n * sizeof *data);
-        if (data == NULL)
-            rc = gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu samples)", name, n);
+        rc = read_channel_attrs(r, c->dset, name, &c->info.sample_rate, &unit, &c->info.ppr);
+    c->info.unit = unit;
+    c->info.length = n;
+    if (rc != GB_OK)
+        return rc;
+    hsize_t chunk[1] = { 0 };
+    c->direct = direct_layout(c->dset, chunk, &c->elem, &c->shuffle_at, &c->deflate_at);
+    if (!c->direct) {
+        hid_t dcpl = H5Dget_create_plist(c->dset);
+        if (dcpl < 0 || H5Pget_layout(dcpl) != H5D_CHUNKED || H5Pget_chunk(dcpl, 1, chunk) != 1 ||
+            chunk[0] == 0 || chunk[0] > DIRECT_MAX_CHUNK)
+            chunk[0] = PIECE_SAMPLES;
+        if (dcpl >= 0)
+            H5Pclose(dcpl);
+        c->f32 = is_float32(c->dset);
     }
-    /* The file's data lands once, in `data`: our own layout chunk by chunk; other
-     * float32 as floats in its upper half, widened in place; float64 and integers
-     * through HDF5's conversion. */
-    const int direct = rc == GB_OK && n > 0 && read_direct(r, dset, n, data);
-    const int f32 = rc == GB_OK && n > 0 && !direct && is_float32(dset);
-    if (rc == GB_OK && n > 0 && !direct &&
-        H5Dread(dset, f32 ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
-                f32 ? (void *)((float *)(void *)data + n) : (void *)data) < 0) {
+    c->piece = (size_t)chunk[0];
+    return GB_OK;
+}
+
+static int read_piece(reader *r, const h5_chan *c, size_t o, double *out, size_t len)
+{
+    if (c->direct && decode_chunk(r, c, o, out, len))
+        return GB_OK;
+    return read_hyperslab(r, c, o, out, len);
+}
+
+static void close_reader(reader *r)
+{
+    if (r->channels >= 0)
+        H5Gclose(r->channels);
+    if (r->file >= 0)
+        H5Fclose(r->file);
+    r->channels = r->file = -1;
+    H5Eclear2(H5E_DEFAULT);
+}
+
+void gb_io_hdf5_stream_close(gb_h5_stream *s)
+{
+    if (s == NULL)
+        return;
+    gb_io_hdf5_lock();
+    for (size_t i = 0; i < s->n_ch; i++)
+        if (s->ch[i].dset >= 0)
+            H5Dclose(s->ch[i].dset);
+    close_reader(&s->r);
+    gb_io_hdf5_unlock();
+    for (size_t i = 0; i < s->n_ch; i++) {
+        free((char *)s->ch[i].info.name);
+        free((char *)s->ch[i].info.unit);
+    }
+    free(s->ch);
+    for (size_t i = 0; s->r.names != NULL && i < s->r.n_names; i++)
+        free(s->r.names[i]);
+    free(s->r.names);
+    free(s->r.raw);
+    free(s->r.plain);
+    libdeflate_free_decompressor(s->r.inflater);
+    free((char *)s->r.path);
+    free(s);
+}
+
+gb_h5_stream *gb_io_hdf5_stream_open(const char *path, off_t file_size, const gb_read_options *opt)
+{
+    gb_h5_stream *s = calloc(1, sizeof *s);
+    char *owned = strdup(path);
+    if (s == NULL || owned == NULL) {
+        free(s);
+        free(owned);
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    s->r = (reader){ .path = owned, .file_size = file_size, .file = -1, .channels = -1 };
+    reader *r = &s->r;
+    gb_io_hdf5_lock();
+    int rc = GB_OK;
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    /* Strong close: whatever a failed read left open goes with the file. */
+    if (fapl >= 0)
+        H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG);
+    r->file = H5Fopen(path, H5F_ACC_RDONLY, fapl);
+    /* Taken before any other call: a successful call clears the error stack. */
+    if (r->file < 0) {
         h5_msg m;
-        rc = gb_error_set(GB_EDATA, "'%s': cannot read channel '%s': %s", r->path, name,
-                          h5_last_error(&m)[0] ? m.text : "corrupt or truncated data");
+        rc = gb_error_set(GB_EDATA, "cannot read '%s' as HDF5 (truncated or corrupt): %s", path,
+                          h5_last_error(&m)[0] ? m.text : "unknown error");
     }
-    if (rc == GB_OK && f32)
-        widen_in_place(data, n);
-    H5Dclose(dset);
-    if (rc == GB_OK) {
-        rc = gb_recording_add_owned(rec, name, unit, rate, data, n);
-        data = NULL;
-        if (rc == GB_OK)
-            rc = gb_recording_set_ppr(rec, gb_recording_count(rec) - 1, ppr);
-        if (rc != GB_OK)
-            gb_error_prefix("'%s': ", r->path);
+    if (fapl >= 0)
+        H5Pclose(fapl);
+    if (rc == GB_OK)
+        rc = check_root(r);
+    if (rc == GB_OK)
+        rc = list_channels(r);
+    if (rc == GB_OK)
+        rc = gb_io_selection_missing(opt, path, (const char *const *)r->names, r->n_names);
+    if (rc == GB_OK && (s->ch = calloc(r->n_names ? r->n_names : 1, sizeof *s->ch)) == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    for (size_t i = 0; rc == GB_OK && i < r->n_names; i++) {
+        if (gb_io_selected(opt, r->names[i])) {
+            rc = open_chan(r, r->names[i], &s->ch[s->n_ch]);
+            s->n_ch++;
+        }
     }
-    free(data);
-    free(unit);
+    gb_io_hdf5_unlock();
+    if (rc != GB_OK) {
+        gb_io_hdf5_stream_close(s);
+        return NULL;
+    }
+    return s;
+}
+
+size_t gb_io_hdf5_stream_count(const gb_h5_stream *s)
+{
+    return s->n_ch;
+}
+
+const gb_channel *gb_io_hdf5_stream_info(const gb_h5_stream *s, size_t i)
+{
+    return &s->ch[i].info;
+}
+
+size_t gb_io_hdf5_stream_piece(const gb_h5_stream *s, size_t i)
+{
+    return s->ch[i].piece;
+}
+
+int gb_io_hdf5_stream_read(gb_h5_stream *s, size_t i, size_t o, double *out, size_t len)
+{
+    gb_io_hdf5_lock();
+    int rc = read_piece(&s->r, &s->ch[i], o, out, len);
+    gb_io_hdf5_unlock();
     return rc;
+}
+
+int gb_io_hdf5_stream_load(gb_h5_stream *s, size_t i, double **data)
+{
+    const h5_chan *c = &s->ch[i];
+    const size_t n = c->info.length;
+    *data = NULL;
+    if (n == 0)
+        return GB_OK;
+    double *x = gb_big_alloc(n * sizeof *x);
+    if (x == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu samples)", c->info.name, n);
+    int rc = GB_OK;
+    gb_io_hdf5_lock();
+    for (size_t o = 0; rc == GB_OK && o < n; o += c->piece)
+        rc = read_piece(&s->r, c, o, x + o, n - o < c->piece ? n - o : c->piece);
+    gb_io_hdf5_unlock();
+    if (rc != GB_OK) {
+        free(x);
+        return rc;
+    }
+    *data = x;
+    return GB_OK;
 }
 
 static int read_meta(reader *r, gb_recording *rec)
@@ -655,48 +825,30 @@ static int read_meta(reader *r, gb_recording *rec)
 
 gb_recording *gb_io_read_hdf5(const char *path, off_t file_size, const gb_read_options *opt)
 {
-    reader r = { .path = path, .file_size = file_size, .file = -1, .channels = -1 };
-    gb_recording *rec = gb_recording_create();
-    if (rec == NULL)
+    gb_h5_stream *s = gb_io_hdf5_stream_open(path, file_size, opt);
+    if (s == NULL)
         return NULL;
-    gb_io_hdf5_lock();
-    int rc = GB_OK;
-    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
-    /* Strong close: whatever a failed read left open goes with the file. */
-    if (fapl >= 0)
-        H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG);
-    r.file = H5Fopen(path, H5F_ACC_RDONLY, fapl);
-    /* Taken before any other call: a successful call clears the error stack. */
-    if (r.file < 0) {
-        h5_msg m;
-        rc = gb_error_set(GB_EDATA, "cannot read '%s' as HDF5 (truncated or corrupt): %s", path,
-                          h5_last_error(&m)[0] ? m.text : "unknown error");
+    gb_recording *rec = gb_recording_create();
+    int rc = rec != NULL ? GB_OK : gb_error_set(GB_ENOMEM, "out of memory");
+    /* each channel lands once, in its own buffer, handed to the recording */
+    for (size_t i = 0; rc == GB_OK && i < s->n_ch; i++) {
+        const gb_channel *c = &s->ch[i].info;
+        double *data = NULL;
+        rc = gb_io_hdf5_stream_load(s, i, &data);
+        if (rc == GB_OK) {
+            rc = gb_recording_add_owned(rec, c->name, c->unit, c->sample_rate, data, c->length);
+            if (rc == GB_OK)
+                rc = gb_recording_set_ppr(rec, gb_recording_count(rec) - 1, c->ppr);
+            if (rc != GB_OK)
+                gb_error_prefix("'%s': ", path);
+        }
     }
-    if (fapl >= 0)
-        H5Pclose(fapl);
-    if (rc == GB_OK)
-        rc = check_root(&r);
-    if (rc == GB_OK)
-        rc = list_channels(&r);
-    if (rc == GB_OK)
-        rc = gb_io_selection_missing(opt, path, (const char *const *)r.names, r.n_names);
-    for (size_t i = 0; rc == GB_OK && i < r.n_names; i++)
-        if (gb_io_selected(opt, r.names[i]))
-            rc = read_channel(&r, rec, r.names[i]);
-    if (rc == GB_OK)
-        rc = read_meta(&r, rec);
-    if (r.channels >= 0)
-        H5Gclose(r.channels);
-    if (r.file >= 0 && H5Fclose(r.file) < 0 && rc == GB_OK)
-        rc = gb_error_set(GB_EIO, "cannot close '%s'", path);
-    H5Eclear2(H5E_DEFAULT);
-    gb_io_hdf5_unlock();
-    for (size_t i = 0; r.names != NULL && i < r.n_names; i++)
-        free(r.names[i]);
-    free(r.names);
-    free(r.raw);
-    free(r.plain);
-    libdeflate_free_decompressor(r.inflater);
+    if (rc == GB_OK) {
+        gb_io_hdf5_lock();
+        rc = read_meta(&s->r, rec);
+        gb_io_hdf5_unlock();
+    }
+    gb_io_hdf5_stream_close(s);
     if (rc != GB_OK) {
         gb_recording_destroy(rec);
         return NULL;

@@ -15,6 +15,25 @@ gb_recording *gb_io_read_hdf5(const char *path, off_t file_size, const gb_read_o
 gb_recording *gb_io_read_sndfile(const char *path, off_t file_size, const gb_read_options *opt);
 gb_recording *gb_io_read_csv(const char *path, off_t file_size, const gb_read_options *opt);
 
+/* An HDF5 recording open for reading channel by channel (src/io/recording_hdf5.c): the
+ * root, /channels and every selected channel's shape and attributes checked at open
+ * (the same errors as gb_io_read_hdf5), its data read later, piece by piece. Each call
+ * takes the HDF5 lock itself; one thread at a time per stream. */
+typedef struct gb_h5_stream gb_h5_stream;
+gb_h5_stream *gb_io_hdf5_stream_open(const char *path, off_t file_size, const gb_read_options *opt);
+void gb_io_hdf5_stream_close(gb_h5_stream *s);
+/* The selected channels, in storage order; info i has data NULL. */
+size_t gb_io_hdf5_stream_count(const gb_h5_stream *s);
+const gb_channel *gb_io_hdf5_stream_info(const gb_h5_stream *s, size_t i);
+/* Samples per piece of channel i (its chunk size, or 65536): pieces start at multiples. */
+size_t gb_io_hdf5_stream_piece(const gb_h5_stream *s, size_t i);
+/* out[len] = samples [o, o + len) of channel i, o a multiple of the piece size and len
+ * = min(piece, length - o). GB_EDATA (naming the file and channel) on a read error. */
+int gb_io_hdf5_stream_read(gb_h5_stream *s, size_t i, size_t o, double *out, size_t len);
+/* The whole channel i into a new buffer (gb_big_alloc; the caller frees it; NULL for
+ * an empty channel). */
+int gb_io_hdf5_stream_load(gb_h5_stream *s, size_t i, double **data);
+
 int gb_io_write_hdf5(const gb_recording *rec, const char *path, int float32, int deflate_level);
 int gb_io_write_csv(const gb_recording *rec, const char *path);
 
