@@ -141,41 +141,9 @@ int angle_check_output(const char *cmd, const angle_args *a)
 }
 
 int angle_run_chain(const char *cmd, const angle_args *a, int keep_angle_signals,
-                    gb_recording **rec_out, gb_chain_result **res_out)
+                    gb_chain_result **res_out)
 {
-    *rec_out = NULL;
     *res_out = NULL;
-    /* load the tach and the requested channels only */
-    const char **load = NULL;
-    size_t n_load = 0;
-    if (a->channels != NULL) {
-        load = malloc((a->n_channels + 1) * sizeof *load);
-        if (load == NULL)
-            return cli_fail(cmd, GB_ENOMEM, "out of memory");
-        load[n_load++] = a->tach;
-        for (size_t i = 0; i < a->n_channels; i++) {
-            int dup = 0;
-            for (size_t k = 0; k < n_load; k++)
-                dup |= strcmp(load[k], a->channels[i]) == 0;
-            if (!dup)
-                load[n_load++] = a->channels[i];
-        }
-    }
-    int rc = 0;
-    gb_recording *rec = cli_read_recording(cmd, a->rec, a->names, load, n_load, &rc);
-    free(load);
-    if (rec == NULL)
-        return rc;
-    gb_channel tch;
-    if (gb_recording_get(rec, a->tach, &tch) != GB_OK) {
-        rc = cli_fail(cmd, gb_error_code(), NULL);
-        gb_recording_destroy(rec);
-        return rc;
-    }
-    if (a->ppr == 0 && tch.ppr == 0) {
-        gb_recording_destroy(rec);
-        return cli_usage(cmd, "tach channel '%s' has no ppr attribute: give --ppr N", a->tach);
-    }
     gb_chain_options opt;
     gb_chain_options_init(&opt);
     opt.tach = a->tach;
@@ -189,11 +157,15 @@ int angle_run_chain(const char *cmd, const angle_args *a, int keep_angle_signals
     opt.channels = (const char *const *)a->channels;
     opt.n_channels = a->n_channels;
     opt.keep_angle_signals = keep_angle_signals;
-    gb_chain_result *res = gb_chain_run(rec, &opt);
+    /* straight from the file: only the tach and the channels processed are read, an
+     * HDF5 recording's channels a chunk at a time */
+    const gb_read_options ro = { .format = GB_FORMAT_AUTO, .names = a->names };
+    gb_chain_result *res = gb_chain_run_file(a->rec, &ro, &opt);
     if (res == NULL) {
-        rc = cli_fail(cmd, gb_error_code(), NULL);
-        gb_recording_destroy(rec);
-        return rc;
+        /* the library's "give the pulses per revolution" is --ppr here */
+        if (a->ppr == 0 && gb_error_code() == GB_EINVAL && strstr(gb_error_message(), "has no ppr attribute"))
+            return cli_usage(cmd, "tach channel '%s' has no ppr attribute: give --ppr N", a->tach);
+        return cli_fail(cmd, gb_error_code(), NULL);
     }
     const gb_pulse_report *pr = gb_tach_report(res->tach);
     if (pr != NULL && (pr->missing > 0 || pr->extra > 0))
@@ -203,7 +175,6 @@ int angle_run_chain(const char *cmd, const angle_args *a, int keep_angle_signals
         fprintf(stderr, "gearbench %s: tach '%s': tape geometry estimated from this recording; it "
                         "removes everything synchronous with this shaft from its own angle\n",
                 cmd, a->tach);
-    *rec_out = rec;
     *res_out = res;
     return 0;
 }

@@ -35,10 +35,10 @@ typedef struct angle_args {
 int angle_parse(const char *cmd, int argc, char **argv, unsigned allowed, angle_args *a);
 void angle_args_free(angle_args *a);
 
-/* Read a->rec (only the tach and the --channels when given) and run the chain.
- * 0 and *rec, *res on success; else the exit code (printed). */
+/* Run the chain on the file a->rec (gb_chain_run_file: only the tach and the channels
+ * processed are read). 0 and *res on success; else the exit code (printed). */
 int angle_run_chain(const char *cmd, const angle_args *a, int keep_angle_signals,
-                    gb_recording **rec, gb_chain_result **res);
+                    gb_chain_result **res);
 
 /* Refuse an -o that names the input file itself (64, printed), else 0. */
 int angle_check_output(const char *cmd, const angle_args *a);

@@ -159,10 +159,9 @@ static int from_angle_domain(const angle_args *a, gb_recording **rec_out, spectr
     return 0;
 }
 
-static int from_time_domain(const angle_args *a, gb_recording **rec_out, gb_chain_result **res_out,
-                            spectrum **out, size_t *n_out)
+static int from_time_domain(const angle_args *a, gb_chain_result **res_out, spectrum **out, size_t *n_out)
 {
-    int rc = angle_run_chain("orders", a, 0, rec_out, res_out);
+    int rc = angle_run_chain("orders", a, 0, res_out);
     if (rc != 0)
         return rc;
     const gb_chain_result *res = *res_out;
@@ -248,7 +247,7 @@ static int run_orders(int argc, char **argv)
     gb_chain_result *res = NULL;
     spectrum *sp = NULL;
     size_t n = 0;
-    rc = a.tach != NULL ? from_time_domain(&a, &rec, &res, &sp, &n) : from_angle_domain(&a, &rec, &sp, &n);
+    rc = a.tach != NULL ? from_time_domain(&a, &res, &sp, &n) : from_angle_domain(&a, &rec, &sp, &n);
     if (rc == 0) {
         if (a.json) {
             rc = cli_print_json("orders", orders_json(&a, sp, n));

@@ -63,18 +63,15 @@ static int run_resample(int argc, char **argv)
         angle_args_free(&a);
         return rc;
     }
-    gb_recording *rec = NULL;
     gb_chain_result *res = NULL;
-    rc = angle_run_chain("resample", &a, 1, &rec, &res);
+    rc = angle_run_chain("resample", &a, 1, &res);
     if (rc == 0) {
         const size_t n = res->revolutions * res->samples_per_rev;
         const double rate = (double)res->samples_per_rev;
         gb_recording *out = gb_recording_create();
         int lr = out == NULL ? GB_ENOMEM : angle_set_meta(out, res, a.tach);
         for (size_t i = 0; lr == GB_OK && i < res->n_channels; i++) {
-            gb_channel ch;
-            gb_recording_get(rec, res->channels[i].name, &ch);
-            lr = gb_recording_add(out, res->channels[i].name, ch.unit, rate, res->channels[i].angle, n);
+            lr = gb_recording_add(out, res->channels[i].name, res->channels[i].unit, rate, res->channels[i].angle, n);
         }
         if (lr == GB_OK && gb_recording_find(out, "time_at_angle_s") < 0)
             lr = gb_recording_add(out, "time_at_angle_s", "s", rate, res->t_query, n);
@@ -106,7 +103,6 @@ static int run_resample(int argc, char **argv)
         }
     }
     gb_chain_result_destroy(res);
-    gb_recording_destroy(rec);
     angle_args_free(&a);
     return rc;
 }

@@ -143,16 +143,13 @@ static int run_tsa(int argc, char **argv)
         angle_args_free(&a);
         return rc;
     }
-    gb_recording *rec = NULL;
     gb_chain_result *res = NULL;
-    rc = angle_run_chain("tsa", &a, 0, &rec, &res);
+    rc = angle_run_chain("tsa", &a, 0, &res);
     if (rc == 0 && a.output != NULL) {
         gb_recording *out = gb_recording_create();
         int lr = out == NULL ? GB_ENOMEM : angle_set_meta(out, res, a.tach);
         for (size_t i = 0; lr == GB_OK && i < res->n_channels; i++) {
-            gb_channel ch;
-            gb_recording_get(rec, res->channels[i].name, &ch);
-            lr = gb_recording_add(out, res->channels[i].name, ch.unit, (double)res->samples_per_rev,
+            lr = gb_recording_add(out, res->channels[i].name, res->channels[i].unit, (double)res->samples_per_rev,
                                   res->channels[i].tsa, res->samples_per_rev);
         }
         rc = lr != GB_OK ? cli_fail("tsa", lr, NULL) : angle_write("tsa", &a, out);
@@ -167,7 +164,6 @@ static int run_tsa(int argc, char **argv)
         }
     }
     gb_chain_result_destroy(res);
-    gb_recording_destroy(rec);
     angle_args_free(&a);
     return rc;
 }

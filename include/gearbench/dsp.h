@@ -138,6 +138,7 @@ void gb_chain_options_init(gb_chain_options *opt);
 
 typedef struct gb_chain_channel {
     char *name;
+    char *unit;         /* the channel's unit, "" when unknown */
     double *tsa;        /* [S] */
     double *orders;     /* [S/2] */
     double index;       /* orders[mesh_order] */
@@ -169,6 +170,18 @@ typedef struct gb_chain_result {
  * (GB_EINVAL). NULL on error. Thread-safe (FFTW planning is serialised inside the
  * library), so several chains may run at once. */
 gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *opt);
+/* The same chain straight from a recording file, reading only what it needs: the same
+ * result, to the bit, as gb_recording_read + gb_chain_run, and the same errors. An HDF5
+ * recording's channels are never held whole in memory except the tach's: the others
+ * are read forward a chunk at a time (inflated into a window of about one chunk per
+ * channel) as the resampler reaches them, and channels the chain does not use are not
+ * read at all. So an hour at 25.6 kHz needs the tach (737 MB as doubles) and a few MB,
+ * not the whole recording (5.9 GB for 8 channels). Other formats are read whole (with
+ * only the named channels, when opt->channels names them). `ropt` (may be NULL): the
+ * format and audio channel names; its channel selection must be NULL (GB_EINVAL): the
+ * channels follow from `opt`. Errors: gb_recording_read's and gb_chain_run's. */
+gb_chain_result *gb_chain_run_file(const char *path, const gb_read_options *ropt,
+                                   const gb_chain_options *opt);
 void gb_chain_result_destroy(gb_chain_result *res);
 
 #ifdef __cplusplus

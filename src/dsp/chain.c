@@ -4,6 +4,8 @@
  * runs on bench and model recordings, which is what makes checks 1 and 2 fair. */
 #include "gearbench/dsp.h"
 #include "gearbench/error.h"
+#include "dsp_internal.h"
+#include "io/recording_stream.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -29,6 +31,7 @@ void gb_chain_result_destroy(gb_chain_result *res)
     if (res->channels != NULL) {
         for (size_t i = 0; i < res->n_channels; i++) {
             free(res->channels[i].name);
+            free(res->channels[i].unit);
             free(res->channels[i].tsa);
             free(res->channels[i].orders);
             free(res->channels[i].angle);
@@ -47,10 +50,10 @@ typedef struct rs_slot {
 
 /* The channel indices to process: the requested ones (each must exist, once), or
  * every channel with ppr 0 that is not the tach. */
-static int select_channels(const gb_recording *rec, const gb_chain_options *opt, int tach_index,
+static int select_channels(const gb_recording_stream *in, const gb_chain_options *opt, int tach_index,
                            size_t **out, size_t *count)
 {
-    size_t total = gb_recording_count(rec);
+    size_t total = gb_recording_stream_count(in);
     size_t cap = opt->channels != NULL ? opt->n_channels : total;
     size_t *idx = malloc((cap > 0 ? cap : 1) * sizeof *idx);
     if (idx == NULL)
@@ -60,12 +63,12 @@ static int select_channels(const gb_recording *rec, const gb_chain_options *opt,
         for (size_t i = 0; i < opt->n_channels; i++) {
             gb_channel ch;
             int rc = opt->channels[i] == NULL ? gb_error_set(GB_EINVAL, "chain: NULL channel name")
-                                               : gb_recording_get(rec, opt->channels[i], &ch);
+                                               : gb_recording_stream_get(in, opt->channels[i], &ch);
             if (rc != GB_OK) {
                 free(idx);
                 return rc;
             }
-            int j = gb_recording_find(rec, opt->channels[i]);
+            int j = gb_recording_stream_find(in, opt->channels[i]);
             for (size_t p = 0; p < k; p++) {
                 if (idx[p] == (size_t)j) {
                     free(idx);
@@ -77,7 +80,7 @@ static int select_channels(const gb_recording *rec, const gb_chain_options *opt,
     } else {
         for (size_t i = 0; i < total; i++) {
             gb_channel ch;
-            if (gb_recording_channel(rec, i, &ch) != GB_OK) {
+            if (gb_recording_stream_channel(in, i, &ch) != GB_OK) {
                 free(idx);
                 return gb_error_code();
             }
@@ -90,46 +93,45 @@ static int select_channels(const gb_recording *rec, const gb_chain_options *opt,
     return GB_OK;
 }
 
-/* The TSAs of the selected channels, each slot's channels resampled together (the
- * TSA summed as it is resampled); a NaN/Inf names its channel. */
-static int resample_slots(const gb_recording *rec, const size_t *sel, size_t nsel,
+/* The selected channels through their slots' resamplers, each slot's channels
+ * together (their sources read forward, block by block): the TSAs (S > 0, summed as
+ * they are resampled) or the angle-domain signals (S = 0). A NaN/Inf or a read error
+ * names its channel. */
+static int resample_slots(gb_recording_stream *in, const size_t *sel, size_t nsel,
                           const rs_slot *slots, size_t nslots, const size_t *slot_of, size_t S,
                           gb_chain_channel *out)
 {
-    const double **x = malloc((nsel > 0 ? nsel : 1) * sizeof *x);
-    double **tsa = malloc((nsel > 0 ? nsel : 1) * sizeof *tsa);
+    gb_sample_source *src = malloc((nsel > 0 ? nsel : 1) * sizeof *src);
+    double **y = malloc((nsel > 0 ? nsel : 1) * sizeof *y);
     size_t *who = malloc((nsel > 0 ? nsel : 1) * sizeof *who);
     int rc = GB_OK;
-    if (x == NULL || tsa == NULL || who == NULL)
+    if (src == NULL || y == NULL || who == NULL)
         rc = gb_error_set(GB_ENOMEM, "out of memory");
     for (size_t k = 0; k < nslots && rc == GB_OK; k++) {
         size_t m = 0;
-        for (size_t i = 0; i < nsel; i++) {
+        for (size_t i = 0; i < nsel && rc == GB_OK; i++) {
             if (slot_of[i] != k)
                 continue;
-            gb_channel ch;
-            gb_recording_channel(rec, sel[i], &ch);
-            x[m] = ch.data;
-            tsa[m] = out[i].tsa;
+            rc = gb_recording_stream_source(in, sel[i], &src[m]);
+            y[m] = S > 0 ? out[i].tsa : out[i].angle;
             who[m++] = i;
         }
         size_t failed = 0;
-        rc = gb_resampler_execute_tsa_many(slots[k].rs, x, m, S, tsa, &failed);
-        if (rc == GB_EDATA)
+        if (rc == GB_OK)
+            rc = gb_resampler_run_sources(slots[k].rs, src, m, S, y, &failed);
+        if (rc != GB_OK && failed < m)
             gb_error_prefix("channel '%s': ", out[who[failed]].name);
     }
-    free(x);
-    free(tsa);
+    free(src);
+    free(y);
     free(who);
     return rc;
 }
 
-gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *opt)
+/* The chain on the channels of `in` (a recording in memory or a file read channel by
+ * channel): gb_chain_run and gb_chain_run_file. */
+static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_options *opt)
 {
-    if (rec == NULL || opt == NULL) {
-        gb_error_set(GB_EINVAL, "chain: NULL argument");
-        return NULL;
-    }
     if (opt->tach == NULL || opt->tach[0] == '\0') {
         gb_error_set(GB_EINVAL, "chain: no reference tach channel given");
         return NULL;
@@ -145,9 +147,9 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
         return NULL;
     }
     gb_channel tch;
-    if (gb_recording_get(rec, opt->tach, &tch) != GB_OK)
+    if (gb_recording_stream_get(in, opt->tach, &tch) != GB_OK)
         return NULL;
-    int tach_index = gb_recording_find(rec, opt->tach);
+    int tach_index = gb_recording_stream_find(in, opt->tach);
     gb_tach_options topt = opt->tach_opt;
     if (topt.ppr <= 0)
         topt.ppr = tch.ppr;
@@ -158,7 +160,7 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
     }
 
     size_t *sel = NULL, nsel = 0;
-    if (select_channels(rec, opt, tach_index, &sel, &nsel) != GB_OK)
+    if (select_channels(in, opt, tach_index, &sel, &nsel) != GB_OK)
         return NULL;
     gb_chain_result *res = calloc(1, sizeof *res);
     rs_slot *slots = calloc(nsel > 0 ? nsel : 1, sizeof *slots);
@@ -172,7 +174,10 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
     }
     res->samples_per_rev = S;
     res->mesh_order = opt->mesh_order;
-    res->tach = gb_tach_from_pulses(tch.data, tch.length, tch.sample_rate, &topt);
+    const double *tach_data = gb_recording_stream_load(in, (size_t)tach_index);
+    if (tach_data == NULL && tch.length > 0)
+        goto done;
+    res->tach = gb_tach_from_pulses(tach_data, tch.length, tch.sample_rate, &topt);
     if (res->tach == NULL) {
         gb_error_prefix("tach channel '%s': ", tch.name);
         goto done;
@@ -198,7 +203,7 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
     double margin = 0.0, t_end = INFINITY;
     for (size_t i = 0; i < nsel; i++) {
         gb_channel ch;
-        gb_recording_channel(rec, sel[i], &ch);
+        gb_recording_stream_channel(in, sel[i], &ch);
         double mg = gb_resampler_margin(ch.sample_rate, cutoff);
         if (isnan(mg))
             goto done;
@@ -244,15 +249,16 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
     }
     for (size_t i = 0; i < nsel; i++) {
         gb_channel ch;
-        gb_recording_channel(rec, sel[i], &ch);
+        gb_recording_stream_channel(in, sel[i], &ch);
         gb_chain_channel *cc = &res->channels[i];
         res->n_channels = i + 1;
         cc->name = strdup(ch.name);
+        cc->unit = strdup(ch.unit != NULL ? ch.unit : "");
         cc->tsa = malloc(S * sizeof *cc->tsa);
         cc->orders = malloc(S / 2 * sizeof *cc->orders);
         if (opt->keep_angle_signals)
             cc->angle = malloc(n_out * sizeof *cc->angle);
-        if (cc->name == NULL || cc->tsa == NULL || cc->orders == NULL ||
+        if (cc->name == NULL || cc->unit == NULL || cc->tsa == NULL || cc->orders == NULL ||
             (opt->keep_angle_signals && cc->angle == NULL)) {
             gb_error_set(GB_ENOMEM, "out of memory");
             goto done;
@@ -270,19 +276,15 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
         }
         slot_of[i] = k;
     }
-    if (opt->keep_angle_signals) {
-        for (size_t i = 0; i < nsel; i++) {
-            gb_channel ch;
-            gb_recording_channel(rec, sel[i], &ch);
-            gb_chain_channel *cc = &res->channels[i];
-            if (gb_resampler_execute(slots[slot_of[i]].rs, ch.data, cc->angle) != GB_OK ||
-                gb_tsa_compute(cc->angle, revs, S, cc->tsa) != GB_OK) {
-                gb_error_prefix("channel '%s': ", ch.name);
-                goto done;
-            }
-        }
-    } else if (resample_slots(rec, sel, nsel, slots, nslots, slot_of, S, res->channels) != GB_OK) {
+    if (resample_slots(in, sel, nsel, slots, nslots, slot_of, opt->keep_angle_signals ? 0 : S,
+                       res->channels) != GB_OK)
         goto done;
+    for (size_t i = 0; i < nsel && opt->keep_angle_signals; i++) {
+        gb_chain_channel *cc = &res->channels[i];
+        if (gb_tsa_compute(cc->angle, revs, S, cc->tsa) != GB_OK) {
+            gb_error_prefix("channel '%s': ", cc->name);
+            goto done;
+        }
     }
     for (size_t i = 0; i < nsel; i++) {
         gb_chain_channel *cc = &res->channels[i];
@@ -306,5 +308,57 @@ done:
         gb_chain_result_destroy(res);
         return NULL;
     }
+    return res;
+}
+
+gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *opt)
+{
+    if (rec == NULL || opt == NULL) {
+        gb_error_set(GB_EINVAL, "chain: NULL argument");
+        return NULL;
+    }
+    gb_recording_stream *in = gb_recording_stream_wrap(rec);
+    gb_chain_result *res = in != NULL ? run_chain(in, opt) : NULL;
+    gb_recording_stream_close(in);
+    return res;
+}
+
+gb_chain_result *gb_chain_run_file(const char *path, const gb_read_options *ropt,
+                                   const gb_chain_options *opt)
+{
+    if (path == NULL || opt == NULL) {
+        gb_error_set(GB_EINVAL, "chain: NULL argument");
+        return NULL;
+    }
+    if (ropt != NULL && ropt->channels != NULL) {
+        gb_error_set(GB_EINVAL, "chain: the channels to read follow from the chain's options");
+        return NULL;
+    }
+    gb_read_options ro = { 0 };
+    if (ropt != NULL)
+        ro = *ropt;
+    /* named channels: read the tach and those only (an absent one fails as the read's
+     * selection would); else every channel's description, the data as needed */
+    const char **load = NULL;
+    if (opt->channels != NULL && opt->tach != NULL) {
+        load = malloc((opt->n_channels + 1) * sizeof *load);
+        if (load == NULL) {
+            gb_error_set(GB_ENOMEM, "out of memory");
+            return NULL;
+        }
+        load[ro.n_channels++] = opt->tach;
+        for (size_t i = 0; i < opt->n_channels; i++) {
+            int dup = opt->channels[i] == NULL;
+            for (size_t k = 0; k < ro.n_channels && !dup; k++)
+                dup = strcmp(load[k], opt->channels[i]) == 0;
+            if (!dup)
+                load[ro.n_channels++] = opt->channels[i];
+        }
+        ro.channels = load;
+    }
+    gb_recording_stream *in = gb_recording_stream_open(path, &ro);
+    free(load);
+    gb_chain_result *res = in != NULL ? run_chain(in, opt) : NULL;
+    gb_recording_stream_close(in);
     return res;
 }

@@ -123,21 +123,27 @@ int gb_recording_detect(const char *path, gb_format *format)
     return detect(path, size, format);
 }
 
+int gb_io_read_prepare(const char *path, const gb_read_options *opt, off_t *size, gb_format *format)
+{
+    if (check_input(path, size) != GB_OK)
+        return gb_error_code();
+    if (gb_io_selection_check(opt) != GB_OK)
+        return gb_error_code();
+    *format = opt ? opt->format : GB_FORMAT_AUTO;
+    if (*format == GB_FORMAT_AUTO && detect(path, *size, format) != GB_OK)
+        return gb_error_code();
+    if (opt != NULL && opt->names != NULL && *format != GB_FORMAT_SNDFILE)
+        return gb_error_set(GB_EINVAL, "channel names can only be given for audio files; '%s' is %s",
+                            path, *format == GB_FORMAT_HDF5 ? "HDF5" : "CSV");
+    return GB_OK;
+}
+
 gb_recording *gb_recording_read(const char *path, const gb_read_options *opt)
 {
     off_t size;
-    if (check_input(path, &size) != GB_OK)
+    gb_format format = GB_FORMAT_AUTO;
+    if (gb_io_read_prepare(path, opt, &size, &format) != GB_OK)
         return NULL;
-    if (gb_io_selection_check(opt) != GB_OK)
-        return NULL;
-    gb_format format = opt ? opt->format : GB_FORMAT_AUTO;
-    if (format == GB_FORMAT_AUTO && detect(path, size, &format) != GB_OK)
-        return NULL;
-    if (opt != NULL && opt->names != NULL && format != GB_FORMAT_SNDFILE) {
-        gb_error_set(GB_EINVAL, "channel names can only be given for audio files; '%s' is %s",
-                     path, format == GB_FORMAT_HDF5 ? "HDF5" : "CSV");
-        return NULL;
-    }
     gb_recording *rec = NULL;
     switch (format) {
     case GB_FORMAT_HDF5: rec = gb_io_read_hdf5(path, size, opt); break;

@@ -186,9 +186,9 @@ typedef struct reader {
     char **names;        /* every dataset name under /channels, in storage order */
     size_t n_names;
     H5_index_t order;    /* creation order when the writer tracked it, else by name */
-    /* the direct chunk path's buffers, reused from channel to channel */
-    unsigned char *raw, *plain;
-    size_t raw_cap, plain_cap;
+    /* the direct chunk path's buffer of stored (deflated) bytes, for every channel */
+    unsigned char *raw;
+    size_t raw_cap;
     struct libdeflate_decompressor *inflater;
 } reader;
 
@@ -461,13 +461,13 @@ static int direct_layout(hid_t dset, hsize_t *chunk, size_t *elem, int *shuffle_
     return ok;
 }
 
-/* out[len] from a chunk of c LE values of `elem` bytes (4: float, 8: double),
- * byte-shuffled (byte plane b of value i at bytes[b * c + i]) or not */
+/* out[len] = values [first, first + len) of a chunk of c LE values of `elem` bytes (4:
+ * float, 8: double), byte-shuffled (byte plane b of value i at bytes[b * c + i]) or not */
 static void chunk_to_double(const unsigned char *bytes, size_t c, size_t elem, int shuffled,
-                            double *out, size_t len)
+                            size_t first, double *out, size_t len)
 {
     if (elem == 4 && shuffled) {
-        const unsigned char *b0 = bytes, *b1 = bytes + c, *b2 = bytes + 2 * c, *b3 = bytes + 3 * c;
+        const unsigned char *b0 = bytes + first, *b1 = b0 + c, *b2 = b0 + 2 * c, *b3 = b0 + 3 * c;
         for (size_t i = 0; i < len; i++) {
             uint32_t u = (uint32_t)b0[i] | (uint32_t)b1[i] << 8 | (uint32_t)b2[i] << 16 |
                          (uint32_t)b3[i] << 24;
@@ -478,13 +478,12 @@ static void chunk_to_double(const unsigned char *bytes, size_t c, size_t elem, i
     } else if (elem == 4) {
         for (size_t i = 0; i < len; i++) {
             float f;
-            memcpy(&f, bytes + 4 * i, sizeof f);
+            memcpy(&f, bytes + 4 * (first + i), sizeof f);
             out[i] = (double)f;
         }
     } else if (shuffled) {
-        const unsigned char *b0 = bytes, *b1 = bytes + c, *b2 = bytes + 2 * c, *b3 = bytes + 3 * c;
-        const unsigned char *b4 = bytes + 4 * c, *b5 = bytes + 5 * c, *b6 = bytes + 6 * c,
-                            *b7 = bytes + 7 * c;
+        const unsigned char *b0 = bytes + first, *b1 = b0 + c, *b2 = b0 + 2 * c, *b3 = b0 + 3 * c;
+        const unsigned char *b4 = b0 + 4 * c, *b5 = b0 + 5 * c, *b6 = b0 + 6 * c, *b7 = b0 + 7 * c;
         for (size_t i = 0; i < len; i++) {
             uint64_t u = (uint64_t)b0[i] | (uint64_t)b1[i] << 8 | (uint64_t)b2[i] << 16 |
                          (uint64_t)b3[i] << 24 | (uint64_t)b4[i] << 32 | (uint64_t)b5[i] << 40 |
@@ -492,27 +491,35 @@ static void chunk_to_double(const unsigned char *bytes, size_t c, size_t elem, i
             memcpy(out + i, &u, sizeof u);
         }
     } else {
-        memcpy(out, bytes, len * sizeof *out);
+        memcpy(out, bytes + 8 * first, len * sizeof *out);
     }
 }
 
-/* ---- one channel, piece by piece ----
- * A channel is read in pieces of its chunk size (PIECE_SAMPLES when it is not chunked):
- * our own layout chunk by chunk through libdeflate, anything else (and any chunk the
- * direct path does not take) by an H5Dread of the piece's hyperslab, float32 as floats
- * in the upper half of the piece's buffer, then widened in place. The whole-recording
- * read and the chain's stream (gb_io_hdf5_stream_*) share it. */
+/* ---- one channel, range by range ----
+ * Any range of a channel is read chunk by chunk: in our own layout a chunk is undone
+ * here (H5Dread_chunk, libdeflate, unshuffle) and kept, so that the next ranges inside
+ * it cost a conversion only; anything else (and any chunk the direct path refuses)
+ * by an H5Dread of the range's hyperslab, float32 as floats in the upper half of the
+ * range's buffer, then widened in place. The whole-recording read and the chain's
+ * stream (gb_io_hdf5_stream_*) share it. A dataset that is not chunked is read in
+ * pieces of PIECE_SAMPLES. */
 
 enum { PIECE_SAMPLES = 65536 };
 
 typedef struct h5_chan {
     gb_channel info;       /* name, unit (owned), rate, ppr, length; data NULL */
     hid_t dset;            /* open until the stream closes */
-    size_t piece;          /* samples per piece */
+    size_t piece;          /* samples per chunk (PIECE_SAMPLES when not chunked) */
     int direct;            /* chunks undone here: direct_layout */
     size_t elem;           /* direct: 4 (float32) or 8 (float64) bytes */
     int shuffle_at, deflate_at;
     int f32;               /* H5Dread: native float, read as floats and widened */
+    /* direct: the last chunk undone, its plain bytes (elem * piece), kept for the next
+     * reads inside it; the chunk the direct path refused, left to H5Dread */
+    unsigned char *plain;
+    size_t plain_k;        /* chunk index held in plain, SIZE_MAX: none */
+    int plain_shuffled;
+    size_t refused_k;      /* SIZE_MAX: none */
 } h5_chan;
 
 struct gb_h5_stream {
@@ -521,43 +528,53 @@ struct gb_h5_stream {
     size_t n_ch;
 };
 
-/* 1 when chunk `o` (a multiple of c->piece) was decoded into out[len], 0 to leave it to
- * H5Dread. */
-static int decode_chunk(reader *r, const h5_chan *c, size_t o, double *out, size_t len)
+/* Chunk k of a direct channel undone into c->plain: 1, or 0 to leave it to H5Dread. */
+static int decode_chunk(reader *r, h5_chan *c, size_t k)
 {
 #if H5_VERSION_GE(1, 10, 3)
     const size_t plain_bytes = c->elem * c->piece;
-    if (!grow_buf(&r->plain, &r->plain_cap, plain_bytes))
+    c->plain_k = SIZE_MAX;
+    if (c->plain == NULL && (c->plain = malloc(plain_bytes)) == NULL)
         return 0;
     if (c->deflate_at >= 0 && r->inflater == NULL && (r->inflater = libdeflate_alloc_decompressor()) == NULL)
         return 0;
-    hsize_t off[1] = { (hsize_t)o }, stored = 0;
+    hsize_t off[1] = { (hsize_t)(k * c->piece) }, stored = 0;
     uint32_t mask = 0;
     /* a stored chunk larger than the file, or than deflate could have expanded it, is
      * not ours to trust: H5Dread will judge it */
     if (H5Dget_chunk_storage_size(c->dset, off, &stored) < 0 || stored == 0 ||
-        stored > (hsize_t)r->file_size || stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024 ||
-        !grow_buf(&r->raw, &r->raw_cap, (size_t)stored) ||
-        H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask, r->raw) < 0)
+        stored > (hsize_t)r->file_size || stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024)
         return 0;
-    const unsigned char *bytes = r->raw;
-    size_t have = (size_t)stored;
-    if (c->deflate_at >= 0 && !(mask & (1u << c->deflate_at))) {
-        /* HDF5's deflate filter stores zlib streams (header, adler32 trailer) */
-        size_t got = 0;
-        if (libdeflate_zlib_decompress(r->inflater, r->raw, (size_t)stored, r->plain, plain_bytes,
-                                       &got) != LIBDEFLATE_SUCCESS)
+    /* without deflate in the pipeline a chunk lands in plain directly */
+    unsigned char *dst = c->plain;
+    if (c->deflate_at >= 0) {
+        if (!grow_buf(&r->raw, &r->raw_cap, (size_t)stored))
             return 0;
-        bytes = r->plain;
-        have = got;
-    }
-    if (have != plain_bytes)
+        dst = r->raw;
+    } else if (stored != plain_bytes) {
         return 0;
-    chunk_to_double(bytes, c->piece, c->elem, c->shuffle_at >= 0 && !(mask & (1u << c->shuffle_at)),
-                    out, len);
+    }
+    if (H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask, dst) < 0)
+        return 0;
+    if (dst == r->raw) {
+        if (!(mask & (1u << c->deflate_at))) {
+            /* HDF5's deflate filter stores zlib streams (header, adler32 trailer) */
+            size_t got = 0;
+            if (libdeflate_zlib_decompress(r->inflater, r->raw, (size_t)stored, c->plain, plain_bytes,
+                                           &got) != LIBDEFLATE_SUCCESS || got != plain_bytes)
+                return 0;
+        } else {
+            /* the writer skipped the filter for this chunk: stored as it is */
+            if (stored != plain_bytes)
+                return 0;
+            memcpy(c->plain, r->raw, plain_bytes);
+        }
+    }
+    c->plain_k = k;
+    c->plain_shuffled = c->shuffle_at >= 0 && !(mask & (1u << c->shuffle_at));
     return 1;
 #else
-    (void)r; (void)c; (void)o; (void)out; (void)len;
+    (void)r; (void)c; (void)k;
     return 0;
 #endif
 }
@@ -622,14 +639,31 @@ static int open_chan(reader *r, const char *name, h5_chan *c)
         c->f32 = is_float32(c->dset);
     }
     c->piece = (size_t)chunk[0];
+    c->plain_k = c->refused_k = SIZE_MAX;
     return GB_OK;
 }
 
-static int read_piece(reader *r, const h5_chan *c, size_t o, double *out, size_t len)
+/* out[len] = samples [o, o + len) of the channel, chunk by chunk: from the chunk held
+ * undone (decoding it first when it is another), or by H5Dread. */
+static int read_range(reader *r, h5_chan *c, size_t o, double *out, size_t len)
 {
-    if (c->direct && decode_chunk(r, c, o, out, len))
-        return GB_OK;
-    return read_hyperslab(r, c, o, out, len);
+    while (len > 0) {
+        const size_t k = o / c->piece, first = o - k * c->piece;
+        const size_t m = c->piece - first < len ? c->piece - first : len;
+        if (c->direct && k != c->refused_k && (k == c->plain_k || decode_chunk(r, c, k))) {
+            chunk_to_double(c->plain, c->piece, c->elem, c->plain_shuffled, first, out, m);
+        } else {
+            if (c->direct)
+                c->refused_k = k;
+            int rc = read_hyperslab(r, c, o, out, m);
+            if (rc != GB_OK)
+                return rc;
+        }
+        o += m;
+        out += m;
+        len -= m;
+    }
+    return GB_OK;
 }
 
 static void close_reader(reader *r)
@@ -655,13 +689,13 @@ void gb_io_hdf5_stream_close(gb_h5_stream *s)
     for (size_t i = 0; i < s->n_ch; i++) {
         free((char *)s->ch[i].info.name);
         free((char *)s->ch[i].info.unit);
+        free(s->ch[i].plain);
     }
     free(s->ch);
     for (size_t i = 0; s->r.names != NULL && i < s->r.n_names; i++)
         free(s->r.names[i]);
     free(s->r.names);
     free(s->r.raw);
-    free(s->r.plain);
     libdeflate_free_decompressor(s->r.inflater);
     free((char *)s->r.path);
     free(s);
@@ -726,22 +760,17 @@ const gb_channel *gb_io_hdf5_stream_info(const gb_h5_stream *s, size_t i)
     return &s->ch[i].info;
 }
 
-size_t gb_io_hdf5_stream_piece(const gb_h5_stream *s, size_t i)
-{
-    return s->ch[i].piece;
-}
-
 int gb_io_hdf5_stream_read(gb_h5_stream *s, size_t i, size_t o, double *out, size_t len)
 {
     gb_io_hdf5_lock();
-    int rc = read_piece(&s->r, &s->ch[i], o, out, len);
+    int rc = read_range(&s->r, &s->ch[i], o, out, len);
     gb_io_hdf5_unlock();
     return rc;
 }
 
 int gb_io_hdf5_stream_load(gb_h5_stream *s, size_t i, double **data)
 {
-    const h5_chan *c = &s->ch[i];
+    h5_chan *c = &s->ch[i];
     const size_t n = c->info.length;
     *data = NULL;
     if (n == 0)
@@ -749,11 +778,13 @@ int gb_io_hdf5_stream_load(gb_h5_stream *s, size_t i, double **data)
     double *x = gb_big_alloc(n * sizeof *x);
     if (x == NULL)
         return gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu samples)", c->info.name, n);
-    int rc = GB_OK;
     gb_io_hdf5_lock();
-    for (size_t o = 0; rc == GB_OK && o < n; o += c->piece)
-        rc = read_piece(&s->r, c, o, x + o, n - o < c->piece ? n - o : c->piece);
+    int rc = read_range(&s->r, c, 0, x, n);
     gb_io_hdf5_unlock();
+    /* read whole: its chunk is not needed again */
+    free(c->plain);
+    c->plain = NULL;
+    c->plain_k = SIZE_MAX;
     if (rc != GB_OK) {
         free(x);
         return rc;

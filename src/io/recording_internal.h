@@ -25,14 +25,18 @@ void gb_io_hdf5_stream_close(gb_h5_stream *s);
 /* The selected channels, in storage order; info i has data NULL. */
 size_t gb_io_hdf5_stream_count(const gb_h5_stream *s);
 const gb_channel *gb_io_hdf5_stream_info(const gb_h5_stream *s, size_t i);
-/* Samples per piece of channel i (its chunk size, or 65536): pieces start at multiples. */
-size_t gb_io_hdf5_stream_piece(const gb_h5_stream *s, size_t i);
-/* out[len] = samples [o, o + len) of channel i, o a multiple of the piece size and len
- * = min(piece, length - o). GB_EDATA (naming the file and channel) on a read error. */
+/* out[len] = samples [o, o + len) of channel i (o + len <= its length), any range:
+ * the chunk last undone is kept per channel, so reading forward in small steps
+ * inflates each chunk once. GB_EDATA (naming the file and channel) on a read error. */
 int gb_io_hdf5_stream_read(gb_h5_stream *s, size_t i, size_t o, double *out, size_t len);
 /* The whole channel i into a new buffer (gb_big_alloc; the caller frees it; NULL for
  * an empty channel). */
 int gb_io_hdf5_stream_load(gb_h5_stream *s, size_t i, double **data);
+
+/* gb_recording_read's checks before any reader runs: `path` is a readable, non-empty
+ * regular file (GB_ENOINPUT), `opt` a valid selection, the format (opt's or detected)
+ * into *format, `names` only for audio (GB_EINVAL). */
+int gb_io_read_prepare(const char *path, const gb_read_options *opt, off_t *size, gb_format *format);
 
 int gb_io_write_hdf5(const gb_recording *rec, const char *path, int float32, int deflate_level);
 int gb_io_write_csv(const gb_recording *rec, const char *path);

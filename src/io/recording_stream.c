@@ -1,0 +1,231 @@
+/* A recording file read channel by channel (see recording_stream.h): HDF5 through
+ * gb_io_hdf5_stream_* piece by piece into per-channel windows, anything else read
+ * whole at open by gb_recording_read. */
+#include "recording_stream.h"
+#include "recording_internal.h"
+#include "gearbench/error.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+/* One channel's forward window: buf[0, w1 - w0) holds x[w0, w1); w1 is a multiple of
+ * WINDOW_STEP (or the end). A window asked for beyond w1 keeps what it still needs and
+ * appends steps: small, so that the window stays in cache (the file's chunks are
+ * undone once each by the HDF5 layer, which keeps the last one per channel). */
+enum { WINDOW_STEP = 4096 };
+
+typedef struct window {
+    gb_recording_stream *s;
+    size_t index;
+    double *buf;
+    size_t cap;          /* samples */
+    size_t w0, w1;
+} window;
+
+struct gb_recording_stream {
+    char *path;
+    gb_format format;
+    gb_h5_stream *h5;    /* HDF5, or NULL */
+    const gb_recording *rec; /* any other format, read whole, or a caller's recording */
+    int owns_rec;
+    size_t n;
+    double **loaded;     /* [n]: HDF5 channels read whole, else NULL */
+    window **win;        /* [n]: HDF5 channels' windows, created on demand */
+};
+
+void gb_recording_stream_close(gb_recording_stream *s)
+{
+    if (s == NULL)
+        return;
+    for (size_t i = 0; i < s->n; i++) {
+        if (s->loaded != NULL)
+            free(s->loaded[i]);
+        if (s->win != NULL && s->win[i] != NULL) {
+            free(s->win[i]->buf);
+            free(s->win[i]);
+        }
+    }
+    free(s->loaded);
+    free(s->win);
+    gb_io_hdf5_stream_close(s->h5);
+    if (s->owns_rec)
+        gb_recording_destroy((gb_recording *)s->rec);
+    free(s->path);
+    free(s);
+}
+
+gb_recording_stream *gb_recording_stream_open(const char *path, const gb_read_options *opt)
+{
+    off_t size;
+    gb_format format = GB_FORMAT_AUTO;
+    if (gb_io_read_prepare(path, opt, &size, &format) != GB_OK)
+        return NULL;
+    gb_recording_stream *s = calloc(1, sizeof *s);
+    if (s == NULL || (s->path = strdup(path)) == NULL) {
+        free(s);
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    s->format = format;
+    if (format == GB_FORMAT_HDF5) {
+        s->h5 = gb_io_hdf5_stream_open(path, size, opt);
+        if (s->h5 != NULL)
+            s->n = gb_io_hdf5_stream_count(s->h5);
+        if (s->h5 != NULL && ((s->loaded = calloc(s->n ? s->n : 1, sizeof *s->loaded)) == NULL ||
+                              (s->win = calloc(s->n ? s->n : 1, sizeof *s->win)) == NULL))
+            gb_error_set(GB_ENOMEM, "out of memory");
+        if (s->h5 == NULL || s->loaded == NULL || s->win == NULL) {
+            gb_recording_stream_close(s);
+            return NULL;
+        }
+    } else {
+        s->rec = gb_recording_read(path, opt);
+        s->owns_rec = 1;
+        if (s->rec == NULL) {
+            gb_recording_stream_close(s);
+            return NULL;
+        }
+        s->n = gb_recording_count(s->rec);
+    }
+    return s;
+}
+
+gb_recording_stream *gb_recording_stream_wrap(const gb_recording *rec)
+{
+    gb_recording_stream *s = calloc(1, sizeof *s);
+    if (s == NULL || (s->path = strdup("(in memory)")) == NULL) {
+        free(s);
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    s->rec = rec;
+    s->format = gb_recording_format(rec);
+    s->n = gb_recording_count(rec);
+    return s;
+}
+
+gb_format gb_recording_stream_format(const gb_recording_stream *s)
+{
+    return s->format;
+}
+
+size_t gb_recording_stream_count(const gb_recording_stream *s)
+{
+    return s->n;
+}
+
+int gb_recording_stream_channel(const gb_recording_stream *s, size_t i, gb_channel *out)
+{
+    if (i >= s->n)
+        return gb_error_set(GB_EINVAL, "no channel %zu (the recording has %zu)", i, s->n);
+    if (s->rec != NULL)
+        return gb_recording_channel(s->rec, i, out);
+    *out = *gb_io_hdf5_stream_info(s->h5, i);
+    out->data = s->loaded[i];
+    return GB_OK;
+}
+
+int gb_recording_stream_find(const gb_recording_stream *s, const char *name)
+{
+    for (size_t i = 0; name != NULL && i < s->n; i++) {
+        gb_channel ch;
+        gb_recording_stream_channel(s, i, &ch);
+        if (strcmp(ch.name, name) == 0)
+            return (int)i;
+    }
+    return -1;
+}
+
+int gb_recording_stream_get(const gb_recording_stream *s, const char *name, gb_channel *out)
+{
+    int i = gb_recording_stream_find(s, name);
+    if (i >= 0)
+        return gb_recording_stream_channel(s, (size_t)i, out);
+    if (s->rec != NULL && !s->owns_rec)
+        return gb_recording_get(s->rec, name, out);
+    /* the message of a selection that names an absent channel */
+    const char **names = malloc((s->n ? s->n : 1) * sizeof *names);
+    if (names == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    for (size_t k = 0; k < s->n; k++) {
+        gb_channel ch;
+        gb_recording_stream_channel(s, k, &ch);
+        names[k] = ch.name;
+    }
+    const char *want[1] = { name != NULL ? name : "" };
+    const gb_read_options one = { .channels = want, .n_channels = 1 };
+    int rc = gb_io_selection_missing(&one, s->path, names, s->n);
+    free(names);
+    return rc;
+}
+
+const double *gb_recording_stream_load(gb_recording_stream *s, size_t i)
+{
+    gb_channel ch;
+    if (gb_recording_stream_channel(s, i, &ch) != GB_OK)
+        return NULL;
+    if (ch.data != NULL || ch.length == 0)
+        return ch.data;
+    if (gb_io_hdf5_stream_load(s->h5, i, &s->loaded[i]) != GB_OK)
+        return NULL;
+    return s->loaded[i];
+}
+
+static const double *window_read(void *ctx, size_t a, size_t b)
+{
+    window *w = ctx;
+    gb_recording_stream *s = w->s;
+    const size_t n = gb_io_hdf5_stream_info(s->h5, w->index)->length;
+    if (a < w->w0 || a > w->w1)   /* a jump: start again at a's step */
+        w->w0 = w->w1 = a / WINDOW_STEP * WINDOW_STEP;
+    if (b > w->w1) {
+        /* keep x[a, w1) (nothing after a jump), then append steps up to b's */
+        const size_t keep = a < w->w1 ? a : w->w1;
+        size_t end = (b + WINDOW_STEP - 1) / WINDOW_STEP * WINDOW_STEP;
+        end = end < n ? end : n;
+        if (end - keep > w->cap) {
+            /* room for a few such spans: grown once or twice, then reused */
+            size_t cap = 2 * (end - keep) + WINDOW_STEP;
+            double *p = malloc(cap * sizeof *p);
+            if (p == NULL) {
+                gb_error_set(GB_ENOMEM, "out of memory");
+                return NULL;
+            }
+            if (w->w1 > keep)
+                memcpy(p, w->buf + (keep - w->w0), (w->w1 - keep) * sizeof *p);
+            free(w->buf);
+            w->buf = p;
+            w->cap = cap;
+        } else if (w->w1 > keep) {
+            memmove(w->buf, w->buf + (keep - w->w0), (w->w1 - keep) * sizeof *w->buf);
+        }
+        w->w0 = keep;
+        if (gb_io_hdf5_stream_read(s->h5, w->index, w->w1, w->buf + (w->w1 - w->w0), end - w->w1) != GB_OK) {
+            w->w0 = w->w1 = 0;   /* nothing held: a later call reads again */
+            return NULL;
+        }
+        w->w1 = end;
+    }
+    return w->buf + (a - w->w0);
+}
+
+int gb_recording_stream_source(gb_recording_stream *s, size_t i, gb_sample_source *src)
+{
+    gb_channel ch;
+    if (gb_recording_stream_channel(s, i, &ch) != GB_OK)
+        return gb_error_code();
+    *src = (gb_sample_source){ .length = ch.length, .data = ch.data };
+    if (ch.data != NULL || ch.length == 0)
+        return GB_OK;
+    if (s->win[i] == NULL) {
+        window *w = calloc(1, sizeof *w);
+        if (w == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        w->s = s;
+        w->index = i;
+        s->win[i] = w;
+    }
+    src->window = window_read;
+    src->ctx = s->win[i];
+    return GB_OK;
+}
