@@ -116,7 +116,7 @@ static int resample_slots(gb_recording_stream *in, const size_t *sel, size_t nse
             y[m] = S > 0 ? out[i].tsa : out[i].angle;
             who[m++] = i;
         }
-        size_t failed = 0;
+        size_t failed = m;   /* m: no channel at fault (a read error names its own) */
         if (rc == GB_OK)
             rc = gb_resampler_run_sources(slots[k].rs, src, m, S, y, &failed);
         if (rc != GB_OK && failed < m)

@@ -21,7 +21,8 @@ double gb_bessel_i1_over_x(double x);
  * channel c into y[c][S] (as gb_resampler_execute_tsa_many, the same bits), S = 0 the
  * resampled signal y[c][n_out] (as gb_resampler_execute). Every query's weights are
  * formed once for all channels. GB_EDATA on NaN/Inf (*failed = the channel, when not
- * NULL), a source's read error as it reported it, GB_EINVAL, GB_ENOMEM. */
+ * NULL), a source's read error as it reported it (*failed = n_channels), GB_EINVAL,
+ * GB_ENOMEM. */
 int gb_resampler_run_sources(gb_resampler *rs, const gb_sample_source *src, size_t n_channels,
                              size_t samples_per_rev, double *const *y, size_t *failed);
 

@@ -61,6 +61,7 @@ struct gb_resampler {
     double rate2, origin;  /* 2 fs; the 2x-grid index of q.base = 0 (base0 + HALF - 1) */
     query qb[BATCH];       /* one batch of queries, planned as the batch is reached */
     int identity0;         /* the 0-phase branch is the identity (no anti-aliasing) */
+    int source_failed;     /* run: a source's window failed (its own error, not a sample's) */
     size_t radius;         /* filter support radius R (input samples) */
     size_t nfft, hop;      /* FFT size N and valid outputs per block M = N - 2R */
     int64_t s_first;       /* first input sample of the first block's output */
@@ -566,14 +567,16 @@ static int bad_sample(const gb_resampler *rs, double v, size_t k)
 
 /* GB_EDATA on the first NaN/Inf in x[a, b) of src, read in windows of at most `span`
  * samples (the samples no block reads are checked this way) */
-static int check_range(const gb_resampler *rs, const gb_sample_source *src, size_t a, size_t b,
+static int check_range(gb_resampler *rs, const gb_sample_source *src, size_t a, size_t b,
                        size_t span)
 {
     while (a < b) {
         size_t e = src->data != NULL || b - a <= span ? b : a + span;
         const double *w = gb_sample_window(src, a, e);
-        if (w == NULL)
+        if (w == NULL) {
+            rs->source_failed = 1;
             return gb_error_code();
+        }
         size_t bad = gb_first_nonfinite(w, e - a);
         if (bad < e - a)
             return bad_sample(rs, w[bad], a + bad);
@@ -650,8 +653,10 @@ static int filter_block(gb_resampler *rs, const gb_sample_source *src, int64_t m
         }
     }
     const double *xs = gb_sample_window(src, (size_t)lo, (size_t)hi + 1);
-    if (xs == NULL)
+    if (xs == NULL) {
+        rs->source_failed = 1;
         return gb_error_code();
+    }
     const double offset = xs[ext_index(n, m0 + R) - lo];
     if (inside) {
         for (size_t i = 0; i < nfft; i++)
@@ -690,8 +695,9 @@ static int filter_block(gb_resampler *rs, const gb_sample_source *src, int64_t m
  * interpolated in all channels with one set of weights. y[c] receives y[n_out]
  * (S = 0) or the TSA sum y[S] (S > 0, zeroed by the caller). Every sample is checked
  * for NaN/Inf (the blocks' inputs as they are converted, the samples no block reads
- * separately); on one, *failed (when not NULL) is the channel at fault. Each source
- * is read forward, block after block. */
+ * separately); on one, *failed (when not NULL) is the channel at fault, and nch when
+ * a source failed to read (its message names what failed). Each source is read
+ * forward, block after block. */
 static int run(gb_resampler *rs, const gb_sample_source *src, size_t nch, lane *lanes,
                double *const *y, size_t S, size_t *failed)
 {
@@ -699,6 +705,7 @@ static int run(gb_resampler *rs, const gb_sample_source *src, size_t nch, lane *
     const int64_t C = 2 * INTERP_TAPS; /* carried 2x-grid samples */
     const size_t n_out = rs->n_out;
     const double *tq = rs->t_query;
+    rs->source_failed = 0;
     for (size_t c = 0; c < nch; c++) {
         if (src[c].length != rs->n_in || (src[c].data == NULL && src[c].window == NULL)) {
             if (failed != NULL)
@@ -712,7 +719,7 @@ static int run(gb_resampler *rs, const gb_sample_source *src, size_t nch, lane *
     for (size_t c = 0; c < nch && head > 0; c++) {
         if (check_range(rs, &src[c], 0, (size_t)(head < n ? head : n), rs->nfft) != GB_OK) {
             if (failed != NULL)
-                *failed = c;
+                *failed = rs->source_failed ? nch : c;
             return gb_error_code();
         }
     }
@@ -724,7 +731,7 @@ static int run(gb_resampler *rs, const gb_sample_source *src, size_t nch, lane *
         for (size_t c = 0; c < nch; c++) {
             if (filter_block(rs, &src[c], s - R, &lanes[c]) != GB_OK) {
                 if (failed != NULL)
-                    *failed = c;
+                    *failed = rs->source_failed ? nch : c;
                 return gb_error_code();
             }
         }
@@ -751,7 +758,7 @@ static int run(gb_resampler *rs, const gb_sample_source *src, size_t nch, lane *
     for (size_t c = 0; c < nch && tail < n; c++) {
         if (check_range(rs, &src[c], (size_t)tail, (size_t)n, rs->nfft) != GB_OK) {
             if (failed != NULL)
-                *failed = c;
+                *failed = rs->source_failed ? nch : c;
             return gb_error_code();
         }
     }

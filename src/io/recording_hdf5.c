@@ -623,6 +623,8 @@ static int open_chan(reader *r, const char *name, h5_chan *c)
     int rc = check_extent(r, c->dset, name, &n);
     if (rc == GB_OK)
         rc = read_channel_attrs(r, c->dset, name, &c->info.sample_rate, &unit, &c->info.ppr);
+    if (rc == GB_OK && unit == NULL && (unit = strdup("")) == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
     c->info.unit = unit;
     c->info.length = n;
     if (rc != GB_OK)
