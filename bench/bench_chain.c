@@ -3,7 +3,11 @@
  * accelerometers of known worm orders + a 50 Hz line + noise) is synthesised into
  * an HDF5 file, then read and processed (edges, IAS, angle domain, TSA, orders) on
  * one core: seconds per stage, total, samples/s and peak RSS, and the same chain in
- * numpy/scipy (bench/chain_numpy.py, cubic splines) for the speed ratio. Also timed:
+ * numpy/scipy (bench/chain_numpy.py, cubic splines) for the speed ratio. The main
+ * figure is gb_chain_run_file (the chain straight from the file, reading only the
+ * channels it uses, the non-tach ones a chunk at a time), checked to give the bits of
+ * gb_recording_read + gb_chain_run, which is timed beside it; the peak RSS of each,
+ * run once in a fresh child, shows what the streaming saves. Also timed:
  * the C chain doing only what the numpy one does (linear edges, no anti-alias filter),
  * for a like-for-like ratio, and the first run of the process (cold pages) beside
  * the best of --repeat runs (default 3; the machine is shared).
@@ -179,6 +183,14 @@ static double peak_rss_mb(void)
     return (double)ru.ru_maxrss / 1024.0;
 }
 
+/* The chain's options, the same for every path timed here */
+static void chain_options(gb_chain_options *opt, size_t S)
+{
+    gb_chain_options_init(opt);
+    opt->tach = "tach_worm";
+    opt->samples_per_rev = S;
+}
+
 /* The chain stage by stage through the public API, as gb_chain_run does it (the TSA
  * summed while resampling), for the per-stage CPU times st[6]: tach (edges, pulse
  * check, theta spline), IAS + cut-off, angle grid, resampler plan, resampling + TSA
@@ -257,6 +269,39 @@ static int staged(const gb_recording *rec, size_t S, int plain, double *st, doub
     return 0;
 }
 
+/* Peak RSS in MB of a fresh child that runs, once on `path`, nothing (what it
+ * inherits: the parent's pages at fork count in the child's ru_maxrss, so call this
+ * while the parent is small), gb_chain_run_file (what = 1) or gb_recording_read +
+ * gb_chain_run (what = 2); NAN when the child fails. wait4 gives this child's usage
+ * alone: RUSAGE_CHILDREN would be the maximum over all children, the synthesis too. */
+static double child_peak_rss_mb(const char *path, size_t S, int what)
+{
+    fflush(NULL);
+    pid_t pid = fork();
+    if (pid == 0) {
+        gb_chain_options opt;
+        chain_options(&opt, S);
+        gb_chain_result *res = NULL;
+        if (what == 1) {
+            res = gb_chain_run_file(path, NULL, &opt);
+        } else if (what == 2) {
+            gb_recording *rec = gb_recording_read(path, NULL);
+            res = rec != NULL ? gb_chain_run(rec, &opt) : NULL;
+            gb_recording_destroy(rec);
+        }
+        int bad = what != 0 && res == NULL;
+        if (bad)
+            fprintf(stderr, "bench_chain: child: %s\n", gb_error_message());
+        gb_chain_result_destroy(res);
+        _exit(bad);
+    }
+    int status = 0;
+    struct rusage ru;
+    if (pid < 0 || wait4(pid, &status, 0, &ru) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+        return NAN;
+    return (double)ru.ru_maxrss / 1024.0;
+}
+
 /* Runs python; returns its "total", "chain" and "read" seconds (wall, CPU), or NAN. */
 static void run_python(const char *h5, size_t S, int repeat, double *total, double *chain,
                        double *ctotal, double *cchain, double *read)
@@ -309,9 +354,7 @@ static int c_chain_timed(const char *path, size_t S, int repeat, c_timing *ct, g
         }
         double t1 = now(), u1 = cpu_s();
         gb_chain_options opt;
-        gb_chain_options_init(&opt);
-        opt.tach = "tach_worm";
-        opt.samples_per_rev = S;
+        chain_options(&opt, S);
         res = gb_chain_run(rec, &opt);
         if (res == NULL) {
             fprintf(stderr, "bench_chain: %s\n", gb_error_message());
@@ -331,6 +374,85 @@ static int c_chain_timed(const char *path, size_t S, int repeat, c_timing *ct, g
     *rec_out = rec;
     *res_out = res;
     return 0;
+}
+
+/* 0 when `b` is `a` to the bit: the same channels and revolutions, the TSA, orders and
+ * index of each channel byte for byte (memcmp, so that not even a -0.0 or a NaN
+ * payload differs); else says what differs on stderr. */
+static int same_result(const gb_chain_result *a, const gb_chain_result *b, const char *path)
+{
+    if (a->n_channels != b->n_channels || a->revolutions != b->revolutions ||
+        a->samples_per_rev != b->samples_per_rev) {
+        fprintf(stderr, "bench_chain: %s: gb_chain_run_file gives %zu channels x %zu revolutions x S %zu, "
+                        "read + chain %zu x %zu x %zu\n", path, b->n_channels, b->revolutions,
+                b->samples_per_rev, a->n_channels, a->revolutions, a->samples_per_rev);
+        return 1;
+    }
+    const size_t S = a->samples_per_rev;
+    for (size_t c = 0; c < a->n_channels; c++) {
+        const gb_chain_channel *x = &a->channels[c], *y = &b->channels[c];
+        const char *what = strcmp(x->name, y->name) != 0                      ? "name"
+                           : memcmp(x->tsa, y->tsa, S * sizeof *x->tsa) != 0 ? "TSA"
+                           : memcmp(x->orders, y->orders, S / 2 * sizeof *x->orders) != 0 ? "orders"
+                           : memcmp(&x->index, &y->index, sizeof x->index) != 0 ? "index"
+                                                                                 : NULL;
+        if (what != NULL) {
+            fprintf(stderr, "bench_chain: %s: channel %zu (%s / %s): gb_chain_run_file's %s differs from "
+                            "read + chain's (index %.17g / %.17g)\n", path, c, x->name, y->name, what,
+                    x->index, y->index);
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* Best-of-`repeat` wall and CPU seconds of gb_chain_run_file on `path`, each run's
+ * result checked against `ref` (gb_recording_read + gb_chain_run on the same file).
+ * 0 on success, 1 on an error, 2 when a result differs. */
+static int c_file_timed(const char *path, size_t S, int repeat, const gb_chain_result *ref, double *t,
+                        double *c)
+{
+    *t = *c = INFINITY;
+    gb_chain_options opt;
+    chain_options(&opt, S);
+    for (int r = 0; r < repeat; r++) {
+        double t0 = now(), u0 = cpu_s();
+        gb_chain_result *res = gb_chain_run_file(path, NULL, &opt);
+        double t1 = now(), u1 = cpu_s();
+        if (res == NULL) {
+            fprintf(stderr, "bench_chain: %s\n", gb_error_message());
+            return 1;
+        }
+        int differs = same_result(ref, res, path);
+        gb_chain_result_destroy(res);
+        if (differs)
+            return 2;
+        *t = fmin(*t, t1 - t0);
+        *c = fmin(*c, u1 - u0);
+    }
+    return 0;
+}
+
+/* Best-of-`repeat` wall seconds of gb_recording_read of only the channels the chain
+ * uses (the tach and the six accelerometers), what h5py reads in chain_numpy.py;
+ * NAN on an error. */
+static double c_read_used_timed(const char *path, int repeat)
+{
+    const char *const used[7] = { "tach_worm", ACC[0], ACC[1], ACC[2], ACC[3], ACC[4], ACC[5] };
+    gb_read_options ro = { GB_FORMAT_AUTO, NULL, used, 7 };
+    double best = INFINITY;
+    for (int r = 0; r < repeat; r++) {
+        double t0 = now();
+        gb_recording *rec = gb_recording_read(path, &ro);
+        double t1 = now();
+        if (rec == NULL) {
+            fprintf(stderr, "bench_chain: %s\n", gb_error_message());
+            return NAN;
+        }
+        gb_recording_destroy(rec);
+        best = fmin(best, t1 - t0);
+    }
+    return best;
 }
 
 int main(int argc, char **argv)
@@ -403,26 +525,50 @@ int main(int argc, char **argv)
            "  default), %s (no compression) and %s (float WAV + .channels sidecar)\n", now() - ts, h5,
            h5raw, wav);
 
-    /* 1. read + gb_chain_run, the user's path: best of `repeat`, wall and CPU time */
+    /* 0. the peak RSS of each path alone, in fresh children forked now, while this
+     * process holds next to nothing (a child counts the pages it inherits) */
+    const double rss_idle = child_peak_rss_mb(h5, S, 0), rss_file = child_peak_rss_mb(h5, S, 1),
+                 rss_mem = child_peak_rss_mb(h5, S, 2);
+    if (!isfinite(rss_idle) || !isfinite(rss_file) || !isfinite(rss_mem)) {
+        fprintf(stderr, "bench_chain: a peak-RSS child failed\n");
+        return 65;
+    }
+
+    /* 1. read + gb_chain_run, the user's path until gb_chain_run_file: best of
+     * `repeat`, wall and CPU time; then gb_chain_run_file, the main figure, checked
+     * against it to the bit */
     c_timing ct;
     gb_recording *rec = NULL;
     gb_chain_result *res = NULL;
     if (c_chain_timed(h5, S, repeat, &ct, &rec, &res) != 0)
         return 65;
     double t_read = ct.t_read, t_chain = ct.t_chain, c_read = ct.c_read, c_chain = ct.c_chain;
+    /* before gb_chain_run_file runs here, so that this stays the read + chain's peak */
     double rss = peak_rss_mb();
+    double t_file, c_file;
+    int rc = c_file_timed(h5, S, repeat, res, &t_file, &c_file);
+    if (rc != 0)
+        return rc == 2 ? 70 : 65;
     printf("C chain on the deflated file (one core, best of %d; wall clock, CPU time):\n", repeat);
+    printf("  gb_chain_run_file    %8.4f s  %8.4f s  target < %.1f s: %s (TSA, orders, index: the\n"
+           "                       bits of read + chain below, checked)\n", t_file, c_file, TARGET_TOTAL_S,
+           t_file < TARGET_TOTAL_S ? "met" : "NOT met");
+    printf("  throughput           %8.1f Msamples/s (8 x %zu samples; tach_gear not read)\n",
+           8.0 * (double)n / t_file / 1e6, n);
+    printf("  from memory: gb_recording_read (all 8 channels) + gb_chain_run:\n");
     printf("  read HDF5            %8.4f s  %8.4f s\n", t_read, c_read);
     printf("  gb_chain_run         %8.4f s  %8.4f s  (%zu revolutions, %.1f rpm, %zu channels)\n",
            t_chain, c_chain, res->revolutions, res->mean_rpm, res->n_channels);
     double total = t_read + t_chain, ctotal = c_read + c_chain;
     printf("  total read + chain   %8.4f s  %8.4f s  target < %.1f s: %s\n", total, ctotal,
            TARGET_TOTAL_S, total < TARGET_TOTAL_S ? "met" : "NOT met");
-    printf("  throughput           %8.1f Msamples/s (8 x %zu samples)\n", 8.0 * (double)n / total / 1e6, n);
-    printf("  peak RSS             %8.1f MB (the recording alone: %.1f MB)\n", rss,
+    printf("  peak RSS             %8.1f MB this process, read + chain (the recording alone: %.1f MB)\n", rss,
            8.0 * (double)n * sizeof(double) / 1048576.0);
-    printf("  first run (fresh process, cold pages), CPU: read %.4f s, chain %.4f s\n", ct.first_read,
-           ct.first_chain);
+    printf("  peak RSS, one run in a fresh child: gb_chain_run_file %.1f MB, read + chain %.1f MB\n"
+           "                       (a child that runs nothing: %.1f MB; the tach alone: %.1f MB)\n",
+           rss_file, rss_mem, rss_idle, (double)n * sizeof(double) / 1048576.0);
+    printf("  first read + chain (fresh process, cold pages), CPU: read %.4f s, chain %.4f s\n",
+           ct.first_read, ct.first_chain);
 
     /* 2. stage by stage (the same work through the public functions), then the C chain
      * reduced to what the numpy one does */
@@ -462,8 +608,9 @@ int main(int argc, char **argv)
            "  monotonicity, inverts theta(t) exactly (numpy: a second spline t(theta)), low-passes\n"
            "  every channel against aliasing (100 dB Kaiser FIR, by FFT) and interpolates it\n"
            "  band-limited (numpy: cubic spline through the raw samples), and checks for NaN/Inf.\n"
-           "  Both read the same float32 chunks (C inflates with libdeflate, h5py with zlib) and\n"
-           "  build float64 channels.\n");
+           "  Both read only the 7 channels their chain uses (not tach_gear), the same float32\n"
+           "  chunks (C inflates with libdeflate, h5py with zlib); numpy builds each float64\n"
+           "  channel whole, gb_chain_run_file the tach only, the others a chunk at a time.\n");
     gb_chain_result_destroy(res);
     gb_recording_destroy(rec);
 
@@ -471,22 +618,35 @@ int main(int argc, char **argv)
     c_timing cr;
     gb_recording *rec2 = NULL;
     gb_chain_result *res2 = NULL;
+    double t_file_raw, c_file_raw;
     if (c_chain_timed(h5raw, S, repeat, &cr, &rec2, &res2) != 0)
         return 65;
+    rc = c_file_timed(h5raw, S, repeat, res2, &t_file_raw, &c_file_raw);
     gb_chain_result_destroy(res2);
     gb_recording_destroy(rec2);
+    if (rc != 0)
+        return rc == 2 ? 70 : 65;
     const double total_raw = cr.t_read + cr.t_chain;
-    printf("C chain on the uncompressed file: read %.4f s, gb_chain_run %.4f s, total %.4f s (wall)\n",
-           cr.t_read, cr.t_chain, total_raw);
+    printf("C chain on the uncompressed file: gb_chain_run_file %.4f s (same bits); from memory: read\n"
+           "  %.4f s, gb_chain_run %.4f s, total %.4f s (wall)\n", t_file_raw, cr.t_read, cr.t_chain,
+           total_raw);
     c_timing cw = { NAN, NAN, NAN, NAN, NAN, NAN };
+    double t_file_wav = NAN, c_file_wav = NAN;
     if (float32) {
         if (c_chain_timed(wav, S, repeat, &cw, &rec2, &res2) != 0)
             return 65;
+        rc = c_file_timed(wav, S, repeat, res2, &t_file_wav, &c_file_wav);
         gb_chain_result_destroy(res2);
         gb_recording_destroy(rec2);
-        printf("C chain on the WAV file:          read %.4f s, gb_chain_run %.4f s, total %.4f s (wall)\n",
-               cw.t_read, cw.t_chain, cw.t_read + cw.t_chain);
+        if (rc != 0)
+            return rc == 2 ? 70 : 65;
+        /* a WAV is interleaved: gb_chain_run_file reads it whole, as gb_recording_read */
+        printf("C chain on the WAV file:          gb_chain_run_file %.4f s (same bits; read whole); from\n"
+               "  memory: read %.4f s, gb_chain_run %.4f s, total %.4f s (wall)\n", t_file_wav, cw.t_read,
+               cw.t_chain, cw.t_read + cw.t_chain);
     }
+    /* the C read of what h5py reads, for the read comparison below */
+    const double t_read7 = c_read_used_timed(h5, repeat), t_read7_raw = c_read_used_timed(h5raw, repeat);
 
     if (python) {
         double pt, pc, pct, pcc, pr, qt, qc, qct, qcc, qr;
@@ -500,25 +660,35 @@ int main(int argc, char **argv)
             run_python(wav, S, repeat, &wt, &wc, &wct, &wcc, &wr);
         }
         if (isfinite(pt) && isfinite(qt)) {
-            double ratio = pt / total, ratio_raw = qt / total_raw;
+            /* read + chain is gb_chain_run_file, which reads what numpy reads; the
+             * bracketed lines: read whole (8 channels) + gb_chain_run, as before it */
+            double ratio = pt / t_file, ratio_raw = qt / t_file_raw;
             printf("ratio numpy / C, read + chain, uncompressed file: %.1fx wall, %.1fx CPU "
-                   "(target >= %.0fx: %s)\n", ratio_raw, qct / (cr.c_read + cr.c_chain), TARGET_RATIO,
+                   "(target >= %.0fx: %s)\n", ratio_raw, qct / c_file_raw, TARGET_RATIO,
                    ratio_raw >= TARGET_RATIO ? "met" : "NOT met");
-            if (isfinite(wt))
+            printf("  (from memory, read + gb_chain_run:              %.1fx wall, %.1fx CPU)\n",
+                   qt / total_raw, qct / (cr.c_read + cr.c_chain));
+            if (isfinite(wt)) {
                 printf("ratio numpy / C, read + chain, WAV file:          %.1fx wall, %.1fx CPU "
-                       "(target >= %.0fx: %s)\n", wt / (cw.t_read + cw.t_chain),
-                       wct / (cw.c_read + cw.c_chain), TARGET_RATIO,
-                       wt / (cw.t_read + cw.t_chain) >= TARGET_RATIO ? "met" : "NOT met");
+                       "(target >= %.0fx: %s)\n", wt / t_file_wav, wct / c_file_wav, TARGET_RATIO,
+                       wt / t_file_wav >= TARGET_RATIO ? "met" : "NOT met");
+                printf("  (from memory, read + gb_chain_run:              %.1fx wall, %.1fx CPU)\n",
+                       wt / (cw.t_read + cw.t_chain), wct / (cw.c_read + cw.c_chain));
+            }
             printf("ratio numpy / C, read + chain, deflated file:     %.1fx wall, %.1fx CPU "
-                   "(target >= %.0fx: %s)\n", ratio, pct / ctotal, TARGET_RATIO,
+                   "(target >= %.0fx: %s)\n", ratio, pct / c_file, TARGET_RATIO,
                    ratio >= TARGET_RATIO ? "met" : "NOT met");
+            printf("  (from memory, read + gb_chain_run:              %.1fx wall, %.1fx CPU)\n",
+                   pt / total, pct / ctotal);
             printf("ratio numpy / C, chain only (the same in both):   %.1fx wall, %.1fx CPU (target >= %.0fx: %s)\n",
                    pc / t_chain, pcc / c_chain, TARGET_RATIO, pc / t_chain >= TARGET_RATIO ? "met" : "NOT met");
             printf("ratio numpy / C doing the same work, chain only:  %.1fx CPU\n", pcc / plain_chain);
-            printf("read of the deflated file: C %.4f s (libdeflate), h5py %.4f s (zlib): the inflate is\n"
-                   "  %.0f %% of the C read + chain, so that file's ratio stops at numpy total / C read = %.1fx\n"
-                   "  even with a free chain; uncompressed: C %.4f s, h5py %.4f s\n",
-                   t_read, pr, 100.0 * t_read / total, pt / t_read, cr.t_read, qr);
+            /* the read inside gb_chain_run_file is not timed apart: gb_recording_read of
+             * the same 7 channels stands for it */
+            printf("read of the 7 channels used, deflated file: C %.4f s (libdeflate), h5py %.4f s (zlib):\n"
+                   "  about %.0f %% of gb_chain_run_file, so that file's ratio stops near numpy total / C\n"
+                   "  read = %.1fx even with a free chain; uncompressed: C %.4f s, h5py %.4f s\n",
+                   t_read7, pr, 100.0 * t_read7 / t_file, pt / t_read7, t_read7_raw, qr);
         }
     }
     if (keep == NULL) {

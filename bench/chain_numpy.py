@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """The measurement chain of bench_chain in numpy/scipy, for the speed ratio (SPEC 3.1-3.7):
 read the gearbench-recording HDF5 with h5py (or a float WAV + sidecar with
-scipy.io.wavfile), tach edges by threshold crossing with
+scipy.io.wavfile) -- only the channels the chain uses (the tach and the ppr-0 channels
+it processes), as gb_chain_run_file does --, tach edges by threshold crossing with
 linear interpolation, IAS, scipy CubicSpline for theta(t) (inverted as a spline of
 t(theta)), CubicSpline resampling of every accelerometer at the angle grid, TSA, rfft.
 This is the plain way: no anti-alias filter, linear edge crossings with a min/max
@@ -24,23 +25,33 @@ from scipy.io import wavfile
 def run(path, S, tach_name):
     c0 = time.process_time()
     t0 = time.perf_counter()
+    # only the channels the chain uses, as gb_chain_run_file: the tach and those it
+    # processes (ppr 0, not the tach); the other pulse channels are not read
+    def used(name, ppr):
+        return name == tach_name or ppr == 0
+
     chans = {}
     if path.endswith(".wav"):
         # a float WAV with its NAME.wav.channels sidecar: name unit scale ppr (scipy
-        # skips, with a warning, the PEAK chunk libsndfile writes)
+        # skips, with a warning, the PEAK chunk libsndfile writes). The interleaved
+        # frames are read whole anyway; only the used columns become float64.
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", wavfile.WavFileWarning)
             fs, data = wavfile.read(path)
         with open(path + ".channels") as side:
             desc = [line.split() for line in side if line.strip()]
         for k, d in enumerate(desc):
-            chans[d[0]] = (np.asarray(data[:, k], dtype=np.float64) * float(d[2]), float(fs),
-                           int(d[3]) if len(d) > 3 else 0)
+            ppr = int(d[3]) if len(d) > 3 else 0
+            if used(d[0], ppr):
+                chans[d[0]] = (np.asarray(data[:, k], dtype=np.float64) * float(d[2]), float(fs), ppr)
     else:
         with h5py.File(path, "r") as f:
-            for name, ds in f["channels"].items():
-                chans[name] = (np.asarray(ds[()], dtype=np.float64), float(ds.attrs["sample_rate"]),
-                               int(ds.attrs.get("ppr", 0)))
+            # the attributes first (no data read), then the data of the used datasets only
+            sel = [(name, ds, float(ds.attrs["sample_rate"]), int(ds.attrs.get("ppr", 0)))
+                   for name, ds in f["channels"].items()]
+            for name, ds, fsy, ppr in sel:
+                if used(name, ppr):
+                    chans[name] = (np.asarray(ds[()], dtype=np.float64), fsy, ppr)
     t1 = time.perf_counter()
     c1 = time.process_time()
 

@@ -12,7 +12,7 @@
  * WINDOW_STEP (or the end). A window asked for beyond w1 keeps what it still needs and
  * appends steps: small, so that the window stays in cache (the file's chunks are
  * undone once each by the HDF5 layer, which keeps the last one per channel). */
-enum { WINDOW_STEP = 4096 };
+enum { WINDOW_STEP = 8192 };
 
 typedef struct window {
     gb_recording_stream *s;
