@@ -7,10 +7,14 @@ linear interpolation, IAS, scipy CubicSpline for theta(t) (inverted as a spline 
 t(theta)), CubicSpline resampling of every accelerometer at the angle grid, TSA, rfft.
 This is the plain way: no anti-alias filter, linear edge crossings with a min/max
 threshold, no pulse check, t(theta) by a second spline instead of inverting theta(t);
-the C chain does all of those (bench_chain prints the differences). Every step is
-vectorised; the time base is built once per (length, rate).
-usage: chain_numpy.py FILE.h5 [SAMPLES_PER_REV] [TACH] [REPEAT] -> lines "name value", each
-time the best of REPEAT runs (default 1); peak_rss_mb is the process's peak."""
+the C chain does all of those (bench_chain prints the differences). With the fifth
+argument `antialias` every channel is first low-passed by the C chain's own FIR
+(the same design, scipy.signal.oaconvolve), the one step of the issue's chain ("with
+anti-aliasing") the plain way leaves out. Every step is vectorised; the time base is
+built once per (length, rate).
+usage: chain_numpy.py FILE.h5 [SAMPLES_PER_REV] [TACH] [REPEAT] [antialias] -> lines
+"name value", each time the best of REPEAT runs (default 1); peak_rss_mb is the
+process's peak."""
 import resource
 import sys
 import time
@@ -20,9 +24,26 @@ import h5py
 import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.io import wavfile
+from scipy.signal import oaconvolve
 
 
-def run(path, S, tach_name):
+def antialias_fir(S, min_rps, fs):
+    """The C chain's anti-alias filter (src/dsp/resampler.c, design_filter and
+    prototype): flat to 0.45 S min_rps, 100 dB down from that / 0.9, a Kaiser-windowed
+    sinc of radius R taps, unit DC gain; None when the cut-off is at or above 0.45 fs."""
+    fc = 0.45 * S * min_rps / fs
+    if fc >= 0.45:
+        return None
+    pas, stop, atten = fc, fc / 0.9, 100.0
+    beta = 0.1102 * (atten - 8.7)
+    radius = int(np.ceil(0.5 * (atten - 7.95) / (2.285 * 2.0 * np.pi * (stop - pas)))) + 1
+    j = np.arange(-radius, radius + 1, dtype=np.float64)
+    mid = 0.5 * (pas + stop)
+    h = 2.0 * mid * np.sinc(2.0 * mid * j) * np.kaiser(2 * radius + 1, beta)
+    return h / h.sum()
+
+
+def run(path, S, tach_name, antialias=False):
     c0 = time.process_time()
     t0 = time.perf_counter()
     # only the channels the chain uses, as gb_chain_run_file: the tach and those it
@@ -76,9 +97,17 @@ def run(path, S, tach_name):
 
     index = {}
     time_base = {}
+    firs = {}
     for name, (y, fsy, p) in chans.items():
         if p != 0 or name == tach_name:
             continue
+        if antialias:
+            # the same low-pass as the C chain, zero phase (odd, symmetric FIR, 'same'),
+            # by overlap-add FFT convolution
+            if fsy not in firs:
+                firs[fsy] = antialias_fir(S, rpm.min() / 60.0, fsy)
+            if firs[fsy] is not None:
+                y = oaconvolve(y, firs[fsy], mode="same")
         ty = time_base.get((y.size, fsy))
         if ty is None:
             ty = time_base[(y.size, fsy)] = np.arange(y.size) / fsy
@@ -100,7 +129,8 @@ def main():
     S = int(sys.argv[2]) if len(sys.argv) > 2 else 1024
     tach_name = sys.argv[3] if len(sys.argv) > 3 else "tach_worm"
     repeat = int(sys.argv[4]) if len(sys.argv) > 4 else 1
-    runs = [run(path, S, tach_name) for _ in range(repeat)]
+    antialias = len(sys.argv) > 5 and sys.argv[5] == "antialias"
+    runs = [run(path, S, tach_name, antialias) for _ in range(repeat)]
     best = {k: min(r[k] for r in runs) for k in runs[0] if k.endswith("_s")}
     edges, rpm, revs, nch = runs[0]["info"]
     print("read_s %.4f" % best["read_s"])

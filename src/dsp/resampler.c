@@ -68,9 +68,11 @@ struct gb_resampler {
     int64_t base0;         /* 2x-grid origin of query.base */
     float *xin;            /* [N]: the block's input minus its offset */
     fftwf_complex *X, *H0, *H1; /* [N/2 + 1]: its spectrum, the branches' (H0 real) */
-    fftwf_complex *Z, *W;  /* [N]: both branches in one spectrum, their 2x grid */
+    fftwf_complex *Z, *W;  /* [N]: both branches in one spectrum; W only for planning
+                              (the inverse writes into each lane) */
     fftwf_plan fwd, inv;   /* r2c xin -> X; c2c backward Z -> W */
     struct lane *lane1;    /* the single-channel calls' 2x grid */
+    float *lane1_mem;
     float *table;          /* [(INTERP_PHASES) rows][2 * INTERP_TAPS]: weights, deltas */
     struct batch *bt;      /* the interpolation's batch of lerped weights */
     void (*weights)(const query *, size_t, int64_t, const float *, struct batch *);
@@ -78,9 +80,14 @@ struct gb_resampler {
 };
 
 /* One channel's 2x grid of the low-passed signal: u[0..C) carried from the previous
- * block, then the block's 2M samples, all relative to `offset` (double). */
+ * block, then the block's 2M samples, all relative to `offset` (double). The block's
+ * complex inverse FFT writes straight into the lane, at out = u + C - 2R (its first R
+ * pairs and its last R pairs, outside the block's valid part, land on the carried
+ * samples, restored after it, and on a tail kept for them): out has the alignment of
+ * the plan's own output array, as FFTW's new-array execute requires. */
 typedef struct lane {
-    float *u;       /* [2 * INTERP_TAPS + 2M] */
+    float *u;       /* [C + 2M] */
+    float *out;     /* [2N]: where the inverse FFT writes */
     double offset;
 } lane;
 
@@ -341,9 +348,37 @@ static void weights_avx2(const query *q, size_t nb, int64_t grid0, const float *
 }
 #endif
 
-static size_t lane_length(const gb_resampler *rs)
+/* A lane's memory: out sits `lead` floats into it (a multiple of 16: 64 bytes, so that
+ * out keeps the alignment of fftwf_malloc'd memory) and holds the FFT's 2N floats; u =
+ * out + 2R - C needs lead >= C - 2R. Lanes are 48 floats more than that apart, so that
+ * several channels' lanes are not a power of two apart (the same cache sets). */
+static size_t lane_lead(const gb_resampler *rs)
 {
-    return 2 * INTERP_TAPS + 2 * rs->hop;
+    const size_t C = 2 * INTERP_TAPS, two_r = 2 * rs->radius;
+    return C > two_r ? (C - two_r + 15) / 16 * 16 : 0;
+}
+
+static size_t lane_floats(const gb_resampler *rs)
+{
+    return (lane_lead(rs) + 2 * rs->nfft + 15) / 16 * 16 + 48;
+}
+
+/* lanes ln[n] over one zeroed fftwf_malloc'd block (NULL when out of memory) */
+static float *lanes_alloc(const gb_resampler *rs, lane *ln, size_t n)
+{
+    const size_t stride = lane_floats(rs);
+    if (n > SIZE_MAX / sizeof(float) / stride)
+        return NULL;
+    float *mem = fftwf_malloc(n * stride * sizeof *mem);
+    if (mem == NULL)
+        return NULL;
+    memset(mem, 0, n * stride * sizeof *mem);
+    for (size_t c = 0; c < n; c++) {
+        ln[c].out = mem + c * stride + lane_lead(rs);
+        ln[c].u = ln[c].out + 2 * rs->radius - 2 * INTERP_TAPS;
+        ln[c].offset = 0.0;
+    }
+    return mem;
 }
 
 void gb_resampler_destroy(gb_resampler *rs)
@@ -360,8 +395,7 @@ void gb_resampler_destroy(gb_resampler *rs)
     fftwf_free(rs->W);
     fftwf_free(rs->H0);
     fftwf_free(rs->H1);
-    if (rs->lane1 != NULL)
-        free(rs->lane1->u);
+    fftwf_free(rs->lane1_mem);
     free(rs->lane1);
     free(rs->table);
     free(rs->bt);
@@ -452,12 +486,12 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
     rs->H1 = fftwf_malloc(nc * sizeof(fftwf_complex));
     rs->lane1 = calloc(1, sizeof *rs->lane1);
     if (rs->lane1 != NULL)
-        rs->lane1->u = calloc(lane_length(rs), sizeof(float));
+        rs->lane1_mem = lanes_alloc(rs, rs->lane1, 1);
     rs->table = malloc(INTERP_PHASES * 2 * INTERP_TAPS * sizeof(float));
     rs->bt = malloc(sizeof *rs->bt);
     if (rs->bt == NULL || rs->xin == NULL || rs->Z == NULL || rs->W == NULL ||
         rs->X == NULL || rs->H0 == NULL || rs->H1 == NULL || rs->lane1 == NULL ||
-        rs->lane1->u == NULL || rs->table == NULL) {
+        rs->lane1_mem == NULL || rs->table == NULL) {
         gb_resampler_destroy(rs);
         gb_error_set(GB_ENOMEM, "out of memory");
         return NULL;
@@ -671,17 +705,17 @@ static int filter_block(gb_resampler *rs, const gb_sample_source *src, int64_t m
         return bad_sample(rs, xs[k - lo], (size_t)k);
     }
     fftwf_execute_dft_r2c(rs->fwd, rs->xin, rs->X);
-    float *u = ln->u;
-    memmove(u, u + 2 * M, (size_t)C * sizeof *u);
+    float *u = ln->u, carry[2 * INTERP_TAPS];
+    memcpy(carry, u + 2 * M, sizeof carry);
+    /* both branches through one complex inverse: y0 + i y1 (both real), its pairs
+     * (y0, y1) from R on being the block's 2x grid u[C..C + 2M) */
+    branch_spectra(rs->X, rs->H0, rs->H1, rs->Z, nfft);
+    fftwf_execute_dft(rs->inv, rs->Z, (fftwf_complex *)(void *)ln->out);
     const float shift = (float)(ln->offset - offset);
     for (int64_t j = 0; j < C; j++)
-        u[j] += shift;
+        u[j] = carry[j] + shift;
     ln->offset = offset;
     u += C;
-    /* both branches through one complex inverse: y0 + i y1 (both real) */
-    branch_spectra(rs->X, rs->H0, rs->H1, rs->Z, nfft);
-    fftwf_execute_dft(rs->inv, rs->Z, rs->W);
-    memcpy(u, rs->W + R, (size_t)M * sizeof *rs->W);   /* (y0, y1) pairs: the 2x grid */
     if (rs->identity0) {
         /* branch 0 is the input itself: keep it exact */
         for (int64_t j = 0; j < M; j++)
@@ -822,23 +856,17 @@ int gb_resampler_run_sources(gb_resampler *rs, const gb_sample_source *src, size
     const size_t S = samples_per_rev;
     if (S > 0 && check_revolutions(rs, S) != GB_OK)
         return gb_error_code();
-    const size_t len = lane_length(rs);
     lane *lanes = calloc(n_channels, sizeof *lanes);
-    float *pool = n_channels <= SIZE_MAX / sizeof(float) / len
-                      ? calloc(n_channels * len, sizeof(float)) : NULL;
-    if (lanes == NULL || pool == NULL) {
+    float *pool = lanes != NULL ? lanes_alloc(rs, lanes, n_channels) : NULL;
+    if (pool == NULL) {
         free(lanes);
-        free(pool);
         return gb_error_set(GB_ENOMEM, "out of memory");
     }
-    for (size_t c = 0; c < n_channels; c++) {
-        lanes[c].u = pool + c * len;
-        if (S > 0)
-            memset(y[c], 0, S * sizeof *y[c]);
-    }
+    for (size_t c = 0; c < n_channels && S > 0; c++)
+        memset(y[c], 0, S * sizeof *y[c]);
     int rc = run(rs, src, n_channels, lanes, y, S, failed);
     free(lanes);
-    free(pool);
+    fftwf_free(pool);
     if (rc != GB_OK)
         return rc;
     for (size_t c = 0; c < n_channels && S > 0; c++)
