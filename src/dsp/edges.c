@@ -52,21 +52,40 @@ static double hist_quantile(const size_t *h, size_t b0, size_t b1, double lo, do
 /* The histogram of x over [lo, lo + HIST_BINS width), the ends clamped into the end
  * bins. A pulse train puts most samples into a few bins, so one counter would be
  * incremented back to back through memory: four interleaved sub-histograms (32-bit,
- * folded every 2^30 samples) keep those increments independent. */
+ * folded every 2^30 samples) keep those increments independent. The bins of 256
+ * samples at a time are computed first, in a loop the compiler vectorises (the AVX2
+ * clone: four at once), then counted: the same counts, in half the time. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
 static void fill_hist(size_t *h, uint32_t *sub, const double *x, size_t n, double lo, double width)
 {
+    enum { RUN = 256 };
     memset(h, 0, HIST_BINS * sizeof *h);
     const double scale = 1.0 / width;
+    int32_t bin[RUN];
     for (size_t start = 0; start < n; start += (size_t)1 << 30) {
         size_t end = n - start > ((size_t)1 << 30) ? start + ((size_t)1 << 30) : n;
         memset(sub, 0, 4 * HIST_BINS * sizeof *sub);
-        size_t i = start;
-        for (; i < end; i++) {
-            /* clamps that compile to minsd/maxsd (x is finite here; fmin is a call) */
-            double p = (x[i] - lo) * scale;
-            p = p > 0.0 ? p : 0.0;
-            p = p < HIST_BINS - 1.0 ? p : HIST_BINS - 1.0;
-            sub[(i & 3) * HIST_BINS + (size_t)p]++;
+        for (size_t i0 = start; i0 < end; i0 += RUN) {
+            const size_t m = end - i0 < RUN ? end - i0 : RUN;
+            for (size_t k = 0; k < m; k++) {
+                /* clamps that compile to minpd/maxpd (x is finite here; fmin is a call) */
+                double p = (x[i0 + k] - lo) * scale;
+                p = p > 0.0 ? p : 0.0;
+                p = p < HIST_BINS - 1.0 ? p : HIST_BINS - 1.0;
+                bin[k] = (int32_t)p;
+            }
+            /* i0 is a multiple of 4: sample i0 + k goes to sub-histogram k & 3 */
+            size_t k = 0;
+            for (; k + 4 <= m; k += 4) {
+                sub[bin[k]]++;
+                sub[HIST_BINS + bin[k + 1]]++;
+                sub[2 * HIST_BINS + bin[k + 2]]++;
+                sub[3 * HIST_BINS + bin[k + 3]]++;
+            }
+            for (; k < m; k++)
+                sub[(k & 3) * HIST_BINS + (size_t)bin[k]]++;
         }
         for (size_t b = 0; b < HIST_BINS; b++)
             h[b] += (size_t)sub[b] + sub[HIST_BINS + b] + sub[2 * HIST_BINS + b] + sub[3 * HIST_BINS + b];
