@@ -302,9 +302,10 @@ static double child_peak_rss_mb(const char *path, size_t S, int what)
     return (double)ru.ru_maxrss / 1024.0;
 }
 
-/* Runs python; returns its "total", "chain" and "read" seconds (wall, CPU), or NAN. */
-static void run_python(const char *h5, size_t S, int repeat, double *total, double *chain,
-                       double *ctotal, double *cchain, double *read)
+/* Runs python (antialias: with the C chain's anti-alias FIR in front of its splines);
+ * returns its "total", "chain" and "read" seconds (wall, CPU), or NAN. */
+static void run_python(const char *h5, size_t S, int repeat, int antialias, double *total,
+                       double *chain, double *ctotal, double *cchain, double *read)
 {
     *total = *chain = *ctotal = *cchain = *read = NAN;
     if (system("/usr/bin/python3 -c 'import numpy, scipy, h5py' >/dev/null 2>&1") != 0) {
@@ -312,8 +313,8 @@ static void run_python(const char *h5, size_t S, int repeat, double *total, doub
         return;
     }
     char cmd[8192];
-    snprintf(cmd, sizeof cmd, "/usr/bin/python3 '%s/bench/chain_numpy.py' '%s' %zu tach_worm %d",
-             GB_SOURCE_DIR, h5, S, repeat);
+    snprintf(cmd, sizeof cmd, "/usr/bin/python3 '%s/bench/chain_numpy.py' '%s' %zu tach_worm %d%s",
+             GB_SOURCE_DIR, h5, S, repeat, antialias ? " antialias" : "");
     FILE *p = popen(cmd, "r");
     if (p == NULL)
         return;
@@ -651,13 +652,16 @@ int main(int argc, char **argv)
     if (python) {
         double pt, pc, pct, pcc, pr, qt, qc, qct, qcc, qr;
         printf("numpy/scipy, deflated file:\n");
-        run_python(h5, S, repeat, &pt, &pc, &pct, &pcc, &pr);
+        run_python(h5, S, repeat, 0, &pt, &pc, &pct, &pcc, &pr);
+        printf("numpy/scipy with the C chain's anti-alias filter (scipy.signal.oaconvolve), deflated file:\n");
+        double at, ac, act, acc, ar;
+        run_python(h5, S, repeat, 1, &at, &ac, &act, &acc, &ar);
         printf("numpy/scipy, uncompressed file:\n");
-        run_python(h5raw, S, repeat, &qt, &qc, &qct, &qcc, &qr);
+        run_python(h5raw, S, repeat, 0, &qt, &qc, &qct, &qcc, &qr);
         double wt = NAN, wc, wct, wcc, wr;
         if (float32) {
             printf("numpy/scipy, WAV file (scipy.io.wavfile):\n");
-            run_python(wav, S, repeat, &wt, &wc, &wct, &wcc, &wr);
+            run_python(wav, S, repeat, 0, &wt, &wc, &wct, &wcc, &wr);
         }
         if (isfinite(pt) && isfinite(qt)) {
             /* read + chain is gb_chain_run_file, which reads what numpy reads; the
@@ -680,6 +684,10 @@ int main(int argc, char **argv)
                    ratio >= TARGET_RATIO ? "met" : "NOT met");
             printf("  (from memory, read + gb_chain_run:              %.1fx wall, %.1fx CPU)\n",
                    pt / total, pct / ctotal);
+            if (isfinite(at))
+                printf("  numpy with the same anti-alias filter as C:     %.1fx wall, %.1fx CPU "
+                       "(target >= %.0fx: %s)\n", at / t_file, act / c_file, TARGET_RATIO,
+                       at / t_file >= TARGET_RATIO ? "met" : "NOT met");
             printf("ratio numpy / C, chain only (the same in both):   %.1fx wall, %.1fx CPU (target >= %.0fx: %s)\n",
                    pc / t_chain, pcc / c_chain, TARGET_RATIO, pc / t_chain >= TARGET_RATIO ? "met" : "NOT met");
             printf("ratio numpy / C doing the same work, chain only:  %.1fx CPU\n", pcc / plain_chain);

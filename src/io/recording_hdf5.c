@@ -462,7 +462,11 @@ static int direct_layout(hid_t dset, hsize_t *chunk, size_t *elem, int *shuffle_
 }
 
 /* out[len] = values [first, first + len) of a chunk of c LE values of `elem` bytes (4:
- * float, 8: double), byte-shuffled (byte plane b of value i at bytes[b * c + i]) or not */
+ * float, 8: double), byte-shuffled (byte plane b of value i at bytes[b * c + i]) or not.
+ * Vectorised by the compiler (the AVX2 clone: twice as wide); the same bits either way. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
 static void chunk_to_double(const unsigned char *bytes, size_t c, size_t elem, int shuffled,
                             size_t first, double *out, size_t len)
 {
