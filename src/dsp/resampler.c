@@ -29,6 +29,7 @@
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 #endif
+#include <pthread.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -73,7 +74,8 @@ struct gb_resampler {
     fftwf_plan fwd, inv;   /* r2c xin -> X; c2c backward Z -> W */
     struct lane *lane1;    /* the single-channel calls' 2x grid */
     float *lane1_mem;
-    float *table;          /* [(INTERP_PHASES) rows][2 * INTERP_TAPS]: weights, deltas */
+    const float *table;    /* [(INTERP_PHASES) rows][2 * INTERP_TAPS]: weights, deltas
+                              (shared by every resampler, see interp_table) */
     struct batch *bt;      /* the interpolation's batch of lerped weights */
     void (*weights)(const query *, size_t, int64_t, const float *, struct batch *);
     void (*dots)(const struct batch *, size_t, const struct lane *, double *, size_t, size_t);
@@ -224,6 +226,23 @@ static void build_table(float *table)
             prev[j] = w[j];
         }
     }
+}
+
+/* The interpolator's table depends on constants only: built once per process (8208
+ * Kaiser weights, each a Bessel series: about 1 ms) and shared, read-only, by every
+ * resampler (a static array: 64 KiB). */
+static float interp_table_mem[INTERP_PHASES * 2 * INTERP_TAPS];
+static pthread_once_t interp_table_once = PTHREAD_ONCE_INIT;
+
+static void interp_table_build(void)
+{
+    build_table(interp_table_mem);
+}
+
+static const float *interp_table(void)
+{
+    pthread_once(&interp_table_once, interp_table_build);
+    return interp_table_mem;
 }
 
 /* The interpolation runs in batches of queries: the 16 weights of each query (table
@@ -397,7 +416,6 @@ void gb_resampler_destroy(gb_resampler *rs)
     fftwf_free(rs->H1);
     fftwf_free(rs->lane1_mem);
     free(rs->lane1);
-    free(rs->table);
     free(rs->bt);
     free(rs);
 }
@@ -487,7 +505,7 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
     rs->lane1 = calloc(1, sizeof *rs->lane1);
     if (rs->lane1 != NULL)
         rs->lane1_mem = lanes_alloc(rs, rs->lane1, 1);
-    rs->table = malloc(INTERP_PHASES * 2 * INTERP_TAPS * sizeof(float));
+    rs->table = interp_table();
     rs->bt = malloc(sizeof *rs->bt);
     if (rs->bt == NULL || rs->xin == NULL || rs->Z == NULL || rs->W == NULL ||
         rs->X == NULL || rs->H0 == NULL || rs->H1 == NULL || rs->lane1 == NULL ||
@@ -511,7 +529,6 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
         rs->H0[k][1] = rs->H0[k][0];   /* twice, for branch_spectra's vectors */
     }
     branch_spectrum(&d, 0.5, nfft, rs->xin, rs->H1, rs->fwd);
-    build_table(rs->table);
     rs->weights = weights_sse2;
     rs->dots = dots_sse2;
 #if defined(__x86_64__) && defined(__GNUC__)
