@@ -442,6 +442,20 @@ static void plan_queries(const double *t_query, size_t n_out, double rate2, doub
     }
 }
 
+/* 1 when t[n] (n >= 1) ascends within [0, lim]: t[0] >= 0, t[n - 1] <= lim and no
+ * step down (a NaN fails every comparison), so every value is finite and in range. One
+ * vectorised pass; on 0 the caller's loop finds and names the first fault. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default"), optimize("no-trapping-math")))
+#endif
+static int queries_ascending_within(const double *t, size_t n, double lim)
+{
+    int bad = !(t[0] >= 0.0) | !(t[n - 1] <= lim);
+    for (size_t i = 1; i < n; i++)
+        bad |= !(t[i] >= t[i - 1]);
+    return !bad;
+}
+
 gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query, size_t n_out,
                                   double cutoff_hz)
 {
@@ -461,7 +475,8 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
         return NULL;
     }
     double t_end = (double)(n_in - 1) / fs;
-    for (size_t i = 0; i < n_out; i++) {
+    for (size_t i = queries_ascending_within(t_query, n_out, t_end * (1.0 + 1e-12)) ? n_out : 0;
+         i < n_out; i++) {
         double t = t_query[i];
         if (!isfinite(t) || t < 0.0 || t > t_end * (1.0 + 1e-12)) {
             gb_error_set(GB_EINVAL, "resampler: t_query[%zu] = %.9g s is outside the record [0, %.9g] s",
