@@ -79,6 +79,8 @@ struct gb_resampler {
     struct batch *bt;      /* the interpolation's batch of lerped weights */
     void (*weights)(const query *, size_t, int64_t, const float *, struct batch *);
     void (*dots)(const struct batch *, size_t, const struct lane *, double *, size_t, size_t);
+    void (*spectra)(const fftwf_complex *, const fftwf_complex *, const fftwf_complex *,
+                    fftwf_complex *, size_t);
 };
 
 /* One channel's 2x grid of the low-passed signal: u[0..C) carried from the previous
@@ -367,6 +369,14 @@ static void weights_avx2(const query *q, size_t nb, int64_t grid0, const float *
 }
 #endif
 
+/* both branches' spectra from the block's (below, with filter_block) */
+static void branch_spectra_sse2(const fftwf_complex *X, const fftwf_complex *H0,
+                                const fftwf_complex *H1, fftwf_complex *Z, size_t nfft);
+#if defined(__x86_64__) && defined(__GNUC__)
+static void branch_spectra_avx2(const fftwf_complex *X, const fftwf_complex *H0,
+                                const fftwf_complex *H1, fftwf_complex *Z, size_t nfft);
+#endif
+
 /* A lane's memory: out sits `lead` floats into it (a multiple of 16: 64 bytes, so that
  * out keeps the alignment of fftwf_malloc'd memory) and holds the FFT's 2N floats; u =
  * out + 2R - C needs lead >= C - 2R. Lanes are 48 floats more than that apart, so that
@@ -546,10 +556,12 @@ gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query,
     branch_spectrum(&d, 0.5, nfft, rs->xin, rs->H1, rs->fwd);
     rs->weights = weights_sse2;
     rs->dots = dots_sse2;
+    rs->spectra = branch_spectra_sse2;
 #if defined(__x86_64__) && defined(__GNUC__)
     if (__builtin_cpu_supports("avx2")) {
         rs->weights = weights_avx2;
         rs->dots = dots_avx2;
+        rs->spectra = branch_spectra_avx2;
     }
 #endif
 
@@ -610,6 +622,26 @@ static size_t first_nonfinite_float(const float *v, size_t n)
     return n;
 }
 
+/* out[i] = (float)(x[i] - offset), i < n; 1 when every out[i] is finite (the carry
+ * trick of first_nonfinite_float, in the same pass). The AVX2 clone converts four at
+ * a time: the same bits. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+static int convert_block(const double *x, size_t n, double offset, float *out)
+{
+    const uint32_t expo = 0x7f800000u, one = 1u << 23, sign = 1u << 31;
+    uint32_t acc = 0;
+    for (size_t i = 0; i < n; i++) {
+        float f = (float)(x[i] - offset);
+        uint32_t u;
+        memcpy(&u, &f, sizeof u);
+        acc |= (u & expo) + one;
+        out[i] = f;
+    }
+    return !(acc & sign);
+}
+
 /* The index into x[n] of extended sample m (even reflection about the end samples). */
 static int64_t ext_index(int64_t n, int64_t m)
 {
@@ -656,12 +688,11 @@ static int check_range(gb_resampler *rs, const gb_sample_source *src, size_t a, 
  * spectra Y0 = X H0 (H0 real) and Y1 = X H1, k <= N/2: Z[k] = Y0[k] + i Y1[k] and, by
  * Hermitian symmetry, Z[N - k] = conj(Y0[k]) + i conj(Y1[k]). One complex inverse
  * transform then gives the 2x grid already interleaved, (y0[j], y1[j]) pairs. */
-static void branch_spectra(const fftwf_complex *X, const fftwf_complex *H0,
-                           const fftwf_complex *H1, fftwf_complex *Z, size_t nfft)
+static void branch_spectra_from(const fftwf_complex *X, const fftwf_complex *H0,
+                                const fftwf_complex *H1, fftwf_complex *Z, size_t nfft, size_t k)
 {
     const size_t half = nfft / 2;
     const v4f alt = { -1.0f, 1.0f, -1.0f, 1.0f }, conj = { 1.0f, -1.0f, 1.0f, -1.0f };
-    size_t k = 1;
     /* two bins at a time (same operations as the scalar tail below, so the same bits):
      * H0 holds its real value in both slots */
     for (; k + 2 <= half; k += 2) {
@@ -681,7 +712,7 @@ static void branch_spectra(const fftwf_complex *X, const fftwf_complex *H0,
     }
     for (size_t j = 0; j <= half; j++) {
         if (j > 0 && j < k)
-            j = k; /* the vector loop did [1, k) */
+            j = k; /* the vector loops did [1, k) */
         if (j > half)
             break;
         float xr = X[j][0], xi = X[j][1], h = H0[j][0];
@@ -696,6 +727,43 @@ static void branch_spectra(const fftwf_complex *X, const fftwf_complex *H0,
         }
     }
 }
+
+static void branch_spectra_sse2(const fftwf_complex *X, const fftwf_complex *H0,
+                                const fftwf_complex *H1, fftwf_complex *Z, size_t nfft)
+{
+    branch_spectra_from(X, H0, H1, Z, nfft, 1);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+/* Four bins at a time, each lane as the two-bin vectors compute it (the same bits);
+ * the rest through branch_spectra_from. */
+__attribute__((target("avx2")))
+static void branch_spectra_avx2(const fftwf_complex *X, const fftwf_complex *H0,
+                                const fftwf_complex *H1, fftwf_complex *Z, size_t nfft)
+{
+    const size_t half = nfft / 2;
+    const v8f alt = { -1.0f, 1.0f, -1.0f, 1.0f, -1.0f, 1.0f, -1.0f, 1.0f };
+    const v8f conj = { 1.0f, -1.0f, 1.0f, -1.0f, 1.0f, -1.0f, 1.0f, -1.0f };
+    size_t k = 1;
+    for (; k + 4 <= half; k += 4) {
+        v8f xv, h0, h1;
+        memcpy(&xv, X + k, sizeof xv);
+        memcpy(&h0, H0 + k, sizeof h0);
+        memcpy(&h1, H1 + k, sizeof h1);
+        v8f y0 = xv * h0;
+        v8f y1 = xv * __builtin_shufflevector(h1, h1, 0, 0, 2, 2, 4, 4, 6, 6) +
+                 __builtin_shufflevector(xv, xv, 1, 0, 3, 2, 5, 4, 7, 6) *
+                 __builtin_shufflevector(h1, h1, 1, 1, 3, 3, 5, 5, 7, 7) * alt;
+        v8f sy1 = __builtin_shufflevector(y1, y1, 1, 0, 3, 2, 5, 4, 7, 6);
+        v8f fwd = y0 + sy1 * alt;
+        v8f bwd = y0 * conj + sy1;
+        memcpy(Z + k, &fwd, sizeof fwd);
+        bwd = __builtin_shufflevector(bwd, bwd, 6, 7, 4, 5, 2, 3, 0, 1);   /* bins N-k-3 .. N-k */
+        memcpy(Z + nfft - k - 3, &bwd, sizeof bwd);
+    }
+    branch_spectra_from(X, H0, H1, Z, nfft, k);
+}
+#endif
 
 /* One overlap-save block of x (input segment x[m0, m0 + N), extended by reflection at
  * the ends) low-passed onto the channel's 2x grid: the last C samples of the previous
@@ -724,14 +792,15 @@ static int filter_block(gb_resampler *rs, const gb_sample_source *src, int64_t m
         return gb_error_code();
     }
     const double offset = xs[ext_index(n, m0 + R) - lo];
+    size_t bad = nfft;
     if (inside) {
-        for (size_t i = 0; i < nfft; i++)
-            rs->xin[i] = (float)(xs[i] - offset);
+        if (!convert_block(xs, nfft, offset, rs->xin))
+            bad = first_nonfinite_float(rs->xin, nfft);
     } else {
         for (size_t i = 0; i < nfft; i++)
             rs->xin[i] = (float)(xs[ext_index(n, m0 + (int64_t)i) - lo] - offset);
+        bad = first_nonfinite_float(rs->xin, nfft);
     }
-    size_t bad = first_nonfinite_float(rs->xin, nfft);
     if (bad < nfft) {
         int64_t k = ext_index(n, m0 + (int64_t)bad);
         return bad_sample(rs, xs[k - lo], (size_t)k);
@@ -741,7 +810,7 @@ static int filter_block(gb_resampler *rs, const gb_sample_source *src, int64_t m
     memcpy(carry, u + 2 * M, sizeof carry);
     /* both branches through one complex inverse: y0 + i y1 (both real), its pairs
      * (y0, y1) from R on being the block's 2x grid u[C..C + 2M) */
-    branch_spectra(rs->X, rs->H0, rs->H1, rs->Z, nfft);
+    rs->spectra(rs->X, rs->H0, rs->H1, rs->Z, nfft);
     fftwf_execute_dft(rs->inv, rs->Z, (fftwf_complex *)(void *)ln->out);
     const float shift = (float)(ln->offset - offset);
     for (int64_t j = 0; j < C; j++)
