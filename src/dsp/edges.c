@@ -9,6 +9,7 @@
 #include "tach_internal.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -96,17 +97,36 @@ typedef struct levels {
     double low, high, spread;
 } levels;
 
+/* The extremes of x[n] and 1 when every sample is finite (the carry trick of
+ * gb_first_nonfinite, in the same vectorised pass); 0 on a NaN/Inf. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+static int min_max_finite(const double *x, size_t n, double *mn_out, double *mx_out)
+{
+    const uint64_t expo = 0x7ff0000000000000ull, one = 1ull << 52, sign = 1ull << 63;
+    uint64_t acc = 0;
+    double mn = INFINITY, mx = -INFINITY;
+    for (size_t i = 0; i < n; i++) {
+        uint64_t u;
+        memcpy(&u, x + i, sizeof u);
+        acc |= (u & expo) + one;
+        mn = x[i] < mn ? x[i] : mn;
+        mx = x[i] > mx ? x[i] : mx;
+    }
+    *mn_out = mn;
+    *mx_out = mx;
+    return !(acc & sign);
+}
+
 static int estimate_levels(const double *x, size_t n, levels *lv)
 {
     if (x == NULL || n < 2)
         return gb_error_set(GB_EDATA, "pulse channel has %zu samples: no pulses", n);
-    size_t bad = gb_first_nonfinite(x, n);
-    if (bad < n)
+    double mn, mx;
+    if (!min_max_finite(x, n, &mn, &mx)) {
+        size_t bad = gb_first_nonfinite(x, n);
         return gb_error_set(GB_EDATA, "pulse channel is not finite at sample %zu (%g)", bad, x[bad]);
-    double mn = INFINITY, mx = -INFINITY;
-    for (size_t i = 0; i < n; i++) {
-        mn = x[i] < mn ? x[i] : mn;
-        mx = x[i] > mx ? x[i] : mx;
     }
     if (!(mx > mn) || (mx - mn) <= 1e-12 * fmax(fabs(mx), fabs(mn)))
         return gb_error_set(GB_EDATA, "pulse channel is constant (%g): no pulses", mn);
@@ -191,6 +211,7 @@ static int kernel_build(kernel *kn, int half)
     if (kn->k == NULL || kn->dk == NULL) {
         free(kn->k);
         free(kn->dk);
+        kn->k = kn->dk = NULL;
         return gb_error_set(GB_ENOMEM, "out of memory");
     }
     /* beta grows with the length: the main lobe stays narrow enough for signal content
@@ -225,10 +246,19 @@ static int kernel_build(kernel *kn, int half)
     return GB_OK;
 }
 
-static void kernel_free(kernel *kn)
+/* The kernel of half-width `half` (4..64): built once per process (8 000 Bessel and
+ * sine evaluations for the usual 32) and kept, read-only, for every later call and
+ * thread. NULL after gb_error_set when out of memory. */
+static const kernel *kernel_get(int half)
 {
-    free(kn->k);
-    free(kn->dk);
+    static kernel cache[65];
+    static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
+    pthread_mutex_lock(&lock);
+    const kernel *kn = &cache[half];
+    if (cache[half].k == NULL && kernel_build(&cache[half], half) != GB_OK)
+        kn = NULL;
+    pthread_mutex_unlock(&lock);
+    return kn;
 }
 
 /* Cubic Hermite weights at fraction f of a table step: value = w[0] y0 + w[1] m0 +
@@ -377,10 +407,10 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
     const double s = opt->polarity == GB_EDGE_RISING ? 1.0 : -1.0;
     const double sthr = s * thr, arm = sthr - hs;
 
-    kernel kn = { 0, 0, NULL, NULL };
     const int sinc = opt->method == GB_EDGE_SINC;
-    if (sinc && (rc = kernel_build(&kn, opt->sinc_half_width)) != GB_OK)
-        return rc;
+    const kernel *kn = sinc ? kernel_get(opt->sinc_half_width) : NULL;
+    if (sinc && kn == NULL)
+        return gb_error_code();
     const size_t N = sinc ? (size_t)opt->sinc_half_width : 0;
     double *out = NULL, *neg = NULL;
     size_t cap = 0, cnt = 0;
@@ -405,7 +435,7 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
         if (sinc) {
             if (k + 1 < N || k + N >= n)
                 continue;   /* the kernel does not fit: no band-limited reconstruction */
-            u = refine_sinc(&kn, xs, k, sthr, u);
+            u = refine_sinc(kn, xs, k, sthr, u);
         }
         if (cnt == cap) {
             size_t nc = cap ? 2 * cap : 1024;
@@ -431,6 +461,5 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
 done:
     free(out);
     free(neg);
-    kernel_free(&kn);
     return rc;
 }
