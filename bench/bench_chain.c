@@ -9,8 +9,10 @@
  * gb_recording_read + gb_chain_run, which is timed beside it; the peak RSS of each,
  * run once in a fresh child, shows what the streaming saves. Also timed:
  * the C chain doing only what the numpy one does (linear edges, no anti-alias filter),
- * for a like-for-like ratio, and the first run of the process (cold pages) beside
- * the best of --repeat runs (default 3; the machine is shared).
+ * and numpy doing what the C one does in the angle domain (the same anti-alias FIR in
+ * front of its splines, on the deflated file), for like-for-like ratios both ways, and
+ * the first run of the process (cold pages) beside the best of --repeat runs (default
+ * 3; the machine is shared).
  * Both files: the writer's default (shuffle + deflate) and the same recording
  * uncompressed, where the read is a copy and the ratio is the chain's.
  * usage: bench_chain [--seconds S] [--samples-per-rev N] [--float64] [--keep DIR]
