@@ -9,6 +9,7 @@
 #include <cmocka.h>
 
 #include "test_support.h"
+#include "recording_fixtures.h"
 #include "gearbench/dsp.h"
 #include "gearbench/error.h"
 #include "gearbench/recording.h"
@@ -48,25 +49,9 @@ static gb_recording *make_recording(int set_ppr)
     gb_recording *rec = gb_recording_create();
     assert_non_null(rec);
     const size_t n = (size_t)(DUR * FS);
-    const double theta_rate = 5000.0;
-    const size_t nth = (size_t)(DUR * theta_rate) + 10;
-    double *th = malloc(nth * sizeof *th), *x = malloc(n * sizeof *x);
-    assert_non_null(th);
+    gb_test_add_tachs(rec, theta_true, n, FS, set_ppr);
+    double *x = malloc(n * sizeof *x);
     assert_non_null(x);
-    for (size_t k = 0; k < nth; k++)
-        th[k] = theta_true((double)k / theta_rate);
-    gb_pulse_synth_options so;
-    gb_pulse_synth_options_init(&so, 25);
-    assert_int_equal(gb_pulse_synthesize(th, nth, theta_rate, x, n, FS, &so, NULL, NULL), GB_OK);
-    assert_int_equal(gb_recording_add(rec, "tach_worm", "V", FS, x, n), GB_OK);
-    if (set_ppr)
-        assert_int_equal(gb_recording_set_ppr(rec, 0, 25), GB_OK);
-    for (size_t k = 0; k < nth; k++)
-        th[k] /= 30.0; /* the gear: 30 teeth, 1-start worm */
-    gb_pulse_synth_options_init(&so, 215);
-    assert_int_equal(gb_pulse_synthesize(th, nth, theta_rate, x, n, FS, &so, NULL, NULL), GB_OK);
-    assert_int_equal(gb_recording_add(rec, "tach_gear", "V", FS, x, n), GB_OK);
-    assert_int_equal(gb_recording_set_ppr(rec, 1, 215), GB_OK);
     gb_test_rng rng;
     gb_test_rng_seed(&rng, 3);
     for (size_t i = 0; i < n; i++) {
@@ -77,7 +62,6 @@ static gb_recording *make_recording(int set_ppr)
     for (size_t i = 0; i < n / 2; i++)
         x[i] = signal_at(2.0 * (double)i / FS);
     assert_int_equal(gb_recording_add(rec, "acc_slow", "m/s2", FS / 2.0, x, n / 2), GB_OK);
-    free(th);
     free(x);
     return rec;
 }

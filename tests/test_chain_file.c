@@ -11,6 +11,7 @@
 #include <cmocka.h>
 
 #include "test_support.h"
+#include "recording_fixtures.h"
 #include "gearbench/dsp.h"
 #include "gearbench/error.h"
 #include "gearbench/recording.h"
@@ -42,24 +43,9 @@ static gb_recording *make_recording(void)
     gb_recording *r = gb_recording_create();
     assert_non_null(r);
     const size_t n = (size_t)(DUR * FS);
-    const double theta_rate = 5000.0;
-    const size_t nth = (size_t)(DUR * theta_rate) + 10;
-    double *th = malloc(nth * sizeof *th), *x = malloc(n * sizeof *x);
-    assert_non_null(th);
+    gb_test_add_tachs(r, theta_true, n, FS, 1);
+    double *x = malloc(n * sizeof *x);
     assert_non_null(x);
-    for (size_t k = 0; k < nth; k++)
-        th[k] = theta_true((double)k / theta_rate);
-    gb_pulse_synth_options so;
-    gb_pulse_synth_options_init(&so, 25);
-    assert_int_equal(gb_pulse_synthesize(th, nth, theta_rate, x, n, FS, &so, NULL, NULL), GB_OK);
-    assert_int_equal(gb_recording_add(r, "tach_worm", "V", FS, x, n), GB_OK);
-    assert_int_equal(gb_recording_set_ppr(r, 0, 25), GB_OK);
-    for (size_t k = 0; k < nth; k++)
-        th[k] /= 30.0;
-    gb_pulse_synth_options_init(&so, 215);
-    assert_int_equal(gb_pulse_synthesize(th, nth, theta_rate, x, n, FS, &so, NULL, NULL), GB_OK);
-    assert_int_equal(gb_recording_add(r, "tach_gear", "V", FS, x, n), GB_OK);
-    assert_int_equal(gb_recording_set_ppr(r, 1, 215), GB_OK);
     gb_test_rng rng;
     gb_test_rng_seed(&rng, 11);
     for (size_t i = 0; i < n; i++) {
@@ -74,7 +60,6 @@ static gb_recording *make_recording(void)
     for (size_t i = 0; i < n / 2; i++)
         x[i] = cos(theta_true(2.0 * (double)i / FS));
     assert_int_equal(gb_recording_add(r, "acc_slow", "", FS / 2.0, x, n / 2), GB_OK);
-    free(th);
     free(x);
     return r;
 }
@@ -110,28 +95,6 @@ typedef enum {
 static const char *const LAYOUT_NAME[N_LAYOUTS] = { "writer float32", "writer float64", "uncompressed",
                                                     "small chunks", "contiguous", "fletcher32" };
 
-static void str_attr(hid_t obj, const char *name, const char *value)
-{
-    hid_t ts = H5Tcopy(H5T_C_S1), sc = H5Screate(H5S_SCALAR);
-    H5Tset_size(ts, H5T_VARIABLE);
-    hid_t a = H5Acreate2(obj, name, ts, sc, H5P_DEFAULT, H5P_DEFAULT);
-    assert_true(a >= 0);
-    assert_true(H5Awrite(a, ts, &value) >= 0);
-    H5Aclose(a);
-    H5Sclose(sc);
-    H5Tclose(ts);
-}
-
-static void num_attr(hid_t obj, const char *name, hid_t file_type, hid_t mem_type, const void *v)
-{
-    hid_t sc = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(obj, name, file_type, sc, H5P_DEFAULT, H5P_DEFAULT);
-    assert_true(a >= 0);
-    assert_true(H5Awrite(a, mem_type, v) >= 0);
-    H5Aclose(a);
-    H5Sclose(sc);
-}
-
 /* r as a gearbench-recording at path in layout `lay` (the hand-made ones through the
  * HDF5 API, as another program would write them) */
 static void write_layout(const gb_recording *r, const char *path, layout lay)
@@ -144,9 +107,9 @@ static void write_layout(const gb_recording *r, const char *path, layout lay)
     }
     hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     assert_true(f >= 0);
-    str_attr(f, "format", "gearbench-recording");
+    gb_test_h5_string_attr(f, "format", "gearbench-recording");
     int version = 1;
-    num_attr(f, "version", H5T_STD_I32LE, H5T_NATIVE_INT, &version);
+    gb_test_h5_number_attr(f, "version", H5T_STD_I32LE, H5T_NATIVE_INT, &version);
     hid_t g = H5Gcreate2(f, "channels", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     assert_true(g >= 0);
     for (size_t i = 0; i < gb_recording_count(r); i++) {
@@ -166,10 +129,10 @@ static void write_layout(const gb_recording *r, const char *path, layout lay)
                              H5P_DEFAULT, dcpl, H5P_DEFAULT);
         assert_true(d >= 0);
         assert_true(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, ch.data) >= 0);
-        num_attr(d, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &ch.sample_rate);
-        str_attr(d, "unit", ch.unit);
+        gb_test_h5_number_attr(d, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &ch.sample_rate);
+        gb_test_h5_string_attr(d, "unit", ch.unit);
         if (ch.ppr > 0)
-            num_attr(d, "ppr", H5T_STD_I32LE, H5T_NATIVE_INT, &ch.ppr);
+            gb_test_h5_number_attr(d, "ppr", H5T_STD_I32LE, H5T_NATIVE_INT, &ch.ppr);
         H5Dclose(d);
         H5Pclose(dcpl);
         H5Sclose(space);

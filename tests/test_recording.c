@@ -7,6 +7,7 @@
 #include <cmocka.h>
 
 #include "test_support.h"
+#include "recording_fixtures.h"
 #include "gearbench/error.h"
 #include "gearbench/recording.h"
 
@@ -364,16 +365,6 @@ static void write_string_attr(hid_t obj, const char *name, const char *value, in
     H5Tclose(type);
 }
 
-static void write_num_attr(hid_t obj, const char *name, hid_t ftype, hid_t mtype, const void *v)
-{
-    hid_t space = H5Screate(H5S_SCALAR);
-    hid_t attr = H5Acreate2(obj, name, ftype, space, H5P_DEFAULT, H5P_DEFAULT);
-    assert_true(attr >= 0);
-    assert_true(H5Awrite(attr, mtype, v) >= 0);
-    H5Aclose(attr);
-    H5Sclose(space);
-}
-
 typedef enum { RAW_OK, RAW_NO_FORMAT, RAW_WRONG_FORMAT, RAW_VERSION2, RAW_NO_CHANNELS, RAW_NO_RATE,
                RAW_ZERO_RATE, RAW_2D, RAW_STRINGS, RAW_SOFT_LINK, RAW_USERBLOCK, RAW_BAD_PPR,
                RAW_UNWRITTEN } raw_kind;
@@ -390,7 +381,7 @@ static void make_raw_h5(const char *path, raw_kind kind)
         write_string_attr(f, "format", kind == RAW_WRONG_FORMAT ? "something-else" : "gearbench-recording",
                           0, H5T_STR_NULLTERM);
     int version = kind == RAW_VERSION2 ? 2 : 1;
-    write_num_attr(f, "version", H5T_STD_I64LE, H5T_NATIVE_INT, &version);
+    gb_test_h5_number_attr(f, "version", H5T_STD_I64LE, H5T_NATIVE_INT, &version);
     if (kind != RAW_NO_CHANNELS) {
         hid_t g = H5Gcreate2(f, "channels", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
         /* "b_f32": float32 [0.5, 1.5, ...]; "a_i16": int16 counts; read back by name. */
@@ -406,17 +397,17 @@ static void make_raw_h5(const char *path, raw_kind kind)
         H5Dwrite(d, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, f32);
         if (kind != RAW_NO_RATE) {
             double rate = kind == RAW_ZERO_RATE ? 0.0 : 25600.0;
-            write_num_attr(d, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &rate);
+            gb_test_h5_number_attr(d, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &rate);
         }
         write_string_attr(d, "unit", "m/s^2", 0, H5T_STR_SPACEPAD);
         H5Dclose(d);
         d = H5Dcreate2(g, "a_i16", H5T_STD_I16LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
         H5Dwrite(d, H5T_NATIVE_SHORT, H5S_ALL, H5S_ALL, H5P_DEFAULT, i16);
         long long irate = 1000;
-        write_num_attr(d, "sample_rate", H5T_STD_I64LE, H5T_NATIVE_LLONG, &irate);
+        gb_test_h5_number_attr(d, "sample_rate", H5T_STD_I64LE, H5T_NATIVE_LLONG, &irate);
         write_string_attr(d, "unit", "counts", 1, H5T_STR_NULLTERM);
         int ppr = kind == RAW_BAD_PPR ? -3 : 1024;
-        write_num_attr(d, "ppr", H5T_STD_I64LE, H5T_NATIVE_INT, &ppr);
+        gb_test_h5_number_attr(d, "ppr", H5T_STD_I64LE, H5T_NATIVE_INT, &ppr);
         H5Dclose(d);
         H5Sclose(space);
         if (kind == RAW_2D) {
@@ -426,7 +417,7 @@ static void make_raw_h5(const char *path, raw_kind kind)
             d = H5Dcreate2(g, "c_2d", H5T_IEEE_F64LE, s2, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
             H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, zeros);
             double rate = 1.0;
-            write_num_attr(d, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &rate);
+            gb_test_h5_number_attr(d, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &rate);
             H5Dclose(d);
             H5Sclose(s2);
         }
@@ -437,7 +428,7 @@ static void make_raw_h5(const char *path, raw_kind kind)
             d = H5Dcreate2(g, "c_text", st, s1, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
             H5Dwrite(d, st, H5S_ALL, H5S_ALL, H5P_DEFAULT, "abcdefgh");
             double rate = 1.0;
-            write_num_attr(d, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &rate);
+            gb_test_h5_number_attr(d, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &rate);
             H5Dclose(d);
             H5Tclose(st);
             H5Sclose(s1);
@@ -449,7 +440,7 @@ static void make_raw_h5(const char *path, raw_kind kind)
             H5Pset_chunk(dcpl, 1, &chunk);
             d = H5Dcreate2(g, "c_huge", H5T_IEEE_F64LE, sb, H5P_DEFAULT, dcpl, H5P_DEFAULT);
             double rate = 1.0;
-            write_num_attr(d, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &rate);
+            gb_test_h5_number_attr(d, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &rate);
             H5Dclose(d);
             H5Pclose(dcpl);
             H5Sclose(sb);
@@ -461,9 +452,9 @@ static void make_raw_h5(const char *path, raw_kind kind)
     hid_t m = H5Gcreate2(f, "meta", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     write_string_attr(m, "description", "made with the raw API", 1, H5T_STR_NULLTERM);
     double speed = 1800;
-    write_num_attr(m, "speed_rpm", H5T_IEEE_F32LE, H5T_NATIVE_DOUBLE, &speed);
+    gb_test_h5_number_attr(m, "speed_rpm", H5T_IEEE_F32LE, H5T_NATIVE_DOUBLE, &speed);
     int gear = 215;
-    write_num_attr(m, "gear_teeth", H5T_STD_U8LE, H5T_NATIVE_INT, &gear);
+    gb_test_h5_number_attr(m, "gear_teeth", H5T_STD_U8LE, H5T_NATIVE_INT, &gear);
     H5Gclose(m);
     assert_true(H5Fclose(f) >= 0);
 }
