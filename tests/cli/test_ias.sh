@@ -3,32 +3,8 @@
 # independent numpy generator (gen_tach_recording.py), the fixed JSON form checked
 # against the true speed, tape correction, linear vs sinc edges, edge lists, angle
 # channels, CSV input, -o outputs, and the exit codes of bad input.
-set -u
-G="${1:-${GEARBENCH:-}}"
-PY=/usr/bin/python3
-[ -x "$G" ] || { echo "usage: test_ias.sh /path/to/gearbench" >&2; exit 2; }
-G=$(readlink -f "$G")
-HERE=$(cd "$(dirname "$0")" && pwd)
+source "$(dirname "$0")/lib.sh"
 GEN="$HERE/gen_tach_recording.py"
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-cd "$T"
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-pass() { echo "ok: $*"; }
-
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" >out 2>err
-    local rc=$?
-    if [ "$rc" -ne "$want" ]; then
-        fail "$what: exit $rc, expected $want; stderr: $(cat err)"
-        return 1
-    fi
-    pass "$what (exit $rc)"
-}
-stderr_has() { grep -qF -- "$1" err || fail "stderr lacks '$1': $(cat err)"; }
 # run python on the JSON in `out`; the script sees it as `d`, the truth as `truth`
 check_json() {
     local what=$1 code=$2

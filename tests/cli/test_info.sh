@@ -3,34 +3,7 @@
 # variable- and fixed-length strings, a WAV with a sidecar), the listing, --json
 # checked against known statistics, conversion HDF5 -> CSV -> HDF5 float32, and the
 # exit codes of bad input (64 usage, 65 data, 66 no input, 73 cannot create, 74 I/O).
-set -u
-G="${1:-${GEARBENCH:-}}"
-PY=/usr/bin/python3
-[ -x "$G" ] || { echo "usage: test_info.sh /path/to/gearbench" >&2; exit 2; }
-G=$(readlink -f "$G")
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-cd "$T"
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-pass() { echo "ok: $*"; }
-
-# expect CODE DESCRIPTION -- command...: run, keep stdout/stderr in out/err.
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" >out 2>err
-    local rc=$?
-    if [ "$rc" -ne "$want" ]; then
-        fail "$what: exit $rc, expected $want; stderr: $(cat err)"
-        return 1
-    fi
-    pass "$what (exit $rc)"
-}
-# The stderr of the last `expect` contains TEXT.
-stderr_has() {
-    grep -qF -- "$1" err || fail "stderr lacks '$1': $(cat err)"
-}
+source "$(dirname "$0")/lib.sh"
 
 # --- recordings made by h5py: vlen strings (h5py's str) and fixed ones (np.bytes_).
 # acc: 2.5 sin over 10 whole periods (mean 0, rms 2.5/sqrt 2) with one NaN;

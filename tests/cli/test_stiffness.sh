@@ -4,34 +4,10 @@
 # recomputed independently (Eqs. 19-21 in Python), and the exit codes of bad input
 # (64 usage, 65 data with the line, 66 no input, 73 cannot create, 78 bad parameter
 # file), with no partial or clobbered output on failure.
-set -u
-G="${1:-${GEARBENCH:-}}"
-PY=/usr/bin/python3
-[ -x "$G" ] || { echo "usage: test_stiffness.sh /path/to/gearbench" >&2; exit 2; }
-G=$(readlink -f "$G")
-SRC="${GB_SOURCE_DIR:-$(cd "$(dirname "$0")/../.." && pwd)}"
+source "$(dirname "$0")/lib.sh"
+SRC="${GB_SOURCE_DIR:-$(cd "$HERE/../.." && pwd)}"
 FE="$SRC/datasets/fe-displacements-estimate.csv"
 SURF="$SRC/datasets/mesh-stiffness.csv"
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-cd "$T" || exit 2
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-pass() { echo "ok: $*"; }
-
-# expect CODE DESCRIPTION -- command...: run, keep stdout/stderr in out/err.
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" >out 2>err
-    local rc=$?
-    if [ "$rc" -ne "$want" ]; then
-        fail "$what: exit $rc, expected $want; stderr: $(cat err)"
-        return 1
-    fi
-    pass "$what (exit $rc)"
-}
-stderr_has() { grep -qF -- "$1" err || fail "stderr lacks '$1': $(cat err)"; }
 stdout_has() { grep -qF -- "$1" out || fail "stdout lacks '$1'"; }
 
 # --- the shipped pipeline: FE estimate -> surface, bit for bit

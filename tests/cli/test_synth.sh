@@ -5,34 +5,12 @@
 # giving other data, and every bad input with its exit code (64 usage or unknown test,
 # 66 missing parameter file, 73 unwritable output, 78 bad --set), never leaving a
 # partial file.
-set -u
-G="${1:-${GEARBENCH:-}}"
-PY=/usr/bin/python3
-[ -x "$G" ] || { echo "usage: test_synth.sh /path/to/gearbench" >&2; exit 2; }
-G=$(readlink -f "$G")
-SRC="${GB_SOURCE_DIR:-$(cd "$(dirname "$0")/../.." && pwd)}"
+source "$(dirname "$0")/lib.sh"
+SRC="${GB_SOURCE_DIR:-$(cd "$HERE/../.." && pwd)}"
 SHIPPED="$SRC/datasets/campaign"
-T=$(mktemp -d)
+# the unwritable-output cases leave read-only folders behind
 trap 'chmod -R u+w "$T" 2>/dev/null; rm -rf "$T"' EXIT
-cd "$T"
 export GB_NO_PROGRESS=1
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-pass() { echo "ok: $*"; }
-
-# expect CODE DESCRIPTION -- command...: run, keep stdout/stderr in out/err.
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" >out 2>err
-    local rc=$?
-    if [ "$rc" -ne "$want" ]; then
-        fail "$what: exit $rc, expected $want; stderr: $(cat err)"
-        return 1
-    fi
-    pass "$what (exit $rc)"
-}
-stderr_has() { grep -qF -- "$1" err || fail "stderr lacks '$1': $(cat err)"; }
 
 # --- regenerate the first test of the shipped campaign, seed 1
 expect 0 "regenerate 1200rpm_4Nm" -- "$G" synth --seed 1 --tests 1200rpm_4Nm --json -o one

@@ -3,33 +3,9 @@
 # independent numpy generator with a known TE (the gear lags by 1e-5 rad cos(theta_w)),
 # the JSON form, amplitude, phase and sign of the TE TSA, the tape options, geometry from
 # a parameter file and options, -o, and the exit codes of bad input.
-set -u
-G="${1:-${GEARBENCH:-}}"
-PY=/usr/bin/python3
-[ -x "$G" ] || { echo "usage: test_te.sh /path/to/gearbench" >&2; exit 2; }
-G=$(readlink -f "$G")
-HERE=$(cd "$(dirname "$0")" && pwd)
+source "$(dirname "$0")/lib.sh"
 GEN="$HERE/gen_tach_recording.py"
 SRC="${GB_SOURCE_DIR:-$HERE/../..}"
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-cd "$T"
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-pass() { echo "ok: $*"; }
-
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" >out 2>err
-    local rc=$?
-    if [ "$rc" -ne "$want" ]; then
-        fail "$what: exit $rc, expected $want; stderr: $(cat err)"
-        return 1
-    fi
-    pass "$what (exit $rc)"
-}
-stderr_has() { grep -qF -- "$1" err || fail "stderr lacks '$1': $(cat err)"; }
 check_json() {
     local what=$1 code=$2
     "$PY" - "$code" <<'EOF' && pass "$what" || fail "$what: $(head -c 300 out)"

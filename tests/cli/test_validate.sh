@@ -7,33 +7,9 @@
 # tests/support/check_report.py (every chart present, a real screenshot); a tolerance
 # that cannot be met exits 1 after writing everything; and every bad input with its exit
 # code (64 usage, 66 missing input, 73 cannot create, 78 bad campaign), leaving no output.
-set -u
-G="${1:-${GEARBENCH:-}}"
-PY=/usr/bin/python3
-SRC="${GB_SOURCE_DIR:-$(cd "$(dirname "$0")/../.." && pwd)}"
-[ -x "$G" ] || { echo "usage: test_validate.sh /path/to/gearbench" >&2; exit 2; }
-G=$(readlink -f "$G")
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-cd "$T"
+source "$(dirname "$0")/lib.sh"
+SRC="${GB_SOURCE_DIR:-$(cd "$HERE/../.." && pwd)}"
 export GB_NO_PROGRESS=1
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-pass() { echo "ok: $*"; }
-
-# expect CODE DESCRIPTION -- command...: run, keep stdout/stderr in out/err.
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" >out 2>err
-    local rc=$?
-    if [ "$rc" -ne "$want" ]; then
-        fail "$what: exit $rc, expected $want; stderr: $(cat err)"
-        return 1
-    fi
-    pass "$what (exit $rc)"
-}
-stderr_has() { grep -qF -- "$1" err || fail "stderr lacks '$1': $(cat err)"; }
 stdout_has() { grep -qF -- "$1" out || fail "stdout lacks '$1': $(head -c 2000 out)"; }
 no_output() { # no folder $1 and no $1.tmp.*
     [ ! -e "$1" ] || fail "'$1' was created"
