@@ -11,6 +11,7 @@
 #include "test_support.h"
 #include "gearbench/dsp.h"
 #include "gearbench/error.h"
+#include "../src/dsp/dsp_internal.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -516,6 +517,90 @@ static void many_channels_equal_one_at_a_time(void **state)
     free(tq);
 }
 
+/* A window source over x: each window is copied into a buffer of NaN, so a read
+ * outside [a, b) would show; `fail_at` > 0 makes the window asked for beyond it fail. */
+typedef struct copy_source {
+    const double *x;
+    double buf[70000];
+    size_t fail_at, calls;
+} copy_source;
+
+static const double *copy_window(void *ctx, size_t a, size_t b)
+{
+    copy_source *cs = ctx;
+    cs->calls++;
+    if (cs->fail_at > 0 && b > cs->fail_at) {
+        gb_error_set(GB_EIO, "window [%zu, %zu) cannot be read", a, b);
+        return NULL;
+    }
+    assert_true(a < b && b - a <= 65536);
+    for (size_t i = 0; i < sizeof cs->buf / sizeof cs->buf[0]; i++)
+        cs->buf[i] = NAN;
+    memcpy(cs->buf, cs->x + a, (b - a) * sizeof *cs->x);
+    return cs->buf;
+}
+
+/* Channels read through window sources (as gb_chain_run_file reads a file) give the
+ * bits of the same channels in memory, resampled (S = 0) and as TSAs, several at once;
+ * a source that fails to read fails the run with its own error and no channel named. */
+static void window_sources_equal_memory(void **state)
+{
+    (void)state;
+    const size_t n = 40000, S = 64, revs = 20, m = S * revs, nch = 2;
+    double *x[2], *tq = malloc(m * sizeof *tq), *want[2], *got[2];
+    static copy_source cs[2];
+    assert_non_null(tq);
+    for (size_t c = 0; c < nch; c++) {
+        x[c] = malloc(n * sizeof *x[c]);
+        want[c] = malloc(m * sizeof *want[c]);
+        got[c] = malloc(m * sizeof *got[c]);
+        assert_true(x[c] != NULL && want[c] != NULL && got[c] != NULL);
+        for (size_t i = 0; i < n; i++)
+            x[c][i] = 3.0 + sin(0.021 * (double)((c + 2) * i)) + 0.05 * (double)((i * (c + 5)) % 7);
+    }
+    /* from the very first samples (the reflected first block) to near the end */
+    for (size_t i = 0; i < m; i++)
+        tq[i] = 0.002 + (((double)n - 40.0) / FS - 0.004) * (double)i / (double)(m - 1);
+    const double cutoffs[2] = { 0.0, 0.2 * FS };
+    for (int k = 0; k < 2; k++) {
+        gb_resampler *rs = gb_resampler_create(FS, n, tq, m, cutoffs[k]);
+        assert_non_null(rs);
+        gb_sample_source src[2];
+        for (size_t c = 0; c < nch; c++) {
+            assert_int_equal(gb_resampler_execute(rs, x[c], want[c]), GB_OK);
+            cs[c] = (copy_source){ .x = x[c] };
+            src[c] = (gb_sample_source){ .length = n, .window = copy_window, .ctx = &cs[c] };
+        }
+        assert_int_equal(gb_resampler_run_sources(rs, src, nch, 0, got, NULL), GB_OK);
+        for (size_t c = 0; c < nch; c++) {
+            assert_true(cs[c].calls > n / 4096);
+            assert_memory_equal(got[c], want[c], m * sizeof *got[c]);
+        }
+        double tsa[2][64], one[64], *tsa_p[2] = { tsa[0], tsa[1] };
+        assert_int_equal(gb_resampler_run_sources(rs, src, nch, S, tsa_p, NULL), GB_OK);
+        for (size_t c = 0; c < nch; c++) {
+            assert_int_equal(gb_resampler_execute_tsa(rs, x[c], S, one), GB_OK);
+            assert_memory_equal(one, tsa[c], sizeof one);
+        }
+        /* the second source cannot read past sample 20000 */
+        cs[1].fail_at = 20000;
+        size_t failed = 0;
+        assert_int_equal(gb_resampler_run_sources(rs, src, nch, S, tsa_p, &failed), GB_EIO);
+        assert_int_equal(failed, nch);
+        assert_non_null(strstr(gb_error_message(), "cannot be read"));
+        /* a source of another length than the plan is refused */
+        src[1].length = n - 1;
+        assert_int_equal(gb_resampler_run_sources(rs, src, nch, S, tsa_p, NULL), GB_EINVAL);
+        gb_resampler_destroy(rs);
+    }
+    for (size_t c = 0; c < nch; c++) {
+        free(x[c]);
+        free(want[c]);
+        free(got[c]);
+    }
+    free(tq);
+}
+
 /* The single-precision pass works on the signal minus a per-block offset: adding a
  * large constant (a 200 N bearing force under a 1e-3 N ripple) moves the resampled
  * values by exactly that constant, to float rounding of the ripple (1e-6 of it here),
@@ -571,6 +656,7 @@ int main(void)
         cmocka_unit_test(no_order_above_half_s_aliases),
         cmocka_unit_test(ends_and_repeatability),
         cmocka_unit_test(many_channels_equal_one_at_a_time),
+        cmocka_unit_test(window_sources_equal_memory),
         cmocka_unit_test(large_offset_keeps_small_ripple),
         cmocka_unit_test(cutoff_and_margin),
         cmocka_unit_test(nan_anywhere_is_refused),
