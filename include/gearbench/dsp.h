@@ -173,11 +173,13 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
 /* The same chain straight from a recording file, reading only what it needs: the same
  * result, to the bit, as gb_recording_read + gb_chain_run, and the same errors. An HDF5
  * recording's channels are never held whole in memory except the tach's: the others
- * are read forward a chunk at a time (inflated into a window of about one chunk per
- * channel) as the resampler reaches them, and channels the chain does not use are not
- * read at all. So an hour at 25.6 kHz needs the tach (737 MB as doubles) and a few MB,
- * not the whole recording (5.9 GB for 8 channels). Other formats are read whole (with
- * only the named channels, when opt->channels names them). `ropt` (may be NULL): the
+ * are read forward a chunk at a time (each chunk inflated once and kept per channel,
+ * a window of about 10 000 samples) as the resampler reaches them, and channels the
+ * chain does not use are not read at all. What stays in memory is the tach as doubles
+ * and the angle grid (the result's t_query): 39 MB for 60 s of 8 channels at 25.6 kHz
+ * instead of 121 MB, about 1.5 GB for an hour instead of 6.4 GB (measured to 10
+ * minutes). Other formats are read whole (with only the named channels, when
+ * opt->channels names them). `ropt` (may be NULL): the
  * format and audio channel names; its channel selection must be NULL (GB_EINVAL): the
  * channels follow from `opt`. Errors: gb_recording_read's and gb_chain_run's. */
 gb_chain_result *gb_chain_run_file(const char *path, const gb_read_options *ropt,
