@@ -6,6 +6,7 @@
 
 #include "gearbench/insights.h"
 #include "gearbench/output.h"
+#include "gearbench/validate.h"
 
 #include <errno.h>
 #include <getopt.h>
@@ -91,28 +92,22 @@ static int parse_shard(const char *s, size_t *shard, size_t *shards)
     return GB_OK;
 }
 
-/* Create DIR and check that a file can be written in it, before any work. */
-static int probe_dir(const char *cmd, const char *dir)
+/* Lock DIR and create its temporary folder before any work (docs/robustness.md). */
+static int begin_dir(const char *cmd, const char *dir, gb_output_dir **od)
 {
-    if (gb_mkdir_p(dir) != GB_OK)
+    if ((*od = gb_output_dir_begin(dir)) == NULL)
         return cli_fail(cmd, gb_error_code(), NULL);
-    size_t len = strlen(dir) + 16;
-    char *path = malloc(len);
-    if (path == NULL)
-        return cli_fail(cmd, GB_ENOMEM, "out of memory");
-    snprintf(path, len, "%s/sweep.json", dir);
-    gb_atomic_file *f = gb_atomic_open(path);
-    free(path);
-    if (f == NULL)
-        return cli_fail(cmd, gb_error_code(), NULL);
-    gb_atomic_abort(f);
     return 0;
 }
 
-static int finish(const char *cmd, const gb_sweep_result *r, const char *output, int json,
-                  const char *what)
+static int finish(const char *cmd, const gb_sweep_result *r, gb_output_dir *od, const char *output,
+                  int json, const char *what)
 {
-    int rc = gb_sweep_write(r, output);
+    int rc = gb_sweep_write(r, gb_output_dir_temp(od));
+    if (rc == GB_OK)
+        rc = gb_output_dir_commit(od);
+    else
+        gb_output_dir_abort(od);
     if (rc != GB_OK)
         return cli_fail(cmd, rc, NULL);
     fprintf(stderr, "gearbench %s: %s -> %s/sweep.json, %s/sweep.csv, %s/sweep.html\n", cmd,
@@ -144,11 +139,12 @@ static int merge(const char *cmd, int argc, char **argv, const char *output, int
     for (size_t i = 0; i < n; i++)
         gb_sweep_result_destroy(parts[i]);
     free(parts);
-    if (rc == 0 && (rc = probe_dir(cmd, output)) == 0) {
+    gb_output_dir *od = NULL;
+    if (rc == 0 && (rc = begin_dir(cmd, output, &od)) == 0) {
         char what[96];
         snprintf(what, sizeof what, "%zu parts merged, %zu points", n,
                  gb_sweep_result_count(m));
-        rc = finish(cmd, m, output, json, what);
+        rc = finish(cmd, m, od, output, json, what);
     }
     gb_sweep_result_destroy(m);
     return rc;
@@ -262,8 +258,9 @@ static int run(int argc, char **argv)
         else if (e != GB_OK)
             rc = cli_fail(cmd, e, NULL);
     }
+    gb_output_dir *od = NULL;
     if (rc == 0)
-        rc = probe_dir(cmd, output);
+        rc = begin_dir(cmd, output, &od);
     if (rc == 0) {
         gb_sweep_options so;
         gb_sweep_options_init(&so);
@@ -277,6 +274,7 @@ static int run(int argc, char **argv)
         int e = gb_sweep_run(grid, &so, &r, cli_progress, (void *)cmd);
         clock_gettime(CLOCK_MONOTONIC, &t1);
         if (e != GB_OK) {
+            gb_output_dir_abort(od);
             rc = cli_fail(cmd, e, NULL);
         } else {
             double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
@@ -285,7 +283,7 @@ static int run(int argc, char **argv)
             snprintf(what, sizeof what, "%zu of %zu points (shard %zu/%zu, %d thread%s) in %.1f s",
                      gb_sweep_result_count(r), gb_sweep_point_count(grid), shard, shards,
                      threads, threads == 1 ? "" : "s", secs);
-            rc = finish(cmd, r, output, json, what);
+            rc = finish(cmd, r, od, output, json, what);
         }
         gb_sweep_result_destroy(r);
     }

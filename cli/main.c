@@ -1,9 +1,34 @@
 /* gearbench: one subcommand per processing step (README.md). This file only
  * dispatches: --help, --version, `help SUB`, `SUB --help`, then SUB's own parser. */
 #include "cli.h"
+#include "gearbench/validate.h"
 
+#include <signal.h>
 #include <stdio.h>
 #include <string.h>
+
+/* SIGINT/SIGTERM/SIGHUP: remove the temporary output folders, then die of the signal
+ * as before (docs/robustness.md, "Outputs and faults"). */
+static void on_signal(int sig)
+{
+    gb_output_dir_cleanup_signal();
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
+static void install_handlers(void)
+{
+    static const int sigs[] = {SIGINT, SIGTERM, SIGHUP};
+    for (size_t i = 0; i < sizeof sigs / sizeof sigs[0]; i++) {
+        struct sigaction sa, old;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = on_signal;
+        sigemptyset(&sa.sa_mask);
+        /* an ignored signal (nohup) stays ignored */
+        if (sigaction(sigs[i], NULL, &old) == 0 && old.sa_handler != SIG_IGN)
+            sigaction(sigs[i], &sa, NULL);
+    }
+}
 
 static void print_overview(FILE *out)
 {
@@ -14,7 +39,8 @@ static void print_overview(FILE *out)
     for (size_t i = 0; i < gb_command_count; i++)
         fprintf(out, "  %-14s %s\n", gb_commands[i]->name, gb_commands[i]->summary);
     fprintf(out, "\nexit codes: 0 ok, 1 validation failed its tolerances, 64 usage, 65 bad data,\n"
-                 "66 cannot open input, 73 cannot create output, 74 I/O error, 78 bad configuration\n");
+                 "66 cannot open input, 73 cannot create output, 74 I/O error, 75 output folder busy,\n"
+                 "78 bad configuration\n");
 }
 
 static int print_usage(const gb_command *cmd)
@@ -61,5 +87,6 @@ int main(int argc, char **argv)
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0)
             return print_usage(cmd);
     }
+    install_handlers();
     return cmd->run(argc - 1, argv + 1);
 }

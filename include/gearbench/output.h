@@ -15,7 +15,8 @@ extern "C" {
 
 typedef struct gb_atomic_file gb_atomic_file;
 
-/* Open "<dir>/.<name>.tmp.XXXXXX" for writing. The file gets the mode of the file it
+/* Open "<dir>/.<name>.tmp.PID.XXXXXX" for writing (first removing such files of this
+ * user whose process is gone: a killed run's leftovers). The file gets the mode of the file it
  * replaces, or 0666 less the process's umask. NULL and GB_ECANTCREAT when the folder
  * does not exist or is not writable, or when `path` names anything but a regular file
  * (a symbolic link, FIFO, device, socket or folder is never replaced). */

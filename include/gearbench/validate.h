@@ -325,19 +325,31 @@ int gb_validation_write_report(const gb_validation *v, const char *path, const c
 /* ---- an output folder written in one piece ----------------------------------------- */
 typedef struct gb_output_dir gb_output_dir;
 
-/* Create the temporary folder "DIR.tmp.XXXXXX" beside DIR (DIR may exist: it must be a
- * folder). GB_ECANTCREAT when it cannot be created (parent missing or not writable,
- * DIR is a file). Fails early, before any work is done. */
+/* Lock DIR (flock on ".DIR.lock" beside it: GB_EBUSY at once when another writer holds
+ * it), remove the leftovers of killed runs into DIR, and create the temporary folder
+ * "DIR.tmp.XXXXXX" beside DIR. DIR may exist: it must be a folder, or a link of ours to
+ * a version folder ".DIR.v.XXXXXX" (the fallback below); a file, FIFO, device, socket or
+ * a symbolic link elsewhere is refused with GB_ECANTCREAT, as is a parent that cannot
+ * be created or written. Fails early, before any work is done. The lock is held until
+ * commit or abort. docs/robustness.md, "Outputs and faults", has the whole protocol. */
 gb_output_dir *gb_output_dir_begin(const char *dir);
 /* The temporary folder to write into (owned by the handle). */
 const char *gb_output_dir_temp(const gb_output_dir *d);
-/* Move the outputs into place: the temporary folder is renamed to DIR when DIR does not
- * exist; otherwise each file is renamed into DIR (replacing files of the same name,
- * leaving other files alone) and the temporary folder removed. The handle is freed.
- * GB_ECANTCREAT on failure. */
+/* Publish the outputs in one step: entries of the old DIR that this run did not write
+ * (the user's files, an earlier run's) are hard-linked (or copied) into the temporary
+ * folder, everything is fsync'ed, and then the temporary folder is renamed to DIR (DIR
+ * absent) or swapped with it by renameat2(RENAME_EXCHANGE) and the old set removed.
+ * Without RENAME_EXCHANGE (EINVAL/ENOSYS, or GEARBENCH_NO_RENAME_EXCHANGE=1) the
+ * folder becomes the version ".DIR.v.XXXXXX" and a symbolic link DIR to it is renamed
+ * over DIR. A reader sees the old set or the new one, never a mix. The handle is freed
+ * and the lock released. GB_ECANTCREAT (or GB_EIO for a failed fsync) on failure,
+ * with DIR as it was and the temporary folder removed. */
 int gb_output_dir_commit(gb_output_dir *d);
-/* Remove the temporary folder and its files; NULL is a no-op. */
+/* Remove the temporary folder and its files, release the lock; NULL is a no-op. */
 void gb_output_dir_abort(gb_output_dir *d);
+/* Remove the temporary folders of every output folder begun and not yet committed.
+ * Only system calls: safe in a SIGINT/SIGTERM handler (the CLI's). */
+void gb_output_dir_cleanup_signal(void);
 
 /* The whole job: begin DIR, gb_validate_run, results.json, the CSV tables, report.html
  * (unless opt->write_report is 0), commit. Returns GB_OK when every judged check

@@ -25,6 +25,7 @@ const char *gb_strerror(int code)
     case GB_EUNSTABLE: return "unstable step";
     case GB_ECHECK: return "validation check failed";
     case GB_ENOTIMPL: return "not implemented";
+    case GB_EBUSY: return "output busy";
     default: return "unknown error";
     }
 }
@@ -41,6 +42,7 @@ int gb_exit_code(int code)
     case GB_ECANTCREAT: return 73;                   /* EX_CANTCREAT */
     case GB_EIO: return 74;                          /* EX_IOERR */
     case GB_ECONFIG: case GB_EUNSTABLE: return 78;   /* EX_CONFIG */
+    case GB_EBUSY: return 75;                        /* EX_TEMPFAIL */
     case GB_ECHECK: return 1;
     default: return 70;                              /* EX_SOFTWARE */
     }

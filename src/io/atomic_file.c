@@ -2,12 +2,16 @@
  * as a database commits: only a regular file is ever replaced (never a device, FIFO,
  * symlink or folder), the new file gets the old one's mode (a new one 0666 less the
  * umask), and file and folder are fsync'ed before the rename counts as done, so a run
- * that fails or is killed part way leaves the old file or the new one, whole. */
+ * that fails or is killed part way leaves the old file or the new one, whole. The
+ * temporary name carries the writer's process id (".NAME.tmp.PID.XXXXXX"): the next
+ * open of NAME removes the ones of this user whose process is gone (a killed run's). */
 #include "gearbench/output.h"
 #include "gearbench/error.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
@@ -82,6 +86,46 @@ static int sync_folder(const char *path)
     return rc;
 }
 
+/* Remove ".NAME.tmp.PID.XXXXXX" beside `path` left by a process of this user that no
+ * longer runs (killed part way). A live writer's file is never touched. */
+static void clean_leftovers(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    const char *name = slash ? slash + 1 : path;
+    char *dir = slash == NULL ? strdup(".") : slash == path ? strdup("/") : strndup(path, (size_t)(slash - path));
+    if (dir == NULL)
+        return;
+    int dfd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    free(dir);
+    DIR *d = dfd >= 0 ? fdopendir(dfd) : NULL;
+    if (d == NULL) {
+        if (dfd >= 0)
+            close(dfd);
+        return;
+    }
+    size_t n = strlen(name);
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        const char *s = e->d_name;
+        if (s[0] != '.' || strncmp(s + 1, name, n) != 0 || strncmp(s + 1 + n, ".tmp.", 5) != 0)
+            continue;
+        char *end;
+        const char *p = s + n + 6;
+        if (*p < '1' || *p > '9')
+            continue;
+        long pid = strtol(p, &end, 10);
+        if (*end != '.' || strlen(end + 1) != 6 || pid <= 0 || pid == (long)getpid())
+            continue;
+        struct stat st;
+        if (fstatat(dfd, s, &st, AT_SYMLINK_NOFOLLOW) != 0 || !S_ISREG(st.st_mode) || st.st_uid != getuid())
+            continue;
+        if (kill((pid_t)pid, 0) == 0 || errno != ESRCH)
+            continue;   /* the writer may still be running */
+        unlinkat(dfd, s, 0);
+    }
+    closedir(d);
+}
+
 gb_atomic_file *gb_atomic_open(const char *path)
 {
     if (path == NULL || path[0] == '\0') {
@@ -93,14 +137,15 @@ gb_atomic_file *gb_atomic_open(const char *path)
         return NULL;
     gb_atomic_file *f = calloc(1, sizeof *f);
     size_t len = strlen(path);
-    if (f == NULL || (f->path = strdup(path)) == NULL || (f->temp = malloc(len + 32)) == NULL) {
+    if (f == NULL || (f->path = strdup(path)) == NULL || (f->temp = malloc(len + 48)) == NULL) {
         if (f != NULL) { free(f->path); free(f); }
         gb_error_set(GB_ENOMEM, "out of memory");
         return NULL;
     }
+    clean_leftovers(path);
     const char *slash = strrchr(path, '/');
     size_t dir_len = slash != NULL ? (size_t)(slash - path) + 1 : 0;
-    snprintf(f->temp, len + 32, "%.*s.%s.tmp.XXXXXX", (int)dir_len, path, path + dir_len);
+    snprintf(f->temp, len + 48, "%.*s.%s.tmp.%ld.XXXXXX", (int)dir_len, path, path + dir_len, (long)getpid());
     int fd = mkstemp(f->temp);
     if (fd < 0) {
         gb_error_set(GB_ECANTCREAT, "cannot create '%s': %s", path, strerror(errno));

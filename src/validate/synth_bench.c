@@ -10,6 +10,7 @@
 #include "gearbench/error.h"
 #include "gearbench/output.h"
 #include "gearbench/tach.h"
+#include "gearbench/validate.h"
 
 #include <errno.h>
 #include <limits.h>
@@ -657,15 +658,21 @@ int gb_synth_campaign(const gb_synth_config *cfg, const gb_synth_campaign_option
     if ((rc = gb_params_validate(&truth)) != GB_OK)
         return gb_error_prefix("the true gearbox: ");
 
+    /* the campaign is built beside DIR and swapped in at the end (docs/robustness.md) */
+    gb_output_dir *od = gb_output_dir_begin(dir);
+    if (od == NULL)
+        return gb_error_code();
+    const char *w = gb_output_dir_temp(od);
     char sub[PATH_MAX];
-    if (snprintf(sub, sizeof sub, "%s/bench", dir) >= (int)sizeof sub)
-        return gb_error_set(GB_ECANTCREAT, "path too long in '%s'", dir);
-    if ((rc = gb_mkdir_p(sub)) != GB_OK)
-        return rc;
-    char *rel = relative_path(dir, params_path);
-    if (rel == NULL)
-        return gb_error_set(GB_ECANTCREAT, "cannot resolve '%s' against '%s': %s", params_path, dir,
-                            strerror(errno));
+    char *rel = NULL;
+    if (snprintf(sub, sizeof sub, "%s/bench", w) >= (int)sizeof sub)
+        rc = gb_error_set(GB_ECANTCREAT, "path too long in '%s'", dir);
+    else
+        rc = gb_mkdir_p(sub);
+    /* the temporary folder is DIR's sibling: the same relative path holds from DIR */
+    if (rc == GB_OK && (rel = relative_path(w, params_path)) == NULL)
+        rc = gb_error_set(GB_ECANTCREAT, "cannot resolve '%s' against '%s': %s", params_path, dir,
+                          strerror(errno));
     size_t total = 0, n_files = 0, done = 0;
     for (size_t i = 0; i <= cfg->n_tests; i++)
         n_files += (size_t)want[i];
@@ -678,7 +685,7 @@ int gb_synth_campaign(const gb_synth_config *cfg, const gb_synth_campaign_option
         if (i < cfg->n_tests)
             len = snprintf(path, sizeof path, "%s/%s.h5", sub, cfg->tests[i].name);
         else
-            len = snprintf(path, sizeof path, "%s/%s.h5", dir, GB_SYNTH_CALIBRATION);
+            len = snprintf(path, sizeof path, "%s/%s.h5", w, GB_SYNTH_CALIBRATION);
         if (len < 0 || (size_t)len >= sizeof path) {
             rc = gb_error_set(GB_ECANTCREAT, "path too long in '%s'", dir);
             break;
@@ -698,8 +705,12 @@ int gb_synth_campaign(const gb_synth_config *cfg, const gb_synth_campaign_option
             rc = gb_error_set(GB_EINVAL, "cancelled");
     }
     if (rc == GB_OK)
-        rc = write_campaign_ini(cfg, dir, rel, &total);
+        rc = write_campaign_ini(cfg, w, rel, &total);
     free(rel);
+    if (rc == GB_OK)
+        rc = gb_output_dir_commit(od);
+    else
+        gb_output_dir_abort(od);
     if (rc == GB_OK && opt->progress != NULL)
         opt->progress(1.0, opt->progress_user);
     if (rc == GB_OK && bytes != NULL)
