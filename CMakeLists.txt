@@ -107,6 +107,22 @@ foreach(script ${GB_CLI_TESTS})
     ENVIRONMENT "GB_SOURCE_DIR=${PROJECT_SOURCE_DIR};GB_BUILD_DIR=${PROJECT_BINARY_DIR};GEARBENCH=$<TARGET_FILE:gearbench_exe>")
 endforeach()
 
+# The fault-injection tier (tests/fault/, docs/robustness.md): an LD_PRELOAD shim built
+# for the tests only, and not under the sanitizers (ASan must come first in the preload).
+if(NOT GB_SANITIZE)
+  add_library(gb_fault_shim SHARED tests/fault/fault_shim.c)
+  find_package(Threads REQUIRED)
+  target_link_libraries(gb_fault_shim PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
+  file(GLOB GB_FAULT_TESTS CONFIGURE_DEPENDS tests/fault/test_*.sh)
+  foreach(script ${GB_FAULT_TESTS})
+    get_filename_component(name ${script} NAME_WE)
+    add_test(NAME fault_${name} COMMAND bash ${script} $<TARGET_FILE:gearbench_exe>
+             WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+    set_tests_properties(fault_${name} PROPERTIES TIMEOUT 600
+      ENVIRONMENT "GB_SOURCE_DIR=${PROJECT_SOURCE_DIR};GB_FAULT_SHIM=$<TARGET_FILE:gb_fault_shim>")
+  endforeach()
+endif()
+
 file(GLOB GB_BENCHES CONFIGURE_DEPENDS bench/bench_*.c)
 foreach(src ${GB_BENCHES})
   get_filename_component(name ${src} NAME_WE)

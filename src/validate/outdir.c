@@ -34,9 +34,6 @@
 #include <time.h>
 #include <unistd.h>
 
-#ifndef RENAME_EXCHANGE
-#define RENAME_EXCHANGE (1 << 1)
-#endif
 
 struct gb_output_dir {
     char *dir;       /* as given, trailing slashes removed */
@@ -650,12 +647,7 @@ static int exchange(int pfd, const char *a, const char *b)
         errno = EINVAL;
         return -1;
     }
-#ifdef SYS_renameat2
-    return (int)syscall(SYS_renameat2, pfd, a, pfd, b, RENAME_EXCHANGE);
-#else
-    errno = ENOSYS;
-    return -1;
-#endif
+    return renameat2(pfd, a, pfd, b, RENAME_EXCHANGE);
 }
 
 /* The fallback: publish `version` (a complete folder, named .BASE.v.X) by renaming a
