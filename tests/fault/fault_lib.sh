@@ -22,7 +22,7 @@ args_for() { # args_for validate|simulate|sweep old|new TARGET
     sweep:new) printf '%s\n' sweep --vary operation.worm_speed_rpm=1500,2100 --duration 0.2 --jobs 1 -o "$3" ;;
     esac
 }
-target_for() { case "$1" in validate) echo res ;; simulate) echo sim.h5 ;; sweep) echo swp ;; esac; }
+target_for() { case "$1" in validate) echo res ;; simulate) echo "${SIM_TARGET:-sim.h5}" ;; sweep) echo swp ;; esac; }
 
 run_cmd() { # run_cmd CMD old|new TARGET [env...]: runs gearbench, returns its exit code
     local a; mapfile -t a < <(args_for "$1" "$2" "$3")
