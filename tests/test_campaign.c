@@ -11,14 +11,18 @@
 #include "test_support.h"
 
 #include "gearbench/error.h"
+#include "gearbench/output.h"
 #include "gearbench/validate.h"
 
 #include <dirent.h>
+#include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 static char *tmp;
@@ -494,6 +498,190 @@ static void test_output_dir(void **state)
     free(base);
 }
 
+static void read_text(const char *path, char *buf, size_t size)
+{
+    FILE *f = fopen(path, "r");
+    buf[0] = '\0';
+    if (f == NULL)
+        return;
+    size_t n = fread(buf, 1, size - 1, f);
+    buf[n] = '\0';
+    fclose(f);
+}
+
+static ino_t inode(const char *path)
+{
+    struct stat st;
+    return lstat(path, &st) == 0 ? st.st_ino : 0;
+}
+
+/* The commit protocol of docs/robustness.md, "Outputs and faults": one exchange, the
+ * user's files carried as the same inodes, the lock, the leftovers of killed runs,
+ * the linked fallback and its roll-back, and the refusals. */
+static void test_output_dir_protocol(void **state)
+{
+    (void)state;
+    char *base = gb_test_tmpdir();
+    assert_non_null(base);
+    char dir[4200], buf[256];
+    snprintf(dir, sizeof dir, "%s/out", base);
+    unsetenv("GEARBENCH_NO_RENAME_EXCHANGE");
+
+    /* exchange: the folder itself is swapped; the user's file is the same inode */
+    gb_output_dir *d = gb_output_dir_begin(dir);
+    assert_non_null(d);
+    put(d, "results.json", "old");
+    assert_int_equal(gb_output_dir_commit(d), GB_OK);
+    write_file(gb_test_path(dir, "notes.txt"), "mine");
+    mkdir(gb_test_path(dir, "sub"), 0755);
+    write_file(gb_test_path(dir, "sub/kept.txt"), "deep");
+    ino_t dir_ino = inode(dir), notes_ino = inode(gb_test_path(dir, "notes.txt"));
+    d = gb_output_dir_begin(dir);
+    assert_non_null(d);
+    put(d, "results.json", "new");
+    read_text(gb_test_path(dir, "results.json"), buf, sizeof buf);
+    assert_string_equal(buf, "old");   /* nothing changes before the commit */
+    assert_int_equal(gb_output_dir_commit(d), GB_OK);
+    read_text(gb_test_path(dir, "results.json"), buf, sizeof buf);
+    assert_string_equal(buf, "new");
+    assert_int_not_equal(inode(dir), dir_ino);
+    assert_int_equal(inode(gb_test_path(dir, "notes.txt")), notes_ino);
+    read_text(gb_test_path(dir, "sub/kept.txt"), buf, sizeof buf);
+    assert_string_equal(buf, "deep");
+    assert_int_equal(count_entries(base, "out.tmp."), 0);
+
+    /* the lock: a second writer fails at once with GB_EBUSY (exit 75) */
+    d = gb_output_dir_begin(dir);
+    assert_non_null(d);
+    assert_null(gb_output_dir_begin(dir));
+    assert_int_equal(gb_error_code(), GB_EBUSY);
+    assert_int_equal(gb_exit_code(GB_EBUSY), 75);
+    assert_non_null(strstr(gb_error_message(), "another gearbench is writing"));
+    assert_non_null(strstr(gb_error_message(), ".out.lock"));
+    gb_output_dir_abort(d);
+    d = gb_output_dir_begin(dir);   /* released */
+    assert_non_null(d);
+
+    /* SIGINT/SIGTERM: the handler's clean-up removes the temporary folder */
+    char temp[4200];
+    snprintf(temp, sizeof temp, "%s", gb_output_dir_temp(d));
+    put(d, "a.csv", "1");
+    gb_output_dir_cleanup_signal();
+    assert_int_equal(access(temp, F_OK), -1);
+    gb_output_dir_abort(d);
+
+    /* leftovers of killed runs: ours by name and owner are removed, others kept */
+    mkdir(gb_test_path(base, "out.tmp.Ab3dE9"), 0700);
+    write_file(gb_test_path(base, "out.tmp.Ab3dE9/half.json"), "{");
+    mkdir(gb_test_path(base, ".out.v.Zz0000"), 0755);
+    mkdir(gb_test_path(base, "out.tmp.keep"), 0755);   /* not our pattern */
+    d = gb_output_dir_begin(dir);
+    assert_non_null(d);
+    gb_output_dir_abort(d);
+    assert_int_equal(access(gb_test_path(base, "out.tmp.Ab3dE9"), F_OK), -1);
+    assert_int_equal(access(gb_test_path(base, ".out.v.Zz0000"), F_OK), -1);
+    assert_int_equal(access(gb_test_path(base, "out.tmp.keep"), F_OK), 0);
+
+    /* the fallback without RENAME_EXCHANGE: DIR becomes a link to a version folder */
+    setenv("GEARBENCH_NO_RENAME_EXCHANGE", "1", 1);
+    d = gb_output_dir_begin(dir);
+    assert_non_null(d);
+    put(d, "results.json", "v1");
+    assert_int_equal(gb_output_dir_commit(d), GB_OK);
+    char target[PATH_MAX];
+    ssize_t n = readlink(dir, target, sizeof target - 1);
+    assert_true(n > 0);
+    target[n] = '\0';
+    assert_int_equal(strncmp(target, ".out.v.", 7), 0);
+    read_text(gb_test_path(dir, "results.json"), buf, sizeof buf);
+    assert_string_equal(buf, "v1");
+    read_text(gb_test_path(dir, "notes.txt"), buf, sizeof buf);
+    assert_string_equal(buf, "mine");
+    assert_int_equal(inode(gb_test_path(dir, "notes.txt")), notes_ino);
+    d = gb_output_dir_begin(dir);   /* link to link */
+    assert_non_null(d);
+    put(d, "results.json", "v2");
+    assert_int_equal(gb_output_dir_commit(d), GB_OK);
+    read_text(gb_test_path(dir, "results.json"), buf, sizeof buf);
+    assert_string_equal(buf, "v2");
+    assert_int_equal(count_entries(base, ".out.v."), 1);   /* the old version is gone */
+    assert_int_equal(count_entries(base, "out.tmp.Ab"), 0);
+
+    /* a run killed while converting a folder (DIR moved to a version, link not yet
+     * made): the next run links DIR to that version before anything else */
+    unlink(dir);
+    d = gb_output_dir_begin(dir);
+    assert_non_null(d);
+    read_text(gb_test_path(dir, "results.json"), buf, sizeof buf);
+    assert_string_equal(buf, "v2");
+    gb_output_dir_abort(d);
+
+    /* exchange again: the link is replaced by a real folder, its version removed */
+    unsetenv("GEARBENCH_NO_RENAME_EXCHANGE");
+    d = gb_output_dir_begin(dir);
+    assert_non_null(d);
+    put(d, "results.json", "v3");
+    assert_int_equal(gb_output_dir_commit(d), GB_OK);
+    struct stat st;
+    assert_int_equal(lstat(dir, &st), 0);
+    assert_true(S_ISDIR(st.st_mode));
+    assert_int_equal(count_entries(base, ".out.v."), 0);
+    read_text(gb_test_path(dir, "notes.txt"), buf, sizeof buf);
+    assert_string_equal(buf, "mine");
+
+    /* refusals: a link elsewhere, a FIFO, the current folder */
+    assert_int_equal(symlink(base, gb_test_path(base, "elsewhere")), 0);
+    assert_null(gb_output_dir_begin(gb_test_path(base, "elsewhere")));
+    assert_int_equal(gb_error_code(), GB_ECANTCREAT);
+    assert_non_null(strstr(gb_error_message(), "is a symbolic link to"));
+    assert_int_equal(mkfifo(gb_test_path(base, "fifo"), 0644), 0);
+    assert_null(gb_output_dir_begin(gb_test_path(base, "fifo")));
+    assert_int_equal(gb_error_code(), GB_ECANTCREAT);
+    assert_non_null(strstr(gb_error_message(), "a FIFO, not a folder"));
+    char cwd[PATH_MAX];
+    assert_non_null(getcwd(cwd, sizeof cwd));
+    assert_int_equal(chdir(gb_test_path(dir, "sub")), 0);
+    assert_null(gb_output_dir_begin(dir));   /* an ancestor of the current folder */
+    assert_int_equal(gb_error_code(), GB_ECANTCREAT);
+    assert_non_null(strstr(gb_error_message(), "holds the current folder"));
+    assert_null(gb_output_dir_begin("."));
+    assert_int_equal(chdir(cwd), 0);
+    gb_test_rmtree(base);
+    free(base);
+}
+
+/* A killed single-file write leaves ".NAME.tmp.PID.XXXXXX": the next open of NAME
+ * removes it when PID is gone, never a live writer's. */
+static void test_atomic_leftovers(void **state)
+{
+    (void)state;
+    char *base = gb_test_tmpdir();
+    assert_non_null(base);
+    pid_t child = fork();
+    if (child == 0)
+        _exit(0);
+    assert_true(child > 0);
+    waitpid(child, NULL, 0);
+    char dead[4200], live[4200], other[4200];
+    snprintf(dead, sizeof dead, "%s/.x.json.tmp.%ld.Qw12Er", base, (long)child);
+    snprintf(live, sizeof live, "%s/.x.json.tmp.%ld.Ty34Ui", base, (long)getpid());
+    snprintf(other, sizeof other, "%s/.y.json.tmp.%ld.Op56As", base, (long)child);
+    write_file(dead, "");
+    write_file(live, "");
+    write_file(other, "");
+    gb_atomic_file *f = gb_atomic_open(gb_test_path(base, "x.json"));
+    assert_non_null(f);
+    assert_non_null(strstr(gb_atomic_temp_path(f), ".x.json.tmp."));
+    fputs("{}", gb_atomic_stream(f));
+    assert_int_equal(gb_atomic_commit(f), GB_OK);
+    assert_int_equal(access(dead, F_OK), -1);
+    assert_int_equal(access(live, F_OK), 0);
+    assert_int_equal(access(other, F_OK), 0);   /* another file's */
+    assert_int_equal(count_entries(base, ".x.json.tmp."), 1);
+    gb_test_rmtree(base);
+    free(base);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -505,6 +693,8 @@ int main(void)
         cmocka_unit_test(test_input_errors),
         cmocka_unit_test(test_select_and_set),
         cmocka_unit_test(test_output_dir),
+        cmocka_unit_test(test_output_dir_protocol),
+        cmocka_unit_test(test_atomic_leftovers),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

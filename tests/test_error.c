@@ -17,7 +17,7 @@
 static void every_code_has_a_message(void **state)
 {
     (void)state;
-    for (int c = GB_ENOTIMPL; c <= GB_OK; c++) {
+    for (int c = GB_EBUSY; c <= GB_OK; c++) {
         assert_non_null(gb_strerror(c));
         assert_string_not_equal(gb_strerror(c), "unknown error");
         assert_true(gb_exit_code(c) >= 0);
