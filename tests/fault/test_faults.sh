@@ -5,7 +5,8 @@
 # by a clean run) and a sample of their own allocations. After every run: the exit
 # code is the class's (74 write/fsync, 73 rename/mkdir/open, 71 allocation) or 0,
 # never a signal; the output is byte for byte the old one or the complete new one
-# (exit 0: the new one); nothing temporary is left beside it. Then the same for the
+# (exit 0: the new one); nothing temporary is left beside it. "write-full" fails every
+# write from the k-th on with ENOSPC (a disk that stays full, k = 1, N/2, N). Then the same for the
 # renames and writes of the fallback without RENAME_EXCHANGE (the linked layout, and
 # the conversion of a plain folder to it).
 source "$(dirname "$0")/../cli/lib.sh"
@@ -32,26 +33,29 @@ tier() {
     snap "$t" > "$P/new.snap"
     cp -aL "$t" "$P/new"
     for op in $ops; do
-        local n; n=$(awk -v op="$op" '$1 == op { print $2 }' "$P/counts")
+        local n; n=$(awk -v op="${op%-full}" '$1 == op { print $2 }' "$P/counts")
         [ "${n:-0}" -gt 0 ] || { fail "$cmd: no $op call counted"; continue; }
-        local ks; ks=$(seq 1 "$n")
+        local ks; ks=$(seq 1 "$n") sticky=0
+        if [ "$op" = write-full ]; then   # a disk that stays full from the k-th write on
+            op=write sticky=1; n=$(awk '$1 == "write" { print $2 }' "$P/counts"); ks="1 $(( (n + 1) / 2 )) $n"
+        fi
         if [ "$op" = malloc ]; then   # a seeded sample of the allocations
             ks=$(for i in $(seq 1 8); do echo $(( (RANDOM * 32768 + RANDOM) % n + 1 )); done | sort -n -u)
-        elif [ "$n" -gt 12 ]; then    # the first, the last and a seeded sample between
+        elif [ "$n" -gt 12 ] && [ "$sticky" = 0 ]; then    # the first, the last and a seeded sample between
             ks=$( (echo 1; echo "$n"; for i in $(seq 1 10); do echo $(( RANDOM % n + 1 )); done) | sort -n -u)
         fi
         for k in $ks; do
             rm -rf "$t" ".$t".v.* ; cp -a "$P/old" "$t"
             [ -L "$t" ] && cp -a "$P/$(readlink "$t")" .
-            local e=EIO; [ $((k % 2)) = 0 ] && e=ENOSPC
+            local e=EIO; [ $((k % 2)) = 0 ] || [ "$sticky" = 1 ] && e=ENOSPC
             : > cmd.err
-            run_cmd "$cmd" new "$t" LD_PRELOAD="$SHIM" GB_FAULT_OP="$op" GB_FAULT_K="$k" GB_FAULT_ERRNO="$e" "$@"
+            run_cmd "$cmd" new "$t" LD_PRELOAD="$SHIM" GB_FAULT_OP="$op" GB_FAULT_K="$k" GB_FAULT_ERRNO="$e" GB_FAULT_STICKY=$sticky "$@"
             local rc=$? s; s=$(state "$t" "$P/old.snap" "$P/new.snap" "$P/new")
             # a sweep whose point failed is written whole, with that point's error
             [ "$s" = mixed ] && [ "$cmd" = sweep ] && [ "$rc" != 0 ] && sweep_whole "$t" "$P/new" && s=new-failed-points
             runs=$((runs + 1))
             SEEN[$op:$rc]=$(( ${SEEN[$op:$rc]:-0} + 1 ))
-            local what="$cmd ${*:-} $op k=$k/$n $e"
+            local what="$cmd ${*:-} $op k=$k/$n $e${sticky/#1/ sticky}"; what=${what% 0}
             [ "$s" = mixed ] && mixed=$((mixed + 1))
             if [ "$rc" -ge 128 ]; then fail "$what: killed by signal $((rc - 128)): $(cat cmd.err)"
             elif [ "$rc" = 0 ] && [ "$s" != new ]; then fail "$what: exit 0 but the output is $s"
@@ -65,9 +69,9 @@ tier() {
     cd "$T" || return
 }
 
-tier validate "write fsync rename mkdir open malloc"
-tier simulate "write fsync rename open malloc"
-tier sweep "write fsync rename mkdir open malloc"
+tier validate "write write-full fsync rename mkdir open malloc"
+tier simulate "write write-full fsync rename open malloc"
+tier sweep "write write-full fsync rename mkdir open malloc"
 # the fallback (no RENAME_EXCHANGE): the linked layout, then a plain folder converted
 tier sweep "write rename" GEARBENCH_NO_RENAME_EXCHANGE=1
 fallback_convert() {
