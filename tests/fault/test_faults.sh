@@ -16,6 +16,8 @@ declare -A WANT=([write]=74 [fsync]=74 [rename]=73 [mkdir]=73 [open]=73 [malloc]
 declare -A SEEN
 runs=0 mixed=0
 RANDOM=13
+CAP=${FAULT_CAP:-12}                     # at most so many k per class (every k below)
+MALLOC_SAMPLE=${FAULT_MALLOC_SAMPLE:-8}  # allocations: a seeded sample of so many k
 
 # tier CMD OPS [env...]: every fault of OPS into CMD's existing output
 tier() {
@@ -40,9 +42,9 @@ tier() {
             op=write sticky=1; n=$(awk '$1 == "write" { print $2 }' "$P/counts"); ks="1 $(( (n + 1) / 2 )) $n"
         fi
         if [ "$op" = malloc ]; then   # a seeded sample of the allocations
-            ks=$(for i in $(seq 1 8); do echo $(( (RANDOM * 32768 + RANDOM) % n + 1 )); done | sort -n -u)
-        elif [ "$n" -gt 12 ] && [ "$sticky" = 0 ]; then    # the first, the last and a seeded sample between
-            ks=$( (echo 1; echo "$n"; for i in $(seq 1 10); do echo $(( RANDOM % n + 1 )); done) | sort -n -u)
+            ks=$(for i in $(seq 1 "$MALLOC_SAMPLE"); do echo $(( (RANDOM * 32768 + RANDOM) % n + 1 )); done | sort -n -u)
+        elif [ "$n" -gt "$CAP" ] && [ "$sticky" = 0 ]; then    # the first, the last and a seeded sample between
+            ks=$( (echo 1; echo "$n"; for i in $(seq 1 $((CAP - 2))); do echo $(( RANDOM % n + 1 )); done) | sort -n -u)
         fi
         for k in $ks; do
             rm -rf "$t" ".$t".v.* ; cp -a "$P/old" "$t"
