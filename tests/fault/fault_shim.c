@@ -19,7 +19,8 @@
  * O_RDWR, O_CREAT, or a mode other than "r"), mkstemp, mkostemp. malloc = malloc, calloc,
  * realloc, strdup, strndup called from the gearbench executable itself (the return
  * address lies in its text): an allocation inside HDF5, FFTW or jansson is not failed,
- * because those libraries do not all survive it (docs/robustness.md says which).
+ * because those libraries do not all survive it (docs/robustness.md says which);
+ * GB_FAULT_MALLOC_ALL=1 counts and fails every caller's allocations (for that study).
  *
  * Faults are injected in the main process only: a forked child (the HDF5 isolation
  * server) neither counts nor fails. */
@@ -55,6 +56,7 @@ static const char *counts_path;
 static long counts[OP_COUNT];
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
 static uintptr_t exe_lo, exe_hi;   /* the executable's text */
+static int malloc_all;
 
 static void on_fork_child(void) { in_child = 1; }
 
@@ -87,6 +89,7 @@ __attribute__((constructor)) static void fault_init(void)
                       : strcmp(e, "EROFS") == 0 ? EROFS : EIO;
     sleep_us = sl ? atol(sl) : 0;
     counts_path = getenv("GB_FAULT_COUNTS");
+    malloc_all = getenv("GB_FAULT_MALLOC_ALL") != NULL && getenv("GB_FAULT_MALLOC_ALL")[0] == '1';
     dl_iterate_phdr(find_exe, NULL);
     pthread_atfork(NULL, NULL, on_fork_child);
     ready = 1;
@@ -391,7 +394,7 @@ extern void *__libc_realloc(void *, size_t);
 static int ours(const void *caller)
 {
     uintptr_t a = (uintptr_t)caller;
-    return a >= exe_lo && a < exe_hi;
+    return malloc_all || (a >= exe_lo && a < exe_hi);
 }
 
 void *malloc(size_t n)
