@@ -217,6 +217,23 @@ static mode_t process_umask(void)
     return m;
 }
 
+static int no_symlinks(int err)
+{
+    return err == EPERM || err == ENOTSUP || err == ENOSYS;
+}
+
+/* Make a symbolic link `name` -> `target` in pfd (GEARBENCH_NO_SYMLINK=1 pretends the
+ * filesystem has none, to test that path). */
+static int make_link(int pfd, const char *target, const char *name)
+{
+    const char *force = getenv("GEARBENCH_NO_SYMLINK");
+    if (force != NULL && force[0] != '\0' && strcmp(force, "0") != 0) {
+        errno = EPERM;
+        return -1;
+    }
+    return symlinkat(target, pfd, name);
+}
+
 /* The name of the version a link of ours points to, or NULL (not ours). */
 static int read_own_link(int pfd, const char *base, char *target, size_t size)
 {
@@ -281,8 +298,12 @@ static void clean_leftovers(int pfd, const char *base)
         char link[NAME_MAX + 1], sfx[7];
         random_suffix(sfx);
         snprintf(link, sizeof link, "%s.tmp.%s", base, sfx);
-        if (symlinkat(newest, pfd, link) == 0 && renameat(pfd, link, pfd, base) != 0)
-            unlinkat(pfd, link, 0);
+        if (make_link(pfd, newest, link) == 0) {
+            if (renameat(pfd, link, pfd, base) != 0)
+                unlinkat(pfd, link, 0);
+        } else if (no_symlinks(errno) && renameat(pfd, newest, pfd, base) == 0) {
+            newest[0] = '\0';   /* it is DIR now, nothing to keep */
+        }
     }
     for (size_t i = 0; i < n_junk; i++) {
         if (strcmp(junk[i], newest) != 0 || newest[0] == '\0')
@@ -652,6 +673,29 @@ static int exchange(int pfd, const char *a, const char *b)
 
 /* The fallback: publish `version` (a complete folder, named .BASE.v.X) by renaming a
  * link to it over DIR. `kind` is what DIR is now. */
+/* A filesystem with neither RENAME_EXCHANGE nor symbolic links (exFAT): DIR is moved
+ * aside to a version name, the new version renamed to DIR, the old one removed. DIR is
+ * absent between the two renames (never mixed); a run killed there is rolled back by
+ * the next run, which renames the newest complete version to DIR. */
+static int publish_by_two_renames(gb_output_dir *d, const char *version)
+{
+    char moved[NAME_MAX + 1], sfx[7];
+    random_suffix(sfx);
+    snprintf(moved, sizeof moved, ".%s.v.%s", d->base, sfx);
+    if (renameat(d->pfd, d->base, d->pfd, moved) != 0)
+        return gb_error_set(GB_ECANTCREAT, "cannot replace output folder '%s': %s", d->dir, strerror(errno));
+    if (renameat(d->pfd, version, d->pfd, d->base) != 0) {
+        int err = errno;
+        renameat(d->pfd, moved, d->pfd, d->base);   /* back as it was */
+        return gb_error_set(GB_ECANTCREAT, "cannot replace output folder '%s': %s", d->dir, strerror(err));
+    }
+    int rc = GB_OK;
+    if (fsync(d->pfd) != 0 && errno != EINVAL)
+        rc = gb_error_set(GB_EIO, "cannot write '%s': syncing its folder failed: %s", d->dir, strerror(errno));
+    discard(d->pfd, d->base, moved);
+    return rc;
+}
+
 static int publish_link(gb_output_dir *d, const char *version, int kind)
 {
     char link[NAME_MAX + 1], old_version[NAME_MAX + 1] = "", moved[NAME_MAX + 1] = "";
@@ -660,11 +704,13 @@ static int publish_link(gb_output_dir *d, const char *version, int kind)
     for (int tries = 0; tries < 16 && !made; tries++) {
         random_suffix(sfx);
         snprintf(link, sizeof link, "%s.tmp.%s", d->base, sfx);
-        if (symlinkat(version, d->pfd, link) == 0)
+        if (make_link(d->pfd, version, link) == 0)
             made = 1;
         else if (errno != EEXIST)
             break;
     }
+    if (!made && kind == 1 && no_symlinks(errno))
+        return publish_by_two_renames(d, version);
     if (!made)
         return gb_error_set(GB_ECANTCREAT, "cannot create output folder '%s': a link beside it: %s", d->dir,
                             strerror(errno));

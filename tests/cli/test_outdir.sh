@@ -85,6 +85,18 @@ expect 0 "sweep with RENAME_EXCHANGE again: a folder" -- "$G" "${SW[@]}" -o sw
 [ -d sw ] && [ ! -L sw ] && pass "sw is a folder again" || fail "sw: $(ls -la sw)"
 only sw ".sw.lock sw sw.tmp.user "
 
+# neither RENAME_EXCHANGE nor symbolic links (exFAT; forced): two renames, the old set
+# moved aside first; a run killed between them (DIR absent) is rolled back next time
+ino=$(stat -c %i sw)
+expect 0 "sweep without exchange or links" -- env GEARBENCH_NO_RENAME_EXCHANGE=1 GEARBENCH_NO_SYMLINK=1 "$G" "${SW[@]}" -o sw
+[ -d sw ] && [ ! -L sw ] && [ "$(stat -c %i sw)" != "$ino" ] && [ "$(cat sw/notes.txt)" = mine ] \
+    && pass "a new folder in place, notes.txt carried" || fail "two renames: $(ls -la)"
+only sw ".sw.lock sw sw.tmp.user "
+mv sw .sw.v.Half00           # as if killed between the two renames
+expect 0 "the next run restores DIR first" -- env GEARBENCH_NO_RENAME_EXCHANGE=1 GEARBENCH_NO_SYMLINK=1 "$G" "${SW[@]}" -o sw
+[ "$(cat sw/notes.txt 2>/dev/null)" = mine ] && pass "rolled back, then rewritten" || fail "roll back: $(ls -la)"
+only sw ".sw.lock sw sw.tmp.user "
+
 # synth and validate through the same folder protocol
 expect 0 "synth a one-test campaign" -- "$G" synth --duration 0.5 --tests 1200rpm_4Nm --quiet -o camp
 expect 0 "synth another test into it (the first kept)" -- "$G" synth --duration 0.5 --tests 1800rpm_4Nm --quiet -o camp

@@ -8,7 +8,7 @@
 # (exit 0: the new one); nothing temporary is left beside it. "write-full" fails every
 # write from the k-th on with ENOSPC (a disk that stays full, k = 1, N/2, N). Then the same for the
 # renames and writes of the fallback without RENAME_EXCHANGE (the linked layout, and
-# the conversion of a plain folder to it).
+# the conversion of a plain folder to it), and the renames without links either.
 source "$(dirname "$0")/../cli/lib.sh"
 source "$HERE/fault_lib.sh"
 
@@ -76,6 +76,7 @@ tier simulate "write write-full fsync rename open malloc"
 tier sweep "write write-full fsync rename mkdir open malloc"
 # the fallback (no RENAME_EXCHANGE): the linked layout, then a plain folder converted
 tier sweep "write rename" GEARBENCH_NO_RENAME_EXCHANGE=1
+tier sweep "rename" GEARBENCH_NO_RENAME_EXCHANGE=1 GEARBENCH_NO_SYMLINK=1   # two renames (exFAT)
 fallback_convert() {
     local W="$T/w-convert" t=swp; rm -rf "$W"; mkdir -p "$W"; cd "$W" || return
     run_cmd sweep old $t; snap $t > ../old.snap; cp -a $t ../convert-old
