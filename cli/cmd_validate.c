@@ -227,15 +227,16 @@ static int run(int argc, char **argv)
     if (tests != NULL) {
         char **names = NULL;
         size_t n = 0;
-        if (cli_split_list("--tests", tests, &names, &n) != GB_OK) {
-            rc = cli_usage(cmd, "%s", gb_error_message());
+        int lr = cli_split_list("--tests", tests, &names, &n);
+        if (lr != GB_OK) {   /* out of memory is no usage error */
+            rc = lr == GB_ENOMEM ? cli_fail(cmd, lr, NULL) : cli_usage(cmd, "%s", gb_error_message());
             gb_campaign_destroy(c);
             goto done;
         }
         int sr = gb_campaign_select(c, (const char *const *)names, n);
         cli_free_list(names);
         if (sr != GB_OK) {
-            rc = cli_usage(cmd, "%s", gb_error_message());
+            rc = sr == GB_ENOMEM ? cli_fail(cmd, sr, NULL) : cli_usage(cmd, "%s", gb_error_message());
             gb_campaign_destroy(c);
             goto done;
         }
