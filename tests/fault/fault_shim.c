@@ -9,6 +9,7 @@
  *   GB_FAULT_STICKY 1: every call from the K-th on fails (a disk that stays full)
  *   GB_FAULT_COUNTS a file: at exit, "op count" lines of every class (to find N)
  *   GB_FAULT_SLEEP_US  sleep so long in every rename (slow renames, as on NFS)
+ *   GB_FAULT_BACKTRACE 1: on SIGSEGV/SIGABRT print the stack to stderr, then die of it
  *
  * The classes: write = write, pwrite, pwrite64, writev, and stdio's flushes (fflush,
  * fclose of a stream open for writing): glibc's stdio writes through internal calls an
@@ -28,6 +29,8 @@
 #define _GNU_SOURCE
 #endif
 #include <dlfcn.h>
+#include <execinfo.h>
+#include <signal.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <link.h>
@@ -75,8 +78,22 @@ static int find_exe(struct dl_phdr_info *info, size_t size, void *data)
     return 1;
 }
 
+static void on_crash(int sig)
+{
+    void *frames[64];
+    int n = backtrace(frames, 64);
+    backtrace_symbols_fd(frames, n, 2);
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
 __attribute__((constructor)) static void fault_init(void)
 {
+    const char *bt = getenv("GB_FAULT_BACKTRACE");
+    if (bt != NULL && bt[0] == '1') {
+        signal(SIGSEGV, on_crash);
+        signal(SIGABRT, on_crash);
+    }
     const char *op = getenv("GB_FAULT_OP"), *k = getenv("GB_FAULT_K"), *e = getenv("GB_FAULT_ERRNO");
     const char *s = getenv("GB_FAULT_STICKY"), *sl = getenv("GB_FAULT_SLEEP_US");
     for (int i = 0; op != NULL && i < OP_COUNT; i++)
