@@ -341,9 +341,11 @@ const char *gb_output_dir_temp(const gb_output_dir *d);
  * absent) or swapped with it by renameat2(RENAME_EXCHANGE) and the old set removed.
  * Without RENAME_EXCHANGE (EINVAL/ENOSYS, or GEARBENCH_NO_RENAME_EXCHANGE=1) the
  * folder becomes the version ".DIR.v.XXXXXX" and a symbolic link DIR to it is renamed
- * over DIR. A reader sees the old set or the new one, never a mix. The handle is freed
- * and the lock released. GB_ECANTCREAT (or GB_EIO for a failed fsync) on failure,
- * with DIR as it was and the temporary folder removed. */
+ * over DIR (with no links either: DIR moved aside, then the new folder renamed to DIR).
+ * A reader sees the old set or the new one, never a mix. The handle is freed and the
+ * lock released. On failure before the rename: GB_ECANTCREAT (GB_EIO for a failed
+ * write or fsync, GB_ENOMEM), DIR as it was and the temporary folder removed; a failed
+ * fsync of the parent after the rename is GB_EIO with the new set in place. */
 int gb_output_dir_commit(gb_output_dir *d);
 /* Remove the temporary folder and its files, release the lock; NULL is a no-op. */
 void gb_output_dir_abort(gb_output_dir *d);

@@ -99,7 +99,7 @@ import sys, json, csv, html
 d, r = json.load(open(sys.argv[1] + '/sweep.json')), json.load(open(sys.argv[2] + '/sweep.json'))
 assert d['grid'] == r['grid'] and len(d['points']) == len(r['points'])
 rows = list(csv.DictReader(open(sys.argv[1] + '/sweep.csv')))
-page = open(sys.argv[1] + '/sweep.html').read()
+page = html.unescape(open(sys.argv[1] + '/sweep.html').read())
 assert len(rows) == len(d['points'])
 bad = 0
 for p, q, row in zip(d['points'], r['points'], rows):
@@ -108,7 +108,7 @@ for p, q, row in zip(d['points'], r['points'], rows):
         assert p == q
     else:
         bad += 1
-        assert html.escape(p['error']) in page or p['error'] in page
+        assert p['error'] in page
 assert bad > 0
 EOF2
 }

@@ -22,6 +22,7 @@ MALLOC_SAMPLE=${FAULT_MALLOC_SAMPLE:-8}  # allocations: a seeded sample of so ma
 # tier CMD OPS [env...]: every fault of OPS into CMD's existing output
 tier() {
     local cmd=$1 ops=$2; shift 2
+    case " ${FAULT_ONLY:-$cmd} " in *" $cmd "*) ;; *) return ;; esac   # FAULT_ONLY="sweep ..."
     local t; t=$(target_for "$cmd")
     local W="$T/w-$cmd-$#" P="$T/p-$cmd-$#"
     rm -rf "$W" "$P"; mkdir -p "$W" "$P"; cd "$W" || return
@@ -95,7 +96,7 @@ fallback_convert() {
     done
     cd "$T" || return
 }
-fallback_convert
+case " ${FAULT_ONLY:-sweep} " in *" sweep "*) fallback_convert ;; esac
 
 summary=$(for key in "${!SEEN[@]}"; do echo "$key x${SEEN[$key]}"; done | sort | tr '\n' ' ')
 echo "fault tier: $runs runs, $mixed mixed outputs; op:exit counts: $summary"
