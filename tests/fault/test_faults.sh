@@ -58,7 +58,7 @@ tier() {
             [ "$s" = mixed ] && [ "$cmd" = sweep ] && [ "$rc" != 0 ] && sweep_whole "$t" "$P/new" && s=new-failed-points
             runs=$((runs + 1))
             SEEN[$op:$rc]=$(( ${SEEN[$op:$rc]:-0} + 1 ))
-            local what="$cmd ${*:-} $op k=$k/$n $e${sticky/#1/ sticky}"; what=${what% 0}
+            local what="$cmd ${*:-} $op k=$k/$n $e"; [ "$sticky" = 1 ] && what="$what, sticky"
             [ "$s" = mixed ] && mixed=$((mixed + 1))
             if [ "$rc" -ge 128 ]; then fail "$what: killed by signal $((rc - 128)): $(cat cmd.err)"
             elif [ "$rc" = 0 ] && [ "$s" != new ]; then fail "$what: exit 0 but the output is $s"
