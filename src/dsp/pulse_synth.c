@@ -58,6 +58,7 @@ static int step_table_build(step_table *st, double fc)
     if (st->s == NULL || st->ds == NULL) {
         free(st->s);
         free(st->ds);
+        st->s = st->ds = NULL;   /* the caller frees them again */
         return gb_error_set(GB_ENOMEM, "out of memory");
     }
     /* cumulative integral from 0: five-point Gauss-Legendre per cell is exact to
