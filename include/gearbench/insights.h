@@ -217,7 +217,10 @@ gb_sweep_result *gb_sweep_merge(const gb_sweep_result *const *parts, size_t n);
 /* DIR (created with its parents) gets sweep.json, sweep.csv (one row per point: index,
  * the varied values, status, mean_rpm, efficiency, powers, bearing means and indices,
  * te index, then mean and harmonics of every contribution) and sweep.html (the
- * report below); each file written atomically. GB_ECANTCREAT / GB_EIO. */
+ * report below); each file written atomically, one after the other. To publish the
+ * three as one set (a reader sees the old set or the new one), write them into
+ * gb_output_dir_temp() and commit, as `gearbench sweep` does (validate.h).
+ * GB_ECANTCREAT / GB_EIO. */
 int gb_sweep_write(const gb_sweep_result *r, const char *dir);
 int gb_sweep_write_json(const gb_sweep_result *r, const char *path);
 int gb_sweep_write_csv(const gb_sweep_result *r, const char *path);
