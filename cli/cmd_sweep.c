@@ -65,7 +65,8 @@ static const char usage_text[] =
     "\n"
     "exit codes: 0 ok, 64 bad option (e.g. --shard 0/2), 65 a point failed or the parts\n"
     "do not merge, 66 parameter file or sweep folder missing, 73 cannot create DIR,\n"
-    "74 I/O error, 78 bad parameters (unknown key or bad value in --vary or --set)\n";
+    "74 I/O error, 75 another gearbench is writing DIR, 78 bad parameters (unknown key\n"
+    "or bad value in --vary or --set)\n";
 
 static int parse_shard(const char *s, size_t *shard, size_t *shards)
 {

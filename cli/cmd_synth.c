@@ -71,8 +71,8 @@ static const char usage_text[] =
     "  \"bytes\":812421,\"seconds\":0.65}\n"
     "\n"
     "exit codes: 0 ok, 64 bad option or unknown test, 65 simulation failure, 66\n"
-    "parameter file missing, 73 cannot create DIR or a file in it, 74 I/O error, 78 bad\n"
-    "parameters or --set\n";
+    "parameter file missing, 73 cannot create DIR or a file in it, 74 I/O error, 75\n"
+    "another gearbench is writing DIR, 78 bad parameters or --set\n";
 
 static int run(int argc, char **argv)
 {

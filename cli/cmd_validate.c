@@ -65,7 +65,7 @@ static const char usage_text[] =
     "exit codes: 0 every check passed, 1 a check failed its tolerance (the outputs are\n"
     "complete), 64 bad option or unknown test, 65 a recording cannot be processed, 66 a\n"
     "file cannot be opened, 73 the output folder cannot be created, 74 I/O error,\n"
-    "78 bad campaign or parameters\n";
+    "75 another gearbench is writing DIR, 78 bad campaign or parameters\n";
 
 enum { OPT_TESTS = 256, OPT_SET, OPT_NO_REPORT, OPT_JSON, OPT_QUIET };
 
