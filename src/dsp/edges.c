@@ -18,6 +18,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 enum {
     HIST_BINS = 8192,
@@ -449,6 +452,40 @@ static void sort_small(double *v, size_t m)
         }
 }
 
+/* a[m] and b[m] ascending, each as sort_small sorts it. For m = 8 (the usual window)
+ * both go through sort_small's network at once, a in the low and b in the high lane of
+ * SSE2 pairs kept in registers: minpd(x, y) is x < y ? x : y and maxpd(y, x) is
+ * x < y ? y : x lane by lane, so every value lands where sort_small puts it (the loop
+ * over the table compiles to branches through memory, mispredicted half the time: a
+ * third of the edge stage's time went there). */
+static void sort_small_pair(double *a, double *b, size_t m)
+{
+#if defined(__SSE2__)
+    if (m == 8) {
+        __m128d v[8];
+        for (int i = 0; i < 8; i++)
+            v[i] = _mm_set_pd(b[i], a[i]);
+#define CMPX(i, j)                                                                         \
+    do {                                                                                   \
+        const __m128d x_ = v[i], y_ = v[j];                                                \
+        v[i] = _mm_min_pd(x_, y_);                                                         \
+        v[j] = _mm_max_pd(y_, x_);                                                         \
+    } while (0)
+        CMPX(0, 2); CMPX(1, 3); CMPX(4, 6); CMPX(5, 7); CMPX(0, 4); CMPX(1, 5); CMPX(2, 6);
+        CMPX(3, 7); CMPX(0, 1); CMPX(2, 3); CMPX(4, 5); CMPX(6, 7); CMPX(2, 4); CMPX(3, 5);
+        CMPX(1, 4); CMPX(3, 6); CMPX(1, 2); CMPX(3, 4); CMPX(5, 6);
+#undef CMPX
+        for (int i = 0; i < 8; i++) {
+            _mm_storel_pd(a + i, v[i]);
+            _mm_storeh_pd(b + i, v[i]);
+        }
+        return;
+    }
+#endif
+    sort_small(a, m);
+    sort_small(b, m);
+}
+
 static double median_sorted(const double *v, size_t m)
 {
     return m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
@@ -463,8 +500,12 @@ static double mid_noise(const double *a, size_t na, double ma, const double *b, 
         da[i] = fabs(a[i] - ma);
     for (size_t i = 0; i < nb; i++)
         db[i] = fabs(b[i] - mb);
-    sort_small(da, na);
-    sort_small(db, nb);
+    if (na == nb) {
+        sort_small_pair(da, db, na);
+    } else {
+        sort_small(da, na);
+        sort_small(db, nb);
+    }
     double sa = 1.4826 * median_sorted(da, na), sb = 1.4826 * median_sorted(db, nb);
     return 0.5 * sqrt(M_PI / 2.0 * (sa * sa / (double)na + sb * sb / (double)nb));
 }
@@ -516,8 +557,7 @@ static int step_levels(const double *xs, size_t n, size_t k, double thr, size_t 
     }
     if (m < min_m)
         return 0;
-    sort_small(a, na);
-    sort_small(b, nb);
+    sort_small_pair(a, b, m);
     *pre = median_sorted(a, na);
     *post = median_sorted(b, nb);
     *noise = mid_noise(a, na, *pre, b, nb, *post);
