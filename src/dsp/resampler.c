@@ -86,7 +86,8 @@ struct gb_resampler {
                               (shared by every resampler, see interp_table) */
     struct batch *bt;      /* the interpolation's batch of lerped weights */
     void (*weights)(const query *, size_t, int64_t, const float *, struct batch *);
-    void (*dots)(const struct batch *, size_t, const struct lane *, double *, size_t, size_t);
+    void (*dots_many)(const struct batch *, size_t, const struct lane *, size_t, double *const *,
+                      size_t, size_t);
     void (*spectra)(const fftwf_complex *, const fftwf_complex *, const fftwf_complex *,
                     fftwf_complex *, size_t);
 };
@@ -359,7 +360,79 @@ static void dots_avx2(const batch *bt, size_t nb, const lane *ln, double *y, siz
     for (; b < nb; b++)
         put(y, S, qi + b, &jj, (double)dot_one(bt->w[b], ln->u + bt->off[b]) + ln->offset);
 }
+
+/* dots_avx2 on every channel of a slot: four queries at a time, their weights loaded
+ * once into registers and applied to each channel in turn (the weight loads were half
+ * of the loads per query and channel). Each value is dots_avx2's: the same products,
+ * pairs and tree (hadd of hadds gives ((l0 + l1) + (l2 + l3)) in the low half and
+ * ((l4 + l5) + (l6 + l7)) in the high one, added as the 8-query tree adds them), the
+ * same double offset, the same order of the TSA's sums. */
+__attribute__((target("avx2")))
+static void dots_many_avx2(const batch *bt, size_t nb, const lane *ln, size_t nch,
+                           double *const *y, size_t qi, size_t S)
+{
+    if (nch == 1) {
+        dots_avx2(bt, nb, ln, y[0], qi, S);
+        return;
+    }
+    size_t jj = S > 0 ? qi % S : 0;
+    size_t b = 0;
+    for (; b + 4 <= nb; b += 4) {
+        const __m256 w0 = _mm256_loadu_ps(bt->w[b]), w1 = _mm256_loadu_ps(bt->w[b] + 8);
+        const __m256 w2 = _mm256_loadu_ps(bt->w[b + 1]), w3 = _mm256_loadu_ps(bt->w[b + 1] + 8);
+        const __m256 w4 = _mm256_loadu_ps(bt->w[b + 2]), w5 = _mm256_loadu_ps(bt->w[b + 2] + 8);
+        const __m256 w6 = _mm256_loadu_ps(bt->w[b + 3]), w7 = _mm256_loadu_ps(bt->w[b + 3] + 8);
+        const int64_t o0 = bt->off[b], o1 = bt->off[b + 1], o2 = bt->off[b + 2], o3 = bt->off[b + 3];
+        const int wrap = S > 0 && jj + 4 > S;
+        for (size_t c = 0; c < nch; c++) {
+            const float *u = ln[c].u;
+            __m256 a0 = _mm256_add_ps(_mm256_mul_ps(w0, _mm256_loadu_ps(u + o0)),
+                                      _mm256_mul_ps(w1, _mm256_loadu_ps(u + o0 + 8)));
+            __m256 a1 = _mm256_add_ps(_mm256_mul_ps(w2, _mm256_loadu_ps(u + o1)),
+                                      _mm256_mul_ps(w3, _mm256_loadu_ps(u + o1 + 8)));
+            __m256 a2 = _mm256_add_ps(_mm256_mul_ps(w4, _mm256_loadu_ps(u + o2)),
+                                      _mm256_mul_ps(w5, _mm256_loadu_ps(u + o2 + 8)));
+            __m256 a3 = _mm256_add_ps(_mm256_mul_ps(w6, _mm256_loadu_ps(u + o3)),
+                                      _mm256_mul_ps(w7, _mm256_loadu_ps(u + o3 + 8)));
+            __m256 t = _mm256_hadd_ps(_mm256_hadd_ps(a0, a1), _mm256_hadd_ps(a2, a3));
+            __m128 r = _mm_add_ps(_mm256_castps256_ps128(t), _mm256_extractf128_ps(t, 1));
+            __m256d v = _mm256_add_pd(_mm256_cvtps_pd(r), _mm256_set1_pd(ln[c].offset));
+            double *yc = y[c];
+            if (S == 0) {
+                _mm256_storeu_pd(yc + qi + b, v);
+            } else if (!wrap) {
+                _mm256_storeu_pd(yc + jj, _mm256_add_pd(_mm256_loadu_pd(yc + jj), v));
+            } else {
+                double vv[4];
+                size_t j2 = jj;
+                _mm256_storeu_pd(vv, v);
+                for (int k = 0; k < 4; k++)
+                    put(yc, S, qi + b + (size_t)k, &j2, vv[k]);
+            }
+        }
+        if (S > 0) {
+            jj += 4;
+            while (jj >= S)
+                jj -= S;
+        }
+    }
+    for (; b < nb; b++) {
+        for (size_t c = 0; c < nch; c++) {
+            size_t j2 = jj;
+            put(y[c], S, qi + b, &j2, (double)dot_one(bt->w[b], ln[c].u + bt->off[b]) + ln[c].offset);
+        }
+        if (S > 0 && ++jj == S)
+            jj = 0;
+    }
+}
 #endif
+
+static void dots_many_sse2(const batch *bt, size_t nb, const lane *ln, size_t nch,
+                           double *const *y, size_t qi, size_t S)
+{
+    for (size_t c = 0; c < nch; c++)
+        dots_sse2(bt, nb, &ln[c], y[c], qi, S);
+}
 
 typedef float v4f __attribute__((vector_size(16)));
 typedef float v8f __attribute__((vector_size(32)));
@@ -614,12 +687,12 @@ static gb_resampler *create_core(double fs, size_t n_in, size_t n_out, double t_
     }
     branch_spectrum(&d, 0.5, nfft, rs->xin, rs->H1, rs->fwd);
     rs->weights = weights_sse2;
-    rs->dots = dots_sse2;
+    rs->dots_many = dots_many_sse2;
     rs->spectra = branch_spectra_sse2;
 #if defined(__x86_64__) && defined(__GNUC__)
     if (__builtin_cpu_supports("avx2")) {
         rs->weights = weights_avx2;
-        rs->dots = dots_avx2;
+        rs->dots_many = dots_many_avx2;
         rs->spectra = branch_spectra_avx2;
     }
 #endif
@@ -957,8 +1030,7 @@ static int run(gb_resampler *rs, const gb_sample_source *src, size_t nch, lane *
                 nb++;
             plan_queries(tw, nb, rs->rate2, rs->origin, rs->qb);
             rs->weights(rs->qb, nb, grid0, rs->table, rs->bt);
-            for (size_t c = 0; c < nch; c++)
-                rs->dots(rs->bt, nb, &lanes[c], y[c], qi, S);
+            rs->dots_many(rs->bt, nb, lanes, nch, y, qi, S);
             qi += nb;
         }
     }
