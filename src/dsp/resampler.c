@@ -85,9 +85,8 @@ struct gb_resampler {
     const float *table;    /* [(INTERP_PHASES) rows][2 * INTERP_TAPS]: weights, deltas
                               (shared by every resampler, see interp_table) */
     struct batch *bt;      /* the interpolation's batch of lerped weights */
-    void (*weights)(const query *, size_t, int64_t, const float *, struct batch *);
-    void (*dots_many)(const struct batch *, size_t, const struct lane *, size_t, double *const *,
-                      size_t, size_t);
+    void (*dots_many)(const query *, size_t, int64_t, const float *, struct batch *,
+                      const struct lane *, size_t, double *const *, size_t, size_t);
     void (*spectra)(const fftwf_complex *, const fftwf_complex *, const fftwf_complex *,
                     fftwf_complex *, size_t);
 };
@@ -361,28 +360,71 @@ static void dots_avx2(const batch *bt, size_t nb, const lane *ln, double *y, siz
         put(y, S, qi + b, &jj, (double)dot_one(bt->w[b], ln->u + bt->off[b]) + ln->offset);
 }
 
-/* dots_avx2 on every channel of a slot: four queries at a time, their weights loaded
- * once into registers and applied to each channel in turn (the weight loads were half
- * of the loads per query and channel). Each value is dots_avx2's: the same products,
- * pairs and tree (hadd of hadds gives ((l0 + l1) + (l2 + l3)) in the low half and
- * ((l4 + l5) + (l6 + l7)) in the high one, added as the 8-query tree adds them), the
- * same double offset, the same order of the TSA's sums. */
+#endif
+
+typedef float v4f __attribute__((vector_size(16)));
+typedef float v8f __attribute__((vector_size(32)));
+
+static void weights_sse2(const query *q, size_t nb, int64_t grid0, const float *table, batch *bt)
+{
+    WEIGHTS_BODY(v4f, 4)
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
 __attribute__((target("avx2")))
-static void dots_many_avx2(const batch *bt, size_t nb, const lane *ln, size_t nch,
-                           double *const *y, size_t qi, size_t S)
+static void weights_avx2(const query *q, size_t nb, int64_t grid0, const float *table, batch *bt)
+{
+    WEIGHTS_BODY(v8f, 8)
+}
+#endif
+
+/* The batch's weights (WEIGHTS_BODY) and dots on every channel of a slot. */
+static void dots_many_sse2(const query *q, size_t nb, int64_t grid0, const float *table, batch *bt,
+                           const lane *ln, size_t nch, double *const *y, size_t qi, size_t S)
+{
+    weights_sse2(q, nb, grid0, table, bt);
+    for (size_t c = 0; c < nch; c++)
+        dots_sse2(bt, nb, &ln[c], y[c], qi, S);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+/* The same on AVX2 for several channels: four queries at a time, their weights formed
+ * in registers (WEIGHTS_BODY's operations: the row plus the lerp weight times the
+ * delta, no contraction) and applied to each channel in turn (the weights' store and
+ * the reloads for every channel were half of the memory operations per query and
+ * channel). Each value is dots_avx2's: the same products, pairs and tree (hadd of hadds
+ * gives ((l0 + l1) + (l2 + l3)) in the low half and ((l4 + l5) + (l6 + l7)) in the high
+ * one, added as the 8-query tree adds them), the same double offset, the same order of
+ * the TSA's sums. One channel: weights_avx2 and dots_avx2. */
+__attribute__((target("avx2")))
+static inline void lerp_row(const query *q, const float *table, __m256 *lo, __m256 *hi)
+{
+    const float *w = table + (size_t)(q->frac >> (32 - PHASE_BITS)) * 2 * INTERP_TAPS;
+    const __m256 mu = _mm256_set1_ps((float)(q->frac & ((1u << (32 - PHASE_BITS)) - 1)) *
+                                     (1.0f / (float)(1u << (32 - PHASE_BITS))));
+    *lo = _mm256_add_ps(_mm256_loadu_ps(w), _mm256_mul_ps(mu, _mm256_loadu_ps(w + INTERP_TAPS)));
+    *hi = _mm256_add_ps(_mm256_loadu_ps(w + 8), _mm256_mul_ps(mu, _mm256_loadu_ps(w + INTERP_TAPS + 8)));
+}
+
+__attribute__((target("avx2")))
+static void dots_many_avx2(const query *q, size_t nb, int64_t grid0, const float *table, batch *bt,
+                           const lane *ln, size_t nch, double *const *y, size_t qi, size_t S)
 {
     if (nch == 1) {
+        weights_avx2(q, nb, grid0, table, bt);
         dots_avx2(bt, nb, ln, y[0], qi, S);
         return;
     }
     size_t jj = S > 0 ? qi % S : 0;
     size_t b = 0;
     for (; b + 4 <= nb; b += 4) {
-        const __m256 w0 = _mm256_loadu_ps(bt->w[b]), w1 = _mm256_loadu_ps(bt->w[b] + 8);
-        const __m256 w2 = _mm256_loadu_ps(bt->w[b + 1]), w3 = _mm256_loadu_ps(bt->w[b + 1] + 8);
-        const __m256 w4 = _mm256_loadu_ps(bt->w[b + 2]), w5 = _mm256_loadu_ps(bt->w[b + 2] + 8);
-        const __m256 w6 = _mm256_loadu_ps(bt->w[b + 3]), w7 = _mm256_loadu_ps(bt->w[b + 3] + 8);
-        const int64_t o0 = bt->off[b], o1 = bt->off[b + 1], o2 = bt->off[b + 2], o3 = bt->off[b + 3];
+        __m256 w0, w1, w2, w3, w4, w5, w6, w7;
+        lerp_row(&q[b], table, &w0, &w1);
+        lerp_row(&q[b + 1], table, &w2, &w3);
+        lerp_row(&q[b + 2], table, &w4, &w5);
+        lerp_row(&q[b + 3], table, &w6, &w7);
+        const int64_t o0 = (int64_t)q[b].base - grid0, o1 = (int64_t)q[b + 1].base - grid0;
+        const int64_t o2 = (int64_t)q[b + 2].base - grid0, o3 = (int64_t)q[b + 3].base - grid0;
         const int wrap = S > 0 && jj + 4 > S;
         for (size_t c = 0; c < nch; c++) {
             const float *u = ln[c].u;
@@ -416,37 +458,18 @@ static void dots_many_avx2(const batch *bt, size_t nb, const lane *ln, size_t nc
                 jj -= S;
         }
     }
-    for (; b < nb; b++) {
-        for (size_t c = 0; c < nch; c++) {
-            size_t j2 = jj;
-            put(y[c], S, qi + b, &j2, (double)dot_one(bt->w[b], ln[c].u + bt->off[b]) + ln[c].offset);
+    if (b < nb) {
+        /* the last queries: their weights through the batch */
+        weights_avx2(q + b, nb - b, grid0, table, bt);
+        for (size_t k = 0; b + k < nb; k++) {
+            for (size_t c = 0; c < nch; c++) {
+                size_t j2 = jj;
+                put(y[c], S, qi + b + k, &j2, (double)dot_one(bt->w[k], ln[c].u + bt->off[k]) + ln[c].offset);
+            }
+            if (S > 0 && ++jj == S)
+                jj = 0;
         }
-        if (S > 0 && ++jj == S)
-            jj = 0;
     }
-}
-#endif
-
-static void dots_many_sse2(const batch *bt, size_t nb, const lane *ln, size_t nch,
-                           double *const *y, size_t qi, size_t S)
-{
-    for (size_t c = 0; c < nch; c++)
-        dots_sse2(bt, nb, &ln[c], y[c], qi, S);
-}
-
-typedef float v4f __attribute__((vector_size(16)));
-typedef float v8f __attribute__((vector_size(32)));
-
-static void weights_sse2(const query *q, size_t nb, int64_t grid0, const float *table, batch *bt)
-{
-    WEIGHTS_BODY(v4f, 4)
-}
-
-#if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx2")))
-static void weights_avx2(const query *q, size_t nb, int64_t grid0, const float *table, batch *bt)
-{
-    WEIGHTS_BODY(v8f, 8)
 }
 #endif
 
@@ -686,12 +709,10 @@ static gb_resampler *create_core(double fs, size_t n_in, size_t n_out, double t_
         rs->H0[k][1] = rs->H0[k][0];   /* twice, for branch_spectra's vectors */
     }
     branch_spectrum(&d, 0.5, nfft, rs->xin, rs->H1, rs->fwd);
-    rs->weights = weights_sse2;
     rs->dots_many = dots_many_sse2;
     rs->spectra = branch_spectra_sse2;
 #if defined(__x86_64__) && defined(__GNUC__)
     if (__builtin_cpu_supports("avx2")) {
-        rs->weights = weights_avx2;
         rs->dots_many = dots_many_avx2;
         rs->spectra = branch_spectra_avx2;
     }
@@ -1029,8 +1050,7 @@ static int run(gb_resampler *rs, const gb_sample_source *src, size_t nch, lane *
             while (nb < BATCH && qi + nb < n_out && tw[nb] * rs->rate2 < lim)
                 nb++;
             plan_queries(tw, nb, rs->rate2, rs->origin, rs->qb);
-            rs->weights(rs->qb, nb, grid0, rs->table, rs->bt);
-            rs->dots_many(rs->bt, nb, lanes, nch, y, qi, S);
+            rs->dots_many(rs->qb, nb, grid0, rs->table, rs->bt, lanes, nch, y, qi, S);
             qi += nb;
         }
     }
