@@ -316,67 +316,63 @@ static const kernel *kernel_get(int half)
     return kn;
 }
 
-/* Cubic Hermite weights at fraction f of a table step: value = w[0] y0 + w[1] m0 +
- * w[2] y1 + w[3] m1, slope per table step = the same with g. */
-typedef struct hermite {
-    const double *y0, *m0, *y1, *m1;   /* the two table rows */
-    double w[4], g[4];
-} hermite;
+/* The reconstruction at a point reads one pair of table rows, r and r + 1, and mixes
+ * them with cubic Hermite weights at the fraction f of the table step: K(j + v) =
+ * w0 k_r[j] + w1 dk_r[j] + w2 k_{r+1}[j] + w3 dk_{r+1}[j]. The weights do not depend on
+ * j, so sum_j x[j] K(j + v) is the same mix of four dot products of x with those rows,
+ * and the slope the mix with the weights' derivatives: the dot products of a row pair
+ * are formed once and serve every Newton step that stays in it (most do: a table step
+ * is 1/256 sample, the steps after the first are smaller). */
+typedef struct row_sums {
+    size_t r;      /* the pair's first row; SIZE_MAX: none yet */
+    double p[4];   /* x . k_r, x . dk_r, x . k_{r+1}, x . dk_{r+1} */
+} row_sums;
 
-/* rows and weights for the taps K(j + v), v in [0, 1] */
-static inline void hermite_at(const kernel *kn, double v, hermite *h)
+/* four partial sums by j mod 4 over j < stride (x zero-padded beyond N, like the table
+ * rows), added in a fixed order, so that the vector clones give the same bits */
+static inline double dot_row(const double *x, const double *row, int stride)
 {
-    double x = v * KERNEL_TABLE;
-    size_t r = (size_t)x;
-    if (r >= KERNEL_TABLE)
-        r = KERNEL_TABLE - 1;
-    double f = x - (double)r, f2 = f * f, f3 = f2 * f;
-    const size_t N = (size_t)kn->stride;
-    h->y0 = kn->k + r * N;
-    h->m0 = kn->dk + r * N;
-    h->y1 = h->y0 + N;
-    h->m1 = h->m0 + N;
-    h->w[0] = 2.0 * f3 - 3.0 * f2 + 1.0;
-    h->w[1] = f3 - 2.0 * f2 + f;
-    h->w[2] = 3.0 * f2 - 2.0 * f3;
-    h->w[3] = f3 - f2;
-    h->g[0] = 6.0 * f2 - 6.0 * f;
-    h->g[1] = 3.0 * f2 - 4.0 * f + 1.0;
-    h->g[2] = 6.0 * f - 6.0 * f2;
-    h->g[3] = 3.0 * f2 - 2.0 * f;
+    double f[4] = { 0.0, 0.0, 0.0, 0.0 };
+    for (int j = 0; j < stride; j += 4)
+        for (int l = 0; l < 4; l++)
+            f[l] += x[j + l] * row[j + l];
+    return (f[0] + f[2]) + (f[1] + f[3]);
 }
 
-/* sum_j x[j] K(j + v) and sum_j x[j] K'(j + v) over j < stride (x zero-padded beyond
- * N, like the table rows): four partial sums by j mod 4, added in a fixed order, so that
- * the vector clones give the same bits */
-static inline void taps(const hermite *h, const double *x, int stride, double *val, double *slope)
+/* sum_j x[j] K(j + v) and sum_j x[j] K'(j + v), v in [0, 1], through the side's cache */
+static inline void taps(const kernel *kn, const double *x, double v, row_sums *rs, double *val,
+                        double *slope)
 {
-    double f[4] = { 0.0, 0.0, 0.0, 0.0 }, d[4] = { 0.0, 0.0, 0.0, 0.0 };
-    for (int j = 0; j < stride; j += 4) {
-        for (int l = 0; l < 4; l++) {
-            const int i = j + l;
-            double kv = h->w[0] * h->y0[i] + h->w[1] * h->m0[i] + h->w[2] * h->y1[i] + h->w[3] * h->m1[i];
-            double dv = h->g[0] * h->y0[i] + h->g[1] * h->m0[i] + h->g[2] * h->y1[i] + h->g[3] * h->m1[i];
-            f[l] += x[i] * kv;
-            d[l] += x[i] * dv;
-        }
+    double t = v * KERNEL_TABLE;
+    size_t r = (size_t)t;
+    if (r >= KERNEL_TABLE)
+        r = KERNEL_TABLE - 1;
+    if (r != rs->r) {
+        const size_t N = (size_t)kn->stride;
+        const double *y0 = kn->k + r * N, *m0 = kn->dk + r * N;
+        rs->p[0] = dot_row(x, y0, kn->stride);
+        rs->p[1] = dot_row(x, m0, kn->stride);
+        rs->p[2] = dot_row(x, y0 + N, kn->stride);
+        rs->p[3] = dot_row(x, m0 + N, kn->stride);
+        rs->r = r;
     }
-    *val = (f[0] + f[2]) + (f[1] + f[3]);
-    *slope = ((d[0] + d[2]) + (d[1] + d[3])) * KERNEL_TABLE;
+    const double f = t - (double)r, f2 = f * f, f3 = f2 * f;
+    const double *p = rs->p;
+    *val = (2.0 * f3 - 3.0 * f2 + 1.0) * p[0] + (f3 - 2.0 * f2 + f) * p[1] +
+           (3.0 * f2 - 2.0 * f3) * p[2] + (f3 - f2) * p[3];
+    *slope = ((6.0 * f2 - 6.0 * f) * p[0] + (3.0 * f2 - 4.0 * f + 1.0) * p[1] +
+              (6.0 * f - 6.0 * f2) * p[2] + (3.0 * f2 - 2.0 * f) * p[3]) * KERNEL_TABLE;
 }
 
 /* the reconstructed signal minus thr at k + u, u in [0, 1], and its slope, from the
  * edge's window: the taps behind (xb[j] = x[k - j], weight K(j + u)) and ahead
  * (xa[j] = x[k + 1 + j], weight K(j + 1 - u), slope negated) */
 static inline double recon(const kernel *kn, const double *xb, const double *xa, double u,
-                           double thr, double *slope)
+                           double thr, row_sums *cb, row_sums *ca, double *slope)
 {
-    hermite hb, ha;
-    hermite_at(kn, u, &hb);
-    hermite_at(kn, 1.0 - u, &ha);
     double fb, db, fa, da;
-    taps(&hb, xb, kn->stride, &fb, &db);
-    taps(&ha, xa, kn->stride, &fa, &da);
+    taps(kn, xb, u, cb, &fb, &db);
+    taps(kn, xa, 1.0 - u, ca, &fa, &da);
     *slope = db - da;
     return (fb + fa) - thr;
 }
@@ -404,8 +400,9 @@ static double refine_sinc(const kernel *kn, const double *x, size_t k, double th
     double lo = 0.0, hi = 1.0;
     double flo = x[k] - thr;   /* the interpolant passes through the samples */
     double u = u0, prev = NAN; /* the previous Newton step, NAN after a bisection */
+    row_sums cb = { SIZE_MAX, { 0.0, 0.0, 0.0, 0.0 } }, ca = cb;
     for (int it = 0; it < 50; it++) {
-        double df, f = recon(kn, xb, xa, u, thr, &df);
+        double df, f = recon(kn, xb, xa, u, thr, &cb, &ca, &df);
         if (f == 0.0)
             return u;
         if ((f < 0.0) == (flo < 0.0))
