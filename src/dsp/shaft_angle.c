@@ -307,17 +307,23 @@ static inline double grid_angle(double theta0, double j, double per_rev)
 
 /* The fast inversion of the points [0, count) of one piece (angles theta0 + 2 pi
  * (j0 + k) / per_rev, k < count): walk_invert's starting series and `steps` (1 or 2, a
- * constant after inlining) Newton steps, no branch, so that the loop vectorises. */
+ * constant after inlining) Newton steps, or (steps = 0) the reversed series to fifth
+ * order, u = D - a D^2 + (2 a^2 - b) D^3 + 5 a (b - a^2) D^4 + (14 a^4 - 21 a^2 b +
+ * 3 b^2) D^5, alone; no branch, so that the loop vectorises. */
 static inline void invert_fast(const gb_shaft_angle *sa, const inverse_walk *w, size_t i,
                                double theta0, double pr, double dj0, int count, int steps,
                                double *out)
 {
     const double c2 = w->c2, c3 = w->c3, s0 = sa->s[i], r = w->r, pa = w->a, pb = w->b;
     const double t0 = sa->t[i], y0 = sa->y[i], h = sa->t[i + 1] - t0;
+    /* the fifth-order series' coefficients (steps = 0) */
+    const double k2 = 2.0 * pa * pa - pb, k3 = 5.0 * pa * (pb - pa * pa),
+                 k4 = 14.0 * pa * pa * pa * pa - 21.0 * pa * pa * pb + 3.0 * pb * pb;
     for (int k = 0; k < count; k++) {
         /* j as a double, exactly, from an int (which vectorises) */
         double d = grid_angle(theta0, dj0 + (double)k, pr) - y0, D = d * r;
-        double u = D * (1.0 + D * (-pa + D * (2.0 * pa * pa - pb)));
+        double u = steps == 0 ? D * (1.0 + D * (-pa + D * (k2 + D * (k3 + D * k4))))
+                              : D * (1.0 + D * (-pa + D * (2.0 * pa * pa - pb)));
         for (int it = 0; it < steps; it++) {
             double f = u * (s0 + u * (c2 + u * c3)) - d;
             double df = s0 + u * (2.0 * c2 + 3.0 * c3 * u);
@@ -350,7 +356,18 @@ static void invert_piece(const gb_shaft_angle *sa, inverse_walk *w, size_t i, do
     if (j1 - j0 <= (size_t)INT32_MAX && ah <= 3e-2 && bh <= 1e-3) {
         /* a piece holds a few hundred points at most */
         const int count = (int)(j1 - j0);
-        if (ah <= 1e-3 && bh <= 1e-6)
+        /* the fifth-order series is off by its sixth-order term, (42 a^5 - 84 a^3 b +
+         * 28 a b^2) D^6, at most (42 ah^5 + 84 ah^3 bh + 28 ah bh^2) h (1.03 of it
+         * with D up to h (1 + ah + bh) and the terms beyond, checked against long
+         * double roots over ah <= 1e-3, bh <= 1e-6): twice that below 2^-54 t_i, a
+         * quarter of the least ulp of t_i + u, needs no Newton step (a steady shaft:
+         * the bench's 2 % speed swing at 1.3 Hz has ah = 1.6e-4 and bh = 9e-7, an
+         * error of 4e-15 h) */
+        const double e6 = 2.0 * (42.0 * ah * ah * ah * ah * ah + 84.0 * ah * ah * ah * bh +
+                                 28.0 * ah * bh * bh) * h;
+        if (ah <= 1e-3 && bh <= 1e-6 && e6 <= 0x1p-54 * sa->t[i])
+            invert_fast(sa, w, i, theta0, (double)per_rev, (double)j0, count, 0, t_out + (j0 - base));
+        else if (ah <= 1e-3 && bh <= 1e-6)
             invert_fast(sa, w, i, theta0, (double)per_rev, (double)j0, count, 1, t_out + (j0 - base));
         else
             invert_fast(sa, w, i, theta0, (double)per_rev, (double)j0, count, 2, t_out + (j0 - base));
