@@ -156,8 +156,13 @@ static int robust_hist(const double *x, size_t n, size_t **h_out, double *lo_out
     double r1 = hist_quantile(h, 0, HIST_BINS, mn, width, 0.999);
     double pad = 0.05 * (r1 - r0) + 2.0 * width;
     double lo = fmax(mn, r0 - pad), hi = fmin(mx, r1 + pad);
-    width = (hi - lo) / HIST_BINS;
-    fill_hist(h, sub, x, n, lo, width);
+    /* the padded robust range is the full one when no spike lies beyond the pad (a
+     * clean pulse train, its ringing inside the 0.1 % quantiles): the histogram made
+     * is the one asked for */
+    if (!(lo == mn && hi == mx)) {
+        width = (hi - lo) / HIST_BINS;
+        fill_hist(h, sub, x, n, lo, width);
+    }
     free(sub);
     *h_out = h;
     *lo_out = lo;
