@@ -594,6 +594,47 @@ static size_t crossing_near(const double *xs, size_t n, size_t k, double lt)
     return SIZE_MAX;
 }
 
+/* The first k in [k0, end) with x[k] < v, or end (a search the compiler cannot
+ * vectorise by itself: it exits early; SSE2 compares four samples at a time) */
+static size_t next_below(const double *x, size_t k0, size_t end, double v)
+{
+    size_t k = k0;
+#if defined(__SSE2__)
+    const __m128d vv = _mm_set1_pd(v);
+    for (; k + 4 <= end; k += 4) {
+        int m = _mm_movemask_pd(_mm_cmplt_pd(_mm_loadu_pd(x + k), vv)) |
+                _mm_movemask_pd(_mm_cmplt_pd(_mm_loadu_pd(x + k + 2), vv)) << 2;
+        if (m != 0)
+            return k + (size_t)__builtin_ctz((unsigned)m);
+    }
+#endif
+    for (; k < end; k++)
+        if (x[k] < v)
+            return k;
+    return end;
+}
+
+/* The first k in [k0, end) with x[k] < v <= x[k + 1] (x[end] readable), or end */
+static size_t next_crossing(const double *x, size_t k0, size_t end, double v)
+{
+    size_t k = k0;
+#if defined(__SSE2__)
+    const __m128d vv = _mm_set1_pd(v);
+    for (; k + 4 <= end; k += 4) {
+        __m128d a0 = _mm_loadu_pd(x + k), a1 = _mm_loadu_pd(x + k + 2);
+        __m128d b0 = _mm_loadu_pd(x + k + 1), b1 = _mm_loadu_pd(x + k + 3);
+        int m = _mm_movemask_pd(_mm_and_pd(_mm_cmplt_pd(a0, vv), _mm_cmpge_pd(b0, vv))) |
+                _mm_movemask_pd(_mm_and_pd(_mm_cmplt_pd(a1, vv), _mm_cmpge_pd(b1, vv))) << 2;
+        if (m != 0)
+            return k + (size_t)__builtin_ctz((unsigned)m);
+    }
+#endif
+    for (; k < end; k++)
+        if (x[k] < v && x[k + 1] >= v)
+            return k;
+    return end;
+}
+
 /* The automatic threshold where the samples hold no two levels (an AC coupling whose
  * time constant is short against the pulses: spikes that decay to a baseline, levels
  * that wander with the duty cycle and the speed): every rise of more than `jump`
@@ -756,10 +797,18 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
     size_t prev_k = 0;        /* the last edge's crossing and whether its step was whole */
     int prev_whole = 1;
     for (size_t k = 0; k + 1 < n; k++) {
-        if (xs[k] < arm)
+        /* the loop's state between edges, by a search each: disarmed, nothing happens
+         * until a sample below `arm`, which arms (and may itself start a crossing);
+         * armed, until the next crossing of sthr */
+        if (!armed) {
+            k = next_below(xs, k, n - 1, arm);
+            if (k + 1 >= n)
+                break;
             armed = 1;
-        if (!(armed && xs[k] < sthr && xs[k + 1] >= sthr))
-            continue;
+        }
+        k = next_crossing(xs, k, n - 1, sthr);
+        if (k + 1 >= n)
+            break;
         armed = 0;
         size_t kc = k;
         double cthr = sthr;
