@@ -37,6 +37,14 @@ fftwf_plan gb_fftwf_plan_c2c_backward(int n, fftwf_complex *in, fftwf_complex *o
     return p;
 }
 
+fftwf_plan gb_fftwf_plan_c2c_forward(int n, fftwf_complex *in, fftwf_complex *out)
+{
+    pthread_mutex_lock(&planner);
+    fftwf_plan p = fftwf_plan_dft_1d(n, in, out, FFTW_FORWARD, FFTW_ESTIMATE);
+    pthread_mutex_unlock(&planner);
+    return p;
+}
+
 void gb_fftwf_destroy(fftwf_plan p)
 {
     if (p == NULL)

@@ -25,6 +25,7 @@
 
 
 #include "fftw_plan.h"
+#include <complex.h>
 #include <math.h>
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
@@ -66,10 +67,10 @@ struct gb_resampler {
     size_t win_lo, win_n;
     double rate2, origin;  /* 2 fs; the 2x-grid index of q.base = 0 (base0 + HALF - 1) */
     query qb[BATCH];       /* one batch of queries, planned as the batch is reached */
-    int identity0;         /* the 0-phase branch is the identity (no anti-aliasing): its
-                              spectrum 1/N, through the FFT like branch 1 (copying the
-                              input over it instead cost 1 % of the chain, for nothing
-                              measurable: tests/test_resampler.c) */
+    int identity0;         /* the 0-phase branch is the identity (no anti-aliasing): the
+                              block's input is that branch, and branch 1 alone goes
+                              through the FFTs, as a real signal in half-size complex
+                              transforms (identity_block) */
     int source_failed;     /* run: a source's window failed (its own error, not a sample's) */
     size_t radius;         /* filter support radius R (input samples) */
     size_t nfft, hop;      /* FFT size N and valid outputs per block M = N - 2R */
@@ -80,6 +81,11 @@ struct gb_resampler {
     fftwf_complex *Z, *W;  /* [N]: both branches in one spectrum; W only for planning
                               (the inverse writes into each lane) */
     fftwf_plan fwd, inv;   /* r2c xin -> X; c2c backward Z -> W */
+    fftwf_plan fwd_half, inv_half; /* identity0: c2c of N/2 points, xin (as N/2 complex)
+                              -> X and Z -> W (see identity_block) */
+    fftwf_complex *fg;     /* identity0: [N]: F[N/2] then G[N/2] (see identity_block) */
+    void (*fg_apply)(const fftwf_complex *, const fftwf_complex *, const fftwf_complex *,
+                     fftwf_complex *, size_t);
     struct lane *lane1;    /* the single-channel calls' 2x grid */
     float *lane1_mem;
     const float *table;    /* [(INTERP_PHASES) rows][2 * INTERP_TAPS]: weights, deltas
@@ -473,6 +479,15 @@ static void dots_many_avx2(const query *q, size_t nb, int64_t grid0, const float
 }
 #endif
 
+/* the identity0 block's spectral step and its F, G (below, with filter_block) */
+static void make_fg(gb_resampler *rs);
+static void fg_apply_sse2(const fftwf_complex *Zc, const fftwf_complex *F, const fftwf_complex *G,
+                          fftwf_complex *Z, size_t half);
+#if defined(__x86_64__) && defined(__GNUC__)
+static void fg_apply_avx2(const fftwf_complex *Zc, const fftwf_complex *F, const fftwf_complex *G,
+                          fftwf_complex *Z, size_t half);
+#endif
+
 /* both branches' spectra from the block's (below, with filter_block) */
 static void branch_spectra_sse2(const fftwf_complex *X, const fftwf_complex *H0,
                                 const fftwf_complex *H1, fftwf_complex *Z, size_t nfft);
@@ -522,6 +537,9 @@ void gb_resampler_destroy(gb_resampler *rs)
         gb_fftwf_destroy(rs->fwd);
     if (rs->inv != NULL)
         gb_fftwf_destroy(rs->inv);
+    gb_fftwf_destroy(rs->fwd_half);
+    gb_fftwf_destroy(rs->inv_half);
+    fftwf_free(rs->fg);
     fftwf_free(rs->xin);
     fftwf_free(rs->X);
     fftwf_free(rs->Z);
@@ -696,7 +714,19 @@ static gb_resampler *create_core(double fs, size_t n_in, size_t n_out, double t_
     }
     rs->fwd = gb_fftwf_plan_r2c((int)nfft, rs->xin, rs->X);
     rs->inv = gb_fftwf_plan_c2c_backward((int)nfft, rs->Z, rs->W);
-    if (rs->fwd == NULL || rs->inv == NULL) {
+    if (rs->identity0) {
+        const size_t half = nfft / 2;
+        rs->fwd_half = gb_fftwf_plan_c2c_forward((int)half, (fftwf_complex *)(void *)rs->xin, rs->X);
+        rs->inv_half = gb_fftwf_plan_c2c_backward((int)half, rs->Z, rs->W);
+        rs->fg = fftwf_malloc(nfft * sizeof *rs->fg);
+        if (rs->fg == NULL) {
+            gb_resampler_destroy(rs);
+            gb_error_set(GB_ENOMEM, "out of memory");
+            return NULL;
+        }
+    }
+    if (rs->fwd == NULL || rs->inv == NULL ||
+        (rs->identity0 && (rs->fwd_half == NULL || rs->inv_half == NULL))) {
         gb_resampler_destroy(rs);
         gb_error_set(GB_ENOMEM, "resampler: cannot plan an FFT of %zu points", nfft);
         return NULL;
@@ -709,12 +739,16 @@ static gb_resampler *create_core(double fs, size_t n_in, size_t n_out, double t_
         rs->H0[k][1] = rs->H0[k][0];   /* twice, for branch_spectra's vectors */
     }
     branch_spectrum(&d, 0.5, nfft, rs->xin, rs->H1, rs->fwd);
+    if (rs->identity0)
+        make_fg(rs);
     rs->dots_many = dots_many_sse2;
     rs->spectra = branch_spectra_sse2;
+    rs->fg_apply = fg_apply_sse2;
 #if defined(__x86_64__) && defined(__GNUC__)
     if (__builtin_cpu_supports("avx2")) {
         rs->dots_many = dots_many_avx2;
         rs->spectra = branch_spectra_avx2;
+        rs->fg_apply = fg_apply_avx2;
     }
 #endif
 
@@ -917,6 +951,101 @@ static void branch_spectra_avx2(const fftwf_complex *X, const fftwf_complex *H0,
 }
 #endif
 
+/* The block without anti-aliasing: branch 0 is the block's input itself, branch 1
+ * y1 = x * h1 the real inverse of Y = X H1. Both real transforms run as complex ones of
+ * N/2 points, the textbook way (half the work of the r2c and of the complex inverse of
+ * N points that take both branches): the input's pairs (x[2n], x[2n+1]) are one complex
+ * signal, whose transform Zc gives X[k] = p_k Zc[k] + q_k conj Zc[N/2 - k] (p, q =
+ * (1 -+ i w^k) / 2, w = e^{-2 pi i / N}), and the inverse of a Hermitian Y is that of the
+ * N/2 points Z[k] = Y[k] (1 + i w^{-k}) + conj Y[N/2 - k] (1 - i w^{-k}), whose output
+ * pairs are (y1[2n], y1[2n+1]). With Y = H1 X both steps are one: Z[k] = F_k Zc[k] +
+ * G_k conj Zc[N/2 - k] (indices mod N/2), F and G made once per resampler (make_fg).
+ * The valid samples j in [R, N - R) are then interleaved, (x[j], y1[j]), into dst[2M]. */
+static void make_fg(gb_resampler *rs)
+{
+    const size_t nfft = rs->nfft, half = nfft / 2;
+    for (size_t k = 0; k < half; k++) {
+        const size_t m = half - k;   /* 1 .. half */
+        double complex wk = cexp(-2.0 * M_PI * I * (double)k / (double)nfft);
+        double complex wm = cexp(-2.0 * M_PI * I * (double)m / (double)nfft);
+        double complex hk = (double)rs->H1[k][0] + I * (double)rs->H1[k][1];
+        double complex hm = (double)rs->H1[m][0] + I * (double)rs->H1[m][1];
+        double complex Pk = hk * (1.0 - I * wk) / 2.0, Qk = hk * (1.0 + I * wk) / 2.0;
+        double complex Pm = hm * (1.0 - I * wm) / 2.0, Qm = hm * (1.0 + I * wm) / 2.0;
+        double complex winv = conj(wk);
+        double complex F = Pk * (1.0 + I * winv) + conj(Qm) * (1.0 - I * winv);
+        double complex G = Qk * (1.0 + I * winv) + conj(Pm) * (1.0 - I * winv);
+        rs->fg[k][0] = (float)creal(F);
+        rs->fg[k][1] = (float)cimag(F);
+        rs->fg[half + k][0] = (float)creal(G);
+        rs->fg[half + k][1] = (float)cimag(G);
+    }
+}
+
+/* Z[k] = F_k a + G_k b with a = Zc[k], b = conj Zc[(N/2 - k) mod N/2], for k in [k0, k1):
+ * each product as (ar fr - ai fi, ai fr + ar fi), the two added, as the AVX2 twin's
+ * addsub lanes compute them (the same bits) */
+static void fg_apply_from(const fftwf_complex *Zc, const fftwf_complex *F, const fftwf_complex *G,
+                          fftwf_complex *Z, size_t half, size_t k0, size_t k1)
+{
+    for (size_t k = k0; k < k1; k++) {
+        const size_t m = k > 0 ? half - k : 0;
+        const float ar = Zc[k][0], ai = Zc[k][1], br = Zc[m][0], bi = -Zc[m][1];
+        const float fr = F[k][0], fi = F[k][1], gr = G[k][0], gi = G[k][1];
+        Z[k][0] = (ar * fr - ai * fi) + (br * gr - bi * gi);
+        Z[k][1] = (ai * fr + ar * fi) + (bi * gr + br * gi);
+    }
+}
+
+static void fg_apply_sse2(const fftwf_complex *Zc, const fftwf_complex *F, const fftwf_complex *G,
+                          fftwf_complex *Z, size_t half)
+{
+    fg_apply_from(Zc, F, G, Z, half, 0, half);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2")))
+static inline __m256 cmul_avx2(__m256 a, __m256 f)
+{
+    __m256 t1 = _mm256_mul_ps(a, _mm256_moveldup_ps(f));
+    __m256 t2 = _mm256_mul_ps(_mm256_permute_ps(a, 0xB1), _mm256_movehdup_ps(f));
+    return _mm256_addsub_ps(t1, t2);   /* (ar fr - ai fi, ai fr + ar fi) */
+}
+
+__attribute__((target("avx2")))
+static void fg_apply_avx2(const fftwf_complex *Zc, const fftwf_complex *F, const fftwf_complex *G,
+                          fftwf_complex *Z, size_t half)
+{
+    const __m256 conj = _mm256_castsi256_ps(_mm256_set_epi32((int)0x80000000, 0, (int)0x80000000, 0,
+                                                             (int)0x80000000, 0, (int)0x80000000, 0));
+    fg_apply_from(Zc, F, G, Z, half, 0, 1);
+    size_t k = 1;
+    for (; k + 4 <= half; k += 4) {
+        __m256 a = _mm256_loadu_ps(&Zc[k][0]);
+        /* Zc[half - k - 3 .. half - k], reversed to half - k .. half - k - 3, conjugated */
+        __m256 v = _mm256_loadu_ps(&Zc[half - k - 3][0]);
+        __m256 b = _mm256_xor_ps(_mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(v), 0x1B)), conj);
+        __m256 z = _mm256_add_ps(cmul_avx2(a, _mm256_loadu_ps(&F[k][0])),
+                                 cmul_avx2(b, _mm256_loadu_ps(&G[k][0])));
+        _mm256_storeu_ps(&Z[k][0], z);
+    }
+    fg_apply_from(Zc, F, G, Z, half, k, half);
+}
+#endif
+
+static void identity_block(gb_resampler *rs, float *dst)
+{
+    const size_t half = rs->nfft / 2, R = rs->radius, M = rs->hop;
+    fftwf_execute(rs->fwd_half);
+    rs->fg_apply(rs->X, rs->fg, rs->fg + half, rs->Z, half);
+    fftwf_execute(rs->inv_half);
+    const float *y0 = rs->xin + R, *y1 = (const float *)(const void *)rs->W + R;
+    for (size_t j = 0; j < M; j++) {
+        dst[2 * j] = y0[j];
+        dst[2 * j + 1] = y1[j];
+    }
+}
+
 /* One overlap-save block of x (input segment x[m0, m0 + N), extended by reflection at
  * the ends) low-passed onto the channel's 2x grid: the last C samples of the previous
  * block are carried to u[0..C) and moved to this block's offset, the block's 2M
@@ -957,13 +1086,17 @@ static int filter_block(gb_resampler *rs, const gb_sample_source *src, int64_t m
         int64_t k = ext_index(n, m0 + (int64_t)bad);
         return bad_sample(rs, xs[k - lo], (size_t)k);
     }
-    fftwf_execute_dft_r2c(rs->fwd, rs->xin, rs->X);
     float *u = ln->u, carry[2 * INTERP_TAPS];
     memcpy(carry, u + 2 * M, sizeof carry);
-    /* both branches through one complex inverse: y0 + i y1 (both real), its pairs
-     * (y0, y1) from R on being the block's 2x grid u[C..C + 2M) */
-    rs->spectra(rs->X, rs->H0, rs->H1, rs->Z, nfft);
-    fftwf_execute_dft(rs->inv, rs->Z, (fftwf_complex *)(void *)ln->out);
+    if (rs->identity0) {
+        identity_block(rs, u + C);
+    } else {
+        fftwf_execute_dft_r2c(rs->fwd, rs->xin, rs->X);
+        /* both branches through one complex inverse: y0 + i y1 (both real), its pairs
+         * (y0, y1) from R on being the block's 2x grid u[C..C + 2M) */
+        rs->spectra(rs->X, rs->H0, rs->H1, rs->Z, nfft);
+        fftwf_execute_dft(rs->inv, rs->Z, (fftwf_complex *)(void *)ln->out);
+    }
     const float shift = (float)(ln->offset - offset);
     for (int64_t j = 0; j < C; j++)
         u[j] = carry[j] + shift;
