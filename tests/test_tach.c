@@ -412,9 +412,11 @@ static void test_shaft_angle_spline(void **state)
     assert_int_equal(gb_error_code(), GB_EINVAL);
 }
 
-/* The uniform-grid inverse (its vectorised fast path on gently varying pieces, the
- * careful walk on strongly accelerating ones) equals the general inverse to rounding,
- * and maps back onto the grid angles: theta(t_j) = theta0 + 2 pi j / S. */
+/* The uniform-grid inverse (its vectorised fast path on gently varying pieces: in shape
+ * 0 one Newton step after the series up to t = 0.26 s, the fifth-order series alone
+ * after it, where its error bound falls below a quarter ulp of t; the careful walk on
+ * strongly accelerating ones) equals the general inverse to rounding, and maps back
+ * onto the grid angles: theta(t_j) = theta0 + 2 pi j / S. */
 static void test_uniform_inverse(void **state)
 {
     (void)state;
