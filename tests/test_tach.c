@@ -413,9 +413,9 @@ static void test_shaft_angle_spline(void **state)
 }
 
 /* The uniform-grid inverse (its vectorised fast path on gently varying pieces: in shape
- * 0 one Newton step after the series up to t = 0.26 s, the fifth-order series alone
- * after it, where its error bound falls below a quarter ulp of t; the careful walk on
- * strongly accelerating ones) equals the general inverse to rounding, and maps back
+ * 0 the fifth-order series alone where its error bound is below a quarter ulp of t, on
+ * every piece after 0.26 s, one Newton step after the third-order one on the others;
+ * the careful walk on strongly accelerating ones) equals the general inverse to rounding, and maps back
  * onto the grid angles: theta(t_j) = theta0 + 2 pi j / S. */
 static void test_uniform_inverse(void **state)
 {
