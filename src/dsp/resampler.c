@@ -5,7 +5,9 @@
  *
  * How: one FFT overlap-save pass evaluates the filtered signal y at the samples AND
  * halfway between them (two polyphase branches of one continuous kernel, sharing the
- * forward FFT), i.e. y upsampled by 2. On that 2x grid the signal occupies at most a
+ * forward FFT), i.e. y upsampled by 2. Without a cut-off (the chain's case) the first
+ * branch is the samples themselves and only the second goes through the FFTs, as a
+ * real signal in complex transforms of half the block (identity_block). On that 2x grid the signal occupies at most a
  * quarter of the rate, so a short 16-tap Kaiser-windowed sinc (weights from a table
  * with linear interpolation between 512 phases) reconstructs y at any time to 2e-5
  * of its amplitude.
