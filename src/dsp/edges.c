@@ -18,6 +18,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 enum {
     HIST_BINS = 8192,
@@ -153,8 +156,13 @@ static int robust_hist(const double *x, size_t n, size_t **h_out, double *lo_out
     double r1 = hist_quantile(h, 0, HIST_BINS, mn, width, 0.999);
     double pad = 0.05 * (r1 - r0) + 2.0 * width;
     double lo = fmax(mn, r0 - pad), hi = fmin(mx, r1 + pad);
-    width = (hi - lo) / HIST_BINS;
-    fill_hist(h, sub, x, n, lo, width);
+    /* the padded robust range is the full one when no spike lies beyond the pad (a
+     * clean pulse train, its ringing inside the 0.1 % quantiles): the histogram made
+     * is the one asked for */
+    if (!(lo == mn && hi == mx)) {
+        width = (hi - lo) / HIST_BINS;
+        fill_hist(h, sub, x, n, lo, width);
+    }
     free(sub);
     *h_out = h;
     *lo_out = lo;
@@ -313,67 +321,63 @@ static const kernel *kernel_get(int half)
     return kn;
 }
 
-/* Cubic Hermite weights at fraction f of a table step: value = w[0] y0 + w[1] m0 +
- * w[2] y1 + w[3] m1, slope per table step = the same with g. */
-typedef struct hermite {
-    const double *y0, *m0, *y1, *m1;   /* the two table rows */
-    double w[4], g[4];
-} hermite;
+/* The reconstruction at a point reads one pair of table rows, r and r + 1, and mixes
+ * them with cubic Hermite weights at the fraction f of the table step: K(j + v) =
+ * w0 k_r[j] + w1 dk_r[j] + w2 k_{r+1}[j] + w3 dk_{r+1}[j]. The weights do not depend on
+ * j, so sum_j x[j] K(j + v) is the same mix of four dot products of x with those rows,
+ * and the slope the mix with the weights' derivatives: the dot products of a row pair
+ * are formed once and serve every Newton step that stays in it (most do: a table step
+ * is 1/256 sample, the steps after the first are smaller). */
+typedef struct row_sums {
+    size_t r;      /* the pair's first row; SIZE_MAX: none yet */
+    double p[4];   /* x . k_r, x . dk_r, x . k_{r+1}, x . dk_{r+1} */
+} row_sums;
 
-/* rows and weights for the taps K(j + v), v in [0, 1] */
-static inline void hermite_at(const kernel *kn, double v, hermite *h)
+/* four partial sums by j mod 4 over j < stride (x zero-padded beyond N, like the table
+ * rows), added in a fixed order, so that the vector clones give the same bits */
+static inline double dot_row(const double *x, const double *row, int stride)
 {
-    double x = v * KERNEL_TABLE;
-    size_t r = (size_t)x;
-    if (r >= KERNEL_TABLE)
-        r = KERNEL_TABLE - 1;
-    double f = x - (double)r, f2 = f * f, f3 = f2 * f;
-    const size_t N = (size_t)kn->stride;
-    h->y0 = kn->k + r * N;
-    h->m0 = kn->dk + r * N;
-    h->y1 = h->y0 + N;
-    h->m1 = h->m0 + N;
-    h->w[0] = 2.0 * f3 - 3.0 * f2 + 1.0;
-    h->w[1] = f3 - 2.0 * f2 + f;
-    h->w[2] = 3.0 * f2 - 2.0 * f3;
-    h->w[3] = f3 - f2;
-    h->g[0] = 6.0 * f2 - 6.0 * f;
-    h->g[1] = 3.0 * f2 - 4.0 * f + 1.0;
-    h->g[2] = 6.0 * f - 6.0 * f2;
-    h->g[3] = 3.0 * f2 - 2.0 * f;
+    double f[4] = { 0.0, 0.0, 0.0, 0.0 };
+    for (int j = 0; j < stride; j += 4)
+        for (int l = 0; l < 4; l++)
+            f[l] += x[j + l] * row[j + l];
+    return (f[0] + f[2]) + (f[1] + f[3]);
 }
 
-/* sum_j x[j] K(j + v) and sum_j x[j] K'(j + v) over j < stride (x zero-padded beyond
- * N, like the table rows): four partial sums by j mod 4, added in a fixed order, so that
- * the vector clones give the same bits */
-static inline void taps(const hermite *h, const double *x, int stride, double *val, double *slope)
+/* sum_j x[j] K(j + v) and sum_j x[j] K'(j + v), v in [0, 1], through the side's cache */
+static inline void taps(const kernel *kn, const double *x, double v, row_sums *rs, double *val,
+                        double *slope)
 {
-    double f[4] = { 0.0, 0.0, 0.0, 0.0 }, d[4] = { 0.0, 0.0, 0.0, 0.0 };
-    for (int j = 0; j < stride; j += 4) {
-        for (int l = 0; l < 4; l++) {
-            const int i = j + l;
-            double kv = h->w[0] * h->y0[i] + h->w[1] * h->m0[i] + h->w[2] * h->y1[i] + h->w[3] * h->m1[i];
-            double dv = h->g[0] * h->y0[i] + h->g[1] * h->m0[i] + h->g[2] * h->y1[i] + h->g[3] * h->m1[i];
-            f[l] += x[i] * kv;
-            d[l] += x[i] * dv;
-        }
+    double t = v * KERNEL_TABLE;
+    size_t r = (size_t)t;
+    if (r >= KERNEL_TABLE)
+        r = KERNEL_TABLE - 1;
+    if (r != rs->r) {
+        const size_t N = (size_t)kn->stride;
+        const double *y0 = kn->k + r * N, *m0 = kn->dk + r * N;
+        rs->p[0] = dot_row(x, y0, kn->stride);
+        rs->p[1] = dot_row(x, m0, kn->stride);
+        rs->p[2] = dot_row(x, y0 + N, kn->stride);
+        rs->p[3] = dot_row(x, m0 + N, kn->stride);
+        rs->r = r;
     }
-    *val = (f[0] + f[2]) + (f[1] + f[3]);
-    *slope = ((d[0] + d[2]) + (d[1] + d[3])) * KERNEL_TABLE;
+    const double f = t - (double)r, f2 = f * f, f3 = f2 * f;
+    const double *p = rs->p;
+    *val = (2.0 * f3 - 3.0 * f2 + 1.0) * p[0] + (f3 - 2.0 * f2 + f) * p[1] +
+           (3.0 * f2 - 2.0 * f3) * p[2] + (f3 - f2) * p[3];
+    *slope = ((6.0 * f2 - 6.0 * f) * p[0] + (3.0 * f2 - 4.0 * f + 1.0) * p[1] +
+              (6.0 * f - 6.0 * f2) * p[2] + (3.0 * f2 - 2.0 * f) * p[3]) * KERNEL_TABLE;
 }
 
 /* the reconstructed signal minus thr at k + u, u in [0, 1], and its slope, from the
  * edge's window: the taps behind (xb[j] = x[k - j], weight K(j + u)) and ahead
  * (xa[j] = x[k + 1 + j], weight K(j + 1 - u), slope negated) */
 static inline double recon(const kernel *kn, const double *xb, const double *xa, double u,
-                           double thr, double *slope)
+                           double thr, row_sums *cb, row_sums *ca, double *slope)
 {
-    hermite hb, ha;
-    hermite_at(kn, u, &hb);
-    hermite_at(kn, 1.0 - u, &ha);
     double fb, db, fa, da;
-    taps(&hb, xb, kn->stride, &fb, &db);
-    taps(&ha, xa, kn->stride, &fa, &da);
+    taps(kn, xb, u, cb, &fb, &db);
+    taps(kn, xa, 1.0 - u, ca, &fa, &da);
     *slope = db - da;
     return (fb + fa) - thr;
 }
@@ -401,8 +405,9 @@ static double refine_sinc(const kernel *kn, const double *x, size_t k, double th
     double lo = 0.0, hi = 1.0;
     double flo = x[k] - thr;   /* the interpolant passes through the samples */
     double u = u0, prev = NAN; /* the previous Newton step, NAN after a bisection */
+    row_sums cb = { SIZE_MAX, { 0.0, 0.0, 0.0, 0.0 } }, ca = cb;
     for (int it = 0; it < 50; it++) {
-        double df, f = recon(kn, xb, xa, u, thr, &df);
+        double df, f = recon(kn, xb, xa, u, thr, &cb, &ca, &df);
         if (f == 0.0)
             return u;
         if ((f < 0.0) == (flo < 0.0))
@@ -449,6 +454,40 @@ static void sort_small(double *v, size_t m)
         }
 }
 
+/* a[m] and b[m] ascending, each as sort_small sorts it. For m = 8 (the usual window)
+ * both go through sort_small's network at once, a in the low and b in the high lane of
+ * SSE2 pairs kept in registers: minpd(x, y) is x < y ? x : y and maxpd(y, x) is
+ * x < y ? y : x lane by lane, so every value lands where sort_small puts it (the loop
+ * over the table compiles to branches through memory, mispredicted half the time: a
+ * third of the edge stage's time went there). */
+static void sort_small_pair(double *a, double *b, size_t m)
+{
+#if defined(__SSE2__)
+    if (m == 8) {
+        __m128d v[8];
+        for (int i = 0; i < 8; i++)
+            v[i] = _mm_set_pd(b[i], a[i]);
+#define CMPX(i, j)                                                                         \
+    do {                                                                                   \
+        const __m128d x_ = v[i], y_ = v[j];                                                \
+        v[i] = _mm_min_pd(x_, y_);                                                         \
+        v[j] = _mm_max_pd(y_, x_);                                                         \
+    } while (0)
+        CMPX(0, 2); CMPX(1, 3); CMPX(4, 6); CMPX(5, 7); CMPX(0, 4); CMPX(1, 5); CMPX(2, 6);
+        CMPX(3, 7); CMPX(0, 1); CMPX(2, 3); CMPX(4, 5); CMPX(6, 7); CMPX(2, 4); CMPX(3, 5);
+        CMPX(1, 4); CMPX(3, 6); CMPX(1, 2); CMPX(3, 4); CMPX(5, 6);
+#undef CMPX
+        for (int i = 0; i < 8; i++) {
+            _mm_storel_pd(a + i, v[i]);
+            _mm_storeh_pd(b + i, v[i]);
+        }
+        return;
+    }
+#endif
+    sort_small(a, m);
+    sort_small(b, m);
+}
+
 static double median_sorted(const double *v, size_t m)
 {
     return m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
@@ -463,8 +502,12 @@ static double mid_noise(const double *a, size_t na, double ma, const double *b, 
         da[i] = fabs(a[i] - ma);
     for (size_t i = 0; i < nb; i++)
         db[i] = fabs(b[i] - mb);
-    sort_small(da, na);
-    sort_small(db, nb);
+    if (na == nb) {
+        sort_small_pair(da, db, na);
+    } else {
+        sort_small(da, na);
+        sort_small(db, nb);
+    }
     double sa = 1.4826 * median_sorted(da, na), sb = 1.4826 * median_sorted(db, nb);
     return 0.5 * sqrt(M_PI / 2.0 * (sa * sa / (double)na + sb * sb / (double)nb));
 }
@@ -516,8 +559,7 @@ static int step_levels(const double *xs, size_t n, size_t k, double thr, size_t 
     }
     if (m < min_m)
         return 0;
-    sort_small(a, na);
-    sort_small(b, nb);
+    sort_small_pair(a, b, m);
     *pre = median_sorted(a, na);
     *post = median_sorted(b, nb);
     *noise = mid_noise(a, na, *pre, b, nb, *post);
@@ -550,6 +592,47 @@ static size_t crossing_near(const double *xs, size_t n, size_t k, double lt)
             return k - d;
     }
     return SIZE_MAX;
+}
+
+/* The first k in [k0, end) with x[k] < v, or end (a search the compiler cannot
+ * vectorise by itself: it exits early; SSE2 compares four samples at a time) */
+static size_t next_below(const double *x, size_t k0, size_t end, double v)
+{
+    size_t k = k0;
+#if defined(__SSE2__)
+    const __m128d vv = _mm_set1_pd(v);
+    for (; k + 4 <= end; k += 4) {
+        int m = _mm_movemask_pd(_mm_cmplt_pd(_mm_loadu_pd(x + k), vv)) |
+                _mm_movemask_pd(_mm_cmplt_pd(_mm_loadu_pd(x + k + 2), vv)) << 2;
+        if (m != 0)
+            return k + (size_t)__builtin_ctz((unsigned)m);
+    }
+#endif
+    for (; k < end; k++)
+        if (x[k] < v)
+            return k;
+    return end;
+}
+
+/* The first k in [k0, end) with x[k] < v <= x[k + 1] (x[end] readable), or end */
+static size_t next_crossing(const double *x, size_t k0, size_t end, double v)
+{
+    size_t k = k0;
+#if defined(__SSE2__)
+    const __m128d vv = _mm_set1_pd(v);
+    for (; k + 4 <= end; k += 4) {
+        __m128d a0 = _mm_loadu_pd(x + k), a1 = _mm_loadu_pd(x + k + 2);
+        __m128d b0 = _mm_loadu_pd(x + k + 1), b1 = _mm_loadu_pd(x + k + 3);
+        int m = _mm_movemask_pd(_mm_and_pd(_mm_cmplt_pd(a0, vv), _mm_cmpge_pd(b0, vv))) |
+                _mm_movemask_pd(_mm_and_pd(_mm_cmplt_pd(a1, vv), _mm_cmpge_pd(b1, vv))) << 2;
+        if (m != 0)
+            return k + (size_t)__builtin_ctz((unsigned)m);
+    }
+#endif
+    for (; k < end; k++)
+        if (x[k] < v && x[k + 1] >= v)
+            return k;
+    return end;
 }
 
 /* The automatic threshold where the samples hold no two levels (an AC coupling whose
@@ -714,10 +797,18 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
     size_t prev_k = 0;        /* the last edge's crossing and whether its step was whole */
     int prev_whole = 1;
     for (size_t k = 0; k + 1 < n; k++) {
-        if (xs[k] < arm)
+        /* the loop's state between edges, by a search each: disarmed, nothing happens
+         * until a sample below `arm`, which arms (and may itself start a crossing);
+         * armed, until the next crossing of sthr */
+        if (!armed) {
+            k = next_below(xs, k, n - 1, arm);
+            if (k + 1 >= n)
+                break;
             armed = 1;
-        if (!(armed && xs[k] < sthr && xs[k + 1] >= sthr))
-            continue;
+        }
+        k = next_crossing(xs, k, n - 1, sthr);
+        if (k + 1 >= n)
+            break;
         armed = 0;
         size_t kc = k;
         double cthr = sthr;
