@@ -115,6 +115,23 @@ foreach(src ${GB_BENCHES})
 endforeach()
 
 file(GLOB GB_FUZZERS CONFIGURE_DEPENDS fuzz/fuzz_*.c)
+if(NOT GB_FUZZ)
+  # Every fuzz harness is also built against fuzz/replay.c (any compiler), and its seeds
+  # (fuzz/corpus/NAME) and crash files (fuzz/regressions/NAME) are replayed as a test in
+  # the ordinary Release and ASan suites (docs/fuzzing.md).
+  foreach(src ${GB_FUZZERS})
+    get_filename_component(name ${src} NAME_WE)
+    string(REGEX REPLACE "^fuzz_" "" stem ${name})
+    add_executable(replay_${name} ${src} fuzz/replay.c)
+    target_include_directories(replay_${name} PRIVATE ${HDF5_INCLUDE_DIRS} src)
+    target_link_libraries(replay_${name} PRIVATE gearbench)
+    add_test(NAME fuzz_replay_${stem} COMMAND replay_${name}
+             ${PROJECT_SOURCE_DIR}/fuzz/corpus/${stem} ${PROJECT_SOURCE_DIR}/fuzz/regressions/${stem}
+             WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+    set_tests_properties(fuzz_replay_${stem} PROPERTIES TIMEOUT 300
+      ENVIRONMENT "ASAN_OPTIONS=allocator_may_return_null=1;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/fuzz/lsan_hdf5.supp")
+  endforeach()
+endif()
 if(CMAKE_C_COMPILER_ID STREQUAL "Clang" AND GB_FUZZ)
   # libFuzzer needs coverage from the library, not only from the harness.
   target_compile_options(gearbench PRIVATE -fsanitize=fuzzer-no-link,address,undefined)

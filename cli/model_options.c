@@ -5,6 +5,7 @@
 
 #include "cli.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,6 +22,20 @@ void cli_model_options_free(cli_model_options *o)
     free(o->sets);
     o->sets = NULL;
     o->n_sets = o->cap_sets = 0;
+}
+
+static int model_number(const char *cmd, const char *opt, const char *key, const char *arg,
+                        double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(arg, &end);
+    if (arg[0] == '\0' || *end != '\0' || errno != 0 || !isfinite(v))
+        return cli_usage(cmd, "%s: '%s' is not a number", opt, arg);
+    if (gb_params_check_value(key, v) != GB_OK)
+        return cli_fail(cmd, GB_ECONFIG, "%s: %s", opt, gb_error_message());
+    *out = v;
+    return 0;
 }
 
 int cli_model_options_parse(cli_model_options *o, const char *cmd, int opt, const char *arg)
@@ -42,18 +57,13 @@ int cli_model_options_parse(cli_model_options *o, const char *cmd, int opt, cons
         }
         o->sets[o->n_sets++] = arg;
         return 0;
+    /* a number (else usage, 64), then the key's physical range (else config, 78) */
     case CLI_MODEL_OPT_SPEED:
-        if (cli_parse_double("--speed-rpm", arg, 0.0, 1e6, &o->speed_rpm) != GB_OK)
-            return cli_usage(cmd, "%s", gb_error_message());
-        return 0;
+        return model_number(cmd, "--speed-rpm", "operation.worm_speed_rpm", arg, &o->speed_rpm);
     case CLI_MODEL_OPT_TORQUE:
-        if (cli_parse_double("--torque-nm", arg, -1e7, 1e7, &o->torque_nm) != GB_OK)
-            return cli_usage(cmd, "%s", gb_error_message());
-        return 0;
+        return model_number(cmd, "--torque-nm", "operation.gear_torque_Nm", arg, &o->torque_nm);
     case CLI_MODEL_OPT_DURATION:
-        if (cli_parse_double("--duration", arg, 1e-9, 1e6, &o->duration_s) != GB_OK)
-            return cli_usage(cmd, "%s", gb_error_message());
-        return 0;
+        return model_number(cmd, "--duration", "simulation.duration_s", arg, &o->duration_s);
     default:
         return -1;
     }

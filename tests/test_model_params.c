@@ -238,8 +238,9 @@ static void validation_catches_bad_values(void **state)
         gb_params p;
         gb_params_init(&p);
         p.mesh_constant_N_per_m = 2e8;
-        assert_int_equal(gb_params_set(&p, bad[i]), GB_OK);
-        int rc = gb_params_validate(&p);
+        /* refused when read (out of its range) or when validated */
+        int at_set = gb_params_set(&p, bad[i]) != GB_OK;
+        int rc = at_set ? gb_error_code() : gb_params_validate(&p);
         if (rc != GB_ECONFIG)
             print_error("'%s' was accepted\n", bad[i]);
         assert_int_equal(rc, GB_ECONFIG);
@@ -248,10 +249,89 @@ static void validation_catches_bad_values(void **state)
         snprintf(key, sizeof key, "%.*s", (int)(strchr(bad[i], '=') - bad[i]), bad[i]);
         if (strstr(gb_error_message(), key) == NULL && strstr(gb_error_message(), "simulation") == NULL)
             fail_msg("message '%s' does not name '%s'", gb_error_message(), key);
+        if (at_set)
+            continue;   /* p was left as it was */
         /* and the model refuses to build */
         assert_null(gb_model_create(&p));
         assert_int_equal(gb_error_code(), GB_ECONFIG);
     }
+}
+
+/* Every numeric key has a physical range: just outside either end it is refused when
+ * read (naming the key, the value, the range and why), at the ends it is accepted, and
+ * a struct edited past it is refused by the validation with the same message. */
+static void every_numeric_key_has_a_range(void **state)
+{
+    (void)state;
+    size_t ranged = 0;
+    for (size_t i = 0; i < gb_params_key_count(); i++) {
+        const char *key = gb_params_key_name(i);
+        double lo, hi;
+        const char *unit;
+        int rc = gb_params_range(key, &lo, &hi, &unit);
+        if (rc == GB_EINVAL)
+            continue;   /* a choice or a path */
+        assert_int_equal(rc, GB_OK);
+        assert_true(lo < hi);
+        ranged++;
+        double below = lo == 0.0 ? -1e-3 : lo - fabs(lo) * 1e-3;
+        double above = hi + fabs(hi) * 1e-3;
+        if (strstr(key, "teeth") || strstr(key, "starts") || strstr(key, "ppr")) {
+            below = lo - 1;
+            above = hi + 1;
+        }
+        const double ends[2] = { lo, hi }, outside[2] = { below, above };
+        for (int e = 0; e < 2; e++) {
+            gb_params p;
+            gb_params_init(&p);
+            char a[160];
+            snprintf(a, sizeof a, "%s=%.17g", key, ends[e]);
+            if (gb_params_set(&p, a) != GB_OK)
+                fail_msg("'%s' refused: %s", a, gb_error_message());
+            snprintf(a, sizeof a, "%s=%.17g", key, outside[e]);
+            assert_int_equal(gb_params_set(&p, a), GB_ECONFIG);
+            const char *m = gb_error_message();
+            char want[160];
+            snprintf(want, sizeof want, "%s = %.6g%s%s is outside [%g, %g]", key, outside[e],
+                     unit[0] ? " " : "", unit, lo, hi);
+            if (strstr(m, want) == NULL || strchr(m, '(') == NULL)
+                fail_msg("'%s': message '%s' lacks '%s (why)'", a, m, want);
+            assert_int_equal(gb_params_check_value(key, outside[e]), GB_ECONFIG);
+            assert_int_equal(gb_params_check_value(key, ends[e]), GB_OK);
+        }
+    }
+    /* all but the two enumerations, the integrator, the normal force and the path */
+    assert_int_equal(ranged, gb_params_key_count() - 5);
+    assert_int_equal(gb_params_range("stiffness.mesh_surface", NULL, NULL, NULL), GB_EINVAL);
+    assert_int_equal(gb_params_range("friction.nu", NULL, NULL, NULL), GB_ECONFIG);
+
+    /* the cases: a step of 1e-30 s (rk4 did 0 steps) and 1e-12 s (ran for ever) */
+    gb_params p;
+    gb_params_init(&p);
+    assert_int_equal(gb_params_set(&p, "simulation.step_s=1e-30"), GB_ECONFIG);
+    assert_string_equal(gb_error_message(), "simulation.step_s = 1e-30 s is outside [1e-09, 0.01] s "
+                        "(the rk4 step: below 1 ns is rounding, above 10 ms misses every mesh period)");
+    assert_int_equal(gb_params_set(&p, "simulation.step_s=1e-12"), GB_ECONFIG);
+    p.mesh_constant_N_per_m = 2e8;
+    p.step_s = 1e-30;
+    assert_int_equal(gb_params_validate(&p), GB_ECONFIG);
+    assert_non_null(strstr(gb_error_message(), "simulation.step_s = 1e-30 s is outside [1e-09, 0.01] s"));
+    assert_null(gb_model_create(&p));
+    assert_int_equal(gb_error_code(), GB_ECONFIG);
+    /* converted units: the ends survive mm/deg/rpm -> SI -> file units */
+    gb_params_init(&p);
+    p.mesh_constant_N_per_m = 2e8;
+    assert_int_equal(gb_params_set(&p, "gearbox.pressure_angle_deg=5"), GB_OK);
+    assert_int_equal(gb_params_set(&p, "operation.worm_speed_rpm=30000"), GB_OK);
+    assert_int_equal(gb_params_set(&p, "gearbox.module_mm=0.05"), GB_OK);
+    assert_int_equal(gb_params_validate(&p), GB_OK);
+    /* in a file: FILE:LINE: and the same message */
+    const char *f = write_file("range.ini", "[simulation]\nrtol = 1e-6\nstep_s = 1e-30\n");
+    gb_params_init(&p);
+    assert_int_equal(gb_params_load(&p, f), GB_ECONFIG);
+    char expect[GB_PATH_MAX + 64];
+    snprintf(expect, sizeof expect, "%s:3: simulation.step_s = 1e-30 s is outside [1e-09, 0.01] s", f);
+    assert_non_null(strstr(gb_error_message(), expect));
 }
 
 static void default_path_honours_the_environment(void **state)
@@ -288,6 +368,7 @@ int main(void)
         cmocka_unit_test(set_refuses_unknown_and_malformed),
         cmocka_unit_test(load_failures_name_file_line_and_key),
         cmocka_unit_test(validation_catches_bad_values),
+        cmocka_unit_test(every_numeric_key_has_a_range),
         cmocka_unit_test(default_path_honours_the_environment),
         cmocka_unit_test(missing_surface_file_fails_model_creation),
     };

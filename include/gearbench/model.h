@@ -134,10 +134,21 @@ int gb_params_load(gb_params *p, const char *path);
  * relative mesh_surface is taken relative to the current directory. */
 int gb_params_set(gb_params *p, const char *assignment);
 
-/* Check ranges and consistency: positive masses, inertias, radii, stiffnesses, rate,
- * duration; a mesh stiffness source; 1 <= ppr; rk4 needs step_s > 0; rtol/atol > 0.
- * GB_ECONFIG naming the key on the first violation; GB_OK otherwise. */
+/* Check ranges and consistency: every numeric key within its physical range (the
+ * table of docs/model.md "Ranges"); a mesh stiffness source; one speed-ripple
+ * frequency. GB_ECONFIG naming the key, the value, the range and what it stands for
+ * ("simulation.step_s = 1e-30 s is outside [1e-09, 0.01] s (...)") on the first
+ * violation; GB_OK otherwise. gb_params_load and gb_params_set refuse an out-of-range
+ * value the same way when they read it. */
 int gb_params_validate(const gb_params *p);
+
+/* The physical range of a numeric key ("section.key"), in file units (mm, deg, rpm,
+ * ...), inclusive; *unit the file unit ("" for counts and ratios). GB_ECONFIG for an
+ * unknown key, GB_EINVAL for a key without a numeric range (a choice or a path). */
+int gb_params_range(const char *key, double *lo, double *hi, const char **unit);
+/* GB_OK when `value` (file units) is within the range of `key`, else GB_ECONFIG with
+ * the message of gb_params_validate. */
+int gb_params_check_value(const char *key, double value);
 
 /* Non-fatal remarks (the lead angle disagreeing with tan(lambda) = Z_w R_g / (Z_g R_w)
  * by more than 0.1 %), one per line, into buf[n] (always NUL-terminated when n > 0).

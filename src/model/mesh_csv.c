@@ -38,17 +38,46 @@ void gb_mesh_csv_close(gb_mesh_csv *r)
     r->cap = 0;
 }
 
+/* One line into r->line, at most GB_MESH_CSV_LINE_MAX bytes before its '\n': the
+ * length, -1 at end of file, -2 for a read error, -3 for a longer line. The buffer
+ * never grows past the limit, whatever the input (/dev/zero, a 1 GB line). */
+static ssize_t read_line(gb_mesh_csv *r)
+{
+    if (r->line == NULL) {
+        r->cap = GB_MESH_CSV_LINE_MAX + 1;
+        r->line = malloc(r->cap);
+        if (r->line == NULL)
+            return -4;
+    }
+    size_t len = 0;
+    int c;
+    while ((c = getc_unlocked(r->fp)) != EOF) {
+        if (len == GB_MESH_CSV_LINE_MAX)
+            return -3;
+        r->line[len++] = (char)c;
+        if (c == '\n')
+            break;
+    }
+    r->line[len] = '\0';
+    if (c == EOF && ferror(r->fp))
+        return -2;
+    return len == 0 && c == EOF ? -1 : (ssize_t)len;
+}
+
 int gb_mesh_csv_next(gb_mesh_csv *r)
 {
     for (;;) {
         errno = 0;
-        ssize_t len = getline(&r->line, &r->cap, r->fp);
-        if (len < 0) {
-            if (ferror(r->fp))
-                return gb_error_set(errno == ENOMEM ? GB_ENOMEM : GB_EIO,
-                                    "cannot read '%s': %s", r->path, strerror(errno ? errno : EIO));
+        ssize_t len = read_line(r);
+        if (len == -4)
+            return gb_error_set(GB_ENOMEM, "out of memory reading '%s'", r->path);
+        if (len == -3)
+            return gb_error_set(GB_EDATA, "'%s' line %zu: longer than %d bytes (not a mesh "
+                                "stiffness file?)", r->path, r->lineno + 1, GB_MESH_CSV_LINE_MAX);
+        if (len == -2)
+            return gb_error_set(GB_EIO, "cannot read '%s': %s", r->path, strerror(errno ? errno : EIO));
+        if (len < 0)
             return 0;
-        }
         r->lineno++;
         if (memchr(r->line, '\0', (size_t)len) != NULL)
             return gb_error_set(GB_EDATA, "'%s' line %zu: not a text file (NUL byte)",
@@ -133,5 +162,53 @@ int gb_mesh_csv_numbers(const gb_mesh_csv *r, const char *const *names, double *
                                 r->lineno, n);
         }
     }
+    return GB_OK;
+}
+
+/* Position i of the folded sequence: p = 1 is p = 0 one pitch later. */
+static double folded_at(const double *pos, int shift, size_t i)
+{
+    return shift ? (i == 0 ? 0.0 : pos[i - 1]) : pos[i];
+}
+
+int gb_mesh_check_pitch_cover(const char *path, const double *pos, size_t n)
+{
+    /* fold p = 1 onto p = 0: dropped when p = 0 is there, else it becomes p = 0 */
+    size_t m = n;
+    int shift = 0, folded = n > 0 && pos[n - 1] == 1.0;
+    if (folded) {
+        if (pos[0] == 0.0)
+            m = n - 1;
+        else
+            shift = 1;
+    }
+    if (m < 2)
+        return gb_error_set(GB_EDATA, "'%s': %zu pitch position%s (p = %.6g%s): at least 2 are "
+                            "needed to describe the mesh over a pitch (a file cut after its first "
+                            "position?)", path, m, m == 1 ? "" : "s", n > 0 ? pos[0] : 0.0,
+                            folded ? "; p = 1 is p = 0" : "");
+    double gap_max = 0.0, gap_min = 1.0;
+    size_t at_min = 0;
+    for (size_t i = 0; i + 1 < m; i++) {
+        double g = folded_at(pos, shift, i + 1) - folded_at(pos, shift, i);
+        if (g > gap_max)
+            gap_max = g;
+        if (g < gap_min) {
+            gap_min = g;
+            at_min = i;
+        }
+    }
+    double first = folded_at(pos, shift, 0), last = folded_at(pos, shift, m - 1);
+    if (gap_min < 1e-6)
+        return gb_error_set(GB_EDATA, "'%s': pitch positions %.17g and %.17g are %.3g of a pitch "
+                            "apart (less than 1e-6: one position written twice with different "
+                            "rounding?)", path, folded_at(pos, shift, at_min),
+                            folded_at(pos, shift, at_min + 1), gap_min);
+    double wrap = first + 1.0 - last;
+    if (wrap > 1.5 * gap_max * (1.0 + 1e-9))
+        return gb_error_set(GB_EDATA, "'%s': the pitch positions stop at p = %.6g: the gap to the "
+                            "next pitch (p = %.6g + 1) is %.3g of the pitch, %.1f times the largest "
+                            "gap between positions (%.3g); the grid does not cover a pitch (a file "
+                            "cut short?)", path, last, first, wrap, wrap / gap_max, gap_max);
     return GB_OK;
 }

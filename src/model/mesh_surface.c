@@ -463,6 +463,11 @@ gb_mesh_surface *gb_mesh_surface_load(const char *path)
             gb_error_set(GB_EDATA, "'%s' line %zu: stiffness %.17g N/m is not positive", path, r.lineno, v[2]);
             goto done;
         }
+        if (n == GB_MESH_CSV_ROWS_MAX) {
+            gb_error_set(GB_EDATA, "'%s' line %zu: more than %d data rows (not a mesh stiffness "
+                         "surface?)", path, r.lineno, GB_MESH_CSV_ROWS_MAX);
+            goto done;
+        }
         if (n == cap) {
             size_t nc = cap ? 2 * cap : 256;
             row *nr = nc > SIZE_MAX / sizeof *rows ? NULL : realloc(rows, nc * sizeof *rows);
@@ -516,6 +521,23 @@ gb_mesh_surface *gb_mesh_surface_load(const char *path)
             }
             ks[at] = rows[at].k;
             at++;
+        }
+    /* a grid that can describe the mesh: over a whole pitch (a file cut after a pitch
+     * position is still rectangular), and along the compression */
+    if (gb_mesh_check_pitch_cover(path, ps, np) != GB_OK)
+        goto done;
+    if (nd < 2) {
+        gb_error_set(GB_EDATA, "'%s': one compression (delta_m %.6g) per pitch position: at least 2 "
+                     "are needed (a stiffness that does not depend on the load is "
+                     "stiffness.mesh_constant_N_per_m)", path, ds[0]);
+        goto done;
+    }
+    for (size_t j = 0; j + 1 < nd; j++)
+        if (ds[j + 1] - ds[j] < 1e-9 * ds[j + 1]) {
+            gb_error_set(GB_EDATA, "'%s': compressions %.17g and %.17g m differ by less than 1e-9 "
+                         "of their value (one compression written twice with different rounding?)",
+                         path, ds[j], ds[j + 1]);
+            goto done;
         }
     s = gb_mesh_surface_create(ps, np, ds, nd, ks);
     if (s == NULL)

@@ -32,55 +32,93 @@ typedef struct key_def {
     key_type type;
     size_t offset;
     double scale;
+    /* the physical range, in file units, inclusive (docs/model.md "Ranges"); lo > hi:
+     * the key has no numeric range (a choice or a path) */
+    double lo, hi;
+    const char *unit;   /* file unit for messages ("" for a count or a ratio) */
+    const char *why;    /* what the range stands for, for messages */
 } key_def;
 
 #define OFF(f) offsetof(gb_params, f)
 #define DEG (M_PI / 180.0)
 #define RPM (2.0 * M_PI / 60.0)
+#define NORANGE 1, 0, "", ""
 
 static const key_def keys[] = {
-    {"gearbox", "hand", "gearbox.hand", T_HAND, OFF(hand), 1},
-    {"gearbox", "rotation", "gearbox.rotation", T_ROTATION, OFF(rotation), 1},
-    {"gearbox", "worm_starts", "gearbox.worm_starts", T_INT, OFF(worm_starts), 1},
-    {"gearbox", "gear_teeth", "gearbox.gear_teeth", T_INT, OFF(gear_teeth), 1},
-    {"gearbox", "module_mm", "gearbox.module_mm", T_DOUBLE, OFF(module_m), 1e-3},
-    {"gearbox", "pressure_angle_deg", "gearbox.pressure_angle_deg", T_DOUBLE, OFF(pressure_angle_rad), DEG},
-    {"gearbox", "lead_angle_deg", "gearbox.lead_angle_deg", T_OPTDOUBLE, OFF(lead_angle_rad), DEG},
-    {"gearbox", "worm_radius_mm", "gearbox.worm_radius_mm", T_DOUBLE, OFF(worm_radius_m), 1e-3},
-    {"gearbox", "gear_radius_mm", "gearbox.gear_radius_mm", T_DOUBLE, OFF(gear_radius_m), 1e-3},
-    {"inertia", "worm_mass_kg", "inertia.worm_mass_kg", T_DOUBLE, OFF(worm_mass_kg), 1},
-    {"inertia", "worm_inertia_kgm2", "inertia.worm_inertia_kgm2", T_DOUBLE, OFF(worm_inertia_kgm2), 1},
-    {"inertia", "gear_mass_kg", "inertia.gear_mass_kg", T_DOUBLE, OFF(gear_mass_kg), 1},
-    {"inertia", "gear_inertia_kgm2", "inertia.gear_inertia_kgm2", T_DOUBLE, OFF(gear_inertia_kgm2), 1},
-    {"stiffness", "bearing_N_per_m", "stiffness.bearing_N_per_m", T_DOUBLE, OFF(bearing_N_per_m), 1},
-    {"stiffness", "bearing_worm_x_N_per_m", "stiffness.bearing_worm_x_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[0]), 1},
-    {"stiffness", "bearing_worm_y_N_per_m", "stiffness.bearing_worm_y_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[1]), 1},
-    {"stiffness", "bearing_worm_z_N_per_m", "stiffness.bearing_worm_z_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[2]), 1},
-    {"stiffness", "bearing_gear_x_N_per_m", "stiffness.bearing_gear_x_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[0]), 1},
-    {"stiffness", "bearing_gear_y_N_per_m", "stiffness.bearing_gear_y_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[1]), 1},
-    {"stiffness", "bearing_gear_z_N_per_m", "stiffness.bearing_gear_z_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[2]), 1},
-    {"stiffness", "shaft_torsional_Nm_per_rad", "stiffness.shaft_torsional_Nm_per_rad", T_DOUBLE, OFF(shaft_torsional_Nm_per_rad), 1},
-    {"stiffness", "mesh_surface", "stiffness.mesh_surface", T_PATH, OFF(mesh_surface), 1},
-    {"stiffness", "mesh_constant_N_per_m", "stiffness.mesh_constant_N_per_m", T_DOUBLE, OFF(mesh_constant_N_per_m), 1},
-    {"damping", "alpha_per_s", "damping.alpha_per_s", T_DOUBLE, OFF(alpha_per_s), 1},
-    {"damping", "beta_s", "damping.beta_s", T_DOUBLE, OFF(beta_s), 1},
-    {"friction", "mu", "friction.mu", T_DOUBLE, OFF(mu), 1},
-    {"friction", "normal_force", "friction.normal_force", T_NORMAL, OFF(normal_force), 1},
-    {"operation", "worm_speed_rpm", "operation.worm_speed_rpm", T_DOUBLE, OFF(worm_speed_rad_s), RPM},
-    {"operation", "gear_torque_Nm", "operation.gear_torque_Nm", T_DOUBLE, OFF(gear_torque_Nm), 1},
-    {"operation", "speed_ripple_pct", "operation.speed_ripple_pct", T_DOUBLE, OFF(speed_ripple_fraction), 1e-2},
-    {"operation", "speed_ripple_hz", "operation.speed_ripple_hz", T_DOUBLE, OFF(speed_ripple_Hz), 1},
-    {"operation", "speed_ripple_order", "operation.speed_ripple_order", T_DOUBLE, OFF(speed_ripple_order), 1},
-    {"simulation", "integrator", "simulation.integrator", T_INTEGRATOR, OFF(integrator), 1},
-    {"simulation", "step_s", "simulation.step_s", T_DOUBLE, OFF(step_s), 1},
-    {"simulation", "rtol", "simulation.rtol", T_DOUBLE, OFF(rtol), 1},
-    {"simulation", "atol", "simulation.atol", T_DOUBLE, OFF(atol), 1},
-    {"simulation", "duration_s", "simulation.duration_s", T_DOUBLE, OFF(duration_s), 1},
-    {"simulation", "settle_s", "simulation.settle_s", T_DOUBLE, OFF(settle_s), 1},
-    {"simulation", "sample_rate_Hz", "simulation.sample_rate_Hz", T_DOUBLE, OFF(sample_rate_Hz), 1},
-    {"simulation", "worm_ppr", "simulation.worm_ppr", T_INT, OFF(worm_ppr), 1},
-    {"simulation", "gear_ppr", "simulation.gear_ppr", T_INT, OFF(gear_ppr), 1},
+    {"gearbox", "hand", "gearbox.hand", T_HAND, OFF(hand), 1, NORANGE},
+    {"gearbox", "rotation", "gearbox.rotation", T_ROTATION, OFF(rotation), 1, NORANGE},
+    {"gearbox", "worm_starts", "gearbox.worm_starts", T_INT, OFF(worm_starts), 1, 1, 12, "",
+     "worms are cut with 1 to about 8 starts"},
+    {"gearbox", "gear_teeth", "gearbox.gear_teeth", T_INT, OFF(gear_teeth), 1, 5, 1000, "",
+     "worm wheels have about 20 to 200 teeth"},
+    {"gearbox", "module_mm", "gearbox.module_mm", T_DOUBLE, OFF(module_m), 1e-3, 0.05, 100, "mm",
+     "ISO 54 modules run from 0.05 to 100 mm"},
+    {"gearbox", "pressure_angle_deg", "gearbox.pressure_angle_deg", T_DOUBLE, OFF(pressure_angle_rad), DEG,
+     5, 45, "deg", "worm gears use 14.5 to 30 deg"},
+    {"gearbox", "lead_angle_deg", "gearbox.lead_angle_deg", T_OPTDOUBLE, OFF(lead_angle_rad), DEG,
+     0.5, 60, "deg", "worm lead angles lie between about 1 and 45 deg"},
+    {"gearbox", "worm_radius_mm", "gearbox.worm_radius_mm", T_DOUBLE, OFF(worm_radius_m), 1e-3,
+     1, 1000, "mm", "a worm from instrument drives to mill gearboxes"},
+    {"gearbox", "gear_radius_mm", "gearbox.gear_radius_mm", T_DOUBLE, OFF(gear_radius_m), 1e-3,
+     1, 5000, "mm", "a worm wheel from instrument drives to mill gearboxes"},
+    {"inertia", "worm_mass_kg", "inertia.worm_mass_kg", T_DOUBLE, OFF(worm_mass_kg), 1,
+     1e-3, 1e4, "kg", "from a 1 g instrument worm to a 10 t mill worm"},
+    {"inertia", "worm_inertia_kgm2", "inertia.worm_inertia_kgm2", T_DOUBLE, OFF(worm_inertia_kgm2), 1,
+     1e-9, 1e3, "kg m^2", "a worm's polar inertia"},
+    {"inertia", "gear_mass_kg", "inertia.gear_mass_kg", T_DOUBLE, OFF(gear_mass_kg), 1,
+     1e-3, 1e5, "kg", "from a 1 g instrument wheel to a 100 t mill wheel"},
+    {"inertia", "gear_inertia_kgm2", "inertia.gear_inertia_kgm2", T_DOUBLE, OFF(gear_inertia_kgm2), 1,
+     1e-9, 1e6, "kg m^2", "a wheel's polar inertia"},
+#define BEARING 1e5, 1e11, "N/m", "rolling and plain bearings are 1e7 to 1e10 N/m"
+    {"stiffness", "bearing_N_per_m", "stiffness.bearing_N_per_m", T_DOUBLE, OFF(bearing_N_per_m), 1, BEARING},
+    {"stiffness", "bearing_worm_x_N_per_m", "stiffness.bearing_worm_x_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[0]), 1, BEARING},
+    {"stiffness", "bearing_worm_y_N_per_m", "stiffness.bearing_worm_y_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[1]), 1, BEARING},
+    {"stiffness", "bearing_worm_z_N_per_m", "stiffness.bearing_worm_z_N_per_m", T_OPTDOUBLE, OFF(bearing_worm_N_per_m[2]), 1, BEARING},
+    {"stiffness", "bearing_gear_x_N_per_m", "stiffness.bearing_gear_x_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[0]), 1, BEARING},
+    {"stiffness", "bearing_gear_y_N_per_m", "stiffness.bearing_gear_y_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[1]), 1, BEARING},
+    {"stiffness", "bearing_gear_z_N_per_m", "stiffness.bearing_gear_z_N_per_m", T_OPTDOUBLE, OFF(bearing_gear_N_per_m[2]), 1, BEARING},
+#undef BEARING
+    {"stiffness", "shaft_torsional_Nm_per_rad", "stiffness.shaft_torsional_Nm_per_rad", T_DOUBLE, OFF(shaft_torsional_Nm_per_rad), 1,
+     1, 1e9, "N m/rad", "couplings and shafts from 1 N m/rad to 1e9 N m/rad"},
+    {"stiffness", "mesh_surface", "stiffness.mesh_surface", T_PATH, OFF(mesh_surface), 1, NORANGE},
+    {"stiffness", "mesh_constant_N_per_m", "stiffness.mesh_constant_N_per_m", T_DOUBLE, OFF(mesh_constant_N_per_m), 1,
+     0, 1e11, "N/m", "0 = use the surface; tooth meshes are 1e7 to 1e10 N/m"},
+    {"damping", "alpha_per_s", "damping.alpha_per_s", T_DOUBLE, OFF(alpha_per_s), 1,
+     0, 1e4, "1/s", "Rayleigh mass damping"},
+    {"damping", "beta_s", "damping.beta_s", T_DOUBLE, OFF(beta_s), 1,
+     0, 1e-2, "s", "Rayleigh stiffness damping"},
+    {"friction", "mu", "friction.mu", T_DOUBLE, OFF(mu), 1, 0, 1, "",
+     "a friction coefficient; lubricated worm meshes are 0.01 to 0.15"},
+    {"friction", "normal_force", "friction.normal_force", T_NORMAL, OFF(normal_force), 1, NORANGE},
+    {"operation", "worm_speed_rpm", "operation.worm_speed_rpm", T_DOUBLE, OFF(worm_speed_rad_s), RPM,
+     0, 30000, "rpm", "worm gear drives run below about 15000 rpm"},
+    {"operation", "gear_torque_Nm", "operation.gear_torque_Nm", T_DOUBLE, OFF(gear_torque_Nm), 1,
+     -1e6, 1e6, "N m", "the largest worm gear drives carry about 1e5 N m"},
+    {"operation", "speed_ripple_pct", "operation.speed_ripple_pct", T_DOUBLE, OFF(speed_ripple_fraction), 1e-2,
+     0, 50, "%", "the speed never reverses within a ripple cycle"},
+    {"operation", "speed_ripple_hz", "operation.speed_ripple_hz", T_DOUBLE, OFF(speed_ripple_Hz), 1,
+     0, 1e5, "Hz", "0 = none"},
+    {"operation", "speed_ripple_order", "operation.speed_ripple_order", T_DOUBLE, OFF(speed_ripple_order), 1,
+     0, 1000, "", "orders of the worm revolution; 0 = none"},
+    {"simulation", "integrator", "simulation.integrator", T_INTEGRATOR, OFF(integrator), 1, NORANGE},
+    {"simulation", "step_s", "simulation.step_s", T_DOUBLE, OFF(step_s), 1,
+     1e-9, 1e-2, "s", "the rk4 step: below 1 ns is rounding, above 10 ms misses every mesh period"},
+    {"simulation", "rtol", "simulation.rtol", T_DOUBLE, OFF(rtol), 1,
+     1e-12, 0.1, "", "a relative tolerance between a few ulp and 10 %"},
+    {"simulation", "atol", "simulation.atol", T_DOUBLE, OFF(atol), 1,
+     1e-20, 1e-3, "m or rad", "an absolute tolerance on vibrations of nm and urad"},
+    {"simulation", "duration_s", "simulation.duration_s", T_DOUBLE, OFF(duration_s), 1,
+     1e-4, 86400, "s", "up to a day of simulated time"},
+    {"simulation", "settle_s", "simulation.settle_s", T_DOUBLE, OFF(settle_s), 1,
+     0, 3600, "s", "up to an hour of settling"},
+    {"simulation", "sample_rate_Hz", "simulation.sample_rate_Hz", T_DOUBLE, OFF(sample_rate_Hz), 1,
+     1, 1e7, "Hz", "acquisition rates from 1 Hz to 10 MHz"},
+    {"simulation", "worm_ppr", "simulation.worm_ppr", T_INT, OFF(worm_ppr), 1,
+     1, 100000, "", "encoders and tapes have up to about 1e5 pulses per revolution"},
+    {"simulation", "gear_ppr", "simulation.gear_ppr", T_INT, OFF(gear_ppr), 1,
+     1, 100000, "", "encoders and tapes have up to about 1e5 pulses per revolution"},
 };
+#undef NORANGE
 enum { NKEYS = sizeof keys / sizeof keys[0] };
 
 int gb_params_init(gb_params *p)
@@ -140,6 +178,50 @@ static int section_known(const char *section)
     return 0;
 }
 
+/* The range check of one value in file units: GB_ECONFIG "key = v unit is outside
+ * [lo, hi] unit (why)". `slack` widens the range relatively (values that went through
+ * a unit conversion and back). */
+static int check_range(const key_def *k, double v, double slack)
+{
+    if (k->lo > k->hi)
+        return GB_OK;
+    double lo = k->lo - slack * fabs(k->lo), hi = k->hi + slack * fabs(k->hi);
+    if (v >= lo && v <= hi)
+        return GB_OK;
+    const char *sp = k->unit[0] ? " " : "";
+    return gb_error_set(GB_ECONFIG, "%s = %.6g%s%s is outside [%g, %g]%s%s (%s)", k->full, v, sp,
+                        k->unit, k->lo, k->hi, sp, k->unit, k->why);
+}
+
+static const key_def *find_full(const char *key)
+{
+    for (size_t i = 0; key != NULL && i < NKEYS; i++)
+        if (strcmp(keys[i].full, key) == 0)
+            return &keys[i];
+    return NULL;
+}
+
+int gb_params_range(const char *key, double *lo, double *hi, const char **unit)
+{
+    const key_def *k = find_full(key);
+    if (k == NULL)
+        return gb_error_set(GB_ECONFIG, "unknown parameter '%s'", key != NULL ? key : "(null)");
+    if (k->lo > k->hi)
+        return gb_error_set(GB_EINVAL, "parameter '%s' has no numeric range", key);
+    if (lo) *lo = k->lo;
+    if (hi) *hi = k->hi;
+    if (unit) *unit = k->unit;
+    return GB_OK;
+}
+
+int gb_params_check_value(const char *key, double value)
+{
+    const key_def *k = find_full(key);
+    if (k == NULL)
+        return gb_error_set(GB_ECONFIG, "unknown parameter '%s'", key != NULL ? key : "(null)");
+    return check_range(k, value, 0.0);
+}
+
 /* Strict number: the whole (trimmed) value, finite. */
 static int parse_number(const char *s, double *out)
 {
@@ -171,12 +253,16 @@ static int apply(gb_params *p, const key_def *k, const char *value, const char *
         if (parse_number(value, &d) != 0)
             return gb_error_set(GB_ECONFIG, "%s.%s: '%s' is not a number", k->section, k->name,
                                 value);
+        if (check_range(k, d, 0.0) != GB_OK)
+            return GB_ECONFIG;
         *(double *)field = d * k->scale;
         return GB_OK;
     case T_INT: {
-        if (parse_number(value, &d) != 0 || d != floor(d) || d < 1 || d > 1e6)
-            return gb_error_set(GB_ECONFIG, "%s.%s: '%s' is not an integer in [1, 1000000]",
-                                k->section, k->name, value);
+        if (parse_number(value, &d) != 0 || d != floor(d))
+            return gb_error_set(GB_ECONFIG, "%s.%s: '%s' is not an integer", k->section, k->name,
+                                value);
+        if (check_range(k, d, 0.0) != GB_OK)
+            return GB_ECONFIG;
         *(int *)field = (int)d;
         return GB_OK;
     }
@@ -237,6 +323,7 @@ typedef struct load_ctx {
     int failed;       /* line of the first handler failure, 0 if none */
     int too_long;     /* line that did not fit inih's buffer, 0 if none */
     int max_line;
+    int nul;          /* line holding a NUL byte (not a text file), 0 if none */
     char msg[1024];
 } load_ctx;
 
@@ -245,11 +332,25 @@ typedef struct load_ctx {
 static char *load_reader(char *str, int num, void *stream)
 {
     load_ctx *c = stream;
-    if (fgets(str, num, c->f) == NULL)
+    if (c->too_long || c->nul)
+        return NULL;
+    /* fgets with a NUL check: a NUL byte would hide the rest of the line from inih
+     * (and /dev/zero would be an endless run of empty lines) */
+    int n = 0, ch = EOF;
+    while (n < num - 1 && (ch = getc(c->f)) != EOF) {
+        str[n++] = (char)ch;
+        if (ch == '\n')
+            break;
+    }
+    str[n] = '\0';
+    if (n == 0)
         return NULL;
     c->line++;
-    size_t len = strlen(str);
-    if (len > 0 && str[len - 1] != '\n' && !feof(c->f)) {
+    if (memchr(str, '\0', (size_t)n) != NULL) {
+        c->nul = c->line;
+        return NULL;
+    }
+    if (str[n - 1] != '\n' && n == num - 1 && (ch = getc(c->f)) != EOF) {
         c->too_long = c->line;
         c->max_line = num - 2;
         return NULL;
@@ -322,6 +423,8 @@ int gb_params_load(gb_params *p, const char *path)
     else if (c->too_long)
         rc = gb_error_set(GB_ECONFIG, "%s:%d: line longer than %d characters", path,
                           c->too_long, c->max_line);
+    else if (c->nul)
+        rc = gb_error_set(GB_ECONFIG, "%s:%d: not a text file (NUL byte)", path, c->nul);
     free(c);
     return rc;
 }
@@ -441,79 +544,34 @@ int gb_params_format(const gb_params *p, const char *key, char *buf, size_t n)
     return GB_OK;
 }
 
-static int need_positive(double x, const char *key)
-{
-    if (!(x > 0.0) || !isfinite(x))
-        return gb_error_set(GB_ECONFIG, "%s must be positive and finite (got %g)", key, x);
-    return GB_OK;
-}
-
-static int need_nonneg(double x, const char *key)
-{
-    if (!(x >= 0.0) || !isfinite(x))
-        return gb_error_set(GB_ECONFIG, "%s must be >= 0 and finite (got %g)", key, x);
-    return GB_OK;
-}
-
 int gb_params_validate(const gb_params *p)
 {
-    int rc;
     if (p->hand != 1 && p->hand != -1)
         return gb_error_set(GB_ECONFIG, "gearbox.hand must be right or left");
     if (p->rotation != 1 && p->rotation != -1)
         return gb_error_set(GB_ECONFIG, "gearbox.rotation must be cw or ccw");
-    if (p->worm_starts < 1 || p->gear_teeth < 1)
-        return gb_error_set(GB_ECONFIG, "gearbox.worm_starts and gear_teeth must be >= 1");
-#define POS(field, key) if ((rc = need_positive(p->field, key)) != GB_OK) return rc
-#define NONNEG(field, key) if ((rc = need_nonneg(p->field, key)) != GB_OK) return rc
-    POS(module_m, "gearbox.module_mm");
-    if (!(p->pressure_angle_rad > 0.0 && p->pressure_angle_rad < M_PI / 2))
-        return gb_error_set(GB_ECONFIG, "gearbox.pressure_angle_deg must be in (0, 90) (got %g)",
-                            p->pressure_angle_rad / DEG);
-    if (!isnan(p->lead_angle_rad) && !(p->lead_angle_rad > 0.0 && p->lead_angle_rad < M_PI / 2))
-        return gb_error_set(GB_ECONFIG, "gearbox.lead_angle_deg must be in (0, 90) (got %g)",
-                            p->lead_angle_rad / DEG);
-    POS(worm_radius_m, "gearbox.worm_radius_mm");
-    POS(gear_radius_m, "gearbox.gear_radius_mm");
-    POS(worm_mass_kg, "inertia.worm_mass_kg");
-    POS(worm_inertia_kgm2, "inertia.worm_inertia_kgm2");
-    POS(gear_mass_kg, "inertia.gear_mass_kg");
-    POS(gear_inertia_kgm2, "inertia.gear_inertia_kgm2");
-    POS(bearing_N_per_m, "stiffness.bearing_N_per_m");
-    static const char *const bw[3] = {"stiffness.bearing_worm_x_N_per_m",
-                                      "stiffness.bearing_worm_y_N_per_m",
-                                      "stiffness.bearing_worm_z_N_per_m"};
-    static const char *const bg[3] = {"stiffness.bearing_gear_x_N_per_m",
-                                      "stiffness.bearing_gear_y_N_per_m",
-                                      "stiffness.bearing_gear_z_N_per_m"};
-    for (int i = 0; i < 3; i++) {
-        if (!isnan(p->bearing_worm_N_per_m[i]) &&
-            (rc = need_positive(p->bearing_worm_N_per_m[i], bw[i])) != GB_OK)
-            return rc;
-        if (!isnan(p->bearing_gear_N_per_m[i]) &&
-            (rc = need_positive(p->bearing_gear_N_per_m[i], bg[i])) != GB_OK)
-            return rc;
+    /* every numeric key within its physical range (file units; 1e-12 of slack for the
+     * unit conversions: 5 deg read as radians and back) */
+    for (size_t i = 0; i < NKEYS; i++) {
+        const key_def *k = &keys[i];
+        const char *field = (const char *)p + k->offset;
+        double v;
+        if (k->type == T_INT)
+            v = *(const int *)field;
+        else if (k->type == T_DOUBLE || k->type == T_OPTDOUBLE)
+            v = *(const double *)field / k->scale;
+        else
+            continue;
+        if (k->type == T_OPTDOUBLE && isnan(v))
+            continue;
+        if (check_range(k, v, 1e-12) != GB_OK)
+            return GB_ECONFIG;
     }
-    POS(shaft_torsional_Nm_per_rad, "stiffness.shaft_torsional_Nm_per_rad");
-    NONNEG(mesh_constant_N_per_m, "stiffness.mesh_constant_N_per_m");
     if (p->mesh_constant_N_per_m == 0.0 && p->mesh_surface[0] == '\0')
         return gb_error_set(GB_ECONFIG, "no mesh stiffness: set stiffness.mesh_surface or "
                                         "stiffness.mesh_constant_N_per_m");
-    NONNEG(alpha_per_s, "damping.alpha_per_s");
-    NONNEG(beta_s, "damping.beta_s");
-    NONNEG(mu, "friction.mu");
-    if (p->mu > 1.0)
-        return gb_error_set(GB_ECONFIG, "friction.mu must be in [0, 1] (got %g)", p->mu);
     if (p->normal_force != GB_NORMAL_TOTAL && p->normal_force != GB_NORMAL_ELASTIC)
         return gb_error_set(GB_ECONFIG, "friction.normal_force must be total or elastic");
-    NONNEG(worm_speed_rad_s, "operation.worm_speed_rpm");
-    if (!isfinite(p->gear_torque_Nm))
-        return gb_error_set(GB_ECONFIG, "operation.gear_torque_Nm must be finite");
-    if (!(p->speed_ripple_fraction >= 0.0 && p->speed_ripple_fraction <= 0.5))
-        return gb_error_set(GB_ECONFIG, "operation.speed_ripple_pct must be in [0, 50] (got %g)",
-                            p->speed_ripple_fraction * 100.0);
-    NONNEG(speed_ripple_Hz, "operation.speed_ripple_hz");
-    NONNEG(speed_ripple_order, "operation.speed_ripple_order");
     if (p->speed_ripple_Hz > 0.0 && p->speed_ripple_order > 0.0)
         return gb_error_set(GB_ECONFIG, "operation.speed_ripple_hz and speed_ripple_order are "
                                         "both set: give one");
@@ -524,14 +582,6 @@ int gb_params_validate(const gb_params *p)
     if (p->integrator != GB_INTEGRATOR_CVODE && p->integrator != GB_INTEGRATOR_RK4 &&
         p->integrator != GB_INTEGRATOR_RADAU5)
         return gb_error_set(GB_ECONFIG, "simulation.integrator must be cvode, radau5 or rk4");
-    POS(step_s, "simulation.step_s");
-    POS(rtol, "simulation.rtol");
-    POS(atol, "simulation.atol");
-    POS(duration_s, "simulation.duration_s");
-    NONNEG(settle_s, "simulation.settle_s");
-    POS(sample_rate_Hz, "simulation.sample_rate_Hz");
-    if (p->worm_ppr < 1 || p->gear_ppr < 1)
-        return gb_error_set(GB_ECONFIG, "simulation.worm_ppr and gear_ppr must be >= 1");
     /* Untrusted sizes: the recording holds 13 channels of this many doubles. */
     double samples = (p->settle_s + p->duration_s) * p->sample_rate_Hz;
     if (samples > 2e8)
@@ -540,8 +590,6 @@ int gb_params_validate(const gb_params *p)
     if (p->duration_s * p->sample_rate_Hz < 2.0)
         return gb_error_set(GB_ECONFIG, "simulation.duration_s gives fewer than 2 samples at "
                                         "%g Hz", p->sample_rate_Hz);
-#undef POS
-#undef NONNEG
     return GB_OK;
 }
 

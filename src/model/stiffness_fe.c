@@ -123,6 +123,11 @@ static int read_fe(const char *path, const gb_fe_geometry *g, fe_row **rows_out,
                               path, r.lineno);
             goto done;
         }
+        if (n == GB_MESH_CSV_ROWS_MAX) {
+            rc = gb_error_set(GB_EDATA, "'%s' line %zu: more than %d data rows (not an FE result "
+                              "of one pitch?)", path, r.lineno, GB_MESH_CSV_ROWS_MAX);
+            goto done;
+        }
         if (n == cap) {
             size_t nc = cap ? 2 * cap : 128;
             fe_row *nr = nc > SIZE_MAX / sizeof *rows ? NULL : realloc(rows, nc * sizeof *rows);
@@ -179,6 +184,11 @@ static int read_fe(const char *path, const gb_fe_geometry *g, fe_row **rows_out,
                           "to relate the stiffness to the compression", path);
         goto done;
     }
+    /* the positions must cover a pitch: a file cut after a position reads as a grid */
+    for (size_t i = 0; i < np; i++)
+        ts[i] = rows[i * nt].pitch_fraction;   /* ts is free again: np <= n */
+    if ((rc = gb_mesh_check_pitch_cover(path, ts, np)) != GB_OK)
+        goto done;
     for (size_t i = 0; i < np; i++)
         for (size_t t = 1; t < nt; t++) {
             const fe_row *a = &rows[i * nt + t - 1], *b = &rows[i * nt + t];

@@ -270,11 +270,23 @@ static char *reader(char *str, int num, void *stream)
     parse_ctx *p = stream;
     if (p->failed)
         return NULL; /* stop at the first failure */
-    if (fgets(str, num, p->f) == NULL)
+    /* fgets with a NUL check: a NUL byte would hide the rest of the line from inih
+     * (and /dev/zero would be an endless run of empty lines) */
+    int n = 0, ch = EOF;
+    while (n < num - 1 && (ch = getc(p->f)) != EOF) {
+        str[n++] = (char)ch;
+        if (ch == '\n')
+            break;
+    }
+    str[n] = '\0';
+    if (n == 0)
         return NULL;
     p->line++;
-    size_t len = strlen(str);
-    if (len > 0 && str[len - 1] != '\n' && !feof(p->f)) {
+    if (memchr(str, '\0', (size_t)n) != NULL) {
+        fail_at(p, p->line, GB_ECONFIG, "not a text file (NUL byte)");
+        return NULL;
+    }
+    if (str[n - 1] != '\n' && n == num - 1 && getc(p->f) != EOF) {
         fail_at(p, p->line, GB_ECONFIG, "line longer than %d characters", num - 2);
         return NULL;
     }
