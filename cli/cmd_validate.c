@@ -83,6 +83,8 @@ static void print_summary(const gb_validation *v, const char *dir, double second
                t->te.shift_deg, t->pass ? "pass" : "FAIL");
         if (!t->speed_pass)
             printf("    FAIL speed: %s\n", t->speed_note);
+        if (t->torque_pass == 0)
+            printf("    FAIL torque: %s\n", t->torque_note);
     }
     if (v->n_series > 0) {
         printf("\n%-24s %7s %13s %9s  %s\n", "check 2 series", "pairs", "min agreement", "max diff",

@@ -124,6 +124,11 @@ static void write_bench(const gb_recording *sim, const char *path, const double 
         assert_int_equal(gb_recording_add_owned(b, BENCH_CH[k], "m/s^2", ch.sample_rate, y, ch.length),
                          GB_OK);
     }
+    /* the torque the bench says it ran at (its /meta torque_Nm), checked against the
+     * declared one */
+    double tq;
+    assert_int_equal(gb_recording_get_meta_number(sim, "torque_Nm", &tq), GB_OK);
+    assert_int_equal(gb_recording_set_meta_number(b, "torque_Nm", tq), GB_OK);
     assert_int_equal(gb_recording_write(b, path, NULL), GB_OK);
     gb_recording_destroy(b);
 }
@@ -218,7 +223,8 @@ static void test_sim_as_bench(void **state)
     /* 3 TE metrics per test, and per series x pair the trend agreement and difference */
     assert_int_equal(v->n_tests, NT);
     assert_int_equal(v->n_series, 2);
-    assert_int_equal(v->checks, 4 * NT + 2 * 6 * 2);   /* + the speed check of each test */
+    /* + the speed and torque checks of each test */
+    assert_int_equal(v->checks, 5 * NT + 2 * 6 * 2);
     assert_int_equal(v->failed, 0);
     assert_true(v->pass);
     assert_null(v->tape_angles);
@@ -660,6 +666,98 @@ static void test_declared_speed_checked(void **state)
     }
 }
 
+/* A declared torque is compared with the recording's /meta torque_Nm (the simulated
+ * bench says 4 N m): within max(5 % of the declared torque, 0.2 N m) passes, beyond
+ * fails its test with both numbers (in the note, results.json and tests.csv) and the
+ * run with GB_ECHECK; with both tolerances none it is not judged. */
+static void test_declared_torque_checked(void **state)
+{
+    (void)state;
+    const char *extra[2] = {"", "[tolerances]\ntorque_deviation_max = none\ntorque_deviation_floor_Nm = none\n"};
+    for (int k = 0; k < 2; k++) {
+        char ini[4200], text[8192];
+        snprintf(ini, sizeof ini, "%s/torque%d.ini", tmp, k);
+        int n = snprintf(text, sizeof text, "[campaign]\nname = torque\nparams = params.ini\n"
+                         "samples_per_rev = %d\n%s[pairs]\n", S, extra[k]);
+        for (int j = 0; j < 6; j++)
+            n += snprintf(text + n, sizeof text - (size_t)n, "%s = %s\n", BENCH_CH[j], MODEL_CH[j]);
+        if (k == 0)
+            snprintf(text + n, sizeof text - (size_t)n,
+                     "[test near]\nrecording = bench/%s.h5\nworm_speed_rpm = 1800\ngear_torque_Nm = 3.85\n"
+                     "[test over]\nrecording = bench/%s.h5\nworm_speed_rpm = 1800\ngear_torque_Nm = 4.25\n"
+                     "[test wrong]\nrecording = bench/%s.h5\nworm_speed_rpm = 1800\ngear_torque_Nm = 8\n",
+                     NAMES[0], NAMES[0], NAMES[0]);
+        else
+            snprintf(text + n, sizeof text - (size_t)n,
+                     "[test wrong]\nrecording = bench/%s.h5\nworm_speed_rpm = 1800\ngear_torque_Nm = 8\n",
+                     NAMES[0]);
+        write_file(ini, text);
+        gb_campaign *c = gb_campaign_load(ini);
+        if (c == NULL)
+            fail_msg("%s", gb_error_message());
+        char out[4200];
+        snprintf(out, sizeof out, "%s/torque_out%d", tmp, k);
+        gb_validate_options opt;
+        gb_validate_options_init(&opt);
+        opt.write_report = 0;
+        gb_validation *v = NULL;
+        int rc = gb_validate_to_dir(c, out, &opt, &v);
+        assert_non_null(v);
+        if (k == 1) {
+            assert_close(v->tests[0].recorded_torque_Nm, 4.0, 0, 0);
+            assert_int_equal(v->tests[0].torque_pass, -1);
+            assert_true(isnan(v->tests[0].torque_tolerance_Nm));
+            gb_validation_destroy(v);
+            gb_campaign_destroy(c);
+            continue;
+        }
+        assert_int_equal(rc, GB_ECHECK);
+        const gb_test_result *near = &v->tests[0], *over = &v->tests[1], *wrong = &v->tests[2];
+        for (int i = 0; i < 3; i++)
+            assert_close(v->tests[i].recorded_torque_Nm, 4.0, 0, 0);
+        assert_close(near->torque_tolerance_Nm, 0.2, 0, 1e-15);          /* the floor */
+        assert_close(over->torque_tolerance_Nm, 0.05 * 4.25, 0, 1e-15);  /* 5 % */
+        assert_close(wrong->torque_tolerance_Nm, 0.4, 0, 1e-15);
+        assert_int_equal(near->torque_pass, 1);
+        assert_string_equal(near->torque_note, "");
+        assert_int_equal(over->torque_pass, 0);
+        assert_int_equal(wrong->torque_pass, 0);
+        assert_int_equal(wrong->pass, 0);
+        assert_int_equal(over->pass, 0);
+        char want[4400];
+        snprintf(want, sizeof want, "declared gear_torque_Nm = 8 (%s:23) but the recording's /meta "
+                 "torque_Nm is 4 (-4 N m, more than 0.4 N m): correct gear_torque_Nm or the recording", ini);
+        if (strcmp(wrong->torque_note, want) != 0)
+            fail_msg("'%s' is not '%s'", wrong->torque_note, want);
+        json_t *doc = gb_validation_json(v, 0, "gearbench test");
+        json_t *tc = json_object_get(json_array_get(json_object_get(doc, "tests"), 2), "torque_check");
+        assert_close(json_number_value(json_object_get(tc, "declared_Nm")), 8.0, 0, 0);
+        assert_close(json_number_value(json_object_get(tc, "recorded_Nm")), 4.0, 0, 0);
+        assert_close(json_number_value(json_object_get(tc, "deviation_Nm")), -4.0, 0, 0);
+        assert_close(json_number_value(json_object_get(tc, "tolerance_Nm")), 0.4, 0, 1e-15);
+        assert_true(json_is_false(json_object_get(tc, "pass")));
+        assert_string_equal(json_string_value(json_object_get(tc, "message")), want);
+        tc = json_object_get(json_array_get(json_object_get(doc, "tests"), 0), "torque_check");
+        assert_true(json_is_true(json_object_get(tc, "pass")));
+        assert_null(json_object_get(tc, "message"));
+        json_t *tol = json_object_get(doc, "tolerances");
+        assert_close(json_number_value(json_object_get(tol, "torque_deviation_max")), 0.05, 0, 0);
+        assert_close(json_number_value(json_object_get(tol, "torque_deviation_floor_Nm")), 0.2, 0, 0);
+        json_decref(doc);
+        /* tests.csv: recorded_torque_Nm and torque_pass after speed_pass */
+        char csv[4400];
+        snprintf(csv, sizeof csv, "%s/tests.csv", out);
+        FILE *f = fopen(csv, "r");
+        assert_non_null(f);
+        char line[8192];
+        assert_non_null(fgets(line, sizeof line, f));
+        assert_non_null(strstr(line, ",speed_pass,recorded_torque_Nm,torque_pass,"));
+        fclose(f);
+        gb_validation_destroy(v);
+        gb_campaign_destroy(c);
+    }
+}
+
 /* The shipped campaign's declared speeds are those of its recordings. */
 static void test_shipped_campaign_speeds(void **state)
 {
@@ -757,6 +855,7 @@ int main(void)
         cmocka_unit_test(test_failures_leave_nothing),
         cmocka_unit_test(test_cancel),
         cmocka_unit_test(test_declared_speed_checked),
+        cmocka_unit_test(test_declared_torque_checked),
         cmocka_unit_test(test_shipped_campaign_speeds),
         cmocka_unit_test(test_ppr_contradiction),
         cmocka_unit_test(test_test_span),

@@ -58,6 +58,12 @@ typedef struct gb_tolerances {
                                          factor of each other, max(r, 1/r) <= this (2): the
                                          TE is the one quantity bench and model share in
                                          metres; an uncalibrated worm tape fails it */
+    double torque_deviation_max;      /* the declared gear_torque_Nm against the recording's
+                                         /meta torque_Nm (where it has one): pass when
+                                         |recorded - declared| <= max(this * |declared|,
+                                         torque_deviation_floor_Nm) (0.05) */
+    double torque_deviation_floor_Nm; /* the absolute part of that tolerance, N m (0.2): a
+                                         torque transducer's zero error at light load */
 } gb_tolerances;
 
 /* The documented defaults above. */
@@ -109,7 +115,8 @@ typedef struct gb_campaign_pair {
  * 1 of the channel's unit).
  * [test NAME] recording, worm_speed_rpm, gear_torque_Nm (all three required), from_s,
  * to_s (optional: part of the recording). The declared speed is checked against the
- * recording (GB_SPEED_CHECK_TOLERANCE).
+ * recording (GB_SPEED_CHECK_TOLERANCE), the declared torque against the recording's
+ * /meta torque_Nm where it has one (torque_deviation_max, torque_deviation_floor_Nm).
  * Paths are relative to the campaign file's folder. */
 typedef struct gb_campaign {
     char *path;               /* the campaign file as given */
@@ -135,7 +142,7 @@ typedef struct gb_campaign {
     int ppr_override;
     int worm_ppr_line, gear_ppr_line;   /* 0: not given */
     gb_tolerances tol;
-    int tolerance_line[7];    /* line of each tolerance key in gb_tolerances order, 0 = default */
+    int tolerance_line[9];    /* line of each tolerance key in gb_tolerances order, 0 = default */
     size_t n_pairs;
     gb_campaign_pair *pairs;
     size_t n_tests;
@@ -205,8 +212,17 @@ typedef struct gb_test_result {
                                      1, else 0 (the test fails: its recording is not at
                                      the operating point the model simulates) */
     char speed_note[256];         /* the failure with both numbers, or "" */
-    int pass;                     /* the speed check and every judged check 1 metric of
-                                     this test passed */
+    double recorded_torque_Nm;    /* the bench recording's /meta torque_Nm, NAN when it has
+                                     none */
+    double torque_tolerance_Nm;   /* max(torque_deviation_max * |declared|,
+                                     torque_deviation_floor_Nm); NAN when both are none */
+    int torque_pass;              /* |recorded - declared| <= torque_tolerance_Nm: 1, 0 (the
+                                     test fails: the recording is not at the declared
+                                     torque), -1 not judged (no /meta torque_Nm, or both
+                                     tolerances none) */
+    char torque_note[256];        /* the failure with both numbers, or "" */
+    int pass;                     /* the speed check, the torque check (when judged) and
+                                     every judged check 1 metric of this test passed */
     gb_pair_result *pairs;        /* [campaign->n_pairs] */
     gb_contributions contrib;     /* the model's force contributions at this point (paper
                                      Table 8; gb_contributions_analyse of the simulation) */

@@ -107,6 +107,10 @@ static int rad_jac(double t, const double z[GB_NSTATE], gb_model_jac_factors *J,
  * message for the GB_ESOLVER report instead. */
 /* Steps one advance may take, whatever the integrator: about a minute of work. */
 #define GB_STEPPER_MAX_STEPS 100000000L
+/* The implicit integrators' cap between two output times (cvode, radau5: a step is a Newton iteration
+ * with a dense 16 x 16 solve). Each cap is a setting's fault, so it is GB_ECONFIG
+ * naming the settings: simulation.step_s for rk4, simulation.rtol/atol for the others. */
+#define GB_IMPLICIT_MAX_STEPS 1000000L
 
 static void cv_err(int code, const char *module, const char *function, char *msg, void *user)
 {
@@ -188,7 +192,7 @@ gb_stepper *gb_stepper_create(const gb_model *m, const gb_stepper_options *opt)
         goto fail;
     if (CVodeSetJacFn(st->cv, cv_jac) != CV_SUCCESS)
         goto fail;
-    CVodeSetMaxNumSteps(st->cv, 1000000);
+    CVodeSetMaxNumSteps(st->cv, GB_IMPLICIT_MAX_STEPS);
     return st;
 fail:
     gb_error_set(GB_ESOLVER, "cannot set up CVODE%s%s", st->cv_msg[0] ? ": " : "", st->cv_msg);
@@ -303,10 +307,11 @@ int gb_stepper_advance(gb_stepper *st, double t_out, double y[GB_NSTATE])
     if (st->opt.integrator == GB_INTEGRATOR_RADAU5) {
         gb_radau5 *r = &st->rad;
         for (long k = 0; r->t < t_out; k++) {
-            if (k >= GB_STEPPER_MAX_STEPS)
-                return gb_error_set(GB_ESOLVER, "radau5 took more than %.0e steps between two "
-                                    "output times (t = %g s): loosen simulation.rtol / "
-                                    "simulation.atol", (double)GB_STEPPER_MAX_STEPS, r->t);
+            if (k >= GB_IMPLICIT_MAX_STEPS)
+                return gb_error_set(GB_ECONFIG, "radau5 took more than %ld steps between two "
+                                    "output times (t = %g s) with simulation.rtol = %g and "
+                                    "simulation.atol = %g: loosen them", (long)GB_IMPLICIT_MAX_STEPS,
+                                    r->t, st->opt.rtol, st->opt.atol);
             double limit = gb_model_next_pitch_node(st->m, r->t, st->ref[3] + r->y[3]);
             int rc = gb_radau5_step(r, limit);
             if (rc != GB_OK)
@@ -323,6 +328,11 @@ int gb_stepper_advance(gb_stepper *st, double t_out, double y[GB_NSTATE])
     if (t_out > st->t) {
         sunrealtype tret;
         int flag = CVode(st->cv, t_out, st->nz, &tret, CV_NORMAL);
+        if (flag == CV_TOO_MUCH_WORK)
+            return gb_error_set(GB_ECONFIG, "cvode took more than %ld steps between two output "
+                                "times (t = %g s) with simulation.rtol = %g and simulation.atol = "
+                                "%g: loosen them", (long)GB_IMPLICIT_MAX_STEPS, (double)tret,
+                                st->opt.rtol, st->opt.atol);
         if (flag < 0) {
             char *name = CVodeGetReturnFlagName(flag); /* malloc'd by SUNDIALS */
             int rc = gb_error_set(GB_ESOLVER, "CVODE failed at t = %g s: %s (%s)", tret,

@@ -25,19 +25,23 @@ void gb_tolerances_init(gb_tolerances *tol)
     tol->trend_agreement_min = 0.5;
     tol->normalized_difference_max = 0.4;
     tol->te_magnitude_ratio_max = 2.0;
+    tol->torque_deviation_max = 0.05;
+    tol->torque_deviation_floor_Nm = 0.2;
 }
 
 /* the tolerance keys, in gb_tolerances field order */
-#define N_TOL 7
+#define N_TOL 9
 static const char *const tol_keys[N_TOL] = {
     "te_correlation_min", "te_nrmse_max", "channel_correlation_min", "channel_nrmse_max",
-    "trend_agreement_min", "normalized_difference_max", "te_magnitude_ratio_max"};
+    "trend_agreement_min", "normalized_difference_max", "te_magnitude_ratio_max",
+    "torque_deviation_max", "torque_deviation_floor_Nm"};
 
 static double *tol_field(gb_tolerances *t, size_t i)
 {
     double *f[N_TOL] = {&t->te_correlation_min, &t->te_nrmse_max, &t->channel_correlation_min,
                         &t->channel_nrmse_max, &t->trend_agreement_min,
-                        &t->normalized_difference_max, &t->te_magnitude_ratio_max};
+                        &t->normalized_difference_max, &t->te_magnitude_ratio_max,
+                        &t->torque_deviation_max, &t->torque_deviation_floor_Nm};
     return f[i];
 }
 
@@ -482,10 +486,11 @@ static int tolerance_key(parse_ctx *p, const char *name, const char *v)
             *tol_field(&c->tol, i) = NAN;
             return 1;
         }
-        /* correlations live in [-1, 1], the agreement in [0, 1], a ratio of magnitudes
-         * is >= 1, the others are non-negative */
+        /* correlations live in [-1, 1], the agreement and the torque fraction in [0, 1],
+         * a ratio of magnitudes is >= 1, the others are non-negative */
         int is_corr = (i == 0 || i == 2);
-        double lo = is_corr ? -1.0 : (i == 6 ? 1.0 : 0.0), hi = is_corr ? 1.0 : (i == 4 ? 1.0 : 1e6);
+        double lo = is_corr ? -1.0 : (i == 6 ? 1.0 : 0.0);
+        double hi = is_corr ? 1.0 : (i == 4 || i == 7 ? 1.0 : 1e6);
         if (!parse_number(v, &d) || d < lo || d > hi)
             return fail_at(p, p->line, GB_ECONFIG, "%s: '%s' is not 'none' or a number in [%g, %g]",
                            name, v, lo, hi);
@@ -497,7 +502,8 @@ static int tolerance_key(parse_ctx *p, const char *name, const char *v)
     return fail_at(p, p->line, GB_ECONFIG,
                    "unknown tolerance '%s'%s (known: te_correlation_min, te_nrmse_max, "
                    "channel_correlation_min, channel_nrmse_max, trend_agreement_min, "
-                   "normalized_difference_max, te_magnitude_ratio_max)", name, hint);
+                   "normalized_difference_max, te_magnitude_ratio_max, torque_deviation_max, "
+                   "torque_deviation_floor_Nm)", name, hint);
 }
 
 static int pair_key(parse_ctx *p, const char *name, const char *v)

@@ -376,6 +376,32 @@ static void summary_section(page *pg)
         keep(pg, gb_report_table_end(pg->r));
     }
 
+    /* a test whose recording says it was made at another torque fails: both numbers */
+    size_t n_torque_failed = 0;
+    for (size_t i = 0; i < v->n_tests; i++)
+        n_torque_failed += v->tests[i].torque_pass == 0;
+    if (n_torque_failed > 0 && pg->rc == GB_OK) {
+        static const char *const hs[] = {"Test", "Declared torque (N m)", "Recorded torque (N m)",
+                                         "Deviation (N m)", "Verdict"};
+        keep(pg, gb_report_table_begin(pg->r, "summary-torque", "Tests whose bench recording was "
+                                       "made at another torque (its /meta torque_Nm, beyond the "
+                                       "campaign's torque tolerance): the model was run at the "
+                                       "declared torque", hs, 5));
+        for (size_t i = 0; i < v->n_tests && pg->rc == GB_OK; i++) {
+            const gb_test_result *t = &v->tests[i];
+            if (t->torque_pass != 0)
+                continue;
+            char d[32], m[32], dev[32];
+            fmt(t->test->gear_torque_Nm, 6, d, sizeof d);
+            fmt(t->recorded_torque_Nm, 6, m, sizeof m);
+            snprintf(dev, sizeof dev, "%+.3g", t->recorded_torque_Nm - t->test->gear_torque_Nm);
+            const char *cells[5] = {t->test->name, d, m, dev, t->torque_note};
+            const char *cls[5] = {NULL, "num", "num", "fail", "fail"};
+            keep(pg, gb_report_table_row(pg->r, cells, cls));
+        }
+        keep(pg, gb_report_table_end(pg->r));
+    }
+
     /* check 2 per series and pair */
     static const char *const h2[] = {"Series", "Bench channel", "Model channel", "Points",
                                      "Trend agreement", "Largest normalised difference",

@@ -60,7 +60,8 @@ static int write_tests(const gb_validation *v, const char *dir)
     fputs("test,worm_speed_rpm,gear_torque_Nm,pass,exp_mean_rpm,num_mean_rpm,exp_revolutions,"
           "num_revolutions,exp_worm_missing_pulses,exp_worm_extra_pulses,exp_gear_missing_pulses,"
           "exp_gear_extra_pulses,te_correlation,te_nrmse,te_shift_deg,te_correlation_pass,"
-          "te_nrmse_pass,te_magnitude_ratio,te_magnitude_pass,te_index_exp_m,te_index_num_m,speed_pass", f);
+          "te_nrmse_pass,te_magnitude_ratio,te_magnitude_pass,te_index_exp_m,te_index_num_m,speed_pass,"
+          "recorded_torque_Nm,torque_pass", f);
     for (size_t k = 0; k < c->n_pairs; k++) {
         const char *b = c->pairs[k].bench;
         fprintf(f, ",%s_index_exp,%s_index_num,%s_correlation,%s_nrmse,%s_shift_deg,%s_shape_pass", b,
@@ -89,6 +90,8 @@ static int write_tests(const gb_validation *v, const char *dir)
         num(f, t->exp.te_index);
         num(f, t->num.te_index);
         pass(f, t->speed_pass);
+        num(f, t->recorded_torque_Nm);
+        pass(f, t->torque_pass);
         for (size_t k = 0; k < c->n_pairs; k++) {
             const gb_pair_result *p = &t->pairs[k];
             num(f, p->index_exp);

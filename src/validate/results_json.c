@@ -171,6 +171,15 @@ static json_t *test_json(jb *b, const gb_validation *v, const gb_test_result *t,
     if (!t->speed_pass)
         set(b, sp, "message", jstr(t->speed_note));
     set(b, o, "speed_check", sp);
+    json_t *tc = json_object();
+    set(b, tc, "declared_Nm", jnum(t->test->gear_torque_Nm));
+    set(b, tc, "recorded_Nm", jnum(t->recorded_torque_Nm));
+    set(b, tc, "deviation_Nm", jnum(t->recorded_torque_Nm - t->test->gear_torque_Nm));
+    set(b, tc, "tolerance_Nm", jnum(t->torque_tolerance_Nm));
+    set(b, tc, "pass", jpass(t->torque_pass));
+    if (t->torque_pass == 0)
+        set(b, tc, "message", jstr(t->torque_note));
+    set(b, o, "torque_check", tc);
     json_t *c1 = json_object(), *te = json_object();
     set(b, te, "correlation", jnum(t->te.correlation));
     set(b, te, "nrmse", jnum(t->te.nrmse));
@@ -324,6 +333,8 @@ json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_ve
     set(&b, tol, "trend_agreement_min", jnum(t->trend_agreement_min));
     set(&b, tol, "normalized_difference_max", jnum(t->normalized_difference_max));
     set(&b, tol, "te_magnitude_ratio_max", jnum(t->te_magnitude_ratio_max));
+    set(&b, tol, "torque_deviation_max", jnum(t->torque_deviation_max));
+    set(&b, tol, "torque_deviation_floor_Nm", jnum(t->torque_deviation_floor_Nm));
     set(&b, doc, "tolerances", tol);
 
     json_t *te = json_object();

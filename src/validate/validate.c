@@ -288,6 +288,39 @@ static void test_result_free(gb_test_result *t)
     memset(t, 0, sizeof *t);
 }
 
+/* The declared gear_torque_Nm against the bench recording's /meta torque_Nm (written by
+ * gearbench synth and simulate, and by a bench that logs its torque transducer's mean):
+ * within max(torque_deviation_max * |declared|, torque_deviation_floor_Nm). */
+static void torque_check(const gb_campaign *c, const gb_campaign_test *t, const gb_recording *bench,
+                         gb_test_result *tr)
+{
+    const gb_tolerances *tol = &c->tol;
+    double rec = NAN;
+    tr->torque_note[0] = '\0';
+    if (gb_recording_get_meta_number(bench, "torque_Nm", &rec) != GB_OK || !isfinite(rec))
+        rec = NAN;
+    gb_error_clear();
+    tr->recorded_torque_Nm = rec;
+    double frac = tol->torque_deviation_max, floor_Nm = tol->torque_deviation_floor_Nm;
+    double tq = NAN;
+    if (!isnan(frac))
+        tq = frac * fabs(t->gear_torque_Nm);
+    if (!isnan(floor_Nm))
+        tq = isnan(tq) ? floor_Nm : fmax(tq, floor_Nm);
+    tr->torque_tolerance_Nm = tq;
+    if (isnan(rec) || isnan(tq)) {
+        tr->torque_pass = -1;
+        return;
+    }
+    double dev = rec - t->gear_torque_Nm;
+    tr->torque_pass = fabs(dev) <= tq;
+    if (!tr->torque_pass)
+        snprintf(tr->torque_note, sizeof tr->torque_note,
+                 "declared gear_torque_Nm = %g (%s:%d) but the recording's /meta torque_Nm is %g "
+                 "(%+.3g N m, more than %.3g N m): correct gear_torque_Nm or the recording",
+                 t->gear_torque_Nm, c->path, t->torque_line, rec, dev, tq);
+}
+
 /* One test: bench, simulation, model, check 1. Returns a code; the message is this
  * thread's. */
 static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
@@ -310,6 +343,8 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
             return missing_channel(c, t, ss);
         return gb_error_prefix("%s:%d: test '%s': ", c->path, t->recording_line, t->name);
     }
+    /* the declared torque against the one the recording says it was made at */
+    torque_check(c, t, bench, tr);
     proc_setup bs = ss->bench;
     bs.from_s = t->from_s;
     bs.to_s = t->to_s;
@@ -378,8 +413,8 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
     tr->te_magnitude_ratio = rn > 0.0 ? re / rn : NAN;
     double worse = tr->te_magnitude_ratio >= 1.0 ? tr->te_magnitude_ratio : 1.0 / tr->te_magnitude_ratio;
     tr->te_magnitude_pass = gb_validate_judge_max(worse, c->tol.te_magnitude_ratio_max);
-    tr->pass = tr->speed_pass && tr->te_correlation_pass != 0 && tr->te_nrmse_pass != 0 &&
-               tr->te_magnitude_pass != 0;
+    tr->pass = tr->speed_pass && tr->torque_pass != 0 && tr->te_correlation_pass != 0 &&
+               tr->te_nrmse_pass != 0 && tr->te_magnitude_pass != 0;
     for (size_t k = 0; k < np; k++) {
         gb_pair_result *pr = &tr->pairs[k];
         const gb_chain_channel *ce = &tr->exp.chain->channels[k], *cn = &tr->num.chain->channels[k];
@@ -685,6 +720,7 @@ void gb_validate_count_checks(gb_validation *v)
         COUNT(t->te_nrmse_pass);
         COUNT(t->te_magnitude_pass);
         COUNT(t->speed_pass);
+        COUNT(t->torque_pass);
         for (size_t k = 0; k < v->campaign->n_pairs; k++) {
             const gb_pair_result *pr = &t->pairs[k];
             int a = gb_validate_judge_min(pr->shape.correlation, v->campaign->tol.channel_correlation_min);

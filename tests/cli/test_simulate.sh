@@ -94,12 +94,23 @@ stderr_has "(rk4,"
 expect 0 "radau5" -- "$G" simulate --integrator radau5 --duration 0.02 -o radau5.h5
 stderr_has "(radau5,"
 # a step so small that it would overflow the step count (0 steps and static forces
-# before) or run for hours: refused naming the setting, nothing written
+# before) or run for hours: refused by its range, naming the setting, nothing written
 for h in 1e-30 1e-12; do
     expect 78 "rk4 step $h" -- "$G" simulate --integrator rk4 --set simulation.step_s=$h --set damping.beta_s=1e-5 --duration 0.01 -o tiny.h5
-    stderr_has "simulation.step_s = $h s would take"
+    stderr_has "simulation.step_s = $h s is outside [1e-09, 0.01] s"
     [ -e tiny.h5 ] && fail "tiny.h5 written after a refusal"
 done
+# within the range but 1e9 steps per output interval: the step cap names the setting
+expect 78 "rk4 step cap" -- "$G" simulate --integrator rk4 --set simulation.step_s=1e-9 --set damping.beta_s=1e-5 \
+    --set simulation.sample_rate_Hz=1 --set simulation.settle_s=0 --duration 2 -o tiny.h5
+stderr_has "simulation.step_s = 1e-09 s would take 1e+09 rk4 steps"
+[ -e tiny.h5 ] && fail "tiny.h5 written after a refusal"
+# the implicit integrators' cap names their tolerances (radau5; cvode takes 18 s to reach it)
+expect 78 "radau5 step cap" -- "$G" simulate --integrator radau5 --set simulation.rtol=1e-12 --set simulation.atol=1e-20 \
+    --set stiffness.mesh_constant_N_per_m=2e8 --set simulation.sample_rate_Hz=1 --set simulation.settle_s=0 --duration 2 -o tiny.h5
+stderr_has "radau5 took more than 1000000 steps between two output times"
+stderr_has "with simulation.rtol = 1e-12 and simulation.atol = 1e-20: loosen them"
+[ -e tiny.h5 ] && fail "tiny.h5 written after a refusal"
 
 # --- bad input
 printf '[inertia]\nworm_mass_kg = heavy\n' > bad.ini
@@ -110,7 +121,7 @@ stderr_has "bad.ini:2: inertia.worm_mass_kg: 'heavy' is not a number"
 expect 78 "unknown --set key" -- "$G" simulate --set gearbox.colour=red -o x.h5
 stderr_has "unknown parameter 'gearbox.colour'"
 expect 78 "negative mass" -- "$G" simulate --set inertia.worm_mass_kg=-0.8 -o x.h5
-stderr_has "inertia.worm_mass_kg must be positive"
+stderr_has "inertia.worm_mass_kg = -0.8 kg is outside [0.001, 10000] kg"
 expect 66 "missing mesh surface" -- "$G" simulate --set stiffness.mesh_surface=/nonexistent/k.csv -o x.h5
 expect 64 "no output" -- "$G" simulate
 expect 64 "bad --speed-rpm" -- "$G" simulate --speed-rpm fast -o x.h5
