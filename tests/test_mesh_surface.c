@@ -523,6 +523,19 @@ static void bad_files_are_refused(void **state)
           "missing grid point (pitch_fraction 0.5, delta_m 1.9999999999999999e-07)" },
         { "missing point (uneven grid)", "@0,1e-7,1e8\n0.5,2e-7,2e8\n",
           "missing grid point (pitch_fraction 0, delta_m 1.9999999999999999e-07)" },
+        /* grids that cannot describe the mesh over a pitch */
+        { "one pitch position (a file cut after it)", "@0,1e-7,1e8\n0,2e-7,2e8\n",
+          "1 pitch position (p = 0): at least 2 are needed" },
+        { "a third of the pitch (cut)", "@0,1e-7,1e8\n0,2e-7,2e8\n0.1,1e-7,1e8\n0.1,2e-7,2e8\n"
+          "0.2,1e-7,1e8\n0.2,2e-7,2e8\n0.3,1e-7,1e8\n0.3,2e-7,2e8\n",
+          "the pitch positions stop at p = 0.3: the gap to the next pitch (p = 0 + 1) is 0.7 of "
+          "the pitch, 7.0 times the largest gap between positions (0.1)" },
+        { "near-duplicate pitch", "@0,1e-7,1e8\n0,2e-7,2e8\n1e-7,1e-7,1e8\n1e-7,2e-7,2e8\n"
+          "0.5,1e-7,1e8\n0.5,2e-7,2e8\n", "pitch positions 0 and 9.9999999999999995e-08 are 1e-07 of a pitch apart" },
+        { "one compression", "@0,1e-7,1e8\n0.5,1e-7,2e8\n",
+          "one compression (delta_m 1e-07) per pitch position: at least 2 are needed" },
+        { "near-duplicate compression", "@0,1e-7,1e8\n0,1.00000000000001e-7,2e8\n0.5,1e-7,1e8\n"
+          "0.5,1.00000000000001e-7,2e8\n", "differ by less than 1e-9 of their value" },
     };
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
         const char *text = cases[c].text;
@@ -542,6 +555,18 @@ static void bad_files_are_refused(void **state)
             fail_msg("case '%s': message '%s' lacks '%s'", cases[c].name, gb_error_message(), cases[c].needle);
         assert_non_null(strstr(gb_error_message(), "bad.csv"));
     }
+    /* a line longer than any surface row, generated (a 1 GB line or /dev/zero is refused
+     * after 65536 bytes, in bounded memory) */
+    FILE *lf = fopen(gb_test_path(dir, "long.csv"), "wb");
+    assert_non_null(lf);
+    fputs(hdr, lf);
+    for (int i = 0; i < 100000; i++)
+        fputc(' ', lf);
+    fputs("0,1e-7,1e8\n", lf);
+    fclose(lf);
+    assert_null(gb_mesh_surface_load(gb_test_path(dir, "long.csv")));
+    assert_int_equal(gb_error_code(), GB_EDATA);
+    assert_non_null(strstr(gb_error_message(), "long.csv' line 2: longer than 65536 bytes"));
     /* a NUL byte: not a text file */
     FILE *f = fopen(gb_test_path(dir, "bin.csv"), "wb");
     assert_non_null(f);

@@ -500,6 +500,60 @@ static void bad_files_are_refused(void **state)
     free(dir);
 }
 
+/* Grids that cannot describe the mesh over a pitch: a file cut after its first position
+ * or part way through the pitch (each reads as a rectangular grid, and gave a surface
+ * flat in pitch or one that stretched a third of a pitch over the whole), positions
+ * written twice with different rounding, and lines no FE file has. */
+static void degenerate_grids_are_refused(void **state)
+{
+    (void)state;
+    char *dir = gb_test_tmpdir();
+    gb_fe_geometry g = paper_geometry();
+    const char *path = gb_test_path(dir, "cut.csv");
+    double ps[12];
+    for (int i = 0; i < 12; i++)
+        ps[i] = i / 12.0;
+    write_fe(path, &g, ps, 12, TABLE5, 7, xr_wave);
+    gb_mesh_surface *s = gb_mesh_surface_from_fe(path, &g, 24, 5);
+    assert_non_null(s);   /* the whole pitch */
+    gb_mesh_surface_destroy(s);
+
+    write_fe(path, &g, ps, 1, TABLE5, 7, xr_wave);
+    expect_edata(path, &g, "1 pitch position (p = 0): at least 2 are needed to describe the mesh over a pitch");
+    write_fe(path, &g, ps, 6, TABLE5, 7, xr_wave);
+    expect_edata(path, &g, "the pitch positions stop at p = 0.416667: the gap to the next pitch "
+                           "(p = 0 + 1) is 0.583 of the pitch, 7.0 times the largest gap between "
+                           "positions (0.0833); the grid does not cover a pitch");
+    write_fe(path, &g, ps, 11, TABLE5, 7, xr_wave);
+    expect_edata(path, &g, "the pitch positions stop at p = 0.833333");
+    gb_fe_point *pt = NULL;
+    size_t n;
+    assert_int_equal(gb_fe_read(path, &g, &pt, &n, NULL, NULL), GB_EDATA);   /* the reader too */
+    /* p = 1 is p = 0: {0.5, 1} is {0, 0.5}, a whole pitch; {1} alone is one position */
+    const double half[2] = { 0.5, 1.0 }, one[1] = { 1.0 };
+    write_fe(path, &g, half, 2, TABLE5, 7, xr_wave);
+    s = gb_mesh_surface_from_fe(path, &g, 8, 4);
+    assert_non_null(s);
+    gb_mesh_surface_destroy(s);
+    write_fe(path, &g, one, 1, TABLE5, 7, xr_wave);
+    expect_edata(path, &g, "1 pitch position (p = 1; p = 1 is p = 0)");
+    /* the same position written twice with different rounding */
+    const double twice[4] = { 0.0, 0.25, 0.25 + 1e-9, 0.5 };
+    write_fe(path, &g, twice, 4, TABLE5, 7, xr_wave);
+    expect_edata(path, &g, "pitch positions 0.25 and 0.25000000100000003 are 1e-09 of a pitch apart");
+    /* a line longer than any FE row (65536 bytes), generated: refused, not grown */
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs("pitch_fraction,torque_Nm,xw,yw,zw,uthw,xg,yg,zg,uthg\n0", f);
+    for (int i = 0; i < 70000; i++)
+        fputc('0', f);
+    fputs(",2,0,0,0,0,0,0,0,0\n", f);
+    fclose(f);
+    expect_edata(path, &g, "line 2: longer than 65536 bytes (not a mesh stiffness file?)");
+    gb_test_rmtree(dir);
+    free(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -509,6 +563,7 @@ int main(void)
         cmocka_unit_test(converges_between_positions),
         cmocka_unit_test(position_one_is_position_zero),
         cmocka_unit_test(bad_files_are_refused),
+        cmocka_unit_test(degenerate_grids_are_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
