@@ -135,9 +135,11 @@ endif()
 if(CMAKE_C_COMPILER_ID STREQUAL "Clang" AND GB_FUZZ)
   # libFuzzer needs coverage from the library, not only from the harness.
   target_compile_options(gearbench PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+  add_custom_target(fuzzers)   # the harnesses only: `make test`'s fuzz tier builds this
   foreach(src ${GB_FUZZERS})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
+    add_dependencies(fuzzers ${name})
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_include_directories(${name} PRIVATE ${HDF5_INCLUDE_DIRS} src)

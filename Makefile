@@ -3,6 +3,9 @@
 # validates the shipped campaign into out/demo/.
 BUILD    ?= build
 ASAN     ?= build-asan
+FUZZ     ?= build-fuzz
+# seconds per libFuzzer harness in the fuzz tier of `make test` (docs/fuzzing.md)
+FUZZ_SECONDS ?= 4
 JOBS     ?= $(shell nproc)
 GEARBENCH = $(BUILD)/gearbench
 
@@ -10,9 +13,10 @@ GEARBENCH = $(BUILD)/gearbench
 DEB_PACKAGES = build-essential cmake pkg-config libfftw3-dev libsndfile1-dev libhdf5-dev \
                libcmocka-dev libgsl-dev libdeflate-dev libsundials-dev liblapacke-dev liblapack-dev \
                libjansson-dev libinih-dev libmatio-dev zlib1g-dev python3 python3-numpy python3-scipy python3-h5py \
-               chromium fonts-dejavu-core fonts-liberation
+               chromium fonts-dejavu-core fonts-liberation \
+               clang libclang-rt-14-dev time
 
-.PHONY: all deps build test test-asan demo bench clean
+.PHONY: all deps build test test-fuzz test-asan demo bench clean
 all: build
 
 deps:
@@ -33,6 +37,14 @@ build: deps $(BUILD)/CMakeCache.txt
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+	$(MAKE) test-fuzz
+
+# The bounded fuzz tier: every harness of fuzz/ built with clang and libFuzzer, run
+# FUZZ_SECONDS from its seeds and crash files; a crash fails (docs/fuzzing.md).
+test-fuzz: deps
+	cmake -S . -B $(FUZZ) -DCMAKE_C_COMPILER=clang -DGB_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
+	cmake --build $(FUZZ) -j $(JOBS) --target fuzzers
+	fuzz/run_tier.sh $(FUZZ) $(FUZZ_SECONDS)
 
 # The same tests built with AddressSanitizer and UBSan (the second CI tier).
 test-asan: deps
@@ -48,4 +60,4 @@ bench: build
 	@for b in $(BUILD)/bench_*; do echo "== $$b"; $$b || exit 1; done
 
 clean:
-	rm -rf $(BUILD) $(ASAN) out
+	rm -rf $(BUILD) $(ASAN) $(FUZZ) out
