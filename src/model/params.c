@@ -104,7 +104,7 @@ static const key_def keys[] = {
     {"simulation", "step_s", "simulation.step_s", T_DOUBLE, OFF(step_s), 1,
      1e-9, 1e-2, "s", "the rk4 step: below 1 ns is rounding, above 10 ms misses every mesh period"},
     {"simulation", "rtol", "simulation.rtol", T_DOUBLE, OFF(rtol), 1,
-     1e-12, 0.1, "", "a relative tolerance between a few ulp and 10 %"},
+     1e-12, 0.1, "", "below 1e-12 the rounding of doubles dominates, above 10 % nothing is resolved"},
     {"simulation", "atol", "simulation.atol", T_DOUBLE, OFF(atol), 1,
      1e-20, 1e-3, "m or rad", "an absolute tolerance on vibrations of nm and urad"},
     {"simulation", "duration_s", "simulation.duration_s", T_DOUBLE, OFF(duration_s), 1,
