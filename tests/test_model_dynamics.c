@@ -596,7 +596,9 @@ static void motor_speed_ripple_drives_the_worm(void **state)
     assert_int_equal(gb_params_set(&p, "operation.speed_ripple_order=1"), GB_OK);
     assert_int_equal(gb_params_validate(&p), GB_ECONFIG); /* both */
     assert_int_equal(gb_params_set(&p, "operation.speed_ripple_order=0"), GB_OK);
-    assert_int_equal(gb_params_set(&p, "operation.speed_ripple_pct=60"), GB_OK);
+    /* beyond its range [0, 50] %: refused when read, and by the validation */
+    assert_int_equal(gb_params_set(&p, "operation.speed_ripple_pct=60"), GB_ECONFIG);
+    p.speed_ripple_fraction = 0.6;
     assert_int_equal(gb_params_validate(&p), GB_ECONFIG);
 }
 

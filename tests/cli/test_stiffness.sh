@@ -106,7 +106,7 @@ expect 66 "missing surface file" -- "$G" stiffness --surface nonexistent.csv
 expect 66 "missing parameter file" -- "$G" stiffness "$FE" --params nonexistent.ini -o existing.csv
 printf '[gearbox]\nworm_radius_mm = -3\n' > bad.ini
 expect 78 "bad parameter file" -- "$G" stiffness "$FE" --params bad.ini -o existing.csv
-stderr_has "gearbox.worm_radius_mm = -3 is not positive"
+stderr_has "bad.ini:2: gearbox.worm_radius_mm = -3 mm is outside [1, 1000] mm"
 printf '[gearbox]\nworm_radius = 16\n' > bad-key.ini
 expect 78 "unknown key in the parameter file" -- "$G" stiffness "$FE" --params bad-key.ini -o existing.csv
 expect 73 "output folder missing" -- "$G" stiffness "$FE" -o no/such/dir/s.csv

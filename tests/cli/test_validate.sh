@@ -57,7 +57,7 @@ stdout_has "te_magnitude_ratio_max"
 # --- the good campaign
 expect 0 "validate a sim-as-bench campaign" -- "$G" validate good.ini -o res
 stdout_has "campaign 'cli test' (good.ini): 3 tests, 6 pairs -> res"
-stdout_has "result: PASS (36 checks)"
+stdout_has "result: PASS (39 checks)"   # with the speed and torque check of each test
 stdout_has "index_rises_with_speed   holds / holds"
 stdout_has "y_largest                holds / holds"
 stdout_has "friction_x_not_z         cannot tell / holds"
@@ -69,10 +69,12 @@ no_output res.tmp
 import json, math
 d = json.load(open('res/results.json'))
 assert d['schema_version'] == 1
-assert d['summary'] == {'pass': True, 'checks': 36, 'failed': 0, 'tests': 3, 'tests_failed': 0, 'series': 2}, d['summary']
+assert d['summary'] == {'pass': True, 'checks': 39, 'failed': 0, 'tests': 3, 'tests_failed': 0, 'series': 2}, d['summary']
 names = [t['name'] for t in d['tests']]
 assert names == ['2100rpm_4Nm', '2400rpm_4Nm', '2400rpm_12Nm'], names
 for t in d['tests']:
+    tc = t['torque_check']   # the simulated bench's /meta torque_Nm is the declared torque
+    assert tc['recorded_Nm'] == t['gear_torque_Nm'] and tc['pass'] is True, tc
     te = t['check1']['te']
     assert te['correlation'] > 0.999 and te['nrmse'] < 0.02, te
     assert abs(te['magnitude_ratio'] - 1) < 0.02, te
@@ -143,8 +145,8 @@ EOF
 campaign strict.ini
 sed -i 's/^\[pairs\]/[tolerances]\nte_correlation_min = 1\n[pairs]/' strict.ini
 expect 1 "a check that fails its tolerance" -- "$G" validate strict.ini -o strict
-stderr_has "3 of 36 checks failed their tolerances (see 'strict/report.html')"
-stdout_has "result: FAIL (3 of 36 checks outside their tolerances)"
+stderr_has "3 of 39 checks failed their tolerances (see 'strict/report.html')"
+stdout_has "result: FAIL (3 of 39 checks outside their tolerances)"
 for f in results.json report.html tests.csv check2.csv trends.csv te_tsa.csv; do
     [ -s "strict/$f" ] || fail "strict/$f missing after a failed check"
 done
