@@ -6,7 +6,8 @@
 # at a pitch boundary (exit 65), and unbounded text: /dev/zero and a generated 1 MB
 # single line as the parameter file, the campaign and the mesh files, and an endless
 # stream of valid mesh rows from a pipe, each refused with a clear message in bounded
-# memory (peak RSS < 100 MB) and bounded time (timeout 60 s).
+# memory (peak RSS < 300 MB: 75 MB in Release, 185 MB under ASan, where an unbounded
+# reader would grow until the timeout) and bounded time (timeout 60 s).
 source "$(dirname "$0")/lib.sh"
 SRC="${GB_SOURCE_DIR:-$(cd "$HERE/../.." && pwd)}"
 FE="$SRC/datasets/fe-displacements-estimate.csv"
@@ -22,8 +23,8 @@ bounded() {   # bounded CODE DESCRIPTION -- command...
         fail "$what: exit $rc, expected $want; stderr: $(cat err)"
         return 1
     fi
-    if [ -z "$kb" ] || [ "$kb" -gt 102400 ]; then
-        fail "$what: peak RSS ${kb:-?} KB (more than 100 MB)"
+    if [ -z "$kb" ] || [ "$kb" -gt 307200 ]; then
+        fail "$what: peak RSS ${kb:-?} KB (more than 300 MB)"
         return 1
     fi
     pass "$what (exit $rc, peak RSS $kb KB)"
