@@ -699,7 +699,7 @@ static void test_declared_torque_checked(void **state)
         snprintf(out, sizeof out, "%s/torque_out%d", tmp, k);
         gb_validate_options opt;
         gb_validate_options_init(&opt);
-        opt.write_report = 0;
+        opt.write_report = k == 0;
         gb_validation *v = NULL;
         int rc = gb_validate_to_dir(c, out, &opt, &v);
         assert_non_null(v);
@@ -753,6 +753,16 @@ static void test_declared_torque_checked(void **state)
         assert_non_null(fgets(line, sizeof line, f));
         assert_non_null(strstr(line, ",speed_pass,recorded_torque_Nm,torque_pass,"));
         fclose(f);
+        /* the report lists the two tests with both numbers */
+        snprintf(csv, sizeof csv, "%s/report.html", out);
+        f = fopen(csv, "r");
+        assert_non_null(f);
+        static char html[1 << 22];
+        size_t got = fread(html, 1, sizeof html - 1, f);
+        html[got] = '\0';
+        fclose(f);
+        assert_non_null(strstr(html, "Tests whose bench recording was made at another torque"));
+        assert_non_null(strstr(html, "the recording&#39;s /meta torque_Nm is 4"));   /* escaped */
         gb_validation_destroy(v);
         gb_campaign_destroy(c);
     }
