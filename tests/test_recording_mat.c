@@ -371,6 +371,42 @@ static void bad_inputs_fail_clearly(void **state)
     assert_int_equal(gb_recording_get(m, "acc", &c), GB_OK);
     assert_true(c.sample_rate == 5000.0);
     gb_recording_destroy(m);
+    /* the rate only in a header struct: read, and said where it came from */
+    m = gb_recording_read(gb_test_path(tmp, "sp_head.mat"), NULL);
+    if (m == NULL)
+        fail_msg("sp_head.mat: %s", gb_error_message());
+    assert_int_equal(gb_recording_get(m, "Data1", &c), GB_OK);
+    assert_true(c.sample_rate == FS);
+    const char *from = NULL;
+    assert_int_equal(gb_recording_get_meta_string(m, "sample_rate_from", &from), GB_OK);
+    assert_string_equal(from, "Head_1.SampFreq = 10240 Hz, Head_1.XInc = 9.765625e-05 s");
+    assert_int_equal(gb_recording_count(m), 1);
+    gb_recording_destroy(m);
+    /* its fields disagree, or two structs hold a rate: refused where a rate is needed */
+    expect_failure(gb_test_path(tmp, "sp_head_bad.mat"), NULL, GB_EDATA,
+                   "the header struct 'Head_1' gives two rates: SampFreq = 10240 Hz, XInc gives 10342.4 Hz; "
+                   "give the rate with --rate HZ");
+    expect_failure(gb_test_path(tmp, "sp_head_two.mat"), NULL, GB_EDATA,
+                   "channel 'Data1' carries no sample rate and the structs 'Head_1' and 'Head_2' both hold "
+                   "a rate field: give the rate with --rate HZ");
+    /* --rate comes first, and a top-level fs before any struct */
+    gb_read_options r2 = { .rate_hz = 2500.0 };
+    const char *heads[] = { "sp_head.mat", "sp_head_bad.mat", "sp_head_two.mat" };
+    for (size_t k = 0; k < 3; k++) {
+        m = gb_recording_read(gb_test_path(tmp, heads[k]), &r2);
+        if (m == NULL)
+            fail_msg("%s with --rate: %s", heads[k], gb_error_message());
+        assert_int_equal(gb_recording_get(m, "Data1", &c), GB_OK);
+        assert_true(c.sample_rate == 2500.0);
+        assert_int_not_equal(gb_recording_get_meta_string(m, "sample_rate_from", &from), GB_OK);
+        gb_error_clear();
+        gb_recording_destroy(m);
+    }
+    m = gb_recording_read(gb_test_path(tmp, "sp_head_top.mat"), NULL);
+    assert_non_null(m);
+    assert_int_equal(gb_recording_get(m, "Data1", &c), GB_OK);
+    assert_true(c.sample_rate == FS);
+    gb_recording_destroy(m);
     /* no numeric vectors: what was found instead */
     expect_failure(gb_test_path(tmp, "sp_novector.mat"), NULL, GB_EDATA,
                    "no numeric vector variable to read as a channel (not channels: c (cell), z (complex))");

@@ -555,6 +555,11 @@ static const char *const RATE_NAMES[] = { "fs", "Fs", "FS", "sample_rate", "samp
                                           "sampling_rate", "SamplingRate", "sample_rate_hz", "rate", NULL };
 static const char *const DT_NAMES[] = { "dt", "Dt", "DT", "increment", "Increment", "x_increment",
                                         "wf_increment", "sample_interval", NULL };
+/* a vendor's header struct (no data field) may hold the rate of the bare vectors beside
+ * it: these names too (penway/Gear0's Head_1 has SampFreq and XInc) */
+static const char *const HEADER_RATE_NAMES[] = { "SampFreq", "SampleFreq", "SamplingFrequency",
+                                                 "SampleFrequency", "sampling_frequency", NULL };
+static const char *const HEADER_DT_NAMES[] = { "XInc", "XIncrement", "xinc", "x_inc", NULL };
 static const char *const TIME_NAMES[] = { "t", "time", "Time", "T", NULL };
 static const char *const DATA_FIELDS[] = { "data", "values", "y", "Data", "Values", "Y", "signal", NULL };
 static const char *const UNIT_NAMES[] = { "unit", "units", "Unit", "Units", NULL };
@@ -1537,6 +1542,82 @@ static int listed_names(mat_reader *r, char ***names, size_t *n_names)
     return GB_OK;
 }
 
+/* The rate of a header struct: a top-level 1x1 struct without a data field (so not a
+ * channel) with a scalar field named as a rate (Hz) or an interval (s). It is used only
+ * when it is the only such struct and its fields agree (within 1e-4: an interval is
+ * often stored rounded); from[] then says which fields gave it. Two candidates:
+ * *n_cand = 2 and their names in from[] (the caller refuses where a rate is needed).
+ * r locked. */
+static int header_struct_rate(mat_reader *r, const unsigned char *used, double *rate, char *from,
+                              size_t from_size, int *n_cand)
+{
+    *rate = 0.0;
+    *n_cand = 0;
+    from[0] = '\0';
+    const char *const *lists[4] = { RATE_NAMES, HEADER_RATE_NAMES, DT_NAMES, HEADER_DT_NAMES };
+    size_t cand = 0;
+    for (size_t i = 0; i < r->n_top; i++) {
+        matvar_t *s = r->top[i];
+        if (used[i] || s->name == NULL || s->name[0] == '\0' || s->class_type != MAT_C_STRUCT ||
+            s->rank != 2 || numel(s) != 1)
+            continue;
+        int has_data = 0, has_rate = 0;
+        for (size_t k = 0; DATA_FIELDS[k] != NULL && !has_data; k++)
+            has_data = field_of(s, DATA_FIELDS[k]) != NULL;
+        for (int l = 0; l < 4 && !has_rate; l++)
+            for (size_t k = 0; lists[l][k] != NULL && !has_rate; k++)
+                has_rate = is_scalar(field_of(s, lists[l][k]));
+        if (has_data || !has_rate)
+            continue;
+        if (*n_cand == 1) {
+            char first[200];
+            snprintf(first, sizeof first, "%s", r->top[cand]->name);
+            snprintf(from, from_size, "'%s' and '%s'", first, s->name);
+            *n_cand = 2;
+            *rate = 0.0;
+            return GB_OK;
+        }
+        *n_cand = 1;
+        cand = i;
+    }
+    if (*n_cand == 0)
+        return GB_OK;
+    matvar_t *s = r->top[cand];
+    int rc = read_top(r, cand);
+    double fs = 0.0;
+    const char *fs_field = NULL;
+    size_t used_chars = 0;
+    for (int l = 0; rc == GB_OK && l < 4; l++) {
+        const int is_dt = l >= 2;
+        for (size_t k = 0; rc == GB_OK && lists[l][k] != NULL; k++) {
+            matvar_t *x = field_of(s, lists[l][k]);
+            double v = 0.0, f = 0.0;
+            if (!is_scalar(x))
+                continue;
+            char what[300];
+            snprintf(what, sizeof what, "%s.%s", s->name, lists[l][k]);
+            if ((rc = scalar_value(r, x, what, &v)) != GB_OK || (rc = check_rate(r, what, v, is_dt, &f)) != GB_OK)
+                break;
+            if (fs_field == NULL) {
+                fs = f;
+                fs_field = lists[l][k];
+            } else if (fabs(f - fs) > 1e-4 * fs) {
+                rc = gb_error_set(GB_EDATA, "'%s': the header struct '%s' gives two rates: %s = %.10g Hz, "
+                                  "%s gives %.10g Hz; give the rate with --rate HZ", r->path, s->name,
+                                  fs_field, fs, lists[l][k], f);
+                break;
+            }
+            int w = snprintf(from + used_chars, from_size - used_chars, "%s%s.%s = %.10g%s",
+                             used_chars ? ", " : "", s->name, lists[l][k], v, is_dt ? " s" : " Hz");
+            if (w > 0 && used_chars + (size_t)w < from_size)
+                used_chars += (size_t)w;
+        }
+    }
+    if (rc == GB_OK)
+        *rate = fs;
+    return rc;
+}
+
 static int find_channels(mat_reader *r, const gb_read_options *opt, found *f)
 {
     int rc = GB_OK;
@@ -1685,6 +1766,13 @@ static int find_channels(mat_reader *r, const gb_read_options *opt, found *f)
             c->stream = streamable;
         }
     }
+    /* no file-wide rate: a vendor's header struct, if it is the only one with a rate
+     * field (an explicit --rate comes first) */
+    char struct_from[400] = "";
+    int struct_cand = 0, struct_used = 0;
+    double struct_rate = 0.0;
+    if (rc == GB_OK && file_rate_from == NULL && !(opt && opt->rate_hz > 0.0))
+        rc = header_struct_rate(r, used, &struct_rate, struct_from, sizeof struct_from, &struct_cand);
     /* each channel's own rate, unit, ppr: NAME_fs/_dt, NAME_unit, NAME_ppr (for a
      * split matrix, its variable's name) */
     for (size_t i = 0; rc == GB_OK && i < f->n; i++) {
@@ -1718,19 +1806,29 @@ static int find_channels(mat_reader *r, const gb_read_options *opt, found *f)
         }
         if (rc == GB_OK && c->info.sample_rate == 0.0) {
             /* a time vector is the time base of the channels of its own length only */
-            if (file_rate_from != NULL && (time_len == 0 || time_len == c->info.length))
+            if (file_rate_from != NULL && (time_len == 0 || time_len == c->info.length)) {
                 c->info.sample_rate = file_rate;
-            else if (gb_io_selected(opt, c->name) && file_rate_from != NULL && !(opt && opt->rate_hz > 0.0))
+            } else if (file_rate_from == NULL && struct_cand == 1) {
+                c->info.sample_rate = struct_rate;
+                struct_used = 1;
+            } else if (file_rate_from == NULL && struct_cand == 2 && gb_io_selected(opt, c->name)) {
+                rc = gb_error_set(GB_EDATA, "'%s': channel '%s' carries no sample rate and the structs %s "
+                                  "both hold a rate field: give the rate with --rate HZ", r->path, c->name,
+                                  struct_from);
+            } else if (gb_io_selected(opt, c->name) && file_rate_from != NULL && !(opt && opt->rate_hz > 0.0))
                 rc = gb_error_set(GB_EDATA, "'%s': channel '%s' has %zu samples but the time vector '%s' "
                                   "%zu: it is not that channel's time base; give the rate with --rate HZ",
                                   r->path, c->name, c->info.length, file_rate_from, (size_t)time_len);
-            else if (gb_io_selected(opt, c->name))
+            else if (rc == GB_OK && c->info.sample_rate == 0.0 && gb_io_selected(opt, c->name))
                 rc = gb_io_rate_required(opt, r->path, c->name, &c->info.sample_rate);
         }
         if (rc == GB_OK && c->unit == NULL && (c->unit = strdup("")) == NULL)
             rc = gb_error_set(GB_ENOMEM, "out of memory");
         c->info.unit = c->unit;
     }
+    /* where that rate came from, for `info` and the JSON's meta */
+    if (rc == GB_OK && struct_used)
+        rc = add_meta(r, "sample_rate_from", 0, 0.0, struct_from);
     /* two variables giving one channel name (a split matrix next to a NAME_1, a
      * repeated variable) make the file ambiguous */
     for (size_t i = 0; rc == GB_OK && i < f->n; i++)

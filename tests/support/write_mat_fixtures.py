@@ -143,6 +143,13 @@ def main():
                                          "notes": {"c": np.array([["x", np.arange(2.0)]], dtype=object)}},
                 do_compression=True)
     sio.savemat(out + "/sp_norate.mat", {"acc": acc})
+    # the rate only in a vendor's header struct (penway/Gear0's layout: Head_1 with
+    # SampFreq and XInc beside a bare Data1), agreeing, disagreeing, or two such structs
+    head = {"SampFreq": fs, "XInc": 1.0 / fs, "Points": float(n), "Name": "ch16"}
+    sio.savemat(out + "/sp_head.mat", {"Data1": acc, "Head_1": head, "Count": 1.0})
+    sio.savemat(out + "/sp_head_bad.mat", {"Data1": acc, "Head_1": dict(head, XInc=1.0 / (1.01 * fs))})
+    sio.savemat(out + "/sp_head_two.mat", {"Data1": acc, "Head_1": head, "Head_2": {"fs": 2.0 * fs}})
+    sio.savemat(out + "/sp_head_top.mat", {"Data1": acc, "Head_1": {"SampFreq": 2.0 * fs}, "fs": fs})
     cell = np.empty((1, 2), dtype=object)
     cell[0, 0] = "a"
     cell[0, 1] = np.arange(3.0)
