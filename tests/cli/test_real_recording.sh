@@ -129,14 +129,16 @@ assert x["name"] == "Data1" and x["samples"] == 282624 and x["rate"] == 25600, x
 assert abs(x["rms"] - 2.95918) < 1e-5, x
 assert any("more than once" in n for n in b["notes"]), b["notes"]'
     if [ $mat_built = 1 ]; then
-        # the rate is only in the vendor header struct Head_1.SampFreq, which gearbench
-        # does not read: refused naming --rate, then read with it
-        "$G" info "$D/3027_217_Data_Chan16.mat" --json >a.json 2>err
-        rc=$?
-        if [ $rc = 65 ] && grep -q -- "--rate HZ" err; then
-            pass "Gear0 Chan16 without a rate: refused naming --rate (exit 65)"
+        # the rate is only in the vendor header struct Head_1 (SampFreq 25600, XInc
+        # 3.90625e-5): read from there, and info says so
+        if "$G" info "$D/3027_217_Data_Chan16.mat" --json >a.json 2>err; then
+            cmp_json "Gear0 Chan16: the rate from Head_1 (SampFreq and XInc agree), said in meta" '
+x = [c for c in a["channels"] if c["name"] == "Data1"][0]
+assert x["sample_rate"] == 25600 and x["length"] == 282624, x
+assert abs(x["rms"] - b["channels"][0]["rms"]) < 1e-6 * b["channels"][0]["rms"], ("rms", x["rms"])
+assert a["meta"]["sample_rate_from"] == "Head_1.SampFreq = 25600 Hz, Head_1.XInc = 3.90625e-05 s", a["meta"]'
         else
-            fail "Gear0 Chan16 without a rate: exit $rc ($(head -c 200 err))"
+            fail "Gear0 Chan16 without --rate: exit $? ($(head -c 200 err))"
         fi
         if "$G" info "$D/3027_217_Data_Chan16.mat" --rate 25600 --json >a.json 2>err; then
             cmp_json "gearbench reads Gear0's signal (with --rate), not the all-zero first copy" '
