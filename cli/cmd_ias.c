@@ -39,6 +39,8 @@ static const char usage_text[] =
     "output:\n"
     "  --json               print {\"pulses\": P, \"mean_rpm\": r, \"missing_pulses\": m,\n"
     "                       \"time_s\": [..], \"rpm\": [..], \"extra_pulses\": e,\n"
+    "                       \"uneven_lines\": u (irregular intervals taken for the code\n"
+    "                       wheel's own lines: they repeat one revolution away),\n"
     "                       \"tape_corrected\": true|false, \"ppr\": N, \"tach\": CH,\n"
     "                       \"edge_method\": \"sinc\"|\"linear\"|\"edge-list\"|\"angle\",\n"
     "                       \"stripe_angles_deg\": [N] (with --tape-correction),\n"
@@ -117,6 +119,7 @@ static json_t *ias_json(const gb_tach *t, const char *tach, const char *method, 
     json_object_set_new(doc, "time_s", jt);
     json_object_set_new(doc, "rpm", jr);
     json_object_set_new(doc, "extra_pulses", json_integer((json_int_t)r->extra));
+    json_object_set_new(doc, "uneven_lines", json_integer((json_int_t)r->uneven));
     const double *st = gb_tach_stripe_angles(t);
     json_object_set_new(doc, "tape_corrected", json_boolean(st != NULL));
     json_object_set_new(doc, "ppr", json_integer(gb_tach_ppr(t)));

@@ -115,6 +115,9 @@ typedef struct gb_pulse_report {
     size_t n_repairs;        /* every repair, in time order (REPAIR policy only) */
     gb_pulse_repair *repairs;/* [n_repairs]: owned by the tach for gb_tach_report; for
                                 gb_pulses_check, by the caller (gb_pulse_report_clear) */
+    size_t uneven;           /* irregular intervals accepted as the code wheel's own line
+                                spacing (gb_pulses_check_wheel: they repeat one revolution
+                                earlier or later); 0 from gb_pulses_check */
 } gb_pulse_report;
 
 /* Free a report's repair list filled by gb_pulses_check and zero it (first_bad_time
@@ -148,6 +151,23 @@ void gb_pulse_report_clear(gb_pulse_report *report);
  * REPAIR; report may be NULL. Fewer than 3 edges: nothing to check. */
 int gb_pulses_check(double **times, size_t *count, gb_pulse_policy policy,
                     double tolerance, gb_pulse_report *report);
+
+/* gb_pulses_check for a code wheel of `ppr` edges per revolution (ppr >= 2; 0 or 1:
+ * exactly gb_pulses_check) whose line spacing errors repeat every revolution: an
+ * irregular interval (P, as above) is the wheel's own line when the same line one
+ * revolution earlier or later (the interval ppr before or after it) holds the same
+ * number of pulses of its own neighbours' law, within tolerance / 2 of it (the speed
+ * change between the two revolutions cancels out); it is then regular (counted in
+ * report->uneven). Glitches and missing pulses do not repeat and are found as before;
+ * a stretch to repair that holds such lines is predicted from the same lines one
+ * revolution earlier (or later: the alignment that needs the fewest repairs), scaled
+ * by the law to its anchors, so that the true edge next to a glitch is the one kept
+ * there too. A line seen once only (a record shorter than two revolutions) cannot be
+ * told from a fault and stays irregular. When the irregular intervals repeat at
+ * another lag L within 10 % of ppr, the refusal says so: the wheel gives L edges per
+ * revolution (--ppr L). GB_EINVAL for ppr < 0 or > 10000000. */
+int gb_pulses_check_wheel(double **times, size_t *count, int ppr, gb_pulse_policy policy,
+                          double tolerance, gb_pulse_report *report);
 
 /* ---- zebra tape geometry (docs/tach.md, Resor et al. 2005) ------------------------------ */
 /* Estimate the angular position of each stripe edge from `count` consecutive edge

@@ -7,11 +7,16 @@
  * the ones closest to the times the speed law predicts, and inserts the predicted
  * times that no candidate is near. Repair or refuse, never average over them: an
  * averaged-over missing pulse is a 2x speed error in one IAS interval and a 1/ppr
- * revolution slip of the angle grid. */
+ * revolution slip of the angle grid.
+ * With the wheel's ppr (gb_pulses_check_wheel), an irregular interval that holds the
+ * same pulses as the same line one revolution earlier or later is the wheel's own
+ * line spacing, and a repair next to such lines is predicted from them. */
 #include "gearbench/tach.h"
 #include "gearbench/error.h"
 
 #include <math.h>
+#include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -23,6 +28,9 @@ typedef struct law {
 } law;
 
 enum { CERTIFY = 3 };   /* neighbours on each side that can certify an interval */
+enum { REACH_REVS = 2 }; /* a wheel's line is compared with the same line up to 2 revolutions away */
+enum { ALIGN = 3 };      /* ... within 3 edges of ppr away (faults between shift the numbering) */
+enum { WIN = 1 };        /* ... with its neighbour on each side */
 
 static double law_speed(const law *L, double t) { return L->c0 + L->c1 * (t - L->tc); }
 
@@ -65,13 +73,13 @@ static double median_small(const double *v, size_t m)
 }
 
 /* The speed law at tc from the intervals j in [j0, j1) (at most FIT_MAX of them) but
- * those in [s0, s1): a resistant line (through the medians of the earlier and the later
+ * those in [s0, s1), interval j holding g[j] pulses (a wheel's line; g NULL: 1): a resistant line (through the medians of the earlier and the later
  * half of the points, offset by the median residual; it ignores up to a quarter of the
  * points however far off they are), then least squares over the points within
  * tol / 2 of it. With fewer than 4 points the law is constant (their median). 0 when
  * there is no point. */
-static size_t law_fit(const double *t, size_t j0, size_t j1, size_t s0, size_t s1, double tc,
-                      double tol, law *L)
+static size_t law_fit(const double *t, const double *g, size_t j0, size_t j1, size_t s0, size_t s1,
+                      double tc, double tol, law *L)
 {
     double m[FIT_MAX], w[FIT_MAX], r[FIT_MAX];
     size_t k = 0;
@@ -79,7 +87,7 @@ static size_t law_fit(const double *t, size_t j0, size_t j1, size_t s0, size_t s
         if (j >= s0 && j < s1)
             continue;
         m[k] = 0.5 * (t[j] + t[j + 1]) - tc;
-        w[k] = 1.0 / (t[j + 1] - t[j]);
+        w[k] = (g != NULL ? g[j] : 1.0) / (t[j + 1] - t[j]);
         k++;
     }
     L->tc = tc;
@@ -151,12 +159,21 @@ typedef struct region_result {
     size_t inserted, removed;
     int irregular;      /* neither missing nor extra */
     double pulses;      /* pulses of the stretch between the anchors (NAN: open end) */
+    double misfit;      /* sum of the squared distances (pulses) of the kept candidates
+                           from their predictions */
 } region_result;
 
 typedef struct work {
     const double *t;
     size_t n, nint;
     double tol;
+    const double *P;           /* [nint] each interval in pulses of its neighbours' law, in
+                                  its own line's pulses */
+    const double *g;           /* [nint] the pulses each interval holds on the wheel: its
+                                  line's share of the revolution (in mean spacings) where
+                                  that line repeats a revolution away, else 1; NULL: an even
+                                  wheel */
+    size_t ppr;                /* >= 2 with g */
     unsigned char *keep;     /* [n] */
     double *ins;             /* inserted times, ascending */
     size_t n_ins, cap_ins;
@@ -213,8 +230,10 @@ static int match(work *w, const law *L, const double *pred, size_t np, size_t c0
                 best = e;
             }
         }
-        if (best < c1)
+        if (best < c1) {
             tk[best - c0] = 1;
+            res->misfit += (bd * sp) * (bd * sp);
+        }
         else if (tau >= ins_from && tau <= ins_to)
             pending[n_pending++] = tau;
     }
@@ -235,6 +254,121 @@ static int match(work *w, const law *L, const double *pred, size_t np, size_t c0
     return rc;
 }
 
+/* The intervals i - WIN .. i + WIN have the shares of j - WIN .. j + WIN,
+ * each within a fraction `tol` (all of them: a fault nearby, or another stretch of
+ * the wheel, does not match). */
+static int same_lines(const double *share, size_t nint, size_t i, long j, double tol)
+{
+    if (j < WIN || j + WIN >= (long)nint || i < WIN || i + WIN >= nint || j == (long)i)
+        return 0;
+    for (long q = -WIN; q <= WIN; q++)
+        if (!(fabs(share[(long)i + q] / share[j + q] - 1.0) <= tol))
+            return 0;
+    return 1;
+}
+
+/* irregular (P counts the interval in its own line's pulses) */
+static int flagged(const work *w, size_t j)
+{
+    return fabs(w->P[j] - 1.0) > w->tol;
+}
+
+/* The edges between anchors a and b predicted from the template edges u, u + 1, ...
+ * (u: the edge of the other revolution that corresponds to a): the template's
+ * intervals, in pulses of their own laws, summed until they hold the pulses the law L
+ * puts between the anchors (within tol), scaled to end on b. 0 and pp[*np], or 1: no
+ * such template there (it runs out, holds a fault, or never sums to those pulses). */
+static int template_predict(const work *w, const law *L, size_t a, size_t b, size_t u, double *pp,
+                            size_t cap, size_t *np)
+{
+    const double *t = w->t;
+    const double total = law_pulses(L, t[a], t[b]);
+    double cs[4 * FIT_MAX + 2];
+    size_t best = 0;
+    double bd = INFINITY, c = 0.0;
+    *np = 0;
+    cs[0] = 0.0;
+    for (size_t k = 1; k <= cap + 1 && u + k - 1 < w->nint; k++) {
+        const size_t j = u + k - 1;
+        if (j >= a && j < b)
+            return 1;   /* the template overlaps the stretch itself */
+        if (flagged(w, j))
+            break;
+        c += w->P[j] * (w->g != NULL ? w->g[j] : 1.0);
+        cs[k] = c;
+        if (fabs(c - total) < bd) {
+            bd = fabs(c - total);
+            best = k;
+        }
+        if (c > total + 1.0)
+            break;
+    }
+    if (best == 0 || bd > w->tol)
+        return 1;
+    const double scale = total / cs[best];
+    for (size_t k = 1; k < best; k++) {
+        double tau = law_time(L, t[a], scale * cs[k]);
+        if (!isfinite(tau) || tau >= t[b])
+            return 1;
+        pp[(*np)++] = tau;
+    }
+    return 0;
+}
+
+/* a line of the wheel among the intervals [a, b) */
+static int holds_lines(const work *w, size_t a, size_t b)
+{
+    for (size_t j = a; w->g != NULL && j < b && j < w->nint; j++)
+        if (w->g[j] != 1.0)
+            return 1;
+    return 0;
+}
+
+/* The stretch between anchors a and b predicted from the same lines one or two
+ * revolutions earlier or later (aligned by up to ALIGN edges either way: the faults
+ * between shift the numbering): the template that needs the fewest repairs, and not
+ * both kinds, is applied (of equals, the one whose kept edges lie nearest its
+ * predictions). No template: irregular. */
+static int repair_from_lines(work *w, const law *L, size_t a, size_t b, int apply, region_result *res)
+{
+    double pp[4 * FIT_MAX];
+    const size_t cap = sizeof pp / sizeof pp[0];
+    size_t cand[2 * REACH_REVS * (2 * ALIGN + 1)], nc = 0;
+    for (size_t k = 1; k <= REACH_REVS; k++)
+        for (int dir = -1; dir <= 1; dir += 2)
+            for (int sh = -ALIGN; sh <= ALIGN; sh++) {
+                long u = (long)a + dir * (long)(k * w->ppr) + sh;
+                if (u >= 0 && (size_t)u < w->nint && (dir < 0 ? (size_t)u < a : (size_t)u > b))
+                    cand[nc++] = (size_t)u;
+            }
+    size_t best_u = SIZE_MAX, best_cost = SIZE_MAX;
+    double best_misfit = INFINITY;
+    for (size_t k = 0; k < nc; k++) {
+        size_t np = 0;
+        if (template_predict(w, L, a, b, cand[k], pp, cap, &np) != 0)
+            continue;
+        region_result trial = { .pulses = res->pulses };
+        int rc = match(w, L, pp, np, a + 1, b, -INFINITY, INFINITY, 0, &trial);
+        if (rc != GB_OK)
+            return rc;
+        if (trial.inserted > 0 && trial.removed > 0)
+            continue;
+        const size_t cost = trial.inserted + trial.removed;
+        if (cost < best_cost || (cost == best_cost && trial.misfit < best_misfit)) {
+            best_cost = cost;
+            best_misfit = trial.misfit;
+            best_u = cand[k];
+        }
+    }
+    if (best_u == SIZE_MAX) {
+        res->irregular = 1;
+        return GB_OK;
+    }
+    size_t np = 0;
+    template_predict(w, L, a, b, best_u, pp, cap, &np);
+    return match(w, L, pp, np, a + 1, b, -INFINITY, INFINITY, apply, res);
+}
+
 /* The irregular stretch of intervals [r0, r1], between the anchor edges a and b (one
  * regular interval outside it on each side, when there is one). */
 static int repair_region(work *w, size_t r0, size_t r1, size_t a, size_t b, int apply,
@@ -251,7 +385,7 @@ static int repair_region(work *w, size_t r0, size_t r1, size_t a, size_t b, int 
     law L;
     size_t j0, j1;
     fit_window(w->nint, a, b - 1, &j0, &j1);
-    if (law_fit(t, j0, j1, a, b, open_start ? t[b] : t[a], w->tol, &L) == 0 || !(L.c0 > 0.0)) {
+    if (law_fit(t, w->g, j0, j1, a, b, open_start ? t[b] : t[a], w->tol, &L) == 0 || !(L.c0 > 0.0)) {
         res->irregular = 1;
         return GB_OK;
     }
@@ -259,7 +393,10 @@ static int repair_region(work *w, size_t r0, size_t r1, size_t a, size_t b, int 
     double *pp = pred;
     size_t np = 0, cap = sizeof pred / sizeof pred[0];
     int rc = GB_OK;
-    if (!open_start && !open_end) {
+    if (!open_start && !open_end && w->ppr >= 2 && holds_lines(w, a, b)) {
+        res->pulses = law_pulses(&L, t[a], t[b]);
+        rc = repair_from_lines(w, &L, a, b, apply, res);
+    } else if (!open_start && !open_end) {
         double P = law_pulses(&L, t[a], t[b]);
         res->pulses = P;
         double N = floor(P + 0.5);
@@ -330,8 +467,93 @@ static int cmp_repair(const void *pa, const void *pb)
     return (a->time_s > b->time_s) - (a->time_s < b->time_s);
 }
 
+/* P[i]: interval i in pulses of its neighbours' speed law, in its own line's pulses
+ * g[i] (g NULL: 1). An interval whose three neighbours on each side are all within
+ * tol / 2 of one another and of it (each divided by its g) is one pulse by any law
+ * those neighbours follow (a missing or extra pulse changes an interval by half or
+ * more): it skips the fit, which is most of the check's time on a steady record
+ * (0.75 us per edge). */
+static void pulses_of_law(const double *t, const double *g, size_t nint, double tolerance, double *P)
+{
+    const double spread = 1.0 + 0.5 * tolerance;
+    for (size_t i = 0; i < nint; i++) {
+        if (i >= CERTIFY && i + CERTIFY < nint) {
+            double lo = INFINITY, hi = 0.0;
+            for (size_t j = i - CERTIFY; j <= i + CERTIFY; j++) {
+                const double d = (t[j + 1] - t[j]) / (g != NULL ? g[j] : 1.0);
+                lo = d < lo ? d : lo;
+                hi = d > hi ? d : hi;
+            }
+            if (hi <= spread * lo) {
+                P[i] = 1.0;
+                continue;
+            }
+        }
+        law L;
+        size_t j0, j1;
+        fit_window(nint, i, i, &j0, &j1);
+        if (law_fit(t, g, j0, j1, i, i + 1, t[i], tolerance, &L) == 0)
+            P[i] = 1.0;   /* a single interval: nothing to compare it with */
+        else
+            P[i] = law_pulses(&L, t[i], t[i + 1]) / (g != NULL ? g[i] : 1.0);
+    }
+}
+
+/* How many of the uneven intervals odd[no] have the shares of the stretch L before
+ * them (same_lines, exactly L: no fault between for most). */
+static size_t repeats_at(const double *share, size_t nint, const size_t *odd, size_t no, size_t L, double tol)
+{
+    size_t hits = 0;
+    for (size_t q = 0; q < no; q++)
+        if (odd[q] >= L && same_lines(share, nint, odd[q], (long)odd[q] - (long)L, 0.5 * tol))
+            hits++;
+    return hits;
+}
+
+/* The lag within 10 % of ppr (ppr >= 10) at which the wheel's uneven lines (share off 1
+ * by more than tol: odd[no]) repeat best, when that is not ppr, at least 3 of them
+ * do, and at least 4 times as many as at ppr (faults between revolutions shift some by
+ * an edge): the wheel has that many edges per revolution; 0 otherwise. */
+static size_t wheel_lag(const double *share, size_t nint, const size_t *odd, size_t no, size_t ppr, double tol)
+{
+    if (ppr < 10 || no < 3)
+        return 0;
+    const size_t at_ppr = repeats_at(share, nint, odd, no, ppr, tol);
+    size_t best = 0, best_hits = at_ppr;
+    for (size_t L = ppr - ppr / 10; L <= ppr + ppr / 10 && L < nint; L++) {
+        if (L == ppr)
+            continue;
+        size_t h = repeats_at(share, nint, odd, no, L, tol);
+        if (h >= 3 && h > best_hits && h >= 4 * at_ppr) {
+            best_hits = h;
+            best = L;
+        }
+    }
+    return best;
+}
+
+static int check(double **times, size_t *count, size_t ppr, gb_pulse_policy policy, double tolerance,
+                 gb_pulse_report *report);
+
 int gb_pulses_check(double **times, size_t *count, gb_pulse_policy policy,
                     double tolerance, gb_pulse_report *report)
+{
+    return check(times, count, 0, policy, tolerance, report);
+}
+
+int gb_pulses_check_wheel(double **times, size_t *count, int ppr, gb_pulse_policy policy,
+                          double tolerance, gb_pulse_report *report)
+{
+    if (ppr < 0 || ppr > 10000000) {
+        if (report != NULL)
+            *report = (gb_pulse_report){ .first_bad_time = NAN };
+        return gb_error_set(GB_EINVAL, "pulses per revolution must be in [0, 10000000], not %d", ppr);
+    }
+    return check(times, count, ppr >= 2 ? (size_t)ppr : 0, policy, tolerance, report);
+}
+
+static int check(double **times, size_t *count, size_t ppr, gb_pulse_policy policy, double tolerance,
+                 gb_pulse_report *report)
 {
     if (report != NULL)
         *report = (gb_pulse_report){ .first_bad_time = NAN };
@@ -355,6 +577,7 @@ int gb_pulses_check(double **times, size_t *count, gb_pulse_policy policy,
     const size_t nint = n - 1;
     work w = { .t = t, .n = n, .nint = nint, .tol = tolerance };
     double *P = malloc(nint * sizeof *P);
+    double *g = NULL, *share = NULL;
     w.keep = malloc(n);
     int rc = GB_OK;
     if (P == NULL || w.keep == NULL) {
@@ -362,46 +585,91 @@ int gb_pulses_check(double **times, size_t *count, gb_pulse_policy policy,
         goto done;
     }
     memset(w.keep, 1, n);
-    /* each interval in pulses of its neighbours' speed law. An interval whose three
-     * neighbours on each side are all within tol / 2 of one another and of it is one
-     * pulse by any law those neighbours follow (a missing or extra pulse changes an
-     * interval by half or more): it skips the fit, which is most of the check's time
-     * on a steady record (0.75 us per edge). */
-    const double spread = 1.0 + 0.5 * tolerance;
-    for (size_t i = 0; i < nint; i++) {
-        if (i >= CERTIFY && i + CERTIFY < nint) {
-            double lo = INFINITY, hi = 0.0;
-            for (size_t j = i - CERTIFY; j <= i + CERTIFY; j++) {
-                const double d = t[j + 1] - t[j];
-                lo = d < lo ? d : lo;
-                hi = d > hi ? d : hi;
-            }
-            if (hi <= spread * lo) {
-                P[i] = 1.0;
-                continue;
-            }
-        }
-        law L;
-        size_t j0, j1;
-        fit_window(nint, i, i, &j0, &j1);
-        if (law_fit(t, j0, j1, i, i + 1, t[i], tolerance, &L) == 0)
-            P[i] = 1.0;   /* a single interval: nothing to compare it with */
-        else
-            P[i] = law_pulses(&L, t[i], t[i + 1]);
-    }
+    /* each interval in pulses of its neighbours' speed law */
+    pulses_of_law(t, NULL, nint, tolerance, P);
+    /* a wheel's own lines: each interval's share of the revolution around it (in mean
+     * spacings: ppr d / the time of the ppr intervals centred on it, which a fault
+     * changes by one line only), kept as that line's pulses g when the same line one or
+     * two revolutions away has the same share within tol / 2, and so have its WIN
+     * neighbours on each side (the stretch matched within ALIGN edges of ppr away:
+     * faults between shift the numbering); then every interval again in pulses of its
+     * neighbours' law, each neighbour and itself counted in its own line's pulses */
     size_t missing = 0, extra = 0;
     int first_kind = 0;   /* 0 none, 1 missing, 2 extra */
     double first_t = NAN, first_P = NAN;
+    size_t uneven = 0;
+    w.P = P;
+    if (ppr >= 2 && nint >= ppr + 1) {
+        if ((g = malloc(nint * sizeof *g)) == NULL || (share = malloc(nint * sizeof *share)) == NULL) {
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+            goto done;
+        }
+        const size_t h = ppr / 2;
+        for (size_t i = 0; i < nint; i++) {
+            size_t lo = i > h ? i - h : 0;
+            if (lo + ppr > nint)
+                lo = nint - ppr;
+            share[i] = (double)ppr * (t[i + 1] - t[i]) / (t[lo + ppr] - t[lo]);
+        }
+        size_t no = 0;
+        for (size_t i = 0; i < nint; i++)
+            no += fabs(share[i] - 1.0) > tolerance;
+        size_t lag = 0;
+        if (no >= 3) {
+            size_t *odd = malloc(no * sizeof *odd);
+            if (odd == NULL) {
+                rc = gb_error_set(GB_ENOMEM, "out of memory");
+                goto done;
+            }
+            for (size_t i = 0, q = 0; i < nint; i++)
+                if (fabs(share[i] - 1.0) > tolerance)
+                    odd[q++] = i;
+            lag = wheel_lag(share, nint, odd, no, ppr, tolerance);
+            free(odd);
+        }
+        if (lag != 0) {
+            size_t i0 = 0;
+            while (i0 + 1 < nint && fabs(share[i0] - 1.0) <= tolerance)
+                i0++;
+            first_t = t[i0];
+            rc = gb_error_set(GB_EDATA, "the code wheel's uneven lines repeat every %zu pulses, not every "
+                              "%zu (the first at t = %.6f s): a wheel of %zu edges per revolution "
+                              "(--ppr %zu)", lag, ppr, t[i0], lag, lag);
+            goto report;
+        }
+        int any = 0;
+        for (size_t i = 0; i < nint; i++) {
+            g[i] = 1.0;
+            if (fabs(share[i] - 1.0) <= 0.5 * tolerance)
+                continue;
+            int same = 0;
+            for (size_t k = 1; k <= REACH_REVS && !same; k++)
+                for (int dir = -1; dir <= 1 && !same; dir += 2)
+                    for (int sh = -ALIGN; sh <= ALIGN && !same; sh++)
+                        same = same_lines(share, nint, i, (long)i + dir * (long)(k * ppr) + sh,
+                                          0.5 * tolerance);
+            if (same) {
+                g[i] = share[i];
+                any = 1;
+                uneven += fabs(P[i] - 1.0) > tolerance;
+            }
+        }
+        if (any) {
+            pulses_of_law(t, g, nint, tolerance, P);
+            w.g = g;
+            w.ppr = ppr;
+        }
+    }
     const int apply = policy == GB_PULSES_REPAIR;
     for (size_t i = 0; i < nint; i++) {
-        if (fabs(P[i] - 1.0) <= tolerance)
+        if (!flagged(&w, i))
             continue;
         /* the irregular stretch: irregular intervals less than two regular ones apart
          * belong together (their anchors would overlap) */
         size_t r0 = i, r1 = i;
         for (;;) {
             size_t q = r1 + 1;
-            while (q < nint && q <= r1 + 2 && fabs(P[q] - 1.0) <= tolerance)
+            while (q < nint && q <= r1 + 2 && !flagged(&w, q))
                 q++;
             if (q < nint && q <= r1 + 2) {
                 r1 = q;
@@ -414,13 +682,26 @@ int gb_pulses_check(double **times, size_t *count, gb_pulse_policy policy,
         if ((rc = repair_region(&w, r0, r1, a, b, apply, &res)) != GB_OK)
             goto done;
         if (res.irregular) {
+            char hint[200] = "";
+            if (ppr >= 2 && nint <= 2 * ppr)
+                snprintf(hint, sizeof hint, "; a code wheel's uneven line is taken for one when it "
+                         "repeats a revolution (%zu pulses) away, and this record holds fewer than two",
+                         ppr);
             rc = gb_error_set(GB_EDATA, "irregular pulse interval at t = %.6f s (it holds %.2f pulses "
                               "by its neighbours' speed law; tolerance %.2f) is neither a missing nor "
                               "an extra pulse: a speed change this fast needs a larger --tolerance F "
                               "(below 0.5), a noisy or AC-coupled signal another --threshold or "
-                              "--hysteresis (docs/tach.md)", t[r0], P[r0], tolerance);
+                              "--hysteresis (docs/tach.md)%s", t[r0], P[r0], tolerance, hint);
             first_t = t[r0];
             goto report;
+        }
+        if (res.inserted + res.removed == 0) {
+            /* lines of the wheel whose partners a fault elsewhere misaligned: the
+             * template found them all */
+            for (size_t q = r0; q <= r1; q++)
+                uneven++;
+            i = r1;
+            continue;
         }
         if (first_kind == 0) {
             first_kind = res.inserted > 0 ? 1 : 2;
@@ -478,8 +759,11 @@ report:
         report->missing = missing;
         report->extra = extra;
         report->first_bad_time = first_t;
+        report->uneven = uneven;
     }
 done:
+    free(share);
+    free(g);
     free(P);
     free(w.keep);
     free(w.ins);

@@ -82,7 +82,7 @@ static gb_tach *tach_build(double *times, size_t n, const gb_tach_options *opt)
     t->times = times;
     t->count = n;
     t->report.first_bad_time = NAN;
-    if (gb_pulses_check(&t->times, &t->count, opt->policy, opt->tolerance, &t->report) != GB_OK)
+    if (gb_pulses_check_wheel(&t->times, &t->count, opt->ppr, opt->policy, opt->tolerance, &t->report) != GB_OK)
         goto fail;
     const size_t P = (size_t)opt->ppr;
     if (t->count < P + 1 || t->count < 4) {
