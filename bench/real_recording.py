@@ -34,6 +34,8 @@ usage:
         [--json]
   real_recording.py to-h5 FILE OUT.h5 [--rate HZ] [--ppr CH=N]... [--unit CH=U]...
         [--channels a,b] [--from S] [--to S]
+  real_recording.py wheel FILE --tach CH --ppr N [--tol F] [--from S] [--to S] [--json]
+        (the code wheel's repeating line pattern: its lag, the lines seen once)
   real_recording.py probe DIR      (writes tiny MAT v5 / UFF58 / TDMS files of known content)
   real_recording.py selftest       (the chain on a synthesised MAT v5 of known answer)
 """
@@ -442,6 +444,66 @@ def cmd_tach(a):
                ", ".join("order %s: %.6g" % kv for kv in c["orders"].items())))
 
 
+def cmd_wheel(a):
+    """The code wheel's own pattern, independently of gearbench's check: each pulse
+    interval over the median of the 41 around it; the lag (edges) within 10 % of --ppr at
+    which the uneven intervals (more than --tol off 1) repeat best (the mean absolute
+    difference of the normalised intervals over the pairs where either is uneven); which
+    uneven intervals have their partner a lag earlier or later inside the record (seen
+    twice) and which do not (seen once: no check can tell them from faults); the speed of
+    every whole revolution of that many edges."""
+    from scipy.ndimage import median_filter
+    rec = read(a.file, a.rate)
+    tc = rec.channels[a.tach]
+    fs = tc["rate"]
+    x = tc["data"]
+    t0 = 0.0
+    if a.from_s is not None or a.to_s is not None:
+        i0 = int(round((a.from_s or 0.0) * fs))
+        i1 = len(x) if a.to_s is None else int(round(a.to_s * fs)) + 1
+        x = x[i0:i1]
+        t0 = i0 / fs
+    te, _, _ = edges(x, fs)
+    iv = np.diff(te)
+    r = iv / median_filter(iv, size=41, mode="nearest")
+    odd = np.abs(r - 1) > a.tol
+    ppr = a.ppr
+    score = {}
+    for L in range(ppr - ppr // 10, ppr + ppr // 10 + 1):
+        if L >= r.size:
+            break
+        m = odd[:-L] | odd[L:]
+        if m.sum():
+            score[L] = float(np.mean(np.abs(r[:-L][m] - r[L:][m])))
+    lags = sorted(score, key=score.get)
+    best = lags[0]
+    n = r.size
+    idx = np.flatnonzero(odd)
+    twice = [int(i) for i in idx if (i >= best and abs(r[i] / r[i - best] - 1) <= a.tol / 2) or
+             (i + best < n and abs(r[i] / r[i + best] - 1) <= a.tol / 2)]
+    once = [int(i) for i in idx if (i < best or i - best < 0) and i + best >= n]
+    nrev = (te.size - 1) // best
+    rev_rpm = [60.0 / (te[(k + 1) * best] - te[k * best]) for k in range(nrev)]
+    out = {"file": a.file, "tach": a.tach, "edges": int(te.size), "ppr_given": ppr,
+           "best_lag": int(best), "mismatch_best": score[best],
+           "next_lags": [[int(L), score[L]] for L in lags[1:4]],
+           "mismatch_at_ppr": score.get(ppr), "uneven": int(idx.size),
+           "uneven_repeating": len(twice), "uneven_seen_once": len(once),
+           "seen_once_s": [float(te[once[0]]), float(te[once[-1] + 1])] if once else None,
+           "rev_rpm": rev_rpm, "first_edge_s": float(te[0]), "time_origin_s": t0}
+    if a.json:
+        print(json.dumps(out))
+        return
+    print("%s %s: %d edges; uneven intervals (|r - 1| > %g): %d; they repeat best every %d "
+          "edges (mismatch %.3f; next %s; at %d: %s)" %
+          (a.file, a.tach, te.size, a.tol, idx.size, best, score[best],
+           ", ".join("%d: %.3f" % (L, v) for L, v in out["next_lags"]), ppr,
+           "%.3f" % score[ppr] if ppr in score else "-"))
+    print("repeating inside the record: %d; seen once only: %d%s" %
+          (len(twice), len(once), (" (%.6f .. %.6f s)" % tuple(out["seen_once_s"])) if once else ""))
+    print("whole revolutions of %d edges: %s rpm" % (best, ", ".join("%.5f" % v for v in rev_rpm)))
+
+
 def cmd_describe(a):
     rec = read(a.file, a.rate)
     rows = []
@@ -601,12 +663,21 @@ def main():
     h.add_argument("--channels")
     h.add_argument("--from", dest="from_s", type=float)
     h.add_argument("--to", dest="to_s", type=float)
+    wh = sub.add_parser("wheel")
+    wh.add_argument("file")
+    wh.add_argument("--tach", required=True)
+    wh.add_argument("--ppr", type=int, required=True)
+    wh.add_argument("--tol", type=float, default=0.35)
+    wh.add_argument("--rate", type=float)
+    wh.add_argument("--from", dest="from_s", type=float)
+    wh.add_argument("--to", dest="to_s", type=float)
+    wh.add_argument("--json", action="store_true")
     pr = sub.add_parser("probe")
     pr.add_argument("dir")
     sub.add_parser("selftest")
     a = p.parse_args()
     {"describe": cmd_describe, "tach": cmd_tach, "to-h5": cmd_to_h5, "probe": cmd_probe,
-     "selftest": cmd_selftest}[a.cmd](a)
+     "selftest": cmd_selftest, "wheel": cmd_wheel}[a.cmd](a)
 
 
 if __name__ == "__main__":

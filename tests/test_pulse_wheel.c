@@ -120,8 +120,7 @@ static double *faulty(const double *t, size_t n, size_t *m, double *gl, size_t *
 
 static size_t uneven_intervals(size_t revs)
 {
-    /* the lines off by more than the tolerance, in every revolution (the first
-     * revolution's first interval has none before it but one after) */
+    /* the lines off by more than the tolerance, in every revolution */
     size_t k = 0;
     for (int j = 0; j < PPR; j++)
         k += fabs(width[j] - 1.0) > 0.35;
@@ -144,11 +143,10 @@ static void clean_wheel_passes(void **state)
     assert_int_equal(gb_pulses_check_wheel(&c, &m, PPR, GB_PULSES_REFUSE, 0.35, &rep), GB_OK);
     assert_int_equal(m, n);
     assert_int_equal(rep.missing + rep.extra, 0);
-    /* intervals whose width is off by 0.35 mean spacings or more: 4 + 1 + 4 of the
-     * stretch (0.68: 0.32 off, but of its neighbours' law maybe more) */
-    print_message("uneven lines accepted: %zu (lines off by > 0.35: %zu)\n", rep.uneven,
-                  uneven_intervals(REVS) - 0);
-    assert_true(rep.uneven >= uneven_intervals(REVS) - 2 && rep.uneven <= uneven_intervals(REVS) + 2 * REVS);
+    /* the intervals off by more than the tolerance: 4 + 1 + 3 lines (0.65 and 0.68 are
+     * within it) in each of the 6 revolutions */
+    assert_int_equal(rep.uneven, uneven_intervals(REVS));
+    assert_int_equal(rep.uneven, 8 * REVS);
     gb_pulse_report_clear(&rep);
     free(c);
     free(t);
@@ -256,6 +254,50 @@ static void wrong_ppr_and_short_records_are_refused_clearly(void **state)
     free(t);
 }
 
+/* after the check, the tape correction (gb_tape_estimate) is the geometry to apply:
+ * it takes each line's average share of the revolution, the quantity the check
+ * compares; with it the pulse-interval speed is the shaft's, without it each uneven
+ * line shows as a speed of 1 / its width */
+static void tape_correction_removes_the_wheel_geometry(void **state)
+{
+    (void)state;
+    size_t n;
+    double *t = true_edges(REVS, &n);
+    for (int corr = 0; corr <= 1; corr++) {
+        gb_tach_options o;
+        gb_tach_options_init(&o, PPR);
+        o.tape_correction = corr;
+        gb_tach *tach = gb_tach_from_edges(t, n, &o);
+        if (tach == NULL)
+            fail_msg("tach: %s", gb_error_message());
+        assert_int_equal(gb_tach_report(tach)->uneven, uneven_intervals(REVS));
+        double *tm = NULL, *rpm = NULL;
+        size_t m = 0;
+        assert_int_equal(gb_tach_ias(tach, &tm, &rpm, &m), GB_OK);
+        double worst = 0.0;
+        for (size_t i = 0; i < m; i++) {
+            /* the true speed at the interval's midpoint (linear run-up) */
+            double truth = 60.0 * (F0 + BETA * tm[i]);
+            double e = fabs(rpm[i] / truth - 1.0);
+            worst = e > worst ? e : worst;
+        }
+        print_message("tape correction %d: pulse-interval speed within %.2e of the shaft's\n", corr, worst);
+        if (corr) {
+            /* stripes from the shares: the true geometry to the 1 % line jitter's
+             * averaging (6 revolutions) and the run-up's bias */
+            assert_true(worst < 5e-3);
+            const double *st = gb_tach_stripe_angles(tach);
+            assert_non_null(st);
+        } else {
+            assert_true(worst > 1.0);   /* the 0.46 line reads 2.2 times the speed */
+        }
+        free(tm);
+        free(rpm);
+        gb_tach_destroy(tach);
+    }
+    free(t);
+}
+
 int main(void)
 {
     make_wheel();
@@ -263,6 +305,7 @@ int main(void)
         cmocka_unit_test(clean_wheel_passes),
         cmocka_unit_test(faults_are_repaired_next_to_true_edges),
         cmocka_unit_test(wrong_ppr_and_short_records_are_refused_clearly),
+        cmocka_unit_test(tape_correction_removes_the_wheel_geometry),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

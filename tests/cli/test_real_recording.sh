@@ -117,6 +117,34 @@ for k, tol in (("1", 2e-4), ("2", 2e-4), ("3", 2e-4), ("4", 2e-4), ("56", 1e-3),
     # the revolutions analysed must not depend on S (issue 9): report what S = 1024 used
     "$G" tsa steady.h5 --tach Dev1_ai8 --samples-per-rev 1024 --channels Dev1_ai14 --json >a.json 2>err &&
         "$PY" -c "import json; d = json.load(open('a.json')); print('S = 1024: %d revolution(s), mean %.5f rpm' % (d['revolutions'], d['mean_rpm']))"
+    # the gear encoder (Dev1_ai10): its uneven lines repeat every 997 edges, not 1000; the
+    # reference finds the lag by its own normalisation (interval / running median)
+    "$PY" "$RR" wheel "$D/data.mat" --tach Dev1_ai10 --ppr 1000 --from 1.2 --to 3.3 --json >b.json ||
+        fail "reference wheel"
+    cmp_json "reference: the gear wheel's lines repeat every 997 edges (1.47 revolutions in the span)" '
+assert b["best_lag"] == 997 and b["edges"] == 1469, (b["best_lag"], b["edges"])
+assert b["mismatch_best"] < 0.5 * b["next_lags"][0][1], b
+assert b["uneven_seen_once"] > 0, b'
+    expect 65 "gear encoder with ppr 1000: refused naming the wheel's 997 edges" -- \
+        "$G" ias steady.h5 --tach Dev1_ai10 --json
+    grep -q "the code wheel's uneven lines repeat every 997 pulses, not every 1000 .*(--ppr 997)" err &&
+        pass "the refusal names --ppr 997" || fail "refusal text: $(head -c 300 err)"
+    "$PY" "$RR" to-h5 "$D/data.mat" steady997.h5 --from 1.2 --to 3.3 --ppr Dev1_ai8=1000 \
+        --ppr Dev1_ai10=997 >/dev/null || fail "convert data.mat (gear at 997)"
+    # with 997: the lines that repeat inside the span are the wheel's; the refusal is in
+    # the stretch the span shows once only (no check can tell it from a fault there)
+    "$G" ias steady997.h5 --tach Dev1_ai10 --json >a.json 2>err
+    rc=$?
+    t=$(sed -n 's/.*irregular pulse interval at t = \([0-9.]*\) s.*/\1/p' err)
+    rm -f a.json
+    if [ $rc = 65 ] && [ -n "$t" ] && grep -q "fewer than two" err; then
+        cmp_json "gear at 997: refused at t = $t s, inside the stretch the reference sees once" '
+lo, hi = b["seen_once_s"]
+t = float("'"$t"'")
+assert lo - 0.01 <= t <= hi, (t, lo, hi)'
+    else
+        fail "gear at 997: exit $rc: $(head -c 300 err)"
+    fi
 fi
 
 # --- penway/Gear0 3027_217_Data_Chan16.mat: MAT v5 by libmatio 1.5.2, each variable
