@@ -31,6 +31,7 @@
 #include "driver.h"
 #include "common/name_index.h"
 #include "common/big_alloc.h"
+#include "mat_subsystem.h"
 
 #include <hdf5.h>
 #include <libdeflate.h>
@@ -575,6 +576,7 @@ typedef struct mchan {
     int rows;            /* 1: a row of a k x N matrix (strided), 0: a column or a vector */
     int stream;          /* read ranges with Mat_VarReadData */
     double *cache;       /* the whole channel, when not streamed */
+    const double *fixed; /* a timetable variable decoded from the subsystem (reader-owned) */
     char *name, *unit;
     /* v7.3 vectors stored as HDF5 chunks of LE floats, deflated or not: decoded here
      * chunk by chunk (libdeflate), as our own HDF5 reader does; anything else through
@@ -609,6 +611,9 @@ typedef struct mat_reader {
     unsigned char *raw;  /* a stored chunk */
     size_t raw_cap;
     struct libdeflate_decompressor *inflater;
+    uint64_t subsys_offset;       /* v5: the header's subsystem offset, 0 if none */
+    gb_mat_table *tt;             /* the timetables decoded from the subsystem */
+    size_t n_tt;
     /* metadata found at open, added by meta() */
     char **meta_keys, **meta_strs;
     double *meta_nums;
@@ -657,6 +662,7 @@ static void reader_free(mat_reader *r)
         free(r->meta_keys[i]);
         free(r->meta_strs[i]);
     }
+    gb_mat_tables_free(r->tt, r->n_tt);
     free(r->meta_keys);
     free(r->meta_strs);
     free(r->meta_nums);
@@ -1165,6 +1171,10 @@ static int mat_read(gb_io_reader *base, size_t i, size_t o, double *out, size_t 
     mat_reader *r = (mat_reader *)base;
     mchan *c = &r->ch[i];
     int rc = GB_OK;
+    if (c->fixed != NULL) {
+        memcpy(out, c->fixed + o, len * sizeof *out);
+        return GB_OK;
+    }
     lock(r);
     if (c->stream) {
         rc = stream_range(r, c, o, out, len);
@@ -1273,6 +1283,12 @@ static int mat_load(gb_io_reader *base, size_t i, double **data)
     if (c->info.length == 0)
         return GB_OK;
     int rc = GB_OK;
+    if (c->fixed != NULL) {
+        if ((*data = gb_big_alloc(c->info.length * sizeof **data)) == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory for channel '%s'", c->info.name);
+        memcpy(*data, c->fixed, c->info.length * sizeof **data);
+        return GB_OK;
+    }
     if (c->stream) {
         double *x = gb_big_alloc(c->info.length * sizeof *x);
         if (x == NULL)
@@ -1540,6 +1556,65 @@ static int listed_names(mat_reader *r, char ***names, size_t *n_names)
     *names = list;
     *n_names = rows;
     return GB_OK;
+}
+
+/* The variables of the timetables in a v5 file's subsystem (mat_subsystem.h): one
+ * channel each, named as in the table, its unit from the table's units, its rate from
+ * the table's row times (uniform within 1 %), else --rate; r locked. */
+static int take_timetables(mat_reader *r, const gb_read_options *opt, found *f)
+{
+    if (r->version != 5 || r->subsys_offset == 0 || r->el == NULL)
+        return GB_OK;
+    size_t at = SIZE_MAX;
+    for (size_t i = 0; i < r->n_top && i < r->n_el; i++)
+        if (r->el[i].offset == r->subsys_offset)
+            at = i;
+    if (at == SIZE_MAX)
+        return GB_OK;
+    matvar_t *v = r->top[at];
+    if (v->class_type != MAT_C_UINT8 && v->class_type != MAT_C_INT8)
+        return GB_OK;
+    int rc = check_fits(r, at, v);
+    if (rc == GB_OK)
+        rc = read_all(r, v, "(the subsystem)");
+    if (rc != GB_OK)
+        return rc;
+    const size_t max_inflated = (size_t)(r->file_size > 0 ? r->file_size : 1) * MAX_INFLATE_RATIO;
+    rc = gb_mat_timetables(v->data, numel(v), max_inflated, &r->tt, &r->n_tt);
+    if (rc != GB_OK)
+        return gb_error_set(GB_EDATA, "'%s': its MATLAB objects cannot be decoded: %s", r->path,
+                            gb_error_message());
+    char note[200] = "";
+    for (size_t k = 0; rc == GB_OK && k < r->n_tt; k++) {
+        const gb_mat_table *tb = &r->tt[k];
+        double fs = 0.0;
+        if (tb->step_s > 0.0)
+            rc = check_rate(r, "the timetable's row times", tb->step_s, 1, &fs);
+        for (size_t j = 0; rc == GB_OK && j < tb->n_vars; j++) {
+            mchan *c = add_chan(f, tb->names[j], v, at);
+            if (c == NULL)
+                return GB_ENOMEM;
+            c->fixed = tb->data[j];
+            c->info.length = tb->rows;
+            c->stream = 0;
+            if ((c->unit = strdup(tb->units[j])) == NULL)
+                return gb_error_set(GB_ENOMEM, "out of memory");
+            c->info.unit = c->unit;
+            if (fs > 0.0)
+                c->info.sample_rate = fs;
+            else if (gb_io_selected(opt, c->name))
+                rc = gb_io_rate_required(opt, r->path, c->name, &c->info.sample_rate);
+        }
+        if (k == 0)
+            snprintf(note, sizeof note, "a MATLAB timetable of %zu variables x %zu rows%s%.10g s", tb->n_vars,
+                     tb->rows, tb->step_s > 0.0 ? ", row times every " : " (row times not uniform: --rate)",
+                     tb->step_s > 0.0 ? tb->step_s : 0.0);
+    }
+    if (rc == GB_OK && r->n_tt > 0) {
+        f->objects--;
+        rc = add_meta(r, "channels_from", 0, 0.0, note);
+    }
+    return rc;
 }
 
 /* The rate of a header struct: a top-level 1x1 struct without a data field (so not a
@@ -1826,6 +1901,9 @@ static int find_channels(mat_reader *r, const gb_read_options *opt, found *f)
             rc = gb_error_set(GB_ENOMEM, "out of memory");
         c->info.unit = c->unit;
     }
+    /* MATLAB timetables: their variables from the file's subsystem */
+    if (rc == GB_OK && f->objects > 0)
+        rc = take_timetables(r, opt, f);
     /* where that rate came from, for `info` and the JSON's meta */
     if (rc == GB_OK && struct_used)
         rc = add_meta(r, "sample_rate_from", 0, 0.0, struct_from);
@@ -1916,6 +1994,9 @@ static gb_io_reader *open_mat(const char *path, off_t size, const gb_read_option
     }
     r->version = version;
     r->big_endian = be;
+    if (version == 5 && got >= 124)
+        for (int k = 0; k < 8; k++)
+            r->subsys_offset |= (uint64_t)head[116 + (be ? k : 7 - k)] << (8 * (7 - k));
     r->locked = version == 73;
     r->h5 = -1;
     r->file_size = size;

@@ -52,17 +52,22 @@ if have data.mat; then
 c = {x["name"]: x for x in b["channels"]}
 assert sorted(c) == ["Dev1_ai10", "Dev1_ai12", "Dev1_ai14", "Dev1_ai15", "Dev1_ai8"], sorted(c)
 assert all(x["samples"] == 250000 and abs(x["rate"] - 50000) < 1e-6 for x in c.values())'
+    # gearbench reads the span straight from the original (when it decodes the
+    # timetable), else from the reference's conversion of the same samples
+    SRC=(steady.h5); T0=0
     if [ $mat_built = 1 ]; then
         "$G" info "$D/data.mat" --json >a.json 2>err
         rc=$?
         if [ $rc = 0 ]; then
+            SRC=("$D/data.mat" --ppr 1000 --from 1.2 --to 3.3); T0=1.2
             cmp_json "gearbench reads data.mat's timetable as the reference does" '
 ref = {x["name"]: x for x in b["channels"]}
 got = {x["name"]: x for x in a["channels"]}
 assert sorted(got) == sorted(ref), sorted(got)
 for n, x in got.items():
     assert x["length"] == 250000 and abs(x["sample_rate"] - 50000) < 1e-6, (n, x)
-    assert abs(x["rms"] / ref[n]["rms"] - 1) < 1e-12, (n, x["rms"], ref[n]["rms"])'
+    assert abs(x["rms"] / ref[n]["rms"] - 1) < 1e-12, (n, x["rms"], ref[n]["rms"])
+assert a["meta"]["channels_from"].startswith("a MATLAB timetable of 5 variables x 250000 rows"), a["meta"]'
         elif grep -qi "timetable" err && [ $rc = 65 -o $rc = 66 ]; then
             pass "gearbench refuses data.mat naming the timetable (exit $rc): $(head -c 200 err)"
         else
@@ -77,7 +82,7 @@ for n, x in got.items():
         fail "convert data.mat"
     # speed: gearbench's sinc edges drop the first edge (inside its reconstruction
     # margin), so the reference starts one edge later to compare the same revolutions
-    expect 0 "ias on the pinion encoder" -- "$G" ias steady.h5 --tach Dev1_ai8 --json
+    expect 0 "ias on the pinion encoder (${SRC[0]##*/})" -- "$G" ias "${SRC[@]}" --tach Dev1_ai8 --json
     cp out a.json
     "$PY" "$RR" tach steady.h5 --tach Dev1_ai8 --ppr 1000 --skip-edges 1 --channels Dev1_ai14 \
         --json >b.json || fail "reference tach"
@@ -90,19 +95,19 @@ assert len(rev) == len(b["rev_rpm"]) == 2, (rev, b["rev_rpm"])
 e = np.array(rev) / np.array(b["rev_rpm"]) - 1
 assert np.all(np.abs(e) < 1e-5), e
 assert 80 < rev[0] < 84 and 80 < rev[1] < 84, rev'
-    expect 0 "ias --linear on the pinion encoder" -- "$G" ias steady.h5 --tach Dev1_ai8 --linear --json
+    expect 0 "ias --linear on the pinion encoder" -- "$G" ias "${SRC[@]}" --tach Dev1_ai8 --linear --json
     cp out a.json
     "$PY" "$RR" tach steady.h5 --tach Dev1_ai8 --ppr 1000 --channels Dev1_ai14 --json >b.json ||
         fail "reference tach"
     cmp_json "linear edges: every pulse interval within 5e-4 of the reference (threshold differs)" '
 assert a["pulses"] == b["edges"], (a["pulses"], b["edges"])
 rpm = np.array(a["rpm"])
-e = np.array(a["time_s"])
+e = np.array(a["time_s"]) - '"$T0"'
 assert abs(e[0] - 0.5 * (b["first_edge_s"] + b["first_edge_s"] + 60 / (1000 * rpm[0]))) < 1e-6
 assert abs(rpm.min() / b["pulse_rpm_min"] - 1) < 5e-4 and abs(rpm.max() / b["pulse_rpm_max"] - 1) < 5e-4'
     # orders of the motor current against the pinion angle, at S = 65536 (no anti-alias
     # filter: its cut-off 0.45 S x 1.36 rev/s is above 0.45 fs)
-    expect 0 "tsa of the current, S = 65536" -- "$G" tsa steady.h5 --tach Dev1_ai8 \
+    expect 0 "tsa of the current, S = 65536" -- "$G" tsa "${SRC[@]}" --tach Dev1_ai8 \
         --samples-per-rev 65536 --channels Dev1_ai14 --json
     cp out a.json
     "$PY" "$RR" tach steady.h5 --tach Dev1_ai8 --ppr 1000 --skip-edges 1 --channels Dev1_ai14 \
@@ -115,7 +120,7 @@ r = b["channels"]["Dev1_ai14"]["orders"]
 for k, tol in (("1", 2e-4), ("2", 2e-4), ("3", 2e-4), ("4", 2e-4), ("56", 1e-3), ("673", 1e-3)):
     assert abs(o[int(k)] / r[k] - 1) < tol, (k, o[int(k)], r[k])'
     # the revolutions analysed must not depend on S (issue 9): report what S = 1024 used
-    "$G" tsa steady.h5 --tach Dev1_ai8 --samples-per-rev 1024 --channels Dev1_ai14 --json >a.json 2>err &&
+    "$G" tsa "${SRC[@]}" --tach Dev1_ai8 --samples-per-rev 1024 --channels Dev1_ai14 --json >a.json 2>err &&
         "$PY" -c "import json; d = json.load(open('a.json')); print('S = 1024: %d revolution(s), mean %.5f rpm' % (d['revolutions'], d['mean_rpm']))"
     # the gear encoder (Dev1_ai10): its uneven lines repeat every 997 edges, not 1000; the
     # reference finds the lag by its own normalisation (interval / running median)
@@ -126,21 +131,26 @@ assert b["best_lag"] == 997 and b["edges"] == 1469, (b["best_lag"], b["edges"])
 assert b["mismatch_best"] < 0.5 * b["next_lags"][0][1], b
 assert b["uneven_seen_once"] > 0, b'
     expect 65 "gear encoder with ppr 1000: refused naming the wheel's 997 edges" -- \
-        "$G" ias steady.h5 --tach Dev1_ai10 --json
+        "$G" ias "${SRC[@]}" --tach Dev1_ai10 --json
     grep -q "the code wheel's uneven lines repeat every 997 pulses, not every 1000 .*(--ppr 997)" err &&
         pass "the refusal names --ppr 997" || fail "refusal text: $(head -c 300 err)"
-    "$PY" "$RR" to-h5 "$D/data.mat" steady997.h5 --from 1.2 --to 3.3 --ppr Dev1_ai8=1000 \
-        --ppr Dev1_ai10=997 >/dev/null || fail "convert data.mat (gear at 997)"
+    if [ "$T0" = 0 ]; then
+        "$PY" "$RR" to-h5 "$D/data.mat" steady997.h5 --from 1.2 --to 3.3 --ppr Dev1_ai8=1000 \
+            --ppr Dev1_ai10=997 >/dev/null || fail "convert data.mat (gear at 997)"
+        SRC997=(steady997.h5)
+    else
+        SRC997=("$D/data.mat" --ppr 997 --from 1.2 --to 3.3)
+    fi
     # with 997: the lines that repeat inside the span are the wheel's; the refusal is in
     # the stretch the span shows once only (no check can tell it from a fault there)
-    "$G" ias steady997.h5 --tach Dev1_ai10 --json >a.json 2>err
+    "$G" ias "${SRC997[@]}" --tach Dev1_ai10 --json >a.json 2>err
     rc=$?
     t=$(sed -n 's/.*irregular pulse interval at t = \([0-9.]*\) s.*/\1/p' err)
     rm -f a.json
     if [ $rc = 65 ] && [ -n "$t" ] && grep -q "fewer than two" err; then
         cmp_json "gear at 997: refused at t = $t s, inside the stretch the reference sees once" '
 lo, hi = b["seen_once_s"]
-t = float("'"$t"'")
+t = float("'"$t"'")   # the check'"'"'s message counts from the span'"'"'s start (--from)
 assert lo - 0.01 <= t <= hi, (t, lo, hi)'
     else
         fail "gear at 997: exit $rc: $(head -c 300 err)"
