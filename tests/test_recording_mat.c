@@ -407,6 +407,44 @@ static void bad_inputs_fail_clearly(void **state)
     assert_int_equal(gb_recording_get(m, "Data1", &c), GB_OK);
     assert_true(c.sample_rate == FS);
     gb_recording_destroy(m);
+    /* a MATLAB timetable (the layout MATLAB saves objects in, written by the fixture
+     * script): its variables, units and the rate from its row times */
+    m = gb_recording_read(gb_test_path(tmp, "tt.mat"), NULL);
+    if (m == NULL)
+        fail_msg("tt.mat: %s", gb_error_message());
+    assert_int_equal(gb_recording_count(m), gb_recording_count(rec));
+    for (size_t i = 0; i < gb_recording_count(rec); i++) {
+        gb_channel want, got;
+        gb_recording_channel(rec, i, &want);
+        assert_int_equal(gb_recording_get(m, want.name, &got), GB_OK);
+        assert_string_equal(got.unit, want.unit);
+        assert_true(got.sample_rate == FS);
+        assert_int_equal(got.length, want.length);
+        assert_memory_equal(got.data, want.data, want.length * sizeof *want.data);
+    }
+    assert_int_equal(gb_recording_get_meta_string(m, "channels_from", &from), GB_OK);
+    assert_non_null(strstr(from, "a MATLAB timetable of 3 variables x"));
+    gb_recording_destroy(m);
+    /* row times that are not uniform: the rate is asked for */
+    expect_failure(gb_test_path(tmp, "tt_jitter.mat"), NULL, GB_EDATA, "carries no sample rate: give it with --rate HZ");
+    /* a damaged subsystem: refused or read as written, never a crash (ASan) */
+    const char *tt = gb_test_path(tmp, "tt.mat");
+    assert_int_equal(stat(tt, &st), 0);
+    char ttp[512];
+    snprintf(ttp, sizeof ttp, "%s", tt);
+    for (long at = 128; at < st.st_size; at += at < 4096 ? 13 : st.st_size / 101) {
+        const char *p = damaged(ttp, "tt_bad.mat", 0, at, 4);
+        gb_recording *got = gb_recording_read(p, NULL);
+        if (got == NULL && gb_error_code() != GB_EDATA)
+            fail_msg("damaged at %ld: code %d, %s", at, gb_error_code(), gb_error_message());
+        gb_recording_destroy(got);
+    }
+    for (long keep = 130; keep < 4096; keep += 97) {
+        gb_recording *got = gb_recording_read(damaged(ttp, "tt_short.mat", keep, 0, 0), NULL);
+        if (got == NULL && gb_error_code() != GB_EDATA)
+            fail_msg("cut at %ld: code %d, %s", keep, gb_error_code(), gb_error_message());
+        gb_recording_destroy(got);
+    }
     /* no numeric vectors: what was found instead */
     expect_failure(gb_test_path(tmp, "sp_novector.mat"), NULL, GB_EDATA,
                    "no numeric vector variable to read as a channel (not channels: c (cell), z (complex))");

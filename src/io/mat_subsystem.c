@@ -259,6 +259,8 @@ static int matrix(ctx *c, const unsigned char *buf, size_t len, int depth, node 
     const int numeric = x->cls >= MX_DOUBLE && x->cls <= MX_UINT64;
     if (!numeric && x->cls != MX_CHAR)
         return GB_OK;   /* sparse, function handles, ...: kept as an empty node */
+    if (n == 0 && pos >= len)
+        return GB_OK;   /* an empty array without its (empty) data element */
     if ((rc = element(c, buf, len, &pos, &t, &d, &nb)) != GB_OK)   /* the real part */
         return rc;
     const size_t es = type_size(t);

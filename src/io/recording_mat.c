@@ -1581,15 +1581,21 @@ static int take_timetables(mat_reader *r, const gb_read_options *opt, found *f)
         return rc;
     const size_t max_inflated = (size_t)(r->file_size > 0 ? r->file_size : 1) * MAX_INFLATE_RATIO;
     rc = gb_mat_timetables(v->data, numel(v), max_inflated, &r->tt, &r->n_tt);
-    if (rc != GB_OK)
-        return gb_error_set(GB_EDATA, "'%s': its MATLAB objects cannot be decoded: %s", r->path,
-                            gb_error_message());
+    if (rc != GB_OK) {
+        gb_error_prefix("'%s': its MATLAB objects cannot be decoded: ", r->path);
+        return rc;
+    }
     char note[200] = "";
     for (size_t k = 0; rc == GB_OK && k < r->n_tt; k++) {
         const gb_mat_table *tb = &r->tt[k];
         double fs = 0.0;
-        if (tb->step_s > 0.0)
-            rc = check_rate(r, "the timetable's row times", tb->step_s, 1, &fs);
+        if (tb->step_s > 0.0 && (rc = check_rate(r, "the timetable's row times", tb->step_s, 1, &fs)) == GB_OK) {
+            /* a step in ms rounded to its bits: a rate within 1e-9 of a whole number of
+             * Hz is that number */
+            const double whole = nearbyint(fs);
+            if (whole > 0.0 && fabs(fs - whole) <= 1e-9 * fs)
+                fs = whole;
+        }
         for (size_t j = 0; rc == GB_OK && j < tb->n_vars; j++) {
             mchan *c = add_chan(f, tb->names[j], v, at);
             if (c == NULL)

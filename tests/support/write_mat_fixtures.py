@@ -22,6 +22,7 @@ writes into OUTDIR:
   h5_struct_v73.mat v7.3 (h5py): a struct (group) per channel {data, fs, unit, ppr}
 Every channel of ORIGINAL must have the same rate (one `fs`).
 """
+import struct
 import sys
 import time
 
@@ -91,6 +92,67 @@ def h5_char(f, name, s):
     d.attrs["MATLAB_int_decode"] = np.int32(2)
 
 
+# ---- a MATLAB timetable, in the layout MATLAB saves objects (the subsystem) ----------
+# Written from the MAT v5 element format: the variable is an opaque MCOS reference, its
+# properties live in the file's subsystem (a uint8 variable whose bytes are a MAT v5
+# stream: a struct with field MCOS, an opaque FileWrapper__ whose content is a cell array
+# of the objects' property values); the timetable's are a struct with varNames, data,
+# varUnits and rowTimes, its row times (a duration's milliseconds) the double vector of
+# the table's length just before it (docs/io.md).
+def _el(typ, data):
+    if 0 < len(data) <= 4 and typ not in (14, 15):   # MATLAB's small element
+        return struct.pack("<I", len(data) << 16 | typ) + data.ljust(4, b"\0")
+    pad = (-len(data)) % 8
+    return struct.pack("<II", typ, len(data)) + data + b"\0" * pad
+
+
+def _mat(cls, dims, name, payload, flags=0):
+    body = _el(6, struct.pack("<II", cls | flags, 0))
+    if cls != 17:
+        body += _el(5, struct.pack("<%di" % len(dims), *dims))
+    body += _el(1, name.encode())
+    return _el(14, body + payload)
+
+
+def _double(a):
+    a = np.asarray(a, dtype=np.float64).reshape(-1, 1)
+    return _mat(6, a.shape, "", _el(9, a.tobytes(order="F")))
+
+
+def _char(text):
+    return _mat(4, (1, len(text)) if text else (0, 0), "", _el(17, text.encode("utf-16-le")))
+
+
+def _cell(items, shape=None):
+    return _mat(1, shape or (len(items), 1), "", b"".join(items))
+
+
+def _struct(fields):
+    fl = max(len(k) for k in fields) + 1
+    names = b"".join(k.encode().ljust(fl, b"\0") for k in fields)
+    payload = _el(5, struct.pack("<i", fl)) + _el(1, names) + b"".join(fields.values())
+    return _mat(2, (1, 1), "", payload)
+
+
+def write_timetable(path, names, units, data, ms):
+    rows = len(ms)
+    props = _struct({"data": _cell([_double(d) for d in data], (1, len(data))),
+                     "varNames": _cell([_char(n) for n in names], (1, len(names))),
+                     "varUnits": _cell([_char(u) for u in units], (1, len(units))),
+                     "numRows": _double([float(rows)]),
+                     "rowTimes": _mat(13, (6, 1), "", _el(6, struct.pack("<6I", 0xdd000000, 2, 1, 1, 2, 2)))})
+    cells = [_mat(9, (16, 1), "", _el(2, bytes(16))), _mat(6, (1, 0), "", _el(9, b"")), _double(ms), props]
+    wrapper = _mat(17, (), "", _el(1, b"MCOS") + _el(1, b"FileWrapper__") + _cell(cells))
+    stream = b"\x00\x01IM" + b"\0" * 4 + _struct({"MCOS": wrapper})
+    ref = _mat(13, (6, 1), "", _el(6, struct.pack("<6I", 0xdd000000, 2, 1, 1, 1, 1)))
+    var = _mat(17, (), "tt", _el(1, b"MCOS") + _el(1, b"timetable") + ref)
+    ws = _mat(9, (len(stream), 1), "", _el(2, stream))
+    head = b"MATLAB 5.0 MAT-file, written by tests/support/write_mat_fixtures.py".ljust(116, b" ")
+    sub_at = 128 + len(var)
+    with open(path, "wb") as fp:
+        fp.write(head + struct.pack("<Q", sub_at) + struct.pack("<H", 0x0100) + b"IM" + var + ws)
+
+
 def main():
     orig, out = sys.argv[1], sys.argv[2].rstrip("/")
     chans, fs = read_original(orig)
@@ -143,6 +205,13 @@ def main():
                                          "notes": {"c": np.array([["x", np.arange(2.0)]], dtype=object)}},
                 do_compression=True)
     sio.savemat(out + "/sp_norate.mat", {"acc": acc})
+    # a timetable of the tachs and acc, row times every 1 / fs (as ms), and one with
+    # row times that are not uniform
+    names = [c["name"] for c in chans]
+    ms = np.arange(n) * (1000.0 / fs)
+    write_timetable(out + "/tt.mat", names, [c["unit"] for c in chans], [c["data"] for c in chans], ms)
+    jitter = ms + np.where(np.arange(n) % 7 == 3, 0.3 * 1000.0 / fs, 0.0)
+    write_timetable(out + "/tt_jitter.mat", names, ["" for c in chans], [c["data"] for c in chans], jitter)
     # the rate only in a vendor's header struct (penway/Gear0's layout: Head_1 with
     # SampFreq and XInc beside a bare Data1), agreeing, disagreeing, or two such structs
     head = {"SampFreq": fs, "XInc": 1.0 / fs, "Points": float(n), "Name": "ch16"}
