@@ -191,7 +191,10 @@ gb_tach *tach_cli_build(const tach_cli *t, const gb_channel *ch, int ppr, const 
             tach = gb_tach_from_pulses(ch->data + a, b - a, ch->sample_rate, o);
     }
     if (tach == NULL) {
-        if (from_s > 0.0 || isfinite(to_s))
+        if (*offset_s > 0.0)
+            gb_error_prefix("channel '%s' from %g s to %g s (the times that follow count from %g s): ",
+                            ch->name, from_s, to_s, *offset_s);
+        else if (from_s > 0.0 || isfinite(to_s))
             gb_error_prefix("channel '%s' from %g s to %g s: ", ch->name, from_s, to_s);
         else
             gb_error_prefix("channel '%s': ", ch->name);
