@@ -31,6 +31,7 @@ enum { CERTIFY = 3 };   /* neighbours on each side that can certify an interval 
 enum { REACH_REVS = 2 }; /* a wheel's line is compared with the same line up to 2 revolutions away */
 enum { ALIGN = 3 };      /* ... within 3 edges of ppr away (faults between shift the numbering) */
 enum { WIN = 1 };        /* ... with its neighbour on each side */
+static const int shifts_of[2 * ALIGN + 1] = { 0, -1, 1, -2, 2, -3, 3 };
 
 static double law_speed(const law *L, double t) { return L->c0 + L->c1 * (t - L->tc); }
 
@@ -315,10 +316,11 @@ static int template_predict(const work *w, const law *L, size_t a, size_t b, siz
     return 0;
 }
 
-/* a line of the wheel among the intervals [a, b) */
+/* a line of the wheel among the intervals [a, b) or the two on each side of them (a
+ * fault that merges or splits lines leaves the lines next to it unmatched) */
 static int holds_lines(const work *w, size_t a, size_t b)
 {
-    for (size_t j = a; w->g != NULL && j < b && j < w->nint; j++)
+    for (size_t j = a > 2 ? a - 2 : 0; w->g != NULL && j < b + 2 && j < w->nint; j++)
         if (w->g[j] != 1.0)
             return 1;
     return 0;
@@ -578,6 +580,7 @@ static int check(double **times, size_t *count, size_t ppr, gb_pulse_policy poli
     work w = { .t = t, .n = n, .nint = nint, .tol = tolerance };
     double *P = malloc(nint * sizeof *P);
     double *g = NULL, *share = NULL;
+    long *partner_of = NULL;   /* [nint] the interval an accepted line matched, else -1 */
     w.keep = malloc(n);
     int rc = GB_OK;
     if (P == NULL || w.keep == NULL) {
@@ -600,7 +603,8 @@ static int check(double **times, size_t *count, size_t ppr, gb_pulse_policy poli
     size_t uneven = 0;
     w.P = P;
     if (ppr >= 2 && nint >= ppr + 1) {
-        if ((g = malloc(nint * sizeof *g)) == NULL || (share = malloc(nint * sizeof *share)) == NULL) {
+        if ((g = malloc(nint * sizeof *g)) == NULL || (share = malloc(nint * sizeof *share)) == NULL ||
+            (partner_of = malloc(nint * sizeof *partner_of)) == NULL) {
             rc = gb_error_set(GB_ENOMEM, "out of memory");
             goto done;
         }
@@ -640,14 +644,18 @@ static int check(double **times, size_t *count, size_t ppr, gb_pulse_policy poli
         int any = 0;
         for (size_t i = 0; i < nint; i++) {
             g[i] = 1.0;
+            partner_of[i] = -1;
             if (fabs(share[i] - 1.0) <= 0.5 * tolerance)
                 continue;
             int same = 0;
-            for (size_t k = 1; k <= REACH_REVS && !same; k++)
-                for (int dir = -1; dir <= 1 && !same; dir += 2)
-                    for (int sh = -ALIGN; sh <= ALIGN && !same; sh++)
-                        same = same_lines(share, nint, i, (long)i + dir * (long)(k * ppr) + sh,
-                                          0.5 * tolerance);
+            /* the exact partner first, in every direction and revolution, then shifted */
+            for (int q = 0; q < 2 * ALIGN + 1 && !same; q++)
+                for (size_t k = 1; k <= REACH_REVS && !same; k++)
+                    for (int dir = -1; dir <= 1 && !same; dir += 2) {
+                        long j = (long)i + dir * (long)(k * ppr) + shifts_of[q];
+                        if ((same = same_lines(share, nint, i, j, 0.5 * tolerance)))
+                            partner_of[i] = j;
+                    }
             if (same) {
                 g[i] = share[i];
                 any = 1;
@@ -712,6 +720,45 @@ static int check(double **times, size_t *count, size_t ppr, gb_pulse_policy poli
         extra += res.removed;
         i = r1;
     }
+    /* every line taken for the wheel's must have, among the partners it matches, one
+     * the faults found between account for (the same line comes back ppr edges later,
+     * per revolution, once the repairs are applied); else a pulse is missing or extra
+     * where the spacing does not show it (two short lines merged into one of about a
+     * mean spacing, a long one split), or the ppr is wrong. With REFUSE and faults found,
+     * the refusal below comes first and the repair run checks this. */
+    for (size_t i = 0; w.g != NULL && i < nint && (apply || missing + extra == 0); i++) {
+        if (w.g[i] == 1.0 || partner_of[i] < 0)
+            continue;
+        int consistent = 0;
+        for (int q = 0; q < 2 * ALIGN + 1 && !consistent; q++)
+            for (size_t k = 1; k <= REACH_REVS && !consistent; k++)
+                for (int dir = -1; dir <= 1 && !consistent; dir += 2) {
+                    const long j = (long)i + dir * (long)(k * ppr) + shifts_of[q];
+                    if (!same_lines(share, nint, i, j, 0.5 * tolerance))
+                        continue;
+                    const size_t lo = (size_t)j < i ? (size_t)j : i, hi = (size_t)j < i ? i : (size_t)j;
+                    long edges = (long)(hi - lo);
+                    if (apply) {
+                        for (size_t e = lo + 1; e <= hi; e++)
+                            edges -= !w.keep[e];
+                        for (size_t m = 0; m < w.n_ins; m++)
+                            edges += w.ins[m] > t[lo] && w.ins[m] < t[hi];
+                    }
+                    consistent = edges == (long)(k * ppr);
+                }
+        if (!consistent) {
+            const long j = partner_of[i];
+            const size_t lo = (size_t)j < i ? (size_t)j : i, hi = (size_t)j < i ? i : (size_t)j;
+            rc = gb_error_set(GB_EDATA, "the code wheel's line at t = %.6f s comes back %zu edges later, "
+                              "not %zu, and the %s between do not account for it: a pulse is missing or "
+                              "extra there where the spacing does not show it (two short lines merged, a "
+                              "long one split), or the ppr is wrong (docs/tach.md)", t[lo], hi - lo,
+                              ((hi - lo + ppr / 2) / ppr) * ppr,
+                              apply ? "pulses repaired" : "faults found (none)");
+            first_t = t[lo];
+            goto report;
+        }
+    }
     if (first_kind != 0 && policy == GB_PULSES_REFUSE) {
         rc = gb_error_set(GB_EDATA, "%s pulse at t = %.6f s (the interval holds %.2f pulses by its "
                           "neighbours' speed law; tolerance %.2f); %zu missing and %zu extra in all: "
@@ -762,6 +809,7 @@ report:
         report->uneven = uneven;
     }
 done:
+    free(partner_of);
     free(share);
     free(g);
     free(P);
