@@ -653,7 +653,10 @@ static int check(double **times, size_t *count, size_t ppr, gb_pulse_policy poli
                 for (size_t k = 1; k <= REACH_REVS && !same; k++)
                     for (int dir = -1; dir <= 1 && !same; dir += 2) {
                         long j = (long)i + dir * (long)(k * ppr) + shifts_of[q];
-                        if ((same = same_lines(share, nint, i, j, 0.5 * tolerance)))
+                        /* the partner is kept for the check after the repairs only for
+                         * the lines that need it: irregular by their neighbours' law */
+                        if ((same = same_lines(share, nint, i, j, 0.5 * tolerance)) &&
+                            fabs(P[i] - 1.0) > tolerance)
                             partner_of[i] = j;
                     }
             if (same) {

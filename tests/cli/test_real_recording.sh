@@ -124,6 +124,7 @@ for k, tol in (("1", 2e-4), ("2", 2e-4), ("3", 2e-4), ("4", 2e-4), ("56", 1e-3),
         "$PY" -c "import json; d = json.load(open('a.json')); print('S = 1024: %d revolution(s), mean %.5f rpm' % (d['revolutions'], d['mean_rpm']))"
     # the gear encoder (Dev1_ai10): its uneven lines repeat every 997 edges, not 1000; the
     # reference finds the lag by its own normalisation (interval / running median)
+    rm -f a.json
     "$PY" "$RR" wheel "$D/data.mat" --tach Dev1_ai10 --ppr 1000 --from 1.2 --to 3.3 --json >b.json ||
         fail "reference wheel"
     cmp_json "reference: the gear wheel's lines repeat every 997 edges (1.47 revolutions in the span)" '
