@@ -31,6 +31,7 @@
 #include "driver.h"
 #include "common/name_index.h"
 #include "common/big_alloc.h"
+#include "mat_subsystem.h"
 
 #include <hdf5.h>
 #include <libdeflate.h>
@@ -555,6 +556,11 @@ static const char *const RATE_NAMES[] = { "fs", "Fs", "FS", "sample_rate", "samp
                                           "sampling_rate", "SamplingRate", "sample_rate_hz", "rate", NULL };
 static const char *const DT_NAMES[] = { "dt", "Dt", "DT", "increment", "Increment", "x_increment",
                                         "wf_increment", "sample_interval", NULL };
+/* a vendor's header struct (no data field) may hold the rate of the bare vectors beside
+ * it: these names too (penway/Gear0's Head_1 has SampFreq and XInc) */
+static const char *const HEADER_RATE_NAMES[] = { "SampFreq", "SampleFreq", "SamplingFrequency",
+                                                 "SampleFrequency", "sampling_frequency", NULL };
+static const char *const HEADER_DT_NAMES[] = { "XInc", "XIncrement", "xinc", "x_inc", NULL };
 static const char *const TIME_NAMES[] = { "t", "time", "Time", "T", NULL };
 static const char *const DATA_FIELDS[] = { "data", "values", "y", "Data", "Values", "Y", "signal", NULL };
 static const char *const UNIT_NAMES[] = { "unit", "units", "Unit", "Units", NULL };
@@ -570,6 +576,7 @@ typedef struct mchan {
     int rows;            /* 1: a row of a k x N matrix (strided), 0: a column or a vector */
     int stream;          /* read ranges with Mat_VarReadData */
     double *cache;       /* the whole channel, when not streamed */
+    const double *fixed; /* a timetable variable decoded from the subsystem (reader-owned) */
     char *name, *unit;
     /* v7.3 vectors stored as HDF5 chunks of LE floats, deflated or not: decoded here
      * chunk by chunk (libdeflate), as our own HDF5 reader does; anything else through
@@ -604,6 +611,9 @@ typedef struct mat_reader {
     unsigned char *raw;  /* a stored chunk */
     size_t raw_cap;
     struct libdeflate_decompressor *inflater;
+    uint64_t subsys_offset;       /* v5: the header's subsystem offset, 0 if none */
+    gb_mat_table *tt;             /* the timetables decoded from the subsystem */
+    size_t n_tt;
     /* metadata found at open, added by meta() */
     char **meta_keys, **meta_strs;
     double *meta_nums;
@@ -652,6 +662,7 @@ static void reader_free(mat_reader *r)
         free(r->meta_keys[i]);
         free(r->meta_strs[i]);
     }
+    gb_mat_tables_free(r->tt, r->n_tt);
     free(r->meta_keys);
     free(r->meta_strs);
     free(r->meta_nums);
@@ -1160,6 +1171,10 @@ static int mat_read(gb_io_reader *base, size_t i, size_t o, double *out, size_t 
     mat_reader *r = (mat_reader *)base;
     mchan *c = &r->ch[i];
     int rc = GB_OK;
+    if (c->fixed != NULL) {
+        memcpy(out, c->fixed + o, len * sizeof *out);
+        return GB_OK;
+    }
     lock(r);
     if (c->stream) {
         rc = stream_range(r, c, o, out, len);
@@ -1268,6 +1283,12 @@ static int mat_load(gb_io_reader *base, size_t i, double **data)
     if (c->info.length == 0)
         return GB_OK;
     int rc = GB_OK;
+    if (c->fixed != NULL) {
+        if ((*data = gb_big_alloc(c->info.length * sizeof **data)) == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory for channel '%s'", c->info.name);
+        memcpy(*data, c->fixed, c->info.length * sizeof **data);
+        return GB_OK;
+    }
     if (c->stream) {
         double *x = gb_big_alloc(c->info.length * sizeof *x);
         if (x == NULL)
@@ -1537,6 +1558,147 @@ static int listed_names(mat_reader *r, char ***names, size_t *n_names)
     return GB_OK;
 }
 
+/* The variables of the timetables in a v5 file's subsystem (mat_subsystem.h): one
+ * channel each, named as in the table, its unit from the table's units, its rate from
+ * the table's row times (uniform within 1 %), else --rate; r locked. */
+static int take_timetables(mat_reader *r, const gb_read_options *opt, found *f)
+{
+    if (r->version != 5 || r->subsys_offset == 0 || r->el == NULL)
+        return GB_OK;
+    size_t at = SIZE_MAX;
+    for (size_t i = 0; i < r->n_top && i < r->n_el; i++)
+        if (r->el[i].offset == r->subsys_offset)
+            at = i;
+    if (at == SIZE_MAX)
+        return GB_OK;
+    matvar_t *v = r->top[at];
+    if (v->class_type != MAT_C_UINT8 && v->class_type != MAT_C_INT8)
+        return GB_OK;
+    int rc = check_fits(r, at, v);
+    if (rc == GB_OK)
+        rc = read_all(r, v, "(the subsystem)");
+    if (rc != GB_OK)
+        return rc;
+    const size_t max_inflated = (size_t)(r->file_size > 0 ? r->file_size : 1) * MAX_INFLATE_RATIO;
+    rc = gb_mat_timetables(v->data, numel(v), max_inflated, &r->tt, &r->n_tt);
+    if (rc != GB_OK) {
+        gb_error_prefix("'%s': its MATLAB objects cannot be decoded: ", r->path);
+        return rc;
+    }
+    char note[200] = "";
+    for (size_t k = 0; rc == GB_OK && k < r->n_tt; k++) {
+        const gb_mat_table *tb = &r->tt[k];
+        double fs = 0.0;
+        if (tb->step_s > 0.0 && (rc = check_rate(r, "the timetable's row times", tb->step_s, 1, &fs)) == GB_OK) {
+            /* a step in ms rounded to its bits: a rate within 1e-9 of a whole number of
+             * Hz is that number */
+            const double whole = nearbyint(fs);
+            if (whole > 0.0 && fabs(fs - whole) <= 1e-9 * fs)
+                fs = whole;
+        }
+        for (size_t j = 0; rc == GB_OK && j < tb->n_vars; j++) {
+            mchan *c = add_chan(f, tb->names[j], v, at);
+            if (c == NULL)
+                return GB_ENOMEM;
+            c->fixed = tb->data[j];
+            c->info.length = tb->rows;
+            c->stream = 0;
+            if ((c->unit = strdup(tb->units[j])) == NULL)
+                return gb_error_set(GB_ENOMEM, "out of memory");
+            c->info.unit = c->unit;
+            if (fs > 0.0)
+                c->info.sample_rate = fs;
+            else if (gb_io_selected(opt, c->name))
+                rc = gb_io_rate_required(opt, r->path, c->name, &c->info.sample_rate);
+        }
+        if (k == 0)
+            snprintf(note, sizeof note, "a MATLAB timetable of %zu variables x %zu rows%s%.10g s", tb->n_vars,
+                     tb->rows, tb->step_s > 0.0 ? ", row times every " : " (row times not uniform: --rate)",
+                     tb->step_s > 0.0 ? tb->step_s : 0.0);
+    }
+    if (rc == GB_OK && r->n_tt > 0) {
+        f->objects--;
+        rc = add_meta(r, "channels_from", 0, 0.0, note);
+    }
+    return rc;
+}
+
+/* The rate of a header struct: a top-level 1x1 struct without a data field (so not a
+ * channel) with a scalar field named as a rate (Hz) or an interval (s). It is used only
+ * when it is the only such struct and its fields agree (within 1e-4: an interval is
+ * often stored rounded); from[] then says which fields gave it. Two candidates:
+ * *n_cand = 2 and their names in from[] (the caller refuses where a rate is needed).
+ * r locked. */
+static int header_struct_rate(mat_reader *r, const unsigned char *used, double *rate, char *from,
+                              size_t from_size, int *n_cand)
+{
+    *rate = 0.0;
+    *n_cand = 0;
+    from[0] = '\0';
+    const char *const *lists[4] = { RATE_NAMES, HEADER_RATE_NAMES, DT_NAMES, HEADER_DT_NAMES };
+    size_t cand = 0;
+    for (size_t i = 0; i < r->n_top; i++) {
+        matvar_t *s = r->top[i];
+        if (used[i] || s->name == NULL || s->name[0] == '\0' || s->class_type != MAT_C_STRUCT ||
+            s->rank != 2 || numel(s) != 1)
+            continue;
+        int has_data = 0, has_rate = 0;
+        for (size_t k = 0; DATA_FIELDS[k] != NULL && !has_data; k++)
+            has_data = field_of(s, DATA_FIELDS[k]) != NULL;
+        for (int l = 0; l < 4 && !has_rate; l++)
+            for (size_t k = 0; lists[l][k] != NULL && !has_rate; k++)
+                has_rate = is_scalar(field_of(s, lists[l][k]));
+        if (has_data || !has_rate)
+            continue;
+        if (*n_cand == 1) {
+            char first[200];
+            snprintf(first, sizeof first, "%s", r->top[cand]->name);
+            snprintf(from, from_size, "'%s' and '%s'", first, s->name);
+            *n_cand = 2;
+            *rate = 0.0;
+            return GB_OK;
+        }
+        *n_cand = 1;
+        cand = i;
+    }
+    if (*n_cand == 0)
+        return GB_OK;
+    matvar_t *s = r->top[cand];
+    int rc = read_top(r, cand);
+    double fs = 0.0;
+    const char *fs_field = NULL;
+    size_t used_chars = 0;
+    for (int l = 0; rc == GB_OK && l < 4; l++) {
+        const int is_dt = l >= 2;
+        for (size_t k = 0; rc == GB_OK && lists[l][k] != NULL; k++) {
+            matvar_t *x = field_of(s, lists[l][k]);
+            double v = 0.0, f = 0.0;
+            if (!is_scalar(x))
+                continue;
+            char what[300];
+            snprintf(what, sizeof what, "%s.%s", s->name, lists[l][k]);
+            if ((rc = scalar_value(r, x, what, &v)) != GB_OK || (rc = check_rate(r, what, v, is_dt, &f)) != GB_OK)
+                break;
+            if (fs_field == NULL) {
+                fs = f;
+                fs_field = lists[l][k];
+            } else if (fabs(f - fs) > 1e-4 * fs) {
+                rc = gb_error_set(GB_EDATA, "'%s': the header struct '%s' gives two rates: %s = %.10g Hz, "
+                                  "%s gives %.10g Hz; give the rate with --rate HZ", r->path, s->name,
+                                  fs_field, fs, lists[l][k], f);
+                break;
+            }
+            int w = snprintf(from + used_chars, from_size - used_chars, "%s%s.%s = %.10g%s",
+                             used_chars ? ", " : "", s->name, lists[l][k], v, is_dt ? " s" : " Hz");
+            if (w > 0 && used_chars + (size_t)w < from_size)
+                used_chars += (size_t)w;
+        }
+    }
+    if (rc == GB_OK)
+        *rate = fs;
+    return rc;
+}
+
 static int find_channels(mat_reader *r, const gb_read_options *opt, found *f)
 {
     int rc = GB_OK;
@@ -1685,6 +1847,13 @@ static int find_channels(mat_reader *r, const gb_read_options *opt, found *f)
             c->stream = streamable;
         }
     }
+    /* no file-wide rate: a vendor's header struct, if it is the only one with a rate
+     * field (an explicit --rate comes first) */
+    char struct_from[400] = "";
+    int struct_cand = 0, struct_used = 0;
+    double struct_rate = 0.0;
+    if (rc == GB_OK && file_rate_from == NULL && !(opt && opt->rate_hz > 0.0))
+        rc = header_struct_rate(r, used, &struct_rate, struct_from, sizeof struct_from, &struct_cand);
     /* each channel's own rate, unit, ppr: NAME_fs/_dt, NAME_unit, NAME_ppr (for a
      * split matrix, its variable's name) */
     for (size_t i = 0; rc == GB_OK && i < f->n; i++) {
@@ -1718,19 +1887,32 @@ static int find_channels(mat_reader *r, const gb_read_options *opt, found *f)
         }
         if (rc == GB_OK && c->info.sample_rate == 0.0) {
             /* a time vector is the time base of the channels of its own length only */
-            if (file_rate_from != NULL && (time_len == 0 || time_len == c->info.length))
+            if (file_rate_from != NULL && (time_len == 0 || time_len == c->info.length)) {
                 c->info.sample_rate = file_rate;
-            else if (gb_io_selected(opt, c->name) && file_rate_from != NULL && !(opt && opt->rate_hz > 0.0))
+            } else if (file_rate_from == NULL && struct_cand == 1) {
+                c->info.sample_rate = struct_rate;
+                struct_used = 1;
+            } else if (file_rate_from == NULL && struct_cand == 2 && gb_io_selected(opt, c->name)) {
+                rc = gb_error_set(GB_EDATA, "'%s': channel '%s' carries no sample rate and the structs %s "
+                                  "both hold a rate field: give the rate with --rate HZ", r->path, c->name,
+                                  struct_from);
+            } else if (gb_io_selected(opt, c->name) && file_rate_from != NULL && !(opt && opt->rate_hz > 0.0))
                 rc = gb_error_set(GB_EDATA, "'%s': channel '%s' has %zu samples but the time vector '%s' "
                                   "%zu: it is not that channel's time base; give the rate with --rate HZ",
                                   r->path, c->name, c->info.length, file_rate_from, (size_t)time_len);
-            else if (gb_io_selected(opt, c->name))
+            else if (rc == GB_OK && c->info.sample_rate == 0.0 && gb_io_selected(opt, c->name))
                 rc = gb_io_rate_required(opt, r->path, c->name, &c->info.sample_rate);
         }
         if (rc == GB_OK && c->unit == NULL && (c->unit = strdup("")) == NULL)
             rc = gb_error_set(GB_ENOMEM, "out of memory");
         c->info.unit = c->unit;
     }
+    /* MATLAB timetables: their variables from the file's subsystem */
+    if (rc == GB_OK && f->objects > 0)
+        rc = take_timetables(r, opt, f);
+    /* where that rate came from, for `info` and the JSON's meta */
+    if (rc == GB_OK && struct_used)
+        rc = add_meta(r, "sample_rate_from", 0, 0.0, struct_from);
     /* two variables giving one channel name (a split matrix next to a NAME_1, a
      * repeated variable) make the file ambiguous */
     for (size_t i = 0; rc == GB_OK && i < f->n; i++)
@@ -1818,6 +2000,9 @@ static gb_io_reader *open_mat(const char *path, off_t size, const gb_read_option
     }
     r->version = version;
     r->big_endian = be;
+    if (version == 5 && got >= 124)
+        for (int k = 0; k < 8; k++)
+            r->subsys_offset |= (uint64_t)head[116 + (be ? k : 7 - k)] << (8 * (7 - k));
     r->locked = version == 73;
     r->h5 = -1;
     r->file_size = size;
