@@ -438,7 +438,9 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
 }
 
 /* The stripe geometry of one tape from the calibration recording: every whole
- * revolution of a steady run averaged (Resor et al. 2005). */
+ * revolution of a steady run averaged (Resor et al. 2005). The pulse check is the
+ * code-wheel one (gb_pulses_check_wheel): a tape's uneven stripes repeat every
+ * revolution, as every other tach read with its ppr. */
 static int estimate_stripes(const gb_campaign *c, const gb_channel *ch, int ppr, gb_pulse_policy policy,
                             double **angles)
 {
@@ -452,7 +454,7 @@ static int estimate_stripes(const gb_campaign *c, const gb_channel *ch, int ppr,
     gb_pulse_report rep = { .missing = 0 };
     int rc = gb_edges_detect(ch->data, ch->length, ch->sample_rate, &eo, &times, &count);
     if (rc == GB_OK)
-        rc = gb_pulses_check(&times, &count, policy, c->tolerance, &rep);
+        rc = gb_pulses_check_wheel(&times, &count, ppr, policy, c->tolerance, &rep);
     gb_pulse_report_clear(&rep);
     if (rc == GB_OK) {
         *angles = malloc((size_t)ppr * sizeof **angles);
