@@ -3,8 +3,11 @@
  * (sample_rate, unit, ppr attributes), optional /meta attributes. Each channel lands
  * straight in its double buffer: the layout this writer produces (float32 or float64
  * LE chunks, shuffled and deflated) chunk by chunk through libdeflate, anything else
- * by one H5Dread (float32 into the buffer's upper half, then widened in place); writes
- * are chunked, shuffled, deflated.
+ * by one H5Dread (float32 into the buffer's upper half, then widened in place). Writes
+ * (gb_io_hdf5_fapl_create, gb_io_hdf5_dcpl_create) use the v1.10 file format, whose
+ * metadata is checksummed, fixed-length strings, and chunks shuffled, deflated and
+ * then Fletcher-32 checksummed, which the direct path verifies itself (fletcher32.c):
+ * a flipped bit in a file we wrote is refused, not read.
  * Every HDF5 call runs under one static mutex: HDF5 1.10 is not thread-safe on every
  * build, and its error stack is global state. */
 #include "gearbench/recording.h"
@@ -12,6 +15,7 @@
 #include "gearbench/output.h"
 #include "recording_internal.h"
 #include "driver.h"
+#include "fletcher32.h"
 #include "common/big_alloc.h"
 
 #include <hdf5.h>
@@ -27,12 +31,48 @@
 
 static pthread_mutex_t hdf5_mutex = PTHREAD_MUTEX_INITIALIZER;
 
+/* Set (under the lock) when a failed HDF5 call's error stack named a checksum: HDF5
+ * clears its stack at the next call, so the failure is noted as it happens. */
+static int h5_checksum_failed;
+
+static herr_t checksum_walk(unsigned n, const H5E_error2_t *err, void *data)
+{
+    (void)n;
+    (void)data;
+    if (err->desc != NULL && (strstr(err->desc, "checksum") != NULL || strstr(err->desc, "Fletcher32") != NULL))
+        h5_checksum_failed = 1;
+    return 0;
+}
+
+/* HDF5's "automatic" error handler, called as a failing API call returns: notes a
+ * checksum failure and prints nothing. */
+static herr_t note_checksum(hid_t estack, void *data)
+{
+    (void)data;
+    H5Ewalk2(estack, H5E_WALK_UPWARD, checksum_walk, NULL);
+    return 0;
+}
+
 void gb_io_hdf5_lock(void)
 {
     pthread_mutex_lock(&hdf5_mutex);
     /* Per thread on thread-safe builds, global otherwise: set it every time. The
      * library never prints, and HDF5 would print its whole error stack. */
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    H5Eset_auto2(H5E_DEFAULT, note_checksum, NULL);
+    h5_checksum_failed = 0;
+}
+
+/* rc, with ": a checksum does not match: the file is corrupt" added to a GB_EDATA
+ * message when HDF5 refused the file for a checksum (of the v1.10 format's metadata)
+ * since the lock was taken, so that every such refusal says so, whichever of our
+ * calls met it. Call under the lock. */
+static int h5_say_checksum(int rc)
+{
+    if (rc != GB_EDATA || !h5_checksum_failed || strstr(gb_error_message(), "checksum mismatch") != NULL)
+        return rc;
+    char msg[1024];
+    snprintf(msg, sizeof msg, "%s", gb_error_message());
+    return gb_error_set(GB_EDATA, "%s: checksum mismatch in its metadata: the file is corrupt", msg);
 }
 
 void gb_io_hdf5_unlock(void)
@@ -48,10 +88,48 @@ enum { CHUNK_SAMPLES = 65536 };
 
 static const char FORMAT_NAME[] = "gearbench-recording";
 
+/* What a channel's attributes may say (docs/io.md "HDF5 recordings"): a sample rate
+ * from one sample per 11.6 days to 1 GHz, a tach of 1 to 10^6 pulses per revolution
+ * (encoders of 2^16 lines interpolated 16 times fit), a unit of at most 64 bytes. */
+#define RATE_MIN_HZ 1e-6
+#define RATE_MAX_HZ 1e9
+enum { PPR_MAX = 1000000, UNIT_MAX = 64, NAME_MAX_BYTES = 4096 };
+
+/* s is UTF-8 without control characters (C0, DEL, C1) and without overlong forms or
+ * surrogates: a name or unit fit to print in a table. */
+static int printable_utf8(const char *s)
+{
+    const unsigned char *p = (const unsigned char *)s;
+    while (*p) {
+        unsigned c = *p, n, cp;
+        if (c < 0x20 || c == 0x7f)
+            return 0;
+        if (c < 0x80) {
+            p++;
+            continue;
+        }
+        if (c >= 0xc2 && c <= 0xdf) { n = 1; cp = c & 0x1f; }
+        else if (c >= 0xe0 && c <= 0xef) { n = 2; cp = c & 0x0f; }
+        else if (c >= 0xf0 && c <= 0xf4) { n = 3; cp = c & 0x07; }
+        else return 0;
+        for (unsigned i = 1; i <= n; i++) {
+            if ((p[i] & 0xc0) != 0x80)
+                return 0;
+            cp = cp << 6 | (p[i] & 0x3f);
+        }
+        if ((n == 2 && cp < 0x800) || (n == 3 && (cp < 0x10000 || cp > 0x10ffff)) ||
+            (cp >= 0xd800 && cp <= 0xdfff) || (cp >= 0x80 && cp < 0xa0))
+            return 0;
+        p += n + 1;
+    }
+    return 1;
+}
+
 /* ---- error text from the HDF5 stack ---- */
 
 typedef struct h5_msg {
     char text[256];
+    int fletcher;      /* some message on the stack is the Fletcher-32 filter's */
 } h5_msg;
 
 static herr_t walk_cb(unsigned n, const H5E_error2_t *err, void *data)
@@ -59,6 +137,8 @@ static herr_t walk_cb(unsigned n, const H5E_error2_t *err, void *data)
     h5_msg *m = data;
     if (n == 0 && err->desc != NULL)
         snprintf(m->text, sizeof m->text, "%s", err->desc);
+    if (err->desc != NULL && strstr(err->desc, "Fletcher32") != NULL)
+        m->fletcher = 1;
     return 0;
 }
 
@@ -66,6 +146,7 @@ static herr_t walk_cb(unsigned n, const H5E_error2_t *err, void *data)
 static const char *h5_last_error(h5_msg *m)
 {
     m->text[0] = '\0';
+    m->fletcher = 0;
     H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, walk_cb, m);
     return m->text;
 }
@@ -232,7 +313,9 @@ static int list_channels(reader *r)
     if (exists <= 0)
         return gb_error_set(GB_EDATA, "'%s': gearbench-recording without a /channels group", r->path);
     H5O_info_t oinfo;
-    if (H5Oget_info_by_name(r->file, "channels", &oinfo, H5P_DEFAULT) < 0 || oinfo.type != H5O_TYPE_GROUP)
+    if (H5Oget_info_by_name(r->file, "channels", &oinfo, H5P_DEFAULT) < 0)
+        return gb_error_set(GB_EDATA, "'%s': cannot read /channels", r->path);
+    if (oinfo.type != H5O_TYPE_GROUP)
         return gb_error_set(GB_EDATA, "'%s': /channels is not a group", r->path);
     r->channels = H5Gopen2(r->file, "channels", H5P_DEFAULT);
     if (r->channels < 0)
@@ -257,7 +340,7 @@ static int list_channels(reader *r)
         return gb_error_set(GB_ENOMEM, "out of memory");
     for (size_t i = 0; i < r->n_names; i++) {
         ssize_t len = H5Lget_name_by_idx(r->channels, ".", r->order, H5_ITER_INC, i, NULL, 0, H5P_DEFAULT);
-        if (len <= 0 || len > 4096)
+        if (len <= 0 || len > NAME_MAX_BYTES)
             return gb_error_set(GB_EDATA, "'%s': cannot read the name of channel %zu", r->path, i);
         r->names[i] = malloc((size_t)len + 1);
         if (r->names[i] == NULL)
@@ -265,6 +348,8 @@ static int list_channels(reader *r)
         if (H5Lget_name_by_idx(r->channels, ".", r->order, H5_ITER_INC, i, r->names[i],
                                (size_t)len + 1, H5P_DEFAULT) != len)
             return gb_error_set(GB_EDATA, "'%s': cannot read the name of channel %zu", r->path, i);
+        if (!printable_utf8(r->names[i]))
+            return gb_error_set(GB_EDATA, "'%s': the name of channel %zu is not printable UTF-8", r->path, i);
         /* Soft and external links could point anywhere, even into other files. */
         H5L_info_t linfo;
         if (H5Lget_info(r->channels, r->names[i], &linfo, H5P_DEFAULT) < 0 || linfo.type != H5L_TYPE_HARD)
@@ -336,6 +421,9 @@ static int read_channel_attrs(reader *r, hid_t dset, const char *name, double *r
     if (!isfinite(*rate) || *rate <= 0.0)
         return gb_error_set(GB_EDATA, "'%s': channel '%s' has sample_rate %g (must be finite and > 0)",
                             r->path, name, *rate);
+    if (!isnormal(*rate) || *rate < RATE_MIN_HZ || *rate > RATE_MAX_HZ)
+        return gb_error_set(GB_EDATA, "'%s': channel '%s' has sample_rate %g Hz (outside %g to %g Hz)",
+                            r->path, name, *rate, RATE_MIN_HZ, RATE_MAX_HZ);
 
     if ((rc = attr_open(dset, "unit", &attr, r->path)) != GB_OK)
         return rc;
@@ -345,6 +433,9 @@ static int read_channel_attrs(reader *r, hid_t dset, const char *name, double *r
         H5Aclose(attr);
         if (rc != GB_OK)
             return rc;
+        if (strlen(*unit) > UNIT_MAX || !printable_utf8(*unit))
+            return gb_error_set(GB_EDATA, "'%s': channel '%s' has a unit that is not a printable "
+                                "string of at most %d bytes", r->path, name, (int)UNIT_MAX);
     }
 
     *ppr = 0;
@@ -357,9 +448,10 @@ static int read_channel_attrs(reader *r, hid_t dset, const char *name, double *r
         H5Aclose(attr);
         if (rc != GB_OK)
             return rc;
-        if (!(v >= 0.0 && v <= INT_MAX) || v != floor(v))
-            return gb_error_set(GB_EDATA, "'%s': channel '%s' has ppr %g (must be an integer >= 0)",
-                                r->path, name, v);
+        if (!(v >= 1.0 && v <= PPR_MAX) || v != floor(v))
+            return gb_error_set(GB_EDATA, "'%s': channel '%s' has ppr %g (must be an integer from 1 "
+                                "to %d; a channel that is not a tach has no ppr)", r->path, name, v,
+                                (int)PPR_MAX);
         *ppr = (int)v;
     }
     return GB_OK;
@@ -421,9 +513,11 @@ static int grow_buf(unsigned char **buf, size_t *cap, size_t need)
 
 /* The chunk dimension, element size (4 or 8) and filters when the dataset is chunked,
  * 1-D, IEEE float32 or float64 LE on a little-endian host (the native types: see
- * is_float32), and filtered by nothing, shuffle, deflate or shuffle then deflate:
- * *shuffle_at / *deflate_at = the filter's pipeline index or -1. */
-static int direct_layout(hid_t dset, hsize_t *chunk, size_t *elem, int *shuffle_at, int *deflate_at)
+ * is_float32), and filtered by nothing, shuffle, deflate or shuffle then deflate,
+ * optionally followed by fletcher32 (last: it covers the stored bytes):
+ * *shuffle_at / *deflate_at / *fletcher_at = the filter's pipeline index or -1. */
+static int direct_layout(hid_t dset, hsize_t *chunk, size_t *elem, int *shuffle_at, int *deflate_at,
+                         int *fletcher_at)
 {
     const uint16_t probe = 1;
     unsigned char little;
@@ -442,9 +536,9 @@ static int direct_layout(hid_t dset, hsize_t *chunk, size_t *elem, int *shuffle_
     hid_t dcpl = ok ? H5Dget_create_plist(dset) : -1;
     ok = dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_chunk(dcpl, 1, chunk) == 1 &&
          chunk[0] > 0 && chunk[0] <= DIRECT_MAX_CHUNK;
-    *shuffle_at = *deflate_at = -1;
+    *shuffle_at = *deflate_at = *fletcher_at = -1;
     int nf = ok ? H5Pget_nfilters(dcpl) : -1;
-    ok = ok && nf >= 0 && nf <= 2;
+    ok = ok && nf >= 0 && nf <= 3;
     for (int i = 0; ok && i < nf; i++) {
         unsigned flags = 0, cd[8];
         size_t ncd = 8;
@@ -454,6 +548,8 @@ static int direct_layout(hid_t dset, hsize_t *chunk, size_t *elem, int *shuffle_
             *shuffle_at = i;
         else if (f == H5Z_FILTER_DEFLATE && *deflate_at < 0)
             *deflate_at = i;
+        else if (f == H5Z_FILTER_FLETCHER32 && i == nf - 1)
+            *fletcher_at = i;
         else
             ok = 0;
     }
@@ -517,7 +613,7 @@ typedef struct h5_chan {
     size_t piece;          /* samples per chunk (PIECE_SAMPLES when not chunked) */
     int direct;            /* chunks undone here: direct_layout */
     size_t elem;           /* direct: 4 (float32) or 8 (float64) bytes */
-    int shuffle_at, deflate_at;
+    int shuffle_at, deflate_at, fletcher_at;
     int f32;               /* H5Dread: native float, read as floats and widened */
     /* direct: the last chunk undone, its plain bytes (elem * piece), kept for the next
      * reads inside it; the chunk the direct path refused, left to H5Dread */
@@ -534,13 +630,22 @@ struct gb_h5_stream {
     size_t n_ch;
 };
 
-/* Chunk k of a direct channel undone into c->plain: 1, or 0 to leave it to H5Dread. */
+/* GB_EDATA for a chunk whose Fletcher-32 does not match: samples [o, o + len). */
+static int checksum_mismatch(const reader *r, const h5_chan *c, size_t o, size_t len)
+{
+    return gb_error_set(GB_EDATA, "'%s': channel '%s', samples %zu-%zu: checksum mismatch: the "
+                        "file is corrupt", r->path, c->info.name, o, len > 0 ? o + len - 1 : o);
+}
+
+/* Chunk k of a direct channel undone into c->plain: 1; 0 to leave it to H5Dread; -1
+ * after gb_error_set when its checksum does not match (H5Dread would refuse it too). */
 static int decode_chunk(reader *r, h5_chan *c, size_t k)
 {
 #if H5_VERSION_GE(1, 10, 3)
     const size_t plain_bytes = c->elem * c->piece;
     c->plain_k = SIZE_MAX;
-    if (c->plain == NULL && (c->plain = malloc(plain_bytes)) == NULL)
+    /* 4 bytes more: an undeflated chunk lands here with its checksum */
+    if (c->plain == NULL && (c->plain = malloc(plain_bytes + 4)) == NULL)
         return 0;
     if (c->deflate_at >= 0 && r->inflater == NULL && (r->inflater = libdeflate_alloc_decompressor()) == NULL)
         return 0;
@@ -557,21 +662,39 @@ static int decode_chunk(reader *r, h5_chan *c, size_t k)
         if (!grow_buf(&r->raw, &r->raw_cap, (size_t)stored))
             return 0;
         dst = r->raw;
-    } else if (stored != plain_bytes) {
+    } else if (stored != plain_bytes + (c->fletcher_at >= 0 ? 4 : 0)) {
         return 0;
     }
     if (H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask, dst) < 0)
         return 0;
+    size_t bytes = (size_t)stored;
+    if (c->fletcher_at >= 0 && !(mask & (1u << c->fletcher_at))) {
+        /* HDF5's filter: the checksum of the stored bytes, after them, little-endian */
+        if (bytes < 4)
+            return 0;
+        bytes -= 4;
+        const uint32_t have = (uint32_t)dst[bytes] | (uint32_t)dst[bytes + 1] << 8 |
+                              (uint32_t)dst[bytes + 2] << 16 | (uint32_t)dst[bytes + 3] << 24;
+        const uint32_t sum = gb_fletcher32(dst, bytes);
+        if (have != sum && have != gb_fletcher32_reversed(sum)) {
+            const size_t o = k * c->piece;
+            const size_t len = c->info.length - o < c->piece ? c->info.length - o : c->piece;
+            checksum_mismatch(r, c, o, len);
+            return -1;
+        }
+    } else if (c->deflate_at < 0 && bytes != plain_bytes) {
+        return 0;
+    }
     if (dst == r->raw) {
         if (!(mask & (1u << c->deflate_at))) {
             /* HDF5's deflate filter stores zlib streams (header, adler32 trailer) */
             size_t got = 0;
-            if (libdeflate_zlib_decompress(r->inflater, r->raw, (size_t)stored, c->plain, plain_bytes,
+            if (libdeflate_zlib_decompress(r->inflater, r->raw, bytes, c->plain, plain_bytes,
                                            &got) != LIBDEFLATE_SUCCESS || got != plain_bytes)
                 return 0;
         } else {
             /* the writer skipped the filter for this chunk: stored as it is */
-            if (stored != plain_bytes)
+            if (bytes != plain_bytes)
                 return 0;
             memcpy(c->plain, r->raw, plain_bytes);
         }
@@ -602,6 +725,8 @@ static int read_hyperslab(reader *r, const h5_chan *c, size_t o, double *out, si
         H5Sclose(mspace);
     if (fspace >= 0)
         H5Sclose(fspace);
+    if (!ok && m.fletcher)
+        return checksum_mismatch(r, c, o, len);
     if (!ok)
         return gb_error_set(GB_EDATA, "'%s': cannot read channel '%s': %s", r->path, c->info.name,
                             m.text[0] ? m.text : "corrupt or truncated data");
@@ -616,7 +741,9 @@ static int open_chan(reader *r, const char *name, h5_chan *c)
     memset(c, 0, sizeof *c);
     c->dset = -1;
     H5O_info_t oinfo;
-    if (H5Oget_info_by_name(r->channels, name, &oinfo, H5P_DEFAULT) < 0 || oinfo.type != H5O_TYPE_DATASET)
+    if (H5Oget_info_by_name(r->channels, name, &oinfo, H5P_DEFAULT) < 0)
+        return gb_error_set(GB_EDATA, "'%s': cannot read /channels/%s", r->path, name);
+    if (oinfo.type != H5O_TYPE_DATASET)
         return gb_error_set(GB_EDATA, "'%s': /channels/%s is not a dataset", r->path, name);
     c->dset = H5Dopen2(r->channels, name, H5P_DEFAULT);
     if (c->dset < 0)
@@ -636,7 +763,7 @@ static int open_chan(reader *r, const char *name, h5_chan *c)
     if (rc != GB_OK)
         return rc;
     hsize_t chunk[1] = { 0 };
-    c->direct = direct_layout(c->dset, chunk, &c->elem, &c->shuffle_at, &c->deflate_at);
+    c->direct = direct_layout(c->dset, chunk, &c->elem, &c->shuffle_at, &c->deflate_at, &c->fletcher_at);
     if (!c->direct) {
         hid_t dcpl = H5Dget_create_plist(c->dset);
         if (dcpl < 0 || H5Pget_layout(dcpl) != H5D_CHUNKED || H5Pget_chunk(dcpl, 1, chunk) != 1 ||
@@ -658,7 +785,10 @@ static int read_range(reader *r, h5_chan *c, size_t o, double *out, size_t len)
     while (len > 0) {
         const size_t k = o / c->piece, first = o - k * c->piece;
         const size_t m = c->piece - first < len ? c->piece - first : len;
-        if (c->direct && k != c->refused_k && (k == c->plain_k || decode_chunk(r, c, k))) {
+        int got = c->direct && k != c->refused_k ? (k == c->plain_k ? 1 : decode_chunk(r, c, k)) : 0;
+        if (got < 0)
+            return gb_error_code();
+        if (got > 0) {
             chunk_to_double(c->plain, c->piece, c->elem, c->plain_shuffled, first, out, m);
         } else {
             if (c->direct)
@@ -750,6 +880,7 @@ static gb_h5_stream *gb_io_hdf5_stream_open(const char *path, off_t file_size, c
             s->n_ch++;
         }
     }
+    rc = h5_say_checksum(rc);
     gb_io_hdf5_unlock();
     if (rc != GB_OK) {
         gb_io_hdf5_stream_close(s);
@@ -771,7 +902,7 @@ static const gb_channel *gb_io_hdf5_stream_info(const gb_h5_stream *s, size_t i)
 static int gb_io_hdf5_stream_read(gb_h5_stream *s, size_t i, size_t o, double *out, size_t len)
 {
     gb_io_hdf5_lock();
-    int rc = read_range(&s->r, &s->ch[i], o, out, len);
+    int rc = h5_say_checksum(read_range(&s->r, &s->ch[i], o, out, len));
     gb_io_hdf5_unlock();
     return rc;
 }
@@ -787,7 +918,7 @@ static int gb_io_hdf5_stream_load(gb_h5_stream *s, size_t i, double **data)
     if (x == NULL)
         return gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu samples)", c->info.name, n);
     gb_io_hdf5_lock();
-    int rc = read_range(&s->r, c, 0, x, n);
+    int rc = h5_say_checksum(read_range(&s->r, c, 0, x, n));
     gb_io_hdf5_unlock();
     /* read whole: its chunk is not needed again */
     free(c->plain);
@@ -809,7 +940,9 @@ static int read_meta(reader *r, gb_recording *rec)
     if (exists == 0)
         return GB_OK;
     H5O_info_t oinfo;
-    if (H5Oget_info_by_name(r->file, "meta", &oinfo, H5P_DEFAULT) < 0 || oinfo.type != H5O_TYPE_GROUP)
+    if (H5Oget_info_by_name(r->file, "meta", &oinfo, H5P_DEFAULT) < 0)
+        return gb_error_set(GB_EDATA, "'%s': cannot read /meta", r->path);
+    if (oinfo.type != H5O_TYPE_GROUP)
         return gb_error_set(GB_EDATA, "'%s': /meta is not a group", r->path);
     hid_t meta = H5Gopen2(r->file, "meta", H5P_DEFAULT);
     if (meta < 0)
@@ -864,15 +997,54 @@ static int read_meta(reader *r, gb_recording *rec)
 
 /* ---- writing ---- */
 
+/* The file-access properties every writer of this file uses (the whole-recording one
+ * below and any chunk-by-chunk one): a new fapl (H5Pclose it), or -1. */
+static hid_t gb_io_hdf5_fapl_create(void)
+{
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    /* v1.10 objects only (superblock 3, object header 2, fixed/extensible-array chunk
+     * indexes): every piece of metadata carries a checksum HDF5 verifies as it reads.
+     * Strong close: whatever a failed call left open goes with the file. */
+    if (fapl >= 0 && (H5Pset_libver_bounds(fapl, H5F_LIBVER_V110, H5F_LIBVER_V110) < 0 ||
+                      H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0)) {
+        H5Pclose(fapl);
+        fapl = -1;
+    }
+    return fapl;
+}
+
+/* The dataset-creation properties of every channel we write: `chunk` samples per
+ * chunk (0: contiguous, no filters: a zero-length channel), shuffle + deflate `level`
+ * when level > 0, then fletcher32. Extendible datasets take the same (the chunk size
+ * is then free). A new dcpl (H5Pclose it), or -1. */
+static hid_t gb_io_hdf5_dcpl_create(size_t chunk, int level)
+{
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    if (dcpl < 0 || chunk == 0)
+        return dcpl;
+    hsize_t dim[1] = { chunk };
+    /* fletcher32 last, so that it covers the bytes as stored */
+    if (H5Pset_chunk(dcpl, 1, dim) < 0 ||
+        (level > 0 && (H5Pset_shuffle(dcpl) < 0 || H5Pset_deflate(dcpl, (unsigned)level) < 0)) ||
+        H5Pset_fletcher32(dcpl) < 0) {
+        H5Pclose(dcpl);
+        dcpl = -1;
+    }
+    return dcpl;
+}
+
 static int write_string_attr(hid_t obj, const char *name, const char *value)
 {
-    /* Variable-length UTF-8: what h5py reads back as a str. */
+    /* Fixed-length, NUL-padded UTF-8 (h5py reads it as bytes): stored in the object
+     * header, whose checksum covers it, where a variable-length string would live in
+     * the global heap, which has none. An empty string takes one NUL byte. */
+    const size_t len = strlen(value);
     hid_t type = H5Tcopy(H5T_C_S1);
     hid_t space = H5Screate(H5S_SCALAR);
-    int ok = type >= 0 && space >= 0 && H5Tset_size(type, H5T_VARIABLE) >= 0 &&
-             H5Tset_cset(type, H5T_CSET_UTF8) >= 0;
+    int ok = type >= 0 && space >= 0 && H5Tset_size(type, len > 0 ? len : 1) >= 0 &&
+             H5Tset_strpad(type, H5T_STR_NULLPAD) >= 0 && H5Tset_cset(type, H5T_CSET_UTF8) >= 0;
     hid_t attr = ok ? H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT) : -1;
-    ok = attr >= 0 && H5Awrite(attr, type, &value) >= 0;
+    ok = attr >= 0 && H5Awrite(attr, type, len > 0 ? value : "") >= 0;
     if (attr >= 0)
         H5Aclose(attr);
     if (space >= 0)
@@ -899,21 +1071,13 @@ static int write_channel(hid_t group, const gb_channel *c, int float32, int leve
 {
     hsize_t dims[1] = { c->length };
     hid_t space = H5Screate_simple(1, dims, NULL);
-    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    /* A zero-length dataset cannot be chunked with a fixed extent (and has no data to
+     * checksum): contiguous. */
+    hid_t dcpl = gb_io_hdf5_dcpl_create(c->length < CHUNK_SAMPLES ? c->length : CHUNK_SAMPLES, level);
     if (space < 0 || dcpl < 0) {
         if (space >= 0) H5Sclose(space);
         if (dcpl >= 0) H5Pclose(dcpl);
         return gb_error_set(GB_EIO, "cannot write '%s': channel '%s'", path, c->name);
-    }
-    /* A zero-length dataset cannot be chunked with a fixed extent; small ones gain
-     * nothing from compression. */
-    if (c->length > 0) {
-        hsize_t chunk[1] = { c->length < CHUNK_SAMPLES ? c->length : CHUNK_SAMPLES };
-        H5Pset_chunk(dcpl, 1, chunk);
-        if (level > 0) {
-            H5Pset_shuffle(dcpl);
-            H5Pset_deflate(dcpl, (unsigned)level);
-        }
     }
     hid_t ftype = float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE;
     hid_t dset = H5Dcreate2(group, c->name, ftype, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
@@ -981,6 +1145,19 @@ static int check_names(const gb_recording *rec, const char *path)
                                 "HDF5 dataset name (no '/', not '.')", path, c.name);
         if (c.length > 0 && c.data == NULL)
             return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' has no data", path, c.name);
+        /* what the reader would refuse is not written */
+        if (strlen(c.name) > NAME_MAX_BYTES || !printable_utf8(c.name))
+            return gb_error_set(GB_EINVAL, "cannot write '%s': channel name '%s' is not printable "
+                                "UTF-8 of at most %d bytes", path, c.name, (int)NAME_MAX_BYTES);
+        if (strlen(c.unit) > UNIT_MAX || !printable_utf8(c.unit))
+            return gb_error_set(GB_EINVAL, "cannot write '%s': the unit of channel '%s' is not "
+                                "printable UTF-8 of at most %d bytes", path, c.name, (int)UNIT_MAX);
+        if (!(c.sample_rate >= RATE_MIN_HZ && c.sample_rate <= RATE_MAX_HZ))
+            return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' has sample rate %g Hz "
+                                "(outside %g to %g Hz)", path, c.name, c.sample_rate, RATE_MIN_HZ, RATE_MAX_HZ);
+        if (c.ppr > PPR_MAX)
+            return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' has ppr %d (at most %d)",
+                                path, c.name, c.ppr, (int)PPR_MAX);
     }
     for (size_t i = 0; i < gb_recording_meta_count(rec); i++)
         if (strcmp(gb_recording_meta_key(rec, i, NULL), ".") == 0)
@@ -1048,10 +1225,9 @@ static int write_hdf5(const gb_recording *rec, const char *path, int float32, in
     H5FD_file_image_callbacks_t callbacks = { image_malloc, image_memcpy, image_realloc, image_free,
                                               image_udata_copy, image_udata_free, &im };
     gb_io_hdf5_lock();
-    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    hid_t fapl = gb_io_hdf5_fapl_create();
     /* Grow the image 4 MiB at a time (glibc's realloc moves big blocks by mremap). */
-    if (fapl < 0 || H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0 ||
-        H5Pset_fapl_core(fapl, (size_t)4 << 20, 0) < 0 || H5Pset_file_image_callbacks(fapl, &callbacks) < 0)
+    if (fapl < 0 || H5Pset_fapl_core(fapl, (size_t)4 << 20, 0) < 0 || H5Pset_file_image_callbacks(fapl, &callbacks) < 0)
         rc = gb_error_set(GB_ENOMEM, "cannot set up the HDF5 writer for '%s'", path);
     /* The name only identifies the in-memory file; nothing is written under it. */
     hid_t file = rc == GB_OK ? H5Fcreate(gb_atomic_temp_path(af), H5F_ACC_TRUNC, H5P_DEFAULT, fapl) : -1;
@@ -1162,7 +1338,7 @@ static int h5r_load(gb_io_reader *r, size_t i, double **data)
 static int h5r_meta(gb_io_reader *r, gb_recording *rec)
 {
     gb_io_hdf5_lock();
-    int rc = read_meta(&((h5_reader *)r)->s->r, rec);
+    int rc = h5_say_checksum(read_meta(&((h5_reader *)r)->s->r, rec));
     gb_io_hdf5_unlock();
     return rc;
 }
@@ -1173,32 +1349,73 @@ static const gb_io_reader_ops h5r_ops = {
     .close = h5r_close, .read = h5r_read, .load = h5r_load, .meta = h5r_meta, .check = h5r_check
 };
 
-/* Touch every chunk's entry in the dataset's index (a B-tree lookup each), so that a
- * corrupt index crashes the isolated check (src/io/isolate.c) rather than the process.
- * A chunk never written is no fault (its fill value is read), so the answers are not
- * judged: reading judges them. */
-static void walk_chunks(const h5_chan *c)
+/* Walk the dataset's chunk index (a B-tree or array lookup each), so that a corrupt
+ * index crashes the isolated check (src/io/isolate.c) rather than the process, and
+ * judge what it says: no more chunks than the extent has room for, each at a chunk
+ * boundary inside the extent, its bytes inside the file and no more than deflate
+ * could have made of a chunk. A chunk never written is no fault (its fill value is
+ * read). */
+static int walk_chunks(const reader *r, const h5_chan *c)
 {
     hid_t dcpl = H5Dget_create_plist(c->dset);
     hsize_t dim[1] = { 0 };
-    int chunked = dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_chunk(dcpl, 1, dim) == 1;
+    int chunked = dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_chunk(dcpl, 1, dim) == 1 &&
+                  dim[0] > 0;
     if (dcpl >= 0)
         H5Pclose(dcpl);
-    for (hsize_t o = 0; chunked && dim[0] > 0 && o < c->info.length; o += dim[0]) {
-        hsize_t offset[1] = { o }, bytes = 0;
+    if (!chunked || c->info.length == 0)
+        return GB_OK;
+    const hsize_t room = ((hsize_t)c->info.length + dim[0] - 1) / dim[0];
+    const hsize_t most = dim[0] * 16 + 1024;   /* elements of <= 16 bytes, deflate's worst case */
+#if H5_VERSION_GE(1, 10, 5)
+    hid_t space = H5Dget_space(c->dset);
+    hsize_t nchunks = 0;
+    if (space < 0 || H5Dget_num_chunks(c->dset, space, &nchunks) < 0) {
+        if (space >= 0)
+            H5Sclose(space);
+        return gb_error_set(GB_EDATA, "'%s': cannot read the chunk index of channel '%s'", r->path, c->info.name);
+    }
+    int rc = nchunks <= room ? GB_OK
+                             : gb_error_set(GB_EDATA, "'%s': channel '%s' has %llu chunks where its %zu samples "
+                                            "fill %llu", r->path, c->info.name, (unsigned long long)nchunks,
+                                            c->info.length, (unsigned long long)room);
+    for (hsize_t i = 0; rc == GB_OK && i < nchunks; i++) {
+        hsize_t off[1] = { 0 }, size = 0;
+        haddr_t addr = HADDR_UNDEF;
+        unsigned mask = 0;
+        if (H5Dget_chunk_info(c->dset, space, i, off, &mask, &addr, &size) < 0)
+            rc = gb_error_set(GB_EDATA, "'%s': cannot read chunk %llu of channel '%s'", r->path,
+                              (unsigned long long)i, c->info.name);
+        else if (off[0] % dim[0] != 0 || off[0] >= (hsize_t)c->info.length || size > most ||
+                 addr == HADDR_UNDEF || addr > (haddr_t)r->file_size || size > (hsize_t)r->file_size - addr)
+            rc = gb_error_set(GB_EDATA, "'%s': channel '%s': its chunk index is corrupt (chunk %llu: "
+                              "sample %llu, %llu bytes at byte %llu of %lld)", r->path, c->info.name,
+                              (unsigned long long)i, (unsigned long long)off[0], (unsigned long long)size,
+                              (unsigned long long)addr, (long long)r->file_size);
+    }
+    H5Sclose(space);
+    return rc;
+#else
+    for (hsize_t k = 0; k < room; k++) {
+        hsize_t offset[1] = { k * dim[0] }, bytes = 0;
         H5Dget_chunk_storage_size(c->dset, offset, &bytes);
     }
     H5Eclear2(H5E_DEFAULT);
+    (void)most;
+    return GB_OK;
+#endif
 }
 
 static int h5r_check(gb_io_reader *r)
 {
     gb_h5_stream *s = ((h5_reader *)r)->s;
     gb_io_hdf5_lock();
-    for (size_t i = 0; i < s->n_ch; i++)
-        walk_chunks(&s->ch[i]);
+    int rc = GB_OK;
+    for (size_t i = 0; rc == GB_OK && i < s->n_ch; i++)
+        rc = walk_chunks(&s->r, &s->ch[i]);
+    rc = h5_say_checksum(rc);
     gb_io_hdf5_unlock();
-    return GB_OK;
+    return rc;
 }
 
 static gb_io_reader *open_hdf5(const char *path, off_t size, const gb_read_options *opt)
