@@ -386,7 +386,9 @@ static void faults_fail_as_in_memory(void **state)
     assert_null(gb_chain_run_file(bad, NULL, &opt));
     assert_int_equal(gb_error_code(), GB_EDATA);
     assert_string_equal(gb_error_message(), want);
-    assert_non_null(strstr(want, "cannot read channel 'acc'"));
+    /* junk with no valid Fletcher-32 after it: the checksum names the samples */
+    assert_non_null(strstr(want, "channel 'acc', samples 65536-"));
+    assert_non_null(strstr(want, "checksum mismatch: the file is corrupt"));
     /* ... and unnoticed when the chain does not use that channel */
     const char *others[] = { "acc_b" };
     opt.channels = others;

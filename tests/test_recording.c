@@ -545,16 +545,21 @@ static void hdf5_truncated_and_patched(void **state)
     expect_read_fails(cut, NULL, GB_EDATA, "as HDF5");
     free(buf);
 
-    /* Our own file with its attributes renamed by patching the bytes. */
+    /* Our own file with its attributes renamed by patching the bytes: the object
+     * headers are checksummed (HDF5 1.10 format), so the patch is refused as corruption,
+     * not read as a file without the attribute (RAW_NO_RATE tests that one). */
     const char *p2 = gb_test_path(tmp, "patched.h5");
     ref = make_reference(1000);
     assert_int_equal(gb_recording_write(ref, p2, NULL), GB_OK);
     gb_recording_destroy(ref);
     assert_int_equal(patch_file(p2, "sample_rate", "sample_rat_"), 4);
-    expect_read_fails(p2, NULL, GB_EDATA, "has no sample_rate attribute");
+    expect_read_fails(p2, NULL, GB_EDATA, "checksum mismatch in its metadata: the file is corrupt");
     assert_int_equal(patch_file(p2, "sample_rat_", "sample_rate"), 4);
+    gb_recording *back = gb_recording_read(p2, NULL);
+    assert_non_null(back);
+    gb_recording_destroy(back);
     assert_int_equal(patch_file(p2, "format", "formax"), 1);
-    expect_read_fails(p2, NULL, GB_EDATA, "is HDF5 but not a gearbench-recording (no 'format' attribute");
+    expect_read_fails(p2, NULL, GB_EDATA, "cannot read attribute 'format': checksum mismatch in its metadata");
 }
 
 /* ---- CSV ---- */
@@ -1037,16 +1042,58 @@ static void sndfile_write_round_trip(void **state)
     gb_recording_destroy(ref);
 }
 
-/* Bit flips in the global heap of a shipped recording (where its variable-length
- * strings live: the root `format`, every `unit`) crashed HDF5 1.10.8 itself or made it
- * loop for ever (50 of 200 such flips segfaulted, 2 hung). The metadata walk runs in
- * a child process first: every flip now reads or is refused with GB_EDATA, and the
- * process lives on. */
+/* Bit flips in the global heap of a recording as our writer made it before the
+ * checksummed format (HDF5 1.8-style metadata, the root `format` and every `unit` a
+ * variable-length string in the global heap: the files users already have) crashed
+ * HDF5 1.10.8 itself or made it loop for ever (50 of 200 such flips segfaulted, 2
+ * hung). The metadata walk runs in a child process first: every flip now reads or is
+ * refused with GB_EDATA, and the process lives on. */
+static void write_old_style(const char *path)
+{
+    hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    assert_true(f >= 0);
+    write_string_attr(f, "format", "gearbench-recording", 1, H5T_STR_NULLTERM);
+    int version = 1;
+    gb_test_h5_number_attr(f, "version", H5T_STD_I32LE, H5T_NATIVE_INT, &version);
+    hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+    H5Pset_link_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
+    hid_t g = H5Gcreate2(f, "channels", H5P_DEFAULT, gcpl, H5P_DEFAULT);
+    H5Pclose(gcpl);
+    enum { LEN = 20000 };
+    static float x[LEN];
+    for (size_t i = 0; i < LEN; i++)
+        x[i] = (float)sin(0.01 * (double)i);
+    hsize_t n = LEN, chunk = 8192;
+    hid_t space = H5Screate_simple(1, &n, NULL), dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, 1, &chunk);
+    H5Pset_shuffle(dcpl);
+    H5Pset_deflate(dcpl, 4);
+    static const char *const names[3] = { "tach_worm", "acc_worm_x", "acc_worm_y" };
+    for (int c = 0; c < 3; c++) {
+        hid_t d = H5Dcreate2(g, names[c], H5T_IEEE_F32LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+        assert_true(H5Dwrite(d, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, x) >= 0);
+        double rate = 25600.0;
+        gb_test_h5_number_attr(d, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &rate);
+        write_string_attr(d, "unit", c == 0 ? "V" : "m/s^2", 1, H5T_STR_NULLTERM);
+        H5Dclose(d);
+    }
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    H5Gclose(g);
+    H5Fclose(f);
+}
+
 static void hdf5_bit_flips_never_crash(void **state)
 {
     (void)state;
-    char src[4096];
-    snprintf(src, sizeof src, "%s/datasets/campaign/bench/1800rpm_8Nm.h5", gb_test_source_dir());
+    const char *src = gb_test_path(tmp, "old_style.h5");
+    write_old_style(src);
+    gb_recording *good = gb_recording_read(src, NULL);
+    assert_non_null(good);
+    gb_channel gc;
+    assert_int_equal(gb_recording_get(good, "acc_worm_x", &gc), GB_OK);
+    assert_string_equal(gc.unit, "m/s^2");
+    gb_recording_destroy(good);
     size_t n;
     char *orig = slurp(src, &n);
     assert_non_null(orig);

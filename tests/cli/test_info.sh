@@ -72,19 +72,24 @@ expect 0 "info --json copy.csv" -- "$G" info copy.csv --json
 check_json out csv && pass "CSV copy keeps every statistic" || fail "CSV copy: $(cat out)"
 expect 0 "info --json copy.h5" -- "$G" info copy.h5 --json
 check_json out hdf5 && pass "HDF5 copy keeps every statistic" || fail "HDF5 copy: $(cat out)"
-"$PY" - <<'EOF' && pass "copy.h5 has the SPEC layout, chunked, shuffled, deflated" || fail "copy.h5 layout"
+"$PY" - <<'EOF' && pass "copy.h5 has the documented layout: HDF5 1.10 format, fixed-length strings, chunks shuffled, deflated, fletcher32" || fail "copy.h5 layout"
 import h5py, numpy as np
 with h5py.File('copy.h5', 'r') as f, h5py.File('vlen.h5', 'r') as g:
-    assert f.attrs['format'] == 'gearbench-recording' and f.attrs['version'] == 1
+    # fixed-length strings: h5py gives bytes
+    assert f.attrs['format'] == b'gearbench-recording' and f.attrs['version'] == 1
+    assert h5py.h5a.open(f.id, b'format').get_type().is_variable_str() is False
+    assert f.id.get_access_plist().get_libver_bounds() == (h5py.h5f.LIBVER_V110, h5py.h5f.LIBVER_V110) or \
+        f.libver == ('v110', 'v110'), f.libver
     assert list(f['channels']) == ['acc_worm_x', 'tach_worm']
     for name in f['channels']:
         d, s = f['channels'][name], g['channels'][name]
         assert d.dtype == np.float32 and d.ndim == 1
         assert d.compression == 'gzip' and d.compression_opts == 6 and d.shuffle and d.chunks
+        assert d.fletcher32 and d.id.get_create_plist().get_filter(2)[0] == h5py.h5z.FILTER_FLETCHER32
         assert np.array_equal(d[()], s[()].astype('f4'), equal_nan=True)
         assert d.attrs['sample_rate'] == 25600.0
     assert f['channels/tach_worm'].attrs['ppr'] == 25
-    assert f['channels/acc_worm_x'].attrs['unit'] == 'm/s^2'
+    assert f['channels/acc_worm_x'].attrs['unit'] == b'm/s^2'
     assert f['meta'].attrs['speed_rpm'] == 1200.0
 EOF
 
