@@ -12,6 +12,7 @@ datasets/campaign/bench/1200rpm_4Nm.h5):
   h5f32    `-o x.h5 --float32 --deflate 6`
   h5raw    `-o x.h5 --deflate 0` (chunked, fletcher32, uncompressed)
   wav, mat, tdms, uff   `-o x.wav|x.mat|x.tdms|x.uff` (formats without checksums)
+  mat73    `-o x.mat --mat-version 7.3` (HDF5 through libmatio: no checksums either)
   shipped  one recording of the shipped campaign, whole (0.8 MB)
   ini      the shipped campaign.ini, run through `gearbench validate --tests 1200rpm_4Nm`
 Each mutant is one flipped bit (85 %; for the HDF5 targets half of the flips fall in
@@ -43,8 +44,8 @@ SHIPPED = os.path.join(SRC, "datasets", "campaign")
 SHIPPED_REC = os.path.join(SHIPPED, "bench", "1200rpm_4Nm.h5")
 OURS_HDF5 = ("h5", "h5f32", "h5raw", "shipped")
 # share of the --count mutants per target
-WEIGHTS = {"h5": 0.20, "h5f32": 0.15, "h5raw": 0.10, "shipped": 0.15,
-           "wav": 0.08, "mat": 0.08, "tdms": 0.08, "uff": 0.08, "ini": 0.08}
+WEIGHTS = {"h5": 0.20, "h5f32": 0.12, "h5raw": 0.10, "shipped": 0.15, "mat73": 0.05,
+           "wav": 0.07, "mat": 0.07, "tdms": 0.08, "uff": 0.08, "ini": 0.08}
 SANITIZER = ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "runtime error:",
              "ERROR: UndefinedBehaviorSanitizer")
 
@@ -113,7 +114,8 @@ def make_targets(g, work, timeout):
     base = ["info", SHIPPED_REC, "--to", "0.3"]
     for name, extra in (("h5", ["-o", "x.h5"]), ("h5f32", ["-o", "x.h5", "--float32", "--deflate", "6"]),
                         ("h5raw", ["-o", "x.h5", "--deflate", "0"]), ("wav", ["-o", "x.wav"]),
-                        ("mat", ["-o", "x.mat"]), ("tdms", ["-o", "x.tdms"]), ("uff", ["-o", "x.uff"])):
+                        ("mat", ["-o", "x.mat"]), ("mat73", ["-o", "x.mat", "--mat-version", "7.3"]),
+                        ("tdms", ["-o", "x.tdms"]), ("uff", ["-o", "x.uff"])):
         d = os.path.join(src, name)
         os.makedirs(d)
         rc, err = run([g] + base + extra, timeout, d)

@@ -1,6 +1,8 @@
 /* The HDF5 reader's direct chunk path (src/io/recording_hdf5.c): float32 and float64
- * LE chunks that are shuffled and/or deflated are read with H5Dread_chunk and zlib;
- * every other layout falls back to H5Dread. Property: whatever the layout, the channel equals, bit
+ * LE chunks that are shuffled and/or deflated, with or without fletcher32 after them,
+ * are read with H5Dread_chunk and libdeflate, the checksum verified by
+ * src/io/fletcher32.c (tested here against HDF5's loop and what HDF5 stores); every
+ * other layout falls back to H5Dread. Property: whatever the layout, the channel equals, bit
  * for bit, what HDF5's own H5Dread converts to double; a corrupt chunk is refused
  * with GB_EDATA naming the channel, never read as garbage. */
 #include <setjmp.h>
@@ -11,6 +13,7 @@
 #include "test_support.h"
 #include "gearbench/error.h"
 #include "gearbench/recording.h"
+#include "../src/io/fletcher32.h"
 
 #include <hdf5/serial/hdf5.h>
 
@@ -61,7 +64,7 @@ typedef enum {
     LAY_DEFLATE,
     LAY_SHUFFLE,
     LAY_PLAIN_CHUNKED,
-    LAY_FLETCHER,          /* shuffle + deflate + checksum: falls back */
+    LAY_FLETCHER,          /* shuffle + deflate + checksum: direct, verified */
     LAY_BIG_ENDIAN,        /* F32BE, shuffle + deflate: falls back */
     LAY_FLOAT64,           /* F64LE, shuffle + deflate */
     LAY_MISSING_CHUNK,     /* the middle chunk never written: the fill value */
@@ -199,12 +202,12 @@ static void direct_layouts_read_as_hdf5_does(void **state)
     check_layout(LAY_PLAIN_CHUNKED, "plain.h5");
     check_layout(LAY_UNFILTERED_CHUNK, "unfiltered_chunk.h5");
     check_layout(LAY_FLOAT64, "float64.h5");
+    check_layout(LAY_FLETCHER, "fletcher.h5");
 }
 
 static void other_layouts_fall_back(void **state)
 {
     (void)state;
-    check_layout(LAY_FLETCHER, "fletcher.h5");
     check_layout(LAY_BIG_ENDIAN, "big_endian.h5");
     check_layout(LAY_MISSING_CHUNK, "missing_chunk.h5");
 }
@@ -259,6 +262,103 @@ static void writer_round_trip_across_channels(void **state)
     gb_recording_destroy(rec);
 }
 
+/* ---- Fletcher-32: the fast loop is HDF5's, bit for bit ---- */
+
+static uint64_t rng_state = 0x2545f4914f6cdd1dull;
+static unsigned char rnd_byte(void)
+{
+    rng_state ^= rng_state << 13;
+    rng_state ^= rng_state >> 7;
+    rng_state ^= rng_state << 17;
+    return (unsigned char)(rng_state >> 56);
+}
+
+/* Against HDF5's own word-by-word loop: every length from 0 to 2000 bytes (odd ones:
+ * the trailing byte; 720 = one fold block), long buffers of 0xff (the sums' largest
+ * values: both wrap uint32 inside a block) and of zeros, and the reversed form. */
+static void fletcher32_equals_hdf5_loop(void **state)
+{
+    (void)state;
+    enum { BIG = 262144 + 3 };
+    unsigned char *buf = malloc(BIG);
+    assert_non_null(buf);
+    for (size_t i = 0; i < BIG; i++)
+        buf[i] = rnd_byte();
+    for (size_t n = 0; n <= 2000; n++)
+        if (gb_fletcher32(buf + n % 7, n) != gb_fletcher32_reference(buf + n % 7, n))
+            fail_msg("length %zu: %08x, HDF5 %08x", n, gb_fletcher32(buf, n), gb_fletcher32_reference(buf, n));
+    assert_int_equal(gb_fletcher32(buf, BIG), gb_fletcher32_reference(buf, BIG));
+    memset(buf, 0xff, BIG);
+    for (size_t n = BIG - 3; n <= BIG; n++)
+        assert_int_equal(gb_fletcher32(buf, n), gb_fletcher32_reference(buf, n));
+    memset(buf, 0, BIG);
+    assert_int_equal(gb_fletcher32(buf, BIG), 0u);
+    assert_int_equal(gb_fletcher32(NULL, 0), 0u);
+    /* "ab": one word 0x6162, sum1 = 0x6162, sum2 = 0x6162 */
+    assert_int_equal(gb_fletcher32("ab", 2), 0x61626162u);
+    /* "abc": then 0x6300 as the odd byte's word: sum1 = 0xc462, sum2 = 0x6162 + 0xc462 folded */
+    assert_int_equal(gb_fletcher32("abc", 3), ((0x6162u + 0xc462u) % 0xffffu) << 16 | 0xc462u);
+    assert_int_equal(gb_fletcher32_reversed(0x11223344u), 0x22114433u);
+    free(buf);
+}
+
+/* Against the checksums HDF5 itself stored: chunks of a uint8 dataset of odd sizes
+ * (odd stored lengths: the trailing byte), deflated float32 chunks; each chunk's
+ * last 4 bytes, little-endian, are gb_fletcher32 of the rest. */
+static void fletcher32_equals_what_hdf5_stores(void **state)
+{
+    (void)state;
+    const char *path = gb_test_path(tmp, "f32sum.h5");
+    hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    assert_true(f >= 0);
+    enum { M = 20011 };
+    static unsigned char bytes[M];
+    static float v[M];
+    for (size_t i = 0; i < M; i++) {
+        bytes[i] = rnd_byte();
+        v[i] = (float)sin(0.001 * (double)i) + (float)(rnd_byte() % 8) * 1e-3f;
+    }
+    hsize_t n = M;
+    const hsize_t chunks[2] = { 1001, 4096 };
+    size_t checked = 0, odd = 0;
+    for (int k = 0; k < 2; k++) {
+        hid_t space = H5Screate_simple(1, &n, NULL), dcpl = H5Pcreate(H5P_DATASET_CREATE);
+        H5Pset_chunk(dcpl, 1, &chunks[k]);
+        if (k == 1) {
+            H5Pset_shuffle(dcpl);
+            H5Pset_deflate(dcpl, 6);
+        }
+        H5Pset_fletcher32(dcpl);
+        hid_t d = H5Dcreate2(f, k == 0 ? "u8" : "f32", k == 0 ? H5T_STD_U8LE : H5T_IEEE_F32LE, space,
+                             H5P_DEFAULT, dcpl, H5P_DEFAULT);
+        assert_true(d >= 0);
+        assert_true(H5Dwrite(d, k == 0 ? H5T_NATIVE_UCHAR : H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT,
+                             k == 0 ? (const void *)bytes : (const void *)v) >= 0);
+        H5Dflush(d);
+        for (hsize_t o = 0; o < n; o += chunks[k]) {
+            hsize_t stored = 0;
+            assert_true(H5Dget_chunk_storage_size(d, &o, &stored) >= 0);
+            assert_true(stored > 4);
+            unsigned char *raw = malloc(stored);
+            uint32_t mask = 0;
+            assert_true(H5Dread_chunk(d, H5P_DEFAULT, &o, &mask, raw) >= 0);
+            const size_t m = (size_t)stored - 4;
+            const uint32_t have = (uint32_t)raw[m] | (uint32_t)raw[m + 1] << 8 | (uint32_t)raw[m + 2] << 16 |
+                                  (uint32_t)raw[m + 3] << 24;
+            assert_int_equal(gb_fletcher32(raw, m), have);
+            checked++;
+            odd += m % 2;
+            free(raw);
+        }
+        H5Dclose(d);
+        H5Pclose(dcpl);
+        H5Sclose(space);
+    }
+    H5Fclose(f);
+    assert_int_equal(checked, 20 + 5);
+    assert_true(odd >= 10);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -266,6 +366,8 @@ int main(void)
         cmocka_unit_test(other_layouts_fall_back),
         cmocka_unit_test(corrupt_chunk_is_refused),
         cmocka_unit_test(writer_round_trip_across_channels),
+        cmocka_unit_test(fletcher32_equals_hdf5_loop),
+        cmocka_unit_test(fletcher32_equals_what_hdf5_stores),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

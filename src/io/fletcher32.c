@@ -45,10 +45,11 @@ enum { LANES = 16 };
 
 /* A = sum w[i], B = sum (n - i) w[i] over the n words at p (uint32, wrapping), with
  * n = LANES * steps. Lane l sums the words i = LANES t + l: va[l] = sum_t w, and vb[l]
- * (va added before each step's words) = sum_t (steps - 1 - t) w; since
- * n - i = LANES (steps - 1 - t) + (LANES - l), B = LANES sum vb + sum (LANES - l) va.
- * Adds only: gcc keeps va and vb in one vector register each and turns the
- * big-endian word assembly into a byte shuffle. */
+ * (va added after each step's words) = sum_t (steps - t) w; since
+ * n - i = LANES (steps - t) - l, B = LANES sum vb - sum l va.
+ * Adds only, one load per step: gcc keeps va and vb in two vector registers each
+ * (the AVX2 clone: 11 instructions per 32 bytes). Adding va to vb before the words
+ * instead made gcc keep a second copy of va and load every word twice (half as fast). */
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 __attribute__((target_clones("avx2", "default")))
 #endif
@@ -58,14 +59,14 @@ static void block_sums(const uint8_t *restrict p, uint32_t steps, uint32_t *a_ou
     for (uint32_t t = 0; t < steps; t++) {
         const uint8_t *q = p + 2 * LANES * (size_t)t;
         for (int l = 0; l < LANES; l++) {
-            vb[l] += va[l];
             va[l] += (uint32_t)q[2 * l] << 8 | (uint32_t)q[2 * l + 1];
+            vb[l] += va[l];
         }
     }
     uint32_t a = 0, b = 0;
     for (int l = 0; l < LANES; l++) {
         a += va[l];
-        b += LANES * vb[l] + (uint32_t)(LANES - l) * va[l];
+        b += LANES * vb[l] - (uint32_t)l * va[l];
     }
     *a_out = a;
     *b_out = b;

@@ -1307,8 +1307,87 @@ static int mat_meta(gb_io_reader *base, gb_recording *rec)
     return rc;
 }
 
+/* Every chunk of a direct channel handed over by HDF5 as stored (index entry, then
+ * H5Dread_chunk: no filter, no conversion): 1, or 0 when HDF5 refused one (the
+ * process would then read that chunk through libmatio). A chunk the direct path
+ * refuses by its size alone is not read: the process refuses it the same way. r locked. */
+static int direct_chunks_readable(mat_reader *r, mchan *c)
+{
+#if H5_VERSION_GE(1, 10, 3)
+    const size_t C = c->chunk, nk = (c->info.length + C - 1) / C, plain_bytes = C * c->elem;
+    for (size_t k = 0; k < nk; k++) {
+        hsize_t off[2] = { 0, 0 }, stored = 0;
+        off[c->long_dim] = (hsize_t)(k * C);
+        uint32_t mask = 0;
+        if (H5Dget_chunk_storage_size(c->dset, off, &stored) < 0) {
+            H5Eclear2(H5E_DEFAULT);
+            return 0;
+        }
+        if (stored == 0 || stored > (hsize_t)r->file_size || stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024)
+            continue;
+        if (r->raw_cap < stored) {
+            unsigned char *g = realloc(r->raw, (size_t)stored);
+            if (g == NULL)
+                return 0;
+            r->raw = g;
+            r->raw_cap = (size_t)stored;
+        }
+        if (H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask, r->raw) < 0) {
+            H5Eclear2(H5E_DEFAULT);
+            return 0;
+        }
+    }
+    return 1;
+#else
+    (void)r; (void)c;
+    return 0;
+#endif
+}
+
+/* In the isolated child (src/io/isolate.c), for a v7.3 file: what the process's reads
+ * will ask of HDF5, asked first, so that a corrupt dataset that crashes HDF5 inside
+ * H5Dread (the fuzzers found one: H5D__contig_read, a memcpy from NULL) crashes the
+ * child, not the process. A direct channel: every chunk's index entry and stored
+ * bytes (its decoding is libdeflate's, in the process); any other channel (libmatio,
+ * i.e. H5Dread), and a direct one whose chunk HDF5 would not hand over, read whole
+ * here, block by block. v4 and v5 files are parsed by our own code: nothing to do.
+ * The cost: a libmatio channel of a v7.3 file is read twice (docs/io.md). */
+static int mat_check(gb_io_reader *base)
+{
+    mat_reader *r = (mat_reader *)base;
+    if (r->version != 73)
+        return GB_OK;
+    enum { BLOCK = 65536 };
+    double *buf = NULL;
+    int rc = GB_OK;
+    for (size_t i = 0; rc == GB_OK && i < r->n_ch; i++) {
+        mchan *c = &r->ch[i];
+        if (c->info.length == 0)
+            continue;
+        int whole = 1;
+        if (c->stream) {
+            lock(r);
+            if (c->direct == 0)
+                direct_open(r, c);
+            if (c->direct == 1)
+                whole = !direct_chunks_readable(r, c);
+            unlock(r);
+        }
+        if (!whole)
+            continue;
+        if (buf == NULL && (buf = malloc(BLOCK * sizeof *buf)) == NULL) {
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+            break;
+        }
+        for (size_t o = 0; rc == GB_OK && o < c->info.length; o += BLOCK)
+            rc = mat_read(base, i, o, buf, c->info.length - o < BLOCK ? c->info.length - o : BLOCK);
+    }
+    free(buf);
+    return rc;
+}
+
 static const gb_io_reader_ops mat_ops = {
-    .close = mat_close, .read = mat_read, .load = mat_load, .meta = mat_meta
+    .close = mat_close, .read = mat_read, .load = mat_load, .meta = mat_meta, .check = mat_check
 };
 
 /* ---- open: finding the channels ---- */
