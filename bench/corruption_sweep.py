@@ -279,10 +279,15 @@ def main():
                             c["crash" if rc != "hang" else "hang"] += 1
                             bad.append((name, idx, what, cmd, rc, err))
                 rc = res.get("info", res.get("validate"))
+                kind = "truncate" if what.startswith("truncate") else \
+                    "flip-metadata" if what.endswith("(metadata)") else "flip"
+                c[kind] += 1
                 if rc in (65, 66):
                     c["detected"] += 1
+                    c[kind + " detected"] += 1
                 elif rc == 0 and res.get("same"):
                     c["harmless"] += 1
+                    c[kind + " harmless"] += 1
                 elif rc == 0:
                     c["SILENT"] += 1
                     bad.append((name, idx, what, "info", "read other samples", err))
