@@ -62,7 +62,7 @@ void gb_io_hdf5_lock(void)
     h5_checksum_failed = 0;
 }
 
-/* rc, with ": a checksum does not match: the file is corrupt" added to a GB_EDATA
+/* rc, with ": checksum mismatch in its metadata: the file is corrupt" added to a GB_EDATA
  * message when HDF5 refused the file for a checksum (of the v1.10 format's metadata)
  * since the lock was taken, so that every such refusal says so, whichever of our
  * calls met it. Call under the lock. */
@@ -88,7 +88,7 @@ enum { CHUNK_SAMPLES = 65536 };
 
 static const char FORMAT_NAME[] = "gearbench-recording";
 
-/* What a channel's attributes may say (docs/io.md "HDF5 recordings"): a sample rate
+/* What a channel's attributes may say (docs/io.md "HDF5 layout"): a sample rate
  * from one sample per 11.6 days to 1 GHz, a tach of 1 to 10^6 pulses per revolution
  * (encoders of 2^16 lines interpolated 16 times fit), a unit of at most 64 bytes. */
 #define RATE_MIN_HZ 1e-6
@@ -1013,6 +1013,19 @@ static hid_t gb_io_hdf5_fapl_create(void)
     return fapl;
 }
 
+/* The file-creation properties of every file we write: the root group without
+ * creation/modification times, as every object we create, so that the same recording
+ * makes the same bytes. A new fcpl (H5Pclose it), or -1. */
+static hid_t gb_io_hdf5_fcpl_create(void)
+{
+    hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
+    if (fcpl >= 0 && H5Pset_obj_track_times(fcpl, 0) < 0) {
+        H5Pclose(fcpl);
+        fcpl = -1;
+    }
+    return fcpl;
+}
+
 /* The dataset-creation properties of every channel we write: `chunk` samples per
  * chunk (0: contiguous, no filters: a zero-length channel), shuffle + deflate `level`
  * when level > 0, then fletcher32. Extendible datasets take the same (the chunk size
@@ -1020,6 +1033,11 @@ static hid_t gb_io_hdf5_fapl_create(void)
 static hid_t gb_io_hdf5_dcpl_create(size_t chunk, int level)
 {
     hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    /* no creation/modification times: the same recording makes the same bytes */
+    if (dcpl >= 0 && H5Pset_obj_track_times(dcpl, 0) < 0) {
+        H5Pclose(dcpl);
+        return -1;
+    }
     if (dcpl < 0 || chunk == 0)
         return dcpl;
     hsize_t dim[1] = { chunk };
@@ -1107,8 +1125,10 @@ static int write_meta(hid_t file, const gb_recording *rec, const char *path)
     if (n == 0)
         return GB_OK;
     hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
-    if (gcpl >= 0)
+    if (gcpl >= 0) {
         H5Pset_attr_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
+        H5Pset_obj_track_times(gcpl, 0);
+    }
     hid_t meta = H5Gcreate2(file, "meta", H5P_DEFAULT, gcpl, H5P_DEFAULT);
     if (gcpl >= 0)
         H5Pclose(gcpl);
@@ -1230,7 +1250,12 @@ static int write_hdf5(const gb_recording *rec, const char *path, int float32, in
     if (fapl < 0 || H5Pset_fapl_core(fapl, (size_t)4 << 20, 0) < 0 || H5Pset_file_image_callbacks(fapl, &callbacks) < 0)
         rc = gb_error_set(GB_ENOMEM, "cannot set up the HDF5 writer for '%s'", path);
     /* The name only identifies the in-memory file; nothing is written under it. */
-    hid_t file = rc == GB_OK ? H5Fcreate(gb_atomic_temp_path(af), H5F_ACC_TRUNC, H5P_DEFAULT, fapl) : -1;
+    hid_t fcpl = rc == GB_OK ? gb_io_hdf5_fcpl_create() : -1;
+    if (rc == GB_OK && fcpl < 0)
+        rc = gb_error_set(GB_ENOMEM, "cannot set up the HDF5 writer for '%s'", path);
+    hid_t file = rc == GB_OK ? H5Fcreate(gb_atomic_temp_path(af), H5F_ACC_TRUNC, fcpl, fapl) : -1;
+    if (fcpl >= 0)
+        H5Pclose(fcpl);
     if (rc == GB_OK && file < 0) {
         h5_msg m;
         rc = gb_error_set(GB_ECANTCREAT, "cannot create '%s': %s", path, h5_last_error(&m));
@@ -1245,8 +1270,10 @@ static int write_hdf5(const gb_recording *rec, const char *path, int float32, in
     if (rc == GB_OK) {
         /* Creation order keeps the channels in the order they were added. */
         hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
-        if (gcpl >= 0)
+        if (gcpl >= 0) {
             H5Pset_link_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
+            H5Pset_obj_track_times(gcpl, 0);
+        }
         group = H5Gcreate2(file, "channels", H5P_DEFAULT, gcpl, H5P_DEFAULT);
         if (gcpl >= 0)
             H5Pclose(gcpl);
