@@ -13,7 +13,7 @@
 #include <stdint.h>
 
 /* The checksum of data[len] (len >= 0 bytes; data may be NULL when len is 0). Pure,
- * thread-safe; about 18 GB/s on one core of an AVX2 machine (bench/bench_fletcher32.c). */
+ * thread-safe; about 24 GB/s on one core of an AVX2 machine (bench/bench_fletcher32.c). */
 uint32_t gb_fletcher32(const void *data, size_t len);
 
 /* The byte-swapped-halves form HDF5 < 1.6.3 wrote on little-endian hosts. */
