@@ -295,6 +295,8 @@ static void incomplete_last_segment(void **state)
     assert_int_equal(b.length, 17);
     assert_true(a.data[17] == 17.0 && b.data[16] == 116.0);
     gb_recording_destroy(r);
+    /* cut short after it was written: refused, not read as a shorter recording */
+    expect_fail(fx("cut_short.tdms"), NULL, GB_EDATA, "the file is truncated: the segment announces");
 }
 
 static void rate_and_refusals(void **state)

@@ -1035,9 +1035,15 @@ static int walk_segments(tdms_reader *r)
         if (version != 4712 && version != 4713)
             return seg_error(r, pos, "version %u is not 4712 or 4713", (unsigned)version);
         const uint64_t start = pos + LEAD_IN, avail = r->size - start;
-        /* 0xFFFFFFFFFFFFFFFF: LabVIEW stopped while writing; a segment that claims to
-         * end past the file's end was cut short too. Both are read to the file's end. */
-        const int truncated = next == UINT64_MAX || next > avail;
+        /* 0xFFFFFFFFFFFFFFFF: LabVIEW stopped while writing (a crash, a power cut) and
+         * says so; the segment is read to the file's end, as NI's readers do. A segment
+         * that announces an end past the file's end is a file cut short afterwards (a
+         * copy, a full disk): the format proves samples are missing, so it is refused. */
+        if (next != UINT64_MAX && next > avail)
+            return seg_error(r, pos, "the file is truncated: the segment announces %llu bytes "
+                             "after its lead-in, the file holds %llu (copy it again)",
+                             (unsigned long long)next, (unsigned long long)avail);
+        const int truncated = next == UINT64_MAX;
         const uint64_t len = truncated ? avail : next;
         if (raw_off > len)
             return seg_error(r, pos, "the raw data offset %llu points past the segment's end "

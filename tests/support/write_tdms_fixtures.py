@@ -227,6 +227,10 @@ def fixtures(d, n=300):
                  interleaved([k(0, 16, 17), k(100, 16, 17)]) + k(0, 17, 18).tobytes(),
                  next_offset=0xFFFFFFFFFFFFFFFF)
     write(d + '/truncated_interleaved.tdms', t1 + t3)
+    # a whole file cut short afterwards (a copy): the last segment announces more bytes
+    # than the file holds
+    t4 = segment(TOC_RAW, [], contiguous([k(0, 8, 16), k(100, 8, 16)]))
+    write(d + '/cut_short.tdms', t1 + t4[:-5])
     # DAQmx raw data: two int16 channels in one raw buffer of width 4 (offsets 0 and 2),
     # with a polynomial scale (counts to volts: 0.001 x + 0.5) on the first
     cnt = 6
