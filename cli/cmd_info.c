@@ -65,71 +65,160 @@ static const char usage_text[] =
 typedef struct stats {
     double min, max, mean, rms;
     size_t non_finite;
+    size_t span_length;   /* the samples the statistics are over */
 } stats;
-
-/* Over the finite samples; NaN statistics when there are none. Sums go block by
- * block so that hours of samples do not lose digits to one long running sum, and
- * the squares are taken of x / max|x| so that 1e300 does not overflow the rms. */
-static stats channel_stats_all(const gb_channel *c);
 
 /* the statistics over --from/--to (all samples when no span is given) */
 static const read_cli *g_span;
-static size_t span_of(const gb_channel *c, gb_channel *part)
+static int have_span(void)
 {
-    *part = *c;
-    if (g_span == NULL || !(g_span->set & ((1u << RO_FROM) | (1u << RO_TO))))
-        return c->length;
-    size_t a, b;
-    read_cli_span(g_span, c->sample_rate, c->length, &a, &b);
-    part->data = c->data + a;
-    part->length = b - a;
-    return b - a;
+    return g_span != NULL && (g_span->set & ((1u << RO_FROM) | (1u << RO_TO)));
 }
 
-static stats channel_stats(const gb_channel *c)
+static void span_range(const gb_channel *c, size_t *a, size_t *b)
 {
-    gb_channel part;
-    span_of(c, &part);
-    return channel_stats_all(&part);
+    *a = 0;
+    *b = c->length;
+    if (have_span())
+        read_cli_span(g_span, c->sample_rate, c->length, a, b);
 }
 
-static stats channel_stats_all(const gb_channel *c)
+/* ---- the statistics in one streaming pass ----
+ * Over the finite samples; NaN statistics when there are none. The sums go in blocks
+ * of BLOCK samples from the span's first (so the result does not depend on how the file
+ * is read), each block's plain sum added to a compensated (Neumaier) running sum, so
+ * that hours of samples lose no digits: within a few ulps of the exact mean. A sum of
+ * squares that overflows (|x| > 1e154) is redone over x / max|x| in a second pass. */
+enum { BLOCK = 4096, WINDOW = 16 * BLOCK };
+
+typedef struct acc {
+    size_t a, b, at;        /* the span [a, b), the next sample to take */
+    size_t finite;
+    double mn, mx;
+    double s, cs, s2, cs2;  /* compensated sums of x and x^2 */
+    size_t non_finite;
+} acc;
+
+static void neumaier(double *s, double *c, double v)
 {
-    stats s = { INFINITY, -INFINITY, 0.0, 0.0, 0 };
-    size_t finite = 0;
-    for (size_t i = 0; i < c->length; i++) {
-        double x = c->data[i];
-        if (!isfinite(x)) {
-            s.non_finite++;
-            continue;
-        }
-        if (x < s.min) s.min = x;
-        if (x > s.max) s.max = x;
-        finite++;
-    }
-    if (finite == 0) {
-        s.min = s.max = s.mean = s.rms = NAN;
-        return s;
-    }
-    double scale = fmax(fabs(s.min), fabs(s.max));
-    double inv = scale > 0.0 ? 1.0 / scale : 0.0;
-    double sum = 0.0, sum2 = 0.0;
-    for (size_t start = 0; start < c->length; start += 4096) {
-        size_t end = start + 4096 < c->length ? start + 4096 : c->length;
+    double t = *s + v;
+    if (fabs(*s) >= fabs(v))
+        *c += (*s - t) + v;
+    else
+        *c += (v - t) + *s;
+    *s = t;
+}
+
+static void acc_take(acc *q, const double *x, size_t n)
+{
+    for (size_t start = 0; start < n; start += BLOCK) {
+        size_t end = start + BLOCK < n ? start + BLOCK : n;
         double bs = 0.0, bs2 = 0.0;
         for (size_t i = start; i < end; i++) {
-            double x = c->data[i];
-            if (isfinite(x)) {
-                bs += x * inv;
-                bs2 += (x * inv) * (x * inv);
+            double v = x[i];
+            if (!isfinite(v)) {
+                q->non_finite++;
+                continue;
             }
+            if (v < q->mn) q->mn = v;
+            if (v > q->mx) q->mx = v;
+            q->finite++;
+            bs += v;
+            bs2 += v * v;
         }
-        sum += bs;
-        sum2 += bs2;
+        neumaier(&q->s, &q->cs, bs);
+        neumaier(&q->s2, &q->cs2, bs2);
     }
-    s.mean = scale * (sum / (double)finite);
-    s.rms = scale * sqrt(sum2 / (double)finite);
-    return s;
+}
+
+/* the sums of x / scale (the overflow case): a second pass over channel i */
+static int rescaled_sums(gb_recording_file *f, size_t i, acc *q, double *buf)
+{
+    double scale = fmax(fabs(q->mn), fabs(q->mx)), inv = 1.0 / scale;
+    double s = 0.0, cs = 0.0, s2 = 0.0, cs2 = 0.0;
+    for (size_t o = q->a; o < q->b; o += WINDOW) {
+        size_t m = q->b - o < WINDOW ? q->b - o : WINDOW;
+        if (gb_recording_file_read(f, i, o, buf, m) != GB_OK)
+            return gb_error_code();
+        for (size_t start = 0; start < m; start += BLOCK) {
+            size_t end = start + BLOCK < m ? start + BLOCK : m;
+            double bs = 0.0, bs2 = 0.0;
+            for (size_t k = start; k < end; k++)
+                if (isfinite(buf[k])) {
+                    bs += buf[k] * inv;
+                    bs2 += (buf[k] * inv) * (buf[k] * inv);
+                }
+            neumaier(&s, &cs, bs);
+            neumaier(&s2, &cs2, bs2);
+        }
+    }
+    q->s = scale * (s + cs);
+    q->cs = 0.0;
+    q->s2 = scale * scale * (s2 + cs2);   /* not finite; only mean and rms are taken */
+    q->cs2 = 0.0;
+    q->mn = scale * (s + cs) / (double)q->finite;          /* the mean */
+    q->mx = scale * sqrt((s2 + cs2) / (double)q->finite);  /* the rms */
+    return GB_OK;
+}
+
+/* Every channel's statistics, the channels walked side by side a window at a time (an
+ * interleaved audio file is then read once). */
+static int file_stats(gb_recording_file *f, stats *out)
+{
+    const size_t n = gb_recording_file_count(f);
+    acc *q = calloc(n ? n : 1, sizeof *q);
+    double *buf = malloc(WINDOW * sizeof *buf);
+    if (q == NULL || buf == NULL) {
+        free(q);
+        free(buf);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    for (size_t i = 0; i < n; i++) {
+        gb_channel c;
+        gb_recording_file_channel(f, i, &c);
+        span_range(&c, &q[i].a, &q[i].b);
+        q[i].at = q[i].a;
+        q[i].mn = INFINITY;
+        q[i].mx = -INFINITY;
+    }
+    int rc = GB_OK, more = 1;
+    while (rc == GB_OK && more) {
+        more = 0;
+        for (size_t i = 0; rc == GB_OK && i < n; i++) {
+            if (q[i].at >= q[i].b)
+                continue;
+            size_t m = q[i].b - q[i].at < WINDOW ? q[i].b - q[i].at : WINDOW;
+            rc = gb_recording_file_read(f, i, q[i].at, buf, m);
+            if (rc == GB_OK)
+                acc_take(&q[i], buf, m);
+            q[i].at += m;
+            more |= q[i].at < q[i].b;
+        }
+    }
+    for (size_t i = 0; rc == GB_OK && i < n; i++) {
+        stats *s = &out[i];
+        s->non_finite = q[i].non_finite;
+        s->span_length = q[i].b - q[i].a;
+        if (q[i].finite == 0) {
+            s->min = s->max = s->mean = s->rms = NAN;
+            continue;
+        }
+        s->min = q[i].mn;
+        s->max = q[i].mx;
+        double sum = q[i].s + q[i].cs, sum2 = q[i].s2 + q[i].cs2;
+        if (!isfinite(sum) || !isfinite(sum2)) {
+            if ((rc = rescaled_sums(f, i, &q[i], buf)) != GB_OK)
+                break;
+            s->mean = q[i].mn;
+            s->rms = q[i].mx;
+            continue;
+        }
+        s->mean = sum / (double)q[i].finite;
+        s->rms = sqrt(sum2 / (double)q[i].finite);
+    }
+    free(q);
+    free(buf);
+    return rc;
 }
 
 static json_t *json_number(double x)
@@ -137,23 +226,32 @@ static json_t *json_number(double x)
     return isfinite(x) ? json_real(x) : json_null();
 }
 
-static json_t *info_json(const char *path, const gb_recording *rec)
+/* what info prints: the channels' headers and statistics, the metadata */
+typedef struct view {
+    const char *path;
+    gb_format format;
+    size_t n;
+    gb_channel *ch;   /* [n] */
+    stats *st;        /* [n] */
+    gb_recording *meta;
+} view;
+
+static json_t *info_json(const view *v)
 {
     json_t *doc = json_object(), *chans = json_array(), *meta = json_object();
     if (doc == NULL || chans == NULL || meta == NULL) {
         json_decref(doc); json_decref(chans); json_decref(meta);
         return NULL;
     }
-    json_object_set_new(doc, "path", json_string(path));
-    json_object_set_new(doc, "format", json_string(gb_format_name(gb_recording_format(rec))));
-    if (g_span != NULL && (g_span->set & ((1u << RO_FROM) | (1u << RO_TO)))) {
+    json_object_set_new(doc, "path", json_string(v->path));
+    json_object_set_new(doc, "format", json_string(gb_format_name(v->format)));
+    if (have_span()) {
         json_object_set_new(doc, "from_s", json_real(g_span->from_s));
         json_object_set_new(doc, "to_s", json_number(g_span->to_s));
     }
-    for (size_t i = 0; i < gb_recording_count(rec); i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        stats s = channel_stats(&c);
+    for (size_t i = 0; i < v->n; i++) {
+        const gb_channel c = v->ch[i];
+        const stats s = v->st[i];
         json_t *o = json_object();
         if (o == NULL)
             break;
@@ -168,24 +266,23 @@ static json_t *info_json(const char *path, const gb_recording *rec)
         json_object_set_new(o, "mean", json_number(s.mean));
         json_object_set_new(o, "rms", json_number(s.rms));
         json_object_set_new(o, "non_finite", json_integer((json_int_t)s.non_finite));
-        if (g_span != NULL && (g_span->set & ((1u << RO_FROM) | (1u << RO_TO)))) {
-            gb_channel part;
-            json_object_set_new(o, "span_length", json_integer((json_int_t)span_of(&c, &part)));
-        }
+        if (have_span())
+            json_object_set_new(o, "span_length", json_integer((json_int_t)s.span_length));
         json_array_append_new(chans, o);
     }
     json_object_set_new(doc, "channels", chans);
+    const gb_recording *rec = v->meta;
     for (size_t i = 0; i < gb_recording_meta_count(rec); i++) {
         int is_number;
         const char *key = gb_recording_meta_key(rec, i, &is_number);
         if (is_number) {
-            double v;
-            gb_recording_get_meta_number(rec, key, &v);
-            json_object_set_new(meta, key, json_number(v));
+            double x;
+            gb_recording_get_meta_number(rec, key, &x);
+            json_object_set_new(meta, key, json_number(x));
         } else {
-            const char *v;
-            gb_recording_get_meta_string(rec, key, &v);
-            json_object_set_new(meta, key, json_string(v));
+            const char *x;
+            gb_recording_get_meta_string(rec, key, &x);
+            json_object_set_new(meta, key, json_string(x));
         }
     }
     json_object_set_new(doc, "meta", meta);
@@ -200,18 +297,16 @@ static void print_number(double x, int width)
         printf("  %*.6g", width, x);
 }
 
-static void info_text(const char *path, const gb_recording *rec)
+static void info_text(const view *v)
 {
-    size_t n = gb_recording_count(rec);
-    printf("recording '%s' (%s): %zu channel%s\n", path, gb_format_name(gb_recording_format(rec)),
+    size_t n = v->n;
+    printf("recording '%s' (%s): %zu channel%s\n", v->path, gb_format_name(v->format),
            n, n == 1 ? "" : "s");
-    if (g_span != NULL && (g_span->set & ((1u << RO_FROM) | (1u << RO_TO))))
+    if (have_span())
         printf("statistics from %g s to %g s\n", g_span->from_s, g_span->to_s);
     int wname = 7, wunit = 4;
     for (size_t i = 0; i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        int ln = (int)strlen(c.name), lu = (int)strlen(c.unit);
+        int ln = (int)strlen(v->ch[i].name), lu = (int)strlen(v->ch[i].unit);
         if (ln > wname) wname = ln;
         if (lu > wunit) wunit = lu;
     }
@@ -220,9 +315,8 @@ static void info_text(const char *path, const gb_recording *rec)
                wunit, "unit", "rate_Hz", "length", "duration_s", "ppr", "min", "max", "mean", "rms",
                "non_finite");
     for (size_t i = 0; i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        stats s = channel_stats(&c);
+        const gb_channel c = v->ch[i];
+        const stats s = v->st[i];
         printf("%-*s  %-*s  %12.6g  %10zu  %10.6g  %5d", wname, c.name, wunit,
                c.unit[0] ? c.unit : "-", c.sample_rate, c.length, (double)c.length / c.sample_rate, c.ppr);
         print_number(s.min, 12);
@@ -231,6 +325,7 @@ static void info_text(const char *path, const gb_recording *rec)
         print_number(s.rms, 12);
         printf("  %10zu\n", s.non_finite);
     }
+    const gb_recording *rec = v->meta;
     size_t nm = gb_recording_meta_count(rec);
     if (nm > 0)
         printf("meta:\n");
@@ -238,13 +333,13 @@ static void info_text(const char *path, const gb_recording *rec)
         int is_number;
         const char *key = gb_recording_meta_key(rec, i, &is_number);
         if (is_number) {
-            double v;
-            gb_recording_get_meta_number(rec, key, &v);
-            printf("  %s = %.17g\n", key, v);
+            double x;
+            gb_recording_get_meta_number(rec, key, &x);
+            printf("  %s = %.17g\n", key, x);
         } else {
-            const char *v;
-            gb_recording_get_meta_string(rec, key, &v);
-            printf("  %s = \"%s\"\n", key, v);
+            const char *x;
+            gb_recording_get_meta_string(rec, key, &x);
+            printf("  %s = \"%s\"\n", key, x);
         }
     }
 }
@@ -261,7 +356,11 @@ static gb_recording *cropped(const gb_recording *rec)
     for (size_t i = 0; rc == GB_OK && i < gb_recording_count(rec); i++) {
         gb_channel c, part;
         gb_recording_channel(rec, i, &c);
-        span_of(&c, &part);
+        size_t a, b;
+        span_range(&c, &a, &b);
+        part = c;
+        part.data = c.data + a;
+        part.length = b - a;
         if (part.length == 0)
             rc = gb_error_set(GB_EDATA, "channel '%s' has no sample from %g s to %g s", c.name,
                               g_span->from_s, g_span->to_s);
@@ -290,6 +389,60 @@ static gb_recording *cropped(const gb_recording *rec)
         return NULL;
     }
     return out;
+}
+
+/* -o to HDF5: every channel (its span) appended a window at a time, the metadata
+ * last; nothing is held whole. */
+static int convert_streaming(gb_recording_file *f, const view *v, const char *output,
+                             const gb_write_options *wo)
+{
+    gb_recording_writer *w = gb_recording_writer_create(output, wo);
+    if (w == NULL)
+        return gb_error_code();
+    int rc = GB_OK;
+    for (size_t i = 0; rc == GB_OK && i < v->n; i++) {
+        const gb_channel *c = &v->ch[i];
+        if (have_span() && v->st[i].span_length == 0)
+            rc = gb_error_set(GB_EDATA, "channel '%s' has no sample from %g s to %g s", c->name,
+                              g_span->from_s, g_span->to_s);
+        if (rc == GB_OK)
+            rc = gb_recording_writer_add(w, c->name, c->unit, c->sample_rate, c->ppr, v->st[i].span_length);
+    }
+    double *buf = rc == GB_OK ? malloc(WINDOW * sizeof *buf) : NULL;
+    if (rc == GB_OK && buf == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    /* side by side, as the statistics: an interleaved file is read once */
+    for (size_t o = 0, more = 1; rc == GB_OK && more; o += WINDOW) {
+        more = 0;
+        for (size_t i = 0; rc == GB_OK && i < v->n; i++) {
+            size_t a, b;
+            span_range(&v->ch[i], &a, &b);
+            if (a + o >= b)
+                continue;
+            size_t m = b - (a + o) < WINDOW ? b - (a + o) : WINDOW;
+            rc = gb_recording_file_read(f, i, a + o, buf, m);
+            if (rc == GB_OK)
+                rc = gb_recording_writer_append(w, i, buf, m);
+            more |= a + o + m < b;
+        }
+    }
+    free(buf);
+    gb_recording *meta = NULL;
+    if (rc == GB_OK && have_span()) {
+        /* the meta of a cropped copy: the file's and where it was cut */
+        meta = gb_recording_create();
+        rc = meta == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : gb_recording_file_meta(f, meta);
+        if (rc == GB_OK)
+            rc = gb_recording_set_meta_number(meta, "cropped_from_s", g_span->from_s);
+    }
+    if (rc != GB_OK) {
+        gb_recording_destroy(meta);
+        gb_recording_writer_abort(w);
+        return rc;
+    }
+    rc = gb_recording_writer_finish(w, meta != NULL ? meta : v->meta);
+    gb_recording_destroy(meta);
+    return rc;
 }
 
 static int run_info(int argc, char **argv)
@@ -381,31 +534,63 @@ static int run_info(int argc, char **argv)
     size_t n_list = 0;
     if (channels != NULL && cli_split_list("--channels", channels, &list, &n_list) != GB_OK)
         return cli_usage("info", "%s", gb_error_message());
-    gb_recording *rec = read_cli_read("info", &ro, path, (const char *const *)list, n_list, &rc);
-    cli_free_list(list);
-    if (rec == NULL)
+    gb_read_options o;
+    read_cli_to_options(&ro, &o);
+    o.channels = (const char *const *)list;
+    o.n_channels = n_list;
+    gb_recording_file *f = gb_recording_file_open(path, &o);
+    if (f == NULL) {
+        rc = cli_fail("info", gb_error_code(), NULL);
+        cli_free_list(list);
         return rc;
-    if (output != NULL) {
+    }
+    view v = { .path = path, .format = gb_recording_file_format(f), .n = gb_recording_file_count(f) };
+    v.ch = calloc(v.n ? v.n : 1, sizeof *v.ch);
+    v.st = calloc(v.n ? v.n : 1, sizeof *v.st);
+    v.meta = gb_recording_create();
+    int reported = 0;
+    int lr = v.ch == NULL || v.st == NULL || v.meta == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
+    for (size_t i = 0; lr == GB_OK && i < v.n; i++)
+        lr = gb_recording_file_channel(f, i, &v.ch[i]);
+    if (lr == GB_OK)
+        lr = gb_recording_file_meta(f, v.meta);
+    if (lr == GB_OK)
+        lr = file_stats(f, v.st);
+    if (lr == GB_OK && output != NULL) {
         gb_write_options wo = { .format = cli_output_format(output), .float32 = float32,
                                 .deflate_level = (int)deflate, .uff_binary = uff_binary,
                                 .mat_version = mat_version };
-        gb_recording *part = (ro.set & ((1u << RO_FROM) | (1u << RO_TO))) ? cropped(rec) : NULL;
-        if (((ro.set & ((1u << RO_FROM) | (1u << RO_TO))) && part == NULL) ||
-            gb_recording_write(part != NULL ? part : rec, output, &wo) != GB_OK) {
-            rc = cli_fail("info", gb_error_code(), NULL);
+        if (wo.format == GB_FORMAT_HDF5) {
+            lr = convert_streaming(f, &v, output, &wo);
+        } else {
+            /* the other writers take a whole recording */
+            int ec = 0;
+            gb_recording *rec = read_cli_read("info", &ro, path, (const char *const *)list, n_list, &ec);
+            gb_recording *part = rec != NULL && have_span() ? cropped(rec) : NULL;
+            if (rec == NULL || (have_span() && part == NULL) ||
+                gb_recording_write(part != NULL ? part : rec, output, &wo) != GB_OK)
+                lr = gb_error_code() != GB_OK ? gb_error_code() : GB_EIO;
+            if (rec == NULL)
+                reported = ec;   /* read_cli_read printed the error */
             gb_recording_destroy(part);
             gb_recording_destroy(rec);
-            return rc;
         }
-        gb_recording_destroy(part);
     }
-    if (json) {
-        rc = cli_print_json("info", info_json(path, rec));
+    cli_free_list(list);
+    if (reported != 0) {
+        rc = reported;
+    } else if (lr != GB_OK) {
+        rc = cli_fail("info", lr, NULL);
+    } else if (json) {
+        rc = cli_print_json("info", info_json(&v));
     } else {
-        info_text(path, rec);
+        info_text(&v);
         rc = cli_finish_stdout("info");
     }
-    gb_recording_destroy(rec);
+    free(v.ch);
+    free(v.st);
+    gb_recording_destroy(v.meta);
+    gb_recording_file_close(f);
     read_cli_free(&ro);
     return rc;
 }

@@ -126,6 +126,27 @@ typedef struct gb_read_options {
  * docs/io.md lists the rules. */
 gb_recording *gb_recording_read(const char *path, const gb_read_options *opt);
 
+/* A recording file opened for reading in ranges, channel by channel, without holding
+ * it whole: HDF5, MAT, TDMS, UFF58 and uncompressed audio are read where asked (a
+ * chunk or a cache of frames at a time); CSV and compressed audio (FLAC, Ogg) are read
+ * whole at open. The same values and errors as gb_recording_read with the same
+ * options, to the bit. One thread at a time per handle. */
+typedef struct gb_recording_file gb_recording_file;
+/* NULL on error (gb_recording_read's codes; the data are read later, so a truncated
+ * or corrupt sample block fails in gb_recording_file_read). */
+gb_recording_file *gb_recording_file_open(const char *path, const gb_read_options *opt);
+void gb_recording_file_close(gb_recording_file *f);            /* NULL: no-op */
+gb_format gb_recording_file_format(const gb_recording_file *f);
+size_t gb_recording_file_count(const gb_recording_file *f);
+/* Channel i's name, unit, rate, ppr and length (pointers owned by f); data is the
+ * whole channel when the format is held in memory, else NULL. GB_EINVAL out of range. */
+int gb_recording_file_channel(const gb_recording_file *f, size_t i, gb_channel *out);
+/* out[len] = samples [first, first + len) of channel i (first + len <= its length);
+ * cheapest moving forward. GB_EINVAL out of range, GB_EDATA / GB_EIO / GB_ENOMEM. */
+int gb_recording_file_read(gb_recording_file *f, size_t i, size_t first, double *out, size_t len);
+/* Add the file's metadata (numbers and strings) to rec. */
+int gb_recording_file_meta(gb_recording_file *f, gb_recording *rec);
+
 /* Detect the format of a file from its content: the HDF5 signature at offset 0,
  * 512, 1024, ...; a text header whose first field is `time_s` (after '#' lines);
  * else whatever libsndfile opens. GB_FORMAT_HDF5 / _SNDFILE / _CSV into *format, or
@@ -165,6 +186,25 @@ typedef struct gb_write_options {
  * 1.10 cannot recover from a write that fails inside H5Fclose.
  * GB_ECANTCREAT / GB_EIO on failure. */
 int gb_recording_write(const gb_recording *rec, const char *path, const gb_write_options *opt);
+
+/* A recording written as its samples come, never held whole: HDF5 only (the layout,
+ * chunks and filters of gb_recording_write, so the file reads back to the same bits).
+ * Add every channel with its final length, then append each channel's samples in
+ * order, in blocks of any size, channels in any interleaving; finish writes the
+ * metadata and renames the file into place (a temporary name until then; abort or a
+ * failure removes it). Holds one 64 Ki-sample chunk per channel.
+ * create: NULL after GB_EINVAL (not HDF5, a bad deflate level) or GB_ECANTCREAT. */
+typedef struct gb_recording_writer gb_recording_writer;
+gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write_options *opt);
+/* Before the first append; GB_EINVAL (a name with '/', a rate not finite > 0), GB_EIO. */
+int gb_recording_writer_add(gb_recording_writer *w, const char *name, const char *unit,
+                            double sample_rate, int ppr, size_t length);
+/* The next n samples of channel i (in add order); GB_EINVAL past its length, GB_EIO. */
+int gb_recording_writer_append(gb_recording_writer *w, size_t i, const double *x, size_t n);
+/* meta (may be NULL): its metadata is written. GB_EINVAL when a channel has not all
+ * its samples; GB_EIO, GB_ECANTCREAT. w is freed either way. */
+int gb_recording_writer_finish(gb_recording_writer *w, const gb_recording *meta);
+void gb_recording_writer_abort(gb_recording_writer *w);   /* NULL: no-op */
 
 #ifdef __cplusplus
 }

@@ -110,6 +110,9 @@ int gb_io_load(gb_io_reader *r, size_t i, double **data);
 /* out[len] = samples [o, o + len) of channel i, whatever the driver holds. */
 int gb_io_read_range(gb_io_reader *r, size_t i, size_t o, double *out, size_t len);
 
+/* Add r's metadata to rec: the driver's meta, or a memory reader's recording's. */
+int gb_io_meta(gb_io_reader *r, gb_recording *rec);
+
 /* ---- helpers the drivers share ---- */
 
 /* A reader over a recording already read whole (taken over, freed with the reader):

@@ -895,7 +895,10 @@ static int write_scalar_attr(hid_t obj, const char *name, hid_t file_type, hid_t
     return ok ? GB_OK : GB_EIO;
 }
 
-static int write_channel(hid_t group, const gb_channel *c, int float32, int level, const char *path)
+/* Channel c's dataset (c->length samples, its attributes, no data yet) in group: the
+ * layout every writer of ours gives a channel (the whole write and the appender).
+ * -1 after gb_error_set. */
+static hid_t create_channel(hid_t group, const gb_channel *c, int float32, int level, const char *path)
 {
     hsize_t dims[1] = { c->length };
     hid_t space = H5Screate_simple(1, dims, NULL);
@@ -903,7 +906,8 @@ static int write_channel(hid_t group, const gb_channel *c, int float32, int leve
     if (space < 0 || dcpl < 0) {
         if (space >= 0) H5Sclose(space);
         if (dcpl >= 0) H5Pclose(dcpl);
-        return gb_error_set(GB_EIO, "cannot write '%s': channel '%s'", path, c->name);
+        gb_error_set(GB_EIO, "cannot write '%s': channel '%s'", path, c->name);
+        return -1;
     }
     /* A zero-length dataset cannot be chunked with a fixed extent; small ones gain
      * nothing from compression. */
@@ -917,23 +921,33 @@ static int write_channel(hid_t group, const gb_channel *c, int float32, int leve
     }
     hid_t ftype = float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE;
     hid_t dset = H5Dcreate2(group, c->name, ftype, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
-    int rc = GB_OK;
     if (dset < 0) {
         h5_msg m;
-        rc = gb_error_set(GB_EIO, "cannot write '%s': cannot create channel '%s': %s", path, c->name,
-                          h5_last_error(&m));
-    } else if (c->length > 0 && H5Dwrite(dset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, c->data) < 0) {
-        h5_msg m;
-        rc = gb_error_set(GB_EIO, "cannot write '%s': channel '%s': %s", path, c->name, h5_last_error(&m));
+        gb_error_set(GB_EIO, "cannot write '%s': cannot create channel '%s': %s", path, c->name,
+                     h5_last_error(&m));
     } else if (write_scalar_attr(dset, "sample_rate", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &c->sample_rate) != GB_OK ||
                (c->unit[0] != '\0' && write_string_attr(dset, "unit", c->unit) != GB_OK) ||
                (c->ppr > 0 && write_scalar_attr(dset, "ppr", H5T_STD_I32LE, H5T_NATIVE_INT, &c->ppr) != GB_OK)) {
-        rc = gb_error_set(GB_EIO, "cannot write '%s': attributes of channel '%s'", path, c->name);
-    }
-    if (dset >= 0)
+        gb_error_set(GB_EIO, "cannot write '%s': attributes of channel '%s'", path, c->name);
         H5Dclose(dset);
+        dset = -1;
+    }
     H5Pclose(dcpl);
     H5Sclose(space);
+    return dset;
+}
+
+static int write_channel(hid_t group, const gb_channel *c, int float32, int level, const char *path)
+{
+    hid_t dset = create_channel(group, c, float32, level, path);
+    if (dset < 0)
+        return gb_error_code();
+    int rc = GB_OK;
+    if (c->length > 0 && H5Dwrite(dset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, c->data) < 0) {
+        h5_msg m;
+        rc = gb_error_set(GB_EIO, "cannot write '%s': channel '%s': %s", path, c->name, h5_last_error(&m));
+    }
+    H5Dclose(dset);
     return rc;
 }
 
@@ -986,6 +1000,39 @@ static int check_names(const gb_recording *rec, const char *path)
         if (strcmp(gb_recording_meta_key(rec, i, NULL), ".") == 0)
             return gb_error_set(GB_EINVAL, "cannot write '%s': metadata key '.' is not valid", path);
     return GB_OK;
+}
+
+/* The file access properties of every writer of ours (the whole write adds the core
+ * driver); -1 on failure. */
+static hid_t writer_fapl(void)
+{
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    if (fapl >= 0 && H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0) {
+        H5Pclose(fapl);
+        return -1;
+    }
+    return fapl;
+}
+
+/* The root attributes and /channels (returned, -1 after gb_error_set). */
+static hid_t create_layout(hid_t file, const char *path)
+{
+    int version = 1;
+    if (write_string_attr(file, "format", FORMAT_NAME) != GB_OK ||
+        write_scalar_attr(file, "version", H5T_STD_I32LE, H5T_NATIVE_INT, &version) != GB_OK) {
+        gb_error_set(GB_EIO, "cannot write '%s': root attributes", path);
+        return -1;
+    }
+    /* Creation order keeps the channels in the order they were added. */
+    hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+    if (gcpl >= 0)
+        H5Pset_link_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
+    hid_t group = H5Gcreate2(file, "channels", H5P_DEFAULT, gcpl, H5P_DEFAULT);
+    if (gcpl >= 0)
+        H5Pclose(gcpl);
+    if (group < 0)
+        gb_error_set(GB_EIO, "cannot write '%s': cannot create /channels", path);
+    return group;
 }
 
 /* The file is built in memory by HDF5's core driver and written out by us. With the
@@ -1048,9 +1095,9 @@ static int write_hdf5(const gb_recording *rec, const char *path, int float32, in
     H5FD_file_image_callbacks_t callbacks = { image_malloc, image_memcpy, image_realloc, image_free,
                                               image_udata_copy, image_udata_free, &im };
     gb_io_hdf5_lock();
-    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    hid_t fapl = writer_fapl();
     /* Grow the image 4 MiB at a time (glibc's realloc moves big blocks by mremap). */
-    if (fapl < 0 || H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0 ||
+    if (fapl < 0 ||
         H5Pset_fapl_core(fapl, (size_t)4 << 20, 0) < 0 || H5Pset_file_image_callbacks(fapl, &callbacks) < 0)
         rc = gb_error_set(GB_ENOMEM, "cannot set up the HDF5 writer for '%s'", path);
     /* The name only identifies the in-memory file; nothing is written under it. */
@@ -1061,22 +1108,9 @@ static int write_hdf5(const gb_recording *rec, const char *path, int float32, in
     }
     if (fapl >= 0)
         H5Pclose(fapl);
-    int version = 1;
-    if (rc == GB_OK && (write_string_attr(file, "format", FORMAT_NAME) != GB_OK ||
-                        write_scalar_attr(file, "version", H5T_STD_I32LE, H5T_NATIVE_INT, &version) != GB_OK))
-        rc = gb_error_set(GB_EIO, "cannot write '%s': root attributes", path);
-    hid_t group = -1;
-    if (rc == GB_OK) {
-        /* Creation order keeps the channels in the order they were added. */
-        hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
-        if (gcpl >= 0)
-            H5Pset_link_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
-        group = H5Gcreate2(file, "channels", H5P_DEFAULT, gcpl, H5P_DEFAULT);
-        if (gcpl >= 0)
-            H5Pclose(gcpl);
-        if (group < 0)
-            rc = gb_error_set(GB_EIO, "cannot write '%s': cannot create /channels", path);
-    }
+    hid_t group = rc == GB_OK ? create_layout(file, path) : -1;
+    if (rc == GB_OK && group < 0)
+        rc = gb_error_code();
     for (size_t i = 0; rc == GB_OK && i < gb_recording_count(rec); i++) {
         gb_channel c;
         gb_recording_channel(rec, i, &c);
@@ -1109,6 +1143,261 @@ static int write_hdf5(const gb_recording *rec, const char *path, int float32, in
         return rc;
     }
     return gb_atomic_commit(af);
+}
+
+/* ---- the appending writer (gb_recording_writer_*, gearbench/recording.h) ----
+ * The layout of write_hdf5 (create_layout, create_channel: the same datasets, chunks
+ * and filters, so the file reads back to the same bits), written to the temporary
+ * file through HDF5's sec2 driver as the samples come: each channel gathers one chunk
+ * and writes it whole (a chunk is compressed once, never read back). The metadata goes
+ * last, then the rename. What it holds: one chunk per channel (512 KiB of doubles). */
+typedef struct app_chan {
+    hid_t dset;
+    size_t length, written, chunk, held;
+    double *buf;                 /* [chunk] */
+} app_chan;
+
+struct gb_recording_writer {
+    gb_atomic_file *af;
+    char *path;
+    hid_t file, group;
+    int float32, level;
+    size_t n, cap;
+    app_chan *ch;
+    int appending;               /* an append came: no more channels */
+};
+
+static void writer_close_h5(gb_recording_writer *w)
+{
+    gb_io_hdf5_lock();
+    for (size_t i = 0; i < w->n; i++)
+        if (w->ch[i].dset >= 0)
+            H5Dclose(w->ch[i].dset);
+    if (w->group >= 0)
+        H5Gclose(w->group);
+    w->group = -1;
+    if (w->file >= 0)
+        H5Fclose(w->file);
+    w->file = -1;
+    H5Eclear2(H5E_DEFAULT);
+    gb_io_hdf5_unlock();
+    for (size_t i = 0; i < w->n; i++) {
+        w->ch[i].dset = -1;
+        free(w->ch[i].buf);
+        w->ch[i].buf = NULL;
+    }
+}
+
+void gb_recording_writer_abort(gb_recording_writer *w)
+{
+    if (w == NULL)
+        return;
+    writer_close_h5(w);
+    gb_atomic_abort(w->af);
+    free(w->ch);
+    free(w->path);
+    free(w);
+}
+
+gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write_options *opt)
+{
+    if (path == NULL || path[0] == '\0') {
+        gb_error_set(GB_EINVAL, "empty output path");
+        return NULL;
+    }
+    gb_write_options o = { .format = GB_FORMAT_AUTO, .deflate_level = 4 };
+    if (opt != NULL)
+        o = *opt;
+    if (o.deflate_level == -1)
+        o.deflate_level = 4;
+    if (o.deflate_level < 0 || o.deflate_level > 9) {
+        gb_error_set(GB_EINVAL, "deflate level %d is not in [0, 9] (or -1)", o.deflate_level);
+        return NULL;
+    }
+    const gb_format f = o.format == GB_FORMAT_AUTO ? gb_recording_format_for_path(path) : o.format;
+    if (f != GB_FORMAT_HDF5) {
+        gb_error_set(GB_EINVAL, "cannot write '%s' a block at a time: only HDF5 is (not %s)", path,
+                     gb_format_name(f));
+        return NULL;
+    }
+    gb_recording_writer *w = calloc(1, sizeof *w);
+    if (w == NULL || (w->path = strdup(path)) == NULL) {
+        free(w);
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    w->file = w->group = -1;
+    w->float32 = o.float32;
+    w->level = o.deflate_level;
+    if ((w->af = gb_atomic_open(path)) == NULL) {
+        free(w->path);
+        free(w);
+        return NULL;
+    }
+    int rc = GB_OK;
+    gb_io_hdf5_lock();
+    hid_t fapl = writer_fapl();
+    if (fapl < 0)
+        rc = gb_error_set(GB_ENOMEM, "cannot set up the HDF5 writer for '%s'", path);
+    w->file = rc == GB_OK ? H5Fcreate(gb_atomic_temp_path(w->af), H5F_ACC_TRUNC, H5P_DEFAULT, fapl) : -1;
+    if (rc == GB_OK && w->file < 0) {
+        h5_msg m;
+        rc = gb_error_set(GB_ECANTCREAT, "cannot create '%s': %s", path, h5_last_error(&m));
+    }
+    if (fapl >= 0)
+        H5Pclose(fapl);
+    if (rc == GB_OK && (w->group = create_layout(w->file, path)) < 0)
+        rc = gb_error_code();
+    gb_io_hdf5_unlock();
+    if (rc != GB_OK) {
+        gb_recording_writer_abort(w);
+        return NULL;
+    }
+    return w;
+}
+
+int gb_recording_writer_add(gb_recording_writer *w, const char *name, const char *unit,
+                            double sample_rate, int ppr, size_t length)
+{
+    if (w->appending)
+        return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' added after the samples "
+                            "began", w->path, name);
+    if (name == NULL || name[0] == '\0' || strchr(name, '/') != NULL || strcmp(name, ".") == 0)
+        return gb_error_set(GB_EINVAL, "cannot write '%s': channel name '%s' is not a valid "
+                            "HDF5 dataset name (no '/', not '.')", w->path, name != NULL ? name : "");
+    if (!(sample_rate > 0.0) || !isfinite(sample_rate))
+        return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' has sample rate %g", w->path,
+                            name, sample_rate);
+    if (w->n == w->cap) {
+        size_t cap = w->cap ? 2 * w->cap : 16;
+        app_chan *p = realloc(w->ch, cap * sizeof *p);
+        if (p == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        w->ch = p;
+        w->cap = cap;
+    }
+    app_chan *c = &w->ch[w->n];
+    *c = (app_chan){ .dset = -1, .length = length,
+                     .chunk = length < CHUNK_SAMPLES ? length : CHUNK_SAMPLES };
+    if (c->chunk > 0 && (c->buf = malloc(c->chunk * sizeof *c->buf)) == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    const gb_channel info = { .name = name, .unit = unit != NULL ? unit : "", .sample_rate = sample_rate,
+                              .length = length, .ppr = ppr };
+    gb_io_hdf5_lock();
+    c->dset = create_channel(w->group, &info, w->float32, w->level, w->path);
+    gb_io_hdf5_unlock();
+    if (c->dset < 0) {
+        free(c->buf);
+        return gb_error_code();
+    }
+    w->n++;
+    return GB_OK;
+}
+
+/* the held samples to the file: a whole chunk (or the channel's last one) */
+static int writer_flush(gb_recording_writer *w, app_chan *c)
+{
+    hsize_t off[1] = { c->written }, cnt[1] = { c->held };
+    gb_io_hdf5_lock();
+    hid_t fspace = H5Dget_space(c->dset), mspace = H5Screate_simple(1, cnt, NULL);
+    int ok = fspace >= 0 && mspace >= 0 &&
+             H5Sselect_hyperslab(fspace, H5S_SELECT_SET, off, NULL, cnt, NULL) >= 0 &&
+             H5Dwrite(c->dset, H5T_NATIVE_DOUBLE, mspace, fspace, H5P_DEFAULT, c->buf) >= 0;
+    int rc = GB_OK;
+    if (!ok) {
+        h5_msg m;
+        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", w->path, h5_last_error(&m));
+    }
+    if (fspace >= 0)
+        H5Sclose(fspace);
+    if (mspace >= 0)
+        H5Sclose(mspace);
+    H5Eclear2(H5E_DEFAULT);
+    gb_io_hdf5_unlock();
+    if (rc == GB_OK) {
+        c->written += c->held;
+        c->held = 0;
+    }
+    return rc;
+}
+
+int gb_recording_writer_append(gb_recording_writer *w, size_t i, const double *x, size_t n)
+{
+    if (i >= w->n)
+        return gb_error_set(GB_EINVAL, "cannot write '%s': no channel %zu (%zu added)", w->path, i, w->n);
+    app_chan *c = &w->ch[i];
+    if (n > c->length - c->written - c->held)
+        return gb_error_set(GB_EINVAL, "cannot write '%s': %zu more samples for a channel of %zu "
+                            "(%zu given)", w->path, n, c->length, c->written + c->held);
+    w->appending = 1;
+    while (n > 0) {
+        size_t m = c->chunk - c->held < n ? c->chunk - c->held : n;
+        memcpy(c->buf + c->held, x, m * sizeof *x);
+        c->held += m;
+        x += m;
+        n -= m;
+        if (c->held == c->chunk || c->written + c->held == c->length) {
+            int rc = writer_flush(w, c);
+            if (rc != GB_OK)
+                return rc;
+        }
+    }
+    return GB_OK;
+}
+
+int gb_recording_writer_finish(gb_recording_writer *w, const gb_recording *meta)
+{
+    int rc = GB_OK;
+    for (size_t i = 0; rc == GB_OK && i < w->n; i++)
+        if (w->ch[i].written != w->ch[i].length) {
+            char name[256] = "";
+            gb_io_hdf5_lock();
+            H5Iget_name(w->ch[i].dset, name, sizeof name);
+            gb_io_hdf5_unlock();
+            rc = gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' got %zu of its %zu samples",
+                              w->path, strrchr(name, '/') ? strrchr(name, '/') + 1 : name,
+                              w->ch[i].written, w->ch[i].length);
+        }
+    for (size_t i = 0; rc == GB_OK && meta != NULL && i < gb_recording_meta_count(meta); i++)
+        if (strcmp(gb_recording_meta_key(meta, i, NULL), ".") == 0)
+            rc = gb_error_set(GB_EINVAL, "cannot write '%s': metadata key '.' is not valid", w->path);
+    if (rc == GB_OK && meta != NULL) {
+        gb_io_hdf5_lock();
+        rc = write_meta(w->file, meta, w->path);
+        gb_io_hdf5_unlock();
+    }
+    if (rc == GB_OK) {
+        gb_io_hdf5_lock();
+        for (size_t i = 0; i < w->n; i++) {
+            H5Dclose(w->ch[i].dset);
+            w->ch[i].dset = -1;
+        }
+        H5Gclose(w->group);
+        w->group = -1;
+        if (H5Fflush(w->file, H5F_SCOPE_LOCAL) < 0) {
+            h5_msg m;
+            rc = gb_error_set(GB_EIO, "cannot write '%s': %s", w->path, h5_last_error(&m));
+        }
+        if (H5Fclose(w->file) < 0 && rc == GB_OK) {
+            h5_msg m;
+            rc = gb_error_set(GB_EIO, "cannot write '%s': %s", w->path, h5_last_error(&m));
+        }
+        w->file = -1;
+        H5Eclear2(H5E_DEFAULT);
+        gb_io_hdf5_unlock();
+    }
+    if (rc != GB_OK) {
+        gb_recording_writer_abort(w);
+        return rc;
+    }
+    rc = gb_atomic_commit(w->af);
+    w->af = NULL;
+    for (size_t i = 0; i < w->n; i++)
+        free(w->ch[i].buf);
+    free(w->ch);
+    free(w->path);
+    free(w);
+    return rc;
 }
 
 /* ---- the driver ---- */

@@ -280,15 +280,17 @@ static int header_truncated(SNDFILE *sf, const char *path)
     return GB_OK;
 }
 
-gb_recording *gb_io_read_sndfile(const char *path, off_t file_size, const gb_read_options *opt)
+/* Open `path` with libsndfile and name its channels (--names, the sidecar, else ch0..):
+ * *sf, *info and *d[info->channels] for the caller (sf_close, descs_free); the
+ * selection checked. GB_OK or an error with nothing left open. */
+static int sndfile_open_named(const char *path, const gb_read_options *opt, SNDFILE **sf_out,
+                              SF_INFO *info_out, chan_desc **d_out)
 {
     SF_INFO info;
     memset(&info, 0, sizeof info);
     SNDFILE *sf = sf_open(path, SFM_READ, &info);
-    if (sf == NULL) {
-        gb_error_set(GB_ENOINPUT, "cannot read '%s' as audio: %s", path, sf_strerror(NULL));
-        return NULL;
-    }
+    if (sf == NULL)
+        return gb_error_set(GB_ENOINPUT, "cannot read '%s' as audio: %s", path, sf_strerror(NULL));
     int rc = header_truncated(sf, path);
     if (rc == GB_OK && (info.channels <= 0 || info.channels > MAX_CHANNELS))
         rc = gb_error_set(GB_EDATA, "'%s': %d channels (expected 1 to %d)", path, info.channels, MAX_CHANNELS);
@@ -318,6 +320,26 @@ gb_recording *gb_io_read_sndfile(const char *path, off_t file_size, const gb_rea
             free(names);
         }
     }
+    if (rc != GB_OK) {
+        descs_free(d, (size_t)nch);
+        sf_close(sf);
+        return rc;
+    }
+    *sf_out = sf;
+    *info_out = info;
+    *d_out = d;
+    return GB_OK;
+}
+
+gb_recording *gb_io_read_sndfile(const char *path, off_t file_size, const gb_read_options *opt)
+{
+    SF_INFO info;
+    SNDFILE *sf = NULL;
+    chan_desc *d = NULL;
+    int rc = sndfile_open_named(path, opt, &sf, &info, &d);
+    if (rc != GB_OK)
+        return NULL;
+    int nch = info.channels;
 
     /* Per selected channel: its buffer and where it sits in a frame. */
     double **out = rc == GB_OK ? calloc((size_t)nch, sizeof *out) : NULL;
@@ -437,8 +459,172 @@ static int probe_sndfile(const gb_io_probe *p)
     return major != SF_FORMAT_MAT4 && major != SF_FORMAT_MAT5;
 }
 
+/* ---- reading ranges: uncompressed audio, seekable ----
+ * A PCM or float file is read where it is asked for: sf_seek to the frame, then the
+ * frames through a cache of CACHE_FRAMES whole frames (every channel), so that channels
+ * walked side by side (the chain's resampler, info's statistics) read the file once.
+ * The values are those of the whole read, to the bit: the same libsndfile call per
+ * frame (floats as floats, the rest as doubles) times the same scale. Compressed
+ * formats (FLAC, Ogg, MPEG), whose frame count is only a claim, are read whole. */
+enum { CACHE_FRAMES = 65536 };
+
+typedef struct snd_reader {
+    gb_io_reader base;
+    SNDFILE *sf;
+    char *path;
+    int nch;            /* the file's channels */
+    int as_float;
+    size_t frames;
+    int *col;           /* [base.n]: the file column of each selected channel */
+    double *scale;      /* [base.n] */
+    double *cache;      /* [CACHE_FRAMES * nch]: frames [c0, c1) interleaved */
+    float *fcache;
+    size_t c0, c1;
+} snd_reader;
+
+static void snd_close(gb_io_reader *r)
+{
+    snd_reader *s = (snd_reader *)r;
+    if (s->sf != NULL)
+        sf_close(s->sf);
+    for (size_t i = 0; s->base.ch != NULL && i < s->base.n; i++) {
+        free((char *)s->base.ch[i].name);
+        free((char *)s->base.ch[i].unit);
+    }
+    free(s->base.ch);
+    free(s->col);
+    free(s->scale);
+    free(s->cache);
+    free(s->fcache);
+    free(s->path);
+    free(s);
+}
+
+/* the cache holds frames [f, f + CACHE_FRAMES) (or up to the end) */
+static int snd_fill(snd_reader *s, size_t f)
+{
+    size_t want = s->frames - f < CACHE_FRAMES ? s->frames - f : CACHE_FRAMES;
+    s->c0 = s->c1 = 0;
+    if (sf_seek(s->sf, (sf_count_t)f, SEEK_SET) != (sf_count_t)f)
+        return gb_error_set(GB_EDATA, "'%s': cannot seek to frame %zu: %s", s->path, f, sf_strerror(s->sf));
+    sf_count_t got = s->as_float ? sf_readf_float(s->sf, s->fcache, (sf_count_t)want)
+                                 : sf_readf_double(s->sf, s->cache, (sf_count_t)want);
+    if (got < 0 || (size_t)got < want) {
+        if (sf_error(s->sf) != SF_ERR_NO_ERROR)
+            return gb_error_set(GB_EDATA, "'%s': cannot read the audio data: %s", s->path, sf_strerror(s->sf));
+        return gb_error_set(GB_EDATA, "'%s' is truncated: its header announces %zu frames, "
+                            "only %zu could be read", s->path, s->frames, f + (size_t)(got < 0 ? 0 : got));
+    }
+    s->c0 = f;
+    s->c1 = f + want;
+    return GB_OK;
+}
+
+static int snd_read(gb_io_reader *r, size_t i, size_t o, double *out, size_t len)
+{
+    snd_reader *s = (snd_reader *)r;
+    const size_t nch = (size_t)s->nch, col = (size_t)s->col[i];
+    const double sc = s->scale[i];
+    while (len > 0) {
+        if (!(o >= s->c0 && o < s->c1)) {
+            int rc = snd_fill(s, o / CACHE_FRAMES * CACHE_FRAMES);
+            if (rc != GB_OK)
+                return rc;
+        }
+        size_t m = s->c1 - o < len ? s->c1 - o : len, k0 = o - s->c0;
+        if (s->as_float) {
+            const float *src = s->fcache + k0 * nch + col;
+            for (size_t k = 0; k < m; k++)
+                out[k] = (double)src[k * nch] * sc;
+        } else {
+            const double *src = s->cache + k0 * nch + col;
+            for (size_t k = 0; k < m; k++)
+                out[k] = src[k * nch] * sc;
+        }
+        out += m;
+        o += m;
+        len -= m;
+    }
+    return GB_OK;
+}
+
+static const gb_io_reader_ops snd_ops = { .close = snd_close, .read = snd_read };
+
+/* NULL with GB_OK: not a format read in ranges (read whole instead) */
+static gb_io_reader *open_ranges(const char *path, off_t size, const gb_read_options *opt)
+{
+    SF_INFO info;
+    SNDFILE *sf = NULL;
+    chan_desc *d = NULL;
+    if (sndfile_open_named(path, opt, &sf, &info, &d) != GB_OK)
+        return NULL;
+    const int major = info.format & SF_FORMAT_TYPEMASK, sub = info.format & SF_FORMAT_SUBMASK;
+    const int nch = info.channels;
+    const int ranged = info.seekable && sub >= SF_FORMAT_PCM_S8 && sub <= SF_FORMAT_DOUBLE &&
+                       major != SF_FORMAT_FLAC && major != SF_FORMAT_OGG && major != SF_FORMAT_MPEG &&
+                       (double)info.frames * nch <= (double)size;   /* a frame is >= 1 byte */
+    if (!ranged) {
+        descs_free(d, (size_t)nch);
+        sf_close(sf);
+        gb_error_clear();
+        return NULL;
+    }
+    snd_reader *s = calloc(1, sizeof *s);
+    size_t n = 0;
+    for (int i = 0; i < nch; i++)
+        n += gb_io_selected(opt, d[i].name) != 0;
+    int rc = GB_OK;
+    if (s == NULL || (s->path = strdup(path)) == NULL ||
+        (s->base.ch = calloc(n ? n : 1, sizeof *s->base.ch)) == NULL ||
+        (s->col = calloc(n ? n : 1, sizeof *s->col)) == NULL ||
+        (s->scale = calloc(n ? n : 1, sizeof *s->scale)) == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    if (rc == GB_OK) {
+        s->sf = sf;
+        sf = NULL;
+        s->nch = nch;
+        s->frames = (size_t)info.frames;
+        s->as_float = sub == SF_FORMAT_FLOAT;
+        if (s->as_float)
+            s->fcache = malloc((size_t)CACHE_FRAMES * (size_t)nch * sizeof *s->fcache);
+        else
+            s->cache = malloc((size_t)CACHE_FRAMES * (size_t)nch * sizeof *s->cache);
+        if (s->fcache == NULL && s->cache == NULL)
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    for (int i = 0; rc == GB_OK && i < nch; i++) {
+        if (!gb_io_selected(opt, d[i].name))
+            continue;
+        gb_channel *c = &s->base.ch[s->base.n];
+        c->name = d[i].name;
+        c->unit = d[i].unit;
+        d[i].name = d[i].unit = NULL;
+        c->sample_rate = (double)info.samplerate;
+        c->length = s->frames;
+        c->ppr = d[i].ppr;
+        s->col[s->base.n] = i;
+        s->scale[s->base.n] = d[i].scale;
+        s->base.n++;
+    }
+    descs_free(d, (size_t)nch);
+    if (sf != NULL)
+        sf_close(sf);
+    if (s != NULL)
+        s->base.ops = &snd_ops;
+    if (rc != GB_OK) {
+        if (s != NULL)
+            snd_close(&s->base);
+        return NULL;
+    }
+    return &s->base;
+}
+
 static gb_io_reader *open_sndfile(const char *path, off_t size, const gb_read_options *opt)
 {
+    gb_error_clear();
+    gb_io_reader *r = open_ranges(path, size, opt);
+    if (r != NULL || gb_error_code() != GB_OK)
+        return r;
     return gb_io_memory_reader(gb_io_read_sndfile(path, size, opt));
 }
 

@@ -217,3 +217,69 @@ int gb_recording_stream_source(gb_recording_stream *s, size_t i, gb_sample_sourc
     src->ctx = s->win[i];
     return GB_OK;
 }
+
+/* ---- the public handle (gearbench/recording.h): a stream by another name ---- */
+
+struct gb_recording_file {
+    gb_recording_stream *s;
+};
+
+gb_recording_file *gb_recording_file_open(const char *path, const gb_read_options *opt)
+{
+    gb_recording_file *f = calloc(1, sizeof *f);
+    if (f == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    if ((f->s = gb_recording_stream_open(path, opt)) == NULL) {
+        free(f);
+        return NULL;
+    }
+    return f;
+}
+
+void gb_recording_file_close(gb_recording_file *f)
+{
+    if (f == NULL)
+        return;
+    gb_recording_stream_close(f->s);
+    free(f);
+}
+
+gb_format gb_recording_file_format(const gb_recording_file *f)
+{
+    return f->s->format;
+}
+
+size_t gb_recording_file_count(const gb_recording_file *f)
+{
+    return f->s->n;
+}
+
+int gb_recording_file_channel(const gb_recording_file *f, size_t i, gb_channel *out)
+{
+    return gb_recording_stream_channel(f->s, i, out);
+}
+
+int gb_recording_file_read(gb_recording_file *f, size_t i, size_t first, double *out, size_t len)
+{
+    gb_channel ch;
+    int rc = gb_recording_stream_channel(f->s, i, &ch);
+    if (rc != GB_OK)
+        return rc;
+    if (first > ch.length || len > ch.length - first)
+        return gb_error_set(GB_EINVAL, "channel '%s': samples %zu to %zu are past its %zu", ch.name,
+                            first, first + len, ch.length);
+    if (len == 0)
+        return GB_OK;
+    if (ch.data != NULL) {
+        memcpy(out, ch.data + first, len * sizeof *out);
+        return GB_OK;
+    }
+    return gb_io_read_range(f->s->r, i, first, out, len);
+}
+
+int gb_recording_file_meta(gb_recording_file *f, gb_recording *rec)
+{
+    return f->s->r != NULL ? gb_io_meta(f->s->r, rec) : GB_OK;
+}
