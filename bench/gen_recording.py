@@ -4,8 +4,9 @@ memory benchmark (bench/bench_memory.sh) and the memory table of docs/io.md.
 
     gen_recording.py OUT.wav|OUT.h5 SECONDS [--rate HZ] [--deflate N]
 
-Channels: tach_worm (a 25-pulse tape at 1200 rpm with a slow 2 % speed wobble, 0/5 V),
-then acc_1 .. acc_7 (orders 1..4 of the worm shaft's angle, a different mix each, plus
+Channels: tach_worm (a 25-pulse tape at 1200 rpm with a slow 2 % speed wobble, 0/4.5 V),
+tach_gear (60 pulses per revolution of a 30-tooth gear driven by a 1-start worm), then
+acc_1 .. acc_6 (orders 1..4 of the worm shaft's angle, a different mix each, plus
 seeded Gaussian noise). WAV: 16-bit PCM with a sidecar OUT.wav.channels (the tach at
 scale 5, the accelerometers at 98.1 m/s^2 full scale); HDF5: a gearbench-recording
 with float64 chunked datasets (deflate level N, default 0 = none)."""
@@ -13,7 +14,8 @@ import argparse
 import numpy as np
 
 PPR, RPM, N_CH = 25, 1200.0, 8
-NAMES = ["tach_worm"] + ["acc_%d" % k for k in range(1, N_CH)]
+GEAR_TEETH, GEAR_PPR = 30, 60
+NAMES = ["tach_worm", "tach_gear"] + ["acc_%d" % k for k in range(1, N_CH - 1)]
 
 
 def block(t, rng):
@@ -23,7 +25,8 @@ def block(t, rng):
     theta = 2 * np.pi * f * (t - 0.02 / (2 * np.pi * 0.1) * np.cos(2 * np.pi * 0.1 * t))
     out = np.empty((t.size, N_CH))
     out[:, 0] = np.where(np.mod(theta * PPR / (2 * np.pi), 1.0) < 0.5, 0.9, 0.0)
-    for c in range(1, N_CH):
+    out[:, 1] = np.where(np.mod(theta / GEAR_TEETH * GEAR_PPR / (2 * np.pi), 1.0) < 0.5, 0.9, 0.0)
+    for c in range(2, N_CH):
         s = np.zeros_like(t)
         for k in range(1, 5):
             s += 0.05 / k * np.sin(k * theta + 0.3 * c * k)
@@ -52,7 +55,8 @@ def write_wav(path, seconds, rate):
     with open(path + ".channels", "w") as f:
         f.write("# name unit scale [ppr]\n")
         f.write("tach_worm V 5 %d\n" % PPR)
-        for name in NAMES[1:]:
+        f.write("tach_gear V 5 %d\n" % GEAR_PPR)
+        for name in NAMES[2:]:
             f.write("%s m/s^2 98.1\n" % name)
 
 
@@ -70,14 +74,15 @@ def write_h5(path, seconds, rate, deflate):
         ds = [g.create_dataset(nm, shape=(n,), dtype="<f8", **kw) for nm in NAMES]
         for d, nm in zip(ds, NAMES):
             d.attrs["sample_rate"] = float(rate)
-            d.attrs["unit"] = "V" if nm == "tach_worm" else "m/s^2"
+            d.attrs["unit"] = "V" if nm.startswith("tach") else "m/s^2"
         ds[0].attrs["ppr"] = np.int32(PPR)
+        ds[1].attrs["ppr"] = np.int32(GEAR_PPR)
         step = 1 << 20
         for i0 in range(0, n, step):
             i1 = min(n, i0 + step)
             x = block(np.arange(i0, i1) / rate, rng)
             for c in range(N_CH):
-                ds[c][i0:i1] = x[:, c] * (5.0 if c == 0 else 98.1)
+                ds[c][i0:i1] = x[:, c] * (5.0 if c < 2 else 98.1)
         m = f.create_group("meta")
         m.attrs["speed_rpm"] = RPM
 

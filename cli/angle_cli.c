@@ -155,16 +155,17 @@ static int check_ppr(const char *cmd, const angle_args *a)
     const char *load[1] = { a->tach };
     ro.channels = load;
     ro.n_channels = 1;
-    gb_recording *rec = gb_recording_read(a->rec, &ro);
-    if (rec == NULL)
+    /* the attribute only: the file opened, its samples not read */
+    gb_recording_file *f = gb_recording_file_open(a->rec, &ro);
+    if (f == NULL)
         return cli_fail(cmd, gb_error_code(), NULL);
     gb_channel ch;
     int rc = 0, ppr = 0;
-    if (gb_recording_get(rec, a->tach, &ch) != GB_OK)
+    if (gb_recording_file_channel(f, 0, &ch) != GB_OK)
         rc = cli_fail(cmd, gb_error_code(), NULL);
     else
         rc = tach_cli_resolve_ppr(cmd, &a->t, ch.ppr, 0, &ppr);
-    gb_recording_destroy(rec);
+    gb_recording_file_close(f);
     return rc;
 }
 
@@ -183,6 +184,7 @@ int angle_run_chain(const char *cmd, const angle_args *a, int keep_angle_signals
     opt.channels = (const char *const *)a->channels;
     opt.n_channels = a->n_channels;
     opt.keep_angle_signals = keep_angle_signals;
+    opt.drop_time_grid = 1;   /* the commands need the grid's times only with the signals */
     opt.from_s = a->r.from_s;
     opt.to_s = a->r.to_s;
     if (!isnan(a->max_speed_variation))

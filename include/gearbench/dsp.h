@@ -145,6 +145,9 @@ typedef struct gb_chain_options {
     const char *const *channels; /* channels to process, NULL = all but pulse channels */
     size_t n_channels;
     int keep_angle_signals;      /* keep the resampled signals in the result */
+    int drop_time_grid;          /* 1: the result's t_query is NULL: the grid's times are made
+                                    as the resampler reaches them (R S doubles fewer; the
+                                    same TSA to the bit); ignored with keep_angle_signals */
     gb_tach_source tach_source;  /* what channel opt->tach holds; default GB_TACH_PULSES.
                                     GB_TACH_EDGES: its samples are edge times (s, from the
                                     recording's first sample, ascending; its sample rate
@@ -189,7 +192,7 @@ typedef struct gb_chain_result {
     double mean_rpm;
     size_t revolutions, samples_per_rev, mesh_order;
     double theta_start;         /* rad, first grid angle */
-    double *t_query;            /* [revolutions * S] s */
+    double *t_query;            /* [revolutions * S] s; NULL with opt->drop_time_grid */
     size_t n_channels;
     gb_chain_channel *channels; /* [n_channels] */
     double first_edge_s;        /* time of the analysed revolutions' first and last tach */

@@ -263,9 +263,58 @@ static int fill_fine_times(void *ctx, size_t first, size_t count, double *t)
  * samples within [from_s, to_s] only, when a span is given), edge times (those within
  * the span), or an angle channel (whole: it is taken as exact, and the span selects
  * the revolutions). */
+/* A pulse train that is not in memory: its edges a window at a time (what stays is
+ * the edge list, 8 bytes per pulse); NULL with *whole set when the detector needs the
+ * channel whole (AC-coupled pulses), NULL after gb_error_set on an error. */
+static gb_tach *tach_streamed(gb_recording_stream *in, int tach_index, const gb_channel *tch,
+                              const gb_chain_options *opt, const gb_tach_options *topt, int *whole)
+{
+    *whole = 0;
+    gb_sample_source src;
+    if (gb_recording_stream_source(in, (size_t)tach_index, &src) != GB_OK)
+        return NULL;
+    const double fs = tch->sample_rate;
+    const size_t n = tch->length;
+    size_t i0 = opt->from_s > 0.0 ? (size_t)ceil(opt->from_s * fs) : 0;
+    size_t i1 = n > 0 ? n - 1 : 0;
+    if (opt->to_s * fs < (double)i1)
+        i1 = (size_t)floor(opt->to_s * fs);
+    if (n == 0 || i0 > i1) {
+        *whole = 1;   /* the whole path gives this case's error */
+        return NULL;
+    }
+    double *times = NULL;
+    size_t count = 0;
+    if (gb_edges_detect_source(&src, i0, i1 - i0 + 1, fs, &topt->edges, &times, &count, whole) != GB_OK ||
+        *whole)
+        return NULL;
+    gb_tach *tach = NULL;
+    if (i0 == 0 && i1 + 1 == n) {
+        tach = gb_tach_from_edges(times, count, topt);
+    } else {
+        const double shift = (double)i0 / fs;
+        for (size_t k = 0; k < count; k++)
+            times[k] += shift;
+        tach = gb_tach_from_edges(times, count, topt);
+    }
+    free(times);
+    return tach;
+}
+
 static gb_tach *build_tach(gb_recording_stream *in, int tach_index, const gb_channel *tch,
                            const gb_chain_options *opt, const gb_tach_options *topt)
 {
+    if (opt->tach_source == GB_TACH_PULSES && tch->data == NULL) {
+        int whole = 0;
+        gb_tach *tach = tach_streamed(in, tach_index, tch, opt, topt, &whole);
+        if (tach != NULL || !whole) {
+            if (tach == NULL && (opt->from_s > 0.0 || isfinite(opt->to_s)))
+                gb_error_prefix("tach channel '%s' from %g to %g s: ", tch->name, opt->from_s, opt->to_s);
+            else if (tach == NULL)
+                gb_error_prefix("tach channel '%s': ", tch->name);
+            return tach;
+        }
+    }
     const double *x = gb_recording_stream_load(in, (size_t)tach_index);
     if (x == NULL && tch->length > 0)
         return NULL;
@@ -512,16 +561,27 @@ static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_option
         goto done;
     }
     const size_t n_out = revs * S, n_fine = revs * M;
-    res->t_query = gb_big_alloc(n_out * sizeof *res->t_query);
-    if (res->t_query == NULL) {
-        gb_error_set(GB_ENOMEM, "out of memory");
-        goto done;
-    }
-    if (gb_shaft_angle_times_uniform(sa, res->theta_start, S, n_out, res->t_query) != GB_OK)
-        goto done;
-    /* the fine grid's times are made as the resampler reaches them; its ends here */
+    /* without the grid kept, its times are made as the resampler reaches them, as the
+     * fine grid's are (gb_shaft_angle_times_uniform_range: the same bits) */
+    const int grid = !(opt->drop_time_grid && !opt->keep_angle_signals);
     fine_times ft = { sa, res->theta_start, M, 0 };
-    double t_first = res->t_query[0], t_last = res->t_query[n_out - 1];
+    double t_first, t_last;
+    if (grid) {
+        res->t_query = gb_big_alloc(n_out * sizeof *res->t_query);
+        if (res->t_query == NULL) {
+            gb_error_set(GB_ENOMEM, "out of memory");
+            goto done;
+        }
+        if (gb_shaft_angle_times_uniform(sa, res->theta_start, S, n_out, res->t_query) != GB_OK)
+            goto done;
+        t_first = res->t_query[0];
+        t_last = res->t_query[n_out - 1];
+    } else {
+        fine_times f0 = { sa, res->theta_start, S, 0 };
+        if (fill_fine_times(&f0, 0, 1, &t_first) != GB_OK || fill_fine_times(&f0, n_out - 1, 1, &t_last) != GB_OK)
+            goto done;
+    }
+    /* the fine grid's times are made as the resampler reaches them; its ends here */
     if (M != S && fill_fine_times(&ft, n_fine - 1, 1, &t_last) != GB_OK)
         goto done;
     ft.piece = 0;
@@ -560,7 +620,7 @@ static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_option
         while (k < nslots && !(slots[k].fs == ch.sample_rate && slots[k].n == ch.length))
             k++;
         if (k == nslots) {
-            gb_resampler *rs = M == S
+            gb_resampler *rs = M == S && grid
                 ? gb_resampler_create(ch.sample_rate, ch.length, res->t_query, n_out, 0.0)
                 : gb_resampler_create_filled(ch.sample_rate, ch.length, n_fine, t_first, t_last,
                                              fill_fine_times, &ft, 0.0);

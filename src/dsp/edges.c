@@ -126,36 +126,89 @@ static int min_max_finite(const double *x, size_t n, double *mn_out, double *mx_
     return !(acc & sign);
 }
 
+/* The samples the levels are estimated from: x[n] in memory, or samples [i0, i0 + n)
+ * of a source, walked a window at a time (the counts of a histogram do not depend on
+ * how the samples are split, so both give the same bits). */
+enum { WALK = 65536 };
+typedef struct walker {
+    const double *x;              /* whole, or NULL: src */
+    const gb_sample_source *src;
+    size_t i0, n;
+} walker;
+
+/* x[a, b) of w (b - a <= WALK unless in memory); NULL after a read error */
+static const double *walk_get(const walker *w, size_t a, size_t b)
+{
+    return w->x != NULL ? w->x + a : gb_sample_window(w->src, w->i0 + a, w->i0 + b);
+}
+
+static size_t walk_step(const walker *w)
+{
+    return w->x != NULL ? (w->n > 0 ? w->n : 1) : WALK;
+}
+
 /* The histogram of x[n] over its robust range: a coarse pass over the full range finds
  * the 0.1 % and 99.9 % quantiles (rare spikes excluded), a second histogram over that
  * range padded by 5 % gives the levels. *h (HIST_BINS, malloc'd) for the caller. */
-static int robust_hist(const double *x, size_t n, size_t **h_out, double *lo_out, double *width_out)
+static int robust_hist_walk(const walker *w, size_t **h_out, double *lo_out, double *width_out)
 {
-    if (x == NULL || n < 2)
+    const size_t n = w->n, step = walk_step(w);
+    if (n < 2 || (w->x == NULL && w->src == NULL))
         return gb_error_set(GB_EDATA, "pulse channel has %zu samples: no pulses", n);
-    double mn, mx;
-    if (!min_max_finite(x, n, &mn, &mx)) {
-        size_t bad = gb_first_nonfinite(x, n);
-        return gb_error_set(GB_EDATA, "pulse channel is not finite at sample %zu (%g)", bad, x[bad]);
+    double mn = INFINITY, mx = -INFINITY;
+    for (size_t a = 0; a < n; a += step) {
+        const size_t m = n - a < step ? n - a : step;
+        const double *p = walk_get(w, a, a + m);
+        if (p == NULL)
+            return gb_error_code();
+        double wmn, wmx;
+        if (!min_max_finite(p, m, &wmn, &wmx)) {
+            size_t bad = gb_first_nonfinite(p, m);
+            return gb_error_set(GB_EDATA, "pulse channel is not finite at sample %zu (%g)", a + bad, p[bad]);
+        }
+        mn = wmn < mn ? wmn : mn;
+        mx = wmx > mx ? wmx : mx;
     }
     if (!(mx > mn) || (mx - mn) <= 1e-12 * fmax(fabs(mx), fabs(mn)))
         return gb_error_set(GB_EDATA, "pulse channel is constant (%g): no pulses", mn);
-    size_t *h = malloc(HIST_BINS * sizeof *h);
+    size_t *h = malloc(HIST_BINS * sizeof *h), *hw = malloc(HIST_BINS * sizeof *hw);
     uint32_t *sub = malloc(4 * HIST_BINS * sizeof *sub);
-    if (h == NULL || sub == NULL) {
+    if (h == NULL || hw == NULL || sub == NULL) {
         free(h);
+        free(hw);
         free(sub);
         return gb_error_set(GB_ENOMEM, "out of memory");
     }
-    double width = (mx - mn) / HIST_BINS;
-    fill_hist(h, sub, x, n, mn, width);
-    double r0 = hist_quantile(h, 0, HIST_BINS, mn, width, 0.001);
-    double r1 = hist_quantile(h, 0, HIST_BINS, mn, width, 0.999);
-    double pad = 0.05 * (r1 - r0) + 2.0 * width;
-    double lo = fmax(mn, r0 - pad), hi = fmin(mx, r1 + pad);
-    width = (hi - lo) / HIST_BINS;
-    fill_hist(h, sub, x, n, lo, width);
+    double lo = mn, width = (mx - mn) / HIST_BINS;
+    int rc = GB_OK;
+    for (int pass = 0; rc == GB_OK && pass < 2; pass++) {
+        if (pass == 1) {
+            double r0 = hist_quantile(h, 0, HIST_BINS, mn, width, 0.001);
+            double r1 = hist_quantile(h, 0, HIST_BINS, mn, width, 0.999);
+            double pad = 0.05 * (r1 - r0) + 2.0 * width;
+            double hi = fmin(mx, r1 + pad);
+            lo = fmax(mn, r0 - pad);
+            width = (hi - lo) / HIST_BINS;
+        }
+        memset(h, 0, HIST_BINS * sizeof *h);
+        for (size_t a = 0; a < n; a += step) {
+            const size_t m = n - a < step ? n - a : step;
+            const double *p = walk_get(w, a, a + m);
+            if (p == NULL) {
+                rc = gb_error_code();
+                break;
+            }
+            fill_hist(hw, sub, p, m, lo, width);
+            for (size_t b = 0; b < HIST_BINS; b++)
+                h[b] += hw[b];
+        }
+    }
     free(sub);
+    free(hw);
+    if (rc != GB_OK) {
+        free(h);
+        return rc;
+    }
     *h_out = h;
     *lo_out = lo;
     *width_out = width;
@@ -163,13 +216,13 @@ static int robust_hist(const double *x, size_t n, size_t **h_out, double *lo_out
 }
 
 /* *indistinct (may be NULL) is set when the failure is "no two distinct levels" */
-static int estimate_levels(const double *x, size_t n, levels *lv, double *range, int *indistinct)
+static int estimate_levels_walk(const walker *w, levels *lv, double *range, int *indistinct)
 {
     if (indistinct != NULL)
         *indistinct = 0;
     size_t *h;
     double lo, width;
-    int rc = robust_hist(x, n, &h, &lo, &width);
+    int rc = robust_hist_walk(w, &h, &lo, &width);
     if (rc != GB_OK)
         return rc;
     const double hi = lo + width * HIST_BINS;
@@ -212,11 +265,11 @@ static int estimate_levels(const double *x, size_t n, levels *lv, double *range,
 /* The levels about a given threshold, for the hysteresis span only: the medians of
  * the samples below and above it (noise moves them by little, and nothing is
  * refused for noise). A side without samples: the channel's robust extreme. */
-static int levels_about(const double *x, size_t n, double thr, levels *lv)
+static int levels_about_walk(const walker *w, double thr, levels *lv)
 {
     size_t *h;
     double lo, width;
-    int rc = robust_hist(x, n, &h, &lo, &width);
+    int rc = robust_hist_walk(w, &h, &lo, &width);
     if (rc != GB_OK)
         return rc;
     double pos = (thr - lo) / width;
@@ -227,6 +280,24 @@ static int levels_about(const double *x, size_t n, double thr, levels *lv)
     lv->spread = 0.0;
     free(h);
     return GB_OK;
+}
+
+static int estimate_levels(const double *x, size_t n, levels *lv, double *range, int *indistinct)
+{
+    if (indistinct != NULL)
+        *indistinct = 0;
+    if (x == NULL || n < 2)
+        return gb_error_set(GB_EDATA, "pulse channel has %zu samples: no pulses", n);
+    const walker w = { .x = x, .n = n };
+    return estimate_levels_walk(&w, lv, range, indistinct);
+}
+
+static int levels_about(const double *x, size_t n, double thr, levels *lv)
+{
+    if (x == NULL || n < 2)
+        return gb_error_set(GB_EDATA, "pulse channel has %zu samples: no pulses", n);
+    const walker w = { .x = x, .n = n };
+    return levels_about_walk(&w, thr, lv);
 }
 
 int gb_edges_levels(const double *x, size_t n, double *low, double *high)
@@ -645,17 +716,90 @@ static int detect_by_steps(const double *x, size_t n, double fs, const gb_edge_o
     return GB_OK;
 }
 
-int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options *opt,
-                    double **times, size_t *count)
+/* The crossing detector's constants and its state along the samples, so that it runs
+ * over the whole channel at once or window by window with the same bits. */
+typedef struct scan {
+    int automatic, sinc;
+    const kernel *kn;
+    size_t N;
+    double fs, sthr, arm, span, move;
+    int armed;
+    size_t slow;          /* crossings that are drifts of the level, not steps */
+    size_t prev_k;        /* the last edge's crossing (a sample index of the channel) */
+    int prev_whole;       /*   and whether its step was whole */
+    double *out;
+    size_t cnt, cap;
+} scan;
+
+/* Crossings k in [kb, ke) (indices of the channel) on xs[wn] = s * x[g0, g0 + wn):
+ * every sample the detector reads for k lies in the window (the caller's margins;
+ * at the channel's own ends the window's ends are the channel's). */
+static int scan_range(scan *sc, const double *xs, size_t wn, size_t g0, size_t kb, size_t ke)
 {
-    if (times == NULL || count == NULL || opt == NULL)
-        return gb_error_set(GB_EINVAL, "gb_edges_detect: NULL argument");
-    *times = NULL;
-    *count = 0;
+    const size_t N = sc->N;
+    const double sthr = sc->sthr, arm = sc->arm;
+    for (size_t kg = kb; kg < ke; kg++) {
+        const size_t k = kg - g0;
+        if (xs[k] < arm)
+            sc->armed = 1;
+        if (!(sc->armed && xs[k] < sthr && xs[k + 1] >= sthr))
+            continue;
+        sc->armed = 0;
+        size_t kc = k;
+        double cthr = sthr;
+        int whole = 1;
+        if (sc->automatic) {
+            double pre, post, noise;
+            /* whole windows only: shorter ones hold the neighbours' ringing */
+            whole = step_levels(xs, wn, k, sthr, STEP_WIN, &pre, &post, &noise);
+            if (whole && post - pre < 0.5 * sc->span && xs[k + 1] - xs[k] < 0.25 * sc->span) {
+                /* the level itself drifts across the threshold (a coupled level that
+                 * droops through it), or a slow edge: counted, decided below (a
+                 * one-sample spike crosses fast: it stays, an extra edge for the pulse
+                 * check) */
+                sc->slow++;
+            } else if (whole && fabs(0.5 * (pre + post) - sthr) > sc->move + 4.0 * noise) {
+                const double lt = 0.5 * (pre + post);
+                size_t j = crossing_near(xs, wn, k, lt);
+                if (j != SIZE_MAX) {
+                    kc = j;
+                    cthr = lt;
+                }
+            }
+        }
+        double u = (cthr - xs[kc]) / (xs[kc + 1] - xs[kc]);
+        if (sc->sinc) {
+            if (kc + 1 < N || kc + N >= wn)
+                continue;   /* the kernel does not fit: no band-limited reconstruction */
+            u = refine_sinc(sc->kn, xs, kc, cthr, u);
+        }
+        double te = ((double)(kc + g0) + u) / sc->fs;
+        double *out = sc->out;
+        const size_t cnt = sc->cnt;
+        if (sc->automatic && whole && !sc->prev_whole && cnt > 0 && kg - sc->prev_k <= 2 * STEP_GAP &&
+            (cnt == 1 || te > out[cnt - 2])) {
+            /* the last crossing was the ringing just before this step (a threshold that
+             * sits on a level: AC coupling), re-armed by it: this step replaces it */
+            out[cnt - 1] = te;
+            sc->prev_k = kg;
+            sc->prev_whole = 1;
+            continue;
+        }
+        if (cnt > 0 && (!(te > out[cnt - 1]) || (sc->automatic && te - out[cnt - 1] < 1.0 / sc->fs)))
+            continue;   /* a step re-timed onto the previous edge: not a new edge */
+        int rc = push_edge(&sc->out, &sc->cnt, &sc->cap, te);
+        if (rc != GB_OK)
+            return rc;
+        sc->prev_k = kg;
+        sc->prev_whole = whole;
+    }
+    return GB_OK;
+}
+
+static int check_edge_options(double fs, const gb_edge_options *opt)
+{
     if (!(fs > 0.0) || !isfinite(fs))
         return gb_error_set(GB_EINVAL, "sample rate must be finite and > 0, not %g", fs);
-    if (x == NULL && n > 0)
-        return gb_error_set(GB_EINVAL, "gb_edges_detect: NULL samples");
     if (!(opt->hysteresis >= 0.0 && opt->hysteresis < 0.5))
         return gb_error_set(GB_EINVAL, "hysteresis must be in [0, 0.5) of the pulse span, not %g",
                             opt->hysteresis);
@@ -668,12 +812,63 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
                             opt->sinc_half_width);
     if (!isnan(opt->threshold) && !isfinite(opt->threshold))
         return gb_error_set(GB_EINVAL, "threshold must be finite or NAN (automatic)");
+    return GB_OK;
+}
+
+/* The scan's constants from the levels; GB_OK or the kernel's error. */
+static int scan_init(scan *sc, double fs, const gb_edge_options *opt, const levels *lv)
+{
+    memset(sc, 0, sizeof *sc);
+    sc->automatic = isnan(opt->threshold);
+    const double thr = sc->automatic ? 0.5 * (lv->low + lv->high) : opt->threshold;
+    sc->span = fmax(0.0, lv->high - lv->low);
+    const double hs = opt->hysteresis * sc->span;
+    /* automatic threshold: a step whose own midpoint lies further than 0.5 % of the
+     * span plus four times that midpoint's noise from the threshold (levels that droop
+     * or wander: AC coupling) is timed at its midpoint */
+    sc->move = 0.005 * sc->span;
+    /* work on the rising edges of s * x: a falling edge of x is a rising edge of -x */
+    const double s = opt->polarity == GB_EDGE_RISING ? 1.0 : -1.0;
+    sc->sthr = s * thr;
+    sc->arm = sc->sthr - hs;
+    sc->fs = fs;
+    sc->sinc = opt->method == GB_EDGE_SINC;
+    sc->kn = sc->sinc ? kernel_get(opt->sinc_half_width) : NULL;
+    if (sc->sinc && sc->kn == NULL)
+        return gb_error_code();
+    sc->N = sc->sinc ? (size_t)opt->sinc_half_width : 0;
+    sc->prev_whole = 1;
+    return GB_OK;
+}
+
+static int no_edge(const gb_edge_options *opt, const levels *lv)
+{
+    const double thr = isnan(opt->threshold) ? 0.5 * (lv->low + lv->high) : opt->threshold;
+    return gb_error_set(GB_EDATA, "no %s edge crosses the threshold %g (the pulse levels are "
+                        "%g and %g; docs/tach.md)", opt->polarity == GB_EDGE_RISING ? "rising" : "falling",
+                        thr, lv->low, lv->high);
+}
+
+int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options *opt,
+                    double **times, size_t *count)
+{
+    if (times == NULL || count == NULL || opt == NULL)
+        return gb_error_set(GB_EINVAL, "gb_edges_detect: NULL argument");
+    *times = NULL;
+    *count = 0;
+    if (!(fs > 0.0) || !isfinite(fs))
+        return gb_error_set(GB_EINVAL, "sample rate must be finite and > 0, not %g", fs);
+    if (x == NULL && n > 0)
+        return gb_error_set(GB_EINVAL, "gb_edges_detect: NULL samples");
+    int rc = check_edge_options(fs, opt);
+    if (rc != GB_OK)
+        return rc;
     const int automatic = isnan(opt->threshold);
     levels lv;
     double range = 0.0;
     int indistinct = 0;
-    int rc = automatic ? estimate_levels(x, n, &lv, &range, &indistinct)
-                       : levels_about(x, n, opt->threshold, &lv);
+    rc = automatic ? estimate_levels(x, n, &lv, &range, &indistinct)
+                   : levels_about(x, n, opt->threshold, &lv);
     if (rc != GB_OK && !indistinct)
         return rc;
     if (indistinct) {
@@ -681,26 +876,12 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
         snprintf(why, sizeof why, "%s", gb_error_message());
         return detect_by_steps(x, n, fs, opt, range, why, times, count);
     }
-    const double thr = automatic ? 0.5 * (lv.low + lv.high) : opt->threshold;
-    const double span = fmax(0.0, lv.high - lv.low);
-    const double hs = opt->hysteresis * span;
-    /* automatic threshold: a step whose own midpoint lies further than 0.5 % of the
-     * span plus four times that midpoint's noise from the threshold (levels that droop
-     * or wander: AC coupling) is timed at its midpoint */
-    const double move = 0.005 * span;
-    /* work on the rising edges of s * x: a falling edge of x is a rising edge of -x */
-    const double s = opt->polarity == GB_EDGE_RISING ? 1.0 : -1.0;
-    const double sthr = s * thr, arm = sthr - hs;
-
-    const int sinc = opt->method == GB_EDGE_SINC;
-    const kernel *kn = sinc ? kernel_get(opt->sinc_half_width) : NULL;
-    if (sinc && kn == NULL)
-        return gb_error_code();
-    const size_t N = sinc ? (size_t)opt->sinc_half_width : 0;
-    double *out = NULL, *neg = NULL;
-    size_t cap = 0, cnt = 0;
+    scan sc;
+    if ((rc = scan_init(&sc, fs, opt, &lv)) != GB_OK)
+        return rc;
+    double *neg = NULL;
     const double *xs = x;
-    if (s < 0.0) {
+    if (opt->polarity != GB_EDGE_RISING) {
         if ((neg = malloc(n * sizeof *neg)) == NULL) {
             rc = gb_error_set(GB_ENOMEM, "out of memory");
             goto done;
@@ -709,62 +890,9 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
             neg[i] = -x[i];
         xs = neg;
     }
-    int armed = 0;
-    size_t slow = 0;          /* crossings that are drifts of the level, not steps */
-    size_t prev_k = 0;        /* the last edge's crossing and whether its step was whole */
-    int prev_whole = 1;
-    for (size_t k = 0; k + 1 < n; k++) {
-        if (xs[k] < arm)
-            armed = 1;
-        if (!(armed && xs[k] < sthr && xs[k + 1] >= sthr))
-            continue;
-        armed = 0;
-        size_t kc = k;
-        double cthr = sthr;
-        int whole = 1;
-        if (automatic) {
-            double pre, post, noise;
-            /* whole windows only: shorter ones hold the neighbours' ringing */
-            whole = step_levels(xs, n, k, sthr, STEP_WIN, &pre, &post, &noise);
-            if (whole && post - pre < 0.5 * span && xs[k + 1] - xs[k] < 0.25 * span) {
-                /* the level itself drifts across the threshold (a coupled level that
-                 * droops through it), or a slow edge: counted, decided below (a
-                 * one-sample spike crosses fast: it stays, an extra edge for the pulse
-                 * check) */
-                slow++;
-            } else if (whole && fabs(0.5 * (pre + post) - sthr) > move + 4.0 * noise) {
-                const double lt = 0.5 * (pre + post);
-                size_t j = crossing_near(xs, n, k, lt);
-                if (j != SIZE_MAX) {
-                    kc = j;
-                    cthr = lt;
-                }
-            }
-        }
-        double u = (cthr - xs[kc]) / (xs[kc + 1] - xs[kc]);
-        if (sinc) {
-            if (kc + 1 < N || kc + N >= n)
-                continue;   /* the kernel does not fit: no band-limited reconstruction */
-            u = refine_sinc(kn, xs, kc, cthr, u);
-        }
-        double te = ((double)kc + u) / fs;
-        if (automatic && whole && !prev_whole && cnt > 0 && k - prev_k <= 2 * STEP_GAP &&
-            (cnt == 1 || te > out[cnt - 2])) {
-            /* the last crossing was the ringing just before this step (a threshold that
-             * sits on a level: AC coupling), re-armed by it: this step replaces it */
-            out[cnt - 1] = te;
-            prev_k = k;
-            prev_whole = 1;
-            continue;
-        }
-        if (cnt > 0 && (!(te > out[cnt - 1]) || (automatic && te - out[cnt - 1] < 1.0 / fs)))
-            continue;   /* a step re-timed onto the previous edge: not a new edge */
-        if ((rc = push_edge(&out, &cnt, &cap, te)) != GB_OK)
-            goto done;
-        prev_k = k;
-        prev_whole = whole;
-    }
-    if (slow > 0) {
+    if ((rc = scan_range(&sc, xs, n, 0, 0, n > 0 ? n - 1 : 0)) != GB_OK)
+        goto done;
+    if (sc.slow > 0) {
         /* crossings that are no steps: levels that drift through the threshold (AC
          * coupling) or edges slower than the level windows. The steps, each timed at
          * its own midpoint, replace them when they account for every other crossing
@@ -774,27 +902,95 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
         rc = detect_by_steps(x, n, fs, opt, range, "", &st, &ns);
         if (rc == GB_ENOMEM)
             goto done;
-        if (rc == GB_OK && ns + slow >= cnt) {
-            free(out);
-            out = st;
-            cnt = ns;
-            cap = ns;
+        if (rc == GB_OK && ns + sc.slow >= sc.cnt) {
+            free(sc.out);
+            sc.out = st;
+            sc.cnt = ns;
+            sc.cap = ns;
         } else {
             free(st);
         }
     }
-    if (cnt == 0) {
-        rc = gb_error_set(GB_EDATA, "no %s edge crosses the threshold %g (the pulse levels are "
-                          "%g and %g; docs/tach.md)", s > 0.0 ? "rising" : "falling", thr,
-                          lv.low, lv.high);
+    if (sc.cnt == 0) {
+        rc = no_edge(opt, &lv);
         goto done;
     }
-    *times = out;
-    *count = cnt;
-    out = NULL;
+    *times = sc.out;
+    *count = sc.cnt;
+    sc.out = NULL;
     rc = GB_OK;
 done:
-    free(out);
+    free(sc.out);
     free(neg);
     return rc;
+}
+
+/* Window by window: the crossings of [kb, ke) read the samples MARGIN either side (the
+ * level windows, the crossing search and the sinc kernel reach at most 3 + 17 + 64). */
+enum { SCAN_STEP = 65536, SCAN_MARGIN = 256 };
+
+int gb_edges_detect_source(const gb_sample_source *src, size_t i0, size_t n, double fs,
+                           const gb_edge_options *opt, double **times, size_t *count, int *whole)
+{
+    if (times == NULL || count == NULL || opt == NULL || src == NULL || whole == NULL ||
+        i0 > src->length || n > src->length - i0)
+        return gb_error_set(GB_EINVAL, "gb_edges_detect_source: bad argument");
+    *times = NULL;
+    *count = 0;
+    *whole = 0;
+    int rc = check_edge_options(fs, opt);
+    if (rc != GB_OK)
+        return rc;
+    const walker w = { .src = src, .i0 = i0, .n = n };
+    levels lv;
+    double range = 0.0;
+    int indistinct = 0;
+    rc = isnan(opt->threshold) ? estimate_levels_walk(&w, &lv, &range, &indistinct)
+                               : levels_about_walk(&w, opt->threshold, &lv);
+    if (indistinct) {
+        *whole = 1;   /* the step detector of AC-coupled pulses reads the channel whole */
+        return GB_OK;
+    }
+    if (rc != GB_OK)
+        return rc;
+    scan sc;
+    if ((rc = scan_init(&sc, fs, opt, &lv)) != GB_OK)
+        return rc;
+    const int neg = opt->polarity != GB_EDGE_RISING;
+    double *buf = neg ? malloc((SCAN_STEP + 2 * SCAN_MARGIN) * sizeof *buf) : NULL;
+    if (neg && buf == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    const size_t kend = n > 0 ? n - 1 : 0;
+    for (size_t kb = 0; rc == GB_OK && kb < kend; kb += SCAN_STEP) {
+        const size_t ke = kend - kb < SCAN_STEP ? kend : kb + SCAN_STEP;
+        const size_t w0 = kb > SCAN_MARGIN ? kb - SCAN_MARGIN : 0;
+        const size_t w1 = n - ke > SCAN_MARGIN ? ke + SCAN_MARGIN : n;
+        const double *p = gb_sample_window(src, i0 + w0, i0 + w1);
+        if (p == NULL) {
+            rc = gb_error_code();
+            break;
+        }
+        if (neg) {
+            for (size_t i = 0; i < w1 - w0; i++)
+                buf[i] = -p[i];
+            p = buf;
+        }
+        rc = scan_range(&sc, p, w1 - w0, w0, kb, ke);
+    }
+    free(buf);
+    if (rc == GB_OK && sc.slow > 0) {
+        /* drifting levels: the step detector decides, over the whole channel */
+        free(sc.out);
+        *whole = 1;
+        return GB_OK;
+    }
+    if (rc == GB_OK && sc.cnt == 0)
+        rc = no_edge(opt, &lv);
+    if (rc != GB_OK) {
+        free(sc.out);
+        return rc;
+    }
+    *times = sc.out;
+    *count = sc.cnt;
+    return GB_OK;
 }

@@ -9,7 +9,17 @@
 #include "gearbench/tach.h"
 #include "dsp_internal.h"
 
+#include "common/sample_source.h"
+
 #include <stddef.h>
+
+/* gb_edges_detect on samples [i0, i0 + n) of src (edge times from sample i0), read a
+ * window at a time: the same edges to the bit and the same errors, holding no more than
+ * a window and the edge list. *whole = 1 (GB_OK, no edges) when the channel needs the
+ * detector's whole-channel path (levels that are not two distinct ones or that drift
+ * through the threshold: AC coupling): the caller then reads it whole. */
+int gb_edges_detect_source(const gb_sample_source *src, size_t i0, size_t n, double fs,
+                           const gb_edge_options *opt, double **times, size_t *count, int *whole);
 
 
 /* A uniformly sampled, non-decreasing angle y[n] (n >= 2) at `rate` Hz from t = 0,
