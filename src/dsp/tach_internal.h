@@ -9,7 +9,7 @@
 #include "gearbench/tach.h"
 #include "dsp_internal.h"
 
-#include "common/sample_source.h"
+#include "../common/sample_source.h"
 
 #include <stddef.h>
 
