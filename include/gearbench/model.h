@@ -336,6 +336,34 @@ int gb_simulate(const gb_params *p, gb_recording **out, gb_progress_fn progress,
 int gb_simulate_observe(const gb_params *p, gb_sim_observer fn, void *fn_user,
                         gb_recording **out, gb_progress_fn progress, void *user);
 
+/* The recording delivered a block at a time as it is integrated (written as it comes,
+ * never held whole): begin receives the channels gb_simulate's recording has, in its
+ * order (the tach channels last, with their ppr); block receives samples [first, first +
+ * n) of every channel, x[c][0, n), in order, n = block_samples except the last (0:
+ * 8192). The samples are gb_simulate's to the bit (the pulse trains through
+ * gb_pulse_stream). Holds a few blocks. A non-zero return of begin or block stops the
+ * simulation (GB_EINVAL, "cancelled"). */
+typedef struct gb_sim_layout {
+    size_t n_channels;
+    const char *const *names;     /* [n_channels] */
+    const char *const *units;     /* [n_channels] */
+    const int *ppr;               /* [n_channels], 0: none */
+    double sample_rate;           /* Hz */
+    size_t length;                /* samples per channel */
+} gb_sim_layout;
+
+typedef struct gb_sim_sink {
+    int (*begin)(const gb_sim_layout *layout, void *user);
+    int (*block)(size_t first, size_t n, const double *const *x, void *user);
+    void *user;
+    size_t block_samples;
+} gb_sim_sink;
+
+/* *meta (may be NULL) receives a recording holding gb_simulate's /meta only (known at
+ * the end: the solver's step counts). */
+int gb_simulate_sink(const gb_params *p, const gb_sim_sink *sink, gb_recording **meta,
+                     gb_progress_fn progress, void *user);
+
 #ifdef __cplusplus
 }
 #endif

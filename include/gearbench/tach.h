@@ -325,6 +325,26 @@ int gb_pulse_synthesize(const double *theta, size_t n_theta, double theta_rate,
                         double *out, size_t n, double fs, const gb_pulse_synth_options *opt,
                         double **edge_times, size_t *n_edges);
 
+/* gb_pulse_synthesize with theta given a block at a time, for a recording written as it
+ * is integrated: the same out[n] to the bit, holding a few hundred samples and the
+ * edges within the filter's reach instead of the records. theta is sampled at fs, its
+ * n_theta samples (n_theta >= n, >= 3) known in number from the start; it must not
+ * decrease (the direction of rotation is positive: a stream cannot negate a record it
+ * has not seen whole; GB_EDATA naming the sample, as gb_pulse_synthesize's). A shaft at
+ * rest at sample 0 (no slope to extend the record back with) makes the stream hold
+ * theta until its end, as the whole synthesis needs its mean speed. Not thread-safe per
+ * stream. */
+typedef struct gb_pulse_stream gb_pulse_stream;
+/* NULL after GB_EINVAL (bad options, n_theta < n or < 3) or GB_ENOMEM. */
+gb_pulse_stream *gb_pulse_stream_create(size_t n_theta, double fs, size_t n,
+                                        const gb_pulse_synth_options *opt);
+/* The next m theta samples (all n_theta in total); GB_EDATA, GB_EINVAL past n_theta. */
+int gb_pulse_stream_push(gb_pulse_stream *s, const double *theta, size_t m);
+/* Copies up to max output samples that are final (the next ones in order) into out and
+ * returns their number: every sample once the n_theta-th theta sample is pushed. */
+size_t gb_pulse_stream_read(gb_pulse_stream *s, double *out, size_t max);
+void gb_pulse_stream_destroy(gb_pulse_stream *s);   /* NULL: no-op */
+
 #ifdef __cplusplus
 }
 #endif

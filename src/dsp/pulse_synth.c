@@ -278,3 +278,278 @@ done:
     free(rising);
     return rc;
 }
+
+/* ---- the same synthesis with theta a block at a time (gb_pulse_stream_*) ----
+ * Every step of gb_pulse_synthesize in its order, on a window of theta (the curve's
+ * off: the samples its slopes and inversion read) and a list of the edges still within
+ * the filter's reach: an edge is timed once theta has passed its angle by 3 samples (its
+ * bracket and the slopes' stencil), an output sample is final once the next edge to
+ * come is more than the filter's half-length after it, and each sample is then the
+ * ideal level plus every edge's correction in edge order, as the whole loop adds them. */
+enum { STREAM_LAG = SYNTH_HALF + 8 };   /* final output samples trail theta by this */
+
+struct gb_pulse_stream {
+    gb_pulse_synth_options opt;
+    size_t n_theta, n;
+    double fs;
+    step_table st;
+    double *pattern;
+    size_t np;
+    /* theta: samples [off, got) in y[0, got - off) */
+    double *y;
+    size_t cap_y, off, got;
+    double last;                /* the last sample pushed (the monotony check) */
+    gb_theta_curve curve;
+    int started;                /* the first edge's phase is set (slope0 known) */
+    int ended;                  /* every theta sample pushed */
+    size_t cursor, i_end;       /* the inversion's walk; the sample th_end is read at */
+    /* the edge walk (gb_pulse_synthesize's m, rev, first_level) */
+    size_t m;
+    double rev;
+    int first_level;
+    double th_end;
+    /* edges q0 .. q0 + ne - 1, in samples */
+    double *te;
+    size_t cap_e, ne, q0;
+    /* output: samples [0, emitted) handed out; the level walk's next edge and level */
+    size_t emitted, e_base;
+    int level;
+};
+
+void gb_pulse_stream_destroy(gb_pulse_stream *s)
+{
+    if (s == NULL)
+        return;
+    free(s->st.s);
+    free(s->st.ds);
+    free(s->pattern);
+    free(s->y);
+    free(s->te);
+    free(s);
+}
+
+gb_pulse_stream *gb_pulse_stream_create(size_t n_theta, double fs, size_t n,
+                                        const gb_pulse_synth_options *opt)
+{
+    if (check_options(opt) != GB_OK)
+        return NULL;
+    if (n == 0 || n_theta < 3 || n_theta < n || !(fs > 0.0) || !isfinite(fs)) {
+        gb_error_set(GB_EINVAL, "streamed pulse synthesis needs >= 3 angle samples, no fewer than "
+                     "the %zu output samples, and a rate > 0 (%zu, %g Hz)", n, n_theta, fs);
+        return NULL;
+    }
+    gb_pulse_stream *s = calloc(1, sizeof *s);
+    if (s == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    s->opt = *opt;
+    s->opt.stripe_angles = NULL;   /* the pattern below holds them */
+    s->n_theta = n_theta;
+    s->n = n;
+    s->fs = fs;
+    s->np = 2 * (size_t)opt->ppr;
+    if (step_table_build(&s->st, 0.5 * opt->bandwidth) != GB_OK ||
+        (s->pattern = malloc(s->np * sizeof *s->pattern)) == NULL) {
+        if (s->pattern == NULL && s->st.s != NULL)
+            gb_error_set(GB_ENOMEM, "out of memory");
+        gb_pulse_stream_destroy(s);
+        return NULL;
+    }
+    const int ppr = opt->ppr;
+    for (int j = 0; j < ppr; j++) {
+        double a0, a1;
+        if (opt->stripe_angles != NULL) {
+            a0 = opt->stripe_angles[j] - opt->stripe_angles[0];
+            a1 = j + 1 < ppr ? opt->stripe_angles[j + 1] - opt->stripe_angles[0] : 2.0 * M_PI;
+        } else {
+            a0 = 2.0 * M_PI * j / ppr;
+            a1 = 2.0 * M_PI * (j + 1) / ppr;
+        }
+        s->pattern[2 * j] = a0;
+        s->pattern[2 * j + 1] = a0 + opt->duty * (a1 - a0);
+    }
+    s->curve = (gb_theta_curve){ .n = n_theta, .rate = fs, .y_first = INFINITY, .y_last = INFINITY };
+    /* the sample eval(t_out_end + ext) starts its piece at, kept until the end */
+    const double t_out_end = (double)(n - 1) / fs, ext = (SYNTH_HALF + 2.0) / fs;
+    double se = (t_out_end + ext) * fs;
+    s->i_end = se >= (double)(n_theta - 2) ? n_theta - 2 : (size_t)se;
+    return s;
+}
+
+/* the first edge's place in the pattern, from the curve's start (slope0 known) */
+static void stream_start(gb_pulse_stream *s)
+{
+    const double ext = (SYNTH_HALF + 2.0) / s->fs;
+    double th_start = gb_theta_curve_eval(&s->curve, -ext);
+    double x0 = th_start - s->opt.phase;
+    double rev0 = floor(x0 / (2.0 * M_PI));
+    double frac = x0 - 2.0 * M_PI * rev0;
+    size_t m = 0;
+    while (m < s->np && s->pattern[m] <= frac)
+        m++;
+    s->level = s->first_level = (m % 2) == 1;
+    s->m = m;
+    s->rev = rev0;
+    s->started = 1;
+}
+
+static int push_time(gb_pulse_stream *s, double t)
+{
+    if (s->ne == s->cap_e) {
+        /* drop the edges behind both the level walk and the filter's reach */
+        size_t drop = 0;
+        while (drop < s->ne && s->q0 + drop < s->e_base &&
+               s->te[drop] + SYNTH_HALF < (double)s->emitted)
+            drop++;
+        if (drop > 0) {
+            memmove(s->te, s->te + drop, (s->ne - drop) * sizeof *s->te);
+            s->ne -= drop;
+            s->q0 += drop;
+        }
+        if (s->ne == s->cap_e) {
+            size_t cap = s->cap_e ? 2 * s->cap_e : 256;
+            double *p = realloc(s->te, cap * sizeof *p);
+            if (p == NULL)
+                return gb_error_set(GB_ENOMEM, "out of memory");
+            s->te = p;
+            s->cap_e = cap;
+        }
+    }
+    s->te[s->ne++] = t;
+    return GB_OK;
+}
+
+/* every edge whose angle the samples so far settle (before the end: at most the
+ * sample 3 before the last; at the end: up to th_end, as the whole walk) */
+static int stream_edges(gb_pulse_stream *s)
+{
+    if (!s->started)
+        return GB_OK;
+    const double bound = s->ended ? s->th_end : s->got >= 3 ? s->y[s->got - 3 - s->off] : -INFINITY;
+    for (;;) {
+        if (s->m == s->np) {
+            s->m = 0;
+            s->rev += 1.0;
+        }
+        double ang = s->opt.phase + 2.0 * M_PI * s->rev + s->pattern[s->m];
+        if (s->ended ? ang > bound : !(ang <= bound))
+            return GB_OK;
+        int rc = push_time(s, gb_theta_curve_invert(&s->curve, ang, &s->cursor) * s->fs);
+        if (rc != GB_OK)
+            return rc;
+        s->m++;
+    }
+}
+
+int gb_pulse_stream_push(gb_pulse_stream *s, const double *theta, size_t m)
+{
+    if (m > s->n_theta - s->got)
+        return gb_error_set(GB_EINVAL, "%zu angle samples pushed past the %zu announced", m, s->n_theta);
+    if (m == 0)
+        return GB_OK;
+    /* the window keeps what the walk, its slopes and th_end's piece still read */
+    size_t keep = s->got;
+    if (s->started) {
+        keep = s->cursor >= 4 ? s->cursor - 4 : 0;
+        size_t ke = s->i_end >= 3 ? s->i_end - 3 : 0;
+        keep = keep < ke ? keep : ke;
+    } else {
+        keep = 0;   /* not started: every sample (the mean speed may be needed) */
+    }
+    if (keep > s->off) {
+        memmove(s->y, s->y + (keep - s->off), (s->got - keep) * sizeof *s->y);
+        s->off = keep;
+    }
+    if (s->got - s->off + m > s->cap_y) {
+        size_t cap = 2 * (s->got - s->off + m) + 64;
+        double *p = realloc(s->y, cap * sizeof *p);
+        if (p == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        s->y = p;
+        s->cap_y = cap;
+    }
+    for (size_t k = 0; k < m; k++) {
+        const size_t i = s->got + k;
+        if (!isfinite(theta[k]))
+            return gb_error_set(GB_EDATA, "angle is not finite at sample %zu", i);
+        if (i > 0 && theta[k] < (k > 0 ? theta[k - 1] : s->last))
+            return gb_error_set(GB_EDATA, "angle decreases at sample %zu (t = %.9g s): "
+                                "the shaft must turn one way", i, (double)i / s->fs);
+    }
+    memcpy(s->y + (s->got - s->off), theta, m * sizeof *theta);
+    s->got += m;
+    s->last = theta[m - 1];
+    s->curve.y = s->y;
+    s->curve.off = s->off;
+    if (s->got >= 3 && !isfinite(s->curve.y_first)) {
+        s->curve.y_first = s->y[0];
+        s->curve.slope0 = gb_theta_curve_slope(&s->curve, 0);
+        if (s->curve.slope0 > 0.0)
+            stream_start(s);
+    }
+    if (s->got == s->n_theta) {
+        const size_t n = s->n_theta;
+        s->curve.y_last = s->y[n - 1 - s->off];
+        double span_t = (double)(n - 1) / s->fs;
+        double mean = (s->curve.y_last - s->curve.y_first) / span_t;
+        if (!(mean > 0.0))
+            return gb_error_set(GB_EDATA, "angle does not advance over the record");
+        s->curve.slope1 = gb_theta_curve_slope(&s->curve, n - 1);
+        if (!(s->curve.slope1 > 0.0))
+            s->curve.slope1 = mean;
+        if (!s->started) {
+            s->curve.slope0 = mean;   /* a shaft starting at rest */
+            stream_start(s);
+        }
+        const double t_out_end = (double)(s->n - 1) / s->fs, ext = (SYNTH_HALF + 2.0) / s->fs;
+        s->th_end = gb_theta_curve_eval(&s->curve, t_out_end + ext);
+        s->ended = 1;
+    }
+    return stream_edges(s);
+}
+
+size_t gb_pulse_stream_read(gb_pulse_stream *s, double *out, size_t max)
+{
+    if (!s->started)
+        return 0;
+    size_t ready = s->ended ? s->n : s->got > STREAM_LAG ? s->got - STREAM_LAG : 0;
+    if (ready > s->n)
+        ready = s->n;
+    if (ready <= s->emitted)
+        return 0;
+    const size_t k0 = s->emitted, k1 = ready - k0 < max ? ready : k0 + max;
+    const double span = s->opt.high - s->opt.low;
+    /* the ideal square wave */
+    for (size_t k = k0; k < k1; k++) {
+        while (s->e_base < s->q0 + s->ne && s->te[s->e_base - s->q0] <= (double)k) {
+            s->level = !s->level;
+            s->e_base++;
+        }
+        out[k - k0] = s->opt.low + span * s->level;
+    }
+    /* each edge's band-limited correction, in edge order */
+    for (size_t j = 0; j < s->ne; j++) {
+        const size_t q = s->q0 + j;
+        const double te = s->te[j];
+        double lo = ceil(te - SYNTH_HALF), hi = floor(te + SYNTH_HALF);
+        if (lo < 0.0)
+            lo = 0.0;
+        if (hi > (double)(s->n - 1))
+            hi = (double)(s->n - 1);
+        if (lo < (double)k0)
+            lo = (double)k0;
+        if (hi > (double)(k1 - 1))
+            hi = (double)(k1 - 1);
+        if (lo > hi)
+            continue;
+        int rises = ((q % 2) == 0) == (s->first_level == 0);
+        double sign = rises ? span : -span;
+        for (double kk = lo; kk <= hi; kk += 1.0) {
+            double tau = kk - te;
+            out[(size_t)kk - k0] += sign * (step_eval(&s->st, tau) - (tau >= 0.0 ? 1.0 : 0.0));
+        }
+    }
+    s->emitted = k1;
+    return k1 - k0;
+}

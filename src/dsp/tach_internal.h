@@ -27,8 +27,11 @@ int gb_edges_detect_source(const gb_sample_source *src, size_t i0, size_t n, dou
  * central differences (second order near the ends), extended linearly beyond both
  * ends with the end slopes. */
 typedef struct gb_theta_curve {
-    const double *y;
+    const double *y;         /* y[i - off] is sample i (off = 0 but for the streamed synthesis,
+                                whose window holds the samples every call reads) */
+    size_t off;
     size_t n;
+    double y_first, y_last;  /* samples 0 and n - 1 (the streamed synthesis: +inf until known) */
     double rate;
     double slope0, slope1;   /* rad/s at the ends, for the linear extensions */
 } gb_theta_curve;

@@ -33,19 +33,24 @@ double gb_bessel_i1_over_x(double x)
     return sum;
 }
 
+/* sample i of the record (the window holds it) */
+static inline double Y(const gb_theta_curve *c, size_t i)
+{
+    return c->y[i - c->off];
+}
+
 double gb_theta_curve_slope(const gb_theta_curve *c, size_t i)
 {
-    const double *y = c->y;
     size_t n = c->n;
     if (n == 2)
-        return (y[1] - y[0]) * c->rate;
+        return (Y(c, 1) - Y(c, 0)) * c->rate;
     if (i >= 2 && i + 2 < n)
-        return (-y[i + 2] + 8.0 * (y[i + 1] - y[i - 1]) + y[i - 2]) * c->rate / 12.0;
+        return (-Y(c, i + 2) + 8.0 * (Y(c, i + 1) - Y(c, i - 1)) + Y(c, i - 2)) * c->rate / 12.0;
     if (i >= 1 && i + 1 < n)
-        return 0.5 * (y[i + 1] - y[i - 1]) * c->rate;
+        return 0.5 * (Y(c, i + 1) - Y(c, i - 1)) * c->rate;
     if (i == 0)
-        return 0.5 * (-3.0 * y[0] + 4.0 * y[1] - y[2]) * c->rate;
-    return 0.5 * (3.0 * y[n - 1] - 4.0 * y[n - 2] + y[n - 3]) * c->rate;
+        return 0.5 * (-3.0 * Y(c, 0) + 4.0 * Y(c, 1) - Y(c, 2)) * c->rate;
+    return 0.5 * (3.0 * Y(c, n - 1) - 4.0 * Y(c, n - 2) + Y(c, n - 3)) * c->rate;
 }
 
 int gb_theta_curve_init(gb_theta_curve *c, const double *y, size_t n, double rate)
@@ -64,8 +69,11 @@ int gb_theta_curve_init(gb_theta_curve *c, const double *y, size_t n, double rat
     if (!(mean > 0.0))
         return gb_error_set(GB_EDATA, "angle does not advance over the record");
     c->y = y;
+    c->off = 0;
     c->n = n;
     c->rate = rate;
+    c->y_first = y[0];
+    c->y_last = y[n - 1];
     c->slope0 = gb_theta_curve_slope(c, 0);
     c->slope1 = gb_theta_curve_slope(c, n - 1);
     /* a shaft starting or ending at rest: extend with the mean speed instead */
@@ -89,37 +97,36 @@ double gb_theta_curve_eval(const gb_theta_curve *c, double t)
 {
     double end = (double)(c->n - 1) / c->rate;
     if (t <= 0.0)
-        return c->y[0] + c->slope0 * t;
+        return c->y_first + c->slope0 * t;
     if (t >= end)
-        return c->y[c->n - 1] + c->slope1 * (t - end);
+        return c->y_last + c->slope1 * (t - end);
     double s = t * c->rate;
     size_t i = (size_t)s;
     if (i > c->n - 2)
         i = c->n - 2;
     double u = s - (double)i;
     double m0 = gb_theta_curve_slope(c, i) / c->rate, m1 = gb_theta_curve_slope(c, i + 1) / c->rate;
-    return c->y[i] + hermite_rise(u, c->y[i + 1] - c->y[i], m0, m1, NULL);
+    return Y(c, i) + hermite_rise(u, Y(c, i + 1) - Y(c, i), m0, m1, NULL);
 }
 
 double gb_theta_curve_invert(const gb_theta_curve *c, double target, size_t *cursor)
 {
-    const double *y = c->y;
     size_t n = c->n;
     double end = (double)(n - 1) / c->rate;
-    if (target <= y[0])
-        return (target - y[0]) / c->slope0;
-    if (target > y[n - 1])
-        return end + (target - y[n - 1]) / c->slope1;
+    if (target <= c->y_first)
+        return (target - c->y_first) / c->slope0;
+    if (target > c->y_last)
+        return end + (target - c->y_last) / c->slope1;
     size_t i = *cursor;
     if (i > n - 2)
         i = n - 2;
-    while (i > 0 && y[i] >= target)
+    while (i > 0 && Y(c, i) >= target)
         i--;
-    while (i < n - 2 && y[i + 1] < target)
+    while (i < n - 2 && Y(c, i + 1) < target)
         i++;
     *cursor = i;
     /* now y[i] < target <= y[i+1]: the root is bracketed in u in (0, 1] */
-    double dy = y[i + 1] - y[i], d = target - y[i];
+    double dy = Y(c, i + 1) - Y(c, i), d = target - Y(c, i);
     double m0 = gb_theta_curve_slope(c, i) / c->rate, m1 = gb_theta_curve_slope(c, i + 1) / c->rate;
     double lo = 0.0, hi = 1.0, u = d / dy;
     for (int it = 0; it < 60; it++) {

@@ -1349,14 +1349,14 @@ int gb_recording_writer_finish(gb_recording_writer *w, const gb_recording *meta)
 {
     int rc = GB_OK;
     for (size_t i = 0; rc == GB_OK && i < w->n; i++)
-        if (w->ch[i].written != w->ch[i].length) {
+        if (w->ch[i].written + w->ch[i].held != w->ch[i].length) {
             char name[256] = "";
             gb_io_hdf5_lock();
             H5Iget_name(w->ch[i].dset, name, sizeof name);
             gb_io_hdf5_unlock();
             rc = gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' got %zu of its %zu samples",
                               w->path, strrchr(name, '/') ? strrchr(name, '/') + 1 : name,
-                              w->ch[i].written, w->ch[i].length);
+                              w->ch[i].written + w->ch[i].held, w->ch[i].length);
         }
     for (size_t i = 0; rc == GB_OK && meta != NULL && i < gb_recording_meta_count(meta); i++)
         if (strcmp(gb_recording_meta_key(meta, i, NULL), ".") == 0)

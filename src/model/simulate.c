@@ -68,11 +68,170 @@ static int add_meta(gb_recording *rec, const gb_model *m, long steps, long nfe, 
     return rc;
 }
 
-int gb_simulate_observe(const gb_params *p, gb_sim_observer fn, void *fn_user,
-                        gb_recording **out, gb_progress_fn progress, void *user)
+/* ---- the recording a block at a time (gb_simulate_sink) ----
+ * The acquisition side of a streamed run: every recorded sample's channels go into
+ * block buffers; the shaft angles into the pulse streams a block at a time; a block of
+ * every channel goes to the sink once the pulse trains have caught up with it (they
+ * trail the angles by the filter's reach). */
+enum { SINK_BLOCK = 8192 };
+
+typedef struct sink_state {
+    const gb_sim_sink *sink;
+    int tach;                     /* tach channels: the shaft turns */
+    size_t B, cap, n, n_theta;
+    size_t base;                  /* the sample buf[.][0] holds */
+    size_t ct, cw, cg;            /* held: trajectory, tach_worm, tach_gear */
+    double *buf[NCH + 2];         /* [cap] */
+    double *thw, *thg;            /* [B]: angles not yet pushed */
+    size_t pend;
+    gb_pulse_stream *sw, *sg;
+} sink_state;
+
+static void sink_free(sink_state *st)
+{
+    for (int c = 0; c < NCH + 2; c++)
+        free(st->buf[c]);
+    free(st->thw);
+    free(st->thg);
+    gb_pulse_stream_destroy(st->sw);
+    gb_pulse_stream_destroy(st->sg);
+}
+
+static int sink_open(sink_state *st, const gb_sim_sink *sink, const gb_params *p, double fs,
+                     size_t n, size_t n_theta)
+{
+    memset(st, 0, sizeof *st);
+    st->sink = sink;
+    st->tach = p->worm_speed_rad_s > 0.0;
+    st->B = sink->block_samples > 0 ? sink->block_samples : SINK_BLOCK;
+    st->cap = 3 * st->B + 2 * THETA_MARGIN + 64;
+    st->n = n;
+    st->n_theta = n_theta;
+    const size_t nc = NCH + (st->tach ? 2 : 0);
+    for (size_t c = 0; c < nc; c++)
+        if ((st->buf[c] = malloc(st->cap * sizeof *st->buf[c])) == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+    if (st->tach) {
+        st->thw = malloc(st->B * sizeof *st->thw);
+        st->thg = malloc(st->B * sizeof *st->thg);
+        if (st->thw == NULL || st->thg == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        gb_pulse_synth_options so;
+        gb_pulse_synth_options_init(&so, p->worm_ppr);
+        if ((st->sw = gb_pulse_stream_create(n_theta, fs, n, &so)) == NULL) {
+            gb_error_prefix("tach_worm: ");
+            return gb_error_code();
+        }
+        gb_pulse_synth_options_init(&so, p->gear_ppr);
+        if ((st->sg = gb_pulse_stream_create(n_theta, fs, n, &so)) == NULL) {
+            gb_error_prefix("tach_gear: ");
+            return gb_error_code();
+        }
+    }
+    const char *names[NCH + 2], *units[NCH + 2];
+    int ppr[NCH + 2] = { 0 };
+    for (int c = 0; c < NCH; c++) {
+        names[c] = ch_names[c];
+        units[c] = ch_units[c];
+    }
+    names[NCH] = "tach_worm";
+    names[NCH + 1] = "tach_gear";
+    units[NCH] = units[NCH + 1] = "V";
+    ppr[NCH] = p->worm_ppr;
+    ppr[NCH + 1] = p->gear_ppr;
+    const gb_sim_layout l = { .n_channels = nc, .names = names, .units = units, .ppr = ppr,
+                              .sample_rate = fs, .length = n };
+    if (sink->begin != NULL && sink->begin(&l, sink->user) != 0)
+        return gb_error_set(GB_EINVAL, "cancelled");
+    return GB_OK;
+}
+
+/* hand every whole block held (and at the end the rest) to the sink */
+static int sink_emit(sink_state *st, int final)
+{
+    const size_t nc = NCH + (st->tach ? 2 : 0);
+    size_t avail = st->ct;
+    if (st->tach) {
+        avail = st->cw < avail ? st->cw : avail;
+        avail = st->cg < avail ? st->cg : avail;
+    }
+    size_t off = 0;
+    while (avail - off >= st->B || (final && avail > off)) {
+        size_t m = avail - off < st->B ? avail - off : st->B;
+        const double *x[NCH + 2];
+        for (size_t c = 0; c < nc; c++)
+            x[c] = st->buf[c] + off;
+        if (st->sink->block(st->base + off, m, x, st->sink->user) != 0)
+            return gb_error_set(GB_EINVAL, "cancelled");
+        off += m;
+    }
+    if (off > 0) {
+        for (int c = 0; c < NCH; c++)
+            memmove(st->buf[c], st->buf[c] + off, (st->ct - off) * sizeof *st->buf[c]);
+        if (st->tach) {
+            memmove(st->buf[NCH], st->buf[NCH] + off, (st->cw - off) * sizeof *st->buf[NCH]);
+            memmove(st->buf[NCH + 1], st->buf[NCH + 1] + off, (st->cg - off) * sizeof *st->buf[NCH + 1]);
+            st->cw -= off;
+            st->cg -= off;
+        }
+        st->ct -= off;
+        st->base += off;
+    }
+    return GB_OK;
+}
+
+/* recorded sample j (j < n_theta; the trajectory for j < n) */
+static int sink_sample(sink_state *st, const gb_model *m, size_t j, const gb_model_state *s)
+{
+    if (j < st->n) {
+        for (int c = 0; c < 3; c++) {
+            st->buf[CH_BWX + c][st->ct] = s->bearing_worm[c];
+            st->buf[CH_BGX + c][st->ct] = s->bearing_gear[c];
+        }
+        st->buf[CH_THW][st->ct] = s->q[3];
+        st->buf[CH_THG][st->ct] = s->q[7];
+        st->buf[CH_TE][st->ct] = s->delta;
+        st->buf[CH_FM][st->ct] = s->mesh_force;
+        st->buf[CH_TQ][st->ct] = s->input_torque;
+        st->ct++;
+    }
+    const int last = j + 1 == (st->tach ? st->n_theta : st->n);
+    if (st->tach) {
+        /* the angles measured positive along each shaft's rotation, as the whole
+         * synthesis scales them */
+        st->thw[st->pend] = s->q[3];
+        st->thw[st->pend] *= m->cr;
+        st->thg[st->pend] = s->q[7];
+        st->thg[st->pend] *= -m->ch * m->cr;
+        st->pend++;
+        if (st->pend == st->B || last) {
+            int rc = gb_pulse_stream_push(st->sw, st->thw, st->pend);
+            if (rc != GB_OK) {
+                gb_error_prefix("tach_worm: ");
+                return rc;
+            }
+            if ((rc = gb_pulse_stream_push(st->sg, st->thg, st->pend)) != GB_OK) {
+                gb_error_prefix("tach_gear: ");
+                return rc;
+            }
+            st->pend = 0;
+            st->cw += gb_pulse_stream_read(st->sw, st->buf[NCH] + st->cw, st->cap - st->cw);
+            st->cg += gb_pulse_stream_read(st->sg, st->buf[NCH + 1] + st->cg, st->cap - st->cg);
+        }
+    }
+    return sink_emit(st, last);
+}
+
+/* gb_simulate_observe's run, recording whole (out), a block at a time (sink) or not
+ * at all; *meta_out (sink) the metadata alone. */
+static int simulate_run(const gb_params *p, gb_sim_observer fn, void *fn_user, gb_recording **out,
+                        const gb_sim_sink *sink, gb_recording **meta_out, gb_progress_fn progress,
+                        void *user)
 {
     if (out != NULL)
         *out = NULL;
+    if (meta_out != NULL)
+        *meta_out = NULL;
     gb_model *m = gb_model_create(p);
     if (m == NULL)
         return gb_error_code();
@@ -80,6 +239,8 @@ int gb_simulate_observe(const gb_params *p, gb_sim_observer fn, void *fn_user,
     gb_stepper *st = NULL;
     gb_recording *rec = NULL;
     double *ch[NCH] = {0}, *thw = NULL, *thg = NULL, *pw = NULL, *pg = NULL;
+    sink_state ss;
+    memset(&ss, 0, sizeof ss);
 
     double fs = p->sample_rate_Hz, dt = 1.0 / fs;
     size_t n_settle = (size_t)llround(p->settle_s * fs);
@@ -124,6 +285,9 @@ int gb_simulate_observe(const gb_params *p, gb_sim_observer fn, void *fn_user,
         }
     }
 
+    if (sink != NULL && (rc = sink_open(&ss, sink, p, fs, n, n_theta)) != GB_OK)
+        goto done;
+
     /* Settling: integrate straight through (cvode picks its steps, rk4 uses h_rk4). */
     double t_total = (double)(n_settle + n) * dt;
     if (n_settle > 0 && (rc = gb_stepper_advance(st, (double)n_settle * dt, y)) != GB_OK)
@@ -143,6 +307,8 @@ int gb_simulate_observe(const gb_params *p, gb_sim_observer fn, void *fn_user,
             thw[j] = s.q[3];
             thg[j] = s.q[7];
         }
+        if (sink != NULL && (ss.tach || j < n) && (rc = sink_sample(&ss, m, j, &s)) != GB_OK)
+            goto done;
         if (j >= n)
             continue;
         if (out != NULL) {
@@ -165,9 +331,22 @@ int gb_simulate_observe(const gb_params *p, gb_sim_observer fn, void *fn_user,
             rc = gb_error_set(GB_EINVAL, "cancelled");
             goto done;
         }
-        /* Without a recording the margin samples are not needed. */
-        if (out == NULL && j + 1 == n)
+        /* Without a recording (or pulse trains) the margin samples are not needed. */
+        if (out == NULL && (sink == NULL || !ss.tach) && j + 1 == n)
             break;
+    }
+    if (sink != NULL && meta_out != NULL) {
+        long steps = 0, nfe = 0;
+        gb_stepper_stats(st, &steps, &nfe);
+        if ((*meta_out = gb_recording_create()) == NULL) {
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+            goto done;
+        }
+        if ((rc = add_meta(*meta_out, m, steps, nfe, h_rk4)) != GB_OK) {
+            gb_recording_destroy(*meta_out);
+            *meta_out = NULL;
+            goto done;
+        }
     }
     if (out == NULL)
         goto done;
@@ -229,6 +408,7 @@ int gb_simulate_observe(const gb_params *p, gb_sim_observer fn, void *fn_user,
     *out = rec;
     rec = NULL;
 done:
+    sink_free(&ss);
     for (int c = 0; c < NCH; c++)
         free(ch[c]);
     free(thw);
@@ -239,6 +419,22 @@ done:
     gb_stepper_destroy(st);
     gb_model_destroy(m);
     return rc;
+}
+
+int gb_simulate_observe(const gb_params *p, gb_sim_observer fn, void *fn_user,
+                        gb_recording **out, gb_progress_fn progress, void *user)
+{
+    return simulate_run(p, fn, fn_user, out, NULL, NULL, progress, user);
+}
+
+int gb_simulate_sink(const gb_params *p, const gb_sim_sink *sink, gb_recording **meta,
+                     gb_progress_fn progress, void *user)
+{
+    if (meta != NULL)
+        *meta = NULL;
+    if (sink == NULL || sink->block == NULL)
+        return gb_error_set(GB_EINVAL, "gb_simulate_sink: no sink");
+    return simulate_run(p, NULL, NULL, NULL, sink, meta, progress, user);
 }
 
 int gb_simulate(const gb_params *p, gb_recording **out, gb_progress_fn progress, void *user)
