@@ -72,6 +72,47 @@ static double channel_mean(const gb_recording *rec, const char *name)
     return s / (double)c.length;
 }
 
+/* -o to HDF5: the recording written block by block as it is integrated (nothing held
+ * whole); the two means the summary prints summed as they pass, in sample order. */
+typedef struct to_file {
+    gb_recording_writer *w;
+    size_t n_channels, length;
+    int i_fm, i_tq;
+    double s_fm, s_tq;
+} to_file;
+
+static int file_begin(const gb_sim_layout *l, void *user)
+{
+    to_file *f = user;
+    f->n_channels = l->n_channels;
+    f->length = l->length;
+    f->i_fm = f->i_tq = -1;
+    for (size_t i = 0; i < l->n_channels; i++) {
+        if (gb_recording_writer_add(f->w, l->names[i], l->units[i], l->sample_rate, l->ppr[i],
+                                    l->length) != GB_OK)
+            return 1;
+        if (strcmp(l->names[i], "mesh_force") == 0)
+            f->i_fm = (int)i;
+        if (strcmp(l->names[i], "torque_worm") == 0)
+            f->i_tq = (int)i;
+    }
+    return 0;
+}
+
+static int file_block(size_t first, size_t n, const double *const *x, void *user)
+{
+    (void)first;
+    to_file *f = user;
+    for (size_t i = 0; i < f->n_channels; i++)
+        if (gb_recording_writer_append(f->w, i, x[i], n) != GB_OK)
+            return 1;
+    for (size_t k = 0; f->i_fm >= 0 && k < n; k++)
+        f->s_fm += x[f->i_fm][k];
+    for (size_t k = 0; f->i_tq >= 0 && k < n; k++)
+        f->s_tq += x[f->i_tq][k];
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
     static const struct option longopts[] = {
@@ -163,30 +204,60 @@ static int run(int argc, char **argv)
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
     gb_recording *rec = NULL;
-    rc = gb_simulate(&p, &rec, cli_progress, (void *)"simulate");
-    clock_gettime(CLOCK_MONOTONIC, &t1);
-    if (rc != GB_OK)
-        return cli_fail(cmd, rc, NULL);
     gb_write_options wo = {.format = cli_output_format(output), .float32 = float32,
                            .deflate_level = -1};
-    rc = gb_recording_write(rec, output, &wo);
-    if (rc != GB_OK) {
-        gb_recording_destroy(rec);
-        return cli_fail(cmd, rc, NULL);
+    size_t n = 0, n_channels = 0;
+    double fm = NAN, tq = NAN;
+    if (wo.format == GB_FORMAT_HDF5) {
+        /* written as it is integrated; rec holds the metadata only */
+        to_file f = { .w = gb_recording_writer_create(output, &wo) };
+        if (f.w == NULL)
+            return cli_fail(cmd, gb_error_code(), NULL);
+        gb_sim_sink sink = { .begin = file_begin, .block = file_block, .user = &f };
+        rc = gb_simulate_sink(&p, &sink, &rec, cli_progress, (void *)"simulate");
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        /* a writer's failure inside the sink is the error, not the "cancelled" */
+        if (rc == GB_OK)
+            rc = gb_recording_writer_finish(f.w, rec);
+        else
+            gb_recording_writer_abort(f.w);
+        if (rc != GB_OK) {
+            gb_recording_destroy(rec);
+            return cli_fail(cmd, rc, NULL);
+        }
+        n = f.length;
+        n_channels = f.n_channels;
+        if (f.i_fm >= 0 && n > 0)
+            fm = f.s_fm / (double)n;
+        if (f.i_tq >= 0 && n > 0)
+            tq = f.s_tq / (double)n;
+    } else {
+        /* the other writers take a whole recording */
+        rc = gb_simulate(&p, &rec, cli_progress, (void *)"simulate");
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        if (rc != GB_OK)
+            return cli_fail(cmd, rc, NULL);
+        rc = gb_recording_write(rec, output, &wo);
+        if (rc != GB_OK) {
+            gb_recording_destroy(rec);
+            return cli_fail(cmd, rc, NULL);
+        }
+        gb_channel ch;
+        n = gb_recording_channel(rec, 0, &ch) == GB_OK ? ch.length : 0;
+        n_channels = gb_recording_count(rec);
+        fm = channel_mean(rec, "mesh_force");
+        tq = channel_mean(rec, "torque_worm");
     }
     if (!quiet) {
         double steps = 0, secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
         gb_recording_get_meta_number(rec, "solver_steps", &steps);
-        gb_channel ch;
-        size_t n = gb_recording_channel(rec, 0, &ch) == GB_OK ? ch.length : 0;
-        double fm = channel_mean(rec, "mesh_force"), tq = channel_mean(rec, "torque_worm");
         double eta = p.gear_torque_Nm * p.worm_starts / (p.gear_teeth * tq);
         fprintf(stderr,
                 "gearbench %s: %g s at %g rpm, %g N m (%s, %.0f steps, %.2f s): %zu samples x "
                 "%zu channels -> %s; mean mesh force %.4g N, input torque %.4g N m",
                 cmd, p.duration_s, p.worm_speed_rad_s * 60.0 / (2.0 * M_PI), p.gear_torque_Nm,
                 gb_integrator_name(p.integrator), steps, secs, n,
-                gb_recording_count(rec), output, fm, tq);
+                n_channels, output, fm, tq);
         if (tq > 0.0 && p.gear_torque_Nm > 0.0)
             fprintf(stderr, ", efficiency %.4f", eta);
         fputc('\n', stderr);

@@ -141,8 +141,9 @@ static int sink_open(sink_state *st, const gb_sim_sink *sink, const gb_params *p
     ppr[NCH + 1] = p->gear_ppr;
     const gb_sim_layout l = { .n_channels = nc, .names = names, .units = units, .ppr = ppr,
                               .sample_rate = fs, .length = n };
+    gb_error_clear();
     if (sink->begin != NULL && sink->begin(&l, sink->user) != 0)
-        return gb_error_set(GB_EINVAL, "cancelled");
+        return gb_error_code() != GB_OK ? gb_error_code() : gb_error_set(GB_EINVAL, "cancelled");
     return GB_OK;
 }
 
@@ -161,8 +162,9 @@ static int sink_emit(sink_state *st, int final)
         const double *x[NCH + 2];
         for (size_t c = 0; c < nc; c++)
             x[c] = st->buf[c] + off;
-        if (st->sink->block(st->base + off, m, x, st->sink->user) != 0)
-            return gb_error_set(GB_EINVAL, "cancelled");
+        gb_error_clear();
+        if (st->sink->block(st->base + off, m, x, st->sink->user) != 0)   /* its own error, if it set one */
+            return gb_error_code() != GB_OK ? gb_error_code() : gb_error_set(GB_EINVAL, "cancelled");
         off += m;
     }
     if (off > 0) {
