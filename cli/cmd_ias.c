@@ -213,14 +213,27 @@ static int run_ias(int argc, char **argv)
     }
 
     const char *load[1] = { tach };
-    gb_recording *rec = read_cli_read(cmd, &rc_opt, path, load, 1, &exit_code);
-    if (rec == NULL) {
+    /* a pulse train is read a window at a time (only its edges are kept); edge lists
+     * and angle channels whole */
+    gb_recording *rec = NULL;
+    gb_recording_file *file = NULL;
+    gb_channel ch;
+    if (tc.source == GB_TACH_PULSES) {
+        gb_read_options ro;
+        read_cli_to_options(&rc_opt, &ro);
+        ro.channels = load;
+        ro.n_channels = 1;
+        if ((file = gb_recording_file_open(path, &ro)) == NULL) {
+            exit_code = cli_fail(cmd, gb_error_code(), NULL);
+            read_cli_free(&rc_opt);
+            return exit_code;
+        }
+    } else if ((rec = read_cli_read(cmd, &rc_opt, path, load, 1, &exit_code)) == NULL) {
         read_cli_free(&rc_opt);
         return exit_code;
     }
-    gb_channel ch;
     int ppr = 0;
-    if (gb_recording_get(rec, tach, &ch) != GB_OK) {
+    if ((file != NULL ? gb_recording_file_channel(file, 0, &ch) : gb_recording_get(rec, tach, &ch)) != GB_OK) {
         exit_code = cli_fail(cmd, gb_error_code(), NULL);
     } else {
         /* an angle channel's ppr is its knots per revolution: no attribute to contradict */
@@ -230,6 +243,7 @@ static int run_ias(int argc, char **argv)
     }
     if (exit_code != 0) {
         gb_recording_destroy(rec);
+        gb_recording_file_close(file);
         read_cli_free(&rc_opt);
         return exit_code;
     }
@@ -239,9 +253,25 @@ static int run_ias(int argc, char **argv)
     to.edges.sinc_half_width = (int)taps;
     const char *method = tach_cli_method(&tc, &to);
     double offset = 0.0;
-    gb_tach *t = tach_cli_build(&tc, &ch, ppr, &to, rc_opt.from_s, rc_opt.to_s, &offset);
+    gb_tach *t = NULL;
+    if (file != NULL) {
+        /* tach_cli_build's span and messages */
+        read_cli r = { .from_s = rc_opt.from_s, .to_s = rc_opt.to_s };
+        size_t a, b;
+        read_cli_span(&r, ch.sample_rate, ch.length, &a, &b);
+        offset = (double)a / ch.sample_rate;
+        if ((t = gb_tach_from_file_pulses(file, 0, a, b - a, &to)) == NULL) {
+            if (rc_opt.from_s > 0.0 || isfinite(rc_opt.to_s))
+                gb_error_prefix("channel '%s' from %g s to %g s: ", ch.name, rc_opt.from_s, rc_opt.to_s);
+            else
+                gb_error_prefix("channel '%s': ", ch.name);
+        }
+    } else {
+        t = tach_cli_build(&tc, &ch, ppr, &to, rc_opt.from_s, rc_opt.to_s, &offset);
+    }
     if (t == NULL) {
         exit_code = cli_fail(cmd, gb_error_code(), NULL);
+        gb_recording_file_close(file);
         gb_recording_destroy(rec);
         read_cli_free(&rc_opt);
         return exit_code;
@@ -279,6 +309,7 @@ static int run_ias(int argc, char **argv)
     free(rpm);
     gb_tach_destroy(t);
     gb_recording_destroy(rec);
+    gb_recording_file_close(file);
     read_cli_free(&rc_opt);
     return exit_code;
 }

@@ -519,6 +519,7 @@ static int run_te(int argc, char **argv)
     }
     gb_te_geometry g;
     gb_recording *rec = NULL;
+    gb_recording_file *file = NULL;
     gb_tach *worm = NULL, *gear = NULL;
     gb_orders *ord = NULL;
     double *wcal = NULL, *gcal = NULL, *tq = NULL, *te = NULL;
@@ -532,12 +533,36 @@ static int run_te(int argc, char **argv)
         goto done;
     }
     const char *load[2] = { a.wt, a.gt };
-    if ((rec = read_cli_read(cmd, &a.r, a.rec, load, 2, &ec)) == NULL)
-        goto done;
+    /* pulse trains are read a window at a time (their edges kept); else whole */
+    const int streamed = a.worm.source == GB_TACH_PULSES && a.gear.source == GB_TACH_PULSES;
+    size_t iw = 0, ig = 0;
     gb_channel cw, cg;
-    if (gb_recording_get(rec, a.wt, &cw) != GB_OK || gb_recording_get(rec, a.gt, &cg) != GB_OK) {
-        ec = cli_fail(cmd, gb_error_code(), NULL);
-        goto done;
+    if (streamed) {
+        gb_read_options ro;
+        read_cli_to_options(&a.r, &ro);
+        ro.channels = load;
+        ro.n_channels = 2;
+        if ((file = gb_recording_file_open(a.rec, &ro)) == NULL) {
+            ec = cli_fail(cmd, gb_error_code(), NULL);
+            goto done;
+        }
+        for (size_t i = 0; i < gb_recording_file_count(file); i++) {
+            gb_channel c;
+            gb_recording_file_channel(file, i, &c);
+            if (strcmp(c.name, a.wt) == 0)
+                iw = i;
+            if (strcmp(c.name, a.gt) == 0)
+                ig = i;
+        }
+        gb_recording_file_channel(file, iw, &cw);
+        gb_recording_file_channel(file, ig, &cg);
+    } else {
+        if ((rec = read_cli_read(cmd, &a.r, a.rec, load, 2, &ec)) == NULL)
+            goto done;
+        if (gb_recording_get(rec, a.wt, &cw) != GB_OK || gb_recording_get(rec, a.gt, &cg) != GB_OK) {
+            ec = cli_fail(cmd, gb_error_code(), NULL);
+            goto done;
+        }
     }
     int wppr = 0, gppr = 0;
     if ((ec = tach_cli_resolve_ppr(cmd, &a.worm, a.worm.source == GB_TACH_ANGLE ? 0 : cw.ppr,
@@ -556,12 +581,16 @@ static int run_te(int argc, char **argv)
     wo.tape_angles = wcal;
     go.tape_angles = gcal;
     double off = 0.0;
-    if ((worm = tach_cli_build(&a.worm, &cw, wppr, &wo, 0.0, INFINITY, &off)) == NULL) {
+    if (streamed && (worm = gb_tach_from_file_pulses(file, iw, 0, cw.length, &wo)) == NULL)
+        gb_error_prefix("channel '%s': ", cw.name);
+    if ((streamed ? worm : (worm = tach_cli_build(&a.worm, &cw, wppr, &wo, 0.0, INFINITY, &off))) == NULL) {
         gb_error_prefix("worm tach: ");
         ec = cli_fail(cmd, gb_error_code(), NULL);
         goto done;
     }
-    if ((gear = tach_cli_build(&a.gear, &cg, gppr, &go, 0.0, INFINITY, &off)) == NULL) {
+    if (streamed && (gear = gb_tach_from_file_pulses(file, ig, 0, cg.length, &go)) == NULL)
+        gb_error_prefix("channel '%s': ", cg.name);
+    if ((streamed ? gear : (gear = tach_cli_build(&a.gear, &cg, gppr, &go, 0.0, INFINITY, &off))) == NULL) {
         gb_error_prefix("gear tach: ");
         ec = cli_fail(cmd, gb_error_code(), NULL);
         goto done;
@@ -697,6 +726,7 @@ done:
     gb_tach_destroy(worm);
     gb_tach_destroy(gear);
     gb_recording_destroy(rec);
+    gb_recording_file_close(file);
     free(wcal);
     free(gcal);
     free(tq);

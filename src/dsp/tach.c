@@ -6,6 +6,7 @@
 #include "gearbench/error.h"
 #include "dsp_internal.h"
 #include "tach_internal.h"
+#include "io/recording_stream.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -160,6 +161,40 @@ gb_tach *gb_tach_from_pulses(const double *x, size_t n, double fs, const gb_tach
     if (gb_edges_detect(x, n, fs, &opt->edges, &times, &count) != GB_OK)
         return NULL;
     return tach_build(times, count, opt);
+}
+
+gb_tach *gb_tach_from_file_pulses(struct gb_recording_file *f, size_t channel, size_t first,
+                                  size_t count, const gb_tach_options *opt)
+{
+    if (check_options(opt) != GB_OK)
+        return NULL;
+    gb_recording_stream *s = f != NULL ? gb_recording_file_stream(f) : NULL;
+    gb_channel ch;
+    gb_sample_source src;
+    if (s == NULL || gb_recording_stream_channel(s, channel, &ch) != GB_OK ||
+        first > ch.length || count > ch.length - first) {
+        gb_error_set(GB_EINVAL, "gb_tach_from_file_pulses: no channel %zu or samples %zu + %zu past it",
+                     channel, first, count);
+        return NULL;
+    }
+    if (gb_recording_stream_source(s, channel, &src) != GB_OK)
+        return NULL;
+    double *times = NULL;
+    size_t n = 0;
+    int whole = 0;
+    if (ch.length == 0 || count == 0) {
+        whole = 1;   /* the whole detector's own message */
+    } else if (gb_edges_detect_source(&src, first, count, ch.sample_rate, &opt->edges, &times, &n,
+                                      &whole) != GB_OK) {
+        return NULL;
+    }
+    if (whole) {
+        const double *x = gb_recording_stream_load(s, channel);
+        if (x == NULL && ch.length > 0)
+            return NULL;
+        return gb_tach_from_pulses(x != NULL ? x + first : NULL, count, ch.sample_rate, opt);
+    }
+    return tach_build(times, n, opt);
 }
 
 gb_tach *gb_tach_from_edges(const double *times, size_t n, const gb_tach_options *opt)

@@ -283,3 +283,8 @@ int gb_recording_file_meta(gb_recording_file *f, gb_recording *rec)
 {
     return f->s->r != NULL ? gb_io_meta(f->s->r, rec) : GB_OK;
 }
+
+gb_recording_stream *gb_recording_file_stream(gb_recording_file *f)
+{
+    return f->s;
+}

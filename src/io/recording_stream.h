@@ -45,4 +45,9 @@ const double *gb_recording_stream_load(gb_recording_stream *s, size_t i);
  * GB_ENOMEM. */
 int gb_recording_stream_source(gb_recording_stream *s, size_t i, gb_sample_source *src);
 
+/* The stream behind a public gb_recording_file (recording.h), for the library's
+ * streamed readers (gb_tach_from_file_pulses). */
+struct gb_recording_file;
+gb_recording_stream *gb_recording_file_stream(struct gb_recording_file *f);
+
 #endif
