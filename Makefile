@@ -12,7 +12,7 @@ DEB_PACKAGES = build-essential cmake pkg-config libfftw3-dev libsndfile1-dev lib
                libjansson-dev libinih-dev libmatio-dev zlib1g-dev python3 python3-numpy python3-scipy python3-h5py \
                chromium fonts-dejavu-core fonts-liberation
 
-.PHONY: all deps build test test-asan demo bench clean
+.PHONY: all deps build test test-asan demo bench bench-memory clean
 all: build
 
 deps:
@@ -46,6 +46,12 @@ demo: build
 
 bench: build
 	@for b in $(BUILD)/bench_*; do echo "== $$b"; $$b || exit 1; done
+	@echo "== bench/bench_memory.sh (make bench-memory: 2-hour recordings, about 30 min)"
+
+# Peak memory of a 2-hour recording and simulation against 500 MB (bench/bench_memory.sh;
+# GB_BENCH_DATA=DIR keeps its 12 GB of recordings, GB_BENCH_SIM_FULL=1 adds the 2-h simulation).
+bench-memory: build
+	bash bench/bench_memory.sh $(GEARBENCH)
 
 clean:
 	rm -rf $(BUILD) $(ASAN) out

@@ -1,0 +1,57 @@
+#!/bin/bash
+# Bounded memory (docs/io.md "Memory"): the peak resident memory of processing a 2-hour,
+# 8-channel recording (25.6 kHz, generated block by block by bench/gen_recording.py,
+# never held) through `info` and `tsa`, as WAV and as HDF5, and of `simulate` writing
+# its recording as it integrates, against the 500 MB target.
+#     bench/bench_memory.sh [GEARBENCH]        (make bench-memory)
+# GB_BENCH_DATA=DIR keeps the recordings there (12 GB; made once, reused); else a
+# temporary folder. The simulations run for 600, 1800 and 3600 s of recording (flat:
+# the peak does not grow with the duration); GB_BENCH_SIM_FULL=1 adds the 2-hour one
+# (about half an hour of integration on one core). Exit 1 when a peak passes 500 MB.
+set -u
+here=$(cd "$(dirname "$0")" && pwd)
+gb=${1:-$here/../build/gearbench}
+py=/usr/bin/python3
+target_mb=500
+data=${GB_BENCH_DATA:-}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+[ -n "$data" ] || data=$tmp
+mkdir -p "$data"
+for f in w120.wav h120.h5; do
+    if [ ! -s "$data/$f" ]; then
+        echo "== generating $data/$f (2 h, 8 channels, 25.6 kHz, block by block)"
+        nice "$py" "$here/gen_recording.py" "$data/$f" 7200 || exit 1
+    fi
+done
+over=0
+row() {   # label args...
+    local label=$1
+    shift
+    /usr/bin/time -f "%M %e" -o "$tmp/time" "$gb" "$@" >/dev/null 2>"$tmp/err"
+    local rc=$?
+    read -r kb wall < <(tail -1 "$tmp/time")
+    local mb=$((kb / 1024)) verdict=ok
+    if [ "$rc" -ne 0 ]; then
+        verdict="FAILED (exit $rc: $(tail -1 "$tmp/err"))"
+        over=1
+    elif [ "$mb" -ge "$target_mb" ]; then
+        verdict="OVER"
+        over=1
+    fi
+    printf '%-44s %8d MB  (target %d MB)  %8.1f s  %s\n' "$label" "$mb" "$target_mb" "$wall" "$verdict"
+}
+echo "== peak resident memory, 2-hour 8-channel recording"
+row "info 2 h WAV (16-bit, 2.9 GB)" info "$data/w120.wav"
+row "info 2 h HDF5 (float64, 11.8 GB)" info "$data/h120.h5"
+row "tsa 2 h WAV, all 6 channels" tsa "$data/w120.wav" --tach tach_worm
+row "tsa 2 h HDF5, all 6 channels" tsa "$data/h120.h5" --tach tach_worm
+row "info 2 h WAV -o HDF5 (streamed conversion)" info "$data/w120.wav" -o "$tmp/conv.h5"
+rm -f "$tmp/conv.h5"
+durations="600 1800 3600"
+[ "${GB_BENCH_SIM_FULL:-0}" = 1 ] && durations="$durations 7200"
+for d in $durations; do
+    row "simulate --duration $d -o HDF5" simulate --duration "$d" --quiet -o "$tmp/sim.h5"
+    rm -f "$tmp/sim.h5"
+done
+exit $over
