@@ -15,13 +15,14 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 static const char usage_text[] =
     "usage: gearbench sweep [--params FILE] [--set SECTION.KEY=VALUE]...\n"
     "                       [--speed-rpm R] [--torque-nm T] [--duration S]\n"
     "                       --vary SECTION.KEY=V1,V2,... [--vary ...]\n"
     "                       [--jobs N] [--shard I/N] [--samples-per-rev S] [--json]\n"
-    "                       -o DIR\n"
+    "                       [--resume] -o DIR\n"
     "       gearbench sweep --merge DIR1 DIR2 ... [--json] -o DIR\n"
     "\n"
     "Run the worm gear LP model over a grid of parameter values and report, per point,\n"
@@ -46,6 +47,13 @@ static const char usage_text[] =
     "  --jobs N               threads (default: one per core)\n"
     "  --shard I/N            run shard I of N (default 1/1: every point)\n"
     "  --samples-per-rev S    angle-domain samples per worm revolution (even, 1024)\n"
+    "  --resume               continue a sweep into DIR that was stopped: the points in its\n"
+    "                         checkpoint DIR/sweep.checkpoint.json (written atomically after\n"
+    "                         every point, removed when the sweep is done) or a finished\n"
+    "                         DIR/sweep.json are kept, the others run; the result is the one\n"
+    "                         an uninterrupted run gives, bit for bit. The settings must be the\n"
+    "                         checkpoint's (exit 65 naming the first that differs); without\n"
+    "                         either file every point runs\n"
     "  --merge                the arguments are sweep folders to join (no model options)\n"
     "  --json                 also print the sweep.json document on stdout\n"
     "  -o, --output DIR       write DIR/sweep.json, DIR/sweep.csv and DIR/sweep.html (a\n"
@@ -109,12 +117,44 @@ static int probe_dir(const char *cmd, const char *dir)
     return 0;
 }
 
+/* DIR/sweep.checkpoint.json (malloc'd) or NULL */
+static char *checkpoint_path(const char *dir)
+{
+    size_t len = strlen(dir) + sizeof "/sweep.checkpoint.json";
+    char *p = malloc(len);
+    if (p != NULL)
+        snprintf(p, len, "%s/sweep.checkpoint.json", dir);
+    return p;
+}
+
+/* after every point: the points done so far, atomically (gb_json_write_file) */
+static int write_checkpoint(const gb_sweep_result *done, void *user)
+{
+    return gb_sweep_write_json(done, (const char *)user) != GB_OK;
+}
+
+/* What --resume continues from: the checkpoint, else a finished sweep.json, else NULL
+ * with *rc 0 (nothing to resume: every point runs); NULL with *rc an exit code when a
+ * file is there but unreadable. */
+static gb_sweep_result *resume_from(const char *cmd, const char *dir, const char *ckpt, int *rc)
+{
+    *rc = 0;
+    gb_sweep_result *r = gb_sweep_result_read_file(ckpt);
+    if (r == NULL && gb_error_code() == GB_ENOINPUT)
+        r = gb_sweep_result_read(dir);
+    if (r == NULL && gb_error_code() != GB_ENOINPUT)
+        *rc = cli_fail(cmd, gb_error_code(), "--resume: %s", gb_error_message());
+    return r;
+}
+
 static int finish(const char *cmd, const gb_sweep_result *r, const char *output, int json,
-                  const char *what)
+                  const char *what, int *written)
 {
     int rc = gb_sweep_write(r, output);
     if (rc != GB_OK)
         return cli_fail(cmd, rc, NULL);
+    if (written != NULL)
+        *written = 1;
     fprintf(stderr, "gearbench %s: %s -> %s/sweep.json, %s/sweep.csv, %s/sweep.html\n", cmd,
             what, output, output, output);
     int out = 0;
@@ -148,7 +188,7 @@ static int merge(const char *cmd, int argc, char **argv, const char *output, int
         char what[96];
         snprintf(what, sizeof what, "%zu parts merged, %zu points", n,
                  gb_sweep_result_count(m));
-        rc = finish(cmd, m, output, json, what);
+        rc = finish(cmd, m, output, json, what, NULL);
     }
     gb_sweep_result_destroy(m);
     return rc;
@@ -163,11 +203,12 @@ static int run(int argc, char **argv)
         {"shard", required_argument, NULL, 's'},
         {"samples-per-rev", required_argument, NULL, 'S'},
         {"merge", no_argument, NULL, 'M'},
+        {"resume", no_argument, NULL, 'R'},
         {"json", no_argument, NULL, 'j'},
         {"output", required_argument, NULL, 'o'},
         {NULL, 0, NULL, 0}};
     const char *cmd = "sweep", *output = NULL;
-    int json = 0, do_merge = 0, c, rc = 0;
+    int json = 0, do_merge = 0, resume = 0, c, rc = 0;
     long jobs = 0, spr = 1024;
     size_t shard = 1, shards = 1;
     const char **vary = calloc((size_t)argc + 1, sizeof *vary);
@@ -213,6 +254,9 @@ static int run(int argc, char **argv)
         case 'M':
             do_merge = 1;
             break;
+        case 'R':
+            resume = 1;
+            break;
         case 'j':
             json = 1;
             break;
@@ -231,9 +275,9 @@ static int run(int argc, char **argv)
         rc = cli_usage(cmd, "no output: give -o DIR");
     if (rc == 0 && do_merge) {
         if (mo.params != NULL || mo.n_sets > 0 || !isnan(mo.speed_rpm) || !isnan(mo.torque_nm) ||
-            !isnan(mo.duration_s) || n_vary > 0 || shards != 1)
+            !isnan(mo.duration_s) || n_vary > 0 || shards != 1 || resume)
             rc = cli_usage(cmd, "--merge joins finished sweeps: it takes no model options, "
-                           "--vary or --shard");
+                           "--vary, --shard or --resume");
         else if (optind >= argc)
             rc = cli_usage(cmd, "--merge: give the sweep folders to join");
         else
@@ -264,6 +308,13 @@ static int run(int argc, char **argv)
     }
     if (rc == 0)
         rc = probe_dir(cmd, output);
+    char *ckpt = NULL;
+    gb_sweep_result *prior = NULL;
+    if (rc == 0 && (ckpt = checkpoint_path(output)) == NULL)
+        rc = cli_fail(cmd, GB_ENOMEM, "out of memory");
+    if (rc == 0 && resume && (prior = resume_from(cmd, output, ckpt, &rc)) == NULL && rc == 0)
+        fprintf(stderr, "gearbench %s: --resume: no checkpoint or sweep.json in '%s': every point "
+                        "runs\n", cmd, output);
     if (rc == 0) {
         gb_sweep_options so;
         gb_sweep_options_init(&so);
@@ -271,6 +322,12 @@ static int run(int argc, char **argv)
         so.shard = shard;
         so.shards = shards;
         so.analysis.samples_per_rev = (size_t)spr;
+        so.resume = prior;
+        so.checkpoint = write_checkpoint;
+        so.checkpoint_user = ckpt;
+        const char *stop = getenv("GEARBENCH_SWEEP_STOP_AFTER");   /* the tests' kill */
+        if (stop != NULL && *stop != '\0')
+            so.stop_after = (size_t)strtoul(stop, NULL, 10);
         struct timespec t0, t1;
         clock_gettime(CLOCK_MONOTONIC, &t0);
         gb_sweep_result *r = NULL;
@@ -279,16 +336,25 @@ static int run(int argc, char **argv)
         if (e != GB_OK) {
             rc = cli_fail(cmd, e, NULL);
         } else {
+            if (prior != NULL)
+                fprintf(stderr, "gearbench %s: resumed: %zu points from the checkpoint\n", cmd,
+                        gb_sweep_result_count(prior));
             double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
             char what[160];
             int threads = jobs > 0 ? (int)jobs : omp_get_num_procs();
             snprintf(what, sizeof what, "%zu of %zu points (shard %zu/%zu, %d thread%s) in %.1f s",
                      gb_sweep_result_count(r), gb_sweep_point_count(grid), shard, shards,
                      threads, threads == 1 ? "" : "s", secs);
-            rc = finish(cmd, r, output, json, what);
+            int written = 0;
+            rc = finish(cmd, r, output, json, what, &written);
+            /* the outputs are complete: the checkpoint has served */
+            if (written)
+                unlink(ckpt);
         }
         gb_sweep_result_destroy(r);
     }
+    gb_sweep_result_destroy(prior);
+    free(ckpt);
     gb_sweep_destroy(grid);
 done:
     cli_model_options_free(&mo);

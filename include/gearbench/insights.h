@@ -152,10 +152,24 @@ int gb_sweep_point_params(const gb_sweep *s, size_t k, gb_params *out);
  * a bad shard (shard == 0, shard > n_shards). */
 int gb_sweep_shard_contains(size_t k, size_t shard, size_t n_shards);
 
+typedef struct gb_sweep_result gb_sweep_result;
+
 typedef struct gb_sweep_options {
     gb_contrib_options analysis;
     int jobs;                 /* threads (OpenMP), >= 1; 0 = one per core */
     size_t shard, shards;     /* run shard `shard` of `shards` (1-based); 1 of 1 = all */
+    /* Resuming: the points of this result (a checkpoint, or a finished sweep.json) are
+     * taken as they are, not run again; its grid, analysis and shard must be this run's
+     * (GB_EDATA naming the first setting that differs). NULL: run every point. */
+    const gb_sweep_result *resume;
+    /* Called after each point that ran, one thread at a time, with the points done so
+     * far (the resumed ones included, ascending; valid during the call): write it as a
+     * checkpoint (gb_sweep_write_json). A non-zero return stops the run with the error
+     * it set (GB_EIO: a checkpoint that cannot be written). NULL: none. */
+    int (*checkpoint)(const gb_sweep_result *done, void *user);
+    void *checkpoint_user;
+    size_t stop_after;        /* > 0: stop (GB_EINVAL) once that many points ran (a test's
+                                 stand-in for a kill); 0: no limit */
 } gb_sweep_options;
 
 void gb_sweep_options_init(gb_sweep_options *opt);
@@ -166,8 +180,6 @@ typedef struct gb_sweep_point {
     char message[256];        /* its message ("" when ok) */
     gb_contributions result;  /* valid when status == GB_OK */
 } gb_sweep_point;
-
-typedef struct gb_sweep_result gb_sweep_result;
 
 /* Run the points of the shard (all of them for 1 of 1): each point simulated on its
  * own thread (gb_contributions_simulate), the analyses serialised. The outcome does
@@ -206,6 +218,8 @@ json_t *gb_sweep_result_json(const gb_sweep_result *r);
 gb_sweep_result *gb_sweep_result_from_json(const json_t *doc);
 /* DIR/sweep.json read and parsed: GB_ENOINPUT when missing, GB_EDATA when malformed. */
 gb_sweep_result *gb_sweep_result_read(const char *dir);
+/* The same for a file of that format (a checkpoint). */
+gb_sweep_result *gb_sweep_result_read_file(const char *path);
 
 /* Join the shards' results into one whole grid: the grids must be identical (same
  * base, axes, values, analysis options and shard count; GB_EDATA naming the first

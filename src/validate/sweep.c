@@ -294,6 +294,7 @@ void gb_sweep_options_init(gb_sweep_options *opt)
 {
     if (opt == NULL)
         return;
+    memset(opt, 0, sizeof *opt);
     gb_contrib_options_init(&opt->analysis);
     opt->jobs = 1;
     opt->shard = 1;
@@ -398,6 +399,31 @@ static void run_point(const gb_sweep *s, const gb_contrib_options *analysis, gb_
     }
 }
 
+static int same_grid_as(const gb_sweep_result *a, const gb_sweep_result *b, const char *who);
+
+/* After a point ran (inside the critical section): the checkpoint of the points done
+ * (a view sharing r's grid), then the injected stop. GB_OK to go on. */
+static int after_point(const gb_sweep_result *r, const unsigned char *have, gb_sweep_point *view,
+                       const gb_sweep_options *o, const size_t *ran)
+{
+    if (o->checkpoint != NULL) {
+        gb_sweep_result part = *r;
+        part.n = 0;
+        part.points = view;
+        for (size_t i = 0; i < r->n; i++)
+            if (have[i])
+                view[part.n++] = r->points[i];
+        gb_error_clear();
+        if (o->checkpoint(&part, o->checkpoint_user) != 0)
+            return gb_error_code() != GB_OK ? gb_error_code()
+                                            : gb_error_set(GB_EIO, "sweep: the checkpoint failed");
+    }
+    if (o->stop_after > 0 && *ran >= o->stop_after)
+        return gb_error_set(GB_EINVAL, "sweep stopped after %zu points (stop_after): resume it "
+                            "with --resume", *ran);
+    return GB_OK;
+}
+
 int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result **out,
                  gb_progress_fn progress, void *user)
 {
@@ -432,9 +458,42 @@ int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result
         if (gb_sweep_shard_contains(k, o.shard, o.shards))
             r->points[i++].index = k;
 
-    int cancelled = 0;
-    size_t done = 0;
-    if (progress != NULL && progress(0.0, user))
+    /* resuming: the checkpoint's points stand; the rest run */
+    unsigned char *have = calloc(n > 0 ? n : 1, 1);
+    gb_sweep_point *view = o.checkpoint != NULL ? calloc(n > 0 ? n : 1, sizeof *view) : NULL;
+    if (have == NULL || (o.checkpoint != NULL && view == NULL)) {
+        free(have);
+        gb_sweep_result_destroy(r);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    size_t done = 0, ran = 0;
+    if (o.resume != NULL) {
+        int rc = same_grid_as(r, o.resume, "the checkpoint");
+        if (rc == GB_OK && (o.resume->shard != o.shard || o.resume->shards != o.shards))
+            rc = gb_error_set(GB_EDATA, "the checkpoint is shard %zu/%zu, not %zu/%zu (--shard)",
+                              o.resume->shard, o.resume->shards, o.shard, o.shards);
+        for (size_t j = 0, i = 0; rc == GB_OK && j < o.resume->n; j++) {
+            const gb_sweep_point *q = &o.resume->points[j];
+            while (i < n && r->points[i].index < q->index)
+                i++;
+            if (i == n || r->points[i].index != q->index)
+                rc = gb_error_set(GB_EDATA, "the checkpoint holds point %zu, which is not in shard "
+                                  "%zu/%zu of this grid", q->index, o.shard, o.shards);
+            else if (!have[i]) {
+                r->points[i] = *q;
+                have[i] = 1;
+                done++;
+            }
+        }
+        if (rc != GB_OK) {
+            free(have);
+            free(view);
+            gb_sweep_result_destroy(r);
+            return rc;
+        }
+    }
+    int cancelled = 0, failed = GB_OK;
+    if (progress != NULL && progress(n > 0 ? (double)done / (double)n : 0.0, user))
         cancelled = 1;
     if (jobs > 1 && n > 1) {
 #pragma omp parallel for schedule(dynamic, 1) num_threads(jobs)
@@ -442,12 +501,20 @@ int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result
             int stop;
 #pragma omp atomic read
             stop = cancelled;
-            if (stop)
+            if (stop || have[i])
                 continue;
             run_point(r->grid, &r->analysis, &r->points[i]);
 #pragma omp critical(gb_insights_progress)
             {
+                have[i] = 1;
                 done++;
+                ran++;
+                int e = cancelled ? GB_OK : after_point(r, have, view, &o, &ran);
+                if (e != GB_OK) {
+                    failed = e;
+#pragma omp atomic write
+                    cancelled = 1;
+                }
                 if (progress != NULL && !cancelled && progress((double)done / (double)n, user)) {
 #pragma omp atomic write
                     cancelled = 1;
@@ -456,15 +523,26 @@ int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result
         }
     } else {
         for (size_t i = 0; i < n && !cancelled; i++) {
+            if (have[i])
+                continue;
             run_point(r->grid, &r->analysis, &r->points[i]);
+            have[i] = 1;
             done++;
-            if (progress != NULL && progress((double)done / (double)n, user))
+            ran++;
+            int e = after_point(r, have, view, &o, &ran);
+            if (e != GB_OK) {
+                failed = e;
+                cancelled = 1;
+            }
+            if (!cancelled && progress != NULL && progress((double)done / (double)n, user))
                 cancelled = 1;
         }
     }
+    free(have);
+    free(view);
     if (cancelled) {
         gb_sweep_result_destroy(r);
-        return gb_error_set(GB_EINVAL, "cancelled");
+        return failed != GB_OK ? failed : gb_error_set(GB_EINVAL, "cancelled");
     }
     *out = r;
     return GB_OK;
@@ -918,23 +996,15 @@ fail:
     return NULL;
 }
 
-gb_sweep_result *gb_sweep_result_read(const char *dir)
+gb_sweep_result *gb_sweep_result_read_file(const char *path)
 {
-    if (dir == NULL) {
-        gb_error_set(GB_EINVAL, "sweep: no folder");
-        return NULL;
-    }
-    size_t len = strlen(dir) + sizeof "/sweep.json";
-    char *path = malloc(len);
     if (path == NULL) {
-        gb_error_set(GB_ENOMEM, "out of memory");
+        gb_error_set(GB_EINVAL, "sweep: no file");
         return NULL;
     }
-    snprintf(path, len, "%s/sweep.json", dir);
     FILE *f = fopen(path, "rb");
     if (f == NULL) {
         gb_error_set(GB_ENOINPUT, "cannot open '%s': %s", path, strerror(errno));
-        free(path);
         return NULL;
     }
     json_error_t err;
@@ -949,6 +1019,23 @@ gb_sweep_result *gb_sweep_result_read(const char *dir)
             gb_error_prefix("'%s': ", path);
         json_decref(doc);
     }
+    return r;
+}
+
+gb_sweep_result *gb_sweep_result_read(const char *dir)
+{
+    if (dir == NULL) {
+        gb_error_set(GB_EINVAL, "sweep: no folder");
+        return NULL;
+    }
+    size_t len = strlen(dir) + sizeof "/sweep.json";
+    char *path = malloc(len);
+    if (path == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    snprintf(path, len, "%s/sweep.json", dir);
+    gb_sweep_result *r = gb_sweep_result_read_file(path);
     free(path);
     return r;
 }
@@ -956,7 +1043,17 @@ gb_sweep_result *gb_sweep_result_read(const char *dir)
 /* ---- merging ------------------------------------------------------------------------- */
 
 /* The first difference between two grids (and analyses), or GB_OK. */
+static int same_grid_as(const gb_sweep_result *a, const gb_sweep_result *b, const char *who);
+
 static int same_grid(const gb_sweep_result *a, const gb_sweep_result *b, size_t ib)
+{
+    char who[32];
+    snprintf(who, sizeof who, "part %zu", ib + 1);
+    return same_grid_as(a, b, who);
+}
+
+/* b against a; `who` names b in the messages ("part 2", "the checkpoint") */
+static int same_grid_as(const gb_sweep_result *a, const gb_sweep_result *b, const char *who)
 {
     for (size_t i = 0; i < gb_params_key_count(); i++) {
         const char *key = gb_params_key_name(i);
@@ -965,30 +1062,30 @@ static int same_grid(const gb_sweep_result *a, const gb_sweep_result *b, size_t 
             gb_params_format(&b->grid->base, key, vb, sizeof vb) != GB_OK)
             return gb_error_code();
         if (strcmp(va, vb) != 0)
-            return gb_error_set(GB_EDATA, "part %zu comes from another grid: base parameter "
-                                "%s is '%s', not '%s'", ib + 1, key, vb, va);
+            return gb_error_set(GB_EDATA, "%s comes from another grid: base parameter "
+                                "%s is '%s', not '%s'", who, key, vb, va);
     }
     if (a->grid->n_axes != b->grid->n_axes)
-        return gb_error_set(GB_EDATA, "part %zu comes from another grid: %zu varied "
-                            "parameters, not %zu", ib + 1, b->grid->n_axes, a->grid->n_axes);
+        return gb_error_set(GB_EDATA, "%s comes from another grid: %zu varied "
+                            "parameters, not %zu", who, b->grid->n_axes, a->grid->n_axes);
     for (size_t x = 0; x < a->grid->n_axes; x++) {
         const sweep_axis *p = &a->grid->axis[x], *q = &b->grid->axis[x];
         if (strcmp(p->key, q->key) != 0)
-            return gb_error_set(GB_EDATA, "part %zu comes from another grid: axis %zu varies "
-                                "'%s', not '%s'", ib + 1, x + 1, q->key, p->key);
+            return gb_error_set(GB_EDATA, "%s comes from another grid: axis %zu varies "
+                                "'%s', not '%s'", who, x + 1, q->key, p->key);
         if (p->n != q->n)
-            return gb_error_set(GB_EDATA, "part %zu comes from another grid: '%s' has %zu "
-                                "values, not %zu", ib + 1, p->key, q->n, p->n);
+            return gb_error_set(GB_EDATA, "%s comes from another grid: '%s' has %zu "
+                                "values, not %zu", who, p->key, q->n, p->n);
         for (size_t i = 0; i < p->n; i++)
             if (strcmp(p->values[i], q->values[i]) != 0)
-                return gb_error_set(GB_EDATA, "part %zu comes from another grid: value %zu of "
-                                    "'%s' is '%s', not '%s'", ib + 1, i + 1, p->key,
+                return gb_error_set(GB_EDATA, "%s comes from another grid: value %zu of "
+                                    "'%s' is '%s', not '%s'", who, i + 1, p->key,
                                     q->values[i], p->values[i]);
     }
     if (a->analysis.samples_per_rev != b->analysis.samples_per_rev ||
         a->analysis.mesh_order != b->analysis.mesh_order)
-        return gb_error_set(GB_EDATA, "part %zu was analysed differently (samples per "
-                            "revolution %zu, mesh order %zu; not %zu, %zu)", ib + 1,
+        return gb_error_set(GB_EDATA, "%s was analysed differently (samples per "
+                            "revolution %zu, mesh order %zu; not %zu, %zu)", who,
                             b->analysis.samples_per_rev, b->analysis.mesh_order,
                             a->analysis.samples_per_rev, a->analysis.mesh_order);
     return GB_OK;
