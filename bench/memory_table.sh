@@ -3,7 +3,8 @@
 # every chain command on recordings of every reader, for docs/io.md "Memory":
 #     bench/memory_table.sh GEARBENCH DATA_DIR [FILE...]
 # DATA_DIR holds the recordings bench/gen_recording.py writes (w30.wav, h30.h5, ...);
-# FILE... defaults to every recording there. Prints one markdown row per file and
+# FILE... defaults to every recording there; COMMANDS="info tsa ..." (default: info tsa
+# ias orders resample te) chooses the commands. Prints one markdown row per file and
 # command: file, command, peak MB, wall s, exit code.
 set -u
 gb=$1
@@ -30,10 +31,14 @@ echo "| recording | command | peak MB | wall s | exit |"
 echo "|---|---|---|---|---|"
 for f in "${files[@]}"; do
     p="$dir/$f"
-    run info info "$p"
-    run tsa tsa "$p" --tach tach_worm
-    run ias ias "$p" --tach tach_worm
-    run orders orders "$p" --tach tach_worm
-    run resample resample "$p" --tach tach_worm -o "$out/rs.h5"
-    run te te "$p" --worm-tach tach_worm --gear-tach tach_gear --gear-teeth 30
+    for c in ${COMMANDS:-info tsa ias orders resample te}; do
+        case $c in
+        info) run info info "$p" ;;
+        tsa) run tsa tsa "$p" --tach tach_worm ;;
+        ias) run ias ias "$p" --tach tach_worm ;;
+        orders) run orders orders "$p" --tach tach_worm ;;
+        resample) run resample resample "$p" --tach tach_worm -o "$out/rs.h5" ;;
+        te) run te te "$p" --worm-tach tach_worm --gear-tach tach_gear --gear-teeth 30 ;;
+        esac
+    done
 done
