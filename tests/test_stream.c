@@ -12,6 +12,7 @@
 #include "test_support.h"
 #include "model_fixtures.h"
 
+#include "gearbench/dsp.h"
 #include "gearbench/error.h"
 #include "gearbench/model.h"
 #include "gearbench/recording.h"
@@ -224,6 +225,96 @@ static void test_edges_source_bits(void **state)
     free(th);
 }
 
+/* ---- the chain and the tach straight from files, the tach streamed ---- */
+
+static void test_chain_file_streamed(void **state)
+{
+    (void)state;
+    const size_t n = 400000;
+    double *th = make_theta(n + 64, 0), *tach = malloc(n * sizeof *tach);
+    double *acc = malloc(n * sizeof *acc), *acc2 = malloc(n * sizeof *acc2);
+    gb_pulse_synth_options o;
+    gb_pulse_synth_options_init(&o, 25);
+    assert_int_equal(gb_pulse_synthesize(th, n + 64, FS, tach, n, FS, &o, NULL, NULL), GB_OK);
+    for (size_t i = 0; i < n; i++) {
+        acc[i] = sin(th[i]) + 0.3 * sin(7.0 * th[i] + 0.2);
+        acc2[i] = cos(3.0 * th[i]);
+    }
+    gb_recording *rec = gb_recording_create();
+    assert_int_equal(gb_recording_add(rec, "tach", "V", FS, tach, n), GB_OK);
+    assert_int_equal(gb_recording_set_ppr(rec, 0, 25), GB_OK);
+    assert_int_equal(gb_recording_add(rec, "acc", "m/s^2", FS, acc, n), GB_OK);
+    assert_int_equal(gb_recording_add(rec, "acc2", "m/s^2", FS, acc2, n), GB_OK);
+    char dir[] = "/tmp/gb_stream_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char h5[128], wav[128], side[140];
+    snprintf(h5, sizeof h5, "%s/r.h5", dir);
+    snprintf(wav, sizeof wav, "%s/r.wav", dir);
+    snprintf(side, sizeof side, "%s.channels", wav);
+    assert_int_equal(gb_recording_write(rec, h5, NULL), GB_OK);
+    assert_int_equal(gb_recording_write(rec, wav, NULL), GB_OK);
+    gb_tach_stream_min_set(0);   /* every pulse channel a window at a time */
+    gb_chain_options co;
+    gb_chain_options_init(&co);
+    co.tach = "tach";
+    co.samples_per_rev = 256;
+    gb_chain_result *whole = gb_chain_run(rec, &co);
+    assert_non_null(whole);
+    co.drop_time_grid = 1;
+    const char *files[2] = { h5, wav };
+    for (int f = 0; f < 2; f++) {
+        for (int span = 0; span < 2; span++) {
+            gb_chain_options c2 = co;
+            gb_chain_options c1 = co;
+            c1.drop_time_grid = 0;
+            if (span) {
+                c1.from_s = c2.from_s = 1.3;
+                c1.to_s = c2.to_s = 11.0;
+            }
+            gb_chain_result *ref = span ? gb_chain_run(rec, &c1) : NULL;
+            gb_chain_result *res = gb_chain_run_file(files[f], NULL, &c2);
+            const gb_chain_result *want = span ? ref : whole;
+            assert_non_null(res);
+            assert_null(res->t_query);
+            assert_int_equal(res->revolutions, want->revolutions);
+            assert_int_equal(res->n_channels, want->n_channels);
+            assert_true(res->first_edge_s == want->first_edge_s && res->last_edge_s == want->last_edge_s);
+            for (size_t i = 0; i < res->n_channels; i++)
+                assert_memory_equal(res->channels[i].tsa, want->channels[i].tsa, 256 * sizeof(double));
+            gb_chain_result_destroy(res);
+            gb_chain_result_destroy(ref);
+        }
+        /* the tach alone (ias, te) */
+        gb_tach_options to;
+        gb_tach_options_init(&to, 25);
+        gb_tach *t1 = gb_tach_from_pulses(tach + 1000, n - 3000, FS, &to);
+        gb_recording_file *rf = gb_recording_file_open(files[f], NULL);
+        assert_non_null(rf);
+        gb_tach *t2 = gb_tach_from_file_pulses(rf, 0, 1000, n - 3000, &to);
+        assert_non_null(t1);
+        assert_non_null(t2);
+        assert_int_equal(gb_tach_edge_count(t1), gb_tach_edge_count(t2));
+        assert_memory_equal(gb_tach_edge_times(t1), gb_tach_edge_times(t2),
+                            gb_tach_edge_count(t1) * sizeof(double));
+        assert_null(gb_tach_from_file_pulses(rf, 0, 1000, n, &to));
+        assert_int_equal(gb_error_code(), GB_EINVAL);
+        gb_tach_destroy(t1);
+        gb_tach_destroy(t2);
+        gb_recording_file_close(rf);
+    }
+    gb_tach_stream_min_set(GB_TACH_STREAM_MIN);
+    gb_chain_result_destroy(whole);
+    gb_recording_destroy(rec);
+    unlink(h5);
+    unlink(wav);
+    unlink(side);
+    rmdir(dir);
+    free(th);
+    free(tach);
+    free(acc);
+    free(acc2);
+}
+
 /* ---- the appending writer against the whole writer ---- */
 
 static void test_writer_matches_whole(void **state)
@@ -391,6 +482,7 @@ int main(void)
         cmocka_unit_test(test_pulse_stream_from_rest),
         cmocka_unit_test(test_pulse_stream_errors),
         cmocka_unit_test(test_edges_source_bits),
+        cmocka_unit_test(test_chain_file_streamed),
         cmocka_unit_test(test_writer_matches_whole),
         cmocka_unit_test(test_simulate_blocks),
     };

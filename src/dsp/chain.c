@@ -304,7 +304,7 @@ static gb_tach *tach_streamed(gb_recording_stream *in, int tach_index, const gb_
 static gb_tach *build_tach(gb_recording_stream *in, int tach_index, const gb_channel *tch,
                            const gb_chain_options *opt, const gb_tach_options *topt)
 {
-    if (opt->tach_source == GB_TACH_PULSES && tch->data == NULL) {
+    if (opt->tach_source == GB_TACH_PULSES && tch->data == NULL && tch->length > gb_tach_stream_min()) {
         int whole = 0;
         gb_tach *tach = tach_streamed(in, tach_index, tch, opt, topt, &whole);
         if (tach != NULL || !whole) {

@@ -163,6 +163,10 @@ gb_tach *gb_tach_from_pulses(const double *x, size_t n, double fs, const gb_tach
     return tach_build(times, count, opt);
 }
 
+static size_t stream_min = GB_TACH_STREAM_MIN;
+size_t gb_tach_stream_min(void) { return stream_min; }
+void gb_tach_stream_min_set(size_t samples) { stream_min = samples; }
+
 gb_tach *gb_tach_from_file_pulses(struct gb_recording_file *f, size_t channel, size_t first,
                                   size_t count, const gb_tach_options *opt)
 {
@@ -182,17 +186,26 @@ gb_tach *gb_tach_from_file_pulses(struct gb_recording_file *f, size_t channel, s
     double *times = NULL;
     size_t n = 0;
     int whole = 0;
-    if (ch.length == 0 || count == 0) {
-        whole = 1;   /* the whole detector's own message */
+    if (ch.length == 0 || count == 0 || (ch.data == NULL && count <= gb_tach_stream_min())) {
+        whole = 1;   /* the whole detector's own message; a short channel in one pass */
     } else if (gb_edges_detect_source(&src, first, count, ch.sample_rate, &opt->edges, &times, &n,
                                       &whole) != GB_OK) {
         return NULL;
     }
     if (whole) {
-        const double *x = gb_recording_stream_load(s, channel);
-        if (x == NULL && ch.length > 0)
+        /* the samples of the range, in one pass (the channel itself when in memory) */
+        if (ch.data != NULL || count == 0)
+            return gb_tach_from_pulses(ch.data != NULL ? ch.data + first : NULL, count, ch.sample_rate, opt);
+        double *x = gb_big_alloc(count * sizeof *x);
+        if (x == NULL) {
+            gb_error_set(GB_ENOMEM, "out of memory for %zu samples", count);
             return NULL;
-        return gb_tach_from_pulses(x != NULL ? x + first : NULL, count, ch.sample_rate, opt);
+        }
+        gb_tach *t = NULL;
+        if (gb_recording_file_read(f, channel, first, x, count) == GB_OK)
+            t = gb_tach_from_pulses(x, count, ch.sample_rate, opt);
+        free(x);
+        return t;
     }
     return tach_build(times, n, opt);
 }

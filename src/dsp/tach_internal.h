@@ -18,6 +18,14 @@
  * a window and the edge list. *whole = 1 (GB_OK, no edges) when the channel needs the
  * detector's whole-channel path (levels that are not two distinct ones or that drift
  * through the threshold: AC coupling): the caller then reads it whole. */
+/* Pulse channels up to this many samples (64 MB as doubles: 5.5 minutes at 25.6 kHz) are
+ * read whole, one pass over the file; longer ones a window at a time, four passes (the
+ * extremes, two histograms, the crossings): memory bounded either way. */
+enum { GB_TACH_STREAM_MIN = 1 << 23 };
+/* The threshold in force (GB_TACH_STREAM_MIN; the tests set 0 to stream every channel). */
+size_t gb_tach_stream_min(void);
+void gb_tach_stream_min_set(size_t samples);
+
 int gb_edges_detect_source(const gb_sample_source *src, size_t i0, size_t n, double fs,
                            const gb_edge_options *opt, double **times, size_t *count, int *whole);
 
