@@ -642,7 +642,7 @@ int main(int argc, char **argv)
         gb_recording_destroy(rec2);
         if (rc != 0)
             return rc == 2 ? 70 : 65;
-        /* a WAV is interleaved: gb_chain_run_file reads it whole, as gb_recording_read */
+        /* a WAV is interleaved: gb_chain_run_file reads it in ranges through a cache of whole frames */
         printf("C chain on the WAV file:          gb_chain_run_file %.4f s (same bits; read in ranges); from\n"
                "  memory: read %.4f s, gb_chain_run %.4f s, total %.4f s (wall)\n", t_file_wav, cw.t_read,
                cw.t_chain, cw.t_read + cw.t_chain);
