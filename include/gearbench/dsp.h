@@ -234,15 +234,16 @@ typedef struct gb_chain_result {
  * run at once. */
 gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *opt);
 /* The same chain straight from a recording file, reading only what it needs: the same
- * result, to the bit, as gb_recording_read + gb_chain_run, and the same errors. An HDF5
- * recording's channels are never held whole in memory except the tach's: the others
- * are read forward a chunk at a time (each chunk inflated once and kept per channel,
- * a window of about 10 000 samples) as the resampler reaches them, and channels the
- * chain does not use are not read at all. What stays in memory is the tach as doubles
- * and the angle grid (the result's t_query): 39 MB for 60 s of 8 channels at 25.6 kHz
- * instead of 121 MB, about 1.5 GB for an hour instead of 6.4 GB (measured to 10
- * minutes). Other formats are read whole (with only the named channels, when
- * opt->channels names them). `ropt` (may be NULL): the
+ * result, to the bit, as gb_recording_read + gb_chain_run, and the same errors. No
+ * channel is held whole: the others are read forward a chunk (HDF5) or a cache of
+ * frames (uncompressed audio) at a time as the resampler reaches them, and channels the
+ * chain does not use are not read at all; a pulse tach longer than 8 Mi samples is read
+ * a window at a time for its edges (shorter ones whole, one pass), so that what grows
+ * with the recording is the edge list and its spline (about 72 bytes per pulse) and,
+ * unless opt->drop_time_grid, the angle grid (8 R S bytes). Measured: 82 MB for 30
+ * minutes of 8 channels at 25.6 kHz, 279 MB for 2 hours (docs/io.md "Memory"). CSV and
+ * compressed audio are read whole (only the channels the chain uses when opt->channels
+ * names them). `ropt` (may be NULL): the
  * format and audio channel names; its channel selection must be NULL (GB_EINVAL): the
  * channels follow from `opt`. Errors: gb_recording_read's and gb_chain_run's. */
 gb_chain_result *gb_chain_run_file(const char *path, const gb_read_options *ropt,
