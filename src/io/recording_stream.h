@@ -1,5 +1,6 @@
 /* src/io/recording_stream.h — a recording file opened for reading channel by channel
- * (not public). The measurement chain reads its tach whole and every other channel
+ * (not public). The measurement chain reads its tach (whole up to 8 Mi samples, else a
+ * window at a time for its edges) and every other channel
  * forward through a sample source, so that an HDF5 recording's channels are never built
  * whole in memory: a piece (one chunk) at a time is inflated into a small window the
  * resampler reads from. Formats whose driver reads the whole file at open (CSV, compressed
