@@ -243,6 +243,14 @@ typedef struct gb_tach gb_tach;
 
 /* From a sampled pulse train: gb_edges_detect, then as gb_tach_from_edges. */
 gb_tach *gb_tach_from_pulses(const double *x, size_t n, double fs, const gb_tach_options *opt);
+/* The same over samples [first, first + count) of channel `channel` of an opened
+ * recording file (edge times from sample `first`), read a window at a time: the same
+ * tach to the bit, holding the edge list (8 bytes per pulse) instead of the channel;
+ * AC-coupled pulses (levels that are not two or that drift) are read whole, as the
+ * detector needs. GB_EINVAL for a range past the channel. */
+struct gb_recording_file;
+gb_tach *gb_tach_from_file_pulses(struct gb_recording_file *f, size_t channel, size_t first,
+                                  size_t count, const gb_tach_options *opt);
 /* From a list of edge times (s, strictly ascending, copied; GB_EDATA otherwise): the
  * pulse check with opt->policy (gb_pulses_check; its report, repairs included, is the
  * tach's: gb_tach_report), the tape geometry, the edge angles and the spline.
@@ -344,6 +352,26 @@ void gb_pulse_synth_options_init(gb_pulse_synth_options *opt, int ppr);
 int gb_pulse_synthesize(const double *theta, size_t n_theta, double theta_rate,
                         double *out, size_t n, double fs, const gb_pulse_synth_options *opt,
                         double **edge_times, size_t *n_edges);
+
+/* gb_pulse_synthesize with theta given a block at a time, for a recording written as it
+ * is integrated: the same out[n] to the bit, holding a few hundred samples and the
+ * edges within the filter's reach instead of the records. theta is sampled at fs, its
+ * n_theta samples (n_theta >= n, >= 3) known in number from the start; it must not
+ * decrease (the direction of rotation is positive: a stream cannot negate a record it
+ * has not seen whole; GB_EDATA naming the sample, as gb_pulse_synthesize's). A shaft at
+ * rest at sample 0 (no slope to extend the record back with) makes the stream hold
+ * theta until its end, as the whole synthesis needs its mean speed. Not thread-safe per
+ * stream. */
+typedef struct gb_pulse_stream gb_pulse_stream;
+/* NULL after GB_EINVAL (bad options, n_theta < n or < 3) or GB_ENOMEM. */
+gb_pulse_stream *gb_pulse_stream_create(size_t n_theta, double fs, size_t n,
+                                        const gb_pulse_synth_options *opt);
+/* The next m theta samples (all n_theta in total); GB_EDATA, GB_EINVAL past n_theta. */
+int gb_pulse_stream_push(gb_pulse_stream *s, const double *theta, size_t m);
+/* Copies up to max output samples that are final (the next ones in order) into out and
+ * returns their number: every sample once the n_theta-th theta sample is pushed. */
+size_t gb_pulse_stream_read(gb_pulse_stream *s, double *out, size_t max);
+void gb_pulse_stream_destroy(gb_pulse_stream *s);   /* NULL: no-op */
 
 #ifdef __cplusplus
 }

@@ -9,7 +9,25 @@
 #include "gearbench/tach.h"
 #include "dsp_internal.h"
 
+#include "../common/sample_source.h"
+
 #include <stddef.h>
+
+/* gb_edges_detect on samples [i0, i0 + n) of src (edge times from sample i0), read a
+ * window at a time: the same edges to the bit and the same errors, holding no more than
+ * a window and the edge list. *whole = 1 (GB_OK, no edges) when the channel needs the
+ * detector's whole-channel path (levels that are not two distinct ones or that drift
+ * through the threshold: AC coupling): the caller then reads it whole. */
+/* Pulse channels up to this many samples (64 MB as doubles: 5.5 minutes at 25.6 kHz) are
+ * read whole, one pass over the file; longer ones a window at a time, four passes (the
+ * extremes, two histograms, the crossings): memory bounded either way. */
+enum { GB_TACH_STREAM_MIN = 1 << 23 };
+/* The threshold in force (GB_TACH_STREAM_MIN; the tests set 0 to stream every channel). */
+size_t gb_tach_stream_min(void);
+void gb_tach_stream_min_set(size_t samples);
+
+int gb_edges_detect_source(const gb_sample_source *src, size_t i0, size_t n, double fs,
+                           const gb_edge_options *opt, double **times, size_t *count, int *whole);
 
 
 /* A uniformly sampled, non-decreasing angle y[n] (n >= 2) at `rate` Hz from t = 0,
@@ -17,8 +35,11 @@
  * central differences (second order near the ends), extended linearly beyond both
  * ends with the end slopes. */
 typedef struct gb_theta_curve {
-    const double *y;
+    const double *y;         /* y[i - off] is sample i (off = 0 but for the streamed synthesis,
+                                whose window holds the samples every call reads) */
+    size_t off;
     size_t n;
+    double y_first, y_last;  /* samples 0 and n - 1 (the streamed synthesis: +inf until known) */
     double rate;
     double slope0, slope1;   /* rad/s at the ends, for the linear extensions */
 } gb_theta_curve;

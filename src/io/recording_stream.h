@@ -1,8 +1,10 @@
 /* src/io/recording_stream.h — a recording file opened for reading channel by channel
- * (not public). The measurement chain reads its tach whole and every other channel
+ * (not public). The measurement chain reads its tach (whole up to 8 Mi samples, else a
+ * window at a time for its edges) and every other channel
  * forward through a sample source, so that an HDF5 recording's channels are never built
  * whole in memory: a piece (one chunk) at a time is inflated into a small window the
- * resampler reads from. Formats whose driver reads the whole file at open (CSV, audio) are served from memory.
+ * resampler reads from. Formats whose driver reads the whole file at open (CSV, compressed
+ * audio) are served from memory.
  * What it reads is what gb_recording_read would give, to the bit; its errors are
  * gb_recording_read's. One thread at a time per stream. */
 #ifndef GB_IO_RECORDING_STREAM_H
@@ -44,5 +46,10 @@ const double *gb_recording_stream_load(gb_recording_stream *s, size_t i);
  * stream, valid until close; one source per channel). GB_EINVAL out of range,
  * GB_ENOMEM. */
 int gb_recording_stream_source(gb_recording_stream *s, size_t i, gb_sample_source *src);
+
+/* The stream behind a public gb_recording_file (recording.h), for the library's
+ * streamed readers (gb_tach_from_file_pulses). */
+struct gb_recording_file;
+gb_recording_stream *gb_recording_file_stream(struct gb_recording_file *f);
 
 #endif
