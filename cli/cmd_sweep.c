@@ -49,7 +49,7 @@ static const char usage_text[] =
     "  --shard I/N            run shard I of N (default 1/1: every point)\n"
     "  --samples-per-rev S    angle-domain samples per worm revolution (even, 1024)\n"
     "  --resume               continue a sweep into DIR that was stopped: the points in its\n"
-    "                         checkpoint DIR/sweep.checkpoint.json (written atomically after\n"
+    "                         checkpoint .DIR.checkpoint.json beside DIR (written atomically after\n"
     "                         every point, removed when the sweep is done) or a finished\n"
     "                         DIR/sweep.json are kept, the others run; the result is the one\n"
     "                         an uninterrupted run gives, bit for bit. The settings must be the\n"
@@ -109,16 +109,23 @@ static int begin_dir(const char *cmd, const char *dir, gb_output_dir **od)
     return 0;
 }
 
-/* DIR/sweep.checkpoint.json (malloc'd) or NULL. It lives in DIR itself, not in the
- * run's temporary folder (which the next run removes as a leftover): the commit carries
- * it into the new set like any file the run does not write, and it is removed once the
+/* The checkpoint, PARENT/.BASE.checkpoint.json beside DIR (malloc'd) or NULL. Beside it,
+ * not in it: DIR holds the old set or the new one, whole (the output-folder protocol), so
+ * a killed sweep must not have added a file to the old set; and not in the run's
+ * temporary folder, which the next run removes as a leftover. It is removed once the
  * complete outputs are in place. */
 static char *checkpoint_path(const char *dir)
 {
-    size_t len = strlen(dir) + sizeof "/sweep.checkpoint.json";
+    size_t n = strlen(dir);
+    while (n > 1 && dir[n - 1] == '/')
+        n--;
+    size_t base = n;
+    while (base > 0 && dir[base - 1] != '/')
+        base--;
+    size_t len = n + sizeof "/..checkpoint.json" + 2;
     char *p = malloc(len);
     if (p != NULL)
-        snprintf(p, len, "%s/sweep.checkpoint.json", dir);
+        snprintf(p, len, "%.*s.%.*s.checkpoint.json", (int)base, dir, (int)(n - base), dir + base);
     return p;
 }
 
@@ -313,9 +320,6 @@ static int run(int argc, char **argv)
     gb_sweep_result *prior = NULL;
     if (rc == 0 && (ckpt = checkpoint_path(output)) == NULL)
         rc = cli_fail(cmd, GB_ENOMEM, "out of memory");
-    /* the checkpoint needs DIR (the lock is held: no other writer creates it meanwhile) */
-    if (rc == 0 && gb_mkdir_p(output) != GB_OK)
-        rc = cli_fail(cmd, gb_error_code(), NULL);
     if (rc == 0 && resume && (prior = resume_from(cmd, output, ckpt, &rc)) == NULL && rc == 0)
         fprintf(stderr, "gearbench %s: --resume: no checkpoint or sweep.json in '%s': every point "
                         "runs\n", cmd, output);

@@ -56,6 +56,15 @@ static herr_t note_checksum(hid_t estack, void *data)
 void gb_io_hdf5_lock(void)
 {
     pthread_mutex_lock(&hdf5_mutex);
+    /* Before HDF5's first call: no library shutdown at exit. HDF5 1.10 loops and then
+     * crashes in that shutdown when a file failed to close (a write refused by a full
+     * disk, left as a dangling id), which turned a clean exit 74 into a signal; every
+     * file we open is closed explicitly, so the shutdown has nothing to do for us. */
+    static int atexit_off;
+    if (!atexit_off) {
+        H5dont_atexit();
+        atexit_off = 1;
+    }
     /* Per thread on thread-safe builds, global otherwise: set it every time. The
      * library never prints, and HDF5 would print its whole error stack. */
     H5Eset_auto2(H5E_DEFAULT, note_checksum, NULL);
@@ -130,6 +139,7 @@ static int printable_utf8(const char *s)
 typedef struct h5_msg {
     char text[256];
     int fletcher;      /* some message on the stack is the Fletcher-32 filter's */
+    int write_failed;  /* some entry is a refused write (H5E_WRITEERROR): an I/O error */
 } h5_msg;
 
 static herr_t walk_cb(unsigned n, const H5E_error2_t *err, void *data)
@@ -139,6 +149,8 @@ static herr_t walk_cb(unsigned n, const H5E_error2_t *err, void *data)
         snprintf(m->text, sizeof m->text, "%s", err->desc);
     if (err->desc != NULL && strstr(err->desc, "Fletcher32") != NULL)
         m->fletcher = 1;
+    if (err->min_num == H5E_WRITEERROR)
+        m->write_failed = 1;
     return 0;
 }
 
@@ -147,6 +159,7 @@ static const char *h5_last_error(h5_msg *m)
 {
     m->text[0] = '\0';
     m->fletcher = 0;
+    m->write_failed = 0;
     H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, walk_cb, m);
     return m->text;
 }
@@ -1299,12 +1312,13 @@ static int write_hdf5(const gb_recording *rec, const char *path, int float32, in
     if (rc == GB_OK && fcpl < 0)
         rc = gb_error_set(GB_ENOMEM, "cannot set up the HDF5 writer for '%s'", path);
     hid_t file = rc == GB_OK ? H5Fcreate(gb_atomic_temp_path(af), H5F_ACC_TRUNC, fcpl, fapl) : -1;
-    if (fcpl >= 0)
-        H5Pclose(fcpl);
     if (rc == GB_OK && file < 0) {
         h5_msg m;
         rc = gb_error_set(GB_ECANTCREAT, "cannot create '%s': %s", path, h5_last_error(&m));
     }
+    /* closed after the error stack was read: every HDF5 call clears it */
+    if (fcpl >= 0)
+        H5Pclose(fcpl);
     if (fapl >= 0)
         H5Pclose(fapl);
     hid_t group = rc == GB_OK ? create_layout(file, path) : -1;
@@ -1439,12 +1453,17 @@ gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write
     if (fapl < 0 || fcpl < 0)
         rc = gb_error_set(GB_ENOMEM, "cannot set up the HDF5 writer for '%s'", path);
     w->file = rc == GB_OK ? H5Fcreate(gb_atomic_temp_path(w->af), H5F_ACC_TRUNC, fcpl, fapl) : -1;
+    if (rc == GB_OK && w->file < 0) {
+        /* HDF5 opening the temporary file (cannot create) or its first write into it
+         * (an I/O error: a full disk) */
+        h5_msg m;
+        const char *why = h5_last_error(&m);
+        rc = m.write_failed ? gb_error_set(GB_EIO, "cannot write '%s': %s", path, why)
+                            : gb_error_set(GB_ECANTCREAT, "cannot create '%s': %s", path, why);
+    }
+    /* closed after the error stack was read: every HDF5 call clears it */
     if (fcpl >= 0)
         H5Pclose(fcpl);
-    if (rc == GB_OK && w->file < 0) {
-        h5_msg m;
-        rc = gb_error_set(GB_ECANTCREAT, "cannot create '%s': %s", path, h5_last_error(&m));
-    }
     if (fapl >= 0)
         H5Pclose(fapl);
     if (rc == GB_OK && (w->group = create_layout(w->file, path)) < 0)
@@ -1568,13 +1587,22 @@ int gb_recording_writer_finish(gb_recording_writer *w, const gb_recording *meta)
     }
     if (rc == GB_OK) {
         gb_io_hdf5_lock();
+        /* closing a dataset writes what its chunk cache holds: a refused write (a full
+         * disk) is reported there, and only there */
+        int closed = 1;
         for (size_t i = 0; i < w->n; i++) {
-            H5Dclose(w->ch[i].dset);
+            if (H5Dclose(w->ch[i].dset) < 0)
+                closed = 0;
             w->ch[i].dset = -1;
         }
-        H5Gclose(w->group);
+        if (H5Gclose(w->group) < 0)
+            closed = 0;
         w->group = -1;
-        if (H5Fflush(w->file, H5F_SCOPE_LOCAL) < 0) {
+        if (!closed) {
+            h5_msg m;
+            rc = gb_error_set(GB_EIO, "cannot write '%s': %s", w->path, h5_last_error(&m));
+        }
+        if (H5Fflush(w->file, H5F_SCOPE_LOCAL) < 0 && rc == GB_OK) {
             h5_msg m;
             rc = gb_error_set(GB_EIO, "cannot write '%s': %s", w->path, h5_last_error(&m));
         }

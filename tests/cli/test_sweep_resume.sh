@@ -2,7 +2,7 @@
 # `gearbench sweep --resume`: a sweep stopped after some points (the injected limit
 # GEARBENCH_SWEEP_STOP_AFTER, and a real kill -9) and resumed gives the uninterrupted
 # sweep's sweep.json / sweep.csv / sweep.html byte for byte, serial and parallel; the
-# checkpoint DIR/sweep.checkpoint.json holds the points done and goes when the sweep
+# checkpoint .DIR.checkpoint.json beside DIR holds the points done and goes when the sweep
 # is done; a resume with other settings is refused (exit 65 naming the setting).
 source "$(dirname "$0")/lib.sh"
 export GB_NO_PROGRESS=1
@@ -15,14 +15,14 @@ same_dirs() {
 GRID=(--duration 0.2 --vary friction.mu=0,0.05 --vary operation.gear_torque_Nm=4,8)
 
 expect 0 "uninterrupted sweep" -- "$G" sweep "${GRID[@]}" --jobs 1 -o full
-[ -e full/sweep.checkpoint.json ] && fail "a finished sweep left its checkpoint"
+[ -e .full.checkpoint.json ] && fail "a finished sweep left its checkpoint"
 
 GEARBENCH_SWEEP_STOP_AFTER=2 expect 64 "stopped after 2 points" -- "$G" sweep "${GRID[@]}" --jobs 1 -o part
 stderr_has "stopped after 2 points"
 [ -e part/sweep.json ] && fail "a stopped sweep wrote sweep.json"
 "$PY" - <<'PY' && pass "the checkpoint holds the 2 points done" || fail "checkpoint content"
 import json
-d = json.load(open('part/sweep.checkpoint.json'))
+d = json.load(open('.part.checkpoint.json'))
 assert d['format'] == 'gearbench-sweep' and [p['index'] for p in d['points']] == [0, 1], d['points']
 full = json.load(open('full/sweep.json'))
 assert d['points'] == full['points'][:2]
@@ -37,12 +37,12 @@ expect 65 "resume with another analysis" -- "$G" sweep "${GRID[@]}" --samples-pe
 stderr_has "analysed differently"
 expect 65 "resume as another shard" -- "$G" sweep "${GRID[@]}" --shard 1/2 --resume -o part
 stderr_has "shard 1/1, not 1/2"
-[ -e part/sweep.checkpoint.json ] || fail "a refused resume removed the checkpoint"
+[ -e .part.checkpoint.json ] || fail "a refused resume removed the checkpoint"
 
 expect 0 "resume" -- "$G" sweep "${GRID[@]}" --jobs 1 --resume -o part
 stderr_has "resumed: 2 points from the checkpoint"
 same_dirs full part "stopped + resumed = uninterrupted"
-[ -e part/sweep.checkpoint.json ] && fail "the resumed sweep left its checkpoint"
+[ -e .part.checkpoint.json ] && fail "the resumed sweep left its checkpoint"
 
 GEARBENCH_SWEEP_STOP_AFTER=1 expect 64 "parallel, stopped" -- "$G" sweep "${GRID[@]}" --jobs 2 -o par
 expect 0 "parallel resume" -- "$G" sweep "${GRID[@]}" --jobs 2 --resume -o par
@@ -61,13 +61,13 @@ ls -aR | grep -q '\.tmp\.' && fail "a temporary file was left behind"
 "$G" sweep "${GRID[@]}" --jobs 1 -o killed >/dev/null 2>&1 &
 pid=$!
 for _ in $(seq 1 600); do
-    [ -e killed/sweep.checkpoint.json ] || [ -e killed/sweep.json ] && break
+    [ -e .killed.checkpoint.json ] || [ -e killed/sweep.json ] && break
     sleep 0.05
 done
 kill -9 "$pid" 2>/dev/null
 wait "$pid" 2>/dev/null
-if [ -e killed/sweep.checkpoint.json ]; then
-    "$PY" -c "import json; json.load(open('killed/sweep.checkpoint.json'))" ||
+if [ -e .killed.checkpoint.json ]; then
+    "$PY" -c "import json; json.load(open('.killed.checkpoint.json'))" ||
         fail "the checkpoint left by kill -9 is not whole"
 fi
 expect 0 "resume after kill -9" -- "$G" sweep "${GRID[@]}" --jobs 1 --resume -o killed
