@@ -1109,6 +1109,21 @@ static int inflate_whole(mat_reader *r, mchan *c)
     return rc;
 }
 
+/* The info of the index-th variable of the file (0-based, in libmatio's order, that of
+ * r->top), read again from the start; NULL when the file ends before it. */
+static matvar_t *read_info_at(mat_t *mat, size_t index)
+{
+    if (Mat_Rewind(mat) != 0)
+        return NULL;
+    matvar_t *v = NULL;
+    for (size_t k = 0; k <= index; k++) {
+        Mat_VarFree(v);
+        if ((v = Mat_VarReadNextInfo(mat)) == NULL)
+            return NULL;
+    }
+    return v;
+}
+
 /* Fill the cache of every channel of c's variable that has none; r locked. */
 static int fill_caches(mat_reader *r, mchan *c)
 {
@@ -1118,8 +1133,14 @@ static int fill_caches(mat_reader *r, mchan *c)
     matvar_t *top = r->top[c->top];
     if (r->consumed[c->top]) {
         /* read before and its data dropped: libmatio inflates a variable once per
-         * info, so the info is read again */
-        matvar_t *again = Mat_VarReadInfo(r->mat, top->name);
+         * info, so the info is read again, by its place in the file, not by its name
+         * (Mat_VarReadInfo finds the first variable of that name: a file that saves a
+         * name twice would give the other copy's samples) */
+        matvar_t *again = read_info_at(r->mat, c->top);
+        if (again != NULL && strcmp(again->name != NULL ? again->name : "", top->name != NULL ? top->name : "") != 0) {
+            Mat_VarFree(again);
+            again = NULL;
+        }
         if (again == NULL)
             return gb_error_set(GB_EDATA, "'%s': cannot read channel '%s' again: %s", r->path, c->info.name,
                                 log_text());
@@ -1902,7 +1923,19 @@ static int find_channels(mat_reader *r, const gb_read_options *opt, found *f)
             }
             gb_error_clear();
         }
-        const int streamable = r->version != 5 || !r->el[i].compressed;
+        /* Ranges are read straight from the file only in v7.3 (HDF5 hyperslabs, or our
+         * own chunk decoding). libmatio's v4/v5 range reads (Mat_VarReadData and
+         * Mat_VarReadDataLinear, 1.5.23) ignore the start of a range in some files: every
+         * 65536-sample window of a real 1 x N single-precision v5 variable came back
+         * from its first sample. A v4/v5 variable is therefore read whole, once, as a
+         * compressed one always was. */
+        /* Ranges are read straight from the file only in v7.3 (HDF5 hyperslabs, or our
+         * own chunk decoding). libmatio's v5 range read (Mat_VarReadData, 1.5.23) ignores
+         * the start of a range in some files: every 65536-sample window of a real 1 x N
+         * single-precision v5 variable (penway/Gear0, docs/real-recordings.md) came back
+         * from its first sample. A v4/v5 variable is therefore read whole, once, as a
+         * compressed one always was. */
+        const int streamable = r->version == 73;
         if (is_vector(v)) {
             mchan *c = add_chan(f, name, v, i);
             if (c == NULL) { rc = GB_ENOMEM; break; }

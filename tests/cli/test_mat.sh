@@ -97,6 +97,32 @@ sio.savemat('tshort.mat', {'t': np.arange(100) / 1000.0, 'x': np.ones(1000)})
 PYEOF
 expect 0 "a repeated variable: the last one" -- "$G" info dup.mat --json
 check "the last x (0..499), not the first (zeros)" 'c = d["channels"][0]; assert c["name"] == "x" and c["max"] == 499 and c["length"] == 500, c'
+# the same with a long 1 x N single-precision row (several of the readers' 65536-sample
+# windows), as penway/Gear0's real file holds: every window must come from the last
+# copy and from its own place (libmatio's v5 range read started each one at sample 0,
+# and re-reading a variable by name found the first copy)
+"$PY" - <<'PYEOF' || fail "writing the long repeated-variable files"
+import numpy as np, scipy.io as sio
+n = 200003
+y = (np.sin(np.arange(n) * 0.001) * 3 + np.arange(n) * 1e-5).astype(np.float32).reshape(1, n)
+for z in (False, True):
+    tag = 'z' if z else 'u'
+    sio.savemat('lz_a.mat', {'Data1': np.zeros((1, n), np.float32), 'fs': 25600.0}, do_compression=z)
+    sio.savemat('lz_b.mat', {'Data1': y}, do_compression=z)
+    a = open('lz_a.mat', 'rb').read(); b = open('lz_b.mat', 'rb').read()
+    open('long_%s.mat' % tag, 'wb').write(a + b[128:])
+np.save('long.npy', y.ravel().astype(np.float64))
+PYEOF
+for tag in u z; do
+    expect 0 "a long repeated row vector ($tag): info" -- "$G" info long_$tag.mat --json
+    check "every window from the last copy, in place ($tag)" 'import numpy as np, math
+y = np.load("long.npy"); c = d["channels"][0]
+assert c["length"] == len(y) and c["min"] == y.min() and c["max"] == y.max(), c
+assert abs(c["rms"] - math.sqrt(math.fsum(y * y) / len(y))) <= 1e-12 * c["rms"], (c["rms"],)'
+    expect 0 "... and converted through the streamed writer ($tag)" -- "$G" info long_$tag.mat -o long_$tag.h5
+    "$PY" -c "import h5py, numpy as np; x = h5py.File('long_$tag.h5')['channels/Data1'][()]; assert np.array_equal(x, np.load('long.npy'))" &&
+        pass "the HDF5 copy is the last copy, sample for sample ($tag)" || fail "the HDF5 copy differs ($tag)"
+done
 expect 65 "a time vector of another length is not the channel's time base" -- "$G" info tshort.mat
 stderr_has "has 1000 samples but the time vector 't' 100"
 expect 0 "... and --rate gives it" -- "$G" info tshort.mat --rate 1000 --json
