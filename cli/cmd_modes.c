@@ -1,5 +1,5 @@
 /* `gearbench modes`: natural frequencies, Rayleigh damping ratios and dominant DOFs of the
- * LP model linearised at its mean operating point (SPEC sections 4 and 7), and the largest
+ * LP model linearised at its mean operating point (docs/model.md), and the largest
  * stable step of the paper's RK4 integrator for the same linearisation. */
 #include "cli.h"
 #include "model_options.h"

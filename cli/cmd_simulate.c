@@ -1,4 +1,4 @@
-/* `gearbench simulate`: the numerical bench (SPEC sections 4 and 7) — run the 8-DOF worm
+/* `gearbench simulate`: the numerical bench (docs/model.md) — run the 8-DOF worm
  * gear LP model at an operating point and write a recording (HDF5 or CSV) with the
  * channels the measurement chain processes, like a bench recording. */
 #include "cli.h"

@@ -1,5 +1,5 @@
-/* `gearbench te`: the transmission error from the worm and gear tachs (paper Eq. 22, SPEC
- * 3.8), on the worm's angle grid, its TSA over worm revolutions, order spectrum and
+/* `gearbench te`: the transmission error from the worm and gear tachs (paper Eq. 22,
+ * docs/tach.md), on the worm's angle grid, its TSA over worm revolutions, order spectrum and
  * mesh-order index, with the tape geometry handled as docs/tach.md requires. */
 #include "cli.h"
 #include "tach_cli.h"

@@ -1,4 +1,4 @@
-/* `gearbench validate CAMPAIGN -o DIR` (SPEC sections 6 and 7): parse the options, run
+/* `gearbench validate CAMPAIGN -o DIR` (docs/validate.md): parse the options, run
  * the campaign through the library (gb_validate_to_dir), print a summary table (or the
  * JSON summary). The science is in src/validate. */
 #include "cli.h"

@@ -1,5 +1,5 @@
-/* libFuzzer harness for the INI readers: the parameter file (gb_params_load, SPEC
- * section 5), the campaign file (gb_campaign_load, docs/validate.md) and a --set
+/* libFuzzer harness for the INI readers: the parameter file (gb_params_load,
+ * docs/model.md), the campaign file (gb_campaign_load, docs/validate.md) and a --set
  * assignment (gb_params_set) taken from the input's first line. Any result is fine
  * except a crash, a leak or a hang. The input file lives in a temporary folder, so a
  * campaign's relative `params =` or recordings resolve to files that mostly do not

@@ -1,5 +1,4 @@
-/* Normalisation, check 1 (shape) and check 2 (trend) against known answers (SPEC
- * 3.9-3.11): a TSA against a circularly shifted, scaled and offset copy of itself
+/* Normalisation, check 1 (shape) and check 2 (trend) against known answers (docs/validate.md): a TSA against a circularly shifted, scaled and offset copy of itself
  * aligns exactly; added noise lowers the correlation as the signal-to-noise ratio
  * says; trend series computed by hand. */
 #include <setjmp.h>

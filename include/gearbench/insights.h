@@ -77,8 +77,8 @@ typedef struct gb_contrib_options {
 
 void gb_contrib_options_init(gb_contrib_options *opt);
 
-/* Simulate p (gb_simulate_observe) and return the numerical bench recording of SPEC
- * section 4 with, in addition, one channel per contribution (18: kind x body x
+/* Simulate p (gb_simulate_observe) and return the numerical bench recording
+ * (docs/model.md) with, in addition, one channel per contribution (18: kind x body x
  * direction, named by gb_contrib_channel_name, N) and power_in, power_out (W), all at
  * the output sample rate. *series is new (caller destroys). Errors of gb_simulate;
  * GB_EDATA when the worm does not turn (no tach to average over). */

@@ -53,7 +53,7 @@ typedef enum gb_integrator_kind {
 } gb_integrator_kind;
 
 /* Every key of the parameter file, in SI units (field names carry the unit). The file
- * and --set use the SPEC's units (mm, deg, rpm); gb_params_set/format convert. A
+ * and --set use the parameter file's units (mm, deg, rpm); gb_params_set/format convert. A
  * gb_params is self-contained (no pointers), so it can be copied by assignment. */
 typedef struct gb_params {
     /* [gearbox] */
@@ -116,7 +116,7 @@ typedef struct gb_params {
 
 /* The paper's gearbox: Tables 3 and 7 (RH CW, Z 1/30, m 3 mm, phi_n 20 deg, R_w 16 mm,
  * R_g 45.2 mm, mu 0.05, alpha 1 1/s, beta 5e-4 s, k_b 1e8 N/m, k_t 5.5e5 N m/rad), the
- * SPEC's mass and inertia estimates, lead angle absent (derived), no mesh stiffness
+ * mass and inertia estimates of docs/model.md, lead angle absent (derived), no mesh stiffness
  * source (mesh_surface "" and mesh_constant 0: set one before gb_model_create),
  * 1200 rpm, 8 N m, no speed ripple, cvode rtol 1e-6 atol 1e-12, duration 1 s, settle 0.1 s, 25600 Hz,
  * 25/215 ppr, rk4 step 1e-5 s. Always GB_OK. */

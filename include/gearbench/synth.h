@@ -1,5 +1,5 @@
 /* gearbench/synth.h — the synthetic bench: what a real test bench adds to the LP model
- * (SPEC sections 2, 3.2 and 6; paper sections 4 and 5.2), and the seeded generator of
+ * (docs/synth.md; paper sections 4 and 5.2), and the seeded generator of
  * the shipped campaign datasets/campaign/ (`gearbench synth`).
  *
  * A bench recording is made from a gb_simulate run of the "true gearbox" (the model's

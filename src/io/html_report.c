@@ -1,5 +1,5 @@
-/* The self-contained HTML report of a validation campaign or a parameter sweep (SPEC
- * section 6): one page, inline SVG charts and one <style> block, no script and no
+/* The self-contained HTML report of a validation campaign or a parameter sweep
+ * (docs/report.md): one page, inline SVG charts and one <style> block, no script and no
  * network reference, laid out for a 1280 px screen and for A4 print. The page is built
  * in call order into a buffer; every call either appends whole elements or leaves the
  * page as it was. */

@@ -1,5 +1,5 @@
 /* The model's parameter file (docs/model.md): defaults for the paper's gearbox (Tables 3
- * and 7 plus the SPEC's mass/inertia estimates), the INI reader (libinih), --set
+ * and 7 plus the mass/inertia estimates of docs/model.md), the INI reader (libinih), --set
  * assignments, validation, warnings, and listing/formatting keys for the sweep. One
  * table drives all of them, so a key exists in every path or in none. */
 #include "gearbench/model.h"

@@ -1,5 +1,5 @@
-/* Mesh stiffness from averaged FE displacements (paper section 3, Eqs. 19-21; SPEC
- * section 4 "Mesh stiffness from FE"): x_r per (pitch, torque) by Eq. 20 with
+/* Mesh stiffness from averaged FE displacements (paper section 3, Eqs. 19-21;
+ * docs/mesh.md): x_r per (pitch, torque) by Eq. 20 with
  * theta = u_theta / r_FE (Eq. 21), k_m = T / (R_w x_r) (Eq. 19), then the surface
  * k_m(p, delta) resampled on a rectangular grid (paper Fig. 12): monotone in delta
  * per pitch position, periodic in p, with the interpolation of mesh_surface.c. */

@@ -1,4 +1,4 @@
-/* The synthetic bench campaign (gearbench/synth.h, SPEC sections 2 and 6, paper Table 4):
+/* The synthetic bench campaign (gearbench/synth.h, docs/synth.md, paper Table 4):
  * the true gearbox (the model's parameters with documented deviations) simulated at each
  * operating point with a motor speed ripple, then what a real bench adds — zebra tapes
  * with a joint and printing errors, band-limited DAQ pulses, the housing path from

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# End-to-end `gearbench validate` (SPEC sections 6 and 7): a small campaign whose bench
+# End-to-end `gearbench validate` (docs/validate.md): a small campaign whose bench
 # recordings are simulations of the model (written by `gearbench simulate` with another
 # settling time) passes; results.json holds the fixed keys; --json, --tests, --jobs
 # (serial and parallel write the same results.json), --no-report, --quiet, a second run
