@@ -124,6 +124,26 @@ static int check_options(const gb_pulse_synth_options *opt)
     return GB_OK;
 }
 
+/* The rising and falling angles of each stripe over one revolution, from the first
+ * stripe's rising edge: pattern[2j] and pattern[2j + 1] (the whole synthesis and the
+ * streamed one share it). */
+static void stripe_pattern(const gb_pulse_synth_options *opt, double *pattern)
+{
+    const int ppr = opt->ppr;
+    for (int j = 0; j < ppr; j++) {
+        double a0, a1;
+        if (opt->stripe_angles != NULL) {
+            a0 = opt->stripe_angles[j] - opt->stripe_angles[0];
+            a1 = j + 1 < ppr ? opt->stripe_angles[j + 1] - opt->stripe_angles[0] : 2.0 * M_PI;
+        } else {
+            a0 = 2.0 * M_PI * j / ppr;
+            a1 = 2.0 * M_PI * (j + 1) / ppr;
+        }
+        pattern[2 * j] = a0;
+        pattern[2 * j + 1] = a0 + opt->duty * (a1 - a0);
+    }
+}
+
 int gb_pulse_synthesize(const double *theta, size_t n_theta, double theta_rate,
                         double *out, size_t n, double fs, const gb_pulse_synth_options *opt,
                         double **edge_times, size_t *n_edges)
@@ -172,18 +192,7 @@ int gb_pulse_synthesize(const double *theta, size_t n_theta, double theta_rate,
         rc = gb_error_set(GB_ENOMEM, "out of memory");
         goto done;
     }
-    for (int j = 0; j < ppr; j++) {
-        double a0, a1;
-        if (opt->stripe_angles != NULL) {
-            a0 = opt->stripe_angles[j] - opt->stripe_angles[0];
-            a1 = j + 1 < ppr ? opt->stripe_angles[j + 1] - opt->stripe_angles[0] : 2.0 * M_PI;
-        } else {
-            a0 = 2.0 * M_PI * j / ppr;
-            a1 = 2.0 * M_PI * (j + 1) / ppr;
-        }
-        pattern[2 * j] = a0;
-        pattern[2 * j + 1] = a0 + opt->duty * (a1 - a0);
-    }
+    stripe_pattern(opt, pattern);
 
     /* edges within the filter's reach of the output, on theta extended linearly */
     const double ext = (SYNTH_HALF + 2.0) / fs;
@@ -357,19 +366,7 @@ gb_pulse_stream *gb_pulse_stream_create(size_t n_theta, double fs, size_t n,
         gb_pulse_stream_destroy(s);
         return NULL;
     }
-    const int ppr = opt->ppr;
-    for (int j = 0; j < ppr; j++) {
-        double a0, a1;
-        if (opt->stripe_angles != NULL) {
-            a0 = opt->stripe_angles[j] - opt->stripe_angles[0];
-            a1 = j + 1 < ppr ? opt->stripe_angles[j + 1] - opt->stripe_angles[0] : 2.0 * M_PI;
-        } else {
-            a0 = 2.0 * M_PI * j / ppr;
-            a1 = 2.0 * M_PI * (j + 1) / ppr;
-        }
-        s->pattern[2 * j] = a0;
-        s->pattern[2 * j + 1] = a0 + opt->duty * (a1 - a0);
-    }
+    stripe_pattern(opt, s->pattern);
     s->curve = (gb_theta_curve){ .n = n_theta, .rate = fs, .y_first = INFINITY, .y_last = INFINITY };
     /* the sample eval(t_out_end + ext) starts its piece at, kept until the end */
     const double t_out_end = (double)(n - 1) / fs, ext = (SYNTH_HALF + 2.0) / fs;
