@@ -369,19 +369,8 @@ static gb_recording *cropped(const gb_recording *rec)
         if (rc == GB_OK && c.ppr > 0)
             rc = gb_recording_set_ppr(out, i, c.ppr);
     }
-    for (size_t i = 0; rc == GB_OK && i < gb_recording_meta_count(rec); i++) {
-        int is_number;
-        const char *key = gb_recording_meta_key(rec, i, &is_number);
-        if (is_number) {
-            double v;
-            gb_recording_get_meta_number(rec, key, &v);
-            rc = gb_recording_set_meta_number(out, key, v);
-        } else {
-            const char *v;
-            gb_recording_get_meta_string(rec, key, &v);
-            rc = gb_recording_set_meta_string(out, key, v);
-        }
-    }
+    if (rc == GB_OK)
+        rc = gb_recording_meta_copy(out, rec);
     if (rc == GB_OK)
         rc = gb_recording_set_meta_number(out, "cropped_from_s", g_span->from_s);
     if (rc != GB_OK) {

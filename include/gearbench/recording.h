@@ -84,6 +84,8 @@ int gb_recording_get_meta_string(const gb_recording *rec, const char *key, const
 size_t gb_recording_meta_count(const gb_recording *rec);
 /* Key of meta entry `index`; `*is_number` tells which getter applies. NULL if out of range. */
 const char *gb_recording_meta_key(const gb_recording *rec, size_t index, int *is_number);
+/* Every meta entry of src set in dst (an existing key replaced), in src's order. */
+int gb_recording_meta_copy(gb_recording *dst, const gb_recording *src);
 
 typedef struct gb_read_options {
     gb_format format;             /* GB_FORMAT_AUTO to detect from content */

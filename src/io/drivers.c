@@ -359,19 +359,5 @@ int gb_io_meta(gb_io_reader *r, gb_recording *rec)
     if (r->ops != &memory_ops)
         return GB_OK;
     const gb_recording *src = ((memory_reader *)r)->rec;
-    int rc = GB_OK;
-    for (size_t i = 0; rc == GB_OK && src != NULL && i < gb_recording_meta_count(src); i++) {
-        int is_number;
-        const char *key = gb_recording_meta_key(src, i, &is_number);
-        if (is_number) {
-            double v;
-            gb_recording_get_meta_number(src, key, &v);
-            rc = gb_recording_set_meta_number(rec, key, v);
-        } else {
-            const char *v;
-            gb_recording_get_meta_string(src, key, &v);
-            rc = gb_recording_set_meta_string(rec, key, v);
-        }
-    }
-    return rc;
+    return src != NULL ? gb_recording_meta_copy(rec, src) : GB_OK;
 }

@@ -272,6 +272,25 @@ int gb_recording_set_meta_number(gb_recording *rec, const char *key, double valu
     return GB_OK;
 }
 
+int gb_recording_meta_copy(gb_recording *dst, const gb_recording *src)
+{
+    int rc = GB_OK;
+    for (size_t i = 0; rc == GB_OK && i < gb_recording_meta_count(src); i++) {
+        int is_number;
+        const char *key = gb_recording_meta_key(src, i, &is_number);
+        if (is_number) {
+            double v;
+            gb_recording_get_meta_number(src, key, &v);
+            rc = gb_recording_set_meta_number(dst, key, v);
+        } else {
+            const char *v;
+            gb_recording_get_meta_string(src, key, &v);
+            rc = gb_recording_set_meta_string(dst, key, v);
+        }
+    }
+    return rc;
+}
+
 int gb_recording_set_meta_string(gb_recording *rec, const char *key, const char *value)
 {
     char *s = strdup(value ? value : "");
