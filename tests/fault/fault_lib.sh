@@ -42,8 +42,8 @@ snap() {
     fi
 }
 
-# same_h5 A B: the same channels, attributes and samples (HDF5 files carry their write
-# time, so two writes of one recording are not byte-identical).
+# same_h5 A B: the same channels, attributes and samples (compared by content, not by
+# bytes, so that the check holds for HDF5 files of any writer).
 same_h5() {
     "$PY" - "$1" "$2" <<'EOF' 2>/dev/null
 import sys, h5py, numpy as np
