@@ -895,6 +895,39 @@ static void direct_open(mat_reader *r, mchan *c)
 #endif
 }
 
+#if H5_VERSION_GE(1, 10, 3)
+/* Chunk k of c as stored, into r->raw (*stored bytes, *mask its skipped filters): 1, 0
+ * when HDF5 cannot say where it is or hand it over (libmatio then reads it and says
+ * what is wrong), -1 when its index entry alone proves it corrupt (not stored: MATLAB
+ * and libmatio write every chunk; or a stored size the file or the chunk cannot hold). */
+static int fetch_chunk(mat_reader *r, mchan *c, size_t k, hsize_t *stored, uint32_t *mask)
+{
+    const size_t plain_bytes = c->chunk * c->elem;
+    hsize_t off[2] = { 0, 0 };
+    off[c->long_dim] = (hsize_t)(k * c->chunk);
+    *stored = 0;
+    *mask = 0;
+    if (H5Dget_chunk_storage_size(c->dset, off, stored) < 0) {
+        H5Eclear2(H5E_DEFAULT);
+        return 0;
+    }
+    if (*stored == 0 || *stored > (hsize_t)r->file_size || *stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024)
+        return -1;
+    if (r->raw_cap < *stored) {
+        unsigned char *g = realloc(r->raw, (size_t)*stored);
+        if (g == NULL)
+            return 0;
+        r->raw = g;
+        r->raw_cap = (size_t)*stored;
+    }
+    if (H5Dread_chunk(c->dset, H5P_DEFAULT, off, mask, r->raw) < 0) {
+        H5Eclear2(H5E_DEFAULT);
+        return 0;
+    }
+    return 1;
+}
+#endif
+
 /* Decode chunk k of c into c->plain: 1, or 0 when HDF5 cannot say where it is
  * (libmatio reads it), -1 when it is corrupt (not stored, its stored size impossible,
  * its deflate stream or checksum bad). */
@@ -905,30 +938,11 @@ static int direct_chunk(mat_reader *r, mchan *c, size_t k)
     c->plain_k = SIZE_MAX;
     if (c->plain == NULL && (c->plain = malloc(plain_bytes)) == NULL)
         return 0;
-    hsize_t off[2] = { 0, 0 }, stored = 0;
-    off[c->long_dim] = (hsize_t)(k * c->chunk);
-    uint32_t mask = 0;
-    if (H5Dget_chunk_storage_size(c->dset, off, &stored) < 0) {
-        /* not found: HDF5 reads it (and says what is wrong) */
-        H5Eclear2(H5E_DEFAULT);
-        return 0;
-    }
-    /* MATLAB and libmatio write every chunk: one that is not stored is a lost index */
-    if (stored == 0)
-        return -1;
-    if (stored > (hsize_t)r->file_size || stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024)
-        return -1;
-    if (r->raw_cap < stored) {
-        unsigned char *g = realloc(r->raw, (size_t)stored);
-        if (g == NULL)
-            return 0;
-        r->raw = g;
-        r->raw_cap = (size_t)stored;
-    }
-    if (H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask, r->raw) < 0) {
-        H5Eclear2(H5E_DEFAULT);
-        return 0;
-    }
+    hsize_t stored;
+    uint32_t mask;
+    const int got_chunk = fetch_chunk(r, c, k, &stored, &mask);
+    if (got_chunk != 1)
+        return got_chunk;
     if (c->deflated && !(mask & 1u)) {
         size_t got = 0;
         if (libdeflate_zlib_decompress(r->inflater, r->raw, (size_t)stored, c->plain, plain_bytes, &got) !=
@@ -1356,28 +1370,12 @@ static int mat_meta(gb_io_reader *base, gb_recording *rec)
 static int direct_chunks_readable(mat_reader *r, mchan *c)
 {
 #if H5_VERSION_GE(1, 10, 3)
-    const size_t C = c->chunk, nk = (c->info.length + C - 1) / C, plain_bytes = C * c->elem;
+    const size_t nk = (c->info.length + c->chunk - 1) / c->chunk;
     for (size_t k = 0; k < nk; k++) {
-        hsize_t off[2] = { 0, 0 }, stored = 0;
-        off[c->long_dim] = (hsize_t)(k * C);
-        uint32_t mask = 0;
-        if (H5Dget_chunk_storage_size(c->dset, off, &stored) < 0) {
-            H5Eclear2(H5E_DEFAULT);
+        hsize_t stored;
+        uint32_t mask;
+        if (fetch_chunk(r, c, k, &stored, &mask) == 0)
             return 0;
-        }
-        if (stored == 0 || stored > (hsize_t)r->file_size || stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024)
-            continue;
-        if (r->raw_cap < stored) {
-            unsigned char *g = realloc(r->raw, (size_t)stored);
-            if (g == NULL)
-                return 0;
-            r->raw = g;
-            r->raw_cap = (size_t)stored;
-        }
-        if (H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask, r->raw) < 0) {
-            H5Eclear2(H5E_DEFAULT);
-            return 0;
-        }
     }
     return 1;
 #else
