@@ -8,6 +8,8 @@
 #ifndef GEARBENCH_DSP_H
 #define GEARBENCH_DSP_H
 
+#include "gearbench/api.h"
+
 #include <stddef.h>
 
 #include "gearbench/recording.h"
@@ -42,16 +44,16 @@ typedef struct gb_resampler gb_resampler;
  * the output is less accurate. NULL on error (GB_EINVAL: bad rate, n_in, cut-off or
  * a time out of range / not ascending; GB_ENOMEM). Thread-safe: FFTW planning is
  * serialised inside the library. */
-gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query, size_t n_out,
+GB_API gb_resampler *gb_resampler_create(double fs, size_t n_in, const double *t_query, size_t n_out,
                                   double cutoff_hz);
 /* y[n_out] from x[n_in] (x, y must not overlap); GB_EDATA on NaN/Inf in x (message
  * names the sample). Never allocates; concurrent calls need different resamplers. */
-int gb_resampler_execute(gb_resampler *rs, const double *x, double *y);
+GB_API int gb_resampler_execute(gb_resampler *rs, const double *x, double *y);
 /* The TSA of the resampled signal without storing it: tsa[S] as gb_tsa_compute would
  * give from gb_resampler_execute's y (the same bits), for n_out a whole number of
  * revolutions of S samples (GB_EINVAL otherwise). Saves the n_out-sample buffer.
  * GB_EDATA on NaN/Inf in x. Never allocates. */
-int gb_resampler_execute_tsa(gb_resampler *rs, const double *x, size_t samples_per_rev,
+GB_API int gb_resampler_execute_tsa(gb_resampler *rs, const double *x, size_t samples_per_rev,
                              double *tsa);
 /* The TSAs of several channels of this rate and length at once: tsa[c][S] from x[c],
  * c < n_channels, each the same bits as gb_resampler_execute_tsa on x[c] alone. Every
@@ -59,9 +61,9 @@ int gb_resampler_execute_tsa(gb_resampler *rs, const double *x, size_t samples_p
  * makes it faster than one channel at a time. Allocates one 2x-grid buffer per channel
  * (about 64 KB; GB_ENOMEM). GB_EDATA on NaN/Inf, with *failed (may be NULL) set to the
  * channel at fault; GB_EINVAL as gb_resampler_execute_tsa or for a NULL channel. */
-int gb_resampler_execute_tsa_many(gb_resampler *rs, const double *const *x, size_t n_channels,
+GB_API int gb_resampler_execute_tsa_many(gb_resampler *rs, const double *const *x, size_t n_channels,
                                   size_t samples_per_rev, double *const *tsa, size_t *failed);
-void gb_resampler_destroy(gb_resampler *rs);
+GB_API void gb_resampler_destroy(gb_resampler *rs);
 
 /* A time-domain anti-alias cut-off (Hz) for S samples per revolution at the lowest
  * speed seen (rev/s): 0.45 * S * min_rev_per_s, i.e. a margin below S/2 orders. 0 when
@@ -69,35 +71,35 @@ void gb_resampler_destroy(gb_resampler *rs);
  * an order k passes while k times the speed stays below it, so over a speed range of
  * r:1 the orders above 0.45 S / r are lost. gb_chain_run no longer uses it (it filters
  * in orders, docs/angle.md); kept for direct use of the resampler. */
-double gb_resampler_cutoff(size_t samples_per_rev, double min_rev_per_s);
+GB_API double gb_resampler_cutoff(size_t samples_per_rev, double min_rev_per_s);
 
 /* Seconds of signal the resampler needs on each side of a query time for full
  * accuracy at fs with this cut-off (filter + interpolator support): the margin to
  * give gb_tach_angle_grid. NAN (and a message) for a bad fs or cut-off. */
-double gb_resampler_margin(double fs, double cutoff_hz);
+GB_API double gb_resampler_margin(double fs, double cutoff_hz);
 
 /* ---- TSA and orders ----------------------------------------------------------------- */
 /* tsa[S] = mean over revolutions of y[r*S + j], y[revolutions * S], S >= 1; tsa must
  * not overlap y. GB_EINVAL for 0 sizes or an overflowing product, GB_EDATA when the
  * result is not finite (NaN/Inf in y). Never allocates; thread-safe. */
-int gb_tsa_compute(const double *y, size_t revolutions, size_t samples_per_rev, double *tsa);
+GB_API int gb_tsa_compute(const double *y, size_t revolutions, size_t samples_per_rev, double *tsa);
 
 typedef struct gb_orders gb_orders;
 /* FFTW r2c plan for S-sample TSAs (S even, in [4, 2^30]; GB_EINVAL otherwise);
  * FFTW_ESTIMATE, so results are reproducible bit for bit. Thread-safe (planning is
  * serialised inside the library). */
-gb_orders *gb_orders_create(size_t samples_per_rev);
+GB_API gb_orders *gb_orders_create(size_t samples_per_rev);
 /* amplitude[S/2]: single-sided peak amplitudes, amplitude[0] = mean (signed),
  * amplitude[k] = A for A cos(k theta + phi), 1 <= k < S/2 (the Nyquist order S/2 is
  * not reported). phase[S/2] (rad, (-pi, pi], phase[k] = phi; phase[0] = 0; may be
  * NULL). GB_EDATA on NaN/Inf in tsa. Never allocates. */
-int gb_orders_execute(gb_orders *o, const double *tsa, double *amplitude, double *phase);
-void gb_orders_destroy(gb_orders *o);
+GB_API int gb_orders_execute(gb_orders *o, const double *tsa, double *amplitude, double *phase);
+GB_API void gb_orders_destroy(gb_orders *o);
 
 /* ---- normalisation and comparisons ------------------------------------------------ */
 /* out[i] = x[i] / max_i |x[i]| (docs/angle.md; out may be x); GB_EINVAL for n = 0, GB_EDATA
  * when all are zero or any is not finite. */
-int gb_normalize_max(const double *x, size_t n, double *out);
+GB_API int gb_normalize_max(const double *x, size_t n, double *out);
 
 /* Check 1: shape of two TSAs of one length n >= 2. Each is made zero-mean and scaled
  * to unit peak (max |x| = 1); the circular shift of `num` maximising their circular
@@ -112,7 +114,7 @@ typedef struct gb_shape_metrics {
 /* aligned_num[n] (may be NULL) receives num normalised and shifted. GB_EDATA when a
  * TSA is constant or not finite, GB_EINVAL for n < 2. Allocates and plans FFTW
  * (FFTW_ESTIMATE; planning is serialised inside the library): thread-safe. */
-int gb_shape_compare(const double *exp, const double *num, size_t n, gb_shape_metrics *m,
+GB_API int gb_shape_compare(const double *exp, const double *num, size_t n, gb_shape_metrics *m,
                      double *aligned_num);
 
 /* Check 2: two series of n >= 1 indices (over speed or torque, in test order), each
@@ -124,7 +126,7 @@ typedef struct gb_trend_metrics {
     double max_difference;   /* max |exp_n - num_n| */
     int exp_rising, num_rising; /* 1 if every successive change is > 0 (0 when n = 1) */
 } gb_trend_metrics;
-int gb_trend_compare(const double *exp, const double *num, size_t n, gb_trend_metrics *m);
+GB_API int gb_trend_compare(const double *exp, const double *num, size_t n, gb_trend_metrics *m);
 
 /* ---- the measurement chain on a recording -------------------------------------------- */
 /* What the chain's reference channel holds. */
@@ -176,7 +178,7 @@ typedef struct gb_chain_options {
                                     speed the record has */
 } gb_chain_options;
 
-void gb_chain_options_init(gb_chain_options *opt);
+GB_API void gb_chain_options_init(gb_chain_options *opt);
 
 typedef struct gb_chain_channel {
     char *name;
@@ -232,7 +234,7 @@ typedef struct gb_chain_result {
  * naming it. S even in [4, 2^24], 1 <= mesh_order < S/2 (GB_EINVAL). NULL on error.
  * Thread-safe (FFTW planning is serialised inside the library), so several chains may
  * run at once. */
-gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *opt);
+GB_API gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *opt);
 /* The same chain straight from a recording file, reading only what it needs: the same
  * result, to the bit, as gb_recording_read + gb_chain_run, and the same errors. No
  * channel is held whole: the others are read forward a chunk (HDF5) or a cache of
@@ -246,9 +248,9 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
  * names them). `ropt` (may be NULL): the
  * format and audio channel names; its channel selection must be NULL (GB_EINVAL): the
  * channels follow from `opt`. Errors: gb_recording_read's and gb_chain_run's. */
-gb_chain_result *gb_chain_run_file(const char *path, const gb_read_options *ropt,
+GB_API gb_chain_result *gb_chain_run_file(const char *path, const gb_read_options *ropt,
                                    const gb_chain_options *opt);
-void gb_chain_result_destroy(gb_chain_result *res);
+GB_API void gb_chain_result_destroy(gb_chain_result *res);
 
 #ifdef __cplusplus
 }

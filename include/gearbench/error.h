@@ -6,6 +6,8 @@
 #ifndef GEARBENCH_ERROR_H
 #define GEARBENCH_ERROR_H
 
+#include "gearbench/api.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -28,26 +30,26 @@ typedef enum gb_status {
 } gb_status;
 
 /* Short fixed text for a code ("out of memory"); never NULL, also for unknown codes. */
-const char *gb_strerror(int code);
+GB_API const char *gb_strerror(int code);
 
 /* The sysexits.h code for a library code: EINVAL/ENOTFOUND 64, EDATA/ESOLVER 65,
  * ENOINPUT 66, ECANTCREAT 73, EIO 74, ECONFIG/EUNSTABLE 78, ECHECK 1, ENOMEM 71,
  * ENOTIMPL 69, EBUSY 75 (EX_TEMPFAIL), GB_OK 0. */
-int gb_exit_code(int code);
+GB_API int gb_exit_code(int code);
 
 /* Record `code` with a printf-style message for this thread and return `code`, so
  * that `return gb_error_set(GB_EDATA, "channel '%s' has NaN at %zu", name, i);`
  * works. Messages longer than 1023 bytes are truncated. */
-int gb_error_set(int code, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+GB_API int gb_error_set(int code, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
 /* Prefix the current message with context: "reading 'a.h5': " + old message.
  * Returns the current code. */
-int gb_error_prefix(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+GB_API int gb_error_prefix(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 
 /* The last message and code recorded on this thread ("" and GB_OK if none). */
-const char *gb_error_message(void);
-int gb_error_code(void);
-void gb_error_clear(void);
+GB_API const char *gb_error_message(void);
+GB_API int gb_error_code(void);
+GB_API void gb_error_clear(void);
 
 #ifdef __cplusplus
 }

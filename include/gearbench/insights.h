@@ -18,6 +18,8 @@
 #ifndef GEARBENCH_INSIGHTS_H
 #define GEARBENCH_INSIGHTS_H
 
+#include "gearbench/api.h"
+
 #include <stddef.h>
 #include <jansson.h>
 
@@ -41,12 +43,12 @@ enum { GB_DIR_X = 0, GB_DIR_Y = 1, GB_DIR_Z = 2 };
 enum { GB_CONTRIB_MESH = 0, GB_CONTRIB_VISCOUS = 1, GB_CONTRIB_FRICTION = 2 };
 
 /* "worm"/"gear", "x"/"y"/"z", "mesh"/"viscous"/"friction"; NULL out of range. */
-const char *gb_contrib_body_name(int body);
-const char *gb_contrib_dir_name(int dir);
-const char *gb_contrib_kind_name(int kind);
+GB_API const char *gb_contrib_body_name(int body);
+GB_API const char *gb_contrib_dir_name(int dir);
+GB_API const char *gb_contrib_kind_name(int kind);
 /* The series channel of one contribution, "<kind>_<body>_<dir>" ("friction_worm_x"),
  * into buf[n]. GB_EINVAL out of range or when buf is too small. */
-int gb_contrib_channel_name(int body, int dir, int kind, char *buf, size_t n);
+GB_API int gb_contrib_channel_name(int body, int dir, int kind, char *buf, size_t n);
 
 /* One contribution in one direction of one body. */
 typedef struct gb_contrib_value {
@@ -75,14 +77,14 @@ typedef struct gb_contrib_options {
     size_t mesh_order;        /* 0 (default): Z_w from the recording's meta worm_starts */
 } gb_contrib_options;
 
-void gb_contrib_options_init(gb_contrib_options *opt);
+GB_API void gb_contrib_options_init(gb_contrib_options *opt);
 
 /* Simulate p (gb_simulate_observe) and return the numerical bench recording
  * (docs/model.md) with, in addition, one channel per contribution (18: kind x body x
  * direction, named by gb_contrib_channel_name, N) and power_in, power_out (W), all at
  * the output sample rate. *series is new (caller destroys). Errors of gb_simulate;
  * GB_EDATA when the worm does not turn (no tach to average over). */
-int gb_contributions_simulate(const gb_params *p, gb_recording **series,
+GB_API int gb_contributions_simulate(const gb_params *p, gb_recording **series,
                               gb_progress_fn progress, void *user);
 
 /* The measurement chain (gb_chain_run: tach_worm, TSA over worm revolutions, orders)
@@ -90,23 +92,23 @@ int gb_contributions_simulate(const gb_params *p, gb_recording **series,
  * contribution, Index_TSA (order Z_w) and mean of each bearing force, Index_TSA of te,
  * mean powers and the efficiency. Missing channels: GB_ENOTFOUND; chain errors as
  * gb_chain_run. opt may be NULL (defaults). Not concurrent with FFTW planning. */
-int gb_contributions_analyse(const gb_recording *series, const gb_contrib_options *opt,
+GB_API int gb_contributions_analyse(const gb_recording *series, const gb_contrib_options *opt,
                              gb_contributions *out);
 
 /* Both: simulate and analyse. series (may be NULL) receives the recording. */
-int gb_contributions_compute(const gb_params *p, const gb_contrib_options *opt,
+GB_API int gb_contributions_compute(const gb_params *p, const gb_contrib_options *opt,
                              gb_contributions *out, gb_recording **series,
                              gb_progress_fn progress, void *user);
 
 /* The README.md document, exactly: {"gear": {"x": {"mesh": {"mean": m,
  * "harmonics": h}, "viscous": {..}, "friction": {..}}, "y": {..}, "z": {..}},
  * "worm": {..}} (N). NULL when out of memory. */
-json_t *gb_contributions_json(const gb_contributions *c);
+GB_API json_t *gb_contributions_json(const gb_contributions *c);
 /* Write the JSON document (path ending ".json") or a CSV (".csv": header
  * body,direction,contribution,mean_N,harmonics_N,h1_N,h2_N,h3_N, one row per body,
  * direction and contribution) atomically. GB_EINVAL for another extension,
  * GB_ECANTCREAT / GB_EIO. */
-int gb_contributions_write(const gb_contributions *c, const char *path);
+GB_API int gb_contributions_write(const gb_contributions *c, const char *path);
 
 /* ---- parameter sweeps (paper Table 9, Figs. 28-29) ----------------------------------- */
 
@@ -121,36 +123,36 @@ int gb_contributions_write(const gb_contributions *c, const char *path);
 typedef struct gb_sweep gb_sweep;
 
 /* A grid over `base` (copied) with no axes (one point: the base). NULL on ENOMEM. */
-gb_sweep *gb_sweep_create(const gb_params *base);
-void gb_sweep_destroy(gb_sweep *s);
+GB_API gb_sweep *gb_sweep_create(const gb_params *base);
+GB_API void gb_sweep_destroy(gb_sweep *s);
 
 /* Add an axis from "section.key=v1,v2,..." (spaces around items allowed). Every value
  * is checked now, on a copy of the base, by gb_params_set and gb_params_validate:
  * GB_ECONFIG naming the key for an unknown key, a malformed value or one out of range
  * (e.g. friction.mu=-1); GB_EINVAL for an empty list or item, a value listed twice, a
  * key varied twice, more than GB_SWEEP_MAX_AXES axes or GB_SWEEP_MAX_POINTS points. */
-int gb_sweep_add_axis(gb_sweep *s, const char *spec);
+GB_API int gb_sweep_add_axis(gb_sweep *s, const char *spec);
 /* The same with the key and the values given separately (copied). */
-int gb_sweep_add_axis_values(gb_sweep *s, const char *key, const char *const *values,
+GB_API int gb_sweep_add_axis_values(gb_sweep *s, const char *key, const char *const *values,
                              size_t n);
 
-const gb_params *gb_sweep_base(const gb_sweep *s);
-size_t gb_sweep_axis_count(const gb_sweep *s);
-const char *gb_sweep_axis_key(const gb_sweep *s, size_t axis);          /* NULL beyond */
-size_t gb_sweep_axis_length(const gb_sweep *s, size_t axis);            /* 0 beyond */
-const char *gb_sweep_axis_value(const gb_sweep *s, size_t axis, size_t i); /* NULL beyond */
+GB_API const gb_params *gb_sweep_base(const gb_sweep *s);
+GB_API size_t gb_sweep_axis_count(const gb_sweep *s);
+GB_API const char *gb_sweep_axis_key(const gb_sweep *s, size_t axis);          /* NULL beyond */
+GB_API size_t gb_sweep_axis_length(const gb_sweep *s, size_t axis);            /* 0 beyond */
+GB_API const char *gb_sweep_axis_value(const gb_sweep *s, size_t axis, size_t i); /* NULL beyond */
 /* Number of points: the product of the axis lengths (1 without axes). */
-size_t gb_sweep_point_count(const gb_sweep *s);
+GB_API size_t gb_sweep_point_count(const gb_sweep *s);
 /* idx[axis_count] for point k (GB_EINVAL for k out of range). */
-int gb_sweep_point_indices(const gb_sweep *s, size_t k, size_t *idx);
+GB_API int gb_sweep_point_indices(const gb_sweep *s, size_t k, size_t *idx);
 /* The base with point k's values applied (GB_EINVAL for k out of range, then the
  * errors of gb_params_set). */
-int gb_sweep_point_params(const gb_sweep *s, size_t k, gb_params *out);
+GB_API int gb_sweep_point_params(const gb_sweep *s, size_t k, gb_params *out);
 
 /* Shards for a cluster's job array: point k (0-based) belongs to shard
  * (k mod n_shards) + 1, shards numbered 1..n_shards. 1 when it does, 0 when not or for
  * a bad shard (shard == 0, shard > n_shards). */
-int gb_sweep_shard_contains(size_t k, size_t shard, size_t n_shards);
+GB_API int gb_sweep_shard_contains(size_t k, size_t shard, size_t n_shards);
 
 typedef struct gb_sweep_result gb_sweep_result;
 
@@ -172,7 +174,7 @@ typedef struct gb_sweep_options {
                                  stand-in for a kill); 0: no limit */
 } gb_sweep_options;
 
-void gb_sweep_options_init(gb_sweep_options *opt);
+GB_API void gb_sweep_options_init(gb_sweep_options *opt);
 
 typedef struct gb_sweep_point {
     size_t index;             /* k in the whole grid */
@@ -188,20 +190,20 @@ typedef struct gb_sweep_point {
  * fails (NULL *out) only for bad options (GB_EINVAL: shard 0 or > shards, jobs < 0),
  * out of memory or cancellation through progress (called from one thread at a time
  * with the fraction of points done). */
-int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result **out,
+GB_API int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result **out,
                  gb_progress_fn progress, void *user);
-void gb_sweep_result_destroy(gb_sweep_result *r);
+GB_API void gb_sweep_result_destroy(gb_sweep_result *r);
 
 /* The grid the result belongs to (owned by the result). */
-const gb_sweep *gb_sweep_result_grid(const gb_sweep_result *r);
+GB_API const gb_sweep *gb_sweep_result_grid(const gb_sweep_result *r);
 /* The shard it holds: 1 of 1 for a whole grid (also a merged one). */
-void gb_sweep_result_shard(const gb_sweep_result *r, size_t *shard, size_t *shards);
+GB_API void gb_sweep_result_shard(const gb_sweep_result *r, size_t *shard, size_t *shards);
 /* Points held, ascending in index; i < gb_sweep_result_count. */
-size_t gb_sweep_result_count(const gb_sweep_result *r);
-const gb_sweep_point *gb_sweep_result_point(const gb_sweep_result *r, size_t i);
+GB_API size_t gb_sweep_result_count(const gb_sweep_result *r);
+GB_API const gb_sweep_point *gb_sweep_result_point(const gb_sweep_result *r, size_t i);
 /* GB_OK when every point succeeded, else the status of the first failed point (its
  * message recorded with gb_error_set, prefixed with the point's values). */
-int gb_sweep_result_status(const gb_sweep_result *r);
+GB_API int gb_sweep_result_status(const gb_sweep_result *r);
 
 /* sweep.json: {"schema_version": 1, "format": "gearbench-sweep", "grid": {"axes":
  * [{"key": k, "values": ["v1", ...]}], "points": P, "order": "..."}, "shard":
@@ -212,21 +214,21 @@ int gb_sweep_result_status(const gb_sweep_result *r);
  * {..}, "contributions": <gb_contributions_json>}, ...]}. A failed point has
  * "status": "error" and "error": message instead of the numbers. Values that parse
  * as numbers are JSON numbers, others strings. NULL when out of memory. */
-json_t *gb_sweep_result_json(const gb_sweep_result *r);
+GB_API json_t *gb_sweep_result_json(const gb_sweep_result *r);
 /* Back from that document (numbers round-trip exactly). GB_EDATA naming what is wrong
  * for anything malformed. */
-gb_sweep_result *gb_sweep_result_from_json(const json_t *doc);
+GB_API gb_sweep_result *gb_sweep_result_from_json(const json_t *doc);
 /* DIR/sweep.json read and parsed: GB_ENOINPUT when missing, GB_EDATA when malformed. */
-gb_sweep_result *gb_sweep_result_read(const char *dir);
+GB_API gb_sweep_result *gb_sweep_result_read(const char *dir);
 /* The same for a file of that format (a checkpoint). */
-gb_sweep_result *gb_sweep_result_read_file(const char *path);
+GB_API gb_sweep_result *gb_sweep_result_read_file(const char *path);
 
 /* Join the shards' results into one whole grid: the grids must be identical (same
  * base, axes, values, analysis options and shard count; GB_EDATA naming the first
  * difference), no point may appear twice (GB_EDATA) and together they must hold every
  * point (GB_EDATA naming the count and the first missing point). The merge of every
  * shard of a grid equals the unsharded run bit for bit. */
-gb_sweep_result *gb_sweep_merge(const gb_sweep_result *const *parts, size_t n);
+GB_API gb_sweep_result *gb_sweep_merge(const gb_sweep_result *const *parts, size_t n);
 
 /* DIR (created with its parents) gets sweep.json, sweep.csv (one row per point: index,
  * the varied values, status, mean_rpm, efficiency, powers, bearing means and indices,
@@ -235,15 +237,15 @@ gb_sweep_result *gb_sweep_merge(const gb_sweep_result *const *parts, size_t n);
  * three as one set (a reader sees the old set or the new one), write them into
  * gb_output_dir_temp() and commit, as `gearbench sweep` does (validate.h).
  * GB_ECANTCREAT / GB_EIO. */
-int gb_sweep_write(const gb_sweep_result *r, const char *dir);
-int gb_sweep_write_json(const gb_sweep_result *r, const char *path);
-int gb_sweep_write_csv(const gb_sweep_result *r, const char *path);
+GB_API int gb_sweep_write(const gb_sweep_result *r, const char *dir);
+GB_API int gb_sweep_write_json(const gb_sweep_result *r, const char *path);
+GB_API int gb_sweep_write_csv(const gb_sweep_result *r, const char *path);
 /* sweep.html (src/validate/sweep_report.c): for each varied parameter (the others at
  * their first value), per direction, the mean and the harmonics of each contribution
  * vs the parameter (paper Figs. 28-29 for a friction sweep), Index_TSA of the bearing
  * forces per direction, efficiency and TE index vs the parameter, and a table of all
  * points. Deterministic (no clock). */
-int gb_sweep_report_write(const gb_sweep_result *r, const char *path);
+GB_API int gb_sweep_report_write(const gb_sweep_result *r, const char *path);
 
 #ifdef __cplusplus
 }

@@ -6,6 +6,8 @@
 #ifndef GEARBENCH_MESH_H
 #define GEARBENCH_MESH_H
 
+#include "gearbench/api.h"
+
 #include <stddef.h>
 #include <stdio.h>
 
@@ -23,31 +25,31 @@ typedef struct gb_mesh_surface gb_mesh_surface;
  * overshoots along a grid line (no ringing at the tooth-engagement step). All
  * coefficients are computed here; eval never allocates. NULL and GB_EINVAL on a bad
  * grid, GB_ENOMEM. */
-gb_mesh_surface *gb_mesh_surface_create(const double *p, size_t np, const double *delta,
+GB_API gb_mesh_surface *gb_mesh_surface_create(const double *p, size_t np, const double *delta,
                                         size_t nd, const double *k);
 /* A constant stiffness k (N/m, > 0 and finite) with contact loss: a 1 x 1 grid at
  * (p = 0, delta = GB_MESH_CONSTANT_DELTA_M); the value does not depend on that delta. */
 #define GB_MESH_CONSTANT_DELTA_M 1e-6
-gb_mesh_surface *gb_mesh_surface_constant(double k);
+GB_API gb_mesh_surface *gb_mesh_surface_constant(double k);
 /* Load the long-form CSV `pitch_fraction,delta_m,stiffness_N_per_m` (any row order,
  * rectangular grid: every (p, delta) pair exactly once; blank lines and lines starting
  * with '#' are comments). GB_ENOINPUT if unreadable, GB_EDATA (with the file and line
  * number) for a wrong header, a non-numeric/NaN/Inf field, a pitch fraction outside
  * [0, 1), a non-positive compression or stiffness, a duplicate point (both lines) or
  * a missing grid point (named by its coordinates); GB_ENOMEM. */
-gb_mesh_surface *gb_mesh_surface_load(const char *path);
+GB_API gb_mesh_surface *gb_mesh_surface_load(const char *path);
 /* Write it in the same long form, atomically (gb_atomic_open/commit), p outer and
  * delta inner, %.17g so that load(write(s)) reproduces s bit for bit.
  * GB_ECANTCREAT, GB_EIO. */
-int gb_mesh_surface_write(const gb_mesh_surface *s, const char *path);
+GB_API int gb_mesh_surface_write(const gb_mesh_surface *s, const char *path);
 /* The same, with `comment` (may be NULL; several lines split at '\n') written first
  * as '#' lines: provenance for shipped surfaces. */
-int gb_mesh_surface_write_comment(const gb_mesh_surface *s, const char *path,
+GB_API int gb_mesh_surface_write_comment(const gb_mesh_surface *s, const char *path,
                                   const char *comment);
 /* The same text on an open stream (e.g. stdout); GB_EIO if the stream reports an error. */
-int gb_mesh_surface_print(const gb_mesh_surface *s, FILE *out, const char *comment);
+GB_API int gb_mesh_surface_print(const gb_mesh_surface *s, FILE *out, const char *comment);
 /* Free the surface; NULL is a no-op. */
-void gb_mesh_surface_destroy(gb_mesh_surface *s);
+GB_API void gb_mesh_surface_destroy(gb_mesh_surface *s);
 
 /* k_m (N/m) at (p, delta): p (any finite value) wrapped into [0, 1) and interpolated
  * periodically, delta (m) clamped to the grid's range [delta[0], delta[nd-1]] (flat
@@ -58,13 +60,13 @@ void gb_mesh_surface_destroy(gb_mesh_surface *s);
  * non-finite p gives NaN (and NaN derivatives). s must be a valid surface (not
  * checked: this is the integrator's inner loop). Thread-safe, no allocation; about
  * 15 ns for the value, 23 ns with both derivatives (bench/bench_mesh_eval). */
-double gb_mesh_surface_eval(const gb_mesh_surface *s, double p, double delta,
+GB_API double gb_mesh_surface_eval(const gb_mesh_surface *s, double p, double delta,
                             double *dk_dp, double *dk_ddelta);
 
 /* The grid (views owned by the surface, valid until destroy; any pointer may be NULL
  * to skip it): p[np], delta[nd], k[np * nd] with k[i * nd + j] at (p[i], delta[j]).
  * A NULL surface gives np = nd = 0 and NULL views. */
-void gb_mesh_surface_grid(const gb_mesh_surface *s, size_t *np, size_t *nd,
+GB_API void gb_mesh_surface_grid(const gb_mesh_surface *s, size_t *np, size_t *nd,
                           const double **p, const double **delta, const double **k);
 
 /* Stiffness zones along the pitch: the per-pitch mean m(p) = mean_j k(p, delta[j])
@@ -80,7 +82,7 @@ typedef struct gb_mesh_zone {
  * p = 1) and their count in *n_zones (which may exceed max_zones:
  * only the first max_zones are written). A single zone has p_start = 0, p_end = 1.
  * GB_OK or GB_EINVAL. */
-int gb_mesh_surface_zones(const gb_mesh_surface *s, gb_mesh_zone *zones, size_t max_zones,
+GB_API int gb_mesh_surface_zones(const gb_mesh_surface *s, gb_mesh_zone *zones, size_t max_zones,
                           size_t *n_zones);
 
 /* Geometry the FE reduction needs. */
@@ -110,7 +112,7 @@ typedef struct gb_fe_geometry {
  * q frame of gearbench/model.h, where delta = v . q has +R_w C1 theta_w. */
 
 /* x_r (m) of Eqs. 20-21 for d = {xw, yw, zw, uthw, xg, yg, zg, uthg} (m). */
-double gb_fe_compression(const gb_fe_geometry *g, const double d[8]);
+GB_API double gb_fe_compression(const gb_fe_geometry *g, const double d[8]);
 
 /* One reduced FE row: k_N_per_m = torque_Nm / (R_w x_r_m) (Eq. 19); line is its line
  * in the file. */
@@ -127,7 +129,7 @@ typedef struct gb_fe_point {
  * (the rows must form a full pitch x torque grid), fewer than 2 torques, or a torque
  * that does not increase along x_r at some position (a stiffer mesh under more load
  * must still compress more). GB_ENOINPUT if unreadable; GB_EINVAL for bad geometry. */
-int gb_fe_read(const char *csv_path, const gb_fe_geometry *g, gb_fe_point **points,
+GB_API int gb_fe_read(const char *csv_path, const gb_fe_geometry *g, gb_fe_point **points,
                size_t *n, size_t *n_pitch, size_t *n_torque);
 
 /* The surface from an FE file (read as gb_fe_read): per pitch position, the torque as
@@ -140,7 +142,7 @@ int gb_fe_read(const char *csv_path, const gb_fe_geometry *g, gb_fe_point **poin
  * with it when both exist). Errors as gb_fe_read, plus GB_EDATA when the positions'
  * compression ranges do not overlap, GB_EINVAL for n_pitch/n_delta out of
  * [1 | 2, 100000] or a grid above 1e6 points. */
-gb_mesh_surface *gb_mesh_surface_from_fe(const char *csv_path, const gb_fe_geometry *g,
+GB_API gb_mesh_surface *gb_mesh_surface_from_fe(const char *csv_path, const gb_fe_geometry *g,
                                          size_t n_pitch, size_t n_delta);
 
 #ifdef __cplusplus

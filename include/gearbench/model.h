@@ -25,6 +25,8 @@
 #ifndef GEARBENCH_MODEL_H
 #define GEARBENCH_MODEL_H
 
+#include "gearbench/api.h"
+
 #include <stddef.h>
 
 #include "gearbench/progress.h"
@@ -120,19 +122,19 @@ typedef struct gb_params {
  * source (mesh_surface "" and mesh_constant 0: set one before gb_model_create),
  * 1200 rpm, 8 N m, no speed ripple, cvode rtol 1e-6 atol 1e-12, duration 1 s, settle 0.1 s, 25600 Hz,
  * 25/215 ppr, rk4 step 1e-5 s. Always GB_OK. */
-int gb_params_init(gb_params *p);
+GB_API int gb_params_init(gb_params *p);
 
 /* Read an INI file (libinih) over the current values of *p (call gb_params_init
  * first). mesh_surface is resolved relative to the file's folder. Fails with
  * GB_ENOINPUT when the file cannot be opened, GB_ECONFIG with "FILE:LINE: ..." naming
  * the key for an unknown section/key, a malformed or out-of-range value or a syntax
  * error. On failure *p may be partly updated. */
-int gb_params_load(gb_params *p, const char *path);
+GB_API int gb_params_load(gb_params *p, const char *path);
 
 /* Apply one "section.key=value" (file units, spaces around '=' allowed). Unknown key:
  * GB_ECONFIG "unknown parameter 'x.y'"; bad value: GB_ECONFIG naming the key. A
  * relative mesh_surface is taken relative to the current directory. */
-int gb_params_set(gb_params *p, const char *assignment);
+GB_API int gb_params_set(gb_params *p, const char *assignment);
 
 /* Check ranges and consistency: every numeric key within its physical range (the
  * table of docs/model.md "Ranges"); a mesh stiffness source; one speed-ripple
@@ -140,39 +142,39 @@ int gb_params_set(gb_params *p, const char *assignment);
  * ("simulation.step_s = 1e-30 s is outside [1e-09, 0.01] s (...)") on the first
  * violation; GB_OK otherwise. gb_params_load and gb_params_set refuse an out-of-range
  * value the same way when they read it. */
-int gb_params_validate(const gb_params *p);
+GB_API int gb_params_validate(const gb_params *p);
 
 /* The physical range of a numeric key ("section.key"), in file units (mm, deg, rpm,
  * ...), inclusive; *unit the file unit ("" for counts and ratios). GB_ECONFIG for an
  * unknown key, GB_EINVAL for a key without a numeric range (a choice or a path). */
-int gb_params_range(const char *key, double *lo, double *hi, const char **unit);
+GB_API int gb_params_range(const char *key, double *lo, double *hi, const char **unit);
 /* GB_OK when `value` (file units) is within the range of `key`, else GB_ECONFIG with
  * the message of gb_params_validate. */
-int gb_params_check_value(const char *key, double value);
+GB_API int gb_params_check_value(const char *key, double value);
 
 /* Non-fatal remarks (the lead angle disagreeing with tan(lambda) = Z_w R_g / (Z_g R_w)
  * by more than 0.1 %), one per line, into buf[n] (always NUL-terminated when n > 0).
  * Returns the number of warnings. */
-size_t gb_params_warnings(const gb_params *p, char *buf, size_t n);
+GB_API size_t gb_params_warnings(const gb_params *p, char *buf, size_t n);
 
 /* The keys, "section.key", in file order: i < gb_params_key_count(). NULL beyond. */
-size_t gb_params_key_count(void);
-const char *gb_params_key_name(size_t i);
+GB_API size_t gb_params_key_count(void);
+GB_API const char *gb_params_key_name(size_t i);
 /* Format the value of `key` in file units ("right", "1200", "0.0005", "" for an absent
  * optional value) into buf[n]; gb_params_set(key=buf) restores it exactly (%.17g).
  * GB_ECONFIG for an unknown key, GB_EINVAL when buf is too small. */
-int gb_params_format(const gb_params *p, const char *key, char *buf, size_t n);
+GB_API int gb_params_format(const gb_params *p, const char *key, char *buf, size_t n);
 
 /* Where the shipped datasets/worm-gear.ini lives: $GEARBENCH_PARAMS if set, else the
  * source tree (GB_SOURCE_DIR), else /usr/local/share/gearbench and /usr/share/gearbench.
  * The first readable candidate goes into buf[n]; GB_ENOINPUT naming the candidates
  * when none is. Every model command without --params uses this. */
-int gb_params_default_path(char *buf, size_t n);
+GB_API int gb_params_default_path(char *buf, size_t n);
 
 /* "cvode", "rk4" or "radau5" (the parameter file's spelling; "?" for anything else). */
-const char *gb_integrator_name(gb_integrator_kind k);
+GB_API const char *gb_integrator_name(gb_integrator_kind k);
 /* The integrator named `name` (any case): GB_OK, or GB_ECONFIG naming the choices. */
-int gb_integrator_parse(const char *name, gb_integrator_kind *kind);
+GB_API int gb_integrator_parse(const char *name, gb_integrator_kind *kind);
 
 /* ---- the model ------------------------------------------------------------------------ */
 typedef struct gb_model gb_model;
@@ -180,45 +182,45 @@ typedef struct gb_model gb_model;
 /* Validate the parameters and build the model: geometry, matrices, and the mesh
  * stiffness (the constant when mesh_constant_N_per_m > 0, else the surface file,
  * loaded here). NULL with GB_ECONFIG / GB_ENOINPUT / GB_EDATA / GB_ENOMEM. */
-gb_model *gb_model_create(const gb_params *p);
-void gb_model_destroy(gb_model *m);
+GB_API gb_model *gb_model_create(const gb_params *p);
+GB_API void gb_model_destroy(gb_model *m);
 
 /* The parameters the model was built from (a copy owned by the model). */
-const gb_params *gb_model_params(const gb_model *m);
+GB_API const gb_params *gb_model_params(const gb_model *m);
 
 /* Geometry: lambda (rad) derived from the radii; C1 = cos(phi_n) sin(lambda),
  * C2 = cos(phi_n) cos(lambda), C3 = sin(phi_n); C_H, C_R. */
-double gb_model_lead_angle(const gb_model *m);
-void gb_model_coefficients(const gb_model *m, double *c1, double *c2, double *c3,
+GB_API double gb_model_lead_angle(const gb_model *m);
+GB_API void gb_model_coefficients(const gb_model *m, double *c1, double *c2, double *c3,
                            int *c_h, int *c_r);
 /* v[8] = [n, R_w n_x, -n, -R_g n_y] with n = [C1 C_R, -C2 C_H C_R, C3]: delta = v . q. */
-void gb_model_mesh_vector(const gb_model *m, double v[GB_NDOF]);
+GB_API void gb_model_mesh_vector(const gb_model *m, double v[GB_NDOF]);
 /* t[8] = [s, R_w s_x, -s, -R_g s_y], s = C_R [cos lambda, C_H sin lambda, 0]:
  * the friction generalised force is f_f = mu N t (on the left-hand side of Eq. 1). */
-void gb_model_friction_vector(const gb_model *m, double t[GB_NDOF]);
+GB_API void gb_model_friction_vector(const gb_model *m, double t[GB_NDOF]);
 /* Nominal speeds (rad/s, signed in the q frame): Omega = C_R speed and Omega_g. */
-void gb_model_nominal_speeds(const gb_model *m, double *omega_w, double *omega_g);
+GB_API void gb_model_nominal_speeds(const gb_model *m, double *omega_w, double *omega_g);
 
 /* M[64] row-major: diag(m_w, m_w, m_w, J_w, m_g, m_g, m_g, J_g). */
-void gb_model_mass(const gb_model *m, double M[GB_NDOF * GB_NDOF]);
+GB_API void gb_model_mass(const gb_model *m, double M[GB_NDOF * GB_NDOF]);
 /* K[64] row-major for a mesh stiffness k_mesh (N/m): k_mesh v v^T + the supports
  * (bearing springs on the six translations, k_t on theta_w). Symmetric, PSD. */
-void gb_model_stiffness(const gb_model *m, double k_mesh, double K[GB_NDOF * GB_NDOF]);
+GB_API void gb_model_stiffness(const gb_model *m, double k_mesh, double K[GB_NDOF * GB_NDOF]);
 /* Only the mesh part, k_mesh v v^T (paper Eqs. 7-11). */
-void gb_model_mesh_stiffness(const gb_model *m, double k_mesh, double K[GB_NDOF * GB_NDOF]);
+GB_API void gb_model_mesh_stiffness(const gb_model *m, double k_mesh, double K[GB_NDOF * GB_NDOF]);
 
 /* k_m(p, delta) (N/m): p = fraction of the angular pitch, delta compression (m); 0 for
  * delta <= 0 (contact loss). Optional derivatives (NULL to skip). */
-double gb_model_mesh_k(const gb_model *m, double p, double delta, double *dk_dp,
+GB_API double gb_model_mesh_k(const gb_model *m, double p, double delta, double *dk_dp,
                        double *dk_ddelta);
 /* The pitch fraction for a total worm angle theta_w: frac(Z_w C_R theta_w / 2 pi). */
-double gb_model_pitch_fraction(const gb_model *m, double theta_w);
+GB_API double gb_model_pitch_fraction(const gb_model *m, double theta_w);
 
 /* The first-order system y' = f(t, y), y = [u, w] as described at the top, in the GSL
  * odeiv2 calling convention (params = the gb_model). Returns GB_OK (= GSL_SUCCESS). */
-int gb_model_rhs(double t, const double y[GB_NSTATE], double dydt[GB_NSTATE], void *model);
+GB_API int gb_model_rhs(double t, const double y[GB_NSTATE], double dydt[GB_NSTATE], void *model);
 /* Its Jacobian dfdy[256] (row-major, d f_i / d y_j) and df/dt[16], analytic. */
-int gb_model_jacobian(double t, const double y[GB_NSTATE], double *dfdy, double dfdt[GB_NSTATE],
+GB_API int gb_model_jacobian(double t, const double y[GB_NSTATE], double *dfdy, double dfdt[GB_NSTATE],
                       void *model);
 
 /* Everything the model knows at one instant; filled by gb_model_evaluate and passed to
@@ -246,13 +248,13 @@ typedef struct gb_model_state {
 } gb_model_state;
 
 /* Fill *s from (t, y). Never allocates. */
-int gb_model_evaluate(const gb_model *m, double t, const double y[GB_NSTATE], gb_model_state *s);
+GB_API int gb_model_evaluate(const gb_model *m, double t, const double y[GB_NSTATE], gb_model_state *s);
 
 /* Mechanical energy of the vibration (J): 1/2 w.M.w + 1/2 u.K_s.u - f_e.u (the constant
  * load's potential) + the mesh potential (1/2 k delta^2 for delta > 0 with a constant
  * stiffness; the integral of the surface force at the current p otherwise). Conserved
  * without damping, friction and motor (speed 0), with or without the constant load. */
-double gb_model_energy(const gb_model *m, double t, const double y[GB_NSTATE]);
+GB_API double gb_model_energy(const gb_model *m, double t, const double y[GB_NSTATE]);
 
 /* ---- statics, modes, RK4 stability ---------------------------------------------------- */
 
@@ -262,15 +264,15 @@ double gb_model_energy(const gb_model *m, double t, const double y[GB_NSTATE]);
  * k delta (N), *input_torque (N m, positive driving). Any output may be NULL.
  * GB_ESOLVER when the fixed point does not converge; GB_EDATA for contact loss under
  * a load that needs contact. */
-int gb_statics(const gb_params *p, double q[GB_NDOF], double *mesh_force, double *input_torque);
+GB_API int gb_statics(const gb_params *p, double q[GB_NDOF], double *mesh_force, double *input_torque);
 /* Same on an existing model. */
-int gb_model_statics(const gb_model *m, double q[GB_NDOF], double *mesh_force,
+GB_API int gb_model_statics(const gb_model *m, double q[GB_NDOF], double *mesh_force,
                      double *input_torque);
 
 /* The pitch-averaged secant mesh stiffness kbar(delta) (N/m, mean over 128 pitch
  * positions; delta <= 0 is taken as 0+, the teeth just touching) and, when tangent is not
  * NULL, the tangent d(kbar delta)/d delta: the stiffness gb_model_modes linearises with. */
-double gb_model_mean_stiffness(const gb_model *m, double delta, double *tangent);
+GB_API double gb_model_mean_stiffness(const gb_model *m, double delta, double *tangent);
 
 typedef struct gb_mode {
     double frequency_hz;     /* undamped natural frequency */
@@ -283,8 +285,8 @@ typedef struct gb_mode {
 /* Modes of K phi = omega^2 M phi (LAPACKE_dsygv) with K = gb_model_stiffness at the
  * tangent mesh stiffness d(k delta)/d delta of the mean operating point (pitch
  * averaged). modes[8] ascending in frequency; *n = 8. */
-int gb_modes(const gb_params *p, gb_mode modes[GB_NDOF], size_t *n);
-int gb_model_modes(const gb_model *m, gb_mode modes[GB_NDOF], size_t *n);
+GB_API int gb_modes(const gb_params *p, gb_mode modes[GB_NDOF], size_t *n);
+GB_API int gb_model_modes(const gb_model *m, gb_mode modes[GB_NDOF], size_t *n);
 
 /* Is the classical RK4 step `step_s` stable for the linearised first-order system at
  * the mean operating point (eigenvalues by LAPACKE_dgeev, including damping and the
@@ -293,9 +295,9 @@ int gb_model_modes(const gb_model *m, gb_mode modes[GB_NDOF], size_t *n);
  * by bisection). GB_OK when stable; GB_EUNSTABLE when not, with a message (also
  * copied into msg[n] when msg != NULL) naming the mode: its dominant DOF, natural
  * frequency, eigenvalue and the largest stable step. */
-int gb_rk4_check(const gb_params *p, double step_s, double *max_stable_step, char *msg,
+GB_API int gb_rk4_check(const gb_params *p, double step_s, double *max_stable_step, char *msg,
                  size_t n);
-int gb_model_rk4_check(const gb_model *m, double step_s, double *max_stable_step, char *msg,
+GB_API int gb_model_rk4_check(const gb_model *m, double step_s, double *max_stable_step, char *msg,
                        size_t n);
 
 /* ---- time integration ------------------------------------------------------------------- */
@@ -309,23 +311,23 @@ typedef struct gb_stepper_options {
 } gb_stepper_options;
 
 /* Options from the model's parameters (integrator, step_s, rtol, atol). */
-void gb_stepper_options_from_params(gb_stepper_options *opt, const gb_params *p);
+GB_API void gb_stepper_options_from_params(gb_stepper_options *opt, const gb_params *p);
 
 /* Plan an integrator for the model (borrowed; must outlive the stepper). rk4 runs
  * gb_model_rk4_check first unless told not to (GB_EUNSTABLE). Both integrate the
  * deviation from the state given to gb_stepper_reset, so that the tolerances (and the
  * rounding) apply to the vibration about the operating point. NULL on error. */
-gb_stepper *gb_stepper_create(const gb_model *m, const gb_stepper_options *opt);
+GB_API gb_stepper *gb_stepper_create(const gb_model *m, const gb_stepper_options *opt);
 /* Set the state y[16] at time t0. */
-int gb_stepper_reset(gb_stepper *st, double t0, const double y0[GB_NSTATE]);
+GB_API int gb_stepper_reset(gb_stepper *st, double t0, const double y0[GB_NSTATE]);
 /* Advance to t_out (>= current time) and return y(t_out) (cvode: CV_NORMAL, i.e. its
  * own steps and interpolated output; rk4: ceil((t_out - t) / step) equal steps, which is
  * the requested step when it divides the interval). GB_ESOLVER with CVODE's flag name
  * (or rk4 divergence) on failure. Never allocates. */
-int gb_stepper_advance(gb_stepper *st, double t_out, double y[GB_NSTATE]);
+GB_API int gb_stepper_advance(gb_stepper *st, double t_out, double y[GB_NSTATE]);
 /* Steps taken and right-hand-side evaluations so far. */
-void gb_stepper_stats(const gb_stepper *st, long *steps, long *rhs_evals);
-void gb_stepper_destroy(gb_stepper *st);
+GB_API void gb_stepper_stats(const gb_stepper *st, long *steps, long *rhs_evals);
+GB_API void gb_stepper_destroy(gb_stepper *st);
 
 /* ---- the numerical bench (docs/model.md) ----------------------------------------------- */
 
@@ -340,11 +342,11 @@ typedef int (*gb_sim_observer)(const gb_model_state *s, void *user);
  * (speed_rpm, torque_Nm, integrator, mu, alpha_per_s, beta_s, duration_s, settle_s,
  * lead_angle_deg, description). *out is a new recording (caller destroys). progress
  * may be NULL. rk4 refuses an unstable step (GB_EUNSTABLE). */
-int gb_simulate(const gb_params *p, gb_recording **out, gb_progress_fn progress, void *user);
+GB_API int gb_simulate(const gb_params *p, gb_recording **out, gb_progress_fn progress, void *user);
 
 /* The same with an observer called at every recorded sample; out may be NULL to
  * skip building the recording; fn may be NULL. */
-int gb_simulate_observe(const gb_params *p, gb_sim_observer fn, void *fn_user,
+GB_API int gb_simulate_observe(const gb_params *p, gb_sim_observer fn, void *fn_user,
                         gb_recording **out, gb_progress_fn progress, void *user);
 
 /* The recording delivered a block at a time as it is integrated (written as it comes,
@@ -372,7 +374,7 @@ typedef struct gb_sim_sink {
 
 /* *meta (may be NULL) receives a recording holding gb_simulate's /meta only (known at
  * the end: the solver's step counts). */
-int gb_simulate_sink(const gb_params *p, const gb_sim_sink *sink, gb_recording **meta,
+GB_API int gb_simulate_sink(const gb_params *p, const gb_sim_sink *sink, gb_recording **meta,
                      gb_progress_fn progress, void *user);
 
 #ifdef __cplusplus

@@ -5,6 +5,8 @@
 #ifndef GEARBENCH_OUTPUT_H
 #define GEARBENCH_OUTPUT_H
 
+#include "gearbench/api.h"
+
 #include <stdio.h>
 #include <stddef.h>
 #include <jansson.h>
@@ -20,27 +22,27 @@ typedef struct gb_atomic_file gb_atomic_file;
  * replaces, or 0666 less the process's umask. NULL and GB_ECANTCREAT when the folder
  * does not exist or is not writable, or when `path` names anything but a regular file
  * (a symbolic link, FIFO, device, socket or folder is never replaced). */
-gb_atomic_file *gb_atomic_open(const char *path);
+GB_API gb_atomic_file *gb_atomic_open(const char *path);
 /* The stream to write to (owned by the handle). */
-FILE *gb_atomic_stream(gb_atomic_file *f);
+GB_API FILE *gb_atomic_stream(gb_atomic_file *f);
 /* The temporary file's path, for libraries that open files by name (HDF5). */
-const char *gb_atomic_temp_path(const gb_atomic_file *f);
+GB_API const char *gb_atomic_temp_path(const gb_atomic_file *f);
 /* Flush, fsync, close, check for write errors (GB_EIO), check that the target is still
  * a regular file or absent (GB_ECANTCREAT), rename into place and fsync the folder
  * (GB_EIO if that fails: the new file is in place but may not survive a crash). The
  * temporary file is removed on every failure before the rename. The handle is freed
  * whatever the outcome. */
-int gb_atomic_commit(gb_atomic_file *f);
+GB_API int gb_atomic_commit(gb_atomic_file *f);
 /* Close and delete the temporary file; NULL is a no-op. */
-void gb_atomic_abort(gb_atomic_file *f);
+GB_API void gb_atomic_abort(gb_atomic_file *f);
 
 /* A JSON array of the values; NaN/Inf become null. NULL when out of memory. */
-json_t *gb_json_doubles(const double *x, size_t n);
+GB_API json_t *gb_json_doubles(const double *x, size_t n);
 /* Write `doc` (indented, keys in insertion order, 17 significant digits) atomically. */
-int gb_json_write_file(const json_t *doc, const char *path);
+GB_API int gb_json_write_file(const json_t *doc, const char *path);
 
 /* Create a directory and its parents (like mkdir -p); GB_ECANTCREAT on failure. */
-int gb_mkdir_p(const char *path);
+GB_API int gb_mkdir_p(const char *path);
 
 #ifdef __cplusplus
 }

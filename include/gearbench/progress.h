@@ -1,6 +1,8 @@
 /* gearbench/progress.h — the progress callback long-running library calls take. */
 #ifndef GEARBENCH_PROGRESS_H
 #define GEARBENCH_PROGRESS_H
+
+#include "gearbench/api.h"
 #ifdef __cplusplus
 extern "C" {
 #endif

@@ -15,6 +15,8 @@
 #ifndef GEARBENCH_RECORDING_H
 #define GEARBENCH_RECORDING_H
 
+#include "gearbench/api.h"
+
 #include <stddef.h>
 
 #ifdef __cplusplus
@@ -47,45 +49,45 @@ typedef enum gb_format {
 } gb_format;
 
 /* An empty recording; NULL when out of memory. */
-gb_recording *gb_recording_create(void);
+GB_API gb_recording *gb_recording_create(void);
 /* Frees everything; NULL is a no-op. */
-void gb_recording_destroy(gb_recording *rec);
+GB_API void gb_recording_destroy(gb_recording *rec);
 
 /* Add a channel, copying `data[n]`. Fails with GB_EINVAL on an empty or duplicate
  * name, a rate <= 0 or not finite; `unit` may be NULL. */
-int gb_recording_add(gb_recording *rec, const char *name, const char *unit,
+GB_API int gb_recording_add(gb_recording *rec, const char *name, const char *unit,
                      double sample_rate_hz, const double *data, size_t n);
 /* Same, but takes ownership of malloc'd `data` (freed by the recording, also when
  * the call fails). */
-int gb_recording_add_owned(gb_recording *rec, const char *name, const char *unit,
+GB_API int gb_recording_add_owned(gb_recording *rec, const char *name, const char *unit,
                            double sample_rate_hz, double *data, size_t n);
 /* Remove a channel by index (later indices shift down). */
-int gb_recording_remove(gb_recording *rec, size_t index);
+GB_API int gb_recording_remove(gb_recording *rec, size_t index);
 
-size_t gb_recording_count(const gb_recording *rec);
+GB_API size_t gb_recording_count(const gb_recording *rec);
 /* Index of the channel called `name`, or -1 (no error recorded). */
-int gb_recording_find(const gb_recording *rec, const char *name);
+GB_API int gb_recording_find(const gb_recording *rec, const char *name);
 /* Fill `out` with a view of channel `index`; GB_EINVAL when out of range. */
-int gb_recording_channel(const gb_recording *rec, size_t index, gb_channel *out);
+GB_API int gb_recording_channel(const gb_recording *rec, size_t index, gb_channel *out);
 /* View by name; GB_ENOTFOUND (with a message naming the channel and listing the
  * available ones) when absent. */
-int gb_recording_get(const gb_recording *rec, const char *name, gb_channel *out);
+GB_API int gb_recording_get(const gb_recording *rec, const char *name, gb_channel *out);
 /* Pulses per revolution of a pulse channel (>= 0). */
-int gb_recording_set_ppr(gb_recording *rec, size_t index, int ppr);
-int gb_recording_set_unit(gb_recording *rec, size_t index, const char *unit);
+GB_API int gb_recording_set_ppr(gb_recording *rec, size_t index, int ppr);
+GB_API int gb_recording_set_unit(gb_recording *rec, size_t index, const char *unit);
 
 /* Metadata (HDF5 group /meta): numbers and strings keyed by name. Setting an
  * existing key replaces it. get_* return GB_ENOTFOUND when the key is absent. */
-int gb_recording_set_meta_number(gb_recording *rec, const char *key, double value);
-int gb_recording_set_meta_string(gb_recording *rec, const char *key, const char *value);
-int gb_recording_get_meta_number(const gb_recording *rec, const char *key, double *value);
+GB_API int gb_recording_set_meta_number(gb_recording *rec, const char *key, double value);
+GB_API int gb_recording_set_meta_string(gb_recording *rec, const char *key, const char *value);
+GB_API int gb_recording_get_meta_number(const gb_recording *rec, const char *key, double *value);
 /* `*value` is owned by the recording. */
-int gb_recording_get_meta_string(const gb_recording *rec, const char *key, const char **value);
-size_t gb_recording_meta_count(const gb_recording *rec);
+GB_API int gb_recording_get_meta_string(const gb_recording *rec, const char *key, const char **value);
+GB_API size_t gb_recording_meta_count(const gb_recording *rec);
 /* Key of meta entry `index`; `*is_number` tells which getter applies. NULL if out of range. */
-const char *gb_recording_meta_key(const gb_recording *rec, size_t index, int *is_number);
+GB_API const char *gb_recording_meta_key(const gb_recording *rec, size_t index, int *is_number);
 /* Every meta entry of src set in dst (an existing key replaced), in src's order. */
-int gb_recording_meta_copy(gb_recording *dst, const gb_recording *src);
+GB_API int gb_recording_meta_copy(gb_recording *dst, const gb_recording *src);
 
 typedef struct gb_read_options {
     gb_format format;             /* GB_FORMAT_AUTO to detect from content */
@@ -126,7 +128,7 @@ typedef struct gb_read_options {
  * share a name), rate 1 / wf_increment, unit_string, ppr; file and group properties
  * as metadata; string/timestamp channels left out, extended floats refused (GB_EDATA);
  * docs/io.md lists the rules. */
-gb_recording *gb_recording_read(const char *path, const gb_read_options *opt);
+GB_API gb_recording *gb_recording_read(const char *path, const gb_read_options *opt);
 
 /* A recording file opened for reading in ranges, channel by channel, without holding
  * it whole: HDF5, MAT, TDMS, UFF58 and uncompressed audio are read where asked (a
@@ -136,33 +138,33 @@ gb_recording *gb_recording_read(const char *path, const gb_read_options *opt);
 typedef struct gb_recording_file gb_recording_file;
 /* NULL on error (gb_recording_read's codes; the data are read later, so a truncated
  * or corrupt sample block fails in gb_recording_file_read). */
-gb_recording_file *gb_recording_file_open(const char *path, const gb_read_options *opt);
-void gb_recording_file_close(gb_recording_file *f);            /* NULL: no-op */
-gb_format gb_recording_file_format(const gb_recording_file *f);
-size_t gb_recording_file_count(const gb_recording_file *f);
+GB_API gb_recording_file *gb_recording_file_open(const char *path, const gb_read_options *opt);
+GB_API void gb_recording_file_close(gb_recording_file *f);            /* NULL: no-op */
+GB_API gb_format gb_recording_file_format(const gb_recording_file *f);
+GB_API size_t gb_recording_file_count(const gb_recording_file *f);
 /* Channel i's name, unit, rate, ppr and length (pointers owned by f); data is the
  * whole channel when the format is held in memory, else NULL. GB_EINVAL out of range. */
-int gb_recording_file_channel(const gb_recording_file *f, size_t i, gb_channel *out);
+GB_API int gb_recording_file_channel(const gb_recording_file *f, size_t i, gb_channel *out);
 /* out[len] = samples [first, first + len) of channel i (first + len <= its length);
  * cheapest moving forward. GB_EINVAL out of range, GB_EDATA / GB_EIO / GB_ENOMEM. */
-int gb_recording_file_read(gb_recording_file *f, size_t i, size_t first, double *out, size_t len);
+GB_API int gb_recording_file_read(gb_recording_file *f, size_t i, size_t first, double *out, size_t len);
 /* Add the file's metadata (numbers and strings) to rec. */
-int gb_recording_file_meta(gb_recording_file *f, gb_recording *rec);
+GB_API int gb_recording_file_meta(gb_recording_file *f, gb_recording *rec);
 
 /* Detect the format of a file from its content: the HDF5 signature at offset 0,
  * 512, 1024, ...; a text header whose first field is `time_s` (after '#' lines);
  * else whatever libsndfile opens. GB_FORMAT_HDF5 / _SNDFILE / _CSV into *format, or
  * GB_ENOINPUT when the file is missing, empty or none of them. */
-int gb_recording_detect(const char *path, gb_format *format);
+GB_API int gb_recording_detect(const char *path, gb_format *format);
 
 /* The format gb_recording_write chooses for `path` with GB_FORMAT_AUTO: .csv -> CSV,
  * .mat -> MAT, .tdms -> TDMS, .uff/.unv -> UFF58 (case-insensitive), else HDF5. */
-gb_format gb_recording_format_for_path(const char *path);
+GB_API gb_format gb_recording_format_for_path(const char *path);
 
 /* The format a recording was read from; GB_FORMAT_AUTO for one built in memory. */
-gb_format gb_recording_format(const gb_recording *rec);
+GB_API gb_format gb_recording_format(const gb_recording *rec);
 /* "hdf5", "sndfile", "csv" or "auto" (never NULL). */
-const char *gb_format_name(gb_format format);
+GB_API const char *gb_format_name(gb_format format);
 
 typedef struct gb_write_options {
     gb_format format;   /* GB_FORMAT_AUTO: .csv -> CSV, anything else -> HDF5 */
@@ -187,7 +189,7 @@ typedef struct gb_write_options {
  * is built in memory first (its compressed size on top of the data), because HDF5
  * 1.10 cannot recover from a write that fails inside H5Fclose.
  * GB_ECANTCREAT / GB_EIO on failure. */
-int gb_recording_write(const gb_recording *rec, const char *path, const gb_write_options *opt);
+GB_API int gb_recording_write(const gb_recording *rec, const char *path, const gb_write_options *opt);
 
 /* A recording written as its samples come, never held whole: HDF5 only (the layout,
  * chunks and filters of gb_recording_write, so the file reads back to the same bits).
@@ -197,16 +199,16 @@ int gb_recording_write(const gb_recording *rec, const char *path, const gb_write
  * failure removes it). Holds one 64 Ki-sample chunk per channel.
  * create: NULL after GB_EINVAL (not HDF5, a bad deflate level) or GB_ECANTCREAT. */
 typedef struct gb_recording_writer gb_recording_writer;
-gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write_options *opt);
+GB_API gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write_options *opt);
 /* Before the first append; GB_EINVAL (a name with '/', a rate not finite > 0), GB_EIO. */
-int gb_recording_writer_add(gb_recording_writer *w, const char *name, const char *unit,
+GB_API int gb_recording_writer_add(gb_recording_writer *w, const char *name, const char *unit,
                             double sample_rate, int ppr, size_t length);
 /* The next n samples of channel i (in add order); GB_EINVAL past its length, GB_EIO. */
-int gb_recording_writer_append(gb_recording_writer *w, size_t i, const double *x, size_t n);
+GB_API int gb_recording_writer_append(gb_recording_writer *w, size_t i, const double *x, size_t n);
 /* meta (may be NULL): its metadata is written. GB_EINVAL when a channel has not all
  * its samples; GB_EIO, GB_ECANTCREAT. w is freed either way. */
-int gb_recording_writer_finish(gb_recording_writer *w, const gb_recording *meta);
-void gb_recording_writer_abort(gb_recording_writer *w);   /* NULL: no-op */
+GB_API int gb_recording_writer_finish(gb_recording_writer *w, const gb_recording *meta);
+GB_API void gb_recording_writer_abort(gb_recording_writer *w);   /* NULL: no-op */
 
 #ifdef __cplusplus
 }

@@ -26,6 +26,8 @@
 #ifndef GEARBENCH_SYNTH_H
 #define GEARBENCH_SYNTH_H
 
+#include "gearbench/api.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -48,12 +50,12 @@ typedef struct gb_rng {
 /* Seed a generator for stream `stream` of seed `seed`: the state is four splitmix64
  * outputs from seed and stream mixed, so distinct (seed, stream) give independent
  * sequences (and never the all-zero state). */
-void gb_rng_seed(gb_rng *r, uint64_t seed, uint64_t stream);
-uint64_t gb_rng_u64(gb_rng *r);
+GB_API void gb_rng_seed(gb_rng *r, uint64_t seed, uint64_t stream);
+GB_API uint64_t gb_rng_u64(gb_rng *r);
 /* Uniform in [0, 1) with 53 random bits. */
-double gb_rng_uniform(gb_rng *r);
+GB_API double gb_rng_uniform(gb_rng *r);
 /* Standard normal (Marsaglia's polar method; uses log and sqrt only). */
-double gb_rng_normal(gb_rng *r);
+GB_API double gb_rng_normal(gb_rng *r);
 
 /* ---- the housing path: bearing force -> acceleration ------------------------------ */
 #define GB_HOUSING_MAX_MODES 4
@@ -84,18 +86,18 @@ typedef struct gb_housing gb_housing;
  * f (pi f_r / fs) / tan(pi f_r / fs): 1.7 % low for 1850 Hz at 25.6 kHz), which moves
  * the mass-line band's gain by the mode's small share only (2.4e-5 at 30 Hz for the
  * shipped housings). NULL with GB_EINVAL for an option out of range. */
-gb_housing *gb_housing_create(const gb_housing_options *opt, double fs);
-void gb_housing_destroy(gb_housing *h);
+GB_API gb_housing *gb_housing_create(const gb_housing_options *opt, double fs);
+GB_API void gb_housing_destroy(gb_housing *h);
 /* Filter force[n] (N) into acc[n] (m/s^2); in place allowed (acc == force). The
  * filters start settled on the record's mean force (the record is a window of a
  * stationary signal and the AC-coupled sensor has been on for a while), so neither the
  * mean nor the fluctuation at t = 0 starts a transient of the 1 Hz high-pass. Never
  * allocates. GB_EINVAL for NULL arrays; GB_EDATA for a non-finite force. */
-int gb_housing_execute(gb_housing *h, const double *force, double *acc, size_t n);
+GB_API int gb_housing_execute(gb_housing *h, const double *force, double *acc, size_t n);
 /* The planned digital filter's complex response at f (Hz, [0, fs/2]): *re, *im. */
-int gb_housing_response(const gb_housing *h, double f, double *re, double *im);
+GB_API int gb_housing_response(const gb_housing *h, double f, double *re, double *im);
 /* The analogue accelerance A(f) above, from the options alone. */
-int gb_housing_options_response(const gb_housing_options *opt, double f, double *re,
+GB_API int gb_housing_options_response(const gb_housing_options *opt, double f, double *re,
                                 double *im);
 
 /* ---- zebra tape geometry ---------------------------------------------------------- */
@@ -110,7 +112,7 @@ typedef struct gb_tape_errors {
 /* Rising-edge angles[ppr] (rad) of a tape with those errors: angles[0] = 0, increasing,
  * < 2 pi; the joint stripe is the last one (from edge ppr - 1 to edge 0 + 2 pi).
  * Random numbers from rng. ppr in [2, 1e6]. GB_EINVAL otherwise. */
-int gb_tape_synth_angles(int ppr, const gb_tape_errors *e, gb_rng *rng, double *angles);
+GB_API int gb_tape_synth_angles(int ppr, const gb_tape_errors *e, gb_rng *rng, double *angles);
 
 /* ---- ADC ---------------------------------------------------------------------------- */
 /* Quantise x[n] in place as a `bits`-bit converter over [-full_scale, full_scale):
@@ -118,7 +120,7 @@ int gb_tape_synth_angles(int ppr, const gb_tape_errors *e, gb_rng *rng, double *
  * is a power of two makes every code exactly representable as a float32 of up to 24
  * bits. *clipped (may be NULL) counts clipped samples. bits in [2, 32], full_scale > 0
  * (GB_EINVAL); a NaN stays NaN. */
-int gb_adc_quantize(double *x, size_t n, double full_scale, int bits, size_t *clipped);
+GB_API int gb_adc_quantize(double *x, size_t n, double full_scale, int bits, size_t *clipped);
 
 /* ---- the synthetic bench -------------------------------------------------------------- */
 #define GB_SYNTH_VERSION 1
@@ -189,11 +191,11 @@ typedef struct gb_synth_config {
 } gb_synth_config;
 
 /* The shipped campaign's configuration (seed 1). Always GB_OK. */
-int gb_synth_config_init(gb_synth_config *cfg);
+GB_API int gb_synth_config_init(gb_synth_config *cfg);
 
 /* The true gearbox: *truth = *model with cfg's deviations applied (gb_params_set);
  * GB_ECONFIG naming the deviation that fails. */
-int gb_synth_truth(const gb_synth_config *cfg, const gb_params *model, gb_params *truth);
+GB_API int gb_synth_truth(const gb_synth_config *cfg, const gb_params *model, gb_params *truth);
 
 /* Stream numbers of gb_rng for the campaign (documented so that a reader can
  * reproduce a channel): tapes, and each test's channels. */
@@ -204,7 +206,7 @@ int gb_synth_truth(const gb_synth_config *cfg, const gb_params *model, gb_params
 /* The tapes of the campaign: worm[worm_ppr] and gear[gear_ppr] stripe angles and the
  * angle of each tape's edge 0 on its shaft (*worm_phase, *gear_phase, rad), from the
  * seed (the same tapes in every recording, as on a real bench). */
-int gb_synth_tapes(const gb_synth_config *cfg, int worm_ppr, int gear_ppr, double *worm,
+GB_API int gb_synth_tapes(const gb_synth_config *cfg, int worm_ppr, int gear_ppr, double *worm,
                    double *gear, double *worm_phase, double *gear_phase);
 
 /* One bench recording: test cfg->tests[index] on the true gearbox `truth` (from
@@ -213,7 +215,7 @@ int gb_synth_tapes(const gb_synth_config *cfg, int worm_ppr, int gear_ppr, doubl
  * sample rate, values quantised; /meta speed_rpm, torque_Nm, seed, generator,
  * generator_version, description and the effects' numbers. *out is new (caller
  * destroys). progress may be NULL. */
-int gb_synth_bench_recording(const gb_synth_config *cfg, const gb_params *truth, size_t index,
+GB_API int gb_synth_bench_recording(const gb_synth_config *cfg, const gb_params *truth, size_t index,
                              gb_recording **out, gb_progress_fn progress, void *user);
 
 /* The calibration recording (docs/tach.md): an unloaded run with the brake released and
@@ -225,7 +227,7 @@ int gb_synth_bench_recording(const gb_synth_config *cfg, const gb_params *truth,
  * matters: gb_tape_estimate is exact for a constant speed and biased to second order
  * by a speed change within a revolution (a 1500 -> 1200 rpm coast-down over 5 s leaves
  * 4e-5 rad rms on the gear stripes, 1.5e-6 m of TE). */
-int gb_synth_calibration_recording(const gb_synth_config *cfg, const gb_params *truth,
+GB_API int gb_synth_calibration_recording(const gb_synth_config *cfg, const gb_params *truth,
                                    gb_recording **out);
 
 /* Name of the calibration in test selections and of its file (calibration.h5). */
@@ -245,7 +247,7 @@ typedef struct gb_synth_campaign_options {
     void *progress_user;
 } gb_synth_campaign_options;
 
-void gb_synth_campaign_options_init(gb_synth_campaign_options *opt);
+GB_API void gb_synth_campaign_options_init(gb_synth_campaign_options *opt);
 
 /* Write the campaign folder `dir` (created with its parents when missing; files in it
  * replaced one by one, each atomically): bench/NAME.h5 for each selected test,
@@ -254,7 +256,7 @@ void gb_synth_campaign_options_init(gb_synth_campaign_options *opt);
  * params = the model's parameter file, as a path relative to dir). Files not selected
  * are left alone. *bytes (may be NULL) receives the total size written. GB_ENOTFOUND
  * for an unknown test name, GB_EINVAL for a repeated one. */
-int gb_synth_campaign(const gb_synth_config *cfg, const gb_synth_campaign_options *opt,
+GB_API int gb_synth_campaign(const gb_synth_config *cfg, const gb_synth_campaign_options *opt,
                       const char *dir, size_t *bytes);
 
 #ifdef __cplusplus

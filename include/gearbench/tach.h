@@ -11,6 +11,8 @@
 #ifndef GEARBENCH_TACH_H
 #define GEARBENCH_TACH_H
 
+#include "gearbench/api.h"
+
 #include <stddef.h>
 
 #ifdef __cplusplus
@@ -50,13 +52,13 @@ typedef struct gb_edge_options {
 } gb_edge_options;
 
 /* Defaults as documented above. */
-void gb_edge_options_init(gb_edge_options *opt);
+GB_API void gb_edge_options_init(gb_edge_options *opt);
 
 /* The two levels of a pulse train (channel units): the medians of the samples below
  * and above the two-cluster split (histogram based, robust to rare spikes). GB_EDATA
  * on NaN/Inf, a constant channel, or no two distinct levels (the clusters are not
  * separated by more than 6 times their spread: noise, not pulses). */
-int gb_edges_levels(const double *x, size_t n, double *low, double *high);
+GB_API int gb_edges_levels(const double *x, size_t n, double *low, double *high);
 
 /* Edge times (s, from the first sample at t = 0) of the pulse train x[n] sampled at
  * fs. `*times` is malloc'd (caller frees), ascending. The crossing of the threshold
@@ -89,7 +91,7 @@ int gb_edges_levels(const double *x, size_t n, double *low, double *high);
  * GB_EINVAL for bad options or fs; GB_EDATA when x holds NaN/Inf, is constant, has
  * (automatic threshold) neither two distinct levels nor two steps, or when no edge
  * of the polarity is found (the message names the threshold and the levels). */
-int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options *opt,
+GB_API int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options *opt,
                     double **times, size_t *count);
 
 /* ---- pulse irregularities (docs/tach.md) ------------------------------------------------ */
@@ -122,7 +124,7 @@ typedef struct gb_pulse_report {
 
 /* Free a report's repair list filled by gb_pulses_check and zero it (first_bad_time
  * NAN); NULL: no-op. Not for the tach's own report (gb_tach_destroy frees that). */
-void gb_pulse_report_clear(gb_pulse_report *report);
+GB_API void gb_pulse_report_clear(gb_pulse_report *report);
 
 /* Each interval is measured in pulses of its neighbours' speed law: a locally linear
  * speed omega(t) (pulses/s) fitted to the 16 intervals around it (8 on each side,
@@ -149,7 +151,7 @@ void gb_pulse_report_clear(gb_pulse_report *report);
  * repair goes into report->repairs (time order; malloc'd: gb_pulse_report_clear); on
  * failure the list is empty. `*times` may be reallocated and `*count` changes with
  * REPAIR; report may be NULL. Fewer than 3 edges: nothing to check. */
-int gb_pulses_check(double **times, size_t *count, gb_pulse_policy policy,
+GB_API int gb_pulses_check(double **times, size_t *count, gb_pulse_policy policy,
                     double tolerance, gb_pulse_report *report);
 
 /* gb_pulses_check for a code wheel of `ppr` edges per revolution (ppr >= 2; 0 or 1:
@@ -166,7 +168,7 @@ int gb_pulses_check(double **times, size_t *count, gb_pulse_policy policy,
  * told from a fault and stays irregular. When the irregular intervals repeat at
  * another lag L within 10 % of ppr, the refusal says so: the wheel gives L edges per
  * revolution (--ppr L). GB_EINVAL for ppr < 0 or > 10000000. */
-int gb_pulses_check_wheel(double **times, size_t *count, int ppr, gb_pulse_policy policy,
+GB_API int gb_pulses_check_wheel(double **times, size_t *count, int ppr, gb_pulse_policy policy,
                           double tolerance, gb_pulse_report *report);
 
 /* ---- zebra tape geometry (docs/tach.md, Resor et al. 2005) ------------------------------ */
@@ -186,7 +188,7 @@ int gb_pulses_check_wheel(double **times, size_t *count, int ppr, gb_pulse_polic
  * from a calibration recording (a coast-down or unloaded run: no TE, no synchronous
  * speed fluctuation; see gb_tape_match) or leave them uncorrected and say so. For the
  * IAS and the non-mesh orders the correction is what it should be. */
-int gb_tape_estimate(const double *times, size_t count, int ppr, double *stripe_angles);
+GB_API int gb_tape_estimate(const double *times, size_t count, int ppr, double *stripe_angles);
 
 /* Find which stripe the first edge of `times` is, given stripe_angles[ppr] from a
  * calibration recording (as from gb_tape_estimate): the cyclic offset o in [0, ppr)
@@ -194,7 +196,7 @@ int gb_tape_estimate(const double *times, size_t count, int ppr, double *stripe_
  * `times` (at least 2 ppr + 1 edges). Edge 0 of `times` is then stripe o. For a nearly
  * ideal tape the offset is arbitrary and harmless (every offset corrects nearly
  * nothing). GB_EINVAL for bad angles (not increasing from 0, span >= 2 pi). */
-int gb_tape_match(const double *stripe_angles, int ppr, const double *times, size_t count,
+GB_API int gb_tape_match(const double *stripe_angles, int ppr, const double *times, size_t count,
                   int *offset);
 
 /* ---- shaft angle theta(t) (docs/tach.md) ------------------------------------------------ */
@@ -204,20 +206,20 @@ typedef struct gb_shaft_angle gb_shaft_angle;
  * (arrays copied). Fails with GB_EDATA when the spline is not monotone (checked
  * exactly, at each piece's derivative minimum), GB_EINVAL for n < 4 or data that are
  * not finite and strictly increasing. */
-gb_shaft_angle *gb_shaft_angle_create(const double *t, const double *theta, size_t n);
-void gb_shaft_angle_destroy(gb_shaft_angle *sa);
+GB_API gb_shaft_angle *gb_shaft_angle_create(const double *t, const double *theta, size_t n);
+GB_API void gb_shaft_angle_destroy(gb_shaft_angle *sa);
 /* theta(t) (rad) and dtheta/dt (rad/s); t is clamped to the knot range; NAN for a NAN
  * t or a NULL sa. Thread-safe (binary search, no cached state). */
-double gb_shaft_angle_at(const gb_shaft_angle *sa, double t);
-double gb_shaft_angle_speed(const gb_shaft_angle *sa, double t);
+GB_API double gb_shaft_angle_at(const gb_shaft_angle *sa, double t);
+GB_API double gb_shaft_angle_speed(const gb_shaft_angle *sa, double t);
 /* The knot range (NAN for a NULL sa). Any output pointer may be NULL. */
-void gb_shaft_angle_range(const gb_shaft_angle *sa, double *t0, double *t1,
+GB_API void gb_shaft_angle_range(const gb_shaft_angle *sa, double *t0, double *t1,
                           double *theta0, double *theta1);
 /* Inverse: t_out[i] = t with theta(t) = theta[i], for theta ascending (non-decreasing)
  * within the knot range (GB_EINVAL otherwise); walks the knots and solves each piece by
  * bracketed Newton from the cubic's third-order series reversion (one step on a real
  * shaft), to rounding level, O(m + n). t_out may not alias theta. Thread-safe. */
-int gb_shaft_angle_times(const gb_shaft_angle *sa, const double *theta, size_t m, double *t_out);
+GB_API int gb_shaft_angle_times(const gb_shaft_angle *sa, const double *theta, size_t m, double *t_out);
 
 /* ---- the tachometer: pulses -> checked edges -> angles -> theta(t), IAS -------- */
 typedef struct gb_tach_options {
@@ -237,25 +239,25 @@ typedef struct gb_tach_options {
 
 /* Defaults as documented above; ppr is stored as given (0 allowed for callers that fill
  * it in later). */
-void gb_tach_options_init(gb_tach_options *opt, int ppr);
+GB_API void gb_tach_options_init(gb_tach_options *opt, int ppr);
 
 typedef struct gb_tach gb_tach;
 
 /* From a sampled pulse train: gb_edges_detect, then as gb_tach_from_edges. */
-gb_tach *gb_tach_from_pulses(const double *x, size_t n, double fs, const gb_tach_options *opt);
+GB_API gb_tach *gb_tach_from_pulses(const double *x, size_t n, double fs, const gb_tach_options *opt);
 /* The same over samples [first, first + count) of channel `channel` of an opened
  * recording file (edge times from sample `first`), read a window at a time: the same
  * tach to the bit, holding the edge list (8 bytes per pulse) instead of the channel;
  * AC-coupled pulses (levels that are not two or that drift) are read whole, as the
  * detector needs. GB_EINVAL for a range past the channel. */
 struct gb_recording_file;
-gb_tach *gb_tach_from_file_pulses(struct gb_recording_file *f, size_t channel, size_t first,
+GB_API gb_tach *gb_tach_from_file_pulses(struct gb_recording_file *f, size_t channel, size_t first,
                                   size_t count, const gb_tach_options *opt);
 /* From a list of edge times (s, strictly ascending, copied; GB_EDATA otherwise): the
  * pulse check with opt->policy (gb_pulses_check; its report, repairs included, is the
  * tach's: gb_tach_report), the tape geometry, the edge angles and the spline.
  * GB_EDATA with fewer than ppr + 1 edges (not one whole revolution) or fewer than 4. */
-gb_tach *gb_tach_from_edges(const double *times, size_t n, const gb_tach_options *opt);
+GB_API gb_tach *gb_tach_from_edges(const double *times, size_t n, const gb_tach_options *opt);
 /* From a cumulative angle channel (rad, or encoder counts when counts_per_rev > 0),
  * sampled at fs; opt->ppr sets the number of knots per revolution of the spline: the
  * knots are where the angle crosses 2 pi k / ppr (absolute, found by cubic Hermite
@@ -263,36 +265,36 @@ gb_tach *gb_tach_from_edges(const double *times, size_t n, const gb_tach_options
  * that decreases overall (a shaft turning the negative way) is negated: angles are
  * positive in the direction of rotation. The pulse check and tape options are not
  * used (the channel is taken as exact). GB_EDATA for NaN or an angle that goes back. */
-gb_tach *gb_tach_from_angle(const double *angle, size_t n, double fs, double counts_per_rev,
+GB_API gb_tach *gb_tach_from_angle(const double *angle, size_t n, double fs, double counts_per_rev,
                             const gb_tach_options *opt);
-void gb_tach_destroy(gb_tach *tach);
+GB_API void gb_tach_destroy(gb_tach *tach);
 
 /* Views owned by the tach (valid until gb_tach_destroy). A NULL tach gives 0, NULL or
  * NAN rather than a crash. */
-size_t gb_tach_edge_count(const gb_tach *tach);
-const double *gb_tach_edge_times(const gb_tach *tach);   /* [count] s */
-const double *gb_tach_edge_angles(const gb_tach *tach);  /* [count] rad, from 0 */
-const gb_shaft_angle *gb_tach_shaft_angle(const gb_tach *tach);
-const gb_pulse_report *gb_tach_report(const gb_tach *tach);
+GB_API size_t gb_tach_edge_count(const gb_tach *tach);
+GB_API const double *gb_tach_edge_times(const gb_tach *tach);   /* [count] s */
+GB_API const double *gb_tach_edge_angles(const gb_tach *tach);  /* [count] rad, from 0 */
+GB_API const gb_shaft_angle *gb_tach_shaft_angle(const gb_tach *tach);
+GB_API const gb_pulse_report *gb_tach_report(const gb_tach *tach);
 /* Stripe angles used ([ppr], stripe 0 at 0), or NULL when the tape was taken as ideal. */
-const double *gb_tach_stripe_angles(const gb_tach *tach);
+GB_API const double *gb_tach_stripe_angles(const gb_tach *tach);
 /* The stripe of the first edge, [0, ppr): edge k is stripe (first + k) mod ppr. */
-int gb_tach_first_stripe(const gb_tach *tach);
-int gb_tach_ppr(const gb_tach *tach);
+GB_API int gb_tach_first_stripe(const gb_tach *tach);
+GB_API int gb_tach_ppr(const gb_tach *tach);
 /* Mean speed over the whole record (first to last edge), rpm. */
-double gb_tach_mean_rpm(const gb_tach *tach);
+GB_API double gb_tach_mean_rpm(const gb_tach *tach);
 
 /* Elapsed-time IAS, one value per pulse interval: t_mid[i] (s) the interval's
  * midpoint, rpm[i] = (angle[i+1] - angle[i]) / (t[i+1] - t[i]) in rpm, with the stripe
  * angles when the tape is corrected. Arrays malloc'd, caller frees; *n = edges - 1. */
-int gb_tach_ias(const gb_tach *tach, double **t_mid, double **rpm, size_t *n);
+GB_API int gb_tach_ias(const gb_tach *tach, double **t_mid, double **rpm, size_t *n);
 
 /* The uniform angle grid of whole revolutions the angle domain uses: theta_j =
  * theta_start + 2 pi j / S, j < revolutions * S, starting at the first edge of
  * stripe 0 that leaves `margin_s` seconds of signal before it, ending `margin_s`
  * before the last edge. `*t_query` (malloc'd) holds the time of each grid angle.
  * S >= 2, margin_s >= 0 (GB_EINVAL). GB_EDATA when not even one whole revolution fits. */
-int gb_tach_angle_grid(const gb_tach *tach, size_t samples_per_rev, double margin_s,
+GB_API int gb_tach_angle_grid(const gb_tach *tach, size_t samples_per_rev, double margin_s,
                        double *theta_start, size_t *revolutions, double **t_query);
 
 /* ---- transmission error from two encoders (paper Eq. 22, docs/tach.md) -------------- */
@@ -314,7 +316,7 @@ typedef struct gb_te_geometry {
  * hand/rotation cases (with theta_w = C_R phi_w, theta_g = -C_H C_R phi_g the rotational
  * part of v . q is C1 R_w phi_w - C2 R_g phi_g for the positive angles phi). te[m] in m.
  * GB_EDATA when a t_query lies outside either tach's edge range. */
-int gb_te_compute(const gb_tach *worm, const gb_tach *gear, const gb_te_geometry *geom,
+GB_API int gb_te_compute(const gb_tach *worm, const gb_tach *gear, const gb_te_geometry *geom,
                   const double *t_query, size_t m, double *te);
 
 /* ---- synthesis of band-limited pulse trains ---------------------------------------- */
@@ -334,7 +336,7 @@ typedef struct gb_pulse_synth_options {
     double phase;                 /* shaft angle of the first rising edge of stripe 0 (rad) */
 } gb_pulse_synth_options;
 
-void gb_pulse_synth_options_init(gb_pulse_synth_options *opt, int ppr);
+GB_API void gb_pulse_synth_options_init(gb_pulse_synth_options *opt, int ppr);
 
 /* Synthesise what a DAQ with an ideal anti-alias filter records from a tape on a
  * shaft turning by theta(t): theta[k] sampled at theta_rate (Hz) from t = 0, out[n]
@@ -349,7 +351,7 @@ void gb_pulse_synth_options_init(gb_pulse_synth_options *opt, int ppr);
  * NULL it receives the exact rising-edge times within [0, (n-1)/fs] (malloc'd, caller
  * frees; *n_edges their number, n_edges may be NULL): the truth the tests compare
  * against. Cost O(n + edges * 64). Thread-safe. */
-int gb_pulse_synthesize(const double *theta, size_t n_theta, double theta_rate,
+GB_API int gb_pulse_synthesize(const double *theta, size_t n_theta, double theta_rate,
                         double *out, size_t n, double fs, const gb_pulse_synth_options *opt,
                         double **edge_times, size_t *n_edges);
 
@@ -364,14 +366,14 @@ int gb_pulse_synthesize(const double *theta, size_t n_theta, double theta_rate,
  * stream. */
 typedef struct gb_pulse_stream gb_pulse_stream;
 /* NULL after GB_EINVAL (bad options, n_theta < n or < 3) or GB_ENOMEM. */
-gb_pulse_stream *gb_pulse_stream_create(size_t n_theta, double fs, size_t n,
+GB_API gb_pulse_stream *gb_pulse_stream_create(size_t n_theta, double fs, size_t n,
                                         const gb_pulse_synth_options *opt);
 /* The next m theta samples (all n_theta in total); GB_EDATA, GB_EINVAL past n_theta. */
-int gb_pulse_stream_push(gb_pulse_stream *s, const double *theta, size_t m);
+GB_API int gb_pulse_stream_push(gb_pulse_stream *s, const double *theta, size_t m);
 /* Copies up to max output samples that are final (the next ones in order) into out and
  * returns their number: every sample once the n_theta-th theta sample is pushed. */
-size_t gb_pulse_stream_read(gb_pulse_stream *s, double *out, size_t max);
-void gb_pulse_stream_destroy(gb_pulse_stream *s);   /* NULL: no-op */
+GB_API size_t gb_pulse_stream_read(gb_pulse_stream *s, double *out, size_t max);
+GB_API void gb_pulse_stream_destroy(gb_pulse_stream *s);   /* NULL: no-op */
 
 #ifdef __cplusplus
 }

@@ -22,6 +22,8 @@
 #ifndef GEARBENCH_VALIDATE_H
 #define GEARBENCH_VALIDATE_H
 
+#include "gearbench/api.h"
+
 #include <stddef.h>
 #include <jansson.h>
 
@@ -67,7 +69,7 @@ typedef struct gb_tolerances {
 } gb_tolerances;
 
 /* The documented defaults above. */
-void gb_tolerances_init(gb_tolerances *tol);
+GB_API void gb_tolerances_init(gb_tolerances *tol);
 
 /* ---- the campaign file ------------------------------------------------------------ */
 typedef struct gb_campaign_test {
@@ -156,21 +158,21 @@ typedef struct gb_campaign {
  * sections and keys, model channel names; GB_ECONFIG "FILE:LINE: problem" for each,
  * GB_ENOINPUT when the file (or the parameter file) cannot be opened. Recordings are
  * not opened here (see gb_campaign_check_inputs). NULL on error. */
-gb_campaign *gb_campaign_load(const char *path);
-void gb_campaign_destroy(gb_campaign *c);   /* NULL is a no-op */
+GB_API gb_campaign *gb_campaign_load(const char *path);
+GB_API void gb_campaign_destroy(gb_campaign *c);   /* NULL is a no-op */
 
 /* Apply a model parameter override "section.key=value" (gb_params_set) to the
  * campaign's parameters; GB_ECONFIG naming the assignment. Operation keys are
  * overridden per test anyway. */
-int gb_campaign_set(gb_campaign *c, const char *assignment);
+GB_API int gb_campaign_set(gb_campaign *c, const char *assignment);
 
 /* Keep only the tests named (in the campaign's order); GB_ENOTFOUND naming the first
  * unknown name and listing the tests; GB_EINVAL for n == 0 or a repeated name. */
-int gb_campaign_select(gb_campaign *c, const char *const *names, size_t n);
+GB_API int gb_campaign_select(gb_campaign *c, const char *const *names, size_t n);
 
 /* Every recording (and the tape calibration) exists and is readable: GB_ENOINPUT
  * "FILE:LINE: test 'x': cannot open 'bench/x.h5': No such file or directory". */
-int gb_campaign_check_inputs(const gb_campaign *c);
+GB_API int gb_campaign_check_inputs(const gb_campaign *c);
 
 /* ---- results ------------------------------------------------------------------------ */
 /* One recording through the chain (same code for bench and model). */
@@ -303,7 +305,7 @@ typedef struct gb_validate_options {
     const char *date;          /* report footer; NULL: left out (reproducible output) */
 } gb_validate_options;
 
-void gb_validate_options_init(gb_validate_options *opt);
+GB_API void gb_validate_options_init(gb_validate_options *opt);
 
 /* Run the campaign: check the inputs, calibrate the worm tape when asked, then for
  * every test (in parallel over `jobs` threads, OpenMP) read the bench recording
@@ -314,8 +316,8 @@ void gb_validate_options_init(gb_validate_options *opt);
  * check-2 series and the findings. Results do not depend on the
  * number of threads (bit for bit). NULL on error, with the error of the first failing
  * test in campaign order. */
-gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *opt);
-void gb_validation_destroy(gb_validation *v);   /* NULL is a no-op */
+GB_API gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *opt);
+GB_API void gb_validation_destroy(gb_validation *v);   /* NULL is a no-op */
 
 /* results.json as a JSON document (caller decrefs): schema_version, tool, campaign,
  * tolerances, settings, tests[] (name, worm_speed_rpm, gear_torque_Nm, check1.te
@@ -323,19 +325,19 @@ void gb_validation_destroy(gb_validation *v);   /* NULL is a no-op */
  * index_num, ...}, experiment/model {mean_rpm, revolutions, pulses, tsa, orders ...}),
  * series[], findings[], summary. `full` = 0 leaves out the arrays (TSAs, orders, IAS):
  * the summary `gearbench validate --json` prints. NULL when out of memory. */
-json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_version);
+GB_API json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_version);
 
 /* CSV tables into folder `dir` (each file through gb_atomic_open/commit):
  * tests.csv (one row per test: metrics, indices, pass/fail), check2.csv (one row per
  * series, point and pair), trends.csv (one row per series and pair), te_tsa.csv
  * (angle and the normalised exp/num TE of every test). */
-int gb_validation_write_csv(const gb_validation *v, const char *dir);
+GB_API int gb_validation_write_csv(const gb_validation *v, const char *dir);
 
 /* report.html at `path` (through gb_report_write): summary and verdict, findings,
  * check 1 (TE grid as the paper's Fig. 23, channel TSA overlays), IAS, order spectra,
  * check 2 (Index_TSA bars per direction over speed and torque, normalised
  * comparisons), method notes. tool_version/date go to the footer (may be NULL). */
-int gb_validation_write_report(const gb_validation *v, const char *path, const char *tool_version,
+GB_API int gb_validation_write_report(const gb_validation *v, const char *path, const char *tool_version,
                                const char *date);
 
 /* ---- an output folder written in one piece ----------------------------------------- */
@@ -348,9 +350,9 @@ typedef struct gb_output_dir gb_output_dir;
  * a symbolic link elsewhere is refused with GB_ECANTCREAT, as is a parent that cannot
  * be created or written. Fails early, before any work is done. The lock is held until
  * commit or abort. docs/robustness.md, "Outputs and faults", has the whole protocol. */
-gb_output_dir *gb_output_dir_begin(const char *dir);
+GB_API gb_output_dir *gb_output_dir_begin(const char *dir);
 /* The temporary folder to write into (owned by the handle). */
-const char *gb_output_dir_temp(const gb_output_dir *d);
+GB_API const char *gb_output_dir_temp(const gb_output_dir *d);
 /* Publish the outputs in one step: entries of the old DIR that this run did not write
  * (the user's files, an earlier run's) are hard-linked (or copied) into the temporary
  * folder, everything is fsync'ed, and then the temporary folder is renamed to DIR (DIR
@@ -362,19 +364,19 @@ const char *gb_output_dir_temp(const gb_output_dir *d);
  * lock released. On failure before the rename: GB_ECANTCREAT (GB_EIO for a failed
  * write or fsync, GB_ENOMEM), DIR as it was and the temporary folder removed; a failed
  * fsync of the parent after the rename is GB_EIO with the new set in place. */
-int gb_output_dir_commit(gb_output_dir *d);
+GB_API int gb_output_dir_commit(gb_output_dir *d);
 /* Remove the temporary folder and its files, release the lock; NULL is a no-op. */
-void gb_output_dir_abort(gb_output_dir *d);
+GB_API void gb_output_dir_abort(gb_output_dir *d);
 /* Remove the temporary folders of every output folder begun and not yet committed.
  * Only system calls: safe in a SIGINT/SIGTERM handler (the CLI's). */
-void gb_output_dir_cleanup_signal(void);
+GB_API void gb_output_dir_cleanup_signal(void);
 
 /* The whole job: begin DIR, gb_validate_run, results.json, the CSV tables, report.html
  * (unless opt->write_report is 0), commit. Returns GB_OK when every judged check
  * passed, GB_ECHECK (after writing everything) when one failed, another code (and no
  * output) on error. *out (may be NULL) receives the validation (caller destroys) when
  * the outputs were written. */
-int gb_validate_to_dir(const gb_campaign *c, const char *dir, const gb_validate_options *opt,
+GB_API int gb_validate_to_dir(const gb_campaign *c, const char *dir, const gb_validate_options *opt,
                        gb_validation **out);
 
 #ifdef __cplusplus
