@@ -17,7 +17,7 @@
 static void every_code_has_a_message(void **state)
 {
     (void)state;
-    for (int c = GB_EBUSY; c <= GB_OK; c++) {
+    for (int c = GB_ECANCELLED; c <= GB_OK; c++) {
         assert_non_null(gb_strerror(c));
         assert_string_not_equal(gb_strerror(c), "unknown error");
         assert_true(gb_exit_code(c) >= 0);
@@ -30,6 +30,9 @@ static void every_code_has_a_message(void **state)
     assert_int_equal(gb_exit_code(GB_EIO), 74);
     assert_int_equal(gb_exit_code(GB_ECONFIG), 78);
     assert_int_equal(gb_exit_code(GB_ECHECK), 1);
+    assert_int_equal(gb_exit_code(GB_EBUSY), 75);
+    assert_int_equal(gb_exit_code(GB_ECANCELLED), 130);
+    assert_string_equal(gb_strerror(GB_ECANCELLED), "cancelled");
 }
 
 static void set_and_prefix(void **state)

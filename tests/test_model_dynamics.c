@@ -513,10 +513,10 @@ static void observer_and_progress_can_stop(void **state)
     params_constant(&p, 1, 1);
     p.duration_s = 0.01;
     int count = 0;
-    assert_int_equal(gb_simulate_observe(&p, stop_observer, &count, NULL, NULL, NULL), GB_EINVAL);
+    assert_int_equal(gb_simulate_observe(&p, stop_observer, &count, NULL, NULL, NULL), GB_ECANCELLED);
     assert_int_equal(count, 10);
     gb_recording *rec = (gb_recording *)&p;
-    assert_int_equal(gb_simulate_observe(&p, NULL, NULL, &rec, cancel_progress, NULL), GB_EINVAL);
+    assert_int_equal(gb_simulate_observe(&p, NULL, NULL, &rec, cancel_progress, NULL), GB_ECANCELLED);
     assert_null(rec);
     assert_non_null(strstr(gb_error_message(), "cancelled"));
 }

@@ -344,7 +344,7 @@ static void test_run_parallel_shards_merge(void **state)
     o.analysis.samples_per_rev = 1001;
     assert_int_equal(gb_sweep_run(s, &o, &r, NULL, NULL), GB_EINVAL);
     o.analysis.samples_per_rev = 1024;
-    assert_int_equal(gb_sweep_run(s, &o, &r, cancel_at_half, NULL), GB_EINVAL);
+    assert_int_equal(gb_sweep_run(s, &o, &r, cancel_at_half, NULL), GB_ECANCELLED);
     assert_non_null(strstr(gb_error_message(), "cancelled"));
     assert_null(r);
 

@@ -596,7 +596,7 @@ static void test_cancel(void **state)
     opt.progress = cancel_at_start;
     opt.progress_user = &calls;
     assert_null(gb_validate_run(c, &opt));
-    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_int_equal(gb_error_code(), GB_ECANCELLED);
     assert_string_equal(gb_error_message(), "cancelled");
     assert_int_equal(calls, 1);
     gb_campaign_destroy(c);

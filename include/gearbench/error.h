@@ -26,7 +26,8 @@ typedef enum gb_status {
     GB_EUNSTABLE = -10,  /* the requested fixed step is unstable for the system */
     GB_ECHECK = -11,     /* a validation ran but failed its tolerances */
     GB_ENOTIMPL = -12,   /* the requested feature is not built yet */
-    GB_EBUSY = -13       /* another writer holds the output's lock: try again later */
+    GB_EBUSY = -13,      /* another writer holds the output's lock: try again later */
+    GB_ECANCELLED = -14  /* a progress callback or an observer asked the run to stop */
 } gb_status;
 
 /* Short fixed text for a code ("out of memory"); never NULL, also for unknown codes. */
@@ -34,7 +35,8 @@ GB_API const char *gb_strerror(int code);
 
 /* The sysexits.h code for a library code: EINVAL/ENOTFOUND 64, EDATA/ESOLVER 65,
  * ENOINPUT 66, ECANTCREAT 73, EIO 74, ECONFIG/EUNSTABLE 78, ECHECK 1, ENOMEM 71,
- * ENOTIMPL 69, EBUSY 75 (EX_TEMPFAIL), GB_OK 0. */
+ * ENOTIMPL 69, EBUSY 75 (EX_TEMPFAIL), ECANCELLED 130 (as a shell reports an
+ * interrupted command: 128 + SIGINT), GB_OK 0. */
 GB_API int gb_exit_code(int code);
 
 /* Record `code` with a printf-style message for this thread and return `code`, so

@@ -355,7 +355,7 @@ GB_API int gb_simulate_observe(const gb_params *p, gb_sim_observer fn, void *fn_
  * n) of every channel, x[c][0, n), in order, n = block_samples except the last (0:
  * 8192). The samples are gb_simulate's to the bit (the pulse trains through
  * gb_pulse_stream). Holds a few blocks. A non-zero return of begin or block stops the
- * simulation with the error the callback set (gb_error_set), else GB_EINVAL "cancelled". */
+ * simulation with the error the callback set (gb_error_set), else GB_ECANCELLED "cancelled". */
 typedef struct gb_sim_layout {
     size_t n_channels;
     const char *const *names;     /* [n_channels] */

@@ -7,7 +7,7 @@
 extern "C" {
 #endif
 /* Called with the fraction done in [0, 1]; return non-zero to cancel (the call then
- * fails with GB_EINVAL "cancelled"). May be NULL wherever it is accepted. */
+ * fails with GB_ECANCELLED "cancelled"). May be NULL wherever it is accepted. */
 typedef int (*gb_progress_fn)(double fraction, void *user);
 #ifdef __cplusplus
 }

@@ -26,6 +26,7 @@ const char *gb_strerror(int code)
     case GB_ECHECK: return "validation check failed";
     case GB_ENOTIMPL: return "not implemented";
     case GB_EBUSY: return "output busy";
+    case GB_ECANCELLED: return "cancelled";
     default: return "unknown error";
     }
 }
@@ -43,6 +44,7 @@ int gb_exit_code(int code)
     case GB_EIO: return 74;                          /* EX_IOERR */
     case GB_ECONFIG: case GB_EUNSTABLE: return 78;   /* EX_CONFIG */
     case GB_EBUSY: return 75;                        /* EX_TEMPFAIL */
+    case GB_ECANCELLED: return 130;                  /* 128 + SIGINT */
     case GB_ECHECK: return 1;
     default: return 70;                              /* EX_SOFTWARE */
     }

@@ -143,7 +143,7 @@ static int sink_open(sink_state *st, const gb_sim_sink *sink, const gb_params *p
                               .sample_rate = fs, .length = n };
     gb_error_clear();
     if (sink->begin != NULL && sink->begin(&l, sink->user) != 0)
-        return gb_error_code() != GB_OK ? gb_error_code() : gb_error_set(GB_EINVAL, "cancelled");
+        return gb_error_code() != GB_OK ? gb_error_code() : gb_error_set(GB_ECANCELLED, "cancelled");
     return GB_OK;
 }
 
@@ -164,7 +164,7 @@ static int sink_emit(sink_state *st, int final)
             x[c] = st->buf[c] + off;
         gb_error_clear();
         if (st->sink->block(st->base + off, m, x, st->sink->user) != 0)   /* its own error, if it set one */
-            return gb_error_code() != GB_OK ? gb_error_code() : gb_error_set(GB_EINVAL, "cancelled");
+            return gb_error_code() != GB_OK ? gb_error_code() : gb_error_set(GB_ECANCELLED, "cancelled");
         off += m;
     }
     if (off > 0) {
@@ -295,7 +295,7 @@ static int simulate_run(const gb_params *p, gb_sim_observer fn, void *fn_user, g
     if (n_settle > 0 && (rc = gb_stepper_advance(st, (double)n_settle * dt, y)) != GB_OK)
         goto done;
     if (progress != NULL && progress(t_total > 0 ? (double)n_settle * dt / t_total : 0, user)) {
-        rc = gb_error_set(GB_EINVAL, "cancelled");
+        rc = gb_error_set(GB_ECANCELLED, "cancelled");
         goto done;
     }
     size_t every = n / 200 + 1;
@@ -325,12 +325,12 @@ static int simulate_run(const gb_params *p, gb_sim_observer fn, void *fn_user, g
             ch[CH_TQ][j] = s.input_torque;
         }
         if (fn != NULL && fn(&s, fn_user) != 0) {
-            rc = gb_error_set(GB_EINVAL, "cancelled by the observer at t = %g s", t);
+            rc = gb_error_set(GB_ECANCELLED, "cancelled by the observer at t = %g s", t);
             goto done;
         }
         if (progress != NULL && (j % every == every - 1 || j + 1 == n) &&
             progress((double)(n_settle + j + 1) * dt / t_total, user)) {
-            rc = gb_error_set(GB_EINVAL, "cancelled");
+            rc = gb_error_set(GB_ECANCELLED, "cancelled");
             goto done;
         }
         /* Without a recording (or pulse trains) the margin samples are not needed. */

@@ -542,7 +542,7 @@ int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result
     free(view);
     if (cancelled) {
         gb_sweep_result_destroy(r);
-        return failed != GB_OK ? failed : gb_error_set(GB_EINVAL, "cancelled");
+        return failed != GB_OK ? failed : gb_error_set(GB_ECANCELLED, "cancelled");
     }
     *out = r;
     return GB_OK;

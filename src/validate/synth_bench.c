@@ -702,7 +702,7 @@ int gb_synth_campaign(const gb_synth_config *cfg, const gb_synth_campaign_option
         done++;
         if (rc == GB_OK && opt->progress != NULL &&
             opt->progress((double)done / (double)(n_files + 1), opt->progress_user))
-            rc = gb_error_set(GB_EINVAL, "cancelled");
+            rc = gb_error_set(GB_ECANCELLED, "cancelled");
     }
     if (rc == GB_OK)
         rc = write_campaign_ini(cfg, w, rel, &total);

@@ -654,7 +654,7 @@ gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *
     int stop = 0;
     size_t done = 0;
     if (opt->progress != NULL && opt->progress(0.0, opt->progress_user) != 0) {
-        gb_error_set(GB_EINVAL, "cancelled");
+        gb_error_set(GB_ECANCELLED, "cancelled");
         goto fail;
     }
 #pragma omp parallel for schedule(dynamic, 1) num_threads(jobs)
