@@ -3,10 +3,10 @@
  * that checks the layout and lists the channels, a read of any range of samples, the
  * metadata, a close, and (where the ecosystem writes the format) a writer.
  * gb_recording_read, gb_recording_detect, gb_recording_write and the chain's recording
- * stream know formats only through the table in src/io/drivers.c: detection is the
+ * stream know formats only through the table in src/io/driver_table.c: detection is the
  * drivers' probes in turn, and a file no probe claims is refused naming what was tried.
  *
- * Writing a driver: fill a gb_io_driver (static const), add it to drivers.c in its
+ * Writing a driver: fill a gb_io_driver (static const), add it to driver_table.c in its
  * probe order, and give its open a struct that starts with a gb_io_reader. */
 #ifndef GB_IO_DRIVER_H
 #define GB_IO_DRIVER_H
@@ -85,7 +85,7 @@ typedef struct gb_io_driver {
     int isolate;
 } gb_io_driver;
 
-/* The drivers in probe order, NULL-terminated (src/io/drivers.c). */
+/* The drivers in probe order, NULL-terminated (src/io/driver_table.c). */
 extern const gb_io_driver *const gb_io_drivers[];
 extern const gb_io_driver gb_io_driver_hdf5;     /* recording_hdf5.c */
 extern const gb_io_driver gb_io_driver_mat;      /* recording_mat.c */
@@ -96,6 +96,9 @@ extern const gb_io_driver gb_io_driver_sndfile;  /* recording_sndfile.c */
 
 /* The driver of a format, or NULL for GB_FORMAT_AUTO / an unknown value. */
 const gb_io_driver *gb_io_driver_of(gb_format format);
+/* The writer a file name ending selects for GB_FORMAT_AUTO (a driver's `extensions`);
+ * HDF5 for every other name. path not NULL. */
+const gb_io_driver *gb_io_writer_for(const char *path);
 
 /* Open a recording file: the GB_ENOINPUT checks every reader shares (exists, regular,
  * readable, non-empty), opt's selection (GB_EINVAL), the format (opt's, else the first
@@ -113,7 +116,7 @@ int gb_io_read_range(gb_io_reader *r, size_t i, size_t o, double *out, size_t le
 /* Add r's metadata to rec: the driver's meta, or a memory reader's recording's. */
 int gb_io_meta(gb_io_reader *r, gb_recording *rec);
 
-/* ---- helpers the drivers share ---- */
+/* ---- helpers the drivers share (src/io/reader.c; they call no driver) ---- */
 
 /* A reader over a recording already read whole (taken over, freed with the reader):
  * for formats that are cheapest read in one pass (CSV, audio). NULL (rec freed) when

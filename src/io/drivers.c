@@ -1,7 +1,8 @@
-/* The table of recording drivers and what every format shares (see driver.h):
- * detection by content (the drivers' probes in turn, never by extension), the checks
- * before any reader runs, reading a whole recording through any driver, and the write
- * dispatch by format or file name ending. */
+/* What every format shares on the way in and out (see driver.h): detection by content
+ * (the drivers' probes in turn, never by extension), the checks before any reader
+ * runs, reading a whole recording through any driver, and the write dispatch by
+ * format or file name ending. The table of drivers is in driver_table.c, the
+ * operations on an open reader the drivers call back in reader.c. */
 #include "gearbench/recording.h"
 #include "gearbench/error.h"
 #include "driver.h"
@@ -15,27 +16,6 @@
 #include <string.h>
 #include <strings.h>
 #include <sys/stat.h>
-
-/* Probe order matters where one format hides inside another: a MAT v7.3 file is HDF5
- * behind a MATLAB header, and libsndfile reads some MAT v4/v5 files as audio; the text
- * formats come before libsndfile, which accepts almost anything as raw audio. */
-const gb_io_driver *const gb_io_drivers[] = {
-    &gb_io_driver_mat,
-    &gb_io_driver_hdf5,
-    &gb_io_driver_tdms,
-    &gb_io_driver_uff58,
-    &gb_io_driver_csv,
-    &gb_io_driver_sndfile,
-    NULL
-};
-
-const gb_io_driver *gb_io_driver_of(gb_format format)
-{
-    for (size_t k = 0; gb_io_drivers[k] != NULL; k++)
-        if (gb_io_drivers[k]->format == format)
-            return gb_io_drivers[k];
-    return NULL;
-}
 
 /* Existence, type and size: the GB_ENOINPUT cases every reader shares. */
 static int check_input(const char *path, off_t *size)
@@ -152,70 +132,6 @@ gb_io_reader *gb_io_open(const char *path, const gb_read_options *opt, const gb_
     return r;
 }
 
-void gb_io_close(gb_io_reader *r)
-{
-    if (r != NULL)
-        r->ops->close(r);
-}
-
-int gb_io_read_range(gb_io_reader *r, size_t i, size_t o, double *out, size_t len)
-{
-    if (len == 0)
-        return GB_OK;
-    if (r->ch[i].data != NULL) {
-        memcpy(out, r->ch[i].data + o, len * sizeof *out);
-        return GB_OK;
-    }
-    return r->ops->read(r, i, o, out, len);
-}
-
-int gb_io_load(gb_io_reader *r, size_t i, double **data)
-{
-    const gb_channel *c = &r->ch[i];
-    *data = NULL;
-    if (c->length == 0)
-        return GB_OK;
-    if (c->data == NULL && r->ops->load != NULL)
-        return r->ops->load(r, i, data);
-    size_t bytes;
-    if (gb_io_mul_size(c->length, sizeof(double), &bytes, "channel") != GB_OK)
-        return GB_ENOMEM;
-    double *x = gb_big_alloc(bytes);
-    if (x == NULL)
-        return gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu samples)", c->name, c->length);
-    int rc = gb_io_read_range(r, i, 0, x, c->length);
-    if (rc != GB_OK) {
-        free(x);
-        return rc;
-    }
-    *data = x;
-    return GB_OK;
-}
-
-const char *gb_io_unit_override(const gb_read_options *opt, const char *name)
-{
-    if (opt == NULL || opt->units == NULL || name == NULL)
-        return NULL;
-    const size_t len = strlen(name);
-    const char *found = NULL;
-    for (size_t i = 0; i < opt->n_units; i++) {
-        const char *u = opt->units[i];
-        if (u != NULL && strncmp(u, name, len) == 0 && u[len] == '=')
-            found = u + len + 1;   /* the last one given wins */
-    }
-    return found;
-}
-
-int gb_io_rate_required(const gb_read_options *opt, const char *path, const char *name, double *rate)
-{
-    if (opt != NULL && opt->rate_hz > 0.0) {
-        *rate = opt->rate_hz;
-        return GB_OK;
-    }
-    return gb_error_set(GB_EDATA, "'%s': channel '%s' carries no sample rate: give it with "
-                        "--rate HZ", path, name);
-}
-
 gb_recording *gb_recording_read(const char *path, const gb_read_options *opt)
 {
     const gb_io_driver *d = NULL;
@@ -263,24 +179,18 @@ gb_recording *gb_recording_read(const char *path, const gb_read_options *opt)
     return rec;
 }
 
-/* The writer a name ending selects (GB_FORMAT_AUTO); HDF5 for every other name. */
-static const gb_io_driver *writer_for(const char *path)
+/* opt (may be NULL) completed: GB_FORMAT_AUTO and deflate level 4 by default, -1 for
+ * the default level; GB_EINVAL for a level outside [0, 9]. */
+static int write_options(const gb_write_options *opt, gb_write_options *o)
 {
-    const size_t len = strlen(path);
-    for (size_t k = 0; gb_io_drivers[k] != NULL; k++) {
-        const char *const *ext = gb_io_drivers[k]->extensions;
-        for (size_t e = 0; ext != NULL && ext[e] != NULL; e++) {
-            const size_t el = strlen(ext[e]);
-            if (len > el && strcasecmp(path + len - el, ext[e]) == 0)
-                return gb_io_drivers[k];
-        }
-    }
-    return &gb_io_driver_hdf5;
-}
-
-gb_format gb_recording_format_for_path(const char *path)
-{
-    return path != NULL ? writer_for(path)->format : GB_FORMAT_HDF5;
+    *o = (gb_write_options){ .format = GB_FORMAT_AUTO, .deflate_level = 4 };
+    if (opt != NULL)
+        *o = *opt;
+    if (o->deflate_level == -1)
+        o->deflate_level = 4;
+    if (o->deflate_level < 0 || o->deflate_level > 9)
+        return gb_error_set(GB_EINVAL, "deflate level %d is not in [0, 9] (or -1)", o->deflate_level);
+    return GB_OK;
 }
 
 int gb_recording_write(const gb_recording *rec, const char *path, const gb_write_options *opt)
@@ -289,14 +199,10 @@ int gb_recording_write(const gb_recording *rec, const char *path, const gb_write
         return gb_error_set(GB_EINVAL, "no recording to write");
     if (path == NULL || path[0] == '\0')
         return gb_error_set(GB_EINVAL, "empty output path");
-    gb_write_options o = { .format = GB_FORMAT_AUTO, .deflate_level = 4 };
-    if (opt != NULL)
-        o = *opt;
-    if (o.deflate_level == -1)
-        o.deflate_level = 4;
-    if (o.deflate_level < 0 || o.deflate_level > 9)
-        return gb_error_set(GB_EINVAL, "deflate level %d is not in [0, 9] (or -1)", o.deflate_level);
-    const gb_io_driver *d = o.format == GB_FORMAT_AUTO ? writer_for(path) : gb_io_driver_of(o.format);
+    gb_write_options o;
+    if (write_options(opt, &o) != GB_OK)
+        return GB_EINVAL;
+    const gb_io_driver *d = o.format == GB_FORMAT_AUTO ? gb_io_writer_for(path) : gb_io_driver_of(o.format);
     if (d == NULL)
         return gb_error_set(GB_EINVAL, "unknown output format %d", (int)o.format);
     if (d->write == NULL)
@@ -305,59 +211,21 @@ int gb_recording_write(const gb_recording *rec, const char *path, const gb_write
     return d->write(rec, path, &o);
 }
 
-/* ---- a recording read whole at open, served from memory ---- */
 
-typedef struct memory_reader {
-    gb_io_reader base;
-    gb_recording *rec;
-} memory_reader;
-
-static void memory_close(gb_io_reader *r)
+gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write_options *opt)
 {
-    memory_reader *m = (memory_reader *)r;
-    gb_recording_destroy(m->rec);
-    free(m->base.ch);
-    free(m);
-}
-
-static gb_recording *memory_take(gb_io_reader *r)
-{
-    memory_reader *m = (memory_reader *)r;
-    gb_recording *rec = m->rec;
-    m->rec = NULL;
-    m->base.n = 0;
-    return rec;
-}
-
-static const gb_io_reader_ops memory_ops = { .close = memory_close, .take = memory_take };
-
-gb_io_reader *gb_io_memory_reader(gb_recording *rec)
-{
-    if (rec == NULL)
-        return NULL;
-    memory_reader *m = calloc(1, sizeof *m);
-    const size_t n = gb_recording_count(rec);
-    gb_channel *ch = calloc(n ? n : 1, sizeof *ch);
-    if (m == NULL || ch == NULL) {
-        free(m);
-        free(ch);
-        gb_recording_destroy(rec);
-        gb_error_set(GB_ENOMEM, "out of memory");
+    if (path == NULL || path[0] == '\0') {
+        gb_error_set(GB_EINVAL, "empty output path");
         return NULL;
     }
-    for (size_t i = 0; i < n; i++)
-        gb_recording_channel(rec, i, &ch[i]);
-    m->base = (gb_io_reader){ .ops = &memory_ops, .n = n, .ch = ch };
-    m->rec = rec;
-    return &m->base;
-}
-
-int gb_io_meta(gb_io_reader *r, gb_recording *rec)
-{
-    if (r->ops->meta != NULL)
-        return r->ops->meta(r, rec);
-    if (r->ops != &memory_ops)
-        return GB_OK;
-    const gb_recording *src = ((memory_reader *)r)->rec;
-    return src != NULL ? gb_recording_meta_copy(rec, src) : GB_OK;
+    gb_write_options o;
+    if (write_options(opt, &o) != GB_OK)
+        return NULL;
+    const gb_format f = o.format == GB_FORMAT_AUTO ? gb_io_writer_for(path)->format : o.format;
+    if (f != GB_FORMAT_HDF5) {
+        gb_error_set(GB_EINVAL, "cannot write '%s' a block at a time: only HDF5 is (not %s)", path,
+                     gb_format_name(f));
+        return NULL;
+    }
+    return gb_io_hdf5_writer_create(path, &o);
 }

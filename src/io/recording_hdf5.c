@@ -1412,27 +1412,9 @@ void gb_recording_writer_abort(gb_recording_writer *w)
     free(w);
 }
 
-gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write_options *opt)
+gb_recording_writer *gb_io_hdf5_writer_create(const char *path, const gb_write_options *opt)
 {
-    if (path == NULL || path[0] == '\0') {
-        gb_error_set(GB_EINVAL, "empty output path");
-        return NULL;
-    }
-    gb_write_options o = { .format = GB_FORMAT_AUTO, .deflate_level = 4 };
-    if (opt != NULL)
-        o = *opt;
-    if (o.deflate_level == -1)
-        o.deflate_level = 4;
-    if (o.deflate_level < 0 || o.deflate_level > 9) {
-        gb_error_set(GB_EINVAL, "deflate level %d is not in [0, 9] (or -1)", o.deflate_level);
-        return NULL;
-    }
-    const gb_format f = o.format == GB_FORMAT_AUTO ? gb_recording_format_for_path(path) : o.format;
-    if (f != GB_FORMAT_HDF5) {
-        gb_error_set(GB_EINVAL, "cannot write '%s' a block at a time: only HDF5 is (not %s)", path,
-                     gb_format_name(f));
-        return NULL;
-    }
+    const gb_write_options o = *opt;
     gb_recording_writer *w = calloc(1, sizeof *w);
     if (w == NULL || (w->path = strdup(path)) == NULL) {
         free(w);

@@ -18,6 +18,9 @@ gb_recording *gb_io_read_csv(const char *path, off_t file_size, const gb_read_op
  * in the library happens between these two (a static, non-recursive mutex). */
 void gb_io_hdf5_lock(void);
 void gb_io_hdf5_unlock(void);
+/* gb_recording_writer_create once drivers.c has checked path and options: opt is
+ * complete (deflate level 0..9) and the format is HDF5. */
+gb_recording_writer *gb_io_hdf5_writer_create(const char *path, const gb_write_options *opt);
 
 /* Channel selection. A NULL selection (or n_channels == 0 with channels NULL) selects
  * everything. gb_io_selection_check validates the request itself (no duplicates, no

@@ -7,7 +7,7 @@
 #include "gearbench/validate.h"
 #include "gearbench/error.h"
 #include "gearbench/output.h"
-#include "validate_internal.h"
+#include "validate/validate_internal.h"
 
 #include <math.h>
 #include <stdlib.h>
