@@ -10,6 +10,7 @@
 #include "gearbench/error.h"
 #include "gearbench/model.h"
 #include "gearbench/output.h"
+#include "gearbench/results.h"
 #include "gearbench/validate.h"
 
 #include <math.h>

@@ -7,6 +7,7 @@
 
 #include "gearbench/insights.h"
 #include "gearbench/output.h"
+#include "gearbench/results.h"
 
 #include <getopt.h>
 #include <math.h>

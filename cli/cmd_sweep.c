@@ -6,6 +6,7 @@
 
 #include "gearbench/insights.h"
 #include "gearbench/output.h"
+#include "gearbench/results.h"
 #include "gearbench/validate.h"
 
 #include <errno.h>

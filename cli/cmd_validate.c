@@ -4,6 +4,7 @@
 #include "cli.h"
 
 #include "gearbench/validate.h"
+#include "gearbench/results.h"
 
 #include <getopt.h>
 #include <math.h>

@@ -1,7 +1,7 @@
 /* gearbench: one subcommand per processing step (README.md). This file only
  * dispatches: --help, --version, `help SUB`, `SUB --help`, then SUB's own parser. */
 #include "cli.h"
-#include "gearbench/validate.h"
+#include "gearbench/output.h"
 
 #include <signal.h>
 #include <stdio.h>

@@ -17,6 +17,7 @@
 #include "gearbench/error.h"
 #include "gearbench/insights.h"
 #include "gearbench/model.h"
+#include "gearbench/results.h"
 #include "gearbench/tach.h"
 
 #include <jansson.h>

@@ -14,6 +14,7 @@
 #include "gearbench/error.h"
 #include "gearbench/insights.h"
 #include "gearbench/model.h"
+#include "gearbench/results.h"
 
 #include <jansson.h>
 #include <math.h>

@@ -3,7 +3,8 @@
  * and direction (meshing K q, viscous alpha M qdot + beta K qdot, friction K_f q = mu N t),
  * their means and mesh harmonics computed through the same measurement chain as the
  * validation's Index_TSA, and parameter sweeps over a grid (OpenMP, shardable across
- * machines, mergeable) with JSON, CSV and an HTML page of plots.
+ * machines, mergeable); their JSON, CSV and HTML page of plots are written by the
+ * report layer (gearbench/results.h).
  *
  * Sign convention: a contribution is the generalised force as it stands on the
  * left-hand side of M q'' + C q' + K q + f_f = f_e (gb_model_state's mesh[], viscous[],
@@ -100,15 +101,6 @@ GB_API int gb_contributions_compute(const gb_params *p, const gb_contrib_options
                              gb_contributions *out, gb_recording **series,
                              gb_progress_fn progress, void *user);
 
-/* The README.md document, exactly: {"gear": {"x": {"mesh": {"mean": m,
- * "harmonics": h}, "viscous": {..}, "friction": {..}}, "y": {..}, "z": {..}},
- * "worm": {..}} (N). NULL when out of memory. */
-GB_API json_t *gb_contributions_json(const gb_contributions *c);
-/* Write the JSON document (path ending ".json") or a CSV (".csv": header
- * body,direction,contribution,mean_N,harmonics_N,h1_N,h2_N,h3_N, one row per body,
- * direction and contribution) atomically. GB_EINVAL for another extension,
- * GB_ECANTCREAT / GB_EIO. */
-GB_API int gb_contributions_write(const gb_contributions *c, const char *path);
 
 /* ---- parameter sweeps (paper Table 9, Figs. 28-29) ----------------------------------- */
 
@@ -205,17 +197,8 @@ GB_API const gb_sweep_point *gb_sweep_result_point(const gb_sweep_result *r, siz
  * message recorded with gb_error_set, prefixed with the point's values). */
 GB_API int gb_sweep_result_status(const gb_sweep_result *r);
 
-/* sweep.json: {"schema_version": 1, "format": "gearbench-sweep", "grid": {"axes":
- * [{"key": k, "values": ["v1", ...]}], "points": P, "order": "..."}, "shard":
- * {"index": I, "count": N}, "base": {"section.key": "value", ...}, "analysis":
- * {"samples_per_rev": S, "mesh_order": Z}, "points": [{"index": k, "values":
- * {"key": v}, "status": "ok", "mean_rpm", "efficiency", "power_in_W", "power_out_W",
- * "revolutions", "index_tsa": {"bearing_worm_x": .., .., "te": ..}, "bearing_mean":
- * {..}, "contributions": <gb_contributions_json>}, ...]}. A failed point has
- * "status": "error" and "error": message instead of the numbers. Values that parse
- * as numbers are JSON numbers, others strings. NULL when out of memory. */
-GB_API json_t *gb_sweep_result_json(const gb_sweep_result *r);
-/* Back from that document (numbers round-trip exactly). GB_EDATA naming what is wrong
+/* Back from sweep.json, the document gb_sweep_result_json (gearbench/results.h) writes
+ * (numbers round-trip exactly). GB_EDATA naming what is wrong
  * for anything malformed. */
 GB_API gb_sweep_result *gb_sweep_result_from_json(const json_t *doc);
 /* DIR/sweep.json read and parsed: GB_ENOINPUT when missing, GB_EDATA when malformed. */
@@ -230,22 +213,6 @@ GB_API gb_sweep_result *gb_sweep_result_read_file(const char *path);
  * shard of a grid equals the unsharded run bit for bit. */
 GB_API gb_sweep_result *gb_sweep_merge(const gb_sweep_result *const *parts, size_t n);
 
-/* DIR (created with its parents) gets sweep.json, sweep.csv (one row per point: index,
- * the varied values, status, mean_rpm, efficiency, powers, bearing means and indices,
- * te index, then mean and harmonics of every contribution) and sweep.html (the
- * report below); each file written atomically, one after the other. To publish the
- * three as one set (a reader sees the old set or the new one), write them into
- * gb_output_dir_temp() and commit, as `gearbench sweep` does (validate.h).
- * GB_ECANTCREAT / GB_EIO. */
-GB_API int gb_sweep_write(const gb_sweep_result *r, const char *dir);
-GB_API int gb_sweep_write_json(const gb_sweep_result *r, const char *path);
-GB_API int gb_sweep_write_csv(const gb_sweep_result *r, const char *path);
-/* sweep.html (src/validate/sweep_report.c): for each varied parameter (the others at
- * their first value), per direction, the mean and the harmonics of each contribution
- * vs the parameter (paper Figs. 28-29 for a friction sweep), Index_TSA of the bearing
- * forces per direction, efficiency and TE index vs the parameter, and a table of all
- * points. Deterministic (no clock). */
-GB_API int gb_sweep_report_write(const gb_sweep_result *r, const char *path);
 
 #ifdef __cplusplus
 }

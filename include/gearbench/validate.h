@@ -6,12 +6,12 @@
  *          difference, circular shift) and
  *   check 2 compares the Index_TSA series over speed (at each torque) and over torque
  *          (at each speed) of the paired channels, each normalised by its maximum;
- * and the paper's findings are tested on experiment and model. Results go to
- * results.json, CSV tables and one self-contained report.html.
+ * and the paper's findings are tested on experiment and model. The run computes in
+ * memory; results.json, the CSV tables and report.html are written by the report
+ * layer (gearbench/results.h: gb_validation_json, gb_validate_to_dir, ...).
  *
  * Objects: gb_campaign (the parsed file, plain read-only data once loaded),
- * gb_validation (every number of a run, read-only), gb_output_dir (a folder written
- * in a temporary place and moved into place at the end).
+ * gb_validation (every number of a run, read-only).
  * Errors: GB_ENOINPUT (a file cannot be opened), GB_ECONFIG (the campaign is wrong:
  * messages read "FILE:LINE: ..."), GB_EDATA (a recording cannot be processed: the
  * message names the test and the file), GB_ECANTCREAT / GB_EIO (outputs), GB_ECHECK
@@ -25,7 +25,6 @@
 #include "gearbench/api.h"
 
 #include <stddef.h>
-#include <jansson.h>
 
 #include "gearbench/dsp.h"
 #include "gearbench/insights.h"
@@ -300,7 +299,7 @@ typedef struct gb_validate_options {
     gb_progress_fn progress;   /* fraction of tests done; called from one thread at a
                                   time (inside a critical section); may be NULL */
     void *progress_user;
-    int write_report;          /* gb_validate_to_dir: write report.html (default 1) */
+    int write_report;          /* gb_validate_to_dir (results.h): write report.html (default 1) */
     const char *tool_version;  /* report footer and results.json; NULL: "gearbench " GB_VERSION */
     const char *date;          /* report footer; NULL: left out (reproducible output) */
 } gb_validate_options;
@@ -319,65 +318,6 @@ GB_API void gb_validate_options_init(gb_validate_options *opt);
 GB_API gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *opt);
 GB_API void gb_validation_destroy(gb_validation *v);   /* NULL is a no-op */
 
-/* results.json as a JSON document (caller decrefs): schema_version, tool, campaign,
- * tolerances, settings, tests[] (name, worm_speed_rpm, gear_torque_Nm, check1.te
- * {correlation, nrmse, shift_deg, pass...}, check2.BENCH_CHANNEL {index_exp,
- * index_num, ...}, experiment/model {mean_rpm, revolutions, pulses, tsa, orders ...}),
- * series[], findings[], summary. `full` = 0 leaves out the arrays (TSAs, orders, IAS):
- * the summary `gearbench validate --json` prints. NULL when out of memory. */
-GB_API json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_version);
-
-/* CSV tables into folder `dir` (each file through gb_atomic_open/commit):
- * tests.csv (one row per test: metrics, indices, pass/fail), check2.csv (one row per
- * series, point and pair), trends.csv (one row per series and pair), te_tsa.csv
- * (angle and the normalised exp/num TE of every test). */
-GB_API int gb_validation_write_csv(const gb_validation *v, const char *dir);
-
-/* report.html at `path` (through gb_report_write): summary and verdict, findings,
- * check 1 (TE grid as the paper's Fig. 23, channel TSA overlays), IAS, order spectra,
- * check 2 (Index_TSA bars per direction over speed and torque, normalised
- * comparisons), method notes. tool_version/date go to the footer (may be NULL). */
-GB_API int gb_validation_write_report(const gb_validation *v, const char *path, const char *tool_version,
-                               const char *date);
-
-/* ---- an output folder written in one piece ----------------------------------------- */
-typedef struct gb_output_dir gb_output_dir;
-
-/* Lock DIR (flock on ".DIR.lock" beside it: GB_EBUSY at once when another writer holds
- * it), remove the leftovers of killed runs into DIR, and create the temporary folder
- * "DIR.tmp.XXXXXX" beside DIR. DIR may exist: it must be a folder, or a link of ours to
- * a version folder ".DIR.v.XXXXXX" (the fallback below); a file, FIFO, device, socket or
- * a symbolic link elsewhere is refused with GB_ECANTCREAT, as is a parent that cannot
- * be created or written. Fails early, before any work is done. The lock is held until
- * commit or abort. docs/robustness.md, "Outputs and faults", has the whole protocol. */
-GB_API gb_output_dir *gb_output_dir_begin(const char *dir);
-/* The temporary folder to write into (owned by the handle). */
-GB_API const char *gb_output_dir_temp(const gb_output_dir *d);
-/* Publish the outputs in one step: entries of the old DIR that this run did not write
- * (the user's files, an earlier run's) are hard-linked (or copied) into the temporary
- * folder, everything is fsync'ed, and then the temporary folder is renamed to DIR (DIR
- * absent) or swapped with it by renameat2(RENAME_EXCHANGE) and the old set removed.
- * Without RENAME_EXCHANGE (EINVAL/ENOSYS, or GEARBENCH_NO_RENAME_EXCHANGE=1) the
- * folder becomes the version ".DIR.v.XXXXXX" and a symbolic link DIR to it is renamed
- * over DIR (with no links either: DIR moved aside, then the new folder renamed to DIR).
- * A reader sees the old set or the new one, never a mix. The handle is freed and the
- * lock released. On failure before the rename: GB_ECANTCREAT (GB_EIO for a failed
- * write or fsync, GB_ENOMEM), DIR as it was and the temporary folder removed; a failed
- * fsync of the parent after the rename is GB_EIO with the new set in place. */
-GB_API int gb_output_dir_commit(gb_output_dir *d);
-/* Remove the temporary folder and its files, release the lock; NULL is a no-op. */
-GB_API void gb_output_dir_abort(gb_output_dir *d);
-/* Remove the temporary folders of every output folder begun and not yet committed.
- * Only system calls: safe in a SIGINT/SIGTERM handler (the CLI's). */
-GB_API void gb_output_dir_cleanup_signal(void);
-
-/* The whole job: begin DIR, gb_validate_run, results.json, the CSV tables, report.html
- * (unless opt->write_report is 0), commit. Returns GB_OK when every judged check
- * passed, GB_ECHECK (after writing everything) when one failed, another code (and no
- * output) on error. *out (may be NULL) receives the validation (caller destroys) when
- * the outputs were written. */
-GB_API int gb_validate_to_dir(const gb_campaign *c, const char *dir, const gb_validate_options *opt,
-                       gb_validation **out);
 
 #ifdef __cplusplus
 }

@@ -7,6 +7,7 @@
 #include <stddef.h>
 
 #include "gearbench/report.h"
+#include "common/number_format.h"
 
 /* malloc/calloc/realloc/strdup that count, and fail on request (debug hook). Each
  * records GB_ENOMEM "out of memory" on failure. strdup(NULL) returns NULL without
@@ -16,11 +17,7 @@ void *gbr_calloc(size_t n, size_t size);
 void *gbr_realloc(void *p, size_t n);
 char *gbr_strdup(const char *s);
 
-/* v with `decimals` (0..15) digits after the point, rounded half away from zero,
- * trailing zeros kept unless trim != 0; minus as U+2212 when unicode_minus != 0, else
- * '-'. Negative zero prints as 0. Returns the number of bytes written (< cap). Falls
- * back to gb_format_number when |v| * 10^decimals does not fit in 53 bits. */
-size_t gbr_fmt_fixed(double v, int decimals, int trim, int unicode_minus, char *out, size_t cap);
+/* gb_number_fixed (fixed decimals) is in common/number_format.h. */
 /* An SVG coordinate: two decimals, trailing zeros trimmed, ASCII minus, clamped to
  * +-1e6 so that huge or infinite values cannot produce "inf". */
 int gbr_coord(gb_buf *b, double v);

@@ -4,7 +4,7 @@
  * (Index_TSA bars per direction over speed and torque as in Figs. 15, 16, 20, the
  * normalised comparisons of Figs. 17, 18, 21, 22) and the method notes. Deterministic:
  * the page depends only on the validation (no clock, no thread count). */
-#include "gearbench/validate.h"
+#include "gearbench/results.h"
 #include "gearbench/error.h"
 #include "gearbench/report.h"
 #include "validate/validate_internal.h"

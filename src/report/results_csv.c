@@ -2,7 +2,7 @@
  * tests.csv (per-test metrics), check2.csv (every point of every check-2 series),
  * trends.csv (the trend metrics per series and pair), te_tsa.csv (the normalised TE of
  * every test over one worm revolution, as plotted). Empty field = not a number. */
-#include "gearbench/validate.h"
+#include "gearbench/results.h"
 #include "gearbench/error.h"
 #include "gearbench/output.h"
 #include "validate/validate_internal.h"

@@ -4,7 +4,7 @@
  * plus the series of check 2, the findings, the tolerances and the settings used.
  * Deterministic: no clock, no thread count, so serial and parallel runs write the
  * same bytes. */
-#include "gearbench/validate.h"
+#include "gearbench/results.h"
 #include "gearbench/error.h"
 #include "gearbench/output.h"
 #include "validate/validate_internal.h"

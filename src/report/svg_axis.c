@@ -34,78 +34,9 @@ static size_t put(char *out, size_t cap, const char *src)
     return n;
 }
 
-size_t gbr_fmt_fixed(double v, int decimals, int trim, int unicode_minus, char *out, size_t cap)
-{
-    if (decimals < 0)
-        decimals = 0;
-    if (decimals > 15)
-        decimals = 15;
-    double scaled = v * pow10_tab[decimals];
-    if (!isfinite(scaled) || fabs(scaled) >= 9007199254740992.0) {
-        gb_format_number(v, 15, out, cap);
-        return strlen(out);
-    }
-    long long q = llround(scaled);
-    int neg = q < 0;
-    unsigned long long a = neg ? (unsigned long long)(-q) : (unsigned long long)q;
-    unsigned long long scale = (unsigned long long)pow10_tab[decimals];
-    char tmp[80];
-    size_t k = 0;
-    if (neg)
-        k += (size_t)snprintf(tmp + k, sizeof tmp - k, "%s", unicode_minus ? MINUS : "-");
-    k += (size_t)snprintf(tmp + k, sizeof tmp - k, "%llu", a / scale);
-    if (decimals > 0) {
-        char frac[24];
-        snprintf(frac, sizeof frac, "%0*llu", decimals, a % scale);
-        size_t fl = (size_t)decimals;
-        if (trim)
-            while (fl > 0 && frac[fl - 1] == '0')
-                fl--;
-        if (fl > 0)
-            k += (size_t)snprintf(tmp + k, sizeof tmp - k, ".%.*s", (int)fl, frac);
-    }
-    return put(out, cap, tmp);
-}
-
 char *gb_format_number(double v, int sig, char *out, size_t cap)
 {
-    if (cap == 0)
-        return out;
-    if (sig < 1)
-        sig = 1;
-    if (sig > 15)
-        sig = 15;
-    if (isnan(v)) {
-        put(out, cap, "NaN");
-        return out;
-    }
-    if (isinf(v)) {
-        put(out, cap, v > 0 ? "\xE2\x88\x9E" : MINUS "\xE2\x88\x9E");
-        return out;
-    }
-    if (v == 0) {
-        put(out, cap, "0");
-        return out;
-    }
-    double a = fabs(v);
-    int e = (int)floor(log10(a));
-    if (a >= 1e-3 && a < 1e6) {
-        int d = sig - 1 - e;
-        gbr_fmt_fixed(v, d < 0 ? 0 : d, 1, 1, out, cap);
-        return out;
-    }
-    double m = v / pow(10.0, e);
-    /* Rounding may carry into the next decade: 9.9996e-5 with 4 digits is 1.000e-4. */
-    double r = round(fabs(m) * pow10_tab[sig - 1]) / pow10_tab[sig - 1];
-    if (r >= 10.0) {
-        e += 1;
-        m /= 10.0;
-    }
-    char mant[48], tmp[80];
-    gbr_fmt_fixed(m, sig - 1, 1, 1, mant, sizeof mant);
-    snprintf(tmp, sizeof tmp, "%se%s%d", mant, e < 0 ? MINUS : "", e < 0 ? -e : e);
-    put(out, cap, tmp);
-    return out;
+    return gb_number_sig(v, sig, out, cap);
 }
 
 /* Decimals needed to write multiples of step exactly (up to 10). */
@@ -149,7 +80,7 @@ static void label_one(double v, double step, double maxabs, gb_tick_format fmt,
     if (v == 0) {
         /* plain axes keep their decimals (0.0, 0.2, ...); scaled ones read "0" */
         if (fmt == GB_TICKS_PLAIN && step > 0)
-            gbr_fmt_fixed(0, decimals_for(step), 0, 1, num, sizeof num);
+            gb_number_fixed(0, decimals_for(step), 0, 1, num, sizeof num);
         else
             snprintf(num, sizeof num, "0");
         with_unit(out, cap, num, "", unit);
@@ -163,7 +94,7 @@ static void label_one(double v, double step, double maxabs, gb_tick_format fmt,
         } else {
             double sc = pow(10.0, e3);
             int d = step > 0 ? decimals_for(step / sc) : decimals_for(v / sc);
-            gbr_fmt_fixed(v / sc, d, step > 0 ? 0 : 1, 1, num, sizeof num);
+            gb_number_fixed(v / sc, d, step > 0 ? 0 : 1, 1, num, sizeof num);
             with_unit(out, cap, num, si_prefix(e3), unit);
             return;
         }
@@ -172,13 +103,13 @@ static void label_one(double v, double step, double maxabs, gb_tick_format fmt,
         double sc = pow(10.0, e);
         int d = step > 0 ? decimals_for(step / sc) : decimals_for(v / sc);
         char mant[48];
-        gbr_fmt_fixed(v / sc, d, step > 0 ? 0 : 1, 1, mant, sizeof mant);
+        gb_number_fixed(v / sc, d, step > 0 ? 0 : 1, 1, mant, sizeof mant);
         snprintf(num, sizeof num, "%se%s%d", mant, e < 0 ? MINUS : "", e < 0 ? -e : e);
         with_unit(out, cap, num, "", unit);
         return;
     }
     int d = step > 0 ? decimals_for(step) : decimals_for(v);
-    gbr_fmt_fixed(v, d, step > 0 ? 0 : 1, 1, num, sizeof num);
+    gb_number_fixed(v, d, step > 0 ? 0 : 1, 1, num, sizeof num);
     with_unit(out, cap, num, "", unit);
 }
 
@@ -291,10 +222,10 @@ static void plain_label(double x, double step, char *out, size_t cap)
             gb_format_number(x, 4, out, cap);
             return;
         }
-        gbr_fmt_fixed(x, d, 0, 1, out, cap);
+        gb_number_fixed(x, d, 0, 1, out, cap);
         return;
     }
-    gbr_fmt_fixed(x, decimals_for(x), 1, 1, out, cap);
+    gb_number_fixed(x, decimals_for(x), 1, 1, out, cap);
 }
 
 /* Plain labels read well for magnitudes in [1e-2, 1e5) on linear axes. */
@@ -373,7 +304,7 @@ static void label_auto(gb_ticks *t, const char *unit, int forced_exp)
                 if (fabs(m - 1) < 1e-9)
                     put(t->label[i], sizeof t->label[i], p10);
                 else {
-                    gbr_fmt_fixed(m, decimals_for(m), 1, 1, mant, sizeof mant);
+                    gb_number_fixed(m, decimals_for(m), 1, 1, mant, sizeof mant);
                     snprintf(t->label[i], sizeof t->label[i], "%s\xC3\x97%s", mant, p10);
                 }
             }
@@ -560,7 +491,7 @@ int gbr_coord(gb_buf *b, double v)
     if (!(v < 1e6))
         v = 1e6;
     char num[48];
-    gbr_fmt_fixed(v, 2, 1, 0, num, sizeof num);
+    gb_number_fixed(v, 2, 1, 0, num, sizeof num);
     return gb_buf_append(b, num);
 }
 

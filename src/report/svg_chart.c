@@ -555,13 +555,13 @@ static const char *dash_array(gb_dash d, double w, char *buf, size_t cap)
     char a[32], b[32];
     switch (d) {
     case GB_DASH_DASHED:
-        gbr_fmt_fixed(3.5 * w, 2, 1, 0, a, sizeof a);
-        gbr_fmt_fixed(2.5 * w, 2, 1, 0, b, sizeof b);
+        gb_number_fixed(3.5 * w, 2, 1, 0, a, sizeof a);
+        gb_number_fixed(2.5 * w, 2, 1, 0, b, sizeof b);
         snprintf(buf, cap, "%s %s", a, b);
         return buf;
     case GB_DASH_DOTTED:
         /* zero-length dashes with round caps are dots of diameter w */
-        gbr_fmt_fixed(2.2 * w, 2, 1, 0, b, sizeof b);
+        gb_number_fixed(2.2 * w, 2, 1, 0, b, sizeof b);
         snprintf(buf, cap, "0 %s", b);
         return buf;
     default:
@@ -831,15 +831,15 @@ static void draw_y_axis(gb_buf *b, const scale *sy, const layout *L, int right, 
     if (label != NULL) {
         double cx = right ? L->W - 12 : 14, cy = 0.5 * (L->y0 + L->y1);
         char attrs[200], num[3][32];
-        gbr_fmt_fixed(right ? 90 : -90, 0, 1, 0, num[0], sizeof num[0]);
-        gbr_fmt_fixed(cx, 2, 1, 0, num[1], sizeof num[1]);
-        gbr_fmt_fixed(cy, 2, 1, 0, num[2], sizeof num[2]);
+        gb_number_fixed(right ? 90 : -90, 0, 1, 0, num[0], sizeof num[0]);
+        gb_number_fixed(cx, 2, 1, 0, num[1], sizeof num[1]);
+        gb_number_fixed(cy, 2, 1, 0, num[2], sizeof num[2]);
         /* a title longer than the plot's height (plus its margins) gets a smaller font */
         double room = L->y1 - L->y0 + 24, fs = 12;
         if (text_w(label, fs) > room)
             fs = fmax(8, floor(room / text_w(label, 1) * 2) / 2);
         char fsz[16];
-        gbr_fmt_fixed(fs, 1, 1, 0, fsz, sizeof fsz);
+        gb_number_fixed(fs, 1, 1, 0, fsz, sizeof fsz);
         snprintf(attrs, sizeof attrs, "font-size=\"%s\" fill=\"#222222\" transform=\"rotate(%s %s %s)\"",
                  fsz, num[0], num[1], num[2]);
         text_el(b, cx, cy, "middle", attrs, label);
@@ -885,7 +885,7 @@ static void fitted_text(gb_buf *b, const layout *L, double y, double font, doubl
     cx = fmax(cx, 0.5 * w + 4);
     cx = fmin(cx, L->W - 0.5 * w - 4);
     char a[256], fs[16];
-    gbr_fmt_fixed(font, 1, 1, 0, fs, sizeof fs);
+    gb_number_fixed(font, 1, 1, 0, fs, sizeof fs);
     snprintf(a, sizeof a, "font-size=\"%s\" %s", fs, attrs);
     text_el(b, cx, y, "middle", a, text);
 }
@@ -1390,8 +1390,8 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
                 continue;
             if (L.rotate_cats) {
                 char attrs[120], n1[32], n2[32];
-                gbr_fmt_fixed(px, 2, 1, 0, n1, sizeof n1);
-                gbr_fmt_fixed(L.y1 + 14, 2, 1, 0, n2, sizeof n2);
+                gb_number_fixed(px, 2, 1, 0, n1, sizeof n1);
+                gb_number_fixed(L.y1 + 14, 2, 1, 0, n2, sizeof n2);
                 snprintf(attrs, sizeof attrs, "transform=\"rotate(-30 %s %s)\"", n1, n2);
                 /* at most about 120 px of slanted text; the tooltips keep the full name */
                 const char *label = c->cats[i];
@@ -1434,7 +1434,7 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
             if (text_w(xt, fs) > room)
                 fs = fmax(8, floor(room / text_w(xt, 1) * 2) / 2);
             char attrs[80], fsz[16];
-            gbr_fmt_fixed(fs, 1, 1, 0, fsz, sizeof fsz);
+            gb_number_fixed(fs, 1, 1, 0, fsz, sizeof fsz);
             snprintf(attrs, sizeof attrs, "font-size=\"%s\" fill=\"#222222\"", fsz);
             text_el(b, fmin(fmax(0.5 * (L.x0 + L.x1), 0.5 * text_w(xt, fs) + 4), L.W - 0.5 * text_w(xt, fs) - 4),
                     height - 8, "middle", attrs, xt);

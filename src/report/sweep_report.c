@@ -3,7 +3,7 @@
  * of each force contribution per body and direction, the bearing forces' Index_TSA per
  * direction, efficiency and TE index, and tables of every point. Built with report.h;
  * deterministic (no clock), so merged shards give the same page as one run. */
-#include "gearbench/insights.h"
+#include "gearbench/results.h"
 
 #include "gearbench/error.h"
 #include "gearbench/report.h"

@@ -6,7 +6,7 @@
  *     s = C_R [cos lambda, C_H sin lambda, 0] has no z component). */
 #include "gearbench/validate.h"
 #include "gearbench/error.h"
-#include "gearbench/report.h"
+#include "common/number_format.h"
 #include "validate_internal.h"
 
 #include <math.h>
@@ -28,7 +28,7 @@ static void appendf(char *buf, size_t cap, const char *fmt, ...)
 
 static const char *num(double v, char *buf, size_t n)
 {
-    return gb_format_number(v, 3, buf, n);
+    return gb_number_sig(v, 3, buf, n);
 }
 
 /* 1. Index_TSA rises with speed: every speed series of every pair rises strictly. */

@@ -5,7 +5,7 @@
  * campaign's tolerances. */
 #include "gearbench/validate.h"
 #include "gearbench/error.h"
-#include "gearbench/report.h"
+#include "common/number_format.h"
 #include "validate_internal.h"
 
 #include <math.h>
@@ -175,14 +175,14 @@ done:
 void gb_validate_label_speed(double rpm, char *out, size_t n)
 {
     char num[32];
-    gb_format_number(rpm, 6, num, sizeof num);
+    gb_number_sig(rpm, 6, num, sizeof num);
     snprintf(out, n, "%s rpm", num);
 }
 
 void gb_validate_label_torque(double nm, char *out, size_t n)
 {
     char num[32];
-    gb_format_number(nm, 6, num, sizeof num);
+    gb_number_sig(nm, 6, num, sizeof num);
     snprintf(out, n, "%s N m", num);
 }
 

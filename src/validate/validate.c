@@ -6,7 +6,6 @@
  * (src/dsp/fftw_plan.c), so whole chains run concurrently. */
 #include "gearbench/validate.h"
 #include "gearbench/error.h"
-#include "gearbench/output.h"
 #include "validate_internal.h"
 
 #include <math.h>
@@ -221,21 +220,6 @@ static int shape_of(const double *exp, const double *num, size_t n, gb_shape_met
         m->shift_samples = 0;
     }
     return rc;
-}
-
-/* 1 pass, 0 fail, -1 not judged; a NaN metric fails a judged tolerance */
-int gb_validate_judge_min(double value, double min)
-{
-    if (isnan(min))
-        return -1;
-    return value >= min ? 1 : 0;
-}
-
-int gb_validate_judge_max(double value, double max)
-{
-    if (isnan(max))
-        return -1;
-    return value <= max ? 1 : 0;
 }
 
 typedef struct shared_setup {
@@ -710,92 +694,4 @@ fail:
     free(msgs);
     gb_validation_destroy(v);
     return NULL;
-}
-
-void gb_validate_count_checks(gb_validation *v)
-{
-    size_t checks = 0, failed = 0;
-#define COUNT(p) do { if ((p) >= 0) { checks++; failed += (p) == 0; } } while (0)
-    for (size_t i = 0; i < v->n_tests; i++) {
-        const gb_test_result *t = &v->tests[i];
-        COUNT(t->te_correlation_pass);
-        COUNT(t->te_nrmse_pass);
-        COUNT(t->te_magnitude_pass);
-        COUNT(t->speed_pass);
-        COUNT(t->torque_pass);
-        for (size_t k = 0; k < v->campaign->n_pairs; k++) {
-            const gb_pair_result *pr = &t->pairs[k];
-            int a = gb_validate_judge_min(pr->shape.correlation, v->campaign->tol.channel_correlation_min);
-            int b = gb_validate_judge_max(pr->shape.nrmse, v->campaign->tol.channel_nrmse_max);
-            COUNT(a);
-            COUNT(b);
-        }
-    }
-    for (size_t s = 0; s < v->n_series; s++) {
-        for (size_t k = 0; k < v->campaign->n_pairs; k++) {
-            COUNT(v->series[s].pairs[k].agreement_pass);
-            COUNT(v->series[s].pairs[k].difference_pass);
-        }
-    }
-#undef COUNT
-    v->checks = checks;
-    v->failed = failed;
-    v->pass = failed == 0;
-}
-
-int gb_validate_to_dir(const gb_campaign *c, const char *dir, const gb_validate_options *opt,
-                       gb_validation **out)
-{
-    if (out != NULL)
-        *out = NULL;
-    gb_validate_options defaults;
-    if (opt == NULL) {
-        gb_validate_options_init(&defaults);
-        opt = &defaults;
-    }
-    /* fail on an unwritable output before any work */
-    gb_output_dir *od = gb_output_dir_begin(dir);
-    if (od == NULL)
-        return gb_error_code();
-    gb_validation *v = gb_validate_run(c, opt);
-    if (v == NULL) {
-        int rc = gb_error_code();
-        gb_output_dir_abort(od);
-        return rc;
-    }
-    const char *version = opt->tool_version ? opt->tool_version : "gearbench " GB_VERSION;
-    char path[GB_PATH_MAX];
-    const char *tmp = gb_output_dir_temp(od);
-    int rc = GB_OK;
-    json_t *doc = gb_validation_json(v, 1, version);
-    if (doc == NULL)
-        rc = gb_error_set(GB_ENOMEM, "out of memory");
-    if (rc == GB_OK) {
-        snprintf(path, sizeof path, "%s/results.json", tmp);
-        rc = gb_json_write_file(doc, path);
-    }
-    json_decref(doc);
-    if (rc == GB_OK)
-        rc = gb_validation_write_csv(v, tmp);
-    if (rc == GB_OK && opt->write_report) {
-        snprintf(path, sizeof path, "%s/report.html", tmp);
-        rc = gb_validation_write_report(v, path, version, opt->date);
-    }
-    if (rc == GB_OK)
-        rc = gb_output_dir_commit(od);
-    else
-        gb_output_dir_abort(od);
-    if (rc != GB_OK) {
-        gb_validation_destroy(v);
-        return rc;
-    }
-    rc = GB_OK;
-    if (!v->pass)
-        rc = gb_error_set(GB_ECHECK, "%zu of %zu checks failed their tolerances (see '%s/%s')",
-                          v->failed, v->checks, dir, opt->write_report ? "report.html" : "results.json");
-    if (out != NULL)
-        *out = v;
-    else
-        gb_validation_destroy(v);
-    return rc;
 }

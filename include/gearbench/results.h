@@ -1,0 +1,99 @@
+/* gearbench/results.h — the report layer's writers of results (docs/report.md): a
+ * validation's results.json, CSV tables and report.html, the force contributions'
+ * JSON/CSV, a sweep's sweep.json, sweep.csv and sweep.html, and gb_validate_to_dir,
+ * which runs a campaign and writes its folder. The results themselves are computed in
+ * memory by gearbench/validate.h and gearbench/insights.h; the charts and pages are
+ * drawn with gearbench/report.h; files are written atomically (gearbench/output.h).
+ * Every writer is deterministic: the same results give the same bytes. */
+#ifndef GEARBENCH_RESULTS_H
+#define GEARBENCH_RESULTS_H
+
+#include "gearbench/api.h"
+
+#include <stddef.h>
+#include <jansson.h>
+
+#include "gearbench/insights.h"
+#include "gearbench/validate.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- a validation (gearbench/validate.h) --------------------------------------------- */
+
+/* results.json as a JSON document (caller decrefs): schema_version, tool, campaign,
+ * tolerances, settings, tests[] (name, worm_speed_rpm, gear_torque_Nm, check1.te
+ * {correlation, nrmse, shift_deg, pass...}, check2.BENCH_CHANNEL {index_exp,
+ * index_num, ...}, experiment/model {mean_rpm, revolutions, pulses, tsa, orders ...}),
+ * series[], findings[], summary. `full` = 0 leaves out the arrays (TSAs, orders, IAS):
+ * the summary `gearbench validate --json` prints. NULL when out of memory. */
+GB_API json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_version);
+
+/* CSV tables into folder `dir` (each file through gb_atomic_open/commit):
+ * tests.csv (one row per test: metrics, indices, pass/fail), check2.csv (one row per
+ * series, point and pair), trends.csv (one row per series and pair), te_tsa.csv
+ * (angle and the normalised exp/num TE of every test). */
+GB_API int gb_validation_write_csv(const gb_validation *v, const char *dir);
+
+/* report.html at `path` (through gb_report_write): summary and verdict, findings,
+ * check 1 (TE grid as the paper's Fig. 23, channel TSA overlays), IAS, order spectra,
+ * check 2 (Index_TSA bars per direction over speed and torque, normalised
+ * comparisons), method notes. tool_version/date go to the footer (may be NULL). */
+GB_API int gb_validation_write_report(const gb_validation *v, const char *path, const char *tool_version,
+                               const char *date);
+
+/* The whole job: begin DIR, gb_validate_run, results.json, the CSV tables, report.html
+ * (unless opt->write_report is 0), commit. Returns GB_OK when every judged check
+ * passed, GB_ECHECK (after writing everything) when one failed, another code (and no
+ * output) on error. *out (may be NULL) receives the validation (caller destroys) when
+ * the outputs were written. */
+GB_API int gb_validate_to_dir(const gb_campaign *c, const char *dir, const gb_validate_options *opt,
+                       gb_validation **out);
+
+/* ---- force contributions (gearbench/insights.h) -------------------------------------- */
+
+/* The README.md document, exactly: {"gear": {"x": {"mesh": {"mean": m,
+ * "harmonics": h}, "viscous": {..}, "friction": {..}}, "y": {..}, "z": {..}},
+ * "worm": {..}} (N). NULL when out of memory. */
+GB_API json_t *gb_contributions_json(const gb_contributions *c);
+/* Write the JSON document (path ending ".json") or a CSV (".csv": header
+ * body,direction,contribution,mean_N,harmonics_N,h1_N,h2_N,h3_N, one row per body,
+ * direction and contribution) atomically. GB_EINVAL for another extension,
+ * GB_ECANTCREAT / GB_EIO. */
+GB_API int gb_contributions_write(const gb_contributions *c, const char *path);
+
+/* ---- parameter sweeps (gearbench/insights.h) ----------------------------------------- */
+
+/* sweep.json: {"schema_version": 1, "format": "gearbench-sweep", "grid": {"axes":
+ * [{"key": k, "values": ["v1", ...]}], "points": P, "order": "..."}, "shard":
+ * {"index": I, "count": N}, "base": {"section.key": "value", ...}, "analysis":
+ * {"samples_per_rev": S, "mesh_order": Z}, "points": [{"index": k, "values":
+ * {"key": v}, "status": "ok", "mean_rpm", "efficiency", "power_in_W", "power_out_W",
+ * "revolutions", "index_tsa": {"bearing_worm_x": .., .., "te": ..}, "bearing_mean":
+ * {..}, "contributions": <gb_contributions_json>}, ...]}. A failed point has
+ * "status": "error" and "error": message instead of the numbers. Values that parse
+ * as numbers are JSON numbers, others strings. NULL when out of memory. */
+GB_API json_t *gb_sweep_result_json(const gb_sweep_result *r);
+
+/* DIR (created with its parents) gets sweep.json, sweep.csv (one row per point: index,
+ * the varied values, status, mean_rpm, efficiency, powers, bearing means and indices,
+ * te index, then mean and harmonics of every contribution) and sweep.html (the
+ * report below); each file written atomically, one after the other. To publish the
+ * three as one set (a reader sees the old set or the new one), write them into
+ * gb_output_dir_temp() and commit, as `gearbench sweep` does (output.h).
+ * GB_ECANTCREAT / GB_EIO. */
+GB_API int gb_sweep_write(const gb_sweep_result *r, const char *dir);
+GB_API int gb_sweep_write_json(const gb_sweep_result *r, const char *path);
+GB_API int gb_sweep_write_csv(const gb_sweep_result *r, const char *path);
+/* sweep.html (src/report/sweep_report.c): for each varied parameter (the others at
+ * their first value), per direction, the mean and the harmonics of each contribution
+ * vs the parameter (paper Figs. 28-29 for a friction sweep), Index_TSA of the bearing
+ * forces per direction, efficiency and TE index vs the parameter, and a table of all
+ * points. Deterministic (no clock). */
+GB_API int gb_sweep_report_write(const gb_sweep_result *r, const char *path);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

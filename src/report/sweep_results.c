@@ -1,0 +1,323 @@
+/* sweep.json and sweep.csv (gearbench/results.h, the format in gearbench/insights.h's
+ * gb_sweep_result_read), and the three files of a sweep folder. The sweep itself (grid,
+ * run, read-back, merge) is src/validate/sweep.c. */
+#include "gearbench/results.h"
+#include "gearbench/error.h"
+#include "gearbench/output.h"
+#include "validate/sweep_internal.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *const ORDER_TEXT =
+    "row-major: the last axis varies fastest; point k has index (k / stride_a) mod n_a on "
+    "axis a, stride_a the product of the lengths of the later axes";
+
+/* ---- JSON ---------------------------------------------------------------------------- */
+
+static json_t *jnum(double x)
+{
+    return isfinite(x) ? json_real(x) : json_null();
+}
+
+/* A value that is a number in its entirety is written as one. */
+static json_t *jvalue(const char *s)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (s[0] != '\0' && *end == '\0' && errno == 0 && isfinite(v))
+        return json_real(v);
+    return json_string(s);
+}
+
+
+/* set and steal; returns non-zero on failure (value NULL or jansson refusing). */
+static int jset(json_t *o, const char *key, json_t *v)
+{
+    return v == NULL || json_object_set_new(o, key, v) != 0;
+}
+
+static json_t *contributions_json_full(const gb_contributions *c)
+{
+    json_t *doc = json_object();
+    if (doc == NULL)
+        return NULL;
+    static const int body_order[GB_CONTRIB_BODIES] = {GB_BODY_GEAR, GB_BODY_WORM};
+    for (int bi = 0; bi < GB_CONTRIB_BODIES; bi++) {
+        int b = body_order[bi];
+        json_t *body = json_object();
+        if (jset(doc, gb_contrib_body_name(b), body))
+            goto fail;
+        for (int d = 0; d < GB_CONTRIB_DIRS; d++) {
+            json_t *dir = json_object();
+            if (jset(body, gb_contrib_dir_name(d), dir))
+                goto fail;
+            for (int k = 0; k < GB_CONTRIB_KINDS; k++) {
+                const gb_contrib_value *v = &c->value[b][d][k];
+                json_t *o = json_object();
+                if (jset(dir, gb_contrib_kind_name(k), o) || jset(o, "mean", jnum(v->mean)) ||
+                    jset(o, "harmonics", jnum(v->harmonics)))
+                    goto fail;
+                json_t *h = json_array();
+                if (jset(o, "harmonic", h))
+                    goto fail;
+                for (int j = 0; j < GB_CONTRIB_HARMONICS; j++)
+                    if (json_array_append_new(h, jnum(v->harmonic[j])) != 0)
+                        goto fail;
+            }
+        }
+    }
+    return doc;
+fail:
+    json_decref(doc);
+    return NULL;
+}
+
+static json_t *point_json(const gb_sweep *g, const gb_sweep_point *pt)
+{
+    json_t *o = json_object();
+    if (o == NULL)
+        return NULL;
+    size_t idx[GB_SWEEP_MAX_AXES];
+    if (jset(o, "index", json_integer((json_int_t)pt->index)) ||
+        gb_sweep_point_indices(g, pt->index, idx) != GB_OK)
+        goto fail;
+    json_t *values = json_object();
+    if (jset(o, "values", values))
+        goto fail;
+    for (size_t a = 0; a < g->n_axes; a++)
+        if (jset(values, g->axis[a].key, jvalue(g->axis[a].values[idx[a]])))
+            goto fail;
+    if (pt->status != GB_OK) {
+        if (jset(o, "status", json_string("error")) ||
+            jset(o, "code", json_integer(pt->status)) ||
+            jset(o, "error", json_string(pt->message)))
+            goto fail;
+        return o;
+    }
+    const gb_contributions *c = &pt->result;
+    char key[48];
+    if (jset(o, "status", json_string("ok")) || jset(o, "mean_rpm", jnum(c->mean_rpm)) ||
+        jset(o, "efficiency", jnum(c->efficiency)) ||
+        jset(o, "power_in_W", jnum(c->power_in_W)) ||
+        jset(o, "power_out_W", jnum(c->power_out_W)) ||
+        jset(o, "revolutions", json_integer((json_int_t)c->revolutions)) ||
+        jset(o, "samples_per_rev", json_integer((json_int_t)c->samples_per_rev)) ||
+        jset(o, "mesh_order", json_integer((json_int_t)c->mesh_order)))
+        goto fail;
+    json_t *index = json_object(), *mean = json_object();
+    if (jset(o, "index_tsa", index) || jset(o, "bearing_mean", mean))
+        goto fail;
+    for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+        for (int d = 0; d < GB_CONTRIB_DIRS; d++) {
+            gb_sweep_bearing_key(b, d, key, sizeof key);
+            if (jset(index, key, jnum(c->bearing_index[b][d])) ||
+                jset(mean, key, jnum(c->bearing_mean[b][d])))
+                goto fail;
+        }
+    if (jset(index, "te", jnum(c->te_index)) ||
+        jset(o, "contributions", contributions_json_full(c)))
+        goto fail;
+    return o;
+fail:
+    json_decref(o);
+    return NULL;
+}
+
+json_t *gb_sweep_result_json(const gb_sweep_result *r)
+{
+    if (r == NULL)
+        return NULL;
+    const gb_sweep *g = r->grid;
+    json_t *doc = json_object();
+    if (doc == NULL)
+        return NULL;
+    if (jset(doc, "schema_version", json_integer(1)) ||
+        jset(doc, "format", json_string("gearbench-sweep")))
+        goto fail;
+    json_t *grid = json_object(), *axes = json_array();
+    if (jset(doc, "grid", grid) || jset(grid, "axes", axes))
+        goto fail;
+    for (size_t a = 0; a < g->n_axes; a++) {
+        json_t *ax = json_object(), *vals = json_array();
+        if (ax == NULL || json_array_append_new(axes, ax) != 0 ||
+            jset(ax, "key", json_string(g->axis[a].key)) || jset(ax, "values", vals))
+            goto fail;
+        for (size_t i = 0; i < g->axis[a].n; i++)
+            if (json_array_append_new(vals, json_string(g->axis[a].values[i])) != 0)
+                goto fail;
+    }
+    if (jset(grid, "points", json_integer((json_int_t)gb_sweep_point_count(g))) ||
+        jset(grid, "order", json_string(ORDER_TEXT)))
+        goto fail;
+    json_t *shard = json_object();
+    if (jset(doc, "shard", shard) || jset(shard, "index", json_integer((json_int_t)r->shard)) ||
+        jset(shard, "count", json_integer((json_int_t)r->shards)) ||
+        jset(shard, "rule", json_string("point k belongs to shard (k mod count) + 1")))
+        goto fail;
+    json_t *base = json_object();
+    if (jset(doc, "base", base))
+        goto fail;
+    for (size_t i = 0; i < gb_params_key_count(); i++) {
+        char buf[GB_PATH_MAX];
+        const char *key = gb_params_key_name(i);
+        if (gb_params_format(&g->base, key, buf, sizeof buf) != GB_OK ||
+            jset(base, key, json_string(buf)))
+            goto fail;
+    }
+    json_t *an = json_object();
+    if (jset(doc, "analysis", an) ||
+        jset(an, "samples_per_rev", json_integer((json_int_t)r->analysis.samples_per_rev)) ||
+        jset(an, "mesh_order", json_integer((json_int_t)r->analysis.mesh_order)) ||
+        jset(an, "chain", json_string("tach_worm, TSA over worm revolutions, orders; "
+                                      "harmonics = orders Z_w, 2 Z_w, 3 Z_w")))
+        goto fail;
+    json_t *points = json_array();
+    if (jset(doc, "points", points))
+        goto fail;
+    for (size_t i = 0; i < r->n; i++) {
+        json_t *p = point_json(g, &r->points[i]);
+        if (p == NULL || json_array_append_new(points, p) != 0)
+            goto fail;
+    }
+    return doc;
+fail:
+    json_decref(doc);
+    return NULL;
+}
+
+/* ---- writing ------------------------------------------------------------------------- */
+
+int gb_sweep_write_json(const gb_sweep_result *r, const char *path)
+{
+    json_t *doc = gb_sweep_result_json(r);
+    if (doc == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    int rc = gb_json_write_file(doc, path);
+    json_decref(doc);
+    return rc;
+}
+
+static void csv_text(FILE *f, const char *s)
+{
+    if (strpbrk(s, ",\"\n\r") == NULL) {
+        fputs(s, f);
+        return;
+    }
+    fputc('"', f);
+    for (; *s; s++) {
+        if (*s == '"')
+            fputc('"', f);
+        fputc(*s, f);
+    }
+    fputc('"', f);
+}
+
+static void csv_num(FILE *f, double x)
+{
+    if (isfinite(x))
+        fprintf(f, ",%.17g", x);
+    else
+        fputc(',', f);
+}
+
+int gb_sweep_write_csv(const gb_sweep_result *r, const char *path)
+{
+    if (r == NULL || path == NULL)
+        return gb_error_set(GB_EINVAL, "sweep: NULL argument");
+    gb_atomic_file *af = gb_atomic_open(path);
+    if (af == NULL)
+        return gb_error_code();
+    FILE *f = gb_atomic_stream(af);
+    const gb_sweep *g = r->grid;
+    fputs("index", f);
+    for (size_t a = 0; a < g->n_axes; a++) {
+        fputc(',', f);
+        csv_text(f, g->axis[a].key);
+    }
+    fputs(",status,mean_rpm,efficiency,power_in_W,power_out_W,revolutions", f);
+    for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+        for (int d = 0; d < GB_CONTRIB_DIRS; d++)
+            fprintf(f, ",bearing_%s_%s_mean_N", gb_contrib_body_name(b), gb_contrib_dir_name(d));
+    for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+        for (int d = 0; d < GB_CONTRIB_DIRS; d++)
+            fprintf(f, ",bearing_%s_%s_index_N", gb_contrib_body_name(b), gb_contrib_dir_name(d));
+    fputs(",te_index_m", f);
+    for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+        for (int d = 0; d < GB_CONTRIB_DIRS; d++)
+            for (int k = 0; k < GB_CONTRIB_KINDS; k++) {
+                const char *kn = gb_contrib_kind_name(k), *bn = gb_contrib_body_name(b),
+                           *dn = gb_contrib_dir_name(d);
+                fprintf(f, ",%s_%s_%s_mean_N,%s_%s_%s_harmonics_N", kn, bn, dn, kn, bn, dn);
+            }
+    fputs(",error\n", f);
+    for (size_t i = 0; i < r->n; i++) {
+        const gb_sweep_point *pt = &r->points[i];
+        size_t idx[GB_SWEEP_MAX_AXES];
+        gb_sweep_point_indices(g, pt->index, idx);
+        fprintf(f, "%zu", pt->index);
+        for (size_t a = 0; a < g->n_axes; a++) {
+            fputc(',', f);
+            csv_text(f, g->axis[a].values[idx[a]]);
+        }
+        const gb_contributions *c = &pt->result;
+        int ok = pt->status == GB_OK;
+        fputs(ok ? ",ok" : ",error", f);
+        double nan = NAN;
+        csv_num(f, ok ? c->mean_rpm : nan);
+        csv_num(f, ok ? c->efficiency : nan);
+        csv_num(f, ok ? c->power_in_W : nan);
+        csv_num(f, ok ? c->power_out_W : nan);
+        if (ok)
+            fprintf(f, ",%zu", c->revolutions);
+        else
+            fputc(',', f);
+        for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+            for (int d = 0; d < GB_CONTRIB_DIRS; d++)
+                csv_num(f, ok ? c->bearing_mean[b][d] : nan);
+        for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+            for (int d = 0; d < GB_CONTRIB_DIRS; d++)
+                csv_num(f, ok ? c->bearing_index[b][d] : nan);
+        csv_num(f, ok ? c->te_index : nan);
+        for (int b = 0; b < GB_CONTRIB_BODIES; b++)
+            for (int d = 0; d < GB_CONTRIB_DIRS; d++)
+                for (int k = 0; k < GB_CONTRIB_KINDS; k++) {
+                    csv_num(f, ok ? c->value[b][d][k].mean : nan);
+                    csv_num(f, ok ? c->value[b][d][k].harmonics : nan);
+                }
+        fputc(',', f);
+        if (!ok)
+            csv_text(f, pt->message);
+        fputc('\n', f);
+    }
+    return gb_atomic_commit(af);
+}
+
+int gb_sweep_write(const gb_sweep_result *r, const char *dir)
+{
+    if (r == NULL || dir == NULL || dir[0] == '\0')
+        return gb_error_set(GB_EINVAL, "sweep: no result or folder");
+    int rc = gb_mkdir_p(dir);
+    if (rc != GB_OK)
+        return rc;
+    size_t len = strlen(dir) + 16;
+    char *path = malloc(len);
+    if (path == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    snprintf(path, len, "%s/sweep.json", dir);
+    rc = gb_sweep_write_json(r, path);
+    if (rc == GB_OK) {
+        snprintf(path, len, "%s/sweep.csv", dir);
+        rc = gb_sweep_write_csv(r, path);
+    }
+    if (rc == GB_OK) {
+        snprintf(path, len, "%s/sweep.html", dir);
+        rc = gb_sweep_report_write(r, path);
+    }
+    free(path);
+    return rc;
+}
