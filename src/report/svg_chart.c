@@ -895,25 +895,30 @@ static const char *kind_name(gb_chart_kind k)
     return k == GB_CHART_BARS ? "Bar chart" : k == GB_CHART_STEMS ? "Stem chart" : "Line chart";
 }
 
-static int render(const gb_chart *c, int width, int height, gb_buf *b)
-{
-    const char *id = c->id[0] ? c->id : "chart";
-    int cat = c->ncat > 0;
-    int two_axes = 0;
-    for (size_t i = 0; i < c->ns; i++)
-        two_axes |= c->s[i].st.y2 != 0;
-    int mirror = c->mirror > 0;
-    if (mirror && two_axes)
-        return gb_error_set(GB_EINVAL, "chart '%s': a mirrored right axis takes no series of its own",
-                            c->title ? c->title : id);
-    if (mirror && c->ax[GB_AXIS_Y].log)
-        return gb_error_set(GB_EINVAL, "chart '%s': a log axis cannot be mirrored", c->title ? c->title : id);
+/* What render() has worked out before it draws: the data ranges, the layout, the
+ * scales and the legend's items (one chart, filled in section by section). */
+typedef struct frame {
+    const char *id;
+    int cat;              /* a category x axis */
+    int two_axes;         /* a right axis: series on it, or the mirror */
+    int mirror;
+    int markers;          /* some series has markers */
+    int show_legend;
+    range rx, ry[2];      /* data ranges: x, left and right y */
+    layout L;
+    double y;             /* the top layout's running position (pixels) */
+    scale sx, sy[2];
+    legend_item items[64];
+    size_t nitems;
+} frame;
 
-    /* ---- data ranges ---- */
+/* The x range of the series points usable on both axes and of the x references, and
+ * the y ranges of the points inside a fixed x range and of the y references. */
+static void data_ranges(const gb_chart *c, frame *F)
+{
     const axis_opt *ax = &c->ax[GB_AXIS_X];
-    range rx, ry[2];
-    memset(&rx, 0, sizeof rx);
-    memset(ry, 0, sizeof ry);
+    const int cat = F->cat;
+    range *rx = &F->rx, *ry = F->ry;
     int markers = 0;
     for (size_t i = 0; i < c->ns; i++) {
         const series *s = &c->s[i];
@@ -921,13 +926,13 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
         for (size_t j = 0; j < s->n; j++) {
             double x = series_x(s, j);
             if (usable(x, ax->log) && usable(s->y[j], c->ax[s->st.y2 ? GB_AXIS_Y2 : GB_AXIS_Y].log))
-                range_add(&rx, x);
+                range_add(rx, x);
         }
     }
     for (size_t i = 0; i < c->nref; i++)
         if (c->ref[i].axis == GB_AXIS_X) {
-            if (usable(c->ref[i].a, ax->log)) range_add(&rx, c->ref[i].a);
-            if (usable(c->ref[i].b, ax->log)) range_add(&rx, c->ref[i].b);
+            if (usable(c->ref[i].a, ax->log)) range_add(rx, c->ref[i].a);
+            if (usable(c->ref[i].b, ax->log)) range_add(rx, c->ref[i].b);
         }
     double xlo_f = isnan(ax->lo) ? -INFINITY : ax->lo, xhi_f = isnan(ax->hi) ? INFINITY : ax->hi;
     for (size_t i = 0; i < c->ns; i++) {
@@ -947,23 +952,29 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
             if (usable(c->ref[i].a, c->ax[c->ref[i].axis].log)) range_add(&ry[k], c->ref[i].a);
             if (usable(c->ref[i].b, c->ax[c->ref[i].axis].log)) range_add(&ry[k], c->ref[i].b);
         }
+    F->markers = markers;
+}
 
-    /* ---- vertical layout ---- */
-    layout L = { 0 };
-    L.W = width;
-    L.H = height;
+/* Title, subtitle and legend rows from the top; the y scales (ticks for the plot height
+ * left, the mirror's), whose labels set the plot's left and right edges. */
+static int layout_y(const gb_chart *c, int width, int height, frame *F)
+{
+    layout *L = &F->L;
+    range *ry = F->ry;
+    scale *sy = F->sy;
+    const int mirror = F->mirror;
+    L->W = width;
+    L->H = height;
     double y = 6;
-    if (c->title) { L.title_y = y + 15; y += 22; }
-    if (c->subtitle) { L.subtitle_y = y + 12; y += 17; }
-    int show_legend = c->legend == 1 || (c->legend == -1 && c->ns > 0);
+    if (c->title) { L->title_y = y + 15; y += 22; }
+    if (c->subtitle) { L->subtitle_y = y + 12; y += 17; }
+    F->show_legend = c->legend == 1 || (c->legend == -1 && c->ns > 0);
     if (c->legend == -1) {
-        show_legend = 0;
+        F->show_legend = 0;
         for (size_t i = 0; i < c->ns; i++)
-            show_legend |= c->s[i].name != NULL;
+            F->show_legend |= c->s[i].name != NULL;
     }
 
-    scale sy[2];
-    memset(sy, 0, sizeof sy);
     int include_zero = c->kind != GB_CHART_LINE && c->baseline == 0;
     if (c->kind != GB_CHART_LINE && isfinite(c->baseline) && c->baseline != 0)
         for (int k = 0; k < 2; k++)
@@ -972,7 +983,7 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
     double est_plot_h = height - y - 60;
     size_t ytarget = (size_t)fmin(8, fmax(3, floor(est_plot_h / 48)));
     for (int k = 0; k < 2; k++) {
-        if (k == 1 && !two_axes)
+        if (k == 1 && !F->two_axes)
             break;
         int rc = make_scale(&c->ax[GB_AXIS_Y + k], ry[k], 1, 0, ytarget, include_zero, &sy[k]);
         if (rc != GB_OK)
@@ -989,111 +1000,134 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
         sy[1].lo = sy[0].lo * f;
         sy[1].hi = sy[0].hi * f;
         sy[1].log = 0;
-        two_axes = 1;   /* from here on: draw the right axis */
+        F->two_axes = 1;   /* from here on: draw the right axis */
     }
     double yl_w = max_label_w(&sy[0].t, 11);
     char tb0[400];
-    L.x0 = (axis_title(c->ax[GB_AXIS_Y].label, &sy[0].t, tb0, sizeof tb0) ? 24 : 6) + yl_w + 9;
-    if (two_axes) {
+    L->x0 = (axis_title(c->ax[GB_AXIS_Y].label, &sy[0].t, tb0, sizeof tb0) ? 24 : 6) + yl_w + 9;
+    if (F->two_axes) {
         double w2 = max_label_w(&sy[1].t, 11);
-        L.x1 = width - ((axis_title(c->ax[GB_AXIS_Y2].label, &sy[1].t, tb0, sizeof tb0) ? 24 : 6) + w2 + 9);
+        L->x1 = width - ((axis_title(c->ax[GB_AXIS_Y2].label, &sy[1].t, tb0, sizeof tb0) ? 24 : 6) + w2 + 9);
     } else {
-        L.x1 = width - 14;
+        L->x1 = width - 14;
     }
-    if (L.x1 - L.x0 < 40)
+    if (L->x1 - L->x0 < 40)
         return gb_error_set(GB_EINVAL, "chart width %d leaves no room for the plot", width);
+    F->y = y;
+    return GB_OK;
+}
 
-    /* legend rows flow inside the plot width */
-    legend_item items[64];
+/* The legend's items and how many rows they take inside the plot width. */
+static void layout_legend(const gb_chart *c, frame *F)
+{
+    layout *L = &F->L;
+    legend_item *items = F->items;
     size_t nitems = 0;
-    if (show_legend) {
+    double y = F->y;
+    if (F->show_legend) {
         for (size_t i = 0; i < c->ns && nitems < 64; i++) {
             if (c->s[i].name == NULL)
                 continue;
             items[nitems].s = &c->s[i];
-            items[nitems].w = 28 + legend_text_w(&c->s[i], two_axes) + 16;
+            items[nitems].w = 28 + legend_text_w(&c->s[i], F->two_axes) + 16;
             nitems++;
         }
         double row_w = 0;
-        L.legend_rows = nitems > 0 ? 1 : 0;
+        L->legend_rows = nitems > 0 ? 1 : 0;
         for (size_t i = 0; i < nitems; i++) {
-            if (row_w > 0 && row_w + items[i].w > L.x1 - L.x0) {
-                L.legend_rows++;
+            if (row_w > 0 && row_w + items[i].w > L->x1 - L->x0) {
+                L->legend_rows++;
                 row_w = 0;
             }
             row_w += items[i].w;
         }
-        L.legend_y = y + 10;
-        y += 17.0 * (double)L.legend_rows + (L.legend_rows ? 2 : 0);
+        L->legend_y = y + 10;
+        y += 17.0 * (double)L->legend_rows + (L->legend_rows ? 2 : 0);
     }
-    L.y0 = y + 8;
+    L->y0 = y + 8;
+    F->nitems = nitems;
+    F->y = y;
+}
 
-    /* ---- x scale and bottom layout ---- */
-    scale sx;
-    memset(&sx, 0, sizeof sx);
+/* The x scale (categories, or ticks thinned until their labels do not collide) and the
+ * bottom edge of the plot; the pixel ends of every scale. */
+static int layout_x(const gb_chart *c, int height, frame *F)
+{
+    const axis_opt *ax = &c->ax[GB_AXIS_X];
+    const range rx = F->rx;
+    layout *L = &F->L;
+    scale *sx = &F->sx, *sy = F->sy;
     double bottom = 22;   /* tick labels; the title's row is added with the x ticks */
-    L.cat_every = 1;
-    if (cat) {
-        sx.lo = -0.5;
-        sx.hi = (double)c->ncat - 0.5;
-        sx.t.n = 0;
-        double gw = (L.x1 - L.x0) / (double)c->ncat;
+    L->cat_every = 1;
+    if (F->cat) {
+        sx->lo = -0.5;
+        sx->hi = (double)c->ncat - 0.5;
+        sx->t.n = 0;
+        double gw = (L->x1 - L->x0) / (double)c->ncat;
         double wmax = 0;
         for (size_t i = 0; i < c->ncat; i++)
             wmax = fmax(wmax, text_w(c->cats[i], 11));
         if (wmax > gw - 6) {
-            L.rotate_cats = 1;
+            L->rotate_cats = 1;
             double rot_h = fmin(wmax, 120) * 0.5 + 6;
             bottom += rot_h;
             /* labels at 30 degrees stand gw/2 apart: keep about 12 px */
-            L.cat_every = (size_t)ceil(24.0 / fmax(gw, 1e-3));
-            if (L.cat_every < 1) L.cat_every = 1;
+            L->cat_every = (size_t)ceil(24.0 / fmax(gw, 1e-3));
+            if (L->cat_every < 1) L->cat_every = 1;
         }
     } else {
         double pad = 0;
         if (isnan(ax->lo) || isnan(ax->hi))
-            pad = (markers || c->kind == GB_CHART_STEMS) ? 0.03 : 0;
-        size_t xtarget = (size_t)fmin(10, fmax(3, floor((L.x1 - L.x0) / 90)));
+            pad = (F->markers || c->kind == GB_CHART_STEMS) ? 0.03 : 0;
+        size_t xtarget = (size_t)fmin(10, fmax(3, floor((L->x1 - L->x0) / 90)));
         for (;;) {
-            int rc = make_scale(ax, rx, 0, pad, xtarget, 0, &sx);
+            int rc = make_scale(ax, rx, 0, pad, xtarget, 0, sx);
             if (rc != GB_OK)
                 return rc;
             /* round the ends out to whole ticks when that costs little room (a 0..9.998 s
              * record reads better as 0..10) */
-            if (!sx.log && isnan(ax->lo) && isnan(ax->hi) && rx.any) {
+            if (!sx->log && isnan(ax->lo) && isnan(ax->hi) && rx.any) {
                 scale wide;
                 memset(&wide, 0, sizeof wide);
                 if (make_scale(ax, rx, 1, pad, xtarget, 0, &wide) == GB_OK
-                    && wide.hi - wide.lo <= 1.06 * (sx.hi - sx.lo))
-                    sx = wide;
+                    && wide.hi - wide.lo <= 1.06 * (sx->hi - sx->lo))
+                    *sx = wide;
             }
-            if (sx.log || ax->step > 0 || xtarget <= 2 || sx.t.n < 2)
+            if (sx->log || ax->step > 0 || xtarget <= 2 || sx->t.n < 2)
                 break;
             /* fewer ticks until neighbouring labels do not collide */
-            sx.p0 = L.x0;
-            sx.p1 = L.x1;
-            double spacing = fabs(sc_map(&sx, sx.t.value[1]) - sc_map(&sx, sx.t.value[0]));
-            if (max_label_w(&sx.t, 11) + 10 < spacing)
+            sx->p0 = L->x0;
+            sx->p1 = L->x1;
+            double spacing = fabs(sc_map(sx, sx->t.value[1]) - sc_map(sx, sx->t.value[0]));
+            if (max_label_w(&sx->t, 11) + 10 < spacing)
                 break;
             xtarget--;
         }
     }
     {
         char tb[400];
-        if (axis_title(c->ax[GB_AXIS_X].label, &sx.t, tb, sizeof tb) != NULL)
+        if (axis_title(c->ax[GB_AXIS_X].label, &sx->t, tb, sizeof tb) != NULL)
             bottom += 18;
     }
-    L.y1 = height - bottom - 6;
-    if (L.y1 - L.y0 < 30)
+    L->y1 = height - bottom - 6;
+    if (L->y1 - L->y0 < 30)
         return gb_error_set(GB_EINVAL, "chart height %d leaves no room for the plot", height);
-    sx.p0 = L.x0;
-    sx.p1 = L.x1;
+    sx->p0 = L->x0;
+    sx->p1 = L->x1;
     for (int k = 0; k < 2; k++) {
-        sy[k].p0 = L.y1;
-        sy[k].p1 = L.y0;
+        sy[k].p0 = L->y1;
+        sy[k].p1 = L->y0;
     }
+    return GB_OK;
+}
 
-    /* ---- the svg element ---- */
+/* <svg>, its title and description (for screen readers), the clip path, the background,
+ * the chart's title and subtitle. */
+static void draw_head(gb_buf *b, const gb_chart *c, int width, int height, const frame *F)
+{
+    const char *id = F->id;
+    const layout *L = &F->L;
+    const scale *sy = F->sy;
     gb_buf_printf(b, "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"gb-chart\" data-chart=\"%s\" "
                      "role=\"img\" aria-label=\"", id);
     gb_buf_append_html(b, c->title ? c->title : kind_name(c->kind));
@@ -1106,7 +1140,7 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
         char desc[160], lo[48], hi[48];
         snprintf(desc, sizeof desc, "%s with %zu series.", kind_name(c->kind), c->ns);
         gb_buf_append(b, desc);
-        for (int k = 0; k < (two_axes ? 2 : 1); k++) {
+        for (int k = 0; k < (F->two_axes ? 2 : 1); k++) {
             gb_format_number(sy[k].lo, 4, lo, sizeof lo);
             gb_format_number(sy[k].hi, 4, hi, sizeof hi);
             gb_buf_append(b, k ? " Right axis" : " Vertical axis");
@@ -1125,37 +1159,41 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
     }
     gb_buf_append(b, "</desc>");
     gb_buf_printf(b, "<defs><clipPath id=\"gbclip-%s\"><rect", id);
-    gbr_attr(b, "x", L.x0);
-    gbr_attr(b, "y", L.y0);
-    gbr_attr(b, "width", L.x1 - L.x0);
-    gbr_attr(b, "height", L.y1 - L.y0);
+    gbr_attr(b, "x", L->x0);
+    gbr_attr(b, "y", L->y0);
+    gbr_attr(b, "width", L->x1 - L->x0);
+    gbr_attr(b, "height", L->y1 - L->y0);
     gb_buf_append(b, "/></clipPath></defs>");
     gb_buf_printf(b, "<rect class=\"gb-bg\" width=\"%d\" height=\"%d\" fill=\"#ffffff\"/>", width, height);
 
     if (c->title)
-        fitted_text(b, &L, L.title_y, 14, 1.08, "class=\"gb-title\" font-weight=\"bold\" fill=\"#111111\"",
+        fitted_text(b, L, L->title_y, 14, 1.08, "class=\"gb-title\" font-weight=\"bold\" fill=\"#111111\"",
                     c->title);
     if (c->subtitle)
-        fitted_text(b, &L, L.subtitle_y, 11.5, 1.0, "fill=\"#555555\"", c->subtitle);
+        fitted_text(b, L, L->subtitle_y, 11.5, 1.0, "fill=\"#555555\"", c->subtitle);
+}
 
-    grid_lines(b, &sx, &sy[0], &L, !cat);
-
-    /* bands under the data */
+/* Bands under the data (after the grid lines). */
+static void draw_bands(gb_buf *b, const gb_chart *c, const frame *F)
+{
+    const char *id = F->id;
+    const layout *L = &F->L;
+    const scale *sx = &F->sx, *sy = F->sy;
     for (size_t i = 0; i < c->nref; i++) {
         const refmark *m = &c->ref[i];
         if (!m->band)
             continue;
-        const scale *s = m->axis == GB_AXIS_X ? &sx : &sy[m->axis == GB_AXIS_Y2 && two_axes];
+        const scale *s = m->axis == GB_AXIS_X ? sx : &sy[m->axis == GB_AXIS_Y2 && F->two_axes];
         double a = sc_map(s, m->a), z = sc_map(s, m->b);
         if (isnan(a) || isnan(z))
             continue;
         gb_buf_printf(b, "<rect class=\"gb-band\" clip-path=\"url(#gbclip-%s)\"", id);
         if (m->axis == GB_AXIS_X) {
-            gbr_attr(b, "x", fmin(a, z)); gbr_attr(b, "y", L.y0);
-            gbr_attr(b, "width", fabs(z - a)); gbr_attr(b, "height", L.y1 - L.y0);
+            gbr_attr(b, "x", fmin(a, z)); gbr_attr(b, "y", L->y0);
+            gbr_attr(b, "width", fabs(z - a)); gbr_attr(b, "height", L->y1 - L->y0);
         } else {
-            gbr_attr(b, "x", L.x0); gbr_attr(b, "y", fmin(a, z));
-            gbr_attr(b, "width", L.x1 - L.x0); gbr_attr(b, "height", fabs(z - a));
+            gbr_attr(b, "x", L->x0); gbr_attr(b, "y", fmin(a, z));
+            gbr_attr(b, "width", L->x1 - L->x0); gbr_attr(b, "height", fabs(z - a));
         }
         gb_buf_append(b, " fill=\"#0072B2\" fill-opacity=\"0.09\">");
         if (m->label) {
@@ -1165,17 +1203,165 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
         }
         gb_buf_append(b, "</rect>");
     }
+}
 
-    /* zero line for bars and stems */
+/* The zero line of bars and stems whose range spans zero. */
+static void draw_zero_line(gb_buf *b, const gb_chart *c, const frame *F)
+{
+    const layout *L = &F->L;
+    const scale *sy = F->sy;
     if (c->kind != GB_CHART_LINE && c->baseline == 0 && !sy[0].log && sy[0].lo < 0 && sy[0].hi > 0) {
         double pz = sc_map(&sy[0], 0);
         gb_buf_append(b, "<path d=\"M");
-        gbr_coord(b, L.x0); gb_buf_append(b, " "); gbr_coord(b, pz);
-        gb_buf_append(b, "H"); gbr_coord(b, L.x1);
+        gbr_coord(b, L->x0); gb_buf_append(b, " "); gbr_coord(b, pz);
+        gb_buf_append(b, "H"); gbr_coord(b, L->x1);
         gb_buf_append(b, "\" stroke=\"#888888\" stroke-width=\"1\" shape-rendering=\"crispEdges\"/>");
     }
+}
 
-    int has_data = any_finite(c);
+/* Bar series number nb of nbars: one rect per category. */
+static void draw_bars(gb_buf *b, const gb_chart *c, const frame *F, const series *s, const scale *ys,
+                      size_t nb, size_t nbars, gb_buf *tip)
+{
+    const layout *L = &F->L;
+    double gw = (L->x1 - L->x0) / (double)c->ncat;
+    double inner = gw * (nbars > 1 ? 0.8 : 0.6);
+    double bw = inner / (double)nbars;
+    double base_v = ys->log || c->baseline == -INFINITY ? ys->lo : c->baseline;
+    double base = sc_map(ys, base_v);
+    if (isnan(base) || base > L->y1) base = L->y1;
+    if (base < L->y0) base = L->y0;
+    for (size_t j = 0; j < s->n; j++) {
+        double py = sc_map(ys, s->y[j]);
+        if (isnan(py))
+            continue;
+        py = fmax(L->y0 - 2, fmin(L->y1 + 2, py));
+        double px = L->x0 + gw * (double)j + 0.5 * (gw - inner) + bw * (double)nb;
+        gb_buf_append(b, "<rect");
+        gbr_attr(b, "x", px + 0.5);
+        gbr_attr(b, "y", fmin(py, base));
+        gbr_attr(b, "width", fmax(bw - 1, 0.5));
+        gbr_attr(b, "height", fabs(base - py));
+        gb_buf_printf(b, " fill=\"%s\"><title>", s->color);
+        gb_buf_append_html(b, tooltip(tip, c, s, (double)j, s->y[j]));
+        gb_buf_append(b, "</title></rect>");
+    }
+}
+
+/* Stem series number stem_k of nstems: a dashed stem (none for GB_DASH_NONE) and a
+ * marker per point, side-by-side series shifted a little. */
+static void draw_stems(gb_buf *b, const gb_chart *c, const frame *F, const series *s, const scale *ys,
+                       size_t stem_k, size_t nstems, gb_buf *tip)
+{
+    const layout *L = &F->L;
+    const scale *sx = &F->sx;
+    double base_v = ys->log || c->baseline == -INFINITY ? ys->lo : c->baseline;
+    double base = sc_map(ys, base_v);
+    if (isnan(base) || base > L->y1) base = L->y1;
+    if (base < L->y0) base = L->y0;
+    /* side-by-side series at one x: shift each by a little */
+    double unit = 1;
+    if (F->cat) unit = (L->x1 - L->x0) / (double)c->ncat;
+    else if (s->n > 1) {
+        unit = fabs(sc_map(sx, series_x(s, 1)) - sc_map(sx, series_x(s, 0)));
+        if (!isfinite(unit)) unit = 4;
+    }
+    double dx = nstems > 1 ? fmin(2.5, unit / (double)(nstems + 1)) *
+                             ((double)stem_k - 0.5 * (double)(nstems - 1)) : 0;
+    char da[64];
+    const char *dash = dash_array(s->st.dash, s->st.line_width, da, sizeof da);
+    for (size_t j = 0; j < s->n; j++) {
+        double px = sc_map(sx, series_x(s, j)), py = sc_map(ys, s->y[j]);
+        if (isnan(px) || isnan(py))
+            continue;
+        px += dx;
+        py = fmax(L->y0 - 4, fmin(L->y1 + 4, py));
+        gb_buf_append(b, "<g>");
+        gb_buf_append(b, "<title>");
+        gb_buf_append_html(b, tooltip(tip, c, s, series_x(s, j), s->y[j]));
+        gb_buf_append(b, "</title>");
+        if (s->st.dash != GB_DASH_NONE) {
+            gb_buf_append(b, "<path d=\"M");
+            gbr_coord(b, px); gb_buf_append(b, " "); gbr_coord(b, base);
+            gb_buf_append(b, "V"); gbr_coord(b, py);
+            gb_buf_printf(b, "\" stroke=\"%s\"", s->color);
+            gbr_attr(b, "stroke-width", fmin(s->st.line_width, 2.5));
+            if (dash)
+                gb_buf_printf(b, " stroke-dasharray=\"%s\" stroke-linecap=\"round\"", dash);
+            gb_buf_append(b, "/>");
+        }
+        marker_svg(b, s->st.marker ? s->st.marker : GB_MARKER_CIRCLE, px, py,
+                   2.2 + s->st.line_width / 4, s->color, NULL);
+        gb_buf_append(b, "</g>");
+    }
+}
+
+/* A line series: its path (reduced when it has far more points than pixel columns),
+ * dots for lone points, then its markers; (*pts)[*pts_cap] is the caller's scratch.
+ * GB_ENOMEM when that cannot grow. */
+static int draw_line(gb_buf *b, const gb_chart *c, const frame *F, const series *s, const scale *ys,
+                     gb_buf *tip, pt **pts, size_t *pts_cap)
+{
+    const layout *L = &F->L;
+    const scale *sx = &F->sx;
+    int reduce = s->n > (size_t)(4 * (L->x1 - L->x0)) && x_monotone(s) && !sx->log;
+    size_t need = s->n + s->n / 2 + 8;
+    if (need > *pts_cap) {
+        pt *p = gbr_realloc(*pts, need * sizeof *p);
+        if (p == NULL)
+            return GB_ENOMEM;
+        *pts = p;
+        *pts_cap = need;
+    }
+    pt *const P = *pts;
+    size_t np = map_points(s, sx, ys, L->x0, P, reduce);
+    if (s->st.dash != GB_DASH_NONE && np > 0) {
+        char da[64];
+        const char *dash = dash_array(s->st.dash, s->st.line_width, da, sizeof da);
+        gb_buf_append(b, "<path d=\"");
+        int pen = 0;
+        for (size_t k = 0; k < np; k++) {
+            if (isnan(P[k].x)) { pen = 0; continue; }
+            gb_buf_append(b, pen ? "L" : "M");
+            gbr_coord(b, P[k].x); gb_buf_append(b, " "); gbr_coord(b, P[k].y);
+            pen = 1;
+        }
+        gb_buf_printf(b, "\" fill=\"none\" stroke=\"%s\"", s->color);
+        gbr_attr(b, "stroke-width", s->st.line_width);
+        gb_buf_append(b, " stroke-linejoin=\"round\"");
+        if (dash != NULL)
+            gb_buf_printf(b, " stroke-dasharray=\"%s\" stroke-linecap=\"round\"", dash);
+        gb_buf_append(b, "><title>");
+        gb_buf_append_html(b, s->name ? s->name : "series");
+        gb_buf_append(b, "</title></path>");
+        /* a point with no neighbour draws no line: give it a dot */
+        if (s->st.marker == GB_MARKER_NONE)
+            for (size_t k = 0; k < np; k++) {
+                if (isnan(P[k].x)) continue;
+                int alone = (k == 0 || isnan(P[k - 1].x)) && (k + 1 == np || isnan(P[k + 1].x));
+                if (!alone) continue;
+                marker_svg(b, GB_MARKER_CIRCLE, P[k].x, P[k].y, fmax(2, s->st.line_width),
+                           s->color, tooltip(tip, c, s, series_x(s, P[k].i), s->y[P[k].i]));
+            }
+    }
+    if (s->st.marker != GB_MARKER_NONE) {
+        gb_buf_append(b, "</g><g class=\"gb-markers\">");
+        for (size_t k = 0; k < np; k++) {
+            if (isnan(P[k].x))
+                continue;
+            if (P[k].x < L->x0 - 0.5 || P[k].x > L->x1 + 0.5 || P[k].y < L->y0 - 0.5 ||
+                P[k].y > L->y1 + 0.5)
+                continue;
+            marker_svg(b, s->st.marker, P[k].x, P[k].y, 3 + s->st.line_width / 4,
+                       s->color, tooltip(tip, c, s, series_x(s, P[k].i), s->y[P[k].i]));
+        }
+    }
+    return GB_OK;
+}
+
+/* Every series in its clipped group. */
+static int draw_series(gb_buf *b, const gb_chart *c, const frame *F)
+{
     gb_buf tip = GB_BUF_INIT;   /* scratch for tooltips */
     size_t nb = 0;   /* bar series index */
     size_t nbars = 0, nstems = 0;
@@ -1188,157 +1374,49 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
     size_t pts_cap = 0;
     for (size_t i = 0; i < c->ns; i++) {
         const series *s = &c->s[i];
-        const scale *ys = &sy[s->st.y2 && two_axes];
-        gb_buf_printf(b, "<g class=\"gb-series\" data-series=\"%zu\" clip-path=\"url(#gbclip-%s)\">", i, id);
+        const scale *ys = &F->sy[s->st.y2 && F->two_axes];
+        gb_buf_printf(b, "<g class=\"gb-series\" data-series=\"%zu\" clip-path=\"url(#gbclip-%s)\">", i, F->id);
         if (c->kind == GB_CHART_BARS) {
-            double gw = (L.x1 - L.x0) / (double)c->ncat;
-            double inner = gw * (nbars > 1 ? 0.8 : 0.6);
-            double bw = inner / (double)nbars;
-            double base_v = ys->log || c->baseline == -INFINITY ? ys->lo : c->baseline;
-            double base = sc_map(ys, base_v);
-            if (isnan(base) || base > L.y1) base = L.y1;
-            if (base < L.y0) base = L.y0;
-            for (size_t j = 0; j < s->n; j++) {
-                double py = sc_map(ys, s->y[j]);
-                if (isnan(py))
-                    continue;
-                py = fmax(L.y0 - 2, fmin(L.y1 + 2, py));
-                double px = L.x0 + gw * (double)j + 0.5 * (gw - inner) + bw * (double)nb;
-                gb_buf_append(b, "<rect");
-                gbr_attr(b, "x", px + 0.5);
-                gbr_attr(b, "y", fmin(py, base));
-                gbr_attr(b, "width", fmax(bw - 1, 0.5));
-                gbr_attr(b, "height", fabs(base - py));
-                gb_buf_printf(b, " fill=\"%s\"><title>", s->color);
-                gb_buf_append_html(b, tooltip(&tip, c, s, (double)j, s->y[j]));
-                gb_buf_append(b, "</title></rect>");
-            }
-            nb++;
+            draw_bars(b, c, F, s, ys, nb++, nbars, &tip);
         } else if (c->kind == GB_CHART_STEMS) {
-            double base_v = ys->log || c->baseline == -INFINITY ? ys->lo : c->baseline;
-            double base = sc_map(ys, base_v);
-            if (isnan(base) || base > L.y1) base = L.y1;
-            if (base < L.y0) base = L.y0;
-            /* side-by-side series at one x: shift each by a little */
-            double unit = 1;
-            if (cat) unit = (L.x1 - L.x0) / (double)c->ncat;
-            else if (s->n > 1) {
-                unit = fabs(sc_map(&sx, series_x(s, 1)) - sc_map(&sx, series_x(s, 0)));
-                if (!isfinite(unit)) unit = 4;
-            }
-            double dx = nstems > 1 ? fmin(2.5, unit / (double)(nstems + 1)) *
-                                     ((double)stem_k - 0.5 * (double)(nstems - 1)) : 0;
-            char da[64];
-            const char *dash = dash_array(s->st.dash, s->st.line_width, da, sizeof da);
-            for (size_t j = 0; j < s->n; j++) {
-                double px = sc_map(&sx, series_x(s, j)), py = sc_map(ys, s->y[j]);
-                if (isnan(px) || isnan(py))
-                    continue;
-                px += dx;
-                py = fmax(L.y0 - 4, fmin(L.y1 + 4, py));
-                gb_buf_append(b, "<g>");
-                gb_buf_append(b, "<title>");
-                gb_buf_append_html(b, tooltip(&tip, c, s, series_x(s, j), s->y[j]));
-                gb_buf_append(b, "</title>");
-                if (s->st.dash != GB_DASH_NONE) {
-                    gb_buf_append(b, "<path d=\"M");
-                    gbr_coord(b, px); gb_buf_append(b, " "); gbr_coord(b, base);
-                    gb_buf_append(b, "V"); gbr_coord(b, py);
-                    gb_buf_printf(b, "\" stroke=\"%s\"", s->color);
-                    gbr_attr(b, "stroke-width", fmin(s->st.line_width, 2.5));
-                    if (dash)
-                        gb_buf_printf(b, " stroke-dasharray=\"%s\" stroke-linecap=\"round\"", dash);
-                    gb_buf_append(b, "/>");
-                }
-                marker_svg(b, s->st.marker ? s->st.marker : GB_MARKER_CIRCLE, px, py,
-                           2.2 + s->st.line_width / 4, s->color, NULL);
-                gb_buf_append(b, "</g>");
-            }
-            stem_k++;
-        } else {
-            int reduce = s->n > (size_t)(4 * (L.x1 - L.x0)) && x_monotone(s) && !sx.log;
-            size_t need = s->n + s->n / 2 + 8;
-            if (need > pts_cap) {
-                pt *p = gbr_realloc(pts, need * sizeof *p);
-                if (p == NULL) {
-                    free(pts);
-                    gb_buf_free(&tip);
-                    return GB_ENOMEM;
-                }
-                pts = p;
-                pts_cap = need;
-            }
-            size_t np = map_points(s, &sx, ys, L.x0, pts, reduce);
-            if (s->st.dash != GB_DASH_NONE && np > 0) {
-                char da[64];
-                const char *dash = dash_array(s->st.dash, s->st.line_width, da, sizeof da);
-                gb_buf_append(b, "<path d=\"");
-                int pen = 0;
-                for (size_t k = 0; k < np; k++) {
-                    if (isnan(pts[k].x)) { pen = 0; continue; }
-                    gb_buf_append(b, pen ? "L" : "M");
-                    gbr_coord(b, pts[k].x); gb_buf_append(b, " "); gbr_coord(b, pts[k].y);
-                    pen = 1;
-                }
-                gb_buf_printf(b, "\" fill=\"none\" stroke=\"%s\"", s->color);
-                gbr_attr(b, "stroke-width", s->st.line_width);
-                gb_buf_append(b, " stroke-linejoin=\"round\"");
-                if (dash != NULL)
-                    gb_buf_printf(b, " stroke-dasharray=\"%s\" stroke-linecap=\"round\"", dash);
-                gb_buf_append(b, "><title>");
-                gb_buf_append_html(b, s->name ? s->name : "series");
-                gb_buf_append(b, "</title></path>");
-                /* a point with no neighbour draws no line: give it a dot */
-                if (s->st.marker == GB_MARKER_NONE)
-                    for (size_t k = 0; k < np; k++) {
-                        if (isnan(pts[k].x)) continue;
-                        int alone = (k == 0 || isnan(pts[k - 1].x)) && (k + 1 == np || isnan(pts[k + 1].x));
-                        if (!alone) continue;
-                        marker_svg(b, GB_MARKER_CIRCLE, pts[k].x, pts[k].y, fmax(2, s->st.line_width),
-                                   s->color, tooltip(&tip, c, s, series_x(s, pts[k].i), s->y[pts[k].i]));
-                    }
-            }
-            if (s->st.marker != GB_MARKER_NONE) {
-                gb_buf_append(b, "</g><g class=\"gb-markers\">");
-                for (size_t k = 0; k < np; k++) {
-                    if (isnan(pts[k].x))
-                        continue;
-                    if (pts[k].x < L.x0 - 0.5 || pts[k].x > L.x1 + 0.5 || pts[k].y < L.y0 - 0.5 ||
-                        pts[k].y > L.y1 + 0.5)
-                        continue;
-                    marker_svg(b, s->st.marker, pts[k].x, pts[k].y, 3 + s->st.line_width / 4,
-                               s->color, tooltip(&tip, c, s, series_x(s, pts[k].i), s->y[pts[k].i]));
-                }
-            }
+            draw_stems(b, c, F, s, ys, stem_k++, nstems, &tip);
+        } else if (draw_line(b, c, F, s, ys, &tip, &pts, &pts_cap) != GB_OK) {
+            free(pts);
+            gb_buf_free(&tip);
+            return GB_ENOMEM;
         }
         gb_buf_append(b, "</g>");
     }
     free(pts);
     int tip_status = tip.status;
     gb_buf_free(&tip);
-    if (tip_status != GB_OK)
-        return tip_status;
+    return tip_status;
+}
 
-    /* reference lines over the data */
+/* Reference lines over the data, with their labels. */
+static void draw_references(gb_buf *b, const gb_chart *c, const frame *F)
+{
+    const layout *L = &F->L;
+    const scale *sx = &F->sx, *sy = F->sy;
     for (size_t i = 0; i < c->nref; i++) {
         const refmark *m = &c->ref[i];
         if (m->band)
             continue;
-        const scale *s = m->axis == GB_AXIS_X ? &sx : &sy[m->axis == GB_AXIS_Y2 && two_axes];
+        const scale *s = m->axis == GB_AXIS_X ? sx : &sy[m->axis == GB_AXIS_Y2 && F->two_axes];
         double p = sc_map(s, m->a);
         if (isnan(p))
             continue;
         int vert = m->axis == GB_AXIS_X;
-        if (vert ? (p < L.x0 || p > L.x1) : (p < L.y0 || p > L.y1))
+        if (vert ? (p < L->x0 || p > L->x1) : (p < L->y0 || p > L->y1))
             continue;
         gb_buf_append(b, "<g class=\"gb-ref\">");
         gb_buf_append(b, "<path d=\"M");
         if (vert) {
-            gbr_coord(b, p); gb_buf_append(b, " "); gbr_coord(b, L.y0);
-            gb_buf_append(b, "V"); gbr_coord(b, L.y1);
+            gbr_coord(b, p); gb_buf_append(b, " "); gbr_coord(b, L->y0);
+            gb_buf_append(b, "V"); gbr_coord(b, L->y1);
         } else {
-            gbr_coord(b, L.x0); gb_buf_append(b, " "); gbr_coord(b, p);
-            gb_buf_append(b, "H"); gbr_coord(b, L.x1);
+            gbr_coord(b, L->x0); gb_buf_append(b, " "); gbr_coord(b, p);
+            gb_buf_append(b, "H"); gbr_coord(b, L->x1);
         }
         gb_buf_append(b, "\" stroke=\"#B2182B\" stroke-width=\"1.25\" stroke-dasharray=\"6 4\">");
         if (m->label) {
@@ -1352,46 +1430,59 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
             const char *attrs = "font-size=\"10.5\" fill=\"#B2182B\" stroke=\"#ffffff\" "
                                 "stroke-width=\"3\" stroke-linejoin=\"round\" paint-order=\"stroke\"";
             if (vert)
-                text_el(b, p + 4, L.y0 + 12, "start", attrs, m->label);
+                text_el(b, p + 4, L->y0 + 12, "start", attrs, m->label);
             else
-                text_el(b, L.x1 - 4, p - 4, "end", attrs, m->label);
+                text_el(b, L->x1 - 4, p - 4, "end", attrs, m->label);
         }
         gb_buf_append(b, "</g>");
     }
+}
 
-    if (!has_data)
-        text_el(b, 0.5 * (L.x0 + L.x1), 0.5 * (L.y0 + L.y1) + 4, "middle",
+/* "no data" when nothing is finite; the frame and the y axes. */
+static void draw_frame(gb_buf *b, const gb_chart *c, const frame *F)
+{
+    const layout *L = &F->L;
+    const scale *sy = F->sy;
+    if (!any_finite(c))
+        text_el(b, 0.5 * (L->x0 + L->x1), 0.5 * (L->y0 + L->y1) + 4, "middle",
                 "font-size=\"13\" fill=\"#888888\"", "no data");
 
     /* frame and axes */
     gb_buf_append(b, "<g class=\"gb-frame\" fill=\"none\" stroke=\"#444444\" stroke-width=\"1\" shape-rendering=\"crispEdges\">");
     gb_buf_append(b, "<path d=\"M");
-    gbr_coord(b, L.x0); gb_buf_append(b, " "); gbr_coord(b, L.y0);
-    gb_buf_append(b, "V"); gbr_coord(b, L.y1);
-    gb_buf_append(b, "H"); gbr_coord(b, L.x1);
-    if (two_axes) {
-        gb_buf_append(b, "V"); gbr_coord(b, L.y0);
+    gbr_coord(b, L->x0); gb_buf_append(b, " "); gbr_coord(b, L->y0);
+    gb_buf_append(b, "V"); gbr_coord(b, L->y1);
+    gb_buf_append(b, "H"); gbr_coord(b, L->x1);
+    if (F->two_axes) {
+        gb_buf_append(b, "V"); gbr_coord(b, L->y0);
     }
     gb_buf_append(b, "\"/></g>");
 
-    draw_y_axis(b, &sy[0], &L, 0, c->ax[GB_AXIS_Y].label);
-    if (two_axes)
-        draw_y_axis(b, &sy[1], &L, 1, c->ax[GB_AXIS_Y2].label);
+    draw_y_axis(b, &sy[0], L, 0, c->ax[GB_AXIS_Y].label);
+    if (F->two_axes)
+        draw_y_axis(b, &sy[1], L, 1, c->ax[GB_AXIS_Y2].label);
+}
 
+/* The x axis: category labels (slanted and cut when they do not fit) or tick labels,
+ * and the axis title. */
+static void draw_x_axis(gb_buf *b, const gb_chart *c, int height, const frame *F)
+{
+    const layout *L = &F->L;
+    const scale *sx = &F->sx;
     gb_buf_append(b, "<g class=\"gb-axis\" fill=\"#333333\" font-size=\"11\">");
-    if (cat) {
-        double gw = (L.x1 - L.x0) / (double)c->ncat;
+    if (F->cat) {
+        double gw = (L->x1 - L->x0) / (double)c->ncat;
         for (size_t i = 0; i < c->ncat; i++) {
-            double px = L.x0 + gw * ((double)i + 0.5);
+            double px = L->x0 + gw * ((double)i + 0.5);
             gb_buf_append(b, "<path d=\"M");
-            gbr_coord(b, px); gb_buf_append(b, " "); gbr_coord(b, L.y1);
+            gbr_coord(b, px); gb_buf_append(b, " "); gbr_coord(b, L->y1);
             gb_buf_append(b, "v4\" stroke=\"#444444\"/>");
-            if (i % L.cat_every != 0)
+            if (i % L->cat_every != 0)
                 continue;
-            if (L.rotate_cats) {
+            if (L->rotate_cats) {
                 char attrs[120], n1[32], n2[32];
                 gb_number_fixed(px, 2, 1, 0, n1, sizeof n1);
-                gb_number_fixed(L.y1 + 14, 2, 1, 0, n2, sizeof n2);
+                gb_number_fixed(L->y1 + 14, 2, 1, 0, n2, sizeof n2);
                 snprintf(attrs, sizeof attrs, "transform=\"rotate(-30 %s %s)\"", n1, n2);
                 /* at most about 120 px of slanted text; the tooltips keep the full name */
                 const char *label = c->cats[i];
@@ -1409,63 +1500,112 @@ static int render(const gb_chart *c, int width, int height, gb_buf *b)
                     memcpy(cut + k, "\xE2\x80\xA6", 4);   /* ellipsis and NUL */
                     label = cut;
                 }
-                text_el(b, px, L.y1 + 14, "end", attrs, label);
+                text_el(b, px, L->y1 + 14, "end", attrs, label);
             } else {
-                text_el(b, px, L.y1 + 16, "middle", NULL, c->cats[i]);
+                text_el(b, px, L->y1 + 16, "middle", NULL, c->cats[i]);
             }
         }
     } else {
-        for (size_t i = 0; i < sx.t.n; i++) {
-            double px = sc_map(&sx, sx.t.value[i]);
-            if (isnan(px) || px < L.x0 - 0.5 || px > L.x1 + 0.5)
+        for (size_t i = 0; i < sx->t.n; i++) {
+            double px = sc_map(sx, sx->t.value[i]);
+            if (isnan(px) || px < L->x0 - 0.5 || px > L->x1 + 0.5)
                 continue;
             gb_buf_append(b, "<path d=\"M");
-            gbr_coord(b, px); gb_buf_append(b, " "); gbr_coord(b, L.y1);
+            gbr_coord(b, px); gb_buf_append(b, " "); gbr_coord(b, L->y1);
             gb_buf_append(b, "v4\" stroke=\"#444444\"/>");
-            text_el(b, px, L.y1 + 16, "middle", NULL, sx.t.label[i]);
+            text_el(b, px, L->y1 + 16, "middle", NULL, sx->t.label[i]);
         }
     }
     {
         char tbuf[400];
-        const char *xt = axis_title(c->ax[GB_AXIS_X].label, &sx.t, tbuf, sizeof tbuf);
+        const char *xt = axis_title(c->ax[GB_AXIS_X].label, &sx->t, tbuf, sizeof tbuf);
         if (xt != NULL) {
             /* a title wider than the chart gets a smaller font */
-            double fs = 12, room = L.W - 8;
+            double fs = 12, room = L->W - 8;
             if (text_w(xt, fs) > room)
                 fs = fmax(8, floor(room / text_w(xt, 1) * 2) / 2);
             char attrs[80], fsz[16];
             gb_number_fixed(fs, 1, 1, 0, fsz, sizeof fsz);
             snprintf(attrs, sizeof attrs, "font-size=\"%s\" fill=\"#222222\"", fsz);
-            text_el(b, fmin(fmax(0.5 * (L.x0 + L.x1), 0.5 * text_w(xt, fs) + 4), L.W - 0.5 * text_w(xt, fs) - 4),
+            text_el(b, fmin(fmax(0.5 * (L->x0 + L->x1), 0.5 * text_w(xt, fs) + 4), L->W - 0.5 * text_w(xt, fs) - 4),
                     height - 8, "middle", attrs, xt);
         }
     }
     gb_buf_append(b, "</g>");
+}
 
-    /* legend */
-    if (nitems > 0) {
+/* The legend rows above the plot. */
+static void draw_legend(gb_buf *b, const gb_chart *c, const frame *F)
+{
+    const layout *L = &F->L;
+    if (F->nitems > 0) {
         gb_buf_append(b, "<g class=\"gb-legend\" font-size=\"11.5\" fill=\"#222222\">");
-        double lx = L.x0, ly = L.legend_y;
-        for (size_t i = 0; i < nitems; i++) {
-            if (lx > L.x0 && lx + items[i].w > L.x1) {
-                lx = L.x0;
+        double lx = L->x0, ly = L->legend_y;
+        for (size_t i = 0; i < F->nitems; i++) {
+            if (lx > L->x0 && lx + F->items[i].w > L->x1) {
+                lx = L->x0;
                 ly += 17;
             }
-            legend_swatch(b, c, items[i].s, lx, ly);
+            legend_swatch(b, c, F->items[i].s, lx, ly);
             gb_buf_append(b, "<text");
             gbr_attr(b, "x", lx + 28);
             gbr_attr(b, "y", ly + 4);
             gb_buf_append(b, ">");
-            gb_buf_append_html(b, items[i].s->name);
-            if (two_axes && items[i].s->st.y2)
+            gb_buf_append_html(b, F->items[i].s->name);
+            if (F->two_axes && F->items[i].s->st.y2)
                 gb_buf_append(b, RIGHT_AXIS);
             gb_buf_append(b, "</text>");
-            lx += items[i].w;
+            lx += F->items[i].w;
         }
         gb_buf_append(b, "</g>");
     }
+}
+
+/* render() section by section into f (zeroed by the caller). */
+static int render_frame(const gb_chart *c, int width, int height, gb_buf *b, frame *F)
+{
+    const char *id = c->id[0] ? c->id : "chart";
+    F->id = id;
+    F->cat = c->ncat > 0;
+    int two_axes = 0;
+    for (size_t i = 0; i < c->ns; i++)
+        two_axes |= c->s[i].st.y2 != 0;
+    int mirror = c->mirror > 0;
+    F->mirror = mirror;
+    F->two_axes = two_axes;
+    if (mirror && two_axes)
+        return gb_error_set(GB_EINVAL, "chart '%s': a mirrored right axis takes no series of its own",
+                            c->title ? c->title : id);
+    if (mirror && c->ax[GB_AXIS_Y].log)
+        return gb_error_set(GB_EINVAL, "chart '%s': a log axis cannot be mirrored", c->title ? c->title : id);
+
+    data_ranges(c, F);
+    int rc = layout_y(c, width, height, F);
+    if (rc != GB_OK)
+        return rc;
+    layout_legend(c, F);
+    if ((rc = layout_x(c, height, F)) != GB_OK)
+        return rc;
+
+    draw_head(b, c, width, height, F);
+    grid_lines(b, &F->sx, &F->sy[0], &F->L, !F->cat);
+    draw_bands(b, c, F);
+    draw_zero_line(b, c, F);
+    if ((rc = draw_series(b, c, F)) != GB_OK)
+        return rc;
+    draw_references(b, c, F);
+    draw_frame(b, c, F);
+    draw_x_axis(b, c, height, F);
+    draw_legend(b, c, F);
     gb_buf_append(b, "</svg>");
     return b->status;
+}
+
+static int render(const gb_chart *c, int width, int height, gb_buf *b)
+{
+    frame F;
+    memset(&F, 0, sizeof F);
+    return render_frame(c, width, height, b, &F);
 }
 
 int gb_chart_render_svg(const gb_chart *c, int width, int height, gb_buf *out)
