@@ -603,6 +603,33 @@ static void test_cancel(void **state)
     gb_campaign_destroy(c);
 }
 
+/* cancelled after the first of two tests (one thread): GB_ECANCELLED as at the start,
+ * not a usage error, and the second test is never run */
+static int cancel_after_first(double fraction, void *user)
+{
+    int *calls = user;
+    (*calls)++;
+    return fraction > 0.0;
+}
+
+static void test_cancel_midway(void **state)
+{
+    (void)state;
+    gb_campaign *c = gb_campaign_load(write_campaign("cancel-midway", "bench", 0x3, NULL, NULL));
+    assert_non_null(c);
+    gb_validate_options opt;
+    gb_validate_options_init(&opt);
+    int calls = 0;
+    opt.jobs = 1;
+    opt.progress = cancel_after_first;
+    opt.progress_user = &calls;
+    assert_null(gb_validate_run(c, &opt));
+    assert_int_equal(gb_error_code(), GB_ECANCELLED);
+    assert_string_equal(gb_error_message(), "cancelled");
+    assert_int_equal(calls, 2);
+    gb_campaign_destroy(c);
+}
+
 /* The declared speed is checked against the recording: the 1800 rpm bench declared at
  * 1500 rpm fails its test with both numbers (the run fails with GB_ECHECK after writing
  * everything); within 2 % passes, beyond 2 % fails. */
@@ -865,6 +892,7 @@ int main(void)
         cmocka_unit_test(test_tape_calibration),
         cmocka_unit_test(test_failures_leave_nothing),
         cmocka_unit_test(test_cancel),
+        cmocka_unit_test(test_cancel_midway),
         cmocka_unit_test(test_declared_speed_checked),
         cmocka_unit_test(test_declared_torque_checked),
         cmocka_unit_test(test_shipped_campaign_speeds),

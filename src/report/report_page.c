@@ -250,12 +250,12 @@ static void test_title(const gb_test_result *t, char *out, size_t n)
     snprintf(out, n, "%s, %s", s, q);
 }
 
-static void summary_section(page *pg)
+/* The verdict, how the tapes were treated, and what the comparison normalises. */
+static void summary_verdict(page *pg)
 {
     const gb_validation *v = pg->v;
     const gb_campaign *c = v->campaign;
-    char buf[1024], a[32], b[32];
-    keep(pg, gb_report_section(pg->r, "summary", "Summary"));
+    char buf[1024];
     if (v->pass)
         snprintf(buf, sizeof buf, "All %zu judged checks are within their tolerances (%zu tests).",
                  v->checks, v->n_tests);
@@ -287,6 +287,14 @@ static void summary_section(page *pg)
                             "normalisation: as in the paper, the housing's frequency response near "
                             "the bearings is assumed flat in the band of the mesh orders, so the "
                             "shapes and trends are comparable but not the magnitudes."));
+}
+
+/* The campaign's facts: files, scope, angle domain, tolerances. */
+static void summary_facts(page *pg)
+{
+    const gb_validation *v = pg->v;
+    const gb_campaign *c = v->campaign;
+    char buf[1024];
     keep(pg, gb_report_fact(pg->r, "Campaign", c->name));
     if (c->description[0])
         keep(pg, gb_report_fact(pg->r, "Description", c->description));
@@ -300,8 +308,6 @@ static void summary_section(page *pg)
     keep(pg, gb_report_fact(pg->r, "Angle domain", buf));
     {
         char t1[32], t2[32], t3[32], t4[32], t5[32], t6[32], t7[32];
-        (void)a;
-        (void)b;
         snprintf(buf, sizeof buf,
                  "check 1 TE: correlation >= %s, nrmse <= %s, rms within a factor %s; "
                  "check 1 channels: correlation >= %s, "
@@ -318,8 +324,12 @@ static void summary_section(page *pg)
                      : fmt(c->tol.normalized_difference_max, 3, t6, sizeof t6));
     }
     keep(pg, gb_report_fact(pg->r, "Tolerances", buf));
+}
 
-    /* check 1 per test */
+/* Check 1 per test: TE shape and magnitude, pulses repaired. */
+static void summary_check1_table(page *pg)
+{
+    const gb_validation *v = pg->v;
     static const char *const h1[] = {"Test", "Speed (rpm)", "Torque (N m)", "Mean rpm exp / model",
                                      "Revolutions exp / model", "Pulses repaired worm / gear", "TE correlation",
                                      "TE nrmse", "TE rms exp / model", "TE shift (deg)", "Check 1"};
@@ -350,8 +360,12 @@ static void summary_section(page *pg)
         keep(pg, gb_report_table_row(pg->r, cells, cls));
     }
     keep(pg, gb_report_table_end(pg->r));
+}
 
-    /* a test whose recording is not at its declared speed fails: say so with both numbers */
+/* A test whose recording is not at its declared speed fails: say so with both numbers. */
+static void summary_speed_table(page *pg)
+{
+    const gb_validation *v = pg->v;
     size_t n_speed_failed = 0;
     for (size_t i = 0; i < v->n_tests; i++)
         n_speed_failed += !v->tests[i].speed_pass;
@@ -375,8 +389,12 @@ static void summary_section(page *pg)
         }
         keep(pg, gb_report_table_end(pg->r));
     }
+}
 
-    /* a test whose recording says it was made at another torque fails: both numbers */
+/* A test whose recording says it was made at another torque fails: both numbers. */
+static void summary_torque_table(page *pg)
+{
+    const gb_validation *v = pg->v;
     size_t n_torque_failed = 0;
     for (size_t i = 0; i < v->n_tests; i++)
         n_torque_failed += v->tests[i].torque_pass == 0;
@@ -401,8 +419,13 @@ static void summary_section(page *pg)
         }
         keep(pg, gb_report_table_end(pg->r));
     }
+}
 
-    /* check 2 per series and pair */
+/* Check 2 per series and channel pair. */
+static void summary_check2_table(page *pg)
+{
+    const gb_validation *v = pg->v;
+    const gb_campaign *c = v->campaign;
     static const char *const h2[] = {"Series", "Bench channel", "Model channel", "Points",
                                      "Trend agreement", "Largest normalised difference",
                                      "Experiment rises", "Model rises", "Check 2"};
@@ -433,6 +456,17 @@ static void summary_section(page *pg)
         }
     }
     keep(pg, gb_report_table_end(pg->r));
+}
+
+static void summary_section(page *pg)
+{
+    keep(pg, gb_report_section(pg->r, "summary", "Summary"));
+    summary_verdict(pg);
+    summary_facts(pg);
+    summary_check1_table(pg);
+    summary_speed_table(pg);
+    summary_torque_table(pg);
+    summary_check2_table(pg);
 }
 
 static void findings_section(page *pg)

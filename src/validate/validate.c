@@ -521,6 +521,95 @@ void gb_validation_destroy(gb_validation *v)
     free(v);
 }
 
+/* What must hold before any work: the inputs exist, the parameters are valid and build
+ * a model (a bad surface file fails here), the angle grid holds the mesh order. */
+static int check_run_inputs(const gb_campaign *c)
+{
+    if (gb_campaign_check_inputs(c) != GB_OK)
+        return gb_error_code();
+    if (gb_params_validate(&c->params) != GB_OK)
+        return gb_error_prefix("%s: parameters '%s': ", c->path, c->params_path);
+    /* build the model once here so that a bad surface file fails before any work */
+    gb_model *probe = gb_model_create(&c->params);
+    if (probe == NULL)
+        return gb_error_prefix("%s: parameters '%s': ", c->path, c->params_path);
+    gb_model_destroy(probe);
+    const size_t S = c->samples_per_rev, mesh_order = (size_t)c->params.worm_starts;
+    if (mesh_order >= S / 2)
+        return gb_error_set(GB_ECONFIG, "%s: samples_per_rev %zu is too small for mesh order %zu",
+                            c->path, S, mesh_order);
+    return GB_OK;
+}
+
+/* Every test of the campaign, in parallel over opt->jobs threads (v->jobs); the
+ * progress is the fraction of tests done and may cancel (GB_ECANCELLED). On failure the
+ * error of the first failing test in campaign order, whatever the thread count. */
+static int run_tests(const shared_setup *ss, const gb_validate_options *opt, gb_validation *v)
+{
+    const gb_campaign *c = ss->c;
+    int status = GB_OK;
+    int *codes = calloc(c->n_tests, sizeof *codes);
+    char (*msgs)[1024] = calloc(c->n_tests, sizeof *msgs);
+    if (codes == NULL || msgs == NULL) {
+        status = gb_error_set(GB_ENOMEM, "out of memory");
+        goto out;
+    }
+    int jobs = opt->jobs > 0 ? opt->jobs : omp_get_max_threads();
+    if ((size_t)jobs > c->n_tests)
+        jobs = (int)c->n_tests;
+    if (jobs < 1)
+        jobs = 1;
+    v->jobs = jobs;
+    double t_tests = gb_validate_now();
+    const long n = (long)c->n_tests;
+    int stop = 0;
+    size_t done = 0;
+    if (opt->progress != NULL && opt->progress(0.0, opt->progress_user) != 0) {
+        status = gb_error_set(GB_ECANCELLED, "cancelled");
+        goto out;
+    }
+#pragma omp parallel for schedule(dynamic, 1) num_threads(jobs)
+    for (long i = 0; i < n; i++) {
+        int skip;
+#pragma omp atomic read
+        skip = stop;
+        if (skip)
+            continue;
+        int rc = run_test(ss, (size_t)i, &v->tests[i]);
+        if (rc != GB_OK) {
+            codes[i] = rc;
+            snprintf(msgs[i], sizeof msgs[i], "%s", gb_error_message());
+#pragma omp atomic write
+            stop = 1;
+        }
+#pragma omp critical(gb_validate_progress)
+        {
+            done++;
+            if (opt->progress != NULL && rc == GB_OK &&
+                opt->progress((double)done / (double)n, opt->progress_user) != 0) {
+                if (!codes[i]) {
+                    codes[i] = GB_ECANCELLED;
+                    snprintf(msgs[i], sizeof msgs[i], "cancelled");
+                }
+#pragma omp atomic write
+                stop = 1;
+            }
+        }
+    }
+    v->seconds_tests = gb_validate_now() - t_tests;
+    for (long i = 0; i < n; i++) {
+        if (codes[i] != GB_OK) {
+            /* the first failing test in campaign order, whatever the thread count */
+            status = gb_error_set(codes[i], "%s", msgs[i]);
+            break;
+        }
+    }
+out:
+    free(codes);
+    free(msgs);
+    return status;
+}
+
 gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *opt)
 {
     if (c == NULL) {
@@ -533,33 +622,15 @@ gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *
         opt = &defaults;
     }
     double t_start = gb_validate_now();
-    if (gb_campaign_check_inputs(c) != GB_OK)
+    if (check_run_inputs(c) != GB_OK)
         return NULL;
-    if (gb_params_validate(&c->params) != GB_OK) {
-        gb_error_prefix("%s: parameters '%s': ", c->path, c->params_path);
-        return NULL;
-    }
-    /* build the model once here so that a bad surface file fails before any work */
-    gb_model *probe = gb_model_create(&c->params);
-    if (probe == NULL) {
-        gb_error_prefix("%s: parameters '%s': ", c->path, c->params_path);
-        return NULL;
-    }
-    gb_model_destroy(probe);
     const gb_params *pp = &c->params;
     const size_t S = c->samples_per_rev, mesh_order = (size_t)pp->worm_starts;
-    if (mesh_order >= S / 2) {
-        gb_error_set(GB_ECONFIG, "%s: samples_per_rev %zu is too small for mesh order %zu", c->path, S,
-                     mesh_order);
-        return NULL;
-    }
 
     gb_validation *v = calloc(1, sizeof *v);
     shared_setup ss;
     memset(&ss, 0, sizeof ss);
     const char **model_names = NULL;
-    int *codes = NULL;
-    char (*msgs)[1024] = NULL;
     if (v == NULL) {
         gb_error_set(GB_ENOMEM, "out of memory");
         return NULL;
@@ -581,10 +652,7 @@ gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *
     ss.read_names = malloc(ss.n_read * sizeof *ss.read_names);
     model_names = malloc(c->n_pairs * sizeof *model_names);
     v->tests = calloc(c->n_tests, sizeof *v->tests);
-    codes = calloc(c->n_tests, sizeof *codes);
-    msgs = calloc(c->n_tests, sizeof *msgs);
-    if (ss.read_names == NULL || model_names == NULL || v->tests == NULL || codes == NULL ||
-        msgs == NULL) {
+    if (ss.read_names == NULL || model_names == NULL || v->tests == NULL) {
         gb_error_set(GB_ENOMEM, "out of memory");
         goto fail;
     }
@@ -626,57 +694,9 @@ gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *
     ss.model.worm_ppr_fallback = pp->worm_ppr;
     ss.model.gear_ppr_fallback = pp->gear_ppr;
 
-    int jobs = opt->jobs > 0 ? opt->jobs : omp_get_max_threads();
-    if ((size_t)jobs > c->n_tests)
-        jobs = (int)c->n_tests;
-    if (jobs < 1)
-        jobs = 1;
-    v->jobs = jobs;
     v->seconds_setup = gb_validate_now() - t_start;
-    double t_tests = gb_validate_now();
-    const long n = (long)c->n_tests;
-    int stop = 0;
-    size_t done = 0;
-    if (opt->progress != NULL && opt->progress(0.0, opt->progress_user) != 0) {
-        gb_error_set(GB_ECANCELLED, "cancelled");
+    if (run_tests(&ss, opt, v) != GB_OK)
         goto fail;
-    }
-#pragma omp parallel for schedule(dynamic, 1) num_threads(jobs)
-    for (long i = 0; i < n; i++) {
-        int skip;
-#pragma omp atomic read
-        skip = stop;
-        if (skip)
-            continue;
-        int rc = run_test(&ss, (size_t)i, &v->tests[i]);
-        if (rc != GB_OK) {
-            codes[i] = rc;
-            snprintf(msgs[i], sizeof msgs[i], "%s", gb_error_message());
-#pragma omp atomic write
-            stop = 1;
-        }
-#pragma omp critical(gb_validate_progress)
-        {
-            done++;
-            if (opt->progress != NULL && rc == GB_OK &&
-                opt->progress((double)done / (double)n, opt->progress_user) != 0) {
-                if (!codes[i]) {
-                    codes[i] = GB_EINVAL;
-                    snprintf(msgs[i], sizeof msgs[i], "cancelled");
-                }
-#pragma omp atomic write
-                stop = 1;
-            }
-        }
-    }
-    v->seconds_tests = gb_validate_now() - t_tests;
-    for (long i = 0; i < n; i++) {
-        if (codes[i] != GB_OK) {
-            /* the first failing test in campaign order, whatever the thread count */
-            gb_error_set(codes[i], "%s", msgs[i]);
-            goto fail;
-        }
-    }
     double t_checks = gb_validate_now();
     if (gb_validate_series(v) != GB_OK || gb_validate_findings(v) != GB_OK)
         goto fail;
@@ -684,14 +704,10 @@ gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *
     v->seconds_checks = gb_validate_now() - t_checks;
     free(ss.read_names);
     free(model_names);
-    free(codes);
-    free(msgs);
     return v;
 fail:
     free(ss.read_names);
     free(model_names);
-    free(codes);
-    free(msgs);
     gb_validation_destroy(v);
     return NULL;
 }
