@@ -202,6 +202,108 @@ static int merge(const char *cmd, int argc, char **argv, const char *output, int
     return rc;
 }
 
+/* The grid: the model options' parameters and one axis per --vary (exit code or 0). */
+static int build_grid(const char *cmd, const cli_model_options *mo, const char **vary, size_t n_vary,
+                      gb_sweep **out)
+{
+    gb_params p;
+    int rc;
+    *out = NULL;
+    if ((rc = cli_model_params(cmd, mo, &p)) != 0)
+        return rc;
+    gb_sweep *grid = gb_sweep_create(&p);
+    if (grid == NULL)
+        return cli_fail(cmd, gb_error_code(), NULL);
+    for (size_t i = 0; i < n_vary && rc == 0; i++) {
+        int e = gb_sweep_add_axis(grid, vary[i]);
+        if (e == GB_EINVAL)
+            rc = cli_usage(cmd, "%s", gb_error_message());
+        else if (e != GB_OK)
+            rc = cli_fail(cmd, e, NULL);
+    }
+    *out = grid;
+    return rc;
+}
+
+/* What a sweep run was asked for, beside its grid. */
+typedef struct sweep_job {
+    const char *output;
+    int json, resume;
+    long jobs, spr;
+    size_t shard, shards;
+} sweep_job;
+
+/* Run the grid's points (those of the checkpoint `prior` kept) with a checkpoint at ckpt
+ * after every point, then publish the outputs into od (taken over). */
+static int run_points(const char *cmd, const gb_sweep *grid, const sweep_job *job, gb_output_dir *od,
+                      char *ckpt, const gb_sweep_result *prior)
+{
+    const char *output = job->output;
+    const long jobs = job->jobs;
+    const size_t shard = job->shard, shards = job->shards;
+    int rc = 0;
+    gb_sweep_options so;
+    gb_sweep_options_init(&so);
+    so.jobs = (int)jobs;
+    so.shard = shard;
+    so.shards = shards;
+    so.analysis.samples_per_rev = (size_t)job->spr;
+    so.resume = prior;
+    so.checkpoint = write_checkpoint;
+    so.checkpoint_user = ckpt;
+    const char *stop = getenv("GEARBENCH_SWEEP_STOP_AFTER");   /* the tests' kill */
+    if (stop != NULL && *stop != '\0')
+        so.stop_after = (size_t)strtoul(stop, NULL, 10);
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    gb_sweep_result *r = NULL;
+    int e = gb_sweep_run(grid, &so, &r, cli_progress, (void *)cmd);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    if (e != GB_OK) {
+        gb_output_dir_abort(od);
+        rc = cli_fail(cmd, e, NULL);
+    } else {
+        if (prior != NULL)
+            fprintf(stderr, "gearbench %s: resumed: %zu points from the checkpoint\n", cmd,
+                    gb_sweep_result_count(prior));
+        double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+        char what[160];
+        int threads = jobs > 0 ? (int)jobs : omp_get_num_procs();
+        snprintf(what, sizeof what, "%zu of %zu points (shard %zu/%zu, %d thread%s) in %.1f s",
+                 gb_sweep_result_count(r), gb_sweep_point_count(grid), shard, shards,
+                 threads, threads == 1 ? "" : "s", secs);
+        int written = 0;
+        rc = finish(cmd, r, od, output, job->json, what, &written);
+        /* the outputs are complete: the checkpoint has served */
+        if (written)
+            unlink(ckpt);
+    }
+    gb_sweep_result_destroy(r);
+    return rc;
+}
+
+/* Lock the output folder, find what --resume continues from, run and publish. */
+static int sweep_into(const char *cmd, const gb_sweep *grid, const sweep_job *job)
+{
+    const char *output = job->output;
+    gb_output_dir *od = NULL;
+    int rc = begin_dir(cmd, output, &od);
+    char *ckpt = NULL;
+    gb_sweep_result *prior = NULL;
+    if (rc == 0 && (ckpt = checkpoint_path(output)) == NULL)
+        rc = cli_fail(cmd, GB_ENOMEM, "out of memory");
+    if (rc == 0 && job->resume && (prior = resume_from(cmd, output, ckpt, &rc)) == NULL && rc == 0)
+        fprintf(stderr, "gearbench %s: --resume: no checkpoint or sweep.json in '%s': every point "
+                        "runs\n", cmd, output);
+    if (rc != 0)
+        gb_output_dir_abort(od);
+    else
+        rc = run_points(cmd, grid, job, od, ckpt, prior);
+    gb_sweep_result_destroy(prior);
+    free(ckpt);
+    return rc;
+}
+
 static int run(int argc, char **argv)
 {
     static const struct option longopts[] = {
@@ -299,76 +401,12 @@ static int run(int argc, char **argv)
     if (rc != 0)
         goto done;
 
-    gb_params p;
-    if ((rc = cli_model_params(cmd, &mo, &p)) != 0)
-        goto done;
-    gb_sweep *grid = gb_sweep_create(&p);
-    if (grid == NULL) {
-        rc = cli_fail(cmd, gb_error_code(), NULL);
-        goto done;
+    gb_sweep *grid = NULL;
+    if ((rc = build_grid(cmd, &mo, vary, n_vary, &grid)) == 0) {
+        const sweep_job job = { .output = output, .json = json, .resume = resume, .jobs = jobs,
+                                .spr = spr, .shard = shard, .shards = shards };
+        rc = sweep_into(cmd, grid, &job);
     }
-    for (size_t i = 0; i < n_vary && rc == 0; i++) {
-        int e = gb_sweep_add_axis(grid, vary[i]);
-        if (e == GB_EINVAL)
-            rc = cli_usage(cmd, "%s", gb_error_message());
-        else if (e != GB_OK)
-            rc = cli_fail(cmd, e, NULL);
-    }
-    gb_output_dir *od = NULL;
-    if (rc == 0)
-        rc = begin_dir(cmd, output, &od);
-    char *ckpt = NULL;
-    gb_sweep_result *prior = NULL;
-    if (rc == 0 && (ckpt = checkpoint_path(output)) == NULL)
-        rc = cli_fail(cmd, GB_ENOMEM, "out of memory");
-    if (rc == 0 && resume && (prior = resume_from(cmd, output, ckpt, &rc)) == NULL && rc == 0)
-        fprintf(stderr, "gearbench %s: --resume: no checkpoint or sweep.json in '%s': every point "
-                        "runs\n", cmd, output);
-    if (rc != 0) {
-        gb_output_dir_abort(od);
-        od = NULL;
-    }
-    if (rc == 0) {
-        gb_sweep_options so;
-        gb_sweep_options_init(&so);
-        so.jobs = (int)jobs;
-        so.shard = shard;
-        so.shards = shards;
-        so.analysis.samples_per_rev = (size_t)spr;
-        so.resume = prior;
-        so.checkpoint = write_checkpoint;
-        so.checkpoint_user = ckpt;
-        const char *stop = getenv("GEARBENCH_SWEEP_STOP_AFTER");   /* the tests' kill */
-        if (stop != NULL && *stop != '\0')
-            so.stop_after = (size_t)strtoul(stop, NULL, 10);
-        struct timespec t0, t1;
-        clock_gettime(CLOCK_MONOTONIC, &t0);
-        gb_sweep_result *r = NULL;
-        int e = gb_sweep_run(grid, &so, &r, cli_progress, (void *)cmd);
-        clock_gettime(CLOCK_MONOTONIC, &t1);
-        if (e != GB_OK) {
-            gb_output_dir_abort(od);
-            rc = cli_fail(cmd, e, NULL);
-        } else {
-            if (prior != NULL)
-                fprintf(stderr, "gearbench %s: resumed: %zu points from the checkpoint\n", cmd,
-                        gb_sweep_result_count(prior));
-            double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
-            char what[160];
-            int threads = jobs > 0 ? (int)jobs : omp_get_num_procs();
-            snprintf(what, sizeof what, "%zu of %zu points (shard %zu/%zu, %d thread%s) in %.1f s",
-                     gb_sweep_result_count(r), gb_sweep_point_count(grid), shard, shards,
-                     threads, threads == 1 ? "" : "s", secs);
-            int written = 0;
-            rc = finish(cmd, r, od, output, json, what, &written);
-            /* the outputs are complete: the checkpoint has served */
-            if (written)
-                unlink(ckpt);
-        }
-        gb_sweep_result_destroy(r);
-    }
-    gb_sweep_result_destroy(prior);
-    free(ckpt);
     gb_sweep_destroy(grid);
 done:
     cli_model_options_free(&mo);
