@@ -509,28 +509,20 @@ static void findings_section(page *pg)
                                  "component."));
 }
 
-static void check1_section(page *pg, const size_t *order, size_t cols, double *xb, double *eb,
-                           double *nb, double *s1, double *s2)
+/* The grids of check 1: their cells and the scratch arrays of the overlays. */
+typedef struct grid_cells {
+    size_t cols;
+    int cw, chh;                      /* cell width and height (pixels) */
+    double *xb, *eb, *nb, *s1, *s2;   /* [S] each */
+} grid_cells;
+
+/* The TE TSA of every test, normalised, experiment vs model (Fig. 23). */
+static void te_shape_grid(page *pg, const size_t *order, const grid_cells *g)
 {
     const gb_validation *v = pg->v;
-    const gb_campaign *c = v->campaign;
     const size_t S = v->samples_per_rev;
     char id[64], title[128], sub[160], a[32], b[32], d[32];
-    int cw = (int)(960 / cols), chh = cw * 3 / 4;
-    if (cw < 240) {
-        cw = 240;
-        chh = 180;
-    }
-    keep(pg, gb_report_section(pg->r, "check1", "Check 1: TSA shapes in the angle domain"));
-    keep(pg, gb_report_paragraph(pg->r,
-                                 "The transmission error of each test, from the two encoders of the "
-                                 "bench and of the numerical bench through the same chain (paper "
-                                 "Eq. 22, kinematic part and a linear trend removed), averaged over "
-                                 "worm revolutions. Each TSA is made zero-mean with unit peak; the "
-                                 "model is shifted circularly to the best correlation (the tapes' "
-                                 "zero angles are arbitrary). Experiment solid black, model dotted "
-                                 "grey, as in the paper's Fig. 23."));
-    keep(pg, gb_report_grid_begin(pg->r, "grid-te", cols, cw, chh,
+    keep(pg, gb_report_grid_begin(pg->r, "grid-te", g->cols, g->cw, g->chh,
                                   "Transmission error TSA per test, experiment vs model (Fig. 23)"));
     for (size_t o = 0; o < v->n_tests && pg->rc == GB_OK; o++) {
         size_t i = order[o];
@@ -540,11 +532,17 @@ static void check1_section(page *pg, const size_t *order, size_t cols, double *x
         snprintf(sub, sizeof sub, "%s: r = %s, nrmse %s, shift %s deg", t->test->name,
                  fmt(t->te.correlation, 3, a, sizeof a), fmt(t->te.nrmse, 2, b, sizeof b),
                  fmt(t->te.shift_deg, 4, d, sizeof d));
-        add_chart(pg, overlay_chart(id, title, sub, t->te_exp_n, t->te_num_n, S, xb, eb, nb), NULL);
+        add_chart(pg, overlay_chart(id, title, sub, t->te_exp_n, t->te_num_n, S, g->xb, g->eb, g->nb), NULL);
     }
     keep(pg, gb_report_grid_end(pg->r));
+}
 
-    /* the same TSAs in physical units: one um (or nm) axis for the whole grid */
+/* The same TSAs in physical units, one range for the whole grid. */
+static void te_physical_grid(page *pg, const size_t *order, const grid_cells *g)
+{
+    const gb_validation *v = pg->v;
+    const size_t S = v->samples_per_rev;
+    char id[64], title[128], sub[160], a[32], b[32];
     double f = te_rad_per_m(&v->te_geometry), peak = 0.0;
     for (size_t i = 0; i < v->n_tests; i++) {
         const gb_test_result *t = &v->tests[i];
@@ -568,7 +566,7 @@ static void check1_section(page *pg, const size_t *order, size_t cols, double *x
              "the TE along the line of action (left axis) and at the worm, as the worm's angular "
              "lead over a rigid pair (right axis; %s \xC2\xB5rad per \xC2\xB5m, see Method)",
              fmt(f, 4, fu, sizeof fu) /* 1 um x f rad/m = f urad */);
-    keep(pg, gb_report_grid_begin(pg->r, "grid-te-phys", cols, cw, chh, gcap));
+    keep(pg, gb_report_grid_begin(pg->r, "grid-te-phys", g->cols, g->cw, g->chh, gcap));
     for (size_t o = 0; o < v->n_tests && pg->rc == GB_OK; o++) {
         size_t i = order[o];
         const gb_test_result *t = &v->tests[i];
@@ -585,10 +583,18 @@ static void check1_section(page *pg, const size_t *order, size_t cols, double *x
                  fmt((hi_e - lo_e) * 1e6, 3, a, sizeof a), fmt((hi_n - lo_n) * 1e6, 3, b, sizeof b));
         add_chart(pg, te_physical_chart(id, title, sub, t->exp.te_tsa, t->num.te_tsa, S,
                                         t->te.shift_samples, f, em, er, ymax,
-                                        xb, eb, nb), NULL);
+                                        g->xb, g->eb, g->nb), NULL);
     }
     keep(pg, gb_report_grid_end(pg->r));
+}
 
+/* One grid per channel pair: the TSAs, each zero-mean with unit peak, aligned. */
+static void channel_grids(page *pg, const size_t *order, const grid_cells *g)
+{
+    const gb_validation *v = pg->v;
+    const gb_campaign *c = v->campaign;
+    const size_t S = v->samples_per_rev;
+    char id[64], title[128], sub[160], a[32], b[32];
     for (size_t k = 0; k < c->n_pairs && pg->rc == GB_OK; k++) {
         char cap[256];
         snprintf(cap, sizeof cap, "TSA of %s (experiment) vs %s (model), each zero-mean with unit peak, "
@@ -596,21 +602,46 @@ static void check1_section(page *pg, const size_t *order, size_t cols, double *x
         snprintf(title, sizeof title, "%s vs %s", c->pairs[k].bench, c->pairs[k].model);
         snprintf(id, sizeof id, "grid-tsa-%zu", k);
         keep(pg, gb_report_subsection(pg->r, NULL, title));
-        keep(pg, gb_report_grid_begin(pg->r, id, cols, cw, chh, cap));
+        keep(pg, gb_report_grid_begin(pg->r, id, g->cols, g->cw, g->chh, cap));
         for (size_t o = 0; o < v->n_tests && pg->rc == GB_OK; o++) {
             size_t i = order[o];
             const gb_test_result *t = &v->tests[i];
             const gb_pair_result *p = &t->pairs[k];
-            shape_aligned(t->exp.chain->channels[k].tsa, S, 0, s1);
-            shape_aligned(t->num.chain->channels[k].tsa, S, p->shape.shift_samples, s2);
+            shape_aligned(t->exp.chain->channels[k].tsa, S, 0, g->s1);
+            shape_aligned(t->num.chain->channels[k].tsa, S, p->shape.shift_samples, g->s2);
             snprintf(id, sizeof id, "tsa-%zu-%zu", k, i);
             test_title(t, title, sizeof title);
             snprintf(sub, sizeof sub, "%s: r = %s, nrmse %s", c->pairs[k].bench,
                      fmt(p->shape.correlation, 3, a, sizeof a), fmt(p->shape.nrmse, 2, b, sizeof b));
-            add_chart(pg, overlay_chart(id, title, sub, s1, s2, S, xb, eb, nb), NULL);
+            add_chart(pg, overlay_chart(id, title, sub, g->s1, g->s2, S, g->xb, g->eb, g->nb), NULL);
         }
         keep(pg, gb_report_grid_end(pg->r));
     }
+}
+
+static void check1_section(page *pg, const size_t *order, size_t cols, double *xb, double *eb,
+                           double *nb, double *s1, double *s2)
+{
+    int cw = (int)(960 / cols), chh = cw * 3 / 4;
+    if (cw < 240) {
+        cw = 240;
+        chh = 180;
+    }
+    keep(pg, gb_report_section(pg->r, "check1", "Check 1: TSA shapes in the angle domain"));
+    keep(pg, gb_report_paragraph(pg->r,
+                                 "The transmission error of each test, from the two encoders of the "
+                                 "bench and of the numerical bench through the same chain (paper "
+                                 "Eq. 22, kinematic part and a linear trend removed), averaged over "
+                                 "worm revolutions. Each TSA is made zero-mean with unit peak; the "
+                                 "model is shifted circularly to the best correlation (the tapes' "
+                                 "zero angles are arbitrary). Experiment solid black, model dotted "
+                                 "grey, as in the paper's Fig. 23."));
+    const grid_cells g = { .cols = cols, .cw = cw, .chh = chh, .xb = xb, .eb = eb, .nb = nb,
+                           .s1 = s1, .s2 = s2 };
+    te_shape_grid(pg, order, &g);
+    /* the same TSAs in physical units: one um (or nm) axis for the whole grid */
+    te_physical_grid(pg, order, &g);
+    channel_grids(pg, order, &g);
 }
 
 static void ias_section(page *pg, const size_t *order, size_t cols)
@@ -808,11 +839,136 @@ static void series_label(const gb_series_result *sr, char *out, size_t n)
     }
 }
 
-static void check2_section(page *pg)
+/* The bar chart of pair k in series s: both indices in their channels' own units over
+ * the series' categories. */
+static void index_bars_chart(page *pg, size_t s, size_t k, const char *const *cats, size_t ncat)
 {
     const gb_validation *v = pg->v;
     const gb_campaign *c = v->campaign;
-    char id[64], title[160], sub[160], lab[96], cap[256], a[32], b[32];
+    const gb_series_result *sr = &v->series[s];
+    char id[64], sub[160], a[32], b[32];
+    const gb_series_pair *sp = &sr->pairs[k];
+    snprintf(id, sizeof id, "bars-%zu-%zu", s, k);
+    snprintf(sub, sizeof sub, "agreement %s, largest difference %s",
+             fmt(sp->trend.agreement, 3, a, sizeof a), fmt(sp->trend.max_difference, 2, b, sizeof b));
+    /* the axes in the channels' own units (m/s^2 on the bench, N in the model) */
+    const gb_test_result *t0 = &v->tests[sr->tests[0]];
+    const char *ue = t0->exp.chain->channels[k].unit, *un = t0->num.chain->channels[k].unit;
+    gb_chart *ch = new_chart(GB_CHART_BARS, id, c->pairs[k].bench, NULL, "experiment");
+    if (ch != NULL) {
+        gb_series_style se = gb_style_palette(0), sn = gb_style_palette(1);
+        sn.y2 = 1;
+        char nname[80];
+        snprintf(nname, sizeof nname, "model, %s", c->pairs[k].model);
+        if (gb_chart_set_categories(ch, cats, ncat) != GB_OK ||
+            gb_chart_add_series(ch, "experiment", NULL, sp->exp, ncat, &se) != GB_OK ||
+            gb_chart_add_series(ch, nname, NULL, sp->num, ncat, &sn) != GB_OK ||
+            gb_chart_set_label(ch, GB_AXIS_Y2, "model") != GB_OK ||
+            gb_chart_set_format(ch, GB_AXIS_Y, GB_TICKS_AUTO, axis_unit(ue)) != GB_OK ||
+            gb_chart_set_format(ch, GB_AXIS_Y2, GB_TICKS_AUTO, axis_unit(un)) != GB_OK ||
+            gb_chart_set_subtitle(ch, sub) != GB_OK) {
+            gb_chart_destroy(ch);
+            ch = NULL;
+        }
+    }
+    add_chart(pg, ch, NULL);
+}
+
+/* Series s's grid of bar charts, one per channel pair (paper Figs. 15, 16 or 20). */
+static void index_bars_grid(page *pg, size_t s, const char *lab)
+{
+    const gb_validation *v = pg->v;
+    const gb_campaign *c = v->campaign;
+    const gb_series_result *sr = &v->series[s];
+    const int speed = sr->kind == GB_SERIES_SPEED;
+    char id[64], cap[256];
+    /* categories: the speeds or torques of the series */
+    char catbuf[64][48];
+    const char *cats[64];
+    size_t ncat = sr->n < 64 ? sr->n : 64;
+    for (size_t i = 0; i < ncat; i++) {
+        if (speed)
+            gb_validate_label_speed(sr->x[i], catbuf[i], sizeof catbuf[i]);
+        else
+            gb_validate_label_torque(sr->x[i], catbuf[i], sizeof catbuf[i]);
+        cats[i] = catbuf[i];
+    }
+    snprintf(cap, sizeof cap, "Index_TSA per channel pair %s (%s)", lab,
+             speed ? "paper Figs. 15, 16" : "paper Fig. 20");
+    snprintf(id, sizeof id, "grid-bars-%zu", s);
+    keep(pg, gb_report_grid_begin(pg->r, id, 3, 320, 240, cap));
+    for (size_t k = 0; k < c->n_pairs && pg->rc == GB_OK; k++)
+        index_bars_chart(pg, s, k, cats, ncat);
+    keep(pg, gb_report_grid_end(pg->r));
+}
+
+/* The normalised comparison of series s in direction d (0..2: x, y, z; 3: the pairs
+ * without a direction), every pair of that direction; nothing when it has none. */
+static void normalised_chart(page *pg, size_t s, int d)
+{
+    static const char dirs[3] = {'x', 'y', 'z'};
+    const gb_validation *v = pg->v;
+    const gb_campaign *c = v->campaign;
+    const gb_series_result *sr = &v->series[s];
+    const int speed = sr->kind == GB_SERIES_SPEED;
+    char id[64], title[160];
+    int any = 0;
+    for (size_t k = 0; k < c->n_pairs; k++)
+        any |= d < 3 ? c->pairs[k].direction == dirs[d] : c->pairs[k].direction == 0;
+    if (!any)
+        return;
+    snprintf(id, sizeof id, "norm-%zu-%c", s, d < 3 ? dirs[d] : 'o');
+    if (d < 3)
+        snprintf(title, sizeof title, "%c direction", dirs[d]);
+    else
+        snprintf(title, sizeof title, "other channels");
+    gb_chart *ch = new_chart(GB_CHART_LINE, id, title, speed ? "worm speed" : "gear torque",
+                             "normalised Index_TSA");
+    if (ch != NULL && gb_chart_set_format(ch, GB_AXIS_X, GB_TICKS_AUTO, speed ? "rpm" : "N m") != GB_OK) {
+        gb_chart_destroy(ch);
+        ch = NULL;
+    }
+    size_t color = 0;
+    for (size_t k = 0; k < c->n_pairs && ch != NULL; k++) {
+        if (d < 3 ? c->pairs[k].direction != dirs[d] : c->pairs[k].direction != 0)
+            continue;
+        const gb_series_pair *sp = &sr->pairs[k];
+        gb_series_style se = gb_style_palette(color), sn = gb_style_palette(color);
+        color++;
+        se.marker = GB_MARKER_CIRCLE;
+        sn.marker = GB_MARKER_SQUARE;
+        sn.dash = GB_DASH_DASHED;
+        if (gb_chart_add_series(ch, c->pairs[k].bench, sr->x, sp->exp_n, sr->n, &se) != GB_OK ||
+            gb_chart_add_series(ch, c->pairs[k].model, sr->x, sp->num_n, sr->n, &sn) != GB_OK) {
+            gb_chart_destroy(ch);
+            ch = NULL;
+        }
+    }
+    if (ch != NULL && gb_chart_set_range(ch, GB_AXIS_Y, 0.0, 1.05, 0.25) != GB_OK) {
+        gb_chart_destroy(ch);
+        ch = NULL;
+    }
+    add_chart(pg, ch, NULL);
+}
+
+/* Series s's normalised comparison: one chart per direction, the pairs without one last. */
+static void normalised_grid(page *pg, size_t s, const char *lab)
+{
+    const int speed = pg->v->series[s].kind == GB_SERIES_SPEED;
+    char id[64], cap[256];
+    snprintf(cap, sizeof cap, "Normalised Index_TSA %s, experiment solid, model dashed (%s)", lab,
+             speed ? "paper Figs. 17, 18" : "paper Figs. 21, 22");
+    snprintf(id, sizeof id, "grid-norm-%zu", s);
+    keep(pg, gb_report_grid_begin(pg->r, id, 3, 320, 240, cap));
+    for (int d = 0; d < 4 && pg->rc == GB_OK; d++)
+        normalised_chart(pg, s, d);
+    keep(pg, gb_report_grid_end(pg->r));
+}
+
+static void check2_section(page *pg)
+{
+    const gb_validation *v = pg->v;
+    char id[64], title[160], lab[96];
     keep(pg, gb_report_section(pg->r, "check2", "Check 2: Index_TSA over speed and torque"));
     keep(pg, gb_report_paragraph(pg->r,
                                  "Index_TSA is the amplitude of the first mesh order of each TSA. For "
@@ -826,103 +982,14 @@ static void check2_section(page *pg)
     if (v->n_series == 0)
         keep(pg, gb_report_note(pg->r, "warn", "No torque was tested at two speeds and no speed at "
                                 "two torques: check 2 has no series."));
-    static const char dirs[3] = {'x', 'y', 'z'};
     for (size_t s = 0; s < v->n_series && pg->rc == GB_OK; s++) {
         const gb_series_result *sr = &v->series[s];
-        int speed = sr->kind == GB_SERIES_SPEED;
         series_label(sr, lab, sizeof lab);
         snprintf(id, sizeof id, "series-%zu", s);
         snprintf(title, sizeof title, "Index_TSA %s", lab);
         keep(pg, gb_report_subsection(pg->r, id, title));
-        /* categories: the speeds or torques of the series */
-        char catbuf[64][48];
-        const char *cats[64];
-        size_t ncat = sr->n < 64 ? sr->n : 64;
-        for (size_t i = 0; i < ncat; i++) {
-            if (speed)
-                gb_validate_label_speed(sr->x[i], catbuf[i], sizeof catbuf[i]);
-            else
-                gb_validate_label_torque(sr->x[i], catbuf[i], sizeof catbuf[i]);
-            cats[i] = catbuf[i];
-        }
-        snprintf(cap, sizeof cap, "Index_TSA per channel pair %s (%s)", lab,
-                 speed ? "paper Figs. 15, 16" : "paper Fig. 20");
-        snprintf(id, sizeof id, "grid-bars-%zu", s);
-        keep(pg, gb_report_grid_begin(pg->r, id, 3, 320, 240, cap));
-        for (size_t k = 0; k < c->n_pairs && pg->rc == GB_OK; k++) {
-            const gb_series_pair *sp = &sr->pairs[k];
-            snprintf(id, sizeof id, "bars-%zu-%zu", s, k);
-            snprintf(sub, sizeof sub, "agreement %s, largest difference %s",
-                     fmt(sp->trend.agreement, 3, a, sizeof a), fmt(sp->trend.max_difference, 2, b, sizeof b));
-            /* the axes in the channels' own units (m/s^2 on the bench, N in the model) */
-            const gb_test_result *t0 = &v->tests[sr->tests[0]];
-            const char *ue = t0->exp.chain->channels[k].unit, *un = t0->num.chain->channels[k].unit;
-            gb_chart *ch = new_chart(GB_CHART_BARS, id, c->pairs[k].bench, NULL, "experiment");
-            if (ch != NULL) {
-                gb_series_style se = gb_style_palette(0), sn = gb_style_palette(1);
-                sn.y2 = 1;
-                char nname[80];
-                snprintf(nname, sizeof nname, "model, %s", c->pairs[k].model);
-                if (gb_chart_set_categories(ch, cats, ncat) != GB_OK ||
-                    gb_chart_add_series(ch, "experiment", NULL, sp->exp, ncat, &se) != GB_OK ||
-                    gb_chart_add_series(ch, nname, NULL, sp->num, ncat, &sn) != GB_OK ||
-                    gb_chart_set_label(ch, GB_AXIS_Y2, "model") != GB_OK ||
-                    gb_chart_set_format(ch, GB_AXIS_Y, GB_TICKS_AUTO, axis_unit(ue)) != GB_OK ||
-                    gb_chart_set_format(ch, GB_AXIS_Y2, GB_TICKS_AUTO, axis_unit(un)) != GB_OK ||
-                    gb_chart_set_subtitle(ch, sub) != GB_OK) {
-                    gb_chart_destroy(ch);
-                    ch = NULL;
-                }
-            }
-            add_chart(pg, ch, NULL);
-        }
-        keep(pg, gb_report_grid_end(pg->r));
-
-        /* normalised comparison: one chart per direction, the pairs without one last */
-        snprintf(cap, sizeof cap, "Normalised Index_TSA %s, experiment solid, model dashed (%s)", lab,
-                 speed ? "paper Figs. 17, 18" : "paper Figs. 21, 22");
-        snprintf(id, sizeof id, "grid-norm-%zu", s);
-        keep(pg, gb_report_grid_begin(pg->r, id, 3, 320, 240, cap));
-        for (int d = 0; d < 4 && pg->rc == GB_OK; d++) {
-            int any = 0;
-            for (size_t k = 0; k < c->n_pairs; k++)
-                any |= d < 3 ? c->pairs[k].direction == dirs[d] : c->pairs[k].direction == 0;
-            if (!any)
-                continue;
-            snprintf(id, sizeof id, "norm-%zu-%c", s, d < 3 ? dirs[d] : 'o');
-            if (d < 3)
-                snprintf(title, sizeof title, "%c direction", dirs[d]);
-            else
-                snprintf(title, sizeof title, "other channels");
-            gb_chart *ch = new_chart(GB_CHART_LINE, id, title, speed ? "worm speed" : "gear torque",
-                                     "normalised Index_TSA");
-            if (ch != NULL && gb_chart_set_format(ch, GB_AXIS_X, GB_TICKS_AUTO, speed ? "rpm" : "N m") != GB_OK) {
-                gb_chart_destroy(ch);
-                ch = NULL;
-            }
-            size_t color = 0;
-            for (size_t k = 0; k < c->n_pairs && ch != NULL; k++) {
-                if (d < 3 ? c->pairs[k].direction != dirs[d] : c->pairs[k].direction != 0)
-                    continue;
-                const gb_series_pair *sp = &sr->pairs[k];
-                gb_series_style se = gb_style_palette(color), sn = gb_style_palette(color);
-                color++;
-                se.marker = GB_MARKER_CIRCLE;
-                sn.marker = GB_MARKER_SQUARE;
-                sn.dash = GB_DASH_DASHED;
-                if (gb_chart_add_series(ch, c->pairs[k].bench, sr->x, sp->exp_n, sr->n, &se) != GB_OK ||
-                    gb_chart_add_series(ch, c->pairs[k].model, sr->x, sp->num_n, sr->n, &sn) != GB_OK) {
-                    gb_chart_destroy(ch);
-                    ch = NULL;
-                }
-            }
-            if (ch != NULL && gb_chart_set_range(ch, GB_AXIS_Y, 0.0, 1.05, 0.25) != GB_OK) {
-                gb_chart_destroy(ch);
-                ch = NULL;
-            }
-            add_chart(pg, ch, NULL);
-        }
-        keep(pg, gb_report_grid_end(pg->r));
+        index_bars_grid(pg, s, lab);
+        normalised_grid(pg, s, lab);
     }
 }
 
