@@ -328,14 +328,12 @@ static int contributions_table(gb_report *rep, const gb_sweep_result *r)
     return rc;
 }
 
-static int build(gb_report *rep, const gb_sweep_result *r)
+/* The page's subtitle (what varies) and footer. */
+static int page_head(gb_report *rep, const gb_sweep *g)
 {
-    const gb_sweep *g = gb_sweep_result_grid(r);
-    size_t na = gb_sweep_axis_count(g), shard, shards;
-    gb_sweep_result_shard(r, &shard, &shards);
-    char text[1024], val[GB_PATH_MAX];
-    int rc = GB_OK;
-
+    size_t na = gb_sweep_axis_count(g);
+    char text[1024];
+    int rc;
     size_t used = 0;
     text[0] = '\0';
     for (size_t a = 0; a < na && used < sizeof text; a++) {
@@ -347,9 +345,18 @@ static int build(gb_report *rep, const gb_sweep_result *r)
         snprintf(text, sizeof text, "the base parameters alone (no --vary)");
     if ((rc = gb_report_set_subtitle(rep, text)) != GB_OK)
         return rc;
-    if ((rc = gb_report_set_footer(rep, "gearbench " GB_VERSION, NULL)) != GB_OK)
-        return rc;
+    return gb_report_set_footer(rep, "gearbench " GB_VERSION, NULL);
+}
 
+/* The grid section: size, shard, the base values of the parameters that matter, what
+ * a point computes, and how many failed. */
+static int grid_section(gb_report *rep, const gb_sweep_result *r)
+{
+    const gb_sweep *g = gb_sweep_result_grid(r);
+    size_t na = gb_sweep_axis_count(g), shard, shards;
+    gb_sweep_result_shard(r, &shard, &shards);
+    char text[1024], val[GB_PATH_MAX];
+    int rc;
     if ((rc = gb_report_section(rep, "grid", "Grid")) != GB_OK)
         return rc;
     snprintf(text, sizeof text, "%zu", gb_sweep_point_count(g));
@@ -398,47 +405,66 @@ static int build(gb_report *rep, const gb_sweep_result *r)
                  "in the table with their error.", failed);
         rc = gb_report_note(rep, "warn", text);
     }
+    return rc;
+}
 
-    for (size_t a = 0; a < na && rc == GB_OK; a++) {
-        size_t n = gb_sweep_axis_length(g, a);
-        if (n < 2)
-            continue;
-        const gb_sweep_point **pt = malloc(n * sizeof *pt);
-        if (pt == NULL)
-            return gb_error_set(GB_ENOMEM, "out of memory");
-        slice(r, a, pt, n);
-        char id[32], heading[160], cap[512];
-        snprintf(id, sizeof id, "axis-%zu", a + 1);
-        snprintf(heading, sizeof heading, "Varying %s", gb_sweep_axis_key(g, a));
-        rc = gb_report_section(rep, id, heading);
-        if (rc == GB_OK && na > 1) {
-            used = 0;
-            text[0] = '\0';
-            for (size_t b = 0; b < na && used < sizeof text; b++) {
-                if (b == a)
-                    continue;
-                int w = snprintf(text + used, sizeof text - used, "%s%s = %s",
-                                 used ? ", " : "Other varied parameters at their first value: ",
-                                 gb_sweep_axis_key(g, b), gb_sweep_axis_value(g, b, 0));
-                used += w > 0 ? (size_t)w : 0;
-            }
-            rc = gb_report_paragraph(rep, text);
+/* The section of axis a (others at their first value): the contributions' means and
+ * harmonics, and the Index_TSA, vs its values. Nothing for an axis of one value. */
+static int axis_section(gb_report *rep, const gb_sweep_result *r, size_t a)
+{
+    const gb_sweep *g = gb_sweep_result_grid(r);
+    size_t na = gb_sweep_axis_count(g);
+    char text[1024];
+    size_t n = gb_sweep_axis_length(g, a);
+    if (n < 2)
+        return GB_OK;
+    const gb_sweep_point **pt = malloc(n * sizeof *pt);
+    if (pt == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    slice(r, a, pt, n);
+    char id[32], heading[160], cap[512];
+    snprintf(id, sizeof id, "axis-%zu", a + 1);
+    snprintf(heading, sizeof heading, "Varying %s", gb_sweep_axis_key(g, a));
+    int rc = gb_report_section(rep, id, heading);
+    if (rc == GB_OK && na > 1) {
+        size_t used = 0;
+        text[0] = '\0';
+        for (size_t b = 0; b < na && used < sizeof text; b++) {
+            if (b == a)
+                continue;
+            int w = snprintf(text + used, sizeof text - used, "%s%s = %s",
+                             used ? ", " : "Other varied parameters at their first value: ",
+                             gb_sweep_axis_key(g, b), gb_sweep_axis_value(g, b, 0));
+            used += w > 0 ? (size_t)w : 0;
         }
-        if (rc == GB_OK) {
-            snprintf(cap, sizeof cap, "Mean of each force contribution vs %s, per body and "
-                     "direction (paper Fig. 28).", gb_sweep_axis_key(g, a));
-            rc = contribution_grid(rep, r, a, pt, get_mean, "mean", cap, "mean");
-        }
-        if (rc == GB_OK) {
-            snprintf(cap, sizeof cap, "Sum of the first three mesh harmonics of each force "
-                     "contribution vs %s, per body and direction (paper Fig. 29).",
-                     gb_sweep_axis_key(g, a));
-            rc = contribution_grid(rep, r, a, pt, get_harm, "harmonics", cap, "harmonics");
-        }
-        if (rc == GB_OK)
-            rc = index_grid(rep, r, a, pt);
-        free(pt);
+        rc = gb_report_paragraph(rep, text);
     }
+    if (rc == GB_OK) {
+        snprintf(cap, sizeof cap, "Mean of each force contribution vs %s, per body and "
+                 "direction (paper Fig. 28).", gb_sweep_axis_key(g, a));
+        rc = contribution_grid(rep, r, a, pt, get_mean, "mean", cap, "mean");
+    }
+    if (rc == GB_OK) {
+        snprintf(cap, sizeof cap, "Sum of the first three mesh harmonics of each force "
+                 "contribution vs %s, per body and direction (paper Fig. 29).",
+                 gb_sweep_axis_key(g, a));
+        rc = contribution_grid(rep, r, a, pt, get_harm, "harmonics", cap, "harmonics");
+    }
+    if (rc == GB_OK)
+        rc = index_grid(rep, r, a, pt);
+    free(pt);
+    return rc;
+}
+
+static int build(gb_report *rep, const gb_sweep_result *r)
+{
+    const gb_sweep *g = gb_sweep_result_grid(r);
+    size_t na = gb_sweep_axis_count(g);
+    int rc = page_head(rep, g);
+    if (rc == GB_OK)
+        rc = grid_section(rep, r);
+    for (size_t a = 0; a < na && rc == GB_OK; a++)
+        rc = axis_section(rep, r, a);
     if (rc == GB_OK)
         rc = gb_report_section(rep, "points-table", "Points");
     if (rc == GB_OK)
