@@ -265,105 +265,143 @@ static const char *verdict_key(gb_finding_verdict v)
     return v == GB_FINDING_HOLDS ? "holds" : v == GB_FINDING_FAILS ? "does_not_hold" : "unknown";
 }
 
+static json_t *summary_json(jb *b, const gb_validation *v)
+{
+    json_t *sum = json_object();
+    set(b, sum, "pass", json_boolean(v->pass));
+    set(b, sum, "checks", json_integer((json_int_t)v->checks));
+    set(b, sum, "failed", json_integer((json_int_t)v->failed));
+    set(b, sum, "tests", json_integer((json_int_t)v->n_tests));
+    size_t tests_failed = 0;
+    for (size_t i = 0; i < v->n_tests; i++)
+        tests_failed += !v->tests[i].pass;
+    set(b, sum, "tests_failed", json_integer((json_int_t)tests_failed));
+    set(b, sum, "series", json_integer((json_int_t)v->n_series));
+    return sum;
+}
+
+static json_t *campaign_json(jb *b, const gb_validation *v)
+{
+    const gb_campaign *c = v->campaign;
+    json_t *co = json_object();
+    set(b, co, "name", jstr(c->name));
+    set(b, co, "file", jstr(c->path));
+    set(b, co, "description", jstr(c->description));
+    set(b, co, "params", jstr(c->params_path));
+    set(b, co, "tach_worm", jstr(c->tach_worm));
+    set(b, co, "tach_gear", jstr(c->tach_gear));
+    set(b, co, "worm_ppr", c->worm_ppr ? json_integer(c->worm_ppr) : json_null());
+    set(b, co, "gear_ppr", c->gear_ppr ? json_integer(c->gear_ppr) : json_null());
+    set(b, co, "samples_per_rev", json_integer((json_int_t)v->samples_per_rev));
+    set(b, co, "mesh_order", json_integer((json_int_t)v->mesh_order));
+    set(b, co, "tape_calibration", c->tape_calibration ? jstr(c->tape_calibration) : json_null());
+    set(b, co, "worm_tape", jstr(v->tape_angles ? "calibrated" : "uncorrected"));
+    set(b, co, "gear_tape", jstr(v->gear_tape_angles ? "calibrated"
+                                  : c->gear_tape_correction ? "corrected" : "uncorrected"));
+    if (v->gear_tape_note[0] != '\0')
+        set(b, co, "gear_tape_note", jstr(v->gear_tape_note));
+    set(b, co, "gear_tape_correction", json_boolean(c->gear_tape_correction));
+    set(b, co, "pulses", jstr(c->pulses == GB_PULSES_REFUSE ? "refuse" : "repair"));
+    set(b, co, "sim_duration_s", jnum(isfinite(c->sim_duration_s) ? c->sim_duration_s
+                                                                   : c->params.duration_s));
+    json_t *pairs = json_array();
+    for (size_t k = 0; k < c->n_pairs; k++) {
+        json_t *po = json_object();
+        set(b, po, "bench", jstr(c->pairs[k].bench));
+        set(b, po, "model", jstr(c->pairs[k].model));
+        char d[2] = { c->pairs[k].direction, 0 };
+        set(b, po, "direction", d[0] ? jstr(d) : json_null());
+        set(b, po, "body", c->pairs[k].body == 0 ? jstr("worm") : c->pairs[k].body == 1 ? jstr("gear")
+                                                                                       : json_null());
+        push(b, pairs, po);
+    }
+    set(b, co, "pairs", pairs);
+    return co;
+}
+
+static json_t *tolerances_json(jb *b, const gb_tolerances *t)
+{
+    json_t *tol = json_object();
+    set(b, tol, "te_correlation_min", jnum(t->te_correlation_min));
+    set(b, tol, "te_nrmse_max", jnum(t->te_nrmse_max));
+    set(b, tol, "channel_correlation_min", jnum(t->channel_correlation_min));
+    set(b, tol, "channel_nrmse_max", jnum(t->channel_nrmse_max));
+    set(b, tol, "trend_agreement_min", jnum(t->trend_agreement_min));
+    set(b, tol, "normalized_difference_max", jnum(t->normalized_difference_max));
+    set(b, tol, "te_magnitude_ratio_max", jnum(t->te_magnitude_ratio_max));
+    set(b, tol, "torque_deviation_max", jnum(t->torque_deviation_max));
+    set(b, tol, "torque_deviation_floor_Nm", jnum(t->torque_deviation_floor_Nm));
+    return tol;
+}
+
+/* the TE's definition and the geometry it was computed with */
+static json_t *te_json(jb *b, const gb_validation *v)
+{
+    json_t *te = json_object();
+    set(b, te, "equation", jstr("te = cos(phi_n) cos(lambda) R_g (theta_w Z_w / Z_g - theta_g), "
+                                 "a least-squares line removed (paper Eq. 22 without its "
+                                 "kinematic part)"));
+    set(b, te, "sign", jstr("positive when the worm leads the gear: the model's mesh "
+                             "compression delta = v . q (docs/tach.md)"));
+    set(b, te, "pressure_angle_deg", jnum(v->te_geometry.pressure_angle_rad * 180.0 / M_PI));
+    set(b, te, "lead_angle_deg",
+        jnum(atan((double)v->te_geometry.worm_starts * v->te_geometry.gear_radius_m /
+                  ((double)v->te_geometry.gear_teeth * v->te_geometry.worm_radius_m)) * 180.0 / M_PI));
+    set(b, te, "worm_radius_m", jnum(v->te_geometry.worm_radius_m));
+    set(b, te, "gear_radius_m", jnum(v->te_geometry.gear_radius_m));
+    set(b, te, "worm_starts", json_integer(v->te_geometry.worm_starts));
+    set(b, te, "gear_teeth", json_integer(v->te_geometry.gear_teeth));
+    return te;
+}
+
+/* every model parameter in file units, as gb_params_set would restore it */
+static json_t *parameters_json(jb *b, const gb_params *p)
+{
+    json_t *model = json_object();
+    char buf[GB_PATH_MAX + 16];
+    for (size_t i = 0; i < gb_params_key_count(); i++) {
+        const char *key = gb_params_key_name(i);
+        if (gb_params_format(p, key, buf, sizeof buf) == GB_OK)
+            set(b, model, key, jstr(buf));
+    }
+    gb_error_clear();
+    return model;
+}
+
+static json_t *findings_json(jb *b, const gb_validation *v)
+{
+    json_t *findings = json_array();
+    for (size_t i = 0; i < GB_FINDINGS; i++) {
+        const gb_finding *f = &v->findings[i];
+        json_t *fo = json_object(), *e = json_object(), *m = json_object();
+        set(b, fo, "id", jstr(f->id));
+        set(b, fo, "statement", jstr(f->statement));
+        set(b, e, "verdict", jstr(verdict_key(f->exp)));
+        set(b, e, "detail", jstr(f->exp_detail));
+        set(b, m, "verdict", jstr(verdict_key(f->num)));
+        set(b, m, "detail", jstr(f->num_detail));
+        set(b, fo, "experiment", e);
+        set(b, fo, "model", m);
+        push(b, findings, fo);
+    }
+    return findings;
+}
+
 json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_version)
 {
     if (v == NULL) {
         gb_error_set(GB_EINVAL, "validation json: NULL argument");
         return NULL;
     }
-    const gb_campaign *c = v->campaign;
     jb b = { 0 };
     json_t *doc = json_object();
     set(&b, doc, "schema_version", json_integer(GB_RESULTS_SCHEMA_VERSION));
     set(&b, doc, "tool", jstr(tool_version ? tool_version : "gearbench " GB_VERSION));
-
-    json_t *sum = json_object();
-    set(&b, sum, "pass", json_boolean(v->pass));
-    set(&b, sum, "checks", json_integer((json_int_t)v->checks));
-    set(&b, sum, "failed", json_integer((json_int_t)v->failed));
-    set(&b, sum, "tests", json_integer((json_int_t)v->n_tests));
-    size_t tests_failed = 0;
-    for (size_t i = 0; i < v->n_tests; i++)
-        tests_failed += !v->tests[i].pass;
-    set(&b, sum, "tests_failed", json_integer((json_int_t)tests_failed));
-    set(&b, sum, "series", json_integer((json_int_t)v->n_series));
-    set(&b, doc, "summary", sum);
-
-    json_t *co = json_object();
-    set(&b, co, "name", jstr(c->name));
-    set(&b, co, "file", jstr(c->path));
-    set(&b, co, "description", jstr(c->description));
-    set(&b, co, "params", jstr(c->params_path));
-    set(&b, co, "tach_worm", jstr(c->tach_worm));
-    set(&b, co, "tach_gear", jstr(c->tach_gear));
-    set(&b, co, "worm_ppr", c->worm_ppr ? json_integer(c->worm_ppr) : json_null());
-    set(&b, co, "gear_ppr", c->gear_ppr ? json_integer(c->gear_ppr) : json_null());
-    set(&b, co, "samples_per_rev", json_integer((json_int_t)v->samples_per_rev));
-    set(&b, co, "mesh_order", json_integer((json_int_t)v->mesh_order));
-    set(&b, co, "tape_calibration", c->tape_calibration ? jstr(c->tape_calibration) : json_null());
-    set(&b, co, "worm_tape", jstr(v->tape_angles ? "calibrated" : "uncorrected"));
-    set(&b, co, "gear_tape", jstr(v->gear_tape_angles ? "calibrated"
-                                  : c->gear_tape_correction ? "corrected" : "uncorrected"));
-    if (v->gear_tape_note[0] != '\0')
-        set(&b, co, "gear_tape_note", jstr(v->gear_tape_note));
-    set(&b, co, "gear_tape_correction", json_boolean(c->gear_tape_correction));
-    set(&b, co, "pulses", jstr(c->pulses == GB_PULSES_REFUSE ? "refuse" : "repair"));
-    set(&b, co, "sim_duration_s", jnum(isfinite(c->sim_duration_s) ? c->sim_duration_s
-                                                                   : c->params.duration_s));
-    json_t *pairs = json_array();
-    for (size_t k = 0; k < c->n_pairs; k++) {
-        json_t *po = json_object();
-        set(&b, po, "bench", jstr(c->pairs[k].bench));
-        set(&b, po, "model", jstr(c->pairs[k].model));
-        char d[2] = { c->pairs[k].direction, 0 };
-        set(&b, po, "direction", d[0] ? jstr(d) : json_null());
-        set(&b, po, "body", c->pairs[k].body == 0 ? jstr("worm") : c->pairs[k].body == 1 ? jstr("gear")
-                                                                                       : json_null());
-        push(&b, pairs, po);
-    }
-    set(&b, co, "pairs", pairs);
-    set(&b, doc, "campaign", co);
-
-    json_t *tol = json_object();
-    const gb_tolerances *t = &c->tol;
-    set(&b, tol, "te_correlation_min", jnum(t->te_correlation_min));
-    set(&b, tol, "te_nrmse_max", jnum(t->te_nrmse_max));
-    set(&b, tol, "channel_correlation_min", jnum(t->channel_correlation_min));
-    set(&b, tol, "channel_nrmse_max", jnum(t->channel_nrmse_max));
-    set(&b, tol, "trend_agreement_min", jnum(t->trend_agreement_min));
-    set(&b, tol, "normalized_difference_max", jnum(t->normalized_difference_max));
-    set(&b, tol, "te_magnitude_ratio_max", jnum(t->te_magnitude_ratio_max));
-    set(&b, tol, "torque_deviation_max", jnum(t->torque_deviation_max));
-    set(&b, tol, "torque_deviation_floor_Nm", jnum(t->torque_deviation_floor_Nm));
-    set(&b, doc, "tolerances", tol);
-
-    json_t *te = json_object();
-    set(&b, te, "equation", jstr("te = cos(phi_n) cos(lambda) R_g (theta_w Z_w / Z_g - theta_g), "
-                                 "a least-squares line removed (paper Eq. 22 without its "
-                                 "kinematic part)"));
-    set(&b, te, "sign", jstr("positive when the worm leads the gear: the model's mesh "
-                             "compression delta = v . q (docs/tach.md)"));
-    set(&b, te, "pressure_angle_deg", jnum(v->te_geometry.pressure_angle_rad * 180.0 / M_PI));
-    set(&b, te, "lead_angle_deg",
-        jnum(atan((double)v->te_geometry.worm_starts * v->te_geometry.gear_radius_m /
-                  ((double)v->te_geometry.gear_teeth * v->te_geometry.worm_radius_m)) * 180.0 / M_PI));
-    set(&b, te, "worm_radius_m", jnum(v->te_geometry.worm_radius_m));
-    set(&b, te, "gear_radius_m", jnum(v->te_geometry.gear_radius_m));
-    set(&b, te, "worm_starts", json_integer(v->te_geometry.worm_starts));
-    set(&b, te, "gear_teeth", json_integer(v->te_geometry.gear_teeth));
-    set(&b, doc, "transmission_error", te);
-
-    /* every model parameter in file units, as gb_params_set would restore it */
-    json_t *model = json_object();
-    char buf[GB_PATH_MAX + 16];
-    for (size_t i = 0; i < gb_params_key_count(); i++) {
-        const char *key = gb_params_key_name(i);
-        if (gb_params_format(&c->params, key, buf, sizeof buf) == GB_OK)
-            set(&b, model, key, jstr(buf));
-    }
-    set(&b, doc, "model_parameters", model);
-    gb_error_clear();
-
+    set(&b, doc, "summary", summary_json(&b, v));
+    set(&b, doc, "campaign", campaign_json(&b, v));
+    set(&b, doc, "tolerances", tolerances_json(&b, &v->campaign->tol));
+    set(&b, doc, "transmission_error", te_json(&b, v));
+    set(&b, doc, "model_parameters", parameters_json(&b, &v->campaign->params));
     json_t *tests = json_array();
     for (size_t i = 0; i < v->n_tests; i++)
         push(&b, tests, test_json(&b, v, &v->tests[i], full));
@@ -372,21 +410,7 @@ json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_ve
     for (size_t s = 0; s < v->n_series; s++)
         push(&b, series, series_json(&b, v, &v->series[s]));
     set(&b, doc, "series", series);
-    json_t *findings = json_array();
-    for (size_t i = 0; i < GB_FINDINGS; i++) {
-        const gb_finding *f = &v->findings[i];
-        json_t *fo = json_object(), *e = json_object(), *m = json_object();
-        set(&b, fo, "id", jstr(f->id));
-        set(&b, fo, "statement", jstr(f->statement));
-        set(&b, e, "verdict", jstr(verdict_key(f->exp)));
-        set(&b, e, "detail", jstr(f->exp_detail));
-        set(&b, m, "verdict", jstr(verdict_key(f->num)));
-        set(&b, m, "detail", jstr(f->num_detail));
-        set(&b, fo, "experiment", e);
-        set(&b, fo, "model", m);
-        push(&b, findings, fo);
-    }
-    set(&b, doc, "findings", findings);
+    set(&b, doc, "findings", findings_json(&b, v));
     if (b.failed) {
         json_decref(doc);
         gb_error_set(GB_ENOMEM, "out of memory building results.json");
