@@ -401,6 +401,91 @@ static int after_point(const gb_sweep_result *r, const unsigned char *have, gb_s
     return GB_OK;
 }
 
+/* The checkpoint's points (o->resume) into r: the same grid and shard, each point one
+ * of the shard's; have[i] marks those kept, *done counts them. */
+static int resume_points(gb_sweep_result *r, const gb_sweep_options *o, unsigned char *have,
+                         size_t *done)
+{
+    const size_t n = r->n;
+    int rc = same_grid_as(r, o->resume, "the checkpoint");
+    if (rc == GB_OK && (o->resume->shard != o->shard || o->resume->shards != o->shards))
+        rc = gb_error_set(GB_EDATA, "the checkpoint is shard %zu/%zu, not %zu/%zu (--shard)",
+                          o->resume->shard, o->resume->shards, o->shard, o->shards);
+    for (size_t j = 0, i = 0; rc == GB_OK && j < o->resume->n; j++) {
+        const gb_sweep_point *q = &o->resume->points[j];
+        while (i < n && r->points[i].index < q->index)
+            i++;
+        if (i == n || r->points[i].index != q->index)
+            rc = gb_error_set(GB_EDATA, "the checkpoint holds point %zu, which is not in shard "
+                              "%zu/%zu of this grid", q->index, o->shard, o->shards);
+        else if (!have[i]) {
+            r->points[i] = *q;
+            have[i] = 1;
+            (*done)++;
+        }
+    }
+    return rc;
+}
+
+/* Every point not in have[] yet, in parallel over `jobs` threads (one: in order), a
+ * checkpoint after each and the progress; 1 when stopped (*failed the error, GB_OK
+ * for a cancel), else 0. */
+static int run_points(gb_sweep_result *r, const gb_sweep_options *o, int jobs, unsigned char *have,
+                      gb_sweep_point *view, size_t *done, gb_progress_fn progress, void *user,
+                      int *failed_out)
+{
+    const size_t n = r->n;
+    size_t ran = 0;
+    int cancelled = 0, failed = GB_OK;
+    if (progress != NULL && progress(n > 0 ? (double)*done / (double)n : 0.0, user))
+        cancelled = 1;
+    if (jobs > 1 && n > 1) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(jobs)
+        for (size_t i = 0; i < n; i++) {
+            int stop;
+#pragma omp atomic read
+            stop = cancelled;
+            if (stop || have[i])
+                continue;
+            run_point(r->grid, &r->analysis, &r->points[i]);
+#pragma omp critical(gb_insights_progress)
+            {
+                have[i] = 1;
+                (*done)++;
+                ran++;
+                int e = cancelled ? GB_OK : after_point(r, have, view, o, &ran);
+                if (e != GB_OK) {
+                    failed = e;
+#pragma omp atomic write
+                    cancelled = 1;
+                }
+                if (progress != NULL && !cancelled && progress((double)*done / (double)n, user)) {
+#pragma omp atomic write
+                    cancelled = 1;
+                }
+            }
+        }
+    } else {
+        for (size_t i = 0; i < n && !cancelled; i++) {
+            if (have[i])
+                continue;
+            run_point(r->grid, &r->analysis, &r->points[i]);
+            have[i] = 1;
+            (*done)++;
+            ran++;
+            int e = after_point(r, have, view, o, &ran);
+            if (e != GB_OK) {
+                failed = e;
+                cancelled = 1;
+            }
+            if (!cancelled && progress != NULL && progress((double)*done / (double)n, user))
+                cancelled = 1;
+        }
+    }
+    *failed_out = failed;
+    return cancelled;
+}
+
 int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result **out,
                  gb_progress_fn progress, void *user)
 {
@@ -443,25 +528,9 @@ int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result
         gb_sweep_result_destroy(r);
         return gb_error_set(GB_ENOMEM, "out of memory");
     }
-    size_t done = 0, ran = 0;
+    size_t done = 0;
     if (o.resume != NULL) {
-        int rc = same_grid_as(r, o.resume, "the checkpoint");
-        if (rc == GB_OK && (o.resume->shard != o.shard || o.resume->shards != o.shards))
-            rc = gb_error_set(GB_EDATA, "the checkpoint is shard %zu/%zu, not %zu/%zu (--shard)",
-                              o.resume->shard, o.resume->shards, o.shard, o.shards);
-        for (size_t j = 0, i = 0; rc == GB_OK && j < o.resume->n; j++) {
-            const gb_sweep_point *q = &o.resume->points[j];
-            while (i < n && r->points[i].index < q->index)
-                i++;
-            if (i == n || r->points[i].index != q->index)
-                rc = gb_error_set(GB_EDATA, "the checkpoint holds point %zu, which is not in shard "
-                                  "%zu/%zu of this grid", q->index, o.shard, o.shards);
-            else if (!have[i]) {
-                r->points[i] = *q;
-                have[i] = 1;
-                done++;
-            }
-        }
+        int rc = resume_points(r, &o, have, &done);
         if (rc != GB_OK) {
             free(have);
             free(view);
@@ -469,52 +538,8 @@ int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result
             return rc;
         }
     }
-    int cancelled = 0, failed = GB_OK;
-    if (progress != NULL && progress(n > 0 ? (double)done / (double)n : 0.0, user))
-        cancelled = 1;
-    if (jobs > 1 && n > 1) {
-#pragma omp parallel for schedule(dynamic, 1) num_threads(jobs)
-        for (size_t i = 0; i < n; i++) {
-            int stop;
-#pragma omp atomic read
-            stop = cancelled;
-            if (stop || have[i])
-                continue;
-            run_point(r->grid, &r->analysis, &r->points[i]);
-#pragma omp critical(gb_insights_progress)
-            {
-                have[i] = 1;
-                done++;
-                ran++;
-                int e = cancelled ? GB_OK : after_point(r, have, view, &o, &ran);
-                if (e != GB_OK) {
-                    failed = e;
-#pragma omp atomic write
-                    cancelled = 1;
-                }
-                if (progress != NULL && !cancelled && progress((double)done / (double)n, user)) {
-#pragma omp atomic write
-                    cancelled = 1;
-                }
-            }
-        }
-    } else {
-        for (size_t i = 0; i < n && !cancelled; i++) {
-            if (have[i])
-                continue;
-            run_point(r->grid, &r->analysis, &r->points[i]);
-            have[i] = 1;
-            done++;
-            ran++;
-            int e = after_point(r, have, view, &o, &ran);
-            if (e != GB_OK) {
-                failed = e;
-                cancelled = 1;
-            }
-            if (!cancelled && progress != NULL && progress((double)done / (double)n, user))
-                cancelled = 1;
-        }
-    }
+    int failed = GB_OK;
+    int cancelled = run_points(r, &o, jobs, have, view, &done, progress, user, &failed);
     free(have);
     free(view);
     if (cancelled) {
