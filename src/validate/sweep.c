@@ -706,6 +706,51 @@ static int point_from_json(const json_t *o, const gb_sweep *g, gb_sweep_point *p
     return contributions_from_json(contrib, c, where);
 }
 
+/* The base parameters of a sweep document, every key given as a string. */
+static int base_from_json(const json_t *doc, gb_params *base)
+{
+    gb_params_init(base);
+    const json_t *jb = json_object_get(doc, "base");
+    if (!json_is_object(jb))
+        return gb_error_set(GB_EDATA, "sweep document: 'base' is missing");
+    for (size_t i = 0; i < gb_params_key_count(); i++) {
+        const char *key = gb_params_key_name(i);
+        const char *v = json_string_value(json_object_get(jb, key));
+        if (v == NULL)
+            return gb_error_set(GB_EDATA, "sweep document: base parameter '%s' is missing", key);
+        if (apply_value(base, key, v) != GB_OK)
+            return gb_error_set(GB_EDATA, "sweep document: base parameter: %s", gb_error_message());
+    }
+    return GB_OK;
+}
+
+/* The grid axes of a sweep document added to g. */
+static int axes_from_json(const json_t *axes, gb_sweep *g)
+{
+    for (size_t a = 0; a < json_array_size(axes); a++) {
+        const json_t *ax = json_array_get(axes, a);
+        const char *key = json_string_value(json_object_get(ax, "key"));
+        const json_t *vals = json_object_get(ax, "values");
+        size_t n = json_array_size(vals);
+        if (key == NULL || !json_is_array(vals) || n == 0)
+            return gb_error_set(GB_EDATA, "sweep document: grid axis %zu is malformed", a);
+        const char **list = calloc(n, sizeof *list);
+        if (list == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        int bad = 0;
+        for (size_t i = 0; i < n; i++)
+            if ((list[i] = json_string_value(json_array_get(vals, i))) == NULL)
+                bad = 1;
+        int rc = bad ? gb_error_set(GB_EDATA, "sweep document: axis '%s': values are not strings",
+                                    key)
+                     : gb_sweep_add_axis_values(g, key, list, n);
+        free(list);
+        if (rc != GB_OK)
+            return gb_error_set(GB_EDATA, "sweep document: %s", gb_error_message());
+    }
+    return GB_OK;
+}
+
 gb_sweep_result *gb_sweep_result_from_json(const json_t *doc)
 {
     gb_sweep *g = NULL;
@@ -722,24 +767,8 @@ gb_sweep_result *gb_sweep_result_from_json(const json_t *doc)
         return NULL;
     }
     gb_params base;
-    gb_params_init(&base);
-    const json_t *jb = json_object_get(doc, "base");
-    if (!json_is_object(jb)) {
-        gb_error_set(GB_EDATA, "sweep document: 'base' is missing");
+    if (base_from_json(doc, &base) != GB_OK)
         return NULL;
-    }
-    for (size_t i = 0; i < gb_params_key_count(); i++) {
-        const char *key = gb_params_key_name(i);
-        const char *v = json_string_value(json_object_get(jb, key));
-        if (v == NULL) {
-            gb_error_set(GB_EDATA, "sweep document: base parameter '%s' is missing", key);
-            return NULL;
-        }
-        if (apply_value(&base, key, v) != GB_OK) {
-            gb_error_set(GB_EDATA, "sweep document: base parameter: %s", gb_error_message());
-            return NULL;
-        }
-    }
     if ((g = gb_sweep_create(&base)) == NULL)
         return NULL;
     const json_t *grid = json_object_get(doc, "grid");
@@ -748,33 +777,8 @@ gb_sweep_result *gb_sweep_result_from_json(const json_t *doc)
         gb_error_set(GB_EDATA, "sweep document: 'grid.axes' is missing");
         goto fail;
     }
-    for (size_t a = 0; a < json_array_size(axes); a++) {
-        const json_t *ax = json_array_get(axes, a);
-        const char *key = json_string_value(json_object_get(ax, "key"));
-        const json_t *vals = json_object_get(ax, "values");
-        size_t n = json_array_size(vals);
-        if (key == NULL || !json_is_array(vals) || n == 0) {
-            gb_error_set(GB_EDATA, "sweep document: grid axis %zu is malformed", a);
-            goto fail;
-        }
-        const char **list = calloc(n, sizeof *list);
-        if (list == NULL) {
-            gb_error_set(GB_ENOMEM, "out of memory");
-            goto fail;
-        }
-        int bad = 0;
-        for (size_t i = 0; i < n; i++)
-            if ((list[i] = json_string_value(json_array_get(vals, i))) == NULL)
-                bad = 1;
-        int rc = bad ? gb_error_set(GB_EDATA, "sweep document: axis '%s': values are not strings",
-                                    key)
-                     : gb_sweep_add_axis_values(g, key, list, n);
-        free(list);
-        if (rc != GB_OK) {
-            gb_error_set(GB_EDATA, "sweep document: %s", gb_error_message());
-            goto fail;
-        }
-    }
+    if (axes_from_json(axes, g) != GB_OK)
+        goto fail;
     size_t total = 0, shard = 0, shards = 0, S = 0, order = 0;
     const json_t *js = json_object_get(doc, "shard"), *an = json_object_get(doc, "analysis");
     if (get_size(grid, "points", &total, "sweep document: grid") ||
