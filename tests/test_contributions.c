@@ -56,6 +56,11 @@ static void test_names(void **state)
     assert_int_equal(gb_contrib_channel_name(0, 3, 0, buf, sizeof buf), GB_EINVAL);
     assert_int_equal(gb_contrib_channel_name(0, 0, -1, buf, sizeof buf), GB_EINVAL);
     assert_int_equal(gb_contrib_channel_name(0, 0, 0, buf, 8), GB_EINVAL);
+    assert_int_equal(gb_contrib_bearing_name(GB_BODY_GEAR, GB_DIR_Y, buf, sizeof buf), GB_OK);
+    assert_string_equal(buf, "bearing_gear_y");
+    assert_int_equal(gb_contrib_bearing_name(GB_BODY_WORM, 3, buf, sizeof buf), GB_EINVAL);
+    assert_string_equal(gb_error_message(), "no bearing (body 0, direction 3)");
+    assert_int_equal(gb_contrib_bearing_name(GB_BODY_WORM, GB_DIR_X, buf, 14), GB_EINVAL);
     assert_string_equal(gb_contrib_kind_name(GB_CONTRIB_MESH), "mesh");
     assert_string_equal(gb_contrib_body_name(GB_BODY_GEAR), "gear");
     assert_string_equal(gb_contrib_dir_name(GB_DIR_Y), "y");

@@ -218,6 +218,10 @@ static void test_run_parallel_shards_merge(void **state)
     assert_int_equal(gb_sweep_run(s, &o, &serial, NULL, NULL), GB_OK);
     assert_int_equal(gb_sweep_result_count(serial), 6);
     assert_int_equal(gb_sweep_result_status(serial), GB_OK);
+    /* the analysis the points were computed with, as run */
+    assert_int_equal(gb_sweep_result_analysis(serial)->samples_per_rev, o.analysis.samples_per_rev);
+    assert_int_equal(gb_sweep_result_analysis(serial)->mesh_order, o.analysis.mesh_order);
+    assert_null(gb_sweep_result_analysis(NULL));
     o.jobs = 2;
     assert_int_equal(gb_sweep_run(s, &o, &parallel, NULL, NULL), GB_OK);
     char *a = dump(serial), *b = dump(parallel);

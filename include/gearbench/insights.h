@@ -50,6 +50,10 @@ GB_API const char *gb_contrib_kind_name(int kind);
 /* The series channel of one contribution, "<kind>_<body>_<dir>" ("friction_worm_x"),
  * into buf[n]. GB_EINVAL out of range or when buf is too small. */
 GB_API int gb_contrib_channel_name(int body, int dir, int kind, char *buf, size_t n);
+/* The bearing force of a body in a direction, "bearing_<body>_<dir>" ("bearing_worm_x"):
+ * the model's recording channel and its key in sweep.json, into buf[n]. GB_EINVAL out
+ * of range or when buf is too small. */
+GB_API int gb_contrib_bearing_name(int body, int dir, char *buf, size_t n);
 
 /* One contribution in one direction of one body. */
 typedef struct gb_contrib_value {
@@ -190,6 +194,9 @@ GB_API void gb_sweep_result_destroy(gb_sweep_result *r);
 GB_API const gb_sweep *gb_sweep_result_grid(const gb_sweep_result *r);
 /* The shard it holds: 1 of 1 for a whole grid (also a merged one). */
 GB_API void gb_sweep_result_shard(const gb_sweep_result *r, size_t *shard, size_t *shards);
+/* The analysis options its points were computed with (owned by the result; NULL for a
+ * NULL result). */
+GB_API const gb_contrib_options *gb_sweep_result_analysis(const gb_sweep_result *r);
 /* Points held, ascending in index; i < gb_sweep_result_count. */
 GB_API size_t gb_sweep_result_count(const gb_sweep_result *r);
 GB_API const gb_sweep_point *gb_sweep_result_point(const gb_sweep_result *r, size_t i);

@@ -7,7 +7,6 @@
 #include "gearbench/results.h"
 #include "gearbench/error.h"
 #include "gearbench/report.h"
-#include "validate/validate_internal.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -30,6 +29,26 @@ static void keep(page *pg, int rc)
 {
     if (pg->rc == GB_OK && rc != GB_OK)
         pg->rc = rc;
+}
+
+/* "1200 rpm", "4 N m" style labels, locale-independent */
+static void label_speed(double rpm, char *out, size_t n)
+{
+    char num[32];
+    gb_format_number(rpm, 6, num, sizeof num);
+    snprintf(out, n, "%s rpm", num);
+}
+
+static void label_torque(double nm, char *out, size_t n)
+{
+    char num[32];
+    gb_format_number(nm, 6, num, sizeof num);
+    snprintf(out, n, "%s N m", num);
+}
+
+static const char *verdict_name(gb_finding_verdict v)
+{
+    return v == GB_FINDING_HOLDS ? "holds" : v == GB_FINDING_FAILS ? "does not hold" : "cannot tell";
 }
 
 /* the report owns the chart from here on, also when something failed before */
@@ -245,8 +264,8 @@ static size_t grid_columns(const gb_validation *v)
 static void test_title(const gb_test_result *t, char *out, size_t n)
 {
     char s[48], q[48];
-    gb_validate_label_speed(t->test->worm_speed_rpm, s, sizeof s);
-    gb_validate_label_torque(t->test->gear_torque_Nm, q, sizeof q);
+    label_speed(t->test->worm_speed_rpm, s, sizeof s);
+    label_torque(t->test->gear_torque_Nm, q, sizeof q);
     snprintf(out, n, "%s, %s", s, q);
 }
 
@@ -435,10 +454,10 @@ static void summary_check2_table(page *pg)
         const gb_series_result *sr = &v->series[s];
         char name[96], fix[48];
         if (sr->kind == GB_SERIES_SPEED) {
-            gb_validate_label_torque(sr->fixed, fix, sizeof fix);
+            label_torque(sr->fixed, fix, sizeof fix);
             snprintf(name, sizeof name, "over speed at %s", fix);
         } else {
-            gb_validate_label_speed(sr->fixed, fix, sizeof fix);
+            label_speed(sr->fixed, fix, sizeof fix);
             snprintf(name, sizeof name, "over torque at %s", fix);
         }
         for (size_t k = 0; k < c->n_pairs && pg->rc == GB_OK; k++) {
@@ -482,8 +501,8 @@ static void findings_section(page *pg)
                                    h, 3));
     for (size_t i = 0; i < GB_FINDINGS && pg->rc == GB_OK; i++) {
         const gb_finding *f = &v->findings[i];
-        const char *cells[3] = {f->statement, gb_validate_verdict_name(f->exp),
-                                gb_validate_verdict_name(f->num)};
+        const char *cells[3] = {f->statement, verdict_name(f->exp),
+                                verdict_name(f->num)};
         const char *ce = f->exp == GB_FINDING_HOLDS ? "pass" : f->exp == GB_FINDING_FAILS ? "fail" : "warn";
         const char *cm = f->num == GB_FINDING_HOLDS ? "pass" : f->num == GB_FINDING_FAILS ? "fail" : "warn";
         const char *cls[3] = {NULL, ce, cm};
@@ -494,9 +513,9 @@ static void findings_section(page *pg)
         const gb_finding *f = &v->findings[i];
         char buf[2300];
         keep(pg, gb_report_subsection(pg->r, NULL, f->statement));
-        snprintf(buf, sizeof buf, "Experiment (%s): %s.", gb_validate_verdict_name(f->exp), f->exp_detail);
+        snprintf(buf, sizeof buf, "Experiment (%s): %s.", verdict_name(f->exp), f->exp_detail);
         keep(pg, gb_report_paragraph(pg->r, buf));
-        snprintf(buf, sizeof buf, "Model (%s): %s.", gb_validate_verdict_name(f->num), f->num_detail);
+        snprintf(buf, sizeof buf, "Model (%s): %s.", verdict_name(f->num), f->num_detail);
         keep(pg, gb_report_paragraph(pg->r, buf));
     }
     keep(pg, gb_report_paragraph(pg->r,
@@ -831,10 +850,10 @@ static void series_label(const gb_series_result *sr, char *out, size_t n)
 {
     char fix[48];
     if (sr->kind == GB_SERIES_SPEED) {
-        gb_validate_label_torque(sr->fixed, fix, sizeof fix);
+        label_torque(sr->fixed, fix, sizeof fix);
         snprintf(out, n, "over speed at %s", fix);
     } else {
-        gb_validate_label_speed(sr->fixed, fix, sizeof fix);
+        label_speed(sr->fixed, fix, sizeof fix);
         snprintf(out, n, "over torque at %s", fix);
     }
 }
@@ -888,9 +907,9 @@ static void index_bars_grid(page *pg, size_t s, const char *lab)
     size_t ncat = sr->n < 64 ? sr->n : 64;
     for (size_t i = 0; i < ncat; i++) {
         if (speed)
-            gb_validate_label_speed(sr->x[i], catbuf[i], sizeof catbuf[i]);
+            label_speed(sr->x[i], catbuf[i], sizeof catbuf[i]);
         else
-            gb_validate_label_torque(sr->x[i], catbuf[i], sizeof catbuf[i]);
+            label_torque(sr->x[i], catbuf[i], sizeof catbuf[i]);
         cats[i] = catbuf[i];
     }
     snprintf(cap, sizeof cap, "Index_TSA per channel pair %s (%s)", lab,

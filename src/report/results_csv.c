@@ -5,7 +5,6 @@
 #include "gearbench/results.h"
 #include "gearbench/error.h"
 #include "gearbench/output.h"
-#include "validate/validate_internal.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -189,8 +189,7 @@ static int index_grid(gb_report *rep, const gb_sweep_result *r, size_t a,
             for (size_t i = 0; i < n; i++)
                 y[i] = pt[i] != NULL ? get_index(&pt[i]->result, b, d, 0) : NAN;
             char name[32];
-            snprintf(name, sizeof name, "bearing_%s_%s", gb_contrib_body_name(b),
-                     gb_contrib_dir_name(d));
+            gb_contrib_bearing_name(b, d, name, sizeof name);
             rc = add_series(c, name, x, numeric, y, n, (size_t)b);
         }
         if (rc != GB_OK) {

@@ -4,7 +4,6 @@
 #include "gearbench/results.h"
 #include "gearbench/error.h"
 #include "gearbench/output.h"
-#include "validate/sweep_internal.h"
 
 #include <errno.h>
 #include <math.h>
@@ -89,8 +88,8 @@ static json_t *point_json(const gb_sweep *g, const gb_sweep_point *pt)
     json_t *values = json_object();
     if (jset(o, "values", values))
         goto fail;
-    for (size_t a = 0; a < g->n_axes; a++)
-        if (jset(values, g->axis[a].key, jvalue(g->axis[a].values[idx[a]])))
+    for (size_t a = 0; a < gb_sweep_axis_count(g); a++)
+        if (jset(values, gb_sweep_axis_key(g, a), jvalue(gb_sweep_axis_value(g, a, idx[a]))))
             goto fail;
     if (pt->status != GB_OK) {
         if (jset(o, "status", json_string("error")) ||
@@ -114,7 +113,7 @@ static json_t *point_json(const gb_sweep *g, const gb_sweep_point *pt)
         goto fail;
     for (int b = 0; b < GB_CONTRIB_BODIES; b++)
         for (int d = 0; d < GB_CONTRIB_DIRS; d++) {
-            gb_sweep_bearing_key(b, d, key, sizeof key);
+            gb_contrib_bearing_name(b, d, key, sizeof key);
             if (jset(index, key, jnum(c->bearing_index[b][d])) ||
                 jset(mean, key, jnum(c->bearing_mean[b][d])))
                 goto fail;
@@ -132,7 +131,7 @@ json_t *gb_sweep_result_json(const gb_sweep_result *r)
 {
     if (r == NULL)
         return NULL;
-    const gb_sweep *g = r->grid;
+    const gb_sweep *g = gb_sweep_result_grid(r);
     json_t *doc = json_object();
     if (doc == NULL)
         return NULL;
@@ -142,21 +141,23 @@ json_t *gb_sweep_result_json(const gb_sweep_result *r)
     json_t *grid = json_object(), *axes = json_array();
     if (jset(doc, "grid", grid) || jset(grid, "axes", axes))
         goto fail;
-    for (size_t a = 0; a < g->n_axes; a++) {
+    for (size_t a = 0; a < gb_sweep_axis_count(g); a++) {
         json_t *ax = json_object(), *vals = json_array();
         if (ax == NULL || json_array_append_new(axes, ax) != 0 ||
-            jset(ax, "key", json_string(g->axis[a].key)) || jset(ax, "values", vals))
+            jset(ax, "key", json_string(gb_sweep_axis_key(g, a))) || jset(ax, "values", vals))
             goto fail;
-        for (size_t i = 0; i < g->axis[a].n; i++)
-            if (json_array_append_new(vals, json_string(g->axis[a].values[i])) != 0)
+        for (size_t i = 0; i < gb_sweep_axis_length(g, a); i++)
+            if (json_array_append_new(vals, json_string(gb_sweep_axis_value(g, a, i))) != 0)
                 goto fail;
     }
     if (jset(grid, "points", json_integer((json_int_t)gb_sweep_point_count(g))) ||
         jset(grid, "order", json_string(ORDER_TEXT)))
         goto fail;
+    size_t index, count;
+    gb_sweep_result_shard(r, &index, &count);
     json_t *shard = json_object();
-    if (jset(doc, "shard", shard) || jset(shard, "index", json_integer((json_int_t)r->shard)) ||
-        jset(shard, "count", json_integer((json_int_t)r->shards)) ||
+    if (jset(doc, "shard", shard) || jset(shard, "index", json_integer((json_int_t)index)) ||
+        jset(shard, "count", json_integer((json_int_t)count)) ||
         jset(shard, "rule", json_string("point k belongs to shard (k mod count) + 1")))
         goto fail;
     json_t *base = json_object();
@@ -165,22 +166,22 @@ json_t *gb_sweep_result_json(const gb_sweep_result *r)
     for (size_t i = 0; i < gb_params_key_count(); i++) {
         char buf[GB_PATH_MAX];
         const char *key = gb_params_key_name(i);
-        if (gb_params_format(&g->base, key, buf, sizeof buf) != GB_OK ||
+        if (gb_params_format(gb_sweep_base(g), key, buf, sizeof buf) != GB_OK ||
             jset(base, key, json_string(buf)))
             goto fail;
     }
     json_t *an = json_object();
     if (jset(doc, "analysis", an) ||
-        jset(an, "samples_per_rev", json_integer((json_int_t)r->analysis.samples_per_rev)) ||
-        jset(an, "mesh_order", json_integer((json_int_t)r->analysis.mesh_order)) ||
+        jset(an, "samples_per_rev", json_integer((json_int_t)gb_sweep_result_analysis(r)->samples_per_rev)) ||
+        jset(an, "mesh_order", json_integer((json_int_t)gb_sweep_result_analysis(r)->mesh_order)) ||
         jset(an, "chain", json_string("tach_worm, TSA over worm revolutions, orders; "
                                       "harmonics = orders Z_w, 2 Z_w, 3 Z_w")))
         goto fail;
     json_t *points = json_array();
     if (jset(doc, "points", points))
         goto fail;
-    for (size_t i = 0; i < r->n; i++) {
-        json_t *p = point_json(g, &r->points[i]);
+    for (size_t i = 0; i < gb_sweep_result_count(r); i++) {
+        json_t *p = point_json(g, gb_sweep_result_point(r, i));
         if (p == NULL || json_array_append_new(points, p) != 0)
             goto fail;
     }
@@ -233,11 +234,11 @@ int gb_sweep_write_csv(const gb_sweep_result *r, const char *path)
     if (af == NULL)
         return gb_error_code();
     FILE *f = gb_atomic_stream(af);
-    const gb_sweep *g = r->grid;
+    const gb_sweep *g = gb_sweep_result_grid(r);
     fputs("index", f);
-    for (size_t a = 0; a < g->n_axes; a++) {
+    for (size_t a = 0; a < gb_sweep_axis_count(g); a++) {
         fputc(',', f);
-        csv_text(f, g->axis[a].key);
+        csv_text(f, gb_sweep_axis_key(g, a));
     }
     fputs(",status,mean_rpm,efficiency,power_in_W,power_out_W,revolutions", f);
     for (int b = 0; b < GB_CONTRIB_BODIES; b++)
@@ -255,14 +256,14 @@ int gb_sweep_write_csv(const gb_sweep_result *r, const char *path)
                 fprintf(f, ",%s_%s_%s_mean_N,%s_%s_%s_harmonics_N", kn, bn, dn, kn, bn, dn);
             }
     fputs(",error\n", f);
-    for (size_t i = 0; i < r->n; i++) {
-        const gb_sweep_point *pt = &r->points[i];
+    for (size_t i = 0; i < gb_sweep_result_count(r); i++) {
+        const gb_sweep_point *pt = gb_sweep_result_point(r, i);
         size_t idx[GB_SWEEP_MAX_AXES];
         gb_sweep_point_indices(g, pt->index, idx);
         fprintf(f, "%zu", pt->index);
-        for (size_t a = 0; a < g->n_axes; a++) {
+        for (size_t a = 0; a < gb_sweep_axis_count(g); a++) {
             fputc(',', f);
-            csv_text(f, g->axis[a].values[idx[a]]);
+            csv_text(f, gb_sweep_axis_value(g, a, idx[a]));
         }
         const gb_contributions *c = &pt->result;
         int ok = pt->status == GB_OK;

@@ -45,6 +45,16 @@ int gb_contrib_channel_name(int body, int dir, int kind, char *buf, size_t n)
     return GB_OK;
 }
 
+int gb_contrib_bearing_name(int body, int dir, char *buf, size_t n)
+{
+    if (gb_contrib_body_name(body) == NULL || gb_contrib_dir_name(dir) == NULL || buf == NULL)
+        return gb_error_set(GB_EINVAL, "no bearing (body %d, direction %d)", body, dir);
+    int len = snprintf(buf, n, "bearing_%s_%s", body_names[body], dir_names[dir]);
+    if (len < 0 || (size_t)len >= n)
+        return gb_error_set(GB_EINVAL, "buffer of %zu bytes too small for a channel name", n);
+    return GB_OK;
+}
+
 void gb_contrib_options_init(gb_contrib_options *opt)
 {
     if (opt == NULL)
@@ -187,8 +197,7 @@ int gb_contributions_analyse(const gb_recording *series, const gb_contrib_option
         for (int d = 0; d < GB_CONTRIB_DIRS; d++) {
             for (int k = 0; k < GB_CONTRIB_KINDS; k++)
                 gb_contrib_channel_name(b, d, k, names[series_slot(b, d, k)], sizeof names[0]);
-            snprintf(names[CH_BEARING + 3 * b + d], sizeof names[0], "bearing_%s_%s",
-                     body_names[b], dir_names[d]);
+            gb_contrib_bearing_name(b, d, names[CH_BEARING + 3 * b + d], sizeof names[0]);
         }
     snprintf(names[CH_TE], sizeof names[0], "te");
     snprintf(names[CH_PIN], sizeof names[0], "power_in");

@@ -5,7 +5,6 @@
  * campaign's tolerances. */
 #include "gearbench/validate.h"
 #include "gearbench/error.h"
-#include "common/number_format.h"
 #include "validate_internal.h"
 
 #include <math.h>
@@ -170,23 +169,4 @@ done:
     free(idx);
     free(x);
     return rc;
-}
-
-void gb_validate_label_speed(double rpm, char *out, size_t n)
-{
-    char num[32];
-    gb_number_sig(rpm, 6, num, sizeof num);
-    snprintf(out, n, "%s rpm", num);
-}
-
-void gb_validate_label_torque(double nm, char *out, size_t n)
-{
-    char num[32];
-    gb_number_sig(nm, 6, num, sizeof num);
-    snprintf(out, n, "%s N m", num);
-}
-
-const char *gb_validate_verdict_name(gb_finding_verdict v)
-{
-    return v == GB_FINDING_HOLDS ? "holds" : v == GB_FINDING_FAILS ? "does not hold" : "cannot tell";
 }

@@ -5,7 +5,6 @@
  * grid join into the unsharded result bit for bit. The writers of sweep.json, sweep.csv
  * and sweep.html are the report layer's (src/report/sweep_results.c, sweep_report.c). */
 #include "gearbench/insights.h"
-#include "sweep_internal.h"
 
 #include "gearbench/error.h"
 
@@ -16,6 +15,26 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+typedef struct sweep_axis {
+    char *key;
+    char **values;
+    size_t n;
+} sweep_axis;
+
+struct gb_sweep {
+    gb_params base;
+    size_t n_axes;
+    sweep_axis axis[GB_SWEEP_MAX_AXES];
+};
+
+struct gb_sweep_result {
+    gb_sweep *grid;
+    gb_contrib_options analysis;
+    size_t shard, shards;
+    size_t n;
+    gb_sweep_point *points;
+};
 
 /* ---- the grid ---------------------------------------------------------------------- */
 
@@ -565,6 +584,11 @@ void gb_sweep_result_shard(const gb_sweep_result *r, size_t *shard, size_t *shar
         *shards = r != NULL ? r->shards : 0;
 }
 
+const gb_contrib_options *gb_sweep_result_analysis(const gb_sweep_result *r)
+{
+    return r != NULL ? &r->analysis : NULL;
+}
+
 size_t gb_sweep_result_count(const gb_sweep_result *r)
 {
     return r != NULL ? r->n : 0;
@@ -588,13 +612,6 @@ int gb_sweep_result_status(const gb_sweep_result *r)
         }
     }
     return GB_OK;
-}
-
-/* "bearing_worm_x": the key of a bearing force in sweep.json (sweep_internal.h) */
-const char *gb_sweep_bearing_key(int b, int d, char *buf, size_t n)
-{
-    snprintf(buf, n, "bearing_%s_%s", gb_contrib_body_name(b), gb_contrib_dir_name(d));
-    return buf;
 }
 
 /* ---- reading it back ------------------------------------------------------------------ */
@@ -695,7 +712,7 @@ static int point_from_json(const json_t *o, const gb_sweep *g, gb_sweep_point *p
     for (int b = 0; b < GB_CONTRIB_BODIES; b++)
         for (int d = 0; d < GB_CONTRIB_DIRS; d++) {
             char key[48];
-            gb_sweep_bearing_key(b, d, key, sizeof key);
+            gb_contrib_bearing_name(b, d, key, sizeof key);
             if (get_num(index, key, &c->bearing_index[b][d], where) ||
                 get_num(mean, key, &c->bearing_mean[b][d], where))
                 return GB_EDATA;

@@ -17,10 +17,5 @@ void gb_validate_series_free(gb_validation *v);
 int gb_validate_findings(gb_validation *v);
 /* v->checks, v->failed, v->pass */
 void gb_validate_count_checks(gb_validation *v);
-/* "1200 rpm", "4 N m" style labels, locale-independent */
-void gb_validate_label_speed(double rpm, char *out, size_t n);
-void gb_validate_label_torque(double nm, char *out, size_t n);
-/* "holds" / "does not hold" / "cannot tell" */
-const char *gb_validate_verdict_name(gb_finding_verdict v);
 
 #endif
