@@ -2,6 +2,7 @@
  * dispatches: --help, --version, `help SUB`, `SUB --help`, then SUB's own parser. */
 #include "cli.h"
 #include "gearbench/validate.h"
+#include "gearbench/version.h"
 
 #include <signal.h>
 #include <stdio.h>
@@ -61,7 +62,7 @@ int main(int argc, char **argv)
         return cli_finish_stdout("--help");
     }
     if (strcmp(sub, "--version") == 0) {
-        printf("gearbench %s\n", GB_VERSION);
+        printf("gearbench %s\n", gb_version());   /* the library linked */
         return cli_finish_stdout("--version");
     }
     if (strcmp(sub, "help") == 0) {

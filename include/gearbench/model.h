@@ -165,10 +165,11 @@ GB_API const char *gb_params_key_name(size_t i);
  * GB_ECONFIG for an unknown key, GB_EINVAL when buf is too small. */
 GB_API int gb_params_format(const gb_params *p, const char *key, char *buf, size_t n);
 
-/* Where the shipped datasets/worm-gear.ini lives: $GEARBENCH_PARAMS if set, else the
- * source tree (GB_SOURCE_DIR), else /usr/local/share/gearbench and /usr/share/gearbench.
- * The first readable candidate goes into buf[n]; GB_ENOINPUT naming the candidates
- * when none is. Every model command without --params uses this. */
+/* The default parameter file: $GEARBENCH_PARAMS if set and not empty (GB_ENOINPUT when
+ * it cannot be read), else the shipped worm-gear.ini found by gb_data_path (the data
+ * folder's lookup order: gearbench/data.h). Its path goes into buf[n]; GB_ENOINPUT naming
+ * the folders tried when there is none, GB_EINVAL when buf is too small. Every model
+ * command without --params uses this. */
 GB_API int gb_params_default_path(char *buf, size_t n);
 
 /* "cvode", "rk4" or "radau5" (the parameter file's spelling; "?" for anything else). */

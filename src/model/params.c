@@ -4,6 +4,7 @@
  * table drives all of them, so a key exists in every path or in none. */
 #include "gearbench/model.h"
 
+#include "gearbench/data.h"
 #include "gearbench/error.h"
 
 #include <errno.h>
@@ -621,34 +622,21 @@ size_t gb_params_warnings(const gb_params *p, char *buf, size_t n)
 int gb_params_default_path(char *buf, size_t n)
 {
     const char *env = getenv("GEARBENCH_PARAMS");
-    char cand[4][GB_PATH_MAX];
-    int nc = 0;
-    if (env != NULL && env[0] != '\0')
-        snprintf(cand[nc++], GB_PATH_MAX, "%s", env);
-#ifdef GB_SOURCE_DIR
-    snprintf(cand[nc++], GB_PATH_MAX, "%s/datasets/worm-gear.ini", GB_SOURCE_DIR);
-#endif
-    snprintf(cand[nc++], GB_PATH_MAX, "/usr/local/share/gearbench/worm-gear.ini");
-    snprintf(cand[nc++], GB_PATH_MAX, "/usr/share/gearbench/worm-gear.ini");
-    for (int i = 0; i < nc; i++) {
-        if (access(cand[i], R_OK) == 0) {
-            if (strlen(cand[i]) >= n)
-                return gb_error_set(GB_EINVAL, "buffer too small for '%s'", cand[i]);
-            strcpy(buf, cand[i]);
-            return GB_OK;
-        }
-        if (i == 0 && env != NULL && env[0] != '\0')
-            return gb_error_set(GB_ENOINPUT, "cannot open '%s' (GEARBENCH_PARAMS): %s", cand[0],
+    if (env != NULL && env[0] != '\0') {
+        if (access(env, R_OK) != 0)
+            return gb_error_set(GB_ENOINPUT, "cannot open '%s' (GEARBENCH_PARAMS): %s", env,
                                 strerror(errno));
+        if (strlen(env) >= n)
+            return gb_error_set(GB_EINVAL, "buffer too small for '%s'", env);
+        strcpy(buf, env);
+        return GB_OK;
     }
-    char list[4 * GB_PATH_MAX + 16] = "";
-    for (int i = 0; i < nc; i++) {
-        strcat(list, i ? ", '" : "'");
-        strcat(list, cand[i]);
-        strcat(list, "'");
-    }
-    return gb_error_set(GB_ENOINPUT, "cannot find the default parameter file (tried %s); "
-                                     "use --params FILE", list);
+    if (gb_data_path("worm-gear.ini", buf, n) != GB_OK)
+        return gb_error_code() == GB_ENOINPUT
+                   ? gb_error_prefix("cannot find the default parameter file (use --params "
+                                     "FILE or set GEARBENCH_PARAMS): ")
+                   : gb_error_code();
+    return GB_OK;
 }
 
 int gb_integrator_parse(const char *name, gb_integrator_kind *kind)

@@ -235,7 +235,7 @@ int gb_radau5_reset(gb_radau5 *r, double t0, const double y0[GB_NSTATE], double 
     return GB_OK;
 }
 
-GB_CLONES void gb_radau5_dense(const gb_radau5 *r, double t, double y[GB_NSTATE])
+GB_CLONES static void radau5_dense(const gb_radau5 *r, double t, double y[GB_NSTATE])
 {
     double hs = r->t - r->told;
     double s = hs > 0.0 ? (t - r->t) / hs : 0.0;
@@ -254,7 +254,7 @@ static double wnorm(const double *x, const double *scal)
     return sqrt(s / NS);
 }
 
-GB_CLONES int gb_radau5_step(gb_radau5 *r, double t_limit)
+GB_CLONES static int radau5_step(gb_radau5 *r, double t_limit)
 {
     double scal[NS];   /* 1 / (atol + rtol |y|) */
     for (int i = 0; i < NS; i++)
@@ -500,4 +500,17 @@ GB_CLONES int gb_radau5_step(gb_radau5 *r, double t_limit)
         if (!r->jac_fresh)
             r->have_jac = 0;
     }
+}
+
+/* The clones are static and called through these two so that their dispatchers stay
+ * inside libgearbench.so: GCC exports the resolver of a non-static target_clones function
+ * whatever -fvisibility=hidden says (docs/library.md, "Visibility"). */
+void gb_radau5_dense(const gb_radau5 *r, double t, double y[GB_NSTATE])
+{
+    radau5_dense(r, t, y);
+}
+
+int gb_radau5_step(gb_radau5 *r, double t_limit)
+{
+    return radau5_step(r, t_limit);
 }
