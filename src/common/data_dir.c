@@ -28,6 +28,23 @@ typedef struct cand_list {
 /* an object of this library: dladdr finds the file that holds it */
 static const char anchor_object = 0;
 
+/* "/a/b/../share" -> "/a/share", in place: lexically, which is exact on a canonical base
+ * (no symbolic links), so that the messages name folders as they are. */
+static void drop_dotdot(char *p)
+{
+    char *seg;
+    while ((seg = strstr(p, "/../")) != NULL || ((seg = strstr(p, "/..")) != NULL && seg[3] == '\0')) {
+        char *prev = seg;
+        while (prev > p && prev[-1] != '/')
+            prev--;
+        if (prev == p) /* "/.." at the root, or a relative start: leave it */
+            return;
+        memmove(prev - 1, seg + 3, strlen(seg + 3) + 1);
+        if (p[0] == '\0')
+            strcpy(p, "/");
+    }
+}
+
 static void add(cand_list *c, const char *base, const char *rel)
 {
     if (c->n >= MAX_CAND)
@@ -37,6 +54,7 @@ static void add(cand_list *c, const char *base, const char *rel)
                           : snprintf(d, CAND_MAX, "%s", base);
     if (len < 0 || len >= CAND_MAX)
         return;
+    drop_dotdot(d);
     for (size_t i = 0; i < c->n; i++)
         if (strcmp(c->dir[i], d) == 0)
             return;
