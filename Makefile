@@ -7,6 +7,8 @@ FUZZ     ?= build-fuzz
 # seconds per libFuzzer harness in the fuzz tier of `make test` (docs/fuzzing.md)
 FUZZ_SECONDS ?= 4
 JOBS     ?= $(shell nproc)
+# where `make install` puts gearbench (docs/library.md, "Installing")
+PREFIX   ?= /usr/local
 GEARBENCH = $(BUILD)/gearbench
 
 # Everything the build, the tests and the benchmarks' cross-checks need.
@@ -16,7 +18,7 @@ DEB_PACKAGES = build-essential cmake pkg-config libfftw3-dev libsndfile1-dev lib
                chromium fonts-dejavu-core fonts-liberation \
                clang libclang-rt-14-dev time
 
-.PHONY: all deps build test test-fuzz test-asan demo bench bench-memory clean
+.PHONY: all deps build install test test-fuzz test-asan demo bench bench-memory clean
 all: build
 
 deps:
@@ -34,6 +36,16 @@ $(BUILD)/CMakeCache.txt:
 
 build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
+
+# Headers, libgearbench.so/.a, gearbench.pc, the CMake package, the CLI, its man page and
+# the shipped data under PREFIX (GNUInstallDirs layout). The build is configured for
+# PREFIX first, so that the data folder compiled in as the last fallback is PREFIX's;
+# the tree also works moved elsewhere (the data is found relative to the library and the
+# executable). DESTDIR is honoured for packaging.
+install: deps $(BUILD)/CMakeCache.txt
+	cmake -S . -B $(BUILD) -DCMAKE_INSTALL_PREFIX=$(abspath $(PREFIX))
+	cmake --build $(BUILD) -j $(JOBS)
+	cmake --install $(BUILD)
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)

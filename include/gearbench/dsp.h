@@ -242,8 +242,9 @@ GB_API gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_opt
  * chain does not use are not read at all; a pulse tach longer than 8 Mi samples is read
  * a window at a time for its edges (shorter ones whole, one pass), so that what grows
  * with the recording is the edge list and its spline (about 72 bytes per pulse) and,
- * unless opt->drop_time_grid, the angle grid (8 R S bytes). Measured: 82 MB for 30
- * minutes of 8 channels at 25.6 kHz, 279 MB for 2 hours (docs/io.md "Memory"). CSV and
+ * unless opt->drop_time_grid, the angle grid (8 R S bytes), plus a fixed amount per
+ * channel for its chunk or cache (the peaks measured on 30-minute and 2-hour recordings:
+ * docs/io.md "Memory"). CSV and
  * compressed audio are read whole (only the channels the chain uses when opt->channels
  * names them). `ropt` (may be NULL): the
  * format and audio channel names; its channel selection must be NULL (GB_EINVAL): the

@@ -58,8 +58,10 @@ GB_API void gb_mesh_surface_destroy(gb_mesh_surface *s);
  * iteration relies on it). Optional derivatives dk/dp (N/m per unit pitch fraction)
  * and dk/ddelta (N/m^2) (NULL to skip); both 0 for delta <= 0. A NaN delta or a
  * non-finite p gives NaN (and NaN derivatives). s must be a valid surface (not
- * checked: this is the integrator's inner loop). Thread-safe, no allocation; about
- * 15 ns for the value, 23 ns with both derivatives (bench/bench_mesh_eval). */
+ * checked: this is the integrator's inner loop). Thread-safe, no allocation; the cost
+ * does not grow with the grid: a uniform bucket table locates the cell on each axis (one
+ * step when no bucket holds two nodes, else a walk over the nodes of one bucket), then
+ * one bicubic patch is evaluated (the measured cost: docs/mesh.md, bench_mesh_eval). */
 GB_API double gb_mesh_surface_eval(const gb_mesh_surface *s, double p, double delta,
                             double *dk_dp, double *dk_ddelta);
 
