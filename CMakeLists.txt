@@ -225,8 +225,7 @@ if(CMAKE_C_COMPILER_ID STREQUAL "Clang" AND GB_FUZZ)
   endforeach()
 endif()
 
-# ---- install (docs/library.md, "Installing"); keep this section last: it installs the
-# man page when the CLI's gearbench_man target exists. `make install PREFIX=DIR` runs
+# ---- install (docs/library.md, "Installing"). `make install PREFIX=DIR` runs
 # `cmake --install`; the tree is relocatable (the .pc file is written at install time
 # for the prefix installed to, the CMake package and the data lookup are relative).
 include(CMakePackageConfigHelpers)
@@ -282,11 +281,16 @@ install(FILES ${PROJECT_BINARY_DIR}/cmake/gearbench.pc DESTINATION ${CMAKE_INSTA
 # its internal calls), so it needs no RPATH and runs wherever it is copied.
 install(TARGETS gearbench_exe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY datasets/ DESTINATION ${GB_INSTALL_PKGDATADIR})
-if(TARGET gearbench_man)
-  add_custom_target(gearbench_man_all ALL)
-  add_dependencies(gearbench_man_all gearbench_man)
-  install(FILES ${PROJECT_BINARY_DIR}/gearbench.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
-endif()
+# The man page, when the CLI's gearbench_man target makes ${PROJECT_BINARY_DIR}/gearbench.1:
+# decided at the end of this file (DEFER), wherever that target is defined.
+function(gb_install_man_page)
+  if(TARGET gearbench_man)
+    add_custom_target(gearbench_man_all ALL)
+    add_dependencies(gearbench_man_all gearbench_man)
+    install(FILES ${PROJECT_BINARY_DIR}/gearbench.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+  endif()
+endfunction()
+cmake_language(DEFER CALL gb_install_man_page)
 
 # The install tier: the current build installed into a temporary prefix, an outside
 # program built against it with pkg-config and with find_package, the exported symbols
