@@ -1,0 +1,192 @@
+"""The transmission error from the worm and gear encoders (paper Eq. 22,
+docs/tach.md), as `gearbench te` computes it: both tachs (tape geometry from
+calibration recordings when given), the speed-ratio check, the worm's angle grid
+within both tachs' edges, gb_te_compute on it, its TSA over the whole worm
+revolutions, the order spectrum and the index at the mesh order Z_w.
+
+This is built on the public tach/dsp functions cli/cmd_te.c uses (gb_tach_*,
+gb_tach_angle_grid, gb_te_compute, gb_tsa_compute, gb_orders_*), step for step;
+the CLI's tape warnings are left out (they are text for a terminal)."""
+import math
+import os
+
+import numpy as np
+
+from ._lib import ffi, lib, check, invalid, Error, DataError
+from .recording import Recording, read as read_recording, as_doubles
+from .analysis import Tach, tsa_compute, order_spectrum
+from .model import Params, default_params_path
+
+SIGN_CONVENTION = ("positive when the worm leads the gear: the model's mesh compression "
+                   "delta (docs/model.md)")
+
+
+class TEResult:
+    """te_tsa[S] (m), orders[S/2] (m), index (orders[mesh_order]), te (the TE on the
+    whole grid, m), t_query (its times, s), revolutions, samples_per_rev,
+    mesh_order (Z_w), theta_start (rad), mean_rpm (worm, over the grid), gear_mean_rpm,
+    speed_ratio (worm/gear measured), lead_angle_deg, first_edge_s, last_edge_s,
+    worm_tape / gear_tape ("uncorrected", "calibrated", "corrected"),
+    missing_pulses, extra_pulses, worm and gear (the Tach objects)."""
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+    def __repr__(self):
+        return "TEResult(%d revolutions at %.2f rpm, index %.4g m at order %d)" % (
+            self.revolutions, self.mean_rpm, self.index, self.mesh_order)
+
+
+def _geometry(params, overrides, pressure_angle_deg, lead_angle_deg, worm_radius_mm,
+              gear_radius_mm, worm_starts, gear_teeth):
+    if isinstance(params, Params):
+        p = params.copy().update(overrides)
+    elif params is not None:
+        p = Params(params, overrides)
+    else:
+        try:
+            path = default_params_path()
+        except Error:
+            path = None
+        p = Params(path, overrides, builtin=path is None)
+    g = ffi.new("gb_te_geometry *")
+    raw = p._p
+    g.pressure_angle_rad = raw.pressure_angle_rad if pressure_angle_deg is None else \
+        math.radians(pressure_angle_deg)
+    g.lead_angle_rad = math.nan if lead_angle_deg is None else math.radians(lead_angle_deg)
+    g.worm_radius_m = raw.worm_radius_m if worm_radius_mm is None else worm_radius_mm * 1e-3
+    g.gear_radius_m = raw.gear_radius_m if gear_radius_mm is None else gear_radius_mm * 1e-3
+    g.worm_starts = raw.worm_starts if worm_starts is None else int(worm_starts)
+    g.gear_teeth = raw.gear_teeth if gear_teeth is None else int(gear_teeth)
+    return g
+
+
+def _prefixed(e, prefix):
+    """The same exception class with `prefix` before the library's message."""
+    return type(e)(prefix + e.message) if type(e) is not Error else Error(prefix + e.message, e.code)
+
+
+def _calibrate(cal, name, ppr, opts, read_opts):
+    rec = cal if isinstance(cal, Recording) else read_recording(cal, channels=[name], **read_opts)
+    ch = rec[name]
+    p = ppr or ch.ppr
+    if p <= 0:
+        raise invalid("calibration channel '%s' has no ppr attribute: give its ppr", name)
+    o = dict(opts)
+    o.pop("tape_angles", None)
+    o["tape_correction"] = True
+    try:
+        t = Tach(ch.data, ch.rate, p, **o)
+    except Error as e:
+        raise _prefixed(e, "calibration '%s', channel '%s': " % (cal if isinstance(cal, (str, os.PathLike))
+                                                                  else "<Recording>", name)) from None
+    return np.array(t.stripe_angles)
+
+
+def te(source, worm_tach="tach_worm", gear_tach="tach_gear", worm_ppr=0, gear_ppr=0, *,
+       params=None, overrides=None, samples_per_rev=1024, from_s=0.0, to_s=math.inf,
+       tape_calibration=None, gear_tape_calibration=None, worm_tape_correction=False,
+       gear_tape_correction=False, pressure_angle_deg=None, lead_angle_deg=None,
+       worm_radius_mm=None, gear_radius_mm=None, worm_starts=None, gear_teeth=None,
+       worm_options=None, gear_options=None, read=None, **tach_options):
+    """The transmission error of a recording (a Recording or a path) from two pulse
+    tachs: a TEResult. The gearbox geometry comes from params (a Params or a
+    parameter file; default the shipped one) with overrides, or the single-value
+    arguments; tape_calibration / gear_tape_calibration: a calibration recording
+    (Recording or path) whose tach of the same name gives that tape's geometry.
+    tach_options (threshold, hysteresis, falling, linear, repair, tolerance) apply
+    to both tachs, worm_options / gear_options (dicts) to one. Raises DataError when
+    the measured speed ratio is off Z_g/Z_w by more than 1 %, as `gearbench te`."""
+    S = int(samples_per_rev)
+    if S < 4 or S % 2:
+        raise invalid("samples_per_rev: %d is not even and >= 4", S)
+    if worm_tach == gear_tach:
+        raise invalid("the worm and gear tachs are the same channel '%s'", worm_tach)
+    if worm_tape_correction and tape_calibration is not None:
+        raise invalid("worm_tape_correction and tape_calibration exclude each other")
+    if gear_tape_correction and gear_tape_calibration is not None:
+        raise invalid("gear_tape_correction and gear_tape_calibration exclude each other")
+    g = _geometry(params, overrides, pressure_angle_deg, lead_angle_deg, worm_radius_mm,
+                  gear_radius_mm, worm_starts, gear_teeth)
+    if g.worm_starts >= S // 2:
+        raise invalid("the mesh order %d needs more than %d samples per revolution", g.worm_starts, S)
+    read_opts = dict(read or {})
+    rec = source if isinstance(source, Recording) else \
+        read_recording(source, channels=[worm_tach, gear_tach], **read_opts)
+    cw, cg = rec[worm_tach], rec[gear_tach]
+    wppr, gppr = worm_ppr or cw.ppr, gear_ppr or cg.ppr
+    if wppr <= 0:
+        raise invalid("channel '%s' has no ppr attribute: give worm_ppr", worm_tach)
+    if gppr <= 0:
+        raise invalid("channel '%s' has no ppr attribute: give gear_ppr", gear_tach)
+    wopt = dict(tach_options, **(worm_options or {}))
+    gopt = dict(tach_options, **(gear_options or {}))
+    wcal = _calibrate(tape_calibration, worm_tach, wppr, wopt, read_opts) \
+        if tape_calibration is not None else None
+    gcal = _calibrate(gear_tape_calibration, gear_tach, gppr, gopt, read_opts) \
+        if gear_tape_calibration is not None else None
+    try:
+        worm = Tach(cw.data, cw.rate, wppr, tape_angles=wcal, tape_correction=worm_tape_correction, **wopt)
+    except Error as e:
+        raise _prefixed(e, "worm tach: ") from None
+    try:
+        gear = Tach(cg.data, cg.rate, gppr, tape_angles=gcal, tape_correction=gear_tape_correction, **gopt)
+    except Error as e:
+        raise _prefixed(e, "gear tach: ") from None
+    # the two tachs must turn at the gearbox's ratio
+    wrpm, grpm = worm.mean_rpm, gear.mean_rpm
+    ratio, expect = wrpm / grpm, g.gear_teeth / g.worm_starts
+    if not abs(ratio / expect - 1.0) <= 0.01:
+        if abs(ratio * expect - 1.0) <= 0.01:
+            raise DataError("the tachs look swapped: worm_tach %s is turning %.4g times slower than "
+                            "gear_tach %s (%.6g rpm and %.6g rpm; Z_g/Z_w = %d/%d): exchange the two "
+                            "channels" % (worm_tach, grpm / wrpm, gear_tach, wrpm, grpm, g.gear_teeth,
+                                          g.worm_starts))
+        raise DataError("the measured speed ratio worm/gear is %.6g (worm_tach %s %.6g rpm, gear_tach "
+                        "%s %.6g rpm) but Z_g/Z_w = %d/%d = %.6g (%.2f %% off, more than 1 %%): check "
+                        "the tachs' ppr and the gearbox" % (ratio, worm_tach, wrpm, gear_tach, grpm,
+                                                             g.gear_teeth, g.worm_starts, expect,
+                                                             100.0 * (ratio / expect - 1.0)))
+    # the grid must lie within both tachs' edges
+    tw, tg = worm.edge_times, gear.edge_times
+    margin = max(0.0, max(tg[0], tw[-1] - tg[-1])) * (1.0 + 1e-12) + 1e-12
+    try:
+        theta_start, revs, tq = worm.angle_grid(S, margin)
+    except Error as e:
+        raise _prefixed(e, "worm tach '%s' within the gear tach's edges: " % worm_tach) from None
+    # from_s / to_s: the whole revolutions whose first and last edge lie in the span
+    k0 = int(np.argmin(np.abs(tw - tq[0])))
+    P, nw = wppr, tw.size
+    r0, r1 = 0, revs
+    while r0 < r1 and tw[k0 + r0 * P] < from_s:
+        r0 += 1
+    while r1 > r0 and (k0 + r1 * P >= nw or tw[k0 + r1 * P] > to_s):
+        r1 -= 1
+    if r1 == r0:
+        raise DataError("no whole worm revolution lies within from_s %g s to_s %g s (the worm tach's "
+                        "revolutions span %.6f to %.6f s)" % (from_s, to_s, tw[k0],
+                                                              tw[min(k0 + revs * P, nw - 1)]))
+    tq = tq[r0 * S:r1 * S]
+    theta_start += 2.0 * math.pi * r0
+    revs = r1 - r0
+    first_edge, last_edge = tw[k0 + r0 * P], tw[k0 + r1 * P]
+    m = revs * S
+    tqa, ptq = as_doubles(tq, "t_query")
+    te_sig = np.empty(m)
+    check(lib.gb_te_compute(worm._h, gear._h, g, ptq, m, ffi.from_buffer("double[]", te_sig)))
+    t_tsa = tsa_compute(te_sig, S)
+    amp, _ = order_spectrum(t_tsa)
+    mean_rpm = 60.0 * ((m - 1) / S) / (tqa[-1] - tqa[0]) if m > 1 else worm.mean_rpm
+    lam = g.lead_angle_rad
+    if math.isnan(lam) or lam == 0.0:
+        lam = math.atan(g.worm_starts / g.gear_teeth * g.gear_radius_m / g.worm_radius_m)
+    wr, gr = worm.report, gear.report
+    return TEResult(
+        te_tsa=t_tsa, orders=amp, index=amp[g.worm_starts], te=te_sig, t_query=tqa,
+        revolutions=revs, samples_per_rev=S, mesh_order=g.worm_starts, theta_start=theta_start,
+        mean_rpm=mean_rpm, gear_mean_rpm=grpm, speed_ratio=ratio, lead_angle_deg=math.degrees(lam),
+        first_edge_s=first_edge, last_edge_s=last_edge,
+        worm_tape="calibrated" if wcal is not None else "corrected" if worm_tape_correction else "uncorrected",
+        gear_tape="calibrated" if gcal is not None else "corrected" if gear_tape_correction else "uncorrected",
+        missing_pulses=wr["missing"] + gr["missing"], extra_pulses=wr["extra"] + gr["extra"],
+        sign_convention=SIGN_CONVENTION, worm=worm, gear=gear)
