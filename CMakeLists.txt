@@ -162,3 +162,13 @@ if(CMAKE_C_COMPILER_ID STREQUAL "Clang" AND GB_FUZZ)
     target_link_libraries(${name} PRIVATE gearbench)
   endforeach()
 endif()
+
+# The Python package's tests (python/tests, docs/python.md) against the shared library,
+# with the CLI for the answers they compare against. Not under the sanitizers: the
+# system python3 is not instrumented and cannot load an ASan-built library.
+if(TARGET gearbench_shared AND NOT GB_SANITIZE)
+  add_test(NAME python_tests COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+           ${PROJECT_SOURCE_DIR}/python/tests WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+  set_tests_properties(python_tests PROPERTIES TIMEOUT 300
+    ENVIRONMENT "GEARBENCH_LIBRARY=$<TARGET_FILE:gearbench_shared>;GEARBENCH=$<TARGET_FILE:gearbench_exe>;GB_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+endif()

@@ -13,6 +13,7 @@ GEARBENCH = $(BUILD)/gearbench
 DEB_PACKAGES = build-essential cmake pkg-config libfftw3-dev libsndfile1-dev libhdf5-dev \
                libcmocka-dev libgsl-dev libdeflate-dev libsundials-dev liblapacke-dev liblapack-dev \
                libjansson-dev libinih-dev libmatio-dev zlib1g-dev python3 python3-numpy python3-scipy python3-h5py \
+               python3-cffi python3-pytest \
                chromium fonts-dejavu-core fonts-liberation \
                clang libclang-rt-14-dev time
 
@@ -58,6 +59,10 @@ demo: build
 
 bench: build
 	@for b in $(BUILD)/bench_*; do echo "== $$b"; $$b || exit 1; done
+	@echo "== bench/bench_python.py (the chain from Python against the C chain)"; \
+	if [ -e $(BUILD)/libgearbench.so ]; then \
+	  /usr/bin/python3 bench/bench_python.py --build $(BUILD) || exit 1; \
+	else echo "skipped: $(BUILD)/libgearbench.so (the shared library) is not built"; fi
 	@echo "== bench/bench_memory.sh (make bench-memory: 2-hour recordings, about 30 min)"
 
 # Peak memory of a 2-hour recording and simulation against 500 MB (bench/bench_memory.sh;
