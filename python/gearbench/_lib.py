@@ -106,9 +106,23 @@ class Error(Exception):
     def __str__(self):
         return self.message
 
+    def __repr__(self):
+        return "%s(%r, code=%s)" % (type(self).__name__, self.message, self.name)
+
+    def __reduce__(self):
+        return (_rebuild, (self.message, self.code))
+
+
+def _rebuild(message, code):
+    cls = ERRORS.get(code, Error)
+    return cls(message) if cls is not Error else Error(message, code)
+
+
+Error.__module__ = "gearbench"
+
 
 def _error_class(cls_name, code, doc, bases=()):
-    return type(cls_name, (Error,) + bases, {"code": code, "__doc__": doc})
+    return type(cls_name, (Error,) + bases, {"code": code, "__doc__": doc, "__module__": "gearbench"})
 
 
 NoMemoryError = _error_class("NoMemoryError", -1, "GB_ENOMEM: allocation failed", (MemoryError,))

@@ -190,3 +190,34 @@ def test_te_refuses_swapped_tachs():
     with pytest.raises(gb.DataError) as e:
         gb.te(rec, worm_tach="tach_gear", gear_tach="tach_worm", worm_ppr=215, gear_ppr=25)
     assert e.value.code == gb.GB_EDATA and "swapped" in e.value.message
+
+
+def test_te_of_the_shipped_bench_recording_matches_the_cli(root, cli):
+    bench = "%s/datasets/campaign/bench/1200rpm_8Nm.h5" % root
+    cal = "%s/datasets/campaign/calibration.h5" % root
+    doc = cli("te", bench, "--worm-tach", "tach_worm", "--gear-tach", "tach_gear",
+              "--tape-calibration", cal, "--gear-tape-calibration", cal, "--repair-pulses", "--json",
+              as_json=True)
+    r = gb.te(bench, tape_calibration=cal, gear_tape_calibration=cal, repair=True)
+    np.testing.assert_array_equal(r.te_tsa, doc["te_tsa"])
+    np.testing.assert_array_equal(r.orders, doc["orders"])
+    for k in ("revolutions", "mean_rpm", "gear_mean_rpm", "speed_ratio", "lead_angle_deg",
+              "first_edge_s", "last_edge_s", "worm_tape", "gear_tape", "missing_pulses",
+              "extra_pulses", "mesh_order", "index", "sign_convention"):
+        assert getattr(r, k) == doc[k], k
+
+
+def test_tach_from_edges_and_angle():
+    x, edges = pulses(lambda t: theta_worm(t, eps=0.0), 1.0, 25)
+    t = gb.Tach.from_edges(edges, 25)
+    assert abs(t.mean_rpm - 1200.0) < 1e-6
+    np.testing.assert_allclose(t.edge_angles, 2 * np.pi / 25 * np.arange(len(edges)), atol=1e-9)
+    ang = theta_worm(np.arange(25600) / FS, eps=0.0)
+    a = gb.Tach.from_angle(ang, FS, ppr=64)
+    assert abs(a.mean_rpm - 1200.0) < 1e-6 and a.ppr == 64
+    with pytest.raises(gb.DataError) as e:
+        gb.Tach.from_edges(edges[::-1], 25)
+    assert e.value.code == gb.GB_EDATA
+    with pytest.raises(gb.DataError) as e:
+        gb.Tach(np.zeros(1000), FS, 25)
+    assert e.value.code == gb.GB_EDATA and e.value.message
