@@ -6,7 +6,11 @@ python/tests/test_cdef.py checks every declaration here against the headers and
 every function against the shared library's symbols, so that a header change
 fails the tests instead of silently breaking the ABI.
 
-SYSTEM declares the two functions of libc and jansson the package calls: free()
+TE_RUN is gb_te_run's part of include/gearbench/chain.h, kept apart because a
+library built before it lacks those symbols (gearbench.te then takes the same steps
+through the public tach/dsp functions).
+
+SYSTEM declares the functions of libc and jansson the package calls: free()
 for the arrays the library hands over (gb_tach_ias), and json_dumps()/json_delete()
 to turn gb_validation_json's document into text.
 """
@@ -307,6 +311,48 @@ void gb_validation_destroy(gb_validation *v);
 json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_version);
 int gb_validate_to_dir(const gb_campaign *c, const char *dir, const gb_validate_options *opt, gb_validation **out);
 
+"""
+
+# gb_te_run, the one TE pipeline of include/gearbench/chain.h, in a block of its own:
+# gearbench.te uses it when the library exports it (python/gearbench/te.py), and
+# test_cdef.py checks it against the headers whenever they declare it.
+TE_RUN = r"""
+typedef enum gb_te_tape {
+    GB_TE_TAPE_UNCORRECTED = 0,
+    GB_TE_TAPE_CALIBRATED = 1,
+    GB_TE_TAPE_CORRECTED = 2
+} gb_te_tape;
+typedef struct gb_te_options {
+    gb_te_geometry geom;
+    size_t samples_per_rev;
+    double from_s, to_s;
+    double max_ratio_error;
+    const char *worm_name, *gear_name;
+    gb_te_tape worm_tape, gear_tape;
+    int worm_tape_check, gear_tape_check;
+} gb_te_options;
+typedef struct gb_te_result {
+    size_t revolutions, samples_per_rev, mesh_order;
+    double theta_start;
+    double *te;
+    double *t_query;
+    double *tsa;
+    double *orders;
+    double index;
+    double mean_rpm;
+    double gear_mean_rpm;
+    double speed_ratio;
+    double lead_angle_rad;
+    double first_edge_s, last_edge_s;
+    gb_te_tape worm_tape, gear_tape;
+    size_t missing, extra;
+    int n_warnings;
+    char warnings[2][1024];
+} gb_te_result;
+const char *gb_te_tape_name(gb_te_tape tape);
+void gb_te_options_init(gb_te_options *opt);
+gb_te_result *gb_te_run(const gb_tach *worm, const gb_tach *gear, const gb_te_options *opt);
+void gb_te_result_destroy(gb_te_result *res);
 """
 
 SYSTEM = r"""

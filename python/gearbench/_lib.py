@@ -12,6 +12,7 @@ from . import _cdef
 
 ffi = cffi.FFI()
 ffi.cdef(_cdef.GEARBENCH)
+ffi.cdef(_cdef.TE_RUN)
 ffi.cdef(_cdef.SYSTEM)
 
 
@@ -65,6 +66,16 @@ def _load():
 
 
 lib, library_path = _load()
+
+
+def has(name):
+    """Does the loaded library export `name`?"""
+    try:
+        getattr(lib, name)
+        return True
+    except AttributeError:
+        return False
+
 libc = ffi.dlopen(None)
 try:
     jansson = ffi.dlopen("libjansson.so.4")

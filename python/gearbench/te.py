@@ -4,16 +4,19 @@ calibration recordings when given), the speed-ratio check, the worm's angle grid
 within both tachs' edges, gb_te_compute on it, its TSA over the whole worm
 revolutions, the order spectrum and the index at the mesh order Z_w.
 
-This is built on the public tach/dsp functions cli/cmd_te.c uses (gb_tach_*,
-gb_tach_angle_grid, gb_te_compute, gb_tsa_compute, gb_orders_*), step for step;
-the CLI's tape warnings are left out (they are text for a terminal)."""
+The tachs are built here (gb_tach_from_pulses with the calibrated stripe angles);
+the rest is gb_te_run (include/gearbench/chain.h), the pipeline the CLI and the
+validation use, whenever the library exports it. A library built before gb_te_run
+gets the same steps through the public tach/dsp functions (gb_tach_angle_grid,
+gb_te_compute, gb_tsa_compute, gb_orders_*), as cli/cmd_te.c took them before it,
+without the tape warnings; pipeline="python" asks for those steps explicitly."""
 import math
 import os
 
 import numpy as np
 
-from ._lib import ffi, lib, check, invalid, Error, DataError
-from .recording import Recording, read as read_recording, as_doubles
+from ._lib import ffi, lib, check, check_ptr, cstr, has, invalid, pystr, Error, DataError
+from .recording import Recording, read as read_recording, as_doubles, view
 from .analysis import Tach, tsa_compute, order_spectrum
 from .model import Params, default_params_path
 
@@ -27,7 +30,10 @@ class TEResult:
     mesh_order (Z_w), theta_start (rad), mean_rpm (worm, over the grid), gear_mean_rpm,
     speed_ratio (worm/gear measured), lead_angle_deg, first_edge_s, last_edge_s,
     worm_tape / gear_tape ("uncorrected", "calibrated", "corrected"),
-    missing_pulses, extra_pulses, worm and gear (the Tach objects)."""
+    missing_pulses, extra_pulses, warnings (a list: an uncorrected tape whose own
+    stripe errors are a noticeable part of the TE), pipeline ("gb_te_run" or
+    "python"), worm and gear (the Tach objects). With gb_te_run the arrays are
+    read-only views of its result (no copy)."""
 
     def __init__(self, **kw):
         self.__dict__.update(kw)
@@ -88,7 +94,8 @@ def te(source, worm_tach="tach_worm", gear_tach="tach_gear", worm_ppr=0, gear_pp
        tape_calibration=None, gear_tape_calibration=None, worm_tape_correction=False,
        gear_tape_correction=False, pressure_angle_deg=None, lead_angle_deg=None,
        worm_radius_mm=None, gear_radius_mm=None, worm_starts=None, gear_teeth=None,
-       worm_options=None, gear_options=None, read=None, **tach_options):
+       worm_options=None, gear_options=None, read=None, max_ratio_error=0.01, tape_check=True,
+       pipeline=None, **tach_options):
     """The transmission error of a recording (a Recording or a path) from two pulse
     tachs: a TEResult. The gearbox geometry comes from params (a Params or a
     parameter file; default the shipped one) with overrides, or the single-value
@@ -96,7 +103,13 @@ def te(source, worm_tach="tach_worm", gear_tach="tach_gear", worm_ppr=0, gear_pp
     (Recording or path) whose tach of the same name gives that tape's geometry.
     tach_options (threshold, hysteresis, falling, linear, repair, tolerance) apply
     to both tachs, worm_options / gear_options (dicts) to one. Raises DataError when
-    the measured speed ratio is off Z_g/Z_w by more than 1 %, as `gearbench te`."""
+    the measured speed ratio is off Z_g/Z_w by more than max_ratio_error (1 %), as
+    `gearbench te`. tape_check: warn about an uncorrected tape's own stripe errors.
+    pipeline: None (gb_te_run when the library has it), "gb_te_run" or "python"."""
+    if pipeline is None:
+        pipeline = "gb_te_run" if has("gb_te_run") else "python"
+    if pipeline not in ("gb_te_run", "python"):
+        raise invalid("pipeline must be 'gb_te_run' or 'python' (got %r)", pipeline)
     S = int(samples_per_rev)
     if S < 4 or S % 2:
         raise invalid("samples_per_rev: %d is not even and >= 4", S)
@@ -133,11 +146,16 @@ def te(source, worm_tach="tach_worm", gear_tach="tach_gear", worm_ppr=0, gear_pp
         gear = Tach(cg.data, cg.rate, gppr, tape_angles=gcal, tape_correction=gear_tape_correction, **gopt)
     except Error as e:
         raise _prefixed(e, "gear tach: ") from None
+    wtape = "calibrated" if wcal is not None else "corrected" if worm_tape_correction else "uncorrected"
+    gtape = "calibrated" if gcal is not None else "corrected" if gear_tape_correction else "uncorrected"
+    if pipeline == "gb_te_run":
+        return _te_run(worm, gear, g, S, from_s, to_s, max_ratio_error, worm_tach, gear_tach,
+                       wtape, gtape, tape_check)
     # the two tachs must turn at the gearbox's ratio
     wrpm, grpm = worm.mean_rpm, gear.mean_rpm
     ratio, expect = wrpm / grpm, g.gear_teeth / g.worm_starts
-    if not abs(ratio / expect - 1.0) <= 0.01:
-        if abs(ratio * expect - 1.0) <= 0.01:
+    if not abs(ratio / expect - 1.0) <= max_ratio_error:
+        if abs(ratio * expect - 1.0) <= max_ratio_error:
             raise DataError("the tachs look swapped: worm_tach %s is turning %.4g times slower than "
                             "gear_tach %s (%.6g rpm and %.6g rpm; Z_g/Z_w = %d/%d): exchange the two "
                             "channels" % (worm_tach, grpm / wrpm, gear_tach, wrpm, grpm, g.gear_teeth,
@@ -186,7 +204,38 @@ def te(source, worm_tach="tach_worm", gear_tach="tach_gear", worm_ppr=0, gear_pp
         revolutions=revs, samples_per_rev=S, mesh_order=g.worm_starts, theta_start=theta_start,
         mean_rpm=mean_rpm, gear_mean_rpm=grpm, speed_ratio=ratio, lead_angle_deg=math.degrees(lam),
         first_edge_s=first_edge, last_edge_s=last_edge,
-        worm_tape="calibrated" if wcal is not None else "corrected" if worm_tape_correction else "uncorrected",
-        gear_tape="calibrated" if gcal is not None else "corrected" if gear_tape_correction else "uncorrected",
+        worm_tape=wtape, gear_tape=gtape,
         missing_pulses=wr["missing"] + gr["missing"], extra_pulses=wr["extra"] + gr["extra"],
-        sign_convention=SIGN_CONVENTION, worm=worm, gear=gear)
+        sign_convention=SIGN_CONVENTION, warnings=[], pipeline="python", worm=worm, gear=gear)
+
+
+TAPES = {"uncorrected": 0, "calibrated": 1, "corrected": 2}
+
+
+def _te_run(worm, gear, g, S, from_s, to_s, max_ratio_error, wname, gname, wtape, gtape, tape_check):
+    """The TE through gb_te_run on two built tachs."""
+    o = ffi.new("gb_te_options *")
+    lib.gb_te_options_init(o)
+    o.geom = g[0]
+    o.samples_per_rev = S
+    o.from_s, o.to_s = float(from_s), float(to_s)
+    o.max_ratio_error = float(max_ratio_error)
+    names = [cstr(wname), cstr(gname)]
+    o.worm_name, o.gear_name = names
+    o.worm_tape, o.gear_tape = TAPES[wtape], TAPES[gtape]
+    o.worm_tape_check = o.gear_tape_check = 1 if tape_check else 0
+    r = ffi.gc(check_ptr(lib.gb_te_run(worm._h, gear._h, o)), lib.gb_te_result_destroy)
+    res = TEResult(_h=r)
+    R = r.revolutions
+    res.__dict__.update(
+        te_tsa=view(r.tsa, S, res), orders=view(r.orders, S // 2, res), index=r.index,
+        te=view(r.te, R * S, res), t_query=view(r.t_query, R * S, res), revolutions=R,
+        samples_per_rev=r.samples_per_rev, mesh_order=r.mesh_order, theta_start=r.theta_start,
+        mean_rpm=r.mean_rpm, gear_mean_rpm=r.gear_mean_rpm, speed_ratio=r.speed_ratio,
+        lead_angle_deg=math.degrees(r.lead_angle_rad), first_edge_s=r.first_edge_s,
+        last_edge_s=r.last_edge_s, worm_tape=pystr(lib.gb_te_tape_name(r.worm_tape)),
+        gear_tape=pystr(lib.gb_te_tape_name(r.gear_tape)), missing_pulses=r.missing,
+        extra_pulses=r.extra, sign_convention=SIGN_CONVENTION,
+        warnings=[pystr(r.warnings[i]) for i in range(r.n_warnings)], pipeline="gb_te_run",
+        worm=worm, gear=gear)
+    return res

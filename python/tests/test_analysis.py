@@ -190,6 +190,10 @@ def test_te_refuses_swapped_tachs():
     with pytest.raises(gb.DataError) as e:
         gb.te(rec, worm_tach="tach_gear", gear_tach="tach_worm", worm_ppr=215, gear_ppr=25)
     assert e.value.code == gb.GB_EDATA and "swapped" in e.value.message
+    with pytest.raises(gb.InvalidError):
+        gb.te(rec, pipeline="fortran")
+    with pytest.raises(gb.InvalidError):
+        gb.te(rec, worm_tach="tach_worm", gear_tach="tach_worm")
 
 
 def test_te_of_the_shipped_bench_recording_matches_the_cli(root, cli):
@@ -221,3 +225,18 @@ def test_tach_from_edges_and_angle():
     with pytest.raises(gb.DataError) as e:
         gb.Tach(np.zeros(1000), FS, 25)
     assert e.value.code == gb.GB_EDATA and e.value.message
+
+
+@pytest.mark.skipif(not gb._lib.has("gb_te_run"), reason="the library predates gb_te_run")
+def test_te_pipelines_agree():
+    """gb_te_run and the same steps through the public tach/dsp functions."""
+    rec = two_encoders()
+    a = gb.te(rec, samples_per_rev=512)
+    b = gb.te(rec, samples_per_rev=512, pipeline="python")
+    assert a.pipeline == "gb_te_run" and b.pipeline == "python"
+    for k in ("revolutions", "first_edge_s", "last_edge_s", "mesh_order", "worm_tape", "gear_tape"):
+        assert getattr(a, k) == getattr(b, k), k
+    np.testing.assert_allclose(a.te_tsa, b.te_tsa, rtol=0, atol=1e-12 * TE1)
+    np.testing.assert_allclose(a.orders, b.orders, rtol=0, atol=1e-12 * TE1)
+    assert a.mean_rpm == pytest.approx(b.mean_rpm, rel=1e-12)
+    assert a.lead_angle_deg == pytest.approx(b.lead_angle_deg, rel=1e-14)
