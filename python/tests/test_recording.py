@@ -3,6 +3,7 @@ back to the bit, a file the C CLI wrote read to the same samples as h5py reads,
 zero-copy views that outlive their Recording object, read options, and the
 library's errors with their exact codes and messages."""
 import gc
+import re
 import os
 
 import h5py
@@ -139,3 +140,19 @@ def test_errors_carry_code_and_message(tmp_path):
     with pytest.raises(gb.CantCreateError) as e:
         rec.write(tmp_path / "no" / "such" / "dir" / "r.h5")
     assert e.value.code == gb.GB_ECANTCREAT and e.value.exit_code == 73
+
+
+def test_every_library_code_has_its_exception():
+    import headers
+    text = headers.all_headers()
+    enum = headers.typedef(text, "gb_status")
+    codes = dict((n, int(v)) for n, v in re.findall(r"(GB_\w+)\s*=\s*(-?\d+)", enum))
+    assert codes == gb.CODES
+    for name, code in codes.items():
+        if code == 0:
+            continue
+        cls = gb._lib.ERRORS[code]
+        e = cls("m")
+        assert e.code == code and e.name == name and isinstance(e, gb.Error)
+        assert e.exit_code == gb.lib.gb_exit_code(code)
+        assert gb._lib.error(code).__class__ is cls
