@@ -22,4 +22,18 @@ from .validate import validate, Validation
 
 __version__ = "0.1.0"
 
-__all__ = [n for n in dir() if not n.startswith("_")]
+__all__ = [
+    "ffi", "lib", "library_path", "CODES", "CODE_NAMES",
+    "Error", "NoMemoryError", "InvalidError", "DataError", "NoInputError", "CantCreateError",
+    "IOFailureError", "ConfigError", "NotFoundError", "SolverError", "UnstableError", "CheckError",
+    "NotImplementedFeatureError", "BusyError", "CancelledError",
+    "GB_OK", "GB_ENOMEM", "GB_EINVAL", "GB_EDATA", "GB_ENOINPUT", "GB_ECANTCREAT", "GB_EIO",
+    "GB_ECONFIG", "GB_ENOTFOUND", "GB_ESOLVER", "GB_EUNSTABLE", "GB_ECHECK", "GB_ENOTIMPL",
+    "GB_EBUSY", "GB_ECANCELLED",
+    "Recording", "Channel", "read", "FORMATS",
+    "Tach", "IAS", "tach", "ias", "tsa_compute", "order_spectrum", "chain", "ChainResult",
+    "ChainChannel", "tsa", "orders", "synthesize_pulses",
+    "te", "TEResult",
+    "Params", "default_params_path", "simulate", "modes", "Mode", "statics", "Statics",
+    "validate", "Validation",
+]

@@ -7,8 +7,8 @@ from collections import namedtuple
 
 import numpy as np
 
-from ._lib import ffi, lib, check, check_ptr, cstr, cstr_array, pystr, invalid, DataError
-from .recording import Recording, read_options, view, owned, as_doubles
+from ._lib import ffi, lib, check, check_ptr, cstr, cstr_array, pystr, invalid
+from .recording import Recording, read as read_recording, read_options, view, owned, as_doubles
 
 POLICIES = {"refuse": 0, "repair": 1}
 SOURCES = {"pulses": 0, "edges": 1, "angle": 2}
@@ -146,7 +146,7 @@ def _channel_of(source, name, rate):
         ch = source[name]
         return ch.data, ch.rate, ch.ppr, ch.unit
     if isinstance(source, (str, os.PathLike)):
-        rec = __import__("gearbench.recording", fromlist=["read"]).read(source, channels=[name])
+        rec = read_recording(source, channels=[name])
         ch = rec[name]
         return ch.data, ch.rate, ch.ppr, ch.unit
     if rate is None:

@@ -6,7 +6,7 @@ from collections import namedtuple
 
 import numpy as np
 
-from ._lib import ffi, lib, check, pystr, CancelledError
+from ._lib import ffi, lib, check, pystr
 from .recording import Recording
 
 
@@ -158,5 +158,4 @@ def statics(params=None, overrides=None):
     return Statics(q, f[0], t[0])
 
 
-__all__ = ["Params", "default_params_path", "simulate", "modes", "Mode", "statics", "Statics",
-           "CancelledError"]
+__all__ = ["Params", "default_params_path", "simulate", "modes", "Mode", "statics", "Statics"]

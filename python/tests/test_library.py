@@ -74,3 +74,8 @@ def test_nothing_found_names_every_place(tmp_path):
     for place in ("GEARBENCH_LIBRARY", "pkg-config --variable=libdir gearbench",
                   "ctypes.util.find_library('gearbench')"):
         assert place in last
+
+
+def test_public_names():
+    assert all(hasattr(gb, n) for n in gb.__all__)
+    assert gb.Error.__module__ == "gearbench" and gb.DataError.__module__ == "gearbench"

@@ -4,7 +4,6 @@ zero-copy views that outlive their Recording object, read options, and the
 library's errors with their exact codes and messages."""
 import gc
 import re
-import os
 
 import h5py
 import numpy as np
