@@ -7,8 +7,8 @@ every function against the shared library's symbols, so that a header change
 fails the tests instead of silently breaking the ABI.
 
 TE_RUN is gb_te_run's part of include/gearbench/chain.h, kept apart because a
-library built before it lacks those symbols (gearbench.te then takes the same steps
-through the public tach/dsp functions).
+library built before it lacks those symbols (gearbench.te then raises
+NotImplementedFeatureError); test_cdef.py checks it wherever the headers declare it.
 
 SYSTEM declares the functions of libc and jansson the package calls: free()
 for the arrays the library hands over (gb_tach_ias), and json_dumps()/json_delete()
@@ -313,9 +313,8 @@ int gb_validate_to_dir(const gb_campaign *c, const char *dir, const gb_validate_
 
 """
 
-# gb_te_run, the one TE pipeline of include/gearbench/chain.h, in a block of its own:
-# gearbench.te uses it when the library exports it (python/gearbench/te.py), and
-# test_cdef.py checks it against the headers whenever they declare it.
+# gb_te_run, the one TE pipeline of include/gearbench/chain.h, in a block of its own
+# (gearbench.te, python/gearbench/te.py).
 TE_RUN = r"""
 typedef enum gb_te_tape {
     GB_TE_TAPE_UNCORRECTED = 0,

@@ -4,20 +4,19 @@ calibration recordings when given), the speed-ratio check, the worm's angle grid
 within both tachs' edges, gb_te_compute on it, its TSA over the whole worm
 revolutions, the order spectrum and the index at the mesh order Z_w.
 
-The tachs are built here (gb_tach_from_pulses with the calibrated stripe angles);
-the rest is gb_te_run (include/gearbench/chain.h), the pipeline the CLI and the
-validation use, whenever the library exports it. A library built before gb_te_run
-gets the same steps through the public tach/dsp functions (gb_tach_angle_grid,
-gb_te_compute, gb_tsa_compute, gb_orders_*), as cli/cmd_te.c took them before it,
-without the tape warnings; pipeline="python" asks for those steps explicitly."""
+The tachs are built here (gb_tach_from_pulses, the stripe angles of a calibration
+recording); everything after is gb_te_run (include/gearbench/chain.h), the one TE
+pipeline the CLI and the validation use, so Python gives their numbers. A library
+older than gb_te_run makes te() raise NotImplementedFeatureError (GB_ENOTIMPL)."""
 import math
 import os
 
 import numpy as np
 
-from ._lib import ffi, lib, check, check_ptr, cstr, has, invalid, pystr, Error, DataError
-from .recording import Recording, read as read_recording, as_doubles, view
-from .analysis import Tach, tsa_compute, order_spectrum
+from ._lib import (ffi, lib, check_ptr, cstr, has, invalid, pystr, library_path, Error,
+                   NotImplementedFeatureError)
+from .recording import Recording, read as read_recording, view
+from .analysis import Tach
 from .model import Params, default_params_path
 
 SIGN_CONVENTION = ("positive when the worm leads the gear: the model's mesh compression "
@@ -31,9 +30,9 @@ class TEResult:
     speed_ratio (worm/gear measured), lead_angle_deg, first_edge_s, last_edge_s,
     worm_tape / gear_tape ("uncorrected", "calibrated", "corrected"),
     missing_pulses, extra_pulses, warnings (a list: an uncorrected tape whose own
-    stripe errors are a noticeable part of the TE), pipeline ("gb_te_run" or
-    "python"), worm and gear (the Tach objects). With gb_te_run the arrays are
-    read-only views of its result (no copy)."""
+    stripe errors are a noticeable part of the TE), sign_convention, worm and gear
+    (the Tach objects). The arrays are read-only views of gb_te_run's result (no
+    copy)."""
 
     def __init__(self, **kw):
         self.__dict__.update(kw)
@@ -95,7 +94,7 @@ def te(source, worm_tach="tach_worm", gear_tach="tach_gear", worm_ppr=0, gear_pp
        gear_tape_correction=False, pressure_angle_deg=None, lead_angle_deg=None,
        worm_radius_mm=None, gear_radius_mm=None, worm_starts=None, gear_teeth=None,
        worm_options=None, gear_options=None, read=None, max_ratio_error=0.01, tape_check=True,
-       pipeline=None, **tach_options):
+       **tach_options):
     """The transmission error of a recording (a Recording or a path) from two pulse
     tachs: a TEResult. The gearbox geometry comes from params (a Params or a
     parameter file; default the shipped one) with overrides, or the single-value
@@ -104,15 +103,12 @@ def te(source, worm_tach="tach_worm", gear_tach="tach_gear", worm_ppr=0, gear_pp
     tach_options (threshold, hysteresis, falling, linear, repair, tolerance) apply
     to both tachs, worm_options / gear_options (dicts) to one. Raises DataError when
     the measured speed ratio is off Z_g/Z_w by more than max_ratio_error (1 %), as
-    `gearbench te`. tape_check: warn about an uncorrected tape's own stripe errors.
-    pipeline: None (gb_te_run when the library has it), "gb_te_run" or "python"."""
-    if pipeline is None:
-        pipeline = "gb_te_run" if has("gb_te_run") else "python"
-    if pipeline not in ("gb_te_run", "python"):
-        raise invalid("pipeline must be 'gb_te_run' or 'python' (got %r)", pipeline)
+    `gearbench te`. tape_check: warn about an uncorrected tape's own stripe errors."""
+    if not has("gb_te_run"):
+        raise NotImplementedFeatureError(
+            "te needs gb_te_run (include/gearbench/chain.h), which %s does not export: a "
+            "libgearbench older than the TE pipeline" % library_path)
     S = int(samples_per_rev)
-    if S < 4 or S % 2:
-        raise invalid("samples_per_rev: %d is not even and >= 4", S)
     if worm_tach == gear_tach:
         raise invalid("the worm and gear tachs are the same channel '%s'", worm_tach)
     if worm_tape_correction and tape_calibration is not None:
@@ -121,8 +117,6 @@ def te(source, worm_tach="tach_worm", gear_tach="tach_gear", worm_ppr=0, gear_pp
         raise invalid("gear_tape_correction and gear_tape_calibration exclude each other")
     g = _geometry(params, overrides, pressure_angle_deg, lead_angle_deg, worm_radius_mm,
                   gear_radius_mm, worm_starts, gear_teeth)
-    if g.worm_starts >= S // 2:
-        raise invalid("the mesh order %d needs more than %d samples per revolution", g.worm_starts, S)
     read_opts = dict(read or {})
     rec = source if isinstance(source, Recording) else \
         read_recording(source, channels=[worm_tach, gear_tach], **read_opts)
@@ -148,65 +142,8 @@ def te(source, worm_tach="tach_worm", gear_tach="tach_gear", worm_ppr=0, gear_pp
         raise _prefixed(e, "gear tach: ") from None
     wtape = "calibrated" if wcal is not None else "corrected" if worm_tape_correction else "uncorrected"
     gtape = "calibrated" if gcal is not None else "corrected" if gear_tape_correction else "uncorrected"
-    if pipeline == "gb_te_run":
-        return _te_run(worm, gear, g, S, from_s, to_s, max_ratio_error, worm_tach, gear_tach,
-                       wtape, gtape, tape_check)
-    # the two tachs must turn at the gearbox's ratio
-    wrpm, grpm = worm.mean_rpm, gear.mean_rpm
-    ratio, expect = wrpm / grpm, g.gear_teeth / g.worm_starts
-    if not abs(ratio / expect - 1.0) <= max_ratio_error:
-        if abs(ratio * expect - 1.0) <= max_ratio_error:
-            raise DataError("the tachs look swapped: worm_tach %s is turning %.4g times slower than "
-                            "gear_tach %s (%.6g rpm and %.6g rpm; Z_g/Z_w = %d/%d): exchange the two "
-                            "channels" % (worm_tach, grpm / wrpm, gear_tach, wrpm, grpm, g.gear_teeth,
-                                          g.worm_starts))
-        raise DataError("the measured speed ratio worm/gear is %.6g (worm_tach %s %.6g rpm, gear_tach "
-                        "%s %.6g rpm) but Z_g/Z_w = %d/%d = %.6g (%.2f %% off, more than 1 %%): check "
-                        "the tachs' ppr and the gearbox" % (ratio, worm_tach, wrpm, gear_tach, grpm,
-                                                             g.gear_teeth, g.worm_starts, expect,
-                                                             100.0 * (ratio / expect - 1.0)))
-    # the grid must lie within both tachs' edges
-    tw, tg = worm.edge_times, gear.edge_times
-    margin = max(0.0, max(tg[0], tw[-1] - tg[-1])) * (1.0 + 1e-12) + 1e-12
-    try:
-        theta_start, revs, tq = worm.angle_grid(S, margin)
-    except Error as e:
-        raise _prefixed(e, "worm tach '%s' within the gear tach's edges: " % worm_tach) from None
-    # from_s / to_s: the whole revolutions whose first and last edge lie in the span
-    k0 = int(np.argmin(np.abs(tw - tq[0])))
-    P, nw = wppr, tw.size
-    r0, r1 = 0, revs
-    while r0 < r1 and tw[k0 + r0 * P] < from_s:
-        r0 += 1
-    while r1 > r0 and (k0 + r1 * P >= nw or tw[k0 + r1 * P] > to_s):
-        r1 -= 1
-    if r1 == r0:
-        raise DataError("no whole worm revolution lies within from_s %g s to_s %g s (the worm tach's "
-                        "revolutions span %.6f to %.6f s)" % (from_s, to_s, tw[k0],
-                                                              tw[min(k0 + revs * P, nw - 1)]))
-    tq = tq[r0 * S:r1 * S]
-    theta_start += 2.0 * math.pi * r0
-    revs = r1 - r0
-    first_edge, last_edge = tw[k0 + r0 * P], tw[k0 + r1 * P]
-    m = revs * S
-    tqa, ptq = as_doubles(tq, "t_query")
-    te_sig = np.empty(m)
-    check(lib.gb_te_compute(worm._h, gear._h, g, ptq, m, ffi.from_buffer("double[]", te_sig)))
-    t_tsa = tsa_compute(te_sig, S)
-    amp, _ = order_spectrum(t_tsa)
-    mean_rpm = 60.0 * ((m - 1) / S) / (tqa[-1] - tqa[0]) if m > 1 else worm.mean_rpm
-    lam = g.lead_angle_rad
-    if math.isnan(lam) or lam == 0.0:
-        lam = math.atan(g.worm_starts / g.gear_teeth * g.gear_radius_m / g.worm_radius_m)
-    wr, gr = worm.report, gear.report
-    return TEResult(
-        te_tsa=t_tsa, orders=amp, index=amp[g.worm_starts], te=te_sig, t_query=tqa,
-        revolutions=revs, samples_per_rev=S, mesh_order=g.worm_starts, theta_start=theta_start,
-        mean_rpm=mean_rpm, gear_mean_rpm=grpm, speed_ratio=ratio, lead_angle_deg=math.degrees(lam),
-        first_edge_s=first_edge, last_edge_s=last_edge,
-        worm_tape=wtape, gear_tape=gtape,
-        missing_pulses=wr["missing"] + gr["missing"], extra_pulses=wr["extra"] + gr["extra"],
-        sign_convention=SIGN_CONVENTION, warnings=[], pipeline="python", worm=worm, gear=gear)
+    return _te_run(worm, gear, g, S, from_s, to_s, max_ratio_error, worm_tach, gear_tach,
+                   wtape, gtape, tape_check)
 
 
 TAPES = {"uncorrected": 0, "calibrated": 1, "corrected": 2}
@@ -236,6 +173,5 @@ def _te_run(worm, gear, g, S, from_s, to_s, max_ratio_error, wname, gname, wtape
         last_edge_s=r.last_edge_s, worm_tape=pystr(lib.gb_te_tape_name(r.worm_tape)),
         gear_tape=pystr(lib.gb_te_tape_name(r.gear_tape)), missing_pulses=r.missing,
         extra_pulses=r.extra, sign_convention=SIGN_CONVENTION,
-        warnings=[pystr(r.warnings[i]) for i in range(r.n_warnings)], pipeline="gb_te_run",
-        worm=worm, gear=gear)
+        warnings=[pystr(r.warnings[i]) for i in range(r.n_warnings)], worm=worm, gear=gear)
     return res

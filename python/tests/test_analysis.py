@@ -135,6 +135,9 @@ def test_chain_errors():
 
 
 # ---- transmission error -------------------------------------------------------------
+needs_te_run = pytest.mark.skipif(
+    not gb._lib.has("gb_te_run"),
+    reason="this libgearbench predates gb_te_run (include/gearbench/chain.h): te needs it")
 PHI_N = math.radians(20.0)
 RW, RG, ZW, ZG = 0.016, 0.0452, 1, 30
 LAMBDA = math.atan(ZW * RG / (ZG * RW))
@@ -157,6 +160,7 @@ def two_encoders(seconds=3.2, rpm=1200.0):
                                     ppr={"tach_worm": 25, "tach_gear": 215})
 
 
+@needs_te_run
 def test_te_of_two_synthesised_encoders(tmp_path, cli):
     rec = two_encoders()
     r = gb.te(rec, samples_per_rev=512)
@@ -185,17 +189,27 @@ def test_te_of_two_synthesised_encoders(tmp_path, cli):
     assert s.first_edge_s >= 1.0 and s.last_edge_s <= 2.0 and s.revolutions == 19
 
 
+@needs_te_run
 def test_te_refuses_swapped_tachs():
     rec = two_encoders()
     with pytest.raises(gb.DataError) as e:
         gb.te(rec, worm_tach="tach_gear", gear_tach="tach_worm", worm_ppr=215, gear_ppr=25)
     assert e.value.code == gb.GB_EDATA and "swapped" in e.value.message
     with pytest.raises(gb.InvalidError):
-        gb.te(rec, pipeline="fortran")
-    with pytest.raises(gb.InvalidError):
         gb.te(rec, worm_tach="tach_worm", gear_tach="tach_worm")
+    with pytest.raises(gb.InvalidError) as e:          # S odd: gb_te_run refuses it
+        gb.te(rec, samples_per_rev=513)
+    assert e.value.code == gb.GB_EINVAL and e.value.message
 
 
+@pytest.mark.skipif(gb._lib.has("gb_te_run"), reason="the library has gb_te_run")
+def test_te_without_gb_te_run_says_so():
+    with pytest.raises(gb.NotImplementedFeatureError) as e:
+        gb.te(two_encoders())
+    assert e.value.code == gb.GB_ENOTIMPL and "gb_te_run" in e.value.message
+
+
+@needs_te_run
 def test_te_of_the_shipped_bench_recording_matches_the_cli(root, cli):
     bench = "%s/datasets/campaign/bench/1200rpm_8Nm.h5" % root
     cal = "%s/datasets/campaign/calibration.h5" % root
@@ -207,8 +221,9 @@ def test_te_of_the_shipped_bench_recording_matches_the_cli(root, cli):
     np.testing.assert_array_equal(r.orders, doc["orders"])
     for k in ("revolutions", "mean_rpm", "gear_mean_rpm", "speed_ratio", "lead_angle_deg",
               "first_edge_s", "last_edge_s", "worm_tape", "gear_tape", "missing_pulses",
-              "extra_pulses", "mesh_order", "index", "sign_convention"):
+              "extra_pulses", "mesh_order", "index", "sign_convention", "warnings"):
         assert getattr(r, k) == doc[k], k
+    assert r.te_tsa.base is not None and not r.te_tsa.flags.writeable   # a view of the result
 
 
 def test_tach_from_edges_and_angle():
@@ -226,17 +241,3 @@ def test_tach_from_edges_and_angle():
         gb.Tach(np.zeros(1000), FS, 25)
     assert e.value.code == gb.GB_EDATA and e.value.message
 
-
-@pytest.mark.skipif(not gb._lib.has("gb_te_run"), reason="the library predates gb_te_run")
-def test_te_pipelines_agree():
-    """gb_te_run and the same steps through the public tach/dsp functions."""
-    rec = two_encoders()
-    a = gb.te(rec, samples_per_rev=512)
-    b = gb.te(rec, samples_per_rev=512, pipeline="python")
-    assert a.pipeline == "gb_te_run" and b.pipeline == "python"
-    for k in ("revolutions", "first_edge_s", "last_edge_s", "mesh_order", "worm_tape", "gear_tape"):
-        assert getattr(a, k) == getattr(b, k), k
-    np.testing.assert_allclose(a.te_tsa, b.te_tsa, rtol=0, atol=1e-12 * TE1)
-    np.testing.assert_allclose(a.orders, b.orders, rtol=0, atol=1e-12 * TE1)
-    assert a.mean_rpm == pytest.approx(b.mean_rpm, rel=1e-12)
-    assert a.lead_angle_deg == pytest.approx(b.lead_angle_deg, rel=1e-14)
