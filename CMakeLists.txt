@@ -302,3 +302,13 @@ if(NOT GB_SANITIZE AND NOT GB_FUZZ)
   set_tests_properties(install_test_install PROPERTIES TIMEOUT 300
     ENVIRONMENT "GB_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endif()
+
+# The Python package's tests (python/tests, docs/python.md) against the shared library,
+# with the CLI for the answers they compare against. Not under the sanitizers: the
+# system python3 is not instrumented and cannot load an ASan-built library.
+if(TARGET gearbench_shared AND NOT GB_SANITIZE)
+  add_test(NAME python_tests COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+           ${PROJECT_SOURCE_DIR}/python/tests WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+  set_tests_properties(python_tests PROPERTIES TIMEOUT 300
+    ENVIRONMENT "GEARBENCH_LIBRARY=$<TARGET_FILE:gearbench_shared>;GEARBENCH=$<TARGET_FILE:gearbench_exe>;GB_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+endif()
