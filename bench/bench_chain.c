@@ -18,6 +18,7 @@
  * usage: bench_chain [--seconds S] [--samples-per-rev N] [--float64] [--keep DIR]
  *                    [--repeat N] [--no-python] */
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "gearbench/recording.h"
 #include "gearbench/tach.h"

@@ -10,6 +10,7 @@
  * peak RSS beside the channel data as doubles: the file is never held whole.
  * usage: bench_read_tdms [long [minutes]] [folder (default $TMPDIR or /tmp)] */
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "gearbench/recording.h"
 

@@ -1,6 +1,7 @@
 /* The options and plumbing the angle-domain subcommands (tsa, resample, orders) share:
  * see angle_cli.h. */
 #include "angle_cli.h"
+#include "gearbench/chain.h"
 #include "cli.h"
 
 #include <getopt.h>

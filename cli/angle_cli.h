@@ -9,6 +9,7 @@
 #include <stddef.h>
 
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/recording.h"
 #include "tach_cli.h"
 

@@ -5,6 +5,7 @@
 #include "tach_cli.h"
 
 #include "gearbench/output.h"
+#include "gearbench/chain.h"
 #include "gearbench/tach.h"
 
 #include <getopt.h>

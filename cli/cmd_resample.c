@@ -4,6 +4,7 @@
 #include "cli.h"
 
 #include "gearbench/output.h"
+#include "gearbench/chain.h"
 
 #include <stdio.h>
 #include <stdlib.h>

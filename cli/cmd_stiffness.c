@@ -3,6 +3,7 @@
  * file (grid, stiffness per pitch fraction, the low/high stiffness zones). */
 #include "cli.h"
 
+#include "gearbench/geometry.h"
 #include "gearbench/mesh.h"
 #include "gearbench/model.h"
 
@@ -295,8 +296,8 @@ static int run(int argc, char **argv)
         .r_fe_worm_m = r_few, .r_fe_gear_m = r_feg,
     };
     /* like the model: lambda from the radii unless given on the command line */
-    double derived = atan((double)prm.worm_starts * g.gear_radius_m /
-                          ((double)prm.gear_teeth * g.worm_radius_m));
+    double derived = gb_worm_lead_angle(prm.worm_starts, prm.gear_teeth, g.worm_radius_m,
+                                        g.gear_radius_m);
     g.lead_angle_rad = isnan(lambda) ? derived : lambda * M_PI / 180.0;
     if (!isnan(lambda) && fabs(g.lead_angle_rad / derived - 1.0) > 1e-3)
         fprintf(stderr, "gearbench %s: warning: --lead-angle-deg %g disagrees with "

@@ -5,6 +5,7 @@
 #include "tach_cli.h"
 
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/model.h"
 #include "gearbench/output.h"
 #include "gearbench/tach.h"

@@ -5,6 +5,7 @@
 #include "cli.h"
 
 #include "gearbench/output.h"
+#include "gearbench/chain.h"
 
 #include <math.h>
 #include <stdio.h>

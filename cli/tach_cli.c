@@ -1,5 +1,6 @@
 /* The tach and recording option groups every command shares: see tach_cli.h. */
 #include "tach_cli.h"
+#include "gearbench/chain.h"
 #include "cli.h"
 
 #include <math.h>

@@ -15,6 +15,7 @@
 #include <stddef.h>
 
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/recording.h"
 #include "gearbench/tach.h"
 

@@ -13,6 +13,7 @@
 #include "test_support.h"
 #include "recording_fixtures.h"
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "gearbench/recording.h"
 #include "gearbench/tach.h"

@@ -14,6 +14,7 @@
 
 #include "test_support.h"
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "gearbench/insights.h"
 #include "gearbench/model.h"

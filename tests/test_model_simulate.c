@@ -12,6 +12,7 @@
 #include "test_support.h"
 #include "model_fixtures.h"
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "gearbench/mesh.h"
 #include "gearbench/model.h"

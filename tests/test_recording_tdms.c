@@ -14,6 +14,7 @@
 #include "test_support.h"
 #include "recording_fixtures.h"
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "gearbench/recording.h"
 #include "../src/io/driver.h"

@@ -10,6 +10,7 @@
 
 #include "test_support.h"
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "../src/dsp/dsp_internal.h"
 

@@ -13,6 +13,7 @@
 #include "model_fixtures.h"
 
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "gearbench/model.h"
 #include "gearbench/recording.h"

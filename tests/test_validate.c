@@ -16,6 +16,7 @@
 #include "synth_signals.h"
 
 #include "gearbench/error.h"
+#include "gearbench/chain.h"
 #include "gearbench/validate.h"
 
 #include <dirent.h>

@@ -1,8 +1,7 @@
 /* gearbench/dsp.h — the angle domain and what follows it (docs/angle.md-3.11):
  * anti-aliased resampling of a channel at uniform shaft angles, the time synchronous
  * average, the order spectrum, the mesh-order index, normalisation, and the check-1 /
- * check-2 comparisons; and gb_chain, which runs the whole measurement chain on a
- * recording the same way for bench and model data.
+ * check-2 comparisons, on arrays (the chain over recordings is gearbench/chain.h).
  * Processors follow plan/execute: create validates and allocates (and plans FFTW),
  * execute never allocates and may run concurrently on different objects. */
 #ifndef GEARBENCH_DSP_H
@@ -12,7 +11,6 @@
 
 #include <stddef.h>
 
-#include "gearbench/recording.h"
 #include "gearbench/tach.h"
 
 #ifdef __cplusplus
@@ -127,130 +125,6 @@ typedef struct gb_trend_metrics {
     int exp_rising, num_rising; /* 1 if every successive change is > 0 (0 when n = 1) */
 } gb_trend_metrics;
 GB_API int gb_trend_compare(const double *exp, const double *num, size_t n, gb_trend_metrics *m);
-
-/* ---- the measurement chain on a recording -------------------------------------------- */
-/* What the chain's reference channel holds. */
-typedef enum gb_tach_source {
-    GB_TACH_PULSES = 0,  /* a sampled pulse train (gb_tach_from_pulses) */
-    GB_TACH_EDGES = 1,   /* edge times in s (gb_tach_from_edges) */
-    GB_TACH_ANGLE = 2    /* a cumulative shaft angle (gb_tach_from_angle) */
-} gb_tach_source;
-
-typedef struct gb_chain_options {
-    const char *tach;            /* reference channel name (what it holds: tach_source) */
-    gb_tach_options tach_opt;    /* ppr etc.; ppr 0 = take the channel's ppr attribute
-                                    (an angle channel without one: 64 spline knots per
-                                    revolution); the pulse check applies to pulses and
-                                    edge lists, not to an angle channel */
-    size_t samples_per_rev;      /* S, even, default 1024 */
-    size_t mesh_order;           /* index order: Z_w for worm revolutions; default 1 */
-    const char *const *channels; /* channels to process, NULL = all but pulse channels */
-    size_t n_channels;
-    int keep_angle_signals;      /* keep the resampled signals in the result */
-    int drop_time_grid;          /* 1: the result's t_query is NULL: the grid's times are made
-                                    as the resampler reaches them (R S doubles fewer; the
-                                    same TSA to the bit); ignored with keep_angle_signals */
-    gb_tach_source tach_source;  /* what channel opt->tach holds; default GB_TACH_PULSES.
-                                    GB_TACH_EDGES: its samples are edge times (s, from the
-                                    recording's first sample, ascending; its sample rate
-                                    is not used) */
-    double counts_per_rev;       /* GB_TACH_ANGLE: encoder counts per revolution, 0: rad */
-    double from_s, to_s;         /* analyse only the whole revolutions whose edges lie in
-                                    [from_s, to_s] (s from the recording's first sample);
-                                    defaults 0, INFINITY; 0 <= from_s < to_s (GB_EINVAL).
-                                    Pulses: edges are detected on the samples of the span
-                                    alone (what a recording cut to it gives: a fault
-                                    outside does not matter); edge lists: the edges in
-                                    it; an angle channel: read whole, the span picks the
-                                    revolutions. Stripe 0 of an ideal tape is then the
-                                    span's first edge. The revolutions chosen depend on
-                                    the edges, the span and the resampler's margin at the
-                                    channels' ends (a few samples), never on S */
-    double max_speed_variation;  /* (max - min) / mean of the speed over one revolution
-                                    (min_rpm, max_rpm of the result) over the analysed
-                                    revolutions above which the chain is refused (GB_EDATA
-                                    naming the speed range, --from/--to and
-                                    --max-speed-variation): a fraction > 0, default 0.10,
-                                    for a TSA, which needs a steady speed. INFINITY: no
-                                    limit, for the resampled signals (valid over any speed
-                                    law: the anti-aliasing is in orders), as `resample`
-                                    asks; the TSA is then still computed, over whatever
-                                    speed the record has */
-} gb_chain_options;
-
-GB_API void gb_chain_options_init(gb_chain_options *opt);
-
-typedef struct gb_chain_channel {
-    char *name;
-    char *unit;         /* the channel's unit, "" when unknown */
-    double *tsa;        /* [S] */
-    double *orders;     /* [S/2] */
-    double index;       /* orders[mesh_order] */
-    double *angle;      /* [revolutions * S] or NULL */
-} gb_chain_channel;
-
-typedef struct gb_chain_result {
-    gb_tach *tach;              /* owned */
-    double mean_rpm;
-    size_t revolutions, samples_per_rev, mesh_order;
-    double theta_start;         /* rad, first grid angle */
-    double *t_query;            /* [revolutions * S] s; NULL with opt->drop_time_grid */
-    size_t n_channels;
-    gb_chain_channel *channels; /* [n_channels] */
-    double first_edge_s;        /* time of the analysed revolutions' first and last tach */
-    double last_edge_s;         /*   edges, s */
-    double min_rpm, max_rpm;    /* the range of the speed over one revolution (a window of
-                                   ppr intervals sliding edge by edge) within the analysed
-                                   revolutions: what max_speed_variation judges; stripe
-                                   errors of the tape do not enter it */
-} gb_chain_result;
-
-/* IAS, angle grid, anti-aliased resampling, TSA, orders and index for every selected
- * channel against the reference:
- * - the tach from channel opt->tach, of the kind opt->tach_source (gb_tach_from_pulses,
- *   _from_edges, _from_angle with opt->tach_opt; ppr 0 takes the channel's ppr
- *   attribute, GB_EINVAL when pulses or edges have none), within [from_s, to_s];
- * - the analysed revolutions: from the first edge of stripe 0 at or after
- *   max(from_s, margin) to the stripe-0 edge R revolutions later, the last at or
- *   before min(to_s, end of the shortest selected channel - margin); margin = the
- *   resampler's interpolation support at the channels' rates (1.5 ms at 25.6 kHz), so
- *   the choice never depends on S; GB_EDATA with the times when not one fits, GB_EINVAL
- *   when from_s lies beyond the recording;
- * - the IAS range over them against max_speed_variation (GB_EDATA);
- * - the anti-aliasing in orders: every selected channel (default: ppr 0 and not the
- *   tach; explicit names must exist, GB_ENOTFOUND, and be unique) is read
- *   band-limited, with no time-domain filter, on a fine grid of M >= S points per
- *   revolution (M > 0.55 fs / (0.95 slowest rev/s) + S/2 + 1, 5-smooth), where nothing
- *   the sampled signal holds folds below S/2 orders at any speed; the orders above S/2
- *   are removed there exactly, by FFT over the whole revolutions (the TSA's M points,
- *   or with keep_angle_signals the whole R M-point signal), and the signal read at S:
- *   every order below S/2 keeps its amplitude whatever the speed law (to 5e-6 measured
- *   over a 6:1 run-up, docs/angle.md). Memory: the fine grid's times are made as the
- *   resampler reaches them; keep_angle_signals holds R M doubles per channel, and
- *   about 2 R M more for the FFT of one channel, while filtering;
- * - TSA, orders, index = orders[mesh_order].
- * mean_rpm = 60 R / (last_edge_s - first_edge_s), min_rpm/max_rpm the pulse intervals'
- * IAS over the analysed revolutions. NaN/Inf in a selected channel fails with GB_EDATA
- * naming it. S even in [4, 2^24], 1 <= mesh_order < S/2 (GB_EINVAL). NULL on error.
- * Thread-safe (FFTW planning is serialised inside the library), so several chains may
- * run at once. */
-GB_API gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *opt);
-/* The same chain straight from a recording file, reading only what it needs: the same
- * result, to the bit, as gb_recording_read + gb_chain_run, and the same errors. No
- * channel is held whole: the others are read forward a chunk (HDF5) or a cache of
- * frames (uncompressed audio) at a time as the resampler reaches them, and channels the
- * chain does not use are not read at all; a pulse tach longer than 8 Mi samples is read
- * a window at a time for its edges (shorter ones whole, one pass), so that what grows
- * with the recording is the edge list and its spline (about 72 bytes per pulse) and,
- * unless opt->drop_time_grid, the angle grid (8 R S bytes). Measured: 82 MB for 30
- * minutes of 8 channels at 25.6 kHz, 279 MB for 2 hours (docs/io.md "Memory"). CSV and
- * compressed audio are read whole (only the channels the chain uses when opt->channels
- * names them). `ropt` (may be NULL): the
- * format and audio channel names; its channel selection must be NULL (GB_EINVAL): the
- * channels follow from `opt`. Errors: gb_recording_read's and gb_chain_run's. */
-GB_API gb_chain_result *gb_chain_run_file(const char *path, const gb_read_options *ropt,
-                                   const gb_chain_options *opt);
-GB_API void gb_chain_result_destroy(gb_chain_result *res);
 
 #ifdef __cplusplus
 }

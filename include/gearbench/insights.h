@@ -19,6 +19,7 @@
 #define GEARBENCH_INSIGHTS_H
 
 #include "gearbench/api.h"
+#include "gearbench/chain.h"
 
 #include <stddef.h>
 #include <jansson.h>

@@ -245,14 +245,6 @@ typedef struct gb_tach gb_tach;
 
 /* From a sampled pulse train: gb_edges_detect, then as gb_tach_from_edges. */
 GB_API gb_tach *gb_tach_from_pulses(const double *x, size_t n, double fs, const gb_tach_options *opt);
-/* The same over samples [first, first + count) of channel `channel` of an opened
- * recording file (edge times from sample `first`), read a window at a time: the same
- * tach to the bit, holding the edge list (8 bytes per pulse) instead of the channel;
- * AC-coupled pulses (levels that are not two or that drift) are read whole, as the
- * detector needs. GB_EINVAL for a range past the channel. */
-struct gb_recording_file;
-GB_API gb_tach *gb_tach_from_file_pulses(struct gb_recording_file *f, size_t channel, size_t first,
-                                  size_t count, const gb_tach_options *opt);
 /* From a list of edge times (s, strictly ascending, copied; GB_EDATA otherwise): the
  * pulse check with opt->policy (gb_pulses_check; its report, repairs included, is the
  * tach's: gb_tach_report), the tape geometry, the edge angles and the spline.

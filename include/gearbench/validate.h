@@ -28,6 +28,7 @@
 #include <jansson.h>
 
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/insights.h"
 #include "gearbench/model.h"
 #include "gearbench/progress.h"

@@ -26,6 +26,12 @@ enum { GB_TACH_STREAM_MIN = 1 << 23 };
 size_t gb_tach_stream_min(void);
 void gb_tach_stream_min_set(size_t samples);
 
+/* check of a tach's options (gb_tach_from_*'s GB_EINVAL cases) and the tach from edge
+ * times it takes ownership of (malloc'd; freed on failure too): for the recording-facing
+ * tach in src/chain (gb_tach_from_file_pulses). */
+int gb_tach_options_check(const gb_tach_options *opt);
+gb_tach *gb_tach_from_edges_owned(double *times, size_t n, const gb_tach_options *opt);
+
 int gb_edges_detect_source(const gb_sample_source *src, size_t i0, size_t n, double fs,
                            const gb_edge_options *opt, double **times, size_t *count, int *whole);
 

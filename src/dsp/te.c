@@ -2,6 +2,7 @@
  * their splines on the worm's angle grid, the kinematic part removed, a least-squares line
  * removed. Sign: the model's mesh compression delta (positive when the worm leads). */
 #include "gearbench/tach.h"
+#include "gearbench/geometry.h"
 #include "gearbench/error.h"
 #include "tach_internal.h"
 
@@ -26,7 +27,7 @@ int gb_te_compute(const gb_tach *worm, const gb_tach *gear, const gb_te_geometry
     const double ratio = (double)g->worm_starts / (double)g->gear_teeth;   /* Z_w / Z_g */
     double lambda = g->lead_angle_rad;
     if (isnan(lambda) || lambda == 0.0)
-        lambda = atan(ratio * g->gear_radius_m / g->worm_radius_m);
+        lambda = gb_worm_lead_angle(g->worm_starts, g->gear_teeth, g->worm_radius_m, g->gear_radius_m);
     if (!(lambda > 0.0 && lambda < 0.5 * M_PI))
         return gb_error_set(GB_EINVAL, "lead angle must be in (0, 90) deg, not %g deg",
                             lambda * 180.0 / M_PI);

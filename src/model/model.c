@@ -4,6 +4,7 @@
  * (Eqs. 13-18 with the z column and C_R restored), Rayleigh damping on the vibration
  * only, and the first-order right-hand side with its analytic Jacobian. */
 #include "model/model_internal.h"
+#include "gearbench/geometry.h"
 
 #include "gearbench/error.h"
 
@@ -32,8 +33,7 @@ gb_model *gb_model_create(const gb_params *p)
     m->cr = p->rotation;
     /* docs/model.md: a lead angle inconsistent with the radii makes the rigid motion compress
      * the mesh, so lambda always comes from the radii. */
-    m->lambda = atan((double)p->worm_starts * p->gear_radius_m /
-                     ((double)p->gear_teeth * p->worm_radius_m));
+    m->lambda = gb_worm_lead_angle(p->worm_starts, p->gear_teeth, p->worm_radius_m, p->gear_radius_m);
     double phi = p->pressure_angle_rad;
     m->c1 = cos(phi) * sin(m->lambda);
     m->c2 = cos(phi) * cos(m->lambda);

@@ -3,6 +3,7 @@
  * assignments, validation, warnings, and listing/formatting keys for the sweep. One
  * table drives all of them, so a key exists in every path or in none. */
 #include "gearbench/model.h"
+#include "gearbench/geometry.h"
 
 #include "gearbench/error.h"
 
@@ -600,8 +601,8 @@ size_t gb_params_warnings(const gb_params *p, char *buf, size_t n)
         buf[0] = '\0';
     if (!isnan(p->lead_angle_rad) && p->worm_radius_m > 0 && p->gear_radius_m > 0 &&
         p->gear_teeth > 0) {
-        double derived = atan((double)p->worm_starts * p->gear_radius_m /
-                              ((double)p->gear_teeth * p->worm_radius_m));
+        double derived = gb_worm_lead_angle(p->worm_starts, p->gear_teeth, p->worm_radius_m,
+                                            p->gear_radius_m);
         double rel = fabs(p->lead_angle_rad - derived) / derived;
         if (rel > 1e-3) {
             count++;

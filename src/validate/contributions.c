@@ -7,6 +7,7 @@
 #include "gearbench/insights.h"
 
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "gearbench/output.h"
 

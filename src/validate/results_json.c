@@ -5,6 +5,8 @@
  * Deterministic: no clock, no thread count, so serial and parallel runs write the
  * same bytes. */
 #include "gearbench/validate.h"
+#include "gearbench/chain.h"
+#include "gearbench/geometry.h"
 #include "gearbench/error.h"
 #include "gearbench/output.h"
 #include "validate_internal.h"
@@ -345,8 +347,8 @@ json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_ve
                              "compression delta = v . q (docs/tach.md)"));
     set(&b, te, "pressure_angle_deg", jnum(v->te_geometry.pressure_angle_rad * 180.0 / M_PI));
     set(&b, te, "lead_angle_deg",
-        jnum(atan((double)v->te_geometry.worm_starts * v->te_geometry.gear_radius_m /
-                  ((double)v->te_geometry.gear_teeth * v->te_geometry.worm_radius_m)) * 180.0 / M_PI));
+        jnum(gb_worm_lead_angle(v->te_geometry.worm_starts, v->te_geometry.gear_teeth,
+                           v->te_geometry.worm_radius_m, v->te_geometry.gear_radius_m) * 180.0 / M_PI));
     set(&b, te, "worm_radius_m", jnum(v->te_geometry.worm_radius_m));
     set(&b, te, "gear_radius_m", jnum(v->te_geometry.gear_radius_m));
     set(&b, te, "worm_starts", json_integer(v->te_geometry.worm_starts));

@@ -5,6 +5,7 @@
  * Tests run in parallel (OpenMP); the library serialises FFTW planning itself
  * (src/dsp/fftw_plan.c), so whole chains run concurrently. */
 #include "gearbench/validate.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "gearbench/output.h"
 #include "validate_internal.h"

@@ -5,13 +5,13 @@
  * any speed law keeps every order below S/2) -> S per revolution -> TSA -> order
  * spectrum -> mesh-order index. The same code runs on bench and model recordings, which
  * is what makes checks 1 and 2 fair. */
-#include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
-#include "dsp_internal.h"
-#include "io/recording_stream.h"
 #include "common/big_alloc.h"
-#include "fftw_plan.h"
-#include "tach_internal.h"
+#include "dsp/dsp_internal.h"
+#include "dsp/fftw_plan.h"
+#include "dsp/tach_internal.h"
+#include "io/recording_stream.h"
 
 #include <math.h>
 #include <stdint.h>
