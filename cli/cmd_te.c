@@ -318,142 +318,31 @@ static int parse(int argc, char **argv, te_args *a)
     return 0;
 }
 
-typedef struct te_result {
-    size_t revs, S;
-    double theta_start, mean_rpm, gear_rpm, lead_deg, speed_ratio;
-    double first_edge_s, last_edge_s;
-    double *tsa, *orders;
-    size_t mesh_order;
-    const char *worm_tape, *gear_tape;
-    size_t missing, extra;
-    const gb_tach *worm, *gear;
-    char warnings[2][1024];
-    int n_warnings;
-} te_result;
-
-/* The size of an uncorrected tape's own stripe errors, estimated from this record
- * (gb_tape_estimate over its whole revolutions), in metres of TE at its shaft: a worm
- * angle error d gives cos(phi_n) cos(lambda) R_g Z_w/Z_g d of TE, a gear angle error
- * cos(phi_n) cos(lambda) R_g d. On the gear, the mesh orders (multiples of Z_g/Z_w)
- * of the estimate are the TE itself and are left out; the tape's error there is taken
- * as the median amplitude of its other orders (a butt joint or printing errors are
- * broadband; a slow speed fluctuation, which biases a few low orders, is not). On
- * a 1-start worm every order is a mesh order: the estimate is taken whole (it holds
- * the worm's own synchronous speed fluctuation too). A warning when the tape's share
- * is more than 10 % of the TE's index or peak to peak. */
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-static void tape_warning(const te_args *a, const gb_te_geometry *g, te_result *r, const gb_tach *t,
-                         int is_gear, double lambda)
-{
-    const int P = gb_tach_ppr(t);
-    const size_t n = gb_tach_edge_count(t);
-    if (P < 2 || n < 2 * (size_t)P + 1)
-        return;   /* fewer than two revolutions: nothing to estimate from */
-    double *st = malloc((size_t)P * sizeof *st), *d = malloc((size_t)P * sizeof *d);
-    if (st == NULL || d == NULL || gb_tape_estimate(gb_tach_edge_times(t), n, P, st) != GB_OK) {
-        free(st);
-        free(d);
-        gb_error_clear();
-        return;
-    }
-    double mean = 0.0;
-    for (int k = 0; k < P; k++) {
-        d[k] = st[k] - 2.0 * M_PI * k / P;
-        mean += d[k] / P;
-    }
-    const int step = is_gear && g->gear_teeth % g->worm_starts == 0 ? g->gear_teeth / g->worm_starts : 1;   /* mesh orders on that shaft */
-    const double K = cos(g->pressure_angle_rad) * cos(lambda) * g->gear_radius_m *
-                     (is_gear ? 1.0 : (double)g->worm_starts / g->gear_teeth);
-    /* order amplitudes of the deviation; on the gear the non-mesh orders only */
-    double mesh_amp = 0.0, lo = INFINITY, hi = -INFINITY;
-    double *resid = calloc((size_t)P, sizeof *resid), *other = malloc((size_t)P * sizeof *other);
-    size_t other_n = 0;
-    for (int q = 1; q <= P / 2 && resid != NULL && other != NULL; q++) {
-        double re = 0.0, im = 0.0;
-        for (int k = 0; k < P; k++) {
-            re += (d[k] - mean) * cos(2.0 * M_PI * q * k / P);
-            im -= (d[k] - mean) * sin(2.0 * M_PI * q * k / P);
-        }
-        double amp = (2 * q == P ? 1.0 : 2.0) * hypot(re, im) / P;
-        int mesh = step > 0 && q % step == 0;
-        if (q == (is_gear ? g->gear_teeth : g->worm_starts))
-            mesh_amp = amp;
-        if (is_gear && !mesh) {
-            other[other_n++] = amp;
-            for (int k = 0; k < P; k++)
-                resid[k] += (2 * q == P ? 1.0 : 2.0) / P *
-                            (re * cos(2.0 * M_PI * q * k / P) - im * sin(2.0 * M_PI * q * k / P));
-        }
-    }
-    double ss = 0.0;
-    for (int k = 0; k < P; k++) {
-        double v = is_gear && resid != NULL ? resid[k] : d[k] - mean;
-        lo = fmin(lo, v);
-        hi = fmax(hi, v);
-        ss += v * v;
-    }
-    free(resid);
-    double median = 0.0;
-    if (other_n > 0) {
-        qsort(other, other_n, sizeof *other, cmp_double);
-        median = other_n % 2 ? other[other_n / 2] : 0.5 * (other[other_n / 2 - 1] + other[other_n / 2]);
-    }
-    free(other);
-    const double pp_rad = hi - lo, rms_rad = sqrt(ss / P);
-    const double at_mesh = K * (is_gear ? median : mesh_amp);
-    const double pp_m = K * pp_rad;
-    double te_lo = INFINITY, te_hi = -INFINITY;
-    for (size_t j = 0; j < r->S; j++) {
-        te_lo = fmin(te_lo, r->tsa[j]);
-        te_hi = fmax(te_hi, r->tsa[j]);
-    }
-    const double index = r->orders[r->mesh_order], te_pp = te_hi - te_lo;
-    free(st);
-    free(d);
-    /* a gear tape's stripe errors off the mesh orders average out of the worm TSA: only
-     * its mesh-order share counts there */
-    if (!(at_mesh > 0.1 * index || (!is_gear && pp_m > 0.1 * te_pp)) || r->n_warnings >= 2)
-        return;
-    const char *name = is_gear ? a->gt : a->wt;
-    snprintf(r->warnings[r->n_warnings++], sizeof r->warnings[0],
-             "the %s tape ('%s') is uncorrected and has stripe errors: estimated from this record, "
-             "%.3g rad peak to peak (%.3g rad rms) from an ideal tape, i.e. %.3g m peak to peak and "
-             "%.3g m at the mesh order of TE at the %s: %.0f %% of this TE's index (%.3g m, peak to "
-             "peak %.3g m), so the TE may be mostly the tape's; give %s CALREC (a coast-down or "
-             "unloaded run with the same tape)",
-             is_gear ? "gear" : "worm", name, pp_rad, rms_rad, pp_m, at_mesh, is_gear ? "gear" : "worm",
-             100.0 * at_mesh / index, index, te_pp,
-             is_gear ? "--gear-tape-calibration" : "--tape-calibration");
-}
-
-static json_t *te_json(const te_args *a, const te_result *r)
+static json_t *te_json(const te_args *a, const gb_te_result *r, const gb_tach *worm,
+                       const gb_tach *gear)
 {
     json_t *doc = json_object();
-    json_t *jt = gb_json_doubles(r->tsa, r->S), *jo = gb_json_doubles(r->orders, r->S / 2);
+    json_t *jt = gb_json_doubles(r->tsa, r->samples_per_rev),
+           *jo = gb_json_doubles(r->orders, r->samples_per_rev / 2);
     if (doc == NULL || jt == NULL || jo == NULL) {
         json_decref(doc);
         json_decref(jt);
         json_decref(jo);
         return NULL;
     }
-    json_object_set_new(doc, "revolutions", json_integer((json_int_t)r->revs));
-    json_object_set_new(doc, "samples_per_rev", json_integer((json_int_t)r->S));
+    json_object_set_new(doc, "revolutions", json_integer((json_int_t)r->revolutions));
+    json_object_set_new(doc, "samples_per_rev", json_integer((json_int_t)r->samples_per_rev));
     json_object_set_new(doc, "mean_rpm", json_real(r->mean_rpm));
     json_object_set_new(doc, "sign_convention", json_string(sign_text));
-    json_object_set_new(doc, "worm_tape", json_string(r->worm_tape));
+    json_object_set_new(doc, "worm_tape", json_string(gb_te_tape_name(r->worm_tape)));
     json_object_set_new(doc, "te_tsa", jt);
     json_object_set_new(doc, "orders", jo);
-    json_object_set_new(doc, "index", json_real(r->orders[r->mesh_order]));
-    json_object_set_new(doc, "gear_tape", json_string(r->gear_tape));
+    json_object_set_new(doc, "index", json_real(r->index));
+    json_object_set_new(doc, "gear_tape", json_string(gb_te_tape_name(r->gear_tape)));
     json_object_set_new(doc, "mesh_order", json_integer((json_int_t)r->mesh_order));
     json_object_set_new(doc, "unit", json_string("m"));
-    json_object_set_new(doc, "lead_angle_deg", json_real(r->lead_deg));
-    json_object_set_new(doc, "gear_mean_rpm", json_real(r->gear_rpm));
+    json_object_set_new(doc, "lead_angle_deg", json_real(r->lead_angle_rad * 180.0 / M_PI));
+    json_object_set_new(doc, "gear_mean_rpm", json_real(r->gear_mean_rpm));
     json_object_set_new(doc, "worm_tach", json_string(a->wt));
     json_object_set_new(doc, "gear_tach", json_string(a->gt));
     json_object_set_new(doc, "missing_pulses", json_integer((json_int_t)r->missing));
@@ -463,7 +352,7 @@ static json_t *te_json(const te_args *a, const te_result *r)
     json_object_set_new(doc, "speed_ratio", json_real(r->speed_ratio));
     json_t *reps = json_array(), *warn = json_array();
     for (int w = 0; w < 2; w++) {
-        const gb_pulse_report *pr = gb_tach_report(w ? r->gear : r->worm);
+        const gb_pulse_report *pr = gb_tach_report(w ? gear : worm);
         for (size_t i = 0; pr != NULL && reps != NULL && i < pr->n_repairs; i++) {
             json_t *o = json_object();
             json_object_set_new(o, "time_s", json_real(pr->repairs[i].time_s));
@@ -486,20 +375,21 @@ static json_t *te_json(const te_args *a, const te_result *r)
     return doc;
 }
 
-static int write_output(const te_args *a, const te_result *r)
+static int write_output(const te_args *a, const gb_te_result *r)
 {
     gb_recording *out = gb_recording_create();
     int rc = out == NULL ? gb_error_set(GB_ENOMEM, "out of memory")
-                         : gb_recording_add(out, "te_tsa", "m", (double)r->S, r->tsa, r->S);
+                         : gb_recording_add(out, "te_tsa", "m", (double)r->samples_per_rev, r->tsa,
+                                                          r->samples_per_rev);
     if (rc == GB_OK) rc = gb_recording_set_meta_string(out, "domain", "angle");
-    if (rc == GB_OK) rc = gb_recording_set_meta_number(out, "samples_per_rev", (double)r->S);
-    if (rc == GB_OK) rc = gb_recording_set_meta_number(out, "revolutions", (double)r->revs);
+    if (rc == GB_OK) rc = gb_recording_set_meta_number(out, "samples_per_rev", (double)r->samples_per_rev);
+    if (rc == GB_OK) rc = gb_recording_set_meta_number(out, "revolutions", (double)r->revolutions);
     if (rc == GB_OK) rc = gb_recording_set_meta_number(out, "mean_rpm", r->mean_rpm);
     if (rc == GB_OK) rc = gb_recording_set_meta_string(out, "reference_tach", a->wt);
     if (rc == GB_OK) rc = gb_recording_set_meta_number(out, "theta_start_rad", r->theta_start);
     if (rc == GB_OK) rc = gb_recording_set_meta_string(out, "sign_convention", sign_text);
-    if (rc == GB_OK) rc = gb_recording_set_meta_string(out, "worm_tape", r->worm_tape);
-    if (rc == GB_OK) rc = gb_recording_set_meta_string(out, "gear_tape", r->gear_tape);
+    if (rc == GB_OK) rc = gb_recording_set_meta_string(out, "worm_tape", gb_te_tape_name(r->worm_tape));
+    if (rc == GB_OK) rc = gb_recording_set_meta_string(out, "gear_tape", gb_te_tape_name(r->gear_tape));
     if (rc == GB_OK) {
         gb_write_options wo = { .format = cli_output_format(a->output), .float32 = 0,
                                 .deflate_level = -1 };
@@ -522,10 +412,8 @@ static int run_te(int argc, char **argv)
     gb_recording *rec = NULL;
     gb_recording_file *file = NULL;
     gb_tach *worm = NULL, *gear = NULL;
-    gb_orders *ord = NULL;
-    double *wcal = NULL, *gcal = NULL, *tq = NULL, *te = NULL;
-    te_result r;
-    memset(&r, 0, sizeof r);
+    gb_te_result *res = NULL;
+    double *wcal = NULL, *gcal = NULL;
     if ((ec = geometry(&a, &g)) != 0)
         goto done;
     if (g.worm_starts >= (int)(a.spr / 2)) {
@@ -596,144 +484,70 @@ static int run_te(int argc, char **argv)
         ec = cli_fail(cmd, gb_error_code(), NULL);
         goto done;
     }
-    /* the two tachs must turn at the gearbox's ratio */
-    const double wrpm = gb_tach_mean_rpm(worm), grpm = gb_tach_mean_rpm(gear);
-    const double ratio = wrpm / grpm, expect = (double)g.gear_teeth / (double)g.worm_starts;
-    r.speed_ratio = ratio;
-    if (!(fabs(ratio / expect - 1.0) <= 0.01)) {
-        if (fabs(ratio * expect - 1.0) <= 0.01)
-            ec = cli_fail(cmd, GB_EDATA, "the tachs look swapped: --worm-tach %s is turning %.4g times "
-                          "slower than --gear-tach %s (%.6g rpm and %.6g rpm; Z_g/Z_w = %d/%d): "
-                          "exchange the two channels", a.wt, grpm / wrpm, a.gt, wrpm, grpm,
-                          g.gear_teeth, g.worm_starts);
-        else
-            ec = cli_fail(cmd, GB_EDATA, "the measured speed ratio worm/gear is %.6g (--worm-tach %s "
-                          "%.6g rpm, --gear-tach %s %.6g rpm) but Z_g/Z_w = %d/%d = %.6g (%.2f %% "
-                          "off, more than 1 %%): check the tachs' ppr (--worm-ppr, --gear-ppr) and "
-                          "the gearbox (--gear-teeth, --worm-starts, --params)", ratio, a.wt, wrpm,
-                          a.gt, grpm, g.gear_teeth, g.worm_starts, expect,
-                          100.0 * (ratio / expect - 1.0));
-        goto done;
-    }
-    /* the grid must lie within both tachs' edges */
-    const double *tw = gb_tach_edge_times(worm), *tg = gb_tach_edge_times(gear);
-    size_t nw = gb_tach_edge_count(worm), ng = gb_tach_edge_count(gear);
-    double margin = fmax(0.0, fmax(tg[0], tw[nw - 1] - tg[ng - 1])) * (1.0 + 1e-12) + 1e-12;
-    const size_t S = (size_t)a.spr;
-    if (gb_tach_angle_grid(worm, S, margin, &r.theta_start, &r.revs, &tq) != GB_OK) {
-        gb_error_prefix("worm tach '%s' within the gear tach's edges: ", a.wt);
+    /* the TE pipeline (docs/tach.md "The TE pipeline") */
+    gb_te_options to;
+    gb_te_options_init(&to);
+    to.geom = g;
+    to.samples_per_rev = (size_t)a.spr;
+    to.from_s = a.r.from_s;
+    to.to_s = a.r.to_s;
+    to.worm_name = a.wt;
+    to.gear_name = a.gt;
+    to.worm_tape = wcal != NULL ? GB_TE_TAPE_CALIBRATED
+                   : a.worm.tape_correction ? GB_TE_TAPE_CORRECTED : GB_TE_TAPE_UNCORRECTED;
+    to.gear_tape = gcal != NULL ? GB_TE_TAPE_CALIBRATED
+                   : a.gear.tape_correction ? GB_TE_TAPE_CORRECTED : GB_TE_TAPE_UNCORRECTED;
+    to.worm_tape_check = a.worm.source == GB_TACH_PULSES;
+    to.gear_tape_check = a.gear.source == GB_TACH_PULSES;
+    if ((res = gb_te_run(worm, gear, &to)) == NULL) {
         ec = cli_fail(cmd, gb_error_code(), NULL);
         goto done;
     }
-    /* --from/--to: the whole revolutions whose first and last edge lie in the span */
-    {
-        size_t k0 = 0;
-        const size_t P = (size_t)wppr;
-        for (size_t k = 1; k < nw; k++)
-            if (fabs(tw[k] - tq[0]) < fabs(tw[k0] - tq[0]))
-                k0 = k;
-        size_t r0 = 0, r1 = r.revs;
-        while (r0 < r1 && tw[k0 + r0 * P] < a.r.from_s)
-            r0++;
-        while (r1 > r0 && (k0 + r1 * P >= nw || tw[k0 + r1 * P] > a.r.to_s))
-            r1--;
-        if (r1 == r0) {
-            ec = cli_fail(cmd, GB_EDATA, "no whole worm revolution lies within --from %g s --to %g s "
-                          "(the worm tach's revolutions span %.6f to %.6f s)", a.r.from_s, a.r.to_s,
-                          tw[k0], tw[k0 + r.revs * P < nw ? k0 + r.revs * P : nw - 1]);
-            goto done;
-        }
-        if (r0 > 0)
-            memmove(tq, tq + r0 * S, (r1 - r0) * S * sizeof *tq);
-        r.theta_start += 2.0 * M_PI * (double)r0;
-        r.revs = r1 - r0;
-        r.first_edge_s = tw[k0 + r0 * P];
-        r.last_edge_s = tw[k0 + r1 * P];
-    }
-    const size_t m = r.revs * S;
-    r.S = S;
-    r.mesh_order = (size_t)g.worm_starts;
-    r.tsa = malloc(S * sizeof *r.tsa);
-    r.orders = malloc(S / 2 * sizeof *r.orders);
-    te = malloc(m * sizeof *te);
-    if (r.tsa == NULL || r.orders == NULL || te == NULL) {
-        ec = cli_fail(cmd, GB_ENOMEM, "out of memory");
-        goto done;
-    }
-    int rc = gb_te_compute(worm, gear, &g, tq, m, te);
-    if (rc == GB_OK)
-        rc = gb_tsa_compute(te, r.revs, S, r.tsa);
-    if (rc == GB_OK && (ord = gb_orders_create(S)) == NULL)
-        rc = gb_error_code();
-    if (rc == GB_OK)
-        rc = gb_orders_execute(ord, r.tsa, r.orders, NULL);
-    if (rc != GB_OK) {
-        ec = cli_fail(cmd, rc, NULL);
-        goto done;
-    }
-    r.mean_rpm = m > 1 ? 60.0 * ((double)(m - 1) / (double)S) / (tq[m - 1] - tq[0]) : gb_tach_mean_rpm(worm);
-    r.gear_rpm = gb_tach_mean_rpm(gear);
-    double lambda = g.lead_angle_rad;
-    if (isnan(lambda) || lambda == 0.0)
-        lambda = atan((double)g.worm_starts / g.gear_teeth * g.gear_radius_m / g.worm_radius_m);
-    r.lead_deg = lambda * 180.0 / M_PI;
-    r.worm_tape = wcal != NULL ? "calibrated" : a.worm.tape_correction ? "corrected" : "uncorrected";
-    r.gear_tape = gcal != NULL ? "calibrated" : a.gear.tape_correction ? "corrected" : "uncorrected";
-    r.worm = worm;
-    r.gear = gear;
-    if (wcal == NULL && !a.worm.tape_correction && a.worm.source == GB_TACH_PULSES)
-        tape_warning(&a, &g, &r, worm, 0, lambda);
-    if (gcal == NULL && !a.gear.tape_correction && a.gear.source == GB_TACH_PULSES)
-        tape_warning(&a, &g, &r, gear, 1, lambda);
-    r.missing = gb_tach_report(worm)->missing + gb_tach_report(gear)->missing;
-    r.extra = gb_tach_report(worm)->extra + gb_tach_report(gear)->extra;
-    if (a.output != NULL && write_output(&a, &r) != GB_OK) {
+    const gb_te_result *rp = res;
+    const size_t S = rp->samples_per_rev;
+    if (a.output != NULL && write_output(&a, rp) != GB_OK) {
         ec = cli_fail(cmd, gb_error_code(), NULL);
         goto done;
     }
-    for (int i = 0; i < r.n_warnings; i++)
-        fprintf(stderr, "gearbench te: warning: %s\n", r.warnings[i]);
+    for (int i = 0; i < rp->n_warnings; i++)
+        fprintf(stderr, "gearbench te: warning: %s\n", rp->warnings[i]);
     if (a.json) {
-        ec = cli_print_json(cmd, te_json(&a, &r));
+        ec = cli_print_json(cmd, te_json(&a, rp, worm, gear));
     } else {
         printf("te from '%s' (worm, %d ppr) and '%s' (gear, %d ppr): %zu worm revolutions of %zu "
-               "samples, mean %.2f rpm\n", a.wt, wppr, a.gt, gppr, r.revs, S, r.mean_rpm);
-        printf("worm tape %s, gear tape %s; sign: %s\n", r.worm_tape, r.gear_tape, sign_text);
+               "samples, mean %.2f rpm\n", a.wt, wppr, a.gt, gppr, rp->revolutions, S, rp->mean_rpm);
+        printf("worm tape %s, gear tape %s; sign: %s\n", gb_te_tape_name(rp->worm_tape), gb_te_tape_name(rp->gear_tape), sign_text);
         char label[300];
         snprintf(label, sizeof label, "worm tach '%s'", a.wt);
-        tach_cli_print_span(label, r.revs, r.first_edge_s, r.last_edge_s, gb_tach_report(worm), 0.0);
+        tach_cli_print_span(label, rp->revolutions, rp->first_edge_s, rp->last_edge_s, gb_tach_report(worm), 0.0);
         snprintf(label, sizeof label, "gear tach '%s'", a.gt);
         const gb_pulse_report *gr = gb_tach_report(gear);
         if (gr != NULL && (gr->n_repairs > 0 || gr->missing > 0 || gr->extra > 0))
-            tach_cli_print_span(label, r.revs, r.first_edge_s, r.last_edge_s, gr, 0.0);
-        printf("speed ratio worm/gear %.6g (Z_g/Z_w = %d/%d)\n", r.speed_ratio, g.gear_teeth,
+            tach_cli_print_span(label, rp->revolutions, rp->first_edge_s, rp->last_edge_s, gr, 0.0);
+        printf("speed ratio worm/gear %.6g (Z_g/Z_w = %d/%d)\n", rp->speed_ratio, g.gear_teeth,
                g.worm_starts);
-        for (int i = 0; i < r.n_warnings; i++)
-            printf("warning: %s\n", r.warnings[i]);
+        for (int i = 0; i < rp->n_warnings; i++)
+            printf("warning: %s\n", rp->warnings[i]);
         double lo = INFINITY, hi = -INFINITY;
         for (size_t j = 0; j < S; j++) {
-            lo = fmin(lo, r.tsa[j]);
-            hi = fmax(hi, r.tsa[j]);
+            lo = fmin(lo, rp->tsa[j]);
+            hi = fmax(hi, rp->tsa[j]);
         }
-        printf("TE TSA peak-to-peak %.6g m; index (order %zu) %.6g m\n", hi - lo, r.mesh_order,
-               r.orders[r.mesh_order]);
+        printf("TE TSA peak-to-peak %.6g m; index (order %zu) %.6g m\n", hi - lo, rp->mesh_order,
+               rp->index);
         printf("order amplitude_m\n");
         for (size_t k = 1; k <= 10 && k < S / 2; k++)
-            printf("%zu %.6g\n", k, r.orders[k]);
+            printf("%zu %.6g\n", k, rp->orders[k]);
         ec = cli_finish_stdout(cmd);
     }
 done:
-    gb_orders_destroy(ord);
+    gb_te_result_destroy(res);
     gb_tach_destroy(worm);
     gb_tach_destroy(gear);
     gb_recording_destroy(rec);
     gb_recording_file_close(file);
     free(wcal);
     free(gcal);
-    free(tq);
-    free(te);
-    free(r.tsa);
-    free(r.orders);
     free(a.sets);
     read_cli_free(&a.r);
     return ec;

@@ -12,6 +12,7 @@
 #include "dsp/fftw_plan.h"
 #include "dsp/tach_internal.h"
 #include "io/recording_stream.h"
+#include "chain_internal.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -362,31 +363,6 @@ static gb_tach *build_tach(gb_recording_stream *in, int tach_index, const gb_cha
     return tach;
 }
 
-/* The analysed revolutions: from the first edge of stripe 0 at or after lo to the
- * stripe-0 edge R revolutions later, the last at or before hi. Only edge times decide,
- * so the choice does not depend on S. */
-static size_t choose_revolutions(const gb_tach *tach, double lo, double hi, size_t *k0_out)
-{
-    const double *T = gb_tach_edge_times(tach);
-    const size_t ne = gb_tach_edge_count(tach), P = (size_t)gb_tach_ppr(tach);
-    size_t k0 = (P - (size_t)gb_tach_first_stripe(tach) % P) % P;
-    while (k0 < ne && T[k0] < lo)
-        k0 += P;
-    *k0_out = k0;
-    if (k0 >= ne || !(T[k0] <= hi))
-        return 0;
-    /* the largest R with T[k0 + R P] <= hi (T ascends) */
-    size_t r_lo = 0, r_hi = (ne - 1 - k0) / P;
-    while (r_lo < r_hi) {
-        size_t mid = r_lo + (r_hi - r_lo + 1) / 2;
-        if (T[k0 + mid * P] <= hi)
-            r_lo = mid;
-        else
-            r_hi = mid - 1;
-    }
-    return r_lo;
-}
-
 static int check_options(const gb_chain_options *opt)
 {
     if (opt->tach == NULL || opt->tach[0] == '\0')
@@ -493,7 +469,7 @@ static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_option
     double lo = fmax(opt->from_s, margin), hi = fmin(opt->to_s, t_end - margin);
     size_t k0 = 0;
     const size_t P = (size_t)topt.ppr;
-    size_t revs = choose_revolutions(res->tach, lo, hi, &k0);
+    size_t revs = gb_chain_choose_revolutions(res->tach, lo, hi, &k0);
     if (revs == 0) {
         const double *T = gb_tach_edge_times(res->tach);
         size_t ne = gb_tach_edge_count(res->tach);

@@ -95,17 +95,6 @@ static int resolve_ppr(int given, const gb_channel *ch, int fallback)
     return fallback;
 }
 
-/* orders of one TSA */
-static int orders_of(const double *tsa, size_t S, double *amp)
-{
-    gb_orders *o = gb_orders_create(S);
-    if (o == NULL)
-        return gb_error_code();
-    int rc = gb_orders_execute(o, tsa, amp, NULL);
-    gb_orders_destroy(o);
-    return rc;
-}
-
 static int process_recording(const gb_recording *rec, const proc_setup *ps, gb_run_result *out)
 {
     memset(out, 0, sizeof *out);
@@ -150,39 +139,29 @@ static int process_recording(const gb_recording *rec, const proc_setup *ps, gb_r
         return gb_error_prefix("tach channel '%s': ", tg.name);
     out->gear_mean_rpm = gb_tach_mean_rpm(out->gear_tach);
 
-    /* the TE over the worm revolutions that both tachs cover */
+    /* the TE: the one pipeline the `te` command runs too (docs/tach.md) */
     const gb_chain_result *cr = out->chain;
-    double g0, g1, w0, w1;
-    gb_shaft_angle_range(gb_tach_shaft_angle(out->gear_tach), &g0, &g1, NULL, NULL);
-    gb_shaft_angle_range(gb_tach_shaft_angle(cr->tach), &w0, &w1, NULL, NULL);
-    const double lo = g0 > w0 ? g0 : w0, hi = g1 < w1 ? g1 : w1;
-    size_t r0 = 0, r1 = cr->revolutions;
-    while (r0 < r1 && cr->t_query[r0 * S] < lo)
-        r0++;
-    while (r1 > r0 && cr->t_query[r1 * S - 1] > hi)
-        r1--;
-    if (r1 == r0)
-        return gb_error_set(GB_EDATA, "no whole worm revolution lies within the edges of both "
-                            "tach channels ('%s' %.6f..%.6f s, '%s' %.6f..%.6f s)", tw.name, w0, w1,
-                            tg.name, g0, g1);
-    out->te_revolutions = r1 - r0;
-    const size_t m = out->te_revolutions * S;
-    double *te = malloc(m * sizeof *te);
-    out->te_tsa = malloc(S * sizeof *out->te_tsa);
-    out->te_orders = malloc(S / 2 * sizeof *out->te_orders);
-    if (te == NULL || out->te_tsa == NULL || out->te_orders == NULL) {
-        free(te);
-        return gb_error_set(GB_ENOMEM, "out of memory");
-    }
-    int rc = gb_te_compute(cr->tach, out->gear_tach, &ps->geom, cr->t_query + r0 * S, m, te);
-    if (rc == GB_OK)
-        rc = gb_tsa_compute(te, out->te_revolutions, S, out->te_tsa);
-    free(te);
-    if (rc != GB_OK)
+    gb_te_options to;
+    gb_te_options_init(&to);
+    to.geom = ps->geom;
+    to.samples_per_rev = S;
+    to.from_s = ps->from_s;
+    to.to_s = ps->to_s;
+    to.max_ratio_error = INFINITY;   /* a wrong ppr is the speed check's failed test, not an error */
+    to.worm_name = tw.name;
+    to.gear_name = tg.name;
+    to.worm_tape = ps->tape_angles != NULL ? GB_TE_TAPE_CALIBRATED : GB_TE_TAPE_UNCORRECTED;
+    to.gear_tape = ps->gear_tape_angles != NULL ? GB_TE_TAPE_CALIBRATED
+                   : go.tape_correction ? GB_TE_TAPE_CORRECTED : GB_TE_TAPE_UNCORRECTED;
+    gb_te_result *te = gb_te_run(cr->tach, out->gear_tach, &to);
+    if (te == NULL)
         return gb_error_prefix("transmission error: ");
-    if ((rc = orders_of(out->te_tsa, S, out->te_orders)) != GB_OK)
-        return gb_error_prefix("transmission error: ");
-    out->te_index = out->te_orders[ps->mesh_order];
+    out->te_revolutions = te->revolutions;
+    out->te_tsa = te->tsa;
+    out->te_orders = te->orders;
+    out->te_index = te->index;
+    te->tsa = te->orders = NULL;   /* now the run result's */
+    gb_te_result_destroy(te);
     if (gb_tach_ias(cr->tach, &out->ias_t, &out->ias_rpm, &out->n_ias) != GB_OK)
         return gb_error_prefix("tach channel '%s': ", tw.name);
     return GB_OK;
