@@ -23,6 +23,7 @@
 #include "gearbench/error.h"
 #include "gearbench/mesh.h"
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 
 #include <complex.h>
 #include <jansson.h>

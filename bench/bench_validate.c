@@ -9,6 +9,7 @@
  *   --build DIR  build the simulated campaign in DIR and keep it (DIR/campaign.ini) */
 #include "gearbench/error.h"
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 #include "gearbench/output.h"
 #include "gearbench/validate.h"
 

@@ -5,6 +5,7 @@
 #include "model_options.h"
 
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 #include "gearbench/output.h"
 
 #include <getopt.h>

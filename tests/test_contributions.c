@@ -18,6 +18,7 @@
 #include "gearbench/error.h"
 #include "gearbench/insights.h"
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 #include "gearbench/tach.h"
 
 #include <jansson.h>

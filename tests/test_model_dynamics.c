@@ -15,6 +15,7 @@
 #include "gearbench/error.h"
 #include "gearbench/mesh.h"
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 
 #include <complex.h>
 #include <math.h>

@@ -17,6 +17,7 @@
 #include "gearbench/error.h"
 #include "gearbench/mesh.h"
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 /* the factored Jacobian radau5 solves with is internal to src/model */
 #include "../src/model/model_internal.h"
 

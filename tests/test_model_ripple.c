@@ -13,6 +13,7 @@
 #include "test_support.h"
 #include "gearbench/error.h"
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 #include "gearbench/tach.h"
 
 #include <math.h>

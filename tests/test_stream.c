@@ -16,6 +16,7 @@
 #include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 #include "gearbench/recording.h"
 #include "gearbench/tach.h"
 #include "../src/dsp/tach_internal.h"

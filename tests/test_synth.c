@@ -12,6 +12,7 @@
 
 #include "test_support.h"
 #include "gearbench/dsp.h"
+#include "gearbench/bench.h"
 #include "gearbench/error.h"
 #include "gearbench/synth.h"
 #include "gearbench/tach.h"

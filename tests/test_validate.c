@@ -16,6 +16,7 @@
 #include "synth_signals.h"
 
 #include "gearbench/error.h"
+#include "gearbench/bench.h"
 #include "gearbench/chain.h"
 #include "gearbench/validate.h"
 

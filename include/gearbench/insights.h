@@ -25,6 +25,7 @@
 #include <jansson.h>
 
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 #include "gearbench/progress.h"
 #include "gearbench/recording.h"
 

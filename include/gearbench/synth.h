@@ -32,6 +32,7 @@
 #include <stdint.h>
 
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 #include "gearbench/progress.h"
 #include "gearbench/recording.h"
 

@@ -31,6 +31,8 @@
 #include "gearbench/chain.h"
 #include "gearbench/insights.h"
 #include "gearbench/model.h"
+#include "gearbench/output.h"
+#include "gearbench/bench.h"
 #include "gearbench/progress.h"
 #include "gearbench/tach.h"
 
@@ -341,36 +343,7 @@ GB_API int gb_validation_write_csv(const gb_validation *v, const char *dir);
 GB_API int gb_validation_write_report(const gb_validation *v, const char *path, const char *tool_version,
                                const char *date);
 
-/* ---- an output folder written in one piece ----------------------------------------- */
-typedef struct gb_output_dir gb_output_dir;
-
-/* Lock DIR (flock on ".DIR.lock" beside it: GB_EBUSY at once when another writer holds
- * it), remove the leftovers of killed runs into DIR, and create the temporary folder
- * "DIR.tmp.XXXXXX" beside DIR. DIR may exist: it must be a folder, or a link of ours to
- * a version folder ".DIR.v.XXXXXX" (the fallback below); a file, FIFO, device, socket or
- * a symbolic link elsewhere is refused with GB_ECANTCREAT, as is a parent that cannot
- * be created or written. Fails early, before any work is done. The lock is held until
- * commit or abort. docs/robustness.md, "Outputs and faults", has the whole protocol. */
-GB_API gb_output_dir *gb_output_dir_begin(const char *dir);
-/* The temporary folder to write into (owned by the handle). */
-GB_API const char *gb_output_dir_temp(const gb_output_dir *d);
-/* Publish the outputs in one step: entries of the old DIR that this run did not write
- * (the user's files, an earlier run's) are hard-linked (or copied) into the temporary
- * folder, everything is fsync'ed, and then the temporary folder is renamed to DIR (DIR
- * absent) or swapped with it by renameat2(RENAME_EXCHANGE) and the old set removed.
- * Without RENAME_EXCHANGE (EINVAL/ENOSYS, or GEARBENCH_NO_RENAME_EXCHANGE=1) the
- * folder becomes the version ".DIR.v.XXXXXX" and a symbolic link DIR to it is renamed
- * over DIR (with no links either: DIR moved aside, then the new folder renamed to DIR).
- * A reader sees the old set or the new one, never a mix. The handle is freed and the
- * lock released. On failure before the rename: GB_ECANTCREAT (GB_EIO for a failed
- * write or fsync, GB_ENOMEM), DIR as it was and the temporary folder removed; a failed
- * fsync of the parent after the rename is GB_EIO with the new set in place. */
-GB_API int gb_output_dir_commit(gb_output_dir *d);
-/* Remove the temporary folder and its files, release the lock; NULL is a no-op. */
-GB_API void gb_output_dir_abort(gb_output_dir *d);
-/* Remove the temporary folders of every output folder begun and not yet committed.
- * Only system calls: safe in a SIGINT/SIGTERM handler (the CLI's). */
-GB_API void gb_output_dir_cleanup_signal(void);
+/* ---- an output folder written in one piece: gb_output_dir, in gearbench/output.h ---- */
 
 /* The whole job: begin DIR, gb_validate_run, results.json, the CSV tables, report.html
  * (unless opt->write_report is 0), commit. Returns GB_OK when every judged check

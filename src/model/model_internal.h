@@ -72,4 +72,34 @@ int gb_model_statics_core(const gb_model *m, double u[GB_NDOF], double *delta, d
 /* Names of the DOFs, "x_w" ... "theta_g". */
 extern const char *const gb_model_dof_names[GB_NDOF];
 
+/* ---- the integration the numerical bench observes (src/model/integrate.c) ----------- */
+/* What a run is: its output grid and, at the end, the solver's counts. */
+typedef struct gb_model_run {
+    const gb_model *model;   /* the model integrated */
+    double fs;               /* Hz, the output grid: t_j = (n_settle + j) / fs */
+    size_t n_settle, n;      /* samples of settling (not observed), samples recorded */
+    double h_rk4;            /* s, the rk4 step used (the largest <= step_s dividing 1/fs); 0: cvode */
+    long steps, rhs_evals;   /* the solver's counts, filled when the run ends */
+} gb_model_run;
+
+/* Called at output sample j (j < n: recorded; n <= j < n + extra: past the record, for
+ * an observer that needs the angles a little beyond it) with the state there. GB_OK goes
+ * on; any other code stops the run with it (the callback sets its message). */
+typedef int (*gb_model_sample_fn)(const gb_model_run *run, size_t j, const gb_model_state *s,
+                                  void *user);
+
+/* Called once the integrator is ready, before the settling (what the observer sets up
+ * only for a run that can start); GB_OK goes on, else the run stops with that code. */
+typedef int (*gb_model_start_fn)(const gb_model_run *run, void *user);
+
+/* Integrate m from its statics (docs/model.md): settle for settle_s straight through,
+ * then step to every output time of sample_rate_Hz for duration_s (+ extra samples),
+ * evaluating the state there and handing it to fn (may be NULL). progress (may be NULL)
+ * is told the simulated fraction after the settling and every n/200 recorded samples,
+ * after fn; a non-zero return cancels (GB_ECANCELLED "cancelled"). *run (not NULL) is
+ * filled before start (may be NULL) and gets the counts at the end. Errors: the statics',
+ * the stepper's, fn's. */
+int gb_model_integrate(const gb_model *m, size_t extra, gb_model_start_fn start, gb_model_sample_fn fn,
+                       void *user, gb_progress_fn progress, void *progress_user, gb_model_run *run);
+
 #endif

@@ -2,6 +2,7 @@
  * which channels to pair, which tolerances. Parsed with libinih through a line-counting
  * reader so that every key keeps its line and every message reads "FILE:LINE: ...". */
 #include "gearbench/validate.h"
+#include "gearbench/bench.h"
 #include "gearbench/error.h"
 
 #include <errno.h>

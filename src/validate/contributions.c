@@ -5,6 +5,7 @@
  * signal, so that their means (Fig. 26) and mesh harmonics (Fig. 27) compare with the
  * validation's Index_TSA. Also the mean powers and the efficiency of the point. */
 #include "gearbench/insights.h"
+#include "gearbench/bench.h"
 
 #include "gearbench/dsp.h"
 #include "gearbench/chain.h"

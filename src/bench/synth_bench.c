@@ -5,12 +5,13 @@
  * bearing force to acceleration, line pick-up, bearing tones, sensor noise, 24-bit ADC —
  * and an unloaded calibration recording of the same tapes (docs/tach.md). Seeded, so that
  * `gearbench synth --seed 1` regenerates datasets/campaign/ bit for bit. */
+#include "bench/bench_internal.h"
 #include "gearbench/synth.h"
+#include "gearbench/bench.h"
 
 #include "gearbench/error.h"
 #include "gearbench/output.h"
 #include "gearbench/tach.h"
-#include "gearbench/validate.h"
 
 #include <errno.h>
 #include <limits.h>
@@ -269,14 +270,12 @@ int gb_synth_bench_recording(const gb_synth_config *cfg, const gb_params *truth,
         rc = gb_error_set(GB_ENOMEM, "out of memory");
         goto done;
     }
-    const double cr = p.rotation, ch = p.hand;
-
-    /* tachometers: angles positive along each shaft's rotation (model.h) */
+    /* tachometers: angles positive along each shaft's rotation (model.h), as the
+     * numerical bench measures them (src/bench/tach_pulses.c) */
     for (int shaft = 0; shaft < 2; shaft++) {
         const gb_channel *th = shaft == 0 ? &thw : &thg;
-        double sign = shaft == 0 ? cr : -ch * cr;
-        for (size_t i = 0; i < n; i++)
-            theta[i] = sign * th->data[i];
+        memcpy(theta, th->data, n * sizeof *theta);
+        gb_bench_shaft_angle(&p, shaft, theta, n);
         buf = malloc(n * sizeof *buf);
         if (buf == NULL) {
             rc = gb_error_set(GB_ENOMEM, "out of memory");
@@ -333,7 +332,8 @@ int gb_synth_bench_recording(const gb_synth_config *cfg, const gb_params *truth,
                     const gb_synth_tone *tn = &cfg->tones[k];
                     double arg;
                     if (tn->order > 0.0)
-                        arg = tn->order * (tn->shaft == 0 ? cr * thw.data[i] : -ch * cr * thg.data[i]);
+                        arg = tn->order * (gb_bench_shaft_sign(&p, tn->shaft) *
+                                           (tn->shaft == 0 ? thw.data[i] : thg.data[i]));
                     else
                         arg = 2.0 * M_PI * tn->frequency_Hz * tt;
                     a += tn->amplitude[body] * cos(arg + tone_phase[k]);

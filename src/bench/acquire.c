@@ -1,9 +1,12 @@
-/* The numerical bench (docs/model.md): simulate the LP model from its mean operating
- * point, discard the settling, and record at the bench sample rate the bearing forces,
- * angles, transmission error (delta), mesh force, input-shaft torque and band-limited
- * tach pulse trains, so that the same measurement chain processes model and bench. */
+/* The numerical bench's acquisition (docs/model.md, docs/design.md): the model
+ * (src/model, gb_model_integrate) hands over its state at every output time; this
+ * records, at the bench sample rate, the bearing forces, angles, transmission error
+ * (delta), mesh force, input-shaft torque and band-limited tach pulse trains, with the
+ * run's metadata, so that the same measurement chain processes model and bench. */
+#include "bench/bench_internal.h"
 #include "model/model_internal.h"
 
+#include "gearbench/bench.h"
 #include "gearbench/error.h"
 #include "gearbench/tach.h"
 
@@ -202,9 +205,9 @@ static int sink_sample(sink_state *st, const gb_model *m, size_t j, const gb_mod
         /* the angles measured positive along each shaft's rotation, as the whole
          * synthesis scales them */
         st->thw[st->pend] = s->q[3];
-        st->thw[st->pend] *= m->cr;
+        st->thw[st->pend] *= gb_bench_shaft_sign(&m->p, 0);
         st->thg[st->pend] = s->q[7];
-        st->thg[st->pend] *= -m->ch * m->cr;
+        st->thg[st->pend] *= gb_bench_shaft_sign(&m->p, 1);
         st->pend++;
         if (st->pend == st->B || last) {
             int rc = gb_pulse_stream_push(st->sw, st->thw, st->pend);
@@ -224,6 +227,141 @@ static int sink_sample(sink_state *st, const gb_model *m, size_t j, const gb_mod
     return sink_emit(st, last);
 }
 
+/* What one run acquires: the whole recording's channels (whole), the blocks for a sink
+ * (sink), the caller's observer. */
+typedef struct acquisition {
+    int whole;
+    double *ch[NCH], *thw, *thg;   /* whole: [n], angles [n + THETA_MARGIN] */
+    const gb_sim_sink *to_sink;    /* or NULL */
+    sink_state *sink;              /* open (NULL until the run starts, or without a sink) */
+    gb_sim_observer fn;
+    void *fn_user;
+    sink_state state;
+} acquisition;
+
+static int acquisition_alloc(acquisition *a, size_t n, size_t n_theta)
+{
+    for (int c = 0; c < NCH; c++)
+        if ((a->ch[c] = malloc(n * sizeof *a->ch[c])) == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory for %zu samples", n);
+    a->thw = malloc(n_theta * sizeof *a->thw);
+    a->thg = malloc(n_theta * sizeof *a->thg);
+    if (a->thw == NULL || a->thg == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory for %zu samples", n_theta);
+    return GB_OK;
+}
+
+static void acquisition_free(acquisition *a)
+{
+    for (int c = 0; c < NCH; c++)
+        free(a->ch[c]);
+    free(a->thw);
+    free(a->thg);
+}
+
+/* gb_model_start_fn: the sink's begin once the model can run, and the whole channels */
+static int acquire_start(const gb_model_run *run, void *user)
+{
+    acquisition *a = user;
+    const gb_params *p = &run->model->p;
+    const size_t n_theta = run->n + THETA_MARGIN;
+    if (a->whole) {
+        int rc = acquisition_alloc(a, run->n, n_theta);
+        if (rc != GB_OK)
+            return rc;
+    }
+    if (a->to_sink != NULL) {
+        int rc = sink_open(&a->state, a->to_sink, p, run->fs, run->n, n_theta);
+        if (rc != GB_OK)
+            return rc;
+        a->sink = &a->state;
+    }
+    return GB_OK;
+}
+
+/* gb_model_sample_fn: output sample j of the run */
+static int acquire_sample(const gb_model_run *run, size_t j, const gb_model_state *s, void *user)
+{
+    acquisition *a = user;
+    if (a->whole) {
+        a->thw[j] = s->q[3];
+        a->thg[j] = s->q[7];
+    }
+    int rc;
+    if (a->sink != NULL && (a->sink->tach || j < run->n) &&
+        (rc = sink_sample(a->sink, run->model, j, s)) != GB_OK)
+        return rc;
+    if (j >= run->n)
+        return GB_OK;
+    if (a->whole) {
+        for (int c = 0; c < 3; c++) {
+            a->ch[CH_BWX + c][j] = s->bearing_worm[c];
+            a->ch[CH_BGX + c][j] = s->bearing_gear[c];
+        }
+        a->ch[CH_THW][j] = s->q[3];
+        a->ch[CH_THG][j] = s->q[7];
+        a->ch[CH_TE][j] = s->delta;
+        a->ch[CH_FM][j] = s->mesh_force;
+        a->ch[CH_TQ][j] = s->input_torque;
+    }
+    if (a->fn != NULL && a->fn(s, a->fn_user) != 0)
+        return gb_error_set(GB_ECANCELLED, "cancelled by the observer at t = %g s", s->t);
+    return GB_OK;
+}
+
+/* The pulse trains from the whole angles (a shaft at rest gives no pulses and no
+ * channel), added with their ppr. */
+static int add_tachs(gb_recording *rec, const gb_params *p, acquisition *a, size_t n_theta, double fs,
+                     size_t n)
+{
+    if (!(p->worm_speed_rad_s > 0.0))
+        return GB_OK;
+    for (int shaft = 0; shaft < 2; shaft++) {
+        const char *name = shaft ? "tach_gear" : "tach_worm";
+        const int ppr = shaft ? p->gear_ppr : p->worm_ppr;
+        double *x = malloc(n * sizeof *x);
+        if (x == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        gb_pulse_synth_options so;
+        gb_pulse_synth_options_init(&so, ppr);
+        int rc = gb_bench_tach(p, shaft, shaft ? a->thg : a->thw, n_theta, fs, &so, x, n);
+        if (rc != GB_OK) {
+            free(x);
+            return gb_error_prefix("%s: ", name);
+        }
+        rc = gb_recording_add_owned(rec, name, "V", fs, x, n);
+        if (rc == GB_OK)
+            rc = gb_recording_set_ppr(rec, (size_t)gb_recording_find(rec, name), ppr);
+        if (rc != GB_OK)
+            return rc;
+    }
+    return GB_OK;
+}
+
+/* The whole recording: the trajectory's channels (handed over), the tachs, /meta. */
+static int build_recording(const gb_model *m, const gb_model_run *run, acquisition *a,
+                           gb_recording **out)
+{
+    gb_recording *rec = gb_recording_create();
+    if (rec == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    int rc = GB_OK;
+    for (int c = 0; c < NCH && rc == GB_OK; c++) {
+        rc = gb_recording_add_owned(rec, ch_names[c], ch_units[c], run->fs, a->ch[c], run->n);
+        a->ch[c] = NULL;
+    }
+    if (rc == GB_OK)
+        rc = add_tachs(rec, &m->p, a, run->n + THETA_MARGIN, run->fs, run->n);
+    if (rc == GB_OK)
+        rc = add_meta(rec, m, run->steps, run->rhs_evals, run->h_rk4);
+    if (rc != GB_OK) {
+        gb_recording_destroy(rec);
+        return rc;
+    }
+    *out = rec;
+    return GB_OK;
+}
+
 /* gb_simulate_observe's run, recording whole (out), a block at a time (sink) or not
  * at all; *meta_out (sink) the metadata alone. */
 static int simulate_run(const gb_params *p, gb_sim_observer fn, void *fn_user, gb_recording **out,
@@ -237,188 +375,29 @@ static int simulate_run(const gb_params *p, gb_sim_observer fn, void *fn_user, g
     gb_model *m = gb_model_create(p);
     if (m == NULL)
         return gb_error_code();
-    int rc = GB_OK;
-    gb_stepper *st = NULL;
-    gb_recording *rec = NULL;
-    double *ch[NCH] = {0}, *thw = NULL, *thg = NULL, *pw = NULL, *pg = NULL;
-    sink_state ss;
-    memset(&ss, 0, sizeof ss);
-
-    double fs = p->sample_rate_Hz, dt = 1.0 / fs;
-    size_t n_settle = (size_t)llround(p->settle_s * fs);
-    size_t n = (size_t)llround(p->duration_s * fs);
-    size_t n_theta = n + THETA_MARGIN;
-
-    gb_stepper_options opt;
-    gb_stepper_options_from_params(&opt, p);
-    double h_rk4 = 0.0;
-    if (opt.integrator == GB_INTEGRATOR_RK4) {
-        /* The largest step not above the request that divides the output interval. */
-        double sub = ceil(dt / opt.step_s * (1.0 - 1e-12));
-        h_rk4 = dt / (sub < 1.0 ? 1.0 : sub);
-        opt.step_s = h_rk4;
-    }
-    double u0[GB_NDOF], delta0, k0;
-    if ((rc = gb_model_statics_core(m, u0, &delta0, &k0)) != GB_OK)
+    acquisition a = { .whole = out != NULL, .to_sink = sink, .fn = fn, .fn_user = fn_user };
+    /* the angles past the record only for pulse trains */
+    const size_t extra = a.whole || (sink != NULL && p->worm_speed_rad_s > 0.0) ? THETA_MARGIN : 0;
+    gb_model_run run;
+    int rc = gb_model_integrate(m, extra, acquire_start, acquire_sample, &a, progress, user, &run);
+    if (rc != GB_OK)
         goto done;
-    st = gb_stepper_create(m, &opt);
-    if (st == NULL) {
-        rc = gb_error_code();
-        goto done;
-    }
-    double y[GB_NSTATE] = {0};
-    memcpy(y, u0, sizeof u0);
-    if ((rc = gb_stepper_reset(st, 0.0, y)) != GB_OK)
-        goto done;
-
-    if (out != NULL) {
-        for (int c = 0; c < NCH; c++) {
-            ch[c] = malloc(n * sizeof *ch[c]);
-            if (ch[c] == NULL) {
-                rc = gb_error_set(GB_ENOMEM, "out of memory for %zu samples", n);
-                goto done;
-            }
-        }
-        thw = malloc(n_theta * sizeof *thw);
-        thg = malloc(n_theta * sizeof *thg);
-        if (thw == NULL || thg == NULL) {
-            rc = gb_error_set(GB_ENOMEM, "out of memory for %zu samples", n_theta);
-            goto done;
-        }
-    }
-
-    if (sink != NULL && (rc = sink_open(&ss, sink, p, fs, n, n_theta)) != GB_OK)
-        goto done;
-
-    /* Settling: integrate straight through (cvode picks its steps, rk4 uses h_rk4). */
-    double t_total = (double)(n_settle + n) * dt;
-    if (n_settle > 0 && (rc = gb_stepper_advance(st, (double)n_settle * dt, y)) != GB_OK)
-        goto done;
-    if (progress != NULL && progress(t_total > 0 ? (double)n_settle * dt / t_total : 0, user)) {
-        rc = gb_error_set(GB_ECANCELLED, "cancelled");
-        goto done;
-    }
-    size_t every = n / 200 + 1;
-    gb_model_state s;
-    for (size_t j = 0; j < n_theta; j++) {
-        double t = (double)(n_settle + j) * dt;
-        if ((rc = gb_stepper_advance(st, t, y)) != GB_OK)
-            goto done;
-        gb_model_evaluate(m, t, y, &s);
-        if (out != NULL) {
-            thw[j] = s.q[3];
-            thg[j] = s.q[7];
-        }
-        if (sink != NULL && (ss.tach || j < n) && (rc = sink_sample(&ss, m, j, &s)) != GB_OK)
-            goto done;
-        if (j >= n)
-            continue;
-        if (out != NULL) {
-            for (int c = 0; c < 3; c++) {
-                ch[CH_BWX + c][j] = s.bearing_worm[c];
-                ch[CH_BGX + c][j] = s.bearing_gear[c];
-            }
-            ch[CH_THW][j] = s.q[3];
-            ch[CH_THG][j] = s.q[7];
-            ch[CH_TE][j] = s.delta;
-            ch[CH_FM][j] = s.mesh_force;
-            ch[CH_TQ][j] = s.input_torque;
-        }
-        if (fn != NULL && fn(&s, fn_user) != 0) {
-            rc = gb_error_set(GB_ECANCELLED, "cancelled by the observer at t = %g s", t);
-            goto done;
-        }
-        if (progress != NULL && (j % every == every - 1 || j + 1 == n) &&
-            progress((double)(n_settle + j + 1) * dt / t_total, user)) {
-            rc = gb_error_set(GB_ECANCELLED, "cancelled");
-            goto done;
-        }
-        /* Without a recording (or pulse trains) the margin samples are not needed. */
-        if (out == NULL && (sink == NULL || !ss.tach) && j + 1 == n)
-            break;
-    }
     if (sink != NULL && meta_out != NULL) {
-        long steps = 0, nfe = 0;
-        gb_stepper_stats(st, &steps, &nfe);
         if ((*meta_out = gb_recording_create()) == NULL) {
             rc = gb_error_set(GB_ENOMEM, "out of memory");
             goto done;
         }
-        if ((rc = add_meta(*meta_out, m, steps, nfe, h_rk4)) != GB_OK) {
+        if ((rc = add_meta(*meta_out, m, run.steps, run.rhs_evals, run.h_rk4)) != GB_OK) {
             gb_recording_destroy(*meta_out);
             *meta_out = NULL;
             goto done;
         }
     }
-    if (out == NULL)
-        goto done;
-
-    rec = gb_recording_create();
-    if (rec == NULL) {
-        rc = gb_error_set(GB_ENOMEM, "out of memory");
-        goto done;
-    }
-    for (int c = 0; c < NCH; c++) {
-        rc = gb_recording_add_owned(rec, ch_names[c], ch_units[c], fs, ch[c], n);
-        ch[c] = NULL;
-        if (rc != GB_OK)
-            goto done;
-    }
-    /* Tach pulse trains from the angles measured positive along each shaft's rotation
-     * (C_R theta_w, -C_H C_R theta_g); a shaft at rest gives no pulses and no channel. */
-    if (p->worm_speed_rad_s > 0.0) {
-        for (size_t j = 0; j < n_theta; j++) {
-            thw[j] *= m->cr;
-            thg[j] *= -m->ch * m->cr;
-        }
-        pw = malloc(n * sizeof *pw);
-        pg = malloc(n * sizeof *pg);
-        if (pw == NULL || pg == NULL) {
-            rc = gb_error_set(GB_ENOMEM, "out of memory");
-            goto done;
-        }
-        gb_pulse_synth_options so;
-        gb_pulse_synth_options_init(&so, p->worm_ppr);
-        if ((rc = gb_pulse_synthesize(thw, n_theta, fs, pw, n, fs, &so, NULL, NULL)) != GB_OK) {
-            gb_error_prefix("tach_worm: ");
-            goto done;
-        }
-        gb_pulse_synth_options_init(&so, p->gear_ppr);
-        if ((rc = gb_pulse_synthesize(thg, n_theta, fs, pg, n, fs, &so, NULL, NULL)) != GB_OK) {
-            gb_error_prefix("tach_gear: ");
-            goto done;
-        }
-        rc = gb_recording_add_owned(rec, "tach_worm", "V", fs, pw, n);
-        pw = NULL;
-        if (rc == GB_OK)
-            rc = gb_recording_set_ppr(rec, (size_t)gb_recording_find(rec, "tach_worm"),
-                                      p->worm_ppr);
-        if (rc != GB_OK)
-            goto done;
-        rc = gb_recording_add_owned(rec, "tach_gear", "V", fs, pg, n);
-        pg = NULL;
-        if (rc == GB_OK)
-            rc = gb_recording_set_ppr(rec, (size_t)gb_recording_find(rec, "tach_gear"),
-                                      p->gear_ppr);
-        if (rc != GB_OK)
-            goto done;
-    }
-    long steps = 0, nfe = 0;
-    gb_stepper_stats(st, &steps, &nfe);
-    if ((rc = add_meta(rec, m, steps, nfe, h_rk4)) != GB_OK)
-        goto done;
-    *out = rec;
-    rec = NULL;
+    if (a.whole)
+        rc = build_recording(m, &run, &a, out);
 done:
-    sink_free(&ss);
-    for (int c = 0; c < NCH; c++)
-        free(ch[c]);
-    free(thw);
-    free(thg);
-    free(pw);
-    free(pg);
-    gb_recording_destroy(rec);
-    gb_stepper_destroy(st);
+    sink_free(&a.state);
+    acquisition_free(&a);
     gb_model_destroy(m);
     return rc;
 }

@@ -16,9 +16,8 @@
  * fails at once (GB_EBUSY, exit 75). Under the lock, the leftovers of a killed run into
  * the same DIR (BASE.tmp.XXXXXX, .BASE.v.XXXXXX not linked, owned by this user) are
  * removed. */
-#include "gearbench/validate.h"
-#include "gearbench/error.h"
 #include "gearbench/output.h"
+#include "gearbench/error.h"
 
 #include <dirent.h>
 #include <errno.h>
