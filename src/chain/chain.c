@@ -396,122 +396,114 @@ static int check_options(const gb_chain_options *opt)
  * channel give them: a spline knot every 5.625 degrees. */
 #define ANGLE_DEFAULT_KNOTS 64
 
-/* The chain on the channels of `in` (a recording in memory or a file read channel by
- * channel): gb_chain_run and gb_chain_run_file. */
-static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_options *opt)
+/* One run of the chain: what its sections hand to each other. */
+typedef struct chain_run {
+    gb_recording_stream *in;
+    const gb_chain_options *opt;
+    size_t S;
+    gb_channel tch;             /* the reference channel */
+    int tach_index;
+    gb_tach_options topt;
+    size_t *sel, nsel;          /* the channels processed */
+    gb_chain_result *res;
+    rs_slot *slots;
+    size_t nslots, *slot_of;
+    double **fine, **ybuf;      /* [nsel] the fine-grid signals, what the resampler fills */
+    decimator dec;
+    gb_orders *orders;
+    double margin, t_end, fs_max;   /* the resampler's margin, the channels' common end */
+    size_t k0, k1, P, revs;     /* the analysed revolutions' edges */
+    double slowest;             /* rad/s, the slowest spline slope over them */
+    size_t M, n_out, n_fine;    /* fine grid points per revolution, the grids' sizes */
+    int grid, keep;             /* the time grid kept; the angle signals kept */
+    fine_times ft;
+    double t_first, t_last;
+} chain_run;
+
+/* the margin of the resampler's interpolation at each selected rate (no time-domain
+ * filter, so it depends on the rate only), the common end, and a span that starts
+ * beyond the recording (a wrong option, not bad data) */
+static int channels_span(chain_run *c)
 {
-    if (check_options(opt) != GB_OK)
-        return NULL;
-    const size_t S = opt->samples_per_rev;
-    gb_channel tch;
-    if (gb_recording_stream_get(in, opt->tach, &tch) != GB_OK)
-        return NULL;
-    int tach_index = gb_recording_stream_find(in, opt->tach);
-    gb_tach_options topt = opt->tach_opt;
-    if (topt.ppr <= 0)
-        topt.ppr = tch.ppr;
-    if (topt.ppr <= 0 && opt->tach_source == GB_TACH_ANGLE)
-        topt.ppr = ANGLE_DEFAULT_KNOTS;
-    if (topt.ppr <= 0) {
-        gb_error_set(GB_EINVAL, "tach channel '%s' has no ppr attribute: give the pulses per revolution",
-                     tch.name);
-        return NULL;
-    }
-
-    size_t *sel = NULL, nsel = 0;
-    if (select_channels(in, opt, tach_index, &sel, &nsel) != GB_OK)
-        return NULL;
-    gb_chain_result *res = calloc(1, sizeof *res);
-    rs_slot *slots = calloc(nsel > 0 ? nsel : 1, sizeof *slots);
-    double **fine = calloc(nsel > 0 ? nsel : 1, sizeof *fine);
-    double **ybuf = calloc(nsel > 0 ? nsel : 1, sizeof *ybuf);
-    decimator dec = { 0 };
-    gb_orders *orders = NULL;
-    size_t nslots = 0, *slot_of = NULL;
-    int ok = 0;
-    if (res == NULL || slots == NULL || fine == NULL || ybuf == NULL) {
-        gb_error_set(GB_ENOMEM, "out of memory");
-        goto done;
-    }
-    res->samples_per_rev = S;
-    res->mesh_order = opt->mesh_order;
-
-    /* the margin of the resampler's interpolation at each selected rate (no
-     * time-domain filter, so it depends on the rate only), and the common end */
-    double margin = 0.0, t_end = INFINITY, fs_max = 0.0;
-    for (size_t i = 0; i < nsel; i++) {
+    c->margin = 0.0;
+    c->t_end = INFINITY;
+    c->fs_max = 0.0;
+    for (size_t i = 0; i < c->nsel; i++) {
         gb_channel ch;
-        gb_recording_stream_channel(in, sel[i], &ch);
+        gb_recording_stream_channel(c->in, c->sel[i], &ch);
         double mg = gb_resampler_margin(ch.sample_rate, 0.0);
-        if (isnan(mg)) {
-            gb_error_prefix("channel '%s': ", ch.name);
-            goto done;
-        }
-        margin = fmax(margin, mg);
-        fs_max = fmax(fs_max, ch.sample_rate);
+        if (isnan(mg))
+            return gb_error_prefix("channel '%s': ", ch.name);
+        c->margin = fmax(c->margin, mg);
+        c->fs_max = fmax(c->fs_max, ch.sample_rate);
         double te = ch.length > 0 ? (double)(ch.length - 1) / ch.sample_rate : 0.0;
-        if (te < t_end)
-            t_end = te;
+        if (te < c->t_end)
+            c->t_end = te;
     }
-    /* a span that starts beyond the recording is a wrong option, not bad data */
-    double rec_end = t_end;
-    if (opt->tach_source != GB_TACH_EDGES && tch.length > 0)
-        rec_end = fmin(rec_end, (double)(tch.length - 1) / tch.sample_rate);
-    if (isfinite(rec_end) && opt->from_s >= rec_end) {
-        gb_error_set(GB_EINVAL, "the analysed span starts at %g s, beyond the end of the recording "
-                     "(%.6g s)", opt->from_s, rec_end);
-        goto done;
-    }
-    res->tach = build_tach(in, tach_index, &tch, opt, &topt);
-    if (res->tach == NULL)
-        goto done;
+    double rec_end = c->t_end;
+    if (c->opt->tach_source != GB_TACH_EDGES && c->tch.length > 0)
+        rec_end = fmin(rec_end, (double)(c->tch.length - 1) / c->tch.sample_rate);
+    if (isfinite(rec_end) && c->opt->from_s >= rec_end)
+        return gb_error_set(GB_EINVAL, "the analysed span starts at %g s, beyond the end of the "
+                            "recording (%.6g s)", c->opt->from_s, rec_end);
+    return GB_OK;
+}
 
-    double lo = fmax(opt->from_s, margin), hi = fmin(opt->to_s, t_end - margin);
-    size_t k0 = 0;
-    const size_t P = (size_t)topt.ppr;
-    size_t revs = gb_chain_choose_revolutions(res->tach, lo, hi, &k0);
-    if (revs == 0) {
-        const double *T = gb_tach_edge_times(res->tach);
+/* the tach and the whole revolutions analysed (gb_chain_choose_revolutions) */
+static int analysed_revolutions(chain_run *c)
+{
+    const gb_chain_options *opt = c->opt;
+    gb_chain_result *res = c->res;
+    res->tach = build_tach(c->in, c->tach_index, &c->tch, opt, &c->topt);
+    if (res->tach == NULL)
+        return gb_error_code();
+    double lo = fmax(opt->from_s, c->margin), hi = fmin(opt->to_s, c->t_end - c->margin);
+    c->P = (size_t)c->topt.ppr;
+    c->revs = gb_chain_choose_revolutions(res->tach, lo, hi, &c->k0);
+    const double *T = gb_tach_edge_times(res->tach), *A = gb_tach_edge_angles(res->tach);
+    if (c->revs == 0) {
         size_t ne = gb_tach_edge_count(res->tach);
         if (isfinite(opt->to_s) || opt->from_s > 0.0)
-            gb_error_set(GB_EDATA, "not one whole revolution of '%s' (%zu pulses per revolution) lies "
-                         "within %.6g to %.6g s (edges from %.6g to %.6g s)", tch.name, P, lo,
-                         hi, T[0], T[ne - 1]);
-        else
-            gb_error_set(GB_EDATA, "the selected channels are too short for one whole revolution of '%s' "
-                         "(edges from %.6g to %.6g s, channels end at %.6g s)", tch.name, T[0],
-                         T[ne - 1], t_end);
-        goto done;
+            return gb_error_set(GB_EDATA, "not one whole revolution of '%s' (%zu pulses per revolution) "
+                                "lies within %.6g to %.6g s (edges from %.6g to %.6g s)", c->tch.name,
+                                c->P, lo, hi, T[0], T[ne - 1]);
+        return gb_error_set(GB_EDATA, "the selected channels are too short for one whole revolution "
+                            "of '%s' (edges from %.6g to %.6g s, channels end at %.6g s)", c->tch.name,
+                            T[0], T[ne - 1], c->t_end);
     }
-    res->revolutions = revs;
+    res->revolutions = c->revs;
+    c->k1 = c->k0 + c->revs * c->P;
+    res->first_edge_s = T[c->k0];
+    res->last_edge_s = T[c->k1];
+    res->theta_start = A[c->k0];
+    res->mean_rpm = 60.0 * (double)c->revs / (T[c->k1] - T[c->k0]);
+    return GB_OK;
+}
+
+/* The IAS over the analysed revolutions, and the slowest speed the spline has at their
+ * edges (what sizes the fine grid). The speed law is judged on whole revolutions (a
+ * window of P intervals sliding edge by edge): a tape's or an encoder's uneven stripes
+ * make the pulse-to-pulse IAS swing by their own errors (29 % on a real 1000-line
+ * encoder turning within 0.8 %), and those do not harm a TSA; a speed that changes over
+ * the record does. */
+static int speed_law(chain_run *c)
+{
+    gb_chain_result *res = c->res;
     const double *T = gb_tach_edge_times(res->tach), *A = gb_tach_edge_angles(res->tach);
-    const size_t k1 = k0 + revs * P;
-    res->first_edge_s = T[k0];
-    res->last_edge_s = T[k1];
-    res->theta_start = A[k0];
-    res->mean_rpm = 60.0 * (double)revs / (T[k1] - T[k0]);
-    /* the IAS over the analysed revolutions, and the slowest speed the spline has at
-     * their edges (what sizes the fine grid) */
-    const gb_shaft_angle *sa = gb_tach_shaft_angle(res->tach);
+    const size_t k0 = c->k0, k1 = c->k1, P = c->P;
     size_t n_knots = 0;
-    const double *slope = gb_shaft_angle_knot_slopes(sa, &n_knots);   /* knot k = edge k */
-    double rmin = INFINITY, rmax = -INFINITY, slowest = INFINITY;
+    const double *slope = gb_shaft_angle_knot_slopes(gb_tach_shaft_angle(res->tach), &n_knots);
+    double rmin = INFINITY, rmax = -INFINITY, slowest = INFINITY;   /* knot k = edge k */
     for (size_t k = k0; k < k1; k++) {
         double r = 60.0 / (2.0 * M_PI) * (A[k + 1] - A[k]) / (T[k + 1] - T[k]);
         rmin = fmin(rmin, r);
         rmax = fmax(rmax, r);
         slowest = fmin(slowest, slope[k]);
     }
-    slowest = fmin(fmin(slowest, slope[k1]), 2.0 * M_PI * rmin / 60.0);
-    if (!(rmin > 0.0) || !(slowest > 0.0) || !isfinite(rmax)) {
-        gb_error_set(GB_EDATA, "tach channel '%s': the shaft does not turn steadily forward (min %g rpm)",
-                     tch.name, rmin);
-        goto done;
-    }
-    /* The speed law is judged on whole revolutions (a window of P intervals sliding
-     * edge by edge): a tape's or an encoder's uneven stripes make the pulse-to-pulse IAS
-     * swing by their own errors (29 % on a real 1000-line encoder turning within 0.8 %),
-     * and those do not harm a TSA; a speed that changes over the record does. */
+    c->slowest = fmin(fmin(slowest, slope[k1]), 2.0 * M_PI * rmin / 60.0);
+    if (!(rmin > 0.0) || !(c->slowest > 0.0) || !isfinite(rmax))
+        return gb_error_set(GB_EDATA, "tach channel '%s': the shaft does not turn steadily forward "
+                            "(min %g rpm)", c->tch.name, rmin);
     double wmin = INFINITY, wmax = -INFINITY;
     for (size_t k = k0; k + P <= k1; k++) {
         double r = 60.0 / (2.0 * M_PI) * (A[k + P] - A[k]) / (T[k + P] - T[k]);
@@ -521,134 +513,201 @@ static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_option
     res->min_rpm = wmin;
     res->max_rpm = wmax;
     const double variation = (wmax - wmin) / res->mean_rpm;
-    if (variation > opt->max_speed_variation) {
-        gb_error_set(GB_EDATA, "the speed varies from %.6g to %.6g rpm (%.3g %% of the mean) over the "
-                     "analysed revolutions: a TSA needs a steady speed; analyse a steady part with "
-                     "--from/--to, or raise --max-speed-variation (order tracking over speed comes "
-                     "later); the limit is %g %%", wmin, wmax, 100.0 * variation,
-                     100.0 * opt->max_speed_variation);
-        goto done;
-    }
-    size_t M = S;
-    if (fine_grid_points(S, fs_max, slowest / (2.0 * M_PI), tch.name, &M) != GB_OK)
-        goto done;
-    if (revs > SIZE_MAX / sizeof(double) / 2 / M) {
-        gb_error_set(GB_ENOMEM, "angle grid too large (%zu revolutions of %zu points)", revs, M);
-        goto done;
-    }
-    const size_t n_out = revs * S, n_fine = revs * M;
+    if (variation > c->opt->max_speed_variation)
+        return gb_error_set(GB_EDATA, "the speed varies from %.6g to %.6g rpm (%.3g %% of the mean) "
+                            "over the analysed revolutions: a TSA needs a steady speed; analyse a "
+                            "steady part with --from/--to, or raise --max-speed-variation (order "
+                            "tracking over speed comes later); the limit is %g %%", wmin, wmax,
+                            100.0 * variation, 100.0 * c->opt->max_speed_variation);
+    return GB_OK;
+}
+
+/* the fine grid's size, and the time grid (kept, or only its ends) */
+static int angle_grids(chain_run *c)
+{
+    gb_chain_result *res = c->res;
+    const size_t S = c->S;
+    c->M = S;
+    if (fine_grid_points(S, c->fs_max, c->slowest / (2.0 * M_PI), c->tch.name, &c->M) != GB_OK)
+        return gb_error_code();
+    if (c->revs > SIZE_MAX / sizeof(double) / 2 / c->M)
+        return gb_error_set(GB_ENOMEM, "angle grid too large (%zu revolutions of %zu points)", c->revs,
+                            c->M);
+    c->n_out = c->revs * S;
+    c->n_fine = c->revs * c->M;
     /* without the grid kept, its times are made as the resampler reaches them, as the
      * fine grid's are (gb_shaft_angle_times_uniform_range: the same bits) */
-    const int grid = !(opt->drop_time_grid && !opt->keep_angle_signals);
-    fine_times ft = { sa, res->theta_start, M, 0 };
-    double t_first, t_last;
-    if (grid) {
-        res->t_query = gb_big_alloc(n_out * sizeof *res->t_query);
-        if (res->t_query == NULL) {
-            gb_error_set(GB_ENOMEM, "out of memory");
-            goto done;
-        }
-        if (gb_shaft_angle_times_uniform(sa, res->theta_start, S, n_out, res->t_query) != GB_OK)
-            goto done;
-        t_first = res->t_query[0];
-        t_last = res->t_query[n_out - 1];
+    c->grid = !(c->opt->drop_time_grid && !c->opt->keep_angle_signals);
+    const gb_shaft_angle *sa = gb_tach_shaft_angle(res->tach);
+    c->ft = (fine_times){ sa, res->theta_start, c->M, 0 };
+    if (c->grid) {
+        res->t_query = gb_big_alloc(c->n_out * sizeof *res->t_query);
+        if (res->t_query == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        if (gb_shaft_angle_times_uniform(sa, res->theta_start, S, c->n_out, res->t_query) != GB_OK)
+            return gb_error_code();
+        c->t_first = res->t_query[0];
+        c->t_last = res->t_query[c->n_out - 1];
     } else {
         fine_times f0 = { sa, res->theta_start, S, 0 };
-        if (fill_fine_times(&f0, 0, 1, &t_first) != GB_OK || fill_fine_times(&f0, n_out - 1, 1, &t_last) != GB_OK)
-            goto done;
+        if (fill_fine_times(&f0, 0, 1, &c->t_first) != GB_OK ||
+            fill_fine_times(&f0, c->n_out - 1, 1, &c->t_last) != GB_OK)
+            return gb_error_code();
     }
     /* the fine grid's times are made as the resampler reaches them; its ends here */
-    if (M != S && fill_fine_times(&ft, n_fine - 1, 1, &t_last) != GB_OK)
-        goto done;
-    ft.piece = 0;
+    if (c->M != S && fill_fine_times(&c->ft, c->n_fine - 1, 1, &c->t_last) != GB_OK)
+        return gb_error_code();
+    c->ft.piece = 0;
+    return GB_OK;
+}
 
-    orders = gb_orders_create(S);
-    if (orders == NULL)
-        goto done;
+/* every selected channel's result and buffers, and one resampler per (rate, length) */
+static int plan_channels(chain_run *c)
+{
+    gb_chain_result *res = c->res;
+    const size_t S = c->S, M = c->M, nsel = c->nsel;
+    if ((c->orders = gb_orders_create(S)) == NULL)
+        return gb_error_code();
     res->channels = calloc(nsel > 0 ? nsel : 1, sizeof *res->channels);
-    slot_of = calloc(nsel > 0 ? nsel : 1, sizeof *slot_of);
-    if (res->channels == NULL || slot_of == NULL) {
-        gb_error_set(GB_ENOMEM, "out of memory");
-        goto done;
-    }
-    const int keep = opt->keep_angle_signals;
-    const size_t per_channel = keep ? n_fine : M;   /* what the resampler gives */
+    c->slot_of = calloc(nsel > 0 ? nsel : 1, sizeof *c->slot_of);
+    if (res->channels == NULL || c->slot_of == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    c->keep = c->opt->keep_angle_signals;
+    const size_t per_channel = c->keep ? c->n_fine : M;   /* what the resampler gives */
     for (size_t i = 0; i < nsel; i++) {
         gb_channel ch;
-        gb_recording_stream_channel(in, sel[i], &ch);
+        gb_recording_stream_channel(c->in, c->sel[i], &ch);
         gb_chain_channel *cc = &res->channels[i];
         res->n_channels = i + 1;
         cc->name = strdup(ch.name);
         cc->unit = strdup(ch.unit != NULL ? ch.unit : "");
         cc->tsa = malloc(S * sizeof *cc->tsa);
         cc->orders = malloc(S / 2 * sizeof *cc->orders);
-        if (keep)
-            cc->angle = gb_big_alloc(n_out * sizeof *cc->angle);
+        if (c->keep)
+            cc->angle = gb_big_alloc(c->n_out * sizeof *cc->angle);
         if (M != S)
-            fine[i] = gb_big_alloc(per_channel * sizeof *fine[i]);
+            c->fine[i] = gb_big_alloc(per_channel * sizeof *c->fine[i]);
         if (cc->name == NULL || cc->unit == NULL || cc->tsa == NULL || cc->orders == NULL ||
-            (keep && cc->angle == NULL) || (M != S && fine[i] == NULL)) {
-            gb_error_set(GB_ENOMEM, "out of memory");
-            goto done;
-        }
-        ybuf[i] = M != S ? fine[i] : keep ? cc->angle : cc->tsa;
+            (c->keep && cc->angle == NULL) || (M != S && c->fine[i] == NULL))
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        c->ybuf[i] = M != S ? c->fine[i] : c->keep ? cc->angle : cc->tsa;
         size_t k = 0;
-        while (k < nslots && !(slots[k].fs == ch.sample_rate && slots[k].n == ch.length))
+        while (k < c->nslots && !(c->slots[k].fs == ch.sample_rate && c->slots[k].n == ch.length))
             k++;
-        if (k == nslots) {
-            gb_resampler *rs = M == S && grid
-                ? gb_resampler_create(ch.sample_rate, ch.length, res->t_query, n_out, 0.0)
-                : gb_resampler_create_filled(ch.sample_rate, ch.length, n_fine, t_first, t_last,
-                                             fill_fine_times, &ft, 0.0);
-            if (rs == NULL) {
-                gb_error_prefix("channel '%s': ", ch.name);
-                goto done;
-            }
-            slots[nslots++] = (rs_slot){ ch.sample_rate, ch.length, rs };
+        if (k == c->nslots) {
+            gb_resampler *rs = M == S && c->grid
+                ? gb_resampler_create(ch.sample_rate, ch.length, res->t_query, c->n_out, 0.0)
+                : gb_resampler_create_filled(ch.sample_rate, ch.length, c->n_fine, c->t_first,
+                                             c->t_last, fill_fine_times, &c->ft, 0.0);
+            if (rs == NULL)
+                return gb_error_prefix("channel '%s': ", ch.name);
+            c->slots[c->nslots++] = (rs_slot){ ch.sample_rate, ch.length, rs };
         }
-        slot_of[i] = k;
+        c->slot_of[i] = k;
     }
-    if (resample_slots(in, sel, nsel, slots, nslots, slot_of, keep ? 0 : M, ybuf,
-                       res->channels) != GB_OK)
-        goto done;
-    for (size_t k = 0; k < nslots; k++) {
-        gb_resampler_destroy(slots[k].rs);
-        slots[k].rs = NULL;
+    return GB_OK;
+}
+
+/* the channels resampled, low-passed at S/2 orders and decimated to S per revolution,
+ * then TSA, orders and index */
+static int filter_channels(chain_run *c)
+{
+    gb_chain_result *res = c->res;
+    const size_t S = c->S, M = c->M;
+    if (resample_slots(c->in, c->sel, c->nsel, c->slots, c->nslots, c->slot_of, c->keep ? 0 : M,
+                       c->ybuf, res->channels) != GB_OK)
+        return gb_error_code();
+    for (size_t k = 0; k < c->nslots; k++) {
+        gb_resampler_destroy(c->slots[k].rs);
+        c->slots[k].rs = NULL;
     }
-    /* the order-domain low-pass at S/2 and the decimation to S per revolution */
-    if (M != S && nsel > 0 && decimator_init(&dec, per_channel, keep ? n_out : S) != GB_OK)
-        goto done;
-    for (size_t i = 0; i < nsel; i++) {
+    if (M != S && c->nsel > 0 &&
+        decimator_init(&c->dec, c->keep ? c->n_fine : M, c->keep ? c->n_out : S) != GB_OK)
+        return gb_error_code();
+    for (size_t i = 0; i < c->nsel; i++) {
         gb_chain_channel *cc = &res->channels[i];
         if (M != S) {
-            decimator_run(&dec, fine[i], keep ? cc->angle : cc->tsa);
-            free(fine[i]);
-            fine[i] = NULL;
+            decimator_run(&c->dec, c->fine[i], c->keep ? cc->angle : cc->tsa);
+            free(c->fine[i]);
+            c->fine[i] = NULL;
         }
-        if (keep && gb_tsa_compute(cc->angle, revs, S, cc->tsa) != GB_OK) {
-            gb_error_prefix("channel '%s': ", cc->name);
-            goto done;
-        }
-        if (gb_orders_execute(orders, cc->tsa, cc->orders, NULL) != GB_OK) {
-            gb_error_prefix("channel '%s': ", cc->name);
-            goto done;
-        }
-        cc->index = cc->orders[opt->mesh_order];
+        if (c->keep && gb_tsa_compute(cc->angle, c->revs, S, cc->tsa) != GB_OK)
+            return gb_error_prefix("channel '%s': ", cc->name);
+        if (gb_orders_execute(c->orders, cc->tsa, cc->orders, NULL) != GB_OK)
+            return gb_error_prefix("channel '%s': ", cc->name);
+        cc->index = cc->orders[c->opt->mesh_order];
     }
-    ok = 1;
-done:
-    for (size_t k = 0; k < nslots; k++)
-        gb_resampler_destroy(slots[k].rs);
-    for (size_t i = 0; i < nsel && fine != NULL; i++)
-        free(fine[i]);
-    free(fine);
-    free(ybuf);
-    decimator_free(&dec);
-    free(slots);
-    free(slot_of);
-    free(sel);
-    gb_orders_destroy(orders);
-    if (!ok) {
+    return GB_OK;
+}
+
+/* the reference channel and its ppr (the options', the channel's attribute, or the
+ * angle's default knots) */
+static int reference(chain_run *c)
+{
+    if (gb_recording_stream_get(c->in, c->opt->tach, &c->tch) != GB_OK)
+        return gb_error_code();
+    c->tach_index = gb_recording_stream_find(c->in, c->opt->tach);
+    c->topt = c->opt->tach_opt;
+    if (c->topt.ppr <= 0)
+        c->topt.ppr = c->tch.ppr;
+    if (c->topt.ppr <= 0 && c->opt->tach_source == GB_TACH_ANGLE)
+        c->topt.ppr = ANGLE_DEFAULT_KNOTS;
+    if (c->topt.ppr <= 0)
+        return gb_error_set(GB_EINVAL, "tach channel '%s' has no ppr attribute: give the pulses per "
+                            "revolution", c->tch.name);
+    return GB_OK;
+}
+
+static void chain_run_free(chain_run *c)
+{
+    for (size_t k = 0; k < c->nslots; k++)
+        gb_resampler_destroy(c->slots[k].rs);
+    for (size_t i = 0; i < c->nsel && c->fine != NULL; i++)
+        free(c->fine[i]);
+    free(c->fine);
+    free(c->ybuf);
+    decimator_free(&c->dec);
+    free(c->slots);
+    free(c->slot_of);
+    free(c->sel);
+    gb_orders_destroy(c->orders);
+}
+
+/* The chain on the channels of `in` (a recording in memory or a file read channel by
+ * channel): gb_chain_run and gb_chain_run_file, section by section. */
+static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_options *opt)
+{
+    if (check_options(opt) != GB_OK)
+        return NULL;
+    chain_run c = { .in = in, .opt = opt, .S = opt->samples_per_rev };
+    if (reference(&c) != GB_OK || select_channels(in, opt, c.tach_index, &c.sel, &c.nsel) != GB_OK)
+        return NULL;
+    const size_t nsel = c.nsel;
+    c.res = calloc(1, sizeof *c.res);
+    c.slots = calloc(nsel > 0 ? nsel : 1, sizeof *c.slots);
+    c.fine = calloc(nsel > 0 ? nsel : 1, sizeof *c.fine);
+    c.ybuf = calloc(nsel > 0 ? nsel : 1, sizeof *c.ybuf);
+    int rc = c.res == NULL || c.slots == NULL || c.fine == NULL || c.ybuf == NULL
+        ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
+    if (rc == GB_OK) {
+        c.res->samples_per_rev = c.S;
+        c.res->mesh_order = opt->mesh_order;
+    }
+    if (rc == GB_OK)
+        rc = channels_span(&c);
+    if (rc == GB_OK)
+        rc = analysed_revolutions(&c);
+    if (rc == GB_OK)
+        rc = speed_law(&c);
+    if (rc == GB_OK)
+        rc = angle_grids(&c);
+    if (rc == GB_OK)
+        rc = plan_channels(&c);
+    if (rc == GB_OK)
+        rc = filter_channels(&c);
+    gb_chain_result *res = c.res;
+    chain_run_free(&c);
+    if (rc != GB_OK) {
         gb_chain_result_destroy(res);
         return NULL;
     }
