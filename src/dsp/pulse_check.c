@@ -554,11 +554,21 @@ int gb_pulses_check_wheel(double **times, size_t *count, int ppr, gb_pulse_polic
     return check(times, count, ppr >= 2 ? (size_t)ppr : 0, policy, tolerance, report);
 }
 
-static int check(double **times, size_t *count, size_t ppr, gb_pulse_policy policy, double tolerance,
-                 gb_pulse_report *report)
+/* What the sections of one check hand to each other. A section's GB_EDATA is a finding
+ * (the report is filled); GB_ENOMEM is not. */
+typedef struct check_run {
+    work w;
+    size_t ppr;
+    gb_pulse_policy policy;
+    double *P, *g, *share;
+    long *partner_of;   /* [nint] the interval an accepted line matched, else -1 */
+    size_t missing, extra, uneven;
+    int first_kind;     /* 0 none, 1 missing, 2 extra */
+    double first_t, first_P;
+} check_run;
+
+static int check_input(double **times, size_t *count, gb_pulse_policy policy, double tolerance)
 {
-    if (report != NULL)
-        *report = (gb_pulse_report){ .first_bad_time = NAN };
     if (times == NULL || count == NULL || (*count > 0 && *times == NULL))
         return gb_error_set(GB_EINVAL, "gb_pulses_check: NULL argument");
     if (!(tolerance > 0.0 && tolerance < 0.5))
@@ -566,121 +576,108 @@ static int check(double **times, size_t *count, size_t ppr, gb_pulse_policy poli
     if (policy != GB_PULSES_REFUSE && policy != GB_PULSES_REPAIR)
         return gb_error_set(GB_EINVAL, "unknown pulse policy %d", (int)policy);
     const double *t = *times;
-    const size_t n = *count;
-    for (size_t i = 0; i < n; i++) {
+    for (size_t i = 0; i < *count; i++) {
         if (!isfinite(t[i]))
             return gb_error_set(GB_EDATA, "edge time %zu is not finite", i);
         if (i > 0 && !(t[i] > t[i - 1]))
             return gb_error_set(GB_EDATA, "edge times are not increasing at edge %zu (t = %.9g s)",
                                 i, t[i]);
     }
-    if (n < 3)
-        return GB_OK;
-    const size_t nint = n - 1;
-    work w = { .t = t, .n = n, .nint = nint, .tol = tolerance };
-    double *P = malloc(nint * sizeof *P);
-    double *g = NULL, *share = NULL;
-    long *partner_of = NULL;   /* [nint] the interval an accepted line matched, else -1 */
-    w.keep = malloc(n);
-    int rc = GB_OK;
-    if (P == NULL || w.keep == NULL) {
-        rc = gb_error_set(GB_ENOMEM, "out of memory");
-        goto done;
-    }
-    memset(w.keep, 1, n);
-    /* each interval in pulses of its neighbours' speed law */
-    pulses_of_law(t, NULL, nint, tolerance, P);
-    /* a wheel's own lines: each interval's share of the revolution around it (in mean
-     * spacings: ppr d / the time of the ppr intervals centred on it, which a fault
-     * changes by one line only), kept as that line's pulses g when the same line one or
-     * two revolutions away has the same share within tol / 2, and so have its WIN
-     * neighbours on each side (the stretch matched within ALIGN edges of ppr away:
-     * faults between shift the numbering); then every interval again in pulses of its
-     * neighbours' law, each neighbour and itself counted in its own line's pulses */
-    size_t missing = 0, extra = 0;
-    int first_kind = 0;   /* 0 none, 1 missing, 2 extra */
-    double first_t = NAN, first_P = NAN;
-    size_t uneven = 0;
-    w.P = P;
-    if (ppr >= 2 && nint >= ppr + 1) {
-        if ((g = malloc(nint * sizeof *g)) == NULL || (share = malloc(nint * sizeof *share)) == NULL ||
-            (partner_of = malloc(nint * sizeof *partner_of)) == NULL) {
-            rc = gb_error_set(GB_ENOMEM, "out of memory");
-            goto done;
-        }
-        const size_t h = ppr / 2;
-        for (size_t i = 0; i < nint; i++) {
-            size_t lo = i > h ? i - h : 0;
-            if (lo + ppr > nint)
-                lo = nint - ppr;
-            share[i] = (double)ppr * (t[i + 1] - t[i]) / (t[lo + ppr] - t[lo]);
-        }
-        size_t no = 0;
-        for (size_t i = 0; i < nint; i++)
-            no += fabs(share[i] - 1.0) > tolerance;
-        size_t lag = 0;
-        if (no >= 3) {
-            size_t *odd = malloc(no * sizeof *odd);
-            if (odd == NULL) {
-                rc = gb_error_set(GB_ENOMEM, "out of memory");
-                goto done;
-            }
-            for (size_t i = 0, q = 0; i < nint; i++)
-                if (fabs(share[i] - 1.0) > tolerance)
-                    odd[q++] = i;
-            lag = wheel_lag(share, nint, odd, no, ppr, tolerance);
-            free(odd);
-        }
-        if (lag != 0) {
-            size_t i0 = 0;
-            while (i0 + 1 < nint && fabs(share[i0] - 1.0) <= tolerance)
-                i0++;
-            first_t = t[i0];
-            rc = gb_error_set(GB_EDATA, "the code wheel's uneven lines repeat every %zu pulses, not every "
-                              "%zu (the first at t = %.6f s): a wheel of %zu edges per revolution "
-                              "(--ppr %zu)", lag, ppr, t[i0], lag, lag);
-            goto report;
-        }
-        int any = 0;
-        for (size_t i = 0; i < nint; i++) {
-            g[i] = 1.0;
-            partner_of[i] = -1;
-            if (fabs(share[i] - 1.0) <= 0.5 * tolerance)
-                continue;
-            int same = 0;
-            /* the exact partner first, in every direction and revolution, then shifted */
-            for (int q = 0; q < 2 * ALIGN + 1 && !same; q++)
-                for (size_t k = 1; k <= REACH_REVS && !same; k++)
-                    for (int dir = -1; dir <= 1 && !same; dir += 2) {
-                        long j = (long)i + dir * (long)(k * ppr) + shifts_of[q];
-                        /* the partner is kept for the check after the repairs only for
-                         * the lines that need it: irregular by their neighbours' law */
-                        if ((same = same_lines(share, nint, i, j, 0.5 * tolerance)) &&
-                            fabs(P[i] - 1.0) > tolerance)
-                            partner_of[i] = j;
-                    }
-            if (same) {
-                g[i] = share[i];
-                any = 1;
-                uneven += fabs(P[i] - 1.0) > tolerance;
-            }
-        }
-        if (any) {
-            pulses_of_law(t, g, nint, tolerance, P);
-            w.g = g;
-            w.ppr = ppr;
-        }
-    }
-    const int apply = policy == GB_PULSES_REPAIR;
+    return GB_OK;
+}
+
+/* A wheel's own lines: each interval's share of the revolution around it (in mean
+ * spacings: ppr d / the time of the ppr intervals centred on it, which a fault changes
+ * by one line only), kept as that line's pulses g when the same line one or two
+ * revolutions away has the same share within tol / 2, and so have its WIN neighbours on
+ * each side (the stretch matched within ALIGN edges of ppr away: faults between shift
+ * the numbering); then every interval again in pulses of its neighbours' law, each
+ * neighbour and itself counted in its own line's pulses. */
+static int wheel_lines(check_run *c)
+{
+    const double *t = c->w.t, tolerance = c->w.tol;
+    const size_t nint = c->w.nint, ppr = c->ppr;
+    if ((c->g = malloc(nint * sizeof *c->g)) == NULL || (c->share = malloc(nint * sizeof *c->share)) == NULL ||
+        (c->partner_of = malloc(nint * sizeof *c->partner_of)) == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    double *share = c->share, *g = c->g, *P = c->P;
+    const size_t h = ppr / 2;
     for (size_t i = 0; i < nint; i++) {
-        if (!flagged(&w, i))
+        size_t lo = i > h ? i - h : 0;
+        if (lo + ppr > nint)
+            lo = nint - ppr;
+        share[i] = (double)ppr * (t[i + 1] - t[i]) / (t[lo + ppr] - t[lo]);
+    }
+    size_t no = 0;
+    for (size_t i = 0; i < nint; i++)
+        no += fabs(share[i] - 1.0) > tolerance;
+    size_t lag = 0;
+    if (no >= 3) {
+        size_t *odd = malloc(no * sizeof *odd);
+        if (odd == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        for (size_t i = 0, q = 0; i < nint; i++)
+            if (fabs(share[i] - 1.0) > tolerance)
+                odd[q++] = i;
+        lag = wheel_lag(share, nint, odd, no, ppr, tolerance);
+        free(odd);
+    }
+    if (lag != 0) {
+        size_t i0 = 0;
+        while (i0 + 1 < nint && fabs(share[i0] - 1.0) <= tolerance)
+            i0++;
+        c->first_t = t[i0];
+        return gb_error_set(GB_EDATA, "the code wheel's uneven lines repeat every %zu pulses, not every "
+                            "%zu (the first at t = %.6f s): a wheel of %zu edges per revolution "
+                            "(--ppr %zu)", lag, ppr, t[i0], lag, lag);
+    }
+    int any = 0;
+    for (size_t i = 0; i < nint; i++) {
+        g[i] = 1.0;
+        c->partner_of[i] = -1;
+        if (fabs(share[i] - 1.0) <= 0.5 * tolerance)
             continue;
-        /* the irregular stretch: irregular intervals less than two regular ones apart
-         * belong together (their anchors would overlap) */
+        int same = 0;
+        /* the exact partner first, in every direction and revolution, then shifted */
+        for (int q = 0; q < 2 * ALIGN + 1 && !same; q++)
+            for (size_t k = 1; k <= REACH_REVS && !same; k++)
+                for (int dir = -1; dir <= 1 && !same; dir += 2) {
+                    long j = (long)i + dir * (long)(k * ppr) + shifts_of[q];
+                    /* the partner is kept for the check after the repairs only for
+                     * the lines that need it: irregular by their neighbours' law */
+                    if ((same = same_lines(share, nint, i, j, 0.5 * tolerance)) &&
+                        fabs(P[i] - 1.0) > tolerance)
+                        c->partner_of[i] = j;
+                }
+        if (same) {
+            g[i] = share[i];
+            any = 1;
+            c->uneven += fabs(P[i] - 1.0) > tolerance;
+        }
+    }
+    if (any) {
+        pulses_of_law(t, g, nint, tolerance, P);
+        c->w.g = g;
+        c->w.ppr = ppr;
+    }
+    return GB_OK;
+}
+
+/* Every irregular stretch (irregular intervals less than two regular ones apart belong
+ * together: their anchors would overlap) as missing or extra pulses, or refused. */
+static int find_faults(check_run *c)
+{
+    work *w = &c->w;
+    const double *t = w->t;
+    const size_t nint = w->nint, n = w->n, ppr = c->ppr;
+    const int apply = c->policy == GB_PULSES_REPAIR;
+    for (size_t i = 0; i < nint; i++) {
+        if (!flagged(w, i))
+            continue;
         size_t r0 = i, r1 = i;
         for (;;) {
             size_t q = r1 + 1;
-            while (q < nint && q <= r1 + 2 && !flagged(&w, q))
+            while (q < nint && q <= r1 + 2 && !flagged(w, q))
                 q++;
             if (q < nint && q <= r1 + 2) {
                 r1 = q;
@@ -690,133 +687,179 @@ static int check(double **times, size_t *count, size_t ppr, gb_pulse_policy poli
         }
         size_t a = r0 > 0 ? r0 - 1 : 0, b = r1 + 1 < nint ? r1 + 2 : n - 1;
         region_result res;
-        if ((rc = repair_region(&w, r0, r1, a, b, apply, &res)) != GB_OK)
-            goto done;
+        int rc = repair_region(w, r0, r1, a, b, apply, &res);
+        if (rc != GB_OK)
+            return rc;
         if (res.irregular) {
             char hint[200] = "";
             if (ppr >= 2 && nint <= 2 * ppr)
                 snprintf(hint, sizeof hint, "; a code wheel's uneven line is taken for one when it "
                          "repeats a revolution (%zu pulses) away, and this record holds fewer than two",
                          ppr);
-            rc = gb_error_set(GB_EDATA, "irregular pulse interval at t = %.6f s (it holds %.2f pulses "
-                              "by its neighbours' speed law; tolerance %.2f) is neither a missing nor "
-                              "an extra pulse: a speed change this fast needs a larger --tolerance F "
-                              "(below 0.5), a noisy or AC-coupled signal another --threshold or "
-                              "--hysteresis (docs/tach.md)%s", t[r0], P[r0], tolerance, hint);
-            first_t = t[r0];
-            goto report;
+            c->first_t = t[r0];
+            return gb_error_set(GB_EDATA, "irregular pulse interval at t = %.6f s (it holds %.2f pulses "
+                                "by its neighbours' speed law; tolerance %.2f) is neither a missing nor "
+                                "an extra pulse: a speed change this fast needs a larger --tolerance F "
+                                "(below 0.5), a noisy or AC-coupled signal another --threshold or "
+                                "--hysteresis (docs/tach.md)%s", t[r0], c->P[r0], w->tol, hint);
         }
         if (res.inserted + res.removed == 0) {
             /* lines of the wheel whose partners a fault elsewhere misaligned: the
              * template found them all */
             for (size_t q = r0; q <= r1; q++)
-                uneven++;
+                c->uneven++;
             i = r1;
             continue;
         }
-        if (first_kind == 0) {
-            first_kind = res.inserted > 0 ? 1 : 2;
-            first_t = t[r0];
-            first_P = P[r0];
+        if (c->first_kind == 0) {
+            c->first_kind = res.inserted > 0 ? 1 : 2;
+            c->first_t = t[r0];
+            c->first_P = c->P[r0];
         }
-        missing += res.inserted;
-        extra += res.removed;
+        c->missing += res.inserted;
+        c->extra += res.removed;
         i = r1;
     }
-    /* every line taken for the wheel's must have, among the partners it matches, one
-     * the faults found between account for (the same line comes back ppr edges later,
-     * per revolution, once the repairs are applied); else a pulse is missing or extra
-     * where the spacing does not show it (two short lines merged into one of about a
-     * mean spacing, a long one split), or the ppr is wrong. With REFUSE and faults found,
-     * the refusal below comes first and the repair run checks this. */
-    for (size_t i = 0; w.g != NULL && i < nint && (apply || missing + extra == 0); i++) {
-        if (w.g[i] == 1.0 || partner_of[i] < 0)
+    return GB_OK;
+}
+
+/* Every line taken for the wheel's must have, among the partners it matches, one the
+ * faults found between account for (the same line comes back ppr edges later, per
+ * revolution, once the repairs are applied); else a pulse is missing or extra where
+ * the spacing does not show it (two short lines merged into one of about a mean
+ * spacing, a long one split), or the ppr is wrong. With REFUSE and faults found, the
+ * refusal comes first and the repair run checks this. */
+static int check_wheel_partners(check_run *c)
+{
+    const work *w = &c->w;
+    const double *t = w->t;
+    const size_t nint = w->nint, ppr = c->ppr;
+    const int apply = c->policy == GB_PULSES_REPAIR;
+    for (size_t i = 0; w->g != NULL && i < nint && (apply || c->missing + c->extra == 0); i++) {
+        if (w->g[i] == 1.0 || c->partner_of[i] < 0)
             continue;
         int consistent = 0;
         for (int q = 0; q < 2 * ALIGN + 1 && !consistent; q++)
             for (size_t k = 1; k <= REACH_REVS && !consistent; k++)
                 for (int dir = -1; dir <= 1 && !consistent; dir += 2) {
                     const long j = (long)i + dir * (long)(k * ppr) + shifts_of[q];
-                    if (!same_lines(share, nint, i, j, 0.5 * tolerance))
+                    if (!same_lines(c->share, nint, i, j, 0.5 * w->tol))
                         continue;
                     const size_t lo = (size_t)j < i ? (size_t)j : i, hi = (size_t)j < i ? i : (size_t)j;
                     long edges = (long)(hi - lo);
                     if (apply) {
                         for (size_t e = lo + 1; e <= hi; e++)
-                            edges -= !w.keep[e];
-                        for (size_t m = 0; m < w.n_ins; m++)
-                            edges += w.ins[m] > t[lo] && w.ins[m] < t[hi];
+                            edges -= !w->keep[e];
+                        for (size_t m = 0; m < w->n_ins; m++)
+                            edges += w->ins[m] > t[lo] && w->ins[m] < t[hi];
                     }
                     consistent = edges == (long)(k * ppr);
                 }
         if (!consistent) {
-            const long j = partner_of[i];
+            const long j = c->partner_of[i];
             const size_t lo = (size_t)j < i ? (size_t)j : i, hi = (size_t)j < i ? i : (size_t)j;
-            rc = gb_error_set(GB_EDATA, "the code wheel's line at t = %.6f s comes back %zu edges later, "
-                              "not %zu, and the %s between do not account for it: a pulse is missing or "
-                              "extra there where the spacing does not show it (two short lines merged, a "
-                              "long one split), or the ppr is wrong (docs/tach.md)", t[lo], hi - lo,
-                              ((hi - lo + ppr / 2) / ppr) * ppr,
-                              apply ? "pulses repaired" : "faults found (none)");
-            first_t = t[lo];
-            goto report;
+            c->first_t = t[lo];
+            return gb_error_set(GB_EDATA, "the code wheel's line at t = %.6f s comes back %zu edges later, "
+                                "not %zu, and the %s between do not account for it: a pulse is missing or "
+                                "extra there where the spacing does not show it (two short lines merged, a "
+                                "long one split), or the ppr is wrong (docs/tach.md)", t[lo], hi - lo,
+                                ((hi - lo + ppr / 2) / ppr) * ppr,
+                                apply ? "pulses repaired" : "faults found (none)");
         }
     }
-    if (first_kind != 0 && policy == GB_PULSES_REFUSE) {
+    return GB_OK;
+}
+
+/* The repaired edge list replaces *times; the repairs go to the report, in time order. */
+static int apply_repairs(check_run *c, double **times, size_t *count, gb_pulse_report *report)
+{
+    const work *w = &c->w;
+    const double *t = w->t;
+    const size_t n = w->n;
+    size_t nn = n - c->extra + c->missing;
+    double *out = malloc(nn * sizeof *out);
+    gb_pulse_repair *rep = malloc((c->missing + c->extra) * sizeof *rep);
+    if (out == NULL || rep == NULL) {
+        free(out);
+        free(rep);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    size_t o = 0, r = 0, q = 0;
+    for (size_t e = 0; e < n; e++) {
+        while (q < w->n_ins && w->ins[q] < t[e])
+            out[o++] = w->ins[q++];
+        if (w->keep[e])
+            out[o++] = t[e];
+        else
+            rep[r++] = (gb_pulse_repair){ t[e], GB_PULSE_REMOVED };
+    }
+    while (q < w->n_ins)
+        out[o++] = w->ins[q++];
+    for (q = 0; q < w->n_ins; q++)
+        rep[r++] = (gb_pulse_repair){ w->ins[q], GB_PULSE_INSERTED };
+    qsort(rep, r, sizeof *rep, cmp_repair);
+    free(*times);
+    *times = out;
+    *count = o;
+    if (report != NULL) {
+        report->repairs = rep;
+        report->n_repairs = r;
+    } else {
+        free(rep);
+    }
+    return GB_OK;
+}
+
+/* The sections in order: input, each interval in pulses of its neighbours' speed law,
+ * the wheel's own lines (ppr given), the faults, the wheel's partners, the refusal or
+ * the repairs. */
+static int check(double **times, size_t *count, size_t ppr, gb_pulse_policy policy, double tolerance,
+                 gb_pulse_report *report)
+{
+    if (report != NULL)
+        *report = (gb_pulse_report){ .first_bad_time = NAN };
+    int rc = check_input(times, count, policy, tolerance);
+    if (rc != GB_OK || *count < 3)
+        return rc;
+    const size_t n = *count, nint = n - 1;
+    check_run c = { .w = { .t = *times, .n = n, .nint = nint, .tol = tolerance }, .ppr = ppr,
+                    .policy = policy, .first_t = NAN, .first_P = NAN };
+    c.P = malloc(nint * sizeof *c.P);
+    c.w.keep = malloc(n);
+    if (c.P == NULL || c.w.keep == NULL) {
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    memset(c.w.keep, 1, n);
+    pulses_of_law(c.w.t, NULL, nint, tolerance, c.P);
+    c.w.P = c.P;
+    if (ppr >= 2 && nint >= ppr + 1)
+        rc = wheel_lines(&c);
+    if (rc == GB_OK)
+        rc = find_faults(&c);
+    if (rc == GB_OK)
+        rc = check_wheel_partners(&c);
+    if (rc == GB_OK && c.first_kind != 0 && policy == GB_PULSES_REFUSE)
         rc = gb_error_set(GB_EDATA, "%s pulse at t = %.6f s (the interval holds %.2f pulses by its "
                           "neighbours' speed law; tolerance %.2f); %zu missing and %zu extra in all: "
                           "repair them (--repair-pulses) or fix the signal (--threshold, --hysteresis; "
-                          "docs/tach.md)", first_kind == 1 ? "missing" : "extra", first_t, first_P,
-                          tolerance, missing, extra);
-        goto report;
-    }
-    if (first_kind != 0) {
-        size_t nn = n - extra + missing;
-        double *out = malloc(nn * sizeof *out);
-        gb_pulse_repair *rep = malloc((missing + extra) * sizeof *rep);
-        if (out == NULL || rep == NULL) {
-            free(out);
-            free(rep);
-            rc = gb_error_set(GB_ENOMEM, "out of memory");
-            goto done;
-        }
-        size_t o = 0, r = 0, q = 0;
-        for (size_t e = 0; e < n; e++) {
-            while (q < w.n_ins && w.ins[q] < t[e])
-                out[o++] = w.ins[q++];
-            if (w.keep[e])
-                out[o++] = t[e];
-            else
-                rep[r++] = (gb_pulse_repair){ t[e], GB_PULSE_REMOVED };
-        }
-        while (q < w.n_ins)
-            out[o++] = w.ins[q++];
-        for (q = 0; q < w.n_ins; q++)
-            rep[r++] = (gb_pulse_repair){ w.ins[q], GB_PULSE_INSERTED };
-        qsort(rep, r, sizeof *rep, cmp_repair);
-        free(*times);
-        *times = out;
-        *count = o;
-        if (report != NULL) {
-            report->repairs = rep;
-            report->n_repairs = r;
-        } else {
-            free(rep);
-        }
-    }
-report:
-    if (report != NULL) {
-        report->missing = missing;
-        report->extra = extra;
-        report->first_bad_time = first_t;
-        report->uneven = uneven;
+                          "docs/tach.md)", c.first_kind == 1 ? "missing" : "extra", c.first_t, c.first_P,
+                          tolerance, c.missing, c.extra);
+    else if (rc == GB_OK && c.first_kind != 0)
+        rc = apply_repairs(&c, times, count, report);
+    /* a finding (GB_OK, GB_EDATA) is reported; an allocation failure is not */
+    if (report != NULL && (rc == GB_OK || rc == GB_EDATA)) {
+        report->missing = c.missing;
+        report->extra = c.extra;
+        report->first_bad_time = c.first_t;
+        report->uneven = c.uneven;
     }
 done:
-    free(partner_of);
-    free(share);
-    free(g);
-    free(P);
-    free(w.keep);
-    free(w.ins);
+    free(c.partner_of);
+    free(c.share);
+    free(c.g);
+    free(c.P);
+    free(c.w.keep);
+    free(c.w.ins);
     return rc;
 }
