@@ -1,5 +1,8 @@
-/* src/io/recording_stream.h — a recording file opened for reading channel by channel
- * (not public). The measurement chain reads its tach (whole up to 8 Mi samples, else a
+/* src/io/recording_stream.h — a recording file opened for reading channel by channel:
+ * the io layer's interface to the layers above it (src/chain; docs/design.md "The io
+ * stream interface"), not public and not installed; src/dsp never includes it. The
+ * contract: one forward reader per channel, sources and windows owned by the stream and
+ * valid until close, one thread at a time per stream. The measurement chain reads its tach (whole up to 8 Mi samples, else a
  * window at a time for its edges) and every other channel
  * forward through a sample source, so that an HDF5 recording's channels are never built
  * whole in memory: a piece (one chunk) at a time is inflated into a small window the
