@@ -2,6 +2,7 @@
  * and 7 plus the mass/inertia estimates of docs/model.md), the INI reader (libinih), --set
  * assignments, validation, warnings, and listing/formatting keys for the sweep. One
  * table drives all of them, so a key exists in every path or in none. */
+#include "common/ini_line.h"
 #include "gearbench/model.h"
 #include "gearbench/geometry.h"
 
@@ -335,23 +336,15 @@ static char *load_reader(char *str, int num, void *stream)
     load_ctx *c = stream;
     if (c->too_long || c->nul)
         return NULL;
-    /* fgets with a NUL check: a NUL byte would hide the rest of the line from inih
-     * (and /dev/zero would be an endless run of empty lines) */
-    int n = 0, ch = EOF;
-    while (n < num - 1 && (ch = getc(c->f)) != EOF) {
-        str[n++] = (char)ch;
-        if (ch == '\n')
-            break;
-    }
-    str[n] = '\0';
-    if (n == 0)
+    const gb_ini_line got = gb_ini_read_line(c->f, str, num);
+    if (got == GB_INI_END)
         return NULL;
     c->line++;
-    if (memchr(str, '\0', (size_t)n) != NULL) {
+    if (got == GB_INI_NUL) {
         c->nul = c->line;
         return NULL;
     }
-    if (str[n - 1] != '\n' && n == num - 1 && (ch = getc(c->f)) != EOF) {
+    if (got == GB_INI_TOO_LONG) {
         c->too_long = c->line;
         c->max_line = num - 2;
         return NULL;

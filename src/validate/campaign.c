@@ -1,6 +1,7 @@
 /* The campaign file (docs/validate.md): which bench recordings, which model parameters,
  * which channels to pair, which tolerances. Parsed with libinih through a line-counting
  * reader so that every key keeps its line and every message reads "FILE:LINE: ...". */
+#include "common/ini_line.h"
 #include "gearbench/validate.h"
 #include "gearbench/bench.h"
 #include "gearbench/error.h"
@@ -275,23 +276,15 @@ static char *reader(char *str, int num, void *stream)
     parse_ctx *p = stream;
     if (p->failed)
         return NULL; /* stop at the first failure */
-    /* fgets with a NUL check: a NUL byte would hide the rest of the line from inih
-     * (and /dev/zero would be an endless run of empty lines) */
-    int n = 0, ch = EOF;
-    while (n < num - 1 && (ch = getc(p->f)) != EOF) {
-        str[n++] = (char)ch;
-        if (ch == '\n')
-            break;
-    }
-    str[n] = '\0';
-    if (n == 0)
+    const gb_ini_line got = gb_ini_read_line(p->f, str, num);
+    if (got == GB_INI_END)
         return NULL;
     p->line++;
-    if (memchr(str, '\0', (size_t)n) != NULL) {
+    if (got == GB_INI_NUL) {
         fail_at(p, p->line, GB_ECONFIG, "not a text file (NUL byte)");
         return NULL;
     }
-    if (str[n - 1] != '\n' && n == num - 1 && getc(p->f) != EOF) {
+    if (got == GB_INI_TOO_LONG) {
         fail_at(p, p->line, GB_ECONFIG, "line longer than %d characters", num - 2);
         return NULL;
     }
