@@ -211,145 +211,134 @@ static int add_tach_channel(gb_recording *rec, const char *name, double fs, doub
     return rc;
 }
 
-int gb_synth_bench_recording(const gb_synth_config *cfg, const gb_params *truth, size_t index,
-                             gb_recording **out, gb_progress_fn progress, void *user)
+/* The test's model parameters: the true gearbox at the test's operating point, its
+ * ripple, duration and (seeded) settling time. */
+static int test_params(const gb_synth_config *cfg, const gb_params *truth, const gb_synth_test *t,
+                       gb_rng *r, gb_params *p)
 {
-    if (out != NULL)
-        *out = NULL;
-    if (cfg == NULL || truth == NULL || out == NULL)
-        return gb_error_set(GB_EINVAL, "synth: NULL argument");
-    if (check_config(cfg) != GB_OK)
-        return gb_error_code();
-    if (index >= cfg->n_tests)
-        return gb_error_set(GB_EINVAL, "synth: test %zu of %zu", index, cfg->n_tests);
-    const gb_synth_test *t = &cfg->tests[index];
-    gb_rng r;
-    gb_rng_seed(&r, cfg->seed, GB_SYNTH_STREAM_TEST(index, 0));
-
-    gb_params p = *truth;
+    *p = *truth;
     char set[128];
-    int rc = GB_OK;
     snprintf(set, sizeof set, "operation.worm_speed_rpm=%.17g", t->worm_speed_rpm);
-    rc = gb_params_set(&p, set);
-    p.gear_torque_Nm = t->gear_torque_Nm;
-    p.speed_ripple_fraction = t->ripple_pct / 100.0;
-    p.speed_ripple_order = t->ripple_order;
-    p.speed_ripple_Hz = t->ripple_Hz;
-    p.duration_s = cfg->duration_s > 0.0 ? cfg->duration_s
-                                         : cfg->revolutions * 60.0 / t->worm_speed_rpm;
-    p.settle_s = cfg->settle_s + 0.05 * gb_rng_uniform(&r);
-    if (rc != GB_OK || gb_params_validate(&p) != GB_OK)
+    int rc = gb_params_set(p, set);
+    p->gear_torque_Nm = t->gear_torque_Nm;
+    p->speed_ripple_fraction = t->ripple_pct / 100.0;
+    p->speed_ripple_order = t->ripple_order;
+    p->speed_ripple_Hz = t->ripple_Hz;
+    p->duration_s = cfg->duration_s > 0.0 ? cfg->duration_s
+                                          : cfg->revolutions * 60.0 / t->worm_speed_rpm;
+    p->settle_s = cfg->settle_s + 0.05 * gb_rng_uniform(r);
+    if (rc != GB_OK || gb_params_validate(p) != GB_OK)
         return gb_error_prefix("test '%s': ", t->name);
+    return GB_OK;
+}
 
-    double *worm_tape = malloc((size_t)p.worm_ppr * sizeof *worm_tape);
-    double *gear_tape = malloc((size_t)p.gear_ppr * sizeof *gear_tape);
-    gb_recording *sim = NULL, *rec = NULL;
-    double *theta = NULL, *buf = NULL;
-    gb_housing *h = NULL;
-    if (worm_tape == NULL || gear_tape == NULL) {
-        rc = gb_error_set(GB_ENOMEM, "out of memory");
-        goto done;
-    }
+/* The two tachometers of test `index`: the tapes' pulses from the simulated angles,
+ * measured positive along each shaft's rotation as the numerical bench measures them
+ * (src/bench/tach_pulses.c), with the DAQ's noise, hum and ADC. */
+static int bench_tachs(const gb_synth_config *cfg, const gb_params *p, size_t index, const char *test,
+                       const gb_channel *thw, const gb_channel *thg, gb_recording *rec)
+{
+    double *worm_tape = malloc((size_t)p->worm_ppr * sizeof *worm_tape);
+    double *gear_tape = malloc((size_t)p->gear_ppr * sizeof *gear_tape);
+    const size_t n = thw->length;
+    const double fs = thw->sample_rate;
+    double *theta = malloc((n > 0 ? n : 1) * sizeof *theta), *buf = NULL;
     double worm_phase, gear_phase;
-    if ((rc = gb_synth_tapes(cfg, p.worm_ppr, p.gear_ppr, worm_tape, gear_tape, &worm_phase,
-                             &gear_phase)) != GB_OK)
-        goto done;
-    if ((rc = gb_simulate(&p, &sim, progress, user)) != GB_OK) {
-        gb_error_prefix("test '%s': simulation: ", t->name);
-        goto done;
-    }
-    gb_channel thw, thg;
-    if ((rc = gb_recording_get(sim, "theta_worm", &thw)) != GB_OK ||
-        (rc = gb_recording_get(sim, "theta_gear", &thg)) != GB_OK)
-        goto done;
-    const size_t n = thw.length;
-    const double fs = thw.sample_rate;
-    theta = malloc(n * sizeof *theta);
-    rec = gb_recording_create();
-    if (theta == NULL || rec == NULL) {
-        rc = gb_error_set(GB_ENOMEM, "out of memory");
-        goto done;
-    }
-    /* tachometers: angles positive along each shaft's rotation (model.h), as the
-     * numerical bench measures them (src/bench/tach_pulses.c) */
-    for (int shaft = 0; shaft < 2; shaft++) {
-        const gb_channel *th = shaft == 0 ? &thw : &thg;
-        memcpy(theta, th->data, n * sizeof *theta);
-        gb_bench_shaft_angle(&p, shaft, theta, n);
-        buf = malloc(n * sizeof *buf);
-        if (buf == NULL) {
+    int rc = worm_tape == NULL || gear_tape == NULL || theta == NULL
+        ? gb_error_set(GB_ENOMEM, "out of memory")
+        : gb_synth_tapes(cfg, p->worm_ppr, p->gear_ppr, worm_tape, gear_tape, &worm_phase, &gear_phase);
+    for (int shaft = 0; shaft < 2 && rc == GB_OK; shaft++) {
+        memcpy(theta, (shaft == 0 ? thw : thg)->data, n * sizeof *theta);
+        gb_bench_shaft_angle(p, shaft, theta, n);
+        if ((buf = malloc(n * sizeof *buf)) == NULL) {
             rc = gb_error_set(GB_ENOMEM, "out of memory");
-            goto done;
+            break;
         }
         gb_rng rt;
         gb_rng_seed(&rt, cfg->seed, GB_SYNTH_STREAM_TEST(index, 1 + shaft));
-        rc = make_tach(cfg, theta, n, fs, shaft == 0 ? p.worm_ppr : p.gear_ppr,
+        rc = make_tach(cfg, theta, n, fs, shaft == 0 ? p->worm_ppr : p->gear_ppr,
                        shaft == 0 ? worm_tape : gear_tape, shaft == 0 ? worm_phase : gear_phase,
                        &rt, buf);
         if (rc != GB_OK) {
-            gb_error_prefix("test '%s': %s tach: ", t->name, body_names[shaft]);
-            goto done;
+            gb_error_prefix("test '%s': %s tach: ", test, body_names[shaft]);
+            break;
         }
         rc = add_tach_channel(rec, shaft == 0 ? "tach_worm" : "tach_gear", fs, buf, n,
-                              shaft == 0 ? p.worm_ppr : p.gear_ppr);
+                              shaft == 0 ? p->worm_ppr : p->gear_ppr);
         buf = NULL;
-        if (rc != GB_OK)
-            goto done;
     }
+    free(buf);
+    free(theta);
+    free(worm_tape);
+    free(gear_tape);
+    return rc;
+}
 
-    /* accelerometers near the bearings */
-    for (int body = 0; body < 2; body++) {
-        for (int d = 0; d < 3; d++) {
-            char name[32];
-            snprintf(name, sizeof name, "bearing_%s_%s", body_names[body], dir_names[d]);
-            gb_channel f;
-            if ((rc = gb_recording_get(sim, name, &f)) != GB_OK)
-                goto done;
-            buf = malloc(n * sizeof *buf);
-            h = gb_housing_create(&cfg->housing[body][d], fs);
-            if (buf == NULL || h == NULL) {
-                rc = buf == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : gb_error_code();
-                goto done;
-            }
-            if ((rc = gb_housing_execute(h, f.data, buf, n)) != GB_OK)
-                goto done;
-            gb_housing_destroy(h);
-            h = NULL;
-            gb_rng ra;
-            gb_rng_seed(&ra, cfg->seed, GB_SYNTH_STREAM_TEST(index, 3 + 3 * body + d));
-            double line_phase[GB_SYNTH_LINE_HARMONICS], tone_phase[GB_SYNTH_TONES];
-            for (int k = 0; k < GB_SYNTH_LINE_HARMONICS; k++)
-                line_phase[k] = 2.0 * M_PI * gb_rng_uniform(&ra);
-            for (size_t k = 0; k < GB_SYNTH_TONES; k++)
-                tone_phase[k] = 2.0 * M_PI * gb_rng_uniform(&ra);
-            for (size_t i = 0; i < n; i++) {
-                double tt = (double)i / fs, a = buf[i];
-                for (int k = 0; k < GB_SYNTH_LINE_HARMONICS; k++)
-                    if (cfg->line_amplitude[k] != 0.0)
-                        a += cfg->line_amplitude[k] *
-                             cos(2.0 * M_PI * cfg->line_Hz * (k + 1) * tt + line_phase[k]);
-                for (size_t k = 0; k < cfg->n_tones; k++) {
-                    const gb_synth_tone *tn = &cfg->tones[k];
-                    double arg;
-                    if (tn->order > 0.0)
-                        arg = tn->order * (gb_bench_shaft_sign(&p, tn->shaft) *
-                                           (tn->shaft == 0 ? thw.data[i] : thg.data[i]));
-                    else
-                        arg = 2.0 * M_PI * tn->frequency_Hz * tt;
-                    a += tn->amplitude[body] * cos(arg + tone_phase[k]);
-                }
-                buf[i] = a + cfg->acc_noise * gb_rng_normal(&ra);
-            }
-            if ((rc = gb_adc_quantize(buf, n, cfg->acc_full_scale, cfg->adc_bits, NULL)) != GB_OK)
-                goto done;
-            snprintf(name, sizeof name, "acc_%s_%s", body_names[body], dir_names[d]);
-            rc = gb_recording_add_owned(rec, name, "m/s^2", fs, buf, n);
-            buf = NULL;
-            if (rc != GB_OK)
-                goto done;
+/* The accelerometer near bearing (body, d): the bearing force through the housing, line
+ * pick-up, tones (shaft orders or fixed frequencies), sensor noise, the ADC. */
+static int accelerometer(const gb_synth_config *cfg, const gb_params *p, size_t index, int body, int d,
+                         const gb_recording *sim, const gb_channel *thw, const gb_channel *thg,
+                         gb_recording *rec)
+{
+    char name[32];
+    snprintf(name, sizeof name, "bearing_%s_%s", body_names[body], dir_names[d]);
+    gb_channel f;
+    int rc = gb_recording_get(sim, name, &f);
+    if (rc != GB_OK)
+        return rc;
+    const size_t n = thw->length;
+    const double fs = thw->sample_rate;
+    double *buf = malloc((n > 0 ? n : 1) * sizeof *buf);
+    gb_housing *h = gb_housing_create(&cfg->housing[body][d], fs);
+    if (buf == NULL || h == NULL) {
+        rc = buf == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : gb_error_code();
+        gb_housing_destroy(h);
+        free(buf);
+        return rc;
+    }
+    rc = gb_housing_execute(h, f.data, buf, n);
+    gb_housing_destroy(h);
+    if (rc != GB_OK) {
+        free(buf);
+        return rc;
+    }
+    gb_rng ra;
+    gb_rng_seed(&ra, cfg->seed, GB_SYNTH_STREAM_TEST(index, 3 + 3 * body + d));
+    double line_phase[GB_SYNTH_LINE_HARMONICS], tone_phase[GB_SYNTH_TONES];
+    for (int k = 0; k < GB_SYNTH_LINE_HARMONICS; k++)
+        line_phase[k] = 2.0 * M_PI * gb_rng_uniform(&ra);
+    for (size_t k = 0; k < GB_SYNTH_TONES; k++)
+        tone_phase[k] = 2.0 * M_PI * gb_rng_uniform(&ra);
+    for (size_t i = 0; i < n; i++) {
+        double tt = (double)i / fs, a = buf[i];
+        for (int k = 0; k < GB_SYNTH_LINE_HARMONICS; k++)
+            if (cfg->line_amplitude[k] != 0.0)
+                a += cfg->line_amplitude[k] * cos(2.0 * M_PI * cfg->line_Hz * (k + 1) * tt + line_phase[k]);
+        for (size_t k = 0; k < cfg->n_tones; k++) {
+            const gb_synth_tone *tn = &cfg->tones[k];
+            double arg;
+            if (tn->order > 0.0)
+                arg = tn->order * (gb_bench_shaft_sign(p, tn->shaft) *
+                                   (tn->shaft == 0 ? thw->data[i] : thg->data[i]));
+            else
+                arg = 2.0 * M_PI * tn->frequency_Hz * tt;
+            a += tn->amplitude[body] * cos(arg + tone_phase[k]);
         }
+        buf[i] = a + cfg->acc_noise * gb_rng_normal(&ra);
     }
+    if ((rc = gb_adc_quantize(buf, n, cfg->acc_full_scale, cfg->adc_bits, NULL)) != GB_OK) {
+        free(buf);
+        return rc;
+    }
+    snprintf(name, sizeof name, "acc_%s_%s", body_names[body], dir_names[d]);
+    return gb_recording_add_owned(rec, name, "m/s^2", fs, buf, n);
+}
 
+/* the test recording's /meta */
+static int bench_meta(const gb_synth_config *cfg, const gb_synth_test *t, const gb_params *p,
+                      gb_recording *rec)
+{
+    int rc = GB_OK;
     char text[1024];
     snprintf(text, sizeof text,
              "gearbench synthetic bench recording (generator version %d, seed %llu): the LP model "
@@ -365,29 +354,61 @@ int gb_synth_bench_recording(const gb_synth_config *cfg, const gb_params *truth,
     STR("test", t->name);
     STR("description", text);
     if (rc == GB_OK)
-        rc = common_meta(rec, cfg, &p);
+        rc = common_meta(rec, cfg, p);
     NUM("speed_ripple_pct", t->ripple_pct);
     NUM("speed_ripple_order", t->ripple_order);
     NUM("speed_ripple_hz", t->ripple_Hz);
-    NUM("settle_s", p.settle_s);
+    NUM("settle_s", p->settle_s);
     NUM("acc_noise_m_s2", cfg->acc_noise);
     NUM("acc_full_scale_m_s2", cfg->acc_full_scale);
     NUM("line_Hz", cfg->line_Hz);
 #undef NUM
 #undef STR
-    if (rc != GB_OK)
-        goto done;
-    *out = rec;
-    rec = NULL;
-done:
-    gb_housing_destroy(h);
-    free(buf);
-    free(theta);
-    free(worm_tape);
-    free(gear_tape);
-    gb_recording_destroy(sim);
-    gb_recording_destroy(rec);
     return rc;
+}
+
+int gb_synth_bench_recording(const gb_synth_config *cfg, const gb_params *truth, size_t index,
+                             gb_recording **out, gb_progress_fn progress, void *user)
+{
+    if (out != NULL)
+        *out = NULL;
+    if (cfg == NULL || truth == NULL || out == NULL)
+        return gb_error_set(GB_EINVAL, "synth: NULL argument");
+    if (check_config(cfg) != GB_OK)
+        return gb_error_code();
+    if (index >= cfg->n_tests)
+        return gb_error_set(GB_EINVAL, "synth: test %zu of %zu", index, cfg->n_tests);
+    const gb_synth_test *t = &cfg->tests[index];
+    gb_rng r;
+    gb_rng_seed(&r, cfg->seed, GB_SYNTH_STREAM_TEST(index, 0));
+    gb_params p;
+    int rc = test_params(cfg, truth, t, &r, &p);
+    if (rc != GB_OK)
+        return rc;
+    gb_recording *sim = NULL, *rec = NULL;
+    if ((rc = gb_simulate(&p, &sim, progress, user)) != GB_OK) {
+        gb_error_prefix("test '%s': simulation: ", t->name);
+        return rc;
+    }
+    gb_channel thw, thg;
+    if ((rc = gb_recording_get(sim, "theta_worm", &thw)) == GB_OK &&
+        (rc = gb_recording_get(sim, "theta_gear", &thg)) == GB_OK &&
+        (rec = gb_recording_create()) == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    if (rc == GB_OK)
+        rc = bench_tachs(cfg, &p, index, t->name, &thw, &thg, rec);
+    for (int body = 0; body < 2 && rc == GB_OK; body++)   /* accelerometers near the bearings */
+        for (int d = 0; d < 3 && rc == GB_OK; d++)
+            rc = accelerometer(cfg, &p, index, body, d, sim, &thw, &thg, rec);
+    if (rc == GB_OK)
+        rc = bench_meta(cfg, t, &p, rec);
+    gb_recording_destroy(sim);
+    if (rc != GB_OK) {
+        gb_recording_destroy(rec);
+        return rc;
+    }
+    *out = rec;
+    return GB_OK;
 }
 
 int gb_synth_calibration_recording(const gb_synth_config *cfg, const gb_params *truth,
