@@ -254,6 +254,211 @@ static double wnorm(const double *x, const double *scal)
     return sqrt(s / NS);
 }
 
+/* The step's sections, inlined into each clone of gb_radau5_step (the default target's
+ * code is a subset of every clone's). */
+#define STEP_PART static inline __attribute__((always_inline))
+
+/* starting values of the stage increments z (and w = T^-1 z): zero, or the last
+ * collocation polynomial extrapolated to the new step h */
+STEP_PART void start_values(const gb_radau5 *r, double h, double z[3][NS], double w[3][NS])
+{
+    if (r->first || !r->started) {
+        memset(z, 0, 3 * sizeof z[0]);
+        memset(w, 0, 3 * sizeof w[0]);
+        return;
+    }
+    double c3q = h / r->hold, c1q = C1 * c3q, c2q = C2 * c3q;
+    for (int i = 0; i < NS; i++) {
+        double ak1 = r->cont[1][i], ak2 = r->cont[2][i], ak3 = r->cont[3][i];
+        double a = c1q * (ak1 + (c1q - C2M1) * (ak2 + (c1q - C1M1) * ak3));
+        double b = c2q * (ak1 + (c2q - C2M1) * (ak2 + (c2q - C1M1) * ak3));
+        double c = c3q * (ak1 + (c3q - C2M1) * (ak2 + (c3q - C1M1) * ak3));
+        z[0][i] = a;
+        z[1][i] = b;
+        z[2][i] = c;
+        w[0][i] = TI11 * a + TI12 * b + TI13 * c;
+        w[1][i] = TI21 * a + TI22 * b + TI23 * c;
+        w[2][i] = TI31 * a + TI32 * b + TI33 * c;
+    }
+}
+
+enum { NEWTON_OK, NEWTON_SLOW, NEWTON_FAILED };
+
+/* The simplified Newton iteration on the collocation system: NEWTON_OK (converged,
+ * *newt iterations), NEWTON_SLOW (converging too slowly to finish in NIT: r->h and
+ * r->reject set for a smaller step with the same Jacobian), NEWTON_FAILED (divergence,
+ * a failing f or NaN). */
+STEP_PART int newton(gb_radau5 *r, double h, const double *scal, double fnewt, double z[3][NS],
+                     double w[3][NS], int *newt_out)
+{
+    const double fac1 = U1 / h, alphn = ALPH / h, betan = BETA / h;
+    int newt = 0;
+    double dynold = 0.0, thqold = 0.0;
+    r->faccon = pow(fmax(r->faccon, UROUND), 0.8);
+    r->theta = THET;
+    for (;;) {
+        if (newt >= NIT)
+            return NEWTON_FAILED;
+        double ys[NS], a1[NS], a2[NS], a3[NS];
+        int bad = 0;
+        for (int i = 0; i < NS; i++)
+            ys[i] = r->y[i] + z[0][i];
+        bad |= r->f(r->t + C1 * h, ys, a1, r->user);
+        for (int i = 0; i < NS; i++)
+            ys[i] = r->y[i] + z[1][i];
+        bad |= r->f(r->t + C2 * h, ys, a2, r->user);
+        for (int i = 0; i < NS; i++)
+            ys[i] = r->y[i] + z[2][i];
+        bad |= r->f(r->t + h, ys, a3, r->user);
+        r->nfe += 3;
+        if (bad)
+            return NEWTON_FAILED;
+        double im[NS];
+        for (int i = 0; i < NS; i++) {
+            double p = TI11 * a1[i] + TI12 * a2[i] + TI13 * a3[i];
+            double q = TI21 * a1[i] + TI22 * a2[i] + TI23 * a3[i];
+            double s = TI31 * a1[i] + TI32 * a2[i] + TI33 * a3[i];
+            z[0][i] = p - fac1 * w[0][i];
+            z[1][i] = q - alphn * w[1][i] + betan * w[2][i];
+            im[i] = s - alphn * w[2][i] - betan * w[1][i];
+        }
+        solve1(r, z[0]);
+        solve2(r, z[1], im);
+        memcpy(z[2], im, sizeof im);
+        newt++;
+        *newt_out = newt;
+        double d = 0.0;
+        for (int i = 0; i < NS; i++) {
+            double q1 = z[0][i] * scal[i], q2 = z[1][i] * scal[i], q3 = z[2][i] * scal[i];
+            d += q1 * q1 + q2 * q2 + q3 * q3;
+        }
+        double dyno = sqrt(d / (3 * NS));
+        if (!isfinite(dyno))
+            return NEWTON_FAILED;
+        if (newt > 1 && newt < NIT) {
+            double thq = dyno / dynold;
+            r->theta = newt == 2 ? thq : sqrt(thq * thqold);
+            thqold = thq;
+            if (r->theta < 0.99) {
+                r->faccon = r->theta / (1.0 - r->theta);
+                double dyth = r->faccon * dyno / fnewt;
+                for (int k = newt; k < NIT - 1; k++)
+                    dyth *= r->theta;   /* theta^(NIT - 1 - newt) */
+                if (dyth >= 1.0) {
+                    /* too slow to converge in time: a smaller step, same Jacobian */
+                    double qnewt = fmax(1e-4, fmin(20.0, dyth));
+                    r->h = 0.8 * pow(qnewt, -1.0 / (4.0 + NIT - 1 - newt)) * h;
+                    r->reject = 1;
+                    return NEWTON_SLOW;
+                }
+            } else {
+                return NEWTON_FAILED;
+            }
+        }
+        dynold = fmax(dyno, UROUND);
+        for (int i = 0; i < NS; i++) {
+            w[0][i] += z[0][i];
+            w[1][i] += z[1][i];
+            w[2][i] += z[2][i];
+            z[0][i] = T11 * w[0][i] + T12 * w[1][i] + T13 * w[2][i];
+            z[1][i] = T21 * w[0][i] + T22 * w[1][i] + T23 * w[2][i];
+            z[2][i] = T31 * w[0][i] + w[1][i];
+        }
+        if (r->faccon * dyno <= fnewt)
+            return NEWTON_OK;
+    }
+}
+
+/* The embedded error estimate (Hairer & Wanner's, with the extra f evaluation on the
+ * first or a rejected step): *err >= 1e-10; non-zero when that f fails. */
+STEP_PART int error_estimate(gb_radau5 *r, double h, const double *scal, double z[3][NS], double *err)
+{
+    double e[NS], f2[NS];
+    double hee1 = DD1 / h, hee2 = DD2 / h, hee3 = DD3 / h;
+    for (int i = 0; i < NS; i++) {
+        f2[i] = hee1 * z[0][i] + hee2 * z[1][i] + hee3 * z[2][i];
+        e[i] = f2[i] + r->f0[i];
+    }
+    solve1(r, e);
+    *err = fmax(wnorm(e, scal), 1e-10);
+    if (*err >= 1.0 && (r->first || r->reject)) {
+        double ys[NS], fy[NS];
+        for (int i = 0; i < NS; i++)
+            ys[i] = r->y[i] + e[i];
+        if (r->f(r->t, ys, fy, r->user) != 0)
+            return 1;
+        r->nfe++;
+        for (int i = 0; i < NS; i++)
+            e[i] = fy[i] + f2[i];
+        solve1(r, e);
+        *err = fmax(wnorm(e, scal), 1e-10);
+    }
+    return 0;
+}
+
+/* An accepted step of h: the new state, the dense output, f there, and the next step
+ * (h / quot from the error, Gustafsson's controller, kept at h with its factorisation
+ * when close). */
+STEP_PART int accept_step(gb_radau5 *r, double h, double quot, double err, int landing, double t_limit,
+                          double z[3][NS])
+{
+    double hnew = h / quot;
+    if (!r->first) {
+        /* Gustafsson's predictive controller */
+        double facgus = (r->hacc / h) * sqrt(sqrt(err * err / r->erracc)) / SAFE;
+        facgus = fmax(FACR, fmin(FACL, facgus));
+        quot = fmax(quot, facgus);
+        hnew = h / quot;
+    }
+    r->hacc = h;
+    r->erracc = fmax(1e-2, err);
+    r->first = 0;
+    r->told = r->t;
+    r->hold = h;
+    r->t = landing ? t_limit : r->t + h;
+    for (int i = 0; i < NS; i++) {
+        r->y[i] += z[2][i];
+        double c1 = (z[1][i] - z[2][i]) * (1.0 / C2M1);
+        double ak = (z[0][i] - z[1][i]) * (1.0 / C1MC2);
+        double ac3 = (ak - z[0][i] * (1.0 / C1)) * (1.0 / C2);
+        double c2 = (ak - c1) * (1.0 / C1M1);
+        r->cont[0][i] = r->y[i];
+        r->cont[1][i] = c1;
+        r->cont[2][i] = c2;
+        r->cont[3][i] = c2 - ac3;
+    }
+    memcpy(r->z, z, 3 * sizeof z[0]);
+    r->started = 1;
+    if (r->f(r->t, r->y, r->f0, r->user) != 0)
+        return gb_error_set(GB_ESOLVER, "radau5: the right-hand side fails at t = %.17g s", r->t);
+    r->nfe++;
+    r->steps++;
+    if (r->reject)
+        hnew = fmin(hnew, h);
+    r->reject = 0;
+    double qt = hnew / h;
+    /* (a step cut short to land on t_limit proposes its successor as any other: past a
+     * cell edge the solution is less smooth, and measured, keeping the longer uncut step
+     * there costs more rejections than it saves) */
+    if (!landing && r->theta <= THET && qt >= QUOT1 && qt <= QUOT2)
+        hnew = h;   /* keep the step and its factorisation */
+    r->h = hnew;
+    r->jac_fresh = 0;
+    if (r->theta > THET)
+        r->have_jac = 0;
+    return GB_OK;
+}
+
+/* A rejected attempt: the step to try next, and a fresh Jacobian unless this one is. */
+STEP_PART void reject_step(gb_radau5 *r, double hnext)
+{
+    r->h = hnext;
+    r->reject = 1;
+    r->rejected++;
+    if (!r->jac_fresh)
+        r->have_jac = 0;
+}
+
 GB_CLONES int gb_radau5_step(gb_radau5 *r, double t_limit)
 {
     double scal[NS];   /* 1 / (atol + rtol |y|) */
@@ -289,215 +494,31 @@ GB_CLONES int gb_radau5_step(gb_radau5 *r, double t_limit)
                 continue;
             }
         }
-        double fac1 = U1 / h, alphn = ALPH / h, betan = BETA / h;
-        /* starting values: zero, or the last collocation polynomial extrapolated */
-        double z1[NS], z2[NS], z3[NS], w1[NS], w2[NS], w3[NS];
-        if (r->first || !r->started) {
-            memset(z1, 0, sizeof z1);
-            memset(z2, 0, sizeof z2);
-            memset(z3, 0, sizeof z3);
-            memset(w1, 0, sizeof w1);
-            memset(w2, 0, sizeof w2);
-            memset(w3, 0, sizeof w3);
-        } else {
-            double c3q = h / r->hold, c1q = C1 * c3q, c2q = C2 * c3q;
-            for (int i = 0; i < NS; i++) {
-                double ak1 = r->cont[1][i], ak2 = r->cont[2][i], ak3 = r->cont[3][i];
-                double a = c1q * (ak1 + (c1q - C2M1) * (ak2 + (c1q - C1M1) * ak3));
-                double b = c2q * (ak1 + (c2q - C2M1) * (ak2 + (c2q - C1M1) * ak3));
-                double c = c3q * (ak1 + (c3q - C2M1) * (ak2 + (c3q - C1M1) * ak3));
-                z1[i] = a;
-                z2[i] = b;
-                z3[i] = c;
-                w1[i] = TI11 * a + TI12 * b + TI13 * c;
-                w2[i] = TI21 * a + TI22 * b + TI23 * c;
-                w3[i] = TI31 * a + TI32 * b + TI33 * c;
-            }
-        }
-        /* simplified Newton iteration */
-        int newt = 0, ok = 0, unexpected = 0;
-        double dynold = 0.0, thqold = 0.0;
-        r->faccon = pow(fmax(r->faccon, UROUND), 0.8);
-        r->theta = THET;
-        for (;;) {
-            if (newt >= NIT) {
-                unexpected = 1;
-                break;
-            }
-            double ys[NS], a1[NS], a2[NS], a3[NS];
-            int bad = 0;
-            for (int i = 0; i < NS; i++)
-                ys[i] = r->y[i] + z1[i];
-            bad |= r->f(r->t + C1 * h, ys, a1, r->user);
-            for (int i = 0; i < NS; i++)
-                ys[i] = r->y[i] + z2[i];
-            bad |= r->f(r->t + C2 * h, ys, a2, r->user);
-            for (int i = 0; i < NS; i++)
-                ys[i] = r->y[i] + z3[i];
-            bad |= r->f(r->t + h, ys, a3, r->user);
-            r->nfe += 3;
-            if (bad) {
-                unexpected = 1;
-                break;
-            }
-            double im[NS];
-            for (int i = 0; i < NS; i++) {
-                double p = TI11 * a1[i] + TI12 * a2[i] + TI13 * a3[i];
-                double q = TI21 * a1[i] + TI22 * a2[i] + TI23 * a3[i];
-                double s = TI31 * a1[i] + TI32 * a2[i] + TI33 * a3[i];
-                z1[i] = p - fac1 * w1[i];
-                z2[i] = q - alphn * w2[i] + betan * w3[i];
-                im[i] = s - alphn * w3[i] - betan * w2[i];
-            }
-            solve1(r, z1);
-            solve2(r, z2, im);
-            memcpy(z3, im, sizeof im);
-            newt++;
-            double d = 0.0;
-            for (int i = 0; i < NS; i++) {
-                double q1 = z1[i] * scal[i], q2 = z2[i] * scal[i], q3 = z3[i] * scal[i];
-                d += q1 * q1 + q2 * q2 + q3 * q3;
-            }
-            double dyno = sqrt(d / (3 * NS));
-            if (!isfinite(dyno)) {
-                unexpected = 1;
-                break;
-            }
-            if (newt > 1 && newt < NIT) {
-                double thq = dyno / dynold;
-                r->theta = newt == 2 ? thq : sqrt(thq * thqold);
-                thqold = thq;
-                if (r->theta < 0.99) {
-                    r->faccon = r->theta / (1.0 - r->theta);
-                    double dyth = r->faccon * dyno / fnewt;
-                    for (int k = newt; k < NIT - 1; k++)
-                        dyth *= r->theta;   /* theta^(NIT - 1 - newt) */
-                    if (dyth >= 1.0) {
-                        /* too slow to converge in time: a smaller step, same Jacobian */
-                        double qnewt = fmax(1e-4, fmin(20.0, dyth));
-                        r->h = 0.8 * pow(qnewt, -1.0 / (4.0 + NIT - 1 - newt)) * h;
-                        r->reject = 1;
-                        break;
-                    }
-                } else {
-                    unexpected = 1;
-                    break;
-                }
-            }
-            dynold = fmax(dyno, UROUND);
-            for (int i = 0; i < NS; i++) {
-                w1[i] += z1[i];
-                w2[i] += z2[i];
-                w3[i] += z3[i];
-                z1[i] = T11 * w1[i] + T12 * w2[i] + T13 * w3[i];
-                z2[i] = T21 * w1[i] + T22 * w2[i] + T23 * w3[i];
-                z3[i] = T31 * w1[i] + w2[i];
-            }
-            if (r->faccon * dyno <= fnewt) {
-                ok = 1;
-                break;
-            }
-        }
-        if (unexpected) {
+        double z[3][NS], w[3][NS];
+        start_values(r, h, z, w);
+        int newt = 0;
+        const int nw = newton(r, h, scal, fnewt, z, w, &newt);
+        if (nw == NEWTON_FAILED) {
             /* divergence or a failing f: halve the step, with a fresh Jacobian */
+            reject_step(r, 0.5 * h);
+            continue;
+        }
+        if (nw == NEWTON_SLOW) {
+            r->rejected++;
+            continue;
+        }
+        double err;
+        if (error_estimate(r, h, scal, z, &err) != 0) {
             r->h = 0.5 * h;
             r->reject = 1;
-            if (!r->jac_fresh)
-                r->have_jac = 0;
             r->rejected++;
             continue;
-        }
-        if (!ok) {
-            r->rejected++;
-            continue;
-        }
-        /* error estimate */
-        double e[NS], f2[NS];
-        double hee1 = DD1 / h, hee2 = DD2 / h, hee3 = DD3 / h;
-        for (int i = 0; i < NS; i++) {
-            f2[i] = hee1 * z1[i] + hee2 * z2[i] + hee3 * z3[i];
-            e[i] = f2[i] + r->f0[i];
-        }
-        solve1(r, e);
-        double err = fmax(wnorm(e, scal), 1e-10);
-        if (err >= 1.0 && (r->first || r->reject)) {
-            double ys[NS], fy[NS];
-            for (int i = 0; i < NS; i++)
-                ys[i] = r->y[i] + e[i];
-            if (r->f(r->t, ys, fy, r->user) != 0) {
-                r->h = 0.5 * h;
-                r->reject = 1;
-                r->rejected++;
-                continue;
-            }
-            r->nfe++;
-            for (int i = 0; i < NS; i++)
-                e[i] = fy[i] + f2[i];
-            solve1(r, e);
-            err = fmax(wnorm(e, scal), 1e-10);
         }
         /* new step size */
         double fac = fmin(SAFE, SAFE * (1 + 2 * NIT) / (newt + 2 * NIT));
         double quot = fmax(FACR, fmin(FACL, sqrt(sqrt(err)) / fac));   /* err^(1/4) */
-        double hnew = h / quot;
-        if (err < 1.0) {
-            if (!r->first) {
-                /* Gustafsson's predictive controller */
-                double facgus = (r->hacc / h) * sqrt(sqrt(err * err / r->erracc)) / SAFE;
-                facgus = fmax(FACR, fmin(FACL, facgus));
-                quot = fmax(quot, facgus);
-                hnew = h / quot;
-            }
-            r->hacc = h;
-            r->erracc = fmax(1e-2, err);
-            r->first = 0;
-            r->told = r->t;
-            r->hold = h;
-            r->t = landing ? t_limit : r->t + h;
-            for (int i = 0; i < NS; i++) {
-                r->y[i] += z3[i];
-                double c1 = (z2[i] - z3[i]) * (1.0 / C2M1);
-                double ak = (z1[i] - z2[i]) * (1.0 / C1MC2);
-                double ac3 = (ak - z1[i] * (1.0 / C1)) * (1.0 / C2);
-                double c2 = (ak - c1) * (1.0 / C1M1);
-                r->cont[0][i] = r->y[i];
-                r->cont[1][i] = c1;
-                r->cont[2][i] = c2;
-                r->cont[3][i] = c2 - ac3;
-            }
-            memcpy(r->z[0], z1, sizeof z1);
-            memcpy(r->z[1], z2, sizeof z2);
-            memcpy(r->z[2], z3, sizeof z3);
-            r->started = 1;
-            if (r->f(r->t, r->y, r->f0, r->user) != 0)
-                return gb_error_set(GB_ESOLVER, "radau5: the right-hand side fails at t = "
-                                    "%.17g s", r->t);
-            r->nfe++;
-            r->steps++;
-            if (r->reject)
-                hnew = fmin(hnew, h);
-            r->reject = 0;
-            double qt = hnew / h;
-            /* (a step cut short to land on t_limit proposes its successor as any other:
-             * past a cell edge the solution is less smooth, and measured, keeping the
-             * longer uncut step there costs more rejections than it saves) */
-            if (!landing && r->theta <= THET && qt >= QUOT1 && qt <= QUOT2)
-                hnew = h;   /* keep the step and its factorisation */
-            r->h = hnew;
-            r->jac_fresh = 0;
-            if (r->theta > THET)
-                r->have_jac = 0;
-            return GB_OK;
-        }
-        /* rejected */
-        r->rejected++;
-        if (r->first) {
-            r->h = 0.1 * h;
-        } else {
-            r->h = hnew;
-        }
-        r->reject = 1;
-        if (!r->jac_fresh)
-            r->have_jac = 0;
+        if (err < 1.0)
+            return accept_step(r, h, quot, err, landing, t_limit, z);
+        reject_step(r, r->first ? 0.1 * h : h / quot);
     }
 }
