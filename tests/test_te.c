@@ -11,7 +11,9 @@
 #include "test_support.h"
 #include "synth_signals.h"
 
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
+#include "gearbench/geometry.h"
 #include "gearbench/tach.h"
 
 #include <math.h>
@@ -433,6 +435,129 @@ static void test_te_failures(void **state)
     gb_tach_destroy(g);
 }
 
+/* gb_te_run (docs/tach.md "The TE pipeline"): the known TE at order 1, the window (whole
+ * worm revolutions from stripe 0 within the gear's edges, as many as fit), the grid on its
+ * opening edge, and the TE/TSA of gb_te_compute on that grid to the bit. */
+static void test_te_run_known(void **state)
+{
+    (void)state;
+    bench b = default_bench();
+    gb_tach_options wo, go;
+    gb_tach_options_init(&wo, WPPR);
+    gb_tach_options_init(&go, GPPR);
+    run r;
+    run_bench(&b, &wo, &go, &r);
+    gb_te_options o;
+    gb_te_options_init(&o);
+    o.geom = geometry();
+    o.samples_per_rev = S;
+    gb_te_result *res = gb_te_run(r.worm, r.gear, &o);
+    if (res == NULL)
+        fail_msg("%s", gb_error_message());
+    assert_int_equal(res->samples_per_rev, S);
+    assert_int_equal(res->mesh_order, ZW);
+    assert_close(res->lead_angle_rad, lead(), 0.0, 1e-15);
+    assert_close(res->index, c2rg() * TE1, 0.0, 0.02);
+    assert_close(res->speed_ratio, (double)ZG / ZW, 0.0, 1e-3);
+    /* the window: its edges are worm edges of one stripe, inside the gear's edges, and one
+     * more revolution would leave them */
+    const double *tw = gb_tach_edge_times(r.worm), *tg = gb_tach_edge_times(r.gear);
+    const size_t nw = gb_tach_edge_count(r.worm), ng = gb_tach_edge_count(r.gear);
+    size_t k0 = 0;
+    while (k0 < nw && tw[k0] != res->first_edge_s)
+        k0++;
+    assert_true(k0 < nw);
+    assert_true(k0 + res->revolutions * WPPR < nw);
+    assert_true(tw[k0 + res->revolutions * WPPR] == res->last_edge_s);
+    assert_true(res->first_edge_s >= tg[0] && res->last_edge_s <= tg[ng - 1]);
+    assert_true(k0 < WPPR || tw[k0 - WPPR] < tg[0]);
+    assert_true(k0 + (res->revolutions + 1) * WPPR >= nw ||
+                tw[k0 + (res->revolutions + 1) * WPPR] > tg[ng - 1]);
+    assert_close(res->t_query[0], res->first_edge_s, 1e-12, 0.0);
+    /* the same TE as gb_te_compute + gb_tsa_compute on its grid */
+    const size_t m = res->revolutions * S;
+    double *te = malloc(m * sizeof *te), tsa[S];
+    assert_int_equal(gb_te_compute(r.worm, r.gear, &o.geom, res->t_query, m, te), GB_OK);
+    assert_int_equal(gb_tsa_compute(te, res->revolutions, S, tsa), GB_OK);
+    assert_memory_equal(te, res->te, m * sizeof *te);
+    assert_memory_equal(tsa, res->tsa, sizeof tsa);
+    free(te);
+    /* --from/--to: only the revolutions whose edges lie in the span */
+    o.from_s = 1.0;
+    o.to_s = 2.0;
+    gb_te_result *cut = gb_te_run(r.worm, r.gear, &o);
+    assert_non_null(cut);
+    assert_true(cut->first_edge_s >= 1.0 && cut->last_edge_s <= 2.0);
+    assert_true(cut->first_edge_s - 1.0 < 1.0 / 30.0 && 2.0 - cut->last_edge_s < 2.0 / 30.0);
+    assert_close(cut->index, c2rg() * TE1, 0.0, 0.05);
+    gb_te_result_destroy(cut);
+    gb_te_result_destroy(res);
+    gb_te_result_destroy(NULL);
+    run_free(&r);
+}
+
+/* gb_te_run's refusals, with their codes and messages */
+static void test_te_run_failures(void **state)
+{
+    (void)state;
+    bench b = default_bench();
+    b.seconds = 2.0;
+    gb_tach_options wo, go;
+    gb_tach_options_init(&wo, WPPR);
+    gb_tach_options_init(&go, GPPR);
+    run r;
+    run_bench(&b, &wo, &go, &r);
+    gb_te_options o;
+    gb_te_options_init(&o);
+    o.geom = geometry();
+    o.samples_per_rev = S;
+    o.worm_name = "tw";
+    o.gear_name = "tg";
+    assert_null(gb_te_run(r.gear, r.worm, &o));
+    assert_int_equal(gb_error_code(), GB_EDATA);
+    assert_non_null(strstr(gb_error_message(), "the tachs look swapped: --worm-tach tw is turning 30 times "
+                                                "slower than --gear-tach tg"));
+    o.geom.gear_teeth = 31;
+    assert_null(gb_te_run(r.worm, r.gear, &o));
+    assert_int_equal(gb_error_code(), GB_EDATA);
+    assert_non_null(strstr(gb_error_message(), "the measured speed ratio worm/gear is 30"));
+    o.max_ratio_error = INFINITY;   /* not checked: the TE is computed */
+    gb_te_result *res = gb_te_run(r.worm, r.gear, &o);
+    assert_non_null(res);
+    gb_te_result_destroy(res);
+    o.geom = geometry();
+    o.from_s = 100.0;
+    o.to_s = 101.0;
+    assert_null(gb_te_run(r.worm, r.gear, &o));
+    assert_int_equal(gb_error_code(), GB_EDATA);
+    assert_non_null(strstr(gb_error_message(), "no whole worm revolution lies within --from 100 s --to 101 s"));
+    o.from_s = 0.0;
+    o.to_s = INFINITY;
+    o.samples_per_rev = 2;
+    assert_null(gb_te_run(r.worm, r.gear, &o));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    o.samples_per_rev = S;
+    assert_null(gb_te_run(NULL, r.gear, &o));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_null(gb_te_run(r.worm, r.gear, NULL));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    run_free(&r);
+}
+
+/* tan(lambda) = Z_w R_g / (Z_g R_w), and NAN outside its domain */
+static void test_lead_angle(void **state)
+{
+    (void)state;
+    assert_close(gb_worm_lead_angle(ZW, ZG, RW, RG), atan2(ZW * RG, ZG * RW), 0.0, 1e-15);
+    assert_close(tan(gb_worm_lead_angle(2, 41, 0.02, 0.1)), 2.0 * 0.1 / (41 * 0.02), 0.0, 1e-14);
+    assert_true(isnan(gb_worm_lead_angle(0, ZG, RW, RG)));
+    assert_true(isnan(gb_worm_lead_angle(ZW, 0, RW, RG)));
+    assert_true(isnan(gb_worm_lead_angle(ZW, ZG, 0.0, RG)));
+    assert_true(isnan(gb_worm_lead_angle(ZW, ZG, RW, NAN)));
+    assert_string_equal(gb_te_tape_name(GB_TE_TAPE_CALIBRATED), "calibrated");
+    assert_string_equal(gb_te_tape_name((gb_te_tape)7), "?");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -442,6 +567,9 @@ int main(void)
         cmocka_unit_test(test_te_worm_tape),
         cmocka_unit_test(test_te_gear_tape),
         cmocka_unit_test(test_te_failures),
+        cmocka_unit_test(test_te_run_known),
+        cmocka_unit_test(test_te_run_failures),
+        cmocka_unit_test(test_lead_angle),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
