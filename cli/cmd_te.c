@@ -399,6 +399,59 @@ static int write_output(const te_args *a, const gb_te_result *r)
     return rc;
 }
 
+/* the text output: the run, the tachs' spans and repairs, the ratio, the warnings, the
+ * TSA's peak to peak and index, the first ten orders */
+static void print_text(const te_args *a, const gb_te_result *rp, const gb_tach *worm, const gb_tach *gear,
+                       int wppr, int gppr, const gb_te_geometry *gm)
+{
+    const size_t S = rp->samples_per_rev;
+    printf("te from '%s' (worm, %d ppr) and '%s' (gear, %d ppr): %zu worm revolutions of %zu "
+           "samples, mean %.2f rpm\n", a->wt, wppr, a->gt, gppr, rp->revolutions, S, rp->mean_rpm);
+    printf("worm tape %s, gear tape %s; sign: %s\n", gb_te_tape_name(rp->worm_tape),
+           gb_te_tape_name(rp->gear_tape), sign_text);
+    char label[300];
+    snprintf(label, sizeof label, "worm tach '%s'", a->wt);
+    tach_cli_print_span(label, rp->revolutions, rp->first_edge_s, rp->last_edge_s, gb_tach_report(worm),
+                        0.0);
+    snprintf(label, sizeof label, "gear tach '%s'", a->gt);
+    const gb_pulse_report *gr = gb_tach_report(gear);
+    if (gr != NULL && (gr->n_repairs > 0 || gr->missing > 0 || gr->extra > 0))
+        tach_cli_print_span(label, rp->revolutions, rp->first_edge_s, rp->last_edge_s, gr, 0.0);
+    printf("speed ratio worm/gear %.6g (Z_g/Z_w = %d/%d)\n", rp->speed_ratio, gm->gear_teeth,
+           gm->worm_starts);
+    for (int i = 0; i < rp->n_warnings; i++)
+        printf("warning: %s\n", rp->warnings[i]);
+    double lo = INFINITY, hi = -INFINITY;
+    for (size_t j = 0; j < S; j++) {
+        lo = fmin(lo, rp->tsa[j]);
+        hi = fmax(hi, rp->tsa[j]);
+    }
+    printf("TE TSA peak-to-peak %.6g m; index (order %zu) %.6g m\n", hi - lo, rp->mesh_order,
+           rp->index);
+    printf("order amplitude_m\n");
+    for (size_t k = 1; k <= 10 && k < S / 2; k++)
+        printf("%zu %.6g\n", k, rp->orders[k]);
+}
+
+/* the TE pipeline's options from the command line */
+static void te_options(const te_args *a, const gb_te_geometry *g, int worm_calibrated,
+                       int gear_calibrated, gb_te_options *to)
+{
+    gb_te_options_init(to);
+    to->geom = *g;
+    to->samples_per_rev = (size_t)a->spr;
+    to->from_s = a->r.from_s;
+    to->to_s = a->r.to_s;
+    to->worm_name = a->wt;
+    to->gear_name = a->gt;
+    to->worm_tape = worm_calibrated ? GB_TE_TAPE_CALIBRATED
+                    : a->worm.tape_correction ? GB_TE_TAPE_CORRECTED : GB_TE_TAPE_UNCORRECTED;
+    to->gear_tape = gear_calibrated ? GB_TE_TAPE_CALIBRATED
+                    : a->gear.tape_correction ? GB_TE_TAPE_CORRECTED : GB_TE_TAPE_UNCORRECTED;
+    to->worm_tape_check = a->worm.source == GB_TACH_PULSES;
+    to->gear_tape_check = a->gear.source == GB_TACH_PULSES;
+}
+
 static int run_te(int argc, char **argv)
 {
     const char *cmd = "te";
@@ -486,25 +539,12 @@ static int run_te(int argc, char **argv)
     }
     /* the TE pipeline (docs/tach.md "The TE pipeline") */
     gb_te_options to;
-    gb_te_options_init(&to);
-    to.geom = g;
-    to.samples_per_rev = (size_t)a.spr;
-    to.from_s = a.r.from_s;
-    to.to_s = a.r.to_s;
-    to.worm_name = a.wt;
-    to.gear_name = a.gt;
-    to.worm_tape = wcal != NULL ? GB_TE_TAPE_CALIBRATED
-                   : a.worm.tape_correction ? GB_TE_TAPE_CORRECTED : GB_TE_TAPE_UNCORRECTED;
-    to.gear_tape = gcal != NULL ? GB_TE_TAPE_CALIBRATED
-                   : a.gear.tape_correction ? GB_TE_TAPE_CORRECTED : GB_TE_TAPE_UNCORRECTED;
-    to.worm_tape_check = a.worm.source == GB_TACH_PULSES;
-    to.gear_tape_check = a.gear.source == GB_TACH_PULSES;
+    te_options(&a, &g, wcal != NULL, gcal != NULL, &to);
     if ((res = gb_te_run(worm, gear, &to)) == NULL) {
         ec = cli_fail(cmd, gb_error_code(), NULL);
         goto done;
     }
     const gb_te_result *rp = res;
-    const size_t S = rp->samples_per_rev;
     if (a.output != NULL && write_output(&a, rp) != GB_OK) {
         ec = cli_fail(cmd, gb_error_code(), NULL);
         goto done;
@@ -514,30 +554,7 @@ static int run_te(int argc, char **argv)
     if (a.json) {
         ec = cli_print_json(cmd, te_json(&a, rp, worm, gear));
     } else {
-        printf("te from '%s' (worm, %d ppr) and '%s' (gear, %d ppr): %zu worm revolutions of %zu "
-               "samples, mean %.2f rpm\n", a.wt, wppr, a.gt, gppr, rp->revolutions, S, rp->mean_rpm);
-        printf("worm tape %s, gear tape %s; sign: %s\n", gb_te_tape_name(rp->worm_tape), gb_te_tape_name(rp->gear_tape), sign_text);
-        char label[300];
-        snprintf(label, sizeof label, "worm tach '%s'", a.wt);
-        tach_cli_print_span(label, rp->revolutions, rp->first_edge_s, rp->last_edge_s, gb_tach_report(worm), 0.0);
-        snprintf(label, sizeof label, "gear tach '%s'", a.gt);
-        const gb_pulse_report *gr = gb_tach_report(gear);
-        if (gr != NULL && (gr->n_repairs > 0 || gr->missing > 0 || gr->extra > 0))
-            tach_cli_print_span(label, rp->revolutions, rp->first_edge_s, rp->last_edge_s, gr, 0.0);
-        printf("speed ratio worm/gear %.6g (Z_g/Z_w = %d/%d)\n", rp->speed_ratio, g.gear_teeth,
-               g.worm_starts);
-        for (int i = 0; i < rp->n_warnings; i++)
-            printf("warning: %s\n", rp->warnings[i]);
-        double lo = INFINITY, hi = -INFINITY;
-        for (size_t j = 0; j < S; j++) {
-            lo = fmin(lo, rp->tsa[j]);
-            hi = fmax(hi, rp->tsa[j]);
-        }
-        printf("TE TSA peak-to-peak %.6g m; index (order %zu) %.6g m\n", hi - lo, rp->mesh_order,
-               rp->index);
-        printf("order amplitude_m\n");
-        for (size_t k = 1; k <= 10 && k < S / 2; k++)
-            printf("%zu %.6g\n", k, rp->orders[k]);
+        print_text(&a, rp, worm, gear, wppr, gppr, &g);
         ec = cli_finish_stdout(cmd);
     }
 done:
