@@ -14,10 +14,12 @@
 
 #include "test_support.h"
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "gearbench/insights.h"
 #include "gearbench/model.h"
 #include "gearbench/results.h"
+#include "gearbench/bench.h"
 #include "gearbench/tach.h"
 
 #include <jansson.h>

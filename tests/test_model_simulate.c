@@ -12,9 +12,11 @@
 #include "test_support.h"
 #include "model_fixtures.h"
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "gearbench/mesh.h"
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 
 #include <complex.h>
 #include <fftw3.h>

@@ -13,8 +13,10 @@
 #include "model_fixtures.h"
 
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 #include "gearbench/recording.h"
 #include "gearbench/tach.h"
 #include "../src/dsp/tach_internal.h"

@@ -17,6 +17,8 @@
 
 #include "gearbench/error.h"
 #include "gearbench/results.h"
+#include "gearbench/bench.h"
+#include "gearbench/chain.h"
 #include "gearbench/validate.h"
 
 #include <dirent.h>

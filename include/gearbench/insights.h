@@ -20,11 +20,13 @@
 #define GEARBENCH_INSIGHTS_H
 
 #include "gearbench/api.h"
+#include "gearbench/chain.h"
 
 #include <stddef.h>
 #include <jansson.h>
 
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 #include "gearbench/progress.h"
 #include "gearbench/recording.h"
 

@@ -27,8 +27,10 @@
 #include <stddef.h>
 
 #include "gearbench/dsp.h"
+#include "gearbench/chain.h"
 #include "gearbench/insights.h"
 #include "gearbench/model.h"
+#include "gearbench/bench.h"
 #include "gearbench/progress.h"
 #include "gearbench/tach.h"
 

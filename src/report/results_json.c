@@ -5,6 +5,7 @@
  * Deterministic: no clock, no thread count, so serial and parallel runs write the
  * same bytes. */
 #include "gearbench/results.h"
+#include "gearbench/geometry.h"
 #include "gearbench/error.h"
 #include "gearbench/output.h"
 
@@ -344,8 +345,9 @@ static json_t *te_json(jb *b, const gb_validation *v)
                              "compression delta = v . q (docs/tach.md)"));
     set(b, te, "pressure_angle_deg", jnum(v->te_geometry.pressure_angle_rad * 180.0 / M_PI));
     set(b, te, "lead_angle_deg",
-        jnum(atan((double)v->te_geometry.worm_starts * v->te_geometry.gear_radius_m /
-                  ((double)v->te_geometry.gear_teeth * v->te_geometry.worm_radius_m)) * 180.0 / M_PI));
+        jnum(gb_worm_lead_angle(v->te_geometry.worm_starts, v->te_geometry.gear_teeth,
+                                v->te_geometry.worm_radius_m, v->te_geometry.gear_radius_m) *
+             180.0 / M_PI));
     set(b, te, "worm_radius_m", jnum(v->te_geometry.worm_radius_m));
     set(b, te, "gear_radius_m", jnum(v->te_geometry.gear_radius_m));
     set(b, te, "worm_starts", json_integer(v->te_geometry.worm_starts));
