@@ -3,29 +3,56 @@
 #include "angle_cli.h"
 #include "cli.h"
 
-#include <getopt.h>
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-enum {
-    OPT_SPR = 256, OPT_MESH, OPT_MAX_ORDER, OPT_CHANNELS, OPT_JSON, OPT_FLOAT32, OPT_MAX_SPEED,
-    OPT_TACH_BASE = 0x300, OPT_READ_BASE = 0x400
-};
-
 void angle_args_free(angle_args *a)
 {
     if (a == NULL)
         return;
-    cli_free_list(a->channels);
+    cli_list_free(&a->chan);
     a->channels = NULL;
     read_cli_free(&a->r);
 }
 
-int angle_parse(const char *cmd, int argc, char **argv, unsigned allowed, angle_args *a)
+static int spr_given(void *base, const cli_option *o, const char *name, const char *arg)
 {
+    ((angle_args *)base)->have_spr = 1;
+    return GB_OK;
+}
+
+/* the order is that of the ANGLE_OPT_x bits */
+const cli_option angle_cli_table[] = {
+    CLI_SECTION("the angle domain (docs/angle.md)"),
+    CLI_INT("samples-per-rev", 0, angle_args, samples_per_rev, 4, 1 << 24, CLI_EVEN, "S",
+            "angle samples per revolution of the reference shaft, even (default 1024)",
+            .fn = spr_given),
+    CLI_INT("mesh-order", 0, angle_args, mesh_order, 1, 1 << 23, 0, "K",
+            "the mesh order whose amplitude is the index, below S/2 (default 1: the number of "
+            "teeth or starts of the reference shaft)"),
+    CLI_INT("max-order", 0, angle_args, max_order, 0, 1 << 23, 0, "K",
+            "the highest order listed (default S/2 - 1)"),
+    CLI_LIST("channels", angle_args, chan, "a,b",
+             "the channels to process (default: every channel but the tach channels)"),
+    CLI_DOUBLE("max-speed-variation", 0, angle_args, max_speed_variation, 0.0, 1000.0, CLI_LO_OPEN,
+               "PCT", "refuse a record whose speed varies more than PCT % over the analysed "
+               "revolutions (default: the library's, docs/angle.md)"),
+    CLI_SECTION("output"),
+    CLI_FLAG("json", 0, angle_args, json, "print one JSON document on stdout"),
+    CLI_FLAG("float32", 0, angle_args, float32, "HDF5 float32 storage (with -o FILE.h5)"),
+    CLI_PATH("output", 'o', angle_args, output, "FILE",
+             "write the angle-domain result as a recording (.csv: CSV, else HDF5)"),
+    CLI_GROUP(angle_args, t, tach_cli_table, "", 0),
+    CLI_GROUP(angle_args, r, read_cli_table, "", 0),
+    CLI_END_OPTIONS
+};
+
+int angle_parse(const gb_command *command, int argc, char **argv, unsigned allowed, angle_args *a)
+{
+    const char *cmd = command->name;
     memset(a, 0, sizeof *a);
     tach_cli_init(&a->t, "");
     read_cli_init(&a->r);
@@ -33,85 +60,13 @@ int angle_parse(const char *cmd, int argc, char **argv, unsigned allowed, angle_
     a->mesh_order = 1;
     a->max_order = -1;
     a->max_speed_variation = NAN;
-    /* this command's own options, then the shared groups: a command is refused an
-     * option it does not take as unknown, with the nearest it does take */
-    struct option longopts[32];
-    size_t n = 0;
-    longopts[n++] = (struct option){ "samples-per-rev", required_argument, NULL, OPT_SPR };
-    if (allowed & ANGLE_OPT_MESH)
-        longopts[n++] = (struct option){ "mesh-order", required_argument, NULL, OPT_MESH };
-    if (allowed & ANGLE_OPT_MAX_ORDER)
-        longopts[n++] = (struct option){ "max-order", required_argument, NULL, OPT_MAX_ORDER };
-    longopts[n++] = (struct option){ "channels", required_argument, NULL, OPT_CHANNELS };
-    longopts[n++] = (struct option){ "json", no_argument, NULL, OPT_JSON };
-    if (allowed & ANGLE_OPT_FLOAT32)
-        longopts[n++] = (struct option){ "float32", no_argument, NULL, OPT_FLOAT32 };
-    if (allowed & ANGLE_OPT_MAX_SPEED)
-        longopts[n++] = (struct option){ "max-speed-variation", required_argument, NULL, OPT_MAX_SPEED };
-    if (allowed & ANGLE_OPT_OUTPUT)
-        longopts[n++] = (struct option){ "output", required_argument, NULL, 'o' };
-    tach_cli_options(&a->t, TACH_CLI_ALL, OPT_TACH_BASE, longopts, &n);
-    read_cli_options(READ_CLI_ALL, OPT_READ_BASE, longopts, &n);
-    const char *shortopts = (allowed & ANGLE_OPT_OUTPUT) ? ":o:" : ":";
-    int rc = cli_check_options(cmd, argc, argv, shortopts, longopts);
+    int rc = cli_parse(command, argc, argv, a);
     if (rc != 0)
         return rc;
-    const char *chan_arg = NULL;
-    optind = 0;
-    opterr = 0;
-    int c;
-    long v;
-    while ((c = getopt_long(argc, argv, shortopts, longopts, NULL)) != -1) {
-        int handled = 0;
-        if (tach_cli_parse(&a->t, OPT_TACH_BASE, c, optarg, &handled) != GB_OK ||
-            (!handled && read_cli_parse(&a->r, OPT_READ_BASE, c, optarg, &handled) != GB_OK))
-            return cli_usage(cmd, "%s", gb_error_message());
-        if (handled)
-            continue;
-        switch (c) {
-        case OPT_SPR:
-            if (cli_parse_int("--samples-per-rev", optarg, 4, 1 << 24, &v) != GB_OK)
-                return cli_usage(cmd, "%s", gb_error_message());
-            if (v % 2 != 0)
-                return cli_usage(cmd, "--samples-per-rev: %ld is odd (it must be even)", v);
-            a->samples_per_rev = v;
-            a->have_spr = 1;
-            break;
-        case OPT_MESH:
-            if (cli_parse_int("--mesh-order", optarg, 1, 1 << 23, &v) != GB_OK)
-                return cli_usage(cmd, "%s", gb_error_message());
-            a->mesh_order = v;
-            break;
-        case OPT_MAX_ORDER:
-            if (cli_parse_int("--max-order", optarg, 0, 1 << 23, &v) != GB_OK)
-                return cli_usage(cmd, "%s", gb_error_message());
-            a->max_order = v;
-            break;
-        case OPT_MAX_SPEED: {
-            double pct;
-            if (cli_parse_double("--max-speed-variation", optarg, 0.0, 1000.0, &pct) != GB_OK)
-                return cli_usage(cmd, "%s", gb_error_message());
-            if (!(pct > 0.0))
-                return cli_usage(cmd, "--max-speed-variation: '%s' is not a percentage in (0, 1000]",
-                                 optarg);
-            a->max_speed_variation = pct / 100.0;
-            break;
-        }
-        case OPT_CHANNELS: chan_arg = optarg; break;
-        case OPT_JSON: a->json = 1; break;
-        case OPT_FLOAT32: a->float32 = 1; break;
-        case 'o': a->output = optarg; break;
-        case ':':
-            return cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
-        default:
-            return cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
-        }
-    }
-    if (optind >= argc)
-        return cli_usage(cmd, "no recording given");
-    if (optind + 1 < argc)
-        return cli_usage(cmd, "one recording at a time ('%s' is extra)", argv[optind + 1]);
-    a->rec = argv[optind];
+    a->channels = a->chan.items;
+    a->n_channels = a->chan.n;
+    if (!isnan(a->max_speed_variation))
+        a->max_speed_variation /= 100.0;
     a->tach = a->t.channel;
     if ((allowed & ANGLE_OPT_TACH_REQUIRED) && a->tach == NULL)
         return cli_usage(cmd, "no reference tach: give --tach CH (or --edges CH, --angle CH)");
@@ -126,8 +81,6 @@ int angle_parse(const char *cmd, int argc, char **argv, unsigned allowed, angle_
                          a->samples_per_rev / 2);
     if (a->float32 && (a->output == NULL || cli_output_format(a->output) == GB_FORMAT_CSV))
         return cli_usage(cmd, "--float32 applies to HDF5 output (-o FILE.h5)");
-    if (chan_arg != NULL && cli_split_list("--channels", chan_arg, &a->channels, &a->n_channels) != GB_OK)
-        return cli_usage(cmd, "%s", gb_error_message());
     return 0;
 }
 

@@ -11,16 +11,25 @@
 #include "gearbench/dsp.h"
 #include "gearbench/recording.h"
 #include "tach_cli.h"
+#include "cli.h"
 
-/* which options a command accepts */
+/* which options a command accepts: bit i = option i of angle_cli_table */
 enum {
-    ANGLE_OPT_OUTPUT = 1u << 0,     /* -o FILE */
+    ANGLE_OPT_SPR = 1u << 0,        /* --samples-per-rev S (every command) */
     ANGLE_OPT_MESH = 1u << 1,       /* --mesh-order K */
     ANGLE_OPT_MAX_ORDER = 1u << 2,  /* --max-order K */
-    ANGLE_OPT_FLOAT32 = 1u << 3,    /* --float32 (HDF5 output) */
-    ANGLE_OPT_TACH_REQUIRED = 1u << 4,
-    ANGLE_OPT_MAX_SPEED = 1u << 5   /* --max-speed-variation PCT */
+    ANGLE_OPT_CHANNELS = 1u << 3,   /* --channels a,b (every command) */
+    ANGLE_OPT_MAX_SPEED = 1u << 4,  /* --max-speed-variation PCT */
+    ANGLE_OPT_JSON = 1u << 5,       /* --json (every command) */
+    ANGLE_OPT_FLOAT32 = 1u << 6,    /* --float32 (HDF5 output) */
+    ANGLE_OPT_OUTPUT = 1u << 7,     /* -o FILE */
+    ANGLE_OPT_TACH_REQUIRED = 1u << 16   /* not an option: --tach is required */
 };
+#define ANGLE_OPT_GROUPS (3u << 8)   /* the tach and recording groups */
+#define ANGLE_OPT_ALWAYS (ANGLE_OPT_SPR | ANGLE_OPT_CHANNELS | ANGLE_OPT_JSON | ANGLE_OPT_GROUPS)
+/* the angle-domain options (the tach and recording groups included as well): a
+ * command's table is { CLI_INCLUDE(angle_cli_table, mask), ... } over an angle_args */
+extern const cli_option angle_cli_table[];
 
 typedef struct angle_args {
     const char *rec, *output;
@@ -28,16 +37,18 @@ typedef struct angle_args {
     tach_cli t;               /* the tach group (docs/tach.md) */
     read_cli r;               /* --from/--to, --rate, --unit, --names */
     long samples_per_rev, mesh_order, max_order;
-    char **channels;          /* NULL-terminated, from --channels, or NULL */
+    cli_list chan;            /* --channels a,b (items NULL-terminated, or NULL) */
+    char **channels;          /* = chan.items */
     size_t n_channels;
     int json, float32;
     int have_spr;             /* --samples-per-rev given */
     double max_speed_variation;   /* fraction; NAN: the library's default */
 } angle_args;
 
-/* Parse argv (argv[0] = cmd). 0 on success, else the usage exit code (printed).
- * Free with angle_args_free. */
-int angle_parse(const char *cmd, int argc, char **argv, unsigned allowed, angle_args *a);
+/* Parse argv (argv[0] = cmd) by cmd's table, which includes angle_cli_table with the
+ * options of `allowed`. 0 on success, -1 after --help, else the usage exit code
+ * (printed). Free with angle_args_free. */
+int angle_parse(const gb_command *cmd, int argc, char **argv, unsigned allowed, angle_args *a);
 void angle_args_free(angle_args *a);
 
 /* Run the chain on the file a->rec (gb_chain_run_file: only the tach and the channels

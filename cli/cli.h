@@ -1,23 +1,31 @@
 /* cli/cli.h — what every subcommand shares: the command record, strict number
  * parsing, error reporting with sysexits codes, reading inputs, printing JSON and
  * checking that stdout was written. The science lives in the library; a command
- * parses its options (getopt_long), calls the library and prints. */
+ * declares its options (options.h), calls the library and prints. */
 #ifndef GEARBENCH_CLI_H
 #define GEARBENCH_CLI_H
 
 #include <stddef.h>
-#include <getopt.h>
 #include <jansson.h>
 
 #include "gearbench/error.h"
 #include "gearbench/recording.h"
+#include "options.h"
 
 /* One subcommand. Each cli/cmd_NAME.c defines `const gb_command gb_cmd_NAME`; the
- * build generates the table from the file names. `run` gets argv[0] = "NAME". */
+ * build generates the table from the file names. `run` gets argv[0] = "NAME" and
+ * parses it with cli_parse (options.h) by the command's tables, from which its
+ * --help and the man page are generated too. */
+#define CLI_CMD_NUMBERS 0x1u   /* an argument like "-1.5" is a positional, not an option */
 typedef struct gb_command {
     const char *name;
-    const char *summary;   /* one line for `gearbench --help` */
-    const char *usage;     /* the full help text, printed by `gearbench NAME --help` */
+    const char *summary;       /* one line for `gearbench --help` */
+    const char *synopsis;      /* usage lines after "gearbench NAME " (NULL: generated) */
+    const char *description;   /* the prose after the usage line */
+    const struct cli_option *options;          /* its option table */
+    const struct cli_positional *positionals;  /* its arguments */
+    const char *epilog;        /* examples and exit codes, after the options */
+    unsigned flags;            /* CLI_CMD_x */
     int (*run)(int argc, char **argv);
 } gb_command;
 
@@ -39,13 +47,6 @@ const char *cli_suggest(const char *word, const char *const *candidates, size_t 
 /* For a --set SECTION.KEY=VALUE whose key the model does not know: ": did you mean
  * SECTION.KEY2?" naming the nearest known key, else "" (a static string). */
 const char *cli_param_hint(const char *assignment);
-
-/* Before getopt_long: every "--name" in argv must be one of `longopts` exactly (no
- * abbreviations, so that an old spelling is never taken for a new option). An
- * unknown one is refused: "unknown option '--repair': did you mean --repair-pulses?"
- * (64, printed); shortopts tells which short options take a value. 0 when all known. */
-int cli_check_options(const char *cmd, int argc, char **argv, const char *shortopts,
-                      const struct option *longopts);
 
 /* Strict parsing: the whole string must be a number in range, else GB_EINVAL with a
  * message naming the option ("--ppr: '0' is not an integer in [1, 100000]"). */

@@ -8,18 +8,13 @@
 #include "gearbench/insights.h"
 #include "gearbench/output.h"
 
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 
-static const char usage_text[] =
-    "usage: gearbench contributions [--params FILE] [--set SECTION.KEY=VALUE]...\n"
-    "                               [--speed-rpm R] [--torque-nm T] [--duration S]\n"
-    "                               [--samples-per-rev S] [--json] [-o FILE.json|FILE.csv]\n"
-    "\n"
+static const char description[] =
     "Simulate the worm gear LP model at one operating point and split the force on each\n"
     "body into the contributions of the equation of motion (paper Table 8):\n"
     "  mesh      K q                       elastic mesh force k_m delta v\n"
@@ -30,17 +25,13 @@ static const char usage_text[] =
     "revolutions, order spectrum), like the validation's Index_TSA: 'mean' is order 0\n"
     "(paper Fig. 26), 'harmonics' the sum of the amplitudes at orders Z_w, 2 Z_w, 3 Z_w\n"
     "(Fig. 27). Forces in N, as the body applies them to the mesh, damper and contact (the\n"
-    "sense of the bearing forces): on average mesh + viscous + friction = -bearing.\n"
-    "\n"
-    "options:\n" CLI_MODEL_USAGE
-    "  --samples-per-rev S    angle-domain samples per worm revolution (even, default 1024)\n"
-    "  --json                 print {\"gear\": {\"x\": {\"mesh\": {\"mean\": m, \"harmonics\": h},\n"
-    "                         \"viscous\": {..}, \"friction\": {..}}, \"y\": .., \"z\": ..},\n"
-    "                         \"worm\": {..}} on stdout\n"
-    "  -o, --output FILE      write FILE.json (the same document) or FILE.csv (body,\n"
-    "                         direction,contribution,mean_N,harmonics_N,h1_N,h2_N,h3_N)\n"
-    "                         instead of the table\n"
-    "  -h, --help             this text\n"
+    "sense of the bearing forces): on average mesh + viscous + friction = -bearing.\n";
+
+static const char epilog[] =
+    "output: --json prints {\"gear\": {\"x\": {\"mesh\": {\"mean\": m, \"harmonics\": h},\n"
+    "\"viscous\": {..}, \"friction\": {..}}, \"y\": .., \"z\": ..}, \"worm\": {..}} on stdout;\n"
+    "-o writes FILE.json (the same document) or FILE.csv (body,direction,contribution,\n"
+    "mean_N,harmonics_N,h1_N,h2_N,h3_N) instead of the table.\n"
     "\n"
     "Without --json or -o, a table like the paper's Figs. 26-27 goes to stdout.\n"
     "Example (shipped parameters, 1800 rpm as in the paper's Fig. 24; columns cut):\n"
@@ -59,6 +50,24 @@ static const char usage_text[] =
     "\n"
     "exit codes: 0 ok, 64 bad option, 65 solver or data failure, 66 parameter or\n"
     "surface file missing, 73 cannot create the output, 74 I/O error, 78 bad parameters\n";
+
+typedef struct contrib_args {
+    cli_model_options mo;
+    long spr;
+    int json;
+    const char *output;
+} contrib_args;
+
+static const cli_option options[] = {
+    CLI_INT("samples-per-rev", 0, contrib_args, spr, 8, 1L << 20, CLI_EVEN, "S",
+            "angle-domain samples per worm revolution (default 1024)"),
+    CLI_FLAG("json", 0, contrib_args, json, "print one JSON document on stdout"),
+    CLI_PATH("output", 'o', contrib_args, output, "FILE", "write FILE.json or FILE.csv"),
+    CLI_GROUP(contrib_args, mo, cli_model_table, "", 0),
+    CLI_END_OPTIONS
+};
+
+extern const gb_command gb_cmd_contributions;
 
 static int ends_with(const char *s, const char *suffix)
 {
@@ -92,60 +101,18 @@ static void print_table(const gb_params *p, const gb_contributions *c)
 
 static int run(int argc, char **argv)
 {
-    static const struct option longopts[] = {
-        CLI_MODEL_LONG_OPTIONS,
-        {"samples-per-rev", required_argument, NULL, 'S'},
-        {"json", no_argument, NULL, 'j'},
-        {"output", required_argument, NULL, 'o'},
-        {NULL, 0, NULL, 0}};
-    const char *cmd = "contributions", *output = NULL;
-    int json = 0, c, rc;
-    long spr = 1024;
-    cli_model_options mo;
-    cli_model_options_init(&mo);
-    {
-        int crc = cli_check_options(cmd, argc, argv, ":o:", longopts);
-        if (crc != 0) {
-            return crc;
-        }
+    const char *cmd = "contributions";
+    contrib_args a = { .spr = 1024 };
+    cli_model_options_init(&a.mo);
+    int rc = cli_parse(&gb_cmd_contributions, argc, argv, &a);
+    if (rc != 0) {
+        cli_model_options_free(&a.mo);
+        return rc < 0 ? 0 : rc;
     }
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":o:", longopts, NULL)) != -1) {
-        int r = cli_model_options_parse(&mo, cmd, c, optarg);
-        if (r > 0) {
-            cli_model_options_free(&mo);
-            return r;
-        }
-        if (r == 0)
-            continue;
-        switch (c) {
-        case 'S':
-            if (cli_parse_int("--samples-per-rev", optarg, 8, 1L << 20, &spr) != GB_OK ||
-                spr % 2 != 0) {
-                cli_model_options_free(&mo);
-                return cli_usage(cmd, "--samples-per-rev: '%s' is not an even integer in "
-                                 "[8, 1048576]", optarg);
-            }
-            break;
-        case 'j':
-            json = 1;
-            break;
-        case 'o':
-            output = optarg;
-            break;
-        case ':':
-            cli_model_options_free(&mo);
-            return cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
-        default:
-            cli_model_options_free(&mo);
-            return cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
-        }
-    }
-    if (optind < argc) {
-        cli_model_options_free(&mo);
-        return cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
-    }
+    cli_model_options mo = a.mo;
+    const char *output = a.output;
+    int json = a.json;
+    long spr = a.spr;
     if (output != NULL && !ends_with(output, ".json") && !ends_with(output, ".csv")) {
         cli_model_options_free(&mo);
         return cli_usage(cmd, "-o '%s': the output is FILE.json or FILE.csv", output);
@@ -179,5 +146,5 @@ static int run(int argc, char **argv)
 }
 
 const gb_command gb_cmd_contributions = {
-    "contributions", "mesh / viscous / friction force contributions (paper Table 8)",
-    usage_text, run};
+    .name = "contributions", .summary = "mesh / viscous / friction force contributions (paper Table 8)",
+    .description = description, .options = options, .epilog = epilog, .run = run};

@@ -7,56 +7,32 @@
 #include "gearbench/output.h"
 #include "gearbench/tach.h"
 
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-static const char usage_text[] =
-    "usage: gearbench ias REC --tach CH | --edges CH | --angle CH [--counts-per-rev C]\n"
-    "                     [--ppr N [--ppr-override]] [--tape-correction] [--threshold V]\n"
-    "                     [--hysteresis F] [--rising|--falling] [--tolerance F]\n"
-    "                     [--repair-pulses] [--linear] [--sinc-taps N] [--from S]\n"
-    "                     [--to S] [--rate HZ] [--unit CH=UNIT]... [--names a,b,c]\n"
-    "                     [--json] [-o OUT.h5|OUT.csv]\n"
-    "\n"
+static const char description[] =
     "Instantaneous angular speed of the shaft of tach channel CH, one value per pulse\n"
     "interval: the elapsed time between two edges and the angle between them (2 pi / ppr,\n"
     "or the tape's estimated stripe angles with --tape-correction). Edge times are\n"
     "refined to ~1e-5 sample by reconstructing the band-limited edge (windowed sinc +\n"
-    "Newton); missing and extra pulses are refused unless --repair-pulses is given.\n"
-    "\n"
-    "the tach (the same options in te, tsa, resample, orders; docs/tach.md):\n"
-    TACH_CLI_HELP
-    "  --linear             linear crossing between two samples instead of the\n"
-    "                       band-limited reconstruction (biased; for comparison)\n"
-    "  --sinc-taps N        reconstruction taps on each side, [4, 64] (default 32)\n"
-    "\n"
-    "reading the recording:\n"
-    READ_CLI_HELP
-    "\n"
-    "output:\n"
-    "  --json               print {\"pulses\": P, \"mean_rpm\": r, \"missing_pulses\": m,\n"
-    "                       \"time_s\": [..], \"rpm\": [..], \"extra_pulses\": e,\n"
-    "                       \"uneven_lines\": u (irregular intervals taken for the code\n"
-    "                       wheel's own lines: they repeat one revolution away),\n"
-    "                       \"tape_corrected\": true|false, \"ppr\": N, \"tach\": CH,\n"
-    "                       \"edge_method\": \"sinc\"|\"linear\"|\"edge-list\"|\"angle\",\n"
-    "                       \"stripe_angles_deg\": [N] (with --tape-correction),\n"
-    "                       \"revolutions\": R (whole revolutions between the first\n"
-    "                       and last edge), \"first_edge_s\", \"last_edge_s\",\n"
-    "                       \"repairs\": [{\"time_s\": t, \"kind\": \"inserted\"|\"removed\"}]}\n"
-    "                       time_s[i] is the midpoint of interval i, rpm[i] its speed;\n"
-    "                       times are s from the recording's first sample (also with\n"
-    "                       --from)\n"
-    "  -o, --output FILE    write the IAS as a recording (.csv: CSV, else HDF5) with\n"
-    "                       channels ias_time_s (s) and ias_rpm (rpm), one sample per\n"
-    "                       pulse interval: the IAS is not uniformly sampled, so their\n"
-    "                       'sample_rate' is 1 (CSV's time_s column is the interval\n"
-    "                       number); meta: domain = \"pulse-interval\", tach, ppr,\n"
-    "                       mean_rpm, missing_pulses, extra_pulses\n"
-    "  -h, --help           this text\n"
+    "Newton); missing and extra pulses are refused unless --repair-pulses is given.\n";
+
+static const char epilog[] =
+    "output: --json prints {\"pulses\": P, \"mean_rpm\": r, \"missing_pulses\": m, \"time_s\":\n"
+    "[..], \"rpm\": [..], \"extra_pulses\": e, \"uneven_lines\": u (irregular intervals taken\n"
+    "for the code wheel's own lines: they repeat one revolution away), \"tape_corrected\":\n"
+    "true|false, \"ppr\": N, \"tach\": CH, \"edge_method\": \"sinc\"|\"linear\"|\"edge-list\"|\n"
+    "\"angle\", \"stripe_angles_deg\": [N] (with --tape-correction), \"revolutions\": R (whole\n"
+    "revolutions between the first and last edge), \"first_edge_s\", \"last_edge_s\",\n"
+    "\"repairs\": [{\"time_s\": t, \"kind\": \"inserted\"|\"removed\"}]}; time_s[i] is the\n"
+    "midpoint of interval i, rpm[i] its speed; times are s from the recording's first\n"
+    "sample (also with --from). -o FILE writes the IAS as a recording (.csv: CSV, else\n"
+    "HDF5) with channels ias_time_s (s) and ias_rpm (rpm), one sample per pulse\n"
+    "interval: the IAS is not uniformly sampled, so their 'sample_rate' is 1 (CSV's\n"
+    "time_s column is the interval number); meta: domain = \"pulse-interval\", tach, ppr,\n"
+    "mean_rpm, missing_pulses, extra_pulses.\n"
     "\n"
     "Without --json, prints a summary line, the revolutions used, every pulse repair\n"
     "and a table 'time_s rpm' (with -o, the summary lines only).\n"
@@ -69,7 +45,33 @@ static const char usage_text[] =
     "too short), 66 missing or unreadable input, 73 cannot create the output, 74 I/O\n"
     "error\n";
 
-enum { OPT_LINEAR = 0x100, OPT_TAPS, OPT_JSON, OPT_TACH_BASE = 0x300, OPT_READ_BASE = 0x400 };
+typedef struct ias_args {
+    const char *rec, *output;
+    long taps;
+    int linear, json;
+    tach_cli t;
+    read_cli r;
+} ias_args;
+
+static const cli_option options[] = {
+    CLI_GROUP(ias_args, t, tach_cli_table, "", 0),
+    CLI_FLAG("linear", 0, ias_args, linear,
+             "linear crossing between two samples instead of the band-limited reconstruction "
+             "(biased; for comparison)"),
+    CLI_INT("sinc-taps", 0, ias_args, taps, 4, 64, 0, "N", "reconstruction taps on each side (default 32)"),
+    CLI_GROUP(ias_args, r, read_cli_table, "", 0),
+    CLI_SECTION("output"),
+    CLI_FLAG("json", 0, ias_args, json, "print one JSON document on stdout"),
+    CLI_PATH("output", 'o', ias_args, output, "FILE", "write the IAS as a recording (.csv: CSV, else HDF5)"),
+    CLI_END_OPTIONS
+};
+static const cli_positional positionals[] = {
+    CLI_ARG("REC", ias_args, rec, 0, "no recording given", "the recording holding the tach"),
+    CLI_END_ARGS
+};
+
+extern const gb_command gb_cmd_ias;
+
 
 static int write_output(const char *path, const gb_tach *t, const char *tach, const double *tm,
                         const double *rpm, size_t n)
@@ -150,56 +152,22 @@ static json_t *ias_json(const gb_tach *t, const char *tach, const char *method, 
 static int run_ias(int argc, char **argv)
 {
     const char *cmd = "ias";
-    const char *output = NULL;
-    long taps = 32;
-    int linear = 0, json = 0;
-    tach_cli tc;
-    read_cli rc_opt;
-    tach_cli_init(&tc, "");
-    read_cli_init(&rc_opt);
-    struct option longopts[40];
-    size_t nopt = 0;
-    longopts[nopt++] = (struct option){ "linear", no_argument, NULL, OPT_LINEAR };
-    longopts[nopt++] = (struct option){ "sinc-taps", required_argument, NULL, OPT_TAPS };
-    longopts[nopt++] = (struct option){ "json", no_argument, NULL, OPT_JSON };
-    longopts[nopt++] = (struct option){ "output", required_argument, NULL, 'o' };
-    longopts[nopt++] = (struct option){ "help", no_argument, NULL, 'h' };
-    tach_cli_options(&tc, TACH_CLI_ALL, OPT_TACH_BASE, longopts, &nopt);
-    read_cli_options(READ_CLI_ALL, OPT_READ_BASE, longopts, &nopt);
-    int exit_code = cli_check_options(cmd, argc, argv, ":o:h", longopts);
-    if (exit_code != 0)
-        return exit_code;
-    int c;
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":o:h", longopts, NULL)) != -1) {
-        int r = GB_OK, handled = 0;
-        r = tach_cli_parse(&tc, OPT_TACH_BASE, c, optarg, &handled);
-        if (r == GB_OK && !handled)
-            r = read_cli_parse(&rc_opt, OPT_READ_BASE, c, optarg, &handled);
-        if (!handled) {
-            switch (c) {
-            case OPT_LINEAR: linear = 1; break;
-            case OPT_TAPS: r = cli_parse_int("--sinc-taps", optarg, 4, 64, &taps); break;
-            case OPT_JSON: json = 1; break;
-            case 'o': output = optarg; break;
-            case 'h': read_cli_free(&rc_opt); return 0;
-            case ':': read_cli_free(&rc_opt); return cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
-            default: read_cli_free(&rc_opt); return cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
-            }
-        }
-        if (r != GB_OK) {
-            read_cli_free(&rc_opt);
-            return cli_usage(cmd, "%s", gb_error_message());
-        }
+    ias_args a = { .taps = 32 };
+    tach_cli_init(&a.t, "");
+    read_cli_init(&a.r);
+    int exit_code = cli_parse(&gb_cmd_ias, argc, argv, &a);
+    if (exit_code != 0) {
+        read_cli_free(&a.r);
+        return exit_code < 0 ? 0 : exit_code;
     }
-    const char *path = optind < argc ? argv[optind] : NULL;
+    const char *output = a.output;
+    long taps = a.taps;
+    int linear = a.linear, json = a.json;
+    tach_cli tc = a.t;
+    read_cli rc_opt = a.r;
+    const char *path = a.rec;
     const char *tach = tc.channel;
-    if (path == NULL)
-        exit_code = cli_usage(cmd, "no recording given");
-    else if (argc - optind > 1)
-        exit_code = cli_usage(cmd, "one recording only ('%s' is extra)", argv[optind + 1]);
-    else if (tach == NULL)
+    if (tach == NULL)
         exit_code = cli_usage(cmd, "no tach: give --tach CH (or --edges CH, --angle CH)");
     else if ((exit_code = tach_cli_check(cmd, &tc)) == 0 && (exit_code = read_cli_check(cmd, &rc_opt)) == 0 &&
              output != NULL) {
@@ -317,5 +285,7 @@ static int run_ias(int argc, char **argv)
     return exit_code;
 }
 
-const gb_command gb_cmd_ias = { "ias", "instantaneous angular speed from a tach channel",
-                                usage_text, run_ias };
+const gb_command gb_cmd_ias = {
+    .name = "ias", .summary = "instantaneous angular speed from a tach channel",
+    .synopsis = "REC --tach CH | --edges CH | --angle CH [options]", .description = description,
+    .options = options, .positionals = positionals, .epilog = epilog, .run = run_ias };

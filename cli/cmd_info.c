@@ -4,18 +4,12 @@
 #include "cli.h"
 #include "tach_cli.h"
 
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-static const char usage_text[] =
-    "usage: gearbench info REC [--names a,b,c] [--channels a,b] [--from S] [--to S]\n"
-    "                          [--rate HZ] [--unit CH=UNIT]... [--json]\n"
-    "                          [-o OUT.h5|OUT.csv|OUT.mat|OUT.tdms|OUT.wav [--float32] [--deflate N]]\n"
-    "                          [-o OUT.mat --mat-version 4|5|7.3] [-o OUT.uff [--uff-binary]]\n"
-    "\n"
+static const char description[] =
     "List a recording: its format, each channel (name, unit, sample rate, length,\n"
     "duration, ppr, min/max/mean/rms of the finite samples, count of NaN/Inf samples)\n"
     "and its metadata. REC is a gearbench-recording HDF5 file, a CSV file with a\n"
@@ -23,36 +17,15 @@ static const char usage_text[] =
     "or any audio file libsndfile reads (WAV, RF64, W64, FLAC, ...);\n"
     "the format is detected from the content. Audio channels are named by the\n"
     "sidecar REC.channels (one line per channel: 'name unit scale [ppr]'), else\n"
-    "ch0, ch1, ...\n"
-    "\n"
-    "options:\n"
-    "  --names a,b,c     name the channels of an audio file (one name per channel;\n"
-    "                    the sidecar is then not read)\n"
-    "  --channels a,b    load and list only these channels\n"
-    "  --from S, --to S  the statistics (and -o) over that part only: seconds from\n"
-    "                    the first sample; -o then writes the part (a cropped copy\n"
-    "                    whose first sample is the one at or after S)\n"
-    "  --rate HZ         the sample rate of channels whose file carries none\n"
-    "  --unit CH=UNIT    the unit of channel CH (replaces the file's; repeatable)\n"
-    "  --json            print one JSON document:\n"
-    "                    {\"path\", \"format\", \"channels\": [{\"name\", \"unit\",\n"
-    "                    \"sample_rate\", \"length\", \"duration_s\", \"ppr\", \"min\", \"max\",\n"
-    "                    \"mean\", \"rms\", \"non_finite\"}], \"meta\": {...}}; with\n"
-    "                    --from/--to also \"from_s\", \"to_s\" and per channel\n"
-    "                    \"span_length\", the samples the statistics are over\n"
-    "  -o, --output FILE also write the recording to FILE: .csv as CSV (needs one rate\n"
-    "                    and length for all channels), .mat as MATLAB MAT, .tdms as NI\n"
-    "                    TDMS, .uff/.unv/.uf as UFF dataset 58, .wav/.w64/.rf64/.flac as\n"
-    "                    audio + sidecar, anything else as HDF5\n"
-    "  --float32         with -o to HDF5 or WAV/W64/RF64: store float32 (half the size);\n"
-    "                    to MAT: single\n"
-    "  --deflate N       with -o to HDF5: deflate level 0..9 (default 4, 0 = none);\n"
-    "                    to MAT v5/v7.3: 0 writes uncompressed, else compressed\n"
-    "  --mat-version V   with -o to .mat: MAT 4, 5 (default, compressed) or 7.3\n"
-    "                    (HDF5-based); layout in docs/io.md, \"MAT files\"\n"
-    "  --uff-binary      with -o to .uff/.unv: binary dataset 58b (exact doubles)\n"
-    "                    instead of ASCII dataset 58 (13 significant digits)\n"
-    "  -h, --help        this text\n"
+    "ch0, ch1, ...\n";
+
+static const char epilog[] =
+    "output: --json prints one JSON document: {\"path\", \"format\", \"channels\": [{\"name\",\n"
+    "\"unit\", \"sample_rate\", \"length\", \"duration_s\", \"ppr\", \"min\", \"max\", \"mean\",\n"
+    "\"rms\", \"non_finite\"}], \"meta\": {...}}; with --from/--to also \"from_s\", \"to_s\"\n"
+    "and per channel \"span_length\", the samples the statistics are over. With -o, the\n"
+    "statistics and the copy are over --from/--to only (a cropped copy whose first\n"
+    "sample is the one at or after S).\n"
     "\n"
     "examples:\n"
     "  gearbench info bench/1200rpm_4Nm.h5\n"
@@ -61,6 +34,49 @@ static const char usage_text[] =
     "\n"
     "exit codes: 0 ok, 64 bad option, 65 malformed recording, 66 missing or unknown\n"
     "input, 73 cannot create the output, 74 I/O error\n";
+
+typedef struct info_args {
+    const char *rec, *channels, *output, *mat_version;
+    int json, float32, uff_binary, have_deflate;
+    long deflate;
+    read_cli r;
+} info_args;
+
+static int deflate_given(void *base, const cli_option *o, const char *name, const char *arg)
+{
+    ((info_args *)base)->have_deflate = 1;
+    return GB_OK;
+}
+
+static const cli_option options[] = {
+    CLI_STRING("channels", 0, info_args, channels, "a,b", "load and list only these channels"),
+    CLI_FLAG("json", 0, info_args, json, "print one JSON document"),
+    CLI_SECTION("converting (-o)"),
+    CLI_PATH("output", 'o', info_args, output, "FILE",
+             "also write the recording to FILE: .csv as CSV (needs one rate and length for all "
+             "channels), .mat as MATLAB MAT, .tdms as NI TDMS, .uff/.unv/.uf as UFF dataset 58, "
+             ".wav/.w64/.rf64/.flac as audio + sidecar, anything else as HDF5"),
+    CLI_FLAG("float32", 0, info_args, float32,
+             "with -o to HDF5 or WAV/W64/RF64: store float32 (half the size); to MAT: single"),
+    CLI_INT("deflate", 0, info_args, deflate, 0, 9, 0, "N",
+            "with -o to HDF5: deflate level (default 4, 0 = none); to MAT v5/v7.3: 0 writes "
+            "uncompressed, else compressed", .fn = deflate_given),
+    CLI_STRING("mat-version", 0, info_args, mat_version, "V",
+               "with -o to .mat: MAT 4, 5 (default, compressed) or 7.3 (HDF5-based); layout in "
+               "docs/io.md, \"MAT files\""),
+    CLI_FLAG("uff-binary", 0, info_args, uff_binary,
+             "with -o to .uff/.unv: binary dataset 58b (exact doubles) instead of ASCII dataset 58 "
+             "(13 significant digits)"),
+    CLI_GROUP(info_args, r, read_cli_table, "", 0),
+    CLI_END_OPTIONS
+};
+static const cli_positional positionals[] = {
+    CLI_ARG("REC", info_args, rec, 0, "no recording given",
+            "a recording: HDF5, CSV, MAT, TDMS, UFF 58 or audio (docs/io.md)"),
+    CLI_END_ARGS
+};
+
+extern const gb_command gb_cmd_info;
 
 typedef struct stats {
     double min, max, mean, rms;
@@ -436,71 +452,29 @@ static int convert_streaming(gb_recording_file *f, const view *v, const char *ou
 
 static int run_info(int argc, char **argv)
 {
-    enum { OPT_CHANNELS = 256, OPT_JSON, OPT_FLOAT32, OPT_DEFLATE, OPT_UFF_BINARY, OPT_MAT_VERSION,
-           OPT_READ = 0x400 };
-    static const struct option own[] = {
-        { "channels", required_argument, NULL, OPT_CHANNELS },
-        { "json", no_argument, NULL, OPT_JSON },
-        { "output", required_argument, NULL, 'o' },
-        { "float32", no_argument, NULL, OPT_FLOAT32 },
-        { "deflate", required_argument, NULL, OPT_DEFLATE },
-        { "uff-binary", no_argument, NULL, OPT_UFF_BINARY },
-        { "mat-version", required_argument, NULL, OPT_MAT_VERSION },
-        { NULL, 0, NULL, 0 }
-    };
-    const char *channels = NULL, *output = NULL;
-    int json = 0, float32 = 0, have_deflate = 0, uff_binary = 0, mat_version = 0;
-    long deflate = 4;
-    struct option longopts[24];
-    size_t nopt = 0;
-    for (; own[nopt].name != NULL; nopt++)
-        longopts[nopt] = own[nopt];
-    read_cli_options(READ_CLI_ALL, OPT_READ, longopts, &nopt);
+    info_args a = { .deflate = 4 };
+    read_cli_init(&a.r);
+    int rc = cli_parse(&gb_cmd_info, argc, argv, &a);
+    if (rc != 0) {
+        read_cli_free(&a.r);
+        return rc < 0 ? 0 : rc;
+    }
     static read_cli ro;
     read_cli_free(&ro);
-    read_cli_init(&ro);
+    ro = a.r;
     g_span = &ro;
-    int rc = cli_check_options("info", argc, argv, ":o:", longopts);
-    if (rc != 0)
-        return rc;
-    optind = 0;
-    opterr = 0;
-    int c;
-    while ((c = getopt_long(argc, argv, ":o:", longopts, NULL)) != -1) {
-        int handled = 0;
-        if (read_cli_parse(&ro, OPT_READ, c, optarg, &handled) != GB_OK)
-            return cli_usage("info", "%s", gb_error_message());
-        if (handled)
-            continue;
-        switch (c) {
-        case OPT_CHANNELS: channels = optarg; break;
-        case OPT_JSON: json = 1; break;
-        case 'o': output = optarg; break;
-        case OPT_FLOAT32: float32 = 1; break;
-        case OPT_UFF_BINARY: uff_binary = 1; break;
-        case OPT_DEFLATE:
-            if (cli_parse_int("--deflate", optarg, 0, 9, &deflate) != GB_OK)
-                return cli_usage("info", "%s", gb_error_message());
-            have_deflate = 1;
-            break;
-        case OPT_MAT_VERSION:
-            if (strcmp(optarg, "4") == 0 || strcmp(optarg, "5") == 0)
-                mat_version = optarg[0] - '0';
-            else if (strcmp(optarg, "7.3") == 0 || strcmp(optarg, "73") == 0)
-                mat_version = 73;
-            else
-                return cli_usage("info", "--mat-version '%s' is not 4, 5 or 7.3", optarg);
-            break;
-        case ':':
-            return cli_usage("info", "option '%s' needs a value", argv[optind - 1]);
-        default:
-            return cli_usage("info", "unknown option '%s'", argv[optind - 1]);
-        }
+    const char *channels = a.channels, *output = a.output;
+    int json = a.json, float32 = a.float32, have_deflate = a.have_deflate, uff_binary = a.uff_binary;
+    int mat_version = 0;
+    long deflate = a.deflate;
+    if (a.mat_version != NULL) {
+        if (strcmp(a.mat_version, "4") == 0 || strcmp(a.mat_version, "5") == 0)
+            mat_version = a.mat_version[0] - '0';
+        else if (strcmp(a.mat_version, "7.3") == 0 || strcmp(a.mat_version, "73") == 0)
+            mat_version = 73;
+        else
+            return cli_usage("info", "--mat-version '%s' is not 4, 5 or 7.3", a.mat_version);
     }
-    if (optind >= argc)
-        return cli_usage("info", "no recording given");
-    if (argc - optind > 1)
-        return cli_usage("info", "one recording at a time ('%s' is extra)", argv[optind + 1]);
     if ((float32 || have_deflate) && output == NULL)
         return cli_usage("info", "--float32 and --deflate need -o");
     const gb_format out_format = output != NULL ? cli_output_format(output) : GB_FORMAT_AUTO;
@@ -517,7 +491,7 @@ static int run_info(int argc, char **argv)
         return cli_usage("info", "--mat-version needs -o OUT.mat");
     if ((rc = read_cli_check("info", &ro)) != 0)
         return rc;
-    const char *path = argv[optind];
+    const char *path = a.rec;
 
     char **list = NULL;
     size_t n_list = 0;
@@ -584,5 +558,10 @@ static int run_info(int argc, char **argv)
     return rc;
 }
 
-const gb_command gb_cmd_info = { "info", "list a recording's channels and metadata, or convert it",
-                                 usage_text, run_info };
+const gb_command gb_cmd_info = {
+    .name = "info", .summary = "list a recording's channels and metadata, or convert it",
+    .synopsis = "REC [--names a,b,c] [--channels a,b] [--from S] [--to S] [--rate HZ]\n"
+                "REC [--unit CH=UNIT]... [--json] [-o OUT [--float32] [--deflate N]]\n"
+                "REC -o OUT.mat --mat-version 4|5|7.3 | -o OUT.uff [--uff-binary]",
+    .description = description, .options = options, .positionals = positionals, .epilog = epilog,
+    .run = run_info };

@@ -7,29 +7,23 @@
 #include "gearbench/model.h"
 #include "gearbench/output.h"
 
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
-static const char usage_text[] =
-    "usage: gearbench modes [--params FILE] [--set SECTION.KEY=VALUE]... [--speed-rpm R]\n"
-    "                       [--torque-nm T] [--shapes] [--json]\n"
-    "\n"
+static const char description[] =
     "Solve K phi = omega^2 M phi (LAPACK dsygv) for the 8-DOF worm gear model at its mean\n"
     "operating point: the statics under the load, with the tangent mesh stiffness\n"
     "d(k_m delta)/d delta averaged over the pitch. For each mode: the undamped natural\n"
     "frequency, the Rayleigh damping ratio alpha/(2 omega) + beta omega/2 (above 1: an\n"
     "overdamped mode) and the DOF with the largest kinetic-energy share (x_w, y_w, z_w,\n"
     "theta_w, x_g, y_g, z_g, theta_g). Also the largest stable step of the classical RK4\n"
-    "integrator on the linearised, damped system with friction (eigenvalues by dgeev).\n"
-    "\n"
-    "options:\n" CLI_MODEL_USAGE
-    "  --shapes               also print the mass-normalised mode shapes\n"
-    "  --json                 print {\"modes\": [{\"frequency_hz\", \"damping_ratio\", \"dof\",\n"
-    "                         \"shape\": [8]}], \"speed_rpm\", \"torque_Nm\", \"mesh_force_N\",\n"
-    "                         \"mesh_stiffness_N_per_m\" (tangent), \"rk4_max_step_s\"}\n"
-    "  -h, --help             this text\n"
+    "integrator on the linearised, damped system with friction (eigenvalues by dgeev).\n";
+
+static const char epilog[] =
+    "output: --json prints {\"modes\": [{\"frequency_hz\", \"damping_ratio\", \"dof\",\n"
+    "\"shape\": [8]}], \"speed_rpm\", \"torque_Nm\", \"mesh_force_N\",\n"
+    "\"mesh_stiffness_N_per_m\" (tangent), \"rk4_max_step_s\"}.\n"
     "\n"
     "example (the shipped parameters, paper Tables 3 and 7):\n"
     "  $ gearbench modes\n"
@@ -49,6 +43,20 @@ static const char usage_text[] =
     "exit codes: 0 ok, 64 bad option, 65 no operating point or solver failure,\n"
     "66 parameter or surface file missing, 74 I/O error, 78 bad parameters\n";
 
+typedef struct modes_args {
+    cli_model_options mo;
+    int json, shapes;
+} modes_args;
+
+static const cli_option options[] = {
+    CLI_FLAG("shapes", 0, modes_args, shapes, "also print the mass-normalised mode shapes"),
+    CLI_FLAG("json", 0, modes_args, json, "print one JSON document on stdout"),
+    CLI_GROUP(modes_args, mo, cli_model_table, "", 0),
+    CLI_END_OPTIONS
+};
+
+extern const gb_command gb_cmd_modes;
+
 static json_t *number_or_null(double x)
 {
     return isfinite(x) ? json_real(x) : json_null();
@@ -56,50 +64,16 @@ static json_t *number_or_null(double x)
 
 static int run(int argc, char **argv)
 {
-    static const struct option longopts[] = {
-        CLI_MODEL_LONG_OPTIONS,
-        {"json", no_argument, NULL, 'j'},
-        {"shapes", no_argument, NULL, 's'},
-        {NULL, 0, NULL, 0}};
     const char *cmd = "modes";
-    int json = 0, shapes = 0, c, rc;
-    cli_model_options mo;
-    cli_model_options_init(&mo);
-    {
-        int crc = cli_check_options(cmd, argc, argv, ":", longopts);
-        if (crc != 0) {
-            return crc;
-        }
+    modes_args a = { .json = 0 };
+    cli_model_options_init(&a.mo);
+    int rc = cli_parse(&gb_cmd_modes, argc, argv, &a);
+    if (rc != 0) {
+        cli_model_options_free(&a.mo);
+        return rc < 0 ? 0 : rc;
     }
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":", longopts, NULL)) != -1) {
-        int r = cli_model_options_parse(&mo, cmd, c, optarg);
-        if (r > 0) {
-            cli_model_options_free(&mo);
-            return r;
-        }
-        if (r == 0)
-            continue;
-        switch (c) {
-        case 'j':
-            json = 1;
-            break;
-        case 's':
-            shapes = 1;
-            break;
-        case ':':
-            cli_model_options_free(&mo);
-            return cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
-        default:
-            cli_model_options_free(&mo);
-            return cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
-        }
-    }
-    if (optind < argc) {
-        cli_model_options_free(&mo);
-        return cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
-    }
+    cli_model_options mo = a.mo;
+    int json = a.json, shapes = a.shapes;
     gb_params p;
     rc = cli_model_params(cmd, &mo, &p);
     cli_model_options_free(&mo);
@@ -163,5 +137,6 @@ static int run(int argc, char **argv)
     return cli_finish_stdout(cmd);
 }
 
-const gb_command gb_cmd_modes = {"modes", "natural frequencies and damping of the LP model",
-                                 usage_text, run};
+const gb_command gb_cmd_modes = {
+    .name = "modes", .summary = "natural frequencies and damping of the LP model",
+    .description = description, .options = options, .epilog = epilog, .run = run};

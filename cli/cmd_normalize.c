@@ -12,20 +12,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const char usage_text[] =
-    "usage: gearbench normalize VALUE... [--json]\n"
-    "       gearbench normalize --csv FILE --column NAME [--json]\n"
-    "\n"
+static const char description[] =
     "Divide a series of values (e.g. the mesh-order index of one channel over the\n"
     "speeds of a campaign) by its largest magnitude, as the paper's check 2 does, and\n"
-    "print the normalised values, one per line, in the input order.\n"
-    "\n"
-    "options:\n"
-    "  --csv FILE       read the values from a CSV file with a header row (comma\n"
-    "                   separated, fields may be double-quoted) ...\n"
-    "  --column NAME    ... from the column NAME; empty cells are an error\n"
-    "  --json           print {\"max_abs\": M, \"values\": [..], \"normalized\": [..]}\n"
-    "  -h, --help       this text\n"
+    "print the normalised values, one per line, in the input order.\n";
+
+static const char epilog[] =
+    "output: --json prints {\"max_abs\": M, \"values\": [..], \"normalized\": [..]}.\n"
+    "A negative value is a value, not an option (\"-1.5\").\n"
     "\n"
     "examples:\n"
     "  gearbench normalize 1.2 3.4 5.6\n"
@@ -33,6 +27,27 @@ static const char usage_text[] =
     "\n"
     "exit codes: 0 ok, 64 bad option, a value that is not a number or an unknown\n"
     "column, 65 all values zero or a bad CSV cell, 66 the CSV file cannot be read\n";
+
+typedef struct normalize_args {
+    const char *csv, *column;
+    int json;
+    cli_strings values;
+} normalize_args;
+
+static const cli_option options[] = {
+    CLI_PATH("csv", 0, normalize_args, csv, "FILE",
+             "read the values from a CSV file with a header row (comma separated, fields may be "
+             "double-quoted) ..."),
+    CLI_STRING("column", 0, normalize_args, column, "NAME", "... from the column NAME; empty cells are an error"),
+    CLI_FLAG("json", 0, normalize_args, json, "print one JSON document on stdout"),
+    CLI_END_OPTIONS
+};
+static const cli_positional positionals[] = {
+    CLI_ARG("VALUE", normalize_args, values, CLI_MANY | CLI_OPTIONAL, NULL, "the values (numbers)"),
+    CLI_END_ARGS
+};
+
+extern const gb_command gb_cmd_normalize;
 
 /* Split one CSV line in place into fields (RFC 4180 quoting, "" for a quote).
  * Returns the field count, or -1 on an unterminated quote. */
@@ -184,52 +199,28 @@ done:
 
 static int run_normalize(int argc, char **argv)
 {
-    /* Parsed by hand, not with getopt_long: the values may be negative ("-1.5"),
-     * which getopt would take for a cluster of short options. */
-    const char *csv = NULL, *column = NULL;
-    int json = 0, only_values = 0;
-    size_t n = 0;
-    double *v = malloc((size_t)(argc > 0 ? argc : 1) * sizeof *v);
-    if (v == NULL)
-        return cli_fail("normalize", GB_ENOMEM, "out of memory");
-    for (int i = 1; i < argc; i++) {
-        const char *s = argv[i];
-        const char **dest = NULL;
-        const char *val = NULL;
-        if (!only_values && strcmp(s, "--") == 0) {
-            only_values = 1;
-            continue;
-        }
-        if (!only_values && strcmp(s, "--json") == 0) {
-            json = 1;
-            continue;
-        }
-        if (!only_values && strncmp(s, "--csv", 5) == 0 && (s[5] == '\0' || s[5] == '=')) {
-            dest = &csv;
-            val = s[5] == '=' ? s + 6 : NULL;
-        } else if (!only_values && strncmp(s, "--column", 8) == 0 && (s[8] == '\0' || s[8] == '=')) {
-            dest = &column;
-            val = s[8] == '=' ? s + 9 : NULL;
-        }
-        if (dest != NULL) {
-            if (val == NULL) {
-                if (i + 1 >= argc) {
-                    free(v);
-                    return cli_usage("normalize", "option '%s' needs a value", s);
-                }
-                val = argv[++i];
-            }
-            *dest = val;
-            continue;
-        }
-        if (cli_parse_double("value", s, -INFINITY, INFINITY, &v[n]) != GB_OK) {
-            free(v);
-            if (!only_values && s[0] == '-')
-                return cli_usage("normalize", "unknown option '%s'", s);
-            return cli_usage("normalize", "'%s' is not a number", s);
-        }
-        n++;
+    normalize_args a = { .json = 0 };
+    int prc = cli_parse(&gb_cmd_normalize, argc, argv, &a);
+    if (prc != 0) {
+        cli_strings_free(&a.values);
+        return prc < 0 ? 0 : prc;
     }
+    const char *csv = a.csv, *column = a.column;
+    int json = a.json;
+    size_t n = 0;
+    double *v = malloc((a.values.n > 0 ? a.values.n : 1) * sizeof *v);
+    if (v == NULL) {
+        cli_strings_free(&a.values);
+        return cli_fail("normalize", GB_ENOMEM, "out of memory");
+    }
+    for (size_t i = 0; i < a.values.n; i++, n++)
+        if (cli_parse_double("value", a.values.v[i], -INFINITY, INFINITY, &v[n]) != GB_OK) {
+            int rc = cli_usage("normalize", "'%s' is not a number", a.values.v[i]);
+            free(v);
+            cli_strings_free(&a.values);
+            return rc;
+        }
+    cli_strings_free(&a.values);
     if ((csv == NULL) != (column == NULL)) {
         free(v);
         return cli_usage("normalize", "--csv and --column go together");
@@ -284,5 +275,8 @@ static int run_normalize(int argc, char **argv)
     return rc;
 }
 
-const gb_command gb_cmd_normalize = { "normalize", "divide a series of indices by its maximum",
-                                      usage_text, run_normalize };
+const gb_command gb_cmd_normalize = {
+    .name = "normalize", .summary = "divide a series of indices by its maximum",
+    .synopsis = "VALUE... [--json]\n--csv FILE --column NAME [--json]", .description = description,
+    .options = options, .positionals = positionals, .epilog = epilog, .flags = CLI_CMD_NUMBERS,
+    .run = run_normalize };

@@ -11,11 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const char usage_text[] =
-    "usage: gearbench orders REC [--channels a,b] [--max-order K] [--mesh-order K] [--json]\n"
-    "       gearbench orders REC --tach CH [--ppr N] [--samples-per-rev S] [tach and\n"
-    "                        recording options]\n"
-    "\n"
+static const char description[] =
     "Order spectrum of each channel: single-sided peak amplitude and phase of every\n"
     "order of its TSA, so that A cos(k theta + phi) gives amplitude A and phase phi at\n"
     "order k (order 0: the mean); the index is the amplitude at the mesh order.\n"
@@ -24,32 +20,16 @@ static const char usage_text[] =
     "`gearbench resample -o`; any recording with meta domain = \"angle\"): a channel's\n"
     "'sample_rate' is its samples per revolution S (even, >= 4) and its length a\n"
     "whole number of revolutions, which are averaged first. With --tach, REC is a\n"
-    "time recording and goes through the chain of `gearbench tsa` (same options).\n"
-    "\n"
-    "options:\n"
-    "  --channels a,b       channels (default: all but pulse channels and\n"
-    "                       'time_at_angle_s')\n"
-    "  --max-order K        list orders 0..K (default and at most S/2 - 1)\n"
-    "  --mesh-order K       order of the index (default 1)\n"
-    "  --json               print {\"channels\": {\"NAME\": {\"orders\": [..], \"phase_deg\":\n"
-    "                       [..], \"index\": A, \"samples_per_rev\": S, \"revolutions\": R}}};\n"
-    "                       with --tach also \"revolutions\", \"first_edge_s\",\n"
-    "                       \"last_edge_s\" and \"repairs\": [{\"time_s\", \"kind\"}] at the top\n"
-    "  --samples-per-rev S, --max-speed-variation PCT\n"
-    "                       with --tach: see `gearbench tsa --help`\n"
-    "\n"
-    "the tach (with it REC is a time recording, processed as by `gearbench tsa`):\n"
-    "  --tach CH | --edges CH | --angle CH, --counts-per-rev C, --ppr N,\n"
-    "  --ppr-override, --threshold V, --hysteresis F, --rising | --falling,\n"
-    "  --tolerance F, --repair-pulses, --tape-correction\n"
-    "                       as in `gearbench tsa --help` (docs/tach.md)\n"
-    "\n"
-    "reading the recording:\n"
-    "  --from S, --to S     with --tach: analyse only the revolutions within [S, S] s\n"
-    "  --rate HZ            the sample rate of channels whose file carries none\n"
-    "  --unit CH=UNIT       the unit of channel CH (repeatable)\n"
-    "  --names a,b,c        channel names of an audio-file recording\n"
-    "  -h, --help           this text\n"
+    "time recording and goes through the chain of `gearbench tsa` (same options).\n";
+
+static const char epilog[] =
+    "output: --json prints {\"channels\": {\"NAME\": {\"orders\": [..], \"phase_deg\": [..],\n"
+    "\"index\": A, \"samples_per_rev\": S, \"revolutions\": R}}}; with --tach also\n"
+    "\"revolutions\", \"first_edge_s\", \"last_edge_s\" and \"repairs\": [{\"time_s\",\n"
+    "\"kind\"}] at the top. --channels defaults to all but pulse channels and\n"
+    "'time_at_angle_s'; --max-order K lists orders 0..K (default and at most S/2 - 1).\n"
+    "--samples-per-rev, --max-speed-variation, the tach options and --from/--to apply\n"
+    "with --tach only.\n"
     "\n"
     "Without --json, prints one table per channel: order, amplitude, phase_deg.\n"
     "\n"
@@ -58,8 +38,17 @@ static const char usage_text[] =
     "  gearbench orders tsa.h5 --max-order 5\n"
     "  gearbench orders run.h5 --tach tach_worm --ppr 25 --channels acc_worm_y --json\n"
     "\n"
-    "exit codes: 0 ok, 64 bad option, unknown channel or a channel that is not in the\n"
-    "angle domain, 65 bad data (NaN, partial revolution), 66 missing input, 74 I/O error\n";
+    "exit codes: 0 ok, 64 bad option, unknown channel or a channel that is not in the\n";
+
+#define ORDERS_OPTIONS (ANGLE_OPT_ALWAYS | ANGLE_OPT_MESH | ANGLE_OPT_MAX_ORDER | ANGLE_OPT_MAX_SPEED)
+static const cli_option options[] = { CLI_INCLUDE(angle_cli_table, ORDERS_OPTIONS), CLI_END_OPTIONS };
+static const cli_positional positionals[] = {
+    CLI_ARG("REC", angle_args, rec, 0, "no recording given",
+            "an angle-domain recording, or with --tach a time recording"),
+    CLI_END_ARGS
+};
+
+extern const gb_command gb_cmd_orders;
 
 typedef struct spectrum {
     const char *name;
@@ -251,10 +240,10 @@ static void orders_text(const angle_args *a, const spectrum *sp, size_t n)
 static int run_orders(int argc, char **argv)
 {
     angle_args a;
-    int rc = angle_parse("orders", argc, argv, ANGLE_OPT_MESH | ANGLE_OPT_MAX_ORDER | ANGLE_OPT_MAX_SPEED, &a);
+    int rc = angle_parse(&gb_cmd_orders, argc, argv, ORDERS_OPTIONS, &a);
     if (rc != 0) {
         angle_args_free(&a);
-        return rc;
+        return rc < 0 ? 0 : rc;
     }
     gb_recording *rec = NULL;
     gb_chain_result *res = NULL;
@@ -278,5 +267,9 @@ static int run_orders(int argc, char **argv)
     return rc;
 }
 
-const gb_command gb_cmd_orders = { "orders", "order spectrum (amplitude, phase) of angle-domain signals",
-                                   usage_text, run_orders };
+const gb_command gb_cmd_orders = {
+    .name = "orders", .summary = "order spectrum (amplitude, phase) of angle-domain signals",
+    .synopsis = "REC [--channels a,b] [--max-order K] [--mesh-order K] [--json]\n"
+                "REC --tach CH [--ppr N] [--samples-per-rev S] [tach and recording options]",
+    .description = description, .options = options, .positionals = positionals, .epilog = epilog,
+    .run = run_orders };

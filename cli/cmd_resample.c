@@ -9,12 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const char usage_text[] =
-    "usage: gearbench resample REC --tach CH [--ppr N] [--samples-per-rev S]\n"
-    "                          [--channels a,b] [tach options] [--from S] [--to S]\n"
-    "                          [--rate HZ] [--unit CH=UNIT]... [--names a,b,c] [--json]\n"
-    "                          -o OUT.h5|OUT.csv [--float32]\n"
-    "\n"
+static const char description[] =
     "Resample channels at S uniform angles per revolution of the shaft of tach\n"
     "channel CH, over the whole revolutions the recording (or --from/--to) holds, from\n"
     "the first edge of stripe 0 of the tape: anti-aliased so that nothing above S/2\n"
@@ -25,45 +20,39 @@ static const char usage_text[] =
     "revolutions), plus a channel 'time_at_angle_s' (s) with the time of each angle\n"
     "sample; meta: domain = \"angle\", samples_per_rev, revolutions, mean_rpm,\n"
     "reference_tach, theta_start_rad, first_edge_s, last_edge_s. `gearbench orders OUT`\n"
-    "takes it as input.\n"
-    "\n"
-    "options:\n"
-    "  --samples-per-rev S  angle samples per revolution, even, >= 4 (default 1024)\n"
-    "  --channels a,b       channels to resample (default: every channel without a ppr\n"
-    "                       attribute, other than the tach)\n"
-    "  -o, --output FILE    the output recording (required)\n"
-    "  --float32            store float32 in HDF5\n"
-    "  --json               print {\"output\", \"revolutions\", \"samples_per_rev\",\n"
-    "                       \"mean_rpm\", \"channels\": [names], \"first_edge_s\",\n"
-    "                       \"last_edge_s\", \"repairs\": [{\"time_s\", \"kind\"}]}\n"
-    "                       instead of the summary\n"
-    "  -h, --help           this text\n"
-    "\n"
-    "the tach (the same options in ias, te, tsa, orders; docs/tach.md):\n"
-    TACH_CLI_HELP
-    "\n"
-    "reading the recording:\n"
-    READ_CLI_HELP
+    "takes it as input.\n";
+
+static const char epilog[] =
+    "output: -o FILE is required; --json prints {\"output\", \"revolutions\",\n"
+    "\"samples_per_rev\", \"mean_rpm\", \"channels\": [names], \"first_edge_s\",\n"
+    "\"last_edge_s\", \"repairs\": [{\"time_s\", \"kind\"}]} instead of the summary.\n"
     "\n"
     "example:\n"
     "  gearbench resample bench/1200rpm_4Nm.h5 --tach tach_worm --ppr 25 -o angle.h5\n"
     "\n"
     "exit codes: 0 ok, 64 bad option, unknown channel or a --ppr that contradicts the\n"
-    "channel's attribute, 65 bad data, 66 missing input, 73 cannot create the output,\n"
-    "74 I/O error\n";
+    "channel's attribute, 65 bad data, 66 missing input, 73 cannot create the output,\n";
+
+#define RESAMPLE_OPTIONS (ANGLE_OPT_ALWAYS | ANGLE_OPT_OUTPUT | ANGLE_OPT_FLOAT32)
+static const cli_option options[] = { CLI_INCLUDE(angle_cli_table, RESAMPLE_OPTIONS), CLI_END_OPTIONS };
+static const cli_positional positionals[] = {
+    CLI_ARG("REC", angle_args, rec, 0, "no recording given", "the time recording"),
+    CLI_END_ARGS
+};
+
+extern const gb_command gb_cmd_resample;
 
 static int run_resample(int argc, char **argv)
 {
     angle_args a;
-    int rc = angle_parse("resample", argc, argv,
-                         ANGLE_OPT_OUTPUT | ANGLE_OPT_FLOAT32 | ANGLE_OPT_TACH_REQUIRED, &a);
+    int rc = angle_parse(&gb_cmd_resample, argc, argv, RESAMPLE_OPTIONS | ANGLE_OPT_TACH_REQUIRED, &a);
     if (rc == 0 && a.output == NULL)
         rc = cli_usage("resample", "no output: give -o OUT.h5 or OUT.csv");
     if (rc == 0)
         rc = angle_check_output("resample", &a);
     if (rc != 0) {
         angle_args_free(&a);
-        return rc;
+        return rc < 0 ? 0 : rc;
     }
     gb_chain_result *res = NULL;
     rc = angle_run_chain("resample", &a, 1, &res);
@@ -114,5 +103,7 @@ static int run_resample(int argc, char **argv)
     return rc;
 }
 
-const gb_command gb_cmd_resample = { "resample", "resample channels at uniform shaft angles (angle domain)",
-                                     usage_text, run_resample };
+const gb_command gb_cmd_resample = {
+    .name = "resample", .summary = "resample channels at uniform shaft angles (angle domain)",
+    .synopsis = "REC --tach CH [options] -o OUT.h5|OUT.csv", .description = description,
+    .options = options, .positionals = positionals, .epilog = epilog, .run = run_resample };

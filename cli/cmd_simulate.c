@@ -7,20 +7,13 @@
 #include "gearbench/model.h"
 #include "gearbench/output.h"
 
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
-static const char usage_text[] =
-    "usage: gearbench simulate [--params FILE] [--set SECTION.KEY=VALUE]...\n"
-    "                          [--speed-rpm R] [--torque-nm T] [--duration S]\n"
-    "                          [--integrator cvode|radau5|rk4] [--step S] [--float32]\n"
-    "                          [--quiet]\n"
-    "                          -o OUT.h5|OUT.csv\n"
-    "\n"
+static const char description[] =
     "Simulate the 8-DOF worm gear lumped-parameter model (paper section 2, docs/model.md) from\n"
     "its static operating point, discard simulation.settle_s, and write a recording at\n"
     "simulation.sample_rate_Hz (25600 Hz) with the channels\n"
@@ -33,22 +26,9 @@ static const char usage_text[] =
     "  tach_worm, tach_gear                    band-limited tape pulse trains, V, with\n"
     "                                          ppr = simulation.worm_ppr / gear_ppr\n"
     "and /meta (speed_rpm, torque_Nm, integrator, solver_steps, ...). The recording goes\n"
-    "through the same chain as a bench recording (gearbench ias / tsa / te).\n"
-    "\n"
-    "options:\n" CLI_MODEL_USAGE
-    "  --integrator NAME      cvode (default: BDF, stable for any damping), radau5 (Radau\n"
-    "                         IIA order 5, L-stable, steps on the surface's pitch cells)\n"
-    "                         or rk4 (the paper's fixed step; refused with exit 78 when\n"
-    "                         the step is unstable, naming the mode and the largest\n"
-    "                         stable step)\n"
-    "  --step S               rk4 step, s (simulation.step_s); rounded down to divide\n"
-    "                         the output interval\n"
-    "  -o, --output FILE      the recording: .csv as CSV, anything else as HDF5\n"
-    "  --float32              HDF5 float32 storage (halves the size; the bearing-force\n"
-    "                         ripple of 1e-3 N on 200 N then keeps ~3 digits)\n"
-    "  --quiet                no summary line on stderr\n"
-    "  -h, --help             this text\n"
-    "\n"
+    "through the same chain as a bench recording (gearbench ias / tsa / te).\n";
+
+static const char epilog[] =
     "A one-line summary goes to stderr. Example:\n"
     "  $ gearbench simulate --speed-rpm 1800 --torque-nm 12 -o sim.h5\n"
     "  gearbench simulate: 1 s at 1800 rpm, 12 N m (cvode, 13645 steps, 0.22 s): 25600\n"
@@ -60,6 +40,35 @@ static const char usage_text[] =
     "exit codes: 0 ok, 64 bad option, 65 solver failure, 66 parameter or surface file\n"
     "missing, 73 cannot create the output, 74 I/O error, 78 bad parameters or unstable\n"
     "rk4 step\n";
+
+typedef struct simulate_args {
+    cli_model_options mo;
+    int integrator;      /* index in integrators[], -1: the file's */
+    double step;
+    const char *output;
+    int float32, quiet;
+} simulate_args;
+
+static const char *const integrators[] = {"cvode", "radau5", "rk4", NULL};
+
+static const cli_option options[] = {
+    CLI_CHOICE("integrator", simulate_args, integrator, integrators, "NAME",
+               "cvode (default: BDF, stable for any damping), radau5 (Radau IIA order 5, L-stable, "
+               "steps on the surface's pitch cells) or rk4 (the paper's fixed step; refused with "
+               "exit 78 when the step is unstable, naming the mode and the largest stable step)"),
+    CLI_DOUBLE("step", 0, simulate_args, step, 1e-12, 1.0, 0, "S",
+               "rk4 step, s (simulation.step_s); rounded down to divide the output interval"),
+    CLI_PATH("output", 'o', simulate_args, output, "FILE",
+             "the recording: .csv as CSV, anything else as HDF5 (required)"),
+    CLI_FLAG("float32", 0, simulate_args, float32,
+             "HDF5 float32 storage (halves the size; the bearing-force ripple of 1e-3 N on 200 N "
+             "then keeps ~3 digits)"),
+    CLI_FLAG("quiet", 0, simulate_args, quiet, "no summary line on stderr"),
+    CLI_GROUP(simulate_args, mo, cli_model_table, "", 0),
+    CLI_END_OPTIONS
+};
+
+extern const gb_command gb_cmd_simulate;
 
 static double channel_mean(const gb_recording *rec, const char *name)
 {
@@ -115,72 +124,24 @@ static int file_block(size_t first, size_t n, const double *const *x, void *user
 
 static int run(int argc, char **argv)
 {
-    static const struct option longopts[] = {
-        CLI_MODEL_LONG_OPTIONS,
-        {"integrator", required_argument, NULL, 'I'},
-        {"step", required_argument, NULL, 'S'},
-        {"output", required_argument, NULL, 'o'},
-        {"float32", no_argument, NULL, 'F'},
-        {"quiet", no_argument, NULL, 'q'},
-        {NULL, 0, NULL, 0}};
-    const char *cmd = "simulate", *output = NULL;
+    const char *cmd = "simulate";
+    simulate_args a = { .integrator = -1, .step = NAN };
+    cli_model_options_init(&a.mo);
+    int rc = cli_parse(&gb_cmd_simulate, argc, argv, &a);
+    if (rc != 0) {
+        cli_model_options_free(&a.mo);
+        return rc < 0 ? 0 : rc;
+    }
+    cli_model_options mo = a.mo;
+    const char *output = a.output;
     gb_integrator_kind integrator = GB_INTEGRATOR_CVODE;
-    int have_integrator = 0;
-    double step = NAN;
-    int float32 = 0, quiet = 0, c, rc;
-    cli_model_options mo;
-    cli_model_options_init(&mo);
-    {
-        int crc = cli_check_options(cmd, argc, argv, ":o:", longopts);
-        if (crc != 0) {
-            return crc;
-        }
-    }
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":o:", longopts, NULL)) != -1) {
-        int r = cli_model_options_parse(&mo, cmd, c, optarg);
-        if (r > 0) {
-            cli_model_options_free(&mo);
-            return r;
-        }
-        if (r == 0)
-            continue;
-        switch (c) {
-        case 'I':
-            if (gb_integrator_parse(optarg, &integrator) != GB_OK) {
-                cli_model_options_free(&mo);
-                return cli_usage(cmd, "--integrator: '%s' is not cvode, radau5 or rk4", optarg);
-            }
-            have_integrator = 1;
-            break;
-        case 'S':
-            if (cli_parse_double("--step", optarg, 1e-12, 1.0, &step) != GB_OK) {
-                cli_model_options_free(&mo);
-                return cli_usage(cmd, "%s", gb_error_message());
-            }
-            break;
-        case 'o':
-            output = optarg;
-            break;
-        case 'F':
-            float32 = 1;
-            break;
-        case 'q':
-            quiet = 1;
-            break;
-        case ':':
-            cli_model_options_free(&mo);
-            return cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
-        default:
-            cli_model_options_free(&mo);
-            return cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
-        }
-    }
-    if (optind < argc) {
+    int have_integrator = a.integrator >= 0;
+    if (have_integrator && gb_integrator_parse(integrators[a.integrator], &integrator) != GB_OK) {
         cli_model_options_free(&mo);
-        return cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
+        return cli_fail(cmd, gb_error_code(), NULL);
     }
+    double step = a.step;
+    int float32 = a.float32, quiet = a.quiet;
     if (output == NULL) {
         cli_model_options_free(&mo);
         return cli_usage(cmd, "no output: give -o OUT.h5 or -o OUT.csv");
@@ -266,5 +227,7 @@ static int run(int argc, char **argv)
     return 0;
 }
 
-const gb_command gb_cmd_simulate = {"simulate", "simulate the worm gear LP model (numerical bench)",
-                                    usage_text, run};
+const gb_command gb_cmd_simulate = {
+    .name = "simulate", .summary = "simulate the worm gear LP model (numerical bench)",
+    .synopsis = "[options] -o OUT.h5|OUT.csv", .description = description, .options = options,
+    .epilog = epilog, .run = run};

@@ -2,21 +2,18 @@
  * (paper section 3, Eqs. 19-21, Fig. 12; docs/model.md), and a summary of a surface
  * file (grid, stiffness per pitch fraction, the low/high stiffness zones). */
 #include "cli.h"
+#include "model_options.h"
 
 #include "gearbench/mesh.h"
 #include "gearbench/model.h"
 
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
-static const char usage[] =
-    "usage: gearbench stiffness FE.csv [-o SURFACE.csv] [options]\n"
-    "       gearbench stiffness --surface SURFACE.csv [--json]\n"
-    "\n"
+static const char description[] =
     "Turn averaged FE displacements into the mesh stiffness surface k_m(p, delta) the\n"
     "model uses (paper Eqs. 19-21, Fig. 12), or summarise a surface file.\n"
     "\n"
@@ -27,25 +24,9 @@ static const char usage[] =
     "(Eq. 19). Per pitch position the torque is a monotone cubic of x_r, resampled on\n"
     "log-spaced compressions spanning the range every position covers; then periodic\n"
     "interpolation onto uniform pitch fractions i / N. Without -o the surface CSV goes\n"
-    "to stdout; with -o a summary is printed (text, or JSON with --json).\n"
-    "\n"
-    "options:\n"
-    "  -o, --output FILE        write the surface (long-form CSV\n"
-    "                           pitch_fraction,delta_m,stiffness_N_per_m), atomically\n"
-    "  --params FILE            geometry from FILE's [gearbox] (default: the shipped\n"
-    "                           datasets/worm-gear.ini, else the paper's gearbox)\n"
-    "  --r-fe-worm M            radius of the worm's result nodes, m (default 1.0e-4, Table 6)\n"
-    "  --r-fe-gear M            radius of the gear's result nodes, m (default 3.5e-4, Table 6)\n"
-    "  --pitch-points N         pitch fractions in the surface (default 48)\n"
-    "  --delta-points N         compressions in the surface (default 16)\n"
-    "  --pressure-angle-deg D   override phi_n (paper: 20)\n"
-    "  --lead-angle-deg D       override lambda (default: from the radii,\n"
-    "                           tan(lambda) = Z_w R_g / (Z_g R_w), 5.379 deg for the paper)\n"
-    "  --worm-radius-mm R       override R_w (paper: 16)\n"
-    "  --gear-radius-mm R       override R_g (paper: 45.2)\n"
-    "  --surface FILE           summarise a surface file instead\n"
-    "  --json                   print the summary as one JSON document\n"
-    "\n"
+    "to stdout; with -o a summary is printed (text, or JSON with --json).\n";
+
+static const char epilog[] =
     "exit codes: 0 ok, 64 usage, 65 bad data (with the file and line), 66 cannot open\n"
     "input, 73 cannot create output, 74 I/O error, 78 bad parameter file\n"
     "\n"
@@ -53,26 +34,40 @@ static const char usage[] =
     "  gearbench stiffness datasets/fe-displacements-estimate.csv -o datasets/mesh-stiffness.csv\n"
     "  gearbench stiffness --surface datasets/mesh-stiffness.csv\n";
 
-enum {
-    OPT_PARAMS = 256, OPT_RFEW, OPT_RFEG, OPT_NP, OPT_ND, OPT_PHI, OPT_LAMBDA, OPT_RW, OPT_RG,
-    OPT_SURFACE, OPT_JSON
+typedef struct stiffness_args {
+    const char *fe, *out, *params, *surface;
+    int json;
+    long np, nd;
+    double r_few, r_feg;
+    cli_geometry geo;
+} stiffness_args;
+
+static const cli_option options[] = {
+    CLI_PATH("output", 'o', stiffness_args, out, "FILE",
+             "write the surface (long-form CSV pitch_fraction,delta_m,stiffness_N_per_m), atomically"),
+    CLI_PATH("params", 0, stiffness_args, params, "FILE",
+             "geometry from FILE's [gearbox] (default: the shipped datasets/worm-gear.ini, else the "
+             "paper's gearbox)"),
+    CLI_DOUBLE("r-fe-worm", 0, stiffness_args, r_few, 1e-9, 10.0, 0, "M",
+               "radius of the worm's result nodes, m (default 1.0e-4, Table 6)"),
+    CLI_DOUBLE("r-fe-gear", 0, stiffness_args, r_feg, 1e-9, 10.0, 0, "M",
+               "radius of the gear's result nodes, m (default 3.5e-4, Table 6)"),
+    CLI_INT("pitch-points", 0, stiffness_args, np, 1, 100000, 0, "N",
+            "pitch fractions in the surface (default 48)"),
+    CLI_INT("delta-points", 0, stiffness_args, nd, 2, 100000, 0, "N",
+            "compressions in the surface (default 16)"),
+    CLI_PATH("surface", 0, stiffness_args, surface, "FILE", "summarise a surface file instead"),
+    CLI_FLAG("json", 0, stiffness_args, json, "print the summary as one JSON document"),
+    CLI_GROUP(stiffness_args, geo, cli_geometry_table, "", CLI_GEOMETRY_ANGLES_RADII),
+    CLI_END_OPTIONS
+};
+static const cli_positional positionals[] = {
+    CLI_ARG("FE.csv", stiffness_args, fe, CLI_OPTIONAL, NULL,
+            "averaged FE displacements, one row per (pitch fraction, worm torque)"),
+    CLI_END_ARGS
 };
 
-static const struct option long_opts[] = {
-    { "output", required_argument, NULL, 'o' },
-    { "params", required_argument, NULL, OPT_PARAMS },
-    { "r-fe-worm", required_argument, NULL, OPT_RFEW },
-    { "r-fe-gear", required_argument, NULL, OPT_RFEG },
-    { "pitch-points", required_argument, NULL, OPT_NP },
-    { "delta-points", required_argument, NULL, OPT_ND },
-    { "pressure-angle-deg", required_argument, NULL, OPT_PHI },
-    { "lead-angle-deg", required_argument, NULL, OPT_LAMBDA },
-    { "worm-radius-mm", required_argument, NULL, OPT_RW },
-    { "gear-radius-mm", required_argument, NULL, OPT_RG },
-    { "surface", required_argument, NULL, OPT_SURFACE },
-    { "json", no_argument, NULL, OPT_JSON },
-    { NULL, 0, NULL, 0 },
-};
+extern const gb_command gb_cmd_stiffness;
 
 static const char *base_name(const char *path)
 {
@@ -212,54 +207,27 @@ static int run_summary(const char *cmd, const char *path, int json)
 static int run(int argc, char **argv)
 {
     const char *cmd = "stiffness";
-    const char *out = NULL, *params = NULL, *surface = NULL;
-    int json = 0;
-    long np = 48, nd = 16;
-    double r_few = 1.0e-4, r_feg = 3.5e-4;
-    double phi = NAN, lambda = NAN, rw = NAN, rg = NAN;
-    int c;
-    {
-        int crc = cli_check_options(cmd, argc, argv, ":o:", long_opts);
-        if (crc != 0) {
-            return crc;
-        }
-    }
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":o:", long_opts, NULL)) != -1) {
-        int rc = GB_OK;
-        switch (c) {
-        case 'o': out = optarg; break;
-        case OPT_PARAMS: params = optarg; break;
-        case OPT_RFEW: rc = cli_parse_double("--r-fe-worm", optarg, 1e-9, 10.0, &r_few); break;
-        case OPT_RFEG: rc = cli_parse_double("--r-fe-gear", optarg, 1e-9, 10.0, &r_feg); break;
-        case OPT_NP: rc = cli_parse_int("--pitch-points", optarg, 1, 100000, &np); break;
-        case OPT_ND: rc = cli_parse_int("--delta-points", optarg, 2, 100000, &nd); break;
-        case OPT_PHI: rc = cli_parse_double("--pressure-angle-deg", optarg, 0.001, 89.999, &phi); break;
-        case OPT_LAMBDA: rc = cli_parse_double("--lead-angle-deg", optarg, 0.001, 89.999, &lambda); break;
-        case OPT_RW: rc = cli_parse_double("--worm-radius-mm", optarg, 1e-6, 1e5, &rw); break;
-        case OPT_RG: rc = cli_parse_double("--gear-radius-mm", optarg, 1e-6, 1e5, &rg); break;
-        case OPT_SURFACE: surface = optarg; break;
-        case OPT_JSON: json = 1; break;
-        case ':': return cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
-        default: return cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
-        }
-        if (rc != GB_OK)
-            return cli_usage(cmd, "%s", gb_error_message());
-    }
-    int npos = argc - optind;
+    stiffness_args a = { .np = 48, .nd = 16, .r_few = 1.0e-4, .r_feg = 3.5e-4 };
+    cli_geometry_init(&a.geo);
+    int prc = cli_parse(&gb_cmd_stiffness, argc, argv, &a);
+    if (prc != 0)
+        return prc < 0 ? 0 : prc;
+    const char *out = a.out, *params = a.params, *surface = a.surface;
+    int json = a.json;
+    long np = a.np, nd = a.nd;
+    double r_few = a.r_few, r_feg = a.r_feg;
+    double phi = a.geo.pressure_angle_deg, lambda = a.geo.lead_angle_deg;
+    double rw = a.geo.worm_radius_mm, rg = a.geo.gear_radius_mm;
     if (surface != NULL) {
-        if (npos > 0)
-            return cli_usage(cmd, "--surface takes no FE file ('%s')", argv[optind]);
+        if (a.fe != NULL)
+            return cli_usage(cmd, "--surface takes no FE file ('%s')", a.fe);
         if (out != NULL)
             return cli_usage(cmd, "--surface only summarises; -o is for an FE input");
         return run_summary(cmd, surface, json);
     }
-    if (npos == 0)
+    if (a.fe == NULL)
         return cli_usage(cmd, "no FE file given");
-    if (npos > 1)
-        return cli_usage(cmd, "one FE file only ('%s' is extra)", argv[optind + 1]);
-    const char *fe = argv[optind];
+    const char *fe = a.fe;
     if (json && out == NULL)
         return cli_usage(cmd, "--json needs -o (without -o the surface itself goes to stdout)");
     if (out != NULL && same_file(fe, out))
@@ -368,6 +336,7 @@ static int run(int argc, char **argv)
 }
 
 const gb_command gb_cmd_stiffness = {
-    "stiffness", "mesh stiffness surface from FE displacements (Eqs. 19-21); surface summary",
-    usage, run
-};
+    .name = "stiffness", .summary = "mesh stiffness surface from FE displacements (Eqs. 19-21); surface summary",
+    .synopsis = "FE.csv [-o SURFACE.csv] [options]\n--surface SURFACE.csv [--json]",
+    .description = description, .options = options, .positionals = positionals, .epilog = epilog,
+    .run = run };

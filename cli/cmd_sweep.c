@@ -9,7 +9,6 @@
 #include "gearbench/validate.h"
 
 #include <errno.h>
-#include <getopt.h>
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
@@ -18,14 +17,7 @@
 #include <time.h>
 #include <unistd.h>
 
-static const char usage_text[] =
-    "usage: gearbench sweep [--params FILE] [--set SECTION.KEY=VALUE]...\n"
-    "                       [--speed-rpm R] [--torque-nm T] [--duration S]\n"
-    "                       --vary SECTION.KEY=V1,V2,... [--vary ...]\n"
-    "                       [--jobs N] [--shard I/N] [--samples-per-rev S] [--json]\n"
-    "                       [--resume] -o DIR\n"
-    "       gearbench sweep --merge DIR1 DIR2 ... [--json] -o DIR\n"
-    "\n"
+static const char description[] =
     "Run the worm gear LP model over a grid of parameter values and report, per point,\n"
     "the force contributions (mean and sum of the first three mesh harmonics of the\n"
     "mesh, viscous and friction forces per body and direction, as `gearbench\n"
@@ -41,26 +33,9 @@ static const char usage_text[] =
     "exactly once; `--merge` joins the shards' folders, checks they come from the same\n"
     "grid (base parameters, axes, values, analysis), that no point is twice and none is\n"
     "missing, and writes the same files the unsharded run writes, bit for bit.\n"
-    "Points run in parallel (OpenMP); the results do not depend on --jobs.\n"
-    "\n"
-    "options:\n" CLI_MODEL_USAGE
-    "  --vary KEY=V1,V2,...   a grid axis (repeatable, up to 8)\n"
-    "  --jobs N               threads (default: one per core)\n"
-    "  --shard I/N            run shard I of N (default 1/1: every point)\n"
-    "  --samples-per-rev S    angle-domain samples per worm revolution (even, 1024)\n"
-    "  --resume               continue a sweep into DIR that was stopped: the points in its\n"
-    "                         checkpoint .DIR.checkpoint.json beside DIR (written atomically after\n"
-    "                         every point, removed when the sweep is done) or a finished\n"
-    "                         DIR/sweep.json are kept, the others run; the result is the one\n"
-    "                         an uninterrupted run gives, bit for bit. The settings must be the\n"
-    "                         checkpoint's (exit 65 naming the first that differs); without\n"
-    "                         either file every point runs\n"
-    "  --merge                the arguments are sweep folders to join (no model options)\n"
-    "  --json                 also print the sweep.json document on stdout\n"
-    "  -o, --output DIR       write DIR/sweep.json, DIR/sweep.csv and DIR/sweep.html (a\n"
-    "                         page of plots: the paper's Figs. 28-29 for a friction sweep)\n"
-    "  -h, --help             this text\n"
-    "\n"
+    "Points run in parallel (OpenMP); the results do not depend on --jobs.\n";
+
+static const char epilog[] =
     "A progress bar goes to stderr on a terminal, then a summary line. A point that\n"
     "fails (e.g. the solver) is kept in the outputs with its error, and the exit code is\n"
     "then that of its error. Example (the paper's Table 9 friction sweep):\n"
@@ -201,98 +176,83 @@ static int merge(const char *cmd, int argc, char **argv, const char *output, int
     return rc;
 }
 
+typedef struct sweep_args {
+    cli_model_options mo;
+    cli_strings vary, dirs;
+    long jobs, spr;
+    size_t shard, shards;
+    int merge, resume, json;
+    const char *output;
+} sweep_args;
+
+static int shard_option(void *base, const cli_option *o, const char *name, const char *arg)
+{
+    sweep_args *a = base;
+    return parse_shard(arg, &a->shard, &a->shards);
+}
+
+static const cli_option options[] = {
+    CLI_KEYVAL("vary", sweep_args, vary, "SECTION.KEY=V1,V2,...", "a grid axis (repeatable, up to 8)"),
+    CLI_INT("jobs", 'j', sweep_args, jobs, 1, 1024, 0, "N", "threads (default: one per core)"),
+    CLI_CALLBACK("shard", 0, shard_option, 0, "I/N", "run shard I of N (default 1/1: every point)"),
+    CLI_INT("samples-per-rev", 0, sweep_args, spr, 8, 1L << 20, CLI_EVEN, "S",
+            "angle-domain samples per worm revolution (default 1024)"),
+    CLI_FLAG("resume", 0, sweep_args, resume,
+             "continue a sweep into DIR that was stopped: the points in its checkpoint "
+             ".DIR.checkpoint.json beside DIR (written atomically after every point, removed when "
+             "the sweep is done) or a finished DIR/sweep.json are kept, the others run; the result "
+             "is the one an uninterrupted run gives, bit for bit. The settings must be the "
+             "checkpoint's (exit 65 naming the first that differs); without either file every "
+             "point runs"),
+    CLI_FLAG("merge", 0, sweep_args, merge, "the arguments are sweep folders to join (no model options)"),
+    CLI_FLAG("json", 0, sweep_args, json, "also print the sweep.json document on stdout"),
+    CLI_PATH("output", 'o', sweep_args, output, "DIR",
+             "write DIR/sweep.json, DIR/sweep.csv and DIR/sweep.html (a page of plots: the paper's "
+             "Figs. 28-29 for a friction sweep)"),
+    CLI_GROUP(sweep_args, mo, cli_model_table, "", 0),
+    CLI_END_OPTIONS
+};
+static const cli_positional positionals[] = {
+    CLI_ARG("DIR", sweep_args, dirs, CLI_MANY | CLI_OPTIONAL, NULL, "with --merge: the sweep folders to join"),
+    CLI_END_ARGS
+};
+
+extern const gb_command gb_cmd_sweep;
+
 static int run(int argc, char **argv)
 {
-    static const struct option longopts[] = {
-        CLI_MODEL_LONG_OPTIONS,
-        {"vary", required_argument, NULL, 'v'},
-        {"jobs", required_argument, NULL, 'J'},
-        {"shard", required_argument, NULL, 's'},
-        {"samples-per-rev", required_argument, NULL, 'S'},
-        {"merge", no_argument, NULL, 'M'},
-        {"resume", no_argument, NULL, 'R'},
-        {"json", no_argument, NULL, 'j'},
-        {"output", required_argument, NULL, 'o'},
-        {NULL, 0, NULL, 0}};
-    const char *cmd = "sweep", *output = NULL;
-    int json = 0, do_merge = 0, resume = 0, c, rc = 0;
-    long jobs = 0, spr = 1024;
-    size_t shard = 1, shards = 1;
-    const char **vary = calloc((size_t)argc + 1, sizeof *vary);
-    size_t n_vary = 0;
-    cli_model_options mo;
-    cli_model_options_init(&mo);
-    if (vary == NULL)
-        return cli_fail(cmd, GB_ENOMEM, "out of memory");
-    {
-        int crc = cli_check_options(cmd, argc, argv, ":o:", longopts);
-        if (crc != 0) {
-            free(vary); return crc;
-        }
+    const char *cmd = "sweep";
+    sweep_args a = { .spr = 1024, .shard = 1, .shards = 1 };
+    cli_model_options_init(&a.mo);
+    int rc = cli_parse(&gb_cmd_sweep, argc, argv, &a);
+    if (rc != 0) {
+        cli_model_options_free(&a.mo);
+        cli_strings_free(&a.vary);
+        cli_strings_free(&a.dirs);
+        return rc < 0 ? 0 : rc;
     }
-    optind = 1;
-    opterr = 0;
-    while (rc == 0 && (c = getopt_long(argc, argv, ":o:", longopts, NULL)) != -1) {
-        int r = cli_model_options_parse(&mo, cmd, c, optarg);
-        if (r > 0) {
-            rc = r;
-            break;
-        }
-        if (r == 0)
-            continue;
-        switch (c) {
-        case 'v':
-            vary[n_vary++] = optarg;
-            break;
-        case 'J':
-            if (cli_parse_int("--jobs", optarg, 1, 1024, &jobs) != GB_OK)
-                rc = cli_usage(cmd, "%s", gb_error_message());
-            break;
-        case 's':
-            if (parse_shard(optarg, &shard, &shards) != GB_OK)
-                rc = cli_usage(cmd, "%s", gb_error_message());
-            break;
-        case 'S':
-            if (cli_parse_int("--samples-per-rev", optarg, 8, 1L << 20, &spr) != GB_OK ||
-                spr % 2 != 0)
-                rc = cli_usage(cmd, "--samples-per-rev: '%s' is not an even integer in "
-                               "[8, 1048576]", optarg);
-            break;
-        case 'M':
-            do_merge = 1;
-            break;
-        case 'R':
-            resume = 1;
-            break;
-        case 'j':
-            json = 1;
-            break;
-        case 'o':
-            output = optarg;
-            break;
-        case ':':
-            rc = cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
-            break;
-        default:
-            rc = cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
-            break;
-        }
-    }
+    cli_model_options mo = a.mo;
+    const char *output = a.output;
+    int json = a.json, do_merge = a.merge, resume = a.resume;
+    long jobs = a.jobs, spr = a.spr;
+    size_t shard = a.shard, shards = a.shards;
+    const char **vary = a.vary.v;
+    size_t n_vary = a.vary.n;
     if (rc == 0 && output == NULL)
         rc = cli_usage(cmd, "no output: give -o DIR");
     if (rc == 0 && do_merge) {
-        if (mo.params != NULL || mo.n_sets > 0 || !isnan(mo.speed_rpm) || !isnan(mo.torque_nm) ||
+        if (mo.params != NULL || mo.sets.n > 0 || !isnan(mo.speed_rpm) || !isnan(mo.torque_nm) ||
             !isnan(mo.duration_s) || n_vary > 0 || shards != 1 || resume)
             rc = cli_usage(cmd, "--merge joins finished sweeps: it takes no model options, "
                            "--vary, --shard or --resume");
-        else if (optind >= argc)
+        else if (a.dirs.n == 0)
             rc = cli_usage(cmd, "--merge: give the sweep folders to join");
         else
-            rc = merge(cmd, argc - optind, argv + optind, output, json);
+            rc = merge(cmd, (int)a.dirs.n, (char **)a.dirs.v, output, json);
         goto done;
     }
-    if (rc == 0 && optind < argc)
-        rc = cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
+    if (rc == 0 && a.dirs.n > 0)
+        rc = cli_usage(cmd, "unexpected argument '%s'", a.dirs.v[0]);
     if (rc == 0 && n_vary == 0)
         rc = cli_usage(cmd, "nothing to vary: give --vary SECTION.KEY=V1,V2,...");
     if (rc != 0)
@@ -372,8 +332,14 @@ static int run(int argc, char **argv)
 done:
     cli_model_options_free(&mo);
     free(vary);
+    cli_strings_free(&a.dirs);
     return rc;
 }
 
-const gb_command gb_cmd_sweep = {"sweep", "parameter sweeps of the LP model (shardable, mergeable)",
-                                 usage_text, run};
+const gb_command gb_cmd_sweep = {
+    .name = "sweep", .summary = "parameter sweeps of the LP model (shardable, mergeable)",
+    .synopsis = "[model options] --vary SECTION.KEY=V1,V2,... [--vary ...] [--jobs N]\n"
+                "[--shard I/N] [--samples-per-rev S] [--json] [--resume] -o DIR\n"
+                "--merge DIR1 DIR2 ... [--json] -o DIR",
+    .description = description, .options = options, .positionals = positionals,
+    .epilog = epilog, .run = run};

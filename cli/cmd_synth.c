@@ -3,11 +3,11 @@
  * operating points plus what a real bench adds, the unloaded tape calibration and
  * campaign.ini (docs/validate.md). */
 #include "cli.h"
+#include "model_options.h"
 
 #include "gearbench/model.h"
 #include "gearbench/synth.h"
 
-#include <getopt.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -15,10 +15,7 @@
 #include <string.h>
 #include <time.h>
 
-static const char usage_text[] =
-    "usage: gearbench synth [--params FILE] [--seed N] [--duration S] [--tests a,b,...]\n"
-    "                       [--set SECTION.KEY=VALUE]... [--json] [--quiet] -o DIR\n"
-    "\n"
+static const char description[] =
     "Generate a realistic bench campaign for `gearbench validate` (the paper's bench data\n"
     "are confidential): the LP model of the parameter file with a few documented\n"
     "deviations, the \"true gearbox\" (masses and inertias +5 to +7.5 %, mu 0.056, worm\n"
@@ -42,24 +39,12 @@ static const char usage_text[] =
     "tapes in an unloaded run at 1200 rpm: their geometry for the TE, docs/tach.md) and\n"
     "campaign.ini (every test, [pairs] acc_* = bearing_*, [tolerances],\n"
     "tape_calibration, params = the parameter file as a path relative to DIR). Each file\n"
-    "is written atomically; recordings not selected are left alone.\n"
-    "\n"
-    "options:\n"
-    "  --params FILE          the model's parameter file (default: the shipped\n"
-    "                         datasets/worm-gear.ini or $GEARBENCH_PARAMS)\n"
-    "  --seed N               tapes and noise, integer >= 0 (default 1: the shipped set)\n"
-    "  --duration S           seconds per test, [0.5, 60] (default: 68 worm revolutions,\n"
-    "                         3.4 s at 1200 rpm, 1.94 s at 2100 rpm: 2.27 gear\n"
-    "                         revolutions, as the gear tape's calibration match needs 2)\n"
-    "  --tests a,b            only these recordings: test names (1200rpm_4Nm, ...,\n"
-    "                         2100rpm_12Nm) and/or 'calibration'\n"
-    "  --set SECTION.KEY=VAL  change the true gearbox after the deviations, e.g.\n"
-    "                         --set friction.mu=0.05 (repeatable)\n"
-    "  -o, --output DIR       the campaign folder (created if missing)\n"
-    "  --json                 print {\"dir\", \"seed\", \"revolutions\" or \"duration_s\",\n"
-    "                         \"recordings\": [names], \"bytes\", \"seconds\"}\n"
-    "  --quiet                no summary line on stderr\n"
-    "  -h, --help             this text\n"
+    "is written atomically; recordings not selected are left alone.\n";
+
+static const char epilog[] =
+    "output: --json prints {\"dir\", \"seed\", \"revolutions\" or \"duration_s\",\n"
+    "\"recordings\": [names], \"bytes\", \"seconds\"}. --set changes the true gearbox\n"
+    "after the deviations, e.g. --set friction.mu=0.05.\n"
     "\n"
     "Example (regenerates the shipped campaign bit for bit, then validates it):\n"
     "  $ gearbench synth --seed 1 -o datasets/campaign\n"
@@ -74,79 +59,50 @@ static const char usage_text[] =
     "parameter file missing, 73 cannot create DIR or a file in it, 74 I/O error, 75\n"
     "another gearbench is writing DIR, 78 bad parameters or --set\n";
 
+typedef struct synth_args {
+    cli_model_options mo;   /* --params and --set only */
+    long seed;
+    double duration;
+    const char *tests, *output;
+    int json, quiet;
+} synth_args;
+
+static const cli_option options[] = {
+    CLI_INT("seed", 0, synth_args, seed, 0, INFINITY, 0, "N",
+            "tapes and noise (default 1: the shipped set)"),
+    CLI_DOUBLE("duration", 0, synth_args, duration, 0.5, 60.0, 0, "S",
+               "seconds per test (default: 68 worm revolutions, 3.4 s at 1200 rpm, 1.94 s at "
+               "2100 rpm: 2.27 gear revolutions, as the gear tape's calibration match needs 2)"),
+    CLI_STRING("tests", 0, synth_args, tests, "a,b",
+               "only these recordings: test names (1200rpm_4Nm, ..., 2100rpm_12Nm) and/or "
+               "'calibration'"),
+    CLI_PATH("output", 'o', synth_args, output, "DIR", "the campaign folder (created if missing)"),
+    CLI_FLAG("json", 0, synth_args, json, "print one JSON document on stdout"),
+    CLI_FLAG("quiet", 0, synth_args, quiet, "no summary line on stderr"),
+    CLI_GROUP(synth_args, mo, cli_model_table, "", CLI_MODEL_FILE_ONLY),
+    CLI_END_OPTIONS
+};
+
+extern const gb_command gb_cmd_synth;
+
 static int run(int argc, char **argv)
 {
-    enum { OPT_PARAMS = 0x5300, OPT_SEED, OPT_DURATION, OPT_TESTS, OPT_SET, OPT_JSON, OPT_QUIET };
-    static const struct option longopts[] = {
-        {"params", required_argument, NULL, OPT_PARAMS},
-        {"seed", required_argument, NULL, OPT_SEED},
-        {"duration", required_argument, NULL, OPT_DURATION},
-        {"tests", required_argument, NULL, OPT_TESTS},
-        {"set", required_argument, NULL, OPT_SET},
-        {"output", required_argument, NULL, 'o'},
-        {"json", no_argument, NULL, OPT_JSON},
-        {"quiet", no_argument, NULL, OPT_QUIET},
-        {NULL, 0, NULL, 0}};
-    const char *cmd = "synth", *output = NULL, *params = NULL, *tests_arg = NULL;
-    int json = 0, quiet = 0, c, rc = 0;
-    long seed = 1;
-    double duration = NAN;
-    const char **sets = calloc((size_t)argc + 1, sizeof *sets);
-    size_t n_sets = 0;
+    const char *cmd = "synth";
+    synth_args a = { .seed = 1, .duration = NAN };
+    cli_model_options_init(&a.mo);
+    int rc = cli_parse(&gb_cmd_synth, argc, argv, &a);
+    if (rc != 0) {
+        cli_model_options_free(&a.mo);
+        return rc < 0 ? 0 : rc;
+    }
+    const char *output = a.output, *params = a.mo.params, *tests_arg = a.tests;
+    int json = a.json, quiet = a.quiet;
+    long seed = a.seed;
+    double duration = a.duration;
+    const char **sets = a.mo.sets.v;
+    size_t n_sets = a.mo.sets.n;
     char **tests = NULL;
     size_t n_tests = 0;
-    if (sets == NULL)
-        return cli_fail(cmd, GB_ENOMEM, "out of memory");
-    {
-        int crc = cli_check_options(cmd, argc, argv, ":o:", longopts);
-        if (crc != 0) {
-            free(sets); return crc;
-        }
-    }
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":o:", longopts, NULL)) != -1) {
-        switch (c) {
-        case OPT_PARAMS:
-            params = optarg;
-            break;
-        case OPT_SEED:
-            if (cli_parse_int("--seed", optarg, 0, INT64_MAX, &seed) != GB_OK)
-                rc = cli_usage(cmd, "%s", gb_error_message());
-            break;
-        case OPT_DURATION:
-            if (cli_parse_double("--duration", optarg, 0.5, 60.0, &duration) != GB_OK)
-                rc = cli_usage(cmd, "%s", gb_error_message());
-            break;
-        case OPT_TESTS:
-            tests_arg = optarg;
-            break;
-        case OPT_SET:
-            sets[n_sets++] = optarg;
-            break;
-        case 'o':
-            output = optarg;
-            break;
-        case OPT_JSON:
-            json = 1;
-            break;
-        case OPT_QUIET:
-            quiet = 1;
-            break;
-        case ':':
-            rc = cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
-            break;
-        default:
-            rc = cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
-            break;
-        }
-        if (rc != 0)
-            goto done;
-    }
-    if (optind < argc) {
-        rc = cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
-        goto done;
-    }
     if (output == NULL) {
         rc = cli_usage(cmd, "no output: give -o DIR");
         goto done;
@@ -229,5 +185,8 @@ done:
     return rc;
 }
 
-const gb_command gb_cmd_synth = {"synth", "generate the synthetic bench campaign (datasets/campaign)",
-                                 usage_text, run};
+const gb_command gb_cmd_synth = {
+    .name = "synth", .summary = "generate the synthetic bench campaign (datasets/campaign)",
+    .synopsis = "[--params FILE] [--seed N] [--duration S] [--tests a,b,...]\n"
+                "[--set SECTION.KEY=VALUE]... [--json] [--quiet] -o DIR",
+    .description = description, .options = options, .epilog = epilog, .run = run};

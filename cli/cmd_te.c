@@ -3,13 +3,13 @@
  * mesh-order index, with the tape geometry handled as docs/tach.md requires. */
 #include "cli.h"
 #include "tach_cli.h"
+#include "model_options.h"
 
 #include "gearbench/dsp.h"
 #include "gearbench/model.h"
 #include "gearbench/output.h"
 #include "gearbench/tach.h"
 
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,16 +18,7 @@
 static const char sign_text[] =
     "positive when the worm leads the gear: the model's mesh compression delta (docs/model.md)";
 
-static const char usage_text[] =
-    "usage: gearbench te REC --worm-tach CH [--worm-ppr N] --gear-tach CH [--gear-ppr N]\n"
-    "                    [--params FILE] [--set SECTION.KEY=VAL]... [--pressure-angle-deg A]\n"
-    "                    [--lead-angle-deg L] [--worm-radius-mm R] [--gear-radius-mm R]\n"
-    "                    [--worm-starts Z] [--gear-teeth Z] [--samples-per-rev S]\n"
-    "                    [--tape-calibration CALREC] [--gear-tape-calibration CALREC]\n"
-    "                    [--gear-tape-correction] [tach options] [--linear]\n"
-    "                    [--from S] [--to S] [--rate HZ] [--unit CH=UNIT]...\n"
-    "                    [--names a,b,c] [--json] [-o OUT.h5|OUT.csv]\n"
-    "\n"
+static const char description[] =
     "Transmission error from two encoders (paper Eq. 22): both shaft angles, positive in\n"
     "their direction of rotation, from splines through the edge times of the two tachs,\n"
     "sampled on S uniform worm angles per revolution starting on stripe 0 of the worm tape;\n"
@@ -46,58 +37,28 @@ static const char usage_text[] =
     "from REC, are a noticeable part of the TE is named in a warning with their size.\n"
     "\n"
     "Checks: the measured speed ratio worm/gear must be within 1 % of Z_g/Z_w (exit 65\n"
-    "otherwise; 'the tachs look swapped' when it is the inverse).\n"
-    "\n"
-    "options:\n"
-    "  --params FILE          gearbox geometry from a parameter file ([gearbox] keys);\n"
-    "                         default: the shipped datasets/worm-gear.ini (the paper's\n"
-    "                         gearbox) when it is found\n"
-    "  --set SECTION.KEY=VAL  override a parameter, e.g. --set gearbox.gear_teeth=31\n"
-    "  --pressure-angle-deg A, --lead-angle-deg L, --worm-radius-mm R, --gear-radius-mm R,\n"
-    "  --worm-starts Z, --gear-teeth Z   override single geometry values; the lead angle\n"
-    "                         is derived from the radii, tan = Z_w R_g / (Z_g R_w), as the\n"
-    "                         model does (a file's lead_angle_deg is not used), unless\n"
-    "                         --lead-angle-deg is given\n"
-    "  --samples-per-rev S    worm angle samples per revolution, even, >= 4 (default 1024)\n"
-    "  --tape-calibration CALREC   worm tape geometry estimated from channel --worm-tach\n"
-    "                         of the calibration recording CALREC\n"
-    "  --gear-tape-calibration CALREC   gear tape geometry from CALREC's --gear-tach\n"
-    "  --linear               linear edge crossing (biased; for comparison)\n"
-    "  --json                 print {\"revolutions\": R, \"samples_per_rev\": S, \"mean_rpm\": r,\n"
-    "                         \"sign_convention\": \"...\", \"worm_tape\": \"uncorrected\"|\n"
-    "                         \"calibrated\"|\"corrected\", \"te_tsa\": [S values, m], \"orders\":\n"
-    "                         [S/2 values, m], \"index\": A, \"gear_tape\": \"uncorrected\"|\n"
-    "                         \"corrected\"|\"calibrated\", \"mesh_order\": Z_w, \"unit\": \"m\",\n"
-    "                         \"lead_angle_deg\": L, \"gear_mean_rpm\": r, \"worm_tach\",\n"
-    "                         \"gear_tach\", \"missing_pulses\": m, \"extra_pulses\": e,\n"
-    "                         \"first_edge_s\", \"last_edge_s\" (the worm revolutions used),\n"
-    "                         \"repairs\": [{\"time_s\", \"kind\", \"tach\"}], \"speed_ratio\":\n"
-    "                         worm/gear measured, \"warnings\": [\"...\"]}\n"
-    "  -o, --output FILE      write the TE TSA as a recording (.csv: CSV, else HDF5):\n"
-    "                         channel te_tsa (m), S samples whose 'sample_rate' is S per\n"
-    "                         REVOLUTION of the worm; meta: domain = \"angle\",\n"
-    "                         samples_per_rev, revolutions, mean_rpm, reference_tach,\n"
-    "                         theta_start_rad, sign_convention, worm_tape, gear_tape\n"
-    "  -h, --help             this text\n"
-    "\n"
+    "otherwise; 'the tachs look swapped' when it is the inverse).\n";
+
+static const char epilog[] =
     "the two tachs: each option of the tach group (docs/tach.md) with the prefix worm-\n"
     "or gear- applies to that tach; without a prefix, --threshold, --hysteresis,\n"
     "--rising/--falling, --tolerance, --repair-pulses and --ppr-override apply to both\n"
-    "(a prefixed one wins):\n"
-    "  --worm-tach CH | --worm-edges CH | --worm-angle CH [--worm-counts-per-rev C]\n"
-    "  --gear-tach CH | --gear-edges CH | --gear-angle CH [--gear-counts-per-rev C]\n"
-    "  --worm-ppr N, --gear-ppr N   edges per revolution (default: the attribute)\n"
-    "  --worm-ppr-override, --gear-ppr-override, --ppr-override\n"
-    "  --worm-threshold V, --worm-hysteresis F, --worm-rising, --worm-falling,\n"
-    "  --worm-tolerance F, --worm-repair-pulses (and the same with gear-)\n"
-    "  --worm-tape-correction, --gear-tape-correction   each tape from REC itself\n"
-    "                         (removes the mesh-order TE: see above)\n"
+    "(a prefixed one wins). --worm-tape-correction and --gear-tape-correction estimate\n"
+    "each tape from REC itself (which removes the mesh-order TE: see above). --from/--to\n"
+    "keep only the worm revolutions within [S, S'] s (the pulse check and tapes use the\n"
+    "whole record); --names applies to CALREC too.\n"
     "\n"
-    "reading the recording:\n"
-    "  --from S, --to S       only the worm revolutions within [S, S'] s (the pulse\n"
-    "                         check and tapes use the whole record)\n"
-    "  --rate HZ, --unit CH=UNIT, --names a,b,c   as in `gearbench ias --help`\n"
-    "                         (--names also for CALREC)\n"
+    "output: --json prints {\"revolutions\": R, \"samples_per_rev\": S, \"mean_rpm\": r,\n"
+    "\"sign_convention\": \"...\", \"worm_tape\": \"uncorrected\"|\"calibrated\"|\"corrected\",\n"
+    "\"te_tsa\": [S values, m], \"orders\": [S/2 values, m], \"index\": A, \"gear_tape\":\n"
+    "\"uncorrected\"|\"corrected\"|\"calibrated\", \"mesh_order\": Z_w, \"unit\": \"m\",\n"
+    "\"lead_angle_deg\": L, \"gear_mean_rpm\": r, \"worm_tach\", \"gear_tach\",\n"
+    "\"missing_pulses\": m, \"extra_pulses\": e, \"first_edge_s\", \"last_edge_s\" (the worm\n"
+    "revolutions used), \"repairs\": [{\"time_s\", \"kind\", \"tach\"}], \"speed_ratio\":\n"
+    "worm/gear measured, \"warnings\": [\"...\"]}. -o FILE writes the TE TSA as a recording\n"
+    "(.csv: CSV, else HDF5): channel te_tsa (m), S samples whose 'sample_rate' is S per\n"
+    "REVOLUTION of the worm; meta: domain = \"angle\", samples_per_rev, revolutions,\n"
+    "mean_rpm, reference_tach, theta_start_rad, sign_convention, worm_tape, gear_tape.\n"
     "\n"
     "example:\n"
     "  gearbench te bench/1200rpm_8Nm.h5 --worm-tach tach_worm --worm-ppr 25 \\\n"
@@ -108,29 +69,6 @@ static const char usage_text[] =
     "short, a speed ratio off Z_g/Z_w), 66 missing or unreadable input, 73 cannot create\n"
     "the output, 74 I/O error, 78 bad parameter file or --set\n";
 
-enum { OPT_PARAMS = 0x100, OPT_SET, OPT_PA, OPT_LA, OPT_RW, OPT_RG, OPT_ZW, OPT_ZG, OPT_SPR,
-       OPT_CAL, OPT_GCAL, OPT_LINEAR, OPT_JSON,
-       OPT_COMMON = 0x300, OPT_WORM = 0x320, OPT_GEAR = 0x340, OPT_READ = 0x400 };
-
-static const struct option own_opts[] = {
-    {"params", required_argument, NULL, OPT_PARAMS},
-    {"set", required_argument, NULL, OPT_SET},
-    {"pressure-angle-deg", required_argument, NULL, OPT_PA},
-    {"lead-angle-deg", required_argument, NULL, OPT_LA},
-    {"worm-radius-mm", required_argument, NULL, OPT_RW},
-    {"gear-radius-mm", required_argument, NULL, OPT_RG},
-    {"worm-starts", required_argument, NULL, OPT_ZW},
-    {"gear-teeth", required_argument, NULL, OPT_ZG},
-    {"samples-per-rev", required_argument, NULL, OPT_SPR},
-    {"tape-calibration", required_argument, NULL, OPT_CAL},
-    {"gear-tape-calibration", required_argument, NULL, OPT_GCAL},
-    {"linear", no_argument, NULL, OPT_LINEAR},
-    {"json", no_argument, NULL, OPT_JSON},
-    {"output", required_argument, NULL, 'o'},
-    {"help", no_argument, NULL, 'h'},
-    {NULL, 0, NULL, 0}
-};
-
 typedef struct te_args {
     const char *rec, *wt, *gt, *params, *cal, *gcal, *output;
     const char **sets;
@@ -140,7 +78,38 @@ typedef struct te_args {
     int linear, json;
     tach_cli common, worm, gear;
     read_cli r;
+    cli_model_options mo;   /* --params, --set */
+    cli_geometry geo;
 } te_args;
+
+static const cli_option options[] = {
+    CLI_INT("samples-per-rev", 0, te_args, spr, 4, 1 << 20, CLI_EVEN, "S",
+            "worm angle samples per revolution (default 1024)"),
+    CLI_PATH("tape-calibration", 0, te_args, cal, "CALREC",
+             "worm tape geometry estimated from channel --worm-tach of the calibration recording CALREC"),
+    CLI_PATH("gear-tape-calibration", 0, te_args, gcal, "CALREC",
+             "gear tape geometry from CALREC's --gear-tach"),
+    CLI_FLAG("linear", 0, te_args, linear, "linear edge crossing (biased; for comparison)"),
+    CLI_FLAG("json", 0, te_args, json, "print one JSON document on stdout"),
+    CLI_PATH("output", 'o', te_args, output, "FILE",
+             "write the TE TSA as a recording (.csv: CSV, else HDF5)"),
+    CLI_GROUP_TITLED("gearbox (default: the shipped datasets/worm-gear.ini, the paper's gearbox)",
+                     te_args, mo, cli_model_table, "", CLI_MODEL_FILE_ONLY),
+    CLI_GROUP_TITLED("gearbox (default: the shipped datasets/worm-gear.ini, the paper's gearbox)",
+                     te_args, geo, cli_geometry_table, "", 0),
+    CLI_GROUP_TITLED("the worm tach (docs/tach.md)", te_args, worm, tach_cli_table, "worm-", 0),
+    CLI_GROUP_TITLED("the gear tach", te_args, gear, tach_cli_table, "gear-", 0),
+    CLI_GROUP_TITLED("both tachs (a prefixed option wins)", te_args, common, tach_cli_table, "",
+                     TACH_CLI_SHARED),
+    CLI_GROUP(te_args, r, read_cli_table, "", 0),
+    CLI_END_OPTIONS
+};
+static const cli_positional positionals[] = {
+    CLI_ARG("REC", te_args, rec, 0, "no recording given", "the recording holding both tachs"),
+    CLI_END_ARGS
+};
+
+extern const gb_command gb_cmd_te;
 
 static void tach_opts(const te_args *a, const tach_cli *t, int ppr, gb_tach_options *o)
 {
@@ -230,65 +199,24 @@ static int parse(int argc, char **argv, te_args *a)
     tach_cli_init(&a->worm, "worm-");
     tach_cli_init(&a->gear, "gear-");
     read_cli_init(&a->r);
-    a->sets = calloc((size_t)argc + 1, sizeof *a->sets);
-    if (a->sets == NULL)
-        return cli_fail(cmd, GB_ENOMEM, "out of memory");
-    struct option longopts[80];
-    size_t n = 0;
-    for (; own_opts[n].name != NULL; n++)
-        longopts[n] = own_opts[n];
-    tach_cli_options(&a->common, TACH_CLI_SHARED, OPT_COMMON, longopts, &n);
-    tach_cli_options(&a->worm, TACH_CLI_ALL, OPT_WORM, longopts, &n);
-    tach_cli_options(&a->gear, TACH_CLI_ALL, OPT_GEAR, longopts, &n);
-    read_cli_options(READ_CLI_ALL, OPT_READ, longopts, &n);
-    int ec = cli_check_options(cmd, argc, argv, ":o:h", longopts);
+    cli_model_options_init(&a->mo);
+    cli_geometry_init(&a->geo);
+    int ec = cli_parse(&gb_cmd_te, argc, argv, a);
+    a->sets = a->mo.sets.v;
+    a->n_sets = a->mo.sets.n;
     if (ec != 0)
         return ec;
-    int c;
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":o:h", longopts, NULL)) != -1) {
-        int r = GB_OK, handled = 0;
-        r = tach_cli_parse(&a->common, OPT_COMMON, c, optarg, &handled);
-        if (r == GB_OK && !handled)
-            r = tach_cli_parse(&a->worm, OPT_WORM, c, optarg, &handled);
-        if (r == GB_OK && !handled)
-            r = tach_cli_parse(&a->gear, OPT_GEAR, c, optarg, &handled);
-        if (r == GB_OK && !handled)
-            r = read_cli_parse(&a->r, OPT_READ, c, optarg, &handled);
-        if (!handled) {
-            switch (c) {
-            case OPT_PARAMS: a->params = optarg; break;
-            case OPT_SET: a->sets[a->n_sets++] = optarg; break;
-            case OPT_PA: r = cli_parse_double("--pressure-angle-deg", optarg, 0.001, 89.999, &a->pa_deg); break;
-            case OPT_LA: r = cli_parse_double("--lead-angle-deg", optarg, 0.001, 89.999, &a->la_deg); break;
-            case OPT_RW: r = cli_parse_double("--worm-radius-mm", optarg, 1e-6, 1e6, &a->rw_mm); break;
-            case OPT_RG: r = cli_parse_double("--gear-radius-mm", optarg, 1e-6, 1e6, &a->rg_mm); break;
-            case OPT_ZW: r = cli_parse_int("--worm-starts", optarg, 1, 1000, &a->zw); break;
-            case OPT_ZG: r = cli_parse_int("--gear-teeth", optarg, 1, 100000, &a->zg); break;
-            case OPT_SPR: r = cli_parse_int("--samples-per-rev", optarg, 4, 1 << 20, &a->spr); break;
-            case OPT_CAL: a->cal = optarg; break;
-            case OPT_GCAL: a->gcal = optarg; break;
-            case OPT_LINEAR: a->linear = 1; break;
-            case OPT_JSON: a->json = 1; break;
-            case 'o': a->output = optarg; break;
-            case 'h': return -1;
-            case ':': return cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
-            default: return cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
-            }
-        }
-        if (r != GB_OK)
-            return cli_usage(cmd, "%s", gb_error_message());
-    }
+    a->params = a->mo.params;
+    a->pa_deg = a->geo.pressure_angle_deg;
+    a->la_deg = a->geo.lead_angle_deg;
+    a->rw_mm = a->geo.worm_radius_mm;
+    a->rg_mm = a->geo.gear_radius_mm;
+    a->zw = a->geo.worm_starts;
+    a->zg = a->geo.gear_teeth;
     tach_cli_inherit(&a->worm, &a->common);
     tach_cli_inherit(&a->gear, &a->common);
     a->wt = a->worm.channel;
     a->gt = a->gear.channel;
-    if (optind >= argc)
-        return cli_usage(cmd, "no recording given");
-    if (argc - optind > 1)
-        return cli_usage(cmd, "one recording only ('%s' is extra)", argv[optind + 1]);
-    a->rec = argv[optind];
     if (a->wt == NULL || a->gt == NULL)
         return cli_usage(cmd, "--worm-tach CH and --gear-tach CH are required (or --worm-edges/"
                               "--worm-angle, --gear-edges/--gear-angle)");
@@ -297,8 +225,6 @@ static int parse(int argc, char **argv, te_args *a)
     if ((ec = tach_cli_check(cmd, &a->common)) != 0 || (ec = tach_cli_check(cmd, &a->worm)) != 0 ||
         (ec = tach_cli_check(cmd, &a->gear)) != 0 || (ec = read_cli_check(cmd, &a->r)) != 0)
         return ec;
-    if (a->spr % 2 != 0)
-        return cli_usage(cmd, "--samples-per-rev: %ld is not even", a->spr);
     if (a->gear.tape_correction && a->gcal != NULL)
         return cli_usage(cmd, "--gear-tape-correction and --gear-tape-calibration exclude each other");
     if (a->worm.tape_correction && a->cal != NULL)
@@ -738,5 +664,8 @@ done:
     return ec;
 }
 
-const gb_command gb_cmd_te = { "te", "transmission error from the worm and gear tachs (Eq. 22)",
-                               usage_text, run_te };
+const gb_command gb_cmd_te = {
+    .name = "te", .summary = "transmission error from the worm and gear tachs (Eq. 22)",
+    .synopsis = "REC --worm-tach CH [--worm-ppr N] --gear-tach CH [--gear-ppr N] [options]",
+    .description = description, .options = options, .positionals = positionals, .epilog = epilog,
+    .run = run_te };

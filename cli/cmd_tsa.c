@@ -11,51 +11,29 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const char usage_text[] =
-    "usage: gearbench tsa REC --tach CH [--ppr N] [--samples-per-rev S] [--mesh-order K]\n"
-    "                     [--channels a,b] [--max-speed-variation PCT] [tach options]\n"
-    "                     [--from S] [--to S] [--rate HZ] [--unit CH=UNIT]...\n"
-    "                     [--names a,b,c] [--json] [-o OUT.h5|OUT.csv [--float32]]\n"
-    "\n"
+static const char description[] =
     "Time synchronous average (TSA) of each channel over the whole revolutions of the\n"
     "shaft of tach channel CH: pulse edges -> shaft angle theta(t) -> anti-aliased,\n"
     "band-limited resampling at S uniform angles per revolution -> mean over the\n"
     "revolutions -> order spectrum (single-sided peak amplitudes) -> index, the\n"
     "amplitude at the mesh order K (1 for the worm of a 1-start worm gear; Z_g over\n"
     "gear revolutions). The TSA starts at the first edge of stripe 0 of the tape.\n"
-    "\n"
-    "options:\n"
-    "  --samples-per-rev S  angle samples per revolution, even, >= 4 (default 1024)\n"
-    "  --mesh-order K       order of the index, 1 <= K < S/2 (default 1)\n"
-    "  --channels a,b       channels to process (default: every channel without a ppr\n"
-    "                       attribute, other than the tach)\n"
-    "  --max-speed-variation PCT  refuse (exit 65, naming the speed range) a record\n"
-    "                       whose speed varies by more than PCT % peak to peak over\n"
-    "                       the mean over the analysed revolutions (default 10)\n"
-    "  --json               print {\"revolutions\": R, \"samples_per_rev\": S,\n"
-    "                       \"mean_rpm\": r, \"mesh_order\": K, \"tach\": CH,\n"
-    "                       \"channels\": {\"NAME\": {\"tsa\": [S values], \"orders\": [S/2\n"
-    "                       values: order 0 = mean .. S/2 - 1], \"index\": A}},\n"
-    "                       \"first_edge_s\": t0, \"last_edge_s\": t1, \"repairs\":\n"
-    "                       [{\"time_s\": t, \"kind\": \"inserted\"|\"removed\"}]}\n"
-    "  -o, --output FILE    write the TSAs as a recording (.csv: CSV, else HDF5): one\n"
-    "                       channel of S samples per processed channel, same unit, whose\n"
-    "                       'sample_rate' is S samples per REVOLUTION (so CSV's time_s\n"
-    "                       column is in revolutions); meta: domain = \"angle\",\n"
-    "                       samples_per_rev, revolutions, mean_rpm, reference_tach,\n"
-    "                       theta_start_rad, first_edge_s, last_edge_s\n"
-    "  --float32            with -o to HDF5: store float32\n"
-    "  -h, --help           this text\n"
-    "\n"
-    "the tach (the same options in ias, te, resample, orders; docs/tach.md):\n"
-    TACH_CLI_HELP
-    "\n"
-    "reading the recording:\n"
-    READ_CLI_HELP
-    "\n"
-    "Without --json, prints the revolutions used (count, first and last edge time),\n"
-    "every pulse repair with its time, and a table: channel, index and its three\n"
-    "largest orders. mean_rpm is the mean speed over the analysed revolutions.\n"
+    "The tach options are the same in ias, te, resample and orders (docs/tach.md).\n";
+
+static const char epilog[] =
+    "output: --json prints {\"revolutions\": R, \"samples_per_rev\": S, \"mean_rpm\": r,\n"
+    "\"mesh_order\": K, \"tach\": CH, \"channels\": {\"NAME\": {\"tsa\": [S values], \"orders\":\n"
+    "[S/2 values: order 0 = mean .. S/2 - 1], \"index\": A}}, \"first_edge_s\": t0,\n"
+    "\"last_edge_s\": t1, \"repairs\": [{\"time_s\": t, \"kind\": \"inserted\"|\"removed\"}]}.\n"
+    "-o FILE writes the TSAs as a recording (.csv: CSV, else HDF5; --float32 for HDF5):\n"
+    "one channel of S samples per processed channel, same unit, whose 'sample_rate' is\n"
+    "S samples per REVOLUTION (so CSV's time_s column is in revolutions); meta: domain =\n"
+    "\"angle\", samples_per_rev, revolutions, mean_rpm, reference_tach, theta_start_rad,\n"
+    "first_edge_s, last_edge_s. Without --json, prints the revolutions used (count,\n"
+    "first and last edge time), every pulse repair with its time, and a table: channel,\n"
+    "index and its three largest orders. mean_rpm is the mean speed over the analysed\n"
+    "revolutions. --max-speed-variation refuses (exit 65, naming the speed range) a\n"
+    "record whose speed varies by more than PCT % peak to peak over the mean (default 10).\n"
     "\n"
     "example:\n"
     "  gearbench tsa bench/1200rpm_4Nm.h5 --tach tach_worm --ppr 25 \\\n"
@@ -65,6 +43,13 @@ static const char usage_text[] =
     "channel's attribute, 65 bad data (NaN, no pulses, irregular pulses, speed varying\n"
     "more than --max-speed-variation, too short), 66 missing or unreadable input, 73\n"
     "cannot create the output, 74 I/O error\n";
+
+#define TSA_OPTIONS (ANGLE_OPT_ALWAYS | ANGLE_OPT_OUTPUT | ANGLE_OPT_MESH | ANGLE_OPT_FLOAT32 | ANGLE_OPT_MAX_SPEED)
+static const cli_option options[] = { CLI_INCLUDE(angle_cli_table, TSA_OPTIONS), CLI_END_OPTIONS };
+static const cli_positional positionals[] = {
+    CLI_ARG("REC", angle_args, rec, 0, "no recording given", "the recording (any format gearbench info reads)"),
+    CLI_END_ARGS
+};
 
 static json_t *tsa_json(const gb_chain_result *res, const char *tach)
 {
@@ -139,16 +124,17 @@ static void tsa_text(const gb_chain_result *res, const char *tach)
     }
 }
 
+extern const gb_command gb_cmd_tsa;
+
 static int run_tsa(int argc, char **argv)
 {
     angle_args a;
-    int rc = angle_parse("tsa", argc, argv, ANGLE_OPT_OUTPUT | ANGLE_OPT_MESH | ANGLE_OPT_FLOAT32 |
-                                                ANGLE_OPT_TACH_REQUIRED | ANGLE_OPT_MAX_SPEED, &a);
+    int rc = angle_parse(&gb_cmd_tsa, argc, argv, TSA_OPTIONS | ANGLE_OPT_TACH_REQUIRED, &a);
     if (rc == 0)
         rc = angle_check_output("tsa", &a);
     if (rc != 0) {
         angle_args_free(&a);
-        return rc;
+        return rc < 0 ? 0 : rc;
     }
     gb_chain_result *res = NULL;
     rc = angle_run_chain("tsa", &a, 0, &res);
@@ -175,5 +161,7 @@ static int run_tsa(int argc, char **argv)
     return rc;
 }
 
-const gb_command gb_cmd_tsa = { "tsa", "time synchronous average, order spectrum and mesh-order index",
-                                usage_text, run_tsa };
+const gb_command gb_cmd_tsa = {
+    .name = "tsa", .summary = "time synchronous average, order spectrum and mesh-order index",
+    .synopsis = "REC --tach CH [options]", .description = description, .options = options,
+    .positionals = positionals, .epilog = epilog, .run = run_tsa };

@@ -2,20 +2,17 @@
  * the campaign through the library (gb_validate_to_dir), print a summary table (or the
  * JSON summary). The science is in src/validate. */
 #include "cli.h"
+#include "model_options.h"
 
 #include "gearbench/validate.h"
 
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
-static const char usage_text[] =
-    "usage: gearbench validate CAMPAIGN -o DIR [--jobs N] [--tests a,b] [--set section.key=value]...\n"
-    "                          [--no-report] [--json] [--quiet]\n"
-    "\n"
+static const char description[] =
     "Validate the worm gear LP model against a bench campaign (docs/validate.md, the paper's\n"
     "checks 1 and 2). For every [test NAME] of the campaign file: process the bench\n"
     "recording (IAS, angle domain, TSA, orders, Index_TSA, TE from the two encoders),\n"
@@ -47,18 +44,9 @@ static const char usage_text[] =
     "\n"
     "Each test's declared worm_speed_rpm must be within 2 % of the mean speed its worm\n"
     "tach measures, else the test fails (both numbers in the report, results.json\n"
-    "tests[].speed_check and the summary; exit 1).\n"
-    "\n"
-    "options:\n"
-    "  -o, --output DIR    output folder (created with its parents)\n"
-    "  -j, --jobs N        worker threads (default: all cores)\n"
-    "  --tests a,b         validate only these tests\n"
-    "  --set s.k=v         override a model parameter (repeatable), e.g. --set friction.mu=0.07\n"
-    "  --no-report         skip report.html\n"
-    "  --json              print a summary of results.json (no arrays) on stdout\n"
-    "  --quiet             no progress bar and no summary table\n"
-    "  -h, --help          this text\n"
-    "\n"
+    "tests[].speed_check and the summary; exit 1).\n";
+
+static const char epilog[] =
     "example:\n"
     "  gearbench validate datasets/campaign/campaign.ini -o out/demo\n"
     "\n"
@@ -67,7 +55,30 @@ static const char usage_text[] =
     "file cannot be opened, 73 the output folder cannot be created, 74 I/O error,\n"
     "75 another gearbench is writing DIR, 78 bad campaign or parameters\n";
 
-enum { OPT_TESTS = 256, OPT_SET, OPT_NO_REPORT, OPT_JSON, OPT_QUIET };
+typedef struct validate_args {
+    cli_model_options mo;   /* --set only: applied to the campaign's parameters */
+    const char *campaign, *output, *tests;
+    long jobs;
+    int no_report, json, quiet;
+} validate_args;
+
+static const cli_option options[] = {
+    CLI_PATH("output", 'o', validate_args, output, "DIR", "output folder (created with its parents)"),
+    CLI_INT("jobs", 'j', validate_args, jobs, 1, 1024, 0, "N", "worker threads (default: all cores)"),
+    CLI_STRING("tests", 0, validate_args, tests, "a,b", "validate only these tests"),
+    CLI_FLAG("no-report", 0, validate_args, no_report, "skip report.html"),
+    CLI_FLAG("json", 0, validate_args, json, "print a summary of results.json (no arrays) on stdout"),
+    CLI_FLAG("quiet", 0, validate_args, quiet, "no progress bar and no summary table"),
+    CLI_GROUP(validate_args, mo, cli_model_table, "", 0x2u),
+    CLI_END_OPTIONS
+};
+static const cli_positional positionals[] = {
+    CLI_ARG("CAMPAIGN", validate_args, campaign, 0, "no campaign file given",
+            "the campaign file (INI, docs/validate.md)"),
+    CLI_END_ARGS
+};
+
+extern const gb_command gb_cmd_validate;
 
 static void print_summary(const gb_validation *v, const char *dir, double seconds)
 {
@@ -143,77 +154,24 @@ static void footer_date(char *buf, size_t n)
 
 static int run(int argc, char **argv)
 {
-    static const struct option longs[] = {
-        {"output", required_argument, NULL, 'o'}, {"jobs", required_argument, NULL, 'j'},
-        {"tests", required_argument, NULL, OPT_TESTS}, {"set", required_argument, NULL, OPT_SET},
-        {"no-report", no_argument, NULL, OPT_NO_REPORT}, {"json", no_argument, NULL, OPT_JSON},
-        {"quiet", no_argument, NULL, OPT_QUIET}, {NULL, 0, NULL, 0}};
     const char *cmd = "validate";
-    const char *out = NULL, *tests = NULL;
-    const char **sets = NULL;
-    size_t n_sets = 0;
-    long jobs = 0;
-    int json = 0, quiet = 0, report = 1, rc = 0;
-    sets = calloc((size_t)argc + 1, sizeof *sets);
-    if (sets == NULL)
-        return cli_fail(cmd, GB_ENOMEM, "out of memory");
-    {
-        int crc = cli_check_options(cmd, argc, argv, ":o:j:", longs);
-        if (crc != 0) {
-            free(sets);
-            return crc;
-        }
+    validate_args a = { .jobs = 0 };
+    cli_model_options_init(&a.mo);
+    int rc = cli_parse(&gb_cmd_validate, argc, argv, &a);
+    if (rc != 0) {
+        cli_model_options_free(&a.mo);
+        return rc < 0 ? 0 : rc;
     }
-    optind = 1;
-    opterr = 0;
-    int ch;
-    while ((ch = getopt_long(argc, argv, ":o:j:", longs, NULL)) != -1) {
-        switch (ch) {
-        case 'o':
-            out = optarg;
-            break;
-        case 'j':
-            if (cli_parse_int("--jobs", optarg, 1, 1024, &jobs) != GB_OK) {
-                rc = cli_usage(cmd, "%s", gb_error_message());
-                goto done;
-            }
-            break;
-        case OPT_TESTS:
-            tests = optarg;
-            break;
-        case OPT_SET:
-            sets[n_sets++] = optarg;
-            break;
-        case OPT_NO_REPORT:
-            report = 0;
-            break;
-        case OPT_JSON:
-            json = 1;
-            break;
-        case OPT_QUIET:
-            quiet = 1;
-            break;
-        case ':':
-            rc = cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
-            goto done;
-        default:
-            rc = cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
-            goto done;
-        }
-    }
-    if (optind >= argc) {
-        rc = cli_usage(cmd, "no campaign file given");
-        goto done;
-    }
-    if (optind + 1 < argc) {
-        rc = cli_usage(cmd, "one campaign file expected, got '%s' too", argv[optind + 1]);
-        goto done;
-    }
+    const char *out = a.output, *tests = a.tests;
+    const char **sets = a.mo.sets.v;
+    size_t n_sets = a.mo.sets.n;
+    long jobs = a.jobs;
+    int json = a.json, quiet = a.quiet, report = !a.no_report;
     if (out == NULL) {
         rc = cli_usage(cmd, "no output folder given (-o DIR)");
         goto done;
     }
-    const char *path = argv[optind];
+    const char *path = a.campaign;
     gb_campaign *c = gb_campaign_load(path);
     if (c == NULL) {
         rc = cli_fail(cmd, gb_error_code(), NULL);
@@ -285,5 +243,7 @@ done:
     return rc;
 }
 
-const gb_command gb_cmd_validate = {"validate", "validate the model against a bench campaign (checks 1 and 2, report)",
-                                    usage_text, run};
+const gb_command gb_cmd_validate = {
+    .name = "validate", .summary = "validate the model against a bench campaign (checks 1 and 2, report)",
+    .synopsis = "CAMPAIGN -o DIR [options]", .description = description, .options = options,
+    .positionals = positionals, .epilog = epilog, .run = run};

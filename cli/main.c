@@ -1,5 +1,6 @@
 /* gearbench: one subcommand per processing step (README.md). This file only
- * dispatches: --help, --version, `help SUB`, `SUB --help`, then SUB's own parser. */
+ * dispatches: --help, --version, --man, `help SUB`, `SUB --help` (generated from the
+ * command's option table, options.h), then SUB's own run. */
 #include "cli.h"
 #include "gearbench/validate.h"
 
@@ -33,20 +34,38 @@ static void install_handlers(void)
 static void print_overview(FILE *out)
 {
     fprintf(out, "usage: gearbench SUBCOMMAND [options]\n"
-                 "       gearbench help SUBCOMMAND | --help | --version\n\n"
+                 "       gearbench help SUBCOMMAND | --help | --version | --man\n\n"
                  "Gear test-bench processing and worm gear LP model validation.\n\n"
                  "subcommands:\n");
     for (size_t i = 0; i < gb_command_count; i++)
         fprintf(out, "  %-14s %s\n", gb_commands[i]->name, gb_commands[i]->summary);
     fprintf(out, "\nexit codes: 0 ok, 1 validation failed its tolerances, 64 usage, 65 bad data,\n"
                  "66 cannot open input, 73 cannot create output, 74 I/O error, 75 output folder busy,\n"
-                 "78 bad configuration\n");
+                 "78 bad configuration, 130 cancelled\n"
+                 "\n'gearbench SUBCOMMAND --help' lists its options; 'gearbench --man' prints the\n"
+                 "manual page (roff). Options are exact; a misspelt one gets the nearest name.\n");
 }
 
 static int print_usage(const gb_command *cmd)
 {
-    fputs(cmd->usage, stdout);
+    cli_print_help(cmd, stdout);
     return cli_finish_stdout(cmd->name);
+}
+
+/* "unknown subcommand 'x'", with the nearest name when there is one: 64 */
+static int unknown_command(const char *name)
+{
+    const char *names[64];
+    size_t n = 0;
+    for (size_t i = 0; i < gb_command_count && n < 64; i++)
+        names[n++] = gb_commands[i]->name;
+    const char *s = cli_suggest(name, names, n);
+    if (s != NULL)
+        fprintf(stderr, "gearbench: unknown subcommand '%s': did you mean '%s'? see 'gearbench --help'\n",
+                name, s);
+    else
+        fprintf(stderr, "gearbench: unknown subcommand '%s'; see 'gearbench --help'\n", name);
+    return 64;
 }
 
 int main(int argc, char **argv)
@@ -64,23 +83,23 @@ int main(int argc, char **argv)
         printf("gearbench %s\n", GB_VERSION);
         return cli_finish_stdout("--version");
     }
+    if (strcmp(sub, "--man") == 0 || (strcmp(sub, "help") == 0 && argc >= 3 && strcmp(argv[2], "--man") == 0)) {
+        cli_print_man(stdout);
+        return cli_finish_stdout("--man");
+    }
     if (strcmp(sub, "help") == 0) {
         if (argc < 3) {
             print_overview(stdout);
             return cli_finish_stdout("help");
         }
         const gb_command *cmd = cli_find_command(argv[2]);
-        if (cmd == NULL) {
-            fprintf(stderr, "gearbench: unknown subcommand '%s'; see 'gearbench --help'\n", argv[2]);
-            return 64;
-        }
+        if (cmd == NULL)
+            return unknown_command(argv[2]);
         return print_usage(cmd);
     }
     const gb_command *cmd = cli_find_command(sub);
-    if (cmd == NULL) {
-        fprintf(stderr, "gearbench: unknown subcommand '%s'; see 'gearbench --help'\n", sub);
-        return 64;
-    }
+    if (cmd == NULL)
+        return unknown_command(sub);
     for (int i = 2; i < argc; i++) {
         if (strcmp(argv[i], "--") == 0)
             break;

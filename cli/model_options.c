@@ -1,11 +1,10 @@
 /* The model options shared by simulate, modes, contributions and sweep (see
- * model_options.h): parsing inside the commands' getopt loops and building the
- * parameters from the file, --set and the operating-point shortcuts. */
+ * model_options.h): their table and building the parameters from the file, --set
+ * and the operating-point shortcuts. */
 #include "model_options.h"
 
 #include "cli.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,55 +18,61 @@ void cli_model_options_init(cli_model_options *o)
 
 void cli_model_options_free(cli_model_options *o)
 {
-    free(o->sets);
-    o->sets = NULL;
-    o->n_sets = o->cap_sets = 0;
+    cli_strings_free(&o->sets);
 }
 
-static int model_number(const char *cmd, const char *opt, const char *key, const char *arg,
-                        double *out)
-{
-    char *end;
-    errno = 0;
-    double v = strtod(arg, &end);
-    if (arg[0] == '\0' || *end != '\0' || errno != 0 || !isfinite(v))
-        return cli_usage(cmd, "%s: '%s' is not a number", opt, arg);
-    if (gb_params_check_value(key, v) != GB_OK)
-        return cli_fail(cmd, GB_ECONFIG, "%s: %s", opt, gb_error_message());
-    *out = v;
-    return 0;
-}
+/* after a number was stored: its parameter's physical range (else config, 78) */
+static const char *const model_keys[] = {
+    NULL, NULL, "operation.worm_speed_rpm", "operation.gear_torque_Nm", "simulation.duration_s"};
 
-int cli_model_options_parse(cli_model_options *o, const char *cmd, int opt, const char *arg)
+static int model_range(void *base, const cli_option *o, const char *name, const char *arg)
 {
-    switch (opt) {
-    case CLI_MODEL_OPT_PARAMS:
-        o->params = arg;
-        return 0;
-    case CLI_MODEL_OPT_SET:
-        if (strchr(arg, '=') == NULL)
-            return cli_usage(cmd, "--set: '%s' is not SECTION.KEY=VALUE", arg);
-        if (o->n_sets == o->cap_sets) {
-            size_t cap = o->cap_sets ? 2 * o->cap_sets : 8;
-            const char **s = realloc(o->sets, cap * sizeof *s);
-            if (s == NULL)
-                return cli_fail(cmd, GB_ENOMEM, "out of memory");
-            o->sets = s;
-            o->cap_sets = cap;
-        }
-        o->sets[o->n_sets++] = arg;
-        return 0;
-    /* a number (else usage, 64), then the key's physical range (else config, 78) */
-    case CLI_MODEL_OPT_SPEED:
-        return model_number(cmd, "--speed-rpm", "operation.worm_speed_rpm", arg, &o->speed_rpm);
-    case CLI_MODEL_OPT_TORQUE:
-        return model_number(cmd, "--torque-nm", "operation.gear_torque_Nm", arg, &o->torque_nm);
-    case CLI_MODEL_OPT_DURATION:
-        return model_number(cmd, "--duration", "simulation.duration_s", arg, &o->duration_s);
-    default:
-        return -1;
+    double v = *(double *)((char *)base + o->offset);
+    if (gb_params_check_value(model_keys[o->id], v) != GB_OK) {
+        gb_error_prefix("%s: ", name);
+        return GB_ECONFIG;
     }
+    return GB_OK;
 }
+
+const cli_option cli_model_table[] = {
+    CLI_SECTION("model options (docs/model.md)"),
+    CLI_PATH("params", 0, cli_model_options, params, "FILE",
+             "model parameter file (INI, docs/model.md); default: the shipped "
+             "datasets/worm-gear.ini (or $GEARBENCH_PARAMS)"),
+    CLI_KEYVAL("set", cli_model_options, sets, "SECTION.KEY=VALUE",
+               "override one parameter in file units, e.g. --set damping.beta_s=1e-5 (repeatable, "
+               "applied in order)"),
+    CLI_DOUBLE("speed-rpm", 0, cli_model_options, speed_rpm, -INFINITY, INFINITY, 0, "R",
+               "worm speed, rpm (operation.worm_speed_rpm)", .fn = model_range, .id = 2),
+    CLI_DOUBLE("torque-nm", 0, cli_model_options, torque_nm, -INFINITY, INFINITY, 0, "T",
+               "resistant torque on the gear, N m (operation.gear_torque_Nm)", .fn = model_range, .id = 3),
+    CLI_DOUBLE("duration", 0, cli_model_options, duration_s, -INFINITY, INFINITY, 0, "S",
+               "recorded duration, s (simulation.duration_s)", .fn = model_range, .id = 4),
+    CLI_END_OPTIONS
+};
+
+void cli_geometry_init(cli_geometry *g)
+{
+    memset(g, 0, sizeof *g);
+    g->pressure_angle_deg = g->lead_angle_deg = g->worm_radius_mm = g->gear_radius_mm = NAN;
+}
+
+const cli_option cli_geometry_table[] = {
+    CLI_SECTION("gearbox geometry (overrides the parameter file's [gearbox])"),
+    CLI_DOUBLE("pressure-angle-deg", 0, cli_geometry, pressure_angle_deg, 0.001, 89.999, 0, "A",
+               "normal pressure angle phi_n, deg (paper: 20)"),
+    CLI_DOUBLE("lead-angle-deg", 0, cli_geometry, lead_angle_deg, 0.001, 89.999, 0, "L",
+               "lead angle lambda, deg (default: from the radii, tan(lambda) = Z_w R_g / (Z_g R_w), "
+               "as the model does; a file's lead_angle_deg is not used)"),
+    CLI_DOUBLE("worm-radius-mm", 0, cli_geometry, worm_radius_mm, 1e-6, 1e6, 0, "R",
+               "worm pitch radius R_w, mm (paper: 16)"),
+    CLI_DOUBLE("gear-radius-mm", 0, cli_geometry, gear_radius_mm, 1e-6, 1e6, 0, "R",
+               "gear pitch radius R_g, mm (paper: 45.2)"),
+    CLI_INT("worm-starts", 0, cli_geometry, worm_starts, 1, 1000, 0, "Z", "worm starts Z_w"),
+    CLI_INT("gear-teeth", 0, cli_geometry, gear_teeth, 1, 100000, 0, "Z", "gear teeth Z_g"),
+    CLI_END_OPTIONS
+};
 
 int cli_model_params(const char *cmd, const cli_model_options *o, gb_params *p)
 {
@@ -81,10 +86,10 @@ int cli_model_params(const char *cmd, const cli_model_options *o, gb_params *p)
     }
     if (gb_params_load(p, path) != GB_OK)
         return cli_fail(cmd, gb_error_code(), NULL);
-    for (size_t i = 0; i < o->n_sets; i++)
-        if (gb_params_set(p, o->sets[i]) != GB_OK)
+    for (size_t i = 0; i < o->sets.n; i++)
+        if (gb_params_set(p, o->sets.v[i]) != GB_OK)
             return cli_fail(cmd, gb_error_code(), "--set: %s%s", gb_error_message(),
-                            cli_param_hint(o->sets[i]));
+                            cli_param_hint(o->sets.v[i]));
     if (!isnan(o->speed_rpm))
         p->worm_speed_rad_s = o->speed_rpm * 2.0 * M_PI / 60.0;
     if (!isnan(o->torque_nm))

@@ -1,57 +1,26 @@
 /* cli/model_options.h — the model options every model command shares (simulate, modes,
  * contributions, sweep; README.md): --params FILE, --set section.key=value
- * (repeatable), --speed-rpm R, --torque-nm T, --duration S. Use in a getopt_long loop:
+ * (repeatable), --speed-rpm R, --torque-nm T, --duration S. A command includes the
+ * group in its table (options.h) at the offset of its cli_model_options:
  *
- *   static const struct option longopts[] = { CLI_MODEL_LONG_OPTIONS, {"json", ...}, {0} };
- *   cli_model_options mo; cli_model_options_init(&mo);
- *   while ((c = getopt_long(...)) != -1) {
- *       int r = cli_model_options_parse(&mo, "modes", c, optarg);
- *       if (r > 0) { cli_model_options_free(&mo); return r; }   // usage error, printed
- *       if (r == 0) continue;                                    // a model option
- *       switch (c) { ... }                                       // r < 0: yours
- *   }
- *   gb_params p; int rc = cli_model_params("modes", &mo, &p);   // 0 or an exit code
+ *   typedef struct { cli_model_options mo; int json; } my_args;
+ *   static const cli_option opts[] = { CLI_GROUP(my_args, mo, cli_model_table, "", 0), ... };
+ *   cli_model_options_init(&a.mo);  cli_parse(&gb_cmd_my, argc, argv, &a);
+ *   gb_params p; int rc = cli_model_params("modes", &a.mo, &p);   // 0 or an exit code
  *
  * Order of application: the file (datasets/worm-gear.ini without --params), then each
  * --set in command-line order, then --speed-rpm, --torque-nm and --duration. */
 #ifndef GEARBENCH_CLI_MODEL_OPTIONS_H
 #define GEARBENCH_CLI_MODEL_OPTIONS_H
 
-#include <getopt.h>
 #include <stddef.h>
 
 #include "gearbench/model.h"
-
-enum {
-    CLI_MODEL_OPT_PARAMS = 0x4d00,
-    CLI_MODEL_OPT_SET,
-    CLI_MODEL_OPT_SPEED,
-    CLI_MODEL_OPT_TORQUE,
-    CLI_MODEL_OPT_DURATION
-};
-
-/* Entries for a struct option array (no trailing comma, no terminator). */
-#define CLI_MODEL_LONG_OPTIONS                                        \
-    {"params", required_argument, NULL, CLI_MODEL_OPT_PARAMS},        \
-    {"set", required_argument, NULL, CLI_MODEL_OPT_SET},              \
-    {"speed-rpm", required_argument, NULL, CLI_MODEL_OPT_SPEED},      \
-    {"torque-nm", required_argument, NULL, CLI_MODEL_OPT_TORQUE},     \
-    {"duration", required_argument, NULL, CLI_MODEL_OPT_DURATION}
-
-/* Their help lines, for a command's usage text. */
-#define CLI_MODEL_USAGE                                                                     \
-    "  --params FILE          model parameter file (INI, docs/model.md); default: the\n"  \
-    "                         shipped datasets/worm-gear.ini (or $GEARBENCH_PARAMS)\n"      \
-    "  --set SECTION.KEY=VAL  override one parameter in file units, e.g.\n"                 \
-    "                         --set damping.beta_s=1e-5 (repeatable, applied in order)\n"  \
-    "  --speed-rpm R          worm speed, rpm (operation.worm_speed_rpm)\n"                \
-    "  --torque-nm T          resistant torque on the gear, N m (operation.gear_torque_Nm)\n" \
-    "  --duration S           recorded duration, s (simulation.duration_s)\n"
+#include "options.h"
 
 typedef struct cli_model_options {
     const char *params;      /* --params, NULL: the default file */
-    const char **sets;       /* --set values, in order (pointers into argv) */
-    size_t n_sets, cap_sets;
+    cli_strings sets;        /* --set values, in order (pointers into argv) */
     double speed_rpm;        /* NAN when not given */
     double torque_nm;
     double duration_s;
@@ -60,10 +29,24 @@ typedef struct cli_model_options {
 void cli_model_options_init(cli_model_options *o);
 void cli_model_options_free(cli_model_options *o);
 
-/* Handle one getopt_long result: 0 when `opt` was a model option and was recorded,
- * -1 when it is not a model option (the caller handles it), or an exit code > 0
- * (64, message printed with cli_usage / 71 out of memory). */
-int cli_model_options_parse(cli_model_options *o, const char *cmd, int opt, const char *arg);
+/* The group's table: --params, --set, --speed-rpm, --torque-nm, --duration (in this
+ * order, for a mask). A number that is not one is a usage error (64); one outside
+ * its parameter's physical range a configuration error (78), as from the file. */
+extern const cli_option cli_model_table[];
+/* the mask of --params and --set only (commands with no operating point) */
+#define CLI_MODEL_FILE_ONLY 0x3u
+
+/* The gearbox geometry overrides te and stiffness share (NAN / 0: not given; the
+ * lead angle is otherwise derived from the radii, as the model does). */
+typedef struct cli_geometry {
+    double pressure_angle_deg, lead_angle_deg, worm_radius_mm, gear_radius_mm;
+    long worm_starts, gear_teeth;
+} cli_geometry;
+void cli_geometry_init(cli_geometry *g);
+/* --pressure-angle-deg, --lead-angle-deg, --worm-radius-mm, --gear-radius-mm,
+ * --worm-starts, --gear-teeth (in this order, for a mask) */
+extern const cli_option cli_geometry_table[];
+#define CLI_GEOMETRY_ANGLES_RADII 0xfu
 
 /* Build *p: gb_params_init, load the file, apply the options, validate; print the
  * parameter warnings on stderr ("gearbench CMD: warning: ..."). Returns 0, or the

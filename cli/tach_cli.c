@@ -10,7 +10,6 @@
 static const char *const tach_names[TO_COUNT] = {
     "tach", "edges", "angle", "counts-per-rev", "ppr", "ppr-override", "threshold",
     "hysteresis", "rising", "falling", "tolerance", "repair-pulses", "tape-correction"};
-static const int tach_has_arg[TO_COUNT] = {1, 1, 1, 1, 1, 0, 1, 1, 0, 0, 1, 0, 0};
 
 void tach_cli_init(tach_cli *t, const char *prefix)
 {
@@ -24,64 +23,68 @@ void tach_cli_init(tach_cli *t, const char *prefix)
         snprintf(t->names[i], sizeof t->names[i], "--%s%s", t->prefix, tach_names[i]);
 }
 
-void tach_cli_options(tach_cli *t, unsigned mask, int id_base, struct option *opts, size_t *n)
+/* after any option of the group: it was given */
+static int tach_given(void *base, const cli_option *o, const char *name, const char *arg)
 {
-    for (int i = 0; i < TO_COUNT; i++) {
-        if (!(mask & (1u << i)))
-            continue;
-        opts[*n] = (struct option){ t->names[i] + 2, tach_has_arg[i] ? required_argument : no_argument,
-                                    NULL, id_base + i };
-        (*n)++;
-    }
-    opts[*n] = (struct option){ NULL, 0, NULL, 0 };
+    tach_cli *t = base;
+    t->set |= 1u << o->id;
+    return GB_OK;
 }
 
-int tach_cli_parse(tach_cli *t, int id_base, int id, const char *arg, int *handled)
+/* --tach, --edges, --angle: one reference */
+static int tach_reference(void *base, const cli_option *o, const char *name, const char *arg)
 {
-    *handled = 0;
-    if (id < id_base || id >= id_base + TO_COUNT)
-        return GB_OK;
-    *handled = 1;
-    int k = id - id_base;
-    const char *name = t->names[k];
-    int rc = GB_OK;
-    if ((k == TO_TACH || k == TO_EDGES || k == TO_ANGLE) && t->channel != NULL) {
+    tach_cli *t = base;
+    if (t->channel != NULL) {
         const char *was = t->source == GB_TACH_EDGES ? t->names[TO_EDGES] :
                           t->source == GB_TACH_ANGLE ? t->names[TO_ANGLE] : t->names[TO_TACH];
         return gb_error_set(GB_EINVAL, "%s %s: the reference is already %s %s (give one of %s, "
                             "%s, %s)", name, arg, was, t->channel, t->names[TO_TACH],
                             t->names[TO_EDGES], t->names[TO_ANGLE]);
     }
-    switch (k) {
-    case TO_TACH: t->channel = arg; t->source = GB_TACH_PULSES; break;
-    case TO_EDGES: t->channel = arg; t->source = GB_TACH_EDGES; break;
-    case TO_ANGLE: t->channel = arg; t->source = GB_TACH_ANGLE; break;
-    case TO_CPR: rc = cli_parse_double(name, arg, 1.0, 1e12, &t->counts_per_rev); break;
-    case TO_PPR: rc = cli_parse_int(name, arg, 1, 1000000, &t->ppr); break;
-    case TO_PPR_OVERRIDE: t->ppr_override = 1; break;
-    case TO_THRESHOLD: rc = cli_parse_double(name, arg, -1e300, 1e300, &t->threshold); break;
-    case TO_HYSTERESIS:
-        rc = cli_parse_double(name, arg, 0.0, 0.5, &t->hysteresis);
-        if (rc == GB_OK && t->hysteresis >= 0.5)
-            rc = gb_error_set(GB_EINVAL, "%s: '%s' is not in [0, 0.5)", name, arg);
-        break;
-    case TO_RISING: t->falling = 0; break;
-    case TO_FALLING: t->falling = 1; break;
-    case TO_TOLERANCE:
-        rc = cli_parse_double(name, arg, 0.0, 0.5, &t->tolerance);
-        if (rc == GB_OK && !(t->tolerance > 0.0 && t->tolerance < 0.5))
-            rc = gb_error_set(GB_EINVAL, "%s: '%s' is not in (0, 0.5)", name, arg);
-        break;
-    case TO_REPAIR: t->repair = 1; break;
-    case TO_TAPE: t->tape_correction = 1; break;
-    }
-    if (rc == GB_OK) {
-        if (k == TO_EDGES || k == TO_ANGLE)
-            t->set |= 1u << TO_TACH;
-        t->set |= 1u << k;
-    }
-    return rc;
+    if (arg[0] == '\0')
+        return gb_error_set(GB_EINVAL, "%s: an empty channel name", name);
+    t->channel = arg;
+    t->source = o->id == TO_EDGES ? GB_TACH_EDGES : o->id == TO_ANGLE ? GB_TACH_ANGLE : GB_TACH_PULSES;
+    t->set |= (1u << TO_TACH) | (1u << o->id);
+    return GB_OK;
 }
+
+const cli_option tach_cli_table[] = {
+    CLI_SECTION("the tach (docs/tach.md)"),
+    CLI_CALLBACK("tach", 0, tach_reference, TO_TACH, "CH", "the tach channel: a sampled pulse train"),
+    CLI_CALLBACK("edges", 0, tach_reference, TO_EDGES, "CH",
+                 "instead: a channel of edge times in s (an edge list)"),
+    CLI_CALLBACK("angle", 0, tach_reference, TO_ANGLE, "CH",
+                 "instead: an encoder's cumulative shaft angle (rad)"),
+    CLI_DOUBLE("counts-per-rev", 0, tach_cli, counts_per_rev, 1.0, 1e12, 0, "C",
+               "with --angle: the channel holds counts, C per revolution", .fn = tach_given, .id = TO_CPR),
+    CLI_INT("ppr", 0, tach_cli, ppr, 1, 1000000, 0, "N",
+            "edges per revolution (default: the channel's ppr attribute; with --angle: knots per "
+            "revolution, default the attribute or 64)", .fn = tach_given, .id = TO_PPR),
+    CLI_FLAG("ppr-override", 0, tach_cli, ppr_override,
+             "use --ppr although the channel's ppr attribute differs (without it, a contradiction "
+             "is refused, exit 64)", .fn = tach_given, .id = TO_PPR_OVERRIDE),
+    CLI_DOUBLE("threshold", 0, tach_cli, threshold, -INFINITY, INFINITY, 0, "V",
+               "edge level in the channel's unit; an explicit level always wins (default: midway "
+               "between the signal's two levels)", .fn = tach_given, .id = TO_THRESHOLD),
+    CLI_DOUBLE("hysteresis", 0, tach_cli, hysteresis, 0.0, 0.5, CLI_HI_OPEN, "F",
+               "fraction of the pulse span (default 0.1)", .fn = tach_given, .id = TO_HYSTERESIS),
+    CLI_FLAG_VALUE("rising", tach_cli, falling, 0, "rising edges (the default)", .fn = tach_given,
+                   .id = TO_RISING),
+    CLI_FLAG_VALUE("falling", tach_cli, falling, 1, "falling edges", .fn = tach_given, .id = TO_FALLING),
+    CLI_DOUBLE("tolerance", 0, tach_cli, tolerance, 0.0, 0.5, CLI_LO_OPEN | CLI_HI_OPEN, "F",
+               "pulse check: an interval off its neighbours' median by more than F is irregular "
+               "(default 0.35)", .fn = tach_given, .id = TO_TOLERANCE),
+    CLI_FLAG("repair-pulses", 0, tach_cli, repair,
+             "insert missing and drop extra pulses, listing each with its time (default: refuse "
+             "them, exit 65 naming the time)", .fn = tach_given, .id = TO_REPAIR),
+    CLI_FLAG("tape-correction", 0, tach_cli, tape_correction,
+             "estimate the zebra tape's stripe angles from this recording (removes everything "
+             "synchronous with this shaft from its own angle: docs/tach.md)", .fn = tach_given,
+             .id = TO_TAPE),
+    CLI_END_OPTIONS
+};
 
 void tach_cli_inherit(tach_cli *t, const tach_cli *c)
 {
@@ -212,8 +215,6 @@ const char *tach_cli_method(const tach_cli *t, const gb_tach_options *o)
 }
 
 /* ---- reading a recording ------------------------------------------------------------ */
-static const char *const read_names[RO_COUNT] = {"names", "from", "to", "rate", "unit"};
-
 void read_cli_init(read_cli *r)
 {
     memset(r, 0, sizeof *r);
@@ -222,56 +223,32 @@ void read_cli_init(read_cli *r)
 
 void read_cli_free(read_cli *r)
 {
-    free(r->units);
-    r->units = NULL;
-    r->n_units = r->cap_units = 0;
+    cli_strings_free(&r->units);
 }
 
-void read_cli_options(unsigned mask, int id_base, struct option *opts, size_t *n)
+static int read_given(void *base, const cli_option *o, const char *name, const char *arg)
 {
-    for (int i = 0; i < RO_COUNT; i++) {
-        if (!(mask & (1u << i)))
-            continue;
-        opts[*n] = (struct option){ read_names[i], required_argument, NULL, id_base + i };
-        (*n)++;
-    }
-    opts[*n] = (struct option){ NULL, 0, NULL, 0 };
+    read_cli *r = base;
+    r->set |= 1u << o->id;
+    return GB_OK;
 }
 
-int read_cli_parse(read_cli *r, int id_base, int id, const char *arg, int *handled)
-{
-    *handled = 0;
-    if (id < id_base || id >= id_base + RO_COUNT)
-        return GB_OK;
-    *handled = 1;
-    int k = id - id_base, rc = GB_OK;
-    switch (k) {
-    case RO_NAMES: r->names = arg; break;
-    case RO_FROM: rc = cli_parse_double("--from", arg, 0.0, 1e9, &r->from_s); break;
-    case RO_TO: rc = cli_parse_double("--to", arg, 0.0, 1e9, &r->to_s); break;
-    case RO_RATE:
-        rc = cli_parse_double("--rate", arg, 1e-6, 1e12, &r->rate_hz);
-        break;
-    case RO_UNIT: {
-        const char *eq = strchr(arg, '=');
-        if (eq == NULL || eq == arg)
-            return gb_error_set(GB_EINVAL, "--unit: '%s' is not CHANNEL=UNIT", arg);
-        if (r->n_units == r->cap_units) {
-            size_t cap = r->cap_units ? 2 * r->cap_units : 4;
-            const char **u = realloc(r->units, cap * sizeof *u);
-            if (u == NULL)
-                return gb_error_set(GB_ENOMEM, "out of memory");
-            r->units = u;
-            r->cap_units = cap;
-        }
-        r->units[r->n_units++] = arg;
-        break;
-    }
-    }
-    if (rc == GB_OK)
-        r->set |= 1u << k;
-    return rc;
-}
+const cli_option read_cli_table[] = {
+    CLI_SECTION("reading the recording"),
+    CLI_STRING("names", 0, read_cli, names, "a,b,c", "channel names of an audio-file recording",
+               .fn = read_given, .id = RO_NAMES),
+    CLI_DOUBLE("from", 0, read_cli, from_s, 0.0, 1e9, 0, "S",
+               "analyse only the recording from S seconds after its first sample (default: all of it)",
+               .fn = read_given, .id = RO_FROM),
+    CLI_DOUBLE("to", 0, read_cli, to_s, 0.0, 1e9, 0, "S",
+               "... up to S seconds after its first sample", .fn = read_given, .id = RO_TO),
+    CLI_DOUBLE("rate", 0, read_cli, rate_hz, 1e-6, 1e12, 0, "HZ",
+               "the sample rate of channels whose file carries none", .fn = read_given, .id = RO_RATE),
+    CLI_KEYVAL("unit", read_cli, units, "CHANNEL=UNIT",
+               "the unit of channel CHANNEL (replaces the file's; repeatable)", .fn = read_given,
+               .id = RO_UNIT),
+    CLI_END_OPTIONS
+};
 
 int read_cli_check(const char *cmd, const read_cli *r)
 {
@@ -286,8 +263,8 @@ void read_cli_to_options(const read_cli *r, gb_read_options *ro)
     ro->format = GB_FORMAT_AUTO;
     ro->names = r->names;
     ro->rate_hz = r->rate_hz;
-    ro->units = r->units;
-    ro->n_units = r->n_units;
+    ro->units = r->units.v;
+    ro->n_units = r->units.n;
 }
 
 /* ---- what every chain output says --------------------------------------------------- */

@@ -1,22 +1,22 @@
 /* cli/tach_cli.h — the option groups every command that reads a tach or a recording
- * shares, in one place: the option table entries, the parse, the help lines and the
- * conversion to the library's option structs (gb_tach_options, gb_chain_options,
- * gb_read_options). A command appends the groups to its own getopt_long table, hands
- * each option it does not know to tach_cli_parse / read_cli_parse, and so every
- * command spells the same thing the same way (docs/tach.md lists them).
+ * shares, in one place: their option tables (options.h), the consistency checks and
+ * the conversion to the library's option structs (gb_tach_options, gb_chain_options,
+ * gb_read_options). A command includes the groups in its own table with CLI_GROUP at
+ * the offset of its tach_cli / read_cli, and so every command spells the same thing
+ * the same way (docs/tach.md, docs/cli.md list them).
  * `te` has two tachs: it uses the tach group twice with the prefixes "worm-" and
  * "gear-" (--worm-ppr, --gear-threshold, ...) and once unprefixed for what both share
  * (--threshold, --falling, --repair-pulses ...), the prefixed values winning. */
 #ifndef GEARBENCH_TACH_CLI_H
 #define GEARBENCH_TACH_CLI_H
 
-#include <getopt.h>
 #include <jansson.h>
 #include <stddef.h>
 
 #include "gearbench/dsp.h"
 #include "gearbench/recording.h"
 #include "gearbench/tach.h"
+#include "options.h"
 
 /* the tach group, one bit each in a mask */
 enum {
@@ -59,12 +59,9 @@ typedef struct tach_cli {
 } tach_cli;
 
 void tach_cli_init(tach_cli *t, const char *prefix);
-/* Append the entries of `mask` to opts[*n] (ids id_base + TO_x); opts must have room
- * for TO_COUNT more. The names point into t, which must outlive the table. */
-void tach_cli_options(tach_cli *t, unsigned mask, int id_base, struct option *opts, size_t *n);
-/* If id belongs to this group (id_base <= id < id_base + TO_COUNT): parse arg, set
- * *handled = 1 and return GB_OK or GB_EINVAL (message set); else *handled = 0. */
-int tach_cli_parse(tach_cli *t, int id_base, int id, const char *arg, int *handled);
+/* The group's table, entry i = option TO_i (a mask of bits 1u << TO_x selects); the
+ * struct it fills is a tach_cli initialised with the same prefix as CLI_GROUP gives. */
+extern const cli_option tach_cli_table[];
 /* Fields t did not get from its own options are taken from `common`. */
 void tach_cli_inherit(tach_cli *t, const tach_cli *common);
 /* Consistency of the options given (one of --tach/--edges/--angle, --counts-per-rev
@@ -91,30 +88,6 @@ gb_tach *tach_cli_build(const tach_cli *t, const gb_channel *ch, int ppr, const 
 /* "sinc", "edge-list" or "angle" (pulses with GB_EDGE_LINEAR: "linear") */
 const char *tach_cli_method(const tach_cli *t, const gb_tach_options *o);
 
-/* The help text of the group (without prefix), two columns as the commands print. */
-#define TACH_CLI_HELP \
-    "  --tach CH            the tach channel: a sampled pulse train\n" \
-    "  --edges CH           instead: a channel of edge times in s (an edge list)\n" \
-    "  --angle CH           instead: an encoder's cumulative shaft angle (rad)\n" \
-    "  --counts-per-rev C   with --angle: the channel holds counts, C per revolution\n" \
-    "  --ppr N              edges per revolution (default: the channel's ppr\n" \
-    "                       attribute; with --angle: knots per revolution, default the\n" \
-    "                       attribute or 64)\n" \
-    "  --ppr-override       use --ppr although the channel's ppr attribute differs\n" \
-    "                       (without it, a contradiction is refused, exit 64)\n" \
-    "  --threshold V        edge level in the channel's unit; an explicit level always\n" \
-    "                       wins (default: midway between the signal's two levels)\n" \
-    "  --hysteresis F       fraction of the pulse span, [0, 0.5) (default 0.1)\n" \
-    "  --rising, --falling  which edges (default rising)\n" \
-    "  --tolerance F        pulse check: an interval off its neighbours' median by\n" \
-    "                       more than F is irregular, (0, 0.5) (default 0.35)\n" \
-    "  --repair-pulses      insert missing and drop extra pulses, listing each with its\n" \
-    "                       time (default: refuse them, exit 65 naming the time)\n" \
-    "  --tape-correction    estimate the zebra tape's stripe angles from this recording\n" \
-    "                       (removes everything synchronous with this shaft from its\n" \
-    "                       own angle: docs/tach.md)\n"
-
-
 /* ---- reading a recording ------------------------------------------------------------ */
 enum { RO_NAMES, RO_FROM, RO_TO, RO_RATE, RO_UNIT, RO_COUNT };
 #define READ_CLI_ALL ((1u << RO_COUNT) - 1u)
@@ -124,14 +97,13 @@ typedef struct read_cli {
     const char *names;        /* --names a,b,c */
     double from_s, to_s;      /* --from S --to S; 0 and INFINITY */
     double rate_hz;           /* --rate HZ; 0: the file's */
-    const char **units;       /* --unit CH=UNIT, repeatable */
-    size_t n_units, cap_units;
+    cli_strings units;        /* --unit CH=UNIT, repeatable */
 } read_cli;
 
 void read_cli_init(read_cli *r);
 void read_cli_free(read_cli *r);
-void read_cli_options(unsigned mask, int id_base, struct option *opts, size_t *n);
-int read_cli_parse(read_cli *r, int id_base, int id, const char *arg, int *handled);
+/* the group's table, entry i = option RO_i */
+extern const cli_option read_cli_table[];
 /* --from below --to: 0 or 64 (printed) */
 int read_cli_check(const char *cmd, const read_cli *r);
 /* format auto, names, rate, units (channels left to the caller) */
@@ -142,13 +114,6 @@ gb_recording *read_cli_read(const char *cmd, const read_cli *r, const char *path
                             const char *const *channels, size_t n_channels, int *exit_code);
 /* [first, end) of the samples of a channel at fs with n samples within the span */
 void read_cli_span(const read_cli *r, double fs, size_t n, size_t *first, size_t *end);
-/* the help text of the recording group */
-#define READ_CLI_HELP \
-    "  --from S, --to S     analyse only that part of the recording: seconds from\n" \
-    "                       its first sample (default: all of it)\n" \
-    "  --rate HZ            the sample rate of channels whose file carries none\n" \
-    "  --unit CH=UNIT       the unit of channel CH (replaces the file's; repeatable)\n" \
-    "  --names a,b,c        channel names of an audio-file recording\n"
 
 
 /* ---- what every chain output says --------------------------------------------------- */

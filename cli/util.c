@@ -201,52 +201,6 @@ const char *cli_suggest(const char *word, const char *const *candidates, size_t 
     return best;
 }
 
-int cli_check_options(const char *cmd, int argc, char **argv, const char *shortopts,
-                      const struct option *longopts)
-{
-    size_t n = 0;
-    while (longopts[n].name != NULL)
-        n++;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--") == 0)
-            return 0;
-        if (a[0] != '-' || a[1] == '\0')
-            continue;
-        if (a[1] != '-') {   /* short options: skip a separate value */
-            const char *p = strchr(shortopts, a[1]);
-            if (p != NULL && p[1] == ':' && a[2] == '\0')
-                i++;
-            continue;
-        }
-        const char *name = a + 2, *eq = strchr(name, '=');
-        size_t len = eq ? (size_t)(eq - name) : strlen(name);
-        int found = -1;
-        for (size_t k = 0; k < n; k++)
-            if (strlen(longopts[k].name) == len && strncmp(longopts[k].name, name, len) == 0)
-                found = (int)k;
-        if (found >= 0) {
-            if (longopts[found].has_arg == required_argument && eq == NULL)
-                i++;
-            continue;
-        }
-        char word[64];
-        snprintf(word, sizeof word, "%.*s", (int)(len < 63 ? len : 63), name);
-        const char **names = malloc((n + 1) * sizeof *names);
-        const char *s = NULL;
-        if (names != NULL) {
-            for (size_t k = 0; k < n; k++)
-                names[k] = longopts[k].name;
-            s = cli_suggest(word, names, n);
-        }
-        int rc = s ? cli_usage(cmd, "unknown option '--%s': did you mean --%s?", word, s)
-                   : cli_usage(cmd, "unknown option '--%s'", word);
-        free(names);
-        return rc;
-    }
-    return 0;
-}
-
 const char *cli_param_hint(const char *assignment)
 {
     static _Thread_local char hint[160];
