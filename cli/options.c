@@ -204,8 +204,13 @@ static int store(const flat_opt *e, void *args, const char *name, const char *ar
         errno = 0;
         long v = strtol(arg, &end, 10);
         if (arg[0] == '\0' || *end != '\0' || errno != 0 || !in_range(o, (double)v) ||
-            ((o->flags & CLI_EVEN) && v % 2 != 0) || (o->kind == CLI_KIND_SIZE && v < 0))
+            (o->kind == CLI_KIND_SIZE && v < 0))
             return bad_value(o, name, arg);
+        if ((o->flags & CLI_EVEN) && v % 2 != 0) {
+            char what[128];
+            describe(o, what, sizeof what);
+            return gb_error_set(GB_EINVAL, "%s: '%s' is odd (not %s)", name, arg, what);
+        }
         if (o->kind == CLI_KIND_INT)
             *(long *)dest = v;
         else
