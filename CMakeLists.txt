@@ -82,6 +82,14 @@ target_link_libraries(gearbench_cli PUBLIC gearbench)
 add_executable(gearbench_exe cli/main.c)
 set_target_properties(gearbench_exe PROPERTIES OUTPUT_NAME gearbench)
 target_link_libraries(gearbench_exe PRIVATE gearbench_cli)
+# The man page, generated from the commands' option tables by the built program
+# (`gearbench --man`, docs/cli.md).
+add_custom_command(OUTPUT ${PROJECT_BINARY_DIR}/gearbench.1
+  COMMAND sh -c "\"$1\" --man > \"$2.tmp\" && mv \"$2.tmp\" \"$2\"" sh
+          $<TARGET_FILE:gearbench_exe> ${PROJECT_BINARY_DIR}/gearbench.1
+  DEPENDS gearbench_exe VERBATIM
+  COMMENT "gearbench.1 from the option tables")
+add_custom_target(gearbench_man ALL DEPENDS ${PROJECT_BINARY_DIR}/gearbench.1)
 
 enable_testing()
 file(GLOB GB_TEST_SUPPORT CONFIGURE_DEPENDS tests/support/*.c)

@@ -560,8 +560,8 @@ static int run_info(int argc, char **argv)
 
 const gb_command gb_cmd_info = {
     .name = "info", .summary = "list a recording's channels and metadata, or convert it",
-    .synopsis = "REC [--names a,b,c] [--channels a,b] [--from S] [--to S] [--rate HZ]\n"
-                "REC [--unit CH=UNIT]... [--json] [-o OUT [--float32] [--deflate N]]\n"
-                "REC -o OUT.mat --mat-version 4|5|7.3 | -o OUT.uff [--uff-binary]",
+    .synopsis = "REC [--channels a,b] [--from S] [--to S] [--json] [recording options]\n"
+                "REC -o OUT.h5|OUT.csv|OUT.wav|... [--float32] [--deflate N]\n"
+                "REC -o OUT.mat [--mat-version 4|5|7.3] | -o OUT.uff [--uff-binary]",
     .description = description, .options = options, .positionals = positionals, .epilog = epilog,
     .run = run_info };

@@ -270,6 +270,6 @@ static int run_orders(int argc, char **argv)
 const gb_command gb_cmd_orders = {
     .name = "orders", .summary = "order spectrum (amplitude, phase) of angle-domain signals",
     .synopsis = "REC [--channels a,b] [--max-order K] [--mesh-order K] [--json]\n"
-                "REC --tach CH [--ppr N] [--samples-per-rev S] [tach and recording options]",
+                "REC --tach CH [--ppr N] [--samples-per-rev S] [options]",
     .description = description, .options = options, .positionals = positionals, .epilog = epilog,
     .run = run_orders };

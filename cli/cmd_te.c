@@ -62,7 +62,7 @@ static const char epilog[] =
     "\n"
     "example:\n"
     "  gearbench te bench/1200rpm_8Nm.h5 --worm-tach tach_worm --worm-ppr 25 \\\n"
-    "      --gear-tach tach_gear --gear-ppr 215 --tape-calibration bench/coastdown.h5 --json\n"
+    "      --gear-tach tach_gear --gear-ppr 215 --worm-tape-calibration bench/coastdown.h5 --json\n"
     "\n"
     "exit codes: 0 ok, 64 bad option, unknown channel or a ppr that contradicts the\n"
     "channel's attribute, 65 bad data (NaN, no pulses, missing/extra pulses refused, too\n"
@@ -85,8 +85,9 @@ typedef struct te_args {
 static const cli_option options[] = {
     CLI_INT("samples-per-rev", 0, te_args, spr, 4, 1 << 20, CLI_EVEN, "S",
             "worm angle samples per revolution (default 1024)"),
-    CLI_PATH("tape-calibration", 0, te_args, cal, "CALREC",
-             "worm tape geometry estimated from channel --worm-tach of the calibration recording CALREC"),
+    CLI_PATH("worm-tape-calibration", 0, te_args, cal, "CALREC",
+             "worm tape geometry estimated from channel --worm-tach of the calibration recording CALREC",
+             .aliases = "tape-calibration"),
     CLI_PATH("gear-tape-calibration", 0, te_args, gcal, "CALREC",
              "gear tape geometry from CALREC's --gear-tach"),
     CLI_FLAG("linear", 0, te_args, linear, "linear edge crossing (biased; for comparison)"),
@@ -228,7 +229,7 @@ static int parse(int argc, char **argv, te_args *a)
     if (a->gear.tape_correction && a->gcal != NULL)
         return cli_usage(cmd, "--gear-tape-correction and --gear-tape-calibration exclude each other");
     if (a->worm.tape_correction && a->cal != NULL)
-        return cli_usage(cmd, "--worm-tape-correction and --tape-calibration exclude each other");
+        return cli_usage(cmd, "--worm-tape-correction and --worm-tape-calibration exclude each other");
     if ((a->cal != NULL && a->worm.source != GB_TACH_PULSES) ||
         (a->gcal != NULL && a->gear.source != GB_TACH_PULSES))
         return cli_usage(cmd, "a tape calibration needs a pulse-train tach (--worm-tach / --gear-tach)");
@@ -353,7 +354,7 @@ static void tape_warning(const te_args *a, const gb_te_geometry *g, te_result *r
              "unloaded run with the same tape)",
              is_gear ? "gear" : "worm", name, pp_rad, rms_rad, pp_m, at_mesh, is_gear ? "gear" : "worm",
              100.0 * at_mesh / index, index, te_pp,
-             is_gear ? "--gear-tape-calibration" : "--tape-calibration");
+             is_gear ? "--gear-tape-calibration" : "--worm-tape-calibration");
 }
 
 static json_t *te_json(const te_args *a, const te_result *r)

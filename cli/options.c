@@ -492,6 +492,41 @@ static void wrap(FILE *out, const char *text, int indent, int col)
     fputc('\n', out);
 }
 
+/* prose: a paragraph (blank-line separated) with an indented line is printed as it
+ * is (examples, tables); the others are filled to HELP_WIDTH */
+static void print_prose(FILE *out, const char *text)
+{
+    const char *p = text;
+    while (*p) {
+        if (*p == '\n') {
+            fputc('\n', out);
+            p++;
+            continue;
+        }
+        const char *end = strstr(p, "\n\n");
+        size_t len = end ? (size_t)(end - p) + 1 : strlen(p);
+        int verbatim = 0;
+        for (size_t i = 0; i < len; i++)
+            if ((i == 0 || p[i - 1] == '\n') && p[i] == ' ')
+                verbatim = 1;
+        if (verbatim) {
+            fwrite(p, 1, len, out);
+            if (p[len - 1] != '\n')
+                fputc('\n', out);
+        } else {
+            char *flat = strndup(p, len);
+            if (flat == NULL)
+                return;
+            for (char *q = flat; *q; q++)
+                if (*q == '\n')
+                    *q = ' ';
+            wrap(out, flat, 0, 0);
+            free(flat);
+        }
+        p += len;
+    }
+}
+
 static void help_line(FILE *out, const char *left, const char *help)
 {
     int n = fprintf(out, "  %s", left);
@@ -551,8 +586,10 @@ void cli_print_help(const gb_command *cmd, FILE *out)
         return;
     flatten(cmd, f);
     print_usage_lines(cmd, out);
-    if (cmd->description != NULL)
-        fprintf(out, "\n%s", cmd->description);
+    if (cmd->description != NULL) {
+        fputc('\n', out);
+        print_prose(out, cmd->description);
+    }
     int has_pos_help = 0;
     for (size_t j = 0; cmd->positionals != NULL && cmd->positionals[j].metavar != NULL; j++)
         has_pos_help |= cmd->positionals[j].help != NULL;
@@ -581,8 +618,10 @@ void cli_print_help(const gb_command *cmd, FILE *out)
     if (section == NULL)
         fprintf(out, "\noptions:\n");
     help_line(out, "-h, --help", "this text");
-    if (cmd->epilog != NULL)
-        fprintf(out, "\n%s", cmd->epilog);
+    if (cmd->epilog != NULL) {
+        fputc('\n', out);
+        print_prose(out, cmd->epilog);
+    }
     free(f);
 }
 
@@ -701,19 +740,21 @@ void cli_print_man(FILE *out)
                 fputc('\n', out);
             }
             fputs(".TP\n", out);
+            int value = takes_value(e->o) && e->o->metavar != NULL;
+            fputs(value ? ".BI " : ".B ", out);
             if (e->o->short_name)
-                fprintf(out, ".B \\-%c\n.PD 0\n.TP\n.PD\n", e->o->short_name);
-            if (takes_value(e->o) && e->o->metavar != NULL) {
-                fputs(".BI \\-\\-", out);
-                roff_str(out, e->name, 1);
+                fprintf(out, "\"\\-%c, \\-\\-", e->o->short_name);
+            else
+                fputs("\\-\\-", out);
+            roff_str(out, e->name, 1);
+            if (e->o->short_name)
+                fputc('"', out);
+            if (value) {
                 fputs(" \" ", out);
                 roff_str(out, e->o->metavar, 0);
-                fputs("\"\n", out);
-            } else {
-                fputs(".B \\-\\-", out);
-                roff_str(out, e->name, 1);
-                fputc('\n', out);
+                fputc('"', out);
             }
+            fputc('\n', out);
             if (e->o->help != NULL) {
                 /* one filled paragraph: explicit breaks become roff breaks */
                 const char *h = e->o->help;
