@@ -354,7 +354,7 @@ static void tape_warning(const te_args *a, const gb_te_geometry *g, te_result *r
              "unloaded run with the same tape)",
              is_gear ? "gear" : "worm", name, pp_rad, rms_rad, pp_m, at_mesh, is_gear ? "gear" : "worm",
              100.0 * at_mesh / index, index, te_pp,
-             is_gear ? "--gear-tape-calibration" : "--worm-tape-calibration");
+             is_gear ? "--gear-tape-calibration" : "--tape-calibration");
 }
 
 static json_t *te_json(const te_args *a, const te_result *r)
