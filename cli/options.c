@@ -157,6 +157,23 @@ static void describe(const cli_option *o, char *buf, size_t size)
         snprintf(buf, size, "%s", what);
 }
 
+/* the accepted values for --help: "in [0, 0.5)", ">= 4, even"; "" when any */
+static void range_text(const cli_option *o, char *buf, size_t size)
+{
+    buf[0] = '\0';
+    if (o->kind != CLI_KIND_INT && o->kind != CLI_KIND_SIZE && o->kind != CLI_KIND_DOUBLE)
+        return;
+    char what[128];
+    describe(o, what, sizeof what);
+    const char *r = strstr(what, " in ");
+    const char *ge = strstr(what, " >");
+    const char *le = strstr(what, " <");
+    const char *bound = r ? r + 1 : ge ? ge + 1 : le ? le + 1 : NULL;
+    if (bound == NULL)
+        return;
+    snprintf(buf, size, "%s%s", bound, (o->flags & CLI_EVEN) ? ", even" : "");
+}
+
 static int in_range(const cli_option *o, double v)
 {
     if (o->lo == 0.0 && o->hi == 0.0)
@@ -607,7 +624,13 @@ void cli_print_help(const gb_command *cmd, FILE *out)
             fprintf(out, "\n%s:\n", section);
         }
         option_left(e, left, sizeof left);
-        help_line(out, left, e->o->help);
+        char range[128], help[1024];
+        range_text(e->o, range, sizeof range);
+        if (range[0] != '\0' && e->o->help != NULL)
+            snprintf(help, sizeof help, "%s; values %s", e->o->help, range);
+        else
+            snprintf(help, sizeof help, "%s", e->o->help ? e->o->help : range);
+        help_line(out, left, help);
         for (size_t k = 0; alias_name(e, k, al, sizeof al); k++) {
             char l2[NAME_MAX_ + 4], h2[NAME_MAX_ + 40];
             snprintf(l2, sizeof l2, "--%s", al);
@@ -755,9 +778,15 @@ void cli_print_man(FILE *out)
                 fputc('"', out);
             }
             fputc('\n', out);
-            if (e->o->help != NULL) {
+            char range[128], help[1024];
+            range_text(e->o, range, sizeof range);
+            if (range[0] != '\0' && e->o->help != NULL)
+                snprintf(help, sizeof help, "%s; values %s", e->o->help, range);
+            else
+                snprintf(help, sizeof help, "%s", e->o->help ? e->o->help : range);
+            if (help[0] != '\0') {
                 /* one filled paragraph: explicit breaks become roff breaks */
-                const char *h = e->o->help;
+                const char *h = help;
                 while (*h) {
                     size_t l = strcspn(h, "\n");
                     roff(out, h, l, 0);

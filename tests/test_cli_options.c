@@ -433,10 +433,11 @@ static void test_help_generation(void **state)
     assert_true(strncmp(h, "usage: gearbench demo REC [options]\n\nA command for the tests.\n", 62) == 0);
     assert_non_null(strstr(h, "\narguments:\n  REC                    the recording\n"));
     assert_non_null(strstr(h, "\noptions:\n  --json                 print JSON\n"));
-    assert_non_null(strstr(h, "  --samples-per-rev S    samples per revolution\n"));
+    assert_non_null(strstr(h, "  --samples-per-rev S    samples per revolution; values >= 4, even\n"));
     assert_non_null(strstr(h, "  --spr                  deprecated: the old name of --samples-per-rev\n"));
     assert_non_null(strstr(h, "  --samples              deprecated: the old name of --samples-per-rev\n"));
-    assert_non_null(strstr(h, "  -b, --blocks N         blocks\n"));
+    assert_non_null(strstr(h, "  -b, --blocks N         blocks; values in [1, 64]\n"));
+    assert_non_null(strstr(h, "  --tolerance F          tolerance; values in (0, 0.5)\n"));
     assert_non_null(strstr(h, "  -o, --output FILE      output file\n"));
     /* a long left column puts the help on the next line */
     assert_non_null(strstr(h, "  --set SECTION.KEY=VALUE\n                         override\n"));
