@@ -40,11 +40,9 @@ const cli_option angle_cli_table[] = {
     CLI_DOUBLE("max-speed-variation", 0, angle_args, max_speed_variation, 0.0, 1000.0, CLI_LO_OPEN,
                "PCT", "refuse a record whose speed varies more than PCT % over the analysed "
                "revolutions (default: the library's, docs/angle.md)"),
-    CLI_SECTION("output"),
-    CLI_FLAG("json", 0, angle_args, json, "print one JSON document on stdout"),
+    CLI_GROUP(angle_args, out, cli_output_table, "", CLI_OUTPUT_JSON),
     CLI_FLAG("float32", 0, angle_args, float32, "HDF5 float32 storage (with -o FILE.h5)"),
-    CLI_PATH("output", 'o', angle_args, output, "FILE",
-             "write the angle-domain result as a recording (.csv: CSV, else HDF5)"),
+    CLI_GROUP(angle_args, out, cli_output_table, "", CLI_OUTPUT_FILE),
     CLI_GROUP(angle_args, t, tach_cli_table, "", 0),
     CLI_GROUP(angle_args, r, read_cli_table, "", 0),
     CLI_END_OPTIONS
@@ -63,6 +61,8 @@ int angle_parse(const gb_command *command, int argc, char **argv, unsigned allow
     int rc = cli_parse(command, argc, argv, a);
     if (rc != 0)
         return rc;
+    a->output = a->out.path;
+    a->json = a->out.json;
     a->channels = a->chan.items;
     a->n_channels = a->chan.n;
     if (!isnan(a->max_speed_variation))

@@ -37,6 +37,7 @@ typedef struct angle_args {
     tach_cli t;               /* the tach group (docs/tach.md) */
     read_cli r;               /* --from/--to, --rate, --unit, --names */
     long samples_per_rev, mesh_order, max_order;
+    cli_output out;           /* -o, --json (copied to output, json) */
     cli_list chan;            /* --channels a,b (items NULL-terminated, or NULL) */
     char **channels;          /* = chan.items */
     size_t n_channels;

@@ -54,15 +54,13 @@ static const char epilog[] =
 typedef struct contrib_args {
     cli_model_options mo;
     long spr;
-    int json;
-    const char *output;
+    cli_output out;
 } contrib_args;
 
 static const cli_option options[] = {
     CLI_INT("samples-per-rev", 0, contrib_args, spr, 8, 1L << 20, CLI_EVEN, "S",
             "angle-domain samples per worm revolution (default 1024)"),
-    CLI_FLAG("json", 0, contrib_args, json, "print one JSON document on stdout"),
-    CLI_PATH("output", 'o', contrib_args, output, "FILE", "write FILE.json or FILE.csv"),
+    CLI_GROUP(contrib_args, out, cli_output_table, "", CLI_OUTPUT_JSON | CLI_OUTPUT_FILE),
     CLI_GROUP(contrib_args, mo, cli_model_table, "", 0),
     CLI_END_OPTIONS
 };
@@ -110,8 +108,8 @@ static int run(int argc, char **argv)
         return rc < 0 ? 0 : rc;
     }
     cli_model_options mo = a.mo;
-    const char *output = a.output;
-    int json = a.json;
+    const char *output = a.out.path;
+    int json = a.out.json;
     long spr = a.spr;
     if (output != NULL && !ends_with(output, ".json") && !ends_with(output, ".csv")) {
         cli_model_options_free(&mo);

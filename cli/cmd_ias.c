@@ -46,9 +46,10 @@ static const char epilog[] =
     "error\n";
 
 typedef struct ias_args {
-    const char *rec, *output;
+    const char *rec;
     long taps;
-    int linear, json;
+    int linear;
+    cli_output out;
     tach_cli t;
     read_cli r;
 } ias_args;
@@ -60,9 +61,7 @@ static const cli_option options[] = {
              "(biased; for comparison)"),
     CLI_INT("sinc-taps", 0, ias_args, taps, 4, 64, 0, "N", "reconstruction taps on each side (default 32)"),
     CLI_GROUP(ias_args, r, read_cli_table, "", 0),
-    CLI_SECTION("output"),
-    CLI_FLAG("json", 0, ias_args, json, "print one JSON document on stdout"),
-    CLI_PATH("output", 'o', ias_args, output, "FILE", "write the IAS as a recording (.csv: CSV, else HDF5)"),
+    CLI_GROUP(ias_args, out, cli_output_table, "", CLI_OUTPUT_JSON | CLI_OUTPUT_FILE),
     CLI_END_OPTIONS
 };
 static const cli_positional positionals[] = {
@@ -160,9 +159,9 @@ static int run_ias(int argc, char **argv)
         read_cli_free(&a.r);
         return exit_code < 0 ? 0 : exit_code;
     }
-    const char *output = a.output;
+    const char *output = a.out.path;
     long taps = a.taps;
-    int linear = a.linear, json = a.json;
+    int linear = a.linear, json = a.out.json;
     tach_cli tc = a.t;
     read_cli rc_opt = a.r;
     const char *path = a.rec;

@@ -25,7 +25,10 @@ static const char epilog[] =
     "\"rms\", \"non_finite\"}], \"meta\": {...}}; with --from/--to also \"from_s\", \"to_s\"\n"
     "and per channel \"span_length\", the samples the statistics are over. With -o, the\n"
     "statistics and the copy are over --from/--to only (a cropped copy whose first\n"
-    "sample is the one at or after S).\n"
+    "sample is the one at or after S). -o FILE also writes the recording to FILE: .csv as\n"
+    "CSV (needs one rate and length for all channels), .mat as MATLAB MAT, .tdms as NI\n"
+    "TDMS, .uff/.unv/.uf as UFF dataset 58, .wav/.w64/.rf64/.flac as audio + sidecar,\n"
+    "anything else as HDF5.\n"
     "\n"
     "examples:\n"
     "  gearbench info bench/1200rpm_4Nm.h5\n"
@@ -36,8 +39,9 @@ static const char epilog[] =
     "input, 73 cannot create the output, 74 I/O error\n";
 
 typedef struct info_args {
-    const char *rec, *channels, *output, *mat_version;
-    int json, float32, uff_binary, have_deflate;
+    const char *rec, *channels, *mat_version;
+    int float32, uff_binary, have_deflate;
+    cli_output out;
     long deflate;
     read_cli r;
 } info_args;
@@ -50,12 +54,8 @@ static int deflate_given(void *base, const cli_option *o, const char *name, cons
 
 static const cli_option options[] = {
     CLI_STRING("channels", 0, info_args, channels, "a,b", "load and list only these channels"),
-    CLI_FLAG("json", 0, info_args, json, "print one JSON document"),
+    CLI_GROUP(info_args, out, cli_output_table, "", CLI_OUTPUT_JSON | CLI_OUTPUT_FILE),
     CLI_SECTION("converting (-o)"),
-    CLI_PATH("output", 'o', info_args, output, "FILE",
-             "also write the recording to FILE: .csv as CSV (needs one rate and length for all "
-             "channels), .mat as MATLAB MAT, .tdms as NI TDMS, .uff/.unv/.uf as UFF dataset 58, "
-             ".wav/.w64/.rf64/.flac as audio + sidecar, anything else as HDF5"),
     CLI_FLAG("float32", 0, info_args, float32,
              "with -o to HDF5 or WAV/W64/RF64: store float32 (half the size); to MAT: single"),
     CLI_INT("deflate", 0, info_args, deflate, 0, 9, 0, "N",
@@ -463,8 +463,8 @@ static int run_info(int argc, char **argv)
     read_cli_free(&ro);
     ro = a.r;
     g_span = &ro;
-    const char *channels = a.channels, *output = a.output;
-    int json = a.json, float32 = a.float32, have_deflate = a.have_deflate, uff_binary = a.uff_binary;
+    const char *channels = a.channels, *output = a.out.path;
+    int json = a.out.json, float32 = a.float32, have_deflate = a.have_deflate, uff_binary = a.uff_binary;
     int mat_version = 0;
     long deflate = a.deflate;
     if (a.mat_version != NULL) {

@@ -45,12 +45,13 @@ static const char epilog[] =
 
 typedef struct modes_args {
     cli_model_options mo;
-    int json, shapes;
+    int shapes;
+    cli_output out;
 } modes_args;
 
 static const cli_option options[] = {
     CLI_FLAG("shapes", 0, modes_args, shapes, "also print the mass-normalised mode shapes"),
-    CLI_FLAG("json", 0, modes_args, json, "print one JSON document on stdout"),
+    CLI_GROUP(modes_args, out, cli_output_table, "", CLI_OUTPUT_JSON),
     CLI_GROUP(modes_args, mo, cli_model_table, "", 0),
     CLI_END_OPTIONS
 };
@@ -65,7 +66,7 @@ static json_t *number_or_null(double x)
 static int run(int argc, char **argv)
 {
     const char *cmd = "modes";
-    modes_args a = { .json = 0 };
+    modes_args a = { .shapes = 0 };
     cli_model_options_init(&a.mo);
     int rc = cli_parse(&gb_cmd_modes, argc, argv, &a);
     if (rc != 0) {
@@ -73,7 +74,7 @@ static int run(int argc, char **argv)
         return rc < 0 ? 0 : rc;
     }
     cli_model_options mo = a.mo;
-    int json = a.json, shapes = a.shapes;
+    int json = a.out.json, shapes = a.shapes;
     gb_params p;
     rc = cli_model_params(cmd, &mo, &p);
     cli_model_options_free(&mo);

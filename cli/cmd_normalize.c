@@ -30,7 +30,7 @@ static const char epilog[] =
 
 typedef struct normalize_args {
     const char *csv, *column;
-    int json;
+    cli_output out;
     cli_strings values;
 } normalize_args;
 
@@ -39,7 +39,7 @@ static const cli_option options[] = {
              "read the values from a CSV file with a header row (comma separated, fields may be "
              "double-quoted) ..."),
     CLI_STRING("column", 0, normalize_args, column, "NAME", "... from the column NAME; empty cells are an error"),
-    CLI_FLAG("json", 0, normalize_args, json, "print one JSON document on stdout"),
+    CLI_GROUP(normalize_args, out, cli_output_table, "", CLI_OUTPUT_JSON),
     CLI_END_OPTIONS
 };
 static const cli_positional positionals[] = {
@@ -199,14 +199,14 @@ done:
 
 static int run_normalize(int argc, char **argv)
 {
-    normalize_args a = { .json = 0 };
+    normalize_args a = { .csv = NULL };
     int prc = cli_parse(&gb_cmd_normalize, argc, argv, &a);
     if (prc != 0) {
         cli_strings_free(&a.values);
         return prc < 0 ? 0 : prc;
     }
     const char *csv = a.csv, *column = a.column;
-    int json = a.json;
+    int json = a.out.json;
     size_t n = 0;
     double *v = malloc((a.values.n > 0 ? a.values.n : 1) * sizeof *v);
     if (v == NULL) {

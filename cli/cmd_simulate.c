@@ -29,6 +29,7 @@ static const char description[] =
     "through the same chain as a bench recording (gearbench ias / tsa / te).\n";
 
 static const char epilog[] =
+    "output: -o FILE (required) writes the recording: .csv as CSV, anything else as HDF5.\n"
     "A one-line summary goes to stderr. Example:\n"
     "  $ gearbench simulate --speed-rpm 1800 --torque-nm 12 -o sim.h5\n"
     "  gearbench simulate: 1 s at 1800 rpm, 12 N m (cvode, 13645 steps, 0.22 s): 25600\n"
@@ -45,7 +46,7 @@ typedef struct simulate_args {
     cli_model_options mo;
     int integrator;      /* index in integrators[], -1: the file's */
     double step;
-    const char *output;
+    cli_output out;
     int float32, quiet;
 } simulate_args;
 
@@ -58,8 +59,7 @@ static const cli_option options[] = {
                "exit 78 when the step is unstable, naming the mode and the largest stable step)"),
     CLI_DOUBLE("step", 0, simulate_args, step, 1e-12, 1.0, 0, "S",
                "rk4 step, s (simulation.step_s); rounded down to divide the output interval"),
-    CLI_PATH("output", 'o', simulate_args, output, "FILE",
-             "the recording: .csv as CSV, anything else as HDF5 (required)"),
+    CLI_GROUP(simulate_args, out, cli_output_table, "", CLI_OUTPUT_FILE),
     CLI_FLAG("float32", 0, simulate_args, float32,
              "HDF5 float32 storage (halves the size; the bearing-force ripple of 1e-3 N on 200 N "
              "then keeps ~3 digits)"),
@@ -133,7 +133,7 @@ static int run(int argc, char **argv)
         return rc < 0 ? 0 : rc;
     }
     cli_model_options mo = a.mo;
-    const char *output = a.output;
+    const char *output = a.out.path;
     gb_integrator_kind integrator = GB_INTEGRATOR_CVODE;
     int have_integrator = a.integrator >= 0;
     if (have_integrator && gb_integrator_parse(integrators[a.integrator], &integrator) != GB_OK) {

@@ -27,6 +27,10 @@ static const char description[] =
     "to stdout; with -o a summary is printed (text, or JSON with --json).\n";
 
 static const char epilog[] =
+    "output: -o FILE writes the surface (long-form CSV pitch_fraction,delta_m,\n"
+    "stiffness_N_per_m), atomically; --json prints the summary (with -o or --surface) as\n"
+    "one JSON document.\n"
+    "\n"
     "exit codes: 0 ok, 64 usage, 65 bad data (with the file and line), 66 cannot open\n"
     "input, 73 cannot create output, 74 I/O error, 78 bad parameter file\n"
     "\n"
@@ -35,16 +39,14 @@ static const char epilog[] =
     "  gearbench stiffness --surface datasets/mesh-stiffness.csv\n";
 
 typedef struct stiffness_args {
-    const char *fe, *out, *params, *surface;
-    int json;
+    const char *fe, *params, *surface;
+    cli_output o;
     long np, nd;
     double r_few, r_feg;
     cli_geometry geo;
 } stiffness_args;
 
 static const cli_option options[] = {
-    CLI_PATH("output", 'o', stiffness_args, out, "FILE",
-             "write the surface (long-form CSV pitch_fraction,delta_m,stiffness_N_per_m), atomically"),
     CLI_PATH("params", 0, stiffness_args, params, "FILE",
              "geometry from FILE's [gearbox] (default: the shipped datasets/worm-gear.ini, else the "
              "paper's gearbox)"),
@@ -57,7 +59,7 @@ static const cli_option options[] = {
     CLI_INT("delta-points", 0, stiffness_args, nd, 2, 100000, 0, "N",
             "compressions in the surface (default 16)"),
     CLI_PATH("surface", 0, stiffness_args, surface, "FILE", "summarise a surface file instead"),
-    CLI_FLAG("json", 0, stiffness_args, json, "print the summary as one JSON document"),
+    CLI_GROUP(stiffness_args, o, cli_output_table, "", CLI_OUTPUT_JSON | CLI_OUTPUT_FILE),
     CLI_GROUP(stiffness_args, geo, cli_geometry_table, "", CLI_GEOMETRY_ANGLES_RADII),
     CLI_END_OPTIONS
 };
@@ -212,8 +214,8 @@ static int run(int argc, char **argv)
     int prc = cli_parse(&gb_cmd_stiffness, argc, argv, &a);
     if (prc != 0)
         return prc < 0 ? 0 : prc;
-    const char *out = a.out, *params = a.params, *surface = a.surface;
-    int json = a.json;
+    const char *out = a.o.path, *params = a.params, *surface = a.surface;
+    int json = a.o.json;
     long np = a.np, nd = a.nd;
     double r_few = a.r_few, r_feg = a.r_feg;
     double phi = a.geo.pressure_angle_deg, lambda = a.geo.lead_angle_deg;

@@ -36,6 +36,10 @@ static const char description[] =
     "Points run in parallel (OpenMP); the results do not depend on --jobs.\n";
 
 static const char epilog[] =
+    "output: -o DIR receives DIR/sweep.json, DIR/sweep.csv and DIR/sweep.html (a page of\n"
+    "plots: the paper's Figs. 28-29 for a friction sweep); --json also prints the\n"
+    "sweep.json document on stdout.\n"
+    "\n"
     "A progress bar goes to stderr on a terminal, then a summary line. A point that\n"
     "fails (e.g. the solver) is kept in the outputs with its error, and the exit code is\n"
     "then that of its error. Example (the paper's Table 9 friction sweep):\n"
@@ -181,8 +185,8 @@ typedef struct sweep_args {
     cli_strings vary, dirs;
     long jobs, spr;
     size_t shard, shards;
-    int merge, resume, json;
-    const char *output;
+    int merge, resume;
+    cli_output out;
 } sweep_args;
 
 static int shard_option(void *base, const cli_option *o, const char *name, const char *arg)
@@ -205,10 +209,7 @@ static const cli_option options[] = {
              "checkpoint's (exit 65 naming the first that differs); without either file every "
              "point runs"),
     CLI_FLAG("merge", 0, sweep_args, merge, "the arguments are sweep folders to join (no model options)"),
-    CLI_FLAG("json", 0, sweep_args, json, "also print the sweep.json document on stdout"),
-    CLI_PATH("output", 'o', sweep_args, output, "DIR",
-             "write DIR/sweep.json, DIR/sweep.csv and DIR/sweep.html (a page of plots: the paper's "
-             "Figs. 28-29 for a friction sweep)"),
+    CLI_GROUP(sweep_args, out, cli_output_table, "", CLI_OUTPUT_JSON | CLI_OUTPUT_DIR),
     CLI_GROUP(sweep_args, mo, cli_model_table, "", 0),
     CLI_END_OPTIONS
 };
@@ -232,8 +233,8 @@ static int run(int argc, char **argv)
         return rc < 0 ? 0 : rc;
     }
     cli_model_options mo = a.mo;
-    const char *output = a.output;
-    int json = a.json, do_merge = a.merge, resume = a.resume;
+    const char *output = a.out.path;
+    int json = a.out.json, do_merge = a.merge, resume = a.resume;
     long jobs = a.jobs, spr = a.spr;
     size_t shard = a.shard, shards = a.shards;
     const char **vary = a.vary.v;

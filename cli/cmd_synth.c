@@ -42,7 +42,7 @@ static const char description[] =
     "is written atomically; recordings not selected are left alone.\n";
 
 static const char epilog[] =
-    "output: --json prints {\"dir\", \"seed\", \"revolutions\" or \"duration_s\",\n"
+    "output: -o DIR is the campaign folder (created if missing); --json prints {\"dir\", \"seed\", \"revolutions\" or \"duration_s\",\n"
     "\"recordings\": [names], \"bytes\", \"seconds\"}. --set changes the true gearbox\n"
     "after the deviations, e.g. --set friction.mu=0.05.\n"
     "\n"
@@ -63,8 +63,9 @@ typedef struct synth_args {
     cli_model_options mo;   /* --params and --set only */
     long seed;
     double duration;
-    const char *tests, *output;
-    int json, quiet;
+    const char *tests;
+    cli_output out;
+    int quiet;
 } synth_args;
 
 static const cli_option options[] = {
@@ -76,8 +77,7 @@ static const cli_option options[] = {
     CLI_STRING("tests", 0, synth_args, tests, "a,b",
                "only these recordings: test names (1200rpm_4Nm, ..., 2100rpm_12Nm) and/or "
                "'calibration'"),
-    CLI_PATH("output", 'o', synth_args, output, "DIR", "the campaign folder (created if missing)"),
-    CLI_FLAG("json", 0, synth_args, json, "print one JSON document on stdout"),
+    CLI_GROUP(synth_args, out, cli_output_table, "", CLI_OUTPUT_JSON | CLI_OUTPUT_DIR),
     CLI_FLAG("quiet", 0, synth_args, quiet, "no summary line on stderr"),
     CLI_GROUP(synth_args, mo, cli_model_table, "", CLI_MODEL_FILE_ONLY),
     CLI_END_OPTIONS
@@ -95,8 +95,8 @@ static int run(int argc, char **argv)
         cli_model_options_free(&a.mo);
         return rc < 0 ? 0 : rc;
     }
-    const char *output = a.output, *params = a.mo.params, *tests_arg = a.tests;
-    int json = a.json, quiet = a.quiet;
+    const char *output = a.out.path, *params = a.mo.params, *tests_arg = a.tests;
+    int json = a.out.json, quiet = a.quiet;
     long seed = a.seed;
     double duration = a.duration;
     const char **sets = a.mo.sets.v;

@@ -80,6 +80,7 @@ typedef struct te_args {
     read_cli r;
     cli_model_options mo;   /* --params, --set */
     cli_geometry geo;
+    cli_output out;         /* -o, --json: copied to output, json */
 } te_args;
 
 static const cli_option options[] = {
@@ -91,9 +92,7 @@ static const cli_option options[] = {
     CLI_PATH("gear-tape-calibration", 0, te_args, gcal, "CALREC",
              "gear tape geometry from CALREC's --gear-tach"),
     CLI_FLAG("linear", 0, te_args, linear, "linear edge crossing (biased; for comparison)"),
-    CLI_FLAG("json", 0, te_args, json, "print one JSON document on stdout"),
-    CLI_PATH("output", 'o', te_args, output, "FILE",
-             "write the TE TSA as a recording (.csv: CSV, else HDF5)"),
+    CLI_GROUP(te_args, out, cli_output_table, "", CLI_OUTPUT_JSON | CLI_OUTPUT_FILE),
     CLI_GROUP_TITLED("gearbox (default: the shipped datasets/worm-gear.ini, the paper's gearbox)",
                      te_args, mo, cli_model_table, "", CLI_MODEL_FILE_ONLY),
     CLI_GROUP_TITLED("gearbox (default: the shipped datasets/worm-gear.ini, the paper's gearbox)",
@@ -208,6 +207,8 @@ static int parse(int argc, char **argv, te_args *a)
     if (ec != 0)
         return ec;
     a->params = a->mo.params;
+    a->output = a->out.path;
+    a->json = a->out.json;
     a->pa_deg = a->geo.pressure_angle_deg;
     a->la_deg = a->geo.lead_angle_deg;
     a->rw_mm = a->geo.worm_radius_mm;

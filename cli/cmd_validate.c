@@ -47,6 +47,9 @@ static const char description[] =
     "tests[].speed_check and the summary; exit 1).\n";
 
 static const char epilog[] =
+    "output: -o DIR (created with its parents) receives the files above; --json prints a\n"
+    "summary of results.json (no arrays) on stdout.\n"
+    "\n"
     "example:\n"
     "  gearbench validate datasets/campaign/campaign.ini -o out/demo\n"
     "\n"
@@ -57,17 +60,17 @@ static const char epilog[] =
 
 typedef struct validate_args {
     cli_model_options mo;   /* --set only: applied to the campaign's parameters */
-    const char *campaign, *output, *tests;
+    const char *campaign, *tests;
     long jobs;
-    int no_report, json, quiet;
+    int no_report, quiet;
+    cli_output out;
 } validate_args;
 
 static const cli_option options[] = {
-    CLI_PATH("output", 'o', validate_args, output, "DIR", "output folder (created with its parents)"),
     CLI_INT("jobs", 'j', validate_args, jobs, 1, 1024, 0, "N", "worker threads (default: all cores)"),
     CLI_STRING("tests", 0, validate_args, tests, "a,b", "validate only these tests"),
     CLI_FLAG("no-report", 0, validate_args, no_report, "skip report.html"),
-    CLI_FLAG("json", 0, validate_args, json, "print a summary of results.json (no arrays) on stdout"),
+    CLI_GROUP(validate_args, out, cli_output_table, "", CLI_OUTPUT_JSON | CLI_OUTPUT_DIR),
     CLI_FLAG("quiet", 0, validate_args, quiet, "no progress bar and no summary table"),
     CLI_GROUP(validate_args, mo, cli_model_table, "", 0x2u),
     CLI_END_OPTIONS
@@ -162,11 +165,11 @@ static int run(int argc, char **argv)
         cli_model_options_free(&a.mo);
         return rc < 0 ? 0 : rc;
     }
-    const char *out = a.output, *tests = a.tests;
+    const char *out = a.out.path, *tests = a.tests;
     const char **sets = a.mo.sets.v;
     size_t n_sets = a.mo.sets.n;
     long jobs = a.jobs;
-    int json = a.json, quiet = a.quiet, report = !a.no_report;
+    int json = a.out.json, quiet = a.quiet, report = !a.no_report;
     if (out == NULL) {
         rc = cli_usage(cmd, "no output folder given (-o DIR)");
         goto done;

@@ -137,6 +137,15 @@ int cli_each_option(const gb_command *cmd,
     return rc;
 }
 
+const cli_option cli_output_table[] = {
+    CLI_SECTION("output"),
+    CLI_FLAG("json", 0, cli_output, json, "print one JSON document on stdout (its keys: below)"),
+    CLI_PATH("output", 'o', cli_output, path, "FILE",
+             "write the result to FILE, in the format its extension names (below)"),
+    CLI_PATH("output", 'o', cli_output, path, "DIR", "write the results into the folder DIR (below)"),
+    CLI_END_OPTIONS
+};
+
 /* ---- value checks ------------------------------------------------------------------ */
 /* "an even integer in [4, 16777216]", "a number in (0, 0.5)", "an integer >= 1" */
 static void describe(const cli_option *o, char *buf, size_t size)

@@ -131,6 +131,17 @@ typedef struct cli_positional {
     { .metavar = (mv), .offset = offsetof(T, f), .flags = (fl), .missing = (missing_), .help = (help_) }
 #define CLI_END_ARGS { .metavar = NULL }
 
+/* The output group every command shares: --json and -o/--output (FILE or DIR by the
+ * mask); what the command writes is said in its own help (its epilog). */
+typedef struct cli_output {
+    const char *path;   /* -o; NULL: none */
+    int json;           /* --json */
+} cli_output;
+extern const cli_option cli_output_table[];
+#define CLI_OUTPUT_JSON 0x1u
+#define CLI_OUTPUT_FILE 0x2u
+#define CLI_OUTPUT_DIR  0x4u
+
 struct gb_command;
 
 /* Parse argv (argv[0] = the command's name) into args by the command's tables. An
