@@ -35,13 +35,14 @@ USES["cli"] = set(USES) | {"report"}
 # Each public header, by the layer that implements what it declares.
 PUBLIC = {
     "api.h": "common", "error.h": "common", "geometry.h": "common", "progress.h": "common",
+    "data.h": "common", "version.h": "common",
     "recording.h": "io", "output.h": "io",
     "dsp.h": "dsp", "tach.h": "dsp",
     "chain.h": "chain",
     "model.h": "model", "mesh.h": "model",
     "bench.h": "bench", "synth.h": "bench",
     "validate.h": "validate", "insights.h": "validate",
-    "report.h": "report",
+    "report.h": "report", "results.h": "report",
 }
 
 problems = []
@@ -109,7 +110,10 @@ for rel in files:
 
 # ---- calls, from the object files -------------------------------------------------------
 objs = {}
-for sub, prefix in (("CMakeFiles/gearbench.dir", ""), ("CMakeFiles/gearbench_cli.dir", "")):
+# the library's objects are built once (gearbench_objects, for the shared and the static
+# library); an older tree built them in gearbench.dir
+for sub in ("CMakeFiles/gearbench_objects.dir", "CMakeFiles/gearbench.dir",
+            "CMakeFiles/gearbench_cli.dir"):
     base = os.path.join(build, sub)
     for d, _, names in os.walk(base):
         for n in names:
@@ -118,7 +122,7 @@ for sub, prefix in (("CMakeFiles/gearbench.dir", ""), ("CMakeFiles/gearbench_cli
                 if os.path.exists(os.path.join(root, src)):   # not a stale object of a moved file
                     objs[src] = os.path.join(d, n)
 if not any(k.startswith("src/") for k in objs):
-    print("tests/layering.sh: no object files under %s/CMakeFiles/gearbench.dir/src: build the "
+    print("tests/layering.sh: no object files under %s/CMakeFiles/gearbench_objects.dir/src: build the "
           "library first" % build, file=sys.stderr)
     sys.exit(2)
 
@@ -213,7 +217,7 @@ self_test() {
         mkdir -p "$(dirname "$t/$1/$2")"
         printf '%s\n' "$3" > "$t/$1/$2"
         case "$2" in
-        *.c) local dir=gearbench.dir; case "$2" in cli/*) dir=gearbench_cli.dir;; esac
+        *.c) local dir=gearbench_objects.dir; case "$2" in cli/*) dir=gearbench_cli.dir;; esac
              mkdir -p "$(dirname "$t/$1/build/CMakeFiles/$dir/$2")"
              cc -c -w -I"$t/$1/include" -I"$t/$1/src" -o "$t/$1/build/CMakeFiles/$dir/$2.o" "$t/$1/$2" || exit 2;;
         esac

@@ -298,6 +298,10 @@ typedef struct gb_te_geometry {
     int worm_starts, gear_teeth;           /* Z_w, Z_g >= 1 */
 } gb_te_geometry;
 
+/* The geometry's lead angle lambda in rad: lead_angle_rad, or when that is NAN or 0 the
+ * one the radii give (gb_worm_lead_angle; NAN when they are not valid). */
+GB_API double gb_te_lead_angle(const gb_te_geometry *g);
+
 /* te(t_j) = cos(phi_n) sin(lambda) R_w theta_w(t_j) - cos(phi_n) cos(lambda) R_g theta_g(t_j)
  * at the times t_query[m] (from gb_tach_angle_grid of the worm), both angles measured
  * positive in their direction of rotation (as every tach is), the kinematic part

@@ -285,10 +285,7 @@ gb_te_result *gb_te_run(const gb_tach *worm, const gb_tach *gear, const gb_te_op
     r->mesh_order = (size_t)g->worm_starts;
     r->worm_tape = opt->worm_tape;
     r->gear_tape = opt->gear_tape;
-    r->lead_angle_rad = g->lead_angle_rad;
-    if (isnan(r->lead_angle_rad) || r->lead_angle_rad == 0.0)
-        r->lead_angle_rad = gb_worm_lead_angle(g->worm_starts, g->gear_teeth, g->worm_radius_m,
-                                               g->gear_radius_m);
+    r->lead_angle_rad = gb_te_lead_angle(g);
     if (check_ratio(worm, gear, opt, r) != GB_OK || choose_window(worm, gear, opt, r) != GB_OK ||
         compute_te(worm, gear, opt, r) != GB_OK) {
         gb_te_result_destroy(r);

@@ -8,6 +8,13 @@
 
 #include <math.h>
 
+double gb_te_lead_angle(const gb_te_geometry *g)
+{
+    if (isnan(g->lead_angle_rad) || g->lead_angle_rad == 0.0)
+        return gb_worm_lead_angle(g->worm_starts, g->gear_teeth, g->worm_radius_m, g->gear_radius_m);
+    return g->lead_angle_rad;
+}
+
 int gb_te_compute(const gb_tach *worm, const gb_tach *gear, const gb_te_geometry *geom,
                   const double *t_query, size_t m, double *te)
 {
@@ -25,9 +32,7 @@ int gb_te_compute(const gb_tach *worm, const gb_tach *gear, const gb_te_geometry
         return gb_error_set(GB_EINVAL, "worm starts and gear teeth must be >= 1 (%d, %d)",
                             g->worm_starts, g->gear_teeth);
     const double ratio = (double)g->worm_starts / (double)g->gear_teeth;   /* Z_w / Z_g */
-    double lambda = g->lead_angle_rad;
-    if (isnan(lambda) || lambda == 0.0)
-        lambda = gb_worm_lead_angle(g->worm_starts, g->gear_teeth, g->worm_radius_m, g->gear_radius_m);
+    const double lambda = gb_te_lead_angle(g);
     if (!(lambda > 0.0 && lambda < 0.5 * M_PI))
         return gb_error_set(GB_EINVAL, "lead angle must be in (0, 90) deg, not %g deg",
                             lambda * 180.0 / M_PI);

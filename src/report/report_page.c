@@ -170,10 +170,7 @@ static int micro_exponent(double maxabs)
  * over a rigid pair, theta_w - (Z_g / Z_w) theta_g (gb_te_compute's scale inverted) */
 static double te_rad_per_m(const gb_te_geometry *g)
 {
-    double lambda = g->lead_angle_rad;
-    if (!(lambda > 0) || !isfinite(lambda))
-        lambda = atan((double)g->worm_starts * g->gear_radius_m /
-                      ((double)g->gear_teeth * g->worm_radius_m));
+    const double lambda = gb_te_lead_angle(g);
     return (double)g->gear_teeth /
            ((double)g->worm_starts * cos(g->pressure_angle_rad) * cos(lambda) * g->gear_radius_m);
 }
@@ -1039,10 +1036,7 @@ static void method_section(page *pg)
     keep(pg, gb_report_paragraph(pg->r, buf));
     {
         const gb_te_geometry *g = &v->te_geometry;
-        double lambda = g->lead_angle_rad;
-        if (!(lambda > 0) || !isfinite(lambda))
-            lambda = atan((double)g->worm_starts * g->gear_radius_m /
-                          ((double)g->gear_teeth * g->worm_radius_m));
+        const double lambda = gb_te_lead_angle(g);
         char t1[32], t2[32], t3[32];
         snprintf(buf, sizeof buf,
                  "Physical units. te is a length along the line of action (m; the charts use "
