@@ -49,8 +49,8 @@ typedef struct stiffness_args {
 
 static const cli_option options[] = {
     CLI_PATH("params", 0, stiffness_args, params, "FILE",
-             "geometry from FILE's [gearbox] (default: the shipped datasets/worm-gear.ini, else the "
-             "paper's gearbox)"),
+             "geometry from FILE's [gearbox] (default: the shipped worm-gear.ini of the data "
+             "folder, else the paper's gearbox)"),
     CLI_DOUBLE("r-fe-worm", 0, stiffness_args, r_few, 1e-9, 10.0, 0, "M",
                "radius of the worm's result nodes, m (default 1.0e-4, Table 6)"),
     CLI_DOUBLE("r-fe-gear", 0, stiffness_args, r_feg, 1e-9, 10.0, 0, "M",

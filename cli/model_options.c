@@ -38,8 +38,9 @@ static int model_range(void *base, const cli_option *o, const char *name, const 
 const cli_option cli_model_table[] = {
     CLI_SECTION("model options (docs/model.md)"),
     CLI_PATH("params", 0, cli_model_options, params, "FILE",
-             "model parameter file (INI, docs/model.md); default: the shipped "
-             "datasets/worm-gear.ini (or $GEARBENCH_PARAMS)"),
+             "model parameter file (INI, docs/model.md); default: $GEARBENCH_PARAMS, else "
+             "worm-gear.ini in the data folder (datasets/ in a build tree, share/gearbench "
+             "installed: docs/library.md)"),
     CLI_KEYVAL("set", cli_model_options, sets, "SECTION.KEY=VALUE",
                "override one parameter in file units, e.g. --set damping.beta_s=1e-5 (repeatable, "
                "applied in order)"),

@@ -8,7 +8,7 @@
  *   cli_model_options_init(&a.mo);  cli_parse(&gb_cmd_my, argc, argv, &a);
  *   gb_params p; int rc = cli_model_params("modes", &a.mo, &p);   // 0 or an exit code
  *
- * Order of application: the file (datasets/worm-gear.ini without --params), then each
+ * Order of application: the file (the data folder's worm-gear.ini without --params), then each
  * --set in command-line order, then --speed-rpm, --torque-nm and --duration. */
 #ifndef GEARBENCH_CLI_MODEL_OPTIONS_H
 #define GEARBENCH_CLI_MODEL_OPTIONS_H

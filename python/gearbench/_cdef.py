@@ -6,10 +6,6 @@ python/tests/test_cdef.py checks every declaration here against the headers and
 every function against the shared library's symbols, so that a header change
 fails the tests instead of silently breaking the ABI.
 
-TE_RUN is gb_te_run's part of include/gearbench/chain.h, kept apart because a
-library built before it lacks those symbols (gearbench.te then raises
-NotImplementedFeatureError); test_cdef.py checks it wherever the headers declare it.
-
 SYSTEM declares the functions of libc and jansson the package calls: free()
 for the arrays the library hands over (gb_tach_ias), and json_dumps()/json_delete()
 to turn gb_validation_json's document into text.
@@ -310,12 +306,6 @@ gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *
 void gb_validation_destroy(gb_validation *v);
 json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_version);
 int gb_validate_to_dir(const gb_campaign *c, const char *dir, const gb_validate_options *opt, gb_validation **out);
-
-"""
-
-# gb_te_run, the one TE pipeline of include/gearbench/chain.h, in a block of its own
-# (gearbench.te, python/gearbench/te.py).
-TE_RUN = r"""
 typedef enum gb_te_tape {
     GB_TE_TAPE_UNCORRECTED = 0,
     GB_TE_TAPE_CALIBRATED = 1,

@@ -12,7 +12,6 @@ from . import _cdef
 
 ffi = cffi.FFI()
 ffi.cdef(_cdef.GEARBENCH)
-ffi.cdef(_cdef.TE_RUN)
 ffi.cdef(_cdef.SYSTEM)
 
 

@@ -6,15 +6,13 @@ revolutions, the order spectrum and the index at the mesh order Z_w.
 
 The tachs are built here (gb_tach_from_pulses, the stripe angles of a calibration
 recording); everything after is gb_te_run (include/gearbench/chain.h), the one TE
-pipeline the CLI and the validation use, so Python gives their numbers. A library
-older than gb_te_run makes te() raise NotImplementedFeatureError (GB_ENOTIMPL)."""
+pipeline the CLI and the validation use, so Python gives their numbers."""
 import math
 import os
 
 import numpy as np
 
-from ._lib import (ffi, lib, check_ptr, cstr, has, invalid, pystr, library_path, Error,
-                   NotImplementedFeatureError)
+from ._lib import ffi, lib, check_ptr, cstr, invalid, pystr, Error
 from .recording import Recording, read as read_recording, view
 from .analysis import Tach
 from .model import Params, default_params_path
@@ -104,10 +102,6 @@ def te(source, worm_tach="tach_worm", gear_tach="tach_gear", worm_ppr=0, gear_pp
     to both tachs, worm_options / gear_options (dicts) to one. Raises DataError when
     the measured speed ratio is off Z_g/Z_w by more than max_ratio_error (1 %), as
     `gearbench te`. tape_check: warn about an uncorrected tape's own stripe errors."""
-    if not has("gb_te_run"):
-        raise NotImplementedFeatureError(
-            "te needs gb_te_run (include/gearbench/chain.h), which %s does not export: a "
-            "libgearbench older than the TE pipeline" % library_path)
     S = int(samples_per_rev)
     if worm_tach == gear_tach:
         raise invalid("the worm and gear tachs are the same channel '%s'", worm_tach)

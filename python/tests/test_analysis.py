@@ -135,9 +135,6 @@ def test_chain_errors():
 
 
 # ---- transmission error -------------------------------------------------------------
-needs_te_run = pytest.mark.skipif(
-    not gb._lib.has("gb_te_run"),
-    reason="this libgearbench predates gb_te_run (include/gearbench/chain.h): te needs it")
 PHI_N = math.radians(20.0)
 RW, RG, ZW, ZG = 0.016, 0.0452, 1, 30
 LAMBDA = math.atan(ZW * RG / (ZG * RW))
@@ -160,7 +157,6 @@ def two_encoders(seconds=3.2, rpm=1200.0):
                                     ppr={"tach_worm": 25, "tach_gear": 215})
 
 
-@needs_te_run
 def test_te_of_two_synthesised_encoders(tmp_path, cli):
     rec = two_encoders()
     r = gb.te(rec, samples_per_rev=512)
@@ -189,7 +185,6 @@ def test_te_of_two_synthesised_encoders(tmp_path, cli):
     assert s.first_edge_s >= 1.0 and s.last_edge_s <= 2.0 and s.revolutions == 19
 
 
-@needs_te_run
 def test_te_refuses_swapped_tachs():
     rec = two_encoders()
     with pytest.raises(gb.DataError) as e:
@@ -202,14 +197,6 @@ def test_te_refuses_swapped_tachs():
     assert e.value.code == gb.GB_EINVAL and e.value.message
 
 
-@pytest.mark.skipif(gb._lib.has("gb_te_run"), reason="the library has gb_te_run")
-def test_te_without_gb_te_run_says_so():
-    with pytest.raises(gb.NotImplementedFeatureError) as e:
-        gb.te(two_encoders())
-    assert e.value.code == gb.GB_ENOTIMPL and "gb_te_run" in e.value.message
-
-
-@needs_te_run
 def test_te_of_the_shipped_bench_recording_matches_the_cli(root, cli):
     bench = "%s/datasets/campaign/bench/1200rpm_8Nm.h5" % root
     cal = "%s/datasets/campaign/calibration.h5" % root

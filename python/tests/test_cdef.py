@@ -37,34 +37,14 @@ OPAQUE_HERE = {"json_t", "gb_campaign", "gb_validation"}   # full structs in the
                                                           # only pointers cross here
 
 
-TE_RUN = split_declarations(_cdef.TE_RUN)
+def test_the_cdef_is_not_empty():
+    assert len(FUNCTIONS) >= 70
+    assert len([d for d in DECLS if d[0] == "type"]) >= 20
 
 
 @pytest.fixture(scope="module")
 def header_text():
     return headers.all_headers()
-
-
-@pytest.mark.parametrize("kind,name,text", TE_RUN, ids=[d[1] for d in TE_RUN])
-def test_te_run_block(header_text, kind, name, text):
-    """gb_te_run's declarations: as the header has them wherever a header declares
-    them; a library that exports gb_te_run must come with headers that declare it."""
-    declared = headers.function(header_text, "gb_te_run") is not None
-    if not declared:
-        assert not gearbench._lib.has("gb_te_run"), \
-            "the library exports gb_te_run but include/gearbench/*.h do not declare it"
-        pytest.skip("gb_te_run is not in these headers (include/gearbench/chain.h not merged yet)")
-    h = headers.function(header_text, name) if kind == "function" else headers.typedef(header_text, name)
-    assert h is not None, "%s is not in include/gearbench/*.h" % name
-    assert headers.normalise(h) == headers.normalise(text), \
-        "%s differs:\n header: %s\n cdef:   %s" % (name, h, text)
-    if kind == "function":
-        getattr(gearbench.lib, name)
-
-
-def test_the_cdef_is_not_empty():
-    assert len(FUNCTIONS) >= 70
-    assert len([d for d in DECLS if d[0] == "type"]) >= 20
 
 
 @pytest.mark.parametrize("kind,name,text", DECLS, ids=[d[1] for d in DECLS])

@@ -18,8 +18,6 @@ def readme_example(root):
     return blocks[0]
 
 
-@pytest.mark.skipif(not gb._lib.has("gb_te_run"),
-                    reason="the example's te needs gb_te_run (include/gearbench/chain.h)")
 def test_readme_example_runs(root):
     code = readme_example(root)
     env = dict(os.environ, PYTHONPATH=os.path.join(root, "python"))

@@ -9,6 +9,7 @@
 # - tests/install/outside.c built through `pkg-config --cflags --libs gearbench` (and
 #   --static against libgearbench.a) and through find_package(gearbench) (shared, and the
 #   static component), each run from outside the tree with GB_SOURCE_DIR unset;
+# - python/tests (pytest) against the installed library, headers and CLI;
 # - the installed CLI from outside the tree; the prefix moved elsewhere (the data lookup
 #   is relative: the CLI, and the library loaded from the moved lib/); the CLI alone
 #   without its data (exit 66 naming the folders tried).
@@ -143,6 +144,25 @@ v=$(cd "$T/elsewhere" && "${clean_env[@]}" "$G" --version)
 (cd "$T/elsewhere" && "${clean_env[@]}" "$G" modes) > "$T/modes" 2>&1
 grep -qE '^ +1 +1149\.0 ' "$T/modes" && pass "installed CLI: gearbench modes (mode 1 at 1149.0 Hz)" \
     || { cat "$T/modes"; fail "installed gearbench modes"; }
+
+# ---- the Python package's tests against the installed prefix: the library found through
+# the prefix's gearbench.pc (no GEARBENCH_LIBRARY), its headers for the cdef check, its CLI
+if [ -x /usr/bin/python3 ] && /usr/bin/python3 -c 'import cffi, numpy, pytest' 2>/dev/null; then
+    (cd "$T/elsewhere" && "${clean_env[@]}" -u GEARBENCH_LIBRARY PKG_CONFIG_PATH="$P/$LIBDIR/pkgconfig" \
+        GEARBENCH_INCLUDE_DIR="$P/include" GEARBENCH="$P/bin/gearbench" PYTHONDONTWRITEBYTECODE=1 \
+        /usr/bin/python3 -m pytest -q -p no:cacheprovider "$SRC/python/tests") > "$T/pytest.log" 2>&1
+    st=$?
+    lp=$(cd "$T/elsewhere" && "${clean_env[@]}" -u GEARBENCH_LIBRARY PKG_CONFIG_PATH="$P/$LIBDIR/pkgconfig" \
+         PYTHONPATH="$SRC/python" PYTHONDONTWRITEBYTECODE=1 /usr/bin/python3 -c \
+         'import gearbench; print(gearbench.library_path)' 2>&1)
+    if [ $st -eq 0 ] && [ "${lp#"$P/"}" != "$lp" ]; then
+        pass "Python tests against the installed library ($lp): $(tail -n 1 "$T/pytest.log")"
+    else
+        tail -n 40 "$T/pytest.log"; fail "Python tests against the installed library (exit $st, loaded '$lp')"
+    fi
+else
+    echo "skip: python3 with cffi, numpy and pytest is not installed"
+fi
 
 # ---- a moved prefix: the data is found relative to the library and to the executable
 mv "$P" "$T/moved"
