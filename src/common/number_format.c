@@ -12,14 +12,13 @@
 #pragma GCC diagnostic ignored "-Wformat-truncation"
 #endif
 
-#define MINUS "\xE2\x88\x92"   /* U+2212, the typographic minus */
+#define MINUS GB_UNICODE_MINUS
 
-static const double pow10_tab[16] = {
+const double gb_pow10_exact[16] = {
     1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15
 };
 
-/* Copy src into out[cap] (truncating), return the length written. */
-static size_t put(char *out, size_t cap, const char *src)
+size_t gb_text_put(char *out, size_t cap, const char *src)
 {
     if (cap == 0)
         return 0;
@@ -37,7 +36,7 @@ size_t gb_number_fixed(double v, int decimals, int trim, int unicode_minus, char
         decimals = 0;
     if (decimals > 15)
         decimals = 15;
-    double scaled = v * pow10_tab[decimals];
+    double scaled = v * gb_pow10_exact[decimals];
     if (!isfinite(scaled) || fabs(scaled) >= 9007199254740992.0) {
         gb_number_sig(v, 15, out, cap);
         return strlen(out);
@@ -45,7 +44,7 @@ size_t gb_number_fixed(double v, int decimals, int trim, int unicode_minus, char
     long long q = llround(scaled);
     int neg = q < 0;
     unsigned long long a = neg ? (unsigned long long)(-q) : (unsigned long long)q;
-    unsigned long long scale = (unsigned long long)pow10_tab[decimals];
+    unsigned long long scale = (unsigned long long)gb_pow10_exact[decimals];
     char tmp[80];
     size_t k = 0;
     if (neg)
@@ -61,7 +60,7 @@ size_t gb_number_fixed(double v, int decimals, int trim, int unicode_minus, char
         if (fl > 0)
             k += (size_t)snprintf(tmp + k, sizeof tmp - k, ".%.*s", (int)fl, frac);
     }
-    return put(out, cap, tmp);
+    return gb_text_put(out, cap, tmp);
 }
 
 char *gb_number_sig(double v, int sig, char *out, size_t cap)
@@ -73,15 +72,15 @@ char *gb_number_sig(double v, int sig, char *out, size_t cap)
     if (sig > 15)
         sig = 15;
     if (isnan(v)) {
-        put(out, cap, "NaN");
+        gb_text_put(out, cap, "NaN");
         return out;
     }
     if (isinf(v)) {
-        put(out, cap, v > 0 ? "\xE2\x88\x9E" : MINUS "\xE2\x88\x9E");
+        gb_text_put(out, cap, v > 0 ? "\xE2\x88\x9E" : MINUS "\xE2\x88\x9E");
         return out;
     }
     if (v == 0) {
-        put(out, cap, "0");
+        gb_text_put(out, cap, "0");
         return out;
     }
     double a = fabs(v);
@@ -93,7 +92,7 @@ char *gb_number_sig(double v, int sig, char *out, size_t cap)
     }
     double m = v / pow(10.0, e);
     /* Rounding may carry into the next decade: 9.9996e-5 with 4 digits is 1.000e-4. */
-    double r = round(fabs(m) * pow10_tab[sig - 1]) / pow10_tab[sig - 1];
+    double r = round(fabs(m) * gb_pow10_exact[sig - 1]) / gb_pow10_exact[sig - 1];
     if (r >= 10.0) {
         e += 1;
         m /= 10.0;
@@ -101,6 +100,6 @@ char *gb_number_sig(double v, int sig, char *out, size_t cap)
     char mant[48], tmp[80];
     gb_number_fixed(m, sig - 1, 1, 1, mant, sizeof mant);
     snprintf(tmp, sizeof tmp, "%se%s%d", mant, e < 0 ? MINUS : "", e < 0 ? -e : e);
-    put(out, cap, tmp);
+    gb_text_put(out, cap, tmp);
     return out;
 }

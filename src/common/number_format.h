@@ -6,6 +6,16 @@
 
 #include <stddef.h>
 
+/* U+2212, the typographic minus, in UTF-8 */
+#define GB_UNICODE_MINUS "\xE2\x88\x92"
+
+/* 10^0 .. 10^15, exact */
+extern const double gb_pow10_exact[16];
+
+/* Copy src into out[cap], truncating, always NUL-terminated when cap > 0; returns the
+ * length written. */
+size_t gb_text_put(char *out, size_t cap, const char *src);
+
 /* A number with `sig` (1..15) significant digits, locale-independent: plain in
  * [1e-3, 1e6), else "1.235e−9"; NaN -> "NaN", infinities "∞"/"−∞". Writes at most cap
  * bytes (truncating, always NUL-terminated when cap > 0); returns out. */

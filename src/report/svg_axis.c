@@ -3,6 +3,7 @@
  * code, not printf's %g, so that chart bytes never depend on the C locale. */
 #include "report_internal.h"
 #include "gearbench/error.h"
+#include "common/number_format.h"
 
 #include <ctype.h>
 #include <math.h>
@@ -15,24 +16,7 @@
 #pragma GCC diagnostic ignored "-Wformat-truncation"
 #endif
 
-#define MINUS "\xE2\x88\x92"   /* U+2212, the typographic minus */
-
-static const double pow10_tab[16] = {
-    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15
-};
-
-/* Copy src into out[cap] (truncating), return the length written. */
-static size_t put(char *out, size_t cap, const char *src)
-{
-    if (cap == 0)
-        return 0;
-    size_t n = strlen(src);
-    if (n >= cap)
-        n = cap - 1;
-    memcpy(out, src, n);
-    out[n] = '\0';
-    return n;
-}
+#define MINUS GB_UNICODE_MINUS
 
 char *gb_format_number(double v, int sig, char *out, size_t cap)
 {
@@ -46,7 +30,7 @@ static int decimals_for(double step)
     if (step == 0 || !isfinite(step))
         return 0;
     for (int d = 0; d < 10; d++) {
-        double x = step * pow10_tab[d];
+        double x = step * gb_pow10_exact[d];
         if (fabs(x - round(x)) <= 1e-6 * x)
             return d;
     }
@@ -64,7 +48,7 @@ static void with_unit(char *out, size_t cap, const char *num, const char *prefix
 {
     int has_unit = unit != NULL && unit[0] != '\0';
     if (prefix[0] == '\0' && !has_unit)
-        put(out, cap, num);
+        gb_text_put(out, cap, num);
     else
         snprintf(out, cap, "%s %s%s", num, prefix, has_unit ? unit : "");
 }
@@ -126,7 +110,7 @@ static void power_of_ten(int e, char *out, size_t cap)
     size_t k = (size_t)snprintf(tmp, sizeof tmp, "10%s", e < 0 ? "\xE2\x81\xBB" : "");
     for (const char *p = digits; *p && k < sizeof tmp - 4; p++)
         k += (size_t)snprintf(tmp + k, sizeof tmp - k, "%s", sup[*p - '0']);
-    put(out, cap, tmp);
+    gb_text_put(out, cap, tmp);
 }
 
 void gbr_pretty_unit(const char *unit, char *out, size_t cap)
@@ -154,7 +138,7 @@ void gbr_pretty_unit(const char *unit, char *out, size_t cap)
         tmp[k++] = *p;
     }
     tmp[k] = '\0';
-    put(out, cap, tmp);
+    gb_text_put(out, cap, tmp);
 }
 
 char *gb_format_unit(const char *unit, char *out, size_t cap)
@@ -215,7 +199,7 @@ static void plain_label(double x, double step, char *out, size_t cap)
 {
     if (step > 0) {
         int d = decimals_for(step);
-        double sd = step * pow10_tab[d];
+        double sd = step * gb_pow10_exact[d];
         if (d >= 7 || fabs(sd - round(sd)) > 1e-9 * sd) {
             if (fabs(x) < step * 1e-9)
                 x = 0;
@@ -302,7 +286,7 @@ static void label_auto(gb_ticks *t, const char *unit, int forced_exp)
                 char p10[32], mant[32];
                 power_of_ten(d, p10, sizeof p10);
                 if (fabs(m - 1) < 1e-9)
-                    put(t->label[i], sizeof t->label[i], p10);
+                    gb_text_put(t->label[i], sizeof t->label[i], p10);
                 else {
                     gb_number_fixed(m, decimals_for(m), 1, 1, mant, sizeof mant);
                     snprintf(t->label[i], sizeof t->label[i], "%s\xC3\x97%s", mant, p10);
