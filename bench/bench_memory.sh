@@ -1,7 +1,7 @@
 #!/bin/bash
 # Bounded memory (docs/io.md "Memory"): the peak resident memory of processing a 2-hour,
 # 8-channel recording (25.6 kHz, generated block by block by bench/gen_recording.py,
-# never held) through `info` and `tsa`, as WAV and as HDF5, and of `simulate` writing
+# never held) through `info`, `tsa` and `te`, as WAV and as HDF5, and of `simulate` writing
 # its recording as it integrates, against the 500 MB target.
 #     bench/bench_memory.sh [GEARBENCH]        (make bench-memory)
 # GB_BENCH_DATA=DIR keeps the recordings there (12 GB; made once, reused); else a
@@ -46,6 +46,7 @@ row "info 2 h WAV (16-bit, 2.9 GB)" info "$data/w120.wav"
 row "info 2 h HDF5 (float64, 11.8 GB)" info "$data/h120.h5"
 row "tsa 2 h WAV, all 6 channels" tsa "$data/w120.wav" --tach tach_worm
 row "tsa 2 h HDF5, all 6 channels" tsa "$data/h120.h5" --tach tach_worm
+row "te 2 h HDF5 (both tachs, no -o)" te "$data/h120.h5" --worm-tach tach_worm --gear-tach tach_gear
 row "info 2 h WAV -o HDF5 (streamed conversion)" info "$data/w120.wav" -o "$tmp/conv.h5"
 rm -f "$tmp/conv.h5"
 durations="600 1800 3600"

@@ -378,6 +378,7 @@ static void te_options(const te_args *a, const gb_te_geometry *g, int worm_calib
                     : a->gear.tape_correction ? GB_TE_TAPE_CORRECTED : GB_TE_TAPE_UNCORRECTED;
     to->worm_tape_check = a->worm.source == GB_TACH_PULSES;
     to->gear_tape_check = a->gear.source == GB_TACH_PULSES;
+    to->drop_signal = a->output == NULL;   /* only -o writes the TE signal itself */
 }
 
 static int run_te(int argc, char **argv)

@@ -496,6 +496,73 @@ static void test_te_run_known(void **state)
     run_free(&r);
 }
 
+/* drop_signal: the TE's TSA made a block of revolutions at a time without the signal, the
+ * same bits as the kept signal's: about 178 revolutions at S = 256 (one block), 1024
+ * (blocks of 64: three, the last short) and 16384 (blocks of 4: 45) */
+static void test_te_run_drop_signal(void **state)
+{
+    (void)state;
+    bench b = default_bench();
+    gb_tach_options wo, go;
+    gb_tach_options_init(&wo, WPPR);
+    gb_tach_options_init(&go, GPPR);
+    run r;
+    run_bench(&b, &wo, &go, &r);
+    const size_t sizes[] = { S, 1024, 16384 };
+    for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; i++) {
+        gb_te_options o;
+        gb_te_options_init(&o);
+        o.geom = geometry();
+        o.samples_per_rev = sizes[i];
+        gb_te_result *keep = gb_te_run(r.worm, r.gear, &o);
+        o.drop_signal = 1;
+        gb_te_result *drop = gb_te_run(r.worm, r.gear, &o);
+        if (keep == NULL || drop == NULL)
+            fail_msg("%s", gb_error_message());
+        assert_true(i == 0 || keep->revolutions > 65536 / sizes[i]);   /* more than one block */
+        assert_true(i == 0 || keep->revolutions % (65536 / sizes[i]) != 0);  /* the last short */
+        assert_null(drop->te);
+        assert_null(drop->t_query);
+        assert_int_equal(drop->revolutions, keep->revolutions);
+        assert_memory_equal(drop->tsa, keep->tsa, sizes[i] * sizeof *keep->tsa);
+        assert_memory_equal(drop->orders, keep->orders, sizes[i] / 2 * sizeof *keep->orders);
+        assert_memory_equal(&drop->index, &keep->index, sizeof keep->index);
+        assert_memory_equal(&drop->mean_rpm, &keep->mean_rpm, sizeof keep->mean_rpm);
+        assert_true(drop->first_edge_s == keep->first_edge_s && drop->last_edge_s == keep->last_edge_s);
+        gb_te_result_destroy(keep);
+        gb_te_result_destroy(drop);
+    }
+    run_free(&r);
+}
+
+/* the stream's checks: the geometry at create, times outside the tachs, too few values */
+static void test_te_stream_failures(void **state)
+{
+    (void)state;
+    bench b = default_bench();
+    gb_tach_options wo, go;
+    gb_tach_options_init(&wo, WPPR);
+    gb_tach_options_init(&go, GPPR);
+    run r;
+    run_bench(&b, &wo, &go, &r);
+    gb_te_geometry g = geometry();
+    g.worm_radius_m = 0.0;
+    assert_null(gb_te_stream_create(r.worm, r.gear, &g));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_null(gb_te_stream_create(NULL, r.gear, &g));
+    g = geometry();
+    gb_te_stream *st = gb_te_stream_create(r.worm, r.gear, &g);
+    assert_non_null(st);
+    double a, bb, tc, t[2] = { -1.0, 0.0 }, v[2];
+    assert_int_equal(gb_te_stream_line(st, &a, &bb, &tc), GB_EINVAL);   /* nothing summed */
+    assert_int_equal(gb_te_stream_raw(st, t, 2, v), GB_EDATA);
+    assert_non_null(strstr(gb_error_message(), "outside the edges"));
+    gb_te_stream_destroy(st);
+    gb_te_stream_destroy(NULL);
+    gb_te_stream_rewind(NULL);
+    run_free(&r);
+}
+
 /* gb_te_run's refusals, with their codes and messages */
 static void test_te_run_failures(void **state)
 {
@@ -568,6 +635,8 @@ int main(void)
         cmocka_unit_test(test_te_gear_tape),
         cmocka_unit_test(test_te_failures),
         cmocka_unit_test(test_te_run_known),
+        cmocka_unit_test(test_te_run_drop_signal),
+        cmocka_unit_test(test_te_stream_failures),
         cmocka_unit_test(test_te_run_failures),
         cmocka_unit_test(test_lead_angle),
     };

@@ -181,6 +181,11 @@ typedef struct gb_te_options {
                                           errors estimated from this record and named in a
                                           warning when they are >10 % of the TE (pulse
                                           tachs; default 0) */
+    int drop_signal;             /* 1: the result's te and t_query are NULL; the TE is made a
+                                    block of revolutions at a time and only its TSA kept
+                                    (memory independent of the record's length; the same
+                                    tsa, orders, index and mean_rpm to the bit; the grid
+                                    and Eq. 22 computed twice). Default 0 */
 } gb_te_options;
 
 GB_API void gb_te_options_init(gb_te_options *opt);
@@ -188,8 +193,9 @@ GB_API void gb_te_options_init(gb_te_options *opt);
 typedef struct gb_te_result {
     size_t revolutions, samples_per_rev, mesh_order;   /* R, S, Z_w */
     double theta_start;          /* rad, the worm angle of the grid's first point (stripe 0) */
-    double *te;                  /* [R S] m, the TE on the grid, least-squares line removed */
-    double *t_query;             /* [R S] s, the grid's times */
+    double *te;                  /* [R S] m, the TE on the grid, least-squares line removed
+                                    (NULL with drop_signal) */
+    double *t_query;             /* [R S] s, the grid's times (NULL with drop_signal) */
     double *tsa;                 /* [S] m, the TE's TSA over the R worm revolutions */
     double *orders;              /* [S/2] m, amplitude per worm order */
     double index;                /* orders[mesh_order], m */

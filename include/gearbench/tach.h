@@ -315,6 +315,25 @@ GB_API double gb_te_lead_angle(const gb_te_geometry *g);
 GB_API int gb_te_compute(const gb_tach *worm, const gb_tach *gear, const gb_te_geometry *geom,
                   const double *t_query, size_t m, double *te);
 
+/* gb_te_compute a block of the grid at a time, for a grid too long to hold
+ * (docs/tach.md, "The TE in bounded memory"); the same bits:
+ *   create (the geometry checked as gb_te_compute checks it; NULL and the error when it
+ *   is not valid); gb_te_stream_raw over the grid's blocks in order (times ascending
+ *   across the calls): te[k] is Eq. 22 at t_query[k] BEFORE the line removal, and the
+ *   first pass sums the least-squares line; gb_te_stream_line gives the line
+ *   a + b (t - tc) of every value of that pass (GB_EINVAL for fewer than 2); after
+ *   gb_te_stream_rewind, gb_te_stream_raw over the same blocks again gives the same
+ *   values without summing, so that te - (a + b (t - tc)) is gb_te_compute's te to the
+ *   bit. GB_EDATA from gb_te_stream_raw for a time outside either tach's edges. One
+ *   thread per stream; the tachs must outlive it. */
+typedef struct gb_te_stream gb_te_stream;
+GB_API gb_te_stream *gb_te_stream_create(const gb_tach *worm, const gb_tach *gear,
+                                         const gb_te_geometry *geom);
+GB_API int gb_te_stream_raw(gb_te_stream *s, const double *t_query, size_t n, double *te);
+GB_API int gb_te_stream_line(const gb_te_stream *s, double *a, double *b, double *tc);
+GB_API void gb_te_stream_rewind(gb_te_stream *s);
+GB_API void gb_te_stream_destroy(gb_te_stream *s);   /* NULL is a no-op */
+
 /* ---- synthesis of band-limited pulse trains ---------------------------------------- */
 /* The anti-alias filter of the synthesis: a Kaiser-windowed sinc (beta 8) of half-length
  * 32 output samples, cut-off bandwidth * fs / 2, unit DC gain. With bandwidth 0.9 its

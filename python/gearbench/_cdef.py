@@ -319,6 +319,7 @@ typedef struct gb_te_options {
     const char *worm_name, *gear_name;
     gb_te_tape worm_tape, gear_tape;
     int worm_tape_check, gear_tape_check;
+    int drop_signal;
 } gb_te_options;
 typedef struct gb_te_result {
     size_t revolutions, samples_per_rev, mesh_order;

@@ -3,7 +3,6 @@
  * uncorrected-tape warnings. One function for the `te` command and for validation. */
 #include "gearbench/chain.h"
 #include "gearbench/error.h"
-#include "gearbench/geometry.h"
 #include "chain_internal.h"
 #include "dsp/tach_internal.h"
 
@@ -101,6 +100,8 @@ static int choose_window(const gb_tach *worm, const gb_tach *gear, const gb_te_o
     r->theta_start = aw[k0];
     r->first_edge_s = tw[k0];
     r->last_edge_s = tw[k0 + R * P];
+    if (opt->drop_signal)
+        return GB_OK;   /* the grid's times are made a block at a time (compute_te_blocks) */
     r->t_query = malloc(R * S * sizeof *r->t_query);
     if (r->t_query == NULL)
         return gb_error_set(GB_ENOMEM, "out of memory");
@@ -108,19 +109,111 @@ static int choose_window(const gb_tach *worm, const gb_tach *gear, const gb_te_o
                                         r->t_query);
 }
 
-/* 3. the TE on the grid, its TSA, orders and index */
+/* The grid in blocks of TE_BLOCK_POINTS points (whole revolutions, at least one) when
+ * the signal is dropped: what the run holds besides the tachs. */
+#define TE_BLOCK_POINTS 65536
+
+/* One pass over the grid's blocks: their times (the whole grid's bits) and Eq. 22 before
+ * the line removal; pass 1 removes the line (a, b, tc) and sums the revolutions into
+ * r->tsa as gb_tsa_compute does (row 0 copied, the others added in order), so that the
+ * TSA is the kept signal's to the bit. */
+static int te_pass(const gb_tach *worm, gb_te_stream *st, const gb_te_options *opt, gb_te_result *r,
+                   int pass, double a, double b, double tc, double *t, double *v, double *t_ends)
+{
+    const size_t S = opt->samples_per_rev, R = r->revolutions;
+    const size_t B = TE_BLOCK_POINTS / S > 0 ? TE_BLOCK_POINTS / S : 1;
+    size_t piece = 0;
+    for (size_t r0 = 0; r0 < R; r0 += B) {
+        const size_t nb = R - r0 < B ? R - r0 : B, n = nb * S;
+        int rc = gb_shaft_angle_times_uniform_range(gb_tach_shaft_angle(worm), r->theta_start, S,
+                                                    r0 * S, r0 * S + n, t, &piece);
+        if (rc == GB_OK)
+            rc = gb_te_stream_raw(st, t, n, v);
+        if (rc != GB_OK)
+            return rc;
+        if (r0 == 0)
+            t_ends[0] = t[0];
+        t_ends[1] = t[n - 1];
+        if (pass == 0)
+            continue;
+        for (size_t k = 0; k < n; k++)
+            v[k] -= a + b * (t[k] - tc);
+        for (size_t q = 0; q < nb; q++) {
+            const double *row = v + q * S;
+            if (r0 + q == 0) {
+                memcpy(r->tsa, row, S * sizeof *row);
+                continue;
+            }
+            for (size_t j = 0; j < S; j++)
+                r->tsa[j] += row[j];
+        }
+    }
+    return GB_OK;
+}
+
+/* 3b. the TE's TSA without holding the TE: two passes over the grid's blocks (the line
+ * needs every value first), the times and Eq. 22 made again in the second */
+static int compute_te_blocks(const gb_tach *worm, const gb_tach *gear, const gb_te_options *opt,
+                             gb_te_result *r, double *t_first, double *t_last)
+{
+    const size_t S = opt->samples_per_rev;
+    const size_t B = TE_BLOCK_POINTS / S > 0 ? TE_BLOCK_POINTS / S : 1;
+    const size_t n = (r->revolutions < B ? r->revolutions : B) * S;
+    double *t = malloc(n * sizeof *t), *v = malloc(n * sizeof *v);
+    gb_te_stream *st = NULL;
+    int rc = GB_OK;
+    if (t == NULL || v == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    else if ((st = gb_te_stream_create(worm, gear, &opt->geom)) == NULL)
+        rc = gb_error_code();
+    double a = 0.0, b = 0.0, tc = 0.0, ends[2] = { 0.0, 0.0 };
+    if (rc == GB_OK)
+        rc = te_pass(worm, st, opt, r, 0, 0.0, 0.0, 0.0, t, v, ends);
+    if (rc == GB_OK)
+        rc = gb_te_stream_line(st, &a, &b, &tc);
+    if (rc == GB_OK) {
+        gb_te_stream_rewind(st);
+        rc = te_pass(worm, st, opt, r, 1, a, b, tc, t, v, ends);
+    }
+    gb_te_stream_destroy(st);
+    free(t);
+    free(v);
+    if (rc != GB_OK)
+        return rc;
+    const double inv = 1.0 / (double)r->revolutions;
+    for (size_t j = 0; j < S; j++) {
+        r->tsa[j] *= inv;
+        if (!isfinite(r->tsa[j]))
+            return gb_error_set(GB_EDATA, "the transmission error's TSA is not finite at grid "
+                                "point %zu", j);
+    }
+    *t_first = ends[0];
+    *t_last = ends[1];
+    return GB_OK;
+}
+
+/* 3. the TE on the grid (or, with drop_signal, its TSA alone), orders and index */
 static int compute_te(const gb_tach *worm, const gb_tach *gear, const gb_te_options *opt,
                       gb_te_result *r)
 {
     const size_t S = opt->samples_per_rev, m = r->revolutions * S;
     r->tsa = malloc(S * sizeof *r->tsa);
     r->orders = malloc(S / 2 * sizeof *r->orders);
-    r->te = malloc(m * sizeof *r->te);
-    if (r->tsa == NULL || r->orders == NULL || r->te == NULL)
+    if (!opt->drop_signal)
+        r->te = malloc(m * sizeof *r->te);
+    if (r->tsa == NULL || r->orders == NULL || (!opt->drop_signal && r->te == NULL))
         return gb_error_set(GB_ENOMEM, "out of memory");
-    int rc = gb_te_compute(worm, gear, &opt->geom, r->t_query, m, r->te);
-    if (rc == GB_OK)
-        rc = gb_tsa_compute(r->te, r->revolutions, S, r->tsa);
+    double t_first = 0.0, t_last = 0.0;
+    int rc;
+    if (opt->drop_signal) {
+        rc = compute_te_blocks(worm, gear, opt, r, &t_first, &t_last);
+    } else {
+        rc = gb_te_compute(worm, gear, &opt->geom, r->t_query, m, r->te);
+        if (rc == GB_OK)
+            rc = gb_tsa_compute(r->te, r->revolutions, S, r->tsa);
+        t_first = r->t_query[0];
+        t_last = r->t_query[m - 1];
+    }
     gb_orders *ord = NULL;
     if (rc == GB_OK && (ord = gb_orders_create(S)) == NULL)
         rc = gb_error_code();
@@ -130,7 +223,7 @@ static int compute_te(const gb_tach *worm, const gb_tach *gear, const gb_te_opti
     if (rc != GB_OK)
         return rc;
     r->index = r->orders[r->mesh_order];
-    r->mean_rpm = m > 1 ? 60.0 * ((double)(m - 1) / (double)S) / (r->t_query[m - 1] - r->t_query[0])
+    r->mean_rpm = m > 1 ? 60.0 * ((double)(m - 1) / (double)S) / (t_last - t_first)
                         : gb_tach_mean_rpm(worm);
     return GB_OK;
 }

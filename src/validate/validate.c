@@ -147,6 +147,7 @@ static int process_recording(const gb_recording *rec, const proc_setup *ps, gb_r
     to.from_s = ps->from_s;
     to.to_s = ps->to_s;
     to.max_ratio_error = INFINITY;   /* a wrong ppr is the speed check's failed test, not an error */
+    to.drop_signal = 1;              /* the TSA, orders and index are what the checks use */
     to.worm_name = tw.name;
     to.gear_name = tg.name;
     to.worm_tape = ps->tape_angles != NULL ? GB_TE_TAPE_CALIBRATED : GB_TE_TAPE_UNCORRECTED;
