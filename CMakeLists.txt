@@ -179,10 +179,8 @@ endforeach()
 # The layering check (docs/design.md): includes from the sources, calls from this build's
 # object files; and its self-test on synthetic trees.
 add_test(NAME layering COMMAND bash ${PROJECT_SOURCE_DIR}/tests/layering.sh ${PROJECT_BINARY_DIR})
-# Until the high layers' branch (src/report, the src/validate cycles, src/io's drivers.c
-# cycle) is merged, the check reports those: the entry passes when it reports violations
-# and fails when it crashes. After that merge drop the PASS_REGULAR_EXPRESSION.
-set_tests_properties(layering PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "layering violation\\(s\\)|no include or call goes up")
+# The entry fails on any violation (exit 1) or when the check cannot run (exit 2).
+set_tests_properties(layering PROPERTIES TIMEOUT 120)
 add_test(NAME layering_self_test COMMAND bash ${PROJECT_SOURCE_DIR}/tests/layering.sh --self-test)
 set_tests_properties(layering_self_test PROPERTIES TIMEOUT 120)
 

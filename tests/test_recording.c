@@ -584,6 +584,95 @@ static gb_recording *make_uniform(size_t n, double rate)
     return rec;
 }
 
+/* A CSV read in ranges (the open scans it once and keeps where each block of rows starts):
+ * three blocks of 64 Ki rows and a part, comment and blank lines among the rows, channels
+ * read side by side at uneven offsets and a selection that skips a column, against the
+ * exact values written with %.17g; and a wide file (blocks of a few rows). */
+static void csv_ranges(void **state)
+{
+    (void)state;
+    const char *path = gb_test_path(tmp, "long.csv");
+    FILE *fp = fopen(path, "w");
+    assert_non_null(fp);
+    const size_t N = 3 * 65536 + 1234;
+    fprintf(fp, "# sample_rate_hz = 1000\n# unit b = V\n# ppr c = 7\ntime_s,a,b,c\n");
+    for (size_t k = 0; k < N; k++) {
+        if (k % 50000 == 7)
+            fprintf(fp, "# a comment among the rows\n\n");
+        fprintf(fp, "%.17g,%.17g,%.17g,%.17g\n", (double)k / 1000.0, sin(0.001 * (double)k),
+                (double)k * 1e-7 - 3.0, cos(0.37 * (double)k) * 1e5);
+    }
+    fclose(fp);
+    gb_recording_file *f = gb_recording_file_open(path, NULL);
+    if (f == NULL)
+        fail_msg("%s", gb_error_message());
+    assert_int_equal(gb_recording_file_count(f), 3);
+    gb_channel c;
+    assert_int_equal(gb_recording_file_channel(f, 1, &c), GB_OK);
+    assert_string_equal(c.unit, "V");
+    assert_int_equal(c.length, N);
+    assert_true(c.sample_rate == 1000.0);
+    assert_int_equal(gb_recording_file_channel(f, 2, &c), GB_OK);
+    assert_int_equal(c.ppr, 7);
+    double *out = malloc(70000 * sizeof *out);
+    assert_non_null(out);
+    const size_t starts[] = { 0, 65530, 131071, 65536, 3, N - 70000, 190000 };
+    for (size_t s = 0; s < sizeof starts / sizeof starts[0]; s++)
+        for (size_t ch = 0; ch < 3; ch++) {
+            size_t o = starts[s], len = o + 70000 <= N ? 70000 : N - o;
+            assert_int_equal(gb_recording_file_read(f, ch, o, out, len), GB_OK);
+            for (size_t j = 0; j < len; j++) {
+                double k = (double)(o + j);
+                double want = ch == 0 ? sin(0.001 * k) : ch == 1 ? k * 1e-7 - 3.0 : cos(0.37 * k) * 1e5;
+                if (out[j] != want)
+                    fail_msg("channel %zu sample %zu: %.17g, expected %.17g", ch, o + j, out[j], want);
+            }
+        }
+    gb_recording_file_close(f);
+    /* a selection: only c */
+    gb_read_options ro = { 0 };
+    const char *only[] = { "c" };
+    ro.channels = only;
+    ro.n_channels = 1;
+    gb_recording *rec = gb_recording_read(path, &ro);
+    if (rec == NULL)
+        fail_msg("%s", gb_error_message());
+    assert_int_equal(gb_recording_count(rec), 1);
+    assert_int_equal(gb_recording_get(rec, "c", &c), GB_OK);
+    assert_int_equal(c.ppr, 7);
+    for (size_t j = 0; j < N; j += 997)
+        assert_true(c.data[j] == cos(0.37 * (double)j) * 1e5);
+    gb_recording_destroy(rec);
+    /* wide: 3000 channels, so blocks of BLOCK_DOUBLES / 3000 = 1398 rows */
+    path = gb_test_path(tmp, "wide.csv");
+    fp = fopen(path, "w");
+    assert_non_null(fp);
+    fprintf(fp, "time_s");
+    for (int i = 0; i < 3000; i++)
+        fprintf(fp, ",c%d", i);
+    fputc('\n', fp);
+    for (int k = 0; k < 3000; k++) {
+        fprintf(fp, "%.17g", k / 100.0);
+        for (int i = 0; i < 3000; i++)
+            fprintf(fp, ",%d", k * 3 + i);
+        fputc('\n', fp);
+    }
+    fclose(fp);
+    f = gb_recording_file_open(path, NULL);
+    if (f == NULL)
+        fail_msg("%s", gb_error_message());
+    assert_int_equal(gb_recording_file_channel(f, 2999, &c), GB_OK);
+    assert_true(fabs(c.sample_rate - 100.0) < 1e-9);
+    assert_int_equal(gb_recording_file_read(f, 2999, 1390, out, 20), GB_OK);
+    for (int j = 0; j < 20; j++)
+        assert_true(out[j] == (double)((1390 + j) * 3 + 2999));
+    assert_int_equal(gb_recording_file_read(f, 5, 0, out, 3000), GB_OK);
+    for (int j = 0; j < 3000; j++)
+        assert_true(out[j] == (double)(j * 3 + 5));
+    gb_recording_file_close(f);
+    free(out);
+}
+
 static void csv_round_trip(void **state)
 {
     (void)state;
@@ -1371,6 +1460,7 @@ int main(void)
         cmocka_unit_test(hdf5_malformed),
         cmocka_unit_test(hdf5_truncated_and_patched),
         cmocka_unit_test(csv_round_trip),
+        cmocka_unit_test(csv_ranges),
         cmocka_unit_test(csv_hand_written),
         cmocka_unit_test(csv_malformed),
         cmocka_unit_test(sndfile_formats),

@@ -3,8 +3,14 @@
  *   # sample_rate_hz = 25600        (else estimated from the time column)
  *   # unit NAME = m/s^2             # ppr NAME = 25
  *   # meta KEY = 1200               # meta KEY = "a string"
- * Other '#' lines are comments. Rows are parsed line by line into per-channel arrays
- * grown geometrically (the time column is kept only until the grid has been checked). */
+ * Other '#' lines are comments. Read in ranges (docs/io.md, "Memory"): the open reads the
+ * file once, checking every row (its fields, its numbers, the time grid when the rate is
+ * declared; else a second pass over the time column checks the grid against the rate
+ * the first and last times give) and keeping the byte offset of every block's first row
+ * and, up to 128 MB, the blocks' values; a read of a block not kept parses it again, the
+ * selected columns into a cache of two blocks, so that channels read side by side parse
+ * the file once more. The values are the whole file's, to the bit (the same strtod of
+ * the same text). */
 #include "gearbench/recording.h"
 #include "gearbench/error.h"
 #include "gearbench/output.h"
@@ -29,8 +35,7 @@
 typedef struct column {
     char *name;
     int selected;
-    double *data;
-    size_t cap;
+    size_t slot;         /* selected channel columns: the index among them (cache, ch[]) */
 } column;
 
 typedef struct directive {
@@ -41,11 +46,27 @@ typedef struct directive {
     size_t line;
 } directive;
 
+/* Where block b's first row starts: its byte offset and line number; its values when the
+ * first pass kept them (vals[slot * block_rows + k]), else NULL. */
+typedef struct block_mark {
+    off_t offset;
+    size_t line;
+    double *kept;
+} block_mark;
+
+/* A block of rows parsed: vals[slot * block_rows + k] for its row k. */
+typedef struct block_cache {
+    size_t block;        /* SIZE_MAX: empty */
+    double *vals;
+    unsigned long used;  /* last use, for the older of the two */
+} block_cache;
+
 typedef struct csv_reader {
+    gb_io_reader base;   /* first: the driver interface */
     const char *path;
     const gb_read_options *opt;
     column *cols;        /* cols[0] is time_s */
-    size_t ncols;
+    size_t ncols, nsel;  /* columns; selected channel columns */
     directive *dirs;
     size_t ndirs, capdirs;
     double rate;         /* from `# sample_rate_hz`, 0 if absent */
@@ -53,8 +74,29 @@ typedef struct csv_reader {
     size_t rows;
     size_t first_row_line;   /* line of data row 1 */
     int rows_contiguous;     /* no blank or comment line among the rows: row i is on line first + i */
+    double t0, t_last;       /* time of the first and last row */
     gb_name_index index;     /* column name -> column */
+    size_t block_rows;       /* rows per block */
+    block_mark *marks;       /* [ceil(rows / block_rows)] */
+    size_t nmarks, capmarks;
+    FILE *fp;                /* open for the reads */
+    char *line;              /* getline's buffer */
+    size_t line_cap;
+    block_cache cache[2];
+    unsigned long clock;
+    size_t kept_doubles;     /* values kept by the first pass */
+    double *scratch;         /* the first pass's block beyond the budget */
+    char *path_copy;
 } csv_reader;
+
+/* The cache's budget per block (doubles), whatever the column count: blocks of 64 Ki rows
+ * for up to 64 channels, fewer rows for wider files, at least 16. */
+#define BLOCK_DOUBLES ((size_t)4 << 20)
+#define BLOCK_ROWS_MAX ((size_t)65536)
+/* The first pass keeps the blocks it parsed up to this many values (128 MB): a file of
+ * up to 16 Mi values is parsed once, as a whole read would; beyond, the later blocks are
+ * parsed again when read (twice the parsing, memory bounded). */
+#define KEPT_DOUBLES_MAX ((size_t)16 << 20)
 
 static char *trim(char *s)
 {
@@ -229,31 +271,21 @@ static int parse_header(csv_reader *r, char *line, size_t lineno)
     free(names);
     r->cols[0].selected = 1;
     for (size_t i = 1; i < r->ncols; i++)
-        r->cols[i].selected = gb_io_selected(r->opt, r->cols[i].name);
+        if ((r->cols[i].selected = gb_io_selected(r->opt, r->cols[i].name)) != 0)
+            r->cols[i].slot = r->nsel++;
+    r->block_rows = r->nsel > 0 ? BLOCK_DOUBLES / r->nsel : BLOCK_ROWS_MAX;
+    if (r->block_rows > BLOCK_ROWS_MAX)
+        r->block_rows = BLOCK_ROWS_MAX;
+    if (r->block_rows < 16)
+        r->block_rows = 16;
     return rc;
 }
 
-static int reserve(column *c, size_t need)
+/* One data row (in place): every field checked; the time into *t, the selected channel
+ * columns into vals[slot * stride] when vals is not NULL. */
+static int parse_fields(csv_reader *r, char *line, size_t lineno, double *t, double *vals,
+                        size_t stride)
 {
-    if (need <= c->cap)
-        return GB_OK;
-    size_t cap = c->cap < 1024 ? 1024 : c->cap + c->cap / 2, bytes;
-    if (cap < need)
-        cap = need;
-    if (gb_io_mul_size(cap, sizeof *c->data, &bytes, "column") != GB_OK)
-        return GB_ENOMEM;
-    /* glibc moves large blocks with mremap: growing does not copy the data. */
-    double *p = realloc(c->data, bytes);
-    if (p == NULL)
-        return gb_error_set(GB_ENOMEM, "out of memory for column '%s' (%zu rows)", c->name, cap);
-    c->data = p;
-    c->cap = cap;
-    return GB_OK;
-}
-
-static int parse_row(csv_reader *r, char *line, size_t lineno)
-{
-    size_t row = r->rows;
     char *p = line;
     size_t i = 0;
     for (;; i++) {
@@ -261,17 +293,19 @@ static int parse_row(csv_reader *r, char *line, size_t lineno)
         if (comma != NULL)
             *comma = '\0';
         if (i < r->ncols && r->cols[i].selected) {
-            column *c = &r->cols[i];
-            int rc = reserve(c, row + 1);
-            if (rc != GB_OK)
-                return rc;
+            const column *c = &r->cols[i];
             char *field = trim(p);
+            double v;
             if (field[0] == '\0')
                 return gb_error_set(GB_EDATA, "'%s' line %zu: empty value in column '%s'",
                                     r->path, lineno, c->name);
-            if (!parse_number(field, &c->data[row]))
+            if (!parse_number(field, &v))
                 return gb_error_set(GB_EDATA, "'%s' line %zu: '%.40s' in column '%s' is not a number",
                                     r->path, lineno, field, c->name);
+            if (i == 0)
+                *t = v;
+            else if (vals != NULL)
+                vals[c->slot * stride] = v;
         }
         if (comma == NULL)
             break;
@@ -280,92 +314,290 @@ static int parse_row(csv_reader *r, char *line, size_t lineno)
     if (i + 1 != r->ncols)
         return gb_error_set(GB_EDATA, "'%s' line %zu: %zu values, expected %zu (one per column of the header)",
                             r->path, lineno, i + 1, r->ncols);
-    if (!isfinite(r->cols[0].data[row]))
+    if (!isfinite(*t))
         return gb_error_set(GB_EDATA, "'%s' line %zu: time_s is not finite", r->path, lineno);
-    if (r->rows == 0) {
-        r->first_row_line = lineno;
-        r->rows_contiguous = 1;
-    } else if (lineno != r->first_row_line + r->rows) {
-        r->rows_contiguous = 0;
-    }
-    r->rows++;
     return GB_OK;
 }
 
-static int check_grid(csv_reader *r)
+/* Data row `row` (0-based) at time t against the grid t0 + row / rate. */
+static int check_time(const csv_reader *r, size_t row, double t)
 {
-    const double *t = r->cols[0].data;
-    size_t n = r->rows;
-    if (r->rate == 0.0) {
-        if (n < 2)
-            return gb_error_set(GB_EDATA, "'%s': %zu data row%s: the sample rate needs two rows "
-                                "or a '# sample_rate_hz = ...' line", r->path, n, n == 1 ? "" : "s");
-        double span = t[n - 1] - t[0];
-        if (!(span > 0.0))
-            return gb_error_set(GB_EDATA, "'%s': time_s does not increase (%.17g to %.17g)",
-                                r->path, t[0], t[n - 1]);
-        r->rate = (double)(n - 1) / span;
-        if (!isfinite(r->rate))
-            return gb_error_set(GB_EDATA, "'%s': time_s steps are too small", r->path);
+    const double dt = 1.0 / r->rate, expect = r->t0 + (double)row * dt;
+    if (fabs(t - expect) <= GRID_TOLERANCE * dt + 1e-12 * fabs(expect))
+        return GB_OK;
+    char where[64] = "";
+    if (r->rows_contiguous)
+        snprintf(where, sizeof where, " (line %zu)", r->first_row_line + row);
+    return gb_error_set(GB_EDATA, "'%s': time_s is not uniform: data row %zu%s is at %.17g s, "
+                        "expected %.17g s (sample interval %.6g s)", r->path, row + 1, where, t,
+                        expect, dt);
+}
+
+/* The next non-blank line at or after the file position (comments before the header
+ * are the caller's): *s the trimmed text (NUL-terminated in r->line), *lineno advanced,
+ * *offset where the line starts. 1 for a line, 0 at the end, < 0 an error. */
+static int next_line(csv_reader *r, char **s, size_t *lineno, off_t *offset)
+{
+    for (;;) {
+        off_t at = ftello(r->fp);
+        ssize_t len = getline(&r->line, &r->line_cap, r->fp);
+        if (len < 0) {
+            if (ferror(r->fp))
+                return gb_error_set(GB_EIO, "cannot read '%s': %s", r->path, strerror(errno));
+            return 0;
+        }
+        (*lineno)++;
+        if ((size_t)len != strlen(r->line))
+            return gb_error_set(GB_EDATA, "'%s' line %zu: not text (a NUL byte)", r->path, *lineno);
+        char *t = r->line;
+        if (*lineno == 1 && strncmp(t, "\xEF\xBB\xBF", 3) == 0)
+            t += 3;
+        while (len > 0 && (r->line[len - 1] == '\n' || r->line[len - 1] == '\r'))
+            r->line[--len] = '\0';
+        while (isspace((unsigned char)*t))
+            t++;
+        if (*t == '\0')
+            continue;
+        *s = t;
+        *offset = at;
+        return 1;
     }
-    double dt = 1.0 / r->rate;
-    for (size_t i = 0; i < n; i++) {
-        double expect = t[0] + (double)i * dt;
-        if (!(fabs(t[i] - expect) <= GRID_TOLERANCE * dt + 1e-12 * fabs(expect))) {
-            char where[64] = "";
-            if (r->rows_contiguous)
-                snprintf(where, sizeof where, " (line %zu)", r->first_row_line + i);
-            return gb_error_set(GB_EDATA, "'%s': time_s is not uniform: data row %zu%s is at %.17g s, "
-                                "expected %.17g s (sample interval %.6g s)", r->path, i + 1, where,
-                                t[i], expect, dt);
+}
+
+static int add_mark(csv_reader *r, off_t offset, size_t line)
+{
+    if (r->nmarks == r->capmarks) {
+        size_t cap = r->capmarks ? r->capmarks * 2 : 64;
+        block_mark *p = cap > SIZE_MAX / sizeof *p ? NULL : realloc(r->marks, cap * sizeof *p);
+        if (p == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        r->marks = p;
+        r->capmarks = cap;
+    }
+    r->marks[r->nmarks++] = (block_mark){ offset, line, NULL };
+    return GB_OK;
+}
+
+/* Where the first pass puts the values of block b (just marked): a kept block while the
+ * budget lasts, else the scratch block (NULL: out of memory). */
+static double *first_pass_block(csv_reader *r, size_t b)
+{
+    const size_t n = r->block_rows * r->nsel;
+    if (n == 0)
+        return NULL;
+    if (r->kept_doubles + n <= KEPT_DOUBLES_MAX) {
+        if ((r->marks[b].kept = malloc(n * sizeof(double))) != NULL) {
+            r->kept_doubles += n;
+            return r->marks[b].kept;
         }
     }
-    return GB_OK;
+    if (r->scratch == NULL)
+        r->scratch = malloc(n * sizeof *r->scratch);
+    return r->scratch;
 }
 
-static int apply_directives(csv_reader *r, gb_recording *rec)
+/* The first pass: comments, header, and every row checked (the grid too when the rate is
+ * declared), the block marks kept. */
+static int scan(csv_reader *r)
 {
-    for (size_t k = 0; k < r->ndirs; k++) {
-        const directive *d = &r->dirs[k];
-        int rc = GB_OK;
-        if (d->kind == DIR_META) {
-            double v;
-            if (!d->quoted && parse_number(d->value, &v))
-                rc = gb_recording_set_meta_number(rec, d->key, v);
-            else
-                rc = gb_recording_set_meta_string(rec, d->key, d->value);
-            if (rc != GB_OK)
+    size_t lineno = 0;
+    int have_header = 0, rc = GB_OK, got;
+    char *t;
+    off_t at;
+    double *block = NULL;   /* where this block's values go */
+    while ((got = next_line(r, &t, &lineno, &at)) == 1) {
+        if (*t == '#') {
+            if (!have_header && (rc = parse_comment(r, t + 1, lineno)) != GB_OK)
                 return rc;
             continue;
         }
+        if (!have_header) {
+            if ((rc = parse_header(r, t, lineno)) != GB_OK)
+                return rc;
+            have_header = 1;
+            continue;
+        }
+        double time = 0.0;
+        if (r->rows % r->block_rows == 0) {
+            if ((rc = add_mark(r, at, lineno)) != GB_OK)
+                return rc;
+            if ((block = first_pass_block(r, r->nmarks - 1)) == NULL && r->nsel > 0)
+                return gb_error_set(GB_ENOMEM, "out of memory");
+        }
+        if ((rc = parse_fields(r, t, lineno, &time,
+                               block != NULL ? block + r->rows % r->block_rows : NULL,
+                               r->block_rows)) != GB_OK)
+            return rc;
+        if (r->rows == 0) {
+            r->first_row_line = lineno;
+            r->rows_contiguous = 1;
+            r->t0 = time;
+        } else if (lineno != r->first_row_line + r->rows) {
+            r->rows_contiguous = 0;
+        }
+        if (r->rate > 0.0 && (rc = check_time(r, r->rows, time)) != GB_OK)
+            return rc;
+        r->t_last = time;
+        r->rows++;
+    }
+    if (got < 0)
+        return got;
+    if (!have_header)
+        return gb_error_set(GB_EDATA, "'%s': no header row (expected 'time_s,name,...')", r->path);
+    return GB_OK;
+}
+
+/* The rate from the time column when the file declares none, and the grid checked in a
+ * second pass over it (the rate needs the last time first). */
+static int check_grid(csv_reader *r)
+{
+    if (r->rate > 0.0)
+        return GB_OK;
+    const size_t n = r->rows;
+    if (n < 2)
+        return gb_error_set(GB_EDATA, "'%s': %zu data row%s: the sample rate needs two rows "
+                            "or a '# sample_rate_hz = ...' line", r->path, n, n == 1 ? "" : "s");
+    double span = r->t_last - r->t0;
+    if (!(span > 0.0))
+        return gb_error_set(GB_EDATA, "'%s': time_s does not increase (%.17g to %.17g)",
+                            r->path, r->t0, r->t_last);
+    r->rate = (double)(n - 1) / span;
+    if (!isfinite(r->rate))
+        return gb_error_set(GB_EDATA, "'%s': time_s steps are too small", r->path);
+    if (fseeko(r->fp, r->marks[0].offset, SEEK_SET) != 0)
+        return gb_error_set(GB_EIO, "cannot read '%s': %s", r->path, strerror(errno));
+    size_t lineno = r->marks[0].line - 1, row = 0;
+    char *t;
+    off_t at;
+    int got, rc;
+    while (row < n && (got = next_line(r, &t, &lineno, &at)) == 1) {
+        if (*t == '#')
+            continue;
+        double time = 0.0;
+        if ((rc = parse_fields(r, t, lineno, &time, NULL, 0)) != GB_OK)
+            return rc;
+        if ((rc = check_time(r, row, time)) != GB_OK)
+            return rc;
+        row++;
+    }
+    if (row < n)
+        return gb_error_set(GB_EDATA, "'%s' changed while it was read (%zu of %zu rows)", r->path,
+                            row, n);
+    return GB_OK;
+}
+
+/* Units and ppr into the channels, checked against the columns (meta is csv_meta's). */
+static int apply_directives(csv_reader *r, gb_channel *ch)
+{
+    for (size_t k = 0; k < r->ndirs; k++) {
+        const directive *d = &r->dirs[k];
+        if (d->kind == DIR_META)
+            continue;
         long c = gb_name_index_get(&r->index, d->key);
         if (c < 1)
             return gb_error_set(GB_EDATA, "'%s' line %zu: %s for '%s', which is not a column",
                                 r->path, d->line, d->kind == DIR_UNIT ? "unit" : "ppr", d->key);
-        int idx = gb_recording_find(rec, d->key);
-        if (idx < 0)
+        const column *col = &r->cols[c];
+        if (!col->selected)
             continue;   /* a column left out by the selection */
         if (d->kind == DIR_UNIT) {
-            rc = gb_recording_set_unit(rec, (size_t)idx, d->value);
+            ch[col->slot].unit = d->value;
         } else {
             double v;
             if (d->quoted || !parse_number(d->value, &v) || !(v >= 0.0 && v <= INT_MAX) || v != floor(v))
                 return gb_error_set(GB_EDATA, "'%s' line %zu: ppr '%s' is not an integer >= 0",
                                     r->path, d->line, d->value);
-            rc = gb_recording_set_ppr(rec, (size_t)idx, (int)v);
+            ch[col->slot].ppr = (int)v;
         }
+    }
+    return GB_OK;
+}
+
+static int csv_meta(gb_io_reader *base, gb_recording *rec)
+{
+    csv_reader *r = (csv_reader *)base;
+    for (size_t k = 0; k < r->ndirs; k++) {
+        const directive *d = &r->dirs[k];
+        if (d->kind != DIR_META)
+            continue;
+        double v;
+        int rc = !d->quoted && parse_number(d->value, &v) ? gb_recording_set_meta_number(rec, d->key, v)
+                                                           : gb_recording_set_meta_string(rec, d->key, d->value);
         if (rc != GB_OK)
             return rc;
     }
     return GB_OK;
 }
 
+/* Block b parsed into a cache slot (the older one when neither holds it). */
+static int load_block(csv_reader *r, size_t b, const double **vals)
+{
+    if (r->marks[b].kept != NULL) {
+        *vals = r->marks[b].kept;
+        return GB_OK;
+    }
+    block_cache *c = NULL;
+    for (int k = 0; k < 2; k++)
+        if (r->cache[k].block == b)
+            c = &r->cache[k];
+    if (c != NULL) {
+        c->used = ++r->clock;
+        *vals = c->vals;
+        return GB_OK;
+    }
+    c = r->cache[0].used <= r->cache[1].used ? &r->cache[0] : &r->cache[1];
+    const size_t BR = r->block_rows;
+    if (c->vals == NULL && (c->vals = malloc(BR * r->nsel * sizeof *c->vals)) == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    c->block = SIZE_MAX;
+    const size_t first = b * BR, want = r->rows - first < BR ? r->rows - first : BR;
+    if (fseeko(r->fp, r->marks[b].offset, SEEK_SET) != 0)
+        return gb_error_set(GB_EIO, "cannot read '%s': %s", r->path, strerror(errno));
+    size_t lineno = r->marks[b].line - 1, k = 0;
+    char *t;
+    off_t at;
+    int got = 1;
+    while (k < want && (got = next_line(r, &t, &lineno, &at)) == 1) {
+        if (*t == '#')
+            continue;
+        double time = 0.0;
+        if (parse_fields(r, t, lineno, &time, c->vals + k, BR) != GB_OK)
+            return gb_error_prefix("'%s' changed since it was opened: ", r->path);
+        k++;
+    }
+    if (got < 0)
+        return got;
+    if (k < want)
+        return gb_error_set(GB_EDATA, "'%s' changed since it was opened: %zu rows from row %zu, "
+                            "expected %zu", r->path, k, first + 1, want);
+    c->block = b;
+    c->used = ++r->clock;
+    *vals = c->vals;
+    return GB_OK;
+}
+
+static int csv_read(gb_io_reader *base, size_t i, size_t o, double *out, size_t len)
+{
+    csv_reader *r = (csv_reader *)base;
+    const size_t BR = r->block_rows;
+    while (len > 0) {
+        const size_t b = o / BR, k = o % BR, n = BR - k < len ? BR - k : len;
+        const double *vals = NULL;
+        int rc = load_block(r, b, &vals);
+        if (rc != GB_OK)
+            return rc;
+        memcpy(out, vals + i * BR + k, n * sizeof *out);
+        out += n;
+        o += n;
+        len -= n;
+    }
+    return GB_OK;
+}
+
 static void reader_free(csv_reader *r)
 {
-    for (size_t i = 0; r->cols != NULL && i < r->ncols; i++) {
+    for (size_t i = 0; r->cols != NULL && i < r->ncols; i++)
         free(r->cols[i].name);
-        free(r->cols[i].data);
-    }
     free(r->cols);
     for (size_t k = 0; k < r->ndirs; k++) {
         free(r->dirs[k].key);
@@ -373,84 +605,65 @@ static void reader_free(csv_reader *r)
     }
     free(r->dirs);
     gb_name_index_free(&r->index);
+    for (size_t b = 0; b < r->nmarks; b++)
+        free(r->marks[b].kept);
+    free(r->marks);
+    free(r->scratch);
+    free(r->line);
+    free(r->cache[0].vals);
+    free(r->cache[1].vals);
+    free(r->base.ch);
+    free(r->path_copy);
+    if (r->fp != NULL)
+        fclose(r->fp);
 }
 
-gb_recording *gb_io_read_csv(const char *path, off_t file_size, const gb_read_options *opt)
+static void csv_close(gb_io_reader *base)
 {
-    (void)file_size;
-    FILE *fp = fopen(path, "r");
-    if (fp == NULL) {
-        gb_error_set(GB_ENOINPUT, "cannot open '%s': %s", path, strerror(errno));
+    csv_reader *r = (csv_reader *)base;
+    reader_free(r);
+    free(r);
+}
+
+static const gb_io_reader_ops csv_ops = { .close = csv_close, .read = csv_read, .meta = csv_meta };
+
+static gb_io_reader *open_csv(const char *path, off_t size, const gb_read_options *opt)
+{
+    (void)size;
+    csv_reader *r = calloc(1, sizeof *r);
+    if (r == NULL) {
+        gb_error_set(GB_ENOMEM, "out of memory");
         return NULL;
     }
-    csv_reader r = { .path = path, .opt = opt };
-    char *line = NULL;
-    size_t cap = 0, lineno = 0;
-    int rc = GB_OK, have_header = 0;
-    ssize_t len;
-    while (rc == GB_OK && (len = getline(&line, &cap, fp)) >= 0) {
-        lineno++;
-        if ((size_t)len != strlen(line)) {
-            rc = gb_error_set(GB_EDATA, "'%s' line %zu: not text (a NUL byte)", path, lineno);
-            break;
-        }
-        char *s = line;
-        if (lineno == 1 && strncmp(s, "\xEF\xBB\xBF", 3) == 0)
-            s += 3;
-        while (len > 0 && (line[len - 1] == '\n' || line[len - 1] == '\r'))
-            line[--len] = '\0';
-        char *t = s;
-        while (isspace((unsigned char)*t))
-            t++;
-        if (*t == '\0')
-            continue;
-        if (*t == '#') {
-            if (!have_header)
-                rc = parse_comment(&r, t + 1, lineno);
-            continue;
-        }
-        if (!have_header) {
-            rc = parse_header(&r, t, lineno);
-            have_header = 1;
-        } else {
-            rc = parse_row(&r, t, lineno);
-        }
-    }
-    if (rc == GB_OK && ferror(fp))
-        rc = gb_error_set(GB_EIO, "cannot read '%s': %s", path, strerror(errno));
-    free(line);
-    fclose(fp);
-    if (rc == GB_OK && !have_header)
-        rc = gb_error_set(GB_EDATA, "'%s': no header row (expected 'time_s,name,...')", path);
+    r->cache[0].block = r->cache[1].block = SIZE_MAX;
+    r->opt = opt;
+    int rc = GB_OK;
+    if ((r->path_copy = strdup(path)) == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    r->path = r->path_copy != NULL ? r->path_copy : path;
+    if (rc == GB_OK && (r->fp = fopen(path, "r")) == NULL)
+        rc = gb_error_set(GB_ENOINPUT, "cannot open '%s': %s", path, strerror(errno));
     if (rc == GB_OK)
-        rc = check_grid(&r);
-    gb_recording *rec = rc == GB_OK ? gb_recording_create() : NULL;
-    if (rc == GB_OK && rec == NULL)
-        rc = GB_ENOMEM;
-    for (size_t i = 1; rc == GB_OK && i < r.ncols; i++) {
-        column *c = &r.cols[i];
-        if (!c->selected)
-            continue;
-        if (c->data != NULL && c->cap > r.rows && r.rows > 0) {
-            double *p = realloc(c->data, r.rows * sizeof *p);
-            if (p != NULL)
-                c->data = p;
-        }
-        if (r.rows == 0) {
-            free(c->data);
-            c->data = NULL;
-        }
-        rc = gb_recording_add_owned(rec, c->name, "", r.rate, c->data, r.rows);
-        c->data = NULL;
-    }
+        rc = scan(r);
     if (rc == GB_OK)
-        rc = apply_directives(&r, rec);
-    reader_free(&r);
+        rc = check_grid(r);
+    gb_channel *ch = NULL;
+    if (rc == GB_OK && (ch = calloc(r->nsel ? r->nsel : 1, sizeof *ch)) == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    for (size_t i = 1; rc == GB_OK && i < r->ncols; i++)
+        if (r->cols[i].selected)
+            ch[r->cols[i].slot] = (gb_channel){ .name = r->cols[i].name, .unit = "",
+                                                .sample_rate = r->rate, .ppr = 0,
+                                                .length = r->rows, .data = NULL };
+    r->base = (gb_io_reader){ .ops = &csv_ops, .n = r->nsel, .ch = ch };
+    if (rc == GB_OK)
+        rc = apply_directives(r, ch);
+    r->opt = NULL;   /* the caller's, valid during the open only */
     if (rc != GB_OK) {
-        gb_recording_destroy(rec);
+        csv_close(&r->base);
         return NULL;
     }
-    return rec;
+    return &r->base;
 }
 
 /* ---- writing ---- */
@@ -599,11 +812,6 @@ static int probe_csv(const gb_io_probe *p)
         return c == ',' || c == '"' || c == '\r' || c == '\n' || c == ' ' || c == '\t' || c == '\0';
     }
     return 0;
-}
-
-static gb_io_reader *open_csv(const char *path, off_t size, const gb_read_options *opt)
-{
-    return gb_io_memory_reader(gb_io_read_csv(path, size, opt));
 }
 
 static const char *const csv_extensions[] = { ".csv", NULL };

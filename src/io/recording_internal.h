@@ -12,7 +12,6 @@
 /* The in-memory readers behind the CSV and audio drivers: `path` exists and is a
  * regular file of `file_size` > 0 bytes. NULL after gb_error_set. */
 gb_recording *gb_io_read_sndfile(const char *path, off_t file_size, const gb_read_options *opt);
-gb_recording *gb_io_read_csv(const char *path, off_t file_size, const gb_read_options *opt);
 
 /* HDF5 1.10 is not safe to call from several threads on every build: every HDF5 call
  * in the library happens between these two (a static, non-recursive mutex). */
