@@ -23,13 +23,18 @@ expect 0 "sweep again: one exchange" -- "$G" "${SW[@]}" -o sw
 only sw ".sw.lock sw "
 
 # the lock: held by another process, the second writer fails at once with 75
-flock -o .sw.lock sleep 2 &    # flock holds the lock until sleep ends
+# flock holds the lock until it is killed below (not for a fixed time: a slow machine
+# must not see the lock released before both writers have tried)
+flock -o .sw.lock sh -c 'echo $$ > holder.pid; exec sleep 300' > /dev/null 2>&1 &
 holder=$!
-sleep 0.3
+for _ in $(seq 100); do [ -s holder.pid ] && break; sleep 0.1; done
 expect 75 "sweep while another writer holds the lock" -- "$G" "${SW[@]}" -o sw
 stderr_has "another gearbench is writing 'sw' (it holds './.sw.lock')"
 expect 75 "validate while the lock is held" -- "$G" validate "$C" --tests 1200rpm_4Nm -o sw
-wait "$holder"
+kill "$holder" 2>/dev/null
+kill "$(cat holder.pid)" 2>/dev/null
+wait "$holder" 2>/dev/null
+rm -f holder.pid
 expect 0 "sweep after the lock is released" -- "$G" "${SW[@]}" -o sw
 
 # refusals, the target left as it was
