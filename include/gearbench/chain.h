@@ -14,6 +14,7 @@
 #include <stddef.h>
 
 #include "gearbench/dsp.h"
+#include "gearbench/ordertrack.h"
 #include "gearbench/recording.h"
 #include "gearbench/tach.h"
 
@@ -221,6 +222,82 @@ typedef struct gb_te_result {
  * GB_ENOMEM. Memory: the grid's times and the TE, 16 R S bytes. Thread-safe. */
 GB_API gb_te_result *gb_te_run(const gb_tach *worm, const gb_tach *gear, const gb_te_options *opt);
 GB_API void gb_te_result_destroy(gb_te_result *res);   /* NULL: no-op */
+
+
+/* ---- order tracking over a recording (docs/ordertrack.md) ---------------------------- */
+typedef enum gb_ordertrack_method {
+    GB_ORDERTRACK_COT = 0,   /* computed order tracking in the angle domain (gb_cot_track) */
+    GB_ORDERTRACK_VK = 1     /* the Vold-Kalman filter on the time samples (gb_vold_kalman_*) */
+} gb_ordertrack_method;
+
+typedef struct gb_ordertrack_options {
+    gb_chain_options chain;      /* the tach (any tach_source), channels, span, S. S = 0
+                                    (the default here): the smallest power of two >= 64
+                                    and >= 4 times the highest order. The run sets
+                                    max_speed_variation = INFINITY (any speed law) and,
+                                    for COT, keep_angle_signals */
+    const double *orders;        /* [n_orders] > 0, distinct, integer or fractional */
+    size_t n_orders;             /* 1..64 */
+    gb_ordertrack_method method; /* default GB_ORDERTRACK_COT */
+    gb_cot_options cot;          /* COT's windows (gb_cot_options_init) */
+    gb_vk_options vk;            /* VK's bandwidth and filter order (gb_vk_options_init) */
+    double vk_points_hz;         /* VK: the tracks' points per second (every
+                                    round(fs / vk_points_hz)-th sample); default 100 */
+    int keep_waveforms;          /* VK: keep each order's waveform and amplitude envelope
+                                    at every sample of the span */
+    int threads;                 /* channels in parallel (OpenMP): 0 = OpenMP's default,
+                                    1 = one thread; the result has the same bits whatever
+                                    the number */
+} gb_ordertrack_options;
+
+GB_API void gb_ordertrack_options_init(gb_ordertrack_options *opt);
+
+typedef struct gb_ordertrack_channel {
+    char *name, *unit;           /* unit: the channel's, "" when unknown */
+    size_t n_points;             /* COT: analysis windows; VK: points of the tracks */
+    double *time_s;              /* [n_points] s on the recording's clock */
+    double *rpm;                 /* [n_points] the reference shaft's speed there (COT: the
+                                    window's mean; VK: the spline's speed at the point) */
+    double *amplitude;           /* [n_points * n_orders], point-major: single-sided peak,
+                                    in the channel's unit */
+    double *phase;               /* [n_points * n_orders] rad, (-pi, pi]: phi of
+                                    A cos(k (theta - theta_start) + phi) */
+    size_t n_samples;            /* VK with keep_waveforms: the span's samples, else 0 */
+    size_t first_sample;         /*   from this sample of the channel (at sample_rate) */
+    double sample_rate;          /*   Hz */
+    double *waveform;            /* [n_orders * n_samples] order-major, channel's unit */
+    double *envelope;            /* [n_orders * n_samples] 2 |x_k|, channel's unit */
+} gb_ordertrack_channel;
+
+typedef struct gb_ordertrack_result {
+    gb_ordertrack_method method;
+    size_t n_orders;
+    double *orders;              /* [n_orders] as given */
+    size_t revolutions, samples_per_rev;   /* the analysed revolutions, S */
+    double theta_start;          /* rad, the reference angle of the phases (stripe 0) */
+    double first_edge_s, last_edge_s, mean_rpm, min_rpm, max_rpm;   /* as gb_chain_result */
+    size_t n_channels;
+    gb_ordertrack_channel *channels;
+} gb_ordertrack_result;
+
+/* Amplitude and phase of the orders opt->orders of every selected channel against the
+ * speed and time of the reference shaft (docs/ordertrack.md):
+ * - the tach and the analysed revolutions as gb_chain_run finds them (any reference
+ *   kind, any speed law: max_speed_variation = INFINITY);
+ * - COT: the chain's anti-aliased angle-domain signal of each channel
+ *   (keep_angle_signals), then gb_cot_track / gb_cot_window_times over its windows;
+ * - VK: theta_k(t) = k (theta(t) - theta_start) from the tach's shaft angle at every
+ *   sample of each channel between the analysed revolutions' first and last edge, one
+ *   plan (gb_vold_kalman_create) for the channels of one rate and length, each channel
+ *   filtered (gb_vold_kalman_execute), its tracks read every round(fs / vk_points_hz)
+ *   samples.
+ * Orders must be > 0, distinct and below S/2 (GB_EINVAL), and lie in the recording's
+ * band at the fastest speed: k max_rpm / 60 < 0.45 fs of each channel (GB_EINVAL naming
+ * the order, the speed and the limit). Channels run in parallel (opt->threads), each
+ * with the same bits as alone. The chain's errors as gb_chain_run's (the channel at
+ * fault named). NULL on error. */
+GB_API gb_ordertrack_result *gb_ordertrack_run(const gb_recording *rec, const gb_ordertrack_options *opt);
+GB_API void gb_ordertrack_result_destroy(gb_ordertrack_result *res);   /* NULL: no-op */
 
 #ifdef __cplusplus
 }
