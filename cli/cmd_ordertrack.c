@@ -37,7 +37,7 @@ static const char epilog[] =
     "\"first_edge_s\", \"last_edge_s\", \"channels\": {NAME: {\"unit\": U, \"time_s\": [...],\n"
     "\"rpm\": [...], \"amplitude\": {\"K\": [...]}, \"phase_deg\": {\"K\": [...]}}}}, K written\n"
     "as given (\"3.57\"). -o FILE.json writes the same document; -o FILE.h5|FILE.csv writes\n"
-    "the tracks as channels time_s, rpm, NAME.amplitude.K, NAME.phase_deg.K (one sample\n"
+    "the tracks as channels track_time_s, rpm, NAME.amplitude.K, NAME.phase_deg.K (one sample\n"
     "per point) and, for vk, the channels NAME.order_K (the waveform) and\n"
     "NAME.order_K.envelope at the recording's rate from meta vk_start_s (a CSV holds\n"
     "the tracks only). Without --json: a table per channel of the tracks every\n"
@@ -211,7 +211,7 @@ static int track_recording(const ot_args *o, const gb_ordertrack_result *res, in
     double *buf = malloc((c0->n_points + 1) * sizeof *buf);
     if (buf == NULL)
         rc = GB_ENOMEM;
-    if (rc == GB_OK) rc = gb_recording_add(out, "time_s", "s", rate, c0->time_s, c0->n_points);
+    if (rc == GB_OK) rc = gb_recording_add(out, "track_time_s", "s", rate, c0->time_s, c0->n_points);
     if (rc == GB_OK) rc = gb_recording_add(out, "rpm", "rpm", rate, c0->rpm, c0->n_points);
     for (size_t c = 0; rc == GB_OK && c < res->n_channels; c++) {
         const gb_ordertrack_channel *ch = &res->channels[c];

@@ -256,8 +256,9 @@ typedef struct gb_ordertrack_channel {
     char *name, *unit;           /* unit: the channel's, "" when unknown */
     size_t n_points;             /* COT: analysis windows; VK: points of the tracks */
     double *time_s;              /* [n_points] s on the recording's clock */
-    double *rpm;                 /* [n_points] the reference shaft's speed there (COT: the
-                                    window's mean; VK: the spline's speed at the point) */
+    double *rpm;                 /* [n_points] the reference shaft's speed there (COT: at
+                                    the window's centre angle, gb_cot_window_times; VK: the
+                                    spline's speed at the point) */
     double *amplitude;           /* [n_points * n_orders], point-major: single-sided peak,
                                     in the channel's unit */
     double *phase;               /* [n_points * n_orders] rad, (-pi, pi]: phi of

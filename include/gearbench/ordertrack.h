@@ -51,8 +51,8 @@ GB_API int gb_cot_track(const double *y, size_t revolutions, size_t samples_per_
 
 /* The time and speed of each window from the grid's times t_query[revolutions * S]
  * (s, ascending: the time of each angle sample): time_s[w] = the time of the window's
- * centre angle (sample i0 + N / 2), rpm[w] = its mean speed 60 (N - 1) / S /
- * (t_query[i0 + N - 1] - t_query[i0]). Either output may be NULL. GB_EINVAL for bad
+ * centre angle (sample c = i0 + N / 2), rpm[w] = the speed over the revolution centred
+ * there, 60 / (t_query[c + S/2] - t_query[c - S/2]) (W = 1: over S - 2 samples). Either output may be NULL. GB_EINVAL for bad
  * sizes or times that do not ascend over a window. */
 GB_API int gb_cot_window_times(const double *t_query, size_t revolutions, size_t samples_per_rev,
                                const gb_cot_options *opt, double *time_s, double *rpm);

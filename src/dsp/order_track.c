@@ -139,8 +139,14 @@ int gb_cot_window_times(const double *t_query, size_t revolutions, size_t S, con
          * exactly there: N / 2 < N always */
         if (time_s != NULL)
             time_s[w] = t[N / 2];
+        /* the speed there: over the revolution centred on it (the tach's edge errors
+         * averaged over a revolution, the speed law's curvature negligible over it) */
+        const size_t h = opt->window_revs >= 2 ? S / 2 : S / 2 - 1;
+        const double dc = t[N / 2 + h] - t[N / 2 - h];
+        if (!(dc > 0.0))
+            return gb_error_set(GB_EINVAL, "order tracking: the grid's times do not ascend in window %zu", w);
         if (rpm != NULL)
-            rpm[w] = 60.0 * (double)(N - 1) / (double)S / dt;
+            rpm[w] = 60.0 * (double)(2 * h) / ((double)S * dc);
     }
     return GB_OK;
 }
