@@ -23,6 +23,15 @@
 #define RPM0 300.0
 #define RPM1 3000.0
 
+/* user and system CPU seconds of the process so far */
+static void cpu_split(double *user, double *sys)
+{
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    *user = (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec;
+    *sys = (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
+}
+
 static double theta_of(double t)
 {
     const double f0 = RPM0 / 60.0, f1 = RPM1 / 60.0;
@@ -51,6 +60,8 @@ static int bench_vk(int p, double bw)
     gb_vk_options_init(&o);
     o.bandwidth = bw;
     o.filter_order = p;
+    double u0, s0, u2, s2;
+    cpu_split(&u0, &s0);
     double t0 = now(), c0 = cpu_seconds();
     gb_vold_kalman *vk = gb_vold_kalman_create((const double *const *)th, 3, n, FS, &o);
     double t1 = now();
@@ -63,6 +74,7 @@ static int bench_vk(int p, double bw)
         return 1;
     }
     double t2 = now(), c2 = cpu_seconds();
+    cpu_split(&u2, &s2);
     double worst = 0.0;
     for (int k = 0; k < 3; k++)
         for (size_t i = n / 10; i < n - n / 10; i++)
@@ -70,8 +82,10 @@ static int bench_vk(int p, double bw)
     printf("Vold-Kalman, 3 orders (1, 2, 3.57), 60 s at 25.6 kHz (%zu samples), %g Hz, p = %d:\n", n, bw, p);
     printf("  plan (assemble + zpbtrf)   %7.3f s\n", t1 - t0);
     printf("  one signal (zpbtrs)        %7.3f s\n", t2 - t1);
-    printf("  total                      %7.3f s wall, %7.3f s CPU   target < 1 s: %s\n", t2 - t0, c2 - c0,
-           t2 - t0 < 1.0 ? "met" : "NOT met");
+    printf("  total                      %7.3f s wall, %7.3f s CPU (user %.3f, system %.3f: first touch of "
+           "the factor's pages)\n", t2 - t0, c2 - c0, u2 - u0, s2 - s0);
+    printf("  target < 1 s: %s (wall), %s (CPU)\n", t2 - t0 < 1.0 ? "met" : "NOT met",
+           c2 - c0 < 1.0 ? "met" : "NOT met");
     printf("  worst amplitude error over the middle 80 %%: %.2e (of the amplitude)\n", worst);
     gb_vold_kalman_destroy(vk);
     for (int k = 0; k < 3; k++) {

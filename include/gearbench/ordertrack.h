@@ -101,8 +101,9 @@ typedef struct gb_vold_kalman gb_vold_kalman;
  * every signal of these phases. r_k(i) from the bandwidth (gb_vk_weight); in percent,
  * from order k's frequency (theta_k(i + 1) - theta_k(i - 1)) fs / (4 pi) at sample i.
  * The order's waveform is 2 Re(x_k exp(i theta_k)), its amplitude (single-sided peak)
- * 2 |x_k|. Memory: 16 K (K p + 2) n bytes for the factor and the phasors (240 B per
- * sample for three orders, p = 1). GB_EINVAL (sizes, options, theta not finite, an order whose
+ * 2 |x_k|. theta is kept, not copied: the K arrays must stay allocated and unchanged
+ * until gb_vold_kalman_destroy (execute forms the phasors from them). Memory: 16 K (K p
+ * + 1) n bytes for the factor (192 B per sample for three orders, p = 1). GB_EINVAL (sizes, options, theta not finite, an order whose
  * frequency reaches fs / 2 anywhere, naming it), GB_EDATA when the factorisation fails
  * (not positive definite in floating point: a bandwidth too narrow for fs; the message
  * says so), GB_ENOMEM. Thread-safe. */

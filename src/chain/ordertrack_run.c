@@ -234,6 +234,7 @@ typedef struct vk_plan {
     size_t i0, n;              /* the span's samples of the channels it serves */
     gb_vold_kalman *vk;
     double *theta;             /* [n] theta(t_i) - theta_start, rad */
+    double *phases;            /* [K n] k theta: the plan keeps pointers into it */
 } vk_plan;
 
 /* the samples of a channel at fs with n_ch samples whose times lie between the analysed
@@ -268,7 +269,7 @@ static int vk_plan_make(vk_plan *p, const gb_chain_result *cr, const gb_ordertra
             rows[k][i] = opt->orders[k] * p->theta[i];
     }
     p->vk = gb_vold_kalman_create((const double *const *)rows, K, n, p->fs, &opt->vk);
-    free(th);
+    p->phases = th;   /* kept by the plan (not copied) until it is destroyed */
     free(rows);
     return p->vk != NULL ? GB_OK : gb_error_code();
 }
@@ -466,6 +467,7 @@ gb_ordertrack_result *gb_ordertrack_run(const gb_recording *rec, const gb_ordert
     for (size_t j = 0; j < r.n_plans; j++) {
         gb_vold_kalman_destroy(r.plans[j].vk);
         free(r.plans[j].theta);
+        free(r.plans[j].phases);
     }
     free(r.plans);
     free(r.plan_of);

@@ -26,10 +26,9 @@ struct gb_vold_kalman {
     size_t K, n, kd;          /* orders, samples, sub-diagonals (K p) */
     int p;
     double complex *ab;       /* [(kd + 1) n K] the Cholesky factor, LAPACK lower band storage */
-    double complex *c;        /* [n K] the phasors e^{i theta_k(i)}, sample-major */
-    double *in;               /* the Hilbert transform's plans (FFTW_ESTIMATE) and the */
-    fftw_complex *spec;       /*   buffers they were made on; execute uses its own */
-    fftw_plan fwd, inv;
+    const double *const *theta;  /* [K] the caller's phases, [n] each: kept, not copied */
+    const double **rows;      /* [K] the copy of the pointers */
+    fftw_plan fwd, inv;       /* the Hilbert transform (FFTW_ESTIMATE); execute's own arrays */
 };
 
 void gb_vk_options_init(gb_vk_options *opt)
@@ -54,11 +53,9 @@ void gb_vold_kalman_destroy(gb_vold_kalman *vk)
     if (vk == NULL)
         return;
     free(vk->ab);
-    free(vk->c);
+    free(vk->rows);
     gb_fftw_destroy(vk->fwd);
     gb_fftw_destroy(vk->inv);
-    fftw_free(vk->in);
-    fftw_free(vk->spec);
     free(vk);
 }
 
@@ -145,8 +142,10 @@ static void assemble(gb_vold_kalman *vk, const double *const *q, double r2)
     const size_t K = vk->K, n = vk->n, kd = vk->kd, p = (size_t)vk->p, ld = kd + 1;
     static const double dcoef[4][4] = { { 1 }, { 1, -1 }, { 1, -2, 1 }, { 1, -3, 3, -1 } };
     const double *d = dcoef[p];
+    double complex c[64];
     for (size_t i = 0; i < n; i++) {
-        const double complex *c = vk->c + i * K;
+        for (size_t k = 0; k < K; k++)
+            c[k] = cos(vk->theta[k][i]) + I * sin(vk->theta[k][i]);
         for (size_t l = 0; l < K; l++) {
             double complex *col = vk->ab + (i * K + l) * ld;
             for (size_t off = 0; off <= kd; off++)
@@ -187,25 +186,31 @@ gb_vold_kalman *gb_vold_kalman_create(const double *const *theta, size_t K, size
     vk->kd = K * (size_t)opt->filter_order;
     const size_t nu = n * K, ld = vk->kd + 1;
     vk->ab = gb_big_alloc(ld * nu * sizeof *vk->ab);
-    vk->c = gb_big_alloc(nu * sizeof *vk->c);
+    vk->rows = malloc(K * sizeof *vk->rows);
     double **q = opt->unit == GB_VK_PERCENT ? calloc(K, sizeof *q) : NULL;
-    int rc = vk->ab == NULL || vk->c == NULL || (opt->unit == GB_VK_PERCENT && q == NULL) ? GB_ENOMEM : GB_OK;
+    int rc = vk->ab == NULL || vk->rows == NULL || (opt->unit == GB_VK_PERCENT && q == NULL) ? GB_ENOMEM : GB_OK;
+    if (rc == GB_OK) {
+        for (size_t k = 0; k < K; k++)
+            vk->rows[k] = theta[k];
+        vk->theta = vk->rows;
+    }
     for (size_t k = 0; rc == GB_OK && q != NULL && k < K; k++)
         if ((q[k] = weights(theta[k], n, fs, opt, bmin)) == NULL)
             rc = GB_ENOMEM;
     if (rc == GB_OK) {
-        vk->in = fftw_malloc(n * sizeof *vk->in);
-        vk->spec = fftw_malloc((n / 2 + 1) * sizeof *vk->spec);
-        if (vk->in == NULL || vk->spec == NULL)
+        /* planned on arrays of execute's alignment (fftw_malloc), not touched by an
+         * ESTIMATE plan and freed at once: execute runs the plans on its own */
+        double *in = fftw_malloc(n * sizeof *in);
+        fftw_complex *spec = fftw_malloc((n / 2 + 1) * sizeof *spec);
+        if (in == NULL || spec == NULL)
             rc = GB_ENOMEM;
-        else if ((vk->fwd = gb_fftw_plan_r2c((int)n, vk->in, vk->spec)) == NULL ||
-                 (vk->inv = gb_fftw_plan_c2r((int)n, vk->spec, vk->in)) == NULL)
+        else if ((vk->fwd = gb_fftw_plan_r2c((int)n, in, spec)) == NULL ||
+                 (vk->inv = gb_fftw_plan_c2r((int)n, spec, in)) == NULL)
             rc = GB_ENOMEM;
+        fftw_free(in);
+        fftw_free(spec);
     }
     if (rc == GB_OK) {
-        for (size_t i = 0; i < n; i++)
-            for (size_t k = 0; k < K; k++)
-                vk->c[i * K + k] = cos(theta[k][i]) + I * sin(theta[k][i]);
         assemble(vk, (const double *const *)q, opt->unit == GB_VK_HZ ? gb_vk_weight(opt->bandwidth, fs, vk->p) : 0.0);
     }
     for (size_t k = 0; q != NULL && k < K; k++)
@@ -233,10 +238,11 @@ gb_vold_kalman *gb_vold_kalman_create(const double *const *theta, size_t K, size
     return vk;
 }
 
-/* z = (y + i H y) / 2, H the Hilbert transform by FFT over the whole signal (circular:
- * its error decays as 1 / distance from the two ends): the positive-frequency half of a
- * real signal, so that the data equation holds no negative-frequency image */
-static int analytic_half(const gb_vold_kalman *vk, const double *y, double complex *z)
+/* The right-hand side x[i K + k] = conj(e^{i theta_k(i)}) z_i, z = (y + i H y) / 2, H the
+ * Hilbert transform by FFT over the whole signal (circular: its error decays as 1 /
+ * distance from the two ends): the positive-frequency half of a real signal, so that the
+ * data equation holds no negative-frequency image */
+static int rhs(const gb_vold_kalman *vk, const double *y, double complex *x)
 {
     const size_t n = vk->n;
     double *in = fftw_malloc(n * sizeof *in);
@@ -259,8 +265,12 @@ static int analytic_half(const gb_vold_kalman *vk, const double *y, double compl
         sp[n / 2][0] = sp[n / 2][1] = 0.0;
     fftw_execute_dft_c2r(vk->inv, sp, in);
     const double scale = 0.5 / (double)n;
-    for (size_t i = 0; i < n; i++)
-        z[i] = 0.5 * y[i] + I * (scale * in[i]);
+    const size_t K = vk->K;
+    for (size_t i = 0; i < n; i++) {
+        const double complex z = 0.5 * y[i] + I * (scale * in[i]);
+        for (size_t k = 0; k < K; k++)
+            x[i * K + k] = z * (cos(vk->theta[k][i]) - I * sin(vk->theta[k][i]));
+    }
     fftw_free(in);
     fftw_free(sp);
     return GB_OK;
@@ -275,22 +285,14 @@ int gb_vold_kalman_execute(const gb_vold_kalman *vk, const double *y, double *co
     size_t bad = gb_first_nonfinite(y, n);
     if (bad < n)
         return gb_error_set(GB_EDATA, "vold-kalman: the signal has NaN/Inf at sample %zu", bad);
-    double complex *x = gb_big_alloc(nu * sizeof *x), *z = gb_big_alloc(n * sizeof *z);
-    if (x == NULL || z == NULL) {
-        free(x);
-        free(z);
+    double complex *x = gb_big_alloc(nu * sizeof *x);
+    if (x == NULL)
         return gb_error_set(GB_ENOMEM, "vold-kalman: out of memory (%zu MB)", nu * sizeof *x >> 20);
-    }
-    int rc = analytic_half(vk, y, z);
+    int rc = rhs(vk, y, x);
     if (rc != GB_OK) {
         free(x);
-        free(z);
         return rc;
     }
-    for (size_t i = 0; i < n; i++)
-        for (size_t k = 0; k < K; k++)
-            x[i * K + k] = z[i] * conj(vk->c[i * K + k]);
-    free(z);
     lapack_int info = LAPACKE_zpbtrs_work(LAPACK_COL_MAJOR, 'L', (lapack_int)nu, (lapack_int)vk->kd, 1,
                                           (const lapack_complex_double *)vk->ab, (lapack_int)(vk->kd + 1),
                                           (lapack_complex_double *)x, (lapack_int)nu);
@@ -314,7 +316,7 @@ int gb_vold_kalman_execute(const gb_vold_kalman *vk, const double *y, double *co
             if (ph != NULL)
                 ph[i] = carg(v);
             if (wv != NULL)
-                wv[i] = 2.0 * creal(v * vk->c[i * K + k]);
+                wv[i] = 2.0 * (creal(v) * cos(vk->theta[k][i]) - cimag(v) * sin(vk->theta[k][i]));
         }
     }
     free(x);
