@@ -71,7 +71,7 @@ typedef struct gb_vk_options {
                                     (the filter's poles), 1..3; default 1. The normal
                                     equations' condition grows as (fs / bandwidth)^(2 p):
                                     create refuses a Hz bandwidth below the numerical
-                                    limit (0.0049 Hz for p = 1, 8.98 Hz for p = 2, 130 Hz
+                                    limit (0.0049 Hz for p = 1, 8.98 Hz for p = 2, 110 Hz
                                     for p = 3 at 25.6 kHz; proportional to fs), and a
                                     percent bandwidth is never narrower than it */
 } gb_vk_options;
