@@ -144,9 +144,11 @@ static int bench_run(gb_recording *rec, gb_ordertrack_method method, int threads
         fprintf(stderr, "bench_vold_kalman: %s\n", gb_error_message());
         return 1;
     }
-    printf("  %-3s %d thread%s  %7.3f s wall, %7.3f s CPU  (%zu channels, %zu points each)\n",
-           method == GB_ORDERTRACK_VK ? "vk" : "cot", threads, threads == 1 ? " " : "s", t1 - t0, c1 - c0,
-           res->n_channels, res->channels[0].n_points);
+    const double per = (c1 - c0) / (double)res->n_channels;
+    printf("  %-3s %d thread%s  %7.3f s wall, %7.3f s CPU, %.3f s CPU per channel (%zu channels, %zu points "
+           "each)  target < 1 s per channel: %s\n", method == GB_ORDERTRACK_VK ? "vk" : "cot", threads,
+           threads == 1 ? " " : "s", t1 - t0, c1 - c0, per, res->n_channels, res->channels[0].n_points,
+           per < 1.0 ? "met" : "NOT met");
     gb_ordertrack_result_destroy(res);
     return 0;
 }
@@ -166,7 +168,8 @@ int main(int argc, char **argv)
     }
     const int all = omp_get_max_threads();
     printf("gb_ordertrack_run, 60 s run-up 300 -> 3000 rpm, 25 ppr tach + 6 channels at 25.6 kHz, orders "
-           "1, 2, 3.57 (target: cot < 1 s, vk < 1 s per channel on one core):\n");
+           "1, 2, 3.57 (vk: 2 Hz, p = 1; the issue sets no target: ours is 1 s of CPU per channel, 60x real "
+           "time):\n");
     int rc = 0;
     rc |= bench_run(rec, GB_ORDERTRACK_COT, 1);
     rc |= bench_run(rec, GB_ORDERTRACK_COT, all);
