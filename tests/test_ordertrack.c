@@ -582,8 +582,7 @@ static void test_run_refusals(void **state)
     expect_refusal(rec, &o, GB_EINVAL, "no order given");
     o.n_orders = 2;
     o.chain.tach = NULL;
-    gb_ordertrack_result *r = gb_ordertrack_run(rec, &o);
-    assert_null(r);
+    expect_refusal(rec, &o, GB_EINVAL, "no reference tach channel given");
     o.chain.tach = "nothere";
     expect_refusal(rec, &o, GB_ENOTFOUND, "nothere");
     o.chain.tach = "tach";

@@ -276,7 +276,9 @@ typedef struct gb_ordertrack_result {
     double *orders;              /* [n_orders] as given */
     size_t revolutions, samples_per_rev;   /* the analysed revolutions, S */
     double theta_start;          /* rad, the reference angle of the phases (stripe 0) */
-    double first_edge_s, last_edge_s, mean_rpm, min_rpm, max_rpm;   /* as gb_chain_result */
+    double first_edge_s, last_edge_s, mean_rpm, min_rpm, max_rpm;   /* as gb_chain_result, of
+                                    the first channel's chain (channels of another length
+                                    may analyse other revolutions: each has its own times) */
     size_t n_channels;
     gb_ordertrack_channel *channels;
 } gb_ordertrack_result;
@@ -292,6 +294,7 @@ typedef struct gb_ordertrack_result {
  *   plan (gb_vold_kalman_create) for the channels of one rate and length, each channel
  *   filtered (gb_vold_kalman_execute), its tracks read every round(fs / vk_points_hz)
  *   samples.
+ * A reference tach (opt->chain.tach) is required (GB_EINVAL).
  * Orders must be > 0, distinct and below S/2 (GB_EINVAL), and lie in the recording's
  * band at the fastest speed: k max_rpm / 60 < 0.45 fs of each channel (GB_EINVAL naming
  * the order, the speed and the limit). Channels run in parallel (opt->threads), each

@@ -67,6 +67,9 @@ static char *dup(const char *s)
 /* ---- options and channels ------------------------------------------------------------ */
 static int check_orders(const gb_ordertrack_options *opt)
 {
+    if (opt->chain.tach == NULL || opt->chain.tach[0] == '\0')
+        return gb_error_set(GB_EINVAL, "ordertrack: no reference tach channel given (the orders are "
+                            "multiples of its shaft's speed)");
     if (opt->orders == NULL || opt->n_orders == 0)
         return gb_error_set(GB_EINVAL, "ordertrack: no order given");
     if (opt->n_orders > OT_MAX_ORDERS)
@@ -286,7 +289,7 @@ static int vk_channel(const gb_recording *rec, const gb_ordertrack_options *opt,
     if (step < 1)
         step = 1;
     const size_t np = (n + step - 1) / step;
-    double *amp = gb_big_alloc(2 * n * K * sizeof *amp), *ph = amp != NULL ? amp + n * K : NULL;
+    double *amp = gb_big_alloc(n * K * sizeof *amp), *ph = gb_big_alloc(n * K * sizeof *ph);
     double *wave = opt->keep_waveforms ? gb_big_alloc(n * K * sizeof *wave) : NULL;
     double *ra[OT_MAX_ORDERS], *rp[OT_MAX_ORDERS], *rw[OT_MAX_ORDERS];
     out->n_points = np;
@@ -294,9 +297,10 @@ static int vk_channel(const gb_recording *rec, const gb_ordertrack_options *opt,
     out->rpm = malloc(np * sizeof *out->rpm);
     out->amplitude = malloc(np * K * sizeof *out->amplitude);
     out->phase = malloc(np * K * sizeof *out->phase);
-    if (amp == NULL || (opt->keep_waveforms && wave == NULL) || out->time_s == NULL || out->rpm == NULL ||
-        out->amplitude == NULL || out->phase == NULL) {
+    if (amp == NULL || ph == NULL || (opt->keep_waveforms && wave == NULL) || out->time_s == NULL ||
+        out->rpm == NULL || out->amplitude == NULL || out->phase == NULL) {
         free(amp);
+        free(ph);
         free(wave);
         return gb_error_set(GB_ENOMEM, "ordertrack: out of memory (channel '%s')", name);
     }
@@ -309,6 +313,7 @@ static int vk_channel(const gb_recording *rec, const gb_ordertrack_options *opt,
     if (rc != GB_OK) {
         gb_error_prefix("channel '%s': ", name);
         free(amp);
+        free(ph);
         free(wave);
         return rc;
     }
@@ -328,13 +333,11 @@ static int vk_channel(const gb_recording *rec, const gb_ordertrack_options *opt,
         out->first_sample = p->i0;
         out->sample_rate = p->fs;
         out->waveform = wave;
-        /* the envelope in place of the amplitude rows: the same order-major layout */
-        out->envelope = realloc(amp, n * K * sizeof *amp);
-        if (out->envelope == NULL)
-            out->envelope = amp;
+        out->envelope = amp;   /* the amplitude rows: the same order-major layout */
     } else {
         free(amp);
     }
+    free(ph);
     return GB_OK;
 }
 
