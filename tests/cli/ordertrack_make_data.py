@@ -10,6 +10,8 @@ f1 = 50 Hz) at 25.6 kHz:
          t = 4 s): |H(4 f)| cos(4 theta + arg H(4 f)), H(f) = 1 / (1 - (f/fn)^2 + 2 i z f/fn)
          normalised to 1 at f = 0, plus 0.3 cos(theta)                                 (m/s2)
   close  cos(3.57 theta) + 0.5 cos(3.75 theta + 0.5): two close orders                (m/s2)
+refs.h5: the shaft as an encoder angle channel (rad) and as an edge list (the 25 ppr
+tape's exact edge times, s), with acc; nan.h5: acc with a NaN.
 usage: ordertrack_make_data.py DIR"""
 import os
 import sys
@@ -61,6 +63,12 @@ def main():
     close = np.cos(3.57 * th) + 0.5 * np.cos(3.75 * th + 0.5)
     write(os.path.join(out, "runup.h5"), {"tach": (tach, FS, 25, "V"), "acc": (acc, FS, 0, "m/s2"),
                                           "res": (res, FS, 0, "m/s2"), "close": (close, FS, 0, "m/s2")})
+    # the same run-up's shaft as an encoder angle (rad) and as the tape's exact edge times
+    a = (F1 - F0) / DUR
+    k = np.arange(1, int(theta(DUR) / (2 * np.pi) * 25))
+    edges = (-F0 + np.sqrt(F0 * F0 + 2 * a * k / 25.0)) / a
+    write(os.path.join(out, "refs.h5"), {"angle": (th, FS, 0, "rad"), "edges": (edges, 1.0, 25, "s"),
+                                         "acc": (acc, FS, 0, "m/s2")})
     nan = acc.copy()
     nan[40000] = np.nan
     write(os.path.join(out, "nan.h5"), {"tach": (tach, FS, 25, "V"), "acc": (nan, FS, 0, "m/s2")})

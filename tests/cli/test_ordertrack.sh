@@ -142,6 +142,23 @@ check "JSON file in the fixed form, every channel but the tach" "
 assert sorted(d['channels']) == ['acc', 'close', 'res'], sorted(d['channels'])
 assert sorted(d['channels']['acc']['amplitude']) == ['2', '3.57']"
 
+for ref in "--angle angle" "--edges edges"; do
+    expect 0 "cot and vk with $ref as the reference" -- "$G" ordertrack refs.h5 $ref --orders 1,2,3.57 --channels acc --json
+    check "$ref: amplitudes within 1 %, phases within 0.5 deg" "
+from truth import *
+c = d['channels']['acc']
+th0 = float(theta(np.array(d['first_edge_s'])))
+for k, a, phi in (('1', 1.0, 0.3), ('2', 0.5, -0.4), ('3.57', 0.25, 1.0)):
+    assert max(abs(x / a - 1) for x in c['amplitude'][k]) < 0.01, k
+    assert max(abs(wrap(p - math.degrees(phi + float(k) * th0))) for p in c['phase_deg'][k]) < 0.5, k"
+    expect 0 "vk with $ref" -- "$G" ordertrack refs.h5 $ref --orders 1,2,3.57 --channels acc --method vk --json
+    check "$ref, vk: amplitudes within 1 % over the middle" "
+c = d['channels']['acc']
+for k, a in (('1', 1.0), ('2', 0.5), ('3.57', 0.25)):
+    m = [x for t, x in zip(c['time_s'], c['amplitude'][k]) if 1.0 < t < 7.0]
+    assert len(m) > 500 and max(abs(x / a - 1) for x in m) < 0.01, k"
+done
+
 # ---- refusals ------------------------------------------------------------------------
 expect 64 "order 0" -- "$G" ordertrack runup.h5 --tach tach --orders 1,0
 stderr_has "order 0 is not positive"
