@@ -38,6 +38,7 @@ static const char epilog[] =
     "  efficiency 0.6358\n"
     "  $ gearbench tsa sim.h5 --tach tach_worm --ppr 25 --channels bearing_gear_y --json\n"
     "  $ gearbench simulate --set damping.beta_s=1e-5 --integrator rk4 -o sim.csv\n"
+    "  $ gearbench simulate --speed-profile ramp:600:3000:10 --duration 10 -o runup.h5\n"
     "\n"
     "exit codes: 0 ok, 64 bad option, 65 solver failure, 66 parameter or surface file\n"
     "missing, 73 cannot create the output, 74 I/O error, 78 bad parameters or unstable\n"
@@ -47,13 +48,34 @@ typedef struct simulate_args {
     cli_model_options mo;
     int integrator;      /* index in integrators[], -1: the file's */
     double step;
+    const char *speed_profile, *torque_profile;   /* NULL: the file's (or constant) */
     cli_output out;
     int float32, quiet;
 } simulate_args;
 
 static const char *const integrators[] = {"cvode", "radau5", "rk4", NULL};
 
+/* after --speed-profile / --torque-profile: a ramp's syntax and range now (64 / 78);
+ * a file is read when the model is built */
+static int law_spec(void *base, const cli_option *o, const char *name, const char *arg)
+{
+    (void)base;
+    (void)o;
+    if (gb_law_check_spec(o->id ? GB_LAW_TORQUE : GB_LAW_SPEED, arg) != GB_OK)
+        return gb_error_prefix("%s: ", name);
+    return GB_OK;
+}
+
 static const cli_option options[] = {
+    CLI_STRING("speed-profile", 0, simulate_args, speed_profile, "FILE|ramp:RPM0:RPM1:SECONDS",
+               "drive the motor along a speed law (operation.speed_profile; docs/model.md \"Speed "
+               "and torque laws\"): a linear ramp from RPM0 at t = 0 to RPM1 at SECONDS, or a CSV "
+               "of time_s,rpm lines interpolated linearly; before the first and after the last "
+               "point the end values; t = 0 is the first recorded sample (the settling runs at the "
+               "first speed); every speed in (0, 30000] rpm", .fn = law_spec, .id = 0),
+    CLI_STRING("torque-profile", 0, simulate_args, torque_profile, "FILE|ramp:NM0:NM1:SECONDS",
+               "the load torque on the gear along a law (operation.torque_profile), as "
+               "--speed-profile: a ramp or a CSV of time_s,torque_Nm lines", .fn = law_spec, .id = 1),
     CLI_CHOICE("integrator", simulate_args, integrator, integrators, "NAME",
                "cvode (default: BDF, stable for any damping), radau5 (Radau IIA order 5, L-stable, "
                "steps on the surface's pitch cells) or rk4 (the paper's fixed step; refused with "
@@ -123,6 +145,15 @@ static int file_block(size_t first, size_t n, const double *const *x, void *user
     return 0;
 }
 
+/* a law's spec into its parameter field (operation.speed_profile / torque_profile) */
+static int set_law(const char *cmd, char *field, const char *spec)
+{
+    if (strlen(spec) >= GB_PATH_MAX)
+        return cli_usage(cmd, "law '%.40s...' is longer than %d characters", spec, GB_PATH_MAX - 1);
+    strcpy(field, spec);
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
     const char *cmd = "simulate";
@@ -152,6 +183,18 @@ static int run(int argc, char **argv)
     cli_model_options_free(&mo);
     if (rc != 0)
         return rc;
+    if ((a.speed_profile != NULL && !isnan(a.mo.speed_rpm)) ||
+        (a.torque_profile != NULL && !isnan(a.mo.torque_nm)))
+        return cli_usage(cmd, "%s: give the law or the constant, not both",
+                         a.speed_profile != NULL && !isnan(a.mo.speed_rpm)
+                             ? "--speed-profile and --speed-rpm"
+                             : "--torque-profile and --torque-nm");
+    if (a.speed_profile != NULL && (rc = set_law(cmd, p.speed_profile, a.speed_profile)) != 0)
+        return rc;
+    if (a.torque_profile != NULL && (rc = set_law(cmd, p.torque_profile, a.torque_profile)) != 0)
+        return rc;
+    if ((a.speed_profile != NULL || a.torque_profile != NULL) && gb_params_validate(&p) != GB_OK)
+        return cli_fail(cmd, gb_error_code(), NULL);
     if (have_integrator)
         p.integrator = integrator;
     if (!isnan(step))
@@ -214,13 +257,28 @@ static int run(int argc, char **argv)
         double steps = 0, secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
         gb_recording_get_meta_number(rec, "solver_steps", &steps);
         double eta = p.gear_torque_Nm * p.worm_starts / (p.gear_teeth * tq);
+        double rpm0 = p.worm_speed_rad_s * 60.0 / (2.0 * M_PI), rpm1 = NAN, T0 = p.gear_torque_Nm, T1 = NAN;
+        gb_recording_get_meta_number(rec, "speed_rpm", &rpm0);
+        gb_recording_get_meta_number(rec, "speed_rpm_end", &rpm1);
+        gb_recording_get_meta_number(rec, "torque_Nm", &T0);
+        gb_recording_get_meta_number(rec, "torque_Nm_end", &T1);
+        char sp[64], tqs[64];
+        if (isnan(rpm1))
+            snprintf(sp, sizeof sp, "%g rpm", rpm0);
+        else
+            snprintf(sp, sizeof sp, "%g -> %g rpm", rpm0, rpm1);
+        if (isnan(T1))
+            snprintf(tqs, sizeof tqs, "%g N m", T0);
+        else
+            snprintf(tqs, sizeof tqs, "%g -> %g N m", T0, T1);
         fprintf(stderr,
-                "gearbench %s: %g s at %g rpm, %g N m (%s, %.0f steps, %.2f s): %zu samples x "
+                "gearbench %s: %g s at %s, %s (%s, %.0f steps, %.2f s): %zu samples x "
                 "%zu channels -> %s; mean mesh force %.4g N, input torque %.4g N m",
-                cmd, p.duration_s, p.worm_speed_rad_s * 60.0 / (2.0 * M_PI), p.gear_torque_Nm,
+                cmd, p.duration_s, sp, tqs,
                 gb_integrator_name(p.integrator), steps, secs, n,
                 n_channels, output, fm, tq);
-        if (tq > 0.0 && p.gear_torque_Nm > 0.0)
+        /* the efficiency from the means holds at one operating point only */
+        if (tq > 0.0 && p.gear_torque_Nm > 0.0 && isnan(rpm1) && isnan(T1))
             fprintf(stderr, ", efficiency %.4f", eta);
         fputc('\n', stderr);
     }

@@ -300,8 +300,9 @@ static void every_numeric_key_has_a_range(void **state)
             assert_int_equal(gb_params_check_value(key, ends[e]), GB_OK);
         }
     }
-    /* all but the two enumerations, the integrator, the normal force and the path */
-    assert_int_equal(ranged, gb_params_key_count() - 5);
+    /* all but the two enumerations, the integrator, the normal force, the path and the
+     * two laws (operation.speed_profile, torque_profile) */
+    assert_int_equal(ranged, gb_params_key_count() - 7);
     assert_int_equal(gb_params_range("stiffness.mesh_surface", NULL, NULL, NULL), GB_EINVAL);
     assert_int_equal(gb_params_range("friction.nu", NULL, NULL, NULL), GB_ECONFIG);
 

@@ -102,6 +102,15 @@ typedef struct gb_params {
     double speed_ripple_fraction;
     double speed_ripple_Hz;
     double speed_ripple_order;
+    /* Speed and torque laws (docs/model.md "Speed and torque laws"): "" = none (the
+     * constant worm_speed_rpm / gear_torque_Nm above), "ramp:V0:V1:SECONDS" or a CSV
+     * path (time_s,value; resolved against the parameter file's folder like
+     * mesh_surface). Keys speed_profile (rpm) and torque_profile (N m). The law's t = 0
+     * is the first recorded sample (after settle_s); the settling runs at the law's
+     * value there. A speed law excludes the speed ripple. gb_model_create reads them
+     * (gb_law_create). */
+    char speed_profile[GB_PATH_MAX];
+    char torque_profile[GB_PATH_MAX];
     /* [simulation] */
     gb_integrator_kind integrator;
     double step_s;               /* rk4 step request; the step used is the largest
@@ -176,12 +185,54 @@ GB_API const char *gb_integrator_name(gb_integrator_kind k);
 /* The integrator named `name` (any case): GB_OK, or GB_ECONFIG naming the choices. */
 GB_API int gb_integrator_parse(const char *name, gb_integrator_kind *kind);
 
+/* ---- speed and torque laws (docs/model.md "Speed and torque laws") ------------------- */
+
+/* A value against time: the motor's imposed worm speed (rpm, every value in (0, 30000])
+ * or the load torque on the gear (N m, [-1e6, 1e6]). Linear between its points (a ramp
+ * is two), the first value before the first point and the last after the last; so the
+ * speed is continuous, the motor angle (its integral) exact and C1, the acceleration
+ * piecewise constant. Read-only after creation; may be shared by threads. */
+typedef struct gb_law gb_law;
+
+typedef enum gb_law_kind { GB_LAW_SPEED = 0, GB_LAW_TORQUE = 1 } gb_law_kind;
+
+/* From a spec: "ramp:V0:V1:SECONDS" (V0 at t = 0 to V1 at t = SECONDS > 0, case-
+ * insensitive "ramp:") or the path of a CSV file of lines "time_s,value" (an optional
+ * header line, blank lines and '#' comments skipped; at least 2 points; times strictly
+ * increasing, any finite values). NULL with GB_EINVAL (a malformed ramp), GB_ECONFIG (a
+ * ramp value out of range), GB_ENOINPUT (no file), GB_EDATA "FILE:LINE: ..." (a
+ * malformed line, a time not after the previous one, a value out of range), GB_ENOMEM. */
+GB_API gb_law *gb_law_create(gb_law_kind kind, const char *spec);
+/* From n >= 2 points t[n] (s, strictly increasing) and v[n] (rpm or N m), copied.
+ * NULL with GB_EDATA naming the point, GB_EINVAL, GB_ENOMEM. */
+GB_API gb_law *gb_law_from_points(gb_law_kind kind, const double *t, const double *v, size_t n);
+GB_API void gb_law_destroy(gb_law *law);
+/* GB_OK when spec is not a ramp (a file is read by gb_law_create) or a valid one; the
+ * ramp's error otherwise. Reads no file. */
+GB_API int gb_law_check_spec(gb_law_kind kind, const char *spec);
+/* The value at t (s): rpm or N m. */
+GB_API double gb_law_value(const gb_law *law, double t);
+/* d value / dt at t (per s): the segment's slope inside, 0 outside (at a point: the
+ * slope of the segment that starts there). */
+GB_API double gb_law_slope(const gb_law *law, double t);
+/* The integral of the value from t0 to t1 (rpm s or N m s; rpm s / 60 = revolutions),
+ * exact (piecewise quadratic). */
+GB_API double gb_law_integral(const gb_law *law, double t0, double t1);
+/* The points (owned by the law): returns n, *t and *v (either may be NULL). */
+GB_API size_t gb_law_points(const gb_law *law, const double **t, const double **v);
+GB_API gb_law_kind gb_law_get_kind(const gb_law *law);
+
 /* ---- the model ------------------------------------------------------------------------ */
 typedef struct gb_model gb_model;
 
 /* Validate the parameters and build the model: geometry, matrices, and the mesh
  * stiffness (the constant when mesh_constant_N_per_m > 0, else the surface file,
- * loaded here). NULL with GB_ECONFIG / GB_ENOINPUT / GB_EDATA / GB_ENOMEM. */
+ * loaded here), and the speed and torque laws when given (gb_law_create; errors
+ * prefixed "operation.speed_profile: "). With a law, the model's copy of the
+ * parameters (gb_model_params) holds the law's value at the simulation's start
+ * (t = -settle_s on the law's clock) as worm_speed_rad_s / gear_torque_Nm: the
+ * operating point the statics, the modes and the rk4 check use. NULL with
+ * GB_ECONFIG / GB_ENOINPUT / GB_EDATA / GB_ENOMEM. */
 GB_API gb_model *gb_model_create(const gb_params *p);
 GB_API void gb_model_destroy(gb_model *m);
 
@@ -198,8 +249,18 @@ GB_API void gb_model_mesh_vector(const gb_model *m, double v[GB_NDOF]);
 /* t[8] = [s, R_w s_x, -s, -R_g s_y], s = C_R [cos lambda, C_H sin lambda, 0]:
  * the friction generalised force is f_f = mu N t (on the left-hand side of Eq. 1). */
 GB_API void gb_model_friction_vector(const gb_model *m, double t[GB_NDOF]);
-/* Nominal speeds (rad/s, signed in the q frame): Omega = C_R speed and Omega_g. */
+/* Nominal speeds (rad/s, signed in the q frame): Omega = C_R speed and Omega_g (with a
+ * speed law: at the simulation's start). */
 GB_API void gb_model_nominal_speeds(const gb_model *m, double *omega_w, double *omega_g);
+/* The model's laws (owned by the model; NULL when none). The law's clock is the
+ * simulation time less settle_s: law time 0 is the first recorded sample. */
+GB_API const gb_law *gb_model_speed_law(const gb_model *m);
+GB_API const gb_law *gb_model_torque_law(const gb_model *m);
+/* The motor angle turned since the simulation's start, along the rotation (rad, >= 0
+ * for t >= 0): speed t without a law, the law's integral with one (the nominal worm
+ * angle is C_R times it, plus the ripple's term when there is one), and its first two
+ * derivatives (rad/s, rad/s^2; either pointer may be NULL). */
+GB_API double gb_model_motor_angle(const gb_model *m, double t, double *speed, double *accel);
 
 /* M[64] row-major: diag(m_w, m_w, m_w, J_w, m_g, m_g, m_g, J_g). */
 GB_API void gb_model_mass(const gb_model *m, double M[GB_NDOF * GB_NDOF]);
@@ -299,6 +360,66 @@ GB_API int gb_rk4_check(const gb_params *p, double step_s, double *max_stable_st
                  size_t n);
 GB_API int gb_model_rk4_check(const gb_model *m, double step_s, double *max_stable_step, char *msg,
                        size_t n);
+
+/* ---- the Campbell diagram (docs/campbell.md) ------------------------------------------- */
+
+/* The model's natural frequencies over a worm speed range, the order lines f = k rpm / 60
+ * (k per worm revolution: the mesh orders h Z_w, h = 1..harmonics, and the orders
+ * asked) and the crossing speeds where a line meets a mode. What the modes depend on:
+ * the operating point's torque only (through the static mesh compression and the
+ * tangent mesh stiffness, gb_model_modes); the speed does not enter M or K (no
+ * gyroscopic or centrifugal terms in the model). So the modes are taken at each speed's
+ * torque: the model's constant gear_torque_Nm, or, when the parameters carry a torque
+ * law and a speed law, the torque law's value at the first law time the speed law
+ * reaches that speed (a speed the law never reaches takes the time of its nearest
+ * point); a torque law without a speed law is refused (no torque per speed). */
+typedef struct gb_campbell_options {
+    double rpm_min, rpm_max;   /* worm speed range, 0 < rpm_min < rpm_max <= 30000 */
+    size_t n_speeds;           /* grid points, [2, 100000]; 0: 201 */
+    const double *orders;      /* more order lines (per worm revolution, each in (0, 1e4]); may be NULL */
+    size_t n_orders;           /* <= 64 */
+    int harmonics;             /* mesh harmonics 1..harmonics of Z_w, [0, 64] (0: none) */
+} gb_campbell_options;
+
+typedef struct gb_campbell_line {
+    double order;    /* per worm revolution */
+    int harmonic;    /* h for the mesh order h Z_w; 0 for an order asked */
+} gb_campbell_line;
+
+typedef struct gb_campbell_crossing {
+    size_t line;            /* index into lines */
+    size_t mode;            /* 0-based, ascending frequency at that speed */
+    double rpm;             /* worm speed where order rpm / 60 = f_mode(rpm) */
+    double frequency_hz;    /* = order rpm / 60 */
+    double damping_ratio;   /* the mode's, there */
+    double torque_Nm;       /* the operating point's torque there */
+    char dof[8];            /* the mode's dominant DOF there */
+} gb_campbell_crossing;
+
+/* Read-only after gb_campbell_compute; free with gb_campbell_destroy. */
+typedef struct gb_campbell {
+    size_t n_speeds;
+    double *rpm;             /* [n_speeds], evenly spaced from rpm_min to rpm_max */
+    double *torque_Nm;       /* [n_speeds] */
+    size_t n_modes;          /* GB_NDOF */
+    double *frequency_hz;    /* [n_speeds * n_modes], one row per speed, ascending */
+    double *damping_ratio;   /* [n_speeds * n_modes] */
+    char (*dof)[8];          /* [n_speeds * n_modes] dominant DOF */
+    size_t n_lines;
+    gb_campbell_line *lines; /* the mesh harmonics first, then the orders asked */
+    size_t n_crossings;
+    gb_campbell_crossing *crossings;   /* ascending in rpm (ties: by line, then mode) */
+    int torque_varies;       /* 0: one operating point (the modes are the same at every speed) */
+} gb_campbell;
+
+/* Compute the diagram for the model m (its laws as above). Crossings: a constant
+ * torque gives the closed form rpm = 60 f / k for every mode f and line k with the
+ * speed inside [rpm_min, rpm_max]; a varying torque brackets the sign changes of
+ * k rpm / 60 - f(rpm) on the grid and bisects them with the modes recomputed (to 1e-9
+ * of the speed). GB_EINVAL for bad options (naming the option and value), the modes'
+ * and statics' errors. *out NULL on error. */
+GB_API int gb_campbell_compute(const gb_model *m, const gb_campbell_options *opt, gb_campbell **out);
+GB_API void gb_campbell_destroy(gb_campbell *c);
 
 /* ---- time integration ------------------------------------------------------------------- */
 typedef struct gb_stepper gb_stepper;

@@ -261,6 +261,8 @@ typedef struct gb_params {
     double speed_ripple_fraction;
     double speed_ripple_Hz;
     double speed_ripple_order;
+    char speed_profile[GB_PATH_MAX];
+    char torque_profile[GB_PATH_MAX];
     gb_integrator_kind integrator;
     double step_s;
     double rtol, atol;

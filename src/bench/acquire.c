@@ -66,6 +66,16 @@ static int add_meta(gb_recording *rec, const gb_model *m, long steps, long nfe, 
                          "the gear");
     STR("bearing_convention", "force of the body on its bearing (spring + damper), +x/+y/+z");
     STR("description", "gearbench numerical bench: 8-DOF worm gear LP model");
+    /* the laws (docs/model.md "Speed and torque laws"): speed_rpm / torque_Nm above are
+     * their values at the simulation's start */
+    if (m->speed_law != NULL) {
+        STR("speed_profile", p->speed_profile);
+        NUM("speed_rpm_end", gb_law_value(m->speed_law, p->duration_s));
+    }
+    if (m->torque_law != NULL) {
+        STR("torque_profile", p->torque_profile);
+        NUM("torque_Nm_end", gb_law_value(m->torque_law, p->duration_s));
+    }
 #undef NUM
 #undef STR
     return rc;
@@ -377,7 +387,7 @@ static int simulate_run(const gb_params *p, gb_sim_observer fn, void *fn_user, g
         return gb_error_code();
     acquisition a = { .whole = out != NULL, .to_sink = sink, .fn = fn, .fn_user = fn_user };
     /* the angles past the record only for pulse trains */
-    const size_t extra = a.whole || (sink != NULL && p->worm_speed_rad_s > 0.0) ? THETA_MARGIN : 0;
+    const size_t extra = a.whole || (sink != NULL && m->p.worm_speed_rad_s > 0.0) ? THETA_MARGIN : 0;
     gb_model_run run;
     int rc = gb_model_integrate(m, extra, acquire_start, acquire_sample, &a, progress, user, &run);
     if (rc != GB_OK)

@@ -15,6 +15,30 @@
 const char *const gb_model_dof_names[GB_NDOF] = {"x_w", "y_w", "z_w", "theta_w",
                                                  "x_g", "y_g", "z_g", "theta_g"};
 
+/* The laws of p read into m, and the operating point at the simulation's start (law
+ * time -settle_s) put into m's parameters and the quantities derived from them. */
+static int model_laws(gb_model *m)
+{
+    const gb_params *p = &m->p;
+    /* law time 0 is the first recorded sample: the settling's whole samples */
+    m->law_t0 = (double)llround(p->settle_s * p->sample_rate_Hz) / p->sample_rate_Hz;
+    if (p->speed_profile[0] != '\0') {
+        if ((m->speed_law = gb_law_create(GB_LAW_SPEED, p->speed_profile)) == NULL)
+            return gb_error_prefix("operation.speed_profile: ");
+        m->p.worm_speed_rad_s = gb_law_value(m->speed_law, -m->law_t0) * 2.0 * M_PI / 60.0;
+        m->omega_w = m->cr * m->p.worm_speed_rad_s;
+        m->omega_g = m->ripple_g * m->omega_w;
+        m->dp_dt = (double)p->worm_starts * m->p.worm_speed_rad_s / (2.0 * M_PI);
+    }
+    if (p->torque_profile[0] != '\0') {
+        if ((m->torque_law = gb_law_create(GB_LAW_TORQUE, p->torque_profile)) == NULL)
+            return gb_error_prefix("operation.torque_profile: ");
+        m->p.gear_torque_Nm = gb_law_value(m->torque_law, -m->law_t0);
+        m->ext[7] = m->ch * m->cr * m->p.gear_torque_Nm;
+    }
+    return GB_OK;
+}
+
 gb_model *gb_model_create(const gb_params *p)
 {
     if (p == NULL) {
@@ -81,6 +105,12 @@ gb_model *gb_model_create(const gb_params *p)
             return NULL;
         }
     }
+    if (p->speed_profile[0] != '\0' || p->torque_profile[0] != '\0') {
+        if (model_laws(m) != GB_OK) {
+            gb_model_destroy(m);
+            return NULL;
+        }
+    }
     return m;
 }
 
@@ -89,7 +119,39 @@ void gb_model_destroy(gb_model *m)
     if (m == NULL)
         return;
     gb_mesh_surface_destroy(m->surf);
+    gb_law_destroy(m->speed_law);
+    gb_law_destroy(m->torque_law);
     free(m);
+}
+
+const gb_law *gb_model_speed_law(const gb_model *m)
+{
+    return m->speed_law;
+}
+
+const gb_law *gb_model_torque_law(const gb_model *m)
+{
+    return m->torque_law;
+}
+
+int gb_model_speed_law_at(const gb_model *m, double t, double r[3])
+{
+    if (m->speed_law == NULL)
+        return 0;
+    const double tl = t - m->law_t0, k = 2.0 * M_PI / 60.0;
+    r[0] = k * gb_law_integral(m->speed_law, -m->law_t0, tl);
+    r[1] = k * gb_law_value(m->speed_law, tl);
+    r[2] = k * gb_law_slope(m->speed_law, tl);
+    return 1;
+}
+
+double gb_model_motor_angle(const gb_model *m, double t, double *speed, double *accel)
+{
+    double r[3] = {m->p.worm_speed_rad_s * t, m->p.worm_speed_rad_s, 0.0};
+    gb_model_speed_law_at(m, t, r);
+    if (speed) *speed = r[1];
+    if (accel) *accel = r[2];
+    return r[0];
 }
 
 const gb_params *gb_model_params(const gb_model *m)
@@ -207,6 +269,11 @@ double gb_model_pitch_at(const gb_model *m, double t, double u_w)
 {
     /* Z_w C_R (Omega t + C_R rho + u_w) / 2 pi, with C_R Omega = speed >= 0. */
     double r[4] = {0.0, 0.0, 0.0, 0.0};
+    if (gb_model_speed_law_at(m, t, r)) {
+        /* Z_w C_R (C_R phi(t) + u_w) / 2 pi with phi the law's motor angle */
+        double x = (double)m->p.worm_starts * (r[0] + m->cr * u_w) / (2.0 * M_PI);
+        return x - floor(x);
+    }
     motor_ripple(m, t, r);
     double x = (double)m->p.worm_starts *
                (m->p.worm_speed_rad_s * t + r[0] + m->cr * u_w) / (2.0 * M_PI);
@@ -220,7 +287,7 @@ double gb_model_next_pitch_node(const gb_model *m, double t, double u_w)
     gb_mesh_surface_grid(m->surf, &np, NULL, &pn, NULL, NULL);
     double r[4];
     double speed = m->p.worm_speed_rad_s, scale = (double)m->p.worm_starts / (2.0 * M_PI);
-    if (np < 2 || !(speed > 0.0) || motor_ripple(m, t, r))
+    if (np < 2 || !(speed > 0.0) || m->speed_law != NULL || motor_ripple(m, t, r))
         return INFINITY;
     /* pitch count x(t) = scale (speed t + C_R u_w), as in gb_model_pitch_at */
     double x = scale * (speed * t + m->cr * u_w), fl = floor(x);
@@ -300,11 +367,31 @@ void gb_model_core(const gb_model *m, double p, const double y[GB_NSTATE],
     }
 }
 
+/* Under the laws: the nominal motion's acceleration as an inertial load on both
+ * rotations (u is measured from the law's motion, as for the ripple), and the load
+ * torque's change from the value the core applies (ext, the law's start value). */
+static void law_loads(const gb_model *m, double t, double dydt[GB_NSTATE])
+{
+    double r[3];
+    if (gb_model_speed_law_at(m, t, r)) {
+        dydt[GB_NDOF + 3] -= m->cr * r[2];
+        dydt[GB_NDOF + 7] -= m->cr * m->ripple_g * r[2];
+    }
+    if (m->torque_law != NULL) {
+        double T = gb_law_value(m->torque_law, t - m->law_t0);
+        dydt[GB_NDOF + 7] += (m->ch * m->cr * T - m->ext[7]) / m->mass[7];
+    }
+}
+
 int gb_model_rhs(double t, const double y[GB_NSTATE], double dydt[GB_NSTATE], void *model)
 {
     const gb_model *m = model;
     gb_model_core(m, gb_model_pitch_at(m, t, y[3]), y, dydt, NULL);
     double r[4];
+    if (m->speed_law != NULL || m->torque_law != NULL) {
+        law_loads(m, t, dydt);
+        return GB_OK;
+    }
     if (motor_ripple(m, t, r)) {
         /* u is measured from the rippling nominal motion: its acceleration is an inertial
          * load on both rotations */
@@ -409,6 +496,19 @@ int gb_model_jacobian(double t, const double y[GB_NSTATE], double *dfdy, double 
     const gb_model *m = model;
     gb_model_jacobian_core(m, gb_model_pitch_at(m, t, y[3]), y, dfdy, dfdt, 0);
     double r[4];
+    if (dfdt != NULL && (m->speed_law != NULL || m->torque_law != NULL)) {
+        /* the pitch runs at the law's speed; the nominal jerk is 0 between the law's
+         * points (linear speed); the torque law's slope */
+        if (gb_model_speed_law_at(m, t, r)) {
+            double scale = r[1] / m->p.worm_speed_rad_s;
+            for (int i = 0; i < GB_NSTATE; i++)
+                dfdt[i] *= scale;
+        }
+        if (m->torque_law != NULL)
+            dfdt[GB_NDOF + 7] +=
+                m->ch * m->cr * gb_law_slope(m->torque_law, t - m->law_t0) / m->mass[7];
+        return GB_OK;
+    }
     if (dfdt != NULL && motor_ripple(m, t, r)) {
         /* the core's df/dt is (d f / d p) dp/dt at the nominal speed; the pitch now runs
          * at speed + r', and the nominal acceleration's derivative is the jerk */
@@ -426,6 +526,21 @@ int gb_model_evaluate(const gb_model *m, double t, const double y[GB_NSTATE], gb
     s->t = t;
     gb_model_core(m, gb_model_pitch_at(m, t, y[3]), y, NULL, s);
     double r[4];
+    if (m->speed_law != NULL || m->torque_law != NULL) {
+        if (gb_model_speed_law_at(m, t, r)) {
+            /* totals from the law's motion (not speed t) */
+            s->q[3] = s->u[3] + m->cr * r[0];
+            s->q[7] = s->u[7] + m->cr * m->ripple_g * r[0];
+            s->qdot[3] = s->w[3] + m->cr * r[1];
+            s->qdot[7] = s->w[7] + m->cr * m->ripple_g * r[1];
+        }
+        if (m->torque_law != NULL) {
+            double ext = m->ch * m->cr * gb_law_value(m->torque_law, t - m->law_t0);
+            s->qddot[7] += (ext - m->ext[7]) / m->mass[7];
+            s->external[7] = ext;
+        }
+        return GB_OK;
+    }
     if (motor_ripple(m, t, r)) {
         /* totals: the nominal motion carries the ripple. The core's qddot (forces / M)
          * is already the total acceleration: u'' is that less the nominal's */

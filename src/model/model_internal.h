@@ -22,7 +22,16 @@ struct gb_model {
     double dp_dt;           /* nominal dp/dt = Z_w speed / 2 pi */
     double k_const;         /* > 0: constant mesh stiffness, surf unused */
     gb_mesh_surface *surf;
+    /* the laws (docs/model.md "Speed and torque laws"); NULL: constant. Law time is
+     * t - law_t0 (law_t0 = the settling's whole samples, llround(settle_s fs) / fs); the motor angle is
+     * (2 pi / 60) (integral of the speed law from -law_t0 to t - law_t0). */
+    gb_law *speed_law, *torque_law;
+    double law_t0;
 };
+
+/* The motor's total angle along the rotation, its speed and acceleration at t (rad,
+ * rad/s, rad/s^2) under the speed law; 0 (nothing written) without one. */
+int gb_model_speed_law_at(const gb_model *m, double t, double r[3]);
 
 /* k_m with derivatives (any may be NULL). */
 double gb_model_k_internal(const gb_model *m, double p, double delta, double *dk_dp,

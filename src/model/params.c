@@ -27,7 +27,8 @@ typedef enum key_type {
     T_ROTATION,
     T_NORMAL,
     T_INTEGRATOR,
-    T_PATH
+    T_PATH,
+    T_LAW         /* "" none, "ramp:..." as given, else a path (as T_PATH) */
 } key_type;
 
 typedef struct key_def {
@@ -103,6 +104,8 @@ static const key_def keys[] = {
      0, 1e5, "Hz", "0 = none"},
     {"operation", "speed_ripple_order", "operation.speed_ripple_order", T_DOUBLE, OFF(speed_ripple_order), 1,
      0, 1000, "", "orders of the worm revolution; 0 = none"},
+    {"operation", "speed_profile", "operation.speed_profile", T_LAW, OFF(speed_profile), GB_LAW_SPEED, NORANGE},
+    {"operation", "torque_profile", "operation.torque_profile", T_LAW, OFF(torque_profile), GB_LAW_TORQUE, NORANGE},
     {"simulation", "integrator", "simulation.integrator", T_INTEGRATOR, OFF(integrator), 1, NORANGE},
     {"simulation", "step_s", "simulation.step_s", T_DOUBLE, OFF(step_s), 1,
      1e-9, 1e-2, "s", "the rk4 step: below 1 ns is rounding, above 10 ms misses every mesh period"},
@@ -225,6 +228,14 @@ int gb_params_check_value(const char *key, double value)
     return check_range(k, value, 0.0);
 }
 
+/* A law's error as a configuration error naming the key (the law's message kept). */
+static int law_error(const char *key)
+{
+    char msg[512];
+    snprintf(msg, sizeof msg, "%s", gb_error_message());
+    return gb_error_set(GB_ECONFIG, "%s: %s", key, msg);
+}
+
 /* Strict number: the whole (trimmed) value, finite. */
 static int parse_number(const char *s, double *out)
 {
@@ -301,6 +312,20 @@ static int apply(gb_params *p, const key_def *k, const char *value, const char *
             return gb_error_set(GB_ECONFIG, "%s.%s: '%s' is not 'cvode', 'radau5' or 'rk4'",
                                 k->section, k->name, value);
         return GB_OK;
+    case T_LAW:
+        if (strcasecmp(value, "none") == 0)
+            value = "";
+        if (strncasecmp(value, "ramp:", 5) == 0) {
+            /* the scale field holds the law's kind */
+            if (gb_law_check_spec((gb_law_kind)k->scale, value) != GB_OK)
+                return law_error(k->full);
+            if (strlen(value) >= GB_PATH_MAX)
+                return gb_error_set(GB_ECONFIG, "%s.%s: value too long", k->section, k->name);
+            strcpy(field, value);
+            return GB_OK;
+        }
+        /* a file: as a path */
+        __attribute__((fallthrough));
     case T_PATH: {
         int n;
         if (value[0] == '\0' || value[0] == '/' || base == NULL || base[0] == '\0')
@@ -529,6 +554,7 @@ int gb_params_format(const gb_params *p, const char *key, char *buf, size_t n)
         out = gb_integrator_name(*(const gb_integrator_kind *)field);
         break;
     case T_PATH:
+    case T_LAW:
         out = field;
         break;
     }
@@ -574,6 +600,16 @@ int gb_params_validate(const gb_params *p)
         !(p->speed_ripple_order > 0.0))
         return gb_error_set(GB_ECONFIG, "operation.speed_ripple_pct needs speed_ripple_hz or "
                                         "speed_ripple_order");
+    if (p->speed_profile[0] != '\0' && p->speed_ripple_fraction > 0.0)
+        return gb_error_set(GB_ECONFIG, "operation.speed_ripple_pct and speed_profile are both "
+                                        "set: a speed law has no ripple (put it in the law's points)");
+    if (memchr(p->speed_profile, '\0', GB_PATH_MAX) == NULL ||
+        memchr(p->torque_profile, '\0', GB_PATH_MAX) == NULL)
+        return gb_error_set(GB_ECONFIG, "operation.speed_profile or torque_profile is not a string");
+    if (gb_law_check_spec(GB_LAW_SPEED, p->speed_profile) != GB_OK)
+        return law_error("operation.speed_profile");
+    if (gb_law_check_spec(GB_LAW_TORQUE, p->torque_profile) != GB_OK)
+        return law_error("operation.torque_profile");
     if (p->integrator != GB_INTEGRATOR_CVODE && p->integrator != GB_INTEGRATOR_RK4 &&
         p->integrator != GB_INTEGRATOR_RADAU5)
         return gb_error_set(GB_ECONFIG, "simulation.integrator must be cvode, radau5 or rk4");
