@@ -48,34 +48,14 @@ typedef struct simulate_args {
     cli_model_options mo;
     int integrator;      /* index in integrators[], -1: the file's */
     double step;
-    const char *speed_profile, *torque_profile;   /* NULL: the file's (or constant) */
+    cli_laws laws;
     cli_output out;
     int float32, quiet;
 } simulate_args;
 
 static const char *const integrators[] = {"cvode", "radau5", "rk4", NULL};
 
-/* after --speed-profile / --torque-profile: a ramp's syntax and range now (64 / 78);
- * a file is read when the model is built */
-static int law_spec(void *base, const cli_option *o, const char *name, const char *arg)
-{
-    (void)base;
-    (void)o;
-    if (gb_law_check_spec(o->id ? GB_LAW_TORQUE : GB_LAW_SPEED, arg) != GB_OK)
-        return gb_error_prefix("%s: ", name);
-    return GB_OK;
-}
-
 static const cli_option options[] = {
-    CLI_STRING("speed-profile", 0, simulate_args, speed_profile, "FILE|ramp:RPM0:RPM1:SECONDS",
-               "drive the motor along a speed law (operation.speed_profile; docs/model.md \"Speed "
-               "and torque laws\"): a linear ramp from RPM0 at t = 0 to RPM1 at SECONDS, or a CSV "
-               "of time_s,rpm lines interpolated linearly; before the first and after the last "
-               "point the end values; t = 0 is the first recorded sample (the settling runs at the "
-               "first speed); every speed in (0, 30000] rpm", .fn = law_spec, .id = 0),
-    CLI_STRING("torque-profile", 0, simulate_args, torque_profile, "FILE|ramp:NM0:NM1:SECONDS",
-               "the load torque on the gear along a law (operation.torque_profile), as "
-               "--speed-profile: a ramp or a CSV of time_s,torque_Nm lines", .fn = law_spec, .id = 1),
     CLI_CHOICE("integrator", simulate_args, integrator, integrators, "NAME",
                "cvode (default: BDF, stable for any damping), radau5 (Radau IIA order 5, L-stable, "
                "steps on the surface's pitch cells) or rk4 (the paper's fixed step; refused with "
@@ -88,6 +68,7 @@ static const cli_option options[] = {
              "then keeps ~3 digits)"),
     CLI_FLAG("quiet", 0, simulate_args, quiet, "no summary line on stderr"),
     CLI_GROUP(simulate_args, mo, cli_model_table, "", 0),
+    CLI_GROUP(simulate_args, laws, cli_law_table, "", 0),
     CLI_END_OPTIONS
 };
 
@@ -145,15 +126,6 @@ static int file_block(size_t first, size_t n, const double *const *x, void *user
     return 0;
 }
 
-/* a law's spec into its parameter field (operation.speed_profile / torque_profile) */
-static int set_law(const char *cmd, char *field, const char *spec)
-{
-    if (strlen(spec) >= GB_PATH_MAX)
-        return cli_usage(cmd, "law '%.40s...' is longer than %d characters", spec, GB_PATH_MAX - 1);
-    strcpy(field, spec);
-    return 0;
-}
-
 static int run(int argc, char **argv)
 {
     const char *cmd = "simulate";
@@ -183,18 +155,8 @@ static int run(int argc, char **argv)
     cli_model_options_free(&mo);
     if (rc != 0)
         return rc;
-    if ((a.speed_profile != NULL && !isnan(a.mo.speed_rpm)) ||
-        (a.torque_profile != NULL && !isnan(a.mo.torque_nm)))
-        return cli_usage(cmd, "%s: give the law or the constant, not both",
-                         a.speed_profile != NULL && !isnan(a.mo.speed_rpm)
-                             ? "--speed-profile and --speed-rpm"
-                             : "--torque-profile and --torque-nm");
-    if (a.speed_profile != NULL && (rc = set_law(cmd, p.speed_profile, a.speed_profile)) != 0)
+    if ((rc = cli_laws_apply(cmd, &a.laws, &a.mo, &p)) != 0)
         return rc;
-    if (a.torque_profile != NULL && (rc = set_law(cmd, p.torque_profile, a.torque_profile)) != 0)
-        return rc;
-    if ((a.speed_profile != NULL || a.torque_profile != NULL) && gb_params_validate(&p) != GB_OK)
-        return cli_fail(cmd, gb_error_code(), NULL);
     if (have_integrator)
         p.integrator = integrator;
     if (!isnan(step))

@@ -108,3 +108,51 @@ int cli_model_params(const char *cmd, const cli_model_options *o, gb_params *p)
     }
     return 0;
 }
+
+/* after --speed-profile / --torque-profile: a ramp's syntax and range now (64 / 78); a
+ * file is read when the model is built */
+static int law_spec(void *base, const cli_option *o, const char *name, const char *arg)
+{
+    (void)base;
+    if (gb_law_check_spec(o->id ? GB_LAW_TORQUE : GB_LAW_SPEED, arg) != GB_OK)
+        return gb_error_prefix("%s: ", name);
+    return GB_OK;
+}
+
+const cli_option cli_law_table[] = {
+    CLI_SECTION("speed and torque laws (docs/model.md \"Speed and torque laws\")"),
+    CLI_STRING("speed-profile", 0, cli_laws, speed_profile, "FILE|ramp:RPM0:RPM1:SECONDS",
+               "drive the motor along a speed law (operation.speed_profile): a linear ramp from "
+               "RPM0 at t = 0 to RPM1 at SECONDS, or a CSV of time_s,rpm lines interpolated "
+               "linearly; before the first and after the last point the end values; t = 0 is the "
+               "first recorded sample (the settling runs at the first speed); every speed in "
+               "(0, 30000] rpm", .fn = law_spec, .id = 0),
+    CLI_STRING("torque-profile", 0, cli_laws, torque_profile, "FILE|ramp:NM0:NM1:SECONDS",
+               "the load torque on the gear along a law (operation.torque_profile), as "
+               "--speed-profile: a ramp or a CSV of time_s,torque_Nm lines", .fn = law_spec, .id = 1),
+    CLI_END_OPTIONS
+};
+
+static int set_law(const char *cmd, char *field, const char *spec)
+{
+    if (strlen(spec) >= GB_PATH_MAX)
+        return cli_usage(cmd, "law '%.40s...' is longer than %d characters", spec, GB_PATH_MAX - 1);
+    strcpy(field, spec);
+    return 0;
+}
+
+int cli_laws_apply(const char *cmd, const cli_laws *l, const cli_model_options *o, gb_params *p)
+{
+    if (l->speed_profile != NULL && !isnan(o->speed_rpm))
+        return cli_usage(cmd, "--speed-profile and --speed-rpm: give the law or the constant, not both");
+    if (l->torque_profile != NULL && !isnan(o->torque_nm))
+        return cli_usage(cmd, "--torque-profile and --torque-nm: give the law or the constant, not both");
+    int rc;
+    if (l->speed_profile != NULL && (rc = set_law(cmd, p->speed_profile, l->speed_profile)) != 0)
+        return rc;
+    if (l->torque_profile != NULL && (rc = set_law(cmd, p->torque_profile, l->torque_profile)) != 0)
+        return rc;
+    if ((l->speed_profile != NULL || l->torque_profile != NULL) && gb_params_validate(p) != GB_OK)
+        return cli_fail(cmd, gb_error_code(), NULL);
+    return 0;
+}

@@ -48,6 +48,18 @@ void cli_geometry_init(cli_geometry *g);
 extern const cli_option cli_geometry_table[];
 #define CLI_GEOMETRY_ANGLES_RADII 0xfu
 
+/* The speed and torque laws (docs/model.md "Speed and torque laws"): --speed-profile
+ * FILE|ramp:RPM0:RPM1:SECONDS and --torque-profile FILE|ramp:NM0:NM1:SECONDS, for
+ * simulate and campbell. A ramp's syntax is checked when parsed (64; out of range 78). */
+typedef struct cli_laws {
+    const char *speed_profile, *torque_profile;   /* NULL: the parameter file's */
+} cli_laws;
+extern const cli_option cli_law_table[];
+/* The laws into *p (after cli_model_params): the law and its constant (--speed-rpm /
+ * --torque-nm in o) together are a usage error (64); then gb_params_validate (78).
+ * Returns 0 or the exit code after printing. */
+int cli_laws_apply(const char *cmd, const cli_laws *l, const cli_model_options *o, gb_params *p);
+
 /* Build *p: gb_params_init, load the file, apply the options, validate; print the
  * parameter warnings on stderr ("gearbench CMD: warning: ..."). Returns 0, or the
  * exit code after printing the error (66 missing file, 78 bad file / --set / value). */

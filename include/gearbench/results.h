@@ -14,6 +14,7 @@
 #include <jansson.h>
 
 #include "gearbench/insights.h"
+#include "gearbench/model.h"
 #include "gearbench/validate.h"
 
 #ifdef __cplusplus
@@ -62,6 +63,22 @@ GB_API json_t *gb_contributions_json(const gb_contributions *c);
  * direction and contribution) atomically. GB_EINVAL for another extension,
  * GB_ECANTCREAT / GB_EIO. */
 GB_API int gb_contributions_write(const gb_contributions *c, const char *path);
+
+/* ---- the Campbell diagram (gearbench/model.h, docs/campbell.md) --------------------- */
+
+/* {"rpm": [speeds], "torque_Nm": [per speed], "depends_on": "torque", "torque_varies":
+ * bool, "modes": [{"mode": 1.., "frequency_hz": [per speed], "damping_ratio": [..],
+ * "dof": [..]}], "lines": [{"order", "harmonic" (0: an order asked)}], "crossings":
+ * [{"order", "harmonic", "mode", "dof", "rpm", "frequency_hz", "damping_ratio",
+ * "torque_Nm"}]} (caller decrefs). NULL when out of memory. */
+GB_API json_t *gb_campbell_json(const gb_campbell *c);
+/* Write the diagram by the path's extension, atomically: ".json" the document above,
+ * ".csv" the crossings (header order,harmonic,mode,dof,rpm,frequency_hz,damping_ratio,
+ * torque_Nm, one row per crossing in ascending rpm), ".html" a self-contained page
+ * (the diagram as SVG: modes solid, order lines dashed, crossings marked; the table of
+ * crossings; footer tool_version, NULL: "gearbench VERSION"). GB_EINVAL for another
+ * extension, GB_ECANTCREAT / GB_EIO. */
+GB_API int gb_campbell_write(const gb_campbell *c, const char *path, const char *tool_version);
 
 /* ---- parameter sweeps (gearbench/insights.h) ----------------------------------------- */
 
