@@ -40,9 +40,9 @@ static const char epilog[] =
     "  $ gearbench simulate --set damping.beta_s=1e-5 --integrator rk4 -o sim.csv\n"
     "  $ gearbench simulate --speed-profile ramp:600:3000:10 --duration 10 -o runup.h5\n"
     "\n"
-    "exit codes: 0 ok, 64 bad option, 65 solver failure, 66 parameter or surface file\n"
-    "missing, 73 cannot create the output, 74 I/O error, 78 bad parameters or unstable\n"
-    "rk4 step\n";
+    "exit codes: 0 ok, 64 bad option (a malformed ramp), 65 solver failure or a malformed\n"
+    "law file, 66 parameter, surface or law file missing, 73 cannot create the output,\n"
+    "74 I/O error, 78 bad parameters (a law's value out of range) or unstable rk4 step\n";
 
 typedef struct simulate_args {
     cli_model_options mo;

@@ -163,7 +163,9 @@ static gb_chart *diagram(const gb_campbell *c, const char *subtitle)
         const double f[2] = {c->lines[l].order * x[0] / 60.0, c->lines[l].order * x[1] / 60.0};
         char name[64];
         line_name(&c->lines[l], name, sizeof name);
-        gb_series_style st = { .color = "#555555", .dash = GB_DASH_DASHED, .line_width = 1.25 };
+        /* the mesh orders dashed, the orders asked dotted */
+        gb_series_style st = { .color = "#555555", .line_width = 1.25,
+                               .dash = c->lines[l].harmonic > 0 ? GB_DASH_DASHED : GB_DASH_DOTTED };
         rc = gb_chart_add_series(ch, name, x, f, 2, &st);
     }
     if (rc == GB_OK && c->n_crossings > 0) {
@@ -187,8 +189,6 @@ static gb_chart *diagram(const gb_campbell *c, const char *subtitle)
         rc = gb_chart_set_format(ch, GB_AXIS_X, GB_TICKS_AUTO, "rpm");
     if (rc == GB_OK)
         rc = gb_chart_set_format(ch, GB_AXIS_Y, GB_TICKS_AUTO, "Hz");
-    if (rc == GB_OK)
-        rc = gb_chart_set_range(ch, GB_AXIS_X, c->rpm[0], c->rpm[ns - 1], 0);
     if (rc == GB_OK)
         rc = gb_chart_set_range(ch, GB_AXIS_Y, 0.0, top, 0);
     if (rc == GB_OK)
