@@ -148,6 +148,15 @@ static void malformed_laws_refused(void **state)
     expect_law_error(GB_LAW_SPEED, p, GB_EDATA, "1 point: a law needs at least 2");
     write_file(p, "");
     expect_law_error(GB_LAW_TORQUE, p, GB_EDATA, "0 points");
+    /* slopes stay finite: points a nanosecond apart at least, times within 1e9 s */
+    write_file(p, "0,1000
+1e-12,3000
+");
+    expect_law_error(GB_LAW_SPEED, p, GB_EDATA, "is within 1 ns of the previous");
+    write_file(p, "0,1
+1e12,3
+");
+    expect_law_error(GB_LAW_TORQUE, p, GB_EDATA, "time 1e+12 s is outside [-1e9, 1e9] s");
     gb_test_rmtree(dir);
     free(dir);
     const double t[3] = {0, 1, 1}, v[3] = {1, 2, 3};

@@ -199,11 +199,12 @@ typedef enum gb_law_kind { GB_LAW_SPEED = 0, GB_LAW_TORQUE = 1 } gb_law_kind;
 /* From a spec: "ramp:V0:V1:SECONDS" (V0 at t = 0 to V1 at t = SECONDS > 0, case-
  * insensitive "ramp:") or the path of a CSV file of lines "time_s,value" (an optional
  * header line, blank lines and '#' comments skipped; at least 2 points; times strictly
- * increasing, any finite values). NULL with GB_EINVAL (a malformed ramp), GB_ECONFIG (a
+ * increasing, at least 1e-9 s apart, within [-1e9, 1e9] s). NULL with GB_EINVAL (a malformed ramp), GB_ECONFIG (a
  * ramp value out of range), GB_ENOINPUT (no file), GB_EDATA "FILE:LINE: ..." (a
  * malformed line, a time not after the previous one, a value out of range), GB_ENOMEM. */
 GB_API gb_law *gb_law_create(gb_law_kind kind, const char *spec);
-/* From n >= 2 points t[n] (s, strictly increasing) and v[n] (rpm or N m), copied.
+/* From n >= 2 points t[n] (s, increasing by at least 1e-9 s, within [-1e9, 1e9]) and
+ * v[n] (rpm or N m, in the kind's range), copied.
  * NULL with GB_EDATA naming the point, GB_EINVAL, GB_ENOMEM. */
 GB_API gb_law *gb_law_from_points(gb_law_kind kind, const double *t, const double *v, size_t n);
 GB_API void gb_law_destroy(gb_law *law);

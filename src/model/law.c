@@ -87,6 +87,17 @@ gb_law *gb_law_from_points(gb_law_kind kind, const double *t, const double *v, s
                          "increase)", where, t[i], t[i - 1]);
             return NULL;
         }
+        /* slopes and integrals stay finite: no point within a nanosecond of the last, no
+         * time beyond 1e9 s (30 years) */
+        if (!(fabs(t[i]) <= 1e9)) {
+            gb_error_set(GB_EDATA, "%stime %g s is outside [-1e9, 1e9] s", where, t[i]);
+            return NULL;
+        }
+        if (i > 0 && !(t[i] - t[i - 1] >= 1e-9)) {
+            gb_error_set(GB_EDATA, "%stime %.17g s is within 1 ns of the previous %.17g s (the "
+                         "points must be at least 1e-9 s apart)", where, t[i], t[i - 1]);
+            return NULL;
+        }
         if (check_value(kind, v[i], where) != GB_OK)
             return NULL;
     }
