@@ -53,6 +53,28 @@ def test_simulate_gives_the_cli_recording(tmp_path, cli):
     assert m["torque_Nm"] == 4.0 and m["speed_rpm"] == mr["speed_rpm"] == 1200.0
 
 
+def test_simulate_a_run_up(tmp_path, cli):
+    """A speed law through the parameter key operation.speed_profile (docs/model.md
+    "Speed and torque laws"): the CLI's --speed-profile recording to the bit, the worm
+    angle on the ramp's closed form w0 (settle + t) + a t^2 / 2 (micro-radian vibration)."""
+    sets = {"simulation.duration_s": 0.2, "operation.speed_profile": "ramp:1200:2400:0.2"}
+    rec = gb.simulate(overrides=sets)
+    cli("simulate", "--set", "simulation.duration_s=0.2", "--speed-profile", "ramp:1200:2400:0.2",
+        "--quiet", "-o", tmp_path / "ramp.h5")
+    ref = gb.read(tmp_path / "ramp.h5")
+    for n in ref.names:
+        np.testing.assert_array_equal(rec[n].data, ref[n].data)
+    m = rec.metadata
+    assert m["speed_rpm"] == 1200.0 and m["speed_rpm_end"] == 2400.0
+    assert m["speed_profile"] == "ramp:1200:2400:0.2"
+    t = np.arange(len(rec["theta_worm"])) / 25600.0
+    w0, a = 1200 * np.pi / 30, 1200 * np.pi / 30 / 0.2
+    phi = w0 * (m["settle_s"] + t) + a * t * t / 2
+    assert np.max(np.abs(rec["theta_worm"].data - phi)) < 1e-4
+    with pytest.raises(gb.ConfigError, match="RPM0: speed 0 rpm is outside"):
+        gb.simulate(overrides={"operation.speed_profile": "ramp:0:2400:1"})
+
+
 def test_simulate_progress_and_cancel():
     seen = []
     gb.simulate(overrides={"simulation.duration_s": 0.02}, progress=lambda f: seen.append(f))
