@@ -189,6 +189,22 @@ static void parameter_keys(void **state)
     strcpy(p.speed_profile, "ramp:600:3000:10");
     assert_int_equal(gb_params_validate(&p), GB_ECONFIG);
     assert_non_null(strstr(gb_error_message(), "speed_ripple_pct and speed_profile are both set"));
+    /* in a parameter file, a relative profile is the file's folder's (like the surface);
+     * a ramp stays as written */
+    char *dir = gb_test_tmpdir();
+    write_file(gb_test_path(dir, "prof.csv"), "0,1000\n1,2000\n");
+    write_file(gb_test_path(dir, "m.ini"), "[operation]\nspeed_profile = prof.csv\n"
+                                          "torque_profile = RAMP:1:2:3\n");
+    gb_params q = shipped;
+    assert_int_equal(gb_params_load(&q, gb_test_path(dir, "m.ini")), GB_OK);
+    assert_string_equal(q.speed_profile, gb_test_path(dir, "prof.csv"));
+    assert_string_equal(q.torque_profile, "RAMP:1:2:3");
+    gb_model *mq = gb_model_create(&q);
+    assert_non_null(mq);
+    assert_close(gb_law_value(gb_model_speed_law(mq), 0.5), 1500.0, 1e-12, 0);
+    gb_model_destroy(mq);
+    gb_test_rmtree(dir);
+    free(dir);
     /* a file that is not there: refused when the model reads it (66) */
     p = shipped;
     strcpy(p.speed_profile, "/no/such/law.csv");
