@@ -38,15 +38,17 @@ static const char epilog[] =
     "  efficiency 0.6358\n"
     "  $ gearbench tsa sim.h5 --tach tach_worm --ppr 25 --channels bearing_gear_y --json\n"
     "  $ gearbench simulate --set damping.beta_s=1e-5 --integrator rk4 -o sim.csv\n"
+    "  $ gearbench simulate --speed-profile ramp:600:3000:10 --duration 10 -o runup.h5\n"
     "\n"
-    "exit codes: 0 ok, 64 bad option, 65 solver failure, 66 parameter or surface file\n"
-    "missing, 73 cannot create the output, 74 I/O error, 78 bad parameters or unstable\n"
-    "rk4 step\n";
+    "exit codes: 0 ok, 64 bad option (a malformed ramp), 65 solver failure or a malformed\n"
+    "law file, 66 parameter, surface or law file missing, 73 cannot create the output,\n"
+    "74 I/O error, 78 bad parameters (a law's value out of range) or unstable rk4 step\n";
 
 typedef struct simulate_args {
     cli_model_options mo;
     int integrator;      /* index in integrators[], -1: the file's */
     double step;
+    cli_laws laws;
     cli_output out;
     int float32, quiet;
 } simulate_args;
@@ -66,6 +68,7 @@ static const cli_option options[] = {
              "then keeps ~3 digits)"),
     CLI_FLAG("quiet", 0, simulate_args, quiet, "no summary line on stderr"),
     CLI_GROUP(simulate_args, mo, cli_model_table, "", 0),
+    CLI_GROUP(simulate_args, laws, cli_law_table, "", 0),
     CLI_END_OPTIONS
 };
 
@@ -152,6 +155,8 @@ static int run(int argc, char **argv)
     cli_model_options_free(&mo);
     if (rc != 0)
         return rc;
+    if ((rc = cli_laws_apply(cmd, &a.laws, &a.mo, &p)) != 0)
+        return rc;
     if (have_integrator)
         p.integrator = integrator;
     if (!isnan(step))
@@ -214,13 +219,28 @@ static int run(int argc, char **argv)
         double steps = 0, secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
         gb_recording_get_meta_number(rec, "solver_steps", &steps);
         double eta = p.gear_torque_Nm * p.worm_starts / (p.gear_teeth * tq);
+        double rpm0 = p.worm_speed_rad_s * 60.0 / (2.0 * M_PI), rpm1 = NAN, T0 = p.gear_torque_Nm, T1 = NAN;
+        gb_recording_get_meta_number(rec, "speed_rpm", &rpm0);
+        gb_recording_get_meta_number(rec, "speed_rpm_end", &rpm1);
+        gb_recording_get_meta_number(rec, "torque_Nm", &T0);
+        gb_recording_get_meta_number(rec, "torque_Nm_end", &T1);
+        char sp[64], tqs[64];
+        if (isnan(rpm1))
+            snprintf(sp, sizeof sp, "%g rpm", rpm0);
+        else
+            snprintf(sp, sizeof sp, "%g -> %g rpm", rpm0, rpm1);
+        if (isnan(T1))
+            snprintf(tqs, sizeof tqs, "%g N m", T0);
+        else
+            snprintf(tqs, sizeof tqs, "%g -> %g N m", T0, T1);
         fprintf(stderr,
-                "gearbench %s: %g s at %g rpm, %g N m (%s, %.0f steps, %.2f s): %zu samples x "
+                "gearbench %s: %g s at %s, %s (%s, %.0f steps, %.2f s): %zu samples x "
                 "%zu channels -> %s; mean mesh force %.4g N, input torque %.4g N m",
-                cmd, p.duration_s, p.worm_speed_rad_s * 60.0 / (2.0 * M_PI), p.gear_torque_Nm,
+                cmd, p.duration_s, sp, tqs,
                 gb_integrator_name(p.integrator), steps, secs, n,
                 n_channels, output, fm, tq);
-        if (tq > 0.0 && p.gear_torque_Nm > 0.0)
+        /* the efficiency from the means holds at one operating point only */
+        if (tq > 0.0 && p.gear_torque_Nm > 0.0 && isnan(rpm1) && isnan(T1))
             fprintf(stderr, ", efficiency %.4f", eta);
         fputc('\n', stderr);
     }
