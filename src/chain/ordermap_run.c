@@ -1,0 +1,446 @@
+/* Order maps over a recording (docs/orders.md): the chain resamples every selected
+ * channel at uniform angles of the reference shaft over whatever speed law the record
+ * has (the anti-aliasing is in orders, docs/angle.md), and each channel's angle signal
+ * becomes an rpm-order map; or each channel's time signal an rpm-frequency map, its
+ * frames placed by the shaft speed at their centres. Channels run in parallel, each on
+ * its own work buffers, so the bits do not depend on the number of threads. */
+#include "gearbench/ordermap_run.h"
+#include "gearbench/error.h"
+
+#include <math.h>
+#include <omp.h>
+#include <stdlib.h>
+#include <string.h>
+
+void gb_ordermap_run_options_init(gb_ordermap_run_options *opt)
+{
+    if (opt == NULL)
+        return;
+    memset(opt, 0, sizeof *opt);
+    gb_chain_options_init(&opt->chain);
+    opt->chain.samples_per_rev = 0;
+    opt->orders_max = 50.0;
+    opt->resolution = 0.25;
+    opt->overlap = 0.5;
+    opt->rpm_step = 0.0;
+    opt->frequency = 0;
+    opt->resolution_hz = 0.0;
+    opt->max_frequency_hz = 0.0;
+    opt->threads = 0;
+}
+
+void gb_ordermap_result_destroy(gb_ordermap_result *res)
+{
+    if (res == NULL)
+        return;
+    for (size_t i = 0; i < res->n_channels; i++) {
+        free(res->channels[i].name);
+        free(res->channels[i].unit);
+        free(res->channels[i].amplitude);
+    }
+    free(res->channels);
+    free(res->rpm);
+    free(res->frames_per_bin);
+    free(res->axis);
+    free(res->frame_rpm);
+    free(res->frame_time_s);
+    gb_tach_destroy(res->tach);
+    free(res);
+}
+
+static int check_options(const gb_ordermap_run_options *opt, size_t *W)
+{
+    if (opt == NULL)
+        return gb_error_set(GB_EINVAL, "order map: NULL options");
+    if (!(opt->orders_max > 0.0) || !(opt->orders_max < (double)(1u << 22)))
+        return gb_error_set(GB_EINVAL, "order map: highest order %g is not in (0, 2^22)", opt->orders_max);
+    if (!opt->frequency) {
+        double w = 1.0 / opt->resolution;
+        if (!(opt->resolution > 0.0 && opt->resolution <= 1.0) || fabs(w - floor(w + 0.5)) > 1e-9 * w)
+            return gb_error_set(GB_EINVAL, "order map: resolution %g orders is not 1/W for a whole number "
+                                           "W of revolutions (1, 0.5, 0.25, 0.2, 0.1, ...)", opt->resolution);
+        *W = (size_t)floor(w + 0.5);
+        size_t S = opt->chain.samples_per_rev;
+        if (S != 0 && !(opt->orders_max < (double)S / 2.0))
+            return gb_error_set(GB_EINVAL, "order map: highest order %g is not below S/2 = %zu",
+                                opt->orders_max, S / 2);
+    } else if (!(opt->resolution_hz >= 0.0) || !isfinite(opt->resolution_hz)) {
+        return gb_error_set(GB_EINVAL, "frequency map: resolution %g Hz is not a finite number >= 0",
+                            opt->resolution_hz);
+    }
+    if (!(opt->overlap >= 0.0 && opt->overlap <= 0.95))
+        return gb_error_set(GB_EINVAL, "order map: overlap %g is not in [0, 0.95]", opt->overlap);
+    if (opt->threads < 0)
+        return gb_error_set(GB_EINVAL, "order map: %d threads", opt->threads);
+    return GB_OK;
+}
+
+/* the smallest power of two above 2 (orders_max + 1) */
+static size_t auto_samples_per_rev(double orders_max)
+{
+    size_t S = 8;
+    while ((double)S < 2.0 * (orders_max + 1.0))
+        S *= 2;
+    return S;
+}
+
+static gb_ordermap_result *result_new(size_t n_channels)
+{
+    gb_ordermap_result *r = calloc(1, sizeof *r);
+    if (r != NULL && n_channels > 0)
+        r->channels = calloc(n_channels, sizeof *r->channels);
+    if (r == NULL || (n_channels > 0 && r->channels == NULL)) {
+        free(r);
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    r->n_channels = n_channels;
+    return r;
+}
+
+/* copy the map's axes and bins into the result */
+static int take_axes(gb_ordermap_result *r, const gb_ordermap *m)
+{
+    const double *axis, *rpm, *frpm;
+    const size_t *frames;
+    gb_ordermap_axis(m, &r->n_axis, &axis);
+    gb_ordermap_bins(m, &r->n_rpm, &rpm, &frames, &r->rpm_step);
+    gb_ordermap_frames(m, &r->n_frames, &frpm, &r->frame_len, &r->hop);
+    r->axis = malloc(r->n_axis * sizeof *r->axis);
+    r->rpm = malloc(r->n_rpm * sizeof *r->rpm);
+    r->frames_per_bin = malloc(r->n_rpm * sizeof *r->frames_per_bin);
+    r->frame_rpm = malloc(r->n_frames * sizeof *r->frame_rpm);
+    r->frame_time_s = malloc(r->n_frames * sizeof *r->frame_time_s);
+    if (r->axis == NULL || r->rpm == NULL || r->frames_per_bin == NULL || r->frame_rpm == NULL ||
+        r->frame_time_s == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    memcpy(r->axis, axis, r->n_axis * sizeof *axis);
+    memcpy(r->rpm, rpm, r->n_rpm * sizeof *rpm);
+    memcpy(r->frames_per_bin, frames, r->n_rpm * sizeof *frames);
+    memcpy(r->frame_rpm, frpm, r->n_frames * sizeof *frpm);
+    return GB_OK;
+}
+
+static char *dup_or_empty(const char *s)
+{
+    const char *v = s != NULL ? s : "";
+    char *d = malloc(strlen(v) + 1);
+    if (d != NULL)
+        strcpy(d, v);
+    return d;
+}
+
+/* the map of signals y[c] for every channel, channels in parallel: each its own work
+ * object, so that each channel's bits are those of one thread */
+static int map_channels(gb_ordermap_result *r, const gb_ordermap *m, const double *const *y, int threads)
+{
+    const size_t nc = r->n_channels, cells = r->n_rpm * r->n_axis;
+    for (size_t c = 0; c < nc; c++) {
+        r->channels[c].amplitude = malloc((cells > 0 ? cells : 1) * sizeof(double));
+        if (r->channels[c].amplitude == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    int nt = threads > 0 ? threads : omp_get_max_threads();
+    if ((size_t)nt > nc)
+        nt = nc > 0 ? (int)nc : 1;
+    gb_ordermap_work **work = calloc((size_t)nt, sizeof *work);
+    if (work == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    int rc = GB_OK;
+    for (int t = 0; t < nt && rc == GB_OK; t++)
+        if ((work[t] = gb_ordermap_work_create(m)) == NULL)
+            rc = gb_error_code();
+    /* the first failing channel (lowest index) reports, whatever the threads' order */
+    size_t failed = nc;
+    int failed_rc = GB_OK;
+    char msg[1024] = "";
+    if (rc == GB_OK) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
+        for (size_t c = 0; c < nc; c++) {
+            int e = gb_ordermap_execute(m, work[omp_get_thread_num()], y[c], r->channels[c].amplitude);
+            if (e != GB_OK) {
+#pragma omp critical(gb_ordermap_failure)
+                if (c < failed) {
+                    failed = c;
+                    failed_rc = e;
+                    strncpy(msg, gb_error_message(), sizeof msg - 1);
+                }
+            }
+        }
+        if (failed < nc)
+            rc = gb_error_set(failed_rc, "channel '%s': %s", r->channels[failed].name, msg);
+    }
+    for (int t = 0; t < nt; t++)
+        gb_ordermap_work_destroy(work[t]);
+    free(work);
+    return rc;
+}
+
+static gb_ordermap_result *order_map(const gb_recording *rec, const char *path, const gb_read_options *ropt,
+                                     const gb_ordermap_run_options *opt, size_t W)
+{
+    gb_chain_options co = opt->chain;
+    if (co.samples_per_rev == 0)
+        co.samples_per_rev = auto_samples_per_rev(opt->orders_max);
+    co.keep_angle_signals = 1;
+    co.drop_time_grid = 0;
+    co.max_speed_variation = INFINITY;
+    gb_chain_result *ch = rec != NULL ? gb_chain_run(rec, &co) : gb_chain_run_file(path, ropt, &co);
+    if (ch == NULL)
+        return NULL;
+    gb_ordermap_options mo;
+    gb_ordermap_options_init(&mo);
+    mo.samples_per_rev = ch->samples_per_rev;
+    mo.window_revs = W;
+    mo.overlap = opt->overlap;
+    mo.orders_max = opt->orders_max;
+    mo.rpm_step = opt->rpm_step;
+    gb_ordermap *m = gb_ordermap_create(&mo, ch->revolutions, ch->t_query);
+    gb_ordermap_result *r = m != NULL ? result_new(ch->n_channels) : NULL;
+    int rc = r == NULL ? gb_error_code() : take_axes(r, m);
+    const double **y = rc == GB_OK ? malloc((ch->n_channels + 1) * sizeof *y) : NULL;
+    if (rc == GB_OK && y == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    if (rc == GB_OK) {
+        r->samples_per_rev = ch->samples_per_rev;
+        r->window_revs = W;
+        r->revolutions = ch->revolutions;
+        r->overlap = opt->overlap;
+        r->first_edge_s = ch->first_edge_s;
+        r->last_edge_s = ch->last_edge_s;
+        r->min_rpm = ch->min_rpm;
+        r->max_rpm = ch->max_rpm;
+        r->mean_rpm = ch->mean_rpm;
+        for (size_t f = 0; f < r->n_frames; f++)
+            r->frame_time_s[f] = ch->t_query[f * r->hop + r->frame_len / 2];
+        for (size_t c = 0; c < ch->n_channels && rc == GB_OK; c++) {
+            r->channels[c].name = dup_or_empty(ch->channels[c].name);
+            r->channels[c].unit = dup_or_empty(ch->channels[c].unit);
+            if (r->channels[c].name == NULL || r->channels[c].unit == NULL)
+                rc = gb_error_set(GB_ENOMEM, "out of memory");
+            y[c] = ch->channels[c].angle;
+        }
+    }
+    if (rc == GB_OK)
+        rc = map_channels(r, m, y, opt->threads);
+    if (rc == GB_OK) {
+        r->tach = ch->tach;
+        ch->tach = NULL;
+    }
+    free(y);
+    gb_ordermap_destroy(m);
+    gb_chain_result_destroy(ch);
+    if (rc != GB_OK) {
+        gb_ordermap_result_destroy(r);
+        return NULL;
+    }
+    return r;
+}
+
+/* the channels a frequency map takes: the named ones, or every channel with no ppr
+ * that is not the reference */
+static int freq_channels(const gb_recording *rec, const gb_chain_options *co, int **idx, size_t *n)
+{
+    size_t total = gb_recording_count(rec), k = 0;
+    int *out = malloc((total + co->n_channels + 1) * sizeof *out);
+    if (out == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    if (co->channels != NULL) {
+        for (size_t i = 0; i < co->n_channels; i++) {
+            int j = co->channels[i] != NULL ? gb_recording_find(rec, co->channels[i]) : -1;
+            if (j < 0) {
+                free(out);
+                return gb_error_set(GB_ENOTFOUND, "no channel named '%s'",
+                                    co->channels[i] != NULL ? co->channels[i] : "(null)");
+            }
+            for (size_t p = 0; p < k; p++) {
+                if (out[p] == j) {
+                    free(out);
+                    return gb_error_set(GB_EINVAL, "channel '%s' is listed twice", co->channels[i]);
+                }
+            }
+            out[k++] = j;
+        }
+    } else {
+        for (size_t i = 0; i < total; i++) {
+            gb_channel c;
+            if (gb_recording_channel(rec, i, &c) == GB_OK && c.ppr == 0 &&
+                (co->tach == NULL || strcmp(c.name, co->tach) != 0))
+                out[k++] = (int)i;
+        }
+    }
+    if (k == 0) {
+        free(out);
+        return gb_error_set(GB_EINVAL, "frequency map: no channel to map");
+    }
+    *idx = out;
+    *n = k;
+    return GB_OK;
+}
+
+static gb_ordermap_result *frequency_map(const gb_recording *rec, const gb_ordermap_run_options *opt)
+{
+    int *idx = NULL;
+    size_t nc = 0;
+    if (freq_channels(rec, &opt->chain, &idx, &nc) != GB_OK)
+        return NULL;
+    gb_channel c0;
+    gb_recording_channel(rec, (size_t)idx[0], &c0);
+    size_t len = c0.length;
+    for (size_t i = 1; i < nc; i++) {
+        gb_channel c;
+        gb_recording_channel(rec, (size_t)idx[i], &c);
+        if (c.sample_rate != c0.sample_rate) {
+            gb_error_set(GB_EINVAL, "frequency map: channel '%s' at %g Hz, '%s' at %g Hz: map channels of one "
+                                    "rate at a time (--channels)", c0.name, c0.sample_rate, c.name, c.sample_rate);
+            free(idx);
+            return NULL;
+        }
+        len = c.length < len ? c.length : len;
+    }
+    /* the reference and its analysed revolutions, as the chain builds them: the chain on
+     * the first channel at 4 samples per revolution (what it costs: that channel's
+     * interpolation) */
+    gb_chain_options co = opt->chain;
+    const char *first[1] = { c0.name };
+    co.channels = first;
+    co.n_channels = 1;
+    co.samples_per_rev = 4;
+    co.keep_angle_signals = 0;
+    co.drop_time_grid = 1;
+    co.max_speed_variation = INFINITY;
+    gb_chain_result *ch = gb_chain_run(rec, &co);
+    if (ch == NULL) {
+        free(idx);
+        return NULL;
+    }
+    const double fs = c0.sample_rate;
+    gb_freqmap_options fo;
+    gb_freqmap_options_init(&fo);
+    fo.fs = fs;
+    if (opt->resolution_hz > 0.0) {
+        double nf = ceil(fs / opt->resolution_hz - 1e-9);
+        fo.frame = nf < 4.0 ? 4 : (nf > (double)(1u << 30) ? (size_t)1 << 30 : (size_t)nf);
+        fo.frame += fo.frame % 2;
+    }
+    fo.overlap = opt->overlap;
+    fo.max_frequency_hz = opt->max_frequency_hz;
+    fo.rpm_step = opt->rpm_step;
+    /* the samples within the analysed revolutions, where the speed is known */
+    double a = ceil(ch->first_edge_s * fs), b = floor(ch->last_edge_s * fs);
+    size_t i0 = a > 0.0 ? (size_t)a : 0, i1 = b < (double)len - 1.0 ? (size_t)b : len - 1;
+    size_t n = i1 >= i0 ? i1 - i0 + 1 : 0, hop = 0;
+    size_t nf = gb_freqmap_frame_count(&fo, n, &hop);
+    double *frpm = malloc((nf > 0 ? nf : 1) * sizeof *frpm);
+    gb_ordermap *m = NULL;
+    gb_ordermap_result *r = NULL;
+    const double **y = NULL;
+    int rc = frpm == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
+    const gb_shaft_angle *sa = gb_tach_shaft_angle(ch->tach);
+    for (size_t f = 0; rc == GB_OK && f < nf; f++)
+        frpm[f] = gb_shaft_angle_speed(sa, ((double)(i0 + f * hop) + 0.5 * (double)fo.frame) / fs) * 60.0 /
+                  (2.0 * M_PI);
+    if (rc == GB_OK) {
+        m = gb_ordermap_create_frequency(&fo, n, frpm, nf);
+        r = m != NULL ? result_new(nc) : NULL;
+        rc = r == NULL ? gb_error_code() : take_axes(r, m);
+    }
+    if (rc == GB_OK && (y = malloc(nc * sizeof *y)) == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    if (rc == GB_OK) {
+        r->frequency = 1;
+        r->fs = fs;
+        r->overlap = opt->overlap;
+        r->first_edge_s = ch->first_edge_s;
+        r->last_edge_s = ch->last_edge_s;
+        r->min_rpm = ch->min_rpm;
+        r->max_rpm = ch->max_rpm;
+        r->mean_rpm = ch->mean_rpm;
+        r->revolutions = ch->revolutions;
+        for (size_t f = 0; f < nf; f++)
+            r->frame_time_s[f] = ((double)(i0 + f * hop) + 0.5 * (double)fo.frame) / fs;
+        for (size_t i = 0; i < nc && rc == GB_OK; i++) {
+            gb_channel c;
+            gb_recording_channel(rec, (size_t)idx[i], &c);
+            r->channels[i].name = dup_or_empty(c.name);
+            r->channels[i].unit = dup_or_empty(c.unit);
+            if (r->channels[i].name == NULL || r->channels[i].unit == NULL)
+                rc = gb_error_set(GB_ENOMEM, "out of memory");
+            y[i] = c.data + i0;
+        }
+    }
+    if (rc == GB_OK)
+        rc = map_channels(r, m, y, opt->threads);
+    if (rc == GB_OK) {
+        r->tach = ch->tach;
+        ch->tach = NULL;
+    }
+    free(y);
+    free(frpm);
+    free(idx);
+    gb_ordermap_destroy(m);
+    gb_chain_result_destroy(ch);
+    if (rc != GB_OK) {
+        gb_ordermap_result_destroy(r);
+        return NULL;
+    }
+    return r;
+}
+
+gb_ordermap_result *gb_ordermap_run(const gb_recording *rec, const gb_ordermap_run_options *opt)
+{
+    size_t W = 0;
+    if (rec == NULL) {
+        gb_error_set(GB_EINVAL, "order map: NULL recording");
+        return NULL;
+    }
+    if (check_options(opt, &W) != GB_OK)
+        return NULL;
+    return opt->frequency ? frequency_map(rec, opt) : order_map(rec, NULL, NULL, opt, W);
+}
+
+gb_ordermap_result *gb_ordermap_run_file(const char *path, const gb_read_options *ropt,
+                                         const gb_ordermap_run_options *opt)
+{
+    size_t W = 0;
+    if (path == NULL) {
+        gb_error_set(GB_EINVAL, "order map: NULL path");
+        return NULL;
+    }
+    if (check_options(opt, &W) != GB_OK)
+        return NULL;
+    if (!opt->frequency)
+        return order_map(NULL, path, ropt, opt, W);
+    /* the frequency map reads the tach and the selected channels whole */
+    gb_read_options ro;
+    if (ropt != NULL)
+        ro = *ropt;
+    else
+        memset(&ro, 0, sizeof ro);
+    const char **load = NULL;
+    if (opt->chain.channels != NULL && opt->chain.tach != NULL) {
+        load = malloc((opt->chain.n_channels + 1) * sizeof *load);
+        if (load == NULL) {
+            gb_error_set(GB_ENOMEM, "out of memory");
+            return NULL;
+        }
+        size_t k = 0;
+        load[k++] = opt->chain.tach;
+        for (size_t i = 0; i < opt->chain.n_channels; i++) {
+            int dup = opt->chain.channels[i] == NULL;
+            for (size_t p = 0; p < k && !dup; p++)
+                dup = strcmp(load[p], opt->chain.channels[i]) == 0;
+            if (!dup)
+                load[k++] = opt->chain.channels[i];
+        }
+        ro.channels = load;
+        ro.n_channels = k;
+    }
+    gb_recording *rec = gb_recording_read(path, &ro);
+    free(load);
+    if (rec == NULL)
+        return NULL;
+    gb_ordermap_result *r = frequency_map(rec, opt);
+    gb_recording_destroy(rec);
+    return r;
+}
