@@ -50,6 +50,8 @@ pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 # zlib: the MAT reader inflates each compressed variable's header to check it first.
 pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
+# libpng: the order maps' colour images on the report page (src/report/png.c).
+pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 # SUNDIALS' CMake package drags in MPI and Trilinos on Debian; the four serial
 # libraries CVODE needs are found directly.
 find_path(SUNDIALS_INCLUDE_DIR cvode/cvode.h REQUIRED)
@@ -90,7 +92,7 @@ list(APPEND GB_PUBLIC_HEADERS ${PROJECT_BINARY_DIR}/include/gearbench/version.h
   ${PROJECT_BINARY_DIR}/include/gearbench/gearbench.h)
 set(GB_PRIVATE_DEPS PkgConfig::FFTW3 PkgConfig::FFTW3F PkgConfig::SNDFILE PkgConfig::INIH
   PkgConfig::LAPACKE ${HDF5_C_LIBRARIES} ${SUNDIALS_LIBS} PkgConfig::LIBDEFLATE PkgConfig::MATIO
-  PkgConfig::ZLIB OpenMP::OpenMP_C ${CMAKE_DL_LIBS} m)
+  PkgConfig::ZLIB PkgConfig::PNG OpenMP::OpenMP_C ${CMAKE_DL_LIBS} m)
 # public: insights.h, output.h and validate.h hand out jansson's json_t
 set(GB_PUBLIC_DEPS PkgConfig::JANSSON)
 
@@ -266,7 +268,7 @@ install(FILES ${PROJECT_BINARY_DIR}/cmake/gearbenchConfig.cmake
 # gearbench.pc: everything but the prefix now, the prefix at install time (cmake --install
 # --prefix may differ from the configured one).
 set(GB_PC_PREFIX "@GB_PC_PREFIX@")
-set(GB_PC_REQUIRES_PRIVATE "fftw3 fftw3f sndfile inih lapacke libdeflate matio zlib")
+set(GB_PC_REQUIRES_PRIVATE "fftw3 fftw3f sndfile inih lapacke libdeflate matio zlib libpng")
 pkg_check_modules(GB_PC_HDF5 QUIET hdf5-serial)   # Debian's name for the serial HDF5
 if(GB_PC_HDF5_FOUND)
   string(APPEND GB_PC_REQUIRES_PRIVATE " hdf5-serial")

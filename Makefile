@@ -14,7 +14,7 @@ GEARBENCH = $(BUILD)/gearbench
 # Everything the build, the tests and the benchmarks' cross-checks need.
 DEB_PACKAGES = build-essential cmake pkg-config libfftw3-dev libsndfile1-dev libhdf5-dev \
                libcmocka-dev libgsl-dev libdeflate-dev libsundials-dev liblapacke-dev liblapack-dev \
-               libjansson-dev libinih-dev libmatio-dev zlib1g-dev python3 python3-numpy python3-scipy python3-h5py \
+               libjansson-dev libinih-dev libmatio-dev zlib1g-dev libpng-dev python3 python3-numpy python3-scipy python3-h5py \
                python3-cffi python3-pytest \
                chromium fonts-dejavu-core fonts-liberation \
                clang libclang-rt-14-dev time

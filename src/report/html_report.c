@@ -807,3 +807,33 @@ int gb_report_write(const gb_report *r, const char *path)
     gb_buf_free(&b);
     return gb_atomic_commit(f);
 }
+
+int gbr_report_add_svg(gb_report *r, const char *id, const char *svg, const char *caption)
+{
+    if (check_report(r) != GB_OK || svg == NULL || id == NULL)
+        return gb_error_set(GB_EINVAL, svg == NULL ? "no figure" : "no report or id");
+    if (r->in_table || r->in_grid)
+        return gb_error_set(GB_EINVAL, "cannot add a figure inside an open table or grid");
+    int rc = check_new_id(r, id, "figure");
+    if (rc != GB_OK)
+        return rc;
+    op o = op_begin(r);
+    close_facts(r);
+    gb_buf_printf(&r->body, "<figure class=\"gb-figure\" id=\"%s\">", id);
+    gb_buf_append(&r->body, svg);
+    if (caption != NULL && caption[0] != '\0') {
+        gb_buf_printf(&r->body, "<figcaption><span class=\"gb-fignum\">Figure %zu.</span> ", r->nfig + 1);
+        gb_buf_append_html(&r->body, caption);
+        gb_buf_append(&r->body, "</figcaption>");
+    }
+    gb_buf_append(&r->body, "</figure>\n");
+    if ((rc = op_end(r, o, GB_OK)) != GB_OK)
+        return rc;
+    if ((rc = register_id(r, id)) != GB_OK) {
+        op_end(r, o, rc);
+        return rc;
+    }
+    if (caption != NULL && caption[0] != '\0')
+        r->nfig++;
+    return GB_OK;
+}

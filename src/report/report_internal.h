@@ -36,4 +36,11 @@ int gbr_valid_id(const char *id);
 /* Number of UTF-8 code points (for text-width estimates). */
 size_t gbr_utf8_len(const char *s);
 
+/* A PNG of width x height RGBA pixels (rows top down, 8 bits a sample; 1..65536 each)
+ * appended to out as a "data:image/png;base64,..." URI (libpng, src/report/png.c). */
+int gbr_png_data_uri(const unsigned char *rgba, size_t width, size_t height, gb_buf *out);
+/* A figure of SVG markup made by the report code itself (trusted, not escaped), with an
+ * id (unique, as for charts) and an optional caption, numbered as the charts are. */
+int gbr_report_add_svg(gb_report *r, const char *id, const char *svg, const char *caption);
+
 #endif
