@@ -6,7 +6,7 @@ interpolation, scipy CubicSpline (not-a-knot) for theta(t) through the edges, it
 inverse at the uniform angle grid by Newton steps on the spline, CubicSpline resampling
 of every channel at the grid's times, then the map: frames of W S samples every
 round(W S (1 - overlap)), periodic Hann, rfft, single-sided peak amplitudes 2|X|/sum(w)
-(line 0: |X|/sum(w)), each frame's speed 60 (W S - 1)/S / (its last time - its first),
+(line 0: |X|/sum(w)), each frame's speed 60 W / (the time its W revolutions take),
 speed bins of centre b step (b = round(rpm / step)), power averaged per bin; the
 automatic step as documented. No anti-alias filter (the C chain removes the orders above
 S/2 exactly; the test signals hold none). Vectorised throughout.
@@ -50,20 +50,25 @@ def angle_grid(te, ppr, S, first_edge=None, revolutions=None, t_end=None):
     else:
         k0 = int(np.argmin(np.abs(te - first_edge)))
     th = theta_e[k0] + 2 * np.pi * np.arange(revolutions * S) / S
-    # the inverse: linear between the edges, then Newton on the spline
-    t = np.interp(th, theta_e, te)
-    d = sp.derivative()
-    for _ in range(4):
-        t = t - (sp(t) - th) / d(t)
-    return t, revolutions
+
+    def inverse(th):
+        # linear between the edges, then Newton on the spline
+        t = np.interp(th, theta_e, te)
+        d = sp.derivative()
+        for _ in range(4):
+            t = t - (sp(t) - th) / d(t)
+        return t
+    return inverse(th), revolutions, theta_e[k0], inverse
 
 
-def ordermap(y, t, S, W, orders_max, overlap, step):
+def ordermap(y, S, W, orders_max, overlap, step, theta0, inverse):
     N = W * S
     hop = max(1, int(math.floor(N * (1 - overlap) + 0.5)))
     nf = (len(y) - N) // hop + 1
     starts = np.arange(nf) * hop
-    rpm = 60.0 * (N - 1) / S / (t[starts + N - 1] - t[starts])
+    # each frame's mean speed: W revolutions over the time they take
+    a = theta0 + 2 * np.pi * starts / S
+    rpm = 60.0 * W / (inverse(a + 2 * np.pi * W) - inverse(a))
     if step == 0:
         d = np.sort(np.abs(np.diff(rpm)))
         step = max((rpm.max() - rpm.min()) / 50.0, d[(len(d) - 1) // 2] if len(d) else 0.0)
@@ -109,12 +114,12 @@ def main():
         sig = {n: ch[n][()].astype(np.float64) for n in names}
     t1 = time.perf_counter()
     te = edges(x, fs)
-    tq, R = angle_grid(te, ppr, S, first, revs, (len(x) - 1) / fs)
+    tq, R, theta0, inverse = angle_grid(te, ppr, S, first, revs, (len(x) - 1) / fs)
     tt = np.arange(len(x)) / fs
     doc = {"channels": {}}
     for n in names:
         y = CubicSpline(tt, sig[n])(tq)
-        rpm, amp, step, counts = ordermap(y, tq, S, W, orders_max, 0.5, 0.0)
+        rpm, amp, step, counts = ordermap(y, S, W, orders_max, 0.5, 0.0, theta0, inverse)
         doc["rpm"] = rpm.tolist()
         doc["orders"] = (np.arange(amp.shape[1]) / W).tolist()
         doc["rpm_step"] = step

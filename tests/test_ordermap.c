@@ -46,6 +46,21 @@ static double complex frf(double rpm)
     return 1.0 / (1.0 - r * r + 2.0 * I * ZETA * r);
 }
 
+/* the map with each frame's speed from the angle samples' times t[R S]: its mean over
+ * the frame's span */
+static gb_ordermap *create_from_times(const gb_ordermap_options *o, size_t R, const double *t)
+{
+    size_t hop = 0, nf = gb_ordermap_frame_count(o, R, &hop);
+    const size_t N = o->window_revs * o->samples_per_rev;
+    double *rpm = malloc((nf > 0 ? nf : 1) * sizeof *rpm);
+    assert_non_null(rpm);
+    for (size_t f = 0; f < nf; f++)
+        rpm[f] = 60.0 * (double)(N - 1) / (double)o->samples_per_rev / (t[f * hop + N - 1] - t[f * hop]);
+    gb_ordermap *m = gb_ordermap_create(o, R, rpm, nf);
+    free(rpm);
+    return m;
+}
+
 /* ---- arrays --------------------------------------------------------------------- */
 static void test_array_known_orders(void **state)
 {
@@ -64,7 +79,7 @@ static void test_array_known_orders(void **state)
     o.window_revs = W;
     o.orders_max = 25.0;
     o.rpm_step = 1000.0;   /* one bin: every frame */
-    gb_ordermap *m = gb_ordermap_create(&o, R, t);
+    gb_ordermap *m = create_from_times(&o, R, t);
     assert_non_null(m);
     size_t nl, nb, nf, flen, hop;
     const double *axis, *rpm, *frpm;
@@ -99,7 +114,7 @@ static void test_array_known_orders(void **state)
     assert_int_equal(gb_ordermap_execute(m, w, y, a), GB_EDATA);
     assert_non_null(strstr(gb_error_message(), "sample 77"));
     /* a work object of another map */
-    gb_ordermap *m2 = gb_ordermap_create(&o, R, t);
+    gb_ordermap *m2 = create_from_times(&o, R, t);
     assert_non_null(m2);
     assert_int_equal(gb_ordermap_execute(m2, w, y, a), GB_EINVAL);
     gb_ordermap_destroy(m2);
@@ -130,7 +145,7 @@ static void test_array_bins_and_power_average(void **state)
     o.overlap = 0.0;
     o.orders_max = 10.0;
     o.rpm_step = 100.0;
-    gb_ordermap *m = gb_ordermap_create(&o, R, t);
+    gb_ordermap *m = create_from_times(&o, R, t);
     assert_non_null(m);
     size_t nb, nl;
     const double *rpm;
@@ -151,7 +166,7 @@ static void test_array_bins_and_power_average(void **state)
     gb_ordermap_destroy(m);
     /* automatic step: range 1200 / 50 = 24 -> 50 rpm */
     o.rpm_step = 0.0;
-    m = gb_ordermap_create(&o, R, t);
+    m = create_from_times(&o, R, t);
     assert_non_null(m);
     double step;
     gb_ordermap_bins(m, NULL, NULL, NULL, &step);
@@ -173,30 +188,37 @@ static void test_array_errors(void **state)
     o.samples_per_rev = S;
     o.orders_max = 4.0;
     o.window_revs = 4;
-    assert_null(gb_ordermap_create(&o, R, t));   /* 3 revolutions, frames of 4 */
+    double one = 1000.0;
+    assert_null(gb_ordermap_create(&o, R, &one, 1));   /* 3 revolutions, frames of 4 */
     assert_int_equal(gb_error_code(), GB_EDATA);
     assert_non_null(strstr(gb_error_message(), "3 whole revolutions, fewer than one frame of 4"));
     o.window_revs = 1;
     o.samples_per_rev = 15;
-    assert_null(gb_ordermap_create(&o, R, t));
+    assert_null(create_from_times(&o, R, t));
     assert_int_equal(gb_error_code(), GB_EINVAL);
     o.samples_per_rev = S;
     o.orders_max = 8.0;                          /* S/2 */
-    assert_null(gb_ordermap_create(&o, R, t));
+    assert_null(create_from_times(&o, R, t));
     assert_int_equal(gb_error_code(), GB_EINVAL);
     o.orders_max = 4.0;
     o.overlap = 1.0;
-    assert_null(gb_ordermap_create(&o, R, t));
+    assert_null(create_from_times(&o, R, t));
     assert_int_equal(gb_error_code(), GB_EINVAL);
     o.overlap = 0.5;
     o.rpm_step = -1.0;
-    assert_null(gb_ordermap_create(&o, R, t));
+    assert_null(create_from_times(&o, R, t));
     assert_int_equal(gb_error_code(), GB_EINVAL);
     o.rpm_step = 0.0;
-    t[10] = t[9];
-    assert_null(gb_ordermap_create(&o, R, t));   /* times not ascending */
+    double bad[2] = { 1000.0, -1.0 };             /* a speed that is not > 0 */
+    o.window_revs = 2;
+    assert_int_equal(gb_ordermap_frame_count(&o, R, NULL), 2);
+    assert_null(gb_ordermap_create(&o, R, bad, 2));
     assert_int_equal(gb_error_code(), GB_EINVAL);
-    assert_null(gb_ordermap_create(NULL, R, t));
+    bad[1] = 1000.0;
+    assert_null(gb_ordermap_create(&o, R, bad, 1));   /* the wrong count */
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_non_null(strstr(gb_error_message(), "1 frame speeds for 2 frames"));
+    assert_null(gb_ordermap_create(NULL, R, bad, 2));
     gb_ordermap_destroy(NULL);
     gb_ordermap_work_destroy(NULL);
     gb_ordermap_result_destroy(NULL);
@@ -326,7 +348,8 @@ static void test_runup_orders_and_resonance(void **state)
     o.threads = 1;
     gb_ordermap_result *r = gb_ordermap_run(rec, &o);
     assert_non_null(r);
-    assert_int_equal(r->samples_per_rev, 32);
+    /* the fine grid: > 0.55 fs / (0.95 x 10 rev/s) + 15 + 1 points, 5-smooth */
+    assert_int_equal(r->samples_per_rev, 1500);
     assert_int_equal(r->window_revs, 4);
     assert_int_equal(r->n_channels, 2);
     assert_string_equal(r->channels[0].name, "acc");

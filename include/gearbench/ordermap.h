@@ -53,16 +53,21 @@ GB_API void gb_freqmap_options_init(gb_freqmap_options *opt);
 typedef struct gb_ordermap gb_ordermap;
 typedef struct gb_ordermap_work gb_ordermap_work;
 
+/* The frames of an order map over R = revolutions whole revolutions of S samples: frame
+ * f covers samples [f hop, f hop + W S), every frame that fits (the last samples may be
+ * left out); hop = round(W S (1 - overlap)), at least 1 (may be NULL). 0 when R < W or
+ * the options are bad. */
+GB_API size_t gb_ordermap_frame_count(const gb_ordermap_options *opt, size_t revolutions, size_t *hop);
 /* The order map of angle-domain signals of R = revolutions whole revolutions of S
- * samples, t_angle[R S] the time (s, ascending) of each angle sample. Frame f covers
- * samples [f hop, f hop + W S), every frame that fits (the last samples may be left
- * out); its speed is its mean: 60 (W S - 1)/S revolutions / (t of its last sample -
- * t of its first) rpm. GB_EINVAL: NULL, S odd or < 4, W = 0, W S > 2^30, overlap or
- * orders_max out of range, rpm_step < 0 or not finite, t_angle not finite and
- * ascending; GB_EDATA: R < W (not one frame: the message names R and W). NULL on error.
- * t_angle is read here only. Planning is serialised inside the library (thread-safe). */
+ * samples; frame_rpm[n_frames] (> 0, finite; n_frames = gb_ordermap_frame_count) each
+ * frame's speed, placing it in its bin: the caller's mean over the frame, 60 W / (the
+ * time of its last angle + 1/S revolution - the time of its first) rpm, is what
+ * gb_ordermap_run gives. GB_EINVAL: NULL, S odd or < 4, W = 0, W S > 2^30, overlap or
+ * orders_max out of range, rpm_step < 0 or not finite, a bad speed or count; GB_EDATA:
+ * R < W (not one frame: the message names R and W). NULL on error. Planning is
+ * serialised inside the library (thread-safe). */
 GB_API gb_ordermap *gb_ordermap_create(const gb_ordermap_options *opt, size_t revolutions,
-                                       const double *t_angle);
+                                       const double *frame_rpm, size_t n_frames);
 /* The rpm-frequency map of signals of n samples at opt->fs. The frames are
  * gb_freqmap_frame_count(opt, n) of N samples, frame f from sample f hop; frame_rpm[f]
  * (> 0, finite; the caller's speed at the frame's centre, (f hop + N/2) / fs s from the

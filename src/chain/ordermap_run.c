@@ -6,9 +6,13 @@
  * its own work buffers, so the bits do not depend on the number of threads. */
 #include "gearbench/ordermap_run.h"
 #include "gearbench/error.h"
+#include "common/big_alloc.h"
+#include "dsp/dsp_internal.h"
+#include "dsp/tach_internal.h"
 
 #include <math.h>
 #include <omp.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -73,15 +77,6 @@ static int check_options(const gb_ordermap_run_options *opt, size_t *W)
     if (opt->threads < 0)
         return gb_error_set(GB_EINVAL, "order map: %d threads", opt->threads);
     return GB_OK;
-}
-
-/* the smallest power of two above 2 (orders_max + 1) */
-static size_t auto_samples_per_rev(double orders_max)
-{
-    size_t S = 8;
-    while ((double)S < 2.0 * (orders_max + 1.0))
-        S *= 2;
-    return S;
 }
 
 static gb_ordermap_result *result_new(size_t n_channels)
@@ -176,58 +171,282 @@ static int map_channels(gb_ordermap_result *r, const gb_ordermap *m, const doubl
     return rc;
 }
 
-static gb_ordermap_result *order_map(const gb_recording *rec, const char *path, const gb_read_options *ropt,
-                                     const gb_ordermap_run_options *opt, size_t W)
+/* The order map's fine angle grid (docs/orders.md "How the angle signals are made"):
+ * M points per revolution with M > 0.55 fs / (0.95 f_min) + orders_max + 1, 5-smooth,
+ * even: the sampled signal holds nothing above 0.55 fs (what the band-limited
+ * interpolation keeps), i.e. no order above 0.55 fs / f at speed f, and on M points per
+ * revolution such an order folds to M - 0.55 fs / f_min or above, beyond the map's
+ * highest order, at every speed of the analysed revolutions (docs/angle.md's rule with
+ * orders_max for S/2). The frames are cut from this grid directly: their spectra hold
+ * the orders up to orders_max exactly, so no decimation to a coarser grid is needed. */
+#define RECON_TOP 0.55
+#define SPEED_SAFETY 0.95
+
+static size_t smooth_even_at_least(size_t n)
 {
-    gb_chain_options co = opt->chain;
-    if (co.samples_per_rev == 0)
-        co.samples_per_rev = auto_samples_per_rev(opt->orders_max);
-    co.keep_angle_signals = 1;
-    co.drop_time_grid = 0;
-    co.max_speed_variation = INFINITY;
-    gb_chain_result *ch = rec != NULL ? gb_chain_run(rec, &co) : gb_chain_run_file(path, ropt, &co);
-    if (ch == NULL)
+    for (size_t m = n + (n & 1);; m += 2) {
+        size_t k = m;
+        while (k % 2 == 0)
+            k /= 2;
+        while (k % 3 == 0)
+            k /= 3;
+        while (k % 5 == 0)
+            k /= 5;
+        if (k == 1)
+            return m;
+    }
+}
+
+/* the slowest speed (rev/s) over the analysed revolutions: the pulse intervals' mean
+ * speeds and the spline's slopes at the edges, as the chain sizes its own grid */
+static double slowest_rev_per_s(const gb_tach *tach, double first_s, double last_s)
+{
+    const double *T = gb_tach_edge_times(tach), *A = gb_tach_edge_angles(tach);
+    size_t n = gb_tach_edge_count(tach), nk = 0;
+    const double *slope = gb_shaft_angle_knot_slopes(gb_tach_shaft_angle(tach), &nk);
+    double w = INFINITY;
+    for (size_t k = 0; k + 1 < n; k++) {
+        if (T[k] < first_s - 1e-12 || T[k + 1] > last_s + 1e-12)
+            continue;
+        w = fmin(w, (A[k + 1] - A[k]) / (T[k + 1] - T[k]));
+        if (k < nk)
+            w = fmin(w, slope[k]);
+        if (k + 1 < nk)
+            w = fmin(w, slope[k + 1]);
+    }
+    return w / (2.0 * M_PI);
+}
+
+typedef struct fine_times {
+    const gb_shaft_angle *sa;
+    double theta0;
+    size_t per_rev, piece;
+} fine_times;
+
+static int fill_fine_times(void *ctx, size_t first, size_t count, double *t)
+{
+    fine_times *ft = ctx;
+    return gb_shaft_angle_times_uniform_range(ft->sa, ft->theta0, ft->per_rev, first, first + count, t,
+                                              &ft->piece);
+}
+
+/* what the order map's threads share */
+typedef struct order_job {
+    const gb_recording *rec;
+    const int *idx;
+    gb_ordermap_result *r;
+    const gb_ordermap *m;
+    const gb_shaft_angle *sa;
+    double theta0, fs, t_first, t_last;
+    size_t len, n_fine, M;
+} order_job;
+
+/* channels c = t, t + nt, ... on one thread: its own resampler, signal buffer and map
+ * work, so that every channel's bits are those of one thread */
+static int order_thread(const order_job *j, int t, int nt, size_t *failed)
+{
+    fine_times ft = { j->sa, j->theta0, j->M, 0 };
+    gb_resampler *rs = gb_resampler_create_filled(j->fs, j->len, j->n_fine, j->t_first, j->t_last,
+                                                  fill_fine_times, &ft, 0.0);
+    double *y = rs != NULL ? gb_big_alloc(j->n_fine * sizeof *y) : NULL;
+    gb_ordermap_work *w = y != NULL ? gb_ordermap_work_create(j->m) : NULL;
+    int rc = w == NULL ? (rs != NULL && y == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : gb_error_code())
+                       : GB_OK;
+    for (size_t c = (size_t)t; rc == GB_OK && c < j->r->n_channels; c += (size_t)nt) {
+        gb_channel ch;
+        gb_recording_channel(j->rec, (size_t)j->idx[c], &ch);
+        ft.piece = 0;
+        rc = gb_resampler_execute(rs, ch.data, y);
+        if (rc == GB_OK)
+            rc = gb_ordermap_execute(j->m, w, y, j->r->channels[c].amplitude);
+        if (rc != GB_OK)
+            *failed = c;
+    }
+    gb_ordermap_work_destroy(w);
+    free(y);
+    gb_resampler_destroy(rs);
+    return rc;
+}
+
+static int order_channels(const order_job *j, int threads)
+{
+    const size_t nc = j->r->n_channels, cells = j->r->n_rpm * j->r->n_axis;
+    for (size_t c = 0; c < nc; c++) {
+        j->r->channels[c].amplitude = malloc((cells > 0 ? cells : 1) * sizeof(double));
+        if (j->r->channels[c].amplitude == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    int nt = threads > 0 ? threads : omp_get_max_threads();
+    if ((size_t)nt > nc)
+        nt = nc > 0 ? (int)nc : 1;
+    /* the first failing channel (lowest index) reports, whatever the threads' order */
+    size_t failed = nc;
+    int failed_rc = GB_OK;
+    char msg[1024] = "";
+#pragma omp parallel num_threads(nt)
+    {
+        size_t mine = nc;
+        int rc = order_thread(j, omp_get_thread_num(), omp_get_num_threads(), &mine);
+        if (rc != GB_OK) {
+#pragma omp critical(gb_ordermap_failure)
+            if (mine < failed || failed == nc) {
+                failed = mine;
+                failed_rc = rc;
+                strncpy(msg, gb_error_message(), sizeof msg - 1);
+            }
+        }
+    }
+    if (failed_rc != GB_OK)
+        return failed < nc ? gb_error_set(failed_rc, "channel '%s': %s", j->r->channels[failed].name, msg)
+                           : gb_error_set(failed_rc, "%s", msg);
+    return GB_OK;
+}
+
+static int select_channels(const gb_recording *rec, const gb_chain_options *co, int **idx, size_t *n);
+
+static gb_ordermap_result *order_map(const gb_recording *rec, const gb_ordermap_run_options *opt, size_t W)
+{
+    int *idx = NULL;
+    size_t nc = 0;
+    if (select_channels(rec, &opt->chain, &idx, &nc) != GB_OK)
         return NULL;
+    gb_channel c0;
+    gb_recording_channel(rec, (size_t)idx[0], &c0);
+    size_t len = c0.length;
+    for (size_t i = 1; i < nc; i++) {
+        gb_channel c;
+        gb_recording_channel(rec, (size_t)idx[i], &c);
+        if (c.sample_rate != c0.sample_rate) {
+            gb_error_set(GB_EINVAL, "order map: channel '%s' at %g Hz, '%s' at %g Hz: map channels of one "
+                                    "rate at a time (--channels)", c0.name, c0.sample_rate, c.name, c.sample_rate);
+            free(idx);
+            return NULL;
+        }
+        len = c.length < len ? c.length : len;
+    }
+    const double fs = c0.sample_rate, margin = gb_resampler_margin(fs, 0.0);
+    const double t_end = len > 0 ? (double)(len - 1) / fs : 0.0;
+    /* the reference and its whole revolutions as the chain chooses them for these
+     * channels (its span rule with their interpolation margin), no channel resampled */
+    gb_chain_options co = opt->chain;
+    const char *none[1] = { NULL };
+    co.channels = none;
+    co.n_channels = 0;
+    co.samples_per_rev = 4;
+    co.keep_angle_signals = 0;
+    co.drop_time_grid = 1;
+    co.max_speed_variation = INFINITY;
+    if (!(opt->chain.from_s < t_end)) {
+        gb_error_set(GB_EINVAL, "the analysed span starts at %g s, beyond the end of the recording (%.6g s)",
+                     opt->chain.from_s, t_end);
+        free(idx);
+        return NULL;
+    }
+    co.from_s = fmax(opt->chain.from_s, margin);
+    co.to_s = fmin(opt->chain.to_s, t_end - margin);
+    gb_chain_result *ch = co.to_s > co.from_s ? gb_chain_run(rec, &co) : NULL;
+    if (ch == NULL) {
+        if (!(co.to_s > co.from_s))
+            gb_error_set(GB_EDATA, "the channels are too short for one whole revolution (%.6g s)", t_end);
+        free(idx);
+        return NULL;
+    }
+    const double fmin_rps = slowest_rev_per_s(ch->tach, ch->first_edge_s, ch->last_edge_s);
+    double need = RECON_TOP * fs / (SPEED_SAFETY * fmin_rps) + opt->orders_max + 1.0;
+    need = fmax(need, 2.0 * (opt->orders_max + 1.0));
+    if (opt->chain.samples_per_rev > 0)
+        need = fmax(need, (double)opt->chain.samples_per_rev);
+    gb_ordermap_result *r = NULL;
+    gb_ordermap *m = NULL;
+    double *frpm = NULL, *theta = NULL, *tt = NULL;
+    int rc = GB_OK;
+    if (!(fmin_rps > 0.0) || !(need <= (double)(1u << 22)))
+        rc = gb_error_set(GB_EDATA, "tach channel '%s': the shaft turns at %.4g rpm at the slowest, too slow "
+                                    "to map a %g Hz channel", opt->chain.tach, 60.0 * fmin_rps, fs);
+    const size_t M = rc == GB_OK ? smooth_even_at_least((size_t)ceil(need)) : 0, R = ch->revolutions;
     gb_ordermap_options mo;
     gb_ordermap_options_init(&mo);
-    mo.samples_per_rev = ch->samples_per_rev;
+    mo.samples_per_rev = M;
     mo.window_revs = W;
     mo.overlap = opt->overlap;
     mo.orders_max = opt->orders_max;
     mo.rpm_step = opt->rpm_step;
-    gb_ordermap *m = gb_ordermap_create(&mo, ch->revolutions, ch->t_query);
-    gb_ordermap_result *r = m != NULL ? result_new(ch->n_channels) : NULL;
-    int rc = r == NULL ? gb_error_code() : take_axes(r, m);
-    const double **y = rc == GB_OK ? malloc((ch->n_channels + 1) * sizeof *y) : NULL;
-    if (rc == GB_OK && y == NULL)
-        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    size_t hop = 0, nf = 0;
+    if (rc == GB_OK && R < W)
+        rc = gb_error_set(GB_EDATA, "order map: %zu whole revolution%s, fewer than one frame of %zu (order "
+                                    "resolution 1/%zu): give a coarser resolution or a longer record",
+                          R, R == 1 ? "" : "s", W, W);
+    if (rc == GB_OK && R > SIZE_MAX / sizeof(double) / M)
+        rc = gb_error_set(GB_ENOMEM, "order map: %zu revolutions of %zu points are too many", R, M);
     if (rc == GB_OK) {
-        r->samples_per_rev = ch->samples_per_rev;
+        nf = gb_ordermap_frame_count(&mo, R, &hop);
+        frpm = malloc((nf > 0 ? nf : 1) * sizeof *frpm);
+        theta = malloc(3 * (nf > 0 ? nf : 1) * sizeof *theta);
+        tt = malloc(3 * (nf > 0 ? nf : 1) * sizeof *tt);
+        if (frpm == NULL || theta == NULL || tt == NULL)
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    const gb_shaft_angle *sa = gb_tach_shaft_angle(ch->tach);
+    if (rc == GB_OK) {
+        /* each frame's first angle, centre and end (W revolutions on), ascending */
+        for (size_t f = 0; f < nf; f++) {
+            double a0 = ch->theta_start + 2.0 * M_PI * (double)(f * hop) / (double)M;
+            theta[3 * f] = a0;
+            theta[3 * f + 1] = a0 + M_PI * (double)W;
+            theta[3 * f + 2] = a0 + 2.0 * M_PI * (double)W;
+        }
+        /* the three angles of successive frames interleave: time them one frame at a time */
+        for (size_t f = 0; rc == GB_OK && f < nf; f++)
+            rc = gb_shaft_angle_times(sa, theta + 3 * f, 3, tt + 3 * f);
+        for (size_t f = 0; rc == GB_OK && f < nf; f++)
+            frpm[f] = 60.0 * (double)W / (tt[3 * f + 2] - tt[3 * f]);
+    }
+    if (rc == GB_OK && (m = gb_ordermap_create(&mo, R, frpm, nf)) == NULL)
+        rc = gb_error_code();
+    if (rc == GB_OK && (r = result_new(nc)) == NULL)
+        rc = gb_error_code();
+    if (rc == GB_OK)
+        rc = take_axes(r, m);
+    if (rc == GB_OK) {
+        r->samples_per_rev = M;
         r->window_revs = W;
-        r->revolutions = ch->revolutions;
+        r->revolutions = R;
         r->overlap = opt->overlap;
+        r->fs = 0.0;
         r->first_edge_s = ch->first_edge_s;
         r->last_edge_s = ch->last_edge_s;
         r->min_rpm = ch->min_rpm;
         r->max_rpm = ch->max_rpm;
         r->mean_rpm = ch->mean_rpm;
-        for (size_t f = 0; f < r->n_frames; f++)
-            r->frame_time_s[f] = ch->t_query[f * r->hop + r->frame_len / 2];
-        for (size_t c = 0; c < ch->n_channels && rc == GB_OK; c++) {
-            r->channels[c].name = dup_or_empty(ch->channels[c].name);
-            r->channels[c].unit = dup_or_empty(ch->channels[c].unit);
-            if (r->channels[c].name == NULL || r->channels[c].unit == NULL)
+        for (size_t f = 0; f < nf; f++)
+            r->frame_time_s[f] = tt[3 * f + 1];
+        for (size_t i = 0; i < nc && rc == GB_OK; i++) {
+            gb_channel c;
+            gb_recording_channel(rec, (size_t)idx[i], &c);
+            r->channels[i].name = dup_or_empty(c.name);
+            r->channels[i].unit = dup_or_empty(c.unit);
+            if (r->channels[i].name == NULL || r->channels[i].unit == NULL)
                 rc = gb_error_set(GB_ENOMEM, "out of memory");
-            y[c] = ch->channels[c].angle;
         }
     }
-    if (rc == GB_OK)
-        rc = map_channels(r, m, y, opt->threads);
+    if (rc == GB_OK) {
+        /* the fine grid's ends: its first point is the first edge, its last one point
+         * short of the last edge */
+        double th2[2] = { ch->theta_start, ch->theta_start + 2.0 * M_PI * ((double)R - 1.0 / (double)M) };
+        double t2[2];
+        rc = gb_shaft_angle_times(sa, th2, 2, t2);
+        order_job j = { rec, idx, r, m, sa, ch->theta_start, fs, t2[0], t2[1], len, R * M, M };
+        if (rc == GB_OK)
+            rc = order_channels(&j, opt->threads);
+    }
     if (rc == GB_OK) {
         r->tach = ch->tach;
         ch->tach = NULL;
     }
-    free(y);
+    free(frpm);
+    free(theta);
+    free(tt);
+    free(idx);
     gb_ordermap_destroy(m);
     gb_chain_result_destroy(ch);
     if (rc != GB_OK) {
@@ -237,9 +456,9 @@ static gb_ordermap_result *order_map(const gb_recording *rec, const char *path, 
     return r;
 }
 
-/* the channels a frequency map takes: the named ones, or every channel with no ppr
- * that is not the reference */
-static int freq_channels(const gb_recording *rec, const gb_chain_options *co, int **idx, size_t *n)
+/* the channels a map takes: the named ones, or every channel with no ppr that is not
+ * the reference */
+static int select_channels(const gb_recording *rec, const gb_chain_options *co, int **idx, size_t *n)
 {
     size_t total = gb_recording_count(rec), k = 0;
     int *out = malloc((total + co->n_channels + 1) * sizeof *out);
@@ -271,7 +490,7 @@ static int freq_channels(const gb_recording *rec, const gb_chain_options *co, in
     }
     if (k == 0) {
         free(out);
-        return gb_error_set(GB_EINVAL, "frequency map: no channel to map");
+        return gb_error_set(GB_EINVAL, "order map: no channel to map");
     }
     *idx = out;
     *n = k;
@@ -282,7 +501,7 @@ static gb_ordermap_result *frequency_map(const gb_recording *rec, const gb_order
 {
     int *idx = NULL;
     size_t nc = 0;
-    if (freq_channels(rec, &opt->chain, &idx, &nc) != GB_OK)
+    if (select_channels(rec, &opt->chain, &idx, &nc) != GB_OK)
         return NULL;
     gb_channel c0;
     gb_recording_channel(rec, (size_t)idx[0], &c0);
@@ -396,7 +615,7 @@ gb_ordermap_result *gb_ordermap_run(const gb_recording *rec, const gb_ordermap_r
     }
     if (check_options(opt, &W) != GB_OK)
         return NULL;
-    return opt->frequency ? frequency_map(rec, opt) : order_map(rec, NULL, NULL, opt, W);
+    return opt->frequency ? frequency_map(rec, opt) : order_map(rec, opt, W);
 }
 
 gb_ordermap_result *gb_ordermap_run_file(const char *path, const gb_read_options *ropt,
@@ -409,9 +628,8 @@ gb_ordermap_result *gb_ordermap_run_file(const char *path, const gb_read_options
     }
     if (check_options(opt, &W) != GB_OK)
         return NULL;
-    if (!opt->frequency)
-        return order_map(NULL, path, ropt, opt, W);
-    /* the frequency map reads the tach and the selected channels whole */
+    /* the tach and the selected channels are read whole (an HDF5 recording's other
+     * channels not at all) */
     gb_read_options ro;
     if (ropt != NULL)
         ro = *ropt;
@@ -440,7 +658,7 @@ gb_ordermap_result *gb_ordermap_run_file(const char *path, const gb_read_options
     free(load);
     if (rec == NULL)
         return NULL;
-    gb_ordermap_result *r = frequency_map(rec, opt);
+    gb_ordermap_result *r = opt->frequency ? frequency_map(rec, opt) : order_map(rec, opt, W);
     gb_recording_destroy(rec);
     return r;
 }

@@ -223,29 +223,51 @@ static int check_common(double overlap, double rpm_step)
     return GB_OK;
 }
 
-gb_ordermap *gb_ordermap_create(const gb_ordermap_options *opt, size_t revolutions, const double *t_angle)
+static int check_speeds(const double *frame_rpm, size_t n_frames, size_t want)
 {
-    if (opt == NULL || t_angle == NULL) {
-        gb_error_set(GB_EINVAL, "order map: NULL argument");
-        return NULL;
-    }
+    if (frame_rpm == NULL || n_frames != want)
+        return gb_error_set(GB_EINVAL, "order map: %zu frame speeds for %zu frames", n_frames, want);
+    for (size_t f = 0; f < n_frames; f++)
+        if (!(frame_rpm[f] > 0.0) || !isfinite(frame_rpm[f]))
+            return gb_error_set(GB_EINVAL, "order map: the speed of frame %zu (%g rpm) is not a finite number > 0",
+                                f, frame_rpm[f]);
+    return GB_OK;
+}
+
+static int check_orders(const gb_ordermap_options *opt)
+{
+    if (opt == NULL)
+        return gb_error_set(GB_EINVAL, "order map: NULL argument");
     const size_t S = opt->samples_per_rev, W = opt->window_revs;
-    if (S < 4 || S % 2 != 0 || S > (1u << 24)) {
-        gb_error_set(GB_EINVAL, "order map: samples per revolution must be even, in [4, 2^24], not %zu", S);
+    if (S < 4 || S % 2 != 0 || S > (1u << 24))
+        return gb_error_set(GB_EINVAL, "order map: samples per revolution must be even, in [4, 2^24], not %zu", S);
+    if (W < 1 || W > (1u << 30) / S)
+        return gb_error_set(GB_EINVAL, "order map: %zu revolutions per frame of %zu samples: give 1 to %zu", W, S,
+                            (size_t)(1u << 30) / S);
+    if (!(opt->orders_max > 0.0 && opt->orders_max < (double)S / 2.0))
+        return gb_error_set(GB_EINVAL, "order map: highest order %g is not in (0, S/2 = %zu)", opt->orders_max,
+                            S / 2);
+    return check_common(opt->overlap, opt->rpm_step);
+}
+
+size_t gb_ordermap_frame_count(const gb_ordermap_options *opt, size_t revolutions, size_t *hop)
+{
+    if (opt == NULL || opt->samples_per_rev < 4 || opt->window_revs < 1 || !(opt->overlap >= 0.0) ||
+        !(opt->overlap <= 0.95) || revolutions < opt->window_revs ||
+        revolutions > SIZE_MAX / opt->samples_per_rev || opt->window_revs > (1u << 30) / opt->samples_per_rev)
+        return 0;
+    const size_t N = opt->window_revs * opt->samples_per_rev, h = hop_of(N, opt->overlap);
+    if (hop != NULL)
+        *hop = h;
+    return (revolutions * opt->samples_per_rev - N) / h + 1;
+}
+
+gb_ordermap *gb_ordermap_create(const gb_ordermap_options *opt, size_t revolutions, const double *frame_rpm,
+                                size_t n_frames)
+{
+    if (check_orders(opt) != GB_OK)
         return NULL;
-    }
-    if (W < 1 || W > (1u << 30) / S) {
-        gb_error_set(GB_EINVAL, "order map: %zu revolutions per frame of %zu samples: give 1 to %zu", W,
-                     S, (size_t)(1u << 30) / S);
-        return NULL;
-    }
-    if (!(opt->orders_max > 0.0 && opt->orders_max < (double)S / 2.0)) {
-        gb_error_set(GB_EINVAL, "order map: highest order %g is not in (0, S/2 = %zu)", opt->orders_max,
-                     S / 2);
-        return NULL;
-    }
-    if (check_common(opt->overlap, opt->rpm_step) != GB_OK)
-        return NULL;
+    const size_t S = opt->samples_per_rev, W = opt->window_revs;
     if (revolutions < W) {
         gb_error_set(GB_EDATA, "order map: %zu whole revolution%s, fewer than one frame of %zu (order "
                                "resolution 1/%zu): give a coarser resolution or a longer record",
@@ -256,33 +278,25 @@ gb_ordermap *gb_ordermap_create(const gb_ordermap_options *opt, size_t revolutio
         gb_error_set(GB_EINVAL, "order map: %zu revolutions of %zu samples overflow", revolutions, S);
         return NULL;
     }
-    const size_t n = revolutions * S;
-    for (size_t i = 0; i < n; i++) {
-        if (!isfinite(t_angle[i]) || (i > 0 && !(t_angle[i] > t_angle[i - 1]))) {
-            gb_error_set(GB_EINVAL, "order map: the time of angle sample %zu (%g s) is not finite and "
-                                    "after the one before", i, t_angle[i]);
-            return NULL;
-        }
-    }
+    size_t hop = 0, want = gb_ordermap_frame_count(opt, revolutions, &hop);
+    if (check_speeds(frame_rpm, n_frames, want) != GB_OK)
+        return NULL;
     gb_ordermap *m = calloc(1, sizeof *m);
     if (m == NULL) {
         gb_error_set(GB_ENOMEM, "out of memory");
         return NULL;
     }
     m->frame = W * S;
-    m->hop = hop_of(m->frame, opt->overlap);
-    m->n_in = n;
-    m->n_frames = (n - m->frame) / m->hop + 1;
-    m->frame_rpm = malloc(m->n_frames * sizeof *m->frame_rpm);
+    m->hop = hop;
+    m->n_in = revolutions * S;
+    m->n_frames = n_frames;
+    m->frame_rpm = malloc(n_frames * sizeof *m->frame_rpm);
     if (m->frame_rpm == NULL) {
         gb_error_set(GB_ENOMEM, "out of memory");
         gb_ordermap_destroy(m);
         return NULL;
     }
-    for (size_t f = 0; f < m->n_frames; f++) {
-        size_t a = f * m->hop, b = a + m->frame - 1;
-        m->frame_rpm[f] = 60.0 * (double)(m->frame - 1) / (double)S / (t_angle[b] - t_angle[a]);
-    }
+    memcpy(m->frame_rpm, frame_rpm, n_frames * sizeof *frame_rpm);
     size_t lines = (size_t)floor(opt->orders_max * (double)W + 1e-9) + 1;
     if (place_frames(m, opt->rpm_step) != GB_OK || plan_frames(m, lines, 1.0 / (double)W) != GB_OK) {
         gb_ordermap_destroy(m);
@@ -327,17 +341,8 @@ gb_ordermap *gb_ordermap_create_frequency(const gb_freqmap_options *opt, size_t 
         return NULL;
     }
     size_t hop = 0, want = gb_freqmap_frame_count(opt, n, &hop);
-    if (frame_rpm == NULL || n_frames != want) {
-        gb_error_set(GB_EINVAL, "frequency map: %zu frame speeds for %zu frames", n_frames, want);
+    if (check_speeds(frame_rpm, n_frames, want) != GB_OK)
         return NULL;
-    }
-    for (size_t f = 0; f < n_frames; f++) {
-        if (!(frame_rpm[f] > 0.0) || !isfinite(frame_rpm[f])) {
-            gb_error_set(GB_EINVAL, "frequency map: the speed of frame %zu (%g rpm) is not a finite number > 0",
-                         f, frame_rpm[f]);
-            return NULL;
-        }
-    }
     gb_ordermap *m = calloc(1, sizeof *m);
     if (m == NULL) {
         gb_error_set(GB_ENOMEM, "out of memory");

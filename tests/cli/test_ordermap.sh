@@ -19,7 +19,14 @@ check "the fixed form and the known amplitudes" "
 import numpy as np
 assert set(['rpm', 'orders', 'channels']) <= set(d), list(d)
 assert d['amplitude'] == 'peak' and d['averaging'] == 'power' and d['window'] == 'hann'
-assert d['samples_per_rev'] == 128 and d['window_revolutions'] == 4 and d['resolution_orders'] == 0.25
+S = d['samples_per_rev']          # the fine grid: > 0.55 fs / (0.95 f_min) + 50 + 1, 5-smooth
+k = S
+for p in (2, 3, 5):
+    while k % p == 0:
+        k //= p
+assert k == 1 and S % 2 == 0 and 0.55 * 25600 / (0.95 * 10.0) + 51 < S < 1700, S
+assert d['window_revolutions'] == 4 and d['resolution_orders'] == 0.25
+assert d['frame_samples'] == 4 * S and d['hop_samples'] == 2 * S
 o = d['orders']
 assert len(o) == 201 and o[0] == 0 and o[4] == 1.0 and o[-1] == 50.0, o[:5]
 rpm = d['rpm']
@@ -62,7 +69,8 @@ expect 0 "options: resolution, rpm step, overlap, orders" -- "$G" ordermap runup
     --resolution 0.1 --rpm-step 25 --overlap 75 --orders-max 20 --json
 check "resolution 0.1, 25 rpm bins, 75 % overlap" "
 assert list(d['channels']) == ['acc_b'] and d['window_revolutions'] == 10 and d['rpm_step'] == 25
-assert d['hop_samples'] == 160 and d['frame_samples'] == 640 and d['samples_per_rev'] == 64
+S = d['samples_per_rev']
+assert d['hop_samples'] == round(10 * S * 0.25) and d['frame_samples'] == 10 * S
 assert len(d['orders']) == 201 and d['orders'][-1] == 20.0
 assert all(abs(r / 25 - round(r / 25)) < 1e-12 for r in d['rpm'])
 "
@@ -171,6 +179,8 @@ expect 64 "resolution not 1/W" -- "$G" ordermap runup.h5 --tach tach --resolutio
 stderr_has "--resolution 0.3 is not 1/W orders"
 expect 64 "orders-max at S/2" -- "$G" ordermap runup.h5 --tach tach --samples-per-rev 64 --orders-max 32
 stderr_has "--orders-max 32 is not below S/2 = 32"
+expect 0 "--samples-per-rev: at least S points per revolution" -- "$G" ordermap runup.h5 --tach tach --samples-per-rev 4000 --orders-max 5 --json
+check "the grid at 4000 per revolution" "assert d['samples_per_rev'] == 4000, d['samples_per_rev']"
 expect 64 "--max-frequency without --frequency" -- "$G" ordermap runup.h5 --tach tach --max-frequency 100
 stderr_has "--max-frequency needs --frequency"
 expect 64 "bad overlap" -- "$G" ordermap runup.h5 --tach tach --overlap 99
