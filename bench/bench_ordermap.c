@@ -8,6 +8,7 @@
  * on every core (-j 0) and on one (-j 1). Wall clock, best of --repeat runs.
  * usage: bench_ordermap [--repeat N] [--gearbench PATH] [--keep DIR] */
 #include "bench_clock.h"
+#include <sys/resource.h>
 #include "gearbench/error.h"
 #include "gearbench/recording.h"
 #include "gearbench/tach.h"
@@ -79,25 +80,32 @@ static int make_recording(const char *path)
     return rc;
 }
 
-/* the wall time of one shell command run to completion; NAN when it fails */
-static double run_timed(const char *cmd)
+/* user + system CPU seconds of the children waited for so far */
+static double children_cpu(void)
 {
-    double t0 = now();
-    int st = system(cmd);
-    double t = now() - t0;
-    return st == 0 ? t : NAN;
+    struct rusage ru;
+    getrusage(RUSAGE_CHILDREN, &ru);
+    return (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec + (double)ru.ru_stime.tv_sec +
+           1e-6 * (double)ru.ru_stime.tv_usec;
 }
 
-static double best_of(const char *cmd, int repeat)
+/* the wall time and CPU time (every thread) of one shell command run to completion,
+ * the best of `repeat` runs each; NAN when it fails */
+static void best_of(const char *cmd, int repeat, double *wall, double *cpu)
 {
-    double best = INFINITY;
+    *wall = *cpu = INFINITY;
+    fflush(stdout);
     for (int i = 0; i < repeat; i++) {
-        double t = run_timed(cmd);
-        if (isnan(t))
-            return NAN;
-        best = fmin(best, t);
+        double c0 = children_cpu(), t0 = now();
+        int st = system(cmd);
+        double t = now() - t0, c = children_cpu() - c0;
+        if (st != 0) {
+            *wall = *cpu = NAN;
+            return;
+        }
+        *wall = fmin(*wall, t);
+        *cpu = fmin(*cpu, c);
     }
-    return best;
 }
 
 int main(int argc, char **argv)
@@ -143,22 +151,25 @@ int main(int argc, char **argv)
     printf("map: 6 accelerometers, orders 0..50 at 1/4, 50 %% overlap, automatic speed bins; whole processes, "
            "best of %d (wall clock)\n", repeat);
     snprintf(cmd, sizeof cmd, "'%s' ordermap '%s' --tach tach_worm --json > '%s/c.json'", exe, h5, d);
-    double tc = best_of(cmd, repeat);
+    double tc, cc, tc1, cc1, tp, cp;
+    best_of(cmd, repeat, &tc, &cc);
     snprintf(cmd, sizeof cmd, "'%s' ordermap '%s' --tach tach_worm --json -j 1 > '%s/c1.json'", exe, h5, d);
-    double tc1 = best_of(cmd, repeat);
+    best_of(cmd, repeat, &tc1, &cc1);
     snprintf(cmd, sizeof cmd, "cmp -s '%s/c.json' '%s/c1.json'", d, d);
     int same = system(cmd) == 0;
     snprintf(cmd, sizeof cmd, "/usr/bin/python3 '%s/bench/ordermap_numpy.py' '%s' tach_worm 50 0.25 '%s/py.json' "
                               "2>/dev/null", GB_SOURCE_DIR, h5, d);
-    double tp = best_of(cmd, repeat);
-    printf("  gearbench ordermap, all cores  %8.3f s\n", tc);
-    printf("  gearbench ordermap, one core   %8.3f s   (the same bytes as all cores: %s)\n", tc1,
-           same ? "yes" : "NO");
-    printf("  numpy/scipy twin               %8.3f s\n", tp);
+    best_of(cmd, repeat, &tp, &cp);
+    printf("                                 wall clock   CPU time (every thread)\n");
+    printf("  gearbench ordermap, all cores  %8.3f s   %8.3f s\n", tc, cc);
+    printf("  gearbench ordermap, one core   %8.3f s   %8.3f s   (the same bytes as all cores: %s)\n", tc1,
+           cc1, same ? "yes" : "NO");
+    printf("  numpy/scipy twin               %8.3f s   %8.3f s\n", tp, cp);
     double ratio = tp / tc;
-    printf("  speed-up                       %8.1f x   target >= %.0f x: %s\n", ratio, TARGET,
+    printf("  speed-up, wall clock           %8.1f x   target >= %.0f x: %s\n", ratio, TARGET,
            isfinite(ratio) && ratio >= TARGET ? "met" : "NOT met");
-    printf("  speed-up on one core           %8.1f x\n", tp / tc1);
+    printf("  speed-up, CPU time             %8.1f x   (one core: %.1f x; the wall clock of a loaded "
+           "machine: see uptime)\n", cp / cc, cp / cc1);
     /* the two maps side by side: the same bins, amplitudes to the interpolation's and the
      * twin's missing anti-aliasing (the noise above S/2 orders folds in numpy) */
     snprintf(cmd, sizeof cmd,
@@ -170,6 +181,7 @@ int main(int argc, char **argv)
              "print('  maps: %%d speed bins, the same in both: %%s; largest difference %%.2e m/s2' %% "
              "(len(a['rpm']), same, e))\"",
              d, d);
+    fflush(stdout);
     if (system(cmd) != 0)
         printf("  maps: could not compare\n");
     if (keep == NULL) {

@@ -636,26 +636,66 @@ gb_ordermap_result *gb_ordermap_run_file(const char *path, const gb_read_options
     else
         memset(&ro, 0, sizeof ro);
     const char **load = NULL;
-    if (opt->chain.channels != NULL && opt->chain.tach != NULL) {
-        load = malloc((opt->chain.n_channels + 1) * sizeof *load);
+    char **listed = NULL;   /* the file's names of the default selection */
+    size_t n_listed = 0;
+    const char *const *want = opt->chain.channels;
+    size_t n_want = opt->chain.n_channels;
+    if (want == NULL && opt->chain.tach != NULL) {
+        /* the default selection (no ppr, not the tach) from the file's descriptions, so
+         * that the other pulse channels are not read */
+        gb_recording_file *f = gb_recording_file_open(path, &ro);
+        if (f == NULL)
+            return NULL;
+        size_t total = gb_recording_file_count(f);
+        listed = calloc(total + 1, sizeof *listed);
+        int rc = listed == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
+        for (size_t i = 0; rc == GB_OK && i < total; i++) {
+            gb_channel c;
+            if ((rc = gb_recording_file_channel(f, i, &c)) != GB_OK)
+                break;
+            if (c.ppr == 0 && strcmp(c.name, opt->chain.tach) != 0) {
+                if ((listed[n_listed] = malloc(strlen(c.name) + 1)) == NULL)
+                    rc = gb_error_set(GB_ENOMEM, "out of memory");
+                else
+                    strcpy(listed[n_listed++], c.name);
+            }
+        }
+        gb_recording_file_close(f);
+        if (rc != GB_OK) {
+            for (size_t i = 0; i < n_listed; i++)
+                free(listed[i]);
+            free(listed);
+            return NULL;
+        }
+        want = (const char *const *)listed;
+        n_want = n_listed;
+    }
+    if (want != NULL && opt->chain.tach != NULL) {
+        load = malloc((n_want + 1) * sizeof *load);
         if (load == NULL) {
             gb_error_set(GB_ENOMEM, "out of memory");
+            for (size_t i = 0; i < n_listed; i++)
+                free(listed[i]);
+            free(listed);
             return NULL;
         }
         size_t k = 0;
         load[k++] = opt->chain.tach;
-        for (size_t i = 0; i < opt->chain.n_channels; i++) {
-            int dup = opt->chain.channels[i] == NULL;
+        for (size_t i = 0; i < n_want; i++) {
+            int dup = want[i] == NULL;
             for (size_t p = 0; p < k && !dup; p++)
-                dup = strcmp(load[p], opt->chain.channels[i]) == 0;
+                dup = strcmp(load[p], want[i]) == 0;
             if (!dup)
-                load[k++] = opt->chain.channels[i];
+                load[k++] = want[i];
         }
         ro.channels = load;
         ro.n_channels = k;
     }
     gb_recording *rec = gb_recording_read(path, &ro);
     free(load);
+    for (size_t i = 0; i < n_listed; i++)
+        free(listed[i]);
+    free(listed);
     if (rec == NULL)
         return NULL;
     gb_ordermap_result *r = opt->frequency ? frequency_map(rec, opt) : order_map(rec, opt, W);
