@@ -171,6 +171,54 @@ static int map_channels(gb_ordermap_result *r, const gb_ordermap *m, const doubl
     return rc;
 }
 
+/* Where the channels come from: a recording in memory, or a file read a channel at a
+ * time into each thread's own buffer (one handle, read under a lock: one thread at a
+ * time per handle), so that six channels of a minute need two buffers, not six. */
+typedef struct map_input {
+    const gb_recording *rec;           /* or */
+    gb_recording_file *file;
+    const char *path;                  /* the file's, for the chain */
+    const gb_read_options *ropt;
+} map_input;
+
+static size_t input_count(const map_input *in)
+{
+    return in->rec != NULL ? gb_recording_count(in->rec) : gb_recording_file_count(in->file);
+}
+
+static int input_channel(const map_input *in, size_t i, gb_channel *c)
+{
+    return in->rec != NULL ? gb_recording_channel(in->rec, i, c) : gb_recording_file_channel(in->file, i, c);
+}
+
+static int input_find(const map_input *in, const char *name)
+{
+    if (in->rec != NULL)
+        return gb_recording_find(in->rec, name);
+    for (size_t i = 0; i < gb_recording_file_count(in->file); i++) {
+        gb_channel c;
+        if (gb_recording_file_channel(in->file, i, &c) == GB_OK && strcmp(c.name, name) == 0)
+            return (int)i;
+    }
+    return -1;
+}
+
+/* channel i's samples: the recording's own, or read into buf[len] */
+static int input_samples(const map_input *in, size_t i, double *buf, size_t len, const double **x)
+{
+    if (in->rec != NULL) {
+        gb_channel c;
+        int rc = gb_recording_channel(in->rec, i, &c);
+        *x = c.data;
+        return rc;
+    }
+    int rc;
+#pragma omp critical(gb_ordermap_read)
+    rc = gb_recording_file_read(in->file, i, 0, buf, len);
+    *x = buf;
+    return rc;
+}
+
 /* The order map's fine angle grid (docs/orders.md "How the angle signals are made"):
  * M points per revolution with M > 0.55 fs / (0.95 f_min) + orders_max + 1, 5-smooth,
  * even: the sampled signal holds nothing above 0.55 fs (what the band-limited
@@ -232,7 +280,7 @@ static int fill_fine_times(void *ctx, size_t first, size_t count, double *t)
 
 /* what the order map's threads share */
 typedef struct order_job {
-    const gb_recording *rec;
+    const map_input *in;
     const int *idx;
     gb_ordermap_result *r;
     const gb_ordermap *m;
@@ -249,14 +297,15 @@ static int order_thread(const order_job *j, int t, int nt, size_t *failed)
     gb_resampler *rs = gb_resampler_create_filled(j->fs, j->len, j->n_fine, j->t_first, j->t_last,
                                                   fill_fine_times, &ft, 0.0);
     double *y = rs != NULL ? gb_big_alloc(j->n_fine * sizeof *y) : NULL;
-    gb_ordermap_work *w = y != NULL ? gb_ordermap_work_create(j->m) : NULL;
-    int rc = w == NULL ? (rs != NULL && y == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : gb_error_code())
-                       : GB_OK;
+    double *xbuf = y != NULL && j->in->rec == NULL ? gb_big_alloc(j->len * sizeof *xbuf) : NULL;
+    gb_ordermap_work *w = y != NULL && (j->in->rec != NULL || xbuf != NULL) ? gb_ordermap_work_create(j->m) : NULL;
+    int rc = w == NULL ? (rs != NULL ? gb_error_set(GB_ENOMEM, "out of memory") : gb_error_code()) : GB_OK;
     for (size_t c = (size_t)t; rc == GB_OK && c < j->r->n_channels; c += (size_t)nt) {
-        gb_channel ch;
-        gb_recording_channel(j->rec, (size_t)j->idx[c], &ch);
+        const double *x = NULL;
         ft.piece = 0;
-        rc = gb_resampler_execute(rs, ch.data, y);
+        rc = input_samples(j->in, (size_t)j->idx[c], xbuf, j->len, &x);
+        if (rc == GB_OK)
+            rc = gb_resampler_execute(rs, x, y);
         if (rc == GB_OK)
             rc = gb_ordermap_execute(j->m, w, y, j->r->channels[c].amplitude);
         if (rc != GB_OK)
@@ -264,6 +313,7 @@ static int order_thread(const order_job *j, int t, int nt, size_t *failed)
     }
     gb_ordermap_work_destroy(w);
     free(y);
+    free(xbuf);
     gb_resampler_destroy(rs);
     return rc;
 }
@@ -302,20 +352,20 @@ static int order_channels(const order_job *j, int threads)
     return GB_OK;
 }
 
-static int select_channels(const gb_recording *rec, const gb_chain_options *co, int **idx, size_t *n);
+static int select_channels(const map_input *in, const gb_chain_options *co, int **idx, size_t *n);
 
-static gb_ordermap_result *order_map(const gb_recording *rec, const gb_ordermap_run_options *opt, size_t W)
+static gb_ordermap_result *order_map(const map_input *in, const gb_ordermap_run_options *opt, size_t W)
 {
     int *idx = NULL;
     size_t nc = 0;
-    if (select_channels(rec, &opt->chain, &idx, &nc) != GB_OK)
+    if (select_channels(in, &opt->chain, &idx, &nc) != GB_OK)
         return NULL;
     gb_channel c0;
-    gb_recording_channel(rec, (size_t)idx[0], &c0);
+    input_channel(in, (size_t)idx[0], &c0);
     size_t len = c0.length;
     for (size_t i = 1; i < nc; i++) {
         gb_channel c;
-        gb_recording_channel(rec, (size_t)idx[i], &c);
+        input_channel(in, (size_t)idx[i], &c);
         if (c.sample_rate != c0.sample_rate) {
             gb_error_set(GB_EINVAL, "order map: channel '%s' at %g Hz, '%s' at %g Hz: map channels of one "
                                     "rate at a time (--channels)", c0.name, c0.sample_rate, c.name, c.sample_rate);
@@ -344,7 +394,8 @@ static gb_ordermap_result *order_map(const gb_recording *rec, const gb_ordermap_
     }
     co.from_s = fmax(opt->chain.from_s, margin);
     co.to_s = fmin(opt->chain.to_s, t_end - margin);
-    gb_chain_result *ch = co.to_s > co.from_s ? gb_chain_run(rec, &co) : NULL;
+    gb_chain_result *ch = !(co.to_s > co.from_s) ? NULL
+        : in->rec != NULL ? gb_chain_run(in->rec, &co) : gb_chain_run_file(in->path, in->ropt, &co);
     if (ch == NULL) {
         if (!(co.to_s > co.from_s))
             gb_error_set(GB_EDATA, "the channels are too short for one whole revolution (%.6g s)", t_end);
@@ -422,7 +473,7 @@ static gb_ordermap_result *order_map(const gb_recording *rec, const gb_ordermap_
             r->frame_time_s[f] = tt[3 * f + 1];
         for (size_t i = 0; i < nc && rc == GB_OK; i++) {
             gb_channel c;
-            gb_recording_channel(rec, (size_t)idx[i], &c);
+            input_channel(in, (size_t)idx[i], &c);
             r->channels[i].name = dup_or_empty(c.name);
             r->channels[i].unit = dup_or_empty(c.unit);
             if (r->channels[i].name == NULL || r->channels[i].unit == NULL)
@@ -435,7 +486,7 @@ static gb_ordermap_result *order_map(const gb_recording *rec, const gb_ordermap_
         double th2[2] = { ch->theta_start, ch->theta_start + 2.0 * M_PI * ((double)R - 1.0 / (double)M) };
         double t2[2];
         rc = gb_shaft_angle_times(sa, th2, 2, t2);
-        order_job j = { rec, idx, r, m, sa, ch->theta_start, fs, t2[0], t2[1], len, R * M, M };
+        order_job j = { in, idx, r, m, sa, ch->theta_start, fs, t2[0], t2[1], len, R * M, M };
         if (rc == GB_OK)
             rc = order_channels(&j, opt->threads);
     }
@@ -458,15 +509,15 @@ static gb_ordermap_result *order_map(const gb_recording *rec, const gb_ordermap_
 
 /* the channels a map takes: the named ones, or every channel with no ppr that is not
  * the reference */
-static int select_channels(const gb_recording *rec, const gb_chain_options *co, int **idx, size_t *n)
+static int select_channels(const map_input *in, const gb_chain_options *co, int **idx, size_t *n)
 {
-    size_t total = gb_recording_count(rec), k = 0;
+    size_t total = input_count(in), k = 0;
     int *out = malloc((total + co->n_channels + 1) * sizeof *out);
     if (out == NULL)
         return gb_error_set(GB_ENOMEM, "out of memory");
     if (co->channels != NULL) {
         for (size_t i = 0; i < co->n_channels; i++) {
-            int j = co->channels[i] != NULL ? gb_recording_find(rec, co->channels[i]) : -1;
+            int j = co->channels[i] != NULL ? input_find(in, co->channels[i]) : -1;
             if (j < 0) {
                 free(out);
                 return gb_error_set(GB_ENOTFOUND, "no channel named '%s'",
@@ -483,7 +534,7 @@ static int select_channels(const gb_recording *rec, const gb_chain_options *co, 
     } else {
         for (size_t i = 0; i < total; i++) {
             gb_channel c;
-            if (gb_recording_channel(rec, i, &c) == GB_OK && c.ppr == 0 &&
+            if (input_channel(in, i, &c) == GB_OK && c.ppr == 0 &&
                 (co->tach == NULL || strcmp(c.name, co->tach) != 0))
                 out[k++] = (int)i;
         }
@@ -501,7 +552,8 @@ static gb_ordermap_result *frequency_map(const gb_recording *rec, const gb_order
 {
     int *idx = NULL;
     size_t nc = 0;
-    if (select_channels(rec, &opt->chain, &idx, &nc) != GB_OK)
+    const map_input in = { rec, NULL, NULL, NULL };
+    if (select_channels(&in, &opt->chain, &idx, &nc) != GB_OK)
         return NULL;
     gb_channel c0;
     gb_recording_channel(rec, (size_t)idx[0], &c0);
@@ -615,7 +667,8 @@ gb_ordermap_result *gb_ordermap_run(const gb_recording *rec, const gb_ordermap_r
     }
     if (check_options(opt, &W) != GB_OK)
         return NULL;
-    return opt->frequency ? frequency_map(rec, opt) : order_map(rec, opt, W);
+    const map_input in = { rec, NULL, NULL, NULL };
+    return opt->frequency ? frequency_map(rec, opt) : order_map(&in, opt, W);
 }
 
 gb_ordermap_result *gb_ordermap_run_file(const char *path, const gb_read_options *ropt,
@@ -691,14 +744,24 @@ gb_ordermap_result *gb_ordermap_run_file(const char *path, const gb_read_options
         ro.channels = load;
         ro.n_channels = k;
     }
-    gb_recording *rec = gb_recording_read(path, &ro);
+    gb_ordermap_result *r = NULL;
+    if (opt->frequency) {
+        gb_recording *rec = gb_recording_read(path, &ro);
+        if (rec != NULL)
+            r = frequency_map(rec, opt);
+        gb_recording_destroy(rec);
+    } else {
+        /* the order map reads each channel when a thread takes it, into that thread's
+         * buffer; the chain reads the tach */
+        gb_recording_file *f = gb_recording_file_open(path, &ro);
+        const map_input in = { NULL, f, path, ropt };
+        if (f != NULL)
+            r = order_map(&in, opt, W);
+        gb_recording_file_close(f);
+    }
     free(load);
     for (size_t i = 0; i < n_listed; i++)
         free(listed[i]);
     free(listed);
-    if (rec == NULL)
-        return NULL;
-    gb_ordermap_result *r = opt->frequency ? frequency_map(rec, opt) : order_map(rec, opt, W);
-    gb_recording_destroy(rec);
     return r;
 }
