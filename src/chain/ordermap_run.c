@@ -265,19 +265,6 @@ static double slowest_rev_per_s(const gb_tach *tach, double first_s, double last
     return w / (2.0 * M_PI);
 }
 
-typedef struct fine_times {
-    const gb_shaft_angle *sa;
-    double theta0;
-    size_t per_rev, piece;
-} fine_times;
-
-static int fill_fine_times(void *ctx, size_t first, size_t count, double *t)
-{
-    fine_times *ft = ctx;
-    return gb_shaft_angle_times_uniform_range(ft->sa, ft->theta0, ft->per_rev, first, first + count, t,
-                                              &ft->piece);
-}
-
 /* what the order map's threads share */
 typedef struct order_job {
     const map_input *in;
@@ -285,7 +272,8 @@ typedef struct order_job {
     gb_ordermap_result *r;
     const gb_ordermap *m;
     const gb_shaft_angle *sa;
-    double theta0, fs, t_first, t_last;
+    double theta0, fs;
+    const double *t_fine;       /* [n_fine] the fine grid's times, made once for all threads */
     size_t len, n_fine, M;
 } order_job;
 
@@ -293,16 +281,13 @@ typedef struct order_job {
  * work, so that every channel's bits are those of one thread */
 static int order_thread(const order_job *j, int t, int nt, size_t *failed)
 {
-    fine_times ft = { j->sa, j->theta0, j->M, 0 };
-    gb_resampler *rs = gb_resampler_create_filled(j->fs, j->len, j->n_fine, j->t_first, j->t_last,
-                                                  fill_fine_times, &ft, 0.0);
+    gb_resampler *rs = gb_resampler_create(j->fs, j->len, j->t_fine, j->n_fine, 0.0);
     double *y = rs != NULL ? gb_big_alloc(j->n_fine * sizeof *y) : NULL;
     double *xbuf = y != NULL && j->in->rec == NULL ? gb_big_alloc(j->len * sizeof *xbuf) : NULL;
     gb_ordermap_work *w = y != NULL && (j->in->rec != NULL || xbuf != NULL) ? gb_ordermap_work_create(j->m) : NULL;
     int rc = w == NULL ? (rs != NULL ? gb_error_set(GB_ENOMEM, "out of memory") : gb_error_code()) : GB_OK;
     for (size_t c = (size_t)t; rc == GB_OK && c < j->r->n_channels; c += (size_t)nt) {
         const double *x = NULL;
-        ft.piece = 0;
         rc = input_samples(j->in, (size_t)j->idx[c], xbuf, j->len, &x);
         if (rc == GB_OK)
             rc = gb_resampler_execute(rs, x, y);
@@ -481,14 +466,14 @@ static gb_ordermap_result *order_map(const map_input *in, const gb_ordermap_run_
         }
     }
     if (rc == GB_OK) {
-        /* the fine grid's ends: its first point is the first edge, its last one point
-         * short of the last edge */
-        double th2[2] = { ch->theta_start, ch->theta_start + 2.0 * M_PI * ((double)R - 1.0 / (double)M) };
-        double t2[2];
-        rc = gb_shaft_angle_times(sa, th2, 2, t2);
-        order_job j = { in, idx, r, m, sa, ch->theta_start, fs, t2[0], t2[1], len, R * M, M };
+        /* the fine grid's times, once: every thread's resampler reads them */
+        double *tf = gb_big_alloc(R * M * sizeof *tf);
+        rc = tf == NULL ? gb_error_set(GB_ENOMEM, "out of memory")
+                        : gb_shaft_angle_times_uniform(sa, ch->theta_start, M, R * M, tf);
+        order_job j = { in, idx, r, m, sa, ch->theta_start, fs, tf, len, R * M, M };
         if (rc == GB_OK)
             rc = order_channels(&j, opt->threads);
+        free(tf);
     }
     if (rc == GB_OK) {
         r->tach = ch->tach;
