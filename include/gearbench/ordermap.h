@@ -102,6 +102,16 @@ GB_API void gb_ordermap_work_destroy(gb_ordermap_work *w);   /* NULL: no-op */
  * runs it; concurrent calls need different work objects. */
 GB_API int gb_ordermap_execute(const gb_ordermap *m, gb_ordermap_work *w, const double *y,
                                double *amplitude);
+/* Frames first .. first + count - 1 alone, unbinned: power[i n_lines + j] = the squared
+ * peak amplitude of line j of frame first + i, from y holding the map's input from frame
+ * `first`'s first sample on ((count - 1) hop + frame samples of them). For maps whose
+ * frames are read from grids of different densities (gb_ordermap_run: the grid follows
+ * the speed); the averaging is then the caller's. GB_EDATA on NaN/Inf, GB_EINVAL for a
+ * range beyond the frames. Never allocates. */
+GB_API int gb_ordermap_execute_frames(const gb_ordermap *m, gb_ordermap_work *w, const double *y, size_t first,
+                                      size_t count, double *power);
+/* The bin (row) of each frame: frame_bin[n_frames], NULL for a NULL map. */
+GB_API const size_t *gb_ordermap_frame_bins(const gb_ordermap *m);
 GB_API void gb_ordermap_destroy(gb_ordermap *m);   /* NULL: no-op */
 
 #ifdef __cplusplus

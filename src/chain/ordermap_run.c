@@ -265,41 +265,93 @@ static double slowest_rev_per_s(const gb_tach *tach, double first_s, double last
     return w / (2.0 * M_PI);
 }
 
+/* The grid follows the speed (docs/orders.md "How the angle signals are made"): the
+ * frames are taken SEG_FRAMES at a time, and each such segment is read on the coarsest
+ * grid M_s = M / d that its own slowest speed allows (d dividing M and the hop, so that
+ * every frame starts and ends on a grid point at the same angles for every d). A
+ * run-up's fast end needs a third of the points of its slow end. */
+#define SEG_FRAMES 32
+
+typedef struct segment {
+    size_t fa, fb;        /* its frames */
+    size_t d;             /* M / M_s */
+    size_t map;           /* the map (FFT size) of that d */
+    size_t n;             /* grid points: from frame fa's first to frame fb - 1's last */
+    double *t;            /* [n] their times (owned), s from sample i0 */
+    size_t i0, n_in;      /* the samples the segment reads: its span and the interpolation's
+                             margin (each segment's resampler checks and filters only those) */
+} segment;
+
 /* what the order map's threads share */
 typedef struct order_job {
     const map_input *in;
     const int *idx;
     gb_ordermap_result *r;
-    const gb_ordermap *m;
-    const gb_shaft_angle *sa;
-    double theta0, fs;
-    const double *t_fine;       /* [n_fine] the fine grid's times, made once for all threads */
-    size_t len, n_fine, M;
+    const gb_ordermap *global;   /* bins */
+    gb_ordermap **maps;
+    size_t n_maps;
+    const segment *seg;
+    size_t n_seg, max_n, nf, L;
+    double fs;
+    size_t len;
 } order_job;
 
-/* channels c = t, t + nt, ... on one thread: its own resampler, signal buffer and map
- * work, so that every channel's bits are those of one thread */
+/* channels c = t, t + nt, ... on one thread: its own resamplers (one per segment),
+ * buffers and map work, so that every channel's bits are those of one thread */
 static int order_thread(const order_job *j, int t, int nt, size_t *failed)
 {
-    gb_resampler *rs = gb_resampler_create(j->fs, j->len, j->t_fine, j->n_fine, 0.0);
-    double *y = rs != NULL ? gb_big_alloc(j->n_fine * sizeof *y) : NULL;
-    double *xbuf = y != NULL && j->in->rec == NULL ? gb_big_alloc(j->len * sizeof *xbuf) : NULL;
-    gb_ordermap_work *w = y != NULL && (j->in->rec != NULL || xbuf != NULL) ? gb_ordermap_work_create(j->m) : NULL;
-    int rc = w == NULL ? (rs != NULL ? gb_error_set(GB_ENOMEM, "out of memory") : gb_error_code()) : GB_OK;
+    gb_resampler **rs = calloc(j->n_seg, sizeof *rs);
+    gb_ordermap_work **w = calloc(j->n_maps, sizeof *w);
+    double *y = gb_big_alloc((j->max_n > 0 ? j->max_n : 1) * sizeof *y);
+    double *xbuf = j->in->rec == NULL ? gb_big_alloc(j->len * sizeof *xbuf) : NULL;
+    double *power = malloc((j->nf * j->L > 0 ? j->nf * j->L : 1) * sizeof *power);
+    double *acc = malloc((j->r->n_rpm * j->L > 0 ? j->r->n_rpm * j->L : 1) * sizeof *acc);
+    int rc = rs == NULL || w == NULL || y == NULL || (j->in->rec == NULL && xbuf == NULL) || power == NULL ||
+             acc == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
+    for (size_t s = 0; rc == GB_OK && s < j->n_seg; s++)
+        if ((rs[s] = gb_resampler_create(j->fs, j->seg[s].n_in, j->seg[s].t, j->seg[s].n, 0.0)) == NULL)
+            rc = gb_error_code();
+    for (size_t k = 0; rc == GB_OK && k < j->n_maps; k++)
+        if ((w[k] = gb_ordermap_work_create(j->maps[k])) == NULL)
+            rc = gb_error_code();
+    const size_t *bin = gb_ordermap_frame_bins(j->global);
+    const size_t L = j->L;
     for (size_t c = (size_t)t; rc == GB_OK && c < j->r->n_channels; c += (size_t)nt) {
         const double *x = NULL;
         rc = input_samples(j->in, (size_t)j->idx[c], xbuf, j->len, &x);
-        if (rc == GB_OK)
-            rc = gb_resampler_execute(rs, x, y);
-        if (rc == GB_OK)
-            rc = gb_ordermap_execute(j->m, w, y, j->r->channels[c].amplitude);
-        if (rc != GB_OK)
+        for (size_t s = 0; rc == GB_OK && s < j->n_seg; s++) {
+            const segment *g = &j->seg[s];
+            rc = gb_resampler_execute(rs[s], x + g->i0, y);
+            if (rc == GB_OK)
+                rc = gb_ordermap_execute_frames(j->maps[g->map], w[g->map], y, g->fa, g->fb - g->fa,
+                                                power + g->fa * L);
+        }
+        if (rc != GB_OK) {
             *failed = c;
+            break;
+        }
+        /* the frames of each bin power averaged, in frame order */
+        memset(acc, 0, j->r->n_rpm * L * sizeof *acc);
+        for (size_t f = 0; f < j->nf; f++)
+            for (size_t i = 0; i < L; i++)
+                acc[bin[f] * L + i] += power[f * L + i];
+        double *amp = j->r->channels[c].amplitude;
+        for (size_t b = 0; b < j->r->n_rpm; b++) {
+            const double inv = 1.0 / (double)j->r->frames_per_bin[b];
+            for (size_t i = 0; i < L; i++)
+                amp[b * L + i] = sqrt(acc[b * L + i] * inv);
+        }
     }
-    gb_ordermap_work_destroy(w);
+    for (size_t s = 0; rs != NULL && s < j->n_seg; s++)
+        gb_resampler_destroy(rs[s]);
+    for (size_t k = 0; w != NULL && k < j->n_maps; k++)
+        gb_ordermap_work_destroy(w[k]);
+    free(rs);
+    free(w);
     free(y);
     free(xbuf);
-    gb_resampler_destroy(rs);
+    free(power);
+    free(acc);
     return rc;
 }
 
@@ -335,6 +387,115 @@ static int order_channels(const order_job *j, int threads)
         return failed < nc ? gb_error_set(failed_rc, "channel '%s': %s", j->r->channels[failed].name, msg)
                            : gb_error_set(failed_rc, "%s", msg);
     return GB_OK;
+}
+
+/* the slowest speed (rev/s) of each analysed revolution r < R: its pulse intervals' mean
+ * speeds and the spline's slopes at its edges */
+static int revolution_speeds(const gb_tach *tach, double first_s, size_t R, double *out)
+{
+    const double *T = gb_tach_edge_times(tach), *A = gb_tach_edge_angles(tach);
+    size_t n = gb_tach_edge_count(tach), nk = 0, k0 = 0, P = (size_t)gb_tach_ppr(tach);
+    const double *slope = gb_shaft_angle_knot_slopes(gb_tach_shaft_angle(tach), &nk);
+    while (k0 < n && T[k0] < first_s)
+        k0++;
+    if (P == 0 || k0 + R * P >= n || nk < n)
+        return gb_error_set(GB_EDATA, "order map: the tach's edges do not cover the analysed revolutions");
+    for (size_t r = 0; r < R; r++) {
+        double w = INFINITY;
+        for (size_t k = k0 + r * P; k < k0 + (r + 1) * P; k++)
+            w = fmin(w, fmin((A[k + 1] - A[k]) / (T[k + 1] - T[k]), fmin(slope[k], slope[k + 1])));
+        out[r] = w / (2.0 * M_PI);
+    }
+    return GB_OK;
+}
+
+/* the segments, their grids' divisors and times, and one map per divisor */
+static int plan_segments(order_job *j, const gb_tach *tach, double first_s, double theta0, size_t R,
+                         size_t M, size_t W, size_t hop, const gb_ordermap_options *mo, const double *frpm,
+                         gb_ordermap *global, double need_floor, double orders_max, segment **seg_out)
+{
+    const size_t N = W * M, nf = j->nf, nseg = (nf + SEG_FRAMES - 1) / SEG_FRAMES;
+    double *rev = malloc(R * sizeof *rev);
+    segment *seg = calloc(nseg > 0 ? nseg : 1, sizeof *seg);
+    j->maps = calloc(nseg + 1, sizeof *j->maps);
+    size_t *map_d = calloc(nseg + 1, sizeof *map_d);
+    *seg_out = seg;
+    int rc = rev == NULL || seg == NULL || j->maps == NULL || map_d == NULL
+        ? gb_error_set(GB_ENOMEM, "out of memory") : revolution_speeds(tach, first_s, R, rev);
+    j->maps[0] = global;
+    map_d[0] = 1;
+    j->n_maps = 1;
+    const gb_shaft_angle *sa = gb_tach_shaft_angle(tach);
+    j->max_n = 0;
+    for (size_t s = 0; rc == GB_OK && s < nseg; s++) {
+        segment *g = &seg[s];
+        g->fa = s * SEG_FRAMES;
+        g->fb = g->fa + SEG_FRAMES < nf ? g->fa + SEG_FRAMES : nf;
+        const size_t a = g->fa * hop, b = (g->fb - 1) * hop + N;   /* samples of the M grid */
+        double slow = INFINITY;
+        for (size_t r = a / M; r < R && r * M < b; r++)
+            slow = fmin(slow, rev[r]);
+        const double need = fmax(need_floor, RECON_TOP * j->fs / (SPEED_SAFETY * slow) + orders_max + 1.0);
+        g->d = 1;
+        for (size_t d = M / 4; d > 1; d--) {
+            if (M % d == 0 && hop % d == 0 && (M / d) % 2 == 0 && (N / d) % 2 == 0 && (double)(M / d) >= need) {
+                g->d = d;
+                break;
+            }
+        }
+        size_t k = 0;
+        while (k < j->n_maps && map_d[k] != g->d)
+            k++;
+        if (k == j->n_maps) {
+            gb_ordermap_options o = *mo;
+            o.samples_per_rev = M / g->d;
+            size_t h = 0;
+            gb_ordermap *mk = gb_ordermap_frame_count(&o, R, &h) == nf && h * g->d == hop
+                ? gb_ordermap_create(&o, R, frpm, nf) : NULL;
+            if (mk == NULL) {
+                g->d = 1;   /* this divisor does not give the same frames: the full grid */
+                k = 0;
+            } else {
+                j->maps[k] = mk;
+                map_d[k] = g->d;
+                j->n_maps++;
+            }
+        }
+        g->map = k;
+        g->n = (b - a) / g->d;
+        g->t = gb_big_alloc(g->n * sizeof *g->t);
+        size_t piece = 0;
+        rc = g->t == NULL ? gb_error_set(GB_ENOMEM, "out of memory")
+                          : gb_shaft_angle_times_uniform_range(sa, theta0, M / g->d, a / g->d, a / g->d + g->n,
+                                                               g->t, &piece);
+        if (rc == GB_OK) {
+            /* the span's samples and a margin of twice the interpolation's support */
+            const double pad = 2.0 * gb_resampler_margin(j->fs, 0.0) * j->fs + 64.0;
+            double lo = floor(g->t[0] * j->fs - pad), hi = ceil(g->t[g->n - 1] * j->fs + pad);
+            g->i0 = lo > 0.0 ? (size_t)lo : 0;
+            size_t i1 = hi < (double)(j->len - 1) ? (size_t)hi : j->len - 1;
+            g->n_in = i1 - g->i0 + 1;
+            const double t0 = (double)g->i0 / j->fs;
+            for (size_t i = 0; i < g->n; i++)
+                g->t[i] = fmin(fmax(g->t[i] - t0, 0.0), (double)(g->n_in - 1) / j->fs);
+        }
+        j->max_n = g->n > j->max_n ? g->n : j->max_n;
+    }
+    j->seg = seg;
+    j->n_seg = nseg;
+    free(rev);
+    free(map_d);
+    return rc;
+}
+
+static void free_segments(order_job *j, segment *seg)
+{
+    for (size_t s = 0; seg != NULL && s < j->n_seg; s++)
+        free(seg[s].t);
+    free(seg);
+    for (size_t k = 1; j->maps != NULL && k < j->n_maps; k++)
+        gb_ordermap_destroy(j->maps[k]);
+    free(j->maps);
 }
 
 static int select_channels(const map_input *in, const gb_chain_options *co, int **idx, size_t *n);
@@ -466,14 +627,16 @@ static gb_ordermap_result *order_map(const map_input *in, const gb_ordermap_run_
         }
     }
     if (rc == GB_OK) {
-        /* the fine grid's times, once: every thread's resampler reads them */
-        double *tf = gb_big_alloc(R * M * sizeof *tf);
-        rc = tf == NULL ? gb_error_set(GB_ENOMEM, "out of memory")
-                        : gb_shaft_angle_times_uniform(sa, ch->theta_start, M, R * M, tf);
-        order_job j = { in, idx, r, m, sa, ch->theta_start, fs, tf, len, R * M, M };
+        /* the segments' grids, once: every thread's resamplers read them */
+        order_job j = { .in = in, .idx = idx, .r = r, .global = m, .nf = nf, .L = r->n_axis, .fs = fs,
+                        .len = len };
+        segment *seg = NULL;
+        double floor_need = fmax(2.0 * (opt->orders_max + 1.0), (double)opt->chain.samples_per_rev);
+        rc = plan_segments(&j, ch->tach, ch->first_edge_s, ch->theta_start, R, M, W, hop, &mo, frpm, m,
+                           floor_need, opt->orders_max, &seg);
         if (rc == GB_OK)
             rc = order_channels(&j, opt->threads);
-        free(tf);
+        free_segments(&j, seg);
     }
     if (rc == GB_OK) {
         r->tach = ch->tach;

@@ -471,3 +471,42 @@ int gb_ordermap_execute(const gb_ordermap *m, gb_ordermap_work *w, const double 
     }
     return GB_OK;
 }
+
+/* one frame's squared amplitudes into p[n_lines] */
+static void frame_power(const gb_ordermap *m, gb_ordermap_work *w, const double *x, double *p)
+{
+    const size_t N = m->frame, L = m->n_lines;
+    for (size_t i = 0; i < N; i++)
+        w->in[i] = m->window[i] * x[i];
+    fftw_execute_dft_r2c(m->plan, w->in, w->out);
+    for (size_t j = 0; j < L; j++) {
+        /* one-sided: lines 0 and N/2 have no mirror image */
+        double s = (j == 0 || 2 * j == N) ? 0.5 * m->scale : m->scale;
+        double re = w->out[j][0] * s, im = w->out[j][1] * s;
+        p[j] = re * re + im * im;
+    }
+}
+
+int gb_ordermap_execute_frames(const gb_ordermap *m, gb_ordermap_work *w, const double *y, size_t first,
+                               size_t count, double *power)
+{
+    if (m == NULL || w == NULL || y == NULL || (power == NULL && count > 0))
+        return gb_error_set(GB_EINVAL, "order map: NULL argument");
+    if (w->map != m)
+        return gb_error_set(GB_EINVAL, "order map: a work object of another map");
+    if (first > m->n_frames || count > m->n_frames - first)
+        return gb_error_set(GB_EINVAL, "order map: frames %zu to %zu of %zu", first, first + count, m->n_frames);
+    const size_t n = count > 0 ? (count - 1) * m->hop + m->frame : 0;
+    for (size_t i = 0; i < n; i++)
+        if (!isfinite(y[i]))
+            return gb_error_set(GB_EDATA, "order map: signal has %s at sample %zu of frame %zu on",
+                                isnan(y[i]) ? "NaN" : "Inf", i, first);
+    for (size_t f = 0; f < count; f++)
+        frame_power(m, w, y + f * m->hop, power + f * m->n_lines);
+    return GB_OK;
+}
+
+const size_t *gb_ordermap_frame_bins(const gb_ordermap *m)
+{
+    return m != NULL ? m->frame_bin : NULL;
+}
