@@ -109,6 +109,20 @@ static void test_array_known_orders(void **state)
     assert_close(a[29], 0.5, 1e-12, 0.0);     /* order 7.25 */
     assert_close(a[82], 0.25, 1e-12, 0.0);    /* order 20.5 */
     assert_close(a[50], 0.0, 1e-12, 0.0);
+    /* frame by frame: the bin's power average of gb_ordermap_execute_frames is the map */
+    double *pw = malloc(nf * nl * sizeof *pw);
+    assert_non_null(pw);
+    assert_int_equal(gb_ordermap_execute_frames(m, w, y + 2 * hop, 2, nf - 2, pw + 2 * nl), GB_OK);
+    assert_int_equal(gb_ordermap_execute_frames(m, w, y, 0, 2, pw), GB_OK);
+    for (size_t j = 0; j < nl; j++) {
+        double sum = 0.0;
+        for (size_t f = 0; f < nf; f++)
+            sum += pw[f * nl + j];
+        assert_close(sqrt(sum / (double)nf), a[j], 1e-15, 1e-12);
+    }
+    assert_int_equal(gb_ordermap_frame_bins(m)[nf - 1], 0);
+    assert_int_equal(gb_ordermap_execute_frames(m, w, y, 1, nf, pw), GB_EINVAL);   /* beyond the frames */
+    free(pw);
     /* NaN refused, naming the sample */
     y[77] = NAN;
     assert_int_equal(gb_ordermap_execute(m, w, y, a), GB_EDATA);
