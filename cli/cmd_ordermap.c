@@ -16,12 +16,14 @@
 
 static const char description[] =
     "The rpm-order map of each channel against the reference tach CH: the channels are "
-    "resampled at S uniform angles per revolution over the whole revolutions the record "
+    "resampled at uniform angles of its shaft over the whole revolutions the record "
     "holds, whatever the speed law (the anti-aliasing is in orders, docs/angle.md), cut "
     "into Hann-windowed frames of W = 1/resolution whole revolutions (overlap 50 %), "
     "each frame's spectrum read as single-sided PEAK amplitudes in the channel's unit "
     "(the Hann coherent gain corrected), and the frames of each speed bin power "
-    "averaged. S defaults to the smallest power of two above 2 (orders-max + 1).\n"
+    "averaged. The angle grid is sized so that nothing folds onto the map's orders at "
+    "the slowest speed of each part of the record (docs/orders.md); --samples-per-rev S "
+    "sets the least number of its points per revolution.\n"
     "\n"
     "--frequency gives the rpm-frequency map (waterfall) instead: frames of the time "
     "signal itself, --resolution then in Hz, each frame placed at the shaft speed at its "
