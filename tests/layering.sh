@@ -37,12 +37,12 @@ PUBLIC = {
     "api.h": "common", "error.h": "common", "geometry.h": "common", "progress.h": "common",
     "data.h": "common", "version.h": "common",
     "recording.h": "io", "output.h": "io",
-    "dsp.h": "dsp", "tach.h": "dsp", "ordertrack.h": "dsp",
-    "chain.h": "chain",
+    "dsp.h": "dsp", "tach.h": "dsp", "ordertrack.h": "dsp", "ordermap.h": "dsp",
+    "chain.h": "chain", "ordermap_run.h": "chain",
     "model.h": "model", "mesh.h": "model",
     "bench.h": "bench", "synth.h": "bench",
     "validate.h": "validate", "insights.h": "validate",
-    "report.h": "report", "results.h": "report",
+    "report.h": "report", "results.h": "report", "ordermap_report.h": "report",
 }
 
 problems = []
