@@ -100,7 +100,7 @@ int angle_check_output(const char *cmd, const angle_args *a)
 
 /* An explicit --ppr must agree with the tach channel's attribute (unless
  * --ppr-override): the attribute is read from the file (the tach channel alone). */
-static int check_ppr(const char *cmd, const angle_args *a)
+int angle_check_ppr(const char *cmd, const angle_args *a)
 {
     if (a->t.ppr <= 0 || a->t.ppr_override || a->t.source == GB_TACH_ANGLE)
         return 0;
@@ -127,7 +127,7 @@ int angle_run_chain(const char *cmd, const angle_args *a, int keep_angle_signals
                     gb_chain_result **res_out)
 {
     *res_out = NULL;
-    int rc = check_ppr(cmd, a);
+    int rc = angle_check_ppr(cmd, a);
     if (rc != 0)
         return rc;
     gb_chain_options opt;

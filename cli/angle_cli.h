@@ -53,6 +53,10 @@ typedef struct angle_args {
 int angle_parse(const gb_command *cmd, int argc, char **argv, unsigned allowed, angle_args *a);
 void angle_args_free(angle_args *a);
 
+/* An explicit --ppr against the tach channel's ppr attribute (the file opened, its
+ * samples not read): 0, or the exit code (printed). */
+int angle_check_ppr(const char *cmd, const angle_args *a);
+
 /* Run the chain on the file a->rec (gb_chain_run_file: only the tach and the channels
  * processed are read). 0 and *res on success; else the exit code (printed). */
 int angle_run_chain(const char *cmd, const angle_args *a, int keep_angle_signals,

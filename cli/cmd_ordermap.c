@@ -86,29 +86,6 @@ static const cli_positional positionals[] = {
 
 extern const gb_command gb_cmd_ordermap;
 
-/* an explicit --ppr must agree with the tach channel's attribute (as tsa, resample) */
-static int check_ppr(const char *cmd, const angle_args *a)
-{
-    if (a->t.ppr <= 0 || a->t.ppr_override || a->t.source == GB_TACH_ANGLE)
-        return 0;
-    gb_read_options ro;
-    read_cli_to_options(&a->r, &ro);
-    const char *load[1] = { a->tach };
-    ro.channels = load;
-    ro.n_channels = 1;
-    gb_recording_file *f = gb_recording_file_open(a->rec, &ro);
-    if (f == NULL)
-        return cli_fail(cmd, gb_error_code(), NULL);
-    gb_channel ch;
-    int rc = 0, ppr = 0;
-    if (gb_recording_file_channel(f, 0, &ch) != GB_OK)
-        rc = cli_fail(cmd, gb_error_code(), NULL);
-    else
-        rc = tach_cli_resolve_ppr(cmd, &a->t, ch.ppr, 0, &ppr);
-    gb_recording_file_close(f);
-    return rc;
-}
-
 static int check_args(const ordermap_args *o)
 {
     const angle_args *a = &o->a;
@@ -171,7 +148,7 @@ static int run_ordermap(int argc, char **argv)
     if (rc == 0)
         rc = check_args(&o);
     if (rc == 0)
-        rc = check_ppr("ordermap", &o.a);
+        rc = angle_check_ppr("ordermap", &o.a);
     if (rc != 0) {
         angle_args_free(&o.a);
         return rc < 0 ? 0 : rc;
