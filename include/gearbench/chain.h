@@ -69,6 +69,11 @@ typedef struct gb_chain_options {
                                     law: the anti-aliasing is in orders), as `resample`
                                     asks; the TSA is then still computed, over whatever
                                     speed the record has */
+    int jobs;                    /* threads for the channels (OpenMP): 0 = one per core
+                                    (default), 1 = this thread only; capped at the number
+                                    of channels; inside another parallel region, 1. The
+                                    result is the same to the bit whatever jobs is
+                                    (docs/angle.md "Both cores") */
 } gb_chain_options;
 
 GB_API void gb_chain_options_init(gb_chain_options *opt);
@@ -124,7 +129,13 @@ typedef struct gb_chain_result {
  * - TSA, orders, index = orders[mesh_order].
  * mean_rpm = 60 R / (last_edge_s - first_edge_s), min_rpm/max_rpm the pulse intervals'
  * IAS over the analysed revolutions. NaN/Inf in a selected channel fails with GB_EDATA
- * naming it. S even in [4, 2^24], 1 <= mesh_order < S/2 (GB_EINVAL). NULL on error.
+ * naming it. S even in [4, 2^24], 1 <= mesh_order < S/2, jobs >= 0 (GB_EINVAL). NULL on
+ * error.
+ * Parallel: the channels are shared among opt->jobs threads (each thread its own
+ * resampler, order-domain decimator and order spectrum, all planned before the threads
+ * start); the tach, the revolutions and the grids are made once, before. Every output
+ * array has the same bits whatever jobs is. Memory: per thread, the resampler's block
+ * buffers and, with keep_angle_signals, the FFT scratch of one channel (2 R M doubles).
  * Thread-safe (FFTW planning is serialised inside the library), so several chains may
  * run at once. */
 GB_API gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *opt);

@@ -194,6 +194,7 @@ typedef struct gb_chain_options {
     double counts_per_rev;
     double from_s, to_s;
     double max_speed_variation;
+    int jobs;
 } gb_chain_options;
 typedef struct gb_chain_channel {
     char *name;

@@ -15,7 +15,10 @@
 #include "chain_internal.h"
 
 #include <math.h>
+#include <omp.h>
+#include <pthread.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -50,12 +53,30 @@ void gb_chain_result_destroy(gb_chain_result *res)
     free(res);
 }
 
-/* One resampler per distinct (rate, length): channels of one DAQ share it. */
+/* One (rate, length) of the selected channels: channels of one DAQ share it. */
 typedef struct rs_slot {
     double fs;
     size_t n;
-    gb_resampler *rs;
 } rs_slot;
+
+/* A source over a file's channel whose windows are read under the chain's lock: the
+ * stream's drivers hold state shared between channels (HDF5's library, a WAV file's
+ * frame cache), so that the threads compute in parallel and read one at a time. Each
+ * channel's window is its own and stays valid until the next call on that channel
+ * (gb_sample_source), which only its thread makes. */
+typedef struct locked_source {
+    gb_sample_source inner;
+    pthread_mutex_t *lock;
+} locked_source;
+
+static const double *locked_window(void *ctx, size_t a, size_t b)
+{
+    locked_source *ls = ctx;
+    pthread_mutex_lock(ls->lock);
+    const double *p = ls->inner.window(ls->inner.ctx, a, b);
+    pthread_mutex_unlock(ls->lock);
+    return p;
+}
 
 /* The channel indices to process: the requested ones (each must exist, once), or
  * every channel with ppr 0 that is not the tach. */
@@ -100,41 +121,6 @@ static int select_channels(const gb_recording_stream *in, const gb_chain_options
     *out = idx;
     *count = k;
     return GB_OK;
-}
-
-/* The selected channels through their slots' resamplers, each slot's channels
- * together (their sources read forward, block by block): the TSAs (S > 0, summed as
- * they are resampled) or the angle-domain signals (S = 0). A NaN/Inf or a read error
- * names its channel. */
-static int resample_slots(gb_recording_stream *in, const size_t *sel, size_t nsel,
-                          const rs_slot *slots, size_t nslots, const size_t *slot_of, size_t S,
-                          double *const *ybuf, gb_chain_channel *out)
-{
-    gb_sample_source *src = malloc((nsel > 0 ? nsel : 1) * sizeof *src);
-    double **y = malloc((nsel > 0 ? nsel : 1) * sizeof *y);
-    size_t *who = malloc((nsel > 0 ? nsel : 1) * sizeof *who);
-    int rc = GB_OK;
-    if (src == NULL || y == NULL || who == NULL)
-        rc = gb_error_set(GB_ENOMEM, "out of memory");
-    for (size_t k = 0; k < nslots && rc == GB_OK; k++) {
-        size_t m = 0;
-        for (size_t i = 0; i < nsel && rc == GB_OK; i++) {
-            if (slot_of[i] != k)
-                continue;
-            rc = gb_recording_stream_source(in, sel[i], &src[m]);
-            y[m] = ybuf[i];
-            who[m++] = i;
-        }
-        size_t failed = m;   /* m: no channel at fault (a read error names its own) */
-        if (rc == GB_OK)
-            rc = gb_resampler_run_sources(slots[k].rs, src, m, S, y, &failed);
-        if (rc != GB_OK && failed < m)
-            gb_error_prefix("channel '%s': ", out[who[failed]].name);
-    }
-    free(src);
-    free(y);
-    free(who);
-    return rc;
 }
 
 /* ---- the anti-alias filter in orders --------------------------------------------
@@ -385,6 +371,9 @@ static int check_options(const gb_chain_options *opt)
     if (!(opt->max_speed_variation > 0.0))
         return gb_error_set(GB_EINVAL, "the largest speed variation must be > 0 (a fraction of the "
                             "mean speed; INFINITY: no limit), not %g", opt->max_speed_variation);
+    if (opt->jobs < 0)
+        return gb_error_set(GB_EINVAL, "chain: jobs must be >= 0 (0: one thread per core), not %d",
+                            opt->jobs);
     if (opt->tach_source == GB_TACH_ANGLE &&
         (!(opt->counts_per_rev >= 0.0) || !isfinite(opt->counts_per_rev)))
         return gb_error_set(GB_EINVAL, "counts per revolution must be >= 0 (0: the angle is in rad), "
@@ -395,6 +384,19 @@ static int check_options(const gb_chain_options *opt)
 /* Knots per revolution of an angle reference when neither the options nor the
  * channel give them: a spline knot every 5.625 degrees. */
 #define ANGLE_DEFAULT_KNOTS 64
+
+/* What one thread does: some channels of one slot through its own resampler (the
+ * channels' TSAs are the same bits in any grouping: gb_resampler_run_sources), then
+ * their order-domain filter, TSA and orders. Its error, when it fails, is kept here
+ * (the message is the thread's) and set again on the calling thread. */
+typedef struct chain_group {
+    size_t slot;
+    size_t first, count;        /* members[first .. first + count): channel indices */
+    gb_resampler *rs;
+    fine_times ft;              /* its own walk along the fine grid's times */
+    int rc;
+    char msg[1024];
+} chain_group;
 
 /* One run of the chain: what its sections hand to each other. */
 typedef struct chain_run {
@@ -409,8 +411,14 @@ typedef struct chain_run {
     rs_slot *slots;
     size_t nslots, *slot_of;
     double **fine, **ybuf;      /* [nsel] the fine-grid signals, what the resampler fills */
-    decimator dec;
-    gb_orders *orders;
+    int jobs;                   /* threads */
+    chain_group *groups;        /* [ngroups] */
+    size_t ngroups, *members;   /* members[nsel]: channel indices, slot by slot */
+    gb_sample_source *src;      /* [nsel] each channel's source (locked when windowed) */
+    locked_source *lsrc;        /* [nsel] */
+    pthread_mutex_t lock;       /* the windowed sources' reads */
+    decimator *dec;             /* [jobs] per thread */
+    gb_orders **ord;            /* [jobs] per thread */
     double margin, t_end, fs_max;   /* the resampler's margin, the channels' common end */
     size_t k0, k1, P, revs;     /* the analysed revolutions' edges */
     double slowest;             /* rad/s, the slowest spline slope over them */
@@ -561,13 +569,94 @@ static int angle_grids(chain_run *c)
     return GB_OK;
 }
 
-/* every selected channel's result and buffers, and one resampler per (rate, length) */
+/* The threads: opt->jobs (0: one per core), at most one per channel, one inside
+ * another parallel region (a validation's tests run in parallel already). */
+static int chain_jobs(const gb_chain_options *opt, size_t nsel)
+{
+    int jobs = opt->jobs > 0 ? opt->jobs : omp_get_num_procs();
+    if (omp_in_parallel())
+        jobs = 1;
+    if ((size_t)jobs > nsel)
+        jobs = (int)nsel;
+    return jobs > 0 ? jobs : 1;
+}
+
+/* Each slot's channels in at most `jobs` groups of nearly equal size, each with its own
+ * resampler (planned here, on this thread). */
+static int plan_groups(chain_run *c)
+{
+    gb_chain_result *res = c->res;
+    const size_t nsel = c->nsel;
+    c->groups = calloc(nsel > 0 ? nsel : 1, sizeof *c->groups);
+    c->members = calloc(nsel > 0 ? nsel : 1, sizeof *c->members);
+    if (c->groups == NULL || c->members == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    size_t at = 0;
+    for (size_t k = 0; k < c->nslots; k++) {
+        const size_t first = at;
+        for (size_t i = 0; i < nsel; i++)
+            if (c->slot_of[i] == k)
+                c->members[at++] = i;
+        const size_t m = at - first, g = m < (size_t)c->jobs ? m : (size_t)c->jobs;
+        for (size_t q = 0, from = first; q < g; q++) {
+            const size_t size = m / g + (q < m % g ? 1 : 0);
+            c->groups[c->ngroups++] = (chain_group){ .slot = k, .first = from, .count = size,
+                                                     .ft = c->ft, .rc = GB_OK };
+            from += size;
+        }
+    }
+    for (size_t q = 0; q < c->ngroups; q++) {
+        chain_group *g = &c->groups[q];
+        const rs_slot *sl = &c->slots[g->slot];
+        g->ft.piece = 0;
+        g->rs = c->M == c->S && c->grid
+            ? gb_resampler_create(sl->fs, sl->n, res->t_query, c->n_out, 0.0)
+            : gb_resampler_create_filled(sl->fs, sl->n, c->n_fine, c->t_first, c->t_last,
+                                         fill_fine_times, &g->ft, 0.0);
+        if (g->rs == NULL)
+            return gb_error_prefix("channel '%s': ", res->channels[c->members[g->first]].name);
+    }
+    return GB_OK;
+}
+
+/* Per thread: the order spectrum and, with a fine grid, the order-domain decimator;
+ * every channel's source (a file's windows read under the lock) */
+static int plan_threads(chain_run *c)
+{
+    const size_t S = c->S, M = c->M;
+    c->dec = calloc((size_t)c->jobs, sizeof *c->dec);
+    c->ord = calloc((size_t)c->jobs, sizeof *c->ord);
+    c->src = calloc(c->nsel > 0 ? c->nsel : 1, sizeof *c->src);
+    c->lsrc = calloc(c->nsel > 0 ? c->nsel : 1, sizeof *c->lsrc);
+    if (c->dec == NULL || c->ord == NULL || c->src == NULL || c->lsrc == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    for (int t = 0; t < c->jobs; t++) {
+        if ((c->ord[t] = gb_orders_create(S)) == NULL)
+            return gb_error_code();
+        if (M != S && c->nsel > 0 &&
+            decimator_init(&c->dec[t], c->keep ? c->n_fine : M, c->keep ? c->n_out : S) != GB_OK)
+            return gb_error_code();
+    }
+    for (size_t i = 0; i < c->nsel; i++) {
+        gb_sample_source src;
+        if (gb_recording_stream_source(c->in, c->sel[i], &src) != GB_OK)
+            return gb_error_prefix("channel '%s': ", c->res->channels[i].name);
+        if (src.data == NULL && src.length > 0) {
+            c->lsrc[i] = (locked_source){ src, &c->lock };
+            src.window = locked_window;
+            src.ctx = &c->lsrc[i];
+        }
+        c->src[i] = src;
+    }
+    return GB_OK;
+}
+
+/* every selected channel's result and buffers, their (rate, length) slots, the groups
+ * and what each thread needs */
 static int plan_channels(chain_run *c)
 {
     gb_chain_result *res = c->res;
     const size_t S = c->S, M = c->M, nsel = c->nsel;
-    if ((c->orders = gb_orders_create(S)) == NULL)
-        return gb_error_code();
     res->channels = calloc(nsel > 0 ? nsel : 1, sizeof *res->channels);
     c->slot_of = calloc(nsel > 0 ? nsel : 1, sizeof *c->slot_of);
     if (res->channels == NULL || c->slot_of == NULL)
@@ -594,49 +683,71 @@ static int plan_channels(chain_run *c)
         size_t k = 0;
         while (k < c->nslots && !(c->slots[k].fs == ch.sample_rate && c->slots[k].n == ch.length))
             k++;
-        if (k == c->nslots) {
-            gb_resampler *rs = M == S && c->grid
-                ? gb_resampler_create(ch.sample_rate, ch.length, res->t_query, c->n_out, 0.0)
-                : gb_resampler_create_filled(ch.sample_rate, ch.length, c->n_fine, c->t_first,
-                                             c->t_last, fill_fine_times, &c->ft, 0.0);
-            if (rs == NULL)
-                return gb_error_prefix("channel '%s': ", ch.name);
-            c->slots[c->nslots++] = (rs_slot){ ch.sample_rate, ch.length, rs };
-        }
+        if (k == c->nslots)
+            c->slots[c->nslots++] = (rs_slot){ ch.sample_rate, ch.length };
         c->slot_of[i] = k;
     }
+    c->jobs = chain_jobs(c->opt, nsel);
+    if (plan_groups(c) != GB_OK || plan_threads(c) != GB_OK)
+        return gb_error_code();
     return GB_OK;
 }
 
-/* the channels resampled, low-passed at S/2 orders and decimated to S per revolution,
- * then TSA, orders and index */
-static int filter_channels(chain_run *c)
+/* One group on thread t: its channels resampled together (sources read forward, block
+ * by block), then each low-passed at S/2 orders and decimated to S per revolution, its
+ * TSA, orders and index. A NaN/Inf or a read error names its channel. */
+static int group_run(chain_run *c, chain_group *g, int t)
 {
     gb_chain_result *res = c->res;
-    const size_t S = c->S, M = c->M;
-    if (resample_slots(c->in, c->sel, c->nsel, c->slots, c->nslots, c->slot_of, c->keep ? 0 : M,
-                       c->ybuf, res->channels) != GB_OK)
-        return gb_error_code();
-    for (size_t k = 0; k < c->nslots; k++) {
-        gb_resampler_destroy(c->slots[k].rs);
-        c->slots[k].rs = NULL;
+    const size_t S = c->S, M = c->M, m = g->count;
+    const size_t *mem = c->members + g->first;
+    gb_sample_source *src = malloc(m * sizeof *src);
+    double **y = malloc(m * sizeof *y);
+    int rc = src == NULL || y == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
+    for (size_t j = 0; j < m && rc == GB_OK; j++) {
+        src[j] = c->src[mem[j]];
+        y[j] = c->ybuf[mem[j]];
     }
-    if (M != S && c->nsel > 0 &&
-        decimator_init(&c->dec, c->keep ? c->n_fine : M, c->keep ? c->n_out : S) != GB_OK)
-        return gb_error_code();
-    for (size_t i = 0; i < c->nsel; i++) {
+    size_t failed = m;   /* m: no channel at fault (a read error names its own) */
+    if (rc == GB_OK)
+        rc = gb_resampler_run_sources(g->rs, src, m, c->keep ? 0 : M, y, &failed);
+    if (rc != GB_OK && failed < m)
+        gb_error_prefix("channel '%s': ", res->channels[mem[failed]].name);
+    free(src);
+    free(y);
+    for (size_t j = 0; j < m && rc == GB_OK; j++) {
+        const size_t i = mem[j];
         gb_chain_channel *cc = &res->channels[i];
         if (M != S) {
-            decimator_run(&c->dec, c->fine[i], c->keep ? cc->angle : cc->tsa);
+            decimator_run(&c->dec[t], c->fine[i], c->keep ? cc->angle : cc->tsa);
             free(c->fine[i]);
             c->fine[i] = NULL;
         }
         if (c->keep && gb_tsa_compute(cc->angle, c->revs, S, cc->tsa) != GB_OK)
-            return gb_error_prefix("channel '%s': ", cc->name);
-        if (gb_orders_execute(c->orders, cc->tsa, cc->orders, NULL) != GB_OK)
-            return gb_error_prefix("channel '%s': ", cc->name);
-        cc->index = cc->orders[c->opt->mesh_order];
+            rc = gb_error_prefix("channel '%s': ", cc->name);
+        else if (gb_orders_execute(c->ord[t], cc->tsa, cc->orders, NULL) != GB_OK)
+            rc = gb_error_prefix("channel '%s': ", cc->name);
+        else
+            cc->index = cc->orders[c->opt->mesh_order];
     }
+    return rc;
+}
+
+/* the groups on c->jobs threads (FFTW plans all made before, in plan_channels); the
+ * first group's error in their order, set again on this thread */
+static int filter_channels(chain_run *c)
+{
+    const long ng = (long)c->ngroups;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(c->jobs)
+    for (long q = 0; q < ng; q++) {
+        chain_group *g = &c->groups[q];
+        g->rc = group_run(c, g, omp_get_thread_num());
+        if (g->rc != GB_OK)
+            snprintf(g->msg, sizeof g->msg, "%s", gb_error_message());
+    }
+    for (size_t q = 0; q < c->ngroups; q++)
+        if (c->groups[q].rc != GB_OK)
+            return gb_error_set(c->groups[q].rc, "%s", c->groups[q].msg);
     return GB_OK;
 }
 
@@ -660,17 +771,26 @@ static int reference(chain_run *c)
 
 static void chain_run_free(chain_run *c)
 {
-    for (size_t k = 0; k < c->nslots; k++)
-        gb_resampler_destroy(c->slots[k].rs);
+    for (size_t q = 0; q < c->ngroups; q++)
+        gb_resampler_destroy(c->groups[q].rs);
     for (size_t i = 0; i < c->nsel && c->fine != NULL; i++)
         free(c->fine[i]);
     free(c->fine);
     free(c->ybuf);
-    decimator_free(&c->dec);
+    for (int t = 0; t < c->jobs && c->dec != NULL; t++)
+        decimator_free(&c->dec[t]);
+    for (int t = 0; t < c->jobs && c->ord != NULL; t++)
+        gb_orders_destroy(c->ord[t]);
+    free(c->dec);
+    free(c->ord);
+    free(c->groups);
+    free(c->members);
+    free(c->src);
+    free(c->lsrc);
     free(c->slots);
     free(c->slot_of);
     free(c->sel);
-    gb_orders_destroy(c->orders);
+    pthread_mutex_destroy(&c->lock);
 }
 
 /* The chain on the channels of `in` (a recording in memory or a file read channel by
@@ -679,9 +799,10 @@ static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_option
 {
     if (check_options(opt) != GB_OK)
         return NULL;
-    chain_run c = { .in = in, .opt = opt, .S = opt->samples_per_rev };
+    chain_run c = { .in = in, .opt = opt, .S = opt->samples_per_rev, .jobs = 1 };
     if (reference(&c) != GB_OK || select_channels(in, opt, c.tach_index, &c.sel, &c.nsel) != GB_OK)
         return NULL;
+    pthread_mutex_init(&c.lock, NULL);
     const size_t nsel = c.nsel;
     c.res = calloc(1, sizeof *c.res);
     c.slots = calloc(nsel > 0 ? nsel : 1, sizeof *c.slots);
