@@ -13,6 +13,8 @@
  * front of its splines, on the deflated file), for like-for-like ratios both ways, and
  * the first run of the process (cold pages) beside the best of --repeat runs (default
  * 3; the machine is shared).
+ * The two-core figure: gb_chain_run_file with jobs = 2 on two of the cores the process
+ * was given, the same bits checked, against the one-core numpy chain (target 35x).
  * Both files: the writer's default (shuffle + deflate) and the same recording
  * uncompressed, where the read is a copy and the ratio is the chain's.
  * usage: bench_chain [--seconds S] [--samples-per-rev N] [--float64] [--keep DIR]
@@ -40,6 +42,7 @@
 #define RPM 1200.0
 #define TARGET_TOTAL_S 1.0
 #define TARGET_RATIO 20.0
+#define TARGET_RATIO_2CORES 35.0
 
 static const char *const ACC[6] = { "acc_worm_x", "acc_worm_y", "acc_worm_z",
                                     "acc_gear_x", "acc_gear_y", "acc_gear_z" };
@@ -181,12 +184,16 @@ static double peak_rss_mb(void)
     return (double)ru.ru_maxrss / 1024.0;
 }
 
+/* threads of the chain: one for every figure but the two-core one */
+static int chain_jobs = 1;
+
 /* The chain's options, the same for every path timed here */
 static void chain_options(gb_chain_options *opt, size_t S)
 {
     gb_chain_options_init(opt);
     opt->tach = "tach_worm";
     opt->samples_per_rev = S;
+    opt->jobs = chain_jobs;
 }
 
 /* The chain stage by stage through the public API, as gb_chain_run did it before its
@@ -486,7 +493,17 @@ int main(int argc, char **argv)
         fprintf(stderr, "bench_chain: need --seconds >= 2, an even --samples-per-rev >= 4, --repeat >= 1\n");
         return 64;
     }
-    /* one core, for this process and the python it runs */
+    /* one core, for this process and the python it runs; two of the cores it was given
+     * for the two-core figure */
+    cpu_set_t given, two;
+    CPU_ZERO(&two);
+    int ncpu2 = 0;
+    if (sched_getaffinity(0, sizeof given, &given) == 0)
+        for (int k = 0; k < CPU_SETSIZE && ncpu2 < 2; k++)
+            if (CPU_ISSET(k, &given)) {
+                CPU_SET(k, &two);
+                ncpu2++;
+            }
     cpu_set_t set;
     CPU_ZERO(&set);
     int cpu = sched_getcpu();
@@ -551,12 +568,28 @@ int main(int argc, char **argv)
     int rc = c_file_timed(h5, S, repeat, res, &t_file, &c_file);
     if (rc != 0)
         return rc == 2 ? 70 : 65;
+    /* the same on two cores (gb_chain_options.jobs = 2), checked to the bit against the
+     * one-thread read + chain */
+    double t_file2 = NAN, c_file2 = NAN;
+    if (ncpu2 == 2 && sched_setaffinity(0, sizeof two, &two) == 0) {
+        chain_jobs = 2;
+        rc = c_file_timed(h5, S, repeat, res, &t_file2, &c_file2);
+        chain_jobs = 1;
+        sched_setaffinity(0, sizeof set, &set);
+        if (rc != 0)
+            return rc == 2 ? 70 : 65;
+    }
     printf("C chain on the deflated file (one core, best of %d; wall clock, CPU time):\n", repeat);
     printf("  gb_chain_run_file    %8.4f s  %8.4f s  target < %.1f s: %s (TSA, orders, index: the\n"
            "                       bits of read + chain below, checked)\n", t_file, c_file, TARGET_TOTAL_S,
            t_file < TARGET_TOTAL_S ? "met" : "NOT met");
     printf("  throughput           %8.1f Msamples/s (8 x %zu samples; tach_gear not read)\n",
            8.0 * (double)n / t_file / 1e6, n);
+    if (isfinite(t_file2))
+        printf("  two cores (jobs 2)   %8.4f s  %8.4f s  (%.2fx the one-core wall time; the same bits)\n",
+               t_file2, c_file2, t_file / t_file2);
+    else
+        printf("  two cores (jobs 2)   skipped: this process was given one core\n");
     printf("  from memory: gb_recording_read (all 8 channels) + gb_chain_run:\n");
     printf("  read HDF5            %8.4f s  %8.4f s\n", t_read, c_read);
     printf("  gb_chain_run         %8.4f s  %8.4f s  (%zu revolutions, %.1f rpm, %zu channels)\n",
@@ -686,6 +719,10 @@ int main(int argc, char **argv)
                    ratio >= TARGET_RATIO ? "met" : "NOT met");
             printf("  (from memory, read + gb_chain_run:              %.1fx wall, %.1fx CPU)\n",
                    pt / total, pct / ctotal);
+            if (isfinite(t_file2))
+                printf("ratio numpy (one core) / C on two cores, read + chain, deflated file: %.1fx wall "
+                       "(target >= %.0fx: %s)\n", pt / t_file2, TARGET_RATIO_2CORES,
+                       pt / t_file2 >= TARGET_RATIO_2CORES ? "met" : "NOT met");
             if (isfinite(at))
                 printf("  numpy with the same anti-alias filter as C:     %.1fx wall, %.1fx CPU "
                        "(target >= %.0fx: %s)\n", at / t_file, act / c_file, TARGET_RATIO,

@@ -37,7 +37,7 @@ PUBLIC = {
     "api.h": "common", "error.h": "common", "geometry.h": "common", "progress.h": "common",
     "data.h": "common", "version.h": "common",
     "recording.h": "io", "output.h": "io",
-    "dsp.h": "dsp", "tach.h": "dsp",
+    "dsp.h": "dsp", "tach.h": "dsp", "indicators.h": "dsp",
     "chain.h": "chain",
     "model.h": "model", "mesh.h": "model",
     "bench.h": "bench", "synth.h": "bench",
