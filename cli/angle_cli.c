@@ -46,6 +46,8 @@ const cli_option angle_cli_table[] = {
     CLI_GROUP(angle_args, out, cli_output_table, "", CLI_OUTPUT_FILE),
     CLI_GROUP(angle_args, t, tach_cli_table, "", 0),
     CLI_GROUP(angle_args, r, read_cli_table, "", 0),
+    CLI_INT("jobs", 'j', angle_args, jobs, 1, 1024, 0, "N",
+            "threads for the channels (default: one per core; the results do not depend on it)"),
     CLI_END_OPTIONS
 };
 
@@ -138,6 +140,7 @@ int angle_run_chain(const char *cmd, const angle_args *a, int keep_angle_signals
     opt.channels = (const char *const *)a->channels;
     opt.n_channels = a->n_channels;
     opt.keep_angle_signals = keep_angle_signals;
+    opt.jobs = (int)a->jobs;
     opt.drop_time_grid = 1;   /* the commands need the grid's times only with the signals */
     opt.from_s = a->r.from_s;
     opt.to_s = a->r.to_s;

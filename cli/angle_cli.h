@@ -24,6 +24,7 @@ enum {
     ANGLE_OPT_JSON = 1u << 5,       /* --json (every command) */
     ANGLE_OPT_FLOAT32 = 1u << 6,    /* --float32 (HDF5 output) */
     ANGLE_OPT_OUTPUT = 1u << 7,     /* -o FILE */
+    ANGLE_OPT_JOBS = 1u << 10,      /* --jobs N (after the tach and recording groups) */
     ANGLE_OPT_TACH_REQUIRED = 1u << 16   /* not an option: --tach is required */
 };
 #define ANGLE_OPT_GROUPS (3u << 8)   /* the tach and recording groups */
@@ -45,6 +46,7 @@ typedef struct angle_args {
     int json, float32;
     int have_spr;             /* --samples-per-rev given */
     double max_speed_variation;   /* fraction; NAN: the library's default */
+    long jobs;                /* --jobs N: the chain's threads; 0: one per core */
 } angle_args;
 
 /* Parse argv (argv[0] = cmd) by cmd's table, which includes angle_cli_table with the

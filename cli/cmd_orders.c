@@ -41,7 +41,8 @@ static const char epilog[] =
     "\n"
     "exit codes: 0 ok, 64 bad option, unknown channel or a channel that is not in the\n";
 
-#define ORDERS_OPTIONS (ANGLE_OPT_ALWAYS | ANGLE_OPT_MESH | ANGLE_OPT_MAX_ORDER | ANGLE_OPT_MAX_SPEED)
+#define ORDERS_OPTIONS (ANGLE_OPT_ALWAYS | ANGLE_OPT_MESH | ANGLE_OPT_MAX_ORDER | ANGLE_OPT_MAX_SPEED | \
+                        ANGLE_OPT_JOBS)
 static const cli_option options[] = { CLI_INCLUDE(angle_cli_table, ORDERS_OPTIONS), CLI_END_OPTIONS };
 static const cli_positional positionals[] = {
     CLI_ARG("REC", angle_args, rec, 0, "no recording given",

@@ -34,7 +34,7 @@ static const char epilog[] =
     "exit codes: 0 ok, 64 bad option, unknown channel or a --ppr that contradicts the\n"
     "channel's attribute, 65 bad data, 66 missing input, 73 cannot create the output,\n";
 
-#define RESAMPLE_OPTIONS (ANGLE_OPT_ALWAYS | ANGLE_OPT_OUTPUT | ANGLE_OPT_FLOAT32)
+#define RESAMPLE_OPTIONS (ANGLE_OPT_ALWAYS | ANGLE_OPT_OUTPUT | ANGLE_OPT_FLOAT32 | ANGLE_OPT_JOBS)
 static const cli_option options[] = { CLI_INCLUDE(angle_cli_table, RESAMPLE_OPTIONS), CLI_END_OPTIONS };
 static const cli_positional positionals[] = {
     CLI_ARG("REC", angle_args, rec, 0, "no recording given", "the time recording"),

@@ -2,10 +2,12 @@
  * revolutions of a reference tach, its order spectrum and the mesh-order index
  * (docs/angle.md, section 7 fixes the JSON), optionally written as a recording. */
 #include "angle_cli.h"
+#include "indicators_cli.h"
 #include "cli.h"
 
 #include "gearbench/output.h"
 #include "gearbench/chain.h"
+#include "gearbench/indicators.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -24,7 +26,10 @@ static const char description[] =
 static const char epilog[] =
     "output: --json prints {\"revolutions\": R, \"samples_per_rev\": S, \"mean_rpm\": r,\n"
     "\"mesh_order\": K, \"tach\": CH, \"channels\": {\"NAME\": {\"tsa\": [S values], \"orders\":\n"
-    "[S/2 values: order 0 = mean .. S/2 - 1], \"index\": A}}, \"first_edge_s\": t0,\n"
+    "[S/2 values: order 0 = mean .. S/2 - 1], \"index\": A, \"indicators\": {the object of\n"
+    "`gearbench indicators`, at the mesh order: fm0, fm4, na4, nb4, m6a, m8a, energy_ratio,\n"
+    "sideband_level_factor, ser, kurtosis, rms, ...; null (and \"indicators_note\" saying\n"
+    "why) for a mesh order below 3}}}, \"first_edge_s\": t0,\n"
     "\"last_edge_s\": t1, \"repairs\": [{\"time_s\": t, \"kind\": \"inserted\"|\"removed\"}]}.\n"
     "-o FILE writes the TSAs as a recording (.csv: CSV, else HDF5; --float32 for HDF5):\n"
     "one channel of S samples per processed channel, same unit, whose 'sample_rate' is\n"
@@ -45,7 +50,8 @@ static const char epilog[] =
     "more than --max-speed-variation, too short), 66 missing or unreadable input, 73\n"
     "cannot create the output, 74 I/O error\n";
 
-#define TSA_OPTIONS (ANGLE_OPT_ALWAYS | ANGLE_OPT_OUTPUT | ANGLE_OPT_MESH | ANGLE_OPT_FLOAT32 | ANGLE_OPT_MAX_SPEED)
+#define TSA_OPTIONS (ANGLE_OPT_ALWAYS | ANGLE_OPT_OUTPUT | ANGLE_OPT_MESH | ANGLE_OPT_FLOAT32 | ANGLE_OPT_MAX_SPEED | \
+                     ANGLE_OPT_JOBS)
 static const cli_option options[] = { CLI_INCLUDE(angle_cli_table, TSA_OPTIONS), CLI_END_OPTIONS };
 static const cli_positional positionals[] = {
     CLI_ARG("REC", angle_args, rec, 0, "no recording given", "the recording (any format gearbench info reads)"),
@@ -70,24 +76,44 @@ static json_t *tsa_json(const gb_chain_result *res, const char *tach)
         json_decref(doc);
         return NULL;
     }
+    /* the gear condition indicators at the mesh order (docs/indicators.md); a mesh
+     * order they do not apply to (below 3: nothing between the mesh harmonics and
+     * their sidebands) gives null and says why */
+    gb_indicator_options io;
+    gb_indicator_options_init(&io, res->mesh_order);
+    gb_indicators *ind = gb_indicators_create(res->samples_per_rev, &io);
+    if (ind == NULL)
+        json_object_set_new(doc, "indicators_note", json_string(gb_error_message()));
     for (size_t i = 0; i < res->n_channels; i++) {
         const gb_chain_channel *c = &res->channels[i];
         json_t *o = json_object();
         json_t *t = gb_json_doubles(c->tsa, res->samples_per_rev);
         json_t *a = gb_json_doubles(c->orders, res->samples_per_rev / 2);
-        if (o == NULL || t == NULL || a == NULL) {
+        gb_indicator_values v;
+        json_t *iv = NULL;
+        if (ind != NULL) {
+            gb_indicators_reset(ind);
+            iv = gb_indicators_execute(ind, c->tsa, &v, NULL) == GB_OK ? indicators_json(&v) : NULL;
+        } else {
+            iv = json_null();
+        }
+        if (o == NULL || t == NULL || a == NULL || iv == NULL) {
             json_decref(o);
             json_decref(t);
             json_decref(a);
+            json_decref(iv);
             json_decref(chans);
             json_decref(doc);
+            gb_indicators_destroy(ind);
             return NULL;
         }
         json_object_set_new(o, "tsa", t);
         json_object_set_new(o, "orders", a);
         json_object_set_new(o, "index", json_real(c->index));
+        json_object_set_new(o, "indicators", iv);
         json_object_set_new(chans, c->name, o);
     }
+    gb_indicators_destroy(ind);
     json_object_set_new(doc, "channels", chans);
     return doc;
 }
