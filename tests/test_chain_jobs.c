@@ -1,7 +1,8 @@
 /* gb_chain_run and gb_chain_run_file on several threads (docs/angle.md "Both cores"):
  * every output array of the chain on 2 (and 3, and "all") threads must be the bytes of
  * the chain on one (memcmp), in memory and from a deflated HDF5 file, for the TSA path
- * and with the angle signals kept, with a fine grid (M > S) and without (M = S), with
+ * and with the angle signals kept, with a fine grid (M > S) and without (M = S), from a
+ * WAV file (its windows read one thread at a time), with
  * channels at two rates (two resampler slots); a NaN in one channel fails naming it
  * whatever the threads; jobs < 0 is refused. */
 #include <setjmp.h>
@@ -16,6 +17,7 @@
 #include "gearbench/recording.h"
 
 #include <math.h>
+#include <sndfile.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,7 +32,7 @@ static double theta_true(double t)
 }
 
 static char *tmp;
-static char *h5path;
+static char *h5path, *wavpath;
 
 /* tachs, five 25.6 kHz channels of orders + a line + noise, two at 12.8 kHz */
 static gb_recording *make_recording(void)
@@ -60,6 +62,41 @@ static gb_recording *make_recording(void)
     return rec;
 }
 
+/* The channels of the 25.6 kHz rate (the tachs and acc0..acc4) as a 64-bit float WAV
+ * with its .channels sidecar: read in ranges through a cache of interleaved frames,
+ * which the chain's threads read one at a time. 0 on success. */
+static int write_wav(const gb_recording *rec)
+{
+    wavpath = strdup(gb_test_path(tmp, "jobs.wav"));
+    char side[4200];
+    snprintf(side, sizeof side, "%s.channels", wavpath);
+    FILE *fp = fopen(side, "w");
+    if (fp == NULL)
+        return 1;
+    gb_channel ch[7];
+    size_t n = 0;
+    for (size_t i = 0; i < gb_recording_count(rec) && n < 7; i++) {
+        gb_recording_channel(rec, i, &ch[n]);
+        if (ch[n].sample_rate == FS) {
+            fprintf(fp, "%s %s 1 %d\n", ch[n].name, ch[n].unit[0] ? ch[n].unit : "-", ch[n].ppr);
+            n++;
+        }
+    }
+    fclose(fp);
+    SF_INFO info = { .samplerate = (int)FS, .channels = (int)n, .format = SF_FORMAT_WAV | SF_FORMAT_DOUBLE };
+    SNDFILE *sf = sf_open(wavpath, SFM_WRITE, &info);
+    if (sf == NULL)
+        return 1;
+    double frame[7];
+    int ok = 1;
+    for (size_t k = 0; ok && k < ch[0].length; k++) {
+        for (size_t c = 0; c < n; c++)
+            frame[c] = ch[c].data[k];
+        ok = sf_writef_double(sf, frame, 1) == 1;
+    }
+    return sf_close(sf) == 0 && ok ? 0 : 1;
+}
+
 static int setup(void **state)
 {
     tmp = gb_test_tmpdir();
@@ -68,7 +105,7 @@ static int setup(void **state)
     gb_write_options wo = { .format = GB_FORMAT_HDF5, .float32 = 1, .deflate_level = -1 };
     assert_int_equal(gb_recording_write(rec, h5path, &wo), GB_OK);
     *state = rec;
-    return tmp == NULL || rec == NULL;
+    return tmp == NULL || rec == NULL || write_wav(rec);
 }
 
 static int teardown(void **state)
@@ -77,6 +114,7 @@ static int teardown(void **state)
     gb_test_rmtree(tmp);
     free(tmp);
     free(h5path);
+    free(wavpath);
     return 0;
 }
 
@@ -112,21 +150,24 @@ static gb_chain_result *run(const gb_recording *rec, size_t S, int keep, int job
     opt.samples_per_rev = S;
     opt.keep_angle_signals = keep;
     opt.jobs = jobs;
-    gb_chain_result *res = from_file ? gb_chain_run_file(h5path, NULL, &opt) : gb_chain_run(rec, &opt);
+    gb_chain_result *res = from_file ? gb_chain_run_file(from_file == 2 ? wavpath : h5path, NULL, &opt)
+                                     : gb_chain_run(rec, &opt);
     if (res == NULL)
         print_error("chain (S %zu, keep %d, jobs %d, file %d): %s\n", S, keep, jobs, from_file,
                     gb_error_message());
     assert_non_null(res);
-    assert_int_equal(res->n_channels, 7);
+    assert_int_equal(res->n_channels, from_file == 2 ? 5 : 7);
     return res;
 }
 
-/* S = 64: a fine grid of M > S points; S = 2048: M = S at 1200 rpm and 25.6 kHz */
+/* in memory, from the HDF5 file (read in parallel) and from the WAV file (read under
+ * the chain's lock); S = 64: a fine grid of M > S points; S = 2048: M = S at 1200 rpm
+ * and 25.6 kHz */
 static void test_threads_same_bits(void **state)
 {
     const gb_recording *rec = *state;
     const size_t spr[2] = { 64, 2048 };
-    for (int f = 0; f < 2; f++) {
+    for (int f = 0; f < 3; f++) {
         for (int s = 0; s < 2; s++) {
             for (int keep = 0; keep < 2; keep++) {
                 gb_chain_result *one = run(rec, spr[s], keep, 1, f);

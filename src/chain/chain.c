@@ -59,9 +59,11 @@ typedef struct rs_slot {
     size_t n;
 } rs_slot;
 
-/* A source over a file's channel whose windows are read under the chain's lock: the
- * stream's drivers hold state shared between channels (HDF5's library, a WAV file's
- * frame cache), so that the threads compute in parallel and read one at a time. Each
+/* A source over a file's channel whose windows are read under the chain's lock, for
+ * the formats whose readers hold state shared between channels (a WAV file's frame
+ * cache; gb_recording_stream_concurrent): the threads compute in parallel and read one
+ * at a time. An HDF5 file's channels are read without it (its driver locks HDF5 itself
+ * and inflates outside that lock). Each
  * channel's window is its own and stays valid until the next call on that channel
  * (gb_sample_source), which only its thread makes. */
 typedef struct locked_source {
@@ -641,7 +643,7 @@ static int plan_threads(chain_run *c)
         gb_sample_source src;
         if (gb_recording_stream_source(c->in, c->sel[i], &src) != GB_OK)
             return gb_error_prefix("channel '%s': ", c->res->channels[i].name);
-        if (src.data == NULL && src.length > 0) {
+        if (src.data == NULL && src.length > 0 && !gb_recording_stream_concurrent(c->in)) {
             c->lsrc[i] = (locked_source){ src, &c->lock };
             src.window = locked_window;
             src.ctx = &c->lsrc[i];

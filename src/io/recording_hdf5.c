@@ -634,6 +634,12 @@ typedef struct h5_chan {
     size_t plain_k;        /* chunk index held in plain, SIZE_MAX: none */
     int plain_shuffled;
     size_t refused_k;      /* SIZE_MAX: none */
+    /* the stream's reads (gb_io_hdf5_stream_read): the channel's own buffer of stored
+     * bytes and inflater, so that a chunk is undone outside the lock while another
+     * thread reads another channel (the whole-channel reads share the reader's) */
+    unsigned char *raw;
+    size_t raw_cap;
+    struct libdeflate_decompressor *inflater;
 } h5_chan;
 
 typedef struct gb_h5_stream gb_h5_stream;
@@ -650,37 +656,16 @@ static int checksum_mismatch(const reader *r, const h5_chan *c, size_t o, size_t
                         "file is corrupt", r->path, c->info.name, o, len > 0 ? o + len - 1 : o);
 }
 
-/* Chunk k of a direct channel undone into c->plain: 1; 0 to leave it to H5Dread; -1
- * after gb_error_set when its checksum does not match (H5Dread would refuse it too). */
-static int decode_chunk(reader *r, h5_chan *c, size_t k)
-{
 #if H5_VERSION_GE(1, 10, 3)
+/* The stored bytes dst[stored] of chunk k (mask: the filters the writer skipped)
+ * checked and undone into c->plain (decode_chunk's result); raw: the deflate path's
+ * buffer (dst is it when the chunk is deflated). Touches the channel and its buffers
+ * only: safe outside the lock. */
+static int undo_chunk(const reader *r, h5_chan *c, size_t k, unsigned char *dst, size_t stored,
+                      uint32_t mask, const unsigned char *raw, struct libdeflate_decompressor *inflater)
+{
     const size_t plain_bytes = c->elem * c->piece;
-    c->plain_k = SIZE_MAX;
-    /* 4 bytes more: an undeflated chunk lands here with its checksum */
-    if (c->plain == NULL && (c->plain = malloc(plain_bytes + 4)) == NULL)
-        return 0;
-    if (c->deflate_at >= 0 && r->inflater == NULL && (r->inflater = libdeflate_alloc_decompressor()) == NULL)
-        return 0;
-    hsize_t off[1] = { (hsize_t)(k * c->piece) }, stored = 0;
-    uint32_t mask = 0;
-    /* a stored chunk larger than the file, or than deflate could have expanded it, is
-     * not ours to trust: H5Dread will judge it */
-    if (H5Dget_chunk_storage_size(c->dset, off, &stored) < 0 || stored == 0 ||
-        stored > (hsize_t)r->file_size || stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024)
-        return 0;
-    /* without deflate in the pipeline a chunk lands in plain directly */
-    unsigned char *dst = c->plain;
-    if (c->deflate_at >= 0) {
-        if (!grow_buf(&r->raw, &r->raw_cap, (size_t)stored))
-            return 0;
-        dst = r->raw;
-    } else if (stored != plain_bytes + (c->fletcher_at >= 0 ? 4 : 0)) {
-        return 0;
-    }
-    if (H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask, dst) < 0)
-        return 0;
-    size_t bytes = (size_t)stored;
+    size_t bytes = stored;
     if (c->fletcher_at >= 0 && !(mask & (1u << c->fletcher_at))) {
         /* HDF5's filter: the checksum of the stored bytes, after them, little-endian */
         if (bytes < 4)
@@ -698,25 +683,71 @@ static int decode_chunk(reader *r, h5_chan *c, size_t k)
     } else if (c->deflate_at < 0 && bytes != plain_bytes) {
         return 0;
     }
-    if (dst == r->raw) {
+    if (dst == raw) {
         if (!(mask & (1u << c->deflate_at))) {
             /* HDF5's deflate filter stores zlib streams (header, adler32 trailer) */
             size_t got = 0;
-            if (libdeflate_zlib_decompress(r->inflater, r->raw, bytes, c->plain, plain_bytes,
+            if (libdeflate_zlib_decompress(inflater, raw, bytes, c->plain, plain_bytes,
                                            &got) != LIBDEFLATE_SUCCESS || got != plain_bytes)
                 return 0;
         } else {
             /* the writer skipped the filter for this chunk: stored as it is */
             if (bytes != plain_bytes)
                 return 0;
-            memcpy(c->plain, r->raw, plain_bytes);
+            memcpy(c->plain, raw, plain_bytes);
         }
     }
     c->plain_k = k;
     c->plain_shuffled = c->shuffle_at >= 0 && !(mask & (1u << c->shuffle_at));
     return 1;
+}
+
+#endif
+
+/* Chunk k of a direct channel undone into c->plain: 1; 0 to leave it to H5Dread; -1
+ * after gb_error_set when its checksum does not match (H5Dread would refuse it too).
+ * Called under the lock. `release`: the chunk's bytes go into the channel's own buffer
+ * and the lock is let go while they are checked and inflated (nothing shared is
+ * touched then), and taken again before returning; else the reader's buffer, locked. */
+static int decode_chunk(reader *r, h5_chan *c, size_t k, int release)
+{
+#if H5_VERSION_GE(1, 10, 3)
+    const size_t plain_bytes = c->elem * c->piece;
+    c->plain_k = SIZE_MAX;
+    unsigned char **raw = release ? &c->raw : &r->raw;
+    size_t *raw_cap = release ? &c->raw_cap : &r->raw_cap;
+    struct libdeflate_decompressor **inflater = release ? &c->inflater : &r->inflater;
+    /* 4 bytes more: an undeflated chunk lands here with its checksum */
+    if (c->plain == NULL && (c->plain = malloc(plain_bytes + 4)) == NULL)
+        return 0;
+    if (c->deflate_at >= 0 && *inflater == NULL && (*inflater = libdeflate_alloc_decompressor()) == NULL)
+        return 0;
+    hsize_t off[1] = { (hsize_t)(k * c->piece) }, stored = 0;
+    uint32_t mask = 0;
+    /* a stored chunk larger than the file, or than deflate could have expanded it, is
+     * not ours to trust: H5Dread will judge it */
+    if (H5Dget_chunk_storage_size(c->dset, off, &stored) < 0 || stored == 0 ||
+        stored > (hsize_t)r->file_size || stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024)
+        return 0;
+    /* without deflate in the pipeline a chunk lands in plain directly */
+    unsigned char *dst = c->plain;
+    if (c->deflate_at >= 0) {
+        if (!grow_buf(raw, raw_cap, (size_t)stored))
+            return 0;
+        dst = *raw;
+    } else if (stored != plain_bytes + (c->fletcher_at >= 0 ? 4 : 0)) {
+        return 0;
+    }
+    if (H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask, dst) < 0)
+        return 0;
+    if (release)
+        pthread_mutex_unlock(&hdf5_mutex);
+    int got = undo_chunk(r, c, k, dst, (size_t)stored, mask, *raw, *inflater);
+    if (release)
+        pthread_mutex_lock(&hdf5_mutex);
+    return got;
 #else
-    (void)r; (void)c; (void)k;
+    (void)r; (void)c; (void)k; (void)release;
     return 0;
 #endif
 }
@@ -793,12 +824,12 @@ static int open_chan(reader *r, const char *name, h5_chan *c)
 
 /* out[len] = samples [o, o + len) of the channel, chunk by chunk: from the chunk held
  * undone (decoding it first when it is another), or by H5Dread. */
-static int read_range(reader *r, h5_chan *c, size_t o, double *out, size_t len)
+static int read_range(reader *r, h5_chan *c, size_t o, double *out, size_t len, int release)
 {
     while (len > 0) {
         const size_t k = o / c->piece, first = o - k * c->piece;
         const size_t m = c->piece - first < len ? c->piece - first : len;
-        int got = c->direct && k != c->refused_k ? (k == c->plain_k ? 1 : decode_chunk(r, c, k)) : 0;
+        int got = c->direct && k != c->refused_k ? (k == c->plain_k ? 1 : decode_chunk(r, c, k, release)) : 0;
         if (got < 0)
             return gb_error_code();
         if (got > 0) {
@@ -841,6 +872,8 @@ static void gb_io_hdf5_stream_close(gb_h5_stream *s)
         free((char *)s->ch[i].info.name);
         free((char *)s->ch[i].info.unit);
         free(s->ch[i].plain);
+        free(s->ch[i].raw);
+        libdeflate_free_decompressor(s->ch[i].inflater);
     }
     free(s->ch);
     for (size_t i = 0; s->r.names != NULL && i < s->r.n_names; i++)
@@ -915,7 +948,9 @@ static const gb_channel *gb_io_hdf5_stream_info(const gb_h5_stream *s, size_t i)
 static int gb_io_hdf5_stream_read(gb_h5_stream *s, size_t i, size_t o, double *out, size_t len)
 {
     gb_io_hdf5_lock();
-    int rc = h5_say_checksum(read_range(&s->r, &s->ch[i], o, out, len));
+    /* the chunks are inflated outside the lock (decode_chunk), so that the chain's
+     * threads, each reading its own channels, inflate in parallel */
+    int rc = h5_say_checksum(read_range(&s->r, &s->ch[i], o, out, len, 1));
     gb_io_hdf5_unlock();
     return rc;
 }
@@ -931,7 +966,7 @@ static int gb_io_hdf5_stream_load(gb_h5_stream *s, size_t i, double **data)
     if (x == NULL)
         return gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu samples)", c->info.name, n);
     gb_io_hdf5_lock();
-    int rc = h5_say_checksum(read_range(&s->r, c, 0, x, n));
+    int rc = h5_say_checksum(read_range(&s->r, c, 0, x, n, 0));
     gb_io_hdf5_unlock();
     /* read whole: its chunk is not needed again */
     free(c->plain);

@@ -113,6 +113,11 @@ int gb_recording_stream_channel(const gb_recording_stream *s, size_t i, gb_chann
     return GB_OK;
 }
 
+int gb_recording_stream_concurrent(const gb_recording_stream *s)
+{
+    return s->rec != NULL || (s->r != NULL && s->format == GB_FORMAT_HDF5);
+}
+
 int gb_recording_stream_find(const gb_recording_stream *s, const char *name)
 {
     for (size_t i = 0; name != NULL && i < s->n; i++) {

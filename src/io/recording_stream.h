@@ -9,7 +9,8 @@
  * resampler reads from. Formats whose driver reads the whole file at open (CSV, compressed
  * audio) are served from memory.
  * What it reads is what gb_recording_read would give, to the bit; its errors are
- * gb_recording_read's. One thread at a time per stream. */
+ * gb_recording_read's. One thread at a time per stream, except the reads of different
+ * channels' sources where gb_recording_stream_concurrent says so. */
 #ifndef GB_IO_RECORDING_STREAM_H
 #define GB_IO_RECORDING_STREAM_H
 
@@ -49,6 +50,13 @@ const double *gb_recording_stream_load(gb_recording_stream *s, size_t i);
  * stream, valid until close; one source per channel). GB_EINVAL out of range,
  * GB_ENOMEM. */
 int gb_recording_stream_source(gb_recording_stream *s, size_t i, gb_sample_source *src);
+
+/* 1 when sources over different channels may be read from different threads at once
+ * (one thread per channel): a recording in memory, or a gearbench HDF5 file (its driver
+ * takes the HDF5 lock itself and undoes each channel's chunks in that channel's own
+ * buffers, outside the lock); 0 for the other formats, whose readers share state
+ * between channels (a cache of interleaved frames): read them one at a time. */
+int gb_recording_stream_concurrent(const gb_recording_stream *s);
 
 /* The stream behind a public gb_recording_file (recording.h), for the library's
  * streamed readers (gb_tach_from_file_pulses). */
