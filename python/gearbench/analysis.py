@@ -246,7 +246,7 @@ class ChainResult:
 def _chain_options(tach="tach_worm", samples_per_rev=1024, mesh_order=1, channels=None, ppr=0,
                    tach_source="pulses", counts_per_rev=0.0, from_s=0.0, to_s=math.inf,
                    max_speed_variation=None, keep_angle_signals=False, drop_time_grid=False,
-                   **tach_options):
+                   jobs=0, **tach_options):
     o = ffi.new("gb_chain_options *")
     lib.gb_chain_options_init(o)
     keep = [cstr(tach)]
@@ -264,6 +264,7 @@ def _chain_options(tach="tach_worm", samples_per_rev=1024, mesh_order=1, channel
         o.n_channels = len(channels)
     o.keep_angle_signals = 1 if keep_angle_signals else 0
     o.drop_time_grid = 1 if drop_time_grid else 0
+    o.jobs = int(jobs)
     try:
         o.tach_source = SOURCES[tach_source]
     except KeyError:
@@ -284,7 +285,8 @@ def chain(source, tach="tach_worm", samples_per_rev=1024, mesh_order=1, channels
     names, rate, units). channels: names (default all but pulse channels). Options:
     ppr (0: the channel's attribute), tach_source ("pulses", "edges", "angle"),
     counts_per_rev, from_s, to_s, max_speed_variation (0.10; math.inf for none),
-    keep_angle_signals, drop_time_grid and the Tach options."""
+    keep_angle_signals, drop_time_grid, jobs (threads for the channels, 0: one per core;
+    the same result to the bit) and the Tach options."""
     o, keep = _chain_options(tach, samples_per_rev, mesh_order, channels, **options)
     if isinstance(source, Recording):
         if read:

@@ -109,6 +109,12 @@ def test_chain_tsa_of_a_known_order_signal(tmp_path):
     np.testing.assert_array_equal(f["acc"].tsa, c.tsa)
     np.testing.assert_array_equal(gb.tsa(rec, "acc", samples_per_rev=512), c.tsa)
     np.testing.assert_array_equal(gb.orders(tmp_path / "k.h5", "acc", samples_per_rev=512), c.orders)
+    # one thread and two: the same bits (gb_chain_options.jobs)
+    for jobs in (1, 2):
+        j = gb.chain(tmp_path / "k.h5", samples_per_rev=512, jobs=jobs)
+        for name in ("acc", "line"):
+            assert j[name].tsa.tobytes() == f[name].tsa.tobytes()
+            assert j[name].orders.tobytes() == f[name].orders.tobytes()
 
 
 def test_chain_matches_the_cli(tmp_path, cli):
