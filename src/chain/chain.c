@@ -63,9 +63,9 @@ typedef struct rs_slot {
  * the formats whose readers hold state shared between channels (a WAV file's frame
  * cache; gb_recording_stream_concurrent): the threads compute in parallel and read one
  * at a time. An HDF5 file's channels are read without it (its driver locks HDF5 itself
- * and inflates outside that lock). Each
- * channel's window is its own and stays valid until the next call on that channel
- * (gb_sample_source), which only its thread makes. */
+ * and inflates outside that lock). Each channel's window is its own and stays valid
+ * until the next call on that channel (gb_sample_source), which only its thread makes
+ * (docs/angle.md "Both cores"). */
 typedef struct locked_source {
     gb_sample_source inner;
     pthread_mutex_t *lock;
