@@ -532,6 +532,31 @@ static int speed_law(chain_run *c)
     return GB_OK;
 }
 
+/* The kept grid's times t[n], in `jobs` ranges at once: each time has the bits of the
+ * whole grid's (gb_shaft_angle_times_uniform_range), so the split changes nothing */
+static int grid_times(const gb_shaft_angle *sa, double theta0, size_t S, size_t n, double *t, int jobs)
+{
+    enum { MAX_SPLIT = 64 };
+    if (jobs > MAX_SPLIT)
+        jobs = MAX_SPLIT;
+    if (jobs <= 1 || n < (size_t)jobs * 4096)
+        return gb_shaft_angle_times_uniform(sa, theta0, S, n, t);
+    int rc[MAX_SPLIT];
+    char msg[MAX_SPLIT][256];
+#pragma omp parallel for schedule(static, 1) num_threads(jobs)
+    for (int q = 0; q < jobs; q++) {
+        const size_t j0 = n * (size_t)q / (size_t)jobs, j1 = n * (size_t)(q + 1) / (size_t)jobs;
+        size_t piece = 0;
+        rc[q] = gb_shaft_angle_times_uniform_range(sa, theta0, S, j0, j1, t + j0, &piece);
+        if (rc[q] != GB_OK)
+            snprintf(msg[q], sizeof msg[q], "%s", gb_error_message());
+    }
+    for (int q = 0; q < jobs; q++)
+        if (rc[q] != GB_OK)
+            return gb_error_set(rc[q], "%s", msg[q]);
+    return GB_OK;
+}
+
 /* the fine grid's size, and the time grid (kept, or only its ends) */
 static int angle_grids(chain_run *c)
 {
@@ -554,7 +579,7 @@ static int angle_grids(chain_run *c)
         res->t_query = gb_big_alloc(c->n_out * sizeof *res->t_query);
         if (res->t_query == NULL)
             return gb_error_set(GB_ENOMEM, "out of memory");
-        if (gb_shaft_angle_times_uniform(sa, res->theta_start, S, c->n_out, res->t_query) != GB_OK)
+        if (grid_times(sa, res->theta_start, S, c->n_out, res->t_query, c->jobs) != GB_OK)
             return gb_error_code();
         c->t_first = res->t_query[0];
         c->t_last = res->t_query[c->n_out - 1];
@@ -689,7 +714,6 @@ static int plan_channels(chain_run *c)
             c->slots[c->nslots++] = (rs_slot){ ch.sample_rate, ch.length };
         c->slot_of[i] = k;
     }
-    c->jobs = chain_jobs(c->opt, nsel);
     if (plan_groups(c) != GB_OK || plan_threads(c) != GB_OK)
         return gb_error_code();
     return GB_OK;
@@ -805,6 +829,7 @@ static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_option
     if (reference(&c) != GB_OK || select_channels(in, opt, c.tach_index, &c.sel, &c.nsel) != GB_OK)
         return NULL;
     pthread_mutex_init(&c.lock, NULL);
+    c.jobs = chain_jobs(opt, c.nsel);
     const size_t nsel = c.nsel;
     c.res = calloc(1, sizeof *c.res);
     c.slots = calloc(nsel > 0 ? nsel : 1, sizeof *c.slots);
