@@ -38,6 +38,7 @@ PUBLIC = {
     "data.h": "common", "version.h": "common",
     "recording.h": "io", "output.h": "io",
     "dsp.h": "dsp", "tach.h": "dsp", "ordertrack.h": "dsp", "ordermap.h": "dsp",
+    "indicators.h": "dsp",
     "chain.h": "chain", "ordermap_run.h": "chain",
     "model.h": "model", "mesh.h": "model",
     "bench.h": "bench", "synth.h": "bench",
