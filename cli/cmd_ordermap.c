@@ -48,7 +48,6 @@ typedef struct ordermap_args {
     angle_args a;              /* first: the angle table's offsets are from here */
     double orders_max, resolution, rpm_step, overlap_pct, max_frequency;
     int frequency;
-    long jobs;
     int have_resolution;
 } ordermap_args;
 
@@ -58,7 +57,7 @@ static int resolution_given(void *base, const cli_option *o, const char *name, c
     return GB_OK;
 }
 
-#define ORDERMAP_ANGLE (ANGLE_OPT_ALWAYS | ANGLE_OPT_OUTPUT)
+#define ORDERMAP_ANGLE (ANGLE_OPT_ALWAYS | ANGLE_OPT_OUTPUT | ANGLE_OPT_JOBS)
 static const cli_option options[] = {
     CLI_SECTION("the map (docs/orders.md)"),
     CLI_DOUBLE("orders-max", 0, ordermap_args, orders_max, 0.0, 1e6, CLI_LO_OPEN, "K",
@@ -74,8 +73,6 @@ static const cli_option options[] = {
     CLI_FLAG("frequency", 0, ordermap_args, frequency, "the rpm-frequency map (waterfall) instead"),
     CLI_DOUBLE("max-frequency", 0, ordermap_args, max_frequency, 0.0, 1e9, CLI_LO_OPEN, "HZ",
                "with --frequency: the highest frequency (default fs/2)"),
-    CLI_INT("jobs", 'j', ordermap_args, jobs, 0, 1024, 0, "N",
-            "channels mapped at once (default 0: every core); the result does not depend on it"),
     CLI_INCLUDE(angle_cli_table, ORDERMAP_ANGLE),
     CLI_END_OPTIONS
 };
@@ -170,7 +167,7 @@ static int run_ordermap(int argc, char **argv)
     else
         mo.resolution = o.resolution;
     mo.max_frequency_hz = o.max_frequency;
-    mo.threads = (int)o.jobs;
+    mo.threads = (int)o.a.jobs;
     gb_read_options ro;
     read_cli_to_options(&o.a.r, &ro);
     gb_ordermap_result *r = gb_ordermap_run_file(o.a.rec, &ro, &mo);
