@@ -5,7 +5,7 @@
  * accelerometers of known worm orders (1 to 30, one fractional), a 50 Hz line and noise,
  * written as HDF5 (float32, deflated, what the writer does). Both sides map the six
  * accelerometers at the default 50 orders, resolution 0.25, 50 % overlap; the C side
- * on every core (-j 0) and on one (-j 1). Wall clock, best of --repeat runs.
+ * on every core (no -j) and on one (-j 1). Wall clock, best of --repeat runs.
  * usage: bench_ordermap [--repeat N] [--gearbench PATH] [--keep DIR] */
 #include "bench_clock.h"
 #include <sys/resource.h>

@@ -103,6 +103,10 @@ static void test_array_known_orders(void **state)
     assert_non_null(a);
     assert_int_equal(gb_ordermap_execute(m, w, y, a), GB_OK);
     assert_close(a[0], 0.2, 1e-12, 0.0);
+    /* the line next to order 0 holds nothing: each frame's mean is removed before the
+     * window, so the constant 0.2 does not leak into order 1/W (0.1 here if it did) */
+    assert_close(a[1], 0.0, 1e-12, 0.0);
+    assert_close(a[2], 0.0, 1e-12, 0.0);
     assert_close(a[12], 1.0, 1e-12, 0.0);     /* order 3 */
     assert_close(a[11], 0.5, 1e-12, 0.0);     /* Hann: half at the neighbouring lines */
     assert_close(a[13], 0.5, 1e-12, 0.0);

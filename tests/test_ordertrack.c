@@ -163,6 +163,24 @@ static void test_cot_known_orders(void **state)
     assert_close(ts[0], 1.0 + 8.0 / 2.0, 1e-12, 0);
     assert_close(ts[1], 1.0 + 24.0 / 2.0, 1e-12, 0);
     assert_close(rpm[0], 120.0, 1e-9, 0);
+    /* a constant part does not leak into a low order (each window's mean is removed): a
+     * current of 2.45 plus 0.01 at order 1.3, windows of 2 revolutions. Without the mean
+     * removed the window's main lobe, 2.6 bins from the order, reads 0.09 to 0.11 there
+     * (numpy); with it, within 1 % (the tone's own image at 5.2 bins and its small share
+     * of the mean) */
+    {
+        gb_cot_options o2;
+        gb_cot_options_init(&o2);
+        o2.window_revs = 2;
+        o2.hop_revs = 1;
+        for (size_t i = 0; i < R * S; i++)
+            y[i] = 2.45 + 0.01 * cos(1.3 * 2.0 * M_PI * (double)i / (double)S + 0.7);
+        const double k1 = 1.3;
+        double a1[40];
+        assert_int_equal(gb_cot_track(y, R, S, &k1, 1, &o2, a1, NULL), GB_OK);
+        for (size_t w = 0; w < R - 1; w++)
+            assert_close(a1[w], 0.01, 1e-4, 0);
+    }
     free(tq);
     free(y);
 }
@@ -193,6 +211,14 @@ static void test_cot_refusals(void **state)
     assert_int_equal(gb_cot_track(y, R, S, &k, 1, &o, amp, NULL), GB_EDATA);
     assert_non_null(strstr(gb_error_message(), "angle sample 17"));
     assert_int_equal(gb_cot_track(y, R, 15, &k, 1, &o, amp, NULL), GB_EINVAL);   /* odd S */
+    /* an order inside the window's main lobe around 0 (below 2/W = 0.25 for W = 8) */
+    y[17] = 0.0;
+    k = 0.2;
+    o.window_revs = 8;
+    o.hop_revs = 4;
+    assert_int_equal(gb_cot_track(y, R, S, &k, 1, &o, amp, NULL), GB_EINVAL);
+    assert_non_null(strstr(gb_error_message(), "main lobe"));
+    assert_non_null(strstr(gb_error_message(), "--window-revs 10 or more"));
 }
 
 /* ---- Vold-Kalman on arrays ---------------------------------------------------------------- */

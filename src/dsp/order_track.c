@@ -1,7 +1,9 @@
 /* Computed order tracking (docs/ordertrack.md "Computed order tracking"): the amplitude
  * and phase of chosen orders, integer or fractional, window by window over an
  * angle-domain signal: the periodic-Hann-windowed DFT of W whole revolutions evaluated
- * at the exact order k, X = sum w_n y_n exp(-i k theta_n), A = 4 |X| / N, phi = arg X. */
+ * at the exact order k of the window's samples less their mean,
+ * X = sum w_n (y_n - mean) exp(-i k theta_n), A = 4 |X| / N, phi = arg X; orders k < 2/W
+ * (inside the window's main lobe around 0) are refused. */
 #include "gearbench/ordertrack.h"
 #include "gearbench/error.h"
 
@@ -77,6 +79,15 @@ int gb_cot_track(const double *y, size_t revolutions, size_t S, const double *or
         if (!(orders[j] > 0.0) || !(orders[j] < (double)(S / 2)))
             return gb_error_set(GB_EINVAL, "order tracking: order %g is not in (0, S/2 = %zu) (the angle "
                                 "domain holds S/2 orders at S samples per revolution)", orders[j], S / 2);
+    /* the Hann window's main lobe around order 0 spans 2/W orders: an order inside it reads
+     * the window's slow drift (its mean is removed, below) instead of itself */
+    for (size_t j = 0; j < n_orders; j++)
+        if (orders[j] * (double)opt->window_revs < 2.0)
+            return gb_error_set(GB_EINVAL, "order tracking: order %g lies within the Hann window's main "
+                                "lobe around order 0 for windows of %zu revolution%s (orders below 2/W = "
+                                "%g read the signal's slow drift): give --window-revs %.0f or more",
+                                orders[j], opt->window_revs, opt->window_revs == 1 ? "" : "s",
+                                2.0 / (double)opt->window_revs, ceil(2.0 / orders[j]));
     const size_t total = revolutions * S;
     size_t bad = gb_first_nonfinite(y, total);
     if (bad < total)
@@ -88,8 +99,23 @@ int gb_cot_track(const double *y, size_t revolutions, size_t S, const double *or
     if (wr == NULL)
         return gb_error_set(GB_ENOMEM, "order tracking: out of memory (%zu weights)", N);
     const double step = 2.0 * M_PI / (double)S;
+    /* each window's mean (over its whole revolutions: no integer order contributes to it),
+     * removed before the DFT, so that a signal's constant part never leaks into the order */
+    double *mean = malloc(nw * sizeof *mean);
+    if (mean == NULL) {
+        free(wr);
+        return gb_error_set(GB_ENOMEM, "order tracking: out of memory (%zu windows)", nw);
+    }
+    for (size_t w = 0; w < nw; w++) {
+        const double *x = y + w * hop;
+        double sum = 0.0;
+        for (size_t n = 0; n < N; n++)
+            sum += x[n];
+        mean[w] = sum / (double)N;
+    }
     for (size_t j = 0; j < n_orders; j++) {
         const double k = orders[j];
+        double swr = 0.0, swi = 0.0;   /* the weights' own sums: the DFT of a constant 1 */
         for (size_t n = 0; n < N; n++) {
             const double w = 0.5 * (1.0 - cos(2.0 * M_PI * (double)n / (double)N));
             /* k theta reduced per whole revolution for integer parts: the angle itself is
@@ -97,6 +123,8 @@ int gb_cot_track(const double *y, size_t revolutions, size_t S, const double *or
             const double a = k * step * (double)n;
             wr[n] = w * cos(a);
             wi[n] = -w * sin(a);
+            swr += wr[n];
+            swi += wi[n];
         }
         for (size_t w = 0; w < nw; w++) {
             const double *x = y + w * hop;
@@ -105,6 +133,8 @@ int gb_cot_track(const double *y, size_t revolutions, size_t S, const double *or
                 sr += x[n] * wr[n];
                 si += x[n] * wi[n];
             }
+            sr -= mean[w] * swr;
+            si -= mean[w] * swi;
             /* the window's first angle: theta_{i0} = 2 pi i0 / S, with i0 = w hop; its
              * phase k theta_{i0} taken modulo 2 pi on the whole revolutions first */
             const double revs = (double)(w * opt->hop_revs);
@@ -117,6 +147,7 @@ int gb_cot_track(const double *y, size_t revolutions, size_t S, const double *or
         }
     }
     free(wr);
+    free(mean);
     return GB_OK;
 }
 

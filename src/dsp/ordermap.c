@@ -440,6 +440,8 @@ void gb_ordermap_work_destroy(gb_ordermap_work *w)
     free(w);
 }
 
+static void frame_power(const gb_ordermap *m, gb_ordermap_work *w, const double *x, double *p);
+
 int gb_ordermap_execute(const gb_ordermap *m, gb_ordermap_work *w, const double *y, double *amplitude)
 {
     if (m == NULL || w == NULL || y == NULL || amplitude == NULL)
@@ -449,21 +451,18 @@ int gb_ordermap_execute(const gb_ordermap *m, gb_ordermap_work *w, const double 
     for (size_t i = 0; i < m->n_in; i++)
         if (!isfinite(y[i]))
             return gb_error_set(GB_EDATA, "order map: signal has %s at sample %zu", isnan(y[i]) ? "NaN" : "Inf", i);
-    const size_t N = m->frame, L = m->n_lines;
+    const size_t L = m->n_lines;
     memset(w->power, 0, m->n_bins * L * sizeof *w->power);
+    double *p1 = malloc(L * sizeof *p1);
+    if (p1 == NULL)
+        return gb_error_set(GB_ENOMEM, "order map: out of memory");
     for (size_t f = 0; f < m->n_frames; f++) {
-        const double *x = y + f * m->hop;
-        for (size_t i = 0; i < N; i++)
-            w->in[i] = m->window[i] * x[i];
-        fftw_execute_dft_r2c(m->plan, w->in, w->out);
+        frame_power(m, w, y + f * m->hop, p1);
         double *p = w->power + m->frame_bin[f] * L;
-        for (size_t j = 0; j < L; j++) {
-            /* one-sided: lines 0 and N/2 have no mirror image */
-            double s = (j == 0 || 2 * j == N) ? 0.5 * m->scale : m->scale;
-            double re = w->out[j][0] * s, im = w->out[j][1] * s;
-            p[j] += re * re + im * im;
-        }
+        for (size_t j = 0; j < L; j++)
+            p[j] += p1[j];
     }
+    free(p1);
     for (size_t b = 0; b < m->n_bins; b++) {
         const double inv = 1.0 / (double)m->bin_frames[b];
         for (size_t j = 0; j < L; j++)
@@ -472,12 +471,18 @@ int gb_ordermap_execute(const gb_ordermap *m, gb_ordermap_work *w, const double 
     return GB_OK;
 }
 
-/* one frame's squared amplitudes into p[n_lines] */
+/* one frame's squared amplitudes into p[n_lines], of the frame less its mean (a frame of
+ * the order map is whole revolutions, so no order line contributes to the mean; the
+ * signal's constant part then never leaks into the low orders through the window) */
 static void frame_power(const gb_ordermap *m, gb_ordermap_work *w, const double *x, double *p)
 {
     const size_t N = m->frame, L = m->n_lines;
+    double sum = 0.0;
     for (size_t i = 0; i < N; i++)
-        w->in[i] = m->window[i] * x[i];
+        sum += x[i];
+    const double mean = sum / (double)N;
+    for (size_t i = 0; i < N; i++)
+        w->in[i] = m->window[i] * (x[i] - mean);
     fftw_execute_dft_r2c(m->plan, w->in, w->out);
     for (size_t j = 0; j < L; j++) {
         /* one-sided: lines 0 and N/2 have no mirror image */
@@ -485,6 +490,7 @@ static void frame_power(const gb_ordermap *m, gb_ordermap_work *w, const double 
         double re = w->out[j][0] * s, im = w->out[j][1] * s;
         p[j] = re * re + im * im;
     }
+    p[0] = mean * mean;   /* line 0: the frame's mean itself */
 }
 
 int gb_ordermap_execute_frames(const gb_ordermap *m, gb_ordermap_work *w, const double *y, size_t first,
