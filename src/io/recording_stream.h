@@ -6,7 +6,7 @@
  * window at a time for its edges) and every other channel
  * forward through a sample source, so that an HDF5 recording's channels are never built
  * whole in memory: a piece (one chunk) at a time is inflated into a small window the
- * resampler reads from. Formats whose driver reads the whole file at open (CSV, compressed
+ * resampler reads from. Formats whose driver reads the whole file at open (compressed
  * audio) are served from memory.
  * What it reads is what gb_recording_read would give, to the bit; its errors are
  * gb_recording_read's. One thread at a time per stream, except the reads of different
