@@ -90,7 +90,7 @@ list(APPEND GB_PUBLIC_HEADERS ${PROJECT_BINARY_DIR}/include/gearbench/version.h
   ${PROJECT_BINARY_DIR}/include/gearbench/gearbench.h)
 set(GB_PRIVATE_DEPS PkgConfig::FFTW3 PkgConfig::FFTW3F PkgConfig::SNDFILE PkgConfig::INIH
   PkgConfig::LAPACKE ${HDF5_C_LIBRARIES} ${SUNDIALS_LIBS} PkgConfig::LIBDEFLATE PkgConfig::MATIO
-  PkgConfig::ZLIB OpenMP::OpenMP_C ${CMAKE_DL_LIBS} m)
+  PkgConfig::ZLIB PkgConfig::GSL OpenMP::OpenMP_C ${CMAKE_DL_LIBS} m)
 # public: insights.h, output.h and validate.h hand out jansson's json_t
 set(GB_PUBLIC_DEPS PkgConfig::JANSSON)
 
@@ -156,7 +156,8 @@ add_library(gb_test_support STATIC ${GB_TEST_SUPPORT})
 target_include_directories(gb_test_support PUBLIC tests/support)
 target_include_directories(gb_test_support PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(gb_test_support PRIVATE GB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# GSL: only tests use it (test_edges, test_model_modes: independent reference computations)
+# GSL: the library's calibration (src/validate/fit.c, a private dependency) and the tests'
+# independent reference computations (test_edges, test_model_modes)
 target_link_libraries(gb_test_support PUBLIC gearbench PkgConfig::CMOCKA PkgConfig::GSL)
 file(GLOB GB_TESTS CONFIGURE_DEPENDS tests/test_*.c)
 foreach(src ${GB_TESTS})
@@ -266,7 +267,7 @@ install(FILES ${PROJECT_BINARY_DIR}/cmake/gearbenchConfig.cmake
 # gearbench.pc: everything but the prefix now, the prefix at install time (cmake --install
 # --prefix may differ from the configured one).
 set(GB_PC_PREFIX "@GB_PC_PREFIX@")
-set(GB_PC_REQUIRES_PRIVATE "fftw3 fftw3f sndfile inih lapacke libdeflate matio zlib")
+set(GB_PC_REQUIRES_PRIVATE "fftw3 fftw3f sndfile inih lapacke libdeflate matio zlib gsl")
 pkg_check_modules(GB_PC_HDF5 QUIET hdf5-serial)   # Debian's name for the serial HDF5
 if(GB_PC_HDF5_FOUND)
   string(APPEND GB_PC_REQUIRES_PRIVATE " hdf5-serial")

@@ -41,7 +41,7 @@ PUBLIC = {
     "chain.h": "chain",
     "model.h": "model", "mesh.h": "model",
     "bench.h": "bench", "synth.h": "bench",
-    "validate.h": "validate", "insights.h": "validate",
+    "validate.h": "validate", "insights.h": "validate", "fit.h": "validate",
     "report.h": "report", "results.h": "report",
 }
 

@@ -79,6 +79,9 @@ typedef struct gb_params {
     char mesh_surface[GB_PATH_MAX];    /* surface CSV, resolved against the parameter
                                           file's folder by gb_params_load; "" = none */
     double mesh_constant_N_per_m;      /* > 0 overrides the surface; 0 = not set */
+    double mesh_scale;                 /* key mesh_scale: k_m of the surface or the
+                                          constant times this (default 1), the factor
+                                          a calibration (docs/fit.md) may free */
     /* [damping] */
     double alpha_per_s;          /* Rayleigh mass coefficient (1/s), >= 0 */
     double beta_s;               /* Rayleigh stiffness coefficient (s), >= 0 */

@@ -13,6 +13,7 @@
 #include <stddef.h>
 #include <jansson.h>
 
+#include "gearbench/fit.h"
 #include "gearbench/insights.h"
 #include "gearbench/validate.h"
 
@@ -92,6 +93,46 @@ GB_API int gb_sweep_write_csv(const gb_sweep_result *r, const char *path);
  * forces per direction, efficiency and TE index vs the parameter, and a table of all
  * points. Deterministic (no clock). */
 GB_API int gb_sweep_report_write(const gb_sweep_result *r, const char *path);
+
+/* ---- a calibration (gearbench/fit.h, docs/fit.md) ----------------------------------- */
+
+/* fit.json: {"schema_version": 1, "format": "gearbench-fit", "tool", "campaign" {name,
+ * path, params, tests, pairs}, "parameters": {KEY: {"start", "value", "stderr" (null: not
+ * determined), "identifiable", "reason", "calibrated" (what params.ini holds), "lo", "hi",
+ * "unit", "transform", "sensitivity"}}, "correlation": {"keys", "matrix"}, "singular_values",
+ * "objective" {terms, residuals by term, dof, noise_floor, chi2_start, chi2, reduced_chi2,
+ * covariance_scale}, "solver" {method, iterations, converged, status, tolerances},
+ * "cost_history", "evaluations": [{kind: f | jacobian | final, param, chi2, seconds}],
+ * "noise": [{test, te_m, channels {BENCH: sigma}}], "jobs", "seconds"}. c and opt may be
+ * NULL (left out / defaults). NULL when out of memory. */
+GB_API json_t *gb_fit_json(const gb_fit_result *r, const gb_campaign *c, const gb_fit_options *opt,
+                           const char *tool_version);
+/* The calibrated parameter file (every key of r->calibrated, the mesh surface by its
+ * absolute path, a comment per free parameter), atomically. source names the start's
+ * file in the header comment (may be NULL). GB_ECANTCREAT / GB_EIO. */
+GB_API int gb_fit_write_params(const gb_fit_result *r, const char *source, const char *path);
+/* fit.html: the verdict, the parameter table, correlations, singular values, the cost
+ * history, the TE's check 1 before and after (both may be NULL: left out), the method.
+ * Deterministic for the same inputs (the evaluation times are in fit.json only). */
+GB_API int gb_fit_write_report(const gb_fit_result *r, const gb_campaign *c, const gb_validation *before,
+                               const gb_validation *after, const char *path, const char *tool_version,
+                               const char *date);
+
+typedef struct gb_fit_dir_options {
+    gb_fit_options fit;        /* the fit's options (its jobs also run the validations) */
+    const char *tool_version;  /* NULL: "gearbench " GB_VERSION */
+    const char *date;          /* pages' footer; NULL: left out */
+} gb_fit_dir_options;
+GB_API void gb_fit_dir_options_init(gb_fit_dir_options *o);
+
+/* The whole job: begin DIR (gb_output_dir_begin: fails before any work when DIR cannot
+ * be written), gb_fit_run, then DIR/fit.json, DIR/params.ini, DIR/before/ and DIR/after/
+ * (gb_validate_to_dir of the campaign with the start and with the calibrated
+ * parameters; a check failing there is a result, not an error) and DIR/fit.html,
+ * published in one piece. GB_OK, or the error (nothing written). *out (may be NULL)
+ * receives the result (caller destroys). */
+GB_API int gb_fit_to_dir(const gb_campaign *c, const gb_fit_free *free_params, size_t n_free,
+                         const gb_fit_dir_options *opt, const char *dir, gb_fit_result **out);
 
 #ifdef __cplusplus
 }

@@ -252,6 +252,7 @@ typedef struct gb_params {
     double shaft_torsional_Nm_per_rad;
     char mesh_surface[GB_PATH_MAX];
     double mesh_constant_N_per_m;
+    double mesh_scale;
     double alpha_per_s;
     double beta_s;
     double mu;

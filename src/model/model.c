@@ -72,7 +72,7 @@ gb_model *gb_model_create(const gb_params *p)
     m->pz = (double)p->worm_starts * cr / (2.0 * M_PI);
     m->dp_dt = (double)p->worm_starts * p->worm_speed_rad_s / (2.0 * M_PI);
     if (p->mesh_constant_N_per_m > 0.0) {
-        m->k_const = p->mesh_constant_N_per_m;
+        m->k_const = p->mesh_constant_N_per_m * p->mesh_scale;
     } else {
         m->surf = gb_mesh_surface_load(p->mesh_surface);
         if (m->surf == NULL) {
@@ -160,6 +160,11 @@ double gb_model_k_internal(const gb_model *m, double p, double delta, double *dk
     double kp = 0.0, kd = 0.0;
     /* the derivatives only when asked: the right-hand side does not need them */
     double k = gb_mesh_surface_eval(m->surf, p, delta, dk_dp ? &kp : NULL, dk_dd ? &kd : NULL);
+    /* stiffness.mesh_scale (exact for the default 1: x * 1.0 == x) */
+    const double s = m->p.mesh_scale;
+    k *= s;
+    kp *= s;
+    kd *= s;
     if (!(delta > 0.0))
         k = kp = kd = 0.0;
     if (dk_dp) *dk_dp = kp;

@@ -86,6 +86,8 @@ static const key_def keys[] = {
     {"stiffness", "mesh_surface", "stiffness.mesh_surface", T_PATH, OFF(mesh_surface), 1, NORANGE},
     {"stiffness", "mesh_constant_N_per_m", "stiffness.mesh_constant_N_per_m", T_DOUBLE, OFF(mesh_constant_N_per_m), 1,
      0, 1e11, "N/m", "0 = use the surface; tooth meshes are 1e7 to 1e10 N/m"},
+    {"stiffness", "mesh_scale", "stiffness.mesh_scale", T_DOUBLE, OFF(mesh_scale), 1,
+     1e-3, 1e3, "", "a factor on the mesh stiffness (surface or constant), 1 = as given"},
     {"damping", "alpha_per_s", "damping.alpha_per_s", T_DOUBLE, OFF(alpha_per_s), 1,
      0, 1e4, "1/s", "Rayleigh mass damping"},
     {"damping", "beta_s", "damping.beta_s", T_DOUBLE, OFF(beta_s), 1,
@@ -146,6 +148,7 @@ int gb_params_init(gb_params *p)
     p->shaft_torsional_Nm_per_rad = 5.5e5;
     p->mesh_surface[0] = '\0';
     p->mesh_constant_N_per_m = 0.0;
+    p->mesh_scale = 1.0;
     p->alpha_per_s = 1.0;
     p->beta_s = 5e-4;
     p->mu = 0.05;

@@ -51,7 +51,24 @@ typedef struct proc_setup {
     double from_s, to_s;        /* the analysed span (the chain's from_s/to_s) */
     size_t samples_per_rev, mesh_order;
     gb_te_geometry geom;
+    double *noise;              /* NULL, or [1 + n_channels]: the spread between revolutions
+                                   of the TE's and each channel's TSA (gb_validate_bench_noise) */
 } proc_setup;
+
+/* The standard error of a TSA sample from the revolutions it averages (docs/fit.md,
+ * "Weights"): sqrt(mean_j var_r(x_r[j]) / R), var with R - 1; NAN for R < 2. */
+static double tsa_noise(const double *x, const double *tsa, size_t R, size_t S)
+{
+    if (x == NULL || R < 2)
+        return NAN;
+    double ss = 0.0;
+    for (size_t r = 0; r < R; r++)
+        for (size_t j = 0; j < S; j++) {
+            double d = x[r * S + j] - tsa[j];
+            ss += d * d;
+        }
+    return sqrt(ss / ((double)(R - 1) * (double)S) / (double)R);
+}
 
 static void tach_setup(const proc_setup *ps, int ppr, gb_tach_options *o)
 {
@@ -125,9 +142,14 @@ static int process_recording(const gb_recording *rec, const proc_setup *ps, gb_r
     co.mesh_order = ps->mesh_order;
     co.channels = ps->channels;
     co.n_channels = ps->n_channels;
+    co.keep_angle_signals = ps->noise != NULL;
     out->chain = gb_chain_run(rec, &co);
     if (out->chain == NULL)
         return gb_error_code();
+    if (ps->noise != NULL)
+        for (size_t k = 0; k < ps->n_channels; k++)
+            ps->noise[1 + k] = tsa_noise(out->chain->channels[k].angle, out->chain->channels[k].tsa,
+                                         out->chain->revolutions, S);
 
     gb_tach_options go;
     tach_setup(ps, out->gear_ppr, &go);
@@ -156,6 +178,8 @@ static int process_recording(const gb_recording *rec, const proc_setup *ps, gb_r
     if (te == NULL)
         return gb_error_prefix("transmission error: ");
     out->te_revolutions = te->revolutions;
+    if (ps->noise != NULL)
+        ps->noise[0] = tsa_noise(te->te, te->tsa, te->revolutions, S);
     out->te_tsa = te->tsa;
     out->te_orders = te->orders;
     out->te_index = te->index;
@@ -285,6 +309,26 @@ static void torque_check(const gb_campaign *c, const gb_campaign_test *t, const 
                  t->gear_torque_Nm, c->path, t->torque_line, rec, dev, tq);
 }
 
+/* The parameters test t is simulated with: `base` at the test's operating point, the
+ * campaign's sim_duration_s, lengthened when shorter than the gear tach needs. */
+static void test_params(const gb_campaign *c, const gb_campaign_test *t, const gb_params *base,
+                        gb_params *out)
+{
+    gb_params p = *base;
+    p.worm_speed_rad_s = t->worm_speed_rpm * 2.0 * M_PI / 60.0;
+    p.gear_torque_Nm = t->gear_torque_Nm;
+    if (isfinite(c->sim_duration_s))
+        p.duration_s = c->sim_duration_s;
+    /* the gear tach needs one whole gear revolution of pulses, plus the filter margins
+     * and a worm revolution for the angle grid: lengthen a shorter simulation */
+    double worm_rev_s = 60.0 / t->worm_speed_rpm;
+    double gear_rev_s = worm_rev_s * (double)p.gear_teeth / (double)p.worm_starts;
+    double need = 1.1 * gear_rev_s + 2.0 * worm_rev_s + 0.05;
+    if (p.duration_s < need)
+        p.duration_s = need;
+    *out = p;
+}
+
 /* One test: bench, simulation, model, check 1. Returns a code; the message is this
  * thread's. */
 static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
@@ -329,18 +373,8 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
                  100.0 * (tr->measured_rpm / t->worm_speed_rpm - 1.0), 100.0 * GB_SPEED_CHECK_TOLERANCE);
     double t1 = gb_validate_now();
 
-    gb_params p = c->params;
-    p.worm_speed_rad_s = t->worm_speed_rpm * 2.0 * M_PI / 60.0;
-    p.gear_torque_Nm = t->gear_torque_Nm;
-    if (isfinite(c->sim_duration_s))
-        p.duration_s = c->sim_duration_s;
-    /* the gear tach needs one whole gear revolution of pulses, plus the filter margins
-     * and a worm revolution for the angle grid: lengthen a shorter simulation */
-    double worm_rev_s = 60.0 / t->worm_speed_rpm;
-    double gear_rev_s = worm_rev_s * (double)p.gear_teeth / (double)p.worm_starts;
-    double need = 1.1 * gear_rev_s + 2.0 * worm_rev_s + 0.05;
-    if (p.duration_s < need)
-        p.duration_s = need;
+    gb_params p;
+    test_params(c, t, &c->params, &p);
     tr->sim_duration_s = p.duration_s;
     /* the numerical bench with the force contributions beside it (paper Table 8) */
     gb_recording *sim = NULL;
@@ -501,6 +535,30 @@ void gb_validation_destroy(gb_validation *v)
     free(v);
 }
 
+/* What the processing of bench and model recordings shares. */
+static void base_setup(const gb_validation *v, proc_setup *ps)
+{
+    const gb_campaign *c = v->campaign;
+    *ps = (proc_setup){ .samples_per_rev = v->samples_per_rev, .mesh_order = v->mesh_order,
+                        .policy = c->pulses, .geom = v->te_geometry,
+                        .gear_tape_correction = c->gear_tape_correction,
+                        .n_channels = c->n_pairs, .threshold = NAN, .hysteresis = 0.1,
+                        .tolerance = 0.35, .campaign_path = c->path, .from_s = 0.0,
+                        .to_s = INFINITY };
+}
+
+/* The numerical bench: ideal tapes with the model's ppr attributes. names[n_pairs]:
+ * the model channels of [pairs]. */
+static void model_setup(const gb_validation *v, const char **names, proc_setup *ps)
+{
+    base_setup(v, ps);
+    ps->tach_worm = "tach_worm";
+    ps->tach_gear = "tach_gear";
+    ps->channels = names;
+    ps->worm_ppr_fallback = v->campaign->params.worm_ppr;
+    ps->gear_ppr_fallback = v->campaign->params.gear_ppr;
+}
+
 /* What must hold before any work: the inputs exist, the parameters are valid and build
  * a model (a bad surface file fails here), the angle grid holds the mesh order. */
 static int check_run_inputs(const gb_campaign *c)
@@ -643,11 +701,8 @@ gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *
         ss.read_names[2 + k] = c->pairs[k].bench;
         model_names[k] = c->pairs[k].model;
     }
-    proc_setup base = { .samples_per_rev = S, .mesh_order = mesh_order, .policy = c->pulses,
-                        .geom = v->te_geometry, .gear_tape_correction = c->gear_tape_correction,
-                        .n_channels = c->n_pairs, .threshold = NAN, .hysteresis = 0.1,
-                        .tolerance = 0.35, .campaign_path = c->path, .from_s = 0.0,
-                        .to_s = INFINITY };
+    proc_setup base;
+    base_setup(v, &base);
     ss.bench = base;
     ss.bench.tach_worm = c->tach_worm;
     ss.bench.tach_gear = c->tach_gear;
@@ -666,13 +721,7 @@ gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *
     ss.bench.worm_ppr_line = c->worm_ppr_line;
     ss.bench.gear_ppr_line = c->gear_ppr_line;
     ss.bench.gear_tape_angles = v->gear_tape_angles;
-    /* the numerical bench: ideal tapes with the model's ppr attributes */
-    ss.model = base;
-    ss.model.tach_worm = "tach_worm";
-    ss.model.tach_gear = "tach_gear";
-    ss.model.channels = model_names;
-    ss.model.worm_ppr_fallback = pp->worm_ppr;
-    ss.model.gear_ppr_fallback = pp->gear_ppr;
+    model_setup(v, model_names, &ss.model);
 
     v->seconds_setup = gb_validate_now() - t_start;
     if (run_tests(&ss, opt, v) != GB_OK)
@@ -690,4 +739,98 @@ fail:
     free(model_names);
     gb_validation_destroy(v);
     return NULL;
+}
+
+/* ---- for the calibration (fit.c, docs/fit.md) ------------------------------------------ */
+
+void gb_validate_run_result_free(gb_run_result *r)
+{
+    if (r != NULL)
+        run_result_free(r);
+}
+
+int gb_validate_model_test(const gb_validation *v, const gb_params *base, size_t i, gb_run_result *out)
+{
+    const gb_campaign *c = v->campaign;
+    memset(out, 0, sizeof *out);
+    if (i >= c->n_tests)
+        return gb_error_set(GB_EINVAL, "validate: test %zu of %zu", i, c->n_tests);
+    const gb_campaign_test *t = &c->tests[i];
+    const char **names = malloc((c->n_pairs ? c->n_pairs : 1) * sizeof *names);
+    if (names == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    for (size_t k = 0; k < c->n_pairs; k++)
+        names[k] = c->pairs[k].model;
+    proc_setup ps;
+    model_setup(v, names, &ps);
+    gb_params p;
+    test_params(c, t, base, &p);
+    gb_recording *sim = NULL;
+    int rc = gb_contributions_simulate(&p, &sim, NULL, NULL);
+    if (rc != GB_OK) {
+        gb_error_prefix("test '%s': simulation at %g rpm, %g N m: ", t->name, t->worm_speed_rpm,
+                        t->gear_torque_Nm);
+    } else {
+        rc = process_recording(sim, &ps, out);
+        if (rc != GB_OK) {
+            run_result_free(out);
+            gb_error_prefix("test '%s': simulated recording: ", t->name);
+        }
+    }
+    gb_recording_destroy(sim);
+    free(names);
+    return rc;
+}
+
+int gb_validate_bench_noise(const gb_validation *v, size_t i, double *noise)
+{
+    const gb_campaign *c = v->campaign;
+    if (i >= c->n_tests)
+        return gb_error_set(GB_EINVAL, "validate: test %zu of %zu", i, c->n_tests);
+    const gb_campaign_test *t = &c->tests[i];
+    size_t n_read = 2 + c->n_pairs;
+    const char **names = malloc(n_read * sizeof *names);
+    if (names == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    names[0] = c->tach_worm;
+    names[1] = c->tach_gear;
+    for (size_t k = 0; k < c->n_pairs; k++)
+        names[2 + k] = c->pairs[k].bench;
+    /* the bench's processing exactly as gb_validate_run sets it up */
+    proc_setup ps;
+    base_setup(v, &ps);
+    ps.tach_worm = c->tach_worm;
+    ps.tach_gear = c->tach_gear;
+    ps.channels = names + 2;
+    ps.worm_ppr = c->worm_ppr;
+    ps.gear_ppr = c->gear_ppr;
+    ps.worm_ppr_fallback = v->tape_angles ? v->tape_ppr : c->params.worm_ppr;
+    ps.gear_ppr_fallback = v->gear_tape_angles ? v->gear_tape_ppr : c->params.gear_ppr;
+    ps.tape_angles = v->tape_angles;
+    ps.gear_tape_angles = v->gear_tape_angles;
+    ps.threshold = c->threshold;
+    ps.hysteresis = c->hysteresis;
+    ps.tolerance = c->tolerance;
+    ps.falling = c->falling;
+    ps.ppr_override = c->ppr_override;
+    ps.worm_ppr_line = c->worm_ppr_line;
+    ps.gear_ppr_line = c->gear_ppr_line;
+    ps.from_s = t->from_s;
+    ps.to_s = t->to_s;
+    ps.noise = noise;
+    gb_read_options ro = { .format = GB_FORMAT_AUTO, .channels = names, .n_channels = n_read };
+    gb_recording *bench = gb_recording_read(t->recording, &ro);
+    int rc;
+    if (bench == NULL) {
+        rc = gb_error_prefix("%s:%d: test '%s': ", c->path, t->recording_line, t->name);
+    } else {
+        gb_run_result r;
+        rc = process_recording(bench, &ps, &r);
+        run_result_free(&r);
+        if (rc != GB_OK)
+            gb_error_prefix("test '%s': bench recording '%s': ", t->name, t->recording);
+    }
+    gb_recording_destroy(bench);
+    free(names);
+    return rc;
 }

@@ -18,4 +18,17 @@ int gb_validate_findings(gb_validation *v);
 /* v->checks, v->failed, v->pass */
 void gb_validate_count_checks(gb_validation *v);
 
+
+/* For the calibration (fit.c): the model side of test i of v's campaign simulated with
+ * `base` in place of the campaign's parameters (at the test's operating point, as
+ * gb_validate_run does) and run through the same chain into *out (free it with
+ * gb_validate_run_result_free; zeroed on error). Thread-safe on a finished validation. */
+int gb_validate_model_test(const gb_validation *v, const gb_params *base, size_t i, gb_run_result *out);
+void gb_validate_run_result_free(gb_run_result *r);
+/* The bench recording of test i read and processed as gb_validate_run does, keeping the
+ * revolutions: noise[0] the TE's and noise[1 + k] pair k's spread between revolutions,
+ * as the standard error of a TSA sample (docs/fit.md, "Weights"); NAN below two
+ * revolutions. noise[1 + n_pairs]. */
+int gb_validate_bench_noise(const gb_validation *v, size_t i, double *noise);
+
 #endif
