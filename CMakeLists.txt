@@ -175,6 +175,10 @@ foreach(script ${GB_CLI_TESTS})
            WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   set_tests_properties(cli_${name} PROPERTIES TIMEOUT 600
     ENVIRONMENT "GB_SOURCE_DIR=${PROJECT_SOURCE_DIR};GB_BUILD_DIR=${PROJECT_BINARY_DIR};GEARBENCH=$<TARGET_FILE:gearbench_exe>")
+  # test_*_slow.sh: minutes of work, skipped by the ASan tier (ctest -LE slow)
+  if(name MATCHES "_slow$")
+    set_tests_properties(cli_${name} PROPERTIES LABELS slow)
+  endif()
 endforeach()
 
 # The layering check (docs/design.md): includes from the sources, calls from this build's

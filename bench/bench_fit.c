@@ -1,0 +1,114 @@
+/* bench_fit: a 4-parameter calibration of the shipped 9-test campaign
+ * (datasets/campaign/campaign.ini, docs/fit.md) against its target of 60 s on this
+ * 2-core machine, and where each identifiable parameter lands against the synthetic
+ * campaign's true gearbox (datasets/campaign/README.md) relative to its reported 2 sigma.
+ * usage: bench_fit [--campaign FILE] [--jobs N] [--max-iter N] [--free KEY[=LO:HI]]...
+ *                  [--terms te,shapes,trends]
+ * Default free parameters: inertia.worm_mass_kg, inertia.gear_mass_kg, friction.mu,
+ * stiffness.bearing_worm_y_N_per_m. */
+#include "gearbench/error.h"
+#include "gearbench/fit.h"
+#include "gearbench/validate.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "bench_clock.h"
+
+#define TARGET_S 60.0
+
+/* the synthetic campaign's true gearbox (datasets/campaign/README.md) */
+static const struct { const char *key; double value; } TRUTH[] = {
+    {"inertia.worm_mass_kg", 0.86},
+    {"inertia.worm_inertia_kgm2", 6.3e-5},
+    {"inertia.gear_mass_kg", 0.95},
+    {"inertia.gear_inertia_kgm2", 9.6e-4},
+    {"friction.mu", 0.056},
+    {"stiffness.bearing_worm_y_N_per_m", 8.5e7},
+    {"stiffness.bearing_gear_z_N_per_m", 1.2e8},
+};
+
+int main(int argc, char **argv)
+{
+    const char *campaign = GB_SOURCE_DIR "/datasets/campaign/campaign.ini";
+    gb_fit_options opt;
+    gb_fit_options_init(&opt);
+    const char *frees[GB_FIT_MAX_PARAMS];
+    size_t nf = 0;
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--campaign") == 0 && i + 1 < argc)
+            campaign = argv[++i];
+        else if (strcmp(argv[i], "--jobs") == 0 && i + 1 < argc)
+            opt.jobs = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--max-iter") == 0 && i + 1 < argc)
+            opt.max_iter = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--free") == 0 && i + 1 < argc && nf < GB_FIT_MAX_PARAMS)
+            frees[nf++] = argv[++i];
+        else if (strcmp(argv[i], "--terms") == 0 && i + 1 < argc) {
+            const char *t = argv[++i];
+            opt.use_te = strstr(t, "te") != NULL;
+            opt.use_shapes = strstr(t, "shapes") != NULL;
+            opt.use_trends = strstr(t, "trends") != NULL;
+        } else {
+            fprintf(stderr, "usage: bench_fit [--campaign FILE] [--jobs N] [--max-iter N] "
+                            "[--free KEY[=LO:HI]]... [--terms LIST]\n");
+            return 64;
+        }
+    }
+    if (nf == 0) {
+        frees[nf++] = "inertia.worm_mass_kg";
+        frees[nf++] = "inertia.gear_mass_kg";
+        frees[nf++] = "friction.mu";
+        frees[nf++] = "stiffness.bearing_worm_y_N_per_m";
+    }
+    gb_fit_free fr[GB_FIT_MAX_PARAMS];
+    for (size_t k = 0; k < nf; k++)
+        if (gb_fit_free_parse(frees[k], &fr[k]) != GB_OK) {
+            fprintf(stderr, "bench_fit: %s\n", gb_error_message());
+            return 64;
+        }
+    gb_campaign *c = gb_campaign_load(campaign);
+    if (c == NULL) {
+        fprintf(stderr, "bench_fit: %s\n", gb_error_message());
+        return 66;
+    }
+    double w0 = now(), c0 = cpu_seconds();
+    gb_fit_result *r = NULL;
+    int rc = gb_fit_run(c, fr, nf, &opt, &r);
+    double wall = now() - w0, cpu = cpu_seconds() - c0;
+    if (rc != GB_OK) {
+        fprintf(stderr, "bench_fit: %s\n", gb_error_message());
+        gb_campaign_destroy(c);
+        return 70;
+    }
+    printf("bench_fit: %zu-parameter fit of %s (%zu tests), %d threads\n", nf, campaign, c->n_tests, r->jobs);
+    printf("  %s after %zu iterations, %zu model evaluations (%zu simulations)\n", r->status,
+           r->iterations, r->n_evals, r->n_evals * c->n_tests);
+    printf("  chi2 %.6g -> %.6g, reduced %.4g on %zu dof\n", r->chi2_start, r->chi2, r->reduced_chi2, r->dof);
+    printf("  time: %.1f s wall (target %.0f s: %s), %.1f s CPU\n\n", wall, TARGET_S,
+           wall <= TARGET_S ? "met" : "MISSED", cpu);
+    printf("  %-36s %11s %11s %10s %11s %9s  %s\n", "parameter", "start", "value", "stderr", "truth",
+           "|err|/2s", "identifiable");
+    for (size_t k = 0; k < r->n_params; k++) {
+        const gb_fit_param *p = &r->params[k];
+        double truth = NAN;
+        for (size_t t = 0; t < sizeof TRUTH / sizeof TRUTH[0]; t++)
+            if (strcmp(TRUTH[t].key, p->key) == 0)
+                truth = TRUTH[t].value;
+        if (isnan(truth) && strncmp(p->key, "stiffness.bearing_", 18) == 0)
+            truth = 1e8;   /* the directions the true gearbox leaves at k_b */
+        double ratio = fabs(p->value - truth) / (2.0 * p->std_error);
+        printf("  %-36s %11.5g %11.5g %10.3g %11.5g %9.3g  %s%s\n", p->key, p->start, p->value,
+               p->std_error, truth, ratio, p->identifiable ? "yes" : "no: ",
+               p->identifiable ? (ratio <= 1.0 ? " (within 2 sigma)" : " (OUTSIDE 2 sigma)") : p->reason);
+    }
+    double tsum = 0.0;
+    for (size_t i = 0; i < r->n_evals; i++)
+        tsum += r->evals[i].seconds;
+    printf("\n  simulations and chains: %.1f s summed over the evaluations (%.2f s per evaluation)\n", tsum,
+           r->n_evals ? tsum / (double)r->n_evals : 0.0);
+    gb_fit_result_destroy(r);
+    gb_campaign_destroy(c);
+    return 0;
+}
