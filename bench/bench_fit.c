@@ -3,7 +3,7 @@
  * 2-core machine, and where each identifiable parameter lands against the synthetic
  * campaign's true gearbox (datasets/campaign/README.md) relative to its reported 2 sigma.
  * usage: bench_fit [--campaign FILE] [--jobs N] [--max-iter N] [--free KEY[=LO:HI]]...
- *                  [--terms te,shapes,trends]
+ *                  [--terms te,shapes,trends] [--set S.K=V]... [--fd-step H]
  * Default free parameters: inertia.worm_mass_kg, inertia.gear_mass_kg, friction.mu,
  * stiffness.bearing_worm_y_N_per_m. */
 #include "gearbench/error.h"
@@ -34,8 +34,8 @@ int main(int argc, char **argv)
     const char *campaign = GB_SOURCE_DIR "/datasets/campaign/campaign.ini";
     gb_fit_options opt;
     gb_fit_options_init(&opt);
-    const char *frees[GB_FIT_MAX_PARAMS];
-    size_t nf = 0;
+    const char *frees[GB_FIT_MAX_PARAMS], *sets[32];
+    size_t nf = 0, ns = 0;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--campaign") == 0 && i + 1 < argc)
             campaign = argv[++i];
@@ -45,6 +45,10 @@ int main(int argc, char **argv)
             opt.max_iter = atoi(argv[++i]);
         else if (strcmp(argv[i], "--free") == 0 && i + 1 < argc && nf < GB_FIT_MAX_PARAMS)
             frees[nf++] = argv[++i];
+        else if (strcmp(argv[i], "--set") == 0 && i + 1 < argc && ns < 32)
+            sets[ns++] = argv[++i];
+        else if (strcmp(argv[i], "--fd-step") == 0 && i + 1 < argc)
+            opt.fd_step = atof(argv[++i]);
         else if (strcmp(argv[i], "--terms") == 0 && i + 1 < argc) {
             const char *t = argv[++i];
             opt.use_te = strstr(t, "te") != NULL;
@@ -52,7 +56,7 @@ int main(int argc, char **argv)
             opt.use_trends = strstr(t, "trends") != NULL;
         } else {
             fprintf(stderr, "usage: bench_fit [--campaign FILE] [--jobs N] [--max-iter N] "
-                            "[--free KEY[=LO:HI]]... [--terms LIST]\n");
+                            "[--free KEY[=LO:HI]]... [--terms LIST] [--set S.K=V]... [--fd-step H]\n");
             return 64;
         }
     }
@@ -73,6 +77,12 @@ int main(int argc, char **argv)
         fprintf(stderr, "bench_fit: %s\n", gb_error_message());
         return 66;
     }
+    for (size_t i = 0; i < ns; i++)
+        if (gb_campaign_set(c, sets[i]) != GB_OK) {
+            fprintf(stderr, "bench_fit: %s\n", gb_error_message());
+            gb_campaign_destroy(c);
+            return 78;
+        }
     double w0 = now(), c0 = cpu_seconds();
     gb_fit_result *r = NULL;
     int rc = gb_fit_run(c, fr, nf, &opt, &r);
