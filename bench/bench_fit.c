@@ -118,6 +118,34 @@ int main(int argc, char **argv)
         tsum += r->evals[i].seconds;
     printf("\n  simulations and chains: %.1f s summed over the evaluations (%.2f s per evaluation)\n", tsum,
            r->n_evals ? tsum / (double)r->n_evals : 0.0);
+    /* check 1 before and after: the validation of the start and of the calibrated model */
+    gb_validate_options vo;
+    gb_validate_options_init(&vo);
+    vo.jobs = opt.jobs;
+    gb_campaign after_c = *c;
+    after_c.params = r->calibrated;
+    gb_validation *vb = gb_validate_run(c, &vo), *va = gb_validate_run(&after_c, &vo);
+    if (vb != NULL && va != NULL) {
+        printf("\n  check 1 correlations, before -> after (TE; channel pairs' lowest):\n");
+        size_t worse = 0;
+        for (size_t i = 0; i < vb->n_tests; i++) {
+            const gb_test_result *b = &vb->tests[i], *a = &va->tests[i];
+            double cb = INFINITY, ca = INFINITY;
+            for (size_t k = 0; k < c->n_pairs; k++) {
+                cb = fmin(cb, b->pairs[k].shape.correlation);
+                ca = fmin(ca, a->pairs[k].shape.correlation);
+                worse += a->pairs[k].shape.correlation < b->pairs[k].shape.correlation;
+            }
+            worse += a->te.correlation < b->te.correlation;
+            printf("  %-16s TE %.5f -> %.5f   channels %.5f -> %.5f\n", b->test->name, b->te.correlation,
+                   a->te.correlation, cb, ca);
+        }
+        printf("  %zu of %zu check-1 correlations lower after the fit\n", worse, vb->n_tests * (1 + c->n_pairs));
+    } else {
+        fprintf(stderr, "bench_fit: validation: %s\n", gb_error_message());
+    }
+    gb_validation_destroy(vb);
+    gb_validation_destroy(va);
     gb_fit_result_destroy(r);
     gb_campaign_destroy(c);
     return 0;

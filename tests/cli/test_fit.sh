@@ -54,6 +54,8 @@ for f in fit.json params.ini fit.html before/results.json before/report.html aft
     [ -s f2/$f ] || fail "f2/$f missing"
 done
 pass "fit.json, params.ini, fit.html, before/, after/"
+"$PY" "$HERE/../support/check_report.py" f2/fit.html chart-1 > report.log 2>&1 \
+    && pass "fit.html: self-contained, renders" || fail "fit.html: $(tail -3 report.log)"
 [ -z "$(ls -A f2 | grep lock)" ] && pass "no lock files inside DIR" || fail "lock files in DIR: $(ls -A f2)"
 "$PY" - <<'PYEOF' && pass "fit.json: parameters, correlation, singular values, evaluations" || fail "fit.json content"
 import json
