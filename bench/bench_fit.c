@@ -3,7 +3,7 @@
  * 2-core machine, and where each identifiable parameter lands against the synthetic
  * campaign's true gearbox (datasets/campaign/README.md) relative to its reported 2 sigma.
  * usage: bench_fit [--campaign FILE] [--jobs N] [--max-iter N] [--free KEY[=LO:HI]]...
- *                  [--terms te,shapes,trends] [--set S.K=V]... [--fd-step H]
+ *                  [--terms te,shapes,trends] [--set S.K=V]... [--fd-step H] [--max-order K]
  * Default free parameters: inertia.worm_mass_kg, inertia.gear_mass_kg, friction.mu,
  * stiffness.bearing_worm_y_N_per_m. */
 #include "gearbench/error.h"
@@ -47,6 +47,8 @@ int main(int argc, char **argv)
             frees[nf++] = argv[++i];
         else if (strcmp(argv[i], "--set") == 0 && i + 1 < argc && ns < 32)
             sets[ns++] = argv[++i];
+        else if (strcmp(argv[i], "--max-order") == 0 && i + 1 < argc)
+            opt.max_order = (size_t)atol(argv[++i]);
         else if (strcmp(argv[i], "--fd-step") == 0 && i + 1 < argc)
             opt.fd_step = atof(argv[++i]);
         else if (strcmp(argv[i], "--terms") == 0 && i + 1 < argc) {

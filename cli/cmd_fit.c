@@ -48,7 +48,7 @@ typedef struct fit_args {
     const char *campaign;
     cli_strings frees;
     cli_list terms;
-    long jobs, max_iter;
+    long jobs, max_iter, max_order;
     int quiet;
     cli_output out;
 } fit_args;
@@ -59,6 +59,8 @@ static const cli_option options[] = {
     CLI_INT("max-iter", 0, fit_args, max_iter, 1, 1000, 0, "N", "at most N iterations (default 25)"),
     CLI_INT("jobs", 'j', fit_args, jobs, 1, 1024, 0, "N", "worker threads (default: all cores)"),
     CLI_LIST("terms", fit_args, terms, "LIST", "the objective's terms: te, shapes, trends (default all)"),
+    CLI_INT("max-order", 0, fit_args, max_order, 1, 1 << 23, 0, "K", "the TSAs enter as their orders "
+            "1..K (default 40; at most S/2 - 1)"),
     CLI_GROUP(fit_args, out, cli_output_table, "", CLI_OUTPUT_JSON | CLI_OUTPUT_DIR),
     CLI_FLAG("quiet", 0, fit_args, quiet, "no progress bar and no table"),
     CLI_GROUP(fit_args, mo, cli_model_table, "", CLI_MODEL_FILE_ONLY),
@@ -125,7 +127,7 @@ static int set_terms(const char *cmd, const cli_list *l, gb_fit_options *o)
 static int run(int argc, char **argv)
 {
     const char *cmd = "fit";
-    fit_args a = { .jobs = 0, .max_iter = 25 };
+    fit_args a = { .jobs = 0, .max_iter = 25, .max_order = GB_RESULTS_MAX_ORDER };
     cli_model_options_init(&a.mo);
     gb_fit_free *fr = NULL;
     gb_campaign *c = NULL;
@@ -157,6 +159,7 @@ static int run(int argc, char **argv)
     gb_fit_dir_options_init(&opt);
     opt.fit.jobs = (int)a.jobs;
     opt.fit.max_iter = (int)a.max_iter;
+    opt.fit.max_order = (size_t)a.max_order;
     if ((rc = set_terms(cmd, &a.terms, &opt.fit)) != 0)
         goto done;
     if (!a.quiet && !a.out.json) {

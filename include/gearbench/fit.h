@@ -15,7 +15,9 @@
  * or non-numeric key, a key given twice, LO >= HI, bounds outside the key's physical
  * range, a start outside its bounds), the errors of gb_validate_run (the campaign
  * cannot be run), GB_EDATA (a model evaluation failed), GB_ENOMEM.
- * Nothing here prints. */
+ * Nothing here prints. GSL's error handler is switched off while the fit calls GSL and
+ * restored after (gsl_set_error_handler is process-wide: do not change it from another
+ * thread meanwhile). */
 #ifndef GEARBENCH_FIT_H
 #define GEARBENCH_FIT_H
 

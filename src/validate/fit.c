@@ -635,8 +635,11 @@ static int analyse_solution(fit_ctx *cx, const double *x, const double *f0, gb_f
         r->params[c].sensitivity = sqrt(ss);
         smax_col = fmax(smax_col, sqrt(ss));
     }
-    gsl_set_error_handler_off();
-    if (gsl_linalg_SV_decomp(A, V, sv, work) != GSL_SUCCESS) {
+    /* GSL's default handler aborts: off for the call, the caller's handler restored */
+    gsl_error_handler_t *handler = gsl_set_error_handler_off();
+    int svd = gsl_linalg_SV_decomp(A, V, sv, work);
+    gsl_set_error_handler(handler);
+    if (svd != GSL_SUCCESS) {
         status = gb_error_set(GB_EDATA, "fit: the SVD of the scaled Jacobian failed");
         goto out;
     }
@@ -731,7 +734,8 @@ static int solve(fit_ctx *cx, gb_fit_result *r)
     gsl_multifit_nlinear_parameters fp = gsl_multifit_nlinear_default_parameters();
     fp.trs = gsl_multifit_nlinear_trs_lmaccel;
     fp.scale = gsl_multifit_nlinear_scale_more;
-    gsl_set_error_handler_off();
+    /* GSL's default handler aborts: off while solving, the caller's handler restored */
+    gsl_error_handler_t *handler = gsl_set_error_handler_off();
     gsl_multifit_nlinear_workspace *w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, n, P);
     gsl_vector *z0 = gsl_vector_alloc(P);
     int status = GB_OK;
@@ -801,6 +805,7 @@ static int solve(fit_ctx *cx, gb_fit_result *r)
 out:
     gsl_multifit_nlinear_free(w);
     gsl_vector_free(z0);
+    gsl_set_error_handler(handler);
     return status;
 }
 
