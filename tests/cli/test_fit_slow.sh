@@ -3,7 +3,8 @@
 # both masses +10 %, the worm's y bearing -20 % and beta x 2 (radau5, rtol 1e-10, so
 # that the simulations' own error stays far below the parameters' effect) is fitted
 # from the shipped start; every parameter must be identifiable and recovered to 1e-3
-# relative, inside its bounds. Two to three minutes on two cores: labelled slow.
+# relative, inside its bounds. 30 s on two quiet cores (over two minutes on a loaded
+# machine): labelled slow.
 source "$(dirname "$0")/lib.sh"
 source "$(dirname "$0")/fit_campaign.sh"
 export GB_NO_PROGRESS=1
