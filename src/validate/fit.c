@@ -402,8 +402,6 @@ static int cb_df(const gsl_vector *z, void *user, gsl_matrix *J)
     for (size_t k = 0; k < P && same; k++)
         same = cx->cache_z[k] == gsl_vector_get(z, k);
     if (!same) {
-        gsl_vector_view fv = gsl_vector_view_array(cx->cache_f, n);
-        (void)fv;
         double x0[GB_FIT_MAX_PARAMS] = {0};
         for (size_t k = 0; k < P; k++)
             x0[k] = z_to_x(&cx->par[k], gsl_vector_get(z, k));
@@ -542,9 +540,11 @@ static int setup_bench(fit_ctx *cx)
         double noise = cx->raw_noise[i * m];
         double floor_ = GB_FIT_NOISE_FLOOR * rms;
         cx->te_sigma[i] = isfinite(noise) && noise > floor_ ? noise : floor_;
-        if (!(cx->te_sigma[i] > 0.0))
-            return gb_error_set(GB_EDATA, "test '%s': the bench TE is constant: nothing to fit",
-                                tr->test->name);
+        if (!(cx->te_sigma[i] > 0.0)) {
+            status = gb_error_set(GB_EDATA, "test '%s': the bench TE is constant: nothing to fit",
+                                  tr->test->name);
+            goto out;
+        }
         for (size_t k = 0; k < np; k++) {
             double *e = cx->ch_exp + (i * np + k) * B;
             dft(cx, tr->exp.chain->channels[k].tsa, e);
