@@ -42,7 +42,7 @@ PUBLIC = {
     "chain.h": "chain", "ordermap_run.h": "chain",
     "model.h": "model", "mesh.h": "model",
     "bench.h": "bench", "synth.h": "bench",
-    "validate.h": "validate", "insights.h": "validate",
+    "validate.h": "validate", "insights.h": "validate", "fit.h": "validate",
     "report.h": "report", "results.h": "report", "ordermap_report.h": "report",
 }
 
