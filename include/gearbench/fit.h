@@ -46,6 +46,11 @@ extern "C" {
  * the objective, or cannot be told apart from the others). */
 #define GB_FIT_MAX_REL_STDERR 0.5
 #define GB_FIT_RCOND 1e-8
+/* Model adequacy (docs/fit.md, "When the model cannot reproduce the bench"): the standard
+ * errors assume the residuals are the bench's noise; above this reduced chi2 they are
+ * dominated by what the model lacks, and no parameter is called identifiable (each
+ * keeps its start in the calibrated params.ini), whatever its standard error. */
+#define GB_FIT_MAX_REDUCED_CHI2 4.0
 
 /* One free parameter: a numeric key of the parameter file ("section.key"), bounded in
  * file units, lo < hi, both NAN for the default bounds (start / 10 .. start x 10 within

@@ -20,6 +20,28 @@ static json_t *jnum(double x)
     return isfinite(x) ? json_real(x) : json_null();
 }
 
+
+/* "; KEY = START, the start: not identifiable" and the reason on comment lines of at
+ * most 90 characters (the parameter file's reader refuses lines over 198) */
+static void write_reason(FILE *f, const gb_fit_param *p)
+{
+    fprintf(f, ";   %s = %.6g, the start: not identifiable:\n", p->key, p->start);
+    const char *s = p->reason;
+    while (*s != '\0') {
+        size_t n = strlen(s);
+        if (n > 80) {
+            n = 80;
+            while (n > 40 && s[n] != ' ')
+                n--;
+            if (s[n] != ' ')
+                n = 80;
+        }
+        fprintf(f, ";     %.*s\n", (int)n, s);
+        s += n;
+        while (*s == ' ')
+            s++;
+    }
+}
 /* set and steal; non-zero on failure */
 static int jset(json_t *o, const char *key, json_t *v)
 {
@@ -184,7 +206,7 @@ int gb_fit_write_params(const gb_fit_result *r, const char *source, const char *
         if (p->identifiable)
             fprintf(f, ";   %s = %.6g +- %.2g (start %.6g)\n", p->key, p->value, p->std_error, p->start);
         else
-            fprintf(f, ";   %s = %.6g, the start: not identifiable (%s)\n", p->key, p->start, p->reason);
+            write_reason(f, p);
     }
     char section[64] = "";
     for (size_t i = 0; i < gb_params_key_count(); i++) {

@@ -705,6 +705,21 @@ static int analyse_solution(fit_ctx *cx, const double *x, const double *f0, gb_f
                          "range %.3g", 2.0 * p->std_error, p->hi - p->lo);
         }
     }
+    /* the standard errors hold only when the residuals are the bench's noise: a model that
+     * cannot reproduce the bench (chi2 / dof far above 1) gives a value that is not a
+     * measurement, however small its standard error (a fit of the shipped campaign called
+     * mu identifiable at 0.32 against a true 0.056 at reduced chi2 300) */
+    if (r->reduced_chi2 > GB_FIT_MAX_REDUCED_CHI2)
+        for (size_t a = 0; a < P; a++) {
+            gb_fit_param *p = &r->params[a];
+            if (!p->identifiable)
+                continue;
+            p->identifiable = 0;
+            snprintf(p->reason, sizeof p->reason, "the model does not reproduce the bench within "
+                     "its measured noise (reduced chi2 %.3g > %g): the standard error %.3g assumes "
+                     "it does, so the value is not a measurement (docs/fit.md)", r->reduced_chi2,
+                     GB_FIT_MAX_REDUCED_CHI2, p->std_error);
+        }
     for (size_t a = 0; a < P; a++)
         for (size_t b = 0; b < P; b++) {
             double d = cov[a][a] * cov[b][b];

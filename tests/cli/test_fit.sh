@@ -70,6 +70,14 @@ assert all(e['kind'] in ('f', 'jacobian', 'final') and e['seconds'] > 0 for e in
 assert sum(e['kind'] == 'final' for e in d['evaluations']) == 2
 for k, v in d['parameters'].items():
     assert set(v) >= {'start', 'value', 'stderr', 'identifiable', 'reason', 'lo', 'hi', 'transform'}
+    # the adequacy rule (docs/fit.md): above reduced chi2 4 nothing is identifiable, and
+    # the reason says why
+    if d['objective']['reduced_chi2'] > 4:
+        assert v['identifiable'] is False, (k, v, d['objective'])
+        assert k == 'gearbox.module_mm' or 'does not reproduce the bench' in v['reason'], v
+PYEOF
+"$PY" - <<'PYEOF' && pass "params.ini: every line within the reader's 198 characters" || fail "a long line in params.ini"
+assert all(len(l.rstrip('\n')) <= 198 for l in open('f2/params.ini'))
 PYEOF
 grep -q "^beta_s = " f2/params.ini && grep -q "^module_mm = 3$" f2/params.ini \
     && pass "params.ini: beta fitted, module_mm at its start" || fail "params.ini: $(cat f2/params.ini)"

@@ -26,5 +26,8 @@ for k, t in truth.items():
     assert p['lo'] < p['value'] < p['hi']
     assert abs(p['value'] - t) < 2 * p['stderr'], (k, p['value'], t, p['stderr'])
 assert d['solver']['converged'] is True
+# a bench that is the model: the residuals are the noise, far below the adequacy limit
+# (GB_FIT_MAX_REDUCED_CHI2 = 4) above which no parameter would be called identifiable
+assert d['objective']['reduced_chi2'] < 4, d['objective']
 "
 exit $((failures > 0))
