@@ -132,16 +132,9 @@ static int select_channels(const gb_recording_stream *in, const gb_chain_options
  * orders above S/2 are removed in the order domain (an ideal low-pass over the whole
  * revolutions, by FFT) and the signal is read at S per revolution. See docs/angle.md. */
 
-/* The resampler's reconstruction without its anti-alias filter is flat to 0.45 fs and
- * holds nothing from 0.55 fs on: what may fold on the fine grid. */
-#define RECON_TOP 0.55
-/* Between two edges the speed may dip below the slowest interval's mean and the
- * slowest knot slope: the fine grid is sized for 5 % less. */
-#define SPEED_SAFETY 0.95
 #define MAX_FINE_PER_REV ((size_t)1 << 24)
 
-/* the smallest even 5-smooth number >= n (FFTW's fast sizes) */
-static size_t smooth_even_at_least(size_t n)
+size_t gb_chain_fft_size_at_least(size_t n)
 {
     for (size_t m = n + (n & 1);; m += 2) {
         size_t k = m;
@@ -157,21 +150,21 @@ static size_t smooth_even_at_least(size_t n)
 }
 
 /* Points per revolution of the fine grid for S at the slowest speed min_rev_per_s and
- * the fastest channel rate fs_max (0: no channel): content up to RECON_TOP fs_max at
- * min_rev_per_s is order o_max = RECON_TOP fs_max / min_rev_per_s at most; on M points
+ * the fastest channel rate fs_max (0: no channel): content up to GB_CHAIN_RECON_TOP fs_max at
+ * min_rev_per_s is order o_max = GB_CHAIN_RECON_TOP fs_max / min_rev_per_s at most; on M points
  * per revolution it folds to M - o_max or above, which must stay above S/2. */
 static int fine_grid_points(size_t S, double fs_max, double min_rev_per_s, const char *tach,
                             size_t *M)
 {
     double need = 0.5 * (double)S + 1.0;
     if (fs_max > 0.0)
-        need += RECON_TOP * fs_max / (SPEED_SAFETY * min_rev_per_s);
+        need += GB_CHAIN_RECON_TOP * fs_max / (GB_CHAIN_SPEED_SAFETY * min_rev_per_s);
     if (!(need <= (double)MAX_FINE_PER_REV))
         return gb_error_set(GB_EDATA, "tach channel '%s': the shaft turns at %.4g rpm at the slowest, "
                             "too slow to resample a %g Hz channel (%.3g angle points per revolution "
                             "would be needed): analyse a faster part", tach, 60.0 * min_rev_per_s,
                             fs_max, need);
-    *M = need <= (double)S ? S : smooth_even_at_least((size_t)ceil(need));
+    *M = need <= (double)S ? S : gb_chain_fft_size_at_least((size_t)ceil(need));
     return GB_OK;
 }
 

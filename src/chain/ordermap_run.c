@@ -7,6 +7,7 @@
 #include "gearbench/ordermap_run.h"
 #include "gearbench/error.h"
 #include "common/big_alloc.h"
+#include "chain_internal.h"
 #include "dsp/dsp_internal.h"
 #include "dsp/tach_internal.h"
 
@@ -227,24 +228,6 @@ static int input_samples(const map_input *in, size_t i, double *buf, size_t len,
  * highest order, at every speed of the analysed revolutions (docs/angle.md's rule with
  * orders_max for S/2). The frames are cut from this grid directly: their spectra hold
  * the orders up to orders_max exactly, so no decimation to a coarser grid is needed. */
-#define RECON_TOP 0.55
-#define SPEED_SAFETY 0.95
-
-static size_t smooth_even_at_least(size_t n)
-{
-    for (size_t m = n + (n & 1);; m += 2) {
-        size_t k = m;
-        while (k % 2 == 0)
-            k /= 2;
-        while (k % 3 == 0)
-            k /= 3;
-        while (k % 5 == 0)
-            k /= 5;
-        if (k == 1)
-            return m;
-    }
-}
-
 /* the slowest speed (rev/s) over the analysed revolutions: the pulse intervals' mean
  * speeds and the spline's slopes at the edges, as the chain sizes its own grid */
 static double slowest_rev_per_s(const gb_tach *tach, double first_s, double last_s)
@@ -435,7 +418,7 @@ static int plan_segments(order_job *j, const gb_tach *tach, double first_s, doub
         double slow = INFINITY;
         for (size_t r = a / M; r < R && r * M < b; r++)
             slow = fmin(slow, rev[r]);
-        const double need = fmax(need_floor, RECON_TOP * j->fs / (SPEED_SAFETY * slow) + orders_max + 1.0);
+        const double need = fmax(need_floor, GB_CHAIN_RECON_TOP * j->fs / (GB_CHAIN_SPEED_SAFETY * slow) + orders_max + 1.0);
         g->d = 1;
         for (size_t d = M / 4; d > 1; d--) {
             if (M % d == 0 && hop % d == 0 && (M / d) % 2 == 0 && (N / d) % 2 == 0 && (double)(M / d) >= need) {
@@ -549,7 +532,7 @@ static gb_ordermap_result *order_map(const map_input *in, const gb_ordermap_run_
         return NULL;
     }
     const double fmin_rps = slowest_rev_per_s(ch->tach, ch->first_edge_s, ch->last_edge_s);
-    double need = RECON_TOP * fs / (SPEED_SAFETY * fmin_rps) + opt->orders_max + 1.0;
+    double need = GB_CHAIN_RECON_TOP * fs / (GB_CHAIN_SPEED_SAFETY * fmin_rps) + opt->orders_max + 1.0;
     need = fmax(need, 2.0 * (opt->orders_max + 1.0));
     if (opt->chain.samples_per_rev > 0)
         need = fmax(need, (double)opt->chain.samples_per_rev);
@@ -560,7 +543,7 @@ static gb_ordermap_result *order_map(const map_input *in, const gb_ordermap_run_
     if (!(fmin_rps > 0.0) || !(need <= (double)(1u << 22)))
         rc = gb_error_set(GB_EDATA, "tach channel '%s': the shaft turns at %.4g rpm at the slowest, too slow "
                                     "to map a %g Hz channel", opt->chain.tach, 60.0 * fmin_rps, fs);
-    const size_t M = rc == GB_OK ? smooth_even_at_least((size_t)ceil(need)) : 0, R = ch->revolutions;
+    const size_t M = rc == GB_OK ? gb_chain_fft_size_at_least((size_t)ceil(need)) : 0, R = ch->revolutions;
     gb_ordermap_options mo;
     gb_ordermap_options_init(&mo);
     mo.samples_per_rev = M;
