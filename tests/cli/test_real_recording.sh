@@ -244,4 +244,21 @@ assert np.allclose(a, b, rtol=0, atol=1e-7), (a, b)'
         fail "$f '$ch': $(head -c 300 err)"
     fi
 done
+# order tracking on the real start-up of data.mat: the motor current against the pinion
+# encoder over its steady 81 rpm (3 revolutions, windows of 2), against the independent
+# computation of bench/real_ordertrack.py (a fine grid, no folding), within 1e-3 (measured:
+# 1.4e-4; the two chains' splines and anti-aliasing differ)
+if have data.mat; then
+    if "$G" ordertrack "$D/data.mat" --tach Dev1_ai8 --ppr 1000 --orders 1,2,4 --channels Dev1_ai14 \
+           --window-revs 2 --hop-revs 1 --from 0.9 --to 3.6 --json > ot.json 2>err \
+       && "$PY" "$(dirname "$RR")/real_ordertrack.py" "$D/data.mat" ot.json 1e-3 > ot.txt 2>&1; then
+        pass "data.mat: ordertrack of the motor current as the reference ($(tail -1 ot.txt))"
+    else
+        fail "data.mat: ordertrack: $(head -c 300 err) $(tail -3 ot.txt 2>/dev/null)"
+    fi
+    # the window's mean is removed: the current's 2.45 V mean is not order 1
+    "$PY" -c "import json; d=json.load(open('ot.json')); a=d['channels']['Dev1_ai14']['amplitude']['1']; assert max(a) < 0.05, a" \
+        && pass "data.mat: order 1 of the current is 0.016 V, not its 2.45 V mean" \
+        || fail "data.mat: order 1 of the current carries the mean"
+fi
 [ "$failures" -eq 0 ] && echo "all real-recording checks passed" || exit 1
