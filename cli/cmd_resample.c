@@ -6,6 +6,7 @@
 #include "gearbench/output.h"
 #include "gearbench/chain.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -55,6 +56,10 @@ static int run_resample(int argc, char **argv)
         angle_args_free(&a);
         return rc < 0 ? 0 : rc;
     }
+    /* the resampled signals are valid over any speed law (the anti-aliasing is in orders,
+     * the fine grid sized for the slowest speed: docs/angle.md), so a run-up is resampled,
+     * not refused; only a TSA needs a steady speed */
+    a.max_speed_variation = INFINITY;
     gb_chain_result *res = NULL;
     rc = angle_run_chain("resample", &a, 1, &res);
     if (rc == 0) {

@@ -519,8 +519,9 @@ static int speed_law(chain_run *c)
     if (variation > c->opt->max_speed_variation)
         return gb_error_set(GB_EDATA, "the speed varies from %.6g to %.6g rpm (%.3g %% of the mean) "
                             "over the analysed revolutions: a TSA needs a steady speed; analyse a "
-                            "steady part with --from/--to, or raise --max-speed-variation (order "
-                            "tracking over speed comes later); the limit is %g %%", wmin, wmax,
+                            "steady part with --from/--to, or raise --max-speed-variation; over a "
+                            "run-up, follow the orders with ordertrack or ordermap; the limit is "
+                            "%g %%", wmin, wmax,
                             100.0 * variation, 100.0 * c->opt->max_speed_variation);
     return GB_OK;
 }

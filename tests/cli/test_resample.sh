@@ -70,5 +70,28 @@ expect 73 "unwritable -o" -- "$G" resample rec.h5 --tach tach_worm -o /proc/no/s
 expect 0 "--help" -- "$G" resample --help
 grep -q "^usage: gearbench resample" out && pass "usage text" || fail "usage text"
 
+# a run-up: the angle-domain signals are valid over any speed law (the anti-aliasing is in
+# orders), so resample takes it (a TSA would refuse it): a model run-up 600 -> 1800 rpm in
+# 1 s, each revolution's speed from the grid's times against the law at its middle time
+# (a linear law: its mean over the revolution), within 0.5 % (the worm's vibration about
+# the law is micro-radians)
+expect 0 "simulate a run-up" -- "$G" simulate --speed-profile ramp:600:1800:1 --duration 1 --quiet -o ru.h5
+expect 0 "resample a run-up" -- "$G" resample ru.h5 --tach tach_worm --channels theta_worm -o ru_a.h5
+"$PY" - <<'PYEOF' && pass "the run-up's revolutions at the law's speeds" || fail "run-up grid speeds"
+import h5py, numpy as np
+f = h5py.File('ru_a.h5', 'r')
+names = [n for n in f['channels']] if 'channels' in f else list(f.keys())
+grp = f['channels'] if 'channels' in f else f
+t = np.asarray(grp['time_at_angle_s'][()]).ravel()
+S = 1024
+edges = t[::S]
+rpm = 60.0 / np.diff(edges)
+mid = 0.5 * (edges[1:] + edges[:-1])
+law = 600.0 + 1200.0 * mid
+assert len(rpm) > 10 and rpm[-1] > 1.8 * rpm[0], (rpm[0], rpm[-1])
+err = np.max(np.abs(rpm / law - 1))
+assert err < 5e-3, err
+PYEOF
+
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]
