@@ -217,6 +217,8 @@ static int check_grid(const double *p, size_t np, const double *delta, size_t nd
     return GB_OK;
 }
 
+static int check_positive(const gb_mesh_surface *s);
+
 gb_mesh_surface *gb_mesh_surface_create(const double *p, size_t np, const double *delta,
                                         size_t nd, const double *k)
 {
@@ -309,6 +311,10 @@ gb_mesh_surface *gb_mesh_surface_create(const double *p, size_t np, const double
         }
     }
     free(fp); free(fd); free(fpd); free(tmp);
+    if (check_positive(s) != GB_OK) {
+        gb_mesh_surface_destroy(s);
+        return NULL;
+    }
     return s;
 fail:
     free(fp); free(fd); free(fpd); free(tmp);
@@ -386,6 +392,35 @@ double gb_mesh_surface_eval(const gb_mesh_surface *s, double p, double delta,
     if (dk_dp) *dk_dp = gp;
     if (dk_ddelta) *dk_ddelta = gd;
     return k;
+}
+
+/* The interpolant stays positive and finite between the nodes (docs/mesh.md): the
+ * bicubic's cross terms can overshoot where the table jumps by orders of magnitude
+ * between neighbouring nodes (a fuzzed file with one 3.8e61 N/m entry among 1e8 went to
+ * -1e40 N/m beside it), which the model would take as a negative mesh stiffness. Each
+ * cell is looked at on a 9 x 9 grid of its points, and the surface is refused there. */
+static int check_positive(const gb_mesh_surface *s)
+{
+    const axis *ap = &s->ap, *ad = &s->ad;
+    for (size_t ci = 0; ci < ap->ncell; ci++) {
+        const double p0 = ap->x[ci], p1 = ci + 1 < ap->n ? ap->x[ci + 1] : ap->x[0] + 1.0;
+        for (size_t cj = 0; cj < (ad->n > 1 ? ad->ncell : 1); cj++) {
+            const double d0 = ad->x[cj], d1 = ad->n > 1 ? ad->x[cj + 1] : ad->x[0];
+            for (int a = 0; a <= 8; a++)
+                for (int b = 0; b <= 8; b++) {
+                    const double p = p0 + (p1 - p0) * a / 8.0, d = d0 + (d1 - d0) * b / 8.0;
+                    double dp, dd, k = gb_mesh_surface_eval(s, p, d, &dp, &dd);
+                    if (!(k > 0.0) || !isfinite(k) || !isfinite(dp) || !isfinite(dd))
+                        return gb_error_set(GB_EDATA, "mesh surface: the interpolated stiffness is "
+                                            "%.6g N/m at pitch fraction %.6g, compression %.6g m, "
+                                            "between the nodes (%.6g, %.6g) and (%.6g, %.6g): the "
+                                            "table changes too sharply there for a smooth surface "
+                                            "(check its values)", k, p - floor(p), d, p0, d0,
+                                            fmod(p1, 1.0), d1);
+                }
+        }
+    }
+    return GB_OK;
 }
 
 void gb_mesh_surface_grid(const gb_mesh_surface *s, size_t *np, size_t *nd,
