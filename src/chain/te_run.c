@@ -113,6 +113,12 @@ static int choose_window(const gb_tach *worm, const gb_tach *gear, const gb_te_o
  * the signal is dropped: what the run holds besides the tachs. */
 #define TE_BLOCK_POINTS 65536
 
+/* revolutions per block at S points per revolution (at least one) */
+static size_t te_block_revs(size_t S)
+{
+    return TE_BLOCK_POINTS / S > 0 ? TE_BLOCK_POINTS / S : 1;
+}
+
 /* One pass over the grid's blocks: their times (the whole grid's bits) and Eq. 22 before
  * the line removal; pass 1 removes the line (a, b, tc) and sums the revolutions into
  * r->tsa as gb_tsa_compute does (row 0 copied, the others added in order), so that the
@@ -121,7 +127,7 @@ static int te_pass(const gb_tach *worm, gb_te_stream *st, const gb_te_options *o
                    int pass, double a, double b, double tc, double *t, double *v, double *t_ends)
 {
     const size_t S = opt->samples_per_rev, R = r->revolutions;
-    const size_t B = TE_BLOCK_POINTS / S > 0 ? TE_BLOCK_POINTS / S : 1;
+    const size_t B = te_block_revs(S);
     size_t piece = 0;
     for (size_t r0 = 0; r0 < R; r0 += B) {
         const size_t nb = R - r0 < B ? R - r0 : B, n = nb * S;
@@ -157,7 +163,7 @@ static int compute_te_blocks(const gb_tach *worm, const gb_tach *gear, const gb_
                              gb_te_result *r, double *t_first, double *t_last)
 {
     const size_t S = opt->samples_per_rev;
-    const size_t B = TE_BLOCK_POINTS / S > 0 ? TE_BLOCK_POINTS / S : 1;
+    const size_t B = te_block_revs(S);
     const size_t n = (r->revolutions < B ? r->revolutions : B) * S;
     double *t = malloc(n * sizeof *t), *v = malloc(n * sizeof *v);
     gb_te_stream *st = NULL;

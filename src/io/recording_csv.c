@@ -473,9 +473,13 @@ static int check_grid(csv_reader *r)
     while (row < n && (got = next_line(r, &t, &lineno, &at)) == 1) {
         if (*t == '#')
             continue;
+        /* the first pass checked every field: only the time is read again */
+        char *comma = strchr(t, ',');
+        if (comma != NULL)
+            *comma = '\0';
         double time = 0.0;
-        if ((rc = parse_fields(r, t, lineno, &time, NULL, 0)) != GB_OK)
-            return rc;
+        if (!parse_number(trim(t), &time))
+            return gb_error_set(GB_EDATA, "'%s' changed while it was read (line %zu)", r->path, lineno);
         if ((rc = check_time(r, row, time)) != GB_OK)
             return rc;
         row++;
