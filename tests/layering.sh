@@ -44,6 +44,7 @@ PUBLIC = {
     "bench.h": "bench", "synth.h": "bench",
     "validate.h": "validate", "insights.h": "validate", "fit.h": "validate",
     "report.h": "report", "results.h": "report", "ordermap_report.h": "report",
+    "campbell_bench.h": "report",
 }
 
 problems = []

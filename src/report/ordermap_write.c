@@ -7,6 +7,7 @@
 #include "gearbench/output.h"
 #include "gearbench/recording.h"
 #include "report_internal.h"
+#include "viridis.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -173,8 +174,8 @@ static int write_h5(const gb_ordermap_result *r, const char *path, const char *t
 }
 
 /* ---- the page -------------------------------------------------------------------- */
-/* viridis at nine points, linearly between them */
-static void colour(double t, unsigned char *rgb)
+/* viridis at nine points, linearly between them (viridis.h) */
+void gbr_viridis(double t, unsigned char *rgb)
 {
     static const unsigned char v[9][3] = { { 68, 1, 84 },    { 71, 45, 123 },  { 59, 82, 139 },
                                            { 44, 114, 142 }, { 33, 145, 140 }, { 40, 174, 128 },
@@ -226,7 +227,7 @@ static unsigned char *map_pixels(const gb_ordermap_result *r, const double *amp,
         for (size_t j = 0; j < cols; j++) {
             double a = amp[b * cols + j];
             double db = amax > 0.0 && a > 0.0 ? 20.0 * log10(a / amax) : -DB_RANGE;
-            colour((db + DB_RANGE) / DB_RANGE, p + 4 * j);
+            gbr_viridis((db + DB_RANGE) / DB_RANGE, p + 4 * j);
             p[4 * j + 3] = 255;
         }
     }
@@ -356,7 +357,7 @@ static int map_svg(const gb_ordermap_result *r, size_t c, gb_buf *b)
     /* the colour bar: 256 steps from -60 dB (bottom) to 0 dB */
     unsigned char bar[256 * 4];
     for (int i = 0; i < 256; i++) {
-        colour(1.0 - i / 255.0, bar + 4 * i);
+        gbr_viridis(1.0 - i / 255.0, bar + 4 * i);
         bar[4 * i + 3] = 255;
     }
     gb_buf ubar = GB_BUF_INIT;

@@ -1,0 +1,725 @@
+/* The Campbell diagram over a bench run-up (docs/campbell.md "The bench map underneath"):
+ * the rpm-frequency map of the recording (src/chain/ordermap_run.c) as the colour image
+ * under the model's modes and order lines (src/model/campbell.c), and the bench's
+ * resonance speed beside each crossing: the largest amplitude of the map along the
+ * order line near the crossing speed. Composition only: the map and the modes are
+ * computed below; this file finds the peaks and writes the documents and the page. */
+#include "gearbench/campbell_bench.h"
+#include "gearbench/error.h"
+#include "gearbench/output.h"
+#include "gearbench/report.h"
+#include "gearbench/results.h"
+#include "gearbench/version.h"
+#include "report_internal.h"
+#include "viridis.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#define DB_RANGE 60.0   /* the colour scale: 0 to -60 dB re the largest amplitude shown */
+
+void gb_campbell_bench_options_init(gb_campbell_bench_options *opt)
+{
+    if (opt == NULL)
+        return;
+    memset(opt, 0, sizeof *opt);
+    gb_ordermap_run_options_init(&opt->map);
+    opt->map.frequency = 1;
+    opt->min_sweep = 0.05;
+    opt->peak_window = 0.15;
+}
+
+void gb_campbell_bench_destroy(gb_campbell_bench *b)
+{
+    if (b == NULL)
+        return;
+    gb_ordermap_result_destroy(b->map);
+    free(b->source);
+    free(b->tach);
+    free(b->peaks);
+    free(b);
+}
+
+gb_campbell_bench *gb_campbell_bench_run(const char *path, const gb_read_options *ropt,
+                                         const gb_campbell_bench_options *opt)
+{
+    if (path == NULL || opt == NULL || opt->map.chain.tach == NULL) {
+        gb_error_set(GB_EINVAL, "campbell: NULL recording, options or tach");
+        return NULL;
+    }
+    if (!(opt->min_sweep >= 0.0 && opt->min_sweep < 10.0)) {
+        gb_error_set(GB_EINVAL, "campbell: the least speed sweep %g is not in [0, 10)", opt->min_sweep);
+        return NULL;
+    }
+    if (!(opt->peak_window > 0.0 && opt->peak_window < 1.0)) {
+        gb_error_set(GB_EINVAL, "campbell: the peak window %g is not in (0, 1)", opt->peak_window);
+        return NULL;
+    }
+    gb_ordermap_run_options mo = opt->map;
+    mo.frequency = 1;
+    gb_ordermap_result *r = gb_ordermap_run_file(path, ropt, &mo);
+    if (r == NULL)
+        return NULL;
+    if (r->n_rpm < 3 || r->max_rpm - r->min_rpm < opt->min_sweep * r->mean_rpm) {
+        gb_error_set(GB_EDATA,
+                     "bench map: '%s' is not a run-up: the speed of tach '%s' stays within %.6g to %.6g rpm "
+                     "(mean %.6g rpm, %zu speed bin%s of %g rpm) over its analysed revolutions; the bench map "
+                     "needs the speed to sweep at least %g %% of its mean (a run-up or a coast-down)",
+                     path, opt->map.chain.tach, r->min_rpm, r->max_rpm, r->mean_rpm, r->n_rpm,
+                     r->n_rpm == 1 ? "" : "s", r->rpm_step, 100.0 * opt->min_sweep);
+        gb_ordermap_result_destroy(r);
+        return NULL;
+    }
+    gb_campbell_bench *b = calloc(1, sizeof *b);
+    if (b == NULL || (b->source = strdup(path)) == NULL || (b->tach = strdup(opt->map.chain.tach)) == NULL) {
+        gb_campbell_bench_destroy(b);
+        gb_ordermap_result_destroy(r);
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    b->map = r;
+    b->peak_window = opt->peak_window;
+    return b;
+}
+
+void gb_campbell_bench_range(const gb_campbell_bench *b, double *rpm_lo, double *rpm_hi)
+{
+    const int ok = b != NULL && b->map != NULL && b->map->n_rpm > 0;
+    if (rpm_lo != NULL)
+        *rpm_lo = ok ? b->map->rpm[0] : NAN;
+    if (rpm_hi != NULL)
+        *rpm_hi = ok ? b->map->rpm[b->map->n_rpm - 1] : NAN;
+}
+
+/* The map's amplitude along the order line at bin b, free of the picket fence: the
+ * power of the lines within LINES_AROUND of f = order rpm_b / 60 divided by the Hann
+ * window's noise bandwidth (1.5 lines: a sine of peak amplitude A gives sum a_j^2 =
+ * 1.5 A^2 over its lines wherever it falls between them; the main lobe is +-2 lines, the
+ * frame's speed change smears it a little further). The larger of the two bracketing
+ * lines alone would read up to 15 % (1.4 dB) low between lines: more than a resonance
+ * changes over a few speed bins near its top. NAN when f is beyond the axis. */
+#define LINES_AROUND 3
+#define HANN_ENBW 1.5
+static double along_line(const gb_ordermap_result *r, const double *amp, size_t b, double order)
+{
+    const double df = r->n_axis > 1 ? r->axis[1] - r->axis[0] : 1.0;
+    const double f = order * r->rpm[b] / 60.0, x = f / df;
+    if (!(x >= 0.0) || x > (double)(r->n_axis - 1))
+        return NAN;
+    const double lo = ceil(x - LINES_AROUND), hi = floor(x + LINES_AROUND);
+    double p = 0.0;
+    for (double j = lo < 0.0 ? 0.0 : lo; j <= hi && j < (double)r->n_axis; j += 1.0) {
+        double a = amp[b * r->n_axis + (size_t)j];
+        p += a * a;
+    }
+    return sqrt(p / HANN_ENBW);
+}
+
+int gb_campbell_bench_peaks(gb_campbell_bench *b, const gb_campbell *c)
+{
+    if (b == NULL || c == NULL || b->map == NULL)
+        return gb_error_set(GB_EINVAL, "campbell: NULL bench map or diagram");
+    const gb_ordermap_result *r = b->map;
+    const size_t n = c->n_crossings * r->n_channels;
+    gb_campbell_bench_peak *p = calloc(n > 0 ? n : 1, sizeof *p);
+    if (p == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    for (size_t k = 0; k < c->n_crossings; k++) {
+        const gb_campbell_crossing *x = &c->crossings[k];
+        const double order = c->lines[x->line].order;
+        const double lo = x->rpm * (1.0 - b->peak_window), hi = x->rpm * (1.0 + b->peak_window);
+        for (size_t ch = 0; ch < r->n_channels; ch++) {
+            gb_campbell_bench_peak *q = &p[k * r->n_channels + ch];
+            q->crossing = k;
+            q->channel = ch;
+            q->rpm = q->frequency_hz = q->amplitude = q->rpm_lo = q->rpm_hi = q->prominence_db = NAN;
+            size_t first = 0, last = 0, best = 0, count = 0;
+            double amax = -1.0, a_first = NAN, a_last = NAN;
+            for (size_t bin = 0; bin < r->n_rpm; bin++) {
+                if (r->rpm[bin] < lo || r->rpm[bin] > hi)
+                    continue;
+                double a = along_line(r, r->channels[ch].amplitude, bin, order);
+                if (!isfinite(a))
+                    continue;
+                if (count++ == 0) {
+                    first = bin;
+                    a_first = a;
+                }
+                last = bin;
+                a_last = a;
+                if (a > amax) {
+                    amax = a;
+                    best = bin;
+                }
+            }
+            if (count == 0)
+                continue;
+            q->found = 1;
+            q->prominence_db = 20.0 * log10(amax / fmax(a_first, a_last));
+            q->local_maximum = count >= 3 && best != first && best != last &&
+                               q->prominence_db >= GB_CAMPBELL_MIN_PROMINENCE_DB;
+            q->rpm = r->rpm[best];
+            q->frequency_hz = order * r->rpm[best] / 60.0;
+            q->amplitude = amax;
+            q->rpm_lo = r->rpm[first];
+            q->rpm_hi = r->rpm[last];
+        }
+    }
+    free(b->peaks);
+    b->peaks = p;
+    b->n_peaks = n;
+    return GB_OK;
+}
+
+/* ---- documents ------------------------------------------------------------------------ */
+static json_t *num(double x)
+{
+    return isfinite(x) ? json_real(x) : json_null();
+}
+
+static int set(json_t *o, const char *key, json_t *v)
+{
+    return v == NULL || json_object_set_new(o, key, v) != 0 ? -1 : 0;
+}
+
+static json_t *peak_json(const gb_campbell *c, const gb_campbell_bench *b, const gb_campbell_bench_peak *q)
+{
+    const gb_ordermap_channel *ch = &b->map->channels[q->channel];
+    json_t *o = json_object(), *win = json_array();
+    int bad = o == NULL || win == NULL;
+    if (!bad)
+        bad |= json_array_append_new(win, num(q->rpm_lo)) || json_array_append_new(win, num(q->rpm_hi));
+    bad |= set(o, "channel", json_string(ch->name));
+    bad |= set(o, "found", json_boolean(q->found));
+    bad |= set(o, "local_maximum", json_boolean(q->local_maximum));
+    bad |= set(o, "prominence_db", num(q->prominence_db));
+    bad |= set(o, "rpm", num(q->rpm));
+    bad |= set(o, "frequency_hz", num(q->frequency_hz));
+    bad |= set(o, "amplitude", num(q->amplitude));
+    bad |= set(o, "unit", json_string(ch->unit != NULL ? ch->unit : ""));
+    bad |= set(o, "rpm_difference", num(q->rpm - c->crossings[q->crossing].rpm));
+    if (bad) {
+        json_decref(o);
+        json_decref(win);
+        return NULL;
+    }
+    bad |= set(o, "window_rpm", win);
+    return bad ? NULL : o;
+}
+
+json_t *gb_campbell_bench_json(const gb_campbell *c, const gb_campbell_bench *b)
+{
+    if (c == NULL || b == NULL || b->map == NULL) {
+        gb_error_set(GB_EINVAL, "campbell: NULL diagram or bench map");
+        return NULL;
+    }
+    const gb_ordermap_result *r = b->map;
+    json_t *doc = gb_campbell_json(c), *bench = json_object(), *chans = json_array();
+    int bad = doc == NULL || bench == NULL || chans == NULL;
+    for (size_t i = 0; !bad && i < r->n_channels; i++) {
+        json_t *o = json_object();
+        bad |= o == NULL || json_array_append_new(chans, o) != 0;
+        bad |= set(o, "name", json_string(r->channels[i].name));
+        bad |= set(o, "unit", json_string(r->channels[i].unit != NULL ? r->channels[i].unit : ""));
+    }
+    bad |= set(bench, "source", json_string(b->source));
+    bad |= set(bench, "tach", json_string(b->tach));
+    bad |= set(bench, "kind", json_string("frequency"));
+    bad |= set(bench, "channels", chans);
+    chans = NULL;
+    bad |= set(bench, "rpm", gb_json_doubles(r->rpm, r->n_rpm));
+    bad |= set(bench, "rpm_step", json_real(r->rpm_step));
+    bad |= set(bench, "resolution_hz", json_real(r->fs / (double)r->frame_len));
+    bad |= set(bench, "sample_rate_hz", json_real(r->fs));
+    bad |= set(bench, "frames", json_integer((json_int_t)r->n_frames));
+    bad |= set(bench, "min_rpm", json_real(r->min_rpm));
+    bad |= set(bench, "max_rpm", json_real(r->max_rpm));
+    bad |= set(bench, "peak_window", json_real(b->peak_window));
+    json_t *xs = bad ? NULL : json_object_get(doc, "crossings");
+    bad |= xs == NULL || json_array_size(xs) != c->n_crossings ||
+           (c->n_crossings > 0 && b->n_peaks != c->n_crossings * r->n_channels);
+    for (size_t k = 0; !bad && k < c->n_crossings; k++) {
+        json_t *list = json_array();
+        bad |= list == NULL || set(json_array_get(xs, k), "bench", list) != 0;
+        for (size_t ch = 0; !bad && ch < r->n_channels; ch++) {
+            json_t *o = peak_json(c, b, &b->peaks[k * r->n_channels + ch]);
+            bad |= o == NULL || json_array_append_new(list, o) != 0;
+        }
+    }
+    if (!bad)
+        bad |= set(doc, "bench", bench);
+    else
+        json_decref(bench);
+    json_decref(chans);
+    if (bad) {
+        json_decref(doc);
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    return doc;
+}
+
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    return n >= m && strcasecmp(s + n - m, suffix) == 0;
+}
+
+static int write_csv(const gb_campbell *c, const gb_campbell_bench *b, const char *path)
+{
+    const gb_ordermap_result *r = b->map;
+    gb_atomic_file *f = gb_atomic_open(path);
+    if (f == NULL)
+        return gb_error_code();
+    FILE *fp = gb_atomic_stream(f);
+    fprintf(fp, "# bench map: rpm-frequency map of '%s' against tach '%s', %zu speed bins of %.17g rpm from "
+                "%.17g to %.17g rpm, resolution %.17g Hz at %.17g Hz\n",
+            b->source, b->tach, r->n_rpm, r->rpm_step, r->rpm[0], r->rpm[r->n_rpm - 1],
+            r->fs / (double)r->frame_len, r->fs);
+    fprintf(fp, "# bench_rpm: the bin of the largest map amplitude along the order line within %.17g of the "
+                "crossing speed\n", b->peak_window);
+    fputs("order,harmonic,mode,dof,rpm,frequency_hz,damping_ratio,torque_Nm,channel,bench_found,"
+          "bench_local_maximum,bench_rpm,bench_frequency_hz,bench_amplitude,bench_prominence_db\n", fp);
+    for (size_t k = 0; k < c->n_crossings; k++) {
+        const gb_campbell_crossing *x = &c->crossings[k];
+        for (size_t ch = 0; ch < r->n_channels; ch++) {
+            const gb_campbell_bench_peak *q = &b->peaks[k * r->n_channels + ch];
+            fprintf(fp, "%.17g,%d,%zu,%s,%.17g,%.17g,%.17g,%.17g,%s,%d,%d,%.17g,%.17g,%.17g,%.17g\n",
+                    c->lines[x->line].order, c->lines[x->line].harmonic, x->mode + 1, x->dof, x->rpm,
+                    x->frequency_hz, x->damping_ratio, x->torque_Nm, r->channels[ch].name, q->found,
+                    q->local_maximum, q->rpm, q->frequency_hz, q->amplitude, q->prominence_db);
+        }
+    }
+    return gb_atomic_commit(f);
+}
+
+/* ---- the page ------------------------------------------------------------------------- */
+typedef struct box {   /* the plot's box in SVG units and its data range */
+    double x0, x1, y0, y1;
+    double lo_x, hi_x, lo_y, hi_y;
+} box;
+
+static double px(const box *f, double x)
+{
+    return f->x0 + (x - f->lo_x) / (f->hi_x - f->lo_x) * (f->x1 - f->x0);
+}
+
+static double py(const box *f, double y)
+{
+    return f->y1 - (y - f->lo_y) / (f->hi_y - f->lo_y) * (f->y1 - f->y0);
+}
+
+static void text(gb_buf *b, double x, double y, const char *anchor, const char *extra, const char *s)
+{
+    gb_buf_append(b, "<text");
+    gbr_attr(b, "x", x);
+    gbr_attr(b, "y", y);
+    gb_buf_printf(b, " text-anchor=\"%s\" font-size=\"12\"%s>", anchor, extra ? extra : "");
+    gb_buf_append_html(b, s);
+    gb_buf_append(b, "</text>");
+}
+
+static void line(gb_buf *b, double x1, double y1, double x2, double y2, const char *style)
+{
+    gb_buf_append(b, "<line");
+    gbr_attr(b, "x1", x1);
+    gbr_attr(b, "y1", y1);
+    gbr_attr(b, "x2", x2);
+    gbr_attr(b, "y2", y2);
+    gb_buf_printf(b, " %s/>", style);
+}
+
+static void image(gb_buf *b, double x, double y, double w, double h, const char *uri, const char *extra)
+{
+    gb_buf_append(b, "<image");
+    gbr_attr(b, "x", x);
+    gbr_attr(b, "y", y);
+    gbr_attr(b, "width", w);
+    gbr_attr(b, "height", h);
+    gb_buf_printf(b, " preserveAspectRatio=\"none\" style=\"image-rendering:pixelated\"%s href=\"",
+                  extra != NULL ? extra : "");
+    gb_buf_append(b, uri);
+    gb_buf_append(b, "\"/>");
+}
+
+/* the frequency axis' top: the highest order line at the top speed (as the model's
+ * page), at least the lowest mode, at most the map's last line */
+static double top_frequency(const gb_campbell *c, const gb_ordermap_result *r)
+{
+    double top = 0.0, rmax = c->rpm[c->n_speeds - 1];
+    for (size_t l = 0; l < c->n_lines; l++)
+        top = fmax(top, c->lines[l].order * rmax / 60.0);
+    for (size_t i = 0; i < c->n_speeds; i++)
+        top = fmax(top, c->frequency_hz[i * c->n_modes]);
+    top *= 1.05;
+    return fmin(top, r->axis[r->n_axis - 1]);
+}
+
+/* The map of one channel as RGBA under the box: one column per speed step over the
+ * diagram's range (columns without a bin transparent), one row per frequency line
+ * from the top down; dB re the largest amplitude shown. */
+static unsigned char *pixels(const gb_ordermap_result *r, size_t ch, const box *f, size_t *cols_out,
+                             size_t *rows_out, double *amax_out)
+{
+    const double df = r->axis[1] - r->axis[0];
+    size_t rows = (size_t)floor(f->hi_y / df) + 1, cols = (size_t)ceil((f->hi_x - f->lo_x) / r->rpm_step);
+    rows = rows > r->n_axis ? r->n_axis : rows;
+    cols = cols < 1 ? 1 : (cols > 4096 ? 4096 : cols);
+    const double *amp = r->channels[ch].amplitude;
+    unsigned char *p = gbr_calloc(rows * cols, 4);
+    size_t *bin = gbr_malloc(cols * sizeof *bin);
+    if (p == NULL || bin == NULL) {
+        free(p);
+        free(bin);
+        return NULL;
+    }
+    /* column i spans [lo + i w, lo + (i + 1) w); it shows the bin whose centre it holds */
+    const double w = (f->hi_x - f->lo_x) / (double)cols;
+    for (size_t i = 0; i < cols; i++)
+        bin[i] = SIZE_MAX;
+    for (size_t b = 0; b < r->n_rpm; b++) {
+        double a0 = (r->rpm[b] - 0.5 * r->rpm_step - f->lo_x) / w, a1 = (r->rpm[b] + 0.5 * r->rpm_step - f->lo_x) / w;
+        for (double i = floor(fmax(a0, 0.0)); i < a1 && i < (double)cols; i += 1.0)
+            bin[(size_t)i] = b;
+    }
+    double amax = 0.0;
+    for (size_t i = 0; i < cols; i++)
+        for (size_t j = 0; bin[i] != SIZE_MAX && j < rows; j++)
+            amax = fmax(amax, amp[bin[i] * r->n_axis + j]);
+    for (size_t i = 0; i < cols; i++) {
+        if (bin[i] == SIZE_MAX)
+            continue;
+        for (size_t j = 0; j < rows; j++) {
+            double a = amp[bin[i] * r->n_axis + j];
+            double db = amax > 0.0 && a > 0.0 ? 20.0 * log10(a / amax) : -DB_RANGE;
+            unsigned char *q = p + ((rows - 1 - j) * cols + i) * 4;
+            gbr_viridis((db + DB_RANGE) / DB_RANGE, q);
+            q[3] = 255;
+        }
+    }
+    free(bin);
+    *cols_out = cols;
+    *rows_out = rows;
+    *amax_out = amax;
+    return p;
+}
+
+static int axes(gb_buf *b, const box *f)
+{
+    gb_ticks tx, ty;
+    int rc = gb_ticks_linear(f->lo_x, f->hi_x, 0.0, 8, 0, GB_TICKS_AUTO, "rpm", &tx);
+    if (rc == GB_OK)
+        rc = gb_ticks_linear(f->lo_y, f->hi_y, 0.0, 7, 0, GB_TICKS_AUTO, "Hz", &ty);
+    if (rc != GB_OK)
+        return rc;
+    gb_buf_append(b, "<rect");
+    gbr_attr(b, "x", f->x0);
+    gbr_attr(b, "y", f->y0);
+    gbr_attr(b, "width", f->x1 - f->x0);
+    gbr_attr(b, "height", f->y1 - f->y0);
+    gb_buf_append(b, " fill=\"none\" stroke=\"#333\"/>");
+    for (size_t i = 0; i < tx.n; i++) {
+        double x = px(f, tx.value[i]);
+        line(b, x, f->y1, x, f->y1 + 5, "stroke=\"#333\"");
+        text(b, x, f->y1 + 18, "middle", NULL, tx.label[i]);
+    }
+    for (size_t i = 0; i < ty.n; i++) {
+        double y = py(f, ty.value[i]);
+        line(b, f->x0 - 5, y, f->x0, y, "stroke=\"#333\"");
+        text(b, f->x0 - 8, y + 4, "end", NULL, ty.label[i]);
+    }
+    char title[160];
+    snprintf(title, sizeof title, "worm speed %s", tx.title);
+    text(b, 0.5 * (f->x0 + f->x1), f->y1 + 38, "middle", NULL, title);
+    snprintf(title, sizeof title, "frequency %s", ty.title);
+    gb_buf_printf(b, "<g transform=\"translate(18 %d) rotate(-90)\">", (int)(0.5 * (f->y0 + f->y1)));
+    text(b, 0, 0, "middle", NULL, title);
+    gb_buf_append(b, "</g>");
+    return GB_OK;
+}
+
+static const char *const MODE_COLOURS[] = { "#ff5a5a", "#ffa53c", "#ff7de0", "#7ad7ff", "#ffffff", "#c0ff7a" };
+
+/* the modes (solid), the order lines (dashed) and the crossings (circles), the bench
+ * peaks (diamonds), inside the clip */
+static void overlay(gb_buf *b, const gb_campbell *c, const gb_campbell_bench *bench, size_t ch, const box *f)
+{
+    const size_t ns = c->n_speeds, nm = c->n_modes;
+    size_t colour = 0;
+    for (size_t j = 0; j < nm; j++) {
+        if (c->frequency_hz[j] > f->hi_y && c->frequency_hz[(ns - 1) * nm + j] > f->hi_y)
+            continue;
+        const char *col = MODE_COLOURS[colour++ % 6];
+        gb_buf_append(b, "<polyline fill=\"none\" stroke-width=\"2\"");
+        gb_buf_printf(b, " stroke=\"%s\" points=\"", col);
+        for (size_t i = 0; i < ns; i++) {
+            gbr_coord(b, px(f, c->rpm[i]));
+            gb_buf_append(b, ",");
+            gbr_coord(b, py(f, c->frequency_hz[i * nm + j]));
+            gb_buf_append(b, i + 1 < ns ? " " : "");
+        }
+        gb_buf_append(b, "\"/>");
+        char lab[48], extra[48];
+        snprintf(lab, sizeof lab, "mode %zu (%s)", j + 1, c->dof[j]);
+        snprintf(extra, sizeof extra, " fill=\"%s\"", col);
+        if (c->frequency_hz[j] <= f->hi_y)
+            text(b, f->x0 + 6, py(f, c->frequency_hz[j]) - 5, "start", extra, lab);
+    }
+    for (size_t l = 0; l < c->n_lines; l++) {
+        const double k = c->lines[l].order;
+        double ra = f->lo_x, rb = f->hi_x, fb = k * rb / 60.0;
+        if (k * ra / 60.0 >= f->hi_y)
+            continue;
+        if (fb > f->hi_y) {
+            rb = 60.0 * f->hi_y / k;
+            fb = f->hi_y;
+        }
+        line(b, px(f, ra), py(f, k * ra / 60.0), px(f, rb), py(f, fb),
+             c->lines[l].harmonic > 0 ? "stroke=\"#fff\" stroke-width=\"1.5\" stroke-dasharray=\"6 4\""
+                                      : "stroke=\"#fff\" stroke-width=\"1.5\" stroke-dasharray=\"2 3\"");
+        char lab[48], o[32];
+        gb_format_number(k, 6, o, sizeof o);
+        if (c->lines[l].harmonic > 0)
+            snprintf(lab, sizeof lab, "%d Zw (%s)", c->lines[l].harmonic, o);
+        else
+            snprintf(lab, sizeof lab, "%s", o);
+        text(b, px(f, rb) - 4, py(f, fb) + (rb < f->hi_x ? 14 : -4), "end", " fill=\"#fff\"", lab);
+    }
+    for (size_t k = 0; k < c->n_crossings; k++) {
+        const gb_campbell_crossing *x = &c->crossings[k];
+        if (x->frequency_hz > f->hi_y)
+            continue;
+        gb_buf_append(b, "<circle r=\"6\" fill=\"none\" stroke=\"#000\" stroke-width=\"3\"");
+        gbr_attr(b, "cx", px(f, x->rpm));
+        gbr_attr(b, "cy", py(f, x->frequency_hz));
+        gb_buf_append(b, "/><circle r=\"6\" fill=\"none\" stroke=\"#fff\" stroke-width=\"1.5\"");
+        gbr_attr(b, "cx", px(f, x->rpm));
+        gbr_attr(b, "cy", py(f, x->frequency_hz));
+        gb_buf_append(b, "/>");
+        const gb_campbell_bench_peak *q = &bench->peaks[k * bench->map->n_channels + ch];
+        if (!q->found || q->frequency_hz > f->hi_y)
+            continue;
+        double cx = px(f, q->rpm), cy = py(f, q->frequency_hz);
+        /* a resonance red; a value without a peak (edge, under 3 dB) grey, dashed */
+        gb_buf_append(b, q->local_maximum ? "<path fill=\"none\" stroke=\"#ff3030\" stroke-width=\"2\" d=\"M"
+                                          : "<path fill=\"none\" stroke=\"#bbbbbb\" stroke-width=\"1.5\" "
+                                            "stroke-dasharray=\"3 2\" d=\"M");
+        gbr_coord(b, cx);
+        gb_buf_append(b, " ");
+        gbr_coord(b, cy - 8);
+        gb_buf_append(b, "l8 8l-8 8l-8 -8z\"/>");
+    }
+}
+
+static int figure(const gb_campbell *c, const gb_campbell_bench *bench, size_t ch, gb_buf *b)
+{
+    const gb_ordermap_result *r = bench->map;
+    box f = { 80.0, 840.0, 30.0, 450.0, c->rpm[0], c->rpm[c->n_speeds - 1], 0.0, top_frequency(c, r) };
+    size_t cols, rows;
+    double amax;
+    unsigned char *pix = pixels(r, ch, &f, &cols, &rows, &amax);
+    if (pix == NULL)
+        return gb_error_code();
+    gb_buf uri = GB_BUF_INIT, ubar = GB_BUF_INIT;
+    int rc = gbr_png_data_uri(pix, cols, rows, &uri);
+    free(pix);
+    const double df = r->axis[1] - r->axis[0];
+    if (rc == GB_OK) {
+        gb_buf_printf(b, "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 960 500\" class=\"gb-chart\" "
+                         "role=\"img\" aria-label=\"Campbell diagram over the bench map of ");
+        gb_buf_append_html(b, r->channels[ch].name);
+        gb_buf_printf(b, "\"><defs><clipPath id=\"cb-clip-%zu\"><rect", ch);
+        gbr_attr(b, "x", f.x0);
+        gbr_attr(b, "y", f.y0);
+        gbr_attr(b, "width", f.x1 - f.x0);
+        gbr_attr(b, "height", f.y1 - f.y0);
+        gb_buf_printf(b, "/></clipPath></defs><rect fill=\"#440154\"");
+        gbr_attr(b, "x", f.x0);
+        gbr_attr(b, "y", f.y0);
+        gbr_attr(b, "width", f.x1 - f.x0);
+        gbr_attr(b, "height", f.y1 - f.y0);
+        gb_buf_printf(b, " fill-opacity=\"0.15\"/><g clip-path=\"url(#cb-clip-%zu)\">", ch);
+        /* line j is the row centred on j df: the image spans -df/2 .. (rows - 1/2) df */
+        char extra[64];
+        snprintf(extra, sizeof extra, " class=\"bench-map\"");
+        image(b, f.x0, py(&f, ((double)rows - 0.5) * df), f.x1 - f.x0,
+              py(&f, -0.5 * df) - py(&f, ((double)rows - 0.5) * df), uri.data, extra);
+        overlay(b, c, bench, ch, &f);
+        gb_buf_append(b, "</g>");
+        rc = axes(b, &f);
+    }
+    unsigned char bar[256 * 4];
+    for (int i = 0; i < 256; i++) {
+        gbr_viridis(1.0 - i / 255.0, bar + 4 * i);
+        bar[4 * i + 3] = 255;
+    }
+    if (rc == GB_OK)
+        rc = gbr_png_data_uri(bar, 1, 256, &ubar);
+    if (rc == GB_OK) {
+        const double bx = 870.0, bw = 16.0;
+        image(b, bx, f.y0, bw, f.y1 - f.y0, ubar.data, NULL);
+        for (int db = 0; db <= (int)DB_RANGE; db += 10) {
+            double y = f.y0 + db / DB_RANGE * (f.y1 - f.y0);
+            char lab[16];
+            snprintf(lab, sizeof lab, db == 0 ? "0" : "\xe2\x88\x92%d", db);
+            line(b, bx + bw, y, bx + bw + 4, y, "stroke=\"#333\"");
+            text(b, bx + bw + 7, y + 4, "start", NULL, lab);
+        }
+        char unit[64], lab[160], n[40];
+        gb_format_unit(r->channels[ch].unit, unit, sizeof unit);
+        snprintf(lab, sizeof lab, "dB re %s %s peak", gb_format_number(amax, 4, n, sizeof n), unit);
+        gb_buf_printf(b, "<g transform=\"translate(952 %d) rotate(-90)\">", (int)(0.5 * (f.y0 + f.y1)));
+        text(b, 0, 0, "middle", NULL, lab);
+        gb_buf_append(b, "</g></svg>");
+        rc = b->status;
+    }
+    gb_buf_free(&uri);
+    gb_buf_free(&ubar);
+    return rc;
+}
+
+static void line_name(const gb_campbell_line *l, char *buf, size_t n)
+{
+    char o[32];
+    gb_format_number(l->order, 6, o, sizeof o);
+    if (l->harmonic > 0)
+        snprintf(buf, n, "mesh x%d (order %s)", l->harmonic, o);
+    else
+        snprintf(buf, n, "order %s", o);
+}
+
+static int page(const gb_campbell *c, const gb_campbell_bench *bench, const char *path, const char *tool)
+{
+    const gb_ordermap_result *r = bench->map;
+    gb_report *rep = gb_report_create("gearbench campbell: the model's modes over the bench's run-up");
+    if (rep == NULL)
+        return gb_error_code();
+    char a[64], bb[64], s3[64], buf[512];
+    snprintf(buf, sizeof buf, "%s to %s rpm; the bench map of '%s' underneath",
+             gb_format_number(c->rpm[0], 6, a, sizeof a), gb_format_number(c->rpm[c->n_speeds - 1], 6, bb, sizeof bb),
+             bench->source);
+    int rc = gb_report_set_subtitle(rep, buf);
+    if (rc == GB_OK)
+        rc = gb_report_set_footer(rep, tool, NULL);
+    if (rc == GB_OK)
+        rc = gb_report_section(rep, "diagram", "Diagram");
+    if (rc == GB_OK) {
+        snprintf(buf, sizeof buf, "'%s', reference tach '%s' (the worm shaft)", bench->source, bench->tach);
+        rc = gb_report_fact(rep, "bench recording", buf);
+    }
+    if (rc == GB_OK) {
+        snprintf(buf, sizeof buf, "rpm-frequency map: %zu speed bins of %s rpm from %s to %s rpm; frames of %zu "
+                                  "samples at %s Hz (resolution %s Hz), Hann, %g %% overlap, power averaged",
+                 r->n_rpm, gb_format_number(r->rpm_step, 4, a, sizeof a), gb_format_number(r->rpm[0], 6, bb, sizeof bb),
+                 gb_format_number(r->rpm[r->n_rpm - 1], 6, s3, sizeof s3), r->frame_len,
+                 gb_format_number(r->fs, 6, (char[40]){ 0 }, 40),
+                 gb_format_number(r->fs / (double)r->frame_len, 4, (char[40]){ 0 }, 40), 100.0 * r->overlap);
+        rc = gb_report_fact(rep, "bench map", buf);
+    }
+    if (rc == GB_OK) {
+        if (c->torque_varies)
+            snprintf(buf, sizeof buf, "%s to %s N m along the speed law",
+                     gb_format_number(c->torque_Nm[0], 6, a, sizeof a),
+                     gb_format_number(c->torque_Nm[c->n_speeds - 1], 6, bb, sizeof bb));
+        else
+            snprintf(buf, sizeof buf, "%s N m at every speed", gb_format_number(c->torque_Nm[0], 6, a, sizeof a));
+        rc = gb_report_fact(rep, "model torque", buf);
+    }
+    if (rc == GB_OK) {
+        snprintf(buf, sizeof buf, "the largest map amplitude along the order line within %g %% of the crossing "
+                                  "speed, to the map's speed bin (%s rpm)", 100.0 * bench->peak_window,
+                 gb_format_number(r->rpm_step, 4, a, sizeof a));
+        rc = gb_report_fact(rep, "bench resonance speed", buf);
+    }
+    for (size_t ch = 0; rc == GB_OK && ch < r->n_channels; ch++) {
+        gb_buf svg = GB_BUF_INIT;
+        char id[64], cap[512];
+        rc = figure(c, bench, ch, &svg);
+        snprintf(id, sizeof id, "campbell-%zu", ch + 1);
+        snprintf(cap, sizeof cap, "%s: the bench's rpm-frequency map (colours, dB), the model's natural "
+                                  "frequencies (solid), the order lines f = k rpm / 60 (dashed: mesh orders, "
+                                  "dotted: orders asked), the model's crossings (circles) and the bench's "
+                                  "largest response along the line near each (diamonds: red a resonance, grey dashed "
+                                  "no peak in the window).",
+                 r->channels[ch].name);
+        if (rc == GB_OK)
+            rc = gbr_report_add_svg(rep, id, svg.data, cap);
+        gb_buf_free(&svg);
+    }
+    if (rc == GB_OK)
+        rc = gb_report_section(rep, "crossings", "Crossings");
+    static const char *const head[] = { "line", "mode", "DOF", "channel", "model rpm", "bench rpm", "bench - model",
+                                        "frequency (Hz)", "bench amplitude", "damping ratio" };
+    static const char *const cls[] = { NULL, "num", NULL, NULL, "num", "num", "num", "num", "num", "num" };
+    if (rc == GB_OK)
+        rc = gb_report_table_begin(rep, "crossing-table",
+                                   "Where an order line meets a mode (model) and the bench's largest response "
+                                   "along that line near it",
+                                   head, 10);
+    for (size_t k = 0; k < c->n_crossings && rc == GB_OK; k++) {
+        const gb_campbell_crossing *x = &c->crossings[k];
+        for (size_t ch = 0; ch < r->n_channels && rc == GB_OK; ch++) {
+            const gb_campbell_bench_peak *q = &bench->peaks[k * r->n_channels + ch];
+            char s[10][96], u[48];
+            line_name(&c->lines[x->line], s[0], sizeof s[0]);
+            snprintf(s[1], sizeof s[1], "%zu", x->mode + 1);
+            snprintf(s[2], sizeof s[2], "%s", x->dof);
+            snprintf(s[3], sizeof s[3], "%s", r->channels[ch].name);
+            gb_format_number(x->rpm, 7, s[4], sizeof s[4]);
+            if (q->found) {
+                gb_format_number(q->rpm, 7, s[5], sizeof s[5]);
+                if (!q->local_maximum)
+                    strcat(s[5], " (no peak)");
+                gb_format_number(q->rpm - x->rpm, 4, s[6], sizeof s[6]);
+                gb_format_unit(r->channels[ch].unit, u, sizeof u);
+                char n[40];
+                snprintf(s[8], sizeof s[8], "%s %s", gb_format_number(q->amplitude, 4, n, sizeof n), u);
+            } else {
+                snprintf(s[5], sizeof s[5], "outside the map");
+                snprintf(s[6], sizeof s[6], "-");
+                snprintf(s[8], sizeof s[8], "-");
+            }
+            gb_format_number(x->frequency_hz, 7, s[7], sizeof s[7]);
+            gb_format_number(x->damping_ratio, 3, s[9], sizeof s[9]);
+            const char *cells[10];
+            for (int i = 0; i < 10; i++)
+                cells[i] = s[i];
+            rc = gb_report_table_row(rep, cells, cls);
+        }
+    }
+    if (rc == GB_OK)
+        rc = gb_report_table_end(rep);
+    if (rc == GB_OK)
+        rc = gb_report_write(rep, path);
+    gb_report_destroy(rep);
+    return rc;
+}
+
+int gb_campbell_bench_write(const gb_campbell *c, const gb_campbell_bench *b, const char *path,
+                            const char *tool_version)
+{
+    if (c == NULL || b == NULL || b->map == NULL || path == NULL)
+        return gb_error_set(GB_EINVAL, "campbell: NULL argument");
+    if (c->n_crossings > 0 && b->n_peaks != c->n_crossings * b->map->n_channels)
+        return gb_error_set(GB_EINVAL, "campbell: the bench peaks are not of this diagram (call "
+                                       "gb_campbell_bench_peaks)");
+    if (b->map->n_axis < 2 || b->map->n_rpm == 0)
+        return gb_error_set(GB_EINVAL, "campbell: an empty bench map");
+    if (ends_with(path, ".json")) {
+        json_t *doc = gb_campbell_bench_json(c, b);
+        if (doc == NULL)
+            return gb_error_code();
+        int rc = gb_json_write_file(doc, path);
+        json_decref(doc);
+        return rc;
+    }
+    if (ends_with(path, ".csv"))
+        return write_csv(c, b, path);
+    if (ends_with(path, ".html") || ends_with(path, ".htm"))
+        return page(c, b, path, tool_version != NULL ? tool_version : "gearbench " GB_VERSION);
+    return gb_error_set(GB_EINVAL, "'%s': a Campbell diagram is written as .json, .csv or .html", path);
+}
