@@ -340,6 +340,77 @@ static void test_vk_crossing_orders(void **state)
     free(env1);
 }
 
+
+/* p = 1 is solved by the block recursion (docs/ordertrack.md "The block form"): its
+ * solution x satisfies the normal equations A x = C^H z themselves, A applied here
+ * directly from its definition (data term conj(c_k) c_l, first differences weighted
+ * r^2), z the analytic half of tones on the FFT grid (exact: z = sum A/2 e^{i(w t +
+ * phi)}), three orders of which two cross: the residual is at rounding, 1e-12 of
+ * |A| |x| (a backward-stable elimination; the condition is no part of it). */
+static void test_vk_block_residual(void **state)
+{
+    (void)state;
+    const size_t n = 4000, K = 3;
+    const double fs = 1000.0;
+    double *th[3], *y = malloc(n * sizeof *y), *env[3];
+    for (size_t k = 0; k < K; k++) {
+        th[k] = malloc(n * sizeof *th[k]);
+        env[k] = malloc(2 * n * sizeof *env[k]);
+    }
+    for (size_t i = 0; i < n; i++) {
+        const double t = (double)i / fs;
+        th[0][i] = 2.0 * M_PI * (40.0 * t + 10.0 * t * t);   /* 40 -> 120 Hz */
+        th[1][i] = 2.0 * M_PI * 80.0 * t + 0.3;              /* crossed at 2 s */
+        th[2][i] = 2.0 * M_PI * (150.0 * t - 5.0 * t * t) + 1.0;
+        /* tones on the grid of n / fs = 4 s: 0.25 Hz bins */
+        y[i] = 1.0 * cos(2.0 * M_PI * 80.0 * t + 0.3) + 0.5 * cos(2.0 * M_PI * 101.25 * t - 0.7) +
+               0.2 * cos(2.0 * M_PI * 143.5 * t + 2.0);
+    }
+    gb_vk_options o;
+    gb_vk_options_init(&o);
+    o.bandwidth = 5.0;
+    o.filter_order = 1;
+    gb_vold_kalman *vk = gb_vold_kalman_create((const double *const *)th, K, n, fs, &o);
+    assert_non_null(vk);
+    assert_int_equal(gb_vold_kalman_execute(vk, y, env, NULL, NULL, NULL), GB_OK);
+    const double r2 = gb_vk_weight(5.0, fs, 1);
+    double res = 0.0, xmax = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        const double t = (double)i / fs;
+        const double complex z = 0.5 * (1.0 * cexp(I * (2.0 * M_PI * 80.0 * t + 0.3)) +
+                                        0.5 * cexp(I * (2.0 * M_PI * 101.25 * t - 0.7)) +
+                                        0.2 * cexp(I * (2.0 * M_PI * 143.5 * t + 2.0)));
+        double complex c[3], x[3], xp[3], xn[3];
+        for (size_t k = 0; k < K; k++) {
+            c[k] = cexp(I * th[k][i]);
+            x[k] = env[k][2 * i] + I * env[k][2 * i + 1];
+            xp[k] = i > 0 ? env[k][2 * i - 2] + I * env[k][2 * i - 1] : 0.0;
+            xn[k] = i + 1 < n ? env[k][2 * i + 2] + I * env[k][2 * i + 3] : 0.0;
+            xmax = fmax(xmax, cabs(x[k]));
+        }
+        for (size_t k = 0; k < K; k++) {
+            double complex ax = 0.0;
+            for (size_t l = 0; l < K; l++)
+                ax += conj(c[k]) * c[l] * x[l];
+            if (i > 0)
+                ax += r2 * (x[k] - xp[k]);
+            if (i + 1 < n)
+                ax += r2 * (x[k] - xn[k]);
+            res = fmax(res, cabs(ax - conj(c[k]) * z));
+        }
+    }
+    const double norm_a = 4.0 * r2 + (double)K;
+    assert_true(res < 1e-12 * norm_a * xmax);
+    /* and the tracked amplitude of the order on its tone, away from the crossing */
+    assert_close(2.0 * hypot(env[1][2 * 500], env[1][2 * 500 + 1]), 1.0, 0.02, 0.0);
+    gb_vold_kalman_destroy(vk);
+    for (size_t k = 0; k < K; k++) {
+        free(th[k]);
+        free(env[k]);
+    }
+    free(y);
+}
+
 static void test_vk_refusals(void **state)
 {
     const size_t n = 1000;
@@ -637,6 +708,7 @@ int main(void)
         cmocka_unit_test(test_cot_refusals),
         cmocka_unit_test(test_vk_stationary_closed_form),
         cmocka_unit_test(test_vk_crossing_orders),
+        cmocka_unit_test(test_vk_block_residual),
         cmocka_unit_test(test_vk_refusals),
         cmocka_unit_test_setup_teardown(test_run_cot, setup, teardown),
         cmocka_unit_test_setup_teardown(test_run_vk, setup, teardown),

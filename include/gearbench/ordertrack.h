@@ -97,13 +97,15 @@ typedef struct gb_vold_kalman gb_vold_kalman;
  * over the whole signal: no negative-frequency image in the data equation, so the
  * envelopes hold down to low speed; its circular wrap disturbs the first and last few
  * hundred samples by about 1e-3 of the amplitude, less than the filter's own start), a Hermitian positive definite banded system whose unknowns are interleaved
- * (sample-major, K per sample: bandwidth K p), factored here once (LAPACK zpbtrf) for
+ * (sample-major, K per sample: bandwidth K p), factored here once (p = 1: the block
+ * Cholesky of docs/ordertrack.md "The block form"; p = 2, 3: LAPACK zpbtrf) for
  * every signal of these phases. r_k(i) from the bandwidth (gb_vk_weight); in percent,
  * from order k's frequency (theta_k(i + 1) - theta_k(i - 1)) fs / (4 pi) at sample i.
  * The order's waveform is 2 Re(x_k exp(i theta_k)), its amplitude (single-sided peak)
  * 2 |x_k|. theta is kept, not copied: the K arrays must stay allocated and unchanged
- * until gb_vold_kalman_destroy (execute forms the phasors from them). Memory: 16 K (K p
- * + 1) n bytes for the factor (192 B per sample for three orders, p = 1). GB_EINVAL (sizes, options, theta not finite, an order whose
+ * until gb_vold_kalman_destroy (execute forms the phasors from them). Memory for the factor:
+ * p = 1, 8 K^2 n bytes (+ 8 K n for percent bandwidths: 72 B per sample for three
+ * orders); p = 2, 3, 16 K (K p + 1) n bytes. GB_EINVAL (sizes, options, theta not finite, an order whose
  * frequency reaches fs / 2 anywhere, naming it), GB_EDATA when the factorisation fails
  * (not positive definite in floating point: a bandwidth too narrow for fs; the message
  * says so), GB_ENOMEM. Thread-safe. */

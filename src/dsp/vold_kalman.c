@@ -4,8 +4,14 @@
  * r_k nabla^p x_k = eps_k, solved in the least-squares sense:
  *   (sum_k r_k^2 D^T D  +  C^H C) x = C^H y,
  * D the p-th backward difference, C the phasors. Unknowns interleaved sample-major
- * (index i K + k), so the matrix is Hermitian positive definite with K p sub-diagonals:
- * factored once with LAPACK's banded Cholesky (zpbtrf), solved per signal (zpbtrs). */
+ * (index i K + k), so the matrix is Hermitian positive definite with K p sub-diagonals.
+ * p = 1 (docs/ordertrack.md "The block form"): block tridiagonal with K x K blocks whose
+ * off-diagonal blocks are diagonal (-Q_i, the structural weights), so the block Cholesky
+ * factor's off-diagonal blocks are -Q_{i+1} M_i^H with M_i the inverse of the diagonal
+ * block's factor: only the M_i are kept (K^2 doubles per sample, 72 B for three
+ * orders against the band's 192: the diagonal is real), factored in one pass with the assembly, solved per
+ * signal in place. p = 2, 3: the band factored once with LAPACK's banded Cholesky
+ * (zpbtrf), solved per signal (zpbtrs). */
 #include "gearbench/ordertrack.h"
 #include "gearbench/error.h"
 
@@ -25,7 +31,10 @@
 struct gb_vold_kalman {
     size_t K, n, kd;          /* orders, samples, sub-diagonals (K p) */
     int p;
-    double complex *ab;       /* [(kd + 1) n K] the Cholesky factor, LAPACK lower band storage */
+    double complex *ab;       /* p > 1: [(kd + 1) n K] the Cholesky factor, LAPACK lower band storage */
+    double *m;                /* p = 1: [n K^2] M_i = L_ii^-1, lower triangle packed (block_factor) */
+    double *q;                /* p = 1, percent bandwidths: [n K] the weights q_k(i) (NULL: r2) */
+    double r2;                /* p = 1, Hz: the one weight */
     const double *const *theta;  /* [K] the caller's phases, [n] each: kept, not copied */
     const double **rows;      /* [K] the copy of the pointers */
     fftw_plan fwd, inv;       /* the Hilbert transform (FFTW_ESTIMATE); execute's own arrays */
@@ -53,6 +62,8 @@ void gb_vold_kalman_destroy(gb_vold_kalman *vk)
     if (vk == NULL)
         return;
     free(vk->ab);
+    free(vk->m);
+    free(vk->q);
     free(vk->rows);
     gb_fftw_destroy(vk->fwd);
     gb_fftw_destroy(vk->inv);
@@ -163,6 +174,168 @@ static void assemble(gb_vold_kalman *vk, const double *const *q, double r2)
     }
 }
 
+/* L (the diagonal block's factor, on the stack) packed lower triangle: entry (r, c), r >= c */
+#define TRI(r, c) ((r) * ((r) + 1) / 2 + (c))
+/* M_i as kept: K^2 doubles per sample, the K real diagonal entries (1 / the pivots)
+ * first, then the K (K - 1) / 2 complex entries below the diagonal, (r, c) at
+ * r (r - 1) / 2 + c: 72 B per sample for three orders */
+#define MDIAG(M, j) ((M)[j])
+#define MOFF(M, K, r, c) (((const double complex *)((M) + (K)))[(r) * ((r) - 1) / 2 + (c)])
+
+/* The weight of order l in the difference ending at sample m (1 <= m < n). */
+static inline double qw(const gb_vold_kalman *vk, size_t m, size_t l)
+{
+    return vk->q != NULL ? vk->q[m * vk->K + l] : vk->r2;
+}
+
+/* entry (r, c) of M (r >= c) */
+static inline double complex mget(const double *M, size_t K, size_t r, size_t c)
+{
+    return r == c ? MDIAG(M, r) : MOFF(M, K, r, c);
+}
+
+/* p = 1, the block Cholesky factor of the block tridiagonal matrix: diagonal blocks
+ * A_ii = c_i^H c_i + diag(q(i) [i >= 1] + q(i + 1) [i + 1 < n]) ((k, l) = conj(c_k) c_l),
+ * off-diagonal A_{i+1,i} = -Q_{i+1} = -diag(q(i + 1)). Block Cholesky: L_{i+1,i} =
+ * -Q_{i+1} M_i^H, S_{i+1} = A_{i+1,i+1} - Q_{i+1} M_i^H M_i Q_{i+1} = L L^H, M_{i+1} =
+ * L^-1. GB_EDATA (as zpbtrf's) when a pivot is not positive. */
+static inline __attribute__((always_inline)) int block_factor_k(gb_vold_kalman *vk, const size_t K)
+{
+    const size_t n = vk->n, T = K * K;
+    double complex c[64], S[64 * 65 / 2], L[64 * 65 / 2];
+    const double *prev = NULL;
+    for (size_t i = 0; i < n; i++) {
+        for (size_t k = 0; k < K; k++)
+            c[k] = cos(vk->theta[k][i]) + I * sin(vk->theta[k][i]);
+        for (size_t r = 0; r < K; r++)
+            for (size_t cc = 0; cc <= r; cc++)
+                S[TRI(r, cc)] = conj(c[r]) * c[cc];
+        for (size_t l = 0; l < K; l++)
+            S[TRI(l, l)] += (i >= 1 ? qw(vk, i, l) : 0.0) + (i + 1 < n ? qw(vk, i + 1, l) : 0.0);
+        if (prev != NULL) {
+            /* S -= Q_i (M^H M) Q_i, (M^H M)(r, cc) = sum_{j >= r} conj(M(j, r)) M(j, cc), r >= cc */
+            for (size_t r = 0; r < K; r++)
+                for (size_t cc = 0; cc <= r; cc++) {
+                    double complex sum = 0.0;
+                    for (size_t j = r; j < K; j++)
+                        sum += conj(mget(prev, K, j, r)) * mget(prev, K, j, cc);
+                    S[TRI(r, cc)] -= qw(vk, i, r) * qw(vk, i, cc) * sum;
+                }
+        }
+        /* S = L L^H */
+        for (size_t j = 0; j < K; j++) {
+            double d = creal(S[TRI(j, j)]);
+            for (size_t t = 0; t < j; t++)
+                d -= creal(L[TRI(j, t)] * conj(L[TRI(j, t)]));
+            if (!(d > 0.0) || !isfinite(d))
+                return gb_error_set(GB_EDATA, "vold-kalman: the banded system is not positive definite in "
+                                    "floating point (pivot %zu of %zu: sample %zu): two orders have the same "
+                                    "phase there, or the bandwidth is too narrow; widen the bandwidth or lower "
+                                    "the filter order", i * K + j + 1, n * K, i);
+            const double ljj = sqrt(d);
+            L[TRI(j, j)] = ljj;
+            for (size_t r = j + 1; r < K; r++) {
+                double complex v = S[TRI(r, j)];
+                for (size_t t = 0; t < j; t++)
+                    v -= L[TRI(r, t)] * conj(L[TRI(j, t)]);
+                L[TRI(r, j)] = v / ljj;
+            }
+        }
+        /* M = L^-1, lower triangular, column by column */
+        double *M = vk->m + i * T;
+        double complex *Mo = (double complex *)(M + K);
+        for (size_t j = 0; j < K; j++)
+            MDIAG(M, j) = 1.0 / creal(L[TRI(j, j)]);
+        for (size_t j = 0; j < K; j++)
+            for (size_t r = j + 1; r < K; r++) {
+                double complex v = L[TRI(r, j)] * MDIAG(M, j);
+                for (size_t t = j + 1; t < r; t++)
+                    v += L[TRI(r, t)] * Mo[t * (t - 1) / 2 + j];
+                Mo[r * (r - 1) / 2 + j] = -v * MDIAG(M, r);
+            }
+        prev = M;
+    }
+    return GB_OK;
+}
+
+/* p = 1: solve in place, x holding C^H z: forward z_i = M_i (b_i + Q_i M_{i-1}^H z_{i-1}),
+ * back x_i = M_i^H (z_i + M_i Q_{i+1} x_{i+1}) */
+static inline __attribute__((always_inline)) void block_solve_k(const gb_vold_kalman *vk, double complex *x,
+                                                                 const size_t K)
+{
+    const size_t n = vk->n, T = K * K;
+    double complex u[64], v[64];
+    for (size_t i = 0; i < n; i++) {
+        const double *M = vk->m + i * T;
+        double complex *xi = x + i * K;
+        for (size_t r = 0; r < K; r++)
+            u[r] = xi[r];
+        if (i > 0) {
+            const double *Mp = vk->m + (i - 1) * T;
+            const double complex *zp = x + (i - 1) * K;
+            for (size_t r = 0; r < K; r++) {     /* (M^H z)(r) = sum_{j >= r} conj(M(j, r)) z_j */
+                double complex s = MDIAG(Mp, r) * zp[r];
+                for (size_t j = r + 1; j < K; j++)
+                    s += conj(MOFF(Mp, K, j, r)) * zp[j];
+                u[r] += qw(vk, i, r) * s;
+            }
+        }
+        for (size_t r = 0; r < K; r++) {
+            double complex s = MDIAG(M, r) * u[r];
+            for (size_t j = 0; j < r; j++)
+                s += MOFF(M, K, r, j) * u[j];
+            xi[r] = s;
+        }
+    }
+    for (size_t i = n; i-- > 0;) {
+        const double *M = vk->m + i * T;
+        double complex *xi = x + i * K;
+        for (size_t r = 0; r < K; r++)
+            u[r] = xi[r];
+        if (i + 1 < n) {
+            const double complex *xn = x + (i + 1) * K;
+            for (size_t j = 0; j < K; j++)
+                v[j] = qw(vk, i + 1, j) * xn[j];
+            for (size_t r = 0; r < K; r++) {     /* (M v)(r) = sum_{j <= r} M(r, j) v_j */
+                double complex s = MDIAG(M, r) * v[r];
+                for (size_t j = 0; j < r; j++)
+                    s += MOFF(M, K, r, j) * v[j];
+                u[r] += s;
+            }
+        }
+        for (size_t r = 0; r < K; r++) {         /* (M^H u)(r) = sum_{j >= r} conj(M(j, r)) u_j */
+            double complex s = MDIAG(M, r) * u[r];
+            for (size_t j = r + 1; j < K; j++)
+                s += conj(MOFF(M, K, j, r)) * u[j];
+            xi[r] = s;
+        }
+    }
+}
+
+/* the loops unrolled for the usual few orders (the same operations in the same order:
+ * the same bits as the general loop) */
+static int block_factor(gb_vold_kalman *vk)
+{
+    switch (vk->K) {
+    case 1: return block_factor_k(vk, 1);
+    case 2: return block_factor_k(vk, 2);
+    case 3: return block_factor_k(vk, 3);
+    case 4: return block_factor_k(vk, 4);
+    default: return block_factor_k(vk, vk->K);
+    }
+}
+
+static void block_solve(const gb_vold_kalman *vk, double complex *x)
+{
+    switch (vk->K) {
+    case 1: block_solve_k(vk, x, 1); break;
+    case 2: block_solve_k(vk, x, 2); break;
+    case 3: block_solve_k(vk, x, 3); break;
+    case 4: block_solve_k(vk, x, 4); break;
+    default: block_solve_k(vk, x, vk->K); break;
+    }
+}
+
 gb_vold_kalman *gb_vold_kalman_create(const double *const *theta, size_t K, size_t n, double fs,
                                       const gb_vk_options *opt)
 {
@@ -184,11 +357,16 @@ gb_vold_kalman *gb_vold_kalman_create(const double *const *theta, size_t K, size
     vk->n = n;
     vk->p = opt->filter_order;
     vk->kd = K * (size_t)opt->filter_order;
-    const size_t nu = n * K, ld = vk->kd + 1;
-    vk->ab = gb_big_alloc(ld * nu * sizeof *vk->ab);
+    const size_t nu = n * K, ld = vk->kd + 1, T = K * K;
+    const int block = vk->p == 1;
+    if (block)
+        vk->m = gb_big_alloc(n * T * sizeof *vk->m);
+    else
+        vk->ab = gb_big_alloc(ld * nu * sizeof *vk->ab);
     vk->rows = malloc(K * sizeof *vk->rows);
     double **q = opt->unit == GB_VK_PERCENT ? calloc(K, sizeof *q) : NULL;
-    int rc = vk->ab == NULL || vk->rows == NULL || (opt->unit == GB_VK_PERCENT && q == NULL) ? GB_ENOMEM : GB_OK;
+    int rc = (block ? vk->m == NULL : vk->ab == NULL) || vk->rows == NULL ||
+             (opt->unit == GB_VK_PERCENT && q == NULL) ? GB_ENOMEM : GB_OK;
     if (rc == GB_OK) {
         for (size_t k = 0; k < K; k++)
             vk->rows[k] = theta[k];
@@ -210,17 +388,32 @@ gb_vold_kalman *gb_vold_kalman_create(const double *const *theta, size_t K, size
         fftw_free(in);
         fftw_free(spec);
     }
-    if (rc == GB_OK) {
-        assemble(vk, (const double *const *)q, opt->unit == GB_VK_HZ ? gb_vk_weight(opt->bandwidth, fs, vk->p) : 0.0);
+    vk->r2 = opt->unit == GB_VK_HZ ? gb_vk_weight(opt->bandwidth, fs, vk->p) : 0.0;
+    if (rc == GB_OK && block && q != NULL) {
+        /* the weights sample-major, as the block recursion reads them */
+        if ((vk->q = gb_big_alloc(nu * sizeof *vk->q)) == NULL)
+            rc = GB_ENOMEM;
+        for (size_t i = 0; rc == GB_OK && i < n; i++)
+            for (size_t k = 0; k < K; k++)
+                vk->q[i * K + k] = q[k][i];
     }
+    if (rc == GB_OK && !block)
+        assemble(vk, (const double *const *)q, vk->r2);
     for (size_t k = 0; q != NULL && k < K; k++)
         free(q[k]);
     free(q);
     if (rc != GB_OK) {
         gb_error_set(GB_ENOMEM, "vold-kalman: out of memory (%zu MB for %zu samples of %zu orders)",
-                     (ld + 1) * nu * sizeof(double complex) >> 20, n, K);
+                     (block ? (T + 2 * K) * n * sizeof(double) : (ld + 1) * nu * sizeof(double complex)) >> 20, n, K);
         gb_vold_kalman_destroy(vk);
         return NULL;
+    }
+    if (block) {
+        if (block_factor(vk) != GB_OK) {
+            gb_vold_kalman_destroy(vk);
+            return NULL;
+        }
+        return vk;
     }
     lapack_int info = LAPACKE_zpbtrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)nu, (lapack_int)vk->kd,
                                           (lapack_complex_double *)vk->ab, (lapack_int)ld);
@@ -293,9 +486,13 @@ int gb_vold_kalman_execute(const gb_vold_kalman *vk, const double *y, double *co
         free(x);
         return rc;
     }
-    lapack_int info = LAPACKE_zpbtrs_work(LAPACK_COL_MAJOR, 'L', (lapack_int)nu, (lapack_int)vk->kd, 1,
-                                          (const lapack_complex_double *)vk->ab, (lapack_int)(vk->kd + 1),
-                                          (lapack_complex_double *)x, (lapack_int)nu);
+    lapack_int info = 0;
+    if (vk->p == 1)
+        block_solve(vk, x);
+    else
+        info = LAPACKE_zpbtrs_work(LAPACK_COL_MAJOR, 'L', (lapack_int)nu, (lapack_int)vk->kd, 1,
+                                   (const lapack_complex_double *)vk->ab, (lapack_int)(vk->kd + 1),
+                                   (lapack_complex_double *)x, (lapack_int)nu);
     if (info != 0) {
         free(x);
         return gb_error_set(GB_EINVAL, "vold-kalman: LAPACK zpbtrs refused argument %d", (int)-info);
