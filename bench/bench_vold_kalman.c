@@ -80,8 +80,8 @@ static int bench_vk(int p, double bw)
         for (size_t i = n / 10; i < n - n / 10; i++)
             worst = fmax(worst, fabs(amp[k][i] / AMP[k] - 1.0));
     printf("Vold-Kalman, 3 orders (1, 2, 3.57), 60 s at 25.6 kHz (%zu samples), %g Hz, p = %d:\n", n, bw, p);
-    printf("  plan (assemble + zpbtrf)   %7.3f s\n", t1 - t0);
-    printf("  one signal (zpbtrs)        %7.3f s\n", t2 - t1);
+    printf("  plan (phasors + factor)   %7.3f s\n", t1 - t0);
+    printf("  one signal (solve)        %7.3f s\n", t2 - t1);
     printf("  total                      %7.3f s wall, %7.3f s CPU (user %.3f, system %.3f: first touch of "
            "the factor's pages)\n", t2 - t0, c2 - c0, u2 - u0, s2 - s0);
     printf("  target < 1 s: %s (wall), %s (CPU)\n", t2 - t0 < 1.0 ? "met" : "NOT met",
