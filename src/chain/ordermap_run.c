@@ -260,7 +260,7 @@ typedef struct segment {
     size_t d;             /* M / M_s */
     size_t map;           /* the map (FFT size) of that d */
     size_t n;             /* grid points: from frame fa's first to frame fb - 1's last */
-    double *t;            /* [n] their times (owned), s from sample i0 */
+    double *t;            /* [n] their times (in order_job.times), s from sample i0 */
     size_t i0, n_in;      /* the samples the segment reads: its span and the interpolation's
                              margin (each segment's resampler checks and filters only those) */
 } segment;
@@ -274,6 +274,7 @@ typedef struct order_job {
     gb_ordermap **maps;
     size_t n_maps;
     const segment *seg;
+    double *times;               /* every segment's times, one block (owned) */
     size_t n_seg, max_n, nf, L;
     double fs;
     size_t len;
@@ -446,11 +447,22 @@ static int plan_segments(order_job *j, const gb_tach *tach, double first_s, doub
         }
         g->map = k;
         g->n = (b - a) / g->d;
-        g->t = gb_big_alloc(g->n * sizeof *g->t);
+        j->max_n = g->n > j->max_n ? g->n : j->max_n;
+    }
+    /* every segment's times in one block (2 MiB pages: first touching 4 KiB ones costs
+     * more than computing the times, common/big_alloc.c) */
+    size_t total = 0;
+    for (size_t s = 0; rc == GB_OK && s < nseg; s++)
+        total += seg[s].n;
+    if (rc == GB_OK && (j->times = gb_big_alloc((total > 0 ? total : 1) * sizeof *j->times)) == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    for (size_t s = 0, at = 0; rc == GB_OK && s < nseg; s++) {
+        segment *g = &seg[s];
+        const size_t a = g->fa * hop;
+        g->t = j->times + at;
+        at += g->n;
         size_t piece = 0;
-        rc = g->t == NULL ? gb_error_set(GB_ENOMEM, "out of memory")
-                          : gb_shaft_angle_times_uniform_range(sa, theta0, M / g->d, a / g->d, a / g->d + g->n,
-                                                               g->t, &piece);
+        rc = gb_shaft_angle_times_uniform_range(sa, theta0, M / g->d, a / g->d, a / g->d + g->n, g->t, &piece);
         if (rc == GB_OK) {
             /* the span's samples and a margin of twice the interpolation's support */
             const double pad = 2.0 * gb_resampler_margin(j->fs, 0.0) * j->fs + 64.0;
@@ -462,7 +474,6 @@ static int plan_segments(order_job *j, const gb_tach *tach, double first_s, doub
             for (size_t i = 0; i < g->n; i++)
                 g->t[i] = fmin(fmax(g->t[i] - t0, 0.0), (double)(g->n_in - 1) / j->fs);
         }
-        j->max_n = g->n > j->max_n ? g->n : j->max_n;
     }
     j->seg = seg;
     j->n_seg = nseg;
@@ -473,8 +484,8 @@ static int plan_segments(order_job *j, const gb_tach *tach, double first_s, doub
 
 static void free_segments(order_job *j, segment *seg)
 {
-    for (size_t s = 0; seg != NULL && s < j->n_seg; s++)
-        free(seg[s].t);
+    free(j->times);
+    j->times = NULL;
     free(seg);
     for (size_t k = 1; j->maps != NULL && k < j->n_maps; k++)
         gb_ordermap_destroy(j->maps[k]);
