@@ -67,10 +67,35 @@ typedef struct gb_tolerances {
                                          torque_deviation_floor_Nm) (0.05) */
     double torque_deviation_floor_Nm; /* the absolute part of that tolerance, N m (0.2): a
                                          torque transducer's zero error at light load */
+    double channel_magnitude_ratio_max; /* check 1, a pair with a housing FRF ([housing]):
+                                         the rms of the bench TSA and of the model's through
+                                         the FRF within this factor, max(r, 1/r) <= this
+                                         (NAN, the default: reported, not judged) */
 } gb_tolerances;
 
 /* The documented defaults above. */
 GB_API void gb_tolerances_init(gb_tolerances *tol);
+
+/* ---- a measured housing FRF ([housing], docs/validate.md) ------------------------ */
+/* The accelerance H(f) ((m/s^2)/N, the bench channel's unit per newton) from a model
+ * bearing force to a bench channel, as an impact-hammer tap test measures it, for the
+ * input e^{+j 2 pi f t}. CSV: '#' comment lines and blank lines are skipped; a header
+ * 'frequency_Hz,real,imag' (or 'frequency_Hz,magnitude,phase_deg' / 'phase_rad'; the
+ * names are case-insensitive, 'freq_hz', 're', 'im', 'mag' also do), then one line per
+ * frequency, frequencies >= 0 strictly increasing, every value finite, at least two
+ * lines. Errors: GB_ECONFIG "NAME:LINE: problem", GB_ENOINPUT (cannot open), GB_ENOMEM.
+ * The object is read-only once made: any thread may evaluate it. */
+typedef struct gb_housing_frf gb_housing_frf;
+GB_API gb_housing_frf *gb_housing_frf_load(const char *path);
+/* The same from text[size] in memory (it need not be NUL-terminated); `name` for the
+ * messages. */
+GB_API gb_housing_frf *gb_housing_frf_parse(const char *text, size_t size, const char *name);
+/* H(f), linear in the real and imaginary parts between the two lines around f (exact
+ * on a line); GB_EINVAL when f lies outside [first line, last line]. */
+GB_API int gb_housing_frf_eval(const gb_housing_frf *h, double f, double *re, double *im);
+/* The number of lines, and the first and last frequency (either pointer may be NULL). */
+GB_API size_t gb_housing_frf_lines(const gb_housing_frf *h, double *f_lo, double *f_hi);
+GB_API void gb_housing_frf_destroy(gb_housing_frf *h);   /* NULL is a no-op */
 
 /* ---- the campaign file ------------------------------------------------------------ */
 typedef struct gb_campaign_test {
@@ -93,6 +118,10 @@ typedef struct gb_campaign_pair {
     char direction;         /* 'x', 'y', 'z' from the model channel bearing_BODY_D,
                                0 when it is not a bearing force */
     int body;               /* 0 worm, 1 gear, -1 not a bearing force */
+    char *housing;          /* [housing] BENCH = FRF file: resolved path, or NULL */
+    int housing_line;       /* 0: no FRF for this pair */
+    gb_housing_frf *frf;    /* loaded with the campaign, or NULL: the model's channel is
+                               compared through it (docs/validate.md) */
 } gb_campaign_pair;
 
 /* Everything a campaign file says. Keys (values in the file's units):
@@ -116,6 +145,10 @@ typedef struct gb_campaign_pair {
  * gb_simulate (bearing_worm_x ... torque_worm, not the tach channels).
  * [report] spectra = linear (default: amplitudes in the channels' units) | db (dB re
  * 1 of the channel's unit).
+ * [housing] BENCH_CHANNEL = FRF file (optional, one per pair at most; the key must be a
+ * bench channel of [pairs]): the measured path from the model's force to that channel
+ * (gb_housing_frf); loaded here, GB_ECONFIG "FILE:LINE: ..." for a bad file. The
+ * [tolerances] key channel_magnitude_ratio_max judges such pairs' magnitude ratio.
  * [test NAME] recording, worm_speed_rpm, gear_torque_Nm (all three required), from_s,
  * to_s (optional: part of the recording). The declared speed is checked against the
  * recording (GB_SPEED_CHECK_TOLERANCE), the declared torque against the recording's
@@ -152,6 +185,8 @@ typedef struct gb_campaign {
     gb_campaign_test *tests;  /* in file order */
     int spectra_db;           /* [report] spectra = db: order spectra in dB re 1 unit
                                  (0: linear, the default) */
+    int housing_section_line; /* line of [housing], 0 when absent */
+    int channel_magnitude_ratio_line;   /* line of that tolerance, 0 = default */
 } gb_campaign;
 
 /* Parse a campaign (libinih, line numbers kept per key) and load its parameter file.
@@ -199,6 +234,15 @@ typedef struct gb_pair_result {
     gb_shape_metrics shape;       /* check 1 on the two TSAs */
     int shape_pass;               /* 1 pass, 0 fail, -1 not judged (tolerance NAN or
                                      a constant TSA) */
+    /* with a housing FRF for the pair (else magnitude_ratio NAN, housing_orders 0): the
+     * model's TSA, orders and index are those of its bearing force through the FRF */
+    double magnitude_ratio;       /* rms(bench TSA) / rms(model TSA through the FRF), both
+                                     zero-mean */
+    int magnitude_pass;           /* against channel_magnitude_ratio_max: 1, 0, -1 not judged */
+    double bench_rate_Hz;         /* the bench channel's sample rate: orders above its
+                                     Nyquist frequency are not compared */
+    size_t housing_orders;        /* the model's orders 1..housing_orders went through the
+                                     FRF, the others (and the mean) are set to 0 */
 } gb_pair_result;
 
 typedef struct gb_test_result {

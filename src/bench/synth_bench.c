@@ -556,6 +556,76 @@ static int file_size(const char *path, size_t *total)
     return GB_OK;
 }
 
+/* ---- the housing FRFs, as a tap test gives them (docs/synth.md) ---------------------- */
+#define HOUSING_FRF_STEP_HZ 4.0
+
+/* housing/acc_BODY_D.csv: the exact accelerance of the synthetic bench's path from
+ * bearing_BODY_D to acc_BODY_D (gb_housing_response at the bench's sample rate: the
+ * bilinear-transform modes and the 1 Hz AC coupling the recordings went through), on
+ * the lines 4, 8, ... Hz up to the Nyquist frequency, without measurement error. */
+static int write_housing_frfs(const gb_synth_config *cfg, const char *dir, double fs, size_t *total)
+{
+    char sub[PATH_MAX];
+    if (snprintf(sub, sizeof sub, "%s/housing", dir) >= (int)sizeof sub)
+        return gb_error_set(GB_ECANTCREAT, "path too long in '%s'", dir);
+    int rc = gb_mkdir_p(sub);
+    for (int body = 0; body < 2 && rc == GB_OK; body++)
+        for (int d = 0; d < 3 && rc == GB_OK; d++) {
+            char path[PATH_MAX];
+            if (snprintf(path, sizeof path, "%s/acc_%s_%s.csv", sub, body_names[body], dir_names[d]) >=
+                (int)sizeof path)
+                return gb_error_set(GB_ECANTCREAT, "path too long in '%s'", dir);
+            gb_housing *h = gb_housing_create(&cfg->housing[body][d], fs);
+            if (h == NULL)
+                return gb_error_code();
+            gb_atomic_file *af = gb_atomic_open(path);
+            if (af == NULL) {
+                gb_housing_destroy(h);
+                return gb_error_code();
+            }
+            FILE *f = gb_atomic_stream(af);
+            const gb_housing_options *ho = &cfg->housing[body][d];
+            fprintf(f, "# gearbench synth (seed %llu, generator version %d): the housing accelerance "
+                    "from the model's bearing_%s_%s to acc_%s_%s, (m/s^2)/N, for e^{+j 2 pi f t}\n"
+                    "# as a tap test measures it, here exact (no measurement error): m_eff %g kg, "
+                    "modes %g Hz / %g kg / zeta %g and %g Hz / %g kg / zeta %g, AC coupling %g Hz, "
+                    "at %g Hz sampling\n"
+                    "frequency_Hz,real,imag\n",
+                    (unsigned long long)cfg->seed, GB_SYNTH_VERSION, body_names[body], dir_names[d],
+                    body_names[body], dir_names[d], ho->effective_mass_kg, ho->modes[0].frequency_Hz,
+                    ho->modes[0].modal_mass_kg, ho->modes[0].damping_ratio, ho->modes[1].frequency_Hz,
+                    ho->modes[1].modal_mass_kg, ho->modes[1].damping_ratio, ho->highpass_Hz, fs);
+            size_t lines = (size_t)floor(0.5 * fs / HOUSING_FRF_STEP_HZ + 1e-9);
+            for (size_t m = 1; m <= lines && rc == GB_OK; m++) {
+                double fr = HOUSING_FRF_STEP_HZ * (double)m, re, im;
+                rc = gb_housing_response(h, fr, &re, &im);
+                if (rc == GB_OK)
+                    fprintf(f, "%.10g,%.9e,%.9e\n", fr, re, im);
+            }
+            gb_housing_destroy(h);
+            if (rc != GB_OK) {
+                gb_atomic_abort(af);
+                return rc;
+            }
+            if ((rc = gb_atomic_commit(af)) == GB_OK)
+                rc = file_size(path, total);
+        }
+    return rc;
+}
+
+/* campaign.ini's [housing]: each pair's FRF file */
+static void write_housing_section(FILE *f)
+{
+    fprintf(f, "\n[housing]\n"
+            "; the measured path from each model bearing force to its accelerometer (a tap\n"
+            "; test's accelerance, (m/s^2)/N): the model's orders go through it before check 1,\n"
+            "; check 2 and the fit compare them with the bench (docs/validate.md)\n");
+    for (int body = 0; body < 2; body++)
+        for (int d = 0; d < 3; d++)
+            fprintf(f, "acc_%s_%s = housing/acc_%s_%s.csv\n", body_names[body], dir_names[d],
+                    body_names[body], dir_names[d]);
+}
+
 static int write_campaign_ini(const gb_synth_config *cfg, const char *dir, const char *params_rel,
                               size_t *total)
 {
@@ -606,6 +676,7 @@ static int write_campaign_ini(const gb_synth_config *cfg, const char *dir, const
         for (int d = 0; d < 3; d++)
             fprintf(f, "acc_%s_%s = bearing_%s_%s\n", body_names[body], dir_names[d],
                     body_names[body], dir_names[d]);
+    write_housing_section(f);
     for (size_t i = 0; i < cfg->n_tests; i++) {
         const gb_synth_test *t = &cfg->tests[i];
         fprintf(f, "\n[test %s]\nrecording = bench/%s.h5\nworm_speed_rpm = %.17g\ngear_torque_Nm = %.17g\n",
@@ -727,6 +798,8 @@ int gb_synth_campaign(const gb_synth_config *cfg, const gb_synth_campaign_option
     }
     if (rc == GB_OK)
         rc = write_campaign_ini(cfg, w, rel, &total);
+    if (rc == GB_OK)
+        rc = write_housing_frfs(cfg, w, truth.sample_rate_Hz, &total);
     free(rel);
     if (rc == GB_OK)
         rc = gb_output_dir_commit(od);

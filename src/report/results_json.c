@@ -205,6 +205,13 @@ static json_t *test_json(jb *b, const gb_validation *v, const gb_test_result *t,
         set(b, po, "nrmse", jnum(p->shape.nrmse));
         set(b, po, "shift_deg", jnum(p->shape.shift_deg));
         set(b, po, "pass", jpass(p->shape_pass));
+        if (c->pairs[k].frf != NULL) {
+            /* compared through the measured housing path: the units agree */
+            set(b, po, "housing", jstr(c->pairs[k].housing));
+            set(b, po, "housing_orders", json_integer((json_int_t)p->housing_orders));
+            set(b, po, "magnitude_ratio", jnum(p->magnitude_ratio));
+            set(b, po, "magnitude_pass", jpass(p->magnitude_pass));
+        }
         set(b, c1ch, c->pairs[k].bench, po);
     }
     set(b, c1, "channels", c1ch);

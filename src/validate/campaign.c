@@ -29,6 +29,7 @@ void gb_tolerances_init(gb_tolerances *tol)
     tol->te_magnitude_ratio_max = 2.0;
     tol->torque_deviation_max = 0.05;
     tol->torque_deviation_floor_Nm = 0.2;
+    tol->channel_magnitude_ratio_max = NAN;
 }
 
 /* the tolerance keys, in gb_tolerances field order */
@@ -128,6 +129,8 @@ typedef struct parse_ctx {
     int campaign_line, tolerances_line, pairs_line, report_line;
     int spectra_line;         /* [report] spectra, 0 when not given */
     int in_test;              /* the reader's current section is a test section */
+    struct housing_entry { char *bench, *file; int line; } *housing;   /* [housing], file order */
+    size_t n_housing, cap_housing;
 } parse_ctx;
 
 static int fail_at(parse_ctx *p, int line, int code, const char *fmt, ...)
@@ -257,9 +260,12 @@ static void section_header(parse_ctx *p, const char *line)
         seen = &p->pairs_line;
     else if (strcmp(t, "report") == 0)
         seen = &p->report_line;
+    else if (strcmp(t, "housing") == 0)
+        seen = &c->housing_section_line;
     else {
         fail_at(p, p->line, GB_ECONFIG,
-                "unknown section '[%s]' (expected [campaign], [tolerances], [pairs], [report] or [test NAME])", t);
+                "unknown section '[%s]' (expected [campaign], [tolerances], [pairs], [housing], [report] "
+                "or [test NAME])", t);
         return;
     }
     if (*seen) {
@@ -465,6 +471,98 @@ static int campaign_key(parse_ctx *p, const char *name, const char *v)
     return 1;
 }
 
+/* ---- [housing]: the measured path from a model force to a bench channel ------------- */
+
+/* [tolerances] channel_magnitude_ratio_max: judges the pairs with an FRF */
+static int housing_tolerance_key(parse_ctx *p, const char *name, const char *v)
+{
+    gb_campaign *c = p->c;
+    if (c->channel_magnitude_ratio_line)
+        return fail_at(p, p->line, GB_ECONFIG, "tolerance '%s' is given twice (first on line %d)",
+                       name, c->channel_magnitude_ratio_line);
+    c->channel_magnitude_ratio_line = p->line;
+    double d;
+    if (strcasecmp(v, "none") == 0) {
+        c->tol.channel_magnitude_ratio_max = NAN;
+        return 1;
+    }
+    if (!parse_number(v, &d) || d < 1.0 || d > 1e6)
+        return fail_at(p, p->line, GB_ECONFIG, "%s: '%s' is not 'none' or a number in [1, 1e6]", name, v);
+    c->tol.channel_magnitude_ratio_max = d;
+    return 1;
+}
+
+/* BENCH_CHANNEL = FRF file: kept until the whole file is read ([pairs] may follow) */
+static int housing_key(parse_ctx *p, const char *name, const char *v)
+{
+    for (size_t i = 0; i < p->n_housing; i++)
+        if (strcmp(p->housing[i].bench, name) == 0)
+            return fail_at(p, p->line, GB_ECONFIG, "[housing] '%s' is given twice (first on line %d)",
+                           name, p->housing[i].line);
+    if (v[0] == '\0')
+        return fail_at(p, p->line, GB_ECONFIG, "[housing] '%s': empty path (the FRF file, e.g. "
+                       "housing/%s.csv)", name, name);
+    if (p->n_housing == p->cap_housing) {
+        size_t cap = p->cap_housing ? 2 * p->cap_housing : 8;
+        struct housing_entry *h = realloc(p->housing, cap * sizeof *h);
+        if (h == NULL)
+            return oom(p);
+        p->housing = h;
+        p->cap_housing = cap;
+    }
+    struct housing_entry *e = &p->housing[p->n_housing];
+    e->bench = strdup(name);
+    e->file = strdup(v);
+    e->line = p->line;
+    if (e->bench == NULL || e->file == NULL) {
+        free(e->bench);
+        free(e->file);
+        return oom(p);
+    }
+    p->n_housing++;
+    return 1;
+}
+
+static void housing_free(parse_ctx *p)
+{
+    for (size_t i = 0; i < p->n_housing; i++) {
+        free(p->housing[i].bench);
+        free(p->housing[i].file);
+    }
+    free(p->housing);
+}
+
+static char *resolve(const char *dir, const char *rel);
+
+/* every [housing] key names a pair's bench channel; its FRF is read now */
+static int housing_finish(parse_ctx *p, const char *dir)
+{
+    gb_campaign *c = p->c;
+    for (size_t i = 0; i < p->n_housing; i++) {
+        const struct housing_entry *e = &p->housing[i];
+        gb_campaign_pair *pp = NULL;
+        for (size_t k = 0; k < c->n_pairs && pp == NULL; k++)
+            if (strcmp(c->pairs[k].bench, e->bench) == 0)
+                pp = &c->pairs[k];
+        if (pp == NULL) {
+            char list[512] = "";
+            size_t used = 0;
+            for (size_t k = 0; k < c->n_pairs && used + 1 < sizeof list; k++)
+                used += (size_t)snprintf(list + used, sizeof list - used, "%s%s", k ? ", " : "",
+                                         c->pairs[k].bench);
+            return gb_error_set(GB_ECONFIG, "%s:%d: [housing] '%s' is not a bench channel of [pairs] "
+                                "(they are: %s)", p->path, e->line, e->bench, list);
+        }
+        if ((pp->housing = resolve(dir, e->file)) == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        pp->housing_line = e->line;
+        pp->frf = gb_housing_frf_load(pp->housing);
+        if (pp->frf == NULL)
+            return gb_error_prefix("%s:%d: [housing] '%s': ", p->path, e->line, e->bench);
+    }
+    return GB_OK;
+}
+
 static int tolerance_key(parse_ctx *p, const char *name, const char *v)
 {
     gb_campaign *c = p->c;
@@ -491,13 +589,15 @@ static int tolerance_key(parse_ctx *p, const char *name, const char *v)
         *tol_field(&c->tol, i) = d;
         return 1;
     }
+    if (strcmp(name, "channel_magnitude_ratio_max") == 0)
+        return housing_tolerance_key(p, name, v);
     char hint[96];
     did_you_mean(name, tol_keys, N_TOL, hint, sizeof hint);
     return fail_at(p, p->line, GB_ECONFIG,
                    "unknown tolerance '%s'%s (known: te_correlation_min, te_nrmse_max, "
                    "channel_correlation_min, channel_nrmse_max, trend_agreement_min, "
                    "normalized_difference_max, te_magnitude_ratio_max, torque_deviation_max, "
-                   "torque_deviation_floor_Nm)", name, hint);
+                   "torque_deviation_floor_Nm, channel_magnitude_ratio_max)", name, hint);
 }
 
 static int pair_key(parse_ctx *p, const char *name, const char *v)
@@ -635,6 +735,8 @@ static int handler(void *user, const char *section, const char *name, const char
         return pair_key(p, name, value);
     if (strcmp(section, "report") == 0)
         return report_key(p, name, value);
+    if (strcmp(section, "housing") == 0)
+        return housing_key(p, name, value);
     if (test_section_name(section, tname, sizeof tname))
         return test_key(p, tname, name, value);
     if (section[0] == '\0')
@@ -669,6 +771,8 @@ void gb_campaign_destroy(gb_campaign *c)
     for (size_t i = 0; i < c->n_pairs; i++) {
         free(c->pairs[i].bench);
         free(c->pairs[i].model);
+        free(c->pairs[i].housing);
+        gb_housing_frf_destroy(c->pairs[i].frf);
     }
     free(c->pairs);
     for (size_t i = 0; i < c->n_tests; i++) {
@@ -719,6 +823,8 @@ static int finish(parse_ctx *p, const char *dir)
     }
     if (p->raw_tape != NULL && (c->tape_calibration = resolve(dir, p->raw_tape)) == NULL)
         return gb_error_set(GB_ENOMEM, "out of memory");
+    if (housing_finish(p, dir) != GB_OK)
+        return gb_error_code();
     /* the model's parameters */
     gb_params_init(&c->params);
     char def[GB_PATH_MAX];
@@ -814,6 +920,7 @@ done:
     if (p != NULL) {
         free(p->raw_params);
         free(p->raw_tape);
+        housing_free(p);
         free(p);
     }
     if (rc != GB_OK) {

@@ -39,6 +39,7 @@ void gb_validate_count_checks(gb_validation *v)
             int b = gb_validate_judge_max(pr->shape.nrmse, v->campaign->tol.channel_nrmse_max);
             COUNT(a);
             COUNT(b);
+            COUNT(pr->magnitude_pass);   /* -1 unless the pair has a housing FRF and a tolerance */
         }
     }
     for (size_t s = 0; s < v->n_series; s++) {

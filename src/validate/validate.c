@@ -330,6 +330,54 @@ static void test_params(const gb_campaign *c, const gb_campaign_test *t, const g
     *out = p;
 }
 
+/* the sample rate of each pair's bench channel (what bounds the orders an FRF acts on) */
+static void bench_rates(const gb_campaign *c, const gb_recording *bench, gb_test_result *tr)
+{
+    for (size_t k = 0; k < c->n_pairs; k++) {
+        gb_channel ch;
+        tr->pairs[k].bench_rate_Hz = gb_recording_get(bench, c->pairs[k].bench, &ch) == GB_OK
+                                     ? ch.sample_rate : NAN;
+    }
+    gb_error_clear();
+}
+
+/* the model's forces through the pairs' housing FRFs (housing_path.c) */
+static int housing_path(const gb_campaign *c, const gb_campaign_test *t, gb_test_result *tr)
+{
+    if (c->housing_section_line == 0)
+        return GB_OK;
+    double rates[64], *r = c->n_pairs <= 64 ? rates : malloc(c->n_pairs * sizeof *r);
+    if (r == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    for (size_t k = 0; k < c->n_pairs; k++) {
+        r[k] = tr->pairs[k].bench_rate_Hz;
+        if (gb_validate_housing_orders(c, k, t, r[k], c->samples_per_rev,
+                                       &tr->pairs[k].housing_orders) != GB_OK) {
+            if (r != rates)
+                free(r);
+            return gb_error_code();
+        }
+    }
+    int rc = gb_validate_housing_apply(c, t, &tr->exp, r, &tr->num);
+    if (r != rates)
+        free(r);
+    return rc;
+}
+
+/* check 1's magnitude ratio of a pair compared through an FRF (the units agree) */
+static void pair_magnitude(const gb_campaign *c, size_t k, const gb_chain_channel *ce,
+                           const gb_chain_channel *cn, size_t S, gb_pair_result *pr)
+{
+    pr->magnitude_ratio = NAN;
+    pr->magnitude_pass = -1;
+    if (c->pairs[k].frf == NULL)
+        return;
+    double re = rms_about_mean(ce->tsa, S), rn = rms_about_mean(cn->tsa, S);
+    pr->magnitude_ratio = rn > 0.0 ? re / rn : NAN;
+    double worse = pr->magnitude_ratio >= 1.0 ? pr->magnitude_ratio : 1.0 / pr->magnitude_ratio;
+    pr->magnitude_pass = gb_validate_judge_max(worse, c->tol.channel_magnitude_ratio_max);
+}
+
 /* One test: bench, simulation, model, check 1. Returns a code; the message is this
  * thread's. */
 static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
@@ -354,6 +402,7 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
     }
     /* the declared torque against the one the recording says it was made at */
     torque_check(c, t, bench, tr);
+    bench_rates(c, bench, tr);
     proc_setup bs = ss->bench;
     bs.from_s = t->from_s;
     bs.to_s = t->to_s;
@@ -385,6 +434,10 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
                                t->gear_torque_Nm);
     double t2 = gb_validate_now();
     rc = process_recording(sim, &ss->model, &tr->num);
+    if (rc == GB_OK && (rc = housing_path(c, t, tr)) != GB_OK) {
+        gb_recording_destroy(sim);
+        return gb_error_code() == GB_ECONFIG ? rc : gb_error_prefix("test '%s': housing path: ", t->name);
+    }
     if (rc == GB_OK) {
         gb_contrib_options cop;
         gb_contrib_options_init(&cop);
@@ -426,6 +479,9 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
         int b = gb_validate_judge_max(pr->shape.nrmse, c->tol.channel_nrmse_max);
         pr->shape_pass = (a < 0 && b < 0) ? -1 : (a != 0 && b != 0);
         if (pr->shape_pass == 0)
+            tr->pass = 0;
+        pair_magnitude(c, k, ce, cn, S, pr);
+        if (pr->magnitude_pass == 0)
             tr->pass = 0;
     }
     gb_error_clear();
@@ -773,6 +829,19 @@ int gb_validate_model_test(const gb_validation *v, const gb_params *base, size_t
                         t->gear_torque_Nm);
     } else {
         rc = process_recording(sim, &ps, out);
+        if (rc == GB_OK && c->housing_section_line != 0 && i < v->n_tests && v->tests[i].pairs != NULL) {
+            /* through the FRFs, over the orders the validation compared */
+            double rates[64], *r = c->n_pairs <= 64 ? rates : malloc(c->n_pairs * sizeof *r);
+            if (r == NULL) {
+                rc = gb_error_set(GB_ENOMEM, "out of memory");
+            } else {
+                for (size_t k = 0; k < c->n_pairs; k++)
+                    r[k] = v->tests[i].pairs[k].bench_rate_Hz;
+                rc = gb_validate_housing_apply(c, t, &v->tests[i].exp, r, out);
+                if (r != rates)
+                    free(r);
+            }
+        }
         if (rc != GB_OK) {
             run_result_free(out);
             gb_error_prefix("test '%s': simulated recording: ", t->name);

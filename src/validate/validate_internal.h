@@ -31,4 +31,18 @@ void gb_validate_run_result_free(gb_run_result *r);
  * revolutions. noise[1 + n_pairs]. */
 int gb_validate_bench_noise(const gb_validation *v, size_t i, double *noise);
 
+/* The housing path (housing_path.c, docs/validate.md "[housing]"): *orders = the highest
+ * order of pair k the FRF multiplies at test t (orders 1..K with K f_w at most the bench
+ * channel's Nyquist frequency bench_rate_Hz / 2 and K < S/2; 0 without an FRF);
+ * GB_ECONFIG naming the file, the test and the frequency when the FRF does not cover
+ * f_w .. K f_w. */
+int gb_validate_housing_orders(const gb_campaign *c, size_t k, const gb_campaign_test *t,
+                               double bench_rate_Hz, size_t samples_per_rev, size_t *orders);
+/* Every pair of num (the model's run of test t) with an FRF: TSA, orders and index
+ * replaced by those of the force through the FRF (order k times H(k f_w), the mean and
+ * the orders above the bench's Nyquist set to 0), its unit by the bench channel's (from
+ * exp, may be NULL). bench_rate_Hz[n_pairs]. */
+int gb_validate_housing_apply(const gb_campaign *c, const gb_campaign_test *t, const gb_run_result *exp,
+                              const double *bench_rate_Hz, gb_run_result *num);
+
 #endif
