@@ -109,6 +109,14 @@ typedef struct gb_campaign_test {
     int line;               /* line of the [test NAME] header */
     int recording_line, speed_line, torque_line;   /* line of each key */
     int from_line, to_line;                        /* 0: not given */
+    double speed_ripple_pct;   /* the bench motor's speed ripple at this test (keys
+                                  speed_ripple_pct, peak % of the speed, [0, 50], and
+                                  speed_ripple_order, worm orders > 0; both or neither):
+                                  the model is simulated with it (docs/validate.md); NAN
+                                  when not given: the parameter file's ripple */
+    double speed_ripple_order;
+    int ripple_line;           /* line of speed_ripple_pct, 0: not given */
+    int ripple_order_line;
 } gb_campaign_test;
 
 typedef struct gb_campaign_pair {
@@ -150,7 +158,9 @@ typedef struct gb_campaign_pair {
  * (gb_housing_frf); loaded here, GB_ECONFIG "FILE:LINE: ..." for a bad file. The
  * [tolerances] key channel_magnitude_ratio_max judges such pairs' magnitude ratio.
  * [test NAME] recording, worm_speed_rpm, gear_torque_Nm (all three required), from_s,
- * to_s (optional: part of the recording). The declared speed is checked against the
+ * to_s (optional: part of the recording), speed_ripple_pct and speed_ripple_order
+ * (optional, together: the motor's speed ripple the bench ran with, which the model of
+ * the test then has). The declared speed is checked against the
  * recording (GB_SPEED_CHECK_TOLERANCE), the declared torque against the recording's
  * /meta torque_Nm where it has one (torque_deviation_max, torque_deviation_floor_Nm).
  * Paths are relative to the campaign file's folder. */

@@ -626,6 +626,15 @@ static void write_housing_section(FILE *f)
                     body_names[body], dir_names[d]);
 }
 
+/* a test's motor speed ripple, as the bench's worm IAS shows it: the model of the test
+ * is given it (docs/validate.md) */
+static void write_test_ripple(FILE *f, const gb_synth_test *t)
+{
+    if (t->ripple_pct > 0.0 && t->ripple_order > 0.0 && !(t->ripple_Hz > 0.0))
+        fprintf(f, "speed_ripple_pct = %.17g\nspeed_ripple_order = %.17g\n", t->ripple_pct,
+                t->ripple_order);
+}
+
 static int write_campaign_ini(const gb_synth_config *cfg, const char *dir, const char *params_rel,
                               size_t *total)
 {
@@ -681,6 +690,7 @@ static int write_campaign_ini(const gb_synth_config *cfg, const char *dir, const
         const gb_synth_test *t = &cfg->tests[i];
         fprintf(f, "\n[test %s]\nrecording = bench/%s.h5\nworm_speed_rpm = %.17g\ngear_torque_Nm = %.17g\n",
                 t->name, t->name, t->worm_speed_rpm, t->gear_torque_Nm);
+        write_test_ripple(f, t);
     }
     int rc = gb_atomic_commit(af);
     if (rc == GB_OK)

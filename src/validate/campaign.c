@@ -242,6 +242,7 @@ static void section_header(parse_ctx *p, const char *line)
         tt->gear_torque_Nm = NAN;
         tt->from_s = 0.0;
         tt->to_s = INFINITY;
+        tt->speed_ripple_pct = tt->speed_ripple_order = NAN;
         tt->line = p->line;
         tt->name = strdup(name);
         if (tt->name == NULL) {
@@ -643,11 +644,37 @@ static int pair_key(parse_ctx *p, const char *name, const char *v)
     return 1;
 }
 
+/* [test NAME] speed_ripple_pct / speed_ripple_order: the bench motor's ripple at this
+ * test, which its model is given (docs/validate.md); 0 when not one of them */
+static int test_ripple_key(parse_ctx *p, gb_campaign_test *t, const char *name, const char *v, int *rc)
+{
+    int pct = strcmp(name, "speed_ripple_pct") == 0;
+    if (!pct && strcmp(name, "speed_ripple_order") != 0)
+        return 0;
+    int *line = pct ? &t->ripple_line : &t->ripple_order_line;
+    double d;
+    if (*line)
+        *rc = fail_at(p, p->line, GB_ECONFIG, "test '%s': %s is given twice (first on line %d)", t->name,
+                      name, *line);
+    else if (!parse_number(v, &d) || (pct ? !(d >= 0.0 && d <= 50.0) : !(d > 0.0 && d <= 1e4)))
+        *rc = fail_at(p, p->line, GB_ECONFIG, "test '%s': %s: '%s' is not %s", t->name, name, v,
+                      pct ? "a peak percentage of the speed in [0, 50]" : "a worm order in (0, 1e4]");
+    else {
+        *line = p->line;
+        *(pct ? &t->speed_ripple_pct : &t->speed_ripple_order) = d;
+        *rc = 1;
+    }
+    return 1;
+}
+
 static int test_key(parse_ctx *p, const char *tname, const char *name, const char *v)
 {
     gb_campaign_test *t = find_test(p->c, tname);
     if (t == NULL)
         return fail_at(p, p->line, GB_ECONFIG, "internal: test '%s' not registered", tname);
+    int ripple_rc;
+    if (test_ripple_key(p, t, name, v, &ripple_rc))
+        return ripple_rc;
     double d;
     if (strcmp(name, "recording") == 0) {
         if (t->recording_line)
@@ -700,7 +727,7 @@ static int test_key(parse_ctx *p, const char *tname, const char *name, const cha
     did_you_mean(name, test_keys, N_TKEYS, hint, sizeof hint);
     return fail_at(p, p->line, GB_ECONFIG,
                    "test '%s': unknown key '%s'%s (known: recording, worm_speed_rpm, gear_torque_Nm, "
-                   "from_s, to_s)", tname, name, hint);
+                   "from_s, to_s, speed_ripple_pct, speed_ripple_order)", tname, name, hint);
 }
 
 /* [report]: how report.html draws (docs/validate.md) */
@@ -812,6 +839,12 @@ static int finish(parse_ctx *p, const char *dir)
         if (missing != NULL)
             return gb_error_set(GB_ECONFIG, "%s:%d: test '%s' has no %s", path, t->line, t->name,
                                 missing);
+        if (!t->ripple_line != !t->ripple_order_line)
+            return gb_error_set(GB_ECONFIG, "%s:%d: test '%s': %s without %s: give both (the ripple's "
+                                "peak %% of the speed and its worm order)", path,
+                                t->ripple_line ? t->ripple_line : t->ripple_order_line, t->name,
+                                t->ripple_line ? "speed_ripple_pct" : "speed_ripple_order",
+                                t->ripple_line ? "speed_ripple_order" : "speed_ripple_pct");
         if (!(t->from_s < t->to_s))
             return gb_error_set(GB_ECONFIG, "%s:%d: test '%s': from_s %g is not before to_s %g", path,
                                 t->to_line, t->name, t->from_s, t->to_s);

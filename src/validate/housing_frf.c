@@ -327,7 +327,8 @@ int gb_housing_frf_eval(const gb_housing_frf *h, double f, double *re, double *i
         return GB_OK;
     }
     double u = (f - h->f[lo]) / (h->f[hi] - h->f[lo]);
-    *re = h->re[lo] + u * (h->re[hi] - h->re[lo]);
-    *im = h->im[lo] + u * (h->im[hi] - h->im[lo]);
+    /* this form never overflows for finite lines */
+    *re = (1.0 - u) * h->re[lo] + u * h->re[hi];
+    *im = (1.0 - u) * h->im[lo] + u * h->im[hi];
     return GB_OK;
 }

@@ -318,6 +318,12 @@ static void test_params(const gb_campaign *c, const gb_campaign_test *t, const g
     gb_params p = *base;
     p.worm_speed_rad_s = t->worm_speed_rpm * 2.0 * M_PI / 60.0;
     p.gear_torque_Nm = t->gear_torque_Nm;
+    if (t->ripple_line) {
+        /* the motor's ripple the bench ran with (docs/validate.md) */
+        p.speed_ripple_fraction = t->speed_ripple_pct / 100.0;
+        p.speed_ripple_order = t->speed_ripple_order;
+        p.speed_ripple_Hz = 0.0;
+    }
     if (isfinite(c->sim_duration_s))
         p.duration_s = c->sim_duration_s;
     /* the gear tach needs one whole gear revolution of pulses, plus the filter margins

@@ -62,7 +62,9 @@ grep -q '^\[housing\]' base.ini || fail "the shipped campaign has no [housing]"
 HLINE=$(grep -n '^acc_worm_y = housing' base.ini | cut -d: -f1)
 
 # through the FRFs: each pair's magnitude ratio, judged when a tolerance is given
-sed 's/^channel_nrmse_max = none$/channel_nrmse_max = none\nchannel_magnitude_ratio_max = 1.3/' base.ini > judged.ini
+# (1800rpm_4Nm without its declared speed ripple: the model lacks the bench's order 2)
+sed -e 's/^channel_nrmse_max = none$/channel_nrmse_max = none\nchannel_magnitude_ratio_max = 1.3/' \
+    -e '/^\[test 1800rpm_4Nm\]/,/^$/{/^speed_ripple/d}' base.ini > judged.ini
 expect 1 "validate through the FRFs, magnitude ratio judged" -- "$G" validate judged.ini --tests 1800rpm_12Nm,1800rpm_4Nm --quiet -o v
 "$PY" - <<'EOF' || fail "results.json through the FRFs"
 import json
@@ -75,14 +77,16 @@ for t in d['tests']:
         r = c['magnitude_ratio']
         assert 0.5 < r < 3, (t['name'], name, r)
         assert c['magnitude_pass'] == (max(r, 1 / r) <= 1.3), c
-    # 12 N m: the bench's other sources are small against the mesh forces
+    # with its ripple the model's accelerations correlate with the bench's: what is left
+    # is the bench's line pick-up (orders 5, 10 at 1800 rpm) and the start parameters
     if t['name'] == '1800rpm_12Nm':
         assert all(c['magnitude_pass'] for c in t['check1']['channels'].values()), t['check1']
-        assert all(c['correlation'] > 0.85 for c in t['check1']['channels'].values()), t['check1']
-# 4 N m: the ripple's order 2 doubles the bench's rms (README item 2): a failed check
+        assert all(c['correlation'] > 0.9 for c in t['check1']['channels'].values()), t['check1']
+# without it the bench's order 2 (0.02 % ripple) doubles the rms (README item 2)
 t = [t for t in d['tests'] if t['name'] == '1800rpm_4Nm'][0]
 assert not t['pass'], t['name']
-assert not all(c['magnitude_pass'] for c in t['check1']['channels'].values())
+assert not any(c['magnitude_pass'] for c in t['check1']['channels'].values())
+assert all(c['correlation'] < 0.7 for c in t['check1']['channels'].values())
 EOF
 pass "magnitude ratios reported and judged"
 
@@ -125,6 +129,15 @@ stderr_has "[housing] 'acc_worm_y' is given twice"
 sed 's/^\(channel_nrmse_max = none\)$/\1\nchannel_magnitude_ratio_max = 0.5/' base.ini > badtol.ini
 expect 78 "a magnitude tolerance below 1" -- "$G" validate badtol.ini --quiet -o x
 stderr_has "channel_magnitude_ratio_max: '0.5' is not 'none' or a number in [1, 1e6]"
+
+# a test's ripple needs both keys, each in range
+sed '0,/^speed_ripple_order = 2$/{/^speed_ripple_order = 2$/d}' base.ini > halfripple.ini
+RLINE=$(grep -n '^speed_ripple_pct' halfripple.ini | head -1 | cut -d: -f1)
+expect 78 "speed_ripple_pct without its order" -- "$G" validate halfripple.ini --quiet -o x
+stderr_has "halfripple.ini:$RLINE: test '1200rpm_4Nm': speed_ripple_pct without speed_ripple_order: give both"
+sed '0,/^speed_ripple_pct = 0.01$/{s/^speed_ripple_pct = 0.01$/speed_ripple_pct = 60/}' base.ini > bigripple.ini
+expect 78 "a ripple beyond 50 %" -- "$G" validate bigripple.ini --quiet -o x
+stderr_has "test '1200rpm_4Nm': speed_ripple_pct: '60' is not a peak percentage of the speed in [0, 50]"
 
 if [ "$failures" -ne 0 ]; then
     echo "$failures failure(s)" >&2
