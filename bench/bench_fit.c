@@ -4,6 +4,7 @@
  * campaign's true gearbox (datasets/campaign/README.md) relative to its reported 2 sigma.
  * usage: bench_fit [--campaign FILE] [--jobs N] [--max-iter N] [--free KEY[=LO:HI]]...
  *                  [--terms te,shapes,trends] [--set S.K=V]... [--fd-step H] [--max-order K]
+ *                  [--line-hz F]
  * Default free parameters: inertia.worm_mass_kg, inertia.gear_mass_kg, friction.mu,
  * stiffness.bearing_worm_y_N_per_m. */
 #include "gearbench/error.h"
@@ -49,6 +50,8 @@ int main(int argc, char **argv)
             sets[ns++] = argv[++i];
         else if (strcmp(argv[i], "--max-order") == 0 && i + 1 < argc)
             opt.max_order = (size_t)atol(argv[++i]);
+        else if (strcmp(argv[i], "--line-hz") == 0 && i + 1 < argc)
+            opt.line_Hz = atof(argv[++i]);
         else if (strcmp(argv[i], "--fd-step") == 0 && i + 1 < argc)
             opt.fd_step = atof(argv[++i]);
         else if (strcmp(argv[i], "--terms") == 0 && i + 1 < argc) {
@@ -58,7 +61,8 @@ int main(int argc, char **argv)
             opt.use_trends = strstr(t, "trends") != NULL;
         } else {
             fprintf(stderr, "usage: bench_fit [--campaign FILE] [--jobs N] [--max-iter N] "
-                            "[--free KEY[=LO:HI]]... [--terms LIST] [--set S.K=V]... [--fd-step H]\n");
+                            "[--free KEY[=LO:HI]]... [--terms LIST] [--set S.K=V]... [--fd-step H] "
+                            "[--max-order K] [--line-hz F]\n");
             return 64;
         }
     }

@@ -78,6 +78,11 @@ typedef struct gb_fit_options {
     gb_progress_fn progress;  /* after each iteration: fraction of max_iter done; a
                                  non-zero return cancels (GB_ECANCELLED). May be NULL */
     void *progress_user;
+    double line_Hz;       /* > 0: the channel shapes leave out every order that falls on a
+                             harmonic of this line frequency (|k - m line_Hz / f_w| < 1 / R,
+                             f_w the bench's mean worm speed, R its revolutions: where the
+                             TSA keeps a line pick-up), on both sides, and the dof counts
+                             only the orders compared (docs/fit.md); 0 (default): none */
 } gb_fit_options;
 
 GB_API void gb_fit_options_init(gb_fit_options *opt);

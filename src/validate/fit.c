@@ -103,6 +103,9 @@ typedef struct fit_ctx {
     double *ch_sigma;           /* [nt np] of the unit-rms shape */
     double *ch_index_sigma;     /* [nt np] of the index / the series maximum is applied later */
     double *raw_noise;          /* [nt (1 + np)] measured, before the floor */
+    unsigned char *line_skip;   /* [nt K] 1: order k of test i lies on a line harmonic
+                                   (opt->line_Hz), left out of the shapes; NULL: none */
+    size_t n_line_skip;         /* how many (test, order) pairs */
     size_t n_res, off_shape, off_trend;
     /* evaluations */
     gb_fit_eval *evals;
@@ -207,6 +210,41 @@ static double orders_rms(const fit_ctx *cx, const double *x)
     return sqrt(2.0 * ss) / (double)cx->S;
 }
 
+/* the orders of test i a line pick-up holds set to 0 in x[2K] (docs/fit.md) */
+static void skip_line_orders(const fit_ctx *cx, size_t i, double *x)
+{
+    if (cx->line_skip == NULL)
+        return;
+    const unsigned char *m = cx->line_skip + i * cx->K;
+    for (size_t k = 1; k <= cx->K; k++)
+        if (m[k - 1])
+            x[2 * (k - 1)] = x[2 * (k - 1) + 1] = 0.0;
+}
+
+/* which orders of each test fall on a harmonic of opt->line_Hz: |k - m line / f_w| < 1 / R,
+ * the width of an order over the R revolutions the TSA averages */
+static int line_orders(fit_ctx *cx)
+{
+    const double line = cx->opt->line_Hz;
+    if (!(line > 0.0))
+        return GB_OK;
+    cx->line_skip = calloc(cx->nt * cx->K, 1);
+    if (cx->line_skip == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    for (size_t i = 0; i < cx->nt; i++) {
+        const gb_chain_result *ch = cx->v0->tests[i].exp.chain;
+        double fw = ch->mean_rpm / 60.0, R = (double)ch->revolutions;
+        for (size_t k = 1; k <= cx->K; k++) {
+            double m = nearbyint((double)k * fw / line);
+            if (m >= 1.0 && fabs((double)k - m * line / fw) < 1.0 / R) {
+                cx->line_skip[i * cx->K + k - 1] = 1;
+                cx->n_line_skip++;
+            }
+        }
+    }
+    return GB_OK;
+}
+
 /* the residual blocks of one test from its model run; idx[np] its indices; tmp[2K] */
 static void test_block(const fit_ctx *cx, size_t i, const gb_run_result *run, double *te_block,
                        double *shape_block, double *idx, double *tmp)
@@ -226,6 +264,7 @@ static void test_block(const fit_ctx *cx, size_t i, const gb_run_result *run, do
         const double *e = cx->ch_exp + (i * np + k) * B;
         double sig = cx->ch_sigma[i * np + k];
         dft(cx, cn->tsa, tmp);
+        skip_line_orders(cx, i, tmp);
         double rms = orders_rms(cx, tmp);
         if (!(rms > 0.0) || !isfinite(sig)) {
             memset(out, 0, B * sizeof *out);
@@ -548,6 +587,7 @@ static int setup_bench(fit_ctx *cx)
         for (size_t k = 0; k < np; k++) {
             double *e = cx->ch_exp + (i * np + k) * B;
             dft(cx, tr->exp.chain->channels[k].tsa, e);
+            skip_line_orders(cx, i, e);
             rms = orders_rms(cx, e);
             for (size_t j = 0; j < B; j++)
                 e[j] = rms > 0.0 ? e[j] / rms : 0.0;
@@ -575,6 +615,7 @@ static void ctx_free(fit_ctx *cx)
     free(cx->ch_sigma);
     free(cx->ch_index_sigma);
     free(cx->raw_noise);
+    free(cx->line_skip);
     free(cx->evals);
     free(cx->cache_z);
     free(cx->cache_f);
@@ -890,7 +931,7 @@ int gb_fit_run(const gb_campaign *c, const gb_fit_free *free_params, size_t n_fr
         cx.cos_t[m] = cos(2.0 * M_PI * (double)m / (double)cx.S);
         cx.sin_t[m] = sin(2.0 * M_PI * (double)m / (double)cx.S);
     }
-    if ((status = setup_bench(&cx)) != GB_OK)
+    if ((status = line_orders(&cx)) != GB_OK || (status = setup_bench(&cx)) != GB_OK)
         goto fail;
     r->n_te = opt->use_te ? cx.nt * 2 * cx.K : 0;
     r->n_shape = opt->use_shapes ? cx.nt * cx.np * 2 * cx.K : 0;
@@ -903,7 +944,14 @@ int gb_fit_run(const gb_campaign *c, const gb_fit_free *free_params, size_t n_fr
                               "says too little", cx.n_res, n_free);
         goto fail;
     }
-    r->dof = cx.n_res - n_free;
+    /* the shapes' orders on a line harmonic are zero on both sides: not compared */
+    size_t skipped = opt->use_shapes ? cx.n_line_skip * cx.np * 2 : 0;
+    if (cx.n_res <= n_free + skipped) {
+        status = gb_error_set(GB_EINVAL, "fit: %zu residuals, %zu of them on line harmonics, for %zu "
+                              "free parameters: the campaign says too little", cx.n_res, skipped, n_free);
+        goto fail;
+    }
+    r->dof = cx.n_res - n_free - skipped;
     cx.cache_z = malloc(n_free * sizeof *cx.cache_z);
     cx.cache_f = malloc(cx.n_res * sizeof *cx.cache_f);
     r->n_tests = cx.nt;
