@@ -347,6 +347,49 @@ static void bench_rates(const gb_campaign *c, const gb_recording *bench, gb_test
     gb_error_clear();
 }
 
+/* The model channels of the pairs with an FRF made zero-mean in the simulated recording,
+ * before the chain: the FRF sets the mean to 0 anyway (an AC-coupled accelerometer), and
+ * a bearing force's static part (tens of N under a fluctuation of mN) would otherwise
+ * put the resampler's single-precision rounding (~1e-7 of it) into the orders the fit
+ * differentiates (docs/fit.md). */
+static int housing_zero_mean(const gb_campaign *c, gb_recording *sim)
+{
+    if (c->housing_section_line == 0)
+        return GB_OK;
+    for (size_t k = 0; k < c->n_pairs; k++) {
+        if (c->pairs[k].frf == NULL)
+            continue;
+        int idx = gb_recording_find(sim, c->pairs[k].model);
+        gb_channel ch;
+        if (idx < 0 || gb_recording_channel(sim, (size_t)idx, &ch) != GB_OK)
+            continue;   /* the chain names the missing channel */
+        double *y = malloc((ch.length ? ch.length : 1) * sizeof *y);
+        char *unit = strdup(ch.unit != NULL ? ch.unit : "");
+        if (y == NULL || unit == NULL) {
+            free(y);
+            free(unit);
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        }
+        double mean = 0.0;
+        for (size_t i = 0; i < ch.length; i++)
+            mean += ch.data[i];
+        mean /= ch.length ? (double)ch.length : 1.0;
+        for (size_t i = 0; i < ch.length; i++)
+            y[i] = ch.data[i] - mean;
+        double fs = ch.sample_rate;
+        size_t n = ch.length;
+        int rc = gb_recording_remove(sim, (size_t)idx);
+        if (rc == GB_OK)
+            rc = gb_recording_add_owned(sim, c->pairs[k].model, unit, fs, y, n);
+        else
+            free(y);
+        free(unit);
+        if (rc != GB_OK)
+            return rc;
+    }
+    return GB_OK;
+}
+
 /* the model's forces through the pairs' housing FRFs (housing_path.c) */
 static int housing_path(const gb_campaign *c, const gb_campaign_test *t, gb_test_result *tr)
 {
@@ -439,19 +482,22 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
         return gb_error_prefix("test '%s': simulation at %g rpm, %g N m: ", t->name, t->worm_speed_rpm,
                                t->gear_torque_Nm);
     double t2 = gb_validate_now();
-    rc = process_recording(sim, &ss->model, &tr->num);
+    /* the force contributions first: they need the forces' means, which the housing path
+     * removes */
+    gb_contrib_options cop;
+    gb_contrib_options_init(&cop);
+    cop.samples_per_rev = S;
+    cop.mesh_order = ss->model.mesh_order;
+    rc = gb_contributions_analyse(sim, &cop, &tr->contrib);
+    if (rc != GB_OK)
+        gb_error_prefix("force contributions: ");
+    if (rc == GB_OK)
+        rc = housing_zero_mean(c, sim);
+    if (rc == GB_OK)
+        rc = process_recording(sim, &ss->model, &tr->num);
     if (rc == GB_OK && (rc = housing_path(c, t, tr)) != GB_OK) {
         gb_recording_destroy(sim);
         return gb_error_code() == GB_ECONFIG ? rc : gb_error_prefix("test '%s': housing path: ", t->name);
-    }
-    if (rc == GB_OK) {
-        gb_contrib_options cop;
-        gb_contrib_options_init(&cop);
-        cop.samples_per_rev = S;
-        cop.mesh_order = ss->model.mesh_order;
-        rc = gb_contributions_analyse(sim, &cop, &tr->contrib);
-        if (rc != GB_OK)
-            gb_error_prefix("force contributions: ");
     }
     gb_recording_destroy(sim);
     if (rc != GB_OK)
@@ -834,7 +880,9 @@ int gb_validate_model_test(const gb_validation *v, const gb_params *base, size_t
         gb_error_prefix("test '%s': simulation at %g rpm, %g N m: ", t->name, t->worm_speed_rpm,
                         t->gear_torque_Nm);
     } else {
-        rc = process_recording(sim, &ps, out);
+        rc = housing_zero_mean(c, sim);
+        if (rc == GB_OK)
+            rc = process_recording(sim, &ps, out);
         if (rc == GB_OK && c->housing_section_line != 0 && i < v->n_tests && v->tests[i].pairs != NULL) {
             /* through the FRFs, over the orders the validation compared */
             double rates[64], *r = c->n_pairs <= 64 ? rates : malloc(c->n_pairs * sizeof *r);
