@@ -18,6 +18,7 @@
 
 #include "gearbench/bench.h"
 #include "gearbench/error.h"
+#include "gearbench/fit.h"
 #include "gearbench/synth.h"
 #include "gearbench/validate.h"
 
@@ -399,6 +400,51 @@ static void test_frf_too_short(void **state)
     gb_campaign_destroy(c);
 }
 
+/* The fit's shape term through the FRF (docs/fit.md): at the bench's own parameters a
+ * bench that is the model through a known housing is reproduced to far below its noise
+ * floor (1e-3 of each TSA's rms) with the FRF, and is not without it; line_Hz leaves the
+ * orders on a line harmonic out of the dof (at 40 Hz worm speed, 50 Hz lines fall on
+ * orders 5, 10, ... 40: 8 orders x 2 tests x 3 pairs x re/im) */
+static gb_fit_result *fit(const char *campaign, double line_Hz)
+{
+    gb_campaign *c = gb_campaign_load(campaign);
+    if (c == NULL)
+        fail_msg("%s", gb_error_message());
+    gb_fit_free fr;
+    assert_int_equal(gb_fit_free_parse("friction.mu", &fr), GB_OK);
+    gb_fit_options o;
+    gb_fit_options_init(&o);
+    o.max_iter = 1;
+    o.jobs = 2;
+    o.use_te = o.use_trends = 0;
+    o.line_Hz = line_Hz;
+    gb_fit_result *r = NULL;
+    if (gb_fit_run(c, &fr, 1, &o, &r) != GB_OK)
+        fail_msg("fit: %s", gb_error_message());
+    gb_campaign_destroy(c);
+    return r;
+}
+
+static void test_fit_through_housing(void **state)
+{
+    (void)state;
+    const char *housing = "[housing]\nacc_worm_y = frf.csv\nacc_gear_y = frf.csv\nacc_worm_z = frf.csv\n";
+    gb_fit_result *with = fit(write_campaign("fit_with", housing), 0);
+    gb_fit_result *line = fit(write_campaign("fit_line", housing), 50);
+    gb_fit_result *without = fit(write_campaign("fit_without", NULL), 0);
+    print_message("reduced chi2 at the truth: %.3g through the FRF, %.3g with the line orders out, "
+                  "%.3g without the FRF\n", with->chi2_start / (double)with->dof,
+                  line->chi2_start / (double)line->dof, without->chi2_start / (double)without->dof);
+    assert_true(with->chi2_start / (double)with->dof < 1);   /* measured 0.14 */
+    assert_true(without->chi2_start / (double)without->dof > 100);
+    assert_int_equal(line->n_residuals, with->n_residuals);
+    assert_int_equal(line->dof, with->dof - 96);
+    assert_true(line->chi2_start <= with->chi2_start);
+    gb_fit_result_destroy(with);
+    gb_fit_result_destroy(line);
+    gb_fit_result_destroy(without);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -407,6 +453,7 @@ int main(void)
         cmocka_unit_test(test_refusals),
         cmocka_unit_test(test_model_through_known_housing),
         cmocka_unit_test(test_frf_too_short),
+        cmocka_unit_test(test_fit_through_housing),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -68,10 +68,11 @@ fi
 camp=$src/datasets/campaign
 fails=0
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-# the campaign with absolute paths, linear (as shipped) and with [report] spectra = db
+# the campaign with absolute paths and without its housing FRFs (so that the model's
+# channels stay forces, in N), linear (as shipped) and with [report] spectra = db
 sed -e "s#^params = ../#params = $src/datasets/#" \
     -e "s#^tape_calibration = #tape_calibration = $camp/#" \
-    -e "s#= housing/#= $camp/housing/#" \
+    -e "/= housing\//d" \
     -e "s#^recording = #recording = $camp/#" "$camp/campaign.ini" >"$tmp/linear.ini"
 cp "$tmp/linear.ini" "$tmp/db.ini"
 printf '\n[report]\nspectra = db\n' >>"$tmp/db.ini"
