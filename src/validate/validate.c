@@ -348,10 +348,11 @@ static void bench_rates(const gb_campaign *c, const gb_recording *bench, gb_test
 }
 
 /* The model channels of the pairs with an FRF made zero-mean in the simulated recording,
- * before the chain: the FRF sets the mean to 0 anyway (an AC-coupled accelerometer), and
- * a bearing force's static part (tens of N under a fluctuation of mN) would otherwise
- * put the resampler's single-precision rounding (~1e-7 of it) into the orders the fit
- * differentiates (docs/fit.md). */
+ * before the chain: the FRF sets the mean to 0 anyway (an AC-coupled accelerometer), so
+ * the chain need not carry a bearing force's static part (tens of N under a fluctuation
+ * of mN) through its resampling. (On the shipped campaign the fit's chi2 is the same to
+ * 6 digits either way: what decides its finite differences is the integrator's
+ * tolerance, docs/fit.md.) */
 static int housing_zero_mean(const gb_campaign *c, gb_recording *sim)
 {
     if (c->housing_section_line == 0)
