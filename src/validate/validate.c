@@ -318,6 +318,12 @@ static void test_params(const gb_campaign *c, const gb_campaign_test *t, const g
     gb_params p = *base;
     p.worm_speed_rad_s = t->worm_speed_rpm * 2.0 * M_PI / 60.0;
     p.gear_torque_Nm = t->gear_torque_Nm;
+    if (t->ripple_line) {
+        /* the motor's ripple the bench ran with (docs/validate.md) */
+        p.speed_ripple_fraction = t->speed_ripple_pct / 100.0;
+        p.speed_ripple_order = t->speed_ripple_order;
+        p.speed_ripple_Hz = 0.0;
+    }
     if (isfinite(c->sim_duration_s))
         p.duration_s = c->sim_duration_s;
     /* the gear tach needs one whole gear revolution of pulses, plus the filter margins
@@ -328,6 +334,98 @@ static void test_params(const gb_campaign *c, const gb_campaign_test *t, const g
     if (p.duration_s < need)
         p.duration_s = need;
     *out = p;
+}
+
+/* the sample rate of each pair's bench channel (what bounds the orders an FRF acts on) */
+static void bench_rates(const gb_campaign *c, const gb_recording *bench, gb_test_result *tr)
+{
+    for (size_t k = 0; k < c->n_pairs; k++) {
+        gb_channel ch;
+        tr->pairs[k].bench_rate_Hz = gb_recording_get(bench, c->pairs[k].bench, &ch) == GB_OK
+                                     ? ch.sample_rate : NAN;
+    }
+    gb_error_clear();
+}
+
+/* The model channels of the pairs with an FRF made zero-mean in the simulated recording,
+ * before the chain: the FRF sets the mean to 0 anyway (an AC-coupled accelerometer), so
+ * the chain need not carry a bearing force's static part (tens of N under a fluctuation
+ * of mN) through its resampling. (On the shipped campaign the fit's chi2 is the same to
+ * 6 digits either way: what decides its finite differences is the integrator's
+ * tolerance, docs/fit.md.) */
+static int housing_zero_mean(const gb_campaign *c, gb_recording *sim)
+{
+    if (c->housing_section_line == 0)
+        return GB_OK;
+    for (size_t k = 0; k < c->n_pairs; k++) {
+        if (c->pairs[k].frf == NULL)
+            continue;
+        int idx = gb_recording_find(sim, c->pairs[k].model);
+        gb_channel ch;
+        if (idx < 0 || gb_recording_channel(sim, (size_t)idx, &ch) != GB_OK)
+            continue;   /* the chain names the missing channel */
+        double *y = malloc((ch.length ? ch.length : 1) * sizeof *y);
+        char *unit = strdup(ch.unit != NULL ? ch.unit : "");
+        if (y == NULL || unit == NULL) {
+            free(y);
+            free(unit);
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        }
+        double mean = 0.0;
+        for (size_t i = 0; i < ch.length; i++)
+            mean += ch.data[i];
+        mean /= ch.length ? (double)ch.length : 1.0;
+        for (size_t i = 0; i < ch.length; i++)
+            y[i] = ch.data[i] - mean;
+        double fs = ch.sample_rate;
+        size_t n = ch.length;
+        int rc = gb_recording_remove(sim, (size_t)idx);
+        if (rc == GB_OK)
+            rc = gb_recording_add_owned(sim, c->pairs[k].model, unit, fs, y, n);
+        else
+            free(y);
+        free(unit);
+        if (rc != GB_OK)
+            return rc;
+    }
+    return GB_OK;
+}
+
+/* the model's forces through the pairs' housing FRFs (housing_path.c) */
+static int housing_path(const gb_campaign *c, const gb_campaign_test *t, gb_test_result *tr)
+{
+    if (c->housing_section_line == 0)
+        return GB_OK;
+    double rates[64], *r = c->n_pairs <= 64 ? rates : malloc(c->n_pairs * sizeof *r);
+    if (r == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    for (size_t k = 0; k < c->n_pairs; k++) {
+        r[k] = tr->pairs[k].bench_rate_Hz;
+        if (gb_validate_housing_orders(c, k, t, r[k], c->samples_per_rev,
+                                       &tr->pairs[k].housing_orders) != GB_OK) {
+            if (r != rates)
+                free(r);
+            return gb_error_code();
+        }
+    }
+    int rc = gb_validate_housing_apply(c, t, &tr->exp, r, &tr->num);
+    if (r != rates)
+        free(r);
+    return rc;
+}
+
+/* check 1's magnitude ratio of a pair compared through an FRF (the units agree) */
+static void pair_magnitude(const gb_campaign *c, size_t k, const gb_chain_channel *ce,
+                           const gb_chain_channel *cn, size_t S, gb_pair_result *pr)
+{
+    pr->magnitude_ratio = NAN;
+    pr->magnitude_pass = -1;
+    if (c->pairs[k].frf == NULL)
+        return;
+    double re = rms_about_mean(ce->tsa, S), rn = rms_about_mean(cn->tsa, S);
+    pr->magnitude_ratio = rn > 0.0 ? re / rn : NAN;
+    double worse = pr->magnitude_ratio >= 1.0 ? pr->magnitude_ratio : 1.0 / pr->magnitude_ratio;
+    pr->magnitude_pass = gb_validate_judge_max(worse, c->tol.channel_magnitude_ratio_max);
 }
 
 /* One test: bench, simulation, model, check 1. Returns a code; the message is this
@@ -354,6 +452,7 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
     }
     /* the declared torque against the one the recording says it was made at */
     torque_check(c, t, bench, tr);
+    bench_rates(c, bench, tr);
     proc_setup bs = ss->bench;
     bs.from_s = t->from_s;
     bs.to_s = t->to_s;
@@ -384,15 +483,22 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
         return gb_error_prefix("test '%s': simulation at %g rpm, %g N m: ", t->name, t->worm_speed_rpm,
                                t->gear_torque_Nm);
     double t2 = gb_validate_now();
-    rc = process_recording(sim, &ss->model, &tr->num);
-    if (rc == GB_OK) {
-        gb_contrib_options cop;
-        gb_contrib_options_init(&cop);
-        cop.samples_per_rev = S;
-        cop.mesh_order = ss->model.mesh_order;
-        rc = gb_contributions_analyse(sim, &cop, &tr->contrib);
-        if (rc != GB_OK)
-            gb_error_prefix("force contributions: ");
+    /* the force contributions first: they need the forces' means, which the housing path
+     * removes */
+    gb_contrib_options cop;
+    gb_contrib_options_init(&cop);
+    cop.samples_per_rev = S;
+    cop.mesh_order = ss->model.mesh_order;
+    rc = gb_contributions_analyse(sim, &cop, &tr->contrib);
+    if (rc != GB_OK)
+        gb_error_prefix("force contributions: ");
+    if (rc == GB_OK)
+        rc = housing_zero_mean(c, sim);
+    if (rc == GB_OK)
+        rc = process_recording(sim, &ss->model, &tr->num);
+    if (rc == GB_OK && (rc = housing_path(c, t, tr)) != GB_OK) {
+        gb_recording_destroy(sim);
+        return gb_error_code() == GB_ECONFIG ? rc : gb_error_prefix("test '%s': housing path: ", t->name);
     }
     gb_recording_destroy(sim);
     if (rc != GB_OK)
@@ -426,6 +532,9 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
         int b = gb_validate_judge_max(pr->shape.nrmse, c->tol.channel_nrmse_max);
         pr->shape_pass = (a < 0 && b < 0) ? -1 : (a != 0 && b != 0);
         if (pr->shape_pass == 0)
+            tr->pass = 0;
+        pair_magnitude(c, k, ce, cn, S, pr);
+        if (pr->magnitude_pass == 0)
             tr->pass = 0;
     }
     gb_error_clear();
@@ -772,7 +881,22 @@ int gb_validate_model_test(const gb_validation *v, const gb_params *base, size_t
         gb_error_prefix("test '%s': simulation at %g rpm, %g N m: ", t->name, t->worm_speed_rpm,
                         t->gear_torque_Nm);
     } else {
-        rc = process_recording(sim, &ps, out);
+        rc = housing_zero_mean(c, sim);
+        if (rc == GB_OK)
+            rc = process_recording(sim, &ps, out);
+        if (rc == GB_OK && c->housing_section_line != 0 && i < v->n_tests && v->tests[i].pairs != NULL) {
+            /* through the FRFs, over the orders the validation compared */
+            double rates[64], *r = c->n_pairs <= 64 ? rates : malloc(c->n_pairs * sizeof *r);
+            if (r == NULL) {
+                rc = gb_error_set(GB_ENOMEM, "out of memory");
+            } else {
+                for (size_t k = 0; k < c->n_pairs; k++)
+                    r[k] = v->tests[i].pairs[k].bench_rate_Hz;
+                rc = gb_validate_housing_apply(c, t, &v->tests[i].exp, r, out);
+                if (r != rates)
+                    free(r);
+            }
+        }
         if (rc != GB_OK) {
             run_result_free(out);
             gb_error_prefix("test '%s': simulated recording: ", t->name);
