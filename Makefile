@@ -17,7 +17,7 @@ DEB_PACKAGES = build-essential cmake pkg-config libfftw3-dev libsndfile1-dev lib
                libjansson-dev libinih-dev libmatio-dev zlib1g-dev libpng-dev python3 python3-numpy python3-scipy python3-h5py \
                python3-cffi python3-pytest \
                chromium fonts-dejavu-core fonts-liberation \
-               clang libclang-rt-14-dev time
+               clang libclang-rt-14-dev time libopenmpi-dev openmpi-bin
 
 .PHONY: all deps build install test test-fuzz test-asan demo bench bench-memory clean
 all: build

@@ -3,9 +3,11 @@
  * (gb_fit_to_dir) and print the parameter table (or the JSON summary). The science is
  * in src/validate/fit.c. */
 #include "cli.h"
+#include "cli_dist.h"
 #include "model_options.h"
 
 #include "gearbench/fit.h"
+#include "gearbench/output.h"
 #include "gearbench/results.h"
 
 #include <math.h>
@@ -28,7 +30,11 @@ static const char description[] =
     "\n"
     "DIR receives fit.json, params.ini (the calibrated parameter file), before/ and after/\n"
     "(the validation of the start and of the calibrated model, as `gearbench validate`\n"
-    "writes them) and fit.html, published in one piece.\n";
+    "writes them) and fit.html, published in one piece.\n"
+    "\n"
+    "Cluster: under MPI (`mpirun -np N gearbench fit ...` or srun; docs/mpi.md) each\n"
+    "evaluation's (column, test) simulations are spread over the N ranks, --jobs threads\n"
+    "each; rank 0 prints and writes, and fit.json is the serial run's (times aside).\n";
 
 static const char epilog[] =
     "--free KEY takes the bounds START/10 .. START*10 (within the key's physical range);\n"
@@ -131,7 +137,13 @@ static int run(int argc, char **argv)
     cli_model_options_init(&a.mo);
     gb_fit_free *fr = NULL;
     gb_campaign *c = NULL;
-    int rc = cli_parse(&gb_cmd_fit, argc, argv, &a);
+    const gb_distributor *dist = NULL;
+    int rc = cli_dist_begin(cmd, &dist);
+    if (rc != 0) {
+        cli_model_options_free(&a.mo);
+        return rc;
+    }
+    rc = cli_parse(&gb_cmd_fit, argc, argv, &a);
     if (rc != 0) {
         rc = rc < 0 ? 0 : rc;
         goto done;
@@ -162,7 +174,8 @@ static int run(int argc, char **argv)
     opt.fit.max_order = (size_t)a.max_order;
     if ((rc = set_terms(cmd, &a.terms, &opt.fit)) != 0)
         goto done;
-    if (!a.quiet && !a.out.json) {
+    opt.fit.distributor = dist;
+    if (!a.quiet && !a.out.json && dist->rank == 0) {
         opt.fit.progress = cli_progress;
         opt.fit.progress_user = (void *)"fit";
     }
@@ -180,7 +193,28 @@ static int run(int argc, char **argv)
         }
     }
     gb_fit_result *r = NULL;
-    int status = gb_fit_to_dir(c, fr, a.frees.n, &opt, a.out.path, &r);
+    int status;
+    if (dist->size > 1) {
+        /* rank 0 writes: that it can is agreed before the work (the others would wait for
+         * it in the fit's first gather); the other ranks compute and write nothing */
+        int can = GB_OK;
+        if (dist->rank == 0) {
+            gb_output_dir *od = gb_output_dir_begin(a.out.path);
+            can = od == NULL ? gb_error_code() : GB_OK;
+            if (od == NULL)
+                rc = cli_fail(cmd, can, NULL);
+            gb_output_dir_abort(od);
+        }
+        if (gb_distributor_agree(dist, can) != GB_OK)
+            goto done;   /* rank 0 said why, with its exit code; the others end with 0 */
+        if (dist->rank > 0) {
+            status = gb_fit_run(c, fr, a.frees.n, &opt.fit, &r);
+            gb_fit_result_destroy(r);
+            rc = 0;   /* the fit's errors are every rank's (agreed): rank 0 reports them */
+            goto done;
+        }
+    }
+    status = gb_fit_to_dir(c, fr, a.frees.n, &opt, a.out.path, &r);
     if (status != GB_OK) {
         const char *msg = gb_error_message();
         const char *hint = "";
@@ -214,7 +248,7 @@ done:
     cli_strings_free(&a.frees);
     cli_list_free(&a.terms);
     cli_model_options_free(&a.mo);
-    return rc;
+    return cli_dist_end(dist, rc);
 }
 
 const gb_command gb_cmd_fit = {

@@ -2,6 +2,7 @@
  * Figs. 28-29; README.md) over a grid of --vary values, in parallel, in shards for
  * a cluster's job array, and `--merge` to join the shards' folders into one. */
 #include "cli.h"
+#include "cli_dist.h"
 #include "model_options.h"
 
 #include "gearbench/insights.h"
@@ -34,7 +35,10 @@ static const char description[] =
     "exactly once; `--merge` joins the shards' folders, checks they come from the same\n"
     "grid (base parameters, axes, values, analysis), that no point is twice and none is\n"
     "missing, and writes the same files the unsharded run writes, bit for bit.\n"
-    "Points run in parallel (OpenMP); the results do not depend on --jobs.\n";
+    "Points run in parallel (OpenMP); the results do not depend on --jobs.\n"
+    "Cluster: under MPI (`mpirun -np N gearbench sweep ...` or srun; docs/mpi.md) the\n"
+    "points are spread over the N ranks, --jobs threads each; rank 0 prints and writes,\n"
+    "and the outputs are those of the serial run, byte for byte (with --shard too).\n";
 
 static const char epilog[] =
     "output: -o DIR receives DIR/sweep.json, DIR/sweep.csv and DIR/sweep.html (a page of\n"
@@ -210,6 +214,7 @@ typedef struct sweep_job {
     int json, resume;
     long jobs, spr;
     size_t shard, shards;
+    const gb_distributor *dist;   /* the ranks (docs/mpi.md); rank 0 writes */
 } sweep_job;
 
 /* Run the grid's points (those of the checkpoint `prior` kept) with a checkpoint at ckpt
@@ -228,7 +233,9 @@ static int run_points(const char *cmd, const gb_sweep *grid, const sweep_job *jo
     so.shards = shards;
     so.analysis.samples_per_rev = (size_t)job->spr;
     so.resume = prior;
-    so.checkpoint = write_checkpoint;
+    so.distributor = job->dist;
+    const int writer = job->dist->rank == 0;   /* the other ranks compute, and write nothing */
+    so.checkpoint = writer ? write_checkpoint : NULL;
     so.checkpoint_user = ckpt;
     const char *stop = getenv("GEARBENCH_SWEEP_STOP_AFTER");   /* the tests' kill */
     if (stop != NULL && *stop != '\0')
@@ -236,9 +243,11 @@ static int run_points(const char *cmd, const gb_sweep *grid, const sweep_job *jo
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
     gb_sweep_result *r = NULL;
-    int e = gb_sweep_run(grid, &so, &r, cli_progress, (void *)cmd);
+    int e = gb_sweep_run(grid, &so, &r, writer ? cli_progress : NULL, (void *)cmd);
     clock_gettime(CLOCK_MONOTONIC, &t1);
-    if (e != GB_OK) {
+    if (!writer) {
+        rc = 0;   /* an error is every rank's (agreed): rank 0 reports it with its exit code */
+    } else if (e != GB_OK) {
         gb_output_dir_abort(od);
         rc = cli_fail(cmd, e, NULL);
     } else {
@@ -248,8 +257,11 @@ static int run_points(const char *cmd, const gb_sweep *grid, const sweep_job *jo
         double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
         char what[160];
         int threads = jobs > 0 ? (int)jobs : omp_get_num_procs();
-        snprintf(what, sizeof what, "%zu of %zu points (shard %zu/%zu, %d thread%s) in %.1f s",
-                 gb_sweep_result_count(r), gb_sweep_point_count(grid), shard, shards,
+        char ranks[48] = "";
+        if (job->dist->size > 1)
+            snprintf(ranks, sizeof ranks, "%d ranks x ", job->dist->size);
+        snprintf(what, sizeof what, "%zu of %zu points (shard %zu/%zu, %s%d thread%s) in %.1f s",
+                 gb_sweep_result_count(r), gb_sweep_point_count(grid), shard, shards, ranks,
                  threads, threads == 1 ? "" : "s", secs);
         int written = 0;
         rc = finish(cmd, r, od, output, job->json, what, &written);
@@ -266,15 +278,22 @@ static int sweep_into(const char *cmd, const gb_sweep *grid, const sweep_job *jo
 {
     const char *output = job->output;
     gb_output_dir *od = NULL;
-    int rc = begin_dir(cmd, output, &od);
     char *ckpt = NULL;
     gb_sweep_result *prior = NULL;
-    if (rc == 0 && (ckpt = checkpoint_path(output)) == NULL)
-        rc = cli_fail(cmd, GB_ENOMEM, "out of memory");
-    if (rc == 0 && job->resume && (prior = resume_from(cmd, output, ckpt, &rc)) == NULL && rc == 0)
-        fprintf(stderr, "gearbench %s: --resume: no checkpoint or sweep.json in '%s': every point "
-                        "runs\n", cmd, output);
-    if (rc != 0)
+    int rc = 0;
+    if (job->dist->rank == 0) {   /* the folder and the checkpoint are rank 0's */
+        rc = begin_dir(cmd, output, &od);
+        if (rc == 0 && (ckpt = checkpoint_path(output)) == NULL)
+            rc = cli_fail(cmd, GB_ENOMEM, "out of memory");
+        if (rc == 0 && job->resume && (prior = resume_from(cmd, output, ckpt, &rc)) == NULL && rc == 0)
+            fprintf(stderr, "gearbench %s: --resume: no checkpoint or sweep.json in '%s': every "
+                            "point runs\n", cmd, output);
+    }
+    /* the other ranks go on only when rank 0 can (else they would wait for it) */
+    int go = rc == 0;
+    if (job->dist->size > 1 && gb_distributor_agree(job->dist, go ? GB_OK : GB_ECANTCREAT) != GB_OK)
+        go = 0;   /* rank 0 stopped and reports why; the others end with 0 */
+    if (!go)
         gb_output_dir_abort(od);
     else
         rc = run_points(cmd, grid, job, od, ckpt, prior);
@@ -328,12 +347,16 @@ static int run(int argc, char **argv)
     const char *cmd = "sweep";
     sweep_args a = { .spr = 1024, .shard = 1, .shards = 1 };
     cli_model_options_init(&a.mo);
-    int rc = cli_parse(&gb_cmd_sweep, argc, argv, &a);
+    const gb_distributor *dist = NULL;
+    int rc = cli_dist_begin(cmd, &dist);
+    if (rc != 0)
+        return rc;
+    rc = cli_parse(&gb_cmd_sweep, argc, argv, &a);
     if (rc != 0) {
         cli_model_options_free(&a.mo);
         cli_strings_free(&a.vary);
         cli_strings_free(&a.dirs);
-        return rc < 0 ? 0 : rc;
+        return cli_dist_end(dist, rc < 0 ? 0 : rc);
     }
     cli_model_options mo = a.mo;
     const char *output = a.out.path;
@@ -351,7 +374,7 @@ static int run(int argc, char **argv)
                            "--vary, --shard or --resume");
         else if (a.dirs.n == 0)
             rc = cli_usage(cmd, "--merge: give the sweep folders to join");
-        else
+        else if (dist->rank == 0)   /* no computing to share: rank 0 merges */
             rc = merge(cmd, (int)a.dirs.n, (char **)a.dirs.v, output, json);
         goto done;
     }
@@ -365,7 +388,7 @@ static int run(int argc, char **argv)
     gb_sweep *grid = NULL;
     if ((rc = build_grid(cmd, &mo, vary, n_vary, &grid)) == 0) {
         const sweep_job job = { .output = output, .json = json, .resume = resume, .jobs = jobs,
-                                .spr = spr, .shard = shard, .shards = shards };
+                                .spr = spr, .shard = shard, .shards = shards, .dist = dist };
         rc = sweep_into(cmd, grid, &job);
     }
     gb_sweep_destroy(grid);
@@ -373,7 +396,7 @@ done:
     cli_model_options_free(&mo);
     free(vary);
     cli_strings_free(&a.dirs);
-    return rc;
+    return cli_dist_end(dist, rc);
 }
 
 const gb_command gb_cmd_sweep = {

@@ -30,6 +30,8 @@ USES = {
     "bench":    {"common", "io", "dsp", "chain", "model"},
     "validate": {"common", "io", "dsp", "chain", "model", "bench"},
     "report":   {"common", "io", "dsp", "chain", "model", "bench", "validate"},
+    # the MPI distributor: above validate, beside report, linked into the executable only
+    "mpi":      {"common", "io", "dsp", "chain", "model", "bench", "validate"},
 }
 USES["cli"] = set(USES) | {"report"}
 # Each public header, by the layer that implements what it declares.
@@ -43,6 +45,7 @@ PUBLIC = {
     "model.h": "model", "mesh.h": "model",
     "bench.h": "bench", "synth.h": "bench",
     "validate.h": "validate", "insights.h": "validate", "fit.h": "validate",
+    "distribute.h": "validate",
     "report.h": "report", "results.h": "report", "ordermap_report.h": "report",
 }
 
@@ -114,7 +117,7 @@ objs = {}
 # the library's objects are built once (gearbench_objects, for the shared and the static
 # library); an older tree built them in gearbench.dir
 for sub in ("CMakeFiles/gearbench_objects.dir", "CMakeFiles/gearbench.dir",
-            "CMakeFiles/gearbench_cli.dir"):
+            "CMakeFiles/gearbench_cli.dir", "CMakeFiles/gearbench_mpi.dir"):
     base = os.path.join(build, sub)
     for d, _, names in os.walk(base):
         for n in names:

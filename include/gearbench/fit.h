@@ -22,6 +22,7 @@
 #define GEARBENCH_FIT_H
 
 #include "gearbench/api.h"
+#include "gearbench/distribute.h"
 
 #include <stddef.h>
 #include <jansson.h>
@@ -78,6 +79,14 @@ typedef struct gb_fit_options {
     gb_progress_fn progress;  /* after each iteration: fraction of max_iter done; a
                                  non-zero return cancels (GB_ECANCELLED). May be NULL */
     void *progress_user;
+    /* The ranks the evaluations are spread over (gearbench/distribute.h, docs/mpi.md);
+     * NULL: the serial one. With more than one rank every rank calls gb_fit_run with the
+     * same campaign and options: each evaluation's (point, test) tasks are split in
+     * blocks over the ranks (OpenMP inside each), gathered to every rank, and every rank
+     * runs the solver on the same numbers, so every rank returns the same result, bit for
+     * bit the serial one. progress may be set on one rank only (rank 0): a cancel there
+     * is agreed by all. */
+    const gb_distributor *distributor;
 } gb_fit_options;
 
 GB_API void gb_fit_options_init(gb_fit_options *opt);

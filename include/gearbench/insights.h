@@ -21,6 +21,7 @@
 
 #include "gearbench/api.h"
 #include "gearbench/chain.h"
+#include "gearbench/distribute.h"
 
 #include <stddef.h>
 #include <jansson.h>
@@ -170,6 +171,13 @@ typedef struct gb_sweep_options {
     void *checkpoint_user;
     size_t stop_after;        /* > 0: stop (GB_EINVAL) once that many points ran (a test's
                                  stand-in for a kill); 0: no limit */
+    /* The ranks the points are spread over (gearbench/distribute.h, docs/mpi.md); NULL:
+     * the serial one. With more than one rank every rank calls gb_sweep_run with the same
+     * grid and options; the points to run go out in rounds of size x jobs, each round
+     * gathered to every rank, then checkpoint and progress are called on the ranks that
+     * set them (rank 0) and the ranks agree to go on. Only rank 0 needs resume: its
+     * points and have-list reach the others. Every rank returns the whole result. */
+    const gb_distributor *distributor;
 } gb_sweep_options;
 
 GB_API void gb_sweep_options_init(gb_sweep_options *opt);

@@ -297,60 +297,110 @@ static int log_eval(fit_ctx *cx, gb_fit_eval_kind kind, int param, double chi2, 
     return GB_OK;
 }
 
-/* nc evaluations at once: xs[nc P] file units -> f[nc n_res]; every (evaluation, test)
- * pair is one parallel task writing its own slots */
+/* One (evaluation, test) task's outcome, as a slot the distributor gathers
+ * (gearbench/distribute.h): this header, then the doubles of the test's TE residuals
+ * [2K] (use_te), its shape residuals [np 2K] (use_shapes) and its channels' indices [np]. */
+typedef struct task_head {
+    double seconds;
+    int code;
+    char message[1020];
+} task_head;
+
+static size_t task_doubles(const fit_ctx *cx)
+{
+    return (cx->opt->use_te ? 2 * cx->K : 0) + (cx->opt->use_shapes ? cx->np * 2 * cx->K : 0) + cx->np;
+}
+
+/* Task q = c nt + i into its slot, on the calling thread; tmp[S]. */
+static void run_task(const fit_ctx *cx, const gb_params *ps, size_t q, unsigned char *slot, double *tmp)
+{
+    const size_t nt = cx->nt, np = cx->np, B = 2 * cx->K;
+    const size_t c = q / nt, i = q % nt;
+    task_head *h = (task_head *)slot;
+    double *d = (double *)(slot + sizeof *h);
+    double *te = cx->opt->use_te ? d : NULL;
+    double *shape = cx->opt->use_shapes ? d + (te ? B : 0) : NULL;
+    double *idx = d + (te ? B : 0) + (shape ? np * B : 0);
+    if (tmp == NULL) {
+        h->code = GB_ENOMEM;
+        snprintf(h->message, sizeof h->message, "out of memory");
+        return;
+    }
+    double t0 = gb_validate_now();
+    gb_run_result run;
+    int rc = gb_validate_model_test(cx->v0, &ps[c], i, &run);
+    if (rc != GB_OK) {
+        h->code = rc;
+        snprintf(h->message, sizeof h->message, "%s", gb_error_message());
+        return;
+    }
+    test_block(cx, i, &run, te, shape, idx, tmp);
+    gb_validate_run_result_free(&run);
+    h->code = GB_OK;
+    h->seconds = gb_validate_now() - t0;
+}
+
+/* nc evaluations at once: xs[nc P] file units -> f[nc n_res]. Every (evaluation, test)
+ * pair is one task writing its own slot; the tasks are split in blocks over the ranks
+ * (docs/mpi.md), each rank's block over its OpenMP threads, and the slots gathered to
+ * every rank in task order: the same numbers on any rank and thread count. */
 static int eval_many(fit_ctx *cx, const double *xs, size_t nc, double *f, gb_fit_eval_kind kind,
                      const int *param)
 {
-    const size_t nt = cx->nt, np = cx->np, S = cx->S, n = cx->n_res;
+    const size_t nt = cx->nt, np = cx->np, S = cx->S, n = cx->n_res, B = 2 * cx->K;
     const gb_fit_options *o = cx->opt;
+    const gb_distributor *d = o->distributor != NULL ? o->distributor : gb_distributor_serial();
+    const size_t tasks = nc * nt, slot = sizeof(task_head) + task_doubles(cx) * sizeof(double);
     int status = GB_OK;
     gb_params *ps = malloc(nc * sizeof *ps);
-    double *idx = malloc(nc * nt * (np ? np : 1) * sizeof *idx);
+    double *idx = calloc(nc * nt * (np ? np : 1), sizeof *idx);
     double *secs = calloc(nc * nt, sizeof *secs);
-    int *codes = calloc(nc * nt, sizeof *codes);
-    char (*msgs)[1024] = calloc(nc * nt, sizeof *msgs);
-    if (ps == NULL || idx == NULL || secs == NULL || codes == NULL || msgs == NULL) {
+    unsigned char *slots = calloc(tasks, slot);
+    size_t *counts = malloc((size_t)d->size * sizeof *counts), first = 0;
+    if (ps == NULL || idx == NULL || secs == NULL || slots == NULL || counts == NULL) {
         status = gb_error_set(GB_ENOMEM, "out of memory");
+        if (d->size > 1)   /* this rank alone: the others would wait in the gather */
+            d->abort(d->ctx, gb_exit_code(GB_ENOMEM));
         goto out;
     }
+    /* the same trial points on every rank: a refusal here is every rank's */
     for (size_t c = 0; c < nc; c++)
         if ((status = apply(cx, xs + c * cx->P, &ps[c])) != GB_OK)
             goto out;
-    const long tasks = (long)(nc * nt);
+    gb_distributor_blocks(d, tasks, counts, &first);
+    const long mine = (long)counts[d->rank];
 #pragma omp parallel num_threads(cx->jobs)
     {
         double *tmp = malloc(S * sizeof *tmp);   /* 2K < S */
 #pragma omp for schedule(dynamic, 1)
-        for (long q = 0; q < tasks; q++) {
-            size_t c = (size_t)q / nt, i = (size_t)q % nt;
-            if (tmp == NULL) {
-                codes[q] = GB_ENOMEM;
-                snprintf(msgs[q], sizeof msgs[q], "out of memory");
-                continue;
-            }
-            double t0 = gb_validate_now();
-            gb_run_result run;
-            int rc = gb_validate_model_test(cx->v0, &ps[c], i, &run);
-            if (rc != GB_OK) {
-                codes[q] = rc;
-                snprintf(msgs[q], sizeof msgs[q], "%s", gb_error_message());
-                continue;
-            }
-            double *fc = f + c * n;
-            test_block(cx, i, &run, o->use_te ? fc + i * 2 * cx->K : NULL,
-                       o->use_shapes ? fc + cx->off_shape + i * np * 2 * cx->K : NULL,
-                       idx + (c * nt + i) * np, tmp);
-            gb_validate_run_result_free(&run);
-            secs[q] = gb_validate_now() - t0;
+        for (long j = 0; j < mine; j++) {
+            size_t q = first + (size_t)j;
+            run_task(cx, ps, q, slots + q * slot, tmp);
         }
         free(tmp);
     }
-    for (long q = 0; q < tasks; q++)
-        if (codes[q] != GB_OK) {
-            status = gb_error_set(codes[q], "%s", msgs[q]);
+    if ((status = d->allgather(d->ctx, slots, slot, counts)) != GB_OK)
+        goto out;
+    for (size_t q = 0; q < tasks; q++) {
+        const task_head *h = (const task_head *)(slots + q * slot);
+        if (h->code != GB_OK) {
+            status = gb_error_set(h->code, "%s", h->message);
             goto out;
         }
+        const double *dd = (const double *)(slots + q * slot + sizeof *h);
+        const size_t c = q / nt, i = q % nt;
+        double *fc = f + c * n;
+        if (o->use_te) {
+            memcpy(fc + i * B, dd, B * sizeof *dd);
+            dd += B;
+        }
+        if (o->use_shapes) {
+            memcpy(fc + cx->off_shape + i * np * B, dd, np * B * sizeof *dd);
+            dd += np * B;
+        }
+        memcpy(idx + q * np, dd, np * sizeof *dd);
+        secs[q] = h->seconds;
+    }
     for (size_t c = 0; c < nc; c++) {
         double *fc = f + c * n;
         if (o->use_trends)
@@ -367,8 +417,8 @@ out:
     free(ps);
     free(idx);
     free(secs);
-    free(codes);
-    free(msgs);
+    free(slots);
+    free(counts);
     return status;
 }
 
@@ -788,8 +838,13 @@ static int solve(fit_ctx *cx, gb_fit_result *r)
         r->iterations++;
         gsl_blas_ddot(fv, fv, &chi2);
         r->cost_history[r->n_cost++] = chi2;
-        if (o->progress != NULL && o->progress((double)(it + 1) / o->max_iter, o->progress_user)) {
-            status = gb_error_set(GB_ECANCELLED, "cancelled");
+        int stop = GB_OK;
+        if (o->progress != NULL && o->progress((double)(it + 1) / o->max_iter, o->progress_user))
+            stop = gb_error_set(GB_ECANCELLED, "cancelled");
+        if (o->distributor != NULL && o->distributor->size > 1)   /* a cancel on one rank is all's */
+            stop = gb_distributor_agree(o->distributor, stop);
+        if (stop != GB_OK) {
+            status = stop;
             goto out;
         }
         int info = 0;
@@ -845,14 +900,18 @@ int gb_fit_run(const gb_campaign *c, const gb_fit_free *free_params, size_t n_fr
         return gb_error_set(GB_EINVAL, "fit: bad options (max_iter %d >= 1, jobs %d >= 0, fd_step "
                             "%g > 0, at least one term)", opt->max_iter, opt->jobs, opt->fd_step);
     double t0 = gb_validate_now();
+    const int multi = opt->distributor != NULL && opt->distributor->size > 1;
+    int agreed = 0;
     fit_ctx cx;
     memset(&cx, 0, sizeof cx);
     cx.c = c;
     cx.opt = opt;
     cx.P = n_free;
     gb_fit_result *r = calloc(1, sizeof *r);
-    if (r == NULL)
-        return gb_error_set(GB_ENOMEM, "out of memory");
+    if (r == NULL) {
+        int e = gb_error_set(GB_ENOMEM, "out of memory");
+        return multi ? gb_distributor_agree(opt->distributor, e) : e;
+    }
     r->n_params = n_free;
     r->params = calloc(n_free, sizeof *r->params);
     r->correlation = calloc(n_free * n_free, sizeof *r->correlation);
@@ -918,6 +977,11 @@ int gb_fit_run(const gb_campaign *c, const gb_fit_free *free_params, size_t n_fr
         for (size_t k = 0; k < cx.np; k++)
             r->channel_noise[i * cx.np + k] = cx.ch_index_sigma[i * cx.np + k] / sqrt(2.0 / (double)cx.S);
     }
+    /* the set-up ran on every rank: a failure on one (a recording it cannot read) is all's
+     * before the first gathered evaluation (the other ranks would wait for it there) */
+    agreed = 1;
+    if (multi && (status = gb_distributor_agree(opt->distributor, GB_OK)) != GB_OK)
+        goto fail;
     if ((status = solve(&cx, r)) != GB_OK)
         goto fail;
     r->start_params = c->params;
@@ -938,6 +1002,8 @@ int gb_fit_run(const gb_campaign *c, const gb_fit_free *free_params, size_t n_fr
     *out = r;
     return GB_OK;
 fail:
+    if (multi && !agreed)   /* the others are in the agreement before the solver */
+        status = gb_distributor_agree(opt->distributor, status);
     ctx_free(&cx);
     gb_fit_result_destroy(r);
     return status;

@@ -446,6 +446,75 @@ static int resume_points(gb_sweep_result *r, const gb_sweep_options *o, unsigned
     return rc;
 }
 
+/* The points not in have[] yet over several ranks (o->distributor, docs/mpi.md): rank 0's
+ * resumed points and have[] to every rank, then rounds of size x jobs points, each rank a
+ * block of the round over its threads, the round gathered to every rank in slot order;
+ * after each round the checkpoint and progress (where set: rank 0) and the ranks' agreement
+ * to go on. Each point is run by run_point on one thread, as in the serial loop, so the
+ * result does not depend on the ranks. 1 when stopped (*failed the agreed error), else 0. */
+static int run_rounds(gb_sweep_result *r, const gb_sweep_options *o, int jobs, unsigned char *have,
+                      gb_sweep_point *view, size_t *done, gb_progress_fn progress, void *user,
+                      int *failed_out)
+{
+    const gb_distributor *d = o->distributor;
+    const size_t n = r->n, R = (size_t)d->size, round = R * (size_t)jobs;
+    size_t *counts = calloc(R, sizeof *counts), *todo = malloc((n > 0 ? n : 1) * sizeof *todo);
+    gb_sweep_point *buf = calloc(round, sizeof *buf);
+    if (counts == NULL || todo == NULL || buf == NULL) {
+        free(counts);
+        free(todo);
+        free(buf);
+        d->abort(d->ctx, gb_exit_code(GB_ENOMEM));   /* the others wait in the gather */
+        *failed_out = gb_error_set(GB_ENOMEM, "out of memory");
+        return 1;
+    }
+    counts[0] = n;   /* rank 0's block: everything, the others' empty */
+    int e = d->allgather(d->ctx, r->points, sizeof *r->points, counts);
+    if (e == GB_OK)
+        e = d->allgather(d->ctx, have, 1, counts);
+    size_t m = 0, ran = 0;
+    *done = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (have[i])
+            (*done)++;
+        else
+            todo[m++] = i;
+    }
+    if (e == GB_OK && progress != NULL && progress(n > 0 ? (double)*done / (double)n : 0.0, user))
+        e = gb_error_set(GB_ECANCELLED, "cancelled");
+    if (e == GB_OK || e == GB_ECANCELLED)
+        e = gb_distributor_agree(d, e);
+    for (size_t start = 0; start < m && e == GB_OK; start += round) {
+        const size_t k = m - start < round ? m - start : round;
+        size_t first = 0;
+        gb_distributor_blocks(d, k, counts, &first);
+        const long mine = (long)counts[d->rank];
+#pragma omp parallel for schedule(dynamic, 1) num_threads(jobs) if (jobs > 1 && mine > 1)
+        for (long j = 0; j < mine; j++) {
+            gb_sweep_point *pt = &buf[first + (size_t)j];
+            pt->index = r->points[todo[start + first + (size_t)j]].index;
+            run_point(r->grid, &r->analysis, pt);
+        }
+        if ((e = d->allgather(d->ctx, buf, sizeof *buf, counts)) != GB_OK)
+            break;
+        for (size_t j = 0; j < k; j++) {
+            r->points[todo[start + j]] = buf[j];
+            have[todo[start + j]] = 1;
+        }
+        *done += k;
+        ran += k;
+        e = after_point(r, have, view, o, &ran);
+        if (e == GB_OK && progress != NULL && progress((double)*done / (double)n, user))
+            e = gb_error_set(GB_ECANCELLED, "cancelled");
+        e = gb_distributor_agree(d, e);
+    }
+    free(counts);
+    free(todo);
+    free(buf);
+    *failed_out = e;
+    return e != GB_OK;
+}
+
 /* Every point not in have[] yet, in parallel over `jobs` threads (one: in order), a
  * checkpoint after each and the progress; 1 when stopped (*failed the error, GB_OK
  * for a cancel), else 0. */
@@ -456,6 +525,8 @@ static int run_points(gb_sweep_result *r, const gb_sweep_options *o, int jobs, u
     const size_t n = r->n;
     size_t ran = 0;
     int cancelled = 0, failed = GB_OK;
+    if (o->distributor != NULL && o->distributor->size > 1)
+        return run_rounds(r, o, jobs, have, view, done, progress, user, failed_out);
     if (progress != NULL && progress(n > 0 ? (double)*done / (double)n : 0.0, user))
         cancelled = 1;
     if (jobs > 1 && n > 1) {
@@ -548,8 +619,12 @@ int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result
         return gb_error_set(GB_ENOMEM, "out of memory");
     }
     size_t done = 0;
-    if (o.resume != NULL) {
-        int rc = resume_points(r, &o, have, &done);
+    /* with several ranks only rank 0 has the checkpoint: its verdict is all's */
+    const int multi = o.distributor != NULL && o.distributor->size > 1;
+    if (o.resume != NULL || multi) {
+        int rc = o.resume != NULL ? resume_points(r, &o, have, &done) : GB_OK;
+        if (multi)
+            rc = gb_distributor_agree(o.distributor, rc);
         if (rc != GB_OK) {
             free(have);
             free(view);
