@@ -6,7 +6,8 @@
 # without its times (the keys "seconds", "jobs" and each evaluation's "seconds" are taken
 # out: wall times and the thread count, nothing computed). Also: MPI with --jobs 2 per
 # rank; --shard under MPI merging into the whole grid; only rank 0 prints (one summary
-# line, one JSON document); the failure paths end the whole job with the right code and
+# line, one JSON document); a sweep stopped under MPI and resumed; a failing point kept
+# (65) as in the serial run; the failure paths end the whole job with the right code and
 # rank 0's message, no hang (a bad value 78 before any work, an output folder rank 0
 # cannot create 73, a fit's bad --free 64, a rank failing alone 66 after the 10 s wait).
 # Skipped (exit 0, saying so) when the build has no MPI.
@@ -50,6 +51,26 @@ expect 0 "shard 2/2 serial" -- "$G" sweep "${GRID[@]}" --jobs 1 --shard 2/2 -o p
 expect 0 "merge" -- "$G" sweep --merge p1 p2 -o pm
 same_sweep s1 pm "shards under MPI merged = serial"
 ls -a | grep -q '\.checkpoint\.json' && fail "a checkpoint was left behind" || pass "no checkpoint left"
+
+# a stopped sweep resumed under MPI (its checkpoint is rank 0's, after each round of
+# 3 ranks x 1 point): the same outputs as the uninterrupted serial run
+GEARBENCH_SWEEP_STOP_AFTER=2 expect 64 "sweep stopped after a round" -- \
+    mpi 3 env GEARBENCH_SWEEP_STOP_AFTER=2 "$G" sweep "${GRID[@]}" --jobs 1 -o r3
+[ -s .r3.checkpoint.json ] && pass "the checkpoint is there" || fail "no checkpoint after the stop"
+"$PY" -c "import json; d = json.load(open('.r3.checkpoint.json')); assert len(d['points']) == 3, len(d['points'])" \
+    && pass "the checkpoint holds the first round's 3 points" || fail "checkpoint content"
+expect 0 "resumed under MPI" -- mpi 3 "$G" sweep "${GRID[@]}" --jobs 1 --resume -o r3
+stderr_has "resumed: 3 points from the checkpoint"
+same_sweep s1 r3 "stopped and resumed under MPI = serial"
+
+# a point that fails (too short for a tach edge) is kept with its error, exit 65, on any
+# number of ranks
+BAD=(--vary simulation.duration_s=0.1,0.002,0.11)
+expect 65 "a failing point, serial" -- "$G" sweep "${BAD[@]}" --jobs 1 -o b1
+expect 65 "a failing point, MPI" -- mpi 3 "$G" sweep "${BAD[@]}" --jobs 1 -o b3
+[ "$(grep -c 'point 1 (simulation.duration_s=0.002)' err)" = 1 ] && pass "its message once" \
+    || fail "messages: $(cat err)"
+same_sweep b1 b3 "with a failed point: serial = MPI"
 
 # failures: the whole job ends with rank 0's code and message, once
 expect 78 "a bad value under MPI" -- mpi 3 "$G" sweep --duration 0.1 --vary friction.mu=0,x -o bad
