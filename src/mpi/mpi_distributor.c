@@ -18,6 +18,21 @@ typedef struct mpi_ctx {
 static mpi_ctx ctx;
 static gb_distributor dist;
 
+/* MPI_Wait without its busy poll: a rank that finished its block first sleeps (0.5 ms
+ * at a time, nothing next to a simulation) instead of taking a core from the ranks still
+ * computing, which matters when ranks share cores (docs/mpi.md, "How it scales"). */
+static int wait_sleeping(MPI_Request *req)
+{
+    const struct timespec nap = { 0, 500 * 1000 };
+    for (;;) {
+        int flag = 0;
+        int err = MPI_Test(req, &flag, MPI_STATUS_IGNORE);
+        if (err != MPI_SUCCESS || flag)
+            return err;
+        nanosleep(&nap, NULL);
+    }
+}
+
 static int mpi_allgather(void *user, void *buf, size_t slot_bytes, const size_t *counts)
 {
     mpi_ctx *c = user;
@@ -50,7 +65,11 @@ static int mpi_allgather(void *user, void *buf, size_t slot_bytes, const size_t 
         if (err == MPI_SUCCESS)
             err = MPI_Type_commit(&slot);
         if (err == MPI_SUCCESS) {
-            err = MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, buf, rc, displ, slot, c->comm);
+            MPI_Request req;
+            err = MPI_Iallgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, buf, rc, displ, slot, c->comm,
+                                  &req);
+            if (err == MPI_SUCCESS)
+                err = wait_sleeping(&req);
             MPI_Type_free(&slot);
         }
     }
