@@ -145,11 +145,14 @@ target_link_libraries(gearbench_cli PUBLIC gearbench)
 # MPI (docs/mpi.md): when found (Debian: libopenmpi-dev), `mpirun -np N gearbench sweep|fit`
 # spreads the points and the fit's evaluations over the ranks. The distributor over MPI is
 # its own small library (src/mpi, a layer above validate), linked into the CLI only.
+# Not under the sanitizers: Open MPI's own allocations at MPI_Init are never freed (LSan
+# would report them) and its memory hooks are not meant to run under ASan; that tier tests
+# the serial distributor, and test_mpi.sh says it is skipped.
 option(GB_MPI "build the MPI distributor when MPI is found" ON)
-if(GB_MPI)
+if(GB_MPI AND NOT GB_SANITIZE)
   find_package(MPI COMPONENTS C QUIET)
 endif()
-if(GB_MPI AND MPI_C_FOUND)
+if(GB_MPI AND NOT GB_SANITIZE AND MPI_C_FOUND)
   file(GLOB GB_MPI_SOURCES CONFIGURE_DEPENDS src/mpi/*.c)
   add_library(gearbench_mpi STATIC ${GB_MPI_SOURCES})
   target_link_libraries(gearbench_mpi PUBLIC gearbench MPI::MPI_C)

@@ -14,8 +14,14 @@
 source "$(dirname "$0")/lib.sh"
 export GB_NO_PROGRESS=1
 if [ "${GB_HAVE_MPI:-0}" != 1 ]; then
-    echo "skip: this build has no MPI (install libopenmpi-dev and openmpi-bin, re-run cmake)"
-    exit 0
+    # what a build without MPI does under a launcher: it refuses rather than run the job
+    # once per rank (the launcher's environment, as mpirun -np 3 sets it for rank 0)
+    OMPI_COMM_WORLD_SIZE=3 OMPI_COMM_WORLD_RANK=0 expect 64 "a build without MPI under mpirun" -- \
+        env OMPI_COMM_WORLD_SIZE=3 OMPI_COMM_WORLD_RANK=0 "$G" sweep --vary friction.mu=0,0.1 -o x
+    stderr_has "built without MPI"
+    [ -e x ] && fail "the refused sweep created its folder"
+    echo "skip: this build has no MPI (install libopenmpi-dev and openmpi-bin, re-run cmake): the MPI runs are not tested"
+    exit $((failures > 0))
 fi
 MPIRUN=${GB_MPIEXEC:-mpirun}
 [ -n "$MPIRUN" ] || MPIRUN=mpirun
