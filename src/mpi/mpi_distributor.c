@@ -12,7 +12,9 @@
 #include <time.h>
 
 typedef struct mpi_ctx {
-    MPI_Comm comm;
+    MPI_Comm comm;   /* the work's collectives */
+    MPI_Comm end;    /* the end's barrier alone: a rank that left the work early must not
+                        match its barrier against the others' gathers */
 } mpi_ctx;
 
 static mpi_ctx ctx;
@@ -107,6 +109,7 @@ const gb_distributor *gb_mpi_begin(int *argc, char ***argv)
         return NULL;
     }
     MPI_Comm_dup(MPI_COMM_WORLD, &ctx.comm);
+    MPI_Comm_dup(MPI_COMM_WORLD, &ctx.end);
     /* errors come back as codes (mpi_allgather's message), not as MPI's own abort */
     MPI_Comm_set_errhandler(ctx.comm, MPI_ERRORS_RETURN);
     MPI_Comm_rank(ctx.comm, &dist.rank);
@@ -129,7 +132,7 @@ int gb_mpi_end(const gb_distributor *d, int rc, double timeout_s, void (*on_time
 {
     mpi_ctx *c = d->ctx;
     MPI_Request req;
-    MPI_Ibarrier(c->comm, &req);
+    MPI_Ibarrier(c->end, &req);
     const double t0 = now();
     const struct timespec nap = { 0, 10 * 1000 * 1000 };
     for (;;) {
@@ -145,6 +148,7 @@ int gb_mpi_end(const gb_distributor *d, int rc, double timeout_s, void (*on_time
         nanosleep(&nap, NULL);
     }
     MPI_Comm_free(&c->comm);
+    MPI_Comm_free(&c->end);
     MPI_Finalize();
     return rc;
 }
