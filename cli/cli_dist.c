@@ -107,7 +107,7 @@ int cli_dist_begin(const char *cmd, const gb_distributor **d)
     if (size > 1) {
         if (launched_rank() == 0)
             return cli_usage(cmd, "started as %ld ranks by an MPI launcher, but this gearbench is "
-                             "built without MPI (libopenmpi-dev was not found when it was "
+                             "built without MPI (no libopenmpi-dev, or -DGB_MPI=OFF, when it was "
                              "configured): every rank would run the whole job. Install "
                              "libopenmpi-dev and rebuild (docs/mpi.md), or split the work with "
                              "--shard I/N", size);
