@@ -78,6 +78,8 @@ file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/share)
 file(CREATE_LINK ${PROJECT_SOURCE_DIR}/datasets ${PROJECT_BINARY_DIR}/share/gearbench SYMBOLIC)
 
 file(GLOB_RECURSE GB_LIB_SOURCES CONFIGURE_DEPENDS src/*.c)
+# src/mpi is the executable's, not the library's (docs/mpi.md): libgearbench holds no MPI
+list(FILTER GB_LIB_SOURCES EXCLUDE REGEX "/src/mpi/")
 file(GLOB GB_PUBLIC_HEADERS CONFIGURE_DEPENDS include/gearbench/*.h)
 list(SORT GB_PUBLIC_HEADERS)
 # gearbench/gearbench.h: every public header, generated so that it follows the folder
@@ -140,6 +142,29 @@ list(REMOVE_ITEM GB_CLI_SOURCES ${PROJECT_SOURCE_DIR}/cli/main.c)
 add_library(gearbench_cli STATIC ${GB_CLI_SOURCES})
 target_include_directories(gearbench_cli PUBLIC cli ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(gearbench_cli PUBLIC gearbench)
+# MPI (docs/mpi.md): when found (Debian: libopenmpi-dev), `mpirun -np N gearbench sweep|fit`
+# spreads the points and the fit's evaluations over the ranks. The distributor over MPI is
+# its own small library (src/mpi, a layer above validate), linked into the CLI only.
+# Not under the sanitizers: Open MPI's own allocations at MPI_Init are never freed (LSan
+# would report them) and its memory hooks are not meant to run under ASan; that tier tests
+# the serial distributor, and test_mpi.sh says it is skipped.
+option(GB_MPI "build the MPI distributor when MPI is found" ON)
+if(GB_MPI AND NOT GB_SANITIZE)
+  find_package(MPI COMPONENTS C QUIET)
+endif()
+if(GB_MPI AND NOT GB_SANITIZE AND MPI_C_FOUND)
+  file(GLOB GB_MPI_SOURCES CONFIGURE_DEPENDS src/mpi/*.c)
+  add_library(gearbench_mpi STATIC ${GB_MPI_SOURCES})
+  target_link_libraries(gearbench_mpi PUBLIC gearbench MPI::MPI_C)
+  target_link_libraries(gearbench_cli PUBLIC gearbench_mpi)
+  target_include_directories(gearbench_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_compile_definitions(gearbench_cli PRIVATE GB_HAVE_MPI=1)
+  set(GB_HAVE_MPI 1)
+  message(STATUS "MPI: ${MPI_C_LIBRARIES} (gearbench sweep and fit run under mpirun)")
+else()
+  set(GB_HAVE_MPI 0)
+  message(STATUS "MPI: not found (install libopenmpi-dev for mpirun -np N gearbench sweep|fit)")
+endif()
 add_executable(gearbench_exe cli/main.c)
 set_target_properties(gearbench_exe PROPERTIES OUTPUT_NAME gearbench)
 target_link_libraries(gearbench_exe PRIVATE gearbench_cli)
@@ -176,7 +201,7 @@ foreach(script ${GB_CLI_TESTS})
   add_test(NAME cli_${name} COMMAND bash ${script} $<TARGET_FILE:gearbench_exe>
            WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   set_tests_properties(cli_${name} PROPERTIES TIMEOUT 600
-    ENVIRONMENT "GB_SOURCE_DIR=${PROJECT_SOURCE_DIR};GB_BUILD_DIR=${PROJECT_BINARY_DIR};GEARBENCH=$<TARGET_FILE:gearbench_exe>")
+    ENVIRONMENT "GB_SOURCE_DIR=${PROJECT_SOURCE_DIR};GB_BUILD_DIR=${PROJECT_BINARY_DIR};GEARBENCH=$<TARGET_FILE:gearbench_exe>;GB_HAVE_MPI=${GB_HAVE_MPI};GB_MPIEXEC=${MPIEXEC_EXECUTABLE}")
   # test_*_slow.sh: minutes of work, skipped by the ASan tier (ctest -LE slow)
   if(name MATCHES "_slow$")
     set_tests_properties(cli_${name} PROPERTIES LABELS slow)
