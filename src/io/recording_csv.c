@@ -16,10 +16,12 @@
 #include "gearbench/output.h"
 #include "recording_internal.h"
 #include "driver.h"
+#include "checksum.h"
 #include "common/name_index.h"
 
 #include <ctype.h>
 #include <errno.h>
+#include <inttypes.h>
 #include <limits.h>
 #include <math.h>
 #include <stdint.h>
@@ -87,6 +89,13 @@ typedef struct csv_reader {
     size_t kept_doubles;     /* values kept by the first pass */
     double *scratch;         /* the first pass's block beyond the budget */
     char *path_copy;
+    /* the checksum (docs/io.md "Checksums and corruption"), computed by the first pass */
+    int crc_on;              /* next_line sums what it reads */
+    uint32_t crc, crc_before;   /* of every byte read; of those before the last line */
+    int sum_expected;        /* the file's directive says a trailer ends it */
+    int sum_found;
+    uint32_t sum;            /* the trailer's value */
+    size_t sum_line;
 } csv_reader;
 
 /* The cache's budget per block (doubles), whatever the column count: blocks of 64 Ki rows
@@ -347,6 +356,10 @@ static int next_line(csv_reader *r, char **s, size_t *lineno, off_t *offset)
             return 0;
         }
         (*lineno)++;
+        if (r->crc_on) {
+            r->crc_before = r->crc;
+            r->crc = gb_io_crc32(r->crc, r->line, (size_t)len);
+        }
         if ((size_t)len != strlen(r->line))
             return gb_error_set(GB_EDATA, "'%s' line %zu: not text (a NUL byte)", r->path, *lineno);
         char *t = r->line;
@@ -396,6 +409,24 @@ static double *first_pass_block(csv_reader *r, size_t b)
     return r->scratch;
 }
 
+/* The trailer "# gearbench-crc32 = 8 hex digits", nothing else on the line. */
+static int parse_sum(csv_reader *r, const char *t, size_t lineno)
+{
+    const char *h = t + sizeof GB_IO_CSV_SUM_PREFIX - 1;
+    uint32_t v = 0;
+    size_t k = 0;
+    for (; k < 8 && isxdigit((unsigned char)h[k]); k++)
+        v = v << 4 | (uint32_t)(isdigit((unsigned char)h[k]) ? h[k] - '0' : (tolower((unsigned char)h[k]) - 'a' + 10));
+    if (k != 8 || h[8] != '\0')
+        return gb_error_set(GB_EDATA, "'%s' line %zu: a malformed checksum line (expected '"
+                            GB_IO_CSV_SUM_PREFIX "' and 8 hex digits): the file is corrupt",
+                            r->path, lineno);
+    r->sum_found = 1;
+    r->sum = v;
+    r->sum_line = lineno;
+    return GB_OK;
+}
+
 /* The first pass: comments, header, and every row checked (the grid too when the rate is
  * declared), the block marks kept. */
 static int scan(csv_reader *r)
@@ -405,8 +436,21 @@ static int scan(csv_reader *r)
     char *t;
     off_t at;
     double *block = NULL;   /* where this block's values go */
+    r->crc_on = 1;
+    r->crc = 0;
     while ((got = next_line(r, &t, &lineno, &at)) == 1) {
+        if (r->sum_found)
+            return gb_error_set(GB_EDATA, "'%s' line %zu: text after the checksum line %zu (a "
+                                "gearbench CSV ends with it): the file is corrupt or was edited",
+                                r->path, lineno, r->sum_line);
         if (*t == '#') {
+            if (strncmp(t, GB_IO_CSV_SUM_PREFIX, sizeof GB_IO_CSV_SUM_PREFIX - 1) == 0) {
+                if ((rc = parse_sum(r, t, lineno)) != GB_OK)
+                    return rc;
+                continue;
+            }
+            if (!have_header && strcmp(t, GB_IO_CSV_SUM_DIRECTIVE) == 0)
+                r->sum_expected = 1;
             if (!have_header && (rc = parse_comment(r, t + 1, lineno)) != GB_OK)
                 return rc;
             continue;
@@ -440,8 +484,16 @@ static int scan(csv_reader *r)
         r->t_last = time;
         r->rows++;
     }
+    r->crc_on = 0;
     if (got < 0)
         return got;
+    if (r->sum_found && r->crc_before != r->sum)
+        return gb_error_set(GB_EDATA, "'%s': checksum mismatch: the file is corrupt (the CRC-32 of "
+                            "its bytes before line %zu is %08" PRIx32 ", that line says %08" PRIx32
+                            ")", r->path, r->sum_line, r->crc_before, r->sum);
+    if (r->sum_expected && !r->sum_found)
+        return gb_error_set(GB_EDATA, "'%s' is truncated: it says a checksum line ends it, and "
+                            "there is none (a copy or a write that did not finish)", r->path);
     if (!have_header)
         return gb_error_set(GB_EDATA, "'%s': no header row (expected 'time_s,name,...')", r->path);
     return GB_OK;
@@ -726,6 +778,22 @@ static void write_quoted(FILE *fp, const char *s)
     fputc('"', fp);
 }
 
+/* The trailer: the CRC-32 of every byte written so far, read back from the temporary
+ * file (docs/io.md "Checksums and corruption"). */
+static int append_checksum(FILE *fp, const char *path)
+{
+    if (fflush(fp) != 0 || ferror(fp))
+        return gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
+    off_t len = ftello(fp);
+    uint32_t crc = 0;
+    int rc = len < 0 ? gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno))
+                     : gb_io_crc32_fd(fileno(fp), len, path, &crc);
+    if (rc != GB_OK)
+        return rc;
+    fprintf(fp, GB_IO_CSV_SUM_PREFIX "%08" PRIx32 "\n", crc);
+    return GB_OK;
+}
+
 static int write_csv(const gb_recording *rec, const char *path, const gb_write_options *opt)
 {
     (void)opt;
@@ -744,7 +812,8 @@ static int write_csv(const gb_recording *rec, const char *path, const gb_write_o
         return gb_error_code();
     }
     FILE *fp = gb_atomic_stream(af);
-    fprintf(fp, "# gearbench-recording csv, version 1\n# sample_rate_hz = %.17g\n", ch[0].sample_rate);
+    fprintf(fp, "# gearbench-recording csv, version 1\n" GB_IO_CSV_SUM_DIRECTIVE "\n"
+            "# sample_rate_hz = %.17g\n", ch[0].sample_rate);
     for (size_t i = 0; i < n; i++) {
         if (ch[i].unit[0] != '\0')
             fprintf(fp, "# unit %s = %s\n", ch[i].name, ch[i].unit);
@@ -778,6 +847,11 @@ static int write_csv(const gb_recording *rec, const char *path, const gb_write_o
         fputc('\n', fp);
     }
     free(ch);
+    rc = append_checksum(fp, path);
+    if (rc != GB_OK) {
+        gb_atomic_abort(af);
+        return rc;
+    }
     return gb_atomic_commit(af);
 }
 

@@ -9,9 +9,11 @@
 #include "driver.h"
 #include "gearbench/output.h"
 #include "common/big_alloc.h"
+#include "checksum.h"
 
 #include <ctype.h>
 #include <errno.h>
+#include <inttypes.h>
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
@@ -156,6 +158,36 @@ static int parse_sidecar_line(char *line, const char *sidecar, size_t lineno, ch
     return GB_OK;
 }
 
+/* The audio file against the checksum line of its sidecar: its size, then the CRC-32 of
+ * every byte, read in pieces (one pass over the file, nothing held). */
+static int verify_audio(const char *path, const char *sidecar, long long bytes, uint32_t sum)
+{
+    int fd = open(path, O_RDONLY | O_CLOEXEC);
+    if (fd < 0)
+        return gb_error_set(GB_EIO, "cannot read '%s': %s", path, strerror(errno));
+    struct stat st;
+    int rc = GB_OK;
+    if (fstat(fd, &st) != 0)
+        rc = gb_error_set(GB_EIO, "cannot read '%s': %s", path, strerror(errno));
+    else if ((long long)st.st_size < bytes)
+        rc = gb_error_set(GB_EDATA, "'%s' is truncated: %lld bytes, its sidecar '%s' says gearbench "
+                          "wrote %lld (a copy or a write that did not finish)", path,
+                          (long long)st.st_size, sidecar, bytes);
+    else if ((long long)st.st_size > bytes)
+        rc = gb_error_set(GB_EDATA, "'%s' is corrupt or was edited: %lld bytes, its sidecar '%s' "
+                          "says gearbench wrote %lld (remove the sidecar's checksum line to read it "
+                          "as it is)", path, (long long)st.st_size, sidecar, bytes);
+    uint32_t crc = 0;
+    if (rc == GB_OK)
+        rc = gb_io_crc32_fd(fd, (off_t)bytes, path, &crc);
+    close(fd);
+    if (rc == GB_OK && crc != sum)
+        rc = gb_error_set(GB_EDATA, "'%s': checksum mismatch: the file is corrupt (its CRC-32 is "
+                          "%08" PRIx32 ", its sidecar '%s' says gearbench wrote %08" PRIx32 ")",
+                          path, crc, sidecar, sum);
+    return rc;
+}
+
 /* The sidecar, if there is one: *found = 0 when none. Its lines must describe every
  * channel of the file, in order. */
 static int descs_from_sidecar(const char *path, int channels, chan_desc *d, int *found)
@@ -175,9 +207,15 @@ static int descs_from_sidecar(const char *path, int channels, chan_desc *d, int 
     struct stat st;
     if (fstat(fileno(fp), &st) != 0 || !S_ISREG(st.st_mode))
         rc = gb_error_set(GB_EDATA, "sidecar '%s' is not a regular file", sidecar);
+    /* the checksum line (docs/io.md "Checksums and corruption"): the last one */
+    uint32_t crc = 0, crc_before = 0, sum_audio = 0, sum_sidecar = 0;
+    long long sum_bytes = -1;
+    size_t sum_line = 0;
     while (rc == GB_OK && fgets(line, sizeof line, fp) != NULL) {
         lineno++;
         size_t len = strlen(line);
+        crc_before = crc;
+        crc = gb_io_crc32(crc, line, len);
         if (len > LINE_MAX_BYTES) {
             rc = gb_error_set(GB_EDATA, "sidecar '%s' line %zu: longer than %d bytes (not a "
                               "sidecar?)", sidecar, lineno, (int)LINE_MAX_BYTES);
@@ -188,6 +226,36 @@ static int descs_from_sidecar(const char *path, int channels, chan_desc *d, int 
         if (!feof(fp) && (len == 0 || line[len - 1] != '\n')) {
             rc = gb_error_set(GB_EDATA, "sidecar '%s' line %zu: not text (a NUL byte)", sidecar, lineno);
             break;
+        }
+        if (sum_line > 0) {
+            char *q = line;
+            while (isspace((unsigned char)*q))
+                q++;
+            if (*q != '\0') {
+                rc = gb_error_set(GB_EDATA, "sidecar '%s' line %zu: text after its checksum line "
+                                  "%zu (gearbench ends the sidecar with it): the sidecar is corrupt "
+                                  "or was edited", sidecar, lineno, sum_line);
+                break;
+            }
+            continue;
+        }
+        if (strncmp(line, GB_IO_AUDIO_SUM_PREFIX, sizeof GB_IO_AUDIO_SUM_PREFIX - 1) == 0) {
+            char tail[2];
+            unsigned a = 0, c = 0;
+            int k = -1;
+            /* exactly "audio=%08x bytes=%lld sidecar=%08x\n" */
+            if (sscanf(line + sizeof GB_IO_AUDIO_SUM_PREFIX - 1, "audio=%8x bytes=%lld sidecar=%8x%n%1[\n]",
+                       &a, &sum_bytes, &c, &k, tail) != 4 || k < 0 || line[sizeof GB_IO_AUDIO_SUM_PREFIX - 1 + (size_t)k + 1] != '\0' ||
+                sum_bytes <= 0) {
+                rc = gb_error_set(GB_EDATA, "sidecar '%s' line %zu: a malformed checksum line "
+                                  "(expected '" GB_IO_AUDIO_SUM_PREFIX "audio=HEX bytes=N sidecar=HEX'): "
+                                  "the sidecar is corrupt", sidecar, lineno);
+                break;
+            }
+            sum_audio = a;
+            sum_sidecar = c;
+            sum_line = lineno;
+            continue;
         }
         char *hash = strchr(line, '#');
         if (hash != NULL)
@@ -210,6 +278,12 @@ static int descs_from_sidecar(const char *path, int channels, chan_desc *d, int 
     size_t dup;
     if (rc == GB_OK && !names_unique(d, (size_t)channels, &dup))
         rc = gb_error_set(GB_EDATA, "sidecar '%s': channel name '%s' appears twice", sidecar, d[dup].name);
+    if (rc == GB_OK && sum_line > 0 && crc_before != sum_sidecar)
+        rc = gb_error_set(GB_EDATA, "sidecar '%s': checksum mismatch: the sidecar is corrupt (the "
+                          "CRC-32 of its lines before line %zu is %08" PRIx32 ", that line says %08"
+                          PRIx32 ")", sidecar, sum_line, crc_before, sum_sidecar);
+    if (rc == GB_OK && sum_line > 0)
+        rc = verify_audio(path, sidecar, sum_bytes, sum_audio);
     return rc;
 }
 
@@ -761,15 +835,37 @@ static int write_sndfile(const gb_recording *rec, const char *path, const gb_wri
     free(src);
     if (sf != NULL && sf_close(sf) != 0 && rc == GB_OK)
         rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, sf_strerror(NULL));
-    /* the sidecar: what the reader takes back (names, units, scales, ppr) */
-    FILE *sfp = gb_atomic_stream(sc);
-    fprintf(sfp, "# name unit scale ppr (written by gearbench with '%s')\n", path);
-    for (size_t i = 0; rc == GB_OK && i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        fprintf(sfp, "%s %s %.17g %d\n", c.name, c.unit[0] ? c.unit : "-", scale[i], c.ppr);
+    /* the sidecar: what the reader takes back (names, units, scales, ppr), then the
+     * checksums of the audio and of the sidecar's lines */
+    char *text = NULL;
+    size_t text_len = 0;
+    FILE *mem = rc == GB_OK ? open_memstream(&text, &text_len) : NULL;
+    if (rc == GB_OK && mem == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    if (mem != NULL) {
+        fprintf(mem, "# name unit scale ppr (written by gearbench with '%s')\n", path);
+        for (size_t i = 0; i < n; i++) {
+            gb_channel c;
+            gb_recording_channel(rec, i, &c);
+            fprintf(mem, "%s %s %.17g %d\n", c.name, c.unit[0] ? c.unit : "-", scale[i], c.ppr);
+        }
+        if (fclose(mem) != 0 && rc == GB_OK)
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
     }
     free(scale);
+    off_t audio_bytes = rc == GB_OK ? lseek(fileno(fp), 0, SEEK_END) : -1;
+    if (rc == GB_OK && audio_bytes < 0)
+        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
+    uint32_t audio_crc = 0;
+    if (rc == GB_OK)
+        rc = gb_io_crc32_fd(fileno(fp), audio_bytes, path, &audio_crc);
+    if (rc == GB_OK) {
+        FILE *sfp = gb_atomic_stream(sc);
+        fwrite(text, 1, text_len, sfp);
+        fprintf(sfp, GB_IO_AUDIO_SUM_PREFIX "audio=%08" PRIx32 " bytes=%lld sidecar=%08" PRIx32 "\n",
+                audio_crc, (long long)audio_bytes, gb_io_crc32(0, text, text_len));
+    }
+    free(text);
     /* lseek: libsndfile wrote through the descriptor, the stream is still at 0 */
     if (rc == GB_OK && fseeko(fp, 0, SEEK_END) != 0)
         rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
