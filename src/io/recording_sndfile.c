@@ -538,8 +538,11 @@ static int probe_sndfile(const gb_io_probe *p)
  * frames through a cache of CACHE_FRAMES whole frames (every channel), so that channels
  * walked side by side (the chain's resampler, info's statistics) read the file once.
  * The values are those of the whole read, to the bit: the same libsndfile call per
- * frame (floats as floats, the rest as doubles) times the same scale. Compressed
- * formats (FLAC, Ogg, MPEG), whose frame count is only a claim, are read whole. */
+ * frame (floats as floats, the rest as doubles) times the same scale. FLAC is read the
+ * same way (libFLAC seeks to a frame through the seek table, else by bisection, and
+ * decodes from there; a read that follows the last one does not seek), when its frame
+ * count is plausible (open_ranges); Ogg and MPEG, whose frame count is only a claim and
+ * whose seeks decode from the stream's start, are read whole. */
 enum { CACHE_FRAMES = 65536 };
 
 typedef struct snd_reader {
@@ -554,6 +557,7 @@ typedef struct snd_reader {
     double *cache;      /* [CACHE_FRAMES * nch]: frames [c0, c1) interleaved */
     float *fcache;
     size_t c0, c1;
+    size_t pos;         /* the frame libsndfile reads next (SIZE_MAX: unknown) */
 } snd_reader;
 
 static void snd_close(gb_io_reader *r)
@@ -579,15 +583,24 @@ static int snd_fill(snd_reader *s, size_t f)
 {
     size_t want = s->frames - f < CACHE_FRAMES ? s->frames - f : CACHE_FRAMES;
     s->c0 = s->c1 = 0;
-    if (sf_seek(s->sf, (sf_count_t)f, SEEK_SET) != (sf_count_t)f)
-        return gb_error_set(GB_EDATA, "'%s': cannot seek to frame %zu: %s", s->path, f, sf_strerror(s->sf));
+    /* a seek only where the reads are not already: FLAC's seek decodes from the nearest
+     * seek point (or bisects the file without a seek table) */
+    if (s->pos != f) {
+        s->pos = SIZE_MAX;
+        if (sf_seek(s->sf, (sf_count_t)f, SEEK_SET) != (sf_count_t)f)
+            return gb_error_set(GB_EDATA, "'%s': cannot seek to frame %zu: %s", s->path, f, sf_strerror(s->sf));
+    }
     sf_count_t got = s->as_float ? sf_readf_float(s->sf, s->fcache, (sf_count_t)want)
                                  : sf_readf_double(s->sf, s->cache, (sf_count_t)want);
+    s->pos = got == (sf_count_t)want ? f + want : SIZE_MAX;
     if (got < 0 || (size_t)got < want) {
+        const size_t have = f + (size_t)(got < 0 ? 0 : got);
         if (sf_error(s->sf) != SF_ERR_NO_ERROR)
-            return gb_error_set(GB_EDATA, "'%s': cannot read the audio data: %s", s->path, sf_strerror(s->sf));
+            return gb_error_set(GB_EDATA, "'%s' is truncated or corrupt: its header announces %zu "
+                                "frames, frame %zu cannot be read: %s", s->path, s->frames, have,
+                                sf_strerror(s->sf));
         return gb_error_set(GB_EDATA, "'%s' is truncated: its header announces %zu frames, "
-                            "only %zu could be read", s->path, s->frames, f + (size_t)(got < 0 ? 0 : got));
+                            "only %zu could be read", s->path, s->frames, have);
     }
     s->c0 = f;
     s->c1 = f + want;
@@ -634,9 +647,16 @@ static gb_io_reader *open_ranges(const char *path, off_t size, const gb_read_opt
         return NULL;
     const int major = info.format & SF_FORMAT_TYPEMASK, sub = info.format & SF_FORMAT_SUBMASK;
     const int nch = info.channels;
+    /* PCM and float: a frame is at least one byte. FLAC (whose frame count is its
+     * STREAMINFO's claim, 0 for "unknown"): a FLAC frame of up to 65535 samples takes at
+     * least 8 bytes (its header, one subframe byte per channel, its CRC-16), so a claim
+     * beyond 8192 samples a byte is impossible; such a file, and Ogg and MPEG, are read
+     * whole (their reader grows with what the file really holds). */
+    const int flac = major == SF_FORMAT_FLAC;
     const int ranged = info.seekable && sub >= SF_FORMAT_PCM_S8 && sub <= SF_FORMAT_DOUBLE &&
-                       major != SF_FORMAT_FLAC && major != SF_FORMAT_OGG && major != SF_FORMAT_MPEG &&
-                       (double)info.frames * nch <= (double)size;   /* a frame is >= 1 byte */
+                       major != SF_FORMAT_OGG && major != SF_FORMAT_MPEG &&
+                       (flac ? info.frames > 0 && (double)info.frames <= 8192.0 * (double)size
+                             : (double)info.frames * nch <= (double)size);
     if (!ranged) {
         descs_free(d, (size_t)nch);
         sf_close(sf);
@@ -656,6 +676,7 @@ static gb_io_reader *open_ranges(const char *path, off_t size, const gb_read_opt
     if (rc == GB_OK) {
         s->sf = sf;
         sf = NULL;
+        s->pos = 0;
         s->nch = nch;
         s->frames = (size_t)info.frames;
         s->as_float = sub == SF_FORMAT_FLOAT;

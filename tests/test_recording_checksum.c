@@ -1,0 +1,348 @@
+/* FLAC read in ranges, and the checksums of the CSV and audio files gearbench writes
+ * (docs/io.md "Memory", "Checksums and corruption"):
+ * - a FLAC file read by range (gb_io_open's driver, never whole) gives the samples of
+ *   the whole read (gb_io_read_sndfile), bit for bit, at uneven offsets, side by side,
+ *   backwards; and the known integers libsndfile normalises;
+ * - every single-bit flip of a CSV, a WAV + sidecar and a FLAC + sidecar written by
+ *   gb_recording_write is refused with GB_EDATA (or, where allowed, reads the same samples);
+ * - a CSV and a WAV from other tools (no trailer, no checksum line) read as before. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "test_support.h"
+#include "gearbench/error.h"
+#include "gearbench/recording.h"
+#include "../src/io/driver.h"
+#include "../src/io/recording_internal.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sndfile.h>
+#include <sys/stat.h>
+
+static char *tmp;
+
+static int setup(void **state)
+{
+    (void)state;
+    tmp = gb_test_tmpdir();
+    return tmp == NULL;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    gb_test_rmtree(tmp);
+    free(tmp);
+    return 0;
+}
+
+static unsigned char *slurp(const char *path, size_t *n)
+{
+    FILE *fp = fopen(path, "rb");
+    assert_non_null(fp);
+    fseek(fp, 0, SEEK_END);
+    long len = ftell(fp);
+    fseek(fp, 0, SEEK_SET);
+    unsigned char *buf = malloc((size_t)len + 1);
+    assert_non_null(buf);
+    assert_int_equal(fread(buf, 1, (size_t)len, fp), (size_t)len);
+    fclose(fp);
+    *n = (size_t)len;
+    return buf;
+}
+
+static void spit(const char *path, const unsigned char *buf, size_t n)
+{
+    FILE *fp = fopen(path, "wb");
+    assert_non_null(fp);
+    assert_int_equal(fwrite(buf, 1, n, fp), n);
+    fclose(fp);
+}
+
+/* three 16-bit channels of known integers: libsndfile hands back v / 32768 */
+static short sample16(int ch, long i)
+{
+    return (short)(ch == 0 ? (i * 37) % 65536 - 32768 : ch == 1 ? (i % 2 ? 16384 : -16384)
+                                                                : (i * i) % 20011 - 10000);
+}
+
+static void write_flac16(const char *path, long frames)
+{
+    SF_INFO info = { .samplerate = 25600, .channels = 3, .format = SF_FORMAT_FLAC | SF_FORMAT_PCM_16 };
+    SNDFILE *sf = sf_open(path, SFM_WRITE, &info);
+    if (sf == NULL)
+        fail_msg("libsndfile cannot write '%s': %s", path, sf_strerror(NULL));
+    short *buf = malloc((size_t)frames * 3 * sizeof *buf);
+    assert_non_null(buf);
+    for (long i = 0; i < frames; i++)
+        for (int c = 0; c < 3; c++)
+            buf[3 * i + c] = sample16(c, i);
+    assert_int_equal(sf_writef_short(sf, buf, frames), frames);
+    free(buf);
+    assert_int_equal(sf_close(sf), 0);
+}
+
+/* A FLAC recording of 5 cache blocks and a part, read by range: the driver keeps nothing
+ * whole (its channels have no data), and every range equals the whole read. */
+static void flac_ranges(void **state)
+{
+    (void)state;
+    const char *path = gb_test_path(tmp, "long.flac");
+    const long N = 5 * 65536 + 4321;
+    write_flac16(path, N);
+    struct stat st;
+    assert_int_equal(stat(path, &st), 0);
+    gb_recording *whole = gb_io_read_sndfile(path, st.st_size, NULL);
+    if (whole == NULL)
+        fail_msg("%s", gb_error_message());
+    const gb_io_driver *d = NULL;
+    gb_io_reader *r = gb_io_open(path, NULL, &d);
+    if (r == NULL)
+        fail_msg("%s", gb_error_message());
+    assert_ptr_equal(d, &gb_io_driver_sndfile);
+    assert_int_equal(r->n, 3);
+    double *out = malloc(200000 * sizeof *out);
+    assert_non_null(out);
+    for (size_t i = 0; i < 3; i++) {
+        assert_null(r->ch[i].data);   /* read by range, not held */
+        assert_int_equal(r->ch[i].length, (size_t)N);
+    }
+    /* the known integers */
+    gb_channel c;
+    for (int ch = 0; ch < 3; ch++) {
+        assert_int_equal(gb_recording_channel(whole, (size_t)ch, &c), GB_OK);
+        assert_int_equal(c.length, (size_t)N);
+        for (long k = 0; k < N; k += 7)
+            if (c.data[k] != sample16(ch, k) / 32768.0)
+                fail_msg("whole read, channel %d sample %ld: %.17g", ch, k, c.data[k]);
+    }
+    /* side by side at uneven offsets, then backwards, then one long range */
+    const size_t starts[] = { 0, 65530, 3, 131071, 327000, 200000, 65536, 1, (size_t)N - 9 };
+    for (size_t s = 0; s < sizeof starts / sizeof *starts; s++)
+        for (size_t ch = 0; ch < 3; ch++) {
+            size_t o = starts[s], len = o + 70001 <= (size_t)N ? 70001 : (size_t)N - o;
+            assert_int_equal(gb_io_read_range(r, ch, o, out, len), GB_OK);
+            assert_int_equal(gb_recording_channel(whole, ch, &c), GB_OK);
+            if (memcmp(out, c.data + o, len * sizeof *out) != 0)
+                fail_msg("channel %zu: the range [%zu, %zu) differs from the whole read", ch, o, o + len);
+        }
+    assert_int_equal(gb_io_read_range(r, 2, 1000, out, 200000), GB_OK);
+    assert_int_equal(gb_recording_channel(whole, 2, &c), GB_OK);
+    assert_memory_equal(out, c.data + 1000, 200000 * sizeof *out);
+    gb_io_close(r);
+    free(out);
+    /* gb_recording_read (now through the ranges) equals the whole read */
+    gb_recording *back = gb_recording_read(path, NULL);
+    if (back == NULL)
+        fail_msg("%s", gb_error_message());
+    for (size_t ch = 0; ch < 3; ch++) {
+        gb_channel a;
+        assert_int_equal(gb_recording_channel(back, ch, &a), GB_OK);
+        assert_int_equal(gb_recording_channel(whole, ch, &c), GB_OK);
+        assert_int_equal(a.length, c.length);
+        assert_memory_equal(a.data, c.data, c.length * sizeof *c.data);
+    }
+    gb_recording_destroy(back);
+    gb_recording_destroy(whole);
+    /* cut in half: the ranged read meets the end STREAMINFO does not know of */
+    size_t n;
+    unsigned char *buf = slurp(path, &n);
+    const char *cut = gb_test_path(tmp, "cut.flac");
+    spit(cut, buf, n / 2);
+    free(buf);
+    assert_null(gb_recording_read(cut, NULL));
+    assert_int_equal(gb_error_code(), GB_EDATA);
+    if (strstr(gb_error_message(), "is truncated") == NULL)
+        fail_msg("%s", gb_error_message());
+}
+
+/* a recording with NaN, Inf and uneven values (CSV keeps them all) */
+static gb_recording *make_rec(size_t n, int finite)
+{
+    gb_recording *rec = gb_recording_create();
+    double *a = malloc(n * sizeof *a), *b = malloc(n * sizeof *b);
+    for (size_t i = 0; i < n; i++) {
+        a[i] = sin(0.013 * (double)i) * 3.7e-3;
+        b[i] = (double)(i % 25 < 12) * 5.0 - 0.1;
+    }
+    if (!finite) {
+        a[1] = NAN;
+        b[2] = -INFINITY;
+    }
+    assert_int_equal(gb_recording_add_owned(rec, "acc", "m/s^2", 25600.0, a, n), GB_OK);
+    assert_int_equal(gb_recording_add_owned(rec, "tach", "V", 25600.0, b, n), GB_OK);
+    assert_int_equal(gb_recording_set_ppr(rec, 1, 25), GB_OK);
+    assert_int_equal(gb_recording_set_meta_number(rec, "speed_rpm", 1200), GB_OK);
+    return rec;
+}
+
+/* 1 when b holds a's channels: names, units, rates, ppr and every sample's bits */
+static int same(const gb_recording *a, const gb_recording *b)
+{
+    if (gb_recording_count(a) != gb_recording_count(b))
+        return 0;
+    for (size_t i = 0; i < gb_recording_count(a); i++) {
+        gb_channel x, y;
+        gb_recording_channel(a, i, &x);
+        gb_recording_channel(b, i, &y);
+        if (strcmp(x.name, y.name) != 0 || strcmp(x.unit, y.unit) != 0 || x.sample_rate != y.sample_rate ||
+            x.ppr != y.ppr || x.length != y.length ||
+            (x.length > 0 && memcmp(x.data, y.data, x.length * sizeof *x.data) != 0))
+            return 0;
+    }
+    return 1;
+}
+
+/* Flip one bit at each of `count` positions of `victim` (every position when count is 0,
+ * else seeded ones plus the first and last 300 bytes), read `path`, and count the
+ * outcomes: refused with GB_EDATA naming the file, or read identical to `ref`. */
+static void sweep_flips(const char *path, const char *victim, const gb_recording *ref, size_t count,
+                        const char *name_in_message, size_t *refused, size_t *harmless)
+{
+    size_t n;
+    unsigned char *orig = slurp(victim, &n);
+    gb_test_rng rng;
+    gb_test_rng_seed(&rng, 13);
+    const size_t total = count == 0 ? n : count + 600;
+    for (size_t t = 0; t < total; t++) {
+        size_t at = count == 0 ? t : t < 300 ? t : t < 600 ? n - 1 - (t - 300)
+                                              : (size_t)(gb_test_rng_uniform(&rng) * (double)n);
+        if (at >= n)
+            continue;
+        unsigned bit = (unsigned)(gb_test_rng_uniform(&rng) * 8.0);
+        orig[at] ^= (unsigned char)(1u << bit);
+        spit(victim, orig, n);
+        orig[at] ^= (unsigned char)(1u << bit);
+        gb_recording *back = gb_recording_read(path, NULL);
+        if (back == NULL) {
+            if (gb_error_code() != GB_EDATA && gb_error_code() != GB_ENOINPUT)
+                fail_msg("flip of bit %u at byte %zu of '%s': code %d (%s)", bit, at, victim,
+                         gb_error_code(), gb_error_message());
+            if (strstr(gb_error_message(), name_in_message) == NULL)
+                fail_msg("flip at byte %zu: the message does not name '%s': %s", at, name_in_message,
+                         gb_error_message());
+            (*refused)++;
+        } else {
+            if (!same(ref, back))
+                fail_msg("flip of bit %u at byte %zu of '%s' read with exit 0 and changed samples",
+                         bit, at, victim);
+            (*harmless)++;
+            gb_recording_destroy(back);
+        }
+    }
+    spit(victim, orig, n);
+    free(orig);
+}
+
+/* Every bit flip of a CSV gearbench wrote is refused: the trailer covers every byte
+ * before it, and the directive at the top makes a lost trailer a truncation. */
+static void csv_checksum(void **state)
+{
+    (void)state;
+    gb_recording *rec = make_rec(300, 0);
+    const char *path = gb_test_path(tmp, "sum.csv");
+    assert_int_equal(gb_recording_write(rec, path, NULL), GB_OK);
+    gb_recording *back = gb_recording_read(path, NULL);
+    if (back == NULL)
+        fail_msg("%s", gb_error_message());
+    assert_true(same(rec, back));
+    gb_recording_destroy(back);
+    size_t refused = 0, harmless = 0;
+    sweep_flips(path, path, rec, 0, "sum.csv", &refused, &harmless);
+    print_message("CSV: %zu flips refused, %zu harmless\n", refused, harmless);
+    assert_int_equal(harmless, 0);
+    /* truncated anywhere: refused */
+    size_t n;
+    unsigned char *buf = slurp(path, &n);
+    for (size_t cut = 1; cut < n; cut += 97) {
+        spit(path, buf, cut);
+        assert_null(gb_recording_read(path, NULL));
+        if (gb_error_code() != GB_EDATA && gb_error_code() != GB_ENOINPUT)
+            fail_msg("cut at %zu: %s", cut, gb_error_message());
+    }
+    /* text after the trailer */
+    spit(path, buf, n);
+    FILE *fp = fopen(path, "ab");
+    fputs("1,2,3\n", fp);
+    fclose(fp);
+    assert_null(gb_recording_read(path, NULL));
+    assert_non_null(strstr(gb_error_message(), "after the checksum line"));
+    free(buf);
+    /* a CSV from another tool (numpy.savetxt's layout: no directive, no trailer) */
+    const char *plain = gb_test_path(tmp, "numpy.csv");
+    fp = fopen(plain, "w");
+    fputs("# written by numpy.savetxt\ntime_s,a\n", fp);
+    for (int k = 0; k < 100; k++)
+        fprintf(fp, "%.18e,%.18e\n", k / 1000.0, k * 0.25);
+    fclose(fp);
+    back = gb_recording_read(plain, NULL);
+    if (back == NULL)
+        fail_msg("%s", gb_error_message());
+    gb_channel c;
+    assert_int_equal(gb_recording_channel(back, 0, &c), GB_OK);
+    assert_int_equal(c.length, 100);
+    assert_true(c.data[99] == 99 * 0.25);
+    gb_recording_destroy(back);
+    gb_recording_destroy(rec);
+}
+
+/* WAV and FLAC + sidecar: every flip of the audio or of the sidecar is refused or
+ * reads the same samples. */
+static void audio_checksum(void **state)
+{
+    (void)state;
+    static const char *const names[] = { "sum.wav", "sum.flac" };
+    for (size_t f = 0; f < 2; f++) {
+        gb_recording *rec = make_rec(2000, 1);
+        const char *p = gb_test_path(tmp, names[f]);
+        char path[4096], sidecar[4200];
+        snprintf(path, sizeof path, "%s", p);
+        snprintf(sidecar, sizeof sidecar, "%s.channels", path);
+        assert_int_equal(gb_recording_write(rec, path, NULL), GB_OK);
+        gb_recording *back = gb_recording_read(path, NULL);
+        if (back == NULL)
+            fail_msg("%s", gb_error_message());
+        gb_recording *ref = back;   /* FLAC is quantised: its own first read is the reference */
+        size_t refused = 0, harmless = 0;
+        sweep_flips(path, path, ref, f == 0 ? 400 : 0, names[f], &refused, &harmless);
+        sweep_flips(path, sidecar, ref, 0, names[f], &refused, &harmless);
+        print_message("%s: %zu flips refused, %zu harmless\n", names[f], refused, harmless);
+        /* the audio cut short */
+        size_t n;
+        unsigned char *buf = slurp(path, &n);
+        spit(path, buf, n - 1);
+        assert_null(gb_recording_read(path, NULL));
+        assert_int_equal(gb_error_code(), GB_EDATA);
+        spit(path, buf, n);
+        free(buf);
+        /* without the checksum line (a sidecar written by hand): read as before */
+        buf = slurp(sidecar, &n);
+        unsigned char *last = (unsigned char *)strstr((char *)buf, "# gearbench-crc32 ");
+        assert_non_null(last);
+        spit(sidecar, buf, (size_t)(last - buf));
+        free(buf);
+        back = gb_recording_read(path, NULL);
+        if (back == NULL)
+            fail_msg("%s", gb_error_message());
+        assert_true(same(ref, back));
+        gb_recording_destroy(back);
+        gb_recording_destroy(ref);
+        gb_recording_destroy(rec);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(flac_ranges),
+        cmocka_unit_test(csv_checksum),
+        cmocka_unit_test(audio_checksum),
+    };
+    return cmocka_run_group_tests_name("recording_checksum", tests, setup, teardown);
+}
