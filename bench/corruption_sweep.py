@@ -11,7 +11,10 @@ datasets/campaign/bench/1200rpm_4Nm.h5):
   h5       `gearbench info -o x.h5` (float64, shuffle + deflate 4, fletcher32)
   h5f32    `-o x.h5 --float32 --deflate 6`
   h5raw    `-o x.h5 --deflate 0` (chunked, fletcher32, uncompressed)
-  wav, mat, tdms, uff   `-o x.wav|x.mat|x.tdms|x.uff` (formats without checksums)
+  csv      `-o x.csv` (its last line the CRC-32 of every byte before it)
+  wav, flac  `-o x.wav|x.flac`, the audio mutated (its sidecar x.*.channels holds the
+           audio's CRC-32 and size); wav_sc, flac_sc: the same files, the sidecar mutated
+  mat, tdms, uff   `-o x.mat|x.tdms|x.uff` (formats without checksums)
   mat73    `-o x.mat --mat-version 7.3` (HDF5 through libmatio: no checksums either)
   shipped  one recording of the shipped campaign, whole (0.8 MB)
   ini      the shipped campaign.ini, run through `gearbench validate --tests 1200rpm_4Nm`
@@ -21,8 +24,8 @@ recording mutant runs `gearbench info M -o copy.h5 --deflate 0` and `gearbench t
 --tach tach_worm --ppr 25 --json`; an exit-0 info is compared with the original's copy (channel
 names, units, rates, ppr, every sample bit, /meta): "harmless" when equal, "SILENT"
 when not. A crash is a signal exit or a sanitizer report; a hang a run past --timeout.
-Exit status: 1 when a crash, a hang, or a silent change of an HDF5 file we wrote
-(h5, h5f32, h5raw, shipped) was found, else 0.
+Exit status: 1 when a crash, a hang, or a silent change of a file we wrote with a
+checksum (h5, h5f32, h5raw, shipped, csv, wav, flac and their sidecars) was found, else 0.
 """
 import argparse
 import collections
@@ -43,9 +46,14 @@ SRC = os.path.dirname(HERE)
 SHIPPED = os.path.join(SRC, "datasets", "campaign")
 SHIPPED_REC = os.path.join(SHIPPED, "bench", "1200rpm_4Nm.h5")
 OURS_HDF5 = ("h5", "h5f32", "h5raw", "shipped")
+# every file gearbench writes with a checksum: a silent change there is fatal
+OURS = OURS_HDF5 + ("csv", "wav", "wav_sc", "flac", "flac_sc")
+# the sidecar targets: the command reads the audio, the mutant is its sidecar
+SIDECAR = {"wav_sc": "wav", "flac_sc": "flac"}
 # share of the --count mutants per target
 WEIGHTS = {"h5": 0.20, "h5f32": 0.12, "h5raw": 0.10, "shipped": 0.15, "mat73": 0.05,
-           "wav": 0.07, "mat": 0.07, "tdms": 0.08, "uff": 0.08, "ini": 0.08}
+           "wav": 0.07, "mat": 0.07, "tdms": 0.08, "uff": 0.08, "ini": 0.08,
+           "csv": 0.07, "flac": 0.05, "wav_sc": 0.02, "flac_sc": 0.02}
 SANITIZER = ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "runtime error:",
              "ERROR: UndefinedBehaviorSanitizer")
 
@@ -114,6 +122,7 @@ def make_targets(g, work, timeout):
     base = ["info", SHIPPED_REC, "--to", "0.3"]
     for name, extra in (("h5", ["-o", "x.h5"]), ("h5f32", ["-o", "x.h5", "--float32", "--deflate", "6"]),
                         ("h5raw", ["-o", "x.h5", "--deflate", "0"]), ("wav", ["-o", "x.wav"]),
+                        ("csv", ["-o", "x.csv"]), ("flac", ["-o", "x.flac"]),
                         ("mat", ["-o", "x.mat"]), ("mat73", ["-o", "x.mat", "--mat-version", "7.3"]),
                         ("tdms", ["-o", "x.tdms"]), ("uff", ["-o", "x.uff"])):
         d = os.path.join(src, name)
@@ -126,6 +135,8 @@ def make_targets(g, work, timeout):
     os.makedirs(d)
     shutil.copy(SHIPPED_REC, os.path.join(d, "x.h5"))
     targets["shipped"] = (d, "x.h5")
+    for name, audio in SIDECAR.items():
+        targets[name] = targets[audio]
     # the campaign, mirrored so that campaign.ini's relative paths resolve
     d = os.path.join(src, "ini", "datasets", "campaign")
     os.makedirs(os.path.join(d, "bench"))
@@ -206,13 +217,12 @@ def one(job):
                 with open(os.path.join(camp, "out", "results.json"), "rb") as f:
                     res["same"] = f.read() == base["results"]
             return name, idx, what, res, err[-300:].decode("utf-8", "replace")
-        m = os.path.join(w, fn)
+        for side in os.listdir(d):   # the sidecars (and the audio of a sidecar target)
+            if side.startswith(fn) and side != "copy.h5":
+                shutil.copy(os.path.join(d, side), w)
+        m = os.path.join(w, fn + ".channels" if name in SIDECAR else fn)
         with open(m, "wb") as f:
             f.write(data)
-        if name == "wav":
-            for side in os.listdir(d):
-                if side.startswith("x.wav.") and side != "x.wav":
-                    shutil.copy(os.path.join(d, side), w)
         rc, err = run([g, "info", fn, "-o", "copy.h5", "--deflate", "0"], timeout, w)
         res = {"info": rc}
         if rc == 0:
@@ -259,7 +269,7 @@ def main():
         for name in names:
             d, fn = targets[name]
             bases[name] = baseline(g, name, d, fn, a.timeout)
-            with open(os.path.join(d, fn), "rb") as f:
+            with open(os.path.join(d, fn + ".channels" if name in SIDECAR else fn), "rb") as f:
                 data = f.read()
             meta = h5_metadata_ranges(os.path.join(d, fn), len(data)) if name in OURS_HDF5 else None
             for i in range(counts[name]):
@@ -304,21 +314,21 @@ def main():
             c = per[name]
             total.update(c)
             print("  %-8s %s" % (name, ", ".join("%s %d" % kv for kv in sorted(c.items()))))
-        print("  total    mutants %d, crashes %d, hangs %d, detected %d, harmless %d, silent %d (%d in our "
-              "HDF5), tsa silent %d (%d in our HDF5)"
+        print("  total    mutants %d, crashes %d, hangs %d, detected %d, harmless %d, silent %d (%d in the "
+              "files we write with a checksum), tsa silent %d (%d)"
               % (total["mutants"], total["crash"], total["hang"], total["detected"], total["harmless"],
-                 total["SILENT"], sum(per[k]["SILENT"] for k in OURS_HDF5), total["tsa SILENT"],
-                 sum(per[k]["tsa SILENT"] for k in OURS_HDF5)))
+                 total["SILENT"], sum(per[k]["SILENT"] for k in OURS), total["tsa SILENT"],
+                 sum(per[k]["tsa SILENT"] for k in OURS)))
         for b in bad:
             # a silent change of a file without checksums (WAV, MAT, TDMS, UFF58, the
             # campaign's INI) is what that format allows: listed, not fatal
-            fatal_one = b[0] in OURS_HDF5 or b[4] in ("hang", "sanitizer") or str(b[4]).startswith("signal")
+            fatal_one = b[0] in OURS or b[4] in ("hang", "sanitizer") or str(b[4]).startswith("signal")
             print("  %s %s #%d %s: %s %s: %s" % (("!!",) + b if fatal_one else ("  ",) + b))
         if a.json:
             with open(a.json, "w") as f:
                 json.dump({"seed": a.seed, "count": len(jobs), "gearbench": g,
                            "targets": {k: dict(per[k]) for k in names}, "problems": bad}, f, indent=1)
-        fatal = total["crash"] + total["hang"] + sum(per[k]["SILENT"] + per[k]["tsa SILENT"] for k in OURS_HDF5)
+        fatal = total["crash"] + total["hang"] + sum(per[k]["SILENT"] + per[k]["tsa SILENT"] for k in OURS)
         return 1 if fatal else 0
     finally:
         shutil.rmtree(work, ignore_errors=True)
