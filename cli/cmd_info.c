@@ -396,7 +396,7 @@ static gb_recording *cropped(const gb_recording *rec)
     return out;
 }
 
-/* -o to HDF5: every channel (its span) appended a window at a time, the metadata
+/* -o to HDF5, CSV or WAV: every channel (its span) appended a window at a time, the metadata
  * last; nothing is held whole. */
 static int convert_streaming(gb_recording_file *f, const view *v, const char *output,
                              const gb_write_options *wo)
@@ -523,7 +523,7 @@ static int run_info(int argc, char **argv)
         gb_write_options wo = { .format = cli_output_format(output), .float32 = float32,
                                 .deflate_level = (int)deflate, .uff_binary = uff_binary,
                                 .mat_version = mat_version };
-        if (wo.format == GB_FORMAT_HDF5) {
+        if (cli_output_streams(output, wo.format)) {
             lr = convert_streaming(f, &v, output, &wo);
         } else {
             /* the other writers take a whole recording */

@@ -85,7 +85,7 @@ static double channel_mean(const gb_recording *rec, const char *name)
     return s / (double)c.length;
 }
 
-/* -o to HDF5: the recording written block by block as it is integrated (nothing held
+/* -o to HDF5, CSV or WAV: the recording written block by block as it is integrated (nothing held
  * whole); the two means the summary prints summed as they pass, in sample order. */
 typedef struct to_file {
     gb_recording_writer *w;
@@ -175,8 +175,8 @@ static int run(int argc, char **argv)
                            .deflate_level = -1};
     size_t n = 0, n_channels = 0;
     double fm = NAN, tq = NAN;
-    if (wo.format == GB_FORMAT_HDF5) {
-        /* written as it is integrated; rec holds the metadata only */
+    if (cli_output_streams(output, wo.format)) {
+        /* written as it is integrated (HDF5, CSV, WAV); rec holds the metadata only */
         to_file f = { .w = gb_recording_writer_create(output, &wo) };
         if (f.w == NULL)
             return cli_fail(cmd, gb_error_code(), NULL);

@@ -137,6 +137,13 @@ gb_format cli_output_format(const char *path)
     return gb_recording_format_for_path(path);
 }
 
+int cli_output_streams(const char *path, gb_format format)
+{
+    const size_t n = strlen(path);
+    return format == GB_FORMAT_HDF5 || format == GB_FORMAT_CSV ||
+           (format == GB_FORMAT_SNDFILE && !(n >= 5 && strcasecmp(path + n - 5, ".flac") == 0));
+}
+
 int cli_progress(double fraction, void *user)
 {
     static int tty = -1;

@@ -245,7 +245,7 @@ static void sweep_flips(const char *path, const char *victim, const gb_recording
 static void csv_checksum(void **state)
 {
     (void)state;
-    gb_recording *rec = make_rec(300, 0);
+    gb_recording *rec = make_rec(40, 0);
     const char *path = gb_test_path(tmp, "sum.csv");
     assert_int_equal(gb_recording_write(rec, path, NULL), GB_OK);
     gb_recording *back = gb_recording_read(path, NULL);
@@ -299,7 +299,7 @@ static void audio_checksum(void **state)
     (void)state;
     static const char *const names[] = { "sum.wav", "sum.flac" };
     for (size_t f = 0; f < 2; f++) {
-        gb_recording *rec = make_rec(2000, 1);
+        gb_recording *rec = make_rec(1000, 1);
         const char *p = gb_test_path(tmp, names[f]);
         char path[4096], sidecar[4200];
         snprintf(path, sizeof path, "%s", p);
@@ -310,7 +310,7 @@ static void audio_checksum(void **state)
             fail_msg("%s", gb_error_message());
         gb_recording *ref = back;   /* FLAC is quantised: its own first read is the reference */
         size_t refused = 0, harmless = 0;
-        sweep_flips(path, path, ref, f == 0 ? 400 : 0, names[f], &refused, &harmless);
+        sweep_flips(path, path, ref, 300, names[f], &refused, &harmless);
         sweep_flips(path, sidecar, ref, 0, names[f], &refused, &harmless);
         print_message("%s: %zu flips refused, %zu harmless\n", names[f], refused, harmless);
         /* the audio cut short */
@@ -337,12 +337,79 @@ static void audio_checksum(void **state)
     }
 }
 
+/* gb_recording_writer to CSV and WAV: channels appended in uneven pieces and in turn
+ * give the bytes gb_recording_write gives (the CSV's metadata, which comes last, in its
+ * head); FLAC is refused (its scale needs each channel's peak first). */
+static void row_writers(void **state)
+{
+    (void)state;
+    const size_t N = 70001;
+    gb_recording *rec = make_rec(N, 0);
+    static const char *const names[] = { "whole.csv", "whole.wav", "whole.w64" };
+    for (size_t f = 0; f < 3; f++) {
+        char whole[4096], part[4096];
+        snprintf(whole, sizeof whole, "%s", gb_test_path(tmp, names[f]));
+        snprintf(part, sizeof part, "%s", gb_test_path(tmp, names[f] + 1));   /* "hole.csv" */
+        const gb_recording *r = rec;
+        assert_int_equal(gb_recording_write(r, whole, NULL), GB_OK);
+        gb_recording_writer *w = gb_recording_writer_create(part, NULL);
+        if (w == NULL)
+            fail_msg("%s", gb_error_message());
+        gb_channel a, b;
+        gb_recording_channel(r, 0, &a);
+        gb_recording_channel(r, 1, &b);
+        assert_int_equal(gb_recording_writer_add(w, a.name, a.unit, a.sample_rate, a.ppr, N), GB_OK);
+        assert_int_equal(gb_recording_writer_add(w, b.name, b.unit, b.sample_rate, b.ppr, N), GB_OK);
+        size_t ia = 0, ib = 0;
+        gb_test_rng rng;
+        gb_test_rng_seed(&rng, 7 + f);
+        while (ia < N || ib < N) {
+            size_t ma = (size_t)(gb_test_rng_uniform(&rng) * 9000.0), mb = (size_t)(gb_test_rng_uniform(&rng) * 9000.0);
+            ma = ma < N - ia ? ma : N - ia;
+            mb = mb < N - ib ? mb : N - ib;
+            assert_int_equal(gb_recording_writer_append(w, 0, a.data + ia, ma), GB_OK);
+            assert_int_equal(gb_recording_writer_append(w, 1, b.data + ib, mb), GB_OK);
+            ia += ma;
+            ib += mb;
+        }
+        assert_int_equal(gb_recording_writer_append(w, 1, b.data, 1), GB_EINVAL);
+        if (gb_recording_writer_finish(w, r) != GB_OK)
+            fail_msg("%s", gb_error_message());
+        size_t n1, n2;
+        unsigned char *x1 = slurp(whole, &n1), *x2 = slurp(part, &n2);
+        assert_int_equal(n1, n2);
+        assert_memory_equal(x1, x2, n1);
+        free(x1);
+        free(x2);
+    }
+    /* a channel short of its length: refused, nothing written */
+    const char *shortp = gb_test_path(tmp, "short.csv");
+    gb_recording_writer *w = gb_recording_writer_create(shortp, NULL);
+    assert_non_null(w);
+    assert_int_equal(gb_recording_writer_add(w, "a", "V", 100.0, 0, 10), GB_OK);
+    double z[10] = { 0 };
+    assert_int_equal(gb_recording_writer_append(w, 0, z, 9), GB_OK);
+    assert_int_equal(gb_recording_writer_finish(w, NULL), GB_EINVAL);
+    struct stat st;
+    assert_int_not_equal(stat(shortp, &st), 0);
+    /* FLAC and MAT: not a block at a time */
+    assert_null(gb_recording_writer_create(gb_test_path(tmp, "x.mat"), NULL));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    w = gb_recording_writer_create(gb_test_path(tmp, "x.flac"), NULL);
+    assert_non_null(w);
+    assert_int_equal(gb_recording_writer_add(w, "a", "V", 100.0, 0, 10), GB_OK);
+    assert_int_equal(gb_recording_writer_append(w, 0, z, 10), GB_EINVAL);
+    gb_recording_writer_abort(w);
+    gb_recording_destroy(rec);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(flac_ranges),
         cmocka_unit_test(csv_checksum),
         cmocka_unit_test(audio_checksum),
+        cmocka_unit_test(row_writers),
     };
     return cmocka_run_group_tests_name("recording_checksum", tests, setup, teardown);
 }

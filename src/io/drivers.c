@@ -181,7 +181,7 @@ gb_recording *gb_recording_read(const char *path, const gb_read_options *opt)
 
 /* opt (may be NULL) completed: GB_FORMAT_AUTO and deflate level 4 by default, -1 for
  * the default level; GB_EINVAL for a level outside [0, 9]. */
-static int write_options(const gb_write_options *opt, gb_write_options *o)
+int gb_io_write_options(const gb_write_options *opt, gb_write_options *o)
 {
     *o = (gb_write_options){ .format = GB_FORMAT_AUTO, .deflate_level = 4 };
     if (opt != NULL)
@@ -200,7 +200,7 @@ int gb_recording_write(const gb_recording *rec, const char *path, const gb_write
     if (path == NULL || path[0] == '\0')
         return gb_error_set(GB_EINVAL, "empty output path");
     gb_write_options o;
-    if (write_options(opt, &o) != GB_OK)
+    if (gb_io_write_options(opt, &o) != GB_OK)
         return GB_EINVAL;
     const gb_io_driver *d = o.format == GB_FORMAT_AUTO ? gb_io_writer_for(path) : gb_io_driver_of(o.format);
     if (d == NULL)
@@ -212,20 +212,3 @@ int gb_recording_write(const gb_recording *rec, const char *path, const gb_write
 }
 
 
-gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write_options *opt)
-{
-    if (path == NULL || path[0] == '\0') {
-        gb_error_set(GB_EINVAL, "empty output path");
-        return NULL;
-    }
-    gb_write_options o;
-    if (write_options(opt, &o) != GB_OK)
-        return NULL;
-    const gb_format f = o.format == GB_FORMAT_AUTO ? gb_io_writer_for(path)->format : o.format;
-    if (f != GB_FORMAT_HDF5) {
-        gb_error_set(GB_EINVAL, "cannot write '%s' a block at a time: only HDF5 is (not %s)", path,
-                     gb_format_name(f));
-        return NULL;
-    }
-    return gb_io_hdf5_writer_create(path, &o);
-}

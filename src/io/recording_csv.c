@@ -21,6 +21,8 @@
 
 #include <ctype.h>
 #include <errno.h>
+#include <fcntl.h>
+#include <unistd.h>
 #include <inttypes.h>
 #include <limits.h>
 #include <math.h>
@@ -729,33 +731,42 @@ static int bad_text(const char *s)
     return strpbrk(s, "\r\n") != NULL;
 }
 
-static int check_writable(const gb_recording *rec, const char *path)
+/* The channels (one rate and length, names that can be columns, units without line
+ * breaks). */
+static int check_channels(const gb_channel *ch, size_t n, const char *path)
 {
-    size_t n = gb_recording_count(rec);
     if (n == 0)
         return gb_error_set(GB_EINVAL, "cannot write '%s': a CSV recording needs at least one channel", path);
-    gb_channel c0;
-    gb_recording_channel(rec, 0, &c0);
+    const gb_channel *c0 = &ch[0];
     for (size_t i = 0; i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        if (c.sample_rate != c0.sample_rate || c.length != c0.length)
+        const gb_channel *c = &ch[i];
+        if (c->sample_rate != c0->sample_rate || c->length != c0->length)
             return gb_error_set(GB_EINVAL, "cannot write '%s' as CSV: channel '%s' (%g Hz, %zu samples) "
                                 "and '%s' (%g Hz, %zu samples) differ; CSV needs one rate and length "
-                                "(write HDF5 instead)", path, c0.name, c0.sample_rate, c0.length,
-                                c.name, c.sample_rate, c.length);
-        size_t len = strlen(c.name);
-        if (strpbrk(c.name, ",\"=\r\n") != NULL || c.name[0] == '#' || isspace((unsigned char)c.name[0]) ||
-            isspace((unsigned char)c.name[len - 1]) || strcmp(c.name, "time_s") == 0)
+                                "(write HDF5 instead)", path, c0->name, c0->sample_rate, c0->length,
+                                c->name, c->sample_rate, c->length);
+        size_t len = strlen(c->name);
+        if (len == 0 || strpbrk(c->name, ",\"=\r\n") != NULL || c->name[0] == '#' ||
+            isspace((unsigned char)c->name[0]) || isspace((unsigned char)c->name[len - 1]) ||
+            strcmp(c->name, "time_s") == 0)
             return gb_error_set(GB_EINVAL, "cannot write '%s': channel name '%s' cannot be a CSV column "
-                                "(no ',', '\"', '=', line breaks, edge blanks or leading '#')", path, c.name);
-        if (bad_text(c.unit))
-            return gb_error_set(GB_EINVAL, "cannot write '%s': the unit of '%s' has a line break", path, c.name);
+                                "(no ',', '\"', '=', line breaks, edge blanks or leading '#')", path, c->name);
+        if (bad_text(c->unit))
+            return gb_error_set(GB_EINVAL, "cannot write '%s': the unit of '%s' has a line break", path, c->name);
+        if (!(isfinite(c->sample_rate) && c->sample_rate > 0.0))
+            return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' has a sample rate of %g Hz",
+                                path, c->name, c->sample_rate);
     }
-    for (size_t i = 0; i < gb_recording_meta_count(rec); i++) {
+    return GB_OK;
+}
+
+static int check_meta(const gb_recording *rec, const char *path)
+{
+    for (size_t i = 0; rec != NULL && i < gb_recording_meta_count(rec); i++) {
         const char *key = gb_recording_meta_key(rec, i, NULL);
         size_t len = strlen(key);
-        if (strpbrk(key, "=\r\n") != NULL || isspace((unsigned char)key[0]) || isspace((unsigned char)key[len - 1]))
+        if (len == 0 || strpbrk(key, "=\r\n") != NULL || isspace((unsigned char)key[0]) ||
+            isspace((unsigned char)key[len - 1]))
             return gb_error_set(GB_EINVAL, "cannot write '%s': metadata key '%s' cannot go in a CSV "
                                 "comment (no '=', line breaks or edge blanks)", path, key);
     }
@@ -794,24 +805,10 @@ static int append_checksum(FILE *fp, const char *path)
     return GB_OK;
 }
 
-static int write_csv(const gb_recording *rec, const char *path, const gb_write_options *opt)
+/* Everything before the rows: the directives, the metadata (rec may be NULL), the
+ * header row. */
+static void write_head(FILE *fp, const gb_channel *ch, size_t n, const gb_recording *rec)
 {
-    (void)opt;
-    int rc = check_writable(rec, path);
-    if (rc != GB_OK)
-        return rc;
-    size_t n = gb_recording_count(rec);
-    gb_channel *ch = malloc(n * sizeof *ch);
-    if (ch == NULL)
-        return gb_error_set(GB_ENOMEM, "out of memory");
-    for (size_t i = 0; i < n; i++)
-        gb_recording_channel(rec, i, &ch[i]);
-    gb_atomic_file *af = gb_atomic_open(path);
-    if (af == NULL) {
-        free(ch);
-        return gb_error_code();
-    }
-    FILE *fp = gb_atomic_stream(af);
     fprintf(fp, "# gearbench-recording csv, version 1\n" GB_IO_CSV_SUM_DIRECTIVE "\n"
             "# sample_rate_hz = %.17g\n", ch[0].sample_rate);
     for (size_t i = 0; i < n; i++) {
@@ -820,7 +817,7 @@ static int write_csv(const gb_recording *rec, const char *path, const gb_write_o
         if (ch[i].ppr > 0)
             fprintf(fp, "# ppr %s = %d\n", ch[i].name, ch[i].ppr);
     }
-    for (size_t i = 0; i < gb_recording_meta_count(rec); i++) {
+    for (size_t i = 0; rec != NULL && i < gb_recording_meta_count(rec); i++) {
         int is_number;
         const char *key = gb_recording_meta_key(rec, i, &is_number);
         fprintf(fp, "# meta %s = ", key);
@@ -839,21 +836,219 @@ static int write_csv(const gb_recording *rec, const char *path, const gb_write_o
     for (size_t i = 0; i < n; i++)
         fprintf(fp, ",%s", ch[i].name);
     fputc('\n', fp);
-    double dt = 1.0 / ch[0].sample_rate;
-    for (size_t k = 0; k < ch[0].length && !ferror(fp); k++) {
-        fprintf(fp, "%.17g", (double)k * dt);
+}
+
+/* Rows [first, first + m): x[i][k] is channel i's sample first + k. */
+static void write_rows(FILE *fp, double rate, size_t n, size_t first, size_t m, const double *const *x)
+{
+    const double dt = 1.0 / rate;
+    for (size_t k = 0; k < m && !ferror(fp); k++) {
+        fprintf(fp, "%.17g", (double)(first + k) * dt);
         for (size_t i = 0; i < n; i++)
-            fprintf(fp, ",%.17g", ch[i].data[k]);
+            fprintf(fp, ",%.17g", x[i][k]);
         fputc('\n', fp);
     }
+}
+
+static int write_csv(const gb_recording *rec, const char *path, const gb_write_options *opt)
+{
+    (void)opt;
+    size_t n = gb_recording_count(rec);
+    gb_channel *ch = calloc(n ? n : 1, sizeof *ch);
+    const double **x = calloc(n ? n : 1, sizeof *x);
+    if (ch == NULL || x == NULL) {
+        free(ch);
+        free(x);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    for (size_t i = 0; i < n; i++) {
+        gb_recording_channel(rec, i, &ch[i]);
+        x[i] = ch[i].data;
+    }
+    int rc = check_channels(ch, n, path);
+    if (rc == GB_OK)
+        rc = check_meta(rec, path);
+    gb_atomic_file *af = rc == GB_OK ? gb_atomic_open(path) : NULL;
+    if (rc == GB_OK && af == NULL)
+        rc = gb_error_code();
+    if (rc == GB_OK) {
+        FILE *fp = gb_atomic_stream(af);
+        write_head(fp, ch, n, rec);
+        write_rows(fp, ch[0].sample_rate, n, 0, ch[0].length, x);
+        rc = append_checksum(fp, path);
+    }
     free(ch);
-    rc = append_checksum(fp, path);
+    free(x);
     if (rc != GB_OK) {
         gb_atomic_abort(af);
         return rc;
     }
     return gb_atomic_commit(af);
 }
+
+/* ---- writing a row at a time (gb_recording_writer) ----
+ * The rows go to an unnamed temporary file beside the output (O_TMPFILE: nothing is
+ * left behind whatever happens), because the metadata, which comes last, goes before
+ * them; finish writes the head, copies the rows after it (copy_file_range: in the
+ * kernel, no copy through memory) and the trailer. The bytes are those of write_csv. */
+typedef struct csv_rows {
+    char *path;
+    const gb_channel *ch;   /* the writer's, valid until finish */
+    size_t n;
+    FILE *body;
+} csv_rows;
+
+static void csv_rows_free(csv_rows *c)
+{
+    if (c->body != NULL)
+        fclose(c->body);
+    free(c->path);
+    free(c);
+}
+
+/* an unnamed file in path's folder (else an unlinked one), open for reading and writing */
+static FILE *unnamed_beside(const char *path)
+{
+    char dir[4096];
+    const char *slash = strrchr(path, '/');
+    if (slash == NULL)
+        snprintf(dir, sizeof dir, ".");
+    else
+        snprintf(dir, sizeof dir, "%.*s", slash == path ? 1 : (int)(slash - path), path);
+    int fd = open(dir, O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
+    if (fd < 0) {
+        char name[4200];
+        snprintf(name, sizeof name, "%s/.gearbench-rows.XXXXXX", dir);
+        fd = mkostemp(name, O_CLOEXEC);
+        if (fd >= 0)
+            unlink(name);
+    }
+    FILE *fp = fd >= 0 ? fdopen(fd, "w+b") : NULL;
+    if (fp == NULL && fd >= 0)
+        close(fd);
+    return fp;
+}
+
+static int csv_rows_begin(void **ctx, const char *path, const gb_write_options *opt, const gb_channel *ch,
+                          size_t n)
+{
+    (void)opt;
+    int rc = check_channels(ch, n, path);
+    if (rc != GB_OK)
+        return rc;
+    /* refuse an output that cannot be created before the rows are made */
+    gb_atomic_file *probe = gb_atomic_open(path);
+    if (probe == NULL)
+        return gb_error_code();
+    gb_atomic_abort(probe);
+    csv_rows *c = calloc(1, sizeof *c);
+    if (c == NULL || (c->path = strdup(path)) == NULL) {
+        free(c);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    c->ch = ch;
+    c->n = n;
+    if ((c->body = unnamed_beside(path)) == NULL) {
+        rc = gb_error_set(GB_ECANTCREAT, "cannot create a temporary file beside '%s': %s", path,
+                          strerror(errno));
+        csv_rows_free(c);
+        return rc;
+    }
+    *ctx = c;
+    return GB_OK;
+}
+
+static int csv_rows_rows(void *ctx, size_t first, size_t m, const double *const *x)
+{
+    csv_rows *c = ctx;
+    write_rows(c->body, c->ch[0].sample_rate, c->n, first, m, x);
+    if (ferror(c->body))
+        return gb_error_set(GB_EIO, "cannot write '%s': %s", c->path, strerror(errno));
+    return GB_OK;
+}
+
+/* from's bytes [0, len) appended to `to` at its file position */
+static int copy_rows(int from, int to, off_t len, const char *path)
+{
+    off_t in = 0;
+    while (in < len) {
+        ssize_t k = copy_file_range(from, &in, to, NULL, (size_t)(len - in), 0);
+        if (k > 0)
+            continue;
+        if (k < 0 && errno == EINTR)
+            continue;
+        if (k < 0 && errno != EXDEV && errno != ENOSYS && errno != EINVAL && errno != EOPNOTSUPP)
+            return gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
+        break;   /* not here: by read and write */
+    }
+    enum { PIECE = 1 << 20 };
+    char *buf = in < len ? malloc(PIECE) : NULL;
+    if (in < len && buf == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    while (in < len) {
+        ssize_t got = pread(from, buf, len - in < PIECE ? (size_t)(len - in) : PIECE, in);
+        if (got <= 0) {
+            free(buf);
+            return gb_error_set(GB_EIO, "cannot write '%s': %s", path, got < 0 ? strerror(errno)
+                                                                               : "the rows ended early");
+        }
+        for (ssize_t done = 0; done < got;) {
+            ssize_t w = write(to, buf + done, (size_t)(got - done));
+            if (w < 0 && errno == EINTR)
+                continue;
+            if (w <= 0) {
+                free(buf);
+                return gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
+            }
+            done += w;
+        }
+        in += got;
+    }
+    free(buf);
+    return GB_OK;
+}
+
+static int csv_rows_finish(void *ctx, const gb_recording *meta)
+{
+    csv_rows *c = ctx;
+    int rc = check_meta(meta, c->path);
+    if (rc == GB_OK && (fflush(c->body) != 0 || ferror(c->body)))
+        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", c->path, strerror(errno));
+    off_t len = rc == GB_OK ? ftello(c->body) : 0;
+    if (rc == GB_OK && len < 0)
+        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", c->path, strerror(errno));
+    gb_atomic_file *af = rc == GB_OK ? gb_atomic_open(c->path) : NULL;
+    if (rc == GB_OK && af == NULL)
+        rc = gb_error_code();
+    if (rc == GB_OK) {
+        FILE *fp = gb_atomic_stream(af);
+        write_head(fp, c->ch, c->n, meta);
+        if (fflush(fp) != 0 || ferror(fp))
+            rc = gb_error_set(GB_EIO, "cannot write '%s': %s", c->path, strerror(errno));
+        if (rc == GB_OK)
+            rc = copy_rows(fileno(c->body), fileno(fp), len, c->path);
+        if (rc == GB_OK)
+            rc = append_checksum(fp, c->path);
+    }
+    if (rc == GB_OK)
+        rc = gb_atomic_commit(af);
+    else
+        gb_atomic_abort(af);
+    csv_rows_free(c);
+    return rc;
+}
+
+static void csv_rows_abort(void *ctx)
+{
+    csv_rows_free(ctx);
+}
+
+const gb_io_row_format gb_io_csv_rows = {
+    .begin = csv_rows_begin,
+    .rows = csv_rows_rows,
+    .finish = csv_rows_finish,
+    .abort = csv_rows_abort,
+};
 
 /* ---- the driver ---- */
 

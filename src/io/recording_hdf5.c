@@ -1393,7 +1393,7 @@ static int write_hdf5(const gb_recording *rec, const char *path, int float32, in
     return gb_atomic_commit(af);
 }
 
-/* ---- the appending writer (gb_recording_writer_*, gearbench/recording.h) ----
+/* ---- the appending writer (gb_recording_writer_* for HDF5, gearbench/recording.h) ----
  * The layout of write_hdf5 (create_layout, create_channel: the same datasets, chunks
  * and filters, so the file reads back to the same bits), written to the temporary
  * file through HDF5's sec2 driver as the samples come: each channel gathers one chunk
@@ -1405,7 +1405,7 @@ typedef struct app_chan {
     double *buf;                 /* [chunk] */
 } app_chan;
 
-struct gb_recording_writer {
+struct gb_io_hdf5_writer {
     gb_atomic_file *af;
     char *path;
     hid_t file, group;
@@ -1415,7 +1415,7 @@ struct gb_recording_writer {
     int appending;               /* an append came: no more channels */
 };
 
-static void writer_close_h5(gb_recording_writer *w)
+static void writer_close_h5(gb_io_hdf5_writer *w)
 {
     gb_io_hdf5_lock();
     for (size_t i = 0; i < w->n; i++)
@@ -1436,7 +1436,7 @@ static void writer_close_h5(gb_recording_writer *w)
     }
 }
 
-void gb_recording_writer_abort(gb_recording_writer *w)
+void gb_io_hdf5_writer_abort(gb_io_hdf5_writer *w)
 {
     if (w == NULL)
         return;
@@ -1447,10 +1447,10 @@ void gb_recording_writer_abort(gb_recording_writer *w)
     free(w);
 }
 
-gb_recording_writer *gb_io_hdf5_writer_create(const char *path, const gb_write_options *opt)
+gb_io_hdf5_writer *gb_io_hdf5_writer_create(const char *path, const gb_write_options *opt)
 {
     const gb_write_options o = *opt;
-    gb_recording_writer *w = calloc(1, sizeof *w);
+    gb_io_hdf5_writer *w = calloc(1, sizeof *w);
     if (w == NULL || (w->path = strdup(path)) == NULL) {
         free(w);
         gb_error_set(GB_ENOMEM, "out of memory");
@@ -1487,13 +1487,13 @@ gb_recording_writer *gb_io_hdf5_writer_create(const char *path, const gb_write_o
         rc = gb_error_code();
     gb_io_hdf5_unlock();
     if (rc != GB_OK) {
-        gb_recording_writer_abort(w);
+        gb_io_hdf5_writer_abort(w);
         return NULL;
     }
     return w;
 }
 
-int gb_recording_writer_add(gb_recording_writer *w, const char *name, const char *unit,
+int gb_io_hdf5_writer_add(gb_io_hdf5_writer *w, const char *name, const char *unit,
                             double sample_rate, int ppr, size_t length)
 {
     if (w->appending)
@@ -1531,7 +1531,7 @@ int gb_recording_writer_add(gb_recording_writer *w, const char *name, const char
 }
 
 /* the held samples to the file: a whole chunk (or the channel's last one) */
-static int writer_flush(gb_recording_writer *w, app_chan *c)
+static int writer_flush(gb_io_hdf5_writer *w, app_chan *c)
 {
     hsize_t off[1] = { c->written }, cnt[1] = { c->held };
     gb_io_hdf5_lock();
@@ -1557,7 +1557,7 @@ static int writer_flush(gb_recording_writer *w, app_chan *c)
     return rc;
 }
 
-int gb_recording_writer_append(gb_recording_writer *w, size_t i, const double *x, size_t n)
+int gb_io_hdf5_writer_append(gb_io_hdf5_writer *w, size_t i, const double *x, size_t n)
 {
     if (i >= w->n)
         return gb_error_set(GB_EINVAL, "cannot write '%s': no channel %zu (%zu added)", w->path, i, w->n);
@@ -1581,7 +1581,7 @@ int gb_recording_writer_append(gb_recording_writer *w, size_t i, const double *x
     return GB_OK;
 }
 
-int gb_recording_writer_finish(gb_recording_writer *w, const gb_recording *meta)
+int gb_io_hdf5_writer_finish(gb_io_hdf5_writer *w, const gb_recording *meta)
 {
     int rc = GB_OK;
     for (size_t i = 0; rc == GB_OK && i < w->n; i++)
@@ -1632,7 +1632,7 @@ int gb_recording_writer_finish(gb_recording_writer *w, const gb_recording *meta)
         gb_io_hdf5_unlock();
     }
     if (rc != GB_OK) {
-        gb_recording_writer_abort(w);
+        gb_io_hdf5_writer_abort(w);
         return rc;
     }
     rc = gb_atomic_commit(w->af);

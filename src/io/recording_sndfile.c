@@ -738,170 +738,283 @@ static int sidecar_word(const char *s)
     return 1;
 }
 
-static int check_audio_writable(const gb_recording *rec, const char *path, double *rate, size_t *len)
+static int check_audio_writable(const gb_channel *ch, size_t n, const char *path)
 {
-    const size_t n = gb_recording_count(rec);
     if (n == 0 || n > MAX_CHANNELS)
         return gb_error_set(GB_EINVAL, "cannot write '%s': audio holds 1 to %d channels, not %zu",
                             path, MAX_CHANNELS, n);
+    const double rate = ch[0].sample_rate;
+    const size_t len = ch[0].length;
     for (size_t i = 0; i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        if (i == 0) {
-            *rate = c.sample_rate;
-            *len = c.length;
-        }
-        if (c.sample_rate != *rate || c.length != *len)
+        const gb_channel *c = &ch[i];
+        if (c->sample_rate != rate || c->length != len)
             return gb_error_set(GB_EINVAL, "cannot write '%s' as audio: channel '%s' has %zu samples "
                                 "at %g Hz, the first %zu at %g Hz (audio needs one rate and length; "
-                                "write HDF5, MAT or TDMS)", path, c.name, c.length, c.sample_rate,
-                                *len, *rate);
-        if (!sidecar_word(c.name) || (c.unit[0] != '\0' && !sidecar_word(c.unit)))
+                                "write HDF5, MAT or TDMS)", path, c->name, c->length, c->sample_rate,
+                                len, rate);
+        if (!sidecar_word(c->name) || (c->unit[0] != '\0' && !sidecar_word(c->unit)))
             return gb_error_set(GB_EINVAL, "cannot write '%s' as audio: the sidecar needs names and "
-                                "units without spaces or '#' ('%s' [%s])", path, c.name, c.unit);
+                                "units without spaces or '#' ('%s' [%s])", path, c->name, c->unit);
     }
-    if (!(*rate >= 1.0 && *rate <= INT_MAX && *rate == floor(*rate)))
+    if (!(rate >= 1.0 && rate <= INT_MAX && rate == floor(rate)))
         return gb_error_set(GB_EINVAL, "cannot write '%s' as audio: its rate %.17g Hz is not a whole "
                             "number of Hz (audio stores an integer rate; write HDF5, MAT or TDMS)",
-                            path, *rate);
+                            path, rate);
     return GB_OK;
 }
 
-/* The audio through a temporary file (sf_open_fd on it) and the sidecar PATH.channels
- * beside it, each renamed into place. Float/double WAV keeps the values as they are
- * (scale 1); FLAC is integer: each channel is divided by its peak (the sidecar's scale)
- * and quantised to 24 bits, 6e-8 of the peak. */
-static int write_sndfile(const gb_recording *rec, const char *path, const gb_write_options *opt)
+static int major_of(const char *path)
 {
-    double rate = 0.0;
-    size_t len = 0;
-    int rc = check_audio_writable(rec, path, &rate, &len);
+    const size_t plen = strlen(path);
+    if (plen >= 4 && strcasecmp(path + plen - 4, ".w64") == 0)
+        return SF_FORMAT_W64;
+    if (plen >= 5 && strcasecmp(path + plen - 5, ".rf64") == 0)
+        return SF_FORMAT_RF64;
+    if (plen >= 5 && strcasecmp(path + plen - 5, ".flac") == 0)
+        return SF_FORMAT_FLAC;
+    return SF_FORMAT_WAV;
+}
+
+/* An audio file being written: the audio through a temporary file (sf_open_fd on it),
+ * the sidecar PATH.channels beside it, each renamed into place at the end. */
+typedef struct audio_out {
+    char *path;
+    size_t n;
+    char **name, **unit;
+    int *ppr;
+    double *scale;          /* [n]: the sidecar's; the samples are divided by it */
+    gb_atomic_file *af, *sc;
+    FILE *fp;
+    SNDFILE *sf;
+    double *block;          /* [frames * n] */
+    size_t frames;
+} audio_out;
+
+static void audio_out_free(audio_out *a)
+{
+    if (a == NULL)
+        return;
+    if (a->sf != NULL)
+        sf_close(a->sf);
+    gb_atomic_abort(a->af);
+    gb_atomic_abort(a->sc);
+    for (size_t i = 0; i < a->n; i++) {
+        if (a->name != NULL)
+            free(a->name[i]);
+        if (a->unit != NULL)
+            free(a->unit[i]);
+    }
+    free(a->name);
+    free(a->unit);
+    free(a->ppr);
+    free(a->scale);
+    free(a->block);
+    free(a->path);
+    free(a);
+}
+
+/* Open the output: float/double WAV keeps the values as they are (scale NULL: 1); FLAC
+ * is integer, each channel divided by scale[i] (its peak) and quantised to 24 bits. */
+static int audio_begin(audio_out **out, const char *path, const gb_write_options *opt, const gb_channel *ch,
+                       size_t n, const double *scale)
+{
+    int rc = check_audio_writable(ch, n, path);
     if (rc != GB_OK)
         return rc;
-    const size_t n = gb_recording_count(rec), plen = strlen(path);
-    int major = SF_FORMAT_WAV;
-    if (plen >= 4 && strcasecmp(path + plen - 4, ".w64") == 0)
-        major = SF_FORMAT_W64;
-    else if (plen >= 5 && strcasecmp(path + plen - 5, ".rf64") == 0)
-        major = SF_FORMAT_RF64;
-    else if (plen >= 5 && strcasecmp(path + plen - 5, ".flac") == 0)
-        major = SF_FORMAT_FLAC;
-    const int flac = major == SF_FORMAT_FLAC;
+    const int major = major_of(path), flac = major == SF_FORMAT_FLAC;
     const int sub = flac ? SF_FORMAT_PCM_24 : opt->float32 ? SF_FORMAT_FLOAT : SF_FORMAT_DOUBLE;
     /* a WAV over 4 GiB becomes RF64 (libsndfile's auto downgrade keeps the rest WAV) */
-    SF_INFO info = { .samplerate = (int)rate, .channels = (int)n,
+    SF_INFO info = { .samplerate = (int)ch[0].sample_rate, .channels = (int)n,
                      .format = (major == SF_FORMAT_WAV ? SF_FORMAT_RF64 : major) | sub };
-    double *scale = calloc(n, sizeof *scale);
-    if (scale == NULL)
-        return gb_error_set(GB_ENOMEM, "out of memory");
-    for (size_t i = 0; i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        double peak = 0.0;
-        for (size_t k = 0; flac && k < c.length; k++) {
-            if (!isfinite(c.data[k])) {
-                free(scale);
-                return gb_error_set(GB_EINVAL, "cannot write '%s': FLAC cannot store channel '%s''s "
-                                    "NaN/Inf at sample %zu (write WAV, which keeps them)", path, c.name, k);
-            }
-            peak = fmax(peak, fabs(c.data[k]));
-        }
-        /* a peak just below full scale: 24-bit PCM holds [-1, 1 - 2^-23] */
-        scale[i] = flac && peak > 0.0 ? peak / (1.0 - 1.0 / 8388608.0) : 1.0;
-    }
-    if (!sf_format_check(&info)) {
-        free(scale);
+    if (!sf_format_check(&info))
         return gb_error_set(GB_EINVAL, "cannot write '%s': libsndfile refuses %zu channels at %g Hz "
-                            "in this format", path, n, rate);
+                            "in this format", path, n, ch[0].sample_rate);
+    audio_out *a = calloc(1, sizeof *a);
+    if (a == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    a->frames = (size_t)BLOCK_SAMPLES / n ? (size_t)BLOCK_SAMPLES / n : 1;
+    if ((a->path = strdup(path)) == NULL || (a->name = calloc(n, sizeof *a->name)) == NULL ||
+        (a->unit = calloc(n, sizeof *a->unit)) == NULL || (a->ppr = calloc(n, sizeof *a->ppr)) == NULL ||
+        (a->scale = calloc(n, sizeof *a->scale)) == NULL ||
+        (a->block = malloc(a->frames * n * sizeof *a->block)) == NULL) {
+        audio_out_free(a);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    a->n = n;
+    for (size_t i = 0; i < n; i++) {
+        a->name[i] = strdup(ch[i].name);
+        a->unit[i] = strdup(ch[i].unit);
+        a->ppr[i] = ch[i].ppr;
+        a->scale[i] = scale != NULL ? scale[i] : 1.0;
+        if (a->name[i] == NULL || a->unit[i] == NULL) {
+            audio_out_free(a);
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        }
     }
     char sidecar[4200];
     snprintf(sidecar, sizeof sidecar, "%s.channels", path);
-    gb_atomic_file *af = gb_atomic_open(path), *sc = af != NULL ? gb_atomic_open(sidecar) : NULL;
-    if (af == NULL || sc == NULL) {
-        gb_atomic_abort(af);
-        free(scale);
-        return gb_error_code();
+    if ((a->af = gb_atomic_open(path)) == NULL || (a->sc = gb_atomic_open(sidecar)) == NULL) {
+        rc = gb_error_code();
+        audio_out_free(a);
+        return rc;
     }
-    FILE *fp = gb_atomic_stream(af);
-    fflush(fp);
-    SNDFILE *sf = sf_open_fd(fileno(fp), SFM_WRITE, &info, 0);
-    if (sf == NULL)
+    a->fp = gb_atomic_stream(a->af);
+    fflush(a->fp);
+    a->sf = sf_open_fd(fileno(a->fp), SFM_WRITE, &info, 0);
+    if (a->sf == NULL) {
         rc = gb_error_set(GB_ECANTCREAT, "cannot write '%s': %s", path, sf_strerror(NULL));
-    if (sf != NULL && major == SF_FORMAT_WAV)
-        sf_command(sf, SFC_RF64_AUTO_DOWNGRADE, NULL, SF_TRUE);
+        audio_out_free(a);
+        return rc;
+    }
+    if (major == SF_FORMAT_WAV)
+        sf_command(a->sf, SFC_RF64_AUTO_DOWNGRADE, NULL, SF_TRUE);
     /* FLAC's and the integer formats' conversion must not clip or rescale */
-    if (sf != NULL)
-        sf_command(sf, SFC_SET_CLIPPING, NULL, SF_TRUE);
-    double *block = rc == GB_OK ? malloc((size_t)BLOCK_SAMPLES * sizeof *block) : NULL;
-    if (rc == GB_OK && block == NULL)
-        rc = gb_error_set(GB_ENOMEM, "out of memory");
-    const size_t frames = (size_t)BLOCK_SAMPLES / n ? (size_t)BLOCK_SAMPLES / n : 1;
-    const double **src = rc == GB_OK ? calloc(n, sizeof *src) : NULL;
-    if (rc == GB_OK && src == NULL)
-        rc = gb_error_set(GB_ENOMEM, "out of memory");
-    for (size_t i = 0; rc == GB_OK && i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        src[i] = c.data;
-    }
-    for (size_t k0 = 0; rc == GB_OK && k0 < len; k0 += frames) {
-        const size_t m = len - k0 < frames ? len - k0 : frames;
-        for (size_t k = 0; k < m; k++)
+    sf_command(a->sf, SFC_SET_CLIPPING, NULL, SF_TRUE);
+    *out = a;
+    return GB_OK;
+}
+
+/* frames [first, first + m): x[i][k] is channel i's sample first + k */
+static int audio_rows(audio_out *a, size_t m, const double *const *x)
+{
+    const size_t n = a->n;
+    for (size_t k0 = 0; k0 < m; k0 += a->frames) {
+        const size_t f = m - k0 < a->frames ? m - k0 : a->frames;
+        for (size_t k = 0; k < f; k++)
             for (size_t i = 0; i < n; i++)
-                block[k * n + i] = src[i][k0 + k] / scale[i];
-        if (sf_writef_double(sf, block, (sf_count_t)m) != (sf_count_t)m)
-            rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, sf_strerror(sf));
+                a->block[k * n + i] = x[i][k0 + k] / a->scale[i];
+        if (sf_writef_double(a->sf, a->block, (sf_count_t)f) != (sf_count_t)f)
+            return gb_error_set(GB_EIO, "cannot write '%s': %s", a->path, sf_strerror(a->sf));
     }
-    free(block);
-    free(src);
-    if (sf != NULL && sf_close(sf) != 0 && rc == GB_OK)
-        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, sf_strerror(NULL));
-    /* the sidecar: what the reader takes back (names, units, scales, ppr), then the
-     * checksums of the audio and of the sidecar's lines */
+    return GB_OK;
+}
+
+/* Close the audio, write the sidecar (names, units, scales, ppr, then the checksums of
+ * the audio and of the sidecar's lines) and rename both into place; a is freed. */
+static int audio_finish(audio_out *a)
+{
+    int rc = GB_OK;
+    if (sf_close(a->sf) != 0)
+        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", a->path, sf_strerror(NULL));
+    a->sf = NULL;
     char *text = NULL;
     size_t text_len = 0;
     FILE *mem = rc == GB_OK ? open_memstream(&text, &text_len) : NULL;
     if (rc == GB_OK && mem == NULL)
         rc = gb_error_set(GB_ENOMEM, "out of memory");
     if (mem != NULL) {
-        fprintf(mem, "# name unit scale ppr (written by gearbench with '%s')\n", path);
-        for (size_t i = 0; i < n; i++) {
-            gb_channel c;
-            gb_recording_channel(rec, i, &c);
-            fprintf(mem, "%s %s %.17g %d\n", c.name, c.unit[0] ? c.unit : "-", scale[i], c.ppr);
-        }
+        fprintf(mem, "# name unit scale ppr (written by gearbench with '%s')\n", a->path);
+        for (size_t i = 0; i < a->n; i++)
+            fprintf(mem, "%s %s %.17g %d\n", a->name[i], a->unit[i][0] ? a->unit[i] : "-", a->scale[i],
+                    a->ppr[i]);
         if (fclose(mem) != 0 && rc == GB_OK)
             rc = gb_error_set(GB_ENOMEM, "out of memory");
     }
-    free(scale);
-    off_t audio_bytes = rc == GB_OK ? lseek(fileno(fp), 0, SEEK_END) : -1;
-    if (rc == GB_OK && audio_bytes < 0)
-        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
+    /* lseek: libsndfile wrote through the descriptor, the stream is still at 0 */
+    off_t audio_bytes = rc == GB_OK ? lseek(fileno(a->fp), 0, SEEK_END) : -1;
+    if (rc == GB_OK && (audio_bytes < 0 || fseeko(a->fp, 0, SEEK_END) != 0))
+        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", a->path, strerror(errno));
     uint32_t audio_crc = 0;
     if (rc == GB_OK)
-        rc = gb_io_crc32_fd(fileno(fp), audio_bytes, path, &audio_crc);
+        rc = gb_io_crc32_fd(fileno(a->fp), audio_bytes, a->path, &audio_crc);
     if (rc == GB_OK) {
-        FILE *sfp = gb_atomic_stream(sc);
+        FILE *sfp = gb_atomic_stream(a->sc);
         fwrite(text, 1, text_len, sfp);
         fprintf(sfp, GB_IO_AUDIO_SUM_PREFIX "audio=%08" PRIx32 " bytes=%lld sidecar=%08" PRIx32 "\n",
                 audio_crc, (long long)audio_bytes, gb_io_crc32(0, text, text_len));
     }
     free(text);
-    /* lseek: libsndfile wrote through the descriptor, the stream is still at 0 */
-    if (rc == GB_OK && fseeko(fp, 0, SEEK_END) != 0)
-        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
-    if (rc != GB_OK) {
-        gb_atomic_abort(af);
-        gb_atomic_abort(sc);
-        return rc;
+    if (rc == GB_OK) {
+        rc = gb_atomic_commit(a->af);
+        a->af = NULL;
     }
-    rc = gb_atomic_commit(af);
-    if (rc != GB_OK) {
-        gb_atomic_abort(sc);
-        return rc;
+    if (rc == GB_OK) {
+        rc = gb_atomic_commit(a->sc);
+        a->sc = NULL;
     }
-    return gb_atomic_commit(sc);
+    audio_out_free(a);
+    return rc;
 }
+
+/* The whole recording: FLAC's scale is each channel's peak (finite values only). */
+static int write_sndfile(const gb_recording *rec, const char *path, const gb_write_options *opt)
+{
+    const size_t n = gb_recording_count(rec);
+    gb_channel *ch = calloc(n ? n : 1, sizeof *ch);
+    const double **x = calloc(n ? n : 1, sizeof *x);
+    double *scale = calloc(n ? n : 1, sizeof *scale);
+    int rc = ch == NULL || x == NULL || scale == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
+    for (size_t i = 0; rc == GB_OK && i < n; i++) {
+        gb_recording_channel(rec, i, &ch[i]);
+        x[i] = ch[i].data;
+    }
+    if (rc == GB_OK)
+        rc = check_audio_writable(ch, n, path);
+    const int flac = major_of(path) == SF_FORMAT_FLAC;
+    for (size_t i = 0; rc == GB_OK && i < n; i++) {
+        double peak = 0.0;
+        for (size_t k = 0; flac && k < ch[i].length; k++) {
+            if (!isfinite(ch[i].data[k])) {
+                rc = gb_error_set(GB_EINVAL, "cannot write '%s': FLAC cannot store channel '%s''s "
+                                  "NaN/Inf at sample %zu (write WAV, which keeps them)", path, ch[i].name, k);
+                break;
+            }
+            peak = fmax(peak, fabs(ch[i].data[k]));
+        }
+        /* a peak just below full scale: 24-bit PCM holds [-1, 1 - 2^-23] */
+        scale[i] = flac && peak > 0.0 ? peak / (1.0 - 1.0 / 8388608.0) : 1.0;
+    }
+    audio_out *a = NULL;
+    if (rc == GB_OK)
+        rc = audio_begin(&a, path, opt, ch, n, scale);
+    if (rc == GB_OK && (rc = audio_rows(a, ch[0].length, x)) != GB_OK)
+        audio_out_free(a);
+    else if (rc == GB_OK)
+        rc = audio_finish(a);
+    free(ch);
+    free(x);
+    free(scale);
+    return rc;
+}
+
+/* ---- writing a block at a time (gb_recording_writer): WAV, W64, RF64 ---- */
+
+static int audio_rows_begin(void **ctx, const char *path, const gb_write_options *opt, const gb_channel *ch,
+                            size_t n)
+{
+    if (major_of(path) == SF_FORMAT_FLAC)
+        return gb_error_set(GB_EINVAL, "cannot write '%s' a block at a time: FLAC's scale is each "
+                            "channel's peak, known only at the end (write WAV or HDF5)", path);
+    audio_out *a = NULL;
+    int rc = audio_begin(&a, path, opt, ch, n, NULL);
+    if (rc == GB_OK)
+        *ctx = a;
+    return rc;
+}
+
+static int audio_rows_rows(void *ctx, size_t first, size_t m, const double *const *x)
+{
+    (void)first;
+    return audio_rows(ctx, m, x);
+}
+
+static int audio_rows_finish(void *ctx, const gb_recording *meta)
+{
+    (void)meta;   /* audio files carry no metadata */
+    return audio_finish(ctx);
+}
+
+static void audio_rows_abort(void *ctx)
+{
+    audio_out_free(ctx);
+}
+
+const gb_io_row_format gb_io_audio_rows = {
+    .begin = audio_rows_begin,
+    .rows = audio_rows_rows,
+    .finish = audio_rows_finish,
+    .abort = audio_rows_abort,
+};
 
 const gb_io_driver gb_io_driver_sndfile = {
     .name = "sndfile",
