@@ -2,13 +2,14 @@
 """Write a long 8-channel bench recording block by block (never held whole), for the
 memory benchmark (bench/bench_memory.sh) and the memory table of docs/io.md.
 
-    gen_recording.py OUT.wav|OUT.h5 SECONDS [--rate HZ] [--deflate N]
+    gen_recording.py OUT.wav|OUT.flac|OUT.h5 SECONDS [--rate HZ] [--deflate N]
 
 Channels: tach_worm (a 25-pulse tape at 1200 rpm with a slow 2 % speed wobble, 0/4.5 V),
 tach_gear (60 pulses per revolution of a 30-tooth gear driven by a 1-start worm), then
 acc_1 .. acc_6 (orders 1..4 of the worm shaft's angle, a different mix each, plus
 seeded Gaussian noise). WAV: 16-bit PCM with a sidecar OUT.wav.channels (the tach at
-scale 5, the accelerometers at 98.1 m/s^2 full scale); HDF5: a gearbench-recording
+scale 5, the accelerometers at 98.1 m/s^2 full scale); FLAC: the same 16-bit samples and
+sidecar, encoded by libsndfile (through cffi) block by block; HDF5: a gearbench-recording
 with float64 chunked datasets (deflate level N, default 0 = none)."""
 import argparse
 import numpy as np
@@ -60,6 +61,41 @@ def write_wav(path, seconds, rate):
             f.write("%s m/s^2 98.1\n" % name)
 
 
+def write_sidecar(path):
+    with open(path + ".channels", "w") as f:
+        f.write("# name unit scale [ppr]\n")
+        f.write("tach_worm V 5 %d\n" % PPR)
+        f.write("tach_gear V 5 %d\n" % GEAR_PPR)
+        for name in NAMES[2:]:
+            f.write("%s m/s^2 98.1\n" % name)
+
+
+def write_flac(path, seconds, rate):
+    import cffi
+    ffi = cffi.FFI()
+    ffi.cdef("""typedef struct { int64_t frames; int samplerate, channels, format, sections, seekable; } SF_INFO;
+                void *sf_open(const char *path, int mode, SF_INFO *info);
+                int64_t sf_writef_short(void *sf, const short *p, int64_t frames);
+                int sf_close(void *sf); const char *sf_strerror(void *sf);""")
+    lib = ffi.dlopen("libsndfile.so.1")
+    info = ffi.new("SF_INFO *")
+    info.samplerate, info.channels, info.format = int(rate), N_CH, 0x170000 | 0x0002   # FLAC, PCM_16
+    sf = lib.sf_open(path.encode(), 0x20, info)   # SFM_WRITE
+    if sf == ffi.NULL:
+        raise SystemExit("libsndfile cannot write %s: %s" % (path, ffi.string(lib.sf_strerror(ffi.NULL)).decode()))
+    n = int(round(seconds * rate))
+    rng = np.random.default_rng(1)
+    step = 1 << 20
+    for i0 in range(0, n, step):
+        i1 = min(n, i0 + step)
+        x = np.ascontiguousarray(np.clip(np.round(block(np.arange(i0, i1) / rate, rng) * 32768),
+                                         -32768, 32767).astype(np.int16))
+        if lib.sf_writef_short(sf, ffi.cast("short *", x.ctypes.data), i1 - i0) != i1 - i0:
+            raise SystemExit("cannot write %s" % path)
+    lib.sf_close(sf)
+    write_sidecar(path)
+
+
 def write_h5(path, seconds, rate, deflate):
     import h5py
     n = int(round(seconds * rate))
@@ -96,6 +132,8 @@ def main():
     a = ap.parse_args()
     if a.out.endswith(".wav"):
         write_wav(a.out, a.seconds, a.rate)
+    elif a.out.endswith(".flac"):
+        write_flac(a.out, a.seconds, a.rate)
     else:
         write_h5(a.out, a.seconds, a.rate, a.deflate)
 

@@ -191,13 +191,18 @@ typedef struct gb_write_options {
  * GB_ECANTCREAT / GB_EIO on failure. */
 GB_API int gb_recording_write(const gb_recording *rec, const char *path, const gb_write_options *opt);
 
-/* A recording written as its samples come, never held whole: HDF5 only (the layout,
- * chunks and filters of gb_recording_write, so the file reads back to the same bits).
- * Add every channel with its final length, then append each channel's samples in
- * order, in blocks of any size, channels in any interleaving; finish writes the
- * metadata and renames the file into place (a temporary name until then; abort or a
- * failure removes it). Holds one 64 Ki-sample chunk per channel.
- * create: NULL after GB_EINVAL (not HDF5, a bad deflate level) or GB_ECANTCREAT. */
+/* A recording written as its samples come, never held whole: HDF5, CSV and WAV / W64 /
+ * RF64, with the bytes gb_recording_write would write (HDF5: its layout, chunks and
+ * filters; CSV and audio: the same file and sidecar, checksums included). Add every
+ * channel with its final length, then append each channel's samples in order, in blocks
+ * of any size, channels in any interleaving; finish writes the metadata and renames the
+ * file into place (a temporary name until then; abort or a failure removes it). HDF5
+ * holds one 64 Ki-sample chunk per channel; CSV and audio, whose rows interleave every
+ * channel, hold what each channel is ahead of the slowest one, and check the channels
+ * (one rate and length, names the format takes: GB_EINVAL) at the first append.
+ * create: NULL after GB_EINVAL (MAT, TDMS, UFF58, a bad deflate level) or
+ * GB_ECANTCREAT; FLAC (its scale is each channel's peak) is refused with GB_EINVAL at
+ * the first append. */
 typedef struct gb_recording_writer gb_recording_writer;
 GB_API gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write_options *opt);
 /* Before the first append; GB_EINVAL (a name with '/', a rate not finite > 0), GB_EIO. */
