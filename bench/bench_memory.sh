@@ -1,10 +1,11 @@
 #!/bin/bash
 # Bounded memory (docs/io.md "Memory"): the peak resident memory of processing a 2-hour,
 # 8-channel recording (25.6 kHz, generated block by block by bench/gen_recording.py,
-# never held) through `info`, `tsa` and `te`, as WAV and as HDF5, and of `simulate` writing
-# its recording as it integrates, against the 500 MB target.
+# never held) through `info`, `tsa` and `te`, as WAV, FLAC and HDF5, of the streamed
+# conversions (`info -o` HDF5 and WAV), and of `simulate` writing its recording as it
+# integrates (HDF5; CSV for 600 s), against the 500 MB target.
 #     bench/bench_memory.sh [GEARBENCH]        (make bench-memory)
-# GB_BENCH_DATA=DIR keeps the recordings there (12 GB; made once, reused); else a
+# GB_BENCH_DATA=DIR keeps the recordings there (15 GB; made once, reused); else a
 # temporary folder. The simulations run for 600, 1800 and 3600 s of recording (flat:
 # the peak does not grow with the duration); GB_BENCH_SIM_FULL=1 adds the 2-hour one
 # (about half an hour of integration on one core). Exit 1 when a peak passes 500 MB.
@@ -18,7 +19,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 [ -n "$data" ] || data=$tmp
 mkdir -p "$data"
-for f in w120.wav h120.h5; do
+for f in w120.wav f120.flac h120.h5; do
     if [ ! -s "$data/$f" ]; then
         echo "== generating $data/$f (2 h, 8 channels, 25.6 kHz, block by block)"
         nice "$py" "$here/gen_recording.py" "$data/$f" 7200 || exit 1
@@ -47,8 +48,14 @@ row "info 2 h HDF5 (float64, 11.8 GB)" info "$data/h120.h5"
 row "tsa 2 h WAV, all 6 channels" tsa "$data/w120.wav" --tach tach_worm
 row "tsa 2 h HDF5, all 6 channels" tsa "$data/h120.h5" --tach tach_worm
 row "te 2 h HDF5 (both tachs, no -o)" te "$data/h120.h5" --worm-tach tach_worm --gear-tach tach_gear
+row "info 2 h FLAC (16-bit, 1.9 GB)" info "$data/f120.flac"
+row "tsa 2 h FLAC, all 6 channels" tsa "$data/f120.flac" --tach tach_worm
 row "info 2 h WAV -o HDF5 (streamed conversion)" info "$data/w120.wav" -o "$tmp/conv.h5"
 rm -f "$tmp/conv.h5"
+row "info 2 h FLAC -o WAV --float32 (streamed)" info "$data/f120.flac" -o "$tmp/conv.wav" --float32
+rm -f "$tmp/conv.wav" "$tmp/conv.wav.channels"
+row "simulate --duration 600 -o CSV (streamed)" simulate --duration 600 --quiet -o "$tmp/sim.csv"
+rm -f "$tmp/sim.csv"
 durations="600 1800 3600"
 [ "${GB_BENCH_SIM_FULL:-0}" = 1 ] && durations="$durations 7200"
 for d in $durations; do
