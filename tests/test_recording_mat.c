@@ -308,6 +308,88 @@ static void windows_equal_the_whole_channel(void **state)
     free(buf);
 }
 
+/* v5 read by range (uncompressed: pread of the data element; compressed: a zlib stream
+ * per channel, restarted for a read behind it): every channel of scipy's and our files,
+ * vectors, an N x 2 matrix's columns, int16 data, read forward, backward and side by
+ * side, equals the whole read of a fresh reader, bit for bit. */
+static void v5_ranges_equal_the_whole(void **state)
+{
+    (void)state;
+    const char *files[] = { "sp_matrix.mat", "sp_int16.mat", "sp_plain_z.mat", "sp_plain.mat",
+                            "win5z.mat", "win5.mat" };
+    gb_write_options wz = { .mat_version = 5, .deflate_level = 4 }, wu = { .mat_version = 5, .deflate_level = 0 };
+    assert_int_equal(gb_recording_write(rec, gb_test_path(tmp, "win5z.mat"), &wz), GB_OK);
+    assert_int_equal(gb_recording_write(rec, gb_test_path(tmp, "win5.mat"), &wu), GB_OK);
+    /* three long channels of noise (each compressed variable far beyond one 64 KiB read
+     * of its stream), walked side by side in windows, as the chain reads them */
+    {
+        enum { N = 400000 };
+        gb_recording *big = gb_recording_create();
+        gb_test_rng rng;
+        gb_test_rng_seed(&rng, 3);
+        for (int c = 0; c < 3; c++) {
+            double *x = malloc(N * sizeof *x);
+            for (size_t k = 0; k < N; k++)
+                x[k] = gb_test_rng_normal(&rng) * (c + 1);
+            char name[8];
+            snprintf(name, sizeof name, "n%d", c);
+            assert_int_equal(gb_recording_add_owned(big, name, "V", 1000.0, x, N), GB_OK);
+        }
+        const char *p = gb_test_path(tmp, "big5z.mat");
+        assert_int_equal(gb_recording_write(big, p, &wz), GB_OK);
+        gb_io_reader *r = gb_io_open(p, NULL, NULL);
+        if (r == NULL)
+            fail_msg("%s", gb_error_message());
+        assert_int_equal(r->n, 3);
+        double *buf = malloc(10007 * sizeof *buf);
+        for (size_t o = 0; o < N; o += 10007)
+            for (size_t c = 0; c < 3; c++) {
+                size_t len = N - o < 10007 ? N - o : 10007;
+                gb_channel ch;
+                assert_int_equal(gb_recording_channel(big, c, &ch), GB_OK);
+                if (gb_io_read_range(r, c, o, buf, len) != GB_OK)
+                    fail_msg("big5z.mat channel %zu at %zu: %s", c, o, gb_error_message());
+                if (memcmp(buf, ch.data + o, len * sizeof *buf) != 0)
+                    fail_msg("big5z.mat channel %zu [%zu, +%zu) differs", c, o, len);
+            }
+        free(buf);
+        gb_io_close(r);
+        gb_recording_destroy(big);
+    }
+    for (size_t f = 0; f < sizeof files / sizeof *files; f++) {
+        const char *p = gb_test_path(tmp, files[f]);
+        gb_io_reader *whole = gb_io_open(p, NULL, NULL), *r = gb_io_open(p, NULL, NULL);
+        if (whole == NULL || r == NULL)
+            fail_msg("%s: %s", p, gb_error_message());
+        assert_int_equal(whole->n, r->n);
+        double **w = calloc(r->n, sizeof *w);
+        for (size_t i = 0; i < r->n; i++)
+            assert_int_equal(gb_io_load(whole, i, &w[i]), GB_OK);
+        double *buf = malloc(70000 * sizeof *buf);
+        for (int pass = 0; pass < 3; pass++)
+            for (size_t i = 0; i < r->n; i++) {
+                const size_t n = r->ch[i].length;
+                const size_t starts[] = { 0, n / 2, 1, n - 1, n / 3, 7, n > 5000 ? n - 5000 : 0 };
+                for (size_t s = 0; s < sizeof starts / sizeof *starts; s++) {
+                    size_t o = pass == 1 ? starts[sizeof starts / sizeof *starts - 1 - s] : starts[s];
+                    size_t len = n - o < 4097 ? n - o : 4097;
+                    if (o >= n || len == 0)
+                        continue;
+                    if (gb_io_read_range(r, i, o, buf, len) != GB_OK)
+                        fail_msg("%s channel %zu [%zu, +%zu): %s", p, i, o, len, gb_error_message());
+                    if (memcmp(buf, w[i] + o, len * sizeof *buf) != 0)
+                        fail_msg("%s channel %s [%zu, +%zu) differs from the whole read", p, r->ch[i].name, o, len);
+                }
+            }
+        for (size_t i = 0; i < r->n; i++)
+            free(w[i]);
+        free(w);
+        free(buf);
+        gb_io_close(whole);
+        gb_io_close(r);
+    }
+}
+
 /* A copy of src truncated to `keep` bytes, or with `n` bytes at `at` inverted. */
 static const char *damaged(const char *src, const char *name, long keep, long at, long n)
 {
@@ -528,6 +610,7 @@ int main(void)
         cmocka_unit_test(independent_writers_read_as_the_original),
         cmocka_unit_test(chain_on_mat_gives_the_original_indices),
         cmocka_unit_test(windows_equal_the_whole_channel),
+        cmocka_unit_test(v5_ranges_equal_the_whole),
         cmocka_unit_test(bad_inputs_fail_clearly),
         cmocka_unit_test(writer_refusals),
     };

@@ -37,6 +37,9 @@
 #include <libdeflate.h>
 #include <matio.h>
 #include <zlib.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <unistd.h>
 #include <ctype.h>
 #include <limits.h>
 #include <math.h>
@@ -588,6 +591,14 @@ typedef struct mchan {
     int deflated;
     unsigned char *plain;   /* the chunk decoded last */
     size_t plain_k;
+    /* v5 top-level vectors and columns of real numeric variables, read by range here
+     * (v5_range): uncompressed by pread of their data element, compressed by a zlib
+     * stream of their own kept where the last read stopped */
+    int v5;              /* 0 not tried, 1 by range, -1 whole (the cache) */
+    z_stream *z;
+    unsigned char *zbuf; /* [V5_PIECE]: its compressed input (the stream points into it) */
+    uint64_t zpos, zin;  /* plain bytes given out; compressed bytes fed in */
+    int zend;            /* the stream reached its end (adler-32 checked) */
 } mchan;
 
 typedef struct mat_reader {
@@ -608,6 +619,9 @@ typedef struct mat_reader {
     gb_channel *infos;
     hid_t h5;            /* v7.3: our own HDF5 handle for the direct chunk reads */
     off_t file_size;
+    int fd;              /* v5 range reads (-1 until the first) */
+    unsigned char *v5buf;   /* [V5_PIECE]: raw data of an uncompressed range */
+    unsigned char *v5out;   /* [V5_PIECE]: inflated bytes of a range */
     unsigned char *raw;  /* a stored chunk */
     size_t raw_cap;
     struct libdeflate_decompressor *inflater;
@@ -652,7 +666,16 @@ static void reader_free(mat_reader *r)
     free(r->raw);
     if (r->inflater != NULL)
         libdeflate_free_decompressor(r->inflater);
+    if (r->fd >= 0)
+        close(r->fd);
+    free(r->v5buf);
+    free(r->v5out);
     for (size_t i = 0; i < r->n_ch; i++) {
+        if (r->ch[i].z != NULL) {
+            inflateEnd(r->ch[i].z);
+            free(r->ch[i].z);
+        }
+        free(r->ch[i].zbuf);
         free(r->ch[i].plain);
         free(r->ch[i].cache);
         free(r->ch[i].name);
@@ -1196,6 +1219,158 @@ static int fill_caches(mat_reader *r, mchan *c)
     return GB_OK;
 }
 
+/* ---- v5 by range ---- */
+
+enum { V5_PIECE = 1 << 16 };
+
+/* 1 when channel c is read by range (a top-level vector or a column of a real numeric
+ * v5 variable whose data element the walk found, fitting its variable), else 0; the
+ * answer kept in c->v5. */
+static int v5_ranged(mat_reader *r, mchan *c)
+{
+    if (c->v5 != 0)
+        return c->v5 > 0;
+    c->v5 = -1;
+    if (r->version != 5 || r->el == NULL || c->v != r->top[c->top] || c->rows || !is_real_numeric(c->v))
+        return 0;
+    const element *e = &r->el[c->top];
+    const size_t es = e->data_type > 0 ? Mat_SizeOf((enum matio_types)e->data_type) : 0;
+    const uint64_t n = numel(c->v);
+    if (e->corrupt || e->data_at == 0 || es == 0 || es > 8 || e->data_bytes / es < n)
+        return 0;
+    const uint64_t end = 8 + e->data_at + n * es;   /* from the miMATRIX tag */
+    if (e->compressed ? e->inflated == 0 || end > e->inflated : end > e->bytes)
+        return 0;
+    if ((r->v5buf == NULL && (r->v5buf = malloc(V5_PIECE)) == NULL) ||
+        (r->v5out == NULL && (r->v5out = malloc(V5_PIECE)) == NULL))
+        return 0;
+    if (r->fd < 0 && (r->fd = open(r->path, O_RDONLY | O_CLOEXEC)) < 0)
+        return 0;
+    c->v5 = 1;
+    return 1;
+}
+
+/* The next `want` bytes of c's inflated variable into dst (NULL: skipped), from
+ * c->zpos on. */
+static int v5_inflate(mat_reader *r, mchan *c, unsigned char *dst, size_t want)
+{
+    const element *e = &r->el[c->top];
+    z_stream *z = c->z;
+    const uint64_t zbytes = e->bytes - 8;
+    while (want > 0) {
+        if (c->zend)
+            return gb_error_set(GB_EDATA, "'%s': compressed variable '%s' ends before its data "
+                                "(corrupt)", r->path, c->v->name);
+        if (z->avail_in == 0 && c->zin < zbytes) {
+            size_t k = zbytes - c->zin < V5_PIECE ? (size_t)(zbytes - c->zin) : V5_PIECE;
+            ssize_t got = pread(r->fd, c->zbuf, k, (off_t)(e->offset + 8 + c->zin));
+            if (got <= 0)
+                return gb_error_set(GB_EIO, "cannot read '%s': %s", r->path, got < 0 ? strerror(errno)
+                                                                                     : "it ended early");
+            z->next_in = c->zbuf;
+            z->avail_in = (uInt)got;
+            c->zin += (uint64_t)got;
+        }
+        size_t m = want < V5_PIECE ? want : V5_PIECE;
+        z->next_out = dst != NULL ? dst : r->v5out;
+        z->avail_out = (uInt)m;
+        int zr = inflate(z, Z_NO_FLUSH);
+        size_t made = m - z->avail_out;
+        if (zr == Z_STREAM_END)
+            c->zend = 1;
+        else if (zr != Z_OK && !(zr == Z_BUF_ERROR && made > 0))
+            return gb_error_set(GB_EDATA, "'%s': compressed variable '%s' is corrupt (its deflate "
+                                "stream or checksum is bad)", r->path, c->v->name);
+        if (made == 0 && z->avail_in == 0 && c->zin >= zbytes && !c->zend)
+            return gb_error_set(GB_EDATA, "'%s': compressed variable '%s' is truncated", r->path,
+                                c->v->name);
+        c->zpos += made;
+        want -= made;
+        if (dst != NULL)
+            dst += made;
+    }
+    return GB_OK;
+}
+
+/* out[len] = samples [o, o + len) of a v5 channel v5_ranged accepted: the values the
+ * whole read gives (the same bytes, raw_to_double). */
+static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
+{
+    const element *e = &r->el[c->top];
+    const size_t es = Mat_SizeOf((enum matio_types)e->data_type);
+    const matvar_t *v = c->v;
+    const uint64_t first = (v->dims[0] == 1 || v->dims[1] == 1) ? o : (uint64_t)c->col * v->dims[0] + o;
+    uint64_t at = 8 + e->data_at + first * es;      /* from the miMATRIX tag */
+    const size_t per = V5_PIECE / es;
+    if (!e->compressed) {
+        while (len > 0) {
+            size_t m = len < per ? len : per;
+            ssize_t got = pread(r->fd, r->v5buf, m * es, (off_t)(e->offset + at));
+            if (got != (ssize_t)(m * es))
+                return gb_error_set(GB_EIO, "cannot read '%s' (channel '%s'): %s", r->path, c->info.name,
+                                    got < 0 ? strerror(errno) : "it ended early");
+            raw_to_double(r->v5buf, e->data_type, r->big_endian, 0, 1, out, m);
+            out += m;
+            len -= m;
+            at += m * es;
+        }
+        return GB_OK;
+    }
+    /* a read behind the stream's position starts the stream again */
+    if (c->z == NULL || c->zpos > at) {
+        if (c->z == NULL) {
+            if ((c->zbuf == NULL && (c->zbuf = malloc(V5_PIECE)) == NULL) ||
+                (c->z = calloc(1, sizeof *c->z)) == NULL || inflateInit(c->z) != Z_OK) {
+                free(c->z);
+                c->z = NULL;
+                return gb_error_set(GB_ENOMEM, "out of memory");
+            }
+        } else if (inflateReset(c->z) != Z_OK) {
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        }
+        c->z->avail_in = 0;
+        c->zpos = c->zin = 0;
+        c->zend = 0;
+    }
+    int rc = v5_inflate(r, c, NULL, (size_t)(at - c->zpos));
+    while (rc == GB_OK && len > 0) {
+        size_t m = len < per ? len : per;
+        rc = v5_inflate(r, c, r->v5out, m * es);
+        if (rc == GB_OK)
+            raw_to_double(r->v5out, e->data_type, r->big_endian, 0, 1, out, m);
+        out += m;
+        len -= m;
+    }
+    /* the last sample of the variable: on to the stream's end, for its checksum */
+    const uint64_t end = 8 + e->data_at + (uint64_t)numel(v) * es;
+    const uint64_t zbytes = e->bytes - 8;
+    z_stream *z = c->z;
+    /* (the data element is padded to 8 bytes; anything more after it is not read) */
+    while (rc == GB_OK && c->zpos >= end && c->zpos - end <= 8 && !c->zend) {
+        if (z->avail_in == 0 && c->zin < zbytes) {
+            size_t k = zbytes - c->zin < V5_PIECE ? (size_t)(zbytes - c->zin) : V5_PIECE;
+            ssize_t got = pread(r->fd, c->zbuf, k, (off_t)(e->offset + 8 + c->zin));
+            if (got <= 0)
+                return gb_error_set(GB_EIO, "cannot read '%s': %s", r->path, got < 0 ? strerror(errno)
+                                                                                     : "it ended early");
+            z->next_in = c->zbuf;
+            z->avail_in = (uInt)got;
+            c->zin += (uint64_t)got;
+        }
+        z->next_out = r->v5out;
+        z->avail_out = V5_PIECE;
+        int zr = inflate(z, Z_NO_FLUSH);
+        const size_t made = V5_PIECE - z->avail_out;
+        if (zr == Z_STREAM_END)
+            c->zend = 1;
+        else if (zr != Z_OK || (made == 0 && z->avail_in == 0 && c->zin >= zbytes))
+            rc = gb_error_set(GB_EDATA, "'%s': compressed variable '%s' is corrupt or truncated (its "
+                              "deflate stream or checksum is bad)", r->path, v->name);
+        c->zpos += made;
+    }
+    return rc;
+}
+
 static void mat_close(gb_io_reader *base)
 {
     reader_free((mat_reader *)base);
@@ -1213,6 +1388,8 @@ static int mat_read(gb_io_reader *base, size_t i, size_t o, double *out, size_t 
     lock(r);
     if (c->stream) {
         rc = stream_range(r, c, o, out, len);
+    } else if (c->cache == NULL && v5_ranged(r, c)) {
+        rc = v5_range(r, c, o, out, len);
     } else {
         if (c->cache == NULL)
             rc = fill_caches(r, c);
@@ -2115,6 +2292,7 @@ static gb_io_reader *open_mat(const char *path, off_t size, const gb_read_option
             r->subsys_offset |= (uint64_t)head[116 + (be ? k : 7 - k)] << (8 * (7 - k));
     r->locked = version == 73;
     r->h5 = -1;
+    r->fd = -1;
     r->file_size = size;
     int rc = GB_OK;
     if (version != 73)
