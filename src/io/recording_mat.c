@@ -11,12 +11,16 @@
  * A file that lists its channels in a char matrix `channels` (what our writer puts
  * there) is read exactly: those variables and no others.
  *
- * Streaming: v4, uncompressed v5 and v7.3 numeric variables are read range by range
- * (Mat_VarReadData); a v7.3 vector in chunks of LE floats is decoded here chunk by
- * chunk with libdeflate (and, loaded whole, on every core). A compressed v5 variable
- * (MATLAB's default) is one zlib stream: inflated whole by libdeflate at its first
- * read (checksum checked) and kept as doubles until handed over; a struct field is
- * read with its struct.
+ * Streaming: v7.3 numeric variables are read range by range (Mat_VarReadData); a v7.3
+ * vector in chunks of LE floats is decoded here chunk by chunk with libdeflate (and,
+ * loaded whole, on every core). A v5 top-level vector or column of a real numeric
+ * variable is read by range here (v5_range): uncompressed, by pread of its data
+ * element, which our walk located; compressed (MATLAB's default: one zlib stream per
+ * variable), by a zlib stream per channel that goes on from where the last read
+ * stopped and starts again for a read behind it. Loaded whole (gb_recording_read), a
+ * compressed v5 variable is inflated by libdeflate at once (checksum checked); v4, a
+ * row of a k x N matrix and a struct field are read whole, once, and kept as doubles
+ * until handed over.
  * Before libmatio reads a v4 or v5 file we walk its elements ourselves (compressed
  * headers inflated with zlib, structs and cells down to their nested variables): a
  * truncated file, or a part claiming more than its variable holds, is refused here,
@@ -2098,18 +2102,12 @@ static int find_channels(mat_reader *r, const gb_read_options *opt, found *f)
             }
             gb_error_clear();
         }
-        /* Ranges are read straight from the file only in v7.3 (HDF5 hyperslabs, or our
-         * own chunk decoding). libmatio's v4/v5 range reads (Mat_VarReadData and
-         * Mat_VarReadDataLinear, 1.5.23) ignore the start of a range in some files: every
-         * 65536-sample window of a real 1 x N single-precision v5 variable came back
-         * from its first sample. A v4/v5 variable is therefore read whole, once, as a
-         * compressed one always was. */
-        /* Ranges are read straight from the file only in v7.3 (HDF5 hyperslabs, or our
-         * own chunk decoding). libmatio's v5 range read (Mat_VarReadData, 1.5.23) ignores
-         * the start of a range in some files: every 65536-sample window of a real 1 x N
-         * single-precision v5 variable (penway/Gear0, docs/real-recordings.md) came back
-         * from its first sample. A v4/v5 variable is therefore read whole, once, as a
-         * compressed one always was. */
+        /* libmatio reads ranges only in v7.3 here (HDF5 hyperslabs, or our own chunk
+         * decoding). Its v5 range read (Mat_VarReadData, 1.5.23) ignores the start of a
+         * range in some files: every 65536-sample window of a real 1 x N single-precision
+         * v5 variable (penway/Gear0, docs/real-recordings.md) came back from its first
+         * sample. v5 ranges are therefore read by our own code (v5_range, decided at the
+         * first read), v4 whole. */
         const int streamable = r->version == 73;
         if (is_vector(v)) {
             mchan *c = add_chan(f, name, v, i);
