@@ -18,7 +18,8 @@ export GEARBENCH_DATA_DIR="${GB_SOURCE_DIR:-$HERE/../..}/datasets"
 # ---- the constant-speed simulate, bit for bit ------------------------------------------
 expect 0 "constant-speed simulate (reference settings)" -- \
     "$G" simulate --duration 0.02 --set simulation.sample_rate_Hz=5120 -o ref.csv --quiet
-grep -v '^# meta mesh_stiffness = ' ref.csv > ref_nopath.csv
+# (the CSV's checksum lines, added later, cover the path line: left out with it)
+grep -v -e '^# meta mesh_stiffness = ' -e '^# checksum = ' -e '^# gearbench-crc32 = ' ref.csv > ref_nopath.csv
 if cmp -s ref_nopath.csv "$HERE/simulate_constant_ref.csv"; then
     pass "constant-speed simulate identical to the reference (cmp)"
 else
