@@ -9,9 +9,11 @@
 #include "driver.h"
 #include "gearbench/output.h"
 #include "common/big_alloc.h"
+#include "checksum.h"
 
 #include <ctype.h>
 #include <errno.h>
+#include <inttypes.h>
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
@@ -156,6 +158,36 @@ static int parse_sidecar_line(char *line, const char *sidecar, size_t lineno, ch
     return GB_OK;
 }
 
+/* The audio file against the checksum line of its sidecar: its size, then the CRC-32 of
+ * every byte, read in pieces (one pass over the file, nothing held). */
+static int verify_audio(const char *path, const char *sidecar, long long bytes, uint32_t sum)
+{
+    int fd = open(path, O_RDONLY | O_CLOEXEC);
+    if (fd < 0)
+        return gb_error_set(GB_EIO, "cannot read '%s': %s", path, strerror(errno));
+    struct stat st;
+    int rc = GB_OK;
+    if (fstat(fd, &st) != 0)
+        rc = gb_error_set(GB_EIO, "cannot read '%s': %s", path, strerror(errno));
+    else if ((long long)st.st_size < bytes)
+        rc = gb_error_set(GB_EDATA, "'%s' is truncated: %lld bytes, its sidecar '%s' says gearbench "
+                          "wrote %lld (a copy or a write that did not finish)", path,
+                          (long long)st.st_size, sidecar, bytes);
+    else if ((long long)st.st_size > bytes)
+        rc = gb_error_set(GB_EDATA, "'%s' is corrupt or was edited: %lld bytes, its sidecar '%s' "
+                          "says gearbench wrote %lld (remove the sidecar's checksum line to read it "
+                          "as it is)", path, (long long)st.st_size, sidecar, bytes);
+    uint32_t crc = 0;
+    if (rc == GB_OK)
+        rc = gb_io_crc32_fd(fd, (off_t)bytes, path, &crc);
+    close(fd);
+    if (rc == GB_OK && crc != sum)
+        rc = gb_error_set(GB_EDATA, "'%s': checksum mismatch: the file is corrupt (its CRC-32 is "
+                          "%08" PRIx32 ", its sidecar '%s' says gearbench wrote %08" PRIx32 ")",
+                          path, crc, sidecar, sum);
+    return rc;
+}
+
 /* The sidecar, if there is one: *found = 0 when none. Its lines must describe every
  * channel of the file, in order. */
 static int descs_from_sidecar(const char *path, int channels, chan_desc *d, int *found)
@@ -175,9 +207,15 @@ static int descs_from_sidecar(const char *path, int channels, chan_desc *d, int 
     struct stat st;
     if (fstat(fileno(fp), &st) != 0 || !S_ISREG(st.st_mode))
         rc = gb_error_set(GB_EDATA, "sidecar '%s' is not a regular file", sidecar);
+    /* the checksum line (docs/io.md "Checksums and corruption"): the last one */
+    uint32_t crc = 0, crc_before = 0, sum_audio = 0, sum_sidecar = 0;
+    long long sum_bytes = -1;
+    size_t sum_line = 0;
     while (rc == GB_OK && fgets(line, sizeof line, fp) != NULL) {
         lineno++;
         size_t len = strlen(line);
+        crc_before = crc;
+        crc = gb_io_crc32(crc, line, len);
         if (len > LINE_MAX_BYTES) {
             rc = gb_error_set(GB_EDATA, "sidecar '%s' line %zu: longer than %d bytes (not a "
                               "sidecar?)", sidecar, lineno, (int)LINE_MAX_BYTES);
@@ -188,6 +226,36 @@ static int descs_from_sidecar(const char *path, int channels, chan_desc *d, int 
         if (!feof(fp) && (len == 0 || line[len - 1] != '\n')) {
             rc = gb_error_set(GB_EDATA, "sidecar '%s' line %zu: not text (a NUL byte)", sidecar, lineno);
             break;
+        }
+        if (sum_line > 0) {
+            char *q = line;
+            while (isspace((unsigned char)*q))
+                q++;
+            if (*q != '\0') {
+                rc = gb_error_set(GB_EDATA, "sidecar '%s' line %zu: text after its checksum line "
+                                  "%zu (gearbench ends the sidecar with it): the sidecar is corrupt "
+                                  "or was edited", sidecar, lineno, sum_line);
+                break;
+            }
+            continue;
+        }
+        if (strncmp(line, GB_IO_AUDIO_SUM_PREFIX, sizeof GB_IO_AUDIO_SUM_PREFIX - 1) == 0) {
+            char tail[2];
+            unsigned a = 0, c = 0;
+            int k = -1;
+            /* exactly "audio=%08x bytes=%lld sidecar=%08x\n" */
+            if (sscanf(line + sizeof GB_IO_AUDIO_SUM_PREFIX - 1, "audio=%8x bytes=%lld sidecar=%8x%n%1[\n]",
+                       &a, &sum_bytes, &c, &k, tail) != 4 || k < 0 || line[sizeof GB_IO_AUDIO_SUM_PREFIX - 1 + (size_t)k + 1] != '\0' ||
+                sum_bytes <= 0) {
+                rc = gb_error_set(GB_EDATA, "sidecar '%s' line %zu: a malformed checksum line "
+                                  "(expected '" GB_IO_AUDIO_SUM_PREFIX "audio=HEX bytes=N sidecar=HEX'): "
+                                  "the sidecar is corrupt", sidecar, lineno);
+                break;
+            }
+            sum_audio = a;
+            sum_sidecar = c;
+            sum_line = lineno;
+            continue;
         }
         char *hash = strchr(line, '#');
         if (hash != NULL)
@@ -210,6 +278,12 @@ static int descs_from_sidecar(const char *path, int channels, chan_desc *d, int 
     size_t dup;
     if (rc == GB_OK && !names_unique(d, (size_t)channels, &dup))
         rc = gb_error_set(GB_EDATA, "sidecar '%s': channel name '%s' appears twice", sidecar, d[dup].name);
+    if (rc == GB_OK && sum_line > 0 && crc_before != sum_sidecar)
+        rc = gb_error_set(GB_EDATA, "sidecar '%s': checksum mismatch: the sidecar is corrupt (the "
+                          "CRC-32 of its lines before line %zu is %08" PRIx32 ", that line says %08"
+                          PRIx32 ")", sidecar, sum_line, crc_before, sum_sidecar);
+    if (rc == GB_OK && sum_line > 0)
+        rc = verify_audio(path, sidecar, sum_bytes, sum_audio);
     return rc;
 }
 
@@ -464,8 +538,11 @@ static int probe_sndfile(const gb_io_probe *p)
  * frames through a cache of CACHE_FRAMES whole frames (every channel), so that channels
  * walked side by side (the chain's resampler, info's statistics) read the file once.
  * The values are those of the whole read, to the bit: the same libsndfile call per
- * frame (floats as floats, the rest as doubles) times the same scale. Compressed
- * formats (FLAC, Ogg, MPEG), whose frame count is only a claim, are read whole. */
+ * frame (floats as floats, the rest as doubles) times the same scale. FLAC is read the
+ * same way (libFLAC seeks to a frame through the seek table, else by bisection, and
+ * decodes from there; a read that follows the last one does not seek), when its frame
+ * count is plausible (open_ranges); Ogg and MPEG, whose frame count is only a claim and
+ * whose seeks decode from the stream's start, are read whole. */
 enum { CACHE_FRAMES = 65536 };
 
 typedef struct snd_reader {
@@ -480,6 +557,7 @@ typedef struct snd_reader {
     double *cache;      /* [CACHE_FRAMES * nch]: frames [c0, c1) interleaved */
     float *fcache;
     size_t c0, c1;
+    size_t pos;         /* the frame libsndfile reads next (SIZE_MAX: unknown) */
 } snd_reader;
 
 static void snd_close(gb_io_reader *r)
@@ -505,15 +583,24 @@ static int snd_fill(snd_reader *s, size_t f)
 {
     size_t want = s->frames - f < CACHE_FRAMES ? s->frames - f : CACHE_FRAMES;
     s->c0 = s->c1 = 0;
-    if (sf_seek(s->sf, (sf_count_t)f, SEEK_SET) != (sf_count_t)f)
-        return gb_error_set(GB_EDATA, "'%s': cannot seek to frame %zu: %s", s->path, f, sf_strerror(s->sf));
+    /* a seek only where the reads are not already: FLAC's seek decodes from the nearest
+     * seek point (or bisects the file without a seek table) */
+    if (s->pos != f) {
+        s->pos = SIZE_MAX;
+        if (sf_seek(s->sf, (sf_count_t)f, SEEK_SET) != (sf_count_t)f)
+            return gb_error_set(GB_EDATA, "'%s': cannot seek to frame %zu: %s", s->path, f, sf_strerror(s->sf));
+    }
     sf_count_t got = s->as_float ? sf_readf_float(s->sf, s->fcache, (sf_count_t)want)
                                  : sf_readf_double(s->sf, s->cache, (sf_count_t)want);
+    s->pos = got == (sf_count_t)want ? f + want : SIZE_MAX;
     if (got < 0 || (size_t)got < want) {
+        const size_t have = f + (size_t)(got < 0 ? 0 : got);
         if (sf_error(s->sf) != SF_ERR_NO_ERROR)
-            return gb_error_set(GB_EDATA, "'%s': cannot read the audio data: %s", s->path, sf_strerror(s->sf));
+            return gb_error_set(GB_EDATA, "'%s' is truncated or corrupt: its header announces %zu "
+                                "frames, frame %zu cannot be read: %s", s->path, s->frames, have,
+                                sf_strerror(s->sf));
         return gb_error_set(GB_EDATA, "'%s' is truncated: its header announces %zu frames, "
-                            "only %zu could be read", s->path, s->frames, f + (size_t)(got < 0 ? 0 : got));
+                            "only %zu could be read", s->path, s->frames, have);
     }
     s->c0 = f;
     s->c1 = f + want;
@@ -560,9 +647,16 @@ static gb_io_reader *open_ranges(const char *path, off_t size, const gb_read_opt
         return NULL;
     const int major = info.format & SF_FORMAT_TYPEMASK, sub = info.format & SF_FORMAT_SUBMASK;
     const int nch = info.channels;
+    /* PCM and float: a frame is at least one byte. FLAC (whose frame count is its
+     * STREAMINFO's claim, 0 for "unknown"): a FLAC frame of up to 65535 samples takes at
+     * least 8 bytes (its header, one subframe byte per channel, its CRC-16), so a claim
+     * beyond 8192 samples a byte is impossible; such a file, and Ogg and MPEG, are read
+     * whole (their reader grows with what the file really holds). */
+    const int flac = major == SF_FORMAT_FLAC;
     const int ranged = info.seekable && sub >= SF_FORMAT_PCM_S8 && sub <= SF_FORMAT_DOUBLE &&
-                       major != SF_FORMAT_FLAC && major != SF_FORMAT_OGG && major != SF_FORMAT_MPEG &&
-                       (double)info.frames * nch <= (double)size;   /* a frame is >= 1 byte */
+                       major != SF_FORMAT_OGG && major != SF_FORMAT_MPEG &&
+                       (flac ? info.frames > 0 && (double)info.frames <= 8192.0 * (double)size
+                             : (double)info.frames * nch <= (double)size);
     if (!ranged) {
         descs_free(d, (size_t)nch);
         sf_close(sf);
@@ -582,6 +676,7 @@ static gb_io_reader *open_ranges(const char *path, off_t size, const gb_read_opt
     if (rc == GB_OK) {
         s->sf = sf;
         sf = NULL;
+        s->pos = 0;
         s->nch = nch;
         s->frames = (size_t)info.frames;
         s->as_float = sub == SF_FORMAT_FLOAT;
@@ -643,148 +738,283 @@ static int sidecar_word(const char *s)
     return 1;
 }
 
-static int check_audio_writable(const gb_recording *rec, const char *path, double *rate, size_t *len)
+static int check_audio_writable(const gb_channel *ch, size_t n, const char *path)
 {
-    const size_t n = gb_recording_count(rec);
     if (n == 0 || n > MAX_CHANNELS)
         return gb_error_set(GB_EINVAL, "cannot write '%s': audio holds 1 to %d channels, not %zu",
                             path, MAX_CHANNELS, n);
+    const double rate = ch[0].sample_rate;
+    const size_t len = ch[0].length;
     for (size_t i = 0; i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        if (i == 0) {
-            *rate = c.sample_rate;
-            *len = c.length;
-        }
-        if (c.sample_rate != *rate || c.length != *len)
+        const gb_channel *c = &ch[i];
+        if (c->sample_rate != rate || c->length != len)
             return gb_error_set(GB_EINVAL, "cannot write '%s' as audio: channel '%s' has %zu samples "
                                 "at %g Hz, the first %zu at %g Hz (audio needs one rate and length; "
-                                "write HDF5, MAT or TDMS)", path, c.name, c.length, c.sample_rate,
-                                *len, *rate);
-        if (!sidecar_word(c.name) || (c.unit[0] != '\0' && !sidecar_word(c.unit)))
+                                "write HDF5, MAT or TDMS)", path, c->name, c->length, c->sample_rate,
+                                len, rate);
+        if (!sidecar_word(c->name) || (c->unit[0] != '\0' && !sidecar_word(c->unit)))
             return gb_error_set(GB_EINVAL, "cannot write '%s' as audio: the sidecar needs names and "
-                                "units without spaces or '#' ('%s' [%s])", path, c.name, c.unit);
+                                "units without spaces or '#' ('%s' [%s])", path, c->name, c->unit);
     }
-    if (!(*rate >= 1.0 && *rate <= INT_MAX && *rate == floor(*rate)))
+    if (!(rate >= 1.0 && rate <= INT_MAX && rate == floor(rate)))
         return gb_error_set(GB_EINVAL, "cannot write '%s' as audio: its rate %.17g Hz is not a whole "
                             "number of Hz (audio stores an integer rate; write HDF5, MAT or TDMS)",
-                            path, *rate);
+                            path, rate);
     return GB_OK;
 }
 
-/* The audio through a temporary file (sf_open_fd on it) and the sidecar PATH.channels
- * beside it, each renamed into place. Float/double WAV keeps the values as they are
- * (scale 1); FLAC is integer: each channel is divided by its peak (the sidecar's scale)
- * and quantised to 24 bits, 6e-8 of the peak. */
-static int write_sndfile(const gb_recording *rec, const char *path, const gb_write_options *opt)
+static int major_of(const char *path)
 {
-    double rate = 0.0;
-    size_t len = 0;
-    int rc = check_audio_writable(rec, path, &rate, &len);
+    const size_t plen = strlen(path);
+    if (plen >= 4 && strcasecmp(path + plen - 4, ".w64") == 0)
+        return SF_FORMAT_W64;
+    if (plen >= 5 && strcasecmp(path + plen - 5, ".rf64") == 0)
+        return SF_FORMAT_RF64;
+    if (plen >= 5 && strcasecmp(path + plen - 5, ".flac") == 0)
+        return SF_FORMAT_FLAC;
+    return SF_FORMAT_WAV;
+}
+
+/* An audio file being written: the audio through a temporary file (sf_open_fd on it),
+ * the sidecar PATH.channels beside it, each renamed into place at the end. */
+typedef struct audio_out {
+    char *path;
+    size_t n;
+    char **name, **unit;
+    int *ppr;
+    double *scale;          /* [n]: the sidecar's; the samples are divided by it */
+    gb_atomic_file *af, *sc;
+    FILE *fp;
+    SNDFILE *sf;
+    double *block;          /* [frames * n] */
+    size_t frames;
+} audio_out;
+
+static void audio_out_free(audio_out *a)
+{
+    if (a == NULL)
+        return;
+    if (a->sf != NULL)
+        sf_close(a->sf);
+    gb_atomic_abort(a->af);
+    gb_atomic_abort(a->sc);
+    for (size_t i = 0; i < a->n; i++) {
+        if (a->name != NULL)
+            free(a->name[i]);
+        if (a->unit != NULL)
+            free(a->unit[i]);
+    }
+    free(a->name);
+    free(a->unit);
+    free(a->ppr);
+    free(a->scale);
+    free(a->block);
+    free(a->path);
+    free(a);
+}
+
+/* Open the output: float/double WAV keeps the values as they are (scale NULL: 1); FLAC
+ * is integer, each channel divided by scale[i] (its peak) and quantised to 24 bits. */
+static int audio_begin(audio_out **out, const char *path, const gb_write_options *opt, const gb_channel *ch,
+                       size_t n, const double *scale)
+{
+    int rc = check_audio_writable(ch, n, path);
     if (rc != GB_OK)
         return rc;
-    const size_t n = gb_recording_count(rec), plen = strlen(path);
-    int major = SF_FORMAT_WAV;
-    if (plen >= 4 && strcasecmp(path + plen - 4, ".w64") == 0)
-        major = SF_FORMAT_W64;
-    else if (plen >= 5 && strcasecmp(path + plen - 5, ".rf64") == 0)
-        major = SF_FORMAT_RF64;
-    else if (plen >= 5 && strcasecmp(path + plen - 5, ".flac") == 0)
-        major = SF_FORMAT_FLAC;
-    const int flac = major == SF_FORMAT_FLAC;
+    const int major = major_of(path), flac = major == SF_FORMAT_FLAC;
     const int sub = flac ? SF_FORMAT_PCM_24 : opt->float32 ? SF_FORMAT_FLOAT : SF_FORMAT_DOUBLE;
     /* a WAV over 4 GiB becomes RF64 (libsndfile's auto downgrade keeps the rest WAV) */
-    SF_INFO info = { .samplerate = (int)rate, .channels = (int)n,
+    SF_INFO info = { .samplerate = (int)ch[0].sample_rate, .channels = (int)n,
                      .format = (major == SF_FORMAT_WAV ? SF_FORMAT_RF64 : major) | sub };
-    double *scale = calloc(n, sizeof *scale);
-    if (scale == NULL)
+    if (!sf_format_check(&info))
+        return gb_error_set(GB_EINVAL, "cannot write '%s': libsndfile refuses %zu channels at %g Hz "
+                            "in this format", path, n, ch[0].sample_rate);
+    audio_out *a = calloc(1, sizeof *a);
+    if (a == NULL)
         return gb_error_set(GB_ENOMEM, "out of memory");
+    a->frames = (size_t)BLOCK_SAMPLES / n ? (size_t)BLOCK_SAMPLES / n : 1;
+    if ((a->path = strdup(path)) == NULL || (a->name = calloc(n, sizeof *a->name)) == NULL ||
+        (a->unit = calloc(n, sizeof *a->unit)) == NULL || (a->ppr = calloc(n, sizeof *a->ppr)) == NULL ||
+        (a->scale = calloc(n, sizeof *a->scale)) == NULL ||
+        (a->block = malloc(a->frames * n * sizeof *a->block)) == NULL) {
+        audio_out_free(a);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    a->n = n;
     for (size_t i = 0; i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
+        a->name[i] = strdup(ch[i].name);
+        a->unit[i] = strdup(ch[i].unit);
+        a->ppr[i] = ch[i].ppr;
+        a->scale[i] = scale != NULL ? scale[i] : 1.0;
+        if (a->name[i] == NULL || a->unit[i] == NULL) {
+            audio_out_free(a);
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        }
+    }
+    char sidecar[4200];
+    snprintf(sidecar, sizeof sidecar, "%s.channels", path);
+    if ((a->af = gb_atomic_open(path)) == NULL || (a->sc = gb_atomic_open(sidecar)) == NULL) {
+        rc = gb_error_code();
+        audio_out_free(a);
+        return rc;
+    }
+    a->fp = gb_atomic_stream(a->af);
+    fflush(a->fp);
+    a->sf = sf_open_fd(fileno(a->fp), SFM_WRITE, &info, 0);
+    if (a->sf == NULL) {
+        rc = gb_error_set(GB_ECANTCREAT, "cannot write '%s': %s", path, sf_strerror(NULL));
+        audio_out_free(a);
+        return rc;
+    }
+    if (major == SF_FORMAT_WAV)
+        sf_command(a->sf, SFC_RF64_AUTO_DOWNGRADE, NULL, SF_TRUE);
+    /* FLAC's and the integer formats' conversion must not clip or rescale */
+    sf_command(a->sf, SFC_SET_CLIPPING, NULL, SF_TRUE);
+    *out = a;
+    return GB_OK;
+}
+
+/* frames [first, first + m): x[i][k] is channel i's sample first + k */
+static int audio_rows(audio_out *a, size_t m, const double *const *x)
+{
+    const size_t n = a->n;
+    for (size_t k0 = 0; k0 < m; k0 += a->frames) {
+        const size_t f = m - k0 < a->frames ? m - k0 : a->frames;
+        for (size_t k = 0; k < f; k++)
+            for (size_t i = 0; i < n; i++)
+                a->block[k * n + i] = x[i][k0 + k] / a->scale[i];
+        if (sf_writef_double(a->sf, a->block, (sf_count_t)f) != (sf_count_t)f)
+            return gb_error_set(GB_EIO, "cannot write '%s': %s", a->path, sf_strerror(a->sf));
+    }
+    return GB_OK;
+}
+
+/* Close the audio, write the sidecar (names, units, scales, ppr, then the checksums of
+ * the audio and of the sidecar's lines) and rename both into place; a is freed. */
+static int audio_finish(audio_out *a)
+{
+    int rc = GB_OK;
+    if (sf_close(a->sf) != 0)
+        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", a->path, sf_strerror(NULL));
+    a->sf = NULL;
+    char *text = NULL;
+    size_t text_len = 0;
+    FILE *mem = rc == GB_OK ? open_memstream(&text, &text_len) : NULL;
+    if (rc == GB_OK && mem == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    if (mem != NULL) {
+        fprintf(mem, "# name unit scale ppr (written by gearbench with '%s')\n", a->path);
+        for (size_t i = 0; i < a->n; i++)
+            fprintf(mem, "%s %s %.17g %d\n", a->name[i], a->unit[i][0] ? a->unit[i] : "-", a->scale[i],
+                    a->ppr[i]);
+        if (fclose(mem) != 0 && rc == GB_OK)
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    /* lseek: libsndfile wrote through the descriptor, the stream is still at 0 */
+    off_t audio_bytes = rc == GB_OK ? lseek(fileno(a->fp), 0, SEEK_END) : -1;
+    if (rc == GB_OK && (audio_bytes < 0 || fseeko(a->fp, 0, SEEK_END) != 0))
+        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", a->path, strerror(errno));
+    uint32_t audio_crc = 0;
+    if (rc == GB_OK)
+        rc = gb_io_crc32_fd(fileno(a->fp), audio_bytes, a->path, &audio_crc);
+    if (rc == GB_OK) {
+        FILE *sfp = gb_atomic_stream(a->sc);
+        fwrite(text, 1, text_len, sfp);
+        fprintf(sfp, GB_IO_AUDIO_SUM_PREFIX "audio=%08" PRIx32 " bytes=%lld sidecar=%08" PRIx32 "\n",
+                audio_crc, (long long)audio_bytes, gb_io_crc32(0, text, text_len));
+    }
+    free(text);
+    if (rc == GB_OK) {
+        rc = gb_atomic_commit(a->af);
+        a->af = NULL;
+    }
+    if (rc == GB_OK) {
+        rc = gb_atomic_commit(a->sc);
+        a->sc = NULL;
+    }
+    audio_out_free(a);
+    return rc;
+}
+
+/* The whole recording: FLAC's scale is each channel's peak (finite values only). */
+static int write_sndfile(const gb_recording *rec, const char *path, const gb_write_options *opt)
+{
+    const size_t n = gb_recording_count(rec);
+    gb_channel *ch = calloc(n ? n : 1, sizeof *ch);
+    const double **x = calloc(n ? n : 1, sizeof *x);
+    double *scale = calloc(n ? n : 1, sizeof *scale);
+    int rc = ch == NULL || x == NULL || scale == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
+    for (size_t i = 0; rc == GB_OK && i < n; i++) {
+        gb_recording_channel(rec, i, &ch[i]);
+        x[i] = ch[i].data;
+    }
+    if (rc == GB_OK)
+        rc = check_audio_writable(ch, n, path);
+    const int flac = major_of(path) == SF_FORMAT_FLAC;
+    for (size_t i = 0; rc == GB_OK && i < n; i++) {
         double peak = 0.0;
-        for (size_t k = 0; flac && k < c.length; k++) {
-            if (!isfinite(c.data[k])) {
-                free(scale);
-                return gb_error_set(GB_EINVAL, "cannot write '%s': FLAC cannot store channel '%s''s "
-                                    "NaN/Inf at sample %zu (write WAV, which keeps them)", path, c.name, k);
+        for (size_t k = 0; flac && k < ch[i].length; k++) {
+            if (!isfinite(ch[i].data[k])) {
+                rc = gb_error_set(GB_EINVAL, "cannot write '%s': FLAC cannot store channel '%s''s "
+                                  "NaN/Inf at sample %zu (write WAV, which keeps them)", path, ch[i].name, k);
+                break;
             }
-            peak = fmax(peak, fabs(c.data[k]));
+            peak = fmax(peak, fabs(ch[i].data[k]));
         }
         /* a peak just below full scale: 24-bit PCM holds [-1, 1 - 2^-23] */
         scale[i] = flac && peak > 0.0 ? peak / (1.0 - 1.0 / 8388608.0) : 1.0;
     }
-    if (!sf_format_check(&info)) {
-        free(scale);
-        return gb_error_set(GB_EINVAL, "cannot write '%s': libsndfile refuses %zu channels at %g Hz "
-                            "in this format", path, n, rate);
-    }
-    char sidecar[4200];
-    snprintf(sidecar, sizeof sidecar, "%s.channels", path);
-    gb_atomic_file *af = gb_atomic_open(path), *sc = af != NULL ? gb_atomic_open(sidecar) : NULL;
-    if (af == NULL || sc == NULL) {
-        gb_atomic_abort(af);
-        free(scale);
-        return gb_error_code();
-    }
-    FILE *fp = gb_atomic_stream(af);
-    fflush(fp);
-    SNDFILE *sf = sf_open_fd(fileno(fp), SFM_WRITE, &info, 0);
-    if (sf == NULL)
-        rc = gb_error_set(GB_ECANTCREAT, "cannot write '%s': %s", path, sf_strerror(NULL));
-    if (sf != NULL && major == SF_FORMAT_WAV)
-        sf_command(sf, SFC_RF64_AUTO_DOWNGRADE, NULL, SF_TRUE);
-    /* FLAC's and the integer formats' conversion must not clip or rescale */
-    if (sf != NULL)
-        sf_command(sf, SFC_SET_CLIPPING, NULL, SF_TRUE);
-    double *block = rc == GB_OK ? malloc((size_t)BLOCK_SAMPLES * sizeof *block) : NULL;
-    if (rc == GB_OK && block == NULL)
-        rc = gb_error_set(GB_ENOMEM, "out of memory");
-    const size_t frames = (size_t)BLOCK_SAMPLES / n ? (size_t)BLOCK_SAMPLES / n : 1;
-    const double **src = rc == GB_OK ? calloc(n, sizeof *src) : NULL;
-    if (rc == GB_OK && src == NULL)
-        rc = gb_error_set(GB_ENOMEM, "out of memory");
-    for (size_t i = 0; rc == GB_OK && i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        src[i] = c.data;
-    }
-    for (size_t k0 = 0; rc == GB_OK && k0 < len; k0 += frames) {
-        const size_t m = len - k0 < frames ? len - k0 : frames;
-        for (size_t k = 0; k < m; k++)
-            for (size_t i = 0; i < n; i++)
-                block[k * n + i] = src[i][k0 + k] / scale[i];
-        if (sf_writef_double(sf, block, (sf_count_t)m) != (sf_count_t)m)
-            rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, sf_strerror(sf));
-    }
-    free(block);
-    free(src);
-    if (sf != NULL && sf_close(sf) != 0 && rc == GB_OK)
-        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, sf_strerror(NULL));
-    /* the sidecar: what the reader takes back (names, units, scales, ppr) */
-    FILE *sfp = gb_atomic_stream(sc);
-    fprintf(sfp, "# name unit scale ppr (written by gearbench with '%s')\n", path);
-    for (size_t i = 0; rc == GB_OK && i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        fprintf(sfp, "%s %s %.17g %d\n", c.name, c.unit[0] ? c.unit : "-", scale[i], c.ppr);
-    }
+    audio_out *a = NULL;
+    if (rc == GB_OK)
+        rc = audio_begin(&a, path, opt, ch, n, scale);
+    if (rc == GB_OK && (rc = audio_rows(a, ch[0].length, x)) != GB_OK)
+        audio_out_free(a);
+    else if (rc == GB_OK)
+        rc = audio_finish(a);
+    free(ch);
+    free(x);
     free(scale);
-    /* lseek: libsndfile wrote through the descriptor, the stream is still at 0 */
-    if (rc == GB_OK && fseeko(fp, 0, SEEK_END) != 0)
-        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
-    if (rc != GB_OK) {
-        gb_atomic_abort(af);
-        gb_atomic_abort(sc);
-        return rc;
-    }
-    rc = gb_atomic_commit(af);
-    if (rc != GB_OK) {
-        gb_atomic_abort(sc);
-        return rc;
-    }
-    return gb_atomic_commit(sc);
+    return rc;
 }
+
+/* ---- writing a block at a time (gb_recording_writer): WAV, W64, RF64 ---- */
+
+static int audio_rows_begin(void **ctx, const char *path, const gb_write_options *opt, const gb_channel *ch,
+                            size_t n)
+{
+    if (major_of(path) == SF_FORMAT_FLAC)
+        return gb_error_set(GB_EINVAL, "cannot write '%s' a block at a time: FLAC's scale is each "
+                            "channel's peak, known only at the end (write WAV or HDF5)", path);
+    audio_out *a = NULL;
+    int rc = audio_begin(&a, path, opt, ch, n, NULL);
+    if (rc == GB_OK)
+        *ctx = a;
+    return rc;
+}
+
+static int audio_rows_rows(void *ctx, size_t first, size_t m, const double *const *x)
+{
+    (void)first;
+    return audio_rows(ctx, m, x);
+}
+
+static int audio_rows_finish(void *ctx, const gb_recording *meta)
+{
+    (void)meta;   /* audio files carry no metadata */
+    return audio_finish(ctx);
+}
+
+static void audio_rows_abort(void *ctx)
+{
+    audio_out_free(ctx);
+}
+
+const gb_io_row_format gb_io_audio_rows = {
+    .begin = audio_rows_begin,
+    .rows = audio_rows_rows,
+    .finish = audio_rows_finish,
+    .abort = audio_rows_abort,
+};
 
 const gb_io_driver gb_io_driver_sndfile = {
     .name = "sndfile",
