@@ -1124,9 +1124,25 @@ static void sndfile_write_round_trip(void **state)
     assert_non_null(strstr(gb_error_message(), "not a whole number of Hz"));
     gb_recording_destroy(fin);
     fin = gb_recording_create();
-    assert_int_equal(gb_recording_add(fin, "a b", "", 1000.0, x, 10), GB_OK);
+    /* a name or unit with spaces is quoted in the sidecar and comes back as written */
+    assert_int_equal(gb_recording_add(fin, "torque worm", "N m", 1000.0, x, 10), GB_OK);
+    assert_int_equal(gb_recording_write(fin, wav, NULL), GB_OK);
+    back = gb_recording_read(wav, NULL);
+    assert_non_null(back);
+    assert_int_equal(gb_recording_get(back, "torque worm", &a), GB_OK);
+    assert_string_equal(a.unit, "N m");
+    assert_int_equal(a.length, 10);
+    gb_recording_destroy(back);
+    gb_recording_destroy(fin);
+    /* a '#' or a quote cannot be held */
+    fin = gb_recording_create();
+    assert_int_equal(gb_recording_add(fin, "a#b", "", 1000.0, x, 10), GB_OK);
     assert_int_equal(gb_recording_write(fin, wav, NULL), GB_EINVAL);
-    assert_non_null(strstr(gb_error_message(), "without spaces"));
+    assert_non_null(strstr(gb_error_message(), "without '#'"));
+    gb_recording_destroy(fin);
+    fin = gb_recording_create();
+    assert_int_equal(gb_recording_add(fin, "a", "\"V\"", 1000.0, x, 10), GB_OK);
+    assert_int_equal(gb_recording_write(fin, wav, NULL), GB_EINVAL);
     gb_recording_destroy(fin);
     gb_recording_destroy(ref);
 }

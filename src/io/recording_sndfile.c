@@ -119,13 +119,31 @@ static FILE *open_sidecar(const char *path, char *sidecar, size_t size)
 
 static int parse_sidecar_line(char *line, const char *sidecar, size_t lineno, chan_desc *d)
 {
+    /* fields are words separated by blanks; a word with blanks inside is written in
+     * double quotes ("N m"), which are not part of it (docs/io.md) */
     char *fields[5] = { NULL };
     int nf = 0;
-    for (char *save = NULL, *tok = strtok_r(line, " \t\r\n", &save); tok != NULL;
-         tok = strtok_r(NULL, " \t\r\n", &save)) {
-        if (nf == 5)
+    char *p = line;
+    for (;;) {
+        while (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n')
+            p++;
+        if (*p == '\0' || nf == 5)
             break;
-        fields[nf++] = tok;
+        char *start = p;
+        if (*p == '"') {
+            start = ++p;
+            while (*p != '\0' && *p != '"')
+                p++;
+            if (*p != '"')
+                return gb_error_set(GB_EDATA, "sidecar '%s' line %zu: a quote '\"' that is not "
+                                    "closed", sidecar, lineno);
+        } else {
+            while (*p != '\0' && *p != ' ' && *p != '\t' && *p != '\r' && *p != '\n')
+                p++;
+        }
+        if (*p != '\0')
+            *p++ = '\0';
+        fields[nf++] = start;
     }
     if (nf == 0)
         return gb_error_set(GB_EDATA, "sidecar '%s' line %zu: empty", sidecar, lineno);
@@ -727,15 +745,22 @@ static gb_io_reader *open_sndfile(const char *path, off_t size, const gb_read_op
 
 static const char *const sndfile_extensions[] = { ".wav", ".w64", ".rf64", ".flac", NULL };
 
-/* A sidecar field must be one whitespace-free word, not starting a comment. */
+/* A sidecar field is one word; one with spaces inside is written in double quotes, so
+ * it must hold no quote, no '#' (a comment), no control character, and not be blank. */
 static int sidecar_word(const char *s)
 {
-    if (s[0] == '\0' || s[0] == '#')
-        return 0;
-    for (; *s; s++)
-        if (isspace((unsigned char)*s) || *s == '#')
+    int visible = 0;
+    for (; *s; s++) {
+        if (*s == '"' || *s == '#' || iscntrl((unsigned char)*s))
             return 0;
-    return 1;
+        visible |= *s != ' ';
+    }
+    return visible;
+}
+
+static void sidecar_put_word(FILE *fp, const char *s)
+{
+    fprintf(fp, strchr(s, ' ') != NULL ? "\"%s\"" : "%s", s);
 }
 
 static int check_audio_writable(const gb_channel *ch, size_t n, const char *path)
@@ -754,7 +779,7 @@ static int check_audio_writable(const gb_channel *ch, size_t n, const char *path
                                 len, rate);
         if (!sidecar_word(c->name) || (c->unit[0] != '\0' && !sidecar_word(c->unit)))
             return gb_error_set(GB_EINVAL, "cannot write '%s' as audio: the sidecar needs names and "
-                                "units without spaces or '#' ('%s' [%s])", path, c->name, c->unit);
+                                "units without '#', quotes or control characters ('%s' [%s])", path, c->name, c->unit);
     }
     if (!(rate >= 1.0 && rate <= INT_MAX && rate == floor(rate)))
         return gb_error_set(GB_EINVAL, "cannot write '%s' as audio: its rate %.17g Hz is not a whole "
@@ -905,8 +930,12 @@ static int audio_finish(audio_out *a)
     if (mem != NULL) {
         fprintf(mem, "# name unit scale ppr (written by gearbench with '%s')\n", a->path);
         for (size_t i = 0; i < a->n; i++)
-            fprintf(mem, "%s %s %.17g %d\n", a->name[i], a->unit[i][0] ? a->unit[i] : "-", a->scale[i],
-                    a->ppr[i]);
+        {
+            sidecar_put_word(mem, a->name[i]);
+            fputc(' ', mem);
+            sidecar_put_word(mem, a->unit[i][0] ? a->unit[i] : "-");
+            fprintf(mem, " %.17g %d\n", a->scale[i], a->ppr[i]);
+        }
         if (fclose(mem) != 0 && rc == GB_OK)
             rc = gb_error_set(GB_ENOMEM, "out of memory");
     }
