@@ -43,6 +43,7 @@ PUBLIC = {
     "model.h": "model", "mesh.h": "model",
     "bench.h": "bench", "synth.h": "bench",
     "validate.h": "validate", "insights.h": "validate", "fit.h": "validate",
+    "sample.h": "validate",
     "report.h": "report", "results.h": "report", "ordermap_report.h": "report",
 }
 

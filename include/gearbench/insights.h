@@ -29,6 +29,7 @@
 #include "gearbench/bench.h"
 #include "gearbench/progress.h"
 #include "gearbench/recording.h"
+#include "gearbench/sample.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -152,6 +153,57 @@ GB_API int gb_sweep_point_params(const gb_sweep *s, size_t k, gb_params *out);
  * a bad shard (shard == 0, shard > n_shards). */
 GB_API int gb_sweep_shard_contains(size_t k, size_t shard, size_t n_shards);
 
+/* ---- sampled designs: uncertainty propagation (docs/uncertainty.md) ----------------- */
+
+/* Instead of a grid, a sweep can run a sampled design over `factors`: parameter keys
+ * with a distribution each (gearbench/sample.h). Its points are rows of the design; the
+ * machinery of grids (parallel points, shards, checkpoints, resume, merge) is the same.
+ * A sampled sweep has no axes and a grid has no factors. */
+typedef enum gb_sweep_design {
+    GB_SWEEP_GRID = 0,      /* the Cartesian grid of the axes */
+    GB_SWEEP_LHS = 1,       /* n Latin hypercube points (gb_lhs): percentile bands */
+    GB_SWEEP_SALTELLI = 2   /* Saltelli's design of n base samples (gb_saltelli_design):
+                               n (d + 2) points, bands and Sobol' indices */
+} gb_sweep_design;
+#define GB_SWEEP_MAX_FACTORS 32
+#define GB_SWEEP_MIN_SAMPLES 4
+
+/* A sampled design over `base` (copied) without factors yet: `n` samples (LHS points,
+ * or Saltelli's base samples), drawn from `seed`. NULL with GB_EINVAL for a design
+ * that is not LHS or Saltelli, n < GB_SWEEP_MIN_SAMPLES ("a variance and 5/95 % bands
+ * need more points"), n > GB_SWEEP_MAX_POINTS or a seed above INT64_MAX (sweep.json
+ * keeps it as a JSON integer); NULL on ENOMEM. */
+GB_API gb_sweep *gb_sweep_create_sampled(const gb_params *base, gb_sweep_design design, size_t n,
+                                         uint64_t seed);
+/* Add a factor from "section.key=normal:MEAN:SD" or "section.key=uniform:LO:HI". The
+ * design is drawn again over every factor (each factor is one dimension, in the order
+ * added). GB_EINVAL naming the problem for: a grid sweep, a malformed spec (the errors
+ * of gb_dist_parse), a key varied twice, more than GB_SWEEP_MAX_FACTORS factors, more
+ * than GB_SWEEP_MAX_POINTS points, a key without a numeric range (a choice or a path)
+ * or one whose values must be integers, a distribution whose support
+ * (gb_dist_support: a normal's MEAN +- 6 SD) leaves the key's physical range
+ * (gb_params_range) or a value the base refuses (gb_params_validate); GB_ECONFIG for an
+ * unknown key. */
+GB_API int gb_sweep_add_factor(gb_sweep *s, const char *spec);
+GB_API int gb_sweep_add_factor_dist(gb_sweep *s, const char *key, const gb_dist *d);
+
+GB_API gb_sweep_design gb_sweep_design_kind(const gb_sweep *s);
+GB_API size_t gb_sweep_samples(const gb_sweep *s);     /* n; 0 for a grid */
+GB_API uint64_t gb_sweep_seed(const gb_sweep *s);      /* 0 for a grid */
+GB_API size_t gb_sweep_factor_count(const gb_sweep *s);
+GB_API const char *gb_sweep_factor_key(const gb_sweep *s, size_t j);         /* NULL beyond */
+GB_API const gb_dist *gb_sweep_factor_dist(const gb_sweep *s, size_t j);     /* NULL beyond */
+/* The value of factor j at point k (file units), NAN beyond. */
+GB_API double gb_sweep_point_value(const gb_sweep *s, size_t k, size_t j);
+
+/* What a point varies, for grids and designs alike: the axes of a grid, the factors of a
+ * design. */
+GB_API size_t gb_sweep_param_count(const gb_sweep *s);
+GB_API const char *gb_sweep_param_key(const gb_sweep *s, size_t j);          /* NULL beyond */
+/* Parameter j's value at point k as text into buf[n]: the axis value as given, or the
+ * factor's value as %.17g. GB_EINVAL out of range or for a buf too small. */
+GB_API int gb_sweep_point_value_text(const gb_sweep *s, size_t k, size_t j, char *buf, size_t n);
+
 typedef struct gb_sweep_result gb_sweep_result;
 
 typedef struct gb_sweep_options {
@@ -221,6 +273,44 @@ GB_API gb_sweep_result *gb_sweep_result_read_file(const char *path);
  * point (GB_EDATA naming the count and the first missing point). The merge of every
  * shard of a grid equals the unsharded run bit for bit. */
 GB_API gb_sweep_result *gb_sweep_merge(const gb_sweep_result *const *parts, size_t n);
+
+/* ---- the uncertainty of a sampled sweep (docs/uncertainty.md) ------------------------- */
+
+/* The quantities propagated: the Index_TSA of the six bearing forces (N), of the TE
+ * (m) and the efficiency, as sweep.json's points carry them. */
+#define GB_SWEEP_QUANTITIES 8
+/* "index_tsa.bearing_worm_x" ... "index_tsa.bearing_gear_z", "index_tsa.te",
+ * "efficiency" (NULL beyond); its unit ("N", "m", ""); its value in a point's result. */
+GB_API const char *gb_sweep_quantity_name(size_t q);
+GB_API const char *gb_sweep_quantity_unit(size_t q);
+GB_API double gb_sweep_quantity_value(const gb_contributions *c, size_t q);
+
+/* Bootstrap resamples of the Sobol' indices' 95 % intervals, drawn from the design's
+ * seed on stream GB_SAMPLE_STREAM_BOOT. */
+#define GB_SWEEP_BOOTSTRAP 200
+
+typedef struct gb_sweep_uq_quantity {
+    gb_sample_band band;    /* over the LHS points, or over Saltelli's A and B rows */
+    gb_sobol_result sobol;  /* Saltelli: the base samples used, mean, variance */
+    double S[GB_SWEEP_MAX_FACTORS], ST[GB_SWEEP_MAX_FACTORS];       /* first-order, total */
+    double S_lo[GB_SWEEP_MAX_FACTORS], S_hi[GB_SWEEP_MAX_FACTORS];  /* 95 % bootstrap */
+    double ST_lo[GB_SWEEP_MAX_FACTORS], ST_hi[GB_SWEEP_MAX_FACTORS];
+} gb_sweep_uq_quantity;
+
+typedef struct gb_sweep_uncertainty {
+    gb_sweep_design design;
+    size_t n_factors;
+    size_t points, failed;  /* points of the design, points that failed (left out) */
+    int sobol;              /* 1: S and ST hold the indices (Saltelli) */
+    gb_sweep_uq_quantity q[GB_SWEEP_QUANTITIES];
+} gb_sweep_uncertainty;
+
+/* Bands (and, for Saltelli, the indices) of every quantity of a sampled sweep's whole
+ * result (one run, or the merge of its shards). Failed points and non-finite values are
+ * left out (a Saltelli base sample with any of its d + 2 points so: all of them).
+ * GB_EINVAL for a grid, or a result without every point of the design (a shard, a
+ * checkpoint: merge first). */
+GB_API int gb_sweep_uncertainty_compute(const gb_sweep_result *r, gb_sweep_uncertainty *out);
 
 
 #ifdef __cplusplus

@@ -22,10 +22,22 @@ typedef struct sweep_axis {
     size_t n;
 } sweep_axis;
 
+typedef struct sweep_factor {
+    char *key;
+    gb_dist dist;
+} sweep_factor;
+
 struct gb_sweep {
     gb_params base;
     size_t n_axes;
     sweep_axis axis[GB_SWEEP_MAX_AXES];
+    /* a sampled design (docs/uncertainty.md): no axes; `values` holds rows x n_factors
+     * values in file units, drawn again whenever a factor is added */
+    gb_sweep_design design;
+    size_t samples, rows, n_factors;
+    uint64_t seed;
+    sweep_factor factor[GB_SWEEP_MAX_FACTORS];
+    double *values;
 };
 
 struct gb_sweep_result {
@@ -69,6 +81,9 @@ void gb_sweep_destroy(gb_sweep *s)
         return;
     for (size_t a = 0; a < s->n_axes; a++)
         axis_free(&s->axis[a]);
+    for (size_t j = 0; j < s->n_factors; j++)
+        free(s->factor[j].key);
+    free(s->values);
     free(s);
 }
 
@@ -102,12 +117,23 @@ static int apply_value(gb_params *p, const char *key, const char *value)
     return rc;
 }
 
+/* The same for a number, written with %.17g (strtod gives it back exactly). */
+static int apply_number(gb_params *p, const char *key, double v)
+{
+    char num[40];
+    snprintf(num, sizeof num, "%.17g", v);
+    return apply_value(p, key, num);
+}
+
 int gb_sweep_add_axis_values(gb_sweep *s, const char *key, const char *const *values, size_t n)
 {
     if (s == NULL || key == NULL || (values == NULL && n > 0))
         return gb_error_set(GB_EINVAL, "sweep: NULL argument");
     if (n == 0)
         return gb_error_set(GB_EINVAL, "--vary %s: no values", key);
+    if (s->design != GB_SWEEP_GRID)
+        return gb_error_set(GB_EINVAL, "--vary %s: a sampled design (--sample) takes --dist, "
+                            "not --vary", key);
     if (s->n_axes >= GB_SWEEP_MAX_AXES)
         return gb_error_set(GB_EINVAL, "--vary %s: at most %d parameters can be varied", key,
                             GB_SWEEP_MAX_AXES);
@@ -244,6 +270,8 @@ size_t gb_sweep_point_count(const gb_sweep *s)
 {
     if (s == NULL)
         return 0;
+    if (s->design != GB_SWEEP_GRID)
+        return s->rows;
     size_t n = 1;
     for (size_t a = 0; a < s->n_axes; a++)
         n *= s->axis[a].n; /* bounded by GB_SWEEP_MAX_POINTS when the axis was added */
@@ -257,6 +285,7 @@ int gb_sweep_point_indices(const gb_sweep *s, size_t k, size_t *idx)
     if (k >= gb_sweep_point_count(s))
         return gb_error_set(GB_EINVAL, "sweep: point %zu is not in the grid of %zu", k,
                             gb_sweep_point_count(s));
+    /* a sampled design has no axes: nothing to fill */
     for (size_t a = s->n_axes; a-- > 0;) {
         idx[a] = k % s->axis[a].n;
         k /= s->axis[a].n;
@@ -276,6 +305,9 @@ int gb_sweep_point_params(const gb_sweep *s, size_t k, gb_params *out)
     for (size_t a = 0; a < s->n_axes; a++)
         if ((rc = apply_value(out, s->axis[a].key, s->axis[a].values[idx[a]])) != GB_OK)
             return rc;
+    for (size_t j = 0; j < s->n_factors; j++)
+        if ((rc = apply_number(out, s->factor[j].key, s->values[k * s->n_factors + j])) != GB_OK)
+            return rc;
     return GB_OK;
 }
 
@@ -284,6 +316,242 @@ int gb_sweep_shard_contains(size_t k, size_t shard, size_t n_shards)
     if (shard == 0 || shard > n_shards)
         return 0;
     return k % n_shards + 1 == shard;
+}
+
+/* ---- sampled designs (docs/uncertainty.md) ------------------------------------------ */
+
+gb_sweep *gb_sweep_create_sampled(const gb_params *base, gb_sweep_design design, size_t n,
+                                  uint64_t seed)
+{
+    if (design != GB_SWEEP_LHS && design != GB_SWEEP_SALTELLI) {
+        gb_error_set(GB_EINVAL, "sweep: design %d is not a sampled design", (int)design);
+        return NULL;
+    }
+    if (n < GB_SWEEP_MIN_SAMPLES) {
+        gb_error_set(GB_EINVAL, "--sample %zu: at least %d samples (a variance and 5/95 %% bands "
+                     "need more points than that)", n, GB_SWEEP_MIN_SAMPLES);
+        return NULL;
+    }
+    if (n > GB_SWEEP_MAX_POINTS) {
+        gb_error_set(GB_EINVAL, "--sample %zu: at most %d points", n, GB_SWEEP_MAX_POINTS);
+        return NULL;
+    }
+    if (seed > (uint64_t)INT64_MAX) {
+        gb_error_set(GB_EINVAL, "--seed %llu: at most %lld", (unsigned long long)seed,
+                     (long long)INT64_MAX);
+        return NULL;
+    }
+    gb_sweep *s = gb_sweep_create(base);
+    if (s == NULL)
+        return NULL;
+    s->design = design;
+    s->samples = n;
+    s->seed = seed;
+    return s;
+}
+
+/* Rows of the design over d factors: n, or n (d + 2); 0 on overflow. */
+static size_t design_rows(const gb_sweep *s, size_t d)
+{
+    return s->design == GB_SWEEP_LHS ? s->samples : gb_saltelli_rows(s->samples, d);
+}
+
+/* Draw the design over the current factors into s->values (rows x d, file units). */
+static int draw_design(gb_sweep *s)
+{
+    size_t d = s->n_factors, rows = design_rows(s, d);
+    double *u = malloc(rows * d * sizeof *u);
+    if (u == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    int rc = s->design == GB_SWEEP_LHS ? gb_lhs(rows, d, s->seed, u)
+                                       : gb_saltelli_design(s->samples, d, s->seed, u);
+    if (rc != GB_OK) {
+        free(u);
+        return rc;
+    }
+    for (size_t k = 0; k < rows; k++)
+        for (size_t j = 0; j < d; j++)
+            u[k * d + j] = gb_dist_quantile(&s->factor[j].dist, u[k * d + j]);
+    free(s->values);
+    s->values = u;
+    s->rows = rows;
+    return GB_OK;
+}
+
+/* The factor's distribution against the key: a numeric range holding its support, and
+ * values the base takes (a real-valued key). `spec` names it in messages. */
+static int check_factor(const gb_sweep *s, const char *key, const gb_dist *d, const char *spec)
+{
+    double lo, hi, slo, shi;
+    const char *unit;
+    int rc = gb_params_range(key, &lo, &hi, &unit);
+    if (rc == GB_EINVAL)
+        return gb_error_set(GB_EINVAL, "--dist %s: %s has no numeric range (a choice or a path): "
+                            "it cannot take a distribution", spec, key);
+    if (rc != GB_OK) {
+        gb_error_prefix("--dist %s: ", spec);
+        return rc;
+    }
+    gb_dist_support(d, &slo, &shi);
+    const char *which[2] = {d->kind == GB_DIST_NORMAL ? "MEAN - 6 SD" : "LO",
+                            d->kind == GB_DIST_NORMAL ? "MEAN + 6 SD" : "HI"};
+    double ends[2] = {slo, shi};
+    for (int e = 0; e < 2; e++)
+        if (gb_params_check_value(key, ends[e]) != GB_OK)
+            return gb_error_set(GB_EINVAL, "--dist %s reaches %.6g at %s, outside the physical "
+                                "range of the parameter: %s%s", spec, ends[e], which[e],
+                                gb_error_message(),
+                                d->kind == GB_DIST_NORMAL ? " (normals are truncated at 6 SD: "
+                                "narrow SD, or give uniform:LO:HI)" : "");
+    /* a value in the middle of the support that is not an integer, applied to the
+     * base: an integer key and a base that refuses the value show up here */
+    double mid = slo + (shi - slo) * 0.4142135623730951;
+    gb_params trial = s->base;
+    if ((rc = apply_number(&trial, key, mid)) != GB_OK ||
+        (rc = gb_params_validate(&trial)) != GB_OK)
+        return gb_error_set(GB_EINVAL, "--dist %s: the parameter does not take %.17g: %s "
+                            "(a distribution needs a real-valued parameter)", spec, mid,
+                            gb_error_message());
+    for (int e = 0; e < 2; e++) {
+        trial = s->base;
+        if ((rc = apply_number(&trial, key, ends[e])) != GB_OK ||
+            (rc = gb_params_validate(&trial)) != GB_OK)
+            return gb_error_set(GB_EINVAL, "--dist %s: at %s = %.6g the parameters are refused: "
+                                "%s", spec, which[e], ends[e], gb_error_message());
+    }
+    return GB_OK;
+}
+
+int gb_sweep_add_factor_dist(gb_sweep *s, const char *key, const gb_dist *d)
+{
+    if (s == NULL || key == NULL || d == NULL)
+        return gb_error_set(GB_EINVAL, "sweep: NULL argument");
+    char spec[GB_PATH_MAX], dist[96];
+    if (gb_dist_format(d, dist, sizeof dist) != GB_OK)
+        return gb_error_set(GB_EINVAL, "--dist %s: not a valid distribution", key);
+    snprintf(spec, sizeof spec, "%s=%s", key, dist);
+    if (s->design == GB_SWEEP_GRID)
+        return gb_error_set(GB_EINVAL, "--dist %s: a grid sweep (--vary) takes no "
+                            "distributions: give --sample N", spec);
+    if (s->n_factors >= GB_SWEEP_MAX_FACTORS)
+        return gb_error_set(GB_EINVAL, "--dist %s: at most %d parameters can be sampled", spec,
+                            GB_SWEEP_MAX_FACTORS);
+    size_t rows = design_rows(s, s->n_factors + 1);
+    if (rows == 0 || rows > GB_SWEEP_MAX_POINTS)
+        return gb_error_set(GB_EINVAL, "--dist %s: the design would exceed %d points (%zu "
+                            "samples x (%zu + 2) for Sobol' indices)", spec, GB_SWEEP_MAX_POINTS,
+                            s->samples, s->n_factors + 1);
+    char *k = trimmed_copy(key, strlen(key));
+    if (k == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    int rc = GB_OK;
+    if (k[0] == '\0')
+        rc = gb_error_set(GB_EINVAL, "--dist: empty parameter name");
+    for (size_t j = 0; j < s->n_factors && rc == GB_OK; j++)
+        if (strcmp(s->factor[j].key, k) == 0)
+            rc = gb_error_set(GB_EINVAL, "--dist %s: the parameter is sampled twice", k);
+    if (rc == GB_OK)
+        rc = check_factor(s, k, d, spec);
+    if (rc != GB_OK) {
+        free(k);
+        return rc;
+    }
+    s->factor[s->n_factors].key = k;
+    s->factor[s->n_factors].dist = *d;
+    s->n_factors++;
+    if ((rc = draw_design(s)) != GB_OK) {
+        free(s->factor[--s->n_factors].key);
+        s->factor[s->n_factors].key = NULL;
+    }
+    return rc;
+}
+
+int gb_sweep_add_factor(gb_sweep *s, const char *spec)
+{
+    if (s == NULL || spec == NULL)
+        return gb_error_set(GB_EINVAL, "sweep: NULL argument");
+    const char *eq = strchr(spec, '=');
+    if (eq == NULL)
+        return gb_error_set(GB_EINVAL, "--dist: '%s' is not 'section.key=normal:MEAN:SD' or "
+                            "'section.key=uniform:LO:HI'", spec);
+    char *key = trimmed_copy(spec, (size_t)(eq - spec));
+    if (key == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    gb_dist d;
+    int rc = gb_dist_parse(eq + 1, &d);
+    if (rc != GB_OK)
+        gb_error_prefix("--dist %s: ", key);
+    else
+        rc = gb_sweep_add_factor_dist(s, key, &d);
+    free(key);
+    return rc;
+}
+
+gb_sweep_design gb_sweep_design_kind(const gb_sweep *s)
+{
+    return s != NULL ? s->design : GB_SWEEP_GRID;
+}
+
+size_t gb_sweep_samples(const gb_sweep *s)
+{
+    return s != NULL ? s->samples : 0;
+}
+
+uint64_t gb_sweep_seed(const gb_sweep *s)
+{
+    return s != NULL ? s->seed : 0;
+}
+
+size_t gb_sweep_factor_count(const gb_sweep *s)
+{
+    return s != NULL ? s->n_factors : 0;
+}
+
+const char *gb_sweep_factor_key(const gb_sweep *s, size_t j)
+{
+    return s != NULL && j < s->n_factors ? s->factor[j].key : NULL;
+}
+
+const gb_dist *gb_sweep_factor_dist(const gb_sweep *s, size_t j)
+{
+    return s != NULL && j < s->n_factors ? &s->factor[j].dist : NULL;
+}
+
+double gb_sweep_point_value(const gb_sweep *s, size_t k, size_t j)
+{
+    if (s == NULL || j >= s->n_factors || k >= s->rows || s->values == NULL)
+        return NAN;
+    return s->values[k * s->n_factors + j];
+}
+
+size_t gb_sweep_param_count(const gb_sweep *s)
+{
+    return s == NULL ? 0 : s->design == GB_SWEEP_GRID ? s->n_axes : s->n_factors;
+}
+
+const char *gb_sweep_param_key(const gb_sweep *s, size_t j)
+{
+    return s == NULL ? NULL : s->design == GB_SWEEP_GRID ? gb_sweep_axis_key(s, j)
+                                                          : gb_sweep_factor_key(s, j);
+}
+
+int gb_sweep_point_value_text(const gb_sweep *s, size_t k, size_t j, char *buf, size_t n)
+{
+    if (s == NULL || buf == NULL || n == 0 || j >= gb_sweep_param_count(s) ||
+        k >= gb_sweep_point_count(s))
+        return gb_error_set(GB_EINVAL, "sweep: no parameter %zu at point %zu", j, k);
+    int w;
+    if (s->design == GB_SWEEP_GRID) {
+        size_t idx[GB_SWEEP_MAX_AXES];
+        if (gb_sweep_point_indices(s, k, idx) != GB_OK)
+            return gb_error_code();
+        w = snprintf(buf, n, "%s", s->axis[j].values[idx[j]]);
+    } else {
+        w = snprintf(buf, n, "%.17g", s->values[k * s->n_factors + j]);
+    }
+    if (w < 0 || (size_t)w >= n)
+        return gb_error_set(GB_EINVAL, "sweep: buffer too small");
+    return GB_OK;
 }
 
 void gb_sweep_options_init(gb_sweep_options *opt)
@@ -303,6 +571,24 @@ static gb_sweep *sweep_copy(const gb_sweep *s)
     gb_sweep *c = gb_sweep_create(&s->base);
     if (c == NULL)
         return NULL;
+    if (s->design != GB_SWEEP_GRID) {
+        c->design = s->design;
+        c->samples = s->samples;
+        c->seed = s->seed;
+        c->rows = s->rows;
+        for (size_t j = 0; j < s->n_factors; j++) {
+            c->factor[j].dist = s->factor[j].dist;
+            c->n_factors = j + 1;
+            if ((c->factor[j].key = strdup(s->factor[j].key)) == NULL)
+                goto fail;
+        }
+        if (s->values != NULL) {
+            size_t bytes = s->rows * s->n_factors * sizeof *c->values;
+            if ((c->values = malloc(bytes > 0 ? bytes : 1)) == NULL)
+                goto fail;
+            memcpy(c->values, s->values, bytes);
+        }
+    }
     for (size_t a = 0; a < s->n_axes; a++) {
         sweep_axis *d = &c->axis[a];
         d->key = strdup(s->axis[a].key);
@@ -337,7 +623,14 @@ static void point_label(const gb_sweep *s, size_t k, char *buf, size_t n)
             return;
         used += (size_t)w;
     }
-    if (s->n_axes == 0)
+    for (size_t j = 0; j < s->n_factors && used < n; j++) {
+        int w = snprintf(buf + used, n - used, "%s%s=%.6g", j ? ", " : "", s->factor[j].key,
+                         s->values[k * s->n_factors + j]);
+        if (w < 0)
+            return;
+        used += (size_t)w;
+    }
+    if (s->n_axes == 0 && s->n_factors == 0)
         snprintf(buf, n, "base");
 }
 
@@ -522,6 +815,9 @@ int gb_sweep_run(const gb_sweep *s, const gb_sweep_options *opt, gb_sweep_result
                             o.shards, o.shards);
     if (o.jobs < 0)
         return gb_error_set(GB_EINVAL, "--jobs %d: not a thread count", o.jobs);
+    if (s->design != GB_SWEEP_GRID && s->n_factors == 0)
+        return gb_error_set(GB_EINVAL, "--sample: nothing to sample: give --dist "
+                            "SECTION.KEY=normal:MEAN:SD or uniform:LO:HI");
     int jobs = o.jobs > 0 ? o.jobs : omp_get_num_procs();
     /* Fail bad analysis options before any simulation. */
     size_t S = o.analysis.samples_per_rev;
@@ -615,6 +911,11 @@ int gb_sweep_result_status(const gb_sweep_result *r)
 }
 
 /* ---- reading it back ------------------------------------------------------------------ */
+
+static const char *design_name(gb_sweep_design d)
+{
+    return d == GB_SWEEP_LHS ? "lhs" : d == GB_SWEEP_SALTELLI ? "saltelli" : "grid";
+}
 
 /* A number, or null for a value that was not finite. */
 static int get_num(const json_t *o, const char *key, double *out, const char *where)
@@ -768,6 +1069,70 @@ static int axes_from_json(const json_t *axes, gb_sweep *g)
     return GB_OK;
 }
 
+/* A sampled design back from its "design" object: drawn again from its seed. */
+static int design_from_json(const json_t *jd, const gb_params *base, gb_sweep **out)
+{
+    *out = NULL;
+    const char *kind = json_string_value(json_object_get(jd, "kind"));
+    const json_t *factors = json_object_get(jd, "factors");
+    size_t n = 0, seed = 0;
+    if (!json_is_object(jd) || kind == NULL || !json_is_array(factors) ||
+        get_size(jd, "samples", &n, "sweep document: design") != GB_OK ||
+        get_size(jd, "seed", &seed, "sweep document: design") != GB_OK)
+        return gb_error_set(GB_EDATA, "sweep document: 'design' needs 'kind', 'samples', 'seed' "
+                            "and 'factors'");
+    gb_sweep_design d = strcmp(kind, "lhs") == 0        ? GB_SWEEP_LHS
+                        : strcmp(kind, "saltelli") == 0 ? GB_SWEEP_SALTELLI
+                                                        : GB_SWEEP_GRID;
+    if (d == GB_SWEEP_GRID)
+        return gb_error_set(GB_EDATA, "sweep document: design kind '%s' is not lhs or saltelli",
+                            kind);
+    gb_sweep *g = gb_sweep_create_sampled(base, d, n, (uint64_t)seed);
+    if (g == NULL)
+        return gb_error_set(GB_EDATA, "sweep document: design: %s", gb_error_message());
+    for (size_t j = 0; j < json_array_size(factors); j++) {
+        const json_t *f = json_array_get(factors, j);
+        const char *key = json_string_value(json_object_get(f, "key"));
+        const char *dist = json_string_value(json_object_get(f, "dist"));
+        gb_dist dd;
+        if (key == NULL || dist == NULL) {
+            gb_sweep_destroy(g);
+            return gb_error_set(GB_EDATA, "sweep document: design factor %zu needs 'key' and "
+                                "'dist'", j + 1);
+        }
+        if (gb_dist_parse(dist, &dd) != GB_OK || gb_sweep_add_factor_dist(g, key, &dd) != GB_OK) {
+            gb_error_set(GB_EDATA, "sweep document: design factor %zu: %s", j + 1,
+                         gb_error_message());
+            gb_sweep_destroy(g);
+            return GB_EDATA;
+        }
+    }
+    if (g->n_factors == 0) {
+        gb_sweep_destroy(g);
+        return gb_error_set(GB_EDATA, "sweep document: the design has no factors");
+    }
+    *out = g;
+    return GB_OK;
+}
+
+/* A design point's recorded values against the design drawn again from its seed:
+ * equal, bit for bit (the sampler is portable; a difference is an edited file). */
+static int design_values_match(const json_t *o, const gb_sweep *g, size_t k)
+{
+    if (g->design == GB_SWEEP_GRID)
+        return GB_OK;
+    const json_t *values = json_object_get(o, "values");
+    for (size_t j = 0; j < g->n_factors; j++) {
+        const json_t *v = json_object_get(values, g->factor[j].key);
+        double want = g->values[k * g->n_factors + j];
+        if (!json_is_number(v) || json_number_value(v) != want)
+            return gb_error_set(GB_EDATA, "sweep document: point %zu: the value of %s is not "
+                                "%.17g, which the design (seed %llu) gives", k, g->factor[j].key,
+                                want, (unsigned long long)g->seed);
+    }
+    return GB_OK;
+}
+
 gb_sweep_result *gb_sweep_result_from_json(const json_t *doc)
 {
     gb_sweep *g = NULL;
@@ -786,8 +1151,13 @@ gb_sweep_result *gb_sweep_result_from_json(const json_t *doc)
     gb_params base;
     if (base_from_json(doc, &base) != GB_OK)
         return NULL;
-    if ((g = gb_sweep_create(&base)) == NULL)
+    const json_t *design = json_object_get(doc, "design");
+    if (design != NULL) {
+        if (design_from_json(design, &base, &g) != GB_OK)
+            return NULL;
+    } else if ((g = gb_sweep_create(&base)) == NULL) {
         return NULL;
+    }
     const json_t *grid = json_object_get(doc, "grid");
     const json_t *axes = grid ? json_object_get(grid, "axes") : NULL;
     if (!json_is_array(axes)) {
@@ -826,7 +1196,8 @@ gb_sweep_result *gb_sweep_result_from_json(const json_t *doc)
     if (r == NULL)
         goto fail;
     for (size_t i = 0; i < r->n; i++) {
-        if (point_from_json(json_array_get(pts, i), r->grid, &r->points[i], i) != GB_OK)
+        if (point_from_json(json_array_get(pts, i), r->grid, &r->points[i], i) != GB_OK ||
+            design_values_match(json_array_get(pts, i), r->grid, r->points[i].index) != GB_OK)
             goto fail;
         if (!gb_sweep_shard_contains(r->points[i].index, shard, shards)) {
             gb_error_set(GB_EDATA, "sweep document: point %zu does not belong to shard %zu/%zu",
@@ -932,6 +1303,25 @@ static int same_grid_as(const gb_sweep_result *a, const gb_sweep_result *b, cons
                 return gb_error_set(GB_EDATA, "%s comes from another grid: value %zu of "
                                     "'%s' is '%s', not '%s'", who, i + 1, p->key,
                                     q->values[i], p->values[i]);
+    }
+    if (a->grid->design != b->grid->design || a->grid->samples != b->grid->samples ||
+        a->grid->seed != b->grid->seed)
+        return gb_error_set(GB_EDATA, "%s comes from another design: %s of %zu samples, seed "
+                            "%llu; not %s of %zu, seed %llu", who, design_name(b->grid->design),
+                            b->grid->samples, (unsigned long long)b->grid->seed,
+                            design_name(a->grid->design), a->grid->samples,
+                            (unsigned long long)a->grid->seed);
+    if (a->grid->n_factors != b->grid->n_factors)
+        return gb_error_set(GB_EDATA, "%s comes from another design: %zu sampled parameters, "
+                            "not %zu", who, b->grid->n_factors, a->grid->n_factors);
+    for (size_t j = 0; j < a->grid->n_factors; j++) {
+        const sweep_factor *p = &a->grid->factor[j], *q = &b->grid->factor[j];
+        char dp[96], dq[96];
+        gb_dist_format(&p->dist, dp, sizeof dp);
+        gb_dist_format(&q->dist, dq, sizeof dq);
+        if (strcmp(p->key, q->key) != 0 || strcmp(dp, dq) != 0)
+            return gb_error_set(GB_EDATA, "%s comes from another design: factor %zu is %s=%s, "
+                                "not %s=%s", who, j + 1, q->key, dq, p->key, dp);
     }
     if (a->analysis.samples_per_rev != b->analysis.samples_per_rev ||
         a->analysis.mesh_order != b->analysis.mesh_order)
