@@ -34,7 +34,18 @@ static const char description[] =
     "exactly once; `--merge` joins the shards' folders, checks they come from the same\n"
     "grid (base parameters, axes, values, analysis), that no point is twice and none is\n"
     "missing, and writes the same files the unsharded run writes, bit for bit.\n"
-    "Points run in parallel (OpenMP); the results do not depend on --jobs.\n";
+    "Points run in parallel (OpenMP); the results do not depend on --jobs.\n"
+    "\n"
+    "Uncertainty (docs/uncertainty.md): --sample N with one --dist per uncertain parameter\n"
+    "(KEY=normal:MEAN:SD or KEY=uniform:LO:HI, file units; a normal is truncated at 6 SD\n"
+    "and must stay inside the key's physical range) runs N Latin hypercube points drawn\n"
+    "from --seed (default 1; the same seed gives the same points on any machine) and\n"
+    "reports the mean, sd and 5/50/95 % bands of each bearing force's Index_TSA, the TE's\n"
+    "Index_TSA and the efficiency. --sobol runs Saltelli's design instead: N (d + 2)\n"
+    "points for d parameters, bands over its A and B rows, and the first-order (Saltelli\n"
+    "2010) and total (Jansen) Sobol' indices of each quantity with 95 % bootstrap\n"
+    "intervals. Shards, --resume and --merge work as for grids; the bands and indices are\n"
+    "written once the folder holds the whole design (after --merge).\n";
 
 static const char epilog[] =
     "output: -o DIR receives DIR/sweep.json, DIR/sweep.csv and DIR/sweep.html (a page of\n"
@@ -50,8 +61,11 @@ static const char epilog[] =
     "  $ gearbench sweep --vary friction.mu=0,0.05 --vary operation.gear_torque_Nm=4,8,12 \\\n"
     "        --shard 2/3 -o part2      # ... parts 1 and 3 likewise, then:\n"
     "  $ gearbench sweep --merge part1 part2 part3 -o grid\n"
+    "  $ gearbench sweep --sample 64 --sobol --dist friction.mu=uniform:0.03:0.07 \\\n"
+    "        --dist operation.gear_torque_Nm=normal:8:0.5 --seed 7 -o uq\n"
     "\n"
-    "exit codes: 0 ok, 64 bad option (e.g. --shard 0/2), 65 a point failed or the parts\n"
+    "exit codes: 0 ok, 64 bad option (e.g. --shard 0/2, a malformed --dist, SD <= 0, LO >= HI,\n"
+    "a distribution leaving the key's range, --sample below 4), 65 a point failed or the parts\n"
     "do not merge, 66 parameter file or sweep folder missing, 73 cannot create DIR,\n"
     "74 I/O error, 75 another gearbench is writing DIR, 78 bad parameters (unknown key\n"
     "or bad value in --vary or --set)\n";
@@ -204,6 +218,31 @@ static int build_grid(const char *cmd, const cli_model_options *mo, const char *
     return rc;
 }
 
+/* A sampled design: --sample N [--sobol] [--seed S] and one factor per --dist. */
+static int build_design(const char *cmd, const cli_model_options *mo, size_t n, int sobol,
+                        unsigned long long seed, const char **dist, size_t n_dist, gb_sweep **out)
+{
+    gb_params p;
+    int rc;
+    *out = NULL;
+    if ((rc = cli_model_params(cmd, mo, &p)) != 0)
+        return rc;
+    gb_sweep *g = gb_sweep_create_sampled(&p, sobol ? GB_SWEEP_SALTELLI : GB_SWEEP_LHS, n,
+                                          (uint64_t)seed);
+    if (g == NULL)
+        return gb_error_code() == GB_EINVAL ? cli_usage(cmd, "%s", gb_error_message())
+                                            : cli_fail(cmd, gb_error_code(), NULL);
+    for (size_t i = 0; i < n_dist && rc == 0; i++) {
+        int e = gb_sweep_add_factor(g, dist[i]);
+        if (e == GB_EINVAL)
+            rc = cli_usage(cmd, "%s", gb_error_message());
+        else if (e != GB_OK)
+            rc = cli_fail(cmd, e, NULL);
+    }
+    *out = g;
+    return rc;
+}
+
 /* What a sweep run was asked for, beside its grid. */
 typedef struct sweep_job {
     const char *output;
@@ -285,12 +324,28 @@ static int sweep_into(const char *cmd, const gb_sweep *grid, const sweep_job *jo
 
 typedef struct sweep_args {
     cli_model_options mo;
-    cli_strings vary, dirs;
+    cli_strings vary, dirs, dist;
     long jobs, spr;
-    size_t shard, shards;
-    int merge, resume;
+    size_t shard, shards, sample;
+    unsigned long long seed;
+    int merge, resume, sobol, seed_given;
     cli_output out;
 } sweep_args;
+
+static int seed_option(void *base, const cli_option *o, const char *name, const char *arg)
+{
+    (void)o;
+    sweep_args *a = base;
+    char *end;
+    errno = 0;
+    unsigned long long v = strtoull(arg, &end, 10);
+    if (arg[0] == '\0' || arg[0] == '-' || *end != '\0' || errno != 0 || v > (unsigned long long)INT64_MAX)
+        return gb_error_set(GB_EINVAL, "%s: '%s' is not a seed (an integer in 0..%lld)", name, arg,
+                            (long long)INT64_MAX);
+    a->seed = v;
+    a->seed_given = 1;
+    return GB_OK;
+}
 
 static int shard_option(void *base, const cli_option *o, const char *name, const char *arg)
 {
@@ -300,6 +355,16 @@ static int shard_option(void *base, const cli_option *o, const char *name, const
 
 static const cli_option options[] = {
     CLI_KEYVAL("vary", sweep_args, vary, "SECTION.KEY=V1,V2,...", "a grid axis (repeatable, up to 8)"),
+    CLI_SIZE("sample", 0, sweep_args, sample, 1, GB_SWEEP_MAX_POINTS, "N",
+             "a sampled design instead of a grid: N Latin hypercube points (with --sobol: N base "
+             "samples of Saltelli's design, N (d + 2) points); at least 4"),
+    CLI_KEYVAL("dist", sweep_args, dist, "SECTION.KEY=normal:MEAN:SD|uniform:LO:HI",
+               "an uncertain parameter of --sample (repeatable, file units; normals truncated at "
+               "6 SD)"),
+    CLI_FLAG("sobol", 0, sweep_args, sobol,
+             "with --sample: Saltelli's design, first-order and total Sobol' indices"),
+    CLI_CALLBACK("seed", 0, seed_option, 0, "S",
+                 "the design's seed, 0..2^63-1 (default 1): the same seed, the same points"),
     CLI_INT("jobs", 'j', sweep_args, jobs, 1, 1024, 0, "N", "threads (default: one per core)"),
     CLI_CALLBACK("shard", 0, shard_option, 0, "I/N", "run shard I of N (default 1/1: every point)"),
     CLI_INT("samples-per-rev", 0, sweep_args, spr, 8, 1L << 20, CLI_EVEN, "S",
@@ -326,13 +391,14 @@ extern const gb_command gb_cmd_sweep;
 static int run(int argc, char **argv)
 {
     const char *cmd = "sweep";
-    sweep_args a = { .spr = 1024, .shard = 1, .shards = 1 };
+    sweep_args a = { .spr = 1024, .shard = 1, .shards = 1, .seed = 1 };
     cli_model_options_init(&a.mo);
     int rc = cli_parse(&gb_cmd_sweep, argc, argv, &a);
     if (rc != 0) {
         cli_model_options_free(&a.mo);
         cli_strings_free(&a.vary);
         cli_strings_free(&a.dirs);
+        cli_strings_free(&a.dist);
         return rc < 0 ? 0 : rc;
     }
     cli_model_options mo = a.mo;
@@ -346,9 +412,10 @@ static int run(int argc, char **argv)
         rc = cli_usage(cmd, "no output: give -o DIR");
     if (rc == 0 && do_merge) {
         if (mo.params != NULL || mo.sets.n > 0 || !isnan(mo.speed_rpm) || !isnan(mo.torque_nm) ||
-            !isnan(mo.duration_s) || n_vary > 0 || shards != 1 || resume)
+            !isnan(mo.duration_s) || n_vary > 0 || shards != 1 || resume || a.sample > 0 ||
+            a.dist.n > 0 || a.sobol || a.seed_given)
             rc = cli_usage(cmd, "--merge joins finished sweeps: it takes no model options, "
-                           "--vary, --shard or --resume");
+                           "--vary, --sample, --dist, --sobol, --seed, --shard or --resume");
         else if (a.dirs.n == 0)
             rc = cli_usage(cmd, "--merge: give the sweep folders to join");
         else
@@ -357,13 +424,27 @@ static int run(int argc, char **argv)
     }
     if (rc == 0 && a.dirs.n > 0)
         rc = cli_usage(cmd, "unexpected argument '%s'", a.dirs.v[0]);
-    if (rc == 0 && n_vary == 0)
-        rc = cli_usage(cmd, "nothing to vary: give --vary SECTION.KEY=V1,V2,...");
+    if (rc == 0 && a.sample > 0 && n_vary > 0)
+        rc = cli_usage(cmd, "--sample draws a design over --dist parameters; --vary makes a "
+                       "grid: give one or the other");
+    if (rc == 0 && a.sample > 0 && a.dist.n == 0)
+        rc = cli_usage(cmd, "--sample %zu: nothing to sample: give --dist "
+                       "SECTION.KEY=normal:MEAN:SD or SECTION.KEY=uniform:LO:HI", a.sample);
+    if (rc == 0 && a.sample == 0 && (a.dist.n > 0 || a.sobol || a.seed_given))
+        rc = cli_usage(cmd, "%s needs --sample N (the number of samples)",
+                       a.dist.n > 0 ? "--dist" : a.sobol ? "--sobol" : "--seed");
+    if (rc == 0 && n_vary == 0 && a.sample == 0)
+        rc = cli_usage(cmd, "nothing to vary: give --vary SECTION.KEY=V1,V2,... or --sample N "
+                       "--dist SECTION.KEY=normal:MEAN:SD");
     if (rc != 0)
         goto done;
 
     gb_sweep *grid = NULL;
-    if ((rc = build_grid(cmd, &mo, vary, n_vary, &grid)) == 0) {
+    if (a.sample > 0)
+        rc = build_design(cmd, &mo, a.sample, a.sobol, a.seed, a.dist.v, a.dist.n, &grid);
+    else
+        rc = build_grid(cmd, &mo, vary, n_vary, &grid);
+    if (rc == 0) {
         const sweep_job job = { .output = output, .json = json, .resume = resume, .jobs = jobs,
                                 .spr = spr, .shard = shard, .shards = shards };
         rc = sweep_into(cmd, grid, &job);
@@ -373,6 +454,7 @@ done:
     cli_model_options_free(&mo);
     free(vary);
     cli_strings_free(&a.dirs);
+    cli_strings_free(&a.dist);
     return rc;
 }
 
@@ -380,6 +462,9 @@ const gb_command gb_cmd_sweep = {
     .name = "sweep", .summary = "parameter sweeps of the LP model (shardable, mergeable)",
     .synopsis = "[model options] --vary SECTION.KEY=V1,V2,... [--vary ...] [--jobs N]\n"
                 "[--shard I/N] [--samples-per-rev S] [--json] [--resume] -o DIR\n"
+                "[model options] --sample N [--sobol] --dist SECTION.KEY=normal:MEAN:SD|"
+                "uniform:LO:HI [--dist ...]\n[--seed S] [--jobs N] [--shard I/N] [--json] "
+                "[--resume] -o DIR\n"
                 "--merge DIR1 DIR2 ... [--json] -o DIR",
     .description = description, .options = options, .positionals = positionals,
     .epilog = epilog, .run = run};

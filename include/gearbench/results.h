@@ -91,7 +91,14 @@ GB_API int gb_campbell_write(const gb_campbell *c, const char *path, const char 
  * "revolutions", "index_tsa": {"bearing_worm_x": .., .., "te": ..}, "bearing_mean":
  * {..}, "contributions": <gb_contributions_json>}, ...]}. A failed point has
  * "status": "error" and "error": message instead of the numbers. Values that parse
- * as numbers are JSON numbers, others strings. NULL when out of memory. */
+ * as numbers are JSON numbers, others strings. A sampled design (docs/uncertainty.md)
+ * has no axes and adds "design": {"kind": "lhs"|"saltelli", "samples": n, "seed": s,
+ * "factors": [{"key", "dist": "normal:MEAN:SD", ...}]}, its values as exact numbers,
+ * and, when the document holds every point of the design, "uncertainty": {"points",
+ * "failed", "quantities": {"index_tsa.te": {"unit", "band": {"n", "mean", "sd", "min",
+ * "p5", "p50", "p95", "max"}, "sobol": {"used", "S": {factor: S_i}, "ST", "S_lo",
+ * "S_hi", "ST_lo", "ST_hi"}}, ...}} (sobol for Saltelli's design only). NULL when out
+ * of memory. */
 GB_API json_t *gb_sweep_result_json(const gb_sweep_result *r);
 
 /* DIR (created with its parents) gets sweep.json, sweep.csv (one row per point: index,
@@ -108,7 +115,8 @@ GB_API int gb_sweep_write_csv(const gb_sweep_result *r, const char *path);
  * their first value), per direction, the mean and the harmonics of each contribution
  * vs the parameter (paper Figs. 28-29 for a friction sweep), Index_TSA of the bearing
  * forces per direction, efficiency and TE index vs the parameter, and a table of all
- * points. Deterministic (no clock). */
+ * points; for a sampled design, the factors, the bands and the Sobol' indices (a table
+ * and a bar chart per quantity). Deterministic (no clock). */
 GB_API int gb_sweep_report_write(const gb_sweep_result *r, const char *path);
 
 /* ---- a calibration (gearbench/fit.h, docs/fit.md) ----------------------------------- */

@@ -66,8 +66,8 @@ typedef struct gb_dist {
  * around the fields allowed). GB_EINVAL naming the problem: an unknown distribution, a
  * missing or malformed number, SD <= 0, LO >= HI. */
 GB_API int gb_dist_parse(const char *spec, gb_dist *d);
-/* The spec back ("normal:0.050000000000000003:0.005"), %.17g so that gb_dist_parse
- * restores it exactly, into buf[n]. GB_EINVAL for a bad d or a buf too small. */
+/* The spec back ("normal:0.05:0.005"), each number in the fewest of 15, 16 or 17
+ * significant digits that gb_dist_parse restores exactly, into buf[n]. GB_EINVAL for a bad d or a buf too small. */
 GB_API int gb_dist_format(const gb_dist *d, char *buf, size_t n);
 /* The value of quantile u in (0, 1): LO + u (HI - LO), or MEAN + SD Phi^-1(u) with the
  * standard quantile clamped to +-GB_DIST_NORMAL_TAIL. NAN for u outside (0, 1). */

@@ -236,36 +236,46 @@ static const char *num(double v, char *buf, size_t n)
 static int points_table(gb_report *rep, const gb_sweep_result *r)
 {
     const gb_sweep *g = gb_sweep_result_grid(r);
-    size_t na = gb_sweep_axis_count(g);
-    enum { FIXED = 11 };
-    const char *head[GB_SWEEP_MAX_AXES + FIXED + 1];
+    size_t na = gb_sweep_param_count(g);
+    enum { FIXED = 11, MAXP = GB_SWEEP_MAX_FACTORS > GB_SWEEP_MAX_AXES ? GB_SWEEP_MAX_FACTORS
+                                                                      : GB_SWEEP_MAX_AXES };
+    const char *head[MAXP + FIXED + 1];
     size_t nc = 0;
     head[nc++] = "point";
     for (size_t a = 0; a < na; a++)
-        head[nc++] = gb_sweep_axis_key(g, a);
+        head[nc++] = gb_sweep_param_key(g, a);
     static const char *const fixed[FIXED] = {
         "status", "mean rpm", "efficiency", "index worm x (N)", "index worm y (N)",
         "index worm z (N)", "index gear x (N)", "index gear y (N)", "index gear z (N)",
         "TE index (m)", "friction worm x mean (N)"};
     for (int i = 0; i < FIXED; i++)
         head[nc++] = fixed[i];
-    int rc = gb_report_table_begin(rep, "points", "Every point of the grid held by this result "
-                                   "(index in the documented row-major order).", head, nc);
-    char bufs[GB_SWEEP_MAX_AXES + FIXED + 1][48];
-    const char *cells[GB_SWEEP_MAX_AXES + FIXED + 1];
-    const char *classes[GB_SWEEP_MAX_AXES + FIXED + 1];
+    int rc = gb_report_table_begin(rep, "points", gb_sweep_design_kind(g) == GB_SWEEP_GRID
+                                   ? "Every point of the grid held by this result (index in the "
+                                     "documented row-major order)."
+                                   : "Every point of the design held by this result (its row in "
+                                     "the design).", head, nc);
+    char bufs[MAXP + FIXED + 1][48];
+    const char *cells[MAXP + FIXED + 1];
+    const char *classes[MAXP + FIXED + 1];
     for (size_t i = 0; i < gb_sweep_result_count(r) && rc == GB_OK; i++) {
         const gb_sweep_point *p = gb_sweep_result_point(r, i);
         const gb_contributions *c = &p->result;
-        size_t idx[GB_SWEEP_MAX_AXES], k = 0;
-        gb_sweep_point_indices(g, p->index, idx);
+        size_t k = 0;
         snprintf(bufs[k], sizeof bufs[k], "%zu", p->index);
         classes[k] = "num";
         cells[k] = bufs[k];
         k++;
         for (size_t a = 0; a < na; a++) {
             classes[k] = "num";
-            cells[k++] = gb_sweep_axis_value(g, a, idx[a]);
+            if (gb_sweep_design_kind(g) == GB_SWEEP_GRID) {
+                size_t idx[GB_SWEEP_MAX_AXES];
+                gb_sweep_point_indices(g, p->index, idx);
+                cells[k++] = gb_sweep_axis_value(g, a, idx[a]);
+            } else {
+                cells[k] = num(gb_sweep_point_value(g, p->index, a), bufs[k], sizeof bufs[k]);
+                k++;
+            }
         }
         int ok = p->status == GB_OK;
         classes[k] = ok ? "pass" : "fail";
@@ -340,8 +350,23 @@ static int page_head(gb_report *rep, const gb_sweep *g)
                          gb_sweep_axis_key(g, a), gb_sweep_axis_length(g, a));
         used += w > 0 ? (size_t)w : 0;
     }
-    if (na == 0)
+    if (gb_sweep_design_kind(g) != GB_SWEEP_GRID) {
+        int w = snprintf(text, sizeof text, "%s of %zu samples (seed %llu, %zu points) over ",
+                         gb_sweep_design_kind(g) == GB_SWEEP_LHS ? "Latin hypercube"
+                                                                 : "Saltelli's design",
+                         gb_sweep_samples(g), (unsigned long long)gb_sweep_seed(g),
+                         gb_sweep_point_count(g));
+        used = w > 0 ? (size_t)w : 0;
+        for (size_t j = 0; j < gb_sweep_factor_count(g) && used < sizeof text; j++) {
+            char spec[96];
+            gb_dist_format(gb_sweep_factor_dist(g, j), spec, sizeof spec);
+            w = snprintf(text + used, sizeof text - used, "%s%s ~ %s", j ? ", " : "",
+                         gb_sweep_factor_key(g, j), spec);
+            used += w > 0 ? (size_t)w : 0;
+        }
+    } else if (na == 0) {
         snprintf(text, sizeof text, "the base parameters alone (no --vary)");
+    }
     if ((rc = gb_report_set_subtitle(rep, text)) != GB_OK)
         return rc;
     return gb_report_set_footer(rep, "gearbench " GB_VERSION, NULL);
@@ -352,7 +377,7 @@ static int page_head(gb_report *rep, const gb_sweep *g)
 static int grid_section(gb_report *rep, const gb_sweep_result *r)
 {
     const gb_sweep *g = gb_sweep_result_grid(r);
-    size_t na = gb_sweep_axis_count(g), shard, shards;
+    size_t shard, shards;
     gb_sweep_result_shard(r, &shard, &shards);
     char text[1024], val[GB_PATH_MAX];
     int rc;
@@ -372,8 +397,8 @@ static int grid_section(gb_report *rep, const gb_sweep_result *r)
         if (gb_params_format(gb_sweep_base(g), shown[i], val, sizeof val) != GB_OK)
             continue;
         int varied = 0;
-        for (size_t a = 0; a < na; a++)
-            varied |= strcmp(gb_sweep_axis_key(g, a), shown[i]) == 0;
+        for (size_t a = 0; a < gb_sweep_param_count(g); a++)
+            varied |= strcmp(gb_sweep_param_key(g, a), shown[i]) == 0;
         if (varied) {
             rc = gb_report_fact(rep, shown[i], "varied (below)");
             continue;
@@ -455,6 +480,154 @@ static int axis_section(gb_report *rep, const gb_sweep_result *r, size_t a)
     return rc;
 }
 
+/* ---- a sampled design: bands and Sobol' indices (docs/uncertainty.md) ---------------- */
+
+static int factors_table(gb_report *rep, const gb_sweep *g)
+{
+    static const char *const head[] = {"factor", "distribution", "mean", "sd", "lowest",
+                                       "highest"};
+    int rc = gb_report_table_begin(rep, "factors", "The sampled parameters (file units): a "
+                                   "normal is truncated at 6 SD.", head, 6);
+    char b[6][48];
+    const char *cells[6], *classes[6] = {NULL, NULL, "num", "num", "num", "num"};
+    for (size_t j = 0; j < gb_sweep_factor_count(g) && rc == GB_OK; j++) {
+        const gb_dist *d = gb_sweep_factor_dist(g, j);
+        double m, sd, lo, hi;
+        gb_dist_moments(d, &m, &sd);
+        gb_dist_support(d, &lo, &hi);
+        snprintf(b[1], sizeof b[1], "%s(%s, %s)", d->kind == GB_DIST_NORMAL ? "normal" : "uniform",
+                 num(d->a, b[2], sizeof b[2]), num(d->b, b[3], sizeof b[3]));
+        cells[0] = gb_sweep_factor_key(g, j);
+        cells[1] = b[1];
+        cells[2] = num(m, b[2], sizeof b[2]);
+        cells[3] = num(sd, b[3], sizeof b[3]);
+        cells[4] = num(lo, b[4], sizeof b[4]);
+        cells[5] = num(hi, b[5], sizeof b[5]);
+        rc = gb_report_table_row(rep, cells, classes);
+    }
+    return rc == GB_OK ? gb_report_table_end(rep) : rc;
+}
+
+static int bands_table(gb_report *rep, const gb_sweep_uncertainty *u)
+{
+    static const char *const head[] = {"quantity", "unit", "n", "mean", "sd", "5 %", "50 %",
+                                       "95 %"};
+    int rc = gb_report_table_begin(rep, "bands", u->sobol
+                                   ? "Percentile bands over the A and B rows of the design."
+                                   : "Percentile bands over every point.", head, 8);
+    char b[8][48];
+    const char *cells[8], *classes[8] = {NULL, NULL, "num", "num", "num", "num", "num", "num"};
+    for (size_t q = 0; q < GB_SWEEP_QUANTITIES && rc == GB_OK; q++) {
+        const gb_sample_band *x = &u->q[q].band;
+        cells[0] = gb_sweep_quantity_name(q);
+        cells[1] = gb_sweep_quantity_unit(q);
+        snprintf(b[2], sizeof b[2], "%zu", x->n);
+        cells[2] = b[2];
+        double v[5] = {x->mean, x->sd, x->p5, x->p50, x->p95};
+        for (int k = 0; k < 5; k++)
+            cells[3 + k] = num(v[k], b[3 + k], sizeof b[3 + k]);
+        rc = gb_report_table_row(rep, cells, classes);
+    }
+    return rc == GB_OK ? gb_report_table_end(rep) : rc;
+}
+
+static int sobol_table(gb_report *rep, const gb_sweep *g, const gb_sweep_uncertainty *u)
+{
+    static const char *const head[] = {"quantity", "factor", "S_i", "S_i 95 %", "S_Ti",
+                                       "S_Ti 95 %"};
+    int rc = gb_report_table_begin(rep, "sobol", "First-order (S_i, Saltelli 2010) and total "
+                                   "(S_Ti, Jansen 1999) Sobol' indices with 95 % percentile "
+                                   "bootstrap intervals.", head, 6);
+    char b[6][96], t1[48], t2[48];
+    const char *cells[6], *classes[6] = {NULL, NULL, "num", "num", "num", "num"};
+    for (size_t q = 0; q < GB_SWEEP_QUANTITIES && rc == GB_OK; q++) {
+        const gb_sweep_uq_quantity *x = &u->q[q];
+        for (size_t j = 0; j < u->n_factors && rc == GB_OK; j++) {
+            cells[0] = gb_sweep_quantity_name(q);
+            cells[1] = gb_sweep_factor_key(g, j);
+            cells[2] = num(x->S[j], b[2], sizeof b[2]);
+            snprintf(b[3], sizeof b[3], "[%s, %s]", num(x->S_lo[j], t1, sizeof t1),
+                     num(x->S_hi[j], t2, sizeof t2));
+            cells[3] = b[3];
+            cells[4] = num(x->ST[j], b[4], sizeof b[4]);
+            snprintf(b[5], sizeof b[5], "[%s, %s]", num(x->ST_lo[j], t1, sizeof t1),
+                     num(x->ST_hi[j], t2, sizeof t2));
+            cells[5] = b[5];
+            rc = gb_report_table_row(rep, cells, classes);
+        }
+    }
+    return rc == GB_OK ? gb_report_table_end(rep) : rc;
+}
+
+/* One bar chart per quantity: S_i and S_Ti per factor. */
+static int sobol_charts(gb_report *rep, const gb_sweep *g, const gb_sweep_uncertainty *u)
+{
+    size_t d = u->n_factors;
+    const char *labels[GB_SWEEP_MAX_FACTORS];
+    for (size_t j = 0; j < d; j++)
+        labels[j] = gb_sweep_factor_key(g, j);
+    int rc = gb_report_grid_begin(rep, "sobol-bars", 2, 0, 0,
+                                  "Sobol' indices per quantity: first-order S_i and total "
+                                  "S_Ti of each sampled parameter.");
+    for (size_t q = 0; q < GB_SWEEP_QUANTITIES && rc == GB_OK; q++) {
+        gb_chart *c = gb_chart_create(GB_CHART_BARS, gb_sweep_quantity_name(q), "factor",
+                                      "Sobol' index");
+        if (c == NULL)
+            return gb_error_code();
+        double s[GB_SWEEP_MAX_FACTORS], t[GB_SWEEP_MAX_FACTORS];
+        for (size_t j = 0; j < d; j++) {
+            s[j] = u->q[q].S[j];
+            t[j] = u->q[q].ST[j];
+        }
+        gb_series_style s0 = gb_style_palette(0), s1 = gb_style_palette(1);
+        rc = gb_chart_set_categories(c, labels, d);
+        if (rc == GB_OK)
+            rc = gb_chart_add_series(c, "S_i", NULL, s, d, &s0);
+        if (rc == GB_OK)
+            rc = gb_chart_add_series(c, "S_Ti", NULL, t, d, &s1);
+        if (rc != GB_OK) {
+            gb_chart_destroy(c);
+            return rc;
+        }
+        rc = gb_report_add_chart(rep, c, NULL);
+    }
+    return rc == GB_OK ? gb_report_grid_end(rep) : rc;
+}
+
+static int uncertainty_section(gb_report *rep, const gb_sweep_result *r)
+{
+    const gb_sweep *g = gb_sweep_result_grid(r);
+    int rc = gb_report_section(rep, "uncertainty", "Uncertainty");
+    if (rc == GB_OK)
+        rc = factors_table(rep, g);
+    size_t shard, shards;
+    gb_sweep_result_shard(r, &shard, &shards);
+    if (rc != GB_OK)
+        return rc;
+    if (shards != 1 || gb_sweep_result_count(r) != gb_sweep_point_count(g))
+        return gb_report_note(rep, "info", "This result holds part of the design (a shard or a "
+                              "checkpoint): the bands and indices come with the whole design, "
+                              "after --merge.");
+    gb_sweep_uncertainty *u = malloc(sizeof *u);
+    if (u == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    rc = gb_sweep_uncertainty_compute(r, u);
+    if (rc == GB_OK && u->failed > 0) {
+        char text[160];
+        snprintf(text, sizeof text, "%zu of %zu points failed and are left out of the bands "
+                 "and indices.", u->failed, u->points);
+        rc = gb_report_note(rep, "warn", text);
+    }
+    if (rc == GB_OK)
+        rc = bands_table(rep, u);
+    if (rc == GB_OK && u->sobol)
+        rc = sobol_table(rep, g, u);
+    if (rc == GB_OK && u->sobol)
+        rc = sobol_charts(rep, g, u);
+    free(u);
+    return rc;
+}
+
 static int build(gb_report *rep, const gb_sweep_result *r)
 {
     const gb_sweep *g = gb_sweep_result_grid(r);
@@ -464,6 +637,8 @@ static int build(gb_report *rep, const gb_sweep_result *r)
         rc = grid_section(rep, r);
     for (size_t a = 0; a < na && rc == GB_OK; a++)
         rc = axis_section(rep, r, a);
+    if (rc == GB_OK && gb_sweep_design_kind(g) != GB_SWEEP_GRID)
+        rc = uncertainty_section(rep, r);
     if (rc == GB_OK)
         rc = gb_report_section(rep, "points-table", "Points");
     if (rc == GB_OK)

@@ -91,6 +91,10 @@ static json_t *point_json(const gb_sweep *g, const gb_sweep_point *pt)
     for (size_t a = 0; a < gb_sweep_axis_count(g); a++)
         if (jset(values, gb_sweep_axis_key(g, a), jvalue(gb_sweep_axis_value(g, a, idx[a]))))
             goto fail;
+    /* a sampled design's values: numbers, exactly (%.17g) */
+    for (size_t j = 0; j < gb_sweep_factor_count(g); j++)
+        if (jset(values, gb_sweep_factor_key(g, j), json_real(gb_sweep_point_value(g, pt->index, j))))
+            goto fail;
     if (pt->status != GB_OK) {
         if (jset(o, "status", json_string("error")) ||
             jset(o, "code", json_integer(pt->status)) ||
@@ -127,6 +131,112 @@ fail:
     return NULL;
 }
 
+/* ---- sampled designs (docs/uncertainty.md) ------------------------------------------ */
+
+static const char *design_order_text(const gb_sweep *g)
+{
+    return gb_sweep_design_kind(g) == GB_SWEEP_LHS
+               ? "Latin hypercube: point k is row k of the design (gb_lhs over the factors, in "
+                 "the order given, from the seed)"
+               : "Saltelli: points 0..n-1 are A, n..2n-1 are B, (2+i)n..(3+i)n-1 are AB_i (A "
+                 "with factor i from B); A and B are the halves of a Latin hypercube in 2d "
+                 "dimensions drawn from the seed";
+}
+
+static json_t *design_json(const gb_sweep *g)
+{
+    json_t *o = json_object(), *factors = json_array();
+    gb_sweep_design kind = gb_sweep_design_kind(g);
+    if (jset(o, "kind", json_string(kind == GB_SWEEP_LHS ? "lhs" : "saltelli")) ||
+        jset(o, "samples", json_integer((json_int_t)gb_sweep_samples(g))) ||
+        jset(o, "seed", json_integer((json_int_t)gb_sweep_seed(g))) ||
+        jset(o, "sampler", json_string("xoshiro256** (splitmix64-seeded), Latin hypercube; "
+                                       "normal quantile Acklam + Halley, truncated at 6 SD")) ||
+        jset(o, "factors", factors))
+        goto fail;
+    for (size_t j = 0; j < gb_sweep_factor_count(g); j++) {
+        const gb_dist *d = gb_sweep_factor_dist(g, j);
+        char spec[96];
+        json_t *f = json_object();
+        if (f == NULL || json_array_append_new(factors, f) != 0 ||
+            gb_dist_format(d, spec, sizeof spec) != GB_OK ||
+            jset(f, "key", json_string(gb_sweep_factor_key(g, j))) ||
+            jset(f, "dist", json_string(spec)) ||
+            jset(f, "kind", json_string(d->kind == GB_DIST_NORMAL ? "normal" : "uniform")) ||
+            jset(f, d->kind == GB_DIST_NORMAL ? "mean" : "lo", json_real(d->a)) ||
+            jset(f, d->kind == GB_DIST_NORMAL ? "sd" : "hi", json_real(d->b)))
+            goto fail;
+    }
+    return o;
+fail:
+    json_decref(o);
+    return NULL;
+}
+
+static json_t *band_json(const gb_sample_band *b)
+{
+    json_t *o = json_object();
+    if (jset(o, "n", json_integer((json_int_t)b->n)) || jset(o, "mean", jnum(b->mean)) ||
+        jset(o, "sd", jnum(b->sd)) || jset(o, "min", jnum(b->min)) || jset(o, "p5", jnum(b->p5)) ||
+        jset(o, "p50", jnum(b->p50)) || jset(o, "p95", jnum(b->p95)) || jset(o, "max", jnum(b->max))) {
+        json_decref(o);
+        return NULL;
+    }
+    return o;
+}
+
+/* {"factor": value} over the factors */
+static json_t *per_factor(const gb_sweep *g, const double *v)
+{
+    json_t *o = json_object();
+    for (size_t j = 0; j < gb_sweep_factor_count(g); j++)
+        if (jset(o, gb_sweep_factor_key(g, j), jnum(v[j]))) {
+            json_decref(o);
+            return NULL;
+        }
+    return o;
+}
+
+static json_t *uncertainty_json(const gb_sweep *g, const gb_sweep_uncertainty *u)
+{
+    json_t *o = json_object(), *qs = json_object();
+    if (jset(o, "points", json_integer((json_int_t)u->points)) ||
+        jset(o, "failed", json_integer((json_int_t)u->failed)) ||
+        jset(o, "bands", json_string(u->sobol ? "over the A and B rows (2n points)"
+                                              : "over every point")) ||
+        jset(o, "percentiles", json_string("linear interpolation between order statistics at "
+                                           "h = (n - 1) p")) ||
+        (u->sobol && jset(o, "estimator",
+                          json_string("S_i = mean_j(f_B (f_ABi - f_A)) / V (Saltelli et al. 2010); "
+                                      "S_Ti = mean_j((f_A - f_ABi)^2) / (2 V) (Jansen 1999); "
+                                      "outputs centred on the mean of A and B, V their "
+                                      "variance; 95 % intervals: percentile bootstrap"))) ||
+        (u->sobol && jset(o, "bootstrap", json_integer(GB_SWEEP_BOOTSTRAP))) ||
+        jset(o, "quantities", qs))
+        goto fail;
+    for (size_t q = 0; q < GB_SWEEP_QUANTITIES; q++) {
+        const gb_sweep_uq_quantity *x = &u->q[q];
+        json_t *jq = json_object();
+        if (jset(qs, gb_sweep_quantity_name(q), jq) ||
+            jset(jq, "unit", json_string(gb_sweep_quantity_unit(q))) ||
+            jset(jq, "band", band_json(&x->band)))
+            goto fail;
+        if (!u->sobol)
+            continue;
+        json_t *sob = json_object();
+        if (jset(jq, "sobol", sob) || jset(sob, "used", json_integer((json_int_t)x->sobol.used)) ||
+            jset(sob, "mean", jnum(x->sobol.mean)) || jset(sob, "variance", jnum(x->sobol.var)) ||
+            jset(sob, "S", per_factor(g, x->S)) || jset(sob, "ST", per_factor(g, x->ST)) ||
+            jset(sob, "S_lo", per_factor(g, x->S_lo)) || jset(sob, "S_hi", per_factor(g, x->S_hi)) ||
+            jset(sob, "ST_lo", per_factor(g, x->ST_lo)) || jset(sob, "ST_hi", per_factor(g, x->ST_hi)))
+            goto fail;
+    }
+    return o;
+fail:
+    json_decref(o);
+    return NULL;
+}
+
 json_t *gb_sweep_result_json(const gb_sweep_result *r)
 {
     if (r == NULL)
@@ -151,7 +261,10 @@ json_t *gb_sweep_result_json(const gb_sweep_result *r)
                 goto fail;
     }
     if (jset(grid, "points", json_integer((json_int_t)gb_sweep_point_count(g))) ||
-        jset(grid, "order", json_string(ORDER_TEXT)))
+        jset(grid, "order", json_string(gb_sweep_design_kind(g) == GB_SWEEP_GRID ? ORDER_TEXT
+                                        : design_order_text(g))))
+        goto fail;
+    if (gb_sweep_design_kind(g) != GB_SWEEP_GRID && jset(doc, "design", design_json(g)))
         goto fail;
     size_t index, count;
     gb_sweep_result_shard(r, &index, &count);
@@ -177,6 +290,18 @@ json_t *gb_sweep_result_json(const gb_sweep_result *r)
         jset(an, "chain", json_string("tach_worm, TSA over worm revolutions, orders; "
                                       "harmonics = orders Z_w, 2 Z_w, 3 Z_w")))
         goto fail;
+    /* the bands and indices of a whole sampled design (not of a shard or a checkpoint:
+     * those are computed after the merge) */
+    if (gb_sweep_design_kind(g) != GB_SWEEP_GRID && index == 1 && count == 1 &&
+        gb_sweep_result_count(r) == gb_sweep_point_count(g)) {
+        gb_sweep_uncertainty *u = malloc(sizeof *u);
+        json_t *ju = NULL;
+        if (u != NULL && gb_sweep_uncertainty_compute(r, u) == GB_OK)
+            ju = uncertainty_json(g, u);
+        free(u);
+        if (jset(doc, "uncertainty", ju))
+            goto fail;
+    }
     json_t *points = json_array();
     if (jset(doc, "points", points))
         goto fail;
@@ -236,9 +361,9 @@ int gb_sweep_write_csv(const gb_sweep_result *r, const char *path)
     FILE *f = gb_atomic_stream(af);
     const gb_sweep *g = gb_sweep_result_grid(r);
     fputs("index", f);
-    for (size_t a = 0; a < gb_sweep_axis_count(g); a++) {
+    for (size_t a = 0; a < gb_sweep_param_count(g); a++) {
         fputc(',', f);
-        csv_text(f, gb_sweep_axis_key(g, a));
+        csv_text(f, gb_sweep_param_key(g, a));
     }
     fputs(",status,mean_rpm,efficiency,power_in_W,power_out_W,revolutions", f);
     for (int b = 0; b < GB_CONTRIB_BODIES; b++)
@@ -258,12 +383,12 @@ int gb_sweep_write_csv(const gb_sweep_result *r, const char *path)
     fputs(",error\n", f);
     for (size_t i = 0; i < gb_sweep_result_count(r); i++) {
         const gb_sweep_point *pt = gb_sweep_result_point(r, i);
-        size_t idx[GB_SWEEP_MAX_AXES];
-        gb_sweep_point_indices(g, pt->index, idx);
         fprintf(f, "%zu", pt->index);
-        for (size_t a = 0; a < gb_sweep_axis_count(g); a++) {
+        for (size_t a = 0; a < gb_sweep_param_count(g); a++) {
+            char v[GB_PATH_MAX];
             fputc(',', f);
-            csv_text(f, gb_sweep_axis_value(g, a, idx[a]));
+            if (gb_sweep_point_value_text(g, pt->index, a, v, sizeof v) == GB_OK)
+                csv_text(f, v);
         }
         const gb_contributions *c = &pt->result;
         int ok = pt->status == GB_OK;

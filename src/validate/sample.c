@@ -166,12 +166,24 @@ static int dist_ok(const gb_dist *d)
     return (d->kind == GB_DIST_NORMAL && d->b > 0.0) || (d->kind == GB_DIST_UNIFORM && d->a < d->b);
 }
 
+/* The shortest %.Ng (N = 15, 16, 17) that strtod reads back as v. */
+static void shortest(double v, char *buf, size_t n)
+{
+    for (int digits = 15; digits <= 17; digits++) {
+        snprintf(buf, n, "%.*g", digits, v);
+        if (strtod(buf, NULL) == v)
+            return;
+    }
+}
+
 int gb_dist_format(const gb_dist *d, char *buf, size_t n)
 {
     if (!dist_ok(d) || buf == NULL)
         return gb_error_set(GB_EINVAL, "distribution: not a valid distribution");
-    int w = snprintf(buf, n, "%s:%.17g:%.17g", d->kind == GB_DIST_NORMAL ? "normal" : "uniform",
-                     d->a, d->b);
+    char a[32], b[32];
+    shortest(d->a, a, sizeof a);
+    shortest(d->b, b, sizeof b);
+    int w = snprintf(buf, n, "%s:%s:%s", d->kind == GB_DIST_NORMAL ? "normal" : "uniform", a, b);
     if (w < 0 || (size_t)w >= n)
         return gb_error_set(GB_EINVAL, "distribution: buffer too small");
     return GB_OK;

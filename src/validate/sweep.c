@@ -320,6 +320,14 @@ int gb_sweep_shard_contains(size_t k, size_t shard, size_t n_shards)
 
 /* ---- sampled designs (docs/uncertainty.md) ------------------------------------------ */
 
+/* The current error message, copied: gb_error_set must not format from its own buffer. */
+static const char *last_message(void)
+{
+    static _Thread_local char copy[512];
+    snprintf(copy, sizeof copy, "%s", gb_error_message());
+    return copy;
+}
+
 gb_sweep *gb_sweep_create_sampled(const gb_params *base, gb_sweep_design design, size_t n,
                                   uint64_t seed)
 {
@@ -400,7 +408,7 @@ static int check_factor(const gb_sweep *s, const char *key, const gb_dist *d, co
         if (gb_params_check_value(key, ends[e]) != GB_OK)
             return gb_error_set(GB_EINVAL, "--dist %s reaches %.6g at %s, outside the physical "
                                 "range of the parameter: %s%s", spec, ends[e], which[e],
-                                gb_error_message(),
+                                last_message(),
                                 d->kind == GB_DIST_NORMAL ? " (normals are truncated at 6 SD: "
                                 "narrow SD, or give uniform:LO:HI)" : "");
     /* a value in the middle of the support that is not an integer, applied to the
@@ -411,13 +419,13 @@ static int check_factor(const gb_sweep *s, const char *key, const gb_dist *d, co
         (rc = gb_params_validate(&trial)) != GB_OK)
         return gb_error_set(GB_EINVAL, "--dist %s: the parameter does not take %.17g: %s "
                             "(a distribution needs a real-valued parameter)", spec, mid,
-                            gb_error_message());
+                            last_message());
     for (int e = 0; e < 2; e++) {
         trial = s->base;
         if ((rc = apply_number(&trial, key, ends[e])) != GB_OK ||
             (rc = gb_params_validate(&trial)) != GB_OK)
             return gb_error_set(GB_EINVAL, "--dist %s: at %s = %.6g the parameters are refused: "
-                                "%s", spec, which[e], ends[e], gb_error_message());
+                                "%s", spec, which[e], ends[e], last_message());
     }
     return GB_OK;
 }
@@ -1089,7 +1097,7 @@ static int design_from_json(const json_t *jd, const gb_params *base, gb_sweep **
                             kind);
     gb_sweep *g = gb_sweep_create_sampled(base, d, n, (uint64_t)seed);
     if (g == NULL)
-        return gb_error_set(GB_EDATA, "sweep document: design: %s", gb_error_message());
+        return gb_error_set(GB_EDATA, "sweep document: design: %s", last_message());
     for (size_t j = 0; j < json_array_size(factors); j++) {
         const json_t *f = json_array_get(factors, j);
         const char *key = json_string_value(json_object_get(f, "key"));
@@ -1102,7 +1110,7 @@ static int design_from_json(const json_t *jd, const gb_params *base, gb_sweep **
         }
         if (gb_dist_parse(dist, &dd) != GB_OK || gb_sweep_add_factor_dist(g, key, &dd) != GB_OK) {
             gb_error_set(GB_EDATA, "sweep document: design factor %zu: %s", j + 1,
-                         gb_error_message());
+                         last_message());
             gb_sweep_destroy(g);
             return GB_EDATA;
         }
