@@ -15,6 +15,7 @@
 #include "gearbench/insights.h"
 #include "gearbench/model.h"
 #include "gearbench/results.h"
+#include "gearbench/sample.h"
 
 #include <jansson.h>
 #include <math.h>
@@ -480,6 +481,108 @@ static void test_read_failures(void **state)
     free(dir);
 }
 
+/* A sampled design (docs/uncertainty.md): its points are the sampler's (recomputed here
+ * from gb_lhs and the quantiles), applied to the parameters; it refuses axes and a grid
+ * refuses factors; the uncertainty needs the whole design; the JSON round-trips and a
+ * tampered value or seed is refused; designs of different seeds do not merge. */
+static void test_sampled_design(void **state)
+{
+    (void)state;
+    gb_params p;
+    shipped(&p);
+    gb_sweep *s = gb_sweep_create_sampled(&p, GB_SWEEP_LHS, 6, 9);
+    assert_non_null(s);
+    assert_int_equal(gb_sweep_add_factor(s, "friction.mu=uniform:0.03:0.07"), GB_OK);
+    assert_int_equal(gb_sweep_add_factor(s, " operation.gear_torque_Nm = normal:8:0.5"), GB_OK);
+    assert_int_equal(gb_sweep_add_axis(s, "damping.beta_s=1e-5"), GB_EINVAL);
+    assert_int_equal(gb_sweep_point_count(s), 6);
+    assert_int_equal(gb_sweep_param_count(s), 2);
+    assert_int_equal(gb_sweep_axis_count(s), 0);
+    assert_string_equal(gb_sweep_param_key(s, 1), "operation.gear_torque_Nm");
+    double u[12];
+    assert_int_equal(gb_lhs(6, 2, 9, u), GB_OK);
+    for (size_t k = 0; k < 6; k++) {
+        double mu = 0.03 + u[k * 2] * (0.07 - 0.03), T = 8 + 0.5 * gb_normal_quantile(u[k * 2 + 1]);
+        assert_true(gb_sweep_point_value(s, k, 0) == mu);
+        assert_close(gb_sweep_point_value(s, k, 1), T, 1e-15, 0);
+        gb_params q;
+        assert_int_equal(gb_sweep_point_params(s, k, &q), GB_OK);
+        assert_true(q.mu == gb_sweep_point_value(s, k, 0));
+        assert_true(q.gear_torque_Nm == gb_sweep_point_value(s, k, 1));
+        char text[64];
+        assert_int_equal(gb_sweep_point_value_text(s, k, 0, text, sizeof text), GB_OK);
+        assert_true(strtod(text, NULL) == mu);
+    }
+    assert_true(isnan(gb_sweep_point_value(s, 6, 0)));
+    gb_sweep *grid = gb_sweep_create(&p);
+    assert_int_equal(gb_sweep_add_factor(grid, "friction.mu=uniform:0.03:0.07"), GB_EINVAL);
+    assert_null(gb_sweep_create_sampled(&p, GB_SWEEP_LHS, 3, 1));
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_null(gb_sweep_create_sampled(&p, GB_SWEEP_GRID, 8, 1));
+
+    /* shard 1/2, then the whole */
+    gb_sweep_options o;
+    gb_sweep_options_init(&o);
+    o.shard = 1;
+    o.shards = 2;
+    gb_sweep_result *half = NULL, *r = NULL;
+    assert_int_equal(gb_sweep_run(s, &o, &half, NULL, NULL), GB_OK);
+    gb_sweep_uncertainty *unc = malloc(sizeof *unc);
+    assert_int_equal(gb_sweep_uncertainty_compute(half, unc), GB_EINVAL);
+    assert_non_null(strstr(gb_error_message(), "merge the shards first"));
+    o.shard = o.shards = 1;
+    assert_int_equal(gb_sweep_run(s, &o, &r, NULL, NULL), GB_OK);
+    assert_int_equal(gb_sweep_uncertainty_compute(r, unc), GB_OK);
+    assert_int_equal(unc->points, 6);
+    assert_int_equal(unc->sobol, 0);
+    assert_int_equal(unc->q[7].band.n, 6);
+    assert_true(unc->q[7].band.p5 <= unc->q[7].band.p50 && unc->q[7].band.p50 <= unc->q[7].band.p95);
+    free(unc);
+
+    json_t *doc = gb_sweep_result_json(r);
+    assert_non_null(json_object_get(doc, "uncertainty"));
+    gb_sweep_result *back = gb_sweep_result_from_json(doc);
+    assert_non_null(back);
+    char *x = dump(r), *y = dump(back);
+    assert_string_equal(x, y);
+    free(x);
+    free(y);
+    json_t *copy = json_deep_copy(doc);
+    json_t *v0 = json_object_get(json_array_get(json_object_get(copy, "points"), 2), "values");
+    json_object_set_new(v0, "friction.mu", json_real(json_number_value(json_object_get(v0, "friction.mu")) * (1 + 1e-15)));
+    assert_null(gb_sweep_result_from_json(copy));
+    assert_int_equal(gb_error_code(), GB_EDATA);
+    assert_non_null(strstr(gb_error_message(), "the design (seed 9)"));
+    json_decref(copy);
+    copy = json_deep_copy(doc);
+    json_object_set_new(json_object_get(copy, "design"), "seed", json_integer(10));
+    assert_null(gb_sweep_result_from_json(copy));
+    assert_int_equal(gb_error_code(), GB_EDATA);
+    json_decref(copy);
+
+    /* another seed's shard does not merge with this one's */
+    gb_sweep *s2 = gb_sweep_create_sampled(&p, GB_SWEEP_LHS, 6, 10);
+    assert_int_equal(gb_sweep_add_factor(s2, "friction.mu=uniform:0.03:0.07"), GB_OK);
+    assert_int_equal(gb_sweep_add_factor(s2, "operation.gear_torque_Nm=normal:8:0.5"), GB_OK);
+    gb_sweep_result *other = NULL;
+    o.shard = 2;
+    o.shards = 2;
+    assert_int_equal(gb_sweep_run(s2, &o, &other, NULL, NULL), GB_OK);
+    const gb_sweep_result *parts[2] = {half, other};
+    assert_null(gb_sweep_merge(parts, 2));
+    assert_int_equal(gb_error_code(), GB_EDATA);
+    assert_non_null(strstr(gb_error_message(), "another design"));
+
+    json_decref(doc);
+    gb_sweep_result_destroy(other);
+    gb_sweep_result_destroy(back);
+    gb_sweep_result_destroy(half);
+    gb_sweep_result_destroy(r);
+    gb_sweep_destroy(s2);
+    gb_sweep_destroy(grid);
+    gb_sweep_destroy(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -489,6 +592,7 @@ int main(void)
         cmocka_unit_test(test_run_parallel_shards_merge),
         cmocka_unit_test(test_failed_point_kept),
         cmocka_unit_test(test_read_failures),
+        cmocka_unit_test(test_sampled_design),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
