@@ -281,6 +281,8 @@ int main(int argc, char **argv)
     gb_params_init(&p);
     if (gb_params_load(&p, path) != GB_OK)
         die();
+    /* part 1 is CVODE's (the shipped file's integrator is radau5, the default) */
+    p.integrator = GB_INTEGRATOR_CVODE;
     double span = p.settle_s + p.duration_s;
     printf("bench_simulate: %g s simulated (%g s settling + %g s recorded) at %g rpm, %g N m, "
            "%g Hz output (best of %d, one core)\n", span, p.settle_s, p.duration_s,

@@ -1,6 +1,6 @@
 /* bench_sweep: the paper's Table 9 friction sweep (mu = 0, 0.02, 0.05, 0.07, 0.1) at
  * 1800 rpm and 8 N m on the shipped parameters (1 s recorded after 0.1 s settling,
- * CVODE, the shipped mesh-stiffness surface), run through gb_sweep_run on 1 and on 2
+ * the shipped integrator (radau5) and mesh-stiffness surface), run through gb_sweep_run on 1 and on 2
  * threads: points per second, the parallel speed-up, and a check that both runs give
  * the same numbers bit for bit. Prints the friction-x and y means and harmonics that
  * the paper's Figs. 28-29 plot. Usage: bench_sweep [duration_s] [repeats]. */
@@ -42,7 +42,7 @@ int main(int argc, char **argv)
     size_t n = gb_sweep_point_count(s);
     printf("bench_sweep: paper Table 9 friction sweep, %zu points at 1800 rpm, 8 N m, "
            "%g s recorded + %g s settling, %s, params %s\n", n, duration, p.settle_s,
-           p.integrator == GB_INTEGRATOR_RK4 ? "rk4" : "cvode", path);
+           gb_integrator_name(p.integrator), path);
     char *text[3] = {NULL, NULL, NULL};
     double best[3] = {0, 0, 0};
     for (int jobs = 1; jobs <= 2; jobs++) {

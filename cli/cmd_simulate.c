@@ -57,8 +57,8 @@ static const char *const integrators[] = {"cvode", "radau5", "rk4", NULL};
 
 static const cli_option options[] = {
     CLI_CHOICE("integrator", simulate_args, integrator, integrators, "NAME",
-               "cvode (default: BDF, stable for any damping), radau5 (Radau IIA order 5, L-stable, "
-               "steps on the surface's pitch cells) or rk4 (the paper's fixed step; refused with "
+               "radau5 (Radau IIA order 5, L-stable, steps on the surface's pitch cells; the "
+               "shipped parameters' choice), cvode (SUNDIALS BDF, stable for any damping) or rk4 (the paper's fixed step; refused with "
                "exit 78 when the step is unstable, naming the mode and the largest stable step)"),
     CLI_DOUBLE("step", 0, simulate_args, step, 1e-12, 1.0, 0, "S",
                "rk4 step, s (simulation.step_s); rounded down to divide the output interval"),
@@ -138,7 +138,7 @@ static int run(int argc, char **argv)
     }
     cli_model_options mo = a.mo;
     const char *output = a.out.path;
-    gb_integrator_kind integrator = GB_INTEGRATOR_CVODE;
+    gb_integrator_kind integrator = GB_INTEGRATOR_RADAU5; /* replaced when given */
     int have_integrator = a.integrator >= 0;
     if (have_integrator && gb_integrator_parse(integrators[a.integrator], &integrator) != GB_OK) {
         cli_model_options_free(&mo);

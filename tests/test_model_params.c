@@ -66,7 +66,7 @@ static void defaults_are_the_papers_gearbox(void **state)
     assert_close(p.sample_rate_Hz, 25600, 0, 0);
     assert_int_equal(p.worm_ppr, 25);
     assert_int_equal(p.gear_ppr, 215);
-    assert_int_equal(p.integrator, GB_INTEGRATOR_CVODE);
+    assert_int_equal(p.integrator, GB_INTEGRATOR_RADAU5); /* the default (README "The default integrator") */
     /* no stiffness source yet: validation says so */
     assert_int_equal(gb_params_validate(&p), GB_ECONFIG);
     assert_non_null(strstr(gb_error_message(), "mesh"));

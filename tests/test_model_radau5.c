@@ -165,6 +165,7 @@ static void agrees_with_cvode_on_pitch_cells_in_all_cases(void **state)
         p.settle_s = 0.03;
         p.duration_s = 0.1;
         gb_params ref = p;
+        ref.integrator = GB_INTEGRATOR_CVODE; /* the reference: CVODE, tight */
         ref.rtol = 1e-10;
         ref.atol = 1e-18;
         p.integrator = GB_INTEGRATOR_RADAU5;
@@ -185,6 +186,7 @@ static void agrees_with_cvode_under_a_speed_ripple(void **state)
     p.settle_s = 0.03;
     p.duration_s = 0.1;
     gb_params ref = p;
+    ref.integrator = GB_INTEGRATOR_CVODE; /* the reference: CVODE, tight */
     ref.rtol = 1e-10;
     ref.atol = 1e-18;
     p.integrator = GB_INTEGRATOR_RADAU5;
@@ -212,6 +214,9 @@ static void shipped_gearbox_in_fewer_steps_than_cvode(void **state)
     gb_params p;
     gb_params_init(&p);
     assert_int_equal(gb_params_load(&p, path), GB_OK);
+    /* p: the shipped gearbox on CVODE (the shipped file's integrator is radau5 since
+     * it became the default), against which radau5 is measured */
+    p.integrator = GB_INTEGRATOR_CVODE;
     p.settle_s = 0.05;
     p.duration_s = 0.1;
     size_t n = (size_t)llround(p.duration_s * p.sample_rate_Hz);

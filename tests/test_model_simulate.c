@@ -90,7 +90,7 @@ static void recording_layout(void **state)
     assert_close(v, 1, 0, 0);
     const char *s;
     assert_int_equal(gb_recording_get_meta_string(rec, "integrator", &s), GB_OK);
-    assert_string_equal(s, "cvode");
+    assert_string_equal(s, "radau5"); /* the default integrator */
     /* theta_worm is the total angle: Omega t from the start of the simulation */
     gb_channel th = get(rec, "theta_worm");
     double om = 1200 * 2 * M_PI / 60;

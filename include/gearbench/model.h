@@ -47,10 +47,10 @@ typedef enum gb_normal_force {
 } gb_normal_force;
 
 typedef enum gb_integrator_kind {
-    GB_INTEGRATOR_CVODE = 0, /* SUNDIALS CVODE, BDF, dense analytic Jacobian (default) */
+    GB_INTEGRATOR_CVODE = 0, /* SUNDIALS CVODE, BDF, dense analytic Jacobian */
     GB_INTEGRATOR_RK4 = 1,   /* classical fixed-step Runge-Kutta, stability-checked */
     GB_INTEGRATOR_RADAU5 = 2 /* Radau IIA order 5 (Hairer's RADAU5), analytic Jacobian,
-                                steps end on the mesh surface's pitch-cell edges */
+                                steps end on the mesh surface's pitch-cell edges (default) */
 } gb_integrator_kind;
 
 /* Every key of the parameter file, in SI units (field names carry the unit). The file
@@ -131,7 +131,7 @@ typedef struct gb_params {
  * R_g 45.2 mm, mu 0.05, alpha 1 1/s, beta 5e-4 s, k_b 1e8 N/m, k_t 5.5e5 N m/rad), the
  * mass and inertia estimates of docs/model.md, lead angle absent (derived), no mesh stiffness
  * source (mesh_surface "" and mesh_constant 0: set one before gb_model_create),
- * 1200 rpm, 8 N m, no speed ripple, cvode rtol 1e-6 atol 1e-12, duration 1 s, settle 0.1 s, 25600 Hz,
+ * 1200 rpm, 8 N m, no speed ripple, radau5 rtol 1e-6 atol 1e-12, duration 1 s, settle 0.1 s, 25600 Hz,
  * 25/215 ppr, rk4 step 1e-5 s. Always GB_OK. */
 GB_API int gb_params_init(gb_params *p);
 

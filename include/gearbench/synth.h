@@ -194,7 +194,9 @@ typedef struct gb_synth_config {
 /* The shipped campaign's configuration (seed 1). Always GB_OK. */
 GB_API int gb_synth_config_init(gb_synth_config *cfg);
 
-/* The true gearbox: *truth = *model with cfg's deviations applied (gb_params_set);
+/* The true gearbox: *truth = *model, integrated by CVODE (whatever the model's
+ * integrator: the synthetic bench's recordings do not follow the model's default), with
+ * cfg's deviations applied (gb_params_set; a deviation may name another integrator);
  * GB_ECONFIG naming the deviation that fails. */
 GB_API int gb_synth_truth(const gb_synth_config *cfg, const gb_params *model, gb_params *truth);
 

@@ -111,6 +111,10 @@ int gb_synth_config_init(gb_synth_config *cfg)
 int gb_synth_truth(const gb_synth_config *cfg, const gb_params *model, gb_params *truth)
 {
     *truth = *model;
+    /* The synthetic bench integrates with CVODE whatever the model's default: its
+     * recordings (the shipped campaign, regenerated bit for bit) are the generator's,
+     * not the model's, and must not move when the default integrator does. */
+    truth->integrator = GB_INTEGRATOR_CVODE;
     for (size_t i = 0; i < cfg->n_deviations; i++)
         if (gb_params_set(truth, cfg->deviations[i]) != GB_OK)
             return gb_error_prefix("deviation '%s': ", cfg->deviations[i]);

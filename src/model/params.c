@@ -159,7 +159,7 @@ int gb_params_init(gb_params *p)
     p->worm_speed_rad_s = 1200.0 * RPM;
     p->gear_torque_Nm = 8.0;
     p->speed_ripple_fraction = p->speed_ripple_Hz = p->speed_ripple_order = 0.0; /* none */
-    p->integrator = GB_INTEGRATOR_CVODE;
+    p->integrator = GB_INTEGRATOR_RADAU5; /* README "The default integrator" */
     p->step_s = 1e-5;
     p->rtol = 1e-6;
     p->atol = 1e-12;

@@ -2,7 +2,7 @@
 # End-to-end: the model on a run-up (simulate --speed-profile / --torque-profile,
 # docs/model.md "Speed and torque laws") and the Campbell diagram (docs/campbell.md).
 # - the constant-speed simulate is the previous build's to the bit (the CSV of
-#   simulate_constant_ref.csv, written by the build before the laws existed);
+#   simulate_constant_ref.csv, written by the build before the laws existed, on CVODE);
 # - a ramp's tach: its rising edges at the closed-form times (the motor angle
 #   w0 t + a t^2 / 2 inverted), the theta_worm channel on the closed form;
 # - a profile file read and interpolated (the same closed form per segment);
@@ -16,8 +16,11 @@ source "$(dirname "$0")/lib.sh"
 export GEARBENCH_DATA_DIR="${GB_SOURCE_DIR:-$HERE/../..}/datasets"
 
 # ---- the constant-speed simulate, bit for bit ------------------------------------------
+# The reference was written by CVODE, the default integrator then: the comparison pins it
+# (radau5, the default since, differs within its and CVODE's tolerances, not to the bit).
 expect 0 "constant-speed simulate (reference settings)" -- \
-    "$G" simulate --duration 0.02 --set simulation.sample_rate_Hz=5120 -o ref.csv --quiet
+    "$G" simulate --duration 0.02 --set simulation.sample_rate_Hz=5120 \
+    --set simulation.integrator=cvode -o ref.csv --quiet
 grep -v '^# meta mesh_stiffness = ' ref.csv > ref_nopath.csv
 if cmp -s ref_nopath.csv "$HERE/simulate_constant_ref.csv"; then
     pass "constant-speed simulate identical to the reference (cmp)"
@@ -26,6 +29,7 @@ else
 fi
 expect 0 "operation.speed_profile = none is the constant case" -- \
     "$G" simulate --duration 0.02 --set simulation.sample_rate_Hz=5120 \
+    --set simulation.integrator=cvode \
     --set operation.speed_profile=none --set operation.torque_profile= -o none.csv --quiet
 cmp -s ref.csv none.csv && pass "no law: the same bytes" || fail "an empty law changed the output"
 

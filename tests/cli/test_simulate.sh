@@ -15,7 +15,7 @@ no_debris() {
 
 # --- the shipped gearbox at 1800 rpm, 12 N m
 expect 0 "simulate the shipped gearbox" -- "$G" simulate --speed-rpm 1800 --torque-nm 12 --duration 0.5 -o sim.h5
-stderr_has "0.5 s at 1800 rpm, 12 N m (cvode"
+stderr_has "0.5 s at 1800 rpm, 12 N m (radau5"   # the default integrator
 stderr_has "-> sim.h5"
 stderr_has "efficiency 0.6358"
 "$PY" - <<'EOF' || fail "sim.h5 content"
