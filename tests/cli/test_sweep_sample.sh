@@ -4,8 +4,8 @@
 # same for the same seed, others for another), its bands ordered (p5 <= p50 <= p95,
 # inside [min, max]) and the mean and sd those of the points; Saltelli's design
 # (--sobol) of N (d + 2) points whose inert factor (simulation.step_s: rk4's step,
-# unused by CVODE) gets S_i = S_Ti = 0 for every quantity while friction.mu carries the
-# efficiency's variance; shards merged and a stopped run resumed give the unsharded
+# unused by radau5 and CVODE) gets S_i = S_Ti = 0 for every quantity while friction.mu
+# carries the efficiency's variance; shards merged and a stopped run resumed give the unsharded
 # files byte for byte, the bands only once the design is whole; the refusals (64 with
 # the reason: malformed spec, SD <= 0, LO >= HI, N too small, a distribution leaving
 # the key's range, integer and choice keys, option misuse; 78 an unknown key).
