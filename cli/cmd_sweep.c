@@ -1,5 +1,6 @@
 /* `gearbench sweep`: parameter sweeps of the LP model (paper section 5.3, Table 9,
- * Figs. 28-29; README.md) over a grid of --vary values, in parallel, in shards for
+ * Figs. 28-29; README.md) over a grid of --vary values or a design sampled from --dist
+ * distributions (--sample, --sobol: docs/uncertainty.md), in parallel, in shards for
  * a cluster's job array, and `--merge` to join the shards' folders into one. */
 #include "cli.h"
 #include "model_options.h"

@@ -2,9 +2,10 @@
  * Table 9; README.md): the force contributions of the equation of motion per body
  * and direction (meshing K q, viscous alpha M qdot + beta K qdot, friction K_f q = mu N t),
  * their means and mesh harmonics computed through the same measurement chain as the
- * validation's Index_TSA, and parameter sweeps over a grid (OpenMP, shardable across
- * machines, mergeable); their JSON, CSV and HTML page of plots are written by the
- * report layer (gearbench/results.h).
+ * validation's Index_TSA, and parameter sweeps over a grid or a sampled design
+ * (OpenMP, shardable across machines, mergeable) with the percentile bands and Sobol'
+ * indices of a sampled one (docs/uncertainty.md); their JSON, CSV and HTML page of plots
+ * are written by the report layer (gearbench/results.h).
  *
  * Sign convention: a contribution is the generalised force as it stands on the
  * left-hand side of M q'' + C q' + K q + f_f = f_e (gb_model_state's mesh[], viscous[],

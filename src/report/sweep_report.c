@@ -1,8 +1,10 @@
 /* sweep.html: the page of plots of a parameter sweep (paper section 5.3): per varied
  * parameter, the mean (Fig. 28) and the sum of the first three mesh harmonics (Fig. 29)
  * of each force contribution per body and direction, the bearing forces' Index_TSA per
- * direction, efficiency and TE index, and tables of every point. Built with report.h;
- * deterministic (no clock), so merged shards give the same page as one run. */
+ * direction, efficiency and TE index, and tables of every point; for a sampled design
+ * the uncertainty (docs/uncertainty.md): the factors, the bands, the Sobol' indices and
+ * their bar charts. Built with report.h; deterministic (no clock), so merged shards give
+ * the same page as one run. */
 #include "gearbench/results.h"
 
 #include "gearbench/error.h"

@@ -1,8 +1,10 @@
 /* Parameter sweeps of the LP model (paper section 5.3, Table 9, Figs. 28-29): a
- * Cartesian grid of parameter values over a base parameter set, run point by point in
- * parallel (OpenMP) through gb_contributions, split into shards for a cluster's job
- * array ((k mod N) + 1), read back from sweep.json and merged so that the shards of a
- * grid join into the unsharded result bit for bit. The writers of sweep.json, sweep.csv
+ * Cartesian grid of parameter values over a base parameter set, or a sampled design over
+ * parameters with distributions (docs/uncertainty.md: Latin hypercube, Saltelli's
+ * design, drawn by src/validate/sample.c), run point by point in parallel (OpenMP)
+ * through gb_contributions, split into shards for a cluster's job array
+ * ((k mod N) + 1), read back from sweep.json and merged so that the shards of a grid
+ * join into the unsharded result bit for bit. The writers of sweep.json, sweep.csv
  * and sweep.html are the report layer's (src/report/sweep_results.c, sweep_report.c). */
 #include "gearbench/insights.h"
 
