@@ -46,6 +46,7 @@ PUBLIC = {
     "bench.h": "bench", "synth.h": "bench",
     "validate.h": "validate", "insights.h": "validate", "fit.h": "validate",
     "distribute.h": "validate",
+    "sample.h": "validate",
     "report.h": "report", "results.h": "report", "ordermap_report.h": "report",
     "campbell_bench.h": "report",
 }
