@@ -46,6 +46,16 @@ static void set_and_prefix(void **state)
     assert_string_equal(gb_error_message(), "reading 'x.h5': channel 'a' has NaN");
 }
 
+/* the last message wrapped in a new one: the argument is the buffer being written */
+static void set_may_wrap_the_last_message(void **state)
+{
+    (void)state;
+    gb_error_set(GB_EDATA, "sample rate %g Hz is not positive", -1.0);
+    assert_int_equal(gb_error_set(GB_ECONFIG, "reading '%s': %s", "a.h5", gb_error_message()),
+                     GB_ECONFIG);
+    assert_string_equal(gb_error_message(), "reading 'a.h5': sample rate -1 Hz is not positive");
+}
+
 static void atomic_file_commits_or_leaves_nothing(void **state)
 {
     (void)state;
@@ -129,6 +139,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(every_code_has_a_message),
         cmocka_unit_test(set_and_prefix),
+        cmocka_unit_test(set_may_wrap_the_last_message),
         cmocka_unit_test(atomic_file_commits_or_leaves_nothing),
         cmocka_unit_test(atomic_file_replaces_only_regular_files),
     };

@@ -41,7 +41,8 @@ GB_API int gb_exit_code(int code);
 
 /* Record `code` with a printf-style message for this thread and return `code`, so
  * that `return gb_error_set(GB_EDATA, "channel '%s' has NaN at %zu", name, i);`
- * works. Messages longer than 1023 bytes are truncated. */
+ * works. Messages longer than 1023 bytes are truncated. An argument may be
+ * gb_error_message() itself: `gb_error_set(c, "reading '%s': %s", p, gb_error_message())`. */
 GB_API int gb_error_set(int code, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
 /* Prefix the current message with context: "reading 'a.h5': " + old message.

@@ -52,10 +52,14 @@ int gb_exit_code(int code)
 
 int gb_error_set(int code, const char *fmt, ...)
 {
+    /* formatted into a buffer of its own first: an argument may be gb_error_message()
+     * itself (a message wrapped in a new one), which vsnprintf must not write over */
+    char msg[MSG_MAX];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(last_msg, sizeof last_msg, fmt, ap);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    memcpy(last_msg, msg, sizeof last_msg);
     last_code = code;
     return code;
 }
