@@ -67,6 +67,14 @@ typedef struct gb_tolerances {
                                          torque_deviation_floor_Nm) (0.05) */
     double torque_deviation_floor_Nm; /* the absolute part of that tolerance, N m (0.2): a
                                          torque transducer's zero error at light load */
+    /* check 3 on the run-up tests (docs/validate.md "Check 3"): */
+    double runup_correlation_min;     /* the Pearson correlation over speed of the bench's
+                                         and the model's order cut, each divided by its
+                                         median, >= this (0.9) */
+    double runup_peak_speed_max;      /* |rpm_bench / rpm_model - 1| of the cut's resonance
+                                         peak <= this (0.05) */
+    double runup_peak_ratio_max;      /* the peaks' heights over their cuts' medians within
+                                         this factor of each other, max(r, 1/r) (2) */
 } gb_tolerances;
 
 /* The documented defaults above. */
@@ -84,6 +92,13 @@ typedef struct gb_campaign_test {
     int line;               /* line of the [test NAME] header */
     int recording_line, speed_line, torque_line;   /* line of each key */
     int from_line, to_line;                        /* 0: not given */
+    /* run-up tests (docs/validate.md "Run-up tests"): key kind = steady (default) |
+     * runup, or a speed_profile (which makes the test a run-up) */
+    int runup;              /* 1: a run-up test (check 3); 0: steady (checks 1 and 2) */
+    char *speed_profile;    /* the model's speed law: "ramp:RPM0:RPM1:SECONDS" or a CSV
+                               file (resolved against the campaign folder; docs/model.md),
+                               NULL: fitted to the bench recording's worm tach */
+    int kind_line, speed_profile_line;             /* 0: not given */
 } gb_campaign_test;
 
 typedef struct gb_campaign_pair {
@@ -152,6 +167,14 @@ typedef struct gb_campaign {
     gb_campaign_test *tests;  /* in file order */
     int spectra_db;           /* [report] spectra = db: order spectra in dB re 1 unit
                                  (0: linear, the default) */
+    /* run-up tests: kept apart from tests[] (which holds the steady tests only, for
+     * checks 1 and 2 and everything built on them) */
+    size_t n_runups;
+    gb_campaign_test *runups; /* in file order */
+    size_t n_runup_orders;    /* [campaign] runup_orders = 1x,2x (default): multiples of */
+    double runup_orders[8];   /*   the mesh order Z_w whose cuts check 3 compares */
+    int runup_orders_line;
+    int runup_tolerance_line[3];   /* runup_correlation_min, _peak_speed_max, _peak_ratio_max */
 } gb_campaign;
 
 /* Parse a campaign (libinih, line numbers kept per key) and load its parameter file.
@@ -274,6 +297,45 @@ typedef struct gb_finding {
 
 #define GB_FINDINGS 3
 
+/* ---- check 3: run-up tests (docs/validate.md "Check 3") ------------------------------ */
+/* One order cut compared: order `order` (per worm revolution) of a channel pair (or of
+ * the TE) over the common speed grid of its run-up. */
+typedef struct gb_runup_cut {
+    size_t pair;                  /* index into campaign->pairs */
+    double multiple, order;       /* order = multiple * Z_w */
+    double *exp, *num;            /* [n_grid] the cuts on the grid, each channel's unit */
+    double exp_median, num_median;/* the medians over the grid (the normalisation) */
+    double correlation;           /* Pearson correlation of exp and num over the grid */
+    int correlation_pass;         /* 1, 0, -1 not judged */
+    int exp_peak, num_peak;       /* 1: the cut has a resonance peak in range */
+    double exp_peak_rpm, num_peak_rpm;       /* its speed (NAN: none) */
+    double exp_peak_ratio, num_peak_ratio;   /* its height over the cut's median */
+    double peak_speed_difference; /* |exp_peak_rpm / num_peak_rpm - 1|, NAN unless both */
+    double peak_ratio;            /* max(r, 1/r), r = exp_peak_ratio / num_peak_ratio */
+    int peak_speed_pass, peak_ratio_pass;   /* 1, 0 (also: a peak on one side only), -1 */
+    char peak_note[192];          /* "no resonance in range", or what was found */
+} gb_runup_cut;
+
+typedef struct gb_runup_result {
+    const gb_campaign_test *test; /* borrowed from the campaign (campaign->runups) */
+    char speed_law[160];          /* the model's law: the campaign's speed_profile or the
+                                     ramp fitted to the worm tach ("ramp:V0:V1:T") */
+    int law_from_tach;            /* 1: fitted to the tach */
+    double law_rms_rpm;           /* rms of the tach's window speeds about that ramp */
+    double exp_min_rpm, exp_max_rpm;   /* bench worm speed over the analysed revolutions */
+    double num_min_rpm, num_max_rpm;   /* model */
+    double duration_s;            /* the bench recording's length, simulated as long */
+    size_t n_grid;
+    double *rpm;                  /* [n_grid] the common speed grid, ascending */
+    size_t n_cuts;                /* n_pairs times n_runup_orders */
+    gb_runup_cut *cuts;           /* pair-major: cuts[p * n_orders + j] */
+    size_t map_pair;              /* the pair whose order maps are kept */
+    struct gb_ordermap_result *exp_map, *num_map;  /* owned (gearbench/ordermap_run.h):
+                                     the order maps of that pair's bench and model channel */
+    int pass;                     /* every judged check-3 metric passed */
+    double seconds;               /* wall time */
+} gb_runup_result;
+
 typedef struct gb_validation {
     const gb_campaign *campaign;     /* borrowed: must outlive the validation */
     size_t samples_per_rev, mesh_order;
@@ -294,6 +356,8 @@ typedef struct gb_validation {
     int pass;                        /* failed == 0 */
     int jobs;                        /* threads used */
     double seconds_setup, seconds_tests, seconds_checks;   /* wall times */
+    size_t n_runups;
+    gb_runup_result *runups;         /* campaign->runups order: check 3 */
 } gb_validation;
 
 typedef struct gb_validate_options {

@@ -277,6 +277,13 @@ static json_t *summary_json(jb *b, const gb_validation *v)
         tests_failed += !v->tests[i].pass;
     set(b, sum, "tests_failed", json_integer((json_int_t)tests_failed));
     set(b, sum, "series", json_integer((json_int_t)v->n_series));
+    if (v->n_runups > 0) {   /* only with run-up tests: a steady campaign's file is unchanged */
+        size_t rf = 0;
+        for (size_t i = 0; i < v->n_runups; i++)
+            rf += !v->runups[i].pass;
+        set(b, sum, "runup_tests", json_integer((json_int_t)v->n_runups));
+        set(b, sum, "runup_tests_failed", json_integer((json_int_t)rf));
+    }
     return sum;
 }
 
@@ -319,7 +326,7 @@ static json_t *campaign_json(jb *b, const gb_validation *v)
     return co;
 }
 
-static json_t *tolerances_json(jb *b, const gb_tolerances *t)
+static json_t *tolerances_json(jb *b, const gb_tolerances *t, int runups)
 {
     json_t *tol = json_object();
     set(b, tol, "te_correlation_min", jnum(t->te_correlation_min));
@@ -331,6 +338,11 @@ static json_t *tolerances_json(jb *b, const gb_tolerances *t)
     set(b, tol, "te_magnitude_ratio_max", jnum(t->te_magnitude_ratio_max));
     set(b, tol, "torque_deviation_max", jnum(t->torque_deviation_max));
     set(b, tol, "torque_deviation_floor_Nm", jnum(t->torque_deviation_floor_Nm));
+    if (runups) {
+        set(b, tol, "runup_correlation_min", jnum(t->runup_correlation_min));
+        set(b, tol, "runup_peak_speed_max", jnum(t->runup_peak_speed_max));
+        set(b, tol, "runup_peak_ratio_max", jnum(t->runup_peak_ratio_max));
+    }
     return tol;
 }
 
@@ -388,6 +400,54 @@ static json_t *findings_json(jb *b, const gb_validation *v)
     return findings;
 }
 
+/* check 3 of one run-up test (docs/validate.md "Check 3"); the cuts on the grid with full */
+static json_t *runup_json(jb *b, const gb_validation *v, const gb_runup_result *r, int full)
+{
+    const gb_campaign *c = v->campaign;
+    json_t *o = json_object();
+    set(b, o, "name", jstr(r->test->name));
+    set(b, o, "gear_torque_Nm", jnum(r->test->gear_torque_Nm));
+    set(b, o, "pass", json_boolean(r->pass));
+    set(b, o, "speed_law", jstr(r->speed_law));
+    set(b, o, "speed_law_source", jstr(r->law_from_tach ? "tach" : "campaign"));
+    set(b, o, "speed_law_rms_rpm", r->law_from_tach ? jnum(r->law_rms_rpm) : json_null());
+    set(b, o, "duration_s", jnum(r->duration_s));
+    set(b, o, "experiment_rpm", jdoubles((double[]){ r->exp_min_rpm, r->exp_max_rpm }, 2));
+    set(b, o, "model_rpm", jdoubles((double[]){ r->num_min_rpm, r->num_max_rpm }, 2));
+    set(b, o, "map_channel", jstr(c->pairs[r->map_pair].bench));
+    if (full)
+        set(b, o, "rpm", jdoubles(r->rpm, r->n_grid));
+    json_t *cuts = json_array();
+    for (size_t k = 0; k < r->n_cuts; k++) {
+        const gb_runup_cut *cu = &r->cuts[k];
+        json_t *co = json_object();
+        set(b, co, "bench", jstr(c->pairs[cu->pair].bench));
+        set(b, co, "model", jstr(c->pairs[cu->pair].model));
+        set(b, co, "multiple", jnum(cu->multiple));
+        set(b, co, "order", jnum(cu->order));
+        set(b, co, "correlation", jnum(cu->correlation));
+        set(b, co, "correlation_pass", jpass(cu->correlation_pass));
+        set(b, co, "exp_median", jnum(cu->exp_median));
+        set(b, co, "num_median", jnum(cu->num_median));
+        set(b, co, "exp_peak_rpm", jnum(cu->exp_peak_rpm));
+        set(b, co, "num_peak_rpm", jnum(cu->num_peak_rpm));
+        set(b, co, "exp_peak_ratio", jnum(cu->exp_peak_ratio));
+        set(b, co, "num_peak_ratio", jnum(cu->num_peak_ratio));
+        set(b, co, "peak_speed_difference", jnum(cu->peak_speed_difference));
+        set(b, co, "peak_ratio", jnum(cu->peak_ratio));
+        set(b, co, "peak_speed_pass", jpass(cu->peak_speed_pass));
+        set(b, co, "peak_ratio_pass", jpass(cu->peak_ratio_pass));
+        set(b, co, "peak_note", jstr(cu->peak_note));
+        if (full) {
+            set(b, co, "exp", jdoubles(cu->exp, r->n_grid));
+            set(b, co, "num", jdoubles(cu->num, r->n_grid));
+        }
+        push(b, cuts, co);
+    }
+    set(b, o, "cuts", cuts);
+    return o;
+}
+
 json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_version)
 {
     if (v == NULL) {
@@ -400,7 +460,7 @@ json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_ve
     set(&b, doc, "tool", jstr(tool_version ? tool_version : "gearbench " GB_VERSION));
     set(&b, doc, "summary", summary_json(&b, v));
     set(&b, doc, "campaign", campaign_json(&b, v));
-    set(&b, doc, "tolerances", tolerances_json(&b, &v->campaign->tol));
+    set(&b, doc, "tolerances", tolerances_json(&b, &v->campaign->tol, v->n_runups > 0));
     set(&b, doc, "transmission_error", te_json(&b, v));
     set(&b, doc, "model_parameters", parameters_json(&b, &v->campaign->params));
     json_t *tests = json_array();
@@ -412,6 +472,12 @@ json_t *gb_validation_json(const gb_validation *v, int full, const char *tool_ve
         push(&b, series, series_json(&b, v, &v->series[s]));
     set(&b, doc, "series", series);
     set(&b, doc, "findings", findings_json(&b, v));
+    if (v->n_runups > 0) {
+        json_t *ru = json_array();
+        for (size_t i = 0; i < v->n_runups; i++)
+            push(&b, ru, runup_json(&b, v, &v->runups[i], full));
+        set(&b, doc, "runup_tests", ru);
+    }
     if (b.failed) {
         json_decref(doc);
         gb_error_set(GB_ENOMEM, "out of memory building results.json");

@@ -29,21 +29,27 @@ void gb_tolerances_init(gb_tolerances *tol)
     tol->te_magnitude_ratio_max = 2.0;
     tol->torque_deviation_max = 0.05;
     tol->torque_deviation_floor_Nm = 0.2;
+    tol->runup_correlation_min = 0.9;
+    tol->runup_peak_speed_max = 0.05;
+    tol->runup_peak_ratio_max = 2.0;
 }
 
 /* the tolerance keys, in gb_tolerances field order */
-#define N_TOL 9
+#define N_TOL 12
 static const char *const tol_keys[N_TOL] = {
     "te_correlation_min", "te_nrmse_max", "channel_correlation_min", "channel_nrmse_max",
     "trend_agreement_min", "normalized_difference_max", "te_magnitude_ratio_max",
-    "torque_deviation_max", "torque_deviation_floor_Nm"};
+    "torque_deviation_max", "torque_deviation_floor_Nm", "runup_correlation_min",
+    "runup_peak_speed_max", "runup_peak_ratio_max"};
 
 static double *tol_field(gb_tolerances *t, size_t i)
 {
     double *f[N_TOL] = {&t->te_correlation_min, &t->te_nrmse_max, &t->channel_correlation_min,
                         &t->channel_nrmse_max, &t->trend_agreement_min,
                         &t->normalized_difference_max, &t->te_magnitude_ratio_max,
-                        &t->torque_deviation_max, &t->torque_deviation_floor_Nm};
+                        &t->torque_deviation_max, &t->torque_deviation_floor_Nm,
+                        &t->runup_correlation_min, &t->runup_peak_speed_max,
+                        &t->runup_peak_ratio_max};
     return f[i];
 }
 
@@ -57,15 +63,16 @@ static const char *const model_channels[] = {
 enum {
     K_NAME, K_DESCRIPTION, K_PARAMS, K_TACH_WORM, K_TACH_GEAR, K_WORM_PPR, K_GEAR_PPR, K_SPR,
     K_TAPE_CAL, K_GEAR_TAPE, K_SIM_DURATION, K_PULSES, K_REPAIR_PULSES, K_THRESHOLD,
-    K_HYSTERESIS, K_EDGES, K_TOLERANCE, K_PPR_OVERRIDE, N_CKEYS
+    K_HYSTERESIS, K_EDGES, K_TOLERANCE, K_PPR_OVERRIDE, K_RUNUP_ORDERS, N_CKEYS
 };
 static const char *const campaign_keys[N_CKEYS] = {
     "name", "description", "params", "tach_worm", "tach_gear", "worm_ppr", "gear_ppr",
     "samples_per_rev", "tape_calibration", "gear_tape_correction", "sim_duration_s", "pulses",
-    "repair_pulses", "threshold", "hysteresis", "edges", "tolerance", "ppr_override"};
+    "repair_pulses", "threshold", "hysteresis", "edges", "tolerance", "ppr_override",
+    "runup_orders"};
 
 static const char *const test_keys[] = {"recording", "worm_speed_rpm", "gear_torque_Nm", "from_s",
-                                        "to_s"};
+                                        "to_s", "kind", "speed_profile"};
 #define N_TKEYS (sizeof test_keys / sizeof test_keys[0])
 
 /* edit distance of two short keys (SIZE_MAX when too long to matter) */
@@ -178,7 +185,29 @@ static gb_campaign_test *find_test(gb_campaign *c, const char *name)
     for (size_t i = 0; i < c->n_tests; i++)
         if (strcmp(c->tests[i].name, name) == 0)
             return &c->tests[i];
+    for (size_t i = 0; i < c->n_runups; i++)
+        if (strcmp(c->runups[i].name, name) == 0)
+            return &c->runups[i];
     return NULL;
+}
+
+/* keep the tests of t[*n] named in names[n_names], in order */
+static void keep_named(gb_campaign_test *t, size_t *n, const char *const *names, size_t n_names)
+{
+    size_t k = 0;
+    for (size_t i = 0; i < *n; i++) {
+        int keep = 0;
+        for (size_t j = 0; j < n_names; j++)
+            keep |= strcmp(t[i].name, names[j]) == 0;
+        if (keep) {
+            t[k++] = t[i];
+        } else {
+            free(t[i].name);
+            free(t[i].recording);
+            free(t[i].speed_profile);
+        }
+    }
+    *n = k;
 }
 
 /* A section header, seen by the reader before inih: tests are registered here so
@@ -341,6 +370,43 @@ static int set_string(parse_ctx *p, char **dst, const char *v)
     return 1;
 }
 
+/* runup_orders = 1x,2x: multiples of the mesh order Z_w, each in (0, 64], distinct,
+ * at most 8 ("x" optional) */
+static int runup_orders_key(parse_ctx *p, const char *v)
+{
+    gb_campaign *c = p->c;
+    const size_t cap = sizeof c->runup_orders / sizeof c->runup_orders[0];
+    char buf[256];
+    if (strlen(v) >= sizeof buf)
+        return fail_at(p, p->line, GB_ECONFIG, "runup_orders: too long");
+    snprintf(buf, sizeof buf, "%s", v);
+    size_t n = 0;
+    for (char *save = NULL, *tok = strtok_r(buf, ",", &save); tok != NULL;
+         tok = strtok_r(NULL, ",", &save)) {
+        tok = (char *)skip_space(tok);
+        size_t len = strlen(tok);
+        while (len > 0 && (tok[len - 1] == ' ' || tok[len - 1] == '\t'))
+            tok[--len] = '\0';
+        if (len > 0 && (tok[len - 1] == 'x' || tok[len - 1] == 'X'))
+            tok[--len] = '\0';
+        double d;
+        if (!parse_number(tok, &d) || !(d > 0.0) || d > 64.0)
+            return fail_at(p, p->line, GB_ECONFIG, "runup_orders: '%s' is not a list of multiples "
+                           "of the mesh order in (0, 64] (e.g. 1x,2x)", v);
+        for (size_t i = 0; i < n; i++)
+            if (c->runup_orders[i] == d)
+                return fail_at(p, p->line, GB_ECONFIG, "runup_orders: %gx is given twice", d);
+        if (n == cap)
+            return fail_at(p, p->line, GB_ECONFIG, "runup_orders: more than %zu orders", cap);
+        c->runup_orders[n++] = d;
+    }
+    if (n == 0)
+        return fail_at(p, p->line, GB_ECONFIG, "runup_orders: empty (e.g. 1x,2x)");
+    c->n_runup_orders = n;
+    c->runup_orders_line = p->line;
+    return 1;
+}
+
 static int campaign_key(parse_ctx *p, const char *name, const char *v)
 {
     gb_campaign *c = p->c;
@@ -355,7 +421,7 @@ static int campaign_key(parse_ctx *p, const char *name, const char *v)
                        "unknown key '%s' in [campaign]%s (known: name, description, params, tach_worm, "
                        "tach_gear, worm_ppr, gear_ppr, samples_per_rev, tape_calibration, "
                        "gear_tape_correction, sim_duration_s, pulses, repair_pulses, threshold, "
-                       "hysteresis, edges, tolerance, ppr_override)", name, hint);
+                       "hysteresis, edges, tolerance, ppr_override, runup_orders)", name, hint);
     }
     if (p->ckey_line[k])
         return fail_at(p, p->line, GB_ECONFIG, "key '%s' is given twice (first on line %d)", name,
@@ -446,6 +512,8 @@ static int campaign_key(parse_ctx *p, const char *name, const char *v)
             return fail_at(p, p->line, GB_ECONFIG, "tolerance: '%s' is not a fraction in (0, 0.5)", v);
         c->tolerance = d;
         return 1;
+    case K_RUNUP_ORDERS:
+        return runup_orders_key(p, v);
     case K_PPR_OVERRIDE:
         if (!parse_bool(v, &c->ppr_override))
             return fail_at(p, p->line, GB_ECONFIG, "ppr_override: '%s' is not yes or no", v);
@@ -471,10 +539,11 @@ static int tolerance_key(parse_ctx *p, const char *name, const char *v)
     for (size_t i = 0; i < N_TOL; i++) {
         if (strcmp(name, tol_keys[i]) != 0)
             continue;
-        if (c->tolerance_line[i])
+        int *tl = i < 9 ? &c->tolerance_line[i] : &c->runup_tolerance_line[i - 9];
+        if (*tl)
             return fail_at(p, p->line, GB_ECONFIG, "tolerance '%s' is given twice (first on line %d)",
-                           name, c->tolerance_line[i]);
-        c->tolerance_line[i] = p->line;
+                           name, *tl);
+        *tl = p->line;
         double d;
         if (strcasecmp(v, "none") == 0) {
             *tol_field(&c->tol, i) = NAN;
@@ -482,9 +551,9 @@ static int tolerance_key(parse_ctx *p, const char *name, const char *v)
         }
         /* correlations live in [-1, 1], the agreement and the torque fraction in [0, 1],
          * a ratio of magnitudes is >= 1, the others are non-negative */
-        int is_corr = (i == 0 || i == 2);
-        double lo = is_corr ? -1.0 : (i == 6 ? 1.0 : 0.0);
-        double hi = is_corr ? 1.0 : (i == 4 || i == 7 ? 1.0 : 1e6);
+        int is_corr = (i == 0 || i == 2 || i == 9);
+        double lo = is_corr ? -1.0 : (i == 6 || i == 11 ? 1.0 : 0.0);
+        double hi = is_corr ? 1.0 : (i == 4 || i == 7 ? 1.0 : i == 10 ? 10.0 : 1e6);
         if (!parse_number(v, &d) || d < lo || d > hi)
             return fail_at(p, p->line, GB_ECONFIG, "%s: '%s' is not 'none' or a number in [%g, %g]",
                            name, v, lo, hi);
@@ -497,7 +566,8 @@ static int tolerance_key(parse_ctx *p, const char *name, const char *v)
                    "unknown tolerance '%s'%s (known: te_correlation_min, te_nrmse_max, "
                    "channel_correlation_min, channel_nrmse_max, trend_agreement_min, "
                    "normalized_difference_max, te_magnitude_ratio_max, torque_deviation_max, "
-                   "torque_deviation_floor_Nm)", name, hint);
+                   "torque_deviation_floor_Nm, runup_correlation_min, runup_peak_speed_max, "
+                   "runup_peak_ratio_max)", name, hint);
 }
 
 static int pair_key(parse_ctx *p, const char *name, const char *v)
@@ -596,11 +666,44 @@ static int test_key(parse_ctx *p, const char *tname, const char *name, const cha
         *(from ? &t->from_s : &t->to_s) = d;
         return 1;
     }
+    if (strcmp(name, "kind") == 0) {
+        if (t->kind_line)
+            return fail_at(p, p->line, GB_ECONFIG, "test '%s': kind is given twice (first on line %d)",
+                           tname, t->kind_line);
+        t->kind_line = p->line;
+        if (strcmp(v, "runup") == 0)
+            t->runup = 1;
+        else if (strcmp(v, "steady") == 0)
+            t->runup = 0;
+        else
+            return fail_at(p, p->line, GB_ECONFIG, "test '%s': kind: '%s' is not steady or runup",
+                           tname, v);
+        return 1;
+    }
+    if (strcmp(name, "speed_profile") == 0) {
+        if (t->speed_profile_line)
+            return fail_at(p, p->line, GB_ECONFIG,
+                           "test '%s': speed_profile is given twice (first on line %d)", tname,
+                           t->speed_profile_line);
+        if (v[0] == '\0')
+            return fail_at(p, p->line, GB_ECONFIG, "test '%s': speed_profile: empty (give tach, "
+                           "ramp:RPM0:RPM1:SECONDS or a CSV file)", tname);
+        t->speed_profile_line = p->line;
+        if (strcmp(v, "tach") == 0)
+            return 1;
+        if (gb_law_check_spec(GB_LAW_SPEED, v) != GB_OK) {
+            char msg[512];
+            snprintf(msg, sizeof msg, "%s", gb_error_message());
+            gb_error_clear();
+            return fail_at(p, p->line, GB_ECONFIG, "test '%s': speed_profile: %s", tname, msg);
+        }
+        return set_string(p, &t->speed_profile, v);
+    }
     char hint[96];
     did_you_mean(name, test_keys, N_TKEYS, hint, sizeof hint);
     return fail_at(p, p->line, GB_ECONFIG,
                    "test '%s': unknown key '%s'%s (known: recording, worm_speed_rpm, gear_torque_Nm, "
-                   "from_s, to_s)", tname, name, hint);
+                   "from_s, to_s, kind, speed_profile)", tname, name, hint);
 }
 
 /* [report]: how report.html draws (docs/validate.md) */
@@ -674,8 +777,15 @@ void gb_campaign_destroy(gb_campaign *c)
     for (size_t i = 0; i < c->n_tests; i++) {
         free(c->tests[i].name);
         free(c->tests[i].recording);
+        free(c->tests[i].speed_profile);
     }
     free(c->tests);
+    for (size_t i = 0; i < c->n_runups; i++) {
+        free(c->runups[i].name);
+        free(c->runups[i].recording);
+        free(c->runups[i].speed_profile);
+    }
+    free(c->runups);
     free(c);
 }
 
@@ -690,7 +800,7 @@ static int finish(parse_ctx *p, const char *dir)
                             p->pairs_line ? p->pairs_line : p->line);
     if (c->n_tests == 0)
         return gb_error_set(GB_ECONFIG, "%s: no [test NAME] section: a campaign needs at least one test",
-                            path);
+                            path);   /* (run-up tests are still among tests[] here) */
     for (size_t i = 0; i < c->n_pairs; i++) {
         if (strcmp(c->pairs[i].bench, c->tach_worm) == 0 || strcmp(c->pairs[i].bench, c->tach_gear) == 0)
             return gb_error_set(GB_ECONFIG, "%s:%d: pair '%s = %s': '%s' is a tach channel", path,
@@ -702,8 +812,18 @@ static int finish(parse_ctx *p, const char *dir)
                             c->tach_gear_line ? c->tach_gear_line : c->tach_worm_line, c->tach_worm);
     for (size_t i = 0; i < c->n_tests; i++) {
         gb_campaign_test *t = &c->tests[i];
+        if (t->speed_profile_line && t->kind_line && !t->runup)
+            return gb_error_set(GB_ECONFIG, "%s:%d: test '%s' is declared steady (line %d) but has a "
+                                "speed_profile: write kind = runup, or drop the speed_profile", path,
+                                t->speed_profile_line, t->name, t->kind_line);
+        if (t->speed_profile_line)
+            t->runup = 1;
+        if (t->runup && t->speed_line)
+            return gb_error_set(GB_ECONFIG, "%s:%d: test '%s' is a run-up: it has no single "
+                                "worm_speed_rpm (its speed law is speed_profile, or the worm tach's)",
+                                path, t->speed_line, t->name);
         const char *missing = t->recording == NULL ? "recording" :
-                              !t->speed_line ? "worm_speed_rpm" :
+                              !t->speed_line && !t->runup ? "worm_speed_rpm" :
                               !t->torque_line ? "gear_torque_Nm" : NULL;
         if (missing != NULL)
             return gb_error_set(GB_ECONFIG, "%s:%d: test '%s' has no %s", path, t->line, t->name,
@@ -716,6 +836,35 @@ static int finish(parse_ctx *p, const char *dir)
             return gb_error_set(GB_ENOMEM, "out of memory");
         free(t->recording);
         t->recording = r;
+        /* a law file is relative to the campaign too */
+        if (t->speed_profile != NULL && strncasecmp(t->speed_profile, "ramp:", 5) != 0) {
+            char *lp = resolve(dir, t->speed_profile);
+            if (lp == NULL)
+                return gb_error_set(GB_ENOMEM, "out of memory");
+            free(t->speed_profile);
+            t->speed_profile = lp;
+        }
+    }
+    /* the run-up tests apart: tests[] keeps the steady ones, for checks 1 and 2 */
+    size_t n_steady = 0, n_runup = 0;
+    for (size_t i = 0; i < c->n_tests; i++)
+        n_runup += (size_t)c->tests[i].runup;
+    if (n_runup > 0) {
+        c->runups = malloc(n_runup * sizeof *c->runups);
+        if (c->runups == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        for (size_t i = 0; i < c->n_tests; i++) {
+            if (c->tests[i].runup)
+                c->runups[c->n_runups++] = c->tests[i];
+            else
+                c->tests[n_steady++] = c->tests[i];
+        }
+        c->n_tests = n_steady;
+    }
+    if (c->n_runup_orders == 0) {
+        c->n_runup_orders = 2;
+        c->runup_orders[0] = 1.0;
+        c->runup_orders[1] = 2.0;
     }
     if (p->raw_tape != NULL && (c->tape_calibration = resolve(dir, p->raw_tape)) == NULL)
         return gb_error_set(GB_ENOMEM, "out of memory");
@@ -849,22 +998,14 @@ int gb_campaign_select(gb_campaign *c, const char *const *names, size_t n)
             for (size_t k = 0; k < c->n_tests && used + 1 < sizeof list; k++)
                 used += (size_t)snprintf(list + used, sizeof list - used, "%s%s", k ? ", " : "",
                                          c->tests[k].name);
+            for (size_t k = 0; k < c->n_runups && used + 1 < sizeof list; k++)
+                used += (size_t)snprintf(list + used, sizeof list - used, "%s%s (run-up)",
+                                         k || c->n_tests ? ", " : "", c->runups[k].name);
             return gb_error_set(GB_ENOTFOUND, "%s: no test '%s' (tests: %s)", c->path, names[i], list);
         }
     }
-    size_t k = 0;
-    for (size_t i = 0; i < c->n_tests; i++) {
-        int keep = 0;
-        for (size_t j = 0; j < n; j++)
-            keep |= strcmp(c->tests[i].name, names[j]) == 0;
-        if (keep) {
-            c->tests[k++] = c->tests[i];
-        } else {
-            free(c->tests[i].name);
-            free(c->tests[i].recording);
-        }
-    }
-    c->n_tests = k;
+    keep_named(c->tests, &c->n_tests, names, n);
+    keep_named(c->runups, &c->n_runups, names, n);
     return GB_OK;
 }
 
@@ -884,8 +1025,8 @@ int gb_campaign_check_inputs(const gb_campaign *c)
     if (c == NULL)
         return gb_error_set(GB_EINVAL, "campaign: NULL argument");
     char why[256];
-    for (size_t i = 0; i < c->n_tests; i++) {
-        const gb_campaign_test *t = &c->tests[i];
+    for (size_t i = 0; i < c->n_tests + c->n_runups; i++) {
+        const gb_campaign_test *t = i < c->n_tests ? &c->tests[i] : &c->runups[i - c->n_tests];
         if (!readable(t->recording, why, sizeof why))
             return gb_error_set(GB_ENOINPUT, "%s:%d: test '%s': cannot open '%s': %s", c->path,
                                 t->recording_line, t->name, t->recording, why);

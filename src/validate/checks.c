@@ -47,6 +47,14 @@ void gb_validate_count_checks(gb_validation *v)
             COUNT(v->series[s].pairs[k].difference_pass);
         }
     }
+    for (size_t i = 0; i < v->n_runups; i++) {
+        const gb_runup_result *r = &v->runups[i];
+        for (size_t k = 0; k < r->n_cuts; k++) {
+            COUNT(r->cuts[k].correlation_pass);
+            COUNT(r->cuts[k].peak_speed_pass);
+            COUNT(r->cuts[k].peak_ratio_pass);
+        }
+    }
 #undef COUNT
     v->checks = checks;
     v->failed = failed;

@@ -361,6 +361,10 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
     gb_recording_destroy(bench);
     if (rc == GB_ECONFIG)
         return gb_error_prefix("test '%s': ", t->name);
+    if (rc == GB_EDATA && strstr(gb_error_message(), "a TSA needs a steady speed") != NULL)
+        return gb_error_prefix("%s:%d: test '%s' is declared steady but its bench recording '%s' "
+                               "is not (declare a run-up with kind = runup for check 3): ", c->path,
+                               t->line, t->name, t->recording);
     if (rc != GB_OK)
         return gb_error_prefix("test '%s': bench recording '%s': ", t->name, t->recording);
     /* the recording must be at the operating point the model will simulate */
@@ -531,6 +535,7 @@ void gb_validation_destroy(gb_validation *v)
         test_result_free(&v->tests[i]);
     free(v->tests);
     gb_validate_series_free(v);
+    gb_validate_runups_free(v);
     free(v->tape_angles);
     free(v->gear_tape_angles);
     free(v);
@@ -726,6 +731,9 @@ gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *
 
     v->seconds_setup = gb_validate_now() - t_start;
     if (run_tests(&ss, opt, v) != GB_OK)
+        goto fail;
+    /* check 3: the run-up tests, after the steady ones (whose results they leave alone) */
+    if (gb_validate_runups(v, opt->jobs) != GB_OK)
         goto fail;
     double t_checks = gb_validate_now();
     if (gb_validate_series(v) != GB_OK || gb_validate_findings(v) != GB_OK)

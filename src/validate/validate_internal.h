@@ -15,6 +15,10 @@ int gb_validate_series(gb_validation *v);
 void gb_validate_series_free(gb_validation *v);
 /* the paper's findings (findings.c) */
 int gb_validate_findings(gb_validation *v);
+/* check 3: v->runups from the campaign's run-up tests (runup_check.c); jobs as
+ * gb_validate_options.jobs */
+int gb_validate_runups(gb_validation *v, int jobs);
+void gb_validate_runups_free(gb_validation *v);
 /* v->checks, v->failed, v->pass */
 void gb_validate_count_checks(gb_validation *v);
 

@@ -1,0 +1,492 @@
+/* Check 3: the run-up tests of a campaign (docs/validate.md "Check 3"). The bench
+ * recording's order cuts of the mesh order and its multiples (computed order tracking,
+ * gb_ordertrack_run) against the model's, simulated over the same speed law: the
+ * campaign's speed_profile, or the straight ramp fitted to the bench's worm tach. Both
+ * cuts on a common speed grid, each divided by its median (units differ), then the
+ * shape correlation over speed and the resonance peaks' speeds and heights. */
+#include "gearbench/validate.h"
+#include "gearbench/bench.h"
+#include "gearbench/chain.h"
+#include "gearbench/error.h"
+#include "gearbench/ordermap_run.h"
+#include "validate_internal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* a run-up's worm speed must span at least this fraction of its mean (max - min) over
+ * the analysed revolutions: the steady chain's own limit (gb_chain_options) */
+#define RUNUP_MIN_SPAN 0.10
+/* the fitted ramp: rms of the window speeds about the line at most this fraction of
+ * the speed span, else the law is not a ramp and must be given */
+#define RUNUP_RAMP_RMS 0.03
+/* a resonance peak: an interior local maximum at least this many times the higher of
+ * its two bases (the lowest point between it and the next higher point, or the grid's
+ * end, on either side), at least GB_RUNUP_EDGE of the grid from either end */
+#define RUNUP_PEAK_PROMINENCE 1.5
+#define RUNUP_EDGE 0.05
+/* common grid points: one per bench window, within these */
+#define RUNUP_GRID_MIN 32
+#define RUNUP_GRID_MAX 400
+
+static void cut_free(gb_runup_cut *c)
+{
+    free(c->exp);
+    free(c->num);
+}
+
+static void runup_free(gb_runup_result *r)
+{
+    for (size_t i = 0; i < r->n_cuts; i++)
+        cut_free(&r->cuts[i]);
+    free(r->cuts);
+    free(r->rpm);
+    gb_ordermap_result_destroy(r->exp_map);
+    gb_ordermap_result_destroy(r->num_map);
+    memset(r, 0, sizeof *r);
+}
+
+void gb_validate_runups_free(gb_validation *v)
+{
+    for (size_t i = 0; i < v->n_runups; i++)
+        runup_free(&v->runups[i]);
+    free(v->runups);
+    v->runups = NULL;
+    v->n_runups = 0;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double median_of(const double *x, size_t n, double *scratch)
+{
+    memcpy(scratch, x, n * sizeof *x);
+    qsort(scratch, n, sizeof *scratch, cmp_double);
+    return n % 2 ? scratch[n / 2] : 0.5 * (scratch[n / 2 - 1] + scratch[n / 2]);
+}
+
+/* Pearson correlation of x and y over n points; NAN when either is constant */
+static double pearson(const double *x, const double *y, size_t n)
+{
+    double mx = 0.0, my = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        mx += x[i];
+        my += y[i];
+    }
+    mx /= (double)n;
+    my /= (double)n;
+    double sxy = 0.0, sxx = 0.0, syy = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        sxy += (x[i] - mx) * (y[i] - my);
+        sxx += (x[i] - mx) * (x[i] - mx);
+        syy += (y[i] - my) * (y[i] - my);
+    }
+    return sxx > 0.0 && syy > 0.0 ? sxy / sqrt(sxx * syy) : NAN;
+}
+
+/* One channel's order j over speed, from its tracking windows (sorted by speed),
+ * read on the grid by linear interpolation. */
+typedef struct track_point {
+    double rpm, a;
+} track_point;
+
+static int cmp_point(const void *a, const void *b)
+{
+    return cmp_double(&((const track_point *)a)->rpm, &((const track_point *)b)->rpm);
+}
+
+static int cut_on_grid(const gb_ordertrack_channel *ch, size_t n_orders, size_t j, const double *grid,
+                       size_t n_grid, double *out)
+{
+    const size_t n = ch->n_points;
+    track_point *pt = malloc(n * sizeof *pt);
+    if (pt == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    for (size_t i = 0; i < n; i++)
+        pt[i] = (track_point){ ch->rpm[i], ch->amplitude[i * n_orders + j] };
+    qsort(pt, n, sizeof *pt, cmp_point);
+    size_t k = 0;
+    for (size_t g = 0; g < n_grid; g++) {
+        double x = grid[g];
+        while (k + 2 < n && pt[k + 1].rpm < x)
+            k++;
+        double x0 = pt[k].rpm, x1 = pt[k + 1].rpm;
+        double f = x1 > x0 ? (x - x0) / (x1 - x0) : 0.0;
+        f = f < 0.0 ? 0.0 : (f > 1.0 ? 1.0 : f);
+        out[g] = pt[k].a + f * (pt[k + 1].a - pt[k].a);
+    }
+    free(pt);
+    return GB_OK;
+}
+
+/* The most prominent resonance peak of a[n] on the uniform grid rpm[n] (docs/validate.md
+ * "Check 3": an interior local maximum RUNUP_PEAK_PROMINENCE times its higher base, away
+ * from the ends); its speed refined by the parabola through the three points. 0: none. */
+static int find_peak(const double *rpm, const double *a, size_t n, double *peak_rpm, double *peak_a)
+{
+    size_t edge = (size_t)ceil(RUNUP_EDGE * (double)n);
+    if (edge < 1)
+        edge = 1;
+    double best = 0.0;
+    size_t bi = 0;
+    for (size_t i = edge; i + edge < n; i++) {
+        if (!(a[i] > a[i - 1] && a[i] >= a[i + 1]))
+            continue;
+        double left = a[i], right = a[i];
+        for (size_t k = i; k-- > 0;) {
+            if (a[k] > a[i])
+                break;
+            left = fmin(left, a[k]);
+        }
+        for (size_t k = i + 1; k < n; k++) {
+            if (a[k] > a[i])
+                break;
+            right = fmin(right, a[k]);
+        }
+        double base = fmax(left, right);
+        double prom = base > 0.0 ? a[i] / base : INFINITY;
+        if (prom >= RUNUP_PEAK_PROMINENCE && prom > best) {
+            best = prom;
+            bi = i;
+        }
+    }
+    if (best == 0.0)
+        return 0;
+    double y0 = a[bi - 1], y1 = a[bi], y2 = a[bi + 1], den = y0 - 2.0 * y1 + y2;
+    double d = den < 0.0 ? 0.5 * (y0 - y2) / den : 0.0;
+    d = d < -0.5 ? -0.5 : (d > 0.5 ? 0.5 : d);
+    *peak_rpm = rpm[bi] + d * (rpm[bi + 1] - rpm[bi - 1]) * 0.5;
+    *peak_a = y1 - 0.25 * (y0 - y2) * d;
+    return 1;
+}
+
+/* The metrics and verdicts of one cut (exp and num filled on the grid). */
+static void judge_cut(const gb_tolerances *tol, const double *grid, size_t n, gb_runup_cut *c,
+                      double *scratch)
+{
+    c->exp_median = median_of(c->exp, n, scratch);
+    c->num_median = median_of(c->num, n, scratch);
+    c->correlation = pearson(c->exp, c->num, n);
+    c->correlation_pass = gb_validate_judge_min(c->correlation, tol->runup_correlation_min);
+    double pe, ae, pn, an;
+    c->exp_peak = find_peak(grid, c->exp, n, &pe, &ae);
+    c->num_peak = find_peak(grid, c->num, n, &pn, &an);
+    c->exp_peak_rpm = c->exp_peak ? pe : NAN;
+    c->num_peak_rpm = c->num_peak ? pn : NAN;
+    c->exp_peak_ratio = c->exp_peak && c->exp_median > 0.0 ? ae / c->exp_median : NAN;
+    c->num_peak_ratio = c->num_peak && c->num_median > 0.0 ? an / c->num_median : NAN;
+    c->peak_speed_difference = c->peak_ratio = NAN;
+    c->peak_speed_pass = c->peak_ratio_pass = -1;
+    if (!c->exp_peak && !c->num_peak) {
+        snprintf(c->peak_note, sizeof c->peak_note, "no resonance in range");
+        return;
+    }
+    if (c->exp_peak != c->num_peak) {
+        /* a resonance the model misses, or one it has that the bench does not show */
+        if (c->exp_peak)
+            snprintf(c->peak_note, sizeof c->peak_note, "the bench has a resonance at %.0f rpm "
+                     "(%.3g times its median), the model none in range", pe, c->exp_peak_ratio);
+        else
+            snprintf(c->peak_note, sizeof c->peak_note, "the model has a resonance at %.0f rpm "
+                     "(%.3g times its median), the bench none in range", pn, c->num_peak_ratio);
+        c->peak_speed_pass = isnan(tol->runup_peak_speed_max) ? -1 : 0;
+        return;
+    }
+    c->peak_speed_difference = fabs(pe / pn - 1.0);
+    double r = c->exp_peak_ratio / c->num_peak_ratio;
+    c->peak_ratio = r >= 1.0 ? r : 1.0 / r;
+    c->peak_speed_pass = gb_validate_judge_max(c->peak_speed_difference, tol->runup_peak_speed_max);
+    c->peak_ratio_pass = gb_validate_judge_max(c->peak_ratio, tol->runup_peak_ratio_max);
+    snprintf(c->peak_note, sizeof c->peak_note, "bench %.0f rpm, model %.0f rpm", pe, pn);
+}
+
+/* tach options of the bench's worm tach, as the steady chain sets them up */
+static void bench_tach(const gb_validation *v, int ppr, gb_tach_options *o)
+{
+    const gb_campaign *c = v->campaign;
+    gb_tach_options_init(o, ppr);
+    o->policy = c->pulses;
+    o->tolerance = c->tolerance;
+    o->edges.threshold = c->threshold;
+    o->edges.hysteresis = c->hysteresis;
+    o->edges.polarity = c->falling ? GB_EDGE_FALLING : GB_EDGE_RISING;
+    if (v->tape_angles != NULL && v->tape_ppr == ppr)
+        o->tape_angles = v->tape_angles;
+}
+
+static gb_ordertrack_result *track(const gb_recording *rec, const char *tach,
+                                   const gb_tach_options *to, const char *const *names, size_t n,
+                                   const double *orders, size_t n_orders, double from_s, double to_s,
+                                   int jobs)
+{
+    gb_ordertrack_options o;
+    gb_ordertrack_options_init(&o);
+    o.chain.tach = tach;
+    o.chain.tach_opt = *to;
+    o.chain.channels = names;
+    o.chain.n_channels = n;
+    o.chain.from_s = from_s;
+    o.chain.to_s = to_s;
+    o.chain.jobs = 1;
+    o.orders = orders;
+    o.n_orders = n_orders;
+    o.threads = jobs;
+    return gb_ordertrack_run(rec, &o);
+}
+
+static gb_ordermap_result *map_of(const gb_recording *rec, const char *tach, const gb_tach_options *to,
+                                  const char *channel, double orders_max, double from_s, double to_s,
+                                  int jobs)
+{
+    gb_ordermap_run_options o;
+    gb_ordermap_run_options_init(&o);
+    o.chain.tach = tach;
+    o.chain.tach_opt = *to;
+    o.chain.channels = &channel;
+    o.chain.n_channels = 1;
+    o.chain.from_s = from_s;
+    o.chain.to_s = to_s;
+    o.chain.jobs = 1;
+    o.orders_max = orders_max;
+    o.threads = jobs;
+    return gb_ordermap_run(rec, &o);
+}
+
+/* The ramp through the bench's window speeds (least squares over time), as the law
+ * "ramp:V0:V1:T" from the recording's first sample to its end. */
+static int fit_ramp(const gb_campaign *c, const gb_campaign_test *t, const gb_ordertrack_channel *ch,
+                    double duration, gb_runup_result *r)
+{
+    const size_t n = ch->n_points;
+    double mt = 0.0, mv = 0.0, stt = 0.0, stv = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        mt += ch->time_s[i];
+        mv += ch->rpm[i];
+    }
+    mt /= (double)n;
+    mv /= (double)n;
+    for (size_t i = 0; i < n; i++) {
+        stt += (ch->time_s[i] - mt) * (ch->time_s[i] - mt);
+        stv += (ch->time_s[i] - mt) * (ch->rpm[i] - mv);
+    }
+    double b = stt > 0.0 ? stv / stt : 0.0, a = mv - b * mt, ss = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        double e = ch->rpm[i] - (a + b * ch->time_s[i]);
+        ss += e * e;
+    }
+    r->law_rms_rpm = sqrt(ss / (double)n);
+    double span = r->exp_max_rpm - r->exp_min_rpm;
+    if (r->law_rms_rpm > RUNUP_RAMP_RMS * span)
+        return gb_error_set(GB_EDATA, "%s:%d: run-up test '%s': the worm tach's speed is not a "
+                            "straight ramp (%.3g rpm rms about the best line, more than %g %% of its "
+                            "%.4g rpm span): give the test a speed_profile (a CSV law of the run-up)",
+                            c->path, t->line, t->name, r->law_rms_rpm, 100.0 * RUNUP_RAMP_RMS, span);
+    double v0 = a, v1 = a + b * duration;
+    if (!(v0 > 0.0 && v1 > 0.0 && v0 <= 30000.0 && v1 <= 30000.0))
+        return gb_error_set(GB_EDATA, "%s:%d: run-up test '%s': the ramp fitted to the worm tach "
+                            "runs from %.4g to %.4g rpm, outside (0, 30000] rpm: give a speed_profile",
+                            c->path, t->line, t->name, v0, v1);
+    snprintf(r->speed_law, sizeof r->speed_law, "ramp:%.10g:%.10g:%.10g", v0, v1, duration);
+    r->law_from_tach = 1;
+    return GB_OK;
+}
+
+static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_result *r)
+{
+    const gb_campaign *c = v->campaign;
+    const gb_campaign_test *t = &c->runups[index];
+    const size_t np = c->n_pairs, no = c->n_runup_orders;
+    double t0 = gb_validate_now();
+    memset(r, 0, sizeof *r);
+    r->test = t;
+    double orders[8];
+    for (size_t j = 0; j < no; j++)
+        orders[j] = c->runup_orders[j] * (double)v->mesh_order;
+    const char **bench_names = malloc((np + 1) * sizeof *bench_names);
+    const char **model_names = malloc((np + 1) * sizeof *model_names);
+    gb_recording *bench = NULL, *sim = NULL;
+    gb_ordertrack_result *te = NULL, *tn = NULL;
+    double *scratch = NULL;
+    int rc = GB_OK;
+    if (bench_names == NULL || model_names == NULL) {
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    bench_names[0] = c->tach_worm;
+    for (size_t k = 0; k < np; k++) {
+        bench_names[1 + k] = c->pairs[k].bench;
+        model_names[k] = c->pairs[k].model;
+    }
+    gb_read_options ro = { .format = GB_FORMAT_AUTO, .channels = bench_names, .n_channels = np + 1 };
+    bench = gb_recording_read(t->recording, &ro);
+    if (bench == NULL) {
+        rc = gb_error_prefix("%s:%d: run-up test '%s': ", c->path, t->recording_line, t->name);
+        goto done;
+    }
+    gb_channel tw;
+    if ((rc = gb_recording_get(bench, c->tach_worm, &tw)) != GB_OK)
+        goto done;
+    int ppr = c->worm_ppr > 0 ? c->worm_ppr : tw.ppr > 0 ? tw.ppr : c->params.worm_ppr;
+    r->duration_s = (double)tw.length / tw.sample_rate;
+
+    /* the bench: its worm tach (calibrated tape when there is one) and the cuts */
+    gb_tach_options bto;
+    bench_tach(v, ppr, &bto);
+    te = track(bench, c->tach_worm, &bto, bench_names + 1, np, orders, no, t->from_s, t->to_s, jobs);
+    if (te == NULL) {
+        rc = gb_error_prefix("run-up test '%s': bench recording '%s': ", t->name, t->recording);
+        goto done;
+    }
+    r->exp_min_rpm = te->min_rpm;
+    r->exp_max_rpm = te->max_rpm;
+    double span = (te->max_rpm - te->min_rpm) / te->mean_rpm;
+    if (span < RUNUP_MIN_SPAN) {
+        rc = gb_error_set(GB_EDATA, "%s:%d: test '%s' is declared a run-up but its worm tach '%s' "
+                          "measures a steady %.6g to %.6g rpm (%.3g %% of the mean, less than %g %%): "
+                          "declare it steady (worm_speed_rpm, no kind = runup or speed_profile) or "
+                          "give the run-up's recording", c->path,
+                          t->speed_profile_line ? t->speed_profile_line : t->kind_line ? t->kind_line
+                                                                                     : t->line,
+                          t->name, c->tach_worm, te->min_rpm, te->max_rpm, 100.0 * span,
+                          100.0 * RUNUP_MIN_SPAN);
+        goto done;
+    }
+    if (te->channels[0].n_points < 4) {
+        rc = gb_error_set(GB_EDATA, "%s:%d: run-up test '%s': %zu order-tracking windows in the "
+                          "recording, at least 4 needed (a longer run-up)", c->path, t->line, t->name,
+                          te->channels[0].n_points);
+        goto done;
+    }
+    /* the model over the same speed law */
+    if (t->speed_profile != NULL) {
+        snprintf(r->speed_law, sizeof r->speed_law, "%s", t->speed_profile);
+    } else if ((rc = fit_ramp(c, t, &te->channels[0], r->duration_s, r)) != GB_OK) {
+        goto done;
+    }
+    gb_params p = c->params;
+    snprintf(p.speed_profile, sizeof p.speed_profile, "%s", r->speed_law);
+    p.speed_ripple_fraction = p.speed_ripple_Hz = p.speed_ripple_order = 0.0;
+    p.gear_torque_Nm = t->gear_torque_Nm;
+    p.duration_s = r->duration_s;
+    rc = gb_simulate(&p, &sim, NULL, NULL);
+    if (rc != GB_OK) {
+        gb_error_prefix("run-up test '%s': simulation over '%s' at %g N m: ", t->name, r->speed_law,
+                        t->gear_torque_Nm);
+        goto done;
+    }
+    gb_tach_options mto;
+    gb_tach_options_init(&mto, c->params.worm_ppr);
+    tn = track(sim, "tach_worm", &mto, model_names, np, orders, no, t->from_s, t->to_s, jobs);
+    if (tn == NULL) {
+        rc = gb_error_prefix("run-up test '%s': simulated recording: ", t->name);
+        goto done;
+    }
+    r->num_min_rpm = tn->min_rpm;
+    r->num_max_rpm = tn->max_rpm;
+
+    /* the common speed grid: where both cuts have windows */
+    double lo = -INFINITY, hi = INFINITY;
+    for (int side = 0; side < 2; side++) {
+        const gb_ordertrack_channel *ch = &(side ? tn : te)->channels[0];
+        double a = INFINITY, b = -INFINITY;
+        for (size_t i = 0; i < ch->n_points; i++) {
+            a = fmin(a, ch->rpm[i]);
+            b = fmax(b, ch->rpm[i]);
+        }
+        lo = fmax(lo, a);
+        hi = fmin(hi, b);
+    }
+    if (!(hi > lo)) {
+        rc = gb_error_set(GB_EDATA, "run-up test '%s': the bench (%.6g to %.6g rpm) and the model "
+                          "(%.6g to %.6g rpm) share no speed range", t->name, r->exp_min_rpm,
+                          r->exp_max_rpm, r->num_min_rpm, r->num_max_rpm);
+        goto done;
+    }
+    size_t ng = te->channels[0].n_points;
+    ng = ng < RUNUP_GRID_MIN ? RUNUP_GRID_MIN : ng > RUNUP_GRID_MAX ? RUNUP_GRID_MAX : ng;
+    r->n_grid = ng;
+    r->rpm = malloc(ng * sizeof *r->rpm);
+    r->n_cuts = np * no;
+    r->cuts = calloc(r->n_cuts, sizeof *r->cuts);
+    scratch = malloc(ng * sizeof *scratch);
+    if (r->rpm == NULL || r->cuts == NULL || scratch == NULL) {
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    for (size_t g = 0; g < ng; g++)
+        r->rpm[g] = lo + (hi - lo) * (double)g / (double)(ng - 1);
+    r->pass = 1;
+    double best = -1.0;
+    for (size_t k = 0; k < np; k++) {
+        for (size_t j = 0; j < no; j++) {
+            gb_runup_cut *cu = &r->cuts[k * no + j];
+            cu->pair = k;
+            cu->multiple = c->runup_orders[j];
+            cu->order = orders[j];
+            cu->exp = malloc(ng * sizeof *cu->exp);
+            cu->num = malloc(ng * sizeof *cu->num);
+            if (cu->exp == NULL || cu->num == NULL) {
+                rc = gb_error_set(GB_ENOMEM, "out of memory");
+                goto done;
+            }
+            if ((rc = cut_on_grid(&te->channels[k], no, j, r->rpm, ng, cu->exp)) != GB_OK ||
+                (rc = cut_on_grid(&tn->channels[k], no, j, r->rpm, ng, cu->num)) != GB_OK)
+                goto done;
+            judge_cut(&c->tol, r->rpm, ng, cu, scratch);
+            if (cu->correlation_pass == 0 || cu->peak_speed_pass == 0 || cu->peak_ratio_pass == 0)
+                r->pass = 0;
+        }
+        /* the maps show the pair whose model mesh-order cut is the largest (the y
+         * direction on the paper's gearbox) */
+        if (r->cuts[k * no].num_median > best) {
+            best = r->cuts[k * no].num_median;
+            r->map_pair = k;
+        }
+    }
+    double orders_max = fmax(10.0, 4.0 * orders[0]);
+    for (size_t j = 0; j < no; j++)
+        orders_max = fmax(orders_max, 2.0 * orders[j]);
+    r->exp_map = map_of(bench, c->tach_worm, &bto, c->pairs[r->map_pair].bench, orders_max, t->from_s,
+                        t->to_s, jobs);
+    if (r->exp_map == NULL) {
+        rc = gb_error_prefix("run-up test '%s': order map of '%s': ", t->name, c->pairs[r->map_pair].bench);
+        goto done;
+    }
+    r->num_map = map_of(sim, "tach_worm", &mto, c->pairs[r->map_pair].model, orders_max, t->from_s,
+                        t->to_s, jobs);
+    if (r->num_map == NULL)
+        rc = gb_error_prefix("run-up test '%s': order map of the model's '%s': ", t->name,
+                             c->pairs[r->map_pair].model);
+done:
+    r->seconds = gb_validate_now() - t0;
+    free(scratch);
+    gb_ordertrack_result_destroy(te);
+    gb_ordertrack_result_destroy(tn);
+    gb_recording_destroy(bench);
+    gb_recording_destroy(sim);
+    free(bench_names);
+    free(model_names);
+    return rc;
+}
+
+int gb_validate_runups(gb_validation *v, int jobs)
+{
+    const gb_campaign *c = v->campaign;
+    if (c->n_runups == 0)
+        return GB_OK;
+    v->runups = calloc(c->n_runups, sizeof *v->runups);
+    if (v->runups == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    v->n_runups = c->n_runups;
+    for (size_t i = 0; i < c->n_runups; i++) {
+        int rc = runup_one(v, i, jobs > 0 ? jobs : 0, &v->runups[i]);
+        if (rc != GB_OK)
+            return rc;
+    }
+    return GB_OK;
+}
