@@ -138,6 +138,11 @@ typedef struct gb_synth_test {
     double ripple_pct;          /* operation.speed_ripple_pct of the true gearbox's motor */
     double ripple_order;        /* operation.speed_ripple_order (0: use ripple_Hz) */
     double ripple_Hz;           /* operation.speed_ripple_hz */
+    /* a run-up test (docs/synth.md "The run-up test"): the motor's speed law
+     * "ramp:RPM0:RPM1:SECONDS" (operation.speed_profile; worm_speed_rpm is RPM0), recorded
+     * for its SECONDS whatever duration_s / revolutions say; "" for a steady test. A law
+     * has no ripple (the model refuses both): ripple_pct must be 0 */
+    char speed_profile[64];
 } gb_synth_test;
 
 /* A tone that the accelerometers pick up but the model does not have: amplitude

@@ -175,6 +175,10 @@ typedef struct gb_campaign {
     double runup_orders[8];   /*   the mesh order Z_w whose cuts check 3 compares */
     int runup_orders_line;
     int runup_tolerance_line[3];   /* runup_correlation_min, _peak_speed_max, _peak_ratio_max */
+    double line_frequency_hz; /* [campaign] line_frequency_hz: the mains frequency whose
+                                 multiples a bench picks up; check 3 leaves out the speeds
+                                 where a cut's order meets one (NAN: none, the default) */
+    int line_frequency_line;
 } gb_campaign;
 
 /* Parse a campaign (libinih, line numbers kept per key) and load its parameter file.
@@ -314,6 +318,12 @@ typedef struct gb_runup_cut {
     double peak_ratio;            /* max(r, 1/r), r = exp_peak_ratio / num_peak_ratio */
     int peak_speed_pass, peak_ratio_pass;   /* 1, 0 (also: a peak on one side only), -1 */
     char peak_note[192];          /* "no resonance in range", or what was found */
+    unsigned char *excluded;      /* [n_grid] 1: the grid point is left out of every metric
+                                     (the order's frequency within the cut's resolution of a
+                                     multiple of the campaign's line_frequency_hz) */
+    size_t n_used;                /* grid points the metrics use */
+    size_t n_exp_peaks;           /* resonance peaks on the bench cut (the matched one and
+                                     any others, which the note names but do not fail) */
 } gb_runup_cut;
 
 typedef struct gb_runup_result {

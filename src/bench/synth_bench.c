@@ -61,6 +61,13 @@ int gb_synth_config_init(gb_synth_config *cfg)
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
             set_test(&cfg->tests[cfg->n_tests++], rpm[i], nm[j], ripple[i][j], 2.0);
+    /* a run-up at 8 N m, 600 -> 3000 rpm in 6 s (180 worm revolutions, 44 order-tracking
+     * windows of 8 revolutions): check 3 (docs/validate.md). No ripple: a speed law has
+     * none in the model */
+    gb_synth_test *ru = &cfg->tests[cfg->n_tests++];
+    set_test(ru, 600.0, 8.0, 0.0, 0.0);
+    snprintf(ru->name, sizeof ru->name, "runup_600_3000rpm_8Nm");
+    snprintf(ru->speed_profile, sizeof ru->speed_profile, "ramp:600:3000:6");
     /* a real gearbox against its model: masses and inertias are estimates (docs/model.md),
      * the friction is a little higher and the bearings not all alike */
     static const char *const dev[] = {
@@ -227,6 +234,19 @@ static int test_params(const gb_synth_config *cfg, const gb_params *truth, const
     p->duration_s = cfg->duration_s > 0.0 ? cfg->duration_s
                                           : cfg->revolutions * 60.0 / t->worm_speed_rpm;
     p->settle_s = cfg->settle_s + 0.05 * gb_rng_uniform(r);
+    if (t->speed_profile[0] != '\0') {
+        /* a run-up: the motor's law, recorded for its whole length */
+        double v0, v1, secs;
+        char tail;
+        if (sscanf(t->speed_profile, "ramp:%lf:%lf:%lf%c", &v0, &v1, &secs, &tail) != 3 || !(secs > 0.0))
+            return gb_error_set(GB_EINVAL, "test '%s': speed law '%s' is not ramp:RPM0:RPM1:SECONDS",
+                                t->name, t->speed_profile);
+        if (t->ripple_pct != 0.0)
+            return gb_error_set(GB_EINVAL, "test '%s': a run-up has no motor ripple (put it in the "
+                                "law's points)", t->name);
+        snprintf(p->speed_profile, sizeof p->speed_profile, "%s", t->speed_profile);
+        p->duration_s = secs;
+    }
     if (rc != GB_OK || gb_params_validate(p) != GB_OK)
         return gb_error_prefix("test '%s': ", t->name);
     return GB_OK;
@@ -351,6 +371,8 @@ static int bench_meta(const gb_synth_config *cfg, const gb_synth_test *t, const 
 #define STR(k, v) if (rc == GB_OK) rc = gb_recording_set_meta_string(rec, k, v)
     NUM("speed_rpm", t->worm_speed_rpm);
     NUM("torque_Nm", t->gear_torque_Nm);
+    if (t->speed_profile[0] != '\0')
+        STR("speed_profile", t->speed_profile);
     STR("test", t->name);
     STR("description", text);
     if (rc == GB_OK)
@@ -585,6 +607,9 @@ static int write_campaign_ini(const gb_synth_config *cfg, const char *dir, const
             "; geometry for the TE must come from a calibration, not from the test itself\n"
             "; (docs/tach.md; the mesh order is synchronous with both shafts)\n"
             "tape_calibration = %s.h5\n"
+            "; check 3: the mains pick-up (50 Hz and harmonics) crosses the mesh orders during\n"
+            "; the run-up (order 2 at 1500 rpm); the speeds where it meets a cut are left out\n"
+            "line_frequency_hz = 50\n"
             "\n[tolerances]\n"
             "; check 1 on the TE: the tapes' residual after calibration and the motor\n"
             "; ripple (0.15 %% at 2100 rpm, 4 N m) keep the bench TE within these\n"
@@ -599,6 +624,10 @@ static int write_campaign_ini(const gb_synth_config *cfg, const char *dir, const
             "; check 2: normalised Index_TSA series over speed and torque\n"
             "trend_agreement_min = 0.5\n"
             "normalized_difference_max = 0.4\n"
+            "; check 3 on the run-up: order cuts over speed, each over its median\n"
+            "runup_correlation_min = 0.9\n"
+            "runup_peak_speed_max = 0.05\n"
+            "runup_peak_ratio_max = 2\n"
             "\n[pairs]\n",
             (unsigned long long)cfg->seed, GB_SYNTH_VERSION, (unsigned long long)cfg->seed,
             params_rel, GB_SYNTH_CALIBRATION);
@@ -608,8 +637,16 @@ static int write_campaign_ini(const gb_synth_config *cfg, const char *dir, const
                     body_names[body], dir_names[d]);
     for (size_t i = 0; i < cfg->n_tests; i++) {
         const gb_synth_test *t = &cfg->tests[i];
-        fprintf(f, "\n[test %s]\nrecording = bench/%s.h5\nworm_speed_rpm = %.17g\ngear_torque_Nm = %.17g\n",
-                t->name, t->name, t->worm_speed_rpm, t->gear_torque_Nm);
+        double v0 = 0.0, v1 = 0.0, secs = 0.0;
+        if (t->speed_profile[0] != '\0' &&   /* check 3: the law comes from the worm tach */
+            sscanf(t->speed_profile, "ramp:%lf:%lf:%lf", &v0, &v1, &secs) == 3)
+            fprintf(f, "\n; a run-up, %g -> %g rpm in %g s: check 3 compares the order cuts of the\n"
+                    "; mesh order and its second multiple; the model runs the ramp fitted to the\n"
+                    "; worm tach\n[test %s]\nrecording = bench/%s.h5\nkind = runup\n"
+                    "gear_torque_Nm = %.17g\n", v0, v1, secs, t->name, t->name, t->gear_torque_Nm);
+        else
+            fprintf(f, "\n[test %s]\nrecording = bench/%s.h5\nworm_speed_rpm = %.17g\ngear_torque_Nm = %.17g\n",
+                    t->name, t->name, t->worm_speed_rpm, t->gear_torque_Nm);
     }
     int rc = gb_atomic_commit(af);
     if (rc == GB_OK)

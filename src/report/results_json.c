@@ -311,6 +311,10 @@ static json_t *campaign_json(jb *b, const gb_validation *v)
     set(b, co, "pulses", jstr(c->pulses == GB_PULSES_REFUSE ? "refuse" : "repair"));
     set(b, co, "sim_duration_s", jnum(isfinite(c->sim_duration_s) ? c->sim_duration_s
                                                                    : c->params.duration_s));
+    if (c->n_runups > 0) {   /* check 3's settings, with run-up tests only */
+        set(b, co, "runup_orders", jdoubles(c->runup_orders, c->n_runup_orders));
+        set(b, co, "line_frequency_hz", jnum(c->line_frequency_hz));
+    }
     json_t *pairs = json_array();
     for (size_t k = 0; k < c->n_pairs; k++) {
         json_t *po = json_object();
@@ -438,9 +442,15 @@ static json_t *runup_json(jb *b, const gb_validation *v, const gb_runup_result *
         set(b, co, "peak_speed_pass", jpass(cu->peak_speed_pass));
         set(b, co, "peak_ratio_pass", jpass(cu->peak_ratio_pass));
         set(b, co, "peak_note", jstr(cu->peak_note));
+        set(b, co, "bench_peaks", json_integer((json_int_t)cu->n_exp_peaks));
+        set(b, co, "points_used", json_integer((json_int_t)cu->n_used));
         if (full) {
             set(b, co, "exp", jdoubles(cu->exp, r->n_grid));
             set(b, co, "num", jdoubles(cu->num, r->n_grid));
+            json_t *ex = json_array();
+            for (size_t g = 0; g < r->n_grid; g++)
+                push(b, ex, json_boolean(cu->excluded[g]));
+            set(b, co, "excluded", ex);
         }
         push(b, cuts, co);
     }

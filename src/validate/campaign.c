@@ -63,13 +63,13 @@ static const char *const model_channels[] = {
 enum {
     K_NAME, K_DESCRIPTION, K_PARAMS, K_TACH_WORM, K_TACH_GEAR, K_WORM_PPR, K_GEAR_PPR, K_SPR,
     K_TAPE_CAL, K_GEAR_TAPE, K_SIM_DURATION, K_PULSES, K_REPAIR_PULSES, K_THRESHOLD,
-    K_HYSTERESIS, K_EDGES, K_TOLERANCE, K_PPR_OVERRIDE, K_RUNUP_ORDERS, N_CKEYS
+    K_HYSTERESIS, K_EDGES, K_TOLERANCE, K_PPR_OVERRIDE, K_RUNUP_ORDERS, K_LINE_HZ, N_CKEYS
 };
 static const char *const campaign_keys[N_CKEYS] = {
     "name", "description", "params", "tach_worm", "tach_gear", "worm_ppr", "gear_ppr",
     "samples_per_rev", "tape_calibration", "gear_tape_correction", "sim_duration_s", "pulses",
     "repair_pulses", "threshold", "hysteresis", "edges", "tolerance", "ppr_override",
-    "runup_orders"};
+    "runup_orders", "line_frequency_hz"};
 
 static const char *const test_keys[] = {"recording", "worm_speed_rpm", "gear_torque_Nm", "from_s",
                                         "to_s", "kind", "speed_profile"};
@@ -421,7 +421,8 @@ static int campaign_key(parse_ctx *p, const char *name, const char *v)
                        "unknown key '%s' in [campaign]%s (known: name, description, params, tach_worm, "
                        "tach_gear, worm_ppr, gear_ppr, samples_per_rev, tape_calibration, "
                        "gear_tape_correction, sim_duration_s, pulses, repair_pulses, threshold, "
-                       "hysteresis, edges, tolerance, ppr_override, runup_orders)", name, hint);
+                       "hysteresis, edges, tolerance, ppr_override, runup_orders, line_frequency_hz)",
+                       name, hint);
     }
     if (p->ckey_line[k])
         return fail_at(p, p->line, GB_ECONFIG, "key '%s' is given twice (first on line %d)", name,
@@ -514,6 +515,17 @@ static int campaign_key(parse_ctx *p, const char *name, const char *v)
         return 1;
     case K_RUNUP_ORDERS:
         return runup_orders_key(p, v);
+    case K_LINE_HZ:
+        if (strcasecmp(v, "none") == 0) {
+            c->line_frequency_hz = NAN;
+        } else if (!parse_number(v, &d) || !(d >= 1.0 && d <= 1000.0)) {
+            return fail_at(p, p->line, GB_ECONFIG, "line_frequency_hz: '%s' is not 'none' or a "
+                           "frequency in [1, 1000] Hz (50 or 60)", v);
+        } else {
+            c->line_frequency_hz = d;
+        }
+        c->line_frequency_line = p->line;
+        return 1;
     case K_PPR_OVERRIDE:
         if (!parse_bool(v, &c->ppr_override))
             return fail_at(p, p->line, GB_ECONFIG, "ppr_override: '%s' is not yes or no", v);
@@ -927,6 +939,7 @@ gb_campaign *gb_campaign_load(const char *path)
     }
     c->samples_per_rev = 1024;
     c->sim_duration_s = NAN;
+    c->line_frequency_hz = NAN;
     c->pulses = GB_PULSES_REPAIR;
     c->threshold = NAN;
     c->hysteresis = 0.1;

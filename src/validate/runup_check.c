@@ -24,9 +24,10 @@
 #define RUNUP_RAMP_RMS 0.03
 /* a resonance peak: an interior local maximum at least this many times the higher of
  * its two bases (the lowest point between it and the next higher point, or the grid's
- * end, on either side), at least GB_RUNUP_EDGE of the grid from either end */
+ * end, on either side), at least RUNUP_EDGE of the grid from either end */
 #define RUNUP_PEAK_PROMINENCE 1.5
 #define RUNUP_EDGE 0.05
+
 /* common grid points: one per bench window, within these */
 #define RUNUP_GRID_MIN 32
 #define RUNUP_GRID_MAX 400
@@ -35,6 +36,7 @@ static void cut_free(gb_runup_cut *c)
 {
     free(c->exp);
     free(c->num);
+    free(c->excluded);
 }
 
 static void runup_free(gb_runup_result *r)
@@ -124,16 +126,21 @@ static int cut_on_grid(const gb_ordertrack_channel *ch, size_t n_orders, size_t 
     return GB_OK;
 }
 
-/* The most prominent resonance peak of a[n] on the uniform grid rpm[n] (docs/validate.md
- * "Check 3": an interior local maximum RUNUP_PEAK_PROMINENCE times its higher base, away
- * from the ends); its speed refined by the parabola through the three points. 0: none. */
-static int find_peak(const double *rpm, const double *a, size_t n, double *peak_rpm, double *peak_a)
+#define MAX_PEAKS 8
+
+/* The resonance peaks of a[n] over the ascending speeds rpm[n] (docs/validate.md "Check
+ * 3"): interior local maxima at least RUNUP_PEAK_PROMINENCE times their higher base (the
+ * lowest point between the peak and the next higher point, or the end, on each side),
+ * at least RUNUP_EDGE of the points from either end; each speed refined by the parabola
+ * through its three points. The most prominent first; returns how many (<= MAX_PEAKS). */
+static size_t find_peaks(const double *rpm, const double *a, size_t n, double *peak_rpm,
+                         double *peak_a)
 {
     size_t edge = (size_t)ceil(RUNUP_EDGE * (double)n);
     if (edge < 1)
         edge = 1;
-    double best = 0.0;
-    size_t bi = 0;
+    size_t count = 0;
+    double prom_of[MAX_PEAKS];
     for (size_t i = edge; i + edge < n; i++) {
         if (!(a[i] > a[i - 1] && a[i] >= a[i + 1]))
             continue;
@@ -150,59 +157,129 @@ static int find_peak(const double *rpm, const double *a, size_t n, double *peak_
         }
         double base = fmax(left, right);
         double prom = base > 0.0 ? a[i] / base : INFINITY;
-        if (prom >= RUNUP_PEAK_PROMINENCE && prom > best) {
-            best = prom;
-            bi = i;
+        if (!(prom >= RUNUP_PEAK_PROMINENCE))
+            continue;
+        /* the parabola through the three points, in the speed of each */
+        double x0 = rpm[i - 1], x1 = rpm[i], x2 = rpm[i + 1];
+        double y0 = a[i - 1], y1 = a[i], y2 = a[i + 1];
+        double d01 = (y1 - y0) / (x1 - x0), d12 = (y2 - y1) / (x2 - x1), c2 = (d12 - d01) / (x2 - x0);
+        double xp = x1, yp = y1;
+        if (c2 < 0.0) {
+            double c1 = d01 - c2 * (x0 + x1);   /* y = y0 + ... : slope form */
+            xp = -c1 / (2.0 * c2);
+            xp = xp < x0 ? x0 : (xp > x2 ? x2 : xp);
+            yp = y0 + d01 * (xp - x0) + c2 * (xp - x0) * (xp - x1);
         }
+        /* keep the MAX_PEAKS most prominent, sorted */
+        size_t at = count;
+        while (at > 0 && prom_of[at - 1] < prom)
+            at--;
+        if (at >= MAX_PEAKS)
+            continue;
+        size_t last = count < MAX_PEAKS ? count : MAX_PEAKS - 1;
+        for (size_t k = last; k > at; k--) {
+            prom_of[k] = prom_of[k - 1];
+            peak_rpm[k] = peak_rpm[k - 1];
+            peak_a[k] = peak_a[k - 1];
+        }
+        prom_of[at] = prom;
+        peak_rpm[at] = xp;
+        peak_a[at] = yp;
+        if (count < MAX_PEAKS)
+            count++;
     }
-    if (best == 0.0)
-        return 0;
-    double y0 = a[bi - 1], y1 = a[bi], y2 = a[bi + 1], den = y0 - 2.0 * y1 + y2;
-    double d = den < 0.0 ? 0.5 * (y0 - y2) / den : 0.0;
-    d = d < -0.5 ? -0.5 : (d > 0.5 ? 0.5 : d);
-    *peak_rpm = rpm[bi] + d * (rpm[bi + 1] - rpm[bi - 1]) * 0.5;
-    *peak_a = y1 - 0.25 * (y0 - y2) * d;
-    return 1;
+    return count;
 }
 
-/* The metrics and verdicts of one cut (exp and num filled on the grid). */
+/* The metrics and verdicts of one cut (exp and num filled on the grid, excluded set):
+ * over the points not excluded, the medians, the correlation, and the resonance peaks:
+ * the model's most prominent peak, matched to the bench's peak nearest in speed. A peak
+ * on the bench alone is named in the note but does not fail (a component at a fixed
+ * frequency crossing the order looks the same); a model peak the bench lacks fails. */
 static void judge_cut(const gb_tolerances *tol, const double *grid, size_t n, gb_runup_cut *c,
                       double *scratch)
 {
-    c->exp_median = median_of(c->exp, n, scratch);
-    c->num_median = median_of(c->num, n, scratch);
-    c->correlation = pearson(c->exp, c->num, n);
-    c->correlation_pass = gb_validate_judge_min(c->correlation, tol->runup_correlation_min);
-    double pe, ae, pn, an;
-    c->exp_peak = find_peak(grid, c->exp, n, &pe, &ae);
-    c->num_peak = find_peak(grid, c->num, n, &pn, &an);
-    c->exp_peak_rpm = c->exp_peak ? pe : NAN;
-    c->num_peak_rpm = c->num_peak ? pn : NAN;
-    c->exp_peak_ratio = c->exp_peak && c->exp_median > 0.0 ? ae / c->exp_median : NAN;
-    c->num_peak_ratio = c->num_peak && c->num_median > 0.0 ? an / c->num_median : NAN;
+    double *g = scratch + n, *e = scratch + 2 * n, *m = scratch + 3 * n;
+    size_t u = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (c->excluded[i])
+            continue;
+        g[u] = grid[i];
+        e[u] = c->exp[i];
+        m[u] = c->num[i];
+        u++;
+    }
+    c->n_used = u;
     c->peak_speed_difference = c->peak_ratio = NAN;
+    c->exp_peak_rpm = c->num_peak_rpm = c->exp_peak_ratio = c->num_peak_ratio = NAN;
     c->peak_speed_pass = c->peak_ratio_pass = -1;
-    if (!c->exp_peak && !c->num_peak) {
-        snprintf(c->peak_note, sizeof c->peak_note, "no resonance in range");
+    if (u < 8) {
+        c->exp_median = c->num_median = c->correlation = NAN;
+        c->correlation_pass = gb_validate_judge_min(NAN, tol->runup_correlation_min);
+        snprintf(c->peak_note, sizeof c->peak_note, "%zu speeds left of %zu (the rest near a line "
+                 "frequency): not compared", u, n);
         return;
     }
-    if (c->exp_peak != c->num_peak) {
-        /* a resonance the model misses, or one it has that the bench does not show */
-        if (c->exp_peak)
-            snprintf(c->peak_note, sizeof c->peak_note, "the bench has a resonance at %.0f rpm "
-                     "(%.3g times its median), the model none in range", pe, c->exp_peak_ratio);
-        else
-            snprintf(c->peak_note, sizeof c->peak_note, "the model has a resonance at %.0f rpm "
-                     "(%.3g times its median), the bench none in range", pn, c->num_peak_ratio);
+    c->exp_median = median_of(e, u, scratch);
+    c->num_median = median_of(m, u, scratch);
+    c->correlation = pearson(e, m, u);
+    c->correlation_pass = gb_validate_judge_min(c->correlation, tol->runup_correlation_min);
+    double pe[MAX_PEAKS], ae[MAX_PEAKS], pn[MAX_PEAKS], an[MAX_PEAKS];
+    size_t ne = find_peaks(g, e, u, pe, ae), nn = find_peaks(g, m, u, pn, an);
+    c->n_exp_peaks = ne;
+    c->num_peak = nn > 0;
+    char others[96] = "";
+    if (nn == 0) {
+        c->exp_peak = 0;
+        if (ne > 0)
+            snprintf(others, sizeof others, " (the bench alone peaks at %.0f rpm, %.3g times its "
+                     "median)", pe[0], ae[0] / c->exp_median);
+        snprintf(c->peak_note, sizeof c->peak_note, "no resonance in range%s", others);
+        return;
+    }
+    c->num_peak_rpm = pn[0];
+    c->num_peak_ratio = an[0] / c->num_median;
+    if (ne == 0) {
+        c->exp_peak = 0;
+        snprintf(c->peak_note, sizeof c->peak_note, "the model has a resonance at %.0f rpm (%.3g "
+                 "times its median), the bench none in range", pn[0], c->num_peak_ratio);
         c->peak_speed_pass = isnan(tol->runup_peak_speed_max) ? -1 : 0;
+        c->peak_ratio_pass = isnan(tol->runup_peak_ratio_max) ? -1 : 0;
         return;
     }
-    c->peak_speed_difference = fabs(pe / pn - 1.0);
+    size_t best = 0;
+    for (size_t k = 1; k < ne; k++)
+        if (fabs(pe[k] - pn[0]) < fabs(pe[best] - pn[0]))
+            best = k;
+    c->exp_peak = 1;
+    c->exp_peak_rpm = pe[best];
+    c->exp_peak_ratio = ae[best] / c->exp_median;
+    c->peak_speed_difference = fabs(pe[best] / pn[0] - 1.0);
     double r = c->exp_peak_ratio / c->num_peak_ratio;
     c->peak_ratio = r >= 1.0 ? r : 1.0 / r;
     c->peak_speed_pass = gb_validate_judge_max(c->peak_speed_difference, tol->runup_peak_speed_max);
     c->peak_ratio_pass = gb_validate_judge_max(c->peak_ratio, tol->runup_peak_ratio_max);
-    snprintf(c->peak_note, sizeof c->peak_note, "bench %.0f rpm, model %.0f rpm", pe, pn);
+    if (ne > 1)
+        snprintf(others, sizeof others, "; %zu more bench peak%s", ne - 1, ne > 2 ? "s" : "");
+    snprintf(c->peak_note, sizeof c->peak_note, "bench %.0f rpm, model %.0f rpm%s", pe[best], pn[0],
+             others);
+}
+
+/* The grid points of order `order` whose frequency lies within three bins of a
+ * W-revolution window (3 rpm / (60 W) Hz: the Hann main lobe's two, and one for the
+ * speed's change within the window) of a multiple of line_hz. */
+static void exclude_lines(const double *grid, size_t n, double order, double line_hz, size_t W,
+                          unsigned char *excluded)
+{
+    for (size_t i = 0; i < n; i++) {
+        excluded[i] = 0;
+        if (!(line_hz > 0.0))
+            continue;
+        double f = order * grid[i] / 60.0, lobe = 3.0 * grid[i] / (60.0 * (double)W);
+        double m = floor(f / line_hz + 0.5);
+        if (m >= 1.0 && fabs(f - m * line_hz) < lobe)
+            excluded[i] = 1;
+    }
 }
 
 /* tach options of the bench's worm tach, as the steady chain sets them up */
@@ -413,7 +490,7 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
     r->rpm = malloc(ng * sizeof *r->rpm);
     r->n_cuts = np * no;
     r->cuts = calloc(r->n_cuts, sizeof *r->cuts);
-    scratch = malloc(ng * sizeof *scratch);
+    scratch = malloc(4 * ng * sizeof *scratch);
     if (r->rpm == NULL || r->cuts == NULL || scratch == NULL) {
         rc = gb_error_set(GB_ENOMEM, "out of memory");
         goto done;
@@ -422,6 +499,9 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
         r->rpm[g] = lo + (hi - lo) * (double)g / (double)(ng - 1);
     r->pass = 1;
     double best = -1.0;
+    gb_cot_options cot;
+    gb_cot_options_init(&cot);
+    const size_t window_revs = cot.window_revs;   /* what gb_ordertrack_run used */
     for (size_t k = 0; k < np; k++) {
         for (size_t j = 0; j < no; j++) {
             gb_runup_cut *cu = &r->cuts[k * no + j];
@@ -430,13 +510,15 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
             cu->order = orders[j];
             cu->exp = malloc(ng * sizeof *cu->exp);
             cu->num = malloc(ng * sizeof *cu->num);
-            if (cu->exp == NULL || cu->num == NULL) {
+            cu->excluded = malloc(ng);
+            if (cu->exp == NULL || cu->num == NULL || cu->excluded == NULL) {
                 rc = gb_error_set(GB_ENOMEM, "out of memory");
                 goto done;
             }
             if ((rc = cut_on_grid(&te->channels[k], no, j, r->rpm, ng, cu->exp)) != GB_OK ||
                 (rc = cut_on_grid(&tn->channels[k], no, j, r->rpm, ng, cu->num)) != GB_OK)
                 goto done;
+            exclude_lines(r->rpm, ng, orders[j], c->line_frequency_hz, window_revs, cu->excluded);
             judge_cut(&c->tol, r->rpm, ng, cu, scratch);
             if (cu->correlation_pass == 0 || cu->peak_speed_pass == 0 || cu->peak_ratio_pass == 0)
                 r->pass = 0;
