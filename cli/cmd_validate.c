@@ -22,6 +22,10 @@ static const char description[] =
     "normalised RMS difference, shift) and the Index_TSA series over speed and torque of\n"
     "the channel pairs (check 2: trend agreement, largest normalised difference); then\n"
     "test the paper's findings on experiment and model. Tests run in parallel.\n"
+    "A run-up test (kind = runup, or a speed_profile) gets check 3 instead: the order cuts\n"
+    "of the mesh order's multiples (runup_orders, 1x,2x) over speed, bench against the\n"
+    "model run over the same speed law (the campaign's, or the ramp fitted to the worm\n"
+    "tach): correlation, the resonance peaks' speeds and heights.\n"
     "\n"
     "DIR receives results.json, tests.csv, check2.csv, trends.csv, te_tsa.csv and\n"
     "report.html, written in DIR.tmp.XXXXXX beside DIR and moved into place at the end:\n"
@@ -34,13 +38,18 @@ static const char description[] =
     "              repair_pulses = yes|no), description; the tach options of both bench\n"
     "              tachs (docs/tach.md): threshold, hysteresis (0.1), edges = rising|falling,\n"
     "              tolerance (0.35), ppr_override = no (a worm_ppr/gear_ppr that contradicts\n"
-    "              the channel's ppr attribute is refused)\n"
+    "              the channel's ppr attribute is refused); check 3: runup_orders = 1x,2x,\n"
+    "              line_frequency_hz = 50 (speeds where mains pick-up meets a cut left out)\n"
     "  [tolerances] te_correlation_min (0.8), te_nrmse_max (0.2), te_magnitude_ratio_max (2),\n"
     "              channel_correlation_min (none), channel_nrmse_max (none),\n"
-    "              trend_agreement_min (0.5), normalized_difference_max (0.4); 'none' disables one\n"
+    "              trend_agreement_min (0.5), normalized_difference_max (0.4),\n"
+    "              runup_correlation_min (0.9), runup_peak_speed_max (0.05),\n"
+    "              runup_peak_ratio_max (2); 'none' disables one\n"
     "  [pairs]     bench_channel = model_channel, e.g. acc_worm_y = bearing_worm_y\n"
     "  [test NAME] recording = bench/NAME.h5, worm_speed_rpm = 1200, gear_torque_Nm = 4,\n"
-    "              optional from_s, to_s: only the revolutions within that part (s)\n"
+    "              optional from_s, to_s: only the revolutions within that part (s);\n"
+    "              a run-up: kind = runup and/or speed_profile = tach|ramp:R0:R1:S|FILE,\n"
+    "              gear_torque_Nm, no worm_speed_rpm\n"
     "  An unknown key is refused with the nearest known one (did you mean).\n"
     "\n"
     "Each test's declared worm_speed_rpm must be within 2 % of the mean speed its worm\n"
@@ -87,10 +96,14 @@ extern const gb_command gb_cmd_validate;
 static void print_summary(const gb_validation *v, const char *dir, double seconds)
 {
     const gb_campaign *c = v->campaign;
-    printf("campaign '%s' (%s): %zu tests, %zu pairs -> %s\n\n", c->name, c->path, v->n_tests,
-           c->n_pairs, dir);
-    printf("%-20s %8s %7s %9s %9s %9s %10s  %s\n", "test", "rpm", "N m", "TE corr", "TE nrmse",
-           "TE ratio", "shift deg", "check 1");
+    char runups[48] = "";
+    if (v->n_runups > 0)
+        snprintf(runups, sizeof runups, ", %zu run-up%s", v->n_runups, v->n_runups == 1 ? "" : "s");
+    printf("campaign '%s' (%s): %zu tests%s, %zu pairs -> %s\n\n", c->name, c->path, v->n_tests,
+           runups, c->n_pairs, dir);
+    if (v->n_tests > 0)
+        printf("%-20s %8s %7s %9s %9s %9s %10s  %s\n", "test", "rpm", "N m", "TE corr", "TE nrmse",
+               "TE ratio", "shift deg", "check 1");
     for (size_t i = 0; i < v->n_tests; i++) {
         const gb_test_result *t = &v->tests[i];
         printf("%-20s %8.6g %7.4g %9.4f %9.4f %9.3g %10.2f  %s\n", t->test->name, t->test->worm_speed_rpm,
@@ -128,6 +141,40 @@ static void print_summary(const gb_validation *v, const char *dir, double second
                     printf("    FAIL %s vs %s: agreement %.3f, max normalised difference %.3f\n",
                            c->pairs[k].bench, c->pairs[k].model, sp->trend.agreement,
                            sp->trend.max_difference);
+            }
+        }
+    }
+    if (v->n_runups > 0) {
+        printf("\n%-24s %13s %6s %9s %7s  %s\n", "check 3 run-up", "rpm", "cuts", "min corr",
+               "peaks", "check 3");
+        for (size_t i = 0; i < v->n_runups; i++) {
+            const gb_runup_result *r = &v->runups[i];
+            double cmin = INFINITY;
+            size_t ok = 0, peaks = 0;
+            for (size_t k = 0; k < r->n_cuts; k++) {
+                const gb_runup_cut *cu = &r->cuts[k];
+                cmin = fmin(cmin, cu->correlation);
+                ok += cu->correlation_pass != 0 && cu->peak_speed_pass != 0 && cu->peak_ratio_pass != 0;
+                peaks += cu->num_peak;
+            }
+            char span[40], frac[24];
+            snprintf(span, sizeof span, "%.0f-%.0f", r->rpm[0], r->rpm[r->n_grid - 1]);
+            snprintf(frac, sizeof frac, "%zu/%zu", ok, r->n_cuts);
+            printf("%-24s %13s %6s %9.3f %7zu  %s\n", r->test->name, span, frac, cmin, peaks,
+                   r->pass ? "pass" : "FAIL");
+            printf("    model speed law %s (%s)\n", r->speed_law,
+                   r->law_from_tach ? "fitted to the worm tach" : "the campaign's");
+            for (size_t k = 0; k < r->n_cuts; k++) {
+                const gb_runup_cut *cu = &r->cuts[k];
+                int bad = cu->correlation_pass == 0 || cu->peak_speed_pass == 0 || cu->peak_ratio_pass == 0;
+                if (!bad && !cu->num_peak)
+                    continue;
+                printf("    %s %s %gx: correlation %.3f; %s", bad ? "FAIL" : "    ",
+                       c->pairs[cu->pair].bench, cu->multiple, cu->correlation, cu->peak_note);
+                if (cu->exp_peak && cu->num_peak)
+                    printf(" (speed %+.1f %%, height ratio %.2f)",
+                           100.0 * (cu->exp_peak_rpm / cu->num_peak_rpm - 1.0), cu->peak_ratio);
+                printf("\n");
             }
         }
     }
@@ -248,6 +295,6 @@ done:
 }
 
 const gb_command gb_cmd_validate = {
-    .name = "validate", .summary = "validate the model against a bench campaign (checks 1 and 2, report)",
+    .name = "validate", .summary = "validate the model against a bench campaign (checks 1, 2 and 3, report)",
     .synopsis = "CAMPAIGN -o DIR [options]", .description = description, .options = options,
     .positionals = positionals, .epilog = epilog, .run = run};

@@ -7,6 +7,7 @@
 #include "gearbench/results.h"
 #include "gearbench/error.h"
 #include "gearbench/report.h"
+#include "runup_report.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -1101,6 +1102,8 @@ int gb_validation_write_report(const gb_validation *v, const char *path, const c
     ias_section(&pg, order, cols);
     orders_section(&pg, order, cols);
     check2_section(&pg);
+    if (v->n_runups > 0)   /* check 3 (runup_report.c); a steady campaign's page is unchanged */
+        keep(&pg, gbr_runup_section(pg.r, v));
     method_section(&pg);
     int rc = pg.rc;
     if (rc == GB_OK)

@@ -1,0 +1,335 @@
+/* The check-3 section of report.html (docs/validate.md "Check 3"): per run-up test a
+ * table of the order cuts' metrics, the bench's and the model's order maps side by side
+ * (one SVG, each map a PNG colour image in dB under its own maximum, since the units
+ * differ) and the cuts overlaid over speed, each divided by its median. */
+#include "runup_report.h"
+
+#include "report_internal.h"
+#include "gearbench/error.h"
+#include "gearbench/ordermap_run.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MAP_DB 60.0
+
+/* viridis at nine points (as the order map pages) */
+static void colour(double t, unsigned char *rgb)
+{
+    static const unsigned char v[9][3] = { { 68, 1, 84 },    { 71, 45, 123 },  { 59, 82, 139 },
+                                           { 44, 114, 142 }, { 33, 145, 140 }, { 40, 174, 128 },
+                                           { 94, 201, 98 },  { 173, 220, 48 }, { 253, 231, 37 } };
+    t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
+    double x = t * 8.0;
+    int i = (int)x;
+    if (i > 7)
+        i = 7;
+    double f = x - i;
+    for (int k = 0; k < 3; k++)
+        rgb[k] = (unsigned char)floor(v[i][k] + f * (v[i + 1][k] - v[i][k]) + 0.5);
+}
+
+static void text(gb_buf *b, double x, double y, const char *anchor, const char *s)
+{
+    gb_buf_append(b, "<text");
+    gbr_attr(b, "x", x);
+    gbr_attr(b, "y", y);
+    gb_buf_printf(b, " text-anchor=\"%s\" font-size=\"12\">", anchor);
+    gb_buf_append_html(b, s);
+    gb_buf_append(b, "</text>");
+}
+
+static void line(gb_buf *b, double x1, double y1, double x2, double y2, const char *style)
+{
+    gb_buf_append(b, "<line");
+    gbr_attr(b, "x1", x1);
+    gbr_attr(b, "y1", y1);
+    gbr_attr(b, "x2", x2);
+    gbr_attr(b, "y2", y2);
+    gb_buf_printf(b, " %s/>", style);
+}
+
+/* One map in the box x0..x1, y0..y1 (orders across, speed up), its axes, the cut
+ * orders as dashed lines and a title. */
+static int one_map(gb_buf *b, const gb_ordermap_result *m, const double *cut_orders, size_t n_cut,
+                   double x0, double x1, double y0, double y1, const char *title)
+{
+    const double lo = m->rpm[0], hi = m->rpm[m->n_rpm - 1];
+    size_t rows = m->n_rpm < 2 ? 1 : (size_t)floor((hi - lo) / m->rpm_step + 0.5) + 1;
+    if (rows > 1024)
+        rows = 1024;
+    const size_t cols = m->n_axis;
+    const double *amp = m->channels[0].amplitude;
+    unsigned char *px = gbr_calloc(rows * cols, 4);
+    if (px == NULL)
+        return gb_error_code();
+    /* the scale from the orders above 0.5: the model's bearing forces carry their static
+     * mean at order 0 (the bench's AC-coupled accelerometers do not) */
+    double amax = 0.0;
+    for (size_t r = 0; r < m->n_rpm; r++)
+        for (size_t j = 0; j < cols; j++)
+            if (m->axis[j] > 0.5)
+                amax = fmax(amax, amp[r * cols + j]);
+    for (size_t r = 0; r < m->n_rpm; r++) {
+        size_t row = rows == 1 ? 0 : (size_t)floor((m->rpm[r] - lo) / (hi - lo) * (double)(rows - 1) + 0.5);
+        unsigned char *p = px + (rows - 1 - row) * cols * 4;
+        for (size_t j = 0; j < cols; j++) {
+            double a = amp[r * cols + j];
+            double db = amax > 0.0 && a > 0.0 ? fmin(0.0, 20.0 * log10(a / amax)) : -MAP_DB;
+            colour((db + MAP_DB) / MAP_DB, p + 4 * j);
+            p[4 * j + 3] = 255;
+        }
+    }
+    gb_buf uri = GB_BUF_INIT;
+    int rc = gbr_png_data_uri(px, cols, rows, &uri);
+    free(px);
+    if (rc != GB_OK) {
+        gb_buf_free(&uri);
+        return rc;
+    }
+    const double dx = cols > 1 ? m->axis[1] - m->axis[0] : 1.0;
+    const double ox0 = m->axis[0] - 0.5 * dx, ox1 = m->axis[cols - 1] + 0.5 * dx;
+    const double ry0 = lo - 0.5 * m->rpm_step, ry1 = hi + 0.5 * m->rpm_step;
+#define PX(o) (x0 + ((o) - ox0) / (ox1 - ox0) * (x1 - x0))
+#define PY(s) (y1 - ((s) - ry0) / (ry1 - ry0) * (y1 - y0))
+    gb_buf_append(b, "<image");
+    gbr_attr(b, "x", x0);
+    gbr_attr(b, "y", y0);
+    gbr_attr(b, "width", x1 - x0);
+    gbr_attr(b, "height", y1 - y0);
+    gb_buf_append(b, " preserveAspectRatio=\"none\" style=\"image-rendering:pixelated\" href=\"");
+    gb_buf_append(b, uri.data);
+    gb_buf_append(b, "\"/>");
+    gb_buf_free(&uri);
+    for (size_t j = 0; j < n_cut; j++) {
+        if (cut_orders[j] <= ox0 || cut_orders[j] >= ox1)
+            continue;
+        line(b, PX(cut_orders[j]), y0, PX(cut_orders[j]), y1,
+             "stroke=\"#fff\" stroke-opacity=\"0.8\" stroke-dasharray=\"4 4\" stroke-width=\"1\"");
+    }
+    gb_buf_append(b, "<rect");
+    gbr_attr(b, "x", x0);
+    gbr_attr(b, "y", y0);
+    gbr_attr(b, "width", x1 - x0);
+    gbr_attr(b, "height", y1 - y0);
+    gb_buf_append(b, " fill=\"none\" stroke=\"#333\"/>");
+    gb_ticks tx, ty;
+    if ((rc = gb_ticks_linear(ox0, ox1, 0.0, 6, 0, GB_TICKS_AUTO, NULL, &tx)) != GB_OK ||
+        (rc = gb_ticks_linear(ry0, ry1, 0.0, 6, 0, GB_TICKS_AUTO, "rpm", &ty)) != GB_OK)
+        return rc;
+    for (size_t i = 0; i < tx.n; i++) {
+        double x = PX(tx.value[i]);
+        line(b, x, y1, x, y1 + 5, "stroke=\"#333\"");
+        text(b, x, y1 + 18, "middle", tx.label[i]);
+    }
+    for (size_t i = 0; i < ty.n; i++) {
+        double y = PY(ty.value[i]);
+        line(b, x0 - 5, y, x0, y, "stroke=\"#333\"");
+        text(b, x0 - 8, y + 4, "end", ty.label[i]);
+    }
+#undef PX
+#undef PY
+    char lab[200], unit[64], num[40];
+    snprintf(lab, sizeof lab, "order (per worm revolution) %s", tx.title);
+    text(b, 0.5 * (x0 + x1), y1 + 36, "middle", lab);
+    gb_format_unit(m->channels[0].unit, unit, sizeof unit);
+    snprintf(lab, sizeof lab, "%s: 0 dB = %s %s peak", title, gb_format_number(amax, 3, num, sizeof num),
+             unit);
+    text(b, 0.5 * (x0 + x1), y0 - 8, "middle", lab);
+    snprintf(lab, sizeof lab, "worm speed %s", ty.title);
+    gb_buf_printf(b, "<g transform=\"translate(%d %d) rotate(-90)\">", (int)(x0 - 52),
+                  (int)(0.5 * (y0 + y1)));
+    text(b, 0, 0, "middle", lab);
+    gb_buf_append(b, "</g>");
+    return b->status;
+}
+
+/* Bench and model maps side by side, with one colour bar (both in dB under their own
+ * maximum). */
+static int maps_svg(const gb_runup_result *r, const gb_campaign *c, const double *orders, gb_buf *b)
+{
+    char t1[160], t2[160];
+    snprintf(t1, sizeof t1, "bench %s", c->pairs[r->map_pair].bench);
+    snprintf(t2, sizeof t2, "model %s", c->pairs[r->map_pair].model);
+    gb_buf_append(b, "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 960 440\" class=\"gb-chart\" "
+                     "role=\"img\" aria-label=\"order maps of the bench and the model\">");
+    int rc = one_map(b, r->exp_map, orders, c->n_runup_orders, 80, 470, 30, 380, t1);
+    if (rc == GB_OK)
+        rc = one_map(b, r->num_map, orders, c->n_runup_orders, 545, 900, 30, 380, t2);
+    unsigned char bar[256 * 4];
+    for (int i = 0; i < 256; i++) {
+        colour(1.0 - i / 255.0, bar + 4 * i);
+        bar[4 * i + 3] = 255;
+    }
+    gb_buf ubar = GB_BUF_INIT;
+    if (rc == GB_OK)
+        rc = gbr_png_data_uri(bar, 1, 256, &ubar);
+    if (rc == GB_OK) {
+        gb_buf_append(b, "<image x=\"915\" y=\"30\" width=\"14\" height=\"350\" preserveAspectRatio=\"none\" href=\"");
+        gb_buf_append(b, ubar.data);
+        gb_buf_append(b, "\"/>");
+        for (int db = 0; db <= (int)MAP_DB; db += 20) {
+            double y = 30.0 + db / MAP_DB * 350.0;
+            char lab[16];
+            snprintf(lab, sizeof lab, db == 0 ? "0 dB" : "\xe2\x88\x92%d", db);
+            text(b, 932, y + 4, "start", lab);
+        }
+        gb_buf_append(b, "</svg>");
+        rc = b->status;
+    }
+    gb_buf_free(&ubar);
+    return rc;
+}
+
+static const char *pass_class(int p)
+{
+    return p < 0 ? "muted" : p ? "pass" : "fail";
+}
+
+static const char *pass_text(int p)
+{
+    return p < 0 ? "not judged" : p ? "pass" : "fail";
+}
+
+static void keep(int *rc, int v)
+{
+    if (*rc == GB_OK && v != GB_OK)
+        *rc = v;
+}
+
+static gb_chart *cut_chart(const gb_runup_result *r, const gb_runup_cut *cu, const gb_campaign *c,
+                           const char *id, double *e, double *n)
+{
+    char title[160], sub[240], a[32];
+    snprintf(title, sizeof title, "%s, order %s", c->pairs[cu->pair].bench,
+             gb_format_number(cu->order, 4, a, sizeof a));
+    snprintf(sub, sizeof sub, "r = %.3f; %s", cu->correlation, cu->peak_note);
+    for (size_t g = 0; g < r->n_grid; g++) {
+        e[g] = cu->excluded[g] || !(cu->exp_median > 0.0) ? NAN : cu->exp[g] / cu->exp_median;
+        n[g] = cu->excluded[g] || !(cu->num_median > 0.0) ? NAN : cu->num[g] / cu->num_median;
+    }
+    gb_chart *ch = gb_chart_create(GB_CHART_LINE, title, "worm speed (rpm)", "amplitude / median");
+    if (ch == NULL)
+        return NULL;
+    gb_series_style se = gb_style_experiment(), sn = gb_style_model();
+    if (gb_chart_set_id(ch, id) != GB_OK || gb_chart_add_series(ch, "bench", r->rpm, e, r->n_grid, &se) != GB_OK ||
+        gb_chart_add_series(ch, "model", r->rpm, n, r->n_grid, &sn) != GB_OK ||
+        gb_chart_set_subtitle(ch, sub) != GB_OK ||
+        (cu->num_peak && gb_chart_add_reference(ch, GB_AXIS_X, cu->num_peak_rpm, "model peak") != GB_OK) ||
+        (cu->exp_peak && gb_chart_add_reference(ch, GB_AXIS_X, cu->exp_peak_rpm, "bench peak") != GB_OK)) {
+        gb_chart_destroy(ch);
+        return NULL;
+    }
+    return ch;
+}
+
+int gbr_runup_section(gb_report *rep, const gb_validation *v)
+{
+    const gb_campaign *c = v->campaign;
+    int rc = GB_OK;
+    char buf[1024], id[64];
+    keep(&rc, gb_report_section(rep, "check3", "Check 3: order cuts over a run-up"));
+    snprintf(buf, sizeof buf,
+             "A run-up test's bench recording is tracked in the angle domain (computed order "
+             "tracking, windows of 8 worm revolutions) at the multiples %s of the mesh order "
+             "Z_w = %zu; the model is simulated over the same speed law and tracked the same "
+             "way. Both cuts are read on a common speed grid and divided by their medians "
+             "(accelerations against bearing forces: only shapes compare). The correlation is "
+             "over speed; a resonance peak is an interior maximum at least 1.5 times its higher "
+             "base, the model's matched to the bench's nearest in speed.%s",
+             c->n_runup_orders == 2 && c->runup_orders[0] == 1.0 && c->runup_orders[1] == 2.0 ? "1x, 2x"
+                                                                                              : "(see the table)",
+             v->mesh_order,
+             isnan(c->line_frequency_hz) ? "" : " Speeds where a cut's frequency meets a multiple "
+                                                "of the line frequency are left out (gaps).");
+    keep(&rc, gb_report_paragraph(rep, buf));
+    size_t maxg = 1;
+    for (size_t i = 0; i < v->n_runups; i++)
+        maxg = v->runups[i].n_grid > maxg ? v->runups[i].n_grid : maxg;
+    double *e = malloc(maxg * sizeof *e), *n = malloc(maxg * sizeof *n);
+    if (e == NULL || n == NULL) {
+        free(e);
+        free(n);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    for (size_t i = 0; i < v->n_runups && rc == GB_OK; i++) {
+        const gb_runup_result *r = &v->runups[i];
+        char a[32], b[32], d[32], title[200];
+        snprintf(title, sizeof title, "%s (%s N m)", r->test->name,
+                 gb_format_number(r->test->gear_torque_Nm, 4, a, sizeof a));
+        snprintf(id, sizeof id, "runup-%zu", i);
+        keep(&rc, gb_report_subsection(rep, id, title));
+        snprintf(buf, sizeof buf, "Check 3 %s. Bench %s to %s rpm; the model's speed law: %s (%s). "
+                 "Common grid: %zu speeds.", r->pass ? "passes" : "fails",
+                 gb_format_number(r->exp_min_rpm, 5, a, sizeof a),
+                 gb_format_number(r->exp_max_rpm, 5, b, sizeof b), r->speed_law,
+                 r->law_from_tach ? "the straight ramp fitted to the worm tach" : "the campaign's",
+                 r->n_grid);
+        keep(&rc, gb_report_note(rep, r->pass ? "pass" : "fail", buf));
+        (void)d;
+        static const char *const heads[] = { "pair", "order", "correlation", "speeds", "peaks",
+                                             "peak speed diff.", "peak height ratio", "verdict" };
+        snprintf(id, sizeof id, "runup-table-%zu", i);
+        keep(&rc, gb_report_table_begin(rep, id, "Order cuts, bench against model", heads, 8));
+        for (size_t k = 0; k < r->n_cuts && rc == GB_OK; k++) {
+            const gb_runup_cut *cu = &r->cuts[k];
+            char pair[160], order[32], corr[32], used[32], sd[32], pr[32], verdict[64];
+            snprintf(pair, sizeof pair, "%s / %s", c->pairs[cu->pair].bench, c->pairs[cu->pair].model);
+            snprintf(order, sizeof order, "%gx (%g)", cu->multiple, cu->order);
+            gb_format_number(cu->correlation, 4, corr, sizeof corr);
+            snprintf(used, sizeof used, "%zu of %zu", cu->n_used, r->n_grid);
+            if (isnan(cu->peak_speed_difference))
+                snprintf(sd, sizeof sd, "\xE2\x80\x94");
+            else
+                snprintf(sd, sizeof sd, "%.2f %%", 100.0 * cu->peak_speed_difference);
+            if (isnan(cu->peak_ratio))
+                snprintf(pr, sizeof pr, "\xE2\x80\x94");
+            else
+                gb_format_number(cu->peak_ratio, 3, pr, sizeof pr);
+            int all = cu->correlation_pass == 0 || cu->peak_speed_pass == 0 || cu->peak_ratio_pass == 0
+                      ? 0 : (cu->correlation_pass < 0 && cu->peak_speed_pass < 0 && cu->peak_ratio_pass < 0 ? -1 : 1);
+            snprintf(verdict, sizeof verdict, "%s", pass_text(all));
+            const char *cells[8] = { pair, order, corr, used, cu->peak_note, sd, pr, verdict };
+            const char *cls[8] = { NULL, NULL, pass_class(cu->correlation_pass), "num", NULL,
+                                   pass_class(cu->peak_speed_pass), pass_class(cu->peak_ratio_pass),
+                                   pass_class(all) };
+            keep(&rc, gb_report_table_row(rep, cells, cls));
+        }
+        keep(&rc, gb_report_table_end(rep));
+        if (rc != GB_OK)
+            break;
+        double orders[8];
+        for (size_t j = 0; j < c->n_runup_orders; j++)
+            orders[j] = c->runup_orders[j] * (double)v->mesh_order;
+        gb_buf svg = GB_BUF_INIT;
+        rc = maps_svg(r, c, orders, &svg);
+        if (rc == GB_OK) {
+            snprintf(id, sizeof id, "runup-maps-%zu", i);
+            snprintf(buf, sizeof buf, "Order maps over the run-up of %s: the bench's '%s' (left) and "
+                     "the model's '%s' (right), each in dB under its own largest amplitude above order "
+                     "0.5 (the model's static force at order 0 is clipped); dashed lines: the orders "
+                     "of the cuts.", r->test->name, c->pairs[r->map_pair].bench,
+                     c->pairs[r->map_pair].model);
+            rc = gbr_report_add_svg(rep, id, svg.data, buf);
+        }
+        gb_buf_free(&svg);
+        snprintf(id, sizeof id, "grid-runup-%zu", i);
+        keep(&rc, gb_report_grid_begin(rep, id, 2, 0, 0, "The order cuts over speed, each over its "
+                                       "median: bench solid, model dotted; gaps: left out"));
+        for (size_t k = 0; k < r->n_cuts && rc == GB_OK; k++) {
+            snprintf(id, sizeof id, "cut-%zu-%zu", i, k);
+            gb_chart *ch = cut_chart(r, &r->cuts[k], c, id, e, n);
+            if (ch == NULL) {
+                rc = gb_error_code() != GB_OK ? gb_error_code() : GB_ENOMEM;
+                break;
+            }
+            rc = gb_report_add_chart(rep, ch, NULL);
+        }
+        keep(&rc, gb_report_grid_end(rep));
+    }
+    free(e);
+    free(n);
+    return rc;
+}
