@@ -189,8 +189,15 @@ static void print_summary(const gb_validation *v, const char *dir, double second
         printf("\nresult: PASS (%zu checks)\n", v->checks);
     else
         printf("\nresult: FAIL (%zu of %zu checks outside their tolerances)\n", v->failed, v->checks);
-    printf("time: %.2f s (set-up %.2f, tests %.2f on %d threads, checks %.3f)\n", seconds,
-           v->seconds_setup, v->seconds_tests, v->jobs, v->seconds_checks);
+    double ru = 0.0;
+    for (size_t i = 0; i < v->n_runups; i++)
+        ru += v->runups[i].seconds;
+    if (v->n_runups > 0)
+        printf("time: %.2f s (set-up %.2f, tests %.2f on %d threads, run-ups %.2f, checks %.3f)\n",
+               seconds, v->seconds_setup, v->seconds_tests, v->jobs, ru, v->seconds_checks);
+    else
+        printf("time: %.2f s (set-up %.2f, tests %.2f on %d threads, checks %.3f)\n", seconds,
+               v->seconds_setup, v->seconds_tests, v->jobs, v->seconds_checks);
 }
 
 /* the footer date: SOURCE_DATE_EPOCH (reproducible builds) or today, UTC */
