@@ -2,7 +2,8 @@
 # The demo, end to end: `gearbench validate` on the shipped campaign (what `make demo`
 # runs) passes its checks, calibrates both tapes, finds what the paper finds, and writes
 # a report that headless Chromium renders with every chart (9 tests x (TE, IAS, TE
-# orders, 6 pairs x (TSA, orders)) + 6 series x (6 bar charts, 3 normalised)).
+# orders, 6 pairs x (TSA, orders)) + 6 series x (6 bar charts, 3 normalised) + the
+# run-up's 12 order cuts), and check 3 on the run-up test passes.
 set -u
 G="$1"
 SRC="${GB_SOURCE_DIR:?}"
@@ -42,11 +43,27 @@ assert f['index_rises_with_speed']['experiment']['verdict'] == 'holds'
 assert f['index_rises_with_speed']['model']['verdict'] == 'holds'
 assert f['y_largest']['experiment']['verdict'] == 'holds' and f['y_largest']['model']['verdict'] == 'holds'
 assert f['friction_x_not_z']['model']['verdict'] == 'holds'
+# check 3 on the run-up: the law fitted to the worm tach is the ramp synth ran
+# (600 -> 3000 rpm in 6 s, within 0.1 rpm), every cut correlates, and the shipped model
+# has no resonance in range (its modes are at 1149 Hz and above, overdamped)
+assert s['runup_tests'] == 1 and s['runup_tests_failed'] == 0, s
+(r,) = d['runup_tests']
+assert r['name'] == 'runup_600_3000rpm_8Nm' and r['pass'] and r['speed_law_source'] == 'tach', r['name']
+_, v0, v1, T = r['speed_law'].split(':')
+assert abs(float(v0) - 600) < 0.1 and abs(float(v1) - 3000) < 0.1 and float(T) == 6, r['speed_law']
+assert len(r['cuts']) == 12, len(r['cuts'])
+for c in r['cuts']:
+    assert c['correlation'] > 0.9 and c['correlation_pass'], c
+    assert c['num_peak_rpm'] is None and c['peak_note'].startswith('no resonance in range'), c
+    assert c['points_used'] >= 20, c
 PYEOF
 
 charts=""
 for i in 0 1 2 3 4 5 6 7 8; do charts="$charts te-$i te-phys-$i ias-$i orders-te-$i"; for k in 0 1 2 3 4 5; do charts="$charts tsa-$k-$i orders-$k-$i"; done; done
 for s in 0 1 2 3 4 5; do for k in 0 1 2 3 4 5; do charts="$charts bars-$s-$k"; done; charts="$charts norm-$s-x norm-$s-y norm-$s-z"; done
+cuts=""
+for k in 0 1 2 3 4 5 6 7 8 9 10 11; do cuts="$cuts cut-0-$k"; done
+charts="$charts $cuts"
 "$PY" "$SRC/tests/support/check_report.py" --exact --screenshot shot.png demo/report.html $charts >out 2>err
 rc=$?
 if [ $rc -eq 0 ]; then
@@ -55,6 +72,28 @@ elif [ $rc -eq 77 ]; then
     echo "SKIP: no browser for the report check ($(tail -1 out))"
 else
     fail "report.html check: $(cat out err)"
+fi
+
+# the check-3 section alone (the page cut from its heading to the method's), so that
+# the screenshot shows the order maps (bench, model, colour bar: three PNGs): a real
+# picture, every cut chart rendered
+"$PY" - demo/report.html c3.html <<'PYEOF' || fail "cutting the check-3 section"
+import sys
+s = open(sys.argv[1]).read()
+a, b = s.index('<h2 id="check3"'), s.index('<h2 id="method"')
+body = s.index('<body')
+body = s.index('>', body) + 1
+open(sys.argv[2], 'w').write(s[:body] + s[a:b] + '</body></html>')
+assert s.count('id="runup-maps-0"') == 1 and s[a:b].count('data:image/png;base64') == 3
+PYEOF
+"$PY" "$SRC/tests/support/check_report.py" --exact --screenshot shot3.png --window 1100,2600 c3.html $cuts >out 2>err
+rc=$?
+if [ $rc -eq 0 ]; then
+    pass "check-3 section with its order maps in a browser: $(tail -1 out)"
+elif [ $rc -eq 77 ]; then
+    echo "SKIP: no browser for the check-3 screenshot ($(tail -1 out))"
+else
+    fail "check-3 section: $(cat out err)"
 fi
 
 echo "$fails failures"
