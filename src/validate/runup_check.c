@@ -15,6 +15,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 /* a run-up's worm speed must span at least this fraction of its mean (max - min) over
  * the analysed revolutions: the steady chain's own limit (gb_chain_options) */
@@ -31,6 +32,14 @@
 /* common grid points: one per bench window, within these */
 #define RUNUP_GRID_MIN 32
 #define RUNUP_GRID_MAX 400
+
+/* monotonic wall clock, s (validate.c's own: its caller, so not called from here) */
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 static void cut_free(gb_runup_cut *c)
 {
@@ -378,7 +387,7 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
     const gb_campaign *c = v->campaign;
     const gb_campaign_test *t = &c->runups[index];
     const size_t np = c->n_pairs, no = c->n_runup_orders;
-    double t0 = gb_validate_now();
+    double t0 = now_s();
     memset(r, 0, sizeof *r);
     r->test = t;
     double orders[8];
@@ -545,7 +554,7 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
         rc = gb_error_prefix("run-up test '%s': order map of the model's '%s': ", t->name,
                              c->pairs[r->map_pair].model);
 done:
-    r->seconds = gb_validate_now() - t0;
+    r->seconds = now_s() - t0;
     free(scratch);
     gb_ordertrack_result_destroy(te);
     gb_ordertrack_result_destroy(tn);
