@@ -153,7 +153,8 @@ static void print_summary(const gb_validation *v, const char *dir, double second
             size_t ok = 0, peaks = 0;
             for (size_t k = 0; k < r->n_cuts; k++) {
                 const gb_runup_cut *cu = &r->cuts[k];
-                cmin = fmin(cmin, cu->correlation);
+                if (cu->correlation_pass >= 0)   /* a flat cut's is not judged */
+                    cmin = fmin(cmin, cu->correlation);
                 ok += cu->correlation_pass != 0 && cu->peak_speed_pass != 0 && cu->peak_ratio_pass != 0;
                 peaks += cu->num_peak;
             }
@@ -170,7 +171,8 @@ static void print_summary(const gb_validation *v, const char *dir, double second
                 if (!bad && !cu->num_peak)
                     continue;
                 printf("    %s %s %gx: correlation %.3f; %s", bad ? "FAIL" : "    ",
-                       c->pairs[cu->pair].bench, cu->multiple, cu->correlation, cu->peak_note);
+                       cu->pair < c->n_pairs ? c->pairs[cu->pair].bench : "te", cu->multiple,
+                       cu->correlation, cu->peak_note);
                 if (cu->exp_peak && cu->num_peak)
                     printf(" (speed %+.1f %%, height ratio %.2f)",
                            100.0 * (cu->exp_peak_rpm / cu->num_peak_rpm - 1.0), cu->peak_ratio);

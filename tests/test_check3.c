@@ -138,13 +138,21 @@ static void model_as_bench(void **state)
     assert_close(v0, 1200.0, 0.2, 0);
     assert_close(v1, 4000.0, 0.2, 0);
     assert_close(T, 4.0, 1e-9, 0);
-    assert_int_equal(r->n_cuts, 4);
+    /* two pairs and the TE (the recording has both tachs), 1x and 2x each */
+    assert_int_equal(r->n_cuts, 6);
+    assert_int_equal(r->cuts[4].pair, 2);
+    size_t judged = 0;
     for (size_t k = 0; k < r->n_cuts; k++) {
         const gb_runup_cut *cu = &r->cuts[k];
+        print_message("cut %zu (pair %zu, %gx): r = %.6f, medians %.6g / %.6g, %s\n", k, cu->pair,
+                      cu->multiple, cu->correlation, cu->exp_median, cu->num_median, cu->peak_note);
+        judged += 1 + 2 * (size_t)cu->num_peak;
         assert_true(cu->correlation > 0.9999);
         assert_int_equal(cu->correlation_pass, 1);
         assert_int_equal(cu->n_used, r->n_grid);   /* no line frequency given */
-        assert_close(cu->exp_median, cu->num_median, 0, 1e-3);
+        /* the forces to 1e-3; the TE, a difference of the two tachs' angles from their
+         * pulses' sub-sample timing, to 1e-2 (measured 3.4e-3 at 1x) */
+        assert_close(cu->exp_median, cu->num_median, 0, cu->pair < 2 ? 1e-3 : 1e-2);
     }
     const gb_runup_cut *cu = gear_y_2x(r);
     assert_true(cu->exp_peak && cu->num_peak);
@@ -161,7 +169,8 @@ static void model_as_bench(void **state)
     assert_true(cu->num_peak_rpm > 2475.0 && cu->num_peak_rpm < 1.05 * 2475.0);
     assert_true(r->pass);
     assert_true(v->pass);
-    assert_int_equal(v->checks, 4 + 2 + 2);   /* 4 correlations, 2 peaks x (speed, height) */
+    assert_int_equal(v->checks, judged);   /* the correlations, each peak's speed and height */
+    assert_true(judged >= 6 + 2 * 2);
     assert_non_null(r->exp_map);
     assert_non_null(r->num_map);
     gb_validation_destroy(v);
@@ -236,17 +245,26 @@ static void no_crossing(void **state)
     if (v == NULL)
         fail_msg("%s", gb_error_message());
     const gb_runup_result *r = &v->runups[0];
+    size_t judged = 0;
     for (size_t k = 0; k < r->n_cuts; k++) {
         const gb_runup_cut *cu = &r->cuts[k];
-        assert_string_equal(cu->peak_note, "no resonance in range");
+        print_message("cut %zu: r = %.6f, %s\n", k, cu->correlation, cu->peak_note);
+        assert_int_equal(strncmp(cu->peak_note, "no resonance in range", 21), 0);
         assert_false(cu->exp_peak || cu->num_peak);
         assert_true(isnan(cu->peak_speed_difference) && isnan(cu->peak_ratio));
         assert_true(isnan(cu->exp_peak_rpm) && isnan(cu->num_peak_rpm));
         assert_int_equal(cu->peak_speed_pass, -1);
         assert_int_equal(cu->peak_ratio_pass, -1);
-        assert_int_equal(cu->correlation_pass, 1);
+        /* the forces rise with speed; the TE below its resonance may be flat (not judged) */
+        if (cu->pair < 2)
+            assert_int_equal(cu->correlation_pass, 1);
+        else
+            assert_true(cu->correlation_pass == 1 || (cu->correlation_pass == -1 &&
+                                                      strstr(cu->peak_note, "flat over speed") != NULL));
+        judged += cu->correlation_pass >= 0;
     }
-    assert_int_equal(v->checks, 4);   /* the correlations only */
+    assert_true(judged >= 4);
+    assert_int_equal(v->checks, judged);   /* the correlations only */
     assert_true(v->pass);
     gb_validation_destroy(v);
     gb_campaign_destroy(c);
@@ -277,6 +295,14 @@ static void kind_mismatch(void **state)
     assert_non_null(strstr(gb_error_message(), "k2.ini:6: test 'r' is declared steady but its bench "
                                                "recording"));
     assert_non_null(strstr(gb_error_message(), "kind = runup"));
+    gb_campaign_destroy(c);
+    /* a bench channel the recording lacks: the campaign's error, naming the test's line */
+    c = load(write_campaign("k3", "[pairs]\nacc_nope = bearing_worm_y\n[test r]\nrecording = self.h5\n"
+                                  "kind = runup\ngear_torque_Nm = 8\n"));
+    assert_null(gb_validate_run(c, NULL));
+    assert_int_equal(gb_error_code(), GB_ECONFIG);
+    assert_non_null(strstr(gb_error_message(), "k3.ini:6: run-up test 'r':"));
+    assert_non_null(strstr(gb_error_message(), "acc_nope"));
     gb_campaign_destroy(c);
 }
 

@@ -305,7 +305,8 @@ typedef struct gb_finding {
 /* One order cut compared: order `order` (per worm revolution) of a channel pair (or of
  * the TE) over the common speed grid of its run-up. */
 typedef struct gb_runup_cut {
-    size_t pair;                  /* index into campaign->pairs */
+    size_t pair;                  /* index into campaign->pairs; n_pairs: the TE (m, from
+                                     the two tachs: a recording with the gear tach) */
     double multiple, order;       /* order = multiple * Z_w */
     double *exp, *num;            /* [n_grid] the cuts on the grid, each channel's unit */
     double exp_median, num_median;/* the medians over the grid (the normalisation) */
@@ -317,7 +318,7 @@ typedef struct gb_runup_cut {
     double peak_speed_difference; /* |exp_peak_rpm / num_peak_rpm - 1|, NAN unless both */
     double peak_ratio;            /* max(r, 1/r), r = exp_peak_ratio / num_peak_ratio */
     int peak_speed_pass, peak_ratio_pass;   /* 1, 0 (also: a peak on one side only), -1 */
-    char peak_note[192];          /* "no resonance in range", or what was found */
+    char peak_note[320];          /* "no resonance in range", or what was found */
     unsigned char *excluded;      /* [n_grid] 1: the grid point is left out of every metric
                                      (the order's frequency within the cut's resolution of a
                                      multiple of the campaign's line_frequency_hz) */
@@ -337,7 +338,7 @@ typedef struct gb_runup_result {
     double duration_s;            /* the bench recording's length, simulated as long */
     size_t n_grid;
     double *rpm;                  /* [n_grid] the common speed grid, ascending */
-    size_t n_cuts;                /* n_pairs times n_runup_orders */
+    size_t n_cuts;                /* (n_pairs, + 1 with the TE) times n_runup_orders */
     gb_runup_cut *cuts;           /* pair-major: cuts[p * n_orders + j] */
     size_t map_pair;              /* the pair whose order maps are kept */
     struct gb_ordermap_result *exp_map, *num_map;  /* owned (gearbench/ordermap_run.h):

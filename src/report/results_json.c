@@ -425,8 +425,9 @@ static json_t *runup_json(jb *b, const gb_validation *v, const gb_runup_result *
     for (size_t k = 0; k < r->n_cuts; k++) {
         const gb_runup_cut *cu = &r->cuts[k];
         json_t *co = json_object();
-        set(b, co, "bench", jstr(c->pairs[cu->pair].bench));
-        set(b, co, "model", jstr(c->pairs[cu->pair].model));
+        /* the TE's cut (pair n_pairs) is "te" on both sides */
+        set(b, co, "bench", jstr(cu->pair < c->n_pairs ? c->pairs[cu->pair].bench : "te"));
+        set(b, co, "model", jstr(cu->pair < c->n_pairs ? c->pairs[cu->pair].model : "te"));
         set(b, co, "multiple", jnum(cu->multiple));
         set(b, co, "order", jnum(cu->order));
         set(b, co, "correlation", jnum(cu->correlation));

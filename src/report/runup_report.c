@@ -202,8 +202,9 @@ static void keep(int *rc, int v)
 static gb_chart *cut_chart(const gb_runup_result *r, const gb_runup_cut *cu, const gb_campaign *c,
                            const char *id, double *e, double *n)
 {
-    char title[160], sub[240], a[32];
-    snprintf(title, sizeof title, "%s, order %s", c->pairs[cu->pair].bench,
+    char title[160], sub[400], a[32];
+    snprintf(title, sizeof title, "%s, order %s",
+             cu->pair < c->n_pairs ? c->pairs[cu->pair].bench : "transmission error",
              gb_format_number(cu->order, 4, a, sizeof a));
     snprintf(sub, sizeof sub, "r = %.3f; %s", cu->correlation, cu->peak_note);
     for (size_t g = 0; g < r->n_grid; g++) {
@@ -276,7 +277,10 @@ int gbr_runup_section(gb_report *rep, const gb_validation *v)
         for (size_t k = 0; k < r->n_cuts && rc == GB_OK; k++) {
             const gb_runup_cut *cu = &r->cuts[k];
             char pair[160], order[32], corr[32], used[32], sd[32], pr[32], verdict[64];
-            snprintf(pair, sizeof pair, "%s / %s", c->pairs[cu->pair].bench, c->pairs[cu->pair].model);
+            if (cu->pair < c->n_pairs)
+                snprintf(pair, sizeof pair, "%s / %s", c->pairs[cu->pair].bench, c->pairs[cu->pair].model);
+            else
+                snprintf(pair, sizeof pair, "TE / TE (two tachs)");
             snprintf(order, sizeof order, "%gx (%g)", cu->multiple, cu->order);
             gb_format_number(cu->correlation, 4, corr, sizeof corr);
             snprintf(used, sizeof used, "%zu of %zu", cu->n_used, r->n_grid);

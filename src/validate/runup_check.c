@@ -29,6 +29,10 @@
 #define RUNUP_PEAK_PROMINENCE 1.5
 #define RUNUP_EDGE 0.05
 
+/* a cut is flat when its (max - min) over its median, on the points used, is below this
+ * on both sides: their correlation is then that of the windows' scatter, reported but
+ * not judged (the TE below its resonances: quasi-static, the same at every speed) */
+#define RUNUP_FLAT 0.25
 /* common grid points: one per bench window, within these */
 #define RUNUP_GRID_MIN 32
 #define RUNUP_GRID_MAX 400
@@ -233,6 +237,22 @@ static void judge_cut(const gb_tolerances *tol, const double *grid, size_t n, gb
     c->num_median = median_of(m, u, scratch);
     c->correlation = pearson(e, m, u);
     c->correlation_pass = gb_validate_judge_min(c->correlation, tol->runup_correlation_min);
+    double spread[2];
+    for (int side = 0; side < 2; side++) {
+        const double *x = side ? m : e;
+        double lo = INFINITY, hi = -INFINITY;
+        for (size_t i = 0; i < u; i++) {
+            lo = fmin(lo, x[i]);
+            hi = fmax(hi, x[i]);
+        }
+        spread[side] = (hi - lo) / (side ? c->num_median : c->exp_median);
+    }
+    char flat[96] = "";
+    if (spread[0] < RUNUP_FLAT && spread[1] < RUNUP_FLAT) {
+        c->correlation_pass = -1;
+        snprintf(flat, sizeof flat, "; flat over speed (spread %.1f %% bench, %.1f %% model): "
+                 "the correlation is not judged", 100.0 * spread[0], 100.0 * spread[1]);
+    }
     double pe[MAX_PEAKS], ae[MAX_PEAKS], pn[MAX_PEAKS], an[MAX_PEAKS];
     size_t ne = find_peaks(g, e, u, pe, ae), nn = find_peaks(g, m, u, pn, an);
     c->n_exp_peaks = ne;
@@ -243,7 +263,7 @@ static void judge_cut(const gb_tolerances *tol, const double *grid, size_t n, gb
         if (ne > 0)
             snprintf(others, sizeof others, " (the bench alone peaks at %.0f rpm, %.3g times its "
                      "median)", pe[0], ae[0] / c->exp_median);
-        snprintf(c->peak_note, sizeof c->peak_note, "no resonance in range%s", others);
+        snprintf(c->peak_note, sizeof c->peak_note, "no resonance in range%s%s", others, flat);
         return;
     }
     c->num_peak_rpm = pn[0];
@@ -251,7 +271,7 @@ static void judge_cut(const gb_tolerances *tol, const double *grid, size_t n, gb
     if (ne == 0) {
         c->exp_peak = 0;
         snprintf(c->peak_note, sizeof c->peak_note, "the model has a resonance at %.0f rpm (%.3g "
-                 "times its median), the bench none in range", pn[0], c->num_peak_ratio);
+                 "times its median), the bench none in range%s", pn[0], c->num_peak_ratio, flat);
         c->peak_speed_pass = isnan(tol->runup_peak_speed_max) ? -1 : 0;
         c->peak_ratio_pass = isnan(tol->runup_peak_ratio_max) ? -1 : 0;
         return;
@@ -270,8 +290,8 @@ static void judge_cut(const gb_tolerances *tol, const double *grid, size_t n, gb
     c->peak_ratio_pass = gb_validate_judge_max(c->peak_ratio, tol->runup_peak_ratio_max);
     if (ne > 1)
         snprintf(others, sizeof others, "; %zu more bench peak%s", ne - 1, ne > 2 ? "s" : "");
-    snprintf(c->peak_note, sizeof c->peak_note, "bench %.0f rpm, model %.0f rpm%s", pe[best], pn[0],
-             others);
+    snprintf(c->peak_note, sizeof c->peak_note, "bench %.0f rpm, model %.0f rpm%s%s", pe[best], pn[0],
+             others, flat);
 }
 
 /* The grid points of order `order` whose frequency lies within three bins of a
@@ -382,6 +402,71 @@ static int fit_ramp(const gb_campaign *c, const gb_campaign_test *t, const gb_or
     return GB_OK;
 }
 
+/* The TE's order cuts (docs/validate.md "Check 3"): both tachs from their pulses, the TE of
+ * gb_te_run on the worm's angle grid (S = TE_S per revolution, no averaging), then the
+ * same computed order tracking as the channels (gb_cot_track over its windows, each at
+ * the speed of the revolution centred on it). Filled like one ordertrack channel:
+ * n_points, rpm, amplitude [n_points * n_orders] (owned by the caller). */
+#define TE_S 256
+static int te_track(const gb_validation *v, const gb_channel *tw, const gb_channel *tg,
+                    const gb_tach_options *wo, const gb_tach_options *go, const double *orders,
+                    size_t no, double from_s, double to_s, gb_ordertrack_channel *out)
+{
+    memset(out, 0, sizeof *out);
+    gb_tach *wt = gb_tach_from_pulses(tw->data, tw->length, tw->sample_rate, wo);
+    gb_tach *gt = wt != NULL ? gb_tach_from_pulses(tg->data, tg->length, tg->sample_rate, go) : NULL;
+    gb_te_result *te = NULL;
+    int rc = GB_OK;
+    if (wt == NULL || gt == NULL) {
+        rc = gb_error_prefix("tach channel '%s': ", wt == NULL ? tw->name : tg->name);
+        goto done;
+    }
+    gb_te_options to;
+    gb_te_options_init(&to);
+    to.geom = v->te_geometry;
+    to.samples_per_rev = TE_S;
+    to.from_s = from_s;
+    to.to_s = to_s;
+    to.max_ratio_error = INFINITY;
+    to.worm_name = tw->name;
+    to.gear_name = tg->name;
+    to.worm_tape = wo->tape_angles != NULL ? GB_TE_TAPE_CALIBRATED : GB_TE_TAPE_UNCORRECTED;
+    to.gear_tape = go->tape_angles != NULL ? GB_TE_TAPE_CALIBRATED : GB_TE_TAPE_UNCORRECTED;
+    if ((te = gb_te_run(wt, gt, &to)) == NULL) {
+        rc = gb_error_prefix("transmission error: ");
+        goto done;
+    }
+    gb_cot_options co;
+    gb_cot_options_init(&co);
+    size_t nw = 0;
+    if ((rc = gb_cot_window_count(te->revolutions, &co, &nw)) != GB_OK)
+        goto done;
+    if (nw < 4) {
+        rc = gb_error_set(GB_EDATA, "transmission error: %zu order-tracking windows, at least 4 "
+                          "needed", nw);
+        goto done;
+    }
+    out->n_points = nw;
+    out->rpm = malloc(nw * sizeof *out->rpm);
+    out->amplitude = malloc(nw * no * sizeof *out->amplitude);
+    if (out->rpm == NULL || out->amplitude == NULL) {
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+        goto done;
+    }
+    if ((rc = gb_cot_track(te->te, te->revolutions, TE_S, orders, no, &co, out->amplitude, NULL)) == GB_OK)
+        rc = gb_cot_window_times(te->t_query, te->revolutions, TE_S, &co, NULL, out->rpm);
+done:
+    if (rc != GB_OK) {
+        free(out->rpm);
+        free(out->amplitude);
+        memset(out, 0, sizeof *out);
+    }
+    gb_te_result_destroy(te);
+    gb_tach_destroy(wt);
+    gb_tach_destroy(gt);
+    return rc;
+}
+
 static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_result *r)
 {
     const gb_campaign *c = v->campaign;
@@ -397,6 +482,9 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
     const char **model_names = malloc((np + 1) * sizeof *model_names);
     gb_recording *bench = NULL, *sim = NULL;
     gb_ordertrack_result *te = NULL, *tn = NULL;
+    gb_recording *bench_gear = NULL;
+    gb_ordertrack_channel te_exp = { 0 }, te_num = { 0 };
+    int has_te = 0;
     double *scratch = NULL;
     int rc = GB_OK;
     if (bench_names == NULL || model_names == NULL) {
@@ -411,7 +499,15 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
     gb_read_options ro = { .format = GB_FORMAT_AUTO, .channels = bench_names, .n_channels = np + 1 };
     bench = gb_recording_read(t->recording, &ro);
     if (bench == NULL) {
-        rc = gb_error_prefix("%s:%d: run-up test '%s': ", c->path, t->recording_line, t->name);
+        /* a channel the campaign names that the recording lacks is the campaign's error */
+        if (gb_error_code() == GB_ENOTFOUND) {
+            char msg[768];
+            snprintf(msg, sizeof msg, "%s", gb_error_message());
+            rc = gb_error_set(GB_ECONFIG, "%s:%d: run-up test '%s': %s (tach_worm and the bench "
+                              "channels of [pairs])", c->path, t->recording_line, t->name, msg);
+        } else {
+            rc = gb_error_prefix("%s:%d: run-up test '%s': ", c->path, t->recording_line, t->name);
+        }
         goto done;
     }
     gb_channel tw;
@@ -475,10 +571,43 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
     r->num_min_rpm = tn->min_rpm;
     r->num_max_rpm = tn->max_rpm;
 
-    /* the common speed grid: where both cuts have windows */
+    /* the TE, when the bench recording has the gear tach too */
+    const char *gname = c->tach_gear;
+    gb_read_options rg = { .format = GB_FORMAT_AUTO, .channels = &gname, .n_channels = 1 };
+    bench_gear = gb_recording_read(t->recording, &rg);
+    if (bench_gear == NULL && gb_error_code() != GB_ENOTFOUND) {
+        rc = gb_error_prefix("%s:%d: run-up test '%s': ", c->path, t->recording_line, t->name);
+        goto done;
+    }
+    gb_error_clear();
+    if (bench_gear != NULL) {
+        gb_channel tg, mw, mg;
+        if ((rc = gb_recording_get(bench_gear, c->tach_gear, &tg)) != GB_OK ||
+            (rc = gb_recording_get(sim, "tach_worm", &mw)) != GB_OK ||
+            (rc = gb_recording_get(sim, "tach_gear", &mg)) != GB_OK)
+            goto done;
+        int gppr = c->gear_ppr > 0 ? c->gear_ppr : tg.ppr > 0 ? tg.ppr : c->params.gear_ppr;
+        gb_tach_options bgo, mgo;
+        bench_tach(v, gppr, &bgo);
+        bgo.tape_angles = v->gear_tape_angles != NULL && v->gear_tape_ppr == gppr ? v->gear_tape_angles
+                                                                                  : NULL;
+        gb_tach_options_init(&mgo, c->params.gear_ppr);
+        if ((rc = te_track(v, &tw, &tg, &bto, &bgo, orders, no, t->from_s, t->to_s, &te_exp)) != GB_OK) {
+            gb_error_prefix("run-up test '%s': bench recording '%s': ", t->name, t->recording);
+            goto done;
+        }
+        if ((rc = te_track(v, &mw, &mg, &mto, &mgo, orders, no, t->from_s, t->to_s, &te_num)) != GB_OK) {
+            gb_error_prefix("run-up test '%s': simulated recording: ", t->name);
+            goto done;
+        }
+        has_te = 1;
+    }
+
+    /* the common speed grid: where every cut has windows */
     double lo = -INFINITY, hi = INFINITY;
-    for (int side = 0; side < 2; side++) {
-        const gb_ordertrack_channel *ch = &(side ? tn : te)->channels[0];
+    for (int side = 0; side < 2 + 2 * has_te; side++) {
+        const gb_ordertrack_channel *ch = side == 0 ? &te->channels[0] : side == 1 ? &tn->channels[0]
+                                          : side == 2 ? &te_exp : &te_num;
         double a = INFINITY, b = -INFINITY;
         for (size_t i = 0; i < ch->n_points; i++) {
             a = fmin(a, ch->rpm[i]);
@@ -497,7 +626,7 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
     ng = ng < RUNUP_GRID_MIN ? RUNUP_GRID_MIN : ng > RUNUP_GRID_MAX ? RUNUP_GRID_MAX : ng;
     r->n_grid = ng;
     r->rpm = malloc(ng * sizeof *r->rpm);
-    r->n_cuts = np * no;
+    r->n_cuts = (np + (size_t)has_te) * no;
     r->cuts = calloc(r->n_cuts, sizeof *r->cuts);
     scratch = malloc(4 * ng * sizeof *scratch);
     if (r->rpm == NULL || r->cuts == NULL || scratch == NULL) {
@@ -511,7 +640,9 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
     gb_cot_options cot;
     gb_cot_options_init(&cot);
     const size_t window_revs = cot.window_revs;   /* what gb_ordertrack_run used */
-    for (size_t k = 0; k < np; k++) {
+    for (size_t k = 0; k < np + (size_t)has_te; k++) {
+        const gb_ordertrack_channel *ce = k < np ? &te->channels[k] : &te_exp;
+        const gb_ordertrack_channel *cn = k < np ? &tn->channels[k] : &te_num;
         for (size_t j = 0; j < no; j++) {
             gb_runup_cut *cu = &r->cuts[k * no + j];
             cu->pair = k;
@@ -524,8 +655,8 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
                 rc = gb_error_set(GB_ENOMEM, "out of memory");
                 goto done;
             }
-            if ((rc = cut_on_grid(&te->channels[k], no, j, r->rpm, ng, cu->exp)) != GB_OK ||
-                (rc = cut_on_grid(&tn->channels[k], no, j, r->rpm, ng, cu->num)) != GB_OK)
+            if ((rc = cut_on_grid(ce, no, j, r->rpm, ng, cu->exp)) != GB_OK ||
+                (rc = cut_on_grid(cn, no, j, r->rpm, ng, cu->num)) != GB_OK)
                 goto done;
             exclude_lines(r->rpm, ng, orders[j], c->line_frequency_hz, window_revs, cu->excluded);
             judge_cut(&c->tol, r->rpm, ng, cu, scratch);
@@ -534,7 +665,7 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
         }
         /* the maps show the pair whose model mesh-order cut is the largest (the y
          * direction on the paper's gearbox) */
-        if (r->cuts[k * no].num_median > best) {
+        if (k < np && r->cuts[k * no].num_median > best) {
             best = r->cuts[k * no].num_median;
             r->map_pair = k;
         }
@@ -556,6 +687,11 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
 done:
     r->seconds = now_s() - t0;
     free(scratch);
+    free(te_exp.rpm);
+    free(te_exp.amplitude);
+    free(te_num.rpm);
+    free(te_num.amplitude);
+    gb_recording_destroy(bench_gear);
     gb_ordertrack_result_destroy(te);
     gb_ordertrack_result_destroy(tn);
     gb_recording_destroy(bench);

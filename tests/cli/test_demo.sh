@@ -3,7 +3,7 @@
 # runs) passes its checks, calibrates both tapes, finds what the paper finds, and writes
 # a report that headless Chromium renders with every chart (9 tests x (TE, IAS, TE
 # orders, 6 pairs x (TSA, orders)) + 6 series x (6 bar charts, 3 normalised) + the
-# run-up's 12 order cuts), and check 3 on the run-up test passes.
+# run-up's 14 order cuts), and check 3 on the run-up test passes.
 set -u
 G="$1"
 SRC="${GB_SOURCE_DIR:?}"
@@ -51,9 +51,13 @@ assert s['runup_tests'] == 1 and s['runup_tests_failed'] == 0, s
 assert r['name'] == 'runup_600_3000rpm_8Nm' and r['pass'] and r['speed_law_source'] == 'tach', r['name']
 _, v0, v1, T = r['speed_law'].split(':')
 assert abs(float(v0) - 600) < 0.1 and abs(float(v1) - 3000) < 0.1 and float(T) == 6, r['speed_law']
-assert len(r['cuts']) == 12, len(r['cuts'])
+assert len(r['cuts']) == 14, len(r['cuts'])   # 6 pairs and the TE, 1x and 2x
 for c in r['cuts']:
-    assert c['correlation'] > 0.9 and c['correlation_pass'], c
+    if c['bench'] != 'te':
+        assert c['correlation'] > 0.99 and c['correlation_pass'], c
+    else:   # the TE below resonance: flat over speed, its correlation not judged
+        assert c['correlation_pass'] is None and 'flat over speed' in c['peak_note'], c
+        assert abs(c['exp_median'] / c['num_median'] - 1) < 0.05, c
     assert c['num_peak_rpm'] is None and c['peak_note'].startswith('no resonance in range'), c
     assert c['points_used'] >= 20, c
 PYEOF
@@ -62,7 +66,7 @@ charts=""
 for i in 0 1 2 3 4 5 6 7 8; do charts="$charts te-$i te-phys-$i ias-$i orders-te-$i"; for k in 0 1 2 3 4 5; do charts="$charts tsa-$k-$i orders-$k-$i"; done; done
 for s in 0 1 2 3 4 5; do for k in 0 1 2 3 4 5; do charts="$charts bars-$s-$k"; done; charts="$charts norm-$s-x norm-$s-y norm-$s-z"; done
 cuts=""
-for k in 0 1 2 3 4 5 6 7 8 9 10 11; do cuts="$cuts cut-0-$k"; done
+for k in 0 1 2 3 4 5 6 7 8 9 10 11 12 13; do cuts="$cuts cut-0-$k"; done
 charts="$charts $cuts"
 "$PY" "$SRC/tests/support/check_report.py" --exact --screenshot shot.png demo/report.html $charts >out 2>err
 rc=$?

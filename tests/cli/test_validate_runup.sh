@@ -22,7 +22,7 @@ camp() {   # camp NAME RECORDING [lines...]: a run-up campaign
 }
 camp self self.h5
 expect 0 "the model as its own run-up bench" -- "$G" validate self.ini "${SETS[@]}" -o out_self
-grep -q "^check 3 run-up" out && grep -q "^ru .* 4/4 .* pass$" out || fail "summary table: $(cat out)"
+grep -q "^check 3 run-up" out && grep -q "^ru .* 6/6 .* pass$" out || fail "summary table: $(cat out)"
 grep -q "bearing_gear_y 2x: correlation 1.000; bench 25[0-9][0-9] rpm, model 25[0-9][0-9] rpm (speed [+-]0.0 %" out ||
     fail "summary's peak line: $(cat out)"
 [ -s out_self/report.html ] && grep -q 'id="check3"' out_self/report.html && grep -q 'id="runup-maps-0"' out_self/report.html ||
