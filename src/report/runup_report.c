@@ -206,7 +206,17 @@ static gb_chart *cut_chart(const gb_runup_result *r, const gb_runup_cut *cu, con
     snprintf(title, sizeof title, "%s, order %s",
              cu->pair < c->n_pairs ? c->pairs[cu->pair].bench : "transmission error",
              gb_format_number(cu->order, 4, a, sizeof a));
-    snprintf(sub, sizeof sub, "r = %.3f; %s", cu->correlation, cu->peak_note);
+    /* short (the table has the whole note): the correlation and the matched peaks */
+    char peaks[96];
+    if (cu->exp_peak && cu->num_peak)
+        snprintf(peaks, sizeof peaks, "peaks: bench %.0f, model %.0f rpm", cu->exp_peak_rpm,
+                 cu->num_peak_rpm);
+    else if (cu->num_peak)
+        snprintf(peaks, sizeof peaks, "model peak %.0f rpm, none on the bench", cu->num_peak_rpm);
+    else
+        snprintf(peaks, sizeof peaks, "no resonance in range");
+    snprintf(sub, sizeof sub, "r = %.3f%s; %s", cu->correlation,
+             cu->correlation_pass < 0 ? " (not judged)" : "", peaks);
     for (size_t g = 0; g < r->n_grid; g++) {
         e[g] = cu->excluded[g] || !(cu->exp_median > 0.0) ? NAN : cu->exp[g] / cu->exp_median;
         n[g] = cu->excluded[g] || !(cu->num_median > 0.0) ? NAN : cu->num[g] / cu->num_median;
