@@ -83,7 +83,8 @@ typedef struct gb_fit_options {
                              harmonic of this line frequency (|k - m line_Hz / f_w| < 1 / R,
                              f_w the bench's mean worm speed, R its revolutions: where the
                              TSA keeps a line pick-up), on both sides, and the dof counts
-                             only the orders compared (docs/fit.md); 0 (default): none */
+                             only the orders compared (docs/fit.md); 0: none; NAN (the default):
+                             the campaign's line_frequency_hz, none when it has none */
     /* The ranks the evaluations are spread over (gearbench/distribute.h, docs/mpi.md);
      * NULL: the serial one. With more than one rank every rank calls gb_fit_run with the
      * same campaign and options: each evaluation's (point, test) tasks are split in

@@ -31,6 +31,7 @@ void gb_fit_options_init(gb_fit_options *opt)
     opt->fd_step = 1e-3;
     opt->use_te = opt->use_shapes = opt->use_trends = 1;
     opt->max_order = GB_RESULTS_MAX_ORDER;
+    opt->line_Hz = NAN;   /* the campaign's line_frequency_hz */
 }
 
 int gb_fit_free_parse(const char *spec, gb_fit_free *out)
@@ -225,7 +226,7 @@ static void skip_line_orders(const fit_ctx *cx, size_t i, double *x)
  * the width of an order over the R revolutions the TSA averages */
 static int line_orders(fit_ctx *cx)
 {
-    const double line = cx->opt->line_Hz;
+    const double line = isnan(cx->opt->line_Hz) ? cx->c->line_frequency_hz : cx->opt->line_Hz;
     if (!(line > 0.0))
         return GB_OK;
     cx->line_skip = calloc(cx->nt * cx->K, 1);
