@@ -11,7 +11,7 @@
 #include "gearbench/results.h"
 #include "gearbench/version.h"
 #include "report_internal.h"
-#include "viridis.h"
+#include "svg_map.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -298,54 +298,6 @@ static int write_csv(const gb_campbell *c, const gb_campbell_bench *b, const cha
 }
 
 /* ---- the page ------------------------------------------------------------------------- */
-typedef struct box {   /* the plot's box in SVG units and its data range */
-    double x0, x1, y0, y1;
-    double lo_x, hi_x, lo_y, hi_y;
-} box;
-
-static double px(const box *f, double x)
-{
-    return f->x0 + (x - f->lo_x) / (f->hi_x - f->lo_x) * (f->x1 - f->x0);
-}
-
-static double py(const box *f, double y)
-{
-    return f->y1 - (y - f->lo_y) / (f->hi_y - f->lo_y) * (f->y1 - f->y0);
-}
-
-static void text(gb_buf *b, double x, double y, const char *anchor, const char *extra, const char *s)
-{
-    gb_buf_append(b, "<text");
-    gbr_attr(b, "x", x);
-    gbr_attr(b, "y", y);
-    gb_buf_printf(b, " text-anchor=\"%s\" font-size=\"12\"%s>", anchor, extra ? extra : "");
-    gb_buf_append_html(b, s);
-    gb_buf_append(b, "</text>");
-}
-
-static void line(gb_buf *b, double x1, double y1, double x2, double y2, const char *style)
-{
-    gb_buf_append(b, "<line");
-    gbr_attr(b, "x1", x1);
-    gbr_attr(b, "y1", y1);
-    gbr_attr(b, "x2", x2);
-    gbr_attr(b, "y2", y2);
-    gb_buf_printf(b, " %s/>", style);
-}
-
-static void image(gb_buf *b, double x, double y, double w, double h, const char *uri, const char *extra)
-{
-    gb_buf_append(b, "<image");
-    gbr_attr(b, "x", x);
-    gbr_attr(b, "y", y);
-    gbr_attr(b, "width", w);
-    gbr_attr(b, "height", h);
-    gb_buf_printf(b, " preserveAspectRatio=\"none\" style=\"image-rendering:pixelated\"%s href=\"",
-                  extra != NULL ? extra : "");
-    gb_buf_append(b, uri);
-    gb_buf_append(b, "\"/>");
-}
-
 /* the frequency axis' top: the highest order line at the top speed (as the model's
  * page), at least the lowest mode, at most the map's last line */
 static double top_frequency(const gb_campbell *c, const gb_ordermap_result *r)
@@ -362,7 +314,7 @@ static double top_frequency(const gb_campbell *c, const gb_ordermap_result *r)
 /* The map of one channel as RGBA under the box: one column per speed step over the
  * diagram's range (columns without a bin transparent), one row per frequency line
  * from the top down; dB re the largest amplitude shown. */
-static unsigned char *pixels(const gb_ordermap_result *r, size_t ch, const box *f, size_t *cols_out,
+static unsigned char *pixels(const gb_ordermap_result *r, size_t ch, const gbr_frame *f, size_t *cols_out,
                              size_t *rows_out, double *amax_out)
 {
     const double df = r->axis[1] - r->axis[0];
@@ -408,45 +360,11 @@ static unsigned char *pixels(const gb_ordermap_result *r, size_t ch, const box *
     return p;
 }
 
-static int axes(gb_buf *b, const box *f)
-{
-    gb_ticks tx, ty;
-    int rc = gb_ticks_linear(f->lo_x, f->hi_x, 0.0, 8, 0, GB_TICKS_AUTO, "rpm", &tx);
-    if (rc == GB_OK)
-        rc = gb_ticks_linear(f->lo_y, f->hi_y, 0.0, 7, 0, GB_TICKS_AUTO, "Hz", &ty);
-    if (rc != GB_OK)
-        return rc;
-    gb_buf_append(b, "<rect");
-    gbr_attr(b, "x", f->x0);
-    gbr_attr(b, "y", f->y0);
-    gbr_attr(b, "width", f->x1 - f->x0);
-    gbr_attr(b, "height", f->y1 - f->y0);
-    gb_buf_append(b, " fill=\"none\" stroke=\"#333\"/>");
-    for (size_t i = 0; i < tx.n; i++) {
-        double x = px(f, tx.value[i]);
-        line(b, x, f->y1, x, f->y1 + 5, "stroke=\"#333\"");
-        text(b, x, f->y1 + 18, "middle", NULL, tx.label[i]);
-    }
-    for (size_t i = 0; i < ty.n; i++) {
-        double y = py(f, ty.value[i]);
-        line(b, f->x0 - 5, y, f->x0, y, "stroke=\"#333\"");
-        text(b, f->x0 - 8, y + 4, "end", NULL, ty.label[i]);
-    }
-    char title[160];
-    snprintf(title, sizeof title, "worm speed %s", tx.title);
-    text(b, 0.5 * (f->x0 + f->x1), f->y1 + 38, "middle", NULL, title);
-    snprintf(title, sizeof title, "frequency %s", ty.title);
-    gb_buf_printf(b, "<g transform=\"translate(18 %d) rotate(-90)\">", (int)(0.5 * (f->y0 + f->y1)));
-    text(b, 0, 0, "middle", NULL, title);
-    gb_buf_append(b, "</g>");
-    return GB_OK;
-}
-
 static const char *const MODE_COLOURS[] = { "#ff5a5a", "#ffa53c", "#ff7de0", "#7ad7ff", "#ffffff", "#c0ff7a" };
 
 /* the modes (solid), the order lines (dashed) and the crossings (circles), the bench
  * peaks (diamonds), inside the clip */
-static void overlay(gb_buf *b, const gb_campbell *c, const gb_campbell_bench *bench, size_t ch, const box *f)
+static void overlay(gb_buf *b, const gb_campbell *c, const gb_campbell_bench *bench, size_t ch, const gbr_frame *f)
 {
     const size_t ns = c->n_speeds, nm = c->n_modes;
     size_t colour = 0;
@@ -457,9 +375,9 @@ static void overlay(gb_buf *b, const gb_campbell *c, const gb_campbell_bench *be
         gb_buf_append(b, "<polyline fill=\"none\" stroke-width=\"2\"");
         gb_buf_printf(b, " stroke=\"%s\" points=\"", col);
         for (size_t i = 0; i < ns; i++) {
-            gbr_coord(b, px(f, c->rpm[i]));
+            gbr_coord(b, gbr_frame_x(f, c->rpm[i]));
             gb_buf_append(b, ",");
-            gbr_coord(b, py(f, c->frequency_hz[i * nm + j]));
+            gbr_coord(b, gbr_frame_y(f, c->frequency_hz[i * nm + j]));
             gb_buf_append(b, i + 1 < ns ? " " : "");
         }
         gb_buf_append(b, "\"/>");
@@ -467,7 +385,7 @@ static void overlay(gb_buf *b, const gb_campbell *c, const gb_campbell_bench *be
         snprintf(lab, sizeof lab, "mode %zu (%s)", j + 1, c->dof[j]);
         snprintf(extra, sizeof extra, " fill=\"%s\"", col);
         if (c->frequency_hz[j] <= f->hi_y)
-            text(b, f->x0 + 6, py(f, c->frequency_hz[j]) - 5, "start", extra, lab);
+            gbr_svg_text(b, f->x0 + 6, gbr_frame_y(f, c->frequency_hz[j]) - 5, "start", extra, lab);
     }
     for (size_t l = 0; l < c->n_lines; l++) {
         const double k = c->lines[l].order;
@@ -478,7 +396,7 @@ static void overlay(gb_buf *b, const gb_campbell *c, const gb_campbell_bench *be
             rb = 60.0 * f->hi_y / k;
             fb = f->hi_y;
         }
-        line(b, px(f, ra), py(f, k * ra / 60.0), px(f, rb), py(f, fb),
+        gbr_svg_line(b, gbr_frame_x(f, ra), gbr_frame_y(f, k * ra / 60.0), gbr_frame_x(f, rb), gbr_frame_y(f, fb),
              c->lines[l].harmonic > 0 ? "stroke=\"#fff\" stroke-width=\"1.5\" stroke-dasharray=\"6 4\""
                                       : "stroke=\"#fff\" stroke-width=\"1.5\" stroke-dasharray=\"2 3\"");
         char lab[48], o[32];
@@ -487,23 +405,23 @@ static void overlay(gb_buf *b, const gb_campbell *c, const gb_campbell_bench *be
             snprintf(lab, sizeof lab, "%d Zw (%s)", c->lines[l].harmonic, o);
         else
             snprintf(lab, sizeof lab, "%s", o);
-        text(b, px(f, rb) - 4, py(f, fb) + (rb < f->hi_x ? 14 : -4), "end", " fill=\"#fff\"", lab);
+        gbr_svg_text(b, gbr_frame_x(f, rb) - 4, gbr_frame_y(f, fb) + (rb < f->hi_x ? 14 : -4), "end", " fill=\"#fff\"", lab);
     }
     for (size_t k = 0; k < c->n_crossings; k++) {
         const gb_campbell_crossing *x = &c->crossings[k];
         if (x->frequency_hz > f->hi_y)
             continue;
         gb_buf_append(b, "<circle r=\"6\" fill=\"none\" stroke=\"#000\" stroke-width=\"3\"");
-        gbr_attr(b, "cx", px(f, x->rpm));
-        gbr_attr(b, "cy", py(f, x->frequency_hz));
+        gbr_attr(b, "cx", gbr_frame_x(f, x->rpm));
+        gbr_attr(b, "cy", gbr_frame_y(f, x->frequency_hz));
         gb_buf_append(b, "/><circle r=\"6\" fill=\"none\" stroke=\"#fff\" stroke-width=\"1.5\"");
-        gbr_attr(b, "cx", px(f, x->rpm));
-        gbr_attr(b, "cy", py(f, x->frequency_hz));
+        gbr_attr(b, "cx", gbr_frame_x(f, x->rpm));
+        gbr_attr(b, "cy", gbr_frame_y(f, x->frequency_hz));
         gb_buf_append(b, "/>");
         const gb_campbell_bench_peak *q = &bench->peaks[k * bench->map->n_channels + ch];
         if (!q->found || q->frequency_hz > f->hi_y)
             continue;
-        double cx = px(f, q->rpm), cy = py(f, q->frequency_hz);
+        double cx = gbr_frame_x(f, q->rpm), cy = gbr_frame_y(f, q->frequency_hz);
         /* a resonance red; a value without a peak (edge, under 3 dB) grey, dashed */
         gb_buf_append(b, q->local_maximum ? "<path fill=\"none\" stroke=\"#ff3030\" stroke-width=\"2\" d=\"M"
                                           : "<path fill=\"none\" stroke=\"#bbbbbb\" stroke-width=\"1.5\" "
@@ -518,7 +436,7 @@ static void overlay(gb_buf *b, const gb_campbell *c, const gb_campbell_bench *be
 static int figure(const gb_campbell *c, const gb_campbell_bench *bench, size_t ch, gb_buf *b)
 {
     const gb_ordermap_result *r = bench->map;
-    box f = { 80.0, 840.0, 30.0, 450.0, c->rpm[0], c->rpm[c->n_speeds - 1], 0.0, top_frequency(c, r) };
+    gbr_frame f = { 80.0, 840.0, 30.0, 450.0, c->rpm[0], c->rpm[c->n_speeds - 1], 0.0, top_frequency(c, r) };
     size_t cols, rows;
     double amax;
     unsigned char *pix = pixels(r, ch, &f, &cols, &rows, &amax);
@@ -546,11 +464,11 @@ static int figure(const gb_campbell *c, const gb_campbell_bench *bench, size_t c
         /* line j is the row centred on j df: the image spans -df/2 .. (rows - 1/2) df */
         char extra[64];
         snprintf(extra, sizeof extra, " class=\"bench-map\"");
-        image(b, f.x0, py(&f, ((double)rows - 0.5) * df), f.x1 - f.x0,
-              py(&f, -0.5 * df) - py(&f, ((double)rows - 0.5) * df), uri.data, extra);
+        gbr_svg_image(b, f.x0, gbr_frame_y(&f, ((double)rows - 0.5) * df), f.x1 - f.x0,
+              gbr_frame_y(&f, -0.5 * df) - gbr_frame_y(&f, ((double)rows - 0.5) * df), uri.data, extra);
         overlay(b, c, bench, ch, &f);
         gb_buf_append(b, "</g>");
-        rc = axes(b, &f);
+        rc = gbr_frame_axes(b, &f, 8, "rpm", "worm speed", 38, 7, "Hz", "frequency", 18);
     }
     unsigned char bar[256 * 4];
     for (int i = 0; i < 256; i++) {
@@ -561,19 +479,19 @@ static int figure(const gb_campbell *c, const gb_campbell_bench *bench, size_t c
         rc = gbr_png_data_uri(bar, 1, 256, &ubar);
     if (rc == GB_OK) {
         const double bx = 870.0, bw = 16.0;
-        image(b, bx, f.y0, bw, f.y1 - f.y0, ubar.data, NULL);
+        gbr_svg_image(b, bx, f.y0, bw, f.y1 - f.y0, ubar.data, NULL);
         for (int db = 0; db <= (int)DB_RANGE; db += 10) {
             double y = f.y0 + db / DB_RANGE * (f.y1 - f.y0);
             char lab[16];
             snprintf(lab, sizeof lab, db == 0 ? "0" : "\xe2\x88\x92%d", db);
-            line(b, bx + bw, y, bx + bw + 4, y, "stroke=\"#333\"");
-            text(b, bx + bw + 7, y + 4, "start", NULL, lab);
+            gbr_svg_line(b, bx + bw, y, bx + bw + 4, y, "stroke=\"#333\"");
+            gbr_svg_text(b, bx + bw + 7, y + 4, "start", NULL, lab);
         }
         char unit[64], lab[160], n[40];
         gb_format_unit(r->channels[ch].unit, unit, sizeof unit);
         snprintf(lab, sizeof lab, "dB re %s %s peak", gb_format_number(amax, 4, n, sizeof n), unit);
         gb_buf_printf(b, "<g transform=\"translate(952 %d) rotate(-90)\">", (int)(0.5 * (f.y0 + f.y1)));
-        text(b, 0, 0, "middle", NULL, lab);
+        gbr_svg_text(b, 0, 0, "middle", NULL, lab);
         gb_buf_append(b, "</g></svg>");
         rc = b->status;
     }

@@ -7,7 +7,7 @@
 #include "gearbench/output.h"
 #include "gearbench/recording.h"
 #include "report_internal.h"
-#include "viridis.h"
+#include "svg_map.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -174,37 +174,6 @@ static int write_h5(const gb_ordermap_result *r, const char *path, const char *t
 }
 
 /* ---- the page -------------------------------------------------------------------- */
-/* viridis at nine points, linearly between them (viridis.h) */
-void gbr_viridis(double t, unsigned char *rgb)
-{
-    static const unsigned char v[9][3] = { { 68, 1, 84 },    { 71, 45, 123 },  { 59, 82, 139 },
-                                           { 44, 114, 142 }, { 33, 145, 140 }, { 40, 174, 128 },
-                                           { 94, 201, 98 },  { 173, 220, 48 }, { 253, 231, 37 } };
-    t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
-    double x = t * 8.0;
-    int i = (int)x;
-    if (i > 7)
-        i = 7;
-    double f = x - i;
-    for (int k = 0; k < 3; k++)
-        rgb[k] = (unsigned char)floor(v[i][k] + f * (v[i + 1][k] - v[i][k]) + 0.5);
-}
-
-typedef struct frame {   /* the plot's box in SVG units and its data range */
-    double x0, x1, y0, y1;
-    double lo_x, hi_x, lo_y, hi_y;
-} frame;
-
-static double px(const frame *f, double x)
-{
-    return f->x0 + (x - f->lo_x) / (f->hi_x - f->lo_x) * (f->x1 - f->x0);
-}
-
-static double py(const frame *f, double y)
-{
-    return f->y1 - (y - f->lo_y) / (f->hi_y - f->lo_y) * (f->y1 - f->y0);
-}
-
 /* the map as RGBA, one column per line, one row per rpm step from the top (fast rpm)
  * down; rows of empty bins transparent */
 static unsigned char *map_pixels(const gb_ordermap_result *r, const double *amp, size_t *rows_out,
@@ -236,76 +205,9 @@ static unsigned char *map_pixels(const gb_ordermap_result *r, const double *amp,
     return px;
 }
 
-static void text(gb_buf *b, double x, double y, const char *anchor, const char *extra, const char *s)
-{
-    gb_buf_append(b, "<text");
-    gbr_attr(b, "x", x);
-    gbr_attr(b, "y", y);
-    gb_buf_printf(b, " text-anchor=\"%s\" font-size=\"12\"%s>", anchor, extra ? extra : "");
-    gb_buf_append_html(b, s);
-    gb_buf_append(b, "</text>");
-}
-
-static void line(gb_buf *b, double x1, double y1, double x2, double y2, const char *style)
-{
-    gb_buf_append(b, "<line");
-    gbr_attr(b, "x1", x1);
-    gbr_attr(b, "y1", y1);
-    gbr_attr(b, "x2", x2);
-    gbr_attr(b, "y2", y2);
-    gb_buf_printf(b, " %s/>", style);
-}
-
-static void image(gb_buf *b, double x, double y, double w, double h, const char *uri)
-{
-    gb_buf_append(b, "<image");
-    gbr_attr(b, "x", x);
-    gbr_attr(b, "y", y);
-    gbr_attr(b, "width", w);
-    gbr_attr(b, "height", h);
-    gb_buf_append(b, " preserveAspectRatio=\"none\" style=\"image-rendering:pixelated\" href=\"");
-    gb_buf_append(b, uri);
-    gb_buf_append(b, "\"/>");
-}
-
-static int axes(gb_buf *b, const frame *f, const char *x_label, const char *x_unit)
-{
-    gb_ticks tx, ty;
-    int rc = gb_ticks_linear(f->lo_x, f->hi_x, 0.0, 8, 0, GB_TICKS_AUTO, x_unit, &tx);
-    if (rc == GB_OK)
-        rc = gb_ticks_linear(f->lo_y, f->hi_y, 0.0, 6, 0, GB_TICKS_AUTO, "rpm", &ty);
-    if (rc != GB_OK)
-        return rc;
-    gb_buf_append(b, "<rect");
-    gbr_attr(b, "x", f->x0);
-    gbr_attr(b, "y", f->y0);
-    gbr_attr(b, "width", f->x1 - f->x0);
-    gbr_attr(b, "height", f->y1 - f->y0);
-    gb_buf_append(b, " fill=\"none\" stroke=\"#333\"/>");
-    for (size_t i = 0; i < tx.n; i++) {
-        double x = px(f, tx.value[i]);
-        line(b, x, f->y1, x, f->y1 + 5, "stroke=\"#333\"");
-        text(b, x, f->y1 + 18, "middle", NULL, tx.label[i]);
-    }
-    for (size_t i = 0; i < ty.n; i++) {
-        double y = py(f, ty.value[i]);
-        line(b, f->x0 - 5, y, f->x0, y, "stroke=\"#333\"");
-        text(b, f->x0 - 8, y + 4, "end", NULL, ty.label[i]);
-    }
-    char title[160];
-    snprintf(title, sizeof title, "%s %s", x_label, tx.title);
-    text(b, 0.5 * (f->x0 + f->x1), f->y1 + 38, "middle", NULL, title);
-    snprintf(title, sizeof title, "speed %s", ty.title);
-    gb_buf_append(b, "<g");
-    gb_buf_printf(b, " transform=\"translate(18 %d) rotate(-90)\">", (int)(0.5 * (f->y0 + f->y1)));
-    text(b, 0, 0, "middle", NULL, title);
-    gb_buf_append(b, "</g>");
-    return GB_OK;
-}
-
 /* order lines: vertical at whole orders 1..10 on an order map; f = k rpm / 60 for
  * k = 1..10 on a frequency map (straight lines through the origin, clipped) */
-static void order_lines(gb_buf *b, const gb_ordermap_result *r, const frame *f)
+static void order_lines(gb_buf *b, const gb_ordermap_result *r, const gbr_frame *f)
 {
     const char *style = "stroke=\"#fff\" stroke-opacity=\"0.7\" stroke-dasharray=\"4 4\" stroke-width=\"1\"";
     char k_label[16];
@@ -314,8 +216,8 @@ static void order_lines(gb_buf *b, const gb_ordermap_result *r, const frame *f)
         if (!r->frequency) {
             if (k <= f->lo_x || k >= f->hi_x)
                 continue;
-            line(b, px(f, k), f->y0, px(f, k), f->y1, style);
-            text(b, px(f, k), f->y0 - 4, "middle", " fill=\"#333\"", k_label);
+            gbr_svg_line(b, gbr_frame_x(f, k), f->y0, gbr_frame_x(f, k), f->y1, style);
+            gbr_svg_text(b, gbr_frame_x(f, k), f->y0 - 4, "middle", " fill=\"#333\"", k_label);
         } else {
             /* from the bottom's speed to the top's, clipped to the frequency range */
             double ra = f->lo_y, rb = f->hi_y;
@@ -326,8 +228,8 @@ static void order_lines(gb_buf *b, const gb_ordermap_result *r, const frame *f)
                 rb = 60.0 * f->hi_x / k;
                 fb = f->hi_x;
             }
-            line(b, px(f, fa), py(f, ra), px(f, fb), py(f, rb), style);
-            text(b, px(f, fb), py(f, rb) - 4, "middle", " fill=\"#333\"", k_label);
+            gbr_svg_line(b, gbr_frame_x(f, fa), gbr_frame_y(f, ra), gbr_frame_x(f, fb), gbr_frame_y(f, rb), style);
+            gbr_svg_text(b, gbr_frame_x(f, fb), gbr_frame_y(f, rb) - 4, "middle", " fill=\"#333\"", k_label);
         }
     }
 }
@@ -343,16 +245,17 @@ static int map_svg(const gb_ordermap_result *r, size_t c, gb_buf *b)
     int rc = gbr_png_data_uri(pix, r->n_axis, rows, &uri);
     free(pix);
     const double dx = r->n_axis > 1 ? r->axis[1] - r->axis[0] : 1.0;
-    frame f = { 80.0, 840.0, 30.0, 410.0, r->axis[0] - 0.5 * dx, r->axis[r->n_axis - 1] + 0.5 * dx,
+    gbr_frame f = { 80.0, 840.0, 30.0, 410.0, r->axis[0] - 0.5 * dx, r->axis[r->n_axis - 1] + 0.5 * dx,
                 r->rpm[0] - 0.5 * r->rpm_step, r->rpm[r->n_rpm - 1] + 0.5 * r->rpm_step };
     if (rc == GB_OK) {
         gb_buf_append(b, "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 960 460\" class=\"gb-chart\" "
                          "role=\"img\" aria-label=\"");
         gb_buf_append_html(b, r->channels[c].name);
         gb_buf_append(b, "\">");
-        image(b, f.x0, f.y0, f.x1 - f.x0, f.y1 - f.y0, uri.data);
+        gbr_svg_image(b, f.x0, f.y0, f.x1 - f.x0, f.y1 - f.y0, uri.data, NULL);
         order_lines(b, r, &f);
-        rc = axes(b, &f, r->frequency ? "frequency" : "order", r->frequency ? "Hz" : NULL);
+        rc = gbr_frame_axes(b, &f, 8, r->frequency ? "Hz" : NULL, r->frequency ? "frequency" : "order", 38, 6,
+                            "rpm", "speed", 18);
     }
     /* the colour bar: 256 steps from -60 dB (bottom) to 0 dB */
     unsigned char bar[256 * 4];
@@ -365,20 +268,20 @@ static int map_svg(const gb_ordermap_result *r, size_t c, gb_buf *b)
         rc = gbr_png_data_uri(bar, 1, 256, &ubar);
     if (rc == GB_OK) {
         const double bx = 870.0, bw = 16.0;
-        image(b, bx, f.y0, bw, f.y1 - f.y0, ubar.data);
+        gbr_svg_image(b, bx, f.y0, bw, f.y1 - f.y0, ubar.data, NULL);
         for (int db = 0; db <= (int)DB_RANGE; db += 10) {
             double y = f.y0 + db / DB_RANGE * (f.y1 - f.y0);
             char lab[16];
             snprintf(lab, sizeof lab, db == 0 ? "0" : "\xe2\x88\x92%d", db);
-            line(b, bx + bw, y, bx + bw + 4, y, "stroke=\"#333\"");
-            text(b, bx + bw + 7, y + 4, "start", NULL, lab);
+            gbr_svg_line(b, bx + bw, y, bx + bw + 4, y, "stroke=\"#333\"");
+            gbr_svg_text(b, bx + bw + 7, y + 4, "start", NULL, lab);
         }
         char unit[64], lab[160], num[40];
         gb_format_unit(r->channels[c].unit, unit, sizeof unit);
         snprintf(lab, sizeof lab, "dB re %s %s peak", gb_format_number(amax, 4, num, sizeof num), unit);
         gb_buf_append(b, "<g");
         gb_buf_printf(b, " transform=\"translate(%d %d) rotate(-90)\">", 952, (int)(0.5 * (f.y0 + f.y1)));
-        text(b, 0, 0, "middle", NULL, lab);
+        gbr_svg_text(b, 0, 0, "middle", NULL, lab);
         gb_buf_append(b, "</g></svg>");
         rc = b->status;
     }

@@ -5,6 +5,7 @@
 #include "runup_report.h"
 
 #include "report_internal.h"
+#include "svg_map.h"
 #include "gearbench/error.h"
 #include "gearbench/ordermap_run.h"
 
@@ -14,42 +15,6 @@
 #include <string.h>
 
 #define MAP_DB 60.0
-
-/* viridis at nine points (as the order map pages) */
-static void colour(double t, unsigned char *rgb)
-{
-    static const unsigned char v[9][3] = { { 68, 1, 84 },    { 71, 45, 123 },  { 59, 82, 139 },
-                                           { 44, 114, 142 }, { 33, 145, 140 }, { 40, 174, 128 },
-                                           { 94, 201, 98 },  { 173, 220, 48 }, { 253, 231, 37 } };
-    t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
-    double x = t * 8.0;
-    int i = (int)x;
-    if (i > 7)
-        i = 7;
-    double f = x - i;
-    for (int k = 0; k < 3; k++)
-        rgb[k] = (unsigned char)floor(v[i][k] + f * (v[i + 1][k] - v[i][k]) + 0.5);
-}
-
-static void text(gb_buf *b, double x, double y, const char *anchor, const char *s)
-{
-    gb_buf_append(b, "<text");
-    gbr_attr(b, "x", x);
-    gbr_attr(b, "y", y);
-    gb_buf_printf(b, " text-anchor=\"%s\" font-size=\"12\">", anchor);
-    gb_buf_append_html(b, s);
-    gb_buf_append(b, "</text>");
-}
-
-static void line(gb_buf *b, double x1, double y1, double x2, double y2, const char *style)
-{
-    gb_buf_append(b, "<line");
-    gbr_attr(b, "x1", x1);
-    gbr_attr(b, "y1", y1);
-    gbr_attr(b, "x2", x2);
-    gbr_attr(b, "y2", y2);
-    gb_buf_printf(b, " %s/>", style);
-}
 
 /* One map in the box x0..x1, y0..y1 (orders across, speed up), its axes, the cut
  * orders as dashed lines and a title. */
@@ -78,7 +43,7 @@ static int one_map(gb_buf *b, const gb_ordermap_result *m, const double *cut_ord
         for (size_t j = 0; j < cols; j++) {
             double a = amp[r * cols + j];
             double db = amax > 0.0 && a > 0.0 ? fmin(0.0, 20.0 * log10(a / amax)) : -MAP_DB;
-            colour((db + MAP_DB) / MAP_DB, p + 4 * j);
+            gbr_viridis((db + MAP_DB) / MAP_DB, p + 4 * j);
             p[4 * j + 3] = 255;
         }
     }
@@ -92,57 +57,23 @@ static int one_map(gb_buf *b, const gb_ordermap_result *m, const double *cut_ord
     const double dx = cols > 1 ? m->axis[1] - m->axis[0] : 1.0;
     const double ox0 = m->axis[0] - 0.5 * dx, ox1 = m->axis[cols - 1] + 0.5 * dx;
     const double ry0 = lo - 0.5 * m->rpm_step, ry1 = hi + 0.5 * m->rpm_step;
-#define PX(o) (x0 + ((o) - ox0) / (ox1 - ox0) * (x1 - x0))
-#define PY(s) (y1 - ((s) - ry0) / (ry1 - ry0) * (y1 - y0))
-    gb_buf_append(b, "<image");
-    gbr_attr(b, "x", x0);
-    gbr_attr(b, "y", y0);
-    gbr_attr(b, "width", x1 - x0);
-    gbr_attr(b, "height", y1 - y0);
-    gb_buf_append(b, " preserveAspectRatio=\"none\" style=\"image-rendering:pixelated\" href=\"");
-    gb_buf_append(b, uri.data);
-    gb_buf_append(b, "\"/>");
+    const gbr_frame fr = { x0, x1, y0, y1, ox0, ox1, ry0, ry1 };
+    gbr_svg_image(b, x0, y0, x1 - x0, y1 - y0, uri.data, NULL);
     gb_buf_free(&uri);
     for (size_t j = 0; j < n_cut; j++) {
         if (cut_orders[j] <= ox0 || cut_orders[j] >= ox1)
             continue;
-        line(b, PX(cut_orders[j]), y0, PX(cut_orders[j]), y1,
-             "stroke=\"#fff\" stroke-opacity=\"0.8\" stroke-dasharray=\"4 4\" stroke-width=\"1\"");
+        gbr_svg_line(b, gbr_frame_x(&fr, cut_orders[j]), y0, gbr_frame_x(&fr, cut_orders[j]), y1,
+                     "stroke=\"#fff\" stroke-opacity=\"0.8\" stroke-dasharray=\"4 4\" stroke-width=\"1\"");
     }
-    gb_buf_append(b, "<rect");
-    gbr_attr(b, "x", x0);
-    gbr_attr(b, "y", y0);
-    gbr_attr(b, "width", x1 - x0);
-    gbr_attr(b, "height", y1 - y0);
-    gb_buf_append(b, " fill=\"none\" stroke=\"#333\"/>");
-    gb_ticks tx, ty;
-    if ((rc = gb_ticks_linear(ox0, ox1, 0.0, 6, 0, GB_TICKS_AUTO, NULL, &tx)) != GB_OK ||
-        (rc = gb_ticks_linear(ry0, ry1, 0.0, 6, 0, GB_TICKS_AUTO, "rpm", &ty)) != GB_OK)
+    if ((rc = gbr_frame_axes(b, &fr, 6, NULL, "order (per worm revolution)", 36, 6, "rpm",
+                             "worm speed", x0 - 52)) != GB_OK)
         return rc;
-    for (size_t i = 0; i < tx.n; i++) {
-        double x = PX(tx.value[i]);
-        line(b, x, y1, x, y1 + 5, "stroke=\"#333\"");
-        text(b, x, y1 + 18, "middle", tx.label[i]);
-    }
-    for (size_t i = 0; i < ty.n; i++) {
-        double y = PY(ty.value[i]);
-        line(b, x0 - 5, y, x0, y, "stroke=\"#333\"");
-        text(b, x0 - 8, y + 4, "end", ty.label[i]);
-    }
-#undef PX
-#undef PY
     char lab[200], unit[64], num[40];
-    snprintf(lab, sizeof lab, "order (per worm revolution) %s", tx.title);
-    text(b, 0.5 * (x0 + x1), y1 + 36, "middle", lab);
     gb_format_unit(m->channels[0].unit, unit, sizeof unit);
     snprintf(lab, sizeof lab, "%s: 0 dB = %s %s peak", title, gb_format_number(amax, 3, num, sizeof num),
              unit);
-    text(b, 0.5 * (x0 + x1), y0 - 8, "middle", lab);
-    snprintf(lab, sizeof lab, "worm speed %s", ty.title);
-    gb_buf_printf(b, "<g transform=\"translate(%d %d) rotate(-90)\">", (int)(x0 - 52),
-                  (int)(0.5 * (y0 + y1)));
-    text(b, 0, 0, "middle", lab);
-    gb_buf_append(b, "</g>");
+    gbr_svg_text(b, 0.5 * (x0 + x1), y0 - 8, "middle", NULL, lab);
     return b->status;
 }
 
@@ -160,7 +91,7 @@ static int maps_svg(const gb_runup_result *r, const gb_campaign *c, const double
         rc = one_map(b, r->num_map, orders, c->n_runup_orders, 545, 900, 30, 380, t2);
     unsigned char bar[256 * 4];
     for (int i = 0; i < 256; i++) {
-        colour(1.0 - i / 255.0, bar + 4 * i);
+        gbr_viridis(1.0 - i / 255.0, bar + 4 * i);
         bar[4 * i + 3] = 255;
     }
     gb_buf ubar = GB_BUF_INIT;
@@ -174,7 +105,7 @@ static int maps_svg(const gb_runup_result *r, const gb_campaign *c, const double
             double y = 30.0 + db / MAP_DB * 350.0;
             char lab[16];
             snprintf(lab, sizeof lab, db == 0 ? "0 dB" : "\xe2\x88\x92%d", db);
-            text(b, 932, y + 4, "start", lab);
+            gbr_svg_text(b, 932, y + 4, "start", NULL, lab);
         }
         gb_buf_append(b, "</svg>");
         rc = b->status;
