@@ -442,7 +442,7 @@ static int figure(const gb_campbell *c, const gb_campbell_bench *bench, size_t c
     unsigned char *pix = pixels(r, ch, &f, &cols, &rows, &amax);
     if (pix == NULL)
         return gb_error_code();
-    gb_buf uri = GB_BUF_INIT, ubar = GB_BUF_INIT;
+    gb_buf uri = GB_BUF_INIT;
     int rc = gbr_png_data_uri(pix, cols, rows, &uri);
     free(pix);
     const double df = r->axis[1] - r->axis[0];
@@ -470,33 +470,17 @@ static int figure(const gb_campbell *c, const gb_campbell_bench *bench, size_t c
         gb_buf_append(b, "</g>");
         rc = gbr_frame_axes(b, &f, 8, "rpm", "worm speed", 38, 7, "Hz", "frequency", 18);
     }
-    unsigned char bar[256 * 4];
-    for (int i = 0; i < 256; i++) {
-        gbr_viridis(1.0 - i / 255.0, bar + 4 * i);
-        bar[4 * i + 3] = 255;
-    }
-    if (rc == GB_OK)
-        rc = gbr_png_data_uri(bar, 1, 256, &ubar);
     if (rc == GB_OK) {
-        const double bx = 870.0, bw = 16.0;
-        gbr_svg_image(b, bx, f.y0, bw, f.y1 - f.y0, ubar.data, NULL);
-        for (int db = 0; db <= (int)DB_RANGE; db += 10) {
-            double y = f.y0 + db / DB_RANGE * (f.y1 - f.y0);
-            char lab[16];
-            snprintf(lab, sizeof lab, db == 0 ? "0" : "\xe2\x88\x92%d", db);
-            gbr_svg_line(b, bx + bw, y, bx + bw + 4, y, "stroke=\"#333\"");
-            gbr_svg_text(b, bx + bw + 7, y + 4, "start", NULL, lab);
-        }
         char unit[64], lab[160], n[40];
         gb_format_unit(r->channels[ch].unit, unit, sizeof unit);
         snprintf(lab, sizeof lab, "dB re %s %s peak", gb_format_number(amax, 4, n, sizeof n), unit);
-        gb_buf_printf(b, "<g transform=\"translate(952 %d) rotate(-90)\">", (int)(0.5 * (f.y0 + f.y1)));
-        gbr_svg_text(b, 0, 0, "middle", NULL, lab);
-        gb_buf_append(b, "</g></svg>");
+        rc = gbr_db_colour_bar(b, 870.0, 16.0, f.y0, f.y1, DB_RANGE, lab, 952.0);
+    }
+    if (rc == GB_OK) {
+        gb_buf_append(b, "</svg>");
         rc = b->status;
     }
     gb_buf_free(&uri);
-    gb_buf_free(&ubar);
     return rc;
 }
 

@@ -257,36 +257,18 @@ static int map_svg(const gb_ordermap_result *r, size_t c, gb_buf *b)
         rc = gbr_frame_axes(b, &f, 8, r->frequency ? "Hz" : NULL, r->frequency ? "frequency" : "order", 38, 6,
                             "rpm", "speed", 18);
     }
-    /* the colour bar: 256 steps from -60 dB (bottom) to 0 dB */
-    unsigned char bar[256 * 4];
-    for (int i = 0; i < 256; i++) {
-        gbr_viridis(1.0 - i / 255.0, bar + 4 * i);
-        bar[4 * i + 3] = 255;
-    }
-    gb_buf ubar = GB_BUF_INIT;
-    if (rc == GB_OK)
-        rc = gbr_png_data_uri(bar, 1, 256, &ubar);
+    /* the colour bar: from -60 dB (bottom) to 0 dB */
     if (rc == GB_OK) {
-        const double bx = 870.0, bw = 16.0;
-        gbr_svg_image(b, bx, f.y0, bw, f.y1 - f.y0, ubar.data, NULL);
-        for (int db = 0; db <= (int)DB_RANGE; db += 10) {
-            double y = f.y0 + db / DB_RANGE * (f.y1 - f.y0);
-            char lab[16];
-            snprintf(lab, sizeof lab, db == 0 ? "0" : "\xe2\x88\x92%d", db);
-            gbr_svg_line(b, bx + bw, y, bx + bw + 4, y, "stroke=\"#333\"");
-            gbr_svg_text(b, bx + bw + 7, y + 4, "start", NULL, lab);
-        }
         char unit[64], lab[160], num[40];
         gb_format_unit(r->channels[c].unit, unit, sizeof unit);
         snprintf(lab, sizeof lab, "dB re %s %s peak", gb_format_number(amax, 4, num, sizeof num), unit);
-        gb_buf_append(b, "<g");
-        gb_buf_printf(b, " transform=\"translate(%d %d) rotate(-90)\">", 952, (int)(0.5 * (f.y0 + f.y1)));
-        gbr_svg_text(b, 0, 0, "middle", NULL, lab);
-        gb_buf_append(b, "</g></svg>");
+        rc = gbr_db_colour_bar(b, 870.0, 16.0, f.y0, f.y1, DB_RANGE, lab, 952.0);
+    }
+    if (rc == GB_OK) {
+        gb_buf_append(b, "</svg>");
         rc = b->status;
     }
     gb_buf_free(&uri);
-    gb_buf_free(&ubar);
     return rc;
 }
 

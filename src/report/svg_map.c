@@ -102,3 +102,31 @@ int gbr_frame_axes(gb_buf *b, const gbr_frame *f, size_t nx, const char *x_unit,
     gb_buf_append(b, "</g>");
     return GB_OK;
 }
+
+int gbr_db_colour_bar(gb_buf *b, double bx, double bw, double y0, double y1, double db_range,
+                      const char *title, double title_x)
+{
+    unsigned char bar[256 * 4];
+    for (int i = 0; i < 256; i++) {
+        gbr_viridis(1.0 - i / 255.0, bar + 4 * i);
+        bar[4 * i + 3] = 255;
+    }
+    gb_buf uri = GB_BUF_INIT;
+    int rc = gbr_png_data_uri(bar, 1, 256, &uri);
+    if (rc == GB_OK) {
+        gbr_svg_image(b, bx, y0, bw, y1 - y0, uri.data, NULL);
+        for (int db = 0; db <= (int)db_range; db += 10) {
+            double y = y0 + db / db_range * (y1 - y0);
+            char lab[16];
+            snprintf(lab, sizeof lab, db == 0 ? "0" : "\xe2\x88\x92%d", db);
+            gbr_svg_line(b, bx + bw, y, bx + bw + 4, y, "stroke=\"#333\"");
+            gbr_svg_text(b, bx + bw + 7, y + 4, "start", NULL, lab);
+        }
+        gb_buf_printf(b, "<g transform=\"translate(%d %d) rotate(-90)\">", (int)title_x,
+                      (int)(0.5 * (y0 + y1)));
+        gbr_svg_text(b, 0, 0, "middle", NULL, title);
+        gb_buf_append(b, "</g>");
+    }
+    gb_buf_free(&uri);
+    return rc;
+}
