@@ -978,6 +978,17 @@ static void sndfile_malformed(void **state)
     expect_read_fails(wav, NULL, GB_EDATA, "line 1: ppr '-2'");
     write_text(sidecar, "a\nb\na\n");
     expect_read_fails(wav, NULL, GB_EDATA, "channel name 'a' appears twice");
+    write_text(sidecar, "\"\" V\nb\nc\n");
+    expect_read_fails(wav, NULL, GB_EDATA, "line 1: an empty channel name");
+    write_text(sidecar, "a \"N m\nb\nc\n");
+    expect_read_fails(wav, NULL, GB_EDATA, "line 1: a quote");
+    write_text(sidecar, "\"acc x\" \"m/s^2\" 2\nb\nc\n");   /* quoted words: names with spaces */
+    gb_recording *q = gb_recording_read(wav, NULL);
+    assert_non_null(q);
+    gb_channel qa;
+    assert_int_equal(gb_recording_get(q, "acc x", &qa), GB_OK);
+    assert_string_equal(qa.unit, "m/s^2");
+    gb_recording_destroy(q);
     remove(sidecar);
     /* a sidecar that is not text or not a file: bounded, never a hang */
     char *longline = malloc(6000);

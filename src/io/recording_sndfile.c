@@ -150,6 +150,9 @@ static int parse_sidecar_line(char *line, const char *sidecar, size_t lineno, ch
     if (nf > 4)
         return gb_error_set(GB_EDATA, "sidecar '%s' line %zu: more than 4 fields "
                             "(expected 'name unit scale [ppr]')", sidecar, lineno);
+    if (fields[0][0] == '\0')
+        return gb_error_set(GB_EDATA, "sidecar '%s' line %zu: an empty channel name (\"\")", sidecar,
+                            lineno);
     d->scale = 1.0;
     d->ppr = 0;
     d->name = strdup(fields[0]);
