@@ -725,8 +725,17 @@ static int decode_chunk(reader *r, h5_chan *c, size_t k, int release)
     hsize_t off[1] = { (hsize_t)(k * c->piece) }, stored = 0;
     uint32_t mask = 0;
     /* a stored chunk larger than the file, or than deflate could have expanded it, is
-     * not ours to trust: H5Dread will judge it */
+     * not ours to trust: H5Dread will judge it. The size is the one H5Dread_chunk reads
+     * (the chunk index's record): in a corrupt file H5Dget_chunk_storage_size can say
+     * less (a fuzzed file: 16 against the 17 bytes the read then wrote past the buffer) */
+#if H5_VERSION_GE(1, 10, 5)
+    unsigned index_mask = 0;
+    haddr_t addr = HADDR_UNDEF;
+    if (H5Dget_chunk_info_by_coord(c->dset, off, &index_mask, &addr, &stored) < 0 ||
+        addr == HADDR_UNDEF || stored == 0 ||
+#else
     if (H5Dget_chunk_storage_size(c->dset, off, &stored) < 0 || stored == 0 ||
+#endif
         stored > (hsize_t)r->file_size || stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024)
         return 0;
     /* without deflate in the pipeline a chunk lands in plain directly */
