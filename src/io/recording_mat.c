@@ -1254,27 +1254,35 @@ static int v5_ranged(mat_reader *r, mchan *c)
     return 1;
 }
 
+/* The next piece of c's compressed element e (zbytes after its tag) into the inflate
+ * stream's input. */
+static int refill_input(mat_reader *r, mchan *c, const element *e, uint64_t zbytes)
+{
+    size_t k = zbytes - c->zin < V5_PIECE ? (size_t)(zbytes - c->zin) : V5_PIECE;
+    ssize_t got = pread(r->fd, c->zbuf, k, (off_t)(e->offset + 8 + c->zin));
+    if (got <= 0)
+        return gb_error_set(GB_EIO, "cannot read '%s': %s", r->path, got < 0 ? strerror(errno)
+                                                                             : "it ended early");
+    c->z->next_in = c->zbuf;
+    c->z->avail_in = (uInt)got;
+    c->zin += (uint64_t)got;
+    return GB_OK;
+}
+
 /* The next `want` bytes of c's inflated variable into dst (NULL: skipped), from
  * c->zpos on. */
 static int v5_inflate(mat_reader *r, mchan *c, unsigned char *dst, size_t want)
 {
     const element *e = &r->el[c->top];
     z_stream *z = c->z;
+    int rc;
     const uint64_t zbytes = e->bytes - 8;
     while (want > 0) {
         if (c->zend)
             return gb_error_set(GB_EDATA, "'%s': compressed variable '%s' ends before its data "
                                 "(corrupt)", r->path, c->v->name);
-        if (z->avail_in == 0 && c->zin < zbytes) {
-            size_t k = zbytes - c->zin < V5_PIECE ? (size_t)(zbytes - c->zin) : V5_PIECE;
-            ssize_t got = pread(r->fd, c->zbuf, k, (off_t)(e->offset + 8 + c->zin));
-            if (got <= 0)
-                return gb_error_set(GB_EIO, "cannot read '%s': %s", r->path, got < 0 ? strerror(errno)
-                                                                                     : "it ended early");
-            z->next_in = c->zbuf;
-            z->avail_in = (uInt)got;
-            c->zin += (uint64_t)got;
-        }
+        if (z->avail_in == 0 && c->zin < zbytes && (rc = refill_input(r, c, e, zbytes)) != GB_OK)
+            return rc;
         size_t m = want < V5_PIECE ? want : V5_PIECE;
         z->next_out = dst != NULL ? dst : r->v5out;
         z->avail_out = (uInt)m;
@@ -1351,16 +1359,8 @@ static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
     z_stream *z = c->z;
     /* (the data element is padded to 8 bytes; anything more after it is not read) */
     while (rc == GB_OK && c->zpos >= end && c->zpos - end <= 8 && !c->zend) {
-        if (z->avail_in == 0 && c->zin < zbytes) {
-            size_t k = zbytes - c->zin < V5_PIECE ? (size_t)(zbytes - c->zin) : V5_PIECE;
-            ssize_t got = pread(r->fd, c->zbuf, k, (off_t)(e->offset + 8 + c->zin));
-            if (got <= 0)
-                return gb_error_set(GB_EIO, "cannot read '%s': %s", r->path, got < 0 ? strerror(errno)
-                                                                                     : "it ended early");
-            z->next_in = c->zbuf;
-            z->avail_in = (uInt)got;
-            c->zin += (uint64_t)got;
-        }
+        if (z->avail_in == 0 && c->zin < zbytes && (rc = refill_input(r, c, e, zbytes)) != GB_OK)
+            return rc;
         z->next_out = r->v5out;
         z->avail_out = V5_PIECE;
         int zr = inflate(z, Z_NO_FLUSH);

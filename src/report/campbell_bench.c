@@ -471,10 +471,7 @@ static int figure(const gb_campbell *c, const gb_campbell_bench *bench, size_t c
         rc = gbr_frame_axes(b, &f, 8, "rpm", "worm speed", 38, 7, "Hz", "frequency", 18);
     }
     if (rc == GB_OK) {
-        char unit[64], lab[160], n[40];
-        gb_format_unit(r->channels[ch].unit, unit, sizeof unit);
-        snprintf(lab, sizeof lab, "dB re %s %s peak", gb_format_number(amax, 4, n, sizeof n), unit);
-        rc = gbr_db_colour_bar(b, 870.0, 16.0, f.y0, f.y1, DB_RANGE, lab, 952.0);
+        rc = gbr_db_colour_bar(b, 870.0, 16.0, f.y0, f.y1, DB_RANGE, amax, r->channels[ch].unit, 952.0);
     }
     if (rc == GB_OK) {
         gb_buf_append(b, "</svg>");

@@ -259,10 +259,7 @@ static int map_svg(const gb_ordermap_result *r, size_t c, gb_buf *b)
     }
     /* the colour bar: from -60 dB (bottom) to 0 dB */
     if (rc == GB_OK) {
-        char unit[64], lab[160], num[40];
-        gb_format_unit(r->channels[c].unit, unit, sizeof unit);
-        snprintf(lab, sizeof lab, "dB re %s %s peak", gb_format_number(amax, 4, num, sizeof num), unit);
-        rc = gbr_db_colour_bar(b, 870.0, 16.0, f.y0, f.y1, DB_RANGE, lab, 952.0);
+        rc = gbr_db_colour_bar(b, 870.0, 16.0, f.y0, f.y1, DB_RANGE, amax, r->channels[c].unit, 952.0);
     }
     if (rc == GB_OK) {
         gb_buf_append(b, "</svg>");

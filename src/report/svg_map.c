@@ -104,8 +104,11 @@ int gbr_frame_axes(gb_buf *b, const gbr_frame *f, size_t nx, const char *x_unit,
 }
 
 int gbr_db_colour_bar(gb_buf *b, double bx, double bw, double y0, double y1, double db_range,
-                      const char *title, double title_x)
+                      double amax, const char *unit, double title_x)
 {
+    char u[64], title[160], num[40];
+    gb_format_unit(unit, u, sizeof u);
+    snprintf(title, sizeof title, "dB re %s %s peak", gb_format_number(amax, 4, num, sizeof num), u);
     unsigned char bar[256 * 4];
     for (int i = 0; i < 256; i++) {
         gbr_viridis(1.0 - i / 255.0, bar + 4 * i);

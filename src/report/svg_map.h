@@ -37,8 +37,9 @@ int gbr_frame_axes(gb_buf *b, const gbr_frame *f, size_t nx, const char *x_unit,
                    double y_title_x);
 
 /* The dB colour bar beside a map: viridis from 0 dB (top, y0) down to -db_range (y1)
- * at x = bx, bw wide, labelled every 10 dB, with the title turned at x = title_x. */
+ * at x = bx, bw wide, labelled every 10 dB, with the title "dB re AMAX UNIT peak" turned
+ * at x = title_x. */
 int gbr_db_colour_bar(gb_buf *b, double bx, double bw, double y0, double y1, double db_range,
-                      const char *title, double title_x);
+                      double amax, const char *unit, double title_x);
 
 #endif

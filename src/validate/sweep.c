@@ -761,11 +761,11 @@ static int run_rounds(gb_sweep_result *r, const gb_sweep_options *o, int jobs, u
 {
     const gb_distributor *d = o->distributor;
     const size_t n = r->n, R = (size_t)d->size, round = R * (size_t)jobs;
-    size_t *counts = calloc(R, sizeof *counts), *todo = malloc((n > 0 ? n : 1) * sizeof *todo);
+    size_t *counts = calloc(R, sizeof *counts), *pending = malloc((n > 0 ? n : 1) * sizeof *pending);
     gb_sweep_point *buf = calloc(round, sizeof *buf);
-    if (counts == NULL || todo == NULL || buf == NULL) {
+    if (counts == NULL || pending == NULL || buf == NULL) {
         free(counts);
-        free(todo);
+        free(pending);
         free(buf);
         d->abort(d->ctx, gb_exit_code(GB_ENOMEM));   /* the others wait in the gather */
         *failed_out = gb_error_set(GB_ENOMEM, "out of memory");
@@ -781,7 +781,7 @@ static int run_rounds(gb_sweep_result *r, const gb_sweep_options *o, int jobs, u
         if (have[i])
             (*done)++;
         else
-            todo[m++] = i;
+            pending[m++] = i;
     }
     if (e == GB_OK && progress != NULL && progress(n > 0 ? (double)*done / (double)n : 0.0, user))
         e = gb_error_set(GB_ECANCELLED, "cancelled");
@@ -795,14 +795,14 @@ static int run_rounds(gb_sweep_result *r, const gb_sweep_options *o, int jobs, u
 #pragma omp parallel for schedule(dynamic, 1) num_threads(jobs) if (jobs > 1 && mine > 1)
         for (long j = 0; j < mine; j++) {
             gb_sweep_point *pt = &buf[first + (size_t)j];
-            pt->index = r->points[todo[start + first + (size_t)j]].index;
+            pt->index = r->points[pending[start + first + (size_t)j]].index;
             run_point(r->grid, &r->analysis, pt);
         }
         if ((e = d->allgather(d->ctx, buf, sizeof *buf, counts)) != GB_OK)
             break;
         for (size_t j = 0; j < k; j++) {
-            r->points[todo[start + j]] = buf[j];
-            have[todo[start + j]] = 1;
+            r->points[pending[start + j]] = buf[j];
+            have[pending[start + j]] = 1;
         }
         *done += k;
         ran += k;
@@ -812,7 +812,7 @@ static int run_rounds(gb_sweep_result *r, const gb_sweep_options *o, int jobs, u
         e = gb_distributor_agree(d, e);
     }
     free(counts);
-    free(todo);
+    free(pending);
     free(buf);
     *failed_out = e;
     return e != GB_OK;
