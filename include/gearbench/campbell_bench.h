@@ -60,6 +60,8 @@ typedef struct gb_campbell_bench {
     double peak_window;
     size_t n_peaks;               /* n_crossings n_channels, crossing-major */
     gb_campbell_bench_peak *peaks;
+    int map_borrowed;             /* 1: map belongs to the caller (a validation's run-up
+                                     test, docs/validate.md "Check 3"), not freed here */
 } gb_campbell_bench;
 
 /* The bench map of the recording at path (only the tach and the chosen channels read;

@@ -399,6 +399,12 @@ typedef struct gb_runup_result {
                                      the order maps of that pair's bench and model channel */
     int pass;                     /* every judged check-3 metric passed */
     double seconds;               /* wall time */
+    struct gb_ordermap_result *campbell_map;  /* owned: the rpm-frequency map of that pair's
+                                     bench channel, the Campbell diagram's underlay */
+    gb_campbell *campbell;        /* owned: the model's modes over that map's speed range
+                                     (the simulation's parameters and laws), the mesh order
+                                     lines h Z_w (h = 1..max(3, runup_orders)) and their
+                                     crossings (docs/validate.md "Check 3") */
 } gb_runup_result;
 
 typedef struct gb_validation {

@@ -10,6 +10,7 @@
 #include "gearbench/report.h"
 #include "gearbench/results.h"
 #include "gearbench/version.h"
+#include "campbell_figure.h"
 #include "report_internal.h"
 #include "svg_map.h"
 
@@ -37,7 +38,8 @@ void gb_campbell_bench_destroy(gb_campbell_bench *b)
 {
     if (b == NULL)
         return;
-    gb_ordermap_result_destroy(b->map);
+    if (!b->map_borrowed)
+        gb_ordermap_result_destroy(b->map);
     free(b->source);
     free(b->tach);
     free(b->peaks);
@@ -83,6 +85,30 @@ gb_campbell_bench *gb_campbell_bench_run(const char *path, const gb_read_options
     }
     b->map = r;
     b->peak_window = opt->peak_window;
+    return b;
+}
+
+gb_campbell_bench *gbr_campbell_bench_borrow(const gb_ordermap_result *map, const char *source,
+                                             const char *tach, double peak_window)
+{
+    if (map == NULL || source == NULL || tach == NULL || !map->frequency || map->n_rpm == 0 ||
+        map->n_axis < 2) {
+        gb_error_set(GB_EINVAL, "campbell: no bench map (NULL, not a frequency map, or empty)");
+        return NULL;
+    }
+    if (!(peak_window > 0.0 && peak_window < 1.0)) {
+        gb_error_set(GB_EINVAL, "campbell: the peak window %g is not in (0, 1)", peak_window);
+        return NULL;
+    }
+    gb_campbell_bench *b = calloc(1, sizeof *b);
+    if (b == NULL || (b->source = strdup(source)) == NULL || (b->tach = strdup(tach)) == NULL) {
+        gb_campbell_bench_destroy(b);
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    b->map = (gb_ordermap_result *)map;   /* read only: the peaks and the drawing */
+    b->map_borrowed = 1;
+    b->peak_window = peak_window;
     return b;
 }
 
@@ -433,8 +459,14 @@ static void overlay(gb_buf *b, const gb_campbell *c, const gb_campbell_bench *be
     }
 }
 
-static int figure(const gb_campbell *c, const gb_campbell_bench *bench, size_t ch, gb_buf *b)
+int gbr_campbell_figure(const gb_campbell *c, const gb_campbell_bench *bench, size_t ch, const char *id,
+                        gb_buf *b)
 {
+    if (c == NULL || bench == NULL || bench->map == NULL || id == NULL || strlen(id) > 48 ||
+        ch >= bench->map->n_channels || (c->n_crossings > 0 && bench->n_peaks != c->n_crossings *
+                                                                   bench->map->n_channels))
+        return gb_error_set(GB_EINVAL, "campbell figure: a NULL argument, a channel out of range or "
+                                       "peaks not of this diagram");
     const gb_ordermap_result *r = bench->map;
     gbr_frame f = { 80.0, 840.0, 30.0, 450.0, c->rpm[0], c->rpm[c->n_speeds - 1], 0.0, top_frequency(c, r) };
     size_t cols, rows;
@@ -450,7 +482,7 @@ static int figure(const gb_campbell *c, const gb_campbell_bench *bench, size_t c
         gb_buf_printf(b, "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 960 500\" class=\"gb-chart\" "
                          "role=\"img\" aria-label=\"Campbell diagram over the bench map of ");
         gb_buf_append_html(b, r->channels[ch].name);
-        gb_buf_printf(b, "\"><defs><clipPath id=\"cb-clip-%zu\"><rect", ch);
+        gb_buf_printf(b, "\"><defs><clipPath id=\"cb-clip-%s\"><rect", id);
         gbr_attr(b, "x", f.x0);
         gbr_attr(b, "y", f.y0);
         gbr_attr(b, "width", f.x1 - f.x0);
@@ -460,7 +492,7 @@ static int figure(const gb_campbell *c, const gb_campbell_bench *bench, size_t c
         gbr_attr(b, "y", f.y0);
         gbr_attr(b, "width", f.x1 - f.x0);
         gbr_attr(b, "height", f.y1 - f.y0);
-        gb_buf_printf(b, " fill-opacity=\"0.15\"/><g clip-path=\"url(#cb-clip-%zu)\">", ch);
+        gb_buf_printf(b, " fill-opacity=\"0.15\"/><g clip-path=\"url(#cb-clip-%s)\">", id);
         /* line j is the row centred on j df: the image spans -df/2 .. (rows - 1/2) df */
         char extra[64];
         snprintf(extra, sizeof extra, " class=\"bench-map\"");
@@ -489,6 +521,65 @@ static void line_name(const gb_campbell_line *l, char *buf, size_t n)
         snprintf(buf, n, "mesh x%d (order %s)", l->harmonic, o);
     else
         snprintf(buf, n, "order %s", o);
+}
+
+int gbr_campbell_table(gb_report *rep, const gb_campbell *c, const gb_campbell_bench *bench, const char *id,
+                       const char *caption)
+{
+    if (rep == NULL || c == NULL || bench == NULL || bench->map == NULL ||
+        (c->n_crossings > 0 && bench->n_peaks != c->n_crossings * bench->map->n_channels))
+        return gb_error_set(GB_EINVAL, "campbell table: a NULL argument or peaks not of this diagram");
+    const gb_ordermap_result *r = bench->map;
+    static const char *const head[] = { "line", "mode", "DOF", "channel", "model rpm", "bench rpm", "bench - model",
+                                        "frequency (Hz)", "bench amplitude", "damping ratio" };
+    static const char *const cls[] = { NULL, "num", NULL, NULL, "num", "num", "num", "num", "num", "num" };
+    int rc = gb_report_table_begin(rep, id, caption, head, 10);
+    for (size_t k = 0; k < c->n_crossings && rc == GB_OK; k++) {
+        const gb_campbell_crossing *x = &c->crossings[k];
+        for (size_t ch = 0; ch < r->n_channels && rc == GB_OK; ch++) {
+            const gb_campbell_bench_peak *q = &bench->peaks[k * r->n_channels + ch];
+            char s[10][96], u[48];
+            line_name(&c->lines[x->line], s[0], sizeof s[0]);
+            snprintf(s[1], sizeof s[1], "%zu", x->mode + 1);
+            snprintf(s[2], sizeof s[2], "%s", x->dof);
+            snprintf(s[3], sizeof s[3], "%s", r->channels[ch].name);
+            gb_format_number(x->rpm, 7, s[4], sizeof s[4]);
+            if (q->found) {
+                gb_format_number(q->rpm, 7, s[5], sizeof s[5]);
+                if (!q->local_maximum)
+                    strcat(s[5], " (no peak)");
+                gb_format_number(q->rpm - x->rpm, 4, s[6], sizeof s[6]);
+                gb_format_unit(r->channels[ch].unit, u, sizeof u);
+                char n[40];
+                snprintf(s[8], sizeof s[8], "%s %s", gb_format_number(q->amplitude, 4, n, sizeof n), u);
+            } else {
+                snprintf(s[5], sizeof s[5], "outside the map");
+                snprintf(s[6], sizeof s[6], "-");
+                snprintf(s[8], sizeof s[8], "-");
+            }
+            gb_format_number(x->frequency_hz, 7, s[7], sizeof s[7]);
+            gb_format_number(x->damping_ratio, 3, s[9], sizeof s[9]);
+            const char *cells[10];
+            for (int i = 0; i < 10; i++)
+                cells[i] = s[i];
+            rc = gb_report_table_row(rep, cells, cls);
+        }
+    }
+    if (rc == GB_OK)
+        rc = gb_report_table_end(rep);
+    return rc;
+}
+
+json_t *gbr_campbell_crossings_json(const gb_campbell *c, const gb_campbell_bench *bench)
+{
+    json_t *doc = gb_campbell_bench_json(c, bench);
+    if (doc == NULL)
+        return NULL;
+    json_t *x = json_incref(json_object_get(doc, "crossings"));
+    json_decref(doc);
+    if (x == NULL)
+        gb_error_set(GB_ENOMEM, "out of memory");
+    return x;
 }
 
 static int page(const gb_campbell *c, const gb_campbell_bench *bench, const char *path, const char *tool)
@@ -537,7 +628,8 @@ static int page(const gb_campbell *c, const gb_campbell_bench *bench, const char
     for (size_t ch = 0; rc == GB_OK && ch < r->n_channels; ch++) {
         gb_buf svg = GB_BUF_INIT;
         char id[64], cap[512];
-        rc = figure(c, bench, ch, &svg);
+        snprintf(id, sizeof id, "%zu", ch);
+        rc = gbr_campbell_figure(c, bench, ch, id, &svg);
         snprintf(id, sizeof id, "campbell-%zu", ch + 1);
         snprintf(cap, sizeof cap, "%s: the bench's rpm-frequency map (colours, dB), the model's natural "
                                   "frequencies (solid), the order lines f = k rpm / 60 (dashed: mesh orders, "
@@ -551,47 +643,10 @@ static int page(const gb_campbell *c, const gb_campbell_bench *bench, const char
     }
     if (rc == GB_OK)
         rc = gb_report_section(rep, "crossings", "Crossings");
-    static const char *const head[] = { "line", "mode", "DOF", "channel", "model rpm", "bench rpm", "bench - model",
-                                        "frequency (Hz)", "bench amplitude", "damping ratio" };
-    static const char *const cls[] = { NULL, "num", NULL, NULL, "num", "num", "num", "num", "num", "num" };
     if (rc == GB_OK)
-        rc = gb_report_table_begin(rep, "crossing-table",
-                                   "Where an order line meets a mode (model) and the bench's largest response "
-                                   "along that line near it",
-                                   head, 10);
-    for (size_t k = 0; k < c->n_crossings && rc == GB_OK; k++) {
-        const gb_campbell_crossing *x = &c->crossings[k];
-        for (size_t ch = 0; ch < r->n_channels && rc == GB_OK; ch++) {
-            const gb_campbell_bench_peak *q = &bench->peaks[k * r->n_channels + ch];
-            char s[10][96], u[48];
-            line_name(&c->lines[x->line], s[0], sizeof s[0]);
-            snprintf(s[1], sizeof s[1], "%zu", x->mode + 1);
-            snprintf(s[2], sizeof s[2], "%s", x->dof);
-            snprintf(s[3], sizeof s[3], "%s", r->channels[ch].name);
-            gb_format_number(x->rpm, 7, s[4], sizeof s[4]);
-            if (q->found) {
-                gb_format_number(q->rpm, 7, s[5], sizeof s[5]);
-                if (!q->local_maximum)
-                    strcat(s[5], " (no peak)");
-                gb_format_number(q->rpm - x->rpm, 4, s[6], sizeof s[6]);
-                gb_format_unit(r->channels[ch].unit, u, sizeof u);
-                char n[40];
-                snprintf(s[8], sizeof s[8], "%s %s", gb_format_number(q->amplitude, 4, n, sizeof n), u);
-            } else {
-                snprintf(s[5], sizeof s[5], "outside the map");
-                snprintf(s[6], sizeof s[6], "-");
-                snprintf(s[8], sizeof s[8], "-");
-            }
-            gb_format_number(x->frequency_hz, 7, s[7], sizeof s[7]);
-            gb_format_number(x->damping_ratio, 3, s[9], sizeof s[9]);
-            const char *cells[10];
-            for (int i = 0; i < 10; i++)
-                cells[i] = s[i];
-            rc = gb_report_table_row(rep, cells, cls);
-        }
-    }
-    if (rc == GB_OK)
-        rc = gb_report_table_end(rep);
+        rc = gbr_campbell_table(rep, c, bench, "crossing-table",
+                                "Where an order line meets a mode (model) and the bench's largest response "
+                                "along that line near it");
     if (rc == GB_OK)
         rc = gb_report_write(rep, path);
     gb_report_destroy(rep);

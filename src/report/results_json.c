@@ -8,6 +8,8 @@
 #include "gearbench/geometry.h"
 #include "gearbench/error.h"
 #include "gearbench/output.h"
+#include "gearbench/ordermap_run.h"
+#include "campbell_figure.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -411,6 +413,42 @@ static json_t *findings_json(jb *b, const gb_validation *v)
     return findings;
 }
 
+/* the run-up's Campbell diagram (docs/validate.md "Check 3"): its map, its order lines,
+ * the model's lowest mode and the crossings with the bench's resonance speed beside each
+ * (the objects of `campbell --recording --json`); NULL on failure */
+static json_t *campbell_json(jb *b, const gb_validation *v, const gb_runup_result *r)
+{
+    const gb_campbell *cb = r->campbell;
+    const gb_ordermap_result *m = r->campbell_map;
+    gb_campbell_bench_options bo;
+    gb_campbell_bench_options_init(&bo);
+    gb_campbell_bench *bench = gbr_campbell_bench_borrow(m, r->test->recording, v->campaign->tach_worm,
+                                                         bo.peak_window);
+    json_t *x = bench != NULL && gb_campbell_bench_peaks(bench, cb) == GB_OK
+                ? gbr_campbell_crossings_json(cb, bench) : NULL;
+    json_t *o = json_object(), *lines = json_array(), *modes = json_array();
+    set(b, o, "channel", jstr(m->channels[0].name));
+    set(b, o, "rpm", jdoubles((double[]){ cb->rpm[0], cb->rpm[cb->n_speeds - 1] }, 2));
+    set(b, o, "rpm_step", jnum(m->rpm_step));
+    set(b, o, "resolution_hz", jnum(m->fs / (double)m->frame_len));
+    set(b, o, "peak_window", jnum(bo.peak_window));
+    set(b, o, "torque_Nm", jnum(cb->torque_Nm[0]));
+    set(b, o, "torque_varies", json_boolean(cb->torque_varies));
+    for (size_t l = 0; l < cb->n_lines; l++) {
+        json_t *lo = json_object();
+        set(b, lo, "order", jnum(cb->lines[l].order));
+        set(b, lo, "harmonic", json_integer(cb->lines[l].harmonic));
+        push(b, lines, lo);
+    }
+    set(b, o, "lines", lines);
+    for (size_t j = 0; j < cb->n_modes; j++)
+        push(b, modes, jnum(cb->frequency_hz[j]));
+    set(b, o, "modes_hz", modes);   /* at the range's first speed */
+    set(b, o, "crossings", x);
+    gb_campbell_bench_destroy(bench);
+    return o;
+}
+
 /* check 3 of one run-up test (docs/validate.md "Check 3"); the cuts on the grid with full */
 static json_t *runup_json(jb *b, const gb_validation *v, const gb_runup_result *r, int full)
 {
@@ -463,6 +501,8 @@ static json_t *runup_json(jb *b, const gb_validation *v, const gb_runup_result *
         push(b, cuts, co);
     }
     set(b, o, "cuts", cuts);
+    if (r->campbell != NULL && r->campbell_map != NULL)
+        set(b, o, "campbell", campbell_json(b, v, r));
     return o;
 }
 

@@ -4,6 +4,7 @@
  * differ) and the cuts overlaid over speed, each divided by its median. */
 #include "runup_report.h"
 
+#include "campbell_figure.h"
 #include "report_internal.h"
 #include "svg_map.h"
 #include "gearbench/error.h"
@@ -167,6 +168,64 @@ static gb_chart *cut_chart(const gb_runup_result *r, const gb_runup_cut *cu, con
     return ch;
 }
 
+/* The Campbell diagram of run-up i (docs/validate.md "Check 3"): the one `campbell
+ * --recording` draws (src/report/campbell_bench.c), over the bench's rpm-frequency map of
+ * the maps' channel, with the modes of the model the test simulated, and its crossings'
+ * table with the bench's resonance speed beside each. */
+static int campbell_part(gb_report *rep, const gb_validation *v, const gb_runup_result *r, size_t i)
+{
+    const gb_campaign *c = v->campaign;
+    const gb_campbell *cb = r->campbell;
+    gb_campbell_bench_options bo;
+    gb_campbell_bench_options_init(&bo);
+    gb_campbell_bench *bench = gbr_campbell_bench_borrow(r->campbell_map, r->test->recording, c->tach_worm,
+                                                         bo.peak_window);
+    if (bench == NULL)
+        return gb_error_code();
+    int rc = gb_campbell_bench_peaks(bench, cb);
+    char id[64], buf[1024], a[40], b[40], d[40];
+    gb_buf svg = GB_BUF_INIT;
+    snprintf(id, sizeof id, "c3-%zu", i);
+    if (rc == GB_OK)
+        rc = gbr_campbell_figure(cb, bench, 0, id, &svg);
+    if (rc == GB_OK) {
+        const gb_ordermap_result *m = r->campbell_map;
+        snprintf(id, sizeof id, "runup-campbell-%zu", i);
+        snprintf(buf, sizeof buf, "Campbell diagram of %s: the bench's rpm-frequency map of '%s' (colours, dB "
+                 "re its largest amplitude; frames of %zu samples, %s Hz lines, %zu speed bins of %s rpm), "
+                 "the natural frequencies of the model this test simulated at %s N m (solid), the mesh "
+                 "order lines f = h Z_w rpm / 60 (dashed), the model's crossings (circles) and the bench's "
+                 "largest response along the line within %g %% of each (diamonds: red a resonance, grey "
+                 "dashed no peak in the window).", r->test->name, m->channels[0].name, m->frame_len,
+                 gb_format_number(m->fs / (double)m->frame_len, 4, a, sizeof a), m->n_rpm,
+                 gb_format_number(m->rpm_step, 4, b, sizeof b),
+                 gb_format_number(cb->torque_Nm[0], 4, d, sizeof d), 100.0 * bench->peak_window);
+        rc = gbr_report_add_svg(rep, id, svg.data, buf);
+    }
+    gb_buf_free(&svg);
+    if (rc == GB_OK && cb->n_crossings == 0) {
+        /* the lowest mode and where the lowest line would meet it */
+        double f1 = cb->frequency_hz[0], top = 0.0;
+        for (size_t l = 0; l < cb->n_lines; l++)
+            top = fmax(top, cb->lines[l].order);
+        snprintf(buf, sizeof buf, "No order line crosses a mode of the model between %s and %s rpm: its "
+                 "lowest mode is at %s Hz (%s), which the highest line drawn (order %g) meets at %s rpm.",
+                 gb_format_number(cb->rpm[0], 5, a, sizeof a),
+                 gb_format_number(cb->rpm[cb->n_speeds - 1], 5, b, sizeof b),
+                 gb_format_number(f1, 5, d, sizeof d), cb->dof[0], top,
+                 gb_format_number(60.0 * f1 / top, 5, (char[40]){ 0 }, 40));
+        rc = gb_report_paragraph(rep, buf);
+    } else if (rc == GB_OK) {
+        snprintf(id, sizeof id, "runup-crossings-%zu", i);
+        snprintf(buf, sizeof buf, "Crossings of %s: where a mesh order line meets a mode of the model, and "
+                 "the bench's largest response along that line near it (the map's speed bin)",
+                 r->test->name);
+        rc = gbr_campbell_table(rep, cb, bench, id, buf);
+    }
+    gb_campbell_bench_destroy(bench);
+    return rc;
+}
+
 int gbr_runup_section(gb_report *rep, const gb_validation *v)
 {
     const gb_campaign *c = v->campaign;
@@ -260,6 +319,8 @@ int gbr_runup_section(gb_report *rep, const gb_validation *v)
             rc = gbr_report_add_svg(rep, id, svg.data, buf);
         }
         gb_buf_free(&svg);
+        if (rc == GB_OK && r->campbell != NULL && r->campbell_map != NULL)
+            rc = campbell_part(rep, v, r, i);
         snprintf(id, sizeof id, "grid-runup-%zu", i);
         keep(&rc, gb_report_grid_begin(rep, id, 2, 0, 0, "The order cuts over speed, each over its "
                                        "median: bench solid, model dotted; gaps: left out"));

@@ -60,6 +60,8 @@ static void runup_free(gb_runup_result *r)
     free(r->rpm);
     gb_ordermap_result_destroy(r->exp_map);
     gb_ordermap_result_destroy(r->num_map);
+    gb_ordermap_result_destroy(r->campbell_map);
+    gb_campbell_destroy(r->campbell);
     memset(r, 0, sizeof *r);
 }
 
@@ -347,10 +349,11 @@ static gb_ordertrack_result *track(const gb_recording *rec, const char *tach,
 
 static gb_ordermap_result *map_of(const gb_recording *rec, const char *tach, const gb_tach_options *to,
                                   const char *channel, double orders_max, double from_s, double to_s,
-                                  int jobs)
+                                  int jobs, int frequency)
 {
     gb_ordermap_run_options o;
     gb_ordermap_run_options_init(&o);
+    o.frequency = frequency;   /* the rpm-frequency map: its defaults, as `campbell --recording` */
     o.chain.tach = tach;
     o.chain.tach_opt = *to;
     o.chain.channels = &channel;
@@ -358,7 +361,8 @@ static gb_ordermap_result *map_of(const gb_recording *rec, const char *tach, con
     o.chain.from_s = from_s;
     o.chain.to_s = to_s;
     o.chain.jobs = 1;
-    o.orders_max = orders_max;
+    if (orders_max > 0.0)
+        o.orders_max = orders_max;
     o.threads = jobs;
     return gb_ordermap_run(rec, &o);
 }
@@ -464,6 +468,55 @@ done:
     gb_te_result_destroy(te);
     gb_tach_destroy(wt);
     gb_tach_destroy(gt);
+    return rc;
+}
+
+/* The Campbell diagram of the run-up (docs/validate.md "Check 3"): the rpm-frequency map of
+ * the maps' bench channel (as `campbell --recording` computes it: gb_ordermap_run with its
+ * defaults) and the modes of the model the test simulated (p: the campaign's parameters
+ * and overrides, the test's torque and speed law) over that map's speed range, with the
+ * mesh order lines h Z_w, h = 1..max(3, the largest whole runup_orders multiple), the
+ * fractional multiples as orders asked, and the worm shaft's order 1 when Z_w > 1. */
+#define CAMPBELL_SPEEDS 201
+static int campbell_of(const gb_validation *v, const gb_campaign_test *t, const gb_recording *bench,
+                       const gb_tach_options *bto, const gb_params *p, int jobs, gb_runup_result *r)
+{
+    const gb_campaign *c = v->campaign;
+    const char *channel = c->pairs[r->map_pair].bench;
+    r->campbell_map = map_of(bench, c->tach_worm, bto, channel, 0.0, t->from_s, t->to_s, jobs, 1);
+    if (r->campbell_map == NULL)
+        return gb_error_prefix("run-up test '%s': rpm-frequency map of '%s': ", t->name, channel);
+    const gb_ordermap_result *fm = r->campbell_map;
+    if (fm->n_rpm < 2 || !(fm->rpm[fm->n_rpm - 1] > fm->rpm[0]))
+        return gb_error_set(GB_EDATA, "run-up test '%s': the rpm-frequency map of '%s' has %zu speed "
+                            "bin%s (%.6g to %.6g rpm): the Campbell diagram needs two or more (a longer "
+                            "run-up)", t->name, channel, fm->n_rpm, fm->n_rpm == 1 ? "" : "s",
+                            fm->min_rpm, fm->max_rpm);
+    if (fm->rpm[fm->n_rpm - 1] > 30000.0)
+        return gb_error_set(GB_EDATA, "run-up test '%s': the bench reaches %.6g rpm, above the Campbell "
+                            "diagram's 30000 rpm", t->name, fm->rpm[fm->n_rpm - 1]);
+    double asked[10];
+    size_t n_asked = 0;
+    int harmonics = 3;
+    for (size_t j = 0; j < c->n_runup_orders; j++) {
+        double mlt = c->runup_orders[j];
+        if (mlt == floor(mlt) && mlt >= 1.0 && mlt <= 64.0)
+            harmonics = mlt > harmonics ? (int)mlt : harmonics;
+        else if (n_asked < 8)
+            asked[n_asked++] = mlt * (double)v->mesh_order;
+    }
+    if (v->mesh_order > 1)
+        asked[n_asked++] = 1.0;
+    gb_model *m = gb_model_create(p);
+    if (m == NULL)
+        return gb_error_prefix("run-up test '%s': the model for the Campbell diagram: ", t->name);
+    const gb_campbell_options co = { .rpm_min = fm->rpm[0], .rpm_max = fm->rpm[fm->n_rpm - 1],
+                                     .n_speeds = CAMPBELL_SPEEDS, .orders = asked, .n_orders = n_asked,
+                                     .harmonics = harmonics };
+    int rc = gb_campbell_compute(m, &co, &r->campbell);
+    gb_model_destroy(m);
+    if (rc != GB_OK)
+        gb_error_prefix("run-up test '%s': Campbell diagram: ", t->name);
     return rc;
 }
 
@@ -674,16 +727,19 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
     for (size_t j = 0; j < no; j++)
         orders_max = fmax(orders_max, 2.0 * orders[j]);
     r->exp_map = map_of(bench, c->tach_worm, &bto, c->pairs[r->map_pair].bench, orders_max, t->from_s,
-                        t->to_s, jobs);
+                        t->to_s, jobs, 0);
     if (r->exp_map == NULL) {
         rc = gb_error_prefix("run-up test '%s': order map of '%s': ", t->name, c->pairs[r->map_pair].bench);
         goto done;
     }
     r->num_map = map_of(sim, "tach_worm", &mto, c->pairs[r->map_pair].model, orders_max, t->from_s,
-                        t->to_s, jobs);
-    if (r->num_map == NULL)
+                        t->to_s, jobs, 0);
+    if (r->num_map == NULL) {
         rc = gb_error_prefix("run-up test '%s': order map of the model's '%s': ", t->name,
                              c->pairs[r->map_pair].model);
+        goto done;
+    }
+    rc = campbell_of(v, t, bench, &bto, &p, jobs, r);
 done:
     r->seconds = now_s() - t0;
     free(scratch);
