@@ -339,9 +339,11 @@ static double top_frequency(const gb_campbell *c, const gb_ordermap_result *r)
 
 /* The map of one channel as RGBA under the box: one column per speed step over the
  * diagram's range (columns without a bin transparent), one row per frequency line
- * from the top down; dB re the largest amplitude shown. */
-static unsigned char *pixels(const gb_ordermap_result *r, size_t ch, const gbr_frame *f, size_t *cols_out,
-                             size_t *rows_out, double *amax_out)
+ * from the top down; dB re the largest amplitude shown at or above f_scale (Hz), the
+ * lines below it clipped at 0 dB: a force's static mean (a model's bearing force, the
+ * check-3 map of a validation) would otherwise push every order line 30 dB down. */
+static unsigned char *pixels(const gb_ordermap_result *r, size_t ch, const gbr_frame *f, double f_scale,
+                             size_t *cols_out, size_t *rows_out, double *amax_out)
 {
     const double df = r->axis[1] - r->axis[0];
     size_t rows = (size_t)floor(f->hi_y / df) + 1, cols = (size_t)ceil((f->hi_x - f->lo_x) / r->rpm_step);
@@ -367,7 +369,8 @@ static unsigned char *pixels(const gb_ordermap_result *r, size_t ch, const gbr_f
     double amax = 0.0;
     for (size_t i = 0; i < cols; i++)
         for (size_t j = 0; bin[i] != SIZE_MAX && j < rows; j++)
-            amax = fmax(amax, amp[bin[i] * r->n_axis + j]);
+            if (r->axis[j] >= f_scale)
+                amax = fmax(amax, amp[bin[i] * r->n_axis + j]);
     for (size_t i = 0; i < cols; i++) {
         if (bin[i] == SIZE_MAX)
             continue;
@@ -471,7 +474,12 @@ int gbr_campbell_figure(const gb_campbell *c, const gb_campbell_bench *bench, si
     gbr_frame f = { 80.0, 840.0, 30.0, 450.0, c->rpm[0], c->rpm[c->n_speeds - 1], 0.0, top_frequency(c, r) };
     size_t cols, rows;
     double amax;
-    unsigned char *pix = pixels(r, ch, &f, &cols, &rows, &amax);
+    /* the scale from half the lowest line's frequency at the lowest speed up */
+    double lowest = INFINITY;
+    for (size_t l = 0; l < c->n_lines; l++)
+        lowest = fmin(lowest, c->lines[l].order);
+    const double f_scale = isfinite(lowest) ? 0.5 * lowest * f.lo_x / 60.0 : 0.0;
+    unsigned char *pix = pixels(r, ch, &f, f_scale, &cols, &rows, &amax);
     if (pix == NULL)
         return gb_error_code();
     gb_buf uri = GB_BUF_INIT;
