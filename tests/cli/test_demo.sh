@@ -3,7 +3,8 @@
 # runs) passes its checks, calibrates both tapes, finds what the paper finds, and writes
 # a report that headless Chromium renders with every chart (9 tests x (TE, IAS, TE
 # orders, 6 pairs x (TSA, orders)) + 6 series x (6 bar charts, 3 normalised) + the
-# run-up's 14 order cuts), and check 3 on the run-up test passes.
+# run-up's 14 order cuts), and check 3 on the run-up test passes, its Campbell diagram
+# in the screenshot of the check-3 section (GB_DEMO_SHOTS=DIR keeps that PNG there).
 set -u
 G="$1"
 SRC="${GB_SOURCE_DIR:?}"
@@ -60,6 +61,13 @@ for c in r['cuts']:
         assert abs(c['exp_median'] / c['num_median'] - 1) < 0.05, c
     assert c['num_peak_rpm'] is None and c['peak_note'].startswith('no resonance in range'), c
     assert c['points_used'] >= 20, c
+# its Campbell diagram: the bench map of the maps' channel over the run-up's speeds, the
+# shipped model's modes (the lowest at 1149 Hz) above every mesh line (3 Z_w reaches
+# 150 Hz at 3000 rpm): no crossing in range
+cb = r['campbell']
+assert cb['channel'] == r['map_channel'] and 600 <= cb['rpm'][0] < 700 and 2900 < cb['rpm'][1] <= 3000, cb['rpm']
+assert abs(cb['modes_hz'][0] - 1149.0) < 1 and [l['order'] for l in cb['lines']] == [1, 2, 3], cb['modes_hz']
+assert cb['crossings'] == [], cb['crossings']
 PYEOF
 
 charts=""
@@ -79,8 +87,9 @@ else
 fi
 
 # the check-3 section alone (the page cut from its heading to the method's), so that
-# the screenshot shows the order maps (bench, model, colour bar: three PNGs): a real
-# picture, every cut chart rendered
+# the screenshot shows the order maps (bench, model, colour bar: three PNGs) and the
+# Campbell diagram (its map and colour bar: two more) with its note: a real picture,
+# every cut chart rendered
 "$PY" - demo/report.html c3.html <<'PYEOF' || fail "cutting the check-3 section"
 import sys
 s = open(sys.argv[1]).read()
@@ -88,12 +97,17 @@ a, b = s.index('<h2 id="check3"'), s.index('<h2 id="method"')
 body = s.index('<body')
 body = s.index('>', body) + 1
 open(sys.argv[2], 'w').write(s[:body] + s[a:b] + '</body></html>')
-assert s.count('id="runup-maps-0"') == 1 and s[a:b].count('data:image/png;base64') == 3
+c3 = s[a:b]
+assert s.count('id="runup-maps-0"') == 1 and s.count('id="runup-campbell-0"') == 1, 'figures'
+assert c3.count('data:image/png;base64') == 5, c3.count('data:image/png;base64')
+assert 'No order line crosses a mode of the model between 650 and 2950 rpm' in c3, 'the note'
+assert c3.index('id="runup-maps-0"') < c3.index('id="runup-campbell-0"') < c3.index('id="cut-0-0"')
 PYEOF
-"$PY" "$SRC/tests/support/check_report.py" --exact --screenshot shot3.png --window 1100,2600 c3.html $cuts >out 2>err
+"$PY" "$SRC/tests/support/check_report.py" --exact --screenshot shot3.png --window 1100,3400 c3.html $cuts >out 2>err
 rc=$?
 if [ $rc -eq 0 ]; then
-    pass "check-3 section with its order maps in a browser: $(tail -1 out)"
+    pass "check-3 section with its order maps and Campbell diagram in a browser: $(tail -1 out)"
+    [ -n "${GB_DEMO_SHOTS:-}" ] && cp shot3.png "$GB_DEMO_SHOTS/"
 elif [ $rc -eq 77 ]; then
     echo "SKIP: no browser for the check-3 screenshot ($(tail -1 out))"
 else
