@@ -192,8 +192,8 @@ static int campbell_part(gb_report *rep, const gb_validation *v, const gb_runup_
         const gb_ordermap_result *m = r->campbell_map;
         snprintf(id, sizeof id, "runup-campbell-%zu", i);
         snprintf(buf, sizeof buf, "Campbell diagram of %s: the bench's rpm-frequency map of '%s' (colours, dB "
-                 "re its largest amplitude above half the lowest line's frequency; frames of %zu samples, %s Hz lines, %zu speed bins of %s rpm), "
-                 "the natural frequencies of the model this test simulated at %s N m (solid), the mesh "
+                 "re its largest amplitude above half the lowest line's frequency; frames of %zu samples, "
+                 "%s Hz lines, %zu speed bins of %s rpm), the natural frequencies of the model this test simulated at %s N m (solid), the mesh "
                  "order lines f = h Z_w rpm / 60 (dashed), the model's crossings (circles) and the bench's "
                  "largest response along the line within %g %% of each (diamonds: red a resonance, grey "
                  "dashed no peak in the window).", r->test->name, m->channels[0].name, m->frame_len,
