@@ -19,6 +19,7 @@
 #include "gearbench/error.h"
 #include "gearbench/bench.h"
 #include "gearbench/model.h"
+#include "gearbench/ordermap_run.h"
 #include "gearbench/validate.h"
 
 #include <math.h>
@@ -113,8 +114,11 @@ static const gb_runup_cut *gear_y_2x(const gb_runup_result *r)
     return NULL;
 }
 
+static double campbell_2x(const char *extra);
+
 /* (a) the model as its own bench: the law fitted to the tach is the ramp, every cut
- * correlates to 1, the resonance on 2x is at the same speed and height */
+ * correlates to 1, the resonance on 2x is at the same speed and height; its Campbell
+ * diagram crosses 2x with the gear torsion mode where the model's own gives it */
 static void model_as_bench(void **state)
 {
     (void)state;
@@ -173,6 +177,19 @@ static void model_as_bench(void **state)
     assert_true(judged >= 6 + 2 * 2);
     assert_non_null(r->exp_map);
     assert_non_null(r->num_map);
+    /* the diagram: the map of the maps' channel over the run-up's speeds, the crossings of
+     * the model the test simulated (the campaign's --set overrides, 8 N m) */
+    assert_string_equal(r->campbell_note, "");
+    assert_non_null(r->campbell_map);
+    assert_non_null(r->campbell);
+    assert_true(r->campbell_map->frequency && r->campbell_map->n_rpm >= 3);
+    assert_string_equal(r->campbell_map->channels[0].name, "bearing_gear_y");
+    assert_close(r->campbell->rpm[0], r->campbell_map->rpm[0], 1e-9, 0);
+    double x2 = NAN;
+    for (size_t i = 0; i < r->campbell->n_crossings; i++)
+        if (r->campbell->lines[r->campbell->crossings[i].line].harmonic == 2 && r->campbell->crossings[i].mode == 0)
+            x2 = r->campbell->crossings[i].rpm;
+    assert_close(x2, campbell_2x(NULL), 0, 1e-9);
     gb_validation_destroy(v);
     gb_campaign_destroy(c);
 }

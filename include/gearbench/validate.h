@@ -405,6 +405,9 @@ typedef struct gb_runup_result {
                                      (the simulation's parameters and laws), the mesh order
                                      lines h Z_w (h = 1..max(3, runup_orders)) and their
                                      crossings (docs/validate.md "Check 3") */
+    char campbell_note[512];      /* "" or why there is no diagram (the map or the modes
+                                     could not be made from this recording; not judged,
+                                     so check 3 goes on): campbell and campbell_map NULL */
 } gb_runup_result;
 
 typedef struct gb_validation {

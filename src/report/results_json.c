@@ -503,6 +503,8 @@ static json_t *runup_json(jb *b, const gb_validation *v, const gb_runup_result *
     set(b, o, "cuts", cuts);
     if (r->campbell != NULL && r->campbell_map != NULL)
         set(b, o, "campbell", campbell_json(b, v, r));
+    else   /* why there is none (not judged) */
+        set(b, o, "campbell", json_pack("{s:s}", "note", r->campbell_note));
     return o;
 }
 

@@ -319,8 +319,12 @@ int gbr_runup_section(gb_report *rep, const gb_validation *v)
             rc = gbr_report_add_svg(rep, id, svg.data, buf);
         }
         gb_buf_free(&svg);
-        if (rc == GB_OK && r->campbell != NULL && r->campbell_map != NULL)
+        if (rc == GB_OK && r->campbell != NULL && r->campbell_map != NULL) {
             rc = campbell_part(rep, v, r, i);
+        } else if (rc == GB_OK && r->campbell_note[0] != '\0') {
+            snprintf(buf, sizeof buf, "No Campbell diagram: %s", r->campbell_note);
+            rc = gb_report_note(rep, "warn", buf);
+        }
         snprintf(id, sizeof id, "grid-runup-%zu", i);
         keep(&rc, gb_report_grid_begin(rep, id, 2, 0, 0, "The order cuts over speed, each over its "
                                        "median: bench solid, model dotted; gaps: left out"));

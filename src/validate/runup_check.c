@@ -740,6 +740,16 @@ static int runup_one(const gb_validation *v, size_t index, int jobs, gb_runup_re
         goto done;
     }
     rc = campbell_of(v, t, bench, &bto, &p, jobs, r);
+    if (rc == GB_EDATA || rc == GB_EINVAL) {
+        /* the diagram is not judged: a recording check 3 can judge keeps its verdict */
+        snprintf(r->campbell_note, sizeof r->campbell_note, "%s", gb_error_message());
+        gb_ordermap_result_destroy(r->campbell_map);
+        gb_campbell_destroy(r->campbell);
+        r->campbell_map = NULL;
+        r->campbell = NULL;
+        gb_error_clear();
+        rc = GB_OK;
+    }
 done:
     r->seconds = now_s() - t0;
     free(scratch);

@@ -91,6 +91,22 @@ x = [x for x in cb['crossings'] if x['harmonic'] == 2 and x['mode'] == 1][0]
 (b,) = x['bench']
 assert b['found'] and not b['local_maximum'] and b['rpm'] == b['window_rpm'][0] and b['rpm'] < x['rpm'], (x['rpm'], b)"
 
+# a run-up too short for the Campbell diagram's map (0.4 s: one frame of 4096 samples, one
+# speed bin) but long enough for check 3 (five order-tracking windows; no gear tach, so
+# no TE): check 3 judges, the diagram is left out with the reason (it is not judged)
+"$G" simulate "${SETS[@]}" --speed-profile ramp:3500:4000:0.4 --duration 0.4 --torque-nm 8 -o short.h5 2>err ||
+    fail "simulate short: $(cat err)"
+camp short short.h5 "tach_gear = no_gear_tach"
+expect 0 "a run-up too short for the Campbell map" -- "$G" validate short.ini "${SETS[@]}" -o out_short
+cp out_short/results.json out
+check "results.json: no Campbell diagram, the reason instead" "
+cb = d['runup_tests'][0]['campbell']
+assert list(cb) == ['note'] and 'has 1 speed bin' in cb['note'] and 'needs two or more' in cb['note'], cb
+assert d['runup_tests'][0]['pass'] and len(d['runup_tests'][0]['cuts']) == 4"
+grep -q "No Campbell diagram: run-up test &#39;ru&#39;: the rpm-frequency map of &#39;bearing_gear_y&#39; has 1 speed bin" \
+    out_short/report.html || fail "report.html: no note for the missing Campbell diagram: $(grep -o 'No Campbell[^<]*' out_short/report.html)"
+! grep -q 'id="runup-campbell-0"' out_short/report.html || fail "a Campbell figure without a map"
+
 camp steady steady.h5
 expect 65 "a run-up test with a steady recording" -- "$G" validate steady.ini "${SETS[@]}" -o out_steady
 stderr_has "steady.ini:7: test 'ru' is declared a run-up but its worm tach 'tach_worm' measures a steady"
