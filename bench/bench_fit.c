@@ -52,6 +52,8 @@ int main(int argc, char **argv)
             opt.max_order = (size_t)atol(argv[++i]);
         else if (strcmp(argv[i], "--line-hz") == 0 && i + 1 < argc)
             opt.line_Hz = atof(argv[++i]);
+        else if (strcmp(argv[i], "--no-periodic") == 0)
+            opt.periodic = 0;
         else if (strcmp(argv[i], "--fd-step") == 0 && i + 1 < argc)
             opt.fd_step = atof(argv[++i]);
         else if (strcmp(argv[i], "--terms") == 0 && i + 1 < argc) {

@@ -93,6 +93,11 @@ typedef struct gb_fit_options {
      * bit the serial one. progress may be set on one rank only (rank 0): a cancel there
      * is agreed by all. */
     const gb_distributor *distributor;
+    int periodic;         /* 1 (the default): each evaluation's simulations are periodic
+                             records (gb_params.periodic_record, docs/fit.md "Speed"): one
+                             worm revolution integrated after the settling, repeated over the
+                             record; 0: every simulation integrates its whole record, as
+                             gb_validate_run does */
 } gb_fit_options;
 
 GB_API void gb_fit_options_init(gb_fit_options *opt);

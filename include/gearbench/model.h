@@ -125,6 +125,15 @@ typedef struct gb_params {
     double settle_s;             /* simulated and discarded first, >= 0 */
     double sample_rate_Hz;       /* output rate, > 0 */
     int worm_ppr, gear_ppr;      /* tach tapes, >= 1 */
+    /* Not a file key (gb_params_init: 0; no file or --set reaches it): non-zero asks the
+     * simulation for a periodic record (docs/model.md "The periodic record"): after the
+     * settling, one period of the excitation (a worm revolution) is integrated and the
+     * rest of the record is that period repeated, exact for a periodic steady state.
+     * Honoured with radau5 at a constant operating point whose excitation repeats every
+     * worm revolution (no speed or torque law, no speed_ripple_hz, a whole
+     * speed_ripple_order); otherwise the whole record is integrated as with 0. Set by a
+     * caller that simulates many nearby models of one steady test (the fit, docs/fit.md). */
+    int periodic_record;
 } gb_params;
 
 /* The paper's gearbox: Tables 3 and 7 (RH CW, Z 1/30, m 3 mm, phi_n 20 deg, R_w 16 mm,

@@ -272,6 +272,7 @@ typedef struct gb_params {
     double settle_s;
     double sample_rate_Hz;
     int worm_ppr, gear_ppr;
+    int periodic_record;
 } gb_params;
 typedef struct gb_mode {
     double frequency_hz;

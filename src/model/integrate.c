@@ -21,6 +21,25 @@ static void stepper_setup(const gb_params *p, double dt, gb_stepper_options *opt
     }
 }
 
+/* The period of the excitation when the run may be a periodic record (gb_params
+ * periodic_record, docs/model.md "The periodic record"), else 0: radau5, a constant
+ * operating point (no law), a worm turning, and a ripple, if any, locked to a whole order
+ * of the worm revolution. Then k_m(p) repeats every 1 / worm_starts of a revolution and
+ * the ripple every 1 / order: both every revolution, T = 2 pi / speed. */
+static double record_period(const gb_model *m, const gb_stepper_options *opt)
+{
+    const gb_params *p = &m->p;
+    if (!p->periodic_record || opt->integrator != GB_INTEGRATOR_RADAU5 || m->speed_law != NULL ||
+        m->torque_law != NULL || !(p->worm_speed_rad_s > 0.0))
+        return 0.0;
+    if (p->speed_ripple_fraction > 0.0) {
+        double o = p->speed_ripple_order;
+        if (!(p->speed_ripple_Hz == 0.0 && o > 0.0 && o == floor(o)))
+            return 0.0;
+    }
+    return 2.0 * M_PI / p->worm_speed_rad_s;
+}
+
 int gb_model_integrate(const gb_model *m, size_t extra, gb_model_start_fn start, gb_model_sample_fn fn,
                        void *user, gb_progress_fn progress, void *progress_user, gb_model_run *run)
 {
@@ -36,6 +55,7 @@ int gb_model_integrate(const gb_model *m, size_t extra, gb_model_start_fn start,
     const size_t n_settle = run->n_settle, n = run->n;
 
     gb_stepper_options opt;
+    gb_period_tape tape = {0};
     stepper_setup(p, dt, &opt, &run->h_rk4);
     double u0[GB_NDOF], delta0, k0;
     int rc = gb_model_statics_core(m, u0, &delta0, &k0);
@@ -61,11 +81,33 @@ int gb_model_integrate(const gb_model *m, size_t extra, gb_model_start_fn start,
         goto done;
     }
     const size_t every = n / 200 + 1;
+    /* A periodic record: one period from the settling's end t_s integrated, the rest of
+     * the record read from it at t_s + ((t - t_s) mod T), when the record is longer. */
+    const double t_s = (double)n_settle * dt, T = record_period(m, &opt);
+    int periodic = T > 0.0 && (double)(n + extra) * dt > T;
+    if (periodic) {
+        if ((rc = gb_stepper_record_period(st, T, &tape)) != GB_OK)
+            goto done;
+        /* the state's change over the period, in the integrator's weights */
+        double y0[GB_NSTATE], y1[GB_NSTATE], worst = 0.0;
+        gb_period_tape_eval(&tape, t_s, y0);
+        gb_period_tape_eval(&tape, t_s + T, y1);
+        for (int i = 0; i < GB_NSTATE; i++)
+            worst = fmax(worst, fabs(y1[i] - y0[i]) * gb_stepper_weight(st, i, y0));
+        run->period_s = T;
+        run->period_mismatch = worst;
+        tape.hint = 0;
+    }
     gb_model_state s;
     for (size_t j = 0; j < n + extra; j++) {
         double t = (double)(n_settle + j) * dt;
-        if ((rc = gb_stepper_advance(st, t, y)) != GB_OK)
+        if (periodic) {
+            /* within the first period the time itself (the same bits as advancing to it) */
+            double tau = t - t_s < T ? t : t_s + fmod(t - t_s, T);
+            gb_period_tape_eval(&tape, tau, y);
+        } else if ((rc = gb_stepper_advance(st, t, y)) != GB_OK) {
             goto done;
+        }
         gb_model_evaluate(m, t, y, &s);
         if (fn != NULL && (rc = fn(run, j, &s, user)) != GB_OK)
             goto done;
@@ -76,6 +118,7 @@ int gb_model_integrate(const gb_model *m, size_t extra, gb_model_start_fn start,
         }
     }
 done:
+    gb_period_tape_free(&tape);
     gb_stepper_stats(st, &run->steps, &run->rhs_evals);
     gb_stepper_destroy(st);
     return rc;

@@ -89,6 +89,12 @@ typedef struct gb_model_run {
     size_t n_settle, n;      /* samples of settling (not observed), samples recorded */
     double h_rk4;            /* s, the rk4 step used (the largest <= step_s dividing 1/fs); 0: cvode */
     long steps, rhs_evals;   /* the solver's counts, filled when the run ends */
+    /* a periodic record (gb_params.periodic_record honoured): the period integrated
+     * (s, a worm revolution) and the state's change over it, max_i |y_i(t_s + T) -
+     * y_i(t_s)| / (atol_i + rtol |y_i|) in the integrator's weights (t_s the settling's
+     * end): the remaining transient plus the integrator's error, in tolerances. period_s
+     * 0: the whole record was integrated. */
+    double period_s, period_mismatch;
 } gb_model_run;
 
 /* Called at output sample j (j < n: recorded; n <= j < n + extra: past the record, for
@@ -100,6 +106,28 @@ typedef int (*gb_model_sample_fn)(const gb_model_run *run, size_t j, const gb_mo
 /* Called once the integrator is ready, before the settling (what the observer sets up
  * only for a run that can start); GB_OK goes on, else the run stops with that code. */
 typedef int (*gb_model_start_fn)(const gb_model_run *run, void *user);
+
+/* ---- a periodic record (src/model/stepper.c, docs/model.md "The periodic record") ---- */
+/* radau5's accepted steps over one period: each step's span and collocation polynomial
+ * (of the deviation from the stepper's reference state ref). */
+typedef struct gb_period_tape {
+    size_t n, cap;
+    double *told, *tnew;     /* [n] the steps' spans, increasing */
+    double (*cont)[4][GB_NSTATE];   /* [n] their polynomials */
+    double ref[GB_NSTATE];
+    size_t hint;             /* the step the last look-up found */
+} gb_period_tape;
+
+/* radau5 only (GB_EINVAL otherwise): integrate on from the current time t_s until
+ * t_s + period lies inside the last step, with the very steps gb_stepper_advance would
+ * take, recording the step that holds t_s and every one after it. The stepper's time
+ * stays t_s (its integrator is past it). GB_ENOMEM, the integrator's errors. */
+int gb_stepper_record_period(gb_stepper *st, double period, gb_period_tape *tape);
+/* y(t) for t inside the recorded steps: the same bits as gb_stepper_advance to t. */
+void gb_period_tape_eval(gb_period_tape *tape, double t, double y[GB_NSTATE]);
+void gb_period_tape_free(gb_period_tape *tape);
+/* The integrator's weight of state i at y (1 / (atol_i + rtol |y_i - ref_i|)); radau5 only. */
+double gb_stepper_weight(const gb_stepper *st, int i, const double y[GB_NSTATE]);
 
 /* Integrate m from its statics (docs/model.md): settle for settle_s straight through,
  * then step to every output time of sample_rate_Hz for duration_s (+ extra samples),

@@ -531,6 +531,16 @@ void gb_radau5_dense(const gb_radau5 *r, double t, double y[GB_NSTATE])
     radau5_dense(r, t, y);
 }
 
+void gb_radau5_dense_poly(const double cont[4][GB_NSTATE], double told, double tnew, double t,
+                          double y[GB_NSTATE])
+{
+    /* radau5_dense's arithmetic, operation for operation */
+    double hs = tnew - told;
+    double s = hs > 0.0 ? (t - tnew) / hs : 0.0;
+    for (int i = 0; i < NS; i++)
+        y[i] = cont[0][i] + s * (cont[1][i] + (s - C2M1) * (cont[2][i] + (s - C1M1) * cont[3][i]));
+}
+
 int gb_radau5_step(gb_radau5 *r, double t_limit)
 {
     return radau5_step(r, t_limit);

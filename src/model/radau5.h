@@ -56,5 +56,9 @@ int gb_radau5_reset(gb_radau5 *r, double t0, const double y0[GB_NSTATE], double 
 int gb_radau5_step(gb_radau5 *r, double t_limit);
 /* Dense output of the last step at t in [r->told, r->t] (extrapolates outside). */
 void gb_radau5_dense(const gb_radau5 *r, double t, double y[GB_NSTATE]);
+/* The same from a step's copy: its span [told, tnew] and polynomial cont (r->cont of
+ * that step), the same bits as gb_radau5_dense gave then. */
+void gb_radau5_dense_poly(const double cont[4][GB_NSTATE], double told, double tnew, double t,
+                          double y[GB_NSTATE]);
 
 #endif

@@ -358,3 +358,94 @@ void gb_stepper_stats(const gb_stepper *st, long *steps, long *rhs_evals)
     if (steps) *steps = st->steps;
     if (rhs_evals) *rhs_evals = st->nfe;
 }
+
+/* ---- a periodic record (docs/model.md "The periodic record") ---------------------------- */
+
+static int tape_push(gb_period_tape *tp, const gb_radau5 *r)
+{
+    if (tp->n == tp->cap) {
+        size_t cap = tp->cap ? 2 * tp->cap : 1024;
+        double *a = realloc(tp->told, cap * sizeof *a);
+        if (a == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        tp->told = a;
+        double *b = realloc(tp->tnew, cap * sizeof *b);
+        if (b == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        tp->tnew = b;
+        double (*c)[4][GB_NSTATE] = realloc(tp->cont, cap * sizeof *c);
+        if (c == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        tp->cont = c;
+        tp->cap = cap;
+    }
+    tp->told[tp->n] = r->told;
+    tp->tnew[tp->n] = r->t;
+    memcpy(tp->cont[tp->n], r->cont, sizeof r->cont);
+    tp->n++;
+    return GB_OK;
+}
+
+int gb_stepper_record_period(gb_stepper *st, double period, gb_period_tape *tape)
+{
+    memset(tape, 0, sizeof *tape);
+    if (st->opt.integrator != GB_INTEGRATOR_RADAU5 || !st->cv_ready || !(period > 0.0))
+        return gb_error_set(GB_EINVAL, "stepper: a periodic record needs a reset radau5 and a "
+                            "period > 0 (got %g s)", period);
+    memcpy(tape->ref, st->ref, sizeof tape->ref);
+    gb_radau5 *r = &st->rad;
+    const double t_end = st->t + period;
+    int rc = GB_OK;
+    /* the step that holds the current time, unless the integrator has not moved */
+    if (r->t > r->told && (rc = tape_push(tape, r)) != GB_OK)
+        goto fail;
+    /* gb_stepper_advance's steps (the same limits), until t_end is inside the last */
+    for (long k = 0; r->t < t_end; k++) {
+        if (k >= GB_IMPLICIT_MAX_STEPS) {
+            rc = gb_error_set(GB_ECONFIG, "radau5 took more than %ld steps over one period "
+                              "(t = %g s) with simulation.rtol = %g and simulation.atol = %g: "
+                              "loosen them", (long)GB_IMPLICIT_MAX_STEPS, r->t, st->opt.rtol,
+                              st->opt.atol);
+            goto fail;
+        }
+        double limit = gb_model_next_pitch_node(st->m, r->t, st->ref[3] + r->y[3]);
+        if ((rc = gb_radau5_step(r, limit)) != GB_OK || (rc = tape_push(tape, r)) != GB_OK)
+            goto fail;
+    }
+    st->steps = r->steps;
+    st->nfe = r->nfe;
+    return GB_OK;
+fail:
+    gb_period_tape_free(tape);
+    return rc;
+}
+
+void gb_period_tape_eval(gb_period_tape *tape, double t, double y[GB_NSTATE])
+{
+    /* the step [told, tnew] holding t (the first whose end is not before it: as
+     * gb_stepper_advance, which stops at the first step ending at or past t); from the
+     * last look-up's, as the record's times mostly increase */
+    size_t i = tape->hint < tape->n ? tape->hint : 0;
+    if (i > 0 && tape->tnew[i - 1] >= t)
+        i = 0;
+    while (i + 1 < tape->n && tape->tnew[i] < t)
+        i++;
+    tape->hint = i;
+    gb_radau5_dense_poly((const double (*)[GB_NSTATE])tape->cont[i], tape->told[i], tape->tnew[i],
+                         t, y);
+    for (int k = 0; k < GB_NSTATE; k++)
+        y[k] += tape->ref[k];
+}
+
+void gb_period_tape_free(gb_period_tape *tape)
+{
+    free(tape->told);
+    free(tape->tnew);
+    free(tape->cont);
+    memset(tape, 0, sizeof *tape);
+}
+
+double gb_stepper_weight(const gb_stepper *st, int i, const double y[GB_NSTATE])
+{
+    return 1.0 / (st->rad.atol[i] + st->rad.rtol * fabs(y[i] - st->ref[i]));
+}

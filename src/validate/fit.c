@@ -32,6 +32,7 @@ void gb_fit_options_init(gb_fit_options *opt)
     opt->use_te = opt->use_shapes = opt->use_trends = 1;
     opt->max_order = GB_RESULTS_MAX_ORDER;
     opt->line_Hz = NAN;   /* the campaign's line_frequency_hz */
+    opt->periodic = 1;
 }
 
 int gb_fit_free_parse(const char *spec, gb_fit_free *out)
@@ -319,6 +320,7 @@ static int apply(const fit_ctx *cx, const double *x, gb_params *p)
     }
     if (gb_params_validate(p) != GB_OK)
         return gb_error_code();
+    p->periodic_record = cx->opt->periodic;   /* an evaluation's simulations (docs/fit.md) */
     return GB_OK;
 }
 
