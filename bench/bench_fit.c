@@ -4,11 +4,17 @@
  * campaign's true gearbox (datasets/campaign/README.md) relative to its reported 2 sigma.
  * usage: bench_fit [--campaign FILE] [--jobs N] [--max-iter N] [--free KEY[=LO:HI]]...
  *                  [--terms te,shapes,trends] [--set S.K=V]... [--fd-step H] [--max-order K]
- *                  [--line-hz F]
+ *                  [--line-hz F] [--no-periodic]
  * Default free parameters: inertia.worm_mass_kg, inertia.gear_mass_kg, friction.mu,
- * stiffness.bearing_worm_y_N_per_m. */
+ * stiffness.bearing_worm_y_N_per_m. The default configuration is the fit that is right
+ * for this campaign (docs/fit.md, "Speed, and the shipped campaign"): `--terms
+ * shapes,trends` (its TE cannot be fitted), the campaign's line frequency, radau5 at
+ * rtol 1e-11 and atol 1e-16 (set first: a --set overrides them), and periodic records
+ * (gb_fit_options.periodic; --no-periodic integrates every simulation's whole record). */
+#define _DEFAULT_SOURCE   /* getloadavg */
 #include "gearbench/error.h"
 #include "gearbench/fit.h"
+#include "gearbench/model.h"
 #include "gearbench/validate.h"
 
 #include <math.h>
@@ -35,8 +41,13 @@ int main(int argc, char **argv)
     const char *campaign = GB_SOURCE_DIR "/datasets/campaign/campaign.ini";
     gb_fit_options opt;
     gb_fit_options_init(&opt);
-    const char *frees[GB_FIT_MAX_PARAMS], *sets[32];
+    const char *frees[GB_FIT_MAX_PARAMS], *sets[40];
     size_t nf = 0, ns = 0;
+    /* the tolerances the fit of this campaign needs (docs/fit.md); --set comes after */
+    sets[ns++] = "simulation.integrator=radau5";
+    sets[ns++] = "simulation.rtol=1e-11";
+    sets[ns++] = "simulation.atol=1e-16";
+    opt.use_te = 0;   /* --terms shapes,trends */
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--campaign") == 0 && i + 1 < argc)
             campaign = argv[++i];
@@ -46,7 +57,7 @@ int main(int argc, char **argv)
             opt.max_iter = atoi(argv[++i]);
         else if (strcmp(argv[i], "--free") == 0 && i + 1 < argc && nf < GB_FIT_MAX_PARAMS)
             frees[nf++] = argv[++i];
-        else if (strcmp(argv[i], "--set") == 0 && i + 1 < argc && ns < 32)
+        else if (strcmp(argv[i], "--set") == 0 && i + 1 < argc && ns < 40)
             sets[ns++] = argv[++i];
         else if (strcmp(argv[i], "--max-order") == 0 && i + 1 < argc)
             opt.max_order = (size_t)atol(argv[++i]);
@@ -64,7 +75,7 @@ int main(int argc, char **argv)
         } else {
             fprintf(stderr, "usage: bench_fit [--campaign FILE] [--jobs N] [--max-iter N] "
                             "[--free KEY[=LO:HI]]... [--terms LIST] [--set S.K=V]... [--fd-step H] "
-                            "[--max-order K] [--line-hz F]\n");
+                            "[--max-order K] [--line-hz F] [--no-periodic]\n");
             return 64;
         }
     }
@@ -91,6 +102,9 @@ int main(int argc, char **argv)
             gb_campaign_destroy(c);
             return 78;
         }
+    double load0[1] = {NAN}, load1[1] = {NAN};
+    if (getloadavg(load0, 1) != 1)
+        load0[0] = NAN;
     double w0 = now(), c0 = cpu_seconds();
     gb_fit_result *r = NULL;
     int rc = gb_fit_run(c, fr, nf, &opt, &r);
@@ -100,12 +114,18 @@ int main(int argc, char **argv)
         gb_campaign_destroy(c);
         return 70;
     }
+    if (getloadavg(load1, 1) != 1)
+        load1[0] = NAN;
     printf("bench_fit: %zu-parameter fit of %s (%zu tests), %d threads\n", nf, campaign, c->n_tests, r->jobs);
+    printf("  terms %s%s%s, %s rtol %g atol %g, %s records\n", opt.use_te ? "te " : "",
+           opt.use_shapes ? "shapes " : "", opt.use_trends ? "trends" : "",
+           gb_integrator_name(c->params.integrator), c->params.rtol, c->params.atol,
+           opt.periodic ? "periodic" : "whole");
     printf("  %s after %zu iterations, %zu model evaluations (%zu simulations)\n", r->status,
            r->iterations, r->n_evals, r->n_evals * c->n_tests);
     printf("  chi2 %.6g -> %.6g, reduced %.4g on %zu dof\n", r->chi2_start, r->chi2, r->reduced_chi2, r->dof);
-    printf("  time: %.1f s wall (target %.0f s: %s), %.1f s CPU\n\n", wall, TARGET_S,
-           wall <= TARGET_S ? "met" : "MISSED", cpu);
+    printf("  time: %.1f s wall (target %.0f s: %s), %.1f s CPU; load average %.2f -> %.2f\n\n", wall,
+           TARGET_S, wall <= TARGET_S ? "met" : "MISSED", cpu, load0[0], load1[0]);
     printf("  %-36s %11s %11s %10s %11s %9s  %s\n", "parameter", "start", "value", "stderr", "truth",
            "|err|/2s", "identifiable");
     for (size_t k = 0; k < r->n_params; k++) {

@@ -1,8 +1,9 @@
 /* The calibration's contract (docs/fit.md, gearbench/fit.h) without running a fit: the
  * --free spec parser (KEY, KEY=LO:HI, and every malformed form refused with GB_EINVAL),
- * the options' defaults, and gb_fit_run's refusals before any work (no free parameter,
- * an unknown key, a choice key, a key twice, LO >= HI, bounds outside the key's range, a
- * start outside its bounds, bad options), each naming what is wrong; destroy(NULL). */
+ * the options' defaults (periodic records on), and gb_fit_run's refusals before any work
+ * (no free parameter, an unknown key, a choice key, a key twice, LO >= HI, bounds outside
+ * the key's range, a start outside its bounds, bad options), each naming what is wrong;
+ * destroy(NULL). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -51,6 +52,7 @@ static void test_options(void **state)
     assert_true(o.use_te && o.use_shapes && o.use_trends);
     assert_true(o.fd_step == 1e-3 && o.xtol == 1e-6);
     assert_int_equal(o.max_order, GB_RESULTS_MAX_ORDER);
+    assert_int_equal(o.periodic, 1);   /* periodic records (docs/fit.md) */
     gb_fit_result_destroy(NULL);
 }
 
