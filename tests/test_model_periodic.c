@@ -3,7 +3,8 @@
  * revolution integrated after the settling and repeated gives the integrated record:
  * the first period to the bit, the rest within the integrator's own error (a few atol
  * of displacement times the bearing stiffness), in a fraction of the steps; the state's
- * change over the period is at the tolerance's level (the settled state is periodic).
+ * change over the period is at the tolerance's level (the settled state is periodic);
+ * an unsettled one (a settling too short) is not repeated: the record is integrated on.
  * Where the excitation has no period of a worm revolution (a ripple in Hz or at a
  * fractional order, a speed law, the worm at rest), with another integrator than radau5,
  * or when the record is not longer than a period, the whole record is integrated: the
@@ -181,6 +182,33 @@ static void without_a_period_the_whole_record_is_integrated(void **state)
     same_without_a_period(q, "a record within one period");
 }
 
+/* a settling too short to reach the steady state (1 ms, where the transient takes about
+ * 10): the state's change over the period is thousands of tolerances, so the record is
+ * integrated on, bit for bit the whole record, and the mismatch says why */
+static void an_unsettled_state_is_not_repeated(void **state)
+{
+    (void)state;
+    gb_params p;
+    shipped(&p);
+    p.rtol = 1e-6;
+    p.atol = 1e-12;
+    p.settle_s = 0.001;
+    p.duration_s = 0.12;
+    trace a, b;
+    gb_model_run ra, rb;
+    run(&p, &a, &ra);
+    p.periodic_record = 1;
+    run(&p, &b, &rb);
+    print_message("unsettled: mismatch %.3g tolerances\n", rb.period_mismatch);
+    assert_true(rb.period_s == 0.0);
+    assert_true(rb.period_mismatch > 1e3);
+    assert_memory_equal(a.f, b.f, 8 * a.n * sizeof *a.f);
+    assert_memory_equal(a.u, b.u, 8 * a.n * sizeof *a.u);
+    assert_true(ra.steps == rb.steps);
+    trace_free(&a);
+    trace_free(&b);
+}
+
 /* without a ripple the excitation is the mesh's alone (steps land on its pitch nodes):
  * the period is the worm revolution all the same */
 static void period_without_a_ripple(void **state)
@@ -213,6 +241,7 @@ int main(void)
         cmocka_unit_test(periodic_record_is_the_integrated_record),
         cmocka_unit_test(without_a_period_the_whole_record_is_integrated),
         cmocka_unit_test(period_without_a_ripple),
+        cmocka_unit_test(an_unsettled_state_is_not_repeated),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -21,6 +21,10 @@ static void stepper_setup(const gb_params *p, double dt, gb_stepper_options *opt
     }
 }
 
+/* A periodic record is used when the state's change over the period is at most this many
+ * of the integrator's tolerances (gb_model_run.period_mismatch). */
+#define GB_PERIOD_MISMATCH_MAX 10.0
+
 /* The period of the excitation when the run may be a periodic record (gb_params
  * periodic_record, docs/model.md "The periodic record"), else 0: radau5, a constant
  * operating point (no law), a worm turning, and a ripple, if any, locked to a whole order
@@ -84,7 +88,7 @@ int gb_model_integrate(const gb_model *m, size_t extra, gb_model_start_fn start,
     /* A periodic record: one period from the settling's end t_s integrated, the rest of
      * the record read from it at t_s + ((t - t_s) mod T), when the record is longer. */
     const double t_s = (double)n_settle * dt, T = record_period(m, &opt);
-    int periodic = T > 0.0 && (double)(n + extra) * dt > T;
+    int periodic = T > 0.0 && (double)(n + extra) * dt > T, whole_after = 0;
     if (periodic) {
         if ((rc = gb_stepper_record_period(st, T, &tape)) != GB_OK)
             goto done;
@@ -94,17 +98,23 @@ int gb_model_integrate(const gb_model *m, size_t extra, gb_model_start_fn start,
         gb_period_tape_eval(&tape, t_s + T, y1);
         for (int i = 0; i < GB_NSTATE; i++)
             worst = fmax(worst, fabs(y1[i] - y0[i]) * gb_stepper_weight(st, i, y0));
-        run->period_s = T;
         run->period_mismatch = worst;
         tape.hint = 0;
+        /* not settled (a transient left: thousands of tolerances where a settled state
+         * gives 0.1 to 3, docs/model.md): the rest of the record is integrated on from the
+         * period's end, which is the whole-record integration bit for bit */
+        whole_after = worst > GB_PERIOD_MISMATCH_MAX;
+        if (!whole_after)
+            run->period_s = T;
     }
     gb_model_state s;
     for (size_t j = 0; j < n + extra; j++) {
         double t = (double)(n_settle + j) * dt;
-        if (periodic) {
+        if (periodic && t - t_s < T) {
             /* within the first period the time itself (the same bits as advancing to it) */
-            double tau = t - t_s < T ? t : t_s + fmod(t - t_s, T);
-            gb_period_tape_eval(&tape, tau, y);
+            gb_period_tape_eval(&tape, t, y);
+        } else if (periodic && !whole_after) {
+            gb_period_tape_eval(&tape, t_s + fmod(t - t_s, T), y);
         } else if ((rc = gb_stepper_advance(st, t, y)) != GB_OK) {
             goto done;
         }

@@ -89,11 +89,12 @@ typedef struct gb_model_run {
     size_t n_settle, n;      /* samples of settling (not observed), samples recorded */
     double h_rk4;            /* s, the rk4 step used (the largest <= step_s dividing 1/fs); 0: cvode */
     long steps, rhs_evals;   /* the solver's counts, filled when the run ends */
-    /* a periodic record (gb_params.periodic_record honoured): the period integrated
-     * (s, a worm revolution) and the state's change over it, max_i |y_i(t_s + T) -
-     * y_i(t_s)| / (atol_i + rtol |y_i|) in the integrator's weights (t_s the settling's
-     * end): the remaining transient plus the integrator's error, in tolerances. period_s
-     * 0: the whole record was integrated. */
+    /* a periodic record (gb_params.periodic_record honoured): the period repeated (s, a
+     * worm revolution) and the state's change over it, max_i |y_i(t_s + T) - y_i(t_s)| /
+     * (atol_i + rtol |y_i|) in the integrator's weights (t_s the settling's end): the
+     * remaining transient plus the integrator's error, in tolerances. Above 10 (not
+     * settled) the record is integrated on instead, and period_s is 0 with the mismatch
+     * kept. period_s 0, mismatch 0: no period was tried. */
     double period_s, period_mismatch;
 } gb_model_run;
 
