@@ -8,6 +8,7 @@
 #include "gearbench/chain.h"
 #include "gearbench/error.h"
 #include "common/big_alloc.h"
+#include "common/threads.h"
 #include "dsp/dsp_internal.h"
 #include "dsp/fftw_plan.h"
 #include "dsp/tach_internal.h"
@@ -820,8 +821,13 @@ static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_option
     if (check_options(opt) != GB_OK)
         return NULL;
     chain_run c = { .in = in, .opt = opt, .S = opt->samples_per_rev, .jobs = 1 };
-    if (reference(&c) != GB_OK || select_channels(in, opt, c.tach_index, &c.sel, &c.nsel) != GB_OK)
+    /* the tach's read and edges run before the channels are shared out: on the same
+     * number of threads (common/threads.h) */
+    const int saved_threads = gb_threads_set(opt->jobs);
+    if (reference(&c) != GB_OK || select_channels(in, opt, c.tach_index, &c.sel, &c.nsel) != GB_OK) {
+        gb_threads_set(saved_threads);
         return NULL;
+    }
     pthread_mutex_init(&c.lock, NULL);
     c.jobs = chain_jobs(opt, c.nsel);
     const size_t nsel = c.nsel;
@@ -849,6 +855,7 @@ static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_option
         rc = filter_channels(&c);
     gb_chain_result *res = c.res;
     chain_run_free(&c);
+    gb_threads_set(saved_threads);
     if (rc != GB_OK) {
         gb_chain_result_destroy(res);
         return NULL;

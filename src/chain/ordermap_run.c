@@ -10,6 +10,7 @@
 #include "chain_internal.h"
 #include "dsp/dsp_internal.h"
 #include "dsp/tach_internal.h"
+#include "io/recording_stream.h"
 
 #include <math.h>
 #include <omp.h>
@@ -174,12 +175,16 @@ static int map_channels(gb_ordermap_result *r, const gb_ordermap *m, const doubl
 
 /* Where the channels come from: a recording in memory, or a file read a channel at a
  * time into each thread's own buffer (one handle, read under a lock: one thread at a
- * time per handle), so that six channels of a minute need two buffers, not six. */
+ * time per handle, unless the reader serialises itself: an HDF5 file's driver locks
+ * HDF5 and inflates each channel's chunks outside that lock, so that the threads
+ * inflate in parallel; gb_recording_stream_concurrent), so that six channels of a
+ * minute need two buffers, not six. */
 typedef struct map_input {
     const gb_recording *rec;           /* or */
     gb_recording_file *file;
     const char *path;                  /* the file's, for the chain */
     const gb_read_options *ropt;
+    int concurrent;                    /* file: its channels may be read from several threads */
 } map_input;
 
 static size_t input_count(const map_input *in)
@@ -214,8 +219,12 @@ static int input_samples(const map_input *in, size_t i, double *buf, size_t len,
         return rc;
     }
     int rc;
+    if (in->concurrent) {
+        rc = gb_recording_file_read(in->file, i, 0, buf, len);
+    } else {
 #pragma omp critical(gb_ordermap_read)
-    rc = gb_recording_file_read(in->file, i, 0, buf, len);
+        rc = gb_recording_file_read(in->file, i, 0, buf, len);
+    }
     *x = buf;
     return rc;
 }
@@ -526,6 +535,8 @@ static gb_ordermap_result *order_map(const map_input *in, const gb_ordermap_run_
     co.keep_angle_signals = 0;
     co.drop_time_grid = 1;
     co.max_speed_variation = INFINITY;
+    if (co.jobs == 0)
+        co.jobs = opt->threads;   /* the tach's read and edges: the map's threads */
     if (!(opt->chain.from_s < t_end)) {
         gb_error_set(GB_EINVAL, "the analysed span starts at %g s, beyond the end of the recording (%.6g s)",
                      opt->chain.from_s, t_end);
@@ -694,7 +705,7 @@ static gb_ordermap_result *frequency_map(const gb_recording *rec, const gb_order
 {
     int *idx = NULL;
     size_t nc = 0;
-    const map_input in = { rec, NULL, NULL, NULL };
+    const map_input in = { rec, NULL, NULL, NULL, 1 };
     if (select_channels(&in, &opt->chain, &idx, &nc) != GB_OK)
         return NULL;
     gb_channel c0;
@@ -809,7 +820,7 @@ gb_ordermap_result *gb_ordermap_run(const gb_recording *rec, const gb_ordermap_r
     }
     if (check_options(opt, &W) != GB_OK)
         return NULL;
-    const map_input in = { rec, NULL, NULL, NULL };
+    const map_input in = { rec, NULL, NULL, NULL, 1 };
     return opt->frequency ? frequency_map(rec, opt) : order_map(&in, opt, W);
 }
 
@@ -896,7 +907,8 @@ gb_ordermap_result *gb_ordermap_run_file(const char *path, const gb_read_options
         /* the order map reads each channel when a thread takes it, into that thread's
          * buffer; the chain reads the tach */
         gb_recording_file *f = gb_recording_file_open(path, &ro);
-        const map_input in = { NULL, f, path, ropt };
+        const map_input in = { NULL, f, path, ropt,
+                               f != NULL && gb_recording_stream_concurrent(gb_recording_file_stream(f)) };
         if (f != NULL)
             r = order_map(&in, opt, W);
         gb_recording_file_close(f);

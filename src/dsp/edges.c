@@ -11,6 +11,7 @@
 #include "gearbench/error.h"
 #include "dsp_internal.h"
 #include "tach_internal.h"
+#include "common/threads.h"
 
 #include <math.h>
 #include <pthread.h>
@@ -814,14 +815,71 @@ typedef struct scan {
     size_t cnt, cap;
 } scan;
 
+/* One crossing as the detector times it, before it is kept or dropped. */
+typedef struct crossing {
+    size_t k;             /* the crossing of the threshold (an index of the window) */
+    double te;            /* its edge time, s */
+    int whole, slow, fits; /* its step's windows whole; a drift; the kernel fitted */
+} crossing;
+
+/* The crossing at xs[k] -> xs[k + 1] timed: its own step's midpoint (automatic
+ * threshold), the linear crossing, then the band-limited one. Reads xs only: the
+ * crossings of a window are timed on any number of threads with the same bits. */
+static void time_crossing(const scan *sc, const double *xs, size_t wn, size_t g0, crossing *cr)
+{
+    const size_t k = cr->k;
+    const double sthr = sc->sthr;
+    size_t kc = k;
+    double cthr = sthr;
+    int whole = 1;
+    cr->slow = 0;
+    if (sc->automatic) {
+        double pre, post, noise;
+        /* whole windows only: shorter ones hold the neighbours' ringing */
+        whole = step_levels(xs, wn, k, sthr, STEP_WIN, &pre, &post, &noise);
+        if (whole && post - pre < 0.5 * sc->span && xs[k + 1] - xs[k] < 0.25 * sc->span) {
+            /* the level itself drifts across the threshold (a coupled level that
+             * droops through it), or a slow edge: counted, decided below (a
+             * one-sample spike crosses fast: it stays, an extra edge for the pulse
+             * check) */
+            cr->slow = 1;
+        } else if (whole && fabs(0.5 * (pre + post) - sthr) > sc->move + 4.0 * noise) {
+            const double lt = 0.5 * (pre + post);
+            size_t j = crossing_near(xs, wn, k, lt);
+            if (j != SIZE_MAX) {
+                kc = j;
+                cthr = lt;
+            }
+        }
+    }
+    cr->whole = whole;
+    cr->fits = 1;
+    double u = (cthr - xs[kc]) / (xs[kc + 1] - xs[kc]);
+    if (sc->sinc) {
+        if (kc + 1 < sc->N || kc + sc->N >= wn) {
+            cr->fits = 0;   /* the kernel does not fit: no band-limited reconstruction */
+            return;
+        }
+        u = refine_sinc(sc->kn, xs, kc, cthr, u);
+    }
+    cr->te = ((double)(kc + g0) + u) / sc->fs;
+}
+
+/* Crossings timed on several threads from this many on (fewer: not worth the threads) */
+enum { PARALLEL_CROSSINGS = 256 };
+
 /* Crossings k in [kb, ke) (indices of the channel) on xs[wn] = s * x[g0, g0 + wn):
  * every sample the detector reads for k lies in the window (the caller's margins;
- * at the channel's own ends the window's ends are the channel's). */
+ * at the channel's own ends the window's ends are the channel's). Three passes: the
+ * crossings (the hysteresis' state from one to the next), their times (each on its
+ * own samples: in parallel, gb_threads()), and which of them are edges (each against
+ * the edges kept before it). */
 static int scan_range(scan *sc, const double *xs, size_t wn, size_t g0, size_t kb, size_t ke)
 {
-    const size_t N = sc->N;
     const double sthr = sc->sthr, arm = sc->arm;
     const size_t end = ke - g0;
+    size_t nc = 0, cap = 0;
+    crossing *cr = NULL;
     for (size_t k = kb - g0; k < end; k++) {
         /* the state between edges, by a search each: disarmed, nothing happens until a
          * sample below `arm`, which arms (and may itself start a crossing); armed,
@@ -835,37 +893,36 @@ static int scan_range(scan *sc, const double *xs, size_t wn, size_t g0, size_t k
         k = next_crossing(xs, k, end, sthr);
         if (k >= end)
             break;
-        const size_t kg = k + g0;
         sc->armed = 0;
-        size_t kc = k;
-        double cthr = sthr;
-        int whole = 1;
-        if (sc->automatic) {
-            double pre, post, noise;
-            /* whole windows only: shorter ones hold the neighbours' ringing */
-            whole = step_levels(xs, wn, k, sthr, STEP_WIN, &pre, &post, &noise);
-            if (whole && post - pre < 0.5 * sc->span && xs[k + 1] - xs[k] < 0.25 * sc->span) {
-                /* the level itself drifts across the threshold (a coupled level that
-                 * droops through it), or a slow edge: counted, decided below (a
-                 * one-sample spike crosses fast: it stays, an extra edge for the pulse
-                 * check) */
-                sc->slow++;
-            } else if (whole && fabs(0.5 * (pre + post) - sthr) > sc->move + 4.0 * noise) {
-                const double lt = 0.5 * (pre + post);
-                size_t j = crossing_near(xs, wn, k, lt);
-                if (j != SIZE_MAX) {
-                    kc = j;
-                    cthr = lt;
-                }
+        if (nc == cap) {
+            size_t ncap = cap ? 2 * cap : 1024;
+            crossing *p = realloc(cr, ncap * sizeof *p);
+            if (p == NULL) {
+                free(cr);
+                return gb_error_set(GB_ENOMEM, "out of memory");
             }
+            cr = p;
+            cap = ncap;
         }
-        double u = (cthr - xs[kc]) / (xs[kc + 1] - xs[kc]);
-        if (sc->sinc) {
-            if (kc + 1 < N || kc + N >= wn)
-                continue;   /* the kernel does not fit: no band-limited reconstruction */
-            u = refine_sinc(sc->kn, xs, kc, cthr, u);
-        }
-        double te = ((double)(kc + g0) + u) / sc->fs;
+        cr[nc++].k = k;
+    }
+    const int nt = nc >= PARALLEL_CROSSINGS ? gb_threads() : 1;
+    if (nt > 1) {
+#pragma omp parallel for schedule(static) num_threads(nt)
+        for (size_t i = 0; i < nc; i++)
+            time_crossing(sc, xs, wn, g0, &cr[i]);
+    } else {
+        for (size_t i = 0; i < nc; i++)
+            time_crossing(sc, xs, wn, g0, &cr[i]);
+    }
+    int rc = GB_OK;
+    for (size_t i = 0; i < nc; i++) {
+        const size_t kg = cr[i].k + g0;
+        const int whole = cr[i].whole;
+        sc->slow += (size_t)cr[i].slow;
+        if (!cr[i].fits)
+            continue;
+        const double te = cr[i].te;
         double *out = sc->out;
         const size_t cnt = sc->cnt;
         if (sc->automatic && whole && !sc->prev_whole && cnt > 0 && kg - sc->prev_k <= 2 * STEP_GAP &&
@@ -879,13 +936,13 @@ static int scan_range(scan *sc, const double *xs, size_t wn, size_t g0, size_t k
         }
         if (cnt > 0 && (!(te > out[cnt - 1]) || (sc->automatic && te - out[cnt - 1] < 1.0 / sc->fs)))
             continue;   /* a step re-timed onto the previous edge: not a new edge */
-        int rc = push_edge(&sc->out, &sc->cnt, &sc->cap, te);
-        if (rc != GB_OK)
-            return rc;
+        if ((rc = push_edge(&sc->out, &sc->cnt, &sc->cap, te)) != GB_OK)
+            break;
         sc->prev_k = kg;
         sc->prev_whole = whole;
     }
-    return GB_OK;
+    free(cr);
+    return rc;
 }
 
 static int check_edge_options(double fs, const gb_edge_options *opt)

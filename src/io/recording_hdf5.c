@@ -17,6 +17,7 @@
 #include "driver.h"
 #include "fletcher32.h"
 #include "common/big_alloc.h"
+#include "common/threads.h"
 
 #include <hdf5.h>
 #include <libdeflate.h>
@@ -657,12 +658,14 @@ static int checksum_mismatch(const reader *r, const h5_chan *c, size_t o, size_t
 }
 
 #if H5_VERSION_GE(1, 10, 3)
-/* The stored bytes dst[stored] of chunk k (mask: the filters the writer skipped)
- * checked and undone into c->plain (decode_chunk's result); raw: the deflate path's
- * buffer (dst is it when the chunk is deflated). Touches the channel and its buffers
- * only: safe outside the lock. */
-static int undo_chunk(const reader *r, h5_chan *c, size_t k, unsigned char *dst, size_t stored,
-                      uint32_t mask, const unsigned char *raw, struct libdeflate_decompressor *inflater)
+/* The stored bytes dst[stored] of chunk k of channel c (mask: the filters the writer
+ * skipped) checked and undone into plain[elem * piece] (deflated: dst holds a deflate
+ * stream, else the plain bytes themselves and plain == dst): 1 and *shuffled; 0 to leave
+ * the chunk to H5Dread; -1 after gb_error_set when its checksum does not match.
+ * Reads the channel's description only: safe outside the lock, on any thread. */
+static int undo_bytes(const reader *r, const h5_chan *c, size_t k, const unsigned char *dst, size_t stored,
+                      uint32_t mask, int deflated, struct libdeflate_decompressor *inflater,
+                      unsigned char *plain, int *shuffled)
 {
     const size_t plain_bytes = c->elem * c->piece;
     size_t bytes = stored;
@@ -683,25 +686,69 @@ static int undo_chunk(const reader *r, h5_chan *c, size_t k, unsigned char *dst,
     } else if (c->deflate_at < 0 && bytes != plain_bytes) {
         return 0;
     }
-    if (dst == raw) {
+    if (deflated) {
         if (!(mask & (1u << c->deflate_at))) {
             /* HDF5's deflate filter stores zlib streams (header, adler32 trailer) */
             size_t got = 0;
-            if (libdeflate_zlib_decompress(inflater, raw, bytes, c->plain, plain_bytes,
+            if (libdeflate_zlib_decompress(inflater, dst, bytes, plain, plain_bytes,
                                            &got) != LIBDEFLATE_SUCCESS || got != plain_bytes)
                 return 0;
         } else {
             /* the writer skipped the filter for this chunk: stored as it is */
             if (bytes != plain_bytes)
                 return 0;
-            memcpy(c->plain, raw, plain_bytes);
+            memcpy(plain, dst, plain_bytes);
         }
     }
-    c->plain_k = k;
-    c->plain_shuffled = c->shuffle_at >= 0 && !(mask & (1u << c->shuffle_at));
+    *shuffled = c->shuffle_at >= 0 && !(mask & (1u << c->shuffle_at));
     return 1;
 }
 
+/* The stored bytes dst[stored] of chunk k (mask: the filters the writer skipped)
+ * checked and undone into c->plain (decode_chunk's result); raw: the deflate path's
+ * buffer (dst is it when the chunk is deflated). Touches the channel and its buffers
+ * only: safe outside the lock. */
+static int undo_chunk(const reader *r, h5_chan *c, size_t k, unsigned char *dst, size_t stored,
+                      uint32_t mask, const unsigned char *raw, struct libdeflate_decompressor *inflater)
+{
+    int shuffled = 0;
+    int got = undo_bytes(r, c, k, dst, stored, mask, dst == raw, inflater, c->plain, &shuffled);
+    if (got > 0) {
+        c->plain_k = k;
+        c->plain_shuffled = shuffled;
+    }
+    return got;
+}
+
+#endif
+
+#if H5_VERSION_GE(1, 10, 3)
+/* The stored size of chunk k of a direct channel, when the direct path may read it: 1;
+ * 0 to leave it to H5Dread. Called under the lock. A stored chunk larger than the file,
+ * or than deflate could have expanded it, is not ours to trust: H5Dread will judge it.
+ * The size is the one H5Dread_chunk reads (the chunk index's record): in a corrupt file
+ * H5Dget_chunk_storage_size can say less (a fuzzed file: 16 against the 17 bytes the
+ * read then wrote past the buffer). Undeflated, it must be the plain size (and the
+ * checksum's 4 bytes). */
+static int stored_size(const reader *r, const h5_chan *c, size_t k, hsize_t *stored)
+{
+    const size_t plain_bytes = c->elem * c->piece;
+    hsize_t off[1] = { (hsize_t)(k * c->piece) };
+    *stored = 0;
+#if H5_VERSION_GE(1, 10, 5)
+    unsigned index_mask = 0;
+    haddr_t addr = HADDR_UNDEF;
+    if (H5Dget_chunk_info_by_coord(c->dset, off, &index_mask, &addr, stored) < 0 ||
+        addr == HADDR_UNDEF || *stored == 0 ||
+#else
+    if (H5Dget_chunk_storage_size(c->dset, off, stored) < 0 || *stored == 0 ||
+#endif
+        *stored > (hsize_t)r->file_size || *stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024)
+        return 0;
+    if (c->deflate_at < 0 && *stored != plain_bytes + (c->fletcher_at >= 0 ? 4 : 0))
+        return 0;
+    return 1;
+}
 #endif
 
 /* Chunk k of a direct channel undone into c->plain: 1; 0 to leave it to H5Dread; -1
@@ -724,19 +771,7 @@ static int decode_chunk(reader *r, h5_chan *c, size_t k, int release)
         return 0;
     hsize_t off[1] = { (hsize_t)(k * c->piece) }, stored = 0;
     uint32_t mask = 0;
-    /* a stored chunk larger than the file, or than deflate could have expanded it, is
-     * not ours to trust: H5Dread will judge it. The size is the one H5Dread_chunk reads
-     * (the chunk index's record): in a corrupt file H5Dget_chunk_storage_size can say
-     * less (a fuzzed file: 16 against the 17 bytes the read then wrote past the buffer) */
-#if H5_VERSION_GE(1, 10, 5)
-    unsigned index_mask = 0;
-    haddr_t addr = HADDR_UNDEF;
-    if (H5Dget_chunk_info_by_coord(c->dset, off, &index_mask, &addr, &stored) < 0 ||
-        addr == HADDR_UNDEF || stored == 0 ||
-#else
-    if (H5Dget_chunk_storage_size(c->dset, off, &stored) < 0 || stored == 0 ||
-#endif
-        stored > (hsize_t)r->file_size || stored > (hsize_t)plain_bytes + plain_bytes / 8 + 1024)
+    if (!stored_size(r, c, k, &stored))
         return 0;
     /* without deflate in the pipeline a chunk lands in plain directly */
     unsigned char *dst = c->plain;
@@ -744,8 +779,6 @@ static int decode_chunk(reader *r, h5_chan *c, size_t k, int release)
         if (!grow_buf(raw, raw_cap, (size_t)stored))
             return 0;
         dst = *raw;
-    } else if (stored != plain_bytes + (c->fletcher_at >= 0 ? 4 : 0)) {
-        return 0;
     }
     if (H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask, dst) < 0)
         return 0;
@@ -964,6 +997,105 @@ static int gb_io_hdf5_stream_read(gb_h5_stream *s, size_t i, size_t o, double *o
     return rc;
 }
 
+/* ---- a channel read whole on several threads ----
+ * The stored chunks are fetched one after another under the lock (H5Dread_chunk: HDF5
+ * is not thread-safe), then checked, inflated and converted on gb_threads() threads,
+ * each chunk into its own part of out[] (each its own bits: the same on any count).
+ * Any chunk the direct path refuses is then read by H5Dread, in order, under the lock;
+ * the first failing chunk (the lowest) reports, as the chunk-by-chunk read would. */
+enum { PARALLEL_MIN_CHUNKS = 4 };
+
+#if H5_VERSION_GE(1, 10, 3)
+/* GB_OK, an error (set), or GB_ENOTIMPL (not set) when the channel is not read so. */
+static int load_parallel(reader *r, h5_chan *c, double *out, size_t n)
+{
+    const size_t nk = (n + c->piece - 1) / c->piece, plain_bytes = c->elem * c->piece;
+    const int nt = gb_threads();
+    if (!c->direct || nk < PARALLEL_MIN_CHUNKS || nt < 2)
+        return GB_ENOTIMPL;
+    size_t *at = malloc((nk + 1) * sizeof *at);
+    uint32_t *mask = calloc(nk, sizeof *mask);
+    signed char *state = calloc(nk, 1);   /* 1: fetched, then undone; 0: H5Dread; -1: checksum */
+    unsigned char *raw = NULL;
+    if (at == NULL || mask == NULL || state == NULL) {
+        free(at);
+        free(mask);
+        free(state);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    /* the stored sizes (the chunks the direct path takes), then the bytes, one block */
+    size_t total = 0;
+    for (size_t k = 0; k < nk; k++) {
+        hsize_t stored = 0;
+        at[k] = total;
+        if (stored_size(r, c, k, &stored) && (size_t)stored <= SIZE_MAX - total) {
+            state[k] = 1;
+            total += (size_t)stored;
+        }
+    }
+    at[nk] = total;
+    if (total > 0 && (raw = malloc(total)) == NULL) {
+        free(at);
+        free(mask);
+        free(state);
+        return gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu stored bytes)", c->info.name,
+                            total);
+    }
+    for (size_t k = 0; k < nk; k++) {
+        hsize_t off[1] = { (hsize_t)(k * c->piece) };
+        if (state[k] == 1 && H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask[k], raw + at[k]) < 0)
+            state[k] = 0;
+    }
+    pthread_mutex_unlock(&hdf5_mutex);
+    const int deflated = c->deflate_at >= 0;
+    /* a thread that cannot have its buffers leaves its chunks to H5Dread */
+#pragma omp parallel num_threads(nt)
+    {
+        struct libdeflate_decompressor *inf = deflated ? libdeflate_alloc_decompressor() : NULL;
+        unsigned char *plain = deflated ? malloc(plain_bytes) : NULL;
+#pragma omp for schedule(dynamic, 1)
+        for (size_t k = 0; k < nk; k++) {
+            if (state[k] != 1 || (deflated && (inf == NULL || plain == NULL))) {
+                if (state[k] == 1)
+                    state[k] = 0;
+                continue;
+            }
+            unsigned char *bytes = raw + at[k];
+            unsigned char *p = deflated ? plain : bytes;
+            int sh = 0;
+            int got = undo_bytes(r, c, k, bytes, at[k + 1] - at[k], mask[k], deflated, inf, p, &sh);
+            if (got > 0) {
+                const size_t o = k * c->piece, m = n - o < c->piece ? n - o : c->piece;
+                chunk_to_double(p, c->piece, c->elem, sh, 0, out + o, m);
+            }
+            state[k] = (signed char)(got > 0 ? 1 : got < 0 ? -1 : 0);
+        }
+        free(plain);
+        libdeflate_free_decompressor(inf);
+    }
+    pthread_mutex_lock(&hdf5_mutex);
+    free(raw);
+    free(mask);
+    free(at);
+    int rc = GB_OK;
+    for (size_t k = 0; rc == GB_OK && k < nk; k++) {
+        const size_t o = k * c->piece, m = n - o < c->piece ? n - o : c->piece;
+        if (state[k] < 0)
+            rc = checksum_mismatch(r, c, o, m);
+        else if (state[k] == 0)
+            rc = read_hyperslab(r, c, o, out + o, m);
+    }
+    free(state);
+    return rc;
+}
+#else
+static int load_parallel(reader *r, h5_chan *c, double *out, size_t n)
+{
+    (void)r; (void)c; (void)out; (void)n;
+    return GB_ENOTIMPL;
+}
+#endif
+
 static int gb_io_hdf5_stream_load(gb_h5_stream *s, size_t i, double **data)
 {
     h5_chan *c = &s->ch[i];
@@ -975,7 +1107,10 @@ static int gb_io_hdf5_stream_load(gb_h5_stream *s, size_t i, double **data)
     if (x == NULL)
         return gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu samples)", c->info.name, n);
     gb_io_hdf5_lock();
-    int rc = h5_say_checksum(read_range(&s->r, c, 0, x, n, 0));
+    int rc = load_parallel(&s->r, c, x, n);
+    if (rc == GB_ENOTIMPL)
+        rc = read_range(&s->r, c, 0, x, n, 0);
+    rc = h5_say_checksum(rc);
     gb_io_hdf5_unlock();
     /* read whole: its chunk is not needed again */
     free(c->plain);
