@@ -12,6 +12,8 @@
 
 #include "gearbench/error.h"
 #include "gearbench/tach.h"
+#include "../src/common/threads.h"
+#include "../src/dsp/tach_internal.h"
 
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_integration.h>
@@ -559,6 +561,70 @@ static void test_edges_failures(void **state)
     assert_int_equal(gb_edges_detect(x, N, FS, NULL, &t, &n), GB_EINVAL);
 }
 
+/* a source over x[] that serves windows through a copy (as a file's reader does) */
+typedef struct copy_src {
+    const double *x;
+    double *buf;
+} copy_src;
+
+static const double *copy_window(void *ctx, size_t a, size_t b)
+{
+    copy_src *c = ctx;
+    memcpy(c->buf, c->x + a, (b - a) * sizeof *c->buf);
+    return c->buf;
+}
+
+/* The crossings are timed on several threads (gb_threads, from 256 crossings a
+ * window on): 1, 2 and 3 threads give the same edges to the bit, rising and falling,
+ * the whole channel and window by window (a source), on a noisy 12 s train of 9000
+ * edges with a drifting speed. */
+static void test_edges_threads_same_bits(void **state)
+{
+    (void)state;
+    gb_speed_profile p = { 1800.0, 0.05, 0.4, 0.02, 1, 0.0 };
+    gb_pulse_synth_options so;
+    gb_pulse_synth_options_init(&so, 25);
+    gb_test_train tr;
+    assert_int_equal(gb_test_pulse_train(&p, 12.0, FS, &so, 0.05, 5, &tr), GB_OK);
+    double *buf = malloc(tr.n * sizeof *buf);
+    assert_non_null(buf);
+    copy_src cs = { tr.x, buf };
+    gb_sample_source src = { .length = tr.n, .data = NULL, .window = copy_window, .ctx = &cs };
+    for (int pol = 0; pol < 2; pol++) {
+        gb_edge_options eo;
+        gb_edge_options_init(&eo);
+        eo.polarity = pol == 0 ? GB_EDGE_RISING : GB_EDGE_FALLING;
+        double *one = NULL, *won = NULL;
+        size_t n1 = 0, w1 = 0;
+        int whole = 0;
+        int saved = gb_threads_set(1);
+        assert_int_equal(gb_edges_detect(tr.x, tr.n, FS, &eo, &one, &n1), GB_OK);
+        assert_int_equal(gb_edges_detect_source(&src, 0, tr.n, FS, &eo, &won, &w1, &whole), GB_OK);
+        assert_int_equal(whole, 0);
+        assert_true(n1 > 8900 && n1 < 9100);
+        assert_int_equal(w1, n1);
+        assert_memory_equal(won, one, n1 * sizeof *one);
+        for (int t = 2; t <= 3; t++) {
+            gb_threads_set(t);
+            double *many = NULL, *wmany = NULL;
+            size_t nm = 0, wm = 0;
+            assert_int_equal(gb_edges_detect(tr.x, tr.n, FS, &eo, &many, &nm), GB_OK);
+            assert_int_equal(gb_edges_detect_source(&src, 0, tr.n, FS, &eo, &wmany, &wm, &whole), GB_OK);
+            assert_int_equal(nm, n1);
+            assert_int_equal(wm, n1);
+            if (memcmp(many, one, n1 * sizeof *one) != 0 || memcmp(wmany, one, n1 * sizeof *one) != 0)
+                fail_msg("polarity %d: %d threads time other edges than one", pol, t);
+            free(many);
+            free(wmany);
+        }
+        gb_threads_set(saved);
+        free(one);
+        free(won);
+    }
+    free(buf);
+    gb_test_train_free(&tr);
+}
+
 int main(void)
 {
     gsl_set_error_handler_off();
@@ -575,6 +641,7 @@ int main(void)
         cmocka_unit_test(test_edges_given_threshold),
         cmocka_unit_test(test_edges_levels),
         cmocka_unit_test(test_edges_failures),
+        cmocka_unit_test(test_edges_threads_same_bits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -14,6 +14,7 @@
 #include "gearbench/error.h"
 #include "gearbench/recording.h"
 #include "../src/io/fletcher32.h"
+#include "../src/common/threads.h"
 
 #include <hdf5/serial/hdf5.h>
 
@@ -41,7 +42,9 @@ static int teardown(void **state)
     return 0;
 }
 
-enum { N = 10000, CHUNK = 4096 };   /* 3 chunks, the last one partial */
+/* 10 chunks, the last one partial: a channel read whole has its chunks inflated on
+ * several threads (from 4 chunks on), the same bits as one */
+enum { N = 40000, CHUNK = 4096 };
 
 /* float32 values of every kind: smooth, noisy, negative, subnormal, huge, NaN, Inf */
 static void make_values(float *v, size_t n)
@@ -167,7 +170,7 @@ static double *hdf5_reference(const char *path)
 
 static void check_layout(layout lay, const char *file)
 {
-    float v[N];
+    static float v[N];
     make_values(v, N);
     const char *path = gb_test_path(tmp, file);
     make_file(path, lay, v);
@@ -215,7 +218,7 @@ static void other_layouts_fall_back(void **state)
 static void corrupt_chunk_is_refused(void **state)
 {
     (void)state;
-    float v[N];
+    static float v[N];
     make_values(v, N);
     const char *path = gb_test_path(tmp, "corrupt.h5");
     make_file(path, LAY_CORRUPT_CHUNK, v);
@@ -225,6 +228,96 @@ static void corrupt_chunk_is_refused(void **state)
     assert_int_equal(gb_error_code(), GB_EDATA);
     if (strstr(gb_error_message(), "cannot read channel 'x'") == NULL)
         fail_msg("message \"%s\"", gb_error_message());
+}
+
+/* The channel read whole on 1, 2 and 3 threads: the same bits in every layout; a
+ * chunk that fails its checksum, or two, refused with the same message whatever the
+ * threads (the lowest chunk's samples named). */
+static gb_recording *read_on(const char *path, int threads)
+{
+    const int saved = gb_threads_set(threads);
+    gb_recording *rec = gb_recording_read(path, NULL);
+    gb_threads_set(saved);
+    return rec;
+}
+
+/* flip one byte in the middle of chunk k (of `chunk` samples) of /channels/x (its
+ * checksum then fails) */
+static void damage_chunk(const char *path, hsize_t k, hsize_t chunk)
+{
+    hid_t f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+    hid_t d = H5Dopen2(f, "/channels/x", H5P_DEFAULT);
+    assert_true(d >= 0);
+    hsize_t off = k * chunk, stored = 0;
+    assert_true(H5Dget_chunk_storage_size(d, &off, &stored) >= 0);
+    unsigned char *raw = malloc(stored);
+    uint32_t mask = 0;
+    assert_true(H5Dread_chunk(d, H5P_DEFAULT, &off, &mask, raw) >= 0);
+    raw[stored / 2] ^= 0x10;
+    assert_true(H5Dwrite_chunk(d, H5P_DEFAULT, mask, &off, (size_t)stored, raw) >= 0);
+    free(raw);
+    H5Dclose(d);
+    H5Fclose(f);
+}
+
+static void threads_give_the_same_bits(void **state)
+{
+    (void)state;
+    static float v[N];
+    make_values(v, N);
+    const layout lays[] = { LAY_SHUFFLE_DEFLATE, LAY_DEFLATE, LAY_SHUFFLE, LAY_PLAIN_CHUNKED, LAY_FLETCHER,
+                            LAY_FLOAT64, LAY_MISSING_CHUNK, LAY_UNFILTERED_CHUNK, LAY_BIG_ENDIAN };
+    for (size_t l = 0; l < sizeof lays / sizeof lays[0]; l++) {
+        const char *path = gb_test_path(tmp, "threads.h5");
+        make_file(path, lays[l], v);
+        gb_recording *one = read_on(path, 1);
+        if (one == NULL)
+            fail_msg("layout %zu: %s", l, gb_error_message());
+        gb_channel a;
+        assert_int_equal(gb_recording_get(one, "x", &a), GB_OK);
+        for (int t = 2; t <= 3; t++) {
+            gb_recording *many = read_on(path, t);
+            gb_channel b;
+            assert_non_null(many);
+            assert_int_equal(gb_recording_get(many, "x", &b), GB_OK);
+            assert_int_equal(b.length, a.length);
+            if (memcmp(a.data, b.data, N * sizeof(double)) != 0)
+                fail_msg("layout %zu: %d threads read other bits than one", l, t);
+            gb_recording_destroy(many);
+        }
+        gb_recording_destroy(one);
+    }
+    /* checksums (the writer's layout: shuffle, deflate, then fletcher32 over the stored
+     * bytes; 65536 samples a chunk): chunk 3 of 5 damaged, then chunk 1 as well */
+    enum { LEN = 300000, WCHUNK = 65536 };
+    double *x = malloc(LEN * sizeof *x);
+    assert_non_null(x);
+    for (size_t i = 0; i < LEN; i++)
+        x[i] = sin(0.001 * (double)i);
+    gb_recording *w = gb_recording_create();
+    assert_int_equal(gb_recording_add_owned(w, "x", "V", 1000.0, x, LEN), GB_OK);
+    const char *path = gb_test_path(tmp, "damaged.h5");
+    gb_write_options wo = { .format = GB_FORMAT_HDF5, .float32 = 1, .deflate_level = -1 };
+    assert_int_equal(gb_recording_write(w, path, &wo), GB_OK);
+    gb_recording_destroy(w);
+    for (int round = 0; round < 2; round++) {
+        damage_chunk(path, round == 0 ? 3 : 1, WCHUNK);
+        const char *want = round == 0 ? "samples 196608-262143: checksum mismatch"
+                                      : "samples 65536-131071: checksum mismatch";
+        char first[512] = "";
+        for (int t = 1; t <= 3; t++) {
+            gb_error_clear();
+            gb_recording *rec = read_on(path, t);
+            assert_null(rec);
+            assert_int_equal(gb_error_code(), GB_EDATA);
+            if (strstr(gb_error_message(), want) == NULL)
+                fail_msg("%d threads: message \"%s\", not naming %s", t, gb_error_message(), want);
+            if (t == 1)
+                snprintf(first, sizeof first, "%s", gb_error_message());
+            else
+                assert_string_equal(gb_error_message(), first);
+        }
+    }
 }
 
 /* Our own writer's files take the direct path; a round trip stays exact across
@@ -365,6 +458,7 @@ int main(void)
         cmocka_unit_test(direct_layouts_read_as_hdf5_does),
         cmocka_unit_test(other_layouts_fall_back),
         cmocka_unit_test(corrupt_chunk_is_refused),
+        cmocka_unit_test(threads_give_the_same_bits),
         cmocka_unit_test(writer_round_trip_across_channels),
         cmocka_unit_test(fletcher32_equals_hdf5_loop),
         cmocka_unit_test(fletcher32_equals_what_hdf5_stores),

@@ -7,6 +7,7 @@
 #include "gearbench/ordermap_run.h"
 #include "gearbench/error.h"
 #include "common/big_alloc.h"
+#include "common/threads.h"
 #include "chain_internal.h"
 #include "dsp/dsp_internal.h"
 #include "dsp/tach_internal.h"
@@ -402,6 +403,28 @@ static int revolution_speeds(const gb_tach *tach, double first_s, size_t R, doub
     return GB_OK;
 }
 
+/* segment g's grid times (its t[] already placed) from the theta(t) inverse, made
+ * relative to its first sample i0, and the samples it reads */
+static int segment_times(const order_job *j, const gb_shaft_angle *sa, double theta0, size_t M, size_t hop,
+                         segment *g)
+{
+    const size_t a = g->fa * hop;
+    size_t piece = 0;
+    int rc = gb_shaft_angle_times_uniform_range(sa, theta0, M / g->d, a / g->d, a / g->d + g->n, g->t, &piece);
+    if (rc != GB_OK)
+        return rc;
+    /* the span's samples and a margin of twice the interpolation's support */
+    const double pad = 2.0 * gb_resampler_margin(j->fs, 0.0) * j->fs + 64.0;
+    double lo = floor(g->t[0] * j->fs - pad), hi = ceil(g->t[g->n - 1] * j->fs + pad);
+    g->i0 = lo > 0.0 ? (size_t)lo : 0;
+    size_t i1 = hi < (double)(j->len - 1) ? (size_t)hi : j->len - 1;
+    g->n_in = i1 - g->i0 + 1;
+    const double t0 = (double)g->i0 / j->fs;
+    for (size_t i = 0; i < g->n; i++)
+        g->t[i] = fmin(fmax(g->t[i] - t0, 0.0), (double)(g->n_in - 1) / j->fs);
+    return GB_OK;
+}
+
 /* the segments, their grids' divisors and times, and one map per divisor */
 static int plan_segments(order_job *j, const gb_tach *tach, double first_s, double theta0, size_t R,
                          size_t M, size_t W, size_t hop, const gb_ordermap_options *mo, const double *frpm,
@@ -466,24 +489,21 @@ static int plan_segments(order_job *j, const gb_tach *tach, double first_s, doub
     if (rc == GB_OK && (j->times = gb_big_alloc((total > 0 ? total : 1) * sizeof *j->times)) == NULL)
         rc = gb_error_set(GB_ENOMEM, "out of memory");
     for (size_t s = 0, at = 0; rc == GB_OK && s < nseg; s++) {
-        segment *g = &seg[s];
-        const size_t a = g->fa * hop;
-        g->t = j->times + at;
-        at += g->n;
-        size_t piece = 0;
-        rc = gb_shaft_angle_times_uniform_range(sa, theta0, M / g->d, a / g->d, a / g->d + g->n, g->t, &piece);
-        if (rc == GB_OK) {
-            /* the span's samples and a margin of twice the interpolation's support */
-            const double pad = 2.0 * gb_resampler_margin(j->fs, 0.0) * j->fs + 64.0;
-            double lo = floor(g->t[0] * j->fs - pad), hi = ceil(g->t[g->n - 1] * j->fs + pad);
-            g->i0 = lo > 0.0 ? (size_t)lo : 0;
-            size_t i1 = hi < (double)(j->len - 1) ? (size_t)hi : j->len - 1;
-            g->n_in = i1 - g->i0 + 1;
-            const double t0 = (double)g->i0 / j->fs;
-            for (size_t i = 0; i < g->n; i++)
-                g->t[i] = fmin(fmax(g->t[i] - t0, 0.0), (double)(g->n_in - 1) / j->fs);
-        }
+        seg[s].t = j->times + at;
+        at += seg[s].n;
     }
+    /* each segment's times on its own walk from the first piece: the same bits on any
+     * number of threads; the lowest failing segment, timed again here, reports */
+    size_t bad = nseg;
+    const int nt = rc == GB_OK && nseg > 1 ? gb_threads() : 1;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(nt) if (nt > 1)
+    for (size_t s = 0; s < nseg; s++)
+        if (segment_times(j, sa, theta0, M, hop, &seg[s]) != GB_OK) {
+#pragma omp critical(gb_ordermap_segment)
+            bad = s < bad ? s : bad;
+        }
+    if (rc == GB_OK && bad < nseg)
+        rc = segment_times(j, sa, theta0, M, hop, &seg[bad]);
     j->seg = seg;
     j->n_seg = nseg;
     free(rev);
@@ -503,7 +523,20 @@ static void free_segments(order_job *j, segment *seg)
 
 static int select_channels(const map_input *in, const gb_chain_options *co, int **idx, size_t *n);
 
+static gb_ordermap_result *order_map_threads(const map_input *in, const gb_ordermap_run_options *opt,
+                                             size_t W);
+
+/* the map on opt->threads throughout (common/threads.h: the grid's times too) */
 static gb_ordermap_result *order_map(const map_input *in, const gb_ordermap_run_options *opt, size_t W)
+{
+    const int saved = gb_threads_set(opt->threads);
+    gb_ordermap_result *r = order_map_threads(in, opt, W);
+    gb_threads_set(saved);
+    return r;
+}
+
+static gb_ordermap_result *order_map_threads(const map_input *in, const gb_ordermap_run_options *opt,
+                                             size_t W)
 {
     int *idx = NULL;
     size_t nc = 0;
