@@ -425,6 +425,22 @@ static int segment_times(const order_job *j, const gb_shaft_angle *sa, double th
     return GB_OK;
 }
 
+typedef struct seg_job {
+    const order_job *j;
+    const gb_shaft_angle *sa;
+    double theta0;
+    size_t M, hop;
+    segment *seg;
+    int *rc;
+} seg_job;
+
+static void seg_one(void *ctx, size_t s, int t)
+{
+    (void)t;
+    const seg_job *q = ctx;
+    q->rc[s] = segment_times(q->j, q->sa, q->theta0, q->M, q->hop, &q->seg[s]);
+}
+
 /* the segments, their grids' divisors and times, and one map per divisor */
 static int plan_segments(order_job *j, const gb_tach *tach, double first_s, double theta0, size_t R,
                          size_t M, size_t W, size_t hop, const gb_ordermap_options *mo, const double *frpm,
@@ -494,16 +510,19 @@ static int plan_segments(order_job *j, const gb_tach *tach, double first_s, doub
     }
     /* each segment's times on its own walk from the first piece: the same bits on any
      * number of threads; the lowest failing segment, timed again here, reports */
-    size_t bad = nseg;
-    const int nt = rc == GB_OK && nseg > 1 ? gb_threads() : 1;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(nt) if (nt > 1)
-    for (size_t s = 0; s < nseg; s++)
-        if (segment_times(j, sa, theta0, M, hop, &seg[s]) != GB_OK) {
-#pragma omp critical(gb_ordermap_segment)
-            bad = s < bad ? s : bad;
-        }
-    if (rc == GB_OK && bad < nseg)
-        rc = segment_times(j, sa, theta0, M, hop, &seg[bad]);
+    int *seg_rc = rc == GB_OK ? calloc(nseg > 0 ? nseg : 1, sizeof *seg_rc) : NULL;
+    if (rc == GB_OK && seg_rc == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    if (rc == GB_OK) {
+        seg_job sj = { j, sa, theta0, M, hop, seg, seg_rc };
+        gb_parallel_for(nseg, gb_threads(), seg_one, &sj);
+        for (size_t s = 0; s < nseg; s++)
+            if (seg_rc[s] != GB_OK) {
+                rc = segment_times(j, sa, theta0, M, hop, &seg[s]);
+                break;
+            }
+    }
+    free(seg_rc);
     j->seg = seg;
     j->n_seg = nseg;
     free(rev);

@@ -865,8 +865,26 @@ static void time_crossing(const scan *sc, const double *xs, size_t wn, size_t g0
     cr->te = ((double)(kc + g0) + u) / sc->fs;
 }
 
-/* Crossings timed on several threads from this many on (fewer: not worth the threads) */
-enum { PARALLEL_CROSSINGS = 256 };
+/* Crossings timed on several threads from this many on (fewer: not worth the threads),
+ * TIMING_BLOCK at a time */
+enum { PARALLEL_CROSSINGS = 256, TIMING_BLOCK = 128 };
+
+typedef struct timing_job {
+    const scan *sc;
+    const double *xs;
+    size_t wn, g0;
+    crossing *cr;
+    size_t nc;
+} timing_job;
+
+static void time_block(void *ctx, size_t b, int t)
+{
+    (void)t;
+    const timing_job *j = ctx;
+    const size_t i1 = (b + 1) * TIMING_BLOCK < j->nc ? (b + 1) * TIMING_BLOCK : j->nc;
+    for (size_t i = b * TIMING_BLOCK; i < i1; i++)
+        time_crossing(j->sc, j->xs, j->wn, j->g0, &j->cr[i]);
+}
 
 /* Crossings k in [kb, ke) (indices of the channel) on xs[wn] = s * x[g0, g0 + wn):
  * every sample the detector reads for k lies in the window (the caller's margins;
@@ -908,9 +926,8 @@ static int scan_range(scan *sc, const double *xs, size_t wn, size_t g0, size_t k
     }
     const int nt = nc >= PARALLEL_CROSSINGS ? gb_threads() : 1;
     if (nt > 1) {
-#pragma omp parallel for schedule(static) num_threads(nt)
-        for (size_t i = 0; i < nc; i++)
-            time_crossing(sc, xs, wn, g0, &cr[i]);
+        timing_job job = { sc, xs, wn, g0, cr, nc };
+        gb_parallel_for((nc + TIMING_BLOCK - 1) / TIMING_BLOCK, nt, time_block, &job);
     } else {
         for (size_t i = 0; i < nc; i++)
             time_crossing(sc, xs, wn, g0, &cr[i]);

@@ -999,13 +999,53 @@ static int gb_io_hdf5_stream_read(gb_h5_stream *s, size_t i, size_t o, double *o
 
 /* ---- a channel read whole on several threads ----
  * The stored chunks are fetched one after another under the lock (H5Dread_chunk: HDF5
- * is not thread-safe), then checked, inflated and converted on gb_threads() threads,
+ * is not thread-safe), then checked, inflated and converted on gb_threads() threads
+ * (gb_parallel_for),
  * each chunk into its own part of out[] (each its own bits: the same on any count).
  * Any chunk the direct path refuses is then read by H5Dread, in order, under the lock;
  * the first failing chunk (the lowest) reports, as the chunk-by-chunk read would. */
 enum { PARALLEL_MIN_CHUNKS = 4 };
 
 #if H5_VERSION_GE(1, 10, 3)
+enum { UNDO_MAX_THREADS = 16 };
+
+typedef struct undo_job {
+    const reader *r;
+    const h5_chan *c;
+    unsigned char *raw;         /* the stored chunks, chunk k at raw + at[k] */
+    const size_t *at;           /* [nk + 1] */
+    const uint32_t *mask;       /* [nk] */
+    signed char *state;         /* [nk] */
+    double *out;
+    size_t n;
+    int deflated;
+    struct libdeflate_decompressor *inflater[UNDO_MAX_THREADS];
+    unsigned char *plain[UNDO_MAX_THREADS];
+} undo_job;
+
+/* chunk k checked, inflated and converted into its part of out[] (thread t's buffers) */
+static void undo_one(void *ctx, size_t k, int t)
+{
+    undo_job *j = ctx;
+    const h5_chan *c = j->c;
+    if (j->state[k] != 1)
+        return;
+    if (j->deflated && (j->inflater[t] == NULL || j->plain[t] == NULL)) {
+        j->state[k] = 0;
+        return;
+    }
+    unsigned char *bytes = j->raw + j->at[k];
+    unsigned char *p = j->deflated ? j->plain[t] : bytes;
+    int sh = 0;
+    int got = undo_bytes(j->r, c, k, bytes, j->at[k + 1] - j->at[k], j->mask[k], j->deflated, j->inflater[t], p,
+                         &sh);
+    if (got > 0) {
+        const size_t o = k * c->piece, m = j->n - o < c->piece ? j->n - o : c->piece;
+        chunk_to_double(p, c->piece, c->elem, sh, 0, j->out + o, m);
+    }
+    j->state[k] = (signed char)(got > 0 ? 1 : got < 0 ? -1 : 0);
+}
+
 /* GB_OK, an error (set), or GB_ENOTIMPL (not set) when the channel is not read so. */
 static int load_parallel(reader *r, h5_chan *c, double *out, size_t n)
 {
@@ -1048,30 +1088,18 @@ static int load_parallel(reader *r, h5_chan *c, double *out, size_t n)
     }
     pthread_mutex_unlock(&hdf5_mutex);
     const int deflated = c->deflate_at >= 0;
-    /* a thread that cannot have its buffers leaves its chunks to H5Dread */
-#pragma omp parallel num_threads(nt)
-    {
-        struct libdeflate_decompressor *inf = deflated ? libdeflate_alloc_decompressor() : NULL;
-        unsigned char *plain = deflated ? malloc(plain_bytes) : NULL;
-#pragma omp for schedule(dynamic, 1)
-        for (size_t k = 0; k < nk; k++) {
-            if (state[k] != 1 || (deflated && (inf == NULL || plain == NULL))) {
-                if (state[k] == 1)
-                    state[k] = 0;
-                continue;
-            }
-            unsigned char *bytes = raw + at[k];
-            unsigned char *p = deflated ? plain : bytes;
-            int sh = 0;
-            int got = undo_bytes(r, c, k, bytes, at[k + 1] - at[k], mask[k], deflated, inf, p, &sh);
-            if (got > 0) {
-                const size_t o = k * c->piece, m = n - o < c->piece ? n - o : c->piece;
-                chunk_to_double(p, c->piece, c->elem, sh, 0, out + o, m);
-            }
-            state[k] = (signed char)(got > 0 ? 1 : got < 0 ? -1 : 0);
-        }
-        free(plain);
-        libdeflate_free_decompressor(inf);
+    undo_job job = { r, c, raw, at, mask, state, out, n, deflated, { NULL }, { NULL } };
+    const int nthreads = nt < UNDO_MAX_THREADS ? nt : UNDO_MAX_THREADS;
+    /* each thread its inflater and plain buffer: a thread without them leaves its
+     * chunks to H5Dread */
+    for (int t = 0; deflated && t < nthreads; t++) {
+        job.inflater[t] = libdeflate_alloc_decompressor();
+        job.plain[t] = malloc(plain_bytes);
+    }
+    gb_parallel_for(nk, nthreads, undo_one, &job);
+    for (int t = 0; t < nthreads; t++) {
+        free(job.plain[t]);
+        libdeflate_free_decompressor(job.inflater[t]);
     }
     pthread_mutex_lock(&hdf5_mutex);
     free(raw);
