@@ -288,8 +288,9 @@ static void threads_give_the_same_bits(void **state)
         gb_recording_destroy(one);
     }
     /* checksums (the writer's layout: shuffle, deflate, then fletcher32 over the stored
-     * bytes; 65536 samples a chunk): chunk 3 of 5 damaged, then chunk 1 as well */
-    enum { LEN = 300000, WCHUNK = 65536 };
+     * bytes; 65536 samples a chunk): chunk 35 of 40 damaged (the second batch of 32
+     * chunks the parallel read fetches at a time), then chunk 1 as well */
+    enum { LEN = 40 * 65536 - 1000, WCHUNK = 65536 };
     double *x = malloc(LEN * sizeof *x);
     assert_non_null(x);
     for (size_t i = 0; i < LEN; i++)
@@ -300,9 +301,23 @@ static void threads_give_the_same_bits(void **state)
     gb_write_options wo = { .format = GB_FORMAT_HDF5, .float32 = 1, .deflate_level = -1 };
     assert_int_equal(gb_recording_write(w, path, &wo), GB_OK);
     gb_recording_destroy(w);
+    gb_recording *r1 = read_on(path, 1), *r3 = read_on(path, 3);
+    assert_non_null(r1);
+    assert_non_null(r3);
+    gb_channel c1, c3;
+    assert_int_equal(gb_recording_get(r1, "x", &c1), GB_OK);
+    assert_int_equal(gb_recording_get(r3, "x", &c3), GB_OK);
+    assert_int_equal(c1.length, LEN);
+    assert_int_equal(c3.length, LEN);
+    assert_memory_equal(c1.data, c3.data, LEN * sizeof(double));
+    for (size_t i = 0; i < LEN; i++)
+        if (c1.data[i] != (double)(float)sin(0.001 * (double)i))
+            fail_msg("sample %zu is %.9g, written %.9g", i, c1.data[i], (double)(float)sin(0.001 * (double)i));
+    gb_recording_destroy(r1);
+    gb_recording_destroy(r3);
     for (int round = 0; round < 2; round++) {
-        damage_chunk(path, round == 0 ? 3 : 1, WCHUNK);
-        const char *want = round == 0 ? "samples 196608-262143: checksum mismatch"
+        damage_chunk(path, round == 0 ? 35 : 1, WCHUNK);
+        const char *want = round == 0 ? "samples 2293760-2359295: checksum mismatch"
                                       : "samples 65536-131071: checksum mismatch";
         char first[512] = "";
         for (int t = 1; t <= 3; t++) {

@@ -1012,10 +1012,11 @@ enum { UNDO_MAX_THREADS = 16 };
 typedef struct undo_job {
     const reader *r;
     const h5_chan *c;
-    unsigned char *raw;         /* the stored chunks, chunk k at raw + at[k] */
-    const size_t *at;           /* [nk + 1] */
-    const uint32_t *mask;       /* [nk] */
-    signed char *state;         /* [nk] */
+    size_t k0;                  /* the batch's first chunk: chunk k0 + b is item b */
+    unsigned char *raw;         /* the batch's stored chunks, item b at raw + at[b] */
+    const size_t *at;           /* [nb + 1] */
+    const uint32_t *mask;       /* [nb] */
+    signed char *state;         /* [nb] */
     double *out;
     size_t n;
     int deflated;
@@ -1023,97 +1024,116 @@ typedef struct undo_job {
     unsigned char *plain[UNDO_MAX_THREADS];
 } undo_job;
 
-/* chunk k checked, inflated and converted into its part of out[] (thread t's buffers) */
-static void undo_one(void *ctx, size_t k, int t)
+/* item b of the batch (chunk k0 + b) checked, inflated and converted into its part of
+ * out[] (thread t's buffers) */
+static void undo_one(void *ctx, size_t b, int t)
 {
     undo_job *j = ctx;
     const h5_chan *c = j->c;
-    if (j->state[k] != 1)
+    const size_t k = j->k0 + b;
+    if (j->state[b] != 1)
         return;
     if (j->deflated && (j->inflater[t] == NULL || j->plain[t] == NULL)) {
-        j->state[k] = 0;
+        j->state[b] = 0;
         return;
     }
-    unsigned char *bytes = j->raw + j->at[k];
+    unsigned char *bytes = j->raw + j->at[b];
     unsigned char *p = j->deflated ? j->plain[t] : bytes;
     int sh = 0;
-    int got = undo_bytes(j->r, c, k, bytes, j->at[k + 1] - j->at[k], j->mask[k], j->deflated, j->inflater[t], p,
+    int got = undo_bytes(j->r, c, k, bytes, j->at[b + 1] - j->at[b], j->mask[b], j->deflated, j->inflater[t], p,
                          &sh);
     if (got > 0) {
         const size_t o = k * c->piece, m = j->n - o < c->piece ? j->n - o : c->piece;
         chunk_to_double(p, c->piece, c->elem, sh, 0, j->out + o, m);
     }
-    j->state[k] = (signed char)(got > 0 ? 1 : got < 0 ? -1 : 0);
+    j->state[b] = (signed char)(got > 0 ? 1 : got < 0 ? -1 : 0);
 }
 
-/* GB_OK, an error (set), or GB_ENOTIMPL (not set) when the channel is not read so. */
-static int load_parallel(reader *r, h5_chan *c, double *out, size_t n)
+/* Chunks [k0, k1) of the channel into out[n]: fetched under the lock (held on entry and
+ * on return), undone on nt threads with the job's buffers; then, in order, a checksum
+ * mismatch reported or a refused chunk read by H5Dread. GB_OK or the error (set). */
+static int load_batch(undo_job *job, int nt, size_t k0, size_t k1)
 {
-    const size_t nk = (n + c->piece - 1) / c->piece, plain_bytes = c->elem * c->piece;
-    const int nt = gb_threads();
-    if (!c->direct || nk < PARALLEL_MIN_CHUNKS || nt < 2)
-        return GB_ENOTIMPL;
-    size_t *at = malloc((nk + 1) * sizeof *at);
-    uint32_t *mask = calloc(nk, sizeof *mask);
-    signed char *state = calloc(nk, 1);   /* 1: fetched, then undone; 0: H5Dread; -1: checksum */
+    reader *r = (reader *)job->r;
+    const h5_chan *c = job->c;
+    const size_t nb = k1 - k0, n = job->n;
+    size_t *at = malloc((nb + 1) * sizeof *at);
+    uint32_t *mask = calloc(nb, sizeof *mask);
+    signed char *state = calloc(nb, 1);   /* 1: fetched, then undone; 0: H5Dread; -1: checksum */
     unsigned char *raw = NULL;
-    if (at == NULL || mask == NULL || state == NULL) {
-        free(at);
-        free(mask);
-        free(state);
-        return gb_error_set(GB_ENOMEM, "out of memory");
-    }
+    int rc = at == NULL || mask == NULL || state == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
     /* the stored sizes (the chunks the direct path takes), then the bytes, one block */
     size_t total = 0;
-    for (size_t k = 0; k < nk; k++) {
+    for (size_t b = 0; rc == GB_OK && b < nb; b++) {
         hsize_t stored = 0;
-        at[k] = total;
-        if (stored_size(r, c, k, &stored) && (size_t)stored <= SIZE_MAX - total) {
-            state[k] = 1;
+        at[b] = total;
+        if (stored_size(r, c, k0 + b, &stored) && (size_t)stored <= SIZE_MAX - total) {
+            state[b] = 1;
             total += (size_t)stored;
         }
     }
-    at[nk] = total;
-    if (total > 0 && (raw = malloc(total)) == NULL) {
-        free(at);
-        free(mask);
-        free(state);
-        return gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu stored bytes)", c->info.name,
-                            total);
+    if (rc == GB_OK) {
+        at[nb] = total;
+        if (total > 0 && (raw = malloc(total)) == NULL)
+            rc = gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu stored bytes)", c->info.name, total);
     }
-    for (size_t k = 0; k < nk; k++) {
-        hsize_t off[1] = { (hsize_t)(k * c->piece) };
-        if (state[k] == 1 && H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask[k], raw + at[k]) < 0)
-            state[k] = 0;
+    for (size_t b = 0; rc == GB_OK && b < nb; b++) {
+        hsize_t off[1] = { (hsize_t)((k0 + b) * c->piece) };
+        if (state[b] == 1 && H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask[b], raw + at[b]) < 0)
+            state[b] = 0;
     }
-    pthread_mutex_unlock(&hdf5_mutex);
-    const int deflated = c->deflate_at >= 0;
-    undo_job job = { r, c, raw, at, mask, state, out, n, deflated, { NULL }, { NULL } };
-    const int nthreads = nt < UNDO_MAX_THREADS ? nt : UNDO_MAX_THREADS;
-    /* each thread its inflater and plain buffer: a thread without them leaves its
-     * chunks to H5Dread */
-    for (int t = 0; deflated && t < nthreads; t++) {
-        job.inflater[t] = libdeflate_alloc_decompressor();
-        job.plain[t] = malloc(plain_bytes);
+    if (rc == GB_OK) {
+        job->raw = raw;
+        job->at = at;
+        job->mask = mask;
+        job->state = state;
+        job->k0 = k0;
+        pthread_mutex_unlock(&hdf5_mutex);
+        gb_parallel_for(nb, nt, undo_one, job);
+        pthread_mutex_lock(&hdf5_mutex);
     }
-    gb_parallel_for(nk, nthreads, undo_one, &job);
-    for (int t = 0; t < nthreads; t++) {
-        free(job.plain[t]);
-        libdeflate_free_decompressor(job.inflater[t]);
-    }
-    pthread_mutex_lock(&hdf5_mutex);
     free(raw);
     free(mask);
     free(at);
-    int rc = GB_OK;
-    for (size_t k = 0; rc == GB_OK && k < nk; k++) {
-        const size_t o = k * c->piece, m = n - o < c->piece ? n - o : c->piece;
-        if (state[k] < 0)
+    for (size_t b = 0; rc == GB_OK && b < nb; b++) {
+        const size_t o = (k0 + b) * c->piece, m = n - o < c->piece ? n - o : c->piece;
+        if (state[b] < 0)
             rc = checksum_mismatch(r, c, o, m);
-        else if (state[k] == 0)
-            rc = read_hyperslab(r, c, o, out + o, m);
+        else if (state[b] == 0)
+            rc = read_hyperslab(r, c, o, job->out + o, m);
     }
     free(state);
+    return rc;
+}
+
+/* GB_OK, an error (set), or GB_ENOTIMPL (not set) when the channel is not read so.
+ * LOAD_BATCH chunks at a time: the stored bytes held at once stay a few MB (at most
+ * LOAD_BATCH * 64 Ki * 8 bytes, and a little more than deflate's worst case). */
+enum { LOAD_BATCH = 32 };
+
+static int load_parallel(reader *r, h5_chan *c, double *out, size_t n)
+{
+    const size_t nk = (n + c->piece - 1) / c->piece, plain_bytes = c->elem * c->piece;
+    int nt = gb_threads();
+    if (!c->direct || nk < PARALLEL_MIN_CHUNKS || nt < 2)
+        return GB_ENOTIMPL;
+    if (nt > UNDO_MAX_THREADS)
+        nt = UNDO_MAX_THREADS;
+    const int deflated = c->deflate_at >= 0;
+    undo_job job = { .r = r, .c = c, .out = out, .n = n, .deflated = deflated };
+    /* each thread its inflater and plain buffer: a thread without them leaves its
+     * chunks to H5Dread */
+    for (int t = 0; deflated && t < nt; t++) {
+        job.inflater[t] = libdeflate_alloc_decompressor();
+        job.plain[t] = malloc(plain_bytes);
+    }
+    int rc = GB_OK;
+    for (size_t k0 = 0; rc == GB_OK && k0 < nk; k0 += LOAD_BATCH)
+        rc = load_batch(&job, nt, k0, nk - k0 < LOAD_BATCH ? nk : k0 + LOAD_BATCH);
+    for (int t = 0; t < nt; t++) {
+        free(job.plain[t]);
+        libdeflate_free_decompressor(job.inflater[t]);
+    }
     return rc;
 }
 #else
