@@ -7,9 +7,11 @@
 #include "gearbench/ordermap_run.h"
 #include "gearbench/error.h"
 #include "common/big_alloc.h"
+#include "common/threads.h"
 #include "chain_internal.h"
 #include "dsp/dsp_internal.h"
 #include "dsp/tach_internal.h"
+#include "io/recording_stream.h"
 
 #include <math.h>
 #include <omp.h>
@@ -174,12 +176,16 @@ static int map_channels(gb_ordermap_result *r, const gb_ordermap *m, const doubl
 
 /* Where the channels come from: a recording in memory, or a file read a channel at a
  * time into each thread's own buffer (one handle, read under a lock: one thread at a
- * time per handle), so that six channels of a minute need two buffers, not six. */
+ * time per handle, unless the reader serialises itself: an HDF5 file's driver locks
+ * HDF5 and inflates each channel's chunks outside that lock, so that the threads
+ * inflate in parallel; gb_recording_stream_concurrent), so that six channels of a
+ * minute need two buffers, not six. */
 typedef struct map_input {
     const gb_recording *rec;           /* or */
     gb_recording_file *file;
     const char *path;                  /* the file's, for the chain */
     const gb_read_options *ropt;
+    int concurrent;                    /* file: its channels may be read from several threads */
 } map_input;
 
 static size_t input_count(const map_input *in)
@@ -214,8 +220,12 @@ static int input_samples(const map_input *in, size_t i, double *buf, size_t len,
         return rc;
     }
     int rc;
+    if (in->concurrent) {
+        rc = gb_recording_file_read(in->file, i, 0, buf, len);
+    } else {
 #pragma omp critical(gb_ordermap_read)
-    rc = gb_recording_file_read(in->file, i, 0, buf, len);
+        rc = gb_recording_file_read(in->file, i, 0, buf, len);
+    }
     *x = buf;
     return rc;
 }
@@ -393,6 +403,44 @@ static int revolution_speeds(const gb_tach *tach, double first_s, size_t R, doub
     return GB_OK;
 }
 
+/* segment g's grid times (its t[] already placed) from the theta(t) inverse, made
+ * relative to its first sample i0, and the samples it reads */
+static int segment_times(const order_job *j, const gb_shaft_angle *sa, double theta0, size_t M, size_t hop,
+                         segment *g)
+{
+    const size_t a = g->fa * hop;
+    size_t piece = 0;
+    int rc = gb_shaft_angle_times_uniform_range(sa, theta0, M / g->d, a / g->d, a / g->d + g->n, g->t, &piece);
+    if (rc != GB_OK)
+        return rc;
+    /* the span's samples and a margin of twice the interpolation's support */
+    const double pad = 2.0 * gb_resampler_margin(j->fs, 0.0) * j->fs + 64.0;
+    double lo = floor(g->t[0] * j->fs - pad), hi = ceil(g->t[g->n - 1] * j->fs + pad);
+    g->i0 = lo > 0.0 ? (size_t)lo : 0;
+    size_t i1 = hi < (double)(j->len - 1) ? (size_t)hi : j->len - 1;
+    g->n_in = i1 - g->i0 + 1;
+    const double t0 = (double)g->i0 / j->fs;
+    for (size_t i = 0; i < g->n; i++)
+        g->t[i] = fmin(fmax(g->t[i] - t0, 0.0), (double)(g->n_in - 1) / j->fs);
+    return GB_OK;
+}
+
+typedef struct seg_job {
+    const order_job *j;
+    const gb_shaft_angle *sa;
+    double theta0;
+    size_t M, hop;
+    segment *seg;
+    int *rc;
+} seg_job;
+
+static void seg_one(void *ctx, size_t s, int t)
+{
+    (void)t;
+    const seg_job *q = ctx;
+    q->rc[s] = segment_times(q->j, q->sa, q->theta0, q->M, q->hop, &q->seg[s]);
+}
+
 /* the segments, their grids' divisors and times, and one map per divisor */
 static int plan_segments(order_job *j, const gb_tach *tach, double first_s, double theta0, size_t R,
                          size_t M, size_t W, size_t hop, const gb_ordermap_options *mo, const double *frpm,
@@ -457,24 +505,24 @@ static int plan_segments(order_job *j, const gb_tach *tach, double first_s, doub
     if (rc == GB_OK && (j->times = gb_big_alloc((total > 0 ? total : 1) * sizeof *j->times)) == NULL)
         rc = gb_error_set(GB_ENOMEM, "out of memory");
     for (size_t s = 0, at = 0; rc == GB_OK && s < nseg; s++) {
-        segment *g = &seg[s];
-        const size_t a = g->fa * hop;
-        g->t = j->times + at;
-        at += g->n;
-        size_t piece = 0;
-        rc = gb_shaft_angle_times_uniform_range(sa, theta0, M / g->d, a / g->d, a / g->d + g->n, g->t, &piece);
-        if (rc == GB_OK) {
-            /* the span's samples and a margin of twice the interpolation's support */
-            const double pad = 2.0 * gb_resampler_margin(j->fs, 0.0) * j->fs + 64.0;
-            double lo = floor(g->t[0] * j->fs - pad), hi = ceil(g->t[g->n - 1] * j->fs + pad);
-            g->i0 = lo > 0.0 ? (size_t)lo : 0;
-            size_t i1 = hi < (double)(j->len - 1) ? (size_t)hi : j->len - 1;
-            g->n_in = i1 - g->i0 + 1;
-            const double t0 = (double)g->i0 / j->fs;
-            for (size_t i = 0; i < g->n; i++)
-                g->t[i] = fmin(fmax(g->t[i] - t0, 0.0), (double)(g->n_in - 1) / j->fs);
-        }
+        seg[s].t = j->times + at;
+        at += seg[s].n;
     }
+    /* each segment's times on its own walk from the first piece: the same bits on any
+     * number of threads; the lowest failing segment, timed again here, reports */
+    int *seg_rc = rc == GB_OK ? calloc(nseg > 0 ? nseg : 1, sizeof *seg_rc) : NULL;
+    if (rc == GB_OK && seg_rc == NULL)
+        rc = gb_error_set(GB_ENOMEM, "out of memory");
+    if (rc == GB_OK) {
+        seg_job sj = { j, sa, theta0, M, hop, seg, seg_rc };
+        gb_parallel_for(nseg, gb_threads(), seg_one, &sj);
+        for (size_t s = 0; s < nseg; s++)
+            if (seg_rc[s] != GB_OK) {
+                rc = segment_times(j, sa, theta0, M, hop, &seg[s]);
+                break;
+            }
+    }
+    free(seg_rc);
     j->seg = seg;
     j->n_seg = nseg;
     free(rev);
@@ -494,7 +542,20 @@ static void free_segments(order_job *j, segment *seg)
 
 static int select_channels(const map_input *in, const gb_chain_options *co, int **idx, size_t *n);
 
+static gb_ordermap_result *order_map_threads(const map_input *in, const gb_ordermap_run_options *opt,
+                                             size_t W);
+
+/* the map on opt->threads throughout (common/threads.h: the grid's times too) */
 static gb_ordermap_result *order_map(const map_input *in, const gb_ordermap_run_options *opt, size_t W)
+{
+    const int saved = gb_threads_set(opt->threads);
+    gb_ordermap_result *r = order_map_threads(in, opt, W);
+    gb_threads_set(saved);
+    return r;
+}
+
+static gb_ordermap_result *order_map_threads(const map_input *in, const gb_ordermap_run_options *opt,
+                                             size_t W)
 {
     int *idx = NULL;
     size_t nc = 0;
@@ -526,6 +587,8 @@ static gb_ordermap_result *order_map(const map_input *in, const gb_ordermap_run_
     co.keep_angle_signals = 0;
     co.drop_time_grid = 1;
     co.max_speed_variation = INFINITY;
+    if (co.jobs == 0)
+        co.jobs = opt->threads;   /* the tach's read and edges: the map's threads */
     if (!(opt->chain.from_s < t_end)) {
         gb_error_set(GB_EINVAL, "the analysed span starts at %g s, beyond the end of the recording (%.6g s)",
                      opt->chain.from_s, t_end);
@@ -694,7 +757,7 @@ static gb_ordermap_result *frequency_map(const gb_recording *rec, const gb_order
 {
     int *idx = NULL;
     size_t nc = 0;
-    const map_input in = { rec, NULL, NULL, NULL };
+    const map_input in = { rec, NULL, NULL, NULL, 1 };
     if (select_channels(&in, &opt->chain, &idx, &nc) != GB_OK)
         return NULL;
     gb_channel c0;
@@ -809,7 +872,7 @@ gb_ordermap_result *gb_ordermap_run(const gb_recording *rec, const gb_ordermap_r
     }
     if (check_options(opt, &W) != GB_OK)
         return NULL;
-    const map_input in = { rec, NULL, NULL, NULL };
+    const map_input in = { rec, NULL, NULL, NULL, 1 };
     return opt->frequency ? frequency_map(rec, opt) : order_map(&in, opt, W);
 }
 
@@ -896,7 +959,8 @@ gb_ordermap_result *gb_ordermap_run_file(const char *path, const gb_read_options
         /* the order map reads each channel when a thread takes it, into that thread's
          * buffer; the chain reads the tach */
         gb_recording_file *f = gb_recording_file_open(path, &ro);
-        const map_input in = { NULL, f, path, ropt };
+        const map_input in = { NULL, f, path, ropt,
+                               f != NULL && gb_recording_stream_concurrent(gb_recording_file_stream(f)) };
         if (f != NULL)
             r = order_map(&in, opt, W);
         gb_recording_file_close(f);
