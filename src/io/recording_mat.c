@@ -177,6 +177,7 @@ typedef struct element {
     uint64_t data_at;         /* v5: where its real data starts in the payload */
     int cls;                  /* v5: its MAT_C_* class (0 when not known) */
     uint64_t inflated;        /* compressed v5: bytes of the miMATRIX inside (tag included) */
+    int be;                   /* its byte order (v4: each matrix its own; v5: the file's) */
 } element;
 
 /* Read `n` bytes at `off`; 0 when short. */
@@ -395,6 +396,30 @@ static int v5_compressed_parts(FILE *fp, element *e, int be)
     return 1;
 }
 
+/* Where a v4 matrix's real data is (MathWorks, "MAT-File Format", level 4: a 20-byte
+ * header, the name, then mrows x ncols values of precision P, column by column, in the
+ * byte order M; the imaginary part, if any, after them), in the fields the v5 range
+ * reads use: e->data_at + 8 bytes from the matrix's start. h holds a header v4_header
+ * accepted. */
+static void v4_parts(const unsigned char *h, element *e)
+{
+    static const int type[6] = { MAT_T_DOUBLE, MAT_T_SINGLE, MAT_T_INT32, MAT_T_INT16, MAT_T_UINT16,
+                                 MAT_T_UINT8 };
+    static const unsigned size[6] = { 8, 4, 4, 2, 2, 1 };
+    const int be = get_u32(h, 0) >= 1000;   /* a little-endian MOPT is below 1000 */
+    const uint32_t t = get_u32(h, be), mrows = get_u32(h + 4, be), ncols = get_u32(h + 8, be);
+    const uint32_t imagf = get_u32(h + 12, be), namlen = get_u32(h + 16, be);
+    const unsigned p = t / 10 % 10;
+    e->be = be;
+    if (t % 10 != 0 || imagf != 0 || p > 5)
+        return;                 /* text, sparse, complex: never a channel */
+    e->data_type = type[p];
+    e->elements = (uint64_t)mrows * ncols;
+    e->data_bytes = e->elements * size[p];
+    e->data_at = 12 + (uint64_t)namlen;
+    e->cls = MAT_C_DOUBLE;
+}
+
 /* The chain of elements after the 128-byte header (v5) or from byte 0 (v4). Every
  * element must fit in the file. */
 static int walk_elements(const char *path, uint64_t size, int version, int be, element **out, size_t *n_out)
@@ -417,6 +442,7 @@ static int walk_elements(const char *path, uint64_t size, int version, int be, e
                                   (unsigned long long)off);
                 break;
             }
+            v4_parts(h, &e);
         } else {
             unsigned char tag[8];
             if (size - off < 8) {
@@ -434,6 +460,7 @@ static int walk_elements(const char *path, uint64_t size, int version, int be, e
                 break;
             }
             e.compressed = type == MAT_T_COMPRESSED;
+            e.be = be;
             e.bytes = 8 + (uint64_t)nb;
             if (!e.compressed)
                 e.bytes = (e.bytes + 7) & ~(uint64_t)7;
@@ -603,6 +630,13 @@ typedef struct mchan {
     unsigned char *zbuf; /* [V5_PIECE]: its compressed input (the stream points into it) */
     uint64_t zpos, zin;  /* plain bytes given out; compressed bytes fed in */
     int zend;            /* the stream reached its end (adler-32 checked) */
+    /* rows of a k x N matrix: the first row channel (the lead) holds the matrix's
+     * cache of two blocks of frames and its stream (see ROW_BLOCK_BYTES) */
+    size_t lead;         /* index of the lead in r->ch */
+    unsigned char *rblk[2];
+    size_t rfirst[2];    /* first frame of each block, SIZE_MAX empty */
+    size_t rframes;      /* frames a block */
+    int rlast;           /* the block used last */
 } mchan;
 
 typedef struct mat_reader {
@@ -680,6 +714,8 @@ static void reader_free(mat_reader *r)
             free(r->ch[i].z);
         }
         free(r->ch[i].zbuf);
+        free(r->ch[i].rblk[0]);
+        free(r->ch[i].rblk[1]);
         free(r->ch[i].plain);
         free(r->ch[i].cache);
         free(r->ch[i].name);
@@ -1223,19 +1259,28 @@ static int fill_caches(mat_reader *r, mchan *c)
     return GB_OK;
 }
 
-/* ---- v5 by range ---- */
+/* ---- v4 and v5 by range ---- */
 
 enum { V5_PIECE = 1 << 16 };
+/* Rows of a k x N matrix: the samples of one row are k elements apart, so a range is
+ * read as the span of whole frames (the k values of one sample index) that holds it,
+ * into a cache of two blocks of frames shared by the matrix's row channels (the chain
+ * reads them side by side: one pread, or one inflate, serves every row). A block is
+ * ROW_BLOCK_BYTES at most (65536 frames of 8 doubles); two, so that reads straddling a
+ * block boundary do not send a compressed stream back to its start. */
+enum { ROW_BLOCK_BYTES = 4 << 20 };
 
-/* 1 when channel c is read by range (a top-level vector or a column of a real numeric
- * v5 variable whose data element the walk found, fitting its variable), else 0; the
- * answer kept in c->v5. */
+/* 1 when channel c is read by range, else 0 (read whole, the cache); the answer kept in
+ * c->v5. Ranged: a top-level vector, column or row of a real numeric v5 or v4 variable
+ * whose data element the walk found, fitting its variable. A row's matrix shares the
+ * stream and the block cache of its first row channel (c->lead). */
 static int v5_ranged(mat_reader *r, mchan *c)
 {
     if (c->v5 != 0)
         return c->v5 > 0;
     c->v5 = -1;
-    if (r->version != 5 || r->el == NULL || c->v != r->top[c->top] || c->rows || !is_real_numeric(c->v))
+    if ((r->version != 5 && r->version != 4) || r->el == NULL || c->v != r->top[c->top] ||
+        !is_real_numeric(c->v))
         return 0;
     const element *e = &r->el[c->top];
     const size_t es = e->data_type > 0 ? Mat_SizeOf((enum matio_types)e->data_type) : 0;
@@ -1250,6 +1295,28 @@ static int v5_ranged(mat_reader *r, mchan *c)
         return 0;
     if (r->fd < 0 && (r->fd = open(r->path, O_RDONLY | O_CLOEXEC)) < 0)
         return 0;
+    if (c->rows) {
+        const size_t k = c->v->dims[0];
+        size_t lead = (size_t)(c - r->ch);
+        for (size_t i = 0; i < r->n_ch; i++)
+            if (r->ch[i].v == c->v && r->ch[i].rows) {
+                lead = i;
+                break;
+            }
+        mchan *l = &r->ch[lead];
+        if (l->rblk[0] == NULL) {
+            size_t frames = ROW_BLOCK_BYTES / (k * es);
+            if (frames == 0)
+                frames = 1;
+            for (int s = 0; s < 2; s++) {
+                if ((l->rblk[s] = malloc(frames * k * es)) == NULL)
+                    return 0;
+                l->rfirst[s] = SIZE_MAX;
+            }
+            l->rframes = frames;
+        }
+        c->lead = lead;
+    }
     c->v5 = 1;
     return 1;
 }
@@ -1304,31 +1371,10 @@ static int v5_inflate(mat_reader *r, mchan *c, unsigned char *dst, size_t want)
     return GB_OK;
 }
 
-/* out[len] = samples [o, o + len) of a v5 channel v5_ranged accepted: the values the
- * whole read gives (the same bytes, raw_to_double). */
-static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
+/* c's compressed stream at plain byte `at` (from the miMATRIX tag): a stream behind it
+ * goes on, one past it starts again from the variable's start. */
+static int v5_seek(mat_reader *r, mchan *c, uint64_t at)
 {
-    const element *e = &r->el[c->top];
-    const size_t es = Mat_SizeOf((enum matio_types)e->data_type);
-    const matvar_t *v = c->v;
-    const uint64_t first = (v->dims[0] == 1 || v->dims[1] == 1) ? o : (uint64_t)c->col * v->dims[0] + o;
-    uint64_t at = 8 + e->data_at + first * es;      /* from the miMATRIX tag */
-    const size_t per = V5_PIECE / es;
-    if (!e->compressed) {
-        while (len > 0) {
-            size_t m = len < per ? len : per;
-            ssize_t got = pread(r->fd, r->v5buf, m * es, (off_t)(e->offset + at));
-            if (got != (ssize_t)(m * es))
-                return gb_error_set(GB_EIO, "cannot read '%s' (channel '%s'): %s", r->path, c->info.name,
-                                    got < 0 ? strerror(errno) : "it ended early");
-            raw_to_double(r->v5buf, e->data_type, r->big_endian, 0, 1, out, m);
-            out += m;
-            len -= m;
-            at += m * es;
-        }
-        return GB_OK;
-    }
-    /* a read behind the stream's position starts the stream again */
     if (c->z == NULL || c->zpos > at) {
         if (c->z == NULL) {
             if ((c->zbuf == NULL && (c->zbuf = malloc(V5_PIECE)) == NULL) ||
@@ -1344,20 +1390,19 @@ static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
         c->zpos = c->zin = 0;
         c->zend = 0;
     }
-    int rc = v5_inflate(r, c, NULL, (size_t)(at - c->zpos));
-    while (rc == GB_OK && len > 0) {
-        size_t m = len < per ? len : per;
-        rc = v5_inflate(r, c, r->v5out, m * es);
-        if (rc == GB_OK)
-            raw_to_double(r->v5out, e->data_type, r->big_endian, 0, 1, out, m);
-        out += m;
-        len -= m;
-    }
-    /* the last sample of the variable: on to the stream's end, for its checksum */
-    const uint64_t end = 8 + e->data_at + (uint64_t)numel(v) * es;
+    return v5_inflate(r, c, NULL, (size_t)(at - c->zpos));
+}
+
+/* After the last byte of the variable's data: on to the stream's end, for its adler-32
+ * (the data element is padded to 8 bytes; anything more after it is not read). */
+static int v5_finish(mat_reader *r, mchan *c)
+{
+    const element *e = &r->el[c->top];
+    const size_t es = Mat_SizeOf((enum matio_types)e->data_type);
+    const uint64_t end = 8 + e->data_at + (uint64_t)numel(c->v) * es;
     const uint64_t zbytes = e->bytes - 8;
     z_stream *z = c->z;
-    /* (the data element is padded to 8 bytes; anything more after it is not read) */
+    int rc = GB_OK;
     while (rc == GB_OK && c->zpos >= end && c->zpos - end <= 8 && !c->zend) {
         if (z->avail_in == 0 && c->zin < zbytes && (rc = refill_input(r, c, e, zbytes)) != GB_OK)
             return rc;
@@ -1369,9 +1414,117 @@ static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
             c->zend = 1;
         else if (zr != Z_OK || (made == 0 && z->avail_in == 0 && c->zin >= zbytes))
             rc = gb_error_set(GB_EDATA, "'%s': compressed variable '%s' is corrupt or truncated (its "
-                              "deflate stream or checksum is bad)", r->path, v->name);
+                              "deflate stream or checksum is bad)", r->path, c->v->name);
         c->zpos += made;
     }
+    return rc;
+}
+
+/* `n` bytes at plain byte `at` of an uncompressed element e into dst. */
+static int plain_read(mat_reader *r, const mchan *c, const element *e, uint64_t at, unsigned char *dst,
+                      size_t n)
+{
+    while (n > 0) {
+        ssize_t got = pread(r->fd, dst, n, (off_t)(e->offset + at));
+        if (got <= 0)
+            return gb_error_set(GB_EIO, "cannot read '%s' (channel '%s'): %s", r->path, c->info.name,
+                                got < 0 ? strerror(errno) : "it ended early");
+        dst += got;
+        n -= (size_t)got;
+        at += (uint64_t)got;
+    }
+    return GB_OK;
+}
+
+/* The cache slot of the lead channel l that holds block b of its matrix (frames
+ * [b F, b F + F)), loaded if neither does (the one used longer ago is replaced). */
+static int row_block(mat_reader *r, mchan *l, size_t b, const unsigned char **out, size_t *frames)
+{
+    const element *e = &r->el[l->top];
+    const size_t es = Mat_SizeOf((enum matio_types)e->data_type);
+    const size_t k = l->v->dims[0], n = l->v->dims[1], F = l->rframes;
+    const size_t first = b * F, m = n - first < F ? n - first : F;
+    *frames = m;
+    for (int s = 0; s < 2; s++)
+        if (l->rfirst[s] == first) {
+            l->rlast = s;
+            *out = l->rblk[s];
+            return GB_OK;
+        }
+    const int s = !l->rlast;
+    const uint64_t at = 8 + e->data_at + (uint64_t)first * k * es;
+    const size_t bytes = m * k * es;
+    int rc;
+    l->rfirst[s] = SIZE_MAX;
+    if (!e->compressed) {
+        rc = plain_read(r, l, e, at, l->rblk[s], bytes);
+    } else {
+        rc = v5_seek(r, l, at);
+        if (rc == GB_OK)
+            rc = v5_inflate(r, l, l->rblk[s], bytes);
+        if (rc == GB_OK && first + m == n)
+            rc = v5_finish(r, l);
+    }
+    if (rc != GB_OK)
+        return rc;
+    l->rfirst[s] = first;
+    l->rlast = s;
+    *out = l->rblk[s];
+    return GB_OK;
+}
+
+/* out[len] = samples [o, o + len) of a v4/v5 channel v5_ranged accepted: the values the
+ * whole read gives (the same bytes, raw_to_double). */
+static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
+{
+    const element *e = &r->el[c->top];
+    const size_t es = Mat_SizeOf((enum matio_types)e->data_type);
+    const matvar_t *v = c->v;
+    if (c->rows) {
+        mchan *l = &r->ch[c->lead];
+        const size_t k = v->dims[0], F = l->rframes;
+        while (len > 0) {
+            const unsigned char *blk;
+            size_t frames;
+            int rc = row_block(r, l, o / F, &blk, &frames);
+            if (rc != GB_OK)
+                return rc;
+            const size_t j = o % F, m = frames - j < len ? frames - j : len;
+            raw_to_double(blk, e->data_type, e->be, j * k + c->col, k, out, m);
+            out += m;
+            len -= m;
+            o += m;
+        }
+        return GB_OK;
+    }
+    const uint64_t first = (v->dims[0] == 1 || v->dims[1] == 1) ? o : (uint64_t)c->col * v->dims[0] + o;
+    uint64_t at = 8 + e->data_at + first * es;      /* from the miMATRIX tag */
+    const size_t per = V5_PIECE / es;
+    if (!e->compressed) {
+        while (len > 0) {
+            size_t m = len < per ? len : per;
+            int rc = plain_read(r, c, e, at, r->v5buf, m * es);
+            if (rc != GB_OK)
+                return rc;
+            raw_to_double(r->v5buf, e->data_type, e->be, 0, 1, out, m);
+            out += m;
+            len -= m;
+            at += m * es;
+        }
+        return GB_OK;
+    }
+    int rc = v5_seek(r, c, at);
+    while (rc == GB_OK && len > 0) {
+        size_t m = len < per ? len : per;
+        rc = v5_inflate(r, c, r->v5out, m * es);
+        if (rc == GB_OK)
+            raw_to_double(r->v5out, e->data_type, e->be, 0, 1, out, m);
+        out += m;
+        len -= m;
+    }
+    /* the last sample of the variable: on to the stream's end, for its checksum */
+    if (rc == GB_OK)
+        rc = v5_finish(r, c);
     return rc;
 }
 
