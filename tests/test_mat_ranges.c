@@ -1,7 +1,8 @@
-/* MAT v4 variables and the rows of k x N v5 matrices read by range
+/* MAT v4 variables, the rows of k x N v5 matrices and v5 struct fields read by range
  * (src/io/recording_mat.c, v5_range; docs/io.md "MAT files" and "Memory"): files
  * written by scipy.io.savemat (format='4', v5 with and without compression; k x N and
- * N x k matrices, int16, float32, uint8, row and column vectors:
+ * N x k matrices, int16, float32, uint8, row and column vectors, v5 structs with their
+ * data field first and last:
  * tests/support/write_mat_ranges.py) read, range by range, to the bits scipy.io.loadmat
  * gives: channels walked side by side in windows that straddle the readers' pieces and
  * the row blocks, backward, at random, and whole. A corrupt compressed matrix fails its
@@ -89,7 +90,7 @@ static void ranges_equal_loadmat(void **state)
         char names[32][32];
         size_t lens[32];
         const size_t n = listed(files[f], names, lens, 32);
-        assert_int_equal(n, 16);
+        assert_int_equal(n, f == 0 ? 16 : 18);
         const char *p = gb_test_path(tmp, files[f]);
         gb_io_reader *r = gb_io_open(p, NULL, NULL);
         if (r == NULL)
@@ -106,6 +107,20 @@ static void ranges_equal_loadmat(void **state)
             if (idx[c] == SIZE_MAX)
                 fail_msg("%s: no channel %s", files[f], names[c]);
             assert_int_equal(r->ch[idx[c]].length, lens[c]);
+        }
+        /* the structs' own rate, unit and ppr (v5) */
+        for (size_t i = 0; i < r->n; i++) {
+            if (strcmp(r->ch[i].name, "sa") == 0) {
+                assert_true(r->ch[i].sample_rate == 500.0);
+                assert_string_equal(r->ch[i].unit, "m/s^2");
+                assert_int_equal(r->ch[i].ppr, 25);
+            } else if (strcmp(r->ch[i].name, "sb") == 0) {
+                assert_true(r->ch[i].sample_rate == 500.0);
+                assert_string_equal(r->ch[i].unit, "V");
+                assert_int_equal(r->ch[i].ppr, 60);
+            } else {
+                assert_true(r->ch[i].sample_rate == 1000.0);
+            }
         }
         /* side by side, forward, in windows of 65536 + 17 (as the chain walks them) */
         const size_t W = 65553;

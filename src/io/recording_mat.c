@@ -637,6 +637,10 @@ typedef struct mchan {
     size_t rfirst[2];    /* first frame of each block, SIZE_MAX empty */
     size_t rframes;      /* frames a block */
     int rlast;           /* the block used last */
+    /* a v5 struct's data field, located by struct_fields: its real data at plain byte
+     * fat of the struct's element (0: not located), of MAT type fdtype */
+    uint64_t fat;
+    int fdtype;
 } mchan;
 
 typedef struct mat_reader {
@@ -1270,6 +1274,15 @@ enum { V5_PIECE = 1 << 16 };
  * block boundary do not send a compressed stream back to its start. */
 enum { ROW_BLOCK_BYTES = 4 << 20 };
 
+/* The buffers and the descriptor of the range reads; 0 when they cannot be had. */
+static int v5_io_ready(mat_reader *r)
+{
+    if ((r->v5buf == NULL && (r->v5buf = malloc(V5_PIECE)) == NULL) ||
+        (r->v5out == NULL && (r->v5out = malloc(V5_PIECE)) == NULL))
+        return 0;
+    return r->fd >= 0 || (r->fd = open(r->path, O_RDONLY | O_CLOEXEC)) >= 0;
+}
+
 /* 1 when channel c is read by range, else 0 (read whole, the cache); the answer kept in
  * c->v5. Ranged: a top-level vector, column or row of a real numeric v5 or v4 variable
  * whose data element the walk found, fitting its variable. A row's matrix shares the
@@ -1279,6 +1292,10 @@ static int v5_ranged(mat_reader *r, mchan *c)
     if (c->v5 != 0)
         return c->v5 > 0;
     c->v5 = -1;
+    if (c->fat != 0 && v5_io_ready(r)) {
+        c->v5 = 1;          /* struct_fields checked where it is and that it fits */
+        return 1;
+    }
     if ((r->version != 5 && r->version != 4) || r->el == NULL || c->v != r->top[c->top] ||
         !is_real_numeric(c->v))
         return 0;
@@ -1290,10 +1307,7 @@ static int v5_ranged(mat_reader *r, mchan *c)
     const uint64_t end = 8 + e->data_at + n * es;   /* from the miMATRIX tag */
     if (e->compressed ? e->inflated == 0 || end > e->inflated : end > e->bytes)
         return 0;
-    if ((r->v5buf == NULL && (r->v5buf = malloc(V5_PIECE)) == NULL) ||
-        (r->v5out == NULL && (r->v5out = malloc(V5_PIECE)) == NULL))
-        return 0;
-    if (r->fd < 0 && (r->fd = open(r->path, O_RDONLY | O_CLOEXEC)) < 0)
+    if (!v5_io_ready(r))
         return 0;
     if (c->rows) {
         const size_t k = c->v->dims[0];
@@ -1398,8 +1412,9 @@ static int v5_seek(mat_reader *r, mchan *c, uint64_t at)
 static int v5_finish(mat_reader *r, mchan *c)
 {
     const element *e = &r->el[c->top];
-    const size_t es = Mat_SizeOf((enum matio_types)e->data_type);
-    const uint64_t end = 8 + e->data_at + (uint64_t)numel(c->v) * es;
+    const int dtype = c->fat ? c->fdtype : e->data_type;
+    const size_t es = Mat_SizeOf((enum matio_types)dtype);
+    const uint64_t end = (c->fat ? c->fat : 8 + e->data_at) + (uint64_t)numel(c->v) * es;
     const uint64_t zbytes = e->bytes - 8;
     z_stream *z = c->z;
     int rc = GB_OK;
@@ -1478,7 +1493,7 @@ static int row_block(mat_reader *r, mchan *l, size_t b, const unsigned char **ou
 static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
 {
     const element *e = &r->el[c->top];
-    const size_t es = Mat_SizeOf((enum matio_types)e->data_type);
+    size_t es = Mat_SizeOf((enum matio_types)e->data_type);
     const matvar_t *v = c->v;
     if (c->rows) {
         mchan *l = &r->ch[c->lead];
@@ -1498,7 +1513,9 @@ static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
         return GB_OK;
     }
     const uint64_t first = (v->dims[0] == 1 || v->dims[1] == 1) ? o : (uint64_t)c->col * v->dims[0] + o;
-    uint64_t at = 8 + e->data_at + first * es;      /* from the miMATRIX tag */
+    const int dtype = c->fat ? c->fdtype : e->data_type;
+    es = Mat_SizeOf((enum matio_types)dtype);
+    uint64_t at = (c->fat ? c->fat : 8 + e->data_at) + first * es;      /* from the miMATRIX tag */
     const size_t per = V5_PIECE / es;
     if (!e->compressed) {
         while (len > 0) {
@@ -1506,7 +1523,7 @@ static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
             int rc = plain_read(r, c, e, at, r->v5buf, m * es);
             if (rc != GB_OK)
                 return rc;
-            raw_to_double(r->v5buf, e->data_type, e->be, 0, 1, out, m);
+            raw_to_double(r->v5buf, dtype, e->be, 0, 1, out, m);
             out += m;
             len -= m;
             at += m * es;
@@ -1518,7 +1535,7 @@ static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
         size_t m = len < per ? len : per;
         rc = v5_inflate(r, c, r->v5out, m * es);
         if (rc == GB_OK)
-            raw_to_double(r->v5out, e->data_type, e->be, 0, 1, out, m);
+            raw_to_double(r->v5out, dtype, e->be, 0, 1, out, m);
         out += m;
         len -= m;
     }
@@ -1526,6 +1543,198 @@ static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
     if (rc == GB_OK)
         rc = v5_finish(r, c);
     return rc;
+}
+
+/* ---- v5 struct fields by range ---- */
+
+/* A field of a 1x1 v5 struct as struct_fields found it: its class, its real data's MAT
+ * type, plain byte (from the struct's miMATRIX tag) and size; a small one's bytes. */
+typedef struct sfield {
+    char name[64];
+    int cls, dtype;
+    uint64_t at, nbytes;
+    unsigned char *small;   /* [nbytes] when nbytes <= SMALL_FIELD, else NULL */
+} sfield;
+
+enum { SMALL_FIELD = 4096, FIELD_NAMES_MAX = 1 << 16 };
+
+static void sfields_free(sfield *f, size_t n)
+{
+    for (size_t k = 0; f != NULL && k < n; k++)
+        free(f[k].small);
+    free(f);
+}
+
+/* `n` bytes at plain byte `at` of c's top variable (uncompressed: pread; compressed:
+ * c's stream, forward) into dst. */
+static int var_bytes(mat_reader *r, mchan *c, uint64_t at, unsigned char *dst, size_t n)
+{
+    const element *e = &r->el[c->top];
+    if (at + n > (e->compressed ? e->inflated : e->bytes))
+        return gb_error_set(GB_EDATA, "'%s': struct '%s': a field runs past the variable (corrupt)", r->path,
+                            r->top[c->top]->name);
+    if (!e->compressed)
+        return plain_read(r, c, e, at, dst, n);
+    int rc = v5_seek(r, c, at);
+    return rc == GB_OK ? v5_inflate(r, c, dst, n) : rc;
+}
+
+/* The sub-element tag at p (8 bytes): type, byte count, where its data starts (from p)
+ * and the step to the next tag (MathWorks, "MAT-File Format": the small data element
+ * format packs type and count into 4 bytes, the data into the next 4). 0 malformed. */
+static int sub_tag(const unsigned char *p, int be, uint32_t *t, uint32_t *nb, uint32_t *at, uint64_t *step)
+{
+    uint32_t x = get_u32(p, be);
+    if (x >> 16) {
+        *t = x & 0xffff;
+        *nb = x >> 16;
+        *at = 4;
+        *step = 8;
+        return *nb <= 4;
+    }
+    *t = x;
+    *nb = get_u32(p + 4, be);
+    *at = 8;
+    *step = 8 + (((uint64_t)*nb + 7) & ~(uint64_t)7);
+    return 1;
+}
+
+/* The fields of c's top variable, a 1x1 struct in a v5 file, walked in one forward pass
+ * over its element (array flags, dimensions, name, field name length, field names, then
+ * one miMATRIX a field, each with its flags, dimensions, empty name and real data): 1
+ * found (*out[*n]), 0 a layout not walked here (the caller reads the struct whole), -1
+ * a read failed (error set). */
+static int struct_fields(mat_reader *r, mchan *c, sfield **out, size_t *n_out)
+{
+    *out = NULL;
+    *n_out = 0;
+    const element *e = &r->el[c->top];
+    const int be = e->be;
+    const uint64_t total = e->compressed ? e->inflated : e->bytes;
+    if (r->version != 5 || e->corrupt || e->cls != MAT_C_STRUCT || total < 8 || !v5_io_ready(r))
+        return 0;
+    unsigned char h[512];
+    size_t hn = total < sizeof h ? (size_t)total : sizeof h;
+    if (var_bytes(r, c, 0, h, hn) != GB_OK)
+        return -1;
+    uint64_t pos = 8;       /* after the miMATRIX tag */
+    uint32_t t, nb, at, field_len = 0;
+    uint64_t step;
+    for (int sub = 0; sub < 4; sub++) {
+        if (pos + 8 > hn || !sub_tag(h + pos, be, &t, &nb, &at, &step) || pos + at + nb > hn)
+            return 0;
+        if (sub == 3) {
+            if (t != MAT_T_INT32 || nb != 4)
+                return 0;
+            field_len = get_u32(h + pos + at, be);
+        }
+        pos += step;
+    }
+    if (pos + 8 > hn || !sub_tag(h + pos, be, &t, &nb, &at, &step) || t != MAT_T_INT8 || field_len == 0 ||
+        field_len > 64 || nb > FIELD_NAMES_MAX || nb % field_len != 0)
+        return 0;
+    const size_t nf = nb / field_len;
+    unsigned char *names = malloc(nb ? nb : 1);
+    sfield *f = calloc(nf ? nf : 1, sizeof *f);
+    int rc = names != NULL && f != NULL ? 1 : 0;
+    if (rc == 1 && var_bytes(r, c, pos + at, names, nb) != GB_OK)
+        rc = -1;
+    pos += step;
+    for (size_t k = 0; rc == 1 && k < nf; k++) {
+        memcpy(f[k].name, names + k * field_len, field_len);
+        f[k].name[field_len < sizeof f[k].name ? field_len : sizeof f[k].name - 1] = '\0';
+        unsigned char tag[8], b[256];
+        if (pos + 8 > total || var_bytes(r, c, pos, tag, 8) != GB_OK) {
+            rc = pos + 8 > total ? 0 : -1;
+            break;
+        }
+        const uint32_t ft = get_u32(tag, be), fnb = get_u32(tag + 4, be);
+        const uint64_t payload = pos + 8, next = payload + (((uint64_t)fnb + 7) & ~(uint64_t)7);
+        if (ft != MAT_T_MATRIX || payload + fnb > total) {
+            rc = 0;
+            break;
+        }
+        const size_t bn = fnb < sizeof b ? fnb : sizeof b;
+        if (bn > 0 && var_bytes(r, c, payload, b, bn) != GB_OK) {
+            rc = -1;
+            break;
+        }
+        uint64_t q = 0;
+        for (int sub = 0; bn > 0 && sub < 4; sub++) {
+            if (q + 8 > bn || !sub_tag(b + q, be, &t, &nb, &at, &step))
+                break;
+            if (sub == 0 && t == MAT_T_UINT32 && nb == 8 && q + at + 8 <= bn)
+                f[k].cls = (int)(get_u32(b + q + at, be) & 0xff) | (get_u32(b + q + at, be) & 0x800 ? 0x100 : 0);
+            if (sub == 3 && payload + q + at + nb <= next) {
+                f[k].dtype = (int)t;
+                f[k].at = payload + q + at;
+                f[k].nbytes = nb;
+            }
+            q += step;
+        }
+        if (f[k].at != 0 && f[k].nbytes <= SMALL_FIELD) {
+            if ((f[k].small = malloc(f[k].nbytes ? f[k].nbytes : 1)) == NULL) {
+                rc = 0;
+                break;
+            }
+            if (var_bytes(r, c, f[k].at, f[k].small, (size_t)f[k].nbytes) != GB_OK) {
+                rc = -1;
+                break;
+            }
+        }
+        pos = next;
+    }
+    free(names);
+    if (rc != 1) {
+        sfields_free(f, nf);
+        return rc;
+    }
+    *out = f;
+    *n_out = nf;
+    return 1;
+}
+
+static const sfield *sfield_named(const sfield *f, size_t n, const char *name)
+{
+    for (size_t k = 0; k < n; k++)
+        if (strcmp(f[k].name, name) == 0)
+            return &f[k];
+    return NULL;
+}
+
+/* A real numeric scalar field's value (struct_fields kept its bytes): 1, else 0. */
+static int sfield_scalar(const sfield *f, int be, double *x)
+{
+    const size_t es = f != NULL && f->dtype > 0 ? Mat_SizeOf((enum matio_types)f->dtype) : 0;
+    if (f == NULL || f->small == NULL || (f->cls & 0x100) || !is_numeric_class((enum matio_classes)(f->cls & 0xff)) ||
+        es == 0 || f->nbytes != es)
+        return 0;
+    return raw_to_double(f->small, f->dtype, be, 0, 1, x, 1);
+}
+
+/* A char field's text as char_value makes it (blanks for NUL, code units above 0x7f
+ * of wide characters '?', trailing blanks dropped): a malloc'd string, or NULL. */
+static char *sfield_text(const sfield *f, int be)
+{
+    if (f == NULL || f->small == NULL || (f->cls & 0xff) != MAT_C_CHAR)
+        return NULL;
+    const size_t es = f->dtype == MAT_T_UINT16 || f->dtype == MAT_T_UTF16 || f->dtype == MAT_T_INT16 ? 2
+                    : f->dtype == MAT_T_UINT32 || f->dtype == MAT_T_UTF32 || f->dtype == MAT_T_INT32 ? 4 : 1;
+    size_t n = (size_t)f->nbytes / es;
+    char *s = malloc(n + 1);
+    if (s == NULL)
+        return NULL;
+    for (size_t k = 0; k < n; k++) {
+        unsigned ch = es == 1 ? f->small[k] : get_u32(f->small + k * es, be);
+        if (es == 2)
+            ch = be ? (unsigned)f->small[2 * k] << 8 | f->small[2 * k + 1]
+                    : (unsigned)f->small[2 * k + 1] << 8 | f->small[2 * k];
+        s[k] = ch == 0 ? ' ' : ch < 0x80 || es == 1 ? (char)ch : '?';
+    }
+    s[n] = '\0';
+    while (n > 0 && s[n - 1] == ' ')
+        s[--n] = '\0';
+    return s;
 }
 
 static void mat_close(gb_io_reader *base)
@@ -1865,6 +2074,55 @@ static matvar_t *field_of(matvar_t *s, const char *name)
     return NULL;
 }
 
+/* take_struct's v5 reading: c's data field located (c->fat) and its rate, unit and ppr
+ * fields read by struct_fields, as the libmatio path below reads them; c->fat stays 0
+ * (the struct is read whole) when the layout is not the one walked here. */
+static int take_struct_v5(mat_reader *r, mchan *c, matvar_t *s, const matvar_t *data)
+{
+    sfield *sf = NULL;
+    size_t nsf = 0;
+    const int got = struct_fields(r, c, &sf, &nsf);
+    if (got < 0)
+        return gb_error_code();
+    const int be = r->el[c->top].be;
+    const sfield *d = NULL;
+    for (size_t k = 0; got > 0 && d == NULL && DATA_FIELDS[k] != NULL; k++)
+        if (field_of(s, DATA_FIELDS[k]) == data)
+            d = sfield_named(sf, nsf, DATA_FIELDS[k]);
+    const size_t es = d != NULL && d->dtype > 0 ? Mat_SizeOf((enum matio_types)d->dtype) : 0;
+    int ok = d != NULL && es > 0 && es <= 8 && !(d->cls & 0x100) &&
+             is_numeric_class((enum matio_classes)(d->cls & 0xff)) && d->nbytes / es >= c->info.length;
+    int rc = GB_OK;
+    double v = 0.0;
+    for (size_t k = 0; ok && rc == GB_OK && c->info.sample_rate == 0.0 && RATE_NAMES[k] != NULL; k++)
+        if (is_scalar(field_of(s, RATE_NAMES[k])))
+            ok = sfield_scalar(sfield_named(sf, nsf, RATE_NAMES[k]), be, &v) &&
+                 (rc = check_rate(r, RATE_NAMES[k], v, 0, &c->info.sample_rate)) == GB_OK;
+    for (size_t k = 0; ok && rc == GB_OK && c->info.sample_rate == 0.0 && DT_NAMES[k] != NULL; k++)
+        if (is_scalar(field_of(s, DT_NAMES[k])))
+            ok = sfield_scalar(sfield_named(sf, nsf, DT_NAMES[k]), be, &v) &&
+                 (rc = check_rate(r, DT_NAMES[k], v, 1, &c->info.sample_rate)) == GB_OK;
+    for (size_t k = 0; ok && rc == GB_OK && UNIT_NAMES[k] != NULL && c->unit == NULL; k++)
+        if (is_char_row(field_of(s, UNIT_NAMES[k])))
+            ok = (c->unit = sfield_text(sfield_named(sf, nsf, UNIT_NAMES[k]), be)) != NULL;
+    for (size_t k = 0; ok && rc == GB_OK && PPR_NAMES[k] != NULL; k++)
+        if (is_scalar(field_of(s, PPR_NAMES[k])))
+            ok = sfield_scalar(sfield_named(sf, nsf, PPR_NAMES[k]), be, &v) &&
+                 (rc = check_ppr(r, PPR_NAMES[k], v, &c->info.ppr)) == GB_OK;
+    if (rc == GB_OK && ok) {
+        c->fat = d->at;
+        c->fdtype = d->dtype;
+    } else if (rc == GB_OK) {
+        /* not this layout: the libmatio path from the start */
+        c->info.sample_rate = 0.0;
+        c->info.ppr = 0;
+        free(c->unit);
+        c->unit = NULL;
+    }
+    sfields_free(sf, nsf);
+    return rc;
+}
+
 /* A 1x1 struct with a data field: one channel named after the struct. */
 static int take_struct(mat_reader *r, found *f, size_t i, const gb_read_options *opt)
 {
@@ -1885,14 +2143,21 @@ static int take_struct(mat_reader *r, found *f, size_t i, const gb_read_options 
         return GB_OK;
     }
     int rc = r->version == 73 ? check_fits(r, i, data) : GB_OK;
-    if (rc == GB_OK)
-        rc = read_top(r, i);
     if (rc != GB_OK)
         return rc;
     mchan *c = add_chan(f, name, data, i);
     if (c == NULL)
         return GB_ENOMEM;
     c->info.length = numel(data);
+    /* v5: the fields located in one pass over the struct's element, the small ones
+     * read, the data field read by range later (v5_range) */
+    if (r->version == 5 && r->el != NULL) {
+        rc = take_struct_v5(r, c, s, data);
+        if (rc != GB_OK || c->fat != 0)
+            return rc;
+    }
+    if ((rc = read_top(r, i)) != GB_OK)
+        return rc;
     /* rate */
     for (size_t k = 0; rc == GB_OK && c->info.sample_rate == 0.0 && RATE_NAMES[k] != NULL; k++) {
         matvar_t *x = field_of(s, RATE_NAMES[k]);

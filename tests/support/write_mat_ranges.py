@@ -16,6 +16,9 @@ the row matrices' 4 MiB blocks):
   rows16  3 x 800001 int16 (v4: 3 x 300001)
   vec     300001 float64, a row vector (oned_as='row')
   vcol    70001 uint8, a column vector
+and, v5 only, two 1x1 structs (one channel each, named after the struct):
+  sa      {data: 200001 float64, fs: 500, unit: 'm/s^2', ppr: 25}  (data first)
+  sb      {dt: 0.002, units: 'V', ppr: 60, values: 150001 int16}   (data last)
 """
 import os
 import sys
@@ -34,7 +37,11 @@ def variables(v4):
         "vec": np.cumsum(rng.standard_normal(300001)),
         "vcol": rng.integers(0, 255, size=(70001, 1)).astype(np.uint8),
         "fs": np.float64(1000.0),
-    }
+    } | ({} if v4 else {
+        "sa": {"data": rng.standard_normal(200001), "fs": 500.0, "unit": "m/s^2", "ppr": 25},
+        "sb": {"dt": 0.002, "units": "V", "ppr": 60,
+               "values": rng.integers(-30000, 30000, size=150001).astype(np.int16)},
+    })
 
 
 def channels(name, x):
@@ -62,6 +69,11 @@ def main():
             for name, x in channels(var, back[var]):
                 np.ascontiguousarray(x, dtype="<f8").tofile(path + "." + name + ".f64")
                 lines.append("%s %s %d" % (fname, name, x.size))
+        if fmt == "5":
+            for var, field in (("sa", "data"), ("sb", "values")):
+                x = back[var][field][0, 0].reshape(-1)
+                np.ascontiguousarray(x, dtype="<f8").tofile(path + "." + var + ".f64")
+                lines.append("%s %s %d" % (fname, var, x.size))
     with open(os.path.join(out, "channels.txt"), "w") as f:
         f.write("\n".join(lines) + "\n")
 
