@@ -265,11 +265,82 @@ static void matrix_parts(const unsigned char *buf, size_t avail, uint64_t total,
     }
 }
 
-/* Every part of a miMATRIX payload p[total], and of the variables nested in it (the
- * fields of a struct, the elements of a cell), fits where it is, and no dimensions
- * claim more elements (a struct: element x field tables) than the bytes could hold.
- * libmatio allocates from those numbers while it reads the variable's info. */
-static int nested_fits(const unsigned char *p, uint64_t total, int be, int depth)
+/* The bytes of a variable's miMATRIX payload as nested_fits asks for them, always
+ * forward (a tag, then the few bytes of data it announces): from the file (uncompressed:
+ * a pread each), or from a zlib stream inflated as it goes (compressed), so that a
+ * container is checked in memory of its tags' size, whatever its data's. */
+typedef struct payload_src {
+    FILE *fp;
+    uint64_t base;            /* uncompressed: the payload's file offset */
+    z_stream *z;              /* compressed: the element's stream, byte 0 its miMATRIX tag */
+    uint64_t zin, zend;       /* file offsets: the next compressed byte, the element's end */
+    unsigned char in[4096];
+    unsigned char win[4096];  /* stream bytes [wstart, wend) */
+    uint64_t wstart, wend;
+} payload_src;
+
+/* Up to `room` more stream bytes into dst: how many (0 at the end or on an error). */
+static size_t payload_inflate(payload_src *s, unsigned char *dst, size_t room)
+{
+    for (;;) {
+        if (s->z->avail_in == 0) {
+            if (s->zin >= s->zend)
+                return 0;
+            size_t want = s->zend - s->zin < sizeof s->in ? (size_t)(s->zend - s->zin) : sizeof s->in;
+            if (!read_at(s->fp, s->zin, s->in, want))
+                return 0;
+            s->zin += want;
+            s->z->next_in = s->in;
+            s->z->avail_in = (uInt)want;
+        }
+        s->z->next_out = dst;
+        s->z->avail_out = (uInt)room;
+        const int zr = inflate(s->z, Z_NO_FLUSH);
+        const size_t made = room - s->z->avail_out;
+        if (made > 0)
+            return made;
+        if (zr != Z_OK)
+            return 0;
+    }
+}
+
+/* n (<= 256) bytes at offset off, or NULL (short, corrupt, or behind the window) */
+static const unsigned char *payload_get(payload_src *s, uint64_t off, size_t n)
+{
+    if (s->z == NULL)
+        return read_at(s->fp, s->base + off, s->win, n) ? s->win : NULL;
+    if (off < s->wstart)
+        return NULL;
+    if (off + n <= s->wend)
+        return s->win + (off - s->wstart);
+    if (off >= s->wend) {
+        while (s->wend < off) {     /* skipped: the window is scratch */
+            const uint64_t gap = off - s->wend;
+            size_t made = payload_inflate(s, s->win, gap < sizeof s->win ? (size_t)gap : sizeof s->win);
+            if (made == 0)
+                return NULL;
+            s->wend += made;
+        }
+        s->wstart = s->wend;
+    } else {
+        memmove(s->win, s->win + (off - s->wstart), (size_t)(s->wend - off));
+        s->wstart = off;
+    }
+    while (s->wend < off + n) {
+        const size_t used = (size_t)(s->wend - s->wstart);
+        size_t made = payload_inflate(s, s->win + used, sizeof s->win - used);
+        if (made == 0)
+            return NULL;
+        s->wend += made;
+    }
+    return s->win + (off - s->wstart);
+}
+
+/* Every part of a miMATRIX payload [base, base + total) of s, and of the variables
+ * nested in it (the fields of a struct, the elements of a cell), fits where it is, and
+ * no dimensions claim more elements (a struct: element x field tables) than the bytes
+ * could hold. libmatio allocates from those numbers while it reads the variable's info. */
+static int nested_fits(payload_src *s, uint64_t base, uint64_t total, int be, int depth)
 {
     if (depth > 16)
         return 0;
@@ -277,7 +348,10 @@ static int nested_fits(const unsigned char *p, uint64_t total, int be, int depth
     unsigned cls = 0;
     uint32_t field_len = 0;
     for (int sub = 0; pos + 8 <= total; sub++) {
-        uint32_t t = get_u32(p + pos, be), nb;
+        const unsigned char *q = payload_get(s, base + pos, 8);
+        if (q == NULL)
+            return 0;
+        uint32_t t = get_u32(q, be), nb;
         uint64_t step, at;
         if (t >> 16) {
             nb = t >> 16;
@@ -287,35 +361,37 @@ static int nested_fits(const unsigned char *p, uint64_t total, int be, int depth
             step = 8;
             at = pos + 4;
         } else {
-            nb = get_u32(p + pos + 4, be);
+            nb = get_u32(q + 4, be);
             step = 8 + (((uint64_t)nb + 7) & ~(uint64_t)7);
             at = pos + 8;
         }
         if (at + nb > total)
             return 0;
         if (sub == 0) {
-            if (t != MAT_T_UINT32 || nb != 8)
+            if (t != MAT_T_UINT32 || nb != 8 || (q = payload_get(s, base + at, 4)) == NULL)
                 return 0;
-            cls = get_u32(p + at, be) & 0xff;
+            cls = get_u32(q, be) & 0xff;
             if (cls < MAT_C_CELL || cls > MAT_C_UINT64)
                 return 1;       /* function handles, opaque objects: libmatio's own layout */
         } else if (sub == 1) {
-            if (t != MAT_T_INT32 || nb % 4 != 0 || nb > 4 * 32)
+            if (t != MAT_T_INT32 || nb % 4 != 0 || nb > 4 * 32 || (q = payload_get(s, base + at, nb)) == NULL)
                 return 0;
             for (uint32_t k = 0; k < nb / 4; k++) {
-                uint64_t dk = get_u32(p + at + 4 * k, be);
+                uint64_t dk = get_u32(q + 4 * k, be);
                 elements = dk == 0 ? 0 : elements > UINT64_MAX / dk ? UINT64_MAX : elements * dk;
             }
             /* every element takes a byte at least, but a sparse matrix's zeros none */
             if (elements > total && cls != MAT_C_SPARSE)
                 return 0;
         } else if (sub == 3 && (cls == MAT_C_STRUCT || cls == MAT_C_OBJECT) && t == MAT_T_INT32 && nb == 4) {
-            field_len = get_u32(p + at, be);
+            if ((q = payload_get(s, base + at, 4)) == NULL)
+                return 0;
+            field_len = get_u32(q, be);
         } else if (sub == 4 && field_len > 0) {
             const uint64_t nfields = nb / field_len;
             if (nfields > 0 && elements > total / 8 / nfields)
                 return 0;
-        } else if (t == MAT_T_MATRIX && !nested_fits(p + at, nb, be, depth + 1)) {
+        } else if (t == MAT_T_MATRIX && !nested_fits(s, base + at, nb, be, depth + 1)) {
             return 0;
         }
         pos += step;
@@ -323,7 +399,8 @@ static int nested_fits(const unsigned char *p, uint64_t total, int be, int depth
     return 1;
 }
 
-/* The first bytes of an uncompressed element's payload, from the file. */
+/* The first bytes of an uncompressed element's payload, from the file; a container's
+ * nested variables checked through the file, a tag at a time. */
 static void v5_plain_parts(FILE *fp, element *e, int be)
 {
     unsigned char buf[4096];
@@ -332,17 +409,22 @@ static void v5_plain_parts(FILE *fp, element *e, int be)
     if (!read_at(fp, e->offset + 8, buf, want))
         return;
     matrix_parts(buf, want, total, be, e);
-    if (!e->corrupt && (e->cls == MAT_C_STRUCT || e->cls == MAT_C_CELL || e->cls == MAT_C_OBJECT) &&
-        total <= ((uint64_t)1 << 28)) {
-        unsigned char *all = malloc((size_t)total);
-        if (all != NULL && read_at(fp, e->offset + 8, all, (size_t)total) && !nested_fits(all, total, be, 0))
+    if (!e->corrupt && (e->cls == MAT_C_STRUCT || e->cls == MAT_C_CELL || e->cls == MAT_C_OBJECT)) {
+        payload_src *s = calloc(1, sizeof *s);
+        if (s == NULL)
+            return;
+        s->fp = fp;
+        s->base = e->offset + 8;
+        if (!nested_fits(s, 0, total, be, 0))
             e->corrupt = 1;
-        free(all);
+        free(s);
     }
 }
 
 /* The first bytes of a compressed element, inflated (zlib, as MATLAB writes it): the
- * miMATRIX inside, its size within what deflate can expand the element to. */
+ * miMATRIX inside, its size within what deflate can expand the element to; a container
+ * of up to 256 MB inflated is checked through a stream (inflated to its end, a window
+ * of 4 KB kept). */
 static int v5_compressed_parts(FILE *fp, element *e, int be)
 {
     unsigned char in[4096], out[4096 + 8];
@@ -382,16 +464,19 @@ static int v5_compressed_parts(FILE *fp, element *e, int be)
     matrix_parts(out + 8, got - 8, nb, be, e);
     if (!e->corrupt && (e->cls == MAT_C_STRUCT || e->cls == MAT_C_CELL || e->cls == MAT_C_OBJECT) &&
         e->inflated <= ((uint64_t)1 << 28)) {
-        /* a container: its nested variables checked too, the whole of it inflated */
-        unsigned char *all = malloc((size_t)e->inflated), *zin = malloc((size_t)(e->bytes - 8));
-        uLongf len = (uLongf)e->inflated;
-        if (all != NULL && zin != NULL && read_at(fp, e->offset + 8, zin, (size_t)(e->bytes - 8))) {
-            int ur = uncompress(all, &len, zin, (uLong)(e->bytes - 8));
-            if ((ur != Z_OK && ur != Z_BUF_ERROR) || len < 8 || !nested_fits(all + 8, len - 8, be, 0))
+        payload_src *s = calloc(1, sizeof *s);
+        z_stream *zs = calloc(1, sizeof *zs);
+        if (s != NULL && zs != NULL && inflateInit(zs) == Z_OK) {
+            s->fp = fp;
+            s->z = zs;
+            s->zin = e->offset + 8;
+            s->zend = e->offset + e->bytes;
+            if (!nested_fits(s, 8, nb, be, 0))   /* the payload: after the 8-byte tag */
                 e->corrupt = 1;
+            inflateEnd(zs);
         }
-        free(all);
-        free(zin);
+        free(zs);
+        free(s);
     }
     return 1;
 }
