@@ -562,8 +562,14 @@ static int probe_sndfile(const gb_io_probe *p)
  * frame (floats as floats, the rest as doubles) times the same scale. FLAC is read the
  * same way (libFLAC seeks to a frame through the seek table, else by bisection, and
  * decodes from there; a read that follows the last one does not seek), when its frame
- * count is plausible (open_ranges); Ogg and MPEG, whose frame count is only a claim and
- * whose seeks decode from the stream's start, are read whole. */
+ * count is plausible (open_ranges). Ogg Vorbis and MPEG audio are read in ranges too when
+ * their frame count (a claim: Ogg's last granule position, MPEG's header or estimate)
+ * is where the stream ends (claim_is_end): Vorbis seeks by bisecting the pages and gives
+ * the forward read's samples after a seek (bench/gen_compressed_audio.py --seek-check:
+ * 12 ms a seek and read of 64 Ki frames of 8 channels); an MPEG seek back to frame 0
+ * gives other samples than the first read (1.8e-7 apart: the decoder's start), so an MPEG
+ * file is never seeked: a read behind the decoder opens the file again and decodes
+ * forward, a gap ahead is decoded and dropped (the chain's reads are forward). */
 enum { CACHE_FRAMES = 65536 };
 
 typedef struct snd_reader {
@@ -579,6 +585,7 @@ typedef struct snd_reader {
     float *fcache;
     size_t c0, c1;
     size_t pos;         /* the frame libsndfile reads next (SIZE_MAX: unknown) */
+    int forward_only;   /* MPEG: never sf_seek; reopen and decode forward */
 } snd_reader;
 
 static void snd_close(gb_io_reader *r)
@@ -599,6 +606,44 @@ static void snd_close(gb_io_reader *r)
     free(s);
 }
 
+/* MPEG: the decoder at frame f by decoding forward, from the file's start when f is
+ * behind it (a fresh open reads what gb_io_read_sndfile reads); the cache is scratch. */
+static int snd_forward_to(snd_reader *s, size_t f)
+{
+    if (s->pos == SIZE_MAX || s->pos > f) {
+        sf_close(s->sf);
+        SF_INFO info;
+        memset(&info, 0, sizeof info);
+        s->sf = sf_open(s->path, SFM_READ, &info);
+        if (s->sf == NULL)
+            return gb_error_set(GB_EIO, "cannot open '%s' again: %s", s->path, sf_strerror(NULL));
+        if (info.channels != s->nch || (size_t)info.frames != s->frames)
+            return gb_error_set(GB_EDATA, "'%s' changed while it was read", s->path);
+        s->pos = 0;
+    }
+    while (s->pos < f) {
+        const size_t m = f - s->pos < CACHE_FRAMES ? f - s->pos : CACHE_FRAMES;
+        if (sf_readf_double(s->sf, s->cache, (sf_count_t)m) != (sf_count_t)m) {
+            s->pos = SIZE_MAX;
+            return gb_error_set(GB_EDATA, "'%s' is truncated or corrupt: frame %zu cannot be read: %s",
+                                s->path, f, sf_strerror(s->sf));
+        }
+        s->pos += m;
+    }
+    return GB_OK;
+}
+
+/* Does a compressed stream end where its frame count says (the last frame reads, and
+ * nothing after it)? The decoder is left at an unknown frame. */
+static int claim_is_end(SNDFILE *sf, sf_count_t frames, int nch)
+{
+    double *b = malloc(2 * (size_t)nch * sizeof *b);
+    int ok = b != NULL && frames > 0 && sf_seek(sf, frames - 1, SEEK_SET) == frames - 1 &&
+             sf_readf_double(sf, b, 2) == 1;
+    free(b);
+    return ok;
+}
+
 /* the cache holds frames [f, f + CACHE_FRAMES) (or up to the end) */
 static int snd_fill(snd_reader *s, size_t f)
 {
@@ -606,7 +651,11 @@ static int snd_fill(snd_reader *s, size_t f)
     s->c0 = s->c1 = 0;
     /* a seek only where the reads are not already: FLAC's seek decodes from the nearest
      * seek point (or bisects the file without a seek table) */
-    if (s->pos != f) {
+    if (s->pos != f && s->forward_only) {
+        int rc = snd_forward_to(s, f);
+        if (rc != GB_OK)
+            return rc;
+    } else if (s->pos != f) {
         s->pos = SIZE_MAX;
         if (sf_seek(s->sf, (sf_count_t)f, SEEK_SET) != (sf_count_t)f)
             return gb_error_set(GB_EDATA, "'%s': cannot seek to frame %zu: %s", s->path, f, sf_strerror(s->sf));
@@ -671,13 +720,18 @@ static gb_io_reader *open_ranges(const char *path, off_t size, const gb_read_opt
     /* PCM and float: a frame is at least one byte. FLAC (whose frame count is its
      * STREAMINFO's claim, 0 for "unknown"): a FLAC frame of up to 65535 samples takes at
      * least 8 bytes (its header, one subframe byte per channel, its CRC-16), so a claim
-     * beyond 8192 samples a byte is impossible; such a file, and Ogg and MPEG, are read
-     * whole (their reader grows with what the file really holds). */
+     * beyond 8192 samples a byte is impossible; such a file is read whole (its reader
+     * grows with what the file really holds). Ogg Vorbis and MPEG: the same bound, and
+     * the stream must end where the claim says (claim_is_end), else read whole. */
     const int flac = major == SF_FORMAT_FLAC;
-    const int ranged = info.seekable && sub >= SF_FORMAT_PCM_S8 && sub <= SF_FORMAT_DOUBLE &&
-                       major != SF_FORMAT_OGG && major != SF_FORMAT_MPEG &&
-                       (flac ? info.frames > 0 && (double)info.frames <= 8192.0 * (double)size
-                             : (double)info.frames * nch <= (double)size);
+    const int coded = (major == SF_FORMAT_OGG && sub == SF_FORMAT_VORBIS) || major == SF_FORMAT_MPEG;
+    const int ranged = info.seekable &&
+                       (coded ? info.frames > 0 && (double)info.frames <= 8192.0 * (double)size &&
+                                    claim_is_end(sf, info.frames, nch)
+                              : sub >= SF_FORMAT_PCM_S8 && sub <= SF_FORMAT_DOUBLE &&
+                                    major != SF_FORMAT_OGG && major != SF_FORMAT_MPEG &&
+                                    (flac ? info.frames > 0 && (double)info.frames <= 8192.0 * (double)size
+                                          : (double)info.frames * nch <= (double)size));
     if (!ranged) {
         descs_free(d, (size_t)nch);
         sf_close(sf);
@@ -697,7 +751,8 @@ static gb_io_reader *open_ranges(const char *path, off_t size, const gb_read_opt
     if (rc == GB_OK) {
         s->sf = sf;
         sf = NULL;
-        s->pos = 0;
+        s->pos = coded ? SIZE_MAX : 0;   /* claim_is_end moved the decoder */
+        s->forward_only = major == SF_FORMAT_MPEG;
         s->nch = nch;
         s->frames = (size_t)info.frames;
         s->as_float = sub == SF_FORMAT_FLOAT;
