@@ -1,11 +1,14 @@
 #!/bin/bash
 # Bounded memory (docs/io.md "Memory"): the peak resident memory of processing a 2-hour,
 # 8-channel recording (25.6 kHz, generated block by block by bench/gen_recording.py,
-# never held) through `info`, `tsa` and `te`, as WAV, FLAC and HDF5, of the streamed
-# conversions (`info -o` HDF5 and WAV), and of `simulate` writing its recording as it
-# integrates (HDF5; CSV for 600 s), against the 500 MB target.
+# never held) through `info`, `tsa` and `te`, as WAV, FLAC and HDF5, and as MAT files
+# holding one 8 x N int16 matrix (bench/gen_mat_rows.py: v5 compressed, MATLAB's default,
+# and v4; the rows of a k x N matrix are read by range), of the streamed conversions
+# (`info -o` HDF5 and WAV), and of `simulate` writing its recording as it integrates
+# (HDF5; CSV for 60 and 600 s: flat), against the 500 MB target. `resample` is not here:
+# it holds its angle-domain output (docs/io.md "Memory"), some 20 GB for 2 hours.
 #     bench/bench_memory.sh [GEARBENCH]        (make bench-memory)
-# GB_BENCH_DATA=DIR keeps the recordings there (15 GB; made once, reused); else a
+# GB_BENCH_DATA=DIR keeps the recordings there (20 GB; made once, reused); else a
 # temporary folder. The simulations run for 600, 1800 and 3600 s of recording (flat:
 # the peak does not grow with the duration); GB_BENCH_SIM_FULL=1 adds the 2-hour one
 # (about half an hour of integration on one core). Exit 1 when a peak passes 500 MB.
@@ -25,6 +28,15 @@ for f in w120.wav f120.flac h120.h5; do
         nice "$py" "$here/gen_recording.py" "$data/$f" 7200 || exit 1
     fi
 done
+# a level-5 element holds under 4 GB: 2 hours of 8 int16 rows (2.9 GB) fit
+if [ ! -s "$data/m120_5z.mat" ]; then
+    echo "== generating $data/m120_5z.mat (2 h, an 8 x N int16 matrix, MAT v5 compressed)"
+    nice "$py" "$here/gen_mat_rows.py" "$data/m120_5z.mat" 7200 --version 5 --compress || exit 1
+fi
+if [ ! -s "$data/m120_4.mat" ]; then
+    echo "== generating $data/m120_4.mat (2 h, an 8 x N int16 matrix, MAT v4)"
+    nice "$py" "$here/gen_mat_rows.py" "$data/m120_4.mat" 7200 --version 4 || exit 1
+fi
 over=0
 row() {   # label args...
     local label=$1
@@ -54,8 +66,15 @@ row "info 2 h WAV -o HDF5 (streamed conversion)" info "$data/w120.wav" -o "$tmp/
 rm -f "$tmp/conv.h5"
 row "info 2 h FLAC -o WAV --float32 (streamed)" info "$data/f120.flac" -o "$tmp/conv.wav" --float32
 rm -f "$tmp/conv.wav" "$tmp/conv.wav.channels"
-row "simulate --duration 600 -o CSV (streamed)" simulate --duration 600 --quiet -o "$tmp/sim.csv"
-rm -f "$tmp/sim.csv"
+mat_acc=data_3,data_4,data_5,data_6,data_7,data_8
+row "info 2 h MAT v5 compressed 8 x N (2.2 GB)" info "$data/m120_5z.mat"
+row "tsa 2 h MAT v5 compressed 8 x N, 6 rows" tsa "$data/m120_5z.mat" --tach data_1 --ppr 25 --channels "$mat_acc"
+row "info 2 h MAT v4 8 x N (2.9 GB)" info "$data/m120_4.mat"
+row "tsa 2 h MAT v4 8 x N, 6 rows" tsa "$data/m120_4.mat" --tach data_1 --ppr 25 --channels "$mat_acc"
+for d in 60 600; do
+    row "simulate --duration $d -o CSV (streamed)" simulate --duration "$d" --quiet -o "$tmp/sim.csv"
+    rm -f "$tmp/sim.csv"
+done
 durations="600 1800 3600"
 [ "${GB_BENCH_SIM_FULL:-0}" = 1 ] && durations="$durations 7200"
 for d in $durations; do
