@@ -556,8 +556,9 @@ static int probe_sndfile(const gb_io_probe *p)
 
 /* ---- reading ranges: uncompressed audio, seekable ----
  * A PCM or float file is read where it is asked for: sf_seek to the frame, then the
- * frames through a cache of CACHE_FRAMES whole frames (every channel), so that channels
- * walked side by side (the chain's resampler, info's statistics) read the file once.
+ * frames through a cache of two blocks of CACHE_FRAMES whole frames (every channel), so
+ * that channels walked side by side (the chain's resampler, info's statistics) read the
+ * file once, also where their windows straddle a block's end.
  * The values are those of the whole read, to the bit: the same libsndfile call per
  * frame (floats as floats, the rest as doubles) times the same scale. FLAC is read the
  * same way (libFLAC seeks to a frame through the seek table, else by bisection, and
@@ -581,9 +582,16 @@ typedef struct snd_reader {
     size_t frames;
     int *col;           /* [base.n]: the file column of each selected channel */
     double *scale;      /* [base.n] */
-    double *cache;      /* [CACHE_FRAMES * nch]: frames [c0, c1) interleaved */
+    double *cache;      /* [CACHE_FRAMES * nch]: frames [c0, c1) interleaved (the block in use) */
     float *fcache;
     size_t c0, c1;
+    /* two blocks, the one in use and the one before it, so that channels read side by
+     * side in windows that straddle a block's end do not send the decoder back (a seek
+     * of a coded stream decodes again: Ogg, FLAC, MPEG) */
+    double *dbuf[2];
+    float *fbuf[2];
+    size_t b0[2], b1[2];
+    int cur;
     size_t pos;         /* the frame libsndfile reads next (SIZE_MAX: unknown) */
     int forward_only;   /* MPEG: never sf_seek; reopen and decode forward */
 } snd_reader;
@@ -600,10 +608,22 @@ static void snd_close(gb_io_reader *r)
     free(s->base.ch);
     free(s->col);
     free(s->scale);
-    free(s->cache);
-    free(s->fcache);
+    for (int k = 0; k < 2; k++) {
+        free(s->dbuf[k]);
+        free(s->fbuf[k]);
+    }
     free(s->path);
     free(s);
+}
+
+/* block k in use */
+static void snd_use(snd_reader *s, int k)
+{
+    s->cur = k;
+    s->cache = s->dbuf[k];
+    s->fcache = s->fbuf[k];
+    s->c0 = s->b0[k];
+    s->c1 = s->b1[k];
 }
 
 /* MPEG: the decoder at frame f by decoding forward, from the file's start when f is
@@ -644,11 +664,14 @@ static int claim_is_end(SNDFILE *sf, sf_count_t frames, int nch)
     return ok;
 }
 
-/* the cache holds frames [f, f + CACHE_FRAMES) (or up to the end) */
+/* the block not in use holds frames [f, f + CACHE_FRAMES) (or up to the end), and is
+ * the one in use */
 static int snd_fill(snd_reader *s, size_t f)
 {
     size_t want = s->frames - f < CACHE_FRAMES ? s->frames - f : CACHE_FRAMES;
-    s->c0 = s->c1 = 0;
+    const int k = !s->cur;
+    s->b0[k] = s->b1[k] = 0;
+    snd_use(s, k);
     /* a seek only where the reads are not already: FLAC's seek decodes from the nearest
      * seek point (or bisects the file without a seek table) */
     if (s->pos != f && s->forward_only) {
@@ -672,8 +695,8 @@ static int snd_fill(snd_reader *s, size_t f)
         return gb_error_set(GB_EDATA, "'%s' is truncated: its header announces %zu frames, "
                             "only %zu could be read", s->path, s->frames, have);
     }
-    s->c0 = f;
-    s->c1 = f + want;
+    s->c0 = s->b0[k] = f;
+    s->c1 = s->b1[k] = f + want;
     return GB_OK;
 }
 
@@ -684,9 +707,14 @@ static int snd_read(gb_io_reader *r, size_t i, size_t o, double *out, size_t len
     const double sc = s->scale[i];
     while (len > 0) {
         if (!(o >= s->c0 && o < s->c1)) {
-            int rc = snd_fill(s, o / CACHE_FRAMES * CACHE_FRAMES);
-            if (rc != GB_OK)
-                return rc;
+            const int k = !s->cur;
+            if (o >= s->b0[k] && o < s->b1[k]) {
+                snd_use(s, k);
+            } else {
+                int rc = snd_fill(s, o / CACHE_FRAMES * CACHE_FRAMES);
+                if (rc != GB_OK)
+                    return rc;
+            }
         }
         size_t m = s->c1 - o < len ? s->c1 - o : len, k0 = o - s->c0;
         if (s->as_float) {
@@ -756,12 +784,15 @@ static gb_io_reader *open_ranges(const char *path, off_t size, const gb_read_opt
         s->nch = nch;
         s->frames = (size_t)info.frames;
         s->as_float = sub == SF_FORMAT_FLOAT;
-        if (s->as_float)
-            s->fcache = malloc((size_t)CACHE_FRAMES * (size_t)nch * sizeof *s->fcache);
-        else
-            s->cache = malloc((size_t)CACHE_FRAMES * (size_t)nch * sizeof *s->cache);
-        if (s->fcache == NULL && s->cache == NULL)
-            rc = gb_error_set(GB_ENOMEM, "out of memory");
+        for (int k = 0; k < 2 && rc == GB_OK; k++) {
+            if (s->as_float)
+                s->fbuf[k] = malloc((size_t)CACHE_FRAMES * (size_t)nch * sizeof *s->fbuf[k]);
+            else
+                s->dbuf[k] = malloc((size_t)CACHE_FRAMES * (size_t)nch * sizeof *s->dbuf[k]);
+            if (s->fbuf[k] == NULL && s->dbuf[k] == NULL)
+                rc = gb_error_set(GB_ENOMEM, "out of memory");
+        }
+        snd_use(s, 0);
     }
     for (int i = 0; rc == GB_OK && i < nch; i++) {
         if (!gb_io_selected(opt, d[i].name))
