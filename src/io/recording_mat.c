@@ -177,6 +177,7 @@ typedef struct element {
     uint64_t data_at;         /* v5: where its real data starts in the payload */
     int cls;                  /* v5: its MAT_C_* class (0 when not known) */
     uint64_t inflated;        /* compressed v5: bytes of the miMATRIX inside (tag included) */
+    int be;                   /* its byte order (v4: each matrix its own; v5: the file's) */
 } element;
 
 /* Read `n` bytes at `off`; 0 when short. */
@@ -264,11 +265,82 @@ static void matrix_parts(const unsigned char *buf, size_t avail, uint64_t total,
     }
 }
 
-/* Every part of a miMATRIX payload p[total], and of the variables nested in it (the
- * fields of a struct, the elements of a cell), fits where it is, and no dimensions
- * claim more elements (a struct: element x field tables) than the bytes could hold.
- * libmatio allocates from those numbers while it reads the variable's info. */
-static int nested_fits(const unsigned char *p, uint64_t total, int be, int depth)
+/* The bytes of a variable's miMATRIX payload as nested_fits asks for them, always
+ * forward (a tag, then the few bytes of data it announces): from the file (uncompressed:
+ * a pread each), or from a zlib stream inflated as it goes (compressed), so that a
+ * container is checked in memory of its tags' size, whatever its data's. */
+typedef struct payload_src {
+    FILE *fp;
+    uint64_t base;            /* uncompressed: the payload's file offset */
+    z_stream *z;              /* compressed: the element's stream, byte 0 its miMATRIX tag */
+    uint64_t zin, zend;       /* file offsets: the next compressed byte, the element's end */
+    unsigned char in[4096];
+    unsigned char win[4096];  /* stream bytes [wstart, wend) */
+    uint64_t wstart, wend;
+} payload_src;
+
+/* Up to `room` more stream bytes into dst: how many (0 at the end or on an error). */
+static size_t payload_inflate(payload_src *s, unsigned char *dst, size_t room)
+{
+    for (;;) {
+        if (s->z->avail_in == 0) {
+            if (s->zin >= s->zend)
+                return 0;
+            size_t want = s->zend - s->zin < sizeof s->in ? (size_t)(s->zend - s->zin) : sizeof s->in;
+            if (!read_at(s->fp, s->zin, s->in, want))
+                return 0;
+            s->zin += want;
+            s->z->next_in = s->in;
+            s->z->avail_in = (uInt)want;
+        }
+        s->z->next_out = dst;
+        s->z->avail_out = (uInt)room;
+        const int zr = inflate(s->z, Z_NO_FLUSH);
+        const size_t made = room - s->z->avail_out;
+        if (made > 0)
+            return made;
+        if (zr != Z_OK)
+            return 0;
+    }
+}
+
+/* n (<= 256) bytes at offset off, or NULL (short, corrupt, or behind the window) */
+static const unsigned char *payload_get(payload_src *s, uint64_t off, size_t n)
+{
+    if (s->z == NULL)
+        return read_at(s->fp, s->base + off, s->win, n) ? s->win : NULL;
+    if (off < s->wstart)
+        return NULL;
+    if (off + n <= s->wend)
+        return s->win + (off - s->wstart);
+    if (off >= s->wend) {
+        while (s->wend < off) {     /* skipped: the window is scratch */
+            const uint64_t gap = off - s->wend;
+            size_t made = payload_inflate(s, s->win, gap < sizeof s->win ? (size_t)gap : sizeof s->win);
+            if (made == 0)
+                return NULL;
+            s->wend += made;
+        }
+        s->wstart = s->wend;
+    } else {
+        memmove(s->win, s->win + (off - s->wstart), (size_t)(s->wend - off));
+        s->wstart = off;
+    }
+    while (s->wend < off + n) {
+        const size_t used = (size_t)(s->wend - s->wstart);
+        size_t made = payload_inflate(s, s->win + used, sizeof s->win - used);
+        if (made == 0)
+            return NULL;
+        s->wend += made;
+    }
+    return s->win + (off - s->wstart);
+}
+
+/* Every part of a miMATRIX payload [base, base + total) of s, and of the variables
+ * nested in it (the fields of a struct, the elements of a cell), fits where it is, and
+ * no dimensions claim more elements (a struct: element x field tables) than the bytes
+ * could hold. libmatio allocates from those numbers while it reads the variable's info. */
+static int nested_fits(payload_src *s, uint64_t base, uint64_t total, int be, int depth)
 {
     if (depth > 16)
         return 0;
@@ -276,7 +348,10 @@ static int nested_fits(const unsigned char *p, uint64_t total, int be, int depth
     unsigned cls = 0;
     uint32_t field_len = 0;
     for (int sub = 0; pos + 8 <= total; sub++) {
-        uint32_t t = get_u32(p + pos, be), nb;
+        const unsigned char *q = payload_get(s, base + pos, 8);
+        if (q == NULL)
+            return 0;
+        uint32_t t = get_u32(q, be), nb;
         uint64_t step, at;
         if (t >> 16) {
             nb = t >> 16;
@@ -286,35 +361,37 @@ static int nested_fits(const unsigned char *p, uint64_t total, int be, int depth
             step = 8;
             at = pos + 4;
         } else {
-            nb = get_u32(p + pos + 4, be);
+            nb = get_u32(q + 4, be);
             step = 8 + (((uint64_t)nb + 7) & ~(uint64_t)7);
             at = pos + 8;
         }
         if (at + nb > total)
             return 0;
         if (sub == 0) {
-            if (t != MAT_T_UINT32 || nb != 8)
+            if (t != MAT_T_UINT32 || nb != 8 || (q = payload_get(s, base + at, 4)) == NULL)
                 return 0;
-            cls = get_u32(p + at, be) & 0xff;
+            cls = get_u32(q, be) & 0xff;
             if (cls < MAT_C_CELL || cls > MAT_C_UINT64)
                 return 1;       /* function handles, opaque objects: libmatio's own layout */
         } else if (sub == 1) {
-            if (t != MAT_T_INT32 || nb % 4 != 0 || nb > 4 * 32)
+            if (t != MAT_T_INT32 || nb % 4 != 0 || nb > 4 * 32 || (q = payload_get(s, base + at, nb)) == NULL)
                 return 0;
             for (uint32_t k = 0; k < nb / 4; k++) {
-                uint64_t dk = get_u32(p + at + 4 * k, be);
+                uint64_t dk = get_u32(q + 4 * k, be);
                 elements = dk == 0 ? 0 : elements > UINT64_MAX / dk ? UINT64_MAX : elements * dk;
             }
             /* every element takes a byte at least, but a sparse matrix's zeros none */
             if (elements > total && cls != MAT_C_SPARSE)
                 return 0;
         } else if (sub == 3 && (cls == MAT_C_STRUCT || cls == MAT_C_OBJECT) && t == MAT_T_INT32 && nb == 4) {
-            field_len = get_u32(p + at, be);
+            if ((q = payload_get(s, base + at, 4)) == NULL)
+                return 0;
+            field_len = get_u32(q, be);
         } else if (sub == 4 && field_len > 0) {
             const uint64_t nfields = nb / field_len;
             if (nfields > 0 && elements > total / 8 / nfields)
                 return 0;
-        } else if (t == MAT_T_MATRIX && !nested_fits(p + at, nb, be, depth + 1)) {
+        } else if (t == MAT_T_MATRIX && !nested_fits(s, base + at, nb, be, depth + 1)) {
             return 0;
         }
         pos += step;
@@ -322,7 +399,8 @@ static int nested_fits(const unsigned char *p, uint64_t total, int be, int depth
     return 1;
 }
 
-/* The first bytes of an uncompressed element's payload, from the file. */
+/* The first bytes of an uncompressed element's payload, from the file; a container's
+ * nested variables checked through the file, a tag at a time. */
 static void v5_plain_parts(FILE *fp, element *e, int be)
 {
     unsigned char buf[4096];
@@ -331,17 +409,22 @@ static void v5_plain_parts(FILE *fp, element *e, int be)
     if (!read_at(fp, e->offset + 8, buf, want))
         return;
     matrix_parts(buf, want, total, be, e);
-    if (!e->corrupt && (e->cls == MAT_C_STRUCT || e->cls == MAT_C_CELL || e->cls == MAT_C_OBJECT) &&
-        total <= ((uint64_t)1 << 28)) {
-        unsigned char *all = malloc((size_t)total);
-        if (all != NULL && read_at(fp, e->offset + 8, all, (size_t)total) && !nested_fits(all, total, be, 0))
+    if (!e->corrupt && (e->cls == MAT_C_STRUCT || e->cls == MAT_C_CELL || e->cls == MAT_C_OBJECT)) {
+        payload_src *s = calloc(1, sizeof *s);
+        if (s == NULL)
+            return;
+        s->fp = fp;
+        s->base = e->offset + 8;
+        if (!nested_fits(s, 0, total, be, 0))
             e->corrupt = 1;
-        free(all);
+        free(s);
     }
 }
 
 /* The first bytes of a compressed element, inflated (zlib, as MATLAB writes it): the
- * miMATRIX inside, its size within what deflate can expand the element to. */
+ * miMATRIX inside, its size within what deflate can expand the element to; a container
+ * of up to 256 MB inflated is checked through a stream (inflated to its end, a window
+ * of 4 KB kept). */
 static int v5_compressed_parts(FILE *fp, element *e, int be)
 {
     unsigned char in[4096], out[4096 + 8];
@@ -381,18 +464,45 @@ static int v5_compressed_parts(FILE *fp, element *e, int be)
     matrix_parts(out + 8, got - 8, nb, be, e);
     if (!e->corrupt && (e->cls == MAT_C_STRUCT || e->cls == MAT_C_CELL || e->cls == MAT_C_OBJECT) &&
         e->inflated <= ((uint64_t)1 << 28)) {
-        /* a container: its nested variables checked too, the whole of it inflated */
-        unsigned char *all = malloc((size_t)e->inflated), *zin = malloc((size_t)(e->bytes - 8));
-        uLongf len = (uLongf)e->inflated;
-        if (all != NULL && zin != NULL && read_at(fp, e->offset + 8, zin, (size_t)(e->bytes - 8))) {
-            int ur = uncompress(all, &len, zin, (uLong)(e->bytes - 8));
-            if ((ur != Z_OK && ur != Z_BUF_ERROR) || len < 8 || !nested_fits(all + 8, len - 8, be, 0))
+        payload_src *s = calloc(1, sizeof *s);
+        z_stream *zs = calloc(1, sizeof *zs);
+        if (s != NULL && zs != NULL && inflateInit(zs) == Z_OK) {
+            s->fp = fp;
+            s->z = zs;
+            s->zin = e->offset + 8;
+            s->zend = e->offset + e->bytes;
+            if (!nested_fits(s, 8, nb, be, 0))   /* the payload: after the 8-byte tag */
                 e->corrupt = 1;
+            inflateEnd(zs);
         }
-        free(all);
-        free(zin);
+        free(zs);
+        free(s);
     }
     return 1;
+}
+
+/* Where a v4 matrix's real data is (MathWorks, "MAT-File Format", level 4: a 20-byte
+ * header, the name, then mrows x ncols values of precision P, column by column, in the
+ * byte order M; the imaginary part, if any, after them), in the fields the v5 range
+ * reads use: e->data_at + 8 bytes from the matrix's start. h holds a header v4_header
+ * accepted. */
+static void v4_parts(const unsigned char *h, element *e)
+{
+    static const int type[6] = { MAT_T_DOUBLE, MAT_T_SINGLE, MAT_T_INT32, MAT_T_INT16, MAT_T_UINT16,
+                                 MAT_T_UINT8 };
+    static const unsigned size[6] = { 8, 4, 4, 2, 2, 1 };
+    const int be = get_u32(h, 0) >= 1000;   /* a little-endian MOPT is below 1000 */
+    const uint32_t t = get_u32(h, be), mrows = get_u32(h + 4, be), ncols = get_u32(h + 8, be);
+    const uint32_t imagf = get_u32(h + 12, be), namlen = get_u32(h + 16, be);
+    const unsigned p = t / 10 % 10;
+    e->be = be;
+    if (t % 10 != 0 || imagf != 0 || p > 5)
+        return;                 /* text, sparse, complex: never a channel */
+    e->data_type = type[p];
+    e->elements = (uint64_t)mrows * ncols;
+    e->data_bytes = e->elements * size[p];
+    e->data_at = 12 + (uint64_t)namlen;
+    e->cls = MAT_C_DOUBLE;
 }
 
 /* The chain of elements after the 128-byte header (v5) or from byte 0 (v4). Every
@@ -417,6 +527,7 @@ static int walk_elements(const char *path, uint64_t size, int version, int be, e
                                   (unsigned long long)off);
                 break;
             }
+            v4_parts(h, &e);
         } else {
             unsigned char tag[8];
             if (size - off < 8) {
@@ -434,6 +545,7 @@ static int walk_elements(const char *path, uint64_t size, int version, int be, e
                 break;
             }
             e.compressed = type == MAT_T_COMPRESSED;
+            e.be = be;
             e.bytes = 8 + (uint64_t)nb;
             if (!e.compressed)
                 e.bytes = (e.bytes + 7) & ~(uint64_t)7;
@@ -603,6 +715,17 @@ typedef struct mchan {
     unsigned char *zbuf; /* [V5_PIECE]: its compressed input (the stream points into it) */
     uint64_t zpos, zin;  /* plain bytes given out; compressed bytes fed in */
     int zend;            /* the stream reached its end (adler-32 checked) */
+    /* rows of a k x N matrix: the first row channel (the lead) holds the matrix's
+     * cache of two blocks of frames and its stream (see ROW_BLOCK_BYTES) */
+    size_t lead;         /* index of the lead in r->ch */
+    unsigned char *rblk[2];
+    size_t rfirst[2];    /* first frame of each block, SIZE_MAX empty */
+    size_t rframes;      /* frames a block */
+    int rlast;           /* the block used last */
+    /* a v5 struct's data field, located by struct_fields: its real data at plain byte
+     * fat of the struct's element (0: not located), of MAT type fdtype */
+    uint64_t fat;
+    int fdtype;
 } mchan;
 
 typedef struct mat_reader {
@@ -680,6 +803,8 @@ static void reader_free(mat_reader *r)
             free(r->ch[i].z);
         }
         free(r->ch[i].zbuf);
+        free(r->ch[i].rblk[0]);
+        free(r->ch[i].rblk[1]);
         free(r->ch[i].plain);
         free(r->ch[i].cache);
         free(r->ch[i].name);
@@ -1223,19 +1348,41 @@ static int fill_caches(mat_reader *r, mchan *c)
     return GB_OK;
 }
 
-/* ---- v5 by range ---- */
+/* ---- v4 and v5 by range ---- */
 
 enum { V5_PIECE = 1 << 16 };
+/* Rows of a k x N matrix: the samples of one row are k elements apart, so a range is
+ * read as the span of whole frames (the k values of one sample index) that holds it,
+ * into a cache of two blocks of frames shared by the matrix's row channels (the chain
+ * reads them side by side: one pread, or one inflate, serves every row). A block is
+ * ROW_BLOCK_BYTES at most (65536 frames of 8 doubles); two, so that reads straddling a
+ * block boundary do not send a compressed stream back to its start. */
+enum { ROW_BLOCK_BYTES = 4 << 20 };
 
-/* 1 when channel c is read by range (a top-level vector or a column of a real numeric
- * v5 variable whose data element the walk found, fitting its variable), else 0; the
- * answer kept in c->v5. */
+/* The buffers and the descriptor of the range reads; 0 when they cannot be had. */
+static int v5_io_ready(mat_reader *r)
+{
+    if ((r->v5buf == NULL && (r->v5buf = malloc(V5_PIECE)) == NULL) ||
+        (r->v5out == NULL && (r->v5out = malloc(V5_PIECE)) == NULL))
+        return 0;
+    return r->fd >= 0 || (r->fd = open(r->path, O_RDONLY | O_CLOEXEC)) >= 0;
+}
+
+/* 1 when channel c is read by range, else 0 (read whole, the cache); the answer kept in
+ * c->v5. Ranged: a top-level vector, column or row of a real numeric v5 or v4 variable
+ * whose data element the walk found, fitting its variable. A row's matrix shares the
+ * stream and the block cache of its first row channel (c->lead). */
 static int v5_ranged(mat_reader *r, mchan *c)
 {
     if (c->v5 != 0)
         return c->v5 > 0;
     c->v5 = -1;
-    if (r->version != 5 || r->el == NULL || c->v != r->top[c->top] || c->rows || !is_real_numeric(c->v))
+    if (c->fat != 0 && v5_io_ready(r)) {
+        c->v5 = 1;          /* struct_fields checked where it is and that it fits */
+        return 1;
+    }
+    if ((r->version != 5 && r->version != 4) || r->el == NULL || c->v != r->top[c->top] ||
+        !is_real_numeric(c->v))
         return 0;
     const element *e = &r->el[c->top];
     const size_t es = e->data_type > 0 ? Mat_SizeOf((enum matio_types)e->data_type) : 0;
@@ -1245,11 +1392,30 @@ static int v5_ranged(mat_reader *r, mchan *c)
     const uint64_t end = 8 + e->data_at + n * es;   /* from the miMATRIX tag */
     if (e->compressed ? e->inflated == 0 || end > e->inflated : end > e->bytes)
         return 0;
-    if ((r->v5buf == NULL && (r->v5buf = malloc(V5_PIECE)) == NULL) ||
-        (r->v5out == NULL && (r->v5out = malloc(V5_PIECE)) == NULL))
+    if (!v5_io_ready(r))
         return 0;
-    if (r->fd < 0 && (r->fd = open(r->path, O_RDONLY | O_CLOEXEC)) < 0)
-        return 0;
+    if (c->rows) {
+        const size_t k = c->v->dims[0];
+        size_t lead = (size_t)(c - r->ch);
+        for (size_t i = 0; i < r->n_ch; i++)
+            if (r->ch[i].v == c->v && r->ch[i].rows) {
+                lead = i;
+                break;
+            }
+        mchan *l = &r->ch[lead];
+        if (l->rblk[0] == NULL) {
+            size_t frames = ROW_BLOCK_BYTES / (k * es);
+            if (frames == 0)
+                frames = 1;
+            for (int s = 0; s < 2; s++) {
+                if ((l->rblk[s] = malloc(frames * k * es)) == NULL)
+                    return 0;
+                l->rfirst[s] = SIZE_MAX;
+            }
+            l->rframes = frames;
+        }
+        c->lead = lead;
+    }
     c->v5 = 1;
     return 1;
 }
@@ -1304,31 +1470,10 @@ static int v5_inflate(mat_reader *r, mchan *c, unsigned char *dst, size_t want)
     return GB_OK;
 }
 
-/* out[len] = samples [o, o + len) of a v5 channel v5_ranged accepted: the values the
- * whole read gives (the same bytes, raw_to_double). */
-static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
+/* c's compressed stream at plain byte `at` (from the miMATRIX tag): a stream behind it
+ * goes on, one past it starts again from the variable's start. */
+static int v5_seek(mat_reader *r, mchan *c, uint64_t at)
 {
-    const element *e = &r->el[c->top];
-    const size_t es = Mat_SizeOf((enum matio_types)e->data_type);
-    const matvar_t *v = c->v;
-    const uint64_t first = (v->dims[0] == 1 || v->dims[1] == 1) ? o : (uint64_t)c->col * v->dims[0] + o;
-    uint64_t at = 8 + e->data_at + first * es;      /* from the miMATRIX tag */
-    const size_t per = V5_PIECE / es;
-    if (!e->compressed) {
-        while (len > 0) {
-            size_t m = len < per ? len : per;
-            ssize_t got = pread(r->fd, r->v5buf, m * es, (off_t)(e->offset + at));
-            if (got != (ssize_t)(m * es))
-                return gb_error_set(GB_EIO, "cannot read '%s' (channel '%s'): %s", r->path, c->info.name,
-                                    got < 0 ? strerror(errno) : "it ended early");
-            raw_to_double(r->v5buf, e->data_type, r->big_endian, 0, 1, out, m);
-            out += m;
-            len -= m;
-            at += m * es;
-        }
-        return GB_OK;
-    }
-    /* a read behind the stream's position starts the stream again */
     if (c->z == NULL || c->zpos > at) {
         if (c->z == NULL) {
             if ((c->zbuf == NULL && (c->zbuf = malloc(V5_PIECE)) == NULL) ||
@@ -1344,20 +1489,20 @@ static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
         c->zpos = c->zin = 0;
         c->zend = 0;
     }
-    int rc = v5_inflate(r, c, NULL, (size_t)(at - c->zpos));
-    while (rc == GB_OK && len > 0) {
-        size_t m = len < per ? len : per;
-        rc = v5_inflate(r, c, r->v5out, m * es);
-        if (rc == GB_OK)
-            raw_to_double(r->v5out, e->data_type, r->big_endian, 0, 1, out, m);
-        out += m;
-        len -= m;
-    }
-    /* the last sample of the variable: on to the stream's end, for its checksum */
-    const uint64_t end = 8 + e->data_at + (uint64_t)numel(v) * es;
+    return v5_inflate(r, c, NULL, (size_t)(at - c->zpos));
+}
+
+/* After the last byte of the variable's data: on to the stream's end, for its adler-32
+ * (the data element is padded to 8 bytes; anything more after it is not read). */
+static int v5_finish(mat_reader *r, mchan *c)
+{
+    const element *e = &r->el[c->top];
+    const int dtype = c->fat ? c->fdtype : e->data_type;
+    const size_t es = Mat_SizeOf((enum matio_types)dtype);
+    const uint64_t end = (c->fat ? c->fat : 8 + e->data_at) + (uint64_t)numel(c->v) * es;
     const uint64_t zbytes = e->bytes - 8;
     z_stream *z = c->z;
-    /* (the data element is padded to 8 bytes; anything more after it is not read) */
+    int rc = GB_OK;
     while (rc == GB_OK && c->zpos >= end && c->zpos - end <= 8 && !c->zend) {
         if (z->avail_in == 0 && c->zin < zbytes && (rc = refill_input(r, c, e, zbytes)) != GB_OK)
             return rc;
@@ -1369,10 +1514,312 @@ static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
             c->zend = 1;
         else if (zr != Z_OK || (made == 0 && z->avail_in == 0 && c->zin >= zbytes))
             rc = gb_error_set(GB_EDATA, "'%s': compressed variable '%s' is corrupt or truncated (its "
-                              "deflate stream or checksum is bad)", r->path, v->name);
+                              "deflate stream or checksum is bad)", r->path, c->v->name);
         c->zpos += made;
     }
     return rc;
+}
+
+/* `n` bytes at plain byte `at` of an uncompressed element e into dst. */
+static int plain_read(mat_reader *r, const mchan *c, const element *e, uint64_t at, unsigned char *dst,
+                      size_t n)
+{
+    while (n > 0) {
+        ssize_t got = pread(r->fd, dst, n, (off_t)(e->offset + at));
+        if (got <= 0)
+            return gb_error_set(GB_EIO, "cannot read '%s' (channel '%s'): %s", r->path, c->info.name,
+                                got < 0 ? strerror(errno) : "it ended early");
+        dst += got;
+        n -= (size_t)got;
+        at += (uint64_t)got;
+    }
+    return GB_OK;
+}
+
+/* The cache slot of the lead channel l that holds block b of its matrix (frames
+ * [b F, b F + F)), loaded if neither does (the one used longer ago is replaced). */
+static int row_block(mat_reader *r, mchan *l, size_t b, const unsigned char **out, size_t *frames)
+{
+    const element *e = &r->el[l->top];
+    const size_t es = Mat_SizeOf((enum matio_types)e->data_type);
+    const size_t k = l->v->dims[0], n = l->v->dims[1], F = l->rframes;
+    const size_t first = b * F, m = n - first < F ? n - first : F;
+    *frames = m;
+    for (int s = 0; s < 2; s++)
+        if (l->rfirst[s] == first) {
+            l->rlast = s;
+            *out = l->rblk[s];
+            return GB_OK;
+        }
+    const int s = !l->rlast;
+    const uint64_t at = 8 + e->data_at + (uint64_t)first * k * es;
+    const size_t bytes = m * k * es;
+    int rc;
+    l->rfirst[s] = SIZE_MAX;
+    if (!e->compressed) {
+        rc = plain_read(r, l, e, at, l->rblk[s], bytes);
+    } else {
+        rc = v5_seek(r, l, at);
+        if (rc == GB_OK)
+            rc = v5_inflate(r, l, l->rblk[s], bytes);
+        if (rc == GB_OK && first + m == n)
+            rc = v5_finish(r, l);
+    }
+    if (rc != GB_OK)
+        return rc;
+    l->rfirst[s] = first;
+    l->rlast = s;
+    *out = l->rblk[s];
+    return GB_OK;
+}
+
+/* out[len] = samples [o, o + len) of a v4/v5 channel v5_ranged accepted: the values the
+ * whole read gives (the same bytes, raw_to_double). */
+static int v5_range(mat_reader *r, mchan *c, size_t o, double *out, size_t len)
+{
+    const element *e = &r->el[c->top];
+    size_t es = Mat_SizeOf((enum matio_types)e->data_type);
+    const matvar_t *v = c->v;
+    if (c->rows) {
+        mchan *l = &r->ch[c->lead];
+        const size_t k = v->dims[0], F = l->rframes;
+        while (len > 0) {
+            const unsigned char *blk;
+            size_t frames;
+            int rc = row_block(r, l, o / F, &blk, &frames);
+            if (rc != GB_OK)
+                return rc;
+            const size_t j = o % F, m = frames - j < len ? frames - j : len;
+            raw_to_double(blk, e->data_type, e->be, j * k + c->col, k, out, m);
+            out += m;
+            len -= m;
+            o += m;
+        }
+        return GB_OK;
+    }
+    const uint64_t first = (v->dims[0] == 1 || v->dims[1] == 1) ? o : (uint64_t)c->col * v->dims[0] + o;
+    const int dtype = c->fat ? c->fdtype : e->data_type;
+    es = Mat_SizeOf((enum matio_types)dtype);
+    uint64_t at = (c->fat ? c->fat : 8 + e->data_at) + first * es;      /* from the miMATRIX tag */
+    const size_t per = V5_PIECE / es;
+    if (!e->compressed) {
+        while (len > 0) {
+            size_t m = len < per ? len : per;
+            int rc = plain_read(r, c, e, at, r->v5buf, m * es);
+            if (rc != GB_OK)
+                return rc;
+            raw_to_double(r->v5buf, dtype, e->be, 0, 1, out, m);
+            out += m;
+            len -= m;
+            at += m * es;
+        }
+        return GB_OK;
+    }
+    int rc = v5_seek(r, c, at);
+    while (rc == GB_OK && len > 0) {
+        size_t m = len < per ? len : per;
+        rc = v5_inflate(r, c, r->v5out, m * es);
+        if (rc == GB_OK)
+            raw_to_double(r->v5out, dtype, e->be, 0, 1, out, m);
+        out += m;
+        len -= m;
+    }
+    /* the last sample of the variable: on to the stream's end, for its checksum */
+    if (rc == GB_OK)
+        rc = v5_finish(r, c);
+    return rc;
+}
+
+/* ---- v5 struct fields by range ---- */
+
+/* A field of a 1x1 v5 struct as struct_fields found it: its class, its real data's MAT
+ * type, plain byte (from the struct's miMATRIX tag) and size; a small one's bytes. */
+typedef struct sfield {
+    char name[64];
+    int cls, dtype;
+    uint64_t at, nbytes;
+    unsigned char *small;   /* [nbytes] when nbytes <= SMALL_FIELD, else NULL */
+} sfield;
+
+enum { SMALL_FIELD = 4096, FIELD_NAMES_MAX = 1 << 16 };
+
+static void sfields_free(sfield *f, size_t n)
+{
+    for (size_t k = 0; f != NULL && k < n; k++)
+        free(f[k].small);
+    free(f);
+}
+
+/* `n` bytes at plain byte `at` of c's top variable (uncompressed: pread; compressed:
+ * c's stream, forward) into dst. */
+static int var_bytes(mat_reader *r, mchan *c, uint64_t at, unsigned char *dst, size_t n)
+{
+    const element *e = &r->el[c->top];
+    if (at + n > (e->compressed ? e->inflated : e->bytes))
+        return gb_error_set(GB_EDATA, "'%s': struct '%s': a field runs past the variable (corrupt)", r->path,
+                            r->top[c->top]->name);
+    if (!e->compressed)
+        return plain_read(r, c, e, at, dst, n);
+    int rc = v5_seek(r, c, at);
+    return rc == GB_OK ? v5_inflate(r, c, dst, n) : rc;
+}
+
+/* The sub-element tag at p (8 bytes): type, byte count, where its data starts (from p)
+ * and the step to the next tag (MathWorks, "MAT-File Format": the small data element
+ * format packs type and count into 4 bytes, the data into the next 4). 0 malformed. */
+static int sub_tag(const unsigned char *p, int be, uint32_t *t, uint32_t *nb, uint32_t *at, uint64_t *step)
+{
+    uint32_t x = get_u32(p, be);
+    if (x >> 16) {
+        *t = x & 0xffff;
+        *nb = x >> 16;
+        *at = 4;
+        *step = 8;
+        return *nb <= 4;
+    }
+    *t = x;
+    *nb = get_u32(p + 4, be);
+    *at = 8;
+    *step = 8 + (((uint64_t)*nb + 7) & ~(uint64_t)7);
+    return 1;
+}
+
+/* The fields of c's top variable, a 1x1 struct in a v5 file, walked in one forward pass
+ * over its element (array flags, dimensions, name, field name length, field names, then
+ * one miMATRIX a field, each with its flags, dimensions, empty name and real data): 1
+ * found (*out[*n]), 0 a layout not walked here (the caller reads the struct whole), -1
+ * a read failed (error set). */
+static int struct_fields(mat_reader *r, mchan *c, sfield **out, size_t *n_out)
+{
+    *out = NULL;
+    *n_out = 0;
+    const element *e = &r->el[c->top];
+    const int be = e->be;
+    const uint64_t total = e->compressed ? e->inflated : e->bytes;
+    if (r->version != 5 || e->corrupt || e->cls != MAT_C_STRUCT || total < 8 || !v5_io_ready(r))
+        return 0;
+    unsigned char h[512];
+    size_t hn = total < sizeof h ? (size_t)total : sizeof h;
+    if (var_bytes(r, c, 0, h, hn) != GB_OK)
+        return -1;
+    uint64_t pos = 8;       /* after the miMATRIX tag */
+    uint32_t t, nb, at, field_len = 0;
+    uint64_t step;
+    for (int sub = 0; sub < 4; sub++) {
+        if (pos + 8 > hn || !sub_tag(h + pos, be, &t, &nb, &at, &step) || pos + at + nb > hn)
+            return 0;
+        if (sub == 3) {
+            if (t != MAT_T_INT32 || nb != 4)
+                return 0;
+            field_len = get_u32(h + pos + at, be);
+        }
+        pos += step;
+    }
+    if (pos + 8 > hn || !sub_tag(h + pos, be, &t, &nb, &at, &step) || t != MAT_T_INT8 || field_len == 0 ||
+        field_len > 64 || nb > FIELD_NAMES_MAX || nb % field_len != 0)
+        return 0;
+    const size_t nf = nb / field_len;
+    unsigned char *names = malloc(nb ? nb : 1);
+    sfield *f = calloc(nf ? nf : 1, sizeof *f);
+    int rc = names != NULL && f != NULL ? 1 : 0;
+    if (rc == 1 && var_bytes(r, c, pos + at, names, nb) != GB_OK)
+        rc = -1;
+    pos += step;
+    for (size_t k = 0; rc == 1 && k < nf; k++) {
+        memcpy(f[k].name, names + k * field_len, field_len);
+        f[k].name[field_len < sizeof f[k].name ? field_len : sizeof f[k].name - 1] = '\0';
+        unsigned char tag[8], b[256];
+        if (pos + 8 > total || var_bytes(r, c, pos, tag, 8) != GB_OK) {
+            rc = pos + 8 > total ? 0 : -1;
+            break;
+        }
+        const uint32_t ft = get_u32(tag, be), fnb = get_u32(tag + 4, be);
+        const uint64_t payload = pos + 8, next = payload + (((uint64_t)fnb + 7) & ~(uint64_t)7);
+        if (ft != MAT_T_MATRIX || payload + fnb > total) {
+            rc = 0;
+            break;
+        }
+        const size_t bn = fnb < sizeof b ? fnb : sizeof b;
+        if (bn > 0 && var_bytes(r, c, payload, b, bn) != GB_OK) {
+            rc = -1;
+            break;
+        }
+        uint64_t q = 0;
+        for (int sub = 0; bn > 0 && sub < 4; sub++) {
+            if (q + 8 > bn || !sub_tag(b + q, be, &t, &nb, &at, &step))
+                break;
+            if (sub == 0 && t == MAT_T_UINT32 && nb == 8 && q + at + 8 <= bn)
+                f[k].cls = (int)(get_u32(b + q + at, be) & 0xff) | (get_u32(b + q + at, be) & 0x800 ? 0x100 : 0);
+            if (sub == 3 && payload + q + at + nb <= next) {
+                f[k].dtype = (int)t;
+                f[k].at = payload + q + at;
+                f[k].nbytes = nb;
+            }
+            q += step;
+        }
+        if (f[k].at != 0 && f[k].nbytes <= SMALL_FIELD) {
+            if ((f[k].small = malloc(f[k].nbytes ? f[k].nbytes : 1)) == NULL) {
+                rc = 0;
+                break;
+            }
+            if (var_bytes(r, c, f[k].at, f[k].small, (size_t)f[k].nbytes) != GB_OK) {
+                rc = -1;
+                break;
+            }
+        }
+        pos = next;
+    }
+    free(names);
+    if (rc != 1) {
+        sfields_free(f, nf);
+        return rc;
+    }
+    *out = f;
+    *n_out = nf;
+    return 1;
+}
+
+static const sfield *sfield_named(const sfield *f, size_t n, const char *name)
+{
+    for (size_t k = 0; k < n; k++)
+        if (strcmp(f[k].name, name) == 0)
+            return &f[k];
+    return NULL;
+}
+
+/* A real numeric scalar field's value (struct_fields kept its bytes): 1, else 0. */
+static int sfield_scalar(const sfield *f, int be, double *x)
+{
+    const size_t es = f != NULL && f->dtype > 0 ? Mat_SizeOf((enum matio_types)f->dtype) : 0;
+    if (f == NULL || f->small == NULL || (f->cls & 0x100) || !is_numeric_class((enum matio_classes)(f->cls & 0xff)) ||
+        es == 0 || f->nbytes != es)
+        return 0;
+    return raw_to_double(f->small, f->dtype, be, 0, 1, x, 1);
+}
+
+/* A char field's text as char_value makes it (blanks for NUL, code units above 0x7f
+ * of wide characters '?', trailing blanks dropped): a malloc'd string, or NULL. */
+static char *sfield_text(const sfield *f, int be)
+{
+    if (f == NULL || f->small == NULL || (f->cls & 0xff) != MAT_C_CHAR)
+        return NULL;
+    const size_t es = f->dtype == MAT_T_UINT16 || f->dtype == MAT_T_UTF16 || f->dtype == MAT_T_INT16 ? 2
+                    : f->dtype == MAT_T_UINT32 || f->dtype == MAT_T_UTF32 || f->dtype == MAT_T_INT32 ? 4 : 1;
+    size_t n = (size_t)f->nbytes / es;
+    char *s = malloc(n + 1);
+    if (s == NULL)
+        return NULL;
+    for (size_t k = 0; k < n; k++) {
+        unsigned ch = es == 1 ? f->small[k] : get_u32(f->small + k * es, be);
+        if (es == 2)
+            ch = be ? (unsigned)f->small[2 * k] << 8 | f->small[2 * k + 1]
+                    : (unsigned)f->small[2 * k + 1] << 8 | f->small[2 * k];
+        s[k] = ch == 0 ? ' ' : ch < 0x80 || es == 1 ? (char)ch : '?';
+    }
+    s[n] = '\0';
+    while (n > 0 && s[n - 1] == ' ')
+        s[--n] = '\0';
+    return s;
 }
 
 static void mat_close(gb_io_reader *base)
@@ -1712,6 +2159,55 @@ static matvar_t *field_of(matvar_t *s, const char *name)
     return NULL;
 }
 
+/* take_struct's v5 reading: c's data field located (c->fat) and its rate, unit and ppr
+ * fields read by struct_fields, as the libmatio path below reads them; c->fat stays 0
+ * (the struct is read whole) when the layout is not the one walked here. */
+static int take_struct_v5(mat_reader *r, mchan *c, matvar_t *s, const matvar_t *data)
+{
+    sfield *sf = NULL;
+    size_t nsf = 0;
+    const int got = struct_fields(r, c, &sf, &nsf);
+    if (got < 0)
+        return gb_error_code();
+    const int be = r->el[c->top].be;
+    const sfield *d = NULL;
+    for (size_t k = 0; got > 0 && d == NULL && DATA_FIELDS[k] != NULL; k++)
+        if (field_of(s, DATA_FIELDS[k]) == data)
+            d = sfield_named(sf, nsf, DATA_FIELDS[k]);
+    const size_t es = d != NULL && d->dtype > 0 ? Mat_SizeOf((enum matio_types)d->dtype) : 0;
+    int ok = d != NULL && es > 0 && es <= 8 && !(d->cls & 0x100) &&
+             is_numeric_class((enum matio_classes)(d->cls & 0xff)) && d->nbytes / es >= c->info.length;
+    int rc = GB_OK;
+    double v = 0.0;
+    for (size_t k = 0; ok && rc == GB_OK && c->info.sample_rate == 0.0 && RATE_NAMES[k] != NULL; k++)
+        if (is_scalar(field_of(s, RATE_NAMES[k])))
+            ok = sfield_scalar(sfield_named(sf, nsf, RATE_NAMES[k]), be, &v) &&
+                 (rc = check_rate(r, RATE_NAMES[k], v, 0, &c->info.sample_rate)) == GB_OK;
+    for (size_t k = 0; ok && rc == GB_OK && c->info.sample_rate == 0.0 && DT_NAMES[k] != NULL; k++)
+        if (is_scalar(field_of(s, DT_NAMES[k])))
+            ok = sfield_scalar(sfield_named(sf, nsf, DT_NAMES[k]), be, &v) &&
+                 (rc = check_rate(r, DT_NAMES[k], v, 1, &c->info.sample_rate)) == GB_OK;
+    for (size_t k = 0; ok && rc == GB_OK && UNIT_NAMES[k] != NULL && c->unit == NULL; k++)
+        if (is_char_row(field_of(s, UNIT_NAMES[k])))
+            ok = (c->unit = sfield_text(sfield_named(sf, nsf, UNIT_NAMES[k]), be)) != NULL;
+    for (size_t k = 0; ok && rc == GB_OK && PPR_NAMES[k] != NULL; k++)
+        if (is_scalar(field_of(s, PPR_NAMES[k])))
+            ok = sfield_scalar(sfield_named(sf, nsf, PPR_NAMES[k]), be, &v) &&
+                 (rc = check_ppr(r, PPR_NAMES[k], v, &c->info.ppr)) == GB_OK;
+    if (rc == GB_OK && ok) {
+        c->fat = d->at;
+        c->fdtype = d->dtype;
+    } else if (rc == GB_OK) {
+        /* not this layout: the libmatio path from the start */
+        c->info.sample_rate = 0.0;
+        c->info.ppr = 0;
+        free(c->unit);
+        c->unit = NULL;
+    }
+    sfields_free(sf, nsf);
+    return rc;
+}
+
 /* A 1x1 struct with a data field: one channel named after the struct. */
 static int take_struct(mat_reader *r, found *f, size_t i, const gb_read_options *opt)
 {
@@ -1732,14 +2228,21 @@ static int take_struct(mat_reader *r, found *f, size_t i, const gb_read_options 
         return GB_OK;
     }
     int rc = r->version == 73 ? check_fits(r, i, data) : GB_OK;
-    if (rc == GB_OK)
-        rc = read_top(r, i);
     if (rc != GB_OK)
         return rc;
     mchan *c = add_chan(f, name, data, i);
     if (c == NULL)
         return GB_ENOMEM;
     c->info.length = numel(data);
+    /* v5: the fields located in one pass over the struct's element, the small ones
+     * read, the data field read by range later (v5_range) */
+    if (r->version == 5 && r->el != NULL) {
+        rc = take_struct_v5(r, c, s, data);
+        if (rc != GB_OK || c->fat != 0)
+            return rc;
+    }
+    if ((rc = read_top(r, i)) != GB_OK)
+        return rc;
     /* rate */
     for (size_t k = 0; rc == GB_OK && c->info.sample_rate == 0.0 && RATE_NAMES[k] != NULL; k++) {
         matvar_t *x = field_of(s, RATE_NAMES[k]);
