@@ -308,6 +308,12 @@ typedef struct gb_test_result {
     int pass;                     /* the speed check, the torque check (when judged) and
                                      every judged check 1 metric of this test passed */
     gb_pair_result *pairs;        /* [campaign->n_pairs] */
+    size_t n_line_orders;         /* with the campaign's line_frequency_hz: the worm orders
+                                     on a line harmonic (gb_validate's line rule, the fit's
+                                     too: |k f_w - m line| < f_w / R for the bench's mean
+                                     speed f_w and R revolutions), left out of the channel
+                                     pairs' check 1 on both sides; 0 without */
+    size_t *line_orders;          /* [n_line_orders] ascending, or NULL */
     gb_contributions contrib;     /* the model's force contributions at this point (paper
                                      Table 8; gb_contributions_analyse of the simulation) */
     double sim_duration_s;        /* recorded simulation length: sim_duration_s (or the

@@ -215,6 +215,13 @@ static json_t *test_json(jb *b, const gb_validation *v, const gb_test_result *t,
         set(b, c1ch, c->pairs[k].bench, po);
     }
     set(b, c1, "channels", c1ch);
+    if (c->line_frequency_hz > 0.0) {
+        /* the worm orders on a line harmonic, left out of the channels' check 1 */
+        json_t *lo = json_array();
+        for (size_t j = 0; j < t->n_line_orders; j++)
+            push(b, lo, json_integer((json_int_t)t->line_orders[j]));
+        set(b, c1, "line_orders", lo);
+    }
     set(b, o, "check1", c1);
     json_t *c2 = json_object();
     for (size_t k = 0; k < c->n_pairs; k++) {
@@ -318,10 +325,10 @@ static json_t *campaign_json(jb *b, const gb_validation *v)
     set(b, co, "pulses", jstr(c->pulses == GB_PULSES_REFUSE ? "refuse" : "repair"));
     set(b, co, "sim_duration_s", jnum(isfinite(c->sim_duration_s) ? c->sim_duration_s
                                                                    : c->params.duration_s));
-    if (c->n_runups > 0) {   /* check 3's settings, with run-up tests only */
+    if (c->n_runups > 0)   /* check 3's settings, with run-up tests only */
         set(b, co, "runup_orders", jdoubles(c->runup_orders, c->n_runup_orders));
+    if (c->n_runups > 0 || c->line_frequency_hz > 0.0)   /* checks 1 and 3 use it */
         set(b, co, "line_frequency_hz", jnum(c->line_frequency_hz));
-    }
     json_t *pairs = json_array();
     for (size_t k = 0; k < c->n_pairs; k++) {
         json_t *po = json_object();

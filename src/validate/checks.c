@@ -4,8 +4,12 @@
 #include "gearbench/validate.h"
 #include "validate_internal.h"
 
+#include "gearbench/error.h"
+
 #include <math.h>
 #include <stddef.h>
+#include <stdlib.h>
+#include <string.h>
 
 /* 1 pass, 0 fail, -1 not judged; a NaN metric fails a judged tolerance */
 int gb_validate_judge_min(double value, double min)
@@ -60,4 +64,73 @@ void gb_validate_count_checks(gb_validation *v)
     v->checks = checks;
     v->failed = failed;
     v->pass = failed == 0;
+}
+
+/* The line rule (docs/validate.md, "Line pick-up"): a fixed-frequency pick-up (the mains
+ * and its harmonics) is left out where the frequency compared lies within the
+ * comparison's resolution of one of its multiples. Check 1, the fit and check 3 ask the
+ * same question, each with its own resolution. */
+int gb_validate_on_line(double f_Hz, double half_width_Hz, double line_Hz)
+{
+    if (!(line_Hz > 0.0) || !(f_Hz > 0.0))
+        return 0;
+    double m = floor(f_Hz / line_Hz + 0.5);
+    return m >= 1.0 && fabs(f_Hz - m * line_Hz) < half_width_Hz;
+}
+
+size_t gb_validate_line_orders(double line_Hz, double mean_rpm, size_t revolutions, size_t K,
+                               unsigned char *mask)
+{
+    const double fw = mean_rpm / 60.0;
+    size_t n = 0;
+    for (size_t k = 1; k <= K; k++) {
+        /* order k of a TSA over R revolutions is 1 / R orders wide: fw / R Hz */
+        mask[k - 1] = revolutions > 0 && gb_validate_on_line((double)k * fw, fw / (double)revolutions,
+                                                             line_Hz);
+        n += mask[k - 1];
+    }
+    return n;
+}
+
+int gb_validate_remove_orders(const double *x, size_t S, const unsigned char *mask, size_t K, double *out)
+{
+    double *cs = malloc(S * sizeof *cs), *sn = malloc(S * sizeof *sn);
+    if (cs == NULL || sn == NULL) {
+        free(cs);
+        free(sn);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    for (size_t m = 0; m < S; m++) {
+        cs[m] = cos(2.0 * M_PI * (double)m / (double)S);
+        sn[m] = sin(2.0 * M_PI * (double)m / (double)S);
+    }
+    if (out != x)
+        memcpy(out, x, S * sizeof *out);
+    for (size_t k = 1; k <= K && k <= S / 2; k++) {
+        if (!mask[k - 1])
+            continue;
+        /* the orders are orthogonal on the grid: subtracting one leaves the others */
+        double a = 0.0, b = 0.0;
+        size_t m = 0;
+        for (size_t j = 0; j < S; j++) {
+            a += x[j] * cs[m];
+            b += x[j] * sn[m];
+            m += k;
+            if (m >= S)
+                m -= S;
+        }
+        double g = 2 * k == S ? 1.0 / (double)S : 2.0 / (double)S;
+        a *= g;
+        b *= g;
+        m = 0;
+        for (size_t j = 0; j < S; j++) {
+            out[j] -= a * cs[m] + b * sn[m];
+            m += k;
+            if (m >= S)
+                m -= S;
+        }
+    }
+    free(cs);
+    free(sn);
+    return GB_OK;
 }

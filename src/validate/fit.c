@@ -222,8 +222,9 @@ static void skip_line_orders(const fit_ctx *cx, size_t i, double *x)
             x[2 * (k - 1)] = x[2 * (k - 1) + 1] = 0.0;
 }
 
-/* which orders of each test fall on a harmonic of opt->line_Hz: |k - m line / f_w| < 1 / R,
- * the width of an order over the R revolutions the TSA averages */
+/* which orders of each test fall on a harmonic of opt->line_Hz: the rule check 1 uses
+ * (gb_validate_line_orders: |k f_w - m line| < f_w / R, the width of an order over the R
+ * revolutions the TSA averages) */
 static int line_orders(fit_ctx *cx)
 {
     const double line = isnan(cx->opt->line_Hz) ? cx->c->line_frequency_hz : cx->opt->line_Hz;
@@ -234,14 +235,8 @@ static int line_orders(fit_ctx *cx)
         return gb_error_set(GB_ENOMEM, "out of memory");
     for (size_t i = 0; i < cx->nt; i++) {
         const gb_chain_result *ch = cx->v0->tests[i].exp.chain;
-        double fw = ch->mean_rpm / 60.0, R = (double)ch->revolutions;
-        for (size_t k = 1; k <= cx->K; k++) {
-            double m = nearbyint((double)k * fw / line);
-            if (m >= 1.0 && fabs((double)k - m * line / fw) < 1.0 / R) {
-                cx->line_skip[i * cx->K + k - 1] = 1;
-                cx->n_line_skip++;
-            }
-        }
+        cx->n_line_skip += gb_validate_line_orders(line, ch->mean_rpm, ch->revolutions, cx->K,
+                                                   cx->line_skip + i * cx->K);
     }
     return GB_OK;
 }

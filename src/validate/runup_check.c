@@ -301,13 +301,8 @@ static void exclude_lines(const double *grid, size_t n, double order, double lin
                           unsigned char *excluded)
 {
     for (size_t i = 0; i < n; i++) {
-        excluded[i] = 0;
-        if (!(line_hz > 0.0))
-            continue;
         double f = order * grid[i] / 60.0, lobe = 3.0 * grid[i] / (60.0 * (double)W);
-        double m = floor(f / line_hz + 0.5);
-        if (m >= 1.0 && fabs(f - m * line_hz) < lobe)
-            excluded[i] = 1;
+        excluded[i] = (unsigned char)gb_validate_on_line(f, lobe, line_hz);   /* check 1's rule */
     }
 }
 

@@ -274,6 +274,7 @@ static void test_result_free(gb_test_result *t)
     free(t->te_exp_n);
     free(t->te_num_n);
     free(t->pairs);
+    free(t->line_orders);
     memset(t, 0, sizeof *t);
 }
 
@@ -415,17 +416,47 @@ static int housing_path(const gb_campaign *c, const gb_campaign_test *t, gb_test
 }
 
 /* check 1's magnitude ratio of a pair compared through an FRF (the units agree) */
-static void pair_magnitude(const gb_campaign *c, size_t k, const gb_chain_channel *ce,
-                           const gb_chain_channel *cn, size_t S, gb_pair_result *pr)
+static void pair_magnitude(const gb_campaign *c, size_t k, const double *exp_tsa, const double *num_tsa,
+                           size_t S, gb_pair_result *pr)
 {
     pr->magnitude_ratio = NAN;
     pr->magnitude_pass = -1;
     if (c->pairs[k].frf == NULL)
         return;
-    double re = rms_about_mean(ce->tsa, S), rn = rms_about_mean(cn->tsa, S);
+    double re = rms_about_mean(exp_tsa, S), rn = rms_about_mean(num_tsa, S);
     pr->magnitude_ratio = rn > 0.0 ? re / rn : NAN;
     double worse = pr->magnitude_ratio >= 1.0 ? pr->magnitude_ratio : 1.0 / pr->magnitude_ratio;
     pr->magnitude_pass = gb_validate_judge_max(worse, c->tol.channel_magnitude_ratio_max);
+}
+
+/* The worm orders 1..S/2 of test tr on a harmonic of the campaign's line_frequency_hz
+ * (the line rule the fit uses, at the bench's mean speed and revolutions): *mask[S/2]
+ * (NULL without a line frequency or with no such order) and tr->line_orders. */
+static int line_orders_of(const gb_campaign *c, gb_test_result *tr, size_t S, unsigned char **mask)
+{
+    *mask = NULL;
+    if (!(c->line_frequency_hz > 0.0))
+        return GB_OK;
+    const size_t K = S / 2;
+    unsigned char *m = malloc(K);
+    if (m == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    size_t n = gb_validate_line_orders(c->line_frequency_hz, tr->exp.chain->mean_rpm,
+                                       tr->exp.chain->revolutions, K, m);
+    if (n == 0) {
+        free(m);
+        return GB_OK;
+    }
+    tr->line_orders = malloc(n * sizeof *tr->line_orders);
+    if (tr->line_orders == NULL) {
+        free(m);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    for (size_t k = 1; k <= K; k++)
+        if (m[k - 1])
+            tr->line_orders[tr->n_line_orders++] = k;
+    *mask = m;
+    return GB_OK;
 }
 
 /* One test: bench, simulation, model, check 1. Returns a code; the message is this
@@ -524,23 +555,50 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
     tr->te_magnitude_pass = gb_validate_judge_max(worse, c->tol.te_magnitude_ratio_max);
     tr->pass = tr->speed_pass && tr->torque_pass != 0 && tr->te_correlation_pass != 0 &&
                tr->te_nrmse_pass != 0 && tr->te_magnitude_pass != 0;
+    /* the channels' line pick-up left out on both sides, as the fit leaves it out (the
+     * encoders' TE carries none) */
+    unsigned char *line = NULL;
+    double *ef = NULL, *nf = NULL;
+    if ((rc = line_orders_of(c, tr, S, &line)) != GB_OK)
+        return rc;
+    if (line != NULL && ((ef = malloc(S * sizeof *ef)) == NULL || (nf = malloc(S * sizeof *nf)) == NULL)) {
+        free(line);
+        free(ef);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
     for (size_t k = 0; k < np; k++) {
         gb_pair_result *pr = &tr->pairs[k];
         const gb_chain_channel *ce = &tr->exp.chain->channels[k], *cn = &tr->num.chain->channels[k];
         pr->index_exp = ce->index;
         pr->index_num = cn->index;
-        rc = shape_of(ce->tsa, cn->tsa, S, &pr->shape, NULL);
-        if (rc != GB_OK && gb_error_code() != GB_EDATA)
-            return gb_error_prefix("test '%s': check 1, '%s': ", t->name, c->pairs[k].bench);
+        const double *et = ce->tsa, *nt = cn->tsa;
+        if (line != NULL) {
+            if ((rc = gb_validate_remove_orders(ce->tsa, S, line, S / 2, ef)) != GB_OK ||
+                (rc = gb_validate_remove_orders(cn->tsa, S, line, S / 2, nf)) != GB_OK)
+                break;
+            et = ef;
+            nt = nf;
+        }
+        rc = shape_of(et, nt, S, &pr->shape, NULL);
+        if (rc != GB_OK && gb_error_code() != GB_EDATA) {
+            rc = gb_error_prefix("test '%s': check 1, '%s': ", t->name, c->pairs[k].bench);
+            break;
+        }
+        rc = GB_OK;
         int a = gb_validate_judge_min(pr->shape.correlation, c->tol.channel_correlation_min);
         int b = gb_validate_judge_max(pr->shape.nrmse, c->tol.channel_nrmse_max);
         pr->shape_pass = (a < 0 && b < 0) ? -1 : (a != 0 && b != 0);
         if (pr->shape_pass == 0)
             tr->pass = 0;
-        pair_magnitude(c, k, ce, cn, S, pr);
+        pair_magnitude(c, k, et, nt, S, pr);
         if (pr->magnitude_pass == 0)
             tr->pass = 0;
     }
+    free(line);
+    free(ef);
+    free(nf);
+    if (rc != GB_OK)
+        return rc;
     gb_error_clear();
     double t3 = gb_validate_now();
     tr->seconds_bench = t1 - t0;

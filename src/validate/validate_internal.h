@@ -22,6 +22,19 @@ void gb_validate_runups_free(gb_validation *v);
 /* v->checks, v->failed, v->pass */
 void gb_validate_count_checks(gb_validation *v);
 
+/* The line rule (checks.c, docs/validate.md "Line pick-up"), one for check 1, the fit
+ * and check 3: 1 when f_Hz lies within half_width_Hz of a multiple m >= 1 of line_Hz;
+ * 0 otherwise, and always when line_Hz is not > 0 (no line frequency given). */
+int gb_validate_on_line(double f_Hz, double half_width_Hz, double line_Hz);
+/* The orders 1..K of a TSA over `revolutions` revolutions at mean_rpm (worm) that lie on
+ * a line harmonic: order k (k f_w Hz) within its width over the record, f_w / R, of a
+ * multiple of line_Hz. mask[K]: mask[k - 1] = 1 for a line order. Returns their number. */
+size_t gb_validate_line_orders(double line_Hz, double mean_rpm, size_t revolutions, size_t K,
+                               unsigned char *mask);
+/* x[S] (one revolution) with the orders k <= min(K, S/2) of mask[K] removed, into
+ * out[S] (may be x): each order's cosine and sine projected out. GB_ENOMEM. */
+int gb_validate_remove_orders(const double *x, size_t S, const unsigned char *mask, size_t K, double *out);
+
 
 /* For the calibration (fit.c): the model side of test i of v's campaign simulated with
  * `base` in place of the campaign's parameters (at the test's operating point, as
