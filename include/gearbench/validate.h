@@ -407,6 +407,18 @@ typedef struct gb_runup_result {
     double seconds;               /* wall time */
 } gb_runup_result;
 
+/* The model's tapes as its own calibration run estimates them (docs/fit.md, "The TE
+ * through the calibration"): the numerical bench's pulses made through the bench's
+ * calibrated stripes, in a simulation of the campaign's calibration run, estimated as
+ * the bench's are. NULL angles: not calibrated (the campaign has no tape_calibration,
+ * or no gear tape was calibrated). */
+typedef struct gb_model_tapes {
+    double *worm_angles;             /* [worm_ppr] or NULL */
+    int worm_ppr;
+    double *gear_angles;             /* [gear_ppr] or NULL */
+    int gear_ppr;
+} gb_model_tapes;
+
 typedef struct gb_validation {
     const gb_campaign *campaign;     /* borrowed: must outlive the validation */
     size_t samples_per_rev, mesh_order;
@@ -418,6 +430,16 @@ typedef struct gb_validation {
                                         too short a one: gear_tape_note says why) */
     int gear_tape_ppr;
     char gear_tape_note[512];        /* why the gear tape was not calibrated, or "" */
+    double calibration_rpm;          /* with tape_calibration: the calibration run's mean worm
+                                        speed (its worm tach), rpm */
+    double calibration_duration_s;   /* its length, s */
+    double calibration_torque_Nm;    /* its /meta torque_Nm, else 0 (unloaded) */
+    gb_model_tapes model_tapes;      /* the campaign's model through that run: the tapes its
+                                        TE and chain use (worm_angles NULL: ideal tapes) */
+    double model_tape_phase;         /* rad: the shaft angle of the calibrated worm tape's
+                                        stripe 0 in the model (check 1's TE shift at test
+                                        model_tape_test, the nearest the calibration speed) */
+    size_t model_tape_test;
     size_t n_tests;
     gb_test_result *tests;           /* campaign order */
     size_t n_series;

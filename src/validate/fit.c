@@ -347,7 +347,8 @@ static size_t task_doubles(const fit_ctx *cx)
 }
 
 /* Task q = c nt + i into its slot, on the calling thread; tmp[S]. */
-static void run_task(const fit_ctx *cx, const gb_params *ps, size_t q, unsigned char *slot, double *tmp)
+static void run_task(const fit_ctx *cx, const gb_params *ps, const gb_model_tapes *tapes, size_t q,
+                     unsigned char *slot, double *tmp)
 {
     const size_t nt = cx->nt, np = cx->np, B = 2 * cx->K;
     const size_t c = q / nt, i = q % nt;
@@ -363,7 +364,7 @@ static void run_task(const fit_ctx *cx, const gb_params *ps, size_t q, unsigned 
     }
     double t0 = gb_validate_now();
     gb_run_result run;
-    int rc = gb_validate_model_test(cx->v0, &ps[c], i, &run);
+    int rc = gb_validate_model_test(cx->v0, &ps[c], &tapes[c], i, &run);
     if (rc != GB_OK) {
         h->code = rc;
         snprintf(h->message, sizeof h->message, "%s", gb_error_message());
@@ -373,6 +374,34 @@ static void run_task(const fit_ctx *cx, const gb_params *ps, size_t q, unsigned 
     gb_validate_run_result_free(&run);
     h->code = GB_OK;
     h->seconds = gb_validate_now() - t0;
+}
+
+/* The tapes of every trial point's model (gb_validate_model_tapes: one simulation of
+ * the calibration run each, over the threads); all zero without a tape calibration. */
+static int model_tapes(const fit_ctx *cx, const gb_params *ps, size_t nc, gb_model_tapes *tapes)
+{
+    if (cx->v0->tape_angles == NULL)
+        return GB_OK;
+    int *codes = calloc(nc, sizeof *codes);
+    char (*msgs)[1024] = calloc(nc, sizeof *msgs);
+    if (codes == NULL || msgs == NULL) {
+        free(codes);
+        free(msgs);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+#pragma omp parallel for schedule(dynamic, 1) num_threads(cx->jobs)
+    for (long c = 0; c < (long)nc; c++)
+        if ((codes[c] = gb_validate_model_tapes(cx->v0, &ps[c], &tapes[c])) != GB_OK)
+            snprintf(msgs[c], sizeof msgs[c], "%s", gb_error_message());
+    int status = GB_OK;
+    for (size_t c = 0; c < nc; c++)
+        if (codes[c] != GB_OK) {
+            status = gb_error_set(codes[c], "%s", msgs[c]);
+            break;
+        }
+    free(codes);
+    free(msgs);
+    return status;
 }
 
 /* nc evaluations at once: xs[nc P] file units -> f[nc n_res]. Every (evaluation, test)
@@ -388,11 +417,12 @@ static int eval_many(fit_ctx *cx, const double *xs, size_t nc, double *f, gb_fit
     const size_t tasks = nc * nt, slot = sizeof(task_head) + task_doubles(cx) * sizeof(double);
     int status = GB_OK;
     gb_params *ps = malloc(nc * sizeof *ps);
+    gb_model_tapes *tapes = calloc(nc, sizeof *tapes);
     double *idx = calloc(nc * nt * (np ? np : 1), sizeof *idx);
     double *secs = calloc(nc * nt, sizeof *secs);
     unsigned char *slots = calloc(tasks, slot);
     size_t *counts = malloc((size_t)d->size * sizeof *counts), first = 0;
-    if (ps == NULL || idx == NULL || secs == NULL || slots == NULL || counts == NULL) {
+    if (ps == NULL || tapes == NULL || idx == NULL || secs == NULL || slots == NULL || counts == NULL) {
         status = gb_error_set(GB_ENOMEM, "out of memory");
         if (d->size > 1)   /* this rank alone: the others would wait in the gather */
             d->abort(d->ctx, gb_exit_code(GB_ENOMEM));
@@ -402,6 +432,10 @@ static int eval_many(fit_ctx *cx, const double *xs, size_t nc, double *f, gb_fit
     for (size_t c = 0; c < nc; c++)
         if ((status = apply(cx, xs + c * cx->P, &ps[c])) != GB_OK)
             goto out;
+    /* each trial point's model through the campaign's tape calibration (docs/fit.md,
+     * "The TE through the calibration"), on every rank alike */
+    if ((status = model_tapes(cx, ps, nc, tapes)) != GB_OK)
+        goto out;
     gb_distributor_blocks(d, tasks, counts, &first);
     const long mine = (long)counts[d->rank];
 #pragma omp parallel num_threads(cx->jobs)
@@ -410,7 +444,7 @@ static int eval_many(fit_ctx *cx, const double *xs, size_t nc, double *f, gb_fit
 #pragma omp for schedule(dynamic, 1)
         for (long j = 0; j < mine; j++) {
             size_t q = first + (size_t)j;
-            run_task(cx, ps, q, slots + q * slot, tmp);
+            run_task(cx, ps, tapes, q, slots + q * slot, tmp);
         }
         free(tmp);
     }
@@ -449,6 +483,9 @@ static int eval_many(fit_ctx *cx, const double *xs, size_t nc, double *f, gb_fit
             goto out;
     }
 out:
+    for (size_t c = 0; tapes != NULL && c < nc; c++)
+        gb_validate_model_tapes_free(&tapes[c]);
+    free(tapes);
     free(ps);
     free(idx);
     free(secs);

@@ -5,8 +5,10 @@
  * Tests run in parallel (OpenMP); the library serialises FFTW planning itself
  * (src/dsp/fftw_plan.c), so whole chains run concurrently. */
 #include "gearbench/validate.h"
+#include "gearbench/bench.h"
 #include "gearbench/chain.h"
 #include "gearbench/error.h"
+#include "gearbench/tach.h"
 #include "validate_internal.h"
 
 #include <math.h>
@@ -229,6 +231,7 @@ static int shape_of(const double *exp, const double *num, size_t n, gb_shape_met
 
 typedef struct shared_setup {
     const gb_campaign *c;
+    const gb_validation *v;
     proc_setup bench, model;
     const char **read_names;   /* tach_worm, tach_gear, the bench channels */
     size_t n_read;
@@ -429,6 +432,113 @@ static void pair_magnitude(const gb_campaign *c, size_t k, const double *exp_tsa
     pr->magnitude_pass = gb_validate_judge_max(worse, c->tol.channel_magnitude_ratio_max);
 }
 
+static int estimate_stripes_with(const gb_edge_options *eo, double tolerance, const gb_channel *ch, int ppr,
+                                 gb_pulse_policy policy, const double *ref, double **angles, double *mean_rpm);
+#ifndef MODEL_GEAR_TAPE
+#define MODEL_GEAR_TAPE 0
+#endif
+
+/* One tach channel of a simulated recording made again through a tape: the numerical
+ * bench's pulses (gb_pulse_synthesize's defaults, as gb_simulate makes them) from the
+ * recorded shaft angle, with the stripes `angles` (docs/fit.md, "The TE through the
+ * calibration"). */
+static int retach(gb_recording *sim, const char *tach, const char *theta, int ppr, const double *angles,
+                  double phase)
+{
+    gb_channel th, tc;
+    if (gb_recording_get(sim, theta, &th) != GB_OK || gb_recording_get(sim, tach, &tc) != GB_OK)
+        return gb_error_code();
+    double *x = malloc((tc.length ? tc.length : 1) * sizeof *x);
+    if (x == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    gb_pulse_synth_options so;
+    gb_pulse_synth_options_init(&so, ppr);
+    so.stripe_angles = angles;
+    so.phase = phase;
+    const double fs = tc.sample_rate;
+    const size_t n = tc.length;
+    /* the shaft's sign does not matter: a decreasing angle is read along the rotation */
+    int rc = gb_pulse_synthesize(th.data, th.length, th.sample_rate, x, n, fs, &so, NULL, NULL);
+    if (rc != GB_OK) {
+        free(x);
+        return gb_error_prefix("%s through the calibrated tape: ", tach);
+    }
+    if ((rc = gb_recording_remove(sim, (size_t)gb_recording_find(sim, tach))) != GB_OK) {
+        free(x);
+        return rc;
+    }
+    if ((rc = gb_recording_add_owned(sim, tach, "V", fs, x, n)) != GB_OK)
+        return rc;
+    return gb_recording_set_ppr(sim, (size_t)gb_recording_find(sim, tach), ppr);
+}
+
+/* The model's tachs through the bench's calibrated tapes, for the tapes t calibrates */
+static int model_tachs(const gb_validation *v, const gb_model_tapes *t, gb_recording *sim)
+{
+    if (t == NULL || t->worm_angles == NULL)
+        return GB_OK;
+    int rc = retach(sim, "tach_worm", "theta_worm", v->tape_ppr, v->tape_angles, v->model_tape_phase);
+    if (rc == GB_OK && t->gear_angles != NULL)
+        rc = retach(sim, "tach_gear", "theta_gear", v->gear_tape_ppr, v->gear_tape_angles, 0.0);
+    return rc;
+}
+
+void gb_validate_model_tapes_free(gb_model_tapes *t)
+{
+    if (t == NULL)
+        return;
+    free(t->worm_angles);
+    free(t->gear_angles);
+    memset(t, 0, sizeof *t);
+}
+
+int gb_validate_model_tapes(const gb_validation *v, const gb_params *base, gb_model_tapes *out)
+{
+    memset(out, 0, sizeof *out);
+    if (v->tape_angles == NULL)
+        return GB_OK;
+    const gb_campaign *c = v->campaign;
+    if (!(v->calibration_rpm > 0.0) || !(v->calibration_duration_s > 0.0))
+        return gb_error_set(GB_EDATA, "%s:%d: tape_calibration '%s': no speed (%g rpm) or length (%g s) "
+                            "to simulate the model's calibration run with", c->path,
+                            c->tape_calibration_line, c->tape_calibration, v->calibration_rpm,
+                            v->calibration_duration_s);
+    gb_params p = *base;
+    p.worm_speed_rad_s = v->calibration_rpm * 2.0 * M_PI / 60.0;
+    p.gear_torque_Nm = v->calibration_torque_Nm;
+    p.speed_ripple_fraction = 0.0;   /* a calibration run has no ripple synchronous with a shaft */
+    p.duration_s = v->calibration_duration_s;
+    gb_recording *sim = NULL;
+    int rc = gb_simulate(&p, &sim, NULL, NULL);
+    gb_model_tapes t = { .worm_angles = NULL, .worm_ppr = v->tape_ppr, .gear_angles = NULL,
+                         .gear_ppr = v->gear_tape_ppr };
+    /* its pulses through the bench's calibrated tapes */
+    if (rc == GB_OK)
+        rc = retach(sim, "tach_worm", "theta_worm", v->tape_ppr, v->tape_angles, v->model_tape_phase);
+    if (rc == GB_OK && MODEL_GEAR_TAPE && v->gear_tape_angles != NULL)
+        rc = retach(sim, "tach_gear", "theta_gear", v->gear_tape_ppr, v->gear_tape_angles, 0.0);
+    /* estimated as the bench's are, with the numerical bench's tach options */
+    gb_edge_options eo;
+    gb_edge_options_init(&eo);
+    eo.hysteresis = 0.1;
+    gb_channel ch;
+    if (rc == GB_OK && (rc = gb_recording_get(sim, "tach_worm", &ch)) == GB_OK)
+        rc = estimate_stripes_with(&eo, 0.35, &ch, v->tape_ppr, c->pulses, v->tape_angles, &t.worm_angles,
+                                   NULL);
+    if (rc == GB_OK && MODEL_GEAR_TAPE && v->gear_tape_angles != NULL &&
+        (rc = gb_recording_get(sim, "tach_gear", &ch)) == GB_OK)
+        rc = estimate_stripes_with(&eo, 0.35, &ch, v->gear_tape_ppr, c->pulses, v->gear_tape_angles,
+                                   &t.gear_angles, NULL);
+    gb_recording_destroy(sim);
+    if (rc != GB_OK) {
+        gb_validate_model_tapes_free(&t);
+        return gb_error_prefix("the model's calibration run (%.6g rpm, %g N m, %g s): ", v->calibration_rpm,
+                               v->calibration_torque_Nm, v->calibration_duration_s);
+    }
+    *out = t;
+    return GB_OK;
+}
+
 /* The worm orders 1..S/2 of test tr on a harmonic of the campaign's line_frequency_hz
  * (the line rule the fit uses, at the bench's mean speed and revolutions): *mask[S/2]
  * (NULL without a line frequency or with no such order) and tr->line_orders. */
@@ -530,6 +640,8 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
     if (rc == GB_OK)
         rc = housing_zero_mean(c, sim);
     if (rc == GB_OK)
+        rc = model_tachs(ss->v, &ss->v->model_tapes, sim);
+    if (rc == GB_OK)
         rc = process_recording(sim, &ss->model, &tr->num);
     if (rc == GB_OK && (rc = housing_path(c, t, tr)) != GB_OK) {
         gb_recording_destroy(sim);
@@ -611,20 +723,15 @@ static int run_test(const shared_setup *ss, size_t index, gb_test_result *tr)
  * revolution of a steady run averaged (Resor et al. 2005). The pulse check is the
  * code-wheel one (gb_pulses_check_wheel): a tape's uneven stripes repeat every
  * revolution, as every other tach read with its ppr. */
-static int estimate_stripes(const gb_campaign *c, const gb_channel *ch, int ppr, gb_pulse_policy policy,
-                            double **angles)
+static int estimate_stripes_with(const gb_edge_options *eo, double tolerance, const gb_channel *ch, int ppr,
+                                 gb_pulse_policy policy, const double *ref, double **angles, double *mean_rpm)
 {
-    gb_edge_options eo;
-    gb_edge_options_init(&eo);
-    eo.threshold = c->threshold;
-    eo.hysteresis = c->hysteresis;
-    eo.polarity = c->falling ? GB_EDGE_FALLING : GB_EDGE_RISING;
     double *times = NULL;
     size_t count = 0;
     gb_pulse_report rep = { .missing = 0 };
-    int rc = gb_edges_detect(ch->data, ch->length, ch->sample_rate, &eo, &times, &count);
+    int rc = gb_edges_detect(ch->data, ch->length, ch->sample_rate, eo, &times, &count);
     if (rc == GB_OK)
-        rc = gb_pulses_check_wheel(&times, &count, ppr, policy, c->tolerance, &rep);
+        rc = gb_pulses_check_wheel(&times, &count, ppr, policy, tolerance, &rep);
     gb_pulse_report_clear(&rep);
     if (rc == GB_OK) {
         *angles = malloc((size_t)ppr * sizeof **angles);
@@ -635,10 +742,43 @@ static int estimate_stripes(const gb_campaign *c, const gb_channel *ch, int ppr,
             *angles = NULL;
         }
     }
+    if (rc == GB_OK && ref != NULL) {
+        /* numbered as `ref` (edge 0 is its stripe o): stripe 0 the same physical stripe */
+        int o = 0;
+        double *a = malloc((size_t)ppr * sizeof *a);
+        if (a == NULL)
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+        else if ((rc = gb_tape_match(ref, ppr, times, count, &o)) == GB_OK) {
+            const size_t P = (size_t)ppr, c = (P - (size_t)o) % P;
+            for (size_t i = 0; i < P; i++)
+                a[i] = (*angles)[(i + c) % P] - (*angles)[c] + (i + c >= P ? 2.0 * M_PI : 0.0);
+            memcpy(*angles, a, P * sizeof *a);
+        }
+        free(a);
+        if (rc != GB_OK) {
+            free(*angles);
+            *angles = NULL;
+        }
+    }
+    if (rc == GB_OK && mean_rpm != NULL)
+        *mean_rpm = count >= 2 && times[count - 1] > times[0]
+                    ? 60.0 * (double)(count - 1) / (double)ppr / (times[count - 1] - times[0]) : NAN;
     if (rc != GB_OK)
         gb_error_prefix("tach channel '%s': ", ch->name);
     free(times);
     return rc;
+}
+
+/* the campaign's edge options (the bench's tachs) */
+static int estimate_stripes(const gb_campaign *c, const gb_channel *ch, int ppr, gb_pulse_policy policy,
+                            double **angles, double *mean_rpm)
+{
+    gb_edge_options eo;
+    gb_edge_options_init(&eo);
+    eo.threshold = c->threshold;
+    eo.hysteresis = c->hysteresis;
+    eo.polarity = c->falling ? GB_EDGE_FALLING : GB_EDGE_RISING;
+    return estimate_stripes_with(&eo, c->tolerance, ch, ppr, policy, NULL, angles, mean_rpm);
 }
 
 /* Both tapes' geometry from the calibration recording (docs/tach.md): the whole TE is
@@ -664,13 +804,22 @@ static int calibrate_tape(const gb_campaign *c, gb_validation *v)
                             c->tape_calibration_line, c->tape_calibration, msg);
     }
     int ppr = resolve_ppr(c->worm_ppr, &ch, c->params.worm_ppr);
-    rc = estimate_stripes(c, &ch, ppr, c->pulses, &v->tape_angles);
-    if (rc == GB_OK)
+    rc = estimate_stripes(c, &ch, ppr, c->pulses, &v->tape_angles, &v->calibration_rpm);
+    if (rc == GB_OK) {
         v->tape_ppr = ppr;
+        /* the run the model goes through too (docs/fit.md, "The TE through the
+         * calibration"): its speed, length and load (unloaded unless it says otherwise) */
+        v->calibration_duration_s = ch.sample_rate > 0.0 ? (double)ch.length / ch.sample_rate : NAN;
+        double tq = 0.0;
+        if (gb_recording_get_meta_number(rec, "torque_Nm", &tq) != GB_OK || !isfinite(tq))
+            tq = 0.0;
+        gb_error_clear();
+        v->calibration_torque_Nm = tq;
+    }
     if (rc == GB_OK) {
         if (gb_recording_get(rec, c->tach_gear, &ch) == GB_OK) {
             int gppr = resolve_ppr(c->gear_ppr, &ch, c->params.gear_ppr);
-            int grc = estimate_stripes(c, &ch, gppr, c->pulses, &v->gear_tape_angles);
+            int grc = estimate_stripes(c, &ch, gppr, c->pulses, &v->gear_tape_angles, NULL);
             if (grc == GB_OK) {
                 v->gear_tape_ppr = gppr;
             } else if (grc == GB_EDATA) {
@@ -705,6 +854,7 @@ void gb_validation_destroy(gb_validation *v)
     gb_validate_runups_free(v);
     free(v->tape_angles);
     free(v->gear_tape_angles);
+    gb_validate_model_tapes_free(&v->model_tapes);
     free(v);
 }
 
@@ -722,7 +872,7 @@ static void base_setup(const gb_validation *v, proc_setup *ps)
 
 /* The numerical bench: ideal tapes with the model's ppr attributes. names[n_pairs]:
  * the model channels of [pairs]. */
-static void model_setup(const gb_validation *v, const char **names, proc_setup *ps)
+static void model_setup(const gb_validation *v, const char **names, const gb_model_tapes *t, proc_setup *ps)
 {
     base_setup(v, ps);
     ps->tach_worm = "tach_worm";
@@ -730,6 +880,16 @@ static void model_setup(const gb_validation *v, const char **names, proc_setup *
     ps->channels = names;
     ps->worm_ppr_fallback = v->campaign->params.worm_ppr;
     ps->gear_ppr_fallback = v->campaign->params.gear_ppr;
+    /* through its own calibration run when the bench's tapes are calibrated (its pulses
+     * then come through the bench's stripes, model_tachs) */
+    if (t != NULL && t->worm_angles != NULL) {
+        ps->tape_angles = t->worm_angles;
+        ps->worm_ppr_fallback = t->worm_ppr;
+    }
+    if (t != NULL && t->gear_angles != NULL) {
+        ps->gear_tape_angles = t->gear_angles;
+        ps->gear_ppr_fallback = t->gear_ppr;
+    }
 }
 
 /* What must hold before any work: the inputs exist, the parameters are valid and build
@@ -855,10 +1015,12 @@ gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *
                                        .gear_radius_m = pp->gear_radius_m,
                                        .worm_starts = pp->worm_starts,
                                        .gear_teeth = pp->gear_teeth };
-    if (c->tape_calibration != NULL && calibrate_tape(c, v) != GB_OK)
+    if (c->tape_calibration != NULL && (calibrate_tape(c, v) != GB_OK ||
+                                        gb_validate_model_tapes(v, &c->params, &v->model_tapes) != GB_OK))
         goto fail;
 
     ss.c = c;
+    ss.v = v;
     ss.n_read = 2 + c->n_pairs;
     ss.read_names = malloc(ss.n_read * sizeof *ss.read_names);
     model_names = malloc(c->n_pairs * sizeof *model_names);
@@ -894,7 +1056,31 @@ gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *
     ss.bench.worm_ppr_line = c->worm_ppr_line;
     ss.bench.gear_ppr_line = c->gear_ppr_line;
     ss.bench.gear_tape_angles = v->gear_tape_angles;
-    model_setup(v, model_names, &ss.model);
+    model_setup(v, model_names, &v->model_tapes, &ss.model);
+    /* where the bench's worm tape sits on the shaft (docs/fit.md, "The TE through the
+     * calibration"): the model through the calibrated tape at phase 0 against the bench
+     * at the test nearest the calibration speed, where the tape's residual is smallest;
+     * check 1's shift of the TE is the tape's phase */
+    if (v->model_tapes.worm_angles != NULL && c->n_tests > 0) {
+        size_t best = 0;
+        for (size_t i = 1; i < c->n_tests; i++)
+            if (fabs(c->tests[i].worm_speed_rpm - v->calibration_rpm) <
+                fabs(c->tests[best].worm_speed_rpm - v->calibration_rpm))
+                best = i;
+        gb_test_result tr;
+        memset(&tr, 0, sizeof tr);
+        int rc = run_test(&ss, best, &tr);
+        double shift = tr.te.shift_deg;
+        test_result_free(&tr);
+        if (rc != GB_OK)
+            goto fail;
+        v->model_tape_test = best;
+        v->model_tape_phase = -shift * M_PI / 180.0;
+        gb_validate_model_tapes_free(&v->model_tapes);
+        if (gb_validate_model_tapes(v, &c->params, &v->model_tapes) != GB_OK)
+            goto fail;
+        model_setup(v, model_names, &v->model_tapes, &ss.model);
+    }
 
     v->seconds_setup = gb_validate_now() - t_start;
     if (run_tests(&ss, opt, v) != GB_OK)
@@ -925,7 +1111,8 @@ void gb_validate_run_result_free(gb_run_result *r)
         run_result_free(r);
 }
 
-int gb_validate_model_test(const gb_validation *v, const gb_params *base, size_t i, gb_run_result *out)
+int gb_validate_model_test(const gb_validation *v, const gb_params *base, const gb_model_tapes *tapes,
+                           size_t i, gb_run_result *out)
 {
     const gb_campaign *c = v->campaign;
     memset(out, 0, sizeof *out);
@@ -938,7 +1125,7 @@ int gb_validate_model_test(const gb_validation *v, const gb_params *base, size_t
     for (size_t k = 0; k < c->n_pairs; k++)
         names[k] = c->pairs[k].model;
     proc_setup ps;
-    model_setup(v, names, &ps);
+    model_setup(v, names, tapes, &ps);
     gb_params p;
     test_params(c, t, base, &p);
     gb_recording *sim = NULL;
@@ -948,6 +1135,8 @@ int gb_validate_model_test(const gb_validation *v, const gb_params *base, size_t
                         t->gear_torque_Nm);
     } else {
         rc = housing_zero_mean(c, sim);
+        if (rc == GB_OK)
+            rc = model_tachs(v, tapes, sim);
         if (rc == GB_OK)
             rc = process_recording(sim, &ps, out);
         if (rc == GB_OK && c->housing_section_line != 0 && i < v->n_tests && v->tests[i].pairs != NULL) {

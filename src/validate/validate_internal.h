@@ -39,8 +39,19 @@ int gb_validate_remove_orders(const double *x, size_t S, const unsigned char *ma
 /* For the calibration (fit.c): the model side of test i of v's campaign simulated with
  * `base` in place of the campaign's parameters (at the test's operating point, as
  * gb_validate_run does) and run through the same chain into *out (free it with
- * gb_validate_run_result_free; zeroed on error). Thread-safe on a finished validation. */
-int gb_validate_model_test(const gb_validation *v, const gb_params *base, size_t i, gb_run_result *out);
+ * gb_validate_run_result_free; zeroed on error), with the tapes of
+ * gb_validate_model_tapes for the same base (NULL: ideal tapes). Thread-safe on a
+ * finished validation. */
+int gb_validate_model_test(const gb_validation *v, const gb_params *base, const gb_model_tapes *tapes,
+                           size_t i, gb_run_result *out);
+/* The model with `base` through the campaign's tape calibration (docs/fit.md, "The TE
+ * through the calibration"): its calibration run simulated (the bench's calibration
+ * speed, length and load), its pulses made through the bench's calibrated stripes, and
+ * its own stripes estimated from them as the bench's are, into *out (zeroed: ideal
+ * tapes when v has no calibrated worm tape). gb_validate_model_test then processes
+ * the model's tests with them; pass the same base to both. Thread-safe. */
+int gb_validate_model_tapes(const gb_validation *v, const gb_params *base, gb_model_tapes *out);
+void gb_validate_model_tapes_free(gb_model_tapes *t);
 void gb_validate_run_result_free(gb_run_result *r);
 /* The bench recording of test i read and processed as gb_validate_run does, keeping the
  * revolutions: noise[0] the TE's and noise[1 + k] pair k's spread between revolutions,
