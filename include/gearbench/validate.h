@@ -407,16 +407,14 @@ typedef struct gb_runup_result {
     double seconds;               /* wall time */
 } gb_runup_result;
 
-/* The model's tapes as its own calibration run estimates them (docs/fit.md, "The TE
- * through the calibration"): the numerical bench's pulses made through the bench's
+/* The model's worm tape as its own calibration run estimates it (docs/fit.md, "The TE
+ * through the calibration"): the numerical bench's worm pulses made through the bench's
  * calibrated stripes, in a simulation of the campaign's calibration run, estimated as
- * the bench's are. NULL angles: not calibrated (the campaign has no tape_calibration,
- * or no gear tape was calibrated). */
+ * the bench's are. NULL: not calibrated (the campaign has no tape_calibration); the
+ * model's gear tape stays ideal. */
 typedef struct gb_model_tapes {
-    double *worm_angles;             /* [worm_ppr] or NULL */
+    double *worm_angles;             /* [worm_ppr] or NULL; numbered as the bench's */
     int worm_ppr;
-    double *gear_angles;             /* [gear_ppr] or NULL */
-    int gear_ppr;
 } gb_model_tapes;
 
 typedef struct gb_validation {

@@ -434,9 +434,6 @@ static void pair_magnitude(const gb_campaign *c, size_t k, const double *exp_tsa
 
 static int estimate_stripes_with(const gb_edge_options *eo, double tolerance, const gb_channel *ch, int ppr,
                                  gb_pulse_policy policy, const double *ref, double **angles, double *mean_rpm);
-#ifndef MODEL_GEAR_TAPE
-#define MODEL_GEAR_TAPE 0
-#endif
 
 /* One tach channel of a simulated recording made again through a tape: the numerical
  * bench's pulses (gb_pulse_synthesize's defaults, as gb_simulate makes them) from the
@@ -472,15 +469,12 @@ static int retach(gb_recording *sim, const char *tach, const char *theta, int pp
     return gb_recording_set_ppr(sim, (size_t)gb_recording_find(sim, tach), ppr);
 }
 
-/* The model's tachs through the bench's calibrated tapes, for the tapes t calibrates */
+/* The model's worm tach through the bench's calibrated worm tape, when t calibrates it */
 static int model_tachs(const gb_validation *v, const gb_model_tapes *t, gb_recording *sim)
 {
     if (t == NULL || t->worm_angles == NULL)
         return GB_OK;
-    int rc = retach(sim, "tach_worm", "theta_worm", v->tape_ppr, v->tape_angles, v->model_tape_phase);
-    if (rc == GB_OK && t->gear_angles != NULL)
-        rc = retach(sim, "tach_gear", "theta_gear", v->gear_tape_ppr, v->gear_tape_angles, 0.0);
-    return rc;
+    return retach(sim, "tach_worm", "theta_worm", v->tape_ppr, v->tape_angles, v->model_tape_phase);
 }
 
 void gb_validate_model_tapes_free(gb_model_tapes *t)
@@ -488,7 +482,6 @@ void gb_validate_model_tapes_free(gb_model_tapes *t)
     if (t == NULL)
         return;
     free(t->worm_angles);
-    free(t->gear_angles);
     memset(t, 0, sizeof *t);
 }
 
@@ -510,13 +503,11 @@ int gb_validate_model_tapes(const gb_validation *v, const gb_params *base, gb_mo
     p.duration_s = v->calibration_duration_s;
     gb_recording *sim = NULL;
     int rc = gb_simulate(&p, &sim, NULL, NULL);
-    gb_model_tapes t = { .worm_angles = NULL, .worm_ppr = v->tape_ppr, .gear_angles = NULL,
-                         .gear_ppr = v->gear_tape_ppr };
-    /* its pulses through the bench's calibrated tapes */
+    gb_model_tapes t = { .worm_angles = NULL, .worm_ppr = v->tape_ppr };
+    /* its worm pulses through the bench's calibrated worm tape (the gear tape's residual
+     * is not modelled: docs/fit.md) */
     if (rc == GB_OK)
         rc = retach(sim, "tach_worm", "theta_worm", v->tape_ppr, v->tape_angles, v->model_tape_phase);
-    if (rc == GB_OK && MODEL_GEAR_TAPE && v->gear_tape_angles != NULL)
-        rc = retach(sim, "tach_gear", "theta_gear", v->gear_tape_ppr, v->gear_tape_angles, 0.0);
     /* estimated as the bench's are, with the numerical bench's tach options */
     gb_edge_options eo;
     gb_edge_options_init(&eo);
@@ -525,10 +516,6 @@ int gb_validate_model_tapes(const gb_validation *v, const gb_params *base, gb_mo
     if (rc == GB_OK && (rc = gb_recording_get(sim, "tach_worm", &ch)) == GB_OK)
         rc = estimate_stripes_with(&eo, 0.35, &ch, v->tape_ppr, c->pulses, v->tape_angles, &t.worm_angles,
                                    NULL);
-    if (rc == GB_OK && MODEL_GEAR_TAPE && v->gear_tape_angles != NULL &&
-        (rc = gb_recording_get(sim, "tach_gear", &ch)) == GB_OK)
-        rc = estimate_stripes_with(&eo, 0.35, &ch, v->gear_tape_ppr, c->pulses, v->gear_tape_angles,
-                                   &t.gear_angles, NULL);
     gb_recording_destroy(sim);
     if (rc != GB_OK) {
         gb_validate_model_tapes_free(&t);
@@ -886,10 +873,6 @@ static void model_setup(const gb_validation *v, const char **names, const gb_mod
         ps->tape_angles = t->worm_angles;
         ps->worm_ppr_fallback = t->worm_ppr;
     }
-    if (t != NULL && t->gear_angles != NULL) {
-        ps->gear_tape_angles = t->gear_angles;
-        ps->gear_ppr_fallback = t->gear_ppr;
-    }
 }
 
 /* What must hold before any work: the inputs exist, the parameters are valid and build
@@ -981,6 +964,30 @@ out:
     return status;
 }
 
+/* The shaft angle of the bench's worm-tape stripe 0 in the model (docs/fit.md, "The TE
+ * through the calibration"), from a test run with the model's tape at phase 0: the
+ * bench TE's TSA starts at its stripe 0 and the model's at angle 0, so the model's TE
+ * must turn by the tape's phase to match. Read on the phase of the mesh order k, where
+ * the TE is largest and the tapes' residual small (it sits at the higher orders),
+ * continuously; its 2 pi / k ambiguity resolved by check 1's whole-sample shift. */
+static double tape_phase(const gb_test_result *tr, size_t S, size_t k)
+{
+    double er = 0.0, ei = 0.0, nr = 0.0, ni = 0.0;
+    for (size_t j = 0; j < S; j++) {
+        double w = 2.0 * M_PI * (double)((k * j) % S) / (double)S;
+        er += tr->exp.te_tsa[j] * cos(w);
+        ei -= tr->exp.te_tsa[j] * sin(w);
+        nr += tr->num.te_tsa[j] * cos(w);
+        ni -= tr->num.te_tsa[j] * sin(w);
+    }
+    double coarse = -tr->te.shift_deg * M_PI / 180.0, period = 2.0 * M_PI / (double)k;
+    double phi = (atan2(ei, er) - atan2(ni, nr)) / (double)k;
+    if (!isfinite(coarse))
+        coarse = 0.0;
+    phi += period * nearbyint((coarse - phi) / period);
+    return phi;
+}
+
 gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *opt)
 {
     if (c == NULL) {
@@ -1070,12 +1077,12 @@ gb_validation *gb_validate_run(const gb_campaign *c, const gb_validate_options *
         gb_test_result tr;
         memset(&tr, 0, sizeof tr);
         int rc = run_test(&ss, best, &tr);
-        double shift = tr.te.shift_deg;
+        if (rc == GB_OK)
+            v->model_tape_phase = tape_phase(&tr, S, mesh_order);
         test_result_free(&tr);
         if (rc != GB_OK)
             goto fail;
         v->model_tape_test = best;
-        v->model_tape_phase = -shift * M_PI / 180.0;
         gb_validate_model_tapes_free(&v->model_tapes);
         if (gb_validate_model_tapes(v, &c->params, &v->model_tapes) != GB_OK)
             goto fail;
