@@ -321,6 +321,17 @@ static json_t *campaign_json(jb *b, const gb_validation *v)
                                   : c->gear_tape_correction ? "corrected" : "uncorrected"));
     if (v->gear_tape_note[0] != '\0')
         set(b, co, "gear_tape_note", jstr(v->gear_tape_note));
+    if (v->model_tapes.worm_angles != NULL) {
+        /* the model through the same calibration (docs/fit.md, "The TE through the
+         * calibration") */
+        json_t *mt = json_object();
+        set(b, mt, "calibration_rpm", jnum(v->calibration_rpm));
+        set(b, mt, "calibration_duration_s", jnum(v->calibration_duration_s));
+        set(b, mt, "calibration_torque_Nm", jnum(v->calibration_torque_Nm));
+        set(b, mt, "worm_tape_phase_rad", jnum(v->model_tape_phase));
+        set(b, mt, "phase_from_test", jstr(c->tests[v->model_tape_test].name));
+        set(b, co, "model_worm_tape", mt);
+    }
     set(b, co, "gear_tape_correction", json_boolean(c->gear_tape_correction));
     set(b, co, "pulses", jstr(c->pulses == GB_PULSES_REFUSE ? "refuse" : "repair"));
     set(b, co, "sim_duration_s", jnum(isfinite(c->sim_duration_s) ? c->sim_duration_s
