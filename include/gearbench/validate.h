@@ -308,6 +308,12 @@ typedef struct gb_test_result {
     int pass;                     /* the speed check, the torque check (when judged) and
                                      every judged check 1 metric of this test passed */
     gb_pair_result *pairs;        /* [campaign->n_pairs] */
+    size_t n_line_orders;         /* with the campaign's line_frequency_hz: the worm orders
+                                     on a line harmonic (gb_validate's line rule, the fit's
+                                     too: |k f_w - m line| < f_w / R for the bench's mean
+                                     speed f_w and R revolutions), left out of the channel
+                                     pairs' check 1 on both sides; 0 without */
+    size_t *line_orders;          /* [n_line_orders] ascending, or NULL */
     gb_contributions contrib;     /* the model's force contributions at this point (paper
                                      Table 8; gb_contributions_analyse of the simulation) */
     double sim_duration_s;        /* recorded simulation length: sim_duration_s (or the
@@ -410,6 +416,16 @@ typedef struct gb_runup_result {
                                      so check 3 goes on): campbell and campbell_map NULL */
 } gb_runup_result;
 
+/* The model's worm tape as its own calibration run estimates it (docs/fit.md, "The TE
+ * through the calibration"): the numerical bench's worm pulses made through the bench's
+ * calibrated stripes, in a simulation of the campaign's calibration run, estimated as
+ * the bench's are. NULL: not calibrated (the campaign has no tape_calibration); the
+ * model's gear tape stays ideal. */
+typedef struct gb_model_tapes {
+    double *worm_angles;             /* [worm_ppr] or NULL; numbered as the bench's */
+    int worm_ppr;
+} gb_model_tapes;
+
 typedef struct gb_validation {
     const gb_campaign *campaign;     /* borrowed: must outlive the validation */
     size_t samples_per_rev, mesh_order;
@@ -421,6 +437,16 @@ typedef struct gb_validation {
                                         too short a one: gear_tape_note says why) */
     int gear_tape_ppr;
     char gear_tape_note[512];        /* why the gear tape was not calibrated, or "" */
+    double calibration_rpm;          /* with tape_calibration: the calibration run's mean worm
+                                        speed (its worm tach), rpm */
+    double calibration_duration_s;   /* its length, s */
+    double calibration_torque_Nm;    /* its /meta torque_Nm, else 0 (unloaded) */
+    gb_model_tapes model_tapes;      /* the campaign's model through that run: the tapes its
+                                        TE and chain use (worm_angles NULL: ideal tapes) */
+    double model_tape_phase;         /* rad: the shaft angle of the calibrated worm tape's
+                                        stripe 0 in the model (check 1's TE shift at test
+                                        model_tape_test, the nearest the calibration speed) */
+    size_t model_tape_test;
     size_t n_tests;
     gb_test_result *tests;           /* campaign order */
     size_t n_series;
