@@ -199,6 +199,25 @@ static int same(const gb_recording *a, const gb_recording *b)
     return 1;
 }
 
+/* 1 when b holds a's metadata: the same keys, numbers and strings */
+static int same_meta(const gb_recording *a, const gb_recording *b)
+{
+    if (gb_recording_meta_count(a) != gb_recording_meta_count(b))
+        return 0;
+    for (size_t i = 0; i < gb_recording_meta_count(a); i++) {
+        int num;
+        const char *key = gb_recording_meta_key(a, i, &num);
+        double x, y;
+        const char *s, *t;
+        if (num ? gb_recording_get_meta_number(a, key, &x) != GB_OK ||
+                      gb_recording_get_meta_number(b, key, &y) != GB_OK || memcmp(&x, &y, sizeof x) != 0
+                : gb_recording_get_meta_string(a, key, &s) != GB_OK ||
+                      gb_recording_get_meta_string(b, key, &t) != GB_OK || strcmp(s, t) != 0)
+            return 0;
+    }
+    return 1;
+}
+
 /* Flip one bit at each of `count` positions of `victim` (every position when count is 0,
  * else seeded ones plus the first and last 300 bytes), read `path`, and count the
  * outcomes: refused with GB_EDATA naming the file, or read identical to `ref`. */
@@ -337,16 +356,18 @@ static void audio_checksum(void **state)
     }
 }
 
-/* gb_recording_writer to CSV and WAV: channels appended in uneven pieces and in turn
- * give the bytes gb_recording_write gives (the CSV's metadata, which comes last, in its
- * head); FLAC is refused (its scale needs each channel's peak first). */
+/* gb_recording_writer to CSV, WAV, W64, MAT v5 and UFF58: channels appended in uneven
+ * pieces and in turn give the bytes gb_recording_write gives (the metadata, which comes
+ * last, in the CSV's head and in UFF's datasets); TDMS the same recording; FLAC is refused
+ * (its scale needs each channel's peak first). */
 static void row_writers(void **state)
 {
     (void)state;
     const size_t N = 70001;
     gb_recording *rec = make_rec(N, 0);
-    static const char *const names[] = { "whole.csv", "whole.wav", "whole.w64" };
-    for (size_t f = 0; f < 3; f++) {
+    static const char *const names[] = { "whole.csv", "whole.wav", "whole.w64", "whole.mat", "whole.uff",
+                                         "whole.tdms" };
+    for (size_t f = 0; f < 6; f++) {
         char whole[4096], part[4096];
         snprintf(whole, sizeof whole, "%s", gb_test_path(tmp, names[f]));
         snprintf(part, sizeof part, "%s", gb_test_path(tmp, names[f] + 1));   /* "hole.csv" */
@@ -375,6 +396,16 @@ static void row_writers(void **state)
         assert_int_equal(gb_recording_writer_append(w, 1, b.data, 1), GB_EINVAL);
         if (gb_recording_writer_finish(w, r) != GB_OK)
             fail_msg("%s", gb_error_message());
+        if (f == 5) {
+            /* TDMS: a segment per block, not one per channel: the same recording read back */
+            gb_recording *r1 = gb_recording_read(whole, NULL), *r2 = gb_recording_read(part, NULL);
+            if (r1 == NULL || r2 == NULL)
+                fail_msg("%s", gb_error_message());
+            assert_true(same(r, r1) && same(r, r2) && same_meta(r, r2));
+            gb_recording_destroy(r1);
+            gb_recording_destroy(r2);
+            continue;
+        }
         size_t n1, n2;
         unsigned char *x1 = slurp(whole, &n1), *x2 = slurp(part, &n2);
         assert_int_equal(n1, n2);
@@ -392,15 +423,97 @@ static void row_writers(void **state)
     assert_int_equal(gb_recording_writer_finish(w, NULL), GB_EINVAL);
     struct stat st;
     assert_int_not_equal(stat(shortp, &st), 0);
-    /* FLAC and MAT: not a block at a time */
-    assert_null(gb_recording_writer_create(gb_test_path(tmp, "x.mat"), NULL));
-    assert_int_equal(gb_error_code(), GB_EINVAL);
+    /* FLAC: not a block at a time */
     w = gb_recording_writer_create(gb_test_path(tmp, "x.flac"), NULL);
     assert_non_null(w);
     assert_int_equal(gb_recording_writer_add(w, "a", "V", 100.0, 0, 10), GB_OK);
     assert_int_equal(gb_recording_writer_append(w, 0, z, 10), GB_EINVAL);
     gb_recording_writer_abort(w);
     gb_recording_destroy(rec);
+}
+
+/* One bit flipped at every byte of `path` (seeded bit): refused with GB_EDATA or
+ * GB_ENOINPUT, or - only for flips in [lo, hi) - read identical to ref (channels and
+ * metadata). *refused, *harmless count them. */
+static void flip_every_byte(const char *path, const char *shown, const gb_recording *ref, size_t lo,
+                            size_t hi, size_t *refused, size_t *harmless)
+{
+    size_t n;
+    unsigned char *orig = slurp(path, &n);
+    gb_test_rng rng;
+    gb_test_rng_seed(&rng, 29);
+    for (size_t at = 0; at < n; at++) {
+        unsigned bit = (unsigned)(gb_test_rng_uniform(&rng) * 8.0);
+        orig[at] ^= (unsigned char)(1u << bit);
+        spit(path, orig, n);
+        orig[at] ^= (unsigned char)(1u << bit);
+        gb_error_clear();
+        gb_recording *back = gb_recording_read(path, NULL);
+        if (back == NULL) {
+            if (gb_error_code() != GB_EDATA && gb_error_code() != GB_ENOINPUT)
+                fail_msg("%s: flip of bit %u at byte %zu: code %d (%s)", shown, bit, at, gb_error_code(),
+                         gb_error_message());
+            (*refused)++;
+            continue;
+        }
+        if (!same(ref, back) || !same_meta(ref, back))
+            fail_msg("%s: flip of bit %u at byte %zu read with exit 0 and a change", shown, bit, at);
+        if (at < lo || at >= hi)
+            fail_msg("%s: flip of bit %u at byte %zu (outside bytes %zu-%zu) was not detected", shown, bit,
+                     at, lo, hi);
+        (*harmless)++;
+        gb_recording_destroy(back);
+    }
+    spit(path, orig, n);
+    free(orig);
+}
+
+/* MAT v5, TDMS and UFF58 (ASCII and 58b) as gearbench writes them: the CRC-32 in the MAT
+ * header text, the TDMS checksum segment, the UFF trailer dataset. Every flip is refused
+ * (MAT: but in the 116 bytes of header text no reader reads, which read the same file);
+ * every cut is refused; a file without the checksum (the trailer cut off along with the
+ * directive, as another writer's) reads as before. */
+static void format_checksums(void **state)
+{
+    (void)state;
+    static const char *const names[] = { "sum.mat", "sum.tdms", "sum.uff", "sumb.uff" };
+    for (size_t f = 0; f < 4; f++) {
+        gb_recording *rec = make_rec(150, 1);
+        assert_int_equal(gb_recording_set_meta_string(rec, "description", "run 3"), GB_OK);
+        char path[4096];
+        snprintf(path, sizeof path, "%s", gb_test_path(tmp, names[f]));
+        gb_write_options wo = { .uff_binary = f == 3, .deflate_level = -1 };
+        if (gb_recording_write(rec, path, &wo) != GB_OK)
+            fail_msg("%s: %s", names[f], gb_error_message());
+        gb_recording *ref = gb_recording_read(path, NULL);
+        if (ref == NULL)
+            fail_msg("%s: %s", names[f], gb_error_message());
+        if (f < 2)   /* UFF keeps no ppr (and ASCII rounds to 13 digits) */
+            assert_true(same(rec, ref) && same_meta(rec, ref));
+        size_t refused = 0, harmless = 0;
+        flip_every_byte(path, names[f], ref, 0, f == 0 ? 116 : 0, &refused, &harmless);
+        print_message("%s: %zu flips refused, %zu harmless\n", names[f], refused, harmless);
+        size_t n;
+        unsigned char *buf = slurp(path, &n);
+        for (size_t cut = 1; cut < n; cut += 7) {
+            spit(path, buf, cut);
+            gb_error_clear();
+            gb_recording *back = gb_recording_read(path, NULL);
+            if (back != NULL || (gb_error_code() != GB_EDATA && gb_error_code() != GB_ENOINPUT))
+                fail_msg("%s cut at %zu of %zu: %s", names[f], cut, n, back ? "read" : gb_error_message());
+        }
+        /* the message of a flipped sample */
+        buf[n / 2] ^= 4;
+        spit(path, buf, n);
+        assert_null(gb_recording_read(path, NULL));
+        assert_int_equal(gb_error_code(), GB_EDATA);
+        if (strstr(gb_error_message(), "checksum mismatch") == NULL)
+            fail_msg("%s: %s", names[f], gb_error_message());
+        buf[n / 2] ^= 4;
+        free(buf);
+        gb_recording_destroy(ref);
+        gb_recording_destroy(rec);
+    }
 }
 
 int main(void)
@@ -410,6 +523,7 @@ int main(void)
         cmocka_unit_test(csv_checksum),
         cmocka_unit_test(audio_checksum),
         cmocka_unit_test(row_writers),
+        cmocka_unit_test(format_checksums),
     };
     return cmocka_run_group_tests_name("recording_checksum", tests, setup, teardown);
 }

@@ -390,8 +390,7 @@ static void test_writer_matches_whole(void **state)
     assert_int_equal(gb_recording_writer_finish(w, NULL), GB_EINVAL);
     assert_non_null(strstr(gb_error_message(), "channel 'acc' got 9 of its 10 samples"));
     assert_int_equal(access(part, F_OK), -1);
-    assert_null(gb_recording_writer_create(whole, &(gb_write_options){ .format = GB_FORMAT_MAT }));
-    assert_int_equal(gb_error_code(), GB_EINVAL);
+    /* (MAT v5, TDMS and UFF58 stream too: tests/test_recording_checksum.c, row_writers) */
     unlink(whole);
     rmdir(dir);
     gb_recording_destroy(rec);

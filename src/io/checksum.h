@@ -17,6 +17,32 @@ uint32_t gb_io_crc32(uint32_t crc, const void *p, size_t n);
  * when the file ends before len ("truncated"). */
 int gb_io_crc32_fd(int fd, off_t len, const char *path, uint32_t *crc);
 
+/* The CRC of bytes [from, len) of fd, as gb_io_crc32_fd (GB_EDATA when the file ends
+ * before len). */
+int gb_io_crc32_range(int fd, off_t from, off_t len, const char *path, uint32_t *crc);
+
+/* 8 lowercase hex digits at s (not terminated): 1 and *v, or 0 when they are not. */
+int gb_io_hex32(const unsigned char *s, uint32_t *v);
+/* v as 8 lowercase hex digits at out (no terminator). */
+void gb_io_put_hex32(char *out, uint32_t v);
+
+/* The CRC of bytes [from, to) of fd against the 8 hex digits at `digits`: GB_OK, or
+ * GB_EDATA "checksum mismatch" naming `path` and `where` the sum was found ("header",
+ * "last segment"), or the errors of gb_io_crc32_range. */
+int gb_io_crc32_verify(int fd, off_t from, off_t to, const char *digits, const char *path,
+                       const char *where);
+
+/* MAT v5 (docs/io.md "MAT files"): the 116 bytes of header text start with this, then 8 hex
+ * digits, the CRC-32 of every byte from 116 (subsystem offset, version, endian, every data
+ * element) to the end; then GB_IO_MAT_SUM_TAIL and spaces. */
+#define GB_IO_MAT_SUM_PREFIX "MATLAB 5.0 MAT-file, written by gearbench, gearbench-crc32 "
+#define GB_IO_MAT_SUM_TAIL " of bytes 116 to the end"
+int gb_io_mat_sum_header(char header[116], uint32_t crc);   /* the text, space-padded */
+/* The check of a MAT v5 file's header text: GB_OK when it carries no gearbench-crc32 (or
+ * when the CRC matches), GB_EDATA on a mismatch. head[n] the file's first bytes, size
+ * its length. */
+int gb_io_mat_sum_check(const char *path, off_t size, const unsigned char *head, size_t n);
+
 /* CSV: the trailer line that ends a checksummed file (without its newline), and the
  * directive line near its top that says a trailer must follow. */
 #define GB_IO_CSV_SUM_PREFIX "# gearbench-crc32 = "

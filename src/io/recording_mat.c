@@ -36,6 +36,8 @@
 #include "common/name_index.h"
 #include "common/big_alloc.h"
 #include "mat_subsystem.h"
+#include "checksum.h"
+#include "column_writer.h"
 
 #include <hdf5.h>
 #include <libdeflate.h>
@@ -2277,6 +2279,9 @@ static gb_io_reader *open_mat(const char *path, off_t size, const gb_read_option
         gb_error_set(GB_ENOINPUT, "cannot read '%s': not a MATLAB MAT file", path);
         return NULL;
     }
+    /* our v5 files: the CRC-32 in the header text (docs/io.md "MAT files") */
+    if (version == 5 && gb_io_mat_sum_check(path, size, head, got) != GB_OK)
+        return NULL;
     mat_reader *r = calloc(1, sizeof *r);
     if (r == NULL || (r->path = strdup(path)) == NULL) {
         free(r);
@@ -2460,6 +2465,24 @@ static int check_write_names(const gb_recording *rec, const char *path, int vers
     return GB_OK;
 }
 
+/* (column_writer.h) check_write_names for the streamed v5 writer: channels without their
+ * samples and, at finish, the metadata's keys (meta may be NULL). */
+int gb_io_mat_check_names(const gb_channel *ch, size_t n, const gb_recording *meta, const char *path,
+                          int *one_rate)
+{
+    static const double zero[1] = { 0.0 };
+    gb_recording *r = gb_recording_create();
+    int rc = r == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
+    for (size_t i = 0; rc == GB_OK && i < n; i++)
+        rc = gb_recording_add(r, ch[i].name, ch[i].unit, ch[i].sample_rate, zero, 1);
+    if (rc == GB_OK && meta != NULL)
+        rc = gb_recording_meta_copy(r, meta);
+    if (rc == GB_OK)
+        rc = check_write_names(r, path, 5, one_rate);
+    gb_recording_destroy(r);
+    return rc;
+}
+
 static matvar_t *make_scalar(const char *name, double *x)
 {
     size_t dims[2] = { 1, 1 };
@@ -2510,6 +2533,8 @@ static int write_mat(const gb_recording *rec, const char *path, const gb_write_o
         if (version == 4 && c.length > (size_t)INT32_MAX)
             return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' is too long for MAT v4", path, c.name);
     }
+    if (version == 5)   /* written by hand, a block at a time, with its checksum (mat_writer.c) */
+        return gb_io_columns_write(&gb_io_mat5_columns, rec, path, opt);
     gb_atomic_file *af = gb_atomic_open(path);
     if (af == NULL)
         return gb_error_code();

@@ -13,6 +13,8 @@
 #include "gearbench/output.h"
 #include "recording_internal.h"
 #include "driver.h"
+#include "checksum.h"
+#include "column_writer.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -26,6 +28,13 @@
 #include <unistd.h>
 
 enum { LEAD_IN = 28 };
+
+/* The checksum of the files we write (docs/io.md "NI TDMS"): a file property in the first
+ * segment that says a checksum segment ends the file, and that last segment of 80 bytes. */
+#define SUM_DIRECTIVE "gearbench_checksum"
+#define SUM_DIRECTIVE_VALUE "crc32 in the last segment"
+#define SUM_TRAILER_NAME "gearbench_crc32"
+enum { SUM_TRAILER = 80 };
 enum {
     TOC_META = 1u << 1,
     TOC_NEWOBJ = 1u << 2,
@@ -1464,8 +1473,9 @@ static int tdms_meta(gb_io_reader *base, gb_recording *rec)
                 snprintf(key, sizeof key, "%s", p->name);
             else
                 snprintf(key, sizeof key, "%s:%s", o->group, p->name);
-            if (key[0] == '\0')
-                continue;
+            if (key[0] == '\0' || (o->depth == 0 && (strcmp(key, SUM_DIRECTIVE) == 0 ||
+                                                      strcmp(key, SUM_TRAILER_NAME) == 0)))
+                continue;   /* the checksum's, not the recording's */
             rc = p->is_number ? gb_recording_set_meta_number(rec, key, p->num)
                               : gb_recording_set_meta_string(rec, key, p->str);
         }
@@ -1491,6 +1501,36 @@ static int tdms_meta(gb_io_reader *base, gb_recording *rec)
 }
 
 static const gb_io_reader_ops tdms_ops = { .close = tdms_close, .read = tdms_read, .meta = tdms_meta };
+
+static void sum_trailer(unsigned char out[SUM_TRAILER], uint32_t crc);
+
+/* A file we wrote ends with its checksum segment: every byte before it verified here,
+ * before anything is parsed. A file whose first segment has the directive and no such
+ * last segment was cut or damaged; a file with neither (others') is read as it is. */
+static int sum_check(tdms_reader *r)
+{
+    unsigned char t[SUM_TRAILER], want[SUM_TRAILER];
+    sum_trailer(want, 0);
+    if (r->size >= LEAD_IN + SUM_TRAILER) {
+        if (read_exact(r->fd, t, SUM_TRAILER, r->size - SUM_TRAILER) != 0)
+            return gb_error_set(GB_EIO, "cannot read '%s': %s", r->path, strerror(errno));
+        if (memcmp(t, want, SUM_TRAILER - 8) == 0)
+            return gb_io_crc32_verify(r->fd, 0, (off_t)(r->size - SUM_TRAILER), (const char *)t + SUM_TRAILER - 8,
+                                      r->path, "last segment");
+    }
+    /* the directive: the file object first, its first property (the writer's layout) */
+    static const unsigned char d1[] = { 1, 0, 0, 0, '/', 0xff, 0xff, 0xff, 0xff };
+    static const unsigned char d2[] = { sizeof SUM_DIRECTIVE - 1, 0, 0, 0 };
+    unsigned char h[LEAD_IN + 4 + sizeof d1 + 4 + sizeof d2 + sizeof SUM_DIRECTIVE - 1];
+    if (r->size < sizeof h || read_exact(r->fd, h, sizeof h, 0) != 0)
+        return GB_OK;
+    const unsigned char *q = h + LEAD_IN + 4;
+    if (memcmp(q, d1, sizeof d1) == 0 && memcmp(q + sizeof d1 + 4, d2, sizeof d2) == 0 &&
+        memcmp(q + sizeof d1 + 4 + sizeof d2, SUM_DIRECTIVE, sizeof SUM_DIRECTIVE - 1) == 0)
+        return gb_error_set(GB_EDATA, "'%s': its checksum segment is missing (its first segment "
+                            "says one ends the file): the file is truncated or corrupt", r->path);
+    return GB_OK;
+}
 
 static int probe_tdms(const gb_io_probe *p)
 {
@@ -1524,6 +1564,8 @@ static gb_io_reader *open_tdms(const char *path, off_t size, const gb_read_optio
             rc = gb_error_set(GB_ENOMEM, "out of memory");
     }
     if (rc == GB_OK)
+        rc = sum_check(r);
+    if (rc == GB_OK)
         rc = walk_segments(r);
     if (rc == GB_OK)
         rc = check_extended(r, opt);
@@ -1539,7 +1581,7 @@ static gb_io_reader *open_tdms(const char *path, off_t size, const gb_read_optio
     return &r->base;
 }
 
-/* ---- the writer: one segment, group "gearbench", double data ---- */
+/* ---- the writer: group "gearbench", double data ---- */
 
 typedef struct wbuf {
     unsigned char *p;
@@ -1631,96 +1673,256 @@ static void put_path(wbuf *b, const char *group, const char *name)
     free(p.p);
 }
 
-static int write_tdms(const gb_recording *rec, const char *path, const gb_write_options *opt)
+/* The last segment of a file we write (docs/io.md "NI TDMS", checksum): metadata only, the
+ * file object's property gearbench_crc32, 8 hex digits, the CRC-32 of every byte before
+ * the segment. Fixed bytes, so that the reader finds it without parsing. */
+static void sum_trailer(unsigned char out[SUM_TRAILER], uint32_t crc)
+{
+    wbuf b = { .p = out, .cap = SUM_TRAILER };
+    put(&b, "TDSm", 4);
+    put_u32(&b, TOC_META);
+    put_u32(&b, 4713);
+    put_u64(&b, SUM_TRAILER - LEAD_IN);
+    put_u64(&b, SUM_TRAILER - LEAD_IN);
+    put_u32(&b, 1);
+    put_str(&b, "/");
+    put_u32(&b, IDX_NONE);
+    put_u32(&b, 1);
+    char hex[9] = { 0 };
+    gb_io_put_hex32(hex, crc);
+    put_prop_str(&b, SUM_TRAILER_NAME, hex);
+}
+
+/* The streamed writer (gb_io_tdms_columns, column_writer.h; docs/io.md "NI TDMS"): a first
+ * segment of metadata only (the file object's checksum directive, the group, every channel
+ * with its properties), then a segment per block of one channel (its raw index and TDMS_BLOCK
+ * doubles, or a whole channel handed over at once), then the recording's metadata as file
+ * properties, then the checksum segment. What it holds: a block per channel. */
+enum { TDMS_BLOCK = 1 << 16 };
+
+typedef struct tdms_out {
+    char *path;
+    const gb_channel *ch;
+    size_t n;
+    gb_atomic_file *af;
+    FILE *fp;
+    uint32_t crc;          /* of every byte written */
+    double **buf;          /* [n]: TDMS_BLOCK samples each, allocated at the first use */
+    size_t *held;
+} tdms_out;
+
+static void out_free(tdms_out *o)
+{
+    for (size_t i = 0; o->buf != NULL && i < o->n; i++)
+        free(o->buf[i]);
+    free(o->buf);
+    free(o->held);
+    free(o->path);
+    free(o);
+}
+
+static int out_bytes(tdms_out *o, const void *p, size_t n)
+{
+    if (n > 0 && fwrite(p, 1, n, o->fp) != n)
+        return gb_error_set(GB_EIO, "cannot write '%s': %s", o->path, strerror(errno));
+    o->crc = gb_io_crc32(o->crc, p, n);
+    return GB_OK;
+}
+
+/* a segment: its lead-in (toc), its metadata m, then raw bytes of doubles x[k] */
+static int out_segment(tdms_out *o, uint32_t toc, wbuf *m, const double *x, size_t k)
+{
+    if (m->failed)
+        return gb_error_set(GB_ENOMEM, "out of memory writing '%s'", o->path);
+    unsigned char li[LEAD_IN];
+    wbuf l = { .p = li, .cap = sizeof li };
+    put(&l, "TDSm", 4);
+    put_u32(&l, toc | (k > 0 ? TOC_RAW : 0));
+    put_u32(&l, 4713);
+    put_u64(&l, (uint64_t)m->n + (uint64_t)k * 8);
+    put_u64(&l, (uint64_t)m->n);
+    int rc = out_bytes(o, li, sizeof li);
+    if (rc == GB_OK)
+        rc = out_bytes(o, m->p, m->n);
+    if (rc == GB_OK && !host_big_endian())
+        rc = out_bytes(o, x, k * sizeof *x);
+    uint64_t blk[1024];
+    for (size_t at = 0; rc == GB_OK && host_big_endian() && at < k; at += 1024) {
+        size_t q = k - at < 1024 ? k - at : 1024;
+        for (size_t j = 0; j < q; j++) {
+            memcpy(&blk[j], &x[at + j], 8);
+            blk[j] = __builtin_bswap64(blk[j]);
+        }
+        rc = out_bytes(o, blk, q * 8);
+    }
+    return rc;
+}
+
+static void put_raw_index(wbuf *m, uint64_t count)
+{
+    put_u32(m, 20);
+    put_u32(m, T_F64);
+    put_u32(m, 1);
+    put_u64(m, count);
+}
+
+/* channel i's k samples x as one segment */
+static int out_data(tdms_out *o, size_t i, const double *x, size_t k)
+{
+    wbuf m = { 0 };
+    put_u32(&m, 1);
+    put_path(&m, "gearbench", o->ch[i].name);
+    put_raw_index(&m, k);
+    put_u32(&m, 0);
+    int rc = out_segment(o, TOC_META | TOC_NEWOBJ, &m, x, k);
+    free(m.p);
+    return rc;
+}
+
+static int tdms_cols_begin(void **ctx, const char *path, const gb_write_options *opt, const gb_channel *ch,
+                           size_t n)
 {
     (void)opt;
-    const size_t n = gb_recording_count(rec);
+    if (n == 0)
+        return gb_error_set(GB_EINVAL, "cannot write '%s': the recording has no channels", path);
+    for (size_t i = 0; i < n; i++)
+        if (!(ch[i].sample_rate > 0.0) || !isfinite(ch[i].sample_rate))
+            return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' has sample rate %g Hz",
+                                path, ch[i].name, ch[i].sample_rate);
+    tdms_out *o = calloc(1, sizeof *o);
+    if (o == NULL || (o->path = strdup(path)) == NULL || (o->buf = calloc(n, sizeof *o->buf)) == NULL ||
+        (o->held = calloc(n, sizeof *o->held)) == NULL) {
+        if (o != NULL)
+            out_free(o);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    o->ch = ch;
+    o->n = n;
     wbuf m = { 0 };
-    const size_t n_meta = gb_recording_meta_count(rec);
     put_u32(&m, (uint32_t)(n + 2));
-    /* the file object: the recording's metadata */
+    /* the file object: the checksum's directive (the recording's metadata comes last) */
     put_str(&m, "/");
     put_u32(&m, IDX_NONE);
-    put_u32(&m, (uint32_t)n_meta);
-    for (size_t k = 0; k < n_meta; k++) {
-        int is_number = 0;
-        const char *key = gb_recording_meta_key(rec, k, &is_number);
-        if (is_number) {
-            double v = 0.0;
-            gb_recording_get_meta_number(rec, key, &v);
-            put_prop_f64(&m, key, v);
-        } else {
-            const char *v = "";
-            gb_recording_get_meta_string(rec, key, &v);
-            put_prop_str(&m, key, v);
-        }
-    }
+    put_u32(&m, 1);
+    put_prop_str(&m, SUM_DIRECTIVE, SUM_DIRECTIVE_VALUE);
     put_path(&m, "gearbench", NULL);
     put_u32(&m, IDX_NONE);
     put_u32(&m, 0);
-    uint64_t raw = 0;
     for (size_t i = 0; i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        put_path(&m, "gearbench", c.name);
-        put_u32(&m, 20);
-        put_u32(&m, T_F64);
-        put_u32(&m, 1);
-        put_u64(&m, c.length);
+        const gb_channel *c = &ch[i];
+        put_path(&m, "gearbench", c->name);
+        put_raw_index(&m, 0);   /* the type; the samples follow in later segments */
         put_u32(&m, 5);
-        put_prop_f64(&m, "wf_increment", 1.0 / c.sample_rate);
+        put_prop_f64(&m, "wf_increment", 1.0 / c->sample_rate);
         put_prop_f64(&m, "wf_start_offset", 0.0);
-        put_prop_str(&m, "unit_string", c.unit != NULL ? c.unit : "");
+        put_prop_str(&m, "unit_string", c->unit != NULL ? c->unit : "");
         put_str(&m, "ppr");
         put_u32(&m, T_I32);
-        put_u32(&m, (uint32_t)c.ppr);
-        put_prop_f64(&m, "gearbench_sample_rate_hz", c.sample_rate);
-        raw += (uint64_t)c.length * 8;
+        put_u32(&m, (uint32_t)c->ppr);
+        put_prop_f64(&m, "gearbench_sample_rate_hz", c->sample_rate);
     }
-    if (m.failed) {
-        free(m.p);
-        return gb_error_set(GB_ENOMEM, "out of memory writing '%s'", path);
-    }
-    wbuf li = { 0 };
-    put(&li, "TDSm", 4);
-    put_u32(&li, TOC_META | TOC_NEWOBJ | TOC_RAW);
-    put_u32(&li, 4713);
-    put_u64(&li, (uint64_t)m.n + raw);
-    put_u64(&li, (uint64_t)m.n);
-    gb_atomic_file *af = li.failed ? NULL : gb_atomic_open(path);
-    if (af == NULL) {
-        free(m.p);
-        free(li.p);
-        return li.failed ? gb_error_set(GB_ENOMEM, "out of memory") : gb_error_code();
-    }
-    FILE *fp = gb_atomic_stream(af);
-    int ok = fwrite(li.p, 1, li.n, fp) == li.n && fwrite(m.p, 1, m.n, fp) == m.n;
+    int rc = GB_OK;
+    if ((o->af = gb_atomic_open(path)) == NULL)
+        rc = gb_error_code();
+    else
+        o->fp = gb_atomic_stream(o->af);
+    if (rc == GB_OK)
+        rc = out_segment(o, TOC_META | TOC_NEWOBJ, &m, NULL, 0);
     free(m.p);
-    free(li.p);
-    const int swap = host_big_endian();
-    for (size_t i = 0; ok && i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        if (!swap) {
-            ok = c.length == 0 || fwrite(c.data, sizeof *c.data, c.length, fp) == c.length;
-            continue;
+    if (rc != GB_OK) {
+        gb_atomic_abort(o->af);
+        out_free(o);
+        return rc;
+    }
+    *ctx = o;
+    return GB_OK;
+}
+
+static int tdms_cols_append(void *ctx, size_t i, const double *x, size_t n)
+{
+    tdms_out *o = ctx;
+    while (n > 0) {
+        if (o->held[i] == 0 && n >= TDMS_BLOCK)
+            return out_data(o, i, x, n);   /* handed over whole: one segment */
+        if (o->buf[i] == NULL && (o->buf[i] = malloc(TDMS_BLOCK * sizeof **o->buf)) == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        size_t take = TDMS_BLOCK - o->held[i] < n ? TDMS_BLOCK - o->held[i] : n;
+        memcpy(o->buf[i] + o->held[i], x, take * sizeof *x);
+        o->held[i] += take;
+        x += take;
+        n -= take;
+        if (o->held[i] == TDMS_BLOCK) {
+            int rc = out_data(o, i, o->buf[i], TDMS_BLOCK);
+            o->held[i] = 0;
+            if (rc != GB_OK)
+                return rc;
         }
-        uint64_t blk[1024];
-        for (size_t k = 0; ok && k < c.length; k += 1024) {
-            size_t q = c.length - k < 1024 ? c.length - k : 1024;
-            for (size_t j = 0; j < q; j++) {
-                memcpy(&blk[j], &c.data[k + j], 8);
-                blk[j] = __builtin_bswap64(blk[j]);
+    }
+    return GB_OK;
+}
+
+static void tdms_cols_abort(void *ctx)
+{
+    tdms_out *o = ctx;
+    if (o == NULL)
+        return;
+    gb_atomic_abort(o->af);
+    out_free(o);
+}
+
+static int tdms_cols_finish(void *ctx, const gb_recording *rec)
+{
+    tdms_out *o = ctx;
+    int rc = GB_OK;
+    for (size_t i = 0; rc == GB_OK && i < o->n; i++)
+        if (o->held[i] > 0)
+            rc = out_data(o, i, o->buf[i], o->held[i]);
+    const size_t n_meta = rec != NULL ? gb_recording_meta_count(rec) : 0;
+    if (rc == GB_OK && n_meta > 0) {
+        wbuf m = { 0 };
+        put_u32(&m, 1);
+        put_str(&m, "/");
+        put_u32(&m, IDX_NONE);
+        put_u32(&m, (uint32_t)n_meta);
+        for (size_t k = 0; k < n_meta; k++) {
+            int is_number = 0;
+            const char *key = gb_recording_meta_key(rec, k, &is_number);
+            if (is_number) {
+                double v = 0.0;
+                gb_recording_get_meta_number(rec, key, &v);
+                put_prop_f64(&m, key, v);
+            } else {
+                const char *v = "";
+                gb_recording_get_meta_string(rec, key, &v);
+                put_prop_str(&m, key, v);
             }
-            ok = fwrite(blk, 8, q, fp) == q;
         }
+        rc = out_segment(o, TOC_META | TOC_NEWOBJ, &m, NULL, 0);
+        free(m.p);
     }
-    if (!ok) {
-        int e = errno;
-        gb_atomic_abort(af);
-        return gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(e));
+    unsigned char trailer[SUM_TRAILER];
+    sum_trailer(trailer, o->crc);
+    if (rc == GB_OK && fwrite(trailer, 1, sizeof trailer, o->fp) != sizeof trailer)
+        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", o->path, strerror(errno));
+    if (rc != GB_OK) {
+        tdms_cols_abort(o);
+        return rc;
     }
-    return gb_atomic_commit(af);
+    rc = gb_atomic_commit(o->af);
+    out_free(o);
+    return rc;
+}
+
+const gb_io_column_format gb_io_tdms_columns = {
+    .begin = tdms_cols_begin,
+    .append = tdms_cols_append,
+    .finish = tdms_cols_finish,
+    .abort = tdms_cols_abort,
+};
+
+static int write_tdms(const gb_recording *rec, const char *path, const gb_write_options *opt)
+{
+    return gb_io_columns_write(&gb_io_tdms_columns, rec, path, opt);
 }
 
 static const char *const tdms_extensions[] = { ".tdms", NULL };

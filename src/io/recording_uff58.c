@@ -11,6 +11,9 @@
 #include "gearbench/output.h"
 #include "driver.h"
 #include "recording_internal.h"
+#include "checksum.h"
+#include "column_writer.h"
+#include "spool.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -20,6 +23,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <unistd.h>
 
 enum {
     UFF_STEP = 4096,         /* values between two entries of an ASCII channel's index */
@@ -1101,6 +1105,46 @@ static int uff_meta(gb_io_reader *r, gb_recording *rec)
 
 static const gb_io_reader_ops uff_ops = { .close = uff_close, .read = uff_read, .meta = uff_meta };
 
+/* The checksum of the universal files we write (docs/io.md "UFF dataset 58 and 58b"): a
+ * dataset 151 (header) first that says so, and a dataset 151 last whose record 2 holds the
+ * CRC-32 of every byte before it. Both are fixed text, found without parsing. */
+#define SUM_DIRECTIVE "    -1\n   151\ngearbench\ngearbench-checksum: crc32 of every byte before " \
+                      "the last dataset (151)\ngearbench\nNONE\nNONE\ngearbench\nNONE\n    -1\n"
+#define SUM_TRAILER_HEAD "    -1\n   151\ngearbench\ngearbench-crc32 "
+#define SUM_TRAILER_TAIL " of every byte before this dataset\ngearbench\nNONE\nNONE\ngearbench\nNONE\n    -1\n"
+enum { SUM_TRAILER = sizeof SUM_TRAILER_HEAD - 1 + 8 + sizeof SUM_TRAILER_TAIL - 1 };
+
+static void sum_trailer(char out[SUM_TRAILER], uint32_t crc)
+{
+    memcpy(out, SUM_TRAILER_HEAD, sizeof SUM_TRAILER_HEAD - 1);
+    gb_io_put_hex32(out + sizeof SUM_TRAILER_HEAD - 1, crc);
+    memcpy(out + sizeof SUM_TRAILER_HEAD - 1 + 8, SUM_TRAILER_TAIL, sizeof SUM_TRAILER_TAIL - 1);
+}
+
+static int read_at(FILE *fp, void *buf, size_t n, off_t off)
+{
+    return fseeko(fp, off, SEEK_SET) == 0 && fread(buf, 1, n, fp) == n;
+}
+
+static int sum_check(FILE *fp, off_t size, const char *path)
+{
+    char t[SUM_TRAILER];
+    const size_t hl = sizeof SUM_TRAILER_HEAD - 1, tl = sizeof SUM_TRAILER_TAIL - 1;
+    int rc = GB_OK;
+    if (size >= (off_t)SUM_TRAILER && read_at(fp, t, SUM_TRAILER, size - SUM_TRAILER) &&
+        memcmp(t, SUM_TRAILER_HEAD, hl) == 0 && memcmp(t + hl + 8, SUM_TRAILER_TAIL, tl) == 0) {
+        rc = gb_io_crc32_verify(fileno(fp), 0, size - SUM_TRAILER, t + hl, path, "last dataset (151)");
+    } else {
+        char d[sizeof SUM_DIRECTIVE - 1];
+        if (size >= (off_t)sizeof d && read_at(fp, d, sizeof d, 0) && memcmp(d, SUM_DIRECTIVE, sizeof d) == 0)
+            rc = gb_error_set(GB_EDATA, "'%s': its checksum dataset is missing (its first dataset says "
+                              "one ends the file): the file is truncated or corrupt", path);
+    }
+    if (fseeko(fp, 0, SEEK_SET) != 0 && rc == GB_OK)
+        rc = gb_error_set(GB_EIO, "cannot read '%s': %s", path, strerror(errno));
+    return rc;
+}
+
 static gb_io_reader *open_uff58(const char *path, off_t size, const gb_read_options *opt)
 {
     uff_scan S = { .path = path, .size = size };
@@ -1110,7 +1154,9 @@ static gb_io_reader *open_uff58(const char *path, off_t size, const gb_read_opti
         return NULL;
     }
     uff_reader *u = NULL;
-    int rc = scan_file(&S);
+    int rc = sum_check(S.L.fp, size, path);
+    if (rc == GB_OK)
+        rc = scan_file(&S);
     if (rc == GB_OK && S.n_sets == 0)
         rc = nothing_to_read(&S);
     if (rc == GB_OK)
@@ -1270,29 +1316,53 @@ static void put_double_le(unsigned char *b, double x)
 }
 
 /* One value of the ASCII data: E20.12 as published for double precision; 11 digits after
- * the point for three-digit exponents so that a field always starts with a blank. */
-static void ascii_value(FILE *fp, double x)
+ * the point for three-digit exponents so that a field always starts with a blank. out
+ * holds 32 bytes; the field's length (20) is returned. */
+static int ascii_value(char *out, double x)
 {
     if (isnan(x))
-        fputs("                 NaN", fp);
-    else if (isinf(x))
-        fprintf(fp, "%20s", x < 0 ? "-Inf" : "Inf");
-    else if (x != 0.0 && (fabs(x) >= 1e100 || fabs(x) < 1e-99))
-        fprintf(fp, "%20.11E", x);
-    else
-        fprintf(fp, "%20.12E", x);
+        return snprintf(out, 32, "                 NaN");
+    if (isinf(x))
+        return snprintf(out, 32, "%20s", x < 0 ? "-Inf" : "Inf");
+    if (x != 0.0 && (fabs(x) >= 1e100 || fabs(x) < 1e-99))
+        return snprintf(out, 32, "%20.11E", x);
+    return snprintf(out, 32, "%20.12E", x);
 }
 
-static int write_uff58(const gb_recording *rec, const char *path, const gb_write_options *opt)
+/* The streamed writer (gb_io_uff58_columns, column_writer.h): a dataset 58 (or 58b) per
+ * channel, each channel's data records made as its samples come and kept in a scratch
+ * file beside the output (the datasets follow one another, the samples come side by
+ * side); finish writes the checksum's directive, each dataset's header (its node,
+ * direction and start from the metadata) and data, and the checksum dataset. What it
+ * holds: one block of text. */
+typedef struct uff_out {
+    char *path;
+    const gb_channel *ch;
+    size_t n;
+    int binary;
+    gb_io_spool *spool;
+    size_t *done;          /* [n]: samples of each channel formatted */
+} uff_out;
+
+static void uff_out_free(uff_out *u)
 {
-    const size_t n = gb_recording_count(rec);
+    if (u == NULL)
+        return;
+    gb_io_spool_destroy(u->spool);
+    free(u->done);
+    free(u->path);
+    free(u);
+}
+
+static int uff_cols_begin(void **ctx, const char *path, const gb_write_options *opt, const gb_channel *ch,
+                          size_t n)
+{
     const int binary = opt != NULL && opt->uff_binary;
     if (n == 0)
         return gb_error_set(GB_EINVAL, "cannot write '%s': a universal file needs at least one "
                             "channel", path);
     for (size_t i = 0; i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
+        const gb_channel c = ch[i];
         if (!text_fits(c.name, UFF_ID_MAX) || is_none(c.name))
             return gb_error_set(GB_EINVAL, "cannot write '%s': channel name '%s' does not fit ID "
                                 "line 1 of dataset 58 (80 characters, one line, not NONE)", path, c.name);
@@ -1303,13 +1373,96 @@ static int write_uff58(const gb_recording *rec, const char *path, const gb_write
             return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' has more samples than "
                                 "record 7's count field holds", path, c.name);
     }
-    gb_atomic_file *f = gb_atomic_open(path);
-    if (f == NULL)
+    /* refuse an output that cannot be created before the samples are made */
+    gb_atomic_file *probe = gb_atomic_open(path);
+    if (probe == NULL)
         return gb_error_code();
-    FILE *fp = gb_atomic_stream(f);
-    for (size_t i = 0; i < n && !ferror(fp); i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
+    gb_atomic_abort(probe);
+    uff_out *u = calloc(1, sizeof *u);
+    if (u == NULL || (u->path = strdup(path)) == NULL || (u->done = calloc(n, sizeof *u->done)) == NULL) {
+        uff_out_free(u);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    u->ch = ch;
+    u->n = n;
+    u->binary = binary;
+    if ((u->spool = gb_io_spool_create(path, n)) == NULL) {
+        uff_out_free(u);
+        return gb_error_code();
+    }
+    *ctx = u;
+    return GB_OK;
+}
+
+static int uff_cols_append(void *ctx, size_t i, const double *x, size_t n)
+{
+    uff_out *u = ctx;
+    enum { PER = 1024 };   /* values a pass */
+    char text[PER * 21 + 32];
+    unsigned char bin[PER * 8];
+    int rc = GB_OK;
+    for (size_t o = 0; rc == GB_OK && o < n; o += PER) {
+        const size_t m = n - o < PER ? n - o : PER;
+        if (u->binary) {
+            for (size_t k = 0; k < m; k++)
+                put_double_le(bin + 8 * k, x[o + k]);
+            rc = gb_io_spool_write(u->spool, i, bin, 8 * m);
+            continue;
+        }
+        size_t len = 0;
+        for (size_t k = 0; k < m; k++) {
+            const size_t at = u->done[i] + o + k;
+            len += (size_t)ascii_value(text + len, x[o + k]);
+            if (at % 4 == 3 || at + 1 == u->ch[i].length)
+                text[len++] = '\n';
+        }
+        rc = gb_io_spool_write(u->spool, i, text, len);
+    }
+    u->done[i] += n;
+    return rc;
+}
+
+static void uff_cols_abort(void *ctx)
+{
+    uff_out_free(ctx);
+}
+
+/* The trailer: the CRC-32 of what fp holds so far (read back from its start), appended. */
+static int sum_append(FILE *fp, const char *path)
+{
+    uint32_t crc;
+    /* the descriptor's offset: the datasets' samples were copied to it directly */
+    off_t len = fflush(fp) == 0 ? lseek(fileno(fp), 0, SEEK_CUR) : -1;
+    if (len < 0)
+        return gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
+    int rc = gb_io_crc32_fd(fileno(fp), len, path, &crc);
+    if (rc != GB_OK)
+        return rc;
+    char t[SUM_TRAILER];
+    sum_trailer(t, crc);
+    if (fwrite(t, 1, sizeof t, fp) != sizeof t || fflush(fp) != 0)
+        return gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
+    return GB_OK;
+}
+
+static int uff_cols_finish(void *ctx, const gb_recording *rec)
+{
+    uff_out *u = ctx;
+    const char *path = u->path;
+    gb_recording *none = rec == NULL ? gb_recording_create() : NULL;
+    if (rec == NULL && none == NULL) {
+        uff_out_free(u);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    if (rec == NULL)
+        rec = none;
+    gb_atomic_file *f = gb_atomic_open(path);
+    int rc = f == NULL ? gb_error_code() : GB_OK;
+    FILE *fp = f != NULL ? gb_atomic_stream(f) : NULL;
+    if (fp != NULL)
+        fputs(SUM_DIRECTIVE, fp);
+    for (size_t i = 0; rc == GB_OK && i < u->n && !ferror(fp); i++) {
+        const gb_channel c = u->ch[i];
         long type;
         int le, fe;
         const char *label;
@@ -1328,7 +1481,7 @@ static int write_uff58(const gb_recording *rec, const char *path, const gb_write
             }
         }
         fputs("    -1\n", fp);
-        if (binary)
+        if (u->binary)
             fprintf(fp, "%6d%c%6d%6d%12d%12zu%6d%6d%12d%12d\n", 58, 'b', 1, 2, 11, c.length * 8,
                     0, 0, 0, 0);
         else
@@ -1343,28 +1496,33 @@ static int write_uff58(const gb_recording *rec, const char *path, const gb_write
                 c.unit[0] ? c.unit : "NONE");
         fprintf(fp, "%10d%5d%5d%5d %-20s %-20s\n", 0, 0, 0, 0, "NONE", "NONE");
         fprintf(fp, "%10d%5d%5d%5d %-20s %-20s\n", 0, 0, 0, 0, "NONE", "NONE");
-        if (binary) {
-            unsigned char buf[UFF_CHUNK * 8];
-            for (size_t o = 0; o < c.length && !ferror(fp); o += UFF_CHUNK) {
-                size_t m = c.length - o < UFF_CHUNK ? c.length - o : UFF_CHUNK;
-                for (size_t k = 0; k < m; k++)
-                    put_double_le(buf + 8 * k, c.data[o + k]);
-                fwrite(buf, 8, m, fp);
-            }
-        } else {
-            for (size_t k = 0; k < c.length; k++) {
-                ascii_value(fp, c.data[k]);
-                if (k % 4 == 3 || k + 1 == c.length)
-                    fputc('\n', fp);
-            }
-        }
+        if (fflush(fp) != 0)
+            rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
+        if (rc == GB_OK)
+            rc = gb_io_spool_copy(u->spool, i, fileno(fp), NULL);
         fputs("    -1\n", fp);
     }
-    if (ferror(fp)) {
+    if (rc == GB_OK)
+        rc = ferror(fp) ? gb_error_set(GB_EIO, "cannot write '%s'", path) : sum_append(fp, path);
+    gb_recording_destroy(none);
+    uff_out_free(u);
+    if (rc != GB_OK) {
         gb_atomic_abort(f);
-        return gb_error_set(GB_EIO, "cannot write '%s'", path);
+        return rc;
     }
     return gb_atomic_commit(f);
+}
+
+const gb_io_column_format gb_io_uff58_columns = {
+    .begin = uff_cols_begin,
+    .append = uff_cols_append,
+    .finish = uff_cols_finish,
+    .abort = uff_cols_abort,
+};
+
+static int write_uff58(const gb_recording *rec, const char *path, const gb_write_options *opt)
+{
+    return gb_io_columns_write(&gb_io_uff58_columns, rec, path, opt);
 }
 
 static const char *const uff_extensions[] = { ".uff", ".unv", ".uf", NULL };

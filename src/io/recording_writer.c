@@ -1,14 +1,19 @@
 /* src/io/recording_writer.c — gb_recording_writer (gearbench/recording.h): a recording
  * written as its samples come. HDF5 goes to its own appending writer (chunk by chunk,
- * recording_hdf5.c); CSV and WAV/W64/RF64, whose rows interleave every channel, get
- * each channel's samples gathered here until every channel has some, and the rows that
- * are complete handed to the format (gb_io_row_format). What it holds: the samples a
- * channel is ahead of the slowest one (one block per channel when they are appended
- * side by side, as simulate and info -o do). */
+ * recording_hdf5.c); MAT v5, TDMS and UFF58 take each channel's blocks as they come
+ * (gb_io_column_format: a block per channel, or a scratch file beside the output);
+ * CSV and WAV/W64/RF64, whose rows interleave every channel, get each channel's samples
+ * gathered here until every channel has some, and the rows that are complete handed to
+ * the format (gb_io_row_format). What it holds: the samples a channel is ahead of the
+ * slowest one (one block per channel when they are appended side by side, as simulate
+ * and info -o do). MAT v4 and v7.3 (libmatio writes a variable at once) are held whole
+ * and written at finish. */
 #include "gearbench/recording.h"
 #include "gearbench/error.h"
 #include "driver.h"
 #include "recording_internal.h"
+#include "column_writer.h"
+#include "common/big_alloc.h"
 
 #include <stdint.h>
 #include <stdlib.h>
@@ -17,6 +22,8 @@
 struct gb_recording_writer {
     gb_io_hdf5_writer *h5;            /* HDF5; else the row format below */
     const gb_io_row_format *fmt;
+    const gb_io_column_format *cols;  /* else the column format */
+    gb_recording *whole;              /* else held whole (MAT v4, v7.3) */
     void *ctx;                        /* the format's, once begun */
     char *path;
     gb_write_options opt;
@@ -40,9 +47,14 @@ gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write
     const gb_format f = d != NULL ? d->format : o.format;
     const gb_io_row_format *fmt = f == GB_FORMAT_CSV ? &gb_io_csv_rows
                                   : f == GB_FORMAT_SNDFILE ? &gb_io_audio_rows : NULL;
-    if (f != GB_FORMAT_HDF5 && fmt == NULL) {
-        gb_error_set(GB_EINVAL, "cannot write '%s' a block at a time: HDF5, CSV and WAV/W64/RF64 "
-                     "are (not %s)", path, gb_format_name(f));
+    const int v5 = o.mat_version == 0 || o.mat_version == 5;
+    const gb_io_column_format *cols = f == GB_FORMAT_TDMS ? &gb_io_tdms_columns
+                                      : f == GB_FORMAT_UFF58 ? &gb_io_uff58_columns
+                                      : f == GB_FORMAT_MAT && v5 ? &gb_io_mat5_columns : NULL;
+    const int whole = f == GB_FORMAT_MAT && !v5;
+    if (f != GB_FORMAT_HDF5 && fmt == NULL && cols == NULL && !whole) {
+        gb_error_set(GB_EINVAL, "cannot write '%s' a block at a time: HDF5, CSV, WAV/W64/RF64, "
+                     "MAT, TDMS and UFF58 are (not %s)", path, gb_format_name(f));
         return NULL;
     }
     gb_recording_writer *w = calloc(1, sizeof *w);
@@ -53,7 +65,14 @@ gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write
     }
     w->opt = o;
     w->fmt = fmt;
-    if (fmt == NULL && (w->h5 = gb_io_hdf5_writer_create(path, &o)) == NULL) {
+    w->cols = cols;
+    if (whole && (w->whole = gb_recording_create()) == NULL) {
+        free(w->path);
+        free(w);
+        gb_error_set(GB_ENOMEM, "out of memory");
+        return NULL;
+    }
+    if (f == GB_FORMAT_HDF5 && (w->h5 = gb_io_hdf5_writer_create(path, &o)) == NULL) {
         free(w->path);
         free(w);
         return NULL;
@@ -73,6 +92,7 @@ static void free_rows(gb_recording_writer *w)
     free(w->buf);
     free(w->held);
     free(w->bufcap);
+    gb_recording_destroy(w->whole);
     free(w->path);
     free(w);
 }
@@ -83,8 +103,10 @@ void gb_recording_writer_abort(gb_recording_writer *w)
         return;
     if (w->h5 != NULL)
         gb_io_hdf5_writer_abort(w->h5);
-    if (w->ctx != NULL)
+    if (w->ctx != NULL && w->fmt != NULL)
         w->fmt->abort(w->ctx);
+    if (w->ctx != NULL && w->cols != NULL)
+        w->cols->abort(w->ctx);
     free_rows(w);
 }
 
@@ -136,7 +158,29 @@ static int begin(gb_recording_writer *w)
     if (w->n == 0)
         return gb_error_set(GB_EINVAL, "cannot write '%s': no channel", w->path);
     void *ctx = NULL;
-    int rc = w->fmt->begin(&ctx, w->path, &w->opt, w->ch, w->n);
+    int rc = GB_OK;
+    if (w->whole != NULL) {
+        /* held whole: each channel's samples in w->whole, in order */
+        for (size_t i = 0; rc == GB_OK && i < w->n; i++) {
+            double *x = w->ch[i].length > 0 ? gb_big_alloc(w->ch[i].length * sizeof *x) : NULL;
+            if (w->ch[i].length > 0 && x == NULL)
+                rc = gb_error_set(GB_ENOMEM, "out of memory for channel '%s'", w->ch[i].name);
+            if (rc == GB_OK)
+                rc = gb_recording_add_owned(w->whole, w->ch[i].name, w->ch[i].unit, w->ch[i].sample_rate,
+                                            x, w->ch[i].length);
+            if (rc == GB_OK && w->ch[i].ppr > 0)
+                rc = gb_recording_set_ppr(w->whole, i, w->ch[i].ppr);
+        }
+        if (rc == GB_OK)
+            w->ctx = w->whole;
+        return rc;
+    }
+    int one_rate;
+    if (w->cols == &gb_io_mat5_columns)   /* MAT's rules for names (recording_mat.c) */
+        rc = gb_io_mat_check_names(w->ch, w->n, NULL, w->path, &one_rate);
+    if (rc == GB_OK)
+        rc = w->cols != NULL ? w->cols->begin(&ctx, w->path, &w->opt, w->ch, w->n)
+                             : w->fmt->begin(&ctx, w->path, &w->opt, w->ch, w->n);
     if (rc == GB_OK)
         w->ctx = ctx;
     return rc;
@@ -175,6 +219,18 @@ int gb_recording_writer_append(gb_recording_writer *w, size_t i, const double *x
     int rc = begin(w);
     if (rc != GB_OK || n == 0)
         return rc;
+    if (w->cols != NULL || w->whole != NULL) {
+        /* each channel on its own: what it has had is in held[i] */
+        if (w->whole != NULL) {
+            gb_channel c;
+            gb_recording_channel(w->whole, i, &c);
+            memcpy((double *)c.data + w->held[i], x, n * sizeof *x);
+        } else if ((rc = w->cols->append(w->ctx, i, x, n)) != GB_OK) {
+            return rc;
+        }
+        w->held[i] += n;
+        return GB_OK;
+    }
     if (w->held[i] + n > w->bufcap[i]) {
         size_t cap = w->bufcap[i] + w->bufcap[i] / 2;
         if (cap < w->held[i] + n)
@@ -203,11 +259,20 @@ int gb_recording_writer_finish(gb_recording_writer *w, const gb_recording *meta)
         if (w->rows + w->held[i] != w->ch[i].length)
             rc = gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' got %zu of its %zu samples",
                               w->path, w->ch[i].name, w->rows + w->held[i], w->ch[i].length);
+    int one_rate;
+    if (rc == GB_OK && meta != NULL && w->cols == &gb_io_mat5_columns)   /* the metadata's keys */
+        rc = gb_io_mat_check_names(w->ch, w->n, meta, w->path, &one_rate);
     if (rc != GB_OK) {
         gb_recording_writer_abort(w);
         return rc;
     }
-    rc = w->fmt->finish(w->ctx, meta);
+    if (w->whole != NULL) {
+        rc = meta != NULL ? gb_recording_meta_copy(w->whole, meta) : GB_OK;
+        if (rc == GB_OK)
+            rc = gb_recording_write(w->whole, w->path, &w->opt);
+    } else {
+        rc = w->cols != NULL ? w->cols->finish(w->ctx, meta) : w->fmt->finish(w->ctx, meta);
+    }
     w->ctx = NULL;
     free_rows(w);
     return rc;

@@ -11,9 +11,12 @@ source "$(dirname "$0")/lib.sh"
 
 expect 0 "info -o x.uff (ASCII)" -- "$G" info rec.h5 -o rec.uff
 expect 0 "info -o x.unv --uff-binary" -- "$G" info rec.h5 -o rec_b.unv --uff-binary
-head -2 rec.uff | tail -1 | grep -q '^    58 *$' && pass "ASCII dataset 58" || fail "rec.uff is not ASCII 58"
-head -2 rec_b.unv | tail -1 | grep -q '^    58b     1     2          11' && pass "binary 58b header" ||
-    fail "rec_b.unv header: $(head -2 rec_b.unv | tail -1)"
+# the checksum's directive (a dataset 151) first, then the datasets 58
+sed -n 2p rec.uff | grep -q '^   151$' && sed -n 4p rec.uff | grep -q '^gearbench-checksum: crc32' &&
+    pass "the checksum's dataset 151 first" || fail "rec.uff does not start with the checksum's dataset 151"
+sed -n 12p rec.uff | grep -q '^    58 *$' && pass "ASCII dataset 58" || fail "rec.uff is not ASCII 58"
+sed -n 12p rec_b.unv | grep -q '^    58b     1     2          11' && pass "binary 58b header" ||
+    fail "rec_b.unv header: $(sed -n 12p rec_b.unv)"
 
 expect 0 "info --json on the h5 original" -- "$G" info rec.h5 --json
 cp out orig.json

@@ -1,0 +1,43 @@
+/* src/io/column_writer.h — formats that take a recording a channel's block at a time
+ * (gb_recording_writer, recording_writer.c; not public). Unlike gb_io_row_format, the
+ * channels need not share a rate or a length, and each is appended on its own: the
+ * format keeps what it needs (a block per channel, or the channel in a scratch file
+ * beside the output) and lays out the file at finish. */
+#ifndef GB_IO_COLUMN_WRITER_H
+#define GB_IO_COLUMN_WRITER_H
+
+#include "gearbench/recording.h"
+#include <stddef.h>
+
+typedef struct gb_io_column_format {
+    /* The channels (name, unit, rate, ppr, length; no data) are final: check them
+     * (GB_EINVAL) and make ready (GB_ECANTCREAT). *ctx for the calls below; ch stays
+     * valid until finish or abort. */
+    int (*begin)(void **ctx, const char *path, const gb_write_options *opt, const gb_channel *ch,
+                 size_t n);
+    /* The next n samples of channel i (i < n channels, never past its length: the
+     * caller checks). */
+    int (*append)(void *ctx, size_t i, const double *x, size_t n);
+    /* Every sample is in: the metadata (meta may be NULL), then the commit. ctx is freed
+     * either way. */
+    int (*finish)(void *ctx, const gb_recording *meta);
+    void (*abort)(void *ctx);   /* ctx freed, nothing left behind */
+} gb_io_column_format;
+
+extern const gb_io_column_format gb_io_tdms_columns;    /* recording_tdms.c */
+extern const gb_io_column_format gb_io_uff58_columns;   /* recording_uff58.c */
+extern const gb_io_column_format gb_io_mat5_columns;    /* mat_writer.c: MAT v5 */
+
+/* MAT's rules for the names the v5 layout uses (recording_mat.c, check_write_names):
+ * channels without samples, meta's keys when meta is not NULL. *one_rate: 1 when every
+ * channel has the first one's rate (one variable "fs"). gb_io_mat5_columns does not call
+ * it (recording_mat.c calls mat_writer.c, not the other way): its callers do, before
+ * begin and before finish. */
+int gb_io_mat_check_names(const gb_channel *ch, size_t n, const gb_recording *meta, const char *path,
+                          int *one_rate);
+
+/* A whole recording through a column format: every channel appended at once. */
+int gb_io_columns_write(const gb_io_column_format *f, const gb_recording *rec, const char *path,
+                        const gb_write_options *opt);
+
+#endif
