@@ -72,8 +72,8 @@ int cli_finish_stdout(const char *cmd);
 /* Output format from -o: ".csv" -> CSV, otherwise HDF5. */
 gb_format cli_output_format(const char *path);
 /* 1 when gb_recording_writer writes `format` to `path` a block at a time (HDF5, CSV,
- * WAV/W64/RF64, MAT v5, TDMS, UFF58; MAT v4 and v7.3 it holds whole itself; not FLAC,
- * whose scale is each channel's peak). */
+ * WAV/W64/RF64, FLAC through a scratch file, MAT v5, TDMS, UFF58; MAT v4 and v7.3 it
+ * holds whole itself). */
 int cli_output_streams(const char *path, gb_format format);
 
 /* A progress bar on stderr when it is a terminal (and GB_NO_PROGRESS is unset);

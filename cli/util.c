@@ -139,10 +139,9 @@ gb_format cli_output_format(const char *path)
 
 int cli_output_streams(const char *path, gb_format format)
 {
-    const size_t n = strlen(path);
+    (void)path;
     return format == GB_FORMAT_HDF5 || format == GB_FORMAT_CSV || format == GB_FORMAT_MAT ||
-           format == GB_FORMAT_TDMS || format == GB_FORMAT_UFF58 ||
-           (format == GB_FORMAT_SNDFILE && !(n >= 5 && strcasecmp(path + n - 5, ".flac") == 0));
+           format == GB_FORMAT_TDMS || format == GB_FORMAT_UFF58 || format == GB_FORMAT_SNDFILE;
 }
 
 int cli_progress(double fraction, void *user)

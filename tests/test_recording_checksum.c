@@ -340,11 +340,24 @@ static void audio_checksum(void **state)
         assert_int_equal(gb_error_code(), GB_EDATA);
         spit(path, buf, n);
         free(buf);
-        /* without the checksum line (a sidecar written by hand): read as before */
+        /* cut before its checksum line (its first line says one follows): refused, even
+         * when the cut leaves every channel line whole */
         buf = slurp(sidecar, &n);
         unsigned char *last = (unsigned char *)strstr((char *)buf, "# gearbench-crc32 ");
         assert_non_null(last);
         spit(sidecar, buf, (size_t)(last - buf));
+        assert_null(gb_recording_read(path, NULL));
+        assert_int_equal(gb_error_code(), GB_EDATA);
+        assert_non_null(strstr(gb_error_message(), "lacks its checksum line"));
+        /* without the checksum line and with the first line of a sidecar written before
+         * (or by hand): read as before */
+        unsigned char *eol = (unsigned char *)strchr((char *)buf, '\n');
+        assert_non_null(eol);
+        FILE *old = fopen(sidecar, "wb");
+        assert_non_null(old);
+        fprintf(old, "# name unit scale ppr (written by gearbench with '%s')", names[f]);
+        fwrite(eol, 1, (size_t)(last - eol), old);
+        fclose(old);
         free(buf);
         back = gb_recording_read(path, NULL);
         if (back == NULL)
@@ -358,8 +371,8 @@ static void audio_checksum(void **state)
 
 /* gb_recording_writer to CSV, WAV, W64, MAT v5 and UFF58: channels appended in uneven
  * pieces and in turn give the bytes gb_recording_write gives (the metadata, which comes
- * last, in the CSV's head and in UFF's datasets); TDMS the same recording; FLAC is refused
- * (its scale needs each channel's peak first). */
+ * last, in the CSV's head and in UFF's datasets); TDMS the same recording; FLAC (its
+ * scale each channel's peak, so encoded at finish from a scratch file) the same bytes. */
 static void row_writers(void **state)
 {
     (void)state;
@@ -423,12 +436,46 @@ static void row_writers(void **state)
     assert_int_equal(gb_recording_writer_finish(w, NULL), GB_EINVAL);
     struct stat st;
     assert_int_not_equal(stat(shortp, &st), 0);
-    /* FLAC: not a block at a time */
+    /* FLAC, a block at a time through its scratch file: the whole writer's audio bytes
+     * (the same peaks, so the same scales); a NaN is refused as it comes */
+    gb_recording *fin = make_rec(N, 1);
+    char wf[4096], pf[4096];
+    snprintf(wf, sizeof wf, "%s", gb_test_path(tmp, "whole.flac"));
+    snprintf(pf, sizeof pf, "%s", gb_test_path(tmp, "part.flac"));
+    assert_int_equal(gb_recording_write(fin, wf, NULL), GB_OK);
+    w = gb_recording_writer_create(pf, NULL);
+    assert_non_null(w);
+    gb_channel fa, fb;
+    gb_recording_channel(fin, 0, &fa);
+    gb_recording_channel(fin, 1, &fb);
+    assert_int_equal(gb_recording_writer_add(w, fa.name, fa.unit, fa.sample_rate, fa.ppr, N), GB_OK);
+    assert_int_equal(gb_recording_writer_add(w, fb.name, fb.unit, fb.sample_rate, fb.ppr, N), GB_OK);
+    for (size_t o = 0; o < N; o += 5000) {
+        size_t m = N - o < 5000 ? N - o : 5000;
+        assert_int_equal(gb_recording_writer_append(w, 0, fa.data + o, m), GB_OK);
+        assert_int_equal(gb_recording_writer_append(w, 1, fb.data + o, m), GB_OK);
+    }
+    if (gb_recording_writer_finish(w, fin) != GB_OK)
+        fail_msg("%s", gb_error_message());
+    size_t n1, n2;
+    unsigned char *x1 = slurp(wf, &n1), *x2 = slurp(pf, &n2);
+    assert_int_equal(n1, n2);
+    assert_memory_equal(x1, x2, n1);
+    free(x1);
+    free(x2);
+    gb_recording *back = gb_recording_read(pf, NULL);
+    if (back == NULL)
+        fail_msg("%s", gb_error_message());
+    gb_recording_destroy(back);
+    gb_recording_destroy(fin);
     w = gb_recording_writer_create(gb_test_path(tmp, "x.flac"), NULL);
     assert_non_null(w);
     assert_int_equal(gb_recording_writer_add(w, "a", "V", 100.0, 0, 10), GB_OK);
+    z[3] = NAN;
     assert_int_equal(gb_recording_writer_append(w, 0, z, 10), GB_EINVAL);
+    assert_non_null(strstr(gb_error_message(), "NaN/Inf at sample 3"));
     gb_recording_writer_abort(w);
+    assert_int_not_equal(stat(gb_test_path(tmp, "x.flac"), &st), 0);
     gb_recording_destroy(rec);
 }
 

@@ -1,5 +1,6 @@
 /* src/io/checksum.c — CRC-32 of buffers and of files read in pieces (checksum.h). */
 #include "checksum.h"
+#include "isolate.h"
 #include "gearbench/error.h"
 
 #include <errno.h>
@@ -105,6 +106,11 @@ int gb_io_mat_sum_check(const char *path, off_t size, const unsigned char *head,
     const size_t p = sizeof GB_IO_MAT_SUM_PREFIX - 1;
     if (n < 128 || size < 128 || memcmp(head, GB_IO_MAT_SUM_PREFIX, p) != 0)
         return GB_OK;   /* not ours, or written before the checksum: read as it is */
+    /* In the isolated child, a large file is left to the process (a bounded read, nothing
+     * to isolate, whose time could pass the child's limit); a small one is verified first,
+     * so that a damaged file is named by its checksum, not by what the walk met. */
+    if (gb_io_isolated_child() && size > ((off_t)256 << 20))
+        return GB_OK;
     int fd = open(path, O_RDONLY | O_CLOEXEC);
     if (fd < 0)
         return gb_error_set(GB_ENOINPUT, "cannot open '%s': %s", path, strerror(errno));

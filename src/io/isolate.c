@@ -90,6 +90,7 @@ static void child_limits(void)
 enum { REQUEST_MAX = 65536 };
 
 static pthread_mutex_t probe_mutex = PTHREAD_MUTEX_INITIALIZER;
+
 static int probe_sock = -1;
 static pid_t probe_pid = -1, probe_owner = -1;
 
@@ -138,6 +139,7 @@ static int start_server(const char *path)
     gb_io_hdf5_lock();
     pid_t pid = fork();
     if (pid == 0) {
+        gb_io_set_isolated_child();
         /* the child: this thread's copy owns the lock; HDF5's state is idle */
         gb_io_hdf5_unlock();
         int devnull = open("/dev/null", O_RDWR);

@@ -16,4 +16,10 @@
  * safe (requests are serialised). */
 int gb_io_isolated_open(const gb_io_driver *d, const char *path, const gb_read_options *opt);
 
+/* 1 in the child that checks the opens, 0 in the process: work that cannot crash or
+ * hang and that the process repeats anyway (a large file's checksum, whose read could
+ * pass the child's time limit) can be left to the process. */
+int gb_io_isolated_child(void);
+void gb_io_set_isolated_child(void);   /* the child, after the fork (isolate_state.c) */
+
 #endif

@@ -10,6 +10,7 @@
 #include "gearbench/output.h"
 #include "common/big_alloc.h"
 #include "checksum.h"
+#include "spool.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -179,6 +180,19 @@ static int parse_sidecar_line(char *line, const char *sidecar, size_t lineno, ch
     return GB_OK;
 }
 
+/* The first line of the sidecars gearbench writes since their checksum line (docs/io.md
+ * "Checksums"): it says the last line is the checksum, so a sidecar cut before it is
+ * refused. Older sidecars said "(written by gearbench with 'x.wav')" only, and those
+ * without a checksum line read as before. */
+#define SIDECAR_SUM_HEAD "# name unit scale ppr (written by gearbench with '"
+#define SIDECAR_SUM_TAIL "'; its last line is its checksum)\n"
+
+static int says_checksum_follows(const char *line, size_t len)
+{
+    const size_t h = sizeof SIDECAR_SUM_HEAD - 1, t = sizeof SIDECAR_SUM_TAIL - 1;
+    return len >= h + t && strncmp(line, SIDECAR_SUM_HEAD, h) == 0 && strcmp(line + len - t, SIDECAR_SUM_TAIL) == 0;
+}
+
 /* The audio file against the checksum line of its sidecar: its size, then the CRC-32 of
  * every byte, read in pieces (one pass over the file, nothing held). */
 static int verify_audio(const char *path, const char *sidecar, long long bytes, uint32_t sum)
@@ -232,9 +246,12 @@ static int descs_from_sidecar(const char *path, int channels, chan_desc *d, int 
     uint32_t crc = 0, crc_before = 0, sum_audio = 0, sum_sidecar = 0;
     long long sum_bytes = -1;
     size_t sum_line = 0;
+    int sum_promised = 0;
     while (rc == GB_OK && fgets(line, sizeof line, fp) != NULL) {
         lineno++;
         size_t len = strlen(line);
+        if (lineno == 1)
+            sum_promised = says_checksum_follows(line, len);
         crc_before = crc;
         crc = gb_io_crc32(crc, line, len);
         if (len > LINE_MAX_BYTES) {
@@ -299,6 +316,9 @@ static int descs_from_sidecar(const char *path, int channels, chan_desc *d, int 
     size_t dup;
     if (rc == GB_OK && !names_unique(d, (size_t)channels, &dup))
         rc = gb_error_set(GB_EDATA, "sidecar '%s': channel name '%s' appears twice", sidecar, d[dup].name);
+    if (rc == GB_OK && sum_promised && sum_line == 0)
+        rc = gb_error_set(GB_EDATA, "sidecar '%s' lacks its checksum line (its first line says "
+                          "gearbench wrote one last): the sidecar is truncated or corrupt", sidecar);
     if (rc == GB_OK && sum_line > 0 && crc_before != sum_sidecar)
         rc = gb_error_set(GB_EDATA, "sidecar '%s': checksum mismatch: the sidecar is corrupt (the "
                           "CRC-32 of its lines before line %zu is %08" PRIx32 ", that line says %08"
@@ -931,7 +951,7 @@ static int audio_finish(audio_out *a)
     if (rc == GB_OK && mem == NULL)
         rc = gb_error_set(GB_ENOMEM, "out of memory");
     if (mem != NULL) {
-        fprintf(mem, "# name unit scale ppr (written by gearbench with '%s')\n", a->path);
+        fprintf(mem, SIDECAR_SUM_HEAD "%s" SIDECAR_SUM_TAIL, a->path);
         for (size_t i = 0; i < a->n; i++)
         {
             sidecar_put_word(mem, a->name[i]);
@@ -1009,36 +1029,140 @@ static int write_sndfile(const gb_recording *rec, const char *path, const gb_wri
     return rc;
 }
 
-/* ---- writing a block at a time (gb_recording_writer): WAV, W64, RF64 ---- */
+/* ---- writing a block at a time (gb_recording_writer): WAV, W64, RF64, FLAC ----
+ * WAV, W64 and RF64 take the rows as they come. FLAC's scale is each channel's peak,
+ * known only at the end: its rows go to an unnamed scratch file beside the output (the
+ * doubles interleaved, as they come) while each channel's peak is kept, and finish encodes
+ * the file from the scratch file, a block at a time, with the scales write_sndfile would
+ * have chosen (the same bytes). What it holds: a block; the scratch file is 8 N bytes a
+ * channel on disk. */
+
+typedef struct audio_rows_ctx {
+    audio_out *a;           /* WAV, W64, RF64 */
+    /* FLAC */
+    char *path;
+    gb_write_options opt;
+    const gb_channel *ch;   /* the writer's, valid until finish */
+    size_t n, rows;
+    double *peak;
+    FILE *spool;
+    double *line;           /* [BLOCK_SAMPLES]: rows interleaved */
+} audio_rows_ctx;
+
+static void audio_rows_free(audio_rows_ctx *c)
+{
+    if (c == NULL)
+        return;
+    audio_out_free(c->a);
+    if (c->spool != NULL)
+        fclose(c->spool);
+    free(c->peak);
+    free(c->line);
+    free(c->path);
+    free(c);
+}
 
 static int audio_rows_begin(void **ctx, const char *path, const gb_write_options *opt, const gb_channel *ch,
                             size_t n)
 {
-    if (major_of(path) == SF_FORMAT_FLAC)
-        return gb_error_set(GB_EINVAL, "cannot write '%s' a block at a time: FLAC's scale is each "
-                            "channel's peak, known only at the end (write WAV or HDF5)", path);
-    audio_out *a = NULL;
-    int rc = audio_begin(&a, path, opt, ch, n, NULL);
-    if (rc == GB_OK)
-        *ctx = a;
-    return rc;
+    audio_rows_ctx *c = calloc(1, sizeof *c);
+    if (c == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    int rc = GB_OK;
+    if (major_of(path) != SF_FORMAT_FLAC) {
+        rc = audio_begin(&c->a, path, opt, ch, n, NULL);
+    } else if ((rc = check_audio_writable(ch, n, path)) == GB_OK) {
+        /* refuse an output that cannot be created before the samples are made */
+        gb_atomic_file *probe = gb_atomic_open(path);
+        rc = probe == NULL ? gb_error_code() : GB_OK;
+        gb_atomic_abort(probe);
+        c->opt = *opt;
+        c->ch = ch;
+        c->n = n;
+        if (rc == GB_OK && ((c->path = strdup(path)) == NULL || (c->peak = calloc(n, sizeof *c->peak)) == NULL ||
+                            (c->line = malloc(BLOCK_SAMPLES * sizeof *c->line)) == NULL))
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+        if (rc == GB_OK && (c->spool = gb_io_unnamed_beside(path)) == NULL)
+            rc = gb_error_set(GB_ECANTCREAT, "cannot create a scratch file beside '%s': %s", path,
+                              strerror(errno));
+    }
+    if (rc != GB_OK) {
+        audio_rows_free(c);
+        return rc;
+    }
+    *ctx = c;
+    return GB_OK;
 }
 
 static int audio_rows_rows(void *ctx, size_t first, size_t m, const double *const *x)
 {
-    (void)first;
-    return audio_rows(ctx, m, x);
+    audio_rows_ctx *c = ctx;
+    if (c->a != NULL)
+        return audio_rows(c->a, m, x);
+    const size_t n = c->n, frames = BLOCK_SAMPLES / n ? BLOCK_SAMPLES / n : 1;
+    for (size_t k0 = 0; k0 < m; k0 += frames) {
+        const size_t f = m - k0 < frames ? m - k0 : frames;
+        for (size_t k = 0; k < f; k++)
+            for (size_t i = 0; i < n; i++) {
+                const double v = x[i][k0 + k];
+                if (!isfinite(v))
+                    return gb_error_set(GB_EINVAL, "cannot write '%s': FLAC cannot store channel '%s''s "
+                                        "NaN/Inf at sample %zu (write WAV, which keeps them)", c->path,
+                                        c->ch[i].name, first + k0 + k);
+                c->peak[i] = fmax(c->peak[i], fabs(v));
+                c->line[k * n + i] = v;
+            }
+        if (fwrite(c->line, sizeof *c->line * n, f, c->spool) != f)
+            return gb_error_set(GB_EIO, "cannot write a scratch file beside '%s': %s", c->path, strerror(errno));
+    }
+    c->rows += m;
+    return GB_OK;
 }
 
 static int audio_rows_finish(void *ctx, const gb_recording *meta)
 {
     (void)meta;   /* audio files carry no metadata */
-    return audio_finish(ctx);
+    audio_rows_ctx *c = ctx;
+    if (c->a != NULL) {
+        int rc = audio_finish(c->a);
+        c->a = NULL;
+        audio_rows_free(c);
+        return rc;
+    }
+    const size_t n = c->n, frames = BLOCK_SAMPLES / n ? BLOCK_SAMPLES / n : 1;
+    double *scale = calloc(n, sizeof *scale);
+    int rc = scale == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
+    /* a peak just below full scale: 24-bit PCM holds [-1, 1 - 2^-23] (as write_sndfile) */
+    for (size_t i = 0; rc == GB_OK && i < n; i++)
+        scale[i] = c->peak[i] > 0.0 ? c->peak[i] / (1.0 - 1.0 / 8388608.0) : 1.0;
+    if (rc == GB_OK && (fflush(c->spool) != 0 || fseeko(c->spool, 0, SEEK_SET) != 0))
+        rc = gb_error_set(GB_EIO, "cannot read the scratch file beside '%s': %s", c->path, strerror(errno));
+    audio_out *a = NULL;
+    if (rc == GB_OK)
+        rc = audio_begin(&a, c->path, &c->opt, c->ch, n, scale);
+    for (size_t k0 = 0; rc == GB_OK && k0 < c->rows; k0 += frames) {
+        const size_t f = c->rows - k0 < frames ? c->rows - k0 : frames;
+        if (fread(a->block, sizeof *a->block * n, f, c->spool) != f) {
+            rc = gb_error_set(GB_EIO, "cannot read the scratch file beside '%s'", c->path);
+            break;
+        }
+        for (size_t k = 0; k < f * n; k++)
+            a->block[k] /= a->scale[k % n];
+        if (sf_writef_double(a->sf, a->block, (sf_count_t)f) != (sf_count_t)f)
+            rc = gb_error_set(GB_EIO, "cannot write '%s': %s", a->path, sf_strerror(a->sf));
+    }
+    free(scale);
+    if (rc == GB_OK)
+        rc = audio_finish(a);
+    else
+        audio_out_free(a);
+    audio_rows_free(c);
+    return rc;
 }
 
 static void audio_rows_abort(void *ctx)
 {
-    audio_out_free(ctx);
+    audio_rows_free(ctx);
 }
 
 const gb_io_row_format gb_io_audio_rows = {

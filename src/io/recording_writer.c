@@ -2,7 +2,7 @@
  * written as its samples come. HDF5 goes to its own appending writer (chunk by chunk,
  * recording_hdf5.c); MAT v5, TDMS and UFF58 take each channel's blocks as they come
  * (gb_io_column_format: a block per channel, or a scratch file beside the output);
- * CSV and WAV/W64/RF64, whose rows interleave every channel, get each channel's samples
+ * CSV and WAV/W64/RF64/FLAC, whose rows interleave every channel, get each channel's samples
  * gathered here until every channel has some, and the rows that are complete handed to
  * the format (gb_io_row_format). What it holds: the samples a channel is ahead of the
  * slowest one (one block per channel when they are appended side by side, as simulate
