@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # The corruption sweep's quick subset (bench/corruption_sweep.py --quick): 100 seeded
-# bit flips (half of them in the metadata) and truncations of the HDF5 files our writer
-# makes (deflated float64, float32, uncompressed) and of a shipped campaign recording,
-# each through `gearbench info` and `gearbench tsa`: no crash, no hang, and every
-# mutant refused (exit 65/66) or read with exactly the original's samples and TSA.
-# The full sweep (1,000 mutants, WAV/MAT/TDMS/UFF58 and campaign.ini too) and its
-# numbers: docs/robustness.md. Under ASan (slower by about 5) 30 mutants.
+# bit flips (for HDF5, half of them in the metadata) and truncations of the HDF5 files our
+# writer makes (deflated float64, float32, uncompressed), of a shipped campaign recording
+# and of the MAT v5, TDMS and UFF58 files we write (each with its CRC-32), each through
+# `gearbench info` and `gearbench tsa`: no crash, no hang, and every mutant refused (exit
+# 65/66) or read with exactly the original's samples and TSA. The full sweep (1,000
+# mutants, CSV/WAV/FLAC/MAT v7.3 and campaign.ini too) and its numbers:
+# docs/robustness.md. Under ASan (slower by about 5) 30 mutants.
 source "$(dirname "$0")/lib.sh"
 SRC="${GB_SOURCE_DIR:-$(cd "$HERE/../.." && pwd)}"
 count=100
