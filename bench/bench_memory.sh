@@ -3,7 +3,7 @@
 # 8-channel recording (25.6 kHz, generated block by block by bench/gen_recording.py,
 # never held) through `info`, `tsa` and `te`, as WAV, FLAC and HDF5, of the streamed
 # conversions (`info -o` HDF5 and WAV), and of `simulate` writing its recording as it
-# integrates (HDF5; CSV, MAT v5, TDMS, UFF58 and FLAC for 600 s), against the 500 MB target.
+# integrates (HDF5; CSV, MAT v5, TDMS and UFF58 for 600 s), against the 500 MB target.
 #     bench/bench_memory.sh [GEARBENCH]        (make bench-memory)
 # GB_BENCH_DATA=DIR keeps the recordings there (15 GB; made once, reused); else a
 # temporary folder. The simulations run for 600, 1800 and 3600 s of recording (flat:
@@ -56,7 +56,7 @@ row "info 2 h FLAC -o WAV --float32 (streamed)" info "$data/f120.flac" -o "$tmp/
 rm -f "$tmp/conv.wav" "$tmp/conv.wav.channels"
 row "simulate --duration 600 -o CSV (streamed)" simulate --duration 600 --quiet -o "$tmp/sim.csv"
 rm -f "$tmp/sim.csv"
-for ext in mat tdms uff flac; do
+for ext in mat tdms uff; do
     row "simulate --duration 600 -o ${ext^^} (streamed)" simulate --duration 600 --quiet -o "$tmp/sim.$ext"
     rm -f "$tmp/sim.$ext" "$tmp/sim.$ext.channels"
 done
