@@ -5,8 +5,9 @@
 # holding one 8 x N int16 matrix (bench/gen_mat_rows.py: v5 compressed, MATLAB's default,
 # and v4; the rows of a k x N matrix are read by range), of the streamed conversions
 # (`info -o` HDF5 and WAV), and of `simulate` writing its recording as it integrates
-# (HDF5; CSV for 60 and 600 s: flat), against the 500 MB target. `resample` is not here:
-# it holds its angle-domain output (docs/io.md "Memory"), some 20 GB for 2 hours.
+# (HDF5; CSV for 60 and 600 s: flat; MAT v5, TDMS and UFF58 for 600 s), against the
+# 500 MB target. `resample` is not here: it holds its angle-domain output (docs/io.md
+# "Memory"), some 20 GB for 2 hours.
 #     bench/bench_memory.sh [GEARBENCH]        (make bench-memory)
 # GB_BENCH_DATA=DIR keeps the recordings there (20 GB; made once, reused); else a
 # temporary folder. The simulations run for 600, 1800 and 3600 s of recording (flat:
@@ -74,6 +75,10 @@ row "tsa 2 h MAT v4 8 x N, 6 rows" tsa "$data/m120_4.mat" --tach data_1 --ppr 25
 for d in 60 600; do
     row "simulate --duration $d -o CSV (streamed)" simulate --duration "$d" --quiet -o "$tmp/sim.csv"
     rm -f "$tmp/sim.csv"
+done
+for ext in mat tdms uff; do
+    row "simulate --duration 600 -o ${ext^^} (streamed)" simulate --duration 600 --quiet -o "$tmp/sim.$ext"
+    rm -f "$tmp/sim.$ext" "$tmp/sim.$ext.channels"
 done
 durations="600 1800 3600"
 [ "${GB_BENCH_SIM_FULL:-0}" = 1 ] && durations="$durations 7200"
