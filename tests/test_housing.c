@@ -15,6 +15,7 @@
 #include <cmocka.h>
 
 #include "test_support.h"
+#include "model_fixtures.h"
 
 #include "gearbench/bench.h"
 #include "gearbench/error.h"
@@ -174,41 +175,7 @@ static void housing_options(gb_housing_options *h)
 }
 
 /* a mesh stiffness that varies over the pitch (orders 1 and 2 and their harmonics) */
-static void write_surface(const char *path)
-{
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    fprintf(f, "pitch_fraction,delta_m,stiffness_N_per_m\n");
-    for (int i = 0; i < 24; i++) {
-        double p = i / 24.0;
-        for (int j = 1; j <= 10; j++) {
-            double d = j * 1e-6;
-            double k = 2e8 * (1 + 0.15 * cos(2 * M_PI * p) + 0.05 * cos(4 * M_PI * p + 1)) *
-                       (1 + 0.02 * j);
-            fprintf(f, "%.17g,%.17g,%.17g\n", p, d, k);
-        }
-    }
-    fclose(f);
-}
 
-static void write_params(const gb_params *p, const char *path)
-{
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    char section[64] = "", buf[5000];
-    for (size_t i = 0; i < gb_params_key_count(); i++) {
-        const char *key = gb_params_key_name(i);
-        const char *dot = strchr(key, '.');
-        if (strncmp(section, key, (size_t)(dot - key)) != 0 || section[dot - key] != '\0') {
-            snprintf(section, sizeof section, "%.*s", (int)(dot - key), key);
-            fprintf(f, "[%s]\n", section);
-        }
-        assert_int_equal(gb_params_format(p, key, buf, sizeof buf), GB_OK);
-        if (buf[0] != '\0')
-            fprintf(f, "%s = %s\n", dot + 1, buf);
-    }
-    fclose(f);
-}
 
 /* the exact response of the digital housing on 1 Hz lines up to the Nyquist frequency */
 static void write_frf(const char *path)
@@ -286,13 +253,13 @@ static int setup(void **state)
     char def[4096];
     if (gb_params_default_path(def, sizeof def) != GB_OK || gb_params_load(&base, def) != GB_OK)
         return -1;
-    write_surface(gb_test_path(tmp, "surface.csv"));
+    gb_test_write_validation_surface(gb_test_path(tmp, "surface.csv"));
     snprintf(base.mesh_surface, sizeof base.mesh_surface, "%s", gb_test_path(tmp, "surface.csv"));
     base.mesh_constant_N_per_m = 0;
     base.sample_rate_Hz = FS;
     base.settle_s = 0.1;
     base.duration_s = 0.5;   /* lengthened by the validation to cover a gear revolution */
-    write_params(&base, gb_test_path(tmp, "params.ini"));
+    gb_test_write_params(&base, gb_test_path(tmp, "params.ini"));
     write_frf(gb_test_path(tmp, "frf.csv"));
     for (int i = 0; i < 2; i++) {
         gb_params p = base;

@@ -13,6 +13,7 @@
 #include <cmocka.h>
 
 #include "test_support.h"
+#include "model_fixtures.h"
 #include "synth_signals.h"
 
 #include "gearbench/error.h"
@@ -50,43 +51,8 @@ static gb_validation *parallel_run;    /* from test_sim_as_bench, compared with 
 static gb_campaign *parallel_campaign;
 
 /* A smooth mesh stiffness with a mesh-order fluctuation: the excitation (paper Fig. 12). */
-static void write_surface(const char *path)
-{
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    fprintf(f, "pitch_fraction,delta_m,stiffness_N_per_m\n");
-    for (int i = 0; i < 24; i++) {
-        double p = i / 24.0;
-        for (int j = 1; j <= 10; j++) {
-            double d = j * 1e-6;
-            double k = 2e8 * (1 + 0.15 * cos(2 * M_PI * p) + 0.05 * cos(4 * M_PI * p + 1)) *
-                       (1 + 0.02 * j);
-            fprintf(f, "%.17g,%.17g,%.17g\n", p, d, k);
-        }
-    }
-    fclose(f);
-}
 
 /* The parameters as an INI file (every key, file units), for the campaign to load. */
-static void write_params(const gb_params *p, const char *path)
-{
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    char section[64] = "", buf[5000];
-    for (size_t i = 0; i < gb_params_key_count(); i++) {
-        const char *key = gb_params_key_name(i);
-        const char *dot = strchr(key, '.');
-        assert_non_null(dot);
-        if (strncmp(section, key, (size_t)(dot - key)) != 0 || section[dot - key] != '\0') {
-            snprintf(section, sizeof section, "%.*s", (int)(dot - key), key);
-            fprintf(f, "[%s]\n", section);
-        }
-        assert_int_equal(gb_params_format(p, key, buf, sizeof buf), GB_OK);
-        if (buf[0] != '\0')
-            fprintf(f, "%s = %s\n", dot + 1, buf);
-    }
-    fclose(f);
-}
 
 static gb_recording *simulate(const gb_params *p0, double rpm, double torque)
 {
@@ -172,7 +138,7 @@ static int setup(void **state)
     tmp = gb_test_tmpdir();
     if (tmp == NULL)
         return -1;
-    write_surface(gb_test_path(tmp, "surface.csv"));
+    gb_test_write_validation_surface(gb_test_path(tmp, "surface.csv"));
     gb_params_init(&base);
     char def[4096];
     if (gb_params_default_path(def, sizeof def) != GB_OK || gb_params_load(&base, def) != GB_OK)
@@ -182,7 +148,7 @@ static int setup(void **state)
     base.sample_rate_Hz = FS;
     base.settle_s = 0.1;
     base.duration_s = 0.5;   /* lengthened by the validation to cover a gear revolution */
-    write_params(&base, gb_test_path(tmp, "params.ini"));
+    gb_test_write_params(&base, gb_test_path(tmp, "params.ini"));
     mkdir(gb_test_path(tmp, "bench"), 0755);
     for (int i = 0; i < NT; i++) {
         sims[i] = simulate(&base, RPM[i], TORQUE[i]);

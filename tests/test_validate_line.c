@@ -13,6 +13,7 @@
 #include <cmocka.h>
 
 #include "test_support.h"
+#include "model_fixtures.h"
 
 #include "gearbench/error.h"
 #include "gearbench/results.h"
@@ -38,42 +39,7 @@ static const char *const MODEL_CH[NPAIR] = {"bearing_worm_x", "bearing_worm_y", 
 static char *tmp;
 
 /* a smooth mesh stiffness with a mesh-order fluctuation (as tests/test_validate.c) */
-static void write_surface(const char *path)
-{
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    fprintf(f, "pitch_fraction,delta_m,stiffness_N_per_m\n");
-    for (int i = 0; i < 24; i++) {
-        double p = i / 24.0;
-        for (int j = 1; j <= 10; j++) {
-            double d = j * 1e-6;
-            double k = 2e8 * (1 + 0.15 * cos(2 * M_PI * p) + 0.05 * cos(4 * M_PI * p + 1)) *
-                       (1 + 0.02 * j);
-            fprintf(f, "%.17g,%.17g,%.17g\n", p, d, k);
-        }
-    }
-    fclose(f);
-}
 
-static void write_params(const gb_params *p, const char *path)
-{
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    char section[64] = "", buf[5000];
-    for (size_t i = 0; i < gb_params_key_count(); i++) {
-        const char *key = gb_params_key_name(i);
-        const char *dot = strchr(key, '.');
-        assert_non_null(dot);
-        if (strncmp(section, key, (size_t)(dot - key)) != 0 || section[dot - key] != '\0') {
-            snprintf(section, sizeof section, "%.*s", (int)(dot - key), key);
-            fprintf(f, "[%s]\n", section);
-        }
-        assert_int_equal(gb_params_format(p, key, buf, sizeof buf), GB_OK);
-        if (buf[0] != '\0')
-            fprintf(f, "%s = %s\n", dot + 1, buf);
-    }
-    fclose(f);
-}
 
 /* the bench: the true model, another start phase (settle), the bearing forces renamed
  * to accelerometers and each given a mains pick-up: harmonics m = 1..8 of 50 Hz, of
@@ -162,7 +128,7 @@ static int setup(void **state)
     tmp = gb_test_tmpdir();
     if (tmp == NULL)
         return -1;
-    write_surface(gb_test_path(tmp, "surface.csv"));
+    gb_test_write_validation_surface(gb_test_path(tmp, "surface.csv"));
     gb_params base;
     gb_params_init(&base);
     char def[4096];
@@ -178,8 +144,8 @@ static int setup(void **state)
     truth.gear_mass_kg *= 1.1;
     truth.bearing_worm_N_per_m[1] = 0.8 * base.bearing_N_per_m;
     truth.beta_s *= 2.0;
-    write_params(&base, gb_test_path(tmp, "start.ini"));
-    write_params(&truth, gb_test_path(tmp, "truth.ini"));
+    gb_test_write_params(&base, gb_test_path(tmp, "start.ini"));
+    gb_test_write_params(&truth, gb_test_path(tmp, "truth.ini"));
     mkdir(gb_test_path(tmp, "bench"), 0755);
     unsigned seed = 12;
     for (int i = 0; i < NT; i++) {

@@ -19,6 +19,7 @@
 #include <cmocka.h>
 
 #include "test_support.h"
+#include "model_fixtures.h"
 
 #include "gearbench/error.h"
 #include "gearbench/bench.h"
@@ -43,42 +44,7 @@ static char *tmp;
 static gb_params base;
 static double tape[PPR];
 
-static void write_surface(const char *path)
-{
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    fprintf(f, "pitch_fraction,delta_m,stiffness_N_per_m\n");
-    for (int i = 0; i < 24; i++) {
-        double p = i / 24.0;
-        for (int j = 1; j <= 10; j++) {
-            double d = j * 1e-6;
-            double k = 2e8 * (1 + 0.15 * cos(2 * M_PI * p) + 0.05 * cos(4 * M_PI * p + 1)) *
-                       (1 + 0.02 * j);
-            fprintf(f, "%.17g,%.17g,%.17g\n", p, d, k);
-        }
-    }
-    fclose(f);
-}
 
-static void write_params(const gb_params *p, const char *path)
-{
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    char section[64] = "", buf[5000];
-    for (size_t i = 0; i < gb_params_key_count(); i++) {
-        const char *key = gb_params_key_name(i);
-        const char *dot = strchr(key, '.');
-        assert_non_null(dot);
-        if (strncmp(section, key, (size_t)(dot - key)) != 0 || section[dot - key] != '\0') {
-            snprintf(section, sizeof section, "%.*s", (int)(dot - key), key);
-            fprintf(f, "[%s]\n", section);
-        }
-        assert_int_equal(gb_params_format(p, key, buf, sizeof buf), GB_OK);
-        if (buf[0] != '\0')
-            fprintf(f, "%s = %s\n", dot + 1, buf);
-    }
-    fclose(f);
-}
 
 /* the model at (rpm, torque), its worm tach through the printed tape when `printed`,
  * the forces renamed to bench channels */
@@ -163,7 +129,7 @@ static int setup(void **state)
     tmp = gb_test_tmpdir();
     if (tmp == NULL)
         return -1;
-    write_surface(gb_test_path(tmp, "surface.csv"));
+    gb_test_write_validation_surface(gb_test_path(tmp, "surface.csv"));
     gb_params_init(&base);
     char def[4096];
     if (gb_params_default_path(def, sizeof def) != GB_OK || gb_params_load(&base, def) != GB_OK)
@@ -175,7 +141,7 @@ static int setup(void **state)
     base.duration_s = 0.5;
     base.rtol = 1e-10;   /* the simulations' own error far below the TE's noise floor */
     base.atol = 1e-15;
-    write_params(&base, gb_test_path(tmp, "params.ini"));
+    gb_test_write_params(&base, gb_test_path(tmp, "params.ini"));
     gb_tape_errors e = { .joint_fraction = 0.03, .print_sigma = 0.003 };
     gb_rng r;
     gb_rng_seed(&r, 7, 1);

@@ -147,6 +147,7 @@ json_t *gb_fit_json(const gb_fit_result *r, const gb_campaign *c, const gb_fit_o
         bad |= jset(o, "gtol", json_real(opt->gtol));
         bad |= jset(o, "ftol", json_real(opt->ftol));
         bad |= jset(o, "fd_step", json_real(opt->fd_step));
+        bad |= jset(o, "periodic_records", json_boolean(opt->periodic));
         bad |= jset(o, "rcond", json_real(GB_FIT_RCOND));
         bad |= jset(o, "max_rel_stderr", json_real(GB_FIT_MAX_REL_STDERR));
     }

@@ -1,13 +1,20 @@
 /* Fixtures of the model tests (model_fixtures.h). */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
 #include "model_fixtures.h"
 #include "test_support.h"
 
 #include "gearbench/error.h"
 #include "gearbench/mesh.h"
+#include "gearbench/model.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 int gb_test_write_harmonic_surface(const char *path)
 {
@@ -53,4 +60,41 @@ int gb_test_harmonic_surface_teardown(void **state)
 const char *gb_test_harmonic_surface_path(void)
 {
     return surface_file;
+}
+
+void gb_test_write_validation_surface(const char *path)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fprintf(f, "pitch_fraction,delta_m,stiffness_N_per_m\n");
+    for (int i = 0; i < 24; i++) {
+        double p = i / 24.0;
+        for (int j = 1; j <= 10; j++) {
+            double d = j * 1e-6;
+            double k = 2e8 * (1 + 0.15 * cos(2 * M_PI * p) + 0.05 * cos(4 * M_PI * p + 1)) *
+                       (1 + 0.02 * j);
+            fprintf(f, "%.17g,%.17g,%.17g\n", p, d, k);
+        }
+    }
+    assert_int_equal(fclose(f), 0);
+}
+
+void gb_test_write_params(const struct gb_params *p, const char *path)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    char section[64] = "", buf[5000];
+    for (size_t i = 0; i < gb_params_key_count(); i++) {
+        const char *key = gb_params_key_name(i);
+        const char *dot = strchr(key, '.');
+        assert_non_null(dot);
+        if (strncmp(section, key, (size_t)(dot - key)) != 0 || section[dot - key] != '\0') {
+            snprintf(section, sizeof section, "%.*s", (int)(dot - key), key);
+            fprintf(f, "[%s]\n", section);
+        }
+        assert_int_equal(gb_params_format(p, key, buf, sizeof buf), GB_OK);
+        if (buf[0] != '\0')
+            fprintf(f, "%s = %s\n", dot + 1, buf);
+    }
+    assert_int_equal(fclose(f), 0);
 }
