@@ -17,6 +17,7 @@
 #include "recording_internal.h"
 #include "driver.h"
 #include "checksum.h"
+#include "spool.h"
 #include "common/name_index.h"
 
 #include <ctype.h>
@@ -906,29 +907,6 @@ static void csv_rows_free(csv_rows *c)
     free(c);
 }
 
-/* an unnamed file in path's folder (else an unlinked one), open for reading and writing */
-static FILE *unnamed_beside(const char *path)
-{
-    char dir[4096];
-    const char *slash = strrchr(path, '/');
-    if (slash == NULL)
-        snprintf(dir, sizeof dir, ".");
-    else
-        snprintf(dir, sizeof dir, "%.*s", slash == path ? 1 : (int)(slash - path), path);
-    int fd = open(dir, O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
-    if (fd < 0) {
-        char name[4200];
-        snprintf(name, sizeof name, "%s/.gearbench-rows.XXXXXX", dir);
-        fd = mkostemp(name, O_CLOEXEC);
-        if (fd >= 0)
-            unlink(name);
-    }
-    FILE *fp = fd >= 0 ? fdopen(fd, "w+b") : NULL;
-    if (fp == NULL && fd >= 0)
-        close(fd);
-    return fp;
-}
-
 static int csv_rows_begin(void **ctx, const char *path, const gb_write_options *opt, const gb_channel *ch,
                           size_t n)
 {
@@ -948,7 +926,7 @@ static int csv_rows_begin(void **ctx, const char *path, const gb_write_options *
     }
     c->ch = ch;
     c->n = n;
-    if ((c->body = unnamed_beside(path)) == NULL) {
+    if ((c->body = gb_io_unnamed_beside(path)) == NULL) {
         rc = gb_error_set(GB_ECANTCREAT, "cannot create a temporary file beside '%s': %s", path,
                           strerror(errno));
         csv_rows_free(c);
@@ -964,47 +942,6 @@ static int csv_rows_rows(void *ctx, size_t first, size_t m, const double *const 
     write_rows(c->body, c->ch[0].sample_rate, c->n, first, m, x);
     if (ferror(c->body))
         return gb_error_set(GB_EIO, "cannot write '%s': %s", c->path, strerror(errno));
-    return GB_OK;
-}
-
-/* from's bytes [0, len) appended to `to` at its file position */
-static int copy_rows(int from, int to, off_t len, const char *path)
-{
-    off_t in = 0;
-    while (in < len) {
-        ssize_t k = copy_file_range(from, &in, to, NULL, (size_t)(len - in), 0);
-        if (k > 0)
-            continue;
-        if (k < 0 && errno == EINTR)
-            continue;
-        if (k < 0 && errno != EXDEV && errno != ENOSYS && errno != EINVAL && errno != EOPNOTSUPP)
-            return gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
-        break;   /* not here: by read and write */
-    }
-    enum { PIECE = 1 << 20 };
-    char *buf = in < len ? malloc(PIECE) : NULL;
-    if (in < len && buf == NULL)
-        return gb_error_set(GB_ENOMEM, "out of memory");
-    while (in < len) {
-        ssize_t got = pread(from, buf, len - in < PIECE ? (size_t)(len - in) : PIECE, in);
-        if (got <= 0) {
-            free(buf);
-            return gb_error_set(GB_EIO, "cannot write '%s': %s", path, got < 0 ? strerror(errno)
-                                                                               : "the rows ended early");
-        }
-        for (ssize_t done = 0; done < got;) {
-            ssize_t w = write(to, buf + done, (size_t)(got - done));
-            if (w < 0 && errno == EINTR)
-                continue;
-            if (w <= 0) {
-                free(buf);
-                return gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));
-            }
-            done += w;
-        }
-        in += got;
-    }
-    free(buf);
     return GB_OK;
 }
 
@@ -1026,7 +963,7 @@ static int csv_rows_finish(void *ctx, const gb_recording *meta)
         if (fflush(fp) != 0 || ferror(fp))
             rc = gb_error_set(GB_EIO, "cannot write '%s': %s", c->path, strerror(errno));
         if (rc == GB_OK)
-            rc = copy_rows(fileno(c->body), fileno(fp), len, c->path);
+            rc = gb_io_copy_fd(fileno(c->body), fileno(fp), len, c->path, NULL);
         if (rc == GB_OK)
             rc = append_checksum(fp, c->path);
     }
