@@ -208,12 +208,71 @@ static void trend_refuses_bad_input(void **state)
     assert_int_equal(gb_trend_compare(v, v, 2, NULL), GB_EINVAL);
 }
 
+/* A shift of a fraction of a sample: a band-limited shape (orders 1 and 200 of 1024
+ * samples) and the same shape leading by d + 0.5 samples. Aligned on whole samples the
+ * order-200 line would stay 2 pi 200 0.5 / 1024 = 0.61 rad out of phase (correlation
+ * (1 + 0.25 cos 0.61) / 1.25 = 0.966); the continuous shift aligns it exactly. */
+static void fractional_shift_aligns_exactly(void **state)
+{
+    (void)state;
+    const size_t n = 1024;
+    double e[1024], u[1024], al[1024];
+    const double fr[] = { 0.5, 0.37, 0.9 };
+    const double whole[] = { 0.0, 10.0, 1000.0 };
+    for (size_t c = 0; c < 3; c++) {
+        const double d = whole[c] + fr[c];
+        for (size_t j = 0; j < n; j++) {
+            double th = 2.0 * M_PI * (double)j / (double)n, dt = 2.0 * M_PI * d / (double)n;
+            e[j] = cos(th) + 0.5 * cos(200.0 * th + 0.2);
+            u[j] = 2.0 * (cos(th + dt) + 0.5 * cos(200.0 * (th + dt) + 0.2)) - 3.0;
+        }
+        gb_shape_metrics m;
+        assert_int_equal(gb_shape_compare(e, u, n, &m, al), GB_OK);
+        assert_close(m.correlation, 1.0, 1e-12, 0);
+        double deg = 360.0 * d / (double)n;
+        if (deg > 180.0)
+            deg -= 360.0;
+        assert_close(m.shift_deg, deg, 1e-9, 0);
+        assert_int_equal(m.shift_samples, (size_t)llround(d) % n);
+        /* the aligned copy is exp up to one factor: each is scaled to its own largest
+         * sample, and where the samples fall on the order-200 line differs between the
+         * two (so the nrmse is small, not 0: below 1e-3 here) */
+        double see = 0.0, sae = 0.0;
+        for (size_t j = 0; j < n; j++) {
+            see += e[j] * e[j];
+            sae += al[j] * e[j];
+        }
+        const double g = sae / see;
+        for (size_t j = 0; j < n; j++)
+            assert_close(al[j], g * e[j], 1e-10, 0);
+        assert_true(m.nrmse < 1e-3);
+    }
+}
+
+static void shift_refine_finds_a_known_shift(void **state)
+{
+    (void)state;
+    const size_t S = 512, K = 40;
+    double cross[80];
+    const double tau = 37.28;
+    for (size_t k = 1; k <= K; k++) {
+        double a = 1.0 / (double)k, w = 2.0 * M_PI * (double)k / (double)S;
+        cross[2 * (k - 1)] = a * a * cos(-w * tau);
+        cross[2 * (k - 1) + 1] = a * a * sin(-w * tau);
+    }
+    /* C(t) = sum_k a_k^2 cos(w_k (t - tau)): its maximum is at t = tau */
+    assert_close(gb_shift_refine(cross, K, S, 37.0), tau, 1e-9, 0);
+    assert_close(gb_shift_refine(cross, K, S, 38.0), tau, 1e-9, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(normalize_divides_by_the_largest_magnitude),
         cmocka_unit_test(shifted_scaled_copy_aligns_exactly),
         cmocka_unit_test(ties_take_the_smallest_shift),
+        cmocka_unit_test(fractional_shift_aligns_exactly),
+        cmocka_unit_test(shift_refine_finds_a_known_shift),
         cmocka_unit_test(noise_degrades_as_expected),
         cmocka_unit_test(shape_compare_refuses_bad_input),
         cmocka_unit_test(trend_of_known_series),

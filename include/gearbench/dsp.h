@@ -99,15 +99,24 @@ GB_API void gb_orders_destroy(gb_orders *o);
  * when all are zero or any is not finite. */
 GB_API int gb_normalize_max(const double *x, size_t n, double *out);
 
+/* The continuous circular shift tau (samples) that maximises C(tau) = sum_{k=1..K}
+ * Re(P_k e^{i 2 pi k tau / S}), P_k = cross[2(k-1)] + i cross[2(k-1)+1] the cross
+ * spectrum E_k conj(N_k) of two signals of S samples per period: Newton on C' = 0 from
+ * tau0 (the best whole sample), at most 8 steps of at most one sample each; tau0 when
+ * C'' >= 0 there. Used by check 1 (gb_shape_compare) and the fit's alignment. */
+GB_API double gb_shift_refine(const double *cross, size_t K, size_t S, double tau0);
+
 /* Check 1: shape of two TSAs of one length n >= 2. Each is made zero-mean and scaled
  * to unit peak (max |x| = 1); the circular shift of `num` maximising their circular
- * cross-correlation (by FFT) aligns them: aligned[j] = num_n[(j - shift) mod n].
- * Among equal maxima (a shape periodic within the revolution) the smallest |shift|. */
+ * cross-correlation aligns them: the best whole sample (by FFT; among equal maxima, a
+ * shape periodic within the revolution, the smallest |shift|), then the continuous
+ * shift near it (gb_shift_refine), num shifted by it band-limited:
+ * aligned[j] = num_n(j - shift). */
 typedef struct gb_shape_metrics {
     double correlation;   /* Pearson coefficient after alignment, [-1, 1] */
     double nrmse;         /* rms(exp_n - num_n) / (max(exp_n) - min(exp_n)) after alignment */
     double shift_deg;     /* shift applied to num, (-180, 180] degrees of the reference shaft */
-    size_t shift_samples; /* the same in samples, [0, n) */
+    size_t shift_samples; /* the same to the nearest whole sample, [0, n) */
 } gb_shape_metrics;
 /* aligned_num[n] (may be NULL) receives num normalised and shifted. GB_EDATA when a
  * TSA is constant or not finite, GB_EINVAL for n < 2. Allocates and plans FFTW

@@ -58,6 +58,32 @@ static int zero_mean_unit_peak(const double *x, size_t n, double *out, const cha
     return GB_OK;
 }
 
+double gb_shift_refine(const double *cross, size_t K, size_t S, double tau0)
+{
+    double tau = tau0;
+    for (int it = 0; cross != NULL && S > 0 && it < 8; it++) {
+        double d1 = 0.0, d2 = 0.0;
+        for (size_t k = 1; k <= K; k++) {
+            double w = 2.0 * M_PI * (double)k / (double)S, cs = cos(w * tau), sn = sin(w * tau);
+            double pr = cross[2 * (k - 1)], pi = cross[2 * (k - 1) + 1];
+            double re = pr * cs - pi * sn, imv = pr * sn + pi * cs;
+            d1 -= w * imv;
+            d2 -= w * w * re;
+        }
+        if (!(d2 < 0.0))
+            break;
+        double step = -d1 / d2;
+        if (step > 1.0)
+            step = 1.0;
+        if (step < -1.0)
+            step = -1.0;
+        tau += step;
+        if (fabs(step) < 1e-12)
+            break;
+    }
+    return tau;
+}
+
 int gb_shape_compare(const double *exp, const double *num, size_t n, gb_shape_metrics *m,
                      double *aligned_num)
 {
@@ -71,9 +97,10 @@ int gb_shape_compare(const double *exp, const double *num, size_t n, gb_shape_me
     double *c = fftw_malloc(n * sizeof *c);
     fftw_complex *E = fftw_malloc(nc * sizeof *E);
     fftw_complex *U = fftw_malloc(nc * sizeof *U);
+    fftw_complex *P = fftw_malloc(nc * sizeof *P);
     fftw_plan fwd = NULL, inv = NULL;
     int rc = GB_OK;
-    if (e == NULL || u == NULL || c == NULL || E == NULL || U == NULL) {
+    if (e == NULL || u == NULL || c == NULL || E == NULL || U == NULL || P == NULL) {
         rc = gb_error_set(GB_ENOMEM, "out of memory");
         goto done;
     }
@@ -92,34 +119,91 @@ int gb_shape_compare(const double *exp, const double *num, size_t n, gb_shape_me
     for (size_t k = 0; k < nc; k++) {
         double re = E[k][0] * U[k][0] + E[k][1] * U[k][1];
         double im = E[k][1] * U[k][0] - E[k][0] * U[k][1];
-        U[k][0] = re;
-        U[k][1] = im;
+        P[k][0] = re;
+        P[k][1] = im;
     }
-    fftw_execute_dft_c2r(inv, U, c);
-    /* the maximum; among equal maxima (a signal periodic within the revolution)
-     * the smallest shift in magnitude, so that the answer does not hang on rounding */
-    double cmax = c[0];
-    for (size_t s = 1; s < n; s++)
-        if (c[s] > cmax)
-            cmax = c[s];
-    size_t best = 0, best_mag = SIZE_MAX;
-    for (size_t s = 0; s < n; s++) {
-        if (c[s] < cmax - 1e-9 * fabs(cmax))
+    /* The continuous maximum. The correlation on a grid of 1/UP sample (the cross
+     * spectrum zero-padded to UP n points: with orders near n/2 the best whole sample can
+     * sit next to another local maximum than the best continuous one), then Newton
+     * (gb_shift_refine, on the orders 1..(n-1)/2) from each of its CANDIDATES highest
+     * local maxima, and the largest C(tau) taken; among equal maxima (a shape periodic
+     * within the revolution) the smallest |shift|, so that the answer does not hang on
+     * rounding. */
+    enum { UP = 8, CANDIDATES = 8 };
+    const size_t nf = (size_t)UP * n, nfc = nf / 2 + 1;
+    fftw_complex *Pz = nf <= (size_t)INT32_MAX ? fftw_malloc(nfc * sizeof *Pz) : NULL;
+    double *cz = Pz != NULL ? fftw_malloc(nf * sizeof *cz) : NULL;
+    fftw_plan up = cz != NULL ? gb_fftw_plan_c2r((int)nf, Pz, cz) : NULL;
+    if (up == NULL) {
+        fftw_free(Pz);
+        fftw_free(cz);
+        rc = gb_error_set(GB_ENOMEM, "shape compare: cannot plan an FFT of %zu points", nf);
+        goto done;
+    }
+    memset(Pz, 0, nfc * sizeof *Pz);
+    for (size_t k = 0; k < nc; k++) {
+        const double h = 2 * k == n ? 0.5 : 1.0;   /* an even n's n/2 line: half on each side */
+        Pz[k][0] = h * P[k][0];
+        Pz[k][1] = 2 * k == n ? 0.0 : P[k][1];
+    }
+    fftw_execute_dft_c2r(up, Pz, cz);
+    size_t cand[CANDIDATES], nk = 0;
+    for (size_t s = 0; s < nf; s++) {
+        if (cz[s] < cz[(s + nf - 1) % nf] || cz[s] < cz[(s + 1) % nf])
             continue;
-        size_t mag = s <= n / 2 ? s : n - s;
-        if (mag < best_mag) {
-            best = s;
+        if (nk == CANDIDATES && cz[s] <= cz[cand[CANDIDATES - 1]])
+            continue;
+        size_t at = nk < CANDIDATES ? nk++ : CANDIDATES - 1;
+        while (at > 0 && cz[cand[at - 1]] < cz[s]) {
+            cand[at] = cand[at - 1];
+            at--;
+        }
+        cand[at] = s;
+    }
+    gb_fftw_destroy(up);
+    fftw_free(Pz);
+    fftw_free(cz);
+    const size_t K = (n - 1) / 2;
+    const double *cross = (const double *)(P + 1);
+    double tau = 0.0, cbest = -INFINITY, best_mag = INFINITY;
+    for (size_t q = 0; q < nk; q++) {
+        double t = gb_shift_refine(cross, K, n, (double)cand[q] / UP);
+        t = fmod(t, (double)n);
+        if (t < 0.0)
+            t += (double)n;
+        double cv = 0.0;
+        for (size_t k = 1; k <= K; k++) {
+            double w = 2.0 * M_PI * (double)k / (double)n;
+            cv += cross[2 * (k - 1)] * cos(w * t) - cross[2 * (k - 1) + 1] * sin(w * t);
+        }
+        double mag = t <= 0.5 * (double)n ? t : (double)n - t;
+        const double tol = 1e-9 * fabs(cbest);
+        if (cv > cbest + tol || (cv >= cbest - tol && mag < best_mag)) {
+            cbest = fmax(cbest, cv);
+            tau = t;
             best_mag = mag;
         }
     }
 
-    /* Pearson and normalised RMS difference on the aligned pair */
+    /* num shifted by tau: aligned[j] = num(j - tau), band-limited (each order k times
+     * e^{-i 2 pi k tau / n}; for an even n the n/2 line by its real part, cos(pi tau)) */
+    for (size_t k = 0; k < nc; k++) {
+        double w = 2.0 * M_PI * (double)k / (double)n, cs = cos(w * tau), sn = sin(w * tau);
+        double ur = U[k][0], ui = U[k][1];
+        if (2 * k == n) {
+            U[k][0] = ur * cs;
+            U[k][1] = 0.0;
+        } else {
+            U[k][0] = ur * cs + ui * sn;
+            U[k][1] = ui * cs - ur * sn;
+        }
+    }
+    fftw_execute_dft_c2r(inv, U, c);
     double se = 0.0, sa = 0.0;
     for (size_t j = 0; j < n; j++) {
-        double a = u[(j + n - best) % n];
-        c[j] = a;
+        c[j] /= (double)n;
         se += e[j];
-        sa += a;
+        sa += c[j];
     }
     double me = se / (double)n, ma = sa / (double)n;
     double sxy = 0.0, sxx = 0.0, syy = 0.0, sd = 0.0, emax = -INFINITY, emin = INFINITY;
@@ -134,8 +218,9 @@ int gb_shape_compare(const double *exp, const double *num, size_t n, gb_shape_me
     }
     m->correlation = sxy / sqrt(sxx * syy);
     m->nrmse = sqrt(sd / (double)n) / (emax - emin);
-    m->shift_samples = best;
-    double deg = 360.0 * (double)best / (double)n;
+    size_t whole = (size_t)llround(tau);
+    m->shift_samples = whole >= n ? whole - n : whole;
+    double deg = 360.0 * tau / (double)n;
     if (deg > 180.0)
         deg -= 360.0;
     m->shift_deg = deg;
@@ -151,6 +236,7 @@ done:
     fftw_free(c);
     fftw_free(E);
     fftw_free(U);
+    fftw_free(P);
     return rc;
 }
 

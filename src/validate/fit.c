@@ -137,12 +137,16 @@ static void dft(const fit_ctx *cx, const double *x, double *out)
 
 /* The circular shift tau (samples, continuous) of the model's `num` that maximises its
  * cross-correlation with `exp` (both as orders, [2K]): C(tau) = sum_k Re(E_k conj(N_k)
- * e^{i w_k tau}), w_k = 2 pi k / S; the best whole sample first, then Newton on C' = 0.
- * Check 1's alignment made continuous, so that the objective is smooth in the
- * parameters (docs/fit.md, "Alignment"). */
-static double best_shift(const fit_ctx *cx, const double *e, const double *n)
+ * e^{i w_k tau}), w_k = 2 pi k / S; the best whole sample first, then gb_shift_refine
+ * (Newton on C' = 0), the rule check 1's gb_shape_compare uses, so that the objective is
+ * smooth in the parameters (docs/fit.md, "Alignment"). cross[2K]: scratch. */
+static double best_shift(const fit_ctx *cx, const double *e, const double *n, double *cross)
 {
     const size_t S = cx->S, K = cx->K;
+    for (size_t k = 1; k <= K; k++) {
+        cross[2 * (k - 1)] = e[2 * (k - 1)] * n[2 * (k - 1)] + e[2 * (k - 1) + 1] * n[2 * (k - 1) + 1];
+        cross[2 * (k - 1) + 1] = e[2 * (k - 1) + 1] * n[2 * (k - 1)] - e[2 * (k - 1)] * n[2 * (k - 1) + 1];
+    }
     size_t best = 0;
     double cbest = -INFINITY;
     for (size_t t = 0; t < S; t++) {
@@ -152,38 +156,14 @@ static double best_shift(const fit_ctx *cx, const double *e, const double *n)
             m += t;
             if (m >= S)
                 m %= S;
-            double pr = e[2 * (k - 1)] * n[2 * (k - 1)] + e[2 * (k - 1) + 1] * n[2 * (k - 1) + 1];
-            double pi = e[2 * (k - 1) + 1] * n[2 * (k - 1)] - e[2 * (k - 1)] * n[2 * (k - 1) + 1];
-            c += pr * cx->cos_t[m] - pi * cx->sin_t[m];
+            c += cross[2 * (k - 1)] * cx->cos_t[m] - cross[2 * (k - 1) + 1] * cx->sin_t[m];
         }
         if (c > cbest) {
             cbest = c;
             best = t;
         }
     }
-    double tau = (double)best;
-    for (int it = 0; it < 8; it++) {
-        double d1 = 0.0, d2 = 0.0;
-        for (size_t k = 1; k <= K; k++) {
-            double w = 2.0 * M_PI * (double)k / (double)S, cs = cos(w * tau), sn = sin(w * tau);
-            double pr = e[2 * (k - 1)] * n[2 * (k - 1)] + e[2 * (k - 1) + 1] * n[2 * (k - 1) + 1];
-            double pi = e[2 * (k - 1) + 1] * n[2 * (k - 1)] - e[2 * (k - 1)] * n[2 * (k - 1) + 1];
-            double re = pr * cs - pi * sn, imv = pr * sn + pi * cs;
-            d1 -= w * imv;
-            d2 -= w * w * re;
-        }
-        if (!(d2 < 0.0))
-            break;
-        double step = -d1 / d2;
-        if (step > 1.0)
-            step = 1.0;
-        if (step < -1.0)
-            step = -1.0;
-        tau += step;
-        if (fabs(step) < 1e-12)
-            break;
-    }
-    return tau;
+    return gb_shift_refine(cross, K, S, (double)best);
 }
 
 /* out[2K] = sqrt(2/S) (E_k - scale N_k e^{-i w_k tau}) / sigma: by Parseval the same sum
@@ -242,7 +222,7 @@ static int line_orders(fit_ctx *cx)
     return GB_OK;
 }
 
-/* the residual blocks of one test from its model run; idx[np] its indices; tmp[2K] */
+/* the residual blocks of one test from its model run; idx[np] its indices; tmp[4K] */
 static void test_block(const fit_ctx *cx, size_t i, const gb_run_result *run, double *te_block,
                        double *shape_block, double *idx, double *tmp)
 {
@@ -250,7 +230,7 @@ static void test_block(const fit_ctx *cx, size_t i, const gb_run_result *run, do
     if (te_block != NULL) {
         const double *e = cx->te_exp + i * B;
         dft(cx, run->te_tsa, tmp);
-        order_residuals(cx, e, tmp, best_shift(cx, e, tmp), 1.0, cx->te_sigma[i], te_block);
+        order_residuals(cx, e, tmp, best_shift(cx, e, tmp, tmp + B), 1.0, cx->te_sigma[i], te_block);
     }
     for (size_t k = 0; k < np; k++) {
         const gb_chain_channel *cn = &run->chain->channels[k];
@@ -267,7 +247,7 @@ static void test_block(const fit_ctx *cx, size_t i, const gb_run_result *run, do
             memset(out, 0, B * sizeof *out);
             continue;
         }
-        order_residuals(cx, e, tmp, best_shift(cx, e, tmp), 1.0 / rms, sig, out);
+        order_residuals(cx, e, tmp, best_shift(cx, e, tmp, tmp + B), 1.0 / rms, sig, out);
     }
 }
 
@@ -348,7 +328,7 @@ static size_t task_doubles(const fit_ctx *cx)
     return (cx->opt->use_te ? 2 * cx->K : 0) + (cx->opt->use_shapes ? cx->np * 2 * cx->K : 0) + cx->np;
 }
 
-/* Task q = c nt + i into its slot, on the calling thread; tmp[S]. */
+/* Task q = c nt + i into its slot, on the calling thread; tmp[2S]. */
 static void run_task(const fit_ctx *cx, const gb_params *ps, const gb_model_tapes *tapes, size_t q,
                      unsigned char *slot, double *tmp)
 {
@@ -442,7 +422,7 @@ static int eval_many(fit_ctx *cx, const double *xs, size_t nc, double *f, gb_fit
     const long mine = (long)counts[d->rank];
 #pragma omp parallel num_threads(cx->jobs)
     {
-        double *tmp = malloc(S * sizeof *tmp);   /* 2K < S */
+        double *tmp = malloc(2 * S * sizeof *tmp);   /* 4K < 2S: orders and their cross spectrum */
 #pragma omp for schedule(dynamic, 1)
         for (long j = 0; j < mine; j++) {
             size_t q = first + (size_t)j;
