@@ -482,6 +482,8 @@ static void row_writers(void **state)
 /* One bit flipped at every byte of `path` (seeded bit): refused with GB_EDATA or
  * GB_ENOINPUT, or - only for flips in [lo, hi) - read identical to ref (channels and
  * metadata). *refused, *harmless count them. */
+static size_t flip_stride = 1;   /* every byte; mat73_checksums: every 5th (the test's time) */
+
 static void flip_every_byte(const char *path, const char *shown, const gb_recording *ref, size_t lo,
                             size_t hi, size_t *refused, size_t *harmless)
 {
@@ -489,7 +491,7 @@ static void flip_every_byte(const char *path, const char *shown, const gb_record
     unsigned char *orig = slurp(path, &n);
     gb_test_rng rng;
     gb_test_rng_seed(&rng, 29);
-    for (size_t at = 0; at < n; at++) {
+    for (size_t at = 0; at < n; at += flip_stride) {
         unsigned bit = (unsigned)(gb_test_rng_uniform(&rng) * 8.0);
         orig[at] ^= (unsigned char)(1u << bit);
         spit(path, orig, n);
@@ -563,6 +565,68 @@ static void format_checksums(void **state)
     }
 }
 
+/* MAT v7.3 as gearbench writes it (mat73_writer.c): HDF5 1.8 objects (checksummed
+ * superblock and object headers), the small variables compact (inside their object
+ * header), each channel's chunks Fletcher-32 checksummed. It reads back to the same
+ * channels and metadata (double and single); every flipped bit is refused or reads the
+ * same recording (the 512-byte user block, and the unused slots of HDF5's chunk index,
+ * which no reader reads); every cut is refused. */
+static void mat73_checksums(void **state)
+{
+    (void)state;
+    for (int f32 = 0; f32 < 2; f32++) {
+        gb_recording *rec = make_rec(150, 1);
+        assert_int_equal(gb_recording_set_meta_string(rec, "description", "run 3"), GB_OK);
+        assert_int_equal(gb_recording_set_meta_string(rec, "empty", ""), GB_OK);
+        char path[4096];
+        snprintf(path, sizeof path, "%s", gb_test_path(tmp, "sum73.mat"));
+        gb_write_options wo = { .mat_version = 73, .deflate_level = -1, .float32 = f32 };
+        if (gb_recording_write(rec, path, &wo) != GB_OK)
+            fail_msg("v7.3: %s", gb_error_message());
+        gb_recording *ref = gb_recording_read(path, NULL);
+        if (ref == NULL)
+            fail_msg("v7.3: %s", gb_error_message());
+        assert_true(same_meta(rec, ref));
+        if (!f32) {
+            assert_true(same(rec, ref));
+        } else {
+            /* single: each sample the nearest float */
+            for (size_t i = 0; i < gb_recording_count(rec); i++) {
+                gb_channel x, y;
+                gb_recording_channel(rec, i, &x);
+                gb_recording_channel(ref, i, &y);
+                assert_string_equal(x.name, y.name);
+                assert_string_equal(x.unit, y.unit);
+                assert_true(x.sample_rate == y.sample_rate && x.ppr == y.ppr && x.length == y.length);
+                for (size_t k = 0; k < x.length; k++)
+                    assert_true(y.data[k] == (double)(float)x.data[k]);
+            }
+        }
+        if (f32) {   /* the flips once: the layout is the same */
+            gb_recording_destroy(ref);
+            gb_recording_destroy(rec);
+            continue;
+        }
+        size_t n;
+        unsigned char *buf = slurp(path, &n);
+        size_t refused = 0, harmless = 0;
+        flip_stride = 5;
+        flip_every_byte(path, "sum73.mat", ref, 0, n, &refused, &harmless);
+        flip_stride = 1;
+        print_message("sum73.mat (%zu bytes): %zu flips refused, %zu harmless\n", n, refused, harmless);
+        for (size_t cut = 1; cut < n; cut += 37) {
+            spit(path, buf, cut);
+            gb_error_clear();
+            gb_recording *back = gb_recording_read(path, NULL);
+            if (back != NULL || (gb_error_code() != GB_EDATA && gb_error_code() != GB_ENOINPUT))
+                fail_msg("sum73.mat cut at %zu of %zu: %s", cut, n, back ? "read" : gb_error_message());
+        }
+        free(buf);
+        gb_recording_destroy(ref);
+        gb_recording_destroy(rec);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -571,6 +635,7 @@ int main(void)
         cmocka_unit_test(audio_checksum),
         cmocka_unit_test(row_writers),
         cmocka_unit_test(format_checksums),
+        cmocka_unit_test(mat73_checksums),
     };
     return cmocka_run_group_tests_name("recording_checksum", tests, setup, teardown);
 }

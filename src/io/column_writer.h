@@ -27,11 +27,12 @@ typedef struct gb_io_column_format {
 extern const gb_io_column_format gb_io_tdms_columns;    /* recording_tdms.c */
 extern const gb_io_column_format gb_io_uff58_columns;   /* recording_uff58.c */
 extern const gb_io_column_format gb_io_mat5_columns;    /* mat_writer.c: MAT v5 */
+extern const gb_io_column_format gb_io_mat73_columns;   /* mat73_writer.c: MAT v7.3 */
 
 /* MAT's rules for the names the v5 layout uses (recording_mat.c, check_write_names):
  * channels without samples, meta's keys when meta is not NULL. *one_rate: 1 when every
- * channel has the first one's rate (one variable "fs"). gb_io_mat5_columns does not call
- * it (recording_mat.c calls mat_writer.c, not the other way): its callers do, before
+ * channel has the first one's rate (one variable "fs"). gb_io_mat5_columns and
+ * gb_io_mat73_columns do not call it (recording_mat.c calls mat_writer.c, not the other way): its callers do, before
  * begin and before finish. */
 int gb_io_mat_check_names(const gb_channel *ch, size_t n, const gb_recording *meta, const char *path,
                           int *one_rate);

@@ -14,6 +14,7 @@
 #include "gearbench/error.h"
 #include "gearbench/output.h"
 #include "recording_internal.h"
+#include "hdf5_pieces.h"
 #include "driver.h"
 #include "fletcher32.h"
 #include "common/big_alloc.h"
@@ -163,6 +164,17 @@ static const char *h5_last_error(h5_msg *m)
     m->write_failed = 0;
     H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, walk_cb, m);
     return m->text;
+}
+
+/* (hdf5_pieces.h) */
+const char *gb_io_hdf5_last_error(char *buf, size_t n, int *write_failed)
+{
+    h5_msg m;
+    h5_last_error(&m);
+    snprintf(buf, n, "%s", m.text);
+    if (write_failed != NULL)
+        *write_failed = m.write_failed;
+    return buf;
 }
 
 /* ---- reading attributes ---- */
@@ -1241,11 +1253,16 @@ static int read_meta(reader *r, gb_recording *rec)
  * below and any chunk-by-chunk one): a new fapl (H5Pclose it), or -1. */
 static hid_t gb_io_hdf5_fapl_create(void)
 {
-    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
     /* v1.10 objects only (superblock 3, object header 2, fixed/extensible-array chunk
-     * indexes): every piece of metadata carries a checksum HDF5 verifies as it reads.
-     * Strong close: whatever a failed call left open goes with the file. */
-    if (fapl >= 0 && (H5Pset_libver_bounds(fapl, H5F_LIBVER_V110, H5F_LIBVER_V110) < 0 ||
+     * indexes): every piece of metadata carries a checksum HDF5 verifies as it reads. */
+    return gb_io_hdf5_fapl_bounds(H5F_LIBVER_V110, H5F_LIBVER_V110);
+}
+
+/* (hdf5_pieces.h) Strong close: whatever a failed call left open goes with the file. */
+hid_t gb_io_hdf5_fapl_bounds(H5F_libver_t low, H5F_libver_t high)
+{
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    if (fapl >= 0 && (H5Pset_libver_bounds(fapl, low, high) < 0 ||
                       H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0)) {
         H5Pclose(fapl);
         fapl = -1;
@@ -1258,8 +1275,15 @@ static hid_t gb_io_hdf5_fapl_create(void)
  * makes the same bytes. A new fcpl (H5Pclose it), or -1. */
 static hid_t gb_io_hdf5_fcpl_create(void)
 {
+    return gb_io_hdf5_fcpl_userblock(0);
+}
+
+/* (hdf5_pieces.h) */
+hid_t gb_io_hdf5_fcpl_userblock(hsize_t userblock)
+{
     hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
-    if (fcpl >= 0 && H5Pset_obj_track_times(fcpl, 0) < 0) {
+    if (fcpl >= 0 && (H5Pset_obj_track_times(fcpl, 0) < 0 ||
+                      (userblock > 0 && H5Pset_userblock(fcpl, userblock) < 0))) {
         H5Pclose(fcpl);
         fcpl = -1;
     }
@@ -1272,17 +1296,23 @@ static hid_t gb_io_hdf5_fcpl_create(void)
  * is then free). A new dcpl (H5Pclose it), or -1. */
 static hid_t gb_io_hdf5_dcpl_create(size_t chunk, int level)
 {
+    const hsize_t dim[1] = { chunk };
+    return gb_io_hdf5_dcpl_chunks(chunk == 0 ? 0 : 1, dim, level);
+}
+
+/* (hdf5_pieces.h) */
+hid_t gb_io_hdf5_dcpl_chunks(int rank, const hsize_t *chunk, int level)
+{
     hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
     /* no creation/modification times: the same recording makes the same bytes */
     if (dcpl >= 0 && H5Pset_obj_track_times(dcpl, 0) < 0) {
         H5Pclose(dcpl);
         return -1;
     }
-    if (dcpl < 0 || chunk == 0)
+    if (dcpl < 0 || rank == 0)
         return dcpl;
-    hsize_t dim[1] = { chunk };
     /* fletcher32 last, so that it covers the bytes as stored */
-    if (H5Pset_chunk(dcpl, 1, dim) < 0 ||
+    if (H5Pset_chunk(dcpl, rank, chunk) < 0 ||
         (level > 0 && (H5Pset_shuffle(dcpl) < 0 || H5Pset_deflate(dcpl, (unsigned)level) < 0)) ||
         H5Pset_fletcher32(dcpl) < 0) {
         H5Pclose(dcpl);

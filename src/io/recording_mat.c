@@ -38,6 +38,7 @@
 #include "mat_subsystem.h"
 #include "checksum.h"
 #include "column_writer.h"
+#include "mat73.h"
 
 #include <hdf5.h>
 #include <libdeflate.h>
@@ -2785,6 +2786,10 @@ static gb_io_reader *open_mat(const char *path, off_t size, const gb_read_option
     /* our v5 files: the CRC-32 in the header text (docs/io.md "MAT files") */
     if (version == 5 && gb_io_mat_sum_check(path, size, head, got) != GB_OK)
         return NULL;
+    /* our v7.3 files: every object header, compact variable and chunk index checked
+     * first (the chunks' Fletcher-32 as they are read) */
+    if (version == 73 && gb_io_mat73_ours(head, got) && gb_io_mat73_verify(path, size, NULL) != GB_OK)
+        return NULL;
     mat_reader *r = calloc(1, sizeof *r);
     if (r == NULL || (r->path = strdup(path)) == NULL) {
         free(r);
@@ -3038,6 +3043,8 @@ static int write_mat(const gb_recording *rec, const char *path, const gb_write_o
     }
     if (version == 5)   /* written by hand, a block at a time, with its checksum (mat_writer.c) */
         return gb_io_columns_write(&gb_io_mat5_columns, rec, path, opt);
+    if (version == 73)  /* written with HDF5 a chunk at a time, checksummed (mat73_writer.c) */
+        return gb_io_columns_write(&gb_io_mat73_columns, rec, path, opt);
     gb_atomic_file *af = gb_atomic_open(path);
     if (af == NULL)
         return gb_error_code();

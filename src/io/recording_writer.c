@@ -1,13 +1,13 @@
 /* src/io/recording_writer.c — gb_recording_writer (gearbench/recording.h): a recording
  * written as its samples come. HDF5 goes to its own appending writer (chunk by chunk,
- * recording_hdf5.c); MAT v5, TDMS and UFF58 take each channel's blocks as they come
+ * recording_hdf5.c); MAT v5 and v7.3, TDMS and UFF58 take each channel's blocks as they come
  * (gb_io_column_format: a block per channel, or a scratch file beside the output);
  * CSV and WAV/W64/RF64/FLAC, whose rows interleave every channel, get each channel's samples
  * gathered here until every channel has some, and the rows that are complete handed to
  * the format (gb_io_row_format). What it holds: the samples a channel is ahead of the
  * slowest one (one block per channel when they are appended side by side, as simulate
- * and info -o do). MAT v4 and v7.3 (libmatio writes a variable at once) are held whole
- * and written at finish. */
+ * and info -o do). MAT v7.3 goes a chunk at a time too (mat73_writer.c); MAT v4
+ * (libmatio writes a variable at once) is held whole and written at finish. */
 #include "gearbench/recording.h"
 #include "gearbench/error.h"
 #include "driver.h"
@@ -23,7 +23,7 @@ struct gb_recording_writer {
     gb_io_hdf5_writer *h5;            /* HDF5; else the row format below */
     const gb_io_row_format *fmt;
     const gb_io_column_format *cols;  /* else the column format */
-    gb_recording *whole;              /* else held whole (MAT v4, v7.3) */
+    gb_recording *whole;              /* else held whole (MAT v4) */
     void *ctx;                        /* the format's, once begun */
     char *path;
     gb_write_options opt;
@@ -50,8 +50,9 @@ gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write
     const int v5 = o.mat_version == 0 || o.mat_version == 5;
     const gb_io_column_format *cols = f == GB_FORMAT_TDMS ? &gb_io_tdms_columns
                                       : f == GB_FORMAT_UFF58 ? &gb_io_uff58_columns
-                                      : f == GB_FORMAT_MAT && v5 ? &gb_io_mat5_columns : NULL;
-    const int whole = f == GB_FORMAT_MAT && !v5;
+                                      : f == GB_FORMAT_MAT && v5 ? &gb_io_mat5_columns
+                                      : f == GB_FORMAT_MAT && o.mat_version == 73 ? &gb_io_mat73_columns : NULL;
+    const int whole = f == GB_FORMAT_MAT && cols == NULL;
     if (f != GB_FORMAT_HDF5 && fmt == NULL && cols == NULL && !whole) {
         gb_error_set(GB_EINVAL, "cannot write '%s' a block at a time: HDF5, CSV, WAV/W64/RF64, "
                      "MAT, TDMS and UFF58 are (not %s)", path, gb_format_name(f));
@@ -176,7 +177,7 @@ static int begin(gb_recording_writer *w)
         return rc;
     }
     int one_rate;
-    if (w->cols == &gb_io_mat5_columns)   /* MAT's rules for names (recording_mat.c) */
+    if (w->cols == &gb_io_mat5_columns || w->cols == &gb_io_mat73_columns)   /* MAT's rules (recording_mat.c) */
         rc = gb_io_mat_check_names(w->ch, w->n, NULL, w->path, &one_rate);
     if (rc == GB_OK)
         rc = w->cols != NULL ? w->cols->begin(&ctx, w->path, &w->opt, w->ch, w->n)
@@ -260,7 +261,7 @@ int gb_recording_writer_finish(gb_recording_writer *w, const gb_recording *meta)
             rc = gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' got %zu of its %zu samples",
                               w->path, w->ch[i].name, w->rows + w->held[i], w->ch[i].length);
     int one_rate;
-    if (rc == GB_OK && meta != NULL && w->cols == &gb_io_mat5_columns)   /* the metadata's keys */
+    if (rc == GB_OK && meta != NULL && (w->cols == &gb_io_mat5_columns || w->cols == &gb_io_mat73_columns))
         rc = gb_io_mat_check_names(w->ch, w->n, meta, w->path, &one_rate);
     if (rc != GB_OK) {
         gb_recording_writer_abort(w);
