@@ -108,10 +108,10 @@ GB_API double gb_shift_refine(const double *cross, size_t K, size_t S, double ta
 
 /* Check 1: shape of two TSAs of one length n >= 2. Each is made zero-mean and scaled
  * to unit peak (max |x| = 1); the circular shift of `num` maximising their circular
- * cross-correlation aligns them: the best whole sample (by FFT; among equal maxima, a
- * shape periodic within the revolution, the smallest |shift|), then the continuous
- * shift near it (gb_shift_refine), num shifted by it band-limited:
- * aligned[j] = num_n(j - shift). */
+ * cross-correlation aligns them, continuously: the correlation by FFT on a grid of 1/8
+ * sample, gb_shift_refine from each of its 8 highest local maxima, the largest taken
+ * (among equal maxima, a shape periodic within the revolution, the smallest |shift|),
+ * and num shifted by it band-limited in orders: aligned[j] = num_n(j - shift). */
 typedef struct gb_shape_metrics {
     double correlation;   /* Pearson coefficient after alignment, [-1, 1] */
     double nrmse;         /* rms(exp_n - num_n) / (max(exp_n) - min(exp_n)) after alignment */
