@@ -17,6 +17,7 @@
 #include "gearbench/recording.h"
 #include "gearbench/error.h"
 #include "gearbench/output.h"
+#include "byte_buffer.h"
 #include "checksum.h"
 #include "column_writer.h"
 #include "spool.h"
@@ -37,43 +38,10 @@ enum {
 
 /* ---- an element in memory (the small variables, and each channel's head) ---- */
 
-typedef struct mbuf {
-    unsigned char *p;
-    size_t n, cap;
-    int failed;
-} mbuf;
-
-static void put(mbuf *b, const void *src, size_t n)
-{
-    if (b->failed || n == 0)
-        return;
-    if (b->n + n > b->cap) {
-        size_t c = b->cap ? b->cap : 256;
-        while (c < b->n + n)
-            c *= 2;
-        unsigned char *q = realloc(b->p, c);
-        if (q == NULL) {
-            b->failed = 1;
-            return;
-        }
-        b->p = q;
-        b->cap = c;
-    }
-    memcpy(b->p + b->n, src, n);
-    b->n += n;
-}
-
-static void put_u32(mbuf *b, uint32_t v)
-{
-    unsigned char x[4] = { (unsigned char)v, (unsigned char)(v >> 8), (unsigned char)(v >> 16),
-                           (unsigned char)(v >> 24) };
-    put(b, x, 4);
-}
-
-static void pad8(mbuf *b)
+static void pad8(gb_io_bytes *b)
 {
     static const unsigned char zero[8] = { 0 };
-    put(b, zero, (8 - b->n % 8) % 8);
+    gb_io_bytes_put(b, zero, (8 - b->n % 8) % 8);
 }
 
 static size_t padded(size_t n)
@@ -89,49 +57,49 @@ static size_t head_bytes(const char *name)
 
 /* a miMATRIX tag and its flags, dimensions and name; `contents` is every byte after
  * the tag (head_bytes + the real part's tag and padded data) */
-static void put_matrix_head(mbuf *b, uint32_t contents, unsigned cls, uint32_t rows, uint32_t cols,
+static void put_matrix_head(gb_io_bytes *b, uint32_t contents, unsigned cls, uint32_t rows, uint32_t cols,
                             const char *name)
 {
-    put_u32(b, MI_MATRIX);
-    put_u32(b, contents);
-    put_u32(b, MI_UINT32);
-    put_u32(b, 8);
-    put_u32(b, cls);
-    put_u32(b, 0);
-    put_u32(b, MI_INT32);
-    put_u32(b, 8);
-    put_u32(b, rows);
-    put_u32(b, cols);
-    put_u32(b, MI_INT8);
-    put_u32(b, (uint32_t)strlen(name));
-    put(b, name, strlen(name));
+    gb_io_bytes_u32(b, MI_MATRIX);
+    gb_io_bytes_u32(b, contents);
+    gb_io_bytes_u32(b, MI_UINT32);
+    gb_io_bytes_u32(b, 8);
+    gb_io_bytes_u32(b, cls);
+    gb_io_bytes_u32(b, 0);
+    gb_io_bytes_u32(b, MI_INT32);
+    gb_io_bytes_u32(b, 8);
+    gb_io_bytes_u32(b, rows);
+    gb_io_bytes_u32(b, cols);
+    gb_io_bytes_u32(b, MI_INT8);
+    gb_io_bytes_u32(b, (uint32_t)strlen(name));
+    gb_io_bytes_put(b, name, strlen(name));
     pad8(b);
 }
 
-static void put_double_le(mbuf *b, double x)
+static void put_double_le(gb_io_bytes *b, double x)
 {
     uint64_t u;
     memcpy(&u, &x, 8);
-    put_u32(b, (uint32_t)u);
-    put_u32(b, (uint32_t)(u >> 32));
+    gb_io_bytes_u32(b, (uint32_t)u);
+    gb_io_bytes_u32(b, (uint32_t)(u >> 32));
 }
 
-static void put_scalar(mbuf *b, const char *name, double x)
+static void put_scalar(gb_io_bytes *b, const char *name, double x)
 {
     put_matrix_head(b, (uint32_t)(head_bytes(name) + 16), MX_DOUBLE, 1, 1, name);
-    put_u32(b, MI_DOUBLE);
-    put_u32(b, 8);
+    gb_io_bytes_u32(b, MI_DOUBLE);
+    gb_io_bytes_u32(b, 8);
     put_double_le(b, x);
 }
 
 /* a 1 x bytes char row of UTF-8 (as libmatio writes MAT_T_UTF8 text) */
-static void put_string(mbuf *b, const char *name, const char *s)
+static void put_string(gb_io_bytes *b, const char *name, const char *s)
 {
     const size_t n = strlen(s);
     put_matrix_head(b, (uint32_t)(head_bytes(name) + 8 + padded(n)), MX_CHAR, 1, (uint32_t)n, name);
-    put_u32(b, MI_UTF8);
-    put_u32(b, (uint32_t)n);
-    put(b, s, n);
+    gb_io_bytes_u32(b, MI_UTF8);
+    gb_io_bytes_u32(b, (uint32_t)n);
+    gb_io_bytes_put(b, s, n);
     pad8(b);
 }
 
@@ -260,11 +228,11 @@ static int start_channel(mat_out *m, size_t i)
                                 m->ch[i].name);
         c->live = 1;
     }
-    mbuf b = { 0 };
+    gb_io_bytes b = { 0 };
     put_matrix_head(&b, (uint32_t)data_contents(m, i), m->float32 ? MX_SINGLE : MX_DOUBLE,
                     (uint32_t)m->ch[i].length, 1, m->ch[i].name);
-    put_u32(&b, m->float32 ? MI_SINGLE : MI_DOUBLE);
-    put_u32(&b, (uint32_t)((uint64_t)m->ch[i].length * (m->float32 ? 4 : 8)));
+    gb_io_bytes_u32(&b, m->float32 ? MI_SINGLE : MI_DOUBLE);
+    gb_io_bytes_u32(&b, (uint32_t)((uint64_t)m->ch[i].length * (m->float32 ? 4 : 8)));
     int rc = b.failed ? gb_error_set(GB_ENOMEM, "out of memory") : feed(m, i, b.p, b.n, 0);
     free(b.p);
     return rc;
@@ -313,7 +281,7 @@ static void mat5_abort(void *ctx)
 }
 
 /* element b (a whole miMATRIX) to the output: wrapped in miCOMPRESSED unless level 0 */
-static int out_element(mat_out *m, FILE *fp, uint32_t *crc, const mbuf *b)
+static int out_element(mat_out *m, FILE *fp, uint32_t *crc, const gb_io_bytes *b)
 {
     if (b->failed)
         return gb_error_set(GB_ENOMEM, "out of memory");
@@ -329,9 +297,9 @@ static int out_element(mat_out *m, FILE *fp, uint32_t *crc, const mbuf *b)
             free(z);
             return gb_error_set(GB_EIO, "cannot write '%s': zlib failed", m->path);
         }
-        mbuf t = { .p = tag, .cap = sizeof tag };
-        put_u32(&t, MI_COMPRESSED);
-        put_u32(&t, (uint32_t)zn);
+        gb_io_bytes t = { .p = tag, .cap = sizeof tag };
+        gb_io_bytes_u32(&t, MI_COMPRESSED);
+        gb_io_bytes_u32(&t, (uint32_t)zn);
         *crc = gb_io_crc32(*crc, tag, 8);
         if (fwrite(tag, 1, 8, fp) != 8) {
             free(z);
@@ -349,7 +317,7 @@ static int out_element(mat_out *m, FILE *fp, uint32_t *crc, const mbuf *b)
 static int write_small(mat_out *m, FILE *fp, uint32_t *crc, const char *name, int is_string, double x,
                        const char *s)
 {
-    mbuf b = { 0 };
+    gb_io_bytes b = { 0 };
     if (is_string)
         put_string(&b, name, s);
     else
@@ -372,7 +340,7 @@ static int write_meta(mat_out *m, FILE *fp, uint32_t *crc, const gb_recording *r
     size_t width = longest + 1;   /* each field name NUL-terminated, the table a multiple of 8 */
     while (nm * width % 8 != 0)
         width++;
-    mbuf fields = { 0 };
+    gb_io_bytes fields = { 0 };
     for (size_t k = 0; k < nm; k++) {
         int num;
         const char *key = gb_recording_meta_key(rec, k, &num);
@@ -386,21 +354,21 @@ static int write_meta(mat_out *m, FILE *fp, uint32_t *crc, const gb_recording *r
             put_string(&fields, "", v);
         }
     }
-    mbuf b = { 0 };
+    gb_io_bytes b = { 0 };
     const size_t contents = head_bytes("meta") + 8 + 8 + nm * width + fields.n;
     put_matrix_head(&b, (uint32_t)contents, MX_STRUCT, 1, 1, "meta");
-    put_u32(&b, 4u << 16 | MI_INT32);   /* the field name length, a small element */
-    put_u32(&b, (uint32_t)width);
-    put_u32(&b, MI_INT8);
-    put_u32(&b, (uint32_t)(nm * width));
+    gb_io_bytes_u32(&b, 4u << 16 | MI_INT32);   /* the field name length, a small element */
+    gb_io_bytes_u32(&b, (uint32_t)width);
+    gb_io_bytes_u32(&b, MI_INT8);
+    gb_io_bytes_u32(&b, (uint32_t)(nm * width));
     for (size_t k = 0; k < nm; k++) {
         int num;
         const char *key = gb_recording_meta_key(rec, k, &num);
         char name[80] = { 0 };
         memcpy(name, key, strlen(key) < sizeof name ? strlen(key) : sizeof name - 1);
-        put(&b, name, width < sizeof name ? width : sizeof name);
+        gb_io_bytes_put(&b, name, width < sizeof name ? width : sizeof name);
     }
-    put(&b, fields.p, fields.n);
+    gb_io_bytes_put(&b, fields.p, fields.n);
     int rc = fields.failed ? gb_error_set(GB_ENOMEM, "out of memory") : out_element(m, fp, crc, &b);
     free(fields.p);
     free(b.p);
@@ -440,15 +408,15 @@ static int mat5_finish(void *ctx, const gb_recording *meta)
         size_t width = 0;
         for (size_t i = 0; i < m->n; i++)
             width = strlen(m->ch[i].name) > width ? strlen(m->ch[i].name) : width;
-        mbuf b = { 0 };
+        gb_io_bytes b = { 0 };
         const size_t bytes = m->n * width;
         put_matrix_head(&b, (uint32_t)(head_bytes("channels") + 8 + padded(bytes)), MX_CHAR, (uint32_t)m->n,
                         (uint32_t)width, "channels");
-        put_u32(&b, MI_UTF8);
-        put_u32(&b, (uint32_t)bytes);
+        gb_io_bytes_u32(&b, MI_UTF8);
+        gb_io_bytes_u32(&b, (uint32_t)bytes);
         for (size_t j = 0; j < width; j++)
             for (size_t i = 0; i < m->n; i++)
-                put(&b, j < strlen(m->ch[i].name) ? m->ch[i].name + j : " ", 1);
+                gb_io_bytes_put(&b, j < strlen(m->ch[i].name) ? m->ch[i].name + j : " ", 1);
         pad8(&b);
         rc = out_element(m, fp, &crc, &b);
         free(b.p);
@@ -459,9 +427,9 @@ static int mat5_finish(void *ctx, const gb_recording *meta)
         const gb_channel *c = &m->ch[i];
         if (m->level != 0) {
             unsigned char tag[8];
-            mbuf t = { .p = tag, .cap = sizeof tag };
-            put_u32(&t, MI_COMPRESSED);
-            put_u32(&t, (uint32_t)m->c[i].element);
+            gb_io_bytes t = { .p = tag, .cap = sizeof tag };
+            gb_io_bytes_u32(&t, MI_COMPRESSED);
+            gb_io_bytes_u32(&t, (uint32_t)m->c[i].element);
             crc = gb_io_crc32(crc, tag, 8);
             if (fwrite(tag, 1, 8, fp) != 8)
                 rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, strerror(errno));

@@ -13,6 +13,7 @@
 #include "gearbench/output.h"
 #include "recording_internal.h"
 #include "driver.h"
+#include "byte_buffer.h"
 #include "checksum.h"
 #include "column_writer.h"
 
@@ -1583,92 +1584,61 @@ static gb_io_reader *open_tdms(const char *path, off_t size, const gb_read_optio
 
 /* ---- the writer: group "gearbench", double data ---- */
 
-typedef struct wbuf {
-    unsigned char *p;
-    size_t n, cap;
-    int failed;
-} wbuf;
-
-static void put(wbuf *b, const void *src, size_t n)
-{
-    if (b->failed)
-        return;
-    if (grow((void **)&b->p, &b->cap, b->n + n, 1) != GB_OK) {
-        b->failed = 1;
-        return;
-    }
-    memcpy(b->p + b->n, src, n);
-    b->n += n;
-}
-
-static void put_u32(wbuf *b, uint32_t v)
-{
-    unsigned char x[4] = { (unsigned char)v, (unsigned char)(v >> 8), (unsigned char)(v >> 16),
-                           (unsigned char)(v >> 24) };
-    put(b, x, 4);
-}
-
-static void put_u64(wbuf *b, uint64_t v)
-{
-    put_u32(b, (uint32_t)v);
-    put_u32(b, (uint32_t)(v >> 32));
-}
-
-static void put_str(wbuf *b, const char *s)
+static void put_str(gb_io_bytes *b, const char *s)
 {
     const size_t n = strlen(s);
     if (n > UINT32_MAX) {
         b->failed = 1;
         return;
     }
-    put_u32(b, (uint32_t)n);
-    put(b, s, n);
+    gb_io_bytes_u32(b, (uint32_t)n);
+    gb_io_bytes_put(b, s, n);
 }
 
-static void put_f64(wbuf *b, double v)
+static void put_f64(gb_io_bytes *b, double v)
 {
     uint64_t u;
     memcpy(&u, &v, 8);
-    put_u64(b, u);
+    gb_io_bytes_u64(b, u);
 }
 
-static void put_prop_f64(wbuf *b, const char *name, double v)
+static void put_prop_f64(gb_io_bytes *b, const char *name, double v)
 {
     put_str(b, name);
-    put_u32(b, T_F64);
+    gb_io_bytes_u32(b, T_F64);
     put_f64(b, v);
 }
 
-static void put_prop_str(wbuf *b, const char *name, const char *v)
+static void put_prop_str(gb_io_bytes *b, const char *name, const char *v)
 {
     put_str(b, name);
-    put_u32(b, T_STRING);
+    gb_io_bytes_u32(b, T_STRING);
     put_str(b, v);
 }
 
 /* "'name'" with every quote doubled. */
-static void put_path_part(wbuf *b, const char *s)
+static void put_path_part(gb_io_bytes *b, const char *s)
 {
-    put(b, "'", 1);
+    gb_io_bytes_put(b, "'", 1);
     for (; *s; s++)
-        put(b, *s == '\'' ? "''" : s, *s == '\'' ? 2 : 1);
-    put(b, "'", 1);
+        gb_io_bytes_put(b, *s == '\'' ? "''" : s, *s == '\'' ? 2 : 1);
+    gb_io_bytes_put(b, "'", 1);
 }
 
-static void put_path(wbuf *b, const char *group, const char *name)
+static void put_path(gb_io_bytes *b, const char *group, const char *name)
 {
-    wbuf p = { 0 };
-    put(&p, "/", 1);
+    gb_io_bytes p = { 0 };
+    gb_io_bytes_put(&p, "/", 1);
     put_path_part(&p, group);
     if (name != NULL) {
-        put(&p, "/", 1);
+        gb_io_bytes_put(&p, "/", 1);
         put_path_part(&p, name);
     }
     if (p.failed) {
         b->failed = 1;
     } else {
-        put_u32(b, (uint32_t)p.n);
-        put(b, p.p, p.n);
+        gb_io_bytes_u32(b, (uint32_t)p.n);
+        gb_io_bytes_put(b, p.p, p.n);
     }
     free(p.p);
 }
@@ -1678,16 +1648,16 @@ static void put_path(wbuf *b, const char *group, const char *name)
  * the segment. Fixed bytes, so that the reader finds it without parsing. */
 static void sum_trailer(unsigned char out[SUM_TRAILER], uint32_t crc)
 {
-    wbuf b = { .p = out, .cap = SUM_TRAILER };
-    put(&b, "TDSm", 4);
-    put_u32(&b, TOC_META);
-    put_u32(&b, 4713);
-    put_u64(&b, SUM_TRAILER - LEAD_IN);
-    put_u64(&b, SUM_TRAILER - LEAD_IN);
-    put_u32(&b, 1);
+    gb_io_bytes b = { .p = out, .cap = SUM_TRAILER };
+    gb_io_bytes_put(&b, "TDSm", 4);
+    gb_io_bytes_u32(&b, TOC_META);
+    gb_io_bytes_u32(&b, 4713);
+    gb_io_bytes_u64(&b, SUM_TRAILER - LEAD_IN);
+    gb_io_bytes_u64(&b, SUM_TRAILER - LEAD_IN);
+    gb_io_bytes_u32(&b, 1);
     put_str(&b, "/");
-    put_u32(&b, IDX_NONE);
-    put_u32(&b, 1);
+    gb_io_bytes_u32(&b, IDX_NONE);
+    gb_io_bytes_u32(&b, 1);
     char hex[9] = { 0 };
     gb_io_put_hex32(hex, crc);
     put_prop_str(&b, SUM_TRAILER_NAME, hex);
@@ -1730,17 +1700,17 @@ static int out_bytes(tdms_out *o, const void *p, size_t n)
 }
 
 /* a segment: its lead-in (toc), its metadata m, then raw bytes of doubles x[k] */
-static int out_segment(tdms_out *o, uint32_t toc, wbuf *m, const double *x, size_t k)
+static int out_segment(tdms_out *o, uint32_t toc, gb_io_bytes *m, const double *x, size_t k)
 {
     if (m->failed)
         return gb_error_set(GB_ENOMEM, "out of memory writing '%s'", o->path);
     unsigned char li[LEAD_IN];
-    wbuf l = { .p = li, .cap = sizeof li };
-    put(&l, "TDSm", 4);
-    put_u32(&l, toc | (k > 0 ? TOC_RAW : 0));
-    put_u32(&l, 4713);
-    put_u64(&l, (uint64_t)m->n + (uint64_t)k * 8);
-    put_u64(&l, (uint64_t)m->n);
+    gb_io_bytes l = { .p = li, .cap = sizeof li };
+    gb_io_bytes_put(&l, "TDSm", 4);
+    gb_io_bytes_u32(&l, toc | (k > 0 ? TOC_RAW : 0));
+    gb_io_bytes_u32(&l, 4713);
+    gb_io_bytes_u64(&l, (uint64_t)m->n + (uint64_t)k * 8);
+    gb_io_bytes_u64(&l, (uint64_t)m->n);
     int rc = out_bytes(o, li, sizeof li);
     if (rc == GB_OK)
         rc = out_bytes(o, m->p, m->n);
@@ -1758,22 +1728,22 @@ static int out_segment(tdms_out *o, uint32_t toc, wbuf *m, const double *x, size
     return rc;
 }
 
-static void put_raw_index(wbuf *m, uint64_t count)
+static void put_raw_index(gb_io_bytes *m, uint64_t count)
 {
-    put_u32(m, 20);
-    put_u32(m, T_F64);
-    put_u32(m, 1);
-    put_u64(m, count);
+    gb_io_bytes_u32(m, 20);
+    gb_io_bytes_u32(m, T_F64);
+    gb_io_bytes_u32(m, 1);
+    gb_io_bytes_u64(m, count);
 }
 
 /* channel i's k samples x as one segment */
 static int out_data(tdms_out *o, size_t i, const double *x, size_t k)
 {
-    wbuf m = { 0 };
-    put_u32(&m, 1);
+    gb_io_bytes m = { 0 };
+    gb_io_bytes_u32(&m, 1);
     put_path(&m, "gearbench", o->ch[i].name);
     put_raw_index(&m, k);
-    put_u32(&m, 0);
+    gb_io_bytes_u32(&m, 0);
     int rc = out_segment(o, TOC_META | TOC_NEWOBJ, &m, x, k);
     free(m.p);
     return rc;
@@ -1798,27 +1768,27 @@ static int tdms_cols_begin(void **ctx, const char *path, const gb_write_options 
     }
     o->ch = ch;
     o->n = n;
-    wbuf m = { 0 };
-    put_u32(&m, (uint32_t)(n + 2));
+    gb_io_bytes m = { 0 };
+    gb_io_bytes_u32(&m, (uint32_t)(n + 2));
     /* the file object: the checksum's directive (the recording's metadata comes last) */
     put_str(&m, "/");
-    put_u32(&m, IDX_NONE);
-    put_u32(&m, 1);
+    gb_io_bytes_u32(&m, IDX_NONE);
+    gb_io_bytes_u32(&m, 1);
     put_prop_str(&m, SUM_DIRECTIVE, SUM_DIRECTIVE_VALUE);
     put_path(&m, "gearbench", NULL);
-    put_u32(&m, IDX_NONE);
-    put_u32(&m, 0);
+    gb_io_bytes_u32(&m, IDX_NONE);
+    gb_io_bytes_u32(&m, 0);
     for (size_t i = 0; i < n; i++) {
         const gb_channel *c = &ch[i];
         put_path(&m, "gearbench", c->name);
         put_raw_index(&m, 0);   /* the type; the samples follow in later segments */
-        put_u32(&m, 5);
+        gb_io_bytes_u32(&m, 5);
         put_prop_f64(&m, "wf_increment", 1.0 / c->sample_rate);
         put_prop_f64(&m, "wf_start_offset", 0.0);
         put_prop_str(&m, "unit_string", c->unit != NULL ? c->unit : "");
         put_str(&m, "ppr");
-        put_u32(&m, T_I32);
-        put_u32(&m, (uint32_t)c->ppr);
+        gb_io_bytes_u32(&m, T_I32);
+        gb_io_bytes_u32(&m, (uint32_t)c->ppr);
         put_prop_f64(&m, "gearbench_sample_rate_hz", c->sample_rate);
     }
     int rc = GB_OK;
@@ -1879,11 +1849,11 @@ static int tdms_cols_finish(void *ctx, const gb_recording *rec)
             rc = out_data(o, i, o->buf[i], o->held[i]);
     const size_t n_meta = rec != NULL ? gb_recording_meta_count(rec) : 0;
     if (rc == GB_OK && n_meta > 0) {
-        wbuf m = { 0 };
-        put_u32(&m, 1);
+        gb_io_bytes m = { 0 };
+        gb_io_bytes_u32(&m, 1);
         put_str(&m, "/");
-        put_u32(&m, IDX_NONE);
-        put_u32(&m, (uint32_t)n_meta);
+        gb_io_bytes_u32(&m, IDX_NONE);
+        gb_io_bytes_u32(&m, (uint32_t)n_meta);
         for (size_t k = 0; k < n_meta; k++) {
             int is_number = 0;
             const char *key = gb_recording_meta_key(rec, k, &is_number);
