@@ -255,7 +255,7 @@ if(NOT GB_FUZZ)
              ${PROJECT_SOURCE_DIR}/fuzz/corpus/${stem} ${PROJECT_SOURCE_DIR}/fuzz/regressions/${stem}
              WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
     set_tests_properties(fuzz_replay_${stem} PROPERTIES TIMEOUT 300
-      ENVIRONMENT "ASAN_OPTIONS=allocator_may_return_null=1;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/fuzz/lsan_hdf5.supp")
+      ENVIRONMENT "ASAN_OPTIONS=allocator_may_return_null=1;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/fuzz/lsan_libraries.supp")
   endforeach()
 endif()
 if(CMAKE_C_COMPILER_ID STREQUAL "Clang" AND GB_FUZZ)

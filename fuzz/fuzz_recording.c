@@ -6,7 +6,7 @@
  * after each read. Built only with clang and -DGB_FUZZ=ON; seeds in
  * fuzz/corpus/recording/. HDF5 1.10.8 itself leaks a few hundred bytes on some
  * corrupt object headers (reproduced without gearbench): run with
- * LSAN_OPTIONS=suppressions=fuzz/lsan_hdf5.supp, see docs/io.md. */
+ * LSAN_OPTIONS=suppressions=fuzz/lsan_libraries.supp, see docs/io.md. */
 #include "gearbench/error.h"
 #include "gearbench/recording.h"
 #include "fuzz_common.h"

@@ -28,7 +28,7 @@ for bin in "$build"/fuzz_*; do
         [ -d "$d" ] && seeds+=("$d")
     done
     ASAN_OPTIONS=allocator_may_return_null=1:detect_leaks=1 \
-    LSAN_OPTIONS=suppressions="$src/fuzz/lsan_hdf5.supp" \
+    LSAN_OPTIONS=suppressions="$src/fuzz/lsan_libraries.supp" \
     UBSAN_OPTIONS=print_stacktrace=1 \
         "$bin" -fork=1 -ignore_ooms=1 -ignore_timeouts=1 -max_total_time="$secs" \
         -timeout=60 -rss_limit_mb=2560 -artifact_prefix="$out/$stem/artifacts/" \
