@@ -4,15 +4,17 @@
  * tests and in an unloaded calibration run at 1200 rpm. The tape geometry estimated at
  * 1200 rpm does not hold at the tests' 2400 rpm (the pulses' band-limited edges move
  * with the speed), so the bench TE carries a residual the model with ideal tapes lacks.
- * Known answers: that residual is far above the TE's noise (the fit's TE term at the
- * truth would be above 1e4 with the model's tapes ideal); the validation finds the
+ * Known answers: the TE's weight is its measured spread between revolutions per order
+ * (docs/fit.md, "Weights"), not the floor; the residual is far above it (the fit's TE
+ * term at the truth above 1e3 with the model's tapes ideal); the validation finds the
  * tape's phase on the shaft (to a stripe, within 0.02 rad: the pulses' detection lag,
  * the same on both sides, moves it); and the model put through the same calibration
  * reproduces the bench's TE: check-1 TE correlation above 0.9999, and the TE term at
- * the truth below 1 % of what it was. Measured: 4.7e5 -> 790 (reduced chi2): what is
- * left is the edges' timing on the sample clock (2400 rpm is 320 samples a revolution:
- * the same sub-sample pattern every revolution, synchronous, in no revolution spread),
- * which the model, started at another phase of the clock, does not share. */
+ * the truth below 3 % of what it was. Measured: 9.8e4 -> 120 (reduced chi2). What is
+ * left, 0.05 to 0.25 nm at orders 1 to 12, is the model's tape: its stripes are the
+ * bench's calibrated ones, which hold the calibration run's detection delays, and its
+ * phase is found to 1.8e-3 rad; the TE term needs both right (docs/fit.md: 0.76 with
+ * the phase exact and the tape printed as the calibration's fixed point). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -188,21 +190,9 @@ static void test_te_through_calibration(void **state)
      * ideal tape (no calibration needed): the residual the calibration at 1200 rpm leaves
      * at 2400 rpm, over the orders 1..40 the fit compares */
     const gb_test_result *t = &v->tests[0], *ti = &vi->tests[0];
-    double d2 = 0.0, tr[2 * 40], ti_[2 * 40];
+    double tr[2 * 40], ti_[2 * 40];
     low40(t->exp.te_tsa, tr);
     low40(ti->exp.te_tsa, ti_);
-    /* aligned by the ideal run's TE against the printed one (check 1 of ci's model is
-     * another start phase): best of the whole-sample shifts */
-    double best = INFINITY;
-    for (size_t sh = 0; sh < S; sh++) {
-        d2 = 0.0;
-        for (int k = 1; k <= 40; k++) {
-            double w = -2.0 * M_PI * k * (double)sh / S, c = cos(w), sn = sin(w);
-            double ar = ti_[2 * (k - 1)] * c - ti_[2 * (k - 1) + 1] * sn, ai = ti_[2 * (k - 1)] * sn + ti_[2 * (k - 1) + 1] * c;
-            d2 += (tr[2 * (k - 1)] - ar) * (tr[2 * (k - 1)] - ar) + (tr[2 * (k - 1) + 1] - ai) * (tr[2 * (k - 1) + 1] - ai);
-        }
-        best = fmin(best, d2);
-    }
     print_message("check 1 TE: correlation %.7f, nrmse %.5f (the model through the calibration)\n",
                   t->te.correlation, t->te.nrmse);
 
@@ -217,15 +207,43 @@ static void test_te_through_calibration(void **state)
     if (gb_fit_run(c, &fr, 1, &fo, &r) != GB_OK)
         fail_msg("fit: %s", gb_error_message());
     double sigma = r->te_noise[0], red = r->chi2_start / (double)r->n_te;
-    /* the fit's residuals of the ideal-tape TE against the bench's: what the TE term at
-     * the truth was with the model's tapes ideal (docs/fit.md, "Objective") */
-    double before = 2.0 / S * best / (sigma * sigma) / (double)r->n_te;
-    print_message("TE noise %.4g m; TE term at the truth: reduced chi2 %.4g through the calibration, "
-                  "%.4g with ideal model tapes\n", sigma, red, before);
-    /* the residual is far above the noise (hundreds of noise units per order), and the
-     * model through the same calibration removes all but a few per mille of its chi2 */
-    assert_true(before > 1e4);
-    if (!(red < 1e-2 * before))
+    assert_int_equal(r->n_te_orders, 40);
+    /* the TE's noise is measured, not the floor: the bench (the model) has no noise, but
+     * its gear edges fall on the sample clock in a pattern of 6 worm revolutions (2400
+     * rpm, 12.8 kHz, 215 ppr: 43 gear pulses in 1920 samples), so the revolutions
+     * differ by the edges' detection error; the floor is 1e-3 of the TSA's rms as a
+     * white noise. Before the revolutions were kept for it the weight was the floor */
+    double ss = 0.0;
+    for (int j = 0; j < 80; j++)
+        ss += tr[j] * tr[j];
+    double floor_white = 1e-3 * sqrt(2.0 * ss) / S;
+    assert_true(sigma > 2.0 * floor_white);
+    /* the fit's residuals of the ideal-tape TE against the bench's, weighted as the fit
+     * weights them (te_order_noise): what the TE term at the truth was with the model's
+     * tapes ideal (docs/fit.md, "Objective"), aligned by the ideal run's TE against the
+     * printed one (check 1 of ci's model is another start phase): the best whole-sample
+     * shift */
+    double best = INFINITY;
+    for (size_t sh = 0; sh < S; sh++) {
+        double c2 = 0.0;
+        for (int k = 1; k <= 40; k++) {
+            double w = -2.0 * M_PI * k * (double)sh / S, c = cos(w), sn = sin(w);
+            double ar = ti_[2 * (k - 1)] * c - ti_[2 * (k - 1) + 1] * sn, ai = ti_[2 * (k - 1)] * sn + ti_[2 * (k - 1) + 1] * c;
+            double sg = r->te_order_noise[k - 1] * S / 2.0;   /* amplitude units -> DFT */
+            c2 += ((tr[2 * (k - 1)] - ar) * (tr[2 * (k - 1)] - ar) +
+                   (tr[2 * (k - 1) + 1] - ai) * (tr[2 * (k - 1) + 1] - ai)) / (sg * sg);
+        }
+        best = fmin(best, c2);
+    }
+    double before = best / (double)r->n_te;
+    print_message("TE noise %.4g m (white equivalent; the floor %.4g m), order 1 %.4g, order 10 %.4g m; "
+                  "TE term at the truth: reduced chi2 %.4g through the calibration, %.4g with ideal "
+                  "model tapes\n", sigma, floor_white, r->te_order_noise[0], r->te_order_noise[9], red,
+                  before);
+    /* the residual is far above the noise (tens of noise units per order), and the model
+     * through the same calibration removes all but a few per cent of its chi2 */
+    assert_true(before > 1e3);
+    if (!(red < 3e-2 * before))
         fail_msg("the TE term's reduced chi2 at the truth is %.4g (%.4g with ideal model tapes)", red, before);
     /* and check 1 sees it: the TE reproduced in shape */
     assert_true(t->te.correlation > 0.9999);

@@ -147,7 +147,16 @@ typedef struct gb_fit_result {
     size_t n_evals;
     gb_fit_eval *evals;           /* [n_evals] every evaluation, in the order run */
     size_t n_tests;
-    double *te_noise;             /* [n_tests] m, the weight of each test's TE residuals */
+    double *te_noise;             /* [n_tests] m: the white noise, as a TSA sample's standard
+                                     error, with the same sum of squares over the orders
+                                     fitted as the TE's weights (te_order_noise) */
+    size_t n_te_orders;           /* K, the orders 1..K the TSAs enter with */
+    double *te_order_noise;       /* [n_tests K] m, test i's order k at [i K + k - 1]: the
+                                     weight of its TE residuals, the standard error of the
+                                     real and imaginary parts of the TE TSA's order k in the
+                                     units of an order's amplitude (2/S times the DFT's): its
+                                     spread between revolutions, at least the floor
+                                     (docs/fit.md, "Weights") */
     double *channel_noise;        /* [n_tests x n_pairs] channel units, the bench TSAs' noise */
     gb_params start_params;       /* the campaign's parameters */
     gb_params calibrated;         /* the start with every identifiable value fitted (a

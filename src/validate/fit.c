@@ -100,11 +100,13 @@ typedef struct fit_ctx {
     size_t K;                   /* orders 1..K = S/2 - 1 in the residuals */
     double *cos_t, *sin_t;      /* [S] cos and sin of 2 pi m / S */
     double *te_exp;             /* [nt 2K] the bench TE's orders (re, im), m */
-    double *te_sigma;           /* [nt] m */
+    double *te_sigma;           /* [nt K] the TE's weight per order k = 1..K: the standard error
+                                   of its real and imaginary parts (unnormalised DFT), m */
     double *ch_exp;             /* [nt np 2K] the orders of the unit-rms bench shapes */
     double *ch_sigma;           /* [nt np] of the unit-rms shape */
     double *ch_index_sigma;     /* [nt np] of the index / the series maximum is applied later */
     double *raw_noise;          /* [nt (1 + np)] measured, before the floor */
+    double *te_order_noise;     /* [nt (S/2 - 1)] the TE's per order, measured, before the floor */
     unsigned char *line_skip;   /* [nt K] 1: order k of test i lies on a line harmonic
                                    (opt->line_Hz), left out of the shapes; NULL: none */
     size_t n_line_skip;         /* how many (test, order) pairs */
@@ -168,16 +170,19 @@ static double best_shift(const fit_ctx *cx, const double *e, const double *n, do
 
 /* out[2K] = sqrt(2/S) (E_k - scale N_k e^{-i w_k tau}) / sigma: by Parseval the same sum
  * of squares as the S samples of the difference of the two zero-mean TSAs, the model's
- * shifted by tau */
+ * shifted by tau. With sig_k[K] (not NULL) order k is divided by sig_k[k - 1] instead:
+ * the standard error of its real and imaginary parts (a white noise whose TSA sample
+ * has the standard error sigma gives sigma sqrt(S/2) at every order). */
 static void order_residuals(const fit_ctx *cx, const double *e, const double *n, double tau,
-                            double scale, double sigma, double *out)
+                            double scale, double sigma, const double *sig_k, double *out)
 {
     const size_t S = cx->S;
-    const double g = sqrt(2.0 / (double)S) / sigma;
+    const double g0 = sqrt(2.0 / (double)S) / sigma;
     for (size_t k = 1; k <= cx->K; k++) {
         double w = 2.0 * M_PI * (double)k / (double)S, cs = cos(w * tau), sn = sin(w * tau);
         double nr = n[2 * (k - 1)], ni = n[2 * (k - 1) + 1];
         double ar = scale * (nr * cs + ni * sn), ai = scale * (ni * cs - nr * sn);
+        double g = sig_k != NULL ? 1.0 / sig_k[k - 1] : g0;
         out[2 * (k - 1)] = g * (e[2 * (k - 1)] - ar);
         out[2 * (k - 1) + 1] = g * (e[2 * (k - 1) + 1] - ai);
     }
@@ -230,7 +235,8 @@ static void test_block(const fit_ctx *cx, size_t i, const gb_run_result *run, do
     if (te_block != NULL) {
         const double *e = cx->te_exp + i * B;
         dft(cx, run->te_tsa, tmp);
-        order_residuals(cx, e, tmp, best_shift(cx, e, tmp, tmp + B), 1.0, cx->te_sigma[i], te_block);
+        order_residuals(cx, e, tmp, best_shift(cx, e, tmp, tmp + B), 1.0, 1.0, cx->te_sigma + i * cx->K,
+                        te_block);
     }
     for (size_t k = 0; k < np; k++) {
         const gb_chain_channel *cn = &run->chain->channels[k];
@@ -247,7 +253,7 @@ static void test_block(const fit_ctx *cx, size_t i, const gb_run_result *run, do
             memset(out, 0, B * sizeof *out);
             continue;
         }
-        order_residuals(cx, e, tmp, best_shift(cx, e, tmp, tmp + B), 1.0 / rms, sig, out);
+        order_residuals(cx, e, tmp, best_shift(cx, e, tmp, tmp + B), 1.0 / rms, sig, NULL, out);
     }
 }
 
@@ -607,25 +613,27 @@ static int setup_params(const gb_campaign *c, const gb_fit_free *fr, size_t n, g
 /* the bench: zero-mean TSAs, shapes, and the noise of each (docs/fit.md, "Weights") */
 static int setup_bench(fit_ctx *cx)
 {
-    const size_t nt = cx->nt, np = cx->np, S = cx->S, m = 1 + np;
+    const size_t nt = cx->nt, np = cx->np, S = cx->S, m = 1 + np, KS = S / 2 - 1;
     int status = GB_OK;
     int *codes = calloc(nt, sizeof *codes);
     char (*msgs)[1024] = calloc(nt, sizeof *msgs);
     cx->raw_noise = malloc(nt * m * sizeof *cx->raw_noise);
     const size_t B = 2 * cx->K;
     cx->te_exp = malloc(nt * B * sizeof *cx->te_exp);
-    cx->te_sigma = malloc(nt * sizeof *cx->te_sigma);
+    cx->te_sigma = malloc(nt * cx->K * sizeof *cx->te_sigma);
+    cx->te_order_noise = malloc(nt * KS * sizeof *cx->te_order_noise);
     cx->ch_exp = malloc((nt * np * B + 1) * sizeof *cx->ch_exp);
     cx->ch_sigma = malloc((nt * np + 1) * sizeof *cx->ch_sigma);
     cx->ch_index_sigma = malloc((nt * np + 1) * sizeof *cx->ch_index_sigma);
     if (codes == NULL || msgs == NULL || cx->raw_noise == NULL || cx->te_exp == NULL ||
-        cx->te_sigma == NULL || cx->ch_exp == NULL || cx->ch_sigma == NULL || cx->ch_index_sigma == NULL) {
+        cx->te_sigma == NULL || cx->te_order_noise == NULL || cx->ch_exp == NULL || cx->ch_sigma == NULL || cx->ch_index_sigma == NULL) {
         status = gb_error_set(GB_ENOMEM, "out of memory");
         goto out;
     }
 #pragma omp parallel for schedule(dynamic, 1) num_threads(cx->jobs)
     for (long i = 0; i < (long)nt; i++) {
-        int rc = gb_validate_bench_noise(cx->v0, (size_t)i, cx->raw_noise + (size_t)i * m);
+        int rc = gb_validate_bench_noise(cx->v0, (size_t)i, cx->raw_noise + (size_t)i * m,
+                                         cx->te_order_noise + (size_t)i * KS);
         if (rc != GB_OK) {
             codes[i] = rc;
             snprintf(msgs[i], sizeof msgs[i], "%s", gb_error_message());
@@ -641,13 +649,17 @@ static int setup_bench(fit_ctx *cx)
         double rms;
         dft(cx, tr->exp.te_tsa, cx->te_exp + i * B);
         rms = orders_rms(cx, cx->te_exp + i * B);
-        double noise = cx->raw_noise[i * m];
-        double floor_ = GB_FIT_NOISE_FLOOR * rms;
-        cx->te_sigma[i] = isfinite(noise) && noise > floor_ ? noise : floor_;
-        if (!(cx->te_sigma[i] > 0.0)) {
+        /* each order's own spread between revolutions (the TE's noise is not white),
+         * never below the floor, a white noise of GB_FIT_NOISE_FLOOR x the TSA's rms */
+        const double floor_ = GB_FIT_NOISE_FLOOR * rms * sqrt((double)S / 2.0);
+        if (!(floor_ > 0.0)) {
             status = gb_error_set(GB_EDATA, "test '%s': the bench TE is constant: nothing to fit",
                                   tr->test->name);
             goto out;
+        }
+        for (size_t k = 0; k < cx->K; k++) {
+            double on = cx->te_order_noise[i * KS + k];
+            cx->te_sigma[i * cx->K + k] = isfinite(on) && on > floor_ ? on : floor_;
         }
         for (size_t k = 0; k < np; k++) {
             double *e = cx->ch_exp + (i * np + k) * B;
@@ -676,6 +688,7 @@ static void ctx_free(fit_ctx *cx)
     free(cx->cos_t);
     free(cx->sin_t);
     free(cx->te_sigma);
+    free(cx->te_order_noise);
     free(cx->ch_exp);
     free(cx->ch_sigma);
     free(cx->ch_index_sigma);
@@ -696,6 +709,7 @@ void gb_fit_result_destroy(gb_fit_result *r)
     free(r->cost_history);
     free(r->evals);
     free(r->te_noise);
+    free(r->te_order_noise);
     free(r->channel_noise);
     free(r);
 }
@@ -1030,13 +1044,23 @@ int gb_fit_run(const gb_campaign *c, const gb_fit_free *free_params, size_t n_fr
     cx.cache_f = malloc(cx.n_res * sizeof *cx.cache_f);
     r->n_tests = cx.nt;
     r->te_noise = malloc(cx.nt * sizeof *r->te_noise);
+    r->n_te_orders = cx.K;
+    r->te_order_noise = malloc(cx.nt * cx.K * sizeof *r->te_order_noise);
     r->channel_noise = malloc((cx.nt * cx.np + 1) * sizeof *r->channel_noise);
-    if (cx.cache_z == NULL || cx.cache_f == NULL || r->te_noise == NULL || r->channel_noise == NULL) {
+    if (cx.cache_z == NULL || cx.cache_f == NULL || r->te_noise == NULL || r->te_order_noise == NULL ||
+        r->channel_noise == NULL) {
         status = gb_error_set(GB_ENOMEM, "out of memory");
         goto fail;
     }
     for (size_t i = 0; i < cx.nt; i++) {
-        r->te_noise[i] = cx.te_sigma[i];
+        /* the white noise of the same sum of squares over the orders fitted, as a TSA
+         * sample's standard error (m) */
+        double ss = 0.0;
+        for (size_t k = 0; k < cx.K; k++)
+            ss += cx.te_sigma[i * cx.K + k] * cx.te_sigma[i * cx.K + k];
+        r->te_noise[i] = sqrt(ss / (double)cx.K) * sqrt(2.0 / (double)cx.S);
+        for (size_t k = 0; k < cx.K; k++)
+            r->te_order_noise[i * cx.K + k] = 2.0 * cx.te_sigma[i * cx.K + k] / (double)cx.S;
         for (size_t k = 0; k < cx.np; k++)
             r->channel_noise[i * cx.np + k] = cx.ch_index_sigma[i * cx.np + k] / sqrt(2.0 / (double)cx.S);
     }

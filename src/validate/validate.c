@@ -55,6 +55,7 @@ typedef struct proc_setup {
     gb_te_geometry geom;
     double *noise;              /* NULL, or [1 + n_channels]: the spread between revolutions
                                    of the TE's and each channel's TSA (gb_validate_bench_noise) */
+    double *te_order_noise;     /* NULL, or [S/2 - 1]: the TE TSA's orders' (gb_validate_bench_noise) */
 } proc_setup;
 
 /* The standard error of a TSA sample from the revolutions it averages (docs/fit.md,
@@ -70,6 +71,56 @@ static double tsa_noise(const double *x, const double *tsa, size_t R, size_t S)
             ss += d * d;
         }
     return sqrt(ss / ((double)(R - 1) * (double)S) / (double)R);
+}
+
+/* The standard error of the real and imaginary parts of each order k = 1..S/2 - 1 of a
+ * TSA (its unnormalised DFT X_k = sum_j tsa[j] e^{-2 pi i j k / S}) from the R
+ * revolutions x[R S] it averages (docs/fit.md, "Weights"): out[k - 1] =
+ * sqrt(sum_r |X_rk - X_k|^2 / (2 (R - 1) R)), re and im pooled. A white noise whose
+ * TSA sample has the standard error s gives s sqrt(S / 2) at every order; the TE's is
+ * not white (a spline through the tachs' edges: most of it at the low orders), and is
+ * weighted where it is. All NAN for R < 2. GB_ENOMEM. */
+static int tsa_order_noise(const double *x, const double *tsa, size_t R, size_t S, double *out)
+{
+    const size_t K = S / 2 - 1;
+    if (x == NULL || R < 2) {
+        for (size_t k = 0; k < K; k++)
+            out[k] = NAN;
+        return GB_OK;
+    }
+    double *cs = malloc(2 * S * sizeof *cs), *d = malloc(S * sizeof *d);
+    if (cs == NULL || d == NULL) {
+        free(cs);
+        free(d);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    for (size_t m = 0; m < S; m++) {
+        cs[2 * m] = cos(2.0 * M_PI * (double)m / (double)S);
+        cs[2 * m + 1] = sin(2.0 * M_PI * (double)m / (double)S);
+    }
+    for (size_t k = 0; k < K; k++)
+        out[k] = 0.0;
+    for (size_t r = 0; r < R; r++) {
+        for (size_t j = 0; j < S; j++)
+            d[j] = x[r * S + j] - tsa[j];
+        for (size_t k = 1; k <= K; k++) {
+            double re = 0.0, im = 0.0;
+            size_t m = 0;
+            for (size_t j = 0; j < S; j++) {
+                re += d[j] * cs[2 * m];
+                im -= d[j] * cs[2 * m + 1];
+                m += k;
+                if (m >= S)
+                    m -= S;
+            }
+            out[k - 1] += re * re + im * im;
+        }
+    }
+    for (size_t k = 0; k < K; k++)
+        out[k] = sqrt(out[k] / (2.0 * (double)(R - 1) * (double)R));
+    free(cs);
+    free(d);
+    return GB_OK;
 }
 
 static void tach_setup(const proc_setup *ps, int ppr, gb_tach_options *o)
@@ -171,7 +222,10 @@ static int process_recording(const gb_recording *rec, const proc_setup *ps, gb_r
     to.from_s = ps->from_s;
     to.to_s = ps->to_s;
     to.max_ratio_error = INFINITY;   /* a wrong ppr is the speed check's failed test, not an error */
-    to.drop_signal = 1;              /* the TSA, orders and index are what the checks use */
+    /* the TSA, orders and index are what the checks use; the noise needs the revolutions
+     * (the same TSA to the bit either way: docs/tach.md, "The TE in bounded memory").
+     * Until this kept them, the TE's noise was never measured (NAN, so the floor) */
+    to.drop_signal = ps->noise == NULL;
     to.worm_name = tw.name;
     to.gear_name = tg.name;
     to.worm_tape = ps->tape_angles != NULL ? GB_TE_TAPE_CALIBRATED : GB_TE_TAPE_UNCORRECTED;
@@ -183,6 +237,11 @@ static int process_recording(const gb_recording *rec, const proc_setup *ps, gb_r
     out->te_revolutions = te->revolutions;
     if (ps->noise != NULL)
         ps->noise[0] = tsa_noise(te->te, te->tsa, te->revolutions, S);
+    if (ps->te_order_noise != NULL && tsa_order_noise(te->te, te->tsa, te->revolutions, S,
+                                                      ps->te_order_noise) != GB_OK) {
+        gb_te_result_destroy(te);
+        return GB_ENOMEM;
+    }
     out->te_tsa = te->tsa;
     out->te_orders = te->orders;
     out->te_index = te->index;
@@ -1169,7 +1228,7 @@ int gb_validate_model_test(const gb_validation *v, const gb_params *base, const 
     return rc;
 }
 
-int gb_validate_bench_noise(const gb_validation *v, size_t i, double *noise)
+int gb_validate_bench_noise(const gb_validation *v, size_t i, double *noise, double *te_order_noise)
 {
     const gb_campaign *c = v->campaign;
     if (i >= c->n_tests)
@@ -1205,6 +1264,7 @@ int gb_validate_bench_noise(const gb_validation *v, size_t i, double *noise)
     ps.from_s = t->from_s;
     ps.to_s = t->to_s;
     ps.noise = noise;
+    ps.te_order_noise = te_order_noise;
     gb_read_options ro = { .format = GB_FORMAT_AUTO, .channels = names, .n_channels = n_read };
     gb_recording *bench = gb_recording_read(t->recording, &ro);
     int rc;

@@ -56,8 +56,10 @@ void gb_validate_run_result_free(gb_run_result *r);
 /* The bench recording of test i read and processed as gb_validate_run does, keeping the
  * revolutions: noise[0] the TE's and noise[1 + k] pair k's spread between revolutions,
  * as the standard error of a TSA sample (docs/fit.md, "Weights"); NAN below two
- * revolutions. noise[1 + n_pairs]. */
-int gb_validate_bench_noise(const gb_validation *v, size_t i, double *noise);
+ * revolutions. noise[1 + n_pairs]. te_order_noise (NULL, or [S/2 - 1]): the TE TSA's
+ * order k = 1..S/2 - 1 at [k - 1], the standard error of its real and imaginary parts
+ * (unnormalised DFT, sum_j tsa[j] e^{-2 pi i j k / S}) from the same spread. */
+int gb_validate_bench_noise(const gb_validation *v, size_t i, double *noise, double *te_order_noise);
 
 /* The housing path (housing_path.c, docs/validate.md "[housing]"): *orders = the highest
  * order of pair k the FRF multiplies at test t (orders 1..K with K f_w at most the bench
