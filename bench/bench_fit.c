@@ -7,9 +7,10 @@
  *                  [--line-hz F] [--no-periodic]
  * Default free parameters: inertia.worm_mass_kg, inertia.gear_mass_kg, friction.mu,
  * stiffness.bearing_worm_y_N_per_m. The default configuration is the fit that is right
- * for this campaign (docs/fit.md, "Speed, and the shipped campaign"): `--terms
- * shapes,trends` (its TE cannot be fitted), the campaign's line frequency, radau5 at
- * rtol 1e-11 and atol 1e-16 (set first: a --set overrides them), and periodic records
+ * for this campaign (docs/fit.md, "Speed, and the shipped campaign"): all three terms
+ * (the TE weighted by its measured noise per order, docs/fit.md "Weights"; `--terms
+ * shapes,trends` leaves it out), the campaign's line frequency, radau5 at rtol 1e-11
+ * and atol 1e-16 (set first: a --set overrides them), and periodic records
  * (gb_fit_options.periodic; --no-periodic integrates every simulation's whole record). */
 #define _DEFAULT_SOURCE   /* getloadavg */
 #include "gearbench/error.h"
@@ -47,7 +48,6 @@ int main(int argc, char **argv)
     sets[ns++] = "simulation.integrator=radau5";
     sets[ns++] = "simulation.rtol=1e-11";
     sets[ns++] = "simulation.atol=1e-16";
-    opt.use_te = 0;   /* --terms shapes,trends */
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--campaign") == 0 && i + 1 < argc)
             campaign = argv[++i];
