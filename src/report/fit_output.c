@@ -178,6 +178,10 @@ json_t *gb_fit_json(const gb_fit_result *r, const gb_campaign *c, const gb_fit_o
             }
             bad |= jset(x, "test", json_string(c->tests[i].name));
             bad |= jset(x, "te_m", jnum(r->te_noise[i]));
+            json_t *ord = json_array();   /* the TE's weight per order 1..K (te_order_noise) */
+            bad |= jset(x, "te_orders_m", ord);
+            for (size_t k = 0; ord != NULL && r->te_order_noise != NULL && k < r->n_te_orders; k++)
+                bad |= json_array_append_new(ord, jnum(r->te_order_noise[i * r->n_te_orders + k])) != 0;
             bad |= jset(x, "channels", ch);
             for (size_t k = 0; k < c->n_pairs; k++)
                 bad |= jset(ch, c->pairs[k].bench, jnum(r->channel_noise[i * c->n_pairs + k]));

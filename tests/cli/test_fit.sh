@@ -68,6 +68,12 @@ sv = d['singular_values']
 assert len(sv) == 2 and sv[0] > 0 and sv[1] == 0
 assert all(e['kind'] in ('f', 'jacobian', 'final') and e['seconds'] > 0 for e in d['evaluations'])
 assert sum(e['kind'] == 'final' for e in d['evaluations']) == 2
+# the TE's weights, one per order 1..K and test (docs/fit.md "Weights"): the real and
+# imaginary part of each order are two of the TE residuals, each weight a standard error
+K = len(d['noise'][0]['te_orders_m'])
+assert K > 0 and all(len(n['te_orders_m']) == K for n in d['noise']), d['noise']
+assert 2 * K * len(d['noise']) == d['objective']['te_residuals'], (K, d['objective'])
+assert all(0 < w < 1e-6 for n in d['noise'] for w in n['te_orders_m']), d['noise']
 for k, v in d['parameters'].items():
     assert set(v) >= {'start', 'value', 'stderr', 'identifiable', 'reason', 'lo', 'hi', 'transform'}
     # the adequacy rule (docs/fit.md): above reduced chi2 4 nothing is identifiable, and
