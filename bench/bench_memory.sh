@@ -4,7 +4,7 @@
 # never held) through `info`, `tsa` and `te`, as WAV, FLAC and HDF5, and as MAT files
 # holding one 8 x N int16 matrix (bench/gen_mat_rows.py: v5 compressed, MATLAB's default,
 # and v4; the rows of a k x N matrix are read by range), of the streamed conversions
-# (`info -o` HDF5 and WAV), and of `simulate` writing its recording as it integrates
+# (`info -o` HDF5, WAV and MAT v4), and of `simulate` writing its recording as it integrates
 # (HDF5; CSV for 60 and 600 s: flat; MAT v5, TDMS and UFF58 for 600 s), against the
 # 500 MB target. `resample` is not here: it holds its angle-domain output (docs/io.md
 # "Memory"), some 20 GB for 2 hours.
@@ -67,6 +67,8 @@ row "info 2 h WAV -o HDF5 (streamed conversion)" info "$data/w120.wav" -o "$tmp/
 rm -f "$tmp/conv.h5"
 row "info 2 h FLAC -o WAV --float32 (streamed)" info "$data/f120.flac" -o "$tmp/conv.wav" --float32
 rm -f "$tmp/conv.wav" "$tmp/conv.wav.channels"
+row "info 2 h WAV -o MAT v4 (streamed)" info "$data/w120.wav" -o "$tmp/conv4.mat" --mat-version 4
+rm -f "$tmp/conv4.mat"
 mat_acc=data_3,data_4,data_5,data_6,data_7,data_8
 row "info 2 h MAT v5 compressed 8 x N (2.2 GB)" info "$data/m120_5z.mat"
 row "tsa 2 h MAT v5 compressed 8 x N, 6 rows" tsa "$data/m120_5z.mat" --tach data_1 --ppr 25 --channels "$mat_acc"

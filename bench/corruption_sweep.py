@@ -17,7 +17,9 @@ datasets/campaign/bench/1200rpm_4Nm.h5):
   mat, tdms, uff   `-o x.mat|x.tdms|x.uff`: MAT v5 (deflated; the CRC-32 in its header
            text), TDMS (its last segment the CRC-32), ASCII UFF58 (its last dataset the CRC-32)
   matu, uffb  `-o x.mat --deflate 0`, `-o x.uff --uff-binary` (the same checksums)
-  mat73    `-o x.mat --mat-version 7.3` (HDF5 through libmatio: no checksums)
+  mat73    `-o x.mat --mat-version 7.3` (written by gearbench through HDF5: Fletcher-32 on
+           every chunk, checksummed metadata, the whole file checked before it is read)
+  mat4     `-o x.mat --mat-version 4` (its last variable the CRC-32 of every byte before it)
   shipped  one recording of the shipped campaign, whole (0.8 MB)
   ini      the shipped campaign.ini, run through `gearbench validate --tests 1200rpm_4Nm`
 Each mutant is one flipped bit (85 %; for the HDF5 targets half of the flips fall in
@@ -27,9 +29,9 @@ recording mutant runs `gearbench info M -o copy.h5 --deflate 0` and `gearbench t
 names, units, rates, ppr, every sample bit, /meta): "harmless" when equal, "SILENT"
 when not. A crash is a signal exit or a sanitizer report; a hang a run past --timeout.
 Exit status: 1 when a crash, a hang, or a silent change of a file we wrote with a
-checksum (h5, h5f32, h5raw, shipped, csv, wav, flac and their sidecars, mat, matu, tdms,
-uff, uffb) was found, else 0. --quick: the HDF5 targets, the shipped recording, mat, tdms
-and uff.
+checksum (h5, h5f32, h5raw, shipped, csv, wav, flac and their sidecars, mat, matu, mat73,
+mat4, tdms, uff, uffb) was found, else 0. --quick: the HDF5 targets, the shipped recording,
+mat, mat4, tdms and uff.
 """
 import argparse
 import collections
@@ -51,14 +53,16 @@ SHIPPED = os.path.join(SRC, "datasets", "campaign")
 SHIPPED_REC = os.path.join(SHIPPED, "bench", "1200rpm_4Nm.h5")
 OURS_HDF5 = ("h5", "h5f32", "h5raw", "shipped")
 # every file gearbench writes with a checksum: a silent change there is fatal
-OURS = OURS_HDF5 + ("csv", "wav", "wav_sc", "flac", "flac_sc", "mat", "matu", "tdms", "uff", "uffb")
-QUICK = OURS_HDF5 + ("mat", "tdms", "uff")
+OURS = OURS_HDF5 + ("csv", "wav", "wav_sc", "flac", "flac_sc", "mat", "matu", "mat73", "mat4", "tdms", "uff",
+                    "uffb")
+QUICK = OURS_HDF5 + ("mat", "mat4", "tdms", "uff")
 # the sidecar targets: the command reads the audio, the mutant is its sidecar
 SIDECAR = {"wav_sc": "wav", "flac_sc": "flac"}
 # share of the --count mutants per target
 WEIGHTS = {"h5": 0.20, "h5f32": 0.12, "h5raw": 0.10, "shipped": 0.15, "mat73": 0.05,
            "wav": 0.07, "mat": 0.07, "tdms": 0.08, "uff": 0.08, "ini": 0.08,
-           "csv": 0.07, "flac": 0.05, "wav_sc": 0.02, "flac_sc": 0.02, "matu": 0.03, "uffb": 0.03}
+           "csv": 0.07, "flac": 0.05, "wav_sc": 0.02, "flac_sc": 0.02, "matu": 0.03, "uffb": 0.03,
+           "mat4": 0.05}
 SANITIZER = ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "runtime error:",
              "ERROR: UndefinedBehaviorSanitizer")
 
@@ -130,7 +134,8 @@ def make_targets(g, work, timeout):
                         ("csv", ["-o", "x.csv"]), ("flac", ["-o", "x.flac"]),
                         ("mat", ["-o", "x.mat"]), ("mat73", ["-o", "x.mat", "--mat-version", "7.3"]),
                         ("tdms", ["-o", "x.tdms"]), ("uff", ["-o", "x.uff"]),
-                        ("matu", ["-o", "x.mat", "--deflate", "0"]), ("uffb", ["-o", "x.uff", "--uff-binary"])):
+                        ("matu", ["-o", "x.mat", "--deflate", "0"]), ("uffb", ["-o", "x.uff", "--uff-binary"]),
+                        ("mat4", ["-o", "x.mat", "--mat-version", "4"])):
         d = os.path.join(src, name)
         os.makedirs(d)
         rc, err = run([g] + base + extra, timeout, d)
@@ -260,7 +265,7 @@ def main():
     ap.add_argument("--timeout", type=float, default=120.0)
     ap.add_argument("--json")
     ap.add_argument("--quick", action="store_true",
-                    help="the HDF5 targets, the shipped recording, mat, tdms and uff only")
+                    help="the HDF5 targets, the shipped recording, mat, mat4, tdms and uff only")
     ap.add_argument("--verbose", action="store_true")
     a = ap.parse_args()
     g = os.path.abspath(a.gearbench)
@@ -329,8 +334,8 @@ def main():
                  total["SILENT"], sum(per[k]["SILENT"] for k in OURS), total["tsa SILENT"],
                  sum(per[k]["tsa SILENT"] for k in OURS)))
         for b in bad:
-            # a silent change of a file without checksums (MAT v7.3, the campaign's
-            # INI) is what that format allows: listed, not fatal
+            # a silent change of a file without checksums (the campaign's INI) is what
+            # that format allows: listed, not fatal
             fatal_one = b[0] in OURS or b[4] in ("hang", "sanitizer") or str(b[4]).startswith("signal")
             print("  %s %s #%d %s: %s %s: %s" % (("!!",) + b if fatal_one else ("  ",) + b))
         if a.json:

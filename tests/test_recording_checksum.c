@@ -627,6 +627,125 @@ static void mat73_checksums(void **state)
     }
 }
 
+
+/* MAT v4 as gearbench writes it (mat4_writer.c): the announcement first, the CRC-32 of
+ * every byte before it last (checksum.h). It reads back as the recording (double, and
+ * single as the nearest floats); the writer fed in uneven blocks writes the same bytes as
+ * the whole write; every flipped bit is refused (no byte is outside the sum: the
+ * trailer's header and name are compared, its value is the sum); every cut is refused;
+ * the trailer cut off is refused as missing; without both variables (another writer's
+ * file) it reads as before; a channel or key named as the checksum's variables is
+ * refused at write. */
+static void mat4_checksums(void **state)
+{
+    (void)state;
+    enum { N = 150 };
+    gb_recording *rec = make_rec(N, 1);
+    assert_int_equal(gb_recording_set_meta_string(rec, "description", "run 3"), GB_OK);
+    char path[4096];
+    snprintf(path, sizeof path, "%s", gb_test_path(tmp, "sum4.mat"));
+    gb_write_options wo = { .mat_version = 4, .deflate_level = -1 };
+    if (gb_recording_write(rec, path, &wo) != GB_OK)
+        fail_msg("v4: %s", gb_error_message());
+    gb_recording *ref = gb_recording_read(path, NULL);
+    if (ref == NULL)
+        fail_msg("v4: %s", gb_error_message());
+    assert_true(same(rec, ref) && same_meta(rec, ref));
+    size_t n;
+    unsigned char *buf = slurp(path, &n);
+    /* the layout: the announcement at byte 0, the trailer's name 44 bytes from the end */
+    assert_memory_equal(buf + 20, "gearbench_checksum", 19);
+    assert_memory_equal(buf + n - 44 + 20, "gearbench_crc32", 16);
+
+    /* streamed in uneven blocks: the same bytes */
+    char part[4096];
+    snprintf(part, sizeof part, "%s", gb_test_path(tmp, "part4.mat"));
+    gb_recording_writer *w = gb_recording_writer_create(part, &wo);
+    assert_non_null(w);
+    gb_channel a, b;
+    gb_recording_channel(rec, 0, &a);
+    gb_recording_channel(rec, 1, &b);
+    assert_int_equal(gb_recording_writer_add(w, a.name, a.unit, a.sample_rate, a.ppr, N), GB_OK);
+    assert_int_equal(gb_recording_writer_add(w, b.name, b.unit, b.sample_rate, b.ppr, N), GB_OK);
+    for (size_t o = 0; o < N; o += 37) {
+        size_t m = N - o < 37 ? N - o : 37;
+        assert_int_equal(gb_recording_writer_append(w, 1, b.data + o, m), GB_OK);
+    }
+    for (size_t o = 0; o < N; o += 11) {
+        size_t m = N - o < 11 ? N - o : 11;
+        assert_int_equal(gb_recording_writer_append(w, 0, a.data + o, m), GB_OK);
+    }
+    if (gb_recording_writer_finish(w, rec) != GB_OK)
+        fail_msg("%s", gb_error_message());
+    size_t n2;
+    unsigned char *p2 = slurp(part, &n2);
+    assert_int_equal(n, n2);
+    assert_memory_equal(buf, p2, n);
+    free(p2);
+
+    size_t refused = 0, harmless = 0;
+    flip_every_byte(path, "sum4.mat", ref, 0, 0, &refused, &harmless);
+    print_message("sum4.mat (%zu bytes): %zu flips refused, %zu harmless\n", n, refused, harmless);
+    assert_int_equal(refused, n);
+    size_t cuts = 0;
+    for (size_t cut = 1; cut < n; cut += 7, cuts++) {
+        spit(path, buf, cut);
+        gb_error_clear();
+        gb_recording *back = gb_recording_read(path, NULL);
+        if (back != NULL || (gb_error_code() != GB_EDATA && gb_error_code() != GB_ENOINPUT))
+            fail_msg("sum4.mat cut at %zu of %zu: %s", cut, n, back ? "read" : gb_error_message());
+    }
+    print_message("sum4.mat: %zu cuts refused\n", cuts);
+    /* the messages: a flipped sample, the trailer cut off */
+    buf[n / 2] ^= 4;
+    spit(path, buf, n);
+    assert_null(gb_recording_read(path, NULL));
+    assert_int_equal(gb_error_code(), GB_EDATA);
+    if (strstr(gb_error_message(), "checksum mismatch") == NULL || strstr(gb_error_message(), "sum4.mat") == NULL)
+        fail_msg("%s", gb_error_message());
+    buf[n / 2] ^= 4;
+    spit(path, buf, n - 44);
+    assert_null(gb_recording_read(path, NULL));
+    assert_int_equal(gb_error_code(), GB_EDATA);
+    if (strstr(gb_error_message(), "'gearbench_crc32' is missing") == NULL)
+        fail_msg("%s", gb_error_message());
+    /* neither variable, as another writer's file: read as before, the same recording */
+    const size_t first = 20 + 19 + (sizeof "crc32 of every byte before the last variable, gearbench_crc32" - 1);
+    spit(path, buf + first, n - 44 - first);
+    gb_recording *other = gb_recording_read(path, NULL);
+    if (other == NULL)
+        fail_msg("without the checksum: %s", gb_error_message());
+    assert_true(same(rec, other) && same_meta(rec, other));
+    gb_recording_destroy(other);
+    free(buf);
+
+    /* single: each sample the nearest float */
+    wo.float32 = 1;
+    assert_int_equal(gb_recording_write(rec, path, &wo), GB_OK);
+    gb_recording *f32 = gb_recording_read(path, NULL);
+    if (f32 == NULL)
+        fail_msg("v4 single: %s", gb_error_message());
+    for (size_t i = 0; i < gb_recording_count(rec); i++) {
+        gb_channel x, y;
+        gb_recording_channel(rec, i, &x);
+        gb_recording_channel(f32, i, &y);
+        assert_string_equal(x.name, y.name);
+        assert_string_equal(x.unit, y.unit);
+        assert_true(x.sample_rate == y.sample_rate && x.ppr == y.ppr && x.length == y.length);
+        for (size_t k = 0; k < x.length; k++)
+            assert_true(y.data[k] == (double)(float)x.data[k]);
+    }
+    gb_recording_destroy(f32);
+    wo.float32 = 0;
+
+    /* the checksum's names are the layout's */
+    assert_int_equal(gb_recording_set_meta_number(rec, "gearbench_crc32", 1.0), GB_OK);
+    assert_int_equal(gb_recording_write(rec, path, &wo), GB_EINVAL);
+    assert_non_null(strstr(gb_error_message(), "gearbench_crc32"));
+    gb_recording_destroy(ref);
+    gb_recording_destroy(rec);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -636,6 +755,7 @@ int main(void)
         cmocka_unit_test(row_writers),
         cmocka_unit_test(format_checksums),
         cmocka_unit_test(mat73_checksums),
+        cmocka_unit_test(mat4_checksums),
     };
     return cmocka_run_group_tests_name("recording_checksum", tests, setup, teardown);
 }

@@ -31,6 +31,9 @@ void gb_io_put_hex32(char *out, uint32_t v);
  * "last segment"), or the errors of gb_io_crc32_range. */
 int gb_io_crc32_verify(int fd, off_t from, off_t to, const char *digits, const char *path,
                        const char *where);
+/* The same against the value `want` (a sum stored as a number, MAT v4). */
+int gb_io_crc32_verify_value(int fd, off_t from, off_t to, uint32_t want, const char *path,
+                             const char *where);
 
 /* MAT v5 (docs/io.md "MAT files"): the 116 bytes of header text start with this, then 8 hex
  * digits, the CRC-32 of every byte from 116 (subsystem offset, version, endian, every data
@@ -42,6 +45,25 @@ int gb_io_mat_sum_header(char header[116], uint32_t crc);   /* the text, space-p
  * when the CRC matches), GB_EDATA on a mismatch. head[n] the file's first bytes, size
  * its length. */
 int gb_io_mat_sum_check(const char *path, off_t size, const unsigned char *head, size_t n);
+
+/* MAT v4 (docs/io.md "MAT files", its checksum): no header text, so two variables. The
+ * first, GB_IO_MAT4_SUM_ANNOUNCE, a 1 x k text matrix holding GB_IO_MAT4_SUM_TEXT, says a
+ * checksum follows; the last, GB_IO_MAT4_SUM_NAME, a 1 x 1 double, is the CRC-32 of every
+ * byte before it (the announcement included). Both little-endian, as the writer's file. */
+#define GB_IO_MAT4_SUM_ANNOUNCE "gearbench_checksum"
+#define GB_IO_MAT4_SUM_TEXT "crc32 of every byte before the last variable, gearbench_crc32"
+#define GB_IO_MAT4_SUM_NAME "gearbench_crc32"
+#define GB_IO_MAT4_SUM_BYTES 44   /* the trailer: 20-byte header, the name and NUL, a double */
+/* The announcement's bytes at out (room for 128): their count. */
+size_t gb_io_mat4_sum_announce(unsigned char *out);
+/* The trailer's 44 bytes for `crc`. */
+void gb_io_mat4_sum_trailer(unsigned char out[GB_IO_MAT4_SUM_BYTES], uint32_t crc);
+/* The check of a MAT v4 file: GB_OK when it neither starts with the announcement nor ends
+ * with a trailer (another writer's file, read as before) or when the trailer's CRC matches
+ * the bytes before it; GB_EDATA naming `path` on a mismatch, or when a file that announces
+ * a checksum does not end with its trailer (cut, or the trailer damaged). head[n] the
+ * file's first bytes, size its length. */
+int gb_io_mat4_sum_check(const char *path, off_t size, const unsigned char *head, size_t n);
 
 /* CSV: the trailer line that ends a checksummed file (without its newline), and the
  * directive line near its top that says a trailer must follow. */

@@ -28,14 +28,16 @@ extern const gb_io_column_format gb_io_tdms_columns;    /* recording_tdms.c */
 extern const gb_io_column_format gb_io_uff58_columns;   /* recording_uff58.c */
 extern const gb_io_column_format gb_io_mat5_columns;    /* mat_writer.c: MAT v5 */
 extern const gb_io_column_format gb_io_mat73_columns;   /* mat73_writer.c: MAT v7.3 */
+extern const gb_io_column_format gb_io_mat4_columns;    /* mat4_writer.c: MAT v4 */
 
-/* MAT's rules for the names the v5 layout uses (recording_mat.c, check_write_names):
- * channels without samples, meta's keys when meta is not NULL. *one_rate: 1 when every
- * channel has the first one's rate (one variable "fs"). gb_io_mat5_columns and
- * gb_io_mat73_columns do not call it (recording_mat.c calls mat_writer.c, not the other way): its callers do, before
+/* MAT's rules for the names the layout of `version` (4, 5 or 73) uses (recording_mat.c,
+ * check_write_names): channels without samples, meta's keys when meta is not NULL (v4:
+ * top-level variables, so no key may be another variable's name). *one_rate: 1 when every
+ * channel has the first one's rate (one variable "fs"). The MAT column formats do not
+ * call it (recording_mat.c calls them, not the other way): their callers do, before
  * begin and before finish. */
 int gb_io_mat_check_names(const gb_channel *ch, size_t n, const gb_recording *meta, const char *path,
-                          int *one_rate);
+                          int version, int *one_rate);
 
 /* A whole recording through a column format: every channel appended at once. */
 int gb_io_columns_write(const gb_io_column_format *f, const gb_recording *rec, const char *path,

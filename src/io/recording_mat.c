@@ -1,5 +1,6 @@
-/* MATLAB MAT v4, v5 and v7.3 recordings through libmatio (the layouts understood and
- * written are described in docs/io.md, "MAT files").
+/* MATLAB MAT v4, v5 and v7.3 recordings read through libmatio (the layouts understood and
+ * written are described in docs/io.md, "MAT files"); written by gearbench itself, a block
+ * at a time with a checksum: mat_writer.c (v5), mat73_writer.c (v7.3), mat4_writer.c (v4).
  *
  * Reading: every top-level real numeric vector (any numeric class, logical too) is a
  * channel; a real 2-D matrix whose shorter side is at most MAX_SPLIT is split into
@@ -30,7 +31,6 @@
  * prints), and a critical message during a read makes it fail. */
 #include "gearbench/recording.h"
 #include "gearbench/error.h"
-#include "gearbench/output.h"
 #include "recording_internal.h"
 #include "driver.h"
 #include "common/name_index.h"
@@ -687,6 +687,8 @@ static const char *const TIME_NAMES[] = { "t", "time", "Time", "T", NULL };
 static const char *const DATA_FIELDS[] = { "data", "values", "y", "Data", "Values", "Y", "signal", NULL };
 static const char *const UNIT_NAMES[] = { "unit", "units", "Unit", "Units", NULL };
 static const char *const PPR_NAMES[] = { "ppr", "PPR", NULL };
+/* the two variables of a v4 file's checksum (checksum.h), not metadata */
+static const char *const MAT4_SUM_NAMES[] = { GB_IO_MAT4_SUM_ANNOUNCE, GB_IO_MAT4_SUM_NAME, NULL };
 
 /* ---- the reader ---- */
 
@@ -738,6 +740,7 @@ typedef struct mat_reader {
     int version;         /* 4, 5, 73 */
     int big_endian;      /* v5: the file's byte order */
     int locked;          /* v7.3: every libmatio call under the HDF5 lock */
+    int mat4_sum;        /* v4: ours, its checksum verified (its two variables are not metadata) */
     matvar_t **top;
     size_t n_top;
     unsigned char *struct_read;   /* [n_top]: a struct's fields have their data */
@@ -2730,7 +2733,7 @@ static int find_channels(mat_reader *r, const gb_read_options *opt, found *f)
     /* the metadata: struct `meta`, and the scalars and strings nothing used */
     for (size_t i = 0; rc == GB_OK && i < r->n_top; i++) {
         matvar_t *v = r->top[i];
-        if (used[i] || v->name == NULL || v->name[0] == '\0')
+        if (used[i] || v->name == NULL || v->name[0] == '\0' || (r->mat4_sum && name_in(v->name, MAT4_SUM_NAMES)))
             continue;
         if (strcmp(v->name, "meta") == 0 && v->class_type == MAT_C_STRUCT && numel(v) == 1) {
             rc = read_top(r, i);
@@ -2786,6 +2789,9 @@ static gb_io_reader *open_mat(const char *path, off_t size, const gb_read_option
     /* our v5 files: the CRC-32 in the header text (docs/io.md "MAT files") */
     if (version == 5 && gb_io_mat_sum_check(path, size, head, got) != GB_OK)
         return NULL;
+    /* our v4 files: the CRC-32 in their last variable (docs/io.md "MAT files") */
+    if (version == 4 && gb_io_mat4_sum_check(path, size, head, got) != GB_OK)
+        return NULL;
     /* our v7.3 files: every object header, compact variable and chunk index checked
      * first (the chunks' Fletcher-32 as they are read) */
     if (version == 73 && gb_io_mat73_ours(head, got) && gb_io_mat73_verify(path, size, NULL) != GB_OK)
@@ -2798,6 +2804,11 @@ static gb_io_reader *open_mat(const char *path, off_t size, const gb_read_option
     }
     r->version = version;
     r->big_endian = be;
+    if (version == 4) {   /* checked above: its two variables are the checksum's */
+        unsigned char ann[128];
+        const size_t na = gb_io_mat4_sum_announce(ann);
+        r->mat4_sum = got >= na && memcmp(head, ann, na) == 0;
+    }
     if (version == 5 && got >= 124)
         for (int k = 0; k < 8; k++)
             r->subsys_offset |= (uint64_t)head[116 + (be ? k : 7 - k)] << (8 * (7 - k));
@@ -2928,7 +2939,7 @@ static int name_taken(const gb_recording *rec, const char *name)
 }
 
 /* The names the writer adds must not be channels: fs, channels, meta, NAME_fs,
- * NAME_unit, NAME_ppr. */
+ * NAME_unit, NAME_ppr; in v4 the checksum's two variables either (checksum.h). */
 static int check_write_names(const gb_recording *rec, const char *path, int version, int *one_rate)
 {
     const size_t n = gb_recording_count(rec);
@@ -2945,7 +2956,7 @@ static int check_write_names(const gb_recording *rec, const char *path, int vers
             return gb_error_set(GB_EINVAL, "cannot write '%s': channel name '%s' is not a MATLAB variable "
                                 "name (a letter, then letters, digits or '_', at most 63)", path, c.name);
         if (strcmp(c.name, "channels") == 0 || strcmp(c.name, "meta") == 0 || name_in(c.name, RATE_NAMES) ||
-            name_in(c.name, DT_NAMES))
+            name_in(c.name, DT_NAMES) || (version == 4 && name_in(c.name, MAT4_SUM_NAMES)))
             return gb_error_set(GB_EINVAL, "cannot write '%s': channel name '%s' is a name the MAT layout "
                                 "uses for itself", path, c.name);
         static const char *const suffixes[] = { "_fs", "_unit", "_ppr", NULL };
@@ -2966,7 +2977,7 @@ static int check_write_names(const gb_recording *rec, const char *path, int vers
         if (!is_identifier(key))
             return gb_error_set(GB_EINVAL, "cannot write '%s': metadata key '%s' is not a MATLAB name", path, key);
         if (version == 4 && (name_taken(rec, key) || strcmp(key, "channels") == 0 || name_in(key, RATE_NAMES) ||
-                             name_in(key, DT_NAMES)))
+                             name_in(key, DT_NAMES) || name_in(key, MAT4_SUM_NAMES)))
             return gb_error_set(GB_EINVAL, "cannot write '%s': metadata key '%s' collides with a variable "
                                 "of the MAT v4 layout", path, key);
     }
@@ -2976,7 +2987,7 @@ static int check_write_names(const gb_recording *rec, const char *path, int vers
 /* (column_writer.h) check_write_names for the streamed v5 writer: channels without their
  * samples and, at finish, the metadata's keys (meta may be NULL). */
 int gb_io_mat_check_names(const gb_channel *ch, size_t n, const gb_recording *meta, const char *path,
-                          int *one_rate)
+                          int version, int *one_rate)
 {
     static const double zero[1] = { 0.0 };
     gb_recording *r = gb_recording_create();
@@ -2986,38 +2997,9 @@ int gb_io_mat_check_names(const gb_channel *ch, size_t n, const gb_recording *me
     if (rc == GB_OK && meta != NULL)
         rc = gb_recording_meta_copy(r, meta);
     if (rc == GB_OK)
-        rc = check_write_names(r, path, 5, one_rate);
+        rc = check_write_names(r, path, version, one_rate);
     gb_recording_destroy(r);
     return rc;
-}
-
-static matvar_t *make_scalar(const char *name, double *x)
-{
-    size_t dims[2] = { 1, 1 };
-    return Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, x, 0);
-}
-
-/* Char data: UTF-8 in v5/v7.3 (what MATLAB and scipy read back as text), bytes in
- * v4's text matrices. */
-static _Thread_local enum matio_types char_type = MAT_T_UTF8;
-
-static matvar_t *make_string(const char *name, const char *s)
-{
-    size_t dims[2] = { 1, strlen(s) };
-    return Mat_VarCreate(name, MAT_C_CHAR, char_type, 2, dims, (void *)s, 0);
-}
-
-static int put(mat_t *mat, matvar_t *v, enum matio_compression z, const char *path, const char *what)
-{
-    if (v == NULL)
-        return gb_error_set(GB_ENOMEM, "cannot write '%s': out of memory for '%s'", path, what);
-    mat_log_critical = 0;
-    int err = Mat_VarWrite(mat, v, z);
-    Mat_VarFree(v);
-    if (err != 0 || mat_log_critical)
-        return gb_error_set(GB_EIO, "cannot write '%s': variable '%s': %s", path, what,
-                            mat_log[0] ? mat_log : "libmatio failed (disk full?)");
-    return GB_OK;
 }
 
 static int write_mat(const gb_recording *rec, const char *path, const gb_write_options *opt)
@@ -3038,150 +3020,11 @@ static int write_mat(const gb_recording *rec, const char *path, const gb_write_o
         if (c.length < 2)
             return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' has %zu sample%s; a MAT channel "
                                 "is a vector of at least 2", path, c.name, c.length, c.length == 1 ? "" : "s");
-        if (version == 4 && c.length > (size_t)INT32_MAX)
-            return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' is too long for MAT v4", path, c.name);
     }
-    if (version == 5)   /* written by hand, a block at a time, with its checksum (mat_writer.c) */
-        return gb_io_columns_write(&gb_io_mat5_columns, rec, path, opt);
-    if (version == 73)  /* written with HDF5 a chunk at a time, checksummed (mat73_writer.c) */
-        return gb_io_columns_write(&gb_io_mat73_columns, rec, path, opt);
-    gb_atomic_file *af = gb_atomic_open(path);
-    if (af == NULL)
-        return gb_error_code();
-    const char *tmp = gb_atomic_temp_path(af);
-    const enum matio_compression z = version != 4 && opt->deflate_level != 0 ? MAT_COMPRESSION_ZLIB
-                                                                           : MAT_COMPRESSION_NONE;
-    const int locked = version == 73;
-    char_type = version == 4 ? MAT_T_UINT8 : MAT_T_UTF8;
-    if (locked)
-        gb_io_hdf5_lock();
-    log_clear();
-    mat_t *mat = Mat_CreateVer(tmp, NULL, version == 4 ? MAT_FT_MAT4 : version == 5 ? MAT_FT_MAT5 : MAT_FT_MAT73);
-    if (mat == NULL)
-        rc = gb_error_set(GB_ECANTCREAT, "cannot create '%s': %s", path, mat_log[0] ? mat_log : "libmatio failed");
-    /* the channel order, for readers that list variables by name (v7.3) */
-    size_t width = 0;
-    for (size_t i = 0; i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        size_t l = strlen(c.name);
-        width = l > width ? l : width;
-    }
-    char *list = rc == GB_OK ? malloc(n * width) : NULL;
-    if (rc == GB_OK && list == NULL)
-        rc = gb_error_set(GB_ENOMEM, "out of memory");
-    if (rc == GB_OK) {
-        for (size_t i = 0; i < n; i++) {
-            gb_channel c;
-            gb_recording_channel(rec, i, &c);
-            for (size_t j = 0; j < width; j++)
-                list[i + j * n] = j < strlen(c.name) ? c.name[j] : ' ';   /* column-major */
-        }
-        size_t dims[2] = { n, width };
-        rc = put(mat, Mat_VarCreate("channels", MAT_C_CHAR, char_type, 2, dims, list, 0), z, path, "channels");
-    }
-    free(list);
-    if (rc == GB_OK && one_rate) {
-        gb_channel c;
-        gb_recording_channel(rec, 0, &c);
-        double fs = c.sample_rate;
-        rc = put(mat, make_scalar("fs", &fs), z, path, "fs");
-    }
-    for (size_t i = 0; rc == GB_OK && i < n; i++) {
-        gb_channel c;
-        gb_recording_channel(rec, i, &c);
-        size_t dims[2] = { c.length, 1 };
-        if (opt->float32) {
-            /* single: each value rounded to the nearest float, as the HDF5 writer does */
-            float *f = gb_big_alloc(c.length * sizeof *f);
-            if (f == NULL) {
-                rc = gb_error_set(GB_ENOMEM, "out of memory for channel '%s'", c.name);
-                break;
-            }
-            for (size_t k = 0; k < c.length; k++)
-                f[k] = (float)c.data[k];
-            rc = put(mat, Mat_VarCreate(c.name, MAT_C_SINGLE, MAT_T_SINGLE, 2, dims, f, MAT_F_DONT_COPY_DATA), z,
-                     path, c.name);
-            free(f);
-        } else {
-            rc = put(mat, Mat_VarCreate(c.name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, (void *)c.data,
-                                        MAT_F_DONT_COPY_DATA), z, path, c.name);
-        }
-        char key[80];
-        double x;
-        if (rc == GB_OK && !one_rate) {
-            snprintf(key, sizeof key, "%s_fs", c.name);
-            x = c.sample_rate;
-            rc = put(mat, make_scalar(key, &x), z, path, key);
-        }
-        if (rc == GB_OK && c.unit[0] != '\0') {
-            snprintf(key, sizeof key, "%s_unit", c.name);
-            rc = put(mat, make_string(key, c.unit), z, path, key);
-        }
-        if (rc == GB_OK && c.ppr > 0) {
-            snprintf(key, sizeof key, "%s_ppr", c.name);
-            x = c.ppr;
-            rc = put(mat, make_scalar(key, &x), z, path, key);
-        }
-    }
-    const size_t nm = gb_recording_meta_count(rec);
-    if (rc == GB_OK && nm > 0 && version == 4) {
-        for (size_t i = 0; rc == GB_OK && i < nm; i++) {
-            int is_number;
-            const char *key = gb_recording_meta_key(rec, i, &is_number);
-            if (is_number) {
-                double x;
-                gb_recording_get_meta_number(rec, key, &x);
-                rc = put(mat, make_scalar(key, &x), z, path, key);
-            } else {
-                const char *s;
-                gb_recording_get_meta_string(rec, key, &s);
-                rc = put(mat, make_string(key, s[0] ? s : " "), z, path, key);
-            }
-        }
-    } else if (rc == GB_OK && nm > 0) {
-        const char **fields = calloc(nm + 1, sizeof *fields);   /* NULL-terminated */
-        double *nums = malloc(nm * sizeof *nums);
-        size_t dims[2] = { 1, 1 };
-        matvar_t *meta = NULL;
-        if (fields != NULL && nums != NULL) {
-            for (size_t i = 0; i < nm; i++) {
-                int is_number;
-                fields[i] = gb_recording_meta_key(rec, i, &is_number);
-            }
-            meta = Mat_VarCreateStruct2("meta", 2, dims, fields);
-        }
-        for (size_t i = 0; meta != NULL && i < nm; i++) {
-            int is_number;
-            const char *key = gb_recording_meta_key(rec, i, &is_number);
-            matvar_t *v;
-            if (is_number) {
-                gb_recording_get_meta_number(rec, key, &nums[i]);
-                v = make_scalar(NULL, &nums[i]);
-            } else {
-                const char *s;
-                gb_recording_get_meta_string(rec, key, &s);
-                v = make_string(NULL, s);
-            }
-            if (v == NULL || Mat_VarSetStructFieldByName(meta, key, 0, v) != NULL) {
-                Mat_VarFree(v);
-                Mat_VarFree(meta);
-                meta = NULL;
-            }
-        }
-        rc = put(mat, meta, z, path, "meta");
-        free(fields);
-        free(nums);
-    }
-    if (mat != NULL && Mat_Close(mat) != 0 && rc == GB_OK)
-        rc = gb_error_set(GB_EIO, "cannot write '%s': %s", path, mat_log[0] ? mat_log : "closing failed");
-    if (locked)
-        gb_io_hdf5_unlock();
-    if (rc != GB_OK) {
-        gb_atomic_abort(af);
-        return rc;
-    }
-    return gb_atomic_commit(af);
+    /* every version written by gearbench a block at a time, with its checksum: v5
+     * (mat_writer.c), v7.3 with HDF5 (mat73_writer.c), v4 (mat4_writer.c) */
+    return gb_io_columns_write(version == 5 ? &gb_io_mat5_columns : version == 73 ? &gb_io_mat73_columns
+                               : &gb_io_mat4_columns, rec, path, opt);
 }
 
 static const char *const mat_extensions[] = { ".mat", NULL };

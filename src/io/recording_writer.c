@@ -6,14 +6,13 @@
  * gathered here until every channel has some, and the rows that are complete handed to
  * the format (gb_io_row_format). What it holds: the samples a channel is ahead of the
  * slowest one (one block per channel when they are appended side by side, as simulate
- * and info -o do). MAT v7.3 goes a chunk at a time too (mat73_writer.c); MAT v4
- * (libmatio writes a variable at once) is held whole and written at finish. */
+ * and info -o do). MAT v7.3 goes a chunk at a time too (mat73_writer.c), and MAT v4
+ * a block at a time (mat4_writer.c). */
 #include "gearbench/recording.h"
 #include "gearbench/error.h"
 #include "driver.h"
 #include "recording_internal.h"
 #include "column_writer.h"
-#include "common/big_alloc.h"
 
 #include <stdint.h>
 #include <stdlib.h>
@@ -23,7 +22,6 @@ struct gb_recording_writer {
     gb_io_hdf5_writer *h5;            /* HDF5; else the row format below */
     const gb_io_row_format *fmt;
     const gb_io_column_format *cols;  /* else the column format */
-    gb_recording *whole;              /* else held whole (MAT v4) */
     void *ctx;                        /* the format's, once begun */
     char *path;
     gb_write_options opt;
@@ -51,9 +49,9 @@ gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write
     const gb_io_column_format *cols = f == GB_FORMAT_TDMS ? &gb_io_tdms_columns
                                       : f == GB_FORMAT_UFF58 ? &gb_io_uff58_columns
                                       : f == GB_FORMAT_MAT && v5 ? &gb_io_mat5_columns
-                                      : f == GB_FORMAT_MAT && o.mat_version == 73 ? &gb_io_mat73_columns : NULL;
-    const int whole = f == GB_FORMAT_MAT && cols == NULL;
-    if (f != GB_FORMAT_HDF5 && fmt == NULL && cols == NULL && !whole) {
+                                      : f == GB_FORMAT_MAT && o.mat_version == 73 ? &gb_io_mat73_columns
+                                      : f == GB_FORMAT_MAT && o.mat_version == 4 ? &gb_io_mat4_columns : NULL;
+    if (f != GB_FORMAT_HDF5 && fmt == NULL && cols == NULL) {
         gb_error_set(GB_EINVAL, "cannot write '%s' a block at a time: HDF5, CSV, WAV/W64/RF64, "
                      "MAT, TDMS and UFF58 are (not %s)", path, gb_format_name(f));
         return NULL;
@@ -67,12 +65,6 @@ gb_recording_writer *gb_recording_writer_create(const char *path, const gb_write
     w->opt = o;
     w->fmt = fmt;
     w->cols = cols;
-    if (whole && (w->whole = gb_recording_create()) == NULL) {
-        free(w->path);
-        free(w);
-        gb_error_set(GB_ENOMEM, "out of memory");
-        return NULL;
-    }
     if (f == GB_FORMAT_HDF5 && (w->h5 = gb_io_hdf5_writer_create(path, &o)) == NULL) {
         free(w->path);
         free(w);
@@ -93,7 +85,6 @@ static void free_rows(gb_recording_writer *w)
     free(w->buf);
     free(w->held);
     free(w->bufcap);
-    gb_recording_destroy(w->whole);
     free(w->path);
     free(w);
 }
@@ -152,6 +143,13 @@ int gb_recording_writer_add(gb_recording_writer *w, const char *name, const char
     return GB_OK;
 }
 
+/* 4, 5 or 73 when w writes MAT, else 0 */
+static int mat_version(const gb_recording_writer *w)
+{
+    return w->cols == &gb_io_mat5_columns ? 5 : w->cols == &gb_io_mat73_columns ? 73
+           : w->cols == &gb_io_mat4_columns ? 4 : 0;
+}
+
 static int begin(gb_recording_writer *w)
 {
     if (w->ctx != NULL)
@@ -160,25 +158,10 @@ static int begin(gb_recording_writer *w)
         return gb_error_set(GB_EINVAL, "cannot write '%s': no channel", w->path);
     void *ctx = NULL;
     int rc = GB_OK;
-    if (w->whole != NULL) {
-        /* held whole: each channel's samples in w->whole, in order */
-        for (size_t i = 0; rc == GB_OK && i < w->n; i++) {
-            double *x = w->ch[i].length > 0 ? gb_big_alloc(w->ch[i].length * sizeof *x) : NULL;
-            if (w->ch[i].length > 0 && x == NULL)
-                rc = gb_error_set(GB_ENOMEM, "out of memory for channel '%s'", w->ch[i].name);
-            if (rc == GB_OK)
-                rc = gb_recording_add_owned(w->whole, w->ch[i].name, w->ch[i].unit, w->ch[i].sample_rate,
-                                            x, w->ch[i].length);
-            if (rc == GB_OK && w->ch[i].ppr > 0)
-                rc = gb_recording_set_ppr(w->whole, i, w->ch[i].ppr);
-        }
-        if (rc == GB_OK)
-            w->ctx = w->whole;
-        return rc;
-    }
     int one_rate;
-    if (w->cols == &gb_io_mat5_columns || w->cols == &gb_io_mat73_columns)   /* MAT's rules (recording_mat.c) */
-        rc = gb_io_mat_check_names(w->ch, w->n, NULL, w->path, &one_rate);
+    const int mat = mat_version(w);
+    if (mat != 0)   /* MAT's rules (recording_mat.c) */
+        rc = gb_io_mat_check_names(w->ch, w->n, NULL, w->path, mat, &one_rate);
     if (rc == GB_OK)
         rc = w->cols != NULL ? w->cols->begin(&ctx, w->path, &w->opt, w->ch, w->n)
                              : w->fmt->begin(&ctx, w->path, &w->opt, w->ch, w->n);
@@ -220,15 +203,10 @@ int gb_recording_writer_append(gb_recording_writer *w, size_t i, const double *x
     int rc = begin(w);
     if (rc != GB_OK || n == 0)
         return rc;
-    if (w->cols != NULL || w->whole != NULL) {
+    if (w->cols != NULL) {
         /* each channel on its own: what it has had is in held[i] */
-        if (w->whole != NULL) {
-            gb_channel c;
-            gb_recording_channel(w->whole, i, &c);
-            memcpy((double *)c.data + w->held[i], x, n * sizeof *x);
-        } else if ((rc = w->cols->append(w->ctx, i, x, n)) != GB_OK) {
+        if ((rc = w->cols->append(w->ctx, i, x, n)) != GB_OK)
             return rc;
-        }
         w->held[i] += n;
         return GB_OK;
     }
@@ -261,19 +239,13 @@ int gb_recording_writer_finish(gb_recording_writer *w, const gb_recording *meta)
             rc = gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' got %zu of its %zu samples",
                               w->path, w->ch[i].name, w->rows + w->held[i], w->ch[i].length);
     int one_rate;
-    if (rc == GB_OK && meta != NULL && (w->cols == &gb_io_mat5_columns || w->cols == &gb_io_mat73_columns))
-        rc = gb_io_mat_check_names(w->ch, w->n, meta, w->path, &one_rate);
+    if (rc == GB_OK && meta != NULL && mat_version(w) != 0)
+        rc = gb_io_mat_check_names(w->ch, w->n, meta, w->path, mat_version(w), &one_rate);
     if (rc != GB_OK) {
         gb_recording_writer_abort(w);
         return rc;
     }
-    if (w->whole != NULL) {
-        rc = meta != NULL ? gb_recording_meta_copy(w->whole, meta) : GB_OK;
-        if (rc == GB_OK)
-            rc = gb_recording_write(w->whole, w->path, &w->opt);
-    } else {
-        rc = w->cols != NULL ? w->cols->finish(w->ctx, meta) : w->fmt->finish(w->ctx, meta);
-    }
+    rc = w->cols != NULL ? w->cols->finish(w->ctx, meta) : w->fmt->finish(w->ctx, meta);
     w->ctx = NULL;
     free_rows(w);
     return rc;

@@ -2,7 +2,7 @@
 # The corruption sweep's quick subset (bench/corruption_sweep.py --quick): 100 seeded
 # bit flips (for HDF5, half of them in the metadata) and truncations of the HDF5 files our
 # writer makes (deflated float64, float32, uncompressed), of a shipped campaign recording
-# and of the MAT v5, TDMS and UFF58 files we write (each with its CRC-32), each through
+# and of the MAT v5, MAT v4, TDMS and UFF58 files we write (each with its CRC-32), each through
 # `gearbench info` and `gearbench tsa`: no crash, no hang, and every mutant refused (exit
 # 65/66) or read with exactly the original's samples and TSA. The full sweep (1,000
 # mutants, CSV/WAV/FLAC/MAT v7.3 and campaign.ini too) and its numbers:
