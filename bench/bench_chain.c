@@ -17,8 +17,10 @@
  * was given, the same bits checked, against the one-core numpy chain (target 35x).
  * Both files: the writer's default (shuffle + deflate) and the same recording
  * uncompressed, where the read is a copy and the ratio is the chain's.
+ * --trace: only the two-core run, step by step on its calling thread (with --keep DIR,
+ * the files an earlier run kept there are used as they are).
  * usage: bench_chain [--seconds S] [--samples-per-rev N] [--float64] [--keep DIR]
- *                    [--repeat N] [--no-python] */
+ *                    [--repeat N] [--no-python] [--trace] */
 #include "gearbench/dsp.h"
 #include "gearbench/chain.h"
 #include "gearbench/error.h"
@@ -37,6 +39,7 @@
 #include <time.h>
 #include <unistd.h>
 #include "bench_clock.h"
+#include "../src/common/trace.h"
 
 #define FS 25600.0
 #define RPM 1200.0
@@ -442,6 +445,126 @@ static int c_file_timed(const char *path, size_t S, int repeat, const gb_chain_r
     return 0;
 }
 
+/* ---- --trace: the two-core run's steps on its calling thread (its critical path) ----
+ * gb_chain_run_file with jobs 2 on two cores, `repeat` times, each run's steps as the
+ * library marks them on the calling thread (common/trace.h): per step the best wall and
+ * calling-thread CPU time over the runs, and the results' checksum (FNV-1a of every
+ * TSA, order spectrum and index), so that two builds can be compared bit for bit. */
+enum { TRACE_MAX = 32 };
+
+typedef struct trace_run {
+    int n;
+    const char *step[TRACE_MAX];
+    double wall[TRACE_MAX], cpu[TRACE_MAX], proc[TRACE_MAX];   /* at each mark */
+} trace_run;
+
+static double thread_cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void trace_hook(void *ctx, const char *step)
+{
+    trace_run *tr = ctx;
+    if (tr->n < TRACE_MAX) {
+        tr->step[tr->n] = step;
+        tr->wall[tr->n] = now();
+        tr->cpu[tr->n] = thread_cpu_s();
+        tr->proc[tr->n] = cpu_s();
+        tr->n++;
+    }
+}
+
+static uint64_t fnv(uint64_t h, const void *p, size_t n)
+{
+    const unsigned char *b = p;
+    for (size_t i = 0; i < n; i++)
+        h = (h ^ b[i]) * 0x100000001b3ull;
+    return h;
+}
+
+static uint64_t result_hash(const gb_chain_result *res)
+{
+    uint64_t h = 0xcbf29ce484222325ull;
+    const size_t S = res->samples_per_rev;
+    for (size_t c = 0; c < res->n_channels; c++) {
+        const gb_chain_channel *x = &res->channels[c];
+        h = fnv(h, x->tsa, S * sizeof *x->tsa);
+        h = fnv(h, x->orders, S / 2 * sizeof *x->orders);
+        h = fnv(h, &x->index, sizeof x->index);
+    }
+    return h;
+}
+
+static int trace_two_cores(const char *path, size_t S, int repeat, int jobs)
+{
+    gb_chain_options opt;
+    chain_options(&opt, S);
+    opt.jobs = 1;
+    gb_chain_result *ref = gb_chain_run_file(path, NULL, &opt);
+    if (ref == NULL) {
+        fprintf(stderr, "bench_chain: %s\n", gb_error_message());
+        return 65;
+    }
+    opt.jobs = jobs;
+    trace_run best = { 0 };
+    double best_wall = INFINITY, best_cpu = INFINITY, best_proc = INFINITY;
+    int rc = 0;
+    for (int r = 0; r < repeat && rc == 0; r++) {
+        trace_run tr = { 0 };
+        gb_trace_set(trace_hook, &tr);
+        double p0 = cpu_s();
+        trace_hook(&tr, "start");
+        gb_chain_result *res = gb_chain_run_file(path, NULL, &opt);
+        trace_hook(&tr, "end");
+        double p1 = cpu_s();
+        gb_trace_set(NULL, NULL);
+        if (res == NULL) {
+            fprintf(stderr, "bench_chain: %s\n", gb_error_message());
+            rc = 65;
+            break;
+        }
+        if (same_result(ref, res, path))
+            rc = 2;
+        gb_chain_result_destroy(res);
+        const int e = tr.n - 1;
+        best_wall = fmin(best_wall, tr.wall[e] - tr.wall[0]);
+        best_cpu = fmin(best_cpu, tr.cpu[e] - tr.cpu[0]);
+        best_proc = fmin(best_proc, p1 - p0);
+        if (r == 0) {
+            best = tr;
+            for (int k = tr.n - 1; k > 0; k--) {
+                best.wall[k] -= tr.wall[k - 1];
+                best.cpu[k] -= tr.cpu[k - 1];
+                best.proc[k] -= tr.proc[k - 1];
+            }
+        } else {
+            for (int k = 1; k < tr.n && k < best.n; k++) {
+                best.wall[k] = fmin(best.wall[k], tr.wall[k] - tr.wall[k - 1]);
+                best.cpu[k] = fmin(best.cpu[k], tr.cpu[k] - tr.cpu[k - 1]);
+                best.proc[k] = fmin(best.proc[k], tr.proc[k] - tr.proc[k - 1]);
+            }
+        }
+    }
+    if (rc == 0) {
+        printf("gb_chain_run_file, jobs %d, best of %d (ms; each step's best alone; CPU of the calling\n"
+               "thread and of the process, all threads), checksum %016llx:\n",
+               jobs, repeat, (unsigned long long)result_hash(ref));
+        printf("  %-16s %8s %8s %8s\n", "step", "wall", "thread", "process");
+        for (int k = 1; k < best.n; k++)
+            printf("  %-16s %8.2f %8.2f %8.2f\n", best.step[k], 1e3 * best.wall[k], 1e3 * best.cpu[k],
+                   1e3 * best.proc[k]);
+        printf("  %-16s %8.2f %8.2f  (process CPU %.2f)\n", "whole", 1e3 * best_wall, 1e3 * best_cpu,
+               1e3 * best_proc);
+    } else if (rc == 2) {
+        fprintf(stderr, "bench_chain: --trace: a two-core result differs from one thread's\n");
+    }
+    gb_chain_result_destroy(ref);
+    return rc;
+}
+
 /* Best-of-`repeat` wall seconds of gb_recording_read of only the channels the chain
  * uses (the tach and the six accelerometers), what h5py reads in chain_numpy.py;
  * NAN on an error. */
@@ -470,6 +593,7 @@ int main(int argc, char **argv)
     size_t S = 1024;
     int float32 = 1, python = 1, repeat = 3;
     const char *keep = NULL;
+    int trace = 0;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--seconds") == 0 && i + 1 < argc)
             seconds = atof(argv[++i]);
@@ -483,9 +607,11 @@ int main(int argc, char **argv)
             repeat = atoi(argv[++i]);
         else if (strcmp(argv[i], "--no-python") == 0)
             python = 0;
+        else if (strcmp(argv[i], "--trace") == 0)
+            trace = 1;
         else {
             fprintf(stderr, "usage: bench_chain [--seconds S] [--samples-per-rev N] [--float64] "
-                            "[--keep DIR] [--repeat N] [--no-python]\n");
+                            "[--keep DIR] [--repeat N] [--no-python] [--trace]\n");
             return 64;
         }
     }
@@ -530,6 +656,15 @@ int main(int argc, char **argv)
     const size_t n = (size_t)(seconds * FS);
     printf("bench_chain: %g s, 8 channels at %g Hz (%zu samples each, %s in HDF5), S = %zu, cpu %d\n",
            seconds, FS, n, float32 ? "float32" : "float64", S, cpu);
+    /* --trace with --keep: the files kept by an earlier run are used as they are */
+    if (trace && keep != NULL && access(h5, R_OK) == 0) {
+        printf("bench_chain --trace: %s as it is (kept)\n", h5);
+        if (ncpu2 != 2 || sched_setaffinity(0, sizeof two, &two) != 0) {
+            fprintf(stderr, "bench_chain --trace: needs two cores\n");
+            return 70;
+        }
+        return trace_two_cores(h5, S, repeat, 2);
+    }
     /* synthesise in a child so that its memory does not count in our peak RSS */
     double ts = now();
     pid_t pid = fork();
@@ -543,6 +678,13 @@ int main(int argc, char **argv)
     printf("synthesis + write: %.2f s (not timed below) -> %s (shuffle + deflate 4, the writer's\n"
            "  default), %s (no compression) and %s (float WAV + .channels sidecar)\n", now() - ts, h5,
            h5raw, wav);
+    if (trace) {
+        if (ncpu2 != 2 || sched_setaffinity(0, sizeof two, &two) != 0) {
+            fprintf(stderr, "bench_chain --trace: needs two cores\n");
+            return 70;
+        }
+        return trace_two_cores(h5, S, repeat, 2);
+    }
 
     /* 0. the peak RSS of each path alone, in fresh children forked now, while this
      * process holds next to nothing (a child counts the pages it inherits) */

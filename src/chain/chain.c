@@ -9,6 +9,7 @@
 #include "gearbench/error.h"
 #include "common/big_alloc.h"
 #include "common/threads.h"
+#include "common/trace.h"
 #include "dsp/dsp_internal.h"
 #include "dsp/fftw_plan.h"
 #include "dsp/tach_internal.h"
@@ -301,6 +302,7 @@ static gb_tach *build_tach(gb_recording_stream *in, int tach_index, const gb_cha
     const double *x = gb_recording_stream_load(in, (size_t)tach_index);
     if (x == NULL && tch->length > 0)
         return NULL;
+    gb_trace_mark("tach read");
     const size_t n = tch->length;
     gb_tach *tach = NULL;
     if (opt->tach_source == GB_TACH_ANGLE) {
@@ -842,17 +844,30 @@ static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_option
         c.res->mesh_order = opt->mesh_order;
     }
     if (rc == GB_OK)
+        gb_trace_mark("select");
+    if (rc == GB_OK)
         rc = channels_span(&c);
+    if (rc == GB_OK)
+        gb_trace_mark("span");
     if (rc == GB_OK)
         rc = analysed_revolutions(&c);
     if (rc == GB_OK)
+        gb_trace_mark("revolutions");
+    if (rc == GB_OK)
         rc = speed_law(&c);
+    if (rc == GB_OK)
+        gb_trace_mark("speed law");
     if (rc == GB_OK)
         rc = angle_grids(&c);
     if (rc == GB_OK)
+        gb_trace_mark("grids");
+    if (rc == GB_OK)
         rc = plan_channels(&c);
     if (rc == GB_OK)
+        gb_trace_mark("plans");
+    if (rc == GB_OK)
         rc = filter_channels(&c);
+    gb_trace_mark("channels");
     gb_chain_result *res = c.res;
     chain_run_free(&c);
     gb_threads_set(saved_threads);
@@ -872,6 +887,7 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
     gb_recording_stream *in = gb_recording_stream_wrap(rec);
     gb_chain_result *res = in != NULL ? run_chain(in, opt) : NULL;
     gb_recording_stream_close(in);
+    gb_trace_mark("close");
     return res;
 }
 
@@ -910,7 +926,9 @@ gb_chain_result *gb_chain_run_file(const char *path, const gb_read_options *ropt
     }
     gb_recording_stream *in = gb_recording_stream_open(path, &ro);
     free(load);
+    gb_trace_mark("open");
     gb_chain_result *res = in != NULL ? run_chain(in, opt) : NULL;
     gb_recording_stream_close(in);
+    gb_trace_mark("close");
     return res;
 }

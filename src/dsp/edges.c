@@ -9,6 +9,7 @@
  * steps, each timed at its own midpoint. */
 #include "gearbench/tach.h"
 #include "gearbench/error.h"
+#include "common/trace.h"
 #include "dsp_internal.h"
 #include "tach_internal.h"
 #include "common/threads.h"
@@ -1037,6 +1038,7 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
                    : levels_about(x, n, opt->threshold, &lv);
     if (rc != GB_OK && !indistinct)
         return rc;
+    gb_trace_mark("tach levels");
     if (indistinct) {
         char why[512];
         snprintf(why, sizeof why, "%s", gb_error_message());
@@ -1058,6 +1060,7 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
     }
     if ((rc = scan_range(&sc, xs, n, 0, 0, n > 0 ? n - 1 : 0)) != GB_OK)
         goto done;
+    gb_trace_mark("tach edges");
     if (sc.slow > 0) {
         /* crossings that are no steps: levels that drift through the threshold (AC
          * coupling) or edges slower than the level windows. The steps, each timed at

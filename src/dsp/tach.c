@@ -4,6 +4,7 @@
 #include "gearbench/tach.h"
 #include "common/big_alloc.h"
 #include "gearbench/error.h"
+#include "common/trace.h"
 #include "dsp_internal.h"
 #include "tach_internal.h"
 
@@ -84,6 +85,7 @@ static gb_tach *tach_build(double *times, size_t n, const gb_tach_options *opt)
     t->report.first_bad_time = NAN;
     if (gb_pulses_check_wheel(&t->times, &t->count, opt->ppr, opt->policy, opt->tolerance, &t->report) != GB_OK)
         goto fail;
+    gb_trace_mark("pulse check");
     const size_t P = (size_t)opt->ppr;
     if (t->count < P + 1 || t->count < 4) {
         gb_error_set(GB_EDATA, "%zu edges do not make one whole revolution (ppr %d)", t->count, opt->ppr);
@@ -145,6 +147,7 @@ static gb_tach *tach_build(double *times, size_t n, const gb_tach_options *opt)
     }
     if ((t->sa = gb_shaft_angle_create(t->times, t->angles, t->count)) == NULL)
         goto fail;
+    gb_trace_mark("spline");
     return t;
 fail:
     gb_tach_destroy(t);

@@ -7,6 +7,7 @@
 #include "isolate.h"
 #include "recording_internal.h"
 #include "gearbench/error.h"
+#include "common/trace.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -234,6 +235,7 @@ int gb_io_isolated_open(const gb_io_driver *d, const char *path, const gb_read_o
             rc = GB_OK;   /* once more, with a new server */
     }
     pthread_mutex_unlock(&probe_mutex);
+    gb_trace_mark("isolated check");
     return rc;
 }
 
