@@ -152,6 +152,138 @@ static size_t walk_step(const walker *w)
     return w->x != NULL ? (w->n > 0 ? w->n : 1) : WALK;
 }
 
+/* ---- the levels' two passes over a channel in memory, on several threads ----
+ * Blocks of at least LEVEL_BLOCK samples on gb_threads() threads (the edges' own
+ * count, common/threads.h): the extremes are the blocks' combined in block order (what
+ * the pass over the whole gives: the first of equal values kept), the histogram the sum
+ * of each thread's counts (integers: the same on any count and split). */
+enum { LEVEL_BLOCK = 1 << 17, LEVEL_MAX_THREADS = 16 };
+
+typedef struct level_job {
+    const double *x;
+    size_t n, nb;                  /* nb blocks of x[n] */
+    double lo, width;              /* the histogram's range */
+    double *mn, *mx;               /* [nb] each block's extremes */
+    unsigned char *finite;         /* [nb] */
+    size_t *h[LEVEL_MAX_THREADS];  /* each thread's counts, its scratch */
+    size_t *hw[LEVEL_MAX_THREADS];
+    uint32_t *sub[LEVEL_MAX_THREADS];
+} level_job;
+
+static void block_range(const level_job *j, size_t b, size_t *a, size_t *m)
+{
+    /* block starts are multiples of 4, as fill_hist's sub-histograms expect of the
+     * whole channel's samples (the counts do not depend on it) */
+    const size_t per = ((j->n + j->nb - 1) / j->nb + 3) & ~(size_t)3;
+    *a = b * per < j->n ? b * per : j->n;
+    *m = j->n - *a < per ? j->n - *a : per;
+}
+
+static void extremes_block(void *ctx, size_t b, int t)
+{
+    (void)t;
+    level_job *j = ctx;
+    size_t a, m;
+    block_range(j, b, &a, &m);
+    j->mn[b] = INFINITY;
+    j->mx[b] = -INFINITY;
+    j->finite[b] = m == 0 || (unsigned char)min_max_finite(j->x + a, m, &j->mn[b], &j->mx[b]);
+}
+
+static void hist_block(void *ctx, size_t b, int t)
+{
+    level_job *j = ctx;
+    size_t a, m;
+    block_range(j, b, &a, &m);
+    if (m == 0)
+        return;
+    fill_hist(j->hw[t], j->sub[t], j->x + a, m, j->lo, j->width);
+    for (size_t k = 0; k < HIST_BINS; k++)
+        j->h[t][k] += j->hw[t][k];
+}
+
+static void level_job_free(level_job *j)
+{
+    free(j->mn);
+    free(j->mx);
+    free(j->finite);
+    for (int q = 0; q < LEVEL_MAX_THREADS; q++) {
+        free(j->h[q]);
+        free(j->hw[q]);
+        free(j->sub[q]);
+    }
+}
+
+/* The job for x[n] on nt threads (its buffers allocated): GB_OK, or GB_ENOTIMPL (not
+ * set) when x is better done in one pass (short, one thread, or no memory). */
+static int level_job_init(level_job *j, const double *x, size_t n, int *nt)
+{
+    memset(j, 0, sizeof *j);
+    int t = gb_threads();
+    if (t > LEVEL_MAX_THREADS)
+        t = LEVEL_MAX_THREADS;
+    if (t < 2 || n < 2 * (size_t)LEVEL_BLOCK)
+        return GB_ENOTIMPL;
+    size_t nb = n / LEVEL_BLOCK;
+    if (nb > 4 * (size_t)t)
+        nb = 4 * (size_t)t;
+    if ((size_t)t > nb)
+        t = (int)nb;
+    j->x = x;
+    j->n = n;
+    j->nb = nb;
+    j->mn = malloc(nb * sizeof *j->mn);
+    j->mx = malloc(nb * sizeof *j->mx);
+    j->finite = malloc(nb);
+    int ok = j->mn != NULL && j->mx != NULL && j->finite != NULL;
+    for (int q = 0; ok && q < t; q++) {
+        j->h[q] = malloc(HIST_BINS * sizeof *j->h[q]);
+        j->hw[q] = malloc(HIST_BINS * sizeof *j->hw[q]);
+        j->sub[q] = malloc(4 * HIST_BINS * sizeof *j->sub[q]);
+        ok = j->h[q] != NULL && j->hw[q] != NULL && j->sub[q] != NULL;
+    }
+    *nt = t;
+    if (!ok) {
+        level_job_free(j);
+        return GB_ENOTIMPL;
+    }
+    return GB_OK;
+}
+
+/* The extremes of x[n] (GB_OK), or the first non-finite sample's error. */
+static int extremes_parallel(level_job *j, int nt, double *mn_out, double *mx_out)
+{
+    gb_parallel_for(j->nb, nt, extremes_block, j);
+    double mn = INFINITY, mx = -INFINITY;
+    for (size_t b = 0; b < j->nb; b++) {
+        if (!j->finite[b]) {
+            size_t a, m;
+            block_range(j, b, &a, &m);
+            size_t bad = a + gb_first_nonfinite(j->x + a, m);
+            return gb_error_set(GB_EDATA, "pulse channel is not finite at sample %zu (%g)", bad, j->x[bad]);
+        }
+        mn = j->mn[b] < mn ? j->mn[b] : mn;
+        mx = j->mx[b] > mx ? j->mx[b] : mx;
+    }
+    *mn_out = mn;
+    *mx_out = mx;
+    return GB_OK;
+}
+
+/* h[HIST_BINS] = the histogram of x[n] over [lo, lo + HIST_BINS width) */
+static void hist_parallel(level_job *j, int nt, double lo, double width, size_t *h)
+{
+    j->lo = lo;
+    j->width = width;
+    for (int q = 0; q < nt; q++)
+        memset(j->h[q], 0, HIST_BINS * sizeof *j->h[q]);
+    gb_parallel_for(j->nb, nt, hist_block, j);
+    memset(h, 0, HIST_BINS * sizeof *h);
+    for (int q = 0; q < nt; q++)
+        for (size_t k = 0; k < HIST_BINS; k++)
+            h[k] += j->h[q][k];
+}
+
 /* The histogram of x[n] over its robust range: a coarse pass over the full range finds
  * the 0.1 % and 99.9 % quantiles (rare spikes excluded), a second histogram over that
  * range padded by 5 % gives the levels. *h (HIST_BINS, malloc'd) for the caller. */
@@ -160,8 +292,16 @@ static int robust_hist_walk(const walker *w, size_t **h_out, double *lo_out, dou
     const size_t n = w->n, step = walk_step(w);
     if (n < 2 || (w->x == NULL && w->src == NULL))
         return gb_error_set(GB_EDATA, "pulse channel has %zu samples: no pulses", n);
+    /* a channel in memory on several threads (the same extremes and counts) */
+    level_job job;
+    int nt = 1;
+    const int par = w->x != NULL && level_job_init(&job, w->x, n, &nt) == GB_OK;
     double mn = INFINITY, mx = -INFINITY;
-    for (size_t a = 0; a < n; a += step) {
+    if (par && extremes_parallel(&job, nt, &mn, &mx) != GB_OK) {
+        level_job_free(&job);
+        return gb_error_code();
+    }
+    for (size_t a = 0; !par && a < n; a += step) {
         const size_t m = n - a < step ? n - a : step;
         const double *p = walk_get(w, a, a + m);
         if (p == NULL)
@@ -174,14 +314,19 @@ static int robust_hist_walk(const walker *w, size_t **h_out, double *lo_out, dou
         mn = wmn < mn ? wmn : mn;
         mx = wmx > mx ? wmx : mx;
     }
-    if (!(mx > mn) || (mx - mn) <= 1e-12 * fmax(fabs(mx), fabs(mn)))
+    if (!(mx > mn) || (mx - mn) <= 1e-12 * fmax(fabs(mx), fabs(mn))) {
+        if (par)
+            level_job_free(&job);
         return gb_error_set(GB_EDATA, "pulse channel is constant (%g): no pulses", mn);
+    }
     size_t *h = malloc(HIST_BINS * sizeof *h), *hw = malloc(HIST_BINS * sizeof *hw);
     uint32_t *sub = malloc(4 * HIST_BINS * sizeof *sub);
     if (h == NULL || hw == NULL || sub == NULL) {
         free(h);
         free(hw);
         free(sub);
+        if (par)
+            level_job_free(&job);
         return gb_error_set(GB_ENOMEM, "out of memory");
     }
     double lo = mn, width = (mx - mn) / HIST_BINS;
@@ -200,6 +345,10 @@ static int robust_hist_walk(const walker *w, size_t **h_out, double *lo_out, dou
             lo = fmax(mn, r0 - pad);
             width = (hi - lo) / HIST_BINS;
         }
+        if (par) {
+            hist_parallel(&job, nt, lo, width, h);
+            continue;
+        }
         memset(h, 0, HIST_BINS * sizeof *h);
         for (size_t a = 0; a < n; a += step) {
             const size_t m = n - a < step ? n - a : step;
@@ -215,6 +364,8 @@ static int robust_hist_walk(const walker *w, size_t **h_out, double *lo_out, dou
     }
     free(sub);
     free(hw);
+    if (par)
+        level_job_free(&job);
     if (rc != GB_OK) {
         free(h);
         return rc;
