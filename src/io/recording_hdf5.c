@@ -766,9 +766,11 @@ static int stored_size(const reader *r, const h5_chan *c, size_t k, hsize_t *sto
 /* Chunk k of a direct channel undone into c->plain: 1; 0 to leave it to H5Dread; -1
  * after gb_error_set when its checksum does not match (H5Dread would refuse it too).
  * Called under the lock. `release`: the chunk's bytes go into the channel's own buffer
- * and the lock is let go while they are checked and inflated (nothing shared is
- * touched then), and taken again before returning; else the reader's buffer, locked. */
-static int decode_chunk(reader *r, h5_chan *c, size_t k, int release)
+ * and the lock is let go before they are checked and inflated (nothing shared is
+ * touched then): it returns without the lock; else the reader's buffer, locked
+ * throughout. */
+static int decode_chunk_locked(reader *r, h5_chan *c, size_t k, int release, unsigned char **dst_out,
+                               hsize_t *stored, uint32_t *mask)
 {
 #if H5_VERSION_GE(1, 10, 3)
     const size_t plain_bytes = c->elem * c->piece;
@@ -781,27 +783,42 @@ static int decode_chunk(reader *r, h5_chan *c, size_t k, int release)
         return 0;
     if (c->deflate_at >= 0 && *inflater == NULL && (*inflater = libdeflate_alloc_decompressor()) == NULL)
         return 0;
-    hsize_t off[1] = { (hsize_t)(k * c->piece) }, stored = 0;
-    uint32_t mask = 0;
-    if (!stored_size(r, c, k, &stored))
+    hsize_t off[1] = { (hsize_t)(k * c->piece) };
+    *stored = 0;
+    *mask = 0;
+    if (!stored_size(r, c, k, stored))
         return 0;
     /* without deflate in the pipeline a chunk lands in plain directly */
     unsigned char *dst = c->plain;
     if (c->deflate_at >= 0) {
-        if (!grow_buf(raw, raw_cap, (size_t)stored))
+        if (!grow_buf(raw, raw_cap, (size_t)*stored))
             return 0;
         dst = *raw;
     }
-    if (H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask, dst) < 0)
+    if (H5Dread_chunk(c->dset, H5P_DEFAULT, off, mask, dst) < 0)
         return 0;
-    if (release)
-        pthread_mutex_unlock(&hdf5_mutex);
-    int got = undo_chunk(r, c, k, dst, (size_t)stored, mask, *raw, *inflater);
-    if (release)
-        pthread_mutex_lock(&hdf5_mutex);
-    return got;
+    *dst_out = dst;
+    return 1;
 #else
-    (void)r; (void)c; (void)k; (void)release;
+    (void)r; (void)c; (void)k; (void)release; (void)dst_out; (void)stored; (void)mask;
+    return 0;
+#endif
+}
+
+static int decode_chunk(reader *r, h5_chan *c, size_t k, int release)
+{
+    unsigned char *dst = NULL;
+    hsize_t stored = 0;
+    uint32_t mask = 0;
+    int fetched = decode_chunk_locked(r, c, k, release, &dst, &stored, &mask);
+    if (release)
+        gb_io_hdf5_unlock();
+    if (!fetched)
+        return 0;
+#if H5_VERSION_GE(1, 10, 3)
+    return undo_chunk(r, c, k, dst, (size_t)stored, mask, release ? c->raw : r->raw,
+                      release ? c->inflater : r->inflater);
+#else
     return 0;
 #endif
 }
@@ -877,13 +894,24 @@ static int open_chan(reader *r, const char *name, h5_chan *c)
 }
 
 /* out[len] = samples [o, o + len) of the channel, chunk by chunk: from the chunk held
- * undone (decoding it first when it is another), or by H5Dread. */
+ * undone (decoding it first when it is another), or by H5Dread. `release` 0: called
+ * under the lock. `release` 1 (the stream's reads, each channel on one thread): called
+ * without it, and takes it only for HDF5's calls (decode_chunk lets it go before it
+ * inflates), so that the conversion of the chunk held, which touches this channel's
+ * buffers only, runs while other threads read other channels. */
 static int read_range(reader *r, h5_chan *c, size_t o, double *out, size_t len, int release)
 {
     while (len > 0) {
         const size_t k = o / c->piece, first = o - k * c->piece;
         const size_t m = c->piece - first < len ? c->piece - first : len;
-        int got = c->direct && k != c->refused_k ? (k == c->plain_k ? 1 : decode_chunk(r, c, k, release)) : 0;
+        int got = 0;
+        if (c->direct && k != c->refused_k && k == c->plain_k) {
+            got = 1;
+        } else if (c->direct && k != c->refused_k) {
+            if (release)
+                gb_io_hdf5_lock();
+            got = decode_chunk(r, c, k, release);   /* released: returns unlocked */
+        }
         if (got < 0)
             return gb_error_code();
         if (got > 0) {
@@ -891,7 +919,13 @@ static int read_range(reader *r, h5_chan *c, size_t o, double *out, size_t len, 
         } else {
             if (c->direct)
                 c->refused_k = k;
+            if (release)
+                gb_io_hdf5_lock();
             int rc = read_hyperslab(r, c, o, out, m);
+            if (release) {
+                rc = h5_say_checksum(rc);
+                gb_io_hdf5_unlock();
+            }
             if (rc != GB_OK)
                 return rc;
         }
@@ -1001,128 +1035,71 @@ static const gb_channel *gb_io_hdf5_stream_info(const gb_h5_stream *s, size_t i)
 
 static int gb_io_hdf5_stream_read(gb_h5_stream *s, size_t i, size_t o, double *out, size_t len)
 {
-    gb_io_hdf5_lock();
-    /* the chunks are inflated outside the lock (decode_chunk), so that the chain's
-     * threads, each reading its own channels, inflate in parallel */
-    int rc = h5_say_checksum(read_range(&s->r, &s->ch[i], o, out, len, 1));
-    gb_io_hdf5_unlock();
-    return rc;
+    /* the lock is taken for HDF5's calls only, and the chunks are inflated and
+     * converted outside it (read_range), so that the chain's threads, each reading its
+     * own channels, inflate and convert in parallel */
+    return read_range(&s->r, &s->ch[i], o, out, len, 1);
 }
 
 /* ---- a channel read whole on several threads ----
- * The stored chunks are fetched one after another under the lock (H5Dread_chunk: HDF5
- * is not thread-safe), then checked, inflated and converted on gb_threads() threads
- * (gb_parallel_for),
- * each chunk into its own part of out[] (each its own bits: the same on any count).
- * Any chunk the direct path refuses is then read by H5Dread, in order, under the lock;
- * the first failing chunk (the lowest) reports, as the chunk-by-chunk read would. */
+ * Each of gb_threads() threads takes the next chunk, fetches its stored bytes under the
+ * lock (H5Dread_chunk: HDF5 is not thread-safe) into its own buffer, lets the lock go,
+ * and checks, inflates and converts them into the chunk's own part of out[] (each its
+ * own bits: the same on any count), so that one thread's fetch overlaps the others'
+ * inflating. Any chunk the direct path refuses is then read by H5Dread, in order, under
+ * the lock; the first failing chunk (the lowest) reports, as the chunk-by-chunk read
+ * would. */
 enum { PARALLEL_MIN_CHUNKS = 4 };
 
 #if H5_VERSION_GE(1, 10, 3)
 enum { UNDO_MAX_THREADS = 16 };
 
 typedef struct undo_job {
-    const reader *r;
+    reader *r;
     const h5_chan *c;
-    size_t k0;                  /* the batch's first chunk: chunk k0 + b is item b */
-    unsigned char *raw;         /* the batch's stored chunks, item b at raw + at[b] */
-    const size_t *at;           /* [nb + 1] */
-    const uint32_t *mask;       /* [nb] */
-    signed char *state;         /* [nb] */
+    signed char *state;         /* [nk] 1: undone; 0: H5Dread; -1: checksum */
     double *out;
     size_t n;
     int deflated;
+    /* each thread's stored bytes, inflater and plain chunk */
+    unsigned char *raw[UNDO_MAX_THREADS];
+    size_t raw_cap[UNDO_MAX_THREADS];
     struct libdeflate_decompressor *inflater[UNDO_MAX_THREADS];
     unsigned char *plain[UNDO_MAX_THREADS];
 } undo_job;
 
-/* item b of the batch (chunk k0 + b) checked, inflated and converted into its part of
- * out[] (thread t's buffers) */
-static void undo_one(void *ctx, size_t b, int t)
+/* chunk k fetched (under the lock), checked, inflated and converted into its part of
+ * out[] (thread t's buffers, outside the lock) */
+static void undo_one(void *ctx, size_t k, int t)
 {
     undo_job *j = ctx;
     const h5_chan *c = j->c;
-    const size_t k = j->k0 + b;
-    if (j->state[b] != 1)
+    j->state[k] = 0;
+    if (j->deflated && (j->inflater[t] == NULL || j->plain[t] == NULL))
         return;
-    if (j->deflated && (j->inflater[t] == NULL || j->plain[t] == NULL)) {
-        j->state[b] = 0;
+    hsize_t off[1] = { (hsize_t)(k * c->piece) }, stored = 0;
+    uint32_t mask = 0;
+    pthread_mutex_lock(&hdf5_mutex);
+    int fetched = stored_size(j->r, c, k, &stored) &&
+                  grow_buf(&j->raw[t], &j->raw_cap[t], (size_t)stored + 4) &&
+                  H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask, j->raw[t]) >= 0;
+    pthread_mutex_unlock(&hdf5_mutex);
+    if (!fetched)
         return;
-    }
-    unsigned char *bytes = j->raw + j->at[b];
+    unsigned char *bytes = j->raw[t];
     unsigned char *p = j->deflated ? j->plain[t] : bytes;
     int sh = 0;
-    int got = undo_bytes(j->r, c, k, bytes, j->at[b + 1] - j->at[b], j->mask[b], j->deflated, j->inflater[t], p,
-                         &sh);
+    int got = undo_bytes(j->r, c, k, bytes, (size_t)stored, mask, j->deflated, j->inflater[t], p, &sh);
     if (got > 0) {
         const size_t o = k * c->piece, m = j->n - o < c->piece ? j->n - o : c->piece;
         chunk_to_double(p, c->piece, c->elem, sh, 0, j->out + o, m);
     }
-    j->state[b] = (signed char)(got > 0 ? 1 : got < 0 ? -1 : 0);
-}
-
-/* Chunks [k0, k1) of the channel into out[n]: fetched under the lock (held on entry and
- * on return), undone on nt threads with the job's buffers; then, in order, a checksum
- * mismatch reported or a refused chunk read by H5Dread. GB_OK or the error (set). */
-static int load_batch(undo_job *job, int nt, size_t k0, size_t k1)
-{
-    reader *r = (reader *)job->r;
-    const h5_chan *c = job->c;
-    const size_t nb = k1 - k0, n = job->n;
-    size_t *at = malloc((nb + 1) * sizeof *at);
-    uint32_t *mask = calloc(nb, sizeof *mask);
-    signed char *state = calloc(nb, 1);   /* 1: fetched, then undone; 0: H5Dread; -1: checksum */
-    unsigned char *raw = NULL;
-    int rc = at == NULL || mask == NULL || state == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
-    /* the stored sizes (the chunks the direct path takes), then the bytes, one block */
-    size_t total = 0;
-    for (size_t b = 0; rc == GB_OK && b < nb; b++) {
-        hsize_t stored = 0;
-        at[b] = total;
-        if (stored_size(r, c, k0 + b, &stored) && (size_t)stored <= SIZE_MAX - total) {
-            state[b] = 1;
-            total += (size_t)stored;
-        }
-    }
-    if (rc == GB_OK) {
-        at[nb] = total;
-        if (total > 0 && (raw = malloc(total)) == NULL)
-            rc = gb_error_set(GB_ENOMEM, "out of memory for channel '%s' (%zu stored bytes)", c->info.name, total);
-    }
-    for (size_t b = 0; rc == GB_OK && b < nb; b++) {
-        hsize_t off[1] = { (hsize_t)((k0 + b) * c->piece) };
-        if (state[b] == 1 && H5Dread_chunk(c->dset, H5P_DEFAULT, off, &mask[b], raw + at[b]) < 0)
-            state[b] = 0;
-    }
-    if (rc == GB_OK) {
-        job->raw = raw;
-        job->at = at;
-        job->mask = mask;
-        job->state = state;
-        job->k0 = k0;
-        pthread_mutex_unlock(&hdf5_mutex);
-        gb_parallel_for(nb, nt, undo_one, job);
-        pthread_mutex_lock(&hdf5_mutex);
-    }
-    free(raw);
-    free(mask);
-    free(at);
-    for (size_t b = 0; rc == GB_OK && b < nb; b++) {
-        const size_t o = (k0 + b) * c->piece, m = n - o < c->piece ? n - o : c->piece;
-        if (state[b] < 0)
-            rc = checksum_mismatch(r, c, o, m);
-        else if (state[b] == 0)
-            rc = read_hyperslab(r, c, o, job->out + o, m);
-    }
-    free(state);
-    return rc;
+    j->state[k] = (signed char)(got > 0 ? 1 : got < 0 ? -1 : 0);
 }
 
 /* GB_OK, an error (set), or GB_ENOTIMPL (not set) when the channel is not read so.
- * LOAD_BATCH chunks at a time: the stored bytes held at once stay a few MB (at most
- * LOAD_BATCH * 64 Ki * 8 bytes, and a little more than deflate's worst case). */
-enum { LOAD_BATCH = 32 };
-
+ * Called under the lock (held on return); the threads take it chunk by chunk. The
+ * memory beyond out[]: one stored and one plain chunk per thread. */
 static int load_parallel(reader *r, h5_chan *c, double *out, size_t n)
 {
     const size_t nk = (n + c->piece - 1) / c->piece, plain_bytes = c->elem * c->piece;
@@ -1133,19 +1110,31 @@ static int load_parallel(reader *r, h5_chan *c, double *out, size_t n)
         nt = UNDO_MAX_THREADS;
     const int deflated = c->deflate_at >= 0;
     undo_job job = { .r = r, .c = c, .out = out, .n = n, .deflated = deflated };
+    if ((job.state = calloc(nk, 1)) == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
     /* each thread its inflater and plain buffer: a thread without them leaves its
      * chunks to H5Dread */
     for (int t = 0; deflated && t < nt; t++) {
         job.inflater[t] = libdeflate_alloc_decompressor();
         job.plain[t] = malloc(plain_bytes);
     }
-    int rc = GB_OK;
-    for (size_t k0 = 0; rc == GB_OK && k0 < nk; k0 += LOAD_BATCH)
-        rc = load_batch(&job, nt, k0, nk - k0 < LOAD_BATCH ? nk : k0 + LOAD_BATCH);
+    pthread_mutex_unlock(&hdf5_mutex);
+    gb_parallel_for(nk, nt, undo_one, &job);
+    pthread_mutex_lock(&hdf5_mutex);
     for (int t = 0; t < nt; t++) {
+        free(job.raw[t]);
         free(job.plain[t]);
         libdeflate_free_decompressor(job.inflater[t]);
     }
+    int rc = GB_OK;
+    for (size_t k = 0; rc == GB_OK && k < nk; k++) {
+        const size_t o = k * c->piece, m = n - o < c->piece ? n - o : c->piece;
+        if (job.state[k] < 0)
+            rc = checksum_mismatch(r, c, o, m);
+        else if (job.state[k] == 0)
+            rc = read_hyperslab(r, c, o, out + o, m);
+    }
+    free(job.state);
     return rc;
 }
 #else
