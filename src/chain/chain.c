@@ -617,16 +617,21 @@ static int plan_groups(chain_run *c)
         return gb_error_set(GB_ENOMEM, "out of memory");
     size_t at = 0;
     for (size_t k = 0; k < c->nslots; k++) {
-        const size_t first = at;
+        size_t m = 0;
         for (size_t i = 0; i < nsel; i++)
-            if (c->slot_of[i] == k)
-                c->members[at++] = i;
-        const size_t m = at - first, g = m < (size_t)c->jobs ? m : (size_t)c->jobs;
-        for (size_t q = 0, from = first; q < g; q++) {
-            const size_t size = m / g + (q < m % g ? 1 : 0);
-            c->groups[c->ngroups++] = (chain_group){ .slot = k, .first = from, .count = size,
+            m += c->slot_of[i] == k;
+        const size_t g = m < (size_t)c->jobs ? m : (size_t)c->jobs;
+        /* group q takes the slot's channels q, q + g, q + 2 g, ...: neighbours in a
+         * file are often alike (the axes of one sensor) and cost alike to read and
+         * inflate, so each thread gets a share of each kind (docs/angle.md "Both
+         * cores") */
+        for (size_t q = 0; q < g; q++) {
+            const size_t first = at;
+            for (size_t i = 0, j = 0; i < nsel; i++)
+                if (c->slot_of[i] == k && j++ % g == q)
+                    c->members[at++] = i;
+            c->groups[c->ngroups++] = (chain_group){ .slot = k, .first = first, .count = at - first,
                                                      .ft = c->ft, .rc = GB_OK };
-            from += size;
         }
     }
     for (size_t q = 0; q < c->ngroups; q++) {
