@@ -19,6 +19,7 @@
 #include <math.h>
 #include <omp.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -422,6 +423,7 @@ typedef struct chain_run {
     double slowest;             /* rad/s, the slowest spline slope over them */
     size_t M, n_out, n_fine;    /* fine grid points per revolution, the grids' sizes */
     int grid, keep;             /* the time grid kept; the angle signals kept */
+    int grid_late;              /* the kept grid's times made with the channels' work */
     fine_times ft;
     double t_first, t_last;
 } chain_run;
@@ -572,10 +574,15 @@ static int angle_grids(chain_run *c)
     c->grid = !(c->opt->drop_time_grid && !c->opt->keep_angle_signals);
     const gb_shaft_angle *sa = gb_tach_shaft_angle(res->tach);
     c->ft = (fine_times){ sa, res->theta_start, c->M, 0 };
+    /* with a fine grid the resamplers read its times, not the kept grid's: those are
+     * made on the channels' threads, in ranges, as they come free (filter_channels) */
+    c->grid_late = c->grid && c->M != S;
     if (c->grid) {
         res->t_query = gb_big_alloc(c->n_out * sizeof *res->t_query);
         if (res->t_query == NULL)
             return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    if (c->grid && !c->grid_late) {
         if (grid_times(sa, res->theta_start, S, c->n_out, res->t_query, c->jobs) != GB_OK)
             return gb_error_code();
         c->t_first = res->t_query[0];
@@ -606,7 +613,7 @@ static int chain_jobs(const gb_chain_options *opt, size_t nsel)
 }
 
 /* Each slot's channels in at most `jobs` groups of nearly equal size, each with its own
- * resampler (planned here, on this thread). */
+ * resampler (made on the thread that runs the group: group_run). */
 static int plan_groups(chain_run *c)
 {
     gb_chain_result *res = c->res;
@@ -634,38 +641,20 @@ static int plan_groups(chain_run *c)
                                                      .ft = c->ft, .rc = GB_OK };
         }
     }
-    for (size_t q = 0; q < c->ngroups; q++) {
-        chain_group *g = &c->groups[q];
-        const rs_slot *sl = &c->slots[g->slot];
-        g->ft.piece = 0;
-        g->rs = c->M == c->S && c->grid
-            ? gb_resampler_create(sl->fs, sl->n, res->t_query, c->n_out, 0.0)
-            : gb_resampler_create_filled(sl->fs, sl->n, c->n_fine, c->t_first, c->t_last,
-                                         fill_fine_times, &g->ft, 0.0);
-        if (g->rs == NULL)
-            return gb_error_prefix("channel '%s': ", res->channels[c->members[g->first]].name);
-    }
+    (void)res;
     return GB_OK;
 }
 
-/* Per thread: the order spectrum and, with a fine grid, the order-domain decimator;
+/* Room for each thread's order spectrum and decimator (made on it: thread_processors);
  * every channel's source (a file's windows read under the lock) */
 static int plan_threads(chain_run *c)
 {
-    const size_t S = c->S, M = c->M;
     c->dec = calloc((size_t)c->jobs, sizeof *c->dec);
     c->ord = calloc((size_t)c->jobs, sizeof *c->ord);
     c->src = calloc(c->nsel > 0 ? c->nsel : 1, sizeof *c->src);
     c->lsrc = calloc(c->nsel > 0 ? c->nsel : 1, sizeof *c->lsrc);
     if (c->dec == NULL || c->ord == NULL || c->src == NULL || c->lsrc == NULL)
         return gb_error_set(GB_ENOMEM, "out of memory");
-    for (int t = 0; t < c->jobs; t++) {
-        if ((c->ord[t] = gb_orders_create(S)) == NULL)
-            return gb_error_code();
-        if (M != S && c->nsel > 0 &&
-            decimator_init(&c->dec[t], c->keep ? c->n_fine : M, c->keep ? c->n_out : S) != GB_OK)
-            return gb_error_code();
-    }
     for (size_t i = 0; i < c->nsel; i++) {
         gb_sample_source src;
         if (gb_recording_stream_source(c->in, c->sel[i], &src) != GB_OK)
@@ -721,14 +710,39 @@ static int plan_channels(chain_run *c)
     return GB_OK;
 }
 
-/* One group on thread t: its channels resampled together (sources read forward, block
- * by block), then each low-passed at S/2 orders and decimated to S per revolution, its
- * TSA, orders and index. A NaN/Inf or a read error names its channel. */
+/* Thread t's order spectrum and, with a fine grid, its order-domain decimator, made on
+ * it before its first group (FFTW_ESTIMATE plans on fftw_malloc'd buffers, under the
+ * planner's lock: the same plans on any thread) */
+static int thread_processors(chain_run *c, int t)
+{
+    const size_t S = c->S, M = c->M;
+    if (c->ord[t] == NULL && (c->ord[t] = gb_orders_create(S)) == NULL)
+        return gb_error_code();
+    if (M != S && c->dec[t].fwd == NULL &&
+        decimator_init(&c->dec[t], c->keep ? c->n_fine : M, c->keep ? c->n_out : S) != GB_OK)
+        return gb_error_code();
+    return GB_OK;
+}
+
+/* One group on thread t: its resampler made, its channels resampled together (sources
+ * read forward, block by block), then each low-passed at S/2 orders and decimated to S
+ * per revolution, its TSA, orders and index; the resampler destroyed. A NaN/Inf or a
+ * read error names its channel. */
 static int group_run(chain_run *c, chain_group *g, int t)
 {
     gb_chain_result *res = c->res;
     const size_t S = c->S, M = c->M, m = g->count;
     const size_t *mem = c->members + g->first;
+    if (thread_processors(c, t) != GB_OK)
+        return gb_error_prefix("channel '%s': ", res->channels[mem[0]].name);
+    const rs_slot *sl = &c->slots[g->slot];
+    g->ft.piece = 0;
+    g->rs = c->M == c->S && c->grid
+        ? gb_resampler_create(sl->fs, sl->n, res->t_query, c->n_out, 0.0)
+        : gb_resampler_create_filled(sl->fs, sl->n, c->n_fine, c->t_first, c->t_last,
+                                     fill_fine_times, &g->ft, 0.0);
+    if (g->rs == NULL)
+        return gb_error_prefix("channel '%s': ", res->channels[mem[0]].name);
     gb_sample_source *src = malloc(m * sizeof *src);
     double **y = malloc(m * sizeof *y);
     int rc = src == NULL || y == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
@@ -758,24 +772,70 @@ static int group_run(chain_run *c, chain_group *g, int t)
         else
             cc->index = cc->orders[c->opt->mesh_order];
     }
+    gb_resampler_destroy(g->rs);
+    g->rs = NULL;
     return rc;
 }
 
-/* the groups on c->jobs threads (FFTW plans all made before, in plan_channels); the
- * first group's error in their order, set again on this thread */
+/* The kept grid's times in ranges of at least GRID_RANGE, made by the channels' threads
+ * after their groups (grid_late): each time has the bits of the whole grid's. */
+enum { GRID_RANGE = 1 << 16, GRID_RANGES_MAX = 64 };
+
+typedef struct late_grid {
+    size_t n, ranges;
+    int rc[GRID_RANGES_MAX];
+    char msg[GRID_RANGES_MAX][256];
+} late_grid;
+
+static void late_grid_range(chain_run *c, late_grid *lg, size_t q)
+{
+    const size_t j0 = lg->n * q / lg->ranges, j1 = lg->n * (q + 1) / lg->ranges;
+    size_t piece = 0;
+    lg->rc[q] = gb_shaft_angle_times_uniform_range(gb_tach_shaft_angle(c->res->tach), c->res->theta_start,
+                                                   c->S, j0, j1, c->res->t_query + j0, &piece);
+    if (lg->rc[q] != GB_OK)
+        snprintf(lg->msg[q], sizeof lg->msg[q], "%s", gb_error_message());
+}
+
+/* the groups on c->jobs threads, each thread making its own processors and each group
+ * its resampler (thread_processors, group_run), then the late grid's ranges, taken in
+ * turn as threads come free; each thread's processors destroyed on it. The first
+ * group's error in their order (then the grid's), set again on this thread. */
 static int filter_channels(chain_run *c)
 {
-    const long ng = (long)c->ngroups;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(c->jobs)
-    for (long q = 0; q < ng; q++) {
-        chain_group *g = &c->groups[q];
-        g->rc = group_run(c, g, omp_get_thread_num());
-        if (g->rc != GB_OK)
-            snprintf(g->msg, sizeof g->msg, "%s", gb_error_message());
+    late_grid lg = { .n = c->grid_late ? c->n_out : 0 };
+    lg.ranges = lg.n / GRID_RANGE + (lg.n > 0);
+    if (lg.ranges > GRID_RANGES_MAX)
+        lg.ranges = GRID_RANGES_MAX;
+    const size_t ng = c->ngroups, ntasks = ng + lg.ranges;
+    atomic_size_t next;
+    atomic_init(&next, 0);
+#pragma omp parallel num_threads(c->jobs)
+    {
+        const int t = omp_get_thread_num();
+        for (;;) {
+            const size_t q = atomic_fetch_add_explicit(&next, 1, memory_order_relaxed);
+            if (q >= ntasks)
+                break;
+            if (q >= ng) {
+                late_grid_range(c, &lg, q - ng);
+                continue;
+            }
+            chain_group *g = &c->groups[q];
+            g->rc = group_run(c, g, t);
+            if (g->rc != GB_OK)
+                snprintf(g->msg, sizeof g->msg, "%s", gb_error_message());
+        }
+        decimator_free(&c->dec[t]);
+        gb_orders_destroy(c->ord[t]);
+        c->ord[t] = NULL;
     }
     for (size_t q = 0; q < c->ngroups; q++)
         if (c->groups[q].rc != GB_OK)
             return gb_error_set(c->groups[q].rc, "%s", c->groups[q].msg);
+    for (size_t q = 0; q < lg.ranges; q++)
+        if (lg.rc[q] != GB_OK)
+            return gb_error_set(lg.rc[q], "%s", lg.msg[q]);
     return GB_OK;
 }
 
