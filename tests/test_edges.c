@@ -625,6 +625,51 @@ static void test_edges_threads_same_bits(void **state)
     gb_test_train_free(&tr);
 }
 
+/* The threshold crossings are searched on several threads too, in segments of at least
+ * 128 Ki samples, each from the disarmed state and joined in order (edges.c,
+ * search_crossings): slow, chattering edges with hysteresis (where the state at a
+ * segment's start matters), at lengths that put the segments' starts at many phases of
+ * the pulses, armed and disarmed: 2, 3 and 4 threads find the same edges as one. */
+static void test_edges_search_segments_same_bits(void **state)
+{
+    (void)state;
+    gb_speed_profile p = gb_profile_steady(300.0);
+    p.phase0 = 0.3;
+    gb_pulse_synth_options so;
+    gb_pulse_synth_options_init(&so, 8);
+    so.bandwidth = 0.02;
+    gb_test_train tr;
+    assert_int_equal(gb_test_pulse_train(&p, 24.0, FS, &so, 0.1, 5, &tr), GB_OK);
+    gb_edge_options eo;
+    gb_edge_options_init(&eo);
+    eo.method = GB_EDGE_LINEAR;
+    int saved = gb_threads_set(1);
+    size_t checked = 0;
+    for (size_t cut = 0; cut < 40; cut++) {
+        /* 24 s = 614400 samples; shorter by up to 39 * 997 samples */
+        const size_t n = tr.n - cut * 997;
+        gb_threads_set(1);
+        double *one = NULL;
+        size_t n1 = 0;
+        assert_int_equal(gb_edges_detect(tr.x, n, FS, &eo, &one, &n1), GB_OK);
+        assert_true(n1 > 800);   /* 40 pulses a second */
+        for (int t = 2; t <= 4; t++) {
+            gb_threads_set(t);
+            double *many = NULL;
+            size_t nm = 0;
+            assert_int_equal(gb_edges_detect(tr.x, n, FS, &eo, &many, &nm), GB_OK);
+            if (nm != n1 || memcmp(many, one, n1 * sizeof *one) != 0)
+                fail_msg("%zu samples: %d threads find %zu edges, one thread %zu (or other times)", n, t, nm, n1);
+            free(many);
+            checked++;
+        }
+        free(one);
+    }
+    assert_int_equal(checked, 120);
+    gb_threads_set(saved);
+    gb_test_train_free(&tr);
+}
+
 int main(void)
 {
     gsl_set_error_handler_off();
@@ -642,6 +687,7 @@ int main(void)
         cmocka_unit_test(test_edges_levels),
         cmocka_unit_test(test_edges_failures),
         cmocka_unit_test(test_edges_threads_same_bits),
+        cmocka_unit_test(test_edges_search_segments_same_bits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1044,38 +1044,138 @@ static void time_block(void *ctx, size_t b, int t)
  * crossings (the hysteresis' state from one to the next), their times (each on its
  * own samples: in parallel, gb_threads()), and which of them are edges (each against
  * the edges kept before it). */
-static int scan_range(scan *sc, const double *xs, size_t wn, size_t g0, size_t kb, size_t ke)
+/* The crossings of xs[k0, end) in order, from the hysteresis' state L->armed (updated
+ * to the state at end) appended to L. */
+typedef struct cross_list {
+    size_t *k;
+    size_t n, cap;
+    int armed, oom;
+} cross_list;
+
+static void cross_push(cross_list *L, size_t k)
 {
-    const double sthr = sc->sthr, arm = sc->arm;
-    const size_t end = ke - g0;
-    size_t nc = 0, cap = 0;
-    crossing *cr = NULL;
-    for (size_t k = kb - g0; k < end; k++) {
+    if (L->n == L->cap) {
+        size_t ncap = L->cap ? 2 * L->cap : 1024;
+        size_t *p = realloc(L->k, ncap * sizeof *p);
+        if (p == NULL) {
+            L->oom = 1;
+            return;
+        }
+        L->k = p;
+        L->cap = ncap;
+    }
+    L->k[L->n++] = k;
+}
+
+static void search_range(const double *xs, size_t k0, size_t end, double arm, double sthr, cross_list *L)
+{
+    for (size_t k = k0; k < end && !L->oom; k++) {
         /* the state between edges, by a search each: disarmed, nothing happens until a
          * sample below `arm`, which arms (and may itself start a crossing); armed,
          * until the next crossing of sthr */
-        if (!sc->armed) {
+        if (!L->armed) {
             k = next_below(xs, k, end, arm);
             if (k >= end)
                 break;
-            sc->armed = 1;
+            L->armed = 1;
         }
         k = next_crossing(xs, k, end, sthr);
         if (k >= end)
             break;
-        sc->armed = 0;
-        if (nc == cap) {
-            size_t ncap = cap ? 2 * cap : 1024;
-            crossing *p = realloc(cr, ncap * sizeof *p);
-            if (p == NULL) {
-                free(cr);
-                return gb_error_set(GB_ENOMEM, "out of memory");
-            }
-            cr = p;
-            cap = ncap;
-        }
-        cr[nc++].k = k;
+        L->armed = 0;
+        cross_push(L, k);
     }
+}
+
+/* The search on several threads: segment s (of at least SEARCH_SEGMENT samples) is
+ * searched from the disarmed state, then joined in order. Entered armed, a segment's
+ * first crossing is the first crossing of the threshold in it (k1); from k1 + 1 on both
+ * states are disarmed (the armed search crossed at k1; the disarmed one either crossed
+ * at k1 too or never armed before it), so its crossings after k1 are the true ones; a
+ * segment without such a crossing holds none and leaves the state armed. The same
+ * crossings as one search over the whole. */
+enum { SEARCH_SEGMENT = 1 << 17, SEARCH_MAX_SEGMENTS = 16 };
+
+typedef struct search_job {
+    const double *xs;
+    size_t k0, end, nseg;
+    double arm, sthr;
+    cross_list L[SEARCH_MAX_SEGMENTS];
+} search_job;
+
+static size_t segment_start(const search_job *j, size_t s)
+{
+    return j->k0 + (j->end - j->k0) * s / j->nseg;
+}
+
+static void search_segment(void *ctx, size_t s, int t)
+{
+    (void)t;
+    search_job *j = ctx;
+    search_range(j->xs, segment_start(j, s), segment_start(j, s + 1), j->arm, j->sthr, &j->L[s]);
+}
+
+/* every crossing of xs[k0, end) into L (from the state L->armed) */
+static void search_crossings(const double *xs, size_t k0, size_t end, double arm, double sthr, cross_list *L)
+{
+    int nt = gb_threads();
+    size_t nseg = end > k0 ? (end - k0) / SEARCH_SEGMENT : 0;
+    if (nseg > (size_t)nt)
+        nseg = (size_t)nt;
+    if (nseg > SEARCH_MAX_SEGMENTS)
+        nseg = SEARCH_MAX_SEGMENTS;
+    if (nseg < 2) {
+        search_range(xs, k0, end, arm, sthr, L);
+        return;
+    }
+    search_job *j = calloc(1, sizeof *j);
+    if (j == NULL) {
+        search_range(xs, k0, end, arm, sthr, L);
+        return;
+    }
+    *j = (search_job){ .xs = xs, .k0 = k0, .end = end, .nseg = nseg, .arm = arm, .sthr = sthr };
+    j->L[0].armed = L->armed;   /* the first segment from the true state */
+    gb_parallel_for(nseg, (int)nseg, search_segment, j);
+    int armed = L->armed;
+    for (size_t s = 0; s < nseg && !L->oom; s++) {
+        const cross_list *S = &j->L[s];
+        L->oom |= S->oom;
+        size_t from = 0;
+        if (s > 0 && armed) {
+            const size_t a = segment_start(j, s), b = segment_start(j, s + 1);
+            const size_t k1 = next_crossing(xs, a, b, sthr);
+            if (k1 >= b)
+                continue;   /* none in it: still armed */
+            cross_push(L, k1);
+            while (from < S->n && S->k[from] <= k1)
+                from++;
+        }
+        for (size_t i = from; i < S->n; i++)
+            cross_push(L, S->k[i]);
+        armed = S->armed;
+    }
+    L->armed = armed;
+    for (size_t s = 0; s < nseg; s++)
+        free(j->L[s].k);
+    free(j);
+}
+
+static int scan_range(scan *sc, const double *xs, size_t wn, size_t g0, size_t kb, size_t ke)
+{
+    const double sthr = sc->sthr, arm = sc->arm;
+    const size_t end = ke - g0;
+    cross_list L = { .armed = sc->armed };
+    search_crossings(xs, kb - g0, end, arm, sthr, &L);
+    sc->armed = L.armed;
+    const size_t nc = L.n;
+    crossing *cr = L.oom ? NULL : malloc((nc > 0 ? nc : 1) * sizeof *cr);
+    if (cr == NULL) {
+        free(L.k);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    for (size_t i = 0; i < nc; i++)
+        cr[i].k = L.k[i];
+    free(L.k);
     const int nt = nc >= PARALLEL_CROSSINGS ? gb_threads() : 1;
     if (nt > 1) {
         timing_job job = { sc, xs, wn, g0, cr, nc };
