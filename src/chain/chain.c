@@ -616,7 +616,6 @@ static int chain_jobs(const gb_chain_options *opt, size_t nsel)
  * resampler (made on the thread that runs the group: group_run). */
 static int plan_groups(chain_run *c)
 {
-    gb_chain_result *res = c->res;
     const size_t nsel = c->nsel;
     c->groups = calloc(nsel > 0 ? nsel : 1, sizeof *c->groups);
     c->members = calloc(nsel > 0 ? nsel : 1, sizeof *c->members);
@@ -641,7 +640,6 @@ static int plan_groups(chain_run *c)
                                                      .ft = c->ft, .rc = GB_OK };
         }
     }
-    (void)res;
     return GB_OK;
 }
 
