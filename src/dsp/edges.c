@@ -9,6 +9,7 @@
  * steps, each timed at its own midpoint. */
 #include "gearbench/tach.h"
 #include "gearbench/error.h"
+#include "common/trace.h"
 #include "dsp_internal.h"
 #include "tach_internal.h"
 #include "common/threads.h"
@@ -151,6 +152,138 @@ static size_t walk_step(const walker *w)
     return w->x != NULL ? (w->n > 0 ? w->n : 1) : WALK;
 }
 
+/* ---- the levels' two passes over a channel in memory, on several threads ----
+ * Blocks of at least LEVEL_BLOCK samples on gb_threads() threads (the edges' own
+ * count, common/threads.h): the extremes are the blocks' combined in block order (what
+ * the pass over the whole gives: the first of equal values kept), the histogram the sum
+ * of each thread's counts (integers: the same on any count and split). */
+enum { LEVEL_BLOCK = 1 << 17, LEVEL_MAX_THREADS = 16 };
+
+typedef struct level_job {
+    const double *x;
+    size_t n, nb;                  /* nb blocks of x[n] */
+    double lo, width;              /* the histogram's range */
+    double *mn, *mx;               /* [nb] each block's extremes */
+    unsigned char *finite;         /* [nb] */
+    size_t *h[LEVEL_MAX_THREADS];  /* each thread's counts, its scratch */
+    size_t *hw[LEVEL_MAX_THREADS];
+    uint32_t *sub[LEVEL_MAX_THREADS];
+} level_job;
+
+static void block_range(const level_job *j, size_t b, size_t *a, size_t *m)
+{
+    /* block starts are multiples of 4, as fill_hist's sub-histograms expect of the
+     * whole channel's samples (the counts do not depend on it) */
+    const size_t per = ((j->n + j->nb - 1) / j->nb + 3) & ~(size_t)3;
+    *a = b * per < j->n ? b * per : j->n;
+    *m = j->n - *a < per ? j->n - *a : per;
+}
+
+static void extremes_block(void *ctx, size_t b, int t)
+{
+    (void)t;
+    level_job *j = ctx;
+    size_t a, m;
+    block_range(j, b, &a, &m);
+    j->mn[b] = INFINITY;
+    j->mx[b] = -INFINITY;
+    j->finite[b] = m == 0 || (unsigned char)min_max_finite(j->x + a, m, &j->mn[b], &j->mx[b]);
+}
+
+static void hist_block(void *ctx, size_t b, int t)
+{
+    level_job *j = ctx;
+    size_t a, m;
+    block_range(j, b, &a, &m);
+    if (m == 0)
+        return;
+    fill_hist(j->hw[t], j->sub[t], j->x + a, m, j->lo, j->width);
+    for (size_t k = 0; k < HIST_BINS; k++)
+        j->h[t][k] += j->hw[t][k];
+}
+
+static void level_job_free(level_job *j)
+{
+    free(j->mn);
+    free(j->mx);
+    free(j->finite);
+    for (int q = 0; q < LEVEL_MAX_THREADS; q++) {
+        free(j->h[q]);
+        free(j->hw[q]);
+        free(j->sub[q]);
+    }
+}
+
+/* The job for x[n] on nt threads (its buffers allocated): GB_OK, or GB_ENOTIMPL (not
+ * set) when x is better done in one pass (short, one thread, or no memory). */
+static int level_job_init(level_job *j, const double *x, size_t n, int *nt)
+{
+    memset(j, 0, sizeof *j);
+    int t = gb_threads();
+    if (t > LEVEL_MAX_THREADS)
+        t = LEVEL_MAX_THREADS;
+    if (t < 2 || n < 2 * (size_t)LEVEL_BLOCK)
+        return GB_ENOTIMPL;
+    size_t nb = n / LEVEL_BLOCK;
+    if (nb > 4 * (size_t)t)
+        nb = 4 * (size_t)t;
+    if ((size_t)t > nb)
+        t = (int)nb;
+    j->x = x;
+    j->n = n;
+    j->nb = nb;
+    j->mn = malloc(nb * sizeof *j->mn);
+    j->mx = malloc(nb * sizeof *j->mx);
+    j->finite = malloc(nb);
+    int ok = j->mn != NULL && j->mx != NULL && j->finite != NULL;
+    for (int q = 0; ok && q < t; q++) {
+        j->h[q] = malloc(HIST_BINS * sizeof *j->h[q]);
+        j->hw[q] = malloc(HIST_BINS * sizeof *j->hw[q]);
+        j->sub[q] = malloc(4 * HIST_BINS * sizeof *j->sub[q]);
+        ok = j->h[q] != NULL && j->hw[q] != NULL && j->sub[q] != NULL;
+    }
+    *nt = t;
+    if (!ok) {
+        level_job_free(j);
+        return GB_ENOTIMPL;
+    }
+    return GB_OK;
+}
+
+/* The extremes of x[n] (GB_OK), or the first non-finite sample's error. */
+static int extremes_parallel(level_job *j, int nt, double *mn_out, double *mx_out)
+{
+    gb_parallel_for(j->nb, nt, extremes_block, j);
+    double mn = INFINITY, mx = -INFINITY;
+    for (size_t b = 0; b < j->nb; b++) {
+        if (!j->finite[b]) {
+            size_t a, m;
+            block_range(j, b, &a, &m);
+            size_t bad = a + gb_first_nonfinite(j->x + a, m);
+            return gb_error_set(GB_EDATA, "pulse channel is not finite at sample %zu (%g)", bad, j->x[bad]);
+        }
+        mn = j->mn[b] < mn ? j->mn[b] : mn;
+        mx = j->mx[b] > mx ? j->mx[b] : mx;
+    }
+    *mn_out = mn;
+    *mx_out = mx;
+    return GB_OK;
+}
+
+/* h[HIST_BINS] = the histogram of x[n] over [lo, lo + HIST_BINS width) */
+static void hist_parallel(level_job *j, int nt, double lo, double width, size_t *h)
+{
+    j->lo = lo;
+    j->width = width;
+    for (int q = 0; q < nt; q++)
+        memset(j->h[q], 0, HIST_BINS * sizeof *j->h[q]);
+    gb_parallel_for(j->nb, nt, hist_block, j);
+    memset(h, 0, HIST_BINS * sizeof *h);
+    for (int q = 0; q < nt; q++)
+        for (size_t k = 0; k < HIST_BINS; k++)
+            h[k] += j->h[q][k];
+}
+
 /* The histogram of x[n] over its robust range: a coarse pass over the full range finds
  * the 0.1 % and 99.9 % quantiles (rare spikes excluded), a second histogram over that
  * range padded by 5 % gives the levels. *h (HIST_BINS, malloc'd) for the caller. */
@@ -159,8 +292,16 @@ static int robust_hist_walk(const walker *w, size_t **h_out, double *lo_out, dou
     const size_t n = w->n, step = walk_step(w);
     if (n < 2 || (w->x == NULL && w->src == NULL))
         return gb_error_set(GB_EDATA, "pulse channel has %zu samples: no pulses", n);
+    /* a channel in memory on several threads (the same extremes and counts) */
+    level_job job;
+    int nt = 1;
+    const int par = w->x != NULL && level_job_init(&job, w->x, n, &nt) == GB_OK;
     double mn = INFINITY, mx = -INFINITY;
-    for (size_t a = 0; a < n; a += step) {
+    if (par && extremes_parallel(&job, nt, &mn, &mx) != GB_OK) {
+        level_job_free(&job);
+        return gb_error_code();
+    }
+    for (size_t a = 0; !par && a < n; a += step) {
         const size_t m = n - a < step ? n - a : step;
         const double *p = walk_get(w, a, a + m);
         if (p == NULL)
@@ -173,14 +314,19 @@ static int robust_hist_walk(const walker *w, size_t **h_out, double *lo_out, dou
         mn = wmn < mn ? wmn : mn;
         mx = wmx > mx ? wmx : mx;
     }
-    if (!(mx > mn) || (mx - mn) <= 1e-12 * fmax(fabs(mx), fabs(mn)))
+    if (!(mx > mn) || (mx - mn) <= 1e-12 * fmax(fabs(mx), fabs(mn))) {
+        if (par)
+            level_job_free(&job);
         return gb_error_set(GB_EDATA, "pulse channel is constant (%g): no pulses", mn);
+    }
     size_t *h = malloc(HIST_BINS * sizeof *h), *hw = malloc(HIST_BINS * sizeof *hw);
     uint32_t *sub = malloc(4 * HIST_BINS * sizeof *sub);
     if (h == NULL || hw == NULL || sub == NULL) {
         free(h);
         free(hw);
         free(sub);
+        if (par)
+            level_job_free(&job);
         return gb_error_set(GB_ENOMEM, "out of memory");
     }
     double lo = mn, width = (mx - mn) / HIST_BINS;
@@ -199,6 +345,10 @@ static int robust_hist_walk(const walker *w, size_t **h_out, double *lo_out, dou
             lo = fmax(mn, r0 - pad);
             width = (hi - lo) / HIST_BINS;
         }
+        if (par) {
+            hist_parallel(&job, nt, lo, width, h);
+            continue;
+        }
         memset(h, 0, HIST_BINS * sizeof *h);
         for (size_t a = 0; a < n; a += step) {
             const size_t m = n - a < step ? n - a : step;
@@ -214,6 +364,8 @@ static int robust_hist_walk(const walker *w, size_t **h_out, double *lo_out, dou
     }
     free(sub);
     free(hw);
+    if (par)
+        level_job_free(&job);
     if (rc != GB_OK) {
         free(h);
         return rc;
@@ -892,38 +1044,138 @@ static void time_block(void *ctx, size_t b, int t)
  * crossings (the hysteresis' state from one to the next), their times (each on its
  * own samples: in parallel, gb_threads()), and which of them are edges (each against
  * the edges kept before it). */
-static int scan_range(scan *sc, const double *xs, size_t wn, size_t g0, size_t kb, size_t ke)
+/* The crossings of xs[k0, end) in order, from the hysteresis' state L->armed (updated
+ * to the state at end) appended to L. */
+typedef struct cross_list {
+    size_t *k;
+    size_t n, cap;
+    int armed, oom;
+} cross_list;
+
+static void cross_push(cross_list *L, size_t k)
 {
-    const double sthr = sc->sthr, arm = sc->arm;
-    const size_t end = ke - g0;
-    size_t nc = 0, cap = 0;
-    crossing *cr = NULL;
-    for (size_t k = kb - g0; k < end; k++) {
+    if (L->n == L->cap) {
+        size_t ncap = L->cap ? 2 * L->cap : 1024;
+        size_t *p = realloc(L->k, ncap * sizeof *p);
+        if (p == NULL) {
+            L->oom = 1;
+            return;
+        }
+        L->k = p;
+        L->cap = ncap;
+    }
+    L->k[L->n++] = k;
+}
+
+static void search_range(const double *xs, size_t k0, size_t end, double arm, double sthr, cross_list *L)
+{
+    for (size_t k = k0; k < end && !L->oom; k++) {
         /* the state between edges, by a search each: disarmed, nothing happens until a
          * sample below `arm`, which arms (and may itself start a crossing); armed,
          * until the next crossing of sthr */
-        if (!sc->armed) {
+        if (!L->armed) {
             k = next_below(xs, k, end, arm);
             if (k >= end)
                 break;
-            sc->armed = 1;
+            L->armed = 1;
         }
         k = next_crossing(xs, k, end, sthr);
         if (k >= end)
             break;
-        sc->armed = 0;
-        if (nc == cap) {
-            size_t ncap = cap ? 2 * cap : 1024;
-            crossing *p = realloc(cr, ncap * sizeof *p);
-            if (p == NULL) {
-                free(cr);
-                return gb_error_set(GB_ENOMEM, "out of memory");
-            }
-            cr = p;
-            cap = ncap;
-        }
-        cr[nc++].k = k;
+        L->armed = 0;
+        cross_push(L, k);
     }
+}
+
+/* The search on several threads: segment s (of at least SEARCH_SEGMENT samples) is
+ * searched from the disarmed state, then joined in order. Entered armed, a segment's
+ * first crossing is the first crossing of the threshold in it (k1); from k1 + 1 on both
+ * states are disarmed (the armed search crossed at k1; the disarmed one either crossed
+ * at k1 too or never armed before it), so its crossings after k1 are the true ones; a
+ * segment without such a crossing holds none and leaves the state armed. The same
+ * crossings as one search over the whole. */
+enum { SEARCH_SEGMENT = 1 << 17, SEARCH_MAX_SEGMENTS = 16 };
+
+typedef struct search_job {
+    const double *xs;
+    size_t k0, end, nseg;
+    double arm, sthr;
+    cross_list L[SEARCH_MAX_SEGMENTS];
+} search_job;
+
+static size_t segment_start(const search_job *j, size_t s)
+{
+    return j->k0 + (j->end - j->k0) * s / j->nseg;
+}
+
+static void search_segment(void *ctx, size_t s, int t)
+{
+    (void)t;
+    search_job *j = ctx;
+    search_range(j->xs, segment_start(j, s), segment_start(j, s + 1), j->arm, j->sthr, &j->L[s]);
+}
+
+/* every crossing of xs[k0, end) into L (from the state L->armed) */
+static void search_crossings(const double *xs, size_t k0, size_t end, double arm, double sthr, cross_list *L)
+{
+    int nt = gb_threads();
+    size_t nseg = end > k0 ? (end - k0) / SEARCH_SEGMENT : 0;
+    if (nseg > (size_t)nt)
+        nseg = (size_t)nt;
+    if (nseg > SEARCH_MAX_SEGMENTS)
+        nseg = SEARCH_MAX_SEGMENTS;
+    if (nseg < 2) {
+        search_range(xs, k0, end, arm, sthr, L);
+        return;
+    }
+    search_job *j = calloc(1, sizeof *j);
+    if (j == NULL) {
+        search_range(xs, k0, end, arm, sthr, L);
+        return;
+    }
+    *j = (search_job){ .xs = xs, .k0 = k0, .end = end, .nseg = nseg, .arm = arm, .sthr = sthr };
+    j->L[0].armed = L->armed;   /* the first segment from the true state */
+    gb_parallel_for(nseg, (int)nseg, search_segment, j);
+    int armed = L->armed;
+    for (size_t s = 0; s < nseg && !L->oom; s++) {
+        const cross_list *S = &j->L[s];
+        L->oom |= S->oom;
+        size_t from = 0;
+        if (s > 0 && armed) {
+            const size_t a = segment_start(j, s), b = segment_start(j, s + 1);
+            const size_t k1 = next_crossing(xs, a, b, sthr);
+            if (k1 >= b)
+                continue;   /* none in it: still armed */
+            cross_push(L, k1);
+            while (from < S->n && S->k[from] <= k1)
+                from++;
+        }
+        for (size_t i = from; i < S->n; i++)
+            cross_push(L, S->k[i]);
+        armed = S->armed;
+    }
+    L->armed = armed;
+    for (size_t s = 0; s < nseg; s++)
+        free(j->L[s].k);
+    free(j);
+}
+
+static int scan_range(scan *sc, const double *xs, size_t wn, size_t g0, size_t kb, size_t ke)
+{
+    const double sthr = sc->sthr, arm = sc->arm;
+    const size_t end = ke - g0;
+    cross_list L = { .armed = sc->armed };
+    search_crossings(xs, kb - g0, end, arm, sthr, &L);
+    sc->armed = L.armed;
+    const size_t nc = L.n;
+    crossing *cr = L.oom ? NULL : malloc((nc > 0 ? nc : 1) * sizeof *cr);
+    if (cr == NULL) {
+        free(L.k);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    for (size_t i = 0; i < nc; i++)
+        cr[i].k = L.k[i];
+    free(L.k);
     const int nt = nc >= PARALLEL_CROSSINGS ? gb_threads() : 1;
     if (nt > 1) {
         timing_job job = { sc, xs, wn, g0, cr, nc };
@@ -1037,6 +1289,7 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
                    : levels_about(x, n, opt->threshold, &lv);
     if (rc != GB_OK && !indistinct)
         return rc;
+    gb_trace_mark("tach levels");
     if (indistinct) {
         char why[512];
         snprintf(why, sizeof why, "%s", gb_error_message());
@@ -1058,6 +1311,7 @@ int gb_edges_detect(const double *x, size_t n, double fs, const gb_edge_options 
     }
     if ((rc = scan_range(&sc, xs, n, 0, 0, n > 0 ? n - 1 : 0)) != GB_OK)
         goto done;
+    gb_trace_mark("tach edges");
     if (sc.slow > 0) {
         /* crossings that are no steps: levels that drift through the threshold (AC
          * coupling) or edges slower than the level windows. The steps, each timed at
