@@ -6,8 +6,9 @@
 # and v4; the rows of a k x N matrix are read by range), of the streamed conversions
 # (`info -o` HDF5 and WAV), and of `simulate` writing its recording as it integrates
 # (HDF5; CSV for 60 and 600 s: flat; MAT v5, TDMS and UFF58 for 600 s), against the
-# 500 MB target. `resample` is not here: it holds its angle-domain output (docs/io.md
-# "Memory"), some 20 GB for 2 hours.
+# 500 MB target; and `resample` streaming its angle-domain output through its own
+# filter (docs/angle.md "The streamed filter") on 60 s, 600 s and 2 h of the same
+# recording (flat in duration), to HDF5 and (60 s, 600 s) CSV.
 #     bench/bench_memory.sh [GEARBENCH]        (make bench-memory)
 # GB_BENCH_DATA=DIR keeps the recordings there (20 GB; made once, reused); else a
 # temporary folder. The simulations run for 600, 1800 and 3600 s of recording (flat:
@@ -38,6 +39,12 @@ if [ ! -s "$data/m120_4.mat" ]; then
     echo "== generating $data/m120_4.mat (2 h, an 8 x N int16 matrix, MAT v4)"
     nice "$py" "$here/gen_mat_rows.py" "$data/m120_4.mat" 7200 --version 4 || exit 1
 fi
+for d in 60 600; do
+    if [ ! -s "$data/w$d.wav" ]; then
+        echo "== generating $data/w$d.wav ($d s, 8 channels, 25.6 kHz)"
+        nice "$py" "$here/gen_recording.py" "$data/w$d.wav" "$d" || exit 1
+    fi
+done
 over=0
 row() {   # label args...
     local label=$1
@@ -60,6 +67,14 @@ row "info 2 h WAV (16-bit, 2.9 GB)" info "$data/w120.wav"
 row "info 2 h HDF5 (float64, 11.8 GB)" info "$data/h120.h5"
 row "tsa 2 h WAV, all 6 channels" tsa "$data/w120.wav" --tach tach_worm
 row "tsa 2 h HDF5, all 6 channels" tsa "$data/h120.h5" --tach tach_worm
+for d in 60 600; do
+    row "resample $d s WAV, 6 channels -o HDF5 (streamed)" resample "$data/w$d.wav" --tach tach_worm -o "$tmp/rs.h5"
+    rm -f "$tmp/rs.h5"
+    row "resample $d s WAV, 6 channels -o CSV (streamed)" resample "$data/w$d.wav" --tach tach_worm -o "$tmp/rs.csv"
+    rm -f "$tmp/rs.csv"
+done
+row "resample 2 h WAV, 6 channels -o HDF5 (8.3 GB)" resample "$data/w120.wav" --tach tach_worm -o "$tmp/rs.h5"
+rm -f "$tmp/rs.h5"
 row "te 2 h HDF5 (both tachs, no -o)" te "$data/h120.h5" --worm-tach tach_worm --gear-tach tach_gear
 row "info 2 h FLAC (16-bit, 1.9 GB)" info "$data/f120.flac"
 row "tsa 2 h FLAC, all 6 channels" tsa "$data/f120.flac" --tach tach_worm

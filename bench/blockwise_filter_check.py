@@ -1,13 +1,17 @@
 #!/usr/bin/python3
-"""Why `resample` still holds its output (docs/io.md "Memory", docs/robustness.md
-"Bounded memory"): its order-domain anti-alias filter is an ideal low-pass over the whole
+"""Why `resample` has a filter of its own (docs/angle.md "The streamed filter",
+docs/robustness.md "Bounded memory"): the chain's order-domain anti-alias filter (what
+`tsa` applies to the TSA, and gb_chain_run to a kept signal) is an ideal low-pass over the whole
 R revolutions (the r2c of R M fine points, bins up to R S / 2 kept, the c2r of R S:
 src/chain/chain.c, decimator_run), a circular filter whose impulse response (a Dirichlet
 kernel) decays as 1/m. A blockwise (overlap-save) version, blocks of Rb revolutions each
 filtered the same way with Ro revolutions of overlap on both sides (and the far end of the
 signal beside each end, as the circular filter sees it), differs from it by about
 1/sqrt(Ro) of the content near S/2, nowhere near rounding. This measures it on white
-noise (content on both sides of S/2, as a noisy accelerometer's fine grid has).
+noise (content on both sides of S/2, as a noisy accelerometer's fine grid has). The
+streamed filter of `resample` (src/dsp/order_filter.c) is therefore a fixed FIR, not a
+blockwise copy of the ideal one: its own blocks give its own output to rounding
+(python/tests/test_order_filter.py).
 
     blockwise_filter_check.py
 """

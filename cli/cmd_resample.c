@@ -7,6 +7,7 @@
 #include "gearbench/chain.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -44,6 +45,100 @@ static const cli_positional positionals[] = {
 
 extern const gb_command gb_cmd_resample;
 
+/* The chain's streamed output into the recording writer, a block at a time
+ * (gb_chain_stream_file): the channels and the time channel added once the
+ * revolutions are known, the samples appended as they come, the meta at the end. */
+typedef struct resample_out {
+    gb_recording_writer *w;
+    size_t time_channel;     /* writer index of time_at_angle_s, or SIZE_MAX */
+} resample_out;
+
+static int out_begin(void *ctx, const gb_chain_result *res)
+{
+    resample_out *o = ctx;
+    const size_t n = res->revolutions * res->samples_per_rev;
+    const double rate = (double)res->samples_per_rev;
+    int rc = GB_OK, have_time = 0;
+    for (size_t i = 0; rc == GB_OK && i < res->n_channels; i++) {
+        have_time |= strcmp(res->channels[i].name, "time_at_angle_s") == 0;
+        rc = gb_recording_writer_add(o->w, res->channels[i].name, res->channels[i].unit, rate, 0, n);
+    }
+    o->time_channel = SIZE_MAX;
+    if (rc == GB_OK && !have_time) {
+        rc = gb_recording_writer_add(o->w, "time_at_angle_s", "s", rate, 0, n);
+        o->time_channel = res->n_channels;
+    }
+    return rc;
+}
+
+static int out_samples(void *ctx, const size_t *chan, size_t k, const double *const *y,
+                       const double *t, size_t n)
+{
+    resample_out *o = ctx;
+    int rc = GB_OK;
+    for (size_t i = 0; rc == GB_OK && i < k; i++)
+        rc = gb_recording_writer_append(o->w, chan[i], y[i], n);
+    if (rc == GB_OK && t != NULL && o->time_channel != SIZE_MAX)
+        rc = gb_recording_writer_append(o->w, o->time_channel, t, n);
+    return rc;
+}
+
+/* the chain's options as angle_run_chain sets them, for the streamed run */
+static int stream_chain(const angle_args *a, gb_chain_result **res_out)
+{
+    *res_out = NULL;
+    int rc = angle_check_ppr("resample", a);
+    if (rc != 0)
+        return rc;
+    gb_chain_options opt;
+    gb_chain_options_init(&opt);
+    tach_cli_to_chain(&a->t, &opt);
+    opt.samples_per_rev = (size_t)a->samples_per_rev;
+    opt.mesh_order = (size_t)a->mesh_order;
+    opt.channels = (const char *const *)a->channels;
+    opt.n_channels = a->n_channels;
+    opt.jobs = (int)a->jobs;
+    opt.from_s = a->r.from_s;
+    opt.to_s = a->r.to_s;
+    /* the resampled signals are valid over any speed law (the anti-aliasing is in
+     * orders, the fine grid sized for the slowest speed: docs/angle.md), so a run-up is
+     * resampled, not refused; only a TSA needs a steady speed */
+    opt.max_speed_variation = INFINITY;
+    gb_read_options ro;
+    read_cli_to_options(&a->r, &ro);
+    gb_write_options wo = { .format = cli_output_format(a->output), .float32 = a->float32,
+                            .deflate_level = -1 };
+    resample_out o = { .w = gb_recording_writer_create(a->output, &wo) };
+    if (o.w == NULL)
+        return cli_fail("resample", gb_error_code(), NULL);
+    gb_chain_stream st = { out_begin, out_samples, &o };
+    gb_chain_result *res = gb_chain_stream_file(a->rec, &ro, &opt, &st);
+    if (res == NULL) {
+        gb_recording_writer_abort(o.w);
+        if (a->t.ppr == 0 && gb_error_code() == GB_EINVAL && strstr(gb_error_message(), "has no ppr attribute"))
+            return cli_usage("resample", "tach channel '%s' has no ppr attribute: give --ppr N", a->tach);
+        return cli_fail("resample", gb_error_code(), NULL);
+    }
+    gb_recording *meta = gb_recording_create();
+    int lr = meta == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : angle_set_meta(meta, res, a->tach);
+    if (lr != GB_OK) {
+        gb_recording_writer_abort(o.w);
+        lr = gb_error_code();
+    } else {
+        lr = gb_recording_writer_finish(o.w, meta);
+    }
+    gb_recording_destroy(meta);
+    if (lr != GB_OK) {
+        gb_chain_result_destroy(res);
+        return cli_fail("resample", lr, NULL);
+    }
+    if (a->t.tape_correction)
+        fprintf(stderr, "gearbench resample: tach '%s': tape geometry estimated from this recording; it "
+                        "removes everything synchronous with this shaft from its own angle\n", a->tach);
+    *res_out = res;
+    return 0;
+}
+
 static int run_resample(int argc, char **argv)
 {
     angle_args a;
@@ -56,25 +151,8 @@ static int run_resample(int argc, char **argv)
         angle_args_free(&a);
         return rc < 0 ? 0 : rc;
     }
-    /* the resampled signals are valid over any speed law (the anti-aliasing is in orders,
-     * the fine grid sized for the slowest speed: docs/angle.md), so a run-up is resampled,
-     * not refused; only a TSA needs a steady speed */
-    a.max_speed_variation = INFINITY;
     gb_chain_result *res = NULL;
-    rc = angle_run_chain("resample", &a, 1, &res);
-    if (rc == 0) {
-        const size_t n = res->revolutions * res->samples_per_rev;
-        const double rate = (double)res->samples_per_rev;
-        gb_recording *out = gb_recording_create();
-        int lr = out == NULL ? GB_ENOMEM : angle_set_meta(out, res, a.tach);
-        for (size_t i = 0; lr == GB_OK && i < res->n_channels; i++) {
-            lr = gb_recording_add(out, res->channels[i].name, res->channels[i].unit, rate, res->channels[i].angle, n);
-        }
-        if (lr == GB_OK && gb_recording_find(out, "time_at_angle_s") < 0)
-            lr = gb_recording_add(out, "time_at_angle_s", "s", rate, res->t_query, n);
-        rc = lr != GB_OK ? cli_fail("resample", lr, NULL) : angle_write("resample", &a, out);
-        gb_recording_destroy(out);
-    }
+    rc = stream_chain(&a, &res);
     if (rc == 0) {
         if (a.json) {
             json_t *doc = json_object(), *names = json_array();

@@ -717,6 +717,170 @@ static void large_offset_keeps_small_ripple(void **state)
     free(yx);
 }
 
+/* ---- the streamed order-domain filter (gb_order_filter) ----------------------------- */
+typedef struct capture {
+    double **y;
+    size_t nch, n, cap;
+} capture;
+
+static int capture_sink(void *ctx, const double *const *y, size_t n)
+{
+    capture *c = ctx;
+    if (c->n + n > c->cap)
+        return gb_error_set(GB_EINVAL, "capture: %zu + %zu outputs past %zu", c->n, n, c->cap);
+    for (size_t i = 0; i < c->nch; i++)
+        memcpy(c->y[i] + c->n, y[i], n * sizeof *y[i]);
+    c->n += n;
+    return GB_OK;
+}
+
+/* x[i] = sum_k A_k cos(k 2 pi i / M + phi_k) over the orders given, periodic in R M */
+static double orders_at(double i, size_t M, const double *ord, const double *amp, size_t no)
+{
+    double v = 0.0;
+    for (size_t k = 0; k < no; k++)
+        v += amp[k] * cos(ord[k] * 2.0 * M_PI * i / (double)M + 0.3 * (double)k + 0.1);
+    return v;
+}
+
+/* R revolutions of M points extended periodically by lead on each side, pushed in
+ * chunks of `chunk` (0: all at once) through the filter; out[R S] (2 channels: x and
+ * -2 x) */
+static void filter_periodic(size_t M, size_t S, size_t R, const double *ord, const double *amp,
+                            size_t no, size_t chunk, double *out0, double *out1)
+{
+    const size_t n_out = R * S, n_fine = R * M;
+    double *y[2] = { out0, out1 };
+    capture cap = { y, 2, 0, n_out };
+    gb_order_filter *f = gb_order_filter_create(M, S, 2, n_out, capture_sink, &cap);
+    if (f == NULL)
+        fail_msg("order filter M = %zu, S = %zu: %s", M, S, gb_error_message());
+    const size_t lead = gb_order_filter_lead(M, S);
+    assert_int_equal(gb_order_filter_half_lengths(f, NULL, NULL), lead);
+    const size_t total = n_fine + 2 * lead;
+    double *x0 = malloc(total * sizeof *x0), *x1 = malloc(total * sizeof *x1);
+    assert_non_null(x0);
+    assert_non_null(x1);
+    for (size_t i = 0; i < total; i++) {
+        long long m = ((long long)i - (long long)lead) % (long long)n_fine;
+        if (m < 0)
+            m += (long long)n_fine;
+        x0[i] = orders_at((double)m, M, ord, amp, no);
+        x1[i] = -2.0 * x0[i];
+    }
+    if (chunk == 0)
+        chunk = total;
+    for (size_t a = 0; a < total; a += chunk) {
+        size_t m = total - a < chunk ? total - a : chunk;
+        const double *xs[2] = { x0 + a, x1 + a };
+        assert_int_equal(gb_order_filter_push(f, xs, m), GB_OK);
+    }
+    assert_int_equal(gb_order_filter_finish(f), GB_OK);
+    assert_int_equal(cap.n, n_out);
+    gb_order_filter_destroy(f);
+    free(x0);
+    free(x1);
+}
+
+/* Orders below S/2 keep their amplitude and phase, orders above S/2 leave nothing
+ * (each would fold onto S - k), at integer and non-integer M / S; the second channel
+ * is -2 times the first. Truth: the same orders evaluated at the S-grid angles. */
+static void order_filter_known_orders(void **state)
+{
+    (void)state;
+    static const size_t cases[][3] = { { 1280, 1024, 30 }, { 720, 8, 40 }, { 1350, 64, 25 },
+                                       { 6750, 256, 14 }, { 3000, 32, 20 } };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        const size_t M = cases[c][0], S = cases[c][1], R = cases[c][2];
+        const double h = (double)S / 2.0;
+        /* passed: 1, 3, S/4 - 1, S/2 - 1; removed: S/2 + 1, S/2 + 3 (folds onto S/2 - 3),
+         * 3 S / 4, 0.55 M (the fine grid's top) */
+        const double ord[] = { 1, 3, h / 2 - 1, h - 1, h + 1, h + 3, 1.5 * h, floor(0.45 * (double)M) };
+        const double amp[] = { 1.0, 0.7, 0.5, 0.4, 0.5, 0.5, 0.5, 0.3 };
+        const size_t npass = 4, no = 8;
+        const size_t n_out = R * S;
+        double *y0 = malloc(n_out * sizeof *y0), *y1 = malloc(n_out * sizeof *y1);
+        assert_non_null(y0);
+        assert_non_null(y1);
+        filter_periodic(M, S, R, ord, amp, no, 4093, y0, y1);
+        double worst = 0.0, worst1 = 0.0;
+        for (size_t j = 0; j < n_out; j++) {
+            double truth = orders_at((double)j * (double)M / (double)S, M, ord, amp, npass);
+            worst = fmax(worst, fabs(y0[j] - truth));
+            worst1 = fmax(worst1, fabs(y1[j] + 2.0 * y0[j]));
+        }
+        size_t Kf = 0, Ki = 0;
+        gb_order_filter *f = gb_order_filter_create(M, S, 1, 1, capture_sink, NULL);
+        assert_non_null(f);
+        gb_order_filter_half_lengths(f, &Kf, &Ki);
+        gb_order_filter_destroy(f);
+        print_message("order filter M = %4zu, S = %4zu (%zu rev, FIR half-length %zu = %.2f rev, "
+                      "interpolator %zu taps): max |y - truth| %.2e, channel 2 %.1e\n", M, S, R, Kf,
+                      (double)Kf / (double)M, 2 * Ki, worst, worst1);
+        /* 160 dB: pass-band ripple and stop-band leak 1e-8 of each amplitude, summed
+         * over the 8 orders (3.9 in all), plus the interpolator's as much */
+        assert_true(worst <= 1e-7);
+        assert_true(worst1 <= 1e-14);
+        free(y0);
+        free(y1);
+    }
+}
+
+/* The output depends on the input, not on how it is pushed: pushes of 1, 777 and all
+ * points give the same bits (the FFT blocks are fixed by position). */
+static void order_filter_push_size_independent(void **state)
+{
+    (void)state;
+    const size_t M = 1350, S = 64, R = 40, n_out = R * S;
+    const double ord[] = { 1, 31, 33, 47 }, amp[] = { 1, 0.5, 0.5, 0.5 };
+    double *a0 = malloc(n_out * sizeof *a0), *a1 = malloc(n_out * sizeof *a1);
+    double *b0 = malloc(n_out * sizeof *b0), *b1 = malloc(n_out * sizeof *b1);
+    assert_non_null(a0);
+    assert_non_null(b1);
+    filter_periodic(M, S, R, ord, amp, 4, 0, a0, a1);
+    const size_t chunks[] = { 1, 777 };
+    for (size_t c = 0; c < 2; c++) {
+        filter_periodic(M, S, R, ord, amp, 4, chunks[c], b0, b1);
+        assert_memory_equal(a0, b0, n_out * sizeof *a0);
+        assert_memory_equal(a1, b1, n_out * sizeof *a1);
+    }
+    free(a0);
+    free(a1);
+    free(b0);
+    free(b1);
+}
+
+static void order_filter_refuses_bad_input(void **state)
+{
+    (void)state;
+    capture cap = { NULL, 1, 0, 0 };
+    assert_null(gb_order_filter_create(1024, 1024, 1, 10, capture_sink, &cap));   /* M = S */
+    assert_int_equal(gb_error_code(), GB_EINVAL);
+    assert_null(gb_order_filter_create(1280, 1023, 1, 10, capture_sink, &cap));   /* S odd */
+    assert_null(gb_order_filter_create(1280, 1024, 0, 10, capture_sink, &cap));   /* no channel */
+    assert_null(gb_order_filter_create(1280, 1024, 1, 10, NULL, &cap));           /* no sink */
+    assert_int_equal(gb_order_filter_lead(1024, 1024), 0);
+    gb_order_filter_destroy(NULL);
+    double *y[1] = { malloc(64 * sizeof(double)) };
+    assert_non_null(y[0]);
+    capture c2 = { y, 1, 0, 64 };
+    gb_order_filter *f = gb_order_filter_create(720, 8, 1, 64, capture_sink, &c2);
+    assert_non_null(f);
+    double x[100];
+    for (int i = 0; i < 100; i++)
+        x[i] = sin(0.01 * i);
+    const double *xs[1] = { x };
+    assert_int_equal(gb_order_filter_push(f, xs, 100), GB_OK);
+    /* too few points for 64 outputs */
+    assert_int_equal(gb_order_filter_finish(f), GB_EINVAL);
+    assert_non_null(strstr(gb_error_message(), "needed"));
+    x[7] = NAN;
+    assert_int_equal(gb_order_filter_push(f, xs, 100), GB_EDATA);
+    assert_non_null(strstr(gb_error_message(), "sample 107"));
+    gb_order_filter_destroy(f);
+    free(y[0]);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -732,6 +896,9 @@ int main(void)
         cmocka_unit_test(cutoff_and_margin),
         cmocka_unit_test(nan_anywhere_is_refused),
         cmocka_unit_test(bad_arguments_are_refused),
+        cmocka_unit_test(order_filter_known_orders),
+        cmocka_unit_test(order_filter_push_size_independent),
+        cmocka_unit_test(order_filter_refuses_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

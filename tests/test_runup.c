@@ -516,10 +516,83 @@ static void bad_spans_and_options_fail_with_their_code(void **state)
     gb_recording_destroy(rec);
 }
 
+/* ---- the streamed output (gb_chain_stream_run: what `resample` writes) --------------- */
+typedef struct stream_capture {
+    double *y, *t;
+    size_t n, cap, begun;
+} stream_capture;
+
+static int cap_begin(void *ctx, const gb_chain_result *res)
+{
+    stream_capture *c = ctx;
+    c->cap = res->revolutions * res->samples_per_rev;
+    c->y = malloc(c->cap * sizeof *c->y);
+    c->t = malloc(c->cap * sizeof *c->t);
+    c->begun++;
+    return c->y != NULL && c->t != NULL ? GB_OK : gb_error_set(GB_ENOMEM, "out of memory");
+}
+
+static int cap_samples(void *ctx, const size_t *chan, size_t k, const double *const *y,
+                       const double *t, size_t n)
+{
+    stream_capture *c = ctx;
+    if (k != 1 || chan[0] != 0 || t == NULL || c->n + n > c->cap)
+        return gb_error_set(GB_EINVAL, "capture: %zu channels, %zu + %zu of %zu", k, c->n, n, c->cap);
+    memcpy(c->y + c->n, y[0], n * sizeof *y[0]);
+    memcpy(c->t + c->n, t, n * sizeof *t);
+    c->n += n;
+    return GB_OK;
+}
+
+/* The streamed signal (gb_order_filter: FIR flat to S/2 - 1, 160 dB from S/2, the ends
+ * periodic) at every S over the 6:1 run-up: its orders, by an own DFT and from the
+ * result's TSA, to the same bounds as the held signal's; nothing folded; its times the
+ * held grid's to the bit; the signal itself within the interpolation's error of the
+ * held one (both approximate the same band-limited signal). */
+static void runup_streamed_at_every_s(void **state)
+{
+    fixture *f = *state;
+    for (int s = 0; s < N_S; s++) {
+        char name[32];
+        snprintf(name, sizeof name, "acc_S%zu", SS[s]);
+        const char *chan[] = { name };
+        gb_chain_options opt;
+        options_for(&opt, SS[s], chan);
+        opt.max_speed_variation = INFINITY;
+        opt.keep_angle_signals = 1;
+        gb_chain_result *held = gb_chain_run(f->runup, &opt);
+        assert_non_null(held);
+        stream_capture cap = { 0 };
+        gb_chain_stream st = { cap_begin, cap_samples, &cap };
+        gb_chain_result *res = gb_chain_stream_run(f->runup, &opt, &st);
+        if (res == NULL)
+            fail_msg("S = %zu: %s", SS[s], gb_error_message());
+        assert_int_equal(cap.begun, 1);
+        assert_int_equal(res->revolutions, held->revolutions);
+        assert_null(res->channels[0].angle);
+        const size_t n = res->revolutions * SS[s];
+        assert_int_equal(cap.n, n);
+        assert_memory_equal(cap.t, held->t_query, n * sizeof *cap.t);
+        double diff = 0.0;
+        for (size_t j = 0; j < n; j++)
+            diff = fmax(diff, fabs(cap.y[j] - held->channels[0].angle[j]));
+        printf("run-up, streamed, S = %4zu: max |streamed - held| %.1e (amplitudes sum to 4.6)\n",
+               SS[s], diff);
+        assert_true(diff <= ORDER_TOL);
+        check_orders(res, SS[s], "run-up, streamed TSA", 0);
+        res->channels[0].angle = cap.y;   /* freed with the result */
+        check_orders(res, SS[s], "run-up, streamed signal", 1);
+        free(cap.t);
+        gb_chain_result_destroy(res);
+        gb_chain_result_destroy(held);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(runup_orders_at_every_s),
+        cmocka_unit_test(runup_streamed_at_every_s),
         cmocka_unit_test(runup_tsa_is_refused_with_the_speed_range),
         cmocka_unit_test(steady_orders_at_every_s),
         cmocka_unit_test(span_selects_the_same_revolutions_at_every_s),

@@ -157,6 +157,36 @@ GB_API gb_chain_result *gb_chain_run_file(const char *path, const gb_read_option
                                    const gb_chain_options *opt);
 GB_API void gb_chain_result_destroy(gb_chain_result *res);
 
+/* The resampled signals streamed (what `gearbench resample` writes, docs/angle.md "The
+ * streamed filter"): the chain of gb_chain_run / gb_chain_run_file up to the fine grid
+ * (keep_angle_signals and drop_time_grid ignored: nothing of length R S is held), then
+ * each channel low-passed in orders by gb_order_filter (flat to S/2 - 1 orders, 160 dB
+ * down from S/2; the whole revolutions extended periodically at both ends, so
+ * synchronous content is exact there as in the middle) instead of the ideal FFT over
+ * the whole signal, and handed over as it comes:
+ * - begin(ctx, res) once, before any sample: res as the chain's result will be, but
+ *   without the signals, TSAs and orders yet;
+ * - samples(ctx, chan, k, y, t, n): the next n samples y[i][n] of channels chan[0..k)
+ *   (indices into res->channels) and, with the first group of channels only, their
+ *   times t[n] (s; else NULL). Channels of one rate and length come together; with
+ *   several rates, one group after the other (a writer interleaving rows then holds a
+ *   group's output). A non-GB_OK return stops the run with that error.
+ * The result's channels then carry the TSA, orders and index of the streamed signals
+ * (angle NULL; t_query NULL). Memory: O(M) per channel (about 12 revolutions of fine
+ * points) plus the resampler's blocks; none of it grows with the recording (the edge
+ * list aside). When M (as gb_chain_run chooses it) is below 1.25 S, the fine grid is
+ * the next 5-smooth size at or above 1.25 S (the interpolator stays short). */
+typedef struct gb_chain_stream {
+    int (*begin)(void *ctx, const gb_chain_result *res);
+    int (*samples)(void *ctx, const size_t *chan, size_t k, const double *const *y,
+                   const double *t, size_t n);
+    void *ctx;
+} gb_chain_stream;
+GB_API gb_chain_result *gb_chain_stream_run(const gb_recording *rec, const gb_chain_options *opt,
+                                            const gb_chain_stream *st);
+GB_API gb_chain_result *gb_chain_stream_file(const char *path, const gb_read_options *ropt,
+                                             const gb_chain_options *opt, const gb_chain_stream *st);
+
 
 /* ---- a tach read from a recording file ---------------------------------------------- */
 /* gb_tach_from_pulses (tach.h) over samples [first, first + count) of channel `channel`

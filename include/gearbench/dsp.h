@@ -76,6 +76,41 @@ GB_API double gb_resampler_cutoff(size_t samples_per_rev, double min_rev_per_s);
  * give gb_tach_angle_grid. NAN (and a message) for a bad fs or cut-off. */
 GB_API double gb_resampler_margin(double fs, double cutoff_hz);
 
+/* ---- the streamed order-domain anti-alias filter (docs/angle.md) ------------------- */
+typedef struct gb_order_filter gb_order_filter;
+/* Receives the next n outputs of every channel, y[c][n] (valid during the call only);
+ * a non-GB_OK return stops the filter with that error. */
+typedef int (*gb_order_filter_sink)(void *ctx, const double *const *y, size_t n);
+/* A signal of M = fine_per_rev points per revolution low-passed at S/2 orders and read
+ * at S = samples_per_rev per revolution (S even >= 4, S < M <= 2^24), n_channels
+ * (1 .. 4096) in lock-step, n_out outputs in all, handed to sink in blocks. Two fixed
+ * linear-phase Kaiser kernels (160 dB): an FIR at the fine rate, flat (ripple 1e-8)
+ * to S/2 - 1 orders and 160 dB down from S/2 orders, by overlap-save; then a windowed
+ * sinc read at the S-per-revolution angles. Output j is the filtered input at position
+ * lead + j M / S (lead = gb_order_filter_lead): give lead points before the signal
+ * and lead after it (the chain gives the signal's other end: periodic over whole
+ * revolutions). The output depends on the input only, not on how it is cut into
+ * pushes (to rounding). Memory O(M) per channel: about 12 revolutions of fine points
+ * (40 N doubles for the FFT block N ~ 4 x 10.6 M), independent of n_out. NULL on
+ * GB_EINVAL / GB_ENOMEM. Plans FFTW (thread-safe). */
+GB_API gb_order_filter *gb_order_filter_create(size_t fine_per_rev, size_t samples_per_rev,
+                                               size_t n_channels, size_t n_out,
+                                               gb_order_filter_sink sink, void *ctx);
+/* The lead (fine points) gb_order_filter_create(M, S, ...) needs on each side: the
+ * FIR's half-length (about 5.3 M) plus the interpolator's (28 taps at M = 1.25 S);
+ * 0 for sizes create refuses. */
+GB_API size_t gb_order_filter_lead(size_t fine_per_rev, size_t samples_per_rev);
+/* lead; *fir and *interp (may be NULL) receive the two half-lengths */
+GB_API size_t gb_order_filter_half_lengths(const gb_order_filter *f, size_t *fir, size_t *interp);
+/* The next n points of every channel, x[c][n]. Outputs go to the sink as soon as their
+ * support is in. GB_EDATA on NaN/Inf (the message names channel and sample); the
+ * sink's error. */
+GB_API int gb_order_filter_push(gb_order_filter *f, const double *const *x, size_t n);
+/* After the last push (2 lead + floor((n_out - 1) M / S) + 1 points at least, else
+ * GB_EINVAL): the remaining outputs to the sink. */
+GB_API int gb_order_filter_finish(gb_order_filter *f);
+GB_API void gb_order_filter_destroy(gb_order_filter *f);
+
 /* ---- TSA and orders ----------------------------------------------------------------- */
 /* tsa[S] = mean over revolutions of y[r*S + j], y[revolutions * S], S >= 1; tsa must
  * not overlap y. GB_EINVAL for 0 sizes or an overflowing product, GB_EDATA when the

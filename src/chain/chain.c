@@ -816,7 +816,10 @@ static void chain_run_free(chain_run *c)
 
 /* The chain on the channels of `in` (a recording in memory or a file read channel by
  * channel): gb_chain_run and gb_chain_run_file, section by section. */
-static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_options *opt)
+static int stream_channels(chain_run *c, const gb_chain_stream *st);
+
+static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_options *opt,
+                                  const gb_chain_stream *st)
 {
     if (check_options(opt) != GB_OK)
         return NULL;
@@ -849,10 +852,12 @@ static gb_chain_result *run_chain(gb_recording_stream *in, const gb_chain_option
         rc = speed_law(&c);
     if (rc == GB_OK)
         rc = angle_grids(&c);
-    if (rc == GB_OK)
+    if (rc == GB_OK && st == NULL)
         rc = plan_channels(&c);
-    if (rc == GB_OK)
+    if (rc == GB_OK && st == NULL)
         rc = filter_channels(&c);
+    if (rc == GB_OK && st != NULL)
+        rc = stream_channels(&c, st);
     gb_chain_result *res = c.res;
     chain_run_free(&c);
     gb_threads_set(saved_threads);
@@ -870,13 +875,13 @@ gb_chain_result *gb_chain_run(const gb_recording *rec, const gb_chain_options *o
         return NULL;
     }
     gb_recording_stream *in = gb_recording_stream_wrap(rec);
-    gb_chain_result *res = in != NULL ? run_chain(in, opt) : NULL;
+    gb_chain_result *res = in != NULL ? run_chain(in, opt, NULL) : NULL;
     gb_recording_stream_close(in);
     return res;
 }
 
-gb_chain_result *gb_chain_run_file(const char *path, const gb_read_options *ropt,
-                                   const gb_chain_options *opt)
+static gb_chain_result *run_file(const char *path, const gb_read_options *ropt,
+                                 const gb_chain_options *opt, const gb_chain_stream *st)
 {
     if (path == NULL || opt == NULL) {
         gb_error_set(GB_EINVAL, "chain: NULL argument");
@@ -910,7 +915,324 @@ gb_chain_result *gb_chain_run_file(const char *path, const gb_read_options *ropt
     }
     gb_recording_stream *in = gb_recording_stream_open(path, &ro);
     free(load);
-    gb_chain_result *res = in != NULL ? run_chain(in, opt) : NULL;
+    gb_chain_result *res = in != NULL ? run_chain(in, opt, st) : NULL;
     gb_recording_stream_close(in);
     return res;
+}
+
+gb_chain_result *gb_chain_run_file(const char *path, const gb_read_options *ropt,
+                                   const gb_chain_options *opt)
+{
+    return run_file(path, ropt, opt, NULL);
+}
+
+/* ---- the streamed angle-domain signals (gb_chain_stream_run, `resample`) ---------------
+ * One (rate, length) group of channels at a time, on this thread: the resampler's fine
+ * grid handed over 4096 points at a time (gb_resampler_run_sink) into gb_order_filter,
+ * whose lead of fine points on each side is the signal's other end (the last `lead`
+ * points from a first, short resampler run over them; the first `lead` kept from the
+ * main run), and its output to the caller's sink. See docs/angle.md "The streamed
+ * filter". */
+
+enum { STREAM_CHUNK = 4096 };
+
+typedef struct stream_group {
+    chain_run *c;
+    const gb_chain_stream *st;
+    const size_t *chan;         /* [k] result channel indices */
+    size_t k;
+    int first_group;            /* the times go with this group */
+    gb_order_filter *f;         /* NULL when M == S: the fine grid is the output */
+    double **head;              /* [k][min(lead, n_fine)]: the first fine points */
+    size_t lead, nhead;
+    size_t j;                   /* outputs handed over */
+    double *t;                  /* [STREAM_CHUNK] their times */
+    fine_times tt;              /* the S-grid's times, walked forward */
+} stream_group;
+
+static int stream_out(void *ctx, const double *const *y, size_t n)
+{
+    stream_group *g = ctx;
+    chain_run *c = g->c;
+    const size_t S = c->S;
+    for (size_t done = 0; done < n;) {
+        size_t m = n - done < STREAM_CHUNK ? n - done : STREAM_CHUNK;
+        const double *yy[64];
+        const double **yp = g->k <= 64 ? yy : malloc(g->k * sizeof *yp);
+        if (yp == NULL)
+            return gb_error_set(GB_ENOMEM, "out of memory");
+        for (size_t i = 0; i < g->k; i++) {
+            yp[i] = y[i] + done;
+            double *tsa = c->res->channels[g->chan[i]].tsa;
+            for (size_t q = 0, jj = (g->j + done) % S; q < m; q++) {
+                tsa[jj] += yp[i][q];
+                if (++jj == S)
+                    jj = 0;
+            }
+        }
+        int rc = GB_OK;
+        if (g->first_group)
+            rc = fill_fine_times(&g->tt, g->j + done, m, g->t);
+        if (rc == GB_OK)
+            rc = g->st->samples(g->st->ctx, g->chan, g->k, yp, g->first_group ? g->t : NULL, m);
+        if (yp != yy)
+            free(yp);
+        if (rc != GB_OK)
+            return gb_error_code() != GB_OK ? gb_error_code() : gb_error_set(rc, "the output failed");
+        done += m;
+    }
+    g->j += n;
+    return GB_OK;
+}
+
+/* the main resampler run's chunks: the first `lead` kept, all to the filter (or out) */
+static int stream_fine(void *ctx, size_t first, size_t count, double *const *buf)
+{
+    stream_group *g = ctx;
+    if (g->f == NULL)
+        return stream_out(g, (const double *const *)buf, count);
+    for (size_t i = 0; i < g->k && first < g->nhead; i++) {
+        size_t m = g->nhead - first < count ? g->nhead - first : count;
+        memcpy(g->head[i] + first, buf[i], m * sizeof *buf[i]);
+    }
+    return gb_order_filter_push(g->f, (const double *const *)buf, count);
+}
+
+/* a fine grid's times from an offset (the short run over its last points) */
+typedef struct offset_times {
+    fine_times ft;
+    size_t offset;
+} offset_times;
+
+static int fill_offset_times(void *ctx, size_t first, size_t count, double *t)
+{
+    offset_times *o = ctx;
+    return fill_fine_times(&o->ft, o->offset + first, count, t);
+}
+
+/* lead points of the periodic extension, x[(from + i) mod n] for i < lead, from
+ * buf[k][nbuf] holding x[base .. base + nbuf), pushed in chunks */
+static int push_wrapped(stream_group *g, double *const *buf, size_t base, size_t nbuf, size_t n,
+                        long long from, double **tmp)
+{
+    for (size_t done = 0; done < g->lead;) {
+        size_t m = g->lead - done < STREAM_CHUNK ? g->lead - done : STREAM_CHUNK;
+        for (size_t q = 0; q < m; q++) {
+            long long idx = (from + (long long)(done + q)) % (long long)n;
+            if (idx < 0)
+                idx += (long long)n;
+            size_t at = (size_t)idx - base;
+            (void)nbuf;
+            for (size_t i = 0; i < g->k; i++)
+                tmp[i][q] = buf[i][at];
+        }
+        if (gb_order_filter_push(g->f, (const double *const *)tmp, m) != GB_OK)
+            return gb_error_code();
+        done += m;
+    }
+    return GB_OK;
+}
+
+static double **alloc_rows(size_t k, size_t n)
+{
+    double **p = calloc(k, sizeof *p);
+    for (size_t i = 0; p != NULL && i < k; i++) {
+        p[i] = malloc((n > 0 ? n : 1) * sizeof **p);
+        if (p[i] == NULL) {
+            for (size_t q = 0; q < i; q++)
+                free(p[q]);
+            free(p);
+            return NULL;
+        }
+    }
+    return p;
+}
+
+static void free_rows(double **p, size_t k)
+{
+    for (size_t i = 0; p != NULL && i < k; i++)
+        free(p[i]);
+    free(p);
+}
+
+static int stream_group_run(chain_run *c, const gb_chain_stream *st, const size_t *chan, size_t k,
+                            const gb_sample_source *src, double fs, size_t n_in, int first_group)
+{
+    gb_chain_result *res = c->res;
+    const size_t S = c->S, M = c->M, n_fine = c->n_fine;
+    stream_group g = { .c = c, .st = st, .chan = chan, .k = k, .first_group = first_group };
+    g.tt = (fine_times){ gb_tach_shaft_angle(res->tach), res->theta_start, S, 0 };
+    gb_resampler *rs = NULL, *pre_rs = NULL;
+    double **buf = alloc_rows(k, STREAM_CHUNK), **pre = NULL, **tmp = NULL;
+    g.t = malloc(STREAM_CHUNK * sizeof *g.t);
+    int rc = buf == NULL || g.t == NULL ? gb_error_set(GB_ENOMEM, "out of memory") : GB_OK;
+    size_t failed = k;
+    if (rc == GB_OK && M != S) {
+        g.f = gb_order_filter_create(M, S, k, c->n_out, stream_out, &g);
+        if (g.f == NULL)
+            rc = gb_error_code();
+        else
+            g.lead = gb_order_filter_half_lengths(g.f, NULL, NULL);
+        g.nhead = g.lead < n_fine ? g.lead : n_fine;
+        if (rc == GB_OK && ((g.head = alloc_rows(k, g.nhead)) == NULL ||
+                            (pre = alloc_rows(k, g.nhead)) == NULL ||
+                            (tmp = alloc_rows(k, STREAM_CHUNK)) == NULL))
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+        /* the last nhead fine points, for the lead before the first */
+        offset_times ot = { c->ft, n_fine - g.nhead };
+        ot.ft.piece = 0;
+        double t0 = 0.0;
+        if (rc == GB_OK && fill_offset_times(&ot, 0, 1, &t0) != GB_OK)
+            rc = gb_error_code();
+        ot.ft.piece = 0;
+        if (rc == GB_OK) {
+            pre_rs = gb_resampler_create_filled(fs, n_in, g.nhead, t0, c->t_last, fill_offset_times,
+                                                &ot, 0.0);
+            if (pre_rs == NULL)
+                rc = gb_error_code();
+        }
+        if (rc == GB_OK)
+            rc = gb_resampler_run_sources(pre_rs, src, k, 0, pre, &failed);
+        if (rc == GB_OK)
+            rc = push_wrapped(&g, pre, n_fine - g.nhead, g.nhead, n_fine,
+                              (long long)n_fine - (long long)g.lead, tmp);
+    }
+    fine_times ft = c->ft;
+    ft.piece = 0;
+    if (rc == GB_OK) {
+        rs = gb_resampler_create_filled(fs, n_in, n_fine, c->t_first, c->t_last, fill_fine_times,
+                                        &ft, 0.0);
+        if (rs == NULL)
+            rc = gb_error_code();
+    }
+    if (rc == GB_OK)
+        rc = gb_resampler_run_sink(rs, src, k, buf, STREAM_CHUNK, stream_fine, &g, &failed);
+    if (rc == GB_OK && g.f != NULL)
+        rc = push_wrapped(&g, g.head, 0, g.nhead, n_fine, 0, tmp);
+    if (rc == GB_OK && g.f != NULL)
+        rc = gb_order_filter_finish(g.f);
+    if (rc == GB_OK && g.j != c->n_out)
+        rc = gb_error_set(GB_EINVAL, "chain: %zu angle samples streamed of %zu", g.j, c->n_out);
+    if (rc != GB_OK && failed < k)
+        gb_error_prefix("channel '%s': ", res->channels[chan[failed]].name);
+    gb_resampler_destroy(rs);
+    gb_resampler_destroy(pre_rs);
+    gb_order_filter_destroy(g.f);
+    free_rows(buf, k);
+    free_rows(pre, k);
+    free_rows(tmp, k);
+    free_rows(g.head, k);
+    free(g.t);
+    return rc;
+}
+
+static int stream_channels(chain_run *c, const gb_chain_stream *st)
+{
+    gb_chain_result *res = c->res;
+    const size_t S = c->S, nsel = c->nsel;
+    /* a fine grid close to S would need a long interpolator: at least 1.25 S */
+    if (c->M != S && 4 * c->M < 5 * S) {
+        c->M = gb_chain_fft_size_at_least((5 * S + 3) / 4);
+        c->n_fine = c->revs * c->M;
+        c->ft.per_rev = c->M;
+        c->ft.piece = 0;
+        if (fill_fine_times(&c->ft, c->n_fine - 1, 1, &c->t_last) != GB_OK)
+            return gb_error_code();
+        c->ft.piece = 0;
+    }
+    res->channels = calloc(nsel > 0 ? nsel : 1, sizeof *res->channels);
+    size_t *chan = calloc(nsel > 0 ? nsel : 1, sizeof *chan);
+    int *done = calloc(nsel > 0 ? nsel : 1, sizeof *done);
+    gb_sample_source *src = calloc(nsel > 0 ? nsel : 1, sizeof *src);
+    gb_orders *ord = gb_orders_create(S);
+    int rc = res->channels == NULL || chan == NULL || done == NULL || src == NULL
+        ? gb_error_set(GB_ENOMEM, "out of memory") : ord == NULL ? gb_error_code() : GB_OK;
+    for (size_t i = 0; i < nsel && rc == GB_OK; i++) {
+        gb_channel ch;
+        gb_recording_stream_channel(c->in, c->sel[i], &ch);
+        gb_chain_channel *cc = &res->channels[i];
+        res->n_channels = i + 1;
+        cc->name = strdup(ch.name);
+        cc->unit = strdup(ch.unit != NULL ? ch.unit : "");
+        cc->tsa = calloc(S, sizeof *cc->tsa);
+        cc->orders = malloc(S / 2 * sizeof *cc->orders);
+        if (cc->name == NULL || cc->unit == NULL || cc->tsa == NULL || cc->orders == NULL)
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+        else if (gb_recording_stream_source(c->in, c->sel[i], &src[i]) != GB_OK)
+            rc = gb_error_prefix("channel '%s': ", cc->name);
+    }
+    if (rc == GB_OK && st->begin != NULL && st->begin(st->ctx, res) != GB_OK)
+        rc = gb_error_code() != GB_OK ? gb_error_code() : gb_error_set(GB_EIO, "the output failed");
+    for (size_t i = 0, first = 1; i < nsel && rc == GB_OK; i++) {
+        if (done[i])
+            continue;
+        gb_channel a;
+        gb_recording_stream_channel(c->in, c->sel[i], &a);
+        size_t k = 0;
+        gb_sample_source *gs = malloc(nsel * sizeof *gs);
+        if (gs == NULL) {
+            rc = gb_error_set(GB_ENOMEM, "out of memory");
+            break;
+        }
+        for (size_t q = i; q < nsel; q++) {
+            gb_channel b;
+            gb_recording_stream_channel(c->in, c->sel[q], &b);
+            if (!done[q] && b.sample_rate == a.sample_rate && b.length == a.length) {
+                done[q] = 1;
+                gs[k] = src[q];
+                chan[k++] = q;
+            }
+        }
+        rc = stream_group_run(c, st, chan, k, gs, a.sample_rate, a.length, (int)first);
+        free(gs);
+        first = 0;
+    }
+    for (size_t i = 0; i < nsel && rc == GB_OK; i++) {
+        gb_chain_channel *cc = &res->channels[i];
+        const double inv = 1.0 / (double)c->revs;
+        for (size_t j = 0; j < S; j++)
+            cc->tsa[j] *= inv;
+        if (gb_orders_execute(ord, cc->tsa, cc->orders, NULL) != GB_OK)
+            rc = gb_error_prefix("channel '%s': ", cc->name);
+        else
+            cc->index = cc->orders[c->opt->mesh_order];
+    }
+    gb_orders_destroy(ord);
+    free(chan);
+    free(done);
+    free(src);
+    return rc;
+}
+
+static gb_chain_options stream_options(const gb_chain_options *opt)
+{
+    gb_chain_options o = *opt;
+    o.keep_angle_signals = 0;
+    o.drop_time_grid = 1;
+    return o;
+}
+
+gb_chain_result *gb_chain_stream_run(const gb_recording *rec, const gb_chain_options *opt,
+                                     const gb_chain_stream *st)
+{
+    if (rec == NULL || opt == NULL || st == NULL || st->samples == NULL) {
+        gb_error_set(GB_EINVAL, "chain: NULL argument");
+        return NULL;
+    }
+    const gb_chain_options o = stream_options(opt);
+    gb_recording_stream *in = gb_recording_stream_wrap(rec);
+    gb_chain_result *res = in != NULL ? run_chain(in, &o, st) : NULL;
+    gb_recording_stream_close(in);
+    return res;
+}
+
+gb_chain_result *gb_chain_stream_file(const char *path, const gb_read_options *ropt,
+                                      const gb_chain_options *opt, const gb_chain_stream *st)
+{
+    if (path == NULL || opt == NULL || st == NULL || st->samples == NULL) {
+        gb_error_set(GB_EINVAL, "chain: NULL argument");
+        return NULL;
+    }
+    const gb_chain_options o = stream_options(opt);
+    return run_file(path, ropt, &o, st);
 }

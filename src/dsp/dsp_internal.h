@@ -40,4 +40,14 @@ gb_resampler *gb_resampler_create_filled(double fs, size_t n_in, size_t n_out, d
 int gb_resampler_run_sources(gb_resampler *rs, const gb_sample_source *src, size_t n_channels,
                              size_t samples_per_rev, double *const *y, size_t *failed);
 
+/* The resampled signals handed over as they are made: buf[c] holds cap (>= 64)
+ * outputs; sink(ctx, first, count, buf) receives queries first .. first + count - 1 of
+ * every channel in buf[c][0 .. count) (the same bits as gb_resampler_run_sources with
+ * S = 0 gives), in order; a non-GB_OK return stops the run with that error (*failed =
+ * n_channels). Errors otherwise as gb_resampler_run_sources. */
+typedef int (*gb_resampler_sink)(void *ctx, size_t first, size_t count, double *const *buf);
+int gb_resampler_run_sink(gb_resampler *rs, const gb_sample_source *src, size_t n_channels,
+                          double *const *buf, size_t cap, gb_resampler_sink sink, void *ctx,
+                          size_t *failed);
+
 #endif

@@ -1130,8 +1130,16 @@ static const double *window(gb_resampler *rs, size_t qi)
  * separately); on one, *failed (when not NULL) is the channel at fault, and nch when
  * a source failed to read (its message names what failed). Each source is read
  * forward, block after block. */
+/* With a sink (S = 0), y[c] holds `cap` outputs: the queries from out_lo on, handed
+ * to the sink whenever the next batch would not fit, and at the end. */
+typedef struct out_sink {
+    gb_resampler_sink fn;
+    void *ctx;
+    size_t cap, lo;
+} out_sink;
+
 static int run(gb_resampler *rs, const gb_sample_source *src, size_t nch, lane *lanes,
-               double *const *y, size_t S, size_t *failed)
+               double *const *y, size_t S, size_t *failed, out_sink *sk)
 {
     const int64_t n = (int64_t)rs->n_in, R = (int64_t)rs->radius, M = (int64_t)rs->hop;
     const int64_t C = 2 * INTERP_TAPS; /* carried 2x-grid samples */
@@ -1185,7 +1193,19 @@ static int run(gb_resampler *rs, const gb_sample_source *src, size_t nch, lane *
             while (nb < BATCH && qi + nb < n_out && tw[nb] * rs->rate2 < lim)
                 nb++;
             plan_queries(tw, nb, rs->rate2, rs->origin, rs->qb);
-            rs->dots_many(rs->qb, nb, grid0, rs->table, rs->bt, lanes, nch, y, qi, S);
+            size_t at = qi;
+            if (sk != NULL) {
+                if (qi - sk->lo + nb > sk->cap) {
+                    if (sk->fn(sk->ctx, sk->lo, qi - sk->lo, y) != GB_OK) {
+                        if (failed != NULL)
+                            *failed = nch;
+                        return gb_error_code();
+                    }
+                    sk->lo = qi;
+                }
+                at = qi - sk->lo;
+            }
+            rs->dots_many(rs->qb, nb, grid0, rs->table, rs->bt, lanes, nch, y, at, S);
             qi += nb;
         }
     }
@@ -1200,6 +1220,14 @@ static int run(gb_resampler *rs, const gb_sample_source *src, size_t nch, lane *
             return gb_error_code();
         }
     }
+    if (sk != NULL && qi > sk->lo) {
+        if (sk->fn(sk->ctx, sk->lo, qi - sk->lo, y) != GB_OK) {
+            if (failed != NULL)
+                *failed = nch;
+            return gb_error_code();
+        }
+        sk->lo = qi;
+    }
     return GB_OK;
 }
 
@@ -1213,7 +1241,7 @@ int gb_resampler_execute(gb_resampler *rs, const double *x, double *y)
     if (rs == NULL || x == NULL || y == NULL)
         return gb_error_set(GB_EINVAL, "resampler: NULL argument");
     const gb_sample_source src = memory_source(rs, x);
-    return run(rs, &src, 1, rs->lane1, &y, 0, NULL);
+    return run(rs, &src, 1, rs->lane1, &y, 0, NULL, NULL);
 }
 
 /* the TSA sums' checks and their final scaling, shared by one and many channels */
@@ -1242,7 +1270,7 @@ int gb_resampler_execute_tsa(gb_resampler *rs, const double *x, size_t samples_p
         return gb_error_code();
     memset(tsa, 0, S * sizeof *tsa);
     const gb_sample_source src = memory_source(rs, x);
-    int rc = run(rs, &src, 1, rs->lane1, &tsa, S, NULL);
+    int rc = run(rs, &src, 1, rs->lane1, &tsa, S, NULL, NULL);
     if (rc != GB_OK)
         return rc;
     scale_tsa(rs, S, tsa);
@@ -1268,7 +1296,7 @@ int gb_resampler_run_sources(gb_resampler *rs, const gb_sample_source *src, size
     }
     for (size_t c = 0; c < n_channels && S > 0; c++)
         memset(y[c], 0, S * sizeof *y[c]);
-    int rc = run(rs, src, n_channels, lanes, y, S, failed);
+    int rc = run(rs, src, n_channels, lanes, y, S, failed, NULL);
     free(lanes);
     fftwf_free(pool);
     if (rc != GB_OK)
@@ -1295,5 +1323,30 @@ int gb_resampler_execute_tsa_many(gb_resampler *rs, const double *const *x, size
         src[c] = memory_source(rs, x[c]);
     int rc = gb_resampler_run_sources(rs, src, n_channels, samples_per_rev, tsa, failed);
     free(src);
+    return rc;
+}
+
+int gb_resampler_run_sink(gb_resampler *rs, const gb_sample_source *src, size_t n_channels,
+                          double *const *buf, size_t cap, gb_resampler_sink sink, void *ctx,
+                          size_t *failed)
+{
+    if (rs == NULL || src == NULL || buf == NULL || n_channels == 0 || sink == NULL)
+        return gb_error_set(GB_EINVAL, "resampler: NULL argument or no channels");
+    if (cap < BATCH)
+        return gb_error_set(GB_EINVAL, "resampler: an output buffer of %zu samples (at least %d)",
+                            cap, (int)BATCH);
+    for (size_t c = 0; c < n_channels; c++)
+        if (buf[c] == NULL)
+            return gb_error_set(GB_EINVAL, "resampler: NULL output for channel %zu", c);
+    lane *lanes = calloc(n_channels, sizeof *lanes);
+    float *pool = lanes != NULL ? lanes_alloc(rs, lanes, n_channels) : NULL;
+    if (pool == NULL) {
+        free(lanes);
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    }
+    out_sink sk = { sink, ctx, cap, 0 };
+    int rc = run(rs, src, n_channels, lanes, buf, 0, failed, &sk);
+    free(lanes);
+    fftwf_free(pool);
     return rc;
 }

@@ -16,7 +16,7 @@ check "summary JSON" "
 t = json.load(open('tsa.json'))
 assert d['output'] == 'angle.h5' and d['samples_per_rev'] == 256
 assert d['revolutions'] == t['revolutions'] and d['channels'] == ['acc_worm_x', 'acc_worm_y'], d"
-"$PY" - <<'PYEOF' && pass "angle-domain recording: lengths, rates, times, TSA is tsa's to rounding" || fail "angle recording content"
+"$PY" - <<'PYEOF' && pass "angle-domain recording: lengths, rates, times, TSA's orders below S/2 - 1 are tsa's within 1e-7" || fail "angle recording content"
 import h5py, json
 import numpy as np
 t = json.load(open('tsa.json'))
@@ -38,21 +38,36 @@ for name in ('acc_worm_x', 'acc_worm_y'):
         tsa += y[r]
     tsa *= 1.0 / R
     ref = np.array(t['channels'][name]['tsa'])
-    assert np.max(np.abs(tsa - ref)) <= 1e-13 * np.max(np.abs(ref)), name
+    # resample's streamed filter (docs/angle.md "The streamed filter") passes orders up
+    # to S/2 - 1 with a gain of 1 within 1e-8 (160 dB Kaiser) and removes order S/2,
+    # which tsa's ideal filter keeps: the orders below S/2 - 1 agree within the ripple
+    # summed over the orders (1e-7 of the largest), order S/2 - 1 and S/2 are not compared
+    A, B = np.fft.rfft(tsa) / S, np.fft.rfft(ref) / S
+    d = np.max(np.abs(A[:S // 2 - 1] - B[:S // 2 - 1])) / np.max(np.abs(B))
+    assert d <= 1e-7, (name, d)
 m = f['meta'].attrs
 assert m['samples_per_rev'] == 256 and m['revolutions'] == R
 PYEOF
 expect 0 "orders of the resampled recording" -- "$G" orders angle.h5 --json
-check "orders of the angle recording equal tsa's to rounding" "
+check "orders of the angle recording equal tsa's within the streamed filter's ripple" "
 t = json.load(open('tsa.json'))
 assert sorted(d['channels']) == ['acc_worm_x', 'acc_worm_y'], sorted(d['channels'])
 for n in d['channels']:
-    assert abs(d['channels'][n]['index'] - t['channels'][n]['index']) <= 1e-13 * abs(t['channels'][n]['index']), n
+    assert abs(d['channels'][n]['index'] - t['channels'][n]['index']) <= 1e-7 * abs(t['channels'][n]['index']), n
     assert d['channels'][n]['revolutions'] == t['revolutions']"
 expect 0 "resample -o CSV, one channel" -- "$G" resample rec.h5 --tach tach_worm --channels acc_worm_y --samples-per-rev 64 -o angle.csv
 grep -v '^#' angle.csv > rows.csv
 [ "$(head -1 rows.csv)" = "time_s,acc_worm_y,time_at_angle_s" ] && pass "CSV header" || fail "CSV header: $(head -1 rows.csv)"
 grep -q "^resampled 1 channel over" out && pass "text summary" || fail "text summary: $(cat out)"
+expect 0 "resample -o HDF5, the same channel" -- "$G" resample rec.h5 --tach tach_worm --channels acc_worm_y --samples-per-rev 64 -o angle64.h5
+"$PY" - <<'PYEOF' && pass "CSV and HDF5 outputs hold the same values (both streamed)" || fail "CSV vs HDF5"
+import h5py, numpy as np
+c = np.loadtxt('rows.csv', delimiter=',', skiprows=1)
+f = h5py.File('angle64.h5', 'r')
+assert c.shape[0] == f['channels']['acc_worm_y'].shape[0], (c.shape, f['channels']['acc_worm_y'].shape)
+assert np.array_equal(c[:, 1], f['channels']['acc_worm_y'][()])
+assert np.array_equal(c[:, 2], f['channels']['time_at_angle_s'][()])
+PYEOF
 
 # --- failures
 expect 64 "no -o" -- "$G" resample rec.h5 --tach tach_worm
