@@ -588,11 +588,75 @@ static void runup_streamed_at_every_s(void **state)
     }
 }
 
+/* channels at two rates stream one group after the other: each with its own resampler,
+ * the times with the first group only; the same orders from either rate */
+typedef struct group_capture {
+    size_t calls[2], with_times, n[2];
+} group_capture;
+
+static int group_samples(void *ctx, const size_t *chan, size_t k, const double *const *y,
+                         const double *t, size_t n)
+{
+    (void)y;
+    group_capture *g = ctx;
+    if (k != 1 || chan[0] > 1)
+        return gb_error_set(GB_EINVAL, "capture: %zu channels", k);
+    g->calls[chan[0]]++;
+    g->n[chan[0]] += n;
+    g->with_times += t != NULL;
+    if (t != NULL && chan[0] != 0)
+        return gb_error_set(GB_EINVAL, "capture: times with the second group");
+    return GB_OK;
+}
+
+static void streamed_two_rates(void **state)
+{
+    fixture *f = *state;
+    gb_channel tach, acc;
+    assert_int_equal(gb_recording_get(f->runup, "tach", &tach), GB_OK);
+    assert_int_equal(gb_recording_get(f->runup, "acc_S64", &acc), GB_OK);
+    gb_recording *rec = gb_recording_create();
+    assert_non_null(rec);
+    assert_int_equal(gb_recording_add(rec, "tach", "V", FS, tach.data, tach.length), GB_OK);
+    assert_int_equal(gb_recording_set_ppr(rec, 0, 1), GB_OK);
+    assert_int_equal(gb_recording_add(rec, "acc", "m/s2", FS, acc.data, acc.length), GB_OK);
+    /* every second sample: 48 kHz (order 48 at 3000 rpm is 2.4 kHz) */
+    double *half = malloc((acc.length / 2) * sizeof *half);
+    assert_non_null(half);
+    for (size_t i = 0; i < acc.length / 2; i++)
+        half[i] = acc.data[2 * i];
+    assert_int_equal(gb_recording_add_owned(rec, "acc_half", "m/s2", FS / 2, half, acc.length / 2), GB_OK);
+    const char *chan[] = { "acc", "acc_half" };
+    gb_chain_options opt;
+    options_for(&opt, 64, chan);
+    opt.n_channels = 2;
+    opt.max_speed_variation = INFINITY;
+    group_capture g;
+    memset(&g, 0, sizeof g);
+    gb_chain_stream st = { NULL, group_samples, &g };
+    gb_chain_result *res = gb_chain_stream_run(rec, &opt, &st);
+    if (res == NULL)
+        fail_msg("%s", gb_error_message());
+    const size_t n = res->revolutions * 64;
+    assert_int_equal(g.n[0], n);
+    assert_int_equal(g.n[1], n);
+    assert_int_equal(g.with_times, g.calls[0]);
+    double worst = 0.0;
+    for (size_t o = 1; o < 64 / 2 - 1; o++)
+        worst = fmax(worst, fabs(res->channels[0].orders[o] - res->channels[1].orders[o]));
+    printf("two rates, S = 64: orders of the 96 and 48 kHz channels within %.1e\n", worst);
+    assert_true(worst <= ORDER_TOL);
+    check_orders(res, 64, "run-up, streamed, 96 kHz of two rates", 0);
+    gb_chain_result_destroy(res);
+    gb_recording_destroy(rec);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(runup_orders_at_every_s),
         cmocka_unit_test(runup_streamed_at_every_s),
+        cmocka_unit_test(streamed_two_rates),
         cmocka_unit_test(runup_tsa_is_refused_with_the_speed_range),
         cmocka_unit_test(steady_orders_at_every_s),
         cmocka_unit_test(span_selects_the_same_revolutions_at_every_s),
