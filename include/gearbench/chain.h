@@ -175,7 +175,9 @@ GB_API void gb_chain_result_destroy(gb_chain_result *res);
  * (angle NULL; t_query NULL). Memory: O(M) per channel (about 12 revolutions of fine
  * points) plus the resampler's blocks; none of it grows with the recording (the edge
  * list aside). When M (as gb_chain_run chooses it) is below 1.25 S, the fine grid is
- * the next 5-smooth size at or above 1.25 S (the interpolator stays short). */
+ * the next 5-smooth size at or above 1.25 S (the interpolator stays short). Runs on the
+ * calling thread (opt->jobs is not used): the channels of a group share each query's
+ * interpolation weights. NULL on error (gb_chain_run's, the callbacks'). */
 typedef struct gb_chain_stream {
     int (*begin)(void *ctx, const gb_chain_result *res);
     int (*samples)(void *ctx, const size_t *chan, size_t k, const double *const *y,
