@@ -73,7 +73,7 @@ for d in 60 600; do
     row "resample $d s WAV, 6 channels -o CSV (streamed)" resample "$data/w$d.wav" --tach tach_worm -o "$tmp/rs.csv"
     rm -f "$tmp/rs.csv"
 done
-row "resample 2 h WAV, 6 channels -o HDF5 (8.3 GB)" resample "$data/w120.wav" --tach tach_worm -o "$tmp/rs.h5"
+row "resample 2 h WAV, 6 channels -o HDF5 (6.5 GB)" resample "$data/w120.wav" --tach tach_worm -o "$tmp/rs.h5"
 rm -f "$tmp/rs.h5"
 row "te 2 h HDF5 (both tachs, no -o)" te "$data/h120.h5" --worm-tach tach_worm --gear-tach tach_gear
 row "info 2 h FLAC (16-bit, 1.9 GB)" info "$data/f120.flac"
