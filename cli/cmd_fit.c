@@ -234,7 +234,7 @@ static int run(int argc, char **argv)
         json_t *doc = gb_fit_json(r, c, &opt.fit, NULL);
         if (doc != NULL) {
             json_object_del(doc, "evaluations");
-            json_object_set_new(doc, "output", json_string(a.out.path));
+            gb_json_set(doc, "output", gb_json_text(a.out.path));
         }
         rc = cli_print_json(cmd, doc);
     } else if (!a.quiet) {

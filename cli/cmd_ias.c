@@ -115,18 +115,18 @@ static json_t *ias_json(const gb_tach *t, const char *tach, const char *method, 
         json_decref(jr);
         return NULL;
     }
-    json_object_set_new(doc, "pulses", json_integer((json_int_t)gb_tach_edge_count(t)));
-    json_object_set_new(doc, "mean_rpm", json_real(gb_tach_mean_rpm(t)));
-    json_object_set_new(doc, "missing_pulses", json_integer((json_int_t)r->missing));
-    json_object_set_new(doc, "time_s", jt);
-    json_object_set_new(doc, "rpm", jr);
-    json_object_set_new(doc, "extra_pulses", json_integer((json_int_t)r->extra));
-    json_object_set_new(doc, "uneven_lines", json_integer((json_int_t)r->uneven));
+    gb_json_set(doc, "pulses", json_integer((json_int_t)gb_tach_edge_count(t)));
+    gb_json_set(doc, "mean_rpm", json_real(gb_tach_mean_rpm(t)));
+    gb_json_set(doc, "missing_pulses", json_integer((json_int_t)r->missing));
+    gb_json_set(doc, "time_s", jt);
+    gb_json_set(doc, "rpm", jr);
+    gb_json_set(doc, "extra_pulses", json_integer((json_int_t)r->extra));
+    gb_json_set(doc, "uneven_lines", json_integer((json_int_t)r->uneven));
     const double *st = gb_tach_stripe_angles(t);
-    json_object_set_new(doc, "tape_corrected", json_boolean(st != NULL));
-    json_object_set_new(doc, "ppr", json_integer(gb_tach_ppr(t)));
-    json_object_set_new(doc, "tach", json_string(tach));
-    json_object_set_new(doc, "edge_method", json_string(method));
+    gb_json_set(doc, "tape_corrected", json_boolean(st != NULL));
+    gb_json_set(doc, "ppr", json_integer(gb_tach_ppr(t)));
+    gb_json_set(doc, "tach", gb_json_text(tach));
+    gb_json_set(doc, "edge_method", gb_json_text(method));
     if (st != NULL) {
         size_t P = (size_t)gb_tach_ppr(t);
         double *deg = malloc(P * sizeof *deg);
@@ -136,7 +136,7 @@ static json_t *ias_json(const gb_tach *t, const char *tach, const char *method, 
         }
         for (size_t j = 0; j < P; j++)
             deg[j] = st[j] * 180.0 / M_PI;
-        json_object_set_new(doc, "stripe_angles_deg", gb_json_doubles(deg, P));
+        gb_json_set(doc, "stripe_angles_deg", gb_json_doubles(deg, P));
         free(deg);
     }
     size_t ne = gb_tach_edge_count(t);

@@ -131,23 +131,23 @@ static json_t *to_json(const gb_chain_result *res, const char *tach, const gb_in
         ok = o != NULL;
         if (ok && K > 1) {
             json_t *arr = json_array();
-            ok = arr != NULL && json_object_set_new(o, "blocks", arr) == 0;
+            ok = arr != NULL && gb_json_set(o, "blocks", arr) == 0;
             for (size_t b = 0; ok && b < K; b++)
                 ok = json_array_append_new(arr, indicators_json(&blocks[i * K + b])) == 0;
         }
-        ok = ok && json_object_set_new(chans, res->channels[i].name, o) == 0;
+        ok = ok && gb_json_set(chans, res->channels[i].name, o) == 0;
     }
     if (!ok) {
         json_decref(chans);
         json_decref(doc);
         return NULL;
     }
-    json_object_set_new(doc, "channels", chans);
-    json_object_set_new(doc, "mesh_order", json_integer((json_int_t)res->mesh_order));
-    json_object_set_new(doc, "samples_per_rev", json_integer((json_int_t)res->samples_per_rev));
-    json_object_set_new(doc, "mean_rpm", json_real(res->mean_rpm));
-    json_object_set_new(doc, "blocks", json_integer((json_int_t)K));
-    json_object_set_new(doc, "tach", json_string(tach));
+    gb_json_set(doc, "channels", chans);
+    gb_json_set(doc, "mesh_order", json_integer((json_int_t)res->mesh_order));
+    gb_json_set(doc, "samples_per_rev", json_integer((json_int_t)res->samples_per_rev));
+    gb_json_set(doc, "mean_rpm", json_real(res->mean_rpm));
+    gb_json_set(doc, "blocks", json_integer((json_int_t)K));
+    gb_json_set(doc, "tach", gb_json_text(tach));
     return doc;
 }
 

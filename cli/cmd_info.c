@@ -3,6 +3,7 @@
  * it in another format (HDF5 gearbench-recording or CSV). */
 #include "cli.h"
 #include "tach_cli.h"
+#include "gearbench/output.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -259,11 +260,11 @@ static json_t *info_json(const view *v)
         json_decref(doc); json_decref(chans); json_decref(meta);
         return NULL;
     }
-    json_object_set_new(doc, "path", json_string(v->path));
-    json_object_set_new(doc, "format", json_string(gb_format_name(v->format)));
+    gb_json_set(doc, "path", gb_json_text(v->path));
+    gb_json_set(doc, "format", gb_json_text(gb_format_name(v->format)));
     if (have_span()) {
-        json_object_set_new(doc, "from_s", json_real(g_span->from_s));
-        json_object_set_new(doc, "to_s", json_number(g_span->to_s));
+        gb_json_set(doc, "from_s", json_real(g_span->from_s));
+        gb_json_set(doc, "to_s", json_number(g_span->to_s));
     }
     for (size_t i = 0; i < v->n; i++) {
         const gb_channel c = v->ch[i];
@@ -271,22 +272,22 @@ static json_t *info_json(const view *v)
         json_t *o = json_object();
         if (o == NULL)
             break;
-        json_object_set_new(o, "name", json_string(c.name));
-        json_object_set_new(o, "unit", json_string(c.unit));
-        json_object_set_new(o, "sample_rate", json_real(c.sample_rate));
-        json_object_set_new(o, "length", json_integer((json_int_t)c.length));
-        json_object_set_new(o, "duration_s", json_real((double)c.length / c.sample_rate));
-        json_object_set_new(o, "ppr", json_integer(c.ppr));
-        json_object_set_new(o, "min", json_number(s.min));
-        json_object_set_new(o, "max", json_number(s.max));
-        json_object_set_new(o, "mean", json_number(s.mean));
-        json_object_set_new(o, "rms", json_number(s.rms));
-        json_object_set_new(o, "non_finite", json_integer((json_int_t)s.non_finite));
+        gb_json_set(o, "name", gb_json_text(c.name));
+        gb_json_set(o, "unit", gb_json_text(c.unit));
+        gb_json_set(o, "sample_rate", json_real(c.sample_rate));
+        gb_json_set(o, "length", json_integer((json_int_t)c.length));
+        gb_json_set(o, "duration_s", json_real((double)c.length / c.sample_rate));
+        gb_json_set(o, "ppr", json_integer(c.ppr));
+        gb_json_set(o, "min", json_number(s.min));
+        gb_json_set(o, "max", json_number(s.max));
+        gb_json_set(o, "mean", json_number(s.mean));
+        gb_json_set(o, "rms", json_number(s.rms));
+        gb_json_set(o, "non_finite", json_integer((json_int_t)s.non_finite));
         if (have_span())
-            json_object_set_new(o, "span_length", json_integer((json_int_t)s.span_length));
+            gb_json_set(o, "span_length", json_integer((json_int_t)s.span_length));
         json_array_append_new(chans, o);
     }
-    json_object_set_new(doc, "channels", chans);
+    gb_json_set(doc, "channels", chans);
     const gb_recording *rec = v->meta;
     for (size_t i = 0; i < gb_recording_meta_count(rec); i++) {
         int is_number;
@@ -294,14 +295,14 @@ static json_t *info_json(const view *v)
         if (is_number) {
             double x;
             gb_recording_get_meta_number(rec, key, &x);
-            json_object_set_new(meta, key, json_number(x));
+            gb_json_set(meta, key, json_number(x));
         } else {
             const char *x;
             gb_recording_get_meta_string(rec, key, &x);
-            json_object_set_new(meta, key, json_string(x));
+            gb_json_set(meta, key, gb_json_text(x));
         }
     }
-    json_object_set_new(doc, "meta", meta);
+    gb_json_set(doc, "meta", meta);
     return doc;
 }
 

@@ -105,18 +105,18 @@ static int run(int argc, char **argv)
         json_t *doc = json_object(), *arr = json_array();
         for (size_t k = 0; k < n; k++) {
             json_t *o = json_object();
-            json_object_set_new(o, "frequency_hz", number_or_null(modes[k].frequency_hz));
-            json_object_set_new(o, "damping_ratio", number_or_null(modes[k].damping_ratio));
-            json_object_set_new(o, "dof", json_string(modes[k].dof));
-            json_object_set_new(o, "shape", gb_json_doubles(modes[k].shape, GB_NDOF));
+            gb_json_set(o, "frequency_hz", number_or_null(modes[k].frequency_hz));
+            gb_json_set(o, "damping_ratio", number_or_null(modes[k].damping_ratio));
+            gb_json_set(o, "dof", gb_json_text(modes[k].dof));
+            gb_json_set(o, "shape", gb_json_doubles(modes[k].shape, GB_NDOF));
             json_array_append_new(arr, o);
         }
-        json_object_set_new(doc, "modes", arr);
-        json_object_set_new(doc, "speed_rpm", json_real(rpm));
-        json_object_set_new(doc, "torque_Nm", json_real(p.gear_torque_Nm));
-        json_object_set_new(doc, "mesh_force_N", json_real(force));
-        json_object_set_new(doc, "mesh_stiffness_N_per_m", json_real(ktan));
-        json_object_set_new(doc, "rk4_max_step_s", number_or_null(hmax));
+        gb_json_set(doc, "modes", arr);
+        gb_json_set(doc, "speed_rpm", json_real(rpm));
+        gb_json_set(doc, "torque_Nm", json_real(p.gear_torque_Nm));
+        gb_json_set(doc, "mesh_force_N", json_real(force));
+        gb_json_set(doc, "mesh_stiffness_N_per_m", json_real(ktan));
+        gb_json_set(doc, "rk4_max_step_s", number_or_null(hmax));
         return cli_print_json(cmd, doc);
     }
     printf("mode  frequency_hz  damping_ratio  dof\n");

@@ -260,9 +260,9 @@ static int run_normalize(int argc, char **argv)
             json_decref(jo);
             doc = NULL;
         } else {
-            json_object_set_new(doc, "max_abs", json_real(mx));
-            json_object_set_new(doc, "values", jv);
-            json_object_set_new(doc, "normalized", jo);
+            gb_json_set(doc, "max_abs", json_real(mx));
+            gb_json_set(doc, "values", jv);
+            gb_json_set(doc, "normalized", jo);
         }
         rc = cli_print_json("normalize", doc);
     } else {

@@ -217,14 +217,14 @@ static json_t *orders_json(const angle_args *a, const gb_chain_result *res, cons
             json_decref(doc);
             return NULL;
         }
-        json_object_set_new(o, "orders", amp);
-        json_object_set_new(o, "phase_deg", ph);
-        json_object_set_new(o, "index", json_real(sp[i].index));
-        json_object_set_new(o, "samples_per_rev", json_integer((json_int_t)sp[i].S));
-        json_object_set_new(o, "revolutions", json_integer((json_int_t)sp[i].revolutions));
-        json_object_set_new(chans, sp[i].name, o);
+        gb_json_set(o, "orders", amp);
+        gb_json_set(o, "phase_deg", ph);
+        gb_json_set(o, "index", json_real(sp[i].index));
+        gb_json_set(o, "samples_per_rev", json_integer((json_int_t)sp[i].S));
+        gb_json_set(o, "revolutions", json_integer((json_int_t)sp[i].revolutions));
+        gb_json_set(chans, sp[i].name, o);
     }
-    json_object_set_new(doc, "channels", chans);
+    gb_json_set(doc, "channels", chans);
     return doc;
 }
 

@@ -161,16 +161,16 @@ static json_t *track_json(const ot_args *o, const gb_ordertrack_result *res)
     const size_t K = res->n_orders;
     for (size_t j = 0; j < K; j++)
         json_array_append_new(ord, json_real(res->orders[j]));
-    json_object_set_new(doc, "orders", ord);
-    json_object_set_new(doc, "method", json_string(methods[o->method]));
-    json_object_set_new(doc, "tach", json_string(o->a.tach));
-    json_object_set_new(doc, "revolutions", json_integer((json_int_t)res->revolutions));
-    json_object_set_new(doc, "samples_per_rev", json_integer((json_int_t)res->samples_per_rev));
-    json_object_set_new(doc, "mean_rpm", json_real(res->mean_rpm));
-    json_object_set_new(doc, "min_rpm", json_real(res->min_rpm));
-    json_object_set_new(doc, "max_rpm", json_real(res->max_rpm));
-    json_object_set_new(doc, "first_edge_s", json_real(res->first_edge_s));
-    json_object_set_new(doc, "last_edge_s", json_real(res->last_edge_s));
+    gb_json_set(doc, "orders", ord);
+    gb_json_set(doc, "method", gb_json_text(methods[o->method]));
+    gb_json_set(doc, "tach", gb_json_text(o->a.tach));
+    gb_json_set(doc, "revolutions", json_integer((json_int_t)res->revolutions));
+    gb_json_set(doc, "samples_per_rev", json_integer((json_int_t)res->samples_per_rev));
+    gb_json_set(doc, "mean_rpm", json_real(res->mean_rpm));
+    gb_json_set(doc, "min_rpm", json_real(res->min_rpm));
+    gb_json_set(doc, "max_rpm", json_real(res->max_rpm));
+    gb_json_set(doc, "first_edge_s", json_real(res->first_edge_s));
+    gb_json_set(doc, "last_edge_s", json_real(res->last_edge_s));
     for (size_t c = 0; c < res->n_channels; c++) {
         const gb_ordertrack_channel *ch = &res->channels[c];
         json_t *cj = json_object(), *amp = json_object(), *ph = json_object();
@@ -182,18 +182,18 @@ static json_t *track_json(const ot_args *o, const gb_ordertrack_result *res)
             json_decref(chans);
             return NULL;
         }
-        json_object_set_new(cj, "unit", json_string(ch->unit));
-        json_object_set_new(cj, "time_s", doubles_scaled(ch->time_s, ch->n_points, 1, 1.0));
-        json_object_set_new(cj, "rpm", doubles_scaled(ch->rpm, ch->n_points, 1, 1.0));
+        gb_json_set(cj, "unit", gb_json_text(ch->unit));
+        gb_json_set(cj, "time_s", doubles_scaled(ch->time_s, ch->n_points, 1, 1.0));
+        gb_json_set(cj, "rpm", doubles_scaled(ch->rpm, ch->n_points, 1, 1.0));
         for (size_t j = 0; j < K; j++) {
-            json_object_set_new(amp, o->orders.items[j], doubles_scaled(ch->amplitude + j, ch->n_points, K, 1.0));
-            json_object_set_new(ph, o->orders.items[j], doubles_scaled(ch->phase + j, ch->n_points, K, 180.0 / M_PI));
+            gb_json_set(amp, o->orders.items[j], doubles_scaled(ch->amplitude + j, ch->n_points, K, 1.0));
+            gb_json_set(ph, o->orders.items[j], doubles_scaled(ch->phase + j, ch->n_points, K, 180.0 / M_PI));
         }
-        json_object_set_new(cj, "amplitude", amp);
-        json_object_set_new(cj, "phase_deg", ph);
-        json_object_set_new(chans, ch->name, cj);
+        gb_json_set(cj, "amplitude", amp);
+        gb_json_set(cj, "phase_deg", ph);
+        gb_json_set(chans, ch->name, cj);
     }
-    json_object_set_new(doc, "channels", chans);
+    gb_json_set(doc, "channels", chans);
     return doc;
 }
 

@@ -157,13 +157,13 @@ static int run_resample(int argc, char **argv)
         if (a.json) {
             json_t *doc = json_object(), *names = json_array();
             if (doc != NULL && names != NULL) {
-                json_object_set_new(doc, "output", json_string(a.output));
-                json_object_set_new(doc, "revolutions", json_integer((json_int_t)res->revolutions));
-                json_object_set_new(doc, "samples_per_rev", json_integer((json_int_t)res->samples_per_rev));
-                json_object_set_new(doc, "mean_rpm", json_real(res->mean_rpm));
+                gb_json_set(doc, "output", gb_json_text(a.output));
+                gb_json_set(doc, "revolutions", json_integer((json_int_t)res->revolutions));
+                gb_json_set(doc, "samples_per_rev", json_integer((json_int_t)res->samples_per_rev));
+                gb_json_set(doc, "mean_rpm", json_real(res->mean_rpm));
                 for (size_t i = 0; i < res->n_channels; i++)
-                    json_array_append_new(names, json_string(res->channels[i].name));
-                json_object_set_new(doc, "channels", names);
+                    json_array_append_new(names, gb_json_text(res->channels[i].name));
+                gb_json_set(doc, "channels", names);
                 if (angle_json_span(doc, res) != GB_OK) {
                     json_decref(doc);
                     doc = NULL;

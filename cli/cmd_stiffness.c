@@ -7,6 +7,7 @@
 #include "gearbench/geometry.h"
 #include "gearbench/mesh.h"
 #include "gearbench/model.h"
+#include "gearbench/output.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -195,7 +196,7 @@ static int run_summary(const char *cmd, const char *path, int json)
         return cli_fail(cmd, gb_error_code(), NULL);
     int rc;
     if (json) {
-        json_t *doc = json_pack("{s:s, s:o}", "surface", path, "summary", surface_json(s));
+        json_t *doc = json_pack("{s:o, s:o}", "surface", gb_json_text(path), "summary", surface_json(s));
         rc = cli_print_json(cmd, doc);
     } else {
         char label[4200];
@@ -317,8 +318,8 @@ static int run(int argc, char **argv)
                                                      pt[i].pitch_fraction, "torque_Nm", pt[i].torque_Nm,
                                                      "x_r_m", pt[i].x_r_m, "k_N_per_m", pt[i].k_N_per_m));
         free(pt);
-        json_t *doc = json_pack("{s:s, s:s, s:{s:f, s:f, s:f, s:f, s:f, s:f}, s:{s:I, s:I, s:o}, s:o}",
-                                "input", fe, "output", out, "geometry",
+        json_t *doc = json_pack("{s:o, s:o, s:{s:f, s:f, s:f, s:f, s:f, s:f}, s:{s:I, s:I, s:o}, s:o}",
+                                "input", gb_json_text(fe), "output", gb_json_text(out), "geometry",
                                 "pressure_angle_deg", g.pressure_angle_rad * 180.0 / M_PI,
                                 "lead_angle_deg", g.lead_angle_rad * 180.0 / M_PI,
                                 "worm_radius_mm", g.worm_radius_m * 1e3,

@@ -7,6 +7,7 @@
 
 #include "gearbench/model.h"
 #include "gearbench/synth.h"
+#include "gearbench/output.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -166,17 +167,17 @@ static int run(int argc, char **argv)
         }
         for (size_t i = 0; i < n_rec; i++) {
             const char *name = tests ? tests[i] : (i < cfg.n_tests ? cfg.tests[i].name : GB_SYNTH_CALIBRATION);
-            json_array_append_new(list, json_string(name));
+            json_array_append_new(list, gb_json_text(name));
         }
-        json_object_set_new(doc, "dir", json_string(output));
-        json_object_set_new(doc, "seed", json_integer((json_int_t)seed));
+        gb_json_set(doc, "dir", gb_json_text(output));
+        gb_json_set(doc, "seed", json_integer((json_int_t)seed));
         if (cfg.duration_s > 0.0)
-            json_object_set_new(doc, "duration_s", json_real(cfg.duration_s));
+            gb_json_set(doc, "duration_s", json_real(cfg.duration_s));
         else
-            json_object_set_new(doc, "revolutions", json_real(cfg.revolutions));
-        json_object_set_new(doc, "recordings", list);
-        json_object_set_new(doc, "bytes", json_integer((json_int_t)bytes));
-        json_object_set_new(doc, "seconds", json_real(secs));
+            gb_json_set(doc, "revolutions", json_real(cfg.revolutions));
+        gb_json_set(doc, "recordings", list);
+        gb_json_set(doc, "bytes", json_integer((json_int_t)bytes));
+        gb_json_set(doc, "seconds", json_real(secs));
         rc = cli_print_json(cmd, doc);
     } else {
         rc = cli_finish_stdout(cmd);

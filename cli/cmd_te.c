@@ -258,48 +258,48 @@ static json_t *te_json(const te_args *a, const gb_te_result *r, const gb_tach *w
         json_decref(jo);
         return NULL;
     }
-    json_object_set_new(doc, "revolutions", json_integer((json_int_t)r->revolutions));
-    json_object_set_new(doc, "samples_per_rev", json_integer((json_int_t)r->samples_per_rev));
-    json_object_set_new(doc, "mean_rpm", json_real(r->mean_rpm));
-    json_object_set_new(doc, "sign_convention", json_string(sign_text));
-    json_object_set_new(doc, "worm_tape", json_string(gb_te_tape_name(r->worm_tape)));
-    json_object_set_new(doc, "te_tsa", jt);
-    json_object_set_new(doc, "orders", jo);
-    json_object_set_new(doc, "index", json_real(r->index));
-    json_object_set_new(doc, "gear_tape", json_string(gb_te_tape_name(r->gear_tape)));
-    json_object_set_new(doc, "mesh_order", json_integer((json_int_t)r->mesh_order));
-    json_object_set_new(doc, "unit", json_string("m"));
-    json_object_set_new(doc, "lead_angle_deg", json_real(r->lead_angle_rad * 180.0 / M_PI));
-    json_object_set_new(doc, "gear_mean_rpm", json_real(r->gear_mean_rpm));
-    json_object_set_new(doc, "worm_tach", json_string(a->wt));
-    json_object_set_new(doc, "gear_tach", json_string(a->gt));
-    json_object_set_new(doc, "missing_pulses", json_integer((json_int_t)r->missing));
-    json_object_set_new(doc, "extra_pulses", json_integer((json_int_t)r->extra));
-    json_object_set_new(doc, "first_edge_s", json_real(r->first_edge_s));
-    json_object_set_new(doc, "last_edge_s", json_real(r->last_edge_s));
-    json_object_set_new(doc, "speed_ratio", json_real(r->speed_ratio));
+    gb_json_set(doc, "revolutions", json_integer((json_int_t)r->revolutions));
+    gb_json_set(doc, "samples_per_rev", json_integer((json_int_t)r->samples_per_rev));
+    gb_json_set(doc, "mean_rpm", json_real(r->mean_rpm));
+    gb_json_set(doc, "sign_convention", gb_json_text(sign_text));
+    gb_json_set(doc, "worm_tape", gb_json_text(gb_te_tape_name(r->worm_tape)));
+    gb_json_set(doc, "te_tsa", jt);
+    gb_json_set(doc, "orders", jo);
+    gb_json_set(doc, "index", json_real(r->index));
+    gb_json_set(doc, "gear_tape", gb_json_text(gb_te_tape_name(r->gear_tape)));
+    gb_json_set(doc, "mesh_order", json_integer((json_int_t)r->mesh_order));
+    gb_json_set(doc, "unit", gb_json_text("m"));
+    gb_json_set(doc, "lead_angle_deg", json_real(r->lead_angle_rad * 180.0 / M_PI));
+    gb_json_set(doc, "gear_mean_rpm", json_real(r->gear_mean_rpm));
+    gb_json_set(doc, "worm_tach", gb_json_text(a->wt));
+    gb_json_set(doc, "gear_tach", gb_json_text(a->gt));
+    gb_json_set(doc, "missing_pulses", json_integer((json_int_t)r->missing));
+    gb_json_set(doc, "extra_pulses", json_integer((json_int_t)r->extra));
+    gb_json_set(doc, "first_edge_s", json_real(r->first_edge_s));
+    gb_json_set(doc, "last_edge_s", json_real(r->last_edge_s));
+    gb_json_set(doc, "speed_ratio", json_real(r->speed_ratio));
     json_t *reps = json_array(), *warn = json_array();
     for (int w = 0; w < 2; w++) {
         const gb_pulse_report *pr = gb_tach_report(w ? gear : worm);
         for (size_t i = 0; pr != NULL && reps != NULL && i < pr->n_repairs; i++) {
             json_t *o = json_object();
-            json_object_set_new(o, "time_s", json_real(pr->repairs[i].time_s));
-            json_object_set_new(o, "kind", json_string(pr->repairs[i].kind == GB_PULSE_INSERTED ? "inserted"
+            gb_json_set(o, "time_s", json_real(pr->repairs[i].time_s));
+            gb_json_set(o, "kind", gb_json_text(pr->repairs[i].kind == GB_PULSE_INSERTED ? "inserted"
                                                                                                   : "removed"));
-            json_object_set_new(o, "tach", json_string(w ? a->gt : a->wt));
+            gb_json_set(o, "tach", gb_json_text(w ? a->gt : a->wt));
             json_array_append_new(reps, o);
         }
     }
     for (int i = 0; warn != NULL && i < r->n_warnings; i++)
-        json_array_append_new(warn, json_string(r->warnings[i]));
+        json_array_append_new(warn, gb_json_text(r->warnings[i]));
     if (reps == NULL || warn == NULL) {
         json_decref(reps);
         json_decref(warn);
         json_decref(doc);
         return NULL;
     }
-    json_object_set_new(doc, "repairs", reps);
-    json_object_set_new(doc, "warnings", warn);
+    gb_json_set(doc, "repairs", reps);
+    gb_json_set(doc, "warnings", warn);
     return doc;
 }
 

@@ -66,11 +66,11 @@ static json_t *tsa_json(const gb_chain_result *res, const char *tach)
         json_decref(chans);
         return NULL;
     }
-    json_object_set_new(doc, "revolutions", json_integer((json_int_t)res->revolutions));
-    json_object_set_new(doc, "samples_per_rev", json_integer((json_int_t)res->samples_per_rev));
-    json_object_set_new(doc, "mean_rpm", json_real(res->mean_rpm));
-    json_object_set_new(doc, "mesh_order", json_integer((json_int_t)res->mesh_order));
-    json_object_set_new(doc, "tach", json_string(tach));
+    gb_json_set(doc, "revolutions", json_integer((json_int_t)res->revolutions));
+    gb_json_set(doc, "samples_per_rev", json_integer((json_int_t)res->samples_per_rev));
+    gb_json_set(doc, "mean_rpm", json_real(res->mean_rpm));
+    gb_json_set(doc, "mesh_order", json_integer((json_int_t)res->mesh_order));
+    gb_json_set(doc, "tach", gb_json_text(tach));
     if (angle_json_span(doc, res) != GB_OK) {
         json_decref(chans);
         json_decref(doc);
@@ -83,7 +83,7 @@ static json_t *tsa_json(const gb_chain_result *res, const char *tach)
     gb_indicator_options_init(&io, res->mesh_order);
     gb_indicators *ind = gb_indicators_create(res->samples_per_rev, &io);
     if (ind == NULL)
-        json_object_set_new(doc, "indicators_note", json_string(gb_error_message()));
+        gb_json_set(doc, "indicators_note", gb_json_text(gb_error_message()));
     for (size_t i = 0; i < res->n_channels; i++) {
         const gb_chain_channel *c = &res->channels[i];
         json_t *o = json_object();
@@ -107,14 +107,14 @@ static json_t *tsa_json(const gb_chain_result *res, const char *tach)
             gb_indicators_destroy(ind);
             return NULL;
         }
-        json_object_set_new(o, "tsa", t);
-        json_object_set_new(o, "orders", a);
-        json_object_set_new(o, "index", json_real(c->index));
-        json_object_set_new(o, "indicators", iv);
-        json_object_set_new(chans, c->name, o);
+        gb_json_set(o, "tsa", t);
+        gb_json_set(o, "orders", a);
+        gb_json_set(o, "index", json_real(c->index));
+        gb_json_set(o, "indicators", iv);
+        gb_json_set(chans, c->name, o);
     }
     gb_indicators_destroy(ind);
-    json_object_set_new(doc, "channels", chans);
+    gb_json_set(doc, "channels", chans);
     return doc;
 }
 

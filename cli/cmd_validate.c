@@ -6,6 +6,7 @@
 
 #include "gearbench/validate.h"
 #include "gearbench/results.h"
+#include "gearbench/output.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -288,7 +289,7 @@ static int run(int argc, char **argv)
     if (json) {
         json_t *doc = gb_validation_json(v, 0, NULL);
         if (doc != NULL)
-            json_object_set_new(doc, "output", json_string(out));
+            gb_json_set(doc, "output", gb_json_text(out));
         rc = cli_print_json(cmd, doc);
     } else if (!quiet) {
         print_summary(v, out, seconds);

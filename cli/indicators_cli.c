@@ -1,5 +1,6 @@
 /* The indicators' JSON object (see indicators_cli.h). */
 #include "indicators_cli.h"
+#include "gearbench/output.h"
 
 #include <math.h>
 
@@ -27,11 +28,11 @@ json_t *indicators_json(const gb_indicator_values *v)
     };
     int rc = 0;
     for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++)
-        rc |= json_object_set_new(o, keys[i].key, number(keys[i].value));
-    rc |= json_object_set_new(o, "run_length", json_integer((json_int_t)v->run_length));
-    rc |= json_object_set_new(o, "mesh_harmonics", json_integer((json_int_t)v->mesh_harmonics));
-    rc |= json_object_set_new(o, "ser_sidebands", json_integer((json_int_t)v->ser_sidebands));
-    rc |= json_object_set_new(o, "nb4_halfwidth", json_integer((json_int_t)v->nb4_halfwidth));
+        rc |= gb_json_set(o, keys[i].key, number(keys[i].value));
+    rc |= gb_json_set(o, "run_length", json_integer((json_int_t)v->run_length));
+    rc |= gb_json_set(o, "mesh_harmonics", json_integer((json_int_t)v->mesh_harmonics));
+    rc |= gb_json_set(o, "ser_sidebands", json_integer((json_int_t)v->ser_sidebands));
+    rc |= gb_json_set(o, "nb4_halfwidth", json_integer((json_int_t)v->nb4_halfwidth));
     if (rc != 0) {
         json_decref(o);
         return NULL;

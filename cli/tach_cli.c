@@ -2,6 +2,7 @@
 #include "tach_cli.h"
 #include "gearbench/chain.h"
 #include "cli.h"
+#include "gearbench/output.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -275,21 +276,21 @@ int tach_cli_json_span(json_t *doc, size_t revolutions, double first_s, double l
     json_t *reps = json_array();
     if (reps == NULL)
         return GB_ENOMEM;
-    json_object_set_new(doc, "revolutions", json_integer((json_int_t)revolutions));
-    json_object_set_new(doc, "first_edge_s", json_real(first_s + offset_s));
-    json_object_set_new(doc, "last_edge_s", json_real(last_s + offset_s));
+    gb_json_set(doc, "revolutions", json_integer((json_int_t)revolutions));
+    gb_json_set(doc, "first_edge_s", json_real(first_s + offset_s));
+    gb_json_set(doc, "last_edge_s", json_real(last_s + offset_s));
     for (size_t i = 0; pr != NULL && i < pr->n_repairs; i++) {
         json_t *o = json_object();
         if (o == NULL) {
             json_decref(reps);
             return GB_ENOMEM;
         }
-        json_object_set_new(o, "time_s", json_real(pr->repairs[i].time_s + offset_s));
-        json_object_set_new(o, "kind", json_string(pr->repairs[i].kind == GB_PULSE_INSERTED ? "inserted"
+        gb_json_set(o, "time_s", json_real(pr->repairs[i].time_s + offset_s));
+        gb_json_set(o, "kind", gb_json_text(pr->repairs[i].kind == GB_PULSE_INSERTED ? "inserted"
                                                                                               : "removed"));
         json_array_append_new(reps, o);
     }
-    json_object_set_new(doc, "repairs", reps);
+    gb_json_set(doc, "repairs", reps);
     return GB_OK;
 }
 

@@ -36,6 +36,15 @@ GB_API int gb_atomic_commit(gb_atomic_file *f);
 /* Close and delete the temporary file; NULL is a no-op. */
 GB_API void gb_atomic_abort(gb_atomic_file *f);
 
+/* A JSON string of the text s: s itself when it is UTF-8, else s with every byte that is
+ * not part of a well-formed UTF-8 sequence read as Latin-1 (a channel name or path written
+ * in another encoding: jansson takes UTF-8 only); json null for s NULL. NULL when out of
+ * memory (docs/io.md "Text encodings"). */
+GB_API json_t *gb_json_text(const char *s);
+/* json_object_set_new with the key read as gb_json_text reads text (a key that is a
+ * channel name or a metadata key of a file in another encoding): 0, or -1 with v
+ * released. */
+GB_API int gb_json_set(json_t *obj, const char *key, json_t *v);
 /* A JSON array of the values; NaN/Inf become null. NULL when out of memory. */
 GB_API json_t *gb_json_doubles(const double *x, size_t n);
 /* Write `doc` (indented, keys in insertion order, 17 significant digits) atomically. */

@@ -1,5 +1,6 @@
 /* One line of an INI file for inih's reader (ini_line.h). */
 #include "common/ini_line.h"
+#include "common/utf8.h"
 
 #include <string.h>
 
@@ -18,5 +19,14 @@ gb_ini_line gb_ini_read_line(FILE *f, char *str, int num)
         return GB_INI_NUL;
     if (str[n - 1] != '\n' && n == num - 1 && getc(f) != EOF)
         return GB_INI_TOO_LONG;
+    if (gb_utf8_invalid(str, (size_t)n) < (size_t)n)
+        return GB_INI_NOT_UTF8;
     return GB_INI_LINE;
+}
+
+void gb_ini_not_utf8_message(const char *str, char *msg, size_t n)
+{
+    const size_t at = gb_utf8_invalid(str, strlen(str));
+    snprintf(msg, n, "not UTF-8 text (byte 0x%02X at column %zu): save the file as UTF-8",
+             (unsigned)(unsigned char)str[at], at + 1);
 }

@@ -355,6 +355,8 @@ typedef struct load_ctx {
     int too_long;     /* line that did not fit inih's buffer, 0 if none */
     int max_line;
     int nul;          /* line holding a NUL byte (not a text file), 0 if none */
+    int not_utf8;     /* line that is not UTF-8 text, 0 if none (its message in utf8_msg) */
+    char utf8_msg[128];
     char msg[1024];
 } load_ctx;
 
@@ -363,7 +365,7 @@ typedef struct load_ctx {
 static char *load_reader(char *str, int num, void *stream)
 {
     load_ctx *c = stream;
-    if (c->too_long || c->nul)
+    if (c->too_long || c->nul || c->not_utf8)
         return NULL;
     const gb_ini_line got = gb_ini_read_line(c->f, str, num);
     if (got == GB_INI_END)
@@ -376,6 +378,11 @@ static char *load_reader(char *str, int num, void *stream)
     if (got == GB_INI_TOO_LONG) {
         c->too_long = c->line;
         c->max_line = num - 2;
+        return NULL;
+    }
+    if (got == GB_INI_NOT_UTF8) {
+        c->not_utf8 = c->line;
+        gb_ini_not_utf8_message(str, c->utf8_msg, sizeof c->utf8_msg);
         return NULL;
     }
     return str;
@@ -448,6 +455,8 @@ int gb_params_load(gb_params *p, const char *path)
                           c->too_long, c->max_line);
     else if (c->nul)
         rc = gb_error_set(GB_ECONFIG, "%s:%d: not a text file (NUL byte)", path, c->nul);
+    else if (c->not_utf8)
+        rc = gb_error_set(GB_ECONFIG, "%s:%d: %s", path, c->not_utf8, c->utf8_msg);
     free(c);
     return rc;
 }

@@ -209,7 +209,7 @@ static json_t *num(double x)
 
 static int set(json_t *o, const char *key, json_t *v)
 {
-    return v == NULL || json_object_set_new(o, key, v) != 0 ? -1 : 0;
+    return v == NULL || gb_json_set(o, key, v) != 0 ? -1 : 0;
 }
 
 static json_t *peak_json(const gb_campbell *c, const gb_campbell_bench *b, const gb_campbell_bench_peak *q)
@@ -219,14 +219,14 @@ static json_t *peak_json(const gb_campbell *c, const gb_campbell_bench *b, const
     int bad = o == NULL || win == NULL;
     if (!bad)
         bad |= json_array_append_new(win, num(q->rpm_lo)) || json_array_append_new(win, num(q->rpm_hi));
-    bad |= set(o, "channel", json_string(ch->name));
+    bad |= set(o, "channel", gb_json_text(ch->name));
     bad |= set(o, "found", json_boolean(q->found));
     bad |= set(o, "local_maximum", json_boolean(q->local_maximum));
     bad |= set(o, "prominence_db", num(q->prominence_db));
     bad |= set(o, "rpm", num(q->rpm));
     bad |= set(o, "frequency_hz", num(q->frequency_hz));
     bad |= set(o, "amplitude", num(q->amplitude));
-    bad |= set(o, "unit", json_string(ch->unit != NULL ? ch->unit : ""));
+    bad |= set(o, "unit", gb_json_text(ch->unit != NULL ? ch->unit : ""));
     bad |= set(o, "rpm_difference", num(q->rpm - c->crossings[q->crossing].rpm));
     if (bad) {
         json_decref(o);
@@ -249,12 +249,12 @@ json_t *gb_campbell_bench_json(const gb_campbell *c, const gb_campbell_bench *b)
     for (size_t i = 0; !bad && i < r->n_channels; i++) {
         json_t *o = json_object();
         bad |= o == NULL || json_array_append_new(chans, o) != 0;
-        bad |= set(o, "name", json_string(r->channels[i].name));
-        bad |= set(o, "unit", json_string(r->channels[i].unit != NULL ? r->channels[i].unit : ""));
+        bad |= set(o, "name", gb_json_text(r->channels[i].name));
+        bad |= set(o, "unit", gb_json_text(r->channels[i].unit != NULL ? r->channels[i].unit : ""));
     }
-    bad |= set(bench, "source", json_string(b->source));
-    bad |= set(bench, "tach", json_string(b->tach));
-    bad |= set(bench, "kind", json_string("frequency"));
+    bad |= set(bench, "source", gb_json_text(b->source));
+    bad |= set(bench, "tach", gb_json_text(b->tach));
+    bad |= set(bench, "kind", gb_json_text("frequency"));
     bad |= set(bench, "channels", chans);
     chans = NULL;
     bad |= set(bench, "rpm", gb_json_doubles(r->rpm, r->n_rpm));

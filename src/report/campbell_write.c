@@ -47,12 +47,12 @@ json_t *gb_campbell_json(const gb_campbell *c)
            *xs = json_array(), *dofs;
     if (doc == NULL || modes == NULL || lines == NULL || xs == NULL)
         goto fail_all;
-    int bad = json_object_set_new(doc, "rpm", gb_json_doubles(c->rpm, c->n_speeds)) ||
-              json_object_set_new(doc, "torque_Nm", gb_json_doubles(c->torque_Nm, c->n_speeds)) ||
-              json_object_set_new(doc, "depends_on", json_string("torque")) ||
-              json_object_set_new(doc, "torque_varies", json_boolean(c->torque_varies)) ||
-              json_object_set_new(doc, "modes", modes) || json_object_set_new(doc, "lines", lines) ||
-              json_object_set_new(doc, "crossings", xs);
+    int bad = gb_json_set(doc, "rpm", gb_json_doubles(c->rpm, c->n_speeds)) ||
+              gb_json_set(doc, "torque_Nm", gb_json_doubles(c->torque_Nm, c->n_speeds)) ||
+              gb_json_set(doc, "depends_on", gb_json_text("torque")) ||
+              gb_json_set(doc, "torque_varies", json_boolean(c->torque_varies)) ||
+              gb_json_set(doc, "modes", modes) || gb_json_set(doc, "lines", lines) ||
+              gb_json_set(doc, "crossings", xs);
     if (bad) {
         json_decref(doc);
         return NULL;
@@ -64,32 +64,32 @@ json_t *gb_campbell_json(const gb_campbell *c)
         if ((dofs = json_array()) == NULL)
             goto fail;
         for (size_t i = 0; i < c->n_speeds; i++)
-            json_array_append_new(dofs, json_string(c->dof[i * c->n_modes + j]));
-        if (json_object_set_new(m, "mode", json_integer((json_int_t)j + 1)) ||
-            json_object_set_new(m, "frequency_hz", mode_column(c, j, 0)) ||
-            json_object_set_new(m, "damping_ratio", mode_column(c, j, 1)) ||
-            json_object_set_new(m, "dof", dofs))
+            json_array_append_new(dofs, gb_json_text(c->dof[i * c->n_modes + j]));
+        if (gb_json_set(m, "mode", json_integer((json_int_t)j + 1)) ||
+            gb_json_set(m, "frequency_hz", mode_column(c, j, 0)) ||
+            gb_json_set(m, "damping_ratio", mode_column(c, j, 1)) ||
+            gb_json_set(m, "dof", dofs))
             goto fail;
     }
     for (size_t l = 0; l < c->n_lines; l++) {
         json_t *o = json_object();
         if (o == NULL || json_array_append_new(lines, o) ||
-            json_object_set_new(o, "order", json_real(c->lines[l].order)) ||
-            json_object_set_new(o, "harmonic", json_integer(c->lines[l].harmonic)))
+            gb_json_set(o, "order", json_real(c->lines[l].order)) ||
+            gb_json_set(o, "harmonic", json_integer(c->lines[l].harmonic)))
             goto fail;
     }
     for (size_t k = 0; k < c->n_crossings; k++) {
         const gb_campbell_crossing *x = &c->crossings[k];
         json_t *o = json_object();
         if (o == NULL || json_array_append_new(xs, o) ||
-            json_object_set_new(o, "order", json_real(c->lines[x->line].order)) ||
-            json_object_set_new(o, "harmonic", json_integer(c->lines[x->line].harmonic)) ||
-            json_object_set_new(o, "mode", json_integer((json_int_t)x->mode + 1)) ||
-            json_object_set_new(o, "dof", json_string(x->dof)) ||
-            json_object_set_new(o, "rpm", num(x->rpm)) ||
-            json_object_set_new(o, "frequency_hz", num(x->frequency_hz)) ||
-            json_object_set_new(o, "damping_ratio", num(x->damping_ratio)) ||
-            json_object_set_new(o, "torque_Nm", num(x->torque_Nm)))
+            gb_json_set(o, "order", json_real(c->lines[x->line].order)) ||
+            gb_json_set(o, "harmonic", json_integer(c->lines[x->line].harmonic)) ||
+            gb_json_set(o, "mode", json_integer((json_int_t)x->mode + 1)) ||
+            gb_json_set(o, "dof", gb_json_text(x->dof)) ||
+            gb_json_set(o, "rpm", num(x->rpm)) ||
+            gb_json_set(o, "frequency_hz", num(x->frequency_hz)) ||
+            gb_json_set(o, "damping_ratio", num(x->damping_ratio)) ||
+            gb_json_set(o, "torque_Nm", num(x->torque_Nm)))
             goto fail;
     }
     return doc;

@@ -15,8 +15,8 @@ static json_t *value_json(const gb_contrib_value *v)
     json_t *o = json_object();
     if (o == NULL)
         return NULL;
-    if (json_object_set_new(o, "mean", isfinite(v->mean) ? json_real(v->mean) : json_null()) ||
-        json_object_set_new(o, "harmonics",
+    if (gb_json_set(o, "mean", isfinite(v->mean) ? json_real(v->mean) : json_null()) ||
+        gb_json_set(o, "harmonics",
                             isfinite(v->harmonics) ? json_real(v->harmonics) : json_null())) {
         json_decref(o);
         return NULL;
@@ -36,15 +36,15 @@ json_t *gb_contributions_json(const gb_contributions *c)
     for (int bi = 0; bi < GB_CONTRIB_BODIES; bi++) {
         int b = body_order[bi];
         json_t *body = json_object();
-        if (body == NULL || json_object_set_new(doc, gb_contrib_body_name(b), body) != 0)
+        if (body == NULL || gb_json_set(doc, gb_contrib_body_name(b), body) != 0)
             goto fail;
         for (int d = 0; d < GB_CONTRIB_DIRS; d++) {
             json_t *dir = json_object();
-            if (dir == NULL || json_object_set_new(body, gb_contrib_dir_name(d), dir) != 0)
+            if (dir == NULL || gb_json_set(body, gb_contrib_dir_name(d), dir) != 0)
                 goto fail;
             for (int k = 0; k < GB_CONTRIB_KINDS; k++) {
                 json_t *v = value_json(&c->value[b][d][k]);
-                if (v == NULL || json_object_set_new(dir, gb_contrib_kind_name(k), v) != 0)
+                if (v == NULL || gb_json_set(dir, gb_contrib_kind_name(k), v) != 0)
                     goto fail;
             }
         }

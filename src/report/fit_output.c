@@ -45,7 +45,7 @@ static void write_reason(FILE *f, const gb_fit_param *p)
 /* set and steal; non-zero on failure */
 static int jset(json_t *o, const char *key, json_t *v)
 {
-    return v == NULL || json_object_set_new(o, key, v) != 0;
+    return v == NULL || gb_json_set(o, key, v) != 0;
 }
 
 static const char *eval_kind_name(gb_fit_eval_kind k)
@@ -66,14 +66,14 @@ json_t *gb_fit_json(const gb_fit_result *r, const gb_campaign *c, const gb_fit_o
     if (doc == NULL)
         return NULL;
     int bad = jset(doc, "schema_version", json_integer(GB_FIT_SCHEMA_VERSION));
-    bad |= jset(doc, "format", json_string("gearbench-fit"));
-    bad |= jset(doc, "tool", json_string(tool_version ? tool_version : "gearbench " GB_VERSION));
+    bad |= jset(doc, "format", gb_json_text("gearbench-fit"));
+    bad |= jset(doc, "tool", gb_json_text(tool_version ? tool_version : "gearbench " GB_VERSION));
     if (c != NULL) {
         bad |= jset(doc, "campaign", o = json_object());
         if (o != NULL) {
-            bad |= jset(o, "name", json_string(c->name));
-            bad |= jset(o, "path", json_string(c->path));
-            bad |= jset(o, "params", json_string(c->params_path));
+            bad |= jset(o, "name", gb_json_text(c->name));
+            bad |= jset(o, "path", gb_json_text(c->path));
+            bad |= jset(o, "params", gb_json_text(c->params_path));
             bad |= jset(o, "tests", json_integer((json_int_t)c->n_tests));
             bad |= jset(o, "pairs", json_integer((json_int_t)c->n_pairs));
         }
@@ -89,12 +89,12 @@ json_t *gb_fit_json(const gb_fit_result *r, const gb_campaign *c, const gb_fit_o
         bad |= jset(e, "value", jnum(p->value));
         bad |= jset(e, "stderr", jnum(p->std_error));
         bad |= jset(e, "identifiable", json_boolean(p->identifiable));
-        bad |= jset(e, "reason", json_string(p->reason));
+        bad |= jset(e, "reason", gb_json_text(p->reason));
         bad |= jset(e, "calibrated", jnum(p->identifiable ? p->value : p->start));
         bad |= jset(e, "lo", jnum(p->lo));
         bad |= jset(e, "hi", jnum(p->hi));
-        bad |= jset(e, "unit", json_string(p->unit ? p->unit : ""));
-        bad |= jset(e, "transform", json_string(p->log_scale ? "log-logistic" : "logistic"));
+        bad |= jset(e, "unit", gb_json_text(p->unit ? p->unit : ""));
+        bad |= jset(e, "transform", gb_json_text(p->log_scale ? "log-logistic" : "logistic"));
         bad |= jset(e, "sensitivity", jnum(p->sensitivity));
     }
     json_t *keys = json_array(), *mat = json_array();
@@ -108,7 +108,7 @@ json_t *gb_fit_json(const gb_fit_result *r, const gb_campaign *c, const gb_fit_o
         keys = mat = NULL;
     }
     for (size_t a = 0; keys != NULL && mat != NULL && a < P; a++) {
-        json_array_append_new(keys, json_string(r->params[a].key));
+        json_array_append_new(keys, gb_json_text(r->params[a].key));
         json_array_append_new(mat, gb_json_doubles(r->correlation + a * P, P));
     }
     bad |= jset(doc, "singular_values", gb_json_doubles(r->singular_values, P));
@@ -117,11 +117,11 @@ json_t *gb_fit_json(const gb_fit_result *r, const gb_campaign *c, const gb_fit_o
         json_t *t = json_array();
         if (t != NULL) {
             if (opt->use_te)
-                json_array_append_new(t, json_string("te"));
+                json_array_append_new(t, gb_json_text("te"));
             if (opt->use_shapes)
-                json_array_append_new(t, json_string("shapes"));
+                json_array_append_new(t, gb_json_text("shapes"));
             if (opt->use_trends)
-                json_array_append_new(t, json_string("trends"));
+                json_array_append_new(t, gb_json_text("trends"));
         }
         bad |= jset(o, "terms", t);
         bad |= jset(o, "residuals", json_integer((json_int_t)r->n_residuals));
@@ -137,11 +137,11 @@ json_t *gb_fit_json(const gb_fit_result *r, const gb_campaign *c, const gb_fit_o
     }
     bad |= jset(doc, "solver", o = json_object());
     if (o != NULL) {
-        bad |= jset(o, "method", json_string("gsl_multifit_nlinear: trust region, Levenberg-Marquardt "
+        bad |= jset(o, "method", gb_json_text("gsl_multifit_nlinear: trust region, Levenberg-Marquardt "
                                              "with geodesic acceleration, forward-difference Jacobian"));
         bad |= jset(o, "iterations", json_integer((json_int_t)r->iterations));
         bad |= jset(o, "converged", json_boolean(r->converged));
-        bad |= jset(o, "status", json_string(r->status));
+        bad |= jset(o, "status", gb_json_text(r->status));
         bad |= jset(o, "max_iter", json_integer(opt->max_iter));
         bad |= jset(o, "xtol", json_real(opt->xtol));
         bad |= jset(o, "gtol", json_real(opt->gtol));
@@ -161,8 +161,8 @@ json_t *gb_fit_json(const gb_fit_result *r, const gb_campaign *c, const gb_fit_o
             bad = 1;
             break;
         }
-        bad |= jset(x, "kind", json_string(eval_kind_name(e->kind)));
-        bad |= jset(x, "param", e->param >= 0 ? json_string(r->params[e->param].key) : json_null());
+        bad |= jset(x, "kind", gb_json_text(eval_kind_name(e->kind)));
+        bad |= jset(x, "param", e->param >= 0 ? gb_json_text(r->params[e->param].key) : json_null());
         bad |= jset(x, "chi2", jnum(e->chi2));
         bad |= jset(x, "seconds", jnum(e->seconds));
     }
@@ -176,7 +176,7 @@ json_t *gb_fit_json(const gb_fit_result *r, const gb_campaign *c, const gb_fit_o
                 bad = 1;
                 break;
             }
-            bad |= jset(x, "test", json_string(c->tests[i].name));
+            bad |= jset(x, "test", gb_json_text(c->tests[i].name));
             bad |= jset(x, "te_m", jnum(r->te_noise[i]));
             json_t *ord = json_array();   /* the TE's weight per order 1..K (te_order_noise) */
             bad |= jset(x, "te_orders_m", ord);

@@ -35,7 +35,7 @@ static json_t *sizes(const size_t *x, size_t n)
 
 static int set(json_t *o, const char *key, json_t *v)
 {
-    return v == NULL || json_object_set_new(o, key, v) != 0 ? -1 : 0;
+    return v == NULL || gb_json_set(o, key, v) != 0 ? -1 : 0;
 }
 
 json_t *gb_ordermap_json(const gb_ordermap_result *r, const char *tach)
@@ -46,12 +46,12 @@ json_t *gb_ordermap_json(const gb_ordermap_result *r, const char *tach)
     }
     json_t *doc = json_object(), *chans = json_object();
     int bad = doc == NULL || chans == NULL;
-    bad |= set(doc, "kind", json_string(r->frequency ? "frequency" : "order"));
+    bad |= set(doc, "kind", gb_json_text(r->frequency ? "frequency" : "order"));
     bad |= set(doc, "rpm", gb_json_doubles(r->rpm, r->n_rpm));
     bad |= set(doc, axis_key(r), gb_json_doubles(r->axis, r->n_axis));
-    bad |= set(doc, "amplitude", json_string("peak"));
-    bad |= set(doc, "averaging", json_string("power"));
-    bad |= set(doc, "window", json_string("hann"));
+    bad |= set(doc, "amplitude", gb_json_text("peak"));
+    bad |= set(doc, "averaging", gb_json_text("power"));
+    bad |= set(doc, "window", gb_json_text("hann"));
     bad |= set(doc, "frames_per_bin", sizes(r->frames_per_bin, r->n_rpm));
     bad |= set(doc, "rpm_step", json_real(r->rpm_step));
     bad |= set(doc, "overlap", json_real(r->overlap));
@@ -68,7 +68,7 @@ json_t *gb_ordermap_json(const gb_ordermap_result *r, const char *tach)
         bad |= set(doc, "revolutions", json_integer((json_int_t)r->revolutions));
     }
     if (tach != NULL)
-        bad |= set(doc, "tach", json_string(tach));
+        bad |= set(doc, "tach", gb_json_text(tach));
     bad |= set(doc, "first_edge_s", json_real(r->first_edge_s));
     bad |= set(doc, "last_edge_s", json_real(r->last_edge_s));
     bad |= set(doc, "min_rpm", json_real(r->min_rpm));
@@ -81,7 +81,7 @@ json_t *gb_ordermap_json(const gb_ordermap_result *r, const char *tach)
             bad |= row == NULL || json_array_append_new(rows, row) != 0;
         }
         if (!bad) {
-            bad |= set(ch, "unit", json_string(r->channels[c].unit));
+            bad |= set(ch, "unit", gb_json_text(r->channels[c].unit));
             bad |= set(ch, "amplitude", rows);
             bad |= set(chans, r->channels[c].name, ch);
         } else {

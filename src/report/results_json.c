@@ -28,7 +28,7 @@ static json_t *jnum(double x)
 
 static void set(jb *b, json_t *obj, const char *key, json_t *val)
 {
-    if (val == NULL || obj == NULL || json_object_set_new(obj, key, val) != 0)
+    if (val == NULL || obj == NULL || gb_json_set(obj, key, val) != 0)
         b->failed = 1;
 }
 
@@ -40,7 +40,7 @@ static void push(jb *b, json_t *arr, json_t *val)
 
 static json_t *jstr(const char *s)
 {
-    return json_string(s != NULL ? s : "");
+    return gb_json_text(s != NULL ? s : "");
 }
 
 /* 1 / 0 / -1 -> true / false / null */
@@ -522,7 +522,7 @@ static json_t *runup_json(jb *b, const gb_validation *v, const gb_runup_result *
     if (r->campbell != NULL && r->campbell_map != NULL)
         set(b, o, "campbell", campbell_json(b, v, r));
     else   /* why there is none (not judged) */
-        set(b, o, "campbell", json_pack("{s:s}", "note", r->campbell_note));
+        set(b, o, "campbell", json_pack("{s:o}", "note", gb_json_text(r->campbell_note)));
     return o;
 }
 

@@ -30,14 +30,14 @@ static json_t *jvalue(const char *s)
     double v = strtod(s, &end);
     if (s[0] != '\0' && *end == '\0' && errno == 0 && isfinite(v))
         return json_real(v);
-    return json_string(s);
+    return gb_json_text(s);
 }
 
 
 /* set and steal; returns non-zero on failure (value NULL or jansson refusing). */
 static int jset(json_t *o, const char *key, json_t *v)
 {
-    return v == NULL || json_object_set_new(o, key, v) != 0;
+    return v == NULL || gb_json_set(o, key, v) != 0;
 }
 
 static json_t *contributions_json_full(const gb_contributions *c)
@@ -96,15 +96,15 @@ static json_t *point_json(const gb_sweep *g, const gb_sweep_point *pt)
         if (jset(values, gb_sweep_factor_key(g, j), json_real(gb_sweep_point_value(g, pt->index, j))))
             goto fail;
     if (pt->status != GB_OK) {
-        if (jset(o, "status", json_string("error")) ||
+        if (jset(o, "status", gb_json_text("error")) ||
             jset(o, "code", json_integer(pt->status)) ||
-            jset(o, "error", json_string(pt->message)))
+            jset(o, "error", gb_json_text(pt->message)))
             goto fail;
         return o;
     }
     const gb_contributions *c = &pt->result;
     char key[48];
-    if (jset(o, "status", json_string("ok")) || jset(o, "mean_rpm", jnum(c->mean_rpm)) ||
+    if (jset(o, "status", gb_json_text("ok")) || jset(o, "mean_rpm", jnum(c->mean_rpm)) ||
         jset(o, "efficiency", jnum(c->efficiency)) ||
         jset(o, "power_in_W", jnum(c->power_in_W)) ||
         jset(o, "power_out_W", jnum(c->power_out_W)) ||
@@ -147,10 +147,10 @@ static json_t *design_json(const gb_sweep *g)
 {
     json_t *o = json_object(), *factors = json_array();
     gb_sweep_design kind = gb_sweep_design_kind(g);
-    if (jset(o, "kind", json_string(kind == GB_SWEEP_LHS ? "lhs" : "saltelli")) ||
+    if (jset(o, "kind", gb_json_text(kind == GB_SWEEP_LHS ? "lhs" : "saltelli")) ||
         jset(o, "samples", json_integer((json_int_t)gb_sweep_samples(g))) ||
         jset(o, "seed", json_integer((json_int_t)gb_sweep_seed(g))) ||
-        jset(o, "sampler", json_string("xoshiro256** (splitmix64-seeded), Latin hypercube; "
+        jset(o, "sampler", gb_json_text("xoshiro256** (splitmix64-seeded), Latin hypercube; "
                                        "normal quantile Acklam + Halley, truncated at 6 SD")) ||
         jset(o, "factors", factors))
         goto fail;
@@ -160,9 +160,9 @@ static json_t *design_json(const gb_sweep *g)
         json_t *f = json_object();
         if (f == NULL || json_array_append_new(factors, f) != 0 ||
             gb_dist_format(d, spec, sizeof spec) != GB_OK ||
-            jset(f, "key", json_string(gb_sweep_factor_key(g, j))) ||
-            jset(f, "dist", json_string(spec)) ||
-            jset(f, "kind", json_string(d->kind == GB_DIST_NORMAL ? "normal" : "uniform")) ||
+            jset(f, "key", gb_json_text(gb_sweep_factor_key(g, j))) ||
+            jset(f, "dist", gb_json_text(spec)) ||
+            jset(f, "kind", gb_json_text(d->kind == GB_DIST_NORMAL ? "normal" : "uniform")) ||
             jset(f, d->kind == GB_DIST_NORMAL ? "mean" : "lo", json_real(d->a)) ||
             jset(f, d->kind == GB_DIST_NORMAL ? "sd" : "hi", json_real(d->b)))
             goto fail;
@@ -202,12 +202,12 @@ static json_t *uncertainty_json(const gb_sweep *g, const gb_sweep_uncertainty *u
     json_t *o = json_object(), *qs = json_object();
     if (jset(o, "points", json_integer((json_int_t)u->points)) ||
         jset(o, "failed", json_integer((json_int_t)u->failed)) ||
-        jset(o, "bands", json_string(u->sobol ? "over the A and B rows (2n points)"
+        jset(o, "bands", gb_json_text(u->sobol ? "over the A and B rows (2n points)"
                                               : "over every point")) ||
-        jset(o, "percentiles", json_string("linear interpolation between order statistics at "
+        jset(o, "percentiles", gb_json_text("linear interpolation between order statistics at "
                                            "h = (n - 1) p")) ||
         (u->sobol && jset(o, "estimator",
-                          json_string("S_i = mean_j(f_B (f_ABi - f_A)) / V (Saltelli et al. 2010); "
+                          gb_json_text("S_i = mean_j(f_B (f_ABi - f_A)) / V (Saltelli et al. 2010); "
                                       "S_Ti = mean_j((f_A - f_ABi)^2) / (2 V) (Jansen 1999); "
                                       "outputs centred on the mean of A and B, V their "
                                       "variance; 95 % intervals: percentile bootstrap"))) ||
@@ -218,7 +218,7 @@ static json_t *uncertainty_json(const gb_sweep *g, const gb_sweep_uncertainty *u
         const gb_sweep_uq_quantity *x = &u->q[q];
         json_t *jq = json_object();
         if (jset(qs, gb_sweep_quantity_name(q), jq) ||
-            jset(jq, "unit", json_string(gb_sweep_quantity_unit(q))) ||
+            jset(jq, "unit", gb_json_text(gb_sweep_quantity_unit(q))) ||
             jset(jq, "band", band_json(&x->band)))
             goto fail;
         if (!u->sobol)
@@ -246,7 +246,7 @@ json_t *gb_sweep_result_json(const gb_sweep_result *r)
     if (doc == NULL)
         return NULL;
     if (jset(doc, "schema_version", json_integer(1)) ||
-        jset(doc, "format", json_string("gearbench-sweep")))
+        jset(doc, "format", gb_json_text("gearbench-sweep")))
         goto fail;
     json_t *grid = json_object(), *axes = json_array();
     if (jset(doc, "grid", grid) || jset(grid, "axes", axes))
@@ -254,14 +254,14 @@ json_t *gb_sweep_result_json(const gb_sweep_result *r)
     for (size_t a = 0; a < gb_sweep_axis_count(g); a++) {
         json_t *ax = json_object(), *vals = json_array();
         if (ax == NULL || json_array_append_new(axes, ax) != 0 ||
-            jset(ax, "key", json_string(gb_sweep_axis_key(g, a))) || jset(ax, "values", vals))
+            jset(ax, "key", gb_json_text(gb_sweep_axis_key(g, a))) || jset(ax, "values", vals))
             goto fail;
         for (size_t i = 0; i < gb_sweep_axis_length(g, a); i++)
-            if (json_array_append_new(vals, json_string(gb_sweep_axis_value(g, a, i))) != 0)
+            if (json_array_append_new(vals, gb_json_text(gb_sweep_axis_value(g, a, i))) != 0)
                 goto fail;
     }
     if (jset(grid, "points", json_integer((json_int_t)gb_sweep_point_count(g))) ||
-        jset(grid, "order", json_string(gb_sweep_design_kind(g) == GB_SWEEP_GRID ? ORDER_TEXT
+        jset(grid, "order", gb_json_text(gb_sweep_design_kind(g) == GB_SWEEP_GRID ? ORDER_TEXT
                                         : design_order_text(g))))
         goto fail;
     if (gb_sweep_design_kind(g) != GB_SWEEP_GRID && jset(doc, "design", design_json(g)))
@@ -271,7 +271,7 @@ json_t *gb_sweep_result_json(const gb_sweep_result *r)
     json_t *shard = json_object();
     if (jset(doc, "shard", shard) || jset(shard, "index", json_integer((json_int_t)index)) ||
         jset(shard, "count", json_integer((json_int_t)count)) ||
-        jset(shard, "rule", json_string("point k belongs to shard (k mod count) + 1")))
+        jset(shard, "rule", gb_json_text("point k belongs to shard (k mod count) + 1")))
         goto fail;
     json_t *base = json_object();
     if (jset(doc, "base", base))
@@ -280,14 +280,14 @@ json_t *gb_sweep_result_json(const gb_sweep_result *r)
         char buf[GB_PATH_MAX];
         const char *key = gb_params_key_name(i);
         if (gb_params_format(gb_sweep_base(g), key, buf, sizeof buf) != GB_OK ||
-            jset(base, key, json_string(buf)))
+            jset(base, key, gb_json_text(buf)))
             goto fail;
     }
     json_t *an = json_object();
     if (jset(doc, "analysis", an) ||
         jset(an, "samples_per_rev", json_integer((json_int_t)gb_sweep_result_analysis(r)->samples_per_rev)) ||
         jset(an, "mesh_order", json_integer((json_int_t)gb_sweep_result_analysis(r)->mesh_order)) ||
-        jset(an, "chain", json_string("tach_worm, TSA over worm revolutions, orders; "
+        jset(an, "chain", gb_json_text("tach_worm, TSA over worm revolutions, orders; "
                                       "harmonics = orders Z_w, 2 Z_w, 3 Z_w")))
         goto fail;
     /* the bands and indices of a whole sampled design (not of a shard or a checkpoint:

@@ -324,6 +324,12 @@ static char *reader(char *str, int num, void *stream)
         fail_at(p, p->line, GB_ECONFIG, "line longer than %d characters", num - 2);
         return NULL;
     }
+    if (got == GB_INI_NOT_UTF8) {
+        char msg[128];
+        gb_ini_not_utf8_message(str, msg, sizeof msg);
+        fail_at(p, p->line, GB_ECONFIG, "%s", msg);
+        return NULL;
+    }
     const char *s = str;
     if (p->line == 1 && (unsigned char)s[0] == 0xEF && (unsigned char)s[1] == 0xBB &&
         (unsigned char)s[2] == 0xBF)

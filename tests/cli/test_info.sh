@@ -174,6 +174,18 @@ if [ -w /dev/full ]; then
     expect 74 "stdout that cannot be written" -- sh -c "\"$G\" info vlen.h5 > /dev/full"
 fi
 
+# --- a CSV exported in Latin-1 (Windows DAQ software): its names reach JSON as the
+# characters written, each stray byte read as Latin-1 (docs/io.md "Text encodings")
+printf 'time_s,acc_\xb0C,p_\xe9tage\n0,1,4\n0.001,2,5\n0.002,3,6\n' > latin1.csv
+expect 0 "info --json of a Latin-1 CSV" -- "$G" info latin1.csv --json
+"$PY" - <<'PYEOF' && pass "its channel names in the JSON: Latin-1 read" || fail "names: $(head -c 300 out)"
+import json
+d = json.loads(open('out', 'rb').read().decode('utf-8'))
+want = [b'acc_\xb0C'.decode('latin-1'), b'p_\xe9tage'.decode('latin-1')]
+assert [c['name'] for c in d['channels']] == want, d['channels']
+PYEOF
+rm -f latin1.csv
+
 # --- help
 expect 0 "info --help" -- "$G" info --help
 grep -q "^examples:" out && grep -q "gearbench info" out || fail "--help lacks examples"
