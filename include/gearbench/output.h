@@ -80,8 +80,9 @@ GB_API const char *gb_output_dir_temp(const gb_output_dir *d);
 GB_API int gb_output_dir_commit(gb_output_dir *d);
 /* Remove the temporary folder and its files, release the lock; NULL is a no-op. */
 GB_API void gb_output_dir_abort(gb_output_dir *d);
-/* Remove the temporary folders of every output folder begun and not yet committed.
- * Only system calls: safe in a SIGINT/SIGTERM handler (the CLI's). */
+/* Remove the temporary folders of every output folder begun and not yet committed, and
+ * the temporary file of every gb_atomic_file not yet committed or aborted. Only system
+ * calls: safe in a SIGINT/SIGTERM handler (the CLI's). */
 GB_API void gb_output_dir_cleanup_signal(void);
 
 #ifdef __cplusplus

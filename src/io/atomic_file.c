@@ -7,6 +7,7 @@
  * open of NAME removes the ones of this user whose process is gone (a killed run's). */
 #include "gearbench/output.h"
 #include "gearbench/error.h"
+#include "signal_cleanup.h"
 
 #include <dirent.h>
 #include <errno.h>
@@ -23,6 +24,7 @@ struct gb_atomic_file {
     FILE *fp;
     char *path;
     char *temp;
+    int slot;        /* in the signal clean-up table (signal_cleanup.h), or -1 */
 };
 
 /* The process's umask, read once without changing it where /proc says it (Linux 4.7
@@ -169,6 +171,7 @@ gb_atomic_file *gb_atomic_open(const char *path)
         free(f->temp); free(f->path); free(f);
         return NULL;
     }
+    f->slot = gb_io_cleanup_register(f->temp);   /* a SIGINT/SIGTERM removes it */
     return f;
 }
 
@@ -178,6 +181,7 @@ const char *gb_atomic_temp_path(const gb_atomic_file *f) { return f->temp; }
 
 static void atomic_free(gb_atomic_file *f)
 {
+    gb_io_cleanup_release(f->slot);
     free(f->temp);
     free(f->path);
     free(f);

@@ -18,6 +18,7 @@
  * removed. */
 #include "gearbench/error.h"
 #include "gearbench/output.h"
+#include "signal_cleanup.h"
 
 #include <dirent.h>
 #include <errno.h>
@@ -43,92 +44,6 @@ struct gb_output_dir {
     int lockfd;      /* .BASE.lock, flock'ed */
     int slot;        /* in the signal clean-up table, or -1 */
 };
-
-/* ---- the temporary folders a signal handler removes ----------------------------- */
-#define CLEANUP_SLOTS 8
-static char cleanup_paths[CLEANUP_SLOTS][PATH_MAX];
-static volatile sig_atomic_t cleanup_used[CLEANUP_SLOTS];
-
-static int cleanup_register(const char *path)
-{
-    if (strlen(path) >= PATH_MAX)
-        return -1;
-    for (int i = 0; i < CLEANUP_SLOTS; i++)
-        if (!cleanup_used[i]) {
-            strcpy(cleanup_paths[i], path);
-            cleanup_used[i] = 1;
-            return i;
-        }
-    return -1;
-}
-
-static void cleanup_release(int slot)
-{
-    if (slot >= 0)
-        cleanup_used[slot] = 0;
-}
-
-/* Remove the tree under the open folder fd with system calls only (getdents64,
- * unlinkat, openat), so that a signal handler may call it. depth bounds the recursion. */
-struct linux_dirent64 {
-    unsigned long long d_ino;
-    long long d_off;
-    unsigned short d_reclen;
-    unsigned char d_type;
-    char d_name[];
-};
-
-static void remove_contents_fd(int fd, int depth)
-{
-    char buf[4096];
-    for (int rounds = 0; rounds < 100000; rounds++) {
-        long n = syscall(SYS_getdents64, fd, buf, sizeof buf);
-        if (n <= 0)
-            break;
-        int removed = 0;
-        for (long off = 0; off < n;) {
-            struct linux_dirent64 *e = (struct linux_dirent64 *)(void *)(buf + off);
-            off += e->d_reclen;
-            if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
-                continue;
-            if (unlinkat(fd, e->d_name, 0) == 0) {
-                removed++;
-                continue;
-            }
-            if ((errno == EISDIR || errno == EPERM) && depth > 0) {
-                int sub = openat(fd, e->d_name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
-                if (sub >= 0) {
-                    remove_contents_fd(sub, depth - 1);
-                    close(sub);
-                }
-                if (unlinkat(fd, e->d_name, AT_REMOVEDIR) == 0)
-                    removed++;
-            }
-        }
-        if (removed > 0)
-            lseek(fd, 0, SEEK_SET);   /* entries moved: read the folder again */
-    }
-}
-
-/* Remove `name` in folder dfd, whatever it is (file, link, tree). 0 when gone. */
-static int remove_entry(int dfd, const char *name)
-{
-    if (unlinkat(dfd, name, 0) == 0 || errno == ENOENT)
-        return 0;
-    int fd = openat(dfd, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
-    if (fd >= 0) {
-        remove_contents_fd(fd, 32);
-        close(fd);
-    }
-    return unlinkat(dfd, name, AT_REMOVEDIR) == 0 || errno == ENOENT ? 0 : -1;
-}
-
-void gb_output_dir_cleanup_signal(void)
-{
-    for (int i = 0; i < CLEANUP_SLOTS; i++)
-        if (cleanup_used[i])
-            remove_entry(AT_FDCWD, cleanup_paths[i]);
-}
 
 /* ---- names -------------------------------------------------------------------------- */
 static int is_suffix6(const char *s)
@@ -187,12 +102,12 @@ static void discard(int pfd, const char *base, const char *name)
         if (fstatat(pfd, junk, &st, AT_SYMLINK_NOFOLLOW) == 0)
             continue;
         if (renameat(pfd, name, pfd, junk) == 0) {
-            remove_entry(pfd, junk);
+            gb_io_remove_entry(pfd, junk);
             return;
         }
         break;
     }
-    remove_entry(pfd, name);
+    gb_io_remove_entry(pfd, name);
 }
 
 static mode_t process_umask(void)
@@ -318,7 +233,7 @@ static void output_dir_free(gb_output_dir *d)
         close(d->lockfd);   /* releases the flock */
     if (d->pfd >= 0)
         close(d->pfd);
-    cleanup_release(d->slot);
+    gb_io_cleanup_release(d->slot);
     free(d->dir);
     free(d->parent);
     free(d->base);
@@ -484,7 +399,7 @@ gb_output_dir *gb_output_dir_begin(const char *dir)
         d->temp = NULL;
         goto fail;
     }
-    d->slot = cleanup_register(d->temp);
+    d->slot = gb_io_cleanup_register(d->temp);
     return d;
 fail:
     output_dir_free(d);
@@ -798,7 +713,7 @@ int gb_output_dir_commit(gb_output_dir *d)
                               strerror(errno));
         close(tfd);
         tfd = -1;
-        remove_entry(d->pfd, tname);
+        gb_io_remove_entry(d->pfd, tname);
         if (old_version[0] != '\0')
             discard(d->pfd, d->base, old_version);
         goto done;
@@ -824,7 +739,7 @@ out:
     if (tfd >= 0)
         close(tfd);
     tfd = -1;
-    remove_entry(d->pfd, tname);
+    gb_io_remove_entry(d->pfd, tname);
 done:
     if (tfd >= 0)
         close(tfd);
@@ -836,6 +751,6 @@ void gb_output_dir_abort(gb_output_dir *d)
 {
     if (d == NULL)
         return;
-    remove_entry(d->pfd, temp_name(d));
+    gb_io_remove_entry(d->pfd, temp_name(d));
     output_dir_free(d);
 }
