@@ -45,3 +45,22 @@ void gb_io_bytes_u64(gb_io_bytes *b, uint64_t v)
     gb_io_bytes_u32(b, (uint32_t)v);
     gb_io_bytes_u32(b, (uint32_t)(v >> 32));
 }
+
+size_t gb_io_le_samples(unsigned char *out, const double *x, size_t k, int float32)
+{
+    for (size_t j = 0; j < k; j++) {
+        if (float32) {
+            float f = (float)x[j];
+            uint32_t u;
+            memcpy(&u, &f, 4);
+            for (int b = 0; b < 4; b++)
+                out[4 * j + b] = (unsigned char)(u >> (8 * b));
+        } else {
+            uint64_t u;
+            memcpy(&u, &x[j], 8);
+            for (int b = 0; b < 8; b++)
+                out[8 * j + b] = (unsigned char)(u >> (8 * b));
+        }
+    }
+    return k * (float32 ? 4 : 8);
+}

@@ -39,6 +39,11 @@ extern const gb_io_column_format gb_io_mat4_columns;    /* mat4_writer.c: MAT v4
 int gb_io_mat_check_names(const gb_channel *ch, size_t n, const gb_recording *meta, const char *path,
                           int version, int *one_rate);
 
+/* What every MAT layout needs of the channels, for the MAT writers' begin (mat_writer.c):
+ * at least one, each a vector of at least 2 samples (GB_EINVAL naming the channel and
+ * path); *one_rate: 1 when every channel has the first one's rate. */
+int gb_io_mat_check_vectors(const gb_channel *ch, size_t n, const char *path, int *one_rate);
+
 /* A whole recording through a column format: every channel appended at once. */
 int gb_io_columns_write(const gb_io_column_format *f, const gb_recording *rec, const char *path,
                         const gb_write_options *opt);

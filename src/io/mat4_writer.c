@@ -87,17 +87,12 @@ static int out_bytes(mat4_out *m, FILE *fp, uint32_t *crc, gb_io_bytes *b)
 static int mat4_begin(void **ctx, const char *path, const gb_write_options *opt, const gb_channel *ch,
                       size_t n)
 {
-    if (n == 0)
-        return gb_error_set(GB_EINVAL, "cannot write '%s': the recording has no channels", path);
     /* the names were checked by the caller (gb_io_mat_check_names, version 4) */
-    int one_rate = 1;
-    for (size_t i = 1; i < n; i++)
-        one_rate &= ch[i].sample_rate == ch[0].sample_rate;
+    int one_rate;
+    int rc = gb_io_mat_check_vectors(ch, n, path, &one_rate);
+    if (rc != GB_OK)
+        return rc;
     for (size_t i = 0; i < n; i++) {
-        if (ch[i].length < 2)
-            return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' has %zu sample%s; a MAT channel "
-                                "is a vector of at least 2", path, ch[i].name, ch[i].length,
-                                ch[i].length == 1 ? "" : "s");
         if (ch[i].length > (size_t)INT32_MAX)   /* mrows is a signed 32-bit count */
             return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' (%zu samples) is too long for "
                                 "MAT v4 (at most 2^31 - 1 rows); write HDF5 or MAT v7.3 (--mat-version 7.3)",
@@ -132,21 +127,7 @@ static int mat4_append(void *ctx, size_t i, const double *x, size_t n)
     int rc = GB_OK;
     for (size_t o = 0; rc == GB_OK && o < n; o += PER) {
         const size_t k = n - o < PER ? n - o : PER;
-        for (size_t j = 0; j < k; j++) {
-            if (m->float32) {
-                float f = (float)x[o + j];   /* the nearest float, as the HDF5 writer */
-                uint32_t u;
-                memcpy(&u, &f, 4);
-                for (int b = 0; b < 4; b++)
-                    le[4 * j + b] = (unsigned char)(u >> (8 * b));
-            } else {
-                uint64_t u;
-                memcpy(&u, &x[o + j], 8);
-                for (int b = 0; b < 8; b++)
-                    le[8 * j + b] = (unsigned char)(u >> (8 * b));
-            }
-        }
-        rc = gb_io_spool_write(m->spool, i, le, k * (m->float32 ? 4 : 8));
+        rc = gb_io_spool_write(m->spool, i, le, gb_io_le_samples(le, x + o, k, m->float32));
     }
     return rc;
 }

@@ -219,18 +219,11 @@ static int lay_out(m73 *w)
 static int m73_begin(void **ctx, const char *path, const gb_write_options *opt, const gb_channel *ch, size_t n)
 {
     *ctx = NULL;
-    if (n == 0)
-        return gb_error_set(GB_EINVAL, "cannot write '%s': the recording has no channels", path);
     /* the names were checked by the caller (gb_io_mat_check_names, column_writer.h) */
-    int one_rate = 1, rc = GB_OK;
-    for (size_t i = 1; i < n; i++)
-        if (ch[i].sample_rate != ch[0].sample_rate)
-            one_rate = 0;
-    for (size_t i = 0; i < n; i++)
-        if (ch[i].length < 2)
-            return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' has %zu sample%s; a MAT channel "
-                                "is a vector of at least 2", path, ch[i].name, ch[i].length,
-                                ch[i].length == 1 ? "" : "s");
+    int one_rate;
+    int rc = gb_io_mat_check_vectors(ch, n, path, &one_rate);
+    if (rc != GB_OK)
+        return rc;
     m73 *w = calloc(1, sizeof *w);
     m73_chan *c = calloc(n, sizeof *c);
     if (w == NULL || c == NULL) {

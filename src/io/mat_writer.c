@@ -167,6 +167,21 @@ static int feed(mat_out *m, size_t i, const void *p, size_t n, int finish)
     return GB_OK;
 }
 
+int gb_io_mat_check_vectors(const gb_channel *ch, size_t n, const char *path, int *one_rate)
+{
+    if (n == 0)
+        return gb_error_set(GB_EINVAL, "cannot write '%s': the recording has no channels", path);
+    *one_rate = 1;
+    for (size_t i = 1; i < n; i++)
+        *one_rate &= ch[i].sample_rate == ch[0].sample_rate;
+    for (size_t i = 0; i < n; i++)
+        if (ch[i].length < 2)
+            return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' has %zu sample%s; a MAT channel "
+                                "is a vector of at least 2", path, ch[i].name, ch[i].length,
+                                ch[i].length == 1 ? "" : "s");
+    return GB_OK;
+}
+
 /* the bytes of channel i's miMATRIX after its tag */
 static uint64_t data_contents(const mat_out *m, size_t i)
 {
@@ -177,17 +192,12 @@ static uint64_t data_contents(const mat_out *m, size_t i)
 static int mat5_begin(void **ctx, const char *path, const gb_write_options *opt, const gb_channel *ch,
                       size_t n)
 {
-    if (n == 0)
-        return gb_error_set(GB_EINVAL, "cannot write '%s': the recording has no channels", path);
     /* the names were checked by the caller (gb_io_mat_check_names) */
-    int one_rate = 1;
-    for (size_t i = 1; i < n; i++)
-        one_rate &= ch[i].sample_rate == ch[0].sample_rate;
+    int one_rate;
+    int rc = gb_io_mat_check_vectors(ch, n, path, &one_rate);
+    if (rc != GB_OK)
+        return rc;
     for (size_t i = 0; i < n; i++) {
-        if (ch[i].length < 2)
-            return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' has %zu sample%s; a MAT channel "
-                                "is a vector of at least 2", path, ch[i].name, ch[i].length,
-                                ch[i].length == 1 ? "" : "s");
         /* a miMATRIX's size is 32 bits; so is its miCOMPRESSED wrapper's */
         if ((uint64_t)ch[i].length * 8 + 256 > UINT32_MAX - (UINT32_MAX >> 10))
             return gb_error_set(GB_EINVAL, "cannot write '%s': channel '%s' (%zu samples) is too long for "
@@ -249,21 +259,7 @@ static int mat5_append(void *ctx, size_t i, const double *x, size_t n)
     unsigned char le[PER * 8];
     for (size_t o = 0; rc == GB_OK && o < n; o += PER) {
         const size_t k = n - o < PER ? n - o : PER;
-        for (size_t j = 0; j < k; j++) {
-            if (m->float32) {
-                float f = (float)x[o + j];   /* rounded to the nearest float, as HDF5's writer */
-                uint32_t u;
-                memcpy(&u, &f, 4);
-                for (int b = 0; b < 4; b++)
-                    le[4 * j + b] = (unsigned char)(u >> (8 * b));
-            } else {
-                uint64_t u;
-                memcpy(&u, &x[o + j], 8);
-                for (int b = 0; b < 8; b++)
-                    le[8 * j + b] = (unsigned char)(u >> (8 * b));
-            }
-        }
-        rc = feed(m, i, le, k * (m->float32 ? 4 : 8), 0);
+        rc = feed(m, i, le, gb_io_le_samples(le, x + o, k, m->float32), 0);
     }
     c->written += n;
     if (rc == GB_OK && c->written == m->ch[i].length) {
