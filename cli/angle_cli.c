@@ -125,27 +125,36 @@ int angle_check_ppr(const char *cmd, const angle_args *a)
     return rc;
 }
 
+int angle_chain_options(const char *cmd, const angle_args *a, int keep_angle_signals,
+                        gb_chain_options *opt)
+{
+    int rc = angle_check_ppr(cmd, a);
+    if (rc != 0)
+        return rc;
+    gb_chain_options_init(opt);
+    tach_cli_to_chain(&a->t, opt);
+    opt->samples_per_rev = (size_t)a->samples_per_rev;
+    opt->mesh_order = (size_t)a->mesh_order;
+    opt->channels = (const char *const *)a->channels;
+    opt->n_channels = a->n_channels;
+    opt->keep_angle_signals = keep_angle_signals;
+    opt->jobs = (int)a->jobs;
+    opt->drop_time_grid = 1;   /* the commands need the grid's times only with the signals */
+    opt->from_s = a->r.from_s;
+    opt->to_s = a->r.to_s;
+    if (!isnan(a->max_speed_variation))
+        opt->max_speed_variation = a->max_speed_variation;
+    return 0;
+}
+
 int angle_run_chain(const char *cmd, const angle_args *a, int keep_angle_signals,
                     gb_chain_result **res_out)
 {
     *res_out = NULL;
-    int rc = angle_check_ppr(cmd, a);
+    gb_chain_options opt;
+    int rc = angle_chain_options(cmd, a, keep_angle_signals, &opt);
     if (rc != 0)
         return rc;
-    gb_chain_options opt;
-    gb_chain_options_init(&opt);
-    tach_cli_to_chain(&a->t, &opt);
-    opt.samples_per_rev = (size_t)a->samples_per_rev;
-    opt.mesh_order = (size_t)a->mesh_order;
-    opt.channels = (const char *const *)a->channels;
-    opt.n_channels = a->n_channels;
-    opt.keep_angle_signals = keep_angle_signals;
-    opt.jobs = (int)a->jobs;
-    opt.drop_time_grid = 1;   /* the commands need the grid's times only with the signals */
-    opt.from_s = a->r.from_s;
-    opt.to_s = a->r.to_s;
-    if (!isnan(a->max_speed_variation))
-        opt.max_speed_variation = a->max_speed_variation;
     /* straight from the file: only the tach and the channels processed are read, an
      * HDF5 recording's channels a chunk at a time */
     gb_read_options ro;

@@ -59,6 +59,12 @@ void angle_args_free(angle_args *a);
  * samples not read): 0, or the exit code (printed). */
 int angle_check_ppr(const char *cmd, const angle_args *a);
 
+/* The chain's options from the angle commands' arguments (tach, S, mesh order, channels,
+ * span, jobs, --max-speed-variation; the grid's times dropped unless the signals are
+ * kept): 0, or angle_check_ppr's exit code. */
+int angle_chain_options(const char *cmd, const angle_args *a, int keep_angle_signals,
+                        gb_chain_options *opt);
+
 /* Run the chain on the file a->rec (gb_chain_run_file: only the tach and the channels
  * processed are read). 0 and *res on success; else the exit code (printed). */
 int angle_run_chain(const char *cmd, const angle_args *a, int keep_angle_signals,

@@ -83,23 +83,14 @@ static int out_samples(void *ctx, const size_t *chan, size_t k, const double *co
     return rc;
 }
 
-/* the chain's options as angle_run_chain sets them, for the streamed run */
+/* the streamed run: the angle commands' chain options (angle_chain_options), any speed */
 static int stream_chain(const angle_args *a, gb_chain_result **res_out)
 {
     *res_out = NULL;
-    int rc = angle_check_ppr("resample", a);
+    gb_chain_options opt;
+    int rc = angle_chain_options("resample", a, 0, &opt);
     if (rc != 0)
         return rc;
-    gb_chain_options opt;
-    gb_chain_options_init(&opt);
-    tach_cli_to_chain(&a->t, &opt);
-    opt.samples_per_rev = (size_t)a->samples_per_rev;
-    opt.mesh_order = (size_t)a->mesh_order;
-    opt.channels = (const char *const *)a->channels;
-    opt.n_channels = a->n_channels;
-    opt.jobs = (int)a->jobs;
-    opt.from_s = a->r.from_s;
-    opt.to_s = a->r.to_s;
     /* the resampled signals are valid over any speed law (the anti-aliasing is in
      * orders, the fine grid sized for the slowest speed: docs/angle.md), so a run-up is
      * resampled, not refused; only a TSA needs a steady speed */
