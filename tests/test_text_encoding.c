@@ -3,7 +3,8 @@
  * U+10FFFF and cut sequences refused), stray bytes read as Latin-1 for JSON (the
  * expected bytes written out by hand from ISO 8859-1's table), JSON text and keys of a
  * channel named in Latin-1, and the INI readers' refusal of a line that is not UTF-8
- * (the parameter file and the campaign: exit 78 with the line and the column). */
+ * (the parameter file and the campaign: exit 78 with the line and the column; whole-line
+ * comments exempt). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -16,6 +17,7 @@
 #include "gearbench/output.h"
 #include "gearbench/validate.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -119,16 +121,17 @@ static void test_ini_refuses_latin1(void **state)
     (void)state;
     char path[4096];
     snprintf(path, sizeof path, "%s/params.ini", tmp);
-    write_file(path, "[gearbox]\n# r\xe9glage du banc\nmodule_mm = 3\n");
+    write_file(path, "[gearbox]\nmodule_mm = 3 ; r\xe9glage\n");
     gb_params p;
     gb_params_init(&p);
     assert_int_equal(gb_params_load(&p, path), GB_ECONFIG);
-    assert_non_null(strstr(gb_error_message(), "params.ini:2: not UTF-8 text (byte 0xE9 at column 4)"));
+    assert_non_null(strstr(gb_error_message(), "params.ini:2: not UTF-8 text (byte 0xE9 at column 18)"));
     gb_error_clear();
-    /* the same line in UTF-8 loads */
-    write_file(path, "[gearbox]\n# r\xc3\xa9glage du banc\nmodule_mm = 3\n");
+    /* a whole-line comment may hold any bytes (it never reaches a value); UTF-8 loads */
+    write_file(path, "[gearbox]\n  # r\xe9glage du banc\n; \xb0\nmodule_mm = 3 ; r\xc3\xa9glage\n");
     gb_params_init(&p);
     assert_int_equal(gb_params_load(&p, path), GB_OK);
+    assert_true(fabs(p.module_m - 3e-3) < 1e-15);
 
     snprintf(path, sizeof path, "%s/campaign.ini", tmp);
     write_file(path, "[campaign]\nname = banc \xb0" "1\n");

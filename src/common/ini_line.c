@@ -19,7 +19,9 @@ gb_ini_line gb_ini_read_line(FILE *f, char *str, int num)
         return GB_INI_NUL;
     if (str[n - 1] != '\n' && n == num - 1 && getc(f) != EOF)
         return GB_INI_TOO_LONG;
-    if (gb_utf8_invalid(str, (size_t)n) < (size_t)n)
+    /* a whole-line comment never reaches a value: any bytes there */
+    size_t lead = strspn(str, " \t");
+    if (str[lead] != ';' && str[lead] != '#' && gb_utf8_invalid(str, (size_t)n) < (size_t)n)
         return GB_INI_NOT_UTF8;
     return GB_INI_LINE;
 }

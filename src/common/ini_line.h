@@ -18,7 +18,8 @@ typedef enum gb_ini_line {
  * refused instead of split. Reads at most num - 1 bytes, and one more to tell a line of
  * exactly num - 2 characters without its '\n' from a longer one. A line that is not UTF-8
  * (a file saved as Latin-1 or Windows-1252) is refused: its values would reach JSON and
- * the report as other characters than the ones written. */
+ * the report as other characters than the ones written; a whole-line comment (first
+ * non-blank ';' or '#') may hold any bytes. */
 gb_ini_line gb_ini_read_line(FILE *f, char *str, int num);
 /* What is wrong with a GB_INI_NOT_UTF8 line, for "FILE:LINE: ..." messages: "not UTF-8
  * text (byte 0xB0 at column 30): save the file as UTF-8". */
