@@ -667,6 +667,22 @@ static int plan_threads(chain_run *c)
     return GB_OK;
 }
 
+/* result channel i (the stream's channel c->sel[i], returned in *ch): its name, unit,
+ * TSA (zeroed) and orders; GB_ENOMEM */
+static int result_channel(chain_run *c, size_t i, gb_channel *ch)
+{
+    gb_recording_stream_channel(c->in, c->sel[i], ch);
+    gb_chain_channel *cc = &c->res->channels[i];
+    c->res->n_channels = i + 1;
+    cc->name = strdup(ch->name);
+    cc->unit = strdup(ch->unit != NULL ? ch->unit : "");
+    cc->tsa = calloc(c->S, sizeof *cc->tsa);
+    cc->orders = malloc(c->S / 2 * sizeof *cc->orders);
+    if (cc->name == NULL || cc->unit == NULL || cc->tsa == NULL || cc->orders == NULL)
+        return gb_error_set(GB_ENOMEM, "out of memory");
+    return GB_OK;
+}
+
 /* every selected channel's result and buffers, their (rate, length) slots, the groups
  * and what each thread needs */
 static int plan_channels(chain_run *c)
@@ -681,19 +697,14 @@ static int plan_channels(chain_run *c)
     const size_t per_channel = c->keep ? c->n_fine : M;   /* what the resampler gives */
     for (size_t i = 0; i < nsel; i++) {
         gb_channel ch;
-        gb_recording_stream_channel(c->in, c->sel[i], &ch);
+        if (result_channel(c, i, &ch) != GB_OK)
+            return GB_ENOMEM;
         gb_chain_channel *cc = &res->channels[i];
-        res->n_channels = i + 1;
-        cc->name = strdup(ch.name);
-        cc->unit = strdup(ch.unit != NULL ? ch.unit : "");
-        cc->tsa = malloc(S * sizeof *cc->tsa);
-        cc->orders = malloc(S / 2 * sizeof *cc->orders);
         if (c->keep)
             cc->angle = gb_big_alloc(c->n_out * sizeof *cc->angle);
         if (M != S)
             c->fine[i] = gb_big_alloc(per_channel * sizeof *c->fine[i]);
-        if (cc->name == NULL || cc->unit == NULL || cc->tsa == NULL || cc->orders == NULL ||
-            (c->keep && cc->angle == NULL) || (M != S && c->fine[i] == NULL))
+        if ((c->keep && cc->angle == NULL) || (M != S && c->fine[i] == NULL))
             return gb_error_set(GB_ENOMEM, "out of memory");
         c->ybuf[i] = M != S ? c->fine[i] : c->keep ? cc->angle : cc->tsa;
         size_t k = 0;
@@ -1230,17 +1241,9 @@ static int stream_channels(chain_run *c, const gb_chain_stream *st)
         ? gb_error_set(GB_ENOMEM, "out of memory") : ord == NULL ? gb_error_code() : GB_OK;
     for (size_t i = 0; i < nsel && rc == GB_OK; i++) {
         gb_channel ch;
-        gb_recording_stream_channel(c->in, c->sel[i], &ch);
-        gb_chain_channel *cc = &res->channels[i];
-        res->n_channels = i + 1;
-        cc->name = strdup(ch.name);
-        cc->unit = strdup(ch.unit != NULL ? ch.unit : "");
-        cc->tsa = calloc(S, sizeof *cc->tsa);
-        cc->orders = malloc(S / 2 * sizeof *cc->orders);
-        if (cc->name == NULL || cc->unit == NULL || cc->tsa == NULL || cc->orders == NULL)
-            rc = gb_error_set(GB_ENOMEM, "out of memory");
-        else if (gb_recording_stream_source(c->in, c->sel[i], &src[i]) != GB_OK)
-            rc = gb_error_prefix("channel '%s': ", cc->name);
+        if ((rc = result_channel(c, i, &ch)) == GB_OK &&
+            gb_recording_stream_source(c->in, c->sel[i], &src[i]) != GB_OK)
+            rc = gb_error_prefix("channel '%s': ", res->channels[i].name);
     }
     if (rc == GB_OK && st->begin != NULL && st->begin(st->ctx, res) != GB_OK)
         rc = gb_error_code() != GB_OK ? gb_error_code() : gb_error_set(GB_EIO, "the output failed");
