@@ -14,6 +14,11 @@ size_t gb_first_nonfinite(const double *x, size_t n);
  * Kaiser windows of the resampler, the edge kernel and the pulse synthesis
  * (src/dsp/theta_curve.c). */
 double gb_bessel_i0(double x);
+/* The Kaiser window of half-width half_width and shape beta at tau (0 outside
+ * (-half_width, half_width)), and sin(pi x) / (pi x) (1 at 0): the windowed sincs of the
+ * resampler and the order filter (theta_curve.c). */
+double gb_kaiser(double tau, double half_width, double beta);
+double gb_sinc(double x);
 double gb_bessel_i1_over_x(double x);
 
 /* Query times made on demand: fill t[count] with the times of queries first ..

@@ -56,21 +56,6 @@ struct gb_order_filter {
     void *ctx;
 };
 
-static double of_kaiser(double tau, double half_width, double beta)
-{
-    double r = tau / half_width;
-    if (r <= -1.0 || r >= 1.0)
-        return 0.0;
-    return gb_bessel_i0(beta * sqrt(1.0 - r * r)) / gb_bessel_i0(beta);
-}
-
-static double of_sinc(double x)
-{
-    if (fabs(x) < 1e-12)
-        return 1.0;
-    return sin(M_PI * x) / (M_PI * x);
-}
-
 static size_t of_gcd(size_t a, size_t b)
 {
     while (b != 0) {
@@ -104,7 +89,7 @@ static void interp_weights(const gb_order_filter *f, double frac, double *w)
     double sum = 0.0;
     for (long k = -K + 1; k <= K; k++) {
         double tau = (double)k - frac;
-        double v = of_sinc(tau) * of_kaiser(tau, (double)K, f->beta);
+        double v = gb_sinc(tau) * gb_kaiser(tau, (double)K, f->beta);
         w[k + K - 1] = v;
         sum += v;
     }
@@ -199,12 +184,12 @@ gb_order_filter *gb_order_filter_create(size_t fine_per_rev, size_t samples_per_
     const long K = (long)f->Kf;
     double sum = 0.0;
     for (long k = -K; k <= K; k++)
-        sum += 2.0 * f->fc_fir * of_sinc(2.0 * f->fc_fir * (double)k) *
-               of_kaiser((double)k, (double)K, f->beta);
+        sum += 2.0 * f->fc_fir * gb_sinc(2.0 * f->fc_fir * (double)k) *
+               gb_kaiser((double)k, (double)K, f->beta);
     for (long k = -K; k <= K; k++)
         f->work[(size_t)((k + (long)N) % (long)N)] =
-            2.0 * f->fc_fir * of_sinc(2.0 * f->fc_fir * (double)k) *
-            of_kaiser((double)k, (double)K, f->beta) / (sum * (double)N);
+            2.0 * f->fc_fir * gb_sinc(2.0 * f->fc_fir * (double)k) *
+            gb_kaiser((double)k, (double)K, f->beta) / (sum * (double)N);
     fftw_execute_dft_r2c(f->fwd, f->work, f->H);
     if (f->table != NULL)
         for (size_t p = 0; p < f->P; p++)

@@ -111,21 +111,6 @@ typedef struct lane {
     double offset;
 } lane;
 
-static double kaiser(double tau, double half_width, double beta)
-{
-    double r = tau / half_width;
-    if (r <= -1.0 || r >= 1.0)
-        return 0.0;
-    return gb_bessel_i0(beta * sqrt(1.0 - r * r)) / gb_bessel_i0(beta);
-}
-
-static double sinc(double x)
-{
-    if (fabs(x) < 1e-12)
-        return 1.0;
-    return sin(M_PI * x) / (M_PI * x);
-}
-
 double gb_resampler_cutoff(size_t samples_per_rev, double min_rev_per_s)
 {
     if (!(min_rev_per_s > 0.0) || !isfinite(min_rev_per_s))
@@ -203,7 +188,7 @@ static size_t next_pow2(size_t n)
 static double prototype(const design *d, double tau)
 {
     double fc = 0.5 * (d->pass + d->stop);
-    return 2.0 * fc * sinc(2.0 * fc * tau) * kaiser(tau, (double)d->radius, d->beta);
+    return 2.0 * fc * gb_sinc(2.0 * fc * tau) * gb_kaiser(tau, (double)d->radius, d->beta);
 }
 
 /* Fill H with the spectrum (scaled by 1/N for FFTW's unnormalised c2r) of the branch
@@ -232,7 +217,7 @@ static void build_table(float *table)
         double w[INTERP_TAPS], sum = 0.0;
         for (int j = 0; j < INTERP_TAPS; j++) {
             double tau = (double)(j - (INTERP_HALF - 1)) - frac;
-            w[j] = sinc(tau) * kaiser(tau, (double)INTERP_HALF, INTERP_BETA);
+            w[j] = gb_sinc(tau) * gb_kaiser(tau, (double)INTERP_HALF, INTERP_BETA);
             sum += w[j];
         }
         for (int j = 0; j < INTERP_TAPS; j++) {

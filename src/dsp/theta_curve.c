@@ -19,6 +19,21 @@ double gb_bessel_i0(double x)
     return sum;
 }
 
+double gb_kaiser(double tau, double half_width, double beta)
+{
+    double r = tau / half_width;
+    if (r <= -1.0 || r >= 1.0)
+        return 0.0;
+    return gb_bessel_i0(beta * sqrt(1.0 - r * r)) / gb_bessel_i0(beta);
+}
+
+double gb_sinc(double x)
+{
+    if (fabs(x) < 1e-12)
+        return 1.0;
+    return sin(M_PI * x) / (M_PI * x);
+}
+
 double gb_bessel_i1_over_x(double x)
 {
     /* I1(x)/x = 1/2 sum (x^2/4)^k / (k! (k+1)!): finite at x = 0, where the Kaiser

@@ -121,20 +121,7 @@ typedef struct fit_ctx {
 /* X_k = sum_j x_j e^{-2 pi i j k / S}, k = 1..K, into out[2K] as (re, im) */
 static void dft(const fit_ctx *cx, const double *x, double *out)
 {
-    const size_t S = cx->S;
-    for (size_t k = 1; k <= cx->K; k++) {
-        double re = 0.0, im = 0.0;
-        size_t m = 0;
-        for (size_t j = 0; j < S; j++) {
-            re += x[j] * cx->cos_t[m];
-            im -= x[j] * cx->sin_t[m];
-            m += k;
-            if (m >= S)
-                m -= S;
-        }
-        out[2 * (k - 1)] = re;
-        out[2 * (k - 1) + 1] = im;
-    }
+    gb_validate_dft_orders(x, cx->S, cx->K, cx->cos_t, cx->sin_t, out);
 }
 
 /* The circular shift tau (samples, continuous) of the model's `num` that maximises its

@@ -73,6 +73,25 @@ static double tsa_noise(const double *x, const double *tsa, size_t R, size_t S)
     return sqrt(ss / ((double)(R - 1) * (double)S) / (double)R);
 }
 
+/* (validate_internal.h) */
+void gb_validate_dft_orders(const double *x, size_t S, size_t K, const double *cos_t,
+                            const double *sin_t, double *out)
+{
+    for (size_t k = 1; k <= K; k++) {
+        double re = 0.0, im = 0.0;
+        size_t m = 0;
+        for (size_t j = 0; j < S; j++) {
+            re += x[j] * cos_t[m];
+            im -= x[j] * sin_t[m];
+            m += k;
+            if (m >= S)
+                m -= S;
+        }
+        out[2 * (k - 1)] = re;
+        out[2 * (k - 1) + 1] = im;
+    }
+}
+
 /* The standard error of the real and imaginary parts of each order k = 1..S/2 - 1 of a
  * TSA (its unnormalised DFT X_k = sum_j tsa[j] e^{-2 pi i j k / S}) from the R
  * revolutions x[R S] it averages (docs/fit.md, "Weights"): out[k - 1] =
@@ -88,38 +107,34 @@ static int tsa_order_noise(const double *x, const double *tsa, size_t R, size_t 
             out[k] = NAN;
         return GB_OK;
     }
-    double *cs = malloc(2 * S * sizeof *cs), *d = malloc(S * sizeof *d);
-    if (cs == NULL || d == NULL) {
-        free(cs);
+    double *ct = malloc(S * sizeof *ct), *st = malloc(S * sizeof *st);
+    double *d = malloc(S * sizeof *d), *X = malloc(2 * K * sizeof *X);
+    if (ct == NULL || st == NULL || d == NULL || X == NULL) {
+        free(ct);
+        free(st);
         free(d);
+        free(X);
         return gb_error_set(GB_ENOMEM, "out of memory");
     }
     for (size_t m = 0; m < S; m++) {
-        cs[2 * m] = cos(2.0 * M_PI * (double)m / (double)S);
-        cs[2 * m + 1] = sin(2.0 * M_PI * (double)m / (double)S);
+        ct[m] = cos(2.0 * M_PI * (double)m / (double)S);
+        st[m] = sin(2.0 * M_PI * (double)m / (double)S);
     }
     for (size_t k = 0; k < K; k++)
         out[k] = 0.0;
     for (size_t r = 0; r < R; r++) {
         for (size_t j = 0; j < S; j++)
             d[j] = x[r * S + j] - tsa[j];
-        for (size_t k = 1; k <= K; k++) {
-            double re = 0.0, im = 0.0;
-            size_t m = 0;
-            for (size_t j = 0; j < S; j++) {
-                re += d[j] * cs[2 * m];
-                im -= d[j] * cs[2 * m + 1];
-                m += k;
-                if (m >= S)
-                    m -= S;
-            }
-            out[k - 1] += re * re + im * im;
-        }
+        gb_validate_dft_orders(d, S, K, ct, st, X);
+        for (size_t k = 0; k < K; k++)
+            out[k] += X[2 * k] * X[2 * k] + X[2 * k + 1] * X[2 * k + 1];
     }
     for (size_t k = 0; k < K; k++)
         out[k] = sqrt(out[k] / (2.0 * (double)(R - 1) * (double)R));
-    free(cs);
+    free(ct);
+    free(st);
     free(d);
+    free(X);
     return GB_OK;
 }
 

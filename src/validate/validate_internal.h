@@ -60,6 +60,11 @@ void gb_validate_run_result_free(gb_run_result *r);
  * order k = 1..S/2 - 1 at [k - 1], the standard error of its real and imaginary parts
  * (unnormalised DFT, sum_j tsa[j] e^{-2 pi i j k / S}) from the same spread. */
 int gb_validate_bench_noise(const gb_validation *v, size_t i, double *noise, double *te_order_noise);
+/* Orders 1..K of x[S] as an unnormalised DFT, out[2 (k - 1)] + i out[2 (k - 1) + 1] =
+ * sum_j x[j] e^{-2 pi i j k / S}, from the tables cos_t[m], sin_t[m] of 2 pi m / S (the
+ * fit's residuals and the TE's noise per order alike). */
+void gb_validate_dft_orders(const double *x, size_t S, size_t K, const double *cos_t,
+                            const double *sin_t, double *out);
 
 /* The housing path (housing_path.c, docs/validate.md "[housing]"): *orders = the highest
  * order of pair k the FRF multiplies at test t (orders 1..K with K f_w at most the bench
